@@ -1,0 +1,93 @@
+//! Parsers for the comma-separated values the CLI takes.
+
+use glam::Vec3;
+
+pub fn floats(s: &str, n: &[usize]) -> Result<Vec<f32>, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f32>().map_err(|_| format!("{p:?} is not a number")))
+        .collect::<Result<_, _>>()?;
+    if !n.contains(&v.len()) {
+        return Err(format!("expected {} comma-separated numbers, got {}", n.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(" or "), v.len()));
+    }
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err("numbers must be finite".into());
+    }
+    Ok(v)
+}
+
+pub fn vec3(s: &str) -> Result<Vec3, String> {
+    let v = floats(s, &[3])?;
+    Ok(Vec3::new(v[0], v[1], v[2]))
+}
+
+/// `WxH`, each side 1..=16384.
+pub fn size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or("expected WIDTHxHEIGHT, e.g. 640x480")?;
+    let parse = |v: &str| v.trim().parse::<u32>().ok().filter(|&n| (1..=16384).contains(&n));
+    match (parse(w), parse(h)) {
+        (Some(w), Some(h)) => Ok((w, h)),
+        _ => Err("width and height must be whole numbers from 1 to 16384".into()),
+    }
+}
+
+/// `R,G,B[,A]` in 0..1, or `transparent`.
+pub fn background(s: &str) -> Result<[f32; 4], String> {
+    if s == "transparent" {
+        return Ok([0.0; 4]);
+    }
+    let v = floats(s, &[3, 4])?;
+    if v.iter().any(|x| !(0.0..=1.0).contains(x)) {
+        return Err("background components must lie in 0..1".into());
+    }
+    Ok([v[0], v[1], v[2], v.get(3).copied().unwrap_or(1.0)])
+}
+
+/// `NEAR,FAR` with NEAR < FAR.
+pub fn range(s: &str) -> Result<(f32, f32), String> {
+    let v = floats(s, &[2])?;
+    if v[0] >= v[1] {
+        return Err("the first value must be smaller than the second".into());
+    }
+    Ok((v[0], v[1]))
+}
+
+/// `linear:START:END[:R,G,B]` or `exp:DENSITY[:R,G,B]` (colour linear, default 0.6,0.65,0.7).
+pub fn fog(s: &str) -> Result<kiln_render::Fog, String> {
+    let parts: Vec<&str> = s.split(':').collect();
+    let color = |p: Option<&&str>| p.map(|c| vec3(c)).transpose().map(|c| c.unwrap_or(Vec3::new(0.6, 0.65, 0.7)));
+    let num = |p: &str| p.parse::<f32>().ok().filter(|v| v.is_finite() && *v >= 0.0).ok_or(format!("{p:?} is not a non-negative number"));
+    match parts.as_slice() {
+        ["linear", start, end, rest @ ..] if rest.len() <= 1 => {
+            let (start, end) = (num(start)?, num(end)?);
+            if start >= end {
+                return Err("linear fog needs START < END".into());
+            }
+            Ok(kiln_render::Fog::Linear { start, end, color: color(rest.first())? })
+        }
+        ["exp", density, rest @ ..] if rest.len() <= 1 => {
+            Ok(kiln_render::Fog::Exponential { density: num(density)?, color: color(rest.first())? })
+        }
+        _ => Err("expected linear:START:END[:R,G,B] or exp:DENSITY[:R,G,B]".into()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_the_documented_forms() {
+        assert_eq!(size("640x480"), Ok((640, 480)));
+        assert!(size("0x10").is_err());
+        assert_eq!(background("transparent"), Ok([0.0; 4]));
+        assert_eq!(background("1,0.5,0"), Ok([1.0, 0.5, 0.0, 1.0]));
+        assert!(background("2,0,0").is_err());
+        assert_eq!(vec3("1, 2,3"), Ok(Vec3::new(1.0, 2.0, 3.0)));
+        assert!(vec3("1,2").is_err());
+        assert!(vec3("1,nan,2").is_err());
+        assert!(matches!(fog("linear:1:10"), Ok(kiln_render::Fog::Linear { .. })));
+        assert!(matches!(fog("exp:0.2:1,1,1"), Ok(kiln_render::Fog::Exponential { .. })));
+        assert!(fog("linear:5:1").is_err());
+    }
+}

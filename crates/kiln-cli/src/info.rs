@@ -1,0 +1,110 @@
+//! `kiln info`: what a glTF file holds.
+
+use clap::Args;
+use kiln_scene::{AlphaMode, ImportOptions, LightKind};
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct InfoArgs {
+    /// The glTF 2.0 file (.gltf or .glb)
+    pub file: Option<PathBuf>,
+    /// Also open a headless GLES2 context and print its version, renderer and limits
+    #[arg(long)]
+    pub gl: bool,
+}
+
+pub fn run(a: InfoArgs) -> anyhow::Result<()> {
+    if let Some(file) = &a.file {
+        print_scene(file)?;
+    }
+    if a.gl {
+        let (_ctx, renderer) = kiln_render::Renderer::headless()?;
+        println!("{}", renderer.caps.report());
+    }
+    if a.file.is_none() && !a.gl {
+        anyhow::bail!("give a glTF file, or --gl for the GPU's capabilities");
+    }
+    Ok(())
+}
+
+fn name(n: &Option<String>) -> &str {
+    n.as_deref().unwrap_or("(unnamed)")
+}
+
+fn print_scene(file: &std::path::Path) -> anyhow::Result<()> {
+    let scene = kiln_scene::load(file, &ImportOptions::default())?;
+    println!("file: {}", file.display());
+    let b = scene.bounds();
+    if b.is_empty() {
+        println!("bounds: empty");
+    } else {
+        println!("bounds: min {:?} max {:?} (size {:?})", b.min.to_array(), b.max.to_array(), b.extent().to_array());
+    }
+    println!("meshes: {} ({} triangles, {} instances)", scene.meshes.len(), scene.triangle_count(), scene.mesh_instances().len());
+    for (i, m) in scene.meshes.iter().enumerate() {
+        let tris: usize = m.primitives.iter().map(|p| p.triangle_count()).sum();
+        println!("  mesh {i} {:?}: {} primitive(s), {tris} triangles", name(&m.name), m.primitives.len());
+    }
+    println!("materials: {}", scene.materials.len());
+    for (i, m) in scene.materials.iter().enumerate() {
+        let alpha = match m.alpha_mode {
+            AlphaMode::Opaque => "opaque".to_string(),
+            AlphaMode::Mask(c) => format!("mask {c}"),
+            AlphaMode::Blend => "blend".to_string(),
+        };
+        println!(
+            "  material {i} {:?}: base colour {:?}{}, emissive {:?}, {alpha}{}",
+            name(&m.name),
+            m.base_color.to_array(),
+            m.base_color_texture.map(|t| format!(" x texture {} (TEXCOORD_{})", t.texture, t.tex_coord)).unwrap_or_default(),
+            m.emissive.to_array(),
+            if m.double_sided { ", double-sided" } else { "" }
+        );
+    }
+    println!("textures: {} ({} images)", scene.textures.len(), scene.images.len());
+    for (i, t) in scene.textures.iter().enumerate() {
+        let img = &scene.images[t.image];
+        println!("  texture {i}: {:?} {}x{}, wrap {:?}/{:?}", img.name, img.width, img.height, t.sampler.wrap_s, t.sampler.wrap_t);
+    }
+    let lights = scene.light_instances();
+    println!("lights: {} (numbered as --light N)", lights.len());
+    for (n, li) in lights.iter().enumerate() {
+        let l = &scene.lights[li.light];
+        let kind = match l.kind {
+            LightKind::Directional => "directional".to_string(),
+            LightKind::Point => "point".to_string(),
+            LightKind::Spot { inner_cone, outer_cone } => {
+                format!("spot {:.1}..{:.1} deg", inner_cone.to_degrees(), outer_cone.to_degrees())
+            }
+        };
+        println!(
+            "  light {n} {:?}: {kind}, colour {:?}, intensity {}, at {:?}, {:?}",
+            name(&l.name),
+            l.color.to_array(),
+            l.intensity,
+            li.position.to_array(),
+            l.mode
+        );
+    }
+    println!("cameras: {}", scene.cameras.len());
+    for (i, c) in scene.cameras.iter().enumerate() {
+        println!("  camera {i} {:?}: {:?}", name(&c.name), c.projection);
+    }
+    println!("skins: {}", scene.skins.len());
+    for (i, s) in scene.skins.iter().enumerate() {
+        println!("  skin {i} {:?}: {} joints", name(&s.name), s.joints.len());
+    }
+    println!("animations: {}", scene.animations.len());
+    for (i, a) in scene.animations.iter().enumerate() {
+        println!("  animation {i} {:?}: {} channels, time {} .. {}", name(&a.name), a.channels, a.start, a.end);
+    }
+    println!("extensions used: {}", if scene.extensions_used.is_empty() { "none".into() } else { scene.extensions_used.join(", ") });
+    println!(
+        "extensions required: {}",
+        if scene.extensions_required.is_empty() { "none".into() } else { scene.extensions_required.join(", ") }
+    );
+    for w in &scene.warnings {
+        println!("warning: {w}");
+    }
+    Ok(())
+}

@@ -1,0 +1,52 @@
+//! `kiln`: bake and render worlds for OpenGL ES 2.0-class GPUs.
+
+mod args;
+mod bench;
+mod demo;
+mod info;
+mod output;
+mod render;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "kiln", version, about = "Bake and render glTF worlds for OpenGL ES 2.0-class GPUs", long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a glTF scene to a PNG, headless (EGL, no window needed)
+    Render(render::RenderArgs),
+    /// List what a glTF file holds: meshes, materials, textures, lights, cameras, skins, animations
+    Info(info::InfoArgs),
+    /// Build the built-in procedural scene and render it (no input needed)
+    Demo(demo::DemoArgs),
+    /// Measure import time and frame rate on fixed scenes
+    Bench(bench::BenchArgs),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(a) => render::run(a),
+        Command::Info(a) => info::run(a),
+        Command::Demo(a) => demo::run(a),
+        Command::Bench(a) => bench::run(a),
+    };
+    if let Err(e) = result {
+        // One line with the cause first; any detail (shader logs) follows on later lines.
+        let mut chain = e.chain().map(|c| c.to_string()).collect::<Vec<_>>();
+        chain.dedup();
+        eprintln!("kiln: error: {}", chain.join(": "));
+        if let Some(details) = e.downcast_ref::<kiln_render::RenderError>().and_then(|r| match r {
+            kiln_render::RenderError::Gl(g) => g.details(),
+            _ => None,
+        }) {
+            eprintln!("{details}");
+        }
+        std::process::exit(1);
+    }
+}

@@ -1,0 +1,138 @@
+//! `kiln render`: one scene, one camera, one PNG.
+
+use crate::{args, output};
+use anyhow::{bail, Context};
+use clap::Args;
+use glam::Vec3;
+use kiln_render::{Fog, FrameSettings, Renderer, View};
+use kiln_scene::{Camera, ImportOptions, Projection, Scene};
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct RenderArgs {
+    /// The glTF 2.0 scene (.gltf or .glb)
+    pub scene: PathBuf,
+    /// Where to write the PNG (written to a temporary file, then renamed)
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Image size in pixels
+    #[arg(long, default_value = "640x480", value_parser = args::size)]
+    pub size: (u32, u32),
+    /// Camera position X,Y,Z (world units). Without it the camera frames the scene's bounds
+    #[arg(long, value_parser = args::vec3, allow_hyphen_values = true)]
+    pub eye: Option<Vec3>,
+    /// Point the camera looks at, X,Y,Z (default: the centre of the scene's bounds)
+    #[arg(long, value_parser = args::vec3, allow_hyphen_values = true)]
+    pub target: Option<Vec3>,
+    /// Up direction X,Y,Z
+    #[arg(long, default_value = "0,1,0", value_parser = args::vec3, allow_hyphen_values = true)]
+    pub up: Vec3,
+    /// Vertical field of view in degrees (the horizontal one follows the aspect W/H)
+    #[arg(long, default_value_t = 50.0)]
+    pub fov_y: f32,
+    /// Near plane distance (default: 1/1000 of the scene's bounding radius); the far plane is at infinity
+    #[arg(long)]
+    pub near: Option<f32>,
+    /// Use a camera from the file, by name or index (its aspect is replaced by W/H)
+    #[arg(long, conflicts_with = "eye")]
+    pub camera: Option<String>,
+    /// Colour where nothing is drawn: R,G,B[,A] in 0..1 (written as is), or "transparent"
+    #[arg(long, default_value = "0.05,0.05,0.06,1", value_parser = args::background)]
+    pub background: [f32; 4],
+    /// Exposure in stops: linear colour is multiplied by 2^EV before sRGB encoding
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub exposure: f32,
+    /// What to draw: final, albedo, normals (n*0.5+0.5, not sRGB) or depth (linear, not sRGB)
+    #[arg(long, default_value = "final")]
+    pub view: View,
+    /// Depth view range NEAR,FAR along the view axis (default: the scene's bounds as seen from the camera)
+    #[arg(long, value_parser = args::range)]
+    pub depth_range: Option<(f32, f32)>,
+    /// Fog: linear:START:END[:R,G,B] or exp:DENSITY[:R,G,B] (distances from the eye, colour linear)
+    #[arg(long, value_parser = args::fog)]
+    pub fog: Option<Fog>,
+    /// Pack the base-colour textures into a texture atlas first (the talk's atlas)
+    #[arg(long)]
+    pub atlas: bool,
+}
+
+/// The camera the contract describes (README, "Camera contract").
+pub fn choose_camera(a: &RenderArgs, scene: &Scene) -> anyhow::Result<Camera> {
+    let (w, h) = a.size;
+    let aspect = w as f32 / h as f32;
+    if !(a.fov_y > 0.0 && a.fov_y < 180.0) {
+        bail!("--fov-y must lie between 0 and 180 degrees");
+    }
+    if let Some(n) = a.near {
+        if !(n > 0.0 && n.is_finite()) {
+            bail!("--near must be a positive number");
+        }
+    }
+    let fov_y = a.fov_y.to_radians();
+    if let Some(sel) = &a.camera {
+        let instances = scene.camera_instances();
+        let found = match sel.parse::<usize>() {
+            Ok(i) => instances.iter().find(|(_, c)| *c == i),
+            Err(_) => instances.iter().find(|(_, c)| scene.cameras[*c].name.as_deref() == Some(sel.as_str())),
+        };
+        let Some(&(node, cam)) = found else {
+            bail!("{}: no camera {sel:?} in the scene (it has {})", a.scene.display(), scene.cameras.len());
+        };
+        let mut projection = scene.cameras[cam].projection;
+        if let (Some(n), Projection::Perspective { near, .. }) = (a.near, &mut projection) {
+            *near = n;
+        }
+        return Ok(Camera::from_world_transform(scene.nodes[node].world, projection));
+    }
+    let bounds = scene.bounds();
+    match a.eye {
+        None if a.target.is_some() => bail!("--target needs --eye (without --eye the camera frames the whole scene)"),
+        None => Ok(Camera::frame_bounds(&bounds, fov_y, aspect, a.near)),
+        Some(eye) => {
+            let target = a.target.unwrap_or(if bounds.is_empty() { Vec3::ZERO } else { bounds.center() });
+            let near = a.near.unwrap_or_else(|| kiln_scene::camera::default_near(&bounds));
+            Camera::look_at(eye, target, a.up, Projection::Perspective { fov_y, near }).map_err(anyhow::Error::msg)
+        }
+    }
+}
+
+pub fn load_scene(path: &std::path::Path) -> anyhow::Result<Scene> {
+    let scene = kiln_scene::load(path, &ImportOptions::default())?;
+    for w in &scene.warnings {
+        eprintln!("kiln: warning: {}: {w}", path.display());
+    }
+    Ok(scene)
+}
+
+pub fn frame_settings(a: &RenderArgs, camera: Camera) -> FrameSettings {
+    let mut f = FrameSettings::new(a.size.0, a.size.1, camera);
+    f.view = a.view;
+    f.background = a.background;
+    f.exposure_ev = a.exposure;
+    f.fog = a.fog;
+    f.depth_range = a.depth_range;
+    f
+}
+
+pub fn run(a: RenderArgs) -> anyhow::Result<()> {
+    let mut scene = load_scene(&a.scene)?;
+    if a.atlas {
+        let (atlased, report) = kiln_atlas::build_texture_atlas(&scene, &kiln_atlas::AtlasOptions::default());
+        eprintln!(
+            "kiln: atlas: {} texture(s) in {} page(s), {} kept out",
+            report.atlased_textures.len(),
+            report.pages,
+            report.kept_out.len()
+        );
+        scene = atlased;
+    }
+    let camera = choose_camera(&a, &scene)?;
+    let (_ctx, mut renderer) = Renderer::headless()?;
+    let gpu = renderer.upload(&scene)?;
+    let frame = frame_settings(&a, camera);
+    let pixels = renderer.render(&scene, &gpu, &frame).context("rendering failed")?;
+    for w in &renderer.warnings {
+        eprintln!("kiln: warning: {w}");
+    }
+    output::write_png(&a.output, a.size.0, a.size.1, &pixels)
+}

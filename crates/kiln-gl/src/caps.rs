@@ -1,0 +1,128 @@
+//! What the context can do, queried once. The renderer reads limits from here, never from GL.
+
+use glow::HasContext;
+use std::collections::BTreeSet;
+
+/// GLES2's guaranteed minimums (OpenGL ES 2.0 spec, table 6.20).
+pub mod minimums {
+    pub const MAX_VERTEX_UNIFORM_VECTORS: u32 = 128;
+    pub const MAX_FRAGMENT_UNIFORM_VECTORS: u32 = 16;
+    pub const MAX_VERTEX_ATTRIBS: u32 = 8;
+    pub const MAX_TEXTURE_IMAGE_UNITS: u32 = 8;
+    pub const MAX_VARYING_VECTORS: u32 = 8;
+}
+
+/// Extensions GLES2 does not guarantee and that kiln has a fallback for. With the minimums
+/// forced they are hidden, so the fallbacks run (u16 index splitting, NPOT resampling).
+const OPTIONAL_WITH_FALLBACK: &[&str] = &["GL_OES_element_index_uint", "GL_OES_texture_npot", "GL_ARB_texture_non_power_of_two"];
+
+#[derive(Clone, Debug)]
+pub struct Capabilities {
+    pub version: String,
+    pub renderer: String,
+    pub vendor: String,
+    pub shading_language: String,
+    pub extensions: BTreeSet<String>,
+    pub max_vertex_uniform_vectors: u32,
+    pub max_fragment_uniform_vectors: u32,
+    pub max_vertex_attribs: u32,
+    pub max_texture_image_units: u32,
+    pub max_varying_vectors: u32,
+    pub max_texture_size: u32,
+    pub max_renderbuffer_size: u32,
+    /// True when the limits above were clamped to the GLES2 minimums.
+    pub forced_minimums: bool,
+}
+
+impl Capabilities {
+    /// Queries the current context. `force_minimums` clamps the limits to what every GLES2 GPU
+    /// guarantees and hides the optional extensions that kiln has a fallback for.
+    pub fn query(gl: &glow::Context, force_minimums: bool) -> Self {
+        // SAFETY: plain queries on the current context.
+        unsafe {
+            let int = |p| gl.get_parameter_i32(p).max(0) as u32;
+            let ext_string = gl.get_parameter_string(glow::EXTENSIONS);
+            let mut caps = Self {
+                version: gl.get_parameter_string(glow::VERSION),
+                renderer: gl.get_parameter_string(glow::RENDERER),
+                vendor: gl.get_parameter_string(glow::VENDOR),
+                shading_language: gl.get_parameter_string(glow::SHADING_LANGUAGE_VERSION),
+                extensions: ext_string.split_whitespace().map(String::from).collect(),
+                max_vertex_uniform_vectors: int(glow::MAX_VERTEX_UNIFORM_VECTORS),
+                max_fragment_uniform_vectors: int(glow::MAX_FRAGMENT_UNIFORM_VECTORS),
+                max_vertex_attribs: int(glow::MAX_VERTEX_ATTRIBS),
+                max_texture_image_units: int(glow::MAX_TEXTURE_IMAGE_UNITS),
+                max_varying_vectors: int(glow::MAX_VARYING_VECTORS),
+                max_texture_size: int(glow::MAX_TEXTURE_SIZE),
+                max_renderbuffer_size: int(glow::MAX_RENDERBUFFER_SIZE),
+                forced_minimums: false,
+            };
+            if force_minimums {
+                caps.force_minimums();
+            }
+            caps
+        }
+    }
+
+    /// `KILN_GLES2_MINIMUMS=1` (or `true`) in the environment.
+    pub fn minimums_requested() -> bool {
+        matches!(std::env::var("KILN_GLES2_MINIMUMS").as_deref(), Ok("1") | Ok("true") | Ok("yes"))
+    }
+
+    pub fn force_minimums(&mut self) {
+        use minimums::*;
+        self.max_vertex_uniform_vectors = self.max_vertex_uniform_vectors.min(MAX_VERTEX_UNIFORM_VECTORS);
+        self.max_fragment_uniform_vectors = self.max_fragment_uniform_vectors.min(MAX_FRAGMENT_UNIFORM_VECTORS);
+        self.max_vertex_attribs = self.max_vertex_attribs.min(MAX_VERTEX_ATTRIBS);
+        self.max_texture_image_units = self.max_texture_image_units.min(MAX_TEXTURE_IMAGE_UNITS);
+        self.max_varying_vectors = self.max_varying_vectors.min(MAX_VARYING_VECTORS);
+        for e in OPTIONAL_WITH_FALLBACK {
+            self.extensions.remove(*e);
+        }
+        self.forced_minimums = true;
+    }
+
+    pub fn has(&self, ext: &str) -> bool {
+        self.extensions.contains(ext)
+    }
+
+    /// 32-bit indices (OES_element_index_uint); without it meshes are split to u16 batches.
+    pub fn element_index_uint(&self) -> bool {
+        self.has("GL_OES_element_index_uint")
+    }
+
+    /// Full NPOT support: repeat wrap and mipmaps on NPOT textures (OES_texture_npot).
+    pub fn full_npot(&self) -> bool {
+        self.has("GL_OES_texture_npot") || self.has("GL_ARB_texture_non_power_of_two")
+    }
+
+    /// DEPTH24_STENCIL8_OES renderbuffers (OES_packed_depth_stencil).
+    pub fn packed_depth_stencil(&self) -> bool {
+        self.has("GL_OES_packed_depth_stencil")
+    }
+
+    /// A human-readable report, one fact per line.
+    pub fn report(&self) -> String {
+        format!(
+            "GL_VERSION: {}\nGL_RENDERER: {}\nGL_VENDOR: {}\nGL_SHADING_LANGUAGE_VERSION: {}\n\
+             MAX_VERTEX_UNIFORM_VECTORS: {}\nMAX_FRAGMENT_UNIFORM_VECTORS: {}\nMAX_VERTEX_ATTRIBS: {}\n\
+             MAX_TEXTURE_IMAGE_UNITS: {}\nMAX_VARYING_VECTORS: {}\nMAX_TEXTURE_SIZE: {}\n\
+             GLES2 minimums forced: {}\nOES_element_index_uint: {}\nNPOT (full): {}\nOES_packed_depth_stencil: {}\nextensions: {}",
+            self.version,
+            self.renderer,
+            self.vendor,
+            self.shading_language,
+            self.max_vertex_uniform_vectors,
+            self.max_fragment_uniform_vectors,
+            self.max_vertex_attribs,
+            self.max_texture_image_units,
+            self.max_varying_vectors,
+            self.max_texture_size,
+            self.forced_minimums,
+            self.element_index_uint(),
+            self.full_npot(),
+            self.packed_depth_stencil(),
+            self.extensions.len()
+        )
+    }
+}

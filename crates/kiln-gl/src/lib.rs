@@ -1,0 +1,29 @@
+//! kiln's OpenGL ES 2.0 backend.
+//!
+//! Everything here speaks GLES2 and nothing newer: `#version 100` shaders, limits queried
+//! and honoured, extensions checked before use. On Mesa, which hands out an ES 3.2 context
+//! even when 2.0 is asked for, [`Capabilities`] can be forced down to the GLES2 minimums
+//! (`KILN_GLES2_MINIMUMS=1`) so the small-GPU paths run on llvmpipe too.
+//!
+//! Resources ([`Program`], [`Texture2D`], [`RenderTarget`], [`Buffer`]) own their GL object and
+//! delete it on drop; they hold an `Rc` of the context, so they cannot outlive it.
+
+mod buffer;
+mod caps;
+mod context;
+mod error;
+mod program;
+mod target;
+mod texture;
+
+pub use buffer::Buffer;
+pub use caps::Capabilities;
+pub use context::HeadlessContext;
+pub use error::GlError;
+pub use glow;
+pub use program::{compose_source, Program, ShaderStage};
+pub use target::RenderTarget;
+pub use texture::{upload_plan, MinFilter, SamplerState, Texture2D, UploadPlan, WrapMode};
+
+/// The shared GL function table.
+pub type Gl = std::rc::Rc<glow::Context>;

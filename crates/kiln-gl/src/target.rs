@@ -1,0 +1,106 @@
+//! Offscreen render target: RGBA8 colour texture plus a packed depth-stencil renderbuffer on
+//! both the depth and the stencil attachment points (stencil shadow volumes need both).
+
+use crate::{Capabilities, Gl, GlError, SamplerState, Texture2D};
+use glow::HasContext;
+
+/// DEPTH24_STENCIL8_OES (OES_packed_depth_stencil); same value as ES3's DEPTH24_STENCIL8.
+const DEPTH24_STENCIL8_OES: u32 = 0x88F0;
+
+pub struct RenderTarget {
+    gl: Gl,
+    pub fbo: glow::Framebuffer,
+    pub color: Texture2D,
+    renderbuffers: Vec<glow::Renderbuffer>,
+    pub width: u32,
+    pub height: u32,
+    /// False when only separate depth and stencil buffers could be had, or no stencil at all.
+    pub has_stencil: bool,
+}
+
+impl RenderTarget {
+    pub fn new(gl: &Gl, caps: &Capabilities, width: u32, height: u32) -> Result<Self, GlError> {
+        let max = caps.max_renderbuffer_size.min(caps.max_texture_size);
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(GlError::Unsupported(format!("a {width}x{height} render target exceeds this GPU's limit of {max}")));
+        }
+        let color = Texture2D::new_rgba8(gl, width, height, None, SamplerState::CLAMPED_LINEAR, false).map_err(GlError::Unsupported)?;
+        unsafe {
+            let fbo = gl.create_framebuffer().map_err(GlError::Unsupported)?;
+            gl.bind_framebuffer(glow::FRAMEBUFFER, Some(fbo));
+            gl.framebuffer_texture_2d(glow::FRAMEBUFFER, glow::COLOR_ATTACHMENT0, glow::TEXTURE_2D, Some(color.raw), 0);
+            let mut target = Self { gl: gl.clone(), fbo, color, renderbuffers: Vec::new(), width, height, has_stencil: true };
+            let storage = |format: u32| -> Result<glow::Renderbuffer, GlError> {
+                let rb = gl.create_renderbuffer().map_err(GlError::Unsupported)?;
+                gl.bind_renderbuffer(glow::RENDERBUFFER, Some(rb));
+                gl.renderbuffer_storage(glow::RENDERBUFFER, format, width as i32, height as i32);
+                Ok(rb)
+            };
+            if caps.packed_depth_stencil() {
+                let rb = storage(DEPTH24_STENCIL8_OES)?;
+                target.renderbuffers.push(rb);
+                gl.framebuffer_renderbuffer(glow::FRAMEBUFFER, glow::DEPTH_ATTACHMENT, glow::RENDERBUFFER, Some(rb));
+                gl.framebuffer_renderbuffer(glow::FRAMEBUFFER, glow::STENCIL_ATTACHMENT, glow::RENDERBUFFER, Some(rb));
+            } else {
+                // Core GLES2 formats; many GPUs refuse this pair, so fall back to depth only.
+                let depth = storage(glow::DEPTH_COMPONENT16)?;
+                let stencil = storage(glow::STENCIL_INDEX8)?;
+                target.renderbuffers.extend([depth, stencil]);
+                gl.framebuffer_renderbuffer(glow::FRAMEBUFFER, glow::DEPTH_ATTACHMENT, glow::RENDERBUFFER, Some(depth));
+                gl.framebuffer_renderbuffer(glow::FRAMEBUFFER, glow::STENCIL_ATTACHMENT, glow::RENDERBUFFER, Some(stencil));
+                if gl.check_framebuffer_status(glow::FRAMEBUFFER) != glow::FRAMEBUFFER_COMPLETE {
+                    gl.framebuffer_renderbuffer(glow::FRAMEBUFFER, glow::STENCIL_ATTACHMENT, glow::RENDERBUFFER, None);
+                    target.has_stencil = false;
+                }
+            }
+            let status = gl.check_framebuffer_status(glow::FRAMEBUFFER);
+            if status != glow::FRAMEBUFFER_COMPLETE {
+                return Err(GlError::Framebuffer(format!("status 0x{status:04X} for {width}x{height}")));
+            }
+            Ok(target)
+        }
+    }
+
+    pub fn bind(&self) {
+        unsafe {
+            self.gl.bind_framebuffer(glow::FRAMEBUFFER, Some(self.fbo));
+            self.gl.viewport(0, 0, self.width as i32, self.height as i32);
+        }
+    }
+
+    /// The colour buffer as RGBA8 with row 0 at the top (GL's row 0 is the bottom).
+    pub fn read_rgba8(&self) -> Vec<u8> {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let mut pixels = vec![0u8; w * h * 4];
+        unsafe {
+            self.gl.bind_framebuffer(glow::FRAMEBUFFER, Some(self.fbo));
+            self.gl.pixel_store_i32(glow::PACK_ALIGNMENT, 1);
+            self.gl.read_pixels(
+                0,
+                0,
+                w as i32,
+                h as i32,
+                glow::RGBA,
+                glow::UNSIGNED_BYTE,
+                glow::PixelPackData::Slice(Some(&mut pixels)),
+            );
+        }
+        let row = w * 4;
+        let mut flipped = vec![0u8; pixels.len()];
+        for y in 0..h {
+            flipped[y * row..(y + 1) * row].copy_from_slice(&pixels[(h - 1 - y) * row..(h - y) * row]);
+        }
+        flipped
+    }
+}
+
+impl Drop for RenderTarget {
+    fn drop(&mut self) {
+        unsafe {
+            self.gl.delete_framebuffer(self.fbo);
+            for rb in self.renderbuffers.drain(..) {
+                self.gl.delete_renderbuffer(rb);
+            }
+        }
+    }
+}

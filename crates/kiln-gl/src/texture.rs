@@ -1,0 +1,221 @@
+//! 2D textures under the GLES2 NPOT rules.
+//!
+//! GLES2 without OES_texture_npot samples a non-power-of-two texture only with CLAMP_TO_EDGE
+//! and without mipmaps (otherwise it reads as black). [`upload_plan`] decides, per texture,
+//! whether to keep it NPOT with a clamped, unmipmapped sampler (when that is what the sampler
+//! asked for anyway) or to resample it to a power of two first.
+
+use crate::{Capabilities, Gl};
+use glow::HasContext;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WrapMode {
+    Repeat,
+    MirroredRepeat,
+    ClampToEdge,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MinFilter {
+    Nearest,
+    Linear,
+    /// Mipmapped: (within a level, between levels), each `true` for linear.
+    Mipmap { linear: bool, between_levels_linear: bool },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SamplerState {
+    pub mag_linear: bool,
+    pub min: MinFilter,
+    pub wrap_s: WrapMode,
+    pub wrap_t: WrapMode,
+}
+
+impl SamplerState {
+    /// Bilinear, clamped, no mipmaps: what render targets and atlas pages use.
+    pub const CLAMPED_LINEAR: SamplerState =
+        SamplerState { mag_linear: true, min: MinFilter::Linear, wrap_s: WrapMode::ClampToEdge, wrap_t: WrapMode::ClampToEdge };
+
+    pub fn mipmapped(&self) -> bool {
+        matches!(self.min, MinFilter::Mipmap { .. })
+    }
+
+    fn repeats(&self) -> bool {
+        self.wrap_s != WrapMode::ClampToEdge || self.wrap_t != WrapMode::ClampToEdge
+    }
+}
+
+/// How a texture of a given size is uploaded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct UploadPlan {
+    /// Resample to this size first (powers of two), or upload as is.
+    pub resize_to: Option<(u32, u32)>,
+    /// Generate mipmaps after the upload.
+    pub mipmaps: bool,
+    /// The sampler actually set (NPOT textures kept NPOT are forced to clamp, no mipmaps).
+    pub sampler: SamplerState,
+}
+
+/// The GLES2 NPOT decision for a `width` x `height` texture sampled with `sampler`.
+pub fn upload_plan(width: u32, height: u32, sampler: SamplerState, caps: &Capabilities) -> UploadPlan {
+    let max = caps.max_texture_size.max(64);
+    let pot = width.is_power_of_two() && height.is_power_of_two();
+    if (pot || caps.full_npot()) && width <= max && height <= max {
+        return UploadPlan { resize_to: None, mipmaps: sampler.mipmapped(), sampler };
+    }
+    if !sampler.repeats() && !sampler.mipmapped() && width <= max && height <= max {
+        return UploadPlan { resize_to: None, mipmaps: false, sampler };
+    }
+    // Round to the nearest power of two (not always up) so a 1025-wide texture does not double.
+    let round = |n: u32| {
+        let up = n.next_power_of_two();
+        let down = up / 2;
+        (if down > 0 && n - down < up - n { down } else { up }).clamp(1, max)
+    };
+    UploadPlan { resize_to: Some((round(width), round(height))), mipmaps: sampler.mipmapped(), sampler }
+}
+
+/// An RGBA8 texture.
+pub struct Texture2D {
+    gl: Gl,
+    pub raw: glow::Texture,
+    pub width: u32,
+    pub height: u32,
+}
+
+fn gl_wrap(w: WrapMode) -> i32 {
+    (match w {
+        WrapMode::Repeat => glow::REPEAT,
+        WrapMode::MirroredRepeat => glow::MIRRORED_REPEAT,
+        WrapMode::ClampToEdge => glow::CLAMP_TO_EDGE,
+    }) as i32
+}
+
+fn gl_min(m: MinFilter) -> i32 {
+    (match m {
+        MinFilter::Nearest => glow::NEAREST,
+        MinFilter::Linear => glow::LINEAR,
+        MinFilter::Mipmap { linear: false, between_levels_linear: false } => glow::NEAREST_MIPMAP_NEAREST,
+        MinFilter::Mipmap { linear: true, between_levels_linear: false } => glow::LINEAR_MIPMAP_NEAREST,
+        MinFilter::Mipmap { linear: false, between_levels_linear: true } => glow::NEAREST_MIPMAP_LINEAR,
+        MinFilter::Mipmap { linear: true, between_levels_linear: true } => glow::LINEAR_MIPMAP_LINEAR,
+    }) as i32
+}
+
+impl Texture2D {
+    /// Uploads RGBA8 pixels (row 0 first; GL's row 0 is the bottom, so UV v=0 meets row 0 as
+    /// glTF expects). The caller has applied [`upload_plan`]'s resize; `mipmaps` generates levels.
+    pub fn new_rgba8(gl: &Gl, width: u32, height: u32, pixels: Option<&[u8]>, sampler: SamplerState, mipmaps: bool) -> Result<Self, String> {
+        if let Some(p) = pixels {
+            if p.len() != (width * height * 4) as usize {
+                return Err(format!("texture data is {} bytes, expected {}", p.len(), width * height * 4));
+            }
+        }
+        unsafe {
+            let raw = gl.create_texture()?;
+            gl.bind_texture(glow::TEXTURE_2D, Some(raw));
+            gl.pixel_store_i32(glow::UNPACK_ALIGNMENT, 1);
+            gl.tex_image_2d(
+                glow::TEXTURE_2D,
+                0,
+                glow::RGBA as i32,
+                width as i32,
+                height as i32,
+                0,
+                glow::RGBA,
+                glow::UNSIGNED_BYTE,
+                glow::PixelUnpackData::Slice(pixels),
+            );
+            let min = if mipmaps { sampler.min } else { strip_mipmaps(sampler.min) };
+            gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_MIN_FILTER, gl_min(min));
+            gl.tex_parameter_i32(
+                glow::TEXTURE_2D,
+                glow::TEXTURE_MAG_FILTER,
+                if sampler.mag_linear { glow::LINEAR } else { glow::NEAREST } as i32,
+            );
+            gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_WRAP_S, gl_wrap(sampler.wrap_s));
+            gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_WRAP_T, gl_wrap(sampler.wrap_t));
+            if mipmaps {
+                gl.generate_mipmap(glow::TEXTURE_2D);
+            }
+            Ok(Self { gl: gl.clone(), raw, width, height })
+        }
+    }
+
+    /// Binds to texture unit `unit`.
+    pub fn bind(&self, unit: u32) {
+        unsafe {
+            self.gl.active_texture(glow::TEXTURE0 + unit);
+            self.gl.bind_texture(glow::TEXTURE_2D, Some(self.raw));
+        }
+    }
+}
+
+fn strip_mipmaps(m: MinFilter) -> MinFilter {
+    match m {
+        MinFilter::Mipmap { linear: true, .. } => MinFilter::Linear,
+        MinFilter::Mipmap { linear: false, .. } => MinFilter::Nearest,
+        other => other,
+    }
+}
+
+impl Drop for Texture2D {
+    fn drop(&mut self) {
+        unsafe { self.gl.delete_texture(self.raw) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn caps(npot: bool) -> Capabilities {
+        Capabilities {
+            version: String::new(),
+            renderer: String::new(),
+            vendor: String::new(),
+            shading_language: String::new(),
+            extensions: if npot { ["GL_OES_texture_npot".to_string()].into() } else { Default::default() },
+            max_vertex_uniform_vectors: 128,
+            max_fragment_uniform_vectors: 16,
+            max_vertex_attribs: 8,
+            max_texture_image_units: 8,
+            max_varying_vectors: 8,
+            max_texture_size: 4096,
+            max_renderbuffer_size: 4096,
+            forced_minimums: false,
+        }
+    }
+
+    const REPEAT_MIPS: SamplerState = SamplerState {
+        mag_linear: true,
+        min: MinFilter::Mipmap { linear: true, between_levels_linear: true },
+        wrap_s: WrapMode::Repeat,
+        wrap_t: WrapMode::Repeat,
+    };
+
+    #[test]
+    fn pot_textures_keep_their_sampler_and_mipmaps() {
+        let p = upload_plan(256, 64, REPEAT_MIPS, &caps(false));
+        assert_eq!(p.resize_to, None);
+        assert!(p.mipmaps);
+    }
+
+    #[test]
+    fn npot_clamped_without_mipmaps_stays_npot() {
+        let p = upload_plan(300, 200, SamplerState::CLAMPED_LINEAR, &caps(false));
+        assert_eq!(p.resize_to, None);
+        assert!(!p.mipmaps);
+    }
+
+    #[test]
+    fn npot_that_repeats_or_mipmaps_is_resampled_to_pot() {
+        let p = upload_plan(300, 200, REPEAT_MIPS, &caps(false));
+        assert_eq!(p.resize_to, Some((256, 256)));
+        assert!(p.mipmaps);
+        let p = upload_plan(1025, 700, REPEAT_MIPS, &caps(false));
+        assert_eq!(p.resize_to, Some((1024, 512)));
+        // With OES_texture_npot the texture is left alone.
+        assert_eq!(upload_plan(300, 200, REPEAT_MIPS, &caps(true)).resize_to, None);
+    }
+}

@@ -1,0 +1,58 @@
+// Base pass fragment shader: texture load, alpha test (MASK), the chosen view, fog.
+uniform sampler2D u_baseColorTexture;
+uniform vec4 u_baseColorFactor;
+uniform vec3 u_emissive;
+uniform float u_alphaCutoff;
+uniform float u_exposure;
+uniform vec2 u_depthRange;
+uniform vec3 u_eye;
+uniform vec3 u_ambient;
+
+varying vec3 v_worldPosition;
+varying vec3 v_normal;
+varying vec2 v_baseUV;
+varying vec4 v_color;
+varying float v_viewDepth;
+#if MAX_LIGHTS > 0 && !LIGHTS_PER_PIXEL
+varying vec3 v_irradiance;
+#endif
+
+void main() {
+    vec4 texel = texture2D(u_baseColorTexture, v_baseUV);
+    vec4 albedo = u_baseColorFactor * v_color * vec4(srgb_to_linear(texel.rgb), texel.a);
+#if ALPHA_MASK
+    // The talk's alpha test.
+    if (albedo.a < u_alphaCutoff) discard;
+    albedo.a = 1.0;
+#endif
+#if !ALPHA_BLEND && !ALPHA_MASK
+    albedo.a = 1.0;
+#endif
+    vec3 n = normalize(v_normal);
+    // Double-sided surfaces shade their back with the reversed normal (glTF 2.0, 3.9.5).
+    if (!gl_FrontFacing) n = -n;
+
+#if VIEW == VIEW_NORMALS
+    gl_FragColor = vec4(n * 0.5 + 0.5, 1.0);
+#elif VIEW == VIEW_DEPTH
+    float t = (v_viewDepth - u_depthRange.x) / max(u_depthRange.y - u_depthRange.x, 1e-6);
+    gl_FragColor = vec4(vec3(clamp(t, 0.0, 1.0)), 1.0);
+#elif VIEW == VIEW_ALBEDO
+    gl_FragColor = vec4(linear_to_srgb(albedo.rgb), albedo.a);
+#else
+    // Outgoing radiance of a Lambertian surface: albedo * E / pi (design guide, light units).
+#if MAX_LIGHTS > 0 && LIGHTS_PER_PIXEL
+    vec3 e = irradiance(v_worldPosition, n);
+#elif MAX_LIGHTS > 0
+    vec3 e = v_irradiance;
+#else
+    // Headlight for scenes without lights: unit irradiance from the eye.
+    vec3 e = vec3(3.14159265 * max(0.0, dot(n, normalize(u_eye - v_worldPosition))));
+#endif
+    vec3 radiance = albedo.rgb * (e / 3.14159265 + u_ambient) + u_emissive;
+#if FOG_MODE > 0
+    radiance = apply_fog(radiance, length(v_worldPosition - u_eye));
+#endif
+    gl_FragColor = vec4(linear_to_srgb(radiance * u_exposure), albedo.a);
+#endif
+}

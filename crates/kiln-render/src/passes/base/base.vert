@@ -1,0 +1,36 @@
+// Base pass vertex shader: the talk's texture-mapping shader plus what later views need.
+attribute vec3 a_position;
+attribute vec3 a_normal;
+attribute vec2 a_uv0;
+attribute vec2 a_uv1;
+attribute vec4 a_color;
+
+uniform mat4 u_model;
+uniform mat3 u_normalMatrix;
+uniform mat4 u_viewProjection;
+uniform vec3 u_eye;
+uniform vec3 u_viewAxis;
+
+varying vec3 v_worldPosition;
+varying vec3 v_normal;
+varying vec2 v_baseUV;
+varying vec4 v_color;
+varying float v_viewDepth;
+#if MAX_LIGHTS > 0 && !LIGHTS_PER_PIXEL
+// The talk's per-vertex lighting: irradiance interpolated across the triangle.
+varying vec3 v_irradiance;
+#endif
+
+void main() {
+    vec4 world = u_model * vec4(a_position, 1.0);
+    v_worldPosition = world.xyz;
+    v_normal = u_normalMatrix * a_normal;
+    // BASE_UV picks the TEXCOORD set the base colour texture reads.
+    v_baseUV = BASE_UV;
+    v_color = a_color;
+    v_viewDepth = dot(world.xyz - u_eye, u_viewAxis);
+#if MAX_LIGHTS > 0 && !LIGHTS_PER_PIXEL
+    v_irradiance = irradiance(world.xyz, normalize(v_normal));
+#endif
+    gl_Position = u_viewProjection * world;
+}

@@ -1,0 +1,109 @@
+//! The base pass: every surface once, with depth, in the chosen view. Opaque and alpha-tested
+//! surfaces first (front to back), then blended ones back to front with depth writes off.
+
+use crate::frame::{View, MAX_BASE_LIGHTS};
+use crate::shaders::{self, VariantSource};
+use kiln_gl::{compose_source, Gl, GlError, Program, ShaderStage};
+use std::collections::HashMap;
+
+const VERTEX: &str = include_str!("base.vert");
+const FRAGMENT: &str = include_str!("base.frag");
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum AlphaKind {
+    Opaque,
+    Mask,
+    Blend,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FogMode {
+    Off = 0,
+    Linear = 1,
+    Exponential = 2,
+}
+
+/// What selects a base-pass program.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct BaseVariant {
+    pub view: View,
+    pub alpha: AlphaKind,
+    pub fog: FogMode,
+    /// Scene lights evaluated in this pass (else a headlight).
+    pub lights: bool,
+    /// Lights per pixel (needs the fragment uniform budget) rather than per vertex.
+    pub lights_per_pixel: bool,
+    /// The base colour texture reads TEXCOORD_1 instead of TEXCOORD_0.
+    pub base_uv1: bool,
+}
+
+impl BaseVariant {
+    /// Every combination, for the shader validation test.
+    pub fn all() -> Vec<BaseVariant> {
+        let mut out = Vec::new();
+        for view in View::BASE_VIEWS {
+            for alpha in [AlphaKind::Opaque, AlphaKind::Mask, AlphaKind::Blend] {
+                for fog in [FogMode::Off, FogMode::Linear, FogMode::Exponential] {
+                    for (lights, lights_per_pixel) in [(false, false), (true, false), (true, true)] {
+                        for base_uv1 in [false, true] {
+                            out.push(BaseVariant { view, alpha, fog, lights, lights_per_pixel, base_uv1 });
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    pub fn name(&self) -> String {
+        format!(
+            "base[{:?},{:?},fog={:?},lights={},{},uv{}]",
+            self.view,
+            self.alpha,
+            self.fog,
+            self.lights,
+            if self.lights_per_pixel { "pixel" } else { "vertex" },
+            self.base_uv1 as u8
+        )
+    }
+
+    pub fn source(&self) -> VariantSource {
+        let max_lights = if self.lights { MAX_BASE_LIGHTS.to_string() } else { "0".into() };
+        let fog = (self.fog as u8).to_string();
+        let defines = [
+            ("VIEW_FINAL", "0"),
+            ("VIEW_ALBEDO", "1"),
+            ("VIEW_NORMALS", "2"),
+            ("VIEW_DEPTH", "3"),
+            ("VIEW", self.view.shader_value()),
+            ("ALPHA_MASK", if self.alpha == AlphaKind::Mask { "1" } else { "0" }),
+            ("ALPHA_BLEND", if self.alpha == AlphaKind::Blend { "1" } else { "0" }),
+            ("FOG_MODE", fog.as_str()),
+            ("MAX_LIGHTS", max_lights.as_str()),
+            ("LIGHTS_PER_PIXEL", if self.lights_per_pixel { "1" } else { "0" }),
+            ("BASE_UV", if self.base_uv1 { "a_uv1" } else { "a_uv0" }),
+        ];
+        VariantSource {
+            name: self.name(),
+            vertex: compose_source(ShaderStage::Vertex, &defines, &[shaders::LIGHTS, VERTEX]),
+            fragment: compose_source(ShaderStage::Fragment, &defines, &[shaders::COLOR, shaders::FOG, shaders::LIGHTS, FRAGMENT]),
+        }
+    }
+}
+
+/// Compiled base-pass programs, built on first use.
+#[derive(Default)]
+pub struct BasePass {
+    programs: HashMap<BaseVariant, Program>,
+}
+
+impl BasePass {
+    pub fn program(&mut self, gl: &Gl, variant: BaseVariant) -> Result<&Program, GlError> {
+        if !self.programs.contains_key(&variant) {
+            let src = variant.source();
+            let p = Program::new(gl, &src.name, &src.vertex, &src.fragment, crate::passes::attributes::BINDINGS)?;
+            self.programs.insert(variant, p);
+        }
+        Ok(&self.programs[&variant])
+    }
+}

@@ -1,0 +1,71 @@
+//! Image decoding (PNG, JPEG; buffer views, data: URIs and files) and sampler translation.
+
+use crate::{Filter, Image, Sampler, Texture, Wrap};
+use std::path::Path;
+
+/// Images above this many pixels a side are refused: no GLES2 GPU samples them, and the
+/// decoder should not allocate for a forged header.
+const MAX_IMAGE_SIDE: u32 = 16384;
+
+pub(super) fn decode(img: &gltf::Image, buffers: &[Vec<u8>], base: &Path) -> Result<Image, String> {
+    let name = img.name().map(String::from).unwrap_or_else(|| format!("image {}", img.index()));
+    let bytes: std::borrow::Cow<[u8]> = match img.source() {
+        gltf::image::Source::View { view, .. } => {
+            let buf = &buffers[view.buffer().index()];
+            let end = view.offset().checked_add(view.length()).filter(|&e| e <= buf.len());
+            match end {
+                Some(end) => std::borrow::Cow::Borrowed(&buf[view.offset()..end]),
+                None => return Err(format!("{name}: its bufferView runs past the end of the buffer")),
+            }
+        }
+        gltf::image::Source::Uri { uri, .. } => {
+            std::borrow::Cow::Owned(super::read_uri(base, uri).map_err(|e| format!("{name}: {e}"))?)
+        }
+    };
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes[..]))
+        .with_guessed_format()
+        .map_err(|e| format!("{name}: {e}"))?;
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_IMAGE_SIDE);
+    limits.max_image_height = Some(MAX_IMAGE_SIDE);
+    limits.max_alloc = Some(1 << 30);
+    reader.limits(limits);
+    if reader.format().is_none() {
+        return Err(format!("{name}: not a PNG or JPEG image"));
+    }
+    let decoded = reader.decode().map_err(|e| format!("{name}: cannot decode: {e}"))?;
+    let rgba = decoded.into_rgba8();
+    Ok(Image { name, width: rgba.width(), height: rgba.height(), rgba8: rgba.into_raw() })
+}
+
+fn wrap(w: gltf::texture::WrappingMode) -> Wrap {
+    match w {
+        gltf::texture::WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+        gltf::texture::WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+        gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
+    }
+}
+
+pub(super) fn texture(t: gltf::Texture) -> Texture {
+    use gltf::texture::{MagFilter, MinFilter};
+    let s = t.sampler();
+    let default = Sampler::default();
+    let mag = match s.mag_filter() {
+        Some(MagFilter::Nearest) => Filter::Nearest,
+        Some(MagFilter::Linear) => Filter::Linear,
+        None => default.mag,
+    };
+    let (min, mipmap) = match s.min_filter() {
+        None => (default.min, default.mipmap),
+        Some(MinFilter::Nearest) => (Filter::Nearest, None),
+        Some(MinFilter::Linear) => (Filter::Linear, None),
+        Some(MinFilter::NearestMipmapNearest) => (Filter::Nearest, Some(Filter::Nearest)),
+        Some(MinFilter::LinearMipmapNearest) => (Filter::Linear, Some(Filter::Nearest)),
+        Some(MinFilter::NearestMipmapLinear) => (Filter::Nearest, Some(Filter::Linear)),
+        Some(MinFilter::LinearMipmapLinear) => (Filter::Linear, Some(Filter::Linear)),
+    };
+    Texture {
+        image: t.source().index(),
+        sampler: Sampler { mag, min, mipmap, wrap_s: wrap(s.wrap_s()), wrap_t: wrap(s.wrap_t()) },
+    }
+}

@@ -1,0 +1,393 @@
+//! glTF 2.0 import: validate, load buffers and images, decode meshes, resolve the hierarchy.
+
+mod accessor;
+mod images;
+mod mesh;
+
+use crate::{
+    AlphaMode, AnimationInfo, CameraDef, SkinInfo, ImportError, LightDef, LightKind, LightMode, Material, Mesh, Node, Projection, Scene,
+    TextureRef,
+};
+use base64::Engine;
+use glam::{Mat4, Vec3, Vec4};
+use std::path::{Path, PathBuf};
+
+/// Extensions kiln implements. A file that requires any other is refused.
+pub const SUPPORTED_EXTENSIONS: &[&str] =
+    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_mesh_quantization"];
+
+/// Refuse files larger than this before reading them: no real level comes near it, and a
+/// hostile file should not make kiln read gigabytes.
+const MAX_FILE_BYTES: u64 = 2 << 30;
+
+#[derive(Clone, Debug, Default)]
+pub struct ImportOptions {
+    /// Skip decoding images (for `kiln info`, which only counts them).
+    pub skip_images: bool,
+}
+
+/// Imports a .gltf or .glb file.
+pub fn load(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Scene, ImportError> {
+    let path = path.as_ref();
+    let err = |cause: String| ImportError::new(path, cause);
+    let meta = std::fs::metadata(path).map_err(|e| err(format!("cannot read the file: {e}")))?;
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(err(format!("the file is {} bytes, more than kiln accepts ({MAX_FILE_BYTES})", meta.len())));
+    }
+    let bytes = std::fs::read(path).map_err(|e| err(format!("cannot read the file: {e}")))?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    load_from_bytes(&bytes, &base, path, options)
+}
+
+/// Imports glTF or GLB bytes. `base` resolves relative URIs; `name` is used in errors.
+pub fn load_from_bytes(bytes: &[u8], base: &Path, name: &Path, options: &ImportOptions) -> Result<Scene, ImportError> {
+    Importer { base: base.to_path_buf(), options: options.clone() }
+        .run(bytes)
+        .map_err(|cause| ImportError::new(name, cause))
+}
+
+struct Importer {
+    base: PathBuf,
+    options: ImportOptions,
+}
+
+impl Importer {
+    fn run(&self, bytes: &[u8]) -> Result<Scene, String> {
+        let gltf = gltf::Gltf::from_slice_without_validation(bytes).map_err(describe_parse_error)?;
+        let doc = &gltf.document;
+        let mut scene = Scene {
+            extensions_used: doc.extensions_used().map(String::from).collect(),
+            extensions_required: doc.extensions_required().map(String::from).collect(),
+            ..Default::default()
+        };
+        if let Some(ext) = scene.extensions_required.iter().find(|e| !SUPPORTED_EXTENSIONS.contains(&e.as_str())) {
+            return Err(format!(
+                "the file requires the glTF extension {ext}, which kiln does not support (kiln supports {})",
+                SUPPORTED_EXTENSIONS.join(", ")
+            ));
+        }
+        for ext in scene.extensions_used.iter().filter(|e| !SUPPORTED_EXTENSIONS.contains(&e.as_str())) {
+            scene.warnings.push(format!("ignoring the optional glTF extension {ext}"));
+        }
+        validate(doc)?;
+        let buffers = self.load_buffers(doc, gltf.blob.as_deref())?;
+        scene.images = if self.options.skip_images {
+            doc.images().map(|i| crate::Image::solid(&format!("image {}", i.index()), [255; 4])).collect()
+        } else {
+            doc.images().map(|i| images::decode(&i, &buffers, &self.base)).collect::<Result<_, _>>()?
+        };
+        scene.textures = doc.textures().map(images::texture).collect();
+        scene.materials = doc.materials().map(material).collect();
+        scene.meshes = doc
+            .meshes()
+            .map(|m| {
+                let mut primitives = Vec::new();
+                for p in m.primitives() {
+                    if let Some(prim) = mesh::primitive(&p, &buffers, &mut scene.warnings)
+                        .map_err(|e| format!("mesh {} primitive {}: {e}", m.index(), p.index()))?
+                    {
+                        primitives.push(prim);
+                    }
+                }
+                Ok(Mesh { name: m.name().map(String::from), primitives })
+            })
+            .collect::<Result<_, String>>()?;
+        check_texture_coordinates(&scene)?;
+        scene.cameras = doc.cameras().map(camera).collect::<Result<_, _>>()?;
+        scene.lights = match doc.lights() {
+            Some(lights) => lights.map(light).collect::<Result<_, _>>()?,
+            None => Vec::new(),
+        };
+        scene.skins = doc
+            .skins()
+            .map(|s| SkinInfo { name: s.name().map(String::from), joints: s.joints().map(|j| j.index()).collect() })
+            .collect();
+        scene.animations = doc.animations().map(|a| animation_info(&a, &buffers)).collect::<Result<_, _>>()?;
+        scene.nodes = nodes(doc)?;
+        scene.roots = roots(doc, &scene.nodes)?;
+        scene.update_world_transforms();
+        Ok(scene)
+    }
+
+    fn load_buffers(&self, doc: &gltf::Document, blob: Option<&[u8]>) -> Result<Vec<Vec<u8>>, String> {
+        doc.buffers()
+            .map(|b| {
+                let data = match b.source() {
+                    gltf::buffer::Source::Bin => blob
+                        .ok_or_else(|| format!("buffer {} refers to the GLB binary chunk, which is missing", b.index()))?
+                        .to_vec(),
+                    gltf::buffer::Source::Uri(uri) => self.read_uri(uri).map_err(|e| format!("buffer {}: {e}", b.index()))?,
+                };
+                if data.len() < b.length() {
+                    return Err(format!(
+                        "buffer {} declares {} bytes but holds only {} (truncated file?)",
+                        b.index(),
+                        b.length(),
+                        data.len()
+                    ));
+                }
+                Ok(data)
+            })
+            .collect()
+    }
+
+    /// Reads a data: URI or a file relative to the glTF file.
+    fn read_uri(&self, uri: &str) -> Result<Vec<u8>, String> {
+        read_uri(&self.base, uri)
+    }
+}
+
+pub(crate) fn read_uri(base: &Path, uri: &str) -> Result<Vec<u8>, String> {
+    if let Some(rest) = uri.strip_prefix("data:") {
+        let (meta, payload) = rest.split_once(',').ok_or("malformed data: URI (no comma)")?;
+        if !meta.ends_with(";base64") {
+            return Err("data: URIs must be base64-encoded".into());
+        }
+        return base64::engine::general_purpose::STANDARD
+            .decode(payload.trim())
+            .map_err(|e| format!("bad base64 in a data: URI: {e}"));
+    }
+    let decoded = percent_decode(uri);
+    let path = base.join(&decoded);
+    std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+}
+
+/// URIs in glTF are percent-encoded (spaces as %20).
+fn percent_decode(s: &str) -> String {
+    let hex = |c: u8| (c as char).to_digit(16).map(|d| d as u8);
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' && i + 2 < b.len() {
+            if let (Some(h), Some(l)) = (hex(b[i + 1]), hex(b[i + 2])) {
+                out.push(h << 4 | l);
+                i += 3;
+                continue;
+            }
+        }
+        out.push(b[i]);
+        i += 1;
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+fn describe_parse_error(e: gltf::Error) -> String {
+    match e {
+        gltf::Error::Binary(b) => format!("not a valid GLB file ({b:?}); the file may be truncated or corrupted"),
+        gltf::Error::Deserialize(d) => format!("invalid glTF JSON: {d}"),
+        other => format!("cannot parse: {other}"),
+    }
+}
+
+/// Runs the `gltf` crate's index and schema validation, minus its own extension allow-list
+/// (kiln checked `extensionsRequired` against what it supports already).
+fn validate(doc: &gltf::Document) -> Result<(), String> {
+    use gltf::json::validation::Validate;
+    let mut root = doc.as_json().clone();
+    root.extensions_required.clear();
+    let mut errors = Vec::new();
+    root.validate(&root, gltf::json::Path::new, &mut |path, error| errors.push(format!("{}: {error}", path())));
+    match errors.first() {
+        None => Ok(()),
+        Some(first) if errors.len() == 1 => Err(format!("invalid glTF: {first}")),
+        Some(first) => Err(format!("invalid glTF: {first} (and {} more problems)", errors.len() - 1)),
+    }
+}
+
+fn texture_ref(info: Option<gltf::texture::Info>) -> Option<TextureRef> {
+    info.map(|i| TextureRef { texture: i.texture().index(), tex_coord: i.tex_coord() })
+}
+
+fn material(m: gltf::Material) -> Material {
+    let pbr = m.pbr_metallic_roughness();
+    let strength = m.emissive_strength().unwrap_or(1.0);
+    Material {
+        name: m.name().map(String::from),
+        base_color: Vec4::from_array(pbr.base_color_factor()),
+        base_color_texture: texture_ref(pbr.base_color_texture()),
+        emissive: Vec3::from_array(m.emissive_factor()) * strength,
+        emissive_texture: texture_ref(m.emissive_texture()),
+        normal_texture: m.normal_texture().map(|n| TextureRef { texture: n.texture().index(), tex_coord: n.tex_coord() }),
+        alpha_mode: match m.alpha_mode() {
+            gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
+            gltf::material::AlphaMode::Mask => AlphaMode::Mask(m.alpha_cutoff().unwrap_or(0.5)),
+            gltf::material::AlphaMode::Blend => AlphaMode::Blend,
+        },
+        double_sided: m.double_sided(),
+    }
+}
+
+/// A material's texture that reads a TEXCOORD set the primitive lacks would sample garbage.
+fn check_texture_coordinates(scene: &Scene) -> Result<(), String> {
+    for (mi, mesh) in scene.meshes.iter().enumerate() {
+        for (pi, p) in mesh.primitives.iter().enumerate() {
+            let m = scene.material_of(p);
+            for t in [m.base_color_texture, m.emissive_texture, m.normal_texture].into_iter().flatten() {
+                if p.uv(t.tex_coord).is_none() {
+                    return Err(format!(
+                        "mesh {mi} primitive {pi}: its material samples TEXCOORD_{} which the primitive lacks",
+                        t.tex_coord
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn finite_positive(v: f32, what: &str) -> Result<f32, String> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{what} must be a positive finite number, not {v}"))
+    }
+}
+
+fn camera(c: gltf::Camera) -> Result<CameraDef, String> {
+    let what = |f: &str| format!("camera {} {f}", c.index());
+    let projection = match c.projection() {
+        gltf::camera::Projection::Perspective(p) => Projection::Perspective {
+            fov_y: finite_positive(p.yfov(), &what("yfov"))?,
+            near: finite_positive(p.znear(), &what("znear"))?,
+        },
+        gltf::camera::Projection::Orthographic(o) => Projection::Orthographic {
+            ymag: finite_positive(o.ymag().abs(), &what("ymag"))?,
+            near: o.znear(),
+            far: o.zfar(),
+        },
+    };
+    Ok(CameraDef { name: c.name().map(String::from), projection })
+}
+
+/// kiln reads OpenGL attenuation factors and a light mode from a light's `extras`:
+/// `{"constant_attenuation": kc, "linear_attenuation": kl, "quadratic_attenuation": kq,
+///   "light_mode": "baked" | "mixed" | "dynamic"}`.
+fn light(l: gltf::khr_lights_punctual::Light) -> Result<LightDef, String> {
+    let extras: serde_json::Value = l
+        .extras()
+        .as_ref()
+        .and_then(|raw| serde_json::from_str(raw.get()).ok())
+        .unwrap_or(serde_json::Value::Null);
+    let factor = |k: &str| extras.get(k).and_then(|v| v.as_f64()).map(|v| v as f32);
+    let attenuation = match (factor("constant_attenuation"), factor("linear_attenuation"), factor("quadratic_attenuation")) {
+        (None, None, None) => None,
+        (kc, kl, kq) => Some([kc.unwrap_or(0.0), kl.unwrap_or(0.0), kq.unwrap_or(0.0)]),
+    };
+    let mode = match extras.get("light_mode").and_then(|v| v.as_str()) {
+        None => LightMode::default(),
+        Some(s) => s.parse().map_err(|e| format!("light {}: {e}", l.index()))?,
+    };
+    let kind = match l.kind() {
+        gltf::khr_lights_punctual::Kind::Directional => LightKind::Directional,
+        gltf::khr_lights_punctual::Kind::Point => LightKind::Point,
+        gltf::khr_lights_punctual::Kind::Spot { inner_cone_angle, outer_cone_angle } => {
+            LightKind::Spot { inner_cone: inner_cone_angle, outer_cone: outer_cone_angle }
+        }
+    };
+    let color = Vec3::from_array(l.color());
+    if !color.is_finite() || !l.intensity().is_finite() {
+        return Err(format!("light {}: colour and intensity must be finite", l.index()));
+    }
+    Ok(LightDef {
+        name: l.name().map(String::from),
+        kind,
+        color,
+        intensity: l.intensity(),
+        range: l.range().filter(|r| *r > 0.0),
+        attenuation,
+        mode,
+    })
+}
+
+impl std::str::FromStr for LightMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "baked" => Ok(LightMode::Baked),
+            "mixed" => Ok(LightMode::Mixed),
+            "dynamic" => Ok(LightMode::Dynamic),
+            _ => Err(format!("unknown light mode {s:?} (expected baked, mixed or dynamic)")),
+        }
+    }
+}
+
+fn animation_info(a: &gltf::Animation, buffers: &[Vec<u8>]) -> Result<AnimationInfo, String> {
+    let (mut start, mut end) = (f32::INFINITY, f32::NEG_INFINITY);
+    for s in a.samplers() {
+        let (times, _) = accessor::read_floats(&s.input(), buffers).map_err(|e| format!("animation {}: {e}", a.index()))?;
+        for t in times {
+            if !t.is_finite() {
+                return Err(format!("animation {} has a keyframe time that is not finite", a.index()));
+            }
+            start = start.min(t);
+            end = end.max(t);
+        }
+    }
+    if start > end {
+        (start, end) = (0.0, 0.0);
+    }
+    Ok(AnimationInfo { name: a.name().map(String::from), channels: a.channels().count(), start, end })
+}
+
+fn nodes(doc: &gltf::Document) -> Result<Vec<Node>, String> {
+    let mut nodes: Vec<Node> = doc
+        .nodes()
+        .map(|n| {
+            let local = Mat4::from_cols_array_2d(&n.transform().matrix());
+            if !local.is_finite() {
+                return Err(format!("node {} has a transform that is not finite", n.index()));
+            }
+            Ok(Node {
+                name: n.name().map(String::from),
+                local,
+                world: local,
+                children: n.children().map(|c| c.index()).collect(),
+                parent: None,
+                mesh: n.mesh().map(|m| m.index()),
+                camera: n.camera().map(|c| c.index()),
+                light: n.light().map(|l| l.index()),
+                in_scene: false,
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    for i in 0..nodes.len() {
+        for c in nodes[i].children.clone() {
+            if let Some(p) = nodes[c].parent {
+                return Err(format!("node {c} is a child of both node {p} and node {i}; the hierarchy must be a tree"));
+            }
+            nodes[c].parent = Some(i);
+        }
+    }
+    // With one parent per node, a cycle is a walk upwards that never ends.
+    for start in 0..nodes.len() {
+        let mut at = start;
+        for _ in 0..=nodes.len() {
+            match nodes[at].parent {
+                Some(p) if p == start => return Err(format!("the node hierarchy has a cycle through node {start}")),
+                Some(p) => at = p,
+                None => break,
+            }
+        }
+    }
+    Ok(nodes)
+}
+
+fn roots(doc: &gltf::Document, nodes: &[Node]) -> Result<Vec<usize>, String> {
+    let scene = doc.default_scene().or_else(|| doc.scenes().next());
+    let roots: Vec<usize> = match scene {
+        Some(s) => s.nodes().map(|n| n.index()).collect(),
+        None => (0..nodes.len()).filter(|&i| nodes[i].parent.is_none()).collect(),
+    };
+    for &r in &roots {
+        if let Some(p) = nodes[r].parent {
+            return Err(format!("scene root node {r} is also a child of node {p}"));
+        }
+    }
+    let mut sorted = roots.clone();
+    sorted.sort_unstable();
+    if sorted.windows(2).any(|w| w[0] == w[1]) {
+        return Err("a scene lists the same root node twice".into());
+    }
+    Ok(roots)
+}

@@ -1,0 +1,20 @@
+//! kiln's scene model and its glTF 2.0 importer.
+//!
+//! The importer treats every file as hostile: it validates the document, checks every
+//! accessor and buffer range before it allocates, and turns each problem into an
+//! [`ImportError`] whose message names the file and the cause on one line. What it
+//! produces is a [`Scene`]: flat, index-based, with triangle lists only, ready for the
+//! renderer and the baker.
+
+pub mod bounds;
+pub mod camera;
+mod error;
+pub mod import;
+pub mod procedural;
+mod scene;
+
+pub use bounds::Aabb;
+pub use camera::{Camera, Projection};
+pub use error::ImportError;
+pub use import::{load, load_from_bytes, ImportOptions};
+pub use scene::*;

@@ -1,0 +1,457 @@
+//! World-space triangles of every mesh instance of a scene, and a BVH to cast rays at them.
+
+use glam::{Mat3, Vec3};
+use std::cell::Cell;
+use kiln_scene::{AlphaMode, Material, Scene};
+
+/// A ray/triangle intersection.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Ray parameter: `position = origin + t * dir` (a distance when `dir` has unit length).
+    pub t: f32,
+    /// Global triangle id, see [`RayScene`].
+    pub triangle: u32,
+    pub position: Vec3,
+    /// Unit normal of the triangle's front face (never flipped; see `back_face`).
+    pub geometric_normal: Vec3,
+    /// Barycentric interpolation of the world-space vertex normals, normalised; turned to
+    /// face the ray when the material is double-sided and the hit is on a back face.
+    pub shading_normal: Vec3,
+    /// The ray arrived from behind the front face.
+    pub back_face: bool,
+    /// Distance along the camera's forward axis. [`RayScene::intersect`] knows no camera and
+    /// fills in `t * |dir|`; the `cast_*` functions replace it with the real view depth.
+    pub view_depth: f32,
+    /// Weights of the triangle's three vertices at `position`.
+    pub barycentric: Vec3,
+}
+
+/// One triangle of the flattened scene and where it came from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TriangleInfo {
+    /// Index into `Scene::mesh_instances()`.
+    pub instance: usize,
+    pub node: usize,
+    pub mesh: usize,
+    pub primitive: usize,
+    /// Triangle number inside the primitive.
+    pub index: usize,
+    pub material: Option<usize>,
+    pub double_sided: bool,
+    pub alpha_mode: AlphaMode,
+    /// World-space vertex positions, in index order.
+    pub positions: [Vec3; 3],
+    /// World-space unit vertex normals (normal matrix = inverse transpose of `world`).
+    pub normals: [Vec3; 3],
+    /// Unit normal of the front face. glTF makes the winding clockwise when the world
+    /// transform mirrors (negative determinant), so this is then the reversed cross product.
+    pub front_normal: Vec3,
+    /// False when the material filter of [`RayScene::with_material_filter`] left it out.
+    pub included: bool,
+}
+
+/// What the intersection loop reads, packed tight and stored in BVH leaf order.
+#[derive(Clone, Copy, Debug)]
+struct PackedTri {
+    v0: Vec3,
+    e1: Vec3,
+    e2: Vec3,
+    /// +1 when `e1 x e2` is the front normal, -1 for mirrored instances.
+    front_sign: f32,
+    single_sided: bool,
+    id: u32,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct BvhNode {
+    min: Vec3,
+    max: Vec3,
+    /// Leaf: first packed triangle. Inner: index of the second child (the first is next).
+    offset: u32,
+    /// Triangles in a leaf; 0 marks an inner node.
+    count: u32,
+    /// Split axis of an inner node, to visit the nearer child first.
+    axis: u32,
+}
+
+/// Deepest the build may go before it falls back to median splits, which halve the count
+/// and so bound the depth; the traversal stack is sized from it.
+const SAH_DEPTH_LIMIT: usize = 64;
+const STACK_SIZE: usize = SAH_DEPTH_LIMIT + 40;
+const BINS: usize = 16;
+const MAX_LEAF: usize = 8;
+
+/// The scene's triangles in world space with a BVH over them.
+///
+/// Triangle ids are global over the flattened scene: instances in `Scene::mesh_instances()`
+/// order, then primitives in mesh order, then triangles in index order.
+pub struct RayScene {
+    /// Skip back faces of single-sided materials in [`RayScene::intersect`], as the GPU's
+    /// back-face culling does. Default `true`.
+    pub cull_single_sided_back_faces: bool,
+    triangles: Vec<TriangleInfo>,
+    packed: Vec<PackedTri>,
+    nodes: Vec<BvhNode>,
+}
+
+impl RayScene {
+    /// Every triangle of every mesh instance, whatever its material (blended ones included).
+    pub fn new(scene: &Scene) -> Self {
+        Self::with_material_filter(scene, |_| true)
+    }
+
+    /// Like [`RayScene::new`], but rays only see primitives whose material passes `keep`
+    /// (the triangles that fail keep their ids, so ids match [`RayScene::new`]'s).
+    pub fn with_material_filter(scene: &Scene, keep: impl Fn(&Material) -> bool) -> Self {
+        let mut triangles = Vec::with_capacity(scene.triangle_count());
+        for (instance, inst) in scene.mesh_instances().iter().enumerate() {
+            let m3 = Mat3::from_mat4(inst.world);
+            let det = m3.determinant();
+            let front_sign = if det < 0.0 { -1.0 } else { 1.0 };
+            // A singular transform squashes the mesh flat; its triangles are never hit, so
+            // any normal matrix will do as long as it makes no NaNs.
+            let normal_matrix = if det.abs() > f32::MIN_POSITIVE { m3.inverse().transpose() } else { m3 };
+            for (pi, prim) in scene.meshes[inst.mesh].primitives.iter().enumerate() {
+                let material = scene.material_of(prim);
+                let included = keep(&material);
+                let world_pos: Vec<Vec3> = prim.positions.iter().map(|&p| inst.world.transform_point3(p)).collect();
+                let world_nrm: Vec<Vec3> =
+                    prim.normals.iter().map(|&n| (normal_matrix * n).normalize_or_zero()).collect();
+                for (ti, tri) in prim.indices.chunks_exact(3).enumerate() {
+                    let idx = [tri[0] as usize, tri[1] as usize, tri[2] as usize];
+                    let positions = idx.map(|i| world_pos[i]);
+                    // The importer always provides normals; be lenient with hand-built scenes.
+                    let normals = idx.map(|i| world_nrm.get(i).copied().unwrap_or(Vec3::ZERO));
+                    let front_normal =
+                        ((positions[1] - positions[0]).cross(positions[2] - positions[0]) * front_sign).normalize_or_zero();
+                    triangles.push(TriangleInfo {
+                        instance,
+                        node: inst.node,
+                        mesh: inst.mesh,
+                        primitive: pi,
+                        index: ti,
+                        material: prim.material,
+                        double_sided: material.double_sided,
+                        alpha_mode: material.alpha_mode,
+                        positions,
+                        normals,
+                        front_normal,
+                        included,
+                    });
+                }
+            }
+        }
+        Self::from_triangles(triangles)
+    }
+
+    fn from_triangles(triangles: Vec<TriangleInfo>) -> Self {
+        let mut prims: Vec<BuildPrim> = triangles
+            .iter()
+            .enumerate()
+            .filter(|(_, t)| t.included)
+            .map(|(id, t)| {
+                let [a, b, c] = t.positions;
+                let (min, max) = (a.min(b).min(c), a.max(b).max(c));
+                BuildPrim { min, max, centroid: (min + max) * 0.5, id: id as u32 }
+            })
+            // NaN or infinite vertices would poison the bounds of everything around them.
+            .filter(|p| p.min.is_finite() && p.max.is_finite())
+            .collect();
+        let mut nodes = Vec::new();
+        if !prims.is_empty() {
+            nodes.reserve(2 * prims.len());
+            let n = prims.len();
+            build(&mut prims, 0, n, 0, &mut nodes);
+        }
+        let packed = prims
+            .iter()
+            .map(|p| {
+                let t = &triangles[p.id as usize];
+                let [a, b, c] = t.positions;
+                let front_sign = if (b - a).cross(c - a).dot(t.front_normal) < 0.0 { -1.0 } else { 1.0 };
+                PackedTri { v0: a, e1: b - a, e2: c - a, front_sign, single_sided: !t.double_sided, id: p.id }
+            })
+            .collect();
+        Self { cull_single_sided_back_faces: true, triangles, packed, nodes }
+    }
+
+    /// Number of triangles, included or not; ids run from 0 to this.
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// The triangle with global id `id`.
+    pub fn triangle(&self, id: u32) -> &TriangleInfo {
+        &self.triangles[id as usize]
+    }
+
+    pub fn triangles(&self) -> &[TriangleInfo] {
+        &self.triangles
+    }
+
+    /// The nearest hit with `t` in `[t_min, t_max]`, back faces of single-sided materials
+    /// skipped when `cull_single_sided_back_faces` is set. `dir` need not be unit length.
+    pub fn intersect(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<Hit> {
+        let cull = self.cull_single_sided_back_faces;
+        let mut best: Option<(usize, TriHit)> = None;
+        // Shared by the box test and the triangle test: each hit shortens the ray.
+        let t_far = Cell::new(t_max);
+        self.traverse(origin, dir, t_min, || t_far.get(), |slot, tri| {
+            if let Some(h) = intersect_triangle(tri, origin, dir, t_min, t_far.get(), cull) {
+                t_far.set(h.t);
+                best = Some((slot, h));
+            }
+            false
+        });
+        best.map(|(slot, h)| self.make_hit(self.packed[slot].id, origin, dir, h))
+    }
+
+    /// Whether anything lies on the ray with `t` in `(0, t_max)`; no face is culled, as a
+    /// shadow needs no particular side. Offset `origin` off the surface it starts on.
+    pub fn occluded(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
+        let mut found = false;
+        self.traverse(origin, dir, 0.0, || t_max, |_, tri| {
+            found = intersect_triangle(tri, origin, dir, 0.0, t_max, false).is_some_and(|h| h.t > 0.0 && h.t < t_max);
+            found
+        });
+        found
+    }
+
+    /// Walks the BVH front to back, calling `leaf_tri(slot, tri)` for each triangle of each
+    /// leaf the ray enters before `t_far()`; stops when it returns true.
+    fn traverse(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        t_min: f32,
+        t_far: impl Fn() -> f32,
+        mut leaf_tri: impl FnMut(usize, &PackedTri) -> bool,
+    ) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        let inv = safe_inverse(dir);
+        let mut stack = [0u32; STACK_SIZE];
+        let mut sp = 1;
+        while sp > 0 {
+            sp -= 1;
+            let ni = stack[sp] as usize;
+            let node = &self.nodes[ni];
+            if !ray_box(node.min, node.max, origin, inv, t_min, t_far()) {
+                continue;
+            }
+            if node.count > 0 {
+                let start = node.offset as usize;
+                for slot in start..start + node.count as usize {
+                    if leaf_tri(slot, &self.packed[slot]) {
+                        return;
+                    }
+                }
+            } else {
+                // Push the far child first so the near one is visited first and shrinks t_far.
+                let (near, far) =
+                    if dir[node.axis as usize] >= 0.0 { (ni as u32 + 1, node.offset) } else { (node.offset, ni as u32 + 1) };
+                stack[sp] = far;
+                stack[sp + 1] = near;
+                sp += 2;
+            }
+        }
+    }
+
+    fn make_hit(&self, id: u32, origin: Vec3, dir: Vec3, h: TriHit) -> Hit {
+        let tri = &self.triangles[id as usize];
+        let w = Vec3::new(1.0 - h.u - h.v, h.u, h.v);
+        let mut n = (tri.normals[0] * w.x + tri.normals[1] * w.y + tri.normals[2] * w.z).normalize_or_zero();
+        if n == Vec3::ZERO {
+            n = tri.front_normal; // no usable vertex normals: shade flat
+        }
+        if h.back_face && tri.double_sided {
+            n = -n;
+        }
+        Hit {
+            t: h.t,
+            triangle: id,
+            position: origin + dir * h.t,
+            geometric_normal: tri.front_normal,
+            shading_normal: n,
+            back_face: h.back_face,
+            view_depth: h.t * dir.length(),
+            barycentric: w,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct TriHit {
+    t: f32,
+    u: f32,
+    v: f32,
+    back_face: bool,
+}
+
+/// Möller–Trumbore. Edges count as inside, so a ray through a shared edge is not lost.
+#[inline]
+fn intersect_triangle(tri: &PackedTri, o: Vec3, d: Vec3, t_min: f32, t_max: f32, cull: bool) -> Option<TriHit> {
+    let p = d.cross(tri.e2);
+    let det = tri.e1.dot(p);
+    // det = -d . (e1 x e2): zero for rays in the triangle's plane and for degenerate triangles.
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    let back_face = det * tri.front_sign < 0.0;
+    if cull && back_face && tri.single_sided {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = o - tri.v0;
+    let u = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = s.cross(tri.e1);
+    let v = d.dot(q) * inv;
+    if !(v >= 0.0 && u + v <= 1.0) {
+        return None;
+    }
+    let t = tri.e2.dot(q) * inv;
+    if !(t >= t_min && t <= t_max) {
+        return None;
+    }
+    Some(TriHit { t, u, v, back_face })
+}
+
+/// 1/dir with zero components replaced by tiny ones, so slab tests make no NaNs.
+fn safe_inverse(d: Vec3) -> Vec3 {
+    let f = |c: f32| 1.0 / if c.abs() < 1e-20 { 1e-20f32.copysign(c) } else { c };
+    Vec3::new(f(d.x), f(d.y), f(d.z))
+}
+
+/// Slab test of the ray against a box, over `[t_min, t_max]`. The far distances are widened
+/// by a few ulps (as pbrt does) so rounding can't reject a flat box a triangle lies in.
+#[inline]
+fn ray_box(min: Vec3, max: Vec3, o: Vec3, inv: Vec3, t_min: f32, t_max: f32) -> bool {
+    const WIDEN: f32 = 1.0 + 4.0 * f32::EPSILON;
+    let a = (min - o) * inv;
+    let b = (max - o) * inv;
+    let near = a.min(b);
+    let far = a.max(b);
+    let t0 = near.x.max(near.y).max(near.z).max(t_min);
+    let far = far.x.min(far.y).min(far.z);
+    let t1 = (far + far.abs() * (WIDEN - 1.0)).min(t_max);
+    t0 <= t1
+}
+
+#[derive(Clone, Copy, Debug)]
+struct BuildPrim {
+    min: Vec3,
+    max: Vec3,
+    centroid: Vec3,
+    id: u32,
+}
+
+fn half_area(min: Vec3, max: Vec3) -> f32 {
+    let e = (max - min).max(Vec3::ZERO);
+    e.x * e.y + e.y * e.z + e.z * e.x
+}
+
+/// Builds the subtree over `prims[start..end]` with a binned SAH, appending nodes in depth-
+/// first order; returns the subtree root's index.
+fn build(prims: &mut [BuildPrim], start: usize, end: usize, depth: usize, nodes: &mut Vec<BvhNode>) -> u32 {
+    let range = &prims[start..end];
+    let (mut min, mut max) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+    let (mut cmin, mut cmax) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+    for p in range {
+        min = min.min(p.min);
+        max = max.max(p.max);
+        cmin = cmin.min(p.centroid);
+        cmax = cmax.max(p.centroid);
+    }
+    let index = nodes.len();
+    let leaf = BvhNode { min, max, offset: start as u32, count: (end - start) as u32, axis: 0 };
+    nodes.push(leaf);
+    let n = end - start;
+    if n <= 2 {
+        return index as u32;
+    }
+    let extent = cmax - cmin;
+    let axis = if extent.x >= extent.y && extent.x >= extent.z {
+        0
+    } else if extent.y >= extent.z {
+        1
+    } else {
+        2
+    };
+    if extent[axis].is_nan() || extent[axis] <= 0.0 {
+        // All centroids coincide: no split can separate them.
+        return index as u32;
+    }
+
+    let mut mid = start;
+    if depth < SAH_DEPTH_LIMIT {
+        // Bin centroids along the axis and sweep for the cheapest split.
+        let scale = BINS as f32 / extent[axis];
+        let bin_of = |p: &BuildPrim| (((p.centroid[axis] - cmin[axis]) * scale) as usize).min(BINS - 1);
+        let mut counts = [0usize; BINS];
+        let mut bmin = [Vec3::INFINITY; BINS];
+        let mut bmax = [Vec3::NEG_INFINITY; BINS];
+        for p in range {
+            let b = bin_of(p);
+            counts[b] += 1;
+            bmin[b] = bmin[b].min(p.min);
+            bmax[b] = bmax[b].max(p.max);
+        }
+        // right_cost[i]: area * count of bins i.. (the right side of a split before bin i).
+        let mut right_cost = [0.0f32; BINS];
+        let (mut rmin, mut rmax, mut rcount) = (Vec3::INFINITY, Vec3::NEG_INFINITY, 0);
+        for i in (1..BINS).rev() {
+            rmin = rmin.min(bmin[i]);
+            rmax = rmax.max(bmax[i]);
+            rcount += counts[i];
+            right_cost[i] = if rcount > 0 { half_area(rmin, rmax) * rcount as f32 } else { 0.0 };
+        }
+        let (mut lmin, mut lmax, mut lcount) = (Vec3::INFINITY, Vec3::NEG_INFINITY, 0);
+        let (mut best_cost, mut best_split) = (f32::INFINITY, 0);
+        for i in 1..BINS {
+            lmin = lmin.min(bmin[i - 1]);
+            lmax = lmax.max(bmax[i - 1]);
+            lcount += counts[i - 1];
+            if lcount == 0 || lcount == n {
+                continue;
+            }
+            let cost = half_area(lmin, lmax) * lcount as f32 + right_cost[i];
+            if cost < best_cost {
+                best_cost = cost;
+                best_split = i;
+            }
+        }
+        // SAH in units of one triangle test, with one box test as traversal cost.
+        let parent_area = half_area(min, max).max(f32::MIN_POSITIVE);
+        let split_cost = 1.0 + best_cost / parent_area;
+        // A small node stays a leaf when no split pays; a big one is split regardless.
+        if n <= MAX_LEAF && (best_split == 0 || split_cost >= n as f32) {
+            return index as u32;
+        }
+        if best_split > 0 {
+            // Partition in place: bins before best_split go left.
+            let slice = &mut prims[start..end];
+            let mut i = 0;
+            for j in 0..slice.len() {
+                if bin_of(&slice[j]) < best_split {
+                    slice.swap(i, j);
+                    i += 1;
+                }
+            }
+            mid = start + i;
+        }
+    }
+    if mid == start || mid == end {
+        // Too deep, or the bins could not split it: fall back to a median split.
+        mid = start + n / 2;
+        prims[start..end].select_nth_unstable_by(n / 2, |a, b| a.centroid[axis].total_cmp(&b.centroid[axis]));
+    }
+    let first = build(prims, start, mid, depth + 1, nodes);
+    debug_assert_eq!(first as usize, index + 1);
+    let second = build(prims, mid, end, depth + 1, nodes);
+    nodes[index] = BvhNode { min, max, offset: second, count: 0, axis: axis as u32 };
+    index as u32
+}
