@@ -203,6 +203,10 @@ fn select_textures(scene: &Scene, opts: &AtlasOptions) -> Vec<Option<String>> {
             if let Some(u) = used_as_base.get_mut(base.texture) {
                 *u = true;
             }
+            if base.transform.is_some() {
+                // The transformed UVs, not the stored ones, would have to fit the rectangle.
+                keep_out(base.texture, format!("material {mi} applies KHR_texture_transform to it"));
+            }
             for (slot, r) in others {
                 if r.is_some_and(|r| r.tex_coord == base.tex_coord) {
                     keep_out(
@@ -347,7 +351,7 @@ mod tests {
         for (i, &(w, h)) in sizes.iter().enumerate() {
             scene.images.push(gradient(&format!("img{i}"), w, h, 40 + 50 * i as u8));
             scene.textures.push(Texture { image: i, sampler: Sampler::default() });
-            scene.materials[i].base_color_texture = Some(TextureRef { texture: i, tex_coord: 0 });
+            scene.materials[i].base_color_texture = Some(TextureRef { texture: i, tex_coord: 0, transform: None });
         }
         scene
     }
@@ -428,7 +432,7 @@ mod tests {
         assert_eq!(out.textures[3], Texture { image: 3, sampler: ATLAS_SAMPLER });
         assert_eq!(out.textures[3].sampler.wrap_s, Wrap::ClampToEdge);
         for m in &out.materials {
-            assert_eq!(m.base_color_texture, Some(TextureRef { texture: 3, tex_coord: 0 }));
+            assert_eq!(m.base_color_texture, Some(TextureRef { texture: 3, tex_coord: 0, transform: None }));
         }
         let compared = assert_same_sampling(&scene, &out, 2000);
         assert!(compared > 5000, "only {compared} samples compared");
@@ -497,12 +501,12 @@ mod tests {
         let mut scene = textured_quads(&[(16, 8), (32, 32), (12, 20), (8, 8)]);
         // Texture 3 is material 0's normal map on TEXCOORD_0: the base colour (texture 0) reads
         // the same set, so it stays out too.
-        scene.materials[0].normal_texture = Some(TextureRef { texture: 3, tex_coord: 0 });
+        scene.materials[0].normal_texture = Some(TextureRef { texture: 3, tex_coord: 0, transform: None });
         // Material 1's emissive map reads TEXCOORD_1: its base colour can still be atlased.
         for p in &mut scene.meshes[1].primitives {
             p.uv1 = p.uv0.clone();
         }
-        scene.materials[1].emissive_texture = Some(TextureRef { texture: 2, tex_coord: 1 });
+        scene.materials[1].emissive_texture = Some(TextureRef { texture: 2, tex_coord: 1, transform: None });
 
         let (out, report) = build_texture_atlas(&scene, &AtlasOptions::default());
         assert_eq!(report.atlased_textures, vec![1]);
@@ -525,7 +529,7 @@ mod tests {
         // Texture 3 filters nearest; texture 2 has no UV set 1 on its primitive; texture 1 is
         // too wide for a 64 page with 4 texels of padding on each side.
         scene.textures[3].sampler.mag = Filter::Nearest;
-        scene.materials[2].base_color_texture = Some(TextureRef { texture: 2, tex_coord: 1 });
+        scene.materials[2].base_color_texture = Some(TextureRef { texture: 2, tex_coord: 1, transform: None });
         // An unused texture is listed too.
         scene.textures.push(Texture { image: 0, sampler: Sampler::default() });
 
@@ -566,7 +570,7 @@ mod tests {
         // and a second mesh reuses material 0.
         scene.textures.push(Texture { image: 0, sampler: Sampler { wrap_s: Wrap::ClampToEdge, ..Sampler::default() } });
         scene.materials.push(kiln_scene::Material {
-            base_color_texture: Some(TextureRef { texture: 2, tex_coord: 0 }),
+            base_color_texture: Some(TextureRef { texture: 2, tex_coord: 0, transform: None }),
             ..Default::default()
         });
         scene.meshes.push(kiln_scene::Mesh { name: None, primitives: vec![plane_primitive(2.0, Some(2))] });

@@ -94,7 +94,8 @@ impl Program {
                 return Err(GlError::Link {
                     program: name.into(),
                     summary: first_line(&log),
-                    details: format!("{log}\n--- vertex ---\n{}\n--- fragment ---\n{}", numbered(vertex), numbered(fragment)),
+                    // Link logs name symbols, not lines; the log is the useful part.
+                    details: log,
                 });
             }
             Ok(Self { gl: gl.clone(), raw, name: name.into(), uniforms: RefCell::default() })

@@ -212,6 +212,7 @@ impl Renderer {
                 lights: !lights.is_empty(),
                 lights_per_pixel: per_pixel,
                 base_uv1: material.base_color_texture.is_some_and(|t| t.tex_coord == 1),
+                base_uv_transform: material.base_color_texture.is_some_and(|t| t.transform.is_some()),
             };
             let program = self.base.program(&gl, variant)?;
             program.use_program();
@@ -247,6 +248,9 @@ impl Renderer {
                 None => gpu.white.bind(0),
             }
             program.set_i32("u_baseColorTexture", 0);
+            if let Some(m) = material.base_color_texture.and_then(|t| t.transform) {
+                program.set_mat3("u_baseUVTransform", &m.to_cols_array());
+            }
             unsafe {
                 if material.double_sided {
                     gl.disable(glow::CULL_FACE);

@@ -87,6 +87,8 @@ pub struct TextureRef {
     pub texture: usize,
     /// Which TEXCOORD_n set it reads.
     pub tex_coord: u32,
+    /// `KHR_texture_transform` as a matrix applied to (u, v, 1), if the file gives one.
+    pub transform: Option<glam::Mat3>,
 }
 
 #[derive(Clone, Debug, PartialEq)]

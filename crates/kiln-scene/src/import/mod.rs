@@ -9,12 +9,12 @@ use crate::{
     TextureRef,
 };
 use base64::Engine;
-use glam::{Mat4, Vec3, Vec4};
+use glam::{Mat3, Mat4, Vec3, Vec4};
 use std::path::{Path, PathBuf};
 
 /// Extensions kiln implements. A file that requires any other is refused.
 pub const SUPPORTED_EXTENSIONS: &[&str] =
-    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_mesh_quantization"];
+    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_mesh_quantization", "KHR_texture_transform"];
 
 /// Refuse files larger than this before reading them: no real level comes near it, and a
 /// hostile file should not make kiln read gigabytes.
@@ -67,6 +67,8 @@ impl Importer {
             ));
         }
         for ext in scene.extensions_used.iter().filter(|e| !SUPPORTED_EXTENSIONS.contains(&e.as_str())) {
+            // Optional extensions only add to what core glTF already describes; drawing the
+            // core is correct, if less rich.
             scene.warnings.push(format!("ignoring the optional glTF extension {ext}"));
         }
         validate(doc)?;
@@ -196,7 +198,23 @@ fn validate(doc: &gltf::Document) -> Result<(), String> {
 }
 
 fn texture_ref(info: Option<gltf::texture::Info>) -> Option<TextureRef> {
-    info.map(|i| TextureRef { texture: i.texture().index(), tex_coord: i.tex_coord() })
+    info.map(|i| {
+        let t = i.texture_transform();
+        TextureRef {
+            texture: i.texture().index(),
+            // KHR_texture_transform may override the TEXCOORD set.
+            tex_coord: t.as_ref().and_then(|t| t.tex_coord()).unwrap_or(i.tex_coord()),
+            transform: t.map(|t| texture_transform(t.offset(), t.rotation(), t.scale())),
+        }
+    })
+}
+
+/// KHR_texture_transform: uv' = T(offset) * R(rotation) * S(scale) * uv, the spec's order.
+pub fn texture_transform(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> Mat3 {
+    let (s, c) = rotation.sin_cos();
+    let t = Mat3::from_cols(Vec3::X, Vec3::Y, Vec3::new(offset[0], offset[1], 1.0));
+    let r = Mat3::from_cols(Vec3::new(c, -s, 0.0), Vec3::new(s, c, 0.0), Vec3::Z);
+    t * r * Mat3::from_diagonal(Vec3::new(scale[0], scale[1], 1.0))
 }
 
 fn material(m: gltf::Material) -> Material {
@@ -208,7 +226,7 @@ fn material(m: gltf::Material) -> Material {
         base_color_texture: texture_ref(pbr.base_color_texture()),
         emissive: Vec3::from_array(m.emissive_factor()) * strength,
         emissive_texture: texture_ref(m.emissive_texture()),
-        normal_texture: m.normal_texture().map(|n| TextureRef { texture: n.texture().index(), tex_coord: n.tex_coord() }),
+        normal_texture: m.normal_texture().map(|n| TextureRef { texture: n.texture().index(), tex_coord: n.tex_coord(), transform: None }),
         alpha_mode: match m.alpha_mode() {
             gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
             gltf::material::AlphaMode::Mask => AlphaMode::Mask(m.alpha_cutoff().unwrap_or(0.5)),

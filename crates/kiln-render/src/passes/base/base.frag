@@ -5,7 +5,6 @@ uniform vec3 u_emissive;
 uniform float u_alphaCutoff;
 uniform float u_exposure;
 uniform vec2 u_depthRange;
-uniform vec3 u_eye;
 uniform vec3 u_ambient;
 
 varying vec3 v_worldPosition;
@@ -13,6 +12,8 @@ varying vec3 v_normal;
 varying vec2 v_baseUV;
 varying vec4 v_color;
 varying float v_viewDepth;
+// Eye minus surface point; interpolates exactly (it is linear in the position).
+varying vec3 v_toEye;
 #if MAX_LIGHTS > 0 && !LIGHTS_PER_PIXEL
 varying vec3 v_irradiance;
 #endif
@@ -47,11 +48,11 @@ void main() {
     vec3 e = v_irradiance;
 #else
     // Headlight for scenes without lights: unit irradiance from the eye.
-    vec3 e = vec3(3.14159265 * max(0.0, dot(n, normalize(u_eye - v_worldPosition))));
+    vec3 e = vec3(3.14159265 * max(0.0, dot(n, normalize(v_toEye))));
 #endif
     vec3 radiance = albedo.rgb * (e / 3.14159265 + u_ambient) + u_emissive;
 #if FOG_MODE > 0
-    radiance = apply_fog(radiance, length(v_worldPosition - u_eye));
+    radiance = apply_fog(radiance, length(v_toEye));
 #endif
     gl_FragColor = vec4(linear_to_srgb(radiance * u_exposure), albedo.a);
 #endif

@@ -10,12 +10,16 @@ uniform mat3 u_normalMatrix;
 uniform mat4 u_viewProjection;
 uniform vec3 u_eye;
 uniform vec3 u_viewAxis;
+#if BASE_UV_TRANSFORM
+uniform mat3 u_baseUVTransform;
+#endif
 
 varying vec3 v_worldPosition;
 varying vec3 v_normal;
 varying vec2 v_baseUV;
 varying vec4 v_color;
 varying float v_viewDepth;
+varying vec3 v_toEye;
 #if MAX_LIGHTS > 0 && !LIGHTS_PER_PIXEL
 // The talk's per-vertex lighting: irradiance interpolated across the triangle.
 varying vec3 v_irradiance;
@@ -26,9 +30,14 @@ void main() {
     v_worldPosition = world.xyz;
     v_normal = u_normalMatrix * a_normal;
     // BASE_UV picks the TEXCOORD set the base colour texture reads.
+#if BASE_UV_TRANSFORM
+    v_baseUV = (u_baseUVTransform * vec3(BASE_UV, 1.0)).xy;
+#else
     v_baseUV = BASE_UV;
+#endif
     v_color = a_color;
     v_viewDepth = dot(world.xyz - u_eye, u_viewAxis);
+    v_toEye = u_eye - world.xyz;
 #if MAX_LIGHTS > 0 && !LIGHTS_PER_PIXEL
     v_irradiance = irradiance(world.xyz, normalize(v_normal));
 #endif

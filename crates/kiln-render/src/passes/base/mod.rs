@@ -35,6 +35,8 @@ pub struct BaseVariant {
     pub lights_per_pixel: bool,
     /// The base colour texture reads TEXCOORD_1 instead of TEXCOORD_0.
     pub base_uv1: bool,
+    /// The base colour texture has a KHR_texture_transform matrix.
+    pub base_uv_transform: bool,
 }
 
 impl BaseVariant {
@@ -46,7 +48,9 @@ impl BaseVariant {
                 for fog in [FogMode::Off, FogMode::Linear, FogMode::Exponential] {
                     for (lights, lights_per_pixel) in [(false, false), (true, false), (true, true)] {
                         for base_uv1 in [false, true] {
-                            out.push(BaseVariant { view, alpha, fog, lights, lights_per_pixel, base_uv1 });
+                            for base_uv_transform in [false, true] {
+                                out.push(BaseVariant { view, alpha, fog, lights, lights_per_pixel, base_uv1, base_uv_transform });
+                            }
                         }
                     }
                 }
@@ -57,13 +61,14 @@ impl BaseVariant {
 
     pub fn name(&self) -> String {
         format!(
-            "base[{:?},{:?},fog={:?},lights={},{},uv{}]",
+            "base[{:?},{:?},fog={:?},lights={},{},uv{}{}]",
             self.view,
             self.alpha,
             self.fog,
             self.lights,
             if self.lights_per_pixel { "pixel" } else { "vertex" },
-            self.base_uv1 as u8
+            self.base_uv1 as u8,
+            if self.base_uv_transform { "+transform" } else { "" }
         )
     }
 
@@ -82,11 +87,19 @@ impl BaseVariant {
             ("MAX_LIGHTS", max_lights.as_str()),
             ("LIGHTS_PER_PIXEL", if self.lights_per_pixel { "1" } else { "0" }),
             ("BASE_UV", if self.base_uv1 { "a_uv1" } else { "a_uv0" }),
+            ("BASE_UV_TRANSFORM", if self.base_uv_transform { "1" } else { "0" }),
         ];
+        // The light chunk goes only into the stage that evaluates it: a uniform declared in
+        // both stages must match in precision, and fragment shaders may lack highp.
+        let (vertex_lights, fragment_lights) = match (self.lights, self.lights_per_pixel) {
+            (true, true) => ("", shaders::LIGHTS),
+            (true, false) => (shaders::LIGHTS, ""),
+            (false, _) => ("", ""),
+        };
         VariantSource {
             name: self.name(),
-            vertex: compose_source(ShaderStage::Vertex, &defines, &[shaders::LIGHTS, VERTEX]),
-            fragment: compose_source(ShaderStage::Fragment, &defines, &[shaders::COLOR, shaders::FOG, shaders::LIGHTS, FRAGMENT]),
+            vertex: compose_source(ShaderStage::Vertex, &defines, &[vertex_lights, VERTEX]),
+            fragment: compose_source(ShaderStage::Fragment, &defines, &[shaders::COLOR, shaders::FOG, fragment_lights, FRAGMENT]),
         }
     }
 }
