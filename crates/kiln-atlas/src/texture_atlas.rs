@@ -228,8 +228,10 @@ fn select_textures(scene: &Scene, opts: &AtlasOptions) -> Vec<Option<String>> {
         if !used_as_base[t] {
             keep_out(t, "not used as a base-colour texture".into());
         }
-        if tex.sampler.mag == Filter::Nearest || tex.sampler.min == Filter::Nearest {
-            keep_out(t, "nearest filtering; atlas pages filter linearly".into());
+        // Nearest magnification is a look (pixel art) that linear atlas pages would blur away;
+        // nearest minification within a mip level is not visible at a distance.
+        if tex.sampler.mag == Filter::Nearest {
+            keep_out(t, "nearest magnification; atlas pages filter linearly".into());
         }
         let Some(img) = scene.images.get(tex.image) else {
             keep_out(t, format!("image {} does not exist", tex.image));

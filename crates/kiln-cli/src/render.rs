@@ -124,6 +124,9 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
             report.pages,
             report.kept_out.len()
         );
+        for (t, why) in &report.kept_out {
+            eprintln!("kiln: atlas: texture {t} kept out: {why}");
+        }
         scene = atlased;
     }
     let camera = choose_camera(&a, &scene)?;

@@ -191,3 +191,38 @@ fn mixed_lighting_example_matches_the_ray_cast() {
         size: (160, 120),
     });
 }
+
+#[test]
+fn every_test_asset_renders_and_shows_something() {
+    // Skinned assets draw in their bind pose until skinning lands; none may fail to render.
+    let Some(assets) = assets() else { return };
+    let dir = scratch("all-assets");
+    let mut files = Vec::new();
+    for entry in walk(&assets) {
+        if matches!(entry.extension().and_then(|e| e.to_str()), Some("gltf" | "glb")) {
+            files.push(entry);
+        }
+    }
+    assert!(files.len() >= 10, "expected the shared assets, found {files:?}");
+    for f in files {
+        let out = dir.join(format!("{}.png", f.file_stem().unwrap().to_string_lossy()));
+        run_ok(&["render", f.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", "64x48", "--background", "transparent"], &[]);
+        let (_, _, rgba) = load_png_rgba(&out);
+        let covered = rgba.chunks_exact(4).filter(|p| p[3] > 0).count();
+        assert!(covered > 64 * 48 / 50, "{} framed by the default camera covers only {covered} pixels", f.display());
+    }
+}
+
+fn walk(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out.sort();
+    out
+}

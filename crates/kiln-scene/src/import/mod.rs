@@ -53,6 +53,7 @@ struct Importer {
 
 impl Importer {
     fn run(&self, bytes: &[u8]) -> Result<Scene, String> {
+        check_container(bytes)?;
         let gltf = gltf::Gltf::from_slice_without_validation(bytes).map_err(describe_parse_error)?;
         let doc = &gltf.document;
         let mut scene = Scene {
@@ -114,7 +115,7 @@ impl Importer {
     fn load_buffers(&self, doc: &gltf::Document, blob: Option<&[u8]>) -> Result<Vec<Vec<u8>>, String> {
         doc.buffers()
             .map(|b| {
-                let data = match b.source() {
+                let mut data = match b.source() {
                     gltf::buffer::Source::Bin => blob
                         .ok_or_else(|| format!("buffer {} refers to the GLB binary chunk, which is missing", b.index()))?
                         .to_vec(),
@@ -128,6 +129,9 @@ impl Importer {
                         data.len()
                     ));
                 }
+                // The GLB chunk's padding (or a longer file) is not part of the buffer: views must
+                // fit in `byteLength`.
+                data.truncate(b.length());
                 Ok(data)
             })
             .collect()
@@ -174,6 +178,40 @@ fn percent_decode(s: &str) -> String {
     String::from_utf8_lossy(&out).into_owned()
 }
 
+/// What the `gltf` crate does not check about the container: an empty file, one that is neither
+/// GLB nor JSON, and the GLB header (it panics on a declared length under 12 bytes and ignores
+/// one shorter than the file).
+fn check_container(bytes: &[u8]) -> Result<(), String> {
+    if bytes.is_empty() {
+        return Err("the file is empty".into());
+    }
+    if bytes.starts_with(b"glTF") || (bytes.len() < 12 && b"glTF".starts_with(&bytes[..bytes.len().min(4)])) {
+        let word = |at: usize| bytes.get(at..at + 4).map(|w| u32::from_le_bytes([w[0], w[1], w[2], w[3]]));
+        let (Some(version), Some(length)) = (word(4), word(8)) else {
+            return Err(format!(
+                "not a valid GLB file: {} bytes, shorter than the 12-byte GLB header; the file may be truncated",
+                bytes.len()
+            ));
+        };
+        if version != 2 {
+            return Err(format!("GLB version {version}: kiln reads glTF 2.0 (GLB version 2) only"));
+        }
+        if length as usize != bytes.len() {
+            return Err(format!(
+                "not a valid GLB file: its header gives its length as {length} bytes but the file holds {}; \
+                 the file may be truncated or corrupted",
+                bytes.len()
+            ));
+        }
+        return Ok(());
+    }
+    let text = bytes.strip_prefix("\u{feff}".as_bytes()).unwrap_or(bytes);
+    if text.iter().find(|b| !b.is_ascii_whitespace()) != Some(&b'{') {
+        return Err("neither a GLB file (no \"glTF\" magic) nor glTF JSON (no '{'); the file may be corrupted".into());
+    }
+    Ok(())
+}
+
 fn describe_parse_error(e: gltf::Error) -> String {
     match e {
         gltf::Error::Binary(b) => format!("not a valid GLB file ({b:?}); the file may be truncated or corrupted"),
@@ -188,6 +226,19 @@ fn validate(doc: &gltf::Document) -> Result<(), String> {
     use gltf::json::validation::Validate;
     let mut root = doc.as_json().clone();
     root.extensions_required.clear();
+    // gltf-json's primitive check looks up the POSITION accessor before the index is checked,
+    // and panics when it is out of range.
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let position = prim.attributes.get(&gltf::json::validation::Checked::Valid(gltf::json::mesh::Semantic::Positions));
+            if let Some(i) = position.filter(|i| i.value() >= root.accessors.len()) {
+                return Err(format!(
+                    "invalid glTF: meshes[{m}].primitives[{p}].attributes[\"POSITION\"]: accessor {} does not exist",
+                    i.value()
+                ));
+            }
+        }
+    }
     let mut errors = Vec::new();
     root.validate(&root, gltf::json::Path::new, &mut |path, error| errors.push(format!("{}: {error}", path())));
     match errors.first() {

@@ -1,0 +1,458 @@
+//! Hostile inputs for `kiln render` (and `kiln info`): every broken file must give exit status 1
+//! with one `kiln: error: <file>: <cause>` line, never a panic, a signal, a long wait or a huge
+//! allocation, and must leave nothing (neither the PNG nor its temporary file) in the output folder.
+//!
+//! Each test generates its own files from one small valid document (a textured triangle),
+//! mutated per case.
+
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+const KILN: &str = env!("CARGO_BIN_EXE_kiln");
+/// Every bad case must be refused in well under this.
+const FAIL_FAST: Duration = Duration::from_secs(10);
+/// Address-space cap (KiB) for runs on hostile inputs: refusing a file needs nowhere near this.
+const MEMORY_CAP_KIB: u64 = 1 << 20;
+
+// ---------------------------------------------------------------------------------------------
+// Scratch folders and the base document
+
+/// A fresh folder per test, removed afterwards unless the test failed (then it is kept to look at).
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(test: &str) -> Scratch {
+        let dir = std::env::temp_dir().join(format!("kiln-bad-input-{}-{test}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("out")).unwrap();
+        Scratch(dir)
+    }
+    fn out(&self) -> PathBuf {
+        self.0.join("out")
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Kind {
+    /// One .glb file, the buffer in its BIN chunk.
+    Glb,
+    /// A .gltf file with its buffer in `scene.bin` beside it.
+    Gltf,
+}
+
+/// The document before it is written: JSON, the buffer's bytes, extra files beside the scene,
+/// and an edit applied to the scene file's final bytes (to truncate or corrupt the container).
+struct Doc {
+    json: Value,
+    bin: Vec<u8>,
+    files: Vec<(&'static str, Vec<u8>)>,
+    edit: Box<dyn Fn(&mut Vec<u8>)>,
+}
+
+// Byte offsets of the base buffer's parts: positions (3 x vec3 f32), uvs (3 x vec2 f32), u16 indices.
+const POSITIONS: usize = 0;
+const INDICES: usize = 60;
+
+fn f32s(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+fn base(kind: Kind) -> Doc {
+    let mut bin = f32s(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+    bin.extend(f32s(&[0.0, 0.0, 1.0, 0.0, 0.0, 1.0]));
+    bin.extend([0u16, 1, 2].iter().flat_map(|i| i.to_le_bytes()));
+    assert_eq!(bin.len(), 66);
+    let mut json = json!({
+        "asset": {"version": "2.0", "generator": "kiln bad_input test"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 2}]}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
+            {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"},
+            {"bufferView": 2, "componentType": 5123, "count": 3, "type": "SCALAR"}
+        ],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 36},
+            {"buffer": 0, "byteOffset": 36, "byteLength": 24},
+            {"buffer": 0, "byteOffset": INDICES, "byteLength": 6}
+        ],
+        "buffers": [{"byteLength": 66}]
+    });
+    if kind == Kind::Gltf {
+        json["buffers"][0]["uri"] = json!("scene.bin");
+    }
+    Doc { json, bin, files: Vec::new(), edit: Box::new(|_| {}) }
+}
+
+fn pad(mut v: Vec<u8>, with: u8) -> Vec<u8> {
+    while v.len() % 4 != 0 {
+        v.push(with);
+    }
+    v
+}
+
+/// A GLB container by hand: header, JSON chunk (space-padded), BIN chunk (zero-padded).
+fn glb(json: &Value, bin: &[u8]) -> Vec<u8> {
+    let json = pad(serde_json::to_vec(json).unwrap(), b' ');
+    let bin = pad(bin.to_vec(), 0);
+    let total = 12 + 8 + json.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
+    let mut out = Vec::with_capacity(total);
+    out.extend(b"glTF");
+    out.extend(2u32.to_le_bytes());
+    out.extend((total as u32).to_le_bytes());
+    out.extend((json.len() as u32).to_le_bytes());
+    out.extend(0x4E4F534Au32.to_le_bytes());
+    out.extend(json);
+    if !bin.is_empty() {
+        out.extend((bin.len() as u32).to_le_bytes());
+        out.extend(0x004E4942u32.to_le_bytes());
+        out.extend(bin);
+    }
+    out
+}
+
+/// Writes the document into `dir` and returns the scene file's path.
+fn write(dir: &Path, kind: Kind, doc: &Doc) -> PathBuf {
+    let (path, mut bytes) = match kind {
+        Kind::Glb => (dir.join("scene.glb"), glb(&doc.json, &doc.bin)),
+        Kind::Gltf => {
+            std::fs::write(dir.join("scene.bin"), &doc.bin).unwrap();
+            (dir.join("scene.gltf"), serde_json::to_vec_pretty(&doc.json).unwrap())
+        }
+    };
+    (doc.edit)(&mut bytes);
+    std::fs::write(&path, bytes).unwrap();
+    for (name, data) in &doc.files {
+        std::fs::write(dir.join(name), data).unwrap();
+    }
+    path
+}
+
+// Mutation helpers.
+
+fn put(bin: &mut [u8], at: usize, bytes: &[u8]) {
+    bin[at..at + bytes.len()].copy_from_slice(bytes);
+}
+
+/// Appends bytes to the buffer (4-aligned) in a new bufferView; returns the view's index.
+fn append_view(d: &mut Doc, bytes: &[u8]) -> usize {
+    while d.bin.len() % 4 != 0 {
+        d.bin.push(0);
+    }
+    let offset = d.bin.len();
+    d.bin.extend_from_slice(bytes);
+    d.json["buffers"][0]["byteLength"] = json!(d.bin.len());
+    let views = d.json["bufferViews"].as_array_mut().unwrap();
+    views.push(json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len()}));
+    views.len() - 1
+}
+
+/// Gives the triangle a material whose base colour texture is `image`.
+fn textured(d: &mut Doc, image: Value) {
+    d.json["images"] = json!([image]);
+    d.json["textures"] = json!([{"source": 0}]);
+    d.json["materials"] = json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
+    d.json["meshes"][0]["primitives"][0]["material"] = json!(0);
+}
+
+/// A real 2x2 PNG, to show that the texture path works when the image is good.
+fn tiny_png() -> Vec<u8> {
+    let mut bytes = Vec::new();
+    image::write_buffer_with_format(
+        &mut std::io::Cursor::new(&mut bytes),
+        &[255u8; 16],
+        2,
+        2,
+        image::ExtendedColorType::Rgba8,
+        image::ImageFormat::Png,
+    )
+    .unwrap();
+    bytes
+}
+
+// ---------------------------------------------------------------------------------------------
+// Running kiln and checking what it did
+
+fn run(args: &[&std::ffi::OsStr], cap_memory: bool) -> (Output, Duration) {
+    let mut cmd = if cap_memory && cfg!(unix) {
+        // Best effort: where `ulimit -v` works, a huge allocation aborts instead of swapping.
+        let mut c = Command::new("sh");
+        c.arg("-c").arg(format!("ulimit -v {MEMORY_CAP_KIB} 2>/dev/null; exec \"$0\" \"$@\"")).arg(KILN);
+        c
+    } else {
+        Command::new(KILN)
+    };
+    let start = Instant::now();
+    let out = cmd.args(args).output().expect("cannot run kiln");
+    (out, start.elapsed())
+}
+
+fn render(input: &Path, output: &Path, cap_memory: bool) -> (Output, Duration) {
+    run(&["render".as_ref(), input.as_os_str(), "-o".as_ref(), output.as_os_str(), "--size".as_ref(), "32x24".as_ref()], cap_memory)
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn leftovers(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect()
+}
+
+/// Checks a refused run: exit 1 (not a signal), one error line first that names `names` and
+/// holds `keyword`, no panic, quick, nothing left in `out_dir`. Returns the error line.
+fn assert_refused(case: &str, out: &Output, took: Duration, names: &Path, keyword: &str, out_dir: &Path) -> String {
+    let err = stderr(out);
+    let first = err.lines().next().unwrap_or("");
+    assert_eq!(out.status.code(), Some(1), "{case}: expected exit status 1, got {:?}; stderr:\n{err}", out.status);
+    assert!(!err.contains("panicked"), "{case}: kiln panicked; stderr:\n{err}");
+    assert!(first.starts_with("kiln: error:"), "{case}: stderr does not start with `kiln: error:`:\n{err}");
+    assert!(
+        first.contains(&names.display().to_string()),
+        "{case}: the error line does not name {}:\n{err}",
+        names.display()
+    );
+    assert!(first.contains(keyword), "{case}: the error line does not mention {keyword:?}:\n{err}");
+    assert!(took < FAIL_FAST, "{case}: took {took:?} to refuse the file; stderr:\n{err}");
+    let left = leftovers(out_dir);
+    assert!(left.is_empty(), "{case}: files left in the output folder: {left:?}; stderr:\n{err}");
+    first.to_string()
+}
+
+/// Writes the base document mutated by `mutate`, renders it, expects a refusal mentioning `keyword`.
+fn expect_refused(test: &str, kind: Kind, mutate: impl FnOnce(&mut Doc), keyword: &str) -> String {
+    let s = Scratch::new(test);
+    let mut doc = base(kind);
+    mutate(&mut doc);
+    let input = write(&s.0, kind, &doc);
+    let (out, took) = render(&input, &s.out().join("out.png"), true);
+    assert_refused(test, &out, took, &input, keyword, &s.out())
+}
+
+/// Writes the base document mutated by `mutate` and expects it to render; returns stderr.
+fn expect_renders(test: &str, kind: Kind, mutate: impl FnOnce(&mut Doc)) -> String {
+    let s = Scratch::new(test);
+    let mut doc = base(kind);
+    mutate(&mut doc);
+    let input = write(&s.0, kind, &doc);
+    let png = s.out().join("out.png");
+    let (out, _) = render(&input, &png, false);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(0), "{test}: the valid file did not render; stderr:\n{err}");
+    let bytes = std::fs::read(&png).unwrap_or_default();
+    assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{test}: no PNG written; stderr:\n{err}");
+    assert_eq!(leftovers(&s.out()), ["out.png"], "{test}: stray files in the output folder");
+    err
+}
+
+// ---------------------------------------------------------------------------------------------
+// The valid base, and files that are fine
+
+#[test]
+fn valid_base_renders_as_glb_and_gltf() {
+    for kind in [Kind::Glb, Kind::Gltf] {
+        let err = expect_renders("valid_base", kind, |_| {});
+        assert!(!err.contains("warning"), "the base document should not warn:\n{err}");
+    }
+    expect_renders("valid_textured", Kind::Gltf, |d| {
+        textured(d, json!({"uri": "tex.png"}));
+        d.files.push(("tex.png", tiny_png()));
+    });
+}
+
+#[test]
+fn unknown_optional_extension_is_ignored_with_a_warning() {
+    let err = expect_renders("optional_extension", Kind::Glb, |d| d.json["extensionsUsed"] = json!(["EXT_kiln_made_up"]));
+    let warning = err.lines().find(|l| l.contains("ignoring")).unwrap_or_else(|| panic!("no warning; stderr:\n{err}"));
+    assert!(warning.starts_with("kiln: warning:") && warning.contains("EXT_kiln_made_up"), "{warning}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// The container
+
+#[test]
+fn truncated_glb() {
+    let s = Scratch::new("truncated_glb");
+    let doc = base(Kind::Glb);
+    let full = glb(&doc.json, &doc.bin);
+    let json_len = u32::from_le_bytes(full[12..16].try_into().unwrap()) as usize;
+    let bin_start = 20 + json_len;
+    let cuts = [
+        (0, "empty"),
+        (2, "GLB"),                          // inside the magic
+        (7, "GLB"),                          // inside the header
+        (12, "GLB"),                         // header only
+        (17, "GLB"),                         // inside the JSON chunk's header
+        (20 + json_len / 2, "GLB"),          // inside the JSON
+        (bin_start, "GLB"),                  // JSON only, the buffer is missing
+        (bin_start + 4, "GLB"),              // inside the BIN chunk's header
+        (bin_start + 8 + 30, "GLB"),         // inside the BIN data
+        (full.len() - 1, "GLB"),             // one byte short
+    ];
+    for (cut, keyword) in cuts {
+        let input = s.0.join(format!("cut{cut}.glb"));
+        std::fs::write(&input, &full[..cut]).unwrap();
+        let (out, took) = render(&input, &s.out().join("out.png"), true);
+        assert_refused(&format!("GLB cut at {cut} of {} bytes", full.len()), &out, took, &input, keyword, &s.out());
+    }
+}
+
+/// One #[test] per row: name, kind of file, mutation, a word the error line must hold.
+macro_rules! refused {
+    ($($name:ident: $kind:expr, $mutate:expr, $keyword:expr;)*) => {$(
+        #[test]
+        fn $name() {
+            expect_refused(stringify!($name), $kind, $mutate, $keyword);
+        }
+    )*};
+}
+
+fn edit(f: impl Fn(&mut Vec<u8>) + 'static) -> impl FnOnce(&mut Doc) {
+    move |d: &mut Doc| d.edit = Box::new(f)
+}
+
+refused! {
+    glb_bad_magic: Kind::Glb, edit(|b| b[3] = b'X'), "GLB";
+    glb_version_1: Kind::Glb, edit(|b| b[4] = 1), "version";
+    glb_length_too_long: Kind::Glb, edit(|b| { let n = b.len() as u32 + 100; b[8..12].copy_from_slice(&n.to_le_bytes()) }), "GLB";
+    glb_length_too_short: Kind::Glb, edit(|b| { let n = b.len() as u32 - 8; b[8..12].copy_from_slice(&n.to_le_bytes()) }), "GLB";
+    glb_length_below_header: Kind::Glb, edit(|b| b[8..12].copy_from_slice(&4u32.to_le_bytes())), "GLB";
+    glb_json_chunk_too_long: Kind::Glb, edit(|b| b[12..16].copy_from_slice(&100_000u32.to_le_bytes())), "GLB";
+    glb_bad_chunk_type: Kind::Glb, edit(|b| b[16] = b'X'), "GLB";
+    glb_without_bin_chunk: Kind::Glb, |d| d.bin.clear(), "binary chunk";
+
+    // The JSON
+    invalid_json: Kind::Gltf, edit(|b| b.truncate(b.len() / 2)), "JSON";
+    json_not_gltf: Kind::Gltf, |d| d.json = json!({"hello": "world"}), "asset";
+    json_array: Kind::Gltf, |d| d.json = json!([1, 2, 3]), "JSON";
+    out_of_range_position_accessor: Kind::Glb, |d| d.json["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(7), "POSITION";
+    out_of_range_indices_accessor: Kind::Glb, |d| d.json["meshes"][0]["primitives"][0]["indices"] = json!(7), "indices";
+    out_of_range_buffer_view: Kind::Glb, |d| d.json["accessors"][0]["bufferView"] = json!(9), "bufferView";
+    out_of_range_child: Kind::Glb, |d| d.json["nodes"][0]["children"] = json!([5]), "children";
+
+    // Ranges
+    accessor_past_its_view: Kind::Glb, |d| d.json["accessors"][0]["byteOffset"] = json!(4), "buffer view holds";
+    accessor_count_past_its_view: Kind::Glb, |d| d.json["accessors"][1]["count"] = json!(4), "buffer view holds";
+    view_past_its_buffer: Kind::Glb, |d| d.json["bufferViews"][2]["byteLength"] = json!(1000), "past the end of buffer";
+    view_into_glb_padding: Kind::Glb, |d| d.json["bufferViews"][2]["byteLength"] = json!(8), "past the end of buffer";
+    view_offset_overflow: Kind::Glb, |d| d.json["bufferViews"][0]["byteOffset"] = json!(u64::MAX - 8), "bufferView";
+    buffer_longer_than_bin_chunk: Kind::Glb, |d| d.json["buffers"][0]["byteLength"] = json!(1000), "declares 1000 bytes";
+    buffer_longer_than_bin_file: Kind::Gltf, |d| d.json["buffers"][0]["byteLength"] = json!(1000), "declares 1000 bytes";
+    stride_smaller_than_element: Kind::Glb, |d| d.json["bufferViews"][0]["byteStride"] = json!(8), "byteStride";
+    stride_below_minimum: Kind::Glb, |d| d.json["bufferViews"][0]["byteStride"] = json!(2), "byteStride";
+
+    // Values
+    index_past_vertex_count: Kind::Glb, |d| put(&mut d.bin, INDICES + 4, &3u16.to_le_bytes()), "index 3 is past the vertex count 3";
+    nan_position: Kind::Glb, |d| put(&mut d.bin, POSITIONS + 4, &f32::NAN.to_le_bytes()), "NaN";
+    infinite_position: Kind::Glb, |d| put(&mut d.bin, POSITIONS + 8, &f32::NEG_INFINITY.to_le_bytes()), "infinite";
+    float_indices: Kind::Glb, |d| d.json["accessors"][2]["componentType"] = json!(5126), "indices";
+
+    // Counts in the billions: refused before allocating anything
+    count_in_the_billions: Kind::Glb, |d| d.json["accessors"][0]["count"] = json!(3_000_000_000u64), "3000000000";
+    index_count_in_the_billions: Kind::Glb, |d| d.json["accessors"][2]["count"] = json!(3_000_000_000u64), "3000000000";
+    viewless_count_in_the_billions: Kind::Glb, |d| {
+        // glTF allows a view-less accessor (all zeros) only with sparse values.
+        d.json["accessors"][0].as_object_mut().unwrap().remove("bufferView");
+        d.json["accessors"][0]["count"] = json!(3_000_000_000u64);
+        d.json["accessors"][0]["sparse"] = json!({"count": 1,
+            "indices": {"bufferView": 2, "componentType": 5123}, "values": {"bufferView": 0}});
+    }, "3000000000";
+    viewless_without_sparse: Kind::Glb, |d| {
+        d.json["accessors"][0].as_object_mut().unwrap().remove("bufferView");
+        d.json["accessors"][0]["count"] = json!(3_000_000_000u64);
+    }, "bufferView";
+    viewless_sparse_count_in_the_billions: Kind::Glb, |d| {
+        d.json["accessors"][1].as_object_mut().unwrap().remove("bufferView");
+        d.json["accessors"][1]["sparse"] = json!({"count": 3_000_000_000u64,
+            "indices": {"bufferView": 2, "componentType": 5123}, "values": {"bufferView": 1}});
+    }, "sparse";
+
+    // External files
+    missing_bin_file: Kind::Gltf, |d| d.json["buffers"][0]["uri"] = json!("missing.bin"), "missing.bin";
+    buffer_uri_is_a_folder: Kind::Gltf, |d| d.json["buffers"][0]["uri"] = json!("out"), "cannot read";
+    bad_data_uri: Kind::Gltf, |d| d.json["buffers"][0]["uri"] = json!("data:application/octet-stream;base64,@@@@"), "base64";
+    missing_image_file: Kind::Gltf, |d| textured(d, json!({"uri": "missing.png"})), "missing.png";
+    corrupt_image_file: Kind::Gltf, |d| {
+        textured(d, json!({"uri": "tex.png"}));
+        d.files.push(("tex.png", b"this is not a PNG, nor a JPEG".to_vec()));
+    }, "not a PNG or JPEG";
+    truncated_png_file: Kind::Gltf, |d| {
+        textured(d, json!({"uri": "tex.png"}));
+        let png = tiny_png();
+        d.files.push(("tex.png", png[..png.len() / 2].to_vec()));
+    }, "cannot decode";
+    corrupt_image_in_glb: Kind::Glb, |d| {
+        let view = append_view(d, &[0x89, b'P', b'N', b'G', 1, 2, 3, 4, 5, 6, 7, 8]);
+        textured(d, json!({"bufferView": view, "mimeType": "image/png"}));
+    }, "image 0";
+
+    // Extensions and hierarchy
+    unsupported_required_extension: Kind::Glb, |d| {
+        d.json["extensionsUsed"] = json!(["KHR_draco_mesh_compression"]);
+        d.json["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
+    }, "KHR_draco_mesh_compression";
+    cyclic_nodes: Kind::Glb, |d| {
+        d.json["nodes"] = json!([{"mesh": 0, "children": [1]}, {"children": [0]}]);
+    }, "cycle";
+    self_parent_node: Kind::Glb, |d| d.json["nodes"][0]["children"] = json!([0]), "cycle";
+    node_with_two_parents: Kind::Glb, |d| {
+        d.json["nodes"] = json!([{"mesh": 0}, {"children": [0]}, {"children": [0]}]);
+        d.json["scenes"][0]["nodes"] = json!([1, 2]);
+    }, "child of both";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Paths
+
+#[test]
+fn nonexistent_input_file() {
+    let s = Scratch::new("nonexistent_input");
+    let input = s.0.join("no-such-scene.glb");
+    let (out, took) = render(&input, &s.out().join("out.png"), true);
+    assert_refused("nonexistent input", &out, took, &input, "cannot read", &s.out());
+}
+
+#[test]
+fn output_folder_that_does_not_exist() {
+    let s = Scratch::new("missing_output_folder");
+    let input = write(&s.0, Kind::Glb, &base(Kind::Glb));
+    let folder = s.0.join("no-such-folder");
+    let (out, took) = render(&input, &folder.join("out.png"), false);
+    assert_refused("missing output folder", &out, took, &folder, "does not exist", &s.out());
+    assert!(!folder.exists(), "kiln created the output folder");
+}
+
+#[test]
+fn info_gives_the_same_error_line() {
+    let s = Scratch::new("info");
+    let cases: [(&str, fn(&mut Doc)); 3] = [
+        ("info_accessor_past_view", |d| d.json["accessors"][0]["count"] = json!(3_000_000_000u64)),
+        ("info_truncated", |d| d.edit = Box::new(|b| b.truncate(b.len() - 10))),
+        ("info_cycle", |d| d.json["nodes"] = json!([{"mesh": 0, "children": [1]}, {"children": [0]}])),
+    ];
+    for (case, mutate) in cases {
+        let mut doc = base(Kind::Glb);
+        mutate(&mut doc);
+        let dir = s.0.join(case);
+        std::fs::create_dir_all(&dir).unwrap();
+        let input = write(&dir, Kind::Glb, &doc);
+        let (out, took) = render(&input, &s.out().join("out.png"), true);
+        let line = assert_refused(case, &out, took, &input, "", &s.out());
+        let (info, took) = run(&["info".as_ref(), input.as_os_str()], true);
+        let info_line = assert_refused(&format!("{case} (info)"), &info, took, &input, "", &s.out());
+        assert_eq!(info_line, line, "{case}: `kiln info` and `kiln render` disagree");
+        assert!(info.stdout.is_empty(), "{case}: `kiln info` printed a partial report");
+    }
+}

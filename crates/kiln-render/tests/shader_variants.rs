@@ -1,0 +1,59 @@
+//! Every shader variant kiln can build is GLSL ES 1.00: glslangValidator accepts it, and the
+//! driver compiles and links it with the GLES2 minimums forced.
+
+use kiln_gl::{Capabilities, HeadlessContext, Program};
+use kiln_render::shaders::all_variants;
+use std::process::Command;
+
+#[test]
+fn every_variant_passes_glslang_as_essl_100() {
+    let variants = all_variants();
+    assert!(variants.len() >= 100, "expected the full variant matrix, got {}", variants.len());
+    let dir = std::env::temp_dir().join(format!("kiln-glslang-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut failures = Vec::new();
+    let mut files = Vec::new();
+    for (i, v) in variants.iter().enumerate() {
+        assert!(v.vertex.starts_with("#version 100\n") && v.fragment.starts_with("#version 100\n"), "{}", v.name);
+        for (ext, src) in [("vert", &v.vertex), ("frag", &v.fragment)] {
+            let path = dir.join(format!("v{i}.{ext}"));
+            std::fs::write(&path, src).unwrap();
+            files.push((v.name.clone(), path));
+        }
+    }
+    for (name, path) in &files {
+        let out = Command::new("glslangValidator").arg(path).output().unwrap_or_else(|e| {
+            panic!("cannot run glslangValidator ({e}); install the Debian package glslang-tools")
+        });
+        if !out.status.success() {
+            failures.push(format!("{name} ({}):\n{}", path.display(), String::from_utf8_lossy(&out.stdout)));
+        }
+    }
+    assert!(failures.is_empty(), "{} shader(s) rejected:\n{}", failures.len(), failures.join("\n"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn every_variant_links_on_the_driver_with_gles2_minimums() {
+    let ctx = HeadlessContext::new().expect("a headless GLES2 context");
+    let caps = Capabilities::query(ctx.gl(), true);
+    for v in all_variants() {
+        let p = Program::new(ctx.gl(), &v.name, &v.vertex, &v.fragment, kiln_render::passes::attributes::BINDINGS);
+        if let Err(e) = p {
+            panic!("{e}\n{}", e.details().unwrap_or(""));
+        }
+    }
+    assert!(caps.max_vertex_attribs <= 8 && caps.max_vertex_uniform_vectors <= 128);
+}
+
+#[test]
+fn a_broken_shader_reports_its_name_log_and_source_line() {
+    let ctx = HeadlessContext::new().expect("a headless GLES2 context");
+    let vs = "#version 100\nattribute vec3 a_position;\nvoid main() {\n    gl_Position = vec4(a_position, 1.0);\n}\n";
+    let fs = "#version 100\nprecision mediump float;\nvoid main() {\n    gl_FragColor = undefined_thing;\n}\n";
+    let err = Program::new(ctx.gl(), "broken-test", vs, fs, &[(0, "a_position")]).err().expect("it must fail");
+    let line = err.to_string();
+    assert!(line.contains("broken-test") && line.contains("fragment"), "{line}");
+    let details = err.details().unwrap();
+    assert!(details.contains(">>   4 |     gl_FragColor = undefined_thing;"), "{details}");
+}
