@@ -346,7 +346,7 @@ mod tests {
             materials.push(b.material(&format!("m{i}"), Vec4::ONE));
         }
         for (i, &m) in materials.iter().enumerate() {
-            let mesh = b.mesh(&format!("quad{i}"), vec![plane_primitive(1.0, Some(m))]);
+            let mesh = b.mesh(&format!("quad{i}"), vec![plane_primitive(1.0, 1, Some(m))]);
             b.node(&format!("quad{i}"), Mat4::from_translation(Vec3::X * i as f32), Some(mesh));
         }
         let mut scene = b.build();
@@ -473,7 +473,7 @@ mod tests {
         for uv in scene.meshes[1].primitives[0].uv0.as_mut().unwrap() {
             *uv *= 2.0;
         }
-        let mut extra = plane_primitive(1.0, Some(2));
+        let mut extra = plane_primitive(1.0, 1, Some(2));
         extra.uv0.as_mut().unwrap()[0].x = 1.0 + 1e-3;
         scene.meshes[0].primitives.push(extra);
         // Float noise within the epsilon does not count.
@@ -575,8 +575,8 @@ mod tests {
             base_color_texture: Some(TextureRef { texture: 2, tex_coord: 0, transform: None }),
             ..Default::default()
         });
-        scene.meshes.push(kiln_scene::Mesh { name: None, primitives: vec![plane_primitive(2.0, Some(2))] });
-        scene.meshes.push(kiln_scene::Mesh { name: None, primitives: vec![plane_primitive(3.0, Some(0))] });
+        scene.meshes.push(kiln_scene::Mesh { name: None, primitives: vec![plane_primitive(2.0, 1, Some(2))] });
+        scene.meshes.push(kiln_scene::Mesh { name: None, primitives: vec![plane_primitive(3.0, 1, Some(0))] });
 
         let (out, report) = build_texture_atlas(&scene, &AtlasOptions::default());
         assert_eq!(report.atlased_textures, vec![0, 1, 2]);

@@ -34,6 +34,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     let files = if a.files.is_empty() { default_files() } else { a.files.clone() };
     println!("{:<60} {:>12} {:>10}", "import", "ms (best/5)", "triangles");
     let mut imports = Vec::new();
+    let mut loaded = Vec::new();
     for f in &files {
         let mut best = f64::INFINITY;
         let mut tris = 0;
@@ -44,6 +45,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             tris = s.triangle_count();
         }
         println!("{:<60} {:>12.2} {:>10}", f.display(), best, tris);
+        loaded.push((f.clone(), kiln_scene::load(f, &ImportOptions::default())?));
         imports.push(serde_json::json!({"file": f.display().to_string(), "best_ms": best, "triangles": tris}));
     }
     results.insert("import".into(), imports.into());
@@ -78,6 +80,21 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         let base = *baseline.get_or_insert(ms);
         println!("{name:<44} {ms:>10.2} {:>10.1} {:>8.2}", 1e3 / ms, ms / base);
         frames.push(serde_json::json!({"config": name, "ms_per_frame": ms, "fps": 1e3 / ms, "ratio_to_first": ms / base}));
+    }
+    println!("\n{:<60} {:>10} {:>10}", "frame, imported scene 640x480, framed, final view", "ms/frame", "fps");
+    for (f, scene) in &loaded {
+        let mut r = Renderer::new(ctx.gl().clone(), renderer.caps.clone());
+        let gpu = r.upload(scene)?;
+        let camera = Camera::frame_bounds(&scene.bounds(), 50f32.to_radians(), 640.0 / 480.0, None);
+        let frame = FrameSettings::new(640, 480, camera);
+        r.render(scene, &gpu, &frame)?;
+        let t = Instant::now();
+        for _ in 0..a.frames {
+            r.render(scene, &gpu, &frame)?;
+        }
+        let ms = t.elapsed().as_secs_f64() * 1e3 / a.frames as f64;
+        println!("{:<60} {ms:>10.2} {:>10.1}", f.display(), 1e3 / ms);
+        frames.push(serde_json::json!({"config": format!("final view of {}", f.display()), "ms_per_frame": ms, "fps": 1e3 / ms}));
     }
     println!("(each frame includes glReadPixels of the 640x480 image)");
     results.insert("frames".into(), frames.into());

@@ -115,6 +115,7 @@ pub fn frame_settings(a: &RenderArgs, camera: Camera) -> FrameSettings {
 }
 
 pub fn run(a: RenderArgs) -> anyhow::Result<()> {
+    output::check_output_folder(&a.output)?;
     let mut scene = load_scene(&a.scene)?;
     if a.atlas {
         let (atlased, report) = kiln_atlas::build_texture_atlas(&scene, &kiln_atlas::AtlasOptions::default());

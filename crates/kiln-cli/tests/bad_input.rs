@@ -228,6 +228,7 @@ fn assert_refused(case: &str, out: &Output, took: Duration, names: &Path, keywor
     assert!(took < FAIL_FAST, "{case}: took {took:?} to refuse the file; stderr:\n{err}");
     let left = leftovers(out_dir);
     assert!(left.is_empty(), "{case}: files left in the output folder: {left:?}; stderr:\n{err}");
+    eprintln!("{case} ({took:.2?}): {first}"); // shown with --nocapture
     first.to_string()
 }
 
@@ -382,6 +383,8 @@ refused! {
     // External files
     missing_bin_file: Kind::Gltf, |d| d.json["buffers"][0]["uri"] = json!("missing.bin"), "missing.bin";
     buffer_uri_is_a_folder: Kind::Gltf, |d| d.json["buffers"][0]["uri"] = json!("out"), "cannot read";
+    buffer_uri_is_a_device: Kind::Gltf, |d| d.json["buffers"][0]["uri"] = json!("/dev/zero"), "not a regular file";
+    image_uri_is_a_device: Kind::Gltf, |d| textured(d, json!({"uri": "/dev/zero"})), "not a regular file";
     bad_data_uri: Kind::Gltf, |d| d.json["buffers"][0]["uri"] = json!("data:application/octet-stream;base64,@@@@"), "base64";
     missing_image_file: Kind::Gltf, |d| textured(d, json!({"uri": "missing.png"})), "missing.png";
     corrupt_image_file: Kind::Gltf, |d| {

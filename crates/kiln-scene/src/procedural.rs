@@ -21,12 +21,21 @@ pub fn box_primitive(half: Vec3, material: Option<usize>) -> Primitive {
     p
 }
 
-/// A square in the XZ plane facing +Y, `size` metres a side, centred on the origin.
-pub fn plane_primitive(size: f32, material: Option<usize>) -> Primitive {
+/// A square in the XZ plane facing +Y, `size` metres a side, centred on the origin, made of
+/// `cells` x `cells` quads (per-vertex lighting needs vertices to light).
+pub fn plane_primitive(size: f32, cells: u32, material: Option<usize>) -> Primitive {
     let mut p = Primitive { material, ..Default::default() };
-    let h = size * 0.5;
-    quad(&mut p, Vec3::ZERO, Vec3::new(0.0, 0.0, h), Vec3::new(h, 0.0, 0.0), Vec3::Y);
-    p.bounds = Aabb { min: Vec3::new(-h, 0.0, -h), max: Vec3::new(h, 0.0, h) };
+    let n = cells.max(1);
+    let cell = size / n as f32;
+    let h = cell * 0.5;
+    for i in 0..n {
+        for j in 0..n {
+            let c = Vec3::new(-size * 0.5 + (j as f32 + 0.5) * cell, 0.0, -size * 0.5 + (i as f32 + 0.5) * cell);
+            quad(&mut p, c, Vec3::new(0.0, 0.0, h), Vec3::new(h, 0.0, 0.0), Vec3::Y);
+        }
+    }
+    let s = size * 0.5;
+    p.bounds = Aabb { min: Vec3::new(-s, 0.0, -s), max: Vec3::new(s, 0.0, s) };
     p
 }
 
@@ -97,7 +106,7 @@ pub fn demo_scene() -> Scene {
     let red = b.material("red", Vec4::new(0.8, 0.2, 0.15, 1.0));
     let blue = b.material("blue", Vec4::new(0.2, 0.35, 0.8, 1.0));
     let stone = b.material("stone", Vec4::new(0.6, 0.6, 0.62, 1.0));
-    let floor = b.mesh("floor", vec![plane_primitive(10.0, Some(floor_m))]);
+    let floor = b.mesh("floor", vec![plane_primitive(10.0, 20, Some(floor_m))]);
     let crate_ = b.mesh("crate", vec![box_primitive(Vec3::splat(0.5), Some(red))]);
     let pillar = b.mesh("pillar", vec![box_primitive(Vec3::new(0.3, 1.5, 0.3), Some(stone))]);
     let block = b.mesh("block", vec![box_primitive(Vec3::new(1.0, 0.4, 0.6), Some(blue))]);

@@ -155,7 +155,16 @@ pub(crate) fn read_uri(base: &Path, uri: &str) -> Result<Vec<u8>, String> {
     }
     let decoded = percent_decode(uri);
     let path = base.join(&decoded);
-    std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+    let cannot = |e: &dyn std::fmt::Display| format!("cannot read {}: {e}", path.display());
+    // A device or FIFO (/dev/zero, /dev/stdin) would never end or never start: regular files only.
+    let meta = std::fs::metadata(&path).map_err(|e| cannot(&e))?;
+    if !meta.is_file() {
+        return Err(cannot(&"not a regular file"));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(cannot(&format_args!("{} bytes, more than kiln accepts ({MAX_FILE_BYTES})", meta.len())));
+    }
+    std::fs::read(&path).map_err(|e| cannot(&e))
 }
 
 /// URIs in glTF are percent-encoded (spaces as %20).
