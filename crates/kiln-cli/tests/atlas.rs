@@ -2,7 +2,7 @@
 //! the same scene drawn with separate textures, within a small tolerance.
 
 mod common;
-use common::{assets, run_ok, scratch, GL_CONFIGS};
+use common::{assets, run_ok, scratch, GltfBuilder, GL_CONFIGS};
 use kiln_testkit::load_png_rgba;
 
 fn compare_with_and_without_atlas(name: &str, file: &str, eye: &str, target: &str, expect_atlased: usize) {
@@ -43,10 +43,12 @@ fn box_textured_repeats_its_texture_so_it_stays_out_of_the_atlas() {
 /// UVs inside [0, 1], so that every texture can go into the atlas.
 fn write_four_textured_quads(dir: &std::path::Path) -> std::path::PathBuf {
     let sizes = [(64u32, 64u32), (32, 16), (50, 30), (128, 128)];
-    let mut bin: Vec<u8> = Vec::new();
-    let mut json_meshes = Vec::new();
-    let mut accessors = Vec::new();
-    let mut views = Vec::new();
+    let mut g = GltfBuilder::default();
+    g.push("samplers", serde_json::json!({"magFilter": 9729, "minFilter": 9987, "wrapS": 10497, "wrapT": 10497}));
+    // The NPOT texture is clamped and unmipmapped, so GLES2 samples it as it is; the POT ones
+    // repeat and mipmap. (An NPOT texture that repeats is resampled, which is a different
+    // change than the atlas.)
+    g.push("samplers", serde_json::json!({"magFilter": 9729, "minFilter": 9729, "wrapS": 33071, "wrapT": 33071}));
     for (i, (w, h)) in sizes.iter().enumerate() {
         let img = image::RgbaImage::from_fn(*w, *h, |x, y| {
             let checker = ((x * 8 / w) + (y * 8 / h)) % 2 == 0;
@@ -55,53 +57,16 @@ fn write_four_textured_quads(dir: &std::path::Path) -> std::path::PathBuf {
         });
         img.save(dir.join(format!("tex{i}.png"))).unwrap();
         let x0 = i as f32 * 1.1 - 2.2;
-        let pos: [[f32; 3]; 4] = [[x0, 0.0, 0.0], [x0 + 1.0, 0.0, 0.0], [x0 + 1.0, 1.0, 0.0], [x0, 1.0, 0.0]];
-        let uv: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
-        let idx: [u16; 6] = [0, 1, 2, 0, 2, 3];
-        for (data, count, ty, ctype) in [
-            (pos.iter().flatten().flat_map(|f| f.to_le_bytes()).collect::<Vec<u8>>(), 4, "VEC3", 5126),
-            (uv.iter().flatten().flat_map(|f| f.to_le_bytes()).collect(), 4, "VEC2", 5126),
-            (idx.iter().flat_map(|f| f.to_le_bytes()).collect(), 6, "SCALAR", 5123),
-        ] {
-            while bin.len() % 4 != 0 {
-                bin.push(0);
-            }
-            views.push(serde_json::json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": data.len()}));
-            let mut acc = serde_json::json!({"bufferView": views.len() - 1, "componentType": ctype, "count": count, "type": ty});
-            if ty == "VEC3" {
-                acc["min"] = serde_json::json!([x0, 0.0, 0.0]);
-                acc["max"] = serde_json::json!([x0 + 1.0, 1.0, 0.0]);
-            }
-            accessors.push(acc);
-            bin.extend(data);
-        }
-        let a = i * 3;
-        json_meshes.push(serde_json::json!({"primitives": [{"attributes": {"POSITION": a, "TEXCOORD_0": a + 1}, "indices": a + 2, "material": i}]}));
+        let pos = g.floats(&[x0, 0.0, 0.0, x0 + 1.0, 0.0, 0.0, x0 + 1.0, 1.0, 0.0, x0, 1.0, 0.0], 3);
+        let uv = g.floats(&[0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0], 2);
+        let idx = g.indices_u16(&[0, 1, 2, 0, 2, 3]);
+        let image = g.push("images", serde_json::json!({"uri": format!("tex{i}.png")}));
+        let texture = g.push("textures", serde_json::json!({"source": image, "sampler": if i == 2 { 1 } else { 0 }}));
+        let material = g.push("materials", serde_json::json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": texture}}}));
+        let mesh = g.push("meshes", serde_json::json!({"primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": uv}, "indices": idx, "material": material}]}));
+        g.push("nodes", serde_json::json!({"mesh": mesh}));
     }
-    std::fs::write(dir.join("quads.bin"), &bin).unwrap();
-    let doc = serde_json::json!({
-        "asset": {"version": "2.0"},
-        "scene": 0,
-        "scenes": [{"nodes": [0, 1, 2, 3]}],
-        "nodes": (0..4).map(|i| serde_json::json!({"mesh": i})).collect::<Vec<_>>(),
-        "meshes": json_meshes,
-        "materials": (0..4).map(|i| serde_json::json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": i}}})).collect::<Vec<_>>(),
-        // The NPOT texture is clamped and unmipmapped, so GLES2 samples it as it is; the POT
-        // ones repeat and mipmap. (An NPOT texture that repeats is resampled, which is a
-        // different change than the atlas and is tested elsewhere.)
-        "textures": (0..4).map(|i| serde_json::json!({"source": i, "sampler": if i == 2 { 1 } else { 0 }})).collect::<Vec<_>>(),
-        "samplers": [
-            {"magFilter": 9729, "minFilter": 9987, "wrapS": 10497, "wrapT": 10497},
-            {"magFilter": 9729, "minFilter": 9729, "wrapS": 33071, "wrapT": 33071}
-        ],
-        "images": (0..4).map(|i| serde_json::json!({"uri": format!("tex{i}.png")})).collect::<Vec<_>>(),
-        "accessors": accessors,
-        "bufferViews": views,
-        "buffers": [{"uri": "quads.bin", "byteLength": bin.len()}],
-    });
-    let path = dir.join("quads.gltf");
-    std::fs::write(&path, serde_json::to_vec_pretty(&doc).unwrap()).unwrap();
-    path
+    g.write(dir, "quads")
 }
 
 #[test]
