@@ -199,3 +199,53 @@ fn strips_and_fans_keep_their_front_faces() {
         assert_eq!(px(&rgba, 64, 32, 16)[3], 0, "[{name}] the gap between the quads is covered");
     }
 }
+
+#[test]
+fn data_uri_images_and_emissive_textures_are_sampled() {
+    use base64::Engine;
+    let dir = scratch("data-uri");
+    // 2x1 PNG: left texel dark red, right texel light blue, nearest-sampled.
+    let img = image::RgbaImage::from_fn(2, 1, |x, _| if x == 0 { image::Rgba([128, 0, 0, 255]) } else { image::Rgba([0, 64, 255, 255]) });
+    let mut png = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).unwrap();
+    let uri = format!("data:image/png;base64,{}", base64::engine::general_purpose::STANDARD.encode(&png));
+    let mut g = GltfBuilder::default();
+    g.push("images", json!({"uri": uri}));
+    g.push("samplers", json!({"magFilter": 9728, "minFilter": 9728, "wrapS": 33071, "wrapT": 33071}));
+    g.push("textures", json!({"source": 0, "sampler": 0}));
+    let albedo = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}));
+    let glowing = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1]}, "emissiveFactor": [1, 1, 1], "emissiveTexture": {"index": 0}}));
+    quad(&mut g, (-1.0, 0.0, 1.0, 1.0), 0.0, albedo);
+    quad(&mut g, (-1.0, -1.0, 1.0, 0.0), 0.0, glowing);
+    let file = g.write(&dir, "datauri");
+    for (name, env) in GL_CONFIGS {
+        let view = ["--size", "64x64", "--eye", "0,0,1", "--target", "0,0,0", "--fov-y", "90"];
+        let a = render(&file, &dir.join(format!("{name}-albedo.png")), &[&view[..], &["--view", "albedo"]].concat(), env);
+        // The albedo view writes the texture's sRGB values back unchanged.
+        assert_eq!(&px(&a, 64, 16, 16)[..3], &[128, 0, 0], "[{name}] left texel");
+        assert_eq!(&px(&a, 64, 48, 16)[..3], &[0, 64, 255], "[{name}] right texel");
+        // The emissive map times an emissive factor of 1 shows the texture in the final view.
+        let f = render(&file, &dir.join(format!("{name}-final.png")), &view, env);
+        for (x, want) in [(16, [128u8, 0, 0]), (48, [0, 64, 255])] {
+            let got = px(&f, 64, x, 48);
+            assert!(got[..3].iter().zip(want).all(|(g, w)| (*g as i32 - w as i32).abs() <= 1), "[{name}] emissive at x={x}: {got:?}");
+        }
+    }
+}
+
+#[test]
+fn npot_textures_that_repeat_are_resampled_under_gles2_minimums() {
+    // BoxTextured's 211x211 texture repeats and mipmaps: without OES_texture_npot it must be
+    // resampled to a power of two, and then look the same as the NPOT original.
+    let Some(assets) = common::assets() else { return };
+    let file = assets.join("BoxTextured/glTF/BoxTextured.gltf");
+    let dir = scratch("npot");
+    let args = ["--size", "160x120", "--eye", "0.8,0.6,1.6", "--target", "0,0,0", "--view", "albedo"];
+    let full = render(&file, &dir.join("full.png"), &args, &[]);
+    let min = render(&file, &dir.join("min.png"), &args, &[("KILN_GLES2_MINIMUMS", "1")]);
+    let mean = full.iter().zip(&min).map(|(a, b)| (*a as i32 - *b as i32).abs()).sum::<i32>() as f64 / full.len() as f64;
+    assert!(mean < 2.0, "mean difference {mean:.2}/255");
+    // And it is not black: GLES2 samples an incomplete NPOT texture as black.
+    let bright = min.chunks_exact(4).filter(|p| p[0] > 100 || p[1] > 100 || p[2] > 100).count();
+    assert!(bright > 160 * 120 / 4, "the resampled texture reads dark ({bright} bright pixels)");
+}

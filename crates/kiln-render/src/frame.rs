@@ -201,6 +201,7 @@ impl Renderer {
         let per_pixel = self.lights_per_pixel();
         for d in &draws {
             let material = d.prim.material.map(|m| scene.materials[m].clone()).unwrap_or_default();
+            let emissive_map = self.emissive_map(&material);
             let variant = BaseVariant {
                 view: frame.view,
                 alpha: d.alpha,
@@ -213,6 +214,7 @@ impl Renderer {
                 lights_per_pixel: per_pixel,
                 base_uv1: material.base_color_texture.is_some_and(|t| t.tex_coord == 1),
                 base_uv_transform: material.base_color_texture.is_some_and(|t| t.transform.is_some()),
+                emissive_texture: emissive_map.is_some(),
             };
             let program = self.base.program(&gl, variant)?;
             program.use_program();
@@ -248,6 +250,10 @@ impl Renderer {
                 None => gpu.white.bind(0),
             }
             program.set_i32("u_baseColorTexture", 0);
+            if let Some(t) = emissive_map {
+                gpu.textures[t].bind(1);
+                program.set_i32("u_emissiveTexture", 1);
+            }
             if let Some(m) = material.base_color_texture.and_then(|t| t.transform) {
                 program.set_mat3("u_baseUVTransform", &m.to_cols_array());
             }
@@ -276,6 +282,25 @@ impl Renderer {
             gl.depth_mask(true);
         }
         Ok(self.target.as_ref().unwrap().read_rgba8())
+    }
+
+    /// The emissive texture to bind, if it can share the base colour's UVs (one varying
+    /// between them keeps the GLES2 varying budget for later passes).
+    fn emissive_map(&mut self, m: &kiln_scene::Material) -> Option<usize> {
+        let e = m.emissive_texture?;
+        let base = m.base_color_texture.map(|b| (b.tex_coord, b.transform)).unwrap_or((0, None));
+        if (e.tex_coord, e.transform) == base {
+            Some(e.texture)
+        } else {
+            let w = format!(
+                "material {:?}: its emissive texture uses other UVs than its base colour; drawing the emissive factor alone",
+                m.name.as_deref().unwrap_or("(unnamed)")
+            );
+            if !self.warnings.contains(&w) {
+                self.warnings.push(w);
+            }
+            None
+        }
     }
 
     /// The scene's lights packed as `shaders/lights.glsl` expects, at most [`MAX_BASE_LIGHTS`].

@@ -1,5 +1,8 @@
 // Base pass fragment shader: texture load, alpha test (MASK), the chosen view, fog.
 uniform sampler2D u_baseColorTexture;
+#if EMISSIVE_TEXTURE
+uniform sampler2D u_emissiveTexture;
+#endif
 uniform vec4 u_baseColorFactor;
 uniform vec3 u_emissive;
 uniform float u_alphaCutoff;
@@ -50,7 +53,11 @@ void main() {
     // Headlight for scenes without lights: unit irradiance from the eye.
     vec3 e = vec3(3.14159265 * max(0.0, dot(n, normalize(v_toEye))));
 #endif
-    vec3 radiance = albedo.rgb * (e / 3.14159265 + u_ambient) + u_emissive;
+    vec3 emissive = u_emissive;
+#if EMISSIVE_TEXTURE
+    emissive *= srgb_to_linear(texture2D(u_emissiveTexture, v_baseUV).rgb);
+#endif
+    vec3 radiance = albedo.rgb * (e / 3.14159265 + u_ambient) + emissive;
 #if FOG_MODE > 0
     radiance = apply_fog(radiance, length(v_toEye));
 #endif

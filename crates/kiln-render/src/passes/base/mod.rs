@@ -37,6 +37,9 @@ pub struct BaseVariant {
     pub base_uv1: bool,
     /// The base colour texture has a KHR_texture_transform matrix.
     pub base_uv_transform: bool,
+    /// The material has an emissive texture (read with the base colour's UVs when they share
+    /// a TEXCOORD set and transform; otherwise kiln warns and uses the emissive factor alone).
+    pub emissive_texture: bool,
 }
 
 impl BaseVariant {
@@ -49,7 +52,18 @@ impl BaseVariant {
                     for (lights, lights_per_pixel) in [(false, false), (true, false), (true, true)] {
                         for base_uv1 in [false, true] {
                             for base_uv_transform in [false, true] {
-                                out.push(BaseVariant { view, alpha, fog, lights, lights_per_pixel, base_uv1, base_uv_transform });
+                                for emissive_texture in [false, true] {
+                                    out.push(BaseVariant {
+                                        view,
+                                        alpha,
+                                        fog,
+                                        lights,
+                                        lights_per_pixel,
+                                        base_uv1,
+                                        base_uv_transform,
+                                        emissive_texture,
+                                    });
+                                }
                             }
                         }
                     }
@@ -61,14 +75,15 @@ impl BaseVariant {
 
     pub fn name(&self) -> String {
         format!(
-            "base[{:?},{:?},fog={:?},lights={},{},uv{}{}]",
+            "base[{:?},{:?},fog={:?},lights={},{},uv{}{}{}]",
             self.view,
             self.alpha,
             self.fog,
             self.lights,
             if self.lights_per_pixel { "pixel" } else { "vertex" },
             self.base_uv1 as u8,
-            if self.base_uv_transform { "+transform" } else { "" }
+            if self.base_uv_transform { "+transform" } else { "" },
+            if self.emissive_texture { ",emissive-map" } else { "" }
         )
     }
 
@@ -88,6 +103,7 @@ impl BaseVariant {
             ("LIGHTS_PER_PIXEL", if self.lights_per_pixel { "1" } else { "0" }),
             ("BASE_UV", if self.base_uv1 { "a_uv1" } else { "a_uv0" }),
             ("BASE_UV_TRANSFORM", if self.base_uv_transform { "1" } else { "0" }),
+            ("EMISSIVE_TEXTURE", if self.emissive_texture { "1" } else { "0" }),
         ];
         // The light chunk goes only into the stage that evaluates it: a uniform declared in
         // both stages must match in precision, and fragment shaders may lack highp.
