@@ -92,11 +92,27 @@ fn print_scene(file: &std::path::Path) -> anyhow::Result<()> {
     }
     println!("skins: {}", scene.skins.len());
     for (i, s) in scene.skins.iter().enumerate() {
-        println!("  skin {i} {:?}: {} joints", name(&s.name), s.joints.len());
+        let joints: Vec<&str> = s.joints.iter().map(|&j| scene.nodes[j].name.as_deref().unwrap_or("?")).collect();
+        println!("  skin {i} {:?}: {} joints: {}", name(&s.name), s.joints.len(), joints.join(", "));
+        // Influences actually used, per skinned primitive bound to this skin.
+        for (ni, node) in scene.nodes.iter().enumerate().filter(|(_, n)| n.skin == Some(i)) {
+            let Some(mesh) = node.mesh else { continue };
+            for (pi, p) in scene.meshes[mesh].primitives.iter().enumerate() {
+                if let Some(inf) = &p.influences {
+                    println!(
+                        "    node {ni} mesh {mesh} primitive {pi}: up to {} influences per vertex used ({} in the file), {} vertices",
+                        inf.max_used,
+                        inf.max_in_file,
+                        p.positions.len()
+                    );
+                }
+            }
+        }
     }
-    println!("animations: {}", scene.animations.len());
+    println!("animations: {} (time in the file's own units)", scene.animations.len());
     for (i, a) in scene.animations.iter().enumerate() {
-        println!("  animation {i} {:?}: {} channels, time {} .. {}", name(&a.name), a.channels, a.start, a.end);
+        let ignored = if a.ignored_channels > 0 { format!(" ({} morph-weight channels ignored)", a.ignored_channels) } else { String::new() };
+        println!("  animation {i} {:?}: {} channels{ignored}, time {} .. {}", name(&a.name), a.channels.len(), a.start, a.end);
     }
     println!("extensions used: {}", if scene.extensions_used.is_empty() { "none".into() } else { scene.extensions_used.join(", ") });
     println!(

@@ -54,6 +54,93 @@ pub struct RenderArgs {
     /// Pack the base-colour textures into a texture atlas first (the talk's atlas)
     #[arg(long)]
     pub atlas: bool,
+    /// Animation time in the file's own time units (the samplers' input values): a clip whose
+    /// first keyframe is at 0.0417 shows it at --time 0.0417. Poses the scene's first clip
+    /// unless --animation names another
+    #[arg(long, allow_hyphen_values = true)]
+    pub time: Option<f32>,
+    /// The clip to play, by name or index (see `kiln info`); implies --time's default, the clip's start
+    #[arg(long)]
+    pub animation: Option<String>,
+    /// Wrap times past a clip's end back to its start (default: hold the first/last pose)
+    #[arg(long = "loop")]
+    pub looping: bool,
+    /// Place a character into the scene: PATH@X,Y,Z[,YAW_DEGREES][:ANIMATION[:TIME_OFFSET]].
+    /// Repeatable. It plays ANIMATION (name or index; default its first clip) at --time plus
+    /// TIME_OFFSET (default 0), e.g. --add fox.glb@1,0,2,90:Walk:0.5
+    #[arg(long = "add", value_name = "CHARACTER")]
+    pub add: Vec<String>,
+    /// Skinning shaders: unrolled (1, 2, 4 or 8 influences, chosen per primitive) or the
+    /// talk's textbook loop, kept for comparison
+    #[arg(long, default_value = "unrolled", value_parser = ["unrolled", "textbook"])]
+    pub skinning: String,
+}
+
+/// One `--add` request, parsed.
+#[derive(Debug, PartialEq)]
+pub struct AddedCharacter {
+    pub path: PathBuf,
+    pub position: Vec3,
+    pub yaw_degrees: f32,
+    pub animation: Option<String>,
+    pub time_offset: f32,
+}
+
+/// Parses `PATH@X,Y,Z[,YAW][:ANIMATION[:TIME_OFFSET]]`; the last `@` separates the path.
+pub fn parse_add(s: &str) -> anyhow::Result<AddedCharacter> {
+    let usage = "expected PATH@X,Y,Z[,YAW_DEGREES][:ANIMATION[:TIME_OFFSET]]";
+    let (path, rest) = s.rsplit_once('@').ok_or_else(|| anyhow::anyhow!("--add {s:?}: {usage}"))?;
+    let mut parts = rest.splitn(3, ':');
+    let coords = args::floats(parts.next().unwrap_or(""), &[3, 4]).map_err(|e| anyhow::anyhow!("--add {s:?}: {e} ({usage})"))?;
+    let animation = parts.next().filter(|a| !a.is_empty()).map(String::from);
+    let time_offset = match parts.next() {
+        None => 0.0,
+        Some(t) => t.parse::<f32>().ok().filter(|t| t.is_finite()).ok_or_else(|| anyhow::anyhow!("--add {s:?}: time offset {t:?} is not a number"))?,
+    };
+    Ok(AddedCharacter {
+        path: PathBuf::from(path),
+        position: Vec3::new(coords[0], coords[1], coords[2]),
+        yaw_degrees: coords.get(3).copied().unwrap_or(0.0),
+        animation,
+        time_offset,
+    })
+}
+
+/// Loads the scene with its characters and poses every clip that plays. Returns the scene.
+pub fn build_scene(a: &RenderArgs) -> anyhow::Result<Scene> {
+    let mut scene = load_scene(&a.scene)?;
+    let mode = if a.looping { kiln_anim::TimeMode::Loop } else { kiln_anim::TimeMode::Clamp };
+    // (animation index, time) for each clip that plays.
+    let mut playing: Vec<(usize, f32)> = Vec::new();
+    if a.time.is_some() || a.animation.is_some() {
+        if scene.animations.is_empty() {
+            bail!("{}: --time/--animation given, but the file has no animations", a.scene.display());
+        }
+        let anim = match &a.animation {
+            Some(sel) => kiln_anim::find_animation(&scene, sel).map_err(|e| anyhow::anyhow!("{}: {e}", a.scene.display()))?,
+            None => 0,
+        };
+        playing.push((anim, a.time.unwrap_or(scene.animations[anim].start)));
+    }
+    for spec in &a.add {
+        let add = parse_add(spec)?;
+        let character = load_scene(&add.path)?;
+        let anim = match &add.animation {
+            Some(sel) => Some(kiln_anim::find_animation(&character, sel).map_err(|e| anyhow::anyhow!("{}: {e}", add.path.display()))?),
+            None if !character.animations.is_empty() => Some(0),
+            None => None,
+        };
+        let placement = glam::Mat4::from_translation(add.position) * glam::Mat4::from_rotation_y(add.yaw_degrees.to_radians());
+        let start = anim.map(|i| character.animations[i].start).unwrap_or(0.0);
+        let offsets = scene.append(character, placement, &add.path.display().to_string());
+        if let Some(i) = anim {
+            playing.push((offsets.animations + i, a.time.unwrap_or(start) + add.time_offset));
+        }
+    }
+    for (anim, t) in playing {
+        kiln_anim::apply_animation(&mut scene, anim, t, mode);
+    }
+    Ok(scene)
 }
 
 /// The camera the contract describes (README, "Camera contract").
@@ -84,7 +171,8 @@ pub fn choose_camera(a: &RenderArgs, scene: &Scene) -> anyhow::Result<Camera> {
         }
         return Ok(Camera::from_world_transform(scene.nodes[node].world, projection));
     }
-    let bounds = scene.bounds();
+    // Skinned meshes frame where their pose put them, not where their bind pose was.
+    let bounds = kiln_anim::skinned_bounds(scene);
     match a.eye {
         None if a.target.is_some() => bail!("--target needs --eye (without --eye the camera frames the whole scene)"),
         None => Ok(Camera::frame_bounds(&bounds, fov_y, aspect, a.near)),
@@ -116,7 +204,7 @@ pub fn frame_settings(a: &RenderArgs, camera: Camera) -> FrameSettings {
 
 pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     output::check_output_folder(&a.output)?;
-    let mut scene = load_scene(&a.scene)?;
+    let mut scene = build_scene(&a)?;
     if a.atlas {
         let (atlased, report) = kiln_atlas::build_texture_atlas(&scene, &kiln_atlas::AtlasOptions::default());
         eprintln!(
@@ -132,6 +220,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     }
     let camera = choose_camera(&a, &scene)?;
     let (_ctx, mut renderer) = Renderer::headless()?;
+    renderer.skinning_textbook = a.skinning == "textbook";
     let gpu = renderer.upload(&scene)?;
     let frame = frame_settings(&a, camera);
     let pixels = renderer.render(&scene, &gpu, &frame).context("rendering failed")?;

@@ -11,6 +11,21 @@ use kiln_scene::{AlphaMode, Camera, LightKind, Scene};
 /// Lights the base pass evaluates in one go (four vec4 uniforms each).
 pub const MAX_BASE_LIGHTS: usize = 8;
 
+/// Vertex uniform vectors the base pass needs besides the joint palette: matrices (15), eye
+/// and view axis (2), UV transform (3) and per-vertex lights (4 per light + 1), with slack
+/// for drivers that pack less tightly.
+const RESERVED_VERTEX_VECTORS: u32 = 52;
+
+/// The most joints a palette holds: enough for every test asset in one batch where the GPU
+/// allows, small enough to keep uniform uploads cheap.
+const MAX_PALETTE_JOINTS: u32 = 64;
+
+/// Joints that fit the palette for a vertex uniform budget (25 at the GLES2 minimum of 128).
+/// Never below 24, the most one triangle can name (three vertices, eight influences each).
+pub fn palette_joints_for(max_vertex_uniform_vectors: u32) -> u16 {
+    (max_vertex_uniform_vectors.saturating_sub(RESERVED_VERTEX_VECTORS) / 3).clamp(24, MAX_PALETTE_JOINTS) as u16
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
     #[error(transparent)]
@@ -108,6 +123,10 @@ impl FrameSettings {
 pub struct Renderer {
     gl: Gl,
     pub caps: Capabilities,
+    /// Joints per palette batch, from the queried vertex uniform budget.
+    pub palette_joints: u16,
+    /// Skin with the talk's textbook loop instead of the unrolled shaders (for comparison).
+    pub skinning_textbook: bool,
     base: BasePass,
     target: Option<RenderTarget>,
     pub warnings: Vec<String>,
@@ -116,13 +135,16 @@ pub struct Renderer {
 struct Draw<'a> {
     prim: &'a GpuPrimitive,
     world: Mat4,
+    /// Mesh-space joint matrices of the instance's skin (empty when not skinned).
+    joints: std::rc::Rc<Vec<Mat4>>,
     depth: f32,
     alpha: AlphaKind,
 }
 
 impl Renderer {
     pub fn new(gl: Gl, caps: Capabilities) -> Self {
-        Self { gl, caps, base: BasePass::default(), target: None, warnings: Vec::new() }
+        let palette_joints = palette_joints_for(caps.max_vertex_uniform_vectors);
+        Self { gl, caps, palette_joints, skinning_textbook: false, base: BasePass::default(), target: None, warnings: Vec::new() }
     }
 
     /// A renderer on a new headless context, with the GLES2 minimums forced when the
@@ -139,7 +161,7 @@ impl Renderer {
     }
 
     pub fn upload(&self, scene: &Scene) -> Result<GpuScene, RenderError> {
-        GpuScene::upload(&self.gl, &self.caps, scene).map_err(RenderError::Other)
+        GpuScene::upload(&self.gl, &self.caps, scene, self.palette_joints).map_err(RenderError::Other)
     }
 
     /// Per-pixel lights need their uniforms in the fragment shader; GLES2 guarantees only 16
@@ -173,10 +195,16 @@ impl Renderer {
         let view_proj = frame.camera.projection.matrix(aspect) * frame.camera.view;
         let eye = frame.camera.eye();
         let axis = frame.camera.forward();
-        let depth_range = frame.depth_range.unwrap_or_else(|| scene_depth_range(scene, eye, axis, frame.camera.projection.near()));
+        // Only the depth view needs the range; posed bounds cost a CPU skinning pass.
+        let depth_range = match (frame.view, frame.depth_range) {
+            (_, Some(r)) => r,
+            (View::Depth, None) => scene_depth_range(scene, eye, axis, frame.camera.projection.near()),
+            _ => (0.0, 1.0),
+        };
 
         let mut draws: Vec<Draw> = Vec::new();
         for inst in scene.mesh_instances() {
+            let joints = std::rc::Rc::new(if inst.skin.is_some() { kiln_anim::joint_matrices(scene, inst.node) } else { Vec::new() });
             for (pi, prim) in gpu.meshes[inst.mesh].iter().enumerate() {
                 let material = scene.material_of(&scene.meshes[inst.mesh].primitives[pi]);
                 let alpha = match material.alpha_mode {
@@ -186,7 +214,7 @@ impl Renderer {
                     AlphaMode::Blend => AlphaKind::Blend,
                 };
                 let center = inst.world.transform_point3(prim.bounds.center());
-                draws.push(Draw { prim, world: inst.world, depth: (center - eye).dot(axis), alpha });
+                draws.push(Draw { prim, world: inst.world, joints: joints.clone(), depth: (center - eye).dot(axis), alpha });
             }
         }
         // Opaque front to back (early depth rejection), blended back to front (correct
@@ -202,6 +230,13 @@ impl Renderer {
         for d in &draws {
             let material = d.prim.material.map(|m| scene.materials[m].clone()).unwrap_or_default();
             let emissive_map = self.emissive_map(&material);
+            let skin_influences = if d.joints.is_empty() { 0 } else { d.prim.skin_influences };
+            let mut base_uv1 = material.base_color_texture.is_some_and(|t| t.tex_coord == 1);
+            if base_uv1 && skin_influences > 4 {
+                // Eight influences use the second UV set's attribute slot.
+                self.warn("a skinned primitive with eight influences cannot read TEXCOORD_1; it reads TEXCOORD_0".into());
+                base_uv1 = false;
+            }
             let variant = BaseVariant {
                 view: frame.view,
                 alpha: d.alpha,
@@ -212,9 +247,12 @@ impl Renderer {
                 },
                 lights: !lights.is_empty(),
                 lights_per_pixel: per_pixel,
-                base_uv1: material.base_color_texture.is_some_and(|t| t.tex_coord == 1),
+                base_uv1,
                 base_uv_transform: material.base_color_texture.is_some_and(|t| t.transform.is_some()),
                 emissive_texture: emissive_map.is_some(),
+                skin_influences,
+                skin_textbook: skin_influences > 1 && self.skinning_textbook,
+                palette_joints: if skin_influences > 0 { self.palette_joints } else { 0 },
             };
             let program = self.base.program(&gl, variant)?;
             program.use_program();
@@ -275,13 +313,19 @@ impl Renderer {
                     gl.depth_mask(true);
                 }
             }
-            draw_primitive(&gl, d.prim);
+            draw_primitive(&gl, d.prim, program, &d.joints);
         }
         unsafe {
             gl.disable(glow::BLEND);
             gl.depth_mask(true);
         }
         Ok(self.target.as_ref().unwrap().read_rgba8())
+    }
+
+    fn warn(&mut self, w: String) {
+        if !self.warnings.contains(&w) {
+            self.warnings.push(w);
+        }
     }
 
     /// The emissive texture to bind, if it can share the base colour's UVs (one varying
@@ -337,7 +381,7 @@ impl Renderer {
 
 /// Default depth-view range: the scene box's nearest and farthest corner along the view axis.
 fn scene_depth_range(scene: &Scene, eye: Vec3, axis: Vec3, near: f32) -> (f32, f32) {
-    let b = scene.bounds();
+    let b = kiln_anim::skinned_bounds(scene);
     if b.is_empty() {
         return (near, near + 1.0);
     }
@@ -356,8 +400,9 @@ fn scene_depth_range(scene: &Scene, eye: Vec3, axis: Vec3, near: f32) -> (f32, f
     (lo, hi.max(lo + 1e-6))
 }
 
-/// Binds a primitive's attribute streams (constants for the ones it lacks) and draws it.
-fn draw_primitive(gl: &Gl, prim: &GpuPrimitive) {
+/// Binds a primitive's attribute streams (constants for the ones it lacks), each batch's joint
+/// palette when skinned, and draws it.
+fn draw_primitive(gl: &Gl, prim: &GpuPrimitive, program: &kiln_gl::Program, joints: &[Mat4]) {
     // Values a missing attribute reads: white vertex colour, zero UVs and tangents.
     let defaults: [(u32, [f32; 4]); 4] = [
         (attributes::UV0, [0.0; 4]),
@@ -365,7 +410,19 @@ fn draw_primitive(gl: &Gl, prim: &GpuPrimitive) {
         (attributes::COLOR, [1.0; 4]),
         (attributes::TANGENT, [0.0, 0.0, 0.0, 1.0]),
     ];
+    let mut rows: Vec<f32> = Vec::new();
     for batch in &prim.batches {
+        if !joints.is_empty() && !batch.palette.is_empty() {
+            // Three rows of each joint's affine matrix (the shader's u_joints layout).
+            rows.clear();
+            for &j in &batch.palette {
+                let m = joints[j as usize].transpose();
+                rows.extend_from_slice(&m.x_axis.to_array());
+                rows.extend_from_slice(&m.y_axis.to_array());
+                rows.extend_from_slice(&m.z_axis.to_array());
+            }
+            program.set_vec4_array("u_joints[0]", &rows);
+        }
         unsafe {
             for (loc, value) in defaults {
                 gl.disable_vertex_attrib_array(loc);

@@ -1,13 +1,15 @@
 //! A scene's meshes and textures on the GPU.
 //!
-//! Index buffers follow the GPU: u32 where OES_element_index_uint exists, otherwise each
-//! primitive with more than 65,536 vertices is split into batches whose vertices are
-//! re-indexed to fit u16. Textures follow the GLES2 NPOT rules (see `kiln_gl::upload_plan`).
+//! Primitives are cut into batches when the GPU needs it: where OES_element_index_uint is
+//! missing, no batch has more than 65,536 vertices (u16 indices); where a skin has more joints
+//! than the uniform palette holds, no batch names more joints than fit, and its joint
+//! attributes are re-indexed into its own palette. Textures follow the GLES2 NPOT rules (see
+//! `kiln_gl::upload_plan`).
 
 use crate::passes::attributes;
 use glam::Vec4;
 use kiln_gl::{glow, upload_plan, Buffer, Capabilities, Gl, MinFilter, SamplerState, Texture2D, WrapMode};
-use kiln_scene::{Aabb, Filter, Primitive, Scene, Wrap};
+use kiln_scene::{Aabb, Filter, Primitive, Scene, Wrap, MAX_INFLUENCES};
 
 pub struct GpuScene {
     /// Per mesh, per primitive (same indices as the scene).
@@ -21,6 +23,8 @@ pub struct GpuPrimitive {
     pub batches: Vec<Batch>,
     pub material: Option<usize>,
     pub bounds: Aabb,
+    /// Influences per vertex the skinning shader needs (0, 1, 2, 4 or 8).
+    pub skin_influences: u8,
 }
 
 pub struct Batch {
@@ -29,40 +33,99 @@ pub struct Batch {
     pub indices: Buffer,
     pub index_type: u32,
     pub index_count: i32,
+    /// Skin joint indices this batch's joint attributes refer to, in palette order.
+    pub palette: Vec<u16>,
+}
+
+/// One batch before upload: which original vertices it holds, its triangles in local
+/// vertex numbers, and (for skins) its palette.
+#[derive(Debug, Default)]
+pub struct BatchPlan {
+    pub vertices: Vec<u32>,
+    pub indices: Vec<u32>,
+    pub palette: Vec<u16>,
+}
+
+/// Cuts a triangle list into batches of at most `max_vertices` distinct vertices and, when
+/// `joints_of` is given, at most `max_joints` distinct joints (`joints_of(v)` lists the
+/// joints vertex v uses). Triangles keep their order; greedy, which keeps batches spatially
+/// coherent for meshes whose triangles are.
+pub fn plan_batches(
+    indices: &[u32],
+    vertex_count: usize,
+    max_vertices: usize,
+    joints_of: Option<&dyn Fn(u32) -> Vec<u16>>,
+    max_joints: usize,
+) -> Vec<BatchPlan> {
+    let mut batches = Vec::new();
+    let mut remap = vec![u32::MAX; vertex_count];
+    let mut joint_slot: std::collections::HashMap<u16, u16> = Default::default();
+    let mut cur = BatchPlan::default();
+    for tri in indices.chunks_exact(3) {
+        let new_vertices = {
+            let mut n = 0;
+            for (k, &v) in tri.iter().enumerate() {
+                if remap[v as usize] == u32::MAX && !tri[..k].contains(&v) {
+                    n += 1;
+                }
+            }
+            n
+        };
+        let mut new_joints: Vec<u16> = Vec::new();
+        if let Some(f) = joints_of {
+            for &v in tri {
+                for j in f(v) {
+                    if !joint_slot.contains_key(&j) && !new_joints.contains(&j) {
+                        new_joints.push(j);
+                    }
+                }
+            }
+        }
+        if !cur.indices.is_empty()
+            && (cur.vertices.len() + new_vertices > max_vertices || cur.palette.len() + new_joints.len() > max_joints)
+        {
+            for &v in &cur.vertices {
+                remap[v as usize] = u32::MAX;
+            }
+            joint_slot.clear();
+            batches.push(std::mem::take(&mut cur));
+            all_joints_of_triangle(&mut new_joints, tri, joints_of);
+        }
+        for j in new_joints {
+            joint_slot.insert(j, cur.palette.len() as u16);
+            cur.palette.push(j);
+        }
+        for &v in tri {
+            if remap[v as usize] == u32::MAX {
+                remap[v as usize] = cur.vertices.len() as u32;
+                cur.vertices.push(v);
+            }
+            cur.indices.push(remap[v as usize]);
+        }
+    }
+    if !cur.indices.is_empty() {
+        batches.push(cur);
+    }
+    batches
+}
+
+/// After a flush every joint of the triangle is new to the fresh batch.
+fn all_joints_of_triangle(new_joints: &mut Vec<u16>, tri: &[u32], joints_of: Option<&dyn Fn(u32) -> Vec<u16>>) {
+    new_joints.clear();
+    if let Some(f) = joints_of {
+        for &v in tri {
+            for j in f(v) {
+                if !new_joints.contains(&j) {
+                    new_joints.push(j);
+                }
+            }
+        }
+    }
 }
 
 fn f32_bytes(v: &[f32]) -> &[u8] {
     // SAFETY: f32 has no padding or invalid bit patterns; alignment only decreases.
     unsafe { std::slice::from_raw_parts(v.as_ptr().cast(), std::mem::size_of_val(v)) }
-}
-
-/// Splits a triangle list into batches of at most `max_vertices` distinct vertices each,
-/// returning for each batch the original vertex indices it uses and its local triangle list.
-pub fn split_for_u16(indices: &[u32], vertex_count: usize, max_vertices: usize) -> Vec<(Vec<u32>, Vec<u16>)> {
-    let mut batches = Vec::new();
-    let mut remap = vec![u32::MAX; vertex_count];
-    let mut used: Vec<u32> = Vec::new();
-    let mut local: Vec<u16> = Vec::new();
-    for tri in indices.chunks_exact(3) {
-        let new = tri.iter().filter(|&&v| remap[v as usize] == u32::MAX).count();
-        if used.len() + new > max_vertices {
-            for &v in &used {
-                remap[v as usize] = u32::MAX;
-            }
-            batches.push((std::mem::take(&mut used), std::mem::take(&mut local)));
-        }
-        for &v in tri {
-            if remap[v as usize] == u32::MAX {
-                remap[v as usize] = used.len() as u32;
-                used.push(v);
-            }
-            local.push(remap[v as usize] as u16);
-        }
-    }
-    if !local.is_empty() {
-        batches.push((used, local));
-    }
-    batches
 }
 
 fn sampler_state(s: &kiln_scene::Sampler) -> SamplerState {
@@ -78,8 +141,20 @@ fn sampler_state(s: &kiln_scene::Sampler) -> SamplerState {
     SamplerState { mag_linear: s.mag == Filter::Linear, min, wrap_s: wrap(s.wrap_s), wrap_t: wrap(s.wrap_t) }
 }
 
+/// The skinning shader for a primitive that uses up to `max_used` influences per vertex.
+pub fn skin_shader_influences(max_used: usize) -> u8 {
+    match max_used {
+        0 => 0,
+        1 => 1,
+        2 => 2,
+        3 | 4 => 4,
+        _ => 8,
+    }
+}
+
 impl GpuScene {
-    pub fn upload(gl: &Gl, caps: &Capabilities, scene: &Scene) -> Result<Self, String> {
+    /// `palette_joints` bounds the joints one batch may name (see `frame::palette_joints_for`).
+    pub fn upload(gl: &Gl, caps: &Capabilities, scene: &Scene, palette_joints: u16) -> Result<Self, String> {
         let textures = scene
             .textures
             .iter()
@@ -101,28 +176,29 @@ impl GpuScene {
         let meshes = scene
             .meshes
             .iter()
-            .map(|m| m.primitives.iter().map(|p| upload_primitive(gl, caps, p)).collect::<Result<Vec<_>, _>>())
+            .map(|m| m.primitives.iter().map(|p| upload_primitive(gl, caps, p, palette_joints)).collect::<Result<Vec<_>, _>>())
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self { meshes, textures, white })
     }
 }
 
-fn upload_primitive(gl: &Gl, caps: &Capabilities, p: &Primitive) -> Result<GpuPrimitive, String> {
-    let whole: Vec<u32> = (0..p.positions.len() as u32).collect();
-    // (vertex subset, index bytes, index type, count) per batch.
-    let plans: Vec<(Vec<u32>, Vec<u8>, u32, usize)> = if p.positions.len() <= 1 << 16 {
-        let idx: Vec<u16> = p.indices.iter().map(|&i| i as u16).collect();
-        vec![(whole, idx.iter().flat_map(|i| i.to_le_bytes()).collect(), glow::UNSIGNED_SHORT, idx.len())]
-    } else if caps.element_index_uint() {
-        vec![(whole, p.indices.iter().flat_map(|i| i.to_le_bytes()).collect(), glow::UNSIGNED_INT, p.indices.len())]
+fn upload_primitive(gl: &Gl, caps: &Capabilities, p: &Primitive, palette_joints: u16) -> Result<GpuPrimitive, String> {
+    let n = p.positions.len();
+    let max_vertices = if caps.element_index_uint() { usize::MAX } else { 1 << 16 };
+    let skin_influences = p.influences.as_ref().map_or(0, |i| skin_shader_influences(i.max_used));
+    let joints_of = p.influences.as_ref().map(|inf| {
+        move |v: u32| -> Vec<u16> { inf.vertex(v as usize).map(|(j, _)| j).collect() }
+    });
+    let plans = if joints_of.is_none() && (n <= 1 << 16 || caps.element_index_uint()) {
+        // The common case needs no planning: the whole primitive is one batch.
+        vec![BatchPlan { vertices: (0..n as u32).collect(), indices: p.indices.clone(), palette: Vec::new() }]
     } else {
-        split_for_u16(&p.indices, p.positions.len(), 1 << 16)
-            .into_iter()
-            .map(|(verts, idx)| (verts, idx.iter().flat_map(|i| i.to_le_bytes()).collect(), glow::UNSIGNED_SHORT, idx.len()))
-            .collect()
+        let f = joints_of.as_ref().map(|f| f as &dyn Fn(u32) -> Vec<u16>);
+        plan_batches(&p.indices, n, max_vertices, f, palette_joints as usize)
     };
     let mut batches = Vec::new();
-    for (verts, index_bytes, index_type, count) in plans {
+    for plan in plans {
+        let verts = &plan.vertices;
         let gather = |src: &[f32], n: usize| -> Vec<f32> {
             verts.iter().flat_map(|&v| src[v as usize * n..v as usize * n + n].iter().copied()).collect()
         };
@@ -136,20 +212,45 @@ fn upload_primitive(gl: &Gl, caps: &Capabilities, p: &Primitive) -> Result<GpuPr
         if let Some(uv) = &p.uv0 {
             streams.push((attributes::UV0, gather(&flat2(uv), 2), 2));
         }
-        if let Some(uv) = &p.uv1 {
+        // Eight influences take the UV1 slot (see `attributes`).
+        if let (Some(uv), true) = (&p.uv1, skin_influences <= 4) {
             streams.push((attributes::UV1, gather(&flat2(uv), 2), 2));
         }
         if let Some(c) = &p.colors {
             streams.push((attributes::COLOR, gather(&flat4(c), 4), 4));
         }
+        if let Some(inf) = &p.influences {
+            // Joint attributes hold palette slots, not skin joint indices.
+            let slot: std::collections::HashMap<u16, f32> = plan.palette.iter().enumerate().map(|(i, &j)| (j, i as f32)).collect();
+            let sets = if skin_influences > 4 { 2 } else { 1 };
+            for set in 0..sets {
+                let (mut js, mut ws) = (Vec::with_capacity(verts.len() * 4), Vec::with_capacity(verts.len() * 4));
+                for &v in verts {
+                    for k in set * 4..set * 4 + 4 {
+                        let i = v as usize * MAX_INFLUENCES + k;
+                        let w = inf.weights[i];
+                        ws.push(w);
+                        js.push(if w > 0.0 { slot[&inf.joints[i]] } else { 0.0 });
+                    }
+                }
+                let (jl, wl) = if set == 0 { (attributes::JOINTS0, attributes::WEIGHTS0) } else { (attributes::JOINTS1, attributes::WEIGHTS1) };
+                streams.push((jl, js, 4));
+                streams.push((wl, ws, 4));
+            }
+        }
         let attributes = streams
             .into_iter()
             .map(|(loc, data, n)| Ok((loc, Buffer::new(gl, glow::ARRAY_BUFFER, f32_bytes(&data), glow::STATIC_DRAW)?, n)))
             .collect::<Result<Vec<_>, String>>()?;
+        let (index_bytes, index_type): (Vec<u8>, u32) = if verts.len() <= 1 << 16 {
+            (plan.indices.iter().flat_map(|&i| (i as u16).to_le_bytes()).collect(), glow::UNSIGNED_SHORT)
+        } else {
+            (plan.indices.iter().flat_map(|i| i.to_le_bytes()).collect(), glow::UNSIGNED_INT)
+        };
         let indices = Buffer::new(gl, glow::ELEMENT_ARRAY_BUFFER, &index_bytes, glow::STATIC_DRAW)?;
-        batches.push(Batch { attributes, indices, index_type, index_count: count as i32 });
+        batches.push(Batch { attributes, indices, index_type, index_count: plan.indices.len() as i32, palette: plan.palette });
     }
-    Ok(GpuPrimitive { batches, material: p.material, bounds: p.bounds })
+    Ok(GpuPrimitive { batches, material: p.material, bounds: p.bounds, skin_influences })
 }
 
 #[cfg(test)]
@@ -160,12 +261,33 @@ mod tests {
     fn u16_split_keeps_every_triangle_and_bounds_each_batch() {
         // A strip of 1000 triangles over 1002 vertices, split into batches of at most 100.
         let idx: Vec<u32> = (0..1000u32).flat_map(|i| [i, i + 1, i + 2]).collect();
-        let batches = split_for_u16(&idx, 1002, 100);
+        let batches = plan_batches(&idx, 1002, 100, None, usize::MAX);
         assert!(batches.len() >= 10);
         let mut rebuilt = Vec::new();
-        for (verts, local) in &batches {
-            assert!(verts.len() <= 100);
-            rebuilt.extend(local.iter().map(|&l| verts[l as usize]));
+        for b in &batches {
+            assert!(b.vertices.len() <= 100);
+            rebuilt.extend(b.indices.iter().map(|&l| b.vertices[l as usize]));
+        }
+        assert_eq!(rebuilt, idx);
+    }
+
+    #[test]
+    fn palette_split_bounds_the_joints_of_each_batch() {
+        // 300 triangles; vertex v uses joints v % 43 and (v + 7) % 43: 43 joints in all.
+        let idx: Vec<u32> = (0..300u32).flat_map(|i| [i, i + 1, i + 2]).collect();
+        let joints = |v: u32| vec![(v % 43) as u16, ((v + 7) % 43) as u16];
+        let batches = plan_batches(&idx, 302, usize::MAX, Some(&joints), 25);
+        assert!(batches.len() >= 2);
+        let mut rebuilt = Vec::new();
+        for b in &batches {
+            assert!(b.palette.len() <= 25, "{}", b.palette.len());
+            for &l in &b.indices {
+                let v = b.vertices[l as usize];
+                for j in joints(v) {
+                    assert!(b.palette.contains(&j), "batch lacks joint {j} of vertex {v}");
+                }
+                rebuilt.push(v);
+            }
         }
         assert_eq!(rebuilt, idx);
     }

@@ -38,7 +38,7 @@ fn every_variant_links_on_the_driver_with_gles2_minimums() {
     let ctx = HeadlessContext::new().expect("a headless GLES2 context");
     let caps = Capabilities::query(ctx.gl(), true);
     for v in all_variants() {
-        let p = Program::new(ctx.gl(), &v.name, &v.vertex, &v.fragment, kiln_render::passes::attributes::BINDINGS);
+        let p = Program::new(ctx.gl(), &v.name, &v.vertex, &v.fragment, v.attributes);
         if let Err(e) = p {
             panic!("{e}\n{}", e.details().unwrap_or(""));
         }

@@ -71,7 +71,9 @@ impl SceneBuilder {
 
     /// Adds a root node; returns its index.
     pub fn node(&mut self, name: &str, local: Mat4, mesh: Option<usize>) -> usize {
-        self.scene.nodes.push(Node { name: Some(name.into()), local, world: local, mesh, ..Default::default() });
+        let (scale, rotation, translation) = local.to_scale_rotation_translation();
+        let trs = crate::Trs { translation, rotation, scale };
+        self.scene.nodes.push(Node { name: Some(name.into()), local, trs, world: local, mesh, ..Default::default() });
         let i = self.scene.nodes.len() - 1;
         self.scene.roots.push(i);
         i

@@ -14,8 +14,8 @@ pub struct Scene {
     pub roots: Vec<usize>,
     pub cameras: Vec<CameraDef>,
     pub lights: Vec<LightDef>,
-    pub skins: Vec<SkinInfo>,
-    pub animations: Vec<AnimationInfo>,
+    pub skins: Vec<Skin>,
+    pub animations: Vec<Animation>,
     pub extensions_used: Vec<String>,
     pub extensions_required: Vec<String>,
     /// Things the importer repaired or ignored, one line each.
@@ -26,15 +26,40 @@ pub struct Scene {
 #[derive(Clone, Debug, Default)]
 pub struct Node {
     pub name: Option<String>,
+    /// The local transform. Animation writes `trs` and rebuilds this from it.
     pub local: Mat4,
+    /// `local` decomposed (exact for glTF TRS nodes; matrix nodes are never animated).
+    pub trs: Trs,
     pub world: Mat4,
     pub children: Vec<usize>,
     pub parent: Option<usize>,
     pub mesh: Option<usize>,
+    /// The skin its mesh is bound to.
+    pub skin: Option<usize>,
     pub camera: Option<usize>,
     pub light: Option<usize>,
     /// True when reachable from `Scene::roots`.
     pub in_scene: bool,
+}
+
+/// Translation, rotation, scale: a node's local transform as glTF animates it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Trs {
+    pub translation: Vec3,
+    pub rotation: glam::Quat,
+    pub scale: Vec3,
+}
+
+impl Default for Trs {
+    fn default() -> Self {
+        Self { translation: Vec3::ZERO, rotation: glam::Quat::IDENTITY, scale: Vec3::ONE }
+    }
+}
+
+impl Trs {
+    pub fn matrix(&self) -> Mat4 {
+        Mat4::from_scale_rotation_translation(self.scale, self.rotation, self.translation)
+    }
 }
 
 #[derive(Clone, Debug, Default)]
@@ -53,6 +78,8 @@ pub struct Primitive {
     pub uv0: Option<Vec<Vec2>>,
     pub uv1: Option<Vec<Vec2>>,
     pub colors: Option<Vec<Vec4>>,
+    /// Skinning influences, if the primitive is skinned.
+    pub influences: Option<Influences>,
     /// Three per triangle, counter-clockwise front faces.
     pub indices: Vec<u32>,
     pub material: Option<usize>,
@@ -71,6 +98,30 @@ impl Primitive {
             1 => self.uv1.as_deref(),
             _ => None,
         }
+    }
+}
+
+/// At most this many joints influence one vertex (two JOINTS/WEIGHTS sets, the most that fits
+/// GLES2's 8 vertex attributes beside position, normal and UVs).
+pub const MAX_INFLUENCES: usize = 8;
+
+/// Per-vertex joint influences, [`MAX_INFLUENCES`] slots per vertex sorted by weight (largest
+/// first), unused slots with weight 0 and joint 0. Weights sum to 1.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Influences {
+    /// Indices into the skin's `joints`.
+    pub joints: Vec<u16>,
+    pub weights: Vec<f32>,
+    /// The largest number of non-zero weights any vertex has (1..=8).
+    pub max_used: usize,
+    /// How many influences the file gave at most, before reduction to [`MAX_INFLUENCES`].
+    pub max_in_file: usize,
+}
+
+impl Influences {
+    pub fn vertex(&self, v: usize) -> impl Iterator<Item = (u16, f32)> + '_ {
+        let r = v * MAX_INFLUENCES..(v + 1) * MAX_INFLUENCES;
+        self.joints[r.clone()].iter().copied().zip(self.weights[r].iter().copied()).filter(|(_, w)| *w > 0.0)
     }
 }
 
@@ -220,20 +271,51 @@ pub struct LightDef {
     pub mode: LightMode,
 }
 
-/// A glTF skin, as listed by `kiln info`.
+/// A glTF skin.
 #[derive(Clone, Debug, PartialEq)]
-pub struct SkinInfo {
+pub struct Skin {
     pub name: Option<String>,
     /// Node indices of the joints.
     pub joints: Vec<usize>,
+    /// One per joint (identity where the file gives none).
+    pub inverse_bind: Vec<Mat4>,
+    pub skeleton: Option<usize>,
 }
 
-/// A glTF animation clip, as listed by `kiln info`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interpolation {
+    Step,
+    Linear,
+    /// Values hold (in-tangent, value, out-tangent) per keyframe.
+    CubicSpline,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AnimatedPath {
+    Translation,
+    Rotation,
+    Scale,
+}
+
+/// One keyframe track. `values` holds `components` floats per value (three values per
+/// keyframe for cubic splines); `times` strictly increase.
 #[derive(Clone, Debug, PartialEq)]
-pub struct AnimationInfo {
+pub struct Channel {
+    pub node: usize,
+    pub path: AnimatedPath,
+    pub interpolation: Interpolation,
+    pub times: Vec<f32>,
+    pub values: Vec<f32>,
+}
+
+/// A glTF animation clip.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Animation {
     pub name: Option<String>,
-    pub channels: usize,
-    /// First and last keyframe time over all samplers, in the file's own time units.
+    pub channels: Vec<Channel>,
+    /// Morph-target weight channels, which kiln does not animate, counted for `kiln info`.
+    pub ignored_channels: usize,
+    /// First and last keyframe time over all channels, in the file's own time units.
     pub start: f32,
     pub end: f32,
 }
@@ -244,6 +326,7 @@ pub struct MeshInstance {
     pub node: usize,
     pub mesh: usize,
     pub world: Mat4,
+    pub skin: Option<usize>,
 }
 
 /// A light placed in the world, numbered as `--light N` counts them.
@@ -277,7 +360,7 @@ impl Scene {
             .iter()
             .enumerate()
             .filter(|(_, n)| n.in_scene)
-            .filter_map(|(i, n)| n.mesh.map(|mesh| MeshInstance { node: i, mesh, world: n.world }))
+            .filter_map(|(i, n)| n.mesh.map(|mesh| MeshInstance { node: i, mesh, world: n.world, skin: n.skin }))
             .collect()
     }
 
@@ -328,5 +411,96 @@ impl Scene {
             Some(m) => std::borrow::Cow::Borrowed(&self.materials[m]),
             None => std::borrow::Cow::Owned(Material::default()),
         }
+    }
+}
+
+/// Where an appended scene's items landed in the scene it was appended to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AppendOffsets {
+    pub nodes: usize,
+    pub animations: usize,
+    /// The node that holds the appended scene's roots (its placement).
+    pub root: usize,
+}
+
+impl Scene {
+    /// Appends `other` under a new root node with local transform `placement` (how
+    /// `--add CHARACTER@X,Y,Z,YAW` places characters into a world). Every index of `other`
+    /// is shifted; nothing of `self` moves.
+    pub fn append(&mut self, mut other: Scene, placement: Mat4, name: &str) -> AppendOffsets {
+        let (n0, m0, mat0, t0, i0, c0, l0, s0, a0) = (
+            self.nodes.len(),
+            self.meshes.len(),
+            self.materials.len(),
+            self.textures.len(),
+            self.images.len(),
+            self.cameras.len(),
+            self.lights.len(),
+            self.skins.len(),
+            self.animations.len(),
+        );
+        let shift_ref = |r: &mut Option<TextureRef>| {
+            if let Some(r) = r {
+                r.texture += t0;
+            }
+        };
+        for m in &mut other.materials {
+            shift_ref(&mut m.base_color_texture);
+            shift_ref(&mut m.emissive_texture);
+            shift_ref(&mut m.normal_texture);
+        }
+        for t in &mut other.textures {
+            t.image += i0;
+        }
+        for mesh in &mut other.meshes {
+            for p in &mut mesh.primitives {
+                p.material = p.material.map(|m| m + mat0);
+            }
+        }
+        let root = n0 + other.nodes.len();
+        for n in &mut other.nodes {
+            n.children.iter_mut().for_each(|c| *c += n0);
+            n.parent = Some(n.parent.map_or(root, |p| p + n0));
+            n.mesh = n.mesh.map(|m| m + m0);
+            n.camera = n.camera.map(|c| c + c0);
+            n.light = n.light.map(|l| l + l0);
+            n.skin = n.skin.map(|s| s + s0);
+        }
+        // Nodes outside the shown scene of `other` stay detached.
+        let children: Vec<usize> = other.roots.iter().map(|r| r + n0).collect();
+        for (i, n) in other.nodes.iter_mut().enumerate() {
+            if n.parent == Some(root) && !children.contains(&(i + n0)) {
+                n.parent = None;
+            }
+        }
+        for s in &mut other.skins {
+            s.joints.iter_mut().for_each(|j| *j += n0);
+            s.skeleton = s.skeleton.map(|k| k + n0);
+        }
+        for a in &mut other.animations {
+            a.channels.iter_mut().for_each(|c| c.node += n0);
+        }
+        self.nodes.append(&mut other.nodes);
+        let (scale, rotation, translation) = placement.to_scale_rotation_translation();
+        self.nodes.push(Node {
+            name: Some(name.into()),
+            local: placement,
+            trs: Trs { translation, rotation, scale },
+            world: placement,
+            children,
+            ..Default::default()
+        });
+        self.roots.push(root);
+        self.meshes.append(&mut other.meshes);
+        self.materials.append(&mut other.materials);
+        self.textures.append(&mut other.textures);
+        self.images.append(&mut other.images);
+        self.cameras.append(&mut other.cameras);
+        self.lights.append(&mut other.lights);
+        self.skins.append(&mut other.skins);
+        self.animations.append(&mut other.animations);
+        self.warnings.append(&mut other.warnings);
+        self.update_world_transforms();
+        AppendOffsets { nodes: n0, animations: a0, root }
     }
 }

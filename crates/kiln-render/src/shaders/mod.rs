@@ -7,12 +7,16 @@ pub const COLOR: &str = include_str!("color.glsl");
 pub const FOG: &str = include_str!("fog.glsl");
 /// The OpenGL light model's diffuse term for a few lights in one pass.
 pub const LIGHTS: &str = include_str!("lights.glsl");
+/// Linear-blend skinning with a uniform joint palette.
+pub const SKINNING: &str = include_str!("skinning.glsl");
 
 /// One buildable program variant, fully composed.
 pub struct VariantSource {
     pub name: String,
     pub vertex: String,
     pub fragment: String,
+    /// Attribute locations to bind before linking.
+    pub attributes: &'static [(u32, &'static str)],
 }
 
 /// Every variant of every pass.

@@ -55,7 +55,9 @@ pub(super) fn primitive(p: &gltf::Primitive, buffers: &[Vec<u8>], warnings: &mut
     let colors = attribute(p, Semantic::Colors(0), buffers, &[3, 4], count)?.map(|(f, n)| {
         f.chunks_exact(n).map(|c| Vec4::new(c[0], c[1], c[2], if n == 4 { c[3] } else { 1.0 })).collect()
     });
+    let influences = super::skin::influences(p, buffers, count, warnings)?;
     let mut prim = Primitive {
+        influences,
         bounds: Aabb::from_points(&positions),
         positions,
         normals: Vec::new(),
@@ -113,6 +115,16 @@ fn make_flat(p: &mut Primitive) {
     p.uv1 = remap_vec2(&p.uv1);
     p.colors = p.colors.as_ref().map(|v| old.iter().map(|&i| v[i as usize]).collect());
     p.tangents = p.tangents.as_ref().map(|v| old.iter().map(|&i| v[i as usize]).collect());
+    p.influences = p.influences.as_ref().map(|inf| {
+        let m = crate::MAX_INFLUENCES;
+        let mut out = crate::Influences { max_used: inf.max_used, max_in_file: inf.max_in_file, ..Default::default() };
+        for &i in &old {
+            let r = i as usize * m..(i as usize + 1) * m;
+            out.joints.extend_from_slice(&inf.joints[r.clone()]);
+            out.weights.extend_from_slice(&inf.weights[r]);
+        }
+        out
+    });
     p.positions = old.iter().map(|&i| p.positions[i as usize]).collect();
     p.normals = p
         .positions

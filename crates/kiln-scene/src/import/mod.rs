@@ -3,9 +3,10 @@
 mod accessor;
 mod images;
 mod mesh;
+mod skin;
 
 use crate::{
-    AlphaMode, AnimationInfo, CameraDef, SkinInfo, ImportError, LightDef, LightKind, LightMode, Material, Mesh, Node, Projection, Scene,
+    AlphaMode, CameraDef, ImportError, LightDef, LightKind, LightMode, Material, Mesh, Node, Projection, Scene, Trs,
     TextureRef,
 };
 use base64::Engine;
@@ -101,12 +102,10 @@ impl Importer {
             Some(lights) => lights.map(light).collect::<Result<_, _>>()?,
             None => Vec::new(),
         };
-        scene.skins = doc
-            .skins()
-            .map(|s| SkinInfo { name: s.name().map(String::from), joints: s.joints().map(|j| j.index()).collect() })
-            .collect();
-        scene.animations = doc.animations().map(|a| animation_info(&a, &buffers)).collect::<Result<_, _>>()?;
+        scene.skins = doc.skins().map(|s| skin::skin(&s, &buffers)).collect::<Result<_, _>>()?;
+        scene.animations = doc.animations().map(|a| skin::animation(&a, &buffers)).collect::<Result<_, _>>()?;
         scene.nodes = nodes(doc)?;
+        skin::check_bindings(&scene)?;
         scene.roots = roots(doc, &scene.nodes)?;
         scene.update_world_transforms();
         Ok(scene)
@@ -390,24 +389,6 @@ impl std::str::FromStr for LightMode {
     }
 }
 
-fn animation_info(a: &gltf::Animation, buffers: &[Vec<u8>]) -> Result<AnimationInfo, String> {
-    let (mut start, mut end) = (f32::INFINITY, f32::NEG_INFINITY);
-    for s in a.samplers() {
-        let (times, _) = accessor::read_floats(&s.input(), buffers).map_err(|e| format!("animation {}: {e}", a.index()))?;
-        for t in times {
-            if !t.is_finite() {
-                return Err(format!("animation {} has a keyframe time that is not finite", a.index()));
-            }
-            start = start.min(t);
-            end = end.max(t);
-        }
-    }
-    if start > end {
-        (start, end) = (0.0, 0.0);
-    }
-    Ok(AnimationInfo { name: a.name().map(String::from), channels: a.channels().count(), start, end })
-}
-
 fn nodes(doc: &gltf::Document) -> Result<Vec<Node>, String> {
     let mut nodes: Vec<Node> = doc
         .nodes()
@@ -416,9 +397,22 @@ fn nodes(doc: &gltf::Document) -> Result<Vec<Node>, String> {
             if !local.is_finite() {
                 return Err(format!("node {} has a transform that is not finite", n.index()));
             }
+            let trs = match n.transform() {
+                gltf::scene::Transform::Decomposed { translation, rotation, scale } => Trs {
+                    translation: Vec3::from_array(translation),
+                    rotation: glam::Quat::from_array(rotation).normalize(),
+                    scale: Vec3::from_array(scale),
+                },
+                gltf::scene::Transform::Matrix { .. } => {
+                    let (scale, rotation, translation) = local.to_scale_rotation_translation();
+                    Trs { translation, rotation, scale }
+                }
+            };
             Ok(Node {
                 name: n.name().map(String::from),
                 local,
+                trs,
+                skin: n.skin().map(|s| s.index()),
                 world: local,
                 children: n.children().map(|c| c.index()).collect(),
                 parent: None,

@@ -26,9 +26,14 @@ varying vec3 v_irradiance;
 #endif
 
 void main() {
-    vec4 world = u_model * vec4(a_position, 1.0);
+    vec3 position = a_position;
+    vec3 normal = a_normal;
+#if SKIN_INFLUENCES > 0
+    skin(position, normal);
+#endif
+    vec4 world = u_model * vec4(position, 1.0);
     v_worldPosition = world.xyz;
-    v_normal = u_normalMatrix * a_normal;
+    v_normal = u_normalMatrix * normal;
     // BASE_UV picks the TEXCOORD set the base colour texture reads.
 #if BASE_UV_TRANSFORM
     v_baseUV = (u_baseUVTransform * vec3(BASE_UV, 1.0)).xy;

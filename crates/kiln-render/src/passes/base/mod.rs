@@ -40,7 +40,16 @@ pub struct BaseVariant {
     /// The material has an emissive texture (read with the base colour's UVs when they share
     /// a TEXCOORD set and transform; otherwise kiln warns and uses the emissive factor alone).
     pub emissive_texture: bool,
+    /// Skinning: 0 (none), 1, 2, 4 or 8 influences per vertex.
+    pub skin_influences: u8,
+    /// The talk's textbook loop instead of the unrolled blend.
+    pub skin_textbook: bool,
+    /// Joints in the uniform palette (from the queried vertex uniform budget).
+    pub palette_joints: u16,
 }
+
+/// Skinning choices of a variant: (influences, textbook).
+const SKIN_MODES: [(u8, bool); 7] = [(1, false), (2, false), (4, false), (8, false), (2, true), (4, true), (8, true)];
 
 impl BaseVariant {
     /// Every combination, for the shader validation test.
@@ -62,6 +71,9 @@ impl BaseVariant {
                                         base_uv1,
                                         base_uv_transform,
                                         emissive_texture,
+                                        skin_influences: 0,
+                                        skin_textbook: false,
+                                        palette_joints: 0,
                                     });
                                 }
                             }
@@ -70,12 +82,27 @@ impl BaseVariant {
                 }
             }
         }
+        // Skinning touches only the vertex stage's position and normal, so each skinning mode
+        // is crossed with what the vertex stage also varies (views, alpha, light paths) and
+        // with both palette sizes, not with every fragment-only feature again.
+        let unskinned = out.len();
+        for i in 0..unskinned {
+            let v = out[i];
+            if v.fog != FogMode::Off || v.base_uv_transform || v.emissive_texture || v.base_uv1 {
+                continue;
+            }
+            for (skin_influences, skin_textbook) in SKIN_MODES {
+                for palette_joints in [crate::frame::palette_joints_for(128), 64] {
+                    out.push(BaseVariant { skin_influences, skin_textbook, palette_joints, ..v });
+                }
+            }
+        }
         out
     }
 
     pub fn name(&self) -> String {
         format!(
-            "base[{:?},{:?},fog={:?},lights={},{},uv{}{}{}]",
+            "base[{:?},{:?},fog={:?},lights={},{},uv{}{}{}{}]",
             self.view,
             self.alpha,
             self.fog,
@@ -83,12 +110,18 @@ impl BaseVariant {
             if self.lights_per_pixel { "pixel" } else { "vertex" },
             self.base_uv1 as u8,
             if self.base_uv_transform { "+transform" } else { "" },
-            if self.emissive_texture { ",emissive-map" } else { "" }
+            if self.emissive_texture { ",emissive-map" } else { "" },
+            match (self.skin_influences, self.skin_textbook) {
+                (0, _) => String::new(),
+                (n, false) => format!(",skin{n}/{}", self.palette_joints),
+                (n, true) => format!(",textbook{n}/{}", self.palette_joints),
+            }
         )
     }
 
     pub fn source(&self) -> VariantSource {
         let max_lights = if self.lights { MAX_BASE_LIGHTS.to_string() } else { "0".into() };
+        let (influences, palette) = (self.skin_influences.to_string(), self.palette_joints.max(1).to_string());
         let fog = (self.fog as u8).to_string();
         let defines = [
             ("VIEW_FINAL", "0"),
@@ -104,6 +137,9 @@ impl BaseVariant {
             ("BASE_UV", if self.base_uv1 { "a_uv1" } else { "a_uv0" }),
             ("BASE_UV_TRANSFORM", if self.base_uv_transform { "1" } else { "0" }),
             ("EMISSIVE_TEXTURE", if self.emissive_texture { "1" } else { "0" }),
+            ("SKIN_INFLUENCES", influences.as_str()),
+            ("SKIN_TEXTBOOK", if self.skin_textbook { "1" } else { "0" }),
+            ("PALETTE_JOINTS", palette.as_str()),
         ];
         // The light chunk goes only into the stage that evaluates it: a uniform declared in
         // both stages must match in precision, and fragment shaders may lack highp.
@@ -114,8 +150,9 @@ impl BaseVariant {
         };
         VariantSource {
             name: self.name(),
-            vertex: compose_source(ShaderStage::Vertex, &defines, &[vertex_lights, VERTEX]),
+            vertex: compose_source(ShaderStage::Vertex, &defines, &[vertex_lights, shaders::SKINNING, VERTEX]),
             fragment: compose_source(ShaderStage::Fragment, &defines, &[shaders::COLOR, shaders::FOG, fragment_lights, FRAGMENT]),
+            attributes: crate::passes::attributes::bindings(self.skin_influences),
         }
     }
 }
@@ -130,7 +167,7 @@ impl BasePass {
     pub fn program(&mut self, gl: &Gl, variant: BaseVariant) -> Result<&Program, GlError> {
         if !self.programs.contains_key(&variant) {
             let src = variant.source();
-            let p = Program::new(gl, &src.name, &src.vertex, &src.fragment, crate::passes::attributes::BINDINGS)?;
+            let p = Program::new(gl, &src.name, &src.vertex, &src.fragment, src.attributes)?;
             self.programs.insert(variant, p);
         }
         Ok(&self.programs[&variant])
