@@ -97,6 +97,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         frames.push(serde_json::json!({"config": format!("final view of {}", f.display()), "ms_per_frame": ms, "fps": 1e3 / ms}));
     }
     println!("(each frame includes glReadPixels of the 640x480 image)");
+    results.insert("skinning".into(), bench_skinning(&ctx, &renderer.caps, a.frames)?);
     results.insert("frames".into(), frames.into());
     results.insert("gl_renderer".into(), renderer.caps.renderer.clone().into());
     if let Some(path) = &a.json {
@@ -104,4 +105,57 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         println!("wrote {}", path.display());
     }
     Ok(())
+}
+
+/// Vertices skinned per second by each skinning shader and by the CPU, on the same tube
+/// (40 joints, ~100k vertices) in the same pose, and the CPU time to pose a 50-joint skeleton.
+fn bench_skinning(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u32) -> anyhow::Result<serde_json::Value> {
+    use kiln_scene::procedural::skinned_tube;
+    let (rings, sides) = (800, 128);
+    println!("\n{:<52} {:>10} {:>14} {:>8}", "skinning, 40 joints, 102,400 vertices, 64x64", "ms/frame", "Mvertices/s", "ratio");
+    let mut rows = Vec::new();
+    let mut baseline = None;
+    let configs: [(&str, usize, bool); 5] =
+        [("textbook loop (4 influences)", 4, true), ("optimised 2-bone", 2, false), ("4-bone", 4, false), ("8-bone", 8, false), ("CPU (4 influences)", 4, false)];
+    for (name, influences, textbook) in configs {
+        let mut scene = skinned_tube(40, rings, sides, influences);
+        kiln_anim::apply_animation(&mut scene, 0, 0.7, kiln_anim::TimeMode::Clamp);
+        let vertices = (rings * sides) as f64;
+        let ms = if name.starts_with("CPU") {
+            let joints = kiln_anim::joint_matrices(&scene, 0);
+            let prim = &scene.meshes[0].primitives[0];
+            let t = Instant::now();
+            for _ in 0..frames {
+                std::hint::black_box(kiln_anim::skin_primitive(prim, &joints));
+            }
+            t.elapsed().as_secs_f64() * 1e3 / frames as f64
+        } else {
+            let mut r = Renderer::new(ctx.gl().clone(), caps.clone());
+            r.skinning_textbook = textbook;
+            let gpu = r.upload(&scene)?;
+            let camera = Camera::frame_bounds(&kiln_anim::skinned_bounds(&scene), 50f32.to_radians(), 1.0, None);
+            let frame = FrameSettings::new(64, 64, camera);
+            r.render(&scene, &gpu, &frame)?;
+            let t = Instant::now();
+            for _ in 0..frames {
+                r.render(&scene, &gpu, &frame)?;
+            }
+            t.elapsed().as_secs_f64() * 1e3 / frames as f64
+        };
+        let base = *baseline.get_or_insert(ms);
+        let mvps = vertices / (ms * 1e-3) / 1e6;
+        println!("{name:<52} {ms:>10.2} {mvps:>14.1} {:>8.2}", base / ms);
+        rows.push(serde_json::json!({"config": name, "ms_per_frame": ms, "mvertices_per_s": mvps, "speedup_vs_textbook": base / ms}));
+    }
+    // Posing: sample 50 rotation channels, rebuild world transforms, 50 joint matrices.
+    let mut scene = skinned_tube(50, 2, 3, 1);
+    let iterations = 20_000;
+    let t = Instant::now();
+    for i in 0..iterations {
+        kiln_anim::apply_animation(&mut scene, 0, (i % 200) as f32 * 0.01, kiln_anim::TimeMode::Loop);
+        std::hint::black_box(kiln_anim::joint_matrices(&scene, 0));
+    }
+    let us = t.elapsed().as_secs_f64() * 1e6 / iterations as f64;
+    println!("pose of a 50-joint skeleton (sample, world transforms, joint matrices): {us:.2} us (target < 20 us)");
+    Ok(serde_json::json!({"shaders": rows, "pose_50_joints_us": us}))
 }

@@ -112,7 +112,8 @@ pub fn build_scene(a: &RenderArgs) -> anyhow::Result<Scene> {
     let mode = if a.looping { kiln_anim::TimeMode::Loop } else { kiln_anim::TimeMode::Clamp };
     // (animation index, time) for each clip that plays.
     let mut playing: Vec<(usize, f32)> = Vec::new();
-    if a.time.is_some() || a.animation.is_some() {
+    // --time alone may drive only the added characters; the world's clips play when it has any.
+    if a.animation.is_some() || (a.time.is_some() && (a.add.is_empty() || !scene.animations.is_empty())) {
         if scene.animations.is_empty() {
             bail!("{}: --time/--animation given, but the file has no animations", a.scene.display());
         }

@@ -128,3 +128,93 @@ pub fn demo_scene() -> Scene {
     b.point_light("green", Vec3::new(0.0, 2.0, -1.5), Vec3::new(0.5, 1.0, 0.5), 6.0);
     b.build()
 }
+
+/// A tube along +Y skinned to a chain of `joints` joints, `rings` rings of `sides` vertices,
+/// each vertex weighted over its `influences` nearest joints (smooth falloff, weights sum to
+/// 1), with one clip ("bend") that bends every joint about Z. For benchmarks and tests: the
+/// vertex count, influence count and skeleton size are all chosen by the caller.
+pub fn skinned_tube(joints: usize, rings: usize, sides: usize, influences: usize) -> Scene {
+    use crate::{AnimatedPath, Animation, Channel, Influences, Interpolation, Skin, MAX_INFLUENCES};
+    let joints = joints.max(1);
+    let influences = influences.clamp(1, MAX_INFLUENCES);
+    let length = 2.0f32;
+    let seg = length / joints as f32;
+    let mut p = Primitive::default();
+    let mut inf = Influences { max_used: influences, max_in_file: influences, ..Default::default() };
+    for r in 0..rings {
+        let y = length * r as f32 / (rings - 1).max(1) as f32;
+        // Joint "coordinate" of this ring: weights fall off with distance along the chain.
+        let jc = (y / seg - 0.5).clamp(0.0, (joints - 1) as f32);
+        let mut near: Vec<(usize, f32)> = (0..joints).map(|j| (j, (j as f32 - jc).abs())).collect();
+        near.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        near.truncate(influences);
+        let ws: Vec<f32> = near.iter().map(|(_, d)| 1.0 / (0.25 + d * d)).collect();
+        let total: f32 = ws.iter().sum();
+        for s in 0..sides {
+            let a = std::f32::consts::TAU * s as f32 / sides as f32;
+            let (sin, cos) = a.sin_cos();
+            p.positions.push(Vec3::new(0.15 * cos, y, 0.15 * sin));
+            p.normals.push(Vec3::new(cos, 0.0, sin));
+            for k in 0..MAX_INFLUENCES {
+                let (j, w) = if k < near.len() { (near[k].0 as u16, ws[k] / total) } else { (0, 0.0) };
+                inf.joints.push(j);
+                inf.weights.push(w);
+            }
+        }
+    }
+    for r in 0..rings.saturating_sub(1) as u32 {
+        for s in 0..sides as u32 {
+            let (a, b) = (r * sides as u32 + s, r * sides as u32 + (s + 1) % sides as u32);
+            let (c, d) = (a + sides as u32, b + sides as u32);
+            p.indices.extend_from_slice(&[a, c, b, b, c, d]);
+        }
+    }
+    p.bounds = Aabb::from_points(&p.positions);
+    p.influences = Some(inf);
+    let mut b = SceneBuilder::default();
+    let m = b.material("tube", Vec4::new(0.8, 0.6, 0.3, 1.0));
+    p.material = Some(m);
+    let mesh = b.mesh("tube", vec![p]);
+    let mesh_node = b.node("tube", Mat4::IDENTITY, Some(mesh));
+    let mut scene = b.build();
+    scene.nodes[mesh_node].skin = Some(0);
+    let mut joint_nodes = Vec::new();
+    for j in 0..joints {
+        let t = Vec3::new(0.0, if j == 0 { 0.0 } else { seg }, 0.0);
+        scene.nodes.push(Node {
+            name: Some(format!("joint.{j}")),
+            local: Mat4::from_translation(t),
+            trs: crate::Trs { translation: t, ..Default::default() },
+            parent: joint_nodes.last().copied(),
+            ..Default::default()
+        });
+        let n = scene.nodes.len() - 1;
+        if let Some(&parent) = joint_nodes.last() {
+            scene.nodes[parent].children.push(n);
+        } else {
+            scene.roots.push(n);
+        }
+        joint_nodes.push(n);
+    }
+    let inverse_bind = (0..joints).map(|j| Mat4::from_translation(Vec3::new(0.0, -(j as f32) * seg, 0.0))).collect();
+    scene.skins.push(Skin { name: Some("chain".into()), joints: joint_nodes.clone(), inverse_bind, skeleton: Some(joint_nodes[0]) });
+    let bend = |angle: f32| glam::Quat::from_rotation_z(angle).to_array();
+    scene.animations.push(Animation {
+        name: Some("bend".into()),
+        channels: joint_nodes
+            .iter()
+            .map(|&n| Channel {
+                node: n,
+                path: AnimatedPath::Rotation,
+                interpolation: Interpolation::Linear,
+                times: vec![0.0, 1.0, 2.0],
+                values: [bend(0.0), bend(0.5 / joints as f32 * 3.0), bend(0.0)].concat(),
+            })
+            .collect(),
+        ignored_channels: 0,
+        start: 0.0,
+        end: 2.0,
+    });
+    scene.update_world_transforms();
+    scene
+}
