@@ -30,14 +30,30 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         kiln_scene::Projection::Perspective { fov_y: 50f32.to_radians(), near: 0.05 },
     )
     .map_err(anyhow::Error::msg)?;
-    for (view, file) in [(View::Final, "demo.png"), (View::Albedo, "albedo.png"), (View::Normals, "normals.png"), (View::Depth, "depth.png")] {
+    let mut shots: Vec<(View, Option<usize>, String)> = vec![
+        (View::Final, None, "demo.png".into()),
+        (View::Albedo, None, "albedo.png".into()),
+        (View::Normals, None, "normals.png".into()),
+        (View::Depth, None, "depth.png".into()),
+        (View::ShadowVolumes, None, "shadow-volumes.png".into()),
+        (View::Stencil, None, "stencil.png".into()),
+    ];
+    for l in 0..scene.light_instances().len() {
+        shots.push((View::ShadowMask, Some(l), format!("shadow-mask-{l}.png")));
+        shots.push((View::Light, Some(l), format!("light-{l}.png")));
+    }
+    for (view, light, file) in shots {
         let mut frame = FrameSettings::new(w, h, camera);
         frame.view = view;
+        frame.light = light;
         frame.background = [0.05, 0.05, 0.06, 1.0];
         let pixels = renderer.render(&scene, &gpu, &frame)?;
         let path = a.out.join(file);
         output::write_png(&path, w, h, &pixels)?;
-        println!("wrote {} ({view:?} view)", path.display());
+        match light {
+            Some(l) => println!("wrote {} ({view:?} view, light {l})", path.display()),
+            None => println!("wrote {} ({view:?} view)", path.display()),
+        }
     }
     println!("GL: {} ({})", renderer.caps.renderer, renderer.caps.version);
     Ok(())

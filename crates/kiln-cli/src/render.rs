@@ -70,6 +70,21 @@ pub struct RenderArgs {
     /// TIME_OFFSET (default 0), e.g. --add fox.glb@1,0,2,90:Walk:0.5
     #[arg(long = "add", value_name = "CHARACTER")]
     pub add: Vec<String>,
+    /// Shadows: stencil shadow volumes for every light, or none
+    #[arg(long, default_value = "volumes", value_parser = ["volumes", "off"])]
+    pub shadows: String,
+    /// Add a light: point:X,Y,Z:R,G,B:INTENSITY (repeatable; numbered after the scene's own)
+    #[arg(long = "light-add", value_name = "LIGHT", allow_hyphen_values = true)]
+    pub light_add: Vec<String>,
+    /// The light a per-light view shows (shadow-mask, light), counting from 0 as `kiln info` lists them
+    #[arg(long)]
+    pub light: Option<usize>,
+    /// Count every shadow volume with z-fail (default: z-pass where the eye cannot be inside)
+    #[arg(long)]
+    pub zfail: bool,
+    /// Do not scissor lights to their screen bounds (for comparison)
+    #[arg(long)]
+    pub no_scissor: bool,
     /// Skinning shaders: unrolled (1, 2, 4 or 8 influences, chosen per primitive) or the
     /// talk's textbook loop, kept for comparison
     #[arg(long, default_value = "unrolled", value_parser = ["unrolled", "textbook"])]
@@ -141,7 +156,30 @@ pub fn build_scene(a: &RenderArgs) -> anyhow::Result<Scene> {
     for (anim, t) in playing {
         kiln_anim::apply_animation(&mut scene, anim, t, mode);
     }
+    for spec in &a.light_add {
+        let (position, color, intensity) = parse_light_add(spec)?;
+        scene.add_point_light(&format!("--light-add {spec}"), position, color, intensity);
+    }
     Ok(scene)
+}
+
+/// Parses `point:X,Y,Z:R,G,B:INTENSITY`.
+pub fn parse_light_add(s: &str) -> anyhow::Result<(Vec3, Vec3, f32)> {
+    let usage = "expected point:X,Y,Z:R,G,B:INTENSITY";
+    let parts: Vec<&str> = s.split(':').collect();
+    let bad = |e: String| anyhow::anyhow!("--light-add {s:?}: {e} ({usage})");
+    match parts.as_slice() {
+        ["point", p, c, i] => {
+            let position = args::vec3(p).map_err(bad)?;
+            let color = args::vec3(c).map_err(bad)?;
+            let intensity = i.parse::<f32>().ok().filter(|v| v.is_finite() && *v >= 0.0).ok_or_else(|| bad(format!("{i:?} is not an intensity")))?;
+            if color.min_element() < 0.0 {
+                return Err(bad("colour components must not be negative".into()));
+            }
+            Ok((position, color, intensity))
+        }
+        _ => Err(bad("unknown form".into())),
+    }
 }
 
 /// The camera the contract describes (README, "Camera contract").
@@ -200,6 +238,10 @@ pub fn frame_settings(a: &RenderArgs, camera: Camera) -> FrameSettings {
     f.exposure_ev = a.exposure;
     f.fog = a.fog;
     f.depth_range = a.depth_range;
+    f.shadows = a.shadows == "volumes";
+    f.light = a.light;
+    f.force_zfail = a.zfail;
+    f.scissor = !a.no_scissor;
     f
 }
 

@@ -182,6 +182,53 @@ fn tiny_png() -> Vec<u8> {
     bytes
 }
 
+/// Byte offsets in the buffer of the parts [`skinned`] adds.
+struct SkinParts {
+    /// JOINTS_0: u8 VEC4 per vertex.
+    joints: usize,
+    /// WEIGHTS_0: f32 VEC4 per vertex.
+    weights: usize,
+    /// The clip's keyframe times: f32 [0, 1].
+    times: usize,
+    /// The clip's rotations: two f32 quaternions (x, y, z, w).
+    rotations: usize,
+}
+
+/// Makes the triangle skinned: joint 0 (node 1) at the origin with joint 1 (node 2) one unit up
+/// as its child, vertex 0 on joint 0, vertex 1 half on each, vertex 2 on joint 1; inverse bind
+/// matrices for that pose; one clip "Bend" turning the root joint 90 degrees about Z (LINEAR).
+fn skinned(d: &mut Doc) -> SkinParts {
+    let add = |d: &mut Doc, bytes: &[u8], accessor: Value| {
+        let view = append_view(d, bytes);
+        let mut acc = accessor;
+        acc["bufferView"] = json!(view);
+        let accessors = d.json["accessors"].as_array_mut().unwrap();
+        accessors.push(acc);
+        (accessors.len() - 1, d.json["bufferViews"][view]["byteOffset"].as_u64().unwrap() as usize)
+    };
+    let (joints, joints_at) = add(d, &[0, 0, 0, 0, 0, 1, 0, 0, 1, 0, 0, 0], json!({"componentType": 5121, "count": 3, "type": "VEC4"}));
+    let weights_data = f32s(&[1.0, 0.0, 0.0, 0.0, 0.5, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+    let (weights, weights_at) = add(d, &weights_data, json!({"componentType": 5126, "count": 3, "type": "VEC4"}));
+    let mut ibm = glam::Mat4::IDENTITY.to_cols_array().to_vec();
+    ibm.extend(glam::Mat4::from_translation(glam::Vec3::new(0.0, -1.0, 0.0)).to_cols_array());
+    let (ibm, _) = add(d, &f32s(&ibm), json!({"componentType": 5126, "count": 2, "type": "MAT4"}));
+    let (times, times_at) = add(d, &f32s(&[0.0, 1.0]), json!({"componentType": 5126, "count": 2, "type": "SCALAR", "min": [0], "max": [1]}));
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    let (rotations, rotations_at) = add(d, &f32s(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, h, h]), json!({"componentType": 5126, "count": 2, "type": "VEC4"}));
+    let prim = &mut d.json["meshes"][0]["primitives"][0]["attributes"];
+    prim["JOINTS_0"] = json!(joints);
+    prim["WEIGHTS_0"] = json!(weights);
+    d.json["nodes"] = json!([{"mesh": 0, "skin": 0}, {"children": [2]}, {"translation": [0, 1, 0]}]);
+    d.json["scenes"][0]["nodes"] = json!([0, 1]);
+    d.json["skins"] = json!([{"joints": [1, 2], "inverseBindMatrices": ibm, "skeleton": 1}]);
+    d.json["animations"] = json!([{
+        "name": "Bend",
+        "samplers": [{"input": times, "output": rotations, "interpolation": "LINEAR"}],
+        "channels": [{"sampler": 0, "target": {"node": 1, "path": "rotation"}}]
+    }]);
+    SkinParts { joints: joints_at, weights: weights_at, times: times_at, rotations: rotations_at }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Running kiln and checking what it did
 
@@ -200,7 +247,15 @@ fn run(args: &[&std::ffi::OsStr], cap_memory: bool) -> (Output, Duration) {
 }
 
 fn render(input: &Path, output: &Path, cap_memory: bool) -> (Output, Duration) {
-    run(&["render".as_ref(), input.as_os_str(), "-o".as_ref(), output.as_os_str(), "--size".as_ref(), "32x24".as_ref()], cap_memory)
+    render_with(input, output, &[], cap_memory)
+}
+
+/// `render` with extra arguments after the usual ones (`--time 0.5`, ...).
+fn render_with(input: &Path, output: &Path, extra: &[&str], cap_memory: bool) -> (Output, Duration) {
+    let mut args: Vec<&std::ffi::OsStr> =
+        vec!["render".as_ref(), input.as_os_str(), "-o".as_ref(), output.as_os_str(), "--size".as_ref(), "32x24".as_ref()];
+    args.extend(extra.iter().map(std::ffi::OsStr::new));
+    run(&args, cap_memory)
 }
 
 fn stderr(out: &Output) -> String {
@@ -234,28 +289,38 @@ fn assert_refused(case: &str, out: &Output, took: Duration, names: &Path, keywor
 
 /// Writes the base document mutated by `mutate`, renders it, expects a refusal mentioning `keyword`.
 fn expect_refused(test: &str, kind: Kind, mutate: impl FnOnce(&mut Doc), keyword: &str) -> String {
+    expect_refused_with(test, kind, mutate, &[], keyword)
+}
+
+/// [`expect_refused`] with extra `kiln render` arguments.
+fn expect_refused_with(test: &str, kind: Kind, mutate: impl FnOnce(&mut Doc), extra: &[&str], keyword: &str) -> String {
     let s = Scratch::new(test);
     let mut doc = base(kind);
     mutate(&mut doc);
     let input = write(&s.0, kind, &doc);
-    let (out, took) = render(&input, &s.out().join("out.png"), true);
+    let (out, took) = render_with(&input, &s.out().join("out.png"), extra, true);
     assert_refused(test, &out, took, &input, keyword, &s.out())
 }
 
 /// Writes the base document mutated by `mutate` and expects it to render; returns stderr.
 fn expect_renders(test: &str, kind: Kind, mutate: impl FnOnce(&mut Doc)) -> String {
+    expect_renders_with(test, kind, mutate, &[]).0
+}
+
+/// [`expect_renders`] with extra `kiln render` arguments; returns stderr and the PNG's bytes.
+fn expect_renders_with(test: &str, kind: Kind, mutate: impl FnOnce(&mut Doc), extra: &[&str]) -> (String, Vec<u8>) {
     let s = Scratch::new(test);
     let mut doc = base(kind);
     mutate(&mut doc);
     let input = write(&s.0, kind, &doc);
     let png = s.out().join("out.png");
-    let (out, _) = render(&input, &png, false);
+    let (out, _) = render_with(&input, &png, extra, false);
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(0), "{test}: the valid file did not render; stderr:\n{err}");
     let bytes = std::fs::read(&png).unwrap_or_default();
     assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{test}: no PNG written; stderr:\n{err}");
     assert_eq!(leftovers(&s.out()), ["out.png"], "{test}: stray files in the output folder");
-    err
+    (err, bytes)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -414,6 +479,66 @@ refused! {
         d.json["nodes"] = json!([{"mesh": 0}, {"children": [0]}, {"children": [0]}]);
         d.json["scenes"][0]["nodes"] = json!([1, 2]);
     }, "child of both";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Skins and animation clips
+
+#[test]
+fn valid_skinned_base_renders_and_animates() {
+    let mut images = Vec::new();
+    for (kind, time) in [(Kind::Glb, "0.5"), (Kind::Gltf, "0.5"), (Kind::Glb, "0"), (Kind::Glb, "1")] {
+        let (err, png) = expect_renders_with("valid_skinned", kind, |d| { skinned(d); }, &["--time", time]);
+        assert!(!err.contains("warning"), "the skinned base document should not warn:\n{err}");
+        images.push(png);
+    }
+    // The clip really plays: a quarter turn shows another image than the rest pose.
+    assert_ne!(images[2], images[3], "--time 0 and --time 1 render the same");
+}
+
+/// An edit of the skinned document, given where its parts lie in the buffer.
+type SkinMutation = fn(&mut Doc, SkinParts);
+
+/// Like `refused!`, for the skinned base document and with extra `kiln render` arguments.
+macro_rules! skin_refused {
+    ($($name:ident: $mutate:expr, $args:expr, $keyword:expr;)*) => {$(
+        #[test]
+        fn $name() {
+            let mutate: SkinMutation = $mutate;
+            expect_refused_with(stringify!($name), Kind::Glb, |d| { let p = skinned(d); mutate(d, p) }, &$args, $keyword);
+        }
+    )*};
+}
+
+skin_refused! {
+    joint_index_past_joint_count: |d, p| d.bin[p.joints + 8] = 5, ["--time", "0.5"], "names joint 5, past the 2 joints";
+    fewer_inverse_bind_matrices_than_joints: |d, _| d.json["accessors"][5]["count"] = json!(1), ["--time", "0.5"], "only 1 inverse bind matrices";
+    skin_without_joints: |d, _| d.json["skins"][0]["joints"] = json!([]), [], "joints";
+    keyframe_times_decrease: |d, p| put(&mut d.bin, p.times, &2f32.to_le_bytes()), ["--time", "0.5"], "keyframe times decrease";
+    nan_keyframe_time: |d, p| put(&mut d.bin, p.times + 4, &f32::NAN.to_le_bytes()), ["--time", "0.5"], "NaN";
+    nan_rotation_value: |d, p| put(&mut d.bin, p.rotations + 20, &f32::NAN.to_le_bytes()), ["--time", "0.5"], "NaN";
+    too_few_output_values: |d, _| d.json["accessors"][7]["count"] = json!(1), ["--time", "0.5"], "2 keyframes need 2 values";
+    unknown_animation_name: |_, _| {}, ["--animation", "Walk"], "(it has: Bend)";
+    unknown_animation_index: |_, _| {}, ["--animation", "3"], "there is no animation 3";
+}
+
+#[test]
+fn time_on_a_file_without_animations() {
+    expect_refused_with("time_without_animations", Kind::Glb, |_| {}, &["--time", "0.5"], "no animations");
+}
+
+/// Weights that need repair render, with one warning line naming the file and the repair.
+#[test]
+fn repaired_weights_render_with_a_warning() {
+    let cases: [(&str, SkinMutation, &str); 2] = [
+        ("weights_not_summing_to_1", |d, p| put(&mut d.bin, p.weights + 20, &0.25f32.to_le_bytes()), "renormalised"),
+        ("all_zero_weights", |d, p| put(&mut d.bin, p.weights, &0f32.to_le_bytes()), "no skin weight"),
+    ];
+    for (case, mutate, keyword) in cases {
+        let (err, _) = expect_renders_with(case, Kind::Glb, |d| { let p = skinned(d); mutate(d, p) }, &["--time", "0.5"]);
+        let warning = err.lines().find(|l| l.contains(keyword)).unwrap_or_else(|| panic!("{case}: no {keyword:?} warning; stderr:\n{err}"));
+        assert!(warning.starts_with("kiln: warning:") && warning.contains("scene.glb"), "{case}: {warning}");
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -14,7 +14,13 @@ pub mod minimums {
 
 /// Extensions GLES2 does not guarantee and that kiln has a fallback for. With the minimums
 /// forced they are hidden, so the fallbacks run (u16 index splitting, NPOT resampling).
-const OPTIONAL_WITH_FALLBACK: &[&str] = &["GL_OES_element_index_uint", "GL_OES_texture_npot", "GL_ARB_texture_non_power_of_two"];
+const OPTIONAL_WITH_FALLBACK: &[&str] = &[
+    "GL_OES_element_index_uint",
+    "GL_OES_texture_npot",
+    "GL_ARB_texture_non_power_of_two",
+    "GL_OES_texture_half_float",
+    "GL_EXT_color_buffer_half_float",
+];
 
 #[derive(Clone, Debug)]
 pub struct Capabilities {
@@ -101,13 +107,20 @@ impl Capabilities {
         self.has("GL_OES_packed_depth_stencil")
     }
 
+    /// RGBA16F colour attachments (OES_texture_half_float + EXT_color_buffer_half_float):
+    /// light passes then accumulate linear light without 8-bit banding.
+    pub fn half_float_target(&self) -> bool {
+        self.has("GL_OES_texture_half_float") && self.has("GL_EXT_color_buffer_half_float")
+    }
+
     /// A human-readable report, one fact per line.
     pub fn report(&self) -> String {
         format!(
             "GL_VERSION: {}\nGL_RENDERER: {}\nGL_VENDOR: {}\nGL_SHADING_LANGUAGE_VERSION: {}\n\
              MAX_VERTEX_UNIFORM_VECTORS: {}\nMAX_FRAGMENT_UNIFORM_VECTORS: {}\nMAX_VERTEX_ATTRIBS: {}\n\
              MAX_TEXTURE_IMAGE_UNITS: {}\nMAX_VARYING_VECTORS: {}\nMAX_TEXTURE_SIZE: {}\n\
-             GLES2 minimums forced: {}\nOES_element_index_uint: {}\nNPOT (full): {}\nOES_packed_depth_stencil: {}\nextensions: {}",
+             GLES2 minimums forced: {}\nOES_element_index_uint: {}\nNPOT (full): {}\nOES_packed_depth_stencil: {}\n\
+             half-float render targets: {}\nextensions ({}): {}",
             self.version,
             self.renderer,
             self.vendor,
@@ -122,7 +135,9 @@ impl Capabilities {
             self.element_index_uint(),
             self.full_npot(),
             self.packed_depth_stencil(),
-            self.extensions.len()
+            self.half_float_target(),
+            self.extensions.len(),
+            self.extensions.iter().cloned().collect::<Vec<_>>().join(" ")
         )
     }
 }

@@ -22,7 +22,7 @@ pub use context::HeadlessContext;
 pub use error::GlError;
 pub use glow;
 pub use program::{compose_source, Program, ShaderStage};
-pub use target::RenderTarget;
+pub use target::{ColorFormat, RenderTarget};
 pub use texture::{upload_plan, MinFilter, SamplerState, Texture2D, UploadPlan, WrapMode};
 
 /// The shared GL function table.

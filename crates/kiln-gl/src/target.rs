@@ -1,11 +1,22 @@
-//! Offscreen render target: RGBA8 colour texture plus a packed depth-stencil renderbuffer on
-//! both the depth and the stencil attachment points (stencil shadow volumes need both).
+//! Offscreen render targets: a colour texture (RGBA8, or RGBA16F for linear light
+//! accumulation) plus, optionally, a packed depth-stencil renderbuffer on both the depth and the
+//! stencil attachment points (stencil shadow volumes need both).
 
 use crate::{Capabilities, Gl, GlError, SamplerState, Texture2D};
 use glow::HasContext;
 
 /// DEPTH24_STENCIL8_OES (OES_packed_depth_stencil); same value as ES3's DEPTH24_STENCIL8.
 const DEPTH24_STENCIL8_OES: u32 = 0x88F0;
+/// HALF_FLOAT_OES (OES_texture_half_float); ES3's HALF_FLOAT has another value.
+const HALF_FLOAT_OES: u32 = 0x8D61;
+
+/// What a render target's colour buffer holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ColorFormat {
+    Rgba8,
+    /// Half-float RGBA; needs [`Capabilities::half_float_target`].
+    Rgba16F,
+}
 
 pub struct RenderTarget {
     gl: Gl,
@@ -19,12 +30,21 @@ pub struct RenderTarget {
 }
 
 impl RenderTarget {
+    /// An RGBA8 target with depth and stencil.
     pub fn new(gl: &Gl, caps: &Capabilities, width: u32, height: u32) -> Result<Self, GlError> {
+        Self::with_format(gl, caps, width, height, ColorFormat::Rgba8, true)
+    }
+
+    pub fn with_format(gl: &Gl, caps: &Capabilities, width: u32, height: u32, format: ColorFormat, depth_stencil: bool) -> Result<Self, GlError> {
         let max = caps.max_renderbuffer_size.min(caps.max_texture_size);
         if width == 0 || height == 0 || width > max || height > max {
             return Err(GlError::Unsupported(format!("a {width}x{height} render target exceeds this GPU's limit of {max}")));
         }
-        let color = Texture2D::new_rgba8(gl, width, height, None, SamplerState::CLAMPED_LINEAR, false).map_err(GlError::Unsupported)?;
+        let color = match format {
+            ColorFormat::Rgba8 => Texture2D::new_rgba8(gl, width, height, None, SamplerState::CLAMPED_LINEAR, false),
+            ColorFormat::Rgba16F => Texture2D::new_empty(gl, width, height, HALF_FLOAT_OES, SamplerState::CLAMPED_LINEAR),
+        }
+        .map_err(GlError::Unsupported)?;
         unsafe {
             let fbo = gl.create_framebuffer().map_err(GlError::Unsupported)?;
             gl.bind_framebuffer(glow::FRAMEBUFFER, Some(fbo));
@@ -36,7 +56,9 @@ impl RenderTarget {
                 gl.renderbuffer_storage(glow::RENDERBUFFER, format, width as i32, height as i32);
                 Ok(rb)
             };
-            if caps.packed_depth_stencil() {
+            if !depth_stencil {
+                target.has_stencil = false;
+            } else if caps.packed_depth_stencil() {
                 let rb = storage(DEPTH24_STENCIL8_OES)?;
                 target.renderbuffers.push(rb);
                 gl.framebuffer_renderbuffer(glow::FRAMEBUFFER, glow::DEPTH_ATTACHMENT, glow::RENDERBUFFER, Some(rb));

@@ -142,6 +142,22 @@ impl Texture2D {
         }
     }
 
+    /// An RGBA texture of component type `ty` (e.g. HALF_FLOAT_OES) with no contents, for
+    /// render targets.
+    pub fn new_empty(gl: &Gl, width: u32, height: u32, ty: u32, sampler: SamplerState) -> Result<Self, String> {
+        unsafe {
+            let raw = gl.create_texture()?;
+            gl.bind_texture(glow::TEXTURE_2D, Some(raw));
+            gl.tex_image_2d(glow::TEXTURE_2D, 0, glow::RGBA as i32, width as i32, height as i32, 0, glow::RGBA, ty, glow::PixelUnpackData::Slice(None));
+            let filter = if sampler.mag_linear { glow::LINEAR } else { glow::NEAREST } as i32;
+            gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_MIN_FILTER, filter);
+            gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_MAG_FILTER, filter);
+            gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_WRAP_S, glow::CLAMP_TO_EDGE as i32);
+            gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_WRAP_T, glow::CLAMP_TO_EDGE as i32);
+            Ok(Self { gl: gl.clone(), raw, width, height })
+        }
+    }
+
     /// Binds to texture unit `unit`.
     pub fn bind(&self, unit: u32) {
         unsafe {

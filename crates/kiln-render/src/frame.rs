@@ -1,12 +1,15 @@
 //! The frame: what the renderer draws, in which order, into which target.
 
 use crate::gpu_scene::{GpuPrimitive, GpuScene};
-use crate::passes::base::{AlphaKind, BasePass, BaseVariant, FogMode};
 use crate::passes::attributes;
-use glam::{Mat3, Mat4, Vec3};
+use crate::passes::base::{AlphaKind, BasePass, BaseVariant, BaseView, FogMode};
+use crate::passes::fullscreen::FullscreenPass;
+use crate::passes::shadow_volume::{Counting, ShadowVolumePass};
+use glam::{Mat3, Mat4, Vec3, Vec4};
 use kiln_gl::glow::{self, HasContext};
-use kiln_gl::{Capabilities, Gl, GlError, HeadlessContext, RenderTarget};
+use kiln_gl::{Capabilities, ColorFormat, Gl, GlError, HeadlessContext, RenderTarget};
 use kiln_scene::{AlphaMode, Camera, LightKind, Scene};
+use kiln_shadow::{eye_may_be_in_shadow, light_cutoff_distance, light_scissor, ScissorRect, Sphere};
 
 /// Lights the base pass evaluates in one go (four vec4 uniforms each).
 pub const MAX_BASE_LIGHTS: usize = 8;
@@ -37,7 +40,7 @@ pub enum RenderError {
 /// What the image shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum View {
-    /// The lit, shaded image (sRGB-encoded, exposure applied).
+    /// The lit, shaded, shadowed image (sRGB-encoded, exposure applied).
     Final,
     /// Base colour times vertex colour and texture (sRGB-encoded).
     Albedo,
@@ -45,23 +48,26 @@ pub enum View {
     Normals,
     /// View-axis depth mapped linearly over the depth range, not sRGB-encoded.
     Depth,
+    /// White where `FrameSettings::light` reaches the surface as the stencil test decides,
+    /// black where it is shadowed, alpha 0 where nothing was drawn.
+    ShadowMask,
+    /// The final image with every light's shadow volumes drawn translucent in its colour.
+    ShadowVolumes,
+    /// Stencil counts (all lights' volumes summed) as colours over the albedo.
+    Stencil,
+    /// One light's contribution only (`FrameSettings::light`), shadowed, exposed and encoded.
+    Light,
 }
 
 impl View {
-    pub const BASE_VIEWS: [View; 4] = [View::Final, View::Albedo, View::Normals, View::Depth];
-
-    pub(crate) fn shader_value(self) -> &'static str {
-        match self {
-            View::Final => "VIEW_FINAL",
-            View::Albedo => "VIEW_ALBEDO",
-            View::Normals => "VIEW_NORMALS",
-            View::Depth => "VIEW_DEPTH",
-        }
-    }
-
     /// Views that carry data rather than colour: no blending, no sRGB.
     pub fn is_data(self) -> bool {
-        matches!(self, View::Normals | View::Depth)
+        matches!(self, View::Normals | View::Depth | View::ShadowMask)
+    }
+
+    /// Views that need `FrameSettings::light`.
+    pub fn needs_light(self) -> bool {
+        matches!(self, View::ShadowMask | View::Light)
     }
 }
 
@@ -73,7 +79,15 @@ impl std::str::FromStr for View {
             "albedo" => View::Albedo,
             "normals" => View::Normals,
             "depth" => View::Depth,
-            _ => return Err(format!("unknown view {s:?} (expected final, albedo, normals or depth)")),
+            "shadow-mask" => View::ShadowMask,
+            "shadow-volumes" => View::ShadowVolumes,
+            "stencil" => View::Stencil,
+            "light" => View::Light,
+            _ => {
+                return Err(format!(
+                    "unknown view {s:?} (expected final, albedo, normals, depth, shadow-mask, shadow-volumes, stencil or light)"
+                ))
+            }
         })
     }
 }
@@ -101,6 +115,14 @@ pub struct FrameSettings {
     pub depth_range: Option<(f32, f32)>,
     /// Constant linear ambient term (E/pi units) added to every surface in the final view.
     pub ambient: Vec3,
+    /// Stencil shadow volumes for the lights (else every light is unshadowed).
+    pub shadows: bool,
+    /// Scissor each light's stencil clear, volumes and light pass to its screen bounds.
+    pub scissor: bool,
+    /// Force z-fail for every caster (else z-pass wherever the conservative test allows).
+    pub force_zfail: bool,
+    /// The light a per-light view shows, numbered as `kiln info` lists them.
+    pub light: Option<usize>,
 }
 
 impl FrameSettings {
@@ -115,11 +137,27 @@ impl FrameSettings {
             fog: None,
             depth_range: None,
             ambient: Vec3::splat(0.03),
+            shadows: true,
+            scissor: true,
+            force_zfail: false,
+            light: None,
         }
     }
 }
 
-/// Draws scenes. Owns the programs and the offscreen target; one per GL context.
+/// What the last frame did, for tests and `kiln bench`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FrameStats {
+    /// Lights drawn with stencil shadows, and the casters drawn into their volumes.
+    pub shadowed_lights: usize,
+    pub volume_casters: usize,
+    pub zfail_casters: usize,
+    pub silhouette_quads: usize,
+    /// Pixels covered by the light scissors, summed over lights.
+    pub scissor_pixels: u64,
+}
+
+/// Draws scenes. Owns the programs and the offscreen targets; one per GL context.
 pub struct Renderer {
     gl: Gl,
     pub caps: Capabilities,
@@ -128,10 +166,15 @@ pub struct Renderer {
     /// Skin with the talk's textbook loop instead of the unrolled shaders (for comparison).
     pub skinning_textbook: bool,
     base: BasePass,
-    target: Option<RenderTarget>,
+    volumes: Option<ShadowVolumePass>,
+    fullscreen: Option<FullscreenPass>,
+    output: Option<RenderTarget>,
+    accum: Option<RenderTarget>,
     pub warnings: Vec<String>,
+    pub stats: FrameStats,
 }
 
+/// One primitive of one instance, ready to draw.
 struct Draw<'a> {
     prim: &'a GpuPrimitive,
     world: Mat4,
@@ -139,12 +182,65 @@ struct Draw<'a> {
     joints: std::rc::Rc<Vec<Mat4>>,
     depth: f32,
     alpha: AlphaKind,
+    /// For shadow volumes: which instance and primitive, and its world bounding sphere.
+    node: usize,
+    mesh: usize,
+    primitive: usize,
+    sphere: Sphere,
+}
+
+/// Per-frame constants every surface pass sets.
+struct PassConstants {
+    view_proj: Mat4,
+    eye: Vec3,
+    axis: Vec3,
+    depth_range: (f32, f32),
+    exposure: f32,
+    fog: Option<Fog>,
+    ambient: Vec3,
+    /// 1 when the scene has no lights at all (the final view then uses a headlight).
+    headlight: f32,
+}
+
+/// How one surface pass draws: which program and what fixed state.
+#[derive(Clone, Copy)]
+struct SurfacePass<'l> {
+    view: BaseView,
+    /// Packed lights (see `shaders/lights.glsl`), empty for none.
+    lights: &'l [f32],
+    light_pass: bool,
+    output_linear: bool,
+    flat_color: [f32; 4],
+}
+
+/// A light of the frame, in world space.
+struct FrameLight {
+    /// Position with w = 1, or the direction towards a directional light with w = 0.
+    world: Vec4,
+    /// Its 16 packed floats for `shaders/lights.glsl`.
+    packed: [f32; 16],
+    color: Vec3,
+    /// The sphere beyond which it adds less than half an 8-bit step (infinite: directional).
+    reach: f32,
+    scissor: Option<ScissorRect>,
 }
 
 impl Renderer {
     pub fn new(gl: Gl, caps: Capabilities) -> Self {
         let palette_joints = palette_joints_for(caps.max_vertex_uniform_vectors);
-        Self { gl, caps, palette_joints, skinning_textbook: false, base: BasePass::default(), target: None, warnings: Vec::new() }
+        Self {
+            gl,
+            caps,
+            palette_joints,
+            skinning_textbook: false,
+            base: BasePass::default(),
+            volumes: None,
+            fullscreen: None,
+            output: None,
+            accum: None,
+            warnings: Vec::new(),
+            stats: FrameStats::default(),
+        }
     }
 
     /// A renderer on a new headless context, with the GLES2 minimums forced when the
@@ -165,25 +261,125 @@ impl Renderer {
     }
 
     /// Per-pixel lights need their uniforms in the fragment shader; GLES2 guarantees only 16
-    /// fragment vectors, so per-pixel is used only where the queried budget holds them.
+    /// fragment vectors, so the eight-light base pass goes per pixel only where the queried
+    /// budget holds them. A single light's pass (four vectors) always fits.
     pub fn lights_per_pixel(&self) -> bool {
         self.caps.max_fragment_uniform_vectors as usize >= MAX_BASE_LIGHTS * 4 + 12
     }
 
+    /// The format light accumulates in: half float where the GPU renders to it, else RGBA8
+    /// (linear, so dark gradients band; the GLES2 minimum has nothing better).
+    pub fn accumulation_format(&self) -> ColorFormat {
+        if self.caps.half_float_target() { ColorFormat::Rgba16F } else { ColorFormat::Rgba8 }
+    }
+
+    fn warn(&mut self, w: String) {
+        if !self.warnings.contains(&w) {
+            self.warnings.push(w);
+        }
+    }
+
     /// Renders one frame and returns RGBA8 pixels, row 0 at the top.
     pub fn render(&mut self, scene: &Scene, gpu: &GpuScene, frame: &FrameSettings) -> Result<Vec<u8>, RenderError> {
-        let needs_new = self.target.as_ref().is_none_or(|t| t.width != frame.width || t.height != frame.height);
-        if needs_new {
-            self.target = Some(RenderTarget::new(&self.gl, &self.caps, frame.width, frame.height)?);
+        self.stats = FrameStats::default();
+        gpu.frame.set(gpu.frame.get() + 1);
+        let (w, h) = (frame.width, frame.height);
+        if self.output.as_ref().is_none_or(|t| t.width != w || t.height != h) {
+            self.output = Some(RenderTarget::new(&self.gl, &self.caps, w, h)?);
         }
-        self.target.as_ref().unwrap().bind();
-        let lights = self.light_uniforms(scene);
+        if self.volumes.is_none() {
+            self.volumes = Some(ShadowVolumePass::new(&self.gl)?);
+            self.fullscreen = Some(FullscreenPass::new(&self.gl)?);
+        }
+        let lights = self.frame_lights(scene, frame);
+        if frame.view.needs_light() {
+            match frame.light {
+                Some(n) if n < lights.len() => {}
+                Some(n) => return Err(RenderError::Other(format!("there is no light {n} (the scene has {})", lights.len()))),
+                None => return Err(RenderError::Other(format!("the {:?} view needs --light N", frame.view))),
+            }
+        }
+        let aspect = w as f32 / h as f32;
+        let eye = frame.camera.eye();
+        let axis = frame.camera.forward();
+        let depth_range = match (frame.view, frame.depth_range) {
+            (_, Some(r)) => r,
+            // Only the depth view needs the range; posed bounds cost a CPU skinning pass.
+            (View::Depth, None) => scene_depth_range(scene, eye, axis, frame.camera.projection.near()),
+            _ => (0.0, 1.0),
+        };
+        let k = PassConstants {
+            view_proj: frame.camera.projection.matrix(aspect) * frame.camera.view,
+            eye,
+            axis,
+            depth_range,
+            exposure: 2f32.powf(frame.exposure_ev),
+            fog: frame.fog,
+            ambient: frame.ambient,
+            headlight: if lights.is_empty() { 1.0 } else { 0.0 },
+        };
+        let draws = collect_draws(scene, gpu, frame.view, eye, axis);
+        let (opaque, blended): (Vec<&Draw>, Vec<&Draw>) = draws.iter().partition(|d| d.alpha != AlphaKind::Blend);
         let gl = self.gl.clone();
         let bg = frame.background;
+
+        match frame.view {
+            View::Albedo | View::Normals | View::Depth => {
+                let view = match frame.view {
+                    View::Albedo => BaseView::Albedo,
+                    View::Normals => BaseView::Normals,
+                    _ => BaseView::Depth,
+                };
+                self.begin(false, bg);
+                let pass = SurfacePass { view, lights: &[], light_pass: false, output_linear: false, flat_color: [0.0; 4] };
+                self.draw_surfaces(scene, gpu, &k, &opaque, pass, DepthMode::Write)?;
+                self.draw_surfaces(scene, gpu, &k, &blended, pass, DepthMode::Blend { premultiplied: false })?;
+            }
+            View::ShadowMask => {
+                let n = frame.light.unwrap();
+                self.begin(false, [0.0; 4]);
+                let black = SurfacePass { view: BaseView::Flat, lights: &[], light_pass: false, output_linear: false, flat_color: [0.0, 0.0, 0.0, 1.0] };
+                self.draw_surfaces(scene, gpu, &k, &opaque, black, DepthMode::Write)?;
+                self.shadow_volumes(scene, gpu, &k, frame, &opaque, &lights[n], true)?;
+                let white = SurfacePass { flat_color: [1.0; 4], ..black };
+                self.draw_surfaces(scene, gpu, &k, &opaque, white, DepthMode::EqualUnshadowed)?;
+            }
+            View::Stencil => {
+                self.begin(false, bg);
+                let albedo = SurfacePass { view: BaseView::Albedo, lights: &[], light_pass: false, output_linear: false, flat_color: [0.0; 4] };
+                self.draw_surfaces(scene, gpu, &k, &opaque, albedo, DepthMode::Write)?;
+                unsafe { gl.clear(glow::STENCIL_BUFFER_BIT) };
+                for light in &lights {
+                    self.shadow_volumes(scene, gpu, &k, frame, &opaque, light, false)?;
+                }
+                self.stencil_counts();
+            }
+            View::Final | View::ShadowVolumes | View::Light => {
+                self.lit_frame(scene, gpu, &k, frame, &opaque, &blended, &lights)?;
+            }
+        }
         unsafe {
+            gl.disable(glow::BLEND);
+            gl.disable(glow::STENCIL_TEST);
+            gl.disable(glow::SCISSOR_TEST);
+            gl.depth_mask(true);
+            gl.depth_func(glow::LEQUAL);
+        }
+        Ok(self.output.as_ref().unwrap().read_rgba8())
+    }
+
+    /// Binds the output target (or the accumulation target) and clears it.
+    fn begin(&mut self, accumulate: bool, clear: [f32; 4]) {
+        let gl = self.gl.clone();
+        let target = if accumulate { self.accum.as_ref().unwrap() } else { self.output.as_ref().unwrap() };
+        target.bind();
+        unsafe {
+            gl.disable(glow::SCISSOR_TEST);
+            gl.disable(glow::STENCIL_TEST);
             gl.depth_mask(true);
             gl.color_mask(true, true, true, true);
-            gl.clear_color(bg[0], bg[1], bg[2], bg[3]);
+            gl.stencil_mask(0xFF);
+            gl.clear_color(clear[0], clear[1], clear[2], clear[3]);
             gl.clear_depth_f32(1.0);
             gl.clear_stencil(0);
             gl.clear(glow::COLOR_BUFFER_BIT | glow::DEPTH_BUFFER_BIT | glow::STENCIL_BUFFER_BIT);
@@ -191,43 +387,364 @@ impl Renderer {
             // LEQUAL: w = 0 points land exactly on depth 1 with the infinite projection.
             gl.depth_func(glow::LEQUAL);
         }
-        let aspect = frame.width as f32 / frame.height as f32;
-        let view_proj = frame.camera.projection.matrix(aspect) * frame.camera.view;
-        let eye = frame.camera.eye();
-        let axis = frame.camera.forward();
-        // Only the depth view needs the range; posed bounds cost a CPU skinning pass.
-        let depth_range = match (frame.view, frame.depth_range) {
-            (_, Some(r)) => r,
-            (View::Depth, None) => scene_depth_range(scene, eye, axis, frame.camera.projection.near()),
-            _ => (0.0, 1.0),
-        };
+    }
 
-        let mut draws: Vec<Draw> = Vec::new();
-        for inst in scene.mesh_instances() {
-            let joints = std::rc::Rc::new(if inst.skin.is_some() { kiln_anim::joint_matrices(scene, inst.node) } else { Vec::new() });
-            for (pi, prim) in gpu.meshes[inst.mesh].iter().enumerate() {
-                let material = scene.material_of(&scene.meshes[inst.mesh].primitives[pi]);
-                let alpha = match material.alpha_mode {
-                    AlphaMode::Opaque => AlphaKind::Opaque,
-                    AlphaMode::Mask(_) => AlphaKind::Mask,
-                    AlphaMode::Blend if frame.view.is_data() => AlphaKind::Opaque,
-                    AlphaMode::Blend => AlphaKind::Blend,
-                };
-                let center = inst.world.transform_point3(prim.bounds.center());
-                draws.push(Draw { prim, world: inst.world, joints: joints.clone(), depth: (center - eye).dot(axis), alpha });
+    /// The frame as the design guide lays it out: a base pass with depth, ambient, emission
+    /// and the lights that need no stencil; then per shadowed light a scissored stencil clear,
+    /// its casters' volumes and its additive light pass where the count is zero; then
+    /// blended surfaces; then the resolve (exposure, sRGB).
+    #[allow(clippy::too_many_arguments)]
+    fn lit_frame(
+        &mut self,
+        scene: &Scene,
+        gpu: &GpuScene,
+        k: &PassConstants,
+        frame: &FrameSettings,
+        opaque: &[&Draw],
+        blended: &[&Draw],
+        lights: &[FrameLight],
+    ) -> Result<(), RenderError> {
+        let only = if frame.view == View::Light { frame.light } else { None };
+        // A light is shadowed when shadows are on and some caster lies within its reach.
+        let shadowed: Vec<bool> = lights
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                frame.shadows && only.is_none_or(|n| n == i) && opaque.iter().any(|d| within_reach(l, &d.sphere))
+            })
+            .collect();
+        let mut base_lights: Vec<usize> = (0..lights.len()).filter(|&i| !shadowed[i] && only.is_none_or(|n| n == i)).collect();
+        let extra_lights = base_lights.split_off(base_lights.len().min(MAX_BASE_LIGHTS));
+        let additive: Vec<usize> = (0..lights.len()).filter(|&i| shadowed[i]).chain(extra_lights).collect();
+        let accumulate = !additive.is_empty() || frame.view != View::Final;
+        let (w, h) = (frame.width, frame.height);
+        if accumulate && self.accum.as_ref().is_none_or(|t| t.width != w || t.height != h) {
+            let format = self.accumulation_format();
+            self.accum = Some(RenderTarget::with_format(&self.gl, &self.caps, w, h, format, true)?);
+        }
+        self.begin(accumulate, if accumulate { [0.0; 4] } else { frame.background });
+        let packed: Vec<f32> = base_lights.iter().flat_map(|&i| lights[i].packed).collect();
+        let base = SurfacePass {
+            view: if only.is_some() { BaseView::Flat } else { BaseView::Final },
+            lights: &packed,
+            light_pass: false,
+            output_linear: accumulate,
+            // The one-light view's base pass lays down depth and coverage only.
+            flat_color: [0.0, 0.0, 0.0, 1.0],
+        };
+        self.draw_surfaces(scene, gpu, k, opaque, base, DepthMode::Write)?;
+        if only.is_some() && !base_lights.is_empty() {
+            // The one light needs no stencil: draw it additively.
+            let pass = SurfacePass { view: BaseView::Final, lights: &packed, light_pass: true, output_linear: true, flat_color: [0.0; 4] };
+            self.draw_surfaces(scene, gpu, k, opaque, pass, DepthMode::EqualAdditive { stencil: false })?;
+        }
+        for &i in &additive {
+            let light = &lights[i];
+            if frame.scissor && light.scissor.is_none() {
+                continue; // entirely off screen
+            }
+            let stencil = shadowed[i];
+            if stencil {
+                self.shadow_volumes(scene, gpu, k, frame, opaque, light, true)?;
+            } else if frame.scissor {
+                self.set_scissor(light.scissor);
+            }
+            let pass = SurfacePass { view: BaseView::Final, lights: &light.packed, light_pass: true, output_linear: true, flat_color: [0.0; 4] };
+            self.draw_surfaces(scene, gpu, k, opaque, pass, DepthMode::EqualAdditive { stencil })?;
+            unsafe { self.gl.disable(glow::SCISSOR_TEST) };
+        }
+        // Blended surfaces: forward, lit by the base pass's lights, not shadowed.
+        let blend_lights: Vec<f32> = (0..lights.len())
+            .filter(|&i| only.is_none_or(|n| n == i))
+            .take(MAX_BASE_LIGHTS)
+            .flat_map(|i| lights[i].packed)
+            .collect();
+        let pass = SurfacePass { view: BaseView::Final, lights: &blend_lights, light_pass: false, output_linear: accumulate, flat_color: [0.0; 4] };
+        self.draw_surfaces(scene, gpu, k, blended, pass, DepthMode::Blend { premultiplied: accumulate })?;
+        if frame.view == View::ShadowVolumes {
+            for light in lights {
+                self.visualize_volumes(scene, gpu, k, frame, opaque, light)?;
             }
         }
-        // Opaque front to back (early depth rejection), blended back to front (correct
-        // compositing); the sort is stable so equal depths keep node order.
-        draws.sort_by(|a, b| {
-            let (ab, bb) = (a.alpha == AlphaKind::Blend, b.alpha == AlphaKind::Blend);
-            ab.cmp(&bb).then_with(|| {
-                if ab { b.depth.total_cmp(&a.depth) } else { a.depth.total_cmp(&b.depth) }
-            })
-        });
+        if accumulate {
+            self.resolve(frame, k.exposure);
+        }
+        Ok(())
+    }
 
-        let per_pixel = self.lights_per_pixel();
-        for d in &draws {
+    fn set_scissor(&mut self, rect: Option<ScissorRect>) {
+        if let Some(r) = rect {
+            unsafe {
+                self.gl.enable(glow::SCISSOR_TEST);
+                self.gl.scissor(r.x, r.y, r.width, r.height);
+            }
+            self.stats.scissor_pixels += (r.width as u64) * (r.height as u64);
+        }
+    }
+
+    /// Clears the stencil (scissored to the light) and counts the volumes of the light's
+    /// casters into it. With `clear` false, counts add to what is there (the stencil view).
+    #[allow(clippy::too_many_arguments)]
+    fn shadow_volumes(
+        &mut self,
+        scene: &Scene,
+        gpu: &GpuScene,
+        k: &PassConstants,
+        frame: &FrameSettings,
+        opaque: &[&Draw],
+        light: &FrameLight,
+        clear: bool,
+    ) -> Result<(), RenderError> {
+        let gl = self.gl.clone();
+        if frame.scissor {
+            match light.scissor {
+                Some(r) => self.set_scissor(Some(r)),
+                None => return Ok(()),
+            }
+        }
+        if clear {
+            unsafe {
+                gl.stencil_mask(0xFF);
+                gl.clear(glow::STENCIL_BUFFER_BIT);
+            }
+        }
+        self.stats.shadowed_lights += 1;
+        let eye_sphere = self.eye_sphere(frame);
+        let pass = self.volumes.as_ref().unwrap();
+        pass.program.use_program();
+        pass.program.set_mat4("u_viewProjection", &k.view_proj.to_cols_array());
+        pass.program.set_vec4("u_light", light.world.to_array());
+        pass.program.set_vec4("u_color", [0.0; 4]);
+        let mut casters = gpu.casters.borrow_mut();
+        for d in opaque {
+            if !within_reach(light, &d.sphere) {
+                continue;
+            }
+            let Some(caster) = gpu.caster(&gl, &self.caps, &mut casters, scene, d.node, d.mesh, d.primitive, &d.joints) else { continue };
+            let counting = if frame.force_zfail || eye_may_be_in_shadow(light.world, d.sphere, eye_sphere) {
+                Counting::ZFail
+            } else {
+                Counting::ZPass
+            };
+            pass.begin_counting(&gl, counting);
+            pass.program.set_mat4("u_model", &d.world.to_cols_array());
+            let to_mesh = d.world.inverse();
+            let light_mesh = to_mesh * light.world;
+            self.stats.silhouette_quads += caster.draw(&gl, light_mesh, d.world.determinant() < 0.0, counting);
+            self.stats.volume_casters += 1;
+            self.stats.zfail_casters += (counting == Counting::ZFail) as usize;
+        }
+        pass.end_counting(&gl);
+        Ok(())
+    }
+
+    /// The shadow-volumes view: each light's volumes translucent in its colour, depth-tested
+    /// against the scene, both faces.
+    #[allow(clippy::too_many_arguments)]
+    fn visualize_volumes(
+        &mut self,
+        scene: &Scene,
+        gpu: &GpuScene,
+        k: &PassConstants,
+        frame: &FrameSettings,
+        opaque: &[&Draw],
+        light: &FrameLight,
+    ) -> Result<(), RenderError> {
+        let _ = frame;
+        let gl = self.gl.clone();
+        let pass = self.volumes.as_ref().unwrap();
+        pass.program.use_program();
+        pass.program.set_mat4("u_viewProjection", &k.view_proj.to_cols_array());
+        pass.program.set_vec4("u_light", light.world.to_array());
+        let c = light.color / light.color.max_element().max(1e-6);
+        // Premultiplied, into the linear accumulation target.
+        let a = 0.18;
+        pass.program.set_vec4("u_color", [c.x * a, c.y * a, c.z * a, a]);
+        unsafe {
+            gl.disable(glow::STENCIL_TEST);
+            gl.disable(glow::CULL_FACE);
+            gl.depth_mask(false);
+            gl.depth_func(glow::LEQUAL);
+            gl.enable(glow::BLEND);
+            gl.blend_func_separate(glow::ONE, glow::ONE_MINUS_SRC_ALPHA, glow::ZERO, glow::ONE);
+        }
+        let mut casters = gpu.casters.borrow_mut();
+        for d in opaque {
+            if !within_reach(light, &d.sphere) {
+                continue;
+            }
+            let Some(caster) = gpu.caster(&gl, &self.caps, &mut casters, scene, d.node, d.mesh, d.primitive, &d.joints) else { continue };
+            pass.program.set_mat4("u_model", &d.world.to_cols_array());
+            caster.draw(&gl, d.world.inverse() * light.world, d.world.determinant() < 0.0, Counting::ZFail);
+        }
+        unsafe {
+            gl.disable(glow::BLEND);
+            gl.depth_mask(true);
+            gl.enable(glow::CULL_FACE);
+        }
+        Ok(())
+    }
+
+    /// The stencil view: one translucent fill per count, tested with stencil EQUAL.
+    fn stencil_counts(&mut self) {
+        let gl = self.gl.clone();
+        let fs = self.fullscreen.as_ref().unwrap();
+        // Counts 1..6 in distinct colours; 7 and more (and wrapped negatives) in white.
+        const PALETTE: [[f32; 3]; 7] =
+            [[0.2, 0.4, 1.0], [0.1, 0.9, 0.3], [1.0, 0.9, 0.1], [1.0, 0.5, 0.0], [1.0, 0.1, 0.1], [0.9, 0.1, 0.9], [1.0, 1.0, 1.0]];
+        unsafe {
+            gl.disable(glow::SCISSOR_TEST);
+            gl.disable(glow::DEPTH_TEST);
+            gl.enable(glow::STENCIL_TEST);
+            gl.stencil_op(glow::KEEP, glow::KEEP, glow::KEEP);
+            gl.enable(glow::BLEND);
+            gl.blend_func_separate(glow::SRC_ALPHA, glow::ONE_MINUS_SRC_ALPHA, glow::ZERO, glow::ONE);
+        }
+        fs.flat.use_program();
+        for (i, c) in PALETTE.iter().enumerate() {
+            let count = i as i32 + 1;
+            unsafe {
+                if count < 7 {
+                    gl.stencil_func(glow::EQUAL, count, 0xFF);
+                } else {
+                    // ref <= stored: 7 and above.
+                    gl.stencil_func(glow::LEQUAL, count, 0xFF);
+                }
+            }
+            fs.flat.set_vec4("u_color", [c[0], c[1], c[2], 0.65]);
+            fs.draw(&gl);
+        }
+        unsafe {
+            gl.disable(glow::BLEND);
+            gl.disable(glow::STENCIL_TEST);
+            gl.enable(glow::DEPTH_TEST);
+        }
+    }
+
+    /// Accumulation target to output: exposure, sRGB, background.
+    fn resolve(&mut self, frame: &FrameSettings, exposure: f32) {
+        let gl = self.gl.clone();
+        self.output.as_ref().unwrap().bind();
+        let fs = self.fullscreen.as_ref().unwrap();
+        unsafe {
+            gl.disable(glow::SCISSOR_TEST);
+            gl.disable(glow::STENCIL_TEST);
+            gl.disable(glow::DEPTH_TEST);
+            gl.disable(glow::BLEND);
+            gl.disable(glow::CULL_FACE);
+        }
+        fs.resolve.use_program();
+        self.accum.as_ref().unwrap().color.bind(0);
+        fs.resolve.set_i32("u_scene", 0);
+        fs.resolve.set_vec2("u_size", [frame.width as f32, frame.height as f32]);
+        fs.resolve.set_f32("u_exposure", exposure);
+        fs.resolve.set_vec4("u_background", frame.background);
+        fs.draw(&gl);
+        unsafe {
+            gl.enable(glow::DEPTH_TEST);
+            gl.enable(glow::CULL_FACE);
+        }
+    }
+
+    /// The eye and the near-plane rectangle around it, for the z-fail test.
+    fn eye_sphere(&self, frame: &FrameSettings) -> Sphere {
+        let aspect = frame.width as f32 / frame.height as f32;
+        let radius = match frame.camera.projection {
+            kiln_scene::Projection::Perspective { fov_y, near } => {
+                let h = near * (fov_y * 0.5).tan();
+                (near * near + h * h * (1.0 + aspect * aspect)).sqrt()
+            }
+            kiln_scene::Projection::Orthographic { ymag, near, .. } => (near * near + ymag * ymag * (1.0 + aspect * aspect)).sqrt(),
+        };
+        Sphere { center: frame.camera.eye(), radius: radius * 1.01 }
+    }
+
+    /// The scene's lights in `--light N` order, with their reach and screen scissor.
+    fn frame_lights(&mut self, scene: &Scene, frame: &FrameSettings) -> Vec<FrameLight> {
+        let aspect = frame.width as f32 / frame.height as f32;
+        let view_proj = frame.camera.projection.matrix(aspect) * frame.camera.view;
+        // Half an 8-bit step of outgoing radiance at the chosen exposure, as irradiance.
+        let threshold = 0.5 / 255.0 * std::f32::consts::PI / 2f32.powf(frame.exposure_ev);
+        scene
+            .light_instances()
+            .iter()
+            .map(|li| {
+                let l = &scene.lights[li.light];
+                let to_light = -li.direction;
+                let c = l.color * l.intensity;
+                let (world, reach) = match l.kind {
+                    LightKind::Directional => (to_light.extend(0.0), f32::INFINITY),
+                    _ => (li.position.extend(1.0), light_cutoff_distance(c.max_element(), l.range, l.attenuation, threshold)),
+                };
+                let (cos_outer, cos_inner) = match l.kind {
+                    LightKind::Spot { inner_cone, outer_cone } => (outer_cone.cos(), inner_cone.cos()),
+                    _ => (-2.0, 1.0),
+                };
+                let [kc, kl, kq] = l.attenuation.unwrap_or([0.0; 3]);
+                let p = if world.w == 0.0 { to_light } else { li.position };
+                let packed = [
+                    p.x, p.y, p.z, world.w, c.x, c.y, c.z, l.range.unwrap_or(0.0), to_light.x, to_light.y, to_light.z, cos_outer, kc, kl, kq,
+                    cos_inner,
+                ];
+                let scissor = light_scissor(&view_proj, &frame.camera.view, li.position, reach, frame.width, frame.height);
+                FrameLight { world, packed, color: l.color, reach, scissor }
+            })
+            .collect()
+    }
+
+    /// Draws surfaces with one pass set-up. `depth` says how depth and stencil are used.
+    #[allow(clippy::too_many_arguments)]
+    fn draw_surfaces(
+        &mut self,
+        scene: &Scene,
+        gpu: &GpuScene,
+        k: &PassConstants,
+        draws: &[&Draw],
+        pass: SurfacePass,
+        depth: DepthMode,
+    ) -> Result<(), RenderError> {
+        let gl = self.gl.clone();
+        unsafe {
+            match depth {
+                DepthMode::Write => {
+                    gl.disable(glow::BLEND);
+                    gl.depth_mask(true);
+                    gl.depth_func(glow::LEQUAL);
+                    gl.disable(glow::STENCIL_TEST);
+                }
+                DepthMode::EqualAdditive { stencil } => {
+                    gl.enable(glow::BLEND);
+                    gl.blend_func_separate(glow::ONE, glow::ONE, glow::ZERO, glow::ONE);
+                    gl.depth_mask(false);
+                    gl.depth_func(glow::EQUAL);
+                    if stencil {
+                        gl.enable(glow::STENCIL_TEST);
+                        gl.stencil_func(glow::EQUAL, 0, 0xFF);
+                        gl.stencil_op(glow::KEEP, glow::KEEP, glow::KEEP);
+                    } else {
+                        gl.disable(glow::STENCIL_TEST);
+                    }
+                }
+                DepthMode::EqualUnshadowed => {
+                    gl.disable(glow::BLEND);
+                    gl.depth_mask(false);
+                    gl.depth_func(glow::EQUAL);
+                    gl.enable(glow::STENCIL_TEST);
+                    gl.stencil_func(glow::EQUAL, 0, 0xFF);
+                    gl.stencil_op(glow::KEEP, glow::KEEP, glow::KEEP);
+                }
+                DepthMode::Blend { premultiplied } => {
+                    gl.enable(glow::BLEND);
+                    let src = if premultiplied { glow::ONE } else { glow::SRC_ALPHA };
+                    gl.blend_func_separate(src, glow::ONE_MINUS_SRC_ALPHA, glow::ONE, glow::ONE_MINUS_SRC_ALPHA);
+                    gl.depth_mask(false);
+                    gl.depth_func(glow::LEQUAL);
+                    gl.disable(glow::STENCIL_TEST);
+                }
+            }
+        }
+        let per_pixel = if pass.light_pass { true } else { self.lights_per_pixel() };
+        for d in draws {
             let material = d.prim.material.map(|m| scene.materials[m].clone()).unwrap_or_default();
             let emissive_map = self.emissive_map(&material);
             let skin_influences = if d.joints.is_empty() { 0 } else { d.prim.skin_influences };
@@ -238,18 +755,20 @@ impl Renderer {
                 base_uv1 = false;
             }
             let variant = BaseVariant {
-                view: frame.view,
+                view: pass.view,
                 alpha: d.alpha,
-                fog: match frame.fog {
+                fog: match k.fog {
                     None => FogMode::Off,
                     Some(Fog::Linear { .. }) => FogMode::Linear,
                     Some(Fog::Exponential { .. }) => FogMode::Exponential,
                 },
-                lights: !lights.is_empty(),
+                lights: !pass.lights.is_empty() && pass.view == BaseView::Final,
+                light_pass: pass.light_pass,
+                output_linear: pass.output_linear && pass.view == BaseView::Final,
                 lights_per_pixel: per_pixel,
                 base_uv1,
                 base_uv_transform: material.base_color_texture.is_some_and(|t| t.transform.is_some()),
-                emissive_texture: emissive_map.is_some(),
+                emissive_texture: emissive_map.is_some() && pass.view == BaseView::Final,
                 skin_influences,
                 skin_textbook: skin_influences > 1 && self.skinning_textbook,
                 palette_joints: if skin_influences > 0 { self.palette_joints } else { 0 },
@@ -259,20 +778,22 @@ impl Renderer {
             program.set_mat4("u_model", &d.world.to_cols_array());
             let normal = Mat3::from_mat4(d.world).inverse().transpose();
             program.set_mat3("u_normalMatrix", &normal.to_cols_array());
-            program.set_mat4("u_viewProjection", &view_proj.to_cols_array());
-            program.set_vec3("u_eye", eye.to_array());
-            program.set_vec3("u_viewAxis", axis.to_array());
+            program.set_mat4("u_viewProjection", &k.view_proj.to_cols_array());
+            program.set_vec3("u_eye", k.eye.to_array());
+            program.set_vec3("u_viewAxis", k.axis.to_array());
             program.set_vec4("u_baseColorFactor", material.base_color.to_array());
             program.set_vec3("u_emissive", material.emissive.to_array());
             program.set_f32("u_alphaCutoff", if let AlphaMode::Mask(c) = material.alpha_mode { c } else { 0.5 });
-            program.set_f32("u_exposure", 2f32.powf(frame.exposure_ev));
-            program.set_vec2("u_depthRange", [depth_range.0, depth_range.1]);
-            program.set_vec3("u_ambient", frame.ambient.to_array());
-            if !lights.is_empty() {
-                program.set_i32("u_lightCount", (lights.len() / 16) as i32);
-                program.set_vec4_array("u_lights", &lights);
+            program.set_f32("u_exposure", k.exposure);
+            program.set_vec2("u_depthRange", [k.depth_range.0, k.depth_range.1]);
+            program.set_vec3("u_ambient", k.ambient.to_array());
+            program.set_vec4("u_flatColor", pass.flat_color);
+            program.set_f32("u_headlight", k.headlight);
+            if variant.lights {
+                program.set_i32("u_lightCount", (pass.lights.len() / 16) as i32);
+                program.set_vec4_array("u_lights", pass.lights);
             }
-            match frame.fog {
+            match k.fog {
                 Some(Fog::Linear { start, end, color }) => {
                     program.set_vec3("u_fogParams", [start, end, 0.0]);
                     program.set_vec3("u_fogColor", color.to_array());
@@ -288,7 +809,7 @@ impl Renderer {
                 None => gpu.white.bind(0),
             }
             program.set_i32("u_baseColorTexture", 0);
-            if let Some(t) = emissive_map {
+            if let (Some(t), true) = (emissive_map, variant.emissive_texture) {
                 gpu.textures[t].bind(1);
                 program.set_i32("u_emissiveTexture", 1);
             }
@@ -304,28 +825,11 @@ impl Renderer {
                 }
                 // A mirroring transform turns counter-clockwise faces clockwise (glTF 3.7.4).
                 gl.front_face(if d.world.determinant() < 0.0 { glow::CW } else { glow::CCW });
-                if d.alpha == AlphaKind::Blend {
-                    gl.enable(glow::BLEND);
-                    gl.blend_func_separate(glow::SRC_ALPHA, glow::ONE_MINUS_SRC_ALPHA, glow::ONE, glow::ONE_MINUS_SRC_ALPHA);
-                    gl.depth_mask(false);
-                } else {
-                    gl.disable(glow::BLEND);
-                    gl.depth_mask(true);
-                }
             }
             draw_primitive(&gl, d.prim, program, &d.joints);
         }
-        unsafe {
-            gl.disable(glow::BLEND);
-            gl.depth_mask(true);
-        }
-        Ok(self.target.as_ref().unwrap().read_rgba8())
-    }
-
-    fn warn(&mut self, w: String) {
-        if !self.warnings.contains(&w) {
-            self.warnings.push(w);
-        }
+        unsafe { gl.front_face(glow::CCW) };
+        Ok(())
     }
 
     /// The emissive texture to bind, if it can share the base colour's UVs (one varying
@@ -336,47 +840,91 @@ impl Renderer {
         if (e.tex_coord, e.transform) == base {
             Some(e.texture)
         } else {
-            let w = format!(
+            self.warn(format!(
                 "material {:?}: its emissive texture uses other UVs than its base colour; drawing the emissive factor alone",
                 m.name.as_deref().unwrap_or("(unnamed)")
-            );
-            if !self.warnings.contains(&w) {
-                self.warnings.push(w);
-            }
+            ));
             None
         }
     }
+}
 
-    /// The scene's lights packed as `shaders/lights.glsl` expects, at most [`MAX_BASE_LIGHTS`].
-    fn light_uniforms(&mut self, scene: &Scene) -> Vec<f32> {
-        let instances = scene.light_instances();
-        if instances.len() > MAX_BASE_LIGHTS {
-            let w = format!("the scene has {} lights; the single-pass path draws the first {MAX_BASE_LIGHTS}", instances.len());
-            if !self.warnings.contains(&w) {
-                self.warnings.push(w);
-            }
-        }
-        let mut out = Vec::new();
-        for li in instances.iter().take(MAX_BASE_LIGHTS) {
-            let l = &scene.lights[li.light];
-            let to_light = -li.direction;
-            let (pos, w) = match l.kind {
-                LightKind::Directional => (to_light, 0.0),
-                _ => (li.position, 1.0),
+/// How a surface pass uses depth, stencil and blending.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum DepthMode {
+    /// Opaque: depth test and write, no blending.
+    Write,
+    /// The talk's light pass: depth EQUAL, no depth writes, additive, stencil EQUAL 0 if `stencil`.
+    EqualAdditive { stencil: bool },
+    /// Depth EQUAL and stencil EQUAL 0, replacing colour (the shadow-mask view).
+    EqualUnshadowed,
+    /// Blended surfaces over what is there, depth tested, not written.
+    Blend { premultiplied: bool },
+}
+
+fn within_reach(light: &FrameLight, caster: &Sphere) -> bool {
+    light.world.w == 0.0 || (caster.center - light.world.truncate()).length() <= light.reach + caster.radius
+}
+
+/// Every primitive of every instance, sorted: opaque front to back (early depth rejection),
+/// blended back to front (correct compositing); the sort is stable so ties keep node order.
+fn collect_draws<'a>(scene: &Scene, gpu: &'a GpuScene, view: View, eye: Vec3, axis: Vec3) -> Vec<Draw<'a>> {
+    let mut draws = Vec::new();
+    for inst in scene.mesh_instances() {
+        let joints = std::rc::Rc::new(if inst.skin.is_some() { kiln_anim::joint_matrices(scene, inst.node) } else { Vec::new() });
+        for (pi, prim) in gpu.meshes[inst.mesh].iter().enumerate() {
+            let source = &scene.meshes[inst.mesh].primitives[pi];
+            let material = scene.material_of(source);
+            let alpha = match material.alpha_mode {
+                AlphaMode::Opaque => AlphaKind::Opaque,
+                AlphaMode::Mask(_) => AlphaKind::Mask,
+                AlphaMode::Blend if view.is_data() => AlphaKind::Opaque,
+                AlphaMode::Blend => AlphaKind::Blend,
             };
-            let (cos_outer, cos_inner) = match l.kind {
-                LightKind::Spot { inner_cone, outer_cone } => (outer_cone.cos(), inner_cone.cos()),
-                _ => (-2.0, 1.0),
+            // Skinned bounds follow the pose (from the joints' reach of the bind bounds).
+            let bounds = if joints.is_empty() {
+                prim.bounds.transformed(&inst.world)
+            } else {
+                skinned_world_bounds(source, &joints, &inst.world)
             };
-            let [kc, kl, kq] = l.attenuation.unwrap_or([0.0; 3]);
-            let c = l.color * l.intensity;
-            out.extend_from_slice(&[pos.x, pos.y, pos.z, w]);
-            out.extend_from_slice(&[c.x, c.y, c.z, l.range.unwrap_or(0.0)]);
-            out.extend_from_slice(&[to_light.x, to_light.y, to_light.z, cos_outer]);
-            out.extend_from_slice(&[kc, kl, kq, cos_inner]);
+            let center = bounds.center();
+            draws.push(Draw {
+                prim,
+                world: inst.world,
+                joints: joints.clone(),
+                depth: (center - eye).dot(axis),
+                alpha,
+                node: inst.node,
+                mesh: inst.mesh,
+                primitive: pi,
+                sphere: Sphere { center, radius: bounds.radius() },
+            });
         }
-        out
     }
+    draws.sort_by(|a, b| {
+        let (ab, bb) = (a.alpha == AlphaKind::Blend, b.alpha == AlphaKind::Blend);
+        ab.cmp(&bb).then_with(|| if ab { b.depth.total_cmp(&a.depth) } else { a.depth.total_cmp(&b.depth) })
+    });
+    draws
+}
+
+/// World bounds of a skinned primitive in its pose: the bind box through every joint matrix
+/// its vertices use (conservative, and cheap next to skinning every vertex).
+fn skinned_world_bounds(p: &kiln_scene::Primitive, joints: &[Mat4], world: &Mat4) -> kiln_scene::Aabb {
+    let Some(inf) = &p.influences else { return p.bounds.transformed(world) };
+    let mut used = vec![false; joints.len()];
+    for (j, w) in inf.joints.iter().zip(&inf.weights) {
+        if *w > 0.0 && (*j as usize) < used.len() {
+            used[*j as usize] = true;
+        }
+    }
+    let mut b = kiln_scene::Aabb::EMPTY;
+    for (j, m) in joints.iter().enumerate() {
+        if used[j] {
+            b = b.union(&p.bounds.transformed(&(*world * *m)));
+        }
+    }
+    b
 }
 
 /// Default depth-view range: the scene box's nearest and farthest corner along the view axis.

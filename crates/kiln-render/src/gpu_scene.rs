@@ -7,6 +7,9 @@
 //! `kiln_gl::upload_plan`).
 
 use crate::passes::attributes;
+use crate::passes::shadow_volume::GpuCaster;
+use std::cell::RefCell;
+use std::collections::HashMap;
 use glam::Vec4;
 use kiln_gl::{glow, upload_plan, Buffer, Capabilities, Gl, MinFilter, SamplerState, Texture2D, WrapMode};
 use kiln_scene::{Aabb, Filter, Primitive, Scene, Wrap, MAX_INFLUENCES};
@@ -17,7 +20,15 @@ pub struct GpuScene {
     pub textures: Vec<Texture2D>,
     /// 1x1 white, bound where a material has no texture so one shader serves both.
     pub white: Texture2D,
+    /// Shadow casters, built on first use: shared per (mesh, primitive) when static, one per
+    /// instance when skinned (each pose has its own silhouette). `None`: cannot cast here.
+    pub casters: RefCell<HashMap<CasterKey, Option<GpuCaster>>>,
+    /// Counts frames, so skinned casters re-skin once per frame however many lights use them.
+    pub frame: std::cell::Cell<u64>,
 }
+
+/// (instance node for skinned casters, mesh, primitive).
+pub type CasterKey = (Option<usize>, usize, usize);
 
 pub struct GpuPrimitive {
     pub batches: Vec<Batch>,
@@ -178,7 +189,37 @@ impl GpuScene {
             .iter()
             .map(|m| m.primitives.iter().map(|p| upload_primitive(gl, caps, p, palette_joints)).collect::<Result<Vec<_>, _>>())
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(Self { meshes, textures, white })
+        Ok(Self { meshes, textures, white, casters: RefCell::default(), frame: Default::default() })
+    }
+
+    /// The caster of one instance's primitive, posed for this frame.
+    #[allow(clippy::too_many_arguments)]
+    pub fn caster<'c>(
+        &self,
+        gl: &Gl,
+        caps: &Capabilities,
+        casters: &'c mut HashMap<CasterKey, Option<GpuCaster>>,
+        scene: &Scene,
+        node: usize,
+        mesh: usize,
+        primitive: usize,
+        joints: &[glam::Mat4],
+    ) -> Option<&'c mut GpuCaster> {
+        let p = &scene.meshes[mesh].primitives[primitive];
+        let skinned = !joints.is_empty() && p.influences.is_some();
+        let key = (skinned.then_some(node), mesh, primitive);
+        let entry = casters.entry(key).or_insert_with(|| {
+            let m = kiln_shadow::CasterMesh::new(&p.positions, &p.indices);
+            GpuCaster::new(gl, caps, m).ok().flatten()
+        });
+        let caster = entry.as_mut()?;
+        if skinned && caster.posed_in_frame != self.frame.get() {
+            let (positions, _) = kiln_anim::skin_primitive(p, joints);
+            caster.mesh.set_positions(&positions);
+            caster.upload_positions();
+            caster.posed_in_frame = self.frame.get();
+        }
+        Some(caster)
     }
 }
 

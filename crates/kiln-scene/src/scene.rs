@@ -354,6 +354,32 @@ impl Scene {
         }
     }
 
+    /// Adds a point light as a new root node at the end of the node list (so it is numbered
+    /// after every light the file has). Returns its node.
+    pub fn add_point_light(&mut self, name: &str, position: Vec3, color: Vec3, intensity: f32) -> usize {
+        self.lights.push(LightDef {
+            name: Some(name.into()),
+            kind: LightKind::Point,
+            color,
+            intensity,
+            range: None,
+            attenuation: None,
+            mode: LightMode::Dynamic,
+        });
+        let local = Mat4::from_translation(position);
+        self.nodes.push(Node {
+            name: Some(name.into()),
+            local,
+            trs: Trs { translation: position, ..Default::default() },
+            world: local,
+            light: Some(self.lights.len() - 1),
+            in_scene: true,
+            ..Default::default()
+        });
+        self.roots.push(self.nodes.len() - 1);
+        self.nodes.len() - 1
+    }
+
     /// Mesh instances of the shown scene, in node order.
     pub fn mesh_instances(&self) -> Vec<MeshInstance> {
         self.nodes

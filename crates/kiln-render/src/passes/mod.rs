@@ -1,6 +1,8 @@
 //! One module per pass, each with its shaders beside it.
 
 pub mod base;
+pub mod fullscreen;
+pub mod shadow_volume;
 
 /// Fixed attribute locations shared by every program, bound before linking. Eight is the
 /// GLES2 minimum of vertex attributes: skinning takes the last two, and eight influences

@@ -21,5 +21,8 @@ pub struct VariantSource {
 
 /// Every variant of every pass.
 pub fn all_variants() -> Vec<VariantSource> {
-    crate::passes::base::BaseVariant::all().into_iter().map(|v| v.source()).collect()
+    let mut v: Vec<VariantSource> = crate::passes::base::BaseVariant::all().into_iter().map(|v| v.source()).collect();
+    v.extend(crate::passes::shadow_volume::variants());
+    v.extend(crate::passes::fullscreen::variants());
+    v
 }

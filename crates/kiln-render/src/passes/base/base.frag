@@ -9,6 +9,9 @@ uniform float u_alphaCutoff;
 uniform float u_exposure;
 uniform vec2 u_depthRange;
 uniform vec3 u_ambient;
+uniform vec4 u_flatColor;
+// 1 for scenes without lights (a headlight shows their shape), 0 once any light exists.
+uniform float u_headlight;
 
 varying vec3 v_worldPosition;
 varying vec3 v_normal;
@@ -36,7 +39,10 @@ void main() {
     // Double-sided surfaces shade their back with the reversed normal (glTF 2.0, 3.9.5).
     if (!gl_FrontFacing) n = -n;
 
-#if VIEW == VIEW_NORMALS
+#if VIEW == VIEW_FLAT
+    // Coverage and depth only, in one colour (shadow masks, depth pre-passes).
+    gl_FragColor = u_flatColor;
+#elif VIEW == VIEW_NORMALS
     gl_FragColor = vec4(n * 0.5 + 0.5, 1.0);
 #elif VIEW == VIEW_DEPTH
     float t = (v_viewDepth - u_depthRange.x) / max(u_depthRange.y - u_depthRange.x, 1e-6);
@@ -49,10 +55,19 @@ void main() {
     vec3 e = irradiance(v_worldPosition, n);
 #elif MAX_LIGHTS > 0
     vec3 e = v_irradiance;
+#elif LIGHT_PASS
+    vec3 e = vec3(0.0);
 #else
     // Headlight for scenes without lights: unit irradiance from the eye.
-    vec3 e = vec3(3.14159265 * max(0.0, dot(n, normalize(v_toEye))));
+    vec3 e = vec3(3.14159265 * max(0.0, dot(n, normalize(v_toEye))) * u_headlight);
 #endif
+#if LIGHT_PASS
+    // One light's share, added onto the base pass: no ambient or emission, fog scales it.
+    vec3 radiance = albedo.rgb * e / 3.14159265;
+#if FOG_MODE > 0
+    radiance *= fog_factor(length(v_toEye));
+#endif
+#else
     vec3 emissive = u_emissive;
 #if EMISSIVE_TEXTURE
     emissive *= srgb_to_linear(texture2D(u_emissiveTexture, v_baseUV).rgb);
@@ -61,6 +76,12 @@ void main() {
 #if FOG_MODE > 0
     radiance = apply_fog(radiance, length(v_toEye));
 #endif
+#endif
+#if OUTPUT_LINEAR
+    // Into the accumulation target; the resolve pass applies exposure and encodes.
+    gl_FragColor = vec4(radiance * albedo.a, albedo.a);
+#else
     gl_FragColor = vec4(linear_to_srgb(radiance * u_exposure), albedo.a);
+#endif
 #endif
 }

@@ -25,6 +25,10 @@ varying vec3 v_toEye;
 varying vec3 v_irradiance;
 #endif
 
+// Every pass computes positions with the same expression, so the light passes' depth EQUAL
+// test and the shadow volumes' caps meet the base pass's depth exactly.
+invariant gl_Position;
+
 void main() {
     vec3 position = a_position;
     vec3 normal = a_normal;

@@ -1,7 +1,7 @@
 //! The base pass: every surface once, with depth, in the chosen view. Opaque and alpha-tested
 //! surfaces first (front to back), then blended ones back to front with depth writes off.
 
-use crate::frame::{View, MAX_BASE_LIGHTS};
+use crate::frame::MAX_BASE_LIGHTS;
 use crate::shaders::{self, VariantSource};
 use kiln_gl::{compose_source, Gl, GlError, Program, ShaderStage};
 use std::collections::HashMap;
@@ -23,14 +23,44 @@ pub enum FogMode {
     Exponential = 2,
 }
 
+/// What the base pass writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BaseView {
+    /// Lit colour.
+    Final,
+    Albedo,
+    Normals,
+    Depth,
+    /// One uniform colour: depth pre-passes and shadow masks.
+    Flat,
+}
+
+impl BaseView {
+    pub const ALL: [BaseView; 5] = [BaseView::Final, BaseView::Albedo, BaseView::Normals, BaseView::Depth, BaseView::Flat];
+
+    fn shader_value(self) -> &'static str {
+        match self {
+            BaseView::Final => "VIEW_FINAL",
+            BaseView::Albedo => "VIEW_ALBEDO",
+            BaseView::Normals => "VIEW_NORMALS",
+            BaseView::Depth => "VIEW_DEPTH",
+            BaseView::Flat => "VIEW_FLAT",
+        }
+    }
+}
+
 /// What selects a base-pass program.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct BaseVariant {
-    pub view: View,
+    pub view: BaseView,
     pub alpha: AlphaKind,
     pub fog: FogMode,
     /// Scene lights evaluated in this pass (else a headlight).
     pub lights: bool,
+    /// One light's additive pass (the talk's light pass): its share only, no ambient.
+    pub light_pass: bool,
+    /// Write linear radiance for the accumulation target instead of exposed, encoded colour.
+    pub output_linear: bool,
     /// Lights per pixel (needs the fragment uniform budget) rather than per vertex.
     pub lights_per_pixel: bool,
     /// The base colour texture reads TEXCOORD_1 instead of TEXCOORD_0.
@@ -55,10 +85,25 @@ impl BaseVariant {
     /// Every combination, for the shader validation test.
     pub fn all() -> Vec<BaseVariant> {
         let mut out = Vec::new();
-        for view in View::BASE_VIEWS {
+        // (lights, light pass, linear output, per pixel): the lighting set-ups the frame uses.
+        let lighting = [
+            (false, false, false, false),
+            (true, false, false, false),
+            (true, false, false, true),
+            (false, false, true, false),
+            (true, false, true, false),
+            (true, false, true, true),
+            (true, true, true, false),
+            (true, true, true, true),
+        ];
+        for view in BaseView::ALL {
             for alpha in [AlphaKind::Opaque, AlphaKind::Mask, AlphaKind::Blend] {
                 for fog in [FogMode::Off, FogMode::Linear, FogMode::Exponential] {
-                    for (lights, lights_per_pixel) in [(false, false), (true, false), (true, true)] {
+                    for (lights, light_pass, output_linear, lights_per_pixel) in lighting {
+                        // Lighting only changes the lit view.
+                        if view != BaseView::Final && (lights || output_linear) {
+                            continue;
+                        }
                         for base_uv1 in [false, true] {
                             for base_uv_transform in [false, true] {
                                 for emissive_texture in [false, true] {
@@ -67,6 +112,8 @@ impl BaseVariant {
                                         alpha,
                                         fog,
                                         lights,
+                                        light_pass,
+                                        output_linear,
                                         lights_per_pixel,
                                         base_uv1,
                                         base_uv_transform,
@@ -102,11 +149,13 @@ impl BaseVariant {
 
     pub fn name(&self) -> String {
         format!(
-            "base[{:?},{:?},fog={:?},lights={},{},uv{}{}{}{}]",
+            "base[{:?},{:?},fog={:?},lights={}{}{},{},uv{}{}{}{}]",
             self.view,
             self.alpha,
             self.fog,
             self.lights,
+            if self.light_pass { ",light-pass" } else { "" },
+            if self.output_linear { ",linear" } else { "" },
             if self.lights_per_pixel { "pixel" } else { "vertex" },
             self.base_uv1 as u8,
             if self.base_uv_transform { "+transform" } else { "" },
@@ -120,7 +169,11 @@ impl BaseVariant {
     }
 
     pub fn source(&self) -> VariantSource {
-        let max_lights = if self.lights { MAX_BASE_LIGHTS.to_string() } else { "0".into() };
+        let max_lights = match (self.lights, self.light_pass) {
+            (false, _) => "0".to_string(),
+            (true, true) => "1".to_string(),
+            (true, false) => MAX_BASE_LIGHTS.to_string(),
+        };
         let (influences, palette) = (self.skin_influences.to_string(), self.palette_joints.max(1).to_string());
         let fog = (self.fog as u8).to_string();
         let defines = [
@@ -128,12 +181,15 @@ impl BaseVariant {
             ("VIEW_ALBEDO", "1"),
             ("VIEW_NORMALS", "2"),
             ("VIEW_DEPTH", "3"),
+            ("VIEW_FLAT", "4"),
             ("VIEW", self.view.shader_value()),
             ("ALPHA_MASK", if self.alpha == AlphaKind::Mask { "1" } else { "0" }),
             ("ALPHA_BLEND", if self.alpha == AlphaKind::Blend { "1" } else { "0" }),
             ("FOG_MODE", fog.as_str()),
             ("MAX_LIGHTS", max_lights.as_str()),
             ("LIGHTS_PER_PIXEL", if self.lights_per_pixel { "1" } else { "0" }),
+            ("LIGHT_PASS", if self.light_pass { "1" } else { "0" }),
+            ("OUTPUT_LINEAR", if self.output_linear { "1" } else { "0" }),
             ("BASE_UV", if self.base_uv1 { "a_uv1" } else { "a_uv0" }),
             ("BASE_UV_TRANSFORM", if self.base_uv_transform { "1" } else { "0" }),
             ("EMISSIVE_TEXTURE", if self.emissive_texture { "1" } else { "0" }),

@@ -1,0 +1,342 @@
+//! Adjacency and per-light volume index lists.
+
+use glam::{Vec3, Vec4};
+use std::collections::HashMap;
+
+/// An edge used by exactly two triangles in opposite directions: `a -> b` in `t0`, `b -> a` in `t1`.
+#[derive(Clone, Copy, Debug)]
+struct ManifoldEdge {
+    a: u32,
+    b: u32,
+    t0: u32,
+    t1: u32,
+}
+
+/// Which parts of the volume to emit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct VolumeParts {
+    /// Front and back caps, needed for z-fail counting.
+    pub caps: bool,
+}
+
+/// A shadow caster: welded positions, triangles, adjacency and triangle planes.
+#[derive(Clone, Debug)]
+pub struct CasterMesh {
+    /// Welded positions (mesh space).
+    pub positions: Vec<Vec3>,
+    /// For each original vertex, its welded index.
+    pub remap: Vec<u32>,
+    pub triangles: Vec<[u32; 3]>,
+    /// Triangle planes (unnormalised normal, offset): `dot(n, p) + d`.
+    planes: Vec<Vec4>,
+    edges: Vec<ManifoldEdge>,
+    /// Edges of non-closed meshes: (a, b) with a < b, and the range of their uses.
+    open_edges: Vec<(u32, u32, u32, u32)>,
+    /// (triangle, +1 if it runs a -> b, -1 if b -> a), grouped per open edge.
+    open_uses: Vec<(u32, i8)>,
+    pub closed: bool,
+}
+
+impl CasterMesh {
+    /// Builds adjacency for a triangle list. Positions equal to the bit are welded, so the
+    /// seams of UV and normal splits do not open the mesh. Degenerate triangles are dropped.
+    pub fn new(positions: &[Vec3], indices: &[u32]) -> Self {
+        let mut weld: HashMap<[u32; 3], u32> = HashMap::with_capacity(positions.len());
+        let mut welded = Vec::new();
+        let remap: Vec<u32> = positions
+            .iter()
+            .map(|p| {
+                // +0.0 and -0.0 are the same point.
+                let key = [(p.x + 0.0).to_bits(), (p.y + 0.0).to_bits(), (p.z + 0.0).to_bits()];
+                *weld.entry(key).or_insert_with(|| {
+                    welded.push(*p);
+                    welded.len() as u32 - 1
+                })
+            })
+            .collect();
+        let triangles: Vec<[u32; 3]> = indices
+            .chunks_exact(3)
+            .map(|t| [remap[t[0] as usize], remap[t[1] as usize], remap[t[2] as usize]])
+            .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
+            .collect();
+        // Directed uses per undirected edge.
+        let mut uses: HashMap<(u32, u32), Vec<(u32, i8)>> = HashMap::with_capacity(triangles.len() * 2);
+        for (ti, t) in triangles.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                let (key, dir) = if a < b { ((a, b), 1) } else { ((b, a), -1) };
+                uses.entry(key).or_default().push((ti as u32, dir));
+            }
+        }
+        let closed = uses.values().all(|u| u.len() == 2 && u[0].1 != u[1].1);
+        let mut keys: Vec<(u32, u32)> = uses.keys().copied().collect();
+        keys.sort_unstable(); // deterministic volume index order
+        let mut mesh = Self {
+            positions: welded,
+            remap,
+            triangles,
+            planes: Vec::new(),
+            edges: Vec::new(),
+            open_edges: Vec::new(),
+            open_uses: Vec::new(),
+            closed,
+        };
+        for (a, b) in keys {
+            let u = &uses[&(a, b)];
+            if closed {
+                let (fwd, back) = if u[0].1 == 1 { (u[0].0, u[1].0) } else { (u[1].0, u[0].0) };
+                mesh.edges.push(ManifoldEdge { a, b, t0: fwd, t1: back });
+            } else {
+                let start = mesh.open_uses.len() as u32;
+                mesh.open_uses.extend_from_slice(u);
+                mesh.open_edges.push((a, b, start, mesh.open_uses.len() as u32));
+            }
+        }
+        mesh.update_planes();
+        mesh
+    }
+
+    /// New positions for the original (unwelded) vertices, as skinning produces each frame.
+    pub fn set_positions(&mut self, original: &[Vec3]) {
+        for (i, &w) in self.remap.iter().enumerate() {
+            self.positions[w as usize] = original[i];
+        }
+        self.update_planes();
+    }
+
+    fn update_planes(&mut self) {
+        let p = &self.positions;
+        self.planes = self
+            .triangles
+            .iter()
+            .map(|t| {
+                let n = (p[t[1] as usize] - p[t[0] as usize]).cross(p[t[2] as usize] - p[t[0] as usize]);
+                n.extend(-n.dot(p[t[0] as usize]))
+            })
+            .collect();
+    }
+
+    pub fn vertex_count(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// The volume vertex buffer: each welded position with w = 1, then again with w = 0.
+    pub fn volume_vertices(&self) -> Vec<[f32; 4]> {
+        let near = self.positions.iter().map(|p| [p.x, p.y, p.z, 1.0]);
+        let far = self.positions.iter().map(|p| [p.x, p.y, p.z, 0.0]);
+        near.chain(far).collect()
+    }
+
+    /// Appends the volume's triangles for `light` (mesh space: xyz position and w = 1, or
+    /// the direction towards a directional light and w = 0) to `out`. `mirrored` is set when
+    /// the mesh's transform flips orientation (negative determinant). Returns the number of
+    /// silhouette side quads.
+    pub fn volume_indices(&self, light: Vec4, mirrored: bool, parts: VolumeParts, out: &mut Vec<u32>) -> usize {
+        let n = self.positions.len() as u32;
+        let sign = if mirrored { -1.0 } else { 1.0 };
+        // A plane faces the light when the light is on its positive side.
+        let facing = |t: u32| sign * self.planes[t as usize].dot(light) > 0.0;
+        let directional = light.w == 0.0;
+        let mut quads = 0;
+        let mut side = |a: u32, b: u32, out: &mut Vec<u32>| {
+            // Edge a -> b of a light-facing triangle: (a, a', b') and (a, b', b), outward.
+            out.extend_from_slice(&[a, a + n, b + n, a, b + n, b]);
+            quads += 1;
+        };
+        let cap = |t: [u32; 3], turned: bool, out: &mut Vec<u32>| {
+            let [a, b, c] = if turned { [t[0], t[2], t[1]] } else { t };
+            out.extend_from_slice(&[a, b, c]);
+            if !directional {
+                // The back cap at infinity; for directional lights it collapses to a point.
+                out.extend_from_slice(&[a + n, c + n, b + n]);
+            }
+        };
+        if self.closed {
+            for e in &self.edges {
+                // A mirroring transform reverses every winding, so the edge runs the other way.
+                match (facing(e.t0) != mirrored, facing(e.t1) != mirrored) {
+                    _ if facing(e.t0) == facing(e.t1) => {}
+                    (true, _) => side(e.a, e.b, out),
+                    _ => side(e.b, e.a, out),
+                }
+            }
+            if parts.caps {
+                for (ti, t) in self.triangles.iter().enumerate() {
+                    if facing(ti as u32) {
+                        cap(*t, mirrored, out);
+                    }
+                }
+            }
+        } else {
+            for &(a, b, start, end) in &self.open_edges {
+                // Turned triangles: a non-facing one runs its edges backwards.
+                let net: i32 = self.open_uses[start as usize..end as usize]
+                    .iter()
+                    .map(|&(t, dir)| if facing(t) { dir as i32 } else { -(dir as i32) })
+                    .sum();
+                let (from, to) = if (net > 0) != mirrored { (a, b) } else { (b, a) };
+                for _ in 0..net.unsigned_abs() {
+                    side(from, to, out);
+                }
+            }
+            if parts.caps {
+                for (ti, t) in self.triangles.iter().enumerate() {
+                    cap(*t, facing(ti as u32) == mirrored, out);
+                }
+            }
+        }
+        quads
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A unit cube made of 6 quads with 24 unwelded vertices (like an exported mesh).
+    fn cube() -> (Vec<Vec3>, Vec<u32>) {
+        let mut pos = Vec::new();
+        let mut idx = Vec::new();
+        for axis in 0..3 {
+            for sign in [1.0f32, -1.0] {
+                let n = Vec3::from_array(std::array::from_fn(|i| if i == axis { sign } else { 0.0 }));
+                let u = Vec3::from_array(std::array::from_fn(|i| if i == (axis + 1) % 3 { 1.0 } else { 0.0 }));
+                let v = n.cross(u);
+                let base = pos.len() as u32;
+                for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                    pos.push((n + u * a + v * b) * 0.5);
+                }
+                idx.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+            }
+        }
+        (pos, idx)
+    }
+
+    /// Extrudes w = 0 vertices a finite distance so the volume can be checked as a solid. A
+    /// directional light sends them all to one point at infinity: here one far apex.
+    fn finite(mesh: &CasterMesh, light: Vec4, idx: &[u32]) -> Vec<[Vec3; 3]> {
+        let n = mesh.positions.len() as u32;
+        let at = |i: u32| {
+            if i < n {
+                mesh.positions[i as usize]
+            } else if light.w == 0.0 {
+                -light.truncate().normalize() * 1000.0
+            } else {
+                let p = mesh.positions[(i - n) as usize];
+                p + (p - light.truncate()).normalize() * 100.0
+            }
+        };
+        idx.chunks_exact(3).map(|t| [at(t[0]), at(t[1]), at(t[2])]).collect()
+    }
+
+    /// Indices with every extruded vertex of a directional light merged into one.
+    fn merged(mesh: &CasterMesh, light: Vec4, idx: &[u32]) -> Vec<u32> {
+        let n = mesh.positions.len() as u32;
+        idx.iter().map(|&i| if light.w == 0.0 && i >= n { n } else { i }).collect()
+    }
+
+    /// Signed volume by the divergence theorem: positive when faces point outwards.
+    fn signed_volume(tris: &[[Vec3; 3]]) -> f32 {
+        tris.iter().map(|t| t[0].dot(t[1].cross(t[2])) / 6.0).sum()
+    }
+
+    /// Every directed edge is matched by its reverse: a closed, consistently oriented surface.
+    fn is_closed(idx: &[u32]) -> bool {
+        let mut count: HashMap<(u32, u32), i32> = HashMap::new();
+        for t in idx.chunks_exact(3) {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                if a == b {
+                    continue;
+                }
+                *count.entry((a.min(b), a.max(b))).or_default() += if a < b { 1 } else { -1 };
+            }
+        }
+        count.values().all(|&c| c == 0)
+    }
+
+    #[test]
+    fn a_welded_cube_is_closed_and_has_a_four_edge_silhouette_from_above() {
+        let (p, i) = cube();
+        let m = CasterMesh::new(&p, &i);
+        assert!(m.closed);
+        assert_eq!(m.vertex_count(), 8);
+        let mut out = Vec::new();
+        // Light straight above: the top face (two triangles) faces it; four side edges.
+        let quads = m.volume_indices(Vec4::new(0.0, 5.0, 0.0, 1.0), false, VolumeParts { caps: true }, &mut out);
+        assert_eq!(quads, 4);
+        assert!(is_closed(&out));
+        let vol = signed_volume(&finite(&m, Vec4::new(0.0, 5.0, 0.0, 1.0), &out));
+        assert!(vol > 0.0, "volume faces point inwards ({vol})");
+        // From a corner direction three faces face the light: a six-edge silhouette.
+        out.clear();
+        let quads = m.volume_indices(Vec4::new(4.0, 5.0, 6.0, 1.0), false, VolumeParts { caps: true }, &mut out);
+        assert_eq!(quads, 6);
+        assert!(is_closed(&out) && signed_volume(&finite(&m, Vec4::new(4.0, 5.0, 6.0, 1.0), &out)) > 0.0);
+    }
+
+    #[test]
+    fn a_mirrored_transform_keeps_the_volume_outward() {
+        let (p, i) = cube();
+        // Mirror x in the mesh data itself and say so, as a negative-determinant node would.
+        let mirrored: Vec<Vec3> = p.iter().map(|v| Vec3::new(-v.x, v.y, v.z)).collect();
+        let m = CasterMesh::new(&mirrored, &i);
+        let light = Vec4::new(1.0, 5.0, 2.0, 1.0);
+        let mut out = Vec::new();
+        m.volume_indices(light, true, VolumeParts { caps: true }, &mut out);
+        assert!(is_closed(&out));
+        assert!(signed_volume(&finite(&m, light, &out)) > 0.0);
+    }
+
+    #[test]
+    fn an_open_box_casts_a_closed_volume_from_both_sides() {
+        let (p, i) = cube();
+        // Remove the top face (+Y quad is the third face: axis 1, sign +1).
+        let idx: Vec<u32> = i.chunks_exact(6).enumerate().filter(|(f, _)| *f != 2).flat_map(|(_, q)| q.to_vec()).collect();
+        let m = CasterMesh::new(&p, &idx);
+        assert!(!m.closed);
+        for light in [Vec4::new(0.0, 5.0, 0.0, 1.0), Vec4::new(3.0, -4.0, 1.0, 1.0), Vec4::new(0.3, 1.0, 0.2, 0.0)] {
+            let mut out = Vec::new();
+            m.volume_indices(light, false, VolumeParts { caps: true }, &mut out);
+            assert!(is_closed(&merged(&m, light, &out)), "open box volume not closed for light {light}");
+            assert!(signed_volume(&finite(&m, light, &out)) > 0.0);
+        }
+    }
+
+    #[test]
+    fn a_single_quad_casts_whichever_side_faces_the_light() {
+        let p = vec![Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 0.0, -1.0), Vec3::new(1.0, 0.0, 1.0), Vec3::new(-1.0, 0.0, 1.0)];
+        // Wound to face -Y.
+        let idx = vec![0, 1, 2, 0, 2, 3];
+        let m = CasterMesh::new(&p, &idx);
+        for light in [Vec4::new(0.0, 3.0, 0.0, 1.0), Vec4::new(0.0, -3.0, 0.0, 1.0)] {
+            let mut out = Vec::new();
+            let quads = m.volume_indices(light, false, VolumeParts { caps: true }, &mut out);
+            assert_eq!(quads, 4, "the quad's outline");
+            assert!(is_closed(&out));
+            assert!(signed_volume(&finite(&m, light, &out)) > 0.0);
+        }
+    }
+
+    #[test]
+    fn z_pass_emits_sides_only() {
+        let (p, i) = cube();
+        let m = CasterMesh::new(&p, &i);
+        let mut out = Vec::new();
+        m.volume_indices(Vec4::new(0.0, 5.0, 0.0, 1.0), false, VolumeParts { caps: false }, &mut out);
+        assert_eq!(out.len(), 4 * 6);
+    }
+
+    #[test]
+    fn skinned_positions_update_the_planes() {
+        let (p, i) = cube();
+        let mut m = CasterMesh::new(&p, &i);
+        // Flip the cube upside down by moving every vertex: the bottom now faces +Y.
+        let moved: Vec<Vec3> = p.iter().map(|v| Vec3::new(v.x, -v.y, -v.z)).collect();
+        m.set_positions(&moved);
+        let mut out = Vec::new();
+        m.volume_indices(Vec4::new(0.0, 5.0, 0.0, 1.0), false, VolumeParts { caps: true }, &mut out);
+        assert!(is_closed(&out));
+        assert!(signed_volume(&finite(&m, Vec4::new(0.0, 5.0, 0.0, 1.0), &out)) > 0.0);
+    }
+}

@@ -1,0 +1,28 @@
+//! Stencil shadow volumes, the CPU half: which triangles face a light, which edges are
+//! silhouettes, and the index list of the volume. The GPU half (extrusion to infinity with
+//! w = 0 in the vertex shader, two-sided stencil counting) lives in kiln-render's
+//! `shadow_volume` pass.
+//!
+//! A caster's volume vertex buffer holds every welded vertex twice: index `i` is the vertex
+//! itself (w = 1), index `n + i` the same vertex to be extruded away from the light (w = 0).
+//! Only the index list changes per light and frame, so skinned casters re-upload positions
+//! and everything else re-uploads indices only.
+//!
+//! Closed meshes (every edge shared by exactly two triangles with opposite winding) use the
+//! classic construction: the light-facing triangles are the front cap, their copies at
+//! infinity the back cap, and a side quad stands on every edge between a facing and a
+//! non-facing triangle. Meshes that are not closed — holes, single planes, non-manifold
+//! edges — are handled as double-sided: every triangle casts, turned to face the light, and
+//! each edge gets as many side quads as its turned triangles fail to cancel (the net count
+//! of its directed uses). The result is the union of the triangles' own volumes, so a point
+//! is in shadow exactly when the segment to the light crosses some triangle, whatever the
+//! topology; closed meshes take the cheaper construction because their back faces add
+//! nothing.
+
+mod caster;
+mod scissor;
+mod zfail;
+
+pub use caster::{CasterMesh, VolumeParts};
+pub use scissor::{light_cutoff_distance, light_scissor, ScissorRect};
+pub use zfail::{eye_may_be_in_shadow, Sphere};

@@ -1,0 +1,108 @@
+//! Each light's screen bounds, for the scissor of its stencil clear, volumes and light pass.
+
+use glam::{Mat4, Vec3, Vec4};
+
+/// A pixel rectangle in GL's convention (origin at the bottom left).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ScissorRect {
+    pub x: i32,
+    pub y: i32,
+    pub width: i32,
+    pub height: i32,
+}
+
+/// Distance beyond which a point light of peak irradiance `intensity` (times colour, at
+/// 1 m) contributes less than `threshold` irradiance with inverse-square falloff, capped by
+/// the light's `range` when it has one. With OpenGL attenuation factors the distance solves
+/// kc + kl d + kq d^2 = intensity / threshold.
+pub fn light_cutoff_distance(intensity: f32, range: Option<f32>, attenuation: Option<[f32; 3]>, threshold: f32) -> f32 {
+    let ratio = (intensity / threshold.max(1e-12)).max(0.0);
+    let d = match attenuation {
+        Some([kc, kl, kq]) if kc + kl + kq > 0.0 => {
+            if kq > 0.0 {
+                (-kl + (kl * kl - 4.0 * kq * (kc - ratio)).max(0.0).sqrt()) / (2.0 * kq)
+            } else if kl > 0.0 {
+                ((ratio - kc) / kl).max(0.0)
+            } else if kc < ratio {
+                f32::INFINITY
+            } else {
+                0.0
+            }
+        }
+        _ => ratio.sqrt(),
+    };
+    match range {
+        Some(r) if r > 0.0 => d.min(r),
+        _ => d,
+    }
+}
+
+/// The screen rectangle that holds the light's sphere of influence, or `None` when the sphere
+/// is entirely off screen. `Some(full screen)` when it cannot be bounded (the eye inside it,
+/// or the sphere crossing the eye plane). `view_proj` maps world to clip space.
+pub fn light_scissor(view_proj: &Mat4, view: &Mat4, center: Vec3, radius: f32, width: u32, height: u32) -> Option<ScissorRect> {
+    let full = ScissorRect { x: 0, y: 0, width: width as i32, height: height as i32 };
+    if !radius.is_finite() {
+        return Some(full);
+    }
+    // Near the eye plane the projection of the sphere's box is unbounded.
+    let c_view = view.transform_point3(center);
+    if -c_view.z - radius <= 1e-4 {
+        return Some(full);
+    }
+    // The projected corners of the sphere's bounding cube bound its projection.
+    let (mut lo, mut hi) = (glam::Vec2::splat(f32::INFINITY), glam::Vec2::splat(f32::NEG_INFINITY));
+    for i in 0..8 {
+        let corner = center + Vec3::new(
+            if i & 1 == 0 { -radius } else { radius },
+            if i & 2 == 0 { -radius } else { radius },
+            if i & 4 == 0 { -radius } else { radius },
+        );
+        let clip: Vec4 = *view_proj * corner.extend(1.0);
+        if clip.w <= 1e-6 {
+            return Some(full);
+        }
+        let ndc = glam::Vec2::new(clip.x, clip.y) / clip.w;
+        lo = lo.min(ndc);
+        hi = hi.max(ndc);
+    }
+    let to_px = |v: f32, size: u32| (v * 0.5 + 0.5) * size as f32;
+    let x0 = to_px(lo.x, width).floor().max(0.0) as i32;
+    let y0 = to_px(lo.y, height).floor().max(0.0) as i32;
+    let x1 = (to_px(hi.x, width).ceil() as i32).min(width as i32);
+    let y1 = (to_px(hi.y, height).ceil() as i32).min(height as i32);
+    if x1 <= x0 || y1 <= y0 {
+        return None;
+    }
+    Some(ScissorRect { x: x0, y: y0, width: x1 - x0, height: y1 - y0 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inverse_square_cutoff_and_range() {
+        assert!((light_cutoff_distance(100.0, None, None, 1.0) - 10.0).abs() < 1e-5);
+        assert_eq!(light_cutoff_distance(100.0, Some(3.0), None, 1.0), 3.0);
+        // Linear attenuation alone (the talk's): 1 / (kl d) = threshold / I.
+        assert!((light_cutoff_distance(10.0, None, Some([0.0, 2.0, 0.0]), 1.0) - 5.0).abs() < 1e-5);
+        let d = light_cutoff_distance(10.0, None, Some([1.0, 0.5, 0.25]), 0.5);
+        assert!((1.0 + 0.5 * d + 0.25 * d * d - 20.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn scissor_bounds_the_projected_sphere() {
+        let view = Mat4::look_at_rh(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, Vec3::Y);
+        let proj = Mat4::perspective_rh_gl(1.0, 1.0, 0.1, 100.0);
+        let vp = proj * view;
+        let r = light_scissor(&vp, &view, Vec3::ZERO, 1.0, 100, 100).unwrap();
+        // Centred, and small compared with the screen.
+        assert!((r.x + r.width / 2 - 50).abs() <= 1 && (r.y + r.height / 2 - 50).abs() <= 1);
+        assert!(r.width < 40 && r.width > 10);
+        // Off screen to the left.
+        assert!(light_scissor(&vp, &view, Vec3::new(-40.0, 0.0, 0.0), 1.0, 100, 100).is_none());
+        // Around the eye: everything.
+        assert_eq!(light_scissor(&vp, &view, Vec3::new(0.0, 0.0, 9.0), 2.0, 100, 100).unwrap().width, 100);
+    }
+}
