@@ -85,6 +85,9 @@ pub struct RenderArgs {
     /// Do not scissor lights to their screen bounds (for comparison)
     #[arg(long)]
     pub no_scissor: bool,
+    /// Print what the frame drew (shadowed lights, volume casters, z-fail casters, silhouette quads)
+    #[arg(long)]
+    pub stats: bool,
     /// Skinning shaders: unrolled (1, 2, 4 or 8 influences, chosen per primitive) or the
     /// talk's textbook loop, kept for comparison
     #[arg(long, default_value = "unrolled", value_parser = ["unrolled", "textbook"])]
@@ -267,6 +270,13 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     let gpu = renderer.upload(&scene)?;
     let frame = frame_settings(&a, camera);
     let pixels = renderer.render(&scene, &gpu, &frame).context("rendering failed")?;
+    if a.stats {
+        let s = &renderer.stats;
+        eprintln!(
+            "kiln: stats: shadowed lights {}, volume casters {}, z-fail casters {}, silhouette quads {}, scissor pixels {}",
+            s.shadowed_lights, s.volume_casters, s.zfail_casters, s.silhouette_quads, s.scissor_pixels
+        );
+    }
     for w in &renderer.warnings {
         eprintln!("kiln: warning: {w}");
     }

@@ -291,7 +291,15 @@ impl Renderer {
             self.volumes = Some(ShadowVolumePass::new(&self.gl)?);
             self.fullscreen = Some(FullscreenPass::new(&self.gl)?);
         }
-        let lights = self.frame_lights(scene, frame);
+        let mut lights = self.frame_lights(scene, frame);
+        if frame.view == View::ShadowMask {
+            // The mask shows where the light's shadow falls, however faint the light is there:
+            // no reach culling, no scissor.
+            for l in &mut lights {
+                l.reach = f32::INFINITY;
+                l.scissor = Some(ScissorRect { x: 0, y: 0, width: frame.width as i32, height: frame.height as i32 });
+            }
+        }
         if frame.view.needs_light() {
             match frame.light {
                 Some(n) if n < lights.len() => {}
