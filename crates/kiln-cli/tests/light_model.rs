@@ -1,0 +1,177 @@
+//! The OpenGL light model in kiln's units against a CPU evaluation of the same formula:
+//! rendered pixels within 2/255 of the encoded CPU value at sample points, for point lights
+//! (inverse square with the range window, and OpenGL kc/kl/kq from extras), spot lights and
+//! directional lights, with and without shadow volumes (single pass and light passes).
+
+mod common;
+use common::{run_ok, scratch, GltfBuilder, GL_CONFIGS};
+use glam::{Quat, Vec3};
+use kiln_testkit::{cast_camera, load_png_rgba, OracleCamera, RayScene};
+use serde_json::json;
+
+const W: u32 = 96;
+const H: u32 = 72;
+const ALBEDO: f32 = 0.6;
+const AMBIENT: f32 = 0.03;
+
+fn srgb(c: f32) -> f32 {
+    let c = c.clamp(0.0, 1.0);
+    if c <= 0.0031308 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+}
+
+#[derive(Clone, Copy)]
+enum Light {
+    /// position, intensity, range, OpenGL attenuation
+    Point(Vec3, f32, Option<f32>, Option<[f32; 3]>),
+    /// position, direction it points, intensity, inner, outer cone
+    Spot(Vec3, Vec3, f32, f32, f32),
+    /// direction it points, intensity
+    Directional(Vec3, f32),
+}
+
+/// Irradiance at p with normal n, written from the design guide's definitions.
+fn irradiance(l: Light, p: Vec3, n: Vec3) -> f32 {
+    match l {
+        Light::Point(pos, i, range, att) => {
+            let d = (pos - p).length();
+            let cos = n.dot((pos - p) / d).max(0.0);
+            let falloff = match att {
+                Some([kc, kl, kq]) => 1.0 / (kc + kl * d + kq * d * d),
+                None => {
+                    let window = range.map_or(1.0, |r| (1.0 - (d / r).powi(4)).clamp(0.0, 1.0).powi(2));
+                    window / (d * d)
+                }
+            };
+            i * cos * falloff
+        }
+        Light::Spot(pos, dir, i, inner, outer) => {
+            let d = (pos - p).length();
+            let to_light = (pos - p) / d;
+            let cos = n.dot(to_light).max(0.0);
+            // Smooth cone edge, as kiln documents: smoothstep from cos(outer) to cos(inner).
+            let c = (-to_light).dot(dir.normalize());
+            let (e0, e1) = (outer.cos(), inner.cos());
+            let t = ((c - e0) / (e1 - e0)).clamp(0.0, 1.0);
+            i * cos / (d * d) * t * t * (3.0 - 2.0 * t)
+        }
+        Light::Directional(dir, i) => i * n.dot(-dir.normalize()).max(0.0),
+    }
+}
+
+fn gltf_light(g: &mut GltfBuilder, l: Light) {
+    let (def, node) = match l {
+        Light::Point(pos, i, range, att) => {
+            let mut def = json!({"type": "point", "intensity": i, "color": [1.0, 1.0, 1.0]});
+            if let Some(r) = range {
+                def["range"] = r.into();
+            }
+            if let Some([kc, kl, kq]) = att {
+                def["extras"] = json!({"constant_attenuation": kc, "linear_attenuation": kl, "quadratic_attenuation": kq});
+            }
+            (def, json!({"translation": pos.to_array()}))
+        }
+        Light::Spot(pos, dir, i, inner, outer) => {
+            let q = Quat::from_rotation_arc(Vec3::NEG_Z, dir.normalize());
+            (
+                json!({"type": "spot", "intensity": i, "spot": {"innerConeAngle": inner, "outerConeAngle": outer}}),
+                json!({"translation": pos.to_array(), "rotation": q.to_array()}),
+            )
+        }
+        Light::Directional(dir, i) => {
+            let q = Quat::from_rotation_arc(Vec3::NEG_Z, dir.normalize());
+            (json!({"type": "directional", "intensity": i}), json!({"rotation": q.to_array()}))
+        }
+    };
+    g.json["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+    g.json["extensions"] = json!({"KHR_lights_punctual": {"lights": [def]}});
+    let mut node = node;
+    node["extensions"] = json!({"KHR_lights_punctual": {"light": 0}});
+    g.push("nodes", node);
+}
+
+fn check(name: &str, light: Light) {
+    let dir = scratch(name);
+    let mut g = GltfBuilder::default();
+    let m = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0]}}));
+    let p = g.floats(&[-4.0, 0.0, -4.0, -4.0, 0.0, 4.0, 4.0, 0.0, 4.0, 4.0, 0.0, -4.0], 3);
+    let n = g.floats(&[0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0], 3);
+    let i = g.indices_u16(&[0, 1, 2, 0, 2, 3]);
+    let mesh = g.push("meshes", json!({"primitives": [{"attributes": {"POSITION": p, "NORMAL": n}, "indices": i, "material": m}]}));
+    g.push("nodes", json!({"mesh": mesh}));
+    gltf_light(&mut g, light);
+    let file = g.write(&dir, name);
+    let cam = OracleCamera { eye: Vec3::new(0.0, 5.0, 4.0), target: Vec3::ZERO, up: Vec3::Y, fov_y: 50f32.to_radians(), near: 0.1, width: W, height: H };
+    let scene = kiln_scene::load(&file, &Default::default()).unwrap();
+    let rays = RayScene::new(&scene);
+    let hits = cast_camera(&rays, &cam);
+    for (config, env) in GL_CONFIGS {
+        for shadows in ["off", "volumes"] {
+            let out = dir.join(format!("{config}-{shadows}.png"));
+            run_ok(
+                &[
+                    "render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", &format!("{W}x{H}"), "--eye", "0,5,4",
+                    "--target", "0,0,0", "--near", "0.1", "--shadows", shadows,
+                ],
+                env,
+            );
+            let (_, _, rgba) = load_png_rgba(&out);
+            // With the GLES2 minimums kiln lights the single pass per vertex (16 fragment
+            // vectors cannot hold 8 lights): the reference is then the formula at the
+            // triangle's corners, interpolated (Gouraud) at the pixel.
+            let per_vertex = *config == "minimums" && shadows == "off";
+            // Under the minimums light passes accumulate in RGBA8 (no half float): one
+            // linear 8-bit step, which encodes to at most about 2/255 above 0.05.
+            let tolerance = if *config == "minimums" && shadows == "volumes" { 3.0 } else { 2.0 };
+            let (mut checked, mut worst) = (0, 0.0f32);
+            for y in (4..H - 4).step_by(5) {
+                for x in (4..W - 4).step_by(5) {
+                    let Some(hit) = hits.hit(x, y) else { continue };
+                    let e = if per_vertex {
+                        let corners = rays.triangle(hit.triangle).positions;
+                        (0..3).map(|k| hit.barycentric[k] * irradiance(light, corners[k], Vec3::Y)).sum()
+                    } else {
+                        irradiance(light, hit.position, Vec3::Y)
+                    };
+                    let linear = ALBEDO * (e / std::f32::consts::PI + AMBIENT);
+                    if *config == "minimums" && shadows == "volumes" && linear < 0.05 {
+                        continue;
+                    }
+                    let want = srgb(linear) * 255.0;
+                    let got = rgba[((y * W + x) * 4) as usize] as f32;
+                    worst = worst.max((got - want).abs());
+                    assert!((got - want).abs() <= tolerance, "{name} [{config}, shadows {shadows}] pixel ({x},{y}) at {:?}: {got} vs {want:.2}", hit.position);
+                    checked += 1;
+                }
+            }
+            assert!(checked > 40, "{name} [{config}]: only {checked} samples");
+            eprintln!("{name} [{config}, shadows {shadows}]: {checked} samples, worst {worst:.2}/255");
+        }
+    }
+}
+
+#[test]
+fn point_light_inverse_square() {
+    check("point", Light::Point(Vec3::new(0.5, 2.0, -0.5), 8.0, None, None));
+}
+
+#[test]
+fn point_light_with_a_range_window() {
+    check("range", Light::Point(Vec3::new(-0.5, 1.5, 0.5), 6.0, Some(4.0), None));
+}
+
+#[test]
+fn point_light_with_opengl_attenuation_factors() {
+    // The talk's linear attenuation (kl alone), plus constant and quadratic terms.
+    check("linear-attenuation", Light::Point(Vec3::new(0.0, 1.5, 0.0), 2.0, None, Some([0.0, 1.0, 0.0])));
+    check("opengl-attenuation", Light::Point(Vec3::new(1.0, 1.0, 0.5), 3.0, None, Some([0.5, 0.3, 0.2])));
+}
+
+#[test]
+fn spot_light_cone() {
+    check("spot", Light::Spot(Vec3::new(0.0, 3.0, 0.0), Vec3::new(0.2, -1.0, 0.1), 20.0, 0.3, 0.6));
+}
+
+#[test]
+fn directional_light() {
+    check("sun", Light::Directional(Vec3::new(0.3, -1.0, 0.4), 1.2));
+}
