@@ -18,6 +18,9 @@ pub struct BenchArgs {
     /// Also write the results as JSON
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Run only these suites (repeatable): import, render, skinning, shadows
+    #[arg(long = "suite", value_parser = ["import", "render", "skinning", "shadows"])]
+    pub suites: Vec<String>,
 }
 
 fn default_files() -> Vec<PathBuf> {
@@ -31,7 +34,14 @@ fn default_files() -> Vec<PathBuf> {
 
 pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     let mut results = serde_json::Map::new();
-    let files = if a.files.is_empty() { default_files() } else { a.files.clone() };
+    let wants = |s: &str| a.suites.is_empty() || a.suites.iter().any(|x| x == s);
+    let files = if !wants("import") && !wants("render") {
+        Vec::new()
+    } else if a.files.is_empty() {
+        default_files()
+    } else {
+        a.files.clone()
+    };
     println!("{:<60} {:>12} {:>10}", "import", "ms (best/5)", "triangles");
     let mut imports = Vec::new();
     let mut loaded = Vec::new();
@@ -51,13 +61,37 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     results.insert("import".into(), imports.into());
 
     let (ctx, renderer) = Renderer::headless()?;
+    println!("\nGL renderer: {} ({}); CPU threads: {}", renderer.caps.renderer, renderer.caps.version, std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if wants("render") {
+        results.insert("frames".into(), bench_render(&ctx, &renderer, &loaded, a.frames)?.into());
+    }
+    if wants("skinning") {
+        results.insert("skinning".into(), bench_skinning(&ctx, &renderer.caps, a.frames)?);
+    }
+    if wants("shadows") {
+        results.insert("shadows".into(), bench_shadows(&ctx, &renderer.caps, a.frames)?);
+    }
+    results.insert("gl_renderer".into(), renderer.caps.renderer.clone().into());
+    if let Some(path) = &a.json {
+        output::write_atomically(path, serde_json::to_string_pretty(&results)?.as_bytes())?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+/// Frame time of the demo scene in three configurations, and of each imported file.
+fn bench_render(
+    ctx: &kiln_gl::HeadlessContext,
+    renderer: &Renderer,
+    loaded: &[(PathBuf, kiln_scene::Scene)],
+    frames_per_config: u32,
+) -> anyhow::Result<Vec<serde_json::Value>> {
     let scene = kiln_scene::procedural::demo_scene();
     let camera = Camera::frame_bounds(&scene.bounds(), 50f32.to_radians(), 640.0 / 480.0, None);
     let mut full_caps = renderer.caps.clone();
     full_caps.forced_minimums = false;
     let mut min_caps = Capabilities::query(ctx.gl(), true);
     min_caps.forced_minimums = true;
-    println!("\nGL renderer: {} ({}); CPU threads: {}", renderer.caps.renderer, renderer.caps.version, std::thread::available_parallelism().map_or(1, |n| n.get()));
     println!("{:<44} {:>10} {:>10} {:>8}", "frame, demo scene 640x480", "ms/frame", "fps", "ratio");
     let configs = [
         ("final, lights per pixel (queried limits)", full_caps, View::Final),
@@ -73,38 +107,31 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         frame.view = view;
         r.render(&scene, &gpu, &frame)?; // warm-up: compiles programs
         let t = Instant::now();
-        for _ in 0..a.frames {
+        for _ in 0..frames_per_config {
             r.render(&scene, &gpu, &frame)?;
         }
-        let ms = t.elapsed().as_secs_f64() * 1e3 / a.frames as f64;
+        let ms = t.elapsed().as_secs_f64() * 1e3 / frames_per_config as f64;
         let base = *baseline.get_or_insert(ms);
         println!("{name:<44} {ms:>10.2} {:>10.1} {:>8.2}", 1e3 / ms, ms / base);
         frames.push(serde_json::json!({"config": name, "ms_per_frame": ms, "fps": 1e3 / ms, "ratio_to_first": ms / base}));
     }
     println!("\n{:<60} {:>10} {:>10}", "frame, imported scene 640x480, framed, final view", "ms/frame", "fps");
-    for (f, scene) in &loaded {
+    for (f, scene) in loaded {
         let mut r = Renderer::new(ctx.gl().clone(), renderer.caps.clone());
         let gpu = r.upload(scene)?;
         let camera = Camera::frame_bounds(&scene.bounds(), 50f32.to_radians(), 640.0 / 480.0, None);
         let frame = FrameSettings::new(640, 480, camera);
         r.render(scene, &gpu, &frame)?;
         let t = Instant::now();
-        for _ in 0..a.frames {
+        for _ in 0..frames_per_config {
             r.render(scene, &gpu, &frame)?;
         }
-        let ms = t.elapsed().as_secs_f64() * 1e3 / a.frames as f64;
+        let ms = t.elapsed().as_secs_f64() * 1e3 / frames_per_config as f64;
         println!("{:<60} {ms:>10.2} {:>10.1}", f.display(), 1e3 / ms);
         frames.push(serde_json::json!({"config": format!("final view of {}", f.display()), "ms_per_frame": ms, "fps": 1e3 / ms}));
     }
     println!("(each frame includes glReadPixels of the 640x480 image)");
-    results.insert("skinning".into(), bench_skinning(&ctx, &renderer.caps, a.frames)?);
-    results.insert("frames".into(), frames.into());
-    results.insert("gl_renderer".into(), renderer.caps.renderer.clone().into());
-    if let Some(path) = &a.json {
-        output::write_atomically(path, serde_json::to_string_pretty(&results)?.as_bytes())?;
-        println!("wrote {}", path.display());
-    }
-    Ok(())
+    Ok(frames)
 }
 
 /// Vertices skinned per second by each skinning shader and by the CPU, on the same tube
@@ -158,4 +185,113 @@ fn bench_skinning(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
     let us = t.elapsed().as_secs_f64() * 1e6 / iterations as f64;
     println!("pose of a 50-joint skeleton (sample, world transforms, joint matrices): {us:.2} us (target < 20 us)");
     Ok(serde_json::json!({"shaders": rows, "pose_50_joints_us": us}))
+}
+
+/// The shadow benchmark's fixed scene: a walled room with pillars, three point lights and
+/// four procedural humanoids mid-walk.
+pub fn shadow_scene() -> kiln_scene::Scene {
+    use glam::{Mat4, Vec3, Vec4};
+    use kiln_scene::procedural::{box_primitive, humanoid, plane_primitive, SceneBuilder};
+    let mut b = SceneBuilder::default();
+    let stone = b.material("stone", Vec4::new(0.7, 0.68, 0.64, 1.0));
+    let floor = b.mesh("floor", vec![plane_primitive(12.0, 24, Some(stone))]);
+    b.node("floor", Mat4::IDENTITY, Some(floor));
+    let wall = b.mesh("wall", vec![box_primitive(Vec3::new(6.0, 1.5, 0.15), Some(stone))]);
+    for (i, (pos, yaw)) in [(Vec3::new(0.0, 1.5, -6.0), 0.0f32), (Vec3::new(0.0, 1.5, 6.0), 0.0), (Vec3::new(-6.0, 1.5, 0.0), 90.0), (Vec3::new(6.0, 1.5, 0.0), 90.0)]
+        .into_iter()
+        .enumerate()
+    {
+        b.node(&format!("wall.{i}"), Mat4::from_translation(pos) * Mat4::from_rotation_y(yaw.to_radians()), Some(wall));
+    }
+    let pillar = b.mesh("pillar", vec![box_primitive(Vec3::new(0.25, 1.5, 0.25), Some(stone))]);
+    for (i, (x, z)) in [(-3.0, -3.0), (3.0, -3.0), (-3.0, 3.0), (3.0, 3.0)].into_iter().enumerate() {
+        b.node(&format!("pillar.{i}"), Mat4::from_translation(Vec3::new(x, 1.5, z)), Some(pillar));
+    }
+    b.point_light("warm", Vec3::new(-2.0, 2.6, 1.0), Vec3::new(1.0, 0.8, 0.6), 10.0);
+    b.point_light("cool", Vec3::new(2.5, 2.4, -1.5), Vec3::new(0.6, 0.75, 1.0), 10.0);
+    b.point_light("green", Vec3::new(0.5, 2.8, 3.0), Vec3::new(0.6, 1.0, 0.6), 8.0);
+    let mut scene = b.build();
+    for (i, (x, z, yaw)) in [(-1.5, 0.0, 30.0f32), (1.0, 1.5, -60.0), (0.5, -2.0, 150.0), (-2.0, 2.5, 90.0)].into_iter().enumerate() {
+        let placement = Mat4::from_translation(Vec3::new(x, 0.0, z)) * Mat4::from_rotation_y(yaw.to_radians());
+        let offsets = scene.append(humanoid(Vec4::new(0.8, 0.5, 0.35, 1.0)), placement, &format!("walker.{i}"));
+        kiln_anim::apply_animation(&mut scene, offsets.animations, 0.2 + 0.23 * i as f32, kiln_anim::TimeMode::Loop);
+    }
+    scene
+}
+
+/// Frame time of the shadow scene with shadows off, z-pass where safe, forced z-fail, each
+/// with and without scissoring, side by side; and silhouette extraction throughput.
+fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u32) -> anyhow::Result<serde_json::Value> {
+    use glam::Vec3;
+    let scene = shadow_scene();
+    let camera = Camera::look_at(
+        Vec3::new(4.5, 5.5, 8.0),
+        Vec3::new(0.0, 0.5, 0.0),
+        Vec3::Y,
+        kiln_scene::Projection::Perspective { fov_y: 50f32.to_radians(), near: 0.05 },
+    )
+    .map_err(anyhow::Error::msg)?;
+    let mut r = Renderer::new(ctx.gl().clone(), caps.clone());
+    let gpu = r.upload(&scene)?;
+    println!("\n{:<52} {:>10} {:>8} {:>18}", "shadows: room, 3 point lights, 4 walkers, 640x480", "ms/frame", "ratio", "volume casters");
+    let configs: [(&str, bool, bool, bool); 6] = [
+        ("shadows off", false, false, true),
+        ("volumes from the walkers only (dynamic casters)", true, false, true),
+        ("volumes, z-pass where safe, scissored", true, false, true),
+        ("volumes, z-pass where safe, no scissor", true, false, false),
+        ("volumes, z-fail everywhere, scissored", true, true, true),
+        ("volumes, z-fail everywhere, no scissor", true, true, false),
+    ];
+    let mut rows = Vec::new();
+    let mut baseline = None;
+    for (name, shadows, zfail, scissor) in configs {
+        let mut frame = FrameSettings::new(640, 480, camera);
+        frame.shadows = shadows;
+        frame.force_zfail = zfail;
+        frame.scissor = scissor;
+        if name.contains("walkers only") {
+            frame.casters = kiln_render::Casters::Dynamic;
+        }
+        r.render(&scene, &gpu, &frame)?;
+        let t = Instant::now();
+        for _ in 0..frames {
+            r.render(&scene, &gpu, &frame)?;
+        }
+        let ms = t.elapsed().as_secs_f64() * 1e3 / frames as f64;
+        let base = *baseline.get_or_insert(ms);
+        let casters = format!("{} ({} z-fail)", r.stats.volume_casters, r.stats.zfail_casters);
+        println!("{name:<52} {ms:>10.2} {:>8.2} {casters:>18}", ms / base);
+        rows.push(serde_json::json!({"config": name, "ms_per_frame": ms, "ratio_to_unshadowed": ms / base, "volume_casters": r.stats.volume_casters, "zfail_casters": r.stats.zfail_casters}));
+    }
+    // Silhouette extraction alone: a closed sphere of 131,072 triangles, a moving light.
+    let (mut positions, mut indices) = (Vec::new(), Vec::new());
+    let (rings, sides) = (257u32, 256u32);
+    for i in 0..=rings {
+        let th = std::f32::consts::PI * i as f32 / rings as f32;
+        for j in 0..sides {
+            let ph = std::f32::consts::TAU * j as f32 / sides as f32;
+            positions.push(Vec3::new(th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin()));
+        }
+    }
+    for i in 0..rings {
+        for j in 0..sides {
+            let (a, b) = (i * sides + j, i * sides + (j + 1) % sides);
+            let (c, d) = (a + sides, b + sides);
+            indices.extend_from_slice(&[a, b, c, b, d, c]);
+        }
+    }
+    let mesh = kiln_shadow::CasterMesh::new(&positions, &indices);
+    let tris = mesh.triangles.len();
+    let mut out = Vec::new();
+    let reps = 40;
+    let t = Instant::now();
+    for k in 0..reps {
+        out.clear();
+        let a = k as f32 * 0.1;
+        mesh.volume_indices(glam::Vec4::new(3.0 * a.cos(), 2.0, 3.0 * a.sin(), 1.0), false, kiln_shadow::VolumeParts { caps: false }, &mut out);
+    }
+    let secs = t.elapsed().as_secs_f64();
+    let mtps = (tris * reps) as f64 / secs / 1e6;
+    println!("silhouette extraction (closed mesh, {tris} triangles, one core): {mtps:.1} M triangles/s (target >= 50)");
+    Ok(serde_json::json!({"frames": rows, "silhouette_mtriangles_per_s": mtps, "closed": mesh.closed}))
 }

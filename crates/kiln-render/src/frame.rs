@@ -123,6 +123,18 @@ pub struct FrameSettings {
     pub force_zfail: bool,
     /// The light a per-light view shows, numbered as `kiln info` lists them.
     pub light: Option<usize>,
+    /// Which instances cast shadow volumes.
+    pub casters: Casters,
+}
+
+/// Which instances cast shadow volumes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Casters {
+    /// Every opaque instance (no bake: all shadows are dynamic).
+    #[default]
+    All,
+    /// Only dynamic ones (skinned, animated, or marked): static shadows come from the bake.
+    Dynamic,
 }
 
 impl FrameSettings {
@@ -141,6 +153,7 @@ impl FrameSettings {
             scissor: true,
             force_zfail: false,
             light: None,
+            casters: Casters::All,
         }
     }
 }
@@ -187,6 +200,8 @@ struct Draw<'a> {
     mesh: usize,
     primitive: usize,
     sphere: Sphere,
+    /// Skinned, animated or marked dynamic (see `Scene::dynamic_nodes`).
+    dynamic: bool,
 }
 
 /// Per-frame constants every surface pass sets.
@@ -418,7 +433,7 @@ impl Renderer {
             .iter()
             .enumerate()
             .map(|(i, l)| {
-                frame.shadows && only.is_none_or(|n| n == i) && opaque.iter().any(|d| within_reach(l, &d.sphere))
+                frame.shadows && only.is_none_or(|n| n == i) && opaque.iter().any(|d| casts(frame, l, d))
             })
             .collect();
         let mut base_lights: Vec<usize> = (0..lights.len()).filter(|&i| !shadowed[i] && only.is_none_or(|n| n == i)).collect();
@@ -525,7 +540,7 @@ impl Renderer {
         pass.program.set_vec4("u_color", [0.0; 4]);
         let mut casters = gpu.casters.borrow_mut();
         for d in opaque {
-            if !within_reach(light, &d.sphere) {
+            if !casts(frame, light, d) {
                 continue;
             }
             let Some(caster) = gpu.caster(&gl, &self.caps, &mut casters, scene, d.node, d.mesh, d.primitive, &d.joints) else { continue };
@@ -558,7 +573,6 @@ impl Renderer {
         opaque: &[&Draw],
         light: &FrameLight,
     ) -> Result<(), RenderError> {
-        let _ = frame;
         let gl = self.gl.clone();
         let pass = self.volumes.as_ref().unwrap();
         pass.program.use_program();
@@ -578,7 +592,7 @@ impl Renderer {
         }
         let mut casters = gpu.casters.borrow_mut();
         for d in opaque {
-            if !within_reach(light, &d.sphere) {
+            if !casts(frame, light, d) {
                 continue;
             }
             let Some(caster) = gpu.caster(&gl, &self.caps, &mut casters, scene, d.node, d.mesh, d.primitive, &d.joints) else { continue };
@@ -774,6 +788,7 @@ impl Renderer {
                 light_pass: pass.light_pass,
                 output_linear: pass.output_linear && pass.view == BaseView::Final,
                 lights_per_pixel: per_pixel,
+                base_texture: material.base_color_texture.is_some(),
                 base_uv1,
                 base_uv_transform: material.base_color_texture.is_some_and(|t| t.transform.is_some()),
                 emissive_texture: emissive_map.is_some() && pass.view == BaseView::Final,
@@ -870,6 +885,11 @@ enum DepthMode {
     Blend { premultiplied: bool },
 }
 
+/// Does this draw cast a volume for this light in this frame?
+fn casts(frame: &FrameSettings, light: &FrameLight, d: &Draw) -> bool {
+    (frame.casters == Casters::All || d.dynamic) && within_reach(light, &d.sphere)
+}
+
 fn within_reach(light: &FrameLight, caster: &Sphere) -> bool {
     light.world.w == 0.0 || (caster.center - light.world.truncate()).length() <= light.reach + caster.radius
 }
@@ -878,6 +898,7 @@ fn within_reach(light: &FrameLight, caster: &Sphere) -> bool {
 /// blended back to front (correct compositing); the sort is stable so ties keep node order.
 fn collect_draws<'a>(scene: &Scene, gpu: &'a GpuScene, view: View, eye: Vec3, axis: Vec3) -> Vec<Draw<'a>> {
     let mut draws = Vec::new();
+    let dynamic = scene.dynamic_nodes();
     for inst in scene.mesh_instances() {
         let joints = std::rc::Rc::new(if inst.skin.is_some() { kiln_anim::joint_matrices(scene, inst.node) } else { Vec::new() });
         for (pi, prim) in gpu.meshes[inst.mesh].iter().enumerate() {
@@ -906,6 +927,7 @@ fn collect_draws<'a>(scene: &Scene, gpu: &'a GpuScene, view: View, eye: Vec3, ax
                 mesh: inst.mesh,
                 primitive: pi,
                 sphere: Sphere { center, radius: bounds.radius() },
+                dynamic: dynamic[inst.node],
             });
         }
     }

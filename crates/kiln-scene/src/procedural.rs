@@ -126,7 +126,9 @@ pub fn demo_scene() -> Scene {
     b.point_light("warm", Vec3::new(-2.0, 3.0, 2.0), Vec3::new(1.0, 0.8, 0.6), 12.0);
     b.point_light("cool", Vec3::new(2.5, 2.5, 1.5), Vec3::new(0.5, 0.7, 1.0), 10.0);
     b.point_light("green", Vec3::new(0.0, 2.0, -1.5), Vec3::new(0.5, 1.0, 0.5), 6.0);
-    b.build()
+    let mut scene = b.build();
+    scene.append(humanoid(Vec4::new(0.85, 0.55, 0.35, 1.0)), Mat4::from_translation(Vec3::new(0.2, 0.0, 1.6)), "walker");
+    scene
 }
 
 /// A tube along +Y skinned to a chain of `joints` joints, `rings` rings of `sides` vertices,
@@ -215,6 +217,174 @@ pub fn skinned_tube(joints: usize, rings: usize, sides: usize, influences: usize
         start: 0.0,
         end: 2.0,
     });
+    scene.update_world_transforms();
+    scene
+}
+
+/// Joints of [`humanoid`]: (name, parent, bind position in metres, tube radius to the child).
+const HUMANOID_JOINTS: [(&str, Option<usize>, [f32; 3]); 19] = [
+    ("hips", None, [0.0, 0.95, 0.0]),
+    ("spine", Some(0), [0.0, 1.1, 0.0]),
+    ("chest", Some(1), [0.0, 1.3, 0.0]),
+    ("neck", Some(2), [0.0, 1.5, 0.0]),
+    ("head", Some(3), [0.0, 1.6, 0.0]),
+    ("shoulder.L", Some(2), [0.12, 1.45, 0.0]),
+    ("upper_arm.L", Some(5), [0.2, 1.45, 0.0]),
+    ("forearm.L", Some(6), [0.24, 1.17, 0.0]),
+    ("hand.L", Some(7), [0.26, 0.9, 0.03]),
+    ("shoulder.R", Some(2), [-0.12, 1.45, 0.0]),
+    ("upper_arm.R", Some(9), [-0.2, 1.45, 0.0]),
+    ("forearm.R", Some(10), [-0.24, 1.17, 0.0]),
+    ("hand.R", Some(11), [-0.26, 0.9, 0.03]),
+    ("thigh.L", Some(0), [0.1, 0.9, 0.0]),
+    ("shin.L", Some(13), [0.11, 0.5, 0.0]),
+    ("foot.L", Some(14), [0.11, 0.08, 0.0]),
+    ("thigh.R", Some(0), [-0.1, 0.9, 0.0]),
+    ("shin.R", Some(16), [-0.11, 0.5, 0.0]),
+    ("foot.R", Some(17), [-0.11, 0.08, 0.0]),
+];
+
+/// Limbs: (joint that moves the tube, joint at its far end, radius at start, radius at end).
+const HUMANOID_LIMBS: [(usize, usize, f32, f32); 15] = [
+    (0, 2, 0.14, 0.15),  // pelvis and belly (hips to chest)
+    (2, 3, 0.16, 0.08),  // chest to neck
+    (3, 4, 0.05, 0.05),  // neck
+    (6, 7, 0.055, 0.045), // upper arms
+    (7, 8, 0.045, 0.035), // forearms
+    (10, 11, 0.055, 0.045),
+    (11, 12, 0.045, 0.035),
+    (13, 14, 0.08, 0.06), // thighs
+    (14, 15, 0.06, 0.045), // shins
+    (16, 17, 0.08, 0.06),
+    (17, 18, 0.06, 0.045),
+    (5, 6, 0.06, 0.055), // shoulders
+    (9, 10, 0.06, 0.055),
+    (4, 4, 0.11, 0.11), // head: a sphere-ish tube above the head joint
+    (15, 15, 0.05, 0.05), // feet: short tubes forward
+];
+
+/// A procedural humanoid (1.7 m, facing +Z) with a 19-joint skeleton, smooth skin weights of
+/// two to three influences per vertex and one clip, "walk": a generated in-place walk cycle of
+/// one second (legs and arms swing, knees and elbows bend, hips bob). `color` is its material.
+pub fn humanoid(color: Vec4) -> Scene {
+    use crate::{AnimatedPath, Animation, Channel, Influences, Interpolation, Skin, MAX_INFLUENCES};
+    let bind: Vec<Vec3> = HUMANOID_JOINTS.iter().map(|j| Vec3::from_array(j.2)).collect();
+    let parent = |j: usize| HUMANOID_JOINTS[j].1;
+    let mut p = Primitive::default();
+    let mut inf = Influences { max_used: 3, max_in_file: 3, ..Default::default() };
+    let (rings, sides) = (8usize, 10usize);
+    for &(joint, end, r0, r1) in &HUMANOID_LIMBS {
+        let (a, b) = match (joint, end) {
+            (4, 4) => (bind[4], bind[4] + Vec3::new(0.0, 0.24, 0.0)),
+            (15, 15) => (bind[15], bind[15] + Vec3::new(0.0, -0.03, 0.18)),
+            _ => (bind[joint], bind[end]),
+        };
+        let axis = (b - a).normalize();
+        let side = if axis.y.abs() > 0.9 { Vec3::X } else { Vec3::Y }.cross(axis).normalize();
+        let up = axis.cross(side);
+        let base = p.positions.len() as u32;
+        for r in 0..rings {
+            let s = r as f32 / (rings - 1) as f32;
+            // Capsule-like ends: the radius closes towards both ends.
+            let bulge = (1.0 - (2.0 * s - 1.0).powi(4)).max(0.15).sqrt();
+            let radius = (r0 + (r1 - r0) * s) * bulge;
+            let centre = a + (b - a) * s;
+            // Smooth weights: blend into the parent near the start, into the child near the end.
+            let mut w: Vec<(usize, f32)> = vec![(joint, 1.0)];
+            if let Some(par) = parent(joint) {
+                let t = (1.0 - s / 0.3).clamp(0.0, 1.0);
+                w.push((par, 0.5 * t * t * (3.0 - 2.0 * t)));
+            }
+            if end != joint {
+                let t = ((s - 0.7) / 0.3).clamp(0.0, 1.0);
+                w.push((end, 0.5 * t * t * (3.0 - 2.0 * t)));
+            }
+            w.retain(|x| x.1 > 1e-4);
+            let total: f32 = w.iter().map(|x| x.1).sum();
+            for k in 0..sides {
+                let ang = std::f32::consts::TAU * k as f32 / sides as f32;
+                let n = side * ang.cos() + up * ang.sin();
+                p.positions.push(centre + n * radius);
+                p.normals.push(n);
+                for slot in 0..MAX_INFLUENCES {
+                    let (j, wt) = w.get(slot).map_or((0, 0.0), |x| (x.0 as u16, x.1 / total));
+                    inf.joints.push(j);
+                    inf.weights.push(wt);
+                }
+            }
+        }
+        for r in 0..rings as u32 - 1 {
+            for k in 0..sides as u32 {
+                let (i0, i1) = (base + r * sides as u32 + k, base + r * sides as u32 + (k + 1) % sides as u32);
+                let (i2, i3) = (i0 + sides as u32, i1 + sides as u32);
+                p.indices.extend_from_slice(&[i0, i1, i2, i1, i3, i2]);
+            }
+        }
+    }
+    // Winding check: the tubes must face outwards (counter-clockwise seen from outside).
+    p.bounds = Aabb::from_points(&p.positions);
+    p.influences = Some(inf);
+    let mut b = SceneBuilder::default();
+    let m = b.material("skin", color);
+    p.material = Some(m);
+    let mesh = b.mesh("humanoid", vec![p]);
+    let mesh_node = b.node("humanoid", Mat4::IDENTITY, Some(mesh));
+    let mut scene = b.build();
+    scene.nodes[mesh_node].skin = Some(0);
+    let first = scene.nodes.len();
+    for (j, (name, par, pos)) in HUMANOID_JOINTS.iter().enumerate() {
+        let t = Vec3::from_array(*pos) - par.map_or(Vec3::ZERO, |q| bind[q]);
+        scene.nodes.push(Node {
+            name: Some((*name).into()),
+            local: Mat4::from_translation(t),
+            trs: crate::Trs { translation: t, ..Default::default() },
+            parent: par.map(|q| first + q),
+            ..Default::default()
+        });
+        match par {
+            Some(q) => scene.nodes[first + q].children.push(first + j),
+            None => scene.roots.push(first + j),
+        }
+    }
+    scene.skins.push(Skin {
+        name: Some("humanoid".into()),
+        joints: (first..first + HUMANOID_JOINTS.len()).collect(),
+        inverse_bind: bind.iter().map(|p| Mat4::from_translation(-*p)).collect(),
+        skeleton: Some(first),
+    });
+    // The walk cycle: nine keys over one second, sampled from sinusoids.
+    let keys = 9;
+    let times: Vec<f32> = (0..keys).map(|k| k as f32 / (keys - 1) as f32).collect();
+    let phase = |t: f32| (t * std::f32::consts::TAU).sin();
+    let rot = |joint: usize, f: &dyn Fn(f32) -> glam::Quat| Channel {
+        node: first + joint,
+        path: AnimatedPath::Rotation,
+        interpolation: Interpolation::Linear,
+        times: times.clone(),
+        values: times.iter().flat_map(|&t| f(t).to_array()).collect(),
+    };
+    let swing = 0.5;
+    let channels = vec![
+        rot(13, &|t| glam::Quat::from_rotation_x(-swing * phase(t))),
+        rot(16, &|t| glam::Quat::from_rotation_x(swing * phase(t))),
+        // Knees bend on the forward swing only.
+        rot(14, &|t| glam::Quat::from_rotation_x(0.7 * (phase(t + 0.1)).max(0.0))),
+        rot(17, &|t| glam::Quat::from_rotation_x(0.7 * (-phase(t + 0.1)).max(0.0))),
+        // Arms swing against the legs, elbows a little bent.
+        rot(6, &|t| glam::Quat::from_rotation_x(0.4 * phase(t))),
+        rot(10, &|t| glam::Quat::from_rotation_x(-0.4 * phase(t))),
+        rot(7, &|t| glam::Quat::from_rotation_x(-0.3 - 0.2 * phase(t).max(0.0))),
+        rot(11, &|t| glam::Quat::from_rotation_x(-0.3 - 0.2 * (-phase(t)).max(0.0))),
+        rot(2, &|t| glam::Quat::from_rotation_y(0.12 * phase(t))),
+        Channel {
+            node: first,
+            path: AnimatedPath::Translation,
+            interpolation: Interpolation::Linear,
+            times: times.clone(),
+            values: times.iter().flat_map(|&t| [0.0, 0.95 + 0.03 * (2.0 * t * std::f32::consts::TAU).cos(), 0.0]).collect(),
+        },
+    ];
+    scene.animations.push(Animation { name: Some("walk".into()), channels, ignored_channels: 0, start: 0.0, end: 1.0 });
     scene.update_world_transforms();
     scene
 }

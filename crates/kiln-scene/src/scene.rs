@@ -40,6 +40,8 @@ pub struct Node {
     pub light: Option<usize>,
     /// True when reachable from `Scene::roots`.
     pub in_scene: bool,
+    /// Marked dynamic in its extras (`{"dynamic": true}`), even if nothing animates it.
+    pub marked_dynamic: bool,
 }
 
 /// Translation, rotation, scale: a node's local transform as glTF animates it.
@@ -378,6 +380,26 @@ impl Scene {
         });
         self.roots.push(self.nodes.len() - 1);
         self.nodes.len() - 1
+    }
+
+    /// Per node: is it dynamic (design guide: skinned, animated — itself or an ancestor — or
+    /// marked so in its extras)? Everything else is static world geometry, baked.
+    pub fn dynamic_nodes(&self) -> Vec<bool> {
+        let mut dynamic: Vec<bool> = self.nodes.iter().map(|n| n.skin.is_some() || n.marked_dynamic).collect();
+        for a in &self.animations {
+            for c in &a.channels {
+                dynamic[c.node] = true;
+            }
+        }
+        // Down the hierarchy: a child of a moving node moves.
+        let mut stack: Vec<(usize, bool)> = self.roots.iter().map(|&r| (r, false)).collect();
+        while let Some((n, parent_dynamic)) = stack.pop() {
+            dynamic[n] |= parent_dynamic;
+            for &c in &self.nodes[n].children {
+                stack.push((c, dynamic[n]));
+            }
+        }
+        dynamic
     }
 
     /// Mesh instances of the shown scene, in node order.

@@ -420,6 +420,12 @@ fn nodes(doc: &gltf::Document) -> Result<Vec<Node>, String> {
                 camera: n.camera().map(|c| c.index()),
                 light: n.light().map(|l| l.index()),
                 in_scene: false,
+                marked_dynamic: n
+                    .extras()
+                    .as_ref()
+                    .and_then(|raw| serde_json::from_str::<serde_json::Value>(raw.get()).ok())
+                    .and_then(|v| v.get("dynamic").and_then(|d| d.as_bool()))
+                    .unwrap_or(false),
             })
         })
         .collect::<Result<_, _>>()?;

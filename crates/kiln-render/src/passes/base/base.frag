@@ -25,8 +25,13 @@ varying vec3 v_irradiance;
 #endif
 
 void main() {
+#if BASE_TEXTURE
     vec4 texel = texture2D(u_baseColorTexture, v_baseUV);
     vec4 albedo = u_baseColorFactor * v_color * vec4(srgb_to_linear(texel.rgb), texel.a);
+#else
+    // No texture: no fetch and no sRGB decode, which is most of a light pass's cost.
+    vec4 albedo = u_baseColorFactor * v_color;
+#endif
 #if ALPHA_MASK
     // The talk's alpha test.
     if (albedo.a < u_alphaCutoff) discard;

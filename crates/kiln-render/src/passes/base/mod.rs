@@ -63,6 +63,8 @@ pub struct BaseVariant {
     pub output_linear: bool,
     /// Lights per pixel (needs the fragment uniform budget) rather than per vertex.
     pub lights_per_pixel: bool,
+    /// The material has a base colour texture.
+    pub base_texture: bool,
     /// The base colour texture reads TEXCOORD_1 instead of TEXCOORD_0.
     pub base_uv1: bool,
     /// The base colour texture has a KHR_texture_transform matrix.
@@ -104,25 +106,27 @@ impl BaseVariant {
                         if view != BaseView::Final && (lights || output_linear) {
                             continue;
                         }
-                        for base_uv1 in [false, true] {
-                            for base_uv_transform in [false, true] {
-                                for emissive_texture in [false, true] {
-                                    out.push(BaseVariant {
-                                        view,
-                                        alpha,
-                                        fog,
-                                        lights,
-                                        light_pass,
-                                        output_linear,
-                                        lights_per_pixel,
-                                        base_uv1,
-                                        base_uv_transform,
-                                        emissive_texture,
-                                        skin_influences: 0,
-                                        skin_textbook: false,
-                                        palette_joints: 0,
-                                    });
-                                }
+                        // Texture variants: none, TEXCOORD_0, TEXCOORD_1, and each transformed.
+                        for (base_texture, base_uv1, base_uv_transform) in
+                            [(false, false, false), (true, false, false), (true, true, false), (true, false, true), (true, true, true)]
+                        {
+                            for emissive_texture in [false, true] {
+                                out.push(BaseVariant {
+                                    view,
+                                    alpha,
+                                    fog,
+                                    lights,
+                                    light_pass,
+                                    output_linear,
+                                    lights_per_pixel,
+                                    base_texture,
+                                    base_uv1,
+                                    base_uv_transform,
+                                    emissive_texture,
+                                    skin_influences: 0,
+                                    skin_textbook: false,
+                                    palette_joints: 0,
+                                });
                             }
                         }
                     }
@@ -135,7 +139,7 @@ impl BaseVariant {
         let unskinned = out.len();
         for i in 0..unskinned {
             let v = out[i];
-            if v.fog != FogMode::Off || v.base_uv_transform || v.emissive_texture || v.base_uv1 {
+            if v.fog != FogMode::Off || v.base_uv_transform || v.emissive_texture || v.base_uv1 || !v.base_texture {
                 continue;
             }
             for (skin_influences, skin_textbook) in SKIN_MODES {
@@ -149,7 +153,7 @@ impl BaseVariant {
 
     pub fn name(&self) -> String {
         format!(
-            "base[{:?},{:?},fog={:?},lights={}{}{},{},uv{}{}{}{}]",
+            "base[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}]",
             self.view,
             self.alpha,
             self.fog,
@@ -157,6 +161,7 @@ impl BaseVariant {
             if self.light_pass { ",light-pass" } else { "" },
             if self.output_linear { ",linear" } else { "" },
             if self.lights_per_pixel { "pixel" } else { "vertex" },
+            if self.base_texture { "texture," } else { "" },
             self.base_uv1 as u8,
             if self.base_uv_transform { "+transform" } else { "" },
             if self.emissive_texture { ",emissive-map" } else { "" },
@@ -190,6 +195,7 @@ impl BaseVariant {
             ("LIGHTS_PER_PIXEL", if self.lights_per_pixel { "1" } else { "0" }),
             ("LIGHT_PASS", if self.light_pass { "1" } else { "0" }),
             ("OUTPUT_LINEAR", if self.output_linear { "1" } else { "0" }),
+            ("BASE_TEXTURE", if self.base_texture { "1" } else { "0" }),
             ("BASE_UV", if self.base_uv1 { "a_uv1" } else { "a_uv0" }),
             ("BASE_UV_TRANSFORM", if self.base_uv_transform { "1" } else { "0" }),
             ("EMISSIVE_TEXTURE", if self.emissive_texture { "1" } else { "0" }),
