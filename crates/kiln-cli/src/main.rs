@@ -1,6 +1,7 @@
 //! `kiln`: bake and render worlds for OpenGL ES 2.0-class GPUs.
 
 mod args;
+mod bake;
 mod bench;
 mod demo;
 mod info;
@@ -18,6 +19,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Bake lightmaps and world-space maps into a glTF (the world export)
+    Bake(bake::BakeArgs),
     /// Render a glTF scene to a PNG, headless (EGL, no window needed)
     Render(render::RenderArgs),
     /// List what a glTF file holds: meshes, materials, textures, lights, cameras, skins, animations
@@ -31,6 +34,7 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Bake(a) => bake::run(a),
         Command::Render(a) => render::run(a),
         Command::Info(a) => info::run(a),
         Command::Demo(a) => demo::run(a),

@@ -2,7 +2,7 @@
 
 use crate::gpu_scene::{GpuPrimitive, GpuScene};
 use crate::passes::attributes;
-use crate::passes::base::{AlphaKind, BasePass, BaseVariant, BaseView, FogMode};
+use crate::passes::base::{AlphaKind, BasePass, BaseVariant, BaseView, FogMode, Prebaked};
 use crate::passes::fullscreen::FullscreenPass;
 use crate::passes::shadow_volume::{Counting, ShadowVolumePass};
 use glam::{Mat3, Mat4, Vec3, Vec4};
@@ -57,6 +57,9 @@ pub enum View {
     Stencil,
     /// One light's contribution only (`FrameSettings::light`), shadowed, exposed and encoded.
     Light,
+    /// The decoded lightmaps of a baked file (all layers summed; world-space map on dynamic
+    /// geometry), E/pi then exposure and sRGB.
+    Lightmap,
 }
 
 impl View {
@@ -83,9 +86,10 @@ impl std::str::FromStr for View {
             "shadow-volumes" => View::ShadowVolumes,
             "stencil" => View::Stencil,
             "light" => View::Light,
+            "lightmap" => View::Lightmap,
             _ => {
                 return Err(format!(
-                    "unknown view {s:?} (expected final, albedo, normals, depth, shadow-mask, shadow-volumes, stencil or light)"
+                    "unknown view {s:?} (expected final, albedo, normals, depth, shadow-mask, shadow-volumes, stencil, light or lightmap)"
                 ))
             }
         })
@@ -347,10 +351,14 @@ impl Renderer {
         let bg = frame.background;
 
         match frame.view {
-            View::Albedo | View::Normals | View::Depth => {
+            View::Albedo | View::Normals | View::Depth | View::Lightmap => {
+                if frame.view == View::Lightmap && gpu.lightmaps.is_none() {
+                    return Err(RenderError::Other("the lightmap view needs a baked file (kiln bake IN -o OUT.glb)".into()));
+                }
                 let view = match frame.view {
                     View::Albedo => BaseView::Albedo,
                     View::Normals => BaseView::Normals,
+                    View::Lightmap => BaseView::Lightmap,
                     _ => BaseView::Depth,
                 };
                 self.begin(false, bg);
@@ -795,6 +803,11 @@ impl Renderer {
                 skin_influences,
                 skin_textbook: skin_influences > 1 && self.skinning_textbook,
                 palette_joints: if skin_influences > 0 { self.palette_joints } else { 0 },
+                prebaked: match (pass.view, &gpu.lightmaps) {
+                    (BaseView::Lightmap, Some(l)) if l.instances.contains_key(&d.node) && d.joints.is_empty() => Prebaked::Lightmap,
+                    (BaseView::Lightmap, Some(l)) if l.world_map.is_some() => Prebaked::WorldMap,
+                    _ => Prebaked::None,
+                },
             };
             let program = self.base.program(&gl, variant)?;
             program.use_program();
@@ -835,6 +848,25 @@ impl Renderer {
             if let (Some(t), true) = (emissive_map, variant.emissive_texture) {
                 gpu.textures[t].bind(1);
                 program.set_i32("u_emissiveTexture", 1);
+            }
+            if let Some(l) = &gpu.lightmaps {
+                match variant.prebaked {
+                    Prebaked::Lightmap => {
+                        let (page, so) = l.instances[&d.node];
+                        l.total[page].bind(2);
+                        program.set_i32("u_lightmap", 2);
+                        program.set_f32("u_lightmapRange", l.total_range);
+                        program.set_vec4("u_lightmapScaleOffset", so.to_array());
+                    }
+                    Prebaked::WorldMap => {
+                        let (tex, projection) = l.world_map.as_ref().unwrap();
+                        tex.bind(2);
+                        program.set_i32("u_lightmap", 2);
+                        program.set_f32("u_lightmapRange", l.range);
+                        program.set_mat4("u_worldMapProjection", &projection.to_cols_array());
+                    }
+                    Prebaked::None => {}
+                }
             }
             if let Some(m) = material.base_color_texture.and_then(|t| t.transform) {
                 program.set_mat3("u_baseUVTransform", &m.to_cols_array());

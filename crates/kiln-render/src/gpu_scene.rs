@@ -25,6 +25,70 @@ pub struct GpuScene {
     pub casters: RefCell<HashMap<CasterKey, Option<GpuCaster>>>,
     /// Counts frames, so skinned casters re-skin once per frame however many lights use them.
     pub frame: std::cell::Cell<u64>,
+    /// The baked file's lightmaps, when it has them.
+    pub lightmaps: Option<GpuLightmaps>,
+}
+
+/// Prebaked light on the GPU (docs/FORMAT.md).
+pub struct GpuLightmaps {
+    /// Every layer of a page summed (the lightmap view), RGBM with `total_range`.
+    pub total: Vec<Texture2D>,
+    pub total_range: f32,
+    /// Lightmapped nodes: (page, scale-offset).
+    pub instances: HashMap<usize, (usize, glam::Vec4)>,
+    /// The combined world-space map and its projection; RGBM with `range`.
+    pub world_map: Option<(Texture2D, glam::Mat4)>,
+    pub range: f32,
+}
+
+/// E/pi of one RGBM texel.
+fn rgbm_decode(t: [u8; 4], range: f32) -> glam::Vec3 {
+    glam::Vec3::new(t[0] as f32, t[1] as f32, t[2] as f32) / 255.0 * (t[3] as f32 / 255.0 * range)
+}
+
+/// RGBM with the multiplier rounded up, so that the colour channels never clip.
+fn rgbm_encode(v: glam::Vec3, range: f32) -> [u8; 4] {
+    let m = (v.max_element() / range).clamp(0.0, 1.0);
+    let m8 = ((m * 255.0).ceil() as u8).max(1);
+    let scale = range * m8 as f32 / 255.0;
+    let c = |x: f32| (x / scale * 255.0).round().clamp(0.0, 255.0) as u8;
+    [c(v.x), c(v.y), c(v.z), m8]
+}
+
+fn upload_lightmaps(gl: &Gl, scene: &Scene) -> Result<Option<GpuLightmaps>, String> {
+    let Some(b) = &scene.baked else { return Ok(None) };
+    let mut total = Vec::new();
+    let mut total_range = 1.0f32;
+    let mut sums = Vec::new();
+    for (p, &(w, h)) in b.page_sizes.iter().enumerate() {
+        let mut sum = vec![glam::Vec3::ZERO; (w * h) as usize];
+        for layer in &b.layers {
+            let img = &scene.images[layer.pages[p]];
+            if img.width != w || img.height != h {
+                return Err(format!("lightmap page {p} is {}x{}, not {w}x{h}", img.width, img.height));
+            }
+            for (s, px) in sum.iter_mut().zip(img.rgba8.chunks_exact(4)) {
+                *s += rgbm_decode([px[0], px[1], px[2], px[3]], b.rgbm_range);
+            }
+        }
+        let max = sum.iter().map(|v| v.max_element()).fold(0.0f32, f32::max);
+        total_range = total_range.max(max.max(1.0).log2().ceil().exp2());
+        sums.push(sum);
+    }
+    for (p, sum) in sums.iter().enumerate() {
+        let (w, h) = b.page_sizes[p];
+        let bytes: Vec<u8> = sum.iter().flat_map(|v| rgbm_encode(*v, total_range)).collect();
+        total.push(Texture2D::new_rgba8(gl, w, h, Some(&bytes), SamplerState::CLAMPED_LINEAR, false)?);
+    }
+    let world_map = match b.world_maps.iter().find(|m| m.light.is_none()) {
+        Some(m) => {
+            let img = &scene.images[m.image];
+            Some((Texture2D::new_rgba8(gl, img.width, img.height, Some(&img.rgba8), SamplerState::CLAMPED_LINEAR, false)?, m.projection))
+        }
+        None => None,
+    };
+    let instances = b.instances.iter().map(|i| (i.node, (i.page, i.scale_offset))).collect();
+    Ok(Some(GpuLightmaps { total, total_range, instances, world_map, range: b.rgbm_range }))
 }
 
 /// (instance node for skinned casters, mesh, primitive).
@@ -189,7 +253,8 @@ impl GpuScene {
             .iter()
             .map(|m| m.primitives.iter().map(|p| upload_primitive(gl, caps, p, palette_joints)).collect::<Result<Vec<_>, _>>())
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(Self { meshes, textures, white, casters: RefCell::default(), frame: Default::default() })
+        let lightmaps = upload_lightmaps(gl, scene)?;
+        Ok(Self { meshes, textures, white, casters: RefCell::default(), frame: Default::default(), lightmaps })
     }
 
     /// The caster of one instance's primitive, posed for this frame.

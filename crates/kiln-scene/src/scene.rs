@@ -16,6 +16,8 @@ pub struct Scene {
     pub lights: Vec<LightDef>,
     pub skins: Vec<Skin>,
     pub animations: Vec<Animation>,
+    /// Present in files written by `kiln bake`.
+    pub baked: Option<BakedLighting>,
     pub extensions_used: Vec<String>,
     pub extensions_required: Vec<String>,
     /// Things the importer repaired or ignored, one line each.
@@ -551,4 +553,57 @@ impl Scene {
         self.update_world_transforms();
         AppendOffsets { nodes: n0, animations: a0, root }
     }
+}
+
+/// Prebaked lighting carried by a baked file (`KILN_lightmaps`, see docs/FORMAT.md).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BakedLighting {
+    /// RGBM range: a texel (r, g, b, m) in 0..1 decodes to E/pi = (r, g, b) * m * range.
+    pub rgbm_range: f32,
+    /// Lightmap layers: the same atlas layout, different light.
+    pub layers: Vec<LightmapLayer>,
+    /// Page sizes (texels), shared by every layer.
+    pub page_sizes: Vec<(u32, u32)>,
+    /// Which nodes are lightmapped, on which page, and where.
+    pub instances: Vec<LightmappedInstance>,
+    /// World-space 2.5D maps for dynamic geometry.
+    pub world_maps: Vec<WorldMap>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum LayerKind {
+    /// Indirect light of every light, plus the direct light of fully baked lights and of
+    /// emissive surfaces: what static surfaces show before any light pass.
+    Baked,
+    /// One mixed light's direct light with static occlusion; `light` numbers it as
+    /// `--light N` does.
+    Light { light: usize },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightmapLayer {
+    pub kind: LayerKind,
+    /// One image (index into `Scene::images`, RGBM) per page.
+    pub pages: Vec<usize>,
+}
+
+/// A lightmapped mesh instance: lightmap UV = TEXCOORD_1 * scale + offset, on `page`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightmappedInstance {
+    pub node: usize,
+    pub page: usize,
+    /// (scale u, scale v, offset u, offset v).
+    pub scale_offset: Vec4,
+}
+
+/// A top-down map of E/pi (distance and occlusion, no direction) at `height` above the floor
+/// below each texel: the talk's world-space lightmap. `light: None` is the combined map.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorldMap {
+    pub light: Option<usize>,
+    /// RGBM image index.
+    pub image: usize,
+    /// World to map: (u, v) = (projection * (x, y, z, 1)).xy, in [0, 1] over the map.
+    pub projection: Mat4,
+    pub height: f32,
 }

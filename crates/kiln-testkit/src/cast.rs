@@ -1,7 +1,7 @@
 //! Casting whole images, and the per-pixel masks tests compare against GPU renders.
 
 use crate::camera::{CameraRay, OracleCamera, OracleOrthoCamera};
-use crate::raycast::{Hit, RayScene};
+use kiln_rays::{Hit, RayScene};
 use glam::Vec3;
 use std::sync::Mutex;
 

@@ -35,7 +35,7 @@
 mod camera;
 mod compare;
 mod cast;
-mod raycast;
+
 
 pub use camera::{look_at_basis, pixel_ndc, CameraRay, OracleCamera, OracleOrthoCamera};
 pub use compare::{
@@ -43,7 +43,7 @@ pub use compare::{
     DIFF_BOTH, DIFF_GPU_ONLY, DIFF_NEITHER, DIFF_ORACLE_ONLY,
 };
 pub use cast::{cast_camera, cast_orthographic, dilate, OracleImage};
-pub use raycast::{Hit, RayScene, TriangleInfo};
+pub use kiln_rays::{Hit, RayScene, TriangleInfo};
 
 #[cfg(test)]
 mod tests;

@@ -1,6 +1,7 @@
 //! glTF 2.0 import: validate, load buffers and images, decode meshes, resolve the hierarchy.
 
 mod accessor;
+mod baked;
 mod images;
 mod mesh;
 mod skin;
@@ -14,8 +15,13 @@ use glam::{Mat3, Mat4, Vec3, Vec4};
 use std::path::{Path, PathBuf};
 
 /// Extensions kiln implements. A file that requires any other is refused.
-pub const SUPPORTED_EXTENSIONS: &[&str] =
-    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_mesh_quantization", "KHR_texture_transform"];
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_lights_punctual",
+    "KHR_materials_emissive_strength",
+    "KHR_mesh_quantization",
+    "KHR_texture_transform",
+    "KILN_lightmaps",
+];
 
 /// Refuse files larger than this before reading them: no real level comes near it, and a
 /// hostile file should not make kiln read gigabytes.
@@ -30,14 +36,78 @@ pub struct ImportOptions {
 /// Imports a .gltf or .glb file.
 pub fn load(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Scene, ImportError> {
     let path = path.as_ref();
-    let err = |cause: String| ImportError::new(path, cause);
-    let meta = std::fs::metadata(path).map_err(|e| err(format!("cannot read the file: {e}")))?;
-    if meta.len() > MAX_FILE_BYTES {
-        return Err(err(format!("the file is {} bytes, more than kiln accepts ({MAX_FILE_BYTES})", meta.len())));
-    }
-    let bytes = std::fs::read(path).map_err(|e| err(format!("cannot read the file: {e}")))?;
+    let bytes = read_file(path).map_err(|cause| ImportError::new(path, cause))?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     load_from_bytes(&bytes, &base, path, options)
+}
+
+fn read_file(path: &Path) -> Result<Vec<u8>, String> {
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read the file: {e}"))?;
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(format!("the file is {} bytes, more than kiln accepts ({MAX_FILE_BYTES})", meta.len()));
+    }
+    std::fs::read(path).map_err(|e| format!("cannot read the file: {e}"))
+}
+
+/// A glTF file as it is stored, checked as [`load`] checks it (container, schema and index
+/// validation, buffers present and long enough) but not decoded: what a program that rewrites
+/// the file (the baker's writer) starts from.
+#[derive(Clone, Debug)]
+pub struct RawGltf {
+    /// The validated document as `gltf-json` types. Extensions `gltf-json` does not know are
+    /// not in it: use `json` to keep them.
+    pub root: gltf::json::Root,
+    /// The same document as generic JSON, exactly as the file has it (every extension and
+    /// extra).
+    pub json: serde_json::Value,
+    /// Every buffer's bytes, `byteLength` long (the GLB chunk's padding removed).
+    pub buffers: Vec<Vec<u8>>,
+    /// The folder relative URIs resolve against.
+    pub base: PathBuf,
+}
+
+impl RawGltf {
+    /// Reads a data: URI or a file beside the glTF file, with the importer's checks (regular
+    /// files only, size limit).
+    pub fn read_uri(&self, uri: &str) -> Result<Vec<u8>, String> {
+        read_uri(&self.base, uri)
+    }
+}
+
+/// Reads and checks a .gltf or .glb file without decoding it (see [`RawGltf`]).
+pub fn load_raw(path: impl AsRef<Path>) -> Result<RawGltf, ImportError> {
+    let path = path.as_ref();
+    let err = |cause: String| ImportError::new(path, cause);
+    let bytes = read_file(path).map_err(err)?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    check_container(&bytes).map_err(err)?;
+    let gltf = gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| err(describe_parse_error(e)))?;
+    check_required_extensions(&gltf.document).map_err(err)?;
+    validate(&gltf.document).map_err(err)?;
+    let importer = Importer { base: base.clone(), options: ImportOptions { skip_images: true } };
+    let buffers = importer.load_buffers(&gltf.document, gltf.blob.as_deref()).map_err(err)?;
+    let json = raw_json(&bytes).map_err(err)?;
+    Ok(RawGltf { root: gltf.document.into_json(), json, buffers, base })
+}
+
+fn check_required_extensions(doc: &gltf::Document) -> Result<(), String> {
+    if let Some(ext) = doc.extensions_required().find(|e| !SUPPORTED_EXTENSIONS.contains(e)) {
+        return Err(format!(
+            "the file requires the glTF extension {ext}, which kiln does not support (kiln supports {})",
+            SUPPORTED_EXTENSIONS.join(", ")
+        ));
+    }
+    Ok(())
+}
+
+/// The file's JSON as generic JSON (the GLB JSON chunk, or the whole .gltf).
+fn raw_json(bytes: &[u8]) -> Result<serde_json::Value, String> {
+    let text: std::borrow::Cow<[u8]> = if bytes.starts_with(b"glTF") {
+        gltf::binary::Glb::from_slice(bytes).map_err(|e| format!("not a valid GLB file ({e:?})"))?.json
+    } else {
+        std::borrow::Cow::Borrowed(bytes.strip_prefix("\u{feff}".as_bytes()).unwrap_or(bytes))
+    };
+    serde_json::from_slice(&text).map_err(|e| format!("invalid glTF JSON: {e}"))
 }
 
 /// Imports glTF or GLB bytes. `base` resolves relative URIs; `name` is used in errors.
@@ -62,12 +132,7 @@ impl Importer {
             extensions_required: doc.extensions_required().map(String::from).collect(),
             ..Default::default()
         };
-        if let Some(ext) = scene.extensions_required.iter().find(|e| !SUPPORTED_EXTENSIONS.contains(&e.as_str())) {
-            return Err(format!(
-                "the file requires the glTF extension {ext}, which kiln does not support (kiln supports {})",
-                SUPPORTED_EXTENSIONS.join(", ")
-            ));
-        }
+        check_required_extensions(doc)?;
         for ext in scene.extensions_used.iter().filter(|e| !SUPPORTED_EXTENSIONS.contains(&e.as_str())) {
             // Optional extensions only add to what core glTF already describes; drawing the
             // core is correct, if less rich.
@@ -108,6 +173,9 @@ impl Importer {
         skin::check_bindings(&scene)?;
         scene.roots = roots(doc, &scene.nodes)?;
         scene.update_world_transforms();
+        if scene.extensions_used.iter().any(|e| e == baked::EXTENSION) {
+            scene.baked = baked::read(&raw_json(bytes)?, &scene, !self.options.skip_images)?;
+        }
         Ok(scene)
     }
 

@@ -1,5 +1,16 @@
 // Base pass fragment shader: texture load, alpha test (MASK), the chosen view, fog.
 uniform sampler2D u_baseColorTexture;
+#if PREBAKED > 0
+// RGBM: E/pi = rgb * a * range (docs/FORMAT.md).
+uniform sampler2D u_lightmap;
+uniform float u_lightmapRange;
+varying vec2 v_lightmapUV;
+
+vec3 prebaked_light() {
+    vec4 t = texture2D(u_lightmap, v_lightmapUV);
+    return t.rgb * (t.a * u_lightmapRange);
+}
+#endif
 #if EMISSIVE_TEXTURE
 uniform sampler2D u_emissiveTexture;
 #endif
@@ -44,7 +55,13 @@ void main() {
     // Double-sided surfaces shade their back with the reversed normal (glTF 2.0, 3.9.5).
     if (!gl_FrontFacing) n = -n;
 
-#if VIEW == VIEW_FLAT
+#if VIEW == VIEW_LIGHTMAP
+#if PREBAKED > 0
+    gl_FragColor = vec4(linear_to_srgb(prebaked_light() * u_exposure), 1.0);
+#else
+    gl_FragColor = vec4(0.0, 0.0, 0.0, 1.0);
+#endif
+#elif VIEW == VIEW_FLAT
     // Coverage and depth only, in one colour (shadow masks, depth pre-passes).
     gl_FragColor = u_flatColor;
 #elif VIEW == VIEW_NORMALS

@@ -20,6 +20,15 @@ varying vec2 v_baseUV;
 varying vec4 v_color;
 varying float v_viewDepth;
 varying vec3 v_toEye;
+#if PREBAKED == 1
+// Lightmap UV: TEXCOORD_1 through the instance's scale-offset into its page.
+uniform vec4 u_lightmapScaleOffset;
+varying vec2 v_lightmapUV;
+#elif PREBAKED == 2
+// The talk's world-space lightmap: world position flattened to the map.
+uniform mat4 u_worldMapProjection;
+varying vec2 v_lightmapUV;
+#endif
 #if MAX_LIGHTS > 0 && !LIGHTS_PER_PIXEL
 // The talk's per-vertex lighting: irradiance interpolated across the triangle.
 varying vec3 v_irradiance;
@@ -47,6 +56,11 @@ void main() {
     v_color = a_color;
     v_viewDepth = dot(world.xyz - u_eye, u_viewAxis);
     v_toEye = u_eye - world.xyz;
+#if PREBAKED == 1
+    v_lightmapUV = a_uv1 * u_lightmapScaleOffset.xy + u_lightmapScaleOffset.zw;
+#elif PREBAKED == 2
+    v_lightmapUV = (u_worldMapProjection * world).xy;
+#endif
 #if MAX_LIGHTS > 0 && !LIGHTS_PER_PIXEL
     v_irradiance = irradiance(world.xyz, normalize(v_normal));
 #endif

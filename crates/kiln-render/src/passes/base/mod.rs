@@ -33,10 +33,22 @@ pub enum BaseView {
     Depth,
     /// One uniform colour: depth pre-passes and shadow masks.
     Flat,
+    /// The decoded lightmap (or world-space map) alone, exposed and encoded.
+    Lightmap,
+}
+
+/// Where a surface's prebaked light comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Prebaked {
+    None,
+    /// Its own lightmap: TEXCOORD_1 * scale-offset into an RGBM page.
+    Lightmap,
+    /// The world-space map: (projection * world position).xy into an RGBM map.
+    WorldMap,
 }
 
 impl BaseView {
-    pub const ALL: [BaseView; 5] = [BaseView::Final, BaseView::Albedo, BaseView::Normals, BaseView::Depth, BaseView::Flat];
+    pub const ALL: [BaseView; 6] = [BaseView::Final, BaseView::Albedo, BaseView::Normals, BaseView::Depth, BaseView::Flat, BaseView::Lightmap];
 
     fn shader_value(self) -> &'static str {
         match self {
@@ -45,6 +57,7 @@ impl BaseView {
             BaseView::Normals => "VIEW_NORMALS",
             BaseView::Depth => "VIEW_DEPTH",
             BaseView::Flat => "VIEW_FLAT",
+            BaseView::Lightmap => "VIEW_LIGHTMAP",
         }
     }
 }
@@ -78,6 +91,8 @@ pub struct BaseVariant {
     pub skin_textbook: bool,
     /// Joints in the uniform palette (from the queried vertex uniform budget).
     pub palette_joints: u16,
+    /// Prebaked light read by the lightmap view.
+    pub prebaked: Prebaked,
 }
 
 /// Skinning choices of a variant: (influences, textbook).
@@ -126,6 +141,7 @@ impl BaseVariant {
                                     skin_influences: 0,
                                     skin_textbook: false,
                                     palette_joints: 0,
+                                    prebaked: if view == BaseView::Lightmap { Prebaked::Lightmap } else { Prebaked::None },
                                 });
                             }
                         }
@@ -133,13 +149,16 @@ impl BaseVariant {
                 }
             }
         }
+        // The lightmap view of dynamic geometry reads the world-space map.
+        let lightmapped: Vec<BaseVariant> = out.iter().filter(|v| v.view == BaseView::Lightmap).copied().collect();
+        out.extend(lightmapped.into_iter().map(|v| BaseVariant { prebaked: Prebaked::WorldMap, ..v }));
         // Skinning touches only the vertex stage's position and normal, so each skinning mode
         // is crossed with what the vertex stage also varies (views, alpha, light paths) and
         // with both palette sizes, not with every fragment-only feature again.
         let unskinned = out.len();
         for i in 0..unskinned {
             let v = out[i];
-            if v.fog != FogMode::Off || v.base_uv_transform || v.emissive_texture || v.base_uv1 || !v.base_texture {
+            if v.fog != FogMode::Off || v.base_uv_transform || v.emissive_texture || v.base_uv1 || !v.base_texture || v.prebaked == Prebaked::Lightmap {
                 continue;
             }
             for (skin_influences, skin_textbook) in SKIN_MODES {
@@ -187,6 +206,8 @@ impl BaseVariant {
             ("VIEW_NORMALS", "2"),
             ("VIEW_DEPTH", "3"),
             ("VIEW_FLAT", "4"),
+            ("VIEW_LIGHTMAP", "5"),
+            ("PREBAKED", match self.prebaked { Prebaked::None => "0", Prebaked::Lightmap => "1", Prebaked::WorldMap => "2" }),
             ("VIEW", self.view.shader_value()),
             ("ALPHA_MASK", if self.alpha == AlphaKind::Mask { "1" } else { "0" }),
             ("ALPHA_BLEND", if self.alpha == AlphaKind::Blend { "1" } else { "0" }),

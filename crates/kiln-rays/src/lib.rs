@@ -1,4 +1,7 @@
-//! World-space triangles of every mesh instance of a scene, and a BVH to cast rays at them.
+//! A BVH ray caster over kiln scenes: the world-space triangles of every mesh instance,
+//! nearest hits with barycentrics and the triangle they belong to, and occlusion queries.
+//! The baker casts its light rays with it; the render tests use it as an oracle that shares
+//! nothing with the GPU path.
 
 use glam::{Mat3, Vec3};
 use std::cell::Cell;

@@ -1,0 +1,189 @@
+//! Light arriving at a surface point: the design guide's units, shared by the lightmaps and
+//! the world-space maps. A point or spot light of intensity I gives E = I cos(theta) / d^2
+//! times the range window (or 1 / (kc + kl d + kq d^2) with OpenGL factors), a directional
+//! light E = I cos(theta); emissive triangles are area lights of radiance L.
+
+use glam::Vec3;
+use kiln_scene::{LightKind, LightMode, Scene};
+
+/// A light of the scene in world space, ready for sampling.
+#[derive(Clone, Debug)]
+pub struct BakeLight {
+    /// Numbered as `--light N` counts them.
+    pub number: usize,
+    pub kind: LightKind,
+    pub position: Vec3,
+    /// Unit direction the light shines along.
+    pub direction: Vec3,
+    /// Colour times intensity.
+    pub radiant: Vec3,
+    pub range: Option<f32>,
+    pub attenuation: Option<[f32; 3]>,
+    pub mode: LightMode,
+}
+
+impl BakeLight {
+    pub fn all(scene: &Scene, mode_override: Option<LightMode>) -> Vec<BakeLight> {
+        scene
+            .light_instances()
+            .iter()
+            .enumerate()
+            .map(|(number, li)| {
+                let l = &scene.lights[li.light];
+                BakeLight {
+                    number,
+                    kind: l.kind,
+                    position: li.position,
+                    direction: li.direction,
+                    radiant: l.color * l.intensity,
+                    range: l.range,
+                    attenuation: l.attenuation,
+                    mode: mode_override.unwrap_or(l.mode),
+                }
+            })
+            .collect()
+    }
+
+    /// Unit direction from `p` towards the light and the distance (infinite for directional).
+    pub fn towards(&self, p: Vec3) -> (Vec3, f32) {
+        match self.kind {
+            LightKind::Directional => (-self.direction, f32::INFINITY),
+            _ => {
+                let d = self.position - p;
+                let len = d.length();
+                (d / len.max(1e-20), len)
+            }
+        }
+    }
+
+    /// Irradiance at `p` from this light ignoring occlusion, with `cos_theta` the cosine
+    /// factor to apply (1 for the world maps' "no direction").
+    pub fn unoccluded(&self, p: Vec3, cos_theta: f32) -> Vec3 {
+        let (l, d) = self.towards(p);
+        let falloff = match self.kind {
+            LightKind::Directional => 1.0,
+            _ => match self.attenuation {
+                Some([kc, kl, kq]) if kc + kl + kq > 0.0 => 1.0 / (kc + kl * d + kq * d * d),
+                _ => {
+                    let window = self.range.filter(|r| *r > 0.0).map_or(1.0, |r| (1.0 - (d / r).powi(4)).clamp(0.0, 1.0).powi(2));
+                    window / (d * d).max(1e-12)
+                }
+            },
+        };
+        let cone = match self.kind {
+            LightKind::Spot { inner_cone, outer_cone } => {
+                let (e0, e1) = (outer_cone.cos(), inner_cone.cos());
+                let t = (((-l).dot(self.direction) - e0) / (e1 - e0).max(1e-6)).clamp(0.0, 1.0);
+                t * t * (3.0 - 2.0 * t)
+            }
+            _ => 1.0,
+        };
+        self.radiant * (cos_theta.max(0.0) * falloff * cone)
+    }
+}
+
+/// Emissive triangles of the static scene, for area-light sampling proportional to power.
+#[derive(Clone, Debug, Default)]
+pub struct AreaLights {
+    pub triangles: Vec<AreaTriangle>,
+    /// Cumulative power (area x luminance of radiance), for picking a triangle.
+    cdf: Vec<f32>,
+    total: f32,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct AreaTriangle {
+    pub v: [Vec3; 3],
+    /// Unit normal of the emitting side; both sides emit when `double_sided`.
+    pub normal: Vec3,
+    pub double_sided: bool,
+    pub area: f32,
+    /// Emitted radiance (linear RGB).
+    pub radiance: Vec3,
+}
+
+impl AreaLights {
+    pub fn new(triangles: Vec<AreaTriangle>) -> Self {
+        let mut cdf = Vec::with_capacity(triangles.len());
+        let mut total = 0.0;
+        for t in &triangles {
+            total += t.area * luminance(t.radiance);
+            cdf.push(total);
+        }
+        Self { triangles, cdf, total }
+    }
+
+    /// Probability density per unit area of sampling a point on triangle `i`.
+    pub fn pdf_area(&self, i: usize) -> f32 {
+        luminance(self.triangles[i].radiance) / self.total
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.triangles.is_empty() || self.total <= 0.0
+    }
+
+    /// A point on an emitter for uniform numbers (u0, u1, u2): (triangle, point, pdf per area).
+    pub fn sample(&self, u0: f32, u1: f32, u2: f32) -> (usize, Vec3, f32) {
+        let target = u0 * self.total;
+        let i = self.cdf.partition_point(|&c| c <= target).min(self.triangles.len() - 1);
+        let t = &self.triangles[i];
+        // Uniform on the triangle.
+        let su = u1.sqrt();
+        let (b0, b1) = (1.0 - su, u2 * su);
+        let p = t.v[0] * b0 + t.v[1] * b1 + t.v[2] * (1.0 - b0 - b1);
+        let pick = t.area * luminance(t.radiance) / self.total;
+        (i, p, pick / t.area)
+    }
+}
+
+pub fn luminance(c: Vec3) -> f32 {
+    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
+}
+
+/// Cosine-weighted direction about `n` for uniform numbers (u1, u2).
+pub fn cosine_direction(n: Vec3, u1: f32, u2: f32) -> Vec3 {
+    let (t, b) = n.any_orthonormal_pair();
+    let r = u1.sqrt();
+    let phi = std::f32::consts::TAU * u2;
+    let (s, c) = phi.sin_cos();
+    (t * (r * c) + b * (r * s) + n * (1.0 - u1).max(0.0).sqrt()).normalize()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(i: f32) -> BakeLight {
+        BakeLight {
+            number: 0,
+            kind: LightKind::Point,
+            position: Vec3::new(0.0, 2.0, 0.0),
+            direction: Vec3::NEG_Z,
+            radiant: Vec3::splat(i),
+            range: None,
+            attenuation: None,
+            mode: LightMode::Baked,
+        }
+    }
+
+    #[test]
+    fn inverse_square_with_cosine() {
+        let l = point(8.0);
+        // Straight below at 2 m: 8 / 4.
+        assert!((l.unoccluded(Vec3::ZERO, 1.0).x - 2.0).abs() < 1e-6);
+        // At (2, 0, 0): d^2 = 8, cos = 2 / sqrt(8).
+        let p = Vec3::new(2.0, 0.0, 0.0);
+        let (dir, _) = l.towards(p);
+        let e = l.unoccluded(p, dir.dot(Vec3::Y)).x;
+        assert!((e - 8.0 / 8.0 * (2.0 / 8f32.sqrt())).abs() < 1e-6);
+    }
+
+    #[test]
+    fn cosine_directions_have_the_cosine_mean() {
+        // E[cos] under cosine-weighted sampling is 2/3.
+        let mut r = crate::rng::Rng::new(1, 0, 0);
+        let n = Vec3::new(0.3, 0.9, 0.1).normalize();
+        let m: f32 = (0..20000).map(|_| cosine_direction(n, r.next_f32(), r.next_f32()).dot(n)).sum::<f32>() / 20000.0;
+        assert!((m - 2.0 / 3.0).abs() < 0.01, "{m}");
+    }
+}

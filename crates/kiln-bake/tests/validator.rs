@@ -1,0 +1,400 @@
+//! The baked file against the Khronos glTF validator, and back through kiln's importer.
+//!
+//! A small .gltf (floor, box, light, camera, textures from a file and a data: URI, external
+//! .bin) is written, imported, given a hand-made bake (one 16x16 page, a baked and a light layer
+//! of gradients, the box rewritten with TEXCOORD_1, one world map) and written as a baked GLB.
+//! The validator (`tools/validate-gltf.mjs`, npm package gltf-validator, installed by .ci/run)
+//! must report no errors; the re-imported `scene.baked` must hold what was written, texel for
+//! texel within RGBM precision.
+
+use base64::Engine;
+use glam::{Mat4, Vec3, Vec4};
+use kiln_bake::output::{rgbm_decode, rgbm_encode, write_baked_glb, BakeOutput, WorldMapData};
+use kiln_scene::procedural::{box_primitive, plane_primitive};
+use kiln_scene::{LayerKind, LightMode, LightmappedInstance, Primitive, Scene};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const RANGE: f32 = 8.0;
+const PAGE: (u32, u32) = (16, 16);
+const MAP: (u32, u32) = (8, 4);
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("kiln-validator-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn png(w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 4]) -> Vec<u8> {
+    let img = image::RgbaImage::from_fn(w, h, |x, y| image::Rgba(f(x, y)));
+    let mut out = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png).unwrap();
+    out
+}
+
+/// Appends a primitive's attributes to `bin` and returns its glTF JSON. `odd` puts the index
+/// view at an offset of 2 modulo 4 (valid for u16), which the writer must keep aligned.
+fn primitive_json(p: &Primitive, material: usize, bin: &mut Vec<u8>, views: &mut Vec<Value>, accessors: &mut Vec<Value>, odd: bool) -> Value {
+    let mut view = |bin: &mut Vec<u8>, bytes: Vec<u8>, target: u32, pad: usize| {
+        while bin.len() % 4 != pad {
+            bin.push(0);
+        }
+        views.push(json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len(), "target": target}));
+        bin.extend_from_slice(&bytes);
+        views.len() - 1
+    };
+    let floats = |v: &mut dyn Iterator<Item = f32>| v.flat_map(f32::to_le_bytes).collect::<Vec<u8>>();
+    let n = p.positions.len();
+    let mut attributes = serde_json::Map::new();
+    let (min, max) = p.positions.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(a, b), &v| (a.min(v), b.max(v)));
+    let v = view(bin, floats(&mut p.positions.iter().flat_map(|v| v.to_array())), 34962, 0);
+    accessors.push(json!({"bufferView": v, "componentType": 5126, "count": n, "type": "VEC3",
+        "min": min.to_array().map(f64::from), "max": max.to_array().map(f64::from)}));
+    attributes.insert("POSITION".into(), (accessors.len() - 1).into());
+    let v = view(bin, floats(&mut p.normals.iter().flat_map(|v| v.to_array())), 34962, 0);
+    accessors.push(json!({"bufferView": v, "componentType": 5126, "count": n, "type": "VEC3"}));
+    attributes.insert("NORMAL".into(), (accessors.len() - 1).into());
+    for (set, uv) in [(0, &p.uv0), (1, &p.uv1)] {
+        if let Some(uv) = uv {
+            let v = view(bin, floats(&mut uv.iter().flat_map(|v| v.to_array())), 34962, 0);
+            accessors.push(json!({"bufferView": v, "componentType": 5126, "count": n, "type": "VEC2"}));
+            attributes.insert(format!("TEXCOORD_{set}"), (accessors.len() - 1).into());
+        }
+    }
+    let idx: Vec<u8> = p.indices.iter().flat_map(|&i| (i as u16).to_le_bytes()).collect();
+    let v = view(bin, idx, 34963, if odd { 2 } else { 0 });
+    accessors.push(json!({"bufferView": v, "componentType": 5123, "count": p.indices.len(), "type": "SCALAR"}));
+    json!({"attributes": attributes, "indices": accessors.len() - 1, "material": material})
+}
+
+/// Writes scene.gltf + scene.bin + checker.png into `dir`: node 0 a 4 m floor with TEXCOORD_1,
+/// node 1 a box without it, node 2 a mixed point light with attenuation extras, node 3 a camera
+/// marked dynamic.
+fn write_input(dir: &Path) -> PathBuf {
+    let mut floor = plane_primitive(4.0, 2, None);
+    floor.uv1 = floor.uv0.clone();
+    let cube = box_primitive(Vec3::splat(0.5), None);
+    let (mut bin, mut views, mut accessors) = (Vec::new(), Vec::new(), Vec::new());
+    let floor_json = primitive_json(&floor, 0, &mut bin, &mut views, &mut accessors, true);
+    let cube_json = primitive_json(&cube, 1, &mut bin, &mut views, &mut accessors, false);
+    std::fs::write(dir.join("scene.bin"), &bin).unwrap();
+    std::fs::write(dir.join("checker.png"), png(4, 4, |x, y| if (x + y) % 2 == 0 { [200, 200, 200, 255] } else { [40, 40, 40, 255] })).unwrap();
+    let data_png = base64::engine::general_purpose::STANDARD.encode(png(2, 2, |x, _| [255, 64 * x as u8, 0, 255]));
+    let doc = json!({
+        "asset": {"version": "2.0", "generator": "kiln validator test"},
+        "extensionsUsed": ["KHR_lights_punctual"],
+        "scene": 0,
+        "scenes": [{"nodes": [0, 1, 2, 3], "name": "level"}],
+        "nodes": [
+            {"name": "floor", "mesh": 0},
+            {"name": "box", "mesh": 1, "translation": [0.0, 0.5, 0.0]},
+            {"name": "lamp", "translation": [0.0, 2.0, 0.0], "extensions": {"KHR_lights_punctual": {"light": 0}}},
+            {"name": "cam", "camera": 0, "translation": [0.0, 1.5, 5.0], "extras": {"dynamic": true}}
+        ],
+        "meshes": [{"name": "floor", "primitives": [floor_json]}, {"name": "box", "primitives": [cube_json]}],
+        "materials": [
+            {"name": "floor", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0.0}},
+            {"name": "box", "pbrMetallicRoughness": {"baseColorTexture": {"index": 1}, "metallicFactor": 0.0}}
+        ],
+        "textures": [{"source": 0, "sampler": 0}, {"source": 1}],
+        "samplers": [{"magFilter": 9728, "minFilter": 9728}],
+        "images": [{"uri": "checker.png"}, {"uri": format!("data:image/png;base64,{data_png}")}],
+        "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],
+        "buffers": [{"uri": "scene.bin", "byteLength": bin.len()}],
+        "bufferViews": views,
+        "accessors": accessors,
+        "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "color": [1.0, 0.9, 0.8], "intensity": 20.0,
+            "extras": {"light_mode": "mixed", "constant_attenuation": 1.0, "linear_attenuation": 0.5, "quadratic_attenuation": 0.25}}]}},
+        "extras": {"level": "validator test"}
+    });
+    let path = dir.join("scene.gltf");
+    std::fs::write(&path, serde_json::to_vec_pretty(&doc).unwrap()).unwrap();
+    path
+}
+
+/// A gradient over the page, per layer a different one, with zeros, tiny values and values up
+/// to the range.
+fn gradient(layer: u32, w: u32, h: u32) -> Vec<[f32; 3]> {
+    (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let (u, v) = (x as f32 / (w - 1) as f32, y as f32 / (h - 1) as f32);
+            match layer {
+                0 => [u * RANGE, v * 0.5 * RANGE, 0.02 * RANGE * (1.0 - u)],
+                1 => [(u * v) * 3.0, 0.001 * (x + y) as f32, if x == y { 0.0 } else { 1.5 }],
+                _ => [v * 0.25 * RANGE, u * v * RANGE, 0.7],
+            }
+        })
+        .collect()
+}
+
+fn bake_output(scene: &Scene) -> BakeOutput {
+    let mut cube = scene.meshes[1].primitives[0].clone();
+    cube.uv1 = Some(cube.uv0.as_ref().unwrap().iter().map(|&uv| uv * 0.5).collect());
+    // Top-down: u = (x + 2) / 4, v = (z + 2) / 4 over the 4 m floor.
+    let projection = Mat4::from_cols(
+        Vec4::new(0.25, 0.0, 0.0, 0.0),
+        Vec4::new(0.0, 0.0, 0.0, 0.0),
+        Vec4::new(0.0, 0.25, 0.0, 0.0),
+        Vec4::new(0.5, 0.5, 0.0, 1.0),
+    );
+    BakeOutput {
+        rgbm_range: RANGE,
+        page_sizes: vec![PAGE],
+        layers: vec![
+            (LayerKind::Baked, vec![gradient(0, PAGE.0, PAGE.1)]),
+            (LayerKind::Light { light: 0 }, vec![gradient(1, PAGE.0, PAGE.1)]),
+        ],
+        instances: vec![
+            LightmappedInstance { node: 0, page: 0, scale_offset: Vec4::new(0.5, 0.5, 0.0, 0.0) },
+            LightmappedInstance { node: 1, page: 0, scale_offset: Vec4::new(0.5, 0.25, 0.5, 0.125) },
+        ],
+        primitives: [((1, 0), cube)].into_iter().collect(),
+        world_maps: vec![WorldMapData {
+            light: None,
+            width: MAP.0,
+            height: MAP.1,
+            texels: gradient(2, MAP.0, MAP.1),
+            projection,
+            height_above_floor: 1.0,
+        }],
+    }
+}
+
+/// Runs the validator script on `files`. `None` (after saying why) when node or the npm
+/// package is missing outside CI; in CI that is a failure.
+fn validate(files: &[&Path]) -> Option<String> {
+    let root = repo_root();
+    let script = root.join("tools/validate-gltf.mjs");
+    let package = root.join("tools/node_modules/gltf-validator");
+    let node = Command::new("node").arg("--version").output().is_ok_and(|o| o.status.success());
+    if !node || !package.is_dir() {
+        let why = if node {
+            format!("{} is missing (npm install --no-save --prefix tools gltf-validator)", package.display())
+        } else {
+            "node is not installed".to_string()
+        };
+        if std::env::var_os("CI").is_some() {
+            panic!("cannot run the glTF validator in CI: {why}");
+        }
+        eprintln!("skipping the glTF validator: {why}");
+        return None;
+    }
+    let out = Command::new("node").arg(&script).args(files).output().expect("run node");
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    eprintln!("{text}");
+    assert!(out.status.success(), "the glTF validator failed:\n{text}");
+    Some(text)
+}
+
+/// (numErrors, numWarnings) from the summary line of `file`.
+fn counts(report: &str, file: &Path) -> (u32, u32) {
+    let line = report.lines().find(|l| l.starts_with(&format!("{}:", file.display()))).expect("a summary line");
+    let get = |key: &str| -> u32 {
+        let at = line.find(key).unwrap_or_else(|| panic!("no {key} in {line}")) + key.len();
+        line[at..].split_whitespace().next().unwrap().parse().unwrap()
+    };
+    (get("numErrors="), get("numWarnings="))
+}
+
+/// The bound `rgbm_encode` promises for `value`: half a step of m * range / 255.
+fn bound(value: [f32; 3]) -> f32 {
+    let max = value.iter().fold(0.0f32, |a, &v| a.max(v.clamp(0.0, RANGE)));
+    let m = (max / RANGE * 255.0).ceil().clamp(1.0, 255.0) / 255.0;
+    0.5 * m * RANGE / 255.0 * 1.0001 + 1e-6
+}
+
+/// Every texel of `image` decodes to `written` within the RGBM bound; the largest channel of
+/// texels above 5% of the range within 1%.
+fn assert_texels(scene: &Scene, image: usize, size: (u32, u32), written: &[[f32; 3]], what: &str) {
+    let img = &scene.images[image];
+    assert_eq!((img.width, img.height), size, "{what}: image size");
+    for y in 0..size.1 {
+        for x in 0..size.0 {
+            let w = written[(y * size.0 + x) as usize];
+            let d = rgbm_decode(img.pixel(x, y), RANGE);
+            assert_eq!(img.pixel(x, y), rgbm_encode(w, RANGE), "{what} texel ({x}, {y}): stored bytes");
+            for c in 0..3 {
+                assert!((d[c] - w[c]).abs() <= bound(w), "{what} texel ({x}, {y}): wrote {w:?}, decoded {d:?}");
+            }
+            let max = w[0].max(w[1]).max(w[2]);
+            if max > 0.05 * RANGE {
+                let c = (0..3).max_by(|&a, &b| w[a].total_cmp(&w[b])).unwrap();
+                assert!((d[c] - w[c]).abs() / w[c] < 0.01, "{what} texel ({x}, {y}): wrote {w:?}, decoded {d:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn baked_glb_passes_the_validator_and_round_trips() {
+    let dir = temp_dir("round-trip");
+    let input = write_input(&dir);
+    let scene = kiln_scene::load(&input, &Default::default()).expect("import the input");
+    assert!(scene.meshes[1].primitives[0].uv1.is_none());
+    let out = bake_output(&scene);
+    let glb = write_baked_glb(&input, &out).expect("write the baked file");
+    let baked_path = dir.join("baked.glb");
+    std::fs::write(&baked_path, &glb).unwrap();
+
+    if let Some(report) = validate(&[&input, &baked_path]) {
+        assert_eq!(counts(&report, &input).0, 0, "the input fixture itself is invalid");
+        let (errors, warnings) = counts(&report, &baked_path);
+        assert_eq!(errors, 0, "the baked file has validator errors:\n{report}");
+        eprintln!("baked file: numErrors={errors} numWarnings={warnings}");
+    }
+
+    // The JSON says what docs/FORMAT.md says.
+    let json: Value = {
+        let len = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
+        serde_json::from_slice(&glb[20..20 + len]).unwrap()
+    };
+    assert!(json["extensionsUsed"].as_array().unwrap().iter().any(|e| e == "KILN_lightmaps"));
+    assert!(json.get("extensionsRequired").is_none());
+    assert_eq!(json["buffers"].as_array().unwrap().len(), 1);
+    assert!(json["buffers"][0].get("uri").is_none());
+    assert!(json["images"].as_array().unwrap().iter().all(|i| i.get("uri").is_none() && i.get("mimeType").is_some()));
+    assert_eq!(json["extensions"]["KILN_lightmaps"]["version"], 1);
+    assert_eq!(json["extensions"]["KILN_lightmaps"]["encoding"]["type"], "RGBM");
+    assert_eq!(json["extras"]["level"], "validator test");
+    // The floor's u16 indices sat at 2 modulo 4 in the input; they still do.
+    let floor_indices = &json["accessors"][json["meshes"][0]["primitives"][0]["indices"].as_u64().unwrap() as usize];
+    let view = &json["bufferViews"][floor_indices["bufferView"].as_u64().unwrap() as usize];
+    assert_eq!(view["byteOffset"].as_u64().unwrap() % 4, 2, "{view}");
+
+    let back = kiln_scene::load(&baked_path, &Default::default()).expect("re-import the baked file");
+    let baked = back.baked.as_ref().expect("scene.baked");
+    assert_eq!(baked.rgbm_range, RANGE);
+    assert_eq!(baked.page_sizes, vec![PAGE]);
+    assert_eq!(baked.layers.iter().map(|l| l.kind.clone()).collect::<Vec<_>>(), vec![LayerKind::Baked, LayerKind::Light { light: 0 }]);
+    assert_eq!(baked.instances, out.instances);
+    assert_eq!(baked.world_maps.len(), 1);
+    let map = &baked.world_maps[0];
+    assert_eq!(map.light, None);
+    assert_eq!(map.projection, out.world_maps[0].projection);
+    assert_eq!(map.height, 1.0);
+    for (layer, (_, pages)) in baked.layers.iter().zip(&out.layers) {
+        assert_texels(&back, layer.pages[0], PAGE, &pages[0], &format!("layer {:?}", layer.kind));
+    }
+    assert_texels(&back, map.image, MAP, &out.world_maps[0].texels, "world map");
+
+    // The rest of the scene came through: the rewritten box, the untouched floor, textures,
+    // light extras, node extras.
+    let cube = &back.meshes[1].primitives[0];
+    assert_eq!(cube.positions, out.primitives[&(1, 0)].positions);
+    assert_eq!(cube.uv1, out.primitives[&(1, 0)].uv1);
+    assert_eq!(cube.indices, out.primitives[&(1, 0)].indices);
+    assert_eq!(back.meshes[0].primitives[0].positions, scene.meshes[0].primitives[0].positions);
+    assert_eq!(back.meshes[0].primitives[0].uv1, scene.meshes[0].primitives[0].uv1);
+    assert_eq!(&back.images[..2], &scene.images[..2]);
+    assert_eq!(back.textures, scene.textures);
+    assert_eq!(back.lights, scene.lights);
+    assert_eq!(back.lights[0].mode, LightMode::Mixed);
+    assert_eq!(back.lights[0].attenuation, Some([1.0, 0.5, 0.25]));
+    assert!(back.nodes[3].marked_dynamic);
+    assert_eq!(back.cameras, scene.cameras);
+    assert!(!back.warnings.iter().any(|w| w.contains("KILN")), "{:?}", back.warnings);
+
+    // Re-baking the baked file replaces the extension and drops the old lightmap images.
+    let mut again = bake_output(&back);
+    again.layers.truncate(1);
+    again.layers[0].1[0] = gradient(2, PAGE.0, PAGE.1);
+    again.world_maps.clear();
+    again.instances.truncate(1);
+    let glb2 = write_baked_glb(&baked_path, &again).expect("re-bake");
+    let rebaked_path = dir.join("rebaked.glb");
+    std::fs::write(&rebaked_path, &glb2).unwrap();
+    if let Some(report) = validate(&[&rebaked_path]) {
+        assert_eq!(counts(&report, &rebaked_path).0, 0, "the re-baked file has validator errors:\n{report}");
+    }
+    let back2 = kiln_scene::load(&rebaked_path, &Default::default()).expect("re-import the re-baked file");
+    let baked2 = back2.baked.as_ref().unwrap();
+    assert_eq!(back2.images.len(), 3, "two scene images and one lightmap page");
+    assert_eq!(baked2.layers.len(), 1);
+    assert_eq!(baked2.instances, again.instances);
+    assert!(baked2.world_maps.is_empty());
+    assert_texels(&back2, baked2.layers[0].pages[0], PAGE, &again.layers[0].1[0], "re-baked layer");
+    assert_eq!(back2.meshes[1].primitives[0].uv1, again.primitives[&(1, 0)].uv1);
+    // Rewriting the box twice does not grow the file by the box twice: the first bake's
+    // accessors were retired and reused.
+    assert!(glb2.len() < glb.len(), "re-baked {} bytes, baked {}", glb2.len(), glb.len());
+    // KILN_KEEP=1 keeps the files (scene.gltf, baked.glb, rebaked.glb) to look at.
+    if std::env::var_os("KILN_KEEP").is_none() {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+type JsonEdit = fn(&mut Value);
+type OutputEdit = fn(&mut BakeOutput);
+
+/// A baked GLB with its JSON replaced.
+fn with_json(glb: &[u8], f: impl FnOnce(&mut Value)) -> Vec<u8> {
+    let len = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
+    let mut json: Value = serde_json::from_slice(&glb[20..20 + len]).unwrap();
+    f(&mut json);
+    let mut text = serde_json::to_vec(&json).unwrap();
+    text.resize(text.len().div_ceil(4) * 4, b' ');
+    let rest = &glb[20 + len..];
+    let mut out = Vec::new();
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&((20 + text.len() + rest.len()) as u32).to_le_bytes());
+    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&text);
+    out.extend_from_slice(rest);
+    out
+}
+
+#[test]
+fn hostile_baked_files_are_refused_with_one_line() {
+    let dir = temp_dir("hostile");
+    let input = write_input(&dir);
+    let scene = kiln_scene::load(&input, &Default::default()).unwrap();
+    let glb = write_baked_glb(&input, &bake_output(&scene)).unwrap();
+    let cases: Vec<(JsonEdit, &str)> = vec![
+        (|j| j["extensions"]["KILN_lightmaps"]["layers"][0]["images"][0] = json!(99), "image 99 does not exist"),
+        (|j| j["extensions"]["KILN_lightmaps"]["layers"][1]["images"] = json!([]), "has 0 page images but the file has 1 pages"),
+        (|j| j["nodes"][1]["extensions"]["KILN_lightmaps"]["scaleOffset"] = json!([1, 2]), "scaleOffset must be 4 finite numbers"),
+        (|j| j["extensions"]["KILN_lightmaps"]["encoding"]["range"] = json!(-2), "range must be a positive number"),
+        (|j| { j["extensions"]["KILN_lightmaps"]["worldMaps"][0].as_object_mut().unwrap().remove("projection"); }, "projection is missing"),
+        (|j| j["extensions"]["KILN_lightmaps"]["worldMaps"][0]["width"] = json!(9), "is 8x4 texels but its page or map is 9x4"),
+    ];
+    for (mutate, needle) in cases {
+        let path = dir.join("hostile.glb");
+        std::fs::write(&path, with_json(&glb, mutate)).unwrap();
+        let e = kiln_scene::load(&path, &Default::default()).expect_err("a hostile file was accepted").to_string();
+        assert!(e.contains(needle), "{e:?} does not say {needle:?}");
+        assert!(!e.contains('\n') && e.contains("hostile.glb"), "{e:?}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn inconsistent_bake_outputs_are_refused() {
+    let dir = temp_dir("inconsistent");
+    let input = write_input(&dir);
+    let scene = kiln_scene::load(&input, &Default::default()).unwrap();
+    let cases: Vec<(OutputEdit, &str)> = vec![
+        (|o| o.rgbm_range = 0.0, "RGBM range"),
+        (|o| o.layers[1].1[0].pop().map(|_| ()).unwrap(), "holds 255 texels"),
+        (|o| o.instances[0].page = 3, "page 3"),
+        (|o| { o.primitives.clear(); }, "mesh 1 primitive 0 has no TEXCOORD_1"),
+        (|o| o.primitives.get_mut(&(1, 0)).unwrap().indices.extend([0, 1, 9999]), "index 9999"),
+        (|o| { o.primitives.insert((5, 0), Primitive::default()); }, "rewritten mesh 5 primitive 0"),
+        (|o| o.layers[1].0 = LayerKind::Light { light: 4 }, "light 4 does not exist"),
+    ];
+    for (mutate, needle) in cases {
+        let mut out = bake_output(&scene);
+        mutate(&mut out);
+        let e = write_baked_glb(&input, &out).expect_err("an inconsistent bake was written");
+        assert!(e.contains(needle), "{e:?} does not say {needle:?}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,0 +1,222 @@
+//! `kiln bake`: the world export.
+
+use crate::output;
+use anyhow::{bail, Context};
+use clap::Args;
+use kiln_bake::{BakeOptions, Progress};
+use kiln_scene::LightMode;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Mutex;
+
+#[derive(Args)]
+pub struct BakeArgs {
+    /// The glTF 2.0 scene to bake (.gltf or .glb)
+    pub input: PathBuf,
+    /// The baked .glb to write (written to a temporary file, then renamed)
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Lightmap texels per world unit (default: a density that gives the static surfaces
+    /// about 512x512 texels in all, whatever the scene's units)
+    #[arg(long)]
+    pub texels_per_unit: Option<f32>,
+    /// Largest lightmap page side, in texels (rounded up to a power of two)
+    #[arg(long, default_value_t = 1024)]
+    pub max_page: u32,
+    /// Empty texels around each chart, filled by dilation
+    #[arg(long, default_value_t = 2)]
+    pub padding: u32,
+    /// Surface points per texel side (2: four points per texel)
+    #[arg(long, default_value_t = 2)]
+    pub supersample: u32,
+    /// Diffuse interreflection bounces
+    #[arg(long, default_value_t = 2)]
+    pub bounces: u32,
+    /// Cosine-weighted rays per texel and bounce
+    #[arg(long, default_value_t = 64)]
+    pub samples: u32,
+    /// Emitter samples per texel (emissive materials are area lights)
+    #[arg(long, default_value_t = 32)]
+    pub area_samples: u32,
+    /// Seed of the random numbers; the same input and seed give the same bytes
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Bake every light in this mode, overriding the lights' extras (baked, mixed, dynamic)
+    #[arg(long)]
+    pub light_mode: Option<LightMode>,
+    /// World-space map texels per world unit
+    #[arg(long, default_value_t = 4.0)]
+    pub world_map_texels_per_unit: f32,
+    /// Height above the floor at which the world-space maps measure light
+    #[arg(long, default_value_t = 1.0)]
+    pub world_map_height: f32,
+    /// Skip the world-space maps
+    #[arg(long)]
+    pub no_world_maps: bool,
+    /// Also write every layer as linear float images (PFM) into this folder
+    #[arg(long)]
+    pub dump: Option<PathBuf>,
+    /// Worker threads (default: every core)
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+impl BakeArgs {
+    pub fn options(&self) -> anyhow::Result<BakeOptions> {
+        if let Some(t) = self.texels_per_unit {
+            if !(t > 0.0 && t.is_finite()) {
+                bail!("--texels-per-unit must be a positive number");
+            }
+        }
+        if self.max_page < 16 || self.max_page > 16384 {
+            bail!("--max-page must lie between 16 and 16384");
+        }
+        if self.supersample == 0 || self.supersample > 8 {
+            bail!("--supersample must lie between 1 and 8");
+        }
+        Ok(BakeOptions {
+            texels_per_unit: self.texels_per_unit,
+            max_page: self.max_page,
+            padding: self.padding.min(16),
+            supersample: self.supersample,
+            bounces: self.bounces.min(16),
+            indirect_samples: self.samples.clamp(1, 65536),
+            area_samples: self.area_samples.clamp(1, 65536),
+            seed: self.seed,
+            light_mode: self.light_mode,
+            world_map: (!self.no_world_maps).then_some((self.world_map_texels_per_unit.max(0.01), self.world_map_height)),
+        })
+    }
+}
+
+/// A progress bar on a terminal, a line per stage and quarter otherwise; Ctrl-C cancels.
+struct Reporter {
+    bar: Option<indicatif::ProgressBar>,
+    total: AtomicU64,
+    done: AtomicU64,
+    stage: Mutex<String>,
+    last_quarter: AtomicU64,
+    interrupted: &'static AtomicBool,
+}
+
+impl Progress for Reporter {
+    fn stage(&self, name: &str, total: u64) {
+        self.total.store(total, Ordering::Relaxed);
+        self.done.store(0, Ordering::Relaxed);
+        self.last_quarter.store(0, Ordering::Relaxed);
+        *self.stage.lock().unwrap() = name.to_string();
+        match &self.bar {
+            Some(bar) => {
+                bar.set_length(total);
+                bar.set_position(0);
+                bar.set_message(name.to_string());
+            }
+            None => eprintln!("kiln: bake: {name} ({total} items)"),
+        }
+    }
+
+    fn advance(&self, n: u64) {
+        let done = self.done.fetch_add(n, Ordering::Relaxed) + n;
+        match &self.bar {
+            Some(bar) => bar.set_position(done),
+            None => {
+                let total = self.total.load(Ordering::Relaxed).max(1);
+                let quarter = done * 4 / total;
+                if quarter > self.last_quarter.fetch_max(quarter, Ordering::Relaxed) && quarter < 4 {
+                    eprintln!("kiln: bake: {} {}%", self.stage.lock().unwrap(), quarter * 25);
+                }
+            }
+        }
+    }
+
+    fn cancelled(&self) -> bool {
+        self.interrupted.load(Ordering::Relaxed)
+    }
+}
+
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+pub fn run(a: BakeArgs) -> anyhow::Result<()> {
+    let options = a.options()?;
+    output::check_output_folder(&a.output)?;
+    if let Some(threads) = a.threads {
+        rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build_global().ok();
+    }
+    // Ctrl-C or SIGTERM stops the bake between texels; nothing is written.
+    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::Relaxed));
+    let scene = crate::render::load_scene(&a.input)?;
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let bar = indicatif::ProgressBar::new(0);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{msg:>16} [{bar:40}] {pos}/{len} {elapsed}/{duration}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    let reporter = Reporter {
+        bar,
+        total: AtomicU64::new(0),
+        done: AtomicU64::new(0),
+        stage: Mutex::new(String::new()),
+        last_quarter: AtomicU64::new(0),
+        interrupted: &INTERRUPTED,
+    };
+    let baked = kiln_bake::bake(&scene, &options, &reporter).map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
+    if let Some(bar) = &reporter.bar {
+        bar.finish_and_clear();
+    }
+    if INTERRUPTED.load(Ordering::Relaxed) {
+        bail!("{}: interrupted; no output written", a.input.display());
+    }
+    let bytes = kiln_bake::output::write_baked_glb(&a.input, &baked.output).map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
+    if let Some(dir) = &a.dump {
+        dump_layers(dir, &baked.output)?;
+    }
+    output::write_atomically(&a.output, &bytes)?;
+    let s = &baked.stats;
+    eprintln!(
+        "kiln: baked {} texels ({} surface points) on {} page(s), {} rays in {:.2} s ({:.1} M rays/s); wrote {}",
+        s.texels,
+        s.surface_points,
+        s.pages,
+        s.rays,
+        s.seconds,
+        s.rays as f64 / s.seconds.max(1e-9) / 1e6,
+        a.output.display()
+    );
+    Ok(())
+}
+
+/// PFM: the Portable Float Map, linear 32-bit float RGB, bottom row first.
+fn write_pfm(path: &Path, width: u32, height: u32, texels: &[[f32; 3]]) -> anyhow::Result<()> {
+    let mut bytes = format!("PF\n{width} {height}\n-1.0\n").into_bytes();
+    for y in (0..height).rev() {
+        for x in 0..width {
+            for c in texels[(y * width + x) as usize] {
+                bytes.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+    }
+    output::write_atomically(path, &bytes)
+}
+
+fn dump_layers(dir: &Path, out: &kiln_bake::output::BakeOutput) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the folder", dir.display()))?;
+    for (kind, pages) in &out.layers {
+        let name = match kind {
+            kiln_scene::LayerKind::Baked => "baked".to_string(),
+            kiln_scene::LayerKind::Light { light } => format!("light{light}"),
+        };
+        for (p, texels) in pages.iter().enumerate() {
+            let (w, h) = out.page_sizes[p];
+            write_pfm(&dir.join(format!("{name}-page{p}.pfm")), w, h, texels)?;
+        }
+    }
+    for m in &out.world_maps {
+        let name = m.light.map_or("world-all".to_string(), |l| format!("world-light{l}"));
+        write_pfm(&dir.join(format!("{name}.pfm")), m.width, m.height, &m.texels)?;
+    }
+    eprintln!("kiln: wrote the layers as linear float PFM images into {}", dir.display());
+    Ok(())
+}
