@@ -36,6 +36,10 @@ pub struct BakeOptions {
     pub seed: u64,
     /// Every light's mode, overriding its extras.
     pub light_mode: Option<LightMode>,
+    /// Radius in texels of the filter that smooths each bounce's gathered light (0: none).
+    /// Indirect light varies slowly, so averaging neighbours on the same surface trades a
+    /// little blur of it for far less noise; direct light is never filtered.
+    pub indirect_filter: u32,
     /// World-space maps: texels per unit and height above the floor; `None` skips them.
     pub world_map: Option<(f32, f32)>,
 }
@@ -55,6 +59,7 @@ impl Default for BakeOptions {
             area_samples: 32,
             seed: 1,
             light_mode: None,
+            indirect_filter: 2,
             world_map: Some((4.0, 1.0)),
         }
     }
@@ -215,9 +220,12 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
     // Points inside geometry (a floor texel under a wall) move out before anything is lit.
     let texel_size = 1.0 / tpu;
     jobs.par_iter_mut().for_each(|job| {
+        // Count locally: one shared atomic per ray would serialise the threads.
+        let mut n = 0;
         for pt in &mut job.points {
-            pt.0 = push_out_of_geometry(&rs, pt.0, pt.1, texel_size, eps, &rays);
+            pt.0 = push_out_of_geometry(&rs, pt.0, pt.1, texel_size, eps, &mut n);
         }
+        rays.fetch_add(n, Ordering::Relaxed);
     });
 
     let lights: Vec<BakeLight> = BakeLight::all(scene, o.light_mode).into_iter().filter(|l| l.mode != LightMode::Dynamic).collect();
@@ -237,6 +245,7 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
             let mut baked = Vec3::ZERO;
             let mut mixed = vec![Vec3::ZERO; lights.len()];
             let mut rng = Rng::new(o.seed, 1, ji as u64);
+            let mut count = 0u64;
             for &(p, n, w) in &job.points {
                 let origin = p + n * eps;
                 for (li, light) in lights.iter().enumerate() {
@@ -249,7 +258,7 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
                     if e == Vec3::ZERO {
                         continue;
                     }
-                    rays.fetch_add(1, Ordering::Relaxed);
+                    count += 1;
                     let t_max = if dist.is_finite() { dist - 2.0 * eps } else { f32::MAX };
                     if !rs.occluded(origin, dir, t_max) {
                         match light.mode {
@@ -260,9 +269,10 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
                 }
                 if !area.is_empty() {
                     let per_point = o.area_samples.div_ceil(job.points.len() as u32).max(1);
-                    baked += area_irradiance(&rs, &area, &emitter_of, origin, n, per_point, eps, &mut rng, &rays) * w;
+                    baked += area_irradiance(&rs, &area, &emitter_of, origin, n, per_point, eps, &mut rng, &mut count) * w;
                 }
             }
+            rays.fetch_add(count, Ordering::Relaxed);
             progress.advance(1);
             (baked, mixed)
         })
@@ -302,18 +312,18 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
                 }
                 let mut rng = Rng::new(o.seed, 100 + bounce as u64, ji as u64);
                 let m = o.indirect_samples.div_ceil(job.points.len() as u32).max(1);
-                let strata = (m as f32).sqrt().ceil() as u32;
                 let mut sum = Vec3::ZERO;
                 for &(p, n, w) in &job.points {
                     let origin = p + n * eps;
                     let mut acc = Vec3::ZERO;
+                    rays.fetch_add(m as u64, Ordering::Relaxed);
+                    // A (0,2)-sequence, randomly shifted per point: stratified for any count
+                    // (a square grid would leave cells out and bias the estimate).
+                    let shift = rng.next_f32();
                     for s in 0..m {
-                        // Stratified over the disc of the cosine warp.
-                        let (sx, sy) = (s % strata, (s / strata) % strata);
-                        let u1 = (sx as f32 + rng.next_f32()) / strata as f32;
-                        let u2 = (sy as f32 + rng.next_f32()) / strata as f32;
+                        let u1 = (s as f32 + rng.next_f32()) / m as f32;
+                        let u2 = (radical_inverse(s) + shift).fract();
                         let dir = cosine_direction(n, u1, u2);
-                        rays.fetch_add(1, Ordering::Relaxed);
                         if let Some(hit) = rs.intersect(origin, dir, 0.0, f32::MAX) {
                             acc += lookup.reflected(&hit, dir, &bounce_source);
                         }
@@ -327,6 +337,7 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
         if cancelled.load(Ordering::Relaxed) {
             return Err("interrupted".into());
         }
+        let gathered = filter_indirect(&jobs, &gathered, &page_sizes, o.indirect_filter, texel_size);
         let mut next = blank(&page_sizes);
         for (job, g) in jobs.iter().zip(&gathered) {
             let i = (job.y * page_sizes[job.page].0 + job.x) as usize;
@@ -505,7 +516,7 @@ fn area_irradiance(
     samples: u32,
     eps: f32,
     rng: &mut Rng,
-    rays: &AtomicU64,
+    rays: &mut u64,
 ) -> Vec3 {
     let inv_pi = 1.0 / std::f32::consts::PI;
     let mut e = Vec3::ZERO;
@@ -524,7 +535,7 @@ fn area_irradiance(
                 cos_q = cos_q.abs();
             }
             if cos_p > 0.0 && cos_q > 0.0 {
-                rays.fetch_add(1, Ordering::Relaxed);
+                *rays += 1;
                 if !rs.occluded(origin, dir, d - 2.0 * eps) {
                     let pdf_light = pdf_a * d2 / cos_q;
                     let pdf_cos = cos_p * inv_pi;
@@ -535,7 +546,7 @@ fn area_irradiance(
         }
         // Direction sample.
         let dir = cosine_direction(n, rng.next_f32(), rng.next_f32());
-        rays.fetch_add(1, Ordering::Relaxed);
+        *rays += 1;
         if let Some(hit) = rs.intersect(origin, dir, 0.0, f32::MAX) {
             if let Some(ei) = emitter_of[hit.triangle as usize] {
                 let t = &area.triangles[ei as usize];
@@ -560,12 +571,12 @@ fn area_irradiance(
 /// A surface point that lies inside geometry (its tangent-plane neighbourhood meets a back
 /// face within a texel) moves just past that face, to the side it can see from: this keeps
 /// light from leaking under walls one texel thick.
-fn push_out_of_geometry(rs: &RayScene, p: Vec3, n: Vec3, reach: f32, eps: f32, rays: &AtomicU64) -> Vec3 {
+fn push_out_of_geometry(rs: &RayScene, p: Vec3, n: Vec3, reach: f32, eps: f32, rays: &mut u64) -> Vec3 {
     let (t, b) = n.any_orthonormal_pair();
     let origin = p + n * eps;
     let mut best: Option<(f32, Vec3)> = None;
     for dir in [t, -t, b, -b] {
-        rays.fetch_add(1, Ordering::Relaxed);
+        *rays += 1;
         if let Some(hit) = rs.intersect(origin, dir, 0.0, reach) {
             // A back face seen from the point: the point is behind that surface.
             if hit.geometric_normal.dot(dir) > 0.0 && best.is_none_or(|(d, _)| hit.t < d) {
@@ -609,6 +620,61 @@ impl Lookup<'_> {
         let _ = self.ray_scene;
         albedo * value
     }
+}
+
+/// Averages each texel's gathered light with its neighbours within `radius` texels that lie
+/// on the same surface: close in space (two texel sizes per texel of offset) and facing the
+/// same way. Chart borders, creases and other objects stay out of the average.
+fn filter_indirect(jobs: &[TexelJob], values: &[Vec3], sizes: &[(u32, u32)], radius: u32, texel: f32) -> Vec<Vec3> {
+    if radius == 0 {
+        return values.to_vec();
+    }
+    let mut at: Vec<Vec<u32>> = sizes.iter().map(|&(w, h)| vec![u32::MAX; (w * h) as usize]).collect();
+    for (i, j) in jobs.iter().enumerate() {
+        at[j.page][(j.y * sizes[j.page].0 + j.x) as usize] = i as u32;
+    }
+    let centre = |j: &TexelJob| {
+        let (mut p, mut n) = (Vec3::ZERO, Vec3::ZERO);
+        for &(q, m, w) in &j.points {
+            p += q * w;
+            n += m * w;
+        }
+        (p, n.normalize_or_zero())
+    };
+    let centres: Vec<(Vec3, Vec3)> = jobs.par_iter().map(centre).collect();
+    let r = radius as i32;
+    jobs.par_iter()
+        .enumerate()
+        .map(|(i, j)| {
+            let (w, h) = sizes[j.page];
+            let (p, n) = centres[i];
+            let (mut sum, mut count) = (Vec3::ZERO, 0.0f32);
+            for dy in -r..=r {
+                for dx in -r..=r {
+                    let (x, y) = (j.x as i32 + dx, j.y as i32 + dy);
+                    if x < 0 || y < 0 || x >= w as i32 || y >= h as i32 {
+                        continue;
+                    }
+                    let k = at[j.page][(y as u32 * w + x as u32) as usize];
+                    if k == u32::MAX {
+                        continue;
+                    }
+                    let (q, m) = centres[k as usize];
+                    let reach = texel * 2.0 * (dx.abs().max(dy.abs()) as f32 + 0.5);
+                    if m.dot(n) > 0.95 && (q - p).length() <= reach {
+                        sum += values[k as usize];
+                        count += 1.0;
+                    }
+                }
+            }
+            if count > 0.0 { sum / count } else { values[i] }
+        })
+        .collect()
+}
+
+/// Van der Corput: the bits of `i` mirrored about the binary point.
+fn radical_inverse(i: u32) -> f32 {
+    i.reverse_bits() as f32 * (1.0 / 4_294_967_296.0)
 }
 
 fn bilinear(page: &[Vec3], w: u32, h: u32, x: f32, y: f32) -> Vec3 {
@@ -687,7 +753,7 @@ fn world_maps(rs: &RayScene, scene: &Scene, lights: &[BakeLight], tpu: f32, heig
         .map(|i| {
             let (tx, ty) = (i % w, i / w);
             let (x, z) = (x0 + (tx as f32 + 0.5) * sx, z0 + (ty as f32 + 0.5) * sz);
-            rays.fetch_add(1, Ordering::Relaxed);
+            rays.fetch_add(1 + lights.len() as u64, Ordering::Relaxed);
             let floor = rs.intersect(Vec3::new(x, top, z), Vec3::NEG_Y, 0.0, f32::MAX)?;
             let p = floor.position + Vec3::Y * height.max(eps * 2.0);
             Some(
@@ -696,7 +762,6 @@ fn world_maps(rs: &RayScene, scene: &Scene, lights: &[BakeLight], tpu: f32, heig
                     .map(|l| {
                         let (dir, dist) = l.towards(p);
                         let e = l.unoccluded(p, 1.0);
-                        rays.fetch_add(1, Ordering::Relaxed);
                         let t_max = if dist.is_finite() { dist - eps } else { f32::MAX };
                         if e != Vec3::ZERO && !rs.occluded(p, dir, t_max) { e / std::f32::consts::PI } else { Vec3::ZERO }
                     })

@@ -39,6 +39,10 @@ pub struct BakeArgs {
     /// Emitter samples per texel (emissive materials are area lights)
     #[arg(long, default_value_t = 32)]
     pub area_samples: u32,
+    /// Radius in texels of the smoothing of each bounce's light (0: off; direct light is
+    /// never filtered)
+    #[arg(long, default_value_t = 2)]
+    pub indirect_filter: u32,
     /// Seed of the random numbers; the same input and seed give the same bytes
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -85,6 +89,7 @@ impl BakeArgs {
             area_samples: self.area_samples.clamp(1, 65536),
             seed: self.seed,
             light_mode: self.light_mode,
+            indirect_filter: self.indirect_filter.min(8),
             world_map: (!self.no_world_maps).then_some((self.world_map_texels_per_unit.max(0.01), self.world_map_height)),
         })
     }

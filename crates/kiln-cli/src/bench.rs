@@ -18,8 +18,8 @@ pub struct BenchArgs {
     /// Also write the results as JSON
     #[arg(long)]
     pub json: Option<PathBuf>,
-    /// Run only these suites (repeatable): import, render, skinning, shadows
-    #[arg(long = "suite", value_parser = ["import", "render", "skinning", "shadows"])]
+    /// Run only these suites (repeatable): import, render, skinning, shadows, bake
+    #[arg(long = "suite", value_parser = ["import", "render", "skinning", "shadows", "bake"])]
     pub suites: Vec<String>,
 }
 
@@ -70,6 +70,9 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     }
     if wants("shadows") {
         results.insert("shadows".into(), bench_shadows(&ctx, &renderer.caps, a.frames)?);
+    }
+    if wants("bake") {
+        results.insert("bake".into(), bench_bake()?);
     }
     results.insert("gl_renderer".into(), renderer.caps.renderer.clone().into());
     if let Some(path) = &a.json {
@@ -294,4 +297,94 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
     let mtps = (tris * reps) as f64 / secs / 1e6;
     println!("silhouette extraction (closed mesh, {tris} triangles, one core): {mtps:.1} M triangles/s (target >= 50)");
     Ok(serde_json::json!({"frames": rows, "silhouette_mtriangles_per_s": mtps, "closed": mesh.closed}))
+}
+
+/// The Cycles calibration scene of `../shared/reference/blender/`: a 4x4 m floor, a 1 m box at
+/// its centre, albedo 0.8, one point light of 79.58 W/sr (Blender's 1000 W) at glTF
+/// (1.5, 2.0, -0.5), baked; `boxes` more boxes around it grow the scene.
+pub fn calibration_scene(boxes: usize) -> kiln_scene::Scene {
+    use glam::{Mat4, Vec3, Vec4};
+    use kiln_scene::procedural::{box_primitive, plane_primitive, SceneBuilder};
+    let mut b = SceneBuilder::default();
+    let m = b.material("lambert", Vec4::new(0.8, 0.8, 0.8, 1.0));
+    let floor = b.mesh("floor", vec![plane_primitive(4.0, 1, Some(m))]);
+    b.node("floor", Mat4::IDENTITY, Some(floor));
+    let cube = b.mesh("box", vec![box_primitive(Vec3::splat(0.5), Some(m))]);
+    b.node("box", Mat4::from_translation(Vec3::new(0.0, 0.5, 0.0)), Some(cube));
+    let small = b.mesh("small", vec![box_primitive(Vec3::splat(0.05), Some(m))]);
+    for i in 0..boxes {
+        let a = i as f32 * 2.399; // golden angle: spread without overlap
+        let r = 0.9 + 0.9 * (i as f32 / boxes.max(1) as f32);
+        b.node(&format!("small.{i}"), Mat4::from_translation(Vec3::new(r * a.cos(), 0.05, r * a.sin())), Some(small));
+    }
+    b.point_light("lamp", Vec3::new(1.5, 2.0, -0.5), Vec3::ONE, 1000.0 / (4.0 * std::f32::consts::PI));
+    let mut s = b.build();
+    s.lights[0].mode = kiln_scene::LightMode::Baked;
+    s
+}
+
+/// Bake speed and noise on the calibration scene, against a converged kiln bake, with
+/// Cycles' published figures for the same scene beside it; and how time grows with texels
+/// and with scene size.
+fn bench_bake() -> anyhow::Result<serde_json::Value> {
+    use kiln_bake::{bake, BakeOptions, Silent};
+    let scene = calibration_scene(0);
+    let base = BakeOptions { texels_per_unit: Some(64.0), bounces: 3, world_map: None, ..Default::default() };
+    let floor_layer = |b: &kiln_bake::Baked| -> Vec<f32> {
+        // The floor is the first lightmapped instance; its page holds it.
+        let inst = b.output.instances.iter().find(|i| i.node == 0).unwrap();
+        b.output.layers[0].1[inst.page].iter().map(|t| t[0]).collect()
+    };
+    println!("\nbake: calibration scene (4x4 m floor at 64 texels/m = 256x256, 1 m box, point light), 3 bounces");
+    let t = Instant::now();
+    // The reference is unfiltered: the filter's own bias must show in the error.
+    let reference = bake(&scene, &BakeOptions { indirect_samples: 1024, indirect_filter: 0, ..base.clone() }, &Silent).map_err(anyhow::Error::msg)?;
+    let ref_secs = t.elapsed().as_secs_f64();
+    let ref_floor = floor_layer(&reference);
+    // Lit texels: those the light reaches directly (as the Cycles figures count them).
+    let direct = floor_layer(&bake(&scene, &BakeOptions { bounces: 0, ..base.clone() }, &Silent).map_err(anyhow::Error::msg)?);
+    println!("converged reference: 1024 rays per texel per bounce, {ref_secs:.1} s");
+    println!("{:<34} {:>8} {:>10} {:>12} {:>12} {:>10}", "kiln", "s", "RMS err", "M rays/s", "k texels/s", "vs Cycles");
+    let mut rows = Vec::new();
+    for (samples, filter) in [(16u32, 2u32), (32, 2), (64, 2), (64, 0), (128, 0)] {
+        let o = BakeOptions { indirect_samples: samples, indirect_filter: filter, ..base.clone() };
+        let t = Instant::now();
+        let b = bake(&scene, &o, &Silent).map_err(anyhow::Error::msg)?;
+        let secs = t.elapsed().as_secs_f64();
+        let f = floor_layer(&b);
+        // RMS relative difference over lit texels (as the Cycles figures are measured).
+        let (mut sum, mut n) = (0.0f64, 0usize);
+        for ((v, r), d) in f.iter().zip(&ref_floor).zip(&direct) {
+            if *d > 0.0 {
+                sum += (((v - r) / r) as f64).powi(2);
+                n += 1;
+            }
+        }
+        let rms = (sum / n.max(1) as f64).sqrt();
+        // Cycles, same scene, same machine class: 9.5 s for 0.79% RMS at 256 samples.
+        let vs = 9.5 / secs;
+        println!(
+            "{:<34} {secs:>8.2} {:>9.2}% {:>12.1} {:>12.1} {:>9.1}x",
+            format!("{samples} rays/texel/bounce, filter {filter}"),
+            rms * 100.0,
+            b.stats.rays as f64 / secs / 1e6,
+            b.stats.texels as f64 / secs / 1e3,
+            vs
+        );
+        rows.push(serde_json::json!({"samples": samples, "filter_radius": filter, "seconds": secs, "rms_error": rms, "rays": b.stats.rays, "texels": b.stats.texels, "speedup_vs_cycles_256spp": vs}));
+    }
+    println!("Cycles (../shared/reference/blender, 2 cores): 256 samples 8.9-10.2 s at 0.79% RMS; 64 samples 1.4-2.8 s at 1.8%");
+    println!("\n{:<34} {:>8} {:>12} {:>10}", "scaling (64 rays/texel/bounce)", "s", "texels", "triangles");
+    let mut scaling = Vec::new();
+    for (tpu, boxes) in [(32.0, 0usize), (64.0, 0), (128.0, 0), (64.0, 50), (64.0, 400)] {
+        let s = calibration_scene(boxes);
+        let o = BakeOptions { texels_per_unit: Some(tpu), indirect_samples: 64, ..base.clone() };
+        let t = Instant::now();
+        let b = bake(&s, &o, &Silent).map_err(anyhow::Error::msg)?;
+        let secs = t.elapsed().as_secs_f64();
+        let triangles: usize = s.mesh_instances().iter().map(|i| s.meshes[i.mesh].primitives.iter().map(|p| p.triangle_count()).sum::<usize>()).sum();
+        println!("{:<34} {secs:>8.2} {:>12} {:>10}", format!("{tpu} texels/m, {boxes} extra boxes"), b.stats.texels, triangles);
+        scaling.push(serde_json::json!({"texels_per_unit": tpu, "extra_boxes": boxes, "seconds": secs, "texels": b.stats.texels, "triangles": triangles}));
+    }
+    Ok(serde_json::json!({"reference_seconds": ref_secs, "runs": rows, "scaling": scaling}))
 }
