@@ -114,6 +114,7 @@ fn print_scene(file: &std::path::Path) -> anyhow::Result<()> {
         let ignored = if a.ignored_channels > 0 { format!(" ({} morph-weight channels ignored)", a.ignored_channels) } else { String::new() };
         println!("  animation {i} {:?}: {} channels{ignored}, time {} .. {}", name(&a.name), a.channels.len(), a.start, a.end);
     }
+    print_lightmaps(&scene);
     println!("extensions used: {}", if scene.extensions_used.is_empty() { "none".into() } else { scene.extensions_used.join(", ") });
     println!(
         "extensions required: {}",
@@ -123,4 +124,42 @@ fn print_scene(file: &std::path::Path) -> anyhow::Result<()> {
         println!("warning: {w}");
     }
     Ok(())
+}
+
+/// The `KILN_lightmaps` bake of a file `kiln bake` wrote: pages, layers, lightmapped nodes and
+/// world maps.
+fn print_lightmaps(scene: &kiln_scene::Scene) {
+    let Some(b) = &scene.baked else {
+        println!("lightmaps: none");
+        return;
+    };
+    let sizes: Vec<String> = b.page_sizes.iter().map(|(w, h)| format!("{w}x{h}")).collect();
+    println!("lightmaps: {} page(s) {}, RGBM range {}", b.page_sizes.len(), sizes.join(", "), b.rgbm_range);
+    let layers: Vec<String> = b
+        .layers
+        .iter()
+        .map(|l| match l.kind {
+            kiln_scene::LayerKind::Baked => "baked".to_string(),
+            kiln_scene::LayerKind::Light { light } => format!("light {light}"),
+        })
+        .collect();
+    println!("  layers: {}", if layers.is_empty() { "none".to_string() } else { layers.join(", ") });
+    println!("  instances: {} lightmapped node(s)", b.instances.len());
+    for i in &b.instances {
+        let so = i.scale_offset;
+        println!(
+            "    node {} {:?}: page {}, scale {:?} offset {:?}",
+            i.node,
+            name(&scene.nodes[i.node].name),
+            i.page,
+            [so.x, so.y],
+            [so.z, so.w]
+        );
+    }
+    println!("  world maps: {}", b.world_maps.len());
+    for m in &b.world_maps {
+        let img = &scene.images[m.image];
+        let light = m.light.map_or("all lights".to_string(), |l| format!("light {l}"));
+        println!("    {light}: {}x{} texels, {} above the floor", img.width, img.height, m.height);
+    }
 }

@@ -85,6 +85,13 @@ pub struct RenderArgs {
     /// Do not scissor lights to their screen bounds (for comparison)
     #[arg(long)]
     pub no_scissor: bool,
+    /// How a baked file lights dynamic geometry: world (one world-space map), world-directional
+    /// (a map per light times the direction factor), vertex or pixel (the OpenGL light model)
+    #[arg(long, default_value = "world-directional")]
+    pub dynamic_lighting: kiln_render::DynamicLighting,
+    /// Ignore a baked file's lightmaps and light everything dynamically
+    #[arg(long)]
+    pub no_bake: bool,
     /// Print what the frame drew (shadowed lights, volume casters, z-fail casters, silhouette quads)
     #[arg(long)]
     pub stats: bool,
@@ -245,6 +252,8 @@ pub fn frame_settings(a: &RenderArgs, camera: Camera) -> FrameSettings {
     f.light = a.light;
     f.force_zfail = a.zfail;
     f.scissor = !a.no_scissor;
+    f.dynamic_lighting = a.dynamic_lighting;
+    f.use_bake = !a.no_bake;
     f
 }
 

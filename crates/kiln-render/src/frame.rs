@@ -127,8 +127,40 @@ pub struct FrameSettings {
     pub force_zfail: bool,
     /// The light a per-light view shows, numbered as `kiln info` lists them.
     pub light: Option<usize>,
-    /// Which instances cast shadow volumes.
+    /// Which instances cast shadow volumes (for lights that are not mixed; a baked file's
+    /// mixed lights always take volumes from dynamic casters only).
     pub casters: Casters,
+    /// How dynamic geometry is lit in a baked file.
+    pub dynamic_lighting: DynamicLighting,
+    /// Use a baked file's lightmaps (else light it all dynamically, as an unbaked file).
+    pub use_bake: bool,
+}
+
+/// How dynamic geometry (skinned, animated) is lit in a baked file (the talk's choices).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DynamicLighting {
+    /// The single world-space lightmap: distance and occlusion, no direction.
+    World,
+    /// One world-space map per light times the per-vertex direction factor.
+    #[default]
+    WorldDirectional,
+    /// The OpenGL light model per vertex.
+    Vertex,
+    /// The OpenGL light model per pixel.
+    Pixel,
+}
+
+impl std::str::FromStr for DynamicLighting {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Ok(match s {
+            "world" => DynamicLighting::World,
+            "world-directional" => DynamicLighting::WorldDirectional,
+            "vertex" => DynamicLighting::Vertex,
+            "pixel" => DynamicLighting::Pixel,
+            _ => return Err(format!("unknown dynamic lighting {s:?} (expected world, world-directional, vertex or pixel)")),
+        })
+    }
 }
 
 /// Which instances cast shadow volumes.
@@ -158,6 +190,8 @@ impl FrameSettings {
             force_zfail: false,
             light: None,
             casters: Casters::All,
+            dynamic_lighting: DynamicLighting::default(),
+            use_bake: true,
         }
     }
 }
@@ -209,6 +243,7 @@ struct Draw<'a> {
 }
 
 /// Per-frame constants every surface pass sets.
+#[derive(Clone, Copy)]
 struct PassConstants {
     view_proj: Mat4,
     eye: Vec3,
@@ -219,6 +254,7 @@ struct PassConstants {
     ambient: Vec3,
     /// 1 when the scene has no lights at all (the final view then uses a headlight).
     headlight: f32,
+    dynamic_lighting: DynamicLighting,
 }
 
 /// How one surface pass draws: which program and what fixed state.
@@ -230,10 +266,26 @@ struct SurfacePass<'l> {
     light_pass: bool,
     output_linear: bool,
     flat_color: [f32; 4],
+    /// In a baked file, where each surface's light comes from (`None`: unbaked lighting).
+    baked: Option<BakedSource>,
+}
+
+/// The light a surface pass adds in a baked file.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum BakedSource {
+    /// The base pass: the baked layer on static surfaces; on dynamic ones the combined
+    /// world-space map (single-map mode) or nothing.
+    Base,
+    /// One light's pass: its lightmap layer on static surfaces, and on dynamic ones its world
+    /// map (times the direction factor) or the light model, by `DynamicLighting`. `static`
+    /// false skips static surfaces (a fully baked light has them in the baked layer).
+    Light { number: usize, world: Vec4, statics: bool },
 }
 
 /// A light of the frame, in world space.
 struct FrameLight {
+    /// How it was baked (a baked file's lights take their light from its layers).
+    mode: kiln_scene::LightMode,
     /// Position with w = 1, or the direction towards a directional light with w = 0.
     world: Vec4,
     /// Its 16 packed floats for `shaders/lights.glsl`.
@@ -344,6 +396,7 @@ impl Renderer {
             fog: frame.fog,
             ambient: frame.ambient,
             headlight: if lights.is_empty() { 1.0 } else { 0.0 },
+            dynamic_lighting: frame.dynamic_lighting,
         };
         let draws = collect_draws(scene, gpu, frame.view, eye, axis);
         let (opaque, blended): (Vec<&Draw>, Vec<&Draw>) = draws.iter().partition(|d| d.alpha != AlphaKind::Blend);
@@ -362,14 +415,14 @@ impl Renderer {
                     _ => BaseView::Depth,
                 };
                 self.begin(false, bg);
-                let pass = SurfacePass { view, lights: &[], light_pass: false, output_linear: false, flat_color: [0.0; 4] };
+                let pass = SurfacePass { view, lights: &[], light_pass: false, output_linear: false, flat_color: [0.0; 4], baked: None };
                 self.draw_surfaces(scene, gpu, &k, &opaque, pass, DepthMode::Write)?;
                 self.draw_surfaces(scene, gpu, &k, &blended, pass, DepthMode::Blend { premultiplied: false })?;
             }
             View::ShadowMask => {
                 let n = frame.light.unwrap();
                 self.begin(false, [0.0; 4]);
-                let black = SurfacePass { view: BaseView::Flat, lights: &[], light_pass: false, output_linear: false, flat_color: [0.0, 0.0, 0.0, 1.0] };
+                let black = SurfacePass { view: BaseView::Flat, lights: &[], light_pass: false, output_linear: false, flat_color: [0.0, 0.0, 0.0, 1.0], baked: None };
                 self.draw_surfaces(scene, gpu, &k, &opaque, black, DepthMode::Write)?;
                 self.shadow_volumes(scene, gpu, &k, frame, &opaque, &lights[n], true)?;
                 let white = SurfacePass { flat_color: [1.0; 4], ..black };
@@ -377,13 +430,16 @@ impl Renderer {
             }
             View::Stencil => {
                 self.begin(false, bg);
-                let albedo = SurfacePass { view: BaseView::Albedo, lights: &[], light_pass: false, output_linear: false, flat_color: [0.0; 4] };
+                let albedo = SurfacePass { view: BaseView::Albedo, lights: &[], light_pass: false, output_linear: false, flat_color: [0.0; 4], baked: None };
                 self.draw_surfaces(scene, gpu, &k, &opaque, albedo, DepthMode::Write)?;
                 unsafe { gl.clear(glow::STENCIL_BUFFER_BIT) };
                 for light in &lights {
                     self.shadow_volumes(scene, gpu, &k, frame, &opaque, light, false)?;
                 }
                 self.stencil_counts();
+            }
+            View::Final if gpu.lightmaps.is_some() && frame.use_bake => {
+                self.baked_frame(scene, gpu, &k, frame, &opaque, &blended, &lights)?;
             }
             View::Final | View::ShadowVolumes | View::Light => {
                 self.lit_frame(scene, gpu, &k, frame, &opaque, &blended, &lights)?;
@@ -441,7 +497,7 @@ impl Renderer {
             .iter()
             .enumerate()
             .map(|(i, l)| {
-                frame.shadows && only.is_none_or(|n| n == i) && opaque.iter().any(|d| casts(frame, l, d))
+                frame.shadows && only.is_none_or(|n| n == i) && opaque.iter().any(|d| casts(frame.casters, l, d))
             })
             .collect();
         let mut base_lights: Vec<usize> = (0..lights.len()).filter(|&i| !shadowed[i] && only.is_none_or(|n| n == i)).collect();
@@ -462,11 +518,12 @@ impl Renderer {
             output_linear: accumulate,
             // The one-light view's base pass lays down depth and coverage only.
             flat_color: [0.0, 0.0, 0.0, 1.0],
+            baked: None,
         };
         self.draw_surfaces(scene, gpu, k, opaque, base, DepthMode::Write)?;
         if only.is_some() && !base_lights.is_empty() {
             // The one light needs no stencil: draw it additively.
-            let pass = SurfacePass { view: BaseView::Final, lights: &packed, light_pass: true, output_linear: true, flat_color: [0.0; 4] };
+            let pass = SurfacePass { view: BaseView::Final, lights: &packed, light_pass: true, output_linear: true, flat_color: [0.0; 4], baked: None };
             self.draw_surfaces(scene, gpu, k, opaque, pass, DepthMode::EqualAdditive { stencil: false })?;
         }
         for &i in &additive {
@@ -480,7 +537,7 @@ impl Renderer {
             } else if frame.scissor {
                 self.set_scissor(light.scissor);
             }
-            let pass = SurfacePass { view: BaseView::Final, lights: &light.packed, light_pass: true, output_linear: true, flat_color: [0.0; 4] };
+            let pass = SurfacePass { view: BaseView::Final, lights: &light.packed, light_pass: true, output_linear: true, flat_color: [0.0; 4], baked: None };
             self.draw_surfaces(scene, gpu, k, opaque, pass, DepthMode::EqualAdditive { stencil })?;
             unsafe { self.gl.disable(glow::SCISSOR_TEST) };
         }
@@ -490,7 +547,7 @@ impl Renderer {
             .take(MAX_BASE_LIGHTS)
             .flat_map(|i| lights[i].packed)
             .collect();
-        let pass = SurfacePass { view: BaseView::Final, lights: &blend_lights, light_pass: false, output_linear: accumulate, flat_color: [0.0; 4] };
+        let pass = SurfacePass { view: BaseView::Final, lights: &blend_lights, light_pass: false, output_linear: accumulate, flat_color: [0.0; 4], baked: None };
         self.draw_surfaces(scene, gpu, k, blended, pass, DepthMode::Blend { premultiplied: accumulate })?;
         if frame.view == View::ShadowVolumes {
             for light in lights {
@@ -500,6 +557,83 @@ impl Renderer {
         if accumulate {
             self.resolve(frame, k.exposure);
         }
+        Ok(())
+    }
+
+    /// The frame of a baked file (design guide, "The frame"): the base pass lays down depth
+    /// and the baked layer on static surfaces (the combined world map on dynamic ones in the
+    /// single-map mode); each mixed light then carves only dynamic casters' shadows out of its
+    /// own layer; fully baked lights cost nothing but, outside the single-map mode, a pass over
+    /// dynamic surfaces; dynamic lights are drawn as in an unbaked file.
+    #[allow(clippy::too_many_arguments)]
+    fn baked_frame(
+        &mut self,
+        scene: &Scene,
+        gpu: &GpuScene,
+        k: &PassConstants,
+        frame: &FrameSettings,
+        opaque: &[&Draw],
+        blended: &[&Draw],
+        lights: &[FrameLight],
+    ) -> Result<(), RenderError> {
+        use kiln_scene::LightMode;
+        let (w, h) = (frame.width, frame.height);
+        if self.accum.as_ref().is_none_or(|t| t.width != w || t.height != h) {
+            let format = self.accumulation_format();
+            self.accum = Some(RenderTarget::with_format(&self.gl, &self.caps, w, h, format, true)?);
+        }
+        self.begin(true, [0.0; 4]);
+        // Indirect light is in the bake: no constant ambient.
+        let k = PassConstants { ambient: Vec3::ZERO, ..*k };
+        let base = SurfacePass { view: BaseView::Final, lights: &[], light_pass: false, output_linear: true, flat_color: [0.0; 4], baked: Some(BakedSource::Base) };
+        self.draw_surfaces(scene, gpu, &k, opaque, base, DepthMode::Write)?;
+        for (i, light) in lights.iter().enumerate() {
+            if frame.scissor && light.scissor.is_none() {
+                continue;
+            }
+            let light_pass = |baked| SurfacePass { view: BaseView::Final, lights: &light.packed, light_pass: true, output_linear: true, flat_color: [0.0; 4], baked };
+            match light.mode {
+                LightMode::Baked => {
+                    if frame.dynamic_lighting == DynamicLighting::World {
+                        continue;
+                    }
+                    let dynamic: Vec<&Draw> = opaque.iter().copied().filter(|d| d.dynamic).collect();
+                    if dynamic.is_empty() {
+                        continue;
+                    }
+                    if frame.scissor {
+                        self.set_scissor(light.scissor);
+                    }
+                    let pass = light_pass(Some(BakedSource::Light { number: i, world: light.world, statics: false }));
+                    self.draw_surfaces(scene, gpu, &k, &dynamic, pass, DepthMode::EqualAdditive { stencil: false })?;
+                }
+                LightMode::Mixed => {
+                    // Static shadows are in the layer; volumes only from dynamic casters.
+                    let stencil = frame.shadows && opaque.iter().any(|d| casts(Casters::Dynamic, light, d));
+                    if stencil {
+                        self.shadow_volumes_from(scene, gpu, &k, frame, opaque, light, true, Casters::Dynamic)?;
+                    } else if frame.scissor {
+                        self.set_scissor(light.scissor);
+                    }
+                    let pass = light_pass(Some(BakedSource::Light { number: i, world: light.world, statics: true }));
+                    self.draw_surfaces(scene, gpu, &k, opaque, pass, DepthMode::EqualAdditive { stencil })?;
+                }
+                LightMode::Dynamic => {
+                    let stencil = frame.shadows && opaque.iter().any(|d| casts(Casters::All, light, d));
+                    if stencil {
+                        self.shadow_volumes_from(scene, gpu, &k, frame, opaque, light, true, Casters::All)?;
+                    } else if frame.scissor {
+                        self.set_scissor(light.scissor);
+                    }
+                    self.draw_surfaces(scene, gpu, &k, opaque, light_pass(None), DepthMode::EqualAdditive { stencil })?;
+                }
+            }
+            unsafe { self.gl.disable(glow::SCISSOR_TEST) };
+        }
+        let blend_lights: Vec<f32> = lights.iter().take(MAX_BASE_LIGHTS).flat_map(|l| l.packed).collect();
+        let pass = SurfacePass { view: BaseView::Final, lights: &blend_lights, light_pass: false, output_linear: true, flat_color: [0.0; 4], baked: None };
+        self.draw_surfaces(scene, gpu, &k, blended, pass, DepthMode::Blend { premultiplied: true })?;
+        self.resolve(frame, k.exposure);
         Ok(())
     }
 
@@ -526,6 +660,21 @@ impl Renderer {
         light: &FrameLight,
         clear: bool,
     ) -> Result<(), RenderError> {
+        self.shadow_volumes_from(scene, gpu, k, frame, opaque, light, clear, frame.casters)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn shadow_volumes_from(
+        &mut self,
+        scene: &Scene,
+        gpu: &GpuScene,
+        k: &PassConstants,
+        frame: &FrameSettings,
+        opaque: &[&Draw],
+        light: &FrameLight,
+        clear: bool,
+        casters_filter: Casters,
+    ) -> Result<(), RenderError> {
         let gl = self.gl.clone();
         if frame.scissor {
             match light.scissor {
@@ -548,7 +697,7 @@ impl Renderer {
         pass.program.set_vec4("u_color", [0.0; 4]);
         let mut casters = gpu.casters.borrow_mut();
         for d in opaque {
-            if !casts(frame, light, d) {
+            if !casts(casters_filter, light, d) {
                 continue;
             }
             let Some(caster) = gpu.caster(&gl, &self.caps, &mut casters, scene, d.node, d.mesh, d.primitive, &d.joints) else { continue };
@@ -600,7 +749,7 @@ impl Renderer {
         }
         let mut casters = gpu.casters.borrow_mut();
         for d in opaque {
-            if !casts(frame, light, d) {
+            if !casts(frame.casters, light, d) {
                 continue;
             }
             let Some(caster) = gpu.caster(&gl, &self.caps, &mut casters, scene, d.node, d.mesh, d.primitive, &d.joints) else { continue };
@@ -717,7 +866,7 @@ impl Renderer {
                     cos_inner,
                 ];
                 let scissor = light_scissor(&view_proj, &frame.camera.view, li.position, reach, frame.width, frame.height);
-                FrameLight { world, packed, color: l.color, reach, scissor }
+                FrameLight { mode: l.mode, world, packed, color: l.color, reach, scissor }
             })
             .collect()
     }
@@ -775,6 +924,8 @@ impl Renderer {
         }
         let per_pixel = if pass.light_pass { true } else { self.lights_per_pixel() };
         for d in draws {
+            // Where this surface's light comes from in this pass; `None` skips it.
+            let Some(source) = self.surface_source(gpu, &pass, d, k.dynamic_lighting) else { continue };
             let material = d.prim.material.map(|m| scene.materials[m].clone()).unwrap_or_default();
             let emissive_map = self.emissive_map(&material);
             let skin_influences = if d.joints.is_empty() { 0 } else { d.prim.skin_influences };
@@ -792,10 +943,10 @@ impl Renderer {
                     Some(Fog::Linear { .. }) => FogMode::Linear,
                     Some(Fog::Exponential { .. }) => FogMode::Exponential,
                 },
-                lights: !pass.lights.is_empty() && pass.view == BaseView::Final,
+                lights: source.light_model && !pass.lights.is_empty() && pass.view == BaseView::Final,
                 light_pass: pass.light_pass,
                 output_linear: pass.output_linear && pass.view == BaseView::Final,
-                lights_per_pixel: per_pixel,
+                lights_per_pixel: per_pixel && source.per_pixel,
                 base_texture: material.base_color_texture.is_some(),
                 base_uv1,
                 base_uv_transform: material.base_color_texture.is_some_and(|t| t.transform.is_some()),
@@ -803,11 +954,8 @@ impl Renderer {
                 skin_influences,
                 skin_textbook: skin_influences > 1 && self.skinning_textbook,
                 palette_joints: if skin_influences > 0 { self.palette_joints } else { 0 },
-                prebaked: match (pass.view, &gpu.lightmaps) {
-                    (BaseView::Lightmap, Some(l)) if l.instances.contains_key(&d.node) && d.joints.is_empty() => Prebaked::Lightmap,
-                    (BaseView::Lightmap, Some(l)) if l.world_map.is_some() => Prebaked::WorldMap,
-                    _ => Prebaked::None,
-                },
+                prebaked: source.prebaked,
+                prebaked_direction: source.direction.is_some(),
             };
             let program = self.base.program(&gl, variant)?;
             program.use_program();
@@ -849,24 +997,17 @@ impl Renderer {
                 gpu.textures[t].bind(1);
                 program.set_i32("u_emissiveTexture", 1);
             }
-            if let Some(l) = &gpu.lightmaps {
-                match variant.prebaked {
-                    Prebaked::Lightmap => {
-                        let (page, so) = l.instances[&d.node];
-                        l.total[page].bind(2);
-                        program.set_i32("u_lightmap", 2);
-                        program.set_f32("u_lightmapRange", l.total_range);
-                        program.set_vec4("u_lightmapScaleOffset", so.to_array());
-                    }
-                    Prebaked::WorldMap => {
-                        let (tex, projection) = l.world_map.as_ref().unwrap();
-                        tex.bind(2);
-                        program.set_i32("u_lightmap", 2);
-                        program.set_f32("u_lightmapRange", l.range);
-                        program.set_mat4("u_worldMapProjection", &projection.to_cols_array());
-                    }
-                    Prebaked::None => {}
+            if let Some((texture, range)) = source.texture {
+                texture.bind(2);
+                program.set_i32("u_lightmap", 2);
+                program.set_f32("u_lightmapRange", range);
+                match source.placement {
+                    Placement::Lightmap(so) => program.set_vec4("u_lightmapScaleOffset", so.to_array()),
+                    Placement::World(projection) => program.set_mat4("u_worldMapProjection", &projection.to_cols_array()),
                 }
+            }
+            if let Some(light) = source.direction {
+                program.set_vec4("u_directionLight", light.to_array());
             }
             if let Some(m) = material.base_color_texture.and_then(|t| t.transform) {
                 program.set_mat3("u_baseUVTransform", &m.to_cols_array());
@@ -887,6 +1028,58 @@ impl Renderer {
         Ok(())
     }
 
+    /// How one draw is lit in one pass: its prebaked texture and placement, whether the
+    /// light model runs, or `None` to skip it (its light is already in another layer).
+    fn surface_source<'g>(&self, gpu: &'g GpuScene, pass: &SurfacePass, d: &Draw, mode: DynamicLighting) -> Option<SurfaceSource<'g>> {
+        let plain = SurfaceSource { prebaked: Prebaked::None, texture: None, placement: Placement::Lightmap(Vec4::ZERO), direction: None, light_model: true, per_pixel: true };
+        let lm = gpu.lightmaps.as_ref();
+        let lightmapped = lm.and_then(|l| if d.joints.is_empty() { l.instances.get(&d.node).copied() } else { None });
+        let world = |tex: Option<&'g kiln_gl::Texture2D>| {
+            let l = lm?;
+            let (_, projection) = l.world_map.as_ref()?;
+            Some(SurfaceSource { prebaked: Prebaked::WorldMap, texture: Some((tex?, l.range)), placement: Placement::World(*projection), direction: None, light_model: false, per_pixel: true })
+        };
+        if pass.view == BaseView::Lightmap {
+            let l = lm?;
+            return match lightmapped {
+                Some((page, so)) => Some(SurfaceSource { prebaked: Prebaked::Lightmap, texture: Some((&l.total[page], l.total_range)), placement: Placement::Lightmap(so), ..plain }),
+                None => Some(world(l.world_map.as_ref().map(|w| &w.0)).unwrap_or(SurfaceSource { light_model: false, ..plain })),
+            };
+        }
+        match pass.baked {
+            None => Some(plain),
+            Some(BakedSource::Base) => {
+                let l = lm?;
+                match lightmapped {
+                    Some((page, so)) => Some(SurfaceSource { prebaked: Prebaked::Lightmap, texture: Some((&l.baked_pages[page], l.range)), placement: Placement::Lightmap(so), light_model: false, ..plain }),
+                    None if mode == DynamicLighting::World => world(l.world_map.as_ref().map(|w| &w.0)),
+                    // The other modes light dynamic surfaces light by light.
+                    None => Some(SurfaceSource { light_model: false, ..plain }),
+                }
+            }
+            Some(BakedSource::Light { number, world: light, statics }) => {
+                let l = lm?;
+                match lightmapped {
+                    Some((page, so)) if statics => {
+                        let pages = l.light_pages.get(&number)?;
+                        Some(SurfaceSource { prebaked: Prebaked::Lightmap, texture: Some((&pages[page], l.range)), placement: Placement::Lightmap(so), light_model: false, ..plain })
+                    }
+                    Some(_) => None,
+                    None => match mode {
+                        // The single map already holds every baked light.
+                        DynamicLighting::World => None,
+                        DynamicLighting::WorldDirectional => {
+                            let s = world(l.light_world_maps.get(&number))?;
+                            Some(SurfaceSource { direction: Some(light), ..s })
+                        }
+                        DynamicLighting::Vertex => Some(SurfaceSource { per_pixel: false, ..plain }),
+                        DynamicLighting::Pixel => Some(plain),
+                    },
+                }
+            }
+        }
+    }
+
     /// The emissive texture to bind, if it can share the base colour's UVs (one varying
     /// between them keeps the GLES2 varying budget for later passes).
     fn emissive_map(&mut self, m: &kiln_scene::Material) -> Option<usize> {
@@ -904,6 +1097,25 @@ impl Renderer {
     }
 }
 
+/// How one draw takes its light in one pass (see `Renderer::surface_source`).
+struct SurfaceSource<'g> {
+    prebaked: Prebaked,
+    /// The RGBM texture and its range.
+    texture: Option<(&'g kiln_gl::Texture2D, f32)>,
+    placement: Placement,
+    /// The light whose direction factor multiplies the prebaked light.
+    direction: Option<Vec4>,
+    /// Evaluate the pass's packed lights with the OpenGL light model.
+    light_model: bool,
+    per_pixel: bool,
+}
+
+#[derive(Clone, Copy)]
+enum Placement {
+    Lightmap(Vec4),
+    World(Mat4),
+}
+
 /// How a surface pass uses depth, stencil and blending.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum DepthMode {
@@ -918,8 +1130,8 @@ enum DepthMode {
 }
 
 /// Does this draw cast a volume for this light in this frame?
-fn casts(frame: &FrameSettings, light: &FrameLight, d: &Draw) -> bool {
-    (frame.casters == Casters::All || d.dynamic) && within_reach(light, &d.sphere)
+fn casts(filter: Casters, light: &FrameLight, d: &Draw) -> bool {
+    (filter == Casters::All || d.dynamic) && within_reach(light, &d.sphere)
 }
 
 fn within_reach(light: &FrameLight, caster: &Sphere) -> bool {

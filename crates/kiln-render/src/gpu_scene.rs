@@ -39,6 +39,12 @@ pub struct GpuLightmaps {
     /// The combined world-space map and its projection; RGBM with `range`.
     pub world_map: Option<(Texture2D, glam::Mat4)>,
     pub range: f32,
+    /// The baked layer's pages (RGBM with `range`).
+    pub baked_pages: Vec<Texture2D>,
+    /// Per mixed light (numbered as `--light N`): its layer's pages.
+    pub light_pages: HashMap<usize, Vec<Texture2D>>,
+    /// Per light: its world-space map (same projection as the combined one).
+    pub light_world_maps: HashMap<usize, Texture2D>,
 }
 
 /// E/pi of one RGBM texel.
@@ -88,7 +94,28 @@ fn upload_lightmaps(gl: &Gl, scene: &Scene) -> Result<Option<GpuLightmaps>, Stri
         None => None,
     };
     let instances = b.instances.iter().map(|i| (i.node, (i.page, i.scale_offset))).collect();
-    Ok(Some(GpuLightmaps { total, total_range, instances, world_map, range: b.rgbm_range }))
+    let texture = |image: usize| {
+        let img = &scene.images[image];
+        Texture2D::new_rgba8(gl, img.width, img.height, Some(&img.rgba8), SamplerState::CLAMPED_LINEAR, false)
+    };
+    let mut baked_pages = Vec::new();
+    let mut light_pages = HashMap::new();
+    for layer in &b.layers {
+        let pages = layer.pages.iter().map(|&i| texture(i)).collect::<Result<Vec<_>, _>>()?;
+        match layer.kind {
+            kiln_scene::LayerKind::Baked => baked_pages = pages,
+            kiln_scene::LayerKind::Light { light } => {
+                light_pages.insert(light, pages);
+            }
+        }
+    }
+    let mut light_world_maps = HashMap::new();
+    for m in &b.world_maps {
+        if let Some(l) = m.light {
+            light_world_maps.insert(l, texture(m.image)?);
+        }
+    }
+    Ok(Some(GpuLightmaps { total, total_range, instances, world_map, range: b.rgbm_range, baked_pages, light_pages, light_world_maps }))
 }
 
 /// (instance node for skinned casters, mesh, primitive).

@@ -10,5 +10,5 @@ mod gpu_scene;
 pub mod passes;
 pub mod shaders;
 
-pub use frame::{Casters, Fog, FrameSettings, FrameStats, RenderError, Renderer, View};
+pub use frame::{Casters, DynamicLighting, Fog, FrameSettings, FrameStats, RenderError, Renderer, View};
 pub use gpu_scene::GpuScene;

@@ -6,6 +6,10 @@ uniform sampler2D u_lightmap;
 uniform float u_lightmapRange;
 varying vec2 v_lightmapUV;
 
+#if PREBAKED_DIRECTION
+varying float v_directionFactor;
+#endif
+
 vec3 prebaked_light() {
     vec4 t = texture2D(u_lightmap, v_lightmapUV);
     return t.rgb * (t.a * u_lightmapRange);
@@ -73,19 +77,26 @@ void main() {
     gl_FragColor = vec4(linear_to_srgb(albedo.rgb), albedo.a);
 #else
     // Outgoing radiance of a Lambertian surface: albedo * E / pi (design guide, light units).
-#if MAX_LIGHTS > 0 && LIGHTS_PER_PIXEL
-    vec3 e = irradiance(v_worldPosition, n);
+#if PREBAKED > 0
+    // Prebaked E/pi: a lightmap layer or a world-space map (times the direction factor in
+    // the talk's direction-aware variant).
+    vec3 light_over_pi = prebaked_light();
+#if PREBAKED_DIRECTION
+    light_over_pi *= v_directionFactor;
+#endif
+#elif MAX_LIGHTS > 0 && LIGHTS_PER_PIXEL
+    vec3 light_over_pi = irradiance(v_worldPosition, n) / 3.14159265;
 #elif MAX_LIGHTS > 0
-    vec3 e = v_irradiance;
+    vec3 light_over_pi = v_irradiance / 3.14159265;
 #elif LIGHT_PASS
-    vec3 e = vec3(0.0);
+    vec3 light_over_pi = vec3(0.0);
 #else
     // Headlight for scenes without lights: unit irradiance from the eye.
-    vec3 e = vec3(3.14159265 * max(0.0, dot(n, normalize(v_toEye))) * u_headlight);
+    vec3 light_over_pi = vec3(max(0.0, dot(n, normalize(v_toEye))) * u_headlight);
 #endif
 #if LIGHT_PASS
     // One light's share, added onto the base pass: no ambient or emission, fog scales it.
-    vec3 radiance = albedo.rgb * e / 3.14159265;
+    vec3 radiance = albedo.rgb * light_over_pi;
 #if FOG_MODE > 0
     radiance *= fog_factor(length(v_toEye));
 #endif
@@ -94,7 +105,7 @@ void main() {
 #if EMISSIVE_TEXTURE
     emissive *= srgb_to_linear(texture2D(u_emissiveTexture, v_baseUV).rgb);
 #endif
-    vec3 radiance = albedo.rgb * (e / 3.14159265 + u_ambient) + emissive;
+    vec3 radiance = albedo.rgb * (light_over_pi + u_ambient) + emissive;
 #if FOG_MODE > 0
     radiance = apply_fog(radiance, length(v_toEye));
 #endif

@@ -29,6 +29,13 @@ varying vec2 v_lightmapUV;
 uniform mat4 u_worldMapProjection;
 varying vec2 v_lightmapUV;
 #endif
+#if PREBAKED_DIRECTION
+// The direction-aware variant: the OpenGL light model's direction factor per vertex, from
+// the (skinned) normal; u_directionLight is the light's position (w = 1) or the direction
+// towards it (w = 0).
+uniform vec4 u_directionLight;
+varying float v_directionFactor;
+#endif
 #if MAX_LIGHTS > 0 && !LIGHTS_PER_PIXEL
 // The talk's per-vertex lighting: irradiance interpolated across the triangle.
 varying vec3 v_irradiance;
@@ -56,6 +63,9 @@ void main() {
     v_color = a_color;
     v_viewDepth = dot(world.xyz - u_eye, u_viewAxis);
     v_toEye = u_eye - world.xyz;
+#if PREBAKED_DIRECTION
+    v_directionFactor = max(0.0, dot(normalize(v_normal), normalize(u_directionLight.xyz - world.xyz * u_directionLight.w)));
+#endif
 #if PREBAKED == 1
     v_lightmapUV = a_uv1 * u_lightmapScaleOffset.xy + u_lightmapScaleOffset.zw;
 #elif PREBAKED == 2

@@ -91,8 +91,10 @@ pub struct BaseVariant {
     pub skin_textbook: bool,
     /// Joints in the uniform palette (from the queried vertex uniform budget).
     pub palette_joints: u16,
-    /// Prebaked light read by the lightmap view.
+    /// Prebaked light: the lightmap view, and baked scenes' base and light passes.
     pub prebaked: Prebaked,
+    /// Multiply the prebaked light by the per-vertex direction factor of one light.
+    pub prebaked_direction: bool,
 }
 
 /// Skinning choices of a variant: (influences, textbook).
@@ -142,6 +144,7 @@ impl BaseVariant {
                                     skin_textbook: false,
                                     palette_joints: 0,
                                     prebaked: if view == BaseView::Lightmap { Prebaked::Lightmap } else { Prebaked::None },
+                                    prebaked_direction: false,
                                 });
                             }
                         }
@@ -152,6 +155,19 @@ impl BaseVariant {
         // The lightmap view of dynamic geometry reads the world-space map.
         let lightmapped: Vec<BaseVariant> = out.iter().filter(|v| v.view == BaseView::Lightmap).copied().collect();
         out.extend(lightmapped.into_iter().map(|v| BaseVariant { prebaked: Prebaked::WorldMap, ..v }));
+        // Baked scenes: lit passes (base and light passes into the accumulation target) read
+        // lightmaps on static surfaces and world-space maps, with or without direction, on
+        // dynamic ones.
+        let lit: Vec<BaseVariant> =
+            out.iter().filter(|v| v.view == BaseView::Final && v.output_linear && !v.lights_per_pixel).copied().collect();
+        for v in lit {
+            let v = BaseVariant { lights: false, ..v };
+            out.push(BaseVariant { prebaked: Prebaked::Lightmap, ..v });
+            out.push(BaseVariant { prebaked: Prebaked::WorldMap, ..v });
+            out.push(BaseVariant { prebaked: Prebaked::WorldMap, prebaked_direction: true, ..v });
+        }
+        out.sort_by_key(|v| v.name());
+        out.dedup_by_key(|v| v.name());
         // Skinning touches only the vertex stage's position and normal, so each skinning mode
         // is crossed with what the vertex stage also varies (views, alpha, light paths) and
         // with both palette sizes, not with every fragment-only feature again.
@@ -172,7 +188,7 @@ impl BaseVariant {
 
     pub fn name(&self) -> String {
         format!(
-            "base[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}]",
+            "base[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}]",
             self.view,
             self.alpha,
             self.fog,
@@ -188,6 +204,12 @@ impl BaseVariant {
                 (0, _) => String::new(),
                 (n, false) => format!(",skin{n}/{}", self.palette_joints),
                 (n, true) => format!(",textbook{n}/{}", self.palette_joints),
+            },
+            match (self.prebaked, self.prebaked_direction) {
+                (Prebaked::None, _) => "",
+                (Prebaked::Lightmap, _) => ",lightmap",
+                (Prebaked::WorldMap, false) => ",world-map",
+                (Prebaked::WorldMap, true) => ",world-map-directional",
             }
         )
     }
@@ -208,6 +230,7 @@ impl BaseVariant {
             ("VIEW_FLAT", "4"),
             ("VIEW_LIGHTMAP", "5"),
             ("PREBAKED", match self.prebaked { Prebaked::None => "0", Prebaked::Lightmap => "1", Prebaked::WorldMap => "2" }),
+            ("PREBAKED_DIRECTION", if self.prebaked_direction { "1" } else { "0" }),
             ("VIEW", self.view.shader_value()),
             ("ALPHA_MASK", if self.alpha == AlphaKind::Mask { "1" } else { "0" }),
             ("ALPHA_BLEND", if self.alpha == AlphaKind::Blend { "1" } else { "0" }),
