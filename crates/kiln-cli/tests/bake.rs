@@ -1,0 +1,860 @@
+//! `kiln bake` end to end, through the real binary: determinism across seeds and thread counts,
+//! interruption (SIGINT, SIGTERM) leaving nothing behind, the CornellBox's emissive ceiling
+//! lighting the room, the Khronos validator on real bakes, no light leaking under a wall one
+//! texel thick, `--dump`'s float images against the .glb's RGBM texels, light modes, and bad
+//! inputs refused with one line.
+//!
+//! Every bake is small (a few thousand texels, few samples): the whole file runs in seconds.
+//! Texels are decoded as docs/FORMAT.md says, without kiln's own decoder: E/pi =
+//! (r, g, b) / 255 * a / 255 * range, and mapped back to the world through TEXCOORD_1 and the
+//! node's `scaleOffset`.
+
+mod common;
+use common::{assets, kiln, run_ok, scratch, GltfBuilder};
+use glam::{Mat3, Vec2, Vec3};
+use kiln_scene::{LayerKind, Scene};
+use serde_json::{json, Value};
+use std::io::BufRead;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const PI: f32 = std::f32::consts::PI;
+
+// ---------------------------------------------------------------------------------------------
+// Building inputs
+
+/// One triangle list: positions, normals, u16 indices.
+#[derive(Default)]
+struct Geometry {
+    positions: Vec<f32>,
+    normals: Vec<f32>,
+    indices: Vec<u16>,
+}
+
+impl Geometry {
+    /// A rectangle centred at `c` spanning c ± u ± v, facing u × v (counter-clockwise seen
+    /// from that side).
+    fn face(&mut self, c: Vec3, u: Vec3, v: Vec3) {
+        let n = u.cross(v).normalize();
+        let base = (self.positions.len() / 3) as u16;
+        for p in [c - u - v, c + u - v, c + u + v, c - u + v] {
+            self.positions.extend(p.to_array());
+            self.normals.extend(n.to_array());
+        }
+        self.indices.extend([0, 1, 2, 0, 2, 3].map(|i| base + i));
+    }
+
+    /// The floor y = 0 over [-half, half]^2, facing up.
+    fn floor(half: f32) -> Geometry {
+        let mut g = Geometry::default();
+        g.face(Vec3::ZERO, Vec3::Z * half, Vec3::X * half);
+        g
+    }
+
+    /// An axis-aligned box from `lo` to `hi`, faces outwards.
+    fn cuboid(lo: Vec3, hi: Vec3) -> Geometry {
+        let (c, h) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
+        let (x, y, z) = (Vec3::X * h.x, Vec3::Y * h.y, Vec3::Z * h.z);
+        let mut g = Geometry::default();
+        g.face(c + x, y, z); // y × z = +x
+        g.face(c - x, z, y);
+        g.face(c + y, z, x); // z × x = +y
+        g.face(c - y, x, z);
+        g.face(c + z, x, y); // x × y = +z
+        g.face(c - z, y, x);
+        g
+    }
+}
+
+/// A scene under construction: the builder plus the KHR_lights_punctual lights.
+struct Input {
+    b: GltfBuilder,
+    lights: Vec<Value>,
+}
+
+impl Input {
+    fn new() -> Input {
+        Input { b: GltfBuilder::default(), lights: Vec::new() }
+    }
+
+    fn material(&mut self, name: &str, rgb: [f32; 3]) -> usize {
+        self.b.push("materials", json!({"name": name, "pbrMetallicRoughness": {"baseColorFactor": [rgb[0], rgb[1], rgb[2], 1.0]}}))
+    }
+
+    /// A node with a mesh of `g`; returns the node index.
+    fn mesh_node(&mut self, name: &str, g: &Geometry, material: usize) -> usize {
+        let pos = self.b.floats(&g.positions, 3);
+        let nrm = self.b.floats(&g.normals, 3);
+        let idx = self.b.indices_u16(&g.indices);
+        let mesh = self.b.push(
+            "meshes",
+            json!({"name": name, "primitives": [{"attributes": {"POSITION": pos, "NORMAL": nrm}, "indices": idx, "material": material}]}),
+        );
+        self.b.push("nodes", json!({"name": name, "mesh": mesh}))
+    }
+
+    /// A light definition (`mode` goes into its extras, `None`: no extras); returns its index.
+    fn light(&mut self, name: &str, intensity: f32, mode: Option<&str>) -> usize {
+        let mut l = json!({"name": name, "type": "point", "color": [1.0, 1.0, 1.0], "intensity": intensity});
+        if let Some(m) = mode {
+            l["extras"] = json!({"light_mode": m});
+        }
+        self.lights.push(l);
+        self.lights.len() - 1
+    }
+
+    /// A node carrying light definition `light` at `at`; returns the node index.
+    fn light_node(&mut self, name: &str, light: usize, at: Vec3) -> usize {
+        self.b.push(
+            "nodes",
+            json!({"name": name, "translation": at.to_array(), "extensions": {"KHR_lights_punctual": {"light": light}}}),
+        )
+    }
+
+    fn write(mut self, dir: &Path, name: &str) -> PathBuf {
+        if !self.lights.is_empty() {
+            self.b.json["extensions"] = json!({"KHR_lights_punctual": {"lights": self.lights}});
+            self.b.json["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+        }
+        self.b.write(dir, name)
+    }
+}
+
+/// A 4x4 floor, a unit box on it, and `lights` (name, intensity, mode, position) in node order,
+/// each its own definition.
+fn room(dir: &Path, name: &str, lights: &[(&str, f32, Option<&str>, Vec3)]) -> PathBuf {
+    let mut s = Input::new();
+    let white = s.material("white", [0.8, 0.8, 0.8]);
+    let red = s.material("red", [0.8, 0.2, 0.1]);
+    s.mesh_node("floor", &Geometry::floor(2.0), white);
+    s.mesh_node("box", &Geometry::cuboid(Vec3::new(-0.5, 0.0, -0.5), Vec3::new(0.5, 1.0, 0.5)), red);
+    for &(n, i, mode, at) in lights {
+        let l = s.light(n, i, mode);
+        s.light_node(n, l, at);
+    }
+    s.write(dir, name)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Running bakes
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// A small bake: 4 texels per unit, 8 samples, one bounce, no world maps.
+const SMALL: &[&str] = &["--texels-per-unit", "4", "--samples", "8", "--area-samples", "8", "--bounces", "1", "--no-world-maps"];
+
+/// `kiln bake IN -o OUT ARGS...`, which must succeed; prints how long it took.
+fn bake(input: &Path, output: &Path, args: &[&str]) -> Output {
+    let started = Instant::now();
+    let mut all = vec!["bake", s(input), "-o", s(output)];
+    all.extend_from_slice(args);
+    let out = run_ok(&all, &[]);
+    eprintln!("bake of {} ({}) took {:.2} s", input.display(), args.join(" "), started.elapsed().as_secs_f64());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("kiln: baked "), "no summary line:\n{err}");
+    assert!(output.is_file(), "{} was not written", output.display());
+    out
+}
+
+fn load(path: &Path) -> Scene {
+    kiln_scene::load(path, &Default::default()).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// Entries of `dir` that look like a temporary file of the atomic writes (`.NAME.PID.tmp`).
+fn temporaries(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.') || n.ends_with(".tmp"))
+        .collect()
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading bakes (docs/FORMAT.md, by hand)
+
+fn rgbm(px: [u8; 4], range: f32) -> [f32; 3] {
+    let m = px[3] as f32 / 255.0 * range;
+    [px[0] as f32 / 255.0 * m, px[1] as f32 / 255.0 * m, px[2] as f32 / 255.0 * m]
+}
+
+/// The image of `kind`'s layer on `page`.
+fn layer_image<'a>(scene: &'a Scene, kind: &LayerKind, page: usize) -> &'a kiln_scene::Image {
+    let baked = scene.baked.as_ref().expect("scene.baked");
+    let layer = baked.layers.iter().find(|l| l.kind == *kind).unwrap_or_else(|| panic!("no {kind:?} layer"));
+    &scene.images[layer.pages[page]]
+}
+
+/// A lightmap texel whose centre lies on the node's surface.
+#[derive(Clone, Copy, Debug)]
+struct Texel {
+    page: usize,
+    x: u32,
+    y: u32,
+    position: Vec3,
+    normal: Vec3,
+}
+
+/// Every texel of `node`'s lightmap rectangle whose centre lies inside one of its triangles,
+/// with the world position and normal there: page uv = TEXCOORD_1 * (su, sv) + (ou, ov).
+fn texels(scene: &Scene, node: usize) -> Vec<Texel> {
+    let baked = scene.baked.as_ref().expect("scene.baked");
+    let inst = baked.instances.iter().find(|i| i.node == node).unwrap_or_else(|| panic!("node {node} is not lightmapped"));
+    let (pw, ph) = baked.page_sizes[inst.page];
+    let so = inst.scale_offset;
+    let world = scene.nodes[node].world;
+    let normal_matrix = Mat3::from_mat4(world).inverse().transpose();
+    // The rectangle the instance covers, in texels.
+    let (x0, x1) = ((so.z * pw as f32).floor() as u32, (((so.z + so.x) * pw as f32).ceil() as u32).min(pw));
+    let (y0, y1) = ((so.w * ph as f32).floor() as u32, (((so.w + so.y) * ph as f32).ceil() as u32).min(ph));
+    let mut out = Vec::new();
+    for prim in &scene.meshes[scene.nodes[node].mesh.unwrap()].primitives {
+        let uv1 = prim.uv1.as_ref().expect("TEXCOORD_1");
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let page_uv = Vec2::new((x as f32 + 0.5) / pw as f32, (y as f32 + 0.5) / ph as f32);
+                let uv = (page_uv - Vec2::new(so.z, so.w)) / Vec2::new(so.x, so.y);
+                for t in prim.indices.chunks_exact(3) {
+                    let [a, b, c] = [0, 1, 2].map(|k| uv1[t[k] as usize]);
+                    let d = (b - a).perp_dot(c - a);
+                    if d.abs() < 1e-12 {
+                        continue;
+                    }
+                    let l1 = (uv - a).perp_dot(c - a) / d;
+                    let l2 = (b - a).perp_dot(uv - a) / d;
+                    let l0 = 1.0 - l1 - l2;
+                    if l0 >= 0.0 && l1 >= 0.0 && l2 >= 0.0 {
+                        let at = |v: &[Vec3]| v[t[0] as usize] * l0 + v[t[1] as usize] * l1 + v[t[2] as usize] * l2;
+                        out.push(Texel {
+                            page: inst.page,
+                            x,
+                            y,
+                            position: world.transform_point3(at(&prim.positions)),
+                            normal: (normal_matrix * at(&prim.normals)).normalize(),
+                        });
+                        break;
+                    }
+                }
+            }
+        }
+    }
+    assert!(!out.is_empty(), "node {node} has no texel centre on its surface");
+    out
+}
+
+/// `kind`'s layer at texel `t`, decoded to E/pi.
+fn value(scene: &Scene, kind: &LayerKind, t: &Texel) -> [f32; 3] {
+    rgbm(layer_image(scene, kind, t.page).pixel(t.x, t.y), scene.baked.as_ref().unwrap().rgbm_range)
+}
+
+fn node_named(scene: &Scene, name: &str) -> usize {
+    scene.nodes.iter().position(|n| n.name.as_deref() == Some(name)).unwrap_or_else(|| panic!("no node {name:?}"))
+}
+
+/// E/pi of a point light of intensity `i` at `light` on an upward surface at `p`.
+fn point_on_floor(light: Vec3, i: f32, p: Vec3) -> f32 {
+    let d = light - p;
+    i * d.y / d.length().powi(3) / PI
+}
+
+// ---------------------------------------------------------------------------------------------
+// 1. Determinism
+
+#[test]
+fn the_same_seed_gives_the_same_bytes_whatever_the_thread_count() {
+    let dir = scratch("bake-determinism");
+    let input = room(&dir, "room", &[("lamp", 8.0, None, Vec3::new(0.3, 2.0, 0.1))]);
+    let args = |seed: &'static str, threads: &'static str| {
+        let mut a = vec!["--texels-per-unit", "4", "--samples", "8", "--area-samples", "8", "--bounces", "1"];
+        a.extend(["--world-map-texels-per-unit", "2", "--seed", seed, "--threads", threads]);
+        a
+    };
+    let (one, two, other) = (dir.join("one.glb"), dir.join("two.glb"), dir.join("other.glb"));
+    bake(&input, &one, &args("7", "1"));
+    bake(&input, &two, &args("7", "2"));
+    bake(&input, &other, &args("8", "2"));
+    let (a, b, c) = (std::fs::read(&one).unwrap(), std::fs::read(&two).unwrap(), std::fs::read(&other).unwrap());
+    assert!(a == b, "seed 7 on 1 and 2 threads gave different files ({} and {} bytes)", a.len(), b.len());
+    assert!(a != c, "seeds 7 and 8 gave the same file: the bounces must sample randomly");
+    // The seed changes the noise, not the layout: same pages, same instances, close light.
+    let (sa, sc) = (load(&one), load(&other));
+    let (ba, bc) = (sa.baked.as_ref().unwrap(), sc.baked.as_ref().unwrap());
+    assert_eq!(ba.page_sizes, bc.page_sizes);
+    assert_eq!(ba.instances, bc.instances);
+    assert_eq!(ba.world_maps.len(), 2, "a combined world map and one for the light");
+    let floor = node_named(&sa, "floor");
+    let mean = |scene: &Scene| {
+        let t = texels(scene, floor);
+        t.iter().map(|t| value(scene, &LayerKind::Baked, t)[0]).sum::<f32>() / t.len() as f32
+    };
+    let (ma, mc) = (mean(&sa), mean(&sc));
+    assert!(ma > 0.0 && ((ma - mc) / ma).abs() < 0.05, "mean indirect light on the floor: seed 7 {ma}, seed 8 {mc}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 2. Interruption
+
+/// Starts a bake that would take minutes, signals it once it is lighting texels, and checks it
+/// stops soon with one error line and writes nothing.
+fn interrupt_with(signal: &str) {
+    let dir = scratch(&format!("bake-interrupt-{signal}"));
+    let input = room(&dir, "room", &[("lamp", 8.0, None, Vec3::new(0.3, 2.0, 0.1))]);
+    let out_dir = dir.join("out");
+    std::fs::create_dir_all(&out_dir).unwrap();
+    let output = out_dir.join("room.glb");
+    let dump = out_dir.join("dump");
+    let mut child = kiln()
+        .args(["bake", s(&input), "-o", s(&output), "--texels-per-unit", "32", "--samples", "65536", "--bounces", "4"])
+        .args(["--threads", "2", "--dump", s(&dump)])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start kiln");
+    // Read stderr on a thread; wait for the bake to start lighting texels (the signal
+    // handler is installed by then).
+    let (tx, rx) = std::sync::mpsc::channel::<String>();
+    let stderr = child.stderr.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut all = String::new();
+        for line in std::io::BufReader::new(stderr).lines().map_while(Result::ok) {
+            let _ = tx.send(line.clone());
+            all.push_str(&line);
+            all.push('\n');
+        }
+        all
+    });
+    let started = Instant::now();
+    loop {
+        match rx.recv_timeout(Duration::from_secs(60)) {
+            Ok(line) if line.contains("direct light") || line.contains("bounce") => break,
+            Ok(_) => {}
+            Err(e) => {
+                let _ = child.kill();
+                panic!("the bake never started lighting texels: {e}");
+            }
+        }
+    }
+    std::thread::sleep(Duration::from_millis(1500));
+    assert!(child.try_wait().unwrap().is_none(), "the deliberately long bake already ended");
+    let signalled = Instant::now();
+    let status = Command::new("kill").args([&format!("-{signal}"), &child.id().to_string()]).status().expect("run kill");
+    assert!(status.success(), "kill -{signal} failed");
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if signalled.elapsed() > Duration::from_secs(20) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("kiln did not stop within 20 s of SIG{signal}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let stopped = signalled.elapsed();
+    let err = reader.join().unwrap();
+    eprintln!("SIG{signal} after {:.1} s; stopped {:.2} s later; stderr:\n{err}", (signalled - started).as_secs_f64(), stopped.as_secs_f64());
+    assert_eq!(status.code(), Some(1), "SIG{signal}: {status} (a handled interrupt exits 1, not by the signal)\n{err}");
+    let errors: Vec<&str> = err.lines().filter(|l| l.starts_with("kiln: error:")).collect();
+    assert_eq!(errors.len(), 1, "one error line:\n{err}");
+    assert!(errors[0].contains("interrupted"), "{err}");
+    assert!(!output.exists(), "an interrupted bake wrote {}", output.display());
+    assert!(!dump.exists(), "an interrupted bake wrote its --dump folder");
+    assert_eq!(temporaries(&out_dir), Vec::<String>::new(), "temporary files left behind");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn sigint_stops_a_bake_and_writes_nothing() {
+    interrupt_with("INT");
+}
+
+#[test]
+fn sigterm_stops_a_bake_and_writes_nothing() {
+    interrupt_with("TERM");
+}
+
+// ---------------------------------------------------------------------------------------------
+// 3. CornellBox
+
+/// The CornellBox baked small (it is in millimetres: 0.1 texels per unit is ~55 texels a
+/// side); `None` when the shared assets are absent.
+fn bake_cornell(dir: &Path) -> Option<PathBuf> {
+    let input = assets()?.join("CornellBox/CornellBox.glb");
+    let output = dir.join("CornellBox.glb");
+    bake(&input, &output, &["--texels-per-unit", "0.1", "--samples", "8", "--area-samples", "8", "--bounces", "1", "--no-world-maps"]);
+    Some(output)
+}
+
+#[test]
+fn cornell_box_ceiling_light_lights_the_room() {
+    let dir = scratch("bake-cornell");
+    let Some(output) = bake_cornell(&dir) else { return };
+    let scene = load(&output);
+    let baked = scene.baked.as_ref().expect("the bake has KILN_lightmaps");
+    assert_eq!(baked.layers.len(), 1, "no punctual lights: only the baked layer");
+    assert_eq!(baked.layers[0].kind, LayerKind::Baked);
+    // Every mesh of the room is static and lightmapped.
+    assert_eq!(baked.instances.len(), scene.mesh_instances().len());
+    let bounds = scene.bounds();
+    let size = bounds.extent();
+    for inst in &baked.instances {
+        let name = scene.nodes[inst.node].name.clone().unwrap_or_default();
+        let t = texels(&scene, inst.node);
+        let lit = t.iter().filter(|t| value(&scene, &LayerKind::Baked, t)[0] > 0.0).count();
+        let fraction = lit as f32 / t.len() as f32;
+        eprintln!("{name}: {lit} of {} texels lit ({:.0}%)", t.len(), fraction * 100.0);
+        // The boxes' bottoms stand on the floor (dark); everything else sees the light or
+        // its first bounce.
+        assert!(fraction > 0.75, "{name}: only {lit} of {} texels hold light", t.len());
+    }
+    // The floor: the room's upward texels at the bottom.
+    let room = node_named(&scene, "cornell.box");
+    let floor: Vec<(Texel, [f32; 3])> = texels(&scene, room)
+        .into_iter()
+        .filter(|t| t.normal.y > 0.9 && t.position.y < bounds.min.y + 0.01 * size.y)
+        .map(|t| (t, value(&scene, &LayerKind::Baked, &t)))
+        .collect();
+    assert!(floor.len() > 1000, "{} floor texels", floor.len());
+    let lit = floor.iter().filter(|(_, v)| v[0] > 0.0 && v[1] > 0.0 && v[2] > 0.0).count();
+    assert!(lit as f32 > 0.9 * floor.len() as f32, "{lit} of {} floor texels lit", floor.len());
+    // Under the light (the ceiling's centre) the floor is brighter than in its corners.
+    let light = scene.nodes[node_named(&scene, "Light")].world.transform_point3(Vec3::ZERO);
+    let centre = bounds.centre();
+    let (mut near, mut far) = (Vec::new(), Vec::new());
+    for (t, v) in &floor {
+        let r = Vec2::new(t.position.x - light.x, t.position.z - light.z).length();
+        let corner = (t.position.x - centre.x).abs() > 0.4 * size.x && (t.position.z - centre.z).abs() > 0.4 * size.z;
+        if r < 0.1 * size.x {
+            near.push(v[1]);
+        } else if corner {
+            far.push(v[1]);
+        }
+    }
+    let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len().max(1) as f32;
+    eprintln!("floor under the light {:.3} ({} texels), in the corners {:.3} ({})", mean(&near), near.len(), mean(&far), far.len());
+    assert!(near.len() > 20 && far.len() > 20);
+    assert!(mean(&near) > 1.3 * mean(&far), "under the light {} vs corners {}", mean(&near), mean(&far));
+
+    // `kiln info` lists the bake.
+    let info = run_ok(&["info", s(&output)], &[]);
+    let text = String::from_utf8_lossy(&info.stdout);
+    let (w, h) = baked.page_sizes[0];
+    assert!(text.contains(&format!("lightmaps: 1 page(s) {w}x{h}")), "{text}");
+    assert!(text.contains("layers: baked"), "{text}");
+    assert!(text.contains(&format!("instances: {} lightmapped node(s)", baked.instances.len())), "{text}");
+    assert!(text.contains("world maps: 0"), "{text}");
+    let input_info = run_ok(&["info", s(&assets().unwrap().join("CornellBox/CornellBox.glb"))], &[]);
+    assert!(String::from_utf8_lossy(&input_info.stdout).contains("lightmaps: none"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 4. The Khronos validator on real bakes
+
+fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Runs `tools/validate-gltf.mjs` on `files`. `None` (after saying why) when node or the npm
+/// package is missing outside CI; in CI that is a failure.
+fn validate(files: &[&Path]) -> Option<String> {
+    let root = repo_root();
+    let package = root.join("tools/node_modules/gltf-validator");
+    let node = Command::new("node").arg("--version").output().is_ok_and(|o| o.status.success());
+    if !node || !package.is_dir() {
+        let why = if node {
+            format!("{} is missing (npm install --no-save --prefix tools gltf-validator)", package.display())
+        } else {
+            "node is not installed".to_string()
+        };
+        if std::env::var_os("CI").is_some() {
+            panic!("cannot run the glTF validator in CI: {why}");
+        }
+        eprintln!("skipping the glTF validator: {why}");
+        return None;
+    }
+    let out = Command::new("node").arg(root.join("tools/validate-gltf.mjs")).args(files).output().expect("run node");
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    eprintln!("{text}");
+    assert!(out.status.success(), "the glTF validator failed:\n{text}");
+    Some(text)
+}
+
+/// numErrors from the summary line of `file`.
+fn errors(report: &str, file: &Path) -> u32 {
+    let line = report.lines().find(|l| l.starts_with(&format!("{}:", file.display()))).expect("a summary line");
+    let at = line.find("numErrors=").expect("numErrors") + "numErrors=".len();
+    line[at..].split_whitespace().next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn real_bakes_pass_the_khronos_validator() {
+    let dir = scratch("bake-validator");
+    // A generated scene with a mixed and a baked light, and world maps.
+    let input = room(
+        &dir,
+        "lights",
+        &[("mixed", 6.0, Some("mixed"), Vec3::new(1.0, 2.0, 0.5)), ("baked", 4.0, Some("baked"), Vec3::new(-1.0, 1.5, -0.5))],
+    );
+    let generated = dir.join("lights.glb");
+    let mut args = SMALL[..SMALL.len() - 1].to_vec();
+    args.extend(["--world-map-texels-per-unit", "2"]);
+    bake(&input, &generated, &args);
+    let scene = load(&generated);
+    let baked = scene.baked.as_ref().unwrap();
+    assert_eq!(baked.layers.len(), 2);
+    assert_eq!(baked.world_maps.len(), 3);
+    let mut files: Vec<PathBuf> = vec![input.clone(), generated.clone()];
+    if let Some(models) = assets() {
+        files.push(bake_cornell(&dir).unwrap());
+        // 40k triangles: a coarse density, few samples.
+        let mixed = dir.join("MixedLightingExample.glb");
+        let src = models.join("MixedLightingExample/MixedLightingExample.gltf");
+        bake(&src, &mixed, &["--texels-per-unit", "16", "--samples", "4", "--area-samples", "4", "--bounces", "1", "--world-map-texels-per-unit", "2"]);
+        let scene = load(&mixed);
+        assert_eq!(scene.baked.as_ref().unwrap().layers.len(), 2, "the sun is mixed: a baked and a light layer");
+        files.push(mixed);
+    }
+    let refs: Vec<&Path> = files.iter().map(|p| p.as_path()).collect();
+    if let Some(report) = validate(&refs) {
+        assert_eq!(errors(&report, &input), 0, "the generated input itself is invalid:\n{report}");
+        for f in &files[1..] {
+            assert_eq!(errors(&report, f), 0, "{} has validator errors:\n{report}", f.display());
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 5. No light under a thin wall
+
+#[test]
+fn no_light_leaks_under_a_wall_one_texel_thick() {
+    let dir = scratch("bake-leak");
+    let tpu = 8.0f32;
+    let texel = 1.0 / tpu;
+    // A wall one texel thick across the whole floor, off the texel grid; the light on its
+    // -x side, below its top: the whole +x side is in its shadow.
+    let (wall_x, thick) = (0.07f32, texel);
+    let light = Vec3::new(-1.0, 0.5, 0.2);
+    let intensity = 4.0;
+    let mut s = Input::new();
+    let white = s.material("white", [0.8, 0.8, 0.8]);
+    s.mesh_node("floor", &Geometry::floor(2.0), white);
+    let wall = Geometry::cuboid(Vec3::new(wall_x - thick / 2.0, 0.0, -2.0), Vec3::new(wall_x + thick / 2.0, 1.0, 2.0));
+    s.mesh_node("wall", &wall, white);
+    let l = s.light("lamp", intensity, Some("baked"));
+    s.light_node("lamp", l, light);
+    let input = s.write(&dir, "wall");
+    let output = dir.join("wall.glb");
+    bake(&input, &output, &["--texels-per-unit", "8", "--bounces", "0", "--area-samples", "8", "--no-world-maps"]);
+    let scene = load(&output);
+    let t = texels(&scene, node_named(&scene, "floor"));
+    let (mut dark, mut lit, mut lit_err, mut brightest) = (0, 0, 0.0f64, 0.0f32);
+    for t in &t {
+        let v = value(&scene, &LayerKind::Baked, t)[0];
+        brightest = brightest.max(v);
+        let x = t.position.x;
+        if x > wall_x + thick / 2.0 + 2.0 * texel {
+            dark += 1;
+            assert!(v < 1e-4, "floor texel at {} behind the wall holds {v}: light leaks under the wall", t.position);
+        } else if x < wall_x - thick / 2.0 - 2.0 * texel {
+            lit += 1;
+            let want = point_on_floor(light, intensity, t.position);
+            assert!(v > 0.0, "floor texel at {} on the lit side is dark", t.position);
+            lit_err += ((v - want) / want).abs() as f64;
+        }
+    }
+    let mean = lit_err / lit as f64;
+    eprintln!("{dark} dark texels, {lit} lit ones off the closed form by {:.2}% on average; brightest {brightest}", mean * 100.0);
+    assert!(dark > 300 && lit > 300, "{dark} dark, {lit} lit texels");
+    assert!(mean < 0.03, "lit floor texels off the closed form by {:.3} on average", mean);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 6. --dump
+
+/// A PFM file: width, height and texels top row first (the file stores the bottom row first).
+fn read_pfm(path: &Path) -> (u32, u32, Vec<[f32; 3]>) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut fields = Vec::new();
+    let mut at = 0;
+    while fields.len() < 3 {
+        let end = at + bytes[at..].iter().position(|&b| b == b'\n').expect("a PFM header line");
+        fields.push(std::str::from_utf8(&bytes[at..end]).unwrap().to_string());
+        at = end + 1;
+    }
+    assert_eq!(fields[0], "PF", "{}: colour PFM", path.display());
+    let (w, h) = fields[1].split_once(' ').map(|(w, h)| (w.parse::<u32>().unwrap(), h.parse::<u32>().unwrap())).unwrap();
+    assert!(fields[2].parse::<f32>().unwrap() < 0.0, "{}: little-endian", path.display());
+    let data = &bytes[at..];
+    assert_eq!(data.len(), (w * h * 12) as usize, "{}: {w}x{h} RGB floats", path.display());
+    let f = |i: usize| f32::from_le_bytes(data[i * 4..i * 4 + 4].try_into().unwrap());
+    let mut texels = vec![[0.0; 3]; (w * h) as usize];
+    for row in 0..h {
+        for x in 0..w {
+            let i = (row * w + x) as usize;
+            texels[((h - 1 - row) * w + x) as usize] = [f(i * 3), f(i * 3 + 1), f(i * 3 + 2)];
+        }
+    }
+    (w, h, texels)
+}
+
+/// Every texel of `img` decodes to the float value within RGBM precision (half a step of
+/// a/255 * range / 255).
+fn assert_matches(img: &kiln_scene::Image, (w, h): (u32, u32), floats: &[[f32; 3]], range: f32, what: &str) -> usize {
+    assert_eq!((img.width, img.height), (w, h), "{what}: the .glb image and the PFM differ in size");
+    let mut nonzero = 0;
+    for y in 0..h {
+        for x in 0..w {
+            let want = floats[(y * w + x) as usize];
+            let px = img.pixel(x, y);
+            let got = rgbm(px, range);
+            let bound = 0.5 * px[3] as f32 / 255.0 * range / 255.0 * 1.001 + 1e-6;
+            for c in 0..3 {
+                assert!((got[c] - want[c].clamp(0.0, range)).abs() <= bound, "{what} texel ({x}, {y}): PFM {want:?}, .glb {got:?}");
+            }
+            if want[0] > 0.0 {
+                nonzero += 1;
+            }
+        }
+    }
+    nonzero
+}
+
+#[test]
+fn dump_writes_every_layer_and_world_map_as_pfm_matching_the_glb() {
+    let dir = scratch("bake-dump");
+    let input = room(
+        &dir,
+        "lights",
+        &[("baked", 4.0, Some("baked"), Vec3::new(-1.0, 1.5, -0.5)), ("mixed", 6.0, Some("mixed"), Vec3::new(1.0, 2.0, 0.5))],
+    );
+    let output = dir.join("lights.glb");
+    let dump = dir.join("dump/nested"); // created as needed
+    let mut args = SMALL[..SMALL.len() - 1].to_vec();
+    args.extend(["--world-map-texels-per-unit", "3", "--dump", s(&dump)]);
+    bake(&input, &output, &args);
+    let scene = load(&output);
+    let baked = scene.baked.as_ref().unwrap();
+    let range = baked.rgbm_range;
+    let mut expected = Vec::new();
+    let mut max = 0.0f32;
+    for layer in &baked.layers {
+        let name = match layer.kind {
+            LayerKind::Baked => "baked".to_string(),
+            LayerKind::Light { light } => format!("light{light}"),
+        };
+        for (p, &image) in layer.pages.iter().enumerate() {
+            let file = format!("{name}-page{p}.pfm");
+            let (w, h, floats) = read_pfm(&dump.join(&file));
+            assert_eq!((w, h), baked.page_sizes[p], "{file}: the page's size");
+            let lit = assert_matches(&scene.images[image], (w, h), &floats, range, &file);
+            assert!(lit > 100, "{file}: {lit} lit texels");
+            max = floats.iter().flatten().fold(max, |m, &v| m.max(v));
+            expected.push(file);
+        }
+    }
+    for m in &baked.world_maps {
+        let file = m.light.map_or("world-all.pfm".to_string(), |l| format!("world-light{l}.pfm"));
+        let (w, h, floats) = read_pfm(&dump.join(&file));
+        let img = &scene.images[m.image];
+        assert_matches(img, (img.width, img.height), &floats, range, &file);
+        assert!(w > 4 && h > 4, "{file}: {w}x{h}");
+        max = floats.iter().flatten().fold(max, |m, &v| m.max(v));
+        expected.push(file);
+    }
+    assert_eq!(baked.layers.len(), 2);
+    assert_eq!(baked.world_maps.len(), 3);
+    // Nothing else in the folder, and no temporary files.
+    let mut found: Vec<String> = std::fs::read_dir(&dump).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    found.sort();
+    expected.sort();
+    assert_eq!(found, expected);
+    // The RGBM range is the brightest value rounded up to a power of two (docs/FORMAT.md).
+    let want_range = max.max(1.0).log2().ceil().exp2();
+    assert_eq!(range, want_range, "brightest value {max}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 7. Light modes
+
+/// A floor and three lights in node order: baked (light 0), dynamic (light 1), mixed
+/// (light 2). The definitions are listed in another order (mixed, baked, dynamic) so that
+/// a layer numbered by definition instead of by instance shows.
+fn modes_scene(dir: &Path) -> (PathBuf, [Vec3; 3], [f32; 3]) {
+    let at = [Vec3::new(-1.0, 1.5, -0.5), Vec3::new(0.0, 1.0, 1.2), Vec3::new(1.0, 2.0, 0.5)];
+    let intensity = [4.0, 5.0, 6.0];
+    let mut s = Input::new();
+    let white = s.material("white", [0.8, 0.8, 0.8]);
+    s.mesh_node("floor", &Geometry::floor(2.0), white);
+    let mixed = s.light("mixed", intensity[2], Some("mixed"));
+    let baked = s.light("baked", intensity[0], Some("baked"));
+    let dynamic = s.light("dynamic", intensity[1], Some("dynamic"));
+    s.light_node("baked", baked, at[0]);
+    s.light_node("dynamic", dynamic, at[1]);
+    s.light_node("mixed", mixed, at[2]);
+    (s.write(dir, "modes"), at, intensity)
+}
+
+/// Mean relative error of `kind`'s layer on the floor against the sum of `lights`' direct
+/// light (E/pi); also the largest value.
+fn floor_error(scene: &Scene, kind: &LayerKind, lights: &[(Vec3, f32)]) -> (f64, f32) {
+    let t = texels(scene, node_named(scene, "floor"));
+    let mut err = 0.0f64;
+    let mut max = 0.0f32;
+    for t in &t {
+        let v = value(scene, kind, t)[0];
+        max = max.max(v);
+        let want: f32 = lights.iter().map(|&(p, i)| point_on_floor(p, i, t.position)).sum();
+        err += ((v - want) / want).abs() as f64;
+    }
+    (err / t.len() as f64, max)
+}
+
+#[test]
+fn light_modes_choose_the_layers() {
+    let dir = scratch("bake-modes");
+    let (input, at, i) = modes_scene(&dir);
+    let args = ["--texels-per-unit", "4", "--bounces", "0", "--world-map-texels-per-unit", "2"];
+    let kinds = |scene: &Scene| scene.baked.as_ref().unwrap().layers.iter().map(|l| l.kind.clone()).collect::<Vec<_>>();
+    let map_lights = |scene: &Scene| scene.baked.as_ref().unwrap().world_maps.iter().map(|m| m.light).collect::<Vec<_>>();
+
+    // As the extras say: the baked light in the baked layer, the mixed one (light 2) in its
+    // own layer, the dynamic one nowhere.
+    let output = dir.join("modes.glb");
+    bake(&input, &output, &args);
+    let scene = load(&output);
+    assert_eq!(kinds(&scene), vec![LayerKind::Baked, LayerKind::Light { light: 2 }]);
+    assert_eq!(map_lights(&scene), vec![None, Some(0), Some(2)], "world maps: combined, then each baked or mixed light");
+    let (err, _) = floor_error(&scene, &LayerKind::Baked, &[(at[0], i[0])]);
+    assert!(err < 0.03, "baked layer off the baked light alone by {err:.3}");
+    let (err, _) = floor_error(&scene, &LayerKind::Light { light: 2 }, &[(at[2], i[2])]);
+    assert!(err < 0.03, "light layer 2 off the mixed light alone by {err:.3}");
+
+    // --light-mode baked: everything in the baked layer.
+    let output = dir.join("all-baked.glb");
+    bake(&input, &output, &[&args[..], &["--light-mode", "baked"]].concat());
+    let scene = load(&output);
+    assert_eq!(kinds(&scene), vec![LayerKind::Baked]);
+    assert_eq!(map_lights(&scene), vec![None, Some(0), Some(1), Some(2)]);
+    let (err, _) = floor_error(&scene, &LayerKind::Baked, &[(at[0], i[0]), (at[1], i[1]), (at[2], i[2])]);
+    assert!(err < 0.03, "baked layer off the three lights by {err:.3}");
+
+    // --light-mode mixed: a light layer each; with no bounces the baked layer is empty.
+    let output = dir.join("all-mixed.glb");
+    bake(&input, &output, &[&args[..], &["--light-mode", "mixed"]].concat());
+    let scene = load(&output);
+    assert_eq!(kinds(&scene), vec![LayerKind::Baked, LayerKind::Light { light: 0 }, LayerKind::Light { light: 1 }, LayerKind::Light { light: 2 }]);
+    for n in 0..3 {
+        let (err, _) = floor_error(&scene, &LayerKind::Light { light: n }, &[(at[n], i[n])]);
+        assert!(err < 0.03, "light layer {n} off light {n} by {err:.3}");
+    }
+    let (_, max) = floor_error(&scene, &LayerKind::Baked, &[(at[0], 1.0)]);
+    assert_eq!(max, 0.0, "mixed lights without bounces put nothing in the baked layer");
+
+    // --light-mode dynamic: nothing is baked. kiln still writes the file: one baked layer of
+    // zeros (no emissive materials) and a combined world map of zeros.
+    let output = dir.join("all-dynamic.glb");
+    bake(&input, &output, &[&args[..], &["--light-mode", "dynamic", "--bounces", "2"]].concat());
+    let scene = load(&output);
+    assert_eq!(kinds(&scene), vec![LayerKind::Baked]);
+    assert_eq!(map_lights(&scene), vec![None]);
+    let baked = scene.baked.as_ref().unwrap();
+    for &image in baked.layers[0].pages.iter().chain(baked.world_maps.iter().map(|m| &m.image)) {
+        let img = &scene.images[image];
+        assert!(img.rgba8.chunks_exact(4).all(|p| p[..3] == [0, 0, 0]), "dynamic lights left light in image {image}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 8. Bad inputs
+
+/// Packs `NAME.gltf` + `NAME.bin` as a GLB.
+fn glb(gltf: &Path) -> Vec<u8> {
+    let mut json: Value = serde_json::from_slice(&std::fs::read(gltf).unwrap()).unwrap();
+    let bin = std::fs::read(gltf.with_extension("bin")).unwrap();
+    json["buffers"] = json!([{"byteLength": bin.len()}]);
+    let mut text = serde_json::to_vec(&json).unwrap();
+    text.resize(text.len().div_ceil(4) * 4, b' ');
+    let mut padded = bin.clone();
+    padded.resize(bin.len().div_ceil(4) * 4, 0);
+    let mut out = Vec::new();
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&((12 + 8 + text.len() + 8 + padded.len()) as u32).to_le_bytes());
+    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&text);
+    out.extend_from_slice(&(padded.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&padded);
+    out
+}
+
+#[test]
+fn bad_inputs_are_refused_with_one_line() {
+    let dir = scratch("bake-bad");
+    let good = room(&dir, "room", &[("lamp", 8.0, None, Vec3::new(0.3, 2.0, 0.1))]);
+    // The packed GLB itself bakes (so the truncated one fails for being truncated).
+    let whole = dir.join("whole.glb");
+    std::fs::write(&whole, glb(&good)).unwrap();
+    bake(&whole, &dir.join("whole-baked.glb"), SMALL);
+    let truncated = dir.join("truncated.glb");
+    let bytes = glb(&good);
+    std::fs::write(&truncated, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    // Only a light: nothing static to bake.
+    let mut s = Input::new();
+    let l = s.light("lamp", 1.0, None);
+    s.light_node("lamp", l, Vec3::Y);
+    s.b.floats(&[0.0], 1); // a buffer, so the file is complete
+    let empty = s.write(&dir, "empty");
+    // A light mode that does not exist.
+    let bogus = {
+        let text = std::fs::read_to_string(&good).unwrap().replace("\"intensity\": 8.0", "\"intensity\": 8.0, \"extras\": {\"light_mode\": \"sometimes\"}");
+        assert!(text.contains("sometimes"));
+        let p = dir.join("bogus.gltf");
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let out_dir = dir.join("out");
+    std::fs::create_dir_all(&out_dir).unwrap();
+    let out = out_dir.join("out.glb");
+    let missing_folder = dir.join("no/such/folder/out.glb");
+    let missing = dir.join("missing.glb");
+    let cases: Vec<(&str, Vec<&str>, PathBuf, &str)> = vec![
+        ("missing input", vec![s(&missing)], out.clone(), "missing.glb"),
+        ("truncated .glb", vec![s(&truncated)], out.clone(), "truncated.glb"),
+        ("no output folder", vec![s(&good)], missing_folder.clone(), "does not exist"),
+        ("--texels-per-unit 0", vec![s(&good), "--texels-per-unit", "0"], out.clone(), "--texels-per-unit"),
+        ("--texels-per-unit -1", vec![s(&good), "--texels-per-unit=-1"], out.clone(), "--texels-per-unit"),
+        ("--texels-per-unit NaN", vec![s(&good), "--texels-per-unit", "NaN"], out.clone(), "--texels-per-unit"),
+        ("--max-page 8", vec![s(&good), "--max-page", "8"], out.clone(), "--max-page"),
+        ("--supersample 0", vec![s(&good), "--supersample", "0"], out.clone(), "--supersample"),
+        ("no static geometry", vec![s(&empty)], out.clone(), "no static geometry"),
+        ("unknown light mode", vec![s(&bogus)], out.clone(), "sometimes"),
+    ];
+    for (what, args, output, needle) in cases {
+        let started = Instant::now();
+        let mut cmd = kiln();
+        cmd.arg("bake").args(&args).args(["-o", s(&output)]).args(["--samples", "4", "--no-world-maps"]);
+        let o = cmd.output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        eprintln!("{what}: {:.2} s: {}", started.elapsed().as_secs_f64(), err.trim());
+        assert_eq!(o.status.code(), Some(1), "{what}: {}\n{err}", o.status);
+        let lines: Vec<&str> = err.lines().collect();
+        assert_eq!(lines.len(), 1, "{what}: one line, got:\n{err}");
+        assert!(lines[0].starts_with("kiln: error: "), "{what}: {err}");
+        assert!(lines[0].contains(needle), "{what}: {err:?} does not mention {needle:?}");
+        assert!(!output.exists(), "{what}: {} was written", output.display());
+        assert_eq!(temporaries(&out_dir), Vec::<String>::new(), "{what}: temporary files left");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,0 +1,257 @@
+//! Rendering a baked file: static surfaces show albedo times the lightmap decoded on the CPU
+//! (within 2/255); with no dynamic caster, shadow volumes change nothing (static shadows come
+//! from the bake and are never drawn twice); a dynamic caster removes only its own light's
+//! contribution, keeping the other light and the indirect light exactly.
+
+mod common;
+use common::{assets, run_ok, scratch, GltfBuilder, GL_CONFIGS};
+use glam::{Vec2, Vec3};
+use kiln_testkit::{cast_camera, dilate, load_png_rgba, OracleCamera, RayScene};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+const W: u32 = 192;
+const H: u32 = 144;
+const ALBEDO: f32 = 0.8;
+
+fn srgb(c: f32) -> f32 {
+    let c = c.clamp(0.0, 1.0);
+    if c <= 0.0031308 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+}
+
+/// A floor and a box, a mixed light and a baked one; baked small and quick.
+fn baked_yard(dir: &Path) -> PathBuf {
+    let mut g = GltfBuilder::default();
+    let m = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0]}}));
+    let quad = |g: &mut GltfBuilder, p: &[f32], n: [f32; 3]| {
+        let pos = g.floats(p, 3);
+        let nrm = g.floats(&n.repeat(4), 3);
+        let idx = g.indices_u16(&[0, 1, 2, 0, 2, 3]);
+        json!({"attributes": {"POSITION": pos, "NORMAL": nrm}, "indices": idx, "material": m})
+    };
+    let floor = quad(&mut g, &[-3.0, 0.0, -3.0, -3.0, 0.0, 3.0, 3.0, 0.0, 3.0, 3.0, 0.0, -3.0], [0.0, 1.0, 0.0]);
+    let mesh = g.push("meshes", json!({"primitives": [floor]}));
+    g.push("nodes", json!({"mesh": mesh}));
+    // A box: five quads (no bottom), closed enough to shadow.
+    let (l, h) = (0.5f32, 1.0f32);
+    let faces: [([f32; 12], [f32; 3]); 5] = [
+        ([-l, h, -l, -l, h, l, l, h, l, l, h, -l], [0.0, 1.0, 0.0]),
+        ([-l, 0.0, l, l, 0.0, l, l, h, l, -l, h, l], [0.0, 0.0, 1.0]),
+        ([l, 0.0, -l, -l, 0.0, -l, -l, h, -l, l, h, -l], [0.0, 0.0, -1.0]),
+        ([l, 0.0, l, l, 0.0, -l, l, h, -l, l, h, l], [1.0, 0.0, 0.0]),
+        ([-l, 0.0, -l, -l, 0.0, l, -l, h, l, -l, h, -l], [-1.0, 0.0, 0.0]),
+    ];
+    let prims: Vec<_> = faces.iter().map(|(p, n)| quad(&mut g, p, *n)).collect();
+    let boxm = g.push("meshes", json!({"primitives": prims}));
+    g.push("nodes", json!({"mesh": boxm}));
+    g.json["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+    g.json["extensions"] = json!({"KHR_lights_punctual": {"lights": [
+        {"type": "point", "intensity": 12.0, "color": [1.0, 0.9, 0.8], "extras": {"light_mode": "mixed"}},
+        {"type": "point", "intensity": 8.0, "color": [0.7, 0.8, 1.0], "extras": {"light_mode": "mixed"}}
+    ]}});
+    g.push("nodes", json!({"translation": [-1.5, 2.5, 1.0], "extensions": {"KHR_lights_punctual": {"light": 0}}}));
+    g.push("nodes", json!({"translation": [2.0, 2.0, -1.5], "extensions": {"KHR_lights_punctual": {"light": 1}}}));
+    let src = g.write(dir, "yard");
+    let out = dir.join("yard.baked.glb");
+    run_ok(
+        &[
+            "bake", src.to_str().unwrap(), "-o", out.to_str().unwrap(), "--texels-per-unit", "8", "--samples", "16", "--area-samples", "4",
+            "--bounces", "1", "--no-world-maps",
+        ],
+        &[],
+    );
+    out
+}
+
+/// Bilinear filtering of RGBA8 as the GPU does it (on the stored bytes), then the RGBM decode.
+fn sample_rgbm(img: &kiln_scene::Image, range: f32, uv: Vec2) -> Vec3 {
+    let (w, h) = (img.width as f32, img.height as f32);
+    let (fx, fy) = ((uv.x * w - 0.5).clamp(0.0, w - 1.0), (uv.y * h - 0.5).clamp(0.0, h - 1.0));
+    let (x0, y0) = (fx.floor() as u32, fy.floor() as u32);
+    let (x1, y1) = ((x0 + 1).min(img.width - 1), (y0 + 1).min(img.height - 1));
+    let (tx, ty) = (fx - x0 as f32, fy - y0 as f32);
+    let px = |x, y| {
+        let p = img.pixel(x, y);
+        glam::Vec4::new(p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32) / 255.0
+    };
+    let t = (px(x0, y0) * (1.0 - tx) + px(x1, y0) * tx) * (1.0 - ty) + (px(x0, y1) * (1.0 - tx) + px(x1, y1) * tx) * ty;
+    t.truncate() * t.w * range
+}
+
+/// The CPU's answer per pixel: the static surface's lightmapped light for the given layers.
+fn expected(scene: &kiln_scene::Scene, cam: &OracleCamera, layers: &[bool]) -> (Vec<Option<f32>>, Vec<bool>) {
+    let baked = scene.baked.as_ref().expect("a baked file");
+    let rays = RayScene::new(scene);
+    let image = cast_camera(&rays, cam);
+    let edges = dilate(&image.edge_mask(), W, H, 2);
+    let values = image
+        .hits
+        .iter()
+        .map(|h| {
+            let h = h.as_ref()?;
+            let tri = rays.triangle(h.triangle);
+            let inst = baked.instances.iter().find(|i| i.node == tri.node)?;
+            let prim = &scene.meshes[tri.mesh].primitives[tri.primitive];
+            let uv1 = prim.uv1.as_ref()?;
+            let idx = &prim.indices[tri.index * 3..tri.index * 3 + 3];
+            let b = h.barycentric;
+            let uv = uv1[idx[0] as usize] * b.x + uv1[idx[1] as usize] * b.y + uv1[idx[2] as usize] * b.z;
+            let so = inst.scale_offset;
+            let page_uv = uv * Vec2::new(so.x, so.y) + Vec2::new(so.z, so.w);
+            let mut e = Vec3::ZERO;
+            for (layer, on) in baked.layers.iter().zip(layers) {
+                if *on {
+                    e += sample_rgbm(&scene.images[layer.pages[inst.page]], baked.rgbm_range, page_uv);
+                }
+            }
+            Some(srgb(ALBEDO * e.x) * 255.0)
+        })
+        .collect();
+    (values, edges)
+}
+
+fn render(file: &Path, out: &Path, extra: &[&str], env: &[(&str, &str)]) -> Vec<u8> {
+    let mut args = vec!["render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", "192x144", "--eye", "4,3.5,5", "--target", "0,0.4,0", "--fov-y", "50", "--near", "0.05"];
+    args.extend_from_slice(extra);
+    run_ok(&args, env);
+    load_png_rgba(out).2
+}
+
+fn camera() -> OracleCamera {
+    OracleCamera { eye: Vec3::new(4.0, 3.5, 5.0), target: Vec3::new(0.0, 0.4, 0.0), up: Vec3::Y, fov_y: 50f32.to_radians(), near: 0.05, width: W, height: H }
+}
+
+#[test]
+fn static_surfaces_show_albedo_times_the_decoded_lightmap() {
+    let dir = scratch("prebaked-static");
+    let file = baked_yard(&dir);
+    let scene = kiln_scene::load(&file, &Default::default()).unwrap();
+    let layers = scene.baked.as_ref().unwrap().layers.len();
+    assert_eq!(layers, 3, "a baked layer and one per mixed light");
+    let (want, edges) = expected(&scene, &camera(), &vec![true; layers]);
+    for (config, env) in GL_CONFIGS {
+        for shadows in ["volumes", "off"] {
+            let rgba = render(&file, &dir.join(format!("{config}-{shadows}.png")), &["--shadows", shadows], env);
+            let (mut n, mut within, mut worst) = (0, 0, 0.0f32);
+            // RGBA8 accumulation under the minimums: one linear step, as in the light-model test.
+            let tolerance = if *config == "minimums" { 3.0 } else { 2.0 };
+            for (i, w) in want.iter().enumerate() {
+                let Some(w) = w else { continue };
+                if edges[i] || (*config == "minimums" && *w < 60.0) {
+                    continue;
+                }
+                let got = rgba[i * 4] as f32;
+                let err = (got - w).abs();
+                worst = worst.max(err);
+                // Beyond the tolerance only by the GPU's 8-bit filter weights, never by more.
+                assert!(err <= 2.0 * tolerance, "[{config}, shadows {shadows}] pixel {} {}: {got} vs {w:.2}", i as u32 % W, i as u32 / W);
+                within += (err <= tolerance) as usize;
+                n += 1;
+            }
+            assert!(n > 6000, "[{config}] only {n} pixels compared");
+            let frac = within as f64 / n as f64;
+            eprintln!("[{config}, shadows {shadows}] {n} pixels, {:.2}% within {tolerance}/255, worst {worst:.2}/255", frac * 100.0);
+            assert!(frac >= 0.99, "[{config}, shadows {shadows}] only {:.2}% of pixels within {tolerance}/255", frac * 100.0);
+        }
+    }
+}
+
+#[test]
+fn without_dynamic_casters_volumes_change_nothing() {
+    // The box's shadow is in the bake: a mixed light must not shadow it again.
+    let dir = scratch("prebaked-static-shadow");
+    let file = baked_yard(&dir);
+    for (config, env) in GL_CONFIGS {
+        let on = render(&file, &dir.join(format!("{config}-on.png")), &["--shadows", "volumes", "--stats"], env);
+        let off = render(&file, &dir.join(format!("{config}-off.png")), &["--shadows", "off"], env);
+        assert_eq!(on, off, "[{config}] shadow volumes changed a baked scene without dynamic casters");
+    }
+}
+
+#[test]
+fn a_dynamic_caster_removes_only_its_lights_contribution() {
+    let Some(assets) = assets() else { return };
+    let man = assets.join("CesiumMan/CesiumMan.glb");
+    let dir = scratch("prebaked-dynamic");
+    let file = baked_yard(&dir);
+    let scene = kiln_scene::load(&file, &Default::default()).unwrap();
+    let cam = camera();
+    // The answer for each combination of the two mixed lights being blocked by the character.
+    let (all, edges) = expected(&scene, &cam, &[true, true, true]);
+    let (without_first, _) = expected(&scene, &cam, &[true, false, true]);
+    let (without_second, _) = expected(&scene, &cam, &[true, true, false]);
+    let (without_both, _) = expected(&scene, &cam, &[true, false, false]);
+    // The character, posed and placed as --add places it, for the oracle's shadow rays.
+    let mut character = kiln_scene::load(&man, &Default::default()).unwrap();
+    kiln_anim::apply_animation(&mut character, 0, 0.5, kiln_anim::TimeMode::Clamp);
+    let placement = glam::Mat4::from_translation(Vec3::new(0.9, 0.0, 1.4)) * glam::Mat4::from_rotation_y(200f32.to_radians());
+    let mut only_character = kiln_scene::Scene::default();
+    only_character.append(kiln_anim::skinned_snapshot(&character), placement, "man");
+    let blockers = RayScene::new(&only_character);
+    let mut world = scene.clone();
+    world.append(kiln_anim::skinned_snapshot(&character), placement, "man");
+    let world_rays = RayScene::new(&world);
+    let static_triangles = RayScene::new(&scene).triangle_count() as u32;
+    let image = cast_camera(&world_rays, &cam);
+    let lights = [Vec3::new(-1.5, 2.5, 1.0), Vec3::new(2.0, 2.0, -1.5)];
+    let spec = format!("{}@0.9,0,1.4,200:0:0", man.display());
+    // Each pixel's first hit: which of the lights the character blocks there.
+    let blocked: Vec<Option<[bool; 2]>> = image
+        .hits
+        .iter()
+        .map(|h| {
+            let h = h.as_ref()?;
+            Some(lights.map(|l| {
+                let to = l - h.position;
+                blockers.occluded(h.position + Vec3::Y * 1e-3, to.normalize(), to.length())
+            }))
+        })
+        .collect();
+    // Shadow boundaries, widened by a pixel, are edges too.
+    let boundary: Vec<bool> = (0..blocked.len())
+        .map(|i| {
+            let (x, y) = ((i as u32 % W) as i32, (i as u32 / W) as i32);
+            (-1..=1).any(|dy| {
+                (-1..=1).any(|dx| {
+                    let (nx, ny) = (x + dx, y + dy);
+                    nx >= 0 && ny >= 0 && nx < W as i32 && ny < H as i32 && blocked[(ny as u32 * W + nx as u32) as usize] != blocked[i]
+                })
+            })
+        })
+        .collect();
+    for (config, env) in GL_CONFIGS.iter().take(2) {
+        let rgba = render(&file, &dir.join(format!("{config}.png")), &["--add", &spec, "--time", "0.5"], env);
+        let (mut shadowed, mut lit, mut wrong) = (0, 0, 0);
+        for (i, hit) in image.hits.iter().enumerate() {
+            let Some(hit) = hit else { continue };
+            // Only static surfaces, away from edges: the character (appended last, so its
+            // triangles come after the static ones) has no lightmap.
+            if edges[i] || boundary[i] || hit.triangle >= static_triangles {
+                continue;
+            }
+            let b = blocked[i].unwrap();
+            let in_shadow = b[0] || b[1];
+            let want = match b {
+                [false, false] => all[i],
+                [true, false] => without_first[i],
+                [false, true] => without_second[i],
+                [true, true] => without_both[i],
+            };
+            let Some(want) = want else { continue };
+            let got = rgba[i * 4] as f32;
+            // The character's silhouette edge against the floor: skip pixels next to it.
+            let err = (got - want).abs();
+            if err > 4.0 {
+                wrong += 1;
+                if wrong < 5 {
+                    eprintln!("[{config}] pixel {} {} ({}): {got} vs {want:.2}", i as u32 % W, i as u32 / W, if in_shadow { "dynamic shadow" } else { "lit" });
+                }
+            }
+            if in_shadow { shadowed += 1 } else { lit += 1 }
+        }
+        assert!(shadowed > 30 && lit > 2000, "[{config}] {shadowed} pixels in the dynamic shadow, {lit} lit");
+        eprintln!("[{config}] {shadowed} in the dynamic shadow, {lit} lit, {wrong} off by more than 4/255");
+        let total = shadowed + lit;
+        assert!(wrong * 100 <= total, "[{config}] {wrong} of {total} pixels off by more than 4/255");
+    }
+}
