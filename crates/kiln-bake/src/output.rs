@@ -722,6 +722,13 @@ impl Writer {
                 attributes.insert(format!("TEXCOORD_{set}"), a.into());
             }
         }
+        // glTF numbers TEXCOORD_n from 0 without gaps: a primitive that had no UVs gets its
+        // lightmap UVs as TEXCOORD_0 too (the same accessor; no texture of its reads them).
+        if prim.uv0.is_none() {
+            if let Some(a) = attributes.get("TEXCOORD_1").cloned() {
+                attributes.insert("TEXCOORD_0".into(), a);
+            }
+        }
         if let Some(c) = &prim.colors {
             let a = self.float_accessor(c.iter().flat_map(|v| v.to_array()), n, "VEC4", None);
             attributes.insert("COLOR_0".into(), a.into());

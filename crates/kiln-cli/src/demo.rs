@@ -1,60 +1,226 @@
-//! `kiln demo`: the built-in scene, rendered in each view, with no input files.
+//! `kiln demo`: the whole talk in one run, with no input files. A procedural courtyard is
+//! written as glTF, baked at world export (cached beside the images and reused while the
+//! scene and settings are unchanged), and rendered with a procedural walker: stills, a
+//! contact sheet of the debug views, and an animated sequence.
 
 use crate::output;
 use anyhow::Context;
 use clap::Args;
+use glam::{Mat4, Vec3, Vec4};
 use kiln_render::{FrameSettings, Renderer, View};
-use kiln_scene::Camera;
-use std::path::PathBuf;
+use kiln_scene::{Camera, ImportOptions, Projection, Scene};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 #[derive(Args)]
 pub struct DemoArgs {
-    /// Folder for the images (created if missing)
+    /// Folder for the images and the baked courtyard (created if missing)
     #[arg(long, default_value = "kiln-out")]
     pub out: PathBuf,
-    /// Image size in pixels
+    /// Size of the stills in pixels (panels and frames are smaller)
     #[arg(long, default_value = "960x540", value_parser = crate::args::size)]
     pub size: (u32, u32),
+    /// Frames of the animated sequence (12 per second)
+    #[arg(long, default_value_t = 24)]
+    pub frames: u32,
+    /// Bake again even if a cached bake matches
+    #[arg(long)]
+    pub rebake: bool,
+}
+
+/// The demo's camera: from a corner of the courtyard, over the crates, at the walker's loop.
+pub fn demo_camera() -> Camera {
+    Camera::look_at(
+        Vec3::new(5.0, 4.2, 5.4),
+        Vec3::new(0.0, 0.6, 0.0),
+        Vec3::Y,
+        Projection::Perspective { fov_y: 55f32.to_radians(), near: 0.05 },
+    )
+    .expect("a valid camera")
+}
+
+/// Settings of the demo's bake (part of the cache key).
+fn bake_options() -> kiln_bake::BakeOptions {
+    kiln_bake::BakeOptions { indirect_samples: 32, area_samples: 8, bounces: 2, ..Default::default() }
+}
+
+/// Bakes `courtyard.glb` into `courtyard.baked.glb` unless a bake of the same bytes with the
+/// same settings is already there.
+fn baked_courtyard(dir: &Path, rebake: bool) -> anyhow::Result<(PathBuf, bool)> {
+    let source = dir.join("courtyard.glb");
+    let baked = dir.join("courtyard.baked.glb");
+    let key_file = dir.join("courtyard.bake-key");
+    let bytes = kiln_scene::to_glb(&kiln_scene::procedural::courtyard());
+    let options = bake_options();
+    // FNV-1a over the scene and the settings: cheap, stable across runs and machines.
+    let mut hash = 0xcbf2_9ce4_8422_2325u64;
+    for b in bytes.iter().chain(format!("{options:?}").as_bytes()) {
+        hash = (hash ^ *b as u64).wrapping_mul(0x100_0000_01b3);
+    }
+    let key = format!("{hash:016x}\n");
+    let cached = !rebake && baked.exists() && std::fs::read_to_string(&key_file).is_ok_and(|k| k == key);
+    if !cached {
+        output::write_atomically(&source, &bytes)?;
+        let scene = kiln_scene::load(&source, &ImportOptions::default())?;
+        let result = kiln_bake::bake(&scene, &options, &kiln_bake::Silent).map_err(|e| anyhow::anyhow!("baking the courtyard: {e}"))?;
+        let glb = kiln_bake::output::write_baked_glb(&source, &result.output).map_err(|e| anyhow::anyhow!("writing the bake: {e}"))?;
+        output::write_atomically(&baked, &glb)?;
+        output::write_atomically(&key_file, key.as_bytes())?;
+        println!(
+            "baked the courtyard: {} texels, {} rays in {:.1} s -> {}",
+            result.stats.texels,
+            result.stats.rays,
+            result.stats.seconds,
+            baked.display()
+        );
+    }
+    Ok((baked, cached))
+}
+
+/// The walker's placement and pose at time `t`.
+fn pose(scene: &mut Scene, root: usize, animation: usize, t: f32) {
+    let (p, yaw) = kiln_scene::procedural::courtyard_path(t);
+    let placement = Mat4::from_translation(p) * Mat4::from_rotation_y(yaw);
+    let (scale, rotation, translation) = placement.to_scale_rotation_translation();
+    scene.nodes[root].local = placement;
+    scene.nodes[root].trs = kiln_scene::Trs { translation, rotation, scale };
+    kiln_anim::apply_animation(scene, animation, t, kiln_anim::TimeMode::Loop);
+}
+
+/// Copies `panels` (RGBA8, all `w` x `h`) into a grid `columns` wide.
+fn contact_sheet(panels: &[Vec<u8>], w: u32, h: u32, columns: u32) -> (u32, u32, Vec<u8>) {
+    let rows = (panels.len() as u32).div_ceil(columns);
+    let (sw, sh) = (columns * w + (columns + 1) * 4, rows * h + (rows + 1) * 4);
+    let mut sheet = vec![0u8; (sw * sh * 4) as usize];
+    for px in sheet.chunks_exact_mut(4) {
+        px.copy_from_slice(&[24, 24, 28, 255]);
+    }
+    for (i, panel) in panels.iter().enumerate() {
+        let (cx, cy) = (4 + (i as u32 % columns) * (w + 4), 4 + (i as u32 / columns) * (h + 4));
+        for y in 0..h {
+            for x in 0..w {
+                let s = ((y * w + x) * 4) as usize;
+                let d = (((cy + y) * sw + cx + x) * 4) as usize;
+                // Transparent panel pixels (masks) show the sheet's background.
+                let a = panel[s + 3] as u32;
+                for c in 0..3 {
+                    sheet[d + c] = ((panel[s + c] as u32 * a + sheet[d + c] as u32 * (255 - a)) / 255) as u8;
+                }
+            }
+        }
+    }
+    (sw, sh, sheet)
+}
+
+/// The combined world-space map as a picture (E/pi, sRGB), nearest-scaled to a panel.
+fn world_map_panel(scene: &Scene, w: u32, h: u32) -> Option<Vec<u8>> {
+    let b = scene.baked.as_ref()?;
+    let map = b.world_maps.iter().find(|m| m.light.is_none())?;
+    let img = &scene.images[map.image];
+    let srgb = |c: f32| {
+        let c = c.clamp(0.0, 1.0);
+        (if c <= 0.0031308 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 } * 255.0) as u8
+    };
+    let mut out = Vec::with_capacity((w * h * 4) as usize);
+    for y in 0..h {
+        for x in 0..w {
+            let p = img.pixel(x * img.width / w, y * img.height / h);
+            let m = p[3] as f32 / 255.0 * b.rgbm_range;
+            out.extend_from_slice(&[srgb(p[0] as f32 / 255.0 * m), srgb(p[1] as f32 / 255.0 * m), srgb(p[2] as f32 / 255.0 * m), 255]);
+        }
+    }
+    Some(out)
 }
 
 pub fn run(a: DemoArgs) -> anyhow::Result<()> {
-    std::fs::create_dir_all(&a.out).with_context(|| format!("{}: cannot create the folder", a.out.display()))?;
-    let scene = kiln_scene::procedural::demo_scene();
+    let started = Instant::now();
+    std::fs::create_dir_all(a.out.join("panels")).with_context(|| format!("{}: cannot create the folder", a.out.display()))?;
+    std::fs::create_dir_all(a.out.join("walk")).with_context(|| format!("{}: cannot create the folder", a.out.display()))?;
+    let (baked_path, cached) = baked_courtyard(&a.out, a.rebake)?;
+    if cached {
+        println!("reused the cached bake {}", baked_path.display());
+    }
+    let mut scene = kiln_scene::load(&baked_path, &ImportOptions::default())?;
+    let walker = kiln_scene::procedural::humanoid(Vec4::new(0.85, 0.55, 0.35, 1.0));
+    let offsets = scene.append(walker, Mat4::IDENTITY, "walker");
     let (_ctx, mut renderer) = Renderer::headless()?;
     let gpu = renderer.upload(&scene)?;
+    let camera = demo_camera();
     let (w, h) = a.size;
-    let camera = Camera::look_at(
-        glam::Vec3::new(4.5, 4.0, 7.5),
-        glam::Vec3::new(0.0, 0.8, 0.0),
-        glam::Vec3::Y,
-        kiln_scene::Projection::Perspective { fov_y: 50f32.to_radians(), near: 0.05 },
-    )
-    .map_err(anyhow::Error::msg)?;
-    let mut shots: Vec<(View, Option<usize>, String)> = vec![
-        (View::Final, None, "demo.png".into()),
-        (View::Albedo, None, "albedo.png".into()),
-        (View::Normals, None, "normals.png".into()),
-        (View::Depth, None, "depth.png".into()),
-        (View::ShadowVolumes, None, "shadow-volumes.png".into()),
-        (View::Stencil, None, "stencil.png".into()),
-    ];
-    for l in 0..scene.light_instances().len() {
-        shots.push((View::ShadowMask, Some(l), format!("shadow-mask-{l}.png")));
-        shots.push((View::Light, Some(l), format!("light-{l}.png")));
-    }
-    for (view, light, file) in shots {
+    let mut render = |scene: &mut Scene, t: f32, view: View, light: Option<usize>, w: u32, h: u32| -> anyhow::Result<Vec<u8>> {
+        pose(scene, offsets.root, offsets.animations, t);
         let mut frame = FrameSettings::new(w, h, camera);
         frame.view = view;
         frame.light = light;
-        frame.background = [0.05, 0.05, 0.06, 1.0];
-        let pixels = renderer.render(&scene, &gpu, &frame)?;
-        let path = a.out.join(file);
-        output::write_png(&path, w, h, &pixels)?;
-        match light {
-            Some(l) => println!("wrote {} ({view:?} view, light {l})", path.display()),
-            None => println!("wrote {} ({view:?} view)", path.display()),
-        }
+        frame.background = if view == View::ShadowMask { [0.0; 4] } else { [0.05, 0.05, 0.06, 1.0] };
+        Ok(renderer.render(scene, &gpu, &frame)?)
+    };
+    let mut written = Vec::new();
+    // Stills of the final frame along the walk.
+    for (i, t) in [0.6f32, 3.0, 5.5].into_iter().enumerate() {
+        let path = a.out.join(format!("demo-{}.png", i + 1));
+        output::write_png(&path, w, h, &render(&mut scene, t, View::Final, None, w, h)?)?;
+        written.push(format!("{} (final frame, t = {t} s)", path.display()));
     }
-    println!("GL: {} ({})", renderer.caps.renderer, renderer.caps.version);
+    std::fs::copy(a.out.join("demo-1.png"), a.out.join("demo.png")).context("copying demo.png")?;
+    // The contact sheet: every technique's debug view at one moment.
+    let (pw, ph) = ((w / 3).max(16), (h / 3).max(16));
+    let t = 3.0;
+    let lights = scene.light_instances().len();
+    let mut views: Vec<(String, View, Option<usize>)> = vec![
+        ("final".into(), View::Final, None),
+        ("albedo".into(), View::Albedo, None),
+        ("lightmap".into(), View::Lightmap, None),
+        ("stencil".into(), View::Stencil, None),
+        ("shadow-volumes".into(), View::ShadowVolumes, None),
+        ("normals".into(), View::Normals, None),
+    ];
+    for l in 0..lights {
+        views.push((format!("light-{l}"), View::Light, Some(l)));
+    }
+    for l in 0..lights {
+        views.push((format!("shadow-mask-{l}"), View::ShadowMask, Some(l)));
+    }
+    let mut panels = Vec::new();
+    let mut legend = String::new();
+    for (name, view, light) in &views {
+        let pixels = render(&mut scene, t, *view, *light, pw, ph)?;
+        output::write_png(&a.out.join("panels").join(format!("{name}.png")), pw, ph, &pixels)?;
+        legend.push_str(name);
+        legend.push('\n');
+        panels.push(pixels);
+    }
+    if let Some(map) = world_map_panel(&scene, pw, ph) {
+        output::write_png(&a.out.join("panels").join("world-map.png"), pw, ph, &map)?;
+        legend.push_str("world-map\n");
+        panels.push(map);
+    }
+    let (sw, sh, sheet) = contact_sheet(&panels, pw, ph, 4);
+    let sheet_path = a.out.join("contact-sheet.png");
+    output::write_png(&sheet_path, sw, sh, &sheet)?;
+    output::write_atomically(&a.out.join("contact-sheet.txt"), legend.as_bytes())?;
+    written.push(format!("{} (debug views, left to right, top to bottom: {})", sheet_path.display(), legend.trim().replace('\n', ", ")));
+    // The animated sequence.
+    let (fw, fh) = ((w / 2).max(16), (h / 2).max(16));
+    for f in 0..a.frames {
+        let t = f as f32 / 12.0;
+        output::write_png(&a.out.join("walk").join(format!("frame-{f:03}.png")), fw, fh, &render(&mut scene, t, View::Final, None, fw, fh)?)?;
+    }
+    written.push(format!("{} ({} frames at 12 fps)", a.out.join("walk").display(), a.frames));
+    // What a test or another program needs to reproduce any image.
+    let (eye, target) = (Vec3::new(5.0, 4.2, 5.4), Vec3::new(0.0, 0.6, 0.0));
+    let manifest = serde_json::json!({
+        "camera": {"eye": eye.to_array(), "target": target.to_array(), "up": [0, 1, 0], "fov_y_degrees": 55, "near": 0.05},
+        "baked": baked_path.display().to_string(),
+        "panel_size": [pw, ph],
+        "panel_time": t,
+        "panels": views.iter().map(|v| v.0.clone()).collect::<Vec<_>>(),
+        "walker": "kiln_scene::procedural::humanoid placed by courtyard_path(t), clip 'walk' looping",
+    });
+    output::write_atomically(&a.out.join("demo.json"), serde_json::to_string_pretty(&manifest)?.as_bytes())?;
+    for line in &written {
+        println!("wrote {line}");
+    }
+    println!("GL: {} ({}); {:.1} s in all", renderer.caps.renderer, renderer.caps.version, started.elapsed().as_secs_f64());
     Ok(())
 }

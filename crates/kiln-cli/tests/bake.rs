@@ -139,7 +139,7 @@ fn room(dir: &Path, name: &str, lights: &[(&str, f32, Option<&str>, Vec3)]) -> P
 // ---------------------------------------------------------------------------------------------
 // Running bakes
 
-fn s(p: &Path) -> &str {
+fn st(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
@@ -149,7 +149,7 @@ const SMALL: &[&str] = &["--texels-per-unit", "4", "--samples", "8", "--area-sam
 /// `kiln bake IN -o OUT ARGS...`, which must succeed; prints how long it took.
 fn bake(input: &Path, output: &Path, args: &[&str]) -> Output {
     let started = Instant::now();
-    let mut all = vec!["bake", s(input), "-o", s(output)];
+    let mut all = vec!["bake", st(input), "-o", st(output)];
     all.extend_from_slice(args);
     let out = run_ok(&all, &[]);
     eprintln!("bake of {} ({}) took {:.2} s", input.display(), args.join(" "), started.elapsed().as_secs_f64());
@@ -265,7 +265,8 @@ fn point_on_floor(light: Vec3, i: f32, p: Vec3) -> f32 {
 #[test]
 fn the_same_seed_gives_the_same_bytes_whatever_the_thread_count() {
     let dir = scratch("bake-determinism");
-    let input = room(&dir, "room", &[("lamp", 8.0, None, Vec3::new(0.3, 2.0, 0.1))]);
+    // The lamp beside the box: the floor's indirect light comes off the box's lit sides.
+    let input = room(&dir, "room", &[("lamp", 8.0, None, Vec3::new(1.5, 2.0, 1.0))]);
     let args = |seed: &'static str, threads: &'static str| {
         let mut a = vec!["--texels-per-unit", "4", "--samples", "8", "--area-samples", "8", "--bounces", "1"];
         a.extend(["--world-map-texels-per-unit", "2", "--seed", seed, "--threads", threads]);
@@ -290,7 +291,8 @@ fn the_same_seed_gives_the_same_bytes_whatever_the_thread_count() {
         t.iter().map(|t| value(scene, &LayerKind::Baked, t)[0]).sum::<f32>() / t.len() as f32
     };
     let (ma, mc) = (mean(&sa), mean(&sc));
-    assert!(ma > 0.0 && ((ma - mc) / ma).abs() < 0.05, "mean indirect light on the floor: seed 7 {ma}, seed 8 {mc}");
+    // (8 samples per texel off a small lit box side: the two differ by noise, tens of percent.)
+    assert!(ma > 0.0 && mc > 0.0 && (0.5..2.0).contains(&(ma / mc)), "mean indirect light on the floor: seed 7 {ma}, seed 8 {mc}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -307,8 +309,8 @@ fn interrupt_with(signal: &str) {
     let output = out_dir.join("room.glb");
     let dump = out_dir.join("dump");
     let mut child = kiln()
-        .args(["bake", s(&input), "-o", s(&output), "--texels-per-unit", "32", "--samples", "65536", "--bounces", "4"])
-        .args(["--threads", "2", "--dump", s(&dump)])
+        .args(["bake", st(&input), "-o", st(&output), "--texels-per-unit", "32", "--samples", "65536", "--bounces", "4"])
+        .args(["--threads", "2", "--dump", st(&dump)])
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -423,7 +425,7 @@ fn cornell_box_ceiling_light_lights_the_room() {
     assert!(lit as f32 > 0.9 * floor.len() as f32, "{lit} of {} floor texels lit", floor.len());
     // Under the light (the ceiling's centre) the floor is brighter than in its corners.
     let light = scene.nodes[node_named(&scene, "Light")].world.transform_point3(Vec3::ZERO);
-    let centre = bounds.centre();
+    let centre = bounds.center();
     let (mut near, mut far) = (Vec::new(), Vec::new());
     for (t, v) in &floor {
         let r = Vec2::new(t.position.x - light.x, t.position.z - light.z).length();
@@ -440,14 +442,14 @@ fn cornell_box_ceiling_light_lights_the_room() {
     assert!(mean(&near) > 1.3 * mean(&far), "under the light {} vs corners {}", mean(&near), mean(&far));
 
     // `kiln info` lists the bake.
-    let info = run_ok(&["info", s(&output)], &[]);
+    let info = run_ok(&["info", st(&output)], &[]);
     let text = String::from_utf8_lossy(&info.stdout);
     let (w, h) = baked.page_sizes[0];
     assert!(text.contains(&format!("lightmaps: 1 page(s) {w}x{h}")), "{text}");
     assert!(text.contains("layers: baked"), "{text}");
     assert!(text.contains(&format!("instances: {} lightmapped node(s)", baked.instances.len())), "{text}");
     assert!(text.contains("world maps: 0"), "{text}");
-    let input_info = run_ok(&["info", s(&assets().unwrap().join("CornellBox/CornellBox.glb"))], &[]);
+    let input_info = run_ok(&["info", st(&assets().unwrap().join("CornellBox/CornellBox.glb"))], &[]);
     assert!(String::from_utf8_lossy(&input_info.stdout).contains("lightmaps: none"));
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -550,29 +552,43 @@ fn no_light_leaks_under_a_wall_one_texel_thick() {
     let l = s.light("lamp", intensity, Some("baked"));
     s.light_node("lamp", l, light);
     let input = s.write(&dir, "wall");
-    let output = dir.join("wall.glb");
-    bake(&input, &output, &["--texels-per-unit", "8", "--bounces", "0", "--area-samples", "8", "--no-world-maps"]);
-    let scene = load(&output);
-    let t = texels(&scene, node_named(&scene, "floor"));
-    let (mut dark, mut lit, mut lit_err, mut brightest) = (0, 0, 0.0f64, 0.0f32);
-    for t in &t {
-        let v = value(&scene, &LayerKind::Baked, t)[0];
-        brightest = brightest.max(v);
-        let x = t.position.x;
-        if x > wall_x + thick / 2.0 + 2.0 * texel {
-            dark += 1;
-            assert!(v < 1e-4, "floor texel at {} behind the wall holds {v}: light leaks under the wall", t.position);
-        } else if x < wall_x - thick / 2.0 - 2.0 * texel {
-            lit += 1;
-            let want = point_on_floor(light, intensity, t.position);
-            assert!(v > 0.0, "floor texel at {} on the lit side is dark", t.position);
-            lit_err += ((v - want) / want).abs() as f64;
+    // Direct light alone, then with two bounces: nothing the dark side sees is lit (the wall's
+    // far face and top face away from the light, and the floor is single-sided), so its
+    // texels beyond the indirect filter's 2 texels stay dark however the light bounces.
+    for bounces in ["0", "2"] {
+        let output = dir.join(format!("wall-{bounces}.glb"));
+        bake(&input, &output, &["--texels-per-unit", "8", "--bounces", bounces, "--samples", "16", "--no-world-maps"]);
+        let scene = load(&output);
+        let t = texels(&scene, node_named(&scene, "floor"));
+        let (mut dark, mut lit, mut lit_err, mut band) = (0, 0, 0.0f64, 0.0f32);
+        for t in &t {
+            let v = value(&scene, &LayerKind::Baked, t)[0];
+            let x = t.position.x;
+            if x > wall_x + thick / 2.0 + 2.0 * texel {
+                dark += 1;
+                assert!(v < 1e-4, "{bounces} bounces: floor texel at {} behind the wall holds {v}: light leaks under the wall", t.position);
+            } else if x > wall_x + thick / 2.0 {
+                band = band.max(v);
+            } else if x < wall_x - thick / 2.0 - 2.0 * texel {
+                lit += 1;
+                let want = point_on_floor(light, intensity, t.position);
+                assert!(v >= 0.99 * want, "{bounces} bounces: floor texel at {} on the lit side holds {v}, its direct light alone {want}", t.position);
+                lit_err += ((v - want) / want).abs() as f64;
+            }
+        }
+        let mean = lit_err / lit as f64;
+        eprintln!(
+            "{bounces} bounces: {dark} dark texels, {lit} lit ones above the direct light by {:.2}% on average; \
+             within 2 texels behind the wall at most {band}",
+            mean * 100.0
+        );
+        assert!(dark > 300 && lit > 300, "{dark} dark, {lit} lit texels");
+        if bounces == "0" {
+            assert!(mean < 0.03, "lit floor texels off the closed form by {:.3} on average", mean);
+        } else {
+            assert!(mean > 0.01, "two bounces added no light to the lit side (mean {mean:.4})");
         }
     }
-    let mean = lit_err / lit as f64;
-    eprintln!("{dark} dark texels, {lit} lit ones off the closed form by {:.2}% on average; brightest {brightest}", mean * 100.0);
-    assert!(dark > 300 && lit > 300, "{dark} dark, {lit} lit texels");
-    assert!(mean < 0.03, "lit floor texels off the closed form by {:.3} on average", mean);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -638,7 +654,7 @@ fn dump_writes_every_layer_and_world_map_as_pfm_matching_the_glb() {
     let output = dir.join("lights.glb");
     let dump = dir.join("dump/nested"); // created as needed
     let mut args = SMALL[..SMALL.len() - 1].to_vec();
-    args.extend(["--world-map-texels-per-unit", "3", "--dump", s(&dump)]);
+    args.extend(["--world-map-texels-per-unit", "3", "--dump", st(&dump)]);
     bake(&input, &output, &args);
     let scene = load(&output);
     let baked = scene.baked.as_ref().unwrap();
@@ -722,14 +738,15 @@ fn floor_error(scene: &Scene, kind: &LayerKind, lights: &[(Vec3, f32)]) -> (f64,
 fn light_modes_choose_the_layers() {
     let dir = scratch("bake-modes");
     let (input, at, i) = modes_scene(&dir);
-    let args = ["--texels-per-unit", "4", "--bounces", "0", "--world-map-texels-per-unit", "2"];
+    let args = ["--texels-per-unit", "4", "--world-map-texels-per-unit", "2"];
+    let no_bounce = |extra: &[&'static str]| [&args[..], &["--bounces", "0"], extra].concat();
     let kinds = |scene: &Scene| scene.baked.as_ref().unwrap().layers.iter().map(|l| l.kind.clone()).collect::<Vec<_>>();
     let map_lights = |scene: &Scene| scene.baked.as_ref().unwrap().world_maps.iter().map(|m| m.light).collect::<Vec<_>>();
 
     // As the extras say: the baked light in the baked layer, the mixed one (light 2) in its
     // own layer, the dynamic one nowhere.
     let output = dir.join("modes.glb");
-    bake(&input, &output, &args);
+    bake(&input, &output, &no_bounce(&[]));
     let scene = load(&output);
     assert_eq!(kinds(&scene), vec![LayerKind::Baked, LayerKind::Light { light: 2 }]);
     assert_eq!(map_lights(&scene), vec![None, Some(0), Some(2)], "world maps: combined, then each baked or mixed light");
@@ -740,7 +757,7 @@ fn light_modes_choose_the_layers() {
 
     // --light-mode baked: everything in the baked layer.
     let output = dir.join("all-baked.glb");
-    bake(&input, &output, &[&args[..], &["--light-mode", "baked"]].concat());
+    bake(&input, &output, &no_bounce(&["--light-mode", "baked"]));
     let scene = load(&output);
     assert_eq!(kinds(&scene), vec![LayerKind::Baked]);
     assert_eq!(map_lights(&scene), vec![None, Some(0), Some(1), Some(2)]);
@@ -749,7 +766,7 @@ fn light_modes_choose_the_layers() {
 
     // --light-mode mixed: a light layer each; with no bounces the baked layer is empty.
     let output = dir.join("all-mixed.glb");
-    bake(&input, &output, &[&args[..], &["--light-mode", "mixed"]].concat());
+    bake(&input, &output, &no_bounce(&["--light-mode", "mixed"]));
     let scene = load(&output);
     assert_eq!(kinds(&scene), vec![LayerKind::Baked, LayerKind::Light { light: 0 }, LayerKind::Light { light: 1 }, LayerKind::Light { light: 2 }]);
     for n in 0..3 {
@@ -830,21 +847,21 @@ fn bad_inputs_are_refused_with_one_line() {
     let missing_folder = dir.join("no/such/folder/out.glb");
     let missing = dir.join("missing.glb");
     let cases: Vec<(&str, Vec<&str>, PathBuf, &str)> = vec![
-        ("missing input", vec![s(&missing)], out.clone(), "missing.glb"),
-        ("truncated .glb", vec![s(&truncated)], out.clone(), "truncated.glb"),
-        ("no output folder", vec![s(&good)], missing_folder.clone(), "does not exist"),
-        ("--texels-per-unit 0", vec![s(&good), "--texels-per-unit", "0"], out.clone(), "--texels-per-unit"),
-        ("--texels-per-unit -1", vec![s(&good), "--texels-per-unit=-1"], out.clone(), "--texels-per-unit"),
-        ("--texels-per-unit NaN", vec![s(&good), "--texels-per-unit", "NaN"], out.clone(), "--texels-per-unit"),
-        ("--max-page 8", vec![s(&good), "--max-page", "8"], out.clone(), "--max-page"),
-        ("--supersample 0", vec![s(&good), "--supersample", "0"], out.clone(), "--supersample"),
-        ("no static geometry", vec![s(&empty)], out.clone(), "no static geometry"),
-        ("unknown light mode", vec![s(&bogus)], out.clone(), "sometimes"),
+        ("missing input", vec![st(&missing)], out.clone(), "missing.glb"),
+        ("truncated .glb", vec![st(&truncated)], out.clone(), "truncated.glb"),
+        ("no output folder", vec![st(&good)], missing_folder.clone(), "does not exist"),
+        ("--texels-per-unit 0", vec![st(&good), "--texels-per-unit", "0"], out.clone(), "--texels-per-unit"),
+        ("--texels-per-unit -1", vec![st(&good), "--texels-per-unit=-1"], out.clone(), "--texels-per-unit"),
+        ("--texels-per-unit NaN", vec![st(&good), "--texels-per-unit", "NaN"], out.clone(), "--texels-per-unit"),
+        ("--max-page 8", vec![st(&good), "--max-page", "8"], out.clone(), "--max-page"),
+        ("--supersample 0", vec![st(&good), "--supersample", "0"], out.clone(), "--supersample"),
+        ("no static geometry", vec![st(&empty)], out.clone(), "no static geometry"),
+        ("unknown light mode", vec![st(&bogus)], out.clone(), "sometimes"),
     ];
     for (what, args, output, needle) in cases {
         let started = Instant::now();
         let mut cmd = kiln();
-        cmd.arg("bake").args(&args).args(["-o", s(&output)]).args(["--samples", "4", "--no-world-maps"]);
+        cmd.arg("bake").args(&args).args(["-o", st(&output)]).args(["--samples", "4", "--no-world-maps"]);
         let o = cmd.output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         eprintln!("{what}: {:.2} s: {}", started.elapsed().as_secs_f64(), err.trim());

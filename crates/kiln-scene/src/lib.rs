@@ -8,6 +8,8 @@
 
 pub mod bounds;
 pub mod camera;
+mod export;
+pub use export::to_glb;
 mod error;
 pub mod import;
 pub mod procedural;

@@ -388,3 +388,52 @@ pub fn humanoid(color: Vec4) -> Scene {
     scene.update_world_transforms();
     scene
 }
+
+/// The demo's courtyard: a 12 x 12 m paved floor, walls with a doorway in each side and an
+/// arch over it, four pillars, a few crates and a low wall, lit by three coloured mixed
+/// lights (warm, cool, green) — everything static, ready to bake.
+pub fn courtyard() -> Scene {
+    let mut b = SceneBuilder::default();
+    let paving = b.material("paving", Vec4::new(0.62, 0.58, 0.52, 1.0));
+    let plaster = b.material("plaster", Vec4::new(0.78, 0.74, 0.68, 1.0));
+    let stone = b.material("stone", Vec4::new(0.55, 0.56, 0.6, 1.0));
+    let wood = b.material("wood", Vec4::new(0.55, 0.36, 0.2, 1.0));
+    let floor = b.mesh("floor", vec![plane_primitive(12.0, 12, Some(paving))]);
+    b.node("floor", Mat4::IDENTITY, Some(floor));
+    // Each side: two wall pieces either side of a 2 m doorway, and an arch block above it.
+    let piece = b.mesh("wall", vec![box_primitive(Vec3::new(2.5, 1.5, 0.2), Some(plaster))]);
+    let arch = b.mesh("arch", vec![box_primitive(Vec3::new(1.0, 0.35, 0.2), Some(stone))]);
+    for side in 0..4 {
+        let rot = Mat4::from_rotation_y(side as f32 * std::f32::consts::FRAC_PI_2);
+        for x in [-3.5f32, 3.5] {
+            b.node(&format!("wall.{side}.{x}"), rot * Mat4::from_translation(Vec3::new(x, 1.5, -6.0)), Some(piece));
+        }
+        b.node(&format!("arch.{side}"), rot * Mat4::from_translation(Vec3::new(0.0, 2.65, -6.0)), Some(arch));
+    }
+    let pillar = b.mesh("pillar", vec![box_primitive(Vec3::new(0.3, 1.6, 0.3), Some(stone))]);
+    for (i, (x, z)) in [(-3.0, -3.0), (3.0, -3.0), (-3.0, 3.0), (3.0, 3.0)].into_iter().enumerate() {
+        b.node(&format!("pillar.{i}"), Mat4::from_translation(Vec3::new(x, 1.6, z)), Some(pillar));
+    }
+    let crate_ = b.mesh("crate", vec![box_primitive(Vec3::splat(0.4), Some(wood))]);
+    for (i, (x, y, z, yaw)) in [(-1.2f32, 0.4, -1.0, 0.3f32), (-0.5, 0.4, -1.6, -0.2), (-0.9, 1.2, -1.3, 0.7), (1.8, 0.4, 1.4, 0.5)].into_iter().enumerate() {
+        b.node(&format!("crate.{i}"), Mat4::from_translation(Vec3::new(x, y, z)) * Mat4::from_rotation_y(yaw), Some(crate_));
+    }
+    let low = b.mesh("low-wall", vec![box_primitive(Vec3::new(1.2, 0.35, 0.15), Some(stone))]);
+    b.node("low-wall", Mat4::from_translation(Vec3::new(1.5, 0.35, -1.5)) * Mat4::from_rotation_y(0.4), Some(low));
+    b.point_light("warm", Vec3::new(-2.5, 2.8, 1.5), Vec3::new(1.0, 0.75, 0.5), 14.0);
+    b.point_light("cool", Vec3::new(2.8, 2.6, -2.0), Vec3::new(0.5, 0.7, 1.0), 12.0);
+    b.point_light("green", Vec3::new(0.5, 3.0, 3.2), Vec3::new(0.55, 1.0, 0.55), 9.0);
+    b.build()
+}
+
+/// Where the demo's walker is at time `t` (seconds): a loop through the courtyard's light and
+/// shadow, walking at 1.1 m/s. Returns (position, yaw in radians about +Y facing +Z).
+pub fn courtyard_path(t: f32) -> (Vec3, f32) {
+    let (rx, rz) = (2.0f32, 1.4f32);
+    // Angular speed so that the ellipse's average speed is about 1.1 m/s.
+    let w = 1.1 / (0.5 * (rx + rz));
+    let a = t * w;
+    let p = Vec3::new(rx * a.cos(), 0.0, rz * a.sin() + 0.2);
+    let v = Vec3::new(-rx * a.sin(), 0.0, rz * a.cos());
+    (p, v.x.atan2(v.z))
+}

@@ -1,0 +1,353 @@
+//! Writes a [`Scene`] as a self-contained .glb: what `kiln demo` builds in code becomes a file
+//! that `kiln bake` and any other glTF tool can read. Meshes, materials (base colour,
+//! emission, alpha mode, double-sidedness; textures are not written), nodes, skins,
+//! animations and `KHR_lights_punctual` lights (with kiln's extras) round-trip through the
+//! importer.
+
+use crate::{AlphaMode, AnimatedPath, Interpolation, LightKind, LightMode, Scene};
+use serde_json::{json, Value};
+
+struct Bin {
+    data: Vec<u8>,
+    views: Vec<Value>,
+    accessors: Vec<Value>,
+}
+
+impl Bin {
+    fn push(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
+        while self.data.len() % 4 != 0 {
+            self.data.push(0);
+        }
+        let mut view = json!({"buffer": 0, "byteOffset": self.data.len(), "byteLength": bytes.len()});
+        if let Some(t) = target {
+            view["target"] = t.into();
+        }
+        self.data.extend_from_slice(bytes);
+        self.views.push(view);
+        self.views.len() - 1
+    }
+
+    fn floats(&mut self, v: &[f32], n: usize, minmax: bool, target: Option<u32>) -> usize {
+        let bytes: Vec<u8> = v.iter().flat_map(|f| f.to_le_bytes()).collect();
+        let view = self.push(&bytes, target);
+        let ty = match n {
+            1 => "SCALAR",
+            2 => "VEC2",
+            3 => "VEC3",
+            4 => "VEC4",
+            _ => "MAT4",
+        };
+        let mut acc = json!({"bufferView": view, "componentType": 5126, "count": v.len() / n, "type": ty});
+        if minmax && !v.is_empty() {
+            let mut lo = vec![f32::INFINITY; n];
+            let mut hi = vec![f32::NEG_INFINITY; n];
+            for c in v.chunks_exact(n) {
+                for k in 0..n {
+                    lo[k] = lo[k].min(c[k]);
+                    hi[k] = hi[k].max(c[k]);
+                }
+            }
+            acc["min"] = lo.into();
+            acc["max"] = hi.into();
+        }
+        self.accessors.push(acc);
+        self.accessors.len() - 1
+    }
+
+    fn u16s(&mut self, v: &[u16], ty: &str, target: Option<u32>) -> usize {
+        let bytes: Vec<u8> = v.iter().flat_map(|f| f.to_le_bytes()).collect();
+        let view = self.push(&bytes, target);
+        let n = if ty == "VEC4" { 4 } else { 1 };
+        self.accessors.push(json!({"bufferView": view, "componentType": 5123, "count": v.len() / n, "type": ty}));
+        self.accessors.len() - 1
+    }
+
+    fn u32s(&mut self, v: &[u32]) -> usize {
+        let bytes: Vec<u8> = v.iter().flat_map(|f| f.to_le_bytes()).collect();
+        let view = self.push(&bytes, Some(34963));
+        self.accessors.push(json!({"bufferView": view, "componentType": 5125, "count": v.len(), "type": "SCALAR"}));
+        self.accessors.len() - 1
+    }
+}
+
+/// The scene as GLB bytes.
+pub fn to_glb(scene: &Scene) -> Vec<u8> {
+    let mut bin = Bin { data: Vec::new(), views: Vec::new(), accessors: Vec::new() };
+    let flat2 = |v: &[glam::Vec2]| v.iter().flat_map(|x| x.to_array()).collect::<Vec<f32>>();
+    let flat3 = |v: &[glam::Vec3]| v.iter().flat_map(|x| x.to_array()).collect::<Vec<f32>>();
+    let meshes: Vec<Value> = scene
+        .meshes
+        .iter()
+        .map(|m| {
+            let prims: Vec<Value> = m
+                .primitives
+                .iter()
+                .map(|p| {
+                    let mut attrs = serde_json::Map::new();
+                    attrs.insert("POSITION".into(), bin.floats(&flat3(&p.positions), 3, true, Some(34962)).into());
+                    attrs.insert("NORMAL".into(), bin.floats(&flat3(&p.normals), 3, false, Some(34962)).into());
+                    if let Some(uv) = &p.uv0 {
+                        attrs.insert("TEXCOORD_0".into(), bin.floats(&flat2(uv), 2, false, Some(34962)).into());
+                    }
+                    if let Some(uv) = &p.uv1 {
+                        attrs.insert("TEXCOORD_1".into(), bin.floats(&flat2(uv), 2, false, Some(34962)).into());
+                    }
+                    if let Some(c) = &p.colors {
+                        let f: Vec<f32> = c.iter().flat_map(|x| x.to_array()).collect();
+                        attrs.insert("COLOR_0".into(), bin.floats(&f, 4, false, Some(34962)).into());
+                    }
+                    if let Some(inf) = &p.influences {
+                        // Two sets of four: kiln keeps at most eight influences.
+                        for set in 0..(inf.max_used.div_ceil(4)).max(1) {
+                            let (mut j, mut w) = (Vec::new(), Vec::new());
+                            for v in 0..p.positions.len() {
+                                for k in set * 4..set * 4 + 4 {
+                                    j.push(inf.joints[v * crate::MAX_INFLUENCES + k]);
+                                    w.push(inf.weights[v * crate::MAX_INFLUENCES + k]);
+                                }
+                            }
+                            attrs.insert(format!("JOINTS_{set}"), bin.u16s(&j, "VEC4", Some(34962)).into());
+                            attrs.insert(format!("WEIGHTS_{set}"), bin.floats(&w, 4, false, Some(34962)).into());
+                        }
+                    }
+                    let indices = if p.positions.len() <= 1 << 16 {
+                        let i: Vec<u16> = p.indices.iter().map(|&i| i as u16).collect();
+                        bin.u16s(&i, "SCALAR", Some(34963))
+                    } else {
+                        bin.u32s(&p.indices)
+                    };
+                    let mut prim = json!({"attributes": attrs, "indices": indices});
+                    if let Some(m) = p.material {
+                        prim["material"] = m.into();
+                    }
+                    prim
+                })
+                .collect();
+            let mut mesh = json!({"primitives": prims});
+            if let Some(n) = &m.name {
+                mesh["name"] = n.clone().into();
+            }
+            mesh
+        })
+        .collect();
+    let materials: Vec<Value> = scene
+        .materials
+        .iter()
+        .map(|m| {
+            let mut v = json!({"pbrMetallicRoughness": {"baseColorFactor": m.base_color.to_array(), "metallicFactor": 0.0}});
+            if let Some(n) = &m.name {
+                v["name"] = n.clone().into();
+            }
+            let e = m.emissive;
+            if e.max_element() > 0.0 {
+                // emissiveFactor is limited to 1; the rest goes into the strength extension.
+                let strength = e.max_element().max(1.0);
+                v["emissiveFactor"] = (e / strength).to_array().to_vec().into();
+                if strength > 1.0 {
+                    v["extensions"] = json!({"KHR_materials_emissive_strength": {"emissiveStrength": strength}});
+                }
+            }
+            match m.alpha_mode {
+                AlphaMode::Opaque => {}
+                AlphaMode::Mask(c) => {
+                    v["alphaMode"] = "MASK".into();
+                    v["alphaCutoff"] = c.into();
+                }
+                AlphaMode::Blend => v["alphaMode"] = "BLEND".into(),
+            }
+            if m.double_sided {
+                v["doubleSided"] = true.into();
+            }
+            v
+        })
+        .collect();
+    let nodes: Vec<Value> = scene
+        .nodes
+        .iter()
+        .map(|n| {
+            let mut v = json!({
+                "translation": n.trs.translation.to_array(),
+                "rotation": n.trs.rotation.to_array(),
+                "scale": n.trs.scale.to_array(),
+            });
+            if let Some(name) = &n.name {
+                v["name"] = name.clone().into();
+            }
+            if !n.children.is_empty() {
+                v["children"] = n.children.clone().into();
+            }
+            if let Some(m) = n.mesh {
+                v["mesh"] = m.into();
+            }
+            if let Some(s) = n.skin {
+                v["skin"] = s.into();
+            }
+            if let Some(l) = n.light {
+                v["extensions"] = json!({"KHR_lights_punctual": {"light": l}});
+            }
+            if n.marked_dynamic {
+                v["extras"] = json!({"dynamic": true});
+            }
+            v
+        })
+        .collect();
+    let skins: Vec<Value> = scene
+        .skins
+        .iter()
+        .map(|s| {
+            let m: Vec<f32> = s.inverse_bind.iter().flat_map(|m| m.to_cols_array()).collect();
+            let acc = bin.floats(&m, 16, false, None);
+            let mut v = json!({"joints": s.joints, "inverseBindMatrices": acc});
+            if let Some(k) = s.skeleton {
+                v["skeleton"] = k.into();
+            }
+            v
+        })
+        .collect();
+    let animations: Vec<Value> = scene
+        .animations
+        .iter()
+        .map(|a| {
+            let (mut samplers, mut channels) = (Vec::new(), Vec::new());
+            for c in &a.channels {
+                let input = bin.floats(&c.times, 1, true, None);
+                let n = if c.path == AnimatedPath::Rotation { 4 } else { 3 };
+                let output = bin.floats(&c.values, n, false, None);
+                let interpolation = match c.interpolation {
+                    Interpolation::Step => "STEP",
+                    Interpolation::Linear => "LINEAR",
+                    Interpolation::CubicSpline => "CUBICSPLINE",
+                };
+                samplers.push(json!({"input": input, "output": output, "interpolation": interpolation}));
+                let path = match c.path {
+                    AnimatedPath::Translation => "translation",
+                    AnimatedPath::Rotation => "rotation",
+                    AnimatedPath::Scale => "scale",
+                };
+                channels.push(json!({"sampler": samplers.len() - 1, "target": {"node": c.node, "path": path}}));
+            }
+            let mut v = json!({"samplers": samplers, "channels": channels});
+            if let Some(n) = &a.name {
+                v["name"] = n.clone().into();
+            }
+            v
+        })
+        .collect();
+    let lights: Vec<Value> = scene
+        .lights
+        .iter()
+        .map(|l| {
+            let mut v = json!({"color": l.color.to_array(), "intensity": l.intensity});
+            match l.kind {
+                LightKind::Point => v["type"] = "point".into(),
+                LightKind::Directional => v["type"] = "directional".into(),
+                LightKind::Spot { inner_cone, outer_cone } => {
+                    v["type"] = "spot".into();
+                    v["spot"] = json!({"innerConeAngle": inner_cone, "outerConeAngle": outer_cone});
+                }
+            }
+            if let Some(r) = l.range {
+                v["range"] = r.into();
+            }
+            if let Some(n) = &l.name {
+                v["name"] = n.clone().into();
+            }
+            let mut extras = serde_json::Map::new();
+            extras.insert(
+                "light_mode".into(),
+                match l.mode {
+                    LightMode::Baked => "baked",
+                    LightMode::Mixed => "mixed",
+                    LightMode::Dynamic => "dynamic",
+                }
+                .into(),
+            );
+            if let Some([kc, kl, kq]) = l.attenuation {
+                extras.insert("constant_attenuation".into(), kc.into());
+                extras.insert("linear_attenuation".into(), kl.into());
+                extras.insert("quadratic_attenuation".into(), kq.into());
+            }
+            v["extras"] = extras.into();
+            v
+        })
+        .collect();
+    let mut root = json!({
+        "asset": {"version": "2.0", "generator": "kiln"},
+        "scene": 0,
+        "scenes": [{"nodes": scene.roots}],
+        "nodes": nodes,
+        "meshes": meshes,
+        "materials": materials,
+        "accessors": bin.accessors,
+        "bufferViews": bin.views,
+        "buffers": [{"byteLength": bin.data.len()}],
+    });
+    let mut used = Vec::new();
+    if !lights.is_empty() {
+        root["extensions"] = json!({"KHR_lights_punctual": {"lights": lights}});
+        used.push("KHR_lights_punctual");
+    }
+    if scene.materials.iter().any(|m| m.emissive.max_element() > 1.0) {
+        used.push("KHR_materials_emissive_strength");
+    }
+    if !used.is_empty() {
+        root["extensionsUsed"] = used.into();
+    }
+    if !skins.is_empty() {
+        root["skins"] = skins.into();
+    }
+    if !animations.is_empty() {
+        root["animations"] = animations.into();
+    }
+    if materials_empty(&root) {
+        root.as_object_mut().unwrap().remove("materials");
+    }
+    glb(&serde_json::to_vec(&root).expect("JSON serialises"), &bin.data)
+}
+
+fn materials_empty(root: &Value) -> bool {
+    root["materials"].as_array().is_some_and(|m| m.is_empty())
+}
+
+/// GLB container: header, JSON chunk padded with spaces, BIN chunk padded with zeros.
+fn glb(json: &[u8], bin: &[u8]) -> Vec<u8> {
+    let pad = |n: usize| (4 - n % 4) % 4;
+    let (jp, bp) = (pad(json.len()), pad(bin.len()));
+    let total = 12 + 8 + json.len() + jp + 8 + bin.len() + bp;
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&((json.len() + jp) as u32).to_le_bytes());
+    out.extend_from_slice(&0x4E4F_534Au32.to_le_bytes());
+    out.extend_from_slice(json);
+    out.extend(std::iter::repeat_n(b' ', jp));
+    out.extend_from_slice(&((bin.len() + bp) as u32).to_le_bytes());
+    out.extend_from_slice(&0x004E_4942u32.to_le_bytes());
+    out.extend_from_slice(bin);
+    out.extend(std::iter::repeat_n(0u8, bp));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_demo_scene_round_trips_through_the_importer() {
+        let scene = crate::procedural::demo_scene();
+        let bytes = to_glb(&scene);
+        let back = crate::load_from_bytes(&bytes, std::path::Path::new("."), std::path::Path::new("demo.glb"), &Default::default()).unwrap();
+        assert_eq!(back.meshes.len(), scene.meshes.len());
+        assert_eq!(back.triangle_count(), scene.triangle_count());
+        assert_eq!(back.skins.len(), scene.skins.len());
+        assert_eq!(back.animations.len(), scene.animations.len());
+        assert_eq!(back.light_instances().len(), scene.light_instances().len());
+        assert_eq!(back.lights.iter().map(|l| l.mode).collect::<Vec<_>>(), scene.lights.iter().map(|l| l.mode).collect::<Vec<_>>());
+        let (a, b) = (scene.bounds(), back.bounds());
+        assert!((a.min - b.min).length() < 1e-4 && (a.max - b.max).length() < 1e-4);
+        for (m, n) in scene.materials.iter().zip(&back.materials) {
+            assert!((m.base_color - n.base_color).length() < 1e-6 && (m.emissive - n.emissive).length() < 1e-4);
+        }
+    }
+}
