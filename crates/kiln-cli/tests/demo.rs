@@ -1,32 +1,82 @@
-//! `kiln demo` needs no input and writes every image it promises.
+//! `kiln demo` needs no input, writes every image it promises, and its contact sheet's
+//! shadow-mask panels agree with a ray-cast oracle as in the shadow tests.
 
 mod common;
-use common::{run_ok, scratch};
-use kiln_testkit::load_png_rgba;
+use common::{run_ok, scratch, ShadowOracle};
+use glam::{Mat4, Vec3, Vec4};
+use kiln_testkit::{cast_camera, load_png_rgba, OracleCamera, RayScene};
+
+fn distinct_colours(rgba: &[u8]) -> usize {
+    let mut colours: Vec<[u8; 4]> = rgba.chunks_exact(4).map(|p| [p[0], p[1], p[2], p[3]]).collect();
+    colours.sort_unstable();
+    colours.dedup();
+    colours.len()
+}
 
 #[test]
-fn demo_writes_each_view_and_they_are_not_empty() {
+fn demo_writes_every_output_and_its_shadow_masks_match_the_ray_cast() {
     let dir = scratch("demo");
-    let out = run_ok(&["demo", "--out", dir.to_str().unwrap(), "--size", "160x90"], &[]);
+    let out = run_ok(&["demo", "--out", dir.to_str().unwrap(), "--size", "480x270", "--frames", "4"], &[]);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    let mut images = Vec::new();
-    // Minimum distinct colours: the albedo view is flat per material (four plus background).
-    for (name, min_colours) in [("demo.png", 40), ("albedo.png", 5), ("normals.png", 6), ("depth.png", 40)] {
+    for name in ["demo-1.png", "demo-2.png", "demo-3.png", "contact-sheet.png"] {
         let path = dir.join(name);
-        assert!(stdout.contains(&path.display().to_string()), "demo does not say where {name} went:\n{stdout}");
-        let (w, h, rgba) = load_png_rgba(&path);
-        assert_eq!((w, h), (160, 90));
-        // Not a flat image: the scene must show structure (many distinct colours).
-        let mut colours: Vec<[u8; 4]> = rgba.chunks_exact(4).map(|p| [p[0], p[1], p[2], p[3]]).collect();
-        colours.sort_unstable();
-        colours.dedup();
-        assert!(colours.len() >= min_colours, "{name} has only {} distinct colours", colours.len());
-        images.push(rgba);
+        assert!(stdout.contains(&path.display().to_string()), "the demo does not say where {name} went:\n{stdout}");
+        let (_, _, rgba) = load_png_rgba(&path);
+        assert!(distinct_colours(&rgba) > 200, "{name} is nearly flat");
     }
-    // The views differ from each other.
-    for i in 0..images.len() {
-        for j in i + 1..images.len() {
-            assert_ne!(images[i], images[j]);
+    for f in 0..4 {
+        assert!(dir.join("walk").join(format!("frame-{f:03}.png")).exists());
+    }
+    // The walk moves: consecutive frames differ.
+    let a = load_png_rgba(dir.join("walk/frame-000.png")).2;
+    let b = load_png_rgba(dir.join("walk/frame-003.png")).2;
+    assert_ne!(a, b);
+    let legend = std::fs::read_to_string(dir.join("contact-sheet.txt")).unwrap();
+    for panel in ["final", "lightmap", "stencil", "shadow-volumes", "light-0", "shadow-mask-0", "shadow-mask-2", "world-map"] {
+        assert!(legend.lines().any(|l| l == panel), "the contact sheet lacks {panel}");
+        let (_, _, rgba) = load_png_rgba(dir.join("panels").join(format!("{panel}.png")));
+        assert!(distinct_colours(&rgba) >= 2, "panel {panel} is empty");
+    }
+    // The baked file is cached: a second run reuses it.
+    let again = run_ok(&["demo", "--out", dir.to_str().unwrap(), "--size", "480x270", "--frames", "1"], &[]);
+    assert!(String::from_utf8_lossy(&again.stdout).contains("reused the cached bake"));
+
+    // The shadow-mask panels against the ray cast: the baked courtyard plus the walker posed
+    // as the demo poses it at the panels' time.
+    let manifest: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("demo.json")).unwrap()).unwrap();
+    let t = manifest["panel_time"].as_f64().unwrap() as f32;
+    let (pw, ph) = (manifest["panel_size"][0].as_u64().unwrap() as u32, manifest["panel_size"][1].as_u64().unwrap() as u32);
+    let v3 = |v: &serde_json::Value| Vec3::new(v[0].as_f64().unwrap() as f32, v[1].as_f64().unwrap() as f32, v[2].as_f64().unwrap() as f32);
+    let cam = OracleCamera {
+        eye: v3(&manifest["camera"]["eye"]),
+        target: v3(&manifest["camera"]["target"]),
+        up: Vec3::Y,
+        fov_y: (manifest["camera"]["fov_y_degrees"].as_f64().unwrap() as f32).to_radians(),
+        near: manifest["camera"]["near"].as_f64().unwrap() as f32,
+        width: pw,
+        height: ph,
+    };
+    let mut scene = kiln_scene::load(dir.join("courtyard.baked.glb"), &Default::default()).unwrap();
+    let mut walker = kiln_scene::procedural::humanoid(Vec4::ONE);
+    kiln_anim::apply_animation(&mut walker, 0, t, kiln_anim::TimeMode::Loop);
+    let (p, yaw) = kiln_scene::procedural::courtyard_path(t);
+    scene.append(kiln_anim::skinned_snapshot(&walker), Mat4::from_translation(p) * Mat4::from_rotation_y(yaw), "walker");
+    let rays = RayScene::new(&scene);
+    let image = cast_camera(&rays, &cam);
+    let lights = scene.light_instances();
+    assert_eq!(lights.len(), 3, "three coloured lights");
+    for (l, light) in lights.iter().enumerate() {
+        let oracle = ShadowOracle::new(&rays, &image, &cam, light.position, scene.bounds().radius());
+        let (_, _, rgba) = load_png_rgba(dir.join("panels").join(format!("shadow-mask-{l}.png")));
+        let (compared, agreeing, wrong) = oracle.agreement(&rgba);
+        let frac = agreeing as f64 / compared.max(1) as f64;
+        if frac < 0.99 {
+            let truth: Vec<bool> = oracle.lit.iter().map(|l| *l == Some(true)).collect();
+            let gpu: Vec<bool> = rgba.chunks_exact(4).map(|p| p[0] > 127).collect();
+            kiln_testkit::write_diff_png(dir.join(format!("shadow-mask-{l}.diff.png")), pw, ph, &gpu, &truth).unwrap();
+            let _ = wrong;
         }
+        assert!(compared > (pw * ph / 3) as usize, "light {l}: only {compared} pixels compared");
+        assert!(frac >= 0.99, "light {l}: the shadow-mask panel agrees with the ray cast on {agreeing}/{compared}");
     }
 }

@@ -3,9 +3,9 @@
 //! at least 99% of pixels, edge pixels aside, under each GL configuration.
 
 mod common;
-use common::{assets, run_ok, scratch, GltfBuilder, GL_CONFIGS};
+use common::{assets, run_ok, scratch, GltfBuilder, ShadowOracle, GL_CONFIGS};
 use glam::Vec3;
-use kiln_testkit::{cast_camera, dilate, load_png_rgba, OracleCamera, RayScene};
+use kiln_testkit::{cast_camera, load_png_rgba, OracleCamera, RayScene};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -81,43 +81,11 @@ fn check(case: &Case) -> String {
     let rays = RayScene::new(&scene);
     let cam = OracleCamera { eye: case.eye, target: case.target, up: Vec3::Y, fov_y: 50f32.to_radians(), near: case.near, width: W, height: H };
     let image = cast_camera(&rays, &cam);
-    let view_dirs: Vec<Vec3> = (0..W * H).map(|i| cam.ray(i % W, i / W).dir).collect();
-    let edges = dilate(&image.edge_mask(), W, H, 1);
     let scale = scene.bounds().radius();
     let mut last_stats = String::new();
     for (li, light) in case.lights.iter().enumerate() {
-        // The oracle: is the segment from the first hit to the light blocked?
-        let lit: Vec<Option<bool>> = image
-            .hits
-            .iter()
-            .zip(&view_dirs)
-            .map(|(h, view)| {
-                h.as_ref().map(|h| {
-                    // Step off the surface on the side the camera sees, against
-                    // self-intersection: the back of a thin wall lit from the front is dark,
-                    // because the wall itself is in the way.
-                    let n = if h.geometric_normal.dot(*view) <= 0.0 { h.geometric_normal } else { -h.geometric_normal };
-                    let origin = h.position + n * (1e-4 * scale);
-                    let to = *light - origin;
-                    let dist = to.length();
-                    !rays.occluded(origin, to / dist, dist)
-                })
-            })
-            .collect();
-        // Shadow boundaries are edges too: where the oracle changes within a pixel.
-        let boundary: Vec<bool> = (0..lit.len())
-            .map(|i| {
-                let (x, y) = ((i as u32 % W) as i32, (i as u32 / W) as i32);
-                let here = lit[i];
-                (-1..=1).any(|dy| {
-                    (-1..=1).any(|dx| {
-                        let (nx, ny) = (x + dx, y + dy);
-                        nx >= 0 && ny >= 0 && nx < W as i32 && ny < H as i32 && lit[(ny as u32 * W + nx as u32) as usize] != here
-                    })
-                })
-            })
-            .collect();
-        let boundary = dilate(&boundary, W, H, 1);
+        let oracle = ShadowOracle::new(&rays, &image, &cam, *light, scale);
+        let lit = &oracle.lit;
         let lit_count = lit.iter().filter(|l| **l == Some(true)).count();
         let dark_count = lit.iter().filter(|l| **l == Some(false)).count();
         assert!(lit_count > 200 && dark_count > 100, "{}: light {li} shows too little shadow to test ({lit_count} lit, {dark_count} dark)", case.name);
@@ -138,21 +106,7 @@ fn check(case: &Case) -> String {
             let result = run_ok(&args, env);
             last_stats = String::from_utf8_lossy(&result.stderr).lines().filter(|l| l.contains("stats:")).collect();
             let (_, _, rgba) = load_png_rgba(&out);
-            let (mut compared, mut agreeing) = (0, 0);
-            let mut wrong = vec![false; lit.len()];
-            for (i, px) in rgba.chunks_exact(4).enumerate() {
-                let Some(want) = lit[i] else { continue };
-                if edges[i] || boundary[i] || px[3] == 0 {
-                    continue;
-                }
-                compared += 1;
-                let gpu_lit = px[0] > 127;
-                if gpu_lit == want {
-                    agreeing += 1;
-                } else {
-                    wrong[i] = true;
-                }
-            }
+            let (compared, agreeing, _) = oracle.agreement(&rgba);
             let frac = agreeing as f64 / compared.max(1) as f64;
             if frac < 0.99 {
                 let truth: Vec<bool> = lit.iter().map(|l| *l == Some(true)).collect();

@@ -133,3 +133,70 @@ impl GltfBuilder {
         path
     }
 }
+
+/// The shadow oracle: for each pixel's first hit seen from `cam`, is the segment to `light`
+/// blocked? (`None` where the camera sees nothing.) Pixels near silhouettes, creases and
+/// shadow boundaries are marked `excluded`: "edge pixels aside".
+pub struct ShadowOracle {
+    pub lit: Vec<Option<bool>>,
+    pub excluded: Vec<bool>,
+}
+
+impl ShadowOracle {
+    pub fn new(rays: &kiln_testkit::RayScene, image: &kiln_testkit::OracleImage, cam: &kiln_testkit::OracleCamera, light: glam::Vec3, scale: f32) -> Self {
+        let (w, h) = (cam.width, cam.height);
+        let lit: Vec<Option<bool>> = image
+            .hits
+            .iter()
+            .enumerate()
+            .map(|(i, hit)| {
+                hit.as_ref().map(|hit| {
+                    let view = cam.ray(i as u32 % w, i as u32 / w).dir;
+                    // Step off the surface on the side the camera sees, against
+                    // self-intersection: the back of a thin wall lit from the front is dark,
+                    // because the wall itself is in the way.
+                    let n = if hit.geometric_normal.dot(view) <= 0.0 { hit.geometric_normal } else { -hit.geometric_normal };
+                    let origin = hit.position + n * (1e-4 * scale);
+                    let to = light - origin;
+                    let dist = to.length();
+                    !rays.occluded(origin, to / dist, dist)
+                })
+            })
+            .collect();
+        // Shadow boundaries are edges too: where the answer changes within a pixel.
+        let boundary: Vec<bool> = (0..lit.len())
+            .map(|i| {
+                let (x, y) = ((i as u32 % w) as i32, (i as u32 / w) as i32);
+                (-1..=1).any(|dy| {
+                    (-1..=1).any(|dx| {
+                        let (nx, ny) = (x + dx, y + dy);
+                        nx >= 0 && ny >= 0 && nx < w as i32 && ny < h as i32 && lit[(ny as u32 * w + nx as u32) as usize] != lit[i]
+                    })
+                })
+            })
+            .collect();
+        let boundary = kiln_testkit::dilate(&boundary, w, h, 1);
+        let edges = kiln_testkit::dilate(&image.edge_mask(), w, h, 1);
+        let excluded = boundary.iter().zip(&edges).map(|(a, b)| *a || *b).collect();
+        Self { lit, excluded }
+    }
+
+    /// (pixels compared, pixels agreeing, per-pixel disagreement) for a shadow-mask view.
+    pub fn agreement(&self, rgba: &[u8]) -> (usize, usize, Vec<bool>) {
+        let (mut compared, mut agreeing) = (0, 0);
+        let mut wrong = vec![false; self.lit.len()];
+        for (i, px) in rgba.chunks_exact(4).enumerate() {
+            let Some(want) = self.lit[i] else { continue };
+            if self.excluded[i] || px[3] == 0 {
+                continue;
+            }
+            compared += 1;
+            if (px[0] > 127) == want {
+                agreeing += 1;
+            } else {
+                wrong[i] = true;
+            }
+        }
+        (compared, agreeing, wrong)
+    }
+}

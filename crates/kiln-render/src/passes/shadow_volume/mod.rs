@@ -81,7 +81,22 @@ impl GpuCaster {
             gl.enable_vertex_attrib_array(0);
             gl.vertex_attrib_pointer_f32(0, 4, glow::FLOAT, false, 0, 0);
             self.indices.bind();
-            gl.draw_elements(glow::TRIANGLES, self.scratch.len() as i32, ty, 0);
+            // Sides first, exactly where they are: an offset would push a side that runs
+            // close to its caster's own back face behind it, and lose that self-shadow.
+            let sides = (quads * 6).min(self.scratch.len());
+            gl.disable(glow::POLYGON_OFFSET_FILL);
+            if sides > 0 {
+                gl.draw_elements(glow::TRIANGLES, sides as i32, ty, 0);
+            }
+            // Caps coincide with the caster's surface: a small offset keeps them behind it
+            // even when the volume comes from CPU-skinned positions and the surface from the
+            // GPU's skinning.
+            if self.scratch.len() > sides {
+                gl.enable(glow::POLYGON_OFFSET_FILL);
+                let size = if ty == glow::UNSIGNED_INT { 4 } else { 2 };
+                gl.draw_elements(glow::TRIANGLES, (self.scratch.len() - sides) as i32, ty, (sides * size) as i32);
+                gl.disable(glow::POLYGON_OFFSET_FILL);
+            }
         }
         quads
     }
@@ -115,9 +130,7 @@ impl ShadowVolumePass {
             gl.enable(glow::STENCIL_TEST);
             gl.stencil_func(glow::ALWAYS, 0, 0xFF);
             gl.stencil_mask(0xFF);
-            // Volumes built from CPU-skinned positions can sit a hair in front of the
-            // GPU-skinned surface; a small offset keeps caps behind their own caster.
-            gl.enable(glow::POLYGON_OFFSET_FILL);
+            // The offset the caps use (see `GpuCaster::draw`).
             gl.polygon_offset(1.0, 2.0);
             match counting {
                 Counting::ZPass => {
