@@ -40,8 +40,9 @@ pub struct BakeOptions {
     /// Indirect light varies slowly, so averaging neighbours on the same surface trades a
     /// little blur of it for far less noise; direct light is never filtered.
     pub indirect_filter: u32,
-    /// World-space maps: texels per unit and height above the floor; `None` skips them.
-    pub world_map: Option<(f32, f32)>,
+    /// World-space maps: texels per unit (`None`: 64 texels along the longer side) and height
+    /// above the floor, in scene units; `None` skips them.
+    pub world_map: Option<(Option<f32>, f32)>,
 }
 
 /// Texels the automatic density aims for over all static surfaces.
@@ -60,7 +61,7 @@ impl Default for BakeOptions {
             seed: 1,
             light_mode: None,
             indirect_filter: 2,
-            world_map: Some((4.0, 1.0)),
+            world_map: Some((None, 1.0)),
         }
     }
 }
@@ -120,6 +121,8 @@ struct TexelJob {
     x: u32,
     y: u32,
     points: Vec<(Vec3, Vec3, f32)>,
+    /// How far along the surface the texel's points see before geometry blocks them.
+    clearance: f32,
 }
 
 /// Per page, linear RGB per texel.
@@ -213,7 +216,7 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
                     .iter()
                     .map(|s| (p.world.transform_point3(s.position), (normal_matrix * s.normal).normalize_or_zero(), s.weight))
                     .collect();
-                jobs.push(TexelJob { page: p.page, x: p.x + tx, y: p.y + ty, points });
+                jobs.push(TexelJob { page: p.page, x: p.x + tx, y: p.y + ty, points, clearance: f32::INFINITY });
             }
         }
     }
@@ -222,8 +225,11 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
     jobs.par_iter_mut().for_each(|job| {
         // Count locally: one shared atomic per ray would serialise the threads.
         let mut n = 0;
+        let clearance_reach = texel_size * (o.indirect_filter as f32 + 1.5) * 2.0;
         for pt in &mut job.points {
-            pt.0 = push_out_of_geometry(&rs, pt.0, pt.1, texel_size, eps, &mut n);
+            let (q, c) = push_out_of_geometry(&rs, pt.0, pt.1, texel_size, clearance_reach, eps, &mut n);
+            pt.0 = q;
+            job.clearance = job.clearance.min(c);
         }
         rays.fetch_add(n, Ordering::Relaxed);
     });
@@ -571,20 +577,26 @@ fn area_irradiance(
 /// A surface point that lies inside geometry (its tangent-plane neighbourhood meets a back
 /// face within a texel) moves just past that face, to the side it can see from: this keeps
 /// light from leaking under walls one texel thick.
-fn push_out_of_geometry(rs: &RayScene, p: Vec3, n: Vec3, reach: f32, eps: f32, rays: &mut u64) -> Vec3 {
+///
+/// The same rays, cast up to `clearance_reach`, also give the point's clearance: how far it
+/// can look along its surface before geometry stands in the way. The indirect filter never
+/// averages across more than that, so it does not smear light under walls either.
+fn push_out_of_geometry(rs: &RayScene, p: Vec3, n: Vec3, reach: f32, clearance_reach: f32, eps: f32, rays: &mut u64) -> (Vec3, f32) {
     let (t, b) = n.any_orthonormal_pair();
     let origin = p + n * eps;
     let mut best: Option<(f32, Vec3)> = None;
+    let mut clearance = clearance_reach;
     for dir in [t, -t, b, -b] {
         *rays += 1;
-        if let Some(hit) = rs.intersect(origin, dir, 0.0, reach) {
-            // A back face seen from the point: the point is behind that surface.
-            if hit.geometric_normal.dot(dir) > 0.0 && best.is_none_or(|(d, _)| hit.t < d) {
+        if let Some(hit) = rs.intersect(origin, dir, 0.0, clearance_reach.max(reach)) {
+            clearance = clearance.min(hit.t);
+            // A back face seen from the point within a texel: the point is behind it.
+            if hit.t <= reach && hit.geometric_normal.dot(dir) > 0.0 && best.is_none_or(|(d, _)| hit.t < d) {
                 best = Some((hit.t, hit.position + dir * (2.0 * eps)));
             }
         }
     }
-    best.map_or(p, |(_, q)| q)
+    (best.map_or(p, |(_, q)| q), clearance)
 }
 
 /// Looks up the previous bounce's light where a ray hit, times the surface's albedo.
@@ -661,7 +673,9 @@ fn filter_indirect(jobs: &[TexelJob], values: &[Vec3], sizes: &[(u32, u32)], rad
                     }
                     let (q, m) = centres[k as usize];
                     let reach = texel * 2.0 * (dx.abs().max(dy.abs()) as f32 + 0.5);
-                    if m.dot(n) > 0.95 && (q - p).length() <= reach {
+                    let d = (q - p).length();
+                    // Within both texels' clearance: nothing stands between them.
+                    if m.dot(n) > 0.95 && d <= reach && d < j.clearance.min(jobs[k as usize].clearance) {
                         sum += values[k as usize];
                         count += 1.0;
                     }
@@ -738,11 +752,12 @@ pub fn dilate(pages: &mut Pages, covered: &[Vec<bool>], sizes: &[(u32, u32)], ri
 /// The talk's world-space lightmaps: a top-down grid over the static geometry; each texel
 /// looks straight down for the floor and measures, `height` above it, every light's E/pi
 /// with distance and occlusion but no direction (the dynamic object's normal is unknown).
-fn world_maps(rs: &RayScene, scene: &Scene, lights: &[BakeLight], tpu: f32, height: f32, eps: f32, rays: &AtomicU64) -> Vec<WorldMapData> {
+fn world_maps(rs: &RayScene, scene: &Scene, lights: &[BakeLight], tpu: Option<f32>, height: f32, eps: f32, rays: &AtomicU64) -> Vec<WorldMapData> {
     let b = scene.bounds();
     if b.is_empty() {
         return Vec::new();
     }
+    let tpu = tpu.unwrap_or_else(|| 64.0 / b.extent().x.max(b.extent().z).max(1e-6));
     let (x0, z0) = (b.min.x, b.min.z);
     let w = ((b.extent().x * tpu).ceil() as u32).clamp(1, 1024);
     let h = ((b.extent().z * tpu).ceil() as u32).clamp(1, 1024);

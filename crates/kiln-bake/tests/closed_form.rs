@@ -192,7 +192,7 @@ fn world_space_maps_hold_the_direct_light_at_their_sample_points() {
     let light = Vec3::new(0.4, 2.5, -0.3);
     let (scene, _) = plane_scene(LightKind::Point, light, 9.0, false);
     let height = 0.8;
-    let o = BakeOptions { world_map: Some((4.0, height)), bounces: 0, ..direct_only() };
+    let o = BakeOptions { world_map: Some((Some(4.0), height)), bounces: 0, ..direct_only() };
     let baked = bake(&scene, &o, &Silent).unwrap();
     let maps = &baked.output.world_maps;
     assert_eq!(maps.len(), 2, "a combined map and one for the light");

@@ -49,10 +49,10 @@ pub struct BakeArgs {
     /// Bake every light in this mode, overriding the lights' extras (baked, mixed, dynamic)
     #[arg(long)]
     pub light_mode: Option<LightMode>,
-    /// World-space map texels per world unit
-    #[arg(long, default_value_t = 4.0)]
-    pub world_map_texels_per_unit: f32,
-    /// Height above the floor at which the world-space maps measure light
+    /// World-space map texels per world unit (default: 64 texels along the longer side)
+    #[arg(long)]
+    pub world_map_texels_per_unit: Option<f32>,
+    /// Height above the floor, in scene units, at which the world-space maps measure light
     #[arg(long, default_value_t = 1.0)]
     pub world_map_height: f32,
     /// Skip the world-space maps
@@ -90,7 +90,7 @@ impl BakeArgs {
             seed: self.seed,
             light_mode: self.light_mode,
             indirect_filter: self.indirect_filter.min(8),
-            world_map: (!self.no_world_maps).then_some((self.world_map_texels_per_unit.max(0.01), self.world_map_height)),
+            world_map: (!self.no_world_maps).then_some((self.world_map_texels_per_unit.map(|t| t.max(1e-6)), self.world_map_height)),
         })
     }
 }

@@ -18,8 +18,8 @@ pub struct BenchArgs {
     /// Also write the results as JSON
     #[arg(long)]
     pub json: Option<PathBuf>,
-    /// Run only these suites (repeatable): import, render, skinning, shadows, bake
-    #[arg(long = "suite", value_parser = ["import", "render", "skinning", "shadows", "bake"])]
+    /// Run only these suites (repeatable): import, render, skinning, shadows, bake, prebaked
+    #[arg(long = "suite", value_parser = ["import", "render", "skinning", "shadows", "bake", "prebaked"])]
     pub suites: Vec<String>,
 }
 
@@ -73,6 +73,9 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     }
     if wants("bake") {
         results.insert("bake".into(), bench_bake()?);
+    }
+    if wants("prebaked") {
+        results.insert("prebaked".into(), bench_prebaked(&ctx, &renderer.caps, a.frames)?);
     }
     results.insert("gl_renderer".into(), renderer.caps.renderer.clone().into());
     if let Some(path) = &a.json {
@@ -193,8 +196,25 @@ fn bench_skinning(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
 /// The shadow benchmark's fixed scene: a walled room with pillars, three point lights and
 /// four procedural humanoids mid-walk.
 pub fn shadow_scene() -> kiln_scene::Scene {
+    let mut scene = shadow_room();
+    add_walkers(&mut scene);
+    scene
+}
+
+/// Four walkers mid-walk, placed around the room.
+fn add_walkers(scene: &mut kiln_scene::Scene) {
     use glam::{Mat4, Vec3, Vec4};
-    use kiln_scene::procedural::{box_primitive, humanoid, plane_primitive, SceneBuilder};
+    for (i, (x, z, yaw)) in [(-1.5, 0.0, 30.0f32), (1.0, 1.5, -60.0), (0.5, -2.0, 150.0), (-2.0, 2.5, 90.0)].into_iter().enumerate() {
+        let placement = Mat4::from_translation(Vec3::new(x, 0.0, z)) * Mat4::from_rotation_y(yaw.to_radians());
+        let offsets = scene.append(kiln_scene::procedural::humanoid(Vec4::new(0.8, 0.5, 0.35, 1.0)), placement, &format!("walker.{i}"));
+        kiln_anim::apply_animation(scene, offsets.animations, 0.2 + 0.23 * i as f32, kiln_anim::TimeMode::Loop);
+    }
+}
+
+/// The room of [`shadow_scene`] without its walkers.
+fn shadow_room() -> kiln_scene::Scene {
+    use glam::{Mat4, Vec3, Vec4};
+    use kiln_scene::procedural::{box_primitive, plane_primitive, SceneBuilder};
     let mut b = SceneBuilder::default();
     let stone = b.material("stone", Vec4::new(0.7, 0.68, 0.64, 1.0));
     let floor = b.mesh("floor", vec![plane_primitive(12.0, 24, Some(stone))]);
@@ -213,13 +233,7 @@ pub fn shadow_scene() -> kiln_scene::Scene {
     b.point_light("warm", Vec3::new(-2.0, 2.6, 1.0), Vec3::new(1.0, 0.8, 0.6), 10.0);
     b.point_light("cool", Vec3::new(2.5, 2.4, -1.5), Vec3::new(0.6, 0.75, 1.0), 10.0);
     b.point_light("green", Vec3::new(0.5, 2.8, 3.0), Vec3::new(0.6, 1.0, 0.6), 8.0);
-    let mut scene = b.build();
-    for (i, (x, z, yaw)) in [(-1.5, 0.0, 30.0f32), (1.0, 1.5, -60.0), (0.5, -2.0, 150.0), (-2.0, 2.5, 90.0)].into_iter().enumerate() {
-        let placement = Mat4::from_translation(Vec3::new(x, 0.0, z)) * Mat4::from_rotation_y(yaw.to_radians());
-        let offsets = scene.append(humanoid(Vec4::new(0.8, 0.5, 0.35, 1.0)), placement, &format!("walker.{i}"));
-        kiln_anim::apply_animation(&mut scene, offsets.animations, 0.2 + 0.23 * i as f32, kiln_anim::TimeMode::Loop);
-    }
-    scene
+    b.build()
 }
 
 /// Frame time of the shadow scene with shadows off, z-pass where safe, forced z-fail, each
@@ -387,4 +401,56 @@ fn bench_bake() -> anyhow::Result<serde_json::Value> {
         scaling.push(serde_json::json!({"texels_per_unit": tpu, "extra_boxes": boxes, "seconds": secs, "texels": b.stats.texels, "triangles": triangles}));
     }
     Ok(serde_json::json!({"reference_seconds": ref_secs, "runs": rows, "scaling": scaling}))
+}
+
+/// Frame time of the shadow room with its walkers, side by side: all lights dynamic with
+/// shadow volumes from every caster (the Doom 3 way), mixed lights over a bake (the talk's
+/// way: volumes only from the walkers), all lights baked, and vertex-lit without shadows.
+fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u32) -> anyhow::Result<serde_json::Value> {
+    use glam::Vec3;
+    let dir = std::env::temp_dir().join(format!("kiln-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let source = dir.join("room.glb");
+    std::fs::write(&source, kiln_scene::to_glb(&shadow_room()))?;
+    let mut baked_scenes = Vec::new();
+    for mode in [kiln_scene::LightMode::Mixed, kiln_scene::LightMode::Baked] {
+        let room = kiln_scene::load(&source, &ImportOptions::default())?;
+        let o = kiln_bake::BakeOptions { light_mode: Some(mode), indirect_samples: 16, area_samples: 4, ..Default::default() };
+        let baked = kiln_bake::bake(&room, &o, &kiln_bake::Silent).map_err(anyhow::Error::msg)?;
+        let path = dir.join(format!("room-{mode:?}.glb"));
+        std::fs::write(&path, kiln_bake::output::write_baked_glb(&source, &baked.output).map_err(anyhow::Error::msg)?)?;
+        let mut scene = kiln_scene::load(&path, &ImportOptions::default())?;
+        add_walkers(&mut scene);
+        baked_scenes.push(scene);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let dynamic_scene = shadow_scene();
+    let camera = Camera::look_at(Vec3::new(4.5, 5.5, 8.0), Vec3::new(0.0, 0.5, 0.0), Vec3::Y, kiln_scene::Projection::Perspective { fov_y: 50f32.to_radians(), near: 0.05 })
+        .map_err(anyhow::Error::msg)?;
+    println!("\n{:<56} {:>10} {:>8}", "prebaked: room, 3 lights, 4 walkers, 640x480", "ms/frame", "ratio");
+    let configs: [(&str, &kiln_scene::Scene, bool, bool); 4] = [
+        ("all lights dynamic, volumes from every caster (Doom 3)", &dynamic_scene, true, false),
+        ("mixed lights over the bake, volumes from walkers (talk)", &baked_scenes[0], true, false),
+        ("all lights baked", &baked_scenes[1], true, false),
+        ("vertex-lit, no shadows, no bake", &dynamic_scene, false, true),
+    ];
+    let mut rows = Vec::new();
+    let mut baseline = None;
+    for (name, scene, shadows, vertex) in configs {
+        let mut r = Renderer::new(ctx.gl().clone(), caps.clone());
+        r.force_vertex_lighting = vertex;
+        let gpu = r.upload(scene)?;
+        let mut frame = FrameSettings::new(640, 480, camera);
+        frame.shadows = shadows;
+        r.render(scene, &gpu, &frame)?;
+        let t = Instant::now();
+        for _ in 0..frames {
+            r.render(scene, &gpu, &frame)?;
+        }
+        let ms = t.elapsed().as_secs_f64() * 1e3 / frames as f64;
+        let base = *baseline.get_or_insert(ms);
+        println!("{name:<56} {ms:>10.2} {:>8.2}", ms / base);
+        rows.push(serde_json::json!({"config": name, "ms_per_frame": ms, "ratio_to_all_dynamic": ms / base}));
+    }
+    Ok(rows.into())
 }

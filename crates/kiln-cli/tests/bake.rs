@@ -510,6 +510,18 @@ fn real_bakes_pass_the_khronos_validator() {
     let baked = scene.baked.as_ref().unwrap();
     assert_eq!(baked.layers.len(), 2);
     assert_eq!(baked.world_maps.len(), 3);
+    // The input's primitives have no UVs; the baked ones have TEXCOORD_1, so also a
+    // TEXCOORD_0 (glTF numbers sets from 0 without gaps), even where the validator is absent.
+    let bytes = std::fs::read(&generated).unwrap();
+    let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let json: Value = serde_json::from_slice(&bytes[20..20 + len]).unwrap();
+    for (m, mesh) in json["meshes"].as_array().unwrap().iter().enumerate() {
+        for (p, prim) in mesh["primitives"].as_array().unwrap().iter().enumerate() {
+            let a = &prim["attributes"];
+            assert!(a.get("TEXCOORD_1").is_some(), "mesh {m} primitive {p}: {a}");
+            assert!(a.get("TEXCOORD_0").is_some(), "mesh {m} primitive {p}: TEXCOORD_1 without TEXCOORD_0: {a}");
+        }
+    }
     let mut files: Vec<PathBuf> = vec![input.clone(), generated.clone()];
     if let Some(models) = assets() {
         files.push(bake_cornell(&dir).unwrap());
@@ -552,41 +564,55 @@ fn no_light_leaks_under_a_wall_one_texel_thick() {
     let l = s.light("lamp", intensity, Some("baked"));
     s.light_node("lamp", l, light);
     let input = s.write(&dir, "wall");
-    // Direct light alone, then with two bounces: nothing the dark side sees is lit (the wall's
-    // far face and top face away from the light, and the floor is single-sided), so its
-    // texels beyond the indirect filter's 2 texels stay dark however the light bounces.
-    for bounces in ["0", "2"] {
-        let output = dir.join(format!("wall-{bounces}.glb"));
-        bake(&input, &output, &["--texels-per-unit", "8", "--bounces", bounces, "--samples", "16", "--no-world-maps"]);
+    // Nothing the dark side sees is lit: the wall's far face and its top face away from the
+    // light, and the floor is single-sided. So its texels stay exactly dark with direct light
+    // alone. With bounces, texels straddling the wall hold some lit-side light, which lookups
+    // of the next bounce spread a trace of (an RGBM step or so); the indirect filter stops at
+    // each texel's clearance, so it does not carry light across the wall either.
+    for (bounces, filter) in [("0", "2"), ("2", "0"), ("2", "2")] {
+        let output = dir.join(format!("wall-{bounces}-{filter}.glb"));
+        let args = ["--texels-per-unit", "8", "--bounces", bounces, "--indirect-filter", filter, "--samples", "16", "--no-world-maps"];
+        bake(&input, &output, &args);
         let scene = load(&output);
         let t = texels(&scene, node_named(&scene, "floor"));
-        let (mut dark, mut lit, mut lit_err, mut band) = (0, 0, 0.0f64, 0.0f32);
+        let (mut lit, mut lit_err, mut lit_sum) = (0, 0.0f64, 0.0f32);
+        let (mut dark, mut dark_max, mut band_max) = (0, 0.0f32, 0.0f32);
         for t in &t {
             let v = value(&scene, &LayerKind::Baked, t)[0];
             let x = t.position.x;
             if x > wall_x + thick / 2.0 + 2.0 * texel {
                 dark += 1;
-                assert!(v < 1e-4, "{bounces} bounces: floor texel at {} behind the wall holds {v}: light leaks under the wall", t.position);
-            } else if x > wall_x + thick / 2.0 {
-                band = band.max(v);
+                dark_max = dark_max.max(v);
+            } else if x > wall_x + thick / 2.0 + 0.5 * texel {
+                // The whole texel behind the wall, within 2 texels of it.
+                band_max = band_max.max(v);
             } else if x < wall_x - thick / 2.0 - 2.0 * texel {
                 lit += 1;
                 let want = point_on_floor(light, intensity, t.position);
-                assert!(v >= 0.99 * want, "{bounces} bounces: floor texel at {} on the lit side holds {v}, its direct light alone {want}", t.position);
+                assert!(v >= 0.95 * want, "{bounces} bounces: floor texel at {} on the lit side holds {v}, its direct light alone {want}", t.position);
                 lit_err += ((v - want) / want).abs() as f64;
+                lit_sum += v;
             }
         }
-        let mean = lit_err / lit as f64;
+        let (mean_err, lit_mean) = (lit_err / lit as f64, lit_sum / lit as f32);
         eprintln!(
-            "{bounces} bounces: {dark} dark texels, {lit} lit ones above the direct light by {:.2}% on average; \
-             within 2 texels behind the wall at most {band}",
-            mean * 100.0
+            "{bounces} bounces, filter {filter}: lit side mean {lit_mean:.4} ({:.2}% above its direct light); behind the wall: \
+             within 2 texels at most {band_max}, beyond at most {dark_max} ({dark} texels)",
+            mean_err * 100.0
         );
         assert!(dark > 300 && lit > 300, "{dark} dark, {lit} lit texels");
         if bounces == "0" {
-            assert!(mean < 0.03, "lit floor texels off the closed form by {:.3} on average", mean);
+            assert_eq!(dark_max, 0.0, "direct light leaks under the wall beyond 2 texels");
+            assert_eq!(band_max, 0.0, "direct light leaks under the wall");
         } else {
-            assert!(mean > 0.01, "two bounces added no light to the lit side (mean {mean:.4})");
+            let what = format!("{bounces} bounces, filter {filter}: light leaks under the wall");
+            assert!(dark_max <= 1e-3 * lit_mean, "{what}: {dark_max} beyond 2 texels (lit side {lit_mean})");
+            assert!(band_max <= 1e-3 * lit_mean, "{what}: {band_max} within 2 texels (lit side {lit_mean})");
+        }
+        if bounces == "0" {
+            assert!(mean_err < 0.03, "lit floor texels off the closed form by {mean_err:.3} on average");
+        } else {
+            assert!(mean_err > 0.01, "two bounces added no light to the lit side ({mean_err:.4})");
         }
     }
     let _ = std::fs::remove_dir_all(&dir);

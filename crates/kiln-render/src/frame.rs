@@ -216,6 +216,8 @@ pub struct Renderer {
     pub palette_joints: u16,
     /// Skin with the talk's textbook loop instead of the unrolled shaders (for comparison).
     pub skinning_textbook: bool,
+    /// Evaluate the single-pass lights per vertex even where the budget allows per pixel.
+    pub force_vertex_lighting: bool,
     base: BasePass,
     volumes: Option<ShadowVolumePass>,
     fullscreen: Option<FullscreenPass>,
@@ -304,6 +306,7 @@ impl Renderer {
             caps,
             palette_joints,
             skinning_textbook: false,
+            force_vertex_lighting: false,
             base: BasePass::default(),
             volumes: None,
             fullscreen: None,
@@ -335,7 +338,7 @@ impl Renderer {
     /// fragment vectors, so the eight-light base pass goes per pixel only where the queried
     /// budget holds them. A single light's pass (four vectors) always fits.
     pub fn lights_per_pixel(&self) -> bool {
-        self.caps.max_fragment_uniform_vectors as usize >= MAX_BASE_LIGHTS * 4 + 12
+        !self.force_vertex_lighting && self.caps.max_fragment_uniform_vectors as usize >= MAX_BASE_LIGHTS * 4 + 12
     }
 
     /// The format light accumulates in: half float where the GPU renders to it, else RGBA8
