@@ -411,7 +411,8 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
         pages: page_sizes.len(),
         seconds: started.elapsed().as_secs_f64(),
     };
-    Ok(Baked { output: BakeOutput { rgbm_range, page_sizes, layers, instances, primitives, world_maps }, stats })
+    let light_modes = BakeLight::all(scene, o.light_mode).iter().map(|l| l.mode).collect();
+    Ok(Baked { output: BakeOutput { rgbm_range, page_sizes, layers, instances, primitives, world_maps, light_modes }, stats })
 }
 
 /// Lays out every primitive of a mesh and packs them into one rectangle, so that one

@@ -57,6 +57,9 @@ pub struct BakeOutput {
     /// else u32. Morph targets are kept only when the vertex count is unchanged.
     pub primitives: BTreeMap<(usize, usize), Primitive>,
     pub world_maps: Vec<WorldMapData>,
+    /// How each light was baked (numbered as `--light N` counts them): `--light-mode`
+    /// overrides the lights' extras, and the renderer must know what the bake did.
+    pub light_modes: Vec<kiln_scene::LightMode>,
 }
 
 /// A world-space 2.5D map (see `kiln_scene::WorldMap`).
@@ -165,6 +168,11 @@ pub fn write_baked_glb(input: &Path, out: &BakeOutput) -> Result<Vec<u8>, String
         "pages": pages,
         "layers": layers,
         "worldMaps": world_maps,
+        "lightModes": out.light_modes.iter().map(|m| match m {
+            kiln_scene::LightMode::Baked => "baked",
+            kiln_scene::LightMode::Mixed => "mixed",
+            kiln_scene::LightMode::Dynamic => "dynamic",
+        }).collect::<Vec<_>>(),
     });
     w.place_instances(&out.instances)?;
     w.finish_retired();

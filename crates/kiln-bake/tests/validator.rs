@@ -164,6 +164,7 @@ fn bake_output(scene: &Scene) -> BakeOutput {
             projection,
             height_above_floor: 1.0,
         }],
+        light_modes: Vec::new(),
     }
 }
 

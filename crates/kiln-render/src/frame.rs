@@ -269,15 +269,17 @@ struct SurfacePass<'l> {
     output_linear: bool,
     flat_color: [f32; 4],
     /// In a baked file, where each surface's light comes from (`None`: unbaked lighting).
-    baked: Option<BakedSource>,
+    baked: Option<BakedSource<'l>>,
 }
 
 /// The light a surface pass adds in a baked file.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum BakedSource {
-    /// The base pass: the baked layer on static surfaces; on dynamic ones the combined
-    /// world-space map (single-map mode) or nothing.
-    Base,
+enum BakedSource<'l> {
+    /// The base pass: the baked layer plus the layers of the mixed lights `mixed` on static
+    /// surfaces; on dynamic ones the combined world-space map (single-map mode) or nothing.
+    Base { mixed: &'l [usize] },
+    /// A mixed light's layer on static surfaces, to subtract inside its dynamic shadows.
+    Subtract { number: usize },
     /// One light's pass: its lightmap layer on static surfaces, and on dynamic ones its world
     /// map (times the direction factor) or the light model, by `DynamicLighting`. `static`
     /// false skips static surfaces (a fully baked light has them in the baked layer).
@@ -285,6 +287,7 @@ enum BakedSource {
 }
 
 /// A light of the frame, in world space.
+#[derive(Clone)]
 struct FrameLight {
     /// How it was baked (a baked file's lights take their light from its layers).
     mode: kiln_scene::LightMode,
@@ -366,6 +369,13 @@ impl Renderer {
             self.fullscreen = Some(FullscreenPass::new(&self.gl)?);
         }
         let mut lights = self.frame_lights(scene, frame);
+        // A baked file says how its bake treated each light (`--light-mode` may have
+        // overridden the lights' own extras).
+        if let Some(modes) = scene.baked.as_ref().map(|b| &b.light_modes) {
+            for (l, m) in lights.iter_mut().zip(modes) {
+                l.mode = *m;
+            }
+        }
         if frame.view == View::ShadowMask {
             // The mask shows where the light's shadow falls, however faint the light is there:
             // no reach culling, no scissor.
@@ -588,7 +598,17 @@ impl Renderer {
         self.begin(true, [0.0; 4]);
         // Indirect light is in the bake: no constant ambient.
         let k = PassConstants { ambient: Vec3::ZERO, ..*k };
-        let base = SurfacePass { view: BaseView::Final, lights: &[], light_pass: false, output_linear: true, flat_color: [0.0; 4], baked: Some(BakedSource::Base) };
+        // The first mixed lights' layers go straight into the base pass; their passes then
+        // only take their light back out of dynamic shadows, which cover few pixels.
+        let layered = gpu.lightmaps.as_ref().map(|l| &l.light_pages);
+        let in_base: Vec<usize> = lights
+            .iter()
+            .enumerate()
+            .filter(|(i, l)| l.mode == LightMode::Mixed && layered.is_some_and(|p| p.contains_key(i)))
+            .map(|(i, _)| i)
+            .take(crate::passes::base::MAX_EXTRA_LAYERS)
+            .collect();
+        let base = SurfacePass { view: BaseView::Final, lights: &[], light_pass: false, output_linear: true, flat_color: [0.0; 4], baked: Some(BakedSource::Base { mixed: &in_base }) };
         self.draw_surfaces(scene, gpu, &k, opaque, base, DepthMode::Write)?;
         for (i, light) in lights.iter().enumerate() {
             if frame.scissor && light.scissor.is_none() {
@@ -609,6 +629,47 @@ impl Renderer {
                     }
                     let pass = light_pass(Some(BakedSource::Light { number: i, world: light.world, statics: false }));
                     self.draw_surfaces(scene, gpu, &k, &dynamic, pass, DepthMode::EqualAdditive { stencil: false })?;
+                }
+                LightMode::Mixed if in_base.contains(&i) => {
+                    // Static surfaces have this light already; take it out of the dynamic
+                    // casters' shadows, then light dynamic surfaces where they are unshadowed.
+                    let stencil = frame.shadows && opaque.iter().any(|d| casts(Casters::Dynamic, light, d));
+                    if stencil {
+                        // Only where the dynamic casters' shadows can fall: far less than the
+                        // light's reach, so the stencil work and the take-out stay small.
+                        let casters: Vec<(Vec3, f32)> =
+                            opaque.iter().filter(|d| casts(Casters::Dynamic, light, d)).map(|d| (d.sphere.center, d.sphere.radius)).collect();
+                        let b = scene.bounds();
+                        let tight = kiln_shadow::shadow_scissor(&k.view_proj, light.world, &casters, (b.min, b.max), frame.width, frame.height);
+                        let rect = match (tight, light.scissor) {
+                            (Some(t), Some(l)) => kiln_shadow::intersect(t, l),
+                            _ => None,
+                        };
+                        // Clear over the light's whole reach: its dynamic-surface pass tests there.
+                        self.set_scissor(light.scissor);
+                        unsafe {
+                            self.gl.stencil_mask(0xFF);
+                            self.gl.clear(glow::STENCIL_BUFFER_BIT);
+                        }
+                        if let Some(rect) = rect {
+                            let narrowed = FrameLight { scissor: Some(rect), ..light.clone() };
+                            self.shadow_volumes_from(scene, gpu, &k, frame, opaque, &narrowed, false, Casters::Dynamic)?;
+                            let take_out = light_pass(Some(BakedSource::Subtract { number: i }));
+                            let statics: Vec<&Draw> = opaque.iter().copied().filter(|d| !d.dynamic).collect();
+                            self.draw_surfaces(scene, gpu, &k, &statics, take_out, DepthMode::EqualSubtractShadowed)?;
+                        }
+                        // Dynamic surfaces take the light wherever it reaches, where the stencil
+                        // says no dynamic caster shadows them.
+                        unsafe { self.gl.disable(glow::SCISSOR_TEST) };
+                        if frame.scissor {
+                            self.set_scissor(light.scissor);
+                        }
+                    } else if frame.scissor {
+                        self.set_scissor(light.scissor);
+                    }
+                    let dynamic: Vec<&Draw> = opaque.iter().copied().filter(|d| d.dynamic).collect();
+                    let pass = light_pass(Some(BakedSource::Light { number: i, world: light.world, statics: false }));
+                    self.draw_surfaces(scene, gpu, &k, &dynamic, pass, DepthMode::EqualAdditive { stencil })?;
                 }
                 LightMode::Mixed => {
                     // Static shadows are in the layer; volumes only from dynamic casters.
@@ -907,6 +968,16 @@ impl Renderer {
                         gl.disable(glow::STENCIL_TEST);
                     }
                 }
+                DepthMode::EqualSubtractShadowed => {
+                    gl.enable(glow::BLEND);
+                    gl.blend_equation(glow::FUNC_REVERSE_SUBTRACT);
+                    gl.blend_func_separate(glow::ONE, glow::ONE, glow::ZERO, glow::ONE);
+                    gl.depth_mask(false);
+                    gl.depth_func(glow::EQUAL);
+                    gl.enable(glow::STENCIL_TEST);
+                    gl.stencil_func(glow::NOTEQUAL, 0, 0xFF);
+                    gl.stencil_op(glow::KEEP, glow::KEEP, glow::KEEP);
+                }
                 DepthMode::EqualUnshadowed => {
                     gl.disable(glow::BLEND);
                     gl.depth_mask(false);
@@ -959,6 +1030,7 @@ impl Renderer {
                 palette_joints: if skin_influences > 0 { self.palette_joints } else { 0 },
                 prebaked: source.prebaked,
                 prebaked_direction: source.direction.is_some(),
+                extra_layers: source.extra.len() as u8,
             };
             let program = self.base.program(&gl, variant)?;
             program.use_program();
@@ -1012,6 +1084,10 @@ impl Renderer {
             if let Some(light) = source.direction {
                 program.set_vec4("u_directionLight", light.to_array());
             }
+            for (k, texture) in source.extra.iter().enumerate() {
+                texture.bind(3 + k as u32);
+                program.set_i32(&format!("u_layer{}", k + 1), 3 + k as i32);
+            }
             if let Some(m) = material.base_color_texture.and_then(|t| t.transform) {
                 program.set_mat3("u_baseUVTransform", &m.to_cols_array());
             }
@@ -1027,20 +1103,31 @@ impl Renderer {
             }
             draw_primitive(&gl, d.prim, program, &d.joints);
         }
-        unsafe { gl.front_face(glow::CCW) };
+        unsafe {
+            gl.front_face(glow::CCW);
+            gl.blend_equation(glow::FUNC_ADD);
+        }
         Ok(())
     }
 
     /// How one draw is lit in one pass: its prebaked texture and placement, whether the
     /// light model runs, or `None` to skip it (its light is already in another layer).
     fn surface_source<'g>(&self, gpu: &'g GpuScene, pass: &SurfacePass, d: &Draw, mode: DynamicLighting) -> Option<SurfaceSource<'g>> {
-        let plain = SurfaceSource { prebaked: Prebaked::None, texture: None, placement: Placement::Lightmap(Vec4::ZERO), direction: None, light_model: true, per_pixel: true };
+        let plain = SurfaceSource {
+            prebaked: Prebaked::None,
+            texture: None,
+            extra: Vec::new(),
+            placement: Placement::Lightmap(Vec4::ZERO),
+            direction: None,
+            light_model: true,
+            per_pixel: true,
+        };
         let lm = gpu.lightmaps.as_ref();
         let lightmapped = lm.and_then(|l| if d.joints.is_empty() { l.instances.get(&d.node).copied() } else { None });
         let world = |tex: Option<&'g kiln_gl::Texture2D>| {
             let l = lm?;
             let (_, projection) = l.world_map.as_ref()?;
-            Some(SurfaceSource { prebaked: Prebaked::WorldMap, texture: Some((tex?, l.range)), placement: Placement::World(*projection), direction: None, light_model: false, per_pixel: true })
+            Some(SurfaceSource { prebaked: Prebaked::WorldMap, texture: Some((tex?, l.range)), extra: Vec::new(), placement: Placement::World(*projection), direction: None, light_model: false, per_pixel: true })
         };
         if pass.view == BaseView::Lightmap {
             let l = lm?;
@@ -1051,10 +1138,26 @@ impl Renderer {
         }
         match pass.baked {
             None => Some(plain),
-            Some(BakedSource::Base) => {
+            Some(BakedSource::Subtract { number }) => {
+                let l = lm?;
+                let (page, so) = lightmapped?;
+                let pages = l.light_pages.get(&number)?;
+                Some(SurfaceSource { prebaked: Prebaked::Lightmap, texture: Some((&pages[page], l.range)), placement: Placement::Lightmap(so), light_model: false, ..plain })
+            }
+            Some(BakedSource::Base { mixed }) => {
                 let l = lm?;
                 match lightmapped {
-                    Some((page, so)) => Some(SurfaceSource { prebaked: Prebaked::Lightmap, texture: Some((&l.baked_pages[page], l.range)), placement: Placement::Lightmap(so), light_model: false, ..plain }),
+                    Some((page, so)) => {
+                        let extra = mixed.iter().filter_map(|n| l.light_pages.get(n).map(|p| &p[page])).collect();
+                        Some(SurfaceSource {
+                            prebaked: Prebaked::Lightmap,
+                            texture: Some((&l.baked_pages[page], l.range)),
+                            extra,
+                            placement: Placement::Lightmap(so),
+                            light_model: false,
+                            ..plain
+                        })
+                    }
                     None if mode == DynamicLighting::World => world(l.world_map.as_ref().map(|w| &w.0)),
                     // The other modes light dynamic surfaces light by light.
                     None => Some(SurfaceSource { light_model: false, ..plain }),
@@ -1105,6 +1208,8 @@ struct SurfaceSource<'g> {
     prebaked: Prebaked,
     /// The RGBM texture and its range.
     texture: Option<(&'g kiln_gl::Texture2D, f32)>,
+    /// Further layers with the same placement and range, summed with it.
+    extra: Vec<&'g kiln_gl::Texture2D>,
     placement: Placement,
     /// The light whose direction factor multiplies the prebaked light.
     direction: Option<Vec4>,
@@ -1128,6 +1233,9 @@ enum DepthMode {
     EqualAdditive { stencil: bool },
     /// Depth EQUAL and stencil EQUAL 0, replacing colour (the shadow-mask view).
     EqualUnshadowed,
+    /// Depth EQUAL, stencil NOT EQUAL 0, subtracting: a mixed light's layer leaves the
+    /// pixels in its dynamic shadows.
+    EqualSubtractShadowed,
     /// Blended surfaces over what is there, depth tested, not written.
     Blend { premultiplied: bool },
 }

@@ -568,6 +568,9 @@ pub struct BakedLighting {
     pub instances: Vec<LightmappedInstance>,
     /// World-space 2.5D maps for dynamic geometry.
     pub world_maps: Vec<WorldMap>,
+    /// How each light was baked, numbered as `--light N` counts them (empty in files
+    /// written before kiln recorded it: the lights' own extras then tell).
+    pub light_modes: Vec<LightMode>,
 }
 
 #[derive(Clone, Debug, PartialEq)]

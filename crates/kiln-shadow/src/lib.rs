@@ -24,5 +24,5 @@ mod scissor;
 mod zfail;
 
 pub use caster::{CasterMesh, VolumeParts};
-pub use scissor::{light_cutoff_distance, light_scissor, ScissorRect};
+pub use scissor::{intersect, light_cutoff_distance, light_scissor, shadow_scissor, ScissorRect};
 pub use zfail::{eye_may_be_in_shadow, Sphere};

@@ -106,3 +106,88 @@ mod tests {
         assert_eq!(light_scissor(&vp, &view, Vec3::new(0.0, 0.0, 9.0), 2.0, 100, 100).unwrap().width, 100);
     }
 }
+
+/// The screen rectangle where the shadows of `casters` (bounding spheres) can fall on
+/// receivers inside `receivers` (the scene's bounding box): each caster's box, and its corners
+/// pushed away from the light until they leave the receivers' box, projected. Much tighter
+/// than the light's own reach when only a few small dynamic casters cast. `None`: nothing on
+/// screen; full screen when something lies behind the eye.
+pub fn shadow_scissor(
+    view_proj: &Mat4,
+    light: Vec4,
+    casters: &[(Vec3, f32)],
+    receivers: (Vec3, Vec3),
+    width: u32,
+    height: u32,
+) -> Option<ScissorRect> {
+    let full = ScissorRect { x: 0, y: 0, width: width as i32, height: height as i32 };
+    let (lo, hi) = receivers;
+    let mut points = Vec::with_capacity(casters.len() * 16);
+    for &(c, r) in casters {
+        for i in 0..8 {
+            let corner = c + Vec3::new(
+                if i & 1 == 0 { -r } else { r },
+                if i & 2 == 0 { -r } else { r },
+                if i & 4 == 0 { -r } else { r },
+            );
+            points.push(corner);
+            let dir = if light.w == 0.0 { -light.truncate() } else { corner - light.truncate() };
+            if dir.length_squared() == 0.0 {
+                return Some(full);
+            }
+            // Where the ray from the corner away from the light leaves the receivers' box.
+            let inv = dir.recip();
+            let (t0, t1) = ((lo - corner) * inv, (hi - corner) * inv);
+            let t_exit = t0.max(t1).min_element();
+            if t_exit.is_finite() && t_exit > 0.0 {
+                points.push(corner + dir * t_exit);
+            }
+        }
+    }
+    let (mut min, mut max) = (glam::Vec2::splat(f32::INFINITY), glam::Vec2::splat(f32::NEG_INFINITY));
+    for p in points {
+        let clip = *view_proj * p.extend(1.0);
+        if clip.w <= 1e-6 {
+            return Some(full);
+        }
+        let ndc = glam::Vec2::new(clip.x, clip.y) / clip.w;
+        min = min.min(ndc);
+        max = max.max(ndc);
+    }
+    let to_px = |v: f32, size: u32| (v * 0.5 + 0.5) * size as f32;
+    let x0 = to_px(min.x, width).floor().max(0.0) as i32;
+    let y0 = to_px(min.y, height).floor().max(0.0) as i32;
+    let x1 = (to_px(max.x, width).ceil() as i32).min(width as i32);
+    let y1 = (to_px(max.y, height).ceil() as i32).min(height as i32);
+    if x1 <= x0 || y1 <= y0 {
+        return None;
+    }
+    Some(ScissorRect { x: x0, y: y0, width: x1 - x0, height: y1 - y0 })
+}
+
+/// The overlap of two rectangles, `None` when they do not meet.
+pub fn intersect(a: ScissorRect, b: ScissorRect) -> Option<ScissorRect> {
+    let (x0, y0) = (a.x.max(b.x), a.y.max(b.y));
+    let (x1, y1) = ((a.x + a.width).min(b.x + b.width), (a.y + a.height).min(b.y + b.height));
+    (x1 > x0 && y1 > y0).then_some(ScissorRect { x: x0, y: y0, width: x1 - x0, height: y1 - y0 })
+}
+
+#[cfg(test)]
+mod shadow_scissor_tests {
+    use super::*;
+
+    #[test]
+    fn a_small_caster_under_a_light_shadows_a_small_rectangle() {
+        let view = Mat4::look_at_rh(Vec3::new(0.0, 8.0, 8.0), Vec3::ZERO, Vec3::Y);
+        let vp = Mat4::perspective_rh_gl(1.0, 1.0, 0.1, 100.0) * view;
+        let room = (Vec3::new(-5.0, 0.0, -5.0), Vec3::new(5.0, 3.0, 5.0));
+        let r = shadow_scissor(&vp, Vec4::new(0.0, 2.9, 0.0, 1.0), &[(Vec3::new(0.5, 0.9, 0.0), 0.3)], room, 200, 200).unwrap();
+        assert!(r.width < 120 && r.height < 120, "{r:?}");
+        // It holds the caster itself and the floor point straight below it.
+        for p in [Vec3::new(0.5, 0.9, 0.0), Vec3::new(0.55, 0.0, 0.0)] {
+            let c = vp * p.extend(1.0);
+            let (x, y) = (((c.x / c.w) * 0.5 + 0.5) * 200.0, ((c.y / c.w) * 0.5 + 0.5) * 200.0);
+            assert!(x >= r.x as f32 && x <= (r.x + r.width) as f32 && y >= r.y as f32 && y <= (r.y + r.height) as f32);
+        }
+    }
+}

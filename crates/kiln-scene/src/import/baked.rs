@@ -136,7 +136,18 @@ pub(super) fn read(json: &Value, scene: &Scene, images_decoded: bool) -> Result<
         instances.push(LightmappedInstance { node: i, page: page as usize, scale_offset: so });
     }
 
-    Ok(Some(BakedLighting { rgbm_range, layers, page_sizes, instances, world_maps }))
+    let mut light_modes = Vec::new();
+    if let Some(modes) = root.get("lightModes") {
+        for (i, m) in array(modes, &format!("{EXTENSION}.lightModes"))?.iter().enumerate() {
+            let mode = m
+                .as_str()
+                .ok_or_else(|| format!("{EXTENSION}.lightModes[{i}] must be a string"))?
+                .parse::<crate::LightMode>()
+                .map_err(|e| format!("{EXTENSION}.lightModes[{i}]: {e}"))?;
+            light_modes.push(mode);
+        }
+    }
+    Ok(Some(BakedLighting { rgbm_range, layers, page_sizes, instances, world_maps, light_modes }))
 }
 
 fn node_ext(node: &Value) -> Option<&Value> {

@@ -10,9 +10,41 @@ varying vec2 v_lightmapUV;
 varying float v_directionFactor;
 #endif
 
-vec3 prebaked_light() {
-    vec4 t = texture2D(u_lightmap, v_lightmapUV);
+vec3 rgbm(sampler2D map) {
+    vec4 t = texture2D(map, v_lightmapUV);
     return t.rgb * (t.a * u_lightmapRange);
+}
+
+// Mixed lights' layers added in the base pass (each light's pass then subtracts its layer
+// only inside its dynamic shadows).
+#if EXTRA_LAYERS > 0
+uniform sampler2D u_layer1;
+#endif
+#if EXTRA_LAYERS > 1
+uniform sampler2D u_layer2;
+#endif
+#if EXTRA_LAYERS > 2
+uniform sampler2D u_layer3;
+#endif
+#if EXTRA_LAYERS > 3
+uniform sampler2D u_layer4;
+#endif
+
+vec3 prebaked_light() {
+    vec3 e = rgbm(u_lightmap);
+#if EXTRA_LAYERS > 0
+    e += rgbm(u_layer1);
+#endif
+#if EXTRA_LAYERS > 1
+    e += rgbm(u_layer2);
+#endif
+#if EXTRA_LAYERS > 2
+    e += rgbm(u_layer3);
+#endif
+#if EXTRA_LAYERS > 3
+    e += rgbm(u_layer4);
+#endif
+    return e;
 }
 #endif
 #if EMISSIVE_TEXTURE

@@ -95,7 +95,13 @@ pub struct BaseVariant {
     pub prebaked: Prebaked,
     /// Multiply the prebaked light by the per-vertex direction factor of one light.
     pub prebaked_direction: bool,
+    /// Lightmap layers summed on top of the first (mixed lights in the base pass), 0..=4.
+    pub extra_layers: u8,
 }
+
+/// The most mixed-light layers the base pass sums: with base colour, emission and the baked
+/// layer that is seven of the eight texture units GLES2 guarantees.
+pub const MAX_EXTRA_LAYERS: usize = 4;
 
 /// Skinning choices of a variant: (influences, textbook).
 const SKIN_MODES: [(u8, bool); 7] = [(1, false), (2, false), (4, false), (8, false), (2, true), (4, true), (8, true)];
@@ -145,6 +151,7 @@ impl BaseVariant {
                                     palette_joints: 0,
                                     prebaked: if view == BaseView::Lightmap { Prebaked::Lightmap } else { Prebaked::None },
                                     prebaked_direction: false,
+                                    extra_layers: 0,
                                 });
                             }
                         }
@@ -163,6 +170,11 @@ impl BaseVariant {
         for v in lit {
             let v = BaseVariant { lights: false, ..v };
             out.push(BaseVariant { prebaked: Prebaked::Lightmap, ..v });
+            if !v.light_pass {
+                for extra_layers in 1..=MAX_EXTRA_LAYERS as u8 {
+                    out.push(BaseVariant { prebaked: Prebaked::Lightmap, extra_layers, ..v });
+                }
+            }
             out.push(BaseVariant { prebaked: Prebaked::WorldMap, ..v });
             out.push(BaseVariant { prebaked: Prebaked::WorldMap, prebaked_direction: true, ..v });
         }
@@ -188,7 +200,7 @@ impl BaseVariant {
 
     pub fn name(&self) -> String {
         format!(
-            "base[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}]",
+            "base[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}{}]",
             self.view,
             self.alpha,
             self.fog,
@@ -207,10 +219,12 @@ impl BaseVariant {
             },
             match (self.prebaked, self.prebaked_direction) {
                 (Prebaked::None, _) => "",
+                (Prebaked::Lightmap, _) if self.extra_layers > 0 => ",lightmap+layers",
                 (Prebaked::Lightmap, _) => ",lightmap",
                 (Prebaked::WorldMap, false) => ",world-map",
                 (Prebaked::WorldMap, true) => ",world-map-directional",
-            }
+            },
+            if self.extra_layers > 0 { format!("{}", self.extra_layers) } else { String::new() }
         )
     }
 
@@ -221,6 +235,7 @@ impl BaseVariant {
             (true, false) => MAX_BASE_LIGHTS.to_string(),
         };
         let (influences, palette) = (self.skin_influences.to_string(), self.palette_joints.max(1).to_string());
+        let extra = self.extra_layers.to_string();
         let fog = (self.fog as u8).to_string();
         let defines = [
             ("VIEW_FINAL", "0"),
@@ -231,6 +246,7 @@ impl BaseVariant {
             ("VIEW_LIGHTMAP", "5"),
             ("PREBAKED", match self.prebaked { Prebaked::None => "0", Prebaked::Lightmap => "1", Prebaked::WorldMap => "2" }),
             ("PREBAKED_DIRECTION", if self.prebaked_direction { "1" } else { "0" }),
+            ("EXTRA_LAYERS", extra.as_str()),
             ("VIEW", self.view.shader_value()),
             ("ALPHA_MASK", if self.alpha == AlphaKind::Mask { "1" } else { "0" }),
             ("ALPHA_BLEND", if self.alpha == AlphaKind::Blend { "1" } else { "0" }),
