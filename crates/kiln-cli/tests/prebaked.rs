@@ -255,3 +255,104 @@ fn a_dynamic_caster_removes_only_its_lights_contribution() {
         assert!(wrong * 100 <= total, "[{config}] {wrong} of {total} pixels off by more than 4/255");
     }
 }
+
+/// A box baked as static geometry, and the same box marked dynamic and lit from the
+/// world-space maps: with the direction factor (world-directional) they agree within 10% on
+/// the faces the light reaches; the single map has no direction, so a face turned away from
+/// the light is lit all the same — the talk's missing-direction artefact.
+#[test]
+fn dynamic_geometry_lit_by_world_maps_matches_its_own_bake() {
+    let dir = scratch("prebaked-world-maps");
+    let write = |name: &str, dynamic: bool| {
+        let mut g = GltfBuilder::default();
+        let m = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0]}}));
+        let mut quad = |g: &mut GltfBuilder, p: [f32; 12], n: [f32; 3]| {
+            let pos = g.floats(&p, 3);
+            let nrm = g.floats(&n.repeat(4), 3);
+            let idx = g.indices_u16(&[0, 1, 2, 0, 2, 3]);
+            json!({"attributes": {"POSITION": pos, "NORMAL": nrm}, "indices": idx, "material": m})
+        };
+        let floor = quad(&mut g, [-4.0, 0.0, -4.0, -4.0, 0.0, 4.0, 4.0, 0.0, 4.0, 4.0, 0.0, -4.0], [0.0, 1.0, 0.0]);
+        let fm = g.push("meshes", json!({"primitives": [floor]}));
+        g.push("nodes", json!({"mesh": fm}));
+        // A small box floating at the map height, so the map measures where it stands.
+        let (l, y0, y1) = (0.15f32, 0.35f32, 0.65f32);
+        let faces = [
+            ([-l, y1, -l, -l, y1, l, l, y1, l, l, y1, -l], [0.0, 1.0, 0.0]),
+            ([-l, y0, l, l, y0, l, l, y1, l, -l, y1, l], [0.0, 0.0, 1.0]),
+            ([l, y0, -l, -l, y0, -l, -l, y1, -l, l, y1, -l], [0.0, 0.0, -1.0]),
+            ([l, y0, l, l, y0, -l, l, y1, -l, l, y1, l], [1.0, 0.0, 0.0]),
+            ([-l, y0, -l, -l, y0, l, -l, y1, l, -l, y1, -l], [-1.0, 0.0, 0.0]),
+            ([-l, y0, -l, l, y0, -l, l, y0, l, -l, y0, l], [0.0, -1.0, 0.0]),
+        ];
+        let prims: Vec<_> = faces.iter().map(|(p, n)| quad(&mut g, *p, *n)).collect();
+        let bm = g.push("meshes", json!({"primitives": prims}));
+        let mut node = json!({"mesh": bm});
+        if dynamic {
+            node["extras"] = json!({"dynamic": true});
+        }
+        g.push("nodes", node);
+        g.json["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+        g.json["extensions"] = json!({"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 10.0, "extras": {"light_mode": "baked"}}]}});
+        g.push("nodes", json!({"translation": [2.5, 2.0, 1.5], "extensions": {"KHR_lights_punctual": {"light": 0}}}));
+        let src = g.write(&dir, name);
+        let out = dir.join(format!("{name}.glb"));
+        run_ok(
+            &[
+                "bake", src.to_str().unwrap(), "-o", out.to_str().unwrap(), "--texels-per-unit", "32", "--bounces", "0",
+                "--world-map-texels-per-unit", "16", "--world-map-height", "0.5",
+            ],
+            &[],
+        );
+        out
+    };
+    let static_file = write("static-box", false);
+    let dynamic_file = write("dynamic-box", true);
+    // Look at the box's +X, +Z (lit) and top faces, and its -X face turned away from the light.
+    let view = |file: &Path, png: &str, extra: &[&str]| {
+        let out = dir.join(png);
+        let mut args = vec!["render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", "96x96", "--eye", "1.0,1.1,1.3", "--target", "0,0.5,0", "--fov-y", "30", "--background", "transparent"];
+        args.extend_from_slice(extra);
+        run_ok(&args, &[]);
+        load_png_rgba(&out).2
+    };
+    let baked = view(&static_file, "static.png", &[]);
+    let directional = view(&dynamic_file, "directional.png", &["--dynamic-lighting", "world-directional"]);
+    let single = view(&dynamic_file, "single.png", &["--dynamic-lighting", "world"]);
+    // Box pixels: the centre of the image, where the box sits; compare mean linear light.
+    let linear = |c: u8| {
+        let c = c as f32 / 255.0;
+        if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+    };
+    let mean = |img: &[u8], x0: u32, x1: u32, y0: u32, y1: u32| {
+        let (mut sum, mut n) = (0.0, 0);
+        for y in y0..y1 {
+            for x in x0..x1 {
+                sum += linear(img[((y * 96 + x) * 4) as usize]);
+                n += 1;
+            }
+        }
+        sum / n as f32
+    };
+    // The box's right half in this view is its +X face (lit), the left half its +Z face (lit).
+    for (what, (x0, x1)) in [("+Z face", (36, 44)), ("+X face", (52, 60))] {
+        let (b, d) = (mean(&baked, x0, x1, 50, 60), mean(&directional, x0, x1, 50, 60));
+        assert!(b > 0.02, "{what}: the baked box is dark ({b})");
+        assert!(((d - b) / b).abs() < 0.10, "{what}: world-directional {d} vs baked {b}");
+    }
+    // The missing-direction artefact: render the box from behind, where its -X face, turned
+    // away from the light, is dark when baked but lit by the single world map.
+    let behind = |file: &Path, png: &str, extra: &[&str]| {
+        let out = dir.join(png);
+        let mut args = vec!["render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", "96x96", "--eye", "-1.4,0.6,-0.2", "--target", "0,0.5,0", "--fov-y", "30"];
+        args.extend_from_slice(extra);
+        run_ok(&args, &[]);
+        load_png_rgba(&out).2
+    };
+    let b = mean(&behind(&static_file, "static-back.png", &[]), 44, 52, 44, 52);
+    let d = mean(&behind(&dynamic_file, "directional-back.png", &["--dynamic-lighting", "world-directional"]), 44, 52, 44, 52);
+    let s = mean(&behind(&dynamic_file, "single-back.png", &["--dynamic-lighting", "world"]), 44, 52, 44, 52);
+    assert!(b < 0.01 && d < 0.01, "the face turned away from the light should be dark: baked {b}, world-directional {d}");
+    assert!(s > 0.05, "the single world-space map should light the face turned away from the light (the talk's artefact), got {s}");
+    let _ = single;
+}
