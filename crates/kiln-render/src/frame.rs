@@ -517,10 +517,8 @@ impl Renderer {
         let extra_lights = base_lights.split_off(base_lights.len().min(MAX_BASE_LIGHTS));
         let additive: Vec<usize> = (0..lights.len()).filter(|&i| shadowed[i]).chain(extra_lights).collect();
         let accumulate = !additive.is_empty() || frame.view != View::Final;
-        let (w, h) = (frame.width, frame.height);
-        if accumulate && self.accum.as_ref().is_none_or(|t| t.width != w || t.height != h) {
-            let format = self.accumulation_format();
-            self.accum = Some(RenderTarget::with_format(&self.gl, &self.caps, w, h, format, true)?);
+        if accumulate {
+            self.ensure_accumulation_target(frame)?;
         }
         self.begin(accumulate, if accumulate { [0.0; 4] } else { frame.background });
         let packed: Vec<f32> = base_lights.iter().flat_map(|&i| lights[i].packed).collect();
@@ -590,11 +588,7 @@ impl Renderer {
         lights: &[FrameLight],
     ) -> Result<(), RenderError> {
         use kiln_scene::LightMode;
-        let (w, h) = (frame.width, frame.height);
-        if self.accum.as_ref().is_none_or(|t| t.width != w || t.height != h) {
-            let format = self.accumulation_format();
-            self.accum = Some(RenderTarget::with_format(&self.gl, &self.caps, w, h, format, true)?);
-        }
+        self.ensure_accumulation_target(frame)?;
         self.begin(true, [0.0; 4]);
         // Indirect light is in the bake: no constant ambient.
         let k = PassConstants { ambient: Vec3::ZERO, ..*k };
@@ -698,6 +692,16 @@ impl Renderer {
         let pass = SurfacePass { view: BaseView::Final, lights: &blend_lights, light_pass: false, output_linear: true, flat_color: [0.0; 4], baked: None };
         self.draw_surfaces(scene, gpu, &k, blended, pass, DepthMode::Blend { premultiplied: true })?;
         self.resolve(frame, k.exposure);
+        Ok(())
+    }
+
+    /// The linear accumulation target at the frame's size (made on first use).
+    fn ensure_accumulation_target(&mut self, frame: &FrameSettings) -> Result<(), RenderError> {
+        let (w, h) = (frame.width, frame.height);
+        if self.accum.as_ref().is_none_or(|t| t.width != w || t.height != h) {
+            let format = self.accumulation_format();
+            self.accum = Some(RenderTarget::with_format(&self.gl, &self.caps, w, h, format, true)?);
+        }
         Ok(())
     }
 

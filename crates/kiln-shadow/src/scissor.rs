@@ -66,6 +66,11 @@ pub fn light_scissor(view_proj: &Mat4, view: &Mat4, center: Vec3, radius: f32, w
         lo = lo.min(ndc);
         hi = hi.max(ndc);
     }
+    pixel_rect(lo, hi, width, height)
+}
+
+/// The pixels covering the NDC rectangle `lo..hi`, clamped to the image; `None` if empty.
+fn pixel_rect(lo: glam::Vec2, hi: glam::Vec2, width: u32, height: u32) -> Option<ScissorRect> {
     let to_px = |v: f32, size: u32| (v * 0.5 + 0.5) * size as f32;
     let x0 = to_px(lo.x, width).floor().max(0.0) as i32;
     let y0 = to_px(lo.y, height).floor().max(0.0) as i32;
@@ -154,15 +159,7 @@ pub fn shadow_scissor(
         min = min.min(ndc);
         max = max.max(ndc);
     }
-    let to_px = |v: f32, size: u32| (v * 0.5 + 0.5) * size as f32;
-    let x0 = to_px(min.x, width).floor().max(0.0) as i32;
-    let y0 = to_px(min.y, height).floor().max(0.0) as i32;
-    let x1 = (to_px(max.x, width).ceil() as i32).min(width as i32);
-    let y1 = (to_px(max.y, height).ceil() as i32).min(height as i32);
-    if x1 <= x0 || y1 <= y0 {
-        return None;
-    }
-    Some(ScissorRect { x: x0, y: y0, width: x1 - x0, height: y1 - y0 })
+    pixel_rect(min, max, width, height)
 }
 
 /// The overlap of two rectangles, `None` when they do not meet.
