@@ -18,8 +18,8 @@ pub struct BenchArgs {
     /// Also write the results as JSON
     #[arg(long)]
     pub json: Option<PathBuf>,
-    /// Run only these suites (repeatable): import, render, skinning, shadows, bake, prebaked
-    #[arg(long = "suite", value_parser = ["import", "render", "skinning", "shadows", "bake", "prebaked"])]
+    /// Run only these suites (repeatable): import, render, skinning, shadows, bake, prebaked, demo
+    #[arg(long = "suite", value_parser = ["import", "render", "skinning", "shadows", "bake", "prebaked", "demo"])]
     pub suites: Vec<String>,
 }
 
@@ -76,6 +76,16 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     }
     if wants("prebaked") {
         results.insert("prebaked".into(), bench_prebaked(&ctx, &renderer.caps, a.frames)?);
+    }
+    if wants("demo") {
+        // `kiln demo` as a newcomer runs it, bake included (a fresh folder: no cached bake).
+        let dir = std::env::temp_dir().join(format!("kiln-bench-demo-{}", std::process::id()));
+        let t = Instant::now();
+        crate::demo::run(crate::demo::DemoArgs { out: dir.clone(), size: (960, 540), frames: 24, rebake: true, window: false })?;
+        let secs = t.elapsed().as_secs_f64();
+        let _ = std::fs::remove_dir_all(&dir);
+        println!("\nkiln demo, from nothing to every image (bake included): {secs:.1} s (target: under 60 s on 2 cores)");
+        results.insert("demo_seconds".into(), secs.into());
     }
     results.insert("gl_renderer".into(), renderer.caps.renderer.clone().into());
     if let Some(path) = &a.json {

@@ -26,6 +26,9 @@ pub struct DemoArgs {
     /// Bake again even if a cached bake matches
     #[arg(long)]
     pub rebake: bool,
+    /// Afterwards, open the baked courtyard with the walker in a window (`kiln view`)
+    #[arg(long)]
+    pub window: bool,
 }
 
 /// The demo's camera: from a corner of the courtyard, over the crates, at the walker's loop.
@@ -143,7 +146,7 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     let mut scene = kiln_scene::load(&baked_path, &ImportOptions::default())?;
     let walker = kiln_scene::procedural::humanoid(Vec4::new(0.85, 0.55, 0.35, 1.0));
     let offsets = scene.append(walker, Mat4::IDENTITY, "walker");
-    let (_ctx, mut renderer) = Renderer::headless()?;
+    let (ctx, mut renderer) = Renderer::headless()?;
     let gpu = renderer.upload(&scene)?;
     let camera = demo_camera();
     let (w, h) = a.size;
@@ -222,5 +225,25 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         println!("wrote {line}");
     }
     println!("GL: {} ({}); {:.1} s in all", renderer.caps.renderer, renderer.caps.version, started.elapsed().as_secs_f64());
+    if a.window {
+        // The walker as a file, so the viewer can place it like any character.
+        let walker_path = a.out.join("walker.glb");
+        output::write_atomically(&walker_path, &kiln_scene::to_glb(&kiln_scene::procedural::humanoid(Vec4::new(0.85, 0.55, 0.35, 1.0))))?;
+        let (eye, target) = (Vec3::new(5.0, 4.2, 5.4), Vec3::new(0.0, 0.6, 0.0));
+        // The window gets a context of its own; release the headless one first.
+        drop(gpu);
+        drop(renderer);
+        drop(ctx);
+        crate::view::run(crate::view::ViewArgs {
+            scene: baked_path,
+            add: vec![format!("{}@0.5,0,0.8,200:walk", walker_path.display())],
+            size: a.size,
+            screenshot: None,
+            frames: 0,
+            time: None,
+            eye: Some(eye),
+            target: Some(target),
+        })?;
+    }
     Ok(())
 }

@@ -7,6 +7,7 @@ mod demo;
 mod info;
 mod output;
 mod render;
+mod view;
 
 use clap::{Parser, Subcommand};
 
@@ -27,6 +28,8 @@ enum Command {
     Info(info::InfoArgs),
     /// Build the built-in procedural scene and render it (no input needed)
     Demo(demo::DemoArgs),
+    /// Look around a scene in a window (orbit, fly, lighting modes, debug views, animation)
+    View(view::ViewArgs),
     /// Measure import time and frame rate on fixed scenes
     Bench(bench::BenchArgs),
 }
@@ -38,6 +41,7 @@ fn main() {
         Command::Render(a) => render::run(a),
         Command::Info(a) => info::run(a),
         Command::Demo(a) => demo::run(a),
+        Command::View(a) => view::run(a),
         Command::Bench(a) => bench::run(a),
     };
     if let Err(e) = result {

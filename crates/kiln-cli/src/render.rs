@@ -101,6 +101,23 @@ pub struct RenderArgs {
     pub skinning: String,
 }
 
+impl RenderArgs {
+    /// The render options `kiln view` shares: the scene, its characters and the start time.
+    pub fn for_view(scene: PathBuf, add: Vec<String>, time: Option<f32>) -> Self {
+        use clap::Parser;
+        #[derive(Parser)]
+        struct Wrapper {
+            #[command(flatten)]
+            args: RenderArgs,
+        }
+        let mut w = Wrapper::parse_from(["kiln", scene.to_str().unwrap_or(""), "-o", "unused.png"]);
+        w.args.scene = scene;
+        w.args.add = add;
+        w.args.time = time;
+        w.args
+    }
+}
+
 /// One `--add` request, parsed.
 #[derive(Debug, PartialEq)]
 pub struct AddedCharacter {

@@ -358,6 +358,37 @@ impl Renderer {
 
     /// Renders one frame and returns RGBA8 pixels, row 0 at the top.
     pub fn render(&mut self, scene: &Scene, gpu: &GpuScene, frame: &FrameSettings) -> Result<Vec<u8>, RenderError> {
+        self.render_frame(scene, gpu, frame)?;
+        Ok(self.output.as_ref().unwrap().read_rgba8())
+    }
+
+    /// Draws the last rendered frame into the default framebuffer (a window), `width` x
+    /// `height` pixels.
+    pub fn present(&mut self, width: u32, height: u32) {
+        let (Some(output), Some(fs)) = (self.output.as_ref(), self.fullscreen.as_ref()) else { return };
+        let gl = self.gl.clone();
+        unsafe {
+            gl.bind_framebuffer(glow::FRAMEBUFFER, None);
+            gl.viewport(0, 0, width as i32, height as i32);
+            gl.disable(glow::DEPTH_TEST);
+            gl.disable(glow::STENCIL_TEST);
+            gl.disable(glow::SCISSOR_TEST);
+            gl.disable(glow::BLEND);
+            gl.disable(glow::CULL_FACE);
+        }
+        fs.copy.use_program();
+        output.color.bind(0);
+        fs.copy.set_i32("u_image", 0);
+        fs.copy.set_vec2("u_size", [width as f32, height as f32]);
+        fs.draw(&gl);
+        unsafe {
+            gl.enable(glow::DEPTH_TEST);
+            gl.enable(glow::CULL_FACE);
+        }
+    }
+
+    /// Renders one frame into the offscreen output target, without reading it back.
+    pub fn render_frame(&mut self, scene: &Scene, gpu: &GpuScene, frame: &FrameSettings) -> Result<(), RenderError> {
         self.stats = FrameStats::default();
         gpu.frame.set(gpu.frame.get() + 1);
         let (w, h) = (frame.width, frame.height);
@@ -465,7 +496,7 @@ impl Renderer {
             gl.depth_mask(true);
             gl.depth_func(glow::LEQUAL);
         }
-        Ok(self.output.as_ref().unwrap().read_rgba8())
+        Ok(())
     }
 
     /// Binds the output target (or the accumulation target) and clears it.

@@ -8,6 +8,7 @@ use glow::HasContext;
 const VERTEX: &str = include_str!("fullscreen.vert");
 const RESOLVE: &str = include_str!("resolve.frag");
 const FLAT: &str = include_str!("flat.frag");
+const COPY: &str = include_str!("copy.frag");
 const ATTRIBUTES: &[(u32, &str)] = &[(0, "a_position")];
 
 pub fn variants() -> Vec<VariantSource> {
@@ -19,13 +20,15 @@ pub fn variants() -> Vec<VariantSource> {
             fragment: compose_source(ShaderStage::Fragment, &[], &[shaders::COLOR, RESOLVE]),
             attributes: ATTRIBUTES,
         },
-        VariantSource { name: "flat".into(), vertex: v, fragment: compose_source(ShaderStage::Fragment, &[], &[FLAT]), attributes: ATTRIBUTES },
+        VariantSource { name: "flat".into(), vertex: v.clone(), fragment: compose_source(ShaderStage::Fragment, &[], &[FLAT]), attributes: ATTRIBUTES },
+        VariantSource { name: "copy".into(), vertex: v, fragment: compose_source(ShaderStage::Fragment, &[], &[COPY]), attributes: ATTRIBUTES },
     ]
 }
 
 pub struct FullscreenPass {
     pub resolve: Program,
     pub flat: Program,
+    pub copy: Program,
     triangle: Buffer,
 }
 
@@ -36,11 +39,11 @@ impl FullscreenPass {
             let s = v.next().unwrap();
             Program::new(gl, &s.name, &s.vertex, &s.fragment, s.attributes)
         };
-        let (resolve, flat) = (build()?, build()?);
+        let (resolve, flat, copy) = (build()?, build()?, build()?);
         let corners: [f32; 6] = [-1.0, -1.0, 3.0, -1.0, -1.0, 3.0];
         let bytes: Vec<u8> = corners.iter().flat_map(|f| f.to_le_bytes()).collect();
         let triangle = Buffer::new(gl, glow::ARRAY_BUFFER, &bytes, glow::STATIC_DRAW).map_err(GlError::Unsupported)?;
-        Ok(Self { resolve, flat, triangle })
+        Ok(Self { resolve, flat, copy, triangle })
     }
 
     /// Draws the triangle with whichever program is bound.

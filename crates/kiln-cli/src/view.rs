@@ -1,0 +1,343 @@
+//! `kiln view`: a window onto a scene (winit + glutin, an OpenGL ES 2 context), with the same
+//! renderer as `kiln render`. Orbit and fly camera, keys for the lighting mode, the debug
+//! view, shadows and the animation; the frame time is in the title.
+
+use crate::render::{build_scene, RenderArgs};
+use anyhow::Context;
+use clap::Args;
+use glam::Vec3;
+use glutin::config::{Api, ConfigTemplateBuilder, GlConfig};
+use glutin::context::{ContextApi, ContextAttributesBuilder, NotCurrentGlContext, PossiblyCurrentContext, Version};
+use glutin::display::{GetGlDisplay, GlDisplay};
+use glutin::surface::{GlSurface, Surface, WindowSurface};
+use glutin_winit::{DisplayBuilder, GlWindow};
+use kiln_gl::{glow, Capabilities};
+use kiln_render::{DynamicLighting, FrameSettings, GpuScene, Renderer, View};
+use kiln_scene::{Camera, Projection, Scene};
+use raw_window_handle::HasWindowHandle;
+use std::path::PathBuf;
+use std::time::Instant;
+use winit::application::ApplicationHandler;
+use winit::event::{ElementState, MouseButton, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, EventLoop};
+use winit::keyboard::{Key, NamedKey};
+use winit::window::{Window, WindowId};
+
+#[derive(Args)]
+pub struct ViewArgs {
+    /// The glTF 2.0 scene (.gltf or .glb), baked or not
+    pub scene: PathBuf,
+    /// Place a character, as `kiln render --add` does (repeatable)
+    #[arg(long = "add", value_name = "CHARACTER")]
+    pub add: Vec<String>,
+    /// Window size in pixels
+    #[arg(long, default_value = "960x540", value_parser = crate::args::size)]
+    pub size: (u32, u32),
+    /// Write the window's pixels to this PNG after --frames frames and quit (for tests)
+    #[arg(long)]
+    pub screenshot: Option<PathBuf>,
+    /// Frames to draw before the screenshot
+    #[arg(long, default_value_t = 5)]
+    pub frames: u32,
+    /// Start with the animation paused at this time
+    #[arg(long, allow_hyphen_values = true)]
+    pub time: Option<f32>,
+    /// Start with this camera position X,Y,Z (orbit about --target)
+    #[arg(long, value_parser = crate::args::vec3, allow_hyphen_values = true)]
+    pub eye: Option<Vec3>,
+    /// The point the camera orbits and looks at
+    #[arg(long, value_parser = crate::args::vec3, allow_hyphen_values = true)]
+    pub target: Option<Vec3>,
+}
+
+const KEYS: &str = "keys: mouse drag or arrows orbit, W/S move in and out, A/D/Q/E fly sideways and up, \
+L cycles dynamic lighting (world, world-directional, vertex, pixel), V cycles the view, \
+H toggles shadows, B toggles the bake, Space pauses, . steps the paused animation, Esc quits";
+
+const VIEWS: [View; 8] =
+    [View::Final, View::Albedo, View::Normals, View::Lightmap, View::Stencil, View::ShadowVolumes, View::ShadowMask, View::Light];
+
+struct Gpu {
+    window: Window,
+    surface: Surface<WindowSurface>,
+    context: PossiblyCurrentContext,
+    renderer: Renderer,
+    scene_gpu: GpuScene,
+}
+
+struct Viewer {
+    args: ViewArgs,
+    scene: Scene,
+    /// (animation index, time offset) of each clip that plays.
+    clips: Vec<(usize, f32)>,
+    gpu: Option<Gpu>,
+    target: Vec3,
+    distance: f32,
+    yaw: f32,
+    pitch: f32,
+    time: f32,
+    paused: bool,
+    view: usize,
+    lighting: DynamicLighting,
+    shadows: bool,
+    bake: bool,
+    dragging: Option<(f64, f64)>,
+    cursor: (f64, f64),
+    frames: u32,
+    last: Instant,
+    error: Option<anyhow::Error>,
+}
+
+impl Viewer {
+    fn camera(&self, aspect: f32) -> Camera {
+        let dir = Vec3::new(self.yaw.sin() * self.pitch.cos(), self.pitch.sin(), self.yaw.cos() * self.pitch.cos());
+        let eye = self.target + dir * self.distance;
+        let near = (self.distance * 1e-3).max(1e-4);
+        let _ = aspect;
+        Camera::look_at(eye, self.target, Vec3::Y, Projection::Perspective { fov_y: 50f32.to_radians(), near }).expect("the orbit keeps the eye off the up axis")
+    }
+
+    fn init(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
+        let (w, h) = self.args.size;
+        let attributes = Window::default_attributes().with_title("kiln view").with_inner_size(winit::dpi::PhysicalSize::new(w, h)).with_resizable(false);
+        let template = ConfigTemplateBuilder::new().with_api(Api::GLES2).with_depth_size(24).with_stencil_size(8);
+        let (window, config) = DisplayBuilder::new()
+            .with_window_attributes(Some(attributes))
+            // Prefer configs that do not encode sRGB: kiln's shaders encode it already.
+            .build(event_loop, template, |configs| configs.max_by_key(|c| (!c.srgb_capable(), c.num_samples() == 0)).expect("a GLES2 config"))
+            .map_err(|e| anyhow::anyhow!("no window with an OpenGL ES 2 context: {e} (needs a display; install libegl1 libgles2 libegl-mesa0 libgl1-mesa-dri)"))?;
+        let window = window.context("no window")?;
+        let raw = window.window_handle().ok().map(|h| h.as_raw());
+        let display = config.display();
+        let attrs = ContextAttributesBuilder::new().with_context_api(ContextApi::Gles(Some(Version::new(2, 0)))).build(raw);
+        let context = unsafe { display.create_context(&config, &attrs) }.context("creating the OpenGL ES 2 context")?;
+        // kiln encodes sRGB itself (GLES2 has no sRGB framebuffers): the surface must not.
+        let builder = glutin::surface::SurfaceAttributesBuilder::<WindowSurface>::new().with_srgb(Some(false));
+        let surface_attrs = window.build_surface_attributes(builder).context("the window surface")?;
+        let surface = unsafe { display.create_window_surface(&config, &surface_attrs) }.context("the window surface")?;
+        let context = context.make_current(&surface).context("making the context current")?;
+        let gl = unsafe { glow::Context::from_loader_function_cstr(|s| display.get_proc_address(s)) };
+        // EXT_sRGB_write_control starts enabled on GLES: turn the framebuffer's own encoding off.
+        {
+            use glow::HasContext;
+            if gl.supported_extensions().contains("GL_EXT_sRGB_write_control") {
+                unsafe { gl.disable(0x8DB9) } // FRAMEBUFFER_SRGB_EXT
+            }
+        }
+        let gl = std::rc::Rc::new(gl);
+        let caps = Capabilities::query(&gl, Capabilities::minimums_requested());
+        let renderer = Renderer::new(gl, caps);
+        let scene_gpu = renderer.upload(&self.scene)?;
+        println!("kiln view: {} ({})", renderer.caps.renderer, renderer.caps.version);
+        println!("{KEYS}");
+        self.gpu = Some(Gpu { window, surface, context, renderer, scene_gpu });
+        Ok(())
+    }
+
+    fn draw(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
+        if self.gpu.is_none() {
+            return Ok(()); // a redraw before the window is ready, or after it failed
+        }
+        let started = Instant::now();
+        if !self.paused {
+            self.time += started.duration_since(self.last).as_secs_f32();
+        }
+        self.last = started;
+        for &(anim, offset) in &self.clips {
+            kiln_anim::apply_animation(&mut self.scene, anim, self.time + offset, kiln_anim::TimeMode::Loop);
+        }
+        let (w, h) = self.args.size;
+        let camera = self.camera(w as f32 / h as f32);
+        let view = VIEWS[self.view];
+        let lights = self.scene.light_instances().len();
+        let gpu = self.gpu.as_mut().unwrap();
+        let mut frame = FrameSettings::new(w, h, camera);
+        frame.view = view;
+        frame.background = [0.05, 0.05, 0.06, 1.0];
+        frame.shadows = self.shadows;
+        frame.use_bake = self.bake;
+        frame.dynamic_lighting = self.lighting;
+        frame.light = if view.needs_light() { Some(0) } else { None };
+        let skip = (view.needs_light() && lights == 0) || (view == View::Lightmap && gpu.scene_gpu.lightmaps.is_none());
+        if skip {
+            frame.view = View::Final;
+        }
+        gpu.renderer.render_frame(&self.scene, &gpu.scene_gpu, &frame)?;
+        gpu.renderer.present(w, h);
+        gpu.surface.swap_buffers(&gpu.context).context("swapping buffers")?;
+        self.frames += 1;
+        let ms = started.elapsed().as_secs_f64() * 1e3;
+        gpu.window.set_title(&format!(
+            "kiln view: {:?} view, {:?}, shadows {}, bake {}, t = {:.2}{} — {ms:.1} ms/frame",
+            frame.view,
+            self.lighting,
+            if self.shadows { "on" } else { "off" },
+            if self.bake { "on" } else { "off" },
+            self.time,
+            if self.paused { " (paused)" } else { "" }
+        ));
+        if let Some(path) = &self.args.screenshot {
+            if self.frames >= self.args.frames {
+                // The window's own pixels, as a user sees them.
+                use glow::HasContext;
+                let gl = gpu.renderer.gl().clone();
+                let mut pixels = vec![0u8; (w * h * 4) as usize];
+                unsafe {
+                    gl.bind_framebuffer(glow::FRAMEBUFFER, None);
+                    gl.read_pixels(0, 0, w as i32, h as i32, glow::RGBA, glow::UNSIGNED_BYTE, glow::PixelPackData::Slice(Some(&mut pixels)));
+                }
+                let row = (w * 4) as usize;
+                let flipped: Vec<u8> = (0..h as usize).rev().flat_map(|y| pixels[y * row..(y + 1) * row].to_vec()).collect();
+                crate::output::write_png(path, w, h, &flipped)?;
+                println!("wrote {}", path.display());
+                event_loop.exit();
+                return Ok(());
+            }
+        }
+        gpu.window.request_redraw();
+        Ok(())
+    }
+
+    fn key(&mut self, key: &Key) {
+        let step = 0.08;
+        let fly = self.distance * 0.05;
+        let (sy, cy) = self.yaw.sin_cos();
+        match key {
+            Key::Named(NamedKey::Escape) => self.error = Some(anyhow::anyhow!("quit")),
+            Key::Named(NamedKey::ArrowLeft) => self.yaw -= step,
+            Key::Named(NamedKey::ArrowRight) => self.yaw += step,
+            Key::Named(NamedKey::ArrowUp) => self.pitch = (self.pitch + step).min(1.5),
+            Key::Named(NamedKey::ArrowDown) => self.pitch = (self.pitch - step).max(-1.5),
+            Key::Named(NamedKey::Space) => self.paused = !self.paused,
+            Key::Character(c) => match c.as_str() {
+                "w" => self.distance = (self.distance * 0.92).max(1e-3),
+                "s" => self.distance *= 1.08,
+                "a" => self.target -= Vec3::new(cy, 0.0, -sy) * fly,
+                "d" => self.target += Vec3::new(cy, 0.0, -sy) * fly,
+                "q" => self.target.y -= fly,
+                "e" => self.target.y += fly,
+                "l" => {
+                    self.lighting = match self.lighting {
+                        DynamicLighting::World => DynamicLighting::WorldDirectional,
+                        DynamicLighting::WorldDirectional => DynamicLighting::Vertex,
+                        DynamicLighting::Vertex => DynamicLighting::Pixel,
+                        DynamicLighting::Pixel => DynamicLighting::World,
+                    }
+                }
+                "v" => self.view = (self.view + 1) % VIEWS.len(),
+                "h" => self.shadows = !self.shadows,
+                "b" => self.bake = !self.bake,
+                "." => {
+                    self.paused = true;
+                    self.time += 1.0 / 30.0;
+                }
+                _ => {}
+            },
+            _ => {}
+        }
+    }
+}
+
+impl ApplicationHandler for Viewer {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.gpu.is_none() {
+            if let Err(e) = self.init(event_loop) {
+                self.error = Some(e);
+                event_loop.exit();
+                return;
+            }
+            self.gpu.as_ref().unwrap().window.request_redraw();
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _: WindowId, event: WindowEvent) {
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::RedrawRequested => {
+                if let Err(e) = self.draw(event_loop) {
+                    self.error = Some(e);
+                    event_loop.exit();
+                }
+            }
+            WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
+                self.key(&event.logical_key);
+                if self.error.as_ref().is_some_and(|e| e.to_string() == "quit") {
+                    self.error = None;
+                    event_loop.exit();
+                }
+            }
+            WindowEvent::MouseInput { state, button: MouseButton::Left, .. } => {
+                self.dragging = (state == ElementState::Pressed).then_some(self.cursor);
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                if let Some((x, y)) = self.dragging {
+                    self.yaw -= ((position.x - x) * 0.01) as f32;
+                    self.pitch = (self.pitch + ((position.y - y) * 0.01) as f32).clamp(-1.5, 1.5);
+                    self.dragging = Some((position.x, position.y));
+                }
+                self.cursor = (position.x, position.y);
+            }
+            _ => {}
+        }
+    }
+}
+
+pub fn run(a: ViewArgs) -> anyhow::Result<()> {
+    let render_args = RenderArgs::for_view(a.scene.clone(), a.add.clone(), a.time);
+    let scene = build_scene(&render_args)?;
+    // The clips build_scene posed: replay them every frame from the same offsets.
+    let mut clips = Vec::new();
+    if !scene.animations.is_empty() {
+        for i in 0..scene.animations.len() {
+            // One clip per animated root: the first of each added character and the world's first.
+            if scene.animations[i].channels.iter().any(|c| scene.nodes[c.node].in_scene) && clips.iter().all(|&(j, _): &(usize, f32)| {
+                let a = &scene.animations[j];
+                let b = &scene.animations[i];
+                a.channels.first().map(|c| c.node) != b.channels.first().map(|c| c.node)
+            }) {
+                clips.push((i, 0.0));
+            }
+        }
+    }
+    let bounds = kiln_anim::skinned_bounds(&scene);
+    let (center, radius) = if bounds.is_empty() { (Vec3::ZERO, 1.0) } else { (bounds.center(), bounds.radius().max(1e-3)) };
+    let target = a.target.unwrap_or(center);
+    let (distance, yaw, pitch) = match a.eye {
+        Some(eye) => {
+            let d = eye - target;
+            let len = d.length().max(1e-3);
+            (len, d.x.atan2(d.z), (d.y / len).clamp(-1.0, 1.0).asin())
+        }
+        None => {
+            let d = kiln_scene::camera::FRAMING_DIRECTION.normalize();
+            (radius * 2.6, d.x.atan2(d.z), d.y.asin())
+        }
+    };
+    let event_loop = EventLoop::new().map_err(|e| anyhow::anyhow!("no window system ({e}); kiln render works without one"))?;
+    let mut viewer = Viewer {
+        paused: a.time.is_some() || a.screenshot.is_some(),
+        time: a.time.unwrap_or(0.0),
+        args: a,
+        scene,
+        clips,
+        gpu: None,
+        target,
+        distance,
+        yaw,
+        pitch,
+        view: 0,
+        lighting: DynamicLighting::default(),
+        shadows: true,
+        bake: true,
+        dragging: None,
+        cursor: (0.0, 0.0),
+        frames: 0,
+        last: Instant::now(),
+        error: None,
+    };
+    event_loop.run_app(&mut viewer).context("the window's event loop")?;
+    match viewer.error {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
