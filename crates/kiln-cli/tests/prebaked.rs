@@ -318,7 +318,6 @@ fn dynamic_geometry_lit_by_world_maps_matches_its_own_bake() {
     };
     let baked = view(&static_file, "static.png", &[]);
     let directional = view(&dynamic_file, "directional.png", &["--dynamic-lighting", "world-directional"]);
-    let single = view(&dynamic_file, "single.png", &["--dynamic-lighting", "world"]);
     // Box pixels: the centre of the image, where the box sits; compare mean linear light.
     let linear = |c: u8| {
         let c = c as f32 / 255.0;
@@ -354,5 +353,4 @@ fn dynamic_geometry_lit_by_world_maps_matches_its_own_bake() {
     let s = mean(&behind(&dynamic_file, "single-back.png", &["--dynamic-lighting", "world"]), 44, 52, 44, 52);
     assert!(b < 0.01 && d < 0.01, "the face turned away from the light should be dark: baked {b}, world-directional {d}");
     assert!(s > 0.05, "the single world-space map should light the face turned away from the light (the talk's artefact), got {s}");
-    let _ = single;
 }
