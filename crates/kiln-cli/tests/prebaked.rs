@@ -266,7 +266,7 @@ fn dynamic_geometry_lit_by_world_maps_matches_its_own_bake() {
     let write = |name: &str, dynamic: bool| {
         let mut g = GltfBuilder::default();
         let m = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0]}}));
-        let mut quad = |g: &mut GltfBuilder, p: [f32; 12], n: [f32; 3]| {
+        let quad = |g: &mut GltfBuilder, p: [f32; 12], n: [f32; 3]| {
             let pos = g.floats(&p, 3);
             let nrm = g.floats(&n.repeat(4), 3);
             let idx = g.indices_u16(&[0, 1, 2, 0, 2, 3]);
