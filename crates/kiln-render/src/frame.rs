@@ -698,23 +698,11 @@ impl Renderer {
                 }
                 LightMode::Mixed => {
                     // Static shadows are in the layer; volumes only from dynamic casters.
-                    let stencil = frame.shadows && opaque.iter().any(|d| casts(Casters::Dynamic, light, d));
-                    if stencil {
-                        self.shadow_volumes_from(scene, gpu, &k, frame, opaque, light, true, Casters::Dynamic)?;
-                    } else if frame.scissor {
-                        self.set_scissor(light.scissor);
-                    }
                     let pass = light_pass(Some(BakedSource::Light { number: i, world: light.world, statics: true }));
-                    self.draw_surfaces(scene, gpu, &k, opaque, pass, DepthMode::EqualAdditive { stencil })?;
+                    self.counted_light_pass(scene, gpu, &k, frame, opaque, light, Casters::Dynamic, pass)?;
                 }
                 LightMode::Dynamic => {
-                    let stencil = frame.shadows && opaque.iter().any(|d| casts(Casters::All, light, d));
-                    if stencil {
-                        self.shadow_volumes_from(scene, gpu, &k, frame, opaque, light, true, Casters::All)?;
-                    } else if frame.scissor {
-                        self.set_scissor(light.scissor);
-                    }
-                    self.draw_surfaces(scene, gpu, &k, opaque, light_pass(None), DepthMode::EqualAdditive { stencil })?;
+                    self.counted_light_pass(scene, gpu, &k, frame, opaque, light, Casters::All, light_pass(None))?;
                 }
             }
             unsafe { self.gl.disable(glow::SCISSOR_TEST) };
@@ -724,6 +712,29 @@ impl Renderer {
         self.draw_surfaces(scene, gpu, &k, blended, pass, DepthMode::Blend { premultiplied: true })?;
         self.resolve(frame, k.exposure);
         Ok(())
+    }
+
+    /// One light's additive pass over `opaque`, at stencil 0 when shadows are on and some of
+    /// `casters` lie within its reach (their volumes counted first), else just scissored.
+    #[allow(clippy::too_many_arguments)]
+    fn counted_light_pass(
+        &mut self,
+        scene: &Scene,
+        gpu: &GpuScene,
+        k: &PassConstants,
+        frame: &FrameSettings,
+        opaque: &[&Draw],
+        light: &FrameLight,
+        casters: Casters,
+        pass: SurfacePass,
+    ) -> Result<(), RenderError> {
+        let stencil = frame.shadows && opaque.iter().any(|d| casts(casters, light, d));
+        if stencil {
+            self.shadow_volumes_from(scene, gpu, k, frame, opaque, light, true, casters)?;
+        } else if frame.scissor {
+            self.set_scissor(light.scissor);
+        }
+        self.draw_surfaces(scene, gpu, k, opaque, pass, DepthMode::EqualAdditive { stencil })
     }
 
     /// The linear accumulation target at the frame's size (made on first use).
