@@ -26,11 +26,11 @@ enum Command {
     Render(render::RenderArgs),
     /// List what a glTF file holds: meshes, materials, textures, lights, cameras, skins, animations
     Info(info::InfoArgs),
-    /// Build the built-in procedural scene and render it (no input needed)
+    /// Bake and render a procedural courtyard with a walking character: every technique, no input needed
     Demo(demo::DemoArgs),
     /// Look around a scene in a window (orbit, fly, lighting modes, debug views, animation)
     View(view::ViewArgs),
-    /// Measure import time and frame rate on fixed scenes
+    /// The standard benchmarks (import, render modes, skinning, shadows, bake, prebaked, demo), side by side
     Bench(bench::BenchArgs),
 }
 
