@@ -660,32 +660,14 @@ impl Renderer {
                     // casters' shadows, then light dynamic surfaces where they are unshadowed.
                     let stencil = frame.shadows && opaque.iter().any(|d| casts(Casters::Dynamic, light, d));
                     if stencil {
-                        // Only where the dynamic casters' shadows can fall: far less than the
-                        // light's reach, so the stencil work and the take-out stay small.
-                        let casters: Vec<(Vec3, f32)> =
-                            opaque.iter().filter(|d| casts(Casters::Dynamic, light, d)).map(|d| (d.sphere.center, d.sphere.radius)).collect();
-                        let b = scene.bounds();
-                        let tight = kiln_shadow::shadow_scissor(&k.view_proj, light.world, &casters, (b.min, b.max), frame.width, frame.height);
-                        let rect = match (tight, light.scissor) {
-                            (Some(t), Some(l)) => kiln_shadow::intersect(t, l),
-                            _ => None,
-                        };
-                        // Clear over the light's whole reach: its dynamic-surface pass tests there.
-                        self.set_scissor(light.scissor);
-                        unsafe {
-                            self.gl.stencil_mask(0xFF);
-                            self.gl.clear(glow::STENCIL_BUFFER_BIT);
+                        let rect = self.shadow_volumes_from(scene, gpu, &k, frame, opaque, light, true, Casters::Dynamic)?;
+                        // The take-out only where the volumes were drawn.
+                        if rect.is_some() {
+                            self.set_scissor(rect);
                         }
-                        if let Some(rect) = rect {
-                            let narrowed = FrameLight { scissor: Some(rect), ..light.clone() };
-                            self.shadow_volumes_from(scene, gpu, &k, frame, opaque, &narrowed, false, Casters::Dynamic)?;
-                            let take_out = light_pass(Some(BakedSource::Subtract { number: i }));
-                            let statics: Vec<&Draw> = opaque.iter().copied().filter(|d| !d.dynamic).collect();
-                            self.draw_surfaces(scene, gpu, &k, &statics, take_out, DepthMode::EqualSubtractShadowed)?;
-                        }
-                        // Dynamic surfaces take the light wherever it reaches, where the stencil
-                        // says no dynamic caster shadows them.
-                        unsafe { self.gl.disable(glow::SCISSOR_TEST) };
+                        let take_out = light_pass(Some(BakedSource::Subtract { number: i }));
+                        let statics: Vec<&Draw> = opaque.iter().copied().filter(|d| !d.dynamic).collect();
+                        self.draw_surfaces(scene, gpu, &k, &statics, take_out, DepthMode::EqualSubtractShadowed)?;
                         if frame.scissor {
                             self.set_scissor(light.scissor);
                         }
@@ -770,7 +752,7 @@ impl Renderer {
         light: &FrameLight,
         clear: bool,
     ) -> Result<(), RenderError> {
-        self.shadow_volumes_from(scene, gpu, k, frame, opaque, light, clear, frame.casters)
+        self.shadow_volumes_from(scene, gpu, k, frame, opaque, light, clear, frame.casters).map(|_| ())
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -784,12 +766,12 @@ impl Renderer {
         light: &FrameLight,
         clear: bool,
         casters_filter: Casters,
-    ) -> Result<(), RenderError> {
+    ) -> Result<Option<ScissorRect>, RenderError> {
         let gl = self.gl.clone();
         if frame.scissor {
             match light.scissor {
                 Some(r) => self.set_scissor(Some(r)),
-                None => return Ok(()),
+                None => return Ok(None),
             }
         }
         if clear {
@@ -800,6 +782,22 @@ impl Renderer {
         }
         self.stats.shadowed_lights += 1;
         let eye_sphere = self.eye_sphere(frame);
+        // Volumes run to infinity, but they only matter where their shadows can fall on the
+        // scene: scissor their rasterisation to that (the stencil is clear elsewhere).
+        let mut tight_rect = None;
+        if frame.scissor {
+            let spheres: Vec<(Vec3, f32)> =
+                opaque.iter().filter(|d| casts(casters_filter, light, d)).map(|d| (d.sphere.center, d.sphere.radius)).collect();
+            let b = scene.bounds();
+            let tight = kiln_shadow::shadow_scissor(&k.view_proj, light.world, &spheres, (b.min, b.max), frame.width, frame.height);
+            match tight.and_then(|t| light.scissor.and_then(|l| kiln_shadow::intersect(t, l))) {
+                Some(r) => {
+                    unsafe { gl.scissor(r.x, r.y, r.width, r.height) };
+                    tight_rect = Some(r);
+                }
+                None => return Ok(None),
+            }
+        }
         let pass = self.volumes.as_ref().unwrap();
         pass.program.use_program();
         pass.program.set_mat4("u_viewProjection", &k.view_proj.to_cols_array());
@@ -825,7 +823,11 @@ impl Renderer {
             self.stats.zfail_casters += (counting == Counting::ZFail) as usize;
         }
         pass.end_counting(&gl);
-        Ok(())
+        // The light's pass that follows covers the light's own rectangle.
+        if let (true, Some(r)) = (frame.scissor, light.scissor) {
+            unsafe { gl.scissor(r.x, r.y, r.width, r.height) };
+        }
+        Ok(tight_rect)
     }
 
     /// The shadow-volumes view: each light's volumes translucent in its colour, depth-tested

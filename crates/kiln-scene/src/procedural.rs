@@ -320,6 +320,28 @@ pub fn humanoid(color: Vec4) -> Scene {
                 p.indices.extend_from_slice(&[i0, i1, i2, i1, i3, i2]);
             }
         }
+        // Close both ends with a fan, so every limb is a closed mesh: shadow volumes then take
+        // the cheap silhouette construction instead of casting both sides of an open tube.
+        let s = sides as u32;
+        for (ring, centre, normal) in [(0u32, a, -axis), (rings as u32 - 1, b, axis)] {
+            let first = base + ring * s;
+            let c = p.positions.len() as u32;
+            p.positions.push(centre);
+            p.normals.push(normal);
+            let w0 = first as usize * MAX_INFLUENCES;
+            let (js, ws) = (inf.joints[w0..w0 + MAX_INFLUENCES].to_vec(), inf.weights[w0..w0 + MAX_INFLUENCES].to_vec());
+            inf.joints.extend(js);
+            inf.weights.extend(ws);
+            for k in 0..s {
+                let (v0, v1) = (first + k, first + (k + 1) % s);
+                // Counter-clockwise seen from outside: from -axis at the start, +axis at the end.
+                if ring == 0 {
+                    p.indices.extend_from_slice(&[c, v1, v0]);
+                } else {
+                    p.indices.extend_from_slice(&[c, v0, v1]);
+                }
+            }
+        }
     }
     // Winding check: the tubes must face outwards (counter-clockwise seen from outside).
     p.bounds = Aabb::from_points(&p.positions);
