@@ -2,7 +2,7 @@
 //! u16 batch splitting, alpha test, blending order, fog, glTF cameras, strips and fans.
 
 mod common;
-use common::{run_ok, scratch, GltfBuilder, GL_CONFIGS};
+use common::{run_ok, scratch, srgb, GltfBuilder, GL_CONFIGS};
 use kiln_testkit::{cast_camera, load_png_rgba, OracleCamera, RayScene};
 use serde_json::json;
 use std::path::Path;
@@ -120,10 +120,6 @@ fn blended_surfaces_are_sorted_back_to_front() {
         let [r, _, b, a] = px(&rgba, 32, 16, 16);
         assert!((r as i32 - 64).abs() <= 2 && (b as i32 - 128).abs() <= 2 && a == 255, "[{name}] got {r},{b},{a}");
     }
-}
-
-fn srgb(c: f32) -> f32 {
-    if c <= 0.0031308 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
 }
 
 #[test]

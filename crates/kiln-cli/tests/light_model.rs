@@ -4,7 +4,7 @@
 //! directional lights, with and without shadow volumes (single pass and light passes).
 
 mod common;
-use common::{run_ok, scratch, GltfBuilder, GL_CONFIGS};
+use common::{run_ok, scratch, srgb, GltfBuilder, GL_CONFIGS};
 use glam::{Quat, Vec3};
 use kiln_testkit::{cast_camera, load_png_rgba, OracleCamera, RayScene};
 use serde_json::json;
@@ -13,11 +13,6 @@ const W: u32 = 96;
 const H: u32 = 72;
 const ALBEDO: f32 = 0.6;
 const AMBIENT: f32 = 0.03;
-
-fn srgb(c: f32) -> f32 {
-    let c = c.clamp(0.0, 1.0);
-    if c <= 0.0031308 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
-}
 
 #[derive(Clone, Copy)]
 enum Light {

@@ -4,7 +4,7 @@
 //! contribution, keeping the other light and the indirect light exactly.
 
 mod common;
-use common::{assets, run_ok, scratch, GltfBuilder, GL_CONFIGS};
+use common::{assets, run_ok, scratch, srgb, GltfBuilder, GL_CONFIGS};
 use glam::{Vec2, Vec3};
 use kiln_testkit::{cast_camera, dilate, load_png_rgba, OracleCamera, RayScene};
 use serde_json::json;
@@ -13,11 +13,6 @@ use std::path::{Path, PathBuf};
 const W: u32 = 192;
 const H: u32 = 144;
 const ALBEDO: f32 = 0.8;
-
-fn srgb(c: f32) -> f32 {
-    let c = c.clamp(0.0, 1.0);
-    if c <= 0.0031308 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
-}
 
 /// A floor and a box, a mixed light and a baked one; baked small and quick.
 fn baked_yard(dir: &Path) -> PathBuf {

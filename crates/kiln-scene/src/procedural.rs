@@ -1,7 +1,7 @@
 //! Scenes built in code: boxes, planes and the built-in demo scene. They go through the same
 //! [`Scene`] model as imported files, so everything downstream treats them alike.
 
-use crate::{Aabb, LightDef, LightKind, LightMode, Material, Mesh, Node, Primitive, Scene};
+use crate::{Aabb, LightMode, Material, Mesh, Node, Primitive, Scene};
 use glam::{Mat4, Vec3, Vec4};
 
 /// An axis-aligned box with one flat quad per face (24 vertices, 12 triangles), outward normals.
@@ -79,19 +79,11 @@ impl SceneBuilder {
         i
     }
 
+    /// A mixed point light (the procedural scenes are made to be baked) on a root node.
     pub fn point_light(&mut self, name: &str, position: Vec3, color: Vec3, intensity: f32) -> usize {
-        self.scene.lights.push(LightDef {
-            name: Some(name.into()),
-            kind: LightKind::Point,
-            color,
-            intensity,
-            range: None,
-            attenuation: None,
-            mode: LightMode::Mixed,
-        });
-        let light = self.scene.lights.len() - 1;
-        let n = self.node(name, Mat4::from_translation(position), None);
-        self.scene.nodes[n].light = Some(light);
+        let n = self.scene.add_point_light(name, position, color, intensity);
+        let light = self.scene.nodes[n].light.unwrap();
+        self.scene.lights[light].mode = LightMode::Mixed;
         n
     }
 

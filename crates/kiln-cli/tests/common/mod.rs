@@ -200,3 +200,9 @@ impl ShadowOracle {
         (compared, agreeing, wrong)
     }
 }
+
+/// The sRGB encoding of a linear value (clamped to 0..1), as the final image holds it.
+pub fn srgb(c: f32) -> f32 {
+    let c = c.clamp(0.0, 1.0);
+    if c <= 0.0031308 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+}
