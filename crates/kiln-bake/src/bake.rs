@@ -304,7 +304,7 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
     }
 
     // Diffuse bounces: each gathers the previous bounce's light off the surfaces it sees.
-    let lookup = Lookup { rs: &rs, ray_scene: &ray_scene, placement_of: &placement_of, layouts: &layouts, page_sizes: &page_sizes, albedo: &albedo };
+    let lookup = Lookup { rs: &rs, placement_of: &placement_of, layouts: &layouts, page_sizes: &page_sizes, albedo: &albedo };
     for bounce in 1..=o.bounces {
         dilate(&mut bounce_source, &covered, &page_sizes, o.padding + 1);
         progress.stage(&format!("bounce {bounce}"), jobs.len() as u64);
@@ -603,7 +603,6 @@ fn push_out_of_geometry(rs: &RayScene, p: Vec3, n: Vec3, reach: f32, clearance_r
 /// Looks up the previous bounce's light where a ray hit, times the surface's albedo.
 struct Lookup<'a> {
     rs: &'a RayScene,
-    ray_scene: &'a Scene,
     placement_of: &'a BTreeMap<usize, Placed>,
     layouts: &'a BTreeMap<usize, MeshLayout>,
     page_sizes: &'a [(u32, u32)],
@@ -630,7 +629,6 @@ impl Lookup<'_> {
         let y = place.y as f32 + uv.y * layout.height as f32;
         let value = bilinear(&source[place.page], pw, ph, x, y);
         let albedo = tri.material.map_or(Vec3::ONE, |m| self.albedo[m]);
-        let _ = self.ray_scene;
         albedo * value
     }
 }
