@@ -87,7 +87,12 @@ mod tests {
     use kiln_scene::{Influences, MAX_INFLUENCES};
 
     fn prim(positions: Vec<Vec3>, normals: Vec<Vec3>, weights: &[&[(u16, f32)]]) -> Primitive {
-        let mut inf = Influences { joints: vec![0; positions.len() * MAX_INFLUENCES], weights: vec![0.0; positions.len() * MAX_INFLUENCES], max_used: 2, max_in_file: 2 };
+        let mut inf = Influences {
+            joints: vec![0; positions.len() * MAX_INFLUENCES],
+            weights: vec![0.0; positions.len() * MAX_INFLUENCES],
+            max_used: 2,
+            max_in_file: 2,
+        };
         for (v, ws) in weights.iter().enumerate() {
             for (k, (j, w)) in ws.iter().enumerate() {
                 inf.joints[v * MAX_INFLUENCES + k] = *j;

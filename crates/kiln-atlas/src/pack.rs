@@ -56,10 +56,9 @@ pub enum PackError {
 impl fmt::Display for PackError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            PackError::TooLarge { index, width, height, padding, max_page } => write!(
-                f,
-                "rectangle {index} ({width}x{height} with {padding} padding) does not fit a {max_page}x{max_page} page"
-            ),
+            PackError::TooLarge { index, width, height, padding, max_page } => {
+                write!(f, "rectangle {index} ({width}x{height} with {padding} padding) does not fit a {max_page}x{max_page} page")
+            }
         }
     }
 }
@@ -146,9 +145,7 @@ fn tightest_page(order: &[usize], footprints: &[(u32, u32)], cap: u32) -> Option
         .flat_map(|a| (0..=log_cap).map(move |b| (1u32 << a, 1u32 << b)))
         .filter(|&(w, h)| w >= max_w && h >= max_h && u64::from(w) * u64::from(h) >= area)
         .collect();
-    candidates.sort_by_key(|&(w, h)| {
-        (u64::from(w) * u64::from(h), w.trailing_zeros().abs_diff(h.trailing_zeros()), std::cmp::Reverse(w))
-    });
+    candidates.sort_by_key(|&(w, h)| (u64::from(w) * u64::from(h), w.trailing_zeros().abs_diff(h.trailing_zeros()), std::cmp::Reverse(w)));
     for (w, h) in candidates {
         let (spots, leftover) = pack_page(order, footprints, w, h);
         if leftover.is_empty() {
@@ -414,11 +411,7 @@ mod tests {
 
     #[test]
     fn zero_sized_rects_get_cells() {
-        let rects = [
-            PackRequest { width: 0, height: 0 },
-            PackRequest { width: 0, height: 5 },
-            PackRequest { width: 3, height: 3 },
-        ];
+        let rects = [PackRequest { width: 0, height: 0 }, PackRequest { width: 0, height: 5 }, PackRequest { width: 3, height: 3 }];
         for padding in [0, 2] {
             let packed = pack(&rects, padding, 64).unwrap();
             check(&rects, padding, 64, &packed);

@@ -127,8 +127,7 @@ pub fn build_texture_atlas(scene: &Scene, opts: &AtlasOptions) -> (Scene, AtlasR
     // Compose the pages: each image at its placement, its edges extended into the padding.
     let first_page_texture = out.textures.len();
     for (n, &(w, h)) in packed.page_sizes.iter().enumerate() {
-        let mut page =
-            Image { name: format!("atlas page {n}"), width: w, height: h, rgba8: vec![0; (w * h * 4) as usize] };
+        let mut page = Image { name: format!("atlas page {n}"), width: w, height: h, rgba8: vec![0; (w * h * 4) as usize] };
         for (r, &image) in images.iter().enumerate() {
             let place = packed.placements[r];
             if place.page == n {
@@ -143,8 +142,7 @@ pub fn build_texture_atlas(scene: &Scene, opts: &AtlasOptions) -> (Scene, AtlasR
     // Remap the UVs first, reading the original materials, then repoint the materials.
     for mesh in &mut out.meshes {
         for prim in &mut mesh.primitives {
-            let Some(base) = prim.material.and_then(|m| scene.materials.get(m)).and_then(|m| m.base_color_texture)
-            else {
+            let Some(base) = prim.material.and_then(|m| scene.materials.get(m)).and_then(|m| m.base_color_texture) else {
                 continue;
             };
             if atlased.get(base.texture).is_none_or(|r| r.is_some()) {
@@ -211,10 +209,7 @@ fn select_textures(scene: &Scene, opts: &AtlasOptions) -> Vec<Option<String>> {
                 if r.is_some_and(|r| r.tex_coord == base.tex_coord) {
                     keep_out(
                         base.texture,
-                        format!(
-                            "material {mi} also reads TEXCOORD_{} for its {slot} texture, which remapping would break",
-                            base.tex_coord
-                        ),
+                        format!("material {mi} also reads TEXCOORD_{} for its {slot} texture, which remapping would break", base.tex_coord),
                     );
                 }
             }
@@ -237,18 +232,12 @@ fn select_textures(scene: &Scene, opts: &AtlasOptions) -> Vec<Option<String>> {
             keep_out(t, format!("image {} does not exist", tex.image));
             continue;
         };
-        if img.width == 0
-            || img.height == 0
-            || img.rgba8.len() as u64 != u64::from(img.width) * u64::from(img.height) * 4
-        {
+        if img.width == 0 || img.height == 0 || img.rgba8.len() as u64 != u64::from(img.width) * u64::from(img.height) * 4 {
             keep_out(t, format!("image {} has no pixels or pixel data that does not match its size", tex.image));
         } else if u64::from(img.width) > room || u64::from(img.height) > room {
             keep_out(
                 t,
-                format!(
-                    "image {}x{} is larger than a {cap}x{cap} page minus {} texels of padding",
-                    img.width, img.height, opts.padding
-                ),
+                format!("image {}x{} is larger than a {cap}x{cap} page minus {} texels of padding", img.width, img.height, opts.padding),
             );
         }
     }
@@ -258,8 +247,7 @@ fn select_textures(scene: &Scene, opts: &AtlasOptions) -> Vec<Option<String>> {
     let hi = 1.0 + UV_EPSILON;
     for (mi, mesh) in scene.meshes.iter().enumerate() {
         for (pi, prim) in mesh.primitives.iter().enumerate() {
-            let Some(base) = prim.material.and_then(|m| scene.materials.get(m)).and_then(|m| m.base_color_texture)
-            else {
+            let Some(base) = prim.material.and_then(|m| scene.materials.get(m)).and_then(|m| m.base_color_texture) else {
                 continue;
             };
             let set = base.tex_coord;
@@ -326,12 +314,7 @@ mod tests {
         let mut rgba8 = Vec::new();
         for y in 0..h {
             for x in 0..w {
-                rgba8.extend_from_slice(&[
-                    (x * 255 / (w - 1).max(1)) as u8,
-                    (y * 255 / (h - 1).max(1)) as u8,
-                    tag,
-                    255,
-                ]);
+                rgba8.extend_from_slice(&[(x * 255 / (w - 1).max(1)) as u8, (y * 255 / (h - 1).max(1)) as u8, tag, 255]);
             }
         }
         Image { name: name.into(), width: w, height: h, rgba8 }

@@ -177,7 +177,8 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
     // Instances into pages.
     let rects: Vec<kiln_atlas::PackRequest> =
         statics.iter().map(|i| kiln_atlas::PackRequest { width: layouts[&i.mesh].width, height: layouts[&i.mesh].height }).collect();
-    let packed = kiln_atlas::pack(&rects, 0, max_page).map_err(|e| format!("lightmap atlas: {e} (lower --texels-per-unit or raise --max-page)"))?;
+    let packed =
+        kiln_atlas::pack(&rects, 0, max_page).map_err(|e| format!("lightmap atlas: {e} (lower --texels-per-unit or raise --max-page)"))?;
     let placed: Vec<Placed> = statics
         .iter()
         .zip(&packed.placements)
@@ -400,10 +401,8 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
             }
         })
         .collect();
-    let primitives = layouts
-        .iter()
-        .flat_map(|(&mesh, l)| l.primitives.iter().enumerate().map(move |(pi, p)| ((mesh, pi), p.clone())))
-        .collect();
+    let primitives =
+        layouts.iter().flat_map(|(&mesh, l)| l.primitives.iter().enumerate().map(move |(pi, p)| ((mesh, pi), p.clone()))).collect();
     let stats = BakeStats {
         texels: jobs.len() as u64,
         surface_points: total_points,
@@ -436,7 +435,8 @@ fn mesh_layout(primitives: &[Primitive], texels_per_unit: f32, o: &BakeOptions, 
             let mut p = l.primitive.clone();
             if let Some(uv) = &mut p.uv1 {
                 for t in uv.iter_mut() {
-                    *t = (*t * Vec2::new(l.width as f32, l.height as f32) + Vec2::new(at.x as f32, at.y as f32)) / Vec2::new(w as f32, h as f32);
+                    *t = (*t * Vec2::new(l.width as f32, l.height as f32) + Vec2::new(at.x as f32, at.y as f32))
+                        / Vec2::new(w as f32, h as f32);
                 }
             }
             composed.push(p);
@@ -472,7 +472,11 @@ fn material_albedo(scene: &Scene, m: &kiln_scene::Material) -> Vec3 {
     }
     let decode = |c: u8| {
         let c = c as f32 / 255.0;
-        if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
     };
     let mut sum = Vec3::ZERO;
     for px in img.rgba8.chunks_exact(4) {
@@ -680,7 +684,11 @@ fn filter_indirect(jobs: &[TexelJob], values: &[Vec3], sizes: &[(u32, u32)], rad
                     }
                 }
             }
-            if count > 0.0 { sum / count } else { values[i] }
+            if count > 0.0 {
+                sum / count
+            } else {
+                values[i]
+            }
         })
         .collect()
 }
@@ -751,7 +759,15 @@ pub fn dilate(pages: &mut Pages, covered: &[Vec<bool>], sizes: &[(u32, u32)], ri
 /// The talk's world-space lightmaps: a top-down grid over the static geometry; each texel
 /// looks straight down for the floor and measures, `height` above it, every light's E/pi
 /// with distance and occlusion but no direction (the dynamic object's normal is unknown).
-fn world_maps(rs: &RayScene, scene: &Scene, lights: &[BakeLight], tpu: Option<f32>, height: f32, eps: f32, rays: &AtomicU64) -> Vec<WorldMapData> {
+fn world_maps(
+    rs: &RayScene,
+    scene: &Scene,
+    lights: &[BakeLight],
+    tpu: Option<f32>,
+    height: f32,
+    eps: f32,
+    rays: &AtomicU64,
+) -> Vec<WorldMapData> {
     let b = scene.bounds();
     if b.is_empty() {
         return Vec::new();
@@ -777,7 +793,11 @@ fn world_maps(rs: &RayScene, scene: &Scene, lights: &[BakeLight], tpu: Option<f3
                         let (dir, dist) = l.towards(p);
                         let e = l.unoccluded(p, 1.0);
                         let t_max = if dist.is_finite() { dist - eps } else { f32::MAX };
-                        if e != Vec3::ZERO && !rs.occluded(p, dir, t_max) { e / std::f32::consts::PI } else { Vec3::ZERO }
+                        if e != Vec3::ZERO && !rs.occluded(p, dir, t_max) {
+                            e / std::f32::consts::PI
+                        } else {
+                            Vec3::ZERO
+                        }
                     })
                     .collect(),
             )

@@ -360,7 +360,16 @@ fn remove_previous_bake(doc: &mut Value) {
     }
     let remap: Vec<Option<usize>> = {
         let mut next = 0;
-        (0..image_count).map(|i| if remove.contains(&i) { None } else { next += 1; Some(next - 1) }).collect()
+        (0..image_count)
+            .map(|i| {
+                if remove.contains(&i) {
+                    None
+                } else {
+                    next += 1;
+                    Some(next - 1)
+                }
+            })
+            .collect()
     };
     texture_sources(doc, &mut |s| {
         if let Some(new) = index_of(Some(&*s)).and_then(|i| remap.get(i).copied().flatten()) {
@@ -368,8 +377,7 @@ fn remove_previous_bake(doc: &mut Value) {
         }
     });
     let images = arr(doc, "images");
-    let removed_views: BTreeSet<usize> =
-        remove.iter().filter_map(|&i| index_of(images[i].get("bufferView"))).collect();
+    let removed_views: BTreeSet<usize> = remove.iter().filter_map(|&i| index_of(images[i].get("bufferView"))).collect();
     let mut i = 0;
     images.retain(|_| {
         i += 1;
@@ -385,7 +393,16 @@ fn remove_previous_bake(doc: &mut Value) {
     let view_count = doc.get("bufferViews").and_then(Value::as_array).map_or(0, Vec::len);
     let view_remap: Vec<Option<usize>> = {
         let mut next = 0;
-        (0..view_count).map(|i| if drop.contains(&i) { None } else { next += 1; Some(next - 1) }).collect()
+        (0..view_count)
+            .map(|i| {
+                if drop.contains(&i) {
+                    None
+                } else {
+                    next += 1;
+                    Some(next - 1)
+                }
+            })
+            .collect()
     };
     buffer_view_refs(doc, |v| {
         if let Some(new) = index_of(Some(&*v)).and_then(|i| view_remap.get(i).copied().flatten()) {
@@ -695,12 +712,7 @@ impl Writer {
     /// primitives.
     fn file_primitive(&self, m: usize, p: usize) -> Option<usize> {
         let prims = self.doc.get("meshes")?.get(m)?.get("primitives")?.as_array()?;
-        prims
-            .iter()
-            .enumerate()
-            .filter(|(_, prim)| !matches!(prim.get("mode").and_then(Value::as_u64), Some(0..=3)))
-            .nth(p)
-            .map(|(i, _)| i)
+        prims.iter().enumerate().filter(|(_, prim)| !matches!(prim.get("mode").and_then(Value::as_u64), Some(0..=3))).nth(p).map(|(i, _)| i)
     }
 
     fn write_attributes(&mut self, prim: &Primitive) -> Value {
@@ -759,7 +771,13 @@ impl Writer {
         Value::Object(attributes)
     }
 
-    fn float_accessor(&mut self, values: impl Iterator<Item = f32>, count: usize, ty: &str, min_max: Option<(Vec<f64>, Vec<f64>)>) -> usize {
+    fn float_accessor(
+        &mut self,
+        values: impl Iterator<Item = f32>,
+        count: usize,
+        ty: &str,
+        min_max: Option<(Vec<f64>, Vec<f64>)>,
+    ) -> usize {
         let bytes: Vec<u8> = values.flat_map(f32::to_le_bytes).collect();
         let view = self.push_view(&bytes, Some(ARRAY_BUFFER));
         let mut a = json!({"bufferView": view, "componentType": FLOAT, "count": count, "type": ty});

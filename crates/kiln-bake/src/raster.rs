@@ -254,7 +254,11 @@ impl UvTriangle {
     fn touches_texel(&self, x: u32, y: u32) -> bool {
         let lo = DVec2::new(f64::from(x), f64::from(y));
         let hi = lo + 1.0;
-        if self.max.x < lo.x - TOUCH_SLACK || self.min.x > hi.x + TOUCH_SLACK || self.max.y < lo.y - TOUCH_SLACK || self.min.y > hi.y + TOUCH_SLACK {
+        if self.max.x < lo.x - TOUCH_SLACK
+            || self.min.x > hi.x + TOUCH_SLACK
+            || self.max.y < lo.y - TOUCH_SLACK
+            || self.min.y > hi.y + TOUCH_SLACK
+        {
             return false;
         }
         let square = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
@@ -292,7 +296,8 @@ impl UvTriangle {
         let centre = lo + 0.5;
         // Sutherland-Hodgman against the square's four sides, keeping points on them.
         let mut poly: Vec<DVec2> = self.v.to_vec();
-        let sides: [&dyn Fn(DVec2) -> f64; 4] = [&|p: DVec2| p.x - lo.x, &|p: DVec2| hi.x - p.x, &|p: DVec2| p.y - lo.y, &|p: DVec2| hi.y - p.y];
+        let sides: [&dyn Fn(DVec2) -> f64; 4] =
+            [&|p: DVec2| p.x - lo.x, &|p: DVec2| hi.x - p.x, &|p: DVec2| p.y - lo.y, &|p: DVec2| hi.y - p.y];
         for inside in sides {
             if poly.is_empty() {
                 break;

@@ -224,7 +224,13 @@ fn generate(p: &Primitive, texels_per_unit: f32, padding: u32, max_size: u32) ->
         let packing = pack_charts(&charts, f64::from(texels_per_unit), padding, max_size);
         let layout = apply(p, &chart_of, &charts, &packing);
         let mut progress = false;
-        for o in centre_overlaps(layout.primitive.uv1.as_deref().unwrap_or(&[]), &layout.primitive.indices, layout.width, layout.height, usize::MAX) {
+        for o in centre_overlaps(
+            layout.primitive.uv1.as_deref().unwrap_or(&[]),
+            &layout.primitive.indices,
+            layout.width,
+            layout.height,
+            usize::MAX,
+        ) {
             // Keep the earlier triangle in its chart; the later one moves out.
             let later = o.first.max(o.second) as usize;
             progress |= !std::mem::replace(&mut alone[later], true);
@@ -622,7 +628,9 @@ mod tests {
         let p = &layout.primitive;
         (0..p.triangle_count())
             .filter(|&t| surface_area(p, t) > 1e-9)
-            .map(|t| uv_area(p.uv1.as_ref().unwrap(), &p.indices, t) * f64::from(layout.width) * f64::from(layout.height) / surface_area(p, t))
+            .map(|t| {
+                uv_area(p.uv1.as_ref().unwrap(), &p.indices, t) * f64::from(layout.width) * f64::from(layout.height) / surface_area(p, t)
+            })
             .collect()
     }
 

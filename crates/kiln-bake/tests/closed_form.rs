@@ -35,7 +35,8 @@ fn texels(scene: &Scene, baked: &Baked, mesh_node: usize) -> Vec<(Vec3, f32)> {
                     let l2 = (b - a).perp_dot(uv - a) / d;
                     let l0 = 1.0 - l1 - l2;
                     if l0 >= 0.0 && l1 >= 0.0 && l2 >= 0.0 {
-                        let p = prim.positions[t[0] as usize] * l0 + prim.positions[t[1] as usize] * l1 + prim.positions[t[2] as usize] * l2;
+                        let p =
+                            prim.positions[t[0] as usize] * l0 + prim.positions[t[1] as usize] * l1 + prim.positions[t[2] as usize] * l2;
                         result.push((world.transform_point3(p), layer[(py * pw + px) as usize][0]));
                         break;
                     }

@@ -40,7 +40,14 @@ fn png(w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 4]) -> Vec<u8> {
 
 /// Appends a primitive's attributes to `bin` and returns its glTF JSON. `odd` puts the index
 /// view at an offset of 2 modulo 4 (valid for u16), which the writer must keep aligned.
-fn primitive_json(p: &Primitive, material: usize, bin: &mut Vec<u8>, views: &mut Vec<Value>, accessors: &mut Vec<Value>, odd: bool) -> Value {
+fn primitive_json(
+    p: &Primitive,
+    material: usize,
+    bin: &mut Vec<u8>,
+    views: &mut Vec<Value>,
+    accessors: &mut Vec<Value>,
+    odd: bool,
+) -> Value {
     let mut view = |bin: &mut Vec<u8>, bytes: Vec<u8>, target: u32, pad: usize| {
         while bin.len() % 4 != pad {
             bin.push(0);
@@ -84,7 +91,8 @@ fn write_input(dir: &Path) -> PathBuf {
     let floor_json = primitive_json(&floor, 0, &mut bin, &mut views, &mut accessors, true);
     let cube_json = primitive_json(&cube, 1, &mut bin, &mut views, &mut accessors, false);
     std::fs::write(dir.join("scene.bin"), &bin).unwrap();
-    std::fs::write(dir.join("checker.png"), png(4, 4, |x, y| if (x + y) % 2 == 0 { [200, 200, 200, 255] } else { [40, 40, 40, 255] })).unwrap();
+    std::fs::write(dir.join("checker.png"), png(4, 4, |x, y| if (x + y) % 2 == 0 { [200, 200, 200, 255] } else { [40, 40, 40, 255] }))
+        .unwrap();
     let data_png = base64::engine::general_purpose::STANDARD.encode(png(2, 2, |x, _| [255, 64 * x as u8, 0, 255]));
     let doc = json!({
         "asset": {"version": "2.0", "generator": "kiln validator test"},
@@ -364,7 +372,12 @@ fn hostile_baked_files_are_refused_with_one_line() {
         (|j| j["extensions"]["KILN_lightmaps"]["layers"][1]["images"] = json!([]), "has 0 page images but the file has 1 pages"),
         (|j| j["nodes"][1]["extensions"]["KILN_lightmaps"]["scaleOffset"] = json!([1, 2]), "scaleOffset must be 4 finite numbers"),
         (|j| j["extensions"]["KILN_lightmaps"]["encoding"]["range"] = json!(-2), "range must be a positive number"),
-        (|j| { j["extensions"]["KILN_lightmaps"]["worldMaps"][0].as_object_mut().unwrap().remove("projection"); }, "projection is missing"),
+        (
+            |j| {
+                j["extensions"]["KILN_lightmaps"]["worldMaps"][0].as_object_mut().unwrap().remove("projection");
+            },
+            "projection is missing",
+        ),
         (|j| j["extensions"]["KILN_lightmaps"]["worldMaps"][0]["width"] = json!(9), "is 8x4 texels but its page or map is 9x4"),
     ];
     for (mutate, needle) in cases {
@@ -386,9 +399,19 @@ fn inconsistent_bake_outputs_are_refused() {
         (|o| o.rgbm_range = 0.0, "RGBM range"),
         (|o| o.layers[1].1[0].pop().map(|_| ()).unwrap(), "holds 255 texels"),
         (|o| o.instances[0].page = 3, "page 3"),
-        (|o| { o.primitives.clear(); }, "mesh 1 primitive 0 has no TEXCOORD_1"),
+        (
+            |o| {
+                o.primitives.clear();
+            },
+            "mesh 1 primitive 0 has no TEXCOORD_1",
+        ),
         (|o| o.primitives.get_mut(&(1, 0)).unwrap().indices.extend([0, 1, 9999]), "index 9999"),
-        (|o| { o.primitives.insert((5, 0), Primitive::default()); }, "rewritten mesh 5 primitive 0"),
+        (
+            |o| {
+                o.primitives.insert((5, 0), Primitive::default());
+            },
+            "rewritten mesh 5 primitive 0",
+        ),
         (|o| o.layers[1].0 = LayerKind::Light { light: 4 }, "light 4 does not exist"),
     ];
     for (mutate, needle) in cases {

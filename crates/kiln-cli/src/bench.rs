@@ -61,7 +61,12 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     results.insert("import".into(), imports.into());
 
     let (ctx, renderer) = Renderer::headless()?;
-    println!("\nGL renderer: {} ({}); CPU threads: {}", renderer.caps.renderer, renderer.caps.version, std::thread::available_parallelism().map_or(1, |n| n.get()));
+    println!(
+        "\nGL renderer: {} ({}); CPU threads: {}",
+        renderer.caps.renderer,
+        renderer.caps.version,
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
     if wants("render") {
         results.insert("frames".into(), bench_render(&ctx, &renderer, &loaded, a.frames)?.into());
     }
@@ -158,8 +163,13 @@ fn bench_skinning(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
     println!("\n{:<52} {:>10} {:>14} {:>8}", "skinning, 40 joints, 102,400 vertices, 64x64", "ms/frame", "Mvertices/s", "ratio");
     let mut rows = Vec::new();
     let mut baseline = None;
-    let configs: [(&str, usize, bool); 5] =
-        [("textbook loop (4 influences)", 4, true), ("optimised 2-bone", 2, false), ("4-bone", 4, false), ("8-bone", 8, false), ("CPU (4 influences)", 4, false)];
+    let configs: [(&str, usize, bool); 5] = [
+        ("textbook loop (4 influences)", 4, true),
+        ("optimised 2-bone", 2, false),
+        ("4-bone", 4, false),
+        ("8-bone", 8, false),
+        ("CPU (4 influences)", 4, false),
+    ];
     for (name, influences, textbook) in configs {
         let mut scene = skinned_tube(40, rings, sides, influences);
         kiln_anim::apply_animation(&mut scene, 0, 0.7, kiln_anim::TimeMode::Clamp);
@@ -230,9 +240,14 @@ fn shadow_room() -> kiln_scene::Scene {
     let floor = b.mesh("floor", vec![plane_primitive(12.0, 24, Some(stone))]);
     b.node("floor", Mat4::IDENTITY, Some(floor));
     let wall = b.mesh("wall", vec![box_primitive(Vec3::new(6.0, 1.5, 0.15), Some(stone))]);
-    for (i, (pos, yaw)) in [(Vec3::new(0.0, 1.5, -6.0), 0.0f32), (Vec3::new(0.0, 1.5, 6.0), 0.0), (Vec3::new(-6.0, 1.5, 0.0), 90.0), (Vec3::new(6.0, 1.5, 0.0), 90.0)]
-        .into_iter()
-        .enumerate()
+    for (i, (pos, yaw)) in [
+        (Vec3::new(0.0, 1.5, -6.0), 0.0f32),
+        (Vec3::new(0.0, 1.5, 6.0), 0.0),
+        (Vec3::new(-6.0, 1.5, 0.0), 90.0),
+        (Vec3::new(6.0, 1.5, 0.0), 90.0),
+    ]
+    .into_iter()
+    .enumerate()
     {
         b.node(&format!("wall.{i}"), Mat4::from_translation(pos) * Mat4::from_rotation_y(yaw.to_radians()), Some(wall));
     }
@@ -315,7 +330,12 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
     for k in 0..reps {
         out.clear();
         let a = k as f32 * 0.1;
-        mesh.volume_indices(glam::Vec4::new(3.0 * a.cos(), 2.0, 3.0 * a.sin(), 1.0), false, kiln_shadow::VolumeParts { caps: false }, &mut out);
+        mesh.volume_indices(
+            glam::Vec4::new(3.0 * a.cos(), 2.0, 3.0 * a.sin(), 1.0),
+            false,
+            kiln_shadow::VolumeParts { caps: false },
+            &mut out,
+        );
     }
     let secs = t.elapsed().as_secs_f64();
     let mtps = (tris * reps) as f64 / secs / 1e6;
@@ -362,7 +382,8 @@ fn bench_bake() -> anyhow::Result<serde_json::Value> {
     println!("\nbake: calibration scene (4x4 m floor at 64 texels/m = 256x256, 1 m box, point light), 3 bounces");
     let t = Instant::now();
     // The reference is unfiltered: the filter's own bias must show in the error.
-    let reference = bake(&scene, &BakeOptions { indirect_samples: 1024, indirect_filter: 0, ..base.clone() }, &Silent).map_err(anyhow::Error::msg)?;
+    let reference =
+        bake(&scene, &BakeOptions { indirect_samples: 1024, indirect_filter: 0, ..base.clone() }, &Silent).map_err(anyhow::Error::msg)?;
     let ref_secs = t.elapsed().as_secs_f64();
     let ref_floor = floor_layer(&reference);
     // Lit texels: those the light reaches directly (as the Cycles figures count them).
@@ -406,7 +427,8 @@ fn bench_bake() -> anyhow::Result<serde_json::Value> {
         let t = Instant::now();
         let b = bake(&s, &o, &Silent).map_err(anyhow::Error::msg)?;
         let secs = t.elapsed().as_secs_f64();
-        let triangles: usize = s.mesh_instances().iter().map(|i| s.meshes[i.mesh].primitives.iter().map(|p| p.triangle_count()).sum::<usize>()).sum();
+        let triangles: usize =
+            s.mesh_instances().iter().map(|i| s.meshes[i.mesh].primitives.iter().map(|p| p.triangle_count()).sum::<usize>()).sum();
         println!("{:<34} {secs:>8.2} {:>12} {:>10}", format!("{tpu} texels/m, {boxes} extra boxes"), b.stats.texels, triangles);
         scaling.push(serde_json::json!({"texels_per_unit": tpu, "extra_boxes": boxes, "seconds": secs, "texels": b.stats.texels, "triangles": triangles}));
     }
@@ -435,8 +457,13 @@ fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
     }
     let _ = std::fs::remove_dir_all(&dir);
     let dynamic_scene = shadow_scene();
-    let camera = Camera::look_at(Vec3::new(4.5, 5.5, 8.0), Vec3::new(0.0, 0.5, 0.0), Vec3::Y, kiln_scene::Projection::Perspective { fov_y: 50f32.to_radians(), near: 0.05 })
-        .map_err(anyhow::Error::msg)?;
+    let camera = Camera::look_at(
+        Vec3::new(4.5, 5.5, 8.0),
+        Vec3::new(0.0, 0.5, 0.0),
+        Vec3::Y,
+        kiln_scene::Projection::Perspective { fov_y: 50f32.to_radians(), near: 0.05 },
+    )
+    .map_err(anyhow::Error::msg)?;
     println!("\n{:<56} {:>10} {:>8}", "prebaked: room, 3 lights, 4 walkers, 640x480", "ms/frame", "ratio");
     let configs: [(&str, &kiln_scene::Scene, bool, bool); 4] = [
         ("all lights dynamic, volumes from every caster (Doom 3)", &dynamic_scene, true, false),

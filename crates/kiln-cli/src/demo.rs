@@ -207,7 +207,12 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     let (fw, fh) = ((w / 2).max(16), (h / 2).max(16));
     for f in 0..a.frames {
         let t = f as f32 / 12.0;
-        output::write_png(&a.out.join("walk").join(format!("frame-{f:03}.png")), fw, fh, &render(&mut scene, t, View::Final, None, fw, fh)?)?;
+        output::write_png(
+            &a.out.join("walk").join(format!("frame-{f:03}.png")),
+            fw,
+            fh,
+            &render(&mut scene, t, View::Final, None, fw, fh)?,
+        )?;
     }
     written.push(format!("{} ({} frames at 12 fps)", a.out.join("walk").display(), a.frames));
     // What a test or another program needs to reproduce any image.

@@ -111,7 +111,8 @@ fn print_scene(file: &std::path::Path) -> anyhow::Result<()> {
     }
     println!("animations: {} (time in the file's own units)", scene.animations.len());
     for (i, a) in scene.animations.iter().enumerate() {
-        let ignored = if a.ignored_channels > 0 { format!(" ({} morph-weight channels ignored)", a.ignored_channels) } else { String::new() };
+        let ignored =
+            if a.ignored_channels > 0 { format!(" ({} morph-weight channels ignored)", a.ignored_channels) } else { String::new() };
         println!("  animation {i} {:?}: {} channels{ignored}, time {} .. {}", name(&a.name), a.channels.len(), a.start, a.end);
     }
     print_lightmaps(&scene);

@@ -137,7 +137,11 @@ pub fn parse_add(s: &str) -> anyhow::Result<AddedCharacter> {
     let animation = parts.next().filter(|a| !a.is_empty()).map(String::from);
     let time_offset = match parts.next() {
         None => 0.0,
-        Some(t) => t.parse::<f32>().ok().filter(|t| t.is_finite()).ok_or_else(|| anyhow::anyhow!("--add {s:?}: time offset {t:?} is not a number"))?,
+        Some(t) => t
+            .parse::<f32>()
+            .ok()
+            .filter(|t| t.is_finite())
+            .ok_or_else(|| anyhow::anyhow!("--add {s:?}: time offset {t:?} is not a number"))?,
     };
     Ok(AddedCharacter {
         path: PathBuf::from(path),
@@ -199,7 +203,8 @@ pub fn parse_light_add(s: &str) -> anyhow::Result<(Vec3, Vec3, f32)> {
         ["point", p, c, i] => {
             let position = args::vec3(p).map_err(bad)?;
             let color = args::vec3(c).map_err(bad)?;
-            let intensity = i.parse::<f32>().ok().filter(|v| v.is_finite() && *v >= 0.0).ok_or_else(|| bad(format!("{i:?} is not an intensity")))?;
+            let intensity =
+                i.parse::<f32>().ok().filter(|v| v.is_finite() && *v >= 0.0).ok_or_else(|| bad(format!("{i:?} is not an intensity")))?;
             if color.min_element() < 0.0 {
                 return Err(bad("colour components must not be negative".into()));
             }

@@ -94,18 +94,26 @@ impl Viewer {
         let eye = self.target + dir * self.distance;
         let near = (self.distance * 1e-3).max(1e-4);
         let _ = aspect;
-        Camera::look_at(eye, self.target, Vec3::Y, Projection::Perspective { fov_y: 50f32.to_radians(), near }).expect("the orbit keeps the eye off the up axis")
+        Camera::look_at(eye, self.target, Vec3::Y, Projection::Perspective { fov_y: 50f32.to_radians(), near })
+            .expect("the orbit keeps the eye off the up axis")
     }
 
     fn init(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
         let (w, h) = self.args.size;
-        let attributes = Window::default_attributes().with_title("kiln view").with_inner_size(winit::dpi::PhysicalSize::new(w, h)).with_resizable(false);
+        let attributes =
+            Window::default_attributes().with_title("kiln view").with_inner_size(winit::dpi::PhysicalSize::new(w, h)).with_resizable(false);
         let template = ConfigTemplateBuilder::new().with_api(Api::GLES2).with_depth_size(24).with_stencil_size(8);
         let (window, config) = DisplayBuilder::new()
             .with_window_attributes(Some(attributes))
             // Prefer configs that do not encode sRGB: kiln's shaders encode it already.
-            .build(event_loop, template, |configs| configs.max_by_key(|c| (!c.srgb_capable(), c.num_samples() == 0)).expect("a GLES2 config"))
-            .map_err(|e| anyhow::anyhow!("no window with an OpenGL ES 2 context: {e} (needs a display; install libegl1 libgles2 libegl-mesa0 libgl1-mesa-dri)"))?;
+            .build(event_loop, template, |configs| {
+                configs.max_by_key(|c| (!c.srgb_capable(), c.num_samples() == 0)).expect("a GLES2 config")
+            })
+            .map_err(|e| {
+                anyhow::anyhow!(
+                    "no window with an OpenGL ES 2 context: {e} (needs a display; install libegl1 libgles2 libegl-mesa0 libgl1-mesa-dri)"
+                )
+            })?;
         let window = window.context("no window")?;
         let raw = window.window_handle().ok().map(|h| h.as_raw());
         let display = config.display();
@@ -184,7 +192,15 @@ impl Viewer {
                 let mut pixels = vec![0u8; (w * h * 4) as usize];
                 unsafe {
                     gl.bind_framebuffer(glow::FRAMEBUFFER, None);
-                    gl.read_pixels(0, 0, w as i32, h as i32, glow::RGBA, glow::UNSIGNED_BYTE, glow::PixelPackData::Slice(Some(&mut pixels)));
+                    gl.read_pixels(
+                        0,
+                        0,
+                        w as i32,
+                        h as i32,
+                        glow::RGBA,
+                        glow::UNSIGNED_BYTE,
+                        glow::PixelPackData::Slice(Some(&mut pixels)),
+                    );
                 }
                 let row = (w * 4) as usize;
                 let flipped: Vec<u8> = (0..h as usize).rev().flat_map(|y| pixels[y * row..(y + 1) * row].to_vec()).collect();
@@ -290,11 +306,13 @@ pub fn run(a: ViewArgs) -> anyhow::Result<()> {
     if !scene.animations.is_empty() {
         for i in 0..scene.animations.len() {
             // One clip per animated root: the first of each added character and the world's first.
-            if scene.animations[i].channels.iter().any(|c| scene.nodes[c.node].in_scene) && clips.iter().all(|&(j, _): &(usize, f32)| {
-                let a = &scene.animations[j];
-                let b = &scene.animations[i];
-                a.channels.first().map(|c| c.node) != b.channels.first().map(|c| c.node)
-            }) {
+            if scene.animations[i].channels.iter().any(|c| scene.nodes[c.node].in_scene)
+                && clips.iter().all(|&(j, _): &(usize, f32)| {
+                    let a = &scene.animations[j];
+                    let b = &scene.animations[i];
+                    a.channels.first().map(|c| c.node) != b.channels.first().map(|c| c.node)
+                })
+            {
                 clips.push((i, 0.0));
             }
         }

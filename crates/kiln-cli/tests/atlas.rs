@@ -53,7 +53,11 @@ fn write_four_textured_quads(dir: &std::path::Path) -> std::path::PathBuf {
         let img = image::RgbaImage::from_fn(*w, *h, |x, y| {
             let checker = ((x * 8 / w) + (y * 8 / h)) % 2 == 0;
             let k = (i as u32 * 60) as u8;
-            if checker { image::Rgba([255 - k, (x * 255 / w) as u8, k, 255]) } else { image::Rgba([k, 40, (y * 255 / h) as u8, 255]) }
+            if checker {
+                image::Rgba([255 - k, (x * 255 / w) as u8, k, 255])
+            } else {
+                image::Rgba([k, 40, (y * 255 / h) as u8, 255])
+            }
         });
         img.save(dir.join(format!("tex{i}.png"))).unwrap();
         let x0 = i as f32 * 1.1 - 2.2;
@@ -63,7 +67,10 @@ fn write_four_textured_quads(dir: &std::path::Path) -> std::path::PathBuf {
         let image = g.push("images", serde_json::json!({"uri": format!("tex{i}.png")}));
         let texture = g.push("textures", serde_json::json!({"source": image, "sampler": if i == 2 { 1 } else { 0 }}));
         let material = g.push("materials", serde_json::json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": texture}}}));
-        let mesh = g.push("meshes", serde_json::json!({"primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": uv}, "indices": idx, "material": material}]}));
+        let mesh = g.push(
+            "meshes",
+            serde_json::json!({"primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": uv}, "indices": idx, "material": material}]}),
+        );
         g.push("nodes", serde_json::json!({"mesh": mesh}));
     }
     g.write(dir, "quads")

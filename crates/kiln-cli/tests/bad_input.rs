@@ -212,9 +212,11 @@ fn skinned(d: &mut Doc) -> SkinParts {
     let mut ibm = glam::Mat4::IDENTITY.to_cols_array().to_vec();
     ibm.extend(glam::Mat4::from_translation(glam::Vec3::new(0.0, -1.0, 0.0)).to_cols_array());
     let (ibm, _) = add(d, &f32s(&ibm), json!({"componentType": 5126, "count": 2, "type": "MAT4"}));
-    let (times, times_at) = add(d, &f32s(&[0.0, 1.0]), json!({"componentType": 5126, "count": 2, "type": "SCALAR", "min": [0], "max": [1]}));
+    let (times, times_at) =
+        add(d, &f32s(&[0.0, 1.0]), json!({"componentType": 5126, "count": 2, "type": "SCALAR", "min": [0], "max": [1]}));
     let h = std::f32::consts::FRAC_1_SQRT_2;
-    let (rotations, rotations_at) = add(d, &f32s(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, h, h]), json!({"componentType": 5126, "count": 2, "type": "VEC4"}));
+    let (rotations, rotations_at) =
+        add(d, &f32s(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, h, h]), json!({"componentType": 5126, "count": 2, "type": "VEC4"}));
     let prim = &mut d.json["meshes"][0]["primitives"][0]["attributes"];
     prim["JOINTS_0"] = json!(joints);
     prim["WEIGHTS_0"] = json!(weights);
@@ -274,11 +276,7 @@ fn assert_refused(case: &str, out: &Output, took: Duration, names: &Path, keywor
     assert_eq!(out.status.code(), Some(1), "{case}: expected exit status 1, got {:?}; stderr:\n{err}", out.status);
     assert!(!err.contains("panicked"), "{case}: kiln panicked; stderr:\n{err}");
     assert!(first.starts_with("kiln: error:"), "{case}: stderr does not start with `kiln: error:`:\n{err}");
-    assert!(
-        first.contains(&names.display().to_string()),
-        "{case}: the error line does not name {}:\n{err}",
-        names.display()
-    );
+    assert!(first.contains(&names.display().to_string()), "{case}: the error line does not name {}:\n{err}", names.display());
     assert!(first.contains(keyword), "{case}: the error line does not mention {keyword:?}:\n{err}");
     assert!(took < FAIL_FAST, "{case}: took {took:?} to refuse the file; stderr:\n{err}");
     let left = leftovers(out_dir);
@@ -357,15 +355,15 @@ fn truncated_glb() {
     let bin_start = 20 + json_len;
     let cuts = [
         (0, "empty"),
-        (2, "GLB"),                          // inside the magic
-        (7, "GLB"),                          // inside the header
-        (12, "GLB"),                         // header only
-        (17, "GLB"),                         // inside the JSON chunk's header
-        (20 + json_len / 2, "GLB"),          // inside the JSON
-        (bin_start, "GLB"),                  // JSON only, the buffer is missing
-        (bin_start + 4, "GLB"),              // inside the BIN chunk's header
-        (bin_start + 8 + 30, "GLB"),         // inside the BIN data
-        (full.len() - 1, "GLB"),             // one byte short
+        (2, "GLB"),                  // inside the magic
+        (7, "GLB"),                  // inside the header
+        (12, "GLB"),                 // header only
+        (17, "GLB"),                 // inside the JSON chunk's header
+        (20 + json_len / 2, "GLB"),  // inside the JSON
+        (bin_start, "GLB"),          // JSON only, the buffer is missing
+        (bin_start + 4, "GLB"),      // inside the BIN chunk's header
+        (bin_start + 8 + 30, "GLB"), // inside the BIN data
+        (full.len() - 1, "GLB"),     // one byte short
     ];
     for (cut, keyword) in cuts {
         let input = s.0.join(format!("cut{cut}.glb"));
@@ -488,7 +486,14 @@ refused! {
 fn valid_skinned_base_renders_and_animates() {
     let mut images = Vec::new();
     for (kind, time) in [(Kind::Glb, "0.5"), (Kind::Gltf, "0.5"), (Kind::Glb, "0"), (Kind::Glb, "1")] {
-        let (err, png) = expect_renders_with("valid_skinned", kind, |d| { skinned(d); }, &["--time", time]);
+        let (err, png) = expect_renders_with(
+            "valid_skinned",
+            kind,
+            |d| {
+                skinned(d);
+            },
+            &["--time", time],
+        );
         assert!(!err.contains("warning"), "the skinned base document should not warn:\n{err}");
         images.push(png);
     }
@@ -535,7 +540,15 @@ fn repaired_weights_render_with_a_warning() {
         ("all_zero_weights", |d, p| put(&mut d.bin, p.weights, &0f32.to_le_bytes()), "no skin weight"),
     ];
     for (case, mutate, keyword) in cases {
-        let (err, _) = expect_renders_with(case, Kind::Glb, |d| { let p = skinned(d); mutate(d, p) }, &["--time", "0.5"]);
+        let (err, _) = expect_renders_with(
+            case,
+            Kind::Glb,
+            |d| {
+                let p = skinned(d);
+                mutate(d, p)
+            },
+            &["--time", "0.5"],
+        );
         let warning = err.lines().find(|l| l.contains(keyword)).unwrap_or_else(|| panic!("{case}: no {keyword:?} warning; stderr:\n{err}"));
         assert!(warning.starts_with("kiln: warning:") && warning.contains("scene.glb"), "{case}: {warning}");
     }

@@ -106,10 +106,7 @@ impl Input {
 
     /// A node carrying light definition `light` at `at`; returns the node index.
     fn light_node(&mut self, name: &str, light: usize, at: Vec3) -> usize {
-        self.b.push(
-            "nodes",
-            json!({"name": name, "translation": at.to_array(), "extensions": {"KHR_lights_punctual": {"light": light}}}),
-        )
+        self.b.push("nodes", json!({"name": name, "translation": at.to_array(), "extensions": {"KHR_lights_punctual": {"light": light}}}))
     }
 
     fn write(mut self, dir: &Path, name: &str) -> PathBuf {
@@ -358,7 +355,11 @@ fn interrupt_with(signal: &str) {
     };
     let stopped = signalled.elapsed();
     let err = reader.join().unwrap();
-    eprintln!("SIG{signal} after {:.1} s; stopped {:.2} s later; stderr:\n{err}", (signalled - started).as_secs_f64(), stopped.as_secs_f64());
+    eprintln!(
+        "SIG{signal} after {:.1} s; stopped {:.2} s later; stderr:\n{err}",
+        (signalled - started).as_secs_f64(),
+        stopped.as_secs_f64()
+    );
     assert_eq!(status.code(), Some(1), "SIG{signal}: {status} (a handled interrupt exits 1, not by the signal)\n{err}");
     let errors: Vec<&str> = err.lines().filter(|l| l.starts_with("kiln: error:")).collect();
     assert_eq!(errors.len(), 1, "one error line:\n{err}");
@@ -528,7 +529,11 @@ fn real_bakes_pass_the_khronos_validator() {
         // 40k triangles: a coarse density, few samples.
         let mixed = dir.join("MixedLightingExample.glb");
         let src = models.join("MixedLightingExample/MixedLightingExample.gltf");
-        bake(&src, &mixed, &["--texels-per-unit", "16", "--samples", "4", "--area-samples", "4", "--bounces", "1", "--world-map-texels-per-unit", "2"]);
+        bake(
+            &src,
+            &mixed,
+            &["--texels-per-unit", "16", "--samples", "4", "--area-samples", "4", "--bounces", "1", "--world-map-texels-per-unit", "2"],
+        );
         let scene = load(&mixed);
         assert_eq!(scene.baked.as_ref().unwrap().layers.len(), 2, "the sun is mixed: a baked and a light layer");
         files.push(mixed);
@@ -589,7 +594,11 @@ fn no_light_leaks_under_a_wall_one_texel_thick() {
             } else if x < wall_x - thick / 2.0 - 2.0 * texel {
                 lit += 1;
                 let want = point_on_floor(light, intensity, t.position);
-                assert!(v >= 0.95 * want, "{bounces} bounces: floor texel at {} on the lit side holds {v}, its direct light alone {want}", t.position);
+                assert!(
+                    v >= 0.95 * want,
+                    "{bounces} bounces: floor texel at {} on the lit side holds {v}, its direct light alone {want}",
+                    t.position
+                );
                 lit_err += ((v - want) / want).abs() as f64;
                 lit_sum += v;
             }
@@ -794,7 +803,10 @@ fn light_modes_choose_the_layers() {
     let output = dir.join("all-mixed.glb");
     bake(&input, &output, &no_bounce(&["--light-mode", "mixed"]));
     let scene = load(&output);
-    assert_eq!(kinds(&scene), vec![LayerKind::Baked, LayerKind::Light { light: 0 }, LayerKind::Light { light: 1 }, LayerKind::Light { light: 2 }]);
+    assert_eq!(
+        kinds(&scene),
+        vec![LayerKind::Baked, LayerKind::Light { light: 0 }, LayerKind::Light { light: 1 }, LayerKind::Light { light: 2 }]
+    );
     for n in 0..3 {
         let (err, _) = floor_error(&scene, &LayerKind::Light { light: n }, &[(at[n], i[n])]);
         assert!(err < 0.03, "light layer {n} off light {n} by {err:.3}");
@@ -861,7 +873,9 @@ fn bad_inputs_are_refused_with_one_line() {
     let empty = s.write(&dir, "empty");
     // A light mode that does not exist.
     let bogus = {
-        let text = std::fs::read_to_string(&good).unwrap().replace("\"intensity\": 8.0", "\"intensity\": 8.0, \"extras\": {\"light_mode\": \"sometimes\"}");
+        let text = std::fs::read_to_string(&good)
+            .unwrap()
+            .replace("\"intensity\": 8.0", "\"intensity\": 8.0, \"extras\": {\"light_mode\": \"sometimes\"}");
         assert!(text.contains("sometimes"));
         let p = dir.join("bogus.gltf");
         std::fs::write(&p, text).unwrap();

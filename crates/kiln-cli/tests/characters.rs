@@ -117,7 +117,10 @@ fn added_character_stands_where_placed_in_its_clip_pose() {
         let add = format!("{}@{x},{y},{z},{yaw}:Walk:0.3", fox.display());
         let expected = posed_fox(&fox, "Walk", TIME + 0.3, Vec3::new(x, y, z), yaw);
         let want = projected_box(&expected);
-        assert!(want.0.cmpge(Vec2::splat(4.0)).all() && want.1.cmple(Vec2::new(W as f32 - 4.0, H as f32 - 4.0)).all(), "{add}: off-screen {want:?}");
+        assert!(
+            want.0.cmpge(Vec2::splat(4.0)).all() && want.1.cmple(Vec2::new(W as f32 - 4.0, H as f32 - 4.0)).all(),
+            "{add}: off-screen {want:?}"
+        );
         let oracle = cast_camera(&RayScene::new(&expected), &camera());
         let edges = dilate(&oracle.edge_mask(), W, H, 1);
         for (config, env) in GL_CONFIGS {
@@ -140,7 +143,9 @@ fn each_character_plays_its_own_time_offset() {
     let dir = scratch("characters-offsets");
     let world = world(&dir);
     let spots = [(Vec3::new(-90.0, 0.0, -20.0), 20.0), (Vec3::new(90.0, 0.0, -20.0), -20.0)];
-    let add = |k: usize, offset: f32| format!("{}@{},{},{},{}:Walk:{offset}", fox.display(), spots[k].0.x, spots[k].0.y, spots[k].0.z, spots[k].1);
+    let add = |k: usize, offset: f32| {
+        format!("{}@{},{},{},{}:Walk:{offset}", fox.display(), spots[k].0.x, spots[k].0.y, spots[k].0.z, spots[k].1)
+    };
     // Each character's screen area over both poses, a little widened; the two must not meet.
     let area = |k: usize| {
         let boxes = [0.0, 0.3].map(|o| projected_box(&posed_fox(&fox, "Walk", TIME + o, spots[k].0, spots[k].1)));
@@ -177,7 +182,8 @@ fn malformed_add_is_refused_with_the_problem_named() {
         ("fox.glb@1,x,3", "\"x\" is not a number"),
         ("fox.glb@1,2,3:Walk:abc", "time offset \"abc\" is not a number"),
     ] {
-        let res = kiln().args(["render", world.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", "8x8", "--add", spec]).output().unwrap();
+        let res =
+            kiln().args(["render", world.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", "8x8", "--add", spec]).output().unwrap();
         let err = String::from_utf8_lossy(&res.stderr);
         let first = err.lines().next().unwrap_or("");
         assert_eq!(res.status.code(), Some(1), "--add {spec}: {err}");

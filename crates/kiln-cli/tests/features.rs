@@ -24,13 +24,17 @@ fn quad(g: &mut GltfBuilder, (x0, y0, x1, y1): (f32, f32, f32, f32), z: f32, mat
     let pos = g.floats(&[x0, y0, z, x1, y0, z, x1, y1, z, x0, y1, z], 3);
     let uv = g.floats(&[0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0], 2);
     let idx = g.indices_u16(&[0, 1, 2, 0, 2, 3]);
-    let mesh = g.push("meshes", json!({"primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": uv}, "indices": idx, "material": material}]}));
+    let mesh = g
+        .push("meshes", json!({"primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": uv}, "indices": idx, "material": material}]}));
     g.push("nodes", json!({"mesh": mesh}))
 }
 
 /// Emissive-only material: its final colour is the emissive value, whatever the lighting.
 fn glow(g: &mut GltfBuilder, rgb: [f32; 3], alpha: f32, mode: &str) -> usize {
-    g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, alpha]}, "emissiveFactor": rgb, "alphaMode": mode}))
+    g.push(
+        "materials",
+        json!({"pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, alpha]}, "emissiveFactor": rgb, "alphaMode": mode}),
+    )
 }
 
 #[test]
@@ -58,16 +62,34 @@ fn meshes_over_65536_vertices_draw_the_same_with_and_without_32_bit_indices() {
     let mesh = g.push("meshes", json!({"primitives": [{"attributes": {"POSITION": p}, "indices": ix}]}));
     g.push("nodes", json!({"mesh": mesh}));
     let file = g.write(&dir, "grid");
-    let args = ["--size", "120x90", "--eye", "2.5,2.5,3", "--target", "0,0,0", "--view", "normals", "--background", "transparent", "--near", "0.1"];
-    let images: Vec<Vec<u8>> = GL_CONFIGS
-        .iter()
-        .map(|(name, env)| render(&file, &dir.join(format!("{name}.png")), &args, env))
-        .collect();
+    let args = [
+        "--size",
+        "120x90",
+        "--eye",
+        "2.5,2.5,3",
+        "--target",
+        "0,0,0",
+        "--view",
+        "normals",
+        "--background",
+        "transparent",
+        "--near",
+        "0.1",
+    ];
+    let images: Vec<Vec<u8>> = GL_CONFIGS.iter().map(|(name, env)| render(&file, &dir.join(format!("{name}.png")), &args, env)).collect();
     // The ray cast sees the grid too (the split must not drop triangles).
     let scene = kiln_scene::load(&file, &Default::default()).unwrap();
     let oracle = cast_camera(
         &RayScene::new(&scene),
-        &OracleCamera { eye: glam::Vec3::new(2.5, 2.5, 3.0), target: glam::Vec3::ZERO, up: glam::Vec3::Y, fov_y: 50f32.to_radians(), near: 0.1, width: 120, height: 90 },
+        &OracleCamera {
+            eye: glam::Vec3::new(2.5, 2.5, 3.0),
+            target: glam::Vec3::ZERO,
+            up: glam::Vec3::Y,
+            fov_y: 50f32.to_radians(),
+            near: 0.1,
+            width: 120,
+            height: 90,
+        },
     );
     let edges = kiln_testkit::dilate(&oracle.edge_mask(), 120, 90, 1);
     for (img, (name, _)) in images.iter().zip(GL_CONFIGS) {
@@ -89,12 +111,18 @@ fn alpha_mask_discards_below_the_cutoff() {
     g.push("images", json!({"uri": "alpha.png"}));
     g.push("samplers", json!({"magFilter": 9728, "minFilter": 9728, "wrapS": 33071, "wrapT": 33071}));
     g.push("textures", json!({"source": 0, "sampler": 0}));
-    let m = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}, "alphaMode": "MASK", "alphaCutoff": 0.5}));
+    let m =
+        g.push("materials", json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}, "alphaMode": "MASK", "alphaCutoff": 0.5}));
     quad(&mut g, (-1.0, -1.0, 1.0, 1.0), 0.0, m);
     let file = g.write(&dir, "mask");
     for (name, env) in GL_CONFIGS {
         // Camera 2 units away with a 90 degree field of view: the quad fills exactly the image.
-        let rgba = render(&file, &dir.join(format!("{name}.png")), &["--size", "64x64", "--eye", "0,0,1", "--target", "0,0,0", "--fov-y", "90", "--background", "transparent"], env);
+        let rgba = render(
+            &file,
+            &dir.join(format!("{name}.png")),
+            &["--size", "64x64", "--eye", "0,0,1", "--target", "0,0,0", "--fov-y", "90", "--background", "transparent"],
+            env,
+        );
         for x in [4, 12, 20, 28, 36, 44, 52, 60] {
             let a = px(&rgba, 64, x, 32)[3];
             // Texels 0 and 1 (alpha 0 and 100/255) are cut, texels 2 and 3 kept and opaque.
@@ -115,7 +143,12 @@ fn blended_surfaces_are_sorted_back_to_front() {
     quad(&mut g, (-2.0, -2.0, 2.0, 2.0), 0.0, red);
     let file = g.write(&dir, "blend");
     for (name, env) in GL_CONFIGS {
-        let rgba = render(&file, &dir.join(format!("{name}.png")), &["--size", "32x32", "--eye", "0,0,3", "--target", "0,0,0", "--background", "0,0,0,1"], env);
+        let rgba = render(
+            &file,
+            &dir.join(format!("{name}.png")),
+            &["--size", "32x32", "--eye", "0,0,3", "--target", "0,0,0", "--background", "0,0,0,1"],
+            env,
+        );
         // Red over black, then blue over that: red 0.5 * 0.5 * 255, blue 0.5 * 255.
         let [r, _, b, a] = px(&rgba, 32, 16, 16);
         assert!((r as i32 - 64).abs() <= 2 && (b as i32 - 128).abs() <= 2 && a == 255, "[{name}] got {r},{b},{a}");
@@ -160,7 +193,12 @@ fn a_gltf_camera_renders_as_the_same_look_at() {
     let fov = 0.7f32.to_degrees().to_string();
     let a = render(&file, &dir.join("by-name.png"), &["--size", "80x60", "--camera", "shot"], &[]);
     let b = render(&file, &dir.join("by-index.png"), &["--size", "80x60", "--camera", "0"], &[]);
-    let c = render(&file, &dir.join("look-at.png"), &["--size", "80x60", "--eye", "1,1,4", "--target", &target, "--fov-y", &fov, "--near", "0.05"], &[]);
+    let c = render(
+        &file,
+        &dir.join("look-at.png"),
+        &["--size", "80x60", "--eye", "1,1,4", "--target", &target, "--fov-y", &fov, "--near", "0.05"],
+        &[],
+    );
     assert_eq!(a, b);
     let differing = a.chunks_exact(4).zip(c.chunks_exact(4)).filter(|(p, q)| p != q).count();
     assert!(differing <= 8, "{differing} pixels differ between the glTF camera and the same look-at");
@@ -188,7 +226,12 @@ fn strips_and_fans_keep_their_front_faces() {
     g.push("nodes", json!({"mesh": mesh}));
     let file = g.write(&dir, "topology");
     for (name, env) in GL_CONFIGS {
-        let rgba = render(&file, &dir.join(format!("{name}.png")), &["--size", "64x32", "--eye", "0,0,2.5", "--target", "0,0,0", "--background", "transparent"], env);
+        let rgba = render(
+            &file,
+            &dir.join(format!("{name}.png")),
+            &["--size", "64x32", "--eye", "0,0,2.5", "--target", "0,0,0", "--background", "transparent"],
+            env,
+        );
         for (x, y) in [(12, 16), (20, 10), (44, 16), (52, 22)] {
             assert_eq!(px(&rgba, 64, x, y)[3], 255, "[{name}] ({x},{y}) not covered");
         }
@@ -210,7 +253,10 @@ fn data_uri_images_and_emissive_textures_are_sampled() {
     g.push("samplers", json!({"magFilter": 9728, "minFilter": 9728, "wrapS": 33071, "wrapT": 33071}));
     g.push("textures", json!({"source": 0, "sampler": 0}));
     let albedo = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}));
-    let glowing = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1]}, "emissiveFactor": [1, 1, 1], "emissiveTexture": {"index": 0}}));
+    let glowing = g.push(
+        "materials",
+        json!({"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1]}, "emissiveFactor": [1, 1, 1], "emissiveTexture": {"index": 0}}),
+    );
     quad(&mut g, (-1.0, 0.0, 1.0, 1.0), 0.0, albedo);
     quad(&mut g, (-1.0, -1.0, 1.0, 0.0), 0.0, glowing);
     let file = g.write(&dir, "datauri");

@@ -95,7 +95,15 @@ fn check(name: &str, light: Light) {
     g.push("nodes", json!({"mesh": mesh}));
     gltf_light(&mut g, light);
     let file = g.write(&dir, name);
-    let cam = OracleCamera { eye: Vec3::new(0.0, 5.0, 4.0), target: Vec3::ZERO, up: Vec3::Y, fov_y: 50f32.to_radians(), near: 0.1, width: W, height: H };
+    let cam = OracleCamera {
+        eye: Vec3::new(0.0, 5.0, 4.0),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        fov_y: 50f32.to_radians(),
+        near: 0.1,
+        width: W,
+        height: H,
+    };
     let scene = kiln_scene::load(&file, &Default::default()).unwrap();
     let rays = RayScene::new(&scene);
     let hits = cast_camera(&rays, &cam);
@@ -104,8 +112,20 @@ fn check(name: &str, light: Light) {
             let out = dir.join(format!("{config}-{shadows}.png"));
             run_ok(
                 &[
-                    "render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", &format!("{W}x{H}"), "--eye", "0,5,4",
-                    "--target", "0,0,0", "--near", "0.1", "--shadows", shadows,
+                    "render",
+                    file.to_str().unwrap(),
+                    "-o",
+                    out.to_str().unwrap(),
+                    "--size",
+                    &format!("{W}x{H}"),
+                    "--eye",
+                    "0,5,4",
+                    "--target",
+                    "0,0,0",
+                    "--near",
+                    "0.1",
+                    "--shadows",
+                    shadows,
                 ],
                 env,
             );
@@ -134,7 +154,11 @@ fn check(name: &str, light: Light) {
                     let want = srgb(linear) * 255.0;
                     let got = rgba[((y * W + x) * 4) as usize] as f32;
                     worst = worst.max((got - want).abs());
-                    assert!((got - want).abs() <= tolerance, "{name} [{config}, shadows {shadows}] pixel ({x},{y}) at {:?}: {got} vs {want:.2}", hit.position);
+                    assert!(
+                        (got - want).abs() <= tolerance,
+                        "{name} [{config}, shadows {shadows}] pixel ({x},{y}) at {:?}: {got} vs {want:.2}",
+                        hit.position
+                    );
                     checked += 1;
                 }
             }

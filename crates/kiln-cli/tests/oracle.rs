@@ -57,9 +57,26 @@ fn check(case: &Case) {
             let fov = case.fov_y.to_string();
             let near = case.near.to_string();
             let mut args = vec![
-                "render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", &size, "--eye", &eye,
-                "--target", &target, "--up", &up, "--fov-y", &fov, "--near", &near, "--background", "transparent",
-                "--view", view,
+                "render",
+                file.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--size",
+                &size,
+                "--eye",
+                &eye,
+                "--target",
+                &target,
+                "--up",
+                &up,
+                "--fov-y",
+                &fov,
+                "--near",
+                &near,
+                "--background",
+                "transparent",
+                "--view",
+                view,
             ];
             if view == "depth" {
                 args.extend(["--depth-range", &range]);

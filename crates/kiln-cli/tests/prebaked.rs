@@ -50,8 +50,19 @@ fn baked_yard(dir: &Path) -> PathBuf {
     let out = dir.join("yard.baked.glb");
     run_ok(
         &[
-            "bake", src.to_str().unwrap(), "-o", out.to_str().unwrap(), "--texels-per-unit", "8", "--samples", "16", "--area-samples", "4",
-            "--bounces", "1", "--no-world-maps",
+            "bake",
+            src.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--texels-per-unit",
+            "8",
+            "--samples",
+            "16",
+            "--area-samples",
+            "4",
+            "--bounces",
+            "1",
+            "--no-world-maps",
         ],
         &[],
     );
@@ -106,14 +117,37 @@ fn expected(scene: &kiln_scene::Scene, cam: &OracleCamera, layers: &[bool]) -> (
 }
 
 fn render(file: &Path, out: &Path, extra: &[&str], env: &[(&str, &str)]) -> Vec<u8> {
-    let mut args = vec!["render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", "192x144", "--eye", "4,3.5,5", "--target", "0,0.4,0", "--fov-y", "50", "--near", "0.05"];
+    let mut args = vec![
+        "render",
+        file.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--size",
+        "192x144",
+        "--eye",
+        "4,3.5,5",
+        "--target",
+        "0,0.4,0",
+        "--fov-y",
+        "50",
+        "--near",
+        "0.05",
+    ];
     args.extend_from_slice(extra);
     run_ok(&args, env);
     load_png_rgba(out).2
 }
 
 fn camera() -> OracleCamera {
-    OracleCamera { eye: Vec3::new(4.0, 3.5, 5.0), target: Vec3::new(0.0, 0.4, 0.0), up: Vec3::Y, fov_y: 50f32.to_radians(), near: 0.05, width: W, height: H }
+    OracleCamera {
+        eye: Vec3::new(4.0, 3.5, 5.0),
+        target: Vec3::new(0.0, 0.4, 0.0),
+        up: Vec3::Y,
+        fov_y: 50f32.to_radians(),
+        near: 0.05,
+        width: W,
+        height: H,
+    }
 }
 
 #[test]
@@ -239,10 +273,19 @@ fn a_dynamic_caster_removes_only_its_lights_contribution() {
             if err > 4.0 {
                 wrong += 1;
                 if wrong < 5 {
-                    eprintln!("[{config}] pixel {} {} ({}): {got} vs {want:.2}", i as u32 % W, i as u32 / W, if in_shadow { "dynamic shadow" } else { "lit" });
+                    eprintln!(
+                        "[{config}] pixel {} {} ({}): {got} vs {want:.2}",
+                        i as u32 % W,
+                        i as u32 / W,
+                        if in_shadow { "dynamic shadow" } else { "lit" }
+                    );
                 }
             }
-            if in_shadow { shadowed += 1 } else { lit += 1 }
+            if in_shadow {
+                shadowed += 1
+            } else {
+                lit += 1
+            }
         }
         assert!(shadowed > 30 && lit > 2000, "[{config}] {shadowed} pixels in the dynamic shadow, {lit} lit");
         eprintln!("[{config}] {shadowed} in the dynamic shadow, {lit} lit, {wrong} off by more than 4/255");
@@ -288,14 +331,25 @@ fn dynamic_geometry_lit_by_world_maps_matches_its_own_bake() {
         }
         g.push("nodes", node);
         g.json["extensionsUsed"] = json!(["KHR_lights_punctual"]);
-        g.json["extensions"] = json!({"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 10.0, "extras": {"light_mode": "baked"}}]}});
+        g.json["extensions"] =
+            json!({"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 10.0, "extras": {"light_mode": "baked"}}]}});
         g.push("nodes", json!({"translation": [2.5, 2.0, 1.5], "extensions": {"KHR_lights_punctual": {"light": 0}}}));
         let src = g.write(&dir, name);
         let out = dir.join(format!("{name}.glb"));
         run_ok(
             &[
-                "bake", src.to_str().unwrap(), "-o", out.to_str().unwrap(), "--texels-per-unit", "32", "--bounces", "0",
-                "--world-map-texels-per-unit", "16", "--world-map-height", "0.5",
+                "bake",
+                src.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--texels-per-unit",
+                "32",
+                "--bounces",
+                "0",
+                "--world-map-texels-per-unit",
+                "16",
+                "--world-map-height",
+                "0.5",
             ],
             &[],
         );
@@ -306,7 +360,22 @@ fn dynamic_geometry_lit_by_world_maps_matches_its_own_bake() {
     // Look at the box's +X, +Z (lit) and top faces, and its -X face turned away from the light.
     let view = |file: &Path, png: &str, extra: &[&str]| {
         let out = dir.join(png);
-        let mut args = vec!["render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", "96x96", "--eye", "1.0,1.1,1.3", "--target", "0,0.5,0", "--fov-y", "30", "--background", "transparent"];
+        let mut args = vec![
+            "render",
+            file.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--size",
+            "96x96",
+            "--eye",
+            "1.0,1.1,1.3",
+            "--target",
+            "0,0.5,0",
+            "--fov-y",
+            "30",
+            "--background",
+            "transparent",
+        ];
         args.extend_from_slice(extra);
         run_ok(&args, &[]);
         load_png_rgba(&out).2
@@ -316,7 +385,11 @@ fn dynamic_geometry_lit_by_world_maps_matches_its_own_bake() {
     // Box pixels: the centre of the image, where the box sits; compare mean linear light.
     let linear = |c: u8| {
         let c = c as f32 / 255.0;
-        if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
     };
     let mean = |img: &[u8], x0: u32, x1: u32, y0: u32, y1: u32| {
         let (mut sum, mut n) = (0.0, 0);
@@ -338,7 +411,20 @@ fn dynamic_geometry_lit_by_world_maps_matches_its_own_bake() {
     // away from the light, is dark when baked but lit by the single world map.
     let behind = |file: &Path, png: &str, extra: &[&str]| {
         let out = dir.join(png);
-        let mut args = vec!["render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", "96x96", "--eye", "-1.4,0.6,-0.2", "--target", "0,0.5,0", "--fov-y", "30"];
+        let mut args = vec![
+            "render",
+            file.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--size",
+            "96x96",
+            "--eye",
+            "-1.4,0.6,-0.2",
+            "--target",
+            "0,0.5,0",
+            "--fov-y",
+            "30",
+        ];
         args.extend_from_slice(extra);
         run_ok(&args, &[]);
         load_png_rgba(&out).2

@@ -79,7 +79,8 @@ fn check(case: &Case) -> String {
     let dir = scratch(case.name);
     let scene = case.oracle_scene.clone().unwrap_or_else(|| kiln_scene::load(&case.file, &Default::default()).unwrap());
     let rays = RayScene::new(&scene);
-    let cam = OracleCamera { eye: case.eye, target: case.target, up: Vec3::Y, fov_y: 50f32.to_radians(), near: case.near, width: W, height: H };
+    let cam =
+        OracleCamera { eye: case.eye, target: case.target, up: Vec3::Y, fov_y: 50f32.to_radians(), near: case.near, width: W, height: H };
     let image = cast_camera(&rays, &cam);
     let scale = scene.bounds().radius();
     let mut last_stats = String::new();
@@ -88,7 +89,11 @@ fn check(case: &Case) -> String {
         let lit = &oracle.lit;
         let lit_count = lit.iter().filter(|l| **l == Some(true)).count();
         let dark_count = lit.iter().filter(|l| **l == Some(false)).count();
-        assert!(lit_count > 200 && dark_count > 100, "{}: light {li} shows too little shadow to test ({lit_count} lit, {dark_count} dark)", case.name);
+        assert!(
+            lit_count > 200 && dark_count > 100,
+            "{}: light {li} shows too little shadow to test ({lit_count} lit, {dark_count} dark)",
+            case.name
+        );
         // Intensity for about unit irradiance across the scene, whatever its size.
         let intensity = 4.0 * scale * scale;
         let light_args: Vec<String> =
@@ -98,8 +103,23 @@ fn check(case: &Case) -> String {
             let size = format!("{W}x{H}");
             let (eye, target, near, light_n) = (v(case.eye), v(case.target), case.near.to_string(), li.to_string());
             let mut args: Vec<&str> = vec![
-                "render", case.file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", &size, "--eye", &eye, "--target", &target,
-                "--near", &near, "--view", "shadow-mask", "--light", &light_n, "--stats",
+                "render",
+                case.file.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--size",
+                &size,
+                "--eye",
+                &eye,
+                "--target",
+                &target,
+                "--near",
+                &near,
+                "--view",
+                "shadow-mask",
+                "--light",
+                &light_n,
+                "--stats",
             ];
             args.extend(light_args.iter().map(String::as_str));
             args.extend(case.extra.iter().map(String::as_str));
@@ -114,7 +134,12 @@ fn check(case: &Case) -> String {
                 kiln_testkit::write_diff_png(out.with_extension("diff.png"), W, H, &gpu, &truth).unwrap();
             }
             assert!(compared > (W * H / 4) as usize, "{} [{config}] light {li}: only {compared} pixels compared", case.name);
-            assert!(frac >= 0.99, "{} [{config}] light {li}: shadow mask agrees on {agreeing}/{compared} (see {})", case.name, out.display());
+            assert!(
+                frac >= 0.99,
+                "{} [{config}] light {li}: shadow mask agrees on {agreeing}/{compared} (see {})",
+                case.name,
+                out.display()
+            );
         }
     }
     last_stats
@@ -134,7 +159,16 @@ fn a_box_on_a_floor_under_a_point_light() {
         floor(g, 8.0, m);
         add_box(g, Vec3::new(0.0, 0.5, 0.0), Vec3::splat(0.5), &[], m);
     });
-    check(&Case { name: "box-floor", file, lights: vec![Vec3::new(-1.0, 3.0, 0.5)], eye: Vec3::new(3.0, 3.5, 4.0), target: Vec3::new(0.5, 0.0, 0.0), near: 0.05, extra: vec![], oracle_scene: None });
+    check(&Case {
+        name: "box-floor",
+        file,
+        lights: vec![Vec3::new(-1.0, 3.0, 0.5)],
+        eye: Vec3::new(3.0, 3.5, 4.0),
+        target: Vec3::new(0.5, 0.0, 0.0),
+        near: 0.05,
+        extra: vec![],
+        oracle_scene: None,
+    });
 }
 
 #[test]

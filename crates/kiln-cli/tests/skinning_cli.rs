@@ -16,7 +16,8 @@ fn check(file: &str, animation: &str, time: f32) {
     let posed = kiln_anim::skinned_snapshot(&scene);
     let b = posed.bounds();
     let eye = b.center() + Vec3::new(-0.5, 0.3, 1.0).normalize() * b.radius() * 2.5;
-    let cam = OracleCamera { eye, target: b.center(), up: Vec3::Y, fov_y: 40f32.to_radians(), near: b.radius() * 0.01, width: 120, height: 120 };
+    let cam =
+        OracleCamera { eye, target: b.center(), up: Vec3::Y, fov_y: 40f32.to_radians(), near: b.radius() * 0.01, width: 120, height: 120 };
     let oracle = cast_camera(&RayScene::new(&posed), &cam).coverage();
     let v = |p: Vec3| format!("{},{},{}", p.x, p.y, p.z);
     for (config, env) in GL_CONFIGS {
@@ -24,8 +25,26 @@ fn check(file: &str, animation: &str, time: f32) {
         let (e, t, near, time) = (v(cam.eye), v(cam.target), cam.near.to_string(), time.to_string());
         run_ok(
             &[
-                "render", path.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", "120x120", "--eye", &e, "--target", &t,
-                "--fov-y", "40", "--near", &near, "--background", "transparent", "--animation", animation, "--time", &time,
+                "render",
+                path.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--size",
+                "120x120",
+                "--eye",
+                &e,
+                "--target",
+                &t,
+                "--fov-y",
+                "40",
+                "--near",
+                &near,
+                "--background",
+                "transparent",
+                "--animation",
+                animation,
+                "--time",
+                &time,
             ],
             env,
         );

@@ -25,7 +25,20 @@ fn a_window_screenshot_matches_the_headless_render() {
     let shot = dir.join("window.png");
     let camera = ["--eye", "1.5,1.2,2", "--target", "0,0,0"];
     let out = Command::new(xvfb)
-        .args(["-a", "-s", "-screen 0 800x600x24", env!("CARGO_BIN_EXE_kiln"), "view", file.to_str().unwrap(), "--size", "200x150", "--frames", "3", "--screenshot", shot.to_str().unwrap()])
+        .args([
+            "-a",
+            "-s",
+            "-screen 0 800x600x24",
+            env!("CARGO_BIN_EXE_kiln"),
+            "view",
+            file.to_str().unwrap(),
+            "--size",
+            "200x150",
+            "--frames",
+            "3",
+            "--screenshot",
+            shot.to_str().unwrap(),
+        ])
         .args(camera)
         .output()
         .expect("xvfb-run runs");
@@ -36,7 +49,11 @@ fn a_window_screenshot_matches_the_headless_render() {
     // The viewer's near plane is 1/1000 of the orbit distance.
     let near = (1.5f32 * 1.5 + 1.2 * 1.2 + 2.0 * 2.0).sqrt() * 1e-3;
     run_ok(
-        &[&["render", file.to_str().unwrap(), "-o", headless.to_str().unwrap(), "--size", "200x150", "--near", &near.to_string()][..], &camera[..]].concat(),
+        &[
+            &["render", file.to_str().unwrap(), "-o", headless.to_str().unwrap(), "--size", "200x150", "--near", &near.to_string()][..],
+            &camera[..],
+        ]
+        .concat(),
         &[],
     );
     let (w, h, a) = load_png_rgba(&shot);

@@ -28,16 +28,14 @@ pub struct HeadlessContext {
 impl HeadlessContext {
     pub fn new() -> Result<Self, GlError> {
         // SAFETY: loading libEGL runs its initialisers; that is what it is for.
-        let egl = unsafe { Egl::load_required() }
-            .map_err(|e| GlError::NoContext(format!("cannot load libEGL.so.1 ({e}); {INSTALL_HINT}")))?;
+        let egl =
+            unsafe { Egl::load_required() }.map_err(|e| GlError::NoContext(format!("cannot load libEGL.so.1 ({e}); {INSTALL_HINT}")))?;
         let mut reasons = Vec::new();
         for (platform, display) in candidate_displays(&egl, &mut reasons) {
             match create_on(&egl, display) {
                 Ok((context, surface)) => {
                     let gl = unsafe {
-                        glow::Context::from_loader_function(|name| {
-                            egl.get_proc_address(name).map_or(std::ptr::null(), |f| f as *const _)
-                        })
+                        glow::Context::from_loader_function(|name| egl.get_proc_address(name).map_or(std::ptr::null(), |f| f as *const _))
                     };
                     return Ok(Self { egl, display, context, surface, gl: Rc::new(gl), platform });
                 }
@@ -110,10 +108,22 @@ fn create_on(egl: &Egl, display: egl::Display) -> Result<(egl::Context, Option<e
     egl.bind_api(egl::OPENGL_ES_API).map_err(|e| format!("eglBindAPI(GLES) failed ({e})"))?;
     let config_for = |surface_type: egl::Int| {
         let attribs = [
-            egl::SURFACE_TYPE, surface_type,
-            egl::RENDERABLE_TYPE, egl::OPENGL_ES2_BIT,
-            egl::RED_SIZE, 8, egl::GREEN_SIZE, 8, egl::BLUE_SIZE, 8, egl::ALPHA_SIZE, 8,
-            egl::DEPTH_SIZE, 24, egl::STENCIL_SIZE, 8,
+            egl::SURFACE_TYPE,
+            surface_type,
+            egl::RENDERABLE_TYPE,
+            egl::OPENGL_ES2_BIT,
+            egl::RED_SIZE,
+            8,
+            egl::GREEN_SIZE,
+            8,
+            egl::BLUE_SIZE,
+            8,
+            egl::ALPHA_SIZE,
+            8,
+            egl::DEPTH_SIZE,
+            24,
+            egl::STENCIL_SIZE,
+            8,
             egl::NONE,
         ];
         egl.choose_first_config(display, &attribs).ok().flatten()

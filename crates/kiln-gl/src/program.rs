@@ -39,9 +39,9 @@ pub fn compose_source(stage: ShaderStage, defines: &[(&str, &str)], chunks: &[&s
     let mut s = String::from("#version 100\n");
     match stage {
         ShaderStage::Vertex => s.push_str("precision highp float;\n"),
-        ShaderStage::Fragment => s.push_str(
-            "#ifdef GL_FRAGMENT_PRECISION_HIGH\nprecision highp float;\n#else\nprecision mediump float;\n#endif\n",
-        ),
+        ShaderStage::Fragment => {
+            s.push_str("#ifdef GL_FRAGMENT_PRECISION_HIGH\nprecision highp float;\n#else\nprecision mediump float;\n#endif\n")
+        }
     }
     for (name, value) in defines {
         s.push_str(&format!("#define {name} {value}\n"));

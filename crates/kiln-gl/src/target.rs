@@ -35,7 +35,14 @@ impl RenderTarget {
         Self::with_format(gl, caps, width, height, ColorFormat::Rgba8, true)
     }
 
-    pub fn with_format(gl: &Gl, caps: &Capabilities, width: u32, height: u32, format: ColorFormat, depth_stencil: bool) -> Result<Self, GlError> {
+    pub fn with_format(
+        gl: &Gl,
+        caps: &Capabilities,
+        width: u32,
+        height: u32,
+        format: ColorFormat,
+        depth_stencil: bool,
+    ) -> Result<Self, GlError> {
         let max = caps.max_renderbuffer_size.min(caps.max_texture_size);
         if width == 0 || height == 0 || width > max || height > max {
             return Err(GlError::Unsupported(format!("a {width}x{height} render target exceeds this GPU's limit of {max}")));
@@ -97,15 +104,7 @@ impl RenderTarget {
         unsafe {
             self.gl.bind_framebuffer(glow::FRAMEBUFFER, Some(self.fbo));
             self.gl.pixel_store_i32(glow::PACK_ALIGNMENT, 1);
-            self.gl.read_pixels(
-                0,
-                0,
-                w as i32,
-                h as i32,
-                glow::RGBA,
-                glow::UNSIGNED_BYTE,
-                glow::PixelPackData::Slice(Some(&mut pixels)),
-            );
+            self.gl.read_pixels(0, 0, w as i32, h as i32, glow::RGBA, glow::UNSIGNED_BYTE, glow::PixelPackData::Slice(Some(&mut pixels)));
         }
         let row = w * 4;
         let mut flipped = vec![0u8; pixels.len()];

@@ -20,7 +20,10 @@ pub enum MinFilter {
     Nearest,
     Linear,
     /// Mipmapped: (within a level, between levels), each `true` for linear.
-    Mipmap { linear: bool, between_levels_linear: bool },
+    Mipmap {
+        linear: bool,
+        between_levels_linear: bool,
+    },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -105,7 +108,14 @@ fn gl_min(m: MinFilter) -> i32 {
 impl Texture2D {
     /// Uploads RGBA8 pixels (row 0 first; GL's row 0 is the bottom, so UV v=0 meets row 0 as
     /// glTF expects). The caller has applied [`upload_plan`]'s resize; `mipmaps` generates levels.
-    pub fn new_rgba8(gl: &Gl, width: u32, height: u32, pixels: Option<&[u8]>, sampler: SamplerState, mipmaps: bool) -> Result<Self, String> {
+    pub fn new_rgba8(
+        gl: &Gl,
+        width: u32,
+        height: u32,
+        pixels: Option<&[u8]>,
+        sampler: SamplerState,
+        mipmaps: bool,
+    ) -> Result<Self, String> {
         if let Some(p) = pixels {
             if p.len() != (width * height * 4) as usize {
                 return Err(format!("texture data is {} bytes, expected {}", p.len(), width * height * 4));
@@ -148,7 +158,17 @@ impl Texture2D {
         unsafe {
             let raw = gl.create_texture()?;
             gl.bind_texture(glow::TEXTURE_2D, Some(raw));
-            gl.tex_image_2d(glow::TEXTURE_2D, 0, glow::RGBA as i32, width as i32, height as i32, 0, glow::RGBA, ty, glow::PixelUnpackData::Slice(None));
+            gl.tex_image_2d(
+                glow::TEXTURE_2D,
+                0,
+                glow::RGBA as i32,
+                width as i32,
+                height as i32,
+                0,
+                glow::RGBA,
+                ty,
+                glow::PixelUnpackData::Slice(None),
+            );
             let filter = if sampler.mag_linear { glow::LINEAR } else { glow::NEAREST } as i32;
             gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_MIN_FILTER, filter);
             gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_MAG_FILTER, filter);

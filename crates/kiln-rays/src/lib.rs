@@ -4,8 +4,8 @@
 //! nothing with the GPU path.
 
 use glam::{Mat3, Vec3};
-use std::cell::Cell;
 use kiln_scene::{AlphaMode, Material, Scene};
+use std::cell::Cell;
 
 /// A ray/triangle intersection.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -118,15 +118,13 @@ impl RayScene {
                 let material = scene.material_of(prim);
                 let included = keep(&material);
                 let world_pos: Vec<Vec3> = prim.positions.iter().map(|&p| inst.world.transform_point3(p)).collect();
-                let world_nrm: Vec<Vec3> =
-                    prim.normals.iter().map(|&n| (normal_matrix * n).normalize_or_zero()).collect();
+                let world_nrm: Vec<Vec3> = prim.normals.iter().map(|&n| (normal_matrix * n).normalize_or_zero()).collect();
                 for (ti, tri) in prim.indices.chunks_exact(3).enumerate() {
                     let idx = [tri[0] as usize, tri[1] as usize, tri[2] as usize];
                     let positions = idx.map(|i| world_pos[i]);
                     // The importer always provides normals; be lenient with hand-built scenes.
                     let normals = idx.map(|i| world_nrm.get(i).copied().unwrap_or(Vec3::ZERO));
-                    let front_normal =
-                        ((positions[1] - positions[0]).cross(positions[2] - positions[0]) * front_sign).normalize_or_zero();
+                    let front_normal = ((positions[1] - positions[0]).cross(positions[2] - positions[0]) * front_sign).normalize_or_zero();
                     triangles.push(TriangleInfo {
                         instance,
                         node: inst.node,
@@ -199,13 +197,19 @@ impl RayScene {
         let mut best: Option<(usize, TriHit)> = None;
         // Shared by the box test and the triangle test: each hit shortens the ray.
         let t_far = Cell::new(t_max);
-        self.traverse(origin, dir, t_min, || t_far.get(), |slot, tri| {
-            if let Some(h) = intersect_triangle(tri, origin, dir, t_min, t_far.get(), cull) {
-                t_far.set(h.t);
-                best = Some((slot, h));
-            }
-            false
-        });
+        self.traverse(
+            origin,
+            dir,
+            t_min,
+            || t_far.get(),
+            |slot, tri| {
+                if let Some(h) = intersect_triangle(tri, origin, dir, t_min, t_far.get(), cull) {
+                    t_far.set(h.t);
+                    best = Some((slot, h));
+                }
+                false
+            },
+        );
         best.map(|(slot, h)| self.make_hit(self.packed[slot].id, origin, dir, h))
     }
 
@@ -213,23 +217,22 @@ impl RayScene {
     /// shadow needs no particular side. Offset `origin` off the surface it starts on.
     pub fn occluded(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
         let mut found = false;
-        self.traverse(origin, dir, 0.0, || t_max, |_, tri| {
-            found = intersect_triangle(tri, origin, dir, 0.0, t_max, false).is_some_and(|h| h.t > 0.0 && h.t < t_max);
-            found
-        });
+        self.traverse(
+            origin,
+            dir,
+            0.0,
+            || t_max,
+            |_, tri| {
+                found = intersect_triangle(tri, origin, dir, 0.0, t_max, false).is_some_and(|h| h.t > 0.0 && h.t < t_max);
+                found
+            },
+        );
         found
     }
 
     /// Walks the BVH front to back, calling `leaf_tri(slot, tri)` for each triangle of each
     /// leaf the ray enters before `t_far()`; stops when it returns true.
-    fn traverse(
-        &self,
-        origin: Vec3,
-        dir: Vec3,
-        t_min: f32,
-        t_far: impl Fn() -> f32,
-        mut leaf_tri: impl FnMut(usize, &PackedTri) -> bool,
-    ) {
+    fn traverse(&self, origin: Vec3, dir: Vec3, t_min: f32, t_far: impl Fn() -> f32, mut leaf_tri: impl FnMut(usize, &PackedTri) -> bool) {
         if self.nodes.is_empty() {
             return;
         }
@@ -252,8 +255,7 @@ impl RayScene {
                 }
             } else {
                 // Push the far child first so the near one is visited first and shrinks t_far.
-                let (near, far) =
-                    if dir[node.axis as usize] >= 0.0 { (ni as u32 + 1, node.offset) } else { (node.offset, ni as u32 + 1) };
+                let (near, far) = if dir[node.axis as usize] >= 0.0 { (ni as u32 + 1, node.offset) } else { (node.offset, ni as u32 + 1) };
                 stack[sp] = far;
                 stack[sp + 1] = near;
                 sp += 2;

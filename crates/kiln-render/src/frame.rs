@@ -347,7 +347,11 @@ impl Renderer {
     /// The format light accumulates in: half float where the GPU renders to it, else RGBA8
     /// (linear, so dark gradients band; the GLES2 minimum has nothing better).
     pub fn accumulation_format(&self) -> ColorFormat {
-        if self.caps.half_float_target() { ColorFormat::Rgba16F } else { ColorFormat::Rgba8 }
+        if self.caps.half_float_target() {
+            ColorFormat::Rgba16F
+        } else {
+            ColorFormat::Rgba8
+        }
     }
 
     fn warn(&mut self, w: String) {
@@ -466,7 +470,14 @@ impl Renderer {
             View::ShadowMask => {
                 let n = frame.light.unwrap();
                 self.begin(false, [0.0; 4]);
-                let black = SurfacePass { view: BaseView::Flat, lights: &[], light_pass: false, output_linear: false, flat_color: [0.0, 0.0, 0.0, 1.0], baked: None };
+                let black = SurfacePass {
+                    view: BaseView::Flat,
+                    lights: &[],
+                    light_pass: false,
+                    output_linear: false,
+                    flat_color: [0.0, 0.0, 0.0, 1.0],
+                    baked: None,
+                };
                 self.draw_surfaces(scene, gpu, &k, &opaque, black, DepthMode::Write)?;
                 self.shadow_volumes(scene, gpu, &k, frame, &opaque, &lights[n], true)?;
                 let white = SurfacePass { flat_color: [1.0; 4], ..black };
@@ -474,7 +485,14 @@ impl Renderer {
             }
             View::Stencil => {
                 self.begin(false, bg);
-                let albedo = SurfacePass { view: BaseView::Albedo, lights: &[], light_pass: false, output_linear: false, flat_color: [0.0; 4], baked: None };
+                let albedo = SurfacePass {
+                    view: BaseView::Albedo,
+                    lights: &[],
+                    light_pass: false,
+                    output_linear: false,
+                    flat_color: [0.0; 4],
+                    baked: None,
+                };
                 self.draw_surfaces(scene, gpu, &k, &opaque, albedo, DepthMode::Write)?;
                 unsafe { gl.clear(glow::STENCIL_BUFFER_BIT) };
                 for light in &lights {
@@ -540,9 +558,7 @@ impl Renderer {
         let shadowed: Vec<bool> = lights
             .iter()
             .enumerate()
-            .map(|(i, l)| {
-                frame.shadows && only.is_none_or(|n| n == i) && opaque.iter().any(|d| casts(frame.casters, l, d))
-            })
+            .map(|(i, l)| frame.shadows && only.is_none_or(|n| n == i) && opaque.iter().any(|d| casts(frame.casters, l, d)))
             .collect();
         let mut base_lights: Vec<usize> = (0..lights.len()).filter(|&i| !shadowed[i] && only.is_none_or(|n| n == i)).collect();
         let extra_lights = base_lights.split_off(base_lights.len().min(MAX_BASE_LIGHTS));
@@ -565,7 +581,14 @@ impl Renderer {
         self.draw_surfaces(scene, gpu, k, opaque, base, DepthMode::Write)?;
         if only.is_some() && !base_lights.is_empty() {
             // The one light needs no stencil: draw it additively.
-            let pass = SurfacePass { view: BaseView::Final, lights: &packed, light_pass: true, output_linear: true, flat_color: [0.0; 4], baked: None };
+            let pass = SurfacePass {
+                view: BaseView::Final,
+                lights: &packed,
+                light_pass: true,
+                output_linear: true,
+                flat_color: [0.0; 4],
+                baked: None,
+            };
             self.draw_surfaces(scene, gpu, k, opaque, pass, DepthMode::EqualAdditive { stencil: false })?;
         }
         for &i in &additive {
@@ -579,17 +602,28 @@ impl Renderer {
             } else if frame.scissor {
                 self.set_scissor(light.scissor);
             }
-            let pass = SurfacePass { view: BaseView::Final, lights: &light.packed, light_pass: true, output_linear: true, flat_color: [0.0; 4], baked: None };
+            let pass = SurfacePass {
+                view: BaseView::Final,
+                lights: &light.packed,
+                light_pass: true,
+                output_linear: true,
+                flat_color: [0.0; 4],
+                baked: None,
+            };
             self.draw_surfaces(scene, gpu, k, opaque, pass, DepthMode::EqualAdditive { stencil })?;
             unsafe { self.gl.disable(glow::SCISSOR_TEST) };
         }
         // Blended surfaces: forward, lit by the base pass's lights, not shadowed.
-        let blend_lights: Vec<f32> = (0..lights.len())
-            .filter(|&i| only.is_none_or(|n| n == i))
-            .take(MAX_BASE_LIGHTS)
-            .flat_map(|i| lights[i].packed)
-            .collect();
-        let pass = SurfacePass { view: BaseView::Final, lights: &blend_lights, light_pass: false, output_linear: accumulate, flat_color: [0.0; 4], baked: None };
+        let blend_lights: Vec<f32> =
+            (0..lights.len()).filter(|&i| only.is_none_or(|n| n == i)).take(MAX_BASE_LIGHTS).flat_map(|i| lights[i].packed).collect();
+        let pass = SurfacePass {
+            view: BaseView::Final,
+            lights: &blend_lights,
+            light_pass: false,
+            output_linear: accumulate,
+            flat_color: [0.0; 4],
+            baked: None,
+        };
         self.draw_surfaces(scene, gpu, k, blended, pass, DepthMode::Blend { premultiplied: accumulate })?;
         if frame.view == View::ShadowVolumes {
             for light in lights {
@@ -633,13 +667,27 @@ impl Renderer {
             .map(|(i, _)| i)
             .take(crate::passes::base::MAX_EXTRA_LAYERS)
             .collect();
-        let base = SurfacePass { view: BaseView::Final, lights: &[], light_pass: false, output_linear: true, flat_color: [0.0; 4], baked: Some(BakedSource::Base { mixed: &in_base }) };
+        let base = SurfacePass {
+            view: BaseView::Final,
+            lights: &[],
+            light_pass: false,
+            output_linear: true,
+            flat_color: [0.0; 4],
+            baked: Some(BakedSource::Base { mixed: &in_base }),
+        };
         self.draw_surfaces(scene, gpu, &k, opaque, base, DepthMode::Write)?;
         for (i, light) in lights.iter().enumerate() {
             if frame.scissor && light.scissor.is_none() {
                 continue;
             }
-            let light_pass = |baked| SurfacePass { view: BaseView::Final, lights: &light.packed, light_pass: true, output_linear: true, flat_color: [0.0; 4], baked };
+            let light_pass = |baked| SurfacePass {
+                view: BaseView::Final,
+                lights: &light.packed,
+                light_pass: true,
+                output_linear: true,
+                flat_color: [0.0; 4],
+                baked,
+            };
             match light.mode {
                 LightMode::Baked => {
                     if frame.dynamic_lighting == DynamicLighting::World {
@@ -690,7 +738,14 @@ impl Renderer {
             unsafe { self.gl.disable(glow::SCISSOR_TEST) };
         }
         let blend_lights: Vec<f32> = lights.iter().take(MAX_BASE_LIGHTS).flat_map(|l| l.packed).collect();
-        let pass = SurfacePass { view: BaseView::Final, lights: &blend_lights, light_pass: false, output_linear: true, flat_color: [0.0; 4], baked: None };
+        let pass = SurfacePass {
+            view: BaseView::Final,
+            lights: &blend_lights,
+            light_pass: false,
+            output_linear: true,
+            flat_color: [0.0; 4],
+            baked: None,
+        };
         self.draw_surfaces(scene, gpu, &k, blended, pass, DepthMode::Blend { premultiplied: true })?;
         self.resolve(frame, k.exposure);
         Ok(())
@@ -974,7 +1029,21 @@ impl Renderer {
                 let [kc, kl, kq] = l.attenuation.unwrap_or([0.0; 3]);
                 let p = if world.w == 0.0 { to_light } else { li.position };
                 let packed = [
-                    p.x, p.y, p.z, world.w, c.x, c.y, c.z, l.range.unwrap_or(0.0), to_light.x, to_light.y, to_light.z, cos_outer, kc, kl, kq,
+                    p.x,
+                    p.y,
+                    p.z,
+                    world.w,
+                    c.x,
+                    c.y,
+                    c.z,
+                    l.range.unwrap_or(0.0),
+                    to_light.x,
+                    to_light.y,
+                    to_light.z,
+                    cos_outer,
+                    kc,
+                    kl,
+                    kq,
                     cos_inner,
                 ];
                 let scissor = light_scissor(&view_proj, &frame.camera.view, li.position, reach, frame.width, frame.height);
@@ -1175,12 +1244,25 @@ impl Renderer {
         let world = |tex: Option<&'g kiln_gl::Texture2D>| {
             let l = lm?;
             let (_, projection) = l.world_map.as_ref()?;
-            Some(SurfaceSource { prebaked: Prebaked::WorldMap, texture: Some((tex?, l.range)), extra: Vec::new(), placement: Placement::World(*projection), direction: None, light_model: false, per_pixel: true })
+            Some(SurfaceSource {
+                prebaked: Prebaked::WorldMap,
+                texture: Some((tex?, l.range)),
+                extra: Vec::new(),
+                placement: Placement::World(*projection),
+                direction: None,
+                light_model: false,
+                per_pixel: true,
+            })
         };
         if pass.view == BaseView::Lightmap {
             let l = lm?;
             return match lightmapped {
-                Some((page, so)) => Some(SurfaceSource { prebaked: Prebaked::Lightmap, texture: Some((&l.total[page], l.total_range)), placement: Placement::Lightmap(so), ..plain }),
+                Some((page, so)) => Some(SurfaceSource {
+                    prebaked: Prebaked::Lightmap,
+                    texture: Some((&l.total[page], l.total_range)),
+                    placement: Placement::Lightmap(so),
+                    ..plain
+                }),
                 None => Some(world(l.world_map.as_ref().map(|w| &w.0)).unwrap_or(SurfaceSource { light_model: false, ..plain })),
             };
         }
@@ -1190,7 +1272,13 @@ impl Renderer {
                 let l = lm?;
                 let (page, so) = lightmapped?;
                 let pages = l.light_pages.get(&number)?;
-                Some(SurfaceSource { prebaked: Prebaked::Lightmap, texture: Some((&pages[page], l.range)), placement: Placement::Lightmap(so), light_model: false, ..plain })
+                Some(SurfaceSource {
+                    prebaked: Prebaked::Lightmap,
+                    texture: Some((&pages[page], l.range)),
+                    placement: Placement::Lightmap(so),
+                    light_model: false,
+                    ..plain
+                })
             }
             Some(BakedSource::Base { mixed }) => {
                 let l = lm?;
@@ -1216,7 +1304,13 @@ impl Renderer {
                 match lightmapped {
                     Some((page, so)) if statics => {
                         let pages = l.light_pages.get(&number)?;
-                        Some(SurfaceSource { prebaked: Prebaked::Lightmap, texture: Some((&pages[page], l.range)), placement: Placement::Lightmap(so), light_model: false, ..plain })
+                        Some(SurfaceSource {
+                            prebaked: Prebaked::Lightmap,
+                            texture: Some((&pages[page], l.range)),
+                            placement: Placement::Lightmap(so),
+                            light_model: false,
+                            ..plain
+                        })
                     }
                     Some(_) => None,
                     None => match mode {
@@ -1314,11 +1408,8 @@ fn collect_draws<'a>(scene: &Scene, gpu: &'a GpuScene, view: View, eye: Vec3, ax
                 AlphaMode::Blend => AlphaKind::Blend,
             };
             // Skinned bounds follow the pose (from the joints' reach of the bind bounds).
-            let bounds = if joints.is_empty() {
-                prim.bounds.transformed(&inst.world)
-            } else {
-                skinned_world_bounds(source, &joints, &inst.world)
-            };
+            let bounds =
+                if joints.is_empty() { prim.bounds.transformed(&inst.world) } else { skinned_world_bounds(source, &joints, &inst.world) };
             let center = bounds.center();
             draws.push(Draw {
                 prim,

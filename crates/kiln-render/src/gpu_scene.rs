@@ -8,11 +8,11 @@
 
 use crate::passes::attributes;
 use crate::passes::shadow_volume::GpuCaster;
-use std::cell::RefCell;
-use std::collections::HashMap;
 use glam::Vec4;
 use kiln_gl::{glow, upload_plan, Buffer, Capabilities, Gl, MinFilter, SamplerState, Texture2D, WrapMode};
 use kiln_scene::{Aabb, Filter, Primitive, Scene, Wrap, MAX_INFLUENCES};
+use std::cell::RefCell;
+use std::collections::HashMap;
 
 pub struct GpuScene {
     /// Per mesh, per primitive (same indices as the scene).
@@ -237,7 +237,13 @@ fn sampler_state(s: &kiln_scene::Sampler) -> SamplerState {
         Wrap::ClampToEdge => WrapMode::ClampToEdge,
     };
     let min = match s.mipmap {
-        None => if s.min == Filter::Linear { MinFilter::Linear } else { MinFilter::Nearest },
+        None => {
+            if s.min == Filter::Linear {
+                MinFilter::Linear
+            } else {
+                MinFilter::Nearest
+            }
+        }
         Some(between) => MinFilter::Mipmap { linear: s.min == Filter::Linear, between_levels_linear: between == Filter::Linear },
     };
     SamplerState { mag_linear: s.mag == Filter::Linear, min, wrap_s: wrap(s.wrap_s), wrap_t: wrap(s.wrap_t) }
@@ -319,9 +325,7 @@ fn upload_primitive(gl: &Gl, caps: &Capabilities, p: &Primitive, palette_joints:
     let n = p.positions.len();
     let max_vertices = if caps.element_index_uint() { usize::MAX } else { 1 << 16 };
     let skin_influences = p.influences.as_ref().map_or(0, |i| skin_shader_influences(i.max_used));
-    let joints_of = p.influences.as_ref().map(|inf| {
-        move |v: u32| -> Vec<u16> { inf.vertex(v as usize).map(|(j, _)| j).collect() }
-    });
+    let joints_of = p.influences.as_ref().map(|inf| move |v: u32| -> Vec<u16> { inf.vertex(v as usize).map(|(j, _)| j).collect() });
     let plans = if joints_of.is_none() && (n <= 1 << 16 || caps.element_index_uint()) {
         // The common case needs no planning: the whole primitive is one batch.
         vec![BatchPlan { vertices: (0..n as u32).collect(), indices: p.indices.clone(), palette: Vec::new() }]
@@ -338,10 +342,8 @@ fn upload_primitive(gl: &Gl, caps: &Capabilities, p: &Primitive, palette_joints:
         let flat3 = |v: &[glam::Vec3]| v.iter().flat_map(|x| x.to_array()).collect::<Vec<f32>>();
         let flat2 = |v: &[glam::Vec2]| v.iter().flat_map(|x| x.to_array()).collect::<Vec<f32>>();
         let flat4 = |v: &[Vec4]| v.iter().flat_map(|x| x.to_array()).collect::<Vec<f32>>();
-        let mut streams: Vec<(u32, Vec<f32>, i32)> = vec![
-            (attributes::POSITION, gather(&flat3(&p.positions), 3), 3),
-            (attributes::NORMAL, gather(&flat3(&p.normals), 3), 3),
-        ];
+        let mut streams: Vec<(u32, Vec<f32>, i32)> =
+            vec![(attributes::POSITION, gather(&flat3(&p.positions), 3), 3), (attributes::NORMAL, gather(&flat3(&p.normals), 3), 3)];
         if let Some(uv) = &p.uv0 {
             streams.push((attributes::UV0, gather(&flat2(uv), 2), 2));
         }
@@ -366,7 +368,8 @@ fn upload_primitive(gl: &Gl, caps: &Capabilities, p: &Primitive, palette_joints:
                         js.push(if w > 0.0 { slot[&inf.joints[i]] } else { 0.0 });
                     }
                 }
-                let (jl, wl) = if set == 0 { (attributes::JOINTS0, attributes::WEIGHTS0) } else { (attributes::JOINTS1, attributes::WEIGHTS1) };
+                let (jl, wl) =
+                    if set == 0 { (attributes::JOINTS0, attributes::WEIGHTS0) } else { (attributes::JOINTS1, attributes::WEIGHTS1) };
                 streams.push((jl, js, 4));
                 streams.push((wl, ws, 4));
             }

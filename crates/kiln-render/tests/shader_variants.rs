@@ -25,9 +25,10 @@ fn every_variant_passes_glslang_as_essl_100() {
     // re-run file by file to name the culprits.
     for chunk in files.chunks(200) {
         let run = |paths: &[&std::path::Path]| {
-            Command::new("glslangValidator").args(paths).output().unwrap_or_else(|e| {
-                panic!("cannot run glslangValidator ({e}); install the Debian package glslang-tools")
-            })
+            Command::new("glslangValidator")
+                .args(paths)
+                .output()
+                .unwrap_or_else(|e| panic!("cannot run glslangValidator ({e}); install the Debian package glslang-tools"))
         };
         let paths: Vec<&std::path::Path> = chunk.iter().map(|(_, p)| p.as_path()).collect();
         if run(&paths).status.success() {

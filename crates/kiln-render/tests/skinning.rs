@@ -149,6 +149,10 @@ fn robot_renders_the_same_with_the_minimums_forced_as_without() {
         frame.view = View::Normals;
         images.push(r.render(&scene, &gpu, &frame).unwrap());
     }
-    let differing = images[0].chunks_exact(4).zip(images[1].chunks_exact(4)).filter(|(a, b)| a.iter().zip(*b).any(|(x, y)| (*x as i32 - *y as i32).abs() > 2)).count();
+    let differing = images[0]
+        .chunks_exact(4)
+        .zip(images[1].chunks_exact(4))
+        .filter(|(a, b)| a.iter().zip(*b).any(|(x, y)| (*x as i32 - *y as i32).abs() > 2))
+        .count();
     assert!(differing <= 4, "{differing} pixels of the normals view differ between the palette sizes");
 }

@@ -90,18 +90,13 @@ impl Camera {
     /// direction [`FRAMING_DIRECTION`], far enough that the bounding sphere fits the smaller
     /// field of view with a 5% margin. `near` defaults to [`default_near`].
     pub fn frame_bounds(bounds: &Aabb, fov_y: f32, aspect: f32, near: Option<f32>) -> Self {
-        let (center, radius) = if bounds.is_empty() {
-            (Vec3::ZERO, 1.0)
-        } else {
-            (bounds.center(), bounds.radius().max(1e-4))
-        };
+        let (center, radius) = if bounds.is_empty() { (Vec3::ZERO, 1.0) } else { (bounds.center(), bounds.radius().max(1e-4)) };
         let fov_x = 2.0 * ((fov_y * 0.5).tan() * aspect).atan();
         let half = 0.5 * fov_y.min(fov_x);
         let distance = 1.05 * radius / half.sin();
         let eye = center + FRAMING_DIRECTION.normalize() * distance;
         let near = near.unwrap_or_else(|| default_near(bounds));
-        Self::look_at(eye, center, Vec3::Y, Projection::Perspective { fov_y, near })
-            .expect("framing direction is never parallel to +Y")
+        Self::look_at(eye, center, Vec3::Y, Projection::Perspective { fov_y, near }).expect("framing direction is never parallel to +Y")
     }
 }
 

@@ -337,7 +337,8 @@ mod tests {
     fn the_demo_scene_round_trips_through_the_importer() {
         let scene = crate::procedural::demo_scene();
         let bytes = to_glb(&scene);
-        let back = crate::load_from_bytes(&bytes, std::path::Path::new("."), std::path::Path::new("demo.glb"), &Default::default()).unwrap();
+        let back =
+            crate::load_from_bytes(&bytes, std::path::Path::new("."), std::path::Path::new("demo.glb"), &Default::default()).unwrap();
         assert_eq!(back.meshes.len(), scene.meshes.len());
         assert_eq!(back.triangle_count(), scene.triangle_count());
         assert_eq!(back.skins.len(), scene.skins.len());

@@ -106,11 +106,7 @@ pub fn demo_scene() -> Scene {
     let block = b.mesh("block", vec![box_primitive(Vec3::new(1.0, 0.4, 0.6), Some(blue))]);
     b.node("floor", Mat4::IDENTITY, Some(floor));
     b.node("crate", Mat4::from_translation(Vec3::new(-1.5, 0.5, 0.5)), Some(crate_));
-    b.node(
-        "crate.001",
-        Mat4::from_translation(Vec3::new(-1.2, 1.5, 0.3)) * Mat4::from_rotation_y(0.6),
-        Some(crate_),
-    );
+    b.node("crate.001", Mat4::from_translation(Vec3::new(-1.2, 1.5, 0.3)) * Mat4::from_rotation_y(0.6), Some(crate_));
     for (i, x) in [-3.0f32, 3.0].into_iter().enumerate() {
         b.node(&format!("pillar.{i}"), Mat4::from_translation(Vec3::new(x, 1.5, -2.5)), Some(pillar));
     }
@@ -238,20 +234,20 @@ const HUMANOID_JOINTS: [(&str, Option<usize>, [f32; 3]); 19] = [
 
 /// Limbs: (joint that moves the tube, joint at its far end, radius at start, radius at end).
 const HUMANOID_LIMBS: [(usize, usize, f32, f32); 15] = [
-    (0, 2, 0.14, 0.15),  // pelvis and belly (hips to chest)
-    (2, 3, 0.16, 0.08),  // chest to neck
-    (3, 4, 0.05, 0.05),  // neck
+    (0, 2, 0.14, 0.15),   // pelvis and belly (hips to chest)
+    (2, 3, 0.16, 0.08),   // chest to neck
+    (3, 4, 0.05, 0.05),   // neck
     (6, 7, 0.055, 0.045), // upper arms
     (7, 8, 0.045, 0.035), // forearms
     (10, 11, 0.055, 0.045),
     (11, 12, 0.045, 0.035),
-    (13, 14, 0.08, 0.06), // thighs
+    (13, 14, 0.08, 0.06),  // thighs
     (14, 15, 0.06, 0.045), // shins
     (16, 17, 0.08, 0.06),
     (17, 18, 0.06, 0.045),
     (5, 6, 0.06, 0.055), // shoulders
     (9, 10, 0.06, 0.055),
-    (4, 4, 0.11, 0.11), // head: a sphere-ish tube above the head joint
+    (4, 4, 0.11, 0.11),   // head: a sphere-ish tube above the head joint
     (15, 15, 0.05, 0.05), // feet: short tubes forward
 ];
 
@@ -429,7 +425,9 @@ pub fn courtyard() -> Scene {
         b.node(&format!("pillar.{i}"), Mat4::from_translation(Vec3::new(x, 1.6, z)), Some(pillar));
     }
     let crate_ = b.mesh("crate", vec![box_primitive(Vec3::splat(0.4), Some(wood))]);
-    for (i, (x, y, z, yaw)) in [(-1.2f32, 0.4, -1.0, 0.3f32), (-0.5, 0.4, -1.6, -0.2), (-0.9, 1.2, -1.3, 0.7), (1.8, 0.4, 1.4, 0.5)].into_iter().enumerate() {
+    for (i, (x, y, z, yaw)) in
+        [(-1.2f32, 0.4, -1.0, 0.3f32), (-0.5, 0.4, -1.6, -0.2), (-0.9, 1.2, -1.3, 0.7), (1.8, 0.4, 1.4, 0.5)].into_iter().enumerate()
+    {
         b.node(&format!("crate.{i}"), Mat4::from_translation(Vec3::new(x, y, z)) * Mat4::from_rotation_y(yaw), Some(crate_));
     }
     let low = b.mesh("low-wall", vec![box_primitive(Vec3::new(1.2, 0.35, 0.15), Some(stone))]);

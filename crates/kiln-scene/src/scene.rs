@@ -246,7 +246,10 @@ pub enum LightKind {
     Directional,
     Point,
     /// Cone angles in radians.
-    Spot { inner_cone: f32, outer_cone: f32 },
+    Spot {
+        inner_cone: f32,
+        outer_cone: f32,
+    },
 }
 
 /// How the baker and the renderer treat a light (design guide, "The frame").
@@ -433,21 +436,13 @@ impl Scene {
 
     /// Camera instances (node index, camera index) in node order.
     pub fn camera_instances(&self) -> Vec<(usize, usize)> {
-        self.nodes
-            .iter()
-            .enumerate()
-            .filter(|(_, n)| n.in_scene)
-            .filter_map(|(i, n)| n.camera.map(|c| (i, c)))
-            .collect()
+        self.nodes.iter().enumerate().filter(|(_, n)| n.in_scene).filter_map(|(i, n)| n.camera.map(|c| (i, c))).collect()
     }
 
     /// World-space bounds of every mesh instance.
     pub fn bounds(&self) -> Aabb {
         self.mesh_instances().iter().fold(Aabb::EMPTY, |acc, inst| {
-            self.meshes[inst.mesh]
-                .primitives
-                .iter()
-                .fold(acc, |acc, p| acc.union(&p.bounds.transformed(&inst.world)))
+            self.meshes[inst.mesh].primitives.iter().fold(acc, |acc, p| acc.union(&p.bounds.transformed(&inst.world)))
         })
     }
 

@@ -53,11 +53,12 @@ pub fn light_scissor(view_proj: &Mat4, view: &Mat4, center: Vec3, radius: f32, w
     // The projected corners of the sphere's bounding cube bound its projection.
     let (mut lo, mut hi) = (glam::Vec2::splat(f32::INFINITY), glam::Vec2::splat(f32::NEG_INFINITY));
     for i in 0..8 {
-        let corner = center + Vec3::new(
-            if i & 1 == 0 { -radius } else { radius },
-            if i & 2 == 0 { -radius } else { radius },
-            if i & 4 == 0 { -radius } else { radius },
-        );
+        let corner = center
+            + Vec3::new(
+                if i & 1 == 0 { -radius } else { radius },
+                if i & 2 == 0 { -radius } else { radius },
+                if i & 4 == 0 { -radius } else { radius },
+            );
         let clip: Vec4 = *view_proj * corner.extend(1.0);
         if clip.w <= 1e-6 {
             return Some(full);
@@ -130,11 +131,7 @@ pub fn shadow_scissor(
     let mut points = Vec::with_capacity(casters.len() * 16);
     for &(c, r) in casters {
         for i in 0..8 {
-            let corner = c + Vec3::new(
-                if i & 1 == 0 { -r } else { r },
-                if i & 2 == 0 { -r } else { r },
-                if i & 4 == 0 { -r } else { r },
-            );
+            let corner = c + Vec3::new(if i & 1 == 0 { -r } else { r }, if i & 2 == 0 { -r } else { r }, if i & 4 == 0 { -r } else { r });
             points.push(corner);
             let dir = if light.w == 0.0 { -light.truncate() } else { corner - light.truncate() };
             if dir.length_squared() == 0.0 {

@@ -20,19 +20,13 @@ pub struct CameraRay {
 pub fn look_at_basis(eye: Vec3, target: Vec3, up: Vec3) -> (Vec3, Vec3, Vec3) {
     let f = (target - eye).normalize_or_zero();
     let r = f.cross(up).normalize_or_zero();
-    assert!(
-        f != Vec3::ZERO && r != Vec3::ZERO,
-        "oracle camera: eye {eye} target {target} up {up} do not define a view"
-    );
+    assert!(f != Vec3::ZERO && r != Vec3::ZERO, "oracle camera: eye {eye} target {target} up {up} do not define a view");
     (f, r, r.cross(f))
 }
 
 /// NDC of the centre of pixel `(x, y)`; row 0 is the top of the image (NDC y = +1).
 pub fn pixel_ndc(x: u32, y: u32, width: u32, height: u32) -> Vec2 {
-    Vec2::new(
-        (x as f32 + 0.5) / width as f32 * 2.0 - 1.0,
-        1.0 - (y as f32 + 0.5) / height as f32 * 2.0,
-    )
+    Vec2::new((x as f32 + 0.5) / width as f32 * 2.0 - 1.0, 1.0 - (y as f32 + 0.5) / height as f32 * 2.0)
 }
 
 /// Inverse of [`pixel_ndc`] on continuous coordinates: pixel `(i, j)` covers

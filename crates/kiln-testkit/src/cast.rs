@@ -1,8 +1,8 @@
 //! Casting whole images, and the per-pixel masks tests compare against GPU renders.
 
 use crate::camera::{CameraRay, OracleCamera, OracleOrthoCamera};
-use kiln_rays::{Hit, RayScene};
 use glam::Vec3;
+use kiln_rays::{Hit, RayScene};
 use std::sync::Mutex;
 
 /// What the oracle sees through each pixel: `hits[y * width + x]`, row 0 at the top.
@@ -28,14 +28,7 @@ pub fn cast_orthographic(scene: &RayScene, cam: &OracleOrthoCamera) -> OracleIma
 }
 
 /// Rows are handed out in bands to all cores; tests cast tens of thousands of rays.
-fn cast(
-    scene: &RayScene,
-    width: u32,
-    height: u32,
-    eye: Vec3,
-    forward: Vec3,
-    ray: impl Fn(u32, u32) -> CameraRay + Sync,
-) -> OracleImage {
+fn cast(scene: &RayScene, width: u32, height: u32, eye: Vec3, forward: Vec3, ray: impl Fn(u32, u32) -> CameraRay + Sync) -> OracleImage {
     let w = width as usize;
     let mut hits = vec![None; w * height as usize];
     const BAND_ROWS: usize = 8;
@@ -94,9 +87,7 @@ impl OracleImage {
         let cos_limit = 1f32.to_radians().cos();
         self.neighbourhood_mask(|a, b| {
             a.triangle != b.triangle
-                && (a.back_face != b.back_face
-                    || a.geometric_normal.dot(b.geometric_normal) < cos_limit
-                    || off_plane(a, b, 1e-4))
+                && (a.back_face != b.back_face || a.geometric_normal.dot(b.geometric_normal) < cos_limit || off_plane(a, b, 1e-4))
         })
     }
 
@@ -106,9 +97,7 @@ impl OracleImage {
     /// plane. Smooth surfaces split into many triangles produce no edges inside them.
     pub fn normal_edge_mask(&self, max_angle: f32, max_depth_ratio: f32) -> Vec<bool> {
         let cos_limit = max_angle.cos();
-        self.neighbourhood_mask(|a, b| {
-            a.shading_normal.dot(b.shading_normal) < cos_limit || off_plane(a, b, max_depth_ratio)
-        })
+        self.neighbourhood_mask(|a, b| a.shading_normal.dot(b.shading_normal) < cos_limit || off_plane(a, b, max_depth_ratio))
     }
 
     /// Marks pixels with a coverage change in their clamped 3x3 neighbourhood, or a covered

@@ -110,13 +110,7 @@ pub const DIFF_ORACLE_ONLY: [u8; 4] = [0, 255, 0, 255];
 /// Writes a picture of where two masks differ, for a failing test to leave behind:
 /// grey where both are set, black where neither is, magenta where only the GPU is and
 /// green where only the oracle is. Creates the parent folder.
-pub fn write_diff_png(
-    path: impl AsRef<Path>,
-    width: u32,
-    height: u32,
-    gpu: &[bool],
-    oracle: &[bool],
-) -> Result<(), image::ImageError> {
+pub fn write_diff_png(path: impl AsRef<Path>, width: u32, height: u32, gpu: &[bool], oracle: &[bool]) -> Result<(), image::ImageError> {
     let n = (width * height) as usize;
     assert!(gpu.len() == n && oracle.len() == n, "write_diff_png: mask sizes differ from {width}x{height}");
     let mut rgba = Vec::with_capacity(n * 4);

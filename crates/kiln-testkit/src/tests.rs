@@ -447,10 +447,8 @@ fn edge_mask_marks_silhouettes_but_not_coplanar_splits() {
 #[test]
 fn edge_masks_see_a_face_in_front_of_a_parallel_wall() {
     // Same normal on both sides of the silhouette, but different planes.
-    let scene = boxes(
-        &[(Vec3::ONE, Mat4::IDENTITY), (Vec3::new(20.0, 20.0, 0.1), Mat4::from_translation(Vec3::new(0.0, 0.0, -3.0)))],
-        false,
-    );
+    let scene =
+        boxes(&[(Vec3::ONE, Mat4::IDENTITY), (Vec3::new(20.0, 20.0, 0.1), Mat4::from_translation(Vec3::new(0.0, 0.0, -3.0)))], false);
     let img = cast_camera(&RayScene::new(&scene), &cam(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 81, 41));
     assert!(img.coverage().iter().all(|&c| c), "the wall fills the view");
     let edges = img.edge_mask();

@@ -35,12 +35,7 @@ pub fn run_ok(args: &[&str], env: &[(&str, &str)]) -> Output {
         cmd.env(k, v);
     }
     let out = cmd.output().expect("kiln runs");
-    assert!(
-        out.status.success(),
-        "kiln {} failed:\n{}",
-        args.join(" "),
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "kiln {} failed:\n{}", args.join(" "), String::from_utf8_lossy(&out.stderr));
     out
 }
 
@@ -143,7 +138,13 @@ pub struct ShadowOracle {
 }
 
 impl ShadowOracle {
-    pub fn new(rays: &kiln_testkit::RayScene, image: &kiln_testkit::OracleImage, cam: &kiln_testkit::OracleCamera, light: glam::Vec3, scale: f32) -> Self {
+    pub fn new(
+        rays: &kiln_testkit::RayScene,
+        image: &kiln_testkit::OracleImage,
+        cam: &kiln_testkit::OracleCamera,
+        light: glam::Vec3,
+        scale: f32,
+    ) -> Self {
         let (w, h) = (cam.width, cam.height);
         let lit: Vec<Option<bool>> = image
             .hits
@@ -204,5 +205,9 @@ impl ShadowOracle {
 /// The sRGB encoding of a linear value (clamped to 0..1), as the final image holds it.
 pub fn srgb(c: f32) -> f32 {
     let c = c.clamp(0.0, 1.0);
-    if c <= 0.0031308 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+    if c <= 0.0031308 {
+        c * 12.92
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
 }

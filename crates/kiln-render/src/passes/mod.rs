@@ -44,6 +44,10 @@ pub mod attributes {
     ];
 
     pub fn bindings(influences: u8) -> &'static [(u32, &'static str)] {
-        if influences > 4 { BINDINGS_EIGHT_INFLUENCES } else { BINDINGS }
+        if influences > 4 {
+            BINDINGS_EIGHT_INFLUENCES
+        } else {
+            BINDINGS
+        }
     }
 }

@@ -37,19 +37,35 @@ fn decode_component(bytes: &[u8], t: DataType, normalized: bool) -> f32 {
         DataType::U32 => u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]) as f32,
         DataType::I8 => {
             let v = bytes[0] as i8 as f32;
-            if normalized { (v / 127.0).max(-1.0) } else { v }
+            if normalized {
+                (v / 127.0).max(-1.0)
+            } else {
+                v
+            }
         }
         DataType::U8 => {
             let v = bytes[0] as f32;
-            if normalized { v / 255.0 } else { v }
+            if normalized {
+                v / 255.0
+            } else {
+                v
+            }
         }
         DataType::I16 => {
             let v = i16::from_le_bytes([bytes[0], bytes[1]]) as f32;
-            if normalized { (v / 32767.0).max(-1.0) } else { v }
+            if normalized {
+                (v / 32767.0).max(-1.0)
+            } else {
+                v
+            }
         }
         DataType::U16 => {
             let v = u16::from_le_bytes([bytes[0], bytes[1]]) as f32;
-            if normalized { v / 65535.0 } else { v }
+            if normalized {
+                v / 65535.0
+            } else {
+                v
+            }
         }
     }
 }
@@ -65,9 +81,7 @@ fn decode_index(bytes: &[u8], t: DataType) -> Option<u32> {
 
 /// The bytes of a buffer view, checked against its buffer, and its stride.
 fn view_bytes<'b>(view: &gltf::buffer::View, buffers: &'b [Vec<u8>]) -> Result<&'b [u8], String> {
-    let buffer = buffers
-        .get(view.buffer().index())
-        .ok_or_else(|| format!("bufferView {} names a missing buffer", view.index()))?;
+    let buffer = buffers.get(view.buffer().index()).ok_or_else(|| format!("bufferView {} names a missing buffer", view.index()))?;
     let end = view.offset().checked_add(view.length());
     match end {
         Some(end) if end <= buffer.len() => Ok(&buffer[view.offset()..end]),
@@ -97,11 +111,7 @@ fn check_span(what: &str, offset: usize, stride: usize, elem: usize, count: usiz
 }
 
 /// Iterates over an accessor's elements as raw byte slices, or `None` for a view-less accessor.
-fn element_bytes<'b>(
-    acc: &gltf::Accessor,
-    buffers: &'b [Vec<u8>],
-    elem: usize,
-) -> Result<Option<(&'b [u8], usize)>, String> {
+fn element_bytes<'b>(acc: &gltf::Accessor, buffers: &'b [Vec<u8>], elem: usize) -> Result<Option<(&'b [u8], usize)>, String> {
     let Some(view) = acc.view() else { return Ok(None) };
     let bytes = view_bytes(&view, buffers)?;
     let stride = view.stride().unwrap_or(elem);

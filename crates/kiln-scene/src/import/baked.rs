@@ -71,11 +71,7 @@ pub(super) fn read(json: &Value, scene: &Scene, images_decoded: bool) -> Result<
         }
         let images = array(field(layer, "images", &what)?, &format!("{what}.images"))?;
         if images.len() != page_sizes.len() {
-            return Err(format!(
-                "{what} has {} page images but the file has {} pages",
-                images.len(),
-                page_sizes.len()
-            ));
+            return Err(format!("{what} has {} page images but the file has {} pages", images.len(), page_sizes.len()));
         }
         let pages = images
             .iter()
@@ -177,10 +173,7 @@ impl Ctx<'_> {
             return Err(format!("{what}: image {i} does not exist (the file has {} images)", self.scene.images.len()));
         };
         if self.images_decoded && (img.width, img.height) != size {
-            return Err(format!(
-                "{what}: image {i} is {}x{} texels but its page or map is {}x{}",
-                img.width, img.height, size.0, size.1
-            ));
+            return Err(format!("{what}: image {i} is {}x{} texels but its page or map is {}x{}", img.width, img.height, size.0, size.1));
         }
         Ok(i as usize)
     }
@@ -208,11 +201,7 @@ fn integer(v: Option<&Value>, what: &str) -> Result<u64, String> {
 fn number(v: Option<&Value>, what: &str) -> Result<f32, String> {
     match v {
         None => Err(format!("{what} is missing")),
-        Some(v) => v
-            .as_f64()
-            .map(|x| x as f32)
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| format!("{what} must be a finite number, not {v}")),
+        Some(v) => v.as_f64().map(|x| x as f32).filter(|x| x.is_finite()).ok_or_else(|| format!("{what} must be a finite number, not {v}")),
     }
 }
 
@@ -360,9 +349,19 @@ mod tests {
             (|d| d["extensions"]["KILN_lightmaps"]["pages"][0]["width"] = json!(3), "image 0 is 2x2 texels"),
             (|d| d["extensions"]["KILN_lightmaps"]["worldMaps"][0]["projection"] = json!([1, 0]), "16 numbers"),
             (|d| d["extensions"]["KILN_lightmaps"]["layers"][1]["kind"] = json!("baked"), "repeats the kind"),
-            (|d| { d["extensions"]["KILN_lightmaps"].as_object_mut().unwrap().remove("pages"); }, "pages is missing"),
+            (
+                |d| {
+                    d["extensions"]["KILN_lightmaps"].as_object_mut().unwrap().remove("pages");
+                },
+                "pages is missing",
+            ),
             (|d| d["nodes"][1]["extensions"]["KILN_lightmaps"] = json!({"page": 0, "scaleOffset": [1, 1, 0, 0]}), "no mesh"),
-            (|d| { d["extensions"].as_object_mut().unwrap().remove("KILN_lightmaps"); }, "no root KILN_lightmaps"),
+            (
+                |d| {
+                    d["extensions"].as_object_mut().unwrap().remove("KILN_lightmaps");
+                },
+                "no root KILN_lightmaps",
+            ),
         ];
         for (mutate, needle) in cases {
             let mut doc = baked_file();

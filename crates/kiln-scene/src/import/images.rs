@@ -18,13 +18,9 @@ pub(super) fn decode(img: &gltf::Image, buffers: &[Vec<u8>], base: &Path) -> Res
                 None => return Err(format!("{name}: its bufferView runs past the end of the buffer")),
             }
         }
-        gltf::image::Source::Uri { uri, .. } => {
-            std::borrow::Cow::Owned(super::read_uri(base, uri).map_err(|e| format!("{name}: {e}"))?)
-        }
+        gltf::image::Source::Uri { uri, .. } => std::borrow::Cow::Owned(super::read_uri(base, uri).map_err(|e| format!("{name}: {e}"))?),
     };
-    let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes[..]))
-        .with_guessed_format()
-        .map_err(|e| format!("{name}: {e}"))?;
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes[..])).with_guessed_format().map_err(|e| format!("{name}: {e}"))?;
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(MAX_IMAGE_SIDE);
     limits.max_image_height = Some(MAX_IMAGE_SIDE);
@@ -64,8 +60,5 @@ pub(super) fn texture(t: gltf::Texture) -> Texture {
         Some(MinFilter::NearestMipmapLinear) => (Filter::Nearest, Some(Filter::Linear)),
         Some(MinFilter::LinearMipmapLinear) => (Filter::Linear, Some(Filter::Linear)),
     };
-    Texture {
-        image: t.source().index(),
-        sampler: Sampler { mag, min, mipmap, wrap_s: wrap(s.wrap_s()), wrap_t: wrap(s.wrap_t()) },
-    }
+    Texture { image: t.source().index(), sampler: Sampler { mag, min, mipmap, wrap_s: wrap(s.wrap_s()), wrap_t: wrap(s.wrap_t()) } }
 }

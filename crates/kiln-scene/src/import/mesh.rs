@@ -10,7 +10,13 @@ fn vec3s(f: &[f32]) -> Vec<Vec3> {
     f.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect()
 }
 
-fn attribute(p: &gltf::Primitive, sem: Semantic, buffers: &[Vec<u8>], want: &[usize], count: usize) -> Result<Option<(Vec<f32>, usize)>, String> {
+fn attribute(
+    p: &gltf::Primitive,
+    sem: Semantic,
+    buffers: &[Vec<u8>],
+    want: &[usize],
+    count: usize,
+) -> Result<Option<(Vec<f32>, usize)>, String> {
     let Some(acc) = p.get(&sem) else { return Ok(None) };
     let (data, n) = read_floats(&acc, buffers).map_err(|e| format!("{sem:?}: {e}"))?;
     if !want.contains(&n) {
@@ -52,9 +58,8 @@ pub(super) fn primitive(p: &gltf::Primitive, buffers: &[Vec<u8>], warnings: &mut
         Ok(attribute(p, Semantic::TexCoords(set), buffers, &[2], count)?
             .map(|(f, _)| f.chunks_exact(2).map(|c| Vec2::new(c[0], c[1])).collect()))
     };
-    let colors = attribute(p, Semantic::Colors(0), buffers, &[3, 4], count)?.map(|(f, n)| {
-        f.chunks_exact(n).map(|c| Vec4::new(c[0], c[1], c[2], if n == 4 { c[3] } else { 1.0 })).collect()
-    });
+    let colors = attribute(p, Semantic::Colors(0), buffers, &[3, 4], count)?
+        .map(|(f, n)| f.chunks_exact(n).map(|c| Vec4::new(c[0], c[1], c[2], if n == 4 { c[3] } else { 1.0 })).collect());
     let influences = super::skin::influences(p, buffers, count, warnings)?;
     let mut prim = Primitive {
         influences,

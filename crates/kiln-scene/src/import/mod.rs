@@ -6,22 +6,14 @@ mod images;
 mod mesh;
 mod skin;
 
-use crate::{
-    AlphaMode, CameraDef, ImportError, LightDef, LightKind, LightMode, Material, Mesh, Node, Projection, Scene, Trs,
-    TextureRef,
-};
+use crate::{AlphaMode, CameraDef, ImportError, LightDef, LightKind, LightMode, Material, Mesh, Node, Projection, Scene, TextureRef, Trs};
 use base64::Engine;
 use glam::{Mat3, Mat4, Vec3, Vec4};
 use std::path::{Path, PathBuf};
 
 /// Extensions kiln implements. A file that requires any other is refused.
-pub const SUPPORTED_EXTENSIONS: &[&str] = &[
-    "KHR_lights_punctual",
-    "KHR_materials_emissive_strength",
-    "KHR_mesh_quantization",
-    "KHR_texture_transform",
-    "KILN_lightmaps",
-];
+pub const SUPPORTED_EXTENSIONS: &[&str] =
+    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_mesh_quantization", "KHR_texture_transform", "KILN_lightmaps"];
 
 /// Refuse files larger than this before reading them: no real level comes near it, and a
 /// hostile file should not make kiln read gigabytes.
@@ -112,9 +104,7 @@ fn raw_json(bytes: &[u8]) -> Result<serde_json::Value, String> {
 
 /// Imports glTF or GLB bytes. `base` resolves relative URIs; `name` is used in errors.
 pub fn load_from_bytes(bytes: &[u8], base: &Path, name: &Path, options: &ImportOptions) -> Result<Scene, ImportError> {
-    Importer { base: base.to_path_buf(), options: options.clone() }
-        .run(bytes)
-        .map_err(|cause| ImportError::new(name, cause))
+    Importer { base: base.to_path_buf(), options: options.clone() }.run(bytes).map_err(|cause| ImportError::new(name, cause))
 }
 
 struct Importer {
@@ -183,9 +173,9 @@ impl Importer {
         doc.buffers()
             .map(|b| {
                 let mut data = match b.source() {
-                    gltf::buffer::Source::Bin => blob
-                        .ok_or_else(|| format!("buffer {} refers to the GLB binary chunk, which is missing", b.index()))?
-                        .to_vec(),
+                    gltf::buffer::Source::Bin => {
+                        blob.ok_or_else(|| format!("buffer {} refers to the GLB binary chunk, which is missing", b.index()))?.to_vec()
+                    }
                     gltf::buffer::Source::Uri(uri) => self.read_uri(uri).map_err(|e| format!("buffer {}: {e}", b.index()))?,
                 };
                 if data.len() < b.length() {
@@ -216,9 +206,7 @@ pub(crate) fn read_uri(base: &Path, uri: &str) -> Result<Vec<u8>, String> {
         if !meta.ends_with(";base64") {
             return Err("data: URIs must be base64-encoded".into());
         }
-        return base64::engine::general_purpose::STANDARD
-            .decode(payload.trim())
-            .map_err(|e| format!("bad base64 in a data: URI: {e}"));
+        return base64::engine::general_purpose::STANDARD.decode(payload.trim()).map_err(|e| format!("bad base64 in a data: URI: {e}"));
     }
     let decoded = percent_decode(uri);
     let path = base.join(&decoded);
@@ -392,15 +380,12 @@ fn finite_positive(v: f32, what: &str) -> Result<f32, String> {
 fn camera(c: gltf::Camera) -> Result<CameraDef, String> {
     let what = |f: &str| format!("camera {} {f}", c.index());
     let projection = match c.projection() {
-        gltf::camera::Projection::Perspective(p) => Projection::Perspective {
-            fov_y: finite_positive(p.yfov(), &what("yfov"))?,
-            near: finite_positive(p.znear(), &what("znear"))?,
-        },
-        gltf::camera::Projection::Orthographic(o) => Projection::Orthographic {
-            ymag: finite_positive(o.ymag().abs(), &what("ymag"))?,
-            near: o.znear(),
-            far: o.zfar(),
-        },
+        gltf::camera::Projection::Perspective(p) => {
+            Projection::Perspective { fov_y: finite_positive(p.yfov(), &what("yfov"))?, near: finite_positive(p.znear(), &what("znear"))? }
+        }
+        gltf::camera::Projection::Orthographic(o) => {
+            Projection::Orthographic { ymag: finite_positive(o.ymag().abs(), &what("ymag"))?, near: o.znear(), far: o.zfar() }
+        }
     };
     Ok(CameraDef { name: c.name().map(String::from), projection })
 }
@@ -409,11 +394,8 @@ fn camera(c: gltf::Camera) -> Result<CameraDef, String> {
 /// `{"constant_attenuation": kc, "linear_attenuation": kl, "quadratic_attenuation": kq,
 ///   "light_mode": "baked" | "mixed" | "dynamic"}`.
 fn light(l: gltf::khr_lights_punctual::Light) -> Result<LightDef, String> {
-    let extras: serde_json::Value = l
-        .extras()
-        .as_ref()
-        .and_then(|raw| serde_json::from_str(raw.get()).ok())
-        .unwrap_or(serde_json::Value::Null);
+    let extras: serde_json::Value =
+        l.extras().as_ref().and_then(|raw| serde_json::from_str(raw.get()).ok()).unwrap_or(serde_json::Value::Null);
     let factor = |k: &str| extras.get(k).and_then(|v| v.as_f64()).map(|v| v as f32);
     let attenuation = match (factor("constant_attenuation"), factor("linear_attenuation"), factor("quadratic_attenuation")) {
         (None, None, None) => None,

@@ -21,12 +21,7 @@ pub(super) fn skin(s: &gltf::Skin, buffers: &[Vec<u8>]) -> Result<Skin, String> 
                 return Err(format!("skin {}: inverseBindMatrices must be MAT4", s.index()));
             }
             if m.len() / 16 < joints.len() {
-                return Err(format!(
-                    "skin {} has {} joints but only {} inverse bind matrices",
-                    s.index(),
-                    joints.len(),
-                    m.len() / 16
-                ));
+                return Err(format!("skin {} has {} joints but only {} inverse bind matrices", s.index(), joints.len(), m.len() / 16));
             }
             if m.iter().any(|v| !v.is_finite()) {
                 return Err(format!("skin {}: inverseBindMatrices hold NaN or infinite values", s.index()));
@@ -80,7 +75,12 @@ pub(super) fn animation(a: &gltf::Animation, buffers: &[Vec<u8>]) -> Result<Anim
         if values.len() != times.len() * per_key * comps {
             return Err(err(
                 ci,
-                format!("{} keyframes need {} values, the output accessor has {}", times.len(), times.len() * per_key, values.len() / comps),
+                format!(
+                    "{} keyframes need {} values, the output accessor has {}",
+                    times.len(),
+                    times.len() * per_key,
+                    values.len() / comps
+                ),
             ));
         }
         if values.iter().any(|v| !v.is_finite()) {
@@ -98,7 +98,12 @@ pub(super) fn animation(a: &gltf::Animation, buffers: &[Vec<u8>]) -> Result<Anim
 
 /// Reads JOINTS_n/WEIGHTS_n into [`Influences`]: every set, the largest [`MAX_INFLUENCES`]
 /// kept per vertex, weights renormalised to sum to 1.
-pub(super) fn influences(p: &gltf::Primitive, buffers: &[Vec<u8>], count: usize, warnings: &mut Vec<String>) -> Result<Option<Influences>, String> {
+pub(super) fn influences(
+    p: &gltf::Primitive,
+    buffers: &[Vec<u8>],
+    count: usize,
+    warnings: &mut Vec<String>,
+) -> Result<Option<Influences>, String> {
     use gltf::mesh::Semantic;
     let mut sets = Vec::new();
     for set in 0.. {
@@ -116,12 +121,8 @@ pub(super) fn influences(p: &gltf::Primitive, buffers: &[Vec<u8>], count: usize,
     if sets.is_empty() {
         return Ok(None);
     }
-    let mut out = Influences {
-        joints: vec![0; count * MAX_INFLUENCES],
-        weights: vec![0.0; count * MAX_INFLUENCES],
-        max_used: 1,
-        max_in_file: 0,
-    };
+    let mut out =
+        Influences { joints: vec![0; count * MAX_INFLUENCES], weights: vec![0.0; count * MAX_INFLUENCES], max_used: 1, max_in_file: 0 };
     let (mut renormalised, mut reduced, mut unweighted) = (false, false, false);
     let mut pairs: Vec<(u16, f32)> = Vec::with_capacity(4 * sets.len());
     for v in 0..count {

@@ -48,7 +48,8 @@ pub enum Prebaked {
 }
 
 impl BaseView {
-    pub const ALL: [BaseView; 6] = [BaseView::Final, BaseView::Albedo, BaseView::Normals, BaseView::Depth, BaseView::Flat, BaseView::Lightmap];
+    pub const ALL: [BaseView; 6] =
+        [BaseView::Final, BaseView::Albedo, BaseView::Normals, BaseView::Depth, BaseView::Flat, BaseView::Lightmap];
 
     fn shader_value(self) -> &'static str {
         match self {
@@ -186,7 +187,13 @@ impl BaseVariant {
         let unskinned = out.len();
         for i in 0..unskinned {
             let v = out[i];
-            if v.fog != FogMode::Off || v.base_uv_transform || v.emissive_texture || v.base_uv1 || !v.base_texture || v.prebaked == Prebaked::Lightmap {
+            if v.fog != FogMode::Off
+                || v.base_uv_transform
+                || v.emissive_texture
+                || v.base_uv1
+                || !v.base_texture
+                || v.prebaked == Prebaked::Lightmap
+            {
                 continue;
             }
             for (skin_influences, skin_textbook) in SKIN_MODES {
@@ -244,7 +251,14 @@ impl BaseVariant {
             ("VIEW_DEPTH", "3"),
             ("VIEW_FLAT", "4"),
             ("VIEW_LIGHTMAP", "5"),
-            ("PREBAKED", match self.prebaked { Prebaked::None => "0", Prebaked::Lightmap => "1", Prebaked::WorldMap => "2" }),
+            (
+                "PREBAKED",
+                match self.prebaked {
+                    Prebaked::None => "0",
+                    Prebaked::Lightmap => "1",
+                    Prebaked::WorldMap => "2",
+                },
+            ),
             ("PREBAKED_DIRECTION", if self.prebaked_direction { "1" } else { "0" }),
             ("EXTRA_LAYERS", extra.as_str()),
             ("VIEW", self.view.shader_value()),

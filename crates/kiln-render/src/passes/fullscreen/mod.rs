@@ -2,8 +2,8 @@
 //! stencil-count view draws one per count, stencil-tested).
 
 use crate::shaders::{self, VariantSource};
-use kiln_gl::{compose_source, glow, Buffer, Gl, GlError, Program, ShaderStage};
 use glow::HasContext;
+use kiln_gl::{compose_source, glow, Buffer, Gl, GlError, Program, ShaderStage};
 
 const VERTEX: &str = include_str!("fullscreen.vert");
 const RESOLVE: &str = include_str!("resolve.frag");
@@ -20,8 +20,18 @@ pub fn variants() -> Vec<VariantSource> {
             fragment: compose_source(ShaderStage::Fragment, &[], &[shaders::COLOR, RESOLVE]),
             attributes: ATTRIBUTES,
         },
-        VariantSource { name: "flat".into(), vertex: v.clone(), fragment: compose_source(ShaderStage::Fragment, &[], &[FLAT]), attributes: ATTRIBUTES },
-        VariantSource { name: "copy".into(), vertex: v, fragment: compose_source(ShaderStage::Fragment, &[], &[COPY]), attributes: ATTRIBUTES },
+        VariantSource {
+            name: "flat".into(),
+            vertex: v.clone(),
+            fragment: compose_source(ShaderStage::Fragment, &[], &[FLAT]),
+            attributes: ATTRIBUTES,
+        },
+        VariantSource {
+            name: "copy".into(),
+            vertex: v,
+            fragment: compose_source(ShaderStage::Fragment, &[], &[COPY]),
+            attributes: ATTRIBUTES,
+        },
     ]
 }
 
