@@ -8,9 +8,21 @@ use glam::{Mat4, Vec3, Vec4};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Projection {
     /// OpenGL-style perspective with the far plane at infinity. `fov_y` in radians.
-    Perspective { fov_y: f32, near: f32 },
+    Perspective {
+        /// Vertical field of view, radians.
+        fov_y: f32,
+        /// Near plane distance.
+        near: f32,
+    },
     /// Orthographic; `xmag`/`ymag` are half extents as in glTF. The width follows the aspect.
-    Orthographic { ymag: f32, near: f32, far: f32 },
+    Orthographic {
+        /// Half the view's height.
+        ymag: f32,
+        /// Near plane distance.
+        near: f32,
+        /// Far plane distance.
+        far: f32,
+    },
 }
 
 impl Projection {
@@ -30,6 +42,7 @@ impl Projection {
         }
     }
 
+    /// The near plane's distance from the eye.
     pub fn near(&self) -> f32 {
         match *self {
             Projection::Perspective { near, .. } | Projection::Orthographic { near, .. } => near,
@@ -55,6 +68,7 @@ pub fn infinite_perspective(fov_y: f32, aspect: f32, near: f32) -> Mat4 {
 pub struct Camera {
     /// View-from-world.
     pub view: Mat4,
+    /// How it projects.
     pub projection: Projection,
 }
 
@@ -89,14 +103,29 @@ impl Camera {
     /// The default camera of the contract: it looks at the centre of `bounds` from the
     /// direction [`FRAMING_DIRECTION`], far enough that the bounding sphere fits the smaller
     /// field of view with a 5% margin. `near` defaults to [`default_near`].
+    ///
+    /// Never fails: bounds too large to frame in `f32` (the importer refuses them, but posed
+    /// or combined scenes can still reach them) fall back to framing the unit sphere about the
+    /// origin, and a field of view outside (0, pi) to 50 degrees.
     pub fn frame_bounds(bounds: &Aabb, fov_y: f32, aspect: f32, near: Option<f32>) -> Self {
+        let fov_y = if fov_y > 0.0 && fov_y < std::f32::consts::PI { fov_y } else { 50f32.to_radians() };
+        let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
+        let near = near.unwrap_or_else(|| default_near(bounds));
+        let near = if near.is_finite() && near > 0.0 { near } else { 0.01 };
         let (center, radius) = if bounds.is_empty() { (Vec3::ZERO, 1.0) } else { (bounds.center(), bounds.radius().max(1e-4)) };
         let fov_x = 2.0 * ((fov_y * 0.5).tan() * aspect).atan();
         let half = 0.5 * fov_y.min(fov_x);
-        let distance = 1.05 * radius / half.sin();
-        let eye = center + FRAMING_DIRECTION.normalize() * distance;
-        let near = near.unwrap_or_else(|| default_near(bounds));
-        Self::look_at(eye, center, Vec3::Y, Projection::Perspective { fov_y, near }).expect("framing direction is never parallel to +Y")
+        let place = |center: Vec3, radius: f32| {
+            let eye = center + FRAMING_DIRECTION.normalize() * (1.05 * radius / half.sin());
+            Self::look_at(eye, center, Vec3::Y, Projection::Perspective { fov_y, near })
+        };
+        match place(center, radius) {
+            Ok(camera) if camera.view.is_finite() => camera,
+            _ => Self {
+                view: Mat4::look_at_rh(FRAMING_DIRECTION.normalize() * 3.0, Vec3::ZERO, Vec3::Y),
+                projection: Projection::Perspective { fov_y, near: 0.01 },
+            },
+        }
     }
 }
 
@@ -133,5 +162,16 @@ mod tests {
         let d = cam.eye().length();
         assert!(d * (25f32.to_radians()).sin() >= 3f32.sqrt());
         assert!((cam.forward() + cam.eye().normalize()).length() < 1e-5);
+    }
+
+    #[test]
+    fn framing_never_panics_on_bounds_too_large_for_f32() {
+        for reach in [1e30f32, f32::MAX, f32::INFINITY] {
+            let b = Aabb { min: Vec3::splat(-reach), max: Vec3::splat(reach) };
+            let cam = Camera::frame_bounds(&b, 50f32.to_radians(), 4.0 / 3.0, None);
+            assert!(cam.view.is_finite() && cam.projection.near().is_finite(), "{reach}");
+        }
+        let b = Aabb { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) };
+        assert!(Camera::frame_bounds(&b, f32::NAN, 0.0, Some(f32::INFINITY)).view.is_finite());
     }
 }

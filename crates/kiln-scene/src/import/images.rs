@@ -1,13 +1,12 @@
 //! Image decoding (PNG, JPEG; buffer views, data: URIs and files) and sampler translation.
 
 use crate::{Filter, Image, Sampler, Texture, Wrap};
-use std::path::Path;
 
 /// Images above this many pixels a side are refused: no GLES2 GPU samples them, and the
 /// decoder should not allocate for a forged header.
 const MAX_IMAGE_SIDE: u32 = 16384;
 
-pub(super) fn decode(img: &gltf::Image, buffers: &[Vec<u8>], base: &Path) -> Result<Image, String> {
+pub(super) fn decode(img: &gltf::Image, buffers: &[Vec<u8>], access: &super::files::Access) -> Result<Image, String> {
     let name = img.name().map(String::from).unwrap_or_else(|| format!("image {}", img.index()));
     let bytes: std::borrow::Cow<[u8]> = match img.source() {
         gltf::image::Source::View { view, .. } => {
@@ -18,7 +17,9 @@ pub(super) fn decode(img: &gltf::Image, buffers: &[Vec<u8>], base: &Path) -> Res
                 None => return Err(format!("{name}: its bufferView runs past the end of the buffer")),
             }
         }
-        gltf::image::Source::Uri { uri, .. } => std::borrow::Cow::Owned(super::read_uri(base, uri).map_err(|e| format!("{name}: {e}"))?),
+        gltf::image::Source::Uri { uri, .. } => {
+            std::borrow::Cow::Owned(access.read_uri(uri).map_err(|e| format!("images[{}].uri {e}", img.index()))?)
+        }
     };
     let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes[..])).with_guessed_format().map_err(|e| format!("{name}: {e}"))?;
     let mut limits = image::Limits::default();

@@ -40,7 +40,13 @@ pub(super) fn primitive(p: &gltf::Primitive, buffers: &[Vec<u8>], warnings: &mut
     }
     let pos_acc = p.get(&Semantic::Positions).ok_or("it has no POSITION attribute")?;
     let count = pos_acc.count();
-    let (pos, _) = attribute(p, Semantic::Positions, buffers, &[3], count)?.unwrap();
+    let (pos, _) = attribute(p, Semantic::Positions, buffers, &[3], count)?.ok_or("it has no POSITION attribute")?;
+    if let Some(far) = pos.iter().find(|v| !(v.abs() <= super::MAX_COORDINATE)) {
+        return Err(format!(
+            "POSITION holds the coordinate {far:e}, beyond {:e}, the largest kiln accepts (lengths computed from it would overflow)",
+            super::MAX_COORDINATE
+        ));
+    }
     let positions = vec3s(&pos);
     let raw_indices = match p.indices() {
         Some(acc) => read_indices(&acc, buffers)?,

@@ -2,43 +2,51 @@
 
 mod accessor;
 mod baked;
+mod files;
 mod images;
 mod mesh;
+mod objects;
 mod skin;
+mod validate;
 
-use crate::{AlphaMode, CameraDef, ImportError, LightDef, LightKind, LightMode, Material, Mesh, Node, Projection, Scene, TextureRef, Trs};
-use base64::Engine;
+use crate::{AlphaMode, ImportError, Material, Mesh, Node, Scene, TextureRef, Trs};
 use glam::{Mat3, Mat4, Vec3, Vec4};
 use std::path::{Path, PathBuf};
 
-/// Extensions kiln implements. A file that requires any other is refused.
-pub const SUPPORTED_EXTENSIONS: &[&str] =
-    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_mesh_quantization", "KHR_texture_transform", "KILN_lightmaps"];
+pub use validate::SUPPORTED_EXTENSIONS;
+use validate::{check_container, check_required_extensions, describe_parse_error, validate};
 
-/// Refuse files larger than this before reading them: no real level comes near it, and a
-/// hostile file should not make kiln read gigabytes.
-const MAX_FILE_BYTES: u64 = 2 << 30;
+/// The largest coordinate magnitude kiln accepts, in positions and in the scene's world-space
+/// bounds. kiln computes lengths and squared distances in `f32`, which overflow to infinity
+/// near 1e19; nothing real (a planet in millimetres is 1e10) comes near this.
+pub const MAX_COORDINATE: f32 = 1e15;
 
+/// How [`load`] reads a file.
 #[derive(Clone, Debug, Default)]
 pub struct ImportOptions {
     /// Skip decoding images (for `kiln info`, which only counts them).
     pub skip_images: bool,
+    /// Folders, besides the glTF file's own, that its external URIs (buffers, images) may
+    /// name files in, relative or absolute (the CLI's `--allow-path DIR`). Without them kiln
+    /// reads only files inside the glTF file's folder: a relative URI that climbs out of it
+    /// (`../`, `%2e%2e/`, `sub/../../`, a symlink) and every absolute path is refused.
+    pub allowed_dirs: Vec<PathBuf>,
 }
 
 /// Imports a .gltf or .glb file.
 pub fn load(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Scene, ImportError> {
     let path = path.as_ref();
     let bytes = read_file(path).map_err(|cause| ImportError::new(path, cause))?;
-    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    load_from_bytes(&bytes, &base, path, options)
+    load_from_bytes(&bytes, &folder_of(path), path, options)
+}
+
+/// The folder a file's relative URIs resolve against.
+fn folder_of(path: &Path) -> PathBuf {
+    path.parent().map(Path::to_path_buf).unwrap_or_default()
 }
 
 fn read_file(path: &Path) -> Result<Vec<u8>, String> {
-    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read the file: {e}"))?;
-    if meta.len() > MAX_FILE_BYTES {
-        return Err(format!("the file is {} bytes, more than kiln accepts ({MAX_FILE_BYTES})", meta.len()));
-    }
-    std::fs::read(path).map_err(|e| format!("cannot read the file: {e}"))
+    files::read_regular_file(path).map_err(|e| format!("cannot read the file: {e}"))
 }
 
 /// A glTF file as it is stored, checked as [`load`] checks it (container, schema and index
@@ -56,40 +64,39 @@ pub struct RawGltf {
     pub buffers: Vec<Vec<u8>>,
     /// The folder relative URIs resolve against.
     pub base: PathBuf,
+    /// Which files `read_uri` may read.
+    access: files::Access,
 }
 
 impl RawGltf {
-    /// Reads a data: URI or a file beside the glTF file, with the importer's checks (regular
-    /// files only, size limit).
+    /// Reads a data: URI or a file the glTF file names, with the importer's checks (the
+    /// file-access rule of [`ImportOptions::allowed_dirs`], regular files only, size limit).
     pub fn read_uri(&self, uri: &str) -> Result<Vec<u8>, String> {
-        read_uri(&self.base, uri)
+        self.access.read_uri(uri)
     }
 }
 
-/// Reads and checks a .gltf or .glb file without decoding it (see [`RawGltf`]).
+/// Reads and checks a .gltf or .glb file without decoding it (see [`RawGltf`]), reading only
+/// files inside its folder.
 pub fn load_raw(path: impl AsRef<Path>) -> Result<RawGltf, ImportError> {
+    load_raw_with(path, &ImportOptions::default())
+}
+
+/// [`load_raw`] with the file-access rule of `options` (`skip_images` does not matter: nothing
+/// is decoded).
+pub fn load_raw_with(path: impl AsRef<Path>, options: &ImportOptions) -> Result<RawGltf, ImportError> {
     let path = path.as_ref();
     let err = |cause: String| ImportError::new(path, cause);
     let bytes = read_file(path).map_err(err)?;
-    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     check_container(&bytes).map_err(err)?;
     let gltf = gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| err(describe_parse_error(e)))?;
     check_required_extensions(&gltf.document).map_err(err)?;
     validate(&gltf.document).map_err(err)?;
-    let importer = Importer { base: base.clone(), options: ImportOptions { skip_images: true } };
+    let importer = Importer::new(&folder_of(path), &ImportOptions { skip_images: true, allowed_dirs: options.allowed_dirs.clone() });
     let buffers = importer.load_buffers(&gltf.document, gltf.blob.as_deref()).map_err(err)?;
     let json = raw_json(&bytes).map_err(err)?;
-    Ok(RawGltf { root: gltf.document.into_json(), json, buffers, base })
-}
-
-fn check_required_extensions(doc: &gltf::Document) -> Result<(), String> {
-    if let Some(ext) = doc.extensions_required().find(|e| !SUPPORTED_EXTENSIONS.contains(e)) {
-        return Err(format!(
-            "the file requires the glTF extension {ext}, which kiln does not support (kiln supports {})",
-            SUPPORTED_EXTENSIONS.join(", ")
-        ));
-    }
-    Ok(())
+    let base = importer.access.base().to_path_buf();
+    Ok(RawGltf { root: gltf.document.into_json(), json, buffers, base, access: importer.access })
 }
 
 /// The file's JSON as generic JSON (the GLB JSON chunk, or the whole .gltf).
@@ -102,17 +109,22 @@ fn raw_json(bytes: &[u8]) -> Result<serde_json::Value, String> {
     serde_json::from_slice(&text).map_err(|e| format!("invalid glTF JSON: {e}"))
 }
 
-/// Imports glTF or GLB bytes. `base` resolves relative URIs; `name` is used in errors.
+/// Imports glTF or GLB bytes. `base` resolves relative URIs (and is the folder the file-access
+/// rule keeps them in); `name` is used in errors.
 pub fn load_from_bytes(bytes: &[u8], base: &Path, name: &Path, options: &ImportOptions) -> Result<Scene, ImportError> {
-    Importer { base: base.to_path_buf(), options: options.clone() }.run(bytes).map_err(|cause| ImportError::new(name, cause))
+    Importer::new(base, options).run(bytes).map_err(|cause| ImportError::new(name, cause))
 }
 
 struct Importer {
-    base: PathBuf,
-    options: ImportOptions,
+    access: files::Access,
+    skip_images: bool,
 }
 
 impl Importer {
+    fn new(base: &Path, options: &ImportOptions) -> Self {
+        Importer { access: files::Access::new(base, &options.allowed_dirs), skip_images: options.skip_images }
+    }
+
     fn run(&self, bytes: &[u8]) -> Result<Scene, String> {
         check_container(bytes)?;
         let gltf = gltf::Gltf::from_slice_without_validation(bytes).map_err(describe_parse_error)?;
@@ -130,10 +142,10 @@ impl Importer {
         }
         validate(doc)?;
         let buffers = self.load_buffers(doc, gltf.blob.as_deref())?;
-        scene.images = if self.options.skip_images {
+        scene.images = if self.skip_images {
             doc.images().map(|i| crate::Image::solid(&format!("image {}", i.index()), [255; 4])).collect()
         } else {
-            doc.images().map(|i| images::decode(&i, &buffers, &self.base)).collect::<Result<_, _>>()?
+            doc.images().map(|i| images::decode(&i, &buffers, &self.access)).collect::<Result<_, _>>()?
         };
         scene.textures = doc.textures().map(images::texture).collect();
         scene.materials = doc.materials().map(material).collect();
@@ -152,9 +164,9 @@ impl Importer {
             })
             .collect::<Result<_, String>>()?;
         check_texture_coordinates(&scene)?;
-        scene.cameras = doc.cameras().map(camera).collect::<Result<_, _>>()?;
+        scene.cameras = doc.cameras().map(objects::camera).collect::<Result<_, _>>()?;
         scene.lights = match doc.lights() {
-            Some(lights) => lights.map(light).collect::<Result<_, _>>()?,
+            Some(lights) => lights.map(objects::light).collect::<Result<_, _>>()?,
             None => Vec::new(),
         };
         scene.skins = doc.skins().map(|s| skin::skin(&s, &buffers)).collect::<Result<_, _>>()?;
@@ -163,8 +175,9 @@ impl Importer {
         skin::check_bindings(&scene)?;
         scene.roots = roots(doc, &scene.nodes)?;
         scene.update_world_transforms();
+        check_world(&scene)?;
         if scene.extensions_used.iter().any(|e| e == baked::EXTENSION) {
-            scene.baked = baked::read(&raw_json(bytes)?, &scene, !self.options.skip_images)?;
+            scene.baked = baked::read(&raw_json(bytes)?, &scene, !self.skip_images)?;
         }
         Ok(scene)
     }
@@ -176,7 +189,7 @@ impl Importer {
                     gltf::buffer::Source::Bin => {
                         blob.ok_or_else(|| format!("buffer {} refers to the GLB binary chunk, which is missing", b.index()))?.to_vec()
                     }
-                    gltf::buffer::Source::Uri(uri) => self.read_uri(uri).map_err(|e| format!("buffer {}: {e}", b.index()))?,
+                    gltf::buffer::Source::Uri(uri) => self.access.read_uri(uri).map_err(|e| format!("buffers[{}].uri {e}", b.index()))?,
                 };
                 if data.len() < b.length() {
                     return Err(format!(
@@ -192,123 +205,6 @@ impl Importer {
                 Ok(data)
             })
             .collect()
-    }
-
-    /// Reads a data: URI or a file relative to the glTF file.
-    fn read_uri(&self, uri: &str) -> Result<Vec<u8>, String> {
-        read_uri(&self.base, uri)
-    }
-}
-
-pub(crate) fn read_uri(base: &Path, uri: &str) -> Result<Vec<u8>, String> {
-    if let Some(rest) = uri.strip_prefix("data:") {
-        let (meta, payload) = rest.split_once(',').ok_or("malformed data: URI (no comma)")?;
-        if !meta.ends_with(";base64") {
-            return Err("data: URIs must be base64-encoded".into());
-        }
-        return base64::engine::general_purpose::STANDARD.decode(payload.trim()).map_err(|e| format!("bad base64 in a data: URI: {e}"));
-    }
-    let decoded = percent_decode(uri);
-    let path = base.join(&decoded);
-    let cannot = |e: &dyn std::fmt::Display| format!("cannot read {}: {e}", path.display());
-    // A device or FIFO (/dev/zero, /dev/stdin) would never end or never start: regular files only.
-    let meta = std::fs::metadata(&path).map_err(|e| cannot(&e))?;
-    if !meta.is_file() {
-        return Err(cannot(&"not a regular file"));
-    }
-    if meta.len() > MAX_FILE_BYTES {
-        return Err(cannot(&format_args!("{} bytes, more than kiln accepts ({MAX_FILE_BYTES})", meta.len())));
-    }
-    std::fs::read(&path).map_err(|e| cannot(&e))
-}
-
-/// URIs in glTF are percent-encoded (spaces as %20).
-fn percent_decode(s: &str) -> String {
-    let hex = |c: u8| (c as char).to_digit(16).map(|d| d as u8);
-    let b = s.as_bytes();
-    let mut out = Vec::with_capacity(b.len());
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'%' && i + 2 < b.len() {
-            if let (Some(h), Some(l)) = (hex(b[i + 1]), hex(b[i + 2])) {
-                out.push(h << 4 | l);
-                i += 3;
-                continue;
-            }
-        }
-        out.push(b[i]);
-        i += 1;
-    }
-    String::from_utf8_lossy(&out).into_owned()
-}
-
-/// What the `gltf` crate does not check about the container: an empty file, one that is neither
-/// GLB nor JSON, and the GLB header (it panics on a declared length under 12 bytes and ignores
-/// one shorter than the file).
-fn check_container(bytes: &[u8]) -> Result<(), String> {
-    if bytes.is_empty() {
-        return Err("the file is empty".into());
-    }
-    if bytes.starts_with(b"glTF") || (bytes.len() < 12 && b"glTF".starts_with(&bytes[..bytes.len().min(4)])) {
-        let word = |at: usize| bytes.get(at..at + 4).map(|w| u32::from_le_bytes([w[0], w[1], w[2], w[3]]));
-        let (Some(version), Some(length)) = (word(4), word(8)) else {
-            return Err(format!(
-                "not a valid GLB file: {} bytes, shorter than the 12-byte GLB header; the file may be truncated",
-                bytes.len()
-            ));
-        };
-        if version != 2 {
-            return Err(format!("GLB version {version}: kiln reads glTF 2.0 (GLB version 2) only"));
-        }
-        if length as usize != bytes.len() {
-            return Err(format!(
-                "not a valid GLB file: its header gives its length as {length} bytes but the file holds {}; \
-                 the file may be truncated or corrupted",
-                bytes.len()
-            ));
-        }
-        return Ok(());
-    }
-    let text = bytes.strip_prefix("\u{feff}".as_bytes()).unwrap_or(bytes);
-    if text.iter().find(|b| !b.is_ascii_whitespace()) != Some(&b'{') {
-        return Err("neither a GLB file (no \"glTF\" magic) nor glTF JSON (no '{'); the file may be corrupted".into());
-    }
-    Ok(())
-}
-
-fn describe_parse_error(e: gltf::Error) -> String {
-    match e {
-        gltf::Error::Binary(b) => format!("not a valid GLB file ({b:?}); the file may be truncated or corrupted"),
-        gltf::Error::Deserialize(d) => format!("invalid glTF JSON: {d}"),
-        other => format!("cannot parse: {other}"),
-    }
-}
-
-/// Runs the `gltf` crate's index and schema validation, minus its own extension allow-list
-/// (kiln checked `extensionsRequired` against what it supports already).
-fn validate(doc: &gltf::Document) -> Result<(), String> {
-    use gltf::json::validation::Validate;
-    let mut root = doc.as_json().clone();
-    root.extensions_required.clear();
-    // gltf-json's primitive check looks up the POSITION accessor before the index is checked,
-    // and panics when it is out of range.
-    for (m, mesh) in root.meshes.iter().enumerate() {
-        for (p, prim) in mesh.primitives.iter().enumerate() {
-            let position = prim.attributes.get(&gltf::json::validation::Checked::Valid(gltf::json::mesh::Semantic::Positions));
-            if let Some(i) = position.filter(|i| i.value() >= root.accessors.len()) {
-                return Err(format!(
-                    "invalid glTF: meshes[{m}].primitives[{p}].attributes[\"POSITION\"]: accessor {} does not exist",
-                    i.value()
-                ));
-            }
-        }
-    }
-    let mut errors = Vec::new();
-    root.validate(&root, gltf::json::Path::new, &mut |path, error| errors.push(format!("{}: {error}", path())));
-    match errors.first() {
-        None => Ok(()),
-        Some(first) if errors.len() == 1 => Err(format!("invalid glTF: {first}")),
-        Some(first) => Err(format!("invalid glTF: {first} (and {} more problems)", errors.len() - 1)),
     }
 }
 
@@ -369,76 +265,6 @@ fn check_texture_coordinates(scene: &Scene) -> Result<(), String> {
     Ok(())
 }
 
-fn finite_positive(v: f32, what: &str) -> Result<f32, String> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(format!("{what} must be a positive finite number, not {v}"))
-    }
-}
-
-fn camera(c: gltf::Camera) -> Result<CameraDef, String> {
-    let what = |f: &str| format!("camera {} {f}", c.index());
-    let projection = match c.projection() {
-        gltf::camera::Projection::Perspective(p) => {
-            Projection::Perspective { fov_y: finite_positive(p.yfov(), &what("yfov"))?, near: finite_positive(p.znear(), &what("znear"))? }
-        }
-        gltf::camera::Projection::Orthographic(o) => {
-            Projection::Orthographic { ymag: finite_positive(o.ymag().abs(), &what("ymag"))?, near: o.znear(), far: o.zfar() }
-        }
-    };
-    Ok(CameraDef { name: c.name().map(String::from), projection })
-}
-
-/// kiln reads OpenGL attenuation factors and a light mode from a light's `extras`:
-/// `{"constant_attenuation": kc, "linear_attenuation": kl, "quadratic_attenuation": kq,
-///   "light_mode": "baked" | "mixed" | "dynamic"}`.
-fn light(l: gltf::khr_lights_punctual::Light) -> Result<LightDef, String> {
-    let extras: serde_json::Value =
-        l.extras().as_ref().and_then(|raw| serde_json::from_str(raw.get()).ok()).unwrap_or(serde_json::Value::Null);
-    let factor = |k: &str| extras.get(k).and_then(|v| v.as_f64()).map(|v| v as f32);
-    let attenuation = match (factor("constant_attenuation"), factor("linear_attenuation"), factor("quadratic_attenuation")) {
-        (None, None, None) => None,
-        (kc, kl, kq) => Some([kc.unwrap_or(0.0), kl.unwrap_or(0.0), kq.unwrap_or(0.0)]),
-    };
-    let mode = match extras.get("light_mode").and_then(|v| v.as_str()) {
-        None => LightMode::default(),
-        Some(s) => s.parse().map_err(|e| format!("light {}: {e}", l.index()))?,
-    };
-    let kind = match l.kind() {
-        gltf::khr_lights_punctual::Kind::Directional => LightKind::Directional,
-        gltf::khr_lights_punctual::Kind::Point => LightKind::Point,
-        gltf::khr_lights_punctual::Kind::Spot { inner_cone_angle, outer_cone_angle } => {
-            LightKind::Spot { inner_cone: inner_cone_angle, outer_cone: outer_cone_angle }
-        }
-    };
-    let color = Vec3::from_array(l.color());
-    if !color.is_finite() || !l.intensity().is_finite() {
-        return Err(format!("light {}: colour and intensity must be finite", l.index()));
-    }
-    Ok(LightDef {
-        name: l.name().map(String::from),
-        kind,
-        color,
-        intensity: l.intensity(),
-        range: l.range().filter(|r| *r > 0.0),
-        attenuation,
-        mode,
-    })
-}
-
-impl std::str::FromStr for LightMode {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "baked" => Ok(LightMode::Baked),
-            "mixed" => Ok(LightMode::Mixed),
-            "dynamic" => Ok(LightMode::Dynamic),
-            _ => Err(format!("unknown light mode {s:?} (expected baked, mixed or dynamic)")),
-        }
-    }
-}
-
 fn nodes(doc: &gltf::Document) -> Result<Vec<Node>, String> {
     let mut nodes: Vec<Node> = doc
         .nodes()
@@ -487,18 +313,61 @@ fn nodes(doc: &gltf::Document) -> Result<Vec<Node>, String> {
             nodes[c].parent = Some(i);
         }
     }
-    // With one parent per node, a cycle is a walk upwards that never ends.
+    check_acyclic(&nodes)?;
+    Ok(nodes)
+}
+
+/// With one parent per node, a cycle is a walk upwards that never reaches a root. Each walk
+/// stops at the first node an earlier walk finished, so every node is walked once: linear in
+/// the node count however deep the hierarchy (a quadratic check took minutes on a chain of
+/// 100,000 nodes).
+fn check_acyclic(nodes: &[Node]) -> Result<(), String> {
+    #[derive(Clone, Copy, PartialEq)]
+    enum State {
+        Unseen,
+        OnThisWalk,
+        ReachesARoot,
+    }
+    let mut state = vec![State::Unseen; nodes.len()];
+    let mut walk = Vec::new();
     for start in 0..nodes.len() {
-        let mut at = start;
-        for _ in 0..=nodes.len() {
-            match nodes[at].parent {
-                Some(p) if p == start => return Err(format!("the node hierarchy has a cycle through node {start}")),
-                Some(p) => at = p,
-                None => break,
+        let mut at = Some(start);
+        while let Some(i) = at {
+            match state[i] {
+                State::ReachesARoot => break,
+                State::OnThisWalk => return Err(format!("nodes[{i}]: the node hierarchy has a cycle through node {i}")),
+                State::Unseen => {
+                    state[i] = State::OnThisWalk;
+                    walk.push(i);
+                    at = nodes[i].parent;
+                }
             }
         }
+        for i in walk.drain(..) {
+            state[i] = State::ReachesARoot;
+        }
     }
-    Ok(nodes)
+    Ok(())
+}
+
+/// World transforms that overflow (scales multiplied down a deep hierarchy) or geometry placed
+/// beyond [`MAX_COORDINATE`] would turn into infinities in the renderer's framing and depth
+/// math.
+fn check_world(scene: &Scene) -> Result<(), String> {
+    if let Some(i) = scene.nodes.iter().position(|n| n.in_scene && !n.world.is_finite()) {
+        return Err(format!("nodes[{i}]: its world transform is not finite (the transforms of it and its ancestors overflow)"));
+    }
+    let b = scene.bounds();
+    if !b.is_empty() {
+        let reach = b.min.abs().max(b.max.abs()).max_element();
+        if !(reach <= MAX_COORDINATE) {
+            return Err(format!(
+                "the scene's world-space bounds reach {reach:e}, beyond {MAX_COORDINATE:e}, the largest coordinate kiln accepts \
+                 (node transforms place geometry too far out)"
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn roots(doc: &gltf::Document, nodes: &[Node]) -> Result<Vec<usize>, String> {
