@@ -12,6 +12,47 @@ pub enum GlError {
     Framebuffer(String),
     #[error("{0}")]
     Unsupported(String),
+    /// `glGetError` reported a fault after `during` (`--gl-debug` checks after every step).
+    #[error("GL error {code} ({name}) after {during}")]
+    Fault {
+        /// What kiln had just done.
+        during: String,
+        /// The error code.
+        code: u32,
+        /// Its GL name.
+        name: &'static str,
+    },
+}
+
+/// Reads every pending `glGetError` code; the first one becomes a [`GlError::Fault`] naming
+/// `during`.
+pub fn check_errors(gl: &glow::Context, during: impl FnOnce() -> String) -> Result<(), GlError> {
+    use glow::HasContext;
+    let mut first = None;
+    // GL keeps one flag per error kind: read until NO_ERROR (bounded, in case a broken
+    // driver never clears them).
+    for _ in 0..16 {
+        // SAFETY: glGetError has no preconditions beyond a current context.
+        let code = unsafe { gl.get_error() };
+        if code == glow::NO_ERROR {
+            break;
+        }
+        first.get_or_insert(code);
+    }
+    match first {
+        None => Ok(()),
+        Some(code) => {
+            let name = match code {
+                glow::INVALID_ENUM => "GL_INVALID_ENUM",
+                glow::INVALID_VALUE => "GL_INVALID_VALUE",
+                glow::INVALID_OPERATION => "GL_INVALID_OPERATION",
+                glow::INVALID_FRAMEBUFFER_OPERATION => "GL_INVALID_FRAMEBUFFER_OPERATION",
+                glow::OUT_OF_MEMORY => "GL_OUT_OF_MEMORY",
+                _ => "unknown",
+            };
+            Err(GlError::Fault { during: during(), code, name })
+        }
+    }
 }
 
 impl GlError {

@@ -13,15 +13,17 @@ mod caps;
 mod context;
 mod error;
 mod program;
+mod state;
 mod target;
 mod texture;
 
 pub use buffer::Buffer;
 pub use caps::Capabilities;
 pub use context::HeadlessContext;
-pub use error::GlError;
+pub use error::{check_errors, GlError};
 pub use glow;
 pub use program::{compose_source, Program, ShaderStage};
+pub use state::{BlendState, Compare, Cull, DepthState, Factor, Rect, RenderState, StateCache, StencilOp, StencilOps, StencilState};
 pub use target::{ColorFormat, RenderTarget};
 pub use texture::{upload_plan, MinFilter, SamplerState, Texture2D, UploadPlan, WrapMode};
 
