@@ -42,8 +42,8 @@ pub struct RenderArgs {
     /// Exposure in stops: linear colour is multiplied by 2^EV before sRGB encoding
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub exposure: f32,
-    /// What to draw: final, albedo, normals (n*0.5+0.5, not sRGB) or depth (linear, not sRGB)
-    #[arg(long, default_value = "final")]
+    /// What to draw
+    #[arg(long, value_enum, default_value_t = View::Final)]
     pub view: View,
     /// Depth view range NEAR,FAR along the view axis (default: the scene's bounds as seen from the camera)
     #[arg(long, value_parser = args::range)]
@@ -85,9 +85,8 @@ pub struct RenderArgs {
     /// Do not scissor lights to their screen bounds (for comparison)
     #[arg(long)]
     pub no_scissor: bool,
-    /// How a baked file lights dynamic geometry: world (one world-space map), world-directional
-    /// (a map per light times the direction factor), vertex or pixel (the OpenGL light model)
-    #[arg(long, default_value = "world-directional")]
+    /// How a baked file lights dynamic geometry
+    #[arg(long, value_enum, default_value_t = kiln_render::DynamicLighting::WorldDirectional)]
     pub dynamic_lighting: kiln_render::DynamicLighting,
     /// Ignore a baked file's lightmaps and light everything dynamically
     #[arg(long)]
@@ -95,15 +94,22 @@ pub struct RenderArgs {
     /// Print what the frame drew (shadowed lights, volume casters, z-fail casters, silhouette quads)
     #[arg(long)]
     pub stats: bool,
+    /// Check glGetError after every step of the frame and stop at the first GL fault
+    /// (also KILN_GL_DEBUG=1)
+    #[arg(long)]
+    pub gl_debug: bool,
     /// Skinning shaders: unrolled (1, 2, 4 or 8 influences, chosen per primitive) or the
     /// talk's textbook loop, kept for comparison
     #[arg(long, default_value = "unrolled", value_parser = ["unrolled", "textbook"])]
     pub skinning: String,
+    #[command(flatten)]
+    pub files: args::FileAccess,
 }
 
 impl RenderArgs {
-    /// The render options `kiln view` shares: the scene, its characters and the start time.
-    pub fn for_view(scene: PathBuf, add: Vec<String>, time: Option<f32>) -> Self {
+    /// The render options `kiln view` shares: the scene, its characters, the start time and
+    /// the file-access rule.
+    pub fn for_view(scene: PathBuf, add: Vec<String>, time: Option<f32>, files: args::FileAccess) -> Self {
         use clap::Parser;
         #[derive(Parser)]
         struct Wrapper {
@@ -114,6 +120,7 @@ impl RenderArgs {
         w.args.scene = scene;
         w.args.add = add;
         w.args.time = time;
+        w.args.files = files;
         w.args
     }
 }
@@ -154,7 +161,8 @@ pub fn parse_add(s: &str) -> anyhow::Result<AddedCharacter> {
 
 /// Loads the scene with its characters and poses every clip that plays. Returns the scene.
 pub fn build_scene(a: &RenderArgs) -> anyhow::Result<Scene> {
-    let mut scene = load_scene(&a.scene)?;
+    let options = a.files.import_options();
+    let mut scene = load_scene(&a.scene, &options)?;
     let mode = if a.looping { kiln_anim::TimeMode::Loop } else { kiln_anim::TimeMode::Clamp };
     // (animation index, time) for each clip that plays.
     let mut playing: Vec<(usize, f32)> = Vec::new();
@@ -171,7 +179,7 @@ pub fn build_scene(a: &RenderArgs) -> anyhow::Result<Scene> {
     }
     for spec in &a.add {
         let add = parse_add(spec)?;
-        let character = load_scene(&add.path)?;
+        let character = load_scene(&add.path, &options)?;
         let anim = match &add.animation {
             Some(sel) => Some(kiln_anim::find_animation(&character, sel).map_err(|e| anyhow::anyhow!("{}: {e}", add.path.display()))?),
             None if !character.animations.is_empty() => Some(0),
@@ -255,8 +263,8 @@ pub fn choose_camera(a: &RenderArgs, scene: &Scene) -> anyhow::Result<Camera> {
     }
 }
 
-pub fn load_scene(path: &std::path::Path) -> anyhow::Result<Scene> {
-    let scene = kiln_scene::load(path, &ImportOptions::default())?;
+pub fn load_scene(path: &std::path::Path, options: &ImportOptions) -> anyhow::Result<Scene> {
+    let scene = kiln_scene::load(path, options)?;
     for w in &scene.warnings {
         eprintln!("kiln: warning: {}: {w}", path.display());
     }
@@ -276,6 +284,7 @@ pub fn frame_settings(a: &RenderArgs, camera: Camera) -> FrameSettings {
     f.scissor = !a.no_scissor;
     f.dynamic_lighting = a.dynamic_lighting;
     f.use_bake = !a.no_bake;
+    f.gl_debug |= a.gl_debug;
     f
 }
 

@@ -1,14 +1,35 @@
 //! kiln's renderer: it turns a [`kiln_scene::Scene`] into pixels through the GLES2 backend.
 //!
-//! The front end ([`Renderer::render`]) decides what to draw — visible instances, opaque
-//! before blended, blended sorted back to front — and each pass under [`passes`] owns its
-//! shaders and issues the GL calls for one job. Shaders are `#version 100`, composed from the
-//! shared chunks in `shaders/` and the pass's own sources by `#define` variants.
+//! Each frame, [`Renderer::render`] gathers a frame context (draw lists, lights, per-frame
+//! constants: `context`), plans the frame as a list of steps from it (`frame::plan`, pure and
+//! unit-tested) and walks the steps, each handed to the pass that owns its programs
+//! (`passes::surface`, `passes::shadow_volume`, `passes::fullscreen`). Passes state their
+//! whole GL state through `kiln_gl::StateCache`. Shaders are `#version 100`, composed from the
+//! shared chunks in `shaders/` and each pass's own sources by `#define` variants.
+//!
+//! Modules from the ground up: `settings`, `limits`, `attributes` and `error` need nothing
+//! else here; `gpu_scene` holds GPU resources; `draws` and `lights` describe a frame's
+//! content; `context` gathers them; `passes` draw; `frame` plans and runs.
 
-mod frame;
+#![deny(unsafe_op_in_unsafe_fn)]
+#![warn(missing_docs)]
+
+pub mod attributes;
+mod context;
+mod draws;
+mod error;
+pub mod frame;
 mod gpu_scene;
+pub mod limits;
+mod lights;
 pub mod passes;
+mod settings;
 pub mod shaders;
 
-pub use frame::{Casters, DynamicLighting, Fog, FrameSettings, FrameStats, RenderError, Renderer, View};
-pub use gpu_scene::GpuScene;
+pub use context::{DrawSet, FrameCtx, PassConstants};
+pub use draws::{AlphaKind, Draw, DrawLists};
+pub use error::RenderError;
+pub use frame::{FrameStats, Renderer};
+pub use gpu_scene::{GpuLightmaps, GpuPrimitive, GpuScene};
+pub use lights::FrameLight;
+pub use settings::{gl_debug_requested, Casters, DynamicLighting, Fog, FrameSettings, View};

@@ -2,7 +2,7 @@
 //! driver compiles and links it with the GLES2 minimums forced.
 
 use kiln_gl::{Capabilities, HeadlessContext, Program};
-use kiln_render::shaders::all_variants;
+use kiln_render::passes::all_variants;
 use std::process::Command;
 
 #[test]
@@ -52,7 +52,7 @@ fn variants_link_on_the_driver_with_gles2_minimums() {
     let ctx = HeadlessContext::new().expect("a headless GLES2 context");
     let caps = Capabilities::query(ctx.gl(), true);
     let variants = all_variants();
-    let sample = variants.iter().enumerate().filter(|(i, v)| i % 5 == 0 || !v.name.starts_with("base["));
+    let sample = variants.iter().enumerate().filter(|(i, v)| i % 5 == 0 || !v.name.starts_with("surface["));
     for (_, v) in sample {
         let p = Program::new(ctx.gl(), &v.name, &v.vertex, &v.fragment, v.attributes);
         if let Err(e) = p {

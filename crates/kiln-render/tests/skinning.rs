@@ -7,20 +7,9 @@ use glam::Vec3;
 use kiln_gl::{Capabilities, HeadlessContext};
 use kiln_render::{FrameSettings, Renderer, View};
 use kiln_scene::{Camera, Projection, Scene};
-use kiln_testkit::{cast_camera, iou, OracleCamera, RayScene};
-use std::path::PathBuf;
+use kiln_testkit::{asset, cast_camera, iou, OracleCamera, RayScene};
 
 const SIZE: u32 = 128;
-
-fn asset(path: &str) -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/models").join(path);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("skipping: {} is absent", p.display());
-        None
-    }
-}
 
 /// Renders `scene` (already posed) and returns (GPU coverage, oracle coverage).
 fn coverages(renderer: &mut Renderer, scene: &Scene) -> (Vec<bool>, Vec<bool>, OracleCamera) {
@@ -41,7 +30,7 @@ fn coverages(renderer: &mut Renderer, scene: &Scene) -> (Vec<bool>, Vec<bool>, O
 
 /// Every clip at its start, a third, two thirds and its end (or the rest pose without clips).
 fn check_asset(path: &str, textbook: bool) {
-    let Some(file) = asset(path) else { return };
+    let file = asset(path);
     let ctx = HeadlessContext::new().expect("a headless GLES2 context");
     let base = kiln_scene::load(&file, &Default::default()).unwrap();
     for minimums in [false, true] {
@@ -116,7 +105,7 @@ fn robot_43_joints_all_clips_split_into_palette_batches_under_the_minimums() {
 
 #[test]
 fn quad_skin_with_ten_influences_keeps_eight() {
-    let Some(file) = asset("quad_skin/quad_skin.glb") else { return };
+    let file = asset("quad_skin/quad_skin.glb");
     let scene = kiln_scene::load(&file, &Default::default()).unwrap();
     let inf = scene.meshes.iter().flat_map(|m| &m.primitives).find_map(|p| p.influences.as_ref()).unwrap();
     assert_eq!(inf.max_in_file, 10);
@@ -135,7 +124,7 @@ fn quad_skin_with_ten_influences_keeps_eight() {
 
 #[test]
 fn robot_renders_the_same_with_the_minimums_forced_as_without() {
-    let Some(file) = asset("robot/robot.glb") else { return };
+    let file = asset("robot/robot.glb");
     let ctx = HeadlessContext::new().unwrap();
     let mut scene = kiln_scene::load(&file, &Default::default()).unwrap();
     kiln_anim::apply_animation(&mut scene, 0, 1.3, kiln_anim::TimeMode::Clamp);

@@ -1,9 +1,13 @@
-//! Full-viewport passes: the resolve of the accumulation target and flat colour fills (the
-//! stencil-count view draws one per count, stencil-tested).
+//! Full-viewport passes: the resolve of the accumulation target, flat colour fills (the
+//! stencil-count view draws one per count, stencil-tested) and the copy to a window.
 
-use crate::shaders::{self, VariantSource};
+use crate::passes::VariantSource;
+use crate::shaders;
 use glow::HasContext;
-use kiln_gl::{compose_source, glow, Buffer, Gl, GlError, Program, ShaderStage};
+use kiln_gl::{
+    compose_source, glow, BlendState, Buffer, Compare, Factor, Gl, GlError, Program, RenderState, ShaderStage, StateCache,
+    StencilState, Texture2D,
+};
 
 const VERTEX: &str = include_str!("fullscreen.vert");
 const RESOLVE: &str = include_str!("resolve.frag");
@@ -11,6 +15,7 @@ const FLAT: &str = include_str!("flat.frag");
 const COPY: &str = include_str!("copy.frag");
 const ATTRIBUTES: &[(u32, &str)] = &[(0, "a_position")];
 
+/// The pass's programs: resolve, flat and copy.
 pub fn variants() -> Vec<VariantSource> {
     let v = compose_source(ShaderStage::Vertex, &[], &[VERTEX]);
     vec![
@@ -35,14 +40,20 @@ pub fn variants() -> Vec<VariantSource> {
     ]
 }
 
+/// Stencil counts 1..6 in distinct colours; 7 and more (and wrapped negatives) in white.
+const COUNT_COLORS: [[f32; 3]; 7] =
+    [[0.2, 0.4, 1.0], [0.1, 0.9, 0.3], [1.0, 0.9, 0.1], [1.0, 0.5, 0.0], [1.0, 0.1, 0.1], [0.9, 0.1, 0.9], [1.0, 1.0, 1.0]];
+
+/// The full-screen programs and the one triangle that covers the viewport.
 pub struct FullscreenPass {
-    pub resolve: Program,
-    pub flat: Program,
-    pub copy: Program,
+    resolve: Program,
+    flat: Program,
+    copy: Program,
     triangle: Buffer,
 }
 
 impl FullscreenPass {
+    /// Builds the programs and the triangle.
     pub fn new(gl: &Gl) -> Result<Self, GlError> {
         let mut v = variants().into_iter();
         let mut build = || {
@@ -56,9 +67,55 @@ impl FullscreenPass {
         Ok(Self { resolve, flat, copy, triangle })
     }
 
+    /// Exposes and sRGB-encodes the linear `scene` into the bound target, writing
+    /// `background` where nothing was drawn.
+    pub fn resolve(&self, gl: &Gl, state: &mut StateCache, scene: &Texture2D, size: [f32; 2], exposure: f32, background: [f32; 4]) {
+        state.apply(&RenderState::FULLSCREEN);
+        self.resolve.use_program();
+        scene.bind(0);
+        self.resolve.set_i32("u_scene", 0);
+        self.resolve.set_vec2("u_size", size);
+        self.resolve.set_f32("u_exposure", exposure);
+        self.resolve.set_vec4("u_background", background);
+        self.draw(gl);
+    }
+
+    /// Copies `image` into the bound target (a window's default framebuffer).
+    pub fn copy(&self, gl: &Gl, state: &mut StateCache, image: &Texture2D, size: [f32; 2]) {
+        state.apply(&RenderState::FULLSCREEN);
+        self.copy.use_program();
+        image.bind(0);
+        self.copy.set_i32("u_image", 0);
+        self.copy.set_vec2("u_size", size);
+        self.draw(gl);
+    }
+
+    /// The stencil view: one translucent fill per count, tested with stencil EQUAL (LEQUAL
+    /// for the last colour: counts of 7 and above).
+    pub fn stencil_counts(&self, gl: &Gl, state: &mut StateCache) {
+        self.flat.use_program();
+        let blend = BlendState {
+            reverse_subtract: false,
+            color: (Factor::SrcAlpha, Factor::OneMinusSrcAlpha),
+            alpha: (Factor::Zero, Factor::One),
+        };
+        for (i, c) in COUNT_COLORS.iter().enumerate() {
+            let count = i as i32 + 1;
+            let compare = if count < COUNT_COLORS.len() as i32 { Compare::Equal } else { Compare::LessEqual };
+            state.apply(&RenderState {
+                stencil: Some(StencilState::test(compare, count)),
+                blend: Some(blend),
+                ..RenderState::FULLSCREEN
+            });
+            self.flat.set_vec4("u_color", [c[0], c[1], c[2], 0.65]);
+            self.draw(gl);
+        }
+    }
+
     /// Draws the triangle with whichever program is bound.
-    pub fn draw(&self, gl: &Gl) {
+    fn draw(&self, gl: &Gl) {
         self.triangle.bind();
+        // SAFETY: attribute 0 reads two floats per vertex from the bound three-vertex buffer.
         unsafe {
             for loc in 1..8 {
                 gl.disable_vertex_attrib_array(loc);

@@ -1,15 +1,24 @@
 //! The shadow-volume pass: per light, the casters' volumes into the stencil buffer with
-//! two-sided stencil (glStencilOpSeparate), z-pass or z-fail per caster.
+//! two-sided stencil (`glStencilOpSeparate`), z-pass or z-fail per caster; and the debug
+//! view that draws the same volumes translucent.
 
-use crate::shaders::VariantSource;
-use glow::HasContext;
-use kiln_gl::{compose_source, glow, Buffer, Capabilities, Gl, GlError, Program, ShaderStage};
-use kiln_shadow::{CasterMesh, VolumeParts};
+use crate::context::FrameCtx;
+use crate::draws::Draw;
+use crate::gpu_scene::CasterRef;
+use crate::passes::VariantSource;
+use crate::settings::Casters;
+use crate::FrameStats;
+use kiln_gl::{
+    compose_source, BlendState, Capabilities, Compare, Cull, DepthState, Factor, Gl, GlError, Program, Rect, RenderState,
+    ShaderStage, StateCache, StencilOp, StencilOps, StencilState,
+};
+use kiln_shadow::eye_may_be_in_shadow;
 
 const VERTEX: &str = include_str!("volume.vert");
 const FRAGMENT: &str = include_str!("volume.frag");
 const ATTRIBUTES: &[(u32, &str)] = &[(0, "a_position")];
 
+/// The pass's one program.
 pub fn variants() -> Vec<VariantSource> {
     vec![VariantSource {
         name: "shadow-volume".into(),
@@ -29,128 +38,125 @@ pub enum Counting {
     ZFail,
 }
 
-/// A caster's volume data on the GPU: the doubled vertex buffer and an index buffer that is
-/// refilled per light.
-pub struct GpuCaster {
-    pub mesh: CasterMesh,
-    vertices: Buffer,
-    indices: Buffer,
-    /// u16 indices when 32-bit ones are unavailable (only for casters under 32,768 vertices).
-    wide: bool,
-    scratch: Vec<u32>,
-    /// The frame whose pose the positions hold (skinned casters re-skin once per frame).
-    pub posed_in_frame: u64,
-}
-
-impl GpuCaster {
-    /// `None` when the caster cannot be indexed on this GPU (too many vertices for u16).
-    pub fn new(gl: &Gl, caps: &Capabilities, mesh: CasterMesh) -> Result<Option<Self>, String> {
-        let wide = caps.element_index_uint();
-        if !wide && mesh.vertex_count() * 2 > 1 << 16 {
-            return Ok(None);
-        }
-        let vertices = Buffer::new(gl, glow::ARRAY_BUFFER, &vertex_bytes(&mesh), glow::DYNAMIC_DRAW)?;
-        let indices = Buffer::new(gl, glow::ELEMENT_ARRAY_BUFFER, &[], glow::STREAM_DRAW)?;
-        Ok(Some(Self { mesh, vertices, indices, wide, scratch: Vec::new(), posed_in_frame: 0 }))
-    }
-
-    /// Re-uploads positions after [`CasterMesh::set_positions`] (skinned casters).
-    pub fn upload_positions(&mut self) {
-        self.vertices.update(&vertex_bytes(&self.mesh), glow::DYNAMIC_DRAW);
-    }
-
-    /// Builds and draws the volume for `light_mesh_space`. Returns the side quad count.
-    pub fn draw(&mut self, gl: &Gl, light_mesh_space: glam::Vec4, mirrored: bool, counting: Counting) -> usize {
-        self.scratch.clear();
-        let parts = VolumeParts { caps: counting == Counting::ZFail };
-        let quads = self.mesh.volume_indices(light_mesh_space, mirrored, parts, &mut self.scratch);
-        if self.scratch.is_empty() {
-            return 0;
-        }
-        let (bytes, ty): (Vec<u8>, u32) = if self.wide {
-            (self.scratch.iter().flat_map(|i| i.to_le_bytes()).collect(), glow::UNSIGNED_INT)
-        } else {
-            (self.scratch.iter().flat_map(|&i| (i as u16).to_le_bytes()).collect(), glow::UNSIGNED_SHORT)
+impl Counting {
+    /// The counting state: colour and depth writes off, depth test LESS (the caps of a
+    /// caster coincide with its surface and must count as behind it), no culling, and the
+    /// two faces' operations set separately in one pass.
+    pub fn state(self, scissor: Option<Rect>) -> RenderState {
+        let (keep, incr, decr) = (StencilOp::Keep, StencilOp::IncrWrap, StencilOp::DecrWrap);
+        let (front, back) = match self {
+            Counting::ZPass => (
+                StencilOps { stencil_fail: keep, depth_fail: keep, pass: incr },
+                StencilOps { stencil_fail: keep, depth_fail: keep, pass: decr },
+            ),
+            Counting::ZFail => (
+                StencilOps { stencil_fail: keep, depth_fail: decr, pass: keep },
+                StencilOps { stencil_fail: keep, depth_fail: incr, pass: keep },
+            ),
         };
-        self.indices.update(&bytes, glow::STREAM_DRAW);
-        self.vertices.bind();
-        unsafe {
-            for loc in 1..8 {
-                gl.disable_vertex_attrib_array(loc);
-            }
-            gl.enable_vertex_attrib_array(0);
-            gl.vertex_attrib_pointer_f32(0, 4, glow::FLOAT, false, 0, 0);
-            self.indices.bind();
-            // Sides first, exactly where they are: an offset would push a side that runs
-            // close to its caster's own back face behind it, and lose that self-shadow.
-            let sides = (quads * 6).min(self.scratch.len());
-            gl.disable(glow::POLYGON_OFFSET_FILL);
-            if sides > 0 {
-                gl.draw_elements(glow::TRIANGLES, sides as i32, ty, 0);
-            }
-            // Caps coincide with the caster's surface: a small offset keeps them behind it
-            // even when the volume comes from CPU-skinned positions and the surface from the
-            // GPU's skinning.
-            if self.scratch.len() > sides {
-                gl.enable(glow::POLYGON_OFFSET_FILL);
-                let size = if ty == glow::UNSIGNED_INT { 4 } else { 2 };
-                gl.draw_elements(glow::TRIANGLES, (self.scratch.len() - sides) as i32, ty, (sides * size) as i32);
-                gl.disable(glow::POLYGON_OFFSET_FILL);
-            }
+        RenderState {
+            depth: DepthState { test: Some(Compare::Less), write: false },
+            stencil: Some(StencilState { compare: Compare::Always, reference: 0, front, back }),
+            cull: Cull::Off,
+            color_write: false,
+            scissor,
+            ..RenderState::OPAQUE
         }
-        quads
     }
 }
 
-fn vertex_bytes(mesh: &CasterMesh) -> Vec<u8> {
-    mesh.volume_vertices().iter().flatten().flat_map(|f| f.to_le_bytes()).collect()
+/// The volume program.
+pub struct ShadowVolumePass {
+    program: Program,
 }
 
-pub struct ShadowVolumePass {
-    pub program: Program,
+/// What a volume draw needs besides the pass: the context's GL and limits, the state cache
+/// and the frame's counters.
+pub struct VolumeTarget<'t> {
+    /// The context.
+    pub gl: &'t Gl,
+    /// Its limits (caster index width).
+    pub caps: &'t Capabilities,
+    /// The state cache.
+    pub state: &'t mut StateCache,
+    /// Counters for `--stats`.
+    pub stats: &'t mut FrameStats,
 }
 
 impl ShadowVolumePass {
+    /// Builds the program.
     pub fn new(gl: &Gl) -> Result<Self, GlError> {
         let v = &variants()[0];
         Ok(Self { program: Program::new(gl, &v.name, &v.vertex, &v.fragment, v.attributes)? })
     }
 
-    /// Stencil state for counting: colour and depth writes off, depth test LESS (the caps
-    /// of a caster coincide with its surface and must count as behind it), no culling, and
-    /// the two faces' operations set separately in one pass.
-    pub fn begin_counting(&self, gl: &Gl, counting: Counting) {
-        unsafe {
-            gl.color_mask(false, false, false, false);
-            gl.depth_mask(false);
-            gl.enable(glow::DEPTH_TEST);
-            gl.depth_func(glow::LESS);
-            gl.disable(glow::CULL_FACE);
-            gl.disable(glow::BLEND);
-            gl.enable(glow::STENCIL_TEST);
-            gl.stencil_func(glow::ALWAYS, 0, 0xFF);
-            gl.stencil_mask(0xFF);
-            // The offset the caps use (see `GpuCaster::draw`).
-            gl.polygon_offset(1.0, 2.0);
-            match counting {
-                Counting::ZPass => {
-                    gl.stencil_op_separate(glow::FRONT, glow::KEEP, glow::KEEP, glow::INCR_WRAP);
-                    gl.stencil_op_separate(glow::BACK, glow::KEEP, glow::KEEP, glow::DECR_WRAP);
-                }
-                Counting::ZFail => {
-                    gl.stencil_op_separate(glow::BACK, glow::KEEP, glow::INCR_WRAP, glow::KEEP);
-                    gl.stencil_op_separate(glow::FRONT, glow::KEEP, glow::DECR_WRAP, glow::KEEP);
-                }
-            }
-        }
+    fn bind(&self, ctx: &FrameCtx, light: usize, color: [f32; 4]) {
+        self.program.use_program();
+        self.program.set_mat4("u_viewProjection", &ctx.constants.view_proj.to_cols_array());
+        self.program.set_vec4("u_light", ctx.lights[light].world.to_array());
+        self.program.set_vec4("u_color", color);
     }
 
-    pub fn end_counting(&self, gl: &Gl) {
-        unsafe {
-            gl.disable(glow::POLYGON_OFFSET_FILL);
-            gl.color_mask(true, true, true, true);
-            gl.depth_mask(true);
-            gl.enable(glow::CULL_FACE);
+    /// Counts light `light`'s volumes from `casters` into the stencil, rasterised only
+    /// inside `scissor`.
+    pub fn count(&self, mut t: VolumeTarget, ctx: &FrameCtx, light: usize, casters: Casters, scissor: Option<Rect>) -> Result<(), GlError> {
+        self.bind(ctx, light, [0.0; 4]);
+        let eye = ctx.eye_sphere();
+        let world = ctx.lights[light].world;
+        for d in ctx.draws.opaque.iter().filter(|d| ctx.casts(casters, light, d)) {
+            let counting = if ctx.settings.force_zfail || eye_may_be_in_shadow(world, d.sphere, eye) {
+                Counting::ZFail
+            } else {
+                Counting::ZPass
+            };
+            let Some(quads) = self.draw_caster(&mut t, ctx, d, light, &counting.state(scissor), counting)? else {
+                continue;
+            };
+            t.stats.silhouette_quads += quads;
+            t.stats.volume_casters += 1;
+            t.stats.zfail_casters += (counting == Counting::ZFail) as usize;
         }
+        Ok(())
+    }
+
+    /// The shadow-volumes view: light `light`'s volumes translucent in its colour, depth
+    /// tested against the scene, both faces, premultiplied into the accumulation target.
+    pub fn show(&self, mut t: VolumeTarget, ctx: &FrameCtx, light: usize) -> Result<(), GlError> {
+        let l = &ctx.lights[light];
+        let c = l.color / l.color.max_element().max(1e-6);
+        let a = 0.18;
+        self.bind(ctx, light, [c.x * a, c.y * a, c.z * a, a]);
+        let state = RenderState {
+            depth: DepthState { test: Some(Compare::LessEqual), write: false },
+            blend: Some(BlendState {
+                reverse_subtract: false,
+                color: (Factor::One, Factor::OneMinusSrcAlpha),
+                alpha: (Factor::Zero, Factor::One),
+            }),
+            cull: Cull::Off,
+            ..RenderState::OPAQUE
+        };
+        for d in ctx.draws.opaque.iter().filter(|d| ctx.casts(ctx.settings.casters, light, d)) {
+            self.draw_caster(&mut t, ctx, d, light, &state, Counting::ZFail)?;
+        }
+        Ok(())
+    }
+
+    /// One caster's volume and its side quad count; `None` when it has no volume on this GPU.
+    fn draw_caster(
+        &self,
+        t: &mut VolumeTarget,
+        ctx: &FrameCtx,
+        d: &Draw,
+        light: usize,
+        sides: &RenderState,
+        counting: Counting,
+    ) -> Result<Option<usize>, GlError> {
+        let mut casters = ctx.gpu.casters.borrow_mut();
+        let r = CasterRef { node: d.node, mesh: d.mesh, primitive: d.primitive, joints: &d.joints };
+        let Some(caster) = ctx.gpu.caster(t.gl, t.caps, &mut casters, ctx.scene, r)? else { return Ok(None) };
+        self.program.set_mat4("u_model", &d.world.to_cols_array());
+        let light_mesh = d.world.inverse() * ctx.lights[light].world;
+        Ok(Some(caster.draw(t.gl, t.state, sides, light_mesh, d.world.determinant() < 0.0, counting == Counting::ZFail)))
     }
 }

@@ -1,35 +1,37 @@
-//! The base pass: every surface once, with depth, in the chosen view. Opaque and alpha-tested
-//! surfaces first (front to back), then blended ones back to front with depth writes off.
+//! Surface programs: what selects one ([`SurfaceVariant`]), its `#define`s and its composed
+//! source, and the list of every variant the shader validation test compiles.
 
-use crate::frame::MAX_BASE_LIGHTS;
-use crate::shaders::{self, VariantSource};
-use kiln_gl::{compose_source, Gl, GlError, Program, ShaderStage};
-use std::collections::HashMap;
+use crate::draws::AlphaKind;
+use crate::limits::{palette_joints_for, MAX_BASE_LIGHTS, MAX_EXTRA_LAYERS};
+use crate::passes::VariantSource;
+use crate::shaders;
+use kiln_gl::{compose_source, ShaderStage};
 
-const VERTEX: &str = include_str!("base.vert");
-const FRAGMENT: &str = include_str!("base.frag");
+const VERTEX: &str = include_str!("surface.vert");
+const FRAGMENT: &str = include_str!("surface.frag");
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum AlphaKind {
-    Opaque,
-    Mask,
-    Blend,
-}
 
+/// The fog a program computes (its value is the shader's `FOG_MODE`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum FogMode {
+    /// No fog.
     Off = 0,
+    /// Linear in distance.
     Linear = 1,
+    /// Exponential in distance.
     Exponential = 2,
 }
 
-/// What the base pass writes.
+/// What a surface program writes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum BaseView {
+pub enum SurfaceView {
     /// Lit colour.
     Final,
+    /// Base colour times vertex colour and texture.
     Albedo,
+    /// The shading normal as n * 0.5 + 0.5.
     Normals,
+    /// View-axis depth over the depth range.
     Depth,
     /// One uniform colour: depth pre-passes and shadow masks.
     Flat,
@@ -40,6 +42,7 @@ pub enum BaseView {
 /// Where a surface's prebaked light comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Prebaked {
+    /// None: the light model or nothing.
     None,
     /// Its own lightmap: TEXCOORD_1 * scale-offset into an RGBM page.
     Lightmap,
@@ -47,27 +50,31 @@ pub enum Prebaked {
     WorldMap,
 }
 
-impl BaseView {
-    pub const ALL: [BaseView; 6] =
-        [BaseView::Final, BaseView::Albedo, BaseView::Normals, BaseView::Depth, BaseView::Flat, BaseView::Lightmap];
+impl SurfaceView {
+    /// Every view.
+    pub const ALL: [SurfaceView; 6] =
+        [SurfaceView::Final, SurfaceView::Albedo, SurfaceView::Normals, SurfaceView::Depth, SurfaceView::Flat, SurfaceView::Lightmap];
 
     fn shader_value(self) -> &'static str {
         match self {
-            BaseView::Final => "VIEW_FINAL",
-            BaseView::Albedo => "VIEW_ALBEDO",
-            BaseView::Normals => "VIEW_NORMALS",
-            BaseView::Depth => "VIEW_DEPTH",
-            BaseView::Flat => "VIEW_FLAT",
-            BaseView::Lightmap => "VIEW_LIGHTMAP",
+            SurfaceView::Final => "VIEW_FINAL",
+            SurfaceView::Albedo => "VIEW_ALBEDO",
+            SurfaceView::Normals => "VIEW_NORMALS",
+            SurfaceView::Depth => "VIEW_DEPTH",
+            SurfaceView::Flat => "VIEW_FLAT",
+            SurfaceView::Lightmap => "VIEW_LIGHTMAP",
         }
     }
 }
 
 /// What selects a base-pass program.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct BaseVariant {
-    pub view: BaseView,
+pub struct SurfaceVariant {
+    /// What it writes.
+    pub view: SurfaceView,
+    /// Alpha test or blend.
     pub alpha: AlphaKind,
+    /// The fog it computes.
     pub fog: FogMode,
     /// Scene lights evaluated in this pass (else a headlight).
     pub lights: bool,
@@ -100,16 +107,12 @@ pub struct BaseVariant {
     pub extra_layers: u8,
 }
 
-/// The most mixed-light layers the base pass sums: with base colour, emission and the baked
-/// layer that is seven of the eight texture units GLES2 guarantees.
-pub const MAX_EXTRA_LAYERS: usize = 4;
-
 /// Skinning choices of a variant: (influences, textbook).
 const SKIN_MODES: [(u8, bool); 7] = [(1, false), (2, false), (4, false), (8, false), (2, true), (4, true), (8, true)];
 
-impl BaseVariant {
+impl SurfaceVariant {
     /// Every combination, for the shader validation test.
-    pub fn all() -> Vec<BaseVariant> {
+    pub fn all() -> Vec<SurfaceVariant> {
         let mut out = Vec::new();
         // (lights, light pass, linear output, per pixel): the lighting set-ups the frame uses.
         let lighting = [
@@ -122,12 +125,12 @@ impl BaseVariant {
             (true, true, true, false),
             (true, true, true, true),
         ];
-        for view in BaseView::ALL {
+        for view in SurfaceView::ALL {
             for alpha in [AlphaKind::Opaque, AlphaKind::Mask, AlphaKind::Blend] {
                 for fog in [FogMode::Off, FogMode::Linear, FogMode::Exponential] {
                     for (lights, light_pass, output_linear, lights_per_pixel) in lighting {
                         // Lighting only changes the lit view.
-                        if view != BaseView::Final && (lights || output_linear) {
+                        if view != SurfaceView::Final && (lights || output_linear) {
                             continue;
                         }
                         // Texture variants: none, TEXCOORD_0, TEXCOORD_1, and each transformed.
@@ -135,7 +138,7 @@ impl BaseVariant {
                             [(false, false, false), (true, false, false), (true, true, false), (true, false, true), (true, true, true)]
                         {
                             for emissive_texture in [false, true] {
-                                out.push(BaseVariant {
+                                out.push(SurfaceVariant {
                                     view,
                                     alpha,
                                     fog,
@@ -150,7 +153,7 @@ impl BaseVariant {
                                     skin_influences: 0,
                                     skin_textbook: false,
                                     palette_joints: 0,
-                                    prebaked: if view == BaseView::Lightmap { Prebaked::Lightmap } else { Prebaked::None },
+                                    prebaked: if view == SurfaceView::Lightmap { Prebaked::Lightmap } else { Prebaked::None },
                                     prebaked_direction: false,
                                     extra_layers: 0,
                                 });
@@ -161,23 +164,23 @@ impl BaseVariant {
             }
         }
         // The lightmap view of dynamic geometry reads the world-space map.
-        let lightmapped: Vec<BaseVariant> = out.iter().filter(|v| v.view == BaseView::Lightmap).copied().collect();
-        out.extend(lightmapped.into_iter().map(|v| BaseVariant { prebaked: Prebaked::WorldMap, ..v }));
+        let lightmapped: Vec<SurfaceVariant> = out.iter().filter(|v| v.view == SurfaceView::Lightmap).copied().collect();
+        out.extend(lightmapped.into_iter().map(|v| SurfaceVariant { prebaked: Prebaked::WorldMap, ..v }));
         // Baked scenes: lit passes (base and light passes into the accumulation target) read
         // lightmaps on static surfaces and world-space maps, with or without direction, on
         // dynamic ones.
-        let lit: Vec<BaseVariant> =
-            out.iter().filter(|v| v.view == BaseView::Final && v.output_linear && !v.lights_per_pixel).copied().collect();
+        let lit: Vec<SurfaceVariant> =
+            out.iter().filter(|v| v.view == SurfaceView::Final && v.output_linear && !v.lights_per_pixel).copied().collect();
         for v in lit {
-            let v = BaseVariant { lights: false, ..v };
-            out.push(BaseVariant { prebaked: Prebaked::Lightmap, ..v });
+            let v = SurfaceVariant { lights: false, ..v };
+            out.push(SurfaceVariant { prebaked: Prebaked::Lightmap, ..v });
             if !v.light_pass {
                 for extra_layers in 1..=MAX_EXTRA_LAYERS as u8 {
-                    out.push(BaseVariant { prebaked: Prebaked::Lightmap, extra_layers, ..v });
+                    out.push(SurfaceVariant { prebaked: Prebaked::Lightmap, extra_layers, ..v });
                 }
             }
-            out.push(BaseVariant { prebaked: Prebaked::WorldMap, ..v });
-            out.push(BaseVariant { prebaked: Prebaked::WorldMap, prebaked_direction: true, ..v });
+            out.push(SurfaceVariant { prebaked: Prebaked::WorldMap, ..v });
+            out.push(SurfaceVariant { prebaked: Prebaked::WorldMap, prebaked_direction: true, ..v });
         }
         out.sort_by_key(|v| v.name());
         out.dedup_by_key(|v| v.name());
@@ -197,17 +200,18 @@ impl BaseVariant {
                 continue;
             }
             for (skin_influences, skin_textbook) in SKIN_MODES {
-                for palette_joints in [crate::frame::palette_joints_for(128), 64] {
-                    out.push(BaseVariant { skin_influences, skin_textbook, palette_joints, ..v });
+                for palette_joints in [palette_joints_for(128), 64] {
+                    out.push(SurfaceVariant { skin_influences, skin_textbook, palette_joints, ..v });
                 }
             }
         }
         out
     }
 
+    /// A readable name for errors and tests.
     pub fn name(&self) -> String {
         format!(
-            "base[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}{}]",
+            "surface[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}{}]",
             self.view,
             self.alpha,
             self.fog,
@@ -235,6 +239,7 @@ impl BaseVariant {
         )
     }
 
+    /// The composed `#version 100` source.
     pub fn source(&self) -> VariantSource {
         let max_lights = match (self.lights, self.light_pass) {
             (false, _) => "0".to_string(),
@@ -288,24 +293,7 @@ impl BaseVariant {
             name: self.name(),
             vertex: compose_source(ShaderStage::Vertex, &defines, &[vertex_lights, shaders::SKINNING, VERTEX]),
             fragment: compose_source(ShaderStage::Fragment, &defines, &[shaders::COLOR, shaders::FOG, fragment_lights, FRAGMENT]),
-            attributes: crate::passes::attributes::bindings(self.skin_influences),
+            attributes: crate::attributes::bindings(self.skin_influences),
         }
-    }
-}
-
-/// Compiled base-pass programs, built on first use.
-#[derive(Default)]
-pub struct BasePass {
-    programs: HashMap<BaseVariant, Program>,
-}
-
-impl BasePass {
-    pub fn program(&mut self, gl: &Gl, variant: BaseVariant) -> Result<&Program, GlError> {
-        if !self.programs.contains_key(&variant) {
-            let src = variant.source();
-            let p = Program::new(gl, &src.name, &src.vertex, &src.fragment, src.attributes)?;
-            self.programs.insert(variant, p);
-        }
-        Ok(&self.programs[&variant])
     }
 }

@@ -6,17 +6,36 @@
 //! attributes are re-indexed into its own palette. Textures follow the GLES2 NPOT rules (see
 //! `kiln_gl::upload_plan`).
 
-use crate::passes::attributes;
-use crate::passes::shadow_volume::GpuCaster;
+mod caster;
+
+pub use caster::GpuCaster;
+
+use crate::attributes;
 use glam::Vec4;
-use kiln_gl::{glow, upload_plan, Buffer, Capabilities, Gl, MinFilter, SamplerState, Texture2D, WrapMode};
+use kiln_gl::{glow, upload_plan, Buffer, Capabilities, Gl, GlError, MinFilter, SamplerState, Texture2D, WrapMode};
 use kiln_scene::{Aabb, Filter, Primitive, Scene, Wrap, MAX_INFLUENCES};
 use std::cell::RefCell;
 use std::collections::HashMap;
 
+/// Which instance's primitive casts, and its pose.
+#[derive(Clone, Copy)]
+pub struct CasterRef<'j> {
+    /// The instance's node (skinned casters are per instance).
+    pub node: usize,
+    /// The mesh.
+    pub mesh: usize,
+    /// The primitive within it.
+    pub primitive: usize,
+    /// Mesh-space joint matrices (empty when not skinned).
+    pub joints: &'j [glam::Mat4],
+}
+
+/// A scene's GPU resources: vertex and index batches, textures, lightmaps and, built on
+/// first use, shadow casters.
 pub struct GpuScene {
     /// Per mesh, per primitive (same indices as the scene).
     pub meshes: Vec<Vec<GpuPrimitive>>,
+    /// The scene's textures, resampled to powers of two where GLES2 needs it.
     pub textures: Vec<Texture2D>,
     /// 1x1 white, bound where a material has no texture so one shader serves both.
     pub white: Texture2D,
@@ -33,11 +52,13 @@ pub struct GpuScene {
 pub struct GpuLightmaps {
     /// Every layer of a page summed (the lightmap view), RGBM with `total_range`.
     pub total: Vec<Texture2D>,
+    /// The RGBM range of `total`.
     pub total_range: f32,
     /// Lightmapped nodes: (page, scale-offset).
     pub instances: HashMap<usize, (usize, glam::Vec4)>,
     /// The combined world-space map and its projection; RGBM with `range`.
     pub world_map: Option<(Texture2D, glam::Mat4)>,
+    /// The RGBM range of the layers and world maps.
     pub range: f32,
     /// The baked layer's pages (RGBM with `range`).
     pub baked_pages: Vec<Texture2D>,
@@ -121,19 +142,27 @@ fn upload_lightmaps(gl: &Gl, scene: &Scene) -> Result<Option<GpuLightmaps>, Stri
 /// (instance node for skinned casters, mesh, primitive).
 pub type CasterKey = (Option<usize>, usize, usize);
 
+/// One glTF primitive on the GPU, in as many batches as the GPU's limits need.
 pub struct GpuPrimitive {
+    /// Its batches.
     pub batches: Vec<Batch>,
+    /// Its material, if any.
     pub material: Option<usize>,
+    /// Bind-pose bounds in mesh space.
     pub bounds: Aabb,
     /// Influences per vertex the skinning shader needs (0, 1, 2, 4 or 8).
     pub skin_influences: u8,
 }
 
+/// A drawable part of a primitive: vertex streams, indices and, for skins, its palette.
 pub struct Batch {
     /// (attribute location, buffer, components); attributes a primitive lacks are absent.
     pub attributes: Vec<(u32, Buffer, i32)>,
+    /// The index buffer.
     pub indices: Buffer,
+    /// `UNSIGNED_SHORT` or `UNSIGNED_INT`.
     pub index_type: u32,
+    /// Indices to draw.
     pub index_count: i32,
     /// Skin joint indices this batch's joint attributes refer to, in palette order.
     pub palette: Vec<u16>,
@@ -261,7 +290,7 @@ pub fn skin_shader_influences(max_used: usize) -> u8 {
 }
 
 impl GpuScene {
-    /// `palette_joints` bounds the joints one batch may name (see `frame::palette_joints_for`).
+    /// `palette_joints` bounds the joints one batch may name (see `limits::palette_joints_for`).
     pub fn upload(gl: &Gl, caps: &Capabilities, scene: &Scene, palette_joints: u16) -> Result<Self, String> {
         let textures = scene
             .textures
@@ -290,34 +319,35 @@ impl GpuScene {
         Ok(Self { meshes, textures, white, casters: RefCell::default(), frame: Default::default(), lightmaps })
     }
 
-    /// The caster of one instance's primitive, posed for this frame.
-    #[allow(clippy::too_many_arguments)]
+    /// The caster of one instance's primitive, posed for this frame; `Ok(None)` where it
+    /// cannot be indexed on this GPU (u16 indices only and too many vertices).
     pub fn caster<'c>(
         &self,
         gl: &Gl,
         caps: &Capabilities,
         casters: &'c mut HashMap<CasterKey, Option<GpuCaster>>,
         scene: &Scene,
-        node: usize,
-        mesh: usize,
-        primitive: usize,
-        joints: &[glam::Mat4],
-    ) -> Option<&'c mut GpuCaster> {
-        let p = &scene.meshes[mesh].primitives[primitive];
-        let skinned = !joints.is_empty() && p.influences.is_some();
-        let key = (skinned.then_some(node), mesh, primitive);
-        let entry = casters.entry(key).or_insert_with(|| {
-            let m = kiln_shadow::CasterMesh::new(&p.positions, &p.indices);
-            GpuCaster::new(gl, caps, m).ok().flatten()
-        });
-        let caster = entry.as_mut()?;
+        r: CasterRef,
+    ) -> Result<Option<&'c mut GpuCaster>, GlError> {
+        let p = &scene.meshes[r.mesh].primitives[r.primitive];
+        let skinned = !r.joints.is_empty() && p.influences.is_some();
+        let key = (skinned.then_some(r.node), r.mesh, r.primitive);
+        let entry = match casters.entry(key) {
+            std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+            std::collections::hash_map::Entry::Vacant(e) => {
+                // A failed upload is an error, not a caster that silently casts nothing.
+                let m = kiln_shadow::CasterMesh::new(&p.positions, &p.indices);
+                e.insert(GpuCaster::new(gl, caps, m)?)
+            }
+        };
+        let Some(caster) = entry.as_mut() else { return Ok(None) };
         if skinned && caster.posed_in_frame != self.frame.get() {
-            let (positions, _) = kiln_anim::skin_primitive(p, joints);
+            let (positions, _) = kiln_anim::skin_primitive(p, r.joints);
             caster.mesh.set_positions(&positions);
             caster.upload_positions();
             caster.posed_in_frame = self.frame.get();
         }
-        Some(caster)
+        Ok(Some(caster))
     }
 }
 

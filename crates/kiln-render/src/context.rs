@@ -1,0 +1,157 @@
+//! The frame context: everything the frame's steps read, built once per frame before any GL
+//! call (scene, GPU scene, settings, per-frame constants, draw lists, lights).
+
+use crate::draws::{scene_depth_range, Draw, DrawLists};
+use crate::gpu_scene::GpuScene;
+use crate::lights::{frame_lights, to_rect, to_scissor, FrameLight};
+use crate::settings::{Casters, DynamicLighting, Fog, FrameSettings, View};
+use crate::RenderError;
+use glam::{Mat4, Vec3};
+use kiln_gl::Rect;
+use kiln_scene::{Projection, Scene};
+use kiln_shadow::Sphere;
+
+/// Per-frame constants every surface pass sets.
+#[derive(Clone, Copy, Debug)]
+pub struct PassConstants {
+    /// World to clip space.
+    pub view_proj: Mat4,
+    /// The eye in world space.
+    pub eye: Vec3,
+    /// The view axis (unit, world space).
+    pub axis: Vec3,
+    /// The depth view's near and far distances.
+    pub depth_range: (f32, f32),
+    /// Linear multiplier 2^EV.
+    pub exposure: f32,
+    /// Fog, or none.
+    pub fog: Option<Fog>,
+    /// Constant ambient (zero in a baked frame: indirect light is in the bake).
+    pub ambient: Vec3,
+    /// 1 when the scene has no lights at all (the final view then uses a headlight).
+    pub headlight: f32,
+    /// How a baked file's dynamic geometry is lit.
+    pub dynamic_lighting: DynamicLighting,
+}
+
+/// Which of the frame's draws a step draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DrawSet {
+    /// Opaque and alpha-tested draws.
+    Opaque,
+    /// Opaque draws of static geometry (lightmapped in a baked file).
+    OpaqueStatic,
+    /// Opaque draws of dynamic geometry (skinned, animated, marked).
+    OpaqueDynamic,
+    /// Blended draws, back to front.
+    Blended,
+}
+
+/// What the steps of one frame read.
+pub struct FrameCtx<'a> {
+    /// The scene as posed for this frame.
+    pub scene: &'a Scene,
+    /// Its GPU resources.
+    pub gpu: &'a GpuScene,
+    /// What the frame was asked to do.
+    pub settings: &'a FrameSettings,
+    /// Per-frame shader constants.
+    pub constants: PassConstants,
+    /// The draws, sorted.
+    pub draws: DrawLists<'a>,
+    /// The lights, in `--light N` order.
+    pub lights: Vec<FrameLight>,
+    /// The final view of a baked file, lit from its lightmaps.
+    pub baked: bool,
+}
+
+impl<'a> FrameCtx<'a> {
+    /// Checks the settings against the scene and gathers what the frame needs.
+    pub fn new(scene: &'a Scene, gpu: &'a GpuScene, settings: &'a FrameSettings) -> Result<Self, RenderError> {
+        let lights = frame_lights(scene, settings);
+        if settings.view.needs_light() {
+            match settings.light {
+                Some(n) if n < lights.len() => {}
+                Some(light) => return Err(RenderError::NoSuchLight { light, count: lights.len() }),
+                None => return Err(RenderError::ViewNeedsLight(settings.view)),
+            }
+        }
+        if settings.view == View::Lightmap && gpu.lightmaps.is_none() {
+            return Err(RenderError::ViewNeedsBake);
+        }
+        let baked = settings.view == View::Final && gpu.lightmaps.is_some() && settings.use_bake;
+        let camera = &settings.camera;
+        let (eye, axis) = (camera.eye(), camera.forward());
+        let depth_range = match (settings.view, settings.depth_range) {
+            (_, Some(r)) => r,
+            // Only the depth view needs the range; posed bounds cost a CPU skinning pass.
+            (View::Depth, None) => scene_depth_range(scene, eye, axis, camera.projection.near()),
+            _ => (0.0, 1.0),
+        };
+        let constants = PassConstants {
+            view_proj: camera.projection.matrix(settings.width as f32 / settings.height as f32) * camera.view,
+            eye,
+            axis,
+            depth_range,
+            exposure: 2f32.powf(settings.exposure_ev),
+            fog: settings.fog,
+            ambient: if baked { Vec3::ZERO } else { settings.ambient },
+            headlight: if lights.is_empty() { 1.0 } else { 0.0 },
+            dynamic_lighting: settings.dynamic_lighting,
+        };
+        let draws = DrawLists::collect(scene, gpu, settings.view, eye, axis);
+        Ok(Self { scene, gpu, settings, constants, draws, lights, baked })
+    }
+
+    /// The draws of one set.
+    pub fn draws(&self, set: DrawSet) -> Vec<&Draw<'a>> {
+        let opaque = self.draws.opaque.iter();
+        match set {
+            DrawSet::Opaque => opaque.collect(),
+            DrawSet::OpaqueStatic => opaque.filter(|d| !d.dynamic).collect(),
+            DrawSet::OpaqueDynamic => opaque.filter(|d| d.dynamic).collect(),
+            DrawSet::Blended => self.draws.blended.iter().collect(),
+        }
+    }
+
+    /// Does this draw cast a volume for light `light` among `casters`?
+    pub fn casts(&self, casters: Casters, light: usize, d: &Draw) -> bool {
+        (casters == Casters::All || d.dynamic) && self.lights[light].reaches(&d.sphere)
+    }
+
+    /// Does any opaque draw cast a volume for light `light` among `casters`?
+    pub fn any_caster(&self, casters: Casters, light: usize) -> bool {
+        self.draws.opaque.iter().any(|d| self.casts(casters, light, d))
+    }
+
+    /// The screen rectangle where light `light`'s volumes from `casters` can shadow the
+    /// scene, inside the light's own rectangle; `None` where they shadow nothing on screen.
+    pub fn volume_rect(&self, light: usize, casters: Casters) -> Option<Rect> {
+        let l = &self.lights[light];
+        let spheres: Vec<(Vec3, f32)> = self
+            .draws
+            .opaque
+            .iter()
+            .filter(|d| self.casts(casters, light, d))
+            .map(|d| (d.sphere.center, d.sphere.radius))
+            .collect();
+        let b = self.scene.bounds();
+        let (w, h) = (self.settings.width, self.settings.height);
+        let tight = kiln_shadow::shadow_scissor(&self.constants.view_proj, l.world, &spheres, (b.min, b.max), w, h)?;
+        kiln_shadow::intersect(tight, to_scissor(l.scissor?)).map(to_rect)
+    }
+
+    /// The eye and the near-plane rectangle around it, for the z-fail test.
+    pub fn eye_sphere(&self) -> Sphere {
+        let s = self.settings;
+        let aspect = s.width as f32 / s.height as f32;
+        let radius = match s.camera.projection {
+            Projection::Perspective { fov_y, near } => {
+                let h = near * (fov_y * 0.5).tan();
+                (near * near + h * h * (1.0 + aspect * aspect)).sqrt()
+            }
+            Projection::Orthographic { ymag, near, .. } => (near * near + ymag * ymag * (1.0 + aspect * aspect)).sqrt(),
+        };
+        Sphere { center: s.camera.eye(), radius: radius * 1.01 }
+    }
+}

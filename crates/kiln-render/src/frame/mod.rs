@@ -1,0 +1,196 @@
+//! The renderer: it builds a [`FrameCtx`] for each frame, plans the frame's steps from it
+//! ([`plan`]) and walks them ([`execute`]). Its passes own their programs; its targets and
+//! the GL state cache live as long as it does.
+
+mod execute;
+pub mod plan;
+
+use crate::context::FrameCtx;
+use crate::gpu_scene::GpuScene;
+use crate::limits::{base_lights_fit_per_pixel, palette_joints_for};
+use crate::passes::fullscreen::FullscreenPass;
+use crate::passes::shadow_volume::ShadowVolumePass;
+use crate::passes::surface::SurfacePass;
+use crate::settings::FrameSettings;
+use crate::RenderError;
+use kiln_gl::{Capabilities, ColorFormat, Gl, HeadlessContext, RenderTarget, StateCache};
+use kiln_scene::Scene;
+use plan::{PlanInput, Step};
+
+/// What the last frame did, for tests and `kiln bench`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FrameStats {
+    /// Lights drawn with stencil shadows.
+    pub shadowed_lights: usize,
+    /// Casters drawn into their volumes, summed over lights.
+    pub volume_casters: usize,
+    /// Of those, the ones counted with z-fail.
+    pub zfail_casters: usize,
+    /// Silhouette quads extruded, summed over lights.
+    pub silhouette_quads: usize,
+    /// Pixels covered by the scissors of the scissored steps, summed.
+    pub scissor_pixels: u64,
+    /// The steps the frame ran.
+    pub steps: usize,
+}
+
+/// Programs built on the first frame (they need the context the renderer was made on).
+struct Passes {
+    volumes: ShadowVolumePass,
+    fullscreen: FullscreenPass,
+}
+
+/// The offscreen targets, made at the frame's size on first use.
+#[derive(Default)]
+struct Targets {
+    output: Option<RenderTarget>,
+    accumulation: Option<RenderTarget>,
+}
+
+/// Draws scenes. Owns the programs, the offscreen targets and the GL state cache; one per GL
+/// context.
+pub struct Renderer {
+    gl: Gl,
+    /// The context's limits and extensions (forced down to the GLES2 minimums on request).
+    pub caps: Capabilities,
+    /// Joints per palette batch, from the queried vertex uniform budget.
+    pub palette_joints: u16,
+    /// Skin with the talk's textbook loop instead of the unrolled shaders (for comparison).
+    pub skinning_textbook: bool,
+    /// Evaluate the single-pass lights per vertex even where the budget allows per pixel.
+    pub force_vertex_lighting: bool,
+    surface: SurfacePass,
+    passes: Option<Passes>,
+    targets: Targets,
+    state: StateCache,
+    /// Warnings met while drawing (once each), for the CLI to print.
+    pub warnings: Vec<String>,
+    /// What the last frame did.
+    pub stats: FrameStats,
+}
+
+impl Renderer {
+    /// A renderer for the context `gl` with its queried capabilities.
+    pub fn new(gl: Gl, caps: Capabilities) -> Self {
+        let palette_joints = palette_joints_for(caps.max_vertex_uniform_vectors);
+        Self {
+            state: StateCache::new(&gl),
+            gl,
+            caps,
+            palette_joints,
+            skinning_textbook: false,
+            force_vertex_lighting: false,
+            surface: SurfacePass::new(palette_joints),
+            passes: None,
+            targets: Targets::default(),
+            warnings: Vec::new(),
+            stats: FrameStats::default(),
+        }
+    }
+
+    /// A renderer on a new headless context, with the GLES2 minimums forced when the
+    /// environment asks (`KILN_GLES2_MINIMUMS=1`). Keep the context alive as long as the renderer.
+    pub fn headless() -> Result<(HeadlessContext, Self), RenderError> {
+        let ctx = HeadlessContext::new()?;
+        let caps = Capabilities::query(ctx.gl(), Capabilities::minimums_requested());
+        let r = Self::new(ctx.gl().clone(), caps);
+        Ok((ctx, r))
+    }
+
+    /// The GL context.
+    pub fn gl(&self) -> &Gl {
+        &self.gl
+    }
+
+    /// Puts a scene's meshes, textures and lightmaps on the GPU.
+    pub fn upload(&self, scene: &Scene) -> Result<GpuScene, RenderError> {
+        GpuScene::upload(&self.gl, &self.caps, scene, self.palette_joints).map_err(RenderError::Upload)
+    }
+
+    /// Whether the eight-light base pass runs its lights per pixel (see
+    /// [`crate::limits::base_lights_fit_per_pixel`]).
+    pub fn lights_per_pixel(&self) -> bool {
+        !self.force_vertex_lighting && base_lights_fit_per_pixel(&self.caps)
+    }
+
+    /// The format light accumulates in: half float where the GPU renders to it, else RGBA8
+    /// (linear, so dark gradients band; the GLES2 minimum has nothing better).
+    pub fn accumulation_format(&self) -> ColorFormat {
+        if self.caps.half_float_target() { ColorFormat::Rgba16F } else { ColorFormat::Rgba8 }
+    }
+
+    /// Renders one frame and returns RGBA8 pixels, row 0 at the top.
+    pub fn render(&mut self, scene: &Scene, gpu: &GpuScene, frame: &FrameSettings) -> Result<Vec<u8>, RenderError> {
+        self.render_frame(scene, gpu, frame)?;
+        Ok(self.targets.output.as_ref().expect("render_frame made the output").read_rgba8())
+    }
+
+    /// Draws the last rendered frame into the default framebuffer (a window), `width` x
+    /// `height` pixels.
+    pub fn present(&mut self, width: u32, height: u32) {
+        let (Some(output), Some(passes)) = (self.targets.output.as_ref(), self.passes.as_ref()) else { return };
+        use kiln_gl::glow::HasContext;
+        // SAFETY: binds the default framebuffer and sets the viewport; no client memory.
+        unsafe {
+            self.gl.bind_framebuffer(kiln_gl::glow::FRAMEBUFFER, None);
+            self.gl.viewport(0, 0, width as i32, height as i32);
+        }
+        passes.fullscreen.copy(&self.gl, &mut self.state, &output.color, [width as f32, height as f32]);
+    }
+
+    /// The steps the renderer would run for this frame, without drawing (for tests and
+    /// `--stats`).
+    pub fn plan(&self, scene: &Scene, gpu: &GpuScene, frame: &FrameSettings) -> Result<Vec<Step>, RenderError> {
+        let ctx = FrameCtx::new(scene, gpu, frame)?;
+        Ok(plan::plan(&PlanInput::of(&ctx)))
+    }
+
+    /// Renders one frame into the offscreen output target, without reading it back.
+    pub fn render_frame(&mut self, scene: &Scene, gpu: &GpuScene, frame: &FrameSettings) -> Result<(), RenderError> {
+        self.stats = FrameStats::default();
+        gpu.frame.set(gpu.frame.get() + 1);
+        let ctx = FrameCtx::new(scene, gpu, frame)?;
+        let steps = plan::plan(&PlanInput::of(&ctx));
+        self.prepare(frame, &steps)?;
+        self.surface.skinning_textbook = self.skinning_textbook;
+        self.surface.base_lights_per_pixel = self.lights_per_pixel();
+        // Others (a window's swap, an embedding engine) may have touched GL state.
+        self.state.invalidate();
+        if frame.gl_debug {
+            kiln_gl::check_errors(&self.gl, || "GL calls made before the frame".into())?;
+        }
+        for step in &steps {
+            self.run(&ctx, step)?;
+            if frame.gl_debug {
+                kiln_gl::check_errors(&self.gl, || format!("frame step {step:?}"))?;
+            }
+        }
+        self.stats.steps = steps.len();
+        self.state.apply(&kiln_gl::RenderState::OPAQUE);
+        Ok(())
+    }
+
+    /// Makes the programs and targets the steps need, and refuses what this GPU cannot draw.
+    fn prepare(&mut self, frame: &FrameSettings, steps: &[Step]) -> Result<(), RenderError> {
+        let (w, h) = (frame.width, frame.height);
+        if self.targets.output.as_ref().is_none_or(|t| t.width != w || t.height != h) {
+            self.targets.output = Some(RenderTarget::new(&self.gl, &self.caps, w, h)?);
+        }
+        let accumulates = steps.iter().any(|s| matches!(s, Step::Begin { target: plan::Target::Accumulation, .. }));
+        if accumulates && self.targets.accumulation.as_ref().is_none_or(|t| t.width != w || t.height != h) {
+            let format = self.accumulation_format();
+            self.targets.accumulation = Some(RenderTarget::with_format(&self.gl, &self.caps, w, h, format, true)?);
+        }
+        if self.passes.is_none() {
+            self.passes = Some(Passes { volumes: ShadowVolumePass::new(&self.gl)?, fullscreen: FullscreenPass::new(&self.gl)? });
+        }
+        if let Some(step) = steps.iter().find(|s| s.uses_stencil()) {
+            let target = if accumulates { &self.targets.accumulation } else { &self.targets.output };
+            if !target.as_ref().is_some_and(|t| t.has_stencil) {
+                let what = if matches!(step, Step::StencilCounts | Step::ClearStencil) { "the stencil view" } else { "shadow volumes" };
+                return Err(RenderError::NoStencil(what));
+            }
+        }
+        Ok(())
+    }
+}

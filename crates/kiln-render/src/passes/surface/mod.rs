@@ -1,0 +1,384 @@
+//! The surface pass: draws a set of surfaces with one shading (view, lights, prebaked light)
+//! and one state (how depth, stencil and blending are used). Every lit, baked, light and
+//! debug pass of the frame is this pass with other settings; it owns its programs.
+
+mod source;
+mod variant;
+
+pub use variant::{FogMode, Prebaked, SurfaceVariant, SurfaceView};
+
+use crate::attributes;
+use crate::context::FrameCtx;
+use crate::draws::Draw;
+use crate::passes::warn_once;
+use crate::settings::Fog;
+use glam::{Mat3, Mat4};
+use kiln_gl::{
+    glow, BlendState, Compare, Cull, DepthState, Factor, Gl, GlError, Program, Rect, RenderState, StateCache, StencilState,
+};
+use kiln_scene::{AlphaMode, Material};
+use source::{surface_source, Placement};
+use std::collections::HashMap;
+
+/// How a surface step shades: the view, the lights it evaluates and where prebaked light
+/// comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shading {
+    /// What the pass writes.
+    pub view: SurfaceView,
+    /// The lights the OpenGL light model evaluates, by frame light number.
+    pub lights: Vec<usize>,
+    /// One light's additive share only (no ambient, no emission).
+    pub light_pass: bool,
+    /// Linear radiance for the accumulation target instead of exposed, encoded colour.
+    pub output_linear: bool,
+    /// The flat view's colour.
+    pub flat_color: [f32; 4],
+    /// In a baked file, where each surface's light comes from (`None`: unbaked lighting).
+    pub baked: Option<BakedSource>,
+}
+
+impl Shading {
+    /// A view with no lights, encoded output.
+    pub fn new(view: SurfaceView) -> Self {
+        Self { view, lights: Vec::new(), light_pass: false, output_linear: false, flat_color: [0.0; 4], baked: None }
+    }
+
+    /// One colour everywhere (depth and coverage, shadow masks).
+    pub fn flat(color: [f32; 4]) -> Self {
+        Self { flat_color: color, ..Self::new(SurfaceView::Flat) }
+    }
+
+    /// The lit view into the accumulation target.
+    pub fn linear() -> Self {
+        Self { output_linear: true, ..Self::new(SurfaceView::Final) }
+    }
+
+    /// A light's additive pass into the accumulation target.
+    pub fn light_pass(lights: Vec<usize>, baked: Option<BakedSource>) -> Self {
+        Self { lights, light_pass: true, baked, ..Self::linear() }
+    }
+}
+
+/// The light a surface step takes from a baked file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum BakedSource {
+    /// The base pass: the baked layer plus the layers of the mixed lights `mixed` on static
+    /// surfaces; on dynamic ones the combined world-space map (single-map mode) or nothing.
+    Base {
+        /// Mixed lights whose layers are summed in.
+        mixed: Vec<usize>,
+    },
+    /// A mixed light's layer on static surfaces, to subtract inside its dynamic shadows.
+    Subtract {
+        /// The light.
+        light: usize,
+    },
+    /// One light's pass: its lightmap layer on static surfaces (when `statics`; a fully baked
+    /// light has them in the baked layer), and on dynamic ones its world map (times the
+    /// direction factor) or the light model, by `DynamicLighting`.
+    Light {
+        /// The light.
+        light: usize,
+        /// Draw static surfaces from the light's layer.
+        statics: bool,
+    },
+}
+
+/// How a surface step uses depth, stencil and blending.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SurfaceMode {
+    /// Opaque: depth test and write, no blending.
+    Write,
+    /// A light pass: depth EQUAL, no depth writes, additive, stencil EQUAL 0 if `stencil`.
+    EqualAdditive {
+        /// Only where no shadow volume counts.
+        stencil: bool,
+    },
+    /// Depth EQUAL and stencil EQUAL 0, replacing colour (the shadow-mask view).
+    EqualUnshadowed,
+    /// Depth EQUAL, stencil NOT EQUAL 0, subtracting: a mixed light's layer leaves the
+    /// pixels in its dynamic shadows.
+    EqualSubtractShadowed,
+    /// Blended surfaces over what is there, depth tested, not written.
+    Blend {
+        /// Colour is premultiplied (the accumulation target), else straight alpha.
+        premultiplied: bool,
+    },
+}
+
+impl SurfaceMode {
+    /// Does this mode test the stencil?
+    pub fn tests_stencil(self) -> bool {
+        matches!(
+            self,
+            SurfaceMode::EqualAdditive { stencil: true } | SurfaceMode::EqualUnshadowed | SurfaceMode::EqualSubtractShadowed
+        )
+    }
+
+    /// The whole state of a draw in this mode (culling and winding are set per draw).
+    pub fn state(self, scissor: Option<Rect>) -> RenderState {
+        let equal = DepthState { test: Some(Compare::Equal), write: false };
+        let unshadowed = Some(StencilState::test(Compare::Equal, 0));
+        let (depth, stencil, blend) = match self {
+            SurfaceMode::Write => (RenderState::OPAQUE.depth, None, None),
+            SurfaceMode::EqualAdditive { stencil } => {
+                (equal, if stencil { unshadowed } else { None }, Some(BlendState::ADDITIVE))
+            }
+            SurfaceMode::EqualUnshadowed => (equal, unshadowed, None),
+            SurfaceMode::EqualSubtractShadowed => (
+                equal,
+                Some(StencilState::test(Compare::NotEqual, 0)),
+                Some(BlendState { reverse_subtract: true, ..BlendState::ADDITIVE }),
+            ),
+            SurfaceMode::Blend { premultiplied } => {
+                let src = if premultiplied { Factor::One } else { Factor::SrcAlpha };
+                let blend = BlendState {
+                    reverse_subtract: false,
+                    color: (src, Factor::OneMinusSrcAlpha),
+                    alpha: (Factor::One, Factor::OneMinusSrcAlpha),
+                };
+                (DepthState { test: Some(Compare::LessEqual), write: false }, None, Some(blend))
+            }
+        };
+        RenderState { depth, stencil, blend, scissor, ..RenderState::OPAQUE }
+    }
+}
+
+/// One surface step, as the executor hands it to the pass.
+pub struct SurfaceJob<'j> {
+    /// How to shade.
+    pub shading: &'j Shading,
+    /// How depth, stencil and blending are used.
+    pub mode: SurfaceMode,
+    /// The scissor.
+    pub scissor: Option<Rect>,
+}
+
+/// The surface pass's programs (built on first use) and the choices that select them.
+pub struct SurfacePass {
+    programs: HashMap<SurfaceVariant, Program>,
+    /// Joints per palette batch, from the queried vertex uniform budget.
+    pub palette_joints: u16,
+    /// Skin with the talk's textbook loop instead of the unrolled shaders (for comparison).
+    pub skinning_textbook: bool,
+    /// The eight-light base pass evaluates lights per pixel (else per vertex).
+    pub base_lights_per_pixel: bool,
+}
+
+impl SurfacePass {
+    /// A pass with no programs built yet.
+    pub fn new(palette_joints: u16) -> Self {
+        Self { programs: HashMap::new(), palette_joints, skinning_textbook: false, base_lights_per_pixel: true }
+    }
+
+    fn program(&mut self, gl: &Gl, variant: SurfaceVariant) -> Result<&Program, GlError> {
+        if !self.programs.contains_key(&variant) {
+            let src = variant.source();
+            let p = Program::new(gl, &src.name, &src.vertex, &src.fragment, src.attributes)?;
+            self.programs.insert(variant, p);
+        }
+        Ok(&self.programs[&variant])
+    }
+
+    /// Draws `draws` as `job` says. Draws whose light this step does not carry are skipped.
+    pub fn draw(
+        &mut self,
+        gl: &Gl,
+        state: &mut StateCache,
+        ctx: &FrameCtx,
+        job: SurfaceJob,
+        draws: &[&Draw],
+        warnings: &mut Vec<String>,
+    ) -> Result<(), GlError> {
+        let mode_state = job.mode.state(job.scissor);
+        let packed: Vec<f32> = job.shading.lights.iter().flat_map(|&i| ctx.lights[i].packed).collect();
+        for d in draws {
+            let Some(source) = surface_source(ctx, job.shading, d) else { continue };
+            let material = d.prim.material.map(|m| ctx.scene.materials[m].clone()).unwrap_or_default();
+            let variant = self.variant(ctx, job.shading, &source, d, &material, warnings);
+            let program = self.program(gl, variant)?;
+            program.use_program();
+            set_uniforms(ctx, job.shading, program, d, &material);
+            if variant.lights {
+                program.set_i32("u_lightCount", (packed.len() / 16) as i32);
+                program.set_vec4_array("u_lights", &packed);
+            }
+            bind_textures(ctx, program, &material, variant.emissive_texture, &source);
+            state.apply(&RenderState {
+                cull: if material.double_sided { Cull::Off } else { Cull::Back },
+                // A mirroring transform turns counter-clockwise faces clockwise (glTF 3.7.4).
+                front_ccw: d.world.determinant() >= 0.0,
+                ..mode_state
+            });
+            draw_primitive(gl, d, program);
+        }
+        Ok(())
+    }
+
+    /// The program a draw needs in this step.
+    fn variant(
+        &self,
+        ctx: &FrameCtx,
+        shading: &Shading,
+        source: &source::SurfaceSource,
+        d: &Draw,
+        material: &Material,
+        warnings: &mut Vec<String>,
+    ) -> SurfaceVariant {
+        let skin_influences = if d.joints.is_empty() { 0 } else { d.prim.skin_influences };
+        let mut base_uv1 = material.base_color_texture.is_some_and(|t| t.tex_coord == 1);
+        if base_uv1 && skin_influences > 4 {
+            // Eight influences use the second UV set's attribute slot.
+            warn_once(warnings, "a skinned primitive with eight influences cannot read TEXCOORD_1; it reads TEXCOORD_0".into());
+            base_uv1 = false;
+        }
+        let per_pixel = shading.light_pass || self.base_lights_per_pixel;
+        let lit = shading.view == SurfaceView::Final;
+        SurfaceVariant {
+            view: shading.view,
+            alpha: d.alpha,
+            fog: match ctx.constants.fog {
+                None => FogMode::Off,
+                Some(Fog::Linear { .. }) => FogMode::Linear,
+                Some(Fog::Exponential { .. }) => FogMode::Exponential,
+            },
+            lights: source.light_model && !shading.lights.is_empty() && lit,
+            light_pass: shading.light_pass,
+            output_linear: shading.output_linear && lit,
+            lights_per_pixel: per_pixel && source.per_pixel,
+            base_texture: material.base_color_texture.is_some(),
+            base_uv1,
+            base_uv_transform: material.base_color_texture.is_some_and(|t| t.transform.is_some()),
+            emissive_texture: emissive_map(material, warnings).is_some() && lit,
+            skin_influences,
+            skin_textbook: skin_influences > 1 && self.skinning_textbook,
+            palette_joints: if skin_influences > 0 { self.palette_joints } else { 0 },
+            prebaked: source.prebaked,
+            prebaked_direction: source.direction.is_some(),
+            extra_layers: source.extra.len() as u8,
+        }
+    }
+}
+
+/// The per-draw and per-frame uniforms every surface program takes.
+fn set_uniforms(ctx: &FrameCtx, shading: &Shading, program: &Program, d: &Draw, material: &Material) {
+    let k = &ctx.constants;
+    program.set_mat4("u_model", &d.world.to_cols_array());
+    let normal = Mat3::from_mat4(d.world).inverse().transpose();
+    program.set_mat3("u_normalMatrix", &normal.to_cols_array());
+    program.set_mat4("u_viewProjection", &k.view_proj.to_cols_array());
+    program.set_vec3("u_eye", k.eye.to_array());
+    program.set_vec3("u_viewAxis", k.axis.to_array());
+    program.set_vec4("u_baseColorFactor", material.base_color.to_array());
+    program.set_vec3("u_emissive", material.emissive.to_array());
+    program.set_f32("u_alphaCutoff", if let AlphaMode::Mask(c) = material.alpha_mode { c } else { 0.5 });
+    program.set_f32("u_exposure", k.exposure);
+    program.set_vec2("u_depthRange", [k.depth_range.0, k.depth_range.1]);
+    program.set_vec3("u_ambient", k.ambient.to_array());
+    program.set_vec4("u_flatColor", shading.flat_color);
+    program.set_f32("u_headlight", k.headlight);
+    let fog = match k.fog {
+        Some(Fog::Linear { start, end, color }) => Some(([start, end, 0.0], color)),
+        Some(Fog::Exponential { density, color }) => Some(([0.0, 0.0, density], color)),
+        None => None,
+    };
+    if let Some((params, color)) = fog {
+        program.set_vec3("u_fogParams", params);
+        program.set_vec3("u_fogColor", color.to_array());
+    }
+    if let Some(m) = material.base_color_texture.and_then(|t| t.transform) {
+        program.set_mat3("u_baseUVTransform", &m.to_cols_array());
+    }
+}
+
+/// Texture units: 0 base colour, 1 emission, 2 the prebaked light, 3.. its extra layers.
+fn bind_textures(ctx: &FrameCtx, program: &Program, material: &Material, emissive: bool, source: &source::SurfaceSource) {
+    let gpu = ctx.gpu;
+    match material.base_color_texture {
+        Some(t) => gpu.textures[t.texture].bind(0),
+        None => gpu.white.bind(0),
+    }
+    program.set_i32("u_baseColorTexture", 0);
+    if let (Some(t), true) = (material.emissive_texture, emissive) {
+        gpu.textures[t.texture].bind(1);
+        program.set_i32("u_emissiveTexture", 1);
+    }
+    if let Some((texture, range)) = source.texture {
+        texture.bind(2);
+        program.set_i32("u_lightmap", 2);
+        program.set_f32("u_lightmapRange", range);
+        match source.placement {
+            Placement::Lightmap(so) => program.set_vec4("u_lightmapScaleOffset", so.to_array()),
+            Placement::World(projection) => program.set_mat4("u_worldMapProjection", &projection.to_cols_array()),
+        }
+    }
+    if let Some(light) = source.direction {
+        program.set_vec4("u_directionLight", light.to_array());
+    }
+    for (k, texture) in source.extra.iter().enumerate() {
+        texture.bind(3 + k as u32);
+        program.set_i32(&format!("u_layer{}", k + 1), 3 + k as i32);
+    }
+}
+
+/// The emissive texture to bind, if it can share the base colour's UVs (one varying
+/// between them keeps the GLES2 varying budget for later passes).
+fn emissive_map(m: &Material, warnings: &mut Vec<String>) -> Option<usize> {
+    let e = m.emissive_texture?;
+    let base = m.base_color_texture.map(|b| (b.tex_coord, b.transform)).unwrap_or((0, None));
+    if (e.tex_coord, e.transform) == base {
+        Some(e.texture)
+    } else {
+        let name = m.name.as_deref().unwrap_or("(unnamed)");
+        warn_once(
+            warnings,
+            format!("material {name:?}: its emissive texture uses other UVs than its base colour; drawing the emissive factor alone"),
+        );
+        None
+    }
+}
+
+/// Binds a primitive's attribute streams (constants for the ones it lacks), each batch's joint
+/// palette when skinned, and draws it.
+fn draw_primitive(gl: &Gl, d: &Draw, program: &Program) {
+    // Values a missing attribute reads: white vertex colour, zero UVs and tangents.
+    let defaults: [(u32, [f32; 4]); 4] = [
+        (attributes::UV0, [0.0; 4]),
+        (attributes::UV1, [0.0; 4]),
+        (attributes::COLOR, [1.0; 4]),
+        (attributes::TANGENT, [0.0, 0.0, 0.0, 1.0]),
+    ];
+    let joints: &[Mat4] = &d.joints;
+    let mut rows: Vec<f32> = Vec::new();
+    for batch in &d.prim.batches {
+        if !joints.is_empty() && !batch.palette.is_empty() {
+            // Three rows of each joint's affine matrix (the shader's u_joints layout).
+            rows.clear();
+            for &j in &batch.palette {
+                let m = joints[j as usize].transpose();
+                rows.extend_from_slice(&m.x_axis.to_array());
+                rows.extend_from_slice(&m.y_axis.to_array());
+                rows.extend_from_slice(&m.z_axis.to_array());
+            }
+            program.set_vec4_array("u_joints[0]", &rows);
+        }
+        // SAFETY: the buffers are live GL objects of this context; every attribute pointer
+        // reads from offset 0 of a bound buffer holding `n` floats per vertex of the batch,
+        // and the index count matches the bound index buffer.
+        unsafe {
+            use glow::HasContext;
+            for (loc, value) in defaults {
+                gl.disable_vertex_attrib_array(loc);
+                gl.vertex_attrib_4_f32(loc, value[0], value[1], value[2], value[3]);
+            }
+            for (loc, buffer, n) in &batch.attributes {
+                buffer.bind();
+                gl.enable_vertex_attrib_array(*loc);
+                gl.vertex_attrib_pointer_f32(*loc, *n, glow::FLOAT, false, 0, 0);
+            }
+            batch.indices.bind();
+            gl.draw_elements(glow::TRIANGLES, batch.index_count, batch.index_type, 0);
+        }
+    }
+}

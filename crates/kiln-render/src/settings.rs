@@ -1,0 +1,177 @@
+//! What a frame is asked to show: the view, the camera, exposure, fog, shadows and how a
+//! baked file's light is used. The enums double as the CLI's option values (with the `clap`
+//! feature their doc comments are the help text), so names and help live in one place.
+
+use glam::Vec3;
+use kiln_scene::Camera;
+
+/// What the image shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum View {
+    /// The lit, shaded, shadowed image (sRGB-encoded, exposure applied)
+    Final,
+    /// Base colour times vertex colour and texture (sRGB-encoded)
+    Albedo,
+    /// World-space shading normal as n*0.5+0.5, not sRGB-encoded
+    Normals,
+    /// View-axis depth mapped linearly over the depth range, not sRGB-encoded
+    Depth,
+    /// White where --light N reaches the surface, black where it is shadowed, alpha 0 where nothing was drawn
+    ShadowMask,
+    /// The final image with every light's shadow volumes drawn translucent in its colour
+    ShadowVolumes,
+    /// Stencil counts (all lights' volumes summed) as colours over the albedo
+    Stencil,
+    /// One light's contribution only (--light N), shadowed, exposed and encoded
+    Light,
+    /// The decoded lightmaps of a baked file (all layers summed; world-space map on dynamic geometry), E/pi then exposure and sRGB
+    Lightmap,
+}
+
+impl View {
+    /// Every view, in the order the CLI lists them.
+    pub const ALL: [View; 9] = [
+        View::Final,
+        View::Albedo,
+        View::Normals,
+        View::Depth,
+        View::ShadowMask,
+        View::ShadowVolumes,
+        View::Stencil,
+        View::Light,
+        View::Lightmap,
+    ];
+
+    /// Views that carry data rather than colour: no blending, no sRGB.
+    pub fn is_data(self) -> bool {
+        matches!(self, View::Normals | View::Depth | View::ShadowMask)
+    }
+
+    /// Views that need `FrameSettings::light`.
+    pub fn needs_light(self) -> bool {
+        matches!(self, View::ShadowMask | View::Light)
+    }
+
+    /// Views that read the stencil buffer whatever the shadow setting.
+    pub fn needs_stencil(self) -> bool {
+        matches!(self, View::ShadowMask | View::Stencil)
+    }
+}
+
+/// The talk's fog. Colours are linear.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Fog {
+    /// Fog factor rising linearly from `start` to `end` (distances from the eye).
+    Linear {
+        /// Where fog begins.
+        start: f32,
+        /// Where fog is total.
+        end: f32,
+        /// The fog colour (linear).
+        color: Vec3,
+    },
+    /// Fog factor 1 - exp(-density * distance).
+    Exponential {
+        /// Extinction per unit distance.
+        density: f32,
+        /// The fog colour (linear).
+        color: Vec3,
+    },
+}
+
+/// How dynamic geometry (skinned, animated) is lit in a baked file (the talk's choices).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum DynamicLighting {
+    /// The single world-space lightmap: distance and occlusion, no direction
+    World,
+    /// One world-space map per light times the per-vertex direction factor
+    #[default]
+    WorldDirectional,
+    /// The OpenGL light model per vertex
+    Vertex,
+    /// The OpenGL light model per pixel
+    Pixel,
+}
+
+/// Which instances cast shadow volumes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Casters {
+    /// Every opaque instance (no bake: all shadows are dynamic).
+    #[default]
+    All,
+    /// Only dynamic ones (skinned, animated, or marked): static shadows come from the bake.
+    Dynamic,
+}
+
+/// Everything one frame is asked to do.
+#[derive(Clone, Debug)]
+pub struct FrameSettings {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Where the image is seen from.
+    pub camera: Camera,
+    /// What the image shows.
+    pub view: View,
+    /// Written as is where nothing is drawn (already-encoded 0..1 values; alpha 0 = transparent).
+    pub background: [f32; 4],
+    /// Linear colour is multiplied by 2^exposure_ev before sRGB encoding.
+    pub exposure_ev: f32,
+    /// Fog, or none.
+    pub fog: Option<Fog>,
+    /// View-axis distances mapped to black and white in the depth view; `None` uses the
+    /// nearest and farthest corner of the scene bounds (the first clamped to the near plane).
+    pub depth_range: Option<(f32, f32)>,
+    /// Constant linear ambient term (E/pi units) added to every surface in the final view.
+    pub ambient: Vec3,
+    /// Stencil shadow volumes for the lights (else every light is unshadowed).
+    pub shadows: bool,
+    /// Scissor each light's stencil clear, volumes and light pass to its screen bounds.
+    pub scissor: bool,
+    /// Force z-fail for every caster (else z-pass wherever the conservative test allows).
+    pub force_zfail: bool,
+    /// The light a per-light view shows, numbered as `kiln info` lists them.
+    pub light: Option<usize>,
+    /// Which instances cast shadow volumes (for lights that are not mixed; a baked file's
+    /// mixed lights always take volumes from dynamic casters only).
+    pub casters: Casters,
+    /// How dynamic geometry is lit in a baked file.
+    pub dynamic_lighting: DynamicLighting,
+    /// Use a baked file's lightmaps (else light it all dynamically, as an unbaked file).
+    pub use_bake: bool,
+    /// Check `glGetError` after every step of the frame and fail on the first fault.
+    pub gl_debug: bool,
+}
+
+impl FrameSettings {
+    /// The defaults: the final view, no exposure, shadows and scissors on, a small ambient.
+    pub fn new(width: u32, height: u32, camera: Camera) -> Self {
+        Self {
+            width,
+            height,
+            camera,
+            view: View::Final,
+            background: [0.0, 0.0, 0.0, 0.0],
+            exposure_ev: 0.0,
+            fog: None,
+            depth_range: None,
+            ambient: Vec3::splat(0.03),
+            shadows: true,
+            scissor: true,
+            force_zfail: false,
+            light: None,
+            casters: Casters::All,
+            dynamic_lighting: DynamicLighting::default(),
+            use_bake: true,
+            gl_debug: gl_debug_requested(),
+        }
+    }
+}
+
+/// `KILN_GL_DEBUG=1` turns on per-step `glGetError` checks everywhere (the tests set it).
+pub fn gl_debug_requested() -> bool {
+    std::env::var("KILN_GL_DEBUG").is_ok_and(|v| v == "1")
+}
