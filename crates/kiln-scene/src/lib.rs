@@ -13,6 +13,7 @@ pub use export::to_glb;
 mod error;
 pub mod import;
 pub mod procedural;
+pub mod rgbm;
 mod scene;
 
 pub use bounds::Aabb;
