@@ -3,14 +3,25 @@
 //! [`bake`] takes a scene and returns, for its static geometry, lightmap UVs, lightmap pages
 //! per layer (everything fully baked plus indirect light; one layer per mixed light) and the
 //! world-space 2.5D maps for dynamic geometry; [`output`] writes them into a glTF file
-//! described by docs/FORMAT.md.
+//! described by docs/FORMAT.md. Failures are [`BakeError`]s.
+//!
+//! The lightmap modules build on each other in one direction:
+//! `texel` (texel space, centre ownership, which texels a triangle touches) <- [`uv`]
+//! (laying out and checking TEXCOORD_1) <- [`raster`] (texels to surface points) <- the
+//! bake's stages.
+
+#![deny(unsafe_op_in_unsafe_fn)]
+#![warn(missing_docs)]
 
 mod bake;
+mod error;
 mod light;
 pub mod output;
 pub mod raster;
 mod rng;
+mod texel;
 pub mod uv;
 
-pub use bake::{bake, dilate, BakeOptions, BakeStats, Baked, Progress, Silent};
+pub use bake::{bake, dilate, BakeOptions, BakeStats, Baked, Progress, Silent, AUTO_TEXELS};
+pub use error::BakeError;
 pub use light::{cosine_direction, BakeLight};

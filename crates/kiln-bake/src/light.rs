@@ -1,5 +1,6 @@
-//! Light arriving at a surface point: the design guide's units, shared by the lightmaps and
-//! the world-space maps. A point or spot light of intensity I gives E = I cos(theta) / d^2
+//! Light arriving at a surface point, in the units the lightmaps and the world-space maps
+//! share: irradiance E, of which a texel stores E/pi (the value that multiplies albedo to
+//! give outgoing radiance). A point or spot light of intensity I gives E = I cos(theta) / d^2
 //! times the range window (or 1 / (kc + kl d + kq d^2) with OpenGL factors), a directional
 //! light E = I cos(theta); emissive triangles are area lights of radiance L.
 
@@ -11,18 +12,25 @@ use kiln_scene::{LightKind, LightMode, Scene};
 pub struct BakeLight {
     /// Numbered as `--light N` counts them.
     pub number: usize,
+    /// Directional, point or spot (with its cone).
     pub kind: LightKind,
+    /// World-space position (unused for directional lights).
     pub position: Vec3,
     /// Unit direction the light shines along.
     pub direction: Vec3,
     /// Colour times intensity.
     pub radiant: Vec3,
+    /// Distance at which the light's smooth window reaches zero, if any.
     pub range: Option<f32>,
+    /// OpenGL-style constant, linear and quadratic falloff factors, replacing the inverse
+    /// square law when present.
     pub attenuation: Option<[f32; 3]>,
+    /// How the bake treats it.
     pub mode: LightMode,
 }
 
 impl BakeLight {
+    /// Every light instance of `scene`, with `mode_override` replacing each light's mode.
     pub fn all(scene: &Scene, mode_override: Option<LightMode>) -> Vec<BakeLight> {
         scene
             .light_instances()
@@ -84,7 +92,7 @@ impl BakeLight {
 
 /// Emissive triangles of the static scene, for area-light sampling proportional to power.
 #[derive(Clone, Debug, Default)]
-pub struct AreaLights {
+pub(crate) struct AreaLights {
     pub triangles: Vec<AreaTriangle>,
     /// Cumulative power (area x luminance of radiance), for picking a triangle.
     cdf: Vec<f32>,
@@ -92,7 +100,7 @@ pub struct AreaLights {
 }
 
 #[derive(Clone, Copy, Debug)]
-pub struct AreaTriangle {
+pub(crate) struct AreaTriangle {
     pub v: [Vec3; 3],
     /// Unit normal of the emitting side; both sides emit when `double_sided`.
     pub normal: Vec3,
@@ -103,6 +111,7 @@ pub struct AreaTriangle {
 }
 
 impl AreaLights {
+    /// Area lights of `triangles`, picked in proportion to their power.
     pub fn new(triangles: Vec<AreaTriangle>) -> Self {
         let mut cdf = Vec::with_capacity(triangles.len());
         let mut total = 0.0;
@@ -118,6 +127,7 @@ impl AreaLights {
         luminance(self.triangles[i].radiance) / self.total
     }
 
+    /// Whether nothing emits.
     pub fn is_empty(&self) -> bool {
         self.triangles.is_empty() || self.total <= 0.0
     }
@@ -136,7 +146,8 @@ impl AreaLights {
     }
 }
 
-pub fn luminance(c: Vec3) -> f32 {
+/// Rec. 709 luminance of linear RGB.
+pub(crate) fn luminance(c: Vec3) -> f32 {
     0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
 }
 

@@ -14,10 +14,12 @@ pub fn mix64(mut x: u64) -> u64 {
 pub struct Rng(u64);
 
 impl Rng {
+    /// The generator for `key` (a texel) in `stream` (a stage of the bake) under `seed`.
     pub fn new(seed: u64, stream: u64, key: u64) -> Self {
         Rng(mix64(seed ^ mix64(stream.wrapping_add(0x9e37_79b9_7f4a_7c15)) ^ mix64(key.wrapping_mul(0xd1b5_4a32_d192_ed03))))
     }
 
+    /// The next 64 random bits.
     #[inline]
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);

@@ -1,23 +1,9 @@
 //! Lightmap UVs (TEXCOORD_1): keep a primitive's own set when it can hold a lightmap, else
 //! generate planar charts and pack them.
 //!
-//! # Texel convention
-//!
-//! Used by this module and by [`crate::raster`], everywhere:
-//!
-//! * a layout is `width` x `height` texels; texel `(x, y)` covers the closed square
-//!   `u in [x/w, (x+1)/w]`, `v in [y/h, (y+1)/h]`;
-//! * `v = 0` is row 0, the top row of the image, as glTF UVs address images; rows are stored
-//!   top to bottom (row-major, row 0 first);
-//! * "texel space" is `(u * w, v * h)`: one unit per texel, texel centres at half-integers
-//!   `(x + 0.5, y + 0.5)`.
-//!
-//! # Owning texel centres
-//!
-//! A texel centre (or any sample point) belongs to a triangle when it is strictly inside, or
-//! on an edge that the triangle "owns" under a top-left style rule (see
-//! `raster::UvTriangle::covers`). Two triangles that share an edge never both own a point
-//! on it, so "a texel centre covered by two triangles" means a real overlap.
+//! Texels, texel space and which triangle owns a texel centre follow [`crate::texel`]: "a
+//! texel centre covered by two triangles" means a real overlap, never two neighbours that
+//! share an edge.
 //!
 //! # Generated charts
 //!
@@ -35,7 +21,7 @@
 //! rectangles plus their padding (not the packer's power-of-two page): lightmaps of many
 //! primitives are packed again into pages later, so rounding up here would only waste texels.
 
-use crate::raster::centre_overlaps;
+use crate::texel::centre_overlaps;
 use glam::{DVec2, DVec3, Vec2, Vec3};
 use kiln_atlas::{nearest_pot, pack, PackRequest};
 use kiln_scene::{Influences, Primitive, MAX_INFLUENCES};
@@ -58,8 +44,11 @@ const SIZE_CAP: u32 = 1 << 24;
 /// charts meet), with the texel rectangle its UVs span.
 #[derive(Clone, Debug)]
 pub struct Layout {
+    /// The primitive with its TEXCOORD_1 (all other attributes kept).
     pub primitive: Primitive,
+    /// Width of the texel rectangle its UVs span.
     pub width: u32,
+    /// Height of the texel rectangle its UVs span.
     pub height: u32,
     /// True when the UVs were generated here; false when the primitive's own were kept.
     pub generated: bool,
@@ -90,6 +79,74 @@ pub fn lightmap_layout(p: &Primitive, texels_per_unit: f32, padding: u32, max_si
     generate(p, texels_per_unit, padding, max_size)
 }
 
+/// Why a primitive's own TEXCOORD_1 cannot hold a lightmap ([`uv1_usable`]); the message is
+/// one line.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum Uv1Problem {
+    /// The primitive has no TEXCOORD_1 at all.
+    #[error("the primitive has no TEXCOORD_1")]
+    Missing,
+    /// TEXCOORD_1 does not have one entry per vertex.
+    #[error("TEXCOORD_1 has {uvs} entries for {vertices} vertices")]
+    Count {
+        /// Entries in TEXCOORD_1.
+        uvs: usize,
+        /// Vertices of the primitive.
+        vertices: usize,
+    },
+    /// The lightmap asked about has no texels.
+    #[error("a {width}x{height} lightmap holds nothing")]
+    EmptyLightmap {
+        /// Asked width in texels.
+        width: u32,
+        /// Asked height in texels.
+        height: u32,
+    },
+    /// A vertex lies outside `[0, 1]` (beyond [`UV_EPSILON`]).
+    #[error("vertex {vertex} has TEXCOORD_1 ({}, {}) outside [0, 1]", uv.x, uv.y)]
+    Outside {
+        /// The vertex.
+        vertex: usize,
+        /// Its TEXCOORD_1.
+        uv: Vec2,
+    },
+    /// An index names a vertex that does not exist.
+    #[error("index {index} is out of range ({vertices} vertices)")]
+    IndexOutOfRange {
+        /// The index value.
+        index: u32,
+        /// Vertices of the primitive.
+        vertices: usize,
+    },
+    /// Every triangle is collapsed to nothing in UV.
+    #[error("every triangle has zero area in TEXCOORD_1")]
+    NoArea,
+    /// More triangles are squashed to lines than are tolerated.
+    #[error("{collapsed} of {triangles} triangles are collapsed in TEXCOORD_1 (at most {allowed} allowed)")]
+    Collapsed {
+        /// Collapsed triangles.
+        collapsed: usize,
+        /// All triangles.
+        triangles: usize,
+        /// The most tolerated.
+        allowed: usize,
+    },
+    /// Two triangles own the same texel centre at the asked size.
+    #[error("triangles {first} and {second} overlap in TEXCOORD_1: both cover texel ({}, {}) at {width}x{height}", texel.0, texel.1)]
+    Overlap {
+        /// The triangle that owned the centre first.
+        first: u32,
+        /// The triangle that owns it too.
+        second: u32,
+        /// The texel whose centre both own.
+        texel: (u32, u32),
+        /// Lightmap width in texels.
+        width: u32,
+        /// Lightmap height in texels.
+        height: u32,
+    },
+}
+
 /// Whether `p`'s own TEXCOORD_1 can hold a `width` x `height` lightmap; the error says why not.
 ///
 /// It must exist with one UV per vertex, lie inside `[0, 1]` (within [`UV_EPSILON`]), have
@@ -100,26 +157,26 @@ pub fn lightmap_layout(p: &Primitive, texels_per_unit: f32, padding: u32, max_si
 /// A triangle is collapsed when its UV area is below 1/1000 of what the mesh's average
 /// UV-to-surface ratio gives it (a triangle squashed to a line). Up to `max(2, n / 100)` are
 /// tolerated: they only lose their own lighting.
-pub fn uv1_usable(p: &Primitive, width: u32, height: u32) -> Result<(), String> {
-    let uv = p.uv1.as_deref().ok_or("the primitive has no TEXCOORD_1")?;
+pub fn uv1_usable(p: &Primitive, width: u32, height: u32) -> Result<(), Uv1Problem> {
+    let uv = p.uv1.as_deref().ok_or(Uv1Problem::Missing)?;
     if uv.len() != p.positions.len() {
-        return Err(format!("TEXCOORD_1 has {} entries for {} vertices", uv.len(), p.positions.len()));
+        return Err(Uv1Problem::Count { uvs: uv.len(), vertices: p.positions.len() });
     }
     if width == 0 || height == 0 {
-        return Err(format!("a {width}x{height} lightmap holds nothing"));
+        return Err(Uv1Problem::EmptyLightmap { width, height });
     }
     let (lo, hi) = (-UV_EPSILON, 1.0 + UV_EPSILON);
     if let Some((i, t)) = uv.iter().enumerate().find(|(_, t)| !(t.x >= lo && t.x <= hi && t.y >= lo && t.y <= hi)) {
-        return Err(format!("vertex {i} has TEXCOORD_1 ({}, {}) outside [0, 1]", t.x, t.y));
+        return Err(Uv1Problem::Outside { vertex: i, uv: *t });
     }
     if let Some(&i) = p.indices.iter().find(|&&i| i as usize >= uv.len()) {
-        return Err(format!("index {i} is out of range ({} vertices)", uv.len()));
+        return Err(Uv1Problem::IndexOutOfRange { index: i, vertices: uv.len() });
     }
     let tris = p.indices.len() / 3;
     let areas: Vec<(f64, f64)> = (0..tris).map(|t| (surface_area(p, t), uv_area(uv, &p.indices, t))).collect();
     let (total_3d, total_uv): (f64, f64) = areas.iter().fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d));
     if tris > 0 && (total_uv <= 0.0 || total_uv.is_nan()) {
-        return Err("every triangle has zero area in TEXCOORD_1".into());
+        return Err(Uv1Problem::NoArea);
     }
     // Collapsed: a visible triangle whose UV area is far below what the mean ratio gives it.
     let ratio = if total_3d > 0.0 { total_uv / total_3d } else { 0.0 };
@@ -127,13 +184,10 @@ pub fn uv1_usable(p: &Primitive, width: u32, height: u32) -> Result<(), String> 
     let collapsed = areas.iter().filter(|&&(a3, auv)| a3 > tiny && auv < 1e-3 * ratio * a3).count();
     let allowed = (tris / 100).max(2);
     if collapsed > allowed {
-        return Err(format!("{collapsed} of {tris} triangles are collapsed in TEXCOORD_1 (at most {allowed} allowed)"));
+        return Err(Uv1Problem::Collapsed { collapsed, triangles: tris, allowed });
     }
     if let Some(o) = centre_overlaps(uv, &p.indices, width, height, 1).first() {
-        return Err(format!(
-            "triangles {} and {} overlap in TEXCOORD_1: both cover texel ({}, {}) at {width}x{height}",
-            o.first, o.second, o.x, o.y
-        ));
+        return Err(Uv1Problem::Overlap { first: o.first, second: o.second, texel: (o.x, o.y), width, height });
     }
     Ok(())
 }
@@ -241,48 +295,88 @@ fn generate(p: &Primitive, texels_per_unit: f32, padding: u32, max_size: u32) ->
     }
 }
 
+/// Triangles that meet along an edge, with vertices welded by exact position.
+struct Adjacency {
+    /// The welded vertex of every vertex.
+    welded: Vec<u32>,
+    /// Triangles around each welded edge, in triangle order (keeps chart growth
+    /// deterministic).
+    edges: HashMap<(u32, u32), Vec<u32>>,
+}
+
+impl Adjacency {
+    fn new(p: &Primitive, tris: usize) -> Self {
+        // Weld by exact position (-0.0 and 0.0 alike) so that split vertices still connect.
+        let mut weld: HashMap<[u32; 3], u32> = HashMap::new();
+        let welded: Vec<u32> = p
+            .positions
+            .iter()
+            .map(|v| {
+                let key = v.to_array().map(|c| if c == 0.0 { 0u32 } else { c.to_bits() });
+                let next = weld.len() as u32;
+                *weld.entry(key).or_insert(next)
+            })
+            .collect();
+        let mut adjacency = Self { welded, edges: HashMap::new() };
+        for t in 0..tris {
+            let [a, b, c] = corners(&p.indices, t);
+            for (x, y) in [(a, b), (b, c), (c, a)] {
+                if let Some(key) = adjacency.edge_key(x, y) {
+                    adjacency.edges.entry(key).or_default().push(t as u32);
+                }
+            }
+        }
+        adjacency
+    }
+
+    /// The welded edge between vertices `a` and `b`; `None` when they weld into one.
+    fn edge_key(&self, a: usize, b: usize) -> Option<(u32, u32)> {
+        let (a, b) = (self.welded[a], self.welded[b]);
+        (a != b).then(|| (a.min(b), a.max(b)))
+    }
+
+    /// The triangles on the edge between vertices `a` and `b` (none when they weld into one).
+    fn around(&self, a: usize, b: usize) -> &[u32] {
+        self.edge_key(a, b).map_or(&[], |k| &self.edges[&k])
+    }
+}
+
+/// Unit face normals of the first `tris` triangles of `indices`; `None` for triangles without area.
+fn face_normals(pos: &[DVec3], indices: &[u32], tris: usize) -> Vec<Option<DVec3>> {
+    (0..tris)
+        .map(|t| {
+            let [a, b, c] = corners(indices, t).map(|i| pos[i]);
+            let n = (b - a).cross(c - a);
+            let len = n.length();
+            (len > 0.0 && len.is_finite()).then(|| n / len)
+        })
+        .collect()
+}
+
+/// The plane a chart seeded by triangle `seed` projects onto: its normal and two axes
+/// spanning it. An area-less seed projects along its longest edge so that its length
+/// survives.
+fn seed_plane(pos: &[DVec3], corners_of: [usize; 3], normal: Option<DVec3>) -> (DVec3, (DVec3, DVec3)) {
+    match normal {
+        Some(n) => (n, n.any_orthonormal_pair()),
+        None => {
+            let [a, b, c] = corners_of.map(|i| pos[i]);
+            let e = [b - a, c - b, a - c].into_iter().max_by(|x, y| x.length().total_cmp(&y.length())).unwrap();
+            let e = e.try_normalize().unwrap_or(DVec3::X);
+            let o = e.any_orthonormal_vector();
+            (e.cross(o), (e, o))
+        }
+    }
+}
+
 /// Groups triangles into planar charts; returns each triangle's chart and the charts, with
 /// their vertices projected (in mesh units).
 fn build_charts(p: &Primitive, alone: &[bool]) -> (Vec<u32>, Vec<Chart>) {
     let tris = alone.len();
     let pos: Vec<DVec3> = p.positions.iter().map(|v| v.as_dvec3()).collect();
     let tri = |t: usize| corners(&p.indices, t);
-    // Unit face normals; None for triangles without area.
-    let normals: Vec<Option<DVec3>> = (0..tris)
-        .map(|t| {
-            let [a, b, c] = tri(t).map(|i| pos[i]);
-            let n = (b - a).cross(c - a);
-            let len = n.length();
-            (len > 0.0 && len.is_finite()).then(|| n / len)
-        })
-        .collect();
-
-    // Weld by exact position (-0.0 and 0.0 alike) so that split vertices still connect.
-    let mut weld: HashMap<[u32; 3], u32> = HashMap::new();
-    let welded: Vec<u32> = p
-        .positions
-        .iter()
-        .map(|v| {
-            let key = v.to_array().map(|c| if c == 0.0 { 0u32 } else { c.to_bits() });
-            let next = weld.len() as u32;
-            *weld.entry(key).or_insert(next)
-        })
-        .collect();
-    let edge_key = |a: usize, b: usize| {
-        let (a, b) = (welded[a], welded[b]);
-        (a.min(b), a.max(b))
-    };
-    // Triangles around each welded edge, in triangle order (keeps the growth deterministic).
-    let mut edges: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
-    for t in 0..tris {
-        let [a, b, c] = tri(t);
-        for (x, y) in [(a, b), (b, c), (c, a)] {
-            if welded[x] != welded[y] {
-                edges.entry(edge_key(x, y)).or_default().push(t as u32);
-            }
-        }
-    }
-
+    let normals = face_normals(&pos, &p.indices, tris);
+    let adjacency = Adjacency::new(p, tris);
     let tolerance = f64::from(COPLANAR_TOLERANCE) * mesh_size(p);
     let min_cos = f64::from(CHART_NORMAL_DEGREES.to_radians().cos());
     let mut chart_of = vec![u32::MAX; tris];
@@ -298,17 +392,7 @@ fn build_charts(p: &Primitive, alone: &[bool]) -> (Vec<u32>, Vec<Chart>) {
         chart_of[seed] = id;
         let mut members = vec![seed as u32];
         let origin = pos[tri(seed)[0]];
-        let (normal, axes) = match normals[seed] {
-            Some(n) => (n, n.any_orthonormal_pair()),
-            // An area-less seed: project along its longest edge so its length survives.
-            None => {
-                let [a, b, c] = tri(seed).map(|i| pos[i]);
-                let e = [b - a, c - b, a - c].into_iter().max_by(|x, y| x.length().total_cmp(&y.length())).unwrap();
-                let e = e.try_normalize().unwrap_or(DVec3::X);
-                let o = e.any_orthonormal_vector();
-                (e.cross(o), (e, o))
-            }
-        };
+        let (normal, axes) = seed_plane(&pos, tri(seed), normals[seed]);
         // Only real seeds grow: an area-less or lone triangle stays alone.
         if normals[seed].is_some() && !alone[seed] {
             let mut next = 0;
@@ -317,10 +401,7 @@ fn build_charts(p: &Primitive, alone: &[bool]) -> (Vec<u32>, Vec<Chart>) {
                 next += 1;
                 let [a, b, c] = tri(t);
                 for (x, y) in [(a, b), (b, c), (c, a)] {
-                    if welded[x] == welded[y] {
-                        continue;
-                    }
-                    for &u in &edges[&edge_key(x, y)] {
+                    for &u in adjacency.around(x, y) {
                         let u = u as usize;
                         if chart_of[u] != u32::MAX || alone[u] {
                             continue;
@@ -549,7 +630,7 @@ fn remap_influences(inf: &Influences, source: &[u32]) -> Influences {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::raster::rasterize_texels;
+    use crate::texel::{texel_space, UvTriangle};
     use kiln_scene::procedural::{box_primitive, plane_primitive, skinned_tube};
 
     /// Charts of a generated layout: triangles joined through vertices with the same position
@@ -588,14 +669,21 @@ mod tests {
     /// `border` texels along the layout's edges are empty. Returns the number of charts.
     fn check_charts_apart(layout: &Layout, gap: u32, border: u32) -> usize {
         let charts = chart_ids(layout);
-        let samples = rasterize_texels(layout, 1);
         let (w, h) = (layout.width as i64, layout.height as i64);
-        let owner: Vec<Option<usize>> = samples
-            .texels
-            .iter()
+        let p = &layout.primitive;
+        let uv = p.uv1.as_ref().unwrap();
+        let mut touched = vec![std::collections::BTreeSet::new(); (w * h) as usize];
+        for (t, &chart) in charts.iter().enumerate() {
+            let corners = corners(&p.indices, t).map(|i| texel_space(uv[i], layout.width, layout.height));
+            let Some(tri) = UvTriangle::new(corners) else { continue };
+            for (x, y) in tri.touched_texels(layout.width, layout.height) {
+                touched[(i64::from(y) * w + i64::from(x)) as usize].insert(chart);
+            }
+        }
+        let owner: Vec<Option<usize>> = touched
+            .into_iter()
             .enumerate()
-            .map(|(i, s)| {
-                let ids: std::collections::BTreeSet<usize> = s.iter().map(|s| charts[s.triangle as usize]).collect();
+            .map(|(i, ids)| {
                 assert!(ids.len() <= 1, "texel ({}, {}) is touched by charts {ids:?}", i as i64 % w, i as i64 / w);
                 ids.first().copied()
             })
@@ -720,7 +808,7 @@ mod tests {
         // Every quad of the plane maps onto the whole unit square: they all overlap.
         let mut p = plane_primitive(2.0, 2, None);
         p.uv1 = p.uv0.clone();
-        let err = uv1_usable(&p, 16, 16).unwrap_err();
+        let err = uv1_usable(&p, 16, 16).unwrap_err().to_string();
         assert!(err.contains("overlap"), "{err}");
         let layout = lightmap_layout(&p, 8.0, 2, 1024);
         assert!(layout.generated);
@@ -756,12 +844,12 @@ mod tests {
     fn bad_uv1_is_rejected() {
         let mut p = plane_primitive(2.0, 1, None);
         p.uv1 = Some(p.uv0.as_ref().unwrap().iter().map(|t| *t * 1.5).collect());
-        assert!(uv1_usable(&p, 16, 16).unwrap_err().contains("outside"));
+        assert!(uv1_usable(&p, 16, 16).unwrap_err().to_string().contains("outside"));
         // All corners on one line: collapsed.
         p.uv1 = Some(p.uv0.as_ref().unwrap().iter().map(|t| Vec2::new(t.x, 0.5)).collect());
         assert!(uv1_usable(&p, 16, 16).is_err());
         p.uv1 = Some(vec![Vec2::ZERO; 3]);
-        assert!(uv1_usable(&p, 16, 16).unwrap_err().contains("entries"));
+        assert!(uv1_usable(&p, 16, 16).unwrap_err().to_string().contains("entries"));
         p.uv1 = None;
         assert!(uv1_usable(&p, 16, 16).is_err());
         assert!(lightmap_layout(&p, 8.0, 1, 64).generated);
@@ -789,7 +877,7 @@ mod tests {
         uv1_usable(&p, 8, 8).unwrap();
         // The same fan with one triangle doubled does overlap.
         p.indices.extend_from_slice(&[0, 1, 2]);
-        assert!(uv1_usable(&p, 8, 8).unwrap_err().contains("overlap"));
+        assert!(uv1_usable(&p, 8, 8).unwrap_err().to_string().contains("overlap"));
     }
 
     #[test]

@@ -9,8 +9,9 @@
 
 use base64::Engine;
 use glam::{Mat4, Vec3, Vec4};
-use kiln_bake::output::{rgbm_decode, rgbm_encode, write_baked_glb, BakeOutput, WorldMapData};
+use kiln_bake::output::{write_baked_glb, BakeOutput, WorldMapData};
 use kiln_scene::procedural::{box_primitive, plane_primitive};
+use kiln_scene::rgbm::{decode as rgbm_decode, encode as rgbm_encode};
 use kiln_scene::{LayerKind, LightMode, LightmappedInstance, Primitive, Scene};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -417,7 +418,7 @@ fn inconsistent_bake_outputs_are_refused() {
     for (mutate, needle) in cases {
         let mut out = bake_output(&scene);
         mutate(&mut out);
-        let e = write_baked_glb(&input, &out).expect_err("an inconsistent bake was written");
+        let e = write_baked_glb(&input, &out).expect_err("an inconsistent bake was written").to_string();
         assert!(e.contains(needle), "{e:?} does not say {needle:?}");
     }
     let _ = std::fs::remove_dir_all(&dir);

@@ -1,0 +1,239 @@
+//! The world export, end to end, in stages over one [`BakeCtx`]:
+//!
+//! 1. [`layout`]: lightmap layouts per mesh, instances packed into power-of-two pages;
+//! 2. [`jobs`]: the scene rays see, and texels rasterised to surface points (moved out of
+//!    geometry they lie inside);
+//! 3. [`direct`]: direct light from every punctual light and from emissive triangles, with
+//!    ray-cast occlusion, into the fully baked layer and one layer per mixed light;
+//! 4. [`bounce`]: diffuse bounces gathered off the previous bounce's light;
+//! 5. [`assemble`]: dilation, the world maps ([`world_map`]) and the [`BakeOutput`].
+//!
+//! Everything that draws random numbers keys them by texel and sample, and results are
+//! gathered in texel order, so the bytes do not depend on the thread count.
+
+mod assemble;
+mod bounce;
+mod direct;
+mod jobs;
+mod layout;
+mod pages;
+mod world_map;
+
+pub use pages::dilate;
+
+use crate::error::BakeError;
+use crate::light::BakeLight;
+use crate::output::BakeOutput;
+use glam::Vec3;
+use kiln_rays::RayScene;
+use kiln_scene::{LightMode, Scene};
+use layout::{MeshLayout, Placed};
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+/// What `kiln bake` is asked to do.
+#[derive(Clone, Debug)]
+pub struct BakeOptions {
+    /// Lightmap texels per world unit (metre); `None` picks a density that gives the static
+    /// surfaces about [`AUTO_TEXELS`] texels in all.
+    pub texels_per_unit: Option<f32>,
+    /// Largest lightmap page side (a power of two).
+    pub max_page: u32,
+    /// Empty texels around each chart, filled by dilation.
+    pub padding: u32,
+    /// Sub-samples per texel side when rasterising (2 gives 4 surface points per texel).
+    pub supersample: u32,
+    /// Diffuse bounces of indirect light (0: direct light only).
+    pub bounces: u32,
+    /// Cosine-weighted rays per texel and bounce, shared among its surface points.
+    pub indirect_samples: u32,
+    /// Emitter samples per texel, shared among its surface points.
+    pub area_samples: u32,
+    /// Seed of every random number the bake draws (the same seed gives the same bytes).
+    pub seed: u64,
+    /// Every light's mode, overriding its extras.
+    pub light_mode: Option<LightMode>,
+    /// Radius in texels of the filter that smooths each bounce's gathered light (0: none).
+    /// Indirect light varies slowly, so averaging neighbours on the same surface trades a
+    /// little blur of it for far less noise; direct light is never filtered.
+    pub indirect_filter: u32,
+    /// World-space maps: texels per unit (`None`: 64 texels along the longer side) and height
+    /// above the floor, in scene units; `None` skips them.
+    pub world_map: Option<(Option<f32>, f32)>,
+}
+
+/// Texels the automatic density aims for over all static surfaces.
+pub const AUTO_TEXELS: f32 = 512.0 * 512.0;
+
+impl Default for BakeOptions {
+    fn default() -> Self {
+        Self {
+            texels_per_unit: None,
+            max_page: 1024,
+            padding: 2,
+            supersample: 2,
+            bounces: 2,
+            indirect_samples: 64,
+            area_samples: 32,
+            seed: 1,
+            light_mode: None,
+            indirect_filter: 2,
+            world_map: Some((None, 1.0)),
+        }
+    }
+}
+
+/// Where a bake reports progress; `cancelled` lets an interrupt stop it between texels.
+pub trait Progress: Sync {
+    /// A stage begins: `name` for people, `total` units of work ([`Progress::advance`]).
+    fn stage(&self, name: &str, total: u64);
+    /// `n` more units of the current stage are done (called from worker threads).
+    fn advance(&self, n: u64);
+    /// Whether the bake should stop; it then returns [`BakeError::Cancelled`].
+    fn cancelled(&self) -> bool {
+        false
+    }
+}
+
+/// Progress that goes nowhere.
+pub struct Silent;
+impl Progress for Silent {
+    fn stage(&self, _: &str, _: u64) {}
+    fn advance(&self, _: u64) {}
+}
+
+/// What a bake did, for the summary line.
+#[derive(Clone, Debug, Default)]
+pub struct BakeStats {
+    /// Lightmap texels lit (those some static surface covers).
+    pub texels: u64,
+    /// Surface points those texels were sampled at.
+    pub surface_points: u64,
+    /// Rays cast, all stages together.
+    pub rays: u64,
+    /// Lightmap pages.
+    pub pages: usize,
+    /// Wall-clock time of the bake.
+    pub seconds: f64,
+}
+
+/// A finished bake: what to write ([`crate::output::write_baked_glb`]) and how it went.
+pub struct Baked {
+    /// Layers, world maps, UVs and placements, ready for the writer.
+    pub output: BakeOutput,
+    /// Counts and time.
+    pub stats: BakeStats,
+}
+
+/// Per page, linear RGB per texel (row-major, row 0 at the top).
+type Pages = Vec<Vec<Vec3>>;
+
+/// The lightmap layers while they are built: E/pi per page and texel.
+struct Lighting {
+    /// Fully baked lights, emitters and every bounce.
+    baked: Pages,
+    /// One per light in [`BakeCtx::lights`] order: its direct light (zero unless mixed).
+    lights: Vec<Pages>,
+    /// Texels some surface covers (the rest are filled by dilation).
+    covered: Vec<Vec<bool>>,
+    /// The light the next bounce reflects: all direct light at first, then the last bounce.
+    bounce_source: Pages,
+}
+
+/// What the stages after the layout share: the inputs, the atlas, the scene rays see, the
+/// lights, and the counters every thread adds to.
+struct BakeCtx<'a> {
+    scene: &'a Scene,
+    o: &'a BakeOptions,
+    progress: &'a dyn Progress,
+    /// Lightmap texels per unit (metre), before each mesh's instance scale.
+    texels_per_unit: f32,
+    /// Per mesh index: its layout.
+    layouts: BTreeMap<usize, MeshLayout>,
+    /// Every static instance on its page, in instance order.
+    placed: Vec<Placed>,
+    /// Page sizes (width, height) in texels.
+    page_sizes: Vec<(u32, u32)>,
+    /// The static geometry with the layouts' primitives (same triangles, same order).
+    ray_scene: Scene,
+    /// `ray_scene` for ray casts; back faces are hit too.
+    rs: RayScene,
+    /// How far rays start off a surface: a fixed fraction of the scene's size.
+    eps: f32,
+    /// The baked and mixed lights.
+    lights: Vec<BakeLight>,
+    rays: AtomicU64,
+    cancelled: AtomicBool,
+}
+
+impl<'a> BakeCtx<'a> {
+    fn new(scene: &'a Scene, o: &'a BakeOptions, progress: &'a dyn Progress, dynamic: &[bool], atlas: layout::Atlas) -> Self {
+        let ray_scene = jobs::ray_scene(scene, dynamic, &atlas.layouts);
+        let mut rs = RayScene::new(&ray_scene);
+        rs.cull_single_sided_back_faces = false;
+        let eps = 1e-4 * ray_scene.bounds().radius().max(1e-3);
+        let lights = BakeLight::all(scene, o.light_mode).into_iter().filter(|l| l.mode != LightMode::Dynamic).collect();
+        Self {
+            scene,
+            o,
+            progress,
+            texels_per_unit: atlas.texels_per_unit,
+            layouts: atlas.layouts,
+            placed: atlas.placed,
+            page_sizes: atlas.page_sizes,
+            ray_scene,
+            rs,
+            eps,
+            lights,
+            rays: AtomicU64::new(0),
+            cancelled: AtomicBool::new(false),
+        }
+    }
+
+    /// Whether a texel's work should be skipped: the caller asked to stop (now or before).
+    fn stopping(&self) -> bool {
+        if self.cancelled.load(Ordering::Relaxed) || self.progress.cancelled() {
+            self.cancelled.store(true, Ordering::Relaxed);
+            return true;
+        }
+        false
+    }
+
+    /// After a parallel stage: [`BakeError::Cancelled`] if any texel was skipped.
+    fn check_cancelled(&self) -> Result<(), BakeError> {
+        if self.cancelled.load(Ordering::Relaxed) {
+            return Err(BakeError::Cancelled);
+        }
+        Ok(())
+    }
+
+    /// Adds to the ray count (count per texel, not per ray: one shared atomic per ray would
+    /// serialise the threads).
+    fn count_rays(&self, n: u64) {
+        self.rays.fetch_add(n, Ordering::Relaxed);
+    }
+
+    /// The index of texel `(x, y)` in its page.
+    fn texel_index(&self, page: usize, x: u32, y: u32) -> usize {
+        (y * self.page_sizes[page].0 + x) as usize
+    }
+}
+
+/// Bakes `scene`'s static geometry as `o` asks, reporting to `progress`.
+///
+/// Fails when nothing is static, when a mesh or the atlas does not fit the pages, or when
+/// `progress` cancels.
+pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<Baked, BakeError> {
+    let started = std::time::Instant::now();
+    let dynamic = scene.dynamic_nodes();
+    let statics: Vec<_> = scene.mesh_instances().into_iter().filter(|i| !dynamic[i.node]).collect();
+    if statics.is_empty() {
+        return Err(BakeError::NoStaticGeometry);
+    }
+    let atlas = layout::lay_out(scene, &statics, o, progress)?;
+    let ctx = BakeCtx::new(scene, o, progress, &dynamic, atlas);
+    let jobs = jobs::texel_jobs(&ctx);
+    let mut lighting = direct::direct_light(&ctx, &jobs)?;
+    bounce::bounces(&ctx, &jobs, &mut lighting)?;
+    Ok(assemble::assemble(&ctx, &jobs, lighting, started))
+}
