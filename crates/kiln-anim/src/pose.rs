@@ -14,18 +14,47 @@ pub enum TimeMode {
     Loop,
 }
 
+/// Why [`find_animation`] found no clip; the message names what the file does have, so a
+/// user can correct the selector.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum FindAnimationError {
+    /// A numeric selector at or past the number of clips.
+    #[error("there is no animation {index} (the file has {count})")]
+    NoIndex {
+        /// The index asked for.
+        index: usize,
+        /// How many clips the scene has.
+        count: usize,
+    },
+    /// No clip carries this name.
+    #[error("there is no animation named {name:?} (it has: {})", name_list(.available))]
+    NoName {
+        /// The name asked for.
+        name: String,
+        /// Every clip's name (its index where it has none), in file order.
+        available: Vec<String>,
+    },
+}
+
+fn name_list(names: &[String]) -> String {
+    if names.is_empty() {
+        "none".into()
+    } else {
+        names.join(", ")
+    }
+}
+
 /// An animation by name, or by index when `selector` is a number.
-pub fn find_animation(scene: &Scene, selector: &str) -> Result<usize, String> {
+pub fn find_animation(scene: &Scene, selector: &str) -> Result<usize, FindAnimationError> {
     if let Ok(i) = selector.parse::<usize>() {
         if i < scene.animations.len() {
             return Ok(i);
         }
-        return Err(format!("there is no animation {i} (the file has {})", scene.animations.len()));
+        return Err(FindAnimationError::NoIndex { index: i, count: scene.animations.len() });
     }
-    scene.animations.iter().position(|a| a.name.as_deref() == Some(selector)).ok_or_else(|| {
-        let names: Vec<String> =
-            scene.animations.iter().enumerate().map(|(i, a)| a.name.clone().unwrap_or_else(|| i.to_string())).collect();
-        format!("there is no animation named {selector:?} (it has: {})", if names.is_empty() { "none".into() } else { names.join(", ") })
+    scene.animations.iter().position(|a| a.name.as_deref() == Some(selector)).ok_or_else(|| FindAnimationError::NoName {
+        name: selector.to_string(),
+        available: scene.animations.iter().enumerate().map(|(i, a)| a.name.clone().unwrap_or_else(|| i.to_string())).collect(),
     })
 }
 
@@ -137,6 +166,6 @@ mod tests {
         assert_eq!(find_animation(&s, "bend"), Ok(0));
         assert_eq!(find_animation(&s, "0"), Ok(0));
         assert!(find_animation(&s, "1").is_err());
-        assert!(find_animation(&s, "walk").unwrap_err().contains("bend"));
+        assert!(find_animation(&s, "walk").unwrap_err().to_string().contains("bend"));
     }
 }

@@ -6,8 +6,11 @@ use kiln_scene::{AnimatedPath, Channel, Interpolation};
 /// A sampled value for one animated path.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Sampled {
+    /// A node translation.
     Translation(Vec3),
+    /// A node rotation, normalised.
     Rotation(Quat),
+    /// A node scale.
     Scale(Vec3),
 }
 

@@ -8,9 +8,14 @@ use kiln_scene::{Aabb, Primitive, Scene};
 
 /// Σ w_i M_i for one vertex, with helpers for positions and normals.
 #[derive(Clone, Copy, Debug)]
-pub struct BlendedMatrix(pub Mat4);
+pub struct BlendedMatrix(
+    /// The blended matrix itself.
+    pub Mat4,
+);
 
 impl BlendedMatrix {
+    /// Blends `joints` by the vertex's (joint index, weight) influences; the weights are used
+    /// as given (the importer has already normalised them).
     pub fn new(joints: &[Mat4], influences: impl Iterator<Item = (u16, f32)>) -> Self {
         let mut m = Mat4::ZERO;
         for (j, w) in influences {
@@ -19,6 +24,7 @@ impl BlendedMatrix {
         Self(m)
     }
 
+    /// A bind-pose position, skinned.
     pub fn position(&self, p: Vec3) -> Vec3 {
         self.0.transform_point3(p)
     }
