@@ -6,6 +6,9 @@
 //!   the texture coordinates of the primitives that sample them, so that draws which only
 //!   differed in their texture can share one.
 
+#![deny(unsafe_op_in_unsafe_fn)]
+#![warn(missing_docs)]
+
 pub mod pack;
 pub mod texture_atlas;
 

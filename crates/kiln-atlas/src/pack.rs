@@ -23,7 +23,9 @@ use std::fmt;
 /// One rectangle to place: its content size, without padding.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PackRequest {
+    /// Content width in texels.
     pub width: u32,
+    /// Content height in texels.
     pub height: u32,
 }
 
@@ -31,8 +33,11 @@ pub struct PackRequest {
 /// lies around it, from `(x - padding, y - padding)`, and always inside the page.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Placement {
+    /// Index into [`PackedPages::page_sizes`].
     pub page: usize,
+    /// Left edge of the content, in texels from the page's left.
     pub x: u32,
+    /// Top edge of the content, in texels from the page's top.
     pub y: u32,
 }
 
@@ -50,7 +55,18 @@ pub struct PackedPages {
 pub enum PackError {
     /// Request `index` with its padding (`width + 2*padding` by `height + 2*padding`) does not
     /// fit on the largest allowed page (`max_page` rounded down to a power of two).
-    TooLarge { index: usize, width: u32, height: u32, padding: u32, max_page: u32 },
+    TooLarge {
+        /// The request's position in the input.
+        index: usize,
+        /// Its content width.
+        width: u32,
+        /// Its content height.
+        height: u32,
+        /// The padding asked for on every side.
+        padding: u32,
+        /// The largest page side allowed.
+        max_page: u32,
+    },
 }
 
 impl fmt::Display for PackError {

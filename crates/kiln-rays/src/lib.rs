@@ -3,6 +3,9 @@
 //! The baker casts its light rays with it; the render tests use it as an oracle that shares
 //! nothing with the GPU path.
 
+#![deny(unsafe_op_in_unsafe_fn)]
+#![warn(missing_docs)]
+
 use glam::{Mat3, Vec3};
 use kiln_scene::{AlphaMode, Material, Scene};
 use std::cell::Cell;
@@ -14,6 +17,7 @@ pub struct Hit {
     pub t: f32,
     /// Global triangle id, see [`RayScene`].
     pub triangle: u32,
+    /// World-space point hit.
     pub position: Vec3,
     /// Unit normal of the triangle's front face (never flipped; see `back_face`).
     pub geometric_normal: Vec3,
@@ -34,13 +38,20 @@ pub struct Hit {
 pub struct TriangleInfo {
     /// Index into `Scene::mesh_instances()`.
     pub instance: usize,
+    /// The instance's node.
     pub node: usize,
+    /// Index into `Scene::meshes`.
     pub mesh: usize,
+    /// Primitive within the mesh.
     pub primitive: usize,
     /// Triangle number inside the primitive.
     pub index: usize,
+    /// Index into `Scene::materials`; `None` for glTF's default material.
     pub material: Option<usize>,
+    /// The material's `doubleSided`: back faces are never culled and their shading normal
+    /// is turned towards the ray.
     pub double_sided: bool,
+    /// The material's alpha mode, for callers that treat blended or masked surfaces apart.
     pub alpha_mode: AlphaMode,
     /// World-space vertex positions, in index order.
     pub positions: [Vec3; 3],
@@ -186,6 +197,7 @@ impl RayScene {
         &self.triangles[id as usize]
     }
 
+    /// Every triangle, indexed by global id.
     pub fn triangles(&self) -> &[TriangleInfo] {
         &self.triangles
     }

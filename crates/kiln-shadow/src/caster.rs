@@ -26,6 +26,7 @@ pub struct CasterMesh {
     pub positions: Vec<Vec3>,
     /// For each original vertex, its welded index.
     pub remap: Vec<u32>,
+    /// Non-degenerate triangles as welded indices, in the mesh's winding.
     pub triangles: Vec<[u32; 3]>,
     /// Triangle planes (unnormalised normal, offset): `dot(n, p) + d`.
     planes: Vec<Vec4>,
@@ -34,6 +35,8 @@ pub struct CasterMesh {
     open_edges: Vec<(u32, u32, u32, u32)>,
     /// (triangle, +1 if it runs a -> b, -1 if b -> a), grouped per open edge.
     open_uses: Vec<(u32, i8)>,
+    /// Every edge is shared by exactly two oppositely wound triangles, so the cheaper
+    /// closed-mesh construction applies (see the crate docs).
     pub closed: bool,
 }
 
@@ -116,6 +119,8 @@ impl CasterMesh {
             .collect();
     }
 
+    /// Welded vertices: half the length of [`CasterMesh::volume_vertices`], and the offset of
+    /// the extruded copies in its index space.
     pub fn vertex_count(&self) -> usize {
         self.positions.len()
     }

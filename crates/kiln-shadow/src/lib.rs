@@ -19,6 +19,9 @@
 //! topology; closed meshes take the cheaper construction because their back faces add
 //! nothing.
 
+#![deny(unsafe_op_in_unsafe_fn)]
+#![warn(missing_docs)]
+
 mod caster;
 mod scissor;
 mod zfail;

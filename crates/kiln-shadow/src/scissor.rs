@@ -5,9 +5,13 @@ use glam::{Mat4, Vec3, Vec4};
 /// A pixel rectangle in GL's convention (origin at the bottom left).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ScissorRect {
+    /// Left edge, in pixels from the left.
     pub x: i32,
+    /// Bottom edge, in pixels from the bottom.
     pub y: i32,
+    /// Width in pixels (positive).
     pub width: i32,
+    /// Height in pixels (positive).
     pub height: i32,
 }
 
@@ -91,7 +95,7 @@ mod tests {
     fn inverse_square_cutoff_and_range() {
         assert!((light_cutoff_distance(100.0, None, None, 1.0) - 10.0).abs() < 1e-5);
         assert_eq!(light_cutoff_distance(100.0, Some(3.0), None, 1.0), 3.0);
-        // Linear attenuation alone (the talk's): 1 / (kl d) = threshold / I.
+        // Linear attenuation alone (OpenGL's kl term): 1 / (kl d) = threshold / I.
         assert!((light_cutoff_distance(10.0, None, Some([0.0, 2.0, 0.0]), 1.0) - 5.0).abs() < 1e-5);
         let d = light_cutoff_distance(10.0, None, Some([1.0, 0.5, 0.25]), 0.5);
         assert!((1.0 + 0.5 * d + 0.25 * d * d - 20.0).abs() < 1e-3);

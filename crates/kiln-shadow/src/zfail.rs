@@ -5,9 +5,12 @@
 
 use glam::Vec3;
 
+/// A bounding sphere in world space: the cheap shape the z-fail and reach tests work on.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sphere {
+    /// Its centre.
     pub center: Vec3,
+    /// Its radius (0 for a point such as the eye alone).
     pub radius: f32,
 }
 
