@@ -1,6 +1,34 @@
 //! Parsers for the comma-separated values the CLI takes.
 
 use glam::Vec3;
+use std::path::PathBuf;
+
+/// Which files an imported glTF file may make kiln read (`--allow-path`), shared by every
+/// subcommand that imports a file the user names.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct FileAccess {
+    /// Also let the glTF file's buffer and image URIs name files inside DIR (repeatable).
+    /// Without it kiln reads only files inside the glTF file's own folder
+    #[arg(long = "allow-path", value_name = "DIR", value_parser = folder)]
+    pub allow_path: Vec<PathBuf>,
+}
+
+impl FileAccess {
+    /// The importer's options for this access rule.
+    pub fn import_options(&self) -> kiln_scene::ImportOptions {
+        kiln_scene::ImportOptions { allowed_dirs: self.allow_path.clone(), ..Default::default() }
+    }
+}
+
+/// An existing folder.
+pub fn folder(s: &str) -> Result<PathBuf, String> {
+    let p = PathBuf::from(s);
+    if p.is_dir() {
+        Ok(p)
+    } else {
+        Err(format!("{s:?} is not a folder"))
+    }
+}
 
 pub fn floats(s: &str, n: &[usize]) -> Result<Vec<f32>, String> {
     let v: Vec<f32> =

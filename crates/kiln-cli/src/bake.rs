@@ -64,6 +64,8 @@ pub struct BakeArgs {
     /// Worker threads (default: every core)
     #[arg(long)]
     pub threads: Option<usize>,
+    #[command(flatten)]
+    pub files: crate::args::FileAccess,
 }
 
 impl BakeArgs {
@@ -150,7 +152,7 @@ pub fn run(a: BakeArgs) -> anyhow::Result<()> {
     }
     // Ctrl-C or SIGTERM stops the bake between texels; nothing is written.
     let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::Relaxed));
-    let scene = crate::render::load_scene(&a.input)?;
+    let scene = crate::render::load_scene(&a.input, &a.files.import_options())?;
     let bar = std::io::stderr().is_terminal().then(|| {
         let bar = indicatif::ProgressBar::new(0);
         bar.set_style(

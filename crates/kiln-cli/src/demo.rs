@@ -248,6 +248,7 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
             time: None,
             eye: Some(eye),
             target: Some(target),
+            files: Default::default(),
         })?;
     }
     Ok(())

@@ -11,11 +11,13 @@ pub struct InfoArgs {
     /// Also open a headless GLES2 context and print its version, renderer and limits
     #[arg(long)]
     pub gl: bool,
+    #[command(flatten)]
+    pub files: crate::args::FileAccess,
 }
 
 pub fn run(a: InfoArgs) -> anyhow::Result<()> {
     if let Some(file) = &a.file {
-        print_scene(file)?;
+        print_scene(file, &a.files.import_options())?;
     }
     if a.gl {
         let (_ctx, renderer) = kiln_render::Renderer::headless()?;
@@ -31,8 +33,8 @@ fn name(n: &Option<String>) -> &str {
     n.as_deref().unwrap_or("(unnamed)")
 }
 
-fn print_scene(file: &std::path::Path) -> anyhow::Result<()> {
-    let scene = kiln_scene::load(file, &ImportOptions::default())?;
+fn print_scene(file: &std::path::Path, options: &ImportOptions) -> anyhow::Result<()> {
+    let scene = kiln_scene::load(file, options)?;
     println!("file: {}", file.display());
     let b = scene.bounds();
     if b.is_empty() {

@@ -48,6 +48,8 @@ pub struct ViewArgs {
     /// The point the camera orbits and looks at
     #[arg(long, value_parser = crate::args::vec3, allow_hyphen_values = true)]
     pub target: Option<Vec3>,
+    #[command(flatten)]
+    pub files: crate::args::FileAccess,
 }
 
 const KEYS: &str = "keys: mouse drag or arrows orbit, W/S move in and out, A/D/Q/E fly sideways and up, \
@@ -299,7 +301,7 @@ impl ApplicationHandler for Viewer {
 }
 
 pub fn run(a: ViewArgs) -> anyhow::Result<()> {
-    let render_args = RenderArgs::for_view(a.scene.clone(), a.add.clone(), a.time);
+    let render_args = RenderArgs::for_view(a.scene.clone(), a.add.clone(), a.time, a.files.clone());
     let scene = build_scene(&render_args)?;
     // The clips build_scene posed: replay them every frame from the same offsets.
     let mut clips = Vec::new();
