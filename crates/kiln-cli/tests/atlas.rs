@@ -1,13 +1,13 @@
-//! The talk's texture atlas: a scene drawn with its textures packed into atlas pages matches
-//! the same scene drawn with separate textures, within a small tolerance.
+//! The texture atlas (many textures in one page: fewer binds and draw calls): a scene drawn
+//! with its textures packed into atlas pages matches the same scene drawn with separate
+//! textures, within a small tolerance.
 
 mod common;
-use common::{assets, run_ok, scratch, GltfBuilder, GL_CONFIGS};
-use kiln_testkit::load_png_rgba;
+use common::{run_ok, scratch, GltfBuilder, GL_CONFIGS};
+use kiln_testkit::{asset, load_png_rgba};
 
 fn compare_with_and_without_atlas(name: &str, file: &str, eye: &str, target: &str, expect_atlased: usize) {
-    let Some(assets) = assets() else { return };
-    compare_files(name, &assets.join(file), eye, target, expect_atlased);
+    compare_files(name, &asset(file), eye, target, expect_atlased);
 }
 
 fn compare_files(name: &str, file: &std::path::Path, eye: &str, target: &str, expect_atlased: usize) {

@@ -10,9 +10,10 @@
 //! node's `scaleOffset`.
 
 mod common;
-use common::{assets, kiln, run_ok, scratch, GltfBuilder};
+use common::{kiln, run_ok, scratch, GltfBuilder};
 use glam::{Mat3, Vec2, Vec3};
 use kiln_scene::{LayerKind, Scene};
+use kiln_testkit::asset;
 use serde_json::{json, Value};
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
@@ -384,18 +385,18 @@ fn sigterm_stops_a_bake_and_writes_nothing() {
 // 3. CornellBox
 
 /// The CornellBox baked small (it is in millimetres: 0.1 texels per unit is ~55 texels a
-/// side); `None` when the shared assets are absent.
-fn bake_cornell(dir: &Path) -> Option<PathBuf> {
-    let input = assets()?.join("CornellBox/CornellBox.glb");
+/// side).
+fn bake_cornell(dir: &Path) -> PathBuf {
+    let input = asset("CornellBox/CornellBox.glb");
     let output = dir.join("CornellBox.glb");
     bake(&input, &output, &["--texels-per-unit", "0.1", "--samples", "8", "--area-samples", "8", "--bounces", "1", "--no-world-maps"]);
-    Some(output)
+    output
 }
 
 #[test]
 fn cornell_box_ceiling_light_lights_the_room() {
     let dir = scratch("bake-cornell");
-    let Some(output) = bake_cornell(&dir) else { return };
+    let output = bake_cornell(&dir);
     let scene = load(&output);
     let baked = scene.baked.as_ref().expect("the bake has KILN_lightmaps");
     assert_eq!(baked.layers.len(), 1, "no punctual lights: only the baked layer");
@@ -450,7 +451,7 @@ fn cornell_box_ceiling_light_lights_the_room() {
     assert!(text.contains("layers: baked"), "{text}");
     assert!(text.contains(&format!("instances: {} lightmapped node(s)", baked.instances.len())), "{text}");
     assert!(text.contains("world maps: 0"), "{text}");
-    let input_info = run_ok(&["info", st(&assets().unwrap().join("CornellBox/CornellBox.glb"))], &[]);
+    let input_info = run_ok(&["info", st(&asset("CornellBox/CornellBox.glb"))], &[]);
     assert!(String::from_utf8_lossy(&input_info.stdout).contains("lightmaps: none"));
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -524,20 +525,18 @@ fn real_bakes_pass_the_khronos_validator() {
         }
     }
     let mut files: Vec<PathBuf> = vec![input.clone(), generated.clone()];
-    if let Some(models) = assets() {
-        files.push(bake_cornell(&dir).unwrap());
-        // 40k triangles: a coarse density, few samples.
-        let mixed = dir.join("MixedLightingExample.glb");
-        let src = models.join("MixedLightingExample/MixedLightingExample.gltf");
-        bake(
-            &src,
-            &mixed,
-            &["--texels-per-unit", "16", "--samples", "4", "--area-samples", "4", "--bounces", "1", "--world-map-texels-per-unit", "2"],
-        );
-        let scene = load(&mixed);
-        assert_eq!(scene.baked.as_ref().unwrap().layers.len(), 2, "the sun is mixed: a baked and a light layer");
-        files.push(mixed);
-    }
+    files.push(bake_cornell(&dir));
+    // 40k triangles: a coarse density, few samples.
+    let mixed = dir.join("MixedLightingExample.glb");
+    let src = asset("MixedLightingExample/MixedLightingExample.gltf");
+    bake(
+        &src,
+        &mixed,
+        &["--texels-per-unit", "16", "--samples", "4", "--area-samples", "4", "--bounces", "1", "--world-map-texels-per-unit", "2"],
+    );
+    let scene = load(&mixed);
+    assert_eq!(scene.baked.as_ref().unwrap().layers.len(), 2, "the sun is mixed: a baked and a light layer");
+    files.push(mixed);
     let refs: Vec<&Path> = files.iter().map(|p| p.as_path()).collect();
     if let Some(report) = validate(&refs) {
         assert_eq!(errors(&report, &input), 0, "the generated input itself is invalid:\n{report}");

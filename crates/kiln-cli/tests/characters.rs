@@ -4,10 +4,10 @@
 //! applied by hand, the contract camera's projection and ray cast from kiln_testkit).
 
 mod common;
-use common::{assets, kiln, run_ok, scratch, GltfBuilder, GL_CONFIGS};
+use common::{kiln, run_ok, scratch, GltfBuilder, GL_CONFIGS};
 use glam::{Mat4, Vec2, Vec3};
 use kiln_scene::Scene;
-use kiln_testkit::{cast_camera, compare_masks, dilate, load_png_rgba, OracleCamera, RayScene};
+use kiln_testkit::{asset, cast_camera, compare_masks, dilate, load_png_rgba, OracleCamera, RayScene};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -35,13 +35,8 @@ fn world(dir: &Path) -> PathBuf {
     g.write(dir, "world")
 }
 
-fn fox() -> Option<PathBuf> {
-    let fox = assets()?.join("Fox/Fox.glb");
-    if !fox.is_file() {
-        eprintln!("skipping: {} is absent", fox.display());
-        return None;
-    }
-    Some(fox)
+fn fox() -> PathBuf {
+    asset("Fox/Fox.glb")
 }
 
 /// Renders the world with the characters `adds` (the albedo view: no lighting, no shadows,
@@ -110,7 +105,7 @@ fn in_box(b: (Vec2, Vec2), i: usize) -> bool {
 
 #[test]
 fn added_character_stands_where_placed_in_its_clip_pose() {
-    let Some(fox) = fox() else { return };
+    let fox = fox();
     let dir = scratch("characters-placed");
     let world = world(&dir);
     for (x, y, z, yaw) in [(60.0, 10.0, -40.0, 90.0), (-50.0, 0.0, 30.0, -140.0)] {
@@ -139,7 +134,7 @@ fn added_character_stands_where_placed_in_its_clip_pose() {
 
 #[test]
 fn each_character_plays_its_own_time_offset() {
-    let Some(fox) = fox() else { return };
+    let fox = fox();
     let dir = scratch("characters-offsets");
     let world = world(&dir);
     let spots = [(Vec3::new(-90.0, 0.0, -20.0), 20.0), (Vec3::new(90.0, 0.0, -20.0), -20.0)];

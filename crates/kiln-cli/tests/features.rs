@@ -279,8 +279,7 @@ fn data_uri_images_and_emissive_textures_are_sampled() {
 fn npot_textures_that_repeat_are_resampled_under_gles2_minimums() {
     // BoxTextured's 211x211 texture repeats and mipmaps: without OES_texture_npot it must be
     // resampled to a power of two, and then look the same as the NPOT original.
-    let Some(assets) = common::assets() else { return };
-    let file = assets.join("BoxTextured/glTF/BoxTextured.gltf");
+    let file = kiln_testkit::asset("BoxTextured/glTF/BoxTextured.gltf");
     let dir = scratch("npot");
     let args = ["--size", "160x120", "--eye", "0.8,0.6,1.6", "--target", "0,0,0", "--view", "albedo"];
     let full = render(&file, &dir.join("full.png"), &args, &[]);

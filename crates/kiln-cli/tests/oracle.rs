@@ -3,9 +3,11 @@
 //! for the static test assets, under each GL configuration.
 
 mod common;
-use common::{assets, run_ok, scratch, GL_CONFIGS};
+use common::{run_ok, scratch, GL_CONFIGS};
 use glam::Vec3;
-use kiln_testkit::{cast_camera, compare_masks, decode_normals_view, dilate, load_png_rgba, write_diff_png, OracleCamera, RayScene};
+use kiln_testkit::{
+    asset, assets_dir, cast_camera, compare_masks, decode_normals_view, dilate, load_png_rgba, write_diff_png, OracleCamera, RayScene,
+};
 
 struct Case {
     name: &'static str,
@@ -23,8 +25,7 @@ fn v(s: Vec3) -> String {
 }
 
 fn check(case: &Case) {
-    let Some(assets) = assets() else { return };
-    let file = assets.join(case.file);
+    let file = asset(case.file);
     let dir = scratch(case.name);
     let scene = kiln_scene::load(&file, &Default::default()).unwrap();
     let rays = RayScene::new(&scene);
@@ -212,7 +213,7 @@ fn mixed_lighting_example_matches_the_ray_cast() {
 #[test]
 fn every_test_asset_renders_and_shows_something() {
     // Skinned assets draw in their bind pose until skinning lands; none may fail to render.
-    let Some(assets) = assets() else { return };
+    let assets = assets_dir();
     let dir = scratch("all-assets");
     let mut files = Vec::new();
     for entry in walk(&assets) {
@@ -220,7 +221,7 @@ fn every_test_asset_renders_and_shows_something() {
             files.push(entry);
         }
     }
-    assert!(files.len() >= 10, "expected the shared assets, found {files:?}");
+    assert!(files.len() >= 10, "expected the repository's test assets, found {files:?}");
     for f in files {
         let out = dir.join(format!("{}.png", f.file_stem().unwrap().to_string_lossy()));
         run_ok(&["render", f.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", "64x48", "--background", "transparent"], &[]);

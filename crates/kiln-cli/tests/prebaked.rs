@@ -4,9 +4,9 @@
 //! contribution, keeping the other light and the indirect light exactly.
 
 mod common;
-use common::{assets, run_ok, scratch, srgb, GltfBuilder, GL_CONFIGS};
+use common::{run_ok, scratch, srgb, GltfBuilder, GL_CONFIGS};
 use glam::{Vec2, Vec3};
-use kiln_testkit::{cast_camera, dilate, load_png_rgba, OracleCamera, RayScene};
+use kiln_testkit::{asset, cast_camera, dilate, load_png_rgba, OracleCamera, RayScene};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -199,8 +199,7 @@ fn without_dynamic_casters_volumes_change_nothing() {
 
 #[test]
 fn a_dynamic_caster_removes_only_its_lights_contribution() {
-    let Some(assets) = assets() else { return };
-    let man = assets.join("CesiumMan/CesiumMan.glb");
+    let man = asset("CesiumMan/CesiumMan.glb");
     let dir = scratch("prebaked-dynamic");
     let file = baked_yard(&dir);
     let scene = kiln_scene::load(&file, &Default::default()).unwrap();
@@ -297,7 +296,7 @@ fn a_dynamic_caster_removes_only_its_lights_contribution() {
 /// A box baked as static geometry, and the same box marked dynamic and lit from the
 /// world-space maps: with the direction factor (world-directional) they agree within 10% on
 /// the faces the light reaches; the single map has no direction, so a face turned away from
-/// the light is lit all the same — the talk's missing-direction artefact.
+/// the light is lit all the same — the artefact of a map that keeps no direction.
 #[test]
 fn dynamic_geometry_lit_by_world_maps_matches_its_own_bake() {
     let dir = scratch("prebaked-world-maps");
@@ -433,5 +432,5 @@ fn dynamic_geometry_lit_by_world_maps_matches_its_own_bake() {
     let d = mean(&behind(&dynamic_file, "directional-back.png", &["--dynamic-lighting", "world-directional"]), 44, 52, 44, 52);
     let s = mean(&behind(&dynamic_file, "single-back.png", &["--dynamic-lighting", "world"]), 44, 52, 44, 52);
     assert!(b < 0.01 && d < 0.01, "the face turned away from the light should be dark: baked {b}, world-directional {d}");
-    assert!(s > 0.05, "the single world-space map should light the face turned away from the light (the talk's artefact), got {s}");
+    assert!(s > 0.05, "the single world-space map should light the face turned away from the light (it has no direction), got {s}");
 }

@@ -3,9 +3,9 @@
 //! at least 99% of pixels, edge pixels aside, under each GL configuration.
 
 mod common;
-use common::{assets, run_ok, scratch, GltfBuilder, ShadowOracle, GL_CONFIGS};
+use common::{run_ok, scratch, GltfBuilder, ShadowOracle, GL_CONFIGS};
 use glam::Vec3;
-use kiln_testkit::{cast_camera, load_png_rgba, OracleCamera, RayScene};
+use kiln_testkit::{asset, cast_camera, load_png_rgba, OracleCamera, RayScene};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -262,8 +262,7 @@ fn a_volume_that_crosses_the_near_plane() {
 
 #[test]
 fn a_skinned_caster_at_an_animation_time() {
-    let Some(assets) = assets() else { return };
-    let fox = assets.join("Fox/Fox.glb");
+    let fox = asset("Fox/Fox.glb");
     let dir = scratch("fox-src");
     let world = write(&dir, "ground", |g| {
         let m = grey(g, false);

@@ -2,13 +2,12 @@
 //! context included) against the CPU-skinned ray cast.
 
 mod common;
-use common::{assets, run_ok, scratch, GL_CONFIGS};
+use common::{run_ok, scratch, GL_CONFIGS};
 use glam::Vec3;
-use kiln_testkit::{cast_camera, iou, load_png_rgba, OracleCamera, RayScene};
+use kiln_testkit::{asset, cast_camera, iou, load_png_rgba, OracleCamera, RayScene};
 
 fn check(file: &str, animation: &str, time: f32) {
-    let Some(assets) = assets() else { return };
-    let path = assets.join(file);
+    let path = asset(file);
     let dir = scratch(&format!("skin-{animation}"));
     let mut scene = kiln_scene::load(&path, &Default::default()).unwrap();
     let anim = kiln_anim::find_animation(&scene, animation).unwrap();

@@ -2,8 +2,8 @@
 //! headless render of the same camera.
 
 mod common;
-use common::{assets, run_ok, scratch};
-use kiln_testkit::load_png_rgba;
+use common::{run_ok, scratch};
+use kiln_testkit::{asset, load_png_rgba};
 use std::process::Command;
 
 fn xvfb_run() -> Option<&'static str> {
@@ -19,8 +19,7 @@ fn xvfb_run() -> Option<&'static str> {
 #[test]
 fn a_window_screenshot_matches_the_headless_render() {
     let Some(xvfb) = xvfb_run() else { return };
-    let Some(assets) = assets() else { return };
-    let file = assets.join("BoxTextured/glTF-Binary/BoxTextured.glb");
+    let file = asset("BoxTextured/glTF-Binary/BoxTextured.glb");
     let dir = scratch("view");
     let shot = dir.join("window.png");
     let camera = ["--eye", "1.5,1.2,2", "--target", "0,0,0"];

@@ -7,9 +7,13 @@ use glam::{Vec2, Vec3};
 /// `[t_min, t_max]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CameraRay {
+    /// Where the ray starts (the eye, or a point on the eye plane when orthographic).
     pub origin: Vec3,
+    /// Unit direction.
     pub dir: Vec3,
+    /// The near clip, as a ray parameter.
     pub t_min: f32,
+    /// The far clip, as a ray parameter (infinite for perspective).
     pub t_max: f32,
 }
 
@@ -39,16 +43,24 @@ fn ndc_to_pixel(ndc: Vec2, width: u32, height: u32) -> Vec2 {
 /// `fov_y` (radians), aspect `width / height`, near plane `near`, far plane at infinity.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OracleCamera {
+    /// The eye, in world space.
     pub eye: Vec3,
+    /// The point looked at.
     pub target: Vec3,
+    /// The world direction that appears upwards (need not be perpendicular to the view).
     pub up: Vec3,
+    /// Vertical field of view, radians.
     pub fov_y: f32,
+    /// Near plane distance along the view axis.
     pub near: f32,
+    /// Image width in pixels.
     pub width: u32,
+    /// Image height in pixels.
     pub height: u32,
 }
 
 impl OracleCamera {
+    /// Width over height.
     pub fn aspect(&self) -> f32 {
         self.width as f32 / self.height as f32
     }
@@ -95,17 +107,26 @@ impl OracleCamera {
 /// units, `xmag = ymag * aspect`; visible view depths are `[near, far]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OracleOrthoCamera {
+    /// The centre of the eye plane, in world space.
     pub eye: Vec3,
+    /// The point looked at (only its direction from the eye matters).
     pub target: Vec3,
+    /// The world direction that appears upwards.
     pub up: Vec3,
+    /// Half the view's height, in world units.
     pub ymag: f32,
+    /// Nearest visible view depth.
     pub near: f32,
+    /// Farthest visible view depth.
     pub far: f32,
+    /// Image width in pixels.
     pub width: u32,
+    /// Image height in pixels.
     pub height: u32,
 }
 
 impl OracleOrthoCamera {
+    /// Width over height.
     pub fn aspect(&self) -> f32 {
         self.width as f32 / self.height as f32
     }

@@ -8,8 +8,11 @@ use std::sync::Mutex;
 /// What the oracle sees through each pixel: `hits[y * width + x]`, row 0 at the top.
 #[derive(Clone, Debug)]
 pub struct OracleImage {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
+    /// The nearest visible hit per pixel, `None` where the ray met nothing.
     pub hits: Vec<Option<Hit>>,
 }
 
@@ -55,6 +58,7 @@ fn cast(scene: &RayScene, width: u32, height: u32, eye: Vec3, forward: Vec3, ray
 }
 
 impl OracleImage {
+    /// The hit through pixel `(x, y)` (column, row from the top).
     pub fn hit(&self, x: u32, y: u32) -> Option<&Hit> {
         self.hits[(y * self.width + x) as usize].as_ref()
     }
@@ -64,14 +68,17 @@ impl OracleImage {
         self.hits.iter().map(Option::is_some).collect()
     }
 
+    /// Per pixel, the global id of the triangle hit (see [`RayScene`]).
     pub fn triangle_ids(&self) -> Vec<Option<u32>> {
         self.hits.iter().map(|h| h.map(|h| h.triangle)).collect()
     }
 
+    /// Per pixel, the world-space shading normal, to compare with the normals view.
     pub fn shading_normals(&self) -> Vec<Option<Vec3>> {
         self.hits.iter().map(|h| h.map(|h| h.shading_normal)).collect()
     }
 
+    /// Per pixel, the distance along the camera's forward axis, to compare with the depth view.
     pub fn view_depths(&self) -> Vec<Option<f32>> {
         self.hits.iter().map(|h| h.map(|h| h.view_depth)).collect()
     }

@@ -18,7 +18,9 @@ pub fn alpha_mask(rgba: &[u8]) -> Vec<bool> {
 /// How many pixels were compared and how many of them agreed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Agreement {
+    /// Pixels not excluded.
     pub compared: usize,
+    /// Of those, the ones on which both sides agree.
     pub agreeing: usize,
 }
 
@@ -33,6 +35,7 @@ impl Agreement {
         }
     }
 
+    /// `compared - agreeing`: what a test bounds when it allows a few stray pixels.
     pub fn disagreeing(&self) -> usize {
         self.compared - self.agreeing
     }
@@ -101,10 +104,13 @@ pub fn iou(a: &[bool], b: &[bool]) -> f64 {
     }
 }
 
-/// Colours of [`write_diff_png`].
+/// Colours of [`write_diff_png`]. Both masks are set: grey.
 pub const DIFF_BOTH: [u8; 4] = [160, 160, 160, 255];
+/// Neither mask is set: black.
 pub const DIFF_NEITHER: [u8; 4] = [0, 0, 0, 255];
+/// Only the GPU's mask is set: magenta.
 pub const DIFF_GPU_ONLY: [u8; 4] = [255, 0, 255, 255];
+/// Only the oracle's mask is set: green.
 pub const DIFF_ORACLE_ONLY: [u8; 4] = [0, 255, 0, 255];
 
 /// Writes a picture of where two masks differ, for a failing test to leave behind:

@@ -1,5 +1,7 @@
 //! Independent oracles for kiln's GPU render tests: a CPU ray caster over a
 //! [`kiln_scene::Scene`] and helpers to compare its answers with rendered images.
+//! [`asset`] finds the repository's test files (`assets/models/`) and fails the test, rather
+//! than letting it skip, when one is missing.
 //!
 //! The ray caster shares nothing with the renderer but the scene model. In particular its
 //! cameras are derived from the camera contract itself, not from `kiln_scene::camera`:
@@ -32,10 +34,15 @@
 //! assert!(agreement.fraction() > 0.995, "{agreement}");
 //! ```
 
+#![deny(unsafe_op_in_unsafe_fn)]
+#![warn(missing_docs)]
+
+mod assets;
 mod camera;
 mod cast;
 mod compare;
 
+pub use assets::{asset, assets_dir};
 pub use camera::{look_at_basis, pixel_ndc, CameraRay, OracleCamera, OracleOrthoCamera};
 pub use cast::{cast_camera, cast_orthographic, dilate, OracleImage};
 pub use compare::{

@@ -1,4 +1,5 @@
-//! Shared helpers for the CLI integration tests: run `kiln`, find the shared test assets.
+//! Shared helpers for the CLI integration tests: run `kiln`, scratch folders, glTF builders.
+//! Test assets come from `kiln_testkit::asset`, which fails the test when one is missing.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
@@ -6,17 +7,6 @@ use std::process::{Command, Output};
 
 pub fn kiln() -> Command {
     Command::new(env!("CARGO_BIN_EXE_kiln"))
-}
-
-/// The shared test assets beside the checkout, or `None` (tests then skip with a message).
-pub fn assets() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/models");
-    if dir.is_dir() {
-        Some(dir.canonicalize().unwrap())
-    } else {
-        eprintln!("skipping: {} is absent", dir.display());
-        None
-    }
 }
 
 /// A fresh, empty folder for one test's files.
