@@ -10,7 +10,8 @@ use std::time::Instant;
 
 #[derive(Args)]
 pub struct BenchArgs {
-    /// glTF files whose import time to measure (default: the shared test assets, when present)
+    /// glTF files whose import time to measure (default: three of the repository's test assets, from
+    /// $KILN_ASSETS when set, else the assets/ folder of the checkout kiln was built from)
     pub files: Vec<PathBuf>,
     /// Frames rendered per configuration
     #[arg(long, default_value_t = 30)]
@@ -23,13 +24,26 @@ pub struct BenchArgs {
     pub suites: Vec<String>,
 }
 
-fn default_files() -> Vec<PathBuf> {
-    let root = PathBuf::from("../shared/assets/models");
-    ["BoxTextured/glTF-Binary/BoxTextured.glb", "CornellBox/CornellBox.glb", "MixedLightingExample/MixedLightingExample.gltf"]
-        .iter()
-        .map(|p| root.join(p))
-        .filter(|p| p.exists())
-        .collect()
+/// The test assets to import: under `$KILN_ASSETS/models` when set, else under the `assets/`
+/// folder of the workspace this binary was compiled in, so any working directory will do.
+fn default_files() -> anyhow::Result<Vec<PathBuf>> {
+    let root = std::env::var_os("KILN_ASSETS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets")))
+        .join("models");
+    let root = root.canonicalize().unwrap_or(root);
+    let files: Vec<PathBuf> =
+        ["BoxTextured/glTF-Binary/BoxTextured.glb", "CornellBox/CornellBox.glb", "MixedLightingExample/MixedLightingExample.gltf"]
+            .iter()
+            .map(|p| root.join(p))
+            .collect();
+    if let Some(missing) = files.iter().find(|p| !p.exists()) {
+        anyhow::bail!(
+            "bench: the test asset {} is missing; set KILN_ASSETS to a folder holding models/ (the repository's assets/), or name the files to import",
+            missing.display()
+        );
+    }
+    Ok(files)
 }
 
 pub fn run(a: BenchArgs) -> anyhow::Result<()> {
@@ -38,7 +52,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     let files = if !wants("import") && !wants("render") {
         Vec::new()
     } else if a.files.is_empty() {
-        default_files()
+        default_files()?
     } else {
         a.files.clone()
     };
