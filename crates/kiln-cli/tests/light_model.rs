@@ -24,7 +24,7 @@ enum Light {
     Directional(Vec3, f32),
 }
 
-/// Irradiance at p with normal n, written from the design guide's definitions.
+/// Irradiance at p with normal n, written from the definitions in docs/DESIGN.md (light units).
 fn irradiance(l: Light, p: Vec3, n: Vec3) -> f32 {
     match l {
         Light::Point(pos, i, range, att) => {
@@ -180,7 +180,7 @@ fn point_light_with_a_range_window() {
 
 #[test]
 fn point_light_with_opengl_attenuation_factors() {
-    // The talk's linear attenuation (kl alone), plus constant and quadratic terms.
+    // OpenGL's linear attenuation (kl alone), plus constant and quadratic terms.
     check("linear-attenuation", Light::Point(Vec3::new(0.0, 1.5, 0.0), 2.0, None, Some([0.0, 1.0, 0.0])));
     check("opengl-attenuation", Light::Point(Vec3::new(1.0, 1.0, 0.5), 3.0, None, Some([0.5, 0.3, 0.2])));
 }
