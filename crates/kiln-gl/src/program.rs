@@ -1,4 +1,4 @@
-//! The talk's "compile, attach, link, use", with one owner per program.
+//! Shader programs: compile, attach, link and use, with one owner per program.
 //!
 //! Variants are built by composing sources, never by copying them: [`compose_source`] puts
 //! `#version 100`, the precision statement and the variant's `#define`s in front of shared
