@@ -76,7 +76,7 @@ impl Camera {
     /// Right-handed look-at. Fails when `eye == target` or `up` is parallel to the view axis.
     pub fn look_at(eye: Vec3, target: Vec3, up: Vec3, projection: Projection) -> Result<Self, String> {
         let forward = target - eye;
-        if !(forward.length_squared() > 0.0) || !eye.is_finite() || !target.is_finite() {
+        if forward.length_squared().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) || !eye.is_finite() || !target.is_finite() {
             return Err("the eye and the target must be distinct finite points".into());
         }
         if forward.normalize().cross(up.normalize_or_zero()).length_squared() < 1e-10 {

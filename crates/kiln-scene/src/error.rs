@@ -4,11 +4,14 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 #[error("{}: {cause}", file.display())]
 pub struct ImportError {
+    /// The file that was being imported.
     pub file: PathBuf,
+    /// What is wrong with it, one line (for the document's parts, their JSON path first).
     pub cause: String,
 }
 
 impl ImportError {
+    /// An error about `file`.
     pub fn new(file: impl Into<PathBuf>, cause: impl Into<String>) -> Self {
         Self { file: file.into(), cause: cause.into() }
     }

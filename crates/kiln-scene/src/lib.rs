@@ -5,19 +5,29 @@
 //! [`ImportError`] whose message names the file and the cause on one line. What it
 //! produces is a [`Scene`]: flat, index-based, with triangle lists only, ready for the
 //! renderer and the baker.
+//!
+//! It also keeps a file to its own folder: external URIs must resolve inside the glTF file's
+//! folder (or a folder in [`ImportOptions::allowed_dirs`]); see [`import`].
+
+#![deny(unsafe_op_in_unsafe_fn)]
+#![warn(missing_docs)]
 
 pub mod bounds;
 pub mod camera;
 mod export;
 pub use export::to_glb;
+mod append;
 mod error;
 pub mod import;
+mod lightmaps;
 pub mod procedural;
 pub mod rgbm;
 mod scene;
 
+pub use append::AppendOffsets;
 pub use bounds::Aabb;
 pub use camera::{Camera, Projection};
 pub use error::ImportError;
 pub use import::{load, load_from_bytes, ImportOptions};
+pub use lightmaps::*;
 pub use scene::*;

@@ -59,11 +59,13 @@ pub struct SceneBuilder {
 }
 
 impl SceneBuilder {
+    /// Adds a material of one base colour; returns its index.
     pub fn material(&mut self, name: &str, base_color: Vec4) -> usize {
         self.scene.materials.push(Material { name: Some(name.into()), base_color, ..Default::default() });
         self.scene.materials.len() - 1
     }
 
+    /// Adds a mesh; returns its index.
     pub fn mesh(&mut self, name: &str, primitives: Vec<Primitive>) -> usize {
         self.scene.meshes.push(Mesh { name: Some(name.into()), primitives });
         self.scene.meshes.len() - 1
@@ -87,6 +89,7 @@ impl SceneBuilder {
         n
     }
 
+    /// The scene, its world transforms resolved.
     pub fn build(mut self) -> Scene {
         self.scene.update_world_transforms();
         self.scene

@@ -1,24 +1,35 @@
-use crate::{Aabb, Projection};
+use crate::{Aabb, BakedLighting, Projection};
 use glam::{Mat4, Vec2, Vec3, Vec4};
 
 /// A scene ready to draw: meshes made of triangle lists, materials, decoded images, and the
 /// node hierarchy with every instance's world transform already resolved.
 #[derive(Clone, Debug, Default)]
 pub struct Scene {
+    /// The meshes, indexed by `Node::mesh`.
     pub meshes: Vec<Mesh>,
+    /// The materials, indexed by `Primitive::material`.
     pub materials: Vec<Material>,
+    /// The textures, indexed by `TextureRef::texture`.
     pub textures: Vec<Texture>,
+    /// The decoded images, indexed by `Texture::image` (and the baked lighting's pages).
     pub images: Vec<Image>,
+    /// Every node of the file, in file order (shown or not: see `Node::in_scene`).
     pub nodes: Vec<Node>,
     /// Root nodes of the scene that is shown (glTF `scene`, else the first scene).
     pub roots: Vec<usize>,
+    /// The file's cameras, indexed by `Node::camera`.
     pub cameras: Vec<CameraDef>,
+    /// The file's `KHR_lights_punctual` lights, indexed by `Node::light`.
     pub lights: Vec<LightDef>,
+    /// The skins, indexed by `Node::skin`.
     pub skins: Vec<Skin>,
+    /// The animation clips.
     pub animations: Vec<Animation>,
     /// Present in files written by `kiln bake`.
     pub baked: Option<BakedLighting>,
+    /// The file's `extensionsUsed`.
     pub extensions_used: Vec<String>,
+    /// The file's `extensionsRequired` (all of them supported, or the import failed).
     pub extensions_required: Vec<String>,
     /// Things the importer repaired or ignored, one line each.
     pub warnings: Vec<String>,
@@ -27,18 +38,25 @@ pub struct Scene {
 /// One node of the hierarchy. `world` is filled in by [`Scene::update_world_transforms`].
 #[derive(Clone, Debug, Default)]
 pub struct Node {
+    /// The node's name in the file, if any.
     pub name: Option<String>,
     /// The local transform. Animation writes `trs` and rebuilds this from it.
     pub local: Mat4,
     /// `local` decomposed (exact for glTF TRS nodes; matrix nodes are never animated).
     pub trs: Trs,
+    /// The world transform: the parent's world times `local`.
     pub world: Mat4,
+    /// Child node indices.
     pub children: Vec<usize>,
+    /// The parent node, `None` for a root (or a node outside every scene).
     pub parent: Option<usize>,
+    /// The mesh drawn at this node.
     pub mesh: Option<usize>,
     /// The skin its mesh is bound to.
     pub skin: Option<usize>,
+    /// The camera placed at this node.
     pub camera: Option<usize>,
+    /// The light placed at this node.
     pub light: Option<usize>,
     /// True when reachable from `Scene::roots`.
     pub in_scene: bool,
@@ -49,8 +67,11 @@ pub struct Node {
 /// Translation, rotation, scale: a node's local transform as glTF animates it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Trs {
+    /// Translation.
     pub translation: Vec3,
+    /// Rotation, a unit quaternion.
     pub rotation: glam::Quat,
+    /// Scale, per axis.
     pub scale: Vec3,
 }
 
@@ -61,36 +82,48 @@ impl Default for Trs {
 }
 
 impl Trs {
+    /// The local transform matrix: translation * rotation * scale.
     pub fn matrix(&self) -> Mat4 {
         Mat4::from_scale_rotation_translation(self.scale, self.rotation, self.translation)
     }
 }
 
 #[derive(Clone, Debug, Default)]
+/// A glTF mesh: the primitives drawn together at every node that names it.
 pub struct Mesh {
+    /// The mesh's name in the file, if any.
     pub name: Option<String>,
+    /// Its triangle lists (points and lines are dropped on import).
     pub primitives: Vec<Primitive>,
 }
 
 /// A triangle list. Every attribute array has one entry per vertex.
 #[derive(Clone, Debug, Default)]
 pub struct Primitive {
+    /// Vertex positions, in mesh space.
     pub positions: Vec<Vec3>,
     /// Always present: generated flat when the file has none, as glTF asks.
     pub normals: Vec<Vec3>,
+    /// Tangents (xyz, and the bitangent sign in w), if the file has them.
     pub tangents: Option<Vec<Vec4>>,
+    /// TEXCOORD_0, if present.
     pub uv0: Option<Vec<Vec2>>,
+    /// TEXCOORD_1 (the lightmap UVs of a baked file), if present.
     pub uv1: Option<Vec<Vec2>>,
+    /// COLOR_0 as RGBA (alpha 1 where the file gives RGB), if present.
     pub colors: Option<Vec<Vec4>>,
     /// Skinning influences, if the primitive is skinned.
     pub influences: Option<Influences>,
     /// Three per triangle, counter-clockwise front faces.
     pub indices: Vec<u32>,
+    /// Index into `Scene::materials`; `None` uses the glTF default material.
     pub material: Option<usize>,
+    /// Bounds of `positions`, in mesh space.
     pub bounds: Aabb,
 }
 
 impl Primitive {
+    /// How many triangles `indices` holds.
     pub fn triangle_count(&self) -> usize {
         self.indices.len() / 3
     }
@@ -115,6 +148,7 @@ pub const MAX_INFLUENCES: usize = 8;
 pub struct Influences {
     /// Indices into the skin's `joints`.
     pub joints: Vec<u16>,
+    /// Weights, one per joint slot; the used slots of a vertex sum to 1.
     pub weights: Vec<f32>,
     /// The largest number of non-zero weights any vertex has (1..=8).
     pub max_used: usize,
@@ -123,6 +157,7 @@ pub struct Influences {
 }
 
 impl Influences {
+    /// The (joint, weight) pairs with non-zero weight of vertex `v`.
     pub fn vertex(&self, v: usize) -> impl Iterator<Item = (u16, f32)> + '_ {
         let r = v * MAX_INFLUENCES..(v + 1) * MAX_INFLUENCES;
         self.joints[r.clone()].iter().copied().zip(self.weights[r].iter().copied()).filter(|(_, w)| *w > 0.0)
@@ -130,15 +165,20 @@ impl Influences {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
+/// How a material's alpha is used.
 pub enum AlphaMode {
+    /// Alpha is ignored: fully opaque.
     Opaque,
     /// Alpha test: fragments with alpha below the cutoff are discarded.
     Mask(f32),
+    /// Alpha blending, drawn after the opaque geometry.
     Blend,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
+/// A material's use of a texture.
 pub struct TextureRef {
+    /// Index into `Scene::textures`.
     pub texture: usize,
     /// Which TEXCOORD_n set it reads.
     pub tex_coord: u32,
@@ -147,16 +187,23 @@ pub struct TextureRef {
 }
 
 #[derive(Clone, Debug, PartialEq)]
+/// A glTF metallic-roughness material, reduced to what kiln draws.
 pub struct Material {
+    /// The material's name in the file, if any.
     pub name: Option<String>,
     /// Linear RGBA.
     pub base_color: Vec4,
+    /// The base colour texture (sRGB), multiplied by `base_color`.
     pub base_color_texture: Option<TextureRef>,
     /// Linear RGB, already multiplied by `KHR_materials_emissive_strength`.
     pub emissive: Vec3,
+    /// The emissive texture (sRGB), multiplied by `emissive`.
     pub emissive_texture: Option<TextureRef>,
+    /// The tangent-space normal map.
     pub normal_texture: Option<TextureRef>,
+    /// How alpha is used.
     pub alpha_mode: AlphaMode,
+    /// Whether back faces are drawn (and lit from their side).
     pub double_sided: bool,
 }
 
@@ -179,24 +226,35 @@ impl Default for Material {
 /// Texture wrap modes, as glTF (and GL) define them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Wrap {
+    /// The texture repeats.
     Repeat,
+    /// The texture repeats, mirrored every other time.
     MirroredRepeat,
+    /// Coordinates outside 0..1 read the edge texel.
     ClampToEdge,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Texture filtering.
 pub enum Filter {
+    /// The nearest texel.
     Nearest,
+    /// Bilinear between the four nearest texels.
     Linear,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// How a texture is sampled.
 pub struct Sampler {
+    /// Magnification filter.
     pub mag: Filter,
+    /// Minification filter within a mip level.
     pub min: Filter,
     /// `Some(filter)` when the minification filter reads mipmaps (filter between levels).
     pub mipmap: Option<Filter>,
+    /// Wrap mode along u.
     pub wrap_s: Wrap,
+    /// Wrap mode along v.
     pub wrap_t: Wrap,
 }
 
@@ -208,8 +266,11 @@ impl Default for Sampler {
 }
 
 #[derive(Clone, Debug, PartialEq)]
+/// A glTF texture: an image and how it is sampled.
 pub struct Texture {
+    /// Index into `Scene::images`.
     pub image: usize,
+    /// How it is sampled.
     pub sampler: Sampler,
 }
 
@@ -217,9 +278,13 @@ pub struct Texture {
 /// base colour and emissive, linear for data textures).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Image {
+    /// The image's name in the file, or `image N`.
     pub name: String,
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
+    /// `width * height` RGBA8 pixels, row by row from the top.
     pub rgba8: Vec<u8>,
 }
 
@@ -229,6 +294,7 @@ impl Image {
         Self { name: name.into(), width: 1, height: 1, rgba8: rgba.to_vec() }
     }
 
+    /// The RGBA8 pixel at column `x`, row `y` (row 0 at the top). Panics outside the image.
     pub fn pixel(&self, x: u32, y: u32) -> [u8; 4] {
         let i = ((y * self.width + x) * 4) as usize;
         [self.rgba8[i], self.rgba8[i + 1], self.rgba8[i + 2], self.rgba8[i + 3]]
@@ -236,23 +302,32 @@ impl Image {
 }
 
 #[derive(Clone, Debug, PartialEq)]
+/// A glTF camera: how it projects (its node places it).
 pub struct CameraDef {
+    /// The camera's name in the file, if any.
     pub name: Option<String>,
+    /// Its projection (the aspect ratio is the image's at render time).
     pub projection: Projection,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
+/// What kind of punctual light a light is.
 pub enum LightKind {
+    /// Shines along its node's -Z everywhere, without falloff.
     Directional,
+    /// Shines from its node's origin in every direction.
     Point,
     /// Cone angles in radians.
     Spot {
+        /// Angle from the axis where the falloff starts.
         inner_cone: f32,
+        /// Angle from the axis where the light ends.
         outer_cone: f32,
     },
 }
 
-/// How the baker and the renderer treat a light (design guide, "The frame").
+/// How the baker and the renderer treat a light: what of its light is precomputed into the
+/// lightmaps, and what is evaluated (and shadowed) every frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum LightMode {
     /// Everything baked into the lightmap; costs nothing at run time.
@@ -265,42 +340,58 @@ pub enum LightMode {
 }
 
 #[derive(Clone, Debug, PartialEq)]
+/// A `KHR_lights_punctual` light (its node places and aims it).
 pub struct LightDef {
+    /// The light's name in the file, if any.
     pub name: Option<String>,
+    /// Directional, point or spot.
     pub kind: LightKind,
     /// Linear RGB.
     pub color: Vec3,
-    /// Radiometric, without the 683 lm/W factor (design guide, "Light units").
+    /// Radiometric: the file's value taken without the 683 lm/W factor. A point or spot light
+    /// gives irradiance `E = I cos θ / d²` (times the range window, or `1 / (kc + kl d + kq
+    /// d²)` with `attenuation`), a directional one `E = I cos θ`.
     pub intensity: f32,
+    /// Distance beyond which the light has no effect, if the file gives one (positive).
     pub range: Option<f32>,
     /// OpenGL constant, linear, quadratic attenuation from the light's extras, if given.
     pub attenuation: Option<[f32; 3]>,
+    /// Whether it is baked, mixed or dynamic.
     pub mode: LightMode,
 }
 
 /// A glTF skin.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Skin {
+    /// The skin's name in the file, if any.
     pub name: Option<String>,
     /// Node indices of the joints.
     pub joints: Vec<usize>,
     /// One per joint (identity where the file gives none).
     pub inverse_bind: Vec<Mat4>,
+    /// The node the file names as the skeleton's root, if any.
     pub skeleton: Option<usize>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// How an animation sampler interpolates between keyframes.
 pub enum Interpolation {
+    /// Holds each keyframe's value until the next.
     Step,
+    /// Linear (spherical linear for rotations).
     Linear,
     /// Values hold (in-tangent, value, out-tangent) per keyframe.
     CubicSpline,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which part of a node's transform a channel animates.
 pub enum AnimatedPath {
+    /// `Trs::translation`.
     Translation,
+    /// `Trs::rotation`.
     Rotation,
+    /// `Trs::scale`.
     Scale,
 }
 
@@ -308,39 +399,54 @@ pub enum AnimatedPath {
 /// keyframe for cubic splines); `times` strictly increase.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Channel {
+    /// The node it animates.
     pub node: usize,
+    /// What it animates.
     pub path: AnimatedPath,
+    /// How it interpolates.
     pub interpolation: Interpolation,
+    /// Keyframe times, in the file's own time units.
     pub times: Vec<f32>,
+    /// Keyframe values (3 or 4 floats each, three values per keyframe for cubic splines).
     pub values: Vec<f32>,
 }
 
 /// A glTF animation clip.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Animation {
+    /// The clip's name in the file, if any.
     pub name: Option<String>,
+    /// Its translation, rotation and scale tracks.
     pub channels: Vec<Channel>,
     /// Morph-target weight channels, which kiln does not animate, counted for `kiln info`.
     pub ignored_channels: usize,
     /// First and last keyframe time over all channels, in the file's own time units.
     pub start: f32,
+    /// See `start`.
     pub end: f32,
 }
 
 /// A mesh placed in the world.
 #[derive(Clone, Copy, Debug)]
 pub struct MeshInstance {
+    /// The node that places it.
     pub node: usize,
+    /// Index into `Scene::meshes`.
     pub mesh: usize,
+    /// The node's world transform.
     pub world: Mat4,
+    /// The skin that deforms it, if any.
     pub skin: Option<usize>,
 }
 
 /// A light placed in the world, numbered as `--light N` counts them.
 #[derive(Clone, Copy, Debug)]
 pub struct LightInstance {
+    /// The node that places it.
     pub node: usize,
+    /// Index into `Scene::lights`.
     pub light: usize,
+    /// World-space position (its node's origin).
     pub position: Vec3,
     /// Unit direction the light shines along (its node's -Z).
     pub direction: Vec3,
@@ -387,8 +493,9 @@ impl Scene {
         self.nodes.len() - 1
     }
 
-    /// Per node: is it dynamic (design guide: skinned, animated — itself or an ancestor — or
-    /// marked so in its extras)? Everything else is static world geometry, baked.
+    /// Per node: is it dynamic (skinned, animated — itself or an ancestor — or marked so in
+    /// its extras)? Those move, so their light cannot be precomputed; everything else is
+    /// static world geometry, baked.
     pub fn dynamic_nodes(&self) -> Vec<bool> {
         let mut dynamic: Vec<bool> = self.nodes.iter().map(|n| n.skin.is_some() || n.marked_dynamic).collect();
         for a in &self.animations {
@@ -446,6 +553,7 @@ impl Scene {
         })
     }
 
+    /// Triangles in every mesh (counted once per mesh, not per instance).
     pub fn triangle_count(&self) -> usize {
         self.meshes.iter().flat_map(|m| &m.primitives).map(Primitive::triangle_count).sum()
     }
@@ -457,151 +565,4 @@ impl Scene {
             None => std::borrow::Cow::Owned(Material::default()),
         }
     }
-}
-
-/// Where an appended scene's items landed in the scene it was appended to.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct AppendOffsets {
-    pub nodes: usize,
-    pub animations: usize,
-    /// The node that holds the appended scene's roots (its placement).
-    pub root: usize,
-}
-
-impl Scene {
-    /// Appends `other` under a new root node with local transform `placement` (how
-    /// `--add CHARACTER@X,Y,Z,YAW` places characters into a world). Every index of `other`
-    /// is shifted; nothing of `self` moves.
-    pub fn append(&mut self, mut other: Scene, placement: Mat4, name: &str) -> AppendOffsets {
-        let (n0, m0, mat0, t0, i0, c0, l0, s0, a0) = (
-            self.nodes.len(),
-            self.meshes.len(),
-            self.materials.len(),
-            self.textures.len(),
-            self.images.len(),
-            self.cameras.len(),
-            self.lights.len(),
-            self.skins.len(),
-            self.animations.len(),
-        );
-        let shift_ref = |r: &mut Option<TextureRef>| {
-            if let Some(r) = r {
-                r.texture += t0;
-            }
-        };
-        for m in &mut other.materials {
-            shift_ref(&mut m.base_color_texture);
-            shift_ref(&mut m.emissive_texture);
-            shift_ref(&mut m.normal_texture);
-        }
-        for t in &mut other.textures {
-            t.image += i0;
-        }
-        for mesh in &mut other.meshes {
-            for p in &mut mesh.primitives {
-                p.material = p.material.map(|m| m + mat0);
-            }
-        }
-        let root = n0 + other.nodes.len();
-        for n in &mut other.nodes {
-            n.children.iter_mut().for_each(|c| *c += n0);
-            n.parent = Some(n.parent.map_or(root, |p| p + n0));
-            n.mesh = n.mesh.map(|m| m + m0);
-            n.camera = n.camera.map(|c| c + c0);
-            n.light = n.light.map(|l| l + l0);
-            n.skin = n.skin.map(|s| s + s0);
-        }
-        // Nodes outside the shown scene of `other` stay detached.
-        let children: Vec<usize> = other.roots.iter().map(|r| r + n0).collect();
-        for (i, n) in other.nodes.iter_mut().enumerate() {
-            if n.parent == Some(root) && !children.contains(&(i + n0)) {
-                n.parent = None;
-            }
-        }
-        for s in &mut other.skins {
-            s.joints.iter_mut().for_each(|j| *j += n0);
-            s.skeleton = s.skeleton.map(|k| k + n0);
-        }
-        for a in &mut other.animations {
-            a.channels.iter_mut().for_each(|c| c.node += n0);
-        }
-        self.nodes.append(&mut other.nodes);
-        let (scale, rotation, translation) = placement.to_scale_rotation_translation();
-        self.nodes.push(Node {
-            name: Some(name.into()),
-            local: placement,
-            trs: Trs { translation, rotation, scale },
-            world: placement,
-            children,
-            ..Default::default()
-        });
-        self.roots.push(root);
-        self.meshes.append(&mut other.meshes);
-        self.materials.append(&mut other.materials);
-        self.textures.append(&mut other.textures);
-        self.images.append(&mut other.images);
-        self.cameras.append(&mut other.cameras);
-        self.lights.append(&mut other.lights);
-        self.skins.append(&mut other.skins);
-        self.animations.append(&mut other.animations);
-        self.warnings.append(&mut other.warnings);
-        self.update_world_transforms();
-        AppendOffsets { nodes: n0, animations: a0, root }
-    }
-}
-
-/// Prebaked lighting carried by a baked file (`KILN_lightmaps`, see docs/FORMAT.md).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct BakedLighting {
-    /// RGBM range: a texel (r, g, b, m) in 0..1 decodes to E/pi = (r, g, b) * m * range.
-    pub rgbm_range: f32,
-    /// Lightmap layers: the same atlas layout, different light.
-    pub layers: Vec<LightmapLayer>,
-    /// Page sizes (texels), shared by every layer.
-    pub page_sizes: Vec<(u32, u32)>,
-    /// Which nodes are lightmapped, on which page, and where.
-    pub instances: Vec<LightmappedInstance>,
-    /// World-space 2.5D maps for dynamic geometry.
-    pub world_maps: Vec<WorldMap>,
-    /// How each light was baked, numbered as `--light N` counts them (empty in files
-    /// written before kiln recorded it: the lights' own extras then tell).
-    pub light_modes: Vec<LightMode>,
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub enum LayerKind {
-    /// Indirect light of every light, plus the direct light of fully baked lights and of
-    /// emissive surfaces: what static surfaces show before any light pass.
-    Baked,
-    /// One mixed light's direct light with static occlusion; `light` numbers it as
-    /// `--light N` does.
-    Light { light: usize },
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub struct LightmapLayer {
-    pub kind: LayerKind,
-    /// One image (index into `Scene::images`, RGBM) per page.
-    pub pages: Vec<usize>,
-}
-
-/// A lightmapped mesh instance: lightmap UV = TEXCOORD_1 * scale + offset, on `page`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LightmappedInstance {
-    pub node: usize,
-    pub page: usize,
-    /// (scale u, scale v, offset u, offset v).
-    pub scale_offset: Vec4,
-}
-
-/// A top-down map of E/pi (distance and occlusion, no direction) at `height` above the floor
-/// below each texel: the talk's world-space lightmap. `light: None` is the combined map.
-#[derive(Clone, Debug, PartialEq)]
-pub struct WorldMap {
-    pub light: Option<usize>,
-    /// RGBM image index.
-    pub image: usize,
-    /// World to map: (u, v) = (projection * (x, y, z, 1)).xy, in [0, 1] over the map.
-    pub projection: Mat4,
-    pub height: f32,
 }

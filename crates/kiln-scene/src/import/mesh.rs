@@ -41,7 +41,7 @@ pub(super) fn primitive(p: &gltf::Primitive, buffers: &[Vec<u8>], warnings: &mut
     let pos_acc = p.get(&Semantic::Positions).ok_or("it has no POSITION attribute")?;
     let count = pos_acc.count();
     let (pos, _) = attribute(p, Semantic::Positions, buffers, &[3], count)?.ok_or("it has no POSITION attribute")?;
-    if let Some(far) = pos.iter().find(|v| !(v.abs() <= super::MAX_COORDINATE)) {
+    if let Some(far) = pos.iter().find(|v| v.is_nan() || v.abs() > super::MAX_COORDINATE) {
         return Err(format!(
             "POSITION holds the coordinate {far:e}, beyond {:e}, the largest kiln accepts (lengths computed from it would overflow)",
             super::MAX_COORDINATE
@@ -108,7 +108,7 @@ pub(crate) fn triangulate(mode: Mode, idx: &[u32], warnings: &mut Vec<String>) -
             }
         }
         _ => {
-            if idx.len() % 3 != 0 {
+            if !idx.len().is_multiple_of(3) {
                 warnings.push(format!("a triangle list has {} indices, not a multiple of 3; the rest is dropped", idx.len()));
             }
             out.extend_from_slice(&idx[..idx.len() / 3 * 3]);

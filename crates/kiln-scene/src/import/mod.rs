@@ -360,7 +360,7 @@ fn check_world(scene: &Scene) -> Result<(), String> {
     let b = scene.bounds();
     if !b.is_empty() {
         let reach = b.min.abs().max(b.max.abs()).max_element();
-        if !(reach <= MAX_COORDINATE) {
+        if reach.is_nan() || reach > MAX_COORDINATE {
             return Err(format!(
                 "the scene's world-space bounds reach {reach:e}, beyond {MAX_COORDINATE:e}, the largest coordinate kiln accepts \
                  (node transforms place geometry too far out)"

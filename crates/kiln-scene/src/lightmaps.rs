@@ -1,0 +1,71 @@
+//! The prebaked lighting a file written by `kiln bake` carries.
+
+use crate::LightMode;
+use glam::{Mat4, Vec4};
+
+/// Prebaked lighting carried by a baked file (`KILN_lightmaps`, see docs/FORMAT.md).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BakedLighting {
+    /// RGBM range: a texel (r, g, b, m) in 0..1 decodes to E/pi = (r, g, b) * m * range.
+    pub rgbm_range: f32,
+    /// Lightmap layers: the same atlas layout, different light.
+    pub layers: Vec<LightmapLayer>,
+    /// Page sizes (texels), shared by every layer.
+    pub page_sizes: Vec<(u32, u32)>,
+    /// Which nodes are lightmapped, on which page, and where.
+    pub instances: Vec<LightmappedInstance>,
+    /// World-space 2.5D maps for dynamic geometry.
+    pub world_maps: Vec<WorldMap>,
+    /// How each light was baked, numbered as `--light N` counts them (empty in files
+    /// written before kiln recorded it: the lights' own extras then tell).
+    pub light_modes: Vec<LightMode>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+/// What a lightmap layer holds.
+pub enum LayerKind {
+    /// Indirect light of every light, plus the direct light of fully baked lights and of
+    /// emissive surfaces: what static surfaces show before any light pass.
+    Baked,
+    /// One mixed light's direct light with static occlusion; `light` numbers it as
+    /// `--light N` does.
+    Light {
+        /// The light, as `--light N` numbers them.
+        light: usize,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+/// One lightmap layer: a page image per atlas page.
+pub struct LightmapLayer {
+    /// What light it holds.
+    pub kind: LayerKind,
+    /// One image (index into `Scene::images`, RGBM) per page.
+    pub pages: Vec<usize>,
+}
+
+/// A lightmapped mesh instance: lightmap UV = TEXCOORD_1 * scale + offset, on `page`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightmappedInstance {
+    /// The lightmapped node.
+    pub node: usize,
+    /// The lightmap page (index into `BakedLighting::page_sizes` and each layer's `pages`).
+    pub page: usize,
+    /// (scale u, scale v, offset u, offset v).
+    pub scale_offset: Vec4,
+}
+
+/// A top-down map of E/pi (distance and occlusion, no direction) at `height` above the floor
+/// below each texel, which lights dynamic geometry moving over it cheaply (one texture
+/// fetch). `light: None` is the combined map.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorldMap {
+    /// The light it holds, as `--light N` numbers them; `None` for every light combined.
+    pub light: Option<usize>,
+    /// RGBM image index.
+    pub image: usize,
+    /// World to map: (u, v) = (projection * (x, y, z, 1)).xy, in [0, 1] over the map.
+    pub projection: Mat4,
+    /// Height above the floor, in scene units, at which the light was measured.
+    pub height: f32,
+}
