@@ -446,8 +446,10 @@ refused! {
     // External files
     missing_bin_file: Kind::Gltf, |d| d.json["buffers"][0]["uri"] = json!("missing.bin"), "missing.bin";
     buffer_uri_is_a_folder: Kind::Gltf, |d| d.json["buffers"][0]["uri"] = json!("out"), "cannot read";
-    buffer_uri_is_a_device: Kind::Gltf, |d| d.json["buffers"][0]["uri"] = json!("/dev/zero"), "not a regular file";
-    image_uri_is_a_device: Kind::Gltf, |d| textured(d, json!({"uri": "/dev/zero"})), "not a regular file";
+    // Absolute: refused by the file-access rule before anything is opened (a device behind an
+    // allowed path is tested below).
+    buffer_uri_is_a_device: Kind::Gltf, |d| d.json["buffers"][0]["uri"] = json!("/dev/zero"), "absolute path";
+    image_uri_is_a_device: Kind::Gltf, |d| textured(d, json!({"uri": "/dev/zero"})), "absolute path";
     bad_data_uri: Kind::Gltf, |d| d.json["buffers"][0]["uri"] = json!("data:application/octet-stream;base64,@@@@"), "base64";
     missing_image_file: Kind::Gltf, |d| textured(d, json!({"uri": "missing.png"})), "missing.png";
     corrupt_image_file: Kind::Gltf, |d| {
@@ -596,4 +598,305 @@ fn info_gives_the_same_error_line() {
         assert_eq!(info_line, line, "{case}: `kiln info` and `kiln render` disagree");
         assert!(info.stdout.is_empty(), "{case}: `kiln info` printed a partial report");
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// What the spec forbids, and what the gltf crate would panic on
+
+/// A camera and nothing else added to the base document.
+fn with_camera(camera: Value) -> impl FnOnce(&mut Doc) {
+    move |d: &mut Doc| d.json["cameras"] = json!([camera])
+}
+
+/// One `KHR_lights_punctual` light added to the base document (not placed: every light is checked).
+fn with_light(light: Value) -> impl FnOnce(&mut Doc) {
+    move |d: &mut Doc| {
+        d.json["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+        d.json["extensions"] = json!({"KHR_lights_punctual": {"lights": [light]}});
+    }
+}
+
+fn spot(inner: f32, outer: f32) -> Value {
+    json!({"type": "spot", "spot": {"innerConeAngle": inner, "outerConeAngle": outer}})
+}
+
+fn ortho(xmag: f32, ymag: f32, znear: f32, zfar: f32) -> Value {
+    json!({"type": "orthographic", "orthographic": {"xmag": xmag, "ymag": ymag, "znear": znear, "zfar": zfar}})
+}
+
+fn perspective(yfov: f32, znear: f32) -> Value {
+    json!({"type": "perspective", "perspective": {"yfov": yfov, "znear": znear}})
+}
+
+refused! {
+    asset_version_1: Kind::Glb, |d| d.json["asset"]["version"] = json!("1.0"), "asset.version \"1.0\": kiln reads glTF 2.x only";
+    asset_version_3: Kind::Gltf, |d| d.json["asset"]["version"] = json!("3.0"), "asset.version \"3.0\"";
+    asset_version_not_a_version: Kind::Glb, |d| d.json["asset"]["version"] = json!("two"), "asset.version";
+    asset_min_version_above_2_0: Kind::Glb, |d| d.json["asset"]["minVersion"] = json!("2.1"), "asset.minVersion \"2.1\"";
+    mesh_without_primitives: Kind::Glb, |d| d.json["meshes"][0]["primitives"] = json!([]), "meshes[0].primitives";
+
+    image_without_uri_or_buffer_view: Kind::Gltf, |d| textured(d, json!({"name": "nothing"})), "images[0]: it has neither a uri nor a bufferView";
+    image_with_uri_and_buffer_view: Kind::Glb, |d| textured(d, json!({"uri": "tex.png", "bufferView": 0, "mimeType": "image/png"})), "both";
+    image_view_without_mime_type: Kind::Glb, |d| {
+        let view = append_view(d, &tiny_png());
+        textured(d, json!({"bufferView": view}));
+    }, "images[0].mimeType";
+
+    // Enormous but finite coordinates: framing the scene would overflow to infinity.
+    huge_positions: Kind::Glb, |d| {
+        put(&mut d.bin, POSITIONS + 12, &1e30f32.to_le_bytes());
+        put(&mut d.bin, POSITIONS + 28, &(-1e30f32).to_le_bytes());
+    }, "POSITION holds the coordinate 1e30";
+    huge_node_scale: Kind::Glb, |d| d.json["nodes"][0]["scale"] = json!([1e20, 1e20, 1e20]), "world-space bounds";
+    overflowing_world_transform: Kind::Glb, |d| {
+        // Each scale is a finite f32; their product is not.
+        d.json["nodes"] = json!([{"children": [1], "scale": [1e30, 1e30, 1e30]}, {"mesh": 0, "scale": [1e30, 1e30, 1e30]}]);
+    }, "nodes[1]: its world transform is not finite";
+
+    // Cameras
+    orthographic_xmag_zero: Kind::Glb, with_camera(ortho(0.0, 1.0, 0.0, 10.0)), "cameras[0].orthographic.xmag: must not be zero";
+    orthographic_ymag_zero: Kind::Glb, with_camera(ortho(1.0, 0.0, 0.0, 10.0)), "cameras[0].orthographic.ymag: must not be zero";
+    orthographic_zfar_below_znear: Kind::Glb, with_camera(ortho(1.0, 1.0, 5.0, 1.0)), "cameras[0].orthographic.zfar";
+    orthographic_zfar_equals_znear: Kind::Glb, with_camera(ortho(1.0, 1.0, 1.0, 1.0)), "cameras[0].orthographic.zfar";
+    orthographic_negative_znear: Kind::Glb, with_camera(ortho(1.0, 1.0, -1.0, 10.0)), "cameras[0].orthographic.znear";
+    orthographic_without_its_object: Kind::Glb, with_camera(json!({"type": "orthographic"})), "cameras[0].orthographic: missing";
+    perspective_without_its_object: Kind::Glb, with_camera(json!({"type": "perspective"})), "cameras[0].perspective: missing";
+    perspective_yfov_zero: Kind::Glb, with_camera(perspective(0.0, 0.1)), "cameras[0].perspective.yfov";
+    perspective_yfov_negative: Kind::Glb, with_camera(perspective(-1.0, 0.1)), "cameras[0].perspective.yfov";
+    perspective_yfov_past_pi: Kind::Glb, with_camera(perspective(4.0, 0.1)), "cameras[0].perspective.yfov";
+    perspective_znear_zero: Kind::Glb, with_camera(perspective(1.0, 0.0)), "cameras[0].perspective.znear";
+    perspective_zfar_below_znear: Kind::Glb, with_camera(json!({"type": "perspective", "perspective": {"yfov": 1.0, "znear": 1.0, "zfar": 0.5}})), "cameras[0].perspective.zfar";
+    perspective_aspect_zero: Kind::Glb, with_camera(json!({"type": "perspective", "perspective": {"yfov": 1.0, "znear": 1.0, "aspectRatio": 0}})), "aspectRatio";
+    perspective_yfov_overflowing: Kind::Gltf, edit(|b| {
+        // 1e39 is valid JSON but no f32: it reads as infinity.
+        let text = String::from_utf8(b.clone()).unwrap().replace("\"asset\"", "\"cameras\": [{\"type\": \"perspective\", \"perspective\": {\"yfov\": 1e39, \"znear\": 0.1}}], \"asset\"");
+        *b = text.into_bytes();
+    }), "cameras[0].perspective.yfov: must be a positive finite number, not inf";
+
+    // Lights
+    spot_inner_above_outer: Kind::Glb, with_light(spot(0.6, 0.5)), "lights[0].spot: cone angles 0.6 and 0.5";
+    spot_inner_equals_outer: Kind::Glb, with_light(spot(0.5, 0.5)), "lights[0].spot";
+    spot_inner_negative: Kind::Glb, with_light(spot(-0.1, 0.5)), "lights[0].spot";
+    spot_outer_past_half_pi: Kind::Glb, with_light(spot(0.1, 1.6)), "lights[0].spot";
+    light_range_zero: Kind::Glb, with_light(json!({"type": "point", "range": 0})), "lights[0].range: must be a positive finite number, not 0";
+    light_range_negative: Kind::Glb, with_light(json!({"type": "point", "range": -2})), "lights[0].range";
+}
+
+skin_refused! {
+    animation_target_node_missing: |d, _| d.json["animations"][0]["channels"][0]["target"]["node"] = json!(57), [],
+        "animations[0].channels[0].target.node: node 57 does not exist (the file has 3 nodes)";
+    animation_target_path_unknown: |d, _| d.json["animations"][0]["channels"][0]["target"]["path"] = json!("colour"), [],
+        "animations[0].channels[0].target.path";
+}
+
+/// Values at the edges of what the spec allows are accepted.
+#[test]
+fn edge_values_the_spec_allows_render() {
+    expect_renders("version_2_1", Kind::Glb, |d| d.json["asset"] = json!({"version": "2.1", "minVersion": "2.0"}));
+    expect_renders("spot_edges", Kind::Glb, with_light(spot(0.0, std::f32::consts::FRAC_PI_2)));
+    expect_renders("ortho_znear_zero", Kind::Glb, with_camera(ortho(-2.0, 1.0, 0.0, 0.5)));
+    expect_renders("far_but_representable", Kind::Glb, |d| d.json["nodes"][0]["translation"] = json!([1e12, 0, 0]));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Deep hierarchies: refused or accepted in linear time, without recursion
+
+/// A chain of `depth` nodes, each the child of the one before, the triangle on the last;
+/// `cycle` makes the last node's child the first.
+fn deep_chain(d: &mut Doc, depth: usize, cycle: bool) {
+    let mut nodes: Vec<Value> = (0..depth).map(|i| json!({"children": [i + 1]})).collect();
+    nodes[depth - 1] = if cycle { json!({"mesh": 0, "children": [0]}) } else { json!({"mesh": 0}) };
+    d.json["nodes"] = Value::Array(nodes);
+    d.json["scenes"][0]["nodes"] = if cycle { json!([]) } else { json!([0]) };
+}
+
+const DEEP: usize = 100_000;
+/// A linear import of 100,000 nodes takes well under a second, even unoptimised.
+const DEEP_LIMIT: Duration = Duration::from_secs(3);
+
+#[test]
+fn hierarchy_100000_deep_renders_quickly() {
+    let s = Scratch::new("deep_hierarchy");
+    let mut doc = base(Kind::Glb);
+    deep_chain(&mut doc, DEEP, false);
+    let input = write(&s.0, Kind::Glb, &doc);
+    let (out, took) = run(&["info".as_ref(), input.as_os_str()], false);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(0), "info on a deep hierarchy failed:\n{err}");
+    // The mesh sits on the deepest node: one instance means the whole chain was walked.
+    let report = String::from_utf8_lossy(&out.stdout);
+    assert!(report.contains("1 instances"), "the deepest node's mesh is not placed:\n{report}");
+    eprintln!("kiln info, {DEEP} nodes deep: {took:.2?}");
+    assert!(took < DEEP_LIMIT, "kiln info took {took:?} on a {DEEP}-deep hierarchy");
+    let png = s.out().join("out.png");
+    let (out, took) = render(&input, &png, false);
+    assert_eq!(out.status.code(), Some(0), "render of a deep hierarchy failed:\n{}", stderr(&out));
+    eprintln!("kiln render, {DEEP} nodes deep: {took:.2?}");
+    assert!(took < DEEP_LIMIT, "kiln render took {took:?} on a {DEEP}-deep hierarchy");
+}
+
+#[test]
+fn cycle_100000_long_is_refused_quickly() {
+    let s = Scratch::new("deep_cycle");
+    let mut doc = base(Kind::Glb);
+    deep_chain(&mut doc, DEEP, true);
+    let input = write(&s.0, Kind::Glb, &doc);
+    let (out, took) = render(&input, &s.out().join("out.png"), true);
+    let line = assert_refused("deep cycle", &out, took, &input, "cycle", &s.out());
+    assert!(took < DEEP_LIMIT, "took {took:?} to refuse a {DEEP}-long cycle: {line}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// The file-access rule: external URIs stay inside the glTF file's folder
+
+/// `<scratch>/asset/scene.gltf` whose buffer (or, with `image`, base colour image) URI is
+/// `uri`; `<scratch>/outside.bin` and `<scratch>/outside.png` hold the base buffer and a PNG,
+/// as do `<scratch>/shared/*` and `<scratch>/asset/{scene.bin,tex.png}`. Returns the scene.
+fn escape_layout(s: &Scratch, uri: &str, image: bool) -> PathBuf {
+    let asset = s.0.join("asset");
+    std::fs::create_dir_all(asset.join("sub")).unwrap();
+    std::fs::create_dir_all(s.0.join("shared")).unwrap();
+    let mut doc = base(Kind::Gltf);
+    for dir in [&s.0, &s.0.join("shared")] {
+        std::fs::write(dir.join("outside.bin"), &doc.bin).unwrap();
+        std::fs::write(dir.join("outside.png"), tiny_png()).unwrap();
+    }
+    doc.files.push(("tex.png", tiny_png()));
+    if image {
+        textured(&mut doc, json!({"uri": uri}));
+    } else {
+        doc.json["buffers"][0]["uri"] = json!(uri);
+    }
+    write(&asset, Kind::Gltf, &doc)
+}
+
+/// Renders (and runs `kiln info` on) the layout with `uri`; expects a refusal naming the URI
+/// and `keyword`. Returns the error line.
+fn expect_escape_refused(test: &str, uri: &str, image: bool, keyword: &str) -> String {
+    let s = Scratch::new(test);
+    let input = escape_layout(&s, uri, image);
+    let (out, took) = render(&input, &s.out().join("out.png"), true);
+    let line = assert_refused(test, &out, took, &input, keyword, &s.out());
+    let field = if image { "images[0].uri" } else { "buffers[0].uri" };
+    assert!(line.contains(&format!("{field} {uri:?}")), "{test}: the error does not name {field} {uri:?}: {line}");
+    let (info, took) = run(&["info".as_ref(), input.as_os_str()], true);
+    assert_refused(&format!("{test} (info)"), &info, took, &input, keyword, &s.out());
+    line
+}
+
+const OUTSIDE: &str = "resolves outside the asset's folder";
+
+#[test]
+fn buffer_uri_escapes_are_refused() {
+    expect_escape_refused("escape_dotdot", "../outside.bin", false, OUTSIDE);
+    expect_escape_refused("escape_percent", "%2e%2e/outside.bin", false, OUTSIDE);
+    expect_escape_refused("escape_percent_slash", "%2E%2E%2Foutside.bin", false, OUTSIDE);
+    expect_escape_refused("escape_through_sub", "sub/../../outside.bin", false, OUTSIDE);
+    expect_escape_refused("escape_missing_target", "../no-such-file.bin", false, OUTSIDE);
+    expect_escape_refused("escape_deep", "../../../../../../../../../../etc/passwd", false, OUTSIDE);
+    expect_escape_refused("escape_etc_passwd", "/etc/passwd", false, "is an absolute path");
+    expect_escape_refused("escape_file_uri", "file:///etc/passwd", false, "is an absolute path");
+    expect_escape_refused("escape_windows_drive", "C:/Windows/win.ini", false, "is an absolute path");
+    expect_escape_refused("escape_unc", "\\\\server\\share\\scene.bin", false, "is an absolute path");
+    expect_escape_refused("escape_http", "http://example.com/scene.bin", false, "not http: URIs");
+    let line = expect_escape_refused("escape_message", "../outside.bin", false, "pass --allow-path DIR");
+    assert!(line.contains("kiln reads only files inside it"), "{line}");
+}
+
+#[test]
+fn image_uri_escapes_are_refused() {
+    expect_escape_refused("image_escape_dotdot", "../outside.png", true, OUTSIDE);
+    expect_escape_refused("image_escape_percent", "%2e%2e/outside.png", true, OUTSIDE);
+    expect_escape_refused("image_escape_through_sub", "sub/../../outside.png", true, OUTSIDE);
+    expect_escape_refused("image_escape_absolute", "/etc/hostname", true, "is an absolute path");
+}
+
+#[test]
+fn absolute_uri_to_a_real_file_is_refused() {
+    // Even a real file, and even one inside the asset's own folder: a file naming absolute
+    // paths is not portable, and the rule is simplest as "relative, and inside".
+    let s = Scratch::new("escape_absolute_real");
+    let outside = s.0.join("outside.bin");
+    let input = escape_layout(&s, outside.to_str().unwrap(), false);
+    let (out, took) = render(&input, &s.out().join("out.png"), true);
+    assert_refused("absolute path to a real file", &out, took, &input, "is an absolute path", &s.out());
+}
+
+#[cfg(unix)]
+#[test]
+fn symlink_out_of_the_folder_is_refused() {
+    for (test, image, target) in [("symlink_buffer", false, "outside.bin"), ("symlink_image", true, "outside.png")] {
+        let s = Scratch::new(test);
+        let input = escape_layout(&s, "link", image);
+        std::os::unix::fs::symlink(s.0.join(target), s.0.join("asset/link")).unwrap();
+        let (out, took) = render(&input, &s.out().join("out.png"), true);
+        assert_refused(test, &out, took, &input, OUTSIDE, &s.out());
+        // A symlinked folder is followed too.
+        let input = escape_layout(&s, &format!("up/{target}"), image);
+        std::os::unix::fs::symlink(&s.0, s.0.join("asset/up")).unwrap();
+        let (out, took) = render(&input, &s.out().join("out.png"), true);
+        assert_refused(&format!("{test} (folder)"), &out, took, &input, OUTSIDE, &s.out());
+    }
+}
+
+#[test]
+fn bake_refuses_an_escape_and_writes_nothing() {
+    let s = Scratch::new("bake_escape");
+    let input = escape_layout(&s, "../outside.png", true);
+    let output = s.out().join("baked.glb");
+    let (out, took) = run(&["bake".as_ref(), input.as_os_str(), "-o".as_ref(), output.as_os_str()], true);
+    assert_refused("bake with an escaping image", &out, took, &input, OUTSIDE, &s.out());
+}
+
+#[test]
+fn allow_path_makes_an_outside_file_readable() {
+    let s = Scratch::new("allow_path");
+    let shared = s.0.join("shared");
+    for (uri, image) in [("../shared/outside.bin", false), ("../shared/outside.png", true)] {
+        let input = escape_layout(&s, uri, image);
+        let png = s.out().join("out.png");
+        let (out, took) = render(&input, &png, true);
+        assert_refused(&format!("{uri} without --allow-path"), &out, took, &input, OUTSIDE, &s.out());
+        let extra = ["--allow-path", shared.to_str().unwrap()];
+        let (out, _) = render_with(&input, &png, &extra, false);
+        assert_eq!(out.status.code(), Some(0), "{uri} with --allow-path: {}", stderr(&out));
+        assert!(png.is_file(), "{uri} with --allow-path: no PNG");
+        std::fs::remove_file(&png).unwrap();
+        let args: Vec<&std::ffi::OsStr> = vec!["info".as_ref(), input.as_os_str(), extra[0].as_ref(), extra[1].as_ref()];
+        let (out, _) = run(&args, false);
+        assert_eq!(out.status.code(), Some(0), "info {uri} with --allow-path: {}", stderr(&out));
+        // The allow-list admits that folder only, not its parent.
+        let (out, took) = render_with(&input, &png, &["--allow-path", s.out().to_str().unwrap()], true);
+        assert_refused(&format!("{uri} with another --allow-path"), &out, took, &input, OUTSIDE, &s.out());
+    }
+    // An absolute path inside an allowed folder is admitted too.
+    let input = escape_layout(&s, shared.join("outside.bin").to_str().unwrap(), false);
+    let png = s.out().join("out.png");
+    let (out, _) = render_with(&input, &png, &["--allow-path", shared.to_str().unwrap()], false);
+    assert_eq!(out.status.code(), Some(0), "absolute path with --allow-path: {}", stderr(&out));
+    // Data URIs and files inside the folder need nothing.
+    let input = escape_layout(&s, "./sub/../scene.bin", false);
+    std::fs::remove_file(&png).unwrap();
+    let (out, _) = render(&input, &png, false);
+    assert_eq!(out.status.code(), Some(0), "a climb that stays inside: {}", stderr(&out));
+}
+
+#[test]
+fn allow_path_must_name_a_folder() {
+    let s = Scratch::new("allow_path_missing");
+    let input = write(&s.0, Kind::Glb, &base(Kind::Glb));
+    let (out, _) = render_with(&input, &s.out().join("out.png"), &["--allow-path", "/no/such/folder"], false);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "a missing --allow-path folder was accepted:\n{err}");
+    assert!(err.contains("is not a folder"), "{err}");
+}
+
+#[cfg(unix)]
+#[test]
+fn device_behind_an_allowed_symlink_is_not_read() {
+    let s = Scratch::new("device_symlink");
+    let input = escape_layout(&s, "zero", false);
+    std::os::unix::fs::symlink("/dev/zero", s.0.join("asset/zero")).unwrap();
+    let (out, took) = render_with(&input, &s.out().join("out.png"), &["--allow-path", "/dev"], true);
+    assert_refused("a symlink to /dev/zero with --allow-path /dev", &out, took, &input, "not a regular file", &s.out());
 }

@@ -1,4 +1,9 @@
 //! glTF 2.0 import: validate, load buffers and images, decode meshes, resolve the hierarchy.
+//!
+//! The file-access rule: a buffer or image URI is either a `data:` URI or a relative path
+//! that, percent-decoded, normalised and with symlinks resolved, names a regular file inside
+//! the glTF file's folder. Absolute paths (`/…`, `file:///…`, `C:\…`, `\\server\…`) and other
+//! schemes are refused; [`ImportOptions::allowed_dirs`] admits further folders.
 
 mod accessor;
 mod baked;
