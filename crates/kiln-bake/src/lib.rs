@@ -6,7 +6,7 @@
 //! described by docs/FORMAT.md. Failures are [`BakeError`]s.
 //!
 //! The lightmap modules build on each other in one direction:
-//! `texel` (texel space, centre ownership, which texels a triangle touches) <- [`uv`]
+//! [`texel`] (texel space, centre ownership, which texels a triangle touches) <- [`uv`]
 //! (laying out and checking TEXCOORD_1) <- [`raster`] (texels to surface points) <- the
 //! bake's stages.
 
@@ -19,7 +19,7 @@ mod light;
 pub mod output;
 pub mod raster;
 mod rng;
-mod texel;
+pub mod texel;
 pub mod uv;
 
 pub use bake::{bake, dilate, BakeOptions, BakeStats, Baked, Progress, Silent, AUTO_TEXELS};

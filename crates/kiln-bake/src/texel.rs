@@ -1,7 +1,11 @@
 //! Texel space: the conventions every lightmap module shares, which texel centres a triangle
 //! owns, and which texels a triangle touches. [`crate::uv`] (laying out and checking
 //! TEXCOORD_1) and [`crate::raster`] (turning texels into surface points) both build on this
-//! module and on nothing of each other's rules.
+//! module; `raster` also takes `uv`'s [`crate::uv::Layout`], and `uv` needs nothing of
+//! `raster`.
+//!
+//! Its types and functions are the crate's own; the module is public for the conventions
+//! below, which every TEXCOORD_1 kiln writes or accepts follows.
 //!
 //! # Texel convention
 //!
@@ -15,14 +19,14 @@
 //! # Owning texel centres
 //!
 //! A texel centre (or any sample point) belongs to a triangle when it is strictly inside, or
-//! on an edge that the triangle "owns" under a top-left style rule ([`UvTriangle::covers`]).
+//! on an edge that the triangle "owns" under a top-left style rule (`UvTriangle::covers`).
 //! Two triangles that share an edge never both own a point on it, so "a texel centre covered
 //! by two triangles" means a real overlap.
 //!
 //! # Touching texels
 //!
 //! Rasterisation is conservative: a triangle touches every texel whose closed square its
-//! closed UV footprint meets, edges and corners included ([`UvTriangle::touched_texels`]), so
+//! closed UV footprint meets, edges and corners included (`UvTriangle::touched_texels`), so
 //! that bilinear filtering at chart borders never reads a texel that nothing lit.
 
 use glam::{DVec2, Vec2};

@@ -13,7 +13,7 @@
 //! [`COPLANAR_TOLERANCE`] times the mesh size). A planar chart projected onto its plane cannot
 //! fold over itself, so charts keep the surface's metric exactly (no stretch); curved meshes
 //! get more, smaller charts. Each chart is projected onto its plane, rotated to the smallest
-//! bounding rectangle, scaled to `texels_per_unit` and packed with [`kiln_atlas::pack`].
+//! bounding rectangle, scaled to `texels_per_unit` and packed with [`kiln_atlas::pack()`].
 //! Charts are `2 * padding` texels apart (every packed rectangle has `padding` around it)
 //! and `padding` texels from the layout's edges.
 //!
