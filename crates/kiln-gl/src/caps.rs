@@ -5,10 +5,15 @@ use std::collections::BTreeSet;
 
 /// GLES2's guaranteed minimums (OpenGL ES 2.0 spec, table 6.20).
 pub mod minimums {
+    /// `GL_MAX_VERTEX_UNIFORM_VECTORS`: vec4 uniforms in a vertex shader.
     pub const MAX_VERTEX_UNIFORM_VECTORS: u32 = 128;
+    /// `GL_MAX_FRAGMENT_UNIFORM_VECTORS`: vec4 uniforms in a fragment shader.
     pub const MAX_FRAGMENT_UNIFORM_VECTORS: u32 = 16;
+    /// `GL_MAX_VERTEX_ATTRIBS`: vertex attributes.
     pub const MAX_VERTEX_ATTRIBS: u32 = 8;
+    /// `GL_MAX_TEXTURE_IMAGE_UNITS`: textures a fragment shader can sample.
     pub const MAX_TEXTURE_IMAGE_UNITS: u32 = 8;
+    /// `GL_MAX_VARYING_VECTORS`: vec4 varyings between the stages.
     pub const MAX_VARYING_VECTORS: u32 = 8;
 }
 
@@ -22,19 +27,33 @@ const OPTIONAL_WITH_FALLBACK: &[&str] = &[
     "GL_EXT_color_buffer_half_float",
 ];
 
+/// The context's identity strings, extensions and limits, queried once so that every size and
+/// feature decision reads the same numbers (and the forced GLES2 minimums apply everywhere).
 #[derive(Clone, Debug)]
 pub struct Capabilities {
+    /// `GL_VERSION`.
     pub version: String,
+    /// `GL_RENDERER`.
     pub renderer: String,
+    /// `GL_VENDOR`.
     pub vendor: String,
+    /// `GL_SHADING_LANGUAGE_VERSION`.
     pub shading_language: String,
+    /// `GL_EXTENSIONS`, split (minus the optional ones when the minimums are forced).
     pub extensions: BTreeSet<String>,
+    /// `GL_MAX_VERTEX_UNIFORM_VECTORS`: bounds the joint palette per skinned batch.
     pub max_vertex_uniform_vectors: u32,
+    /// `GL_MAX_FRAGMENT_UNIFORM_VECTORS`.
     pub max_fragment_uniform_vectors: u32,
+    /// `GL_MAX_VERTEX_ATTRIBS`.
     pub max_vertex_attribs: u32,
+    /// `GL_MAX_TEXTURE_IMAGE_UNITS`: textures one fragment shader can sample.
     pub max_texture_image_units: u32,
+    /// `GL_MAX_VARYING_VECTORS`.
     pub max_varying_vectors: u32,
+    /// `GL_MAX_TEXTURE_SIZE`: the largest texture side.
     pub max_texture_size: u32,
+    /// `GL_MAX_RENDERBUFFER_SIZE`: the largest renderbuffer side.
     pub max_renderbuffer_size: u32,
     /// True when the limits above were clamped to the GLES2 minimums.
     pub forced_minimums: bool,
@@ -44,7 +63,8 @@ impl Capabilities {
     /// Queries the current context. `force_minimums` clamps the limits to what every GLES2 GPU
     /// guarantees and hides the optional extensions that kiln has a fallback for.
     pub fn query(gl: &glow::Context, force_minimums: bool) -> Self {
-        // SAFETY: plain queries on the current context.
+        // SAFETY: plain queries on the current context with valid enums; glow copies the
+        // returned strings, so no client memory is kept.
         unsafe {
             let int = |p| gl.get_parameter_i32(p).max(0) as u32;
             let ext_string = gl.get_parameter_string(glow::EXTENSIONS);
@@ -75,6 +95,8 @@ impl Capabilities {
         matches!(std::env::var("KILN_GLES2_MINIMUMS").as_deref(), Ok("1") | Ok("true") | Ok("yes"))
     }
 
+    /// Clamps the limits to the GLES2 [`minimums`] and hides the optional extensions kiln has
+    /// a fallback for, so the small-GPU paths run on any driver.
     pub fn force_minimums(&mut self) {
         use minimums::*;
         self.max_vertex_uniform_vectors = self.max_vertex_uniform_vectors.min(MAX_VERTEX_UNIFORM_VECTORS);
@@ -88,6 +110,7 @@ impl Capabilities {
         self.forced_minimums = true;
     }
 
+    /// Whether the extension `ext` (e.g. `"GL_OES_texture_npot"`) is advertised.
     pub fn has(&self, ext: &str) -> bool {
         self.extensions.contains(ext)
     }

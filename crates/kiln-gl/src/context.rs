@@ -26,6 +26,8 @@ pub struct HeadlessContext {
 }
 
 impl HeadlessContext {
+    /// Loads libEGL, tries each headless platform in turn and returns the first GLES2 context,
+    /// made current on this thread; the error lists why each platform failed.
     pub fn new() -> Result<Self, GlError> {
         // SAFETY: loading libEGL runs its initialisers; that is what it is for.
         let egl =
@@ -34,6 +36,9 @@ impl HeadlessContext {
         for (platform, display) in candidate_displays(&egl, &mut reasons) {
             match create_on(&egl, display) {
                 Ok((context, surface)) => {
+                    // SAFETY: the context was just made current, so eglGetProcAddress returns
+                    // its entry points (or null, which glow treats as missing); `egl` outlives
+                    // the loader, which glow calls only during this call.
                     let gl = unsafe {
                         glow::Context::from_loader_function(|name| egl.get_proc_address(name).map_or(std::ptr::null(), |f| f as *const _))
                     };
@@ -45,6 +50,7 @@ impl HeadlessContext {
         Err(GlError::NoContext(format!("{}; {INSTALL_HINT}", reasons.join("; "))))
     }
 
+    /// The GL function table; resources clone it to keep the context alive.
     pub fn gl(&self) -> &Gl {
         &self.gl
     }
@@ -72,9 +78,13 @@ fn candidate_displays(egl: &Egl, reasons: &mut Vec<String>) -> Vec<(&'static str
     };
     match egl.upcast::<egl::EGL1_5>() {
         Some(egl15) => {
+            // SAFETY: a valid platform enum with the default display and an empty,
+            // ATTRIB_NONE-terminated attribute list that outlives the call.
             let d = unsafe { egl15.get_platform_display(PLATFORM_SURFACELESS_MESA, egl::DEFAULT_DISPLAY, &[egl::ATTRIB_NONE]) };
             init("surfaceless", d.map_err(|e| e.to_string()), &mut out, reasons);
             for device in query_devices(egl) {
+                // SAFETY: `device` came from eglQueryDevicesEXT for this EGL, and the attribute
+                // list is empty, ATTRIB_NONE-terminated and outlives the call.
                 let d = unsafe { egl15.get_platform_display(PLATFORM_DEVICE_EXT, device, &[egl::ATTRIB_NONE]) };
                 init("device", d.map_err(|e| e.to_string()), &mut out, reasons);
             }
@@ -82,6 +92,7 @@ fn candidate_displays(egl: &Egl, reasons: &mut Vec<String>) -> Vec<(&'static str
         None => reasons.push("EGL 1.5 (eglGetPlatformDisplay) is not available".into()),
     }
     if out.is_empty() {
+        // SAFETY: EGL_DEFAULT_DISPLAY is always a valid native display argument.
         let d = unsafe { egl.get_display(egl::DEFAULT_DISPLAY) }.ok_or_else(|| "eglGetDisplay failed".to_string());
         init("default display", d, &mut out, reasons);
     }
@@ -96,6 +107,8 @@ fn query_devices(egl: &Egl) -> Vec<egl::NativeDisplayType> {
     let query: QueryDevices = unsafe { std::mem::transmute(f) };
     let mut devices = [std::ptr::null_mut(); 8];
     let mut n = 0;
+    // SAFETY: `devices` has room for the `devices.len()` entries the driver may write, and
+    // `n` is a valid out-pointer; both outlive the call.
     if unsafe { query(devices.len() as i32, devices.as_mut_ptr(), &mut n) } == 0 {
         return Vec::new();
     }

@@ -2,16 +2,40 @@
 /// offending source lines in `details`.
 #[derive(Debug, thiserror::Error)]
 pub enum GlError {
+    /// No EGL display or GLES2 context could be had; the reason names each platform tried.
     #[error("no OpenGL ES 2.0 context: {0}")]
     NoContext(String),
+    /// A shader stage failed to compile.
     #[error("{stage} shader of {program:?} failed to compile: {summary}")]
-    Compile { program: String, stage: &'static str, summary: String, details: String },
+    Compile {
+        /// The program's name.
+        program: String,
+        /// `"vertex"` or `"fragment"`.
+        stage: &'static str,
+        /// The first non-empty line of the driver log.
+        summary: String,
+        /// The whole driver log and the source lines it points at.
+        details: String,
+    },
+    /// A program failed to link.
     #[error("program {program:?} failed to link: {summary}")]
-    Link { program: String, summary: String, details: String },
+    Link {
+        /// The program's name.
+        program: String,
+        /// The first non-empty line of the driver log.
+        summary: String,
+        /// The whole driver log.
+        details: String,
+    },
+    /// A render target's framebuffer is not complete.
     #[error("framebuffer incomplete: {0}")]
     Framebuffer(String),
+    /// Something this GPU cannot do, or a limit it does not reach.
     #[error("{0}")]
     Unsupported(String),
+    /// A GL object (buffer, texture) could not be created, or its data did not fit it.
+    #[error("could not create a GL object: {0}")]
+    Object(String),
     /// `glGetError` reported a fault after `during` (`--gl-debug` checks after every step).
     #[error("GL error {code} ({name}) after {during}")]
     Fault {

@@ -8,6 +8,9 @@
 //! Resources ([`Program`], [`Texture2D`], [`RenderTarget`], [`Buffer`]) own their GL object and
 //! delete it on drop; they hold an `Rc` of the context, so they cannot outlive it.
 
+#![deny(unsafe_op_in_unsafe_fn)]
+#![warn(missing_docs)]
+
 mod buffer;
 mod caps;
 mod context;

@@ -10,13 +10,17 @@ use glow::HasContext;
 use std::cell::RefCell;
 use std::collections::HashMap;
 
+/// A programmable stage of the GLES2 pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ShaderStage {
+    /// The vertex shader.
     Vertex,
+    /// The fragment shader.
     Fragment,
 }
 
 impl ShaderStage {
+    /// `"vertex"` or `"fragment"`, for error messages.
     pub fn name(self) -> &'static str {
         match self {
             ShaderStage::Vertex => "vertex",
@@ -58,7 +62,9 @@ pub fn compose_source(stage: ShaderStage, defines: &[(&str, &str)], chunks: &[&s
 /// A linked program. Uniform locations are looked up once and cached.
 pub struct Program {
     gl: Gl,
+    /// The GL program object; owned, deleted on drop.
     pub raw: glow::Program,
+    /// kiln's name for it (variant included), for error messages and `--gl-debug`.
     pub name: String,
     uniforms: RefCell<HashMap<String, Option<glow::UniformLocation>>>,
 }
@@ -67,6 +73,10 @@ impl Program {
     /// Compiles and links. `attributes` binds attribute names to fixed locations before the
     /// link, so every program shares one vertex layout (and stays within 8 attributes).
     pub fn new(gl: &Gl, name: &str, vertex: &str, fragment: &str, attributes: &[(u32, &str)]) -> Result<Self, GlError> {
+        // SAFETY: `gl` is the current context (its `Rc` is how every kiln resource reaches
+        // it), which is all `compile` asks. The shaders and program are created by this
+        // context, each deleted once (the shaders here, the program on a failed link or on
+        // drop); the source and attribute strings outlive their calls.
         unsafe {
             let vs = compile(gl, name, ShaderStage::Vertex, vertex)?;
             let fs = match compile(gl, name, ShaderStage::Fragment, fragment) {
@@ -102,62 +112,104 @@ impl Program {
         }
     }
 
+    /// Makes it the current program.
     pub fn use_program(&self) {
+        // SAFETY: plain state call on the current context with a program this context created
+        // and that is alive while `self` is; no client memory.
         unsafe { self.gl.use_program(Some(self.raw)) }
     }
 
     /// The location of a uniform, `None` when the compiler removed it (or it never existed).
     pub fn uniform(&self, name: &str) -> Option<glow::UniformLocation> {
         if let Some(loc) = self.uniforms.borrow().get(name) {
-            return loc.clone();
+            return *loc;
         }
+        // SAFETY: a query on a live program of the current context; `name` outlives the call.
         let loc = unsafe { self.gl.get_uniform_location(self.raw, name) };
-        self.uniforms.borrow_mut().insert(name.into(), loc.clone());
+        self.uniforms.borrow_mut().insert(name.into(), loc);
         loc
     }
 
-    // Setters for the bound program; a uniform the compiler removed is silently skipped.
+    // The setters act on the bound program; a uniform the compiler removed is silently
+    // skipped (its location is `None`, which glow turns into no call).
+
+    /// Sets a `mat4` uniform (column-major).
     pub fn set_mat4(&self, name: &str, m: &[f32; 16]) {
+        // SAFETY: the 16 floats outlive the call, which copies them; the location came from
+        // this program.
         unsafe { self.gl.uniform_matrix_4_f32_slice(self.uniform(name).as_ref(), false, m) }
     }
+    /// Sets a `mat3` uniform (column-major).
     pub fn set_mat3(&self, name: &str, m: &[f32; 9]) {
+        // SAFETY: the 9 floats outlive the call, which copies them; the location came from
+        // this program.
         unsafe { self.gl.uniform_matrix_3_f32_slice(self.uniform(name).as_ref(), false, m) }
     }
+    /// Sets a `vec4` uniform.
     pub fn set_vec4(&self, name: &str, v: [f32; 4]) {
+        // SAFETY: plain call on the current context with values by copy, no client memory;
+        // the location came from this program.
         unsafe { self.gl.uniform_4_f32(self.uniform(name).as_ref(), v[0], v[1], v[2], v[3]) }
     }
+    /// Sets a `vec4` array uniform from consecutive floats (four per element).
     pub fn set_vec4_array(&self, name: &str, v: &[f32]) {
+        // SAFETY: the slice outlives the call, which copies it (glow passes len / 4 elements,
+        // so GL never reads past it); the location came from this program.
         unsafe { self.gl.uniform_4_f32_slice(self.uniform(name).as_ref(), v) }
     }
+    /// Sets a `vec3` uniform.
     pub fn set_vec3(&self, name: &str, v: [f32; 3]) {
+        // SAFETY: plain call on the current context with values by copy, no client memory;
+        // the location came from this program.
         unsafe { self.gl.uniform_3_f32(self.uniform(name).as_ref(), v[0], v[1], v[2]) }
     }
+    /// Sets a `vec2` uniform.
     pub fn set_vec2(&self, name: &str, v: [f32; 2]) {
+        // SAFETY: plain call on the current context with values by copy, no client memory;
+        // the location came from this program.
         unsafe { self.gl.uniform_2_f32(self.uniform(name).as_ref(), v[0], v[1]) }
     }
+    /// Sets a `float` uniform.
     pub fn set_f32(&self, name: &str, v: f32) {
+        // SAFETY: plain call on the current context with a value by copy, no client memory;
+        // the location came from this program.
         unsafe { self.gl.uniform_1_f32(self.uniform(name).as_ref(), v) }
     }
+    /// Sets an `int` uniform, or a sampler's texture unit.
     pub fn set_i32(&self, name: &str, v: i32) {
+        // SAFETY: plain call on the current context with a value by copy, no client memory;
+        // the location came from this program.
         unsafe { self.gl.uniform_1_i32(self.uniform(name).as_ref(), v) }
     }
 }
 
 impl Drop for Program {
     fn drop(&mut self) {
+        // SAFETY: the program was created by this context (which the `Rc` keeps alive) and is
+        // deleted once, here.
         unsafe { self.gl.delete_program(self.raw) }
     }
 }
 
+/// Creates and compiles one shader; on failure it is deleted and the error carries the log.
+///
+/// # Safety
+/// `gl` must be the context current on this thread. On success the caller owns the shader
+/// and must delete it once.
 unsafe fn compile(gl: &Gl, program: &str, stage: ShaderStage, source: &str) -> Result<glow::Shader, GlError> {
-    let shader = gl.create_shader(stage.gl()).map_err(GlError::Unsupported)?;
-    gl.shader_source(shader, source);
-    gl.compile_shader(shader);
-    if gl.get_shader_compile_status(shader) {
-        return Ok(shader);
-    }
-    let log = gl.get_shader_info_log(shader);
-    gl.delete_shader(shader);
+    // SAFETY: the caller guarantees `gl` is current; the shader is created here, the source
+    // string outlives the calls, and on failure the shader is deleted once and not returned.
+    let log = unsafe {
+        let shader = gl.create_shader(stage.gl()).map_err(GlError::Unsupported)?;
+        gl.shader_source(shader, source);
+        gl.compile_shader(shader);
+        if gl.get_shader_compile_status(shader) {
+            return Ok(shader);
+        }
+        let log = gl.get_shader_info_log(shader);
+        gl.delete_shader(shader);
+        log
+    };
     Err(GlError::Compile {
         program: program.into(),
         stage: stage.name(),

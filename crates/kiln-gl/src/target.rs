@@ -13,17 +13,24 @@ const HALF_FLOAT_OES: u32 = 0x8D61;
 /// What a render target's colour buffer holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ColorFormat {
+    /// 8-bit RGBA; always available.
     Rgba8,
     /// Half-float RGBA; needs [`Capabilities::half_float_target`].
     Rgba16F,
 }
 
+/// An offscreen framebuffer with its colour texture and depth/stencil renderbuffers, all
+/// owned and deleted on drop.
 pub struct RenderTarget {
     gl: Gl,
+    /// The GL framebuffer object.
     pub fbo: glow::Framebuffer,
+    /// The colour attachment, sampleable by later passes.
     pub color: Texture2D,
     renderbuffers: Vec<glow::Renderbuffer>,
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
     /// False when only separate depth and stencil buffers could be had, or no stencil at all.
     pub has_stencil: bool,
@@ -35,6 +42,9 @@ impl RenderTarget {
         Self::with_format(gl, caps, width, height, ColorFormat::Rgba8, true)
     }
 
+    /// A target with the given colour format, and depth and stencil when `depth_stencil`
+    /// (packed when the GPU has OES_packed_depth_stencil, else separate, else depth only; see
+    /// [`RenderTarget::has_stencil`]). Sizes of 0 or above the GPU's limits are refused.
     pub fn with_format(
         gl: &Gl,
         caps: &Capabilities,
@@ -50,8 +60,10 @@ impl RenderTarget {
         let color = match format {
             ColorFormat::Rgba8 => Texture2D::new_rgba8(gl, width, height, None, SamplerState::CLAMPED_LINEAR, false),
             ColorFormat::Rgba16F => Texture2D::new_empty(gl, width, height, HALF_FLOAT_OES, SamplerState::CLAMPED_LINEAR),
-        }
-        .map_err(GlError::Unsupported)?;
+        }?;
+        // SAFETY: the framebuffer and renderbuffers are created by this context and bound
+        // before they are configured or attached; the colour texture is alive (it moves into
+        // the target). No client memory is read.
         unsafe {
             let fbo = gl.create_framebuffer().map_err(GlError::Unsupported)?;
             gl.bind_framebuffer(glow::FRAMEBUFFER, Some(fbo));
@@ -90,7 +102,10 @@ impl RenderTarget {
         }
     }
 
+    /// Binds it as the framebuffer and sets the viewport to its whole size.
     pub fn bind(&self) {
+        // SAFETY: plain state calls on the current context with a framebuffer this context
+        // created and that is alive while `self` is; no client memory.
         unsafe {
             self.gl.bind_framebuffer(glow::FRAMEBUFFER, Some(self.fbo));
             self.gl.viewport(0, 0, self.width as i32, self.height as i32);
@@ -101,6 +116,8 @@ impl RenderTarget {
     pub fn read_rgba8(&self) -> Vec<u8> {
         let (w, h) = (self.width as usize, self.height as usize);
         let mut pixels = vec![0u8; w * h * 4];
+        // SAFETY: `pixels` holds exactly w * h * 4 bytes, which is what an RGBA/UNSIGNED_BYTE
+        // read of w x h writes at PACK_ALIGNMENT 1 (set here), and it outlives the call.
         unsafe {
             self.gl.bind_framebuffer(glow::FRAMEBUFFER, Some(self.fbo));
             self.gl.pixel_store_i32(glow::PACK_ALIGNMENT, 1);
@@ -117,6 +134,9 @@ impl RenderTarget {
 
 impl Drop for RenderTarget {
     fn drop(&mut self) {
+        // SAFETY: the framebuffer and renderbuffers were created by this context (which the
+        // `Rc` keeps alive) and are deleted once, here (the renderbuffers are drained); the
+        // colour texture deletes itself.
         unsafe {
             self.gl.delete_framebuffer(self.fbo);
             for rb in self.renderbuffers.drain(..) {

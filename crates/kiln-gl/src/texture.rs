@@ -5,32 +5,47 @@
 //! whether to keep it NPOT with a clamped, unmipmapped sampler (when that is what the sampler
 //! asked for anyway) or to resample it to a power of two first.
 
-use crate::{Capabilities, Gl};
+use crate::{Capabilities, Gl, GlError};
 use glow::HasContext;
 
+/// How texture coordinates outside [0, 1] wrap (glTF's sampler wrap modes).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum WrapMode {
+    /// Tile (`GL_REPEAT`).
     Repeat,
+    /// Tile, mirroring every other copy (`GL_MIRRORED_REPEAT`).
     MirroredRepeat,
+    /// Clamp to the edge texel (`GL_CLAMP_TO_EDGE`; the only mode GLES2 allows on NPOT).
     ClampToEdge,
 }
 
+/// The minification filter (glTF's `minFilter`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MinFilter {
+    /// Nearest texel, no mipmaps.
     Nearest,
+    /// Bilinear, no mipmaps.
     Linear,
     /// Mipmapped: (within a level, between levels), each `true` for linear.
     Mipmap {
+        /// Linear filtering within a level.
         linear: bool,
+        /// Linear blending between levels.
         between_levels_linear: bool,
     },
 }
 
+/// How a texture is sampled: filters and wrap modes, set on the texture object (GLES2 has no
+/// separate sampler objects).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SamplerState {
+    /// Bilinear magnification (else nearest).
     pub mag_linear: bool,
+    /// The minification filter.
     pub min: MinFilter,
+    /// Wrap along u.
     pub wrap_s: WrapMode,
+    /// Wrap along v.
     pub wrap_t: WrapMode,
 }
 
@@ -39,6 +54,7 @@ impl SamplerState {
     pub const CLAMPED_LINEAR: SamplerState =
         SamplerState { mag_linear: true, min: MinFilter::Linear, wrap_s: WrapMode::ClampToEdge, wrap_t: WrapMode::ClampToEdge };
 
+    /// True when the minification filter reads mipmaps.
     pub fn mipmapped(&self) -> bool {
         matches!(self.min, MinFilter::Mipmap { .. })
     }
@@ -81,8 +97,11 @@ pub fn upload_plan(width: u32, height: u32, sampler: SamplerState, caps: &Capabi
 /// An RGBA8 texture.
 pub struct Texture2D {
     gl: Gl,
+    /// The GL texture object; owned, deleted on drop.
     pub raw: glow::Texture,
+    /// Width in texels (level 0).
     pub width: u32,
+    /// Height in texels (level 0).
     pub height: u32,
 }
 
@@ -115,14 +134,17 @@ impl Texture2D {
         pixels: Option<&[u8]>,
         sampler: SamplerState,
         mipmaps: bool,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, GlError> {
         if let Some(p) = pixels {
             if p.len() != (width * height * 4) as usize {
-                return Err(format!("texture data is {} bytes, expected {}", p.len(), width * height * 4));
+                return Err(GlError::Object(format!("texture data is {} bytes, expected {}", p.len(), width * height * 4)));
             }
         }
+        // SAFETY: the texture is created by this context and bound before it is filled;
+        // `pixels`, when given, was checked above to hold exactly width * height * 4 bytes at
+        // UNPACK_ALIGNMENT 1, and outlives the call (GL copies it before returning).
         unsafe {
-            let raw = gl.create_texture()?;
+            let raw = gl.create_texture().map_err(GlError::Object)?;
             gl.bind_texture(glow::TEXTURE_2D, Some(raw));
             gl.pixel_store_i32(glow::UNPACK_ALIGNMENT, 1);
             gl.tex_image_2d(
@@ -154,9 +176,11 @@ impl Texture2D {
 
     /// An RGBA texture of component type `ty` (e.g. HALF_FLOAT_OES) with no contents, for
     /// render targets.
-    pub fn new_empty(gl: &Gl, width: u32, height: u32, ty: u32, sampler: SamplerState) -> Result<Self, String> {
+    pub fn new_empty(gl: &Gl, width: u32, height: u32, ty: u32, sampler: SamplerState) -> Result<Self, GlError> {
+        // SAFETY: the texture is created by this context and bound before its storage is
+        // allocated; no client memory is read (the data pointer is null).
         unsafe {
-            let raw = gl.create_texture()?;
+            let raw = gl.create_texture().map_err(GlError::Object)?;
             gl.bind_texture(glow::TEXTURE_2D, Some(raw));
             gl.tex_image_2d(
                 glow::TEXTURE_2D,
@@ -180,6 +204,8 @@ impl Texture2D {
 
     /// Binds to texture unit `unit`.
     pub fn bind(&self, unit: u32) {
+        // SAFETY: plain state calls on the current context with a texture this context created
+        // and that is alive while `self` is; no client memory.
         unsafe {
             self.gl.active_texture(glow::TEXTURE0 + unit);
             self.gl.bind_texture(glow::TEXTURE_2D, Some(self.raw));
@@ -197,6 +223,8 @@ fn strip_mipmaps(m: MinFilter) -> MinFilter {
 
 impl Drop for Texture2D {
     fn drop(&mut self) {
+        // SAFETY: the texture was created by this context (which the `Rc` keeps alive) and is
+        // deleted once, here.
         unsafe { self.gl.delete_texture(self.raw) }
     }
 }

@@ -29,8 +29,8 @@ impl GpuCaster {
         if !wide && mesh.vertex_count() * 2 > 1 << 16 {
             return Ok(None);
         }
-        let vertices = Buffer::new(gl, glow::ARRAY_BUFFER, &vertex_bytes(&mesh), glow::DYNAMIC_DRAW).map_err(GlError::Unsupported)?;
-        let indices = Buffer::new(gl, glow::ELEMENT_ARRAY_BUFFER, &[], glow::STREAM_DRAW).map_err(GlError::Unsupported)?;
+        let vertices = Buffer::new(gl, glow::ARRAY_BUFFER, &vertex_bytes(&mesh), glow::DYNAMIC_DRAW)?;
+        let indices = Buffer::new(gl, glow::ELEMENT_ARRAY_BUFFER, &[], glow::STREAM_DRAW)?;
         Ok(Some(Self { mesh, vertices, indices, wide, scratch: Vec::new(), posed_in_frame: 0 }))
     }
 

@@ -105,19 +105,23 @@ fn upload_lightmaps(gl: &Gl, scene: &Scene) -> Result<Option<GpuLightmaps>, Stri
     for (p, sum) in sums.iter().enumerate() {
         let (w, h) = b.page_sizes[p];
         let bytes: Vec<u8> = sum.iter().flat_map(|v| rgbm_encode(*v, total_range)).collect();
-        total.push(Texture2D::new_rgba8(gl, w, h, Some(&bytes), SamplerState::CLAMPED_LINEAR, false)?);
+        total.push(Texture2D::new_rgba8(gl, w, h, Some(&bytes), SamplerState::CLAMPED_LINEAR, false).map_err(|e| e.to_string())?);
     }
     let world_map = match b.world_maps.iter().find(|m| m.light.is_none()) {
         Some(m) => {
             let img = &scene.images[m.image];
-            Some((Texture2D::new_rgba8(gl, img.width, img.height, Some(&img.rgba8), SamplerState::CLAMPED_LINEAR, false)?, m.projection))
+            Some((
+                Texture2D::new_rgba8(gl, img.width, img.height, Some(&img.rgba8), SamplerState::CLAMPED_LINEAR, false)
+                    .map_err(|e| e.to_string())?,
+                m.projection,
+            ))
         }
         None => None,
     };
     let instances = b.instances.iter().map(|i| (i.node, (i.page, i.scale_offset))).collect();
     let texture = |image: usize| {
         let img = &scene.images[image];
-        Texture2D::new_rgba8(gl, img.width, img.height, Some(&img.rgba8), SamplerState::CLAMPED_LINEAR, false)
+        Texture2D::new_rgba8(gl, img.width, img.height, Some(&img.rgba8), SamplerState::CLAMPED_LINEAR, false).map_err(|e| e.to_string())
     };
     let mut baked_pages = Vec::new();
     let mut light_pages = HashMap::new();
@@ -299,17 +303,18 @@ impl GpuScene {
                 let img = &scene.images[t.image];
                 let plan = upload_plan(img.width, img.height, sampler_state(&t.sampler), caps);
                 match plan.resize_to {
-                    None => Texture2D::new_rgba8(gl, img.width, img.height, Some(&img.rgba8), plan.sampler, plan.mipmaps),
+                    None => Texture2D::new_rgba8(gl, img.width, img.height, Some(&img.rgba8), plan.sampler, plan.mipmaps)
+                        .map_err(|e| e.to_string()),
                     Some((w, h)) => {
                         let src = image::RgbaImage::from_raw(img.width, img.height, img.rgba8.clone())
                             .ok_or_else(|| format!("{}: pixel data does not match its size", img.name))?;
                         let resized = image::imageops::resize(&src, w, h, image::imageops::FilterType::Triangle);
-                        Texture2D::new_rgba8(gl, w, h, Some(resized.as_raw()), plan.sampler, plan.mipmaps)
+                        Texture2D::new_rgba8(gl, w, h, Some(resized.as_raw()), plan.sampler, plan.mipmaps).map_err(|e| e.to_string())
                     }
                 }
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let white = Texture2D::new_rgba8(gl, 1, 1, Some(&[255; 4]), SamplerState::CLAMPED_LINEAR, false)?;
+        let white = Texture2D::new_rgba8(gl, 1, 1, Some(&[255; 4]), SamplerState::CLAMPED_LINEAR, false).map_err(|e| e.to_string())?;
         let meshes = scene
             .meshes
             .iter()
@@ -406,14 +411,16 @@ fn upload_primitive(gl: &Gl, caps: &Capabilities, p: &Primitive, palette_joints:
         }
         let attributes = streams
             .into_iter()
-            .map(|(loc, data, n)| Ok((loc, Buffer::new(gl, glow::ARRAY_BUFFER, f32_bytes(&data), glow::STATIC_DRAW)?, n)))
+            .map(|(loc, data, n)| {
+                Ok((loc, Buffer::new(gl, glow::ARRAY_BUFFER, f32_bytes(&data), glow::STATIC_DRAW).map_err(|e| e.to_string())?, n))
+            })
             .collect::<Result<Vec<_>, String>>()?;
         let (index_bytes, index_type): (Vec<u8>, u32) = if verts.len() <= 1 << 16 {
             (plan.indices.iter().flat_map(|&i| (i as u16).to_le_bytes()).collect(), glow::UNSIGNED_SHORT)
         } else {
             (plan.indices.iter().flat_map(|i| i.to_le_bytes()).collect(), glow::UNSIGNED_INT)
         };
-        let indices = Buffer::new(gl, glow::ELEMENT_ARRAY_BUFFER, &index_bytes, glow::STATIC_DRAW)?;
+        let indices = Buffer::new(gl, glow::ELEMENT_ARRAY_BUFFER, &index_bytes, glow::STATIC_DRAW).map_err(|e| e.to_string())?;
         batches.push(Batch { attributes, indices, index_type, index_count: plan.indices.len() as i32, palette: plan.palette });
     }
     Ok(GpuPrimitive { batches, material: p.material, bounds: p.bounds, skin_influences })

@@ -63,7 +63,7 @@ impl FullscreenPass {
         let (resolve, flat, copy) = (build()?, build()?, build()?);
         let corners: [f32; 6] = [-1.0, -1.0, 3.0, -1.0, -1.0, 3.0];
         let bytes: Vec<u8> = corners.iter().flat_map(|f| f.to_le_bytes()).collect();
-        let triangle = Buffer::new(gl, glow::ARRAY_BUFFER, &bytes, glow::STATIC_DRAW).map_err(GlError::Unsupported)?;
+        let triangle = Buffer::new(gl, glow::ARRAY_BUFFER, &bytes, glow::STATIC_DRAW)?;
         Ok(Self { resolve, flat, copy, triangle })
     }
 
