@@ -176,7 +176,8 @@ pub fn run(a: BakeArgs) -> anyhow::Result<()> {
     if INTERRUPTED.load(Ordering::Relaxed) {
         bail!("{}: interrupted; no output written", a.input.display());
     }
-    let bytes = kiln_bake::output::write_baked_glb(&a.input, &baked.output).map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
+    let bytes = kiln_bake::output::write_baked_glb_with(&a.input, &baked.output, &a.files.import_options())
+        .map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
     if let Some(dir) = &a.dump {
         dump_layers(dir, &baked.output)?;
     }

@@ -848,6 +848,27 @@ fn bake_refuses_an_escape_and_writes_nothing() {
     assert_refused("bake with an escaping image", &out, took, &input, OUTSIDE, &s.out());
 }
 
+/// The baker's writer reads the buffers and images again (to embed them): it must follow the
+/// same rule, refusing without --allow-path and reading with it.
+#[test]
+fn bake_follows_allow_path() {
+    let s = Scratch::new("bake_allow_path");
+    let input = escape_layout(&s, "../shared/outside.png", true);
+    let output = s.out().join("baked.glb");
+    let shared = s.0.join("shared");
+    let quick = ["--texels-per-unit", "8", "--samples", "4", "--bounces", "0", "--area-samples", "1", "--no-world-maps"];
+    let mut args: Vec<&std::ffi::OsStr> = vec!["bake".as_ref(), input.as_os_str(), "-o".as_ref(), output.as_os_str()];
+    args.extend(quick.iter().map(std::ffi::OsStr::new));
+    let (out, took) = run(&args, true);
+    assert_refused("bake without --allow-path", &out, took, &input, OUTSIDE, &s.out());
+    args.extend(["--allow-path".as_ref(), shared.as_os_str()]);
+    let (out, _) = run(&args, false);
+    assert_eq!(out.status.code(), Some(0), "bake with --allow-path failed: {}", stderr(&out));
+    let baked = std::fs::read(&output).unwrap();
+    let png = tiny_png();
+    assert!(baked.windows(png.len()).any(|w| w == png), "the baked file does not embed the allowed image");
+}
+
 #[test]
 fn allow_path_makes_an_outside_file_readable() {
     let s = Scratch::new("allow_path");

@@ -96,10 +96,18 @@ pub struct WorldMapData {
 }
 
 /// Writes the baked file for `input` (the scene the bake started from): returns the GLB bytes
-/// (the caller writes them atomically). Errors are one line.
+/// (the caller writes them atomically). Errors are one line. Reads only files inside the
+/// input's folder; [`write_baked_glb_with`] takes the importer's file-access options.
 pub fn write_baked_glb(input: &Path, out: &BakeOutput) -> Result<Vec<u8>, BakeError> {
+    write_baked_glb_with(input, out, &kiln_scene::ImportOptions::default())
+}
+
+/// [`write_baked_glb`], reading the buffers and images `input` names under `options`'
+/// file-access rule (`allowed_dirs`: the folders `kiln bake --allow-path` admits), so that
+/// the writer reads what the import read.
+pub fn write_baked_glb_with(input: &Path, out: &BakeOutput, options: &kiln_scene::ImportOptions) -> Result<Vec<u8>, BakeError> {
     check::check_output(out)?;
-    let raw = kiln_scene::import::load_raw(input).map_err(BakeError::Input)?;
+    let raw = kiln_scene::import::load_raw_with(input, options).map_err(BakeError::Input)?;
     let mut doc = raw.json.clone();
     if !doc.is_object() {
         return Err(BakeError::NotAnObject { path: input.to_path_buf() });
