@@ -59,8 +59,12 @@ impl Scene {
         }
         // Nodes outside the shown scene of `other` stay detached.
         let children: Vec<usize> = other.roots.iter().map(|r| r + n0).collect();
+        // A lookup table, not `children.contains`: a file with 100,000 roots would make that
+        // quadratic.
+        let mut is_root = vec![false; other.nodes.len()];
+        other.roots.iter().for_each(|&r| is_root[r] = true);
         for (i, n) in other.nodes.iter_mut().enumerate() {
-            if n.parent == Some(root) && !children.contains(&(i + n0)) {
+            if n.parent == Some(root) && !is_root[i] {
                 n.parent = None;
             }
         }

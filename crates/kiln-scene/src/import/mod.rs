@@ -393,3 +393,6 @@ fn roots(doc: &gltf::Document, nodes: &[Node]) -> Result<Vec<usize>, String> {
     }
     Ok(roots)
 }
+
+#[cfg(test)]
+mod tests;
