@@ -61,6 +61,32 @@ pub fn size(s: &str) -> Result<(u32, u32), String> {
     }
 }
 
+/// `--exposure`: automatic, or stops.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Exposure {
+    /// Metered from the frame.
+    Auto,
+    /// Light times 2^EV.
+    Ev(f32),
+}
+
+/// `auto` or a finite number of stops.
+pub fn exposure(s: &str) -> Result<Exposure, String> {
+    if s == "auto" {
+        return Ok(Exposure::Auto);
+    }
+    match s.trim().parse::<f32>() {
+        Ok(ev) if ev.is_finite() && ev.abs() <= 64.0 => Ok(Exposure::Ev(ev)),
+        _ => Err(format!("{s:?} is neither auto nor a number of stops between -64 and 64")),
+    }
+}
+
+/// A physical camera's EV100 as kiln's exposure: light times 1 / (1.2 * 2^EV100), so
+/// EV = -EV100 - log2(1.2) (the saturation-based sensitivity of Filament's camera).
+pub fn ev100_to_ev(ev100: f32) -> f32 {
+    -ev100 - 1.2f32.log2()
+}
+
 /// `R,G,B[,A]` in 0..1, or `transparent`.
 pub fn background(s: &str) -> Result<[f32; 4], String> {
     if s == "transparent" {
@@ -119,5 +145,10 @@ mod tests {
         assert!(matches!(fog("linear:1:10"), Ok(kiln_render::Fog::Linear { .. })));
         assert!(matches!(fog("exp:0.2:1,1,1"), Ok(kiln_render::Fog::Exponential { .. })));
         assert!(fog("linear:5:1").is_err());
+        assert_eq!(exposure("auto"), Ok(Exposure::Auto));
+        assert_eq!(exposure("-3.5"), Ok(Exposure::Ev(-3.5)));
+        assert!(exposure("bright").is_err());
+        // EV100 0 is 1 / 1.2.
+        assert!((2f32.powf(ev100_to_ev(0.0)) - 1.0 / 1.2).abs() < 1e-6);
     }
 }

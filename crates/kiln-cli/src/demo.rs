@@ -7,7 +7,7 @@ use crate::output;
 use anyhow::Context;
 use clap::Args;
 use glam::{Mat4, Vec3, Vec4};
-use kiln_render::{FrameSettings, Renderer, View};
+use kiln_render::{FrameSettings, Renderer, ToneMap, View};
 use kiln_scene::{Camera, ImportOptions, Projection, Scene};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -150,13 +150,24 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     let gpu = renderer.upload(&scene)?;
     let camera = demo_camera();
     let (w, h) = a.size;
-    let mut render = |scene: &mut Scene, t: f32, view: View, light: Option<usize>, w: u32, h: u32| -> anyhow::Result<Vec<u8>> {
-        pose(scene, offsets.root, offsets.animations, t);
+    let settings = |view: View, light: Option<usize>, w: u32, h: u32, exposure_ev: f32| {
         let mut frame = FrameSettings::new(w, h, camera);
         frame.view = view;
         frame.light = light;
         frame.background = if view == View::ShadowMask { [0.0; 4] } else { [0.05, 0.05, 0.06, 1.0] };
-        Ok(renderer.render(scene, &gpu, &frame)?)
+        // The same exposure path as `kiln render`: metered once (so the walk does not pump),
+        // tone mapped in the views that show the picture.
+        if matches!(view, View::Final | View::ShadowVolumes) {
+            frame.exposure_ev = exposure_ev;
+            frame.tone_map = ToneMap::Neutral;
+        }
+        frame
+    };
+    pose(&mut scene, offsets.root, offsets.animations, 0.6);
+    let exposure_ev = crate::render::auto_exposure(&mut renderer, &scene, &gpu, &settings(View::Final, None, w, h, 0.0))?;
+    let mut render = |scene: &mut Scene, t: f32, view: View, light: Option<usize>, w: u32, h: u32| -> anyhow::Result<Vec<u8>> {
+        pose(scene, offsets.root, offsets.animations, t);
+        Ok(renderer.render(scene, &gpu, &settings(view, light, w, h, exposure_ev))?)
     };
     let mut written = Vec::new();
     // Stills of the final frame along the walk.

@@ -38,3 +38,24 @@ pub fn write_png(path: &Path, width: u32, height: u32, rgba: &[u8]) -> anyhow::R
     .with_context(|| format!("{}: cannot encode PNG", path.display()))?;
     write_atomically(path, &bytes)
 }
+
+/// Does `path` ask for linear float output?
+pub fn is_pfm(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("pfm"))
+}
+
+/// Writes linear RGB as a Portable Float Map (little-endian, rows bottom to top, as the
+/// format has them) atomically.
+pub fn write_pfm(path: &Path, image: &kiln_render::LinearImage) -> anyhow::Result<()> {
+    let (w, h) = (image.width as usize, image.height as usize);
+    let mut bytes = format!("PF\n{w} {h}\n-1.0\n").into_bytes();
+    bytes.reserve(w * h * 12);
+    for row in image.pixels.chunks_exact(w).rev() {
+        for p in row {
+            for c in &p[..3] {
+                bytes.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+    }
+    write_atomically(path, &bytes)
+}

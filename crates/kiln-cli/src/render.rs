@@ -4,7 +4,7 @@ use crate::{args, output};
 use anyhow::{bail, Context};
 use clap::Args;
 use glam::Vec3;
-use kiln_render::{Fog, FrameSettings, Renderer, View};
+use kiln_render::{Fog, FrameSettings, GpuScene, Renderer, ToneMap, View};
 use kiln_scene::{Camera, ImportOptions, Projection, Scene};
 use std::path::PathBuf;
 
@@ -12,7 +12,8 @@ use std::path::PathBuf;
 pub struct RenderArgs {
     /// The glTF 2.0 scene (.gltf or .glb)
     pub scene: PathBuf,
-    /// Where to write the PNG (written to a temporary file, then renamed)
+    /// Where to write the PNG, or with `.pfm` the final view's linear colour before exposure
+    /// and tone mapping (written to a temporary file, then renamed)
     #[arg(short, long)]
     pub output: PathBuf,
     /// Image size in pixels
@@ -39,9 +40,17 @@ pub struct RenderArgs {
     /// Colour where nothing is drawn: R,G,B[,A] in 0..1 (written as is), or "transparent"
     #[arg(long, default_value = "0.05,0.05,0.06,1", value_parser = args::background)]
     pub background: [f32; 4],
-    /// Exposure in stops: linear colour is multiplied by 2^EV before sRGB encoding
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub exposure: f32,
+    /// Exposure: `auto` (the final view's median luminance to 18% grey; other views 0) or
+    /// stops EV, linear colour times 2^EV before tone mapping and sRGB encoding
+    #[arg(long, default_value = "auto", value_parser = args::exposure, allow_hyphen_values = true)]
+    pub exposure: args::Exposure,
+    /// Physical camera exposure instead: EV100, light times 1 / (1.2 * 2^EV100) (for scenes
+    /// authored in real units: about 15 for sunlight, 7 indoors)
+    #[arg(long, conflicts_with = "exposure", allow_hyphen_values = true)]
+    pub ev100: Option<f32>,
+    /// The tone curve of the final view (the linear debug views never tone map)
+    #[arg(long, value_enum, default_value_t = ToneMap::Neutral)]
+    pub tonemap: ToneMap,
     /// What to draw
     #[arg(long, value_enum, default_value_t = View::Final)]
     pub view: View,
@@ -235,13 +244,24 @@ pub fn choose_camera(a: &RenderArgs, scene: &Scene) -> anyhow::Result<Camera> {
         }
     }
     let fov_y = a.fov_y.to_radians();
-    if let Some(sel) = &a.camera {
-        let instances = scene.camera_instances();
-        let found = match sel.parse::<usize>() {
-            Ok(i) => instances.iter().find(|(_, c)| *c == i),
-            Err(_) => instances.iter().find(|(_, c)| scene.cameras[*c].name.as_deref() == Some(sel.as_str())),
+    let instances = scene.camera_instances();
+    // A file's own camera is what its author framed: the default unless flags place one.
+    let file_camera = match &a.camera {
+        Some(_) => None,
+        None if a.eye.is_some() => None,
+        None => instances.first().copied(),
+    };
+    if let Some((_, cam)) = file_camera {
+        let name = scene.cameras[cam].name.as_deref().unwrap_or("(unnamed)");
+        eprintln!("kiln: camera: the file's camera {cam} {name:?} (--eye or --camera choose another)");
+    }
+    if let Some(sel) = a.camera.as_ref().map(|s| s.as_str()).or(file_camera.map(|_| "")) {
+        let found = match (file_camera, sel.parse::<usize>()) {
+            (Some(first), _) => Some(first),
+            (None, Ok(i)) => instances.iter().find(|(_, c)| *c == i).copied(),
+            (None, Err(_)) => instances.iter().find(|(_, c)| scene.cameras[*c].name.as_deref() == Some(sel)).copied(),
         };
-        let Some(&(node, cam)) = found else {
+        let Some((node, cam)) = found else {
             bail!("{}: no camera {sel:?} in the scene (it has {})", a.scene.display(), scene.cameras.len());
         };
         let mut projection = scene.cameras[cam].projection;
@@ -275,7 +295,12 @@ pub fn frame_settings(a: &RenderArgs, camera: Camera) -> FrameSettings {
     let mut f = FrameSettings::new(a.size.0, a.size.1, camera);
     f.view = a.view;
     f.background = a.background;
-    f.exposure_ev = a.exposure;
+    f.exposure_ev = match (a.ev100, a.exposure) {
+        (Some(ev100), _) => args::ev100_to_ev(ev100),
+        (None, args::Exposure::Ev(ev)) => ev,
+        (None, args::Exposure::Auto) => 0.0,
+    };
+    f.tone_map = a.tonemap;
     f.fog = a.fog;
     f.depth_range = a.depth_range;
     f.shadows = a.shadows == "volumes";
@@ -308,7 +333,18 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     let (_ctx, mut renderer) = Renderer::headless()?;
     renderer.skinning_textbook = a.skinning == "textbook";
     let gpu = renderer.upload(&scene)?;
-    let frame = frame_settings(&a, camera);
+    let mut frame = frame_settings(&a, camera);
+    frame.ambient = kiln_render::default_ambient(&scene);
+    if a.exposure == args::Exposure::Auto && a.ev100.is_none() {
+        frame.exposure_ev = auto_exposure(&mut renderer, &scene, &gpu, &frame)?;
+    }
+    if output::is_pfm(&a.output) {
+        if frame.view != View::Final {
+            bail!("{}: .pfm output holds the final view's linear colour; drop --view or write a .png", a.output.display());
+        }
+        let image = renderer.render_linear(&scene, &gpu, &frame).context("rendering failed")?;
+        return output::write_pfm(&a.output, &image);
+    }
     let pixels = renderer.render(&scene, &gpu, &frame).context("rendering failed")?;
     if a.stats {
         let s = &renderer.stats;
@@ -321,4 +357,16 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         eprintln!("kiln: warning: {w}");
     }
     output::write_png(&a.output, a.size.0, a.size.1, &pixels)
+}
+
+/// The exposure `auto` picks for a frame: metered for the views that show the lit picture,
+/// 0 EV for the others (their contracts are linear). Said on stderr, so a user knows what to
+/// pass to fix it.
+pub fn auto_exposure(renderer: &mut Renderer, scene: &Scene, gpu: &GpuScene, frame: &FrameSettings) -> anyhow::Result<f32> {
+    if !matches!(frame.view, View::Final | View::ShadowVolumes) {
+        return Ok(0.0);
+    }
+    let ev = renderer.auto_exposure(scene, gpu, frame).context("metering the exposure failed")?.unwrap_or(0.0);
+    eprintln!("kiln: exposure: auto picked EV {ev:+.2} (pass --exposure {ev:.2} to keep it)");
+    Ok(ev)
 }

@@ -12,7 +12,7 @@ use glutin::display::{GetGlDisplay, GlDisplay};
 use glutin::surface::{GlSurface, Surface, WindowSurface};
 use glutin_winit::{DisplayBuilder, GlWindow};
 use kiln_gl::{glow, Capabilities};
-use kiln_render::{DynamicLighting, FrameSettings, GpuScene, Renderer, View};
+use kiln_render::{DynamicLighting, FrameSettings, GpuScene, Renderer, ToneMap, View};
 use kiln_scene::{Camera, Projection, Scene};
 use raw_window_handle::HasWindowHandle;
 use std::path::PathBuf;
@@ -54,7 +54,35 @@ pub struct ViewArgs {
 
 const KEYS: &str = "keys: mouse drag or arrows orbit, W/S move in and out, A/D/Q/E fly sideways and up, \
 L cycles dynamic lighting (world, world-directional, vertex, pixel), V cycles the view, \
-H toggles shadows, B toggles the bake, Space pauses, . steps the paused animation, Esc quits";
+H toggles shadows, B toggles the bake, T cycles the tone curve (neutral, ACES, none), X locks the exposure, \
+Space pauses, . steps the paused animation, Esc quits";
+
+/// Eye adaptation: how fast the exposure follows the meter (time constant, seconds), the
+/// most it may move per second, and how often the meter is read.
+const ADAPTATION_SECONDS: f32 = 0.5;
+const MAX_EV_PER_SECOND: f32 = 3.0;
+const METER_INTERVAL_SECONDS: f32 = 0.25;
+
+/// The viewer's exposure: metered and adapted over time unless locked.
+struct Exposure {
+    /// The EV in use (`None` before the first frame).
+    ev: Option<f32>,
+    /// What the meter last said.
+    target: f32,
+    locked: bool,
+    tone_map: ToneMap,
+    last_meter: Option<Instant>,
+}
+
+impl Exposure {
+    /// Moves `ev` towards `target` by `dt` seconds of adaptation: exponential, and never
+    /// faster than `MAX_EV_PER_SECOND`, so camera moves cannot make the picture flicker.
+    fn adapt(ev: f32, target: f32, dt: f32) -> f32 {
+        let step = (target - ev) * (1.0 - (-dt / ADAPTATION_SECONDS).exp());
+        let limit = MAX_EV_PER_SECOND * dt;
+        ev + step.clamp(-limit, limit)
+    }
+}
 
 const VIEWS: [View; 8] =
     [View::Final, View::Albedo, View::Normals, View::Lightmap, View::Stencil, View::ShadowVolumes, View::ShadowMask, View::Light];
@@ -87,6 +115,9 @@ struct Viewer {
     cursor: (f64, f64),
     frames: u32,
     last: Instant,
+    /// When the last frame was drawn (animation time uses `last`, which pauses).
+    last_frame: Instant,
+    exposure: Exposure,
     error: Option<anyhow::Error>,
 }
 
@@ -168,21 +199,44 @@ impl Viewer {
         frame.use_bake = self.bake;
         frame.dynamic_lighting = self.lighting;
         frame.light = if view.needs_light() { Some(0) } else { None };
+        frame.ambient = kiln_render::default_ambient(&self.scene);
         let skip = (view.needs_light() && lights == 0) || (view == View::Lightmap && gpu.scene_gpu.lightmaps.is_none());
         if skip {
             frame.view = View::Final;
         }
+        if matches!(frame.view, View::Final | View::ShadowVolumes) {
+            let x = &mut self.exposure;
+            let due = x.last_meter.is_none_or(|t| started.duration_since(t).as_secs_f32() >= METER_INTERVAL_SECONDS);
+            if !x.locked && due {
+                x.target = gpu.renderer.auto_exposure(&self.scene, &gpu.scene_gpu, &frame)?.unwrap_or(x.target);
+                x.last_meter = Some(started);
+            }
+            // The first frame starts where `kiln render` would; later ones adapt.
+            let dt = started.duration_since(self.last_frame).as_secs_f32();
+            let ev = match x.ev {
+                None => x.target,
+                Some(ev) if !x.locked => Exposure::adapt(ev, x.target, dt),
+                Some(ev) => ev,
+            };
+            x.ev = Some(ev);
+            frame.exposure_ev = ev;
+            frame.tone_map = x.tone_map;
+        }
+        self.last_frame = started;
         gpu.renderer.render_frame(&self.scene, &gpu.scene_gpu, &frame)?;
         gpu.renderer.present(w, h);
         gpu.surface.swap_buffers(&gpu.context).context("swapping buffers")?;
         self.frames += 1;
         let ms = started.elapsed().as_secs_f64() * 1e3;
         gpu.window.set_title(&format!(
-            "kiln view: {:?} view, {:?}, shadows {}, bake {}, t = {:.2}{} — {ms:.1} ms/frame",
+            "kiln view: {:?} view, {:?}, shadows {}, bake {}, EV {:+.1}{} {:?}, t = {:.2}{} — {ms:.1} ms/frame",
             frame.view,
             self.lighting,
             if self.shadows { "on" } else { "off" },
             if self.bake { "on" } else { "off" },
+            frame.exposure_ev,
+            if self.exposure.locked { " (locked)" } else { "" },
+            frame.tone_map,
             self.time,
             if self.paused { " (paused)" } else { "" }
         ));
@@ -244,6 +298,14 @@ impl Viewer {
                 }
                 "v" => self.view = (self.view + 1) % VIEWS.len(),
                 "h" => self.shadows = !self.shadows,
+                "t" => {
+                    self.exposure.tone_map = match self.exposure.tone_map {
+                        ToneMap::Neutral => ToneMap::Aces,
+                        ToneMap::Aces => ToneMap::None,
+                        ToneMap::None => ToneMap::Neutral,
+                    }
+                }
+                "x" => self.exposure.locked = !self.exposure.locked,
                 "b" => self.bake = !self.bake,
                 "." => {
                     self.paused = true;
@@ -352,6 +414,8 @@ pub fn run(a: ViewArgs) -> anyhow::Result<()> {
         dragging: None,
         cursor: (0.0, 0.0),
         frames: 0,
+        exposure: Exposure { ev: None, target: 0.0, locked: false, tone_map: ToneMap::Neutral, last_meter: None },
+        last_frame: Instant::now(),
         last: Instant::now(),
         error: None,
     };
@@ -359,5 +423,26 @@ pub fn run(a: ViewArgs) -> anyhow::Result<()> {
     match viewer.error {
         Some(e) => Err(e),
         None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn adaptation_is_bounded_per_second_and_converges() {
+        // A 10-stop jump in the meter moves at most 3 EV in a second of 60 Hz frames.
+        let mut ev = 0.0;
+        for _ in 0..60 {
+            ev = Exposure::adapt(ev, 10.0, 1.0 / 60.0);
+        }
+        assert!(ev > 2.5 && ev <= 3.0 + 1e-4, "{ev}");
+        // A small change settles within a few time constants.
+        let mut ev = 0.0;
+        for _ in 0..180 {
+            ev = Exposure::adapt(ev, 0.5, 1.0 / 60.0);
+        }
+        assert!((ev - 0.5).abs() < 0.01, "{ev}");
     }
 }

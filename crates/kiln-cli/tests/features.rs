@@ -9,6 +9,7 @@ use std::path::Path;
 
 fn render(file: &Path, out: &Path, extra: &[&str], env: &[(&str, &str)]) -> Vec<u8> {
     let mut args = vec!["render", file.to_str().unwrap(), "-o", out.to_str().unwrap()];
+    args.extend_from_slice(&common::LINEAR_FINAL);
     args.extend_from_slice(extra);
     run_ok(&args, env);
     load_png_rgba(out).2

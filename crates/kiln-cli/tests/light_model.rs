@@ -113,6 +113,10 @@ fn check(name: &str, light: Light) {
             run_ok(
                 &[
                     "render",
+                    common::LINEAR_FINAL[0],
+                    common::LINEAR_FINAL[1],
+                    common::LINEAR_FINAL[2],
+                    common::LINEAR_FINAL[3],
                     file.to_str().unwrap(),
                     "-o",
                     out.to_str().unwrap(),

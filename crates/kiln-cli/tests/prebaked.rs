@@ -119,6 +119,10 @@ fn expected(scene: &kiln_scene::Scene, cam: &OracleCamera, layers: &[bool]) -> (
 fn render(file: &Path, out: &Path, extra: &[&str], env: &[(&str, &str)]) -> Vec<u8> {
     let mut args = vec![
         "render",
+        "--exposure",
+        "0",
+        "--tonemap",
+        "none",
         file.to_str().unwrap(),
         "-o",
         out.to_str().unwrap(),
@@ -361,6 +365,10 @@ fn dynamic_geometry_lit_by_world_maps_matches_its_own_bake() {
         let out = dir.join(png);
         let mut args = vec![
             "render",
+            "--exposure",
+            "0",
+            "--tonemap",
+            "none",
             file.to_str().unwrap(),
             "-o",
             out.to_str().unwrap(),
@@ -412,6 +420,10 @@ fn dynamic_geometry_lit_by_world_maps_matches_its_own_bake() {
         let out = dir.join(png);
         let mut args = vec![
             "render",
+            "--exposure",
+            "0",
+            "--tonemap",
+            "none",
             file.to_str().unwrap(),
             "-o",
             out.to_str().unwrap(),

@@ -4,7 +4,7 @@
 use crate::draws::{scene_depth_range, Draw, DrawLists};
 use crate::gpu_scene::GpuScene;
 use crate::lights::{frame_lights, to_rect, to_scissor, FrameLight};
-use crate::settings::{Casters, DynamicLighting, Fog, FrameSettings, View};
+use crate::settings::{Casters, DynamicLighting, Fog, FrameSettings, ToneMap, View};
 use crate::RenderError;
 use glam::{Mat4, Vec3};
 use kiln_gl::Rect;
@@ -24,6 +24,8 @@ pub struct PassConstants {
     pub depth_range: (f32, f32),
     /// Linear multiplier 2^EV.
     pub exposure: f32,
+    /// The tone curve (none in the views that show linear light).
+    pub tone_map: ToneMap,
     /// Fog, or none.
     pub fog: Option<Fog>,
     /// Constant ambient (zero in a baked frame: indirect light is in the bake).
@@ -94,6 +96,10 @@ impl<'a> FrameCtx<'a> {
             axis,
             depth_range,
             exposure: 2f32.powf(settings.exposure_ev),
+            tone_map: match settings.view {
+                View::Final | View::ShadowVolumes => settings.tone_map,
+                _ => ToneMap::None,
+            },
             fog: settings.fog,
             ambient: if baked { Vec3::ZERO } else { settings.ambient },
             headlight: if lights.is_empty() { 1.0 } else { 0.0 },

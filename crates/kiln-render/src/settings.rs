@@ -95,6 +95,62 @@ pub enum DynamicLighting {
     Pixel,
 }
 
+/// The tone curve that brings exposed linear light to the screen (values are the shader's
+/// `u_toneMap`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum ToneMap {
+    /// No curve: exposed colour clamped at 1 (linear contracts, comparisons)
+    #[default]
+    None = 0,
+    /// Khronos PBR Neutral: colour kept below 0.76, highlights rolled off to white
+    Neutral = 1,
+    /// ACES filmic (Narkowicz's fit): more contrast, desaturated highlights
+    Aces = 2,
+}
+
+impl ToneMap {
+    /// The curve on the CPU, exactly as the shader computes it (tests and tools).
+    pub fn apply(self, c: Vec3) -> Vec3 {
+        let c = c.max(Vec3::ZERO);
+        match self {
+            ToneMap::None => c,
+            ToneMap::Neutral => {
+                const START: f32 = 0.8 - 0.04;
+                const DESATURATION: f32 = 0.15;
+                let x = c.min_element();
+                let offset = if x < 0.08 { x - 6.25 * x * x } else { 0.04 };
+                let c = c - Vec3::splat(offset);
+                let peak = c.max_element();
+                if peak < START {
+                    return c;
+                }
+                let d = 1.0 - START;
+                let new_peak = 1.0 - d * d / (peak + d - START);
+                let c = c * (new_peak / peak);
+                let g = 1.0 - 1.0 / (DESATURATION * (peak - new_peak) + 1.0);
+                c.lerp(Vec3::splat(new_peak), g)
+            }
+            ToneMap::Aces => ((c * (2.51 * c + Vec3::splat(0.03))) / (c * (2.43 * c + Vec3::splat(0.59)) + Vec3::splat(0.14)))
+                .clamp(Vec3::ZERO, Vec3::ONE),
+        }
+    }
+}
+
+/// What the final view's pixels hold.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum FrameOutput {
+    /// The picture: exposed, tone mapped, sRGB-encoded.
+    #[default]
+    Picture = 0,
+    /// The exposure meter: per pixel log2 luminance before exposure, 16 bits over
+    /// [-24, 24] in red (high byte) and green (low byte); alpha 0 where nothing was drawn.
+    Meter = 1,
+    /// Linear colour before exposure and tone mapping as RGBE: mantissas in RGB, the shared
+    /// exponent + 128 in alpha (0 where nothing was drawn).
+    Linear = 2,
+}
+
 /// Which instances cast shadow volumes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Casters {
@@ -120,6 +176,10 @@ pub struct FrameSettings {
     pub background: [f32; 4],
     /// Linear colour is multiplied by 2^exposure_ev before sRGB encoding.
     pub exposure_ev: f32,
+    /// The tone curve of the final view (the linear debug views never tone map).
+    pub tone_map: ToneMap,
+    /// What the final view's pixels hold.
+    pub output: FrameOutput,
     /// Fog, or none.
     pub fog: Option<Fog>,
     /// View-axis distances mapped to black and white in the depth view; `None` uses the
@@ -156,6 +216,8 @@ impl FrameSettings {
             view: View::Final,
             background: [0.0, 0.0, 0.0, 0.0],
             exposure_ev: 0.0,
+            tone_map: ToneMap::None,
+            output: FrameOutput::Picture,
             fog: None,
             depth_range: None,
             ambient: Vec3::splat(0.03),

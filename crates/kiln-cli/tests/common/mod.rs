@@ -5,9 +5,18 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// The `kiln` binary, with `glGetError` checked after every frame step: a GL fault fails
+/// the test instead of passing silently.
 pub fn kiln() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_kiln"))
+    let mut c = Command::new(env!("CARGO_BIN_EXE_kiln"));
+    c.env("KILN_GL_DEBUG", "1");
+    c
 }
+
+/// Flags that hold `kiln render`'s final view to its linear contract: exposure 0 (not auto)
+/// and no tone curve, so pixels are the linear radiance clamped at 1 and sRGB-encoded, which
+/// is what the oracles compute.
+pub const LINEAR_FINAL: [&str; 4] = ["--exposure", "0", "--tonemap", "none"];
 
 /// A fresh, empty folder for one test's files.
 pub fn scratch(name: &str) -> PathBuf {

@@ -4,6 +4,7 @@
 use super::plan::{Clip, Step, Target};
 use super::{FrameStats, Renderer, Targets};
 use crate::context::FrameCtx;
+use crate::passes::fullscreen::ResolveParams;
 use crate::passes::shadow_volume::{ShadowVolumePass, VolumeTarget};
 use crate::passes::surface::SurfaceJob;
 use crate::settings::Casters;
@@ -39,8 +40,14 @@ impl Renderer {
                 self.targets.get(Target::Output).bind();
                 let accumulation = &self.targets.get(Target::Accumulation).color;
                 let s = ctx.settings;
-                let size = [s.width as f32, s.height as f32];
-                passes.fullscreen.resolve(&self.gl, &mut self.state, accumulation, size, ctx.constants.exposure, s.background);
+                let params = ResolveParams {
+                    size: [s.width as f32, s.height as f32],
+                    exposure_ev: s.exposure_ev,
+                    tone_map: ctx.constants.tone_map,
+                    output: s.output,
+                    background: s.background,
+                };
+                passes.fullscreen.resolve(&self.gl, &mut self.state, accumulation, &params);
             }
         }
         Ok(())

@@ -3,7 +3,10 @@
 //! the GL state cache live as long as it does.
 
 mod execute;
+mod exposure;
 pub mod plan;
+
+pub use exposure::{decode_rgbe, default_ambient, light_level, luminance, LinearImage, PHOTOMETRIC_LEVEL};
 
 use crate::context::FrameCtx;
 use crate::gpu_scene::GpuScene;

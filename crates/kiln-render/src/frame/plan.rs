@@ -5,7 +5,7 @@
 use crate::context::{DrawSet, FrameCtx};
 use crate::limits::{MAX_BASE_LIGHTS, MAX_EXTRA_LAYERS};
 use crate::passes::surface::{BakedSource, Shading, SurfaceMode, SurfaceView};
-use crate::settings::{Casters, DynamicLighting, View};
+use crate::settings::{Casters, DynamicLighting, FrameOutput, View};
 use kiln_scene::LightMode;
 
 /// Where a step draws.
@@ -132,6 +132,8 @@ pub struct PlanInput {
     pub dynamic_lighting: DynamicLighting,
     /// The output's background.
     pub background: [f32; 4],
+    /// What the final view's pixels hold (anything but the picture needs the resolve).
+    pub output: FrameOutput,
     /// Some opaque draw is dynamic.
     pub any_dynamic: bool,
     /// The lights, in `--light N` order.
@@ -161,6 +163,7 @@ impl PlanInput {
             casters: s.casters,
             dynamic_lighting: s.dynamic_lighting,
             background: s.background,
+            output: s.output,
             any_dynamic: ctx.draws.opaque.iter().any(|d| d.dynamic),
             lights,
         }
@@ -241,7 +244,7 @@ fn lit_frame(input: &PlanInput) -> Vec<Step> {
     let mut base_lights: Vec<usize> = (0..count).filter(|&i| !shadowed[i] && wanted(i)).collect();
     let extra_lights = base_lights.split_off(base_lights.len().min(MAX_BASE_LIGHTS));
     let additive: Vec<usize> = (0..count).filter(|&i| shadowed[i]).chain(extra_lights).collect();
-    let accumulate = !additive.is_empty() || input.view != View::Final;
+    let accumulate = !additive.is_empty() || input.view != View::Final || input.output != FrameOutput::Picture;
     let mut steps = vec![if accumulate {
         Step::Begin { target: Target::Accumulation, clear: TRANSPARENT }
     } else {

@@ -68,20 +68,6 @@ pub struct GpuLightmaps {
     pub light_world_maps: HashMap<usize, Texture2D>,
 }
 
-/// E/pi of one RGBM texel.
-fn rgbm_decode(t: [u8; 4], range: f32) -> glam::Vec3 {
-    glam::Vec3::new(t[0] as f32, t[1] as f32, t[2] as f32) / 255.0 * (t[3] as f32 / 255.0 * range)
-}
-
-/// RGBM with the multiplier rounded up, so that the colour channels never clip.
-fn rgbm_encode(v: glam::Vec3, range: f32) -> [u8; 4] {
-    let m = (v.max_element() / range).clamp(0.0, 1.0);
-    let m8 = ((m * 255.0).ceil() as u8).max(1);
-    let scale = range * m8 as f32 / 255.0;
-    let c = |x: f32| (x / scale * 255.0).round().clamp(0.0, 255.0) as u8;
-    [c(v.x), c(v.y), c(v.z), m8]
-}
-
 fn upload_lightmaps(gl: &Gl, scene: &Scene) -> Result<Option<GpuLightmaps>, String> {
     let Some(b) = &scene.baked else { return Ok(None) };
     let mut total = Vec::new();
@@ -95,7 +81,7 @@ fn upload_lightmaps(gl: &Gl, scene: &Scene) -> Result<Option<GpuLightmaps>, Stri
                 return Err(format!("lightmap page {p} is {}x{}, not {w}x{h}", img.width, img.height));
             }
             for (s, px) in sum.iter_mut().zip(img.rgba8.chunks_exact(4)) {
-                *s += rgbm_decode([px[0], px[1], px[2], px[3]], b.rgbm_range);
+                *s += glam::Vec3::from(kiln_scene::rgbm::decode([px[0], px[1], px[2], px[3]], b.rgbm_range));
             }
         }
         let max = sum.iter().map(|v| v.max_element()).fold(0.0f32, f32::max);
@@ -104,7 +90,7 @@ fn upload_lightmaps(gl: &Gl, scene: &Scene) -> Result<Option<GpuLightmaps>, Stri
     }
     for (p, sum) in sums.iter().enumerate() {
         let (w, h) = b.page_sizes[p];
-        let bytes: Vec<u8> = sum.iter().flat_map(|v| rgbm_encode(*v, total_range)).collect();
+        let bytes: Vec<u8> = sum.iter().flat_map(|v| kiln_scene::rgbm::encode(v.to_array(), total_range)).collect();
         total.push(Texture2D::new_rgba8(gl, w, h, Some(&bytes), SamplerState::CLAMPED_LINEAR, false).map_err(|e| e.to_string())?);
     }
     let world_map = match b.world_maps.iter().find(|m| m.light.is_none()) {

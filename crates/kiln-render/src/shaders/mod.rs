@@ -3,6 +3,8 @@
 
 /// sRGB encode/decode.
 pub const COLOR: &str = include_str!("color.glsl");
+/// The tone curves (none, Khronos PBR Neutral, ACES), chosen by a uniform.
+pub const TONEMAP: &str = include_str!("tonemap.glsl");
 /// Linear and exponential fog.
 pub const FOG: &str = include_str!("fog.glsl");
 /// The OpenGL light model's diffuse term for a few lights in one pass.

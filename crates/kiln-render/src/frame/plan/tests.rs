@@ -16,6 +16,7 @@ fn input(view: View, lights: Vec<LightFacts>) -> PlanInput {
         casters: Casters::All,
         dynamic_lighting: DynamicLighting::WorldDirectional,
         background: [0.1, 0.2, 0.3, 1.0],
+        output: FrameOutput::Picture,
         any_dynamic: true,
         lights,
     }
@@ -219,4 +220,16 @@ fn stencil_use_is_known_from_the_plan() {
     let mut off = input(View::Final, vec![light(LightMode::Dynamic)]);
     off.shadows = false;
     assert!(!plan(&off).iter().any(Step::uses_stencil));
+}
+
+#[test]
+fn the_meter_and_linear_output_always_go_through_the_resolve() {
+    let mut i = input(View::Final, vec![light(LightMode::Dynamic)]);
+    i.shadows = false;
+    assert_eq!(outline(&plan(&i)).last().unwrap(), "Blended:Final[0]:blend");
+    for output in [FrameOutput::Meter, FrameOutput::Linear] {
+        i.output = output;
+        let o = outline(&plan(&i));
+        assert_eq!((o[0].as_str(), o.last().unwrap().as_str()), ("begin-accum", "resolve"));
+    }
 }

@@ -2,6 +2,7 @@
 //! stencil-count view draws one per count, stencil-tested) and the copy to a window.
 
 use crate::passes::VariantSource;
+use crate::settings::{FrameOutput, ToneMap};
 use crate::shaders;
 use glow::HasContext;
 use kiln_gl::{
@@ -22,7 +23,7 @@ pub fn variants() -> Vec<VariantSource> {
         VariantSource {
             name: "resolve".into(),
             vertex: v.clone(),
-            fragment: compose_source(ShaderStage::Fragment, &[], &[shaders::COLOR, RESOLVE]),
+            fragment: compose_source(ShaderStage::Fragment, &[], &[shaders::COLOR, shaders::TONEMAP, RESOLVE]),
             attributes: ATTRIBUTES,
         },
         VariantSource {
@@ -38,6 +39,21 @@ pub fn variants() -> Vec<VariantSource> {
             attributes: ATTRIBUTES,
         },
     ]
+}
+
+/// What the resolve writes and how.
+pub struct ResolveParams {
+    /// The target's size in pixels.
+    pub size: [f32; 2],
+    /// The exposure the accumulated light was drawn with (taken back out for the meter and
+    /// linear output).
+    pub exposure_ev: f32,
+    /// The tone curve of the picture.
+    pub tone_map: ToneMap,
+    /// The picture, the meter or linear colour.
+    pub output: FrameOutput,
+    /// Written where nothing was drawn (the picture only).
+    pub background: [f32; 4],
 }
 
 /// Stencil counts 1..6 in distinct colours; 7 and more (and wrapped negatives) in white.
@@ -67,16 +83,17 @@ impl FullscreenPass {
         Ok(Self { resolve, flat, copy, triangle })
     }
 
-    /// Exposes and sRGB-encodes the linear `scene` into the bound target, writing
-    /// `background` where nothing was drawn.
-    pub fn resolve(&self, gl: &Gl, state: &mut StateCache, scene: &Texture2D, size: [f32; 2], exposure: f32, background: [f32; 4]) {
+    /// Resolves the exposed, premultiplied `scene` into the bound target as `p` says.
+    pub fn resolve(&self, gl: &Gl, state: &mut StateCache, scene: &Texture2D, p: &ResolveParams) {
         state.apply(&RenderState::FULLSCREEN);
         self.resolve.use_program();
         scene.bind(0);
         self.resolve.set_i32("u_scene", 0);
-        self.resolve.set_vec2("u_size", size);
-        self.resolve.set_f32("u_exposure", exposure);
-        self.resolve.set_vec4("u_background", background);
+        self.resolve.set_vec2("u_size", p.size);
+        self.resolve.set_f32("u_exposureEv", p.exposure_ev);
+        self.resolve.set_f32("u_toneMap", p.tone_map as u8 as f32);
+        self.resolve.set_f32("u_output", p.output as u8 as f32);
+        self.resolve.set_vec4("u_background", p.background);
         self.draw(gl);
     }
 

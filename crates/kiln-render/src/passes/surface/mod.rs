@@ -274,6 +274,7 @@ fn set_uniforms(ctx: &FrameCtx, shading: &Shading, program: &Program, d: &Draw, 
     program.set_vec3("u_emissive", material.emissive.to_array());
     program.set_f32("u_alphaCutoff", if let AlphaMode::Mask(c) = material.alpha_mode { c } else { 0.5 });
     program.set_f32("u_exposure", k.exposure);
+    program.set_f32("u_toneMap", k.tone_map as u8 as f32);
     program.set_vec2("u_depthRange", [k.depth_range.0, k.depth_range.1]);
     program.set_vec3("u_ambient", k.ambient.to_array());
     program.set_vec4("u_flatColor", shading.flat_color);

@@ -143,10 +143,12 @@ void main() {
 #endif
 #endif
 #if OUTPUT_LINEAR
-    // Into the accumulation target; the resolve pass applies exposure and encodes.
-    gl_FragColor = vec4(radiance * albedo.a, albedo.a);
+    // Into the accumulation target, exposed already (pre-exposure): an RGBA8 target then
+    // holds the range that reaches the screen, not raw photometric values that would clip.
+    // The resolve tone maps and encodes.
+    gl_FragColor = vec4(radiance * u_exposure * albedo.a, albedo.a);
 #else
-    gl_FragColor = vec4(linear_to_srgb(radiance * u_exposure), albedo.a);
+    gl_FragColor = vec4(linear_to_srgb(tone_map(radiance * u_exposure)), albedo.a);
 #endif
 #endif
 }

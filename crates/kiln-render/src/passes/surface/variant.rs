@@ -292,7 +292,7 @@ impl SurfaceVariant {
         VariantSource {
             name: self.name(),
             vertex: compose_source(ShaderStage::Vertex, &defines, &[vertex_lights, shaders::SKINNING, VERTEX]),
-            fragment: compose_source(ShaderStage::Fragment, &defines, &[shaders::COLOR, shaders::FOG, fragment_lights, FRAGMENT]),
+            fragment: compose_source(ShaderStage::Fragment, &defines, &[shaders::COLOR, shaders::TONEMAP, shaders::FOG, fragment_lights, FRAGMENT]),
             attributes: crate::attributes::bindings(self.skin_influences),
         }
     }
