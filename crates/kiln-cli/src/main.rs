@@ -23,7 +23,7 @@ enum Command {
     /// Bake lightmaps and world-space maps into a glTF (the world export)
     Bake(bake::BakeArgs),
     /// Render a glTF scene to a PNG, headless (EGL, no window needed)
-    Render(render::RenderArgs),
+    Render(Box<render::RenderArgs>),
     /// List what a glTF file holds: meshes, materials, textures, lights, cameras, skins, animations
     Info(info::InfoArgs),
     /// Bake and render a procedural courtyard with a walking character: every technique, no input needed
@@ -38,7 +38,7 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bake(a) => bake::run(a),
-        Command::Render(a) => render::run(a),
+        Command::Render(a) => render::run(*a),
         Command::Info(a) => info::run(a),
         Command::Demo(a) => demo::run(a),
         Command::View(a) => view::run(a),

@@ -255,7 +255,7 @@ pub fn choose_camera(a: &RenderArgs, scene: &Scene) -> anyhow::Result<Camera> {
         let name = scene.cameras[cam].name.as_deref().unwrap_or("(unnamed)");
         eprintln!("kiln: camera: the file's camera {cam} {name:?} (--eye or --camera choose another)");
     }
-    if let Some(sel) = a.camera.as_ref().map(|s| s.as_str()).or(file_camera.map(|_| "")) {
+    if let Some(sel) = a.camera.as_deref().or(file_camera.map(|_| "")) {
         let found = match (file_camera, sel.parse::<usize>()) {
             (Some(first), _) => Some(first),
             (None, Ok(i)) => instances.iter().find(|(_, c)| *c == i).copied(),

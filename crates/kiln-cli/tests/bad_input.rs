@@ -56,8 +56,14 @@ struct Doc {
     json: Value,
     bin: Vec<u8>,
     files: Vec<(&'static str, Vec<u8>)>,
-    edit: Box<dyn Fn(&mut Vec<u8>)>,
+    edit: Box<ByteEdit>,
 }
+
+/// An edit of a written file's bytes.
+type ByteEdit = dyn Fn(&mut Vec<u8>);
+
+/// A named change to the base document.
+type DocCase = (&'static str, fn(&mut Doc));
 
 // Byte offsets of the base buffer's parts: positions (3 x vec3 f32), uvs (3 x vec2 f32), u16 indices.
 const POSITIONS: usize = 0;
@@ -97,7 +103,7 @@ fn base(kind: Kind) -> Doc {
 }
 
 fn pad(mut v: Vec<u8>, with: u8) -> Vec<u8> {
-    while v.len() % 4 != 0 {
+    while !v.len().is_multiple_of(4) {
         v.push(with);
     }
     v
@@ -148,7 +154,7 @@ fn put(bin: &mut [u8], at: usize, bytes: &[u8]) {
 
 /// Appends bytes to the buffer (4-aligned) in a new bufferView; returns the view's index.
 fn append_view(d: &mut Doc, bytes: &[u8]) -> usize {
-    while d.bin.len() % 4 != 0 {
+    while !d.bin.len().is_multiple_of(4) {
         d.bin.push(0);
     }
     let offset = d.bin.len();
@@ -580,7 +586,7 @@ fn output_folder_that_does_not_exist() {
 #[test]
 fn info_gives_the_same_error_line() {
     let s = Scratch::new("info");
-    let cases: [(&str, fn(&mut Doc)); 3] = [
+    let cases: [DocCase; 3] = [
         ("info_accessor_past_view", |d| d.json["accessors"][0]["count"] = json!(3_000_000_000u64)),
         ("info_truncated", |d| d.edit = Box::new(|b| b.truncate(b.len() - 10))),
         ("info_cycle", |d| d.json["nodes"] = json!([{"mesh": 0, "children": [1]}, {"children": [0]}])),

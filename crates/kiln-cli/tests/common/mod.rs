@@ -69,7 +69,7 @@ impl GltfBuilder {
     }
 
     fn accessor(&mut self, bytes: Vec<u8>, component: u32, ty: &str, count: usize, minmax: Option<(Vec<f32>, Vec<f32>)>) -> usize {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let view = self.push("bufferViews", serde_json::json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()}));

@@ -173,12 +173,13 @@ impl SurfacePass {
     }
 
     fn program(&mut self, gl: &Gl, variant: SurfaceVariant) -> Result<&Program, GlError> {
-        if !self.programs.contains_key(&variant) {
-            let src = variant.source();
-            let p = Program::new(gl, &src.name, &src.vertex, &src.fragment, src.attributes)?;
-            self.programs.insert(variant, p);
-        }
-        Ok(&self.programs[&variant])
+        Ok(match self.programs.entry(variant) {
+            std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+            std::collections::hash_map::Entry::Vacant(e) => {
+                let src = variant.source();
+                e.insert(Program::new(gl, &src.name, &src.vertex, &src.fragment, src.attributes)?)
+            }
+        })
     }
 
     /// Draws `draws` as `job` says. Draws whose light this step does not carry are skipped.
