@@ -162,8 +162,11 @@ pub struct Batch {
 /// vertex numbers, and (for skins) its palette.
 #[derive(Debug, Default)]
 pub struct BatchPlan {
+    /// The primitive's vertices the batch holds, in batch order.
     pub vertices: Vec<u32>,
+    /// Its triangles, as indices into `vertices`.
     pub indices: Vec<u32>,
+    /// The skin joints its vertices use, in palette order (empty without `joints_of`).
     pub palette: Vec<u16>,
 }
 

@@ -1,13 +1,27 @@
 //! GLSL ES 1.00 chunks that more than one pass composes into its programs (each pass keeps
 //! its own `.vert`/`.frag` beside its module and prepends what it needs of these).
+//!
+//! Every source is a [`Chunk`]: its file name and text. Programs are
+//! [`ProgramRecipe`](crate::passes::ProgramRecipe)s over chunks, so another GLES2 client (the
+//! WebGL page `kiln web` writes) composes the same programs from the same text.
+
+/// One GLSL source file, as compiled into kiln: its file name (unique among kiln's shader
+/// sources, so a client can store each chunk once) and its text.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Chunk {
+    /// The file name, e.g. `color.glsl` or `surface.frag`.
+    pub name: &'static str,
+    /// The GLSL text.
+    pub source: &'static str,
+}
 
 /// sRGB encode/decode.
-pub const COLOR: &str = include_str!("color.glsl");
+pub const COLOR: Chunk = Chunk { name: "color.glsl", source: include_str!("color.glsl") };
 /// The tone curves (none, Khronos PBR Neutral, ACES), chosen by a uniform.
-pub const TONEMAP: &str = include_str!("tonemap.glsl");
+pub const TONEMAP: Chunk = Chunk { name: "tonemap.glsl", source: include_str!("tonemap.glsl") };
 /// Linear and exponential fog.
-pub const FOG: &str = include_str!("fog.glsl");
+pub const FOG: Chunk = Chunk { name: "fog.glsl", source: include_str!("fog.glsl") };
 /// The OpenGL light model's diffuse term for a few lights in one pass.
-pub const LIGHTS: &str = include_str!("lights.glsl");
+pub const LIGHTS: Chunk = Chunk { name: "lights.glsl", source: include_str!("lights.glsl") };
 /// Linear-blend skinning with a uniform joint palette.
-pub const SKINNING: &str = include_str!("skinning.glsl");
+pub const SKINNING: Chunk = Chunk { name: "skinning.glsl", source: include_str!("skinning.glsl") };

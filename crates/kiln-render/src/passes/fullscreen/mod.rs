@@ -1,43 +1,24 @@
 //! Full-viewport passes: the resolve of the accumulation target, flat colour fills (the
 //! stencil-count view draws one per count, stencil-tested) and the copy to a window.
 
-use crate::passes::VariantSource;
+use crate::passes::ProgramRecipe;
 use crate::settings::{FrameOutput, ToneMap};
-use crate::shaders;
+use crate::shaders::{self, Chunk};
 use glow::HasContext;
-use kiln_gl::{
-    compose_source, glow, BlendState, Buffer, Compare, Factor, Gl, GlError, Program, RenderState, ShaderStage, StateCache,
-    StencilState, Texture2D,
-};
+use kiln_gl::{glow, BlendState, Buffer, Compare, Factor, Gl, GlError, Program, RenderState, StateCache, StencilState, Texture2D};
 
-const VERTEX: &str = include_str!("fullscreen.vert");
-const RESOLVE: &str = include_str!("resolve.frag");
-const FLAT: &str = include_str!("flat.frag");
-const COPY: &str = include_str!("copy.frag");
+const VERTEX: Chunk = Chunk { name: "fullscreen.vert", source: include_str!("fullscreen.vert") };
+const RESOLVE: Chunk = Chunk { name: "resolve.frag", source: include_str!("resolve.frag") };
+const FLAT: Chunk = Chunk { name: "flat.frag", source: include_str!("flat.frag") };
+const COPY: Chunk = Chunk { name: "copy.frag", source: include_str!("copy.frag") };
 const ATTRIBUTES: &[(u32, &str)] = &[(0, "a_position")];
 
-/// The pass's programs: resolve, flat and copy.
-pub fn variants() -> Vec<VariantSource> {
-    let v = compose_source(ShaderStage::Vertex, &[], &[VERTEX]);
+/// The pass's programs: resolve, flat and copy, in that order.
+pub fn recipes() -> Vec<ProgramRecipe> {
     vec![
-        VariantSource {
-            name: "resolve".into(),
-            vertex: v.clone(),
-            fragment: compose_source(ShaderStage::Fragment, &[], &[shaders::COLOR, shaders::TONEMAP, RESOLVE]),
-            attributes: ATTRIBUTES,
-        },
-        VariantSource {
-            name: "flat".into(),
-            vertex: v.clone(),
-            fragment: compose_source(ShaderStage::Fragment, &[], &[FLAT]),
-            attributes: ATTRIBUTES,
-        },
-        VariantSource {
-            name: "copy".into(),
-            vertex: v,
-            fragment: compose_source(ShaderStage::Fragment, &[], &[COPY]),
-            attributes: ATTRIBUTES,
-        },
+        ProgramRecipe::plain("resolve", &[VERTEX], &[shaders::COLOR, shaders::TONEMAP, RESOLVE], ATTRIBUTES),
+        ProgramRecipe::plain("flat", &[VERTEX], &[FLAT], ATTRIBUTES),
+        ProgramRecipe::plain("copy", &[VERTEX], &[COPY], ATTRIBUTES),
     ]
 }
 
@@ -71,9 +52,9 @@ pub struct FullscreenPass {
 impl FullscreenPass {
     /// Builds the programs and the triangle.
     pub fn new(gl: &Gl) -> Result<Self, GlError> {
-        let mut v = variants().into_iter();
+        let mut v = recipes().into_iter();
         let mut build = || {
-            let s = v.next().unwrap();
+            let s = v.next().expect("three recipes").compose();
             Program::new(gl, &s.name, &s.vertex, &s.fragment, s.attributes)
         };
         let (resolve, flat, copy) = (build()?, build()?, build()?);

@@ -5,27 +5,23 @@
 use crate::context::FrameCtx;
 use crate::draws::Draw;
 use crate::gpu_scene::CasterRef;
-use crate::passes::VariantSource;
+use crate::passes::ProgramRecipe;
 use crate::settings::Casters;
+use crate::shaders::Chunk;
 use crate::FrameStats;
 use kiln_gl::{
-    compose_source, BlendState, Capabilities, Compare, Cull, DepthState, Factor, Gl, GlError, Program, Rect, RenderState,
-    ShaderStage, StateCache, StencilOp, StencilOps, StencilState,
+    BlendState, Capabilities, Compare, Cull, DepthState, Factor, Gl, GlError, Program, Rect, RenderState, StateCache, StencilOp,
+    StencilOps, StencilState,
 };
 use kiln_shadow::eye_may_be_in_shadow;
 
-const VERTEX: &str = include_str!("volume.vert");
-const FRAGMENT: &str = include_str!("volume.frag");
+const VERTEX: Chunk = Chunk { name: "volume.vert", source: include_str!("volume.vert") };
+const FRAGMENT: Chunk = Chunk { name: "volume.frag", source: include_str!("volume.frag") };
 const ATTRIBUTES: &[(u32, &str)] = &[(0, "a_position")];
 
 /// The pass's one program.
-pub fn variants() -> Vec<VariantSource> {
-    vec![VariantSource {
-        name: "shadow-volume".into(),
-        vertex: compose_source(ShaderStage::Vertex, &[], &[VERTEX]),
-        fragment: compose_source(ShaderStage::Fragment, &[], &[FRAGMENT]),
-        attributes: ATTRIBUTES,
-    }]
+pub fn recipes() -> Vec<ProgramRecipe> {
+    vec![ProgramRecipe::plain("shadow-volume", &[VERTEX], &[FRAGMENT], ATTRIBUTES)]
 }
 
 /// How the stencil counts a volume.
@@ -86,7 +82,7 @@ pub struct VolumeTarget<'t> {
 impl ShadowVolumePass {
     /// Builds the program.
     pub fn new(gl: &Gl) -> Result<Self, GlError> {
-        let v = &variants()[0];
+        let v = recipes()[0].compose();
         Ok(Self { program: Program::new(gl, &v.name, &v.vertex, &v.fragment, v.attributes)? })
     }
 

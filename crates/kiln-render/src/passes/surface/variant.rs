@@ -3,13 +3,11 @@
 
 use crate::draws::AlphaKind;
 use crate::limits::{palette_joints_for, MAX_BASE_LIGHTS, MAX_EXTRA_LAYERS};
-use crate::passes::VariantSource;
-use crate::shaders;
-use kiln_gl::{compose_source, ShaderStage};
+use crate::passes::{ProgramRecipe, VariantSource};
+use crate::shaders::{self, Chunk};
 
-const VERTEX: &str = include_str!("surface.vert");
-const FRAGMENT: &str = include_str!("surface.frag");
-
+const VERTEX: Chunk = Chunk { name: "surface.vert", source: include_str!("surface.vert") };
+const FRAGMENT: Chunk = Chunk { name: "surface.frag", source: include_str!("surface.frag") };
 
 /// The fog a program computes (its value is the shader's `FOG_MODE`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -239,61 +237,71 @@ impl SurfaceVariant {
         )
     }
 
-    /// The composed `#version 100` source.
-    pub fn source(&self) -> VariantSource {
+    /// The `#define`s that select this variant, in the order the sources are composed with.
+    pub fn defines(&self) -> Vec<(String, String)> {
         let max_lights = match (self.lights, self.light_pass) {
-            (false, _) => "0".to_string(),
-            (true, true) => "1".to_string(),
-            (true, false) => MAX_BASE_LIGHTS.to_string(),
+            (false, _) => 0,
+            (true, true) => 1,
+            (true, false) => MAX_BASE_LIGHTS,
         };
-        let (influences, palette) = (self.skin_influences.to_string(), self.palette_joints.max(1).to_string());
-        let extra = self.extra_layers.to_string();
-        let fog = (self.fog as u8).to_string();
-        let defines = [
-            ("VIEW_FINAL", "0"),
-            ("VIEW_ALBEDO", "1"),
-            ("VIEW_NORMALS", "2"),
-            ("VIEW_DEPTH", "3"),
-            ("VIEW_FLAT", "4"),
-            ("VIEW_LIGHTMAP", "5"),
-            (
-                "PREBAKED",
-                match self.prebaked {
-                    Prebaked::None => "0",
-                    Prebaked::Lightmap => "1",
-                    Prebaked::WorldMap => "2",
-                },
-            ),
-            ("PREBAKED_DIRECTION", if self.prebaked_direction { "1" } else { "0" }),
-            ("EXTRA_LAYERS", extra.as_str()),
-            ("VIEW", self.view.shader_value()),
-            ("ALPHA_MASK", if self.alpha == AlphaKind::Mask { "1" } else { "0" }),
-            ("ALPHA_BLEND", if self.alpha == AlphaKind::Blend { "1" } else { "0" }),
-            ("FOG_MODE", fog.as_str()),
-            ("MAX_LIGHTS", max_lights.as_str()),
-            ("LIGHTS_PER_PIXEL", if self.lights_per_pixel { "1" } else { "0" }),
-            ("LIGHT_PASS", if self.light_pass { "1" } else { "0" }),
-            ("OUTPUT_LINEAR", if self.output_linear { "1" } else { "0" }),
-            ("BASE_TEXTURE", if self.base_texture { "1" } else { "0" }),
-            ("BASE_UV", if self.base_uv1 { "a_uv1" } else { "a_uv0" }),
-            ("BASE_UV_TRANSFORM", if self.base_uv_transform { "1" } else { "0" }),
-            ("EMISSIVE_TEXTURE", if self.emissive_texture { "1" } else { "0" }),
-            ("SKIN_INFLUENCES", influences.as_str()),
-            ("SKIN_TEXTBOOK", if self.skin_textbook { "1" } else { "0" }),
-            ("PALETTE_JOINTS", palette.as_str()),
+        let flag = |b: bool| if b { "1" } else { "0" };
+        let prebaked = match self.prebaked {
+            Prebaked::None => "0",
+            Prebaked::Lightmap => "1",
+            Prebaked::WorldMap => "2",
+        };
+        let defines: [(&str, String); 24] = [
+            ("VIEW_FINAL", "0".into()),
+            ("VIEW_ALBEDO", "1".into()),
+            ("VIEW_NORMALS", "2".into()),
+            ("VIEW_DEPTH", "3".into()),
+            ("VIEW_FLAT", "4".into()),
+            ("VIEW_LIGHTMAP", "5".into()),
+            ("PREBAKED", prebaked.into()),
+            ("PREBAKED_DIRECTION", flag(self.prebaked_direction).into()),
+            ("EXTRA_LAYERS", self.extra_layers.to_string()),
+            ("VIEW", self.view.shader_value().into()),
+            ("ALPHA_MASK", flag(self.alpha == AlphaKind::Mask).into()),
+            ("ALPHA_BLEND", flag(self.alpha == AlphaKind::Blend).into()),
+            ("FOG_MODE", (self.fog as u8).to_string()),
+            ("MAX_LIGHTS", max_lights.to_string()),
+            ("LIGHTS_PER_PIXEL", flag(self.lights_per_pixel).into()),
+            ("LIGHT_PASS", flag(self.light_pass).into()),
+            ("OUTPUT_LINEAR", flag(self.output_linear).into()),
+            ("BASE_TEXTURE", flag(self.base_texture).into()),
+            ("BASE_UV", if self.base_uv1 { "a_uv1" } else { "a_uv0" }.into()),
+            ("BASE_UV_TRANSFORM", flag(self.base_uv_transform).into()),
+            ("EMISSIVE_TEXTURE", flag(self.emissive_texture).into()),
+            ("SKIN_INFLUENCES", self.skin_influences.to_string()),
+            ("SKIN_TEXTBOOK", flag(self.skin_textbook).into()),
+            ("PALETTE_JOINTS", self.palette_joints.max(1).to_string()),
         ];
+        defines.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
+    }
+
+    /// The program as a recipe: [`Self::defines`] and each stage's chunks.
+    pub fn recipe(&self) -> ProgramRecipe {
         // The light chunk goes only into the stage that evaluates it: a uniform declared in
         // both stages must match in precision, and fragment shaders may lack highp.
-        let (vertex_lights, fragment_lights) = match (self.lights, self.lights_per_pixel) {
-            (true, true) => ("", shaders::LIGHTS),
-            (true, false) => (shaders::LIGHTS, ""),
-            (false, _) => ("", ""),
-        };
-        VariantSource {
+        let (mut vertex, mut fragment) = (Vec::new(), vec![shaders::COLOR, shaders::TONEMAP, shaders::FOG]);
+        match (self.lights, self.lights_per_pixel) {
+            (true, true) => fragment.push(shaders::LIGHTS),
+            (true, false) => vertex.push(shaders::LIGHTS),
+            (false, _) => {}
+        }
+        vertex.extend([shaders::SKINNING, VERTEX]);
+        fragment.push(FRAGMENT);
+        ProgramRecipe {
             name: self.name(),
-            vertex: compose_source(ShaderStage::Vertex, &defines, &[vertex_lights, shaders::SKINNING, VERTEX]),
-            fragment: compose_source(ShaderStage::Fragment, &defines, &[shaders::COLOR, shaders::TONEMAP, shaders::FOG, fragment_lights, FRAGMENT]),
+            defines: self.defines(),
+            vertex,
+            fragment,
             attributes: crate::attributes::bindings(self.skin_influences),
         }
+    }
+
+    /// The composed `#version 100` source.
+    pub fn source(&self) -> VariantSource {
+        self.recipe().compose()
     }
 }
