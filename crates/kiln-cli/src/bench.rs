@@ -138,7 +138,7 @@ fn bench_render(
     for (name, caps, view) in configs {
         let mut r = Renderer::new(ctx.gl().clone(), caps);
         let gpu = r.upload(&scene)?;
-        let mut frame = FrameSettings::new(640, 480, camera);
+        let mut frame = picture_settings(640, 480, camera);
         frame.view = view;
         r.render(&scene, &gpu, &frame)?; // warm-up: compiles programs
         let t = Instant::now();
@@ -148,14 +148,15 @@ fn bench_render(
         let ms = t.elapsed().as_secs_f64() * 1e3 / frames_per_config as f64;
         let base = *baseline.get_or_insert(ms);
         println!("{name:<44} {ms:>10.2} {:>10.1} {:>8.2}", 1e3 / ms, ms / base);
-        frames.push(serde_json::json!({"config": name, "ms_per_frame": ms, "fps": 1e3 / ms, "ratio_to_first": ms / base}));
+        let default = frames.is_empty(); // kiln lights per pixel wherever the budget allows
+        frames.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "fps": 1e3 / ms, "ratio_to_first": ms / base}));
     }
     println!("\n{:<60} {:>10} {:>10}", "frame, imported scene 640x480, framed, final view", "ms/frame", "fps");
     for (f, scene) in loaded {
         let mut r = Renderer::new(ctx.gl().clone(), renderer.caps.clone());
         let gpu = r.upload(scene)?;
         let camera = Camera::frame_bounds(&scene.bounds(), 50f32.to_radians(), 640.0 / 480.0, None);
-        let frame = FrameSettings::new(640, 480, camera);
+        let frame = picture_settings(640, 480, camera);
         r.render(scene, &gpu, &frame)?;
         let t = Instant::now();
         for _ in 0..frames_per_config {
@@ -201,7 +202,7 @@ fn bench_skinning(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
             r.skinning_textbook = textbook;
             let gpu = r.upload(&scene)?;
             let camera = Camera::frame_bounds(&kiln_anim::skinned_bounds(&scene), 50f32.to_radians(), 1.0, None);
-            let frame = FrameSettings::new(64, 64, camera);
+            let frame = picture_settings(64, 64, camera);
             r.render(&scene, &gpu, &frame)?;
             let t = Instant::now();
             for _ in 0..frames {
@@ -212,7 +213,8 @@ fn bench_skinning(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
         let base = *baseline.get_or_insert(ms);
         let mvps = vertices / (ms * 1e-3) / 1e6;
         println!("{name:<52} {ms:>10.2} {mvps:>14.1} {:>8.2}", base / ms);
-        rows.push(serde_json::json!({"config": name, "ms_per_frame": ms, "mvertices_per_s": mvps, "speedup_vs_textbook": base / ms}));
+        let default = !name.contains("textbook") && !name.contains("CPU");
+        rows.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "mvertices_per_s": mvps, "speedup_vs_textbook": base / ms}));
     }
     // Posing: sample 50 rotation channels, rebuild world transforms, 50 joint matrices.
     let mut scene = skinned_tube(50, 2, 3, 1);
@@ -301,7 +303,7 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
     let mut rows = Vec::new();
     let mut baseline = None;
     for (name, shadows, zfail, scissor) in configs {
-        let mut frame = FrameSettings::new(640, 480, camera);
+        let mut frame = picture_settings(640, 480, camera);
         frame.shadows = shadows;
         frame.force_zfail = zfail;
         frame.scissor = scissor;
@@ -317,7 +319,9 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
         let base = *baseline.get_or_insert(ms);
         let casters = format!("{} ({} z-fail)", r.stats.volume_casters, r.stats.zfail_casters);
         println!("{name:<52} {ms:>10.2} {:>8.2} {casters:>18}", ms / base);
-        rows.push(serde_json::json!({"config": name, "ms_per_frame": ms, "ratio_to_unshadowed": ms / base, "volume_casters": r.stats.volume_casters, "zfail_casters": r.stats.zfail_casters}));
+        // What kiln does with no flags: volumes, z-pass where the eye cannot be inside, scissored.
+        let default = shadows && !zfail && scissor && !name.contains("walkers only");
+        rows.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "ratio_to_unshadowed": ms / base, "volume_casters": r.stats.volume_casters, "zfail_casters": r.stats.zfail_casters}));
     }
     // Silhouette extraction alone: a closed sphere of 131,072 triangles, a moving light.
     let (mut positions, mut indices) = (Vec::new(), Vec::new());
@@ -430,7 +434,8 @@ fn bench_bake() -> anyhow::Result<serde_json::Value> {
             b.stats.texels as f64 / secs / 1e3,
             vs
         );
-        rows.push(serde_json::json!({"samples": samples, "filter_radius": filter, "seconds": secs, "rms_error": rms, "rays": b.stats.rays, "texels": b.stats.texels, "speedup_vs_cycles_256spp": vs}));
+        let default = samples == BakeOptions::default().indirect_samples && filter == BakeOptions::default().indirect_filter;
+        rows.push(serde_json::json!({"samples": samples, "filter_radius": filter, "default": default, "seconds": secs, "rms_error": rms, "rays": b.stats.rays, "texels": b.stats.texels, "speedup_vs_cycles_256spp": vs}));
     }
     println!("Cycles (../shared/reference/blender, 2 cores): 256 samples 8.9-10.2 s at 0.79% RMS; 64 samples 1.4-2.8 s at 1.8%");
     println!("\n{:<34} {:>8} {:>12} {:>10}", "scaling (64 rays/texel/bounce)", "s", "texels", "triangles");
@@ -491,7 +496,7 @@ fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
         let mut r = Renderer::new(ctx.gl().clone(), caps.clone());
         r.force_vertex_lighting = vertex;
         let gpu = r.upload(scene)?;
-        let mut frame = FrameSettings::new(640, 480, camera);
+        let mut frame = picture_settings(640, 480, camera);
         frame.shadows = shadows;
         r.render(scene, &gpu, &frame)?;
         let t = Instant::now();
@@ -501,7 +506,17 @@ fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
         let ms = t.elapsed().as_secs_f64() * 1e3 / frames as f64;
         let base = *baseline.get_or_insert(ms);
         println!("{name:<56} {ms:>10.2} {:>8.2}", ms / base);
-        rows.push(serde_json::json!({"config": name, "ms_per_frame": ms, "ratio_to_all_dynamic": ms / base}));
+        // A baked file with mixed lights draws as the talk's frame by default.
+        let default = name.starts_with("mixed");
+        rows.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "ratio_to_all_dynamic": ms / base}));
     }
     Ok(rows.into())
+}
+
+/// Frame settings as `kiln render` draws the final view: the neutral tone curve (the exposure
+/// stays 0: a frame's cost does not depend on it).
+fn picture_settings(width: u32, height: u32, camera: Camera) -> FrameSettings {
+    let mut f = FrameSettings::new(width, height, camera);
+    f.tone_map = kiln_render::ToneMap::Neutral;
+    f
 }

@@ -20,8 +20,11 @@ pub fn run(a: InfoArgs) -> anyhow::Result<()> {
         print_scene(file, &a.files.import_options())?;
     }
     if a.gl {
-        let (_ctx, renderer) = kiln_render::Renderer::headless()?;
+        let (_ctx, mut renderer) = kiln_render::Renderer::headless()?;
         println!("{}", renderer.caps.report());
+        if let Some(file) = &a.file {
+            print_auto_exposure(&mut renderer, file, &a.files)?;
+        }
     }
     if a.file.is_none() && !a.gl {
         anyhow::bail!("give a glTF file, or --gl for the GPU's capabilities");
@@ -70,6 +73,12 @@ fn print_scene(file: &std::path::Path, options: &ImportOptions) -> anyhow::Resul
     }
     let lights = scene.light_instances();
     println!("lights: {} (numbered as --light N)", lights.len());
+    let level = kiln_render::light_level(&scene);
+    if level > kiln_render::PHOTOMETRIC_LEVEL {
+        println!(
+            "  the lights look photometric (light level {level:.0}, hundreds of times unit examples: candela and lux as Blender exports them); kiln render's --exposure auto exposes for them"
+        );
+    }
     for (n, li) in lights.iter().enumerate() {
         let l = &scene.lights[li.light];
         let kind = match l.kind {
@@ -165,4 +174,20 @@ fn print_lightmaps(scene: &kiln_scene::Scene) {
         let light = m.light.map_or("all lights".to_string(), |l| format!("light {l}"));
         println!("    {light}: {}x{} texels, {} above the floor", img.width, img.height, m.height);
     }
+}
+
+/// The exposure `kiln render FILE` would pick with no flags (its default camera and view).
+fn print_auto_exposure(renderer: &mut kiln_render::Renderer, file: &std::path::Path, files: &crate::args::FileAccess) -> anyhow::Result<()> {
+    let mut args = crate::render::RenderArgs::for_view(file.to_path_buf(), Vec::new(), None, files.clone());
+    args.size = (320, 240);
+    let scene = crate::render::build_scene(&args)?;
+    let camera = crate::render::choose_camera(&args, &scene)?;
+    let mut frame = crate::render::frame_settings(&args, camera);
+    frame.ambient = kiln_render::default_ambient(&scene);
+    let gpu = renderer.upload(&scene)?;
+    match renderer.auto_exposure(&scene, &gpu, &frame)? {
+        Some(ev) => println!("exposure: kiln render's --exposure auto picks EV {ev:+.2} for its default view"),
+        None => println!("exposure: the default view draws nothing to meter"),
+    }
+    Ok(())
 }

@@ -35,6 +35,7 @@ enum Command {
 }
 
 fn main() {
+    restore_default_sigpipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bake(a) => bake::run(a),
@@ -56,5 +57,16 @@ fn main() {
             eprintln!("{details}");
         }
         std::process::exit(1);
+    }
+}
+
+/// `kiln info FILE | head` must end quietly, as other command-line tools do, not panic in
+/// `println!`: Rust ignores SIGPIPE, so restore the default action (end the process).
+fn restore_default_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to SIG_DFL at start-up, before any thread exists,
+    // has no preconditions.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }

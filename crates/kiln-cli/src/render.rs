@@ -74,7 +74,7 @@ pub struct RenderArgs {
     /// Wrap times past a clip's end back to its start (default: hold the first/last pose)
     #[arg(long = "loop")]
     pub looping: bool,
-    /// Place a character into the scene: PATH@X,Y,Z[,YAW_DEGREES][:ANIMATION[:TIME_OFFSET]].
+    /// Place a character into the scene: PATH@X,Y,Z[,YAW_DEGREES[,SCALE]][:ANIMATION[:TIME_OFFSET]].
     /// Repeatable. It plays ANIMATION (name or index; default its first clip) at --time plus
     /// TIME_OFFSET (default 0), e.g. --add fox.glb@1,0,2,90:Walk:0.5
     #[arg(long = "add", value_name = "CHARACTER")]
@@ -103,6 +103,10 @@ pub struct RenderArgs {
     /// Print what the frame drew (shadowed lights, volume casters, z-fail casters, silhouette quads)
     #[arg(long)]
     pub stats: bool,
+    /// Render the frame N times after one warm-up; with --stats, print the median ms/frame
+    /// (read back included) and where the time went per pass
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub repeat: u32,
     /// Check glGetError after every step of the frame and stop at the first GL fault
     /// (also KILN_GL_DEBUG=1)
     #[arg(long)]
@@ -140,16 +144,22 @@ pub struct AddedCharacter {
     pub path: PathBuf,
     pub position: Vec3,
     pub yaw_degrees: f32,
+    /// Uniform scale of the character (1: as authored).
+    pub scale: f32,
     pub animation: Option<String>,
     pub time_offset: f32,
 }
 
-/// Parses `PATH@X,Y,Z[,YAW][:ANIMATION[:TIME_OFFSET]]`; the last `@` separates the path.
+/// Parses `PATH@X,Y,Z[,YAW[,SCALE]][:ANIMATION[:TIME_OFFSET]]`; the last `@` separates the path.
 pub fn parse_add(s: &str) -> anyhow::Result<AddedCharacter> {
-    let usage = "expected PATH@X,Y,Z[,YAW_DEGREES][:ANIMATION[:TIME_OFFSET]]";
+    let usage = "expected PATH@X,Y,Z[,YAW_DEGREES[,SCALE]][:ANIMATION[:TIME_OFFSET]]";
     let (path, rest) = s.rsplit_once('@').ok_or_else(|| anyhow::anyhow!("--add {s:?}: {usage}"))?;
     let mut parts = rest.splitn(3, ':');
-    let coords = args::floats(parts.next().unwrap_or(""), &[3, 4]).map_err(|e| anyhow::anyhow!("--add {s:?}: {e} ({usage})"))?;
+    let coords = args::floats(parts.next().unwrap_or(""), &[3, 4, 5]).map_err(|e| anyhow::anyhow!("--add {s:?}: {e} ({usage})"))?;
+    let scale = coords.get(4).copied().unwrap_or(1.0);
+    if scale <= 0.0 {
+        bail!("--add {s:?}: the scale must be positive");
+    }
     let animation = parts.next().filter(|a| !a.is_empty()).map(String::from);
     let time_offset = match parts.next() {
         None => 0.0,
@@ -163,6 +173,7 @@ pub fn parse_add(s: &str) -> anyhow::Result<AddedCharacter> {
         path: PathBuf::from(path),
         position: Vec3::new(coords[0], coords[1], coords[2]),
         yaw_degrees: coords.get(3).copied().unwrap_or(0.0),
+        scale,
         animation,
         time_offset,
     })
@@ -194,7 +205,10 @@ pub fn build_scene(a: &RenderArgs) -> anyhow::Result<Scene> {
             None if !character.animations.is_empty() => Some(0),
             None => None,
         };
-        let placement = glam::Mat4::from_translation(add.position) * glam::Mat4::from_rotation_y(add.yaw_degrees.to_radians());
+        warn_if_out_of_scale(&scene, &character, &add, spec);
+        let placement = glam::Mat4::from_translation(add.position)
+            * glam::Mat4::from_rotation_y(add.yaw_degrees.to_radians())
+            * glam::Mat4::from_scale(Vec3::splat(add.scale));
         let start = anim.map(|i| character.animations[i].start).unwrap_or(0.0);
         let offsets = scene.append(character, placement, &add.path.display().to_string());
         if let Some(i) = anim {
@@ -345,7 +359,11 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         let image = renderer.render_linear(&scene, &gpu, &frame).context("rendering failed")?;
         return output::write_pfm(&a.output, &image);
     }
-    let pixels = renderer.render(&scene, &gpu, &frame).context("rendering failed")?;
+    let pixels = if a.repeat > 1 {
+        time_frames(&mut renderer, &scene, &gpu, &frame, a.repeat, a.stats).context("rendering failed")?
+    } else {
+        renderer.render(&scene, &gpu, &frame).context("rendering failed")?
+    };
     if a.stats {
         let s = &renderer.stats;
         eprintln!(
@@ -369,4 +387,76 @@ pub fn auto_exposure(renderer: &mut Renderer, scene: &Scene, gpu: &GpuScene, fra
     let ev = renderer.auto_exposure(scene, gpu, frame).context("metering the exposure failed")?.unwrap_or(0.0);
     eprintln!("kiln: exposure: auto picked EV {ev:+.2} (pass --exposure {ev:.2} to keep it)");
     Ok(ev)
+}
+
+/// Renders `frame` `n` times after a warm-up and returns the last image; with `stats`, says
+/// the median time per frame (read back included) and, from `n` more frames with each step
+/// bracketed by `glFinish`, the median time of each pass.
+fn time_frames(r: &mut Renderer, scene: &Scene, gpu: &GpuScene, frame: &FrameSettings, n: u32, stats: bool) -> anyhow::Result<Vec<u8>> {
+    let mut pixels = r.render(scene, gpu, frame)?;
+    let mut totals = Vec::with_capacity(n as usize);
+    for _ in 0..n {
+        let t = std::time::Instant::now();
+        pixels = r.render(scene, gpu, frame)?;
+        totals.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    if !stats {
+        return Ok(pixels);
+    }
+    eprintln!("kiln: stats: {:.3} ms/frame (median of {n}, read back included)", median(&mut totals));
+    r.profile = true;
+    let mut per_pass: Vec<(String, Vec<f64>)> = Vec::new();
+    for _ in 0..n {
+        r.render(scene, gpu, frame)?;
+        for (label, ms) in &r.stats.step_ms {
+            match per_pass.iter_mut().find(|(l, _)| l == label) {
+                Some((_, v)) => v.push(*ms),
+                None => per_pass.push((label.clone(), vec![*ms])),
+            }
+        }
+    }
+    r.profile = false;
+    let parts: Vec<String> = per_pass.iter_mut().map(|(l, v)| format!("{l} {:.3} ms", median(v))).collect();
+    eprintln!("kiln: stats: per pass (median, glFinish brackets): {}", parts.join(", "));
+    Ok(pixels)
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Warns when an added character is far from the world's scale: a model in centimetres in a
+/// world in metres is 100 times too tall (a person is 0.3 to 3 m in a world of metres; the
+/// test is relative to the world's size, so it holds for any unit).
+fn warn_if_out_of_scale(world: &Scene, character: &Scene, add: &AddedCharacter, spec: &str) {
+    let (w, c) = (world.bounds(), kiln_anim::skinned_bounds(character));
+    if w.is_empty() || c.is_empty() {
+        return;
+    }
+    let height = (c.max.y - c.min.y) * add.scale;
+    let world_size = (w.max - w.min).max_element();
+    let ratio = height / world_size;
+    if !(0.002..=2.0).contains(&ratio) {
+        eprintln!(
+            "kiln: warning: --add {spec}: the character is {height:.3} units tall in a world {world_size:.3} units across \
+             ({ratio:.3} of it); if its units differ (centimetres in a world of metres), give a scale: PATH@X,Y,Z,YAW,SCALE"
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn add_takes_an_optional_yaw_and_scale() {
+        let a = parse_add("fox.glb@1,0,2").unwrap();
+        assert_eq!((a.position, a.yaw_degrees, a.scale), (Vec3::new(1.0, 0.0, 2.0), 0.0, 1.0));
+        let a = parse_add("dir@x/fox.glb@1,0,2,90,0.01:Walk:0.5").unwrap();
+        assert_eq!(a.path, PathBuf::from("dir@x/fox.glb"));
+        assert_eq!((a.yaw_degrees, a.scale, a.animation.as_deref(), a.time_offset), (90.0, 0.01, Some("Walk"), 0.5));
+        assert!(parse_add("fox.glb@1,0,2,90,0").is_err(), "a zero scale is refused");
+        assert!(parse_add("fox.glb@1,0,2,90,1,7").is_err());
+    }
 }

@@ -58,8 +58,8 @@ impl RenderTarget {
             return Err(GlError::Unsupported(format!("a {width}x{height} render target exceeds this GPU's limit of {max}")));
         }
         let color = match format {
-            ColorFormat::Rgba8 => Texture2D::new_rgba8(gl, width, height, None, SamplerState::CLAMPED_LINEAR, false),
-            ColorFormat::Rgba16F => Texture2D::new_empty(gl, width, height, HALF_FLOAT_OES, SamplerState::CLAMPED_LINEAR),
+            ColorFormat::Rgba8 => Texture2D::new_rgba8(gl, width, height, None, SamplerState::CLAMPED_NEAREST, false),
+            ColorFormat::Rgba16F => Texture2D::new_empty(gl, width, height, HALF_FLOAT_OES, SamplerState::CLAMPED_NEAREST),
         }?;
         // SAFETY: the framebuffer and renderbuffers are created by this context and bound
         // before they are configured or attached; the colour texture is alive (it moves into

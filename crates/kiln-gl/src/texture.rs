@@ -54,6 +54,11 @@ impl SamplerState {
     pub const CLAMPED_LINEAR: SamplerState =
         SamplerState { mag_linear: true, min: MinFilter::Linear, wrap_s: WrapMode::ClampToEdge, wrap_t: WrapMode::ClampToEdge };
 
+    /// Clamped, nearest: render targets read back texel for texel (the resolve), where
+    /// filtering would change nothing and costs time on software rasterisers.
+    pub const CLAMPED_NEAREST: SamplerState =
+        SamplerState { mag_linear: false, min: MinFilter::Nearest, wrap_s: WrapMode::ClampToEdge, wrap_t: WrapMode::ClampToEdge };
+
     /// True when the minification filter reads mipmaps.
     pub fn mipmapped(&self) -> bool {
         matches!(self.min, MinFilter::Mipmap { .. })

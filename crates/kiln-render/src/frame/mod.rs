@@ -35,6 +35,9 @@ pub struct FrameStats {
     pub scissor_pixels: u64,
     /// The steps the frame ran.
     pub steps: usize,
+    /// With [`Renderer::profile`]: milliseconds per step label (see [`Step::label`]),
+    /// each step bracketed by `glFinish`, in the order the labels first ran.
+    pub step_ms: Vec<(String, f64)>,
 }
 
 /// Programs built on the first frame (they need the context the renderer was made on).
@@ -62,6 +65,9 @@ pub struct Renderer {
     pub skinning_textbook: bool,
     /// Evaluate the single-pass lights per vertex even where the budget allows per pixel.
     pub force_vertex_lighting: bool,
+    /// Time every step (`glFinish` before and after: the frame gets slower, the breakdown
+    /// honest) into [`FrameStats::step_ms`].
+    pub profile: bool,
     surface: SurfacePass,
     passes: Option<Passes>,
     targets: Targets,
@@ -83,6 +89,7 @@ impl Renderer {
             palette_joints,
             skinning_textbook: false,
             force_vertex_lighting: false,
+            profile: false,
             surface: SurfacePass::new(palette_joints),
             passes: None,
             targets: Targets::default(),
@@ -163,7 +170,20 @@ impl Renderer {
             kiln_gl::check_errors(&self.gl, || "GL calls made before the frame".into())?;
         }
         for step in &steps {
+            if self.profile {
+                self.finish();
+            }
+            let started = std::time::Instant::now();
             self.run(&ctx, step)?;
+            if self.profile {
+                self.finish();
+                let ms = started.elapsed().as_secs_f64() * 1e3;
+                let label = step.label();
+                match self.stats.step_ms.iter_mut().find(|(l, _)| *l == label) {
+                    Some((_, total)) => *total += ms,
+                    None => self.stats.step_ms.push((label, ms)),
+                }
+            }
             if frame.gl_debug {
                 kiln_gl::check_errors(&self.gl, || format!("frame step {step:?}"))?;
             }
@@ -171,6 +191,13 @@ impl Renderer {
         self.stats.steps = steps.len();
         self.state.apply(&kiln_gl::RenderState::OPAQUE);
         Ok(())
+    }
+
+    /// Waits for the GPU to finish what it was given.
+    fn finish(&self) {
+        use kiln_gl::glow::HasContext;
+        // SAFETY: glFinish has no preconditions beyond a current context.
+        unsafe { self.gl.finish() }
     }
 
     /// Makes the programs and targets the steps need, and refuses what this GPU cannot draw.

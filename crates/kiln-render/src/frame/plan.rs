@@ -79,6 +79,25 @@ pub enum Step {
 }
 
 impl Step {
+    /// What the step is for, in the words of a frame-time breakdown: `base`, `volumes N`,
+    /// `light N`, `take-out N`, `blended`, `resolve`, `clear` and the debug overlays.
+    pub fn label(&self) -> String {
+        match self {
+            Step::Begin { .. } | Step::ClearStencil => "clear".into(),
+            Step::Surfaces { draws: DrawSet::Blended, .. } => "blended".into(),
+            Step::Surfaces { shading, mode, .. } => match (&shading.baked, mode) {
+                (Some(BakedSource::Subtract { light }), _) => format!("take-out {light}"),
+                (Some(BakedSource::Light { light, .. }), _) => format!("light {light}"),
+                (_, SurfaceMode::Write) => "base".into(),
+                _ if shading.light_pass && shading.lights.len() == 1 => format!("light {}", shading.lights[0]),
+                _ => "surfaces".into(),
+            },
+            Step::Volumes { light, .. } => format!("volumes {light}"),
+            Step::ShowVolumes { .. } | Step::StencilCounts => "debug overlay".into(),
+            Step::Resolve => "resolve".into(),
+        }
+    }
+
     /// Does this step read or write the stencil buffer?
     pub fn uses_stencil(&self) -> bool {
         match self {

@@ -13,9 +13,7 @@ use crate::draws::Draw;
 use crate::passes::warn_once;
 use crate::settings::Fog;
 use glam::{Mat3, Mat4};
-use kiln_gl::{
-    glow, BlendState, Compare, Cull, DepthState, Factor, Gl, GlError, Program, Rect, RenderState, StateCache, StencilState,
-};
+use kiln_gl::{glow, BlendState, Compare, Cull, DepthState, Factor, Gl, GlError, Program, Rect, RenderState, StateCache, StencilState};
 use kiln_scene::{AlphaMode, Material};
 use source::{surface_source, Placement};
 use std::collections::HashMap;
@@ -110,10 +108,7 @@ pub enum SurfaceMode {
 impl SurfaceMode {
     /// Does this mode test the stencil?
     pub fn tests_stencil(self) -> bool {
-        matches!(
-            self,
-            SurfaceMode::EqualAdditive { stencil: true } | SurfaceMode::EqualUnshadowed | SurfaceMode::EqualSubtractShadowed
-        )
+        matches!(self, SurfaceMode::EqualAdditive { stencil: true } | SurfaceMode::EqualUnshadowed | SurfaceMode::EqualSubtractShadowed)
     }
 
     /// The whole state of a draw in this mode (culling and winding are set per draw).
@@ -122,15 +117,11 @@ impl SurfaceMode {
         let unshadowed = Some(StencilState::test(Compare::Equal, 0));
         let (depth, stencil, blend) = match self {
             SurfaceMode::Write => (RenderState::OPAQUE.depth, None, None),
-            SurfaceMode::EqualAdditive { stencil } => {
-                (equal, if stencil { unshadowed } else { None }, Some(BlendState::ADDITIVE))
-            }
+            SurfaceMode::EqualAdditive { stencil } => (equal, if stencil { unshadowed } else { None }, Some(BlendState::ADDITIVE)),
             SurfaceMode::EqualUnshadowed => (equal, unshadowed, None),
-            SurfaceMode::EqualSubtractShadowed => (
-                equal,
-                Some(StencilState::test(Compare::NotEqual, 0)),
-                Some(BlendState { reverse_subtract: true, ..BlendState::ADDITIVE }),
-            ),
+            SurfaceMode::EqualSubtractShadowed => {
+                (equal, Some(StencilState::test(Compare::NotEqual, 0)), Some(BlendState { reverse_subtract: true, ..BlendState::ADDITIVE }))
+            }
             SurfaceMode::Blend { premultiplied } => {
                 let src = if premultiplied { Factor::One } else { Factor::SrcAlpha };
                 let blend = BlendState {
