@@ -5,7 +5,7 @@
 #   tools/bench-blender.sh [SAMPLES]
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
-script="$here/../shared/reference/blender/bake_lightmap.py"
+script="$here/tools/blender/bake_lightmap.py"
 samples="${1:-256}"
 if ! command -v blender >/dev/null; then
     echo "blender is not installed (apt-get install -y blender python3-numpy); skipping the Cycles bake"

@@ -361,7 +361,7 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
     Ok(serde_json::json!({"frames": rows, "silhouette_mtriangles_per_s": mtps, "closed": mesh.closed}))
 }
 
-/// The Cycles calibration scene of `../shared/reference/blender/`: a 4x4 m floor, a 1 m box at
+/// The Cycles calibration scene of `tools/blender/bake_lightmap.py`: a 4x4 m floor, a 1 m box at
 /// its centre, albedo 0.8, one point light of 79.58 W/sr (Blender's 1000 W) at glTF
 /// (1.5, 2.0, -0.5), baked; `boxes` more boxes around it grow the scene.
 pub fn calibration_scene(boxes: usize) -> kiln_scene::Scene {
@@ -437,7 +437,7 @@ fn bench_bake() -> anyhow::Result<serde_json::Value> {
         let default = samples == BakeOptions::default().indirect_samples && filter == BakeOptions::default().indirect_filter;
         rows.push(serde_json::json!({"samples": samples, "filter_radius": filter, "default": default, "seconds": secs, "rms_error": rms, "rays": b.stats.rays, "texels": b.stats.texels, "speedup_vs_cycles_256spp": vs}));
     }
-    println!("Cycles (../shared/reference/blender, 2 cores): 256 samples 8.9-10.2 s at 0.79% RMS; 64 samples 1.4-2.8 s at 1.8%");
+    println!("Cycles (tools/blender/bake_lightmap.py, 2 cores): 256 samples 8.9-10.2 s at 0.79% RMS; 64 samples 1.4-2.8 s at 1.8%");
     println!("\n{:<34} {:>8} {:>12} {:>10}", "scaling (64 rays/texel/bounce)", "s", "texels", "triangles");
     let mut scaling = Vec::new();
     for (tpu, boxes) in [(32.0, 0usize), (64.0, 0), (128.0, 0), (64.0, 50), (64.0, 400)] {
