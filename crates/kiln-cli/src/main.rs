@@ -8,6 +8,7 @@ mod info;
 mod output;
 mod render;
 mod view;
+mod web;
 
 use clap::{Parser, Subcommand};
 
@@ -32,6 +33,8 @@ enum Command {
     View(view::ViewArgs),
     /// The standard benchmarks (import, render modes, skinning, shadows, bake, prebaked, demo), side by side
     Bench(bench::BenchArgs),
+    /// Write a folder with a WebGL1 page that draws the baked world as kiln render does (opens from file://)
+    Web(web::WebArgs),
 }
 
 fn main() {
@@ -44,6 +47,7 @@ fn main() {
         Command::Demo(a) => demo::run(a),
         Command::View(a) => view::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Web(a) => web::run(a),
     };
     if let Err(e) = result {
         // One line with the cause first; any detail (shader logs) follows on later lines.

@@ -1,0 +1,153 @@
+//! `kiln web`: a folder with a WebGL1 page that draws the baked world as `kiln render` does,
+//! from kiln-render's own GLSL ES 1.00 sources (GLES2 is WebGL1).
+//!
+//! The folder holds `index.html`, `kiln.js` (the small WebGL1 renderer: it composes the
+//! programs from the recipes with `kiln_gl::compose_source`'s rule, draws the base pass into
+//! a linear target and resolves it) and `data.js` (the scene, shader chunks and first frame,
+//! assigned to `window.KILN`). It opens from `file://`: no server, no network, no build step.
+
+mod export;
+
+use crate::args;
+use crate::render::{self, RenderArgs};
+use anyhow::Context;
+use clap::Args;
+use glam::Vec3;
+use kiln_render::{Renderer, ToneMap};
+use std::path::{Path, PathBuf};
+
+const INDEX_HTML: &str = include_str!("page/index.html");
+const KILN_JS: &str = include_str!("page/kiln.js");
+
+#[derive(Args)]
+#[command(after_help = "\
+The page draws what `kiln render` draws for a baked world of static geometry whose lights are \
+baked or mixed (lightmaps, base colour and emissive textures, alpha masks, exposure, tone \
+curve, background). Dynamic lights, blended surfaces, dynamic or skinned geometry and \
+orthographic cameras are refused with the reason, for now.
+
+Open DIR/index.html in a browser (file:// works) or publish DIR as it is on any static web \
+server. Drag to orbit, wheel to zoom, H hides the frame time. The browser window's size is the \
+canvas size; at --size it shows kiln render's frame. document.title says `kiln: ready` once \
+the first frame is drawn, `kiln: error: ...` with the cause otherwise.")]
+pub struct WebArgs {
+    /// The baked glTF 2.0 scene (.gltf or .glb, from `kiln bake`)
+    pub scene: PathBuf,
+    /// The folder to write index.html, kiln.js and data.js into (made if missing)
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// The frame kiln render would draw: its aspect and the size the exposure is metered at
+    /// (the page itself fills the browser window)
+    #[arg(long, default_value = "640x480", value_parser = args::size)]
+    pub size: (u32, u32),
+    /// Camera position X,Y,Z (world units). Without it the camera frames the scene's bounds
+    #[arg(long, value_parser = args::vec3, allow_hyphen_values = true)]
+    pub eye: Option<Vec3>,
+    /// Point the camera looks at, X,Y,Z (default: the centre of the scene's bounds); orbit
+    /// controls turn about it
+    #[arg(long, value_parser = args::vec3, allow_hyphen_values = true)]
+    pub target: Option<Vec3>,
+    /// Up direction X,Y,Z
+    #[arg(long, default_value = "0,1,0", value_parser = args::vec3, allow_hyphen_values = true)]
+    pub up: Vec3,
+    /// Vertical field of view in degrees
+    #[arg(long, default_value_t = 50.0)]
+    pub fov_y: f32,
+    /// Near plane distance (default: 1/1000 of the scene's bounding radius); the far plane is at infinity
+    #[arg(long)]
+    pub near: Option<f32>,
+    /// Use a camera from the file, by name or index
+    #[arg(long, conflicts_with = "eye")]
+    pub camera: Option<String>,
+    /// Colour where nothing is drawn: R,G,B[,A] in 0..1, or "transparent"
+    #[arg(long, default_value = "0.05,0.05,0.06,1", value_parser = args::background)]
+    pub background: [f32; 4],
+    /// Exposure: `auto` (metered as kiln render meters it, on a headless GL context) or stops EV
+    #[arg(long, default_value = "auto", value_parser = args::exposure, allow_hyphen_values = true)]
+    pub exposure: args::Exposure,
+    /// Physical camera exposure instead: EV100
+    #[arg(long, conflicts_with = "exposure", allow_hyphen_values = true)]
+    pub ev100: Option<f32>,
+    /// The tone curve
+    #[arg(long, value_enum, default_value_t = ToneMap::Neutral)]
+    pub tonemap: ToneMap,
+    /// Animation time in the file's own time units (see kiln render; animated nodes are
+    /// dynamic, which the page does not draw yet)
+    #[arg(long, allow_hyphen_values = true)]
+    pub time: Option<f32>,
+    /// The clip to play, by name or index
+    #[arg(long)]
+    pub animation: Option<String>,
+    /// Wrap times past a clip's end back to its start
+    #[arg(long = "loop")]
+    pub looping: bool,
+    #[command(flatten)]
+    pub files: args::FileAccess,
+}
+
+impl WebArgs {
+    /// The same request as `kiln render` flags, so the scene, camera and frame are chosen by
+    /// the very code that chooses them for `kiln render`.
+    fn render_args(&self) -> RenderArgs {
+        let mut r = RenderArgs::for_view(self.scene.clone(), Vec::new(), self.time, self.files.clone());
+        r.size = self.size;
+        r.eye = self.eye;
+        r.target = self.target;
+        r.up = self.up;
+        r.fov_y = self.fov_y;
+        r.near = self.near;
+        r.camera = self.camera.clone();
+        r.background = self.background;
+        r.exposure = self.exposure;
+        r.ev100 = self.ev100;
+        r.tonemap = self.tonemap;
+        r.animation = self.animation.clone();
+        r.looping = self.looping;
+        r
+    }
+}
+
+pub fn run(a: WebArgs) -> anyhow::Result<()> {
+    let r = a.render_args();
+    let scene = render::build_scene(&r)?;
+    let camera = render::choose_camera(&r, &scene)?;
+    let mut frame = render::frame_settings(&r, camera);
+    frame.ambient = kiln_render::default_ambient(&scene);
+    // With --eye the camera looks at --target or, as kiln render's does, the bounds' centre.
+    let looked_at = a.eye.map(|_| a.target.unwrap_or_else(|| export::scene_centre(&scene)));
+    let target = export::orbit_target(&camera, looked_at, &scene);
+    if a.exposure == args::Exposure::Auto && a.ev100.is_none() {
+        frame.exposure_ev = metered_exposure(&scene, &frame)?;
+    }
+    let data = export::page_data(&scene, &export::FirstFrame { frame: &frame, target })?;
+    std::fs::create_dir_all(&a.output).with_context(|| format!("{}: cannot make the folder", a.output.display()))?;
+    let data_js = format!("// kiln web: the scene, shader chunks and first frame of {}\nwindow.KILN = {};\n", file_name(&a.scene), data);
+    crate::output::write_atomically(&a.output.join("data.js"), data_js.as_bytes())?;
+    crate::output::write_atomically(&a.output.join("kiln.js"), KILN_JS.as_bytes())?;
+    crate::output::write_atomically(&a.output.join("index.html"), INDEX_HTML.as_bytes())?;
+    eprintln!(
+        "kiln: web: wrote {} (data.js {} KiB, kiln.js {} bytes); open it in a browser or publish the folder",
+        a.output.join("index.html").display(),
+        data_js.len() / 1024,
+        KILN_JS.len()
+    );
+    Ok(())
+}
+
+/// `--exposure auto`: the EV kiln render picks for the same frame, metered on a headless GL
+/// context; 0 EV (with a warning) where there is none.
+fn metered_exposure(scene: &kiln_scene::Scene, frame: &kiln_render::FrameSettings) -> anyhow::Result<f32> {
+    let (_ctx, mut renderer) = match Renderer::headless() {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("kiln: warning: no headless GL context to meter the exposure ({e}); the page uses EV 0 (pass --exposure EV)");
+            return Ok(0.0);
+        }
+    };
+    let gpu = renderer.upload(scene)?;
+    render::auto_exposure(&mut renderer, scene, &gpu, frame)
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+}
