@@ -1,0 +1,190 @@
+//! `kiln web` in a real browser: headless Chromium (SwiftShader's WebGL1) opens the page from
+//! file://, says `kiln: ready`, and its first frame matches `kiln render` of the same baked
+//! file, camera, size and exposure away from geometric and colour edges.
+
+mod common;
+use common::{run_ok, scratch, GltfBuilder};
+use glam::Vec3;
+use kiln_testkit::{cast_camera, dilate, load_png_rgba, OracleCamera, RayScene};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const W: u32 = 320;
+const H: u32 = 240;
+const CAMERA: [&str; 8] = ["--eye", "4,3.5,5", "--target", "0,0.4,0", "--fov-y", "50", "--near", "0.05"];
+
+fn chromium() -> Option<&'static str> {
+    for name in ["chromium", "chromium-browser"] {
+        if Command::new("sh").args(["-c", &format!("command -v {name}")]).output().is_ok_and(|o| o.status.success()) {
+            return Some(name);
+        }
+    }
+    assert!(std::env::var_os("CI").is_none(), "chromium is missing in CI (.ci/run installs the Debian package chromium)");
+    eprintln!("skipping: chromium is not installed (apt-get install chromium)");
+    None
+}
+
+/// A 64x64 texture of soft stripes (sRGB), so filtering differences stay small.
+fn write_texture(dir: &Path) {
+    let img = image::RgbaImage::from_fn(64, 64, |x, y| {
+        let t = ((x as f32 / 64.0 * std::f32::consts::TAU * 2.0).sin() * 0.5 + 0.5) * 0.6 + 0.3;
+        image::Rgba([(230.0 * t) as u8, (200.0 - y as f32) as u8, (120.0 + 100.0 * (1.0 - t)) as u8, 255])
+    });
+    img.save(dir.join("stripes.png")).unwrap();
+}
+
+/// A floor, a textured box, a baked light and a mixed one (two lightmap layers in the base
+/// pass), baked quickly.
+fn baked_scene(dir: &Path) -> PathBuf {
+    write_texture(dir);
+    let mut g = GltfBuilder::default();
+    g.push("images", json!({"uri": "stripes.png"}));
+    g.push("samplers", json!({"magFilter": 9729, "minFilter": 9987, "wrapS": 10497, "wrapT": 10497}));
+    g.push("textures", json!({"source": 0, "sampler": 0}));
+    let grey = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.8, 0.8, 1.0]}}));
+    let textured = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}));
+    let quad = |g: &mut GltfBuilder, p: &[f32], n: [f32; 3], m: usize| {
+        let pos = g.floats(p, 3);
+        let nrm = g.floats(&n.repeat(4), 3);
+        let uv = g.floats(&[0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 0.0], 2);
+        let idx = g.indices_u16(&[0, 1, 2, 0, 2, 3]);
+        json!({"attributes": {"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv}, "indices": idx, "material": m})
+    };
+    let floor = quad(&mut g, &[-3.0, 0.0, -3.0, -3.0, 0.0, 3.0, 3.0, 0.0, 3.0, 3.0, 0.0, -3.0], [0.0, 1.0, 0.0], grey);
+    let mesh = g.push("meshes", json!({"primitives": [floor]}));
+    g.push("nodes", json!({"mesh": mesh}));
+    let (l, h) = (0.5f32, 1.0f32);
+    let faces: [([f32; 12], [f32; 3]); 5] = [
+        ([-l, h, -l, -l, h, l, l, h, l, l, h, -l], [0.0, 1.0, 0.0]),
+        ([-l, 0.0, l, l, 0.0, l, l, h, l, -l, h, l], [0.0, 0.0, 1.0]),
+        ([l, 0.0, -l, -l, 0.0, -l, -l, h, -l, l, h, -l], [0.0, 0.0, -1.0]),
+        ([l, 0.0, l, l, 0.0, -l, l, h, -l, l, h, l], [1.0, 0.0, 0.0]),
+        ([-l, 0.0, -l, -l, 0.0, l, -l, h, l, -l, h, -l], [-1.0, 0.0, 0.0]),
+    ];
+    let prims: Vec<_> = faces.iter().map(|(p, n)| quad(&mut g, p, *n, textured)).collect();
+    let boxm = g.push("meshes", json!({"primitives": prims}));
+    g.push("nodes", json!({"mesh": boxm, "translation": [0.3, 0.0, -0.2]}));
+    g.json["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+    g.json["extensions"] = json!({"KHR_lights_punctual": {"lights": [
+        {"type": "point", "intensity": 12.0, "color": [1.0, 0.9, 0.8], "extras": {"light_mode": "baked"}},
+        {"type": "point", "intensity": 8.0, "color": [0.7, 0.8, 1.0], "extras": {"light_mode": "mixed"}}
+    ]}});
+    g.push("nodes", json!({"translation": [-1.5, 2.5, 1.0], "extensions": {"KHR_lights_punctual": {"light": 0}}}));
+    g.push("nodes", json!({"translation": [2.0, 2.0, -1.5], "extensions": {"KHR_lights_punctual": {"light": 1}}}));
+    let src = g.write(dir, "scene");
+    let out = dir.join("scene.baked.glb");
+    let quick = ["--texels-per-unit", "8", "--samples", "16", "--area-samples", "8", "--bounces", "1", "--no-world-maps"];
+    run_ok(&[&["bake", src.to_str().unwrap(), "-o", out.to_str().unwrap()][..], &quick[..]].concat(), &[]);
+    out
+}
+
+/// The EV `kiln: exposure: auto picked EV ...` reports.
+fn picked_ev(stderr: &[u8]) -> String {
+    let s = String::from_utf8_lossy(stderr);
+    let line = s.lines().find(|l| l.contains("auto picked EV")).unwrap_or_else(|| panic!("no exposure line in:\n{s}"));
+    line.split_whitespace().nth(5).unwrap().to_string()
+}
+
+/// Opens the page headless (with `extra` flags); returns (document.title, the screenshot's RGBA).
+fn screenshot(browser: &str, page: &Path, shot: &Path, extra: &[&str]) -> (String, Vec<u8>) {
+    let url = format!("file://{}?hud=0", page.display());
+    let out = Command::new(browser)
+        .args(["--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-gpu-sandbox"])
+        .args(extra)
+        .args(["--hide-scrollbars", "--force-device-scale-factor=1", "--virtual-time-budget=10000"])
+        .arg(format!("--window-size={W},{H}"))
+        .arg(format!("--screenshot={}", shot.display()))
+        .args(["--dump-dom", &url])
+        .output()
+        .expect("chromium runs");
+    let dom = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "chromium failed:\n{dom}\n{}", String::from_utf8_lossy(&out.stderr));
+    let title = dom.split("<title>").nth(1).and_then(|t| t.split("</title>").next()).unwrap_or("(no title)").to_string();
+    let (w, h, rgba) = load_png_rgba(shot);
+    assert_eq!((w, h), (W, H), "the screenshot is the window's size");
+    (title, rgba)
+}
+
+/// Pixels next to a strong colour change in `rgba` (texture and shadow edges).
+fn colour_edges(rgba: &[u8]) -> Vec<bool> {
+    let px = |x: u32, y: u32| &rgba[((y * W + x) * 4) as usize..][..3];
+    let mut mask = vec![false; (W * H) as usize];
+    for y in 0..H {
+        for x in 0..W {
+            let here = px(x, y);
+            let neighbours = [(x.saturating_sub(1), y), ((x + 1).min(W - 1), y), (x, y.saturating_sub(1)), (x, (y + 1).min(H - 1))];
+            mask[(y * W + x) as usize] = neighbours.iter().any(|&(nx, ny)| {
+                let there = px(nx, ny);
+                (0..3).any(|c| (here[c] as i32 - there[c] as i32).abs() > 24)
+            });
+        }
+    }
+    mask
+}
+
+#[test]
+fn the_page_draws_kiln_renders_frame_in_headless_chromium() {
+    let Some(browser) = chromium() else { return };
+    let dir = scratch("web");
+    let file = baked_scene(&dir);
+    let size = format!("{W}x{H}");
+    let reference = dir.join("render.png");
+    let rendered =
+        run_ok(&[&["render", file.to_str().unwrap(), "-o", reference.to_str().unwrap(), "--size", &size][..], &CAMERA[..]].concat(), &[]);
+    let site = dir.join("site");
+    let web = run_ok(&[&["web", file.to_str().unwrap(), "-o", site.to_str().unwrap(), "--size", &size][..], &CAMERA[..]].concat(), &[]);
+    assert_eq!(picked_ev(&web.stderr), picked_ev(&rendered.stderr), "kiln web meters the exposure kiln render picks");
+    for f in ["index.html", "kiln.js", "data.js"] {
+        assert!(site.join(f).is_file(), "kiln web wrote {f}");
+    }
+    let (title, page) = screenshot(browser, &site.join("index.html"), &dir.join("page.png"), &[]);
+    assert_eq!(title, "kiln: ready", "the page's title after its first frame");
+
+    let (_, _, want) = load_png_rgba(&reference);
+    let scene = kiln_scene::load(&file, &Default::default()).unwrap();
+    let camera = OracleCamera {
+        eye: Vec3::new(4.0, 3.5, 5.0),
+        target: Vec3::new(0.0, 0.4, 0.0),
+        up: Vec3::Y,
+        fov_y: 50f32.to_radians(),
+        near: 0.05,
+        width: W,
+        height: H,
+    };
+    let oracle = cast_camera(&RayScene::new(&scene), &camera);
+    let geometric = dilate(&oracle.edge_mask(), W, H, 1);
+    let colour = dilate(&colour_edges(&want), W, H, 1);
+    let (mut compared, mut covered, mut close, mut worst) = (0usize, 0usize, 0usize, 0i32);
+    for i in 0..(W * H) as usize {
+        if geometric[i] || colour[i] {
+            continue;
+        }
+        let d = (0..3).map(|c| (page[i * 4 + c] as i32 - want[i * 4 + c] as i32).abs()).max().unwrap();
+        compared += 1;
+        covered += oracle.hits[i].is_some() as usize;
+        close += (d <= 8) as usize;
+        worst = worst.max(d);
+    }
+    let fraction = close as f64 / compared as f64;
+    eprintln!("web: {close}/{compared} pixels off edges within 8/255 of kiln render ({:.3}%), worst {worst}/255", fraction * 100.0);
+    assert!(compared as f64 > 0.8 * (W * H) as f64, "the edge masks left only {compared} pixels");
+    assert!(covered as f64 > 0.3 * compared as f64, "only {covered} compared pixels show the scene");
+    assert!(fraction >= 0.98, "only {:.3}% of the pixels off edges are within 8/255 of kiln render", fraction * 100.0);
+}
+
+#[test]
+fn the_page_says_why_it_cannot_draw() {
+    let Some(browser) = chromium() else { return };
+    let dir = scratch("web-error");
+    let site = dir.join("site");
+    // An unbaked file is refused with its reason, before anything is written.
+    let baked = baked_scene(&dir);
+    let out = common::kiln().args(["web", dir.join("scene.gltf").to_str().unwrap(), "-o", site.to_str().unwrap()]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && stderr.contains("bake the file first"), "{stderr}");
+    assert!(!site.exists(), "nothing written for a refused file");
+    run_ok(&[&["web", baked.to_str().unwrap(), "-o", site.to_str().unwrap(), "--exposure", "0"][..], &CAMERA[..]].concat(), &[]);
+    let (title, _) = screenshot(browser, &site.join("index.html"), &dir.join("page.png"), &["--disable-3d-apis"]);
+    assert!(title.starts_with("kiln: error: no WebGL"), "title {title:?}");
+}
