@@ -140,6 +140,37 @@ fn check(case: &Case) -> String {
                 case.name,
                 out.display()
             );
+            // The same light in the lit path, where volumes end at the light's reach and each
+            // caster's volume is scissored (or skipped) by where its shadow can fall: shadowed
+            // pixels are black, lit ones lit.
+            let light_view = dir.join(format!("{config}-light{li}-view.png"));
+            let mask_flags = args.iter().position(|a| *a == "shadow-mask").unwrap();
+            args[mask_flags] = "light";
+            args[3] = light_view.to_str().unwrap();
+            args.extend(["--exposure", "0", "--tonemap", "none"]);
+            run_ok(&args, env);
+            let (_, _, rgba) = load_png_rgba(&light_view);
+            let (mut shadowed, mut shadowed_lit, mut lit_n, mut lit_dark) = (0, 0, 0, 0);
+            for ((l, p), edge) in lit.iter().zip(rgba.chunks_exact(4)).zip(oracle.excluded.iter()) {
+                let bright = p[0].max(p[1]).max(p[2]);
+                match (l, *edge) {
+                    (Some(false), false) => {
+                        shadowed += 1;
+                        shadowed_lit += (bright > 2) as usize;
+                    }
+                    (Some(true), false) => {
+                        lit_n += 1;
+                        lit_dark += (bright <= 2) as usize;
+                    }
+                    _ => {}
+                }
+            }
+            assert!(
+                shadowed_lit * 100 <= shadowed && lit_dark * 50 <= lit_n,
+                "{} [{config}] light {li}: in the light view {shadowed_lit}/{shadowed} shadowed pixels are lit and {lit_dark}/{lit_n} lit ones dark (see {})",
+                case.name,
+                light_view.display()
+            );
         }
     }
     last_stats

@@ -50,5 +50,9 @@ pub const BINDINGS_EIGHT_INFLUENCES: &[(u32, &str)] = &[
 
 /// The bindings for a primitive with `influences` joints per vertex.
 pub fn bindings(influences: u8) -> &'static [(u32, &'static str)] {
-    if influences > 4 { BINDINGS_EIGHT_INFLUENCES } else { BINDINGS }
+    if influences > 4 {
+        BINDINGS_EIGHT_INFLUENCES
+    } else {
+        BINDINGS
+    }
 }

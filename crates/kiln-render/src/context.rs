@@ -125,26 +125,46 @@ impl<'a> FrameCtx<'a> {
         (casters == Casters::All || d.dynamic) && self.lights[light].reaches(&d.sphere)
     }
 
-    /// Does any opaque draw cast a volume for light `light` among `casters`?
+    /// Does any opaque draw cast a volume for light `light` among `casters` whose shadow can
+    /// reach the screen? (While scissoring; without, any caster in the light's reach counts.)
     pub fn any_caster(&self, casters: Casters, light: usize) -> bool {
-        self.draws.opaque.iter().any(|d| self.casts(casters, light, d))
+        let seen = |d: &Draw| !self.settings.scissor || self.caster_rect(light, d).is_some();
+        self.draws.opaque.iter().any(|d| self.casts(casters, light, d) && seen(d))
     }
 
     /// The screen rectangle where light `light`'s volumes from `casters` can shadow the
     /// scene, inside the light's own rectangle; `None` where they shadow nothing on screen.
     pub fn volume_rect(&self, light: usize, casters: Casters) -> Option<Rect> {
+        let spheres: Vec<(Vec3, f32)> =
+            self.draws.opaque.iter().filter(|d| self.casts(casters, light, d)).map(|d| (d.sphere.center, d.sphere.radius)).collect();
+        self.shadow_rect(light, &spheres)
+    }
+
+    /// The screen rectangle where one caster's shadow from light `light` can fall, inside the
+    /// light's own rectangle; `None` where it falls nowhere on screen.
+    pub fn caster_rect(&self, light: usize, d: &Draw) -> Option<Rect> {
+        self.shadow_rect(light, &[(d.sphere.center, d.sphere.radius)])
+    }
+
+    fn shadow_rect(&self, light: usize, spheres: &[(Vec3, f32)]) -> Option<Rect> {
         let l = &self.lights[light];
-        let spheres: Vec<(Vec3, f32)> = self
-            .draws
-            .opaque
-            .iter()
-            .filter(|d| self.casts(casters, light, d))
-            .map(|d| (d.sphere.center, d.sphere.radius))
-            .collect();
-        let b = self.scene.bounds();
         let (w, h) = (self.settings.width, self.settings.height);
-        let tight = kiln_shadow::shadow_scissor(&self.constants.view_proj, l.world, &spheres, (b.min, b.max), w, h)?;
+        let tight = kiln_shadow::shadow_scissor(&self.constants.view_proj, l.world, spheres, self.receivers(light), w, h)?;
         kiln_shadow::intersect(tight, to_scissor(l.scissor?)).map(to_rect)
+    }
+
+    /// The box that can receive light `light`'s shadows: the scene's bounds, cut to the box
+    /// around the light's reach (nothing past it is lit by the light).
+    fn receivers(&self, light: usize) -> (Vec3, Vec3) {
+        let b = self.scene.bounds();
+        let l = &self.lights[light];
+        if l.world.w == 0.0 || !l.reach.is_finite() {
+            return (b.min, b.max);
+        }
+        let (c, r) = (l.world.truncate(), Vec3::splat(l.reach));
+        let (lo, hi) = (b.min.max(c - r), b.max.min(c + r));
+        // A light whose reach misses the scene's box still needs a valid (empty-ish) box.
+        (lo.min(hi), hi)
     }
 
     /// The eye and the near-plane rectangle around it, for the z-fail test.

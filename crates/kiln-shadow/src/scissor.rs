@@ -101,6 +101,48 @@ mod tests {
         assert!((1.0 + 0.5 * d + 0.25 * d * d - 20.0).abs() < 1e-3);
     }
 
+    /// Every receiver point whose segment to the light crosses the caster's sphere projects
+    /// inside the shadow scissor: for a light below the caster's top (the shadow runs far
+    /// along the floor), beside it, and for a directional light.
+    #[test]
+    fn shadow_scissor_holds_every_shadowed_receiver_point() {
+        let view = Mat4::look_at_rh(Vec3::new(0.5, 4.5, 5.0), Vec3::ZERO, Vec3::Y);
+        let vp = Mat4::perspective_rh_gl(50f32.to_radians(), 4.0 / 3.0, 0.05, 100.0) * view;
+        let receivers = (Vec3::new(-5.0, 0.0, -5.0), Vec3::new(5.0, 1.4, 5.0));
+        let (c, r) = (Vec3::new(1.2, 0.7, 0.0), 0.9);
+        for light in [Vec4::new(0.0, 1.2, 0.1, 1.0), Vec4::new(-2.5, 3.0, 2.0, 1.0), Vec3::new(-1.0, 2.0, 0.5).normalize().extend(0.0)] {
+            let rect = shadow_scissor(&vp, light, &[(c, r)], receivers, 160, 120).expect("the shadow is on screen");
+            let mut checked = 0;
+            for i in 0..=100 {
+                for k in 0..=100 {
+                    let p = Vec3::new(-5.0 + i as f32 * 0.1, 0.0, -5.0 + k as f32 * 0.1);
+                    let (from, dir) = if light.w == 0.0 { (p, light.truncate()) } else { (p, light.truncate() - p) };
+                    let len = if light.w == 0.0 { 100.0 } else { dir.length() };
+                    let dir = dir / dir.length();
+                    let t = (c - from).dot(dir).clamp(0.0, len);
+                    if (from + dir * t - c).length() > r {
+                        continue; // lit
+                    }
+                    let clip = vp * p.extend(1.0);
+                    if clip.w <= 0.0 {
+                        continue;
+                    }
+                    let px = ((clip.x / clip.w * 0.5 + 0.5) * 160.0, (clip.y / clip.w * 0.5 + 0.5) * 120.0);
+                    if px.0 < 0.0 || px.1 < 0.0 || px.0 >= 160.0 || px.1 >= 120.0 {
+                        continue;
+                    }
+                    checked += 1;
+                    let inside = px.0 >= rect.x as f32 - 1.0
+                        && px.0 <= (rect.x + rect.width) as f32 + 1.0
+                        && px.1 >= rect.y as f32 - 1.0
+                        && px.1 <= (rect.y + rect.height) as f32 + 1.0;
+                    assert!(inside, "light {light}: shadowed floor point {p} at pixel {px:?} is outside {rect:?}");
+                }
+            }
+            assert!(checked > 50, "light {light}: too few shadowed points to test ({checked})");
+        }
+    }
+
     #[test]
     fn scissor_bounds_the_projected_sphere() {
         let view = Mat4::look_at_rh(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, Vec3::Y);
@@ -118,10 +160,12 @@ mod tests {
 }
 
 /// The screen rectangle where the shadows of `casters` (bounding spheres) can fall on
-/// receivers inside `receivers` (the scene's bounding box): each caster's box, and its corners
-/// pushed away from the light until they leave the receivers' box, projected. Much tighter
-/// than the light's own reach when only a few small dynamic casters cast. `None`: nothing on
-/// screen; full screen when something lies behind the eye.
+/// receivers inside `receivers` (a box: the scene's bounds, or less). Conservative: each
+/// caster's shadow lies inside the cone (a cylinder for a directional light) that its sphere
+/// casts from the light, between the sphere and the box's farthest corner, and inside the
+/// box; the rectangle bounds both projections. Much tighter than the light's own reach when
+/// only a few small dynamic casters cast. `None`: nothing on screen; full screen when
+/// something lies behind the eye.
 pub fn shadow_scissor(
     view_proj: &Mat4,
     light: Vec4,
@@ -132,35 +176,83 @@ pub fn shadow_scissor(
 ) -> Option<ScissorRect> {
     let full = ScissorRect { x: 0, y: 0, width: width as i32, height: height as i32 };
     let (lo, hi) = receivers;
-    let mut points = Vec::with_capacity(casters.len() * 16);
+    let corners: Vec<Vec3> = (0..8)
+        .map(|i| {
+            Vec3::new(if i & 1 == 0 { lo.x } else { hi.x }, if i & 2 == 0 { lo.y } else { hi.y }, if i & 4 == 0 { lo.z } else { hi.z })
+        })
+        .collect();
+    let mut points = Vec::with_capacity(casters.len() * 2 * CONE_SIDES);
     for &(c, r) in casters {
-        for i in 0..8 {
-            let corner = c + Vec3::new(if i & 1 == 0 { -r } else { r }, if i & 2 == 0 { -r } else { r }, if i & 4 == 0 { -r } else { r });
-            points.push(corner);
-            let dir = if light.w == 0.0 { -light.truncate() } else { corner - light.truncate() };
-            if dir.length_squared() == 0.0 {
-                return Some(full);
-            }
-            // Where the ray from the corner away from the light leaves the receivers' box.
-            let inv = dir.recip();
-            let (t0, t1) = ((lo - corner) * inv, (hi - corner) * inv);
-            let t_exit = t0.max(t1).min_element();
-            if t_exit.is_finite() && t_exit > 0.0 {
-                points.push(corner + dir * t_exit);
-            }
+        if !shadow_hull(light, c, r, &corners, &mut points) {
+            return Some(full);
         }
+    }
+    let shadows = screen_bounds(view_proj, &points)?;
+    let box_bounds = screen_bounds(view_proj, &corners)?;
+    let (lo, hi) = (shadows.0.max(box_bounds.0), shadows.1.min(box_bounds.1));
+    pixel_rect(lo, hi, width, height)
+}
+
+/// Sides of the polygon that stands for a shadow cone's circular cross-section.
+const CONE_SIDES: usize = 8;
+
+/// Pushes the corners of a convex hull of one caster's shadow: its cone or cylinder from the
+/// sphere (`c`, `r`) out to the farthest of `corners`, with a polygonal cross-section drawn
+/// around the circle. False when the light lies inside the sphere (the shadow may go anywhere).
+fn shadow_hull(light: Vec4, c: Vec3, r: f32, corners: &[Vec3], out: &mut Vec<Vec3>) -> bool {
+    // A regular polygon around a circle of radius 1 has its corners at 1 / cos(pi / n).
+    let widen = 1.0 / (std::f32::consts::PI / CONE_SIDES as f32).cos();
+    let ring = |centre: Vec3, axis: Vec3, radius: f32, out: &mut Vec<Vec3>| {
+        let (u, v) = axis.any_orthonormal_pair();
+        for k in 0..CONE_SIDES {
+            let a = k as f32 / CONE_SIDES as f32 * std::f32::consts::TAU;
+            out.push(centre + (u * a.cos() + v * a.sin()) * radius * widen);
+        }
+    };
+    if light.w == 0.0 {
+        // Directional: a cylinder of radius r from just in front of the sphere, away from the
+        // light, past the far side of the box.
+        let away = -light.truncate().normalize_or_zero();
+        if away == Vec3::ZERO {
+            return false;
+        }
+        let far = corners.iter().map(|p| (*p - c).dot(away)).fold(r, f32::max);
+        ring(c - away * r, away, r, out);
+        ring(c + away * far, away, r, out);
+        return true;
+    }
+    let l = light.truncate();
+    let to_c = c - l;
+    let d = to_c.length();
+    if d <= r * 1.001 {
+        return false;
+    }
+    let axis = to_c / d;
+    let tan = r / (d * d - r * r).sqrt();
+    let near = d - r;
+    let far = corners.iter().map(|p| (*p - l).dot(axis)).fold(d + r, f32::max);
+    ring(l + axis * near, axis, near * tan, out);
+    ring(l + axis * far, axis, far * tan, out);
+    true
+}
+
+/// The NDC bounds of projected points; `None` for no points, the whole screen (-1..1) when
+/// one lies behind the eye.
+fn screen_bounds(view_proj: &Mat4, points: &[Vec3]) -> Option<(glam::Vec2, glam::Vec2)> {
+    if points.is_empty() {
+        return None;
     }
     let (mut min, mut max) = (glam::Vec2::splat(f32::INFINITY), glam::Vec2::splat(f32::NEG_INFINITY));
     for p in points {
         let clip = *view_proj * p.extend(1.0);
         if clip.w <= 1e-6 {
-            return Some(full);
+            return Some((glam::Vec2::splat(-1.0), glam::Vec2::splat(1.0)));
         }
         let ndc = glam::Vec2::new(clip.x, clip.y) / clip.w;
         min = min.min(ndc);
         max = max.max(ndc);
     }
-    pixel_rect(min, max, width, height)
+    Some((min, max))
 }
 
 /// The overlap of two rectangles, `None` when they do not meet.

@@ -52,7 +52,6 @@ impl Renderer {
         }
         Ok(())
     }
-
 }
 
 impl Targets {

@@ -29,6 +29,8 @@ pub struct FrameStats {
     pub volume_casters: usize,
     /// Of those, the ones counted with z-fail.
     pub zfail_casters: usize,
+    /// Casters within a light's reach whose shadow cannot reach the screen: no volume drawn.
+    pub culled_casters: usize,
     /// Silhouette quads extruded, summed over lights.
     pub silhouette_quads: usize,
     /// Pixels covered by the scissors of the scissored steps, summed.
@@ -126,7 +128,11 @@ impl Renderer {
     /// The format light accumulates in: half float where the GPU renders to it, else RGBA8
     /// (linear, so dark gradients band; the GLES2 minimum has nothing better).
     pub fn accumulation_format(&self) -> ColorFormat {
-        if self.caps.half_float_target() { ColorFormat::Rgba16F } else { ColorFormat::Rgba8 }
+        if self.caps.half_float_target() {
+            ColorFormat::Rgba16F
+        } else {
+            ColorFormat::Rgba8
+        }
     }
 
     /// Renders one frame and returns RGBA8 pixels, row 0 at the top.

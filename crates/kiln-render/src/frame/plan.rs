@@ -115,9 +115,9 @@ pub struct LightFacts {
     pub mode: LightMode,
     /// Some of its reach is on screen.
     pub on_screen: bool,
-    /// Some opaque draw within its reach casts (any instance / dynamic instances only).
+    /// Some opaque draw within its reach casts a shadow that can reach the screen.
     pub casters_all: bool,
-    /// Some dynamic opaque draw within its reach casts.
+    /// Some dynamic opaque draw within its reach casts a shadow that can reach the screen.
     pub casters_dynamic: bool,
     /// The baked file has a lightmap layer of its own for it.
     pub layered: bool,
@@ -190,7 +190,11 @@ impl PlanInput {
 
     /// The clip of a light's own pass.
     fn light_clip(&self, light: usize) -> Clip {
-        if self.scissor { Clip::Light(light) } else { Clip::None }
+        if self.scissor {
+            Clip::Light(light)
+        } else {
+            Clip::None
+        }
     }
 
     /// A light the scissor says is entirely off screen.
@@ -258,8 +262,7 @@ fn lit_frame(input: &PlanInput) -> Vec<Step> {
     let wanted = |i: usize| only.is_none_or(|n| n == i);
     let count = input.lights.len();
     // A light is shadowed when shadows are on and some caster lies within its reach.
-    let shadowed: Vec<bool> =
-        (0..count).map(|i| input.shadows && wanted(i) && input.lights[i].has_casters(input.casters)).collect();
+    let shadowed: Vec<bool> = (0..count).map(|i| input.shadows && wanted(i) && input.lights[i].has_casters(input.casters)).collect();
     let mut base_lights: Vec<usize> = (0..count).filter(|&i| !shadowed[i] && wanted(i)).collect();
     let extra_lights = base_lights.split_off(base_lights.len().min(MAX_BASE_LIGHTS));
     let additive: Vec<usize> = (0..count).filter(|&i| shadowed[i]).chain(extra_lights).collect();

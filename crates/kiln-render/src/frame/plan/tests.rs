@@ -33,7 +33,9 @@ fn outline(steps: &[Step]) -> Vec<String> {
                 let what = match (&shading.baked, shading.light_pass) {
                     (Some(BakedSource::Base { .. }), _) => "baked-base".to_string(),
                     (Some(BakedSource::Subtract { light }), _) => format!("subtract{light}"),
-                    (Some(BakedSource::Light { light, statics }), _) => format!("baked-light{light}{}", if *statics { "+static" } else { "" }),
+                    (Some(BakedSource::Light { light, statics }), _) => {
+                        format!("baked-light{light}{}", if *statics { "+static" } else { "" })
+                    }
                     (None, true) => format!("light{:?}", shading.lights),
                     (None, false) => format!("{:?}{:?}", shading.view, shading.lights),
                 };
@@ -119,10 +121,7 @@ fn the_one_light_view_lays_depth_flat_then_adds_only_that_light() {
         ["begin-accum", "Opaque:Flat[]:write", "volumes1:All:clear", "Opaque:light[1]:add@stencil0", "Blended:Final[1]:blend", "resolve"]
     );
     i.shadows = false;
-    assert_eq!(
-        outline(&plan(&i)),
-        ["begin-accum", "Opaque:Flat[1]:write", "Opaque:light[1]:add", "Blended:Final[1]:blend", "resolve"]
-    );
+    assert_eq!(outline(&plan(&i)), ["begin-accum", "Opaque:Flat[1]:write", "Opaque:light[1]:add", "Blended:Final[1]:blend", "resolve"]);
 }
 
 #[test]

@@ -92,19 +92,12 @@ impl FullscreenPass {
     /// for the last colour: counts of 7 and above).
     pub fn stencil_counts(&self, gl: &Gl, state: &mut StateCache) {
         self.flat.use_program();
-        let blend = BlendState {
-            reverse_subtract: false,
-            color: (Factor::SrcAlpha, Factor::OneMinusSrcAlpha),
-            alpha: (Factor::Zero, Factor::One),
-        };
+        let blend =
+            BlendState { reverse_subtract: false, color: (Factor::SrcAlpha, Factor::OneMinusSrcAlpha), alpha: (Factor::Zero, Factor::One) };
         for (i, c) in COUNT_COLORS.iter().enumerate() {
             let count = i as i32 + 1;
             let compare = if count < COUNT_COLORS.len() as i32 { Compare::Equal } else { Compare::LessEqual };
-            state.apply(&RenderState {
-                stencil: Some(StencilState::test(compare, count)),
-                blend: Some(blend),
-                ..RenderState::FULLSCREEN
-            });
+            state.apply(&RenderState { stencil: Some(StencilState::test(compare, count)), blend: Some(blend), ..RenderState::FULLSCREEN });
             self.flat.set_vec4("u_color", [c[0], c[1], c[2], 0.65]);
             self.draw(gl);
         }

@@ -5,6 +5,7 @@
 use crate::context::FrameCtx;
 use crate::draws::Draw;
 use crate::gpu_scene::CasterRef;
+use crate::lights::{to_rect, to_scissor};
 use crate::passes::ProgramRecipe;
 use crate::settings::Casters;
 use crate::shaders::Chunk;
@@ -18,6 +19,15 @@ use kiln_shadow::eye_may_be_in_shadow;
 const VERTEX: Chunk = Chunk { name: "volume.vert", source: include_str!("volume.vert") };
 const FRAGMENT: Chunk = Chunk { name: "volume.frag", source: include_str!("volume.frag") };
 const ATTRIBUTES: &[(u32, &str)] = &[(0, "a_position")];
+
+/// Finite volumes end this much past the light's reach, so that rounding never opens a gap
+/// inside it.
+const EXTRUSION_MARGIN: f32 = 1.05;
+
+/// The overlap of two rectangles.
+fn intersect(a: Rect, b: Rect) -> Option<Rect> {
+    kiln_shadow::intersect(to_scissor(a), to_scissor(b)).map(to_rect)
+}
 
 /// The pass's one program.
 pub fn recipes() -> Vec<ProgramRecipe> {
@@ -87,24 +97,35 @@ impl ShadowVolumePass {
     }
 
     fn bind(&self, ctx: &FrameCtx, light: usize, color: [f32; 4]) {
+        let l = &ctx.lights[light];
         self.program.use_program();
         self.program.set_mat4("u_viewProjection", &ctx.constants.view_proj.to_cols_array());
-        self.program.set_vec4("u_light", ctx.lights[light].world.to_array());
+        self.program.set_vec4("u_light", l.world.to_array());
         self.program.set_vec4("u_color", color);
+        // Past its reach a light adds less than half an 8-bit step: volumes may end there.
+        self.program.set_f32("u_reach", if l.reach.is_finite() { l.reach * EXTRUSION_MARGIN } else { 0.0 });
     }
 
     /// Counts light `light`'s volumes from `casters` into the stencil, rasterised only
-    /// inside `scissor`.
+    /// inside `scissor`. While scissoring, each caster's volume is scissored further to where
+    /// its own shadow can fall, and a caster whose shadow cannot reach the screen is skipped.
     pub fn count(&self, mut t: VolumeTarget, ctx: &FrameCtx, light: usize, casters: Casters, scissor: Option<Rect>) -> Result<(), GlError> {
         self.bind(ctx, light, [0.0; 4]);
         let eye = ctx.eye_sphere();
         let world = ctx.lights[light].world;
         for d in ctx.draws.opaque.iter().filter(|d| ctx.casts(casters, light, d)) {
-            let counting = if ctx.settings.force_zfail || eye_may_be_in_shadow(world, d.sphere, eye) {
-                Counting::ZFail
-            } else {
-                Counting::ZPass
+            let scissor = match scissor {
+                Some(step) => match ctx.caster_rect(light, d).and_then(|r| intersect(r, step)) {
+                    Some(r) => Some(r),
+                    None => {
+                        t.stats.culled_casters += 1;
+                        continue;
+                    }
+                },
+                None => None,
             };
+            let counting =
+                if ctx.settings.force_zfail || eye_may_be_in_shadow(world, d.sphere, eye) { Counting::ZFail } else { Counting::ZPass };
             let Some(quads) = self.draw_caster(&mut t, ctx, d, light, &counting.state(scissor), counting)? else {
                 continue;
             };

@@ -1,12 +1,16 @@
-// Shadow volume vertices: w = 1 vertices stay where they are, w = 0 vertices go to infinity
-// away from the light (Doom 3's trick: the CPU only chooses indices). With a far plane at
-// infinity nothing is clipped. u_light is the light in world space: position with w = 1, or
-// the direction towards a directional light with w = 0.
+// Shadow volume vertices: w = 1 vertices stay where they are, w = 0 vertices go away from the
+// light (Doom 3's trick: the CPU only chooses indices): to infinity, or, for a light of finite
+// reach u_reach (0: infinite), to just past that reach, where the light adds nothing, so the
+// volume covers fewer pixels. Each extruded vertex stays on the ray from the light through
+// its caster vertex and beyond it, so the sides stay planar and the volume closed. With a far
+// plane at infinity nothing is clipped. u_light is the light in world space: position with
+// w = 1, or the direction towards a directional light with w = 0.
 attribute vec4 a_position;
 
 uniform mat4 u_model;
 uniform mat4 u_viewProjection;
 uniform vec4 u_light;
+uniform float u_reach;
 
 invariant gl_Position;
 
@@ -14,6 +18,10 @@ void main() {
     vec4 world = u_model * vec4(a_position.xyz, 1.0);
     if (a_position.w > 0.5) {
         gl_Position = u_viewProjection * world;
+    } else if (u_reach > 0.0 && u_light.w > 0.5) {
+        vec3 d = world.xyz - u_light.xyz;
+        float len = max(length(d), 1e-6);
+        gl_Position = u_viewProjection * vec4(u_light.xyz + d * max(u_reach / len, 1.001), 1.0);
     } else {
         gl_Position = u_viewProjection * vec4(world.xyz * u_light.w - u_light.xyz, 0.0);
     }
