@@ -1,12 +1,14 @@
 //! The prebaked lighting a file written by `kiln bake` carries.
 
 use crate::LightMode;
-use glam::{Mat4, Vec4};
+use glam::{Mat4, Vec3, Vec4};
 
 /// Prebaked lighting carried by a baked file (`KILN_lightmaps`, see docs/FORMAT.md).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct BakedLighting {
-    /// RGBM range: a texel (r, g, b, m) in 0..1 decodes to E/pi = (r, g, b) * m * range.
+    /// The file's RGBM range (`encoding.range`): the default of every layer and world map
+    /// that gives none of its own, and in kiln's files the largest of them. Decode a layer
+    /// with [`LightmapLayer::range`] and a world map with [`WorldMap::range`], not this.
     pub rgbm_range: f32,
     /// Lightmap layers: the same atlas layout, different light.
     pub layers: Vec<LightmapLayer>,
@@ -19,6 +21,41 @@ pub struct BakedLighting {
     /// How each light was baked, numbered as `--light N` counts them (empty in files
     /// written before kiln recorded it: the lights' own extras then tell).
     pub light_modes: Vec<LightMode>,
+    /// The sky the bake lit the scene with (`KILN_lightmaps.sky`), so that a renderer can
+    /// match its background; `None`: no sky (nothing but the scene's lights and emitters).
+    pub sky: Option<Sky>,
+}
+
+/// Light from infinity around the scene, in linear radiance (the units of `emissiveFactor`:
+/// a white Lambertian plane open to a uniform sky of radiance L holds E/pi = L).
+///
+/// The radiance towards a unit direction d is `horizon + (zenith - horizon) * max(d.y, 0)`:
+/// `zenith` straight up (+Y, glTF's up), `horizon` at the horizon and below it. A uniform sky
+/// has both equal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sky {
+    /// Radiance (linear RGB) towards the horizon and every direction below it.
+    pub horizon: Vec3,
+    /// Radiance (linear RGB) straight up.
+    pub zenith: Vec3,
+}
+
+impl Sky {
+    /// A sky of the same radiance in every direction.
+    pub fn uniform(radiance: Vec3) -> Self {
+        Self { horizon: radiance, zenith: radiance }
+    }
+
+    /// The radiance arriving from unit direction `dir` (pointing away from the scene).
+    pub fn radiance(&self, dir: Vec3) -> Vec3 {
+        let t = dir.y.clamp(0.0, 1.0);
+        self.horizon * (1.0 - t) + self.zenith * t
+    }
+
+    /// Whether the sky sheds no light at all.
+    pub fn is_black(&self) -> bool {
+        self.horizon.max_element() <= 0.0 && self.zenith.max_element() <= 0.0
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -42,6 +79,9 @@ pub struct LightmapLayer {
     pub kind: LayerKind,
     /// One image (index into `Scene::images`, RGBM) per page.
     pub pages: Vec<usize>,
+    /// The RGBM range of this layer's pages: a texel (r, g, b, m) in 0..1 decodes to
+    /// E/pi = (r, g, b) * m * range (the layer's `range`, else the file's `encoding.range`).
+    pub range: f32,
 }
 
 /// A lightmapped mesh instance: lightmap UV = TEXCOORD_1 * scale + offset, on `page`.
@@ -68,4 +108,6 @@ pub struct WorldMap {
     pub projection: Mat4,
     /// Height above the floor, in scene units, at which the light was measured.
     pub height: f32,
+    /// The RGBM range of its image (the map's `range`, else the file's `encoding.range`).
+    pub range: f32,
 }

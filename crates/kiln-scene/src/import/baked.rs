@@ -3,8 +3,8 @@
 //! extensions it does not know) and checked as strictly as the rest of the file: every index
 //! in range, every field present and of the right type, every image the size its page says.
 
-use crate::{BakedLighting, LayerKind, LightmapLayer, LightmappedInstance, Scene, WorldMap};
-use glam::{Mat4, Vec4};
+use crate::{BakedLighting, LayerKind, LightmapLayer, LightmappedInstance, Scene, Sky, WorldMap};
+use glam::{Mat4, Vec3, Vec4};
 use serde_json::Value;
 
 /// The extension's name, in `extensionsUsed`, at the root and on lightmapped nodes.
@@ -79,7 +79,8 @@ pub(super) fn read(json: &Value, scene: &Scene, images_decoded: bool) -> Result<
             .enumerate()
             .map(|(p, (img, &size))| ctx.image(Some(img), size, &format!("{what}.images[{p}]")))
             .collect::<Result<Vec<_>, String>>()?;
-        layers.push(LightmapLayer { kind, pages });
+        let range = own_range(layer.get("range"), rgbm_range, &format!("{what}.range"))?;
+        layers.push(LightmapLayer { kind, pages, range });
     }
 
     let mut world_maps = Vec::new();
@@ -103,7 +104,8 @@ pub(super) fn read(json: &Value, scene: &Scene, images_decoded: bool) -> Result<
                 m[k] = number(Some(v), &format!("{what}.projection[{k}]"))?;
             }
             let height = number(map.get("height"), &format!("{what}.height"))?;
-            world_maps.push(WorldMap { light, image, projection: Mat4::from_cols_array(&m), height });
+            let range = own_range(map.get("range"), rgbm_range, &format!("{what}.range"))?;
+            world_maps.push(WorldMap { light, image, projection: Mat4::from_cols_array(&m), height, range });
         }
     }
 
@@ -143,7 +145,34 @@ pub(super) fn read(json: &Value, scene: &Scene, images_decoded: bool) -> Result<
             light_modes.push(mode);
         }
     }
-    Ok(Some(BakedLighting { rgbm_range, layers, page_sizes, instances, world_maps, light_modes }))
+    let sky = root.get("sky").map(read_sky).transpose()?;
+    Ok(Some(BakedLighting { rgbm_range, layers, page_sizes, instances, world_maps, light_modes, sky }))
+}
+
+/// `KILN_lightmaps.sky`: `horizon` and `zenith`, three finite non-negative numbers each.
+fn read_sky(v: &Value) -> Result<Sky, String> {
+    let what = format!("{EXTENSION}.sky");
+    let sky = object(v, &what)?;
+    let colour = |name: &str| -> Result<Vec3, String> {
+        let c = array(field(sky, name, &what)?, &format!("{what}.{name}"))?;
+        let c = c.iter().map(|x| x.as_f64().map(|x| x as f32)).collect::<Option<Vec<f32>>>();
+        match c {
+            Some(c) if c.len() == 3 && c.iter().all(|x| x.is_finite() && *x >= 0.0) => Ok(Vec3::new(c[0], c[1], c[2])),
+            _ => Err(format!("{what}.{name} must be 3 finite non-negative numbers (linear RGB radiance)")),
+        }
+    };
+    Ok(Sky { horizon: colour("horizon")?, zenith: colour("zenith")? })
+}
+
+/// A layer's or world map's own RGBM range: `v` when given (a positive number), else the
+/// file's `encoding.range`.
+fn own_range(v: Option<&Value>, default: f32, what: &str) -> Result<f32, String> {
+    let Some(v) = v else { return Ok(default) };
+    let range = number(Some(v), what)?;
+    if range <= 0.0 {
+        return Err(format!("{what} must be a positive number, not {range}"));
+    }
+    Ok(range)
 }
 
 fn node_ext(node: &Value) -> Option<&Value> {
@@ -294,6 +323,39 @@ mod tests {
         assert_eq!(baked.world_maps[0].light, None);
         assert_eq!(baked.world_maps[0].image, 2);
         assert!(!scene.warnings.iter().any(|w| w.contains("KILN_lightmaps")), "{:?}", scene.warnings);
+    }
+
+    #[test]
+    fn layers_and_maps_have_their_own_range_or_the_files() {
+        let mut doc = baked_file();
+        doc["extensions"]["KILN_lightmaps"]["layers"][1]["range"] = json!(1870.5);
+        let baked = import(&doc).unwrap().baked.unwrap();
+        assert_eq!((baked.layers[0].range, baked.layers[1].range, baked.world_maps[0].range), (8.0, 1870.5, 8.0));
+        assert_eq!(baked.sky, None);
+        for bad in [json!(0), json!(-2.0), json!("big")] {
+            let mut doc = baked_file();
+            doc["extensions"]["KILN_lightmaps"]["worldMaps"][0]["range"] = bad;
+            refused(&doc, "KILN_lightmaps.worldMaps[0].range must be");
+        }
+    }
+
+    #[test]
+    fn reads_the_sky_and_refuses_a_bad_one() {
+        let mut doc = baked_file();
+        doc["extensions"]["KILN_lightmaps"]["sky"] = json!({"horizon": [0.5, 0.6, 0.7], "zenith": [0.1, 0.2, 3.0]});
+        let sky = import(&doc).unwrap().baked.unwrap().sky.unwrap();
+        assert_eq!((sky.horizon, sky.zenith), (glam::Vec3::new(0.5, 0.6, 0.7), glam::Vec3::new(0.1, 0.2, 3.0)));
+        assert_eq!(sky.radiance(glam::Vec3::NEG_Y), sky.horizon);
+        assert_eq!(sky.radiance(glam::Vec3::Y), sky.zenith);
+        for bad in [
+            json!({"horizon": [1, 1, 1]}),
+            json!({"horizon": [1, 1], "zenith": [1, 1, 1]}),
+            json!({"horizon": [1, -1, 1], "zenith": [1, 1, 1]}),
+        ] {
+            let mut doc = baked_file();
+            doc["extensions"]["KILN_lightmaps"]["sky"] = bad;
+            refused(&doc, "KILN_lightmaps.sky");
+        }
     }
 
     #[test]
