@@ -205,6 +205,13 @@ impl RayScene {
     /// The nearest hit with `t` in `[t_min, t_max]`, back faces of single-sided materials
     /// skipped when `cull_single_sided_back_faces` is set. `dir` need not be unit length.
     pub fn intersect(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<Hit> {
+        self.intersect_where(origin, dir, t_min, t_max, |_, _| true)
+    }
+
+    /// [`RayScene::intersect`] with an any-hit filter: a triangle hit that
+    /// `accept(triangle id, barycentric weights)` refuses is passed through as if it were not
+    /// there (an alpha-tested cut-out, say), and the ray goes on to what lies behind it.
+    pub fn intersect_where(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32, accept: impl Fn(u32, Vec3) -> bool) -> Option<Hit> {
         let cull = self.cull_single_sided_back_faces;
         let mut best: Option<(usize, TriHit)> = None;
         // Shared by the box test and the triangle test: each hit shortens the ray.
@@ -216,8 +223,10 @@ impl RayScene {
             || t_far.get(),
             |slot, tri| {
                 if let Some(h) = intersect_triangle(tri, origin, dir, t_min, t_far.get(), cull) {
-                    t_far.set(h.t);
-                    best = Some((slot, h));
+                    if accept(tri.id, h.barycentric()) {
+                        t_far.set(h.t);
+                        best = Some((slot, h));
+                    }
                 }
                 false
             },
@@ -228,6 +237,12 @@ impl RayScene {
     /// Whether anything lies on the ray with `t` in `(0, t_max)`; no face is culled, as a
     /// shadow needs no particular side. Offset `origin` off the surface it starts on.
     pub fn occluded(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
+        self.occluded_where(origin, dir, t_max, |_, _| true)
+    }
+
+    /// [`RayScene::occluded`] counting only the hits that `accept(triangle id, barycentric
+    /// weights)` accepts (light passes through the others).
+    pub fn occluded_where(&self, origin: Vec3, dir: Vec3, t_max: f32, accept: impl Fn(u32, Vec3) -> bool) -> bool {
         let mut found = false;
         self.traverse(
             origin,
@@ -235,7 +250,8 @@ impl RayScene {
             0.0,
             || t_max,
             |_, tri| {
-                found = intersect_triangle(tri, origin, dir, 0.0, t_max, false).is_some_and(|h| h.t > 0.0 && h.t < t_max);
+                found = intersect_triangle(tri, origin, dir, 0.0, t_max, false)
+                    .is_some_and(|h| h.t > 0.0 && h.t < t_max && accept(tri.id, h.barycentric()));
                 found
             },
         );
@@ -277,7 +293,7 @@ impl RayScene {
 
     fn make_hit(&self, id: u32, origin: Vec3, dir: Vec3, h: TriHit) -> Hit {
         let tri = &self.triangles[id as usize];
-        let w = Vec3::new(1.0 - h.u - h.v, h.u, h.v);
+        let w = h.barycentric();
         let mut n = (tri.normals[0] * w.x + tri.normals[1] * w.y + tri.normals[2] * w.z).normalize_or_zero();
         if n == Vec3::ZERO {
             n = tri.front_normal; // no usable vertex normals: shade flat
@@ -304,6 +320,13 @@ struct TriHit {
     u: f32,
     v: f32,
     back_face: bool,
+}
+
+impl TriHit {
+    /// Weights of the triangle's three vertices at the hit.
+    fn barycentric(&self) -> Vec3 {
+        Vec3::new(1.0 - self.u - self.v, self.u, self.v)
+    }
 }
 
 /// Möller–Trumbore. Edges count as inside, so a ray through a shared edge is not lost.
@@ -471,4 +494,33 @@ fn build(prims: &mut [BuildPrim], start: usize, end: usize, depth: usize, nodes:
     let second = build(prims, mid, end, depth + 1, nodes);
     nodes[index] = BvhNode { min, max, offset: second, count: 0, axis: axis as u32 };
     index as u32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Mat4;
+    use kiln_scene::procedural::{plane_primitive, SceneBuilder};
+
+    #[test]
+    fn the_any_hit_filter_lets_rays_through_refused_triangles() {
+        // Two floors, at y = 1 and y = 0, each two triangles; rays come from above.
+        let mut b = SceneBuilder::default();
+        let plane = b.mesh("plane", vec![plane_primitive(2.0, 1, None)]);
+        b.node("upper", Mat4::from_translation(Vec3::Y), Some(plane));
+        b.node("lower", Mat4::IDENTITY, Some(plane));
+        let rs = RayScene::new(&b.build());
+        let (o, d) = (Vec3::new(0.2, 3.0, 0.3), Vec3::NEG_Y);
+        let upper = |id: u32| rs.triangle(id).node == 0;
+        assert_eq!(rs.intersect(o, d, 0.0, f32::MAX).map(|h| h.t), Some(2.0));
+        let through = rs.intersect_where(o, d, 0.0, f32::MAX, |id, w| {
+            assert!((w.element_sum() - 1.0).abs() < 1e-5 && w.min_element() >= 0.0);
+            !upper(id)
+        });
+        assert_eq!(through.map(|h| (h.t, rs.triangle(h.triangle).node)), Some((3.0, 1)));
+        assert!(rs.occluded(o, d, 2.5));
+        assert!(!rs.occluded_where(o, d, 2.5, |id, _| !upper(id)));
+        assert!(rs.occluded_where(o, d, 3.5, |id, _| !upper(id)));
+        assert!(rs.intersect_where(o, d, 0.0, f32::MAX, |_, _| false).is_none());
+    }
 }
