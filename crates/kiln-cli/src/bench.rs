@@ -149,7 +149,9 @@ fn bench_render(
         let base = *baseline.get_or_insert(ms);
         println!("{name:<44} {ms:>10.2} {:>10.1} {:>8.2}", 1e3 / ms, ms / base);
         let default = frames.is_empty(); // kiln lights per pixel wherever the budget allows
-        frames.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "fps": 1e3 / ms, "ratio_to_first": ms / base}));
+        frames.push(
+            serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "fps": 1e3 / ms, "ratio_to_first": ms / base}),
+        );
     }
     println!("\n{:<60} {:>10} {:>10}", "frame, imported scene 640x480, framed, final view", "ms/frame", "fps");
     for (f, scene) in loaded {

@@ -177,7 +177,11 @@ fn print_lightmaps(scene: &kiln_scene::Scene) {
 }
 
 /// The exposure `kiln render FILE` would pick with no flags (its default camera and view).
-fn print_auto_exposure(renderer: &mut kiln_render::Renderer, file: &std::path::Path, files: &crate::args::FileAccess) -> anyhow::Result<()> {
+fn print_auto_exposure(
+    renderer: &mut kiln_render::Renderer,
+    file: &std::path::Path,
+    files: &crate::args::FileAccess,
+) -> anyhow::Result<()> {
     let mut args = crate::render::RenderArgs::for_view(file.to_path_buf(), Vec::new(), None, files.clone());
     args.size = (320, 240);
     let scene = crate::render::build_scene(&args)?;

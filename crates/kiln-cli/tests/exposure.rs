@@ -19,8 +19,7 @@ fn exposure_figures(rgba: &[u8]) -> (f32, f32) {
     let drawn: Vec<&[u8]> = rgba.chunks_exact(4).filter(|p| p[3] > 0).collect();
     assert!(drawn.len() > 100, "the scene should cover the image, drew {} pixels", drawn.len());
     let blown = drawn.iter().filter(|p| p[..3].iter().all(|&c| c >= 250)).count() as f32 / drawn.len() as f32;
-    let mut luma: Vec<f32> =
-        drawn.iter().map(|p| (0.2126 * p[0] as f32 + 0.7152 * p[1] as f32 + 0.0722 * p[2] as f32) / 255.0).collect();
+    let mut luma: Vec<f32> = drawn.iter().map(|p| (0.2126 * p[0] as f32 + 0.7152 * p[1] as f32 + 0.0722 * p[2] as f32) / 255.0).collect();
     luma.sort_by(f32::total_cmp);
     (blown, luma[luma.len() / 2])
 }
@@ -153,8 +152,7 @@ fn strip_pixels(file: &Path, out: &Path, count: usize, flags: &[&str]) -> Vec<[u
         .collect()
 }
 
-const RADIANCES: [[f32; 3]; 6] =
-    [[0.05, 0.05, 0.05], [0.3, 0.2, 0.1], [0.7, 0.7, 0.7], [1.0, 0.5, 0.25], [2.0, 2.0, 2.0], [8.0, 3.0, 1.0]];
+const RADIANCES: [[f32; 3]; 6] = [[0.05, 0.05, 0.05], [0.3, 0.2, 0.1], [0.7, 0.7, 0.7], [1.0, 0.5, 0.25], [2.0, 2.0, 2.0], [8.0, 3.0, 1.0]];
 
 #[test]
 fn tone_curves_match_their_published_formulas_on_the_gpu() {

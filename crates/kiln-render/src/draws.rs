@@ -86,7 +86,11 @@ impl<'a> DrawLists<'a> {
                     sphere: Sphere { center, radius: bounds.radius() },
                     dynamic: dynamic[inst.node],
                 };
-                if alpha == AlphaKind::Blend { blended.push(draw) } else { opaque.push(draw) }
+                if alpha == AlphaKind::Blend {
+                    blended.push(draw)
+                } else {
+                    opaque.push(draw)
+                }
             }
         }
         opaque.sort_by(|a, b| a.depth.total_cmp(&b.depth));

@@ -67,8 +67,7 @@ pub fn frame_lights(scene: &Scene, frame: &FrameSettings) -> Vec<FrameLight> {
                 to_light.x, to_light.y, to_light.z, cos_outer,
                 kc, kl, kq, cos_inner,
             ];
-            let mut scissor =
-                light_scissor(&view_proj, &frame.camera.view, li.position, reach, frame.width, frame.height).map(to_rect);
+            let mut scissor = light_scissor(&view_proj, &frame.camera.view, li.position, reach, frame.width, frame.height).map(to_rect);
             if frame.view == crate::View::ShadowMask {
                 reach = f32::INFINITY;
                 scissor = Some(full_screen);
