@@ -94,7 +94,8 @@ impl BakeLight {
 #[derive(Clone, Debug, Default)]
 pub(crate) struct AreaLights {
     pub triangles: Vec<AreaTriangle>,
-    /// Cumulative power (area x luminance of radiance), for picking a triangle.
+    /// Cumulative power (area x luminance of radiance x mean texture luminance), for picking
+    /// a triangle.
     cdf: Vec<f32>,
     total: f32,
 }
@@ -106,8 +107,23 @@ pub(crate) struct AreaTriangle {
     pub normal: Vec3,
     pub double_sided: bool,
     pub area: f32,
-    /// Emitted radiance (linear RGB).
+    /// Emitted radiance (linear RGB): the emissive factor (strength included), which the
+    /// emissive texture, if any, multiplies point by point.
     pub radiance: Vec3,
+    /// The mean luminance of the emissive texture over the triangle (1 without one): with
+    /// `area` and `radiance` it gives the triangle's power.
+    pub texture_luminance: f32,
+    /// The emissive texture (index into `Scene::textures`) and its coordinates per corner.
+    pub texture: Option<(usize, [glam::Vec2; 3])>,
+    /// The triangle's id in the ray scene.
+    pub id: u32,
+}
+
+impl AreaTriangle {
+    /// Luminance of the radiance averaged over the triangle.
+    fn mean_luminance(&self) -> f32 {
+        luminance(self.radiance) * self.texture_luminance
+    }
 }
 
 impl AreaLights {
@@ -116,7 +132,7 @@ impl AreaLights {
         let mut cdf = Vec::with_capacity(triangles.len());
         let mut total = 0.0;
         for t in &triangles {
-            total += t.area * luminance(t.radiance);
+            total += t.area * t.mean_luminance();
             cdf.push(total);
         }
         Self { triangles, cdf, total }
@@ -124,7 +140,7 @@ impl AreaLights {
 
     /// Probability density per unit area of sampling a point on triangle `i`.
     pub fn pdf_area(&self, i: usize) -> f32 {
-        luminance(self.triangles[i].radiance) / self.total
+        self.triangles[i].mean_luminance() / self.total
     }
 
     /// Whether nothing emits.
@@ -132,17 +148,17 @@ impl AreaLights {
         self.triangles.is_empty() || self.total <= 0.0
     }
 
-    /// A point on an emitter for uniform numbers (u0, u1, u2): (triangle, point, pdf per area).
-    pub fn sample(&self, u0: f32, u1: f32, u2: f32) -> (usize, Vec3, f32) {
+    /// A point on an emitter for uniform numbers (u0, u1, u2): (triangle, point, its
+    /// barycentric weights, pdf per area).
+    pub fn sample(&self, u0: f32, u1: f32, u2: f32) -> (usize, Vec3, Vec3, f32) {
         let target = u0 * self.total;
         let i = self.cdf.partition_point(|&c| c <= target).min(self.triangles.len() - 1);
         let t = &self.triangles[i];
         // Uniform on the triangle.
         let su = u1.sqrt();
-        let (b0, b1) = (1.0 - su, u2 * su);
-        let p = t.v[0] * b0 + t.v[1] * b1 + t.v[2] * (1.0 - b0 - b1);
-        let pick = t.area * luminance(t.radiance) / self.total;
-        (i, p, pick / t.area)
+        let w = Vec3::new(1.0 - su, u2 * su, su - u2 * su);
+        let p = t.v[0] * w.x + t.v[1] * w.y + t.v[2] * w.z;
+        (i, p, w, self.pdf_area(i))
     }
 }
 

@@ -227,3 +227,227 @@ fn the_same_seed_gives_the_same_bake_whatever_the_thread_count() {
     let other = bake(&scene, &BakeOptions { seed: 2, ..o.clone() }, &Silent).unwrap();
     assert_ne!(one.output.layers, other.output.layers, "the seed must matter once bounces sample randomly");
 }
+
+#[test]
+fn a_6830_lux_sun_bakes_and_writes_without_clipping() {
+    // Blender's physical units: a 6,830 lux sun straight down gives E/pi = 6830/pi on a floor.
+    let sun = 6830.0;
+    let (scene, floor) = plane_scene(LightKind::Directional, Vec3::NEG_Y, sun, false);
+    let baked = bake(&scene, &direct_only(), &Silent).unwrap();
+    let want = sun / std::f32::consts::PI;
+    let t = texels(&scene, &baked, floor);
+    assert!(t.len() > 900);
+    for (p, v) in &t {
+        assert!(((v - want) / want).abs() < 0.01, "texel at {p}: {v}, expected {want}");
+    }
+    // Through the file: the RGBM range fits the layer, so the decoded texels hold it too.
+    let dir = std::env::temp_dir().join(format!("kiln-sun-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let input = dir.join("sun.glb");
+    std::fs::write(&input, kiln_scene::to_glb(&scene)).unwrap();
+    let reloaded = kiln_scene::load(&input, &Default::default()).unwrap();
+    let baked = bake(&reloaded, &direct_only(), &Silent).unwrap();
+    let out = dir.join("sun.baked.glb");
+    std::fs::write(&out, kiln_bake::output::write_baked_glb(&input, &baked.output).unwrap()).unwrap();
+    let back = kiln_scene::load(&out, &Default::default()).unwrap();
+    let lm = back.baked.as_ref().unwrap();
+    let layer = lm.layers.iter().find(|l| l.kind == LayerKind::Baked).unwrap();
+    assert!(layer.range >= want, "range {} below the sun's {want}", layer.range);
+    let inst = lm.instances.iter().find(|i| i.node == floor).unwrap();
+    let (pw, ph) = lm.page_sizes[inst.page];
+    let img = &back.images[layer.pages[inst.page]];
+    let (mut lit, mut worst) = (0, 0.0f32);
+    for (written, px) in baked.output.layers[0].1[inst.page].iter().zip(img.rgba8.chunks_exact(4)) {
+        if written[0] > 0.5 * want {
+            let d = kiln_scene::rgbm::decode([px[0], px[1], px[2], px[3]], layer.range);
+            worst = worst.max(((d[0] - want) / want).abs());
+            lit += 1;
+        }
+    }
+    assert!(lit as u32 > pw * ph / 4, "{lit} sunlit texels");
+    assert!(worst < 0.01, "a decoded sunlit texel is {:.2}% off 6830/pi", worst * 100.0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A floor lit straight from above (E/pi = 2/pi) under a 1 m alpha-masked quad at 1 m whose
+/// base colour texture has alpha `alpha` everywhere; E/pi of the floor texels under the quad.
+fn under_a_masked_quad(alpha: u8) -> Vec<f32> {
+    let (mut scene, floor) = plane_scene(LightKind::Directional, Vec3::NEG_Y, 2.0, false);
+    scene.images.push(kiln_scene::Image::solid("cut-out", [255, 255, 255, alpha]));
+    scene.textures.push(kiln_scene::Texture { image: scene.images.len() - 1, sampler: Default::default() });
+    let texture = kiln_scene::TextureRef { texture: scene.textures.len() - 1, tex_coord: 0, transform: None };
+    scene.materials.push(kiln_scene::Material {
+        base_color_texture: Some(texture),
+        alpha_mode: kiln_scene::AlphaMode::Mask(0.5),
+        ..Default::default()
+    });
+    let quad = plane_primitive(1.0, 1, Some(scene.materials.len() - 1));
+    scene.meshes.push(kiln_scene::Mesh { name: Some("leaves".into()), primitives: vec![quad] });
+    let mesh = scene.meshes.len() - 1;
+    let (s, r, t) = (Vec3::ONE, glam::Quat::IDENTITY, Vec3::Y);
+    let local = Mat4::from_translation(t);
+    scene.nodes.push(kiln_scene::Node { name: Some("leaves".into()), local, world: local, mesh: Some(mesh), ..Default::default() });
+    scene.nodes.last_mut().unwrap().trs = kiln_scene::Trs { translation: t, rotation: r, scale: s };
+    scene.roots.push(scene.nodes.len() - 1);
+    scene.update_world_transforms();
+    let baked = bake(&scene, &direct_only(), &Silent).unwrap();
+    texels(&scene, &baked, floor).into_iter().filter(|(p, _)| p.x.abs() < 0.35 && p.z.abs() < 0.35).map(|(_, v)| v).collect()
+}
+
+#[test]
+fn light_passes_where_a_masked_surface_is_cut_out() {
+    let open = 2.0 / std::f32::consts::PI;
+    let through = under_a_masked_quad(0);
+    assert!(through.len() > 16, "{} texels under the quad", through.len());
+    for v in &through {
+        assert!((v - open).abs() < 0.01 * open, "under a fully cut-out quad: {v}, expected {open}");
+    }
+    for v in under_a_masked_quad(255) {
+        assert!(v < 1e-4, "under an opaque masked quad: {v}");
+    }
+}
+
+/// A 1 m square emitter at height `h`, facing down, with a 64x1 emissive texture: white
+/// where u < 0.5 (x < 0), black elsewhere (clamped at the edges); factor x strength = 2.
+fn half_lit_emitter(h: f32) -> (Scene, usize) {
+    let (mut scene, floor) = plane_scene(LightKind::Point, Vec3::new(0.0, 3.0, 0.0), 0.0, false);
+    let rgba: Vec<u8> = (0..64).flat_map(|x| if x < 32 { [255, 255, 255, 255] } else { [0, 0, 0, 255] }).collect();
+    scene.images.push(kiln_scene::Image { name: "half".into(), width: 64, height: 1, rgba8: rgba });
+    let sampler =
+        kiln_scene::Sampler { wrap_s: kiln_scene::Wrap::ClampToEdge, wrap_t: kiln_scene::Wrap::ClampToEdge, ..Default::default() };
+    scene.textures.push(kiln_scene::Texture { image: scene.images.len() - 1, sampler });
+    let texture = kiln_scene::TextureRef { texture: scene.textures.len() - 1, tex_coord: 0, transform: None };
+    scene.materials.push(kiln_scene::Material { emissive: Vec3::splat(2.0), emissive_texture: Some(texture), ..Default::default() });
+    let corners = [Vec3::new(-0.5, h, -0.5), Vec3::new(0.5, h, -0.5), Vec3::new(0.5, h, 0.5), Vec3::new(-0.5, h, 0.5)];
+    let quad = kiln_scene::Primitive {
+        positions: corners.to_vec(),
+        normals: vec![Vec3::NEG_Y; 4],
+        uv0: Some(corners.iter().map(|c| Vec2::new(c.x + 0.5, c.z + 0.5)).collect()),
+        indices: vec![0, 1, 2, 0, 2, 3],
+        material: Some(scene.materials.len() - 1),
+        bounds: kiln_scene::Aabb { min: corners[0], max: corners[2] },
+        ..Default::default()
+    };
+    scene.meshes.push(kiln_scene::Mesh { name: Some("panel".into()), primitives: vec![quad] });
+    let mesh = scene.meshes.len() - 1;
+    scene.nodes.push(kiln_scene::Node { name: Some("panel".into()), mesh: Some(mesh), ..Default::default() });
+    scene.roots.push(scene.nodes.len() - 1);
+    scene.update_world_transforms();
+    (scene, floor)
+}
+
+/// E/pi on the floor at `p` under [`half_lit_emitter`], integrated numerically: the
+/// emitter's radiance where the texture is bilinear between texel centres (white up to
+/// u = 31.5/64, black from 32.5/64), times cos cos / r^2 = h^2 / r^4 over its area.
+fn half_lit_integral(p: Vec3, h: f32) -> f32 {
+    let n = 128;
+    let cell = 1.0 / n as f32;
+    let mut e = 0.0f64;
+    for i in 0..n {
+        for j in 0..n {
+            let q = Vec3::new(-0.5 + (i as f32 + 0.5) * cell, h, -0.5 + (j as f32 + 0.5) * cell);
+            let white = (32.5 - 64.0 * (q.x + 0.5)).clamp(0.0, 1.0);
+            let r2 = (q - p).length_squared();
+            e += (2.0 * white * h * h / (r2 * r2) * cell * cell) as f64;
+        }
+    }
+    (e / std::f64::consts::PI) as f32
+}
+
+#[test]
+fn an_emissive_texture_shapes_the_light_its_surface_sheds() {
+    let h = 0.5;
+    let (scene, floor) = half_lit_emitter(h);
+    let o = BakeOptions { area_samples: 4096, supersample: 2, ..direct_only() };
+    let baked = bake(&scene, &o, &Silent).unwrap();
+    let (mut err, mut n, mut white_side, mut black_side) = (0.0f64, 0, Vec::new(), Vec::new());
+    for (p, v) in texels(&scene, &baked, floor) {
+        if p.x.abs() > 1.0 || p.z.abs() > 1.0 {
+            continue;
+        }
+        // The texel holds the mean of its four surface points (supersample 2).
+        let q = 1.0 / 8.0 / 4.0;
+        let want =
+            [(-q, -q), (q, -q), (-q, q), (q, q)].iter().map(|&(dx, dz)| half_lit_integral(p + Vec3::new(dx, 0.0, dz), h)).sum::<f32>()
+                / 4.0;
+        err += ((v - want).abs() / want) as f64;
+        n += 1;
+        if p.z.abs() < 0.3 && (0.3..0.6).contains(&p.x.abs()) {
+            if p.x < 0.0 {
+                white_side.push((v, want))
+            } else {
+                black_side.push((v, want))
+            }
+        }
+    }
+    let mean = err / n as f64;
+    assert!(n > 100 && mean < 0.03, "mean relative error {mean:.4} over {n} texels");
+    // Under the black half's far side the floor gets several times less than under the white
+    // half; a uniform emitter (the texture ignored) would light both alike.
+    let avg = |s: &[(f32, f32)]| s.iter().fold((0.0, 0.0), |a, &(v, w)| (a.0 + v, a.1 + w));
+    let ((wv, ww), (bv, bw)) = (avg(&white_side), avg(&black_side));
+    assert!(!white_side.is_empty() && !black_side.is_empty());
+    assert!(bv / wv < 0.5, "black side {bv}, white side {wv}");
+    assert!(((bv / wv) / (bw / ww) - 1.0).abs() < 0.05, "ratio {} vs the integral's {}", bv / wv, bw / ww);
+}
+
+/// The floor's texels under a sky, for bakes with a sky.
+fn sky_bake(sky: kiln_scene::Sky, with_box: bool, bounces: u32) -> (Vec<(Vec3, f32)>, Baked) {
+    let (scene, floor) = plane_scene(LightKind::Point, Vec3::new(0.0, 3.0, 0.0), 0.0, with_box);
+    let o = BakeOptions { sky: Some(sky), bounces, indirect_samples: 256, ..direct_only() };
+    let baked = bake(&scene, &o, &Silent).unwrap();
+    (texels(&scene, &baked, floor), baked)
+}
+
+#[test]
+fn an_open_plane_under_a_uniform_sky_holds_its_radiance() {
+    let l = Vec3::new(0.3, 0.5, 0.7);
+    for bounces in [0, 2] {
+        let (t, baked) = sky_bake(kiln_scene::Sky::uniform(l), false, bounces);
+        assert!(t.len() > 900);
+        for (p, v) in &t {
+            assert!((v - l.x).abs() < 1e-4 * l.x, "{bounces} bounces: texel at {p} holds {v}, expected {}", l.x);
+        }
+        assert_eq!(baked.output.sky, Some(kiln_scene::Sky::uniform(l)), "the sky is recorded for the file");
+    }
+    // A gradient sky: E/pi = H + (Z - H) E[cos theta] = H + (Z - H) 2/3 under cosine weighting.
+    let (hz, zn) = (0.2f32, 1.4f32);
+    let (t, _) = sky_bake(kiln_scene::Sky { horizon: Vec3::splat(hz), zenith: Vec3::splat(zn) }, false, 0);
+    let mean = t.iter().map(|(_, v)| *v).sum::<f32>() / t.len() as f32;
+    let want = hz + (zn - hz) * 2.0 / 3.0;
+    assert!(((mean - want) / want).abs() < 0.005, "gradient sky: mean {mean}, expected {want}");
+}
+
+#[test]
+fn a_box_on_the_plane_shades_it_from_the_sky() {
+    let (t, _) = sky_bake(kiln_scene::Sky::uniform(Vec3::ONE), true, 0);
+    // The unoccluded share of cosine-weighted directions, from the texel centre, found
+    // independently with the box's slab test over a fine grid of directions.
+    let open_share = |p: Vec3| {
+        let n = 96;
+        let mut open = 0;
+        for i in 0..n {
+            for j in 0..n {
+                let dir = kiln_bake::cosine_direction(Vec3::Y, (i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+                open += !box_blocks(p + Vec3::Y * 1e-4, dir, f32::MAX) as u32;
+            }
+        }
+        open as f32 / (n * n) as f32
+    };
+    let (mut near, mut err) = (0, 0.0f32);
+    for (p, v) in &t {
+        assert!(*v <= 1.0 + 1e-4, "texel at {p}: {v} is above the sky's radiance");
+        let outside = p.x.abs().max(p.z.abs());
+        if (0.6..0.9).contains(&outside) && p.x.abs().min(p.z.abs()) < 0.4 {
+            let want = open_share(*p);
+            assert!(want < 0.85, "a texel at {p} next to the box sees {want} of the sky");
+            err += (v - want).abs();
+            near += 1;
+        }
+        if outside > 1.9 {
+            assert!(*v > 0.93, "a texel at {p}, far from the box, holds {v}");
+        }
+    }
+    assert!(near > 20, "{near} texels next to the box");
+    assert!(err / (near as f32) < 0.02, "mean error {} next to the box", err / near as f32);
+}

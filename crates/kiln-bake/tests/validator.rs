@@ -154,7 +154,6 @@ fn bake_output(scene: &Scene) -> BakeOutput {
         Vec4::new(0.5, 0.5, 0.0, 1.0),
     );
     BakeOutput {
-        rgbm_range: RANGE,
         page_sizes: vec![PAGE],
         layers: vec![
             (LayerKind::Baked, vec![gradient(0, PAGE.0, PAGE.1)]),
@@ -174,6 +173,7 @@ fn bake_output(scene: &Scene) -> BakeOutput {
             height_above_floor: 1.0,
         }],
         light_modes: Vec::new(),
+        sky: Some(kiln_scene::Sky { horizon: Vec3::new(0.5, 0.6, 0.8), zenith: Vec3::new(0.2, 0.3, 1.2) }),
     }
 }
 
@@ -213,28 +213,28 @@ fn counts(report: &str, file: &Path) -> (u32, u32) {
     (get("numErrors="), get("numWarnings="))
 }
 
-/// The bound `rgbm_encode` promises for `value`: half a step of m * range / 255.
-fn bound(value: [f32; 3]) -> f32 {
-    let max = value.iter().fold(0.0f32, |a, &v| a.max(v.clamp(0.0, RANGE)));
-    let m = (max / RANGE * 255.0).ceil().clamp(1.0, 255.0) / 255.0;
-    0.5 * m * RANGE / 255.0 * 1.0001 + 1e-6
+/// The bound `rgbm_encode` promises for `value` at `range`: half a step of m * range / 255.
+fn bound(value: [f32; 3], range: f32) -> f32 {
+    let max = value.iter().fold(0.0f32, |a, &v| a.max(v.clamp(0.0, range)));
+    let m = (max / range * 255.0).ceil().clamp(1.0, 255.0) / 255.0;
+    0.5 * m * range / 255.0 * 1.0001 + 1e-6
 }
 
-/// Every texel of `image` decodes to `written` within the RGBM bound; the largest channel of
-/// texels above 5% of the range within 1%.
-fn assert_texels(scene: &Scene, image: usize, size: (u32, u32), written: &[[f32; 3]], what: &str) {
+/// Every texel of `image` (RGBM with `range`) decodes to `written` within the RGBM bound; the
+/// largest channel of texels above 5% of the range within 1%.
+fn assert_texels(scene: &Scene, (image, range): (usize, f32), size: (u32, u32), written: &[[f32; 3]], what: &str) {
     let img = &scene.images[image];
     assert_eq!((img.width, img.height), size, "{what}: image size");
     for y in 0..size.1 {
         for x in 0..size.0 {
             let w = written[(y * size.0 + x) as usize];
-            let d = rgbm_decode(img.pixel(x, y), RANGE);
-            assert_eq!(img.pixel(x, y), rgbm_encode(w, RANGE), "{what} texel ({x}, {y}): stored bytes");
+            let d = rgbm_decode(img.pixel(x, y), range);
+            assert_eq!(img.pixel(x, y), rgbm_encode(w, range), "{what} texel ({x}, {y}): stored bytes");
             for c in 0..3 {
-                assert!((d[c] - w[c]).abs() <= bound(w), "{what} texel ({x}, {y}): wrote {w:?}, decoded {d:?}");
+                assert!((d[c] - w[c]).abs() <= bound(w, range), "{what} texel ({x}, {y}): wrote {w:?}, decoded {d:?}");
             }
             let max = w[0].max(w[1]).max(w[2]);
-            if max > 0.05 * RANGE {
+            if max > 0.05 * range {
                 let c = (0..3).max_by(|&a, &b| w[a].total_cmp(&w[b])).unwrap();
                 assert!((d[c] - w[c]).abs() / w[c] < 0.01, "{what} texel ({x}, {y}): wrote {w:?}, decoded {d:?}");
             }
@@ -280,7 +280,13 @@ fn baked_glb_passes_the_validator_and_round_trips() {
 
     let back = kiln_scene::load(&baked_path, &Default::default()).expect("re-import the baked file");
     let baked = back.baked.as_ref().expect("scene.baked");
+    // Each layer and map has the range of its own brightest texel; the file's is the largest.
+    let ranges: Vec<f32> = out.layers.iter().map(|(_, p)| kiln_bake::output::rgbm_range_of(p.iter().flatten())).collect();
+    assert_eq!(baked.layers.iter().map(|l| l.range).collect::<Vec<_>>(), ranges);
+    assert_eq!((ranges[0], ranges[1]), (RANGE, 3.0));
+    assert_eq!(baked.world_maps[0].range, RANGE);
     assert_eq!(baked.rgbm_range, RANGE);
+    assert_eq!(baked.sky, out.sky);
     assert_eq!(baked.page_sizes, vec![PAGE]);
     assert_eq!(baked.layers.iter().map(|l| l.kind.clone()).collect::<Vec<_>>(), vec![LayerKind::Baked, LayerKind::Light { light: 0 }]);
     assert_eq!(baked.instances, out.instances);
@@ -290,9 +296,9 @@ fn baked_glb_passes_the_validator_and_round_trips() {
     assert_eq!(map.projection, out.world_maps[0].projection);
     assert_eq!(map.height, 1.0);
     for (layer, (_, pages)) in baked.layers.iter().zip(&out.layers) {
-        assert_texels(&back, layer.pages[0], PAGE, &pages[0], &format!("layer {:?}", layer.kind));
+        assert_texels(&back, (layer.pages[0], layer.range), PAGE, &pages[0], &format!("layer {:?}", layer.kind));
     }
-    assert_texels(&back, map.image, MAP, &out.world_maps[0].texels, "world map");
+    assert_texels(&back, (map.image, map.range), MAP, &out.world_maps[0].texels, "world map");
 
     // The rest of the scene came through: the rewritten box, the untouched floor, textures,
     // light extras, node extras.
@@ -329,7 +335,7 @@ fn baked_glb_passes_the_validator_and_round_trips() {
     assert_eq!(baked2.layers.len(), 1);
     assert_eq!(baked2.instances, again.instances);
     assert!(baked2.world_maps.is_empty());
-    assert_texels(&back2, baked2.layers[0].pages[0], PAGE, &again.layers[0].1[0], "re-baked layer");
+    assert_texels(&back2, (baked2.layers[0].pages[0], baked2.layers[0].range), PAGE, &again.layers[0].1[0], "re-baked layer");
     assert_eq!(back2.meshes[1].primitives[0].uv1, again.primitives[&(1, 0)].uv1);
     // Rewriting the box twice does not grow the file by the box twice: the first bake's
     // accessors were retired and reused.
@@ -397,7 +403,7 @@ fn inconsistent_bake_outputs_are_refused() {
     let input = write_input(&dir);
     let scene = kiln_scene::load(&input, &Default::default()).unwrap();
     let cases: Vec<(OutputEdit, &str)> = vec![
-        (|o| o.rgbm_range = 0.0, "RGBM range"),
+        (|o| o.sky = Some(kiln_scene::Sky::uniform(Vec3::new(1.0, f32::NAN, 0.0))), "sky's radiance"),
         (|o| o.layers[1].1[0].pop().map(|_| ()).unwrap(), "holds 255 texels"),
         (|o| o.instances[0].page = 3, "page 3"),
         (

@@ -58,6 +58,14 @@ pub struct BakeArgs {
     /// Skip the world-space maps
     #[arg(long)]
     pub no_world_maps: bool,
+    /// Light the scene with a uniform sky of this linear radiance, R,G,B (an open white
+    /// floor under it holds E/pi = R,G,B); default: the sky a baked input recorded, else none
+    #[arg(long, value_name = "R,G,B", value_parser = parse_rgb, conflicts_with = "sky_gradient")]
+    pub sky: Option<[f32; 3]>,
+    /// Light the scene with a sky whose linear radiance goes from the horizon's (and below)
+    /// to the zenith's with the sine of the elevation
+    #[arg(long, value_name = "HORIZON_R,G,B:ZENITH_R,G,B", value_parser = parse_sky_gradient)]
+    pub sky_gradient: Option<([f32; 3], [f32; 3])>,
     /// Also write every layer as linear float images (PFM) into this folder
     #[arg(long)]
     pub dump: Option<PathBuf>,
@@ -93,8 +101,29 @@ impl BakeArgs {
             light_mode: self.light_mode,
             indirect_filter: self.indirect_filter.min(8),
             world_map: (!self.no_world_maps).then_some((self.world_map_texels_per_unit.map(|t| t.max(1e-6)), self.world_map_height)),
+            sky: match (self.sky, self.sky_gradient) {
+                (Some(c), _) => Some(kiln_scene::Sky::uniform(c.into())),
+                (None, Some((h, z))) => Some(kiln_scene::Sky { horizon: h.into(), zenith: z.into() }),
+                (None, None) => None,
+            },
         })
     }
+}
+
+/// `R,G,B`: three finite non-negative numbers (linear radiance).
+fn parse_rgb(s: &str) -> Result<[f32; 3], String> {
+    let c: Vec<f32> =
+        s.split(',').map(|x| x.trim().parse::<f32>().map_err(|_| format!("{x:?} is not a number"))).collect::<Result<_, _>>()?;
+    match c[..] {
+        [r, g, b] if c.iter().all(|x| x.is_finite() && *x >= 0.0) => Ok([r, g, b]),
+        _ => Err(format!("{s:?}: expected R,G,B, three non-negative numbers")),
+    }
+}
+
+/// `HORIZON_R,G,B:ZENITH_R,G,B`.
+fn parse_sky_gradient(s: &str) -> Result<([f32; 3], [f32; 3]), String> {
+    let (h, z) = s.split_once(':').ok_or_else(|| format!("{s:?}: expected HORIZON_R,G,B:ZENITH_R,G,B"))?;
+    Ok((parse_rgb(h)?, parse_rgb(z)?))
 }
 
 /// A progress bar on a terminal, a line per stage and quarter otherwise; Ctrl-C cancels.

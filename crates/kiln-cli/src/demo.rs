@@ -128,7 +128,7 @@ fn world_map_panel(scene: &Scene, w: u32, h: u32) -> Option<Vec<u8>> {
     for y in 0..h {
         for x in 0..w {
             let p = img.pixel(x * img.width / w, y * img.height / h);
-            let m = p[3] as f32 / 255.0 * b.rgbm_range;
+            let m = p[3] as f32 / 255.0 * map.range;
             out.extend_from_slice(&[srgb(p[0] as f32 / 255.0 * m), srgb(p[1] as f32 / 255.0 * m), srgb(p[2] as f32 / 255.0 * m), 255]);
         }
     }

@@ -244,7 +244,8 @@ fn texels(scene: &Scene, node: usize) -> Vec<Texel> {
 
 /// `kind`'s layer at texel `t`, decoded to E/pi.
 fn value(scene: &Scene, kind: &LayerKind, t: &Texel) -> [f32; 3] {
-    rgbm(layer_image(scene, kind, t.page).pixel(t.x, t.y), scene.baked.as_ref().unwrap().rgbm_range)
+    let layer = scene.baked.as_ref().unwrap().layers.iter().find(|l| l.kind == *kind).unwrap();
+    rgbm(layer_image(scene, kind, t.page).pixel(t.x, t.y), layer.range)
 }
 
 fn node_named(scene: &Scene, name: &str) -> usize {
@@ -692,10 +693,10 @@ fn dump_writes_every_layer_and_world_map_as_pfm_matching_the_glb() {
     bake(&input, &output, &args);
     let scene = load(&output);
     let baked = scene.baked.as_ref().unwrap();
-    let range = baked.rgbm_range;
     let mut expected = Vec::new();
     let mut max = 0.0f32;
     for layer in &baked.layers {
+        let (range, mut layer_max) = (layer.range, 0.0f32);
         let name = match layer.kind {
             LayerKind::Baked => "baked".to_string(),
             LayerKind::Light { light } => format!("light{light}"),
@@ -706,17 +707,22 @@ fn dump_writes_every_layer_and_world_map_as_pfm_matching_the_glb() {
             assert_eq!((w, h), baked.page_sizes[p], "{file}: the page's size");
             let lit = assert_matches(&scene.images[image], (w, h), &floats, range, &file);
             assert!(lit > 100, "{file}: {lit} lit texels");
-            max = floats.iter().flatten().fold(max, |m, &v| m.max(v));
+            layer_max = floats.iter().flatten().fold(layer_max, |m, &v| m.max(v));
             expected.push(file);
         }
+        // Each layer's RGBM range is its own brightest value, uncapped (docs/FORMAT.md).
+        assert_eq!(range, layer_max, "{:?}: the range fits the layer's brightest value", layer.kind);
+        max = max.max(layer_max);
     }
     for m in &baked.world_maps {
         let file = m.light.map_or("world-all.pfm".to_string(), |l| format!("world-light{l}.pfm"));
         let (w, h, floats) = read_pfm(&dump.join(&file));
         let img = &scene.images[m.image];
-        assert_matches(img, (img.width, img.height), &floats, range, &file);
+        assert_matches(img, (img.width, img.height), &floats, m.range, &file);
         assert!(w > 4 && h > 4, "{file}: {w}x{h}");
-        max = floats.iter().flatten().fold(max, |m, &v| m.max(v));
+        let map_max = floats.iter().flatten().fold(0.0f32, |m, &v| m.max(v));
+        assert_eq!(m.range, map_max, "{file}: the range fits the map's brightest value");
+        max = max.max(map_max);
         expected.push(file);
     }
     assert_eq!(baked.layers.len(), 2);
@@ -726,9 +732,8 @@ fn dump_writes_every_layer_and_world_map_as_pfm_matching_the_glb() {
     found.sort();
     expected.sort();
     assert_eq!(found, expected);
-    // The RGBM range is the brightest value rounded up to a power of two (docs/FORMAT.md).
-    let want_range = max.max(1.0).log2().ceil().exp2();
-    assert_eq!(range, want_range, "brightest value {max}");
+    // The file's range is the largest of them.
+    assert_eq!(baked.rgbm_range, max, "brightest value {max}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

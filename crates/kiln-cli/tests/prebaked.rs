@@ -107,7 +107,7 @@ fn expected(scene: &kiln_scene::Scene, cam: &OracleCamera, layers: &[bool]) -> (
             let mut e = Vec3::ZERO;
             for (layer, on) in baked.layers.iter().zip(layers) {
                 if *on {
-                    e += sample_rgbm(&scene.images[layer.pages[inst.page]], baked.rgbm_range, page_uv);
+                    e += sample_rgbm(&scene.images[layer.pages[inst.page]], layer.range, page_uv);
                 }
             }
             Some(srgb(ALBEDO * e.x) * 255.0)

@@ -5,7 +5,7 @@ use super::pages::{dilate, to_arrays};
 use super::world_map::world_maps;
 use super::{BakeCtx, BakeStats, Baked, Lighting};
 use crate::light::BakeLight;
-use crate::output::{BakeOutput, WorldMapData};
+use crate::output::BakeOutput;
 use glam::Vec4;
 use kiln_scene::{LayerKind, LightMode, LightmappedInstance};
 use std::sync::atomic::Ordering;
@@ -34,7 +34,6 @@ pub(super) fn assemble(ctx: &BakeCtx, jobs: &[TexelJob], lighting: Lighting, sta
             layers.push((LayerKind::Light { light: light.number }, to_arrays(layer)));
         }
     }
-    let rgbm_range = rgbm_range(&layers, &world_maps);
     let primitives =
         ctx.layouts.iter().flat_map(|(&mesh, l)| l.primitives.iter().enumerate().map(move |(pi, p)| ((mesh, pi), p.clone()))).collect();
     let stats = BakeStats {
@@ -47,20 +46,8 @@ pub(super) fn assemble(ctx: &BakeCtx, jobs: &[TexelJob], lighting: Lighting, sta
     // Every light, dynamic ones too: the renderer must know what the bake did with each.
     let light_modes = BakeLight::all(ctx.scene, o.light_mode).iter().map(|l| l.mode).collect();
     let output =
-        BakeOutput { rgbm_range, page_sizes: sizes.clone(), layers, instances: instances(ctx), primitives, world_maps, light_modes };
+        BakeOutput { page_sizes: sizes.clone(), layers, instances: instances(ctx), primitives, world_maps, light_modes, sky: ctx.sky };
     Baked { output, stats }
-}
-
-/// The RGBM range: the brightest texel of any layer or map, rounded up to a power of two
-/// (at least 1, at most 1024).
-fn rgbm_range(layers: &[(LayerKind, Vec<Vec<[f32; 3]>>)], world_maps: &[WorldMapData]) -> f32 {
-    let max_value = layers
-        .iter()
-        .flat_map(|(_, pages)| pages.iter().flatten())
-        .chain(world_maps.iter().flat_map(|m| m.texels.iter()))
-        .flat_map(|t| t.iter().copied())
-        .fold(0.0f32, f32::max);
-    max_value.max(1.0).log2().ceil().exp2().min(1024.0)
 }
 
 /// Each placed instance's page and the scale-offset from its TEXCOORD_1 to page UVs.

@@ -62,7 +62,7 @@ fn gather(lookup: &Lookup, bounce: u32, ji: usize, job: &TexelJob, source: &Page
             let u1 = (s as f32 + rng.next_f32()) / m as f32;
             let u2 = (radical_inverse(s) + shift).fract();
             let dir = cosine_direction(n, u1, u2);
-            if let Some(hit) = ctx.rs.intersect(origin, dir, 0.0, f32::MAX) {
+            if let Some(hit) = ctx.intersect(origin, dir, 0.0, f32::MAX) {
                 acc += lookup.reflected(&hit, dir, source);
             }
         }
@@ -72,7 +72,7 @@ fn gather(lookup: &Lookup, bounce: u32, ji: usize, job: &TexelJob, source: &Page
 }
 
 /// Van der Corput: the bits of `i` mirrored about the binary point.
-fn radical_inverse(i: u32) -> f32 {
+pub(super) fn radical_inverse(i: u32) -> f32 {
     i.reverse_bits() as f32 * (1.0 / 4_294_967_296.0)
 }
 
@@ -124,14 +124,7 @@ fn material_albedo(scene: &Scene, m: &kiln_scene::Material) -> Vec3 {
     if n == 0 {
         return base;
     }
-    let decode = |c: u8| {
-        let c = c as f32 / 255.0;
-        if c <= 0.04045 {
-            c / 12.92
-        } else {
-            ((c + 0.055) / 1.055).powf(2.4)
-        }
-    };
+    let decode = |c: u8| super::surface::srgb_to_linear(c as f32 / 255.0);
     let mut sum = Vec3::ZERO;
     for px in img.rgba8.chunks_exact(4) {
         sum += Vec3::new(decode(px[0]), decode(px[1]), decode(px[2]));

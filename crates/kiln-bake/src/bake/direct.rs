@@ -1,13 +1,15 @@
 //! Stage 3: direct light. Fully baked lights and emitters go into one layer, each mixed light
 //! into its own; all of it is what the first bounce reflects.
 
+use super::bounce::radical_inverse;
+use super::emitters::Emitters;
 use super::jobs::TexelJob;
 use super::pages::{blank, vec_pages};
 use super::{BakeCtx, BakeError, Lighting, Pages};
-use crate::light::{cosine_direction, AreaLights, AreaTriangle};
+use crate::light::cosine_direction;
 use crate::rng::Rng;
 use glam::Vec3;
-use kiln_scene::{AlphaMode, LightMode, Scene};
+use kiln_scene::{LightMode, Sky};
 use rayon::prelude::*;
 use std::f32::consts::PI;
 
@@ -57,6 +59,7 @@ fn direct_texel(ctx: &BakeCtx, emitters: &Emitters, ji: usize, job: &TexelJob) -
     let mut baked = Vec3::ZERO;
     let mut mixed = vec![Vec3::ZERO; ctx.lights.len()];
     let mut rng = Rng::new(ctx.o.seed, 1, ji as u64);
+    let mut sky_rng = Rng::new(ctx.o.seed, 2, ji as u64);
     let mut count = 0u64;
     for &(p, n, w) in &job.points {
         let origin = p + n * eps;
@@ -72,7 +75,7 @@ fn direct_texel(ctx: &BakeCtx, emitters: &Emitters, ji: usize, job: &TexelJob) -
             }
             count += 1;
             let t_max = if dist.is_finite() { dist - 2.0 * eps } else { f32::MAX };
-            if !ctx.rs.occluded(origin, dir, t_max) {
+            if !ctx.occluded(origin, dir, t_max) {
                 match light.mode {
                     LightMode::Mixed => mixed[li] += e * w,
                     _ => baked += e * w,
@@ -83,106 +86,31 @@ fn direct_texel(ctx: &BakeCtx, emitters: &Emitters, ji: usize, job: &TexelJob) -
             let per_point = ctx.o.area_samples.div_ceil(job.points.len() as u32).max(1);
             baked += emitters.irradiance(ctx, origin, n, per_point, &mut rng, &mut count) * w;
         }
+        if let Some(sky) = &ctx.sky {
+            let per_point = ctx.o.indirect_samples.div_ceil(job.points.len() as u32).max(1);
+            baked += sky_irradiance(ctx, sky, origin, n, per_point, &mut sky_rng, &mut count) * w;
+        }
     }
     ctx.count_rays(count);
     (baked, mixed)
 }
 
-/// The emissive triangles of the static scene, as area lights.
-struct Emitters {
-    area: AreaLights,
-    /// For each ray-scene triangle, its index in `area` if it emits (triangles are numbered
-    /// in the same order as [`kiln_rays::RayScene::new`] numbers them).
-    emitter_of: Vec<Option<u32>>,
-}
-
-impl Emitters {
-    fn new(ray_scene: &Scene) -> Self {
-        let mut tris = Vec::new();
-        let mut of_triangle = Vec::new();
-        for inst in ray_scene.mesh_instances() {
-            for p in &ray_scene.meshes[inst.mesh].primitives {
-                let m = ray_scene.material_of(p);
-                let emits = m.emissive.max_element() > 0.0 && m.alpha_mode != AlphaMode::Blend;
-                let flip = inst.world.determinant() < 0.0;
-                for t in p.indices.chunks_exact(3) {
-                    let v = [0, 1, 2].map(|k| inst.world.transform_point3(p.positions[t[k] as usize]));
-                    let c = (v[1] - v[0]).cross(v[2] - v[0]);
-                    let area = 0.5 * c.length();
-                    if !emits || area <= 0.0 {
-                        of_triangle.push(None);
-                        continue;
-                    }
-                    of_triangle.push(Some(tris.len() as u32));
-                    let normal = c.normalize() * if flip { -1.0 } else { 1.0 };
-                    tris.push(AreaTriangle { v, normal, double_sided: m.double_sided, area, radiance: m.emissive });
-                }
-            }
+/// Irradiance from the sky at `origin` (already offset) with normal `n`: `samples`
+/// cosine-weighted rays, stratified as the bounces' are; those that leave the scene bring the
+/// sky's radiance from their direction (E = pi x the mean, for cosine sampling). Bounces
+/// then reflect this light; their own rays that escape add nothing, or the sky would count
+/// twice.
+fn sky_irradiance(ctx: &BakeCtx, sky: &Sky, origin: Vec3, n: Vec3, samples: u32, rng: &mut Rng, rays: &mut u64) -> Vec3 {
+    let mut sum = Vec3::ZERO;
+    let shift = rng.next_f32();
+    for s in 0..samples {
+        let u1 = (s as f32 + rng.next_f32()) / samples as f32;
+        let u2 = (radical_inverse(s) + shift).fract();
+        let dir = cosine_direction(n, u1, u2);
+        if !ctx.occluded(origin, dir, f32::MAX) {
+            sum += sky.radiance(dir);
         }
-        Self { area: AreaLights::new(tris), emitter_of: of_triangle }
     }
-
-    /// Irradiance from emitters at `origin` (already offset) with normal `n`. Each sample
-    /// draws one point on an emitter and one cosine-weighted direction and weights both with
-    /// the power heuristic: light sampling is sharp for small emitters (the CornellBox
-    /// ceiling), direction sampling for large or near ones, where a light sample's 1/r^2
-    /// would make the estimate heavy-tailed.
-    fn irradiance(&self, ctx: &BakeCtx, origin: Vec3, n: Vec3, samples: u32, rng: &mut Rng, rays: &mut u64) -> Vec3 {
-        let mut e = Vec3::ZERO;
-        for _ in 0..samples {
-            e += self.light_sample(ctx, origin, n, rng, rays);
-            e += self.direction_sample(ctx, origin, n, rng, rays);
-        }
-        e / samples as f32
-    }
-
-    /// One light sample's share of the estimate (comparisons written so that NaN gives 0).
-    fn light_sample(&self, ctx: &BakeCtx, origin: Vec3, n: Vec3, rng: &mut Rng, rays: &mut u64) -> Vec3 {
-        let eps = ctx.eps;
-        let (ti, q, pdf_a) = self.area.sample(rng.next_f32(), rng.next_f32(), rng.next_f32());
-        let t = &self.area.triangles[ti];
-        let w = q - origin;
-        let d2 = w.length_squared();
-        if d2 > eps * eps {
-            let d = d2.sqrt();
-            let dir = w / d;
-            let cos_p = n.dot(dir);
-            let mut cos_q = -t.normal.dot(dir);
-            if t.double_sided {
-                cos_q = cos_q.abs();
-            }
-            if cos_p > 0.0 && cos_q > 0.0 {
-                *rays += 1;
-                if !ctx.rs.occluded(origin, dir, d - 2.0 * eps) {
-                    let pdf_light = pdf_a * d2 / cos_q;
-                    let pdf_cos = cos_p * (1.0 / PI);
-                    let mis = pdf_light * pdf_light / (pdf_light * pdf_light + pdf_cos * pdf_cos);
-                    return t.radiance * (cos_p / pdf_light * mis);
-                }
-            }
-        }
-        Vec3::ZERO
-    }
-
-    /// One cosine-weighted direction sample's share of the estimate.
-    fn direction_sample(&self, ctx: &BakeCtx, origin: Vec3, n: Vec3, rng: &mut Rng, rays: &mut u64) -> Vec3 {
-        let dir = cosine_direction(n, rng.next_f32(), rng.next_f32());
-        *rays += 1;
-        let Some(hit) = ctx.rs.intersect(origin, dir, 0.0, f32::MAX) else { return Vec3::ZERO };
-        let Some(ei) = self.emitter_of[hit.triangle as usize] else { return Vec3::ZERO };
-        let t = &self.area.triangles[ei as usize];
-        let mut cos_q = -t.normal.dot(dir);
-        if t.double_sided {
-            cos_q = cos_q.abs();
-        }
-        if cos_q > 0.0 {
-            let cos_p = n.dot(dir);
-            let pdf_light = self.area.pdf_area(ei as usize) * hit.t * hit.t / cos_q;
-            let pdf_cos = cos_p * (1.0 / PI);
-            let mis = pdf_cos * pdf_cos / (pdf_light * pdf_light + pdf_cos * pdf_cos);
-            // E += L cos / pdf_cos = L * pi for cosine sampling.
-            return t.radiance * (PI * mis);
-        }
-        Vec3::ZERO
-    }
+    *rays += samples as u64;
+    sum * (PI / samples as f32)
 }

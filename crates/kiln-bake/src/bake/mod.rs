@@ -14,9 +14,11 @@
 mod assemble;
 mod bounce;
 mod direct;
+mod emitters;
 mod jobs;
 mod layout;
 mod pages;
+mod surface;
 mod world_map;
 
 pub use pages::dilate;
@@ -26,7 +28,7 @@ use crate::light::BakeLight;
 use crate::output::BakeOutput;
 use glam::Vec3;
 use kiln_rays::RayScene;
-use kiln_scene::{LightMode, Scene};
+use kiln_scene::{LightMode, Scene, Sky};
 use layout::{MeshLayout, Placed};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -60,6 +62,12 @@ pub struct BakeOptions {
     /// World-space maps: texels per unit (`None`: 64 texels along the longer side) and height
     /// above the floor, in scene units; `None` skips them.
     pub world_map: Option<(Option<f32>, f32)>,
+    /// Light from infinity around the scene (linear radiance by direction): its direct light
+    /// (cosine-weighted rays that escape the scene, [`BakeOptions::indirect_samples`] per
+    /// texel) goes into the baked layer, and bounces reflect it. `None`: the sky recorded in
+    /// the input's `KILN_lightmaps` (re-baking a baked file keeps its sky), else no sky. A
+    /// black sky means none.
+    pub sky: Option<Sky>,
 }
 
 /// Texels the automatic density aims for over all static surfaces.
@@ -79,6 +87,7 @@ impl Default for BakeOptions {
             light_mode: None,
             indirect_filter: 2,
             world_map: Some((None, 1.0)),
+            sky: None,
         }
     }
 }
@@ -156,12 +165,17 @@ struct BakeCtx<'a> {
     page_sizes: Vec<(u32, u32)>,
     /// The static geometry with the layouts' primitives (same triangles, same order).
     ray_scene: Scene,
-    /// `ray_scene` for ray casts; back faces are hit too.
+    /// `ray_scene` for ray casts; back faces are hit too. Cast through [`BakeCtx::occluded`]
+    /// and [`BakeCtx::intersect`], which let light through alpha-masked cut-outs.
     rs: RayScene,
+    /// The alpha-masked triangles of `ray_scene`.
+    cutouts: surface::Cutouts,
     /// How far rays start off a surface: a fixed fraction of the scene's size.
     eps: f32,
     /// The baked and mixed lights.
     lights: Vec<BakeLight>,
+    /// The sky, if one lights the scene (never black).
+    sky: Option<Sky>,
     rays: AtomicU64,
     cancelled: AtomicBool,
 }
@@ -172,7 +186,9 @@ impl<'a> BakeCtx<'a> {
         let mut rs = RayScene::new(&ray_scene);
         rs.cull_single_sided_back_faces = false;
         let eps = 1e-4 * ray_scene.bounds().radius().max(1e-3);
+        let cutouts = surface::Cutouts::new(&ray_scene);
         let lights = BakeLight::all(scene, o.light_mode).into_iter().filter(|l| l.mode != LightMode::Dynamic).collect();
+        let sky = o.sky.or_else(|| scene.baked.as_ref().and_then(|b| b.sky)).filter(|s| !s.is_black());
         Self {
             scene,
             o,
@@ -183,8 +199,10 @@ impl<'a> BakeCtx<'a> {
             page_sizes: atlas.page_sizes,
             ray_scene,
             rs,
+            cutouts,
             eps,
             lights,
+            sky,
             rays: AtomicU64::new(0),
             cancelled: AtomicBool::new(false),
         }
@@ -211,6 +229,17 @@ impl<'a> BakeCtx<'a> {
     /// serialise the threads).
     fn count_rays(&self, n: u64) {
         self.rays.fetch_add(n, Ordering::Relaxed);
+    }
+
+    /// Whether anything that stops light lies on the ray within `(0, t_max)` (alpha-masked
+    /// surfaces where they are cut out do not).
+    fn occluded(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
+        self.rs.occluded_where(origin, dir, t_max, |id, w| !self.cutouts.passes(&self.ray_scene, id, w))
+    }
+
+    /// The nearest surface that stops light on the ray within `[t_min, t_max]`.
+    fn intersect(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<kiln_rays::Hit> {
+        self.rs.intersect_where(origin, dir, t_min, t_max, |id, w| !self.cutouts.passes(&self.ray_scene, id, w))
     }
 
     /// The index of texel `(x, y)` in its page.

@@ -82,7 +82,7 @@ fn sample_texel(ctx: &BakeCtx, grid: &Grid, i: u32, top: f32, height: f32) -> Op
     let (tx, ty) = (i % grid.width, i / grid.width);
     let (x, z) = (grid.x0 + (tx as f32 + 0.5) * grid.sx, grid.z0 + (ty as f32 + 0.5) * grid.sz);
     ctx.count_rays(1 + ctx.lights.len() as u64);
-    let floor = ctx.rs.intersect(Vec3::new(x, top, z), Vec3::NEG_Y, 0.0, f32::MAX)?;
+    let floor = ctx.intersect(Vec3::new(x, top, z), Vec3::NEG_Y, 0.0, f32::MAX)?;
     let p = floor.position + Vec3::Y * height.max(ctx.eps * 2.0);
     Some(
         ctx.lights
@@ -91,7 +91,7 @@ fn sample_texel(ctx: &BakeCtx, grid: &Grid, i: u32, top: f32, height: f32) -> Op
                 let (dir, dist) = l.towards(p);
                 let e = l.unoccluded(p, 1.0);
                 let t_max = if dist.is_finite() { dist - ctx.eps } else { f32::MAX };
-                if e != Vec3::ZERO && !ctx.rs.occluded(p, dir, t_max) {
+                if e != Vec3::ZERO && !ctx.occluded(p, dir, t_max) {
                     e / std::f32::consts::PI
                 } else {
                     Vec3::ZERO

@@ -16,8 +16,10 @@ pub(super) fn check_output(out: &BakeOutput) -> Result<(), BakeError> {
 
 /// The first way `out` contradicts itself, in words.
 fn inconsistency(out: &BakeOutput) -> Result<(), String> {
-    if !(out.rgbm_range.is_finite() && out.rgbm_range > 0.0) {
-        return Err(format!("the RGBM range must be a positive finite number, not {}", out.rgbm_range));
+    if let Some(sky) = out.sky {
+        if ![sky.horizon, sky.zenith].iter().all(|c| c.is_finite() && c.min_element() >= 0.0) {
+            return Err(format!("the sky's radiance must be finite and non-negative, not {sky:?}"));
+        }
     }
     let side_ok = |w: u32, h: u32| (1..=MAX_SIDE).contains(&w) && (1..=MAX_SIDE).contains(&h);
     for (p, &(w, h)) in out.page_sizes.iter().enumerate() {

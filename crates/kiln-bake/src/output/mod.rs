@@ -55,12 +55,11 @@ const FLOAT: u32 = 5126;
 /// Everything a bake produces, ready to be written with [`write_baked_glb`].
 #[derive(Clone, Debug, Default)]
 pub struct BakeOutput {
-    /// RGBM range: the largest E/pi a texel can hold (larger values clamp).
-    pub rgbm_range: f32,
     /// Lightmap page sizes (width, height) in texels, shared by every layer.
     pub page_sizes: Vec<(u32, u32)>,
     /// Per layer: kind and, per page, linear E/pi RGB texels (row 0 = top, v = 0), row-major,
-    /// `width * height` of them.
+    /// `width * height` of them. Each layer is written with an RGBM range of its own that
+    /// fits its brightest texel ([`rgbm_range_of`]), as each world map is.
     pub layers: Vec<(LayerKind, Vec<Vec<[f32; 3]>>)>,
     /// Lightmapped nodes: lightmap UV = TEXCOORD_1 * scale + offset on `page`.
     pub instances: Vec<LightmappedInstance>,
@@ -76,6 +75,21 @@ pub struct BakeOutput {
     /// How each light was baked (numbered as `--light N` counts them): `--light-mode`
     /// overrides the lights' extras, and the renderer must know what the bake did.
     pub light_modes: Vec<kiln_scene::LightMode>,
+    /// The sky the bake lit the scene with, recorded for renderers; `None`: no sky.
+    pub sky: Option<kiln_scene::Sky>,
+}
+
+/// The RGBM range kiln writes for a layer or world map holding `texels`: its largest finite
+/// channel value exactly (so the brightest texel encodes as 255 and nothing clips), or 1 when
+/// no texel is brighter than 1e-6 (a black layer). Infinite and NaN channels do not count;
+/// they encode as the range and as 0.
+pub fn rgbm_range_of<'a>(texels: impl IntoIterator<Item = &'a [f32; 3]>) -> f32 {
+    let max = texels.into_iter().flat_map(|t| t.iter().copied()).filter(|v| v.is_finite()).fold(0.0f32, f32::max);
+    if max > 1e-6 {
+        max
+    } else {
+        1.0
+    }
 }
 
 /// A world-space 2.5D map (see `kiln_scene::WorldMap`).

@@ -2,7 +2,7 @@
 //! that names them.
 
 use super::writer::Writer;
-use super::{BakeOutput, EXTENSION, FORMAT_VERSION};
+use super::{rgbm_range_of, BakeOutput, EXTENSION, FORMAT_VERSION};
 use crate::error::BakeError;
 use kiln_scene::LayerKind;
 use serde_json::{json, Value};
@@ -19,11 +19,14 @@ fn rgbm_png(texels: &[[f32; 3]], width: u32, height: u32, range: f32) -> Result<
 }
 
 /// Appends every layer's pages, then every world map, as images; returns the root
-/// `KILN_lightmaps` object that names them.
+/// `KILN_lightmaps` object that names them. Each layer and map has its own RGBM range
+/// ([`rgbm_range_of`]); `encoding.range` is the largest of them.
 pub(super) fn lightmap_extension(w: &mut Writer, out: &BakeOutput) -> Result<Value, BakeError> {
-    let range = out.rgbm_range;
+    let mut file_range = f32::MIN_POSITIVE;
     let mut layers = Vec::new();
     for (kind, pages) in &out.layers {
+        let range = rgbm_range_of(pages.iter().flatten());
+        file_range = file_range.max(range);
         let mut images = Vec::new();
         for (p, (texels, &(width, height))) in pages.iter().zip(&out.page_sizes).enumerate() {
             let png = rgbm_png(texels, width, height, range)?;
@@ -34,12 +37,14 @@ pub(super) fn lightmap_extension(w: &mut Writer, out: &BakeOutput) -> Result<Val
             images.push(w.push_png(png, &name));
         }
         layers.push(match kind {
-            LayerKind::Baked => json!({"kind": "baked", "images": images}),
-            LayerKind::Light { light } => json!({"kind": "light", "light": light, "images": images}),
+            LayerKind::Baked => json!({"kind": "baked", "images": images, "range": range as f64}),
+            LayerKind::Light { light } => json!({"kind": "light", "light": light, "images": images, "range": range as f64}),
         });
     }
     let mut world_maps = Vec::new();
     for (i, m) in out.world_maps.iter().enumerate() {
+        let range = rgbm_range_of(&m.texels);
+        file_range = file_range.max(range);
         let png = rgbm_png(&m.texels, m.width, m.height, range)?;
         let image = w.push_png(png, &format!("{EXTENSION} world map {i}"));
         world_maps.push(json!({
@@ -49,12 +54,16 @@ pub(super) fn lightmap_extension(w: &mut Writer, out: &BakeOutput) -> Result<Val
             "height": m.height_above_floor as f64,
             "width": m.width,
             "heightTexels": m.height,
+            "range": range as f64,
         }));
     }
     let pages: Vec<Value> = out.page_sizes.iter().map(|&(w, h)| json!({"width": w, "height": h})).collect();
-    Ok(json!({
+    if layers.is_empty() && world_maps.is_empty() {
+        file_range = 1.0;
+    }
+    let mut ext = json!({
         "version": FORMAT_VERSION,
-        "encoding": {"type": "RGBM", "range": range as f64},
+        "encoding": {"type": "RGBM", "range": file_range as f64},
         "pages": pages,
         "layers": layers,
         "worldMaps": world_maps,
@@ -63,5 +72,62 @@ pub(super) fn lightmap_extension(w: &mut Writer, out: &BakeOutput) -> Result<Val
             kiln_scene::LightMode::Mixed => "mixed",
             kiln_scene::LightMode::Dynamic => "dynamic",
         }).collect::<Vec<_>>(),
-    }))
+    });
+    if let Some(sky) = out.sky.filter(|s| !s.is_black()) {
+        let rgb = |c: glam::Vec3| c.to_array().map(|x| x as f64);
+        ext["sky"] = json!({"horizon": rgb(sky.horizon), "zenith": rgb(sky.zenith)});
+    }
+    Ok(ext)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::rgbm_range_of;
+    use crate::rng::Rng;
+    use kiln_scene::rgbm::{decode, encode};
+
+    /// docs/FORMAT.md's bound: a texel whose largest channel is 1% of the range has the
+    /// multiplier m = ceil(0.01 * 255) = 3, so its channels step by 3 * range / 255^2 and
+    /// decode within half a step, 1.5 * range / 65025: 0.2307% of that largest channel.
+    const HALF_STEP_AT_ONE_PERCENT: f32 = 1.5 / 65025.0;
+    const RELATIVE_BOUND_AT_ONE_PERCENT: f32 = HALF_STEP_AT_ONE_PERCENT / 0.01;
+
+    #[test]
+    fn texels_at_one_percent_of_a_sunlit_page_decode_within_the_stated_bound() {
+        // One texel in full sun (a 6,830 lux sun gives E/pi of about 2,174 at normal
+        // incidence), the rest at 1% of it (to within 1% of that) with random hues.
+        let bright = 6830.0 / std::f32::consts::PI;
+        let mut texels = vec![[bright * 0.9, bright, bright * 0.8]];
+        let mut rng = Rng::new(7, 0, 0);
+        for _ in 0..20_000 {
+            let top = 0.01 * bright * (0.99 + 0.02 * rng.next_f32());
+            let mut t = [rng.next_f32() * top, rng.next_f32() * top, rng.next_f32() * top];
+            t[(rng.next_f32() * 3.0) as usize % 3] = top;
+            texels.push(t);
+        }
+        let range = rgbm_range_of(&texels);
+        assert_eq!(range, bright, "the range fits the brightest texel, with no cap");
+        assert_eq!(decode(encode(texels[0], range), range)[1], bright, "the brightest texel does not clip");
+        // Relative to exactly 1% of the range, whatever the texel's own value.
+        let mut worst = 0.0f32;
+        for t in &texels[1..] {
+            let d = decode(encode(*t, range), range);
+            for c in 0..3 {
+                assert!((d[c] - t[c]).abs() <= HALF_STEP_AT_ONE_PERCENT * range * 1.0001, "{t:?} decoded {d:?}");
+            }
+            let c = (0..3).max_by(|&a, &b| t[a].total_cmp(&t[b])).unwrap();
+            worst = worst.max((d[c] - t[c]).abs() / (0.01 * range));
+        }
+        assert!(worst <= RELATIVE_BOUND_AT_ONE_PERCENT * 1.0001, "worst relative error {worst}");
+        assert!((0.0023..0.00231).contains(&RELATIVE_BOUND_AT_ONE_PERCENT));
+        // The bound is tight: some texel comes within 10% of it.
+        assert!(worst > 0.9 * RELATIVE_BOUND_AT_ONE_PERCENT, "worst relative error {worst}");
+    }
+
+    #[test]
+    fn black_and_non_finite_layers_get_a_usable_range() {
+        assert_eq!(rgbm_range_of(&[[0.0; 3]]), 1.0);
+        assert_eq!(rgbm_range_of(&[[f32::INFINITY, f32::NAN, 3.0]]), 3.0);
+        assert_eq!(rgbm_range_of(&[[1e-9, 0.0, 0.0]]), 1.0);
+    }
 }

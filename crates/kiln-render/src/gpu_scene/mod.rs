@@ -81,7 +81,7 @@ fn upload_lightmaps(gl: &Gl, scene: &Scene) -> Result<Option<GpuLightmaps>, Stri
                 return Err(format!("lightmap page {p} is {}x{}, not {w}x{h}", img.width, img.height));
             }
             for (s, px) in sum.iter_mut().zip(img.rgba8.chunks_exact(4)) {
-                *s += glam::Vec3::from(kiln_scene::rgbm::decode([px[0], px[1], px[2], px[3]], b.rgbm_range));
+                *s += glam::Vec3::from(kiln_scene::rgbm::decode([px[0], px[1], px[2], px[3]], layer.range));
             }
         }
         let max = sum.iter().map(|v| v.max_element()).fold(0.0f32, f32::max);
@@ -93,26 +93,27 @@ fn upload_lightmaps(gl: &Gl, scene: &Scene) -> Result<Option<GpuLightmaps>, Stri
         let bytes: Vec<u8> = sum.iter().flat_map(|v| kiln_scene::rgbm::encode(v.to_array(), total_range)).collect();
         total.push(Texture2D::new_rgba8(gl, w, h, Some(&bytes), SamplerState::CLAMPED_LINEAR, false).map_err(|e| e.to_string())?);
     }
+    // Layers and maps each have their own RGBM range (docs/FORMAT.md); the shaders take one,
+    // so those of another range are re-encoded to the largest.
+    let range = b.layers.iter().map(|l| l.range).chain(b.world_maps.iter().map(|m| m.range)).fold(b.rgbm_range, f32::max);
+    let texture = |image: usize, own_range: f32| {
+        let img = &scene.images[image];
+        let reencoded: Option<Vec<u8>> = (own_range != range).then(|| {
+            let decode = |px: &[u8]| kiln_scene::rgbm::decode([px[0], px[1], px[2], px[3]], own_range);
+            img.rgba8.chunks_exact(4).flat_map(|px| kiln_scene::rgbm::encode(decode(px), range)).collect()
+        });
+        let bytes = reencoded.as_deref().unwrap_or(&img.rgba8);
+        Texture2D::new_rgba8(gl, img.width, img.height, Some(bytes), SamplerState::CLAMPED_LINEAR, false).map_err(|e| e.to_string())
+    };
     let world_map = match b.world_maps.iter().find(|m| m.light.is_none()) {
-        Some(m) => {
-            let img = &scene.images[m.image];
-            Some((
-                Texture2D::new_rgba8(gl, img.width, img.height, Some(&img.rgba8), SamplerState::CLAMPED_LINEAR, false)
-                    .map_err(|e| e.to_string())?,
-                m.projection,
-            ))
-        }
+        Some(m) => Some((texture(m.image, m.range)?, m.projection)),
         None => None,
     };
     let instances = b.instances.iter().map(|i| (i.node, (i.page, i.scale_offset))).collect();
-    let texture = |image: usize| {
-        let img = &scene.images[image];
-        Texture2D::new_rgba8(gl, img.width, img.height, Some(&img.rgba8), SamplerState::CLAMPED_LINEAR, false).map_err(|e| e.to_string())
-    };
     let mut baked_pages = Vec::new();
     let mut light_pages = HashMap::new();
     for layer in &b.layers {
-        let pages = layer.pages.iter().map(|&i| texture(i)).collect::<Result<Vec<_>, _>>()?;
+        let pages = layer.pages.iter().map(|&i| texture(i, layer.range)).collect::<Result<Vec<_>, _>>()?;
         match layer.kind {
             kiln_scene::LayerKind::Baked => baked_pages = pages,
             kiln_scene::LayerKind::Light { light } => {
@@ -123,10 +124,10 @@ fn upload_lightmaps(gl: &Gl, scene: &Scene) -> Result<Option<GpuLightmaps>, Stri
     let mut light_world_maps = HashMap::new();
     for m in &b.world_maps {
         if let Some(l) = m.light {
-            light_world_maps.insert(l, texture(m.image)?);
+            light_world_maps.insert(l, texture(m.image, m.range)?);
         }
     }
-    Ok(Some(GpuLightmaps { total, total_range, instances, world_map, range: b.rgbm_range, baked_pages, light_pages, light_world_maps }))
+    Ok(Some(GpuLightmaps { total, total_range, instances, world_map, range, baked_pages, light_pages, light_world_maps }))
 }
 
 /// (instance node for skinned casters, mesh, primitive).
