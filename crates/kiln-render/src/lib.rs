@@ -25,11 +25,13 @@ pub mod limits;
 pub mod passes;
 mod settings;
 pub mod shaders;
+mod stats;
 
 pub use context::{DrawSet, FrameCtx, PassConstants};
 pub use draws::{AlphaKind, Draw, DrawLists};
 pub use error::RenderError;
-pub use frame::{decode_rgbe, default_ambient, light_level, luminance, FrameStats, LinearImage, Renderer, PHOTOMETRIC_LEVEL};
+pub use frame::{decode_rgbe, default_ambient, light_level, luminance, LinearImage, Renderer, PHOTOMETRIC_LEVEL};
 pub use gpu_scene::{plan_batches, BatchPlan, GpuLightmaps, GpuPrimitive, GpuScene};
 pub use lights::FrameLight;
 pub use settings::{gl_debug_requested, Casters, DynamicLighting, Fog, FrameOutput, FrameSettings, ToneMap, View};
+pub use stats::FrameStats;

@@ -9,7 +9,7 @@ use crate::lights::{to_rect, to_scissor};
 use crate::passes::ProgramRecipe;
 use crate::settings::Casters;
 use crate::shaders::Chunk;
-use crate::FrameStats;
+use crate::stats::FrameStats;
 use kiln_gl::{
     BlendState, Capabilities, Compare, Cull, DepthState, Factor, Gl, GlError, Program, Rect, RenderState, StateCache, StencilOp,
     StencilOps, StencilState,
