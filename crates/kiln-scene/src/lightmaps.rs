@@ -1,7 +1,19 @@
 //! The prebaked lighting a file written by `kiln bake` carries.
 
-use crate::LightMode;
 use glam::{Mat4, Vec3, Vec4};
+
+/// How the baker and the renderer treat a light: what of its light is precomputed into the
+/// lightmaps, and what is evaluated (and shadowed) every frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum LightMode {
+    /// Everything baked into the lightmap; costs nothing at run time.
+    Baked,
+    /// Baked per light for static geometry, dynamic shadows from shadow volumes.
+    #[default]
+    Mixed,
+    /// Evaluated with the OpenGL light model every frame.
+    Dynamic,
+}
 
 /// Prebaked lighting carried by a baked file (`KILN_lightmaps`, see docs/FORMAT.md).
 #[derive(Clone, Debug, Default, PartialEq)]

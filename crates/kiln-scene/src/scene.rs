@@ -1,4 +1,4 @@
-use crate::{Aabb, BakedLighting, Projection};
+use crate::{Aabb, BakedLighting, LightMode, Projection};
 use glam::{Mat4, Vec2, Vec3, Vec4};
 
 /// A scene ready to draw: meshes made of triangle lists, materials, decoded images, and the
@@ -324,19 +324,6 @@ pub enum LightKind {
         /// Angle from the axis where the light ends.
         outer_cone: f32,
     },
-}
-
-/// How the baker and the renderer treat a light: what of its light is precomputed into the
-/// lightmaps, and what is evaluated (and shadowed) every frame.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum LightMode {
-    /// Everything baked into the lightmap; costs nothing at run time.
-    Baked,
-    /// Baked per light for static geometry, dynamic shadows from shadow volumes.
-    #[default]
-    Mixed,
-    /// Evaluated with the OpenGL light model every frame.
-    Dynamic,
 }
 
 #[derive(Clone, Debug, PartialEq)]
