@@ -86,6 +86,10 @@ impl Capabilities {
             if force_minimums {
                 caps.force_minimums();
             }
+            // Tests of the paths for small GPUs: a smaller texture limit than the driver's.
+            if let Some(n) = std::env::var("KILN_MAX_TEXTURE_SIZE").ok().and_then(|v| v.parse::<u32>().ok()) {
+                caps.max_texture_size = caps.max_texture_size.min(n.max(1));
+            }
             caps
         }
     }

@@ -147,6 +147,9 @@ impl Renderer {
         let ctx = FrameCtx::new(scene, gpu, frame)?;
         let steps = plan::plan(&PlanInput::of(&ctx));
         self.prepare(frame, &steps)?;
+        for w in &gpu.warnings {
+            crate::passes::warn_once(&mut self.warnings, w.clone());
+        }
         self.surface.skinning_textbook = self.skinning_textbook;
         self.surface.base_lights_per_pixel = self.lights_per_pixel();
         // Others (a window's swap, an embedding engine) may have touched GL state.

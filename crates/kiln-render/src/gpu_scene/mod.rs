@@ -46,6 +46,8 @@ pub struct GpuScene {
     pub frame: std::cell::Cell<u64>,
     /// The baked file's lightmaps, when it has them.
     pub lightmaps: Option<GpuLightmaps>,
+    /// What the upload had to change (pages scaled to the GPU's texture limit), once each.
+    pub warnings: Vec<String>,
 }
 
 /// Prebaked light on the GPU (docs/FORMAT.md).
@@ -68,7 +70,54 @@ pub struct GpuLightmaps {
     pub light_world_maps: HashMap<usize, Texture2D>,
 }
 
-fn upload_lightmaps(gl: &Gl, scene: &Scene) -> Result<Option<GpuLightmaps>, String> {
+/// An RGBM texture at `range` from E/π texels, halved (box filter, in linear light) until it
+/// fits the GPU's texture limit; a page too large for it would come out black.
+fn rgbm_texture(
+    gl: &Gl,
+    caps: &Capabilities,
+    what: &str,
+    texels: Vec<glam::Vec3>,
+    size: (u32, u32),
+    range: f32,
+    warnings: &mut Vec<String>,
+) -> Result<Texture2D, String> {
+    let (mut texels, (mut w, mut h)) = (texels, size);
+    let max = caps.max_texture_size.max(1);
+    while w > max || h > max {
+        (texels, w, h) = halve(&texels, w, h);
+    }
+    if (w, h) != size {
+        let (sw, sh) = size;
+        warnings.push(format!("{what} is {sw}x{sh} texels, more than this GPU's texture limit of {max}: scaled to {w}x{h} (bake with --max-page {max} to keep every texel)"));
+    }
+    let bytes: Vec<u8> = texels.iter().flat_map(|v| kiln_scene::rgbm::encode(v.to_array(), range)).collect();
+    Texture2D::new_rgba8(gl, w, h, Some(&bytes), SamplerState::CLAMPED_LINEAR, false).map_err(|e| e.to_string())
+}
+
+/// Half the size in each dimension above 1, each texel the mean of the ones it covers.
+fn halve(texels: &[glam::Vec3], w: u32, h: u32) -> (Vec<glam::Vec3>, u32, u32) {
+    let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
+    let (fx, fy) = (w / nw, h / nh);
+    let mut out = Vec::with_capacity((nw * nh) as usize);
+    for y in 0..nh {
+        for x in 0..nw {
+            let mut sum = glam::Vec3::ZERO;
+            for dy in 0..fy {
+                for dx in 0..fx {
+                    sum += texels[((y * fy + dy) * w + x * fx + dx) as usize];
+                }
+            }
+            out.push(sum / (fx * fy) as f32);
+        }
+    }
+    (out, nw, nh)
+}
+
+fn decode_page(img: &kiln_scene::Image, range: f32) -> Vec<glam::Vec3> {
+    img.rgba8.chunks_exact(4).map(|px| glam::Vec3::from(kiln_scene::rgbm::decode([px[0], px[1], px[2], px[3]], range))).collect()
+}
+
+fn upload_lightmaps(gl: &Gl, caps: &Capabilities, scene: &Scene, warnings: &mut Vec<String>) -> Result<Option<GpuLightmaps>, String> {
     let Some(b) = &scene.baked else { return Ok(None) };
     let mut total = Vec::new();
     let mut total_range = 1.0f32;
@@ -80,30 +129,30 @@ fn upload_lightmaps(gl: &Gl, scene: &Scene) -> Result<Option<GpuLightmaps>, Stri
             if img.width != w || img.height != h {
                 return Err(format!("lightmap page {p} is {}x{}, not {w}x{h}", img.width, img.height));
             }
-            for (s, px) in sum.iter_mut().zip(img.rgba8.chunks_exact(4)) {
-                *s += glam::Vec3::from(kiln_scene::rgbm::decode([px[0], px[1], px[2], px[3]], layer.range));
+            for (s, v) in sum.iter_mut().zip(decode_page(img, layer.range)) {
+                *s += v;
             }
         }
         let max = sum.iter().map(|v| v.max_element()).fold(0.0f32, f32::max);
         total_range = total_range.max(max.max(1.0).log2().ceil().exp2());
         sums.push(sum);
     }
-    for (p, sum) in sums.iter().enumerate() {
-        let (w, h) = b.page_sizes[p];
-        let bytes: Vec<u8> = sum.iter().flat_map(|v| kiln_scene::rgbm::encode(v.to_array(), total_range)).collect();
-        total.push(Texture2D::new_rgba8(gl, w, h, Some(&bytes), SamplerState::CLAMPED_LINEAR, false).map_err(|e| e.to_string())?);
+    for (p, sum) in sums.into_iter().enumerate() {
+        let what = format!("lightmap page {p}");
+        total.push(rgbm_texture(gl, caps, &what, sum, b.page_sizes[p], total_range, warnings)?);
     }
     // Layers and maps each have their own RGBM range (docs/FORMAT.md); the shaders take one,
     // so those of another range are re-encoded to the largest.
     let range = b.layers.iter().map(|l| l.range).chain(b.world_maps.iter().map(|m| m.range)).fold(b.rgbm_range, f32::max);
-    let texture = |image: usize, own_range: f32| {
+    let max = caps.max_texture_size;
+    let mut texture = |image: usize, own_range: f32| {
         let img = &scene.images[image];
-        let reencoded: Option<Vec<u8>> = (own_range != range).then(|| {
-            let decode = |px: &[u8]| kiln_scene::rgbm::decode([px[0], px[1], px[2], px[3]], own_range);
-            img.rgba8.chunks_exact(4).flat_map(|px| kiln_scene::rgbm::encode(decode(px), range)).collect()
-        });
-        let bytes = reencoded.as_deref().unwrap_or(&img.rgba8);
-        Texture2D::new_rgba8(gl, img.width, img.height, Some(bytes), SamplerState::CLAMPED_LINEAR, false).map_err(|e| e.to_string())
+        if own_range == range && img.width <= max && img.height <= max {
+            // As the file has it: no re-encoding, so no rounding.
+            return Texture2D::new_rgba8(gl, img.width, img.height, Some(&img.rgba8), SamplerState::CLAMPED_LINEAR, false)
+                .map_err(|e| e.to_string());
+        }
+        rgbm_texture(gl, caps, &img.name, decode_page(img, own_range), (img.width, img.height), range, warnings)
     };
     let world_map = match b.world_maps.iter().find(|m| m.light.is_none()) {
         Some(m) => Some((texture(m.image, m.range)?, m.projection)),
@@ -310,8 +359,9 @@ impl GpuScene {
             .iter()
             .map(|m| m.primitives.iter().map(|p| upload_primitive(gl, caps, p, palette_joints)).collect::<Result<Vec<_>, _>>())
             .collect::<Result<Vec<_>, _>>()?;
-        let lightmaps = upload_lightmaps(gl, scene)?;
-        Ok(Self { meshes, textures, white, casters: RefCell::default(), frame: Default::default(), lightmaps })
+        let mut warnings = Vec::new();
+        let lightmaps = upload_lightmaps(gl, caps, scene, &mut warnings)?;
+        Ok(Self { meshes, textures, white, casters: RefCell::default(), frame: Default::default(), lightmaps, warnings })
     }
 
     /// The caster of one instance's primitive, posed for this frame; `Ok(None)` where it
