@@ -47,18 +47,21 @@ fn blender_scenes_and_real_files_look_exposed_with_no_flags() {
 #[test]
 fn blender_scenes_look_exposed_after_a_bake_too() {
     let dir = scratch("exposure-baked");
-    let baked = dir.join("SunRoom.baked.glb");
-    let src = asset("BlenderScenes/SunRoom.glb");
+    // SunRoom from inside the room, where the bake has light: seen from outside, a baked scene
+    // with no sky light is black wherever the sun does not reach, as in a path tracer.
+    // LampTable from its default view.
+    let cases: [(&str, &[&str]); 2] =
+        [("BlenderScenes/SunRoom.glb", &["--eye", "2.6,1.6,2.2", "--target", "-1,0.8,-1"]), ("BlenderScenes/LampTable.glb", &[])];
     // A quick bake: few rays are enough to judge exposure.
     let quick = ["--samples", "16", "--area-samples", "8", "--bounces", "1", "--no-world-maps"];
-    run_ok(&[&["bake", src.to_str().unwrap(), "-o", baked.to_str().unwrap()][..], &quick[..]].concat(), &[]);
-    // From inside the room, where the bake has light: seen from outside, a baked scene with
-    // no sky light is black wherever the sun does not reach, as in a path tracer.
-    let out = dir.join("out.png");
-    let camera = ["--eye", "2.6,1.6,2.2", "--target", "-1,0.8,-1"];
-    let args = [&["render", baked.to_str().unwrap(), "-o", out.to_str().unwrap(), "--background", "transparent"][..], &camera].concat();
-    run_ok(&args, &[]);
-    assert_exposed("SunRoom baked, inside", &out);
+    for (rel, camera) in cases {
+        let baked = dir.join("baked.glb");
+        run_ok(&[&["bake", asset(rel).to_str().unwrap(), "-o", baked.to_str().unwrap()][..], &quick[..]].concat(), &[]);
+        let out = dir.join("out.png");
+        let args = [&["render", baked.to_str().unwrap(), "-o", out.to_str().unwrap(), "--background", "transparent"][..], camera].concat();
+        run_ok(&args, &[]);
+        assert_exposed(&format!("{rel} baked"), &out);
+    }
 }
 
 #[test]
