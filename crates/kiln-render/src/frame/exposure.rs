@@ -20,6 +20,9 @@ const UNLIT_EXPOSED_LOG2: f32 = -19.0;
 /// The meter's range in EV, as the resolve encodes it.
 const METER_RANGE: (f32, f32) = (-24.0, 24.0);
 
+/// The widest frame the meter renders.
+const METER_WIDTH: u32 = 256;
+
 /// The exposures auto exposure may pick.
 const EV_LIMITS: (f32, f32) = (-20.0, 20.0);
 
@@ -57,6 +60,12 @@ impl Renderer {
         let mut f = frame.clone();
         f.output = FrameOutput::Meter;
         f.exposure_ev = exposure_guess(scene);
+        // The meter needs a histogram, not every pixel: a frame of at most METER_WIDTH pixels
+        // across, same aspect, keeps metering cheap enough to run while a viewer moves.
+        if f.width > METER_WIDTH {
+            f.height = ((f.height as u64 * METER_WIDTH as u64) / f.width as u64).max(1) as u32;
+            f.width = METER_WIDTH;
+        }
         for _ in 0..6 {
             let pixels = self.render(scene, gpu, &f)?;
             // Unlit pixels say nothing about the exposure: only lit ones vote.
