@@ -394,7 +394,8 @@ fn an_emissive_texture_shapes_the_light_its_surface_sheds() {
 /// The floor's texels under a sky, for bakes with a sky.
 fn sky_bake(sky: kiln_scene::Sky, with_box: bool, bounces: u32) -> (Vec<(Vec3, f32)>, Baked) {
     let (scene, floor) = plane_scene(LightKind::Point, Vec3::new(0.0, 3.0, 0.0), 0.0, with_box);
-    let o = BakeOptions { sky: Some(sky), bounces, indirect_samples: 256, ..direct_only() };
+    // Unfiltered: the test checks the sky's integral, not the filter's blur.
+    let o = BakeOptions { sky: Some(sky), bounces, indirect_samples: 256, indirect_filter: 0, ..direct_only() };
     let baked = bake(&scene, &o, &Silent).unwrap();
     (texels(&scene, &baked, floor), baked)
 }

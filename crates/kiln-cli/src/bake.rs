@@ -39,8 +39,8 @@ pub struct BakeArgs {
     /// Emitter samples per texel (emissive materials are area lights)
     #[arg(long, default_value_t = 32)]
     pub area_samples: u32,
-    /// Radius in texels of the smoothing of each bounce's light (0: off; direct light is
-    /// never filtered)
+    /// Radius in texels of the smoothing of each bounce's light and of skylight (0: off;
+    /// other direct light is never filtered)
     #[arg(long, default_value_t = 2)]
     pub indirect_filter: u32,
     /// Seed of the random numbers; the same input and seed give the same bytes

@@ -919,3 +919,36 @@ fn bad_inputs_are_refused_with_one_line() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+// ---------------------------------------------------------------------------------------------
+// 8. Sky
+
+#[test]
+fn sky_flags_light_the_bake_and_the_file_records_the_sky() {
+    let dir = scratch("bake-sky");
+    let input = room(&dir, "room", &[("lamp", 0.0, Some("baked"), Vec3::new(0.3, 2.0, 0.1))]);
+    let output = dir.join("sky.glb");
+    bake(&input, &output, &["--sky", "0.5,0.5,0.5", "--bounces", "0", "--texels-per-unit", "4", "--no-world-maps"]);
+    let scene = load(&output);
+    assert_eq!(scene.baked.as_ref().unwrap().sky, Some(kiln_scene::Sky::uniform(Vec3::splat(0.5))));
+    let floor = node_named(&scene, "floor");
+    let values: Vec<f32> = texels(&scene, floor).iter().map(|t| value(&scene, &LayerKind::Baked, t)[0]).collect();
+    assert!(values.iter().all(|v| *v <= 0.5 * 1.01), "no floor texel is brighter than the sky");
+    let open = values.iter().filter(|v| **v > 0.45).count();
+    assert!(open > values.len() / 3, "{open} of {} floor texels see most of the sky", values.len());
+    // Re-baking the baked file keeps its sky; a gradient replaces it.
+    let again = dir.join("again.glb");
+    bake(&output, &again, &["--bounces", "0", "--texels-per-unit", "4", "--no-world-maps"]);
+    assert_eq!(load(&again).baked.unwrap().sky, Some(kiln_scene::Sky::uniform(Vec3::splat(0.5))));
+    bake(&output, &again, &["--sky-gradient", "1,1,1:0,0,2", "--bounces", "0", "--texels-per-unit", "4", "--no-world-maps"]);
+    let sky = load(&again).baked.unwrap().sky.unwrap();
+    assert_eq!((sky.horizon, sky.zenith), (Vec3::ONE, Vec3::new(0.0, 0.0, 2.0)));
+    // Malformed colours are refused.
+    for bad in [&["--sky", "1,2"][..], &["--sky", "1,x,2"], &["--sky", "1,-1,0"], &["--sky-gradient", "1,1,1"]] {
+        let mut args = vec!["bake", st(&input), "-o", st(&again)];
+        args.extend_from_slice(bad);
+        let out = kiln().args(&args).output().unwrap();
+        assert!(!out.status.success(), "{bad:?} was accepted");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

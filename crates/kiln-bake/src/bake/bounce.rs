@@ -135,7 +135,7 @@ fn material_albedo(scene: &Scene, m: &kiln_scene::Material) -> Vec3 {
 /// Averages each texel's gathered light with its neighbours within `radius` texels that lie
 /// on the same surface: close in space (two texel sizes per texel of offset) and facing the
 /// same way. Chart borders, creases and other objects stay out of the average.
-fn filter_indirect(jobs: &[TexelJob], values: &[Vec3], sizes: &[(u32, u32)], radius: u32, texel: f32) -> Vec<Vec3> {
+pub(super) fn filter_indirect(jobs: &[TexelJob], values: &[Vec3], sizes: &[(u32, u32)], radius: u32, texel: f32) -> Vec<Vec3> {
     if radius == 0 {
         return values.to_vec();
     }

@@ -1,7 +1,7 @@
-//! Stage 3: direct light. Fully baked lights and emitters go into one layer, each mixed light
-//! into its own; all of it is what the first bounce reflects.
+//! Stage 3: direct light. Fully baked lights, emitters and the sky go into one layer, each
+//! mixed light into its own; all of it is what the first bounce reflects.
 
-use super::bounce::radical_inverse;
+use super::bounce::{filter_indirect, radical_inverse};
 use super::emitters::Emitters;
 use super::jobs::TexelJob;
 use super::pages::{blank, vec_pages};
@@ -13,16 +13,28 @@ use kiln_scene::{LightMode, Sky};
 use rayon::prelude::*;
 use std::f32::consts::PI;
 
-/// Lights every texel directly; the layers hold E/pi.
+/// Irradiance at one texel, from its lights.
+#[derive(Default)]
+struct TexelLight {
+    /// Fully baked lights and emitters.
+    baked: Vec3,
+    /// Per light in [`BakeCtx::lights`] order: a mixed light's (zero for the others).
+    mixed: Vec<Vec3>,
+    /// The sky's.
+    sky: Vec3,
+}
+
+/// Lights every texel directly; the layers hold E/pi. The sky's light, soft as indirect light
+/// is, goes through the bounces' edge-aware filter before it joins the baked layer.
 pub(super) fn direct_light(ctx: &BakeCtx, jobs: &[TexelJob]) -> Result<Lighting, BakeError> {
     let emitters = Emitters::new(&ctx.ray_scene);
     ctx.progress.stage("direct light", jobs.len() as u64);
-    let direct: Vec<(Vec3, Vec<Vec3>)> = jobs
+    let direct: Vec<TexelLight> = jobs
         .par_iter()
         .enumerate()
         .map(|(ji, job)| {
             if ctx.stopping() {
-                return (Vec3::ZERO, Vec::new());
+                return TexelLight::default();
             }
             let lit = direct_texel(ctx, &emitters, ji, job);
             ctx.progress.advance(1);
@@ -31,6 +43,11 @@ pub(super) fn direct_light(ctx: &BakeCtx, jobs: &[TexelJob]) -> Result<Lighting,
         .collect();
     ctx.check_cancelled()?;
     let sizes = &ctx.page_sizes;
+    let sky: Vec<Vec3> = direct.iter().map(|t| t.sky).collect();
+    let sky = match ctx.sky {
+        Some(_) => filter_indirect(jobs, &sky, sizes, ctx.o.indirect_filter, 1.0 / ctx.texels_per_unit),
+        None => sky,
+    };
     let inv_pi = 1.0 / PI;
     let mut lighting = Lighting {
         baked: blank(sizes),
@@ -38,11 +55,11 @@ pub(super) fn direct_light(ctx: &BakeCtx, jobs: &[TexelJob]) -> Result<Lighting,
         covered: vec_pages(sizes, false),
         bounce_source: blank(sizes),
     };
-    for (job, (b, m)) in jobs.iter().zip(&direct) {
+    for ((job, t), sky) in jobs.iter().zip(&direct).zip(&sky) {
         let i = ctx.texel_index(job.page, job.x, job.y);
-        lighting.baked[job.page][i] = *b * inv_pi;
-        let mut all = *b;
-        for (li, e) in m.iter().enumerate() {
+        let mut all = t.baked + *sky;
+        lighting.baked[job.page][i] = all * inv_pi;
+        for (li, e) in t.mixed.iter().enumerate() {
             lighting.lights[li][job.page][i] = *e * inv_pi;
             all += *e;
         }
@@ -52,11 +69,11 @@ pub(super) fn direct_light(ctx: &BakeCtx, jobs: &[TexelJob]) -> Result<Lighting,
     Ok(lighting)
 }
 
-/// Irradiance at one texel (job `ji`): from fully baked lights and emitters, and per light
-/// from each mixed one.
-fn direct_texel(ctx: &BakeCtx, emitters: &Emitters, ji: usize, job: &TexelJob) -> (Vec3, Vec<Vec3>) {
+/// Irradiance at one texel (job `ji`): from fully baked lights and emitters, per light from
+/// each mixed one, and from the sky.
+fn direct_texel(ctx: &BakeCtx, emitters: &Emitters, ji: usize, job: &TexelJob) -> TexelLight {
     let eps = ctx.eps;
-    let mut baked = Vec3::ZERO;
+    let (mut baked, mut sky_e) = (Vec3::ZERO, Vec3::ZERO);
     let mut mixed = vec![Vec3::ZERO; ctx.lights.len()];
     let mut rng = Rng::new(ctx.o.seed, 1, ji as u64);
     let mut sky_rng = Rng::new(ctx.o.seed, 2, ji as u64);
@@ -88,11 +105,11 @@ fn direct_texel(ctx: &BakeCtx, emitters: &Emitters, ji: usize, job: &TexelJob) -
         }
         if let Some(sky) = &ctx.sky {
             let per_point = ctx.o.indirect_samples.div_ceil(job.points.len() as u32).max(1);
-            baked += sky_irradiance(ctx, sky, origin, n, per_point, &mut sky_rng, &mut count) * w;
+            sky_e += sky_irradiance(ctx, sky, origin, n, per_point, &mut sky_rng, &mut count) * w;
         }
     }
     ctx.count_rays(count);
-    (baked, mixed)
+    TexelLight { baked, mixed, sky: sky_e }
 }
 
 /// Irradiance from the sky at `origin` (already offset) with normal `n`: `samples`

@@ -3,8 +3,9 @@
 //! 1. [`layout`]: lightmap layouts per mesh, instances packed into power-of-two pages;
 //! 2. [`jobs`]: the scene rays see, and texels rasterised to surface points (moved out of
 //!    geometry they lie inside);
-//! 3. [`direct`]: direct light from every punctual light and from emissive triangles, with
-//!    ray-cast occlusion, into the fully baked layer and one layer per mixed light;
+//! 3. [`direct`]: direct light from every punctual light, from emissive triangles
+//!    ([`emitters`]) and from the sky, with ray-cast occlusion ([`surface`]: alpha-masked
+//!    cut-outs let light through), into the fully baked layer and one layer per mixed light;
 //! 4. [`bounce`]: diffuse bounces gathered off the previous bounce's light;
 //! 5. [`assemble`]: dilation, the world maps ([`world_map`]) and the [`BakeOutput`].
 //!
@@ -55,9 +56,10 @@ pub struct BakeOptions {
     pub seed: u64,
     /// Every light's mode, overriding its extras.
     pub light_mode: Option<LightMode>,
-    /// Radius in texels of the filter that smooths each bounce's gathered light (0: none).
-    /// Indirect light varies slowly, so averaging neighbours on the same surface trades a
-    /// little blur of it for far less noise; direct light is never filtered.
+    /// Radius in texels of the filter that smooths each bounce's gathered light and the sky's
+    /// direct light (0: none). Indirect light and skylight vary slowly, so averaging
+    /// neighbours on the same surface trades a little blur of them for far less noise; the
+    /// direct light of lights and emitters is never filtered.
     pub indirect_filter: u32,
     /// World-space maps: texels per unit (`None`: 64 texels along the longer side) and height
     /// above the floor, in scene units; `None` skips them.
