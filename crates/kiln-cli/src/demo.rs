@@ -44,7 +44,10 @@ pub fn demo_camera() -> Camera {
 
 /// Settings of the demo's bake (part of the cache key).
 fn bake_options() -> kiln_bake::BakeOptions {
-    kiln_bake::BakeOptions { indirect_samples: 32, area_samples: 8, bounces: 2, ..Default::default() }
+    // A dim overcast sky (E/pi about 0.1 on open ground, against the lamps' 0.5 near them), so
+    // the walls' outer faces and the shade are not black.
+    let sky = kiln_scene::Sky { horizon: Vec3::new(0.15, 0.16, 0.19), zenith: Vec3::new(0.07, 0.1, 0.17) };
+    kiln_bake::BakeOptions { indirect_samples: 32, area_samples: 8, bounces: 2, sky: Some(sky), ..Default::default() }
 }
 
 /// Bakes `courtyard.glb` into `courtyard.baked.glb` unless a bake of the same bytes with the
