@@ -1,4 +1,4 @@
-//! Scenes built in code: boxes, planes and the built-in demo scene. They go through the same
+//! Scenes built in code: boxes, planes, spheres, tori and the built-in demo scene. They go through the same
 //! [`Scene`] model as imported files, so everything downstream treats them alike.
 
 use crate::{Aabb, LightMode, Material, Mesh, Node, Primitive, Scene};
@@ -36,6 +36,71 @@ pub fn plane_primitive(size: f32, cells: u32, material: Option<usize>) -> Primit
     }
     let s = size * 0.5;
     p.bounds = Aabb { min: Vec3::new(-s, 0.0, -s), max: Vec3::new(s, 0.0, s) };
+    p
+}
+
+/// A smooth UV sphere of `radius` centred on the origin: `rings` bands of latitude and
+/// `segments` of longitude (16 x 32 gives 960 triangles, Blender's default), with vertex
+/// normals along the radius, TEXCOORD_0 over longitude and latitude, and the vertices
+/// split along the seam at longitude 0 and at the poles, as exporters write them.
+pub fn uv_sphere(radius: f32, rings: u32, segments: u32, material: Option<usize>) -> Primitive {
+    let (rings, segments) = (rings.max(2), segments.max(3));
+    let mut p = Primitive { material, ..Default::default() };
+    let uv = p.uv0.get_or_insert_with(Vec::new);
+    for i in 0..=rings {
+        let theta = std::f32::consts::PI * i as f32 / rings as f32;
+        for j in 0..=segments {
+            let phi = std::f32::consts::TAU * j as f32 / segments as f32;
+            // Counter-clockwise seen from outside with the indices below.
+            let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin());
+            p.positions.push(n * radius);
+            p.normals.push(n);
+            uv.push(glam::Vec2::new(j as f32 / segments as f32, i as f32 / rings as f32));
+        }
+    }
+    let row = segments + 1;
+    for i in 0..rings {
+        for j in 0..segments {
+            let (a, b, c, d) = (i * row + j, i * row + j + 1, (i + 1) * row + j, (i + 1) * row + j + 1);
+            if i != 0 {
+                p.indices.extend_from_slice(&[a, c, b]);
+            }
+            if i != rings - 1 {
+                p.indices.extend_from_slice(&[b, c, d]);
+            }
+        }
+    }
+    p.bounds = Aabb { min: Vec3::splat(-radius), max: Vec3::splat(radius) };
+    p
+}
+
+/// A smooth torus around the Y axis: a tube of radius `minor` whose centre runs on a circle
+/// of radius `major`, `rings` x `sides` quads, with vertex normals, TEXCOORD_0 and the
+/// vertices split along both seams.
+pub fn torus(major: f32, minor: f32, rings: u32, sides: u32, material: Option<usize>) -> Primitive {
+    let (rings, sides) = (rings.max(3), sides.max(3));
+    let mut p = Primitive { material, ..Default::default() };
+    let uv = p.uv0.get_or_insert_with(Vec::new);
+    for i in 0..=rings {
+        let a = std::f32::consts::TAU * i as f32 / rings as f32;
+        let centre = Vec3::new(a.cos(), 0.0, -a.sin());
+        for j in 0..=sides {
+            let b = std::f32::consts::TAU * j as f32 / sides as f32;
+            let n = centre * b.cos() + Vec3::Y * b.sin();
+            p.positions.push(centre * major + n * minor);
+            p.normals.push(n);
+            uv.push(glam::Vec2::new(i as f32 / rings as f32, j as f32 / sides as f32));
+        }
+    }
+    let row = sides + 1;
+    for i in 0..rings {
+        for j in 0..sides {
+            let (a, b, c, d) = (i * row + j, i * row + j + 1, (i + 1) * row + j, (i + 1) * row + j + 1);
+            p.indices.extend_from_slice(&[a, c, b, b, c, d]);
+        }
+    }
+    let r = major + minor;
+    p.bounds = Aabb { min: Vec3::new(-r, -minor, -r), max: Vec3::new(r, minor, r) };
     p
 }
 

@@ -1,26 +1,44 @@
 //! Lightmap UVs (TEXCOORD_1): keep a primitive's own set when it can hold a lightmap, else
-//! generate planar charts and pack them.
+//! generate charts and pack them: planar charts for meshes of flat faces, curved charts for
+//! smooth ones.
 //!
 //! Texels, texel space and which triangle owns a texel centre follow [`crate::texel`]: "a
 //! texel centre covered by two triangles" means a real overlap, never two neighbours that
 //! share an edge.
 //!
-//! # Generated charts
+//! # Planar charts
 //!
 //! Triangles are grouped into charts: connected components over shared edges (vertices
 //! welded by exact position) of triangles whose normal is within [`CHART_NORMAL_DEGREES`] of
 //! the chart's first triangle and whose corners lie on its plane (within
 //! [`COPLANAR_TOLERANCE`] times the mesh size). A planar chart projected onto its plane cannot
-//! fold over itself, so charts keep the surface's metric exactly (no stretch); curved meshes
-//! get more, smaller charts. Each chart is projected onto its plane, rotated to the smallest
-//! bounding rectangle, scaled to `texels_per_unit` and packed with [`kiln_atlas::pack()`].
-//! Charts are `2 * padding` texels apart (every packed rectangle has `padding` around it)
-//! and `padding` texels from the layout's edges.
+//! fold over itself, so charts keep the surface's metric exactly (no stretch). Each chart is
+//! projected onto its plane, rotated to the smallest bounding rectangle, scaled to
+//! `texels_per_unit` and packed with [`kiln_atlas::pack()`]. Charts are `2 * padding` texels
+//! apart (every packed rectangle has `padding` around it) and `padding` texels from the
+//! layout's edges.
 //!
-//! The layout rectangle of a generated layout is the tight bounding box of the packed
-//! rectangles plus their padding (not the packer's power-of-two page): lightmaps of many
-//! primitives are packed again into pages later, so rounding up here would only waste texels.
+//! # Curved charts
+//!
+//! Planar charts of a curved surface are single triangles or quads, each padded: a UV sphere
+//! becomes hundreds of charts, mostly padding, and every edge a seam. So a primitive where
+//! two planar charts meet at less than [`CREASE_DEGREES`] (a smooth surface, not a crease) is
+//! unwrapped by the `uvunwrap` crate instead: vertices welded by position alone (smooth
+//! meshes split vertices only at UV seams, which must not end a chart), charts grown over
+//! shared edges while normals stay within [`CURVED_CHART_DEGREES`] of the chart's average,
+//! flattened by least-squares conformal maps refined by as-rigid-as-possible iterations
+//! (flat charts are projected), and packed by shape with 90-degree rotations at
+//! `texels_per_unit` (lower while it does not fit `max_size`). Texels touched by two charts
+//! are at least `2 * padding - 1` apart (uvunwrap's rule counts a chart edge on a texel
+//! boundary as touching only one side) and `padding` from the layout's edges; when the unwrap
+//! fails or breaks that, the planar charts are used. The unwrap is deterministic and, built
+//! without uvunwrap's SIMD direct solver, the same bits on every platform.
+//!
+//! The layout rectangle of a generated layout is tight around its charts and their padding
+//! (not a power-of-two page): lightmaps of many primitives are packed again into pages later,
+//! so rounding up here would only waste texels.
 
+mod curved;
 mod planar;
 #[cfg(test)]
 mod tests;
@@ -35,6 +53,12 @@ pub const UV_EPSILON: f32 = 1e-4;
 pub const CHART_NORMAL_DEGREES: f32 = 2.0;
 /// ... and their corners lie within this fraction of the mesh size of the chart's plane.
 pub const COPLANAR_TOLERANCE: f32 = 1e-4;
+/// Planar charts that meet at less than this angle are one smooth surface: a primitive with
+/// such an edge gets curved charts.
+pub const CREASE_DEGREES: f32 = 30.0;
+/// Curved charts grow while their triangles' normals stay within this angle of the chart's
+/// average normal.
+pub const CURVED_CHART_DEGREES: f32 = 70.0;
 /// The smallest side an existing TEXCOORD_1's layout gets.
 const MIN_SIDE: u32 = 4;
 /// Factor applied to the texel density while the generated charts do not fit.
@@ -64,10 +88,11 @@ pub struct Layout {
 ///
 /// The primitive's own TEXCOORD_1 is kept when [`uv1_usable`] accepts it at the size its
 /// density asks for (a square of side `sqrt(area_3d * tpu^2 / area_uv)`, rounded up and
-/// clamped to `[4, max_size]`). Otherwise charts are generated (see the module docs); the
-/// density is lowered (by 0.8 at a time) until they fit `max_size` x `max_size`. Only when
-/// even charts of one or two texels cannot fit (tens of thousands of charts) is the result
-/// larger than `max_size`: callers can see that in `width`/`height`.
+/// clamped to `[4, max_size]`). Otherwise charts are generated (see the module docs): curved
+/// charts when the mesh is smooth somewhere, else (or when those fail) planar ones; the
+/// density is lowered until they fit `max_size` x `max_size`. Only when even planar charts of
+/// one or two texels cannot fit (tens of thousands of charts) is the result larger than
+/// `max_size`: callers can see that in `width`/`height`.
 ///
 /// Generated layouts keep the triangle order; each vertex is copied once per chart that uses
 /// it, with all its attributes. Trailing indices that do not make a triangle are dropped.
@@ -76,6 +101,11 @@ pub fn lightmap_layout(p: &Primitive, texels_per_unit: f32, padding: u32, max_si
     if let Some(side) = existing_side(p, texels_per_unit, max_size) {
         if uv1_usable(p, side, side).is_ok() {
             return Layout { primitive: p.clone(), width: side, height: side, generated: false };
+        }
+    }
+    if curved::is_curved(p) {
+        if let Some(layout) = curved::curved_layout(p, texels_per_unit, padding, max_size) {
+            return layout;
         }
     }
     planar::planar_layout(p, texels_per_unit, padding, max_size)

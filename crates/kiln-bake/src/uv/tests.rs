@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::texel::{texel_space, UvTriangle};
-use kiln_scene::procedural::{box_primitive, plane_primitive, skinned_tube};
+use kiln_scene::procedural::{box_primitive, plane_primitive, skinned_tube, torus, uv_sphere};
 use std::collections::HashMap;
 
 /// Charts of a generated layout: triangles joined through vertices with the same position
@@ -90,6 +90,36 @@ fn area_ratios(layout: &Layout) -> Vec<f64> {
         .filter(|&t| surface_area(p, t) > 1e-9)
         .map(|t| uv_area(p.uv1.as_ref().unwrap(), &p.indices, t) * f64::from(layout.width) * f64::from(layout.height) / surface_area(p, t))
         .collect()
+}
+
+/// Area stretch of a layout: every triangle's texel area over its surface area, divided by
+/// that ratio over the whole mesh, folded so that shrinking counts like growing
+/// (`max(r, 1/r)`). Returns its area-weighted mean, its worst, and the mesh's texels per
+/// unit squared.
+fn stretch(layout: &Layout) -> (f64, f64, f64) {
+    let p = &layout.primitive;
+    let tris: Vec<(f64, f64)> = (0..p.triangle_count())
+        .map(|t| {
+            let texels = uv_area(p.uv1.as_ref().unwrap(), &p.indices, t) * f64::from(layout.width) * f64::from(layout.height);
+            (surface_area(p, t), texels)
+        })
+        .collect();
+    let (area, texels) = tris.iter().fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d));
+    let density = texels / area;
+    let (mut mean, mut worst) = (0.0, 1.0f64);
+    for &(a, t) in tris.iter().filter(|(a, _)| *a > 1e-9 * area) {
+        let r = t / a / density;
+        let s = r.max(1.0 / r);
+        mean += s * a / area;
+        worst = worst.max(s);
+    }
+    (mean, worst, density)
+}
+
+/// The fraction of the layout's texels that the charts' surface covers.
+fn utilisation(layout: &Layout) -> f64 {
+    let p = &layout.primitive;
+    (0..p.triangle_count()).map(|t| uv_area(p.uv1.as_ref().unwrap(), &p.indices, t)).sum()
 }
 
 /// Same triangles, same corners, same attributes in the same order.
@@ -271,9 +301,10 @@ fn humanoid_layout_is_valid() {
     assert!(charts > 15 && charts <= p.triangle_count(), "{charts} charts");
     uv1_usable(&layout.primitive, layout.width, layout.height).unwrap();
     check_attributes_kept(&p, &layout.primitive);
-    for r in area_ratios(&layout) {
-        assert!((r / (64.0 * 64.0) - 1.0).abs() < 1e-3, "{r}");
-    }
+    // Its limbs are smooth capsules: curved charts, close to the asked density.
+    let (mean, worst, density) = stretch(&layout);
+    assert!(mean < 1.1 && worst < 2.0, "area stretch: mean {mean}, worst {worst}");
+    assert!((density / (64.0 * 64.0) - 1.0).abs() < 0.05, "{density} texels per unit^2");
 }
 
 #[test]
@@ -306,4 +337,72 @@ fn empty_primitive_gives_an_empty_layout() {
     let layout = lightmap_layout(&Primitive::default(), 8.0, 2, 1024);
     assert!(layout.generated && layout.primitive.indices.is_empty());
     assert_eq!((layout.width, layout.height), (4, 4));
+}
+
+/// Checks a curved mesh's layout: generated, valid, apart, within `max_charts` charts, at
+/// least `min_use` of its texels used and the stretch bounded; prints the figures.
+fn check_curved(name: &str, p: &Primitive, tpu: f32, max_charts: usize, min_use: f64) -> Layout {
+    let layout = lightmap_layout(p, tpu, 2, 4096);
+    assert!(layout.generated);
+    uv1_usable(&layout.primitive, layout.width, layout.height).unwrap();
+    check_attributes_kept(p, &layout.primitive);
+    let charts = check_charts_apart(&layout, 3, 2);
+    let used = utilisation(&layout);
+    let (mean, worst, density) = stretch(&layout);
+    println!(
+        "{name}: {} triangles, {charts} charts, {}x{}, {:.1}% used, stretch mean {mean:.3} worst {worst:.3}, {:.3} of the asked density",
+        p.triangle_count(),
+        layout.width,
+        layout.height,
+        100.0 * used,
+        density / f64::from(tpu * tpu)
+    );
+    assert!(charts <= max_charts, "{name}: {charts} charts");
+    assert!(used >= min_use, "{name}: {:.1}% of the layout used", 100.0 * used);
+    assert!(mean < 1.1 && worst < 1.5, "{name}: area stretch mean {mean}, worst {worst}");
+    assert!((density / f64::from(tpu * tpu) - 1.0).abs() < 0.05, "{name}: {density} texels per unit^2");
+    layout
+}
+
+#[test]
+fn uv_sphere_unwraps_into_few_charts() {
+    // Planar charts made this 512 charts in 256x249 texels, 20% used.
+    check_curved("sphere", &uv_sphere(1.0, 16, 32, None), 32.0, 8, 0.5);
+}
+
+#[test]
+fn torus_unwraps_into_few_charts() {
+    // Planar charts made this 1152 charts in 512x184 texels, 15% used.
+    check_curved("torus", &torus(1.0, 0.35, 48, 24, None), 32.0, 12, 0.45);
+}
+
+#[test]
+fn flat_faced_meshes_keep_planar_charts() {
+    let tube = skinned_tube(3, 6, 8, 3).meshes[0].primitives[0].clone();
+    for p in [box_primitive(Vec3::ONE, None), plane_primitive(2.0, 4, None), tube] {
+        assert!(!super::curved::is_curved(&p));
+    }
+    assert!(super::curved::is_curved(&uv_sphere(1.0, 8, 16, None)));
+}
+
+#[test]
+fn curved_layouts_are_deterministic() {
+    let p = uv_sphere(1.0, 24, 48, None);
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| lightmap_layout(&p, 40.0, 2, 1024));
+    let three = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap().install(|| lightmap_layout(&p, 40.0, 2, 1024));
+    assert_eq!((one.width, one.height), (three.width, three.height));
+    assert_eq!(one.primitive.indices, three.primitive.indices);
+    let bits = |l: &Layout| l.primitive.uv1.as_ref().unwrap().iter().map(|t| t.to_array().map(f32::to_bits)).collect::<Vec<_>>();
+    assert_eq!(bits(&one), bits(&three));
+}
+
+#[test]
+fn curved_layout_shrinks_to_fit_max_size() {
+    let p = uv_sphere(10.0, 16, 32, None);
+    // 10 m at 32 texels per unit would be thousands of texels a side.
+    let layout = lightmap_layout(&p, 32.0, 2, 256);
+    assert!(layout.width <= 256 && layout.height <= 256, "{}x{}", layout.width, layout.height);
+    assert!(layout.width.max(layout.height) >= 200, "shrunk far more than needed: {}x{}", layout.width, layout.height);
+    uv1_usable(&layout.primitive, layout.width, layout.height).unwrap();
+    assert!(check_charts_apart(&layout, 3, 2) <= 12);
 }
