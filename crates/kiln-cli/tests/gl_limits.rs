@@ -16,7 +16,8 @@ fn lightmap_pages_over_the_texture_limit_are_scaled_with_a_warning() {
     run_ok(&[&["bake", src.to_str().unwrap(), "-o", baked.to_str().unwrap()][..], &quick[..]].concat(), &[]);
     let render = |name: &str, env: &[(&str, &str)]| {
         let out = dir.join(name);
-        let args = ["render", baked.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", "96x72", "--exposure", "0", "--tonemap", "none"];
+        let args =
+            ["render", baked.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", "96x72", "--exposure", "0", "--tonemap", "none"];
         let run = run_ok(&args, env);
         (String::from_utf8_lossy(&run.stderr).into_owned(), load_png_rgba(&out).2)
     };
