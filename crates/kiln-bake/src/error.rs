@@ -20,6 +20,17 @@ pub enum BakeError {
     /// The instances' lightmaps do not pack into pages.
     #[error("lightmap atlas: {0} (lower --texels-per-unit or raise --max-page)")]
     Atlas(kiln_atlas::PackError),
+    /// The bake would need more memory (texels, pages) than a limit allows
+    /// ([`crate::BakeOptions::max_texels`]); refused before anything is allocated for it.
+    #[error("{what}, more than {limit}: {lower}")]
+    ExceedsLimit {
+        /// What the bake would need, e.g. "the lightmaps hold 2000000 lit texels on 3 page(s)".
+        what: String,
+        /// The limit it passes, and the flag that sets it.
+        limit: String,
+        /// The flags that bring the bake down.
+        lower: &'static str,
+    },
     /// [`crate::Progress::cancelled`] asked the bake to stop.
     #[error("interrupted")]
     Cancelled,

@@ -69,6 +69,10 @@ pub struct BakeArgs {
     /// Also write every layer as linear float images (PFM) into this folder
     #[arg(long)]
     pub dump: Option<PathBuf>,
+    /// Refuse, before baking, a bake that would light more lightmap texels than this (each
+    /// takes about 1 KB of memory while baking: the default is about 1.5 GB)
+    #[arg(long, default_value_t = kiln_bake::DEFAULT_MAX_TEXELS, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_texels: u64,
     /// Worker threads (default: every core)
     #[arg(long)]
     pub threads: Option<usize>,
@@ -106,6 +110,7 @@ impl BakeArgs {
                 (None, Some((h, z))) => Some(kiln_scene::Sky { horizon: h.into(), zenith: z.into() }),
                 (None, None) => None,
             },
+            max_texels: self.max_texels,
         })
     }
 }

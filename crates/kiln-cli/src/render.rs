@@ -345,6 +345,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     }
     let camera = choose_camera(&a, &scene)?;
     let (_ctx, mut renderer) = Renderer::headless()?;
+    check_size(a.size, &renderer.caps)?;
     renderer.skinning_textbook = a.skinning == "textbook";
     let gpu = renderer.upload(&scene)?;
     let mut frame = frame_settings(&a, camera);
@@ -375,6 +376,19 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         eprintln!("kiln: warning: {w}");
     }
     output::write_png(&a.output, a.size.0, a.size.1, &pixels)
+}
+
+/// Refuses a `--size` past the GPU's largest render target before anything is drawn.
+pub fn check_size((w, h): (u32, u32), caps: &kiln_gl::Capabilities) -> anyhow::Result<()> {
+    let max = caps.max_renderbuffer_size.min(caps.max_texture_size);
+    if w > max || h > max {
+        bail!(
+            "--size {w}x{h}: larger than this GPU renders, {max}x{max} at most (GL_MAX_RENDERBUFFER_SIZE {}, GL_MAX_TEXTURE_SIZE {}); lower --size",
+            caps.max_renderbuffer_size,
+            caps.max_texture_size
+        );
+    }
+    Ok(())
 }
 
 /// The exposure `auto` picks for a frame: metered for the views that show the lit picture,

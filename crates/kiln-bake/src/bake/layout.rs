@@ -52,6 +52,7 @@ pub(super) fn lay_out(scene: &Scene, statics: &[MeshInstance], o: &BakeOptions, 
         let e = meshes.entry(inst.mesh).or_insert(0.0);
         *e = e.max(scale);
     }
+    super::limits::check_estimate(scene, statics, &meshes, tpu, max_page, o)?;
     let layouts: BTreeMap<usize, MeshLayout> = meshes
         .par_iter()
         .map(|(&mesh, &scale)| Ok((mesh, mesh_layout(&scene.meshes[mesh].primitives, tpu * scale, o, max_page)?)))
@@ -67,6 +68,7 @@ pub(super) fn lay_out(scene: &Scene, statics: &[MeshInstance], o: &BakeOptions, 
         .zip(&packed.placements)
         .map(|(i, p)| Placed { node: i.node, mesh: i.mesh, world: i.world, page: p.page, x: p.x, y: p.y })
         .collect();
+    super::limits::check_atlas(scene, &layouts, &placed, &packed.page_sizes, o)?;
     Ok(Atlas { texels_per_unit: tpu, layouts, placed, page_sizes: packed.page_sizes })
 }
 

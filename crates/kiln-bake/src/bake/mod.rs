@@ -18,10 +18,12 @@ mod direct;
 mod emitters;
 mod jobs;
 mod layout;
+mod limits;
 mod pages;
 mod surface;
 mod world_map;
 
+pub use limits::{BYTES_PER_TEXEL, DEFAULT_MAX_TEXELS, MAX_PAGES};
 pub use pages::dilate;
 
 use crate::error::BakeError;
@@ -70,6 +72,10 @@ pub struct BakeOptions {
     /// the input's `KILN_lightmaps` (re-baking a baked file keeps its sky), else no sky. A
     /// black sky means none.
     pub sky: Option<Sky>,
+    /// The most lit lightmap texels the bake may make (about [`BYTES_PER_TEXEL`] of memory
+    /// each, [`DEFAULT_MAX_TEXELS`] by default); more is refused with
+    /// [`BakeError::ExceedsLimit`] before it is allocated, as are more than [`MAX_PAGES`] pages.
+    pub max_texels: u64,
 }
 
 /// Texels the automatic density aims for over all static surfaces.
@@ -90,6 +96,7 @@ impl Default for BakeOptions {
             indirect_filter: 2,
             world_map: Some((None, 1.0)),
             sky: None,
+            max_texels: DEFAULT_MAX_TEXELS,
         }
     }
 }
