@@ -107,7 +107,12 @@ fn mesh_layout(primitives: &[Primitive], texels_per_unit: f32, o: &BakeOptions, 
                 continue;
             }
         };
-        let (w, h) = packed.page_sizes[0];
+        // The tight box around the primitives' layouts, not the packer's power-of-two page:
+        // instances are packed into pages next, so rounding up here would only waste texels.
+        let extent = |f: &dyn Fn(&Layout, &kiln_atlas::Placement) -> u32| {
+            layouts.iter().zip(&packed.placements).map(|(l, at)| f(l, at)).max().unwrap_or(1).max(1)
+        };
+        let (w, h) = (extent(&|l, at| at.x + l.width), extent(&|l, at| at.y + l.height));
         let mut composed = Vec::with_capacity(layouts.len());
         for (l, at) in layouts.iter().zip(&packed.placements) {
             let mut p = l.primitive.clone();

@@ -7,7 +7,8 @@
 //!    ([`emitters`]) and from the sky, with ray-cast occlusion ([`surface`]: alpha-masked
 //!    cut-outs let light through), into the fully baked layer and one layer per mixed light;
 //! 4. [`bounce`]: diffuse bounces gathered off the previous bounce's light;
-//! 5. [`assemble`]: dilation, the world maps ([`world_map`]) and the [`BakeOutput`].
+//! 5. [`assemble`]: dilation, the world maps ([`world_map`]) and the [`BakeOutput`];
+//! 6. [`seams`]: the texels along smooth chart seams stitched, so both sides agree.
 //!
 //! Everything that draws random numbers keys them by texel and sample, and results are
 //! gathered in texel order, so the bytes do not depend on the thread count.
@@ -20,6 +21,7 @@ mod jobs;
 mod layout;
 mod limits;
 mod pages;
+mod seams;
 mod surface;
 mod world_map;
 
@@ -273,5 +275,7 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
     let jobs = jobs::texel_jobs(&ctx);
     let mut lighting = direct::direct_light(&ctx, &jobs)?;
     bounce::bounces(&ctx, &jobs, &mut lighting)?;
-    Ok(assemble::assemble(&ctx, &jobs, lighting, started))
+    let mut baked = assemble::assemble(&ctx, &jobs, lighting, started);
+    seams::stitch(&ctx, &mut baked.output.layers);
+    Ok(baked)
 }
