@@ -1,5 +1,7 @@
 //! `kiln`: bake and render worlds for OpenGL ES 2.0-class GPUs.
 
+#![deny(unsafe_op_in_unsafe_fn)]
+
 mod args;
 mod bake;
 mod bench;

@@ -151,17 +151,22 @@ impl Viewer {
         let raw = window.window_handle().ok().map(|h| h.as_raw());
         let display = config.display();
         let attrs = ContextAttributesBuilder::new().with_context_api(ContextApi::Gles(Some(Version::new(2, 0)))).build(raw);
+        // SAFETY: `raw` is the handle of `window`, which outlives the context (both live in `Gpu`).
         let context = unsafe { display.create_context(&config, &attrs) }.context("creating the OpenGL ES 2 context")?;
         // kiln encodes sRGB itself (GLES2 has no sRGB framebuffers): the surface must not.
         let builder = glutin::surface::SurfaceAttributesBuilder::<WindowSurface>::new().with_srgb(Some(false));
         let surface_attrs = window.build_surface_attributes(builder).context("the window surface")?;
+        // SAFETY: the attributes name `window`'s live handle; the surface is dropped with it.
         let surface = unsafe { display.create_window_surface(&config, &surface_attrs) }.context("the window surface")?;
         let context = context.make_current(&surface).context("making the context current")?;
+        // SAFETY: the context was just made current on this thread, and the loader returns
+        // that display's own entry points.
         let gl = unsafe { glow::Context::from_loader_function_cstr(|s| display.get_proc_address(s)) };
         // EXT_sRGB_write_control starts enabled on GLES: turn the framebuffer's own encoding off.
         {
             use glow::HasContext;
             if gl.supported_extensions().contains("GL_EXT_sRGB_write_control") {
+                // SAFETY: a plain state call on the current context, the extension checked above.
                 unsafe { gl.disable(0x8DB9) } // FRAMEBUFFER_SRGB_EXT
             }
         }
@@ -246,6 +251,8 @@ impl Viewer {
                 use glow::HasContext;
                 let gl = gpu.renderer.gl().clone();
                 let mut pixels = vec![0u8; (w * h * 4) as usize];
+                // SAFETY: `pixels` holds exactly w x h RGBA bytes, PACK_ALIGNMENT-proof at 4 per
+                // pixel, and outlives the call.
                 unsafe {
                     gl.bind_framebuffer(glow::FRAMEBUFFER, None);
                     gl.read_pixels(
