@@ -34,11 +34,12 @@ pub fn floats(s: &str, n: &[usize]) -> Result<Vec<f32>, String> {
     let v: Vec<f32> =
         s.split(',').map(|p| p.trim().parse::<f32>().map_err(|_| format!("{p:?} is not a number"))).collect::<Result<_, _>>()?;
     if !n.contains(&v.len()) {
-        return Err(format!(
-            "expected {} comma-separated numbers, got {}",
-            n.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(" or "),
-            v.len()
-        ));
+        let counts: Vec<String> = n.iter().map(|x| x.to_string()).collect();
+        let counts = match counts.split_last() {
+            Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+            _ => counts.join(""),
+        };
+        return Err(format!("expected {counts} comma-separated numbers, got {}", v.len()));
     }
     if v.iter().any(|x| !x.is_finite()) {
         return Err("numbers must be finite".into());

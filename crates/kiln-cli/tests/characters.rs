@@ -172,8 +172,9 @@ fn malformed_add_is_refused_with_the_problem_named() {
     let out = dir.join("out.png");
     for (spec, cause) in [
         ("fox.glb", "expected PATH@X,Y,Z"),
-        ("fox.glb@1,2", "expected 3 or 4 comma-separated numbers, got 2"),
-        ("fox.glb@1,2,3,4,5", "got 5"),
+        ("fox.glb@1,2", "expected 3, 4 or 5 comma-separated numbers, got 2"),
+        ("fox.glb@1,2,3,4,5,6", "got 6"),
+        ("fox.glb@1,2,3,90,0", "the scale must be positive"),
         ("fox.glb@1,x,3", "\"x\" is not a number"),
         ("fox.glb@1,2,3:Walk:abc", "time offset \"abc\" is not a number"),
     ] {
