@@ -757,13 +757,13 @@ fn cycle_100000_long_is_refused_quickly() {
 
 /// `<scratch>/asset/scene.gltf` whose buffer (or, with `image`, base colour image) URI is
 /// `uri`; `<scratch>/outside.bin` and `<scratch>/outside.png` hold the base buffer and a PNG,
-/// as do `<scratch>/shared/*` and `<scratch>/asset/{scene.bin,tex.png}`. Returns the scene.
+/// as do `<scratch>/allowed/*` and `<scratch>/asset/{scene.bin,tex.png}`. Returns the scene.
 fn escape_layout(s: &Scratch, uri: &str, image: bool) -> PathBuf {
     let asset = s.0.join("asset");
     std::fs::create_dir_all(asset.join("sub")).unwrap();
-    std::fs::create_dir_all(s.0.join("shared")).unwrap();
+    std::fs::create_dir_all(s.0.join("allowed")).unwrap();
     let mut doc = base(Kind::Gltf);
-    for dir in [&s.0, &s.0.join("shared")] {
+    for dir in [&s.0, &s.0.join("allowed")] {
         std::fs::write(dir.join("outside.bin"), &doc.bin).unwrap();
         std::fs::write(dir.join("outside.png"), tiny_png()).unwrap();
     }
@@ -859,15 +859,15 @@ fn bake_refuses_an_escape_and_writes_nothing() {
 #[test]
 fn bake_follows_allow_path() {
     let s = Scratch::new("bake_allow_path");
-    let input = escape_layout(&s, "../shared/outside.png", true);
+    let input = escape_layout(&s, "../allowed/outside.png", true);
     let output = s.out().join("baked.glb");
-    let shared = s.0.join("shared");
+    let allowed = s.0.join("allowed");
     let quick = ["--texels-per-unit", "8", "--samples", "4", "--bounces", "0", "--area-samples", "1", "--no-world-maps"];
     let mut args: Vec<&std::ffi::OsStr> = vec!["bake".as_ref(), input.as_os_str(), "-o".as_ref(), output.as_os_str()];
     args.extend(quick.iter().map(std::ffi::OsStr::new));
     let (out, took) = run(&args, true);
     assert_refused("bake without --allow-path", &out, took, &input, OUTSIDE, &s.out());
-    args.extend(["--allow-path".as_ref(), shared.as_os_str()]);
+    args.extend(["--allow-path".as_ref(), allowed.as_os_str()]);
     let (out, _) = run(&args, false);
     assert_eq!(out.status.code(), Some(0), "bake with --allow-path failed: {}", stderr(&out));
     let baked = std::fs::read(&output).unwrap();
@@ -878,13 +878,13 @@ fn bake_follows_allow_path() {
 #[test]
 fn allow_path_makes_an_outside_file_readable() {
     let s = Scratch::new("allow_path");
-    let shared = s.0.join("shared");
-    for (uri, image) in [("../shared/outside.bin", false), ("../shared/outside.png", true)] {
+    let allowed = s.0.join("allowed");
+    for (uri, image) in [("../allowed/outside.bin", false), ("../allowed/outside.png", true)] {
         let input = escape_layout(&s, uri, image);
         let png = s.out().join("out.png");
         let (out, took) = render(&input, &png, true);
         assert_refused(&format!("{uri} without --allow-path"), &out, took, &input, OUTSIDE, &s.out());
-        let extra = ["--allow-path", shared.to_str().unwrap()];
+        let extra = ["--allow-path", allowed.to_str().unwrap()];
         let (out, _) = render_with(&input, &png, &extra, false);
         assert_eq!(out.status.code(), Some(0), "{uri} with --allow-path: {}", stderr(&out));
         assert!(png.is_file(), "{uri} with --allow-path: no PNG");
@@ -897,9 +897,9 @@ fn allow_path_makes_an_outside_file_readable() {
         assert_refused(&format!("{uri} with another --allow-path"), &out, took, &input, OUTSIDE, &s.out());
     }
     // An absolute path inside an allowed folder is admitted too.
-    let input = escape_layout(&s, shared.join("outside.bin").to_str().unwrap(), false);
+    let input = escape_layout(&s, allowed.join("outside.bin").to_str().unwrap(), false);
     let png = s.out().join("out.png");
-    let (out, _) = render_with(&input, &png, &["--allow-path", shared.to_str().unwrap()], false);
+    let (out, _) = render_with(&input, &png, &["--allow-path", allowed.to_str().unwrap()], false);
     assert_eq!(out.status.code(), Some(0), "absolute path with --allow-path: {}", stderr(&out));
     // Data URIs and files inside the folder need nothing.
     let input = escape_layout(&s, "./sub/../scene.bin", false);

@@ -213,16 +213,16 @@ pub(super) fn percent_decode(s: &str) -> String {
 mod tests {
     use super::*;
 
-    /// `<tmp>/kiln-files-<test>/{asset/{scene.bin,sub/},outside.bin,shared/tex.png}`.
+    /// `<tmp>/kiln-files-<test>/{asset/{scene.bin,sub/},outside.bin,allowed/tex.png}`.
     fn layout(test: &str) -> PathBuf {
         let root = std::env::temp_dir().join(format!("kiln-files-{}-{test}", std::process::id()));
         let _ = std::fs::remove_dir_all(&root);
         std::fs::create_dir_all(root.join("asset/sub")).unwrap();
-        std::fs::create_dir_all(root.join("shared")).unwrap();
+        std::fs::create_dir_all(root.join("allowed")).unwrap();
         std::fs::write(root.join("asset/scene.bin"), b"inside").unwrap();
         std::fs::write(root.join("asset/a b.bin"), b"spaced").unwrap();
         std::fs::write(root.join("outside.bin"), b"secret").unwrap();
-        std::fs::write(root.join("shared/tex.png"), b"shared").unwrap();
+        std::fs::write(root.join("allowed/tex.png"), b"allowed").unwrap();
         root
     }
 
@@ -296,12 +296,12 @@ mod tests {
     #[test]
     fn allowed_folders_widen_the_rule() {
         let root = layout("allowed");
-        let a = Access::new(&root.join("asset"), &[root.join("shared")]);
-        assert_eq!(a.read_uri("../shared/tex.png").unwrap(), b"shared");
-        let abs = root.join("shared/tex.png");
-        assert_eq!(a.read_uri(abs.to_str().unwrap()).unwrap(), b"shared");
+        let a = Access::new(&root.join("asset"), &[root.join("allowed")]);
+        assert_eq!(a.read_uri("../allowed/tex.png").unwrap(), b"allowed");
+        let abs = root.join("allowed/tex.png");
+        assert_eq!(a.read_uri(abs.to_str().unwrap()).unwrap(), b"allowed");
         assert!(a.read_uri("../outside.bin").unwrap_err().contains("resolves outside"));
-        assert!(a.read_uri("../shared/../outside.bin").unwrap_err().contains("resolves outside"));
+        assert!(a.read_uri("../allowed/../outside.bin").unwrap_err().contains("resolves outside"));
         assert!(a.read_uri(root.join("outside.bin").to_str().unwrap()).unwrap_err().contains("absolute path"));
         let _ = std::fs::remove_dir_all(root);
     }
