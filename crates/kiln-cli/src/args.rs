@@ -71,6 +71,33 @@ pub enum Exposure {
     Ev(f32),
 }
 
+/// How the final view is exposed and tone mapped: the flags `kiln render` and `kiln web` share.
+#[derive(clap::Args, Clone, Copy, Debug)]
+pub struct ExposureArgs {
+    /// Exposure: `auto` (the final view's median luminance to 18% grey; other views 0) or
+    /// stops EV, linear colour times 2^EV before tone mapping and sRGB encoding
+    #[arg(long, default_value = "auto", value_parser = exposure, allow_hyphen_values = true)]
+    pub exposure: Exposure,
+    /// Physical camera exposure instead: EV100, light times 1 / (1.2 * 2^EV100) (for scenes
+    /// authored in real units: about 15 for sunlight, 7 indoors)
+    #[arg(long, conflicts_with = "exposure", allow_hyphen_values = true)]
+    pub ev100: Option<f32>,
+    /// The tone curve of the final view (the linear debug views never tone map)
+    #[arg(long, value_enum, default_value_t = kiln_render::ToneMap::Neutral)]
+    pub tonemap: kiln_render::ToneMap,
+}
+
+impl ExposureArgs {
+    /// The EV the flags fix, or `None` when the exposure is to be metered.
+    pub fn fixed_ev(&self) -> Option<f32> {
+        match (self.ev100, self.exposure) {
+            (Some(ev100), _) => Some(ev100_to_ev(ev100)),
+            (None, Exposure::Ev(ev)) => Some(ev),
+            (None, Exposure::Auto) => None,
+        }
+    }
+}
+
 /// `auto` or a finite number of stops.
 pub fn exposure(s: &str) -> Result<Exposure, String> {
     if s == "auto" {

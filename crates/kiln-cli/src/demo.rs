@@ -160,7 +160,7 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         frame.background = if view == View::ShadowMask { [0.0; 4] } else { [0.05, 0.05, 0.06, 1.0] };
         // The same exposure path as `kiln render`: metered once (so the walk does not pump),
         // tone mapped in the views that show the picture.
-        if matches!(view, View::Final | View::ShadowVolumes) {
+        if view.shows_picture() {
             frame.exposure_ev = exposure_ev;
             frame.tone_map = ToneMap::Neutral;
         }

@@ -186,8 +186,7 @@ fn print_auto_exposure(
     args.size = (320, 240);
     let scene = crate::render::build_scene(&args)?;
     let camera = crate::render::choose_camera(&args, &scene)?;
-    let mut frame = crate::render::frame_settings(&args, camera);
-    frame.ambient = kiln_render::default_ambient(&scene);
+    let frame = crate::render::frame_settings(&args, &scene, camera);
     let gpu = renderer.upload(&scene)?;
     match renderer.auto_exposure(&scene, &gpu, &frame)? {
         Some(ev) => println!("exposure: kiln render's --exposure auto picks EV {ev:+.2} for its default view"),

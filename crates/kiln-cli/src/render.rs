@@ -4,7 +4,7 @@ use crate::{args, output};
 use anyhow::{bail, Context};
 use clap::Args;
 use glam::Vec3;
-use kiln_render::{Fog, FrameSettings, GpuScene, Renderer, ToneMap, View};
+use kiln_render::{Fog, FrameSettings, GpuScene, Renderer, View};
 use kiln_scene::{Camera, ImportOptions, Projection, Scene};
 use std::path::PathBuf;
 
@@ -40,17 +40,8 @@ pub struct RenderArgs {
     /// Colour where nothing is drawn: R,G,B[,A] in 0..1 (written as is), or "transparent"
     #[arg(long, default_value = "0.05,0.05,0.06,1", value_parser = args::background)]
     pub background: [f32; 4],
-    /// Exposure: `auto` (the final view's median luminance to 18% grey; other views 0) or
-    /// stops EV, linear colour times 2^EV before tone mapping and sRGB encoding
-    #[arg(long, default_value = "auto", value_parser = args::exposure, allow_hyphen_values = true)]
-    pub exposure: args::Exposure,
-    /// Physical camera exposure instead: EV100, light times 1 / (1.2 * 2^EV100) (for scenes
-    /// authored in real units: about 15 for sunlight, 7 indoors)
-    #[arg(long, conflicts_with = "exposure", allow_hyphen_values = true)]
-    pub ev100: Option<f32>,
-    /// The tone curve of the final view (the linear debug views never tone map)
-    #[arg(long, value_enum, default_value_t = ToneMap::Neutral)]
-    pub tonemap: ToneMap,
+    #[command(flatten)]
+    pub look: args::ExposureArgs,
     /// What to draw
     #[arg(long, value_enum, default_value_t = View::Final)]
     pub view: View,
@@ -305,16 +296,15 @@ pub fn load_scene(path: &std::path::Path, options: &ImportOptions) -> anyhow::Re
     Ok(scene)
 }
 
-pub fn frame_settings(a: &RenderArgs, camera: Camera) -> FrameSettings {
+/// The frame the flags ask for. A metered exposure starts at 0 EV: callers that draw the
+/// picture meter it with [`auto_exposure`].
+pub fn frame_settings(a: &RenderArgs, scene: &Scene, camera: Camera) -> FrameSettings {
     let mut f = FrameSettings::new(a.size.0, a.size.1, camera);
     f.view = a.view;
     f.background = a.background;
-    f.exposure_ev = match (a.ev100, a.exposure) {
-        (Some(ev100), _) => args::ev100_to_ev(ev100),
-        (None, args::Exposure::Ev(ev)) => ev,
-        (None, args::Exposure::Auto) => 0.0,
-    };
-    f.tone_map = a.tonemap;
+    f.exposure_ev = a.look.fixed_ev().unwrap_or(0.0);
+    f.tone_map = a.look.tonemap;
+    f.ambient = kiln_render::default_ambient(scene);
     f.fog = a.fog;
     f.depth_range = a.depth_range;
     f.shadows = a.shadows == "volumes";
@@ -348,9 +338,8 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     check_size(a.size, &renderer.caps)?;
     renderer.skinning_textbook = a.skinning == "textbook";
     let gpu = renderer.upload(&scene)?;
-    let mut frame = frame_settings(&a, camera);
-    frame.ambient = kiln_render::default_ambient(&scene);
-    if a.exposure == args::Exposure::Auto && a.ev100.is_none() {
+    let mut frame = frame_settings(&a, &scene, camera);
+    if a.look.fixed_ev().is_none() {
         frame.exposure_ev = auto_exposure(&mut renderer, &scene, &gpu, &frame)?;
     }
     if output::is_pfm(&a.output) {
@@ -395,7 +384,7 @@ pub fn check_size((w, h): (u32, u32), caps: &kiln_gl::Capabilities) -> anyhow::R
 /// 0 EV for the others (their contracts are linear). Said on stderr, so a user knows what to
 /// pass to fix it.
 pub fn auto_exposure(renderer: &mut Renderer, scene: &Scene, gpu: &GpuScene, frame: &FrameSettings) -> anyhow::Result<f32> {
-    if !matches!(frame.view, View::Final | View::ShadowVolumes) {
+    if !frame.view.shows_picture() {
         return Ok(0.0);
     }
     let ev = renderer.auto_exposure(scene, gpu, frame).context("metering the exposure failed")?.unwrap_or(0.0);

@@ -209,7 +209,7 @@ impl Viewer {
         if skip {
             frame.view = View::Final;
         }
-        if matches!(frame.view, View::Final | View::ShadowVolumes) {
+        if frame.view.shows_picture() {
             let x = &mut self.exposure;
             let due = x.last_meter.is_none_or(|t| started.duration_since(t).as_secs_f32() >= METER_INTERVAL_SECONDS);
             if !x.locked && due {

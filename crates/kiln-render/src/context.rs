@@ -96,10 +96,7 @@ impl<'a> FrameCtx<'a> {
             axis,
             depth_range,
             exposure: 2f32.powf(settings.exposure_ev),
-            tone_map: match settings.view {
-                View::Final | View::ShadowVolumes => settings.tone_map,
-                _ => ToneMap::None,
-            },
+            tone_map: if settings.view.shows_picture() { settings.tone_map } else { ToneMap::None },
             fog: settings.fog,
             ambient: if baked { Vec3::ZERO } else { settings.ambient },
             headlight: if lights.is_empty() { 1.0 } else { 0.0 },

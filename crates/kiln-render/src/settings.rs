@@ -53,6 +53,12 @@ impl View {
         matches!(self, View::ShadowMask | View::Light)
     }
 
+    /// Views that show the lit picture: exposure is metered and the tone curve applies
+    /// (the others hold linear light or data).
+    pub fn shows_picture(self) -> bool {
+        matches!(self, View::Final | View::ShadowVolumes)
+    }
+
     /// Views that read the stencil buffer whatever the shadow setting.
     pub fn needs_stencil(self) -> bool {
         matches!(self, View::ShadowMask | View::Stencil)

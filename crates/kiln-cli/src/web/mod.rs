@@ -13,7 +13,7 @@ use crate::render::{self, RenderArgs};
 use anyhow::Context;
 use clap::Args;
 use glam::Vec3;
-use kiln_render::{Renderer, ToneMap};
+use kiln_render::Renderer;
 use std::path::{Path, PathBuf};
 
 const INDEX_HTML: &str = include_str!("page/index.html");
@@ -62,15 +62,9 @@ pub struct WebArgs {
     /// Colour where nothing is drawn: R,G,B[,A] in 0..1, or "transparent"
     #[arg(long, default_value = "0.05,0.05,0.06,1", value_parser = args::background)]
     pub background: [f32; 4],
-    /// Exposure: `auto` (metered as kiln render meters it, on a headless GL context) or stops EV
-    #[arg(long, default_value = "auto", value_parser = args::exposure, allow_hyphen_values = true)]
-    pub exposure: args::Exposure,
-    /// Physical camera exposure instead: EV100
-    #[arg(long, conflicts_with = "exposure", allow_hyphen_values = true)]
-    pub ev100: Option<f32>,
-    /// The tone curve
-    #[arg(long, value_enum, default_value_t = ToneMap::Neutral)]
-    pub tonemap: ToneMap,
+    /// Exposure and tone curve, as for kiln render (`auto` is metered on a headless GL context)
+    #[command(flatten)]
+    pub look: args::ExposureArgs,
     /// Animation time in the file's own time units (see kiln render; animated nodes are
     /// dynamic, which the page does not draw yet)
     #[arg(long, allow_hyphen_values = true)]
@@ -98,9 +92,7 @@ impl WebArgs {
         r.near = self.near;
         r.camera = self.camera.clone();
         r.background = self.background;
-        r.exposure = self.exposure;
-        r.ev100 = self.ev100;
-        r.tonemap = self.tonemap;
+        r.look = self.look;
         r.animation = self.animation.clone();
         r.looping = self.looping;
         r
@@ -111,12 +103,11 @@ pub fn run(a: WebArgs) -> anyhow::Result<()> {
     let r = a.render_args();
     let scene = render::build_scene(&r)?;
     let camera = render::choose_camera(&r, &scene)?;
-    let mut frame = render::frame_settings(&r, camera);
-    frame.ambient = kiln_render::default_ambient(&scene);
+    let mut frame = render::frame_settings(&r, &scene, camera);
     // With --eye the camera looks at --target or, as kiln render's does, the bounds' centre.
     let looked_at = a.eye.map(|_| a.target.unwrap_or_else(|| export::scene_centre(&scene)));
     let target = export::orbit_target(&camera, looked_at, &scene);
-    if a.exposure == args::Exposure::Auto && a.ev100.is_none() {
+    if a.look.fixed_ev().is_none() {
         frame.exposure_ev = metered_exposure(&scene, &frame)?;
     }
     let data = export::page_data(&scene, &export::FirstFrame { frame: &frame, target })?;
