@@ -294,10 +294,11 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
     let mut r = Renderer::new(ctx.gl().clone(), caps.clone());
     let gpu = r.upload(&scene)?;
     println!("\n{:<52} {:>10} {:>8} {:>18}", "shadows: room, 3 point lights, 4 walkers, 640x480", "ms/frame", "ratio", "volume casters");
-    let configs: [(&str, bool, bool, bool); 6] = [
+    let configs: [(&str, bool, bool, bool); 7] = [
         ("shadows off", false, false, true),
         ("volumes from the walkers only (dynamic casters)", true, false, true),
         ("volumes, z-pass where safe, scissored", true, false, true),
+        ("the same, walkers' full meshes (no shadow proxies)", true, false, true),
         ("volumes, z-pass where safe, no scissor", true, false, false),
         ("volumes, z-fail everywhere, scissored", true, true, true),
         ("volumes, z-fail everywhere, no scissor", true, true, false),
@@ -312,6 +313,7 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
         if name.contains("walkers only") {
             frame.casters = kiln_render::Casters::Dynamic;
         }
+        frame.shadow_proxies = !name.contains("no shadow proxies");
         r.render(&scene, &gpu, &frame)?;
         let t = Instant::now();
         for _ in 0..frames {
@@ -321,9 +323,10 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
         let base = *baseline.get_or_insert(ms);
         let casters = format!("{} ({} z-fail)", r.stats.volume_casters, r.stats.zfail_casters);
         println!("{name:<52} {ms:>10.2} {:>8.2} {casters:>18}", ms / base);
+        let passes = pass_breakdown(&mut r, &scene, &gpu, &frame, frames)?;
         // What kiln does with no flags: volumes, z-pass where the eye cannot be inside, scissored.
-        let default = shadows && !zfail && scissor && !name.contains("walkers only");
-        rows.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "ratio_to_unshadowed": ms / base, "volume_casters": r.stats.volume_casters, "zfail_casters": r.stats.zfail_casters}));
+        let default = shadows && !zfail && scissor && frame.shadow_proxies && !name.contains("walkers only");
+        rows.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "ratio_to_unshadowed": ms / base, "volume_casters": r.stats.volume_casters, "zfail_casters": r.stats.zfail_casters, "passes_ms": passes}));
     }
     // Silhouette extraction alone: a closed sphere of 131,072 triangles, a moving light.
     let (mut positions, mut indices) = (Vec::new(), Vec::new());
@@ -486,9 +489,10 @@ fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
     )
     .map_err(anyhow::Error::msg)?;
     println!("\n{:<56} {:>10} {:>8}", "prebaked: room, 3 lights, 4 walkers, 640x480", "ms/frame", "ratio");
-    let configs: [(&str, &kiln_scene::Scene, bool, bool); 4] = [
+    let configs: [(&str, &kiln_scene::Scene, bool, bool); 5] = [
         ("all lights dynamic, volumes from every caster (Doom 3)", &dynamic_scene, true, false),
         ("mixed lights over the bake, volumes from walkers (talk)", &baked_scenes[0], true, false),
+        ("the same, walkers' full meshes (no shadow proxies)", &baked_scenes[0], true, false),
         ("all lights baked", &baked_scenes[1], true, false),
         ("vertex-lit, no shadows, no bake", &dynamic_scene, false, true),
     ];
@@ -500,6 +504,7 @@ fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
         let gpu = r.upload(scene)?;
         let mut frame = picture_settings(640, 480, camera);
         frame.shadows = shadows;
+        frame.shadow_proxies = !name.contains("no shadow proxies");
         r.render(scene, &gpu, &frame)?;
         let t = Instant::now();
         for _ in 0..frames {
@@ -508,11 +513,27 @@ fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
         let ms = t.elapsed().as_secs_f64() * 1e3 / frames as f64;
         let base = *baseline.get_or_insert(ms);
         println!("{name:<56} {ms:>10.2} {:>8.2}", ms / base);
+        let passes = pass_breakdown(&mut r, scene, &gpu, &frame, frames)?;
         // A baked file with mixed lights draws as the talk's frame by default.
         let default = name.starts_with("mixed");
-        rows.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "ratio_to_all_dynamic": ms / base}));
+        rows.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "ratio_to_all_dynamic": ms / base, "passes_ms": passes}));
     }
     Ok(rows.into())
+}
+
+/// Where a configuration's frame time goes: the median of each pass over `frames` frames
+/// bracketed by glFinish (see `Renderer::profile_passes`), printed under its row.
+fn pass_breakdown(
+    r: &mut Renderer,
+    scene: &kiln_scene::Scene,
+    gpu: &kiln_render::GpuScene,
+    frame: &FrameSettings,
+    frames: u32,
+) -> anyhow::Result<serde_json::Value> {
+    let passes = r.profile_passes(scene, gpu, frame, frames)?;
+    let line: Vec<String> = passes.iter().map(|(l, ms)| format!("{l} {ms:.1}")).collect();
+    println!("    passes, ms: {}", line.join(", "));
+    Ok(passes.into_iter().map(|(l, ms)| serde_json::json!({"pass": l, "ms": ms})).collect::<Vec<_>>().into())
 }
 
 /// Frame settings as `kiln render` draws the final view: the neutral tone curve (the exposure

@@ -85,6 +85,10 @@ pub struct RenderArgs {
     /// Do not scissor lights to their screen bounds (for comparison)
     #[arg(long)]
     pub no_scissor: bool,
+    /// Cast the volumes of dynamic casters from their full meshes, not from the simplified
+    /// shadow proxies kiln makes of them (for comparison)
+    #[arg(long)]
+    pub full_shadow_meshes: bool,
     /// How a baked file lights dynamic geometry
     #[arg(long, value_enum, default_value_t = kiln_render::DynamicLighting::WorldDirectional)]
     pub dynamic_lighting: kiln_render::DynamicLighting,
@@ -310,6 +314,7 @@ pub fn frame_settings(a: &RenderArgs, scene: &Scene, camera: Camera) -> FrameSet
     f.shadows = a.shadows == "volumes";
     f.light = a.light;
     f.force_zfail = a.zfail;
+    f.shadow_proxies = !a.full_shadow_meshes;
     f.scissor = !a.no_scissor;
     f.dynamic_lighting = a.dynamic_lighting;
     f.use_bake = !a.no_bake;
@@ -407,19 +412,8 @@ fn time_frames(r: &mut Renderer, scene: &Scene, gpu: &GpuScene, frame: &FrameSet
         return Ok(pixels);
     }
     eprintln!("kiln: stats: {:.3} ms/frame (median of {n}, read back included)", median(&mut totals));
-    r.profile = true;
-    let mut per_pass: Vec<(String, Vec<f64>)> = Vec::new();
-    for _ in 0..n {
-        r.render(scene, gpu, frame)?;
-        for (label, ms) in &r.stats.step_ms {
-            match per_pass.iter_mut().find(|(l, _)| l == label) {
-                Some((_, v)) => v.push(*ms),
-                None => per_pass.push((label.clone(), vec![*ms])),
-            }
-        }
-    }
-    r.profile = false;
-    let parts: Vec<String> = per_pass.iter_mut().map(|(l, v)| format!("{l} {:.3} ms", median(v))).collect();
+    let per_pass = r.profile_passes(scene, gpu, frame, n)?;
+    let parts: Vec<String> = per_pass.iter().map(|(l, ms)| format!("{l} {ms:.3} ms")).collect();
     eprintln!("kiln: stats: per pass (median, glFinish brackets): {}", parts.join(", "));
     Ok(pixels)
 }

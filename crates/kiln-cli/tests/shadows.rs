@@ -128,6 +128,7 @@ fn check(case: &Case) -> String {
             let (_, _, rgba) = load_png_rgba(&out);
             let (compared, agreeing, _) = oracle.agreement(&rgba);
             let frac = agreeing as f64 / compared.max(1) as f64;
+            eprintln!("{} [{config}] light {li}: mask agrees on {:.2}% of {compared} pixels", case.name, frac * 100.0);
             if frac < 0.99 {
                 let truth: Vec<bool> = lit.iter().map(|l| *l == Some(true)).collect();
                 let gpu: Vec<bool> = rgba.chunks_exact(4).map(|p| p[0] > 127).collect();
@@ -315,4 +316,59 @@ fn a_skinned_caster_at_an_animation_time() {
         extra: vec!["--add".into(), format!("{}@0,0,0:Walk", fox.display()), "--time".into(), "0.4".into()],
         oracle_scene: Some(scene),
     });
+}
+
+#[test]
+fn walking_characters_cast_from_their_shadow_proxies() {
+    // Two procedural walkers (closed limbs, 2,700 triangles each) mid-stride: kiln casts their
+    // volumes from simplified proxies; the oracle ray-casts the full posed meshes.
+    let dir = scratch("walkers-src");
+    let walker = dir.join("walker.glb");
+    let humanoid = kiln_scene::procedural::humanoid(glam::Vec4::new(0.8, 0.5, 0.35, 1.0));
+    std::fs::write(&walker, kiln_scene::to_glb(&humanoid)).unwrap();
+    let world = write(&dir, "ground", |g| {
+        let m = grey(g, false);
+        floor(g, 8.0, m);
+    });
+    let mut scene = kiln_scene::load(&world, &Default::default()).unwrap();
+    let placements = [(Vec3::new(-0.6, 0.0, 0.2), 30.0f32, 0.3f32), (Vec3::new(0.7, 0.0, -0.4), -70.0, 0.7)];
+    let mut extra = vec!["--time".to_string(), "0".to_string()];
+    for (at, yaw, t) in placements {
+        let mut posed = humanoid.clone();
+        kiln_anim::apply_animation(&mut posed, 0, t, kiln_anim::TimeMode::Loop);
+        let place = glam::Mat4::from_translation(at) * glam::Mat4::from_rotation_y(yaw.to_radians());
+        scene.append(kiln_anim::skinned_snapshot(&posed), place, "walker");
+        extra.extend(["--add".to_string(), format!("{}@{},{},{},{yaw}:0:{t}", walker.display(), at.x, at.y, at.z)]);
+    }
+    let case = Case {
+        name: "walkers",
+        file: world.clone(),
+        lights: vec![Vec3::new(-2.5, 2.2, 1.0), Vec3::new(2.2, 1.9, 1.6)],
+        eye: Vec3::new(1.0, 2.2, 2.6),
+        target: Vec3::new(0.0, 0.4, 0.0),
+        near: 0.05,
+        extra: extra.clone(),
+        oracle_scene: Some(scene),
+    };
+    let stats = check(&case);
+    // The proxies pay: fewer silhouette quads than the full meshes cast.
+    let quads = |stats: &str| -> usize {
+        let at = stats.find("silhouette quads ").expect("a stats line") + "silhouette quads ".len();
+        stats[at..].split(|c: char| !c.is_ascii_digit()).next().unwrap().parse().unwrap()
+    };
+    let out = dir.join("full.png");
+    let mut args: Vec<String> =
+        ["render", world.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", "64x48", "--stats", "--eye", "1.5,3.2,4.2"]
+            .map(String::from)
+            .to_vec();
+    args.extend(["--light-add".to_string(), "point:-2.5,3,1.5:1,1,1:10".to_string()]);
+    args.extend(extra);
+    let with = |flag: Option<&str>| {
+        let mut a = args.clone();
+        a.extend(flag.map(String::from));
+        let r = run_ok(&a.iter().map(String::as_str).collect::<Vec<_>>(), &[]);
+        quads(&String::from_utf8_lossy(&r.stderr))
+    };
+    let (proxy, full) = (with(None), with(Some("--full-shadow-meshes")));
+    assert!(proxy * 10 < full * 7, "proxies cast {proxy} silhouette quads, the full meshes {full}: {stats}");
 }

@@ -164,6 +164,32 @@ impl<'a> FrameCtx<'a> {
         (lo.min(hi), hi)
     }
 
+    /// How far from point or spot light `light` its volumes must reach; infinite for a
+    /// directional light. No surface drawn lies farther from the light than the far side of
+    /// its bounding sphere, and the eye lies inside the same ball: a volume ending there
+    /// (closed there for z-fail) counts every visible surface as the infinite one would, since
+    /// the segment from the eye to any surface point stays in the ball. Nothing past the
+    /// light's reach is lit by it either. Shorter volumes cover fewer pixels and are clipped
+    /// less.
+    pub fn volume_extent(&self, light: usize) -> f32 {
+        let l = &self.lights[light];
+        if l.world.w == 0.0 {
+            return f32::INFINITY;
+        }
+        let at = l.world.truncate();
+        let eye = self.eye_sphere();
+        let farthest = self
+            .draws
+            .opaque
+            .iter()
+            .chain(&self.draws.blended)
+            .map(|d| d.sphere)
+            .chain(std::iter::once(eye))
+            .map(|s| (s.center - at).length() + s.radius)
+            .fold(0.0f32, f32::max);
+        farthest.min(l.reach)
+    }
+
     /// The eye and the near-plane rectangle around it, for the z-fail test.
     pub fn eye_sphere(&self) -> Sphere {
         let s = self.settings;

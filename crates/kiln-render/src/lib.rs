@@ -33,5 +33,5 @@ pub use error::RenderError;
 pub use frame::{decode_rgbe, default_ambient, light_level, luminance, LinearImage, Renderer, PHOTOMETRIC_LEVEL};
 pub use gpu_scene::{plan_batches, BatchPlan, GpuLightmaps, GpuPrimitive, GpuScene};
 pub use lights::FrameLight;
-pub use settings::{gl_debug_requested, Casters, DynamicLighting, Fog, FrameOutput, FrameSettings, ToneMap, View};
+pub use settings::{gl_debug_requested, Casters, DynamicLighting, Fog, FrameOutput, FrameSettings, ToneMap, View, SHADOW_PROXY_ERROR};
 pub use stats::FrameStats;

@@ -5,6 +5,10 @@
 use glam::Vec3;
 use kiln_scene::Camera;
 
+/// How far a shadow proxy's surface may move from its mesh's, relative to the mesh's extent
+/// (1% of a 1.8 m character: 1.8 cm).
+pub const SHADOW_PROXY_ERROR: f32 = 0.01;
+
 /// What the image shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
@@ -199,6 +203,10 @@ pub struct FrameSettings {
     pub scissor: bool,
     /// Force z-fail for every caster (else z-pass wherever the conservative test allows).
     pub force_zfail: bool,
+    /// Dynamic casters (skinned or animated) cast their volumes from a simplified proxy mesh
+    /// (see `kiln_shadow::CasterMesh::proxy`): fewer silhouette edges, shadows within
+    /// [`SHADOW_PROXY_ERROR`] of the full mesh's. Static casters always use the full mesh.
+    pub shadow_proxies: bool,
     /// The light a per-light view shows, numbered as `kiln info` lists them.
     pub light: Option<usize>,
     /// Which instances cast shadow volumes (for lights that are not mixed; a baked file's
@@ -230,6 +238,7 @@ impl FrameSettings {
             shadows: true,
             scissor: true,
             force_zfail: false,
+            shadow_proxies: true,
             light: None,
             casters: Casters::All,
             dynamic_lighting: DynamicLighting::default(),

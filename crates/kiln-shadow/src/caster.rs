@@ -12,6 +12,27 @@ struct ManifoldEdge {
     t1: u32,
 }
 
+/// Meshes under this many triangles are their own proxy: there is little to gain.
+const MIN_PROXY_TRIANGLES: usize = 64;
+
+/// Welds positions equal to the bit (+0.0 and -0.0 alike): the distinct positions, and for
+/// each input vertex the index of its welded one.
+fn weld(positions: &[Vec3]) -> (Vec<Vec3>, Vec<u32>) {
+    let mut weld: HashMap<[u32; 3], u32> = HashMap::with_capacity(positions.len());
+    let mut welded = Vec::new();
+    let remap = positions
+        .iter()
+        .map(|p| {
+            let key = [(p.x + 0.0).to_bits(), (p.y + 0.0).to_bits(), (p.z + 0.0).to_bits()];
+            *weld.entry(key).or_insert_with(|| {
+                welded.push(*p);
+                welded.len() as u32 - 1
+            })
+        })
+        .collect();
+    (welded, remap)
+}
+
 /// Which parts of the volume to emit.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct VolumeParts {
@@ -44,24 +65,40 @@ impl CasterMesh {
     /// Builds adjacency for a triangle list. Positions equal to the bit are welded, so the
     /// seams of UV and normal splits do not open the mesh. Degenerate triangles are dropped.
     pub fn new(positions: &[Vec3], indices: &[u32]) -> Self {
-        let mut weld: HashMap<[u32; 3], u32> = HashMap::with_capacity(positions.len());
-        let mut welded = Vec::new();
-        let remap: Vec<u32> = positions
-            .iter()
-            .map(|p| {
-                // +0.0 and -0.0 are the same point.
-                let key = [(p.x + 0.0).to_bits(), (p.y + 0.0).to_bits(), (p.z + 0.0).to_bits()];
-                *weld.entry(key).or_insert_with(|| {
-                    welded.push(*p);
-                    welded.len() as u32 - 1
-                })
-            })
-            .collect();
-        let triangles: Vec<[u32; 3]> = indices
-            .chunks_exact(3)
-            .map(|t| [remap[t[0] as usize], remap[t[1] as usize], remap[t[2] as usize]])
-            .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
-            .collect();
+        let (welded, remap) = weld(positions);
+        let triangles = indices.chunks_exact(3).map(|t| [remap[t[0] as usize], remap[t[1] as usize], remap[t[2] as usize]]).collect();
+        Self::from_welded(welded, remap, triangles)
+    }
+
+    /// A coarser stand-in for the mesh's volumes (a shadow proxy): the welded mesh simplified
+    /// by meshoptimizer's edge collapse to at most a quarter of its triangles, its surface
+    /// moving at most `max_error` (relative to the mesh's extent). Its vertices are a subset
+    /// of the mesh's, so [`CasterMesh::set_positions`] takes the same skinned positions. Fewer
+    /// triangles mean fewer silhouette edges: fewer, wider side quads to rasterise. Returns
+    /// the full mesh where simplifying gains under a fifth of the triangles, or would open a
+    /// closed mesh (the open construction costs more than it saves).
+    pub fn proxy(positions: &[Vec3], indices: &[u32], max_error: f32) -> Self {
+        let full = Self::new(positions, indices);
+        if full.triangles.len() < MIN_PROXY_TRIANGLES {
+            return full;
+        }
+        let flat: Vec<u32> = full.triangles.iter().flatten().copied().collect();
+        let points: Vec<[f32; 3]> = full.positions.iter().map(|p| p.to_array()).collect();
+        let target = flat.len() / 4 / 3 * 3;
+        let simplified = meshopt::simplify_decoder(&flat, &points, target, max_error, meshopt::SimplifyOptions::None, None);
+        let triangles: Vec<[u32; 3]> = simplified.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+        if triangles.len() * 5 > full.triangles.len() * 4 {
+            return full;
+        }
+        let proxy = Self::from_welded(full.positions.clone(), full.remap.clone(), triangles);
+        if full.closed && !proxy.closed {
+            return full;
+        }
+        proxy
+    }
+
+    fn from_welded(welded: Vec<Vec3>, remap: Vec<u32>, triangles: Vec<[u32; 3]>) -> Self {
+        let triangles: Vec<[u32; 3]> = triangles.into_iter().filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2]).collect();
         // Directed uses per undirected edge.
         let mut uses: HashMap<(u32, u32), Vec<(u32, i8)>> = HashMap::with_capacity(triangles.len() * 2);
         for (ti, t) in triangles.iter().enumerate() {
@@ -343,5 +380,61 @@ mod tests {
         m.volume_indices(Vec4::new(0.0, 5.0, 0.0, 1.0), false, VolumeParts { caps: true }, &mut out);
         assert!(is_closed(&out));
         assert!(signed_volume(&finite(&m, Vec4::new(0.0, 5.0, 0.0, 1.0), &out)) > 0.0);
+    }
+
+    /// A unit UV sphere with its seam column duplicated, as exporters write it.
+    fn sphere(rings: u32, sides: u32) -> (Vec<Vec3>, Vec<u32>) {
+        let mut pos = Vec::new();
+        for i in 0..=rings {
+            let th = std::f32::consts::PI * i as f32 / rings as f32;
+            // Exactly one point at each pole, so the poles weld shut.
+            let (r, y) = if i == 0 || i == rings { (0.0, th.cos().signum()) } else { (th.sin(), th.cos()) };
+            for j in 0..=sides {
+                let ph = std::f32::consts::TAU * (j % sides) as f32 / sides as f32;
+                pos.push(Vec3::new(r * ph.cos(), y, r * ph.sin()));
+            }
+        }
+        let mut idx = Vec::new();
+        for i in 0..rings {
+            for j in 0..sides {
+                let (a, b) = (i * (sides + 1) + j, i * (sides + 1) + j + 1);
+                let (c, d) = (a + sides + 1, b + sides + 1);
+                idx.extend_from_slice(&[a, b, c, b, d, c]);
+            }
+        }
+        (pos, idx)
+    }
+
+    #[test]
+    fn a_proxy_is_a_closed_coarser_mesh_close_to_the_surface() {
+        let (p, i) = sphere(24, 48);
+        let full = CasterMesh::new(&p, &i);
+        let proxy = CasterMesh::proxy(&p, &i, 0.01);
+        assert!(full.closed && proxy.closed, "the sphere ({}) and its proxy ({}) are closed", full.closed, proxy.closed);
+        assert!(proxy.triangles.len() * 4 <= full.triangles.len() + 8, "{} of {} triangles", proxy.triangles.len(), full.triangles.len());
+        // Its corners are the sphere's own vertices; its faces stay within the error (1% of
+        // the extent of 2, plus the flattening of a face with corners on the sphere).
+        for t in &proxy.triangles {
+            let centre = t.iter().map(|&k| proxy.positions[k as usize]).sum::<Vec3>() / 3.0;
+            assert!(centre.length() > 0.9, "a proxy face sinks to {} of the radius", centre.length());
+        }
+        // Skinned positions reach it through the same remap.
+        let mut moved = proxy.clone();
+        moved.set_positions(&p.iter().map(|v| *v * 2.0).collect::<Vec<_>>());
+        assert_eq!(moved.positions[proxy.triangles[0][0] as usize], proxy.positions[proxy.triangles[0][0] as usize] * 2.0);
+        // Its volume is a closed solid with fewer side quads.
+        let light = Vec4::new(3.0, 2.0, 1.0, 1.0);
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        let full_quads = full.volume_indices(light, false, VolumeParts { caps: true }, &mut a);
+        let proxy_quads = proxy.volume_indices(light, false, VolumeParts { caps: true }, &mut b);
+        assert!(is_closed(&b) && signed_volume(&finite(&proxy, light, &b)) > 0.0);
+        assert!(proxy_quads * 3 < full_quads * 2, "{proxy_quads} side quads against {full_quads}");
+    }
+
+    #[test]
+    fn small_meshes_are_their_own_proxy() {
+        let (p, i) = cube();
+        let proxy = CasterMesh::proxy(&p, &i, 0.01);
+        assert_eq!(proxy.triangles, CasterMesh::new(&p, &i).triangles);
     }
 }

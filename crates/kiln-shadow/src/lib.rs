@@ -18,6 +18,11 @@
 //! is in shadow exactly when the segment to the light crosses some triangle, whatever the
 //! topology; closed meshes take the cheaper construction because their back faces add
 //! nothing.
+//!
+//! Characters cast from shadow proxies ([`CasterMesh::proxy`]): the mesh simplified by
+//! meshoptimizer to a quarter of its triangles within a small surface error, on the mesh's
+//! own vertices, so skinning poses it unchanged. A volume costs per silhouette edge (each is
+//! a long, thin side quad to rasterise); the proxy has about half as many.
 
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]

@@ -181,6 +181,42 @@ impl Renderer {
         Ok(())
     }
 
+    /// Renders `frame` `n` times with [`Renderer::profile`] on and returns the median
+    /// milliseconds of each step label, in the order the labels first ran: where a frame's
+    /// time goes, for `kiln render --stats` and `kiln bench`.
+    pub fn profile_passes(
+        &mut self,
+        scene: &Scene,
+        gpu: &GpuScene,
+        frame: &FrameSettings,
+        n: u32,
+    ) -> Result<Vec<(String, f64)>, RenderError> {
+        let was = std::mem::replace(&mut self.profile, true);
+        let mut per_pass: Vec<(String, Vec<f64>)> = Vec::new();
+        let mut result = Ok(());
+        for _ in 0..n.max(1) {
+            if let Err(e) = self.render_frame(scene, gpu, frame) {
+                result = Err(e);
+                break;
+            }
+            for (label, ms) in &self.stats.step_ms {
+                match per_pass.iter_mut().find(|(l, _)| l == label) {
+                    Some((_, v)) => v.push(*ms),
+                    None => per_pass.push((label.clone(), vec![*ms])),
+                }
+            }
+        }
+        self.profile = was;
+        result?;
+        Ok(per_pass
+            .into_iter()
+            .map(|(l, mut v)| {
+                v.sort_by(f64::total_cmp);
+                (l, v[v.len() / 2])
+            })
+            .collect())
+    }
+
     /// Waits for the GPU to finish what it was given.
     fn finish(&self) {
         use kiln_gl::glow::HasContext;

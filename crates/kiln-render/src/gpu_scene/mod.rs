@@ -28,6 +28,8 @@ pub struct CasterRef<'j> {
     pub primitive: usize,
     /// Mesh-space joint matrices (empty when not skinned).
     pub joints: &'j [glam::Mat4],
+    /// Cast from the mesh's simplified proxy instead of the mesh itself.
+    pub proxy: bool,
 }
 
 /// A scene's GPU resources: vertex and index batches, textures, lightmaps and, built on
@@ -180,7 +182,7 @@ fn upload_lightmaps(gl: &Gl, caps: &Capabilities, scene: &Scene, warnings: &mut 
 }
 
 /// (instance node for skinned casters, mesh, primitive).
-pub type CasterKey = (Option<usize>, usize, usize);
+pub type CasterKey = (Option<usize>, usize, usize, bool);
 
 /// One glTF primitive on the GPU, in as many batches as the GPU's limits need.
 pub struct GpuPrimitive {
@@ -376,12 +378,16 @@ impl GpuScene {
     ) -> Result<Option<&'c mut GpuCaster>, GlError> {
         let p = &scene.meshes[r.mesh].primitives[r.primitive];
         let skinned = !r.joints.is_empty() && p.influences.is_some();
-        let key = (skinned.then_some(r.node), r.mesh, r.primitive);
+        let key = (skinned.then_some(r.node), r.mesh, r.primitive, r.proxy);
         let entry = match casters.entry(key) {
             std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
             std::collections::hash_map::Entry::Vacant(e) => {
                 // A failed upload is an error, not a caster that silently casts nothing.
-                let m = kiln_shadow::CasterMesh::new(&p.positions, &p.indices);
+                let m = if r.proxy {
+                    kiln_shadow::CasterMesh::proxy(&p.positions, &p.indices, crate::settings::SHADOW_PROXY_ERROR)
+                } else {
+                    kiln_shadow::CasterMesh::new(&p.positions, &p.indices)
+                };
                 e.insert(GpuCaster::new(gl, caps, m)?)
             }
         };

@@ -20,8 +20,8 @@ const VERTEX: Chunk = Chunk { name: "volume.vert", source: include_str!("volume.
 const FRAGMENT: Chunk = Chunk { name: "volume.frag", source: include_str!("volume.frag") };
 const ATTRIBUTES: &[(u32, &str)] = &[(0, "a_position")];
 
-/// Finite volumes end this much past the light's reach, so that rounding never opens a gap
-/// inside it.
+/// Finite volumes end this much past their extent (`FrameCtx::volume_extent`), so that
+/// rounding never opens a gap inside it.
 const EXTRUSION_MARGIN: f32 = 1.05;
 
 /// The overlap of two rectangles.
@@ -102,8 +102,9 @@ impl ShadowVolumePass {
         self.program.set_mat4("u_viewProjection", &ctx.constants.view_proj.to_cols_array());
         self.program.set_vec4("u_light", l.world.to_array());
         self.program.set_vec4("u_color", color);
-        // Past its reach a light adds less than half an 8-bit step: volumes may end there.
-        self.program.set_f32("u_reach", if l.reach.is_finite() { l.reach * EXTRUSION_MARGIN } else { 0.0 });
+        // Volumes end past the light's reach or the farthest surface, whichever is nearer.
+        let extent = ctx.volume_extent(light);
+        self.program.set_f32("u_reach", if extent.is_finite() { extent * EXTRUSION_MARGIN } else { 0.0 });
     }
 
     /// Counts light `light`'s volumes from `casters` into the stencil, rasterised only
@@ -170,7 +171,8 @@ impl ShadowVolumePass {
         counting: Counting,
     ) -> Result<Option<usize>, GlError> {
         let mut casters = ctx.gpu.casters.borrow_mut();
-        let r = CasterRef { node: d.node, mesh: d.mesh, primitive: d.primitive, joints: &d.joints };
+        let proxy = ctx.settings.shadow_proxies && d.dynamic;
+        let r = CasterRef { node: d.node, mesh: d.mesh, primitive: d.primitive, joints: &d.joints, proxy };
         let Some(caster) = ctx.gpu.caster(t.gl, t.caps, &mut casters, ctx.scene, r)? else { return Ok(None) };
         self.program.set_mat4("u_model", &d.world.to_cols_array());
         let light_mesh = d.world.inverse() * ctx.lights[light].world;

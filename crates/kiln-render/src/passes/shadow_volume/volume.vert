@@ -1,7 +1,8 @@
 // Shadow volume vertices: w = 1 vertices stay where they are, w = 0 vertices go away from the
-// light (Doom 3's trick: the CPU only chooses indices): to infinity, or, for a light of finite
-// reach u_reach (0: infinite), to just past that reach, where the light adds nothing, so the
-// volume covers fewer pixels. Each extruded vertex stays on the ray from the light through
+// light (Doom 3's trick: the CPU only chooses indices): to infinity, or, for a point or spot
+// light, to the distance u_reach (0: infinite) just past both the light's reach and the
+// farthest surface drawn (the eye included), where the volume has nothing left to shadow, so
+// it covers fewer pixels. Each extruded vertex stays on the ray from the light through
 // its caster vertex and beyond it, so the sides stay planar and the volume closed. With a far
 // plane at infinity nothing is clipped. u_light is the light in world space: position with
 // w = 1, or the direction towards a directional light with w = 0.
