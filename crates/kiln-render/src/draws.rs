@@ -39,6 +39,8 @@ pub struct Draw<'a> {
     pub primitive: usize,
     /// World bounding sphere (posed for skinned instances).
     pub sphere: Sphere,
+    /// World bounding box (posed for skinned instances).
+    pub bounds: Aabb,
     /// Skinned, animated or marked dynamic (see `Scene::dynamic_nodes`).
     pub dynamic: bool,
 }
@@ -84,6 +86,7 @@ impl<'a> DrawLists<'a> {
                     mesh: inst.mesh,
                     primitive: pi,
                     sphere: Sphere { center, radius: bounds.radius() },
+                    bounds,
                     dynamic: dynamic[inst.node],
                 };
                 if alpha == AlphaKind::Blend {

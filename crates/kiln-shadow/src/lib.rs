@@ -33,4 +33,4 @@ mod zfail;
 
 pub use caster::{CasterMesh, VolumeParts};
 pub use scissor::{intersect, light_cutoff_distance, light_scissor, shadow_scissor, ScissorRect};
-pub use zfail::{eye_may_be_in_shadow, Sphere};
+pub use zfail::{eye_may_be_in_box_shadow, eye_may_be_in_shadow, Sphere};

@@ -14,7 +14,7 @@ use kiln_gl::{
     BlendState, Capabilities, Compare, Cull, DepthState, Factor, Gl, GlError, Program, Rect, RenderState, StateCache, StencilOp,
     StencilOps, StencilState,
 };
-use kiln_shadow::eye_may_be_in_shadow;
+use kiln_shadow::{eye_may_be_in_box_shadow, eye_may_be_in_shadow};
 
 const VERTEX: Chunk = Chunk { name: "volume.vert", source: include_str!("volume.vert") };
 const FRAGMENT: Chunk = Chunk { name: "volume.frag", source: include_str!("volume.frag") };
@@ -125,8 +125,10 @@ impl ShadowVolumePass {
                 },
                 None => None,
             };
-            let counting =
-                if ctx.settings.force_zfail || eye_may_be_in_shadow(world, d.sphere, eye) { Counting::ZFail } else { Counting::ZPass };
+            // Both tests are conservative, so z-pass is safe where either says so.
+            let eye_in_shadow =
+                eye_may_be_in_shadow(world, d.sphere, eye) && eye_may_be_in_box_shadow(world, d.bounds.min, d.bounds.max, eye);
+            let counting = if ctx.settings.force_zfail || eye_in_shadow { Counting::ZFail } else { Counting::ZPass };
             let Some(quads) = self.draw_caster(&mut t, ctx, d, light, &counting.state(scissor), counting)? else {
                 continue;
             };
