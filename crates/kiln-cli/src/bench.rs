@@ -235,14 +235,15 @@ fn bench_skinning(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
 /// four procedural humanoids mid-walk.
 pub fn shadow_scene() -> kiln_scene::Scene {
     let mut scene = shadow_room();
-    add_walkers(&mut scene);
+    add_walkers(&mut scene, 4);
     scene
 }
 
-/// Four walkers mid-walk, placed around the room.
-fn add_walkers(scene: &mut kiln_scene::Scene) {
+/// `count` (up to four) walkers mid-walk, placed around the room.
+fn add_walkers(scene: &mut kiln_scene::Scene, count: usize) {
     use glam::{Mat4, Vec3, Vec4};
-    for (i, (x, z, yaw)) in [(-1.5, 0.0, 30.0f32), (1.0, 1.5, -60.0), (0.5, -2.0, 150.0), (-2.0, 2.5, 90.0)].into_iter().enumerate() {
+    let places = [(-1.5, 0.0, 30.0f32), (1.0, 1.5, -60.0), (0.5, -2.0, 150.0), (-2.0, 2.5, 90.0)];
+    for (i, (x, z, yaw)) in places.into_iter().take(count).enumerate() {
         let placement = Mat4::from_translation(Vec3::new(x, 0.0, z)) * Mat4::from_rotation_y(yaw.to_radians());
         let offsets = scene.append(kiln_scene::procedural::humanoid(Vec4::new(0.8, 0.5, 0.35, 1.0)), placement, &format!("walker.{i}"));
         kiln_anim::apply_animation(scene, offsets.animations, 0.2 + 0.23 * i as f32, kiln_anim::TimeMode::Loop);
@@ -326,7 +327,7 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
         let passes = pass_breakdown(&mut r, &scene, &gpu, &frame, frames)?;
         // What kiln does with no flags: volumes, z-pass where the eye cannot be inside, scissored.
         let default = shadows && !zfail && scissor && frame.shadow_proxies && !name.contains("walkers only");
-        rows.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "ratio_to_unshadowed": ms / base, "volume_casters": r.stats.volume_casters, "zfail_casters": r.stats.zfail_casters, "passes_ms": passes}));
+        rows.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "ratio_to_unshadowed": ms / base, "volume_casters": r.stats.volume_casters, "zfail_casters": r.stats.zfail_casters, "silhouette_quads": r.stats.silhouette_quads, "passes_ms": passes}));
     }
     // Silhouette extraction alone: a closed sphere of 131,072 triangles, a moving light.
     let (mut positions, mut indices) = (Vec::new(), Vec::new());
@@ -475,11 +476,13 @@ fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
         let baked = kiln_bake::bake(&room, &o, &kiln_bake::Silent).map_err(anyhow::Error::msg)?;
         let path = dir.join(format!("room-{mode:?}.glb"));
         std::fs::write(&path, kiln_bake::output::write_baked_glb(&source, &baked.output).map_err(anyhow::Error::msg)?)?;
-        let mut scene = kiln_scene::load(&path, &ImportOptions::default())?;
-        add_walkers(&mut scene);
-        baked_scenes.push(scene);
+        baked_scenes.push(kiln_scene::load(&path, &ImportOptions::default())?);
     }
     let _ = std::fs::remove_dir_all(&dir);
+    let mixed_room = baked_scenes[0].clone();
+    for scene in &mut baked_scenes {
+        add_walkers(scene, 4);
+    }
     let dynamic_scene = shadow_scene();
     let camera = Camera::look_at(
         Vec3::new(4.5, 5.5, 8.0),
@@ -518,7 +521,27 @@ fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
         let default = name.starts_with("mixed");
         rows.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "ratio_to_all_dynamic": ms / base, "passes_ms": passes}));
     }
-    Ok(rows.into())
+    // What each walker adds to the mixed frame: its volumes for each mixed light it can
+    // shadow on screen, and the take-out passes over where its shadows fall.
+    let mut by_walkers = Vec::new();
+    for walkers in [0, 1, 2, 4] {
+        let mut scene = mixed_room.clone();
+        add_walkers(&mut scene, walkers);
+        let mut r = Renderer::new(ctx.gl().clone(), caps.clone());
+        let gpu = r.upload(&scene)?;
+        let frame = picture_settings(640, 480, camera);
+        r.render(&scene, &gpu, &frame)?;
+        let t = Instant::now();
+        for _ in 0..frames {
+            r.render(&scene, &gpu, &frame)?;
+        }
+        by_walkers.push((walkers, t.elapsed().as_secs_f64() * 1e3 / frames as f64));
+    }
+    let per_walker = (by_walkers[3].1 - by_walkers[0].1) / 4.0;
+    let line: Vec<String> = by_walkers.iter().map(|(n, ms)| format!("{n}: {ms:.1}")).collect();
+    println!("mixed frame by walkers, ms: {} ({per_walker:.1} ms per walker)", line.join(", "));
+    let by_walkers: Vec<_> = by_walkers.iter().map(|(n, ms)| serde_json::json!({"walkers": n, "ms_per_frame": ms})).collect();
+    Ok(serde_json::json!({"frames": rows, "mixed_by_walkers": by_walkers, "mixed_ms_per_walker": per_walker}))
 }
 
 /// Where a configuration's frame time goes: the median of each pass over `frames` frames
