@@ -22,7 +22,8 @@ pub enum Compare {
 }
 
 impl Compare {
-    fn gl(self) -> u32 {
+    /// The GL enum.
+    pub fn gl(self) -> u32 {
         match self {
             Compare::Always => glow::ALWAYS,
             Compare::Less => glow::LESS,
@@ -76,7 +77,8 @@ pub enum StencilOp {
 }
 
 impl StencilOp {
-    fn gl(self) -> u32 {
+    /// The GL enum.
+    pub fn gl(self) -> u32 {
         match self {
             StencilOp::Keep => glow::KEEP,
             StencilOp::IncrWrap => glow::INCR_WRAP,
@@ -119,7 +121,8 @@ pub enum Factor {
 }
 
 impl Factor {
-    fn gl(self) -> u32 {
+    /// The GL enum.
+    pub fn gl(self) -> u32 {
         match self {
             Factor::Zero => glow::ZERO,
             Factor::One => glow::ONE,

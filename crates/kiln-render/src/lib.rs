@@ -31,7 +31,10 @@ pub use context::{DrawSet, FrameCtx, PassConstants};
 pub use draws::{AlphaKind, Draw, DrawLists};
 pub use error::RenderError;
 pub use frame::{decode_rgbe, default_ambient, light_level, luminance, LinearImage, Renderer, PHOTOMETRIC_LEVEL};
-pub use gpu_scene::{plan_batches, BatchPlan, GpuLightmaps, GpuPrimitive, GpuScene};
-pub use lights::FrameLight;
+pub use gpu_scene::{
+    lightmap_range, plan_batches, primitive_batches, skin_shader_influences, BatchData, BatchPlan, GpuLightmaps, GpuPrimitive, GpuScene,
+    CAP_OFFSET,
+};
+pub use lights::{frame_lights, FrameLight};
 pub use settings::{gl_debug_requested, Casters, DynamicLighting, Fog, FrameOutput, FrameSettings, ToneMap, View};
 pub use stats::FrameStats;

@@ -32,8 +32,12 @@ pub fn palette_joints_for(max_vertex_uniform_vectors: u32) -> u16 {
 /// fragment vectors, so the eight-light base pass goes per pixel only where the queried
 /// budget holds them. A single light's pass (four vectors) always fits.
 pub fn base_lights_fit_per_pixel(caps: &Capabilities) -> bool {
-    caps.max_fragment_uniform_vectors as usize >= MAX_BASE_LIGHTS * 4 + FRAGMENT_VECTORS_BESIDES_LIGHTS
+    caps.max_fragment_uniform_vectors as usize >= BASE_LIGHTS_FRAGMENT_VECTORS
 }
+
+/// The fragment uniform vectors the eight-light base pass needs per pixel (see
+/// [`base_lights_fit_per_pixel`]).
+pub const BASE_LIGHTS_FRAGMENT_VECTORS: usize = MAX_BASE_LIGHTS * 4 + FRAGMENT_VECTORS_BESIDES_LIGHTS;
 
 #[cfg(test)]
 mod tests {

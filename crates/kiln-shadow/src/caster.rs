@@ -119,6 +119,25 @@ impl CasterMesh {
             .collect();
     }
 
+    /// The closed-mesh adjacency [`CasterMesh::volume_indices`] walks: per manifold edge
+    /// `[a, b, t0, t1]` (`a -> b` in triangle `t0`, `b -> a` in `t1`); empty when not closed.
+    /// For renderers that pick volume indices elsewhere (`kiln web`'s page does it in
+    /// JavaScript from these very lists).
+    pub fn closed_edges(&self) -> Vec<[u32; 4]> {
+        self.edges.iter().map(|e| [e.a, e.b, e.t0, e.t1]).collect()
+    }
+
+    /// The open-mesh adjacency: per edge `(a, b, start, end)` with `a < b`, its uses
+    /// `open_uses()[start..end]`; empty when closed.
+    pub fn open_edges(&self) -> &[(u32, u32, u32, u32)] {
+        &self.open_edges
+    }
+
+    /// Per open edge use: (triangle, +1 if it runs a -> b, -1 if b -> a).
+    pub fn open_uses(&self) -> &[(u32, i8)] {
+        &self.open_uses
+    }
+
     /// Welded vertices: half the length of [`CasterMesh::volume_vertices`], and the offset of
     /// the extruded copies in its index space.
     pub fn vertex_count(&self) -> usize {

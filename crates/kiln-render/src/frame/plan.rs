@@ -163,14 +163,14 @@ impl PlanInput {
     /// The facts of a frame context.
     pub fn of(ctx: &FrameCtx) -> Self {
         let s = ctx.settings;
-        let layered = ctx.gpu.lightmaps.as_ref().map(|l| &l.light_pages);
+        let layered = ctx.gpu.lightmaps.as_ref().map(|l| &l.facts.layered);
         let lights = (0..ctx.lights.len())
             .map(|i| LightFacts {
                 mode: ctx.lights[i].mode,
                 on_screen: ctx.lights[i].scissor.is_some(),
                 casters_all: ctx.any_caster(Casters::All, i),
                 casters_dynamic: ctx.any_caster(Casters::Dynamic, i),
-                layered: layered.is_some_and(|p| p.contains_key(&i)),
+                layered: layered.is_some_and(|p| p.contains(&i)),
             })
             .collect();
         Self {

@@ -7,7 +7,7 @@ use kiln_shadow::{CasterMesh, VolumeParts};
 
 /// Offset of the caps behind the caster's surface: they coincide with it, and the volume
 /// may come from CPU-skinned positions while the surface comes from the GPU's skinning.
-const CAP_OFFSET: (f32, f32) = (1.0, 2.0);
+pub const CAP_OFFSET: (f32, f32) = (1.0, 2.0);
 
 /// One caster's buffers and its CPU mesh (silhouettes are found on the CPU).
 pub struct GpuCaster {

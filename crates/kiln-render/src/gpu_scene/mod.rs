@@ -8,9 +8,10 @@
 
 mod caster;
 
-pub use caster::GpuCaster;
+pub use caster::{GpuCaster, CAP_OFFSET};
 
 use crate::attributes;
+use crate::passes::surface::BakedFacts;
 use glam::Vec4;
 use kiln_gl::{glow, upload_plan, Buffer, Capabilities, Gl, GlError, MinFilter, SamplerState, Texture2D, WrapMode};
 use kiln_scene::{Aabb, Filter, Primitive, Scene, Wrap, MAX_INFLUENCES};
@@ -56,8 +57,9 @@ pub struct GpuLightmaps {
     pub total: Vec<Texture2D>,
     /// The RGBM range of `total`.
     pub total_range: f32,
-    /// Lightmapped nodes: (page, scale-offset).
-    pub instances: HashMap<usize, (usize, glam::Vec4)>,
+    /// What the choice of each draw's light needs of the file (lightmapped nodes, which
+    /// lights have layers and world maps).
+    pub facts: BakedFacts,
     /// The combined world-space map and its projection; RGBM with `range`.
     pub world_map: Option<(Texture2D, glam::Mat4)>,
     /// The RGBM range of the layers and world maps.
@@ -117,6 +119,12 @@ fn decode_page(img: &kiln_scene::Image, range: f32) -> Vec<glam::Vec3> {
     img.rgba8.chunks_exact(4).map(|px| glam::Vec3::from(kiln_scene::rgbm::decode([px[0], px[1], px[2], px[3]], range))).collect()
 }
 
+/// The one RGBM range the layers and world maps are uploaded in (the largest of their own:
+/// the shaders take one range, so those of another are re-encoded to it).
+pub fn lightmap_range(b: &kiln_scene::BakedLighting) -> f32 {
+    b.layers.iter().map(|l| l.range).chain(b.world_maps.iter().map(|m| m.range)).fold(b.rgbm_range, f32::max)
+}
+
 fn upload_lightmaps(gl: &Gl, caps: &Capabilities, scene: &Scene, warnings: &mut Vec<String>) -> Result<Option<GpuLightmaps>, String> {
     let Some(b) = &scene.baked else { return Ok(None) };
     let mut total = Vec::new();
@@ -143,7 +151,7 @@ fn upload_lightmaps(gl: &Gl, caps: &Capabilities, scene: &Scene, warnings: &mut 
     }
     // Layers and maps each have their own RGBM range (docs/FORMAT.md); the shaders take one,
     // so those of another range are re-encoded to the largest.
-    let range = b.layers.iter().map(|l| l.range).chain(b.world_maps.iter().map(|m| m.range)).fold(b.rgbm_range, f32::max);
+    let range = lightmap_range(b);
     let max = caps.max_texture_size;
     let mut texture = |image: usize, own_range: f32| {
         let img = &scene.images[image];
@@ -158,7 +166,6 @@ fn upload_lightmaps(gl: &Gl, caps: &Capabilities, scene: &Scene, warnings: &mut 
         Some(m) => Some((texture(m.image, m.range)?, m.projection)),
         None => None,
     };
-    let instances = b.instances.iter().map(|i| (i.node, (i.page, i.scale_offset))).collect();
     let mut baked_pages = Vec::new();
     let mut light_pages = HashMap::new();
     for layer in &b.layers {
@@ -176,7 +183,7 @@ fn upload_lightmaps(gl: &Gl, caps: &Capabilities, scene: &Scene, warnings: &mut 
             light_world_maps.insert(l, texture(m.image, m.range)?);
         }
     }
-    Ok(Some(GpuLightmaps { total, total_range, instances, world_map, range, baked_pages, light_pages, light_world_maps }))
+    Ok(Some(GpuLightmaps { total, total_range, facts: BakedFacts::of(b), world_map, range, baked_pages, light_pages, light_world_maps }))
 }
 
 /// (instance node for skinned casters, mesh, primitive).
@@ -396,12 +403,27 @@ impl GpuScene {
     }
 }
 
-fn upload_primitive(gl: &Gl, caps: &Capabilities, p: &Primitive, palette_joints: u16) -> Result<GpuPrimitive, String> {
+/// One batch of a primitive as the GPU takes it, before upload: its vertex streams
+/// (attribute location, floats, components per vertex), triangles in batch vertex numbers,
+/// and for skins the joints its palette holds (joint attributes hold palette slots).
+#[derive(Debug, Default)]
+pub struct BatchData {
+    /// (attribute location, data, components); attributes a primitive lacks are absent.
+    pub streams: Vec<(u32, Vec<f32>, i32)>,
+    /// Its triangles.
+    pub indices: Vec<u32>,
+    /// Skin joint indices, in palette order.
+    pub palette: Vec<u16>,
+}
+
+/// A primitive cut into batches of at most `max_vertices` vertices and `palette_joints`
+/// joints, with their vertex streams: what [`GpuScene::upload`] puts on the GPU, and what
+/// other renderers of kiln's frame (`kiln web`'s page) draw for the same limits.
+pub fn primitive_batches(p: &Primitive, max_vertices: usize, palette_joints: u16) -> Vec<BatchData> {
     let n = p.positions.len();
-    let max_vertices = if caps.element_index_uint() { usize::MAX } else { 1 << 16 };
     let skin_influences = p.influences.as_ref().map_or(0, |i| skin_shader_influences(i.max_used));
     let joints_of = p.influences.as_ref().map(|inf| move |v: u32| -> Vec<u16> { inf.vertex(v as usize).map(|(j, _)| j).collect() });
-    let plans = if joints_of.is_none() && (n <= 1 << 16 || caps.element_index_uint()) {
+    let plans = if joints_of.is_none() && n <= max_vertices {
         // The common case needs no planning: the whole primitive is one batch.
         vec![BatchPlan { vertices: (0..n as u32).collect(), indices: p.indices.clone(), palette: Vec::new() }]
     } else {
@@ -449,19 +471,31 @@ fn upload_primitive(gl: &Gl, caps: &Capabilities, p: &Primitive, palette_joints:
                 streams.push((wl, ws, 4));
             }
         }
-        let attributes = streams
+        batches.push(BatchData { streams, indices: plan.indices, palette: plan.palette });
+    }
+    batches
+}
+
+fn upload_primitive(gl: &Gl, caps: &Capabilities, p: &Primitive, palette_joints: u16) -> Result<GpuPrimitive, String> {
+    let max_vertices = if caps.element_index_uint() { usize::MAX } else { 1 << 16 };
+    let skin_influences = p.influences.as_ref().map_or(0, |i| skin_shader_influences(i.max_used));
+    let mut batches = Vec::new();
+    for batch in primitive_batches(p, max_vertices, palette_joints) {
+        let vertex_count = batch.streams[0].1.len() / 3;
+        let attributes = batch
+            .streams
             .into_iter()
             .map(|(loc, data, n)| {
                 Ok((loc, Buffer::new(gl, glow::ARRAY_BUFFER, f32_bytes(&data), glow::STATIC_DRAW).map_err(|e| e.to_string())?, n))
             })
             .collect::<Result<Vec<_>, String>>()?;
-        let (index_bytes, index_type): (Vec<u8>, u32) = if verts.len() <= 1 << 16 {
-            (plan.indices.iter().flat_map(|&i| (i as u16).to_le_bytes()).collect(), glow::UNSIGNED_SHORT)
+        let (index_bytes, index_type): (Vec<u8>, u32) = if vertex_count <= 1 << 16 {
+            (batch.indices.iter().flat_map(|&i| (i as u16).to_le_bytes()).collect(), glow::UNSIGNED_SHORT)
         } else {
-            (plan.indices.iter().flat_map(|i| i.to_le_bytes()).collect(), glow::UNSIGNED_INT)
+            (batch.indices.iter().flat_map(|i| i.to_le_bytes()).collect(), glow::UNSIGNED_INT)
         };
         let indices = Buffer::new(gl, glow::ELEMENT_ARRAY_BUFFER, &index_bytes, glow::STATIC_DRAW).map_err(|e| e.to_string())?;
-        batches.push(Batch { attributes, indices, index_type, index_count: plan.indices.len() as i32, palette: plan.palette });
+        batches.push(Batch { attributes, indices, index_type, index_count: batch.indices.len() as i32, palette: batch.palette });
     }
     Ok(GpuPrimitive { batches, material: p.material, bounds: p.bounds, skin_influences })
 }

@@ -22,7 +22,7 @@ const ATTRIBUTES: &[(u32, &str)] = &[(0, "a_position")];
 
 /// Finite volumes end this much past the light's reach, so that rounding never opens a gap
 /// inside it.
-const EXTRUSION_MARGIN: f32 = 1.05;
+pub const EXTRUSION_MARGIN: f32 = 1.05;
 
 /// The overlap of two rectangles.
 fn intersect(a: Rect, b: Rect) -> Option<Rect> {

@@ -5,17 +5,18 @@
 mod source;
 mod variant;
 
+pub use source::{source_spec, BakedFacts, Placement, PrebakedTexture, SourceSpec};
 pub use variant::{FogMode, Prebaked, SurfaceVariant, SurfaceView};
 
 use crate::attributes;
 use crate::context::FrameCtx;
-use crate::draws::Draw;
+use crate::draws::{AlphaKind, Draw};
 use crate::passes::warn_once;
 use crate::settings::Fog;
 use glam::{Mat3, Mat4};
 use kiln_gl::{glow, BlendState, Compare, Cull, DepthState, Factor, Gl, GlError, Program, Rect, RenderState, StateCache, StencilState};
 use kiln_scene::{AlphaMode, Material};
-use source::{surface_source, Placement};
+use source::surface_source;
 use std::collections::HashMap;
 
 /// How a surface step shades: the view, the lights it evaluates and where prebaked light
@@ -218,7 +219,81 @@ impl SurfacePass {
         material: &Material,
         warnings: &mut Vec<String>,
     ) -> SurfaceVariant {
+        let choice = VariantChoice {
+            fog: match ctx.constants.fog {
+                None => FogMode::Off,
+                Some(Fog::Linear { .. }) => FogMode::Linear,
+                Some(Fog::Exponential { .. }) => FogMode::Exponential,
+            },
+            base_lights_per_pixel: self.base_lights_per_pixel,
+            skinning_textbook: self.skinning_textbook,
+            palette_joints: self.palette_joints,
+        };
         let skin_influences = if d.joints.is_empty() { 0 } else { d.prim.skin_influences };
+        let light = SourceBits {
+            prebaked: source.prebaked,
+            direction: source.direction.is_some(),
+            extra_layers: source.extra.len() as u8,
+            light_model: source.light_model,
+            per_pixel: source.per_pixel,
+        };
+        choice.variant(shading, &light, d.alpha, skin_influences, material, warnings)
+    }
+}
+
+/// What of a draw's light source selects its program.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SourceBits {
+    /// The prebaked light it reads.
+    pub prebaked: Prebaked,
+    /// Times one light's direction factor.
+    pub direction: bool,
+    /// Layers summed on top of the first.
+    pub extra_layers: u8,
+    /// The light model evaluates the step's lights.
+    pub light_model: bool,
+    /// The light model may run per pixel.
+    pub per_pixel: bool,
+}
+
+impl SourceBits {
+    /// The bits of a GL-free source description.
+    pub fn of(spec: &SourceSpec) -> Self {
+        Self {
+            prebaked: spec.prebaked,
+            direction: spec.direction.is_some(),
+            extra_layers: spec.extra.len() as u8,
+            light_model: spec.light_model,
+            per_pixel: spec.per_pixel,
+        }
+    }
+}
+
+/// The frame-wide choices that, with a draw and its light source, select its program.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct VariantChoice {
+    /// The frame's fog.
+    pub fog: FogMode,
+    /// The eight-light base pass evaluates lights per pixel (the fragment budget holds them).
+    pub base_lights_per_pixel: bool,
+    /// The textbook skinning loop.
+    pub skinning_textbook: bool,
+    /// Joints per palette batch.
+    pub palette_joints: u16,
+}
+
+impl VariantChoice {
+    /// The program one draw needs in a step shaded by `shading`. `skin_influences` is 0 for
+    /// a draw drawn unskinned.
+    pub fn variant(
+        &self,
+        shading: &Shading,
+        source: &SourceBits,
+        alpha: AlphaKind,
+        skin_influences: u8,
+        material: &Material,
+        warnings: &mut Vec<String>,
+    ) -> SurfaceVariant {
         let mut base_uv1 = material.base_color_texture.is_some_and(|t| t.tex_coord == 1);
         if base_uv1 && skin_influences > 4 {
             // Eight influences use the second UV set's attribute slot.
@@ -229,12 +304,8 @@ impl SurfacePass {
         let lit = shading.view == SurfaceView::Final;
         SurfaceVariant {
             view: shading.view,
-            alpha: d.alpha,
-            fog: match ctx.constants.fog {
-                None => FogMode::Off,
-                Some(Fog::Linear { .. }) => FogMode::Linear,
-                Some(Fog::Exponential { .. }) => FogMode::Exponential,
-            },
+            alpha,
+            fog: self.fog,
             lights: source.light_model && !shading.lights.is_empty() && lit,
             light_pass: shading.light_pass,
             output_linear: shading.output_linear && lit,
@@ -247,8 +318,8 @@ impl SurfacePass {
             skin_textbook: skin_influences > 1 && self.skinning_textbook,
             palette_joints: if skin_influences > 0 { self.palette_joints } else { 0 },
             prebaked: source.prebaked,
-            prebaked_direction: source.direction.is_some(),
-            extra_layers: source.extra.len() as u8,
+            prebaked_direction: source.direction,
+            extra_layers: source.extra_layers,
         }
     }
 }
@@ -317,7 +388,7 @@ fn bind_textures(ctx: &FrameCtx, program: &Program, material: &Material, emissiv
 
 /// The emissive texture to bind, if it can share the base colour's UVs (one varying
 /// between them keeps the GLES2 varying budget for later passes).
-fn emissive_map(m: &Material, warnings: &mut Vec<String>) -> Option<usize> {
+pub fn emissive_map(m: &Material, warnings: &mut Vec<String>) -> Option<usize> {
     let e = m.emissive_texture?;
     let base = m.base_color_texture.map(|b| (b.tex_coord, b.transform)).unwrap_or((0, None));
     if (e.tex_coord, e.transform) == base {
