@@ -172,6 +172,12 @@ pub fn parse_add(s: &str) -> anyhow::Result<AddedCharacter> {
 
 /// Loads the scene with its characters and poses every clip that plays. Returns the scene.
 pub fn build_scene(a: &RenderArgs) -> anyhow::Result<Scene> {
+    Ok(build_posed_scene(a)?.0)
+}
+
+/// The scene as [`build_scene`] poses it, with the clips that pose it: (animation, time) in
+/// the order they were applied (`kiln web`'s page plays them on from there).
+pub fn build_posed_scene(a: &RenderArgs) -> anyhow::Result<(Scene, Vec<(usize, f32)>)> {
     let options = a.files.import_options();
     let mut scene = load_scene(&a.scene, &options)?;
     let mode = if a.looping { kiln_anim::TimeMode::Loop } else { kiln_anim::TimeMode::Clamp };
@@ -206,14 +212,14 @@ pub fn build_scene(a: &RenderArgs) -> anyhow::Result<Scene> {
             playing.push((offsets.animations + i, a.time.unwrap_or(start) + add.time_offset));
         }
     }
-    for (anim, t) in playing {
+    for &(anim, t) in &playing {
         kiln_anim::apply_animation(&mut scene, anim, t, mode);
     }
     for spec in &a.light_add {
         let (position, color, intensity) = parse_light_add(spec)?;
         scene.add_point_light(&format!("--light-add {spec}"), position, color, intensity);
     }
-    Ok(scene)
+    Ok((scene, playing))
 }
 
 /// Parses `point:X,Y,Z:R,G,B:INTENSITY`.

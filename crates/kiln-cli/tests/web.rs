@@ -35,8 +35,9 @@ fn write_texture(dir: &Path) {
 }
 
 /// A floor, a textured box, a baked light and a mixed one (two lightmap layers in the base
-/// pass), baked quickly.
-fn baked_scene(dir: &Path) -> PathBuf {
+/// pass), baked quickly; with `lit_for_characters` also a dynamic light and the world-space
+/// maps that light dynamic geometry.
+fn baked_scene(dir: &Path, lit_for_characters: bool) -> PathBuf {
     write_texture(dir);
     let mut g = GltfBuilder::default();
     g.push("images", json!({"uri": "stripes.png"}));
@@ -66,15 +67,23 @@ fn baked_scene(dir: &Path) -> PathBuf {
     let boxm = g.push("meshes", json!({"primitives": prims}));
     g.push("nodes", json!({"mesh": boxm, "translation": [0.3, 0.0, -0.2]}));
     g.json["extensionsUsed"] = json!(["KHR_lights_punctual"]);
-    g.json["extensions"] = json!({"KHR_lights_punctual": {"lights": [
-        {"type": "point", "intensity": 12.0, "color": [1.0, 0.9, 0.8], "extras": {"light_mode": "baked"}},
-        {"type": "point", "intensity": 8.0, "color": [0.7, 0.8, 1.0], "extras": {"light_mode": "mixed"}}
-    ]}});
+    let mut lights = vec![
+        json!({"type": "point", "intensity": 12.0, "color": [1.0, 0.9, 0.8], "extras": {"light_mode": "baked"}}),
+        json!({"type": "point", "intensity": 8.0, "color": [0.7, 0.8, 1.0], "extras": {"light_mode": "mixed"}}),
+    ];
     g.push("nodes", json!({"translation": [-1.5, 2.5, 1.0], "extensions": {"KHR_lights_punctual": {"light": 0}}}));
     g.push("nodes", json!({"translation": [2.0, 2.0, -1.5], "extensions": {"KHR_lights_punctual": {"light": 1}}}));
+    if lit_for_characters {
+        lights.push(json!({"type": "point", "intensity": 6.0, "color": [1.0, 0.6, 0.4], "extras": {"light_mode": "dynamic"}}));
+        g.push("nodes", json!({"translation": [-2.0, 2.2, -1.5], "extensions": {"KHR_lights_punctual": {"light": 2}}}));
+    }
+    g.json["extensions"] = json!({"KHR_lights_punctual": {"lights": lights}});
     let src = g.write(dir, "scene");
     let out = dir.join("scene.baked.glb");
-    let quick = ["--texels-per-unit", "8", "--samples", "16", "--area-samples", "8", "--bounces", "1", "--no-world-maps"];
+    let mut quick = vec!["--texels-per-unit", "8", "--samples", "16", "--area-samples", "8", "--bounces", "1"];
+    if !lit_for_characters {
+        quick.push("--no-world-maps");
+    }
     run_ok(&[&["bake", src.to_str().unwrap(), "-o", out.to_str().unwrap()][..], &quick[..]].concat(), &[]);
     out
 }
@@ -86,9 +95,10 @@ fn picked_ev(stderr: &[u8]) -> String {
     line.split_whitespace().nth(5).unwrap().to_string()
 }
 
-/// Opens the page headless (with `extra` flags); returns (document.title, the screenshot's RGBA).
-fn screenshot(browser: &str, page: &Path, shot: &Path, extra: &[&str]) -> (String, Vec<u8>) {
-    let url = format!("file://{}?hud=0", page.display());
+/// Opens the page headless at `query` (with `extra` flags); returns (document.title, the
+/// screenshot's RGBA).
+fn screenshot(browser: &str, page: &Path, query: &str, shot: &Path, extra: &[&str]) -> (String, Vec<u8>) {
+    let url = format!("file://{}{query}", page.display());
     let out = Command::new(browser)
         .args(["--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-gpu-sandbox"])
         .args(extra)
@@ -123,11 +133,73 @@ fn colour_edges(rgba: &[u8]) -> Vec<bool> {
     mask
 }
 
+/// Opens `page` headless and checks its title; returns its screenshot.
+fn ready_page(browser: &str, page: &Path, query: &str, shot: &Path) -> Vec<u8> {
+    let (title, rgba) = screenshot(browser, page, query, shot, &[]);
+    assert_eq!(title, "kiln: ready", "the page's title after its first frame ({query})");
+    rgba
+}
+
+/// The largest channel difference at pixel `i`.
+fn diff(a: &[u8], b: &[u8], i: usize) -> i32 {
+    (0..3).map(|c| (a[i * 4 + c] as i32 - b[i * 4 + c] as i32).abs()).max().unwrap()
+}
+
+/// Compares the page with kiln render's frame off geometric edges (of `scene` as posed) and
+/// colour edges (of `want`); asserts at least 98% within 8/255. Returns the edge mask.
+fn assert_matches(what: &str, page: &[u8], want: &[u8], scene: &kiln_scene::Scene, camera: &OracleCamera) -> Vec<bool> {
+    let oracle = cast_camera(&RayScene::new(scene), camera);
+    let geometric = dilate(&oracle.edge_mask(), W, H, 1);
+    let colour = dilate(&colour_edges(want), W, H, 1);
+    let (mut compared, mut covered, mut close, mut worst) = (0usize, 0usize, 0usize, 0i32);
+    let mut edges = vec![false; (W * H) as usize];
+    for i in 0..(W * H) as usize {
+        if geometric[i] || colour[i] {
+            edges[i] = true;
+            continue;
+        }
+        let d = diff(page, want, i);
+        compared += 1;
+        covered += oracle.hits[i].is_some() as usize;
+        close += (d <= 8) as usize;
+        worst = worst.max(d);
+    }
+    let fraction = close as f64 / compared as f64;
+    eprintln!("web, {what}: {close}/{compared} pixels off edges within 8/255 of kiln render ({:.3}%), worst {worst}/255", fraction * 100.0);
+    assert!(compared as f64 > 0.8 * (W * H) as f64, "{what}: the edge masks left only {compared} pixels");
+    assert!(covered as f64 > 0.3 * compared as f64, "{what}: only {covered} compared pixels show the scene");
+    assert!(fraction >= 0.98, "{what}: only {:.3}% of the pixels off edges are within 8/255 of kiln render", fraction * 100.0);
+    edges
+}
+
+/// Where kiln render's `want` differs from `without` (what one feature adds to the frame),
+/// off `edges`, the page agrees with `want` on at least 95% of the pixels, and there are at
+/// least `min` such pixels.
+fn assert_feature(what: &str, page: &[u8], want: &[u8], without: &[u8], edges: &[bool], min: usize) {
+    let pixels: Vec<usize> = (0..(W * H) as usize).filter(|&i| !edges[i] && diff(want, without, i) > 8).collect();
+    let close = pixels.iter().filter(|&&i| diff(page, want, i) <= 8).count();
+    eprintln!("web, {what}: {close}/{} of the pixels it changes within 8/255", pixels.len());
+    assert!(pixels.len() >= min, "{what} changes only {} pixels of kiln render's frame", pixels.len());
+    assert!(close as f64 >= 0.95 * pixels.len() as f64, "{what}: the page agrees on only {close} of its {} pixels", pixels.len());
+}
+
+fn oracle_camera() -> OracleCamera {
+    OracleCamera {
+        eye: Vec3::new(4.0, 3.5, 5.0),
+        target: Vec3::new(0.0, 0.4, 0.0),
+        up: Vec3::Y,
+        fov_y: 50f32.to_radians(),
+        near: 0.05,
+        width: W,
+        height: H,
+    }
+}
+
 #[test]
 fn the_page_draws_kiln_renders_frame_in_headless_chromium() {
     let Some(browser) = chromium() else { return };
     let dir = scratch("web");
-    let file = baked_scene(&dir);
+    let file = baked_scene(&dir, false);
     let size = format!("{W}x{H}");
     let reference = dir.join("render.png");
     let rendered =
@@ -138,39 +210,65 @@ fn the_page_draws_kiln_renders_frame_in_headless_chromium() {
     for f in ["index.html", "kiln.js", "data.js"] {
         assert!(site.join(f).is_file(), "kiln web wrote {f}");
     }
-    let (title, page) = screenshot(browser, &site.join("index.html"), &dir.join("page.png"), &[]);
-    assert_eq!(title, "kiln: ready", "the page's title after its first frame");
-
+    let page = ready_page(browser, &site.join("index.html"), "?hud=0", &dir.join("page.png"));
     let (_, _, want) = load_png_rgba(&reference);
     let scene = kiln_scene::load(&file, &Default::default()).unwrap();
-    let camera = OracleCamera {
-        eye: Vec3::new(4.0, 3.5, 5.0),
-        target: Vec3::new(0.0, 0.4, 0.0),
-        up: Vec3::Y,
-        fov_y: 50f32.to_radians(),
-        near: 0.05,
-        width: W,
-        height: H,
+    assert_matches("lightmaps", &page, &want, &scene, &oracle_camera());
+}
+
+/// A test asset under assets/models (the rest of `rel` may carry --add's placement).
+fn asset(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/models").join(rel)
+}
+
+/// The character, placed and timed as `--add` and `--time` place it.
+const MAN: &str = "CesiumMan/CesiumMan.glb@1.2,0,1.0,30";
+
+/// The baked world with CesiumMan appended and posed at `time` (looping), skinned into
+/// plain meshes for the ray-cast edge oracle.
+fn posed_world(file: &Path, time: f32) -> kiln_scene::Scene {
+    let mut scene = kiln_scene::load(file, &Default::default()).unwrap();
+    let man = kiln_scene::load(&asset("CesiumMan/CesiumMan.glb"), &Default::default()).unwrap();
+    let placement = glam::Mat4::from_translation(Vec3::new(1.2, 0.0, 1.0)) * glam::Mat4::from_rotation_y(30f32.to_radians());
+    let offsets = scene.append(man, placement, "CesiumMan");
+    kiln_anim::apply_animation(&mut scene, offsets.animations, time, kiln_anim::TimeMode::Loop);
+    kiln_anim::skinned_snapshot(&scene)
+}
+
+#[test]
+fn a_running_character_casts_volumes_over_mixed_and_dynamic_light_as_in_kiln_render() {
+    let Some(browser) = chromium() else { return };
+    let dir = scratch("web-character");
+    let file = baked_scene(&dir, true);
+    let f = file.to_str().unwrap();
+    let size = format!("{W}x{H}");
+    let man = asset(MAN);
+    let add = ["--add", man.to_str().unwrap(), "--loop"];
+    let render = |name: &str, extra: &[&str]| -> (Vec<u8>, std::process::Output) {
+        let out = dir.join(name);
+        let o = run_ok(&[&["render", f, "-o", out.to_str().unwrap(), "--size", &size][..], &CAMERA[..], extra].concat(), &[]);
+        (load_png_rgba(&out).2, o)
     };
-    let oracle = cast_camera(&RayScene::new(&scene), &camera);
-    let geometric = dilate(&oracle.edge_mask(), W, H, 1);
-    let colour = dilate(&colour_edges(&want), W, H, 1);
-    let (mut compared, mut covered, mut close, mut worst) = (0usize, 0usize, 0usize, 0i32);
-    for i in 0..(W * H) as usize {
-        if geometric[i] || colour[i] {
-            continue;
-        }
-        let d = (0..3).map(|c| (page[i * 4 + c] as i32 - want[i * 4 + c] as i32).abs()).max().unwrap();
-        compared += 1;
-        covered += oracle.hits[i].is_some() as usize;
-        close += (d <= 8) as usize;
-        worst = worst.max(d);
-    }
-    let fraction = close as f64 / compared as f64;
-    eprintln!("web: {close}/{compared} pixels off edges within 8/255 of kiln render ({:.3}%), worst {worst}/255", fraction * 100.0);
-    assert!(compared as f64 > 0.8 * (W * H) as f64, "the edge masks left only {compared} pixels");
-    assert!(covered as f64 > 0.3 * compared as f64, "only {covered} compared pixels show the scene");
-    assert!(fraction >= 0.98, "only {:.3}% of the pixels off edges are within 8/255 of kiln render", fraction * 100.0);
+    let (want, rendered) = render("render.png", &[&add[..], &["--time", "0.6"][..]].concat());
+    let ev = picked_ev(&rendered.stderr);
+    let site = dir.join("site");
+    let web = run_ok(&[&["web", f, "-o", site.to_str().unwrap(), "--size", &size, "--time", "0.6"][..], &CAMERA[..], &add[..]].concat(), &[]);
+    assert_eq!(picked_ev(&web.stderr), ev, "kiln web meters the exposure kiln render picks");
+    let index = site.join("index.html");
+
+    // The first frame, held: the character as --time poses it.
+    let page = ready_page(browser, &index, "?hud=0&paused=1", &dir.join("page.png"));
+    let edges = assert_matches("character, first frame", &page, &want, &posed_world(&file, 0.6), &oracle_camera());
+    let (no_shadows, _) = render("no-shadows.png", &[&add[..], &["--time", "0.6", "--exposure", &ev, "--shadows", "off"][..]].concat());
+    assert_feature("shadow volumes", &page, &want, &no_shadows, &edges, 200);
+    let (no_man, _) = render("no-character.png", &["--exposure", &ev]);
+    assert_feature("the character and its shadows", &page, &want, &no_man, &edges, 500);
+
+    // 1.7 s later the page has played the clip on and wrapped past its end (2 s long) to 0.3.
+    let later = ready_page(browser, &index, "?hud=0&paused=1&seek=1.7", &dir.join("page-later.png"));
+    let (want_later, _) = render("render-later.png", &[&add[..], &["--time", "2.3", "--exposure", &ev][..]].concat());
+    let edges = assert_matches("character, 1.7 s on", &later, &want_later, &posed_world(&file, 2.3), &oracle_camera());
+    assert_feature("the pose the page played to", &later, &want_later, &want, &edges, 200);
 }
 
 #[test]
@@ -179,12 +277,12 @@ fn the_page_says_why_it_cannot_draw() {
     let dir = scratch("web-error");
     let site = dir.join("site");
     // An unbaked file is refused with its reason, before anything is written.
-    let baked = baked_scene(&dir);
+    let baked = baked_scene(&dir, false);
     let out = common::kiln().args(["web", dir.join("scene.gltf").to_str().unwrap(), "-o", site.to_str().unwrap()]).output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && stderr.contains("bake the file first"), "{stderr}");
     assert!(!site.exists(), "nothing written for a refused file");
     run_ok(&[&["web", baked.to_str().unwrap(), "-o", site.to_str().unwrap(), "--exposure", "0"][..], &CAMERA[..]].concat(), &[]);
-    let (title, _) = screenshot(browser, &site.join("index.html"), &dir.join("page.png"), &["--disable-3d-apis"]);
+    let (title, _) = screenshot(browser, &site.join("index.html"), "?hud=0", &dir.join("page.png"), &["--disable-3d-apis"]);
     assert!(title.starts_with("kiln: error: no WebGL"), "title {title:?}");
 }

@@ -1,32 +1,55 @@
-//! The scene as the page's data: programs as kiln-render's recipes over its own shader chunks,
-//! geometry in u16 batches, textures and lightmap pages as PNGs, and the first frame's camera
-//! and exposure. Everything goes into one JSON object that `data.js` assigns, since a page
-//! opened from `file://` may run scripts but not fetch files.
+//! The scene as the page's data: kiln render's frame plan for the scene, each surface step's
+//! draws with the program and prebaked textures kiln-render picks for them, programs as
+//! kiln-render's recipes over its own shader chunks, geometry in kiln-render's u16 and
+//! palette batches, shadow casters with kiln-shadow's adjacency, the node hierarchy, skins
+//! and the clips that play, textures and lightmap pages as PNGs, and the first frame's
+//! camera and exposure. Everything goes into one JSON object that `data.js` assigns, since a
+//! page opened from `file://` may run scripts but not fetch files.
 //!
-//! What the page draws is the baked frame of `kiln render` for static, lightmapped worlds: the
-//! base pass of `kiln_render::frame::plan` (the baked layer plus the layers of the first mixed
-//! lights, into a linear accumulation target) and the resolve. Anything that frame would need
-//! more passes for is refused here with its reason, rather than drawn differently.
+//! The decisions are kiln-render's, taken here once: the steps come from
+//! `kiln_render::frame::plan::plan`, each draw's light source from
+//! `kiln_render::passes::surface::source_spec`, its program from `VariantChoice::variant`,
+//! the GL state of each step from `SurfaceMode::state` and `Counting::state`. The plan is
+//! made for the page's whole life, not one frame: no light scissors (kiln render's only skip
+//! pixels a light adds nothing to), and stencil passes for every light some caster could
+//! shadow from (counting no volume leaves the stencil at zero, which draws what a pass
+//! without stencil draws). What moves (nodes, joints, silhouettes, bounds) the page
+//! computes each frame. Anything the frame would draw that the page does not is refused here.
 
 use anyhow::{bail, Context};
 use base64::Engine;
-use glam::{Mat3, Vec3};
-use kiln_gl::{upload_plan, Capabilities, MinFilter, SamplerState, WrapMode};
-use kiln_render::limits::MAX_EXTRA_LAYERS;
-use kiln_render::passes::surface::{FogMode, Prebaked, SurfaceVariant, SurfaceView};
+use glam::Vec3;
+use kiln_gl::{upload_plan, Capabilities, MinFilter, RenderState, SamplerState, WrapMode};
+use kiln_render::frame::plan::{self, LightFacts, PlanInput, Step};
+use kiln_render::limits::{palette_joints_for, BASE_LIGHTS_FRAGMENT_VECTORS};
+use kiln_render::passes::shadow_volume::{self, Counting, EXTRUSION_MARGIN};
+use kiln_render::passes::surface::{
+    emissive_map, source_spec, BakedFacts, FogMode, Placement, PrebakedTexture, SourceBits, VariantChoice,
+};
 use kiln_render::passes::{fullscreen, ProgramRecipe};
-use kiln_render::{AlphaKind, FrameSettings};
-use kiln_scene::{AlphaMode, Camera, Filter, LayerKind, LightMode, Material, Primitive, Projection, Scene, Wrap};
+use kiln_render::{AlphaKind, Casters, DrawSet, FrameOutput, FrameSettings, View};
+use kiln_scene::{AlphaMode, AnimatedPath, Camera, Filter, Interpolation, LayerKind, Projection, Scene, Wrap, MAX_INFLUENCES};
 use serde_json::{json, Value};
 use std::collections::HashMap;
 
 /// What the page needs besides the scene: the first frame as `kiln render` would draw it.
 pub struct FirstFrame<'a> {
-    /// The frame settings (size, camera, exposure, tone curve, background).
+    /// The frame settings (size, camera, exposure, tone curve, background, shadows,
+    /// dynamic lighting).
     pub frame: &'a FrameSettings,
     /// The point orbit controls turn about.
     pub target: Vec3,
+    /// The clips that pose the scene: (animation, time), in the order they are applied.
+    pub playing: &'a [(usize, f32)],
+    /// Times past a clip's end wrap to its start.
+    pub looping: bool,
 }
+
+/// The GLES2 minimum of vertex uniform vectors, which WebGL1 guarantees too: the batches are
+/// cut for its palette, as kiln-render cuts them on such a GPU.
+const MIN_VERTEX_VECTORS: u32 = 128;
+/// WebGL1 guarantees no 32-bit indices: batches of at most 65,536 vertices.
+const MAX_BATCH_VERTICES: usize = 1 << 16;
 
 /// WebGL1 at its guaranteed minimum: no NPOT extension, so textures that repeat or mipmap are
 /// resampled to powers of two here, as kiln-gl's upload plan does for such GPUs.
@@ -37,7 +60,7 @@ fn webgl1_minimums() -> Capabilities {
         vendor: String::new(),
         shading_language: "WebGL GLSL ES 1.0".into(),
         extensions: Default::default(),
-        max_vertex_uniform_vectors: 128,
+        max_vertex_uniform_vectors: MIN_VERTEX_VECTORS,
         max_fragment_uniform_vectors: 16,
         max_vertex_attribs: 8,
         max_texture_image_units: 8,
@@ -55,6 +78,10 @@ fn b64(bytes: &[u8]) -> String {
 
 fn f32s(v: impl IntoIterator<Item = f32>) -> String {
     b64(&v.into_iter().flat_map(f32::to_le_bytes).collect::<Vec<u8>>())
+}
+
+fn u32s(v: impl IntoIterator<Item = u32>) -> String {
+    b64(&v.into_iter().flat_map(u32::to_le_bytes).collect::<Vec<u8>>())
 }
 
 fn png(width: u32, height: u32, rgba8: &[u8]) -> anyhow::Result<String> {
@@ -113,26 +140,44 @@ fn texture_json(scene: &Scene, index: usize) -> anyhow::Result<Value> {
     Ok(json!({"png": png(w, h, &pixels)?, "width": w, "height": h, "sampler": sampler_json(plan.sampler, plan.mipmaps)}))
 }
 
-/// The lights in `--light N` order with their modes (the baked file's record wins, as in
-/// kiln-render's frame lights).
-fn light_modes(scene: &Scene) -> Vec<LightMode> {
-    let recorded = scene.baked.as_ref().map(|b| &b.light_modes);
-    scene
-        .light_instances()
-        .iter()
-        .enumerate()
-        .map(|(i, li)| recorded.and_then(|m| m.get(i).copied()).unwrap_or(scene.lights[li.light].mode))
-        .collect()
+/// A prebaked texture of the file, re-encoded to the one RGBM range kiln-render uploads
+/// every layer and world map in.
+fn prebaked_json(scene: &Scene, t: PrebakedTexture, range: f32) -> anyhow::Result<Value> {
+    let b = scene.baked.as_ref().expect("checked");
+    let (image, own) = match t {
+        PrebakedTexture::Baked(page) => {
+            let l = b.layers.iter().find(|l| l.kind == LayerKind::Baked).context("the baked file has no baked layer")?;
+            (l.pages[page], l.range)
+        }
+        PrebakedTexture::Layer { light, page } => {
+            let l = b.layers.iter().find(|l| l.kind == LayerKind::Light { light }).context("a light's layer is missing")?;
+            (l.pages[page], l.range)
+        }
+        PrebakedTexture::WorldMap => {
+            let m = b.world_maps.iter().find(|m| m.light.is_none()).context("the world map is missing")?;
+            (m.image, m.range)
+        }
+        PrebakedTexture::LightWorldMap(light) => {
+            let m = b.world_maps.iter().find(|m| m.light == Some(light)).context("a light's world map is missing")?;
+            (m.image, m.range)
+        }
+        PrebakedTexture::Total(_) => bail!("the lightmap view is not drawn by the page"),
+    };
+    let img = &scene.images[image];
+    let bytes: Vec<u8> = if own == range {
+        img.rgba8.clone()
+    } else {
+        let decode = |px: &[u8]| kiln_scene::rgbm::decode([px[0], px[1], px[2], px[3]], own);
+        img.rgba8.chunks_exact(4).flat_map(|px| kiln_scene::rgbm::encode(decode(px), range)).collect()
+    };
+    let clamped = json!({"min": 0x2601, "mag": 0x2601, "wrapS": 0x812F, "wrapT": 0x812F, "mipmaps": false});
+    Ok(json!({"png": png(img.width, img.height, &bytes)?, "width": img.width, "height": img.height, "sampler": clamped}))
 }
 
-/// Refuses what the baked base pass alone does not draw as `kiln render` would.
-fn check_drawable(scene: &Scene) -> anyhow::Result<()> {
+/// Refuses what the page does not draw as `kiln render` would.
+fn check_drawable(scene: &Scene, frame: &FrameSettings) -> anyhow::Result<()> {
     if scene.baked.is_none() {
         bail!("kiln web draws baked worlds only for now: bake the file first (kiln bake IN -o OUT.glb)");
-    }
-    let dynamic = scene.dynamic_nodes();
-    if let Some(inst) = scene.mesh_instances().iter().find(|i| dynamic[i.node]) {
-        bail!("node {} is dynamic (skinned, animated or marked so): kiln web does not draw dynamic geometry yet", inst.node);
     }
     for inst in scene.mesh_instances() {
         for p in &scene.meshes[inst.mesh].primitives {
@@ -141,108 +186,112 @@ fn check_drawable(scene: &Scene) -> anyhow::Result<()> {
             }
         }
     }
-    for (i, mode) in light_modes(scene).iter().enumerate() {
-        if *mode == LightMode::Dynamic {
-            bail!("light {i} is dynamic: kiln web draws baked and mixed lights (from their lightmaps) only for now");
+    let dynamic = scene.dynamic_nodes();
+    for (i, li) in scene.light_instances().iter().enumerate() {
+        if dynamic[li.node] {
+            bail!("light {i} is on an animated node: kiln web draws lights where they stand, not moving ones, for now");
         }
+    }
+    if frame.fog.is_some() {
+        bail!("kiln web does not draw fog yet");
     }
     Ok(())
 }
 
-/// The lightmap layers the base pass sums: the baked layer, then the first mixed lights'.
-/// Each entry is (the layer's page images, its RGBM range).
-fn base_layers(scene: &Scene) -> anyhow::Result<Vec<(Vec<usize>, f32)>> {
-    let b = scene.baked.as_ref().expect("checked");
-    let baked = b.layers.iter().find(|l| l.kind == LayerKind::Baked).context("the baked file has no baked layer")?;
-    let mut layers = vec![(baked.pages.clone(), baked.range)];
-    let mixed: Vec<usize> = light_modes(scene).iter().enumerate().filter(|(_, m)| **m == LightMode::Mixed).map(|(i, _)| i).collect();
-    for light in mixed {
-        match b.layers.iter().find(|l| l.kind == LayerKind::Light { light }) {
-            Some(l) if layers.len() <= MAX_EXTRA_LAYERS => layers.push((l.pages.clone(), l.range)),
-            Some(_) => bail!("more than {MAX_EXTRA_LAYERS} mixed lights: kiln web does not draw additive light passes yet"),
-            // A mixed light without a layer of its own is drawn by a light pass in kiln render.
-            None => bail!("mixed light {light} has no lightmap layer: kiln web does not draw additive light passes yet"),
-        }
-    }
-    Ok(layers)
+/// One opaque primitive of one instance, as the frame's draw lists hold it.
+struct WebDraw {
+    node: usize,
+    mesh: usize,
+    primitive: usize,
+    skinned: bool,
+    dynamic: bool,
+    alpha: AlphaKind,
+    /// View-axis distance of its first frame's bounds (the front-to-back sort key).
+    depth: f32,
+    sphere: kiln_shadow::Sphere,
 }
 
-/// Lightmap pages, every layer in one RGBM range (the largest), as kiln-render uploads them.
-fn lightmap_textures(scene: &Scene, layers: &[(Vec<usize>, f32)]) -> anyhow::Result<(Vec<Value>, f32)> {
-    let range = layers.iter().map(|l| l.1).fold(0.0f32, f32::max);
-    let clamped = json!({"min": 0x2601, "mag": 0x2601, "wrapS": 0x812F, "wrapT": 0x812F, "mipmaps": false});
-    let mut out = Vec::new();
-    for (pages, own) in layers {
-        for &image in pages {
-            let img = &scene.images[image];
-            let bytes: Vec<u8> = if *own == range {
-                img.rgba8.clone()
-            } else {
-                let decode = |px: &[u8]| kiln_scene::rgbm::decode([px[0], px[1], px[2], px[3]], *own);
-                img.rgba8.chunks_exact(4).flat_map(|px| kiln_scene::rgbm::encode(decode(px), range)).collect()
+/// The opaque draws, front to back for the first frame's camera, as kiln-render sorts them.
+fn opaque_draws(scene: &Scene, camera: &Camera) -> Vec<WebDraw> {
+    let dynamic = scene.dynamic_nodes();
+    let (eye, axis) = (camera.eye(), camera.forward());
+    let mut draws = Vec::new();
+    for inst in scene.mesh_instances() {
+        let joints = if inst.skin.is_some() { kiln_anim::joint_matrices(scene, inst.node) } else { Vec::new() };
+        for (pi, p) in scene.meshes[inst.mesh].primitives.iter().enumerate() {
+            let alpha = match scene.material_of(p).alpha_mode {
+                AlphaMode::Mask(_) => AlphaKind::Mask,
+                _ => AlphaKind::Opaque,
             };
-            out.push(json!({"png": png(img.width, img.height, &bytes)?, "width": img.width, "height": img.height, "sampler": clamped}));
+            let skinned = !joints.is_empty() && p.influences.is_some();
+            let bounds = if skinned {
+                let (posed, _) = kiln_anim::skin_primitive(p, &joints);
+                kiln_scene::Aabb::from_points(&posed).transformed(&inst.world)
+            } else {
+                p.bounds.transformed(&inst.world)
+            };
+            let center = bounds.center();
+            draws.push(WebDraw {
+                node: inst.node,
+                mesh: inst.mesh,
+                primitive: pi,
+                skinned: !joints.is_empty(),
+                dynamic: dynamic[inst.node],
+                alpha,
+                depth: (center - eye).dot(axis),
+                sphere: kiln_shadow::Sphere { center, radius: bounds.radius() },
+            });
         }
     }
-    Ok((out, range))
+    draws.sort_by(|a, b| a.depth.total_cmp(&b.depth));
+    draws
 }
 
-/// A primitive's vertex streams and u16 index batches (WebGL1 guarantees no 32-bit indices).
-fn primitive_json(p: &Primitive) -> Value {
-    let n = p.positions.len();
-    let plans = kiln_render::plan_batches(&p.indices, n, 1 << 16, None, usize::MAX);
-    let batches: Vec<Value> = plans
-        .iter()
-        .map(|plan| {
-            let v = &plan.vertices;
-            let mut attributes = vec![
-                json!([0, 3, f32s(v.iter().flat_map(|&i| p.positions[i as usize].to_array()))]),
-                json!([1, 3, f32s(v.iter().flat_map(|&i| p.normals[i as usize].to_array()))]),
-            ];
-            if let Some(uv) = &p.uv0 {
-                attributes.push(json!([2, 2, f32s(v.iter().flat_map(|&i| uv[i as usize].to_array()))]));
-            }
-            if let Some(uv) = &p.uv1 {
-                attributes.push(json!([3, 2, f32s(v.iter().flat_map(|&i| uv[i as usize].to_array()))]));
-            }
-            if let Some(c) = &p.colors {
-                attributes.push(json!([4, 4, f32s(v.iter().flat_map(|&i| c[i as usize].to_array()))]));
-            }
-            let indices: Vec<u8> = plan.indices.iter().flat_map(|&i| (i as u16).to_le_bytes()).collect();
-            json!({"attributes": attributes, "indices": b64(&indices), "count": plan.indices.len()})
-        })
-        .collect();
-    json!({"batches": batches})
-}
-
-/// The emissive texture the surface pass binds: only when it shares the base colour's UVs.
-fn emissive_map(m: &Material) -> Option<usize> {
-    let e = m.emissive_texture?;
-    let base = m.base_color_texture.map(|b| (b.tex_coord, b.transform)).unwrap_or((0, None));
-    ((e.tex_coord, e.transform) == base).then_some(e.texture)
-}
-
-/// The base pass's program for one draw of a baked frame, as the surface pass picks it.
-fn base_variant(m: &Material, lightmapped: bool, extra_layers: u8) -> SurfaceVariant {
-    SurfaceVariant {
-        view: SurfaceView::Final,
-        alpha: if matches!(m.alpha_mode, AlphaMode::Mask(_)) { AlphaKind::Mask } else { AlphaKind::Opaque },
-        fog: FogMode::Off,
-        lights: false,
-        light_pass: false,
-        output_linear: true,
-        lights_per_pixel: true,
-        base_texture: m.base_color_texture.is_some(),
-        base_uv1: m.base_color_texture.is_some_and(|t| t.tex_coord == 1),
-        base_uv_transform: m.base_color_texture.is_some_and(|t| t.transform.is_some()),
-        emissive_texture: emissive_map(m).is_some(),
-        skin_influences: 0,
-        skin_textbook: false,
-        palette_joints: 0,
-        prebaked: if lightmapped { Prebaked::Lightmap } else { Prebaked::None },
-        prebaked_direction: false,
-        extra_layers: if lightmapped { extra_layers } else { 0 },
+/// The plan's facts for the page's whole life: every light on screen, and a light has
+/// casters when some draw could ever shadow within its reach (static ones where they stand,
+/// dynamic ones wherever they may go).
+fn plan_input(frame: &FrameSettings, draws: &[WebDraw], lights: &[kiln_render::FrameLight], facts: &BakedFacts) -> PlanInput {
+    let could_cast = |l: &kiln_render::FrameLight, d: &WebDraw| d.dynamic || l.reaches(&d.sphere);
+    PlanInput {
+        view: View::Final,
+        baked: true,
+        shadows: frame.shadows,
+        scissor: false,
+        light: None,
+        casters: frame.casters,
+        dynamic_lighting: frame.dynamic_lighting,
+        background: frame.background,
+        output: FrameOutput::Picture,
+        any_dynamic: draws.iter().any(|d| d.dynamic),
+        lights: lights
+            .iter()
+            .enumerate()
+            .map(|(i, l)| LightFacts {
+                mode: l.mode,
+                on_screen: true,
+                casters_all: draws.iter().any(|d| could_cast(l, d)),
+                casters_dynamic: draws.iter().any(|d| d.dynamic),
+                layered: facts.layered.contains(&i),
+            })
+            .collect(),
     }
+}
+
+/// A render state as the page applies it: GL enums, `null` for what is off.
+fn state_json(s: &RenderState) -> Value {
+    let ops = |o: kiln_gl::StencilOps| json!([o.stencil_fail.gl(), o.depth_fail.gl(), o.pass.gl()]);
+    json!({
+        "depthFunc": s.depth.test.map(|c| c.gl()),
+        "depthWrite": s.depth.write,
+        "stencil": s.stencil.map(|st| json!({"func": st.compare.gl(), "ref": st.reference, "front": ops(st.front), "back": ops(st.back)})),
+        "blend": s.blend.map(|b| json!({
+            "equation": if b.reverse_subtract { 0x800B } else { 0x8006 },
+            "factors": [b.color.0.gl(), b.color.1.gl(), b.alpha.0.gl(), b.alpha.1.gl()],
+        })),
+        "colorWrite": s.color_write,
+        "cull": s.cull == kiln_gl::Cull::Back,
+        "polygonOffset": s.polygon_offset.map(|(f, u)| [f, u]),
+    })
 }
 
 fn recipe_json(r: &ProgramRecipe) -> Value {
@@ -253,98 +302,304 @@ fn recipe_json(r: &ProgramRecipe) -> Value {
 /// Programs and the chunks they use, each stored once.
 #[derive(Default)]
 struct Programs {
-    variants: Vec<SurfaceVariant>,
+    names: HashMap<String, usize>,
     recipes: Vec<Value>,
     chunks: serde_json::Map<String, Value>,
 }
 
 impl Programs {
     fn add(&mut self, r: &ProgramRecipe) -> usize {
+        if let Some(&i) = self.names.get(&r.name) {
+            return i;
+        }
         for c in r.vertex.iter().chain(&r.fragment) {
             self.chunks.insert(c.name.into(), c.source.into());
         }
         self.recipes.push(recipe_json(r));
+        self.names.insert(r.name.clone(), self.recipes.len() - 1);
         self.recipes.len() - 1
     }
+}
 
-    fn surface(&mut self, v: SurfaceVariant) -> usize {
-        match self.variants.iter().position(|&u| u == v) {
-            // The resolve is program 0.
-            Some(i) => i + 1,
-            None => {
-                self.variants.push(v);
-                self.add(&v.recipe())
-            }
+/// Texture slots: scene textures and prebaked ones, each encoded once.
+struct Textures<'s> {
+    scene: &'s Scene,
+    range: f32,
+    list: Vec<Value>,
+    scene_slot: HashMap<usize, usize>,
+    prebaked_slot: HashMap<PrebakedTexture, usize>,
+}
+
+impl Textures<'_> {
+    fn scene_texture(&mut self, i: usize) -> anyhow::Result<usize> {
+        if let Some(&s) = self.scene_slot.get(&i) {
+            return Ok(s);
         }
+        self.list.push(texture_json(self.scene, i)?);
+        self.scene_slot.insert(i, self.list.len() - 1);
+        Ok(self.list.len() - 1)
     }
+
+    fn prebaked(&mut self, t: PrebakedTexture) -> anyhow::Result<usize> {
+        if let Some(&s) = self.prebaked_slot.get(&t) {
+            return Ok(s);
+        }
+        self.list.push(prebaked_json(self.scene, t, self.range)?);
+        self.prebaked_slot.insert(t, self.list.len() - 1);
+        Ok(self.list.len() - 1)
+    }
+}
+
+/// A primitive's batches as kiln-render cuts them for the GLES2 minimums (u16 indices, the
+/// palette of 128 vertex uniform vectors), with each batch's palette.
+fn primitive_json(p: &kiln_scene::Primitive, palette_joints: u16) -> Value {
+    let batches: Vec<Value> = kiln_render::primitive_batches(p, MAX_BATCH_VERTICES, palette_joints)
+        .iter()
+        .map(|b| {
+            let attributes: Vec<Value> = b.streams.iter().map(|(loc, data, n)| json!([loc, n, f32s(data.iter().copied())])).collect();
+            let indices: Vec<u8> = b.indices.iter().flat_map(|&i| (i as u16).to_le_bytes()).collect();
+            json!({"attributes": attributes, "indices": b64(&indices), "count": b.indices.len(), "palette": b.palette})
+        })
+        .collect();
+    // Joints some vertex uses: a skinned draw's bounds are its bind box through each of them.
+    let used: Vec<u16> = match &p.influences {
+        Some(inf) => {
+            let mut used: Vec<u16> = (0..p.positions.len()).flat_map(|v| inf.vertex(v).map(|(j, _)| j)).collect();
+            used.sort_unstable();
+            used.dedup();
+            used
+        }
+        None => Vec::new(),
+    };
+    json!({"batches": batches, "bounds": [p.bounds.min.to_array(), p.bounds.max.to_array()], "usedJoints": used})
+}
+
+/// A shadow caster: kiln-shadow's welded mesh and adjacency (the page picks the silhouette
+/// per light with the same walk as `CasterMesh::volume_indices`) and, when skinned, the
+/// influences of the original vertices (the page skins positions on the CPU each frame, as
+/// kiln-render does for its casters).
+fn caster_json(p: &kiln_scene::Primitive, skinned: bool) -> Value {
+    let m = kiln_shadow::CasterMesh::new(&p.positions, &p.indices);
+    let influences = p.influences.as_ref().filter(|_| skinned).map(|inf| {
+        json!({
+            "joints": u32s(inf.joints.iter().map(|&j| j as u32)),
+            "weights": f32s(inf.weights.iter().copied()),
+            "perVertex": MAX_INFLUENCES,
+        })
+    });
+    json!({
+        "positions": f32s(m.positions.iter().flat_map(|p| p.to_array())),
+        "remap": u32s(m.remap.iter().copied()),
+        "triangles": u32s(m.triangles.iter().flatten().copied()),
+        "closed": m.closed,
+        "edges": u32s(m.closed_edges().into_iter().flatten()),
+        "openEdges": u32s(m.open_edges().iter().flat_map(|&(a, b, s, e)| [a, b, s, e])),
+        "openUses": u32s(m.open_uses().iter().flat_map(|&(t, d)| [t, (d > 0) as u32])),
+        "influences": influences,
+    })
+}
+
+/// The scene's nodes: parent, local matrix and TRS (animated nodes rebuild the matrix from it).
+fn nodes_json(scene: &Scene) -> Value {
+    let nodes: Vec<Value> = scene
+        .nodes
+        .iter()
+        .map(|n| {
+            let t = &n.trs;
+            json!({
+                "parent": n.parent,
+                "local": n.local.to_cols_array(),
+                "trs": [t.translation.to_array(), t.rotation.to_array(), t.scale.to_array()],
+            })
+        })
+        .collect();
+    Value::Array(nodes)
+}
+
+/// The clips that play, each from its first frame's time.
+fn animations_json(scene: &Scene, playing: &[(usize, f32)]) -> Value {
+    let clips: Vec<Value> = playing
+        .iter()
+        .map(|&(anim, time)| {
+            let a = &scene.animations[anim];
+            let channels: Vec<Value> = a
+                .channels
+                .iter()
+                .map(|c| {
+                    json!({
+                        "node": c.node,
+                        "path": match c.path { AnimatedPath::Translation => "t", AnimatedPath::Rotation => "r", AnimatedPath::Scale => "s" },
+                        "interpolation": match c.interpolation {
+                            Interpolation::Step => "STEP",
+                            Interpolation::Linear => "LINEAR",
+                            Interpolation::CubicSpline => "CUBICSPLINE",
+                        },
+                        "times": f32s(c.times.iter().copied()),
+                        "values": f32s(c.values.iter().copied()),
+                    })
+                })
+                .collect();
+            json!({"name": a.name, "start": a.start, "end": a.end, "time": time, "channels": channels})
+        })
+        .collect();
+    Value::Array(clips)
 }
 
 /// The page's data object for `scene` and its first frame.
 pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
-    check_drawable(scene)?;
-    let layers = base_layers(scene)?;
+    let frame = first.frame;
+    check_drawable(scene, frame)?;
+    let camera = camera_json(&frame.camera, first.target)?;
     let baked = scene.baked.as_ref().expect("checked");
+    let facts = BakedFacts::of(baked);
+    let lights = kiln_render::frame_lights(scene, frame);
+    let draws = opaque_draws(scene, &frame.camera);
+    let steps = plan::plan(&plan_input(frame, &draws, &lights, &facts));
+    let palette_joints = palette_joints_for(MIN_VERTEX_VECTORS);
+
     let mut programs = Programs::default();
     programs.add(&fullscreen::recipes()[0]);
-    let mut textures: Vec<Value> = Vec::new();
-    let mut texture_slot: HashMap<usize, usize> = HashMap::new();
-    let mut slot = |i: usize, textures: &mut Vec<Value>| -> anyhow::Result<usize> {
-        if let Some(&s) = texture_slot.get(&i) {
-            return Ok(s);
-        }
-        textures.push(texture_json(scene, i)?);
-        texture_slot.insert(i, textures.len() - 1);
-        Ok(textures.len() - 1)
-    };
+    programs.add(&shadow_volume::recipes()[0]);
+    let mut textures =
+        Textures { scene, range: kiln_render::lightmap_range(baked), list: Vec::new(), scene_slot: HashMap::new(), prebaked_slot: HashMap::new() };
+    let mut warnings = Vec::new();
+
+    // Per draw: what stays the same all the page's life (material, geometry, caster).
     let mut primitives = Vec::new();
     let mut primitive_slot: HashMap<(usize, usize), usize> = HashMap::new();
-    let mut draws = Vec::new();
-    for inst in scene.mesh_instances() {
-        let lightmap = baked.instances.iter().find(|i| i.node == inst.node);
-        for (pi, p) in scene.meshes[inst.mesh].primitives.iter().enumerate() {
-            let prim = *primitive_slot.entry((inst.mesh, pi)).or_insert_with(|| {
-                primitives.push(primitive_json(p));
-                primitives.len() - 1
-            });
-            let m = scene.material_of(p);
-            let base = m.base_color_texture.map(|t| slot(t.texture, &mut textures)).transpose()?;
-            let emissive = emissive_map(&m).map(|t| slot(t, &mut textures)).transpose()?;
-            let program = programs.surface(base_variant(&m, lightmap.is_some(), layers.len() as u8 - 1));
-            draws.push(json!({
-                "primitive": prim,
-                "program": program,
-                "model": inst.world.to_cols_array(),
-                "normalMatrix": Mat3::from_mat4(inst.world).inverse().transpose().to_cols_array(),
-                "cull": !m.double_sided,
-                // A mirroring transform turns counter-clockwise faces clockwise (glTF 3.7.4).
-                "frontCCW": inst.world.determinant() >= 0.0,
-                "baseColor": m.base_color.to_array(),
-                "emissive": m.emissive.to_array(),
-                "alphaCutoff": if let AlphaMode::Mask(c) = m.alpha_mode { c } else { 0.5 },
-                "baseTexture": base,
-                "emissiveTexture": emissive,
-                "uvTransform": m.base_color_texture.and_then(|t| t.transform).map(|t| t.to_cols_array()),
-                "lightmap": lightmap.map(|l| json!({"page": l.page, "scaleOffset": l.scale_offset.to_array()})),
-            }));
-        }
+    let volumes = steps.iter().any(|s| matches!(s, Step::Volumes { .. }));
+    let mut casters = Vec::new();
+    let mut draw_json = Vec::new();
+    for d in &draws {
+        let p = &scene.meshes[d.mesh].primitives[d.primitive];
+        let prim = *primitive_slot.entry((d.mesh, d.primitive)).or_insert_with(|| {
+            primitives.push(primitive_json(p, palette_joints));
+            primitives.len() - 1
+        });
+        let m = scene.material_of(p);
+        let base = m.base_color_texture.map(|t| textures.scene_texture(t.texture)).transpose()?;
+        let emissive = emissive_map(&m, &mut warnings).map(|t| textures.scene_texture(t)).transpose()?;
+        let caster = volumes.then(|| {
+            casters.push(caster_json(p, d.skinned && p.influences.is_some()));
+            casters.len() - 1
+        });
+        draw_json.push(json!({
+            "node": d.node,
+            "primitive": prim,
+            "skin": if d.skinned { scene.nodes[d.node].skin } else { None },
+            "dynamic": d.dynamic,
+            "caster": caster,
+            "cull": !m.double_sided,
+            "baseColor": m.base_color.to_array(),
+            "emissive": m.emissive.to_array(),
+            "alphaCutoff": if let AlphaMode::Mask(c) = m.alpha_mode { c } else { 0.5 },
+            "baseTexture": base,
+            "emissiveTexture": emissive,
+            "uvTransform": m.base_color_texture.and_then(|t| t.transform).map(|t| t.to_cols_array()),
+        }));
     }
-    let (pages, range) = lightmap_textures(scene, &layers)?;
-    let page_count = baked.page_sizes.len();
-    let first_page = textures.len();
-    textures.extend(pages);
-    // Layer k's page p is texture first_page + k * pages + p.
-    let layer_pages: Vec<Vec<usize>> =
-        (0..layers.len()).map(|k| (0..page_count).map(|p| first_page + k * page_count + p).collect()).collect();
+
+    // The steps, each surface step with its draws' programs and prebaked light.
+    let mut step_json = Vec::new();
+    for step in &steps {
+        step_json.push(match step {
+            Step::Begin { clear, .. } => json!({"op": "begin", "clear": clear}),
+            Step::Surfaces { draws: set, shading, mode, .. } => {
+                let mut items = Vec::new();
+                for (i, d) in draws.iter().enumerate() {
+                    let wanted = match set {
+                        DrawSet::Opaque => true,
+                        DrawSet::OpaqueStatic => !d.dynamic,
+                        DrawSet::OpaqueDynamic => d.dynamic,
+                        DrawSet::Blended => false,
+                    };
+                    if !wanted {
+                        continue;
+                    }
+                    let Some(spec) = source_spec(Some(&facts), frame.dynamic_lighting, shading, d.node, d.skinned) else { continue };
+                    let p = &scene.meshes[d.mesh].primitives[d.primitive];
+                    let m = scene.material_of(p);
+                    let skin_influences = if d.skinned { p.influences.as_ref().map_or(0, |i| kiln_render::skin_shader_influences(i.max_used)) } else { 0 };
+                    // The page picks per pixel or per vertex for the eight-light base pass by
+                    // the fragment budget it queries: both programs where they differ.
+                    let program = |per_pixel: bool, programs: &mut Programs, warnings: &mut Vec<String>| {
+                        let choice = VariantChoice { fog: FogMode::Off, base_lights_per_pixel: per_pixel, skinning_textbook: false, palette_joints };
+                        programs.add(&choice.variant(shading, &SourceBits::of(&spec), d.alpha, skin_influences, &m, warnings).recipe())
+                    };
+                    let (pixel, vertex) = (program(true, &mut programs, &mut warnings), program(false, &mut programs, &mut warnings));
+                    let texture = spec.texture.map(|t| textures.prebaked(t)).transpose()?;
+                    let extra = spec.extra.iter().map(|&t| textures.prebaked(t)).collect::<anyhow::Result<Vec<_>>>()?;
+                    let (scale_offset, projection) = match spec.placement {
+                        Placement::Lightmap(so) => (Some(so.to_array()), None),
+                        Placement::World(p) => (None, Some(p.to_cols_array())),
+                    };
+                    items.push(json!({
+                        "draw": i,
+                        "program": [pixel, vertex],
+                        "lightmap": texture,
+                        "layers": extra,
+                        "scaleOffset": scale_offset,
+                        "worldMapProjection": projection,
+                        "directionLight": spec.direction,
+                    }));
+                }
+                json!({"op": "surfaces", "label": step.label(), "lights": shading.lights, "state": state_json(&mode.state(None)), "items": items})
+            }
+            Step::Volumes { light, casters, clear_stencil } => json!({
+                "op": "volumes",
+                "light": light,
+                "dynamicOnly": *casters == Casters::Dynamic,
+                "clear": clear_stencil,
+            }),
+            Step::Resolve => json!({"op": "resolve"}),
+            other => bail!("the page does not run the frame step {other:?}"),
+        });
+    }
+    for w in warnings {
+        eprintln!("kiln: warning: {w}");
+    }
+    let cap_state = |c: Counting| {
+        let sides = c.state(None);
+        json!({"sides": state_json(&sides), "caps": state_json(&RenderState { polygon_offset: Some(kiln_render::CAP_OFFSET), ..sides })})
+    };
+    let skins: Vec<Value> = scene
+        .skins
+        .iter()
+        .map(|s| json!({"joints": s.joints, "inverseBind": f32s(s.inverse_bind.iter().flat_map(|m| m.to_cols_array()))}))
+        .collect();
+    let light_json: Vec<Value> = lights
+        .iter()
+        .map(|l| {
+            let reach = if l.reach.is_finite() { l.reach } else { -1.0 };
+            json!({"packed": l.packed, "world": l.world.to_array(), "reach": reach})
+        })
+        .collect();
     Ok(json!({
-        "format": 1,
+        "format": 2,
         "chunks": programs.chunks,
         "programs": programs.recipes,
-        "textures": textures,
+        "textures": textures.list,
+        "lightmapRange": textures.range,
         "primitives": primitives,
-        "draws": draws,
-        "lightmaps": {"range": range, "layers": layer_pages},
-        "camera": camera_json(&first.frame.camera, first.target)?,
-        "frame": frame_json(first.frame, light_modes(scene).is_empty()),
+        "casters": casters,
+        "nodes": nodes_json(scene),
+        "roots": scene.roots,
+        "skins": skins,
+        "animations": animations_json(scene, first.playing),
+        "loop": first.looping,
+        "draws": draw_json,
+        "lights": light_json,
+        "steps": step_json,
+        "volumes": {"zpass": cap_state(Counting::ZPass), "zfail": cap_state(Counting::ZFail), "extrusionMargin": EXTRUSION_MARGIN},
+        "limits": {
+            "vertexVectors": MIN_VERTEX_VECTORS,
+            "paletteJoints": palette_joints,
+            "baseLightsFragmentVectors": BASE_LIGHTS_FRAGMENT_VECTORS,
+            "textureUnits": 3 + kiln_render::limits::MAX_EXTRA_LAYERS,
+        },
+        "camera": camera,
+        "frame": frame_json(frame, lights.is_empty()),
+        "forceZfail": frame.force_zfail,
     }))
 }
 

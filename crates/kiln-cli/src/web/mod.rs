@@ -2,9 +2,10 @@
 //! from kiln-render's own GLSL ES 1.00 sources (GLES2 is WebGL1).
 //!
 //! The folder holds `index.html`, `kiln.js` (the small WebGL1 renderer: it composes the
-//! programs from the recipes with `kiln_gl::compose_source`'s rule, draws the base pass into
-//! a linear target and resolves it) and `data.js` (the scene, shader chunks and first frame,
-//! assigned to `window.KILN`). It opens from `file://`: no server, no network, no build step.
+//! programs from the recipes with `kiln_gl::compose_source`'s rule, poses and skins the scene
+//! each frame and walks kiln render's frame plan: surface passes, shadow volumes, the
+//! resolve) and `data.js` (the scene, shader chunks, plan and first frame, assigned to
+//! `window.KILN`). It opens from `file://`: no server, no network, no build step.
 
 mod export;
 
@@ -21,15 +22,18 @@ const KILN_JS: &str = include_str!("page/kiln.js");
 
 #[derive(Args)]
 #[command(after_help = "\
-The page draws what `kiln render` draws for a baked world of static geometry whose lights are \
-baked or mixed (lightmaps, base colour and emissive textures, alpha masks, exposure, tone \
-curve, background). Dynamic lights, blended surfaces, dynamic or skinned geometry and \
-orthographic cameras are refused with the reason, for now.
+The page draws what `kiln render` draws for a baked world: lightmaps on static surfaces, \
+world-space maps on dynamic ones, skinned and animated characters (--add) playing their clips, \
+dynamic and mixed lights with the OpenGL light model, stencil shadow volumes from dynamic \
+casters, base colour and emissive textures, alpha masks, exposure and tone curve. Blended \
+surfaces, fog, lights on animated nodes and orthographic cameras are refused with the reason, \
+for now.
 
 Open DIR/index.html in a browser (file:// works) or publish DIR as it is on any static web \
-server. Drag to orbit, wheel to zoom, H hides the frame time. The browser window's size is the \
-canvas size; at --size it shows kiln render's frame. document.title says `kiln: ready` once \
-the first frame is drawn, `kiln: error: ...` with the cause otherwise.")]
+server. Drag to orbit, wheel to zoom, space plays and pauses, H hides the frame time. The \
+browser window's size is the canvas size; at --size it shows kiln render's frame. \
+document.title says `kiln: ready` once the first frame is drawn, `kiln: error: ...` with the \
+cause otherwise.")]
 pub struct WebArgs {
     /// The baked glTF 2.0 scene (.gltf or .glb, from `kiln bake`)
     pub scene: PathBuf,
@@ -65,16 +69,28 @@ pub struct WebArgs {
     /// Exposure and tone curve, as for kiln render (`auto` is metered on a headless GL context)
     #[command(flatten)]
     pub look: args::ExposureArgs,
-    /// Animation time in the file's own time units (see kiln render; animated nodes are
-    /// dynamic, which the page does not draw yet)
+    /// The first frame's animation time in the file's own time units, as for kiln render;
+    /// the page plays on from there
     #[arg(long, allow_hyphen_values = true)]
     pub time: Option<f32>,
     /// The clip to play, by name or index
     #[arg(long)]
     pub animation: Option<String>,
-    /// Wrap times past a clip's end back to its start
+    /// Wrap times past a clip's end back to its start (else the last pose holds)
     #[arg(long = "loop")]
     pub looping: bool,
+    /// Place a character, as for kiln render: PATH@X,Y,Z[,YAW_DEGREES[,SCALE]][:ANIMATION[:TIME_OFFSET]]
+    #[arg(long = "add", value_name = "CHARACTER")]
+    pub add: Vec<String>,
+    /// Shadows: stencil shadow volumes, or none
+    #[arg(long, default_value = "volumes", value_parser = ["volumes", "off"])]
+    pub shadows: String,
+    /// Count every shadow volume with z-fail (default: z-pass where the eye cannot be inside)
+    #[arg(long)]
+    pub zfail: bool,
+    /// How dynamic geometry takes the baked light
+    #[arg(long, value_enum, default_value_t = kiln_render::DynamicLighting::WorldDirectional)]
+    pub dynamic_lighting: kiln_render::DynamicLighting,
     #[command(flatten)]
     pub files: args::FileAccess,
 }
@@ -83,7 +99,7 @@ impl WebArgs {
     /// The same request as `kiln render` flags, so the scene, camera and frame are chosen by
     /// the very code that chooses them for `kiln render`.
     fn render_args(&self) -> RenderArgs {
-        let mut r = RenderArgs::for_view(self.scene.clone(), Vec::new(), self.time, self.files.clone());
+        let mut r = RenderArgs::for_view(self.scene.clone(), self.add.clone(), self.time, self.files.clone());
         r.size = self.size;
         r.eye = self.eye;
         r.target = self.target;
@@ -95,13 +111,16 @@ impl WebArgs {
         r.look = self.look;
         r.animation = self.animation.clone();
         r.looping = self.looping;
+        r.shadows = self.shadows.clone();
+        r.zfail = self.zfail;
+        r.dynamic_lighting = self.dynamic_lighting;
         r
     }
 }
 
 pub fn run(a: WebArgs) -> anyhow::Result<()> {
     let r = a.render_args();
-    let scene = render::build_scene(&r)?;
+    let (scene, playing) = render::build_posed_scene(&r)?;
     let camera = render::choose_camera(&r, &scene)?;
     let mut frame = render::frame_settings(&r, &scene, camera);
     // With --eye the camera looks at --target or, as kiln render's does, the bounds' centre.
@@ -110,7 +129,8 @@ pub fn run(a: WebArgs) -> anyhow::Result<()> {
     if a.look.fixed_ev().is_none() {
         frame.exposure_ev = metered_exposure(&scene, &frame)?;
     }
-    let data = export::page_data(&scene, &export::FirstFrame { frame: &frame, target })?;
+    let first = export::FirstFrame { frame: &frame, target, playing: &playing, looping: a.looping };
+    let data = export::page_data(&scene, &first)?;
     std::fs::create_dir_all(&a.output).with_context(|| format!("{}: cannot make the folder", a.output.display()))?;
     let data_js = format!("// kiln web: the scene, shader chunks and first frame of {}\nwindow.KILN = {};\n", file_name(&a.scene), data);
     crate::output::write_atomically(&a.output.join("data.js"), data_js.as_bytes())?;
