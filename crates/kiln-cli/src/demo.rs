@@ -1,7 +1,8 @@
 //! `kiln demo`: the whole talk in one run, with no input files. A procedural courtyard is
 //! written as glTF, baked at world export (cached beside the images and reused while the
 //! scene and settings are unchanged), and rendered with a procedural walker: stills, a
-//! contact sheet of the debug views, and an animated sequence.
+//! contact sheet of the debug views, an animated sequence, and the courtyard as a WebGL1 page
+//! (`kiln web`).
 
 use crate::output;
 use anyhow::Context;
@@ -41,6 +42,9 @@ pub fn demo_camera() -> Camera {
     )
     .expect("a valid camera")
 }
+
+/// Where the window and the page put the walker (as `--add` takes it): walking in place.
+const WALKER_SPOT: &str = "0.5,0,0.8,200:walk";
 
 /// Settings of the demo's bake (part of the cache key).
 fn bake_options() -> kiln_bake::BakeOptions {
@@ -240,14 +244,41 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         "walker": "kiln_scene::procedural::humanoid placed by courtyard_path(t), clip 'walk' looping",
     });
     output::write_atomically(&a.out.join("demo.json"), serde_json::to_string_pretty(&manifest)?.as_bytes())?;
+    // The courtyard as a WebGL1 page (kiln web): the walker walks in place where the window
+    // puts it, with the stills' camera and exposure.
+    let walker_path = a.out.join("walker.glb");
+    output::write_atomically(&walker_path, &kiln_scene::to_glb(&kiln_scene::procedural::humanoid(Vec4::new(0.85, 0.55, 0.35, 1.0))))?;
+    let site = a.out.join("web");
+    crate::web::run(crate::web::WebArgs::parse_from_flags(&[
+        baked_path.to_str().context("the output folder's path is not UTF-8")?,
+        "-o",
+        site.to_str().context("the output folder's path is not UTF-8")?,
+        "--size",
+        &format!("{w}x{h}"),
+        "--eye",
+        "5,4.2,5.4",
+        "--target",
+        "0,0.6,0",
+        "--fov-y",
+        "55",
+        "--near",
+        "0.05",
+        "--exposure",
+        &exposure_ev.to_string(),
+        "--tonemap",
+        "neutral",
+        "--add",
+        &format!("{}@{WALKER_SPOT}", walker_path.display()),
+        "--time",
+        "0.6",
+        "--loop",
+    ])?)?;
+    written.push(format!("{} (the courtyard as a WebGL1 page: open it in a browser)", site.join("index.html").display()));
     for line in &written {
         println!("wrote {line}");
     }
     println!("GL: {} ({}); {:.1} s in all", renderer.caps.renderer, renderer.caps.version, started.elapsed().as_secs_f64());
     if a.window {
-        // The walker as a file, so the viewer can place it like any character.
-        let walker_path = a.out.join("walker.glb");
-        output::write_atomically(&walker_path, &kiln_scene::to_glb(&kiln_scene::procedural::humanoid(Vec4::new(0.85, 0.55, 0.35, 1.0))))?;
         let (eye, target) = (Vec3::new(5.0, 4.2, 5.4), Vec3::new(0.0, 0.6, 0.0));
         // The window gets a context of its own; release the headless one first.
         drop(gpu);
@@ -255,7 +286,7 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
         drop(ctx);
         crate::view::run(crate::view::ViewArgs {
             scene: baked_path,
-            add: vec![format!("{}@0.5,0,0.8,200:walk", walker_path.display())],
+            add: vec![format!("{}@{WALKER_SPOT}", walker_path.display())],
             size: a.size,
             screenshot: None,
             frames: 0,

@@ -1,10 +1,12 @@
 //! `kiln demo` needs no input, writes every image it promises, and its contact sheet's
-//! shadow-mask panels agree with a ray-cast oracle as in the shadow tests.
+//! shadow-mask panels agree with a ray-cast oracle as in the shadow tests; its page of the
+//! courtyard draws in a browser.
 
 mod common;
 use common::{run_ok, scratch, ShadowOracle};
 use glam::{Mat4, Vec3, Vec4};
 use kiln_testkit::{cast_camera, load_png_rgba, OracleCamera, RayScene};
+use std::process::Command;
 
 fn distinct_colours(rgba: &[u8]) -> usize {
     let mut colours: Vec<[u8; 4]> = rgba.chunks_exact(4).map(|p| [p[0], p[1], p[2], p[3]]).collect();
@@ -26,6 +28,24 @@ fn demo_writes_every_output_and_its_shadow_masks_match_the_ray_cast() {
     }
     for f in 0..4 {
         assert!(dir.join("walk").join(format!("frame-{f:03}.png")).exists());
+    }
+    // The courtyard as a page (kiln web), which a browser can open.
+    let page = dir.join("web").join("index.html");
+    assert!(stdout.contains(&page.display().to_string()), "the demo does not say where its page went:\n{stdout}");
+    for f in ["kiln.js", "data.js"] {
+        assert!(dir.join("web").join(f).is_file(), "the demo's page lacks {f}");
+    }
+    let data = std::fs::read_to_string(dir.join("web/data.js")).unwrap();
+    assert!(data.contains("\"op\":\"volumes\"") && data.contains("\"animations\":[{"), "the page draws no volumes or plays no clip");
+    if Command::new("sh").args(["-c", "command -v chromium"]).output().is_ok_and(|o| o.status.success()) {
+        let dom = Command::new("chromium")
+            .args(["--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-gpu-sandbox"])
+            .args(["--virtual-time-budget=10000", "--window-size=480,270", "--dump-dom"])
+            .arg(format!("file://{}?paused=1", page.display()))
+            .output()
+            .unwrap();
+        let dom = String::from_utf8_lossy(&dom.stdout);
+        assert!(dom.contains("<title>kiln: ready</title>"), "the demo's page did not draw:\n{dom}");
     }
     // The walk moves: consecutive frames differ.
     let a = load_png_rgba(dir.join("walk/frame-000.png")).2;

@@ -96,6 +96,17 @@ pub struct WebArgs {
 }
 
 impl WebArgs {
+    /// The arguments of `kiln web ARGS...` (for commands that write a page themselves).
+    pub fn parse_from_flags(flags: &[&str]) -> anyhow::Result<Self> {
+        use clap::Parser;
+        #[derive(Parser)]
+        struct Wrapper {
+            #[command(flatten)]
+            args: WebArgs,
+        }
+        Ok(Wrapper::try_parse_from(std::iter::once("kiln").chain(flags.iter().copied()))?.args)
+    }
+
     /// The same request as `kiln render` flags, so the scene, camera and frame are chosen by
     /// the very code that chooses them for `kiln render`.
     fn render_args(&self) -> RenderArgs {
