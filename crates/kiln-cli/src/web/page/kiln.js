@@ -573,17 +573,23 @@
       triangle: buffer(gl, gl.ARRAY_BUFFER, new Float32Array([-1, -1, 3, -1, -1, 3])),
       target: null,
     };
-    let last = performance.now(), ms = 0;
+    let last = performance.now(), ms = 0, drawn = '';
     const tick = (now) => {
       if (failed) return;
       if (clock.playing && frameNumber > 0) clock.elapsed += (now - last) / 1000;
+      // Draw only when something changed: the time, the view or the window.
+      const state = [clock.elapsed, clock.playing, orbit.yaw, orbit.pitch, orbit.dist, canvas.clientWidth, canvas.clientHeight].join();
+      const consecutive = drawn !== '' && clock.playing;
+      if (state === drawn) { last = now; requestAnimationFrame(tick); return; }
+      drawn = state;
       frame(gl, s);
       const err = gl.getError();
       if (err !== gl.NO_ERROR) throw new Error('GL error 0x' + err.toString(16) + ' while drawing');
       if (document.title === 'kiln: loading') document.title = 'kiln: ready';
-      ms = ms ? ms * 0.9 + (now - last) * 0.1 : now - last;
+      // The frame time while playing: the time between frames drawn one after the other.
+      if (consecutive) ms = ms ? ms * 0.9 + (now - last) * 0.1 : now - last;
       last = now;
-      hud.textContent = ms.toFixed(1) + ' ms/frame  ' + canvas.width + 'x' + canvas.height + '  EV ' + D.frame.exposureEv.toFixed(2) + '  ' +
+      hud.textContent = (ms ? ms.toFixed(1) + ' ms/frame  ' : '') + canvas.width + 'x' + canvas.height + '  EV ' + D.frame.exposureEv.toFixed(2) + '  ' +
         s.target.format + ' target  ' + (s.perPixel ? 'per-pixel' : 'per-vertex') + ' base lights' + (clips.length ? (clock.playing ? '  playing' : '  paused') + ' (space)' : '');
       requestAnimationFrame(tick);
     };
