@@ -71,6 +71,53 @@ pub enum Exposure {
     Ev(f32),
 }
 
+/// The camera, frame size and background: the flags `kiln render` and `kiln web` share.
+#[derive(clap::Args, Clone, Debug)]
+pub struct CameraArgs {
+    /// Image size in pixels (kiln web: the frame kiln render would draw, and the size its
+    /// exposure is metered at; the page itself fills the browser window)
+    #[arg(long, default_value = "640x480", value_parser = size)]
+    pub size: (u32, u32),
+    /// Camera position X,Y,Z (world units). Without it the camera frames the scene's bounds
+    #[arg(long, value_parser = vec3, allow_hyphen_values = true)]
+    pub eye: Option<Vec3>,
+    /// Point the camera looks at, X,Y,Z (default: the centre of the scene's bounds); kiln
+    /// web's orbit controls turn about it
+    #[arg(long, value_parser = vec3, allow_hyphen_values = true)]
+    pub target: Option<Vec3>,
+    /// Up direction X,Y,Z
+    #[arg(long, default_value = "0,1,0", value_parser = vec3, allow_hyphen_values = true)]
+    pub up: Vec3,
+    /// Vertical field of view in degrees (the horizontal one follows the aspect W/H)
+    #[arg(long, default_value_t = 50.0)]
+    pub fov_y: f32,
+    /// Near plane distance (default: 1/1000 of the scene's bounding radius); the far plane is at infinity
+    #[arg(long)]
+    pub near: Option<f32>,
+    /// Use a camera from the file, by name or index (its aspect is replaced by W/H)
+    #[arg(long, conflicts_with = "eye")]
+    pub camera: Option<String>,
+    /// Colour where nothing is drawn: R,G,B[,A] in 0..1 (written as is), or "transparent"
+    #[arg(long, default_value = "0.05,0.05,0.06,1", value_parser = background)]
+    pub background: [f32; 4],
+}
+
+/// Which clips pose the scene, at what time: the flags `kiln render` and `kiln web` share.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct TimeArgs {
+    /// Animation time in the file's own time units (the samplers' input values): a clip whose
+    /// first keyframe is at 0.0417 shows it at --time 0.0417. Poses the scene's first clip
+    /// unless --animation names another. kiln web's page plays on from it
+    #[arg(long, allow_hyphen_values = true)]
+    pub time: Option<f32>,
+    /// The clip to play, by name or index (see `kiln info`); implies --time's default, the clip's start
+    #[arg(long)]
+    pub animation: Option<String>,
+    /// Wrap times past a clip's end back to its start (default: hold the first/last pose)
+    #[arg(long = "loop")]
+    pub looping: bool,
+}
+
 /// How the final view is exposed and tone mapped: the flags `kiln render` and `kiln web` share.
 #[derive(clap::Args, Clone, Copy, Debug)]
 pub struct ExposureArgs {

@@ -183,7 +183,7 @@ fn print_auto_exposure(
     files: &crate::args::FileAccess,
 ) -> anyhow::Result<()> {
     let mut args = crate::render::RenderArgs::for_view(file.to_path_buf(), Vec::new(), None, files.clone());
-    args.size = (320, 240);
+    args.cam.size = (320, 240);
     let scene = crate::render::build_scene(&args)?;
     let camera = crate::render::choose_camera(&args, &scene)?;
     let frame = crate::render::frame_settings(&args, &scene, camera);

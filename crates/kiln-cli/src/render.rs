@@ -16,30 +16,8 @@ pub struct RenderArgs {
     /// and tone mapping (written to a temporary file, then renamed)
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Image size in pixels
-    #[arg(long, default_value = "640x480", value_parser = args::size)]
-    pub size: (u32, u32),
-    /// Camera position X,Y,Z (world units). Without it the camera frames the scene's bounds
-    #[arg(long, value_parser = args::vec3, allow_hyphen_values = true)]
-    pub eye: Option<Vec3>,
-    /// Point the camera looks at, X,Y,Z (default: the centre of the scene's bounds)
-    #[arg(long, value_parser = args::vec3, allow_hyphen_values = true)]
-    pub target: Option<Vec3>,
-    /// Up direction X,Y,Z
-    #[arg(long, default_value = "0,1,0", value_parser = args::vec3, allow_hyphen_values = true)]
-    pub up: Vec3,
-    /// Vertical field of view in degrees (the horizontal one follows the aspect W/H)
-    #[arg(long, default_value_t = 50.0)]
-    pub fov_y: f32,
-    /// Near plane distance (default: 1/1000 of the scene's bounding radius); the far plane is at infinity
-    #[arg(long)]
-    pub near: Option<f32>,
-    /// Use a camera from the file, by name or index (its aspect is replaced by W/H)
-    #[arg(long, conflicts_with = "eye")]
-    pub camera: Option<String>,
-    /// Colour where nothing is drawn: R,G,B[,A] in 0..1 (written as is), or "transparent"
-    #[arg(long, default_value = "0.05,0.05,0.06,1", value_parser = args::background)]
-    pub background: [f32; 4],
+    #[command(flatten)]
+    pub cam: args::CameraArgs,
     #[command(flatten)]
     pub look: args::ExposureArgs,
     /// What to draw
@@ -54,17 +32,8 @@ pub struct RenderArgs {
     /// Pack the base-colour textures into a texture atlas first (the talk's atlas)
     #[arg(long)]
     pub atlas: bool,
-    /// Animation time in the file's own time units (the samplers' input values): a clip whose
-    /// first keyframe is at 0.0417 shows it at --time 0.0417. Poses the scene's first clip
-    /// unless --animation names another
-    #[arg(long, allow_hyphen_values = true)]
-    pub time: Option<f32>,
-    /// The clip to play, by name or index (see `kiln info`); implies --time's default, the clip's start
-    #[arg(long)]
-    pub animation: Option<String>,
-    /// Wrap times past a clip's end back to its start (default: hold the first/last pose)
-    #[arg(long = "loop")]
-    pub looping: bool,
+    #[command(flatten)]
+    pub clock: args::TimeArgs,
     /// Place a character into the scene: PATH@X,Y,Z[,YAW_DEGREES[,SCALE]][:ANIMATION[:TIME_OFFSET]].
     /// Repeatable. It plays ANIMATION (name or index; default its first clip) at --time plus
     /// TIME_OFFSET (default 0), e.g. --add fox.glb@1,0,2,90:Walk:0.5
@@ -123,7 +92,7 @@ impl RenderArgs {
         let mut w = Wrapper::parse_from(["kiln", scene.to_str().unwrap_or(""), "-o", "unused.png"]);
         w.args.scene = scene;
         w.args.add = add;
-        w.args.time = time;
+        w.args.clock.time = time;
         w.args.files = files;
         w.args
     }
@@ -180,19 +149,19 @@ pub fn build_scene(a: &RenderArgs) -> anyhow::Result<Scene> {
 pub fn build_posed_scene(a: &RenderArgs) -> anyhow::Result<(Scene, Vec<(usize, f32)>)> {
     let options = a.files.import_options();
     let mut scene = load_scene(&a.scene, &options)?;
-    let mode = if a.looping { kiln_anim::TimeMode::Loop } else { kiln_anim::TimeMode::Clamp };
+    let mode = if a.clock.looping { kiln_anim::TimeMode::Loop } else { kiln_anim::TimeMode::Clamp };
     // (animation index, time) for each clip that plays.
     let mut playing: Vec<(usize, f32)> = Vec::new();
     // --time alone may drive only the added characters; the world's clips play when it has any.
-    if a.animation.is_some() || (a.time.is_some() && (a.add.is_empty() || !scene.animations.is_empty())) {
+    if a.clock.animation.is_some() || (a.clock.time.is_some() && (a.add.is_empty() || !scene.animations.is_empty())) {
         if scene.animations.is_empty() {
             bail!("{}: --time/--animation given, but the file has no animations", a.scene.display());
         }
-        let anim = match &a.animation {
+        let anim = match &a.clock.animation {
             Some(sel) => kiln_anim::find_animation(&scene, sel).map_err(|e| anyhow::anyhow!("{}: {e}", a.scene.display()))?,
             None => 0,
         };
-        playing.push((anim, a.time.unwrap_or(scene.animations[anim].start)));
+        playing.push((anim, a.clock.time.unwrap_or(scene.animations[anim].start)));
     }
     for spec in &a.add {
         let add = parse_add(spec)?;
@@ -209,7 +178,7 @@ pub fn build_posed_scene(a: &RenderArgs) -> anyhow::Result<(Scene, Vec<(usize, f
         let start = anim.map(|i| character.animations[i].start).unwrap_or(0.0);
         let offsets = scene.append(character, placement, &add.path.display().to_string());
         if let Some(i) = anim {
-            playing.push((offsets.animations + i, a.time.unwrap_or(start) + add.time_offset));
+            playing.push((offsets.animations + i, a.clock.time.unwrap_or(start) + add.time_offset));
         }
     }
     for &(anim, t) in &playing {
@@ -244,29 +213,29 @@ pub fn parse_light_add(s: &str) -> anyhow::Result<(Vec3, Vec3, f32)> {
 
 /// The camera the contract describes (README, "Camera contract").
 pub fn choose_camera(a: &RenderArgs, scene: &Scene) -> anyhow::Result<Camera> {
-    let (w, h) = a.size;
+    let (w, h) = a.cam.size;
     let aspect = w as f32 / h as f32;
-    if !(a.fov_y > 0.0 && a.fov_y < 180.0) {
+    if !(a.cam.fov_y > 0.0 && a.cam.fov_y < 180.0) {
         bail!("--fov-y must lie between 0 and 180 degrees");
     }
-    if let Some(n) = a.near {
+    if let Some(n) = a.cam.near {
         if !(n > 0.0 && n.is_finite()) {
             bail!("--near must be a positive number");
         }
     }
-    let fov_y = a.fov_y.to_radians();
+    let fov_y = a.cam.fov_y.to_radians();
     let instances = scene.camera_instances();
     // A file's own camera is what its author framed: the default unless flags place one.
-    let file_camera = match &a.camera {
+    let file_camera = match &a.cam.camera {
         Some(_) => None,
-        None if a.eye.is_some() => None,
+        None if a.cam.eye.is_some() => None,
         None => instances.first().copied(),
     };
     if let Some((_, cam)) = file_camera {
         let name = scene.cameras[cam].name.as_deref().unwrap_or("(unnamed)");
         eprintln!("kiln: camera: the file's camera {cam} {name:?} (--eye or --camera choose another)");
     }
-    if let Some(sel) = a.camera.as_deref().or(file_camera.map(|_| "")) {
+    if let Some(sel) = a.cam.camera.as_deref().or(file_camera.map(|_| "")) {
         let found = match (file_camera, sel.parse::<usize>()) {
             (Some(first), _) => Some(first),
             (None, Ok(i)) => instances.iter().find(|(_, c)| *c == i).copied(),
@@ -276,20 +245,20 @@ pub fn choose_camera(a: &RenderArgs, scene: &Scene) -> anyhow::Result<Camera> {
             bail!("{}: no camera {sel:?} in the scene (it has {})", a.scene.display(), scene.cameras.len());
         };
         let mut projection = scene.cameras[cam].projection;
-        if let (Some(n), Projection::Perspective { near, .. }) = (a.near, &mut projection) {
+        if let (Some(n), Projection::Perspective { near, .. }) = (a.cam.near, &mut projection) {
             *near = n;
         }
         return Ok(Camera::from_world_transform(scene.nodes[node].world, projection));
     }
     // Skinned meshes frame where their pose put them, not where their bind pose was.
     let bounds = kiln_anim::skinned_bounds(scene);
-    match a.eye {
-        None if a.target.is_some() => bail!("--target needs --eye (without --eye the camera frames the whole scene)"),
-        None => Ok(Camera::frame_bounds(&bounds, fov_y, aspect, a.near)),
+    match a.cam.eye {
+        None if a.cam.target.is_some() => bail!("--target needs --eye (without --eye the camera frames the whole scene)"),
+        None => Ok(Camera::frame_bounds(&bounds, fov_y, aspect, a.cam.near)),
         Some(eye) => {
-            let target = a.target.unwrap_or(if bounds.is_empty() { Vec3::ZERO } else { bounds.center() });
-            let near = a.near.unwrap_or_else(|| kiln_scene::camera::default_near(&bounds));
-            Camera::look_at(eye, target, a.up, Projection::Perspective { fov_y, near }).map_err(anyhow::Error::msg)
+            let target = a.cam.target.unwrap_or(if bounds.is_empty() { Vec3::ZERO } else { bounds.center() });
+            let near = a.cam.near.unwrap_or_else(|| kiln_scene::camera::default_near(&bounds));
+            Camera::look_at(eye, target, a.cam.up, Projection::Perspective { fov_y, near }).map_err(anyhow::Error::msg)
         }
     }
 }
@@ -305,9 +274,9 @@ pub fn load_scene(path: &std::path::Path, options: &ImportOptions) -> anyhow::Re
 /// The frame the flags ask for. A metered exposure starts at 0 EV: callers that draw the
 /// picture meter it with [`auto_exposure`].
 pub fn frame_settings(a: &RenderArgs, scene: &Scene, camera: Camera) -> FrameSettings {
-    let mut f = FrameSettings::new(a.size.0, a.size.1, camera);
+    let mut f = FrameSettings::new(a.cam.size.0, a.cam.size.1, camera);
     f.view = a.view;
-    f.background = a.background;
+    f.background = a.cam.background;
     f.exposure_ev = a.look.fixed_ev().unwrap_or(0.0);
     f.tone_map = a.look.tonemap;
     f.ambient = kiln_render::default_ambient(scene);
@@ -341,7 +310,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     }
     let camera = choose_camera(&a, &scene)?;
     let (_ctx, mut renderer) = Renderer::headless()?;
-    check_size(a.size, &renderer.caps)?;
+    check_size(a.cam.size, &renderer.caps)?;
     renderer.skinning_textbook = a.skinning == "textbook";
     let gpu = renderer.upload(&scene)?;
     let mut frame = frame_settings(&a, &scene, camera);
@@ -370,7 +339,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     for w in &renderer.warnings {
         eprintln!("kiln: warning: {w}");
     }
-    output::write_png(&a.output, a.size.0, a.size.1, &pixels)
+    output::write_png(&a.output, a.cam.size.0, a.cam.size.1, &pixels)
 }
 
 /// Refuses a `--size` past the GPU's largest render target before anything is drawn.

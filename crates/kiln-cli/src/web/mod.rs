@@ -13,7 +13,6 @@ use crate::args;
 use crate::render::{self, RenderArgs};
 use anyhow::Context;
 use clap::Args;
-use glam::Vec3;
 use kiln_render::Renderer;
 use std::path::{Path, PathBuf};
 
@@ -40,45 +39,13 @@ pub struct WebArgs {
     /// The folder to write index.html, kiln.js and data.js into (made if missing)
     #[arg(short, long)]
     pub output: PathBuf,
-    /// The frame kiln render would draw: its aspect and the size the exposure is metered at
-    /// (the page itself fills the browser window)
-    #[arg(long, default_value = "640x480", value_parser = args::size)]
-    pub size: (u32, u32),
-    /// Camera position X,Y,Z (world units). Without it the camera frames the scene's bounds
-    #[arg(long, value_parser = args::vec3, allow_hyphen_values = true)]
-    pub eye: Option<Vec3>,
-    /// Point the camera looks at, X,Y,Z (default: the centre of the scene's bounds); orbit
-    /// controls turn about it
-    #[arg(long, value_parser = args::vec3, allow_hyphen_values = true)]
-    pub target: Option<Vec3>,
-    /// Up direction X,Y,Z
-    #[arg(long, default_value = "0,1,0", value_parser = args::vec3, allow_hyphen_values = true)]
-    pub up: Vec3,
-    /// Vertical field of view in degrees
-    #[arg(long, default_value_t = 50.0)]
-    pub fov_y: f32,
-    /// Near plane distance (default: 1/1000 of the scene's bounding radius); the far plane is at infinity
-    #[arg(long)]
-    pub near: Option<f32>,
-    /// Use a camera from the file, by name or index
-    #[arg(long, conflicts_with = "eye")]
-    pub camera: Option<String>,
-    /// Colour where nothing is drawn: R,G,B[,A] in 0..1, or "transparent"
-    #[arg(long, default_value = "0.05,0.05,0.06,1", value_parser = args::background)]
-    pub background: [f32; 4],
+    #[command(flatten)]
+    pub cam: args::CameraArgs,
     /// Exposure and tone curve, as for kiln render (`auto` is metered on a headless GL context)
     #[command(flatten)]
     pub look: args::ExposureArgs,
-    /// The first frame's animation time in the file's own time units, as for kiln render;
-    /// the page plays on from there
-    #[arg(long, allow_hyphen_values = true)]
-    pub time: Option<f32>,
-    /// The clip to play, by name or index
-    #[arg(long)]
-    pub animation: Option<String>,
-    /// Wrap times past a clip's end back to its start (else the last pose holds)
-    #[arg(long = "loop")]
-    pub looping: bool,
+    #[command(flatten)]
+    pub clock: args::TimeArgs,
     /// Place a character, as for kiln render: PATH@X,Y,Z[,YAW_DEGREES[,SCALE]][:ANIMATION[:TIME_OFFSET]]
     #[arg(long = "add", value_name = "CHARACTER")]
     pub add: Vec<String>,
@@ -110,18 +77,10 @@ impl WebArgs {
     /// The same request as `kiln render` flags, so the scene, camera and frame are chosen by
     /// the very code that chooses them for `kiln render`.
     fn render_args(&self) -> RenderArgs {
-        let mut r = RenderArgs::for_view(self.scene.clone(), self.add.clone(), self.time, self.files.clone());
-        r.size = self.size;
-        r.eye = self.eye;
-        r.target = self.target;
-        r.up = self.up;
-        r.fov_y = self.fov_y;
-        r.near = self.near;
-        r.camera = self.camera.clone();
-        r.background = self.background;
+        let mut r = RenderArgs::for_view(self.scene.clone(), self.add.clone(), self.clock.time, self.files.clone());
+        r.cam = self.cam.clone();
         r.look = self.look;
-        r.animation = self.animation.clone();
-        r.looping = self.looping;
+        r.clock = self.clock.clone();
         r.shadows = self.shadows.clone();
         r.zfail = self.zfail;
         r.dynamic_lighting = self.dynamic_lighting;
@@ -135,12 +94,12 @@ pub fn run(a: WebArgs) -> anyhow::Result<()> {
     let camera = render::choose_camera(&r, &scene)?;
     let mut frame = render::frame_settings(&r, &scene, camera);
     // With --eye the camera looks at --target or, as kiln render's does, the bounds' centre.
-    let looked_at = a.eye.map(|_| a.target.unwrap_or_else(|| export::scene_centre(&scene)));
+    let looked_at = a.cam.eye.map(|_| a.cam.target.unwrap_or_else(|| export::scene_centre(&scene)));
     let target = export::orbit_target(&camera, looked_at, &scene);
     if a.look.fixed_ev().is_none() {
         frame.exposure_ev = metered_exposure(&scene, &frame)?;
     }
-    let first = export::FirstFrame { frame: &frame, target, playing: &playing, looping: a.looping };
+    let first = export::FirstFrame { frame: &frame, target, playing: &playing, looping: a.clock.looping };
     let data = export::page_data(&scene, &first)?;
     std::fs::create_dir_all(&a.output).with_context(|| format!("{}: cannot make the folder", a.output.display()))?;
     let data_js = format!("// kiln web: the scene, shader chunks and first frame of {}\nwindow.KILN = {};\n", file_name(&a.scene), data);
