@@ -35,8 +35,8 @@ fn write_texture(dir: &Path) {
 }
 
 /// A floor, a textured box, a baked light and a mixed one (two lightmap layers in the base
-/// pass), baked quickly; with `lit_for_characters` also a dynamic light and the world-space
-/// maps that light dynamic geometry.
+/// pass), baked quickly; with `lit_for_characters` also a dynamic light, a small box of the
+/// world's own clip, and the world-space maps that light dynamic geometry.
 fn baked_scene(dir: &Path, lit_for_characters: bool) -> PathBuf {
     write_texture(dir);
     let mut g = GltfBuilder::default();
@@ -74,6 +74,30 @@ fn baked_scene(dir: &Path, lit_for_characters: bool) -> PathBuf {
     g.push("nodes", json!({"translation": [-1.5, 2.5, 1.0], "extensions": {"KHR_lights_punctual": {"light": 0}}}));
     g.push("nodes", json!({"translation": [2.0, 2.0, -1.5], "extensions": {"KHR_lights_punctual": {"light": 1}}}));
     if lit_for_characters {
+        // A small box that moves (linear translation) and turns (cubic-spline rotation): dynamic
+        // geometry of the world's own clip, lit by the world-space maps and casting volumes.
+        let mover = g.push("nodes", json!({"mesh": boxm, "translation": [-1.2, 0.0, 1.2], "scale": [0.4, 0.4, 0.4]}));
+        let times = g.floats(&[0.0, 1.0, 2.0], 1);
+        g.json["accessors"][times]["min"] = json!([0.0]);
+        g.json["accessors"][times]["max"] = json!([2.0]);
+        let moves = g.floats(&[-1.2, 0.0, 1.2, -0.5, 0.0, 1.6, -1.2, 0.0, 1.2], 3);
+        let (s, c) = (0.6f32.sin(), 0.6f32.cos());
+        #[rustfmt::skip]
+        let turns = g.floats(&[
+            0.0, 0.0, 0.0, 0.0,  0.0, 0.0, 0.0, 1.0,  0.0, 0.8, 0.0, 0.0,
+            0.0, 0.3, 0.0, 0.0,  0.0, s, 0.0, c,      0.0, -0.3, 0.0, 0.0,
+            0.0, -0.8, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0,  0.0, 0.0, 0.0, 0.0,
+        ], 4);
+        g.push("animations", json!({
+            "samplers": [
+                {"input": times, "output": moves, "interpolation": "LINEAR"},
+                {"input": times, "output": turns, "interpolation": "CUBICSPLINE"}
+            ],
+            "channels": [
+                {"sampler": 0, "target": {"node": mover, "path": "translation"}},
+                {"sampler": 1, "target": {"node": mover, "path": "rotation"}}
+            ]
+        }));
         lights.push(json!({"type": "point", "intensity": 6.0, "color": [1.0, 0.6, 0.4], "extras": {"light_mode": "dynamic"}}));
         g.push("nodes", json!({"translation": [-2.0, 2.2, -1.5], "extensions": {"KHR_lights_punctual": {"light": 2}}}));
     }
@@ -224,10 +248,12 @@ fn asset(rel: &str) -> PathBuf {
 /// The character, placed and timed as `--add` and `--time` place it.
 const MAN: &str = "CesiumMan/CesiumMan.glb@1.2,0,1.0,30";
 
-/// The baked world with CesiumMan appended and posed at `time` (looping), skinned into
-/// plain meshes for the ray-cast edge oracle.
+/// The baked world with its clip and CesiumMan appended, posed at `time` (looping), skinned
+/// into plain meshes for the ray-cast edge oracle.
 fn posed_world(file: &Path, time: f32) -> kiln_scene::Scene {
     let mut scene = kiln_scene::load(file, &Default::default()).unwrap();
+    // --time plays the world's own clip too.
+    kiln_anim::apply_animation(&mut scene, 0, time, kiln_anim::TimeMode::Loop);
     let man = kiln_scene::load(&asset("CesiumMan/CesiumMan.glb"), &Default::default()).unwrap();
     let placement = glam::Mat4::from_translation(Vec3::new(1.2, 0.0, 1.0)) * glam::Mat4::from_rotation_y(30f32.to_radians());
     let offsets = scene.append(man, placement, "CesiumMan");
@@ -236,7 +262,7 @@ fn posed_world(file: &Path, time: f32) -> kiln_scene::Scene {
 }
 
 #[test]
-fn a_running_character_casts_volumes_over_mixed_and_dynamic_light_as_in_kiln_render() {
+fn a_running_character_and_a_moving_box_cast_volumes_over_mixed_and_dynamic_light_as_in_kiln_render() {
     let Some(browser) = chromium() else { return };
     let dir = scratch("web-character");
     let file = baked_scene(&dir, true);
@@ -261,7 +287,7 @@ fn a_running_character_casts_volumes_over_mixed_and_dynamic_light_as_in_kiln_ren
     let edges = assert_matches("character, first frame", &page, &want, &posed_world(&file, 0.6), &oracle_camera());
     let (no_shadows, _) = render("no-shadows.png", &[&add[..], &["--time", "0.6", "--exposure", &ev, "--shadows", "off"][..]].concat());
     assert_feature("shadow volumes", &page, &want, &no_shadows, &edges, 200);
-    let (no_man, _) = render("no-character.png", &["--exposure", &ev]);
+    let (no_man, _) = render("no-character.png", &["--time", "0.6", "--loop", "--exposure", &ev]);
     assert_feature("the character and its shadows", &page, &want, &no_man, &edges, 500);
 
     // 1.7 s later the page has played the clip on and wrapped past its end (2 s long) to 0.3.
