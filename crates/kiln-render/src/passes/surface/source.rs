@@ -110,13 +110,25 @@ const PLAIN: SourceSpec = SourceSpec {
 
 /// A lightmap page lookup with no light model.
 fn lightmap(texture: PrebakedTexture, scale_offset: Vec4) -> SourceSpec {
-    SourceSpec { prebaked: Prebaked::Lightmap, texture: Some(texture), placement: Placement::Lightmap(scale_offset), light_model: false, ..PLAIN }
+    SourceSpec {
+        prebaked: Prebaked::Lightmap,
+        texture: Some(texture),
+        placement: Placement::Lightmap(scale_offset),
+        light_model: false,
+        ..PLAIN
+    }
 }
 
 /// A world-space map lookup, if the file has a world map.
 fn world_map(f: &BakedFacts, texture: Option<PrebakedTexture>) -> Option<SourceSpec> {
     let projection = f.world_map?;
-    Some(SourceSpec { prebaked: Prebaked::WorldMap, texture: Some(texture?), placement: Placement::World(projection), light_model: false, ..PLAIN })
+    Some(SourceSpec {
+        prebaked: Prebaked::WorldMap,
+        texture: Some(texture?),
+        placement: Placement::World(projection),
+        light_model: false,
+        ..PLAIN
+    })
 }
 
 /// A draw's light source in a step, or `None` to skip the draw. `baked` is the file's baked
