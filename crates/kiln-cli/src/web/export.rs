@@ -23,9 +23,7 @@ use kiln_gl::{upload_plan, Capabilities, MinFilter, RenderState, SamplerState, W
 use kiln_render::frame::plan::{self, LightFacts, PlanInput, Step};
 use kiln_render::limits::{palette_joints_for, BASE_LIGHTS_FRAGMENT_VECTORS};
 use kiln_render::passes::shadow_volume::{self, Counting, EXTRUSION_MARGIN};
-use kiln_render::passes::surface::{
-    emissive_map, source_spec, BakedFacts, FogMode, Placement, PrebakedTexture, SourceBits, VariantChoice,
-};
+use kiln_render::passes::surface::{emissive_map, source_spec, BakedFacts, FogMode, Placement, PrebakedTexture, SourceBits, VariantChoice};
 use kiln_render::passes::{fullscreen, ProgramRecipe};
 use kiln_render::{AlphaKind, Casters, DrawSet, FrameOutput, FrameSettings, View};
 use kiln_scene::{AlphaMode, AnimatedPath, Camera, Filter, Interpolation, LayerKind, Projection, Scene, Wrap, MAX_INFLUENCES};
@@ -460,8 +458,13 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
     let mut programs = Programs::default();
     programs.add(&fullscreen::recipes()[0]);
     programs.add(&shadow_volume::recipes()[0]);
-    let mut textures =
-        Textures { scene, range: kiln_render::lightmap_range(baked), list: Vec::new(), scene_slot: HashMap::new(), prebaked_slot: HashMap::new() };
+    let mut textures = Textures {
+        scene,
+        range: kiln_render::lightmap_range(baked),
+        list: Vec::new(),
+        scene_slot: HashMap::new(),
+        prebaked_slot: HashMap::new(),
+    };
     let mut warnings = Vec::new();
 
     // Per draw: what stays the same all the page's life (material, geometry, caster).
@@ -522,11 +525,14 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                     let skin_influences = if d.skinned { p.influences.as_ref().map_or(0, |i| kiln_render::skin_shader_influences(i.max_used)) } else { 0 };
                     // The page picks per pixel or per vertex for the eight-light base pass by
                     // the fragment budget it queries: both programs where they differ.
-                    let program = |per_pixel: bool, programs: &mut Programs, warnings: &mut Vec<String>| {
+                    // (A program without lights is the same program either way.)
+                    let variant = |per_pixel: bool, warnings: &mut Vec<String>| {
                         let choice = VariantChoice { fog: FogMode::Off, base_lights_per_pixel: per_pixel, skinning_textbook: false, palette_joints };
-                        programs.add(&choice.variant(shading, &SourceBits::of(&spec), d.alpha, skin_influences, &m, warnings).recipe())
+                        choice.variant(shading, &SourceBits::of(&spec), d.alpha, skin_influences, &m, warnings)
                     };
-                    let (pixel, vertex) = (program(true, &mut programs, &mut warnings), program(false, &mut programs, &mut warnings));
+                    let pixel = variant(true, &mut warnings);
+                    let vertex = if pixel.lights { variant(false, &mut warnings) } else { pixel };
+                    let (pixel, vertex) = (programs.add(&pixel.recipe()), programs.add(&vertex.recipe()));
                     let texture = spec.texture.map(|t| textures.prebaked(t)).transpose()?;
                     let extra = spec.extra.iter().map(|&t| textures.prebaked(t)).collect::<anyhow::Result<Vec<_>>>()?;
                     let (scale_offset, projection) = match spec.placement {
