@@ -88,16 +88,19 @@ fn baked_scene(dir: &Path, lit_for_characters: bool) -> PathBuf {
             0.0, 0.3, 0.0, 0.0,  0.0, s, 0.0, c,      0.0, -0.3, 0.0, 0.0,
             0.0, -0.8, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0,  0.0, 0.0, 0.0, 0.0,
         ], 4);
-        g.push("animations", json!({
-            "samplers": [
-                {"input": times, "output": moves, "interpolation": "LINEAR"},
-                {"input": times, "output": turns, "interpolation": "CUBICSPLINE"}
-            ],
-            "channels": [
-                {"sampler": 0, "target": {"node": mover, "path": "translation"}},
-                {"sampler": 1, "target": {"node": mover, "path": "rotation"}}
-            ]
-        }));
+        g.push(
+            "animations",
+            json!({
+                "samplers": [
+                    {"input": times, "output": moves, "interpolation": "LINEAR"},
+                    {"input": times, "output": turns, "interpolation": "CUBICSPLINE"}
+                ],
+                "channels": [
+                    {"sampler": 0, "target": {"node": mover, "path": "translation"}},
+                    {"sampler": 1, "target": {"node": mover, "path": "rotation"}}
+                ]
+            }),
+        );
         lights.push(json!({"type": "point", "intensity": 6.0, "color": [1.0, 0.6, 0.4], "extras": {"light_mode": "dynamic"}}));
         g.push("nodes", json!({"translation": [-2.0, 2.2, -1.5], "extensions": {"KHR_lights_punctual": {"light": 2}}}));
     }
@@ -254,7 +257,7 @@ fn posed_world(file: &Path, time: f32) -> kiln_scene::Scene {
     let mut scene = kiln_scene::load(file, &Default::default()).unwrap();
     // --time plays the world's own clip too.
     kiln_anim::apply_animation(&mut scene, 0, time, kiln_anim::TimeMode::Loop);
-    let man = kiln_scene::load(&asset("CesiumMan/CesiumMan.glb"), &Default::default()).unwrap();
+    let man = kiln_scene::load(asset("CesiumMan/CesiumMan.glb"), &Default::default()).unwrap();
     let placement = glam::Mat4::from_translation(Vec3::new(1.2, 0.0, 1.0)) * glam::Mat4::from_rotation_y(30f32.to_radians());
     let offsets = scene.append(man, placement, "CesiumMan");
     kiln_anim::apply_animation(&mut scene, offsets.animations, time, kiln_anim::TimeMode::Loop);
@@ -278,7 +281,8 @@ fn a_running_character_and_a_moving_box_cast_volumes_over_mixed_and_dynamic_ligh
     let (want, rendered) = render("render.png", &[&add[..], &["--time", "0.6"][..]].concat());
     let ev = picked_ev(&rendered.stderr);
     let site = dir.join("site");
-    let web = run_ok(&[&["web", f, "-o", site.to_str().unwrap(), "--size", &size, "--time", "0.6"][..], &CAMERA[..], &add[..]].concat(), &[]);
+    let web =
+        run_ok(&[&["web", f, "-o", site.to_str().unwrap(), "--size", &size, "--time", "0.6"][..], &CAMERA[..], &add[..]].concat(), &[]);
     assert_eq!(picked_ev(&web.stderr), ev, "kiln web meters the exposure kiln render picks");
     let index = site.join("index.html");
 
@@ -298,6 +302,32 @@ fn a_running_character_and_a_moving_box_cast_volumes_over_mixed_and_dynamic_ligh
 }
 
 #[test]
+fn every_dynamic_lighting_mode_matches_kiln_render() {
+    let Some(browser) = chromium() else { return };
+    let dir = scratch("web-dynamic-lighting");
+    let file = baked_scene(&dir, true);
+    let f = file.to_str().unwrap();
+    let size = format!("{W}x{H}");
+    let man = asset(MAN);
+    // The single world map in the base pass, and the light model per vertex and per pixel in
+    // each light's pass (world-directional, the default, is the test above).
+    for mode in ["world", "vertex", "pixel"] {
+        let flags = [
+            &["--size", &size, "--time", "0.6", "--loop", "--exposure", "-0.4", "--dynamic-lighting", mode, "--add"][..],
+            &[man.to_str().unwrap()][..],
+            &CAMERA[..],
+        ]
+        .concat();
+        let want = dir.join(format!("render-{mode}.png"));
+        run_ok(&[&["render", f, "-o", want.to_str().unwrap()][..], &flags[..]].concat(), &[]);
+        let site = dir.join(format!("site-{mode}"));
+        run_ok(&[&["web", f, "-o", site.to_str().unwrap()][..], &flags[..]].concat(), &[]);
+        let page = ready_page(browser, &site.join("index.html"), "?hud=0&paused=1", &dir.join(format!("page-{mode}.png")));
+        assert_matches(&format!("--dynamic-lighting {mode}"), &page, &load_png_rgba(&want).2, &posed_world(&file, 0.6), &oracle_camera());
+    }
+}
+
+#[test]
 fn the_page_says_why_it_cannot_draw() {
     let Some(browser) = chromium() else { return };
     let dir = scratch("web-error");
@@ -308,6 +338,13 @@ fn the_page_says_why_it_cannot_draw() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && stderr.contains("bake the file first"), "{stderr}");
     assert!(!site.exists(), "nothing written for a refused file");
+    // So is a character that is not there, or a clip the file lacks: one line, nothing written.
+    for (flag, value) in [("--add", "missing.glb@0,0,0"), ("--animation", "walk")] {
+        let out = common::kiln().args(["web", baked.to_str().unwrap(), "-o", site.to_str().unwrap(), flag, value]).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && stderr.trim().lines().count() == 1 && stderr.starts_with("kiln: error:"), "{flag}: {stderr}");
+        assert!(!site.exists(), "nothing written for {flag} {value}");
+    }
     run_ok(&[&["web", baked.to_str().unwrap(), "-o", site.to_str().unwrap(), "--exposure", "0"][..], &CAMERA[..]].concat(), &[]);
     let (title, _) = screenshot(browser, &site.join("index.html"), "?hud=0", &dir.join("page.png"), &["--disable-3d-apis"]);
     assert!(title.starts_with("kiln: error: no WebGL"), "title {title:?}");
