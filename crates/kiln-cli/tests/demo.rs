@@ -38,13 +38,8 @@ fn demo_writes_every_output_and_its_shadow_masks_match_the_ray_cast() {
     let data = std::fs::read_to_string(dir.join("web/data.js")).unwrap();
     assert!(data.contains("\"op\":\"volumes\"") && data.contains("\"animations\":[{"), "the page draws no volumes or plays no clip");
     if Command::new("sh").args(["-c", "command -v chromium"]).output().is_ok_and(|o| o.status.success()) {
-        let dom = Command::new("chromium")
-            .args(["--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-gpu-sandbox"])
-            .args(["--virtual-time-budget=10000", "--window-size=480,270", "--dump-dom"])
-            .arg(format!("file://{}?paused=1", page.display()))
-            .output()
-            .unwrap();
-        let dom = String::from_utf8_lossy(&dom.stdout);
+        let url = format!("file://{}?paused=1", page.display());
+        let (_, dom) = common::headless_page("chromium", &url, (480, 270), &[], None);
         assert!(dom.contains("<title>kiln: ready</title>"), "the demo's page did not draw:\n{dom}");
     }
     // The walk moves: consecutive frames differ.

@@ -126,18 +126,7 @@ fn picked_ev(stderr: &[u8]) -> String {
 /// screenshot's RGBA).
 fn screenshot(browser: &str, page: &Path, query: &str, shot: &Path, extra: &[&str]) -> (String, Vec<u8>) {
     let url = format!("file://{}{query}", page.display());
-    let out = Command::new(browser)
-        .args(["--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-gpu-sandbox"])
-        .args(extra)
-        .args(["--hide-scrollbars", "--force-device-scale-factor=1", "--virtual-time-budget=10000"])
-        .arg(format!("--window-size={W},{H}"))
-        .arg(format!("--screenshot={}", shot.display()))
-        .args(["--dump-dom", &url])
-        .output()
-        .expect("chromium runs");
-    let dom = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "chromium failed:\n{dom}\n{}", String::from_utf8_lossy(&out.stderr));
-    let title = dom.split("<title>").nth(1).and_then(|t| t.split("</title>").next()).unwrap_or("(no title)").to_string();
+    let (title, _) = common::headless_page(browser, &url, (W, H), extra, Some(shot));
     let (w, h, rgba) = load_png_rgba(shot);
     assert_eq!((w, h), (W, H), "the screenshot is the window's size");
     (title, rgba)

@@ -210,3 +210,35 @@ pub fn srgb(c: f32) -> f32 {
         1.055 * c.powf(1.0 / 2.4) - 0.055
     }
 }
+
+/// Opens `url` in headless Chromium (SwiftShader's WebGL1) at `window` (W, H) with `extra`
+/// flags, writing a screenshot to `shot` if given; returns (document.title, the DOM).
+///
+/// Chromium's virtual time may advance while the page waits on work that is no network fetch
+/// (its images decoding), so on a loaded machine the budget can run out before the first
+/// frame: a page still titled `kiln: loading` is opened again (twice at most, with a larger
+/// budget). Any other title, an error included, is returned as it is.
+pub fn headless_page(browser: &str, url: &str, window: (u32, u32), extra: &[&str], shot: Option<&Path>) -> (String, String) {
+    let mut last = (String::new(), String::new());
+    for budget in [10_000, 30_000, 60_000] {
+        let mut c = Command::new(browser);
+        c.args(["--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-gpu-sandbox"])
+            .args(extra)
+            .args(["--hide-scrollbars", "--force-device-scale-factor=1"])
+            .arg(format!("--virtual-time-budget={budget}"))
+            .arg(format!("--window-size={},{}", window.0, window.1));
+        if let Some(shot) = shot {
+            c.arg(format!("--screenshot={}", shot.display()));
+        }
+        let out = c.args(["--dump-dom", url]).output().expect("chromium runs");
+        let dom = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(out.status.success(), "chromium failed:\n{dom}\n{}", String::from_utf8_lossy(&out.stderr));
+        let title = dom.split("<title>").nth(1).and_then(|t| t.split("</title>").next()).unwrap_or("(no title)").to_string();
+        if title != "kiln: loading" {
+            return (title, dom);
+        }
+        eprintln!("{url}: still loading after {budget} ms of virtual time; opening it again");
+        last = (title, dom);
+    }
+    last
+}
