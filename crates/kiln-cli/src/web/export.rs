@@ -470,7 +470,10 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
     // Per draw: what stays the same all the page's life (material, geometry, caster).
     let mut primitives = Vec::new();
     let mut primitive_slot: HashMap<(usize, usize), usize> = HashMap::new();
+    // Casters the volume steps can count: dynamic draws, and static ones where some light
+    // counts every caster's volume.
     let volumes = steps.iter().any(|s| matches!(s, Step::Volumes { .. }));
+    let static_casters = steps.iter().any(|s| matches!(s, Step::Volumes { casters: Casters::All, .. }));
     let mut casters = Vec::new();
     let mut draw_json = Vec::new();
     for d in &draws {
@@ -482,7 +485,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         let m = scene.material_of(p);
         let base = m.base_color_texture.map(|t| textures.scene_texture(t.texture)).transpose()?;
         let emissive = emissive_map(&m, &mut warnings).map(|t| textures.scene_texture(t)).transpose()?;
-        let caster = volumes.then(|| {
+        let caster = (volumes && (d.dynamic || static_casters)).then(|| {
             casters.push(caster_json(p, d.skinned && p.influences.is_some()));
             casters.len() - 1
         });
