@@ -49,7 +49,8 @@ impl TexelSamples {
 /// the texel centre); grid points a triangle owns (inside, or on an edge it owns, so a point
 /// on a shared edge counts once) become samples. A triangle that touches the texel but owns
 /// none of its grid points contributes one sample instead: its point closest to the texel
-/// centre among those inside the texel. Each sample counts as one, and every texel's
+/// centre among those inside the texel, moved a quarter of a grid step towards the
+/// triangle's centroid (off its edge). Each sample counts as one, and every texel's
 /// weights are then normalised to sum to 1, so triangles share a texel by how much of it
 /// they cover.
 ///
@@ -82,9 +83,17 @@ pub fn rasterize_texels(layout: &Layout, supersample: u32) -> TexelSamples {
                 }
             }
             if cell.len() == before {
-                // Touching but owning no grid point: one sample where it is nearest.
+                // Touching but owning no grid point: one sample where it is nearest, moved a
+                // quarter of a grid step into the triangle. Such a point lies on the
+                // triangle's edge, often on an inner corner's line (a wall's foot on the
+                // floor): rays from there slip through the other surface and come back dark,
+                // and bilinear lookups would show the dark texel as a line along the corner.
                 let q = tri.closest_in_texel(x, y);
-                cell.push(surface.sample(t as u32, tri.barycentric(q)));
+                let b = tri.barycentric(q);
+                let centroid = tri.centroid();
+                let len = (centroid - q).length();
+                let d = if len > 0.0 { (0.25 * step / len).min(0.5) } else { 0.0 };
+                cell.push(surface.sample(t as u32, b.map(|b| b * (1.0 - d) + d / 3.0)));
             }
         }
     }

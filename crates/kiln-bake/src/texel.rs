@@ -205,6 +205,11 @@ impl UvTriangle {
         })
     }
 
+    /// The centroid, in texel space.
+    pub(crate) fn centroid(&self) -> DVec2 {
+        (self.v[0] + self.v[1] + self.v[2]) / 3.0
+    }
+
     /// Barycentric weights of `p` in the primitive's corner order, clamped to the triangle
     /// (points found by clipping may sit a rounding error outside).
     pub(crate) fn barycentric(&self, p: DVec2) -> [f64; 3] {

@@ -33,14 +33,30 @@ pub struct BakeArgs {
     /// Diffuse interreflection bounces
     #[arg(long, default_value_t = 2)]
     pub bounces: u32,
-    /// Cosine-weighted rays per texel and bounce
-    #[arg(long, default_value_t = 64)]
-    pub samples: u32,
+    /// Soft-light sampling preset: rays per texel and bounce (and for skylight) that every
+    /// texel starts with, the most it may take, and the relative error at which it stops:
+    /// draft 16-64 rays at 10%, default 32-256 at 5%, final 64-1024 at 2%
+    #[arg(long, value_enum, default_value_t = QualityArg::Default)]
+    pub quality: QualityArg,
+    /// Relative standard error of each texel's soft light (before the denoiser) at which it
+    /// stops sampling; darker texels than a fifth of the mean are held to that fifth's
+    /// absolute error (default: the --quality preset's; 0: every texel takes --samples)
+    #[arg(long, value_name = "E")]
+    pub target_error: Option<f32>,
+    /// Cosine-weighted rays per texel and bounce that every texel starts with (default: the
+    /// --quality preset's)
+    #[arg(long)]
+    pub samples: Option<u32>,
+    /// The most rays per texel and bounce a texel may take to reach --target-error (default:
+    /// the --quality preset's, and never fewer than --samples)
+    #[arg(long)]
+    pub max_samples: Option<u32>,
     /// Emitter samples per texel (emissive materials are area lights)
     #[arg(long, default_value_t = 32)]
     pub area_samples: u32,
-    /// Radius in texels of the smoothing of each bounce's light and of skylight (0: off;
-    /// other direct light is never filtered)
+    /// Levels of the edge-aware denoiser of each bounce's light and of skylight (0: off; each
+    /// level doubles its reach: 2 reach 3 texels each way, 5 reach 15; other direct light is
+    /// never filtered)
     #[arg(long, default_value_t = 2)]
     pub indirect_filter: u32,
     /// Seed of the random numbers; the same input and seed give the same bytes
@@ -93,13 +109,22 @@ impl BakeArgs {
         if self.supersample == 0 || self.supersample > 8 {
             bail!("--supersample must lie between 1 and 8");
         }
+        if let Some(e) = self.target_error {
+            if !(e >= 0.0 && e.is_finite()) {
+                bail!("--target-error must be a non-negative number (0.05: 5%)");
+            }
+        }
+        let q = self.quality.preset();
+        let samples = self.samples.unwrap_or(q.min_samples()).clamp(1, 65536);
         Ok(BakeOptions {
             texels_per_unit: self.texels_per_unit,
             max_page: self.max_page,
             padding: self.padding.min(16),
             supersample: self.supersample,
             bounces: self.bounces.min(16),
-            indirect_samples: self.samples.clamp(1, 65536),
+            indirect_samples: samples,
+            max_indirect_samples: self.max_samples.unwrap_or(q.max_samples()).clamp(samples, 65536),
+            target_error: self.target_error.unwrap_or(q.target_error()),
             area_samples: self.area_samples.clamp(1, 65536),
             seed: self.seed,
             light_mode: self.light_mode,
@@ -112,6 +137,24 @@ impl BakeArgs {
             },
             max_texels: self.max_texels,
         })
+    }
+}
+
+/// `--quality`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum QualityArg {
+    Draft,
+    Default,
+    Final,
+}
+
+impl QualityArg {
+    fn preset(self) -> kiln_bake::Quality {
+        match self {
+            QualityArg::Draft => kiln_bake::Quality::Draft,
+            QualityArg::Default => kiln_bake::Quality::Default,
+            QualityArg::Final => kiln_bake::Quality::Final,
+        }
     }
 }
 
@@ -227,6 +270,10 @@ pub fn run(a: BakeArgs) -> anyhow::Result<()> {
         s.rays as f64 / s.seconds.max(1e-9) / 1e6,
         a.output.display()
     );
+    if !s.soft_samples.is_empty() {
+        let passes: Vec<String> = s.soft_samples.iter().map(|(name, n)| format!("{name} {n:.0}")).collect();
+        eprintln!("kiln: soft-light rays per texel: {}", passes.join(", "));
+    }
     Ok(())
 }
 

@@ -42,6 +42,7 @@ pub(super) fn assemble(ctx: &BakeCtx, jobs: &[TexelJob], lighting: Lighting, sta
         rays: ctx.rays.load(Ordering::Relaxed),
         pages: sizes.len(),
         seconds: started.elapsed().as_secs_f64(),
+        ..Default::default()
     };
     // Every light, dynamic ones too: the renderer must know what the bake did with each.
     let light_modes = BakeLight::all(ctx.scene, o.light_mode).iter().map(|l| l.mode).collect();

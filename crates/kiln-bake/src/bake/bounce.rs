@@ -1,39 +1,37 @@
 //! Stage 4: diffuse bounces. Each gathers the previous bounce's light off the surfaces its
-//! texels see, filters it along each surface, and adds it to the baked layer.
+//! texels see (adaptively: [`super::sampling`]), denoises it ([`super::denoise`]), and adds it
+//! to the baked layer.
 
+use super::denoise::Guides;
 use super::jobs::TexelJob;
 use super::layout::Placed;
 use super::pages::{bilinear, blank, dilate};
+use super::sampling::{sample_hemispheres, Budget};
 use super::{BakeCtx, BakeError, Lighting, Pages};
-use crate::light::cosine_direction;
-use crate::rng::Rng;
 use glam::Vec3;
 use kiln_scene::Scene;
-use rayon::prelude::*;
 use std::collections::BTreeMap;
 
-/// Runs every bounce the options ask for, adding each to `lighting.baked`.
-pub(super) fn bounces(ctx: &BakeCtx, jobs: &[TexelJob], lighting: &mut Lighting) -> Result<(), BakeError> {
+/// Runs every bounce the options ask for, adding each to `lighting.baked`; returns the rays
+/// per texel each bounce took on average.
+pub(super) fn bounces(ctx: &BakeCtx, jobs: &[TexelJob], guides: Option<&Guides>, lighting: &mut Lighting) -> Result<Vec<f64>, BakeError> {
     let o = ctx.o;
     let lookup = Lookup::new(ctx);
-    let texel_size = 1.0 / ctx.texels_per_unit;
+    let budget = Budget::of(o);
+    let mut per_texel = Vec::new();
     for bounce in 1..=o.bounces {
         dilate(&mut lighting.bounce_source, &lighting.covered, &ctx.page_sizes, o.padding + 1);
-        ctx.progress.stage(&format!("bounce {bounce}"), jobs.len() as u64);
-        let gathered: Vec<Vec3> = jobs
-            .par_iter()
-            .enumerate()
-            .map(|(ji, job)| {
-                if ctx.stopping() {
-                    return Vec3::ZERO;
-                }
-                let g = gather(&lookup, bounce, ji, job, &lighting.bounce_source);
-                ctx.progress.advance(1);
-                g
-            })
-            .collect();
-        ctx.check_cancelled()?;
-        let gathered = filter_indirect(jobs, &gathered, &ctx.page_sizes, o.indirect_filter, texel_size);
+        ctx.progress.stage(&format!("bounce {bounce}"), jobs.len() as u64 * budget.passes());
+        let source = &lighting.bounce_source;
+        let estimates = sample_hemispheres(ctx, jobs, budget, 100 + bounce as u64, guides, |origin, _, dir| {
+            ctx.intersect(origin, dir, 0.0, f32::MAX).map_or(Vec3::ZERO, |hit| lookup.reflected(&hit, dir, source))
+        })?;
+        per_texel.push(estimates.iter().map(|e| e.samples as f64).sum::<f64>() / jobs.len().max(1) as f64);
+        let gathered: Vec<Vec3> = estimates.iter().map(|e| e.mean).collect();
+        let gathered = match guides {
+            Some(g) => g.denoise(&gathered, &estimates.iter().map(|e| e.var).collect::<Vec<_>>(), o.indirect_filter),
+            None => gathered,
+        };
         let mut next = blank(&ctx.page_sizes);
         for (job, g) in jobs.iter().zip(&gathered) {
             let i = ctx.texel_index(job.page, job.x, job.y);
@@ -42,38 +40,7 @@ pub(super) fn bounces(ctx: &BakeCtx, jobs: &[TexelJob], lighting: &mut Lighting)
         }
         lighting.bounce_source = next;
     }
-    Ok(())
-}
-
-/// The light one texel (job `ji`) gathers in bounce `bounce` off `source`.
-fn gather(lookup: &Lookup, bounce: u32, ji: usize, job: &TexelJob, source: &Pages) -> Vec3 {
-    let ctx = lookup.ctx;
-    let mut rng = Rng::new(ctx.o.seed, 100 + bounce as u64, ji as u64);
-    let m = ctx.o.indirect_samples.div_ceil(job.points.len() as u32).max(1);
-    let mut sum = Vec3::ZERO;
-    for &(p, n, w) in &job.points {
-        let origin = p + n * ctx.eps;
-        let mut acc = Vec3::ZERO;
-        ctx.count_rays(m as u64);
-        // A (0,2)-sequence, randomly shifted per point: stratified for any count (a square
-        // grid would leave cells out and bias the estimate).
-        let shift = rng.next_f32();
-        for s in 0..m {
-            let u1 = (s as f32 + rng.next_f32()) / m as f32;
-            let u2 = (radical_inverse(s) + shift).fract();
-            let dir = cosine_direction(n, u1, u2);
-            if let Some(hit) = ctx.intersect(origin, dir, 0.0, f32::MAX) {
-                acc += lookup.reflected(&hit, dir, source);
-            }
-        }
-        sum += acc / m as f32 * w;
-    }
-    sum
-}
-
-/// Van der Corput: the bits of `i` mirrored about the binary point.
-pub(super) fn radical_inverse(i: u32) -> f32 {
-    i.reverse_bits() as f32 * (1.0 / 4_294_967_296.0)
+    Ok(per_texel)
 }
 
 /// Looks up the previous bounce's light where a ray hit, times the surface's albedo.
@@ -130,62 +97,4 @@ fn material_albedo(scene: &Scene, m: &kiln_scene::Material) -> Vec3 {
         sum += Vec3::new(decode(px[0]), decode(px[1]), decode(px[2]));
     }
     base * sum / n as f32
-}
-
-/// Averages each texel's gathered light with its neighbours within `radius` texels that lie
-/// on the same surface: close in space (two texel sizes per texel of offset) and facing the
-/// same way. Chart borders, creases and other objects stay out of the average.
-pub(super) fn filter_indirect(jobs: &[TexelJob], values: &[Vec3], sizes: &[(u32, u32)], radius: u32, texel: f32) -> Vec<Vec3> {
-    if radius == 0 {
-        return values.to_vec();
-    }
-    let mut at: Vec<Vec<u32>> = sizes.iter().map(|&(w, h)| vec![u32::MAX; (w * h) as usize]).collect();
-    for (i, j) in jobs.iter().enumerate() {
-        at[j.page][(j.y * sizes[j.page].0 + j.x) as usize] = i as u32;
-    }
-    let centres: Vec<(Vec3, Vec3)> = jobs.par_iter().map(centre).collect();
-    let r = radius as i32;
-    jobs.par_iter()
-        .enumerate()
-        .map(|(i, j)| {
-            let (w, h) = sizes[j.page];
-            let (p, n) = centres[i];
-            let (mut sum, mut count) = (Vec3::ZERO, 0.0f32);
-            for dy in -r..=r {
-                for dx in -r..=r {
-                    let (x, y) = (j.x as i32 + dx, j.y as i32 + dy);
-                    if x < 0 || y < 0 || x >= w as i32 || y >= h as i32 {
-                        continue;
-                    }
-                    let k = at[j.page][(y as u32 * w + x as u32) as usize];
-                    if k == u32::MAX {
-                        continue;
-                    }
-                    let (q, m) = centres[k as usize];
-                    let reach = texel * 2.0 * (dx.abs().max(dy.abs()) as f32 + 0.5);
-                    let d = (q - p).length();
-                    // Within both texels' clearance: nothing stands between them.
-                    if m.dot(n) > 0.95 && d <= reach && d < j.clearance.min(jobs[k as usize].clearance) {
-                        sum += values[k as usize];
-                        count += 1.0;
-                    }
-                }
-            }
-            if count > 0.0 {
-                sum / count
-            } else {
-                values[i]
-            }
-        })
-        .collect()
-}
-
-/// A texel's weighted mean position and its mean normal.
-fn centre(j: &TexelJob) -> (Vec3, Vec3) {
-    let (mut p, mut n) = (Vec3::ZERO, Vec3::ZERO);
-    for &(q, m, w) in &j.points {
-        p += q * w;
-        n += m * w;
-    }
-    (p, n.normalize_or_zero())
 }

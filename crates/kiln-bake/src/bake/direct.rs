@@ -1,15 +1,15 @@
 //! Stage 3: direct light. Fully baked lights, emitters and the sky go into one layer, each
 //! mixed light into its own; all of it is what the first bounce reflects.
 
-use super::bounce::{filter_indirect, radical_inverse};
+use super::denoise::Guides;
 use super::emitters::Emitters;
 use super::jobs::TexelJob;
 use super::pages::{blank, vec_pages};
+use super::sampling::{sample_hemispheres, Budget};
 use super::{BakeCtx, BakeError, Lighting, Pages};
-use crate::light::cosine_direction;
 use crate::rng::Rng;
 use glam::Vec3;
-use kiln_scene::{LightMode, Sky};
+use kiln_scene::LightMode;
 use rayon::prelude::*;
 use std::f32::consts::PI;
 
@@ -20,13 +20,12 @@ struct TexelLight {
     baked: Vec3,
     /// Per light in [`BakeCtx::lights`] order: a mixed light's (zero for the others).
     mixed: Vec<Vec3>,
-    /// The sky's.
-    sky: Vec3,
 }
 
 /// Lights every texel directly; the layers hold E/pi. The sky's light, soft as indirect light
-/// is, goes through the bounces' edge-aware filter before it joins the baked layer.
-pub(super) fn direct_light(ctx: &BakeCtx, jobs: &[TexelJob]) -> Result<Lighting, BakeError> {
+/// is, is sampled adaptively and denoised as the bounces are before it joins the baked layer;
+/// returns the rays per texel the sky took on average (0 without one).
+pub(super) fn direct_light(ctx: &BakeCtx, jobs: &[TexelJob], guides: Option<&Guides>) -> Result<(Lighting, f64), BakeError> {
     let emitters = Emitters::new(&ctx.ray_scene);
     ctx.progress.stage("direct light", jobs.len() as u64);
     let direct: Vec<TexelLight> = jobs
@@ -43,10 +42,29 @@ pub(super) fn direct_light(ctx: &BakeCtx, jobs: &[TexelJob]) -> Result<Lighting,
         .collect();
     ctx.check_cancelled()?;
     let sizes = &ctx.page_sizes;
-    let sky: Vec<Vec3> = direct.iter().map(|t| t.sky).collect();
-    let sky = match ctx.sky {
-        Some(_) => filter_indirect(jobs, &sky, sizes, ctx.o.indirect_filter, 1.0 / ctx.texels_per_unit),
-        None => sky,
+    let (sky, sky_samples) = match &ctx.sky {
+        Some(sky) => {
+            // Cosine-weighted rays that leave the scene bring the sky's radiance from their
+            // direction (E = pi x the mean, for cosine sampling). Bounces then reflect this
+            // light; their own rays that escape add nothing, or the sky would count twice.
+            let budget = Budget::of(ctx.o);
+            ctx.progress.stage("skylight", jobs.len() as u64 * budget.passes());
+            let e = sample_hemispheres(ctx, jobs, budget, 2, guides, |origin, _, dir| {
+                if ctx.occluded(origin, dir, f32::MAX) {
+                    Vec3::ZERO
+                } else {
+                    sky.radiance(dir) * PI
+                }
+            })?;
+            let samples = e.iter().map(|e| e.samples as f64).sum::<f64>() / jobs.len().max(1) as f64;
+            let mean: Vec<Vec3> = e.iter().map(|e| e.mean).collect();
+            let sky = match guides {
+                Some(g) => g.denoise(&mean, &e.iter().map(|e| e.var).collect::<Vec<_>>(), ctx.o.indirect_filter),
+                None => mean,
+            };
+            (sky, samples)
+        }
+        None => (vec![Vec3::ZERO; jobs.len()], 0.0),
     };
     let inv_pi = 1.0 / PI;
     let mut lighting = Lighting {
@@ -66,17 +84,16 @@ pub(super) fn direct_light(ctx: &BakeCtx, jobs: &[TexelJob]) -> Result<Lighting,
         lighting.bounce_source[job.page][i] = all * inv_pi;
         lighting.covered[job.page][i] = true;
     }
-    Ok(lighting)
+    Ok((lighting, sky_samples))
 }
 
-/// Irradiance at one texel (job `ji`): from fully baked lights and emitters, per light from
-/// each mixed one, and from the sky.
+/// Irradiance at one texel (job `ji`): from fully baked lights and emitters, and per light
+/// from each mixed one.
 fn direct_texel(ctx: &BakeCtx, emitters: &Emitters, ji: usize, job: &TexelJob) -> TexelLight {
     let eps = ctx.eps;
-    let (mut baked, mut sky_e) = (Vec3::ZERO, Vec3::ZERO);
+    let mut baked = Vec3::ZERO;
     let mut mixed = vec![Vec3::ZERO; ctx.lights.len()];
     let mut rng = Rng::new(ctx.o.seed, 1, ji as u64);
-    let mut sky_rng = Rng::new(ctx.o.seed, 2, ji as u64);
     let mut count = 0u64;
     for &(p, n, w) in &job.points {
         let origin = p + n * eps;
@@ -103,31 +120,7 @@ fn direct_texel(ctx: &BakeCtx, emitters: &Emitters, ji: usize, job: &TexelJob) -
             let per_point = ctx.o.area_samples.div_ceil(job.points.len() as u32).max(1);
             baked += emitters.irradiance(ctx, origin, n, per_point, &mut rng, &mut count) * w;
         }
-        if let Some(sky) = &ctx.sky {
-            let per_point = ctx.o.indirect_samples.div_ceil(job.points.len() as u32).max(1);
-            sky_e += sky_irradiance(ctx, sky, origin, n, per_point, &mut sky_rng, &mut count) * w;
-        }
     }
     ctx.count_rays(count);
-    TexelLight { baked, mixed, sky: sky_e }
-}
-
-/// Irradiance from the sky at `origin` (already offset) with normal `n`: `samples`
-/// cosine-weighted rays, stratified as the bounces' are; those that leave the scene bring the
-/// sky's radiance from their direction (E = pi x the mean, for cosine sampling). Bounces
-/// then reflect this light; their own rays that escape add nothing, or the sky would count
-/// twice.
-fn sky_irradiance(ctx: &BakeCtx, sky: &Sky, origin: Vec3, n: Vec3, samples: u32, rng: &mut Rng, rays: &mut u64) -> Vec3 {
-    let mut sum = Vec3::ZERO;
-    let shift = rng.next_f32();
-    for s in 0..samples {
-        let u1 = (s as f32 + rng.next_f32()) / samples as f32;
-        let u2 = (radical_inverse(s) + shift).fract();
-        let dir = cosine_direction(n, u1, u2);
-        if !ctx.occluded(origin, dir, f32::MAX) {
-            sum += sky.radiance(dir);
-        }
-    }
-    *rays += samples as u64;
-    sum * (PI / samples as f32)
+    TexelLight { baked, mixed }
 }

@@ -6,7 +6,10 @@
 //! 3. [`direct`]: direct light from every punctual light, from emissive triangles
 //!    ([`emitters`]) and from the sky, with ray-cast occlusion ([`surface`]: alpha-masked
 //!    cut-outs let light through), into the fully baked layer and one layer per mixed light;
-//! 4. [`bounce`]: diffuse bounces gathered off the previous bounce's light;
+//!    The sky's light, soft as indirect light is, is sampled adaptively ([`sampling`]) and
+//!    denoised ([`denoise`]);
+//! 4. [`bounce`]: diffuse bounces gathered off the previous bounce's light, sampled
+//!    adaptively and denoised the same way;
 //! 5. [`assemble`]: dilation, the world maps ([`world_map`]) and the [`BakeOutput`];
 //! 6. [`seams`]: the texels along smooth chart seams stitched, so both sides agree.
 //!
@@ -15,12 +18,14 @@
 
 mod assemble;
 mod bounce;
+mod denoise;
 mod direct;
 mod emitters;
 mod jobs;
 mod layout;
 mod limits;
 mod pages;
+mod sampling;
 mod seams;
 mod surface;
 mod world_map;
@@ -52,18 +57,28 @@ pub struct BakeOptions {
     pub supersample: u32,
     /// Diffuse bounces of indirect light (0: direct light only).
     pub bounces: u32,
-    /// Cosine-weighted rays per texel and bounce, shared among its surface points.
+    /// Cosine-weighted rays per texel and bounce (and for the sky's direct light) that every
+    /// texel starts with, shared among its surface points.
     pub indirect_samples: u32,
+    /// The most such rays a texel may take while its estimate is not yet within
+    /// [`BakeOptions::target_error`] (at most [`BakeOptions::indirect_samples`]: none more).
+    pub max_indirect_samples: u32,
+    /// Relative standard error of each texel's soft-light estimate (before the denoiser) at
+    /// which it stops sampling: texels double their rays until they reach it or
+    /// [`BakeOptions::max_indirect_samples`]. Texels darker than a fifth of the mean are held
+    /// to the absolute error this allows at that fifth. 0: every texel takes
+    /// [`BakeOptions::indirect_samples`].
+    pub target_error: f32,
     /// Emitter samples per texel, shared among its surface points.
     pub area_samples: u32,
     /// Seed of every random number the bake draws (the same seed gives the same bytes).
     pub seed: u64,
     /// Every light's mode, overriding its extras.
     pub light_mode: Option<LightMode>,
-    /// Radius in texels of the filter that smooths each bounce's gathered light and the sky's
-    /// direct light (0: none). Indirect light and skylight vary slowly, so averaging
-    /// neighbours on the same surface trades a little blur of them for far less noise; the
-    /// direct light of lights and emitters is never filtered.
+    /// Levels of the edge-aware denoiser of each bounce's gathered light and of the sky's
+    /// direct light (0: none; each level doubles its reach: 2 levels reach 3 texels each way,
+    /// 5 levels 15). It keeps to the surface a texel sees and to differences noise cannot explain;
+    /// the direct light of lights and emitters is never filtered.
     pub indirect_filter: u32,
     /// World-space maps: texels per unit (`None`: 64 texels along the longer side) and height
     /// above the floor, in scene units; `None` skips them.
@@ -80,6 +95,52 @@ pub struct BakeOptions {
     pub max_texels: u64,
 }
 
+/// Presets of the soft light's sampling (`kiln bake --quality`): rays each texel starts with,
+/// the most it may take, and the relative error at which it stops.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quality {
+    /// Quick looks: 16 to 64 rays, 10%.
+    Draft,
+    /// 32 to 256 rays, 5%.
+    Default,
+    /// 64 to 1024 rays, 2%.
+    Final,
+}
+
+impl Quality {
+    /// Rays every texel starts with.
+    pub fn min_samples(self) -> u32 {
+        match self {
+            Quality::Draft => 16,
+            Quality::Default => 32,
+            Quality::Final => 64,
+        }
+    }
+
+    /// The most rays a texel may take.
+    pub fn max_samples(self) -> u32 {
+        match self {
+            Quality::Draft => 64,
+            Quality::Default => 256,
+            Quality::Final => 1024,
+        }
+    }
+
+    /// The relative standard error a texel stops at.
+    pub fn target_error(self) -> f32 {
+        match self {
+            Quality::Draft => 0.10,
+            Quality::Default => 0.05,
+            Quality::Final => 0.02,
+        }
+    }
+
+    /// `o` with this preset's sampling.
+    pub fn apply(self, o: BakeOptions) -> BakeOptions {
+        BakeOptions { indirect_samples: self.min_samples(), max_indirect_samples: self.max_samples(), target_error: self.target_error(), ..o }
+    }
+}
+
 /// Texels the automatic density aims for over all static surfaces.
 pub const AUTO_TEXELS: f32 = 512.0 * 512.0;
 
@@ -91,7 +152,9 @@ impl Default for BakeOptions {
             padding: 2,
             supersample: 2,
             bounces: 2,
-            indirect_samples: 64,
+            indirect_samples: Quality::Default.min_samples(),
+            max_indirect_samples: Quality::Default.max_samples(),
+            target_error: Quality::Default.target_error(),
             area_samples: 32,
             seed: 1,
             light_mode: None,
@@ -135,6 +198,11 @@ pub struct BakeStats {
     pub pages: usize,
     /// Wall-clock time of the bake.
     pub seconds: f64,
+    /// Soft-light rays per texel, on average, of each pass that samples adaptively: the
+    /// sky's direct light (when there is a sky), then each bounce.
+    pub soft_samples: Vec<(String, f64)>,
+    /// Wall-clock seconds of each stage, in order.
+    pub stage_seconds: Vec<(String, f64)>,
 }
 
 /// A finished bake: what to write ([`crate::output::write_baked_glb`]) and how it went.
@@ -270,12 +338,41 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
     if statics.is_empty() {
         return Err(BakeError::NoStaticGeometry);
     }
+    let mut stage_seconds = Vec::new();
+    let mut clock = std::time::Instant::now();
+    let mut lap = |name: &str| {
+        stage_seconds.push((name.to_string(), clock.elapsed().as_secs_f64()));
+        clock = std::time::Instant::now();
+    };
     let atlas = layout::lay_out(scene, &statics, o, progress)?;
+    lap("layout");
     let ctx = BakeCtx::new(scene, o, progress, &dynamic, atlas);
     let jobs = jobs::texel_jobs(&ctx);
-    let mut lighting = direct::direct_light(&ctx, &jobs)?;
-    bounce::bounces(&ctx, &jobs, &mut lighting)?;
+    lap("texels");
+    // The denoiser's guides; adaptive sampling pools variance over their first two levels.
+    let soft = o.bounces > 0 || ctx.sky.is_some();
+    let adaptive = sampling::Budget::of(o).adaptive();
+    let guides = (soft && (o.indirect_filter > 0 || adaptive)).then(|| {
+        progress.stage("denoiser guides", 1);
+        let g = denoise::Guides::new(&ctx, &jobs, o.indirect_filter.clamp(2, 8));
+        progress.advance(1);
+        g
+    });
+    lap("denoiser guides");
+    let (mut lighting, sky_samples) = direct::direct_light(&ctx, &jobs, guides.as_ref())?;
+    lap("direct light");
+    let bounce_samples = bounce::bounces(&ctx, &jobs, guides.as_ref(), &mut lighting)?;
+    lap("bounces");
     let mut baked = assemble::assemble(&ctx, &jobs, lighting, started);
     seams::stitch(&ctx, &mut baked.output.layers);
+    lap("assemble");
+    let mut soft = Vec::new();
+    if ctx.sky.is_some() {
+        soft.push(("skylight".to_string(), sky_samples));
+    }
+    soft.extend(bounce_samples.into_iter().enumerate().map(|(i, s)| (format!("bounce {}", i + 1), s)));
+    baked.stats.soft_samples = soft;
+    baked.stats.stage_seconds = stage_seconds;
+    baked.stats.seconds = started.elapsed().as_secs_f64();
     Ok(baked)
 }

@@ -1,0 +1,267 @@
+//! The soft light's sampling and denoiser against references: a room lit by a sun through
+//! its window (most of its light indirect) baked with default settings against a converged
+//! bake of the same scene (many rays, no denoiser), judged by percentiles of the per-texel
+//! error; a punctual shadow edge that stays as sharp as direct light alone makes it; and the
+//! same bytes whatever the thread count.
+
+use glam::{Mat4, Vec2, Vec3, Vec4};
+use kiln_bake::{bake, BakeOptions, Baked, Silent};
+use kiln_scene::procedural::{box_primitive, SceneBuilder};
+use kiln_scene::{LayerKind, LightKind, LightMode, Scene};
+
+/// A 4 x 3 x 4 m room of boxes (walls 0.2 m thick standing on a floor slab that runs under
+/// them), a 1.5 x 1 m window in its +z wall, a pillar, and a sun shining in through the window.
+fn window_room() -> Scene {
+    let mut b = SceneBuilder::default();
+    let white = b.material("white", Vec4::new(0.7, 0.7, 0.7, 1.0));
+    let slab = |b: &mut SceneBuilder, name: &str, lo: Vec3, hi: Vec3| {
+        let m = b.mesh(name, vec![box_primitive((hi - lo) * 0.5, Some(white))]);
+        b.node(name, Mat4::from_translation((lo + hi) * 0.5), Some(m));
+    };
+    slab(&mut b, "floor", Vec3::new(-2.2, -0.2, -2.2), Vec3::new(2.2, 0.0, 2.2));
+    slab(&mut b, "ceiling", Vec3::new(-2.2, 3.0, -2.2), Vec3::new(2.2, 3.2, 2.2));
+    slab(&mut b, "west", Vec3::new(-2.2, 0.0, -2.2), Vec3::new(-2.0, 3.0, 2.2));
+    slab(&mut b, "east", Vec3::new(2.0, 0.0, -2.2), Vec3::new(2.2, 3.0, 2.2));
+    slab(&mut b, "north", Vec3::new(-2.0, 0.0, -2.2), Vec3::new(2.0, 3.0, -2.0));
+    slab(&mut b, "south-left", Vec3::new(-2.0, 0.0, 2.0), Vec3::new(-0.75, 3.0, 2.2));
+    slab(&mut b, "south-right", Vec3::new(0.75, 0.0, 2.0), Vec3::new(2.0, 3.0, 2.2));
+    slab(&mut b, "sill", Vec3::new(-0.75, 0.0, 2.0), Vec3::new(0.75, 1.0, 2.2));
+    slab(&mut b, "lintel", Vec3::new(-0.75, 2.0, 2.0), Vec3::new(0.75, 3.0, 2.2));
+    slab(&mut b, "pillar", Vec3::new(0.5, 0.0, -1.0), Vec3::new(1.0, 3.0, -0.5));
+    b.point_light("sun", Vec3::ZERO, Vec3::ONE, 3.0);
+    let mut scene = b.build();
+    scene.lights[0].kind = LightKind::Directional;
+    scene.lights[0].mode = LightMode::Baked;
+    let n = scene.nodes.iter().position(|n| n.light.is_some()).unwrap();
+    let q = glam::Quat::from_rotation_arc(Vec3::NEG_Z, Vec3::new(0.25, -0.55, -1.0).normalize());
+    scene.nodes[n].local = Mat4::from_quat(q);
+    scene.nodes[n].trs.rotation = q;
+    scene.update_world_transforms();
+    scene
+}
+
+/// Every texel of the baked layer on a face seen from inside the room: (page, x, y, world
+/// position, E/pi), in page order (the same for every bake of one scene at one density).
+fn room_texels(scene: &Scene, baked: &Baked) -> Vec<(usize, u32, u32, Vec3, f32)> {
+    texels_where(scene, baked, &|_, p, n| {
+        // Faces seen from the room only: a step off the face is in its air.
+        let q = p + n * 0.01;
+        let air = q.x.abs() < 2.0 && q.z.abs() < 2.0 && q.y > 0.0 && q.y < 3.0;
+        let in_pillar = q.x > 0.5 && q.x < 1.0 && q.z > -1.0 && q.z < -0.5;
+        air && !in_pillar
+    })
+}
+
+/// Every covered texel of node `node`: (world position, E/pi).
+fn node_texels(scene: &Scene, baked: &Baked, node: usize) -> Vec<(Vec3, f32)> {
+    texels_where(scene, baked, &|n, _, _| n == node).into_iter().map(|t| (t.3, t.4)).collect()
+}
+
+/// Every texel of the baked layer whose centre lies on a triangle for which `keep(node,
+/// position, face normal)` holds: (page, x, y, world position, E/pi), in page order.
+fn texels_where(scene: &Scene, baked: &Baked, keep: &dyn Fn(usize, Vec3, Vec3) -> bool) -> Vec<(usize, u32, u32, Vec3, f32)> {
+    let out = &baked.output;
+    let layer = &out.layers.iter().find(|(k, _)| *k == LayerKind::Baked).unwrap().1;
+    let mut result = Vec::new();
+    for inst in &out.instances {
+        let node = &scene.nodes[inst.node];
+        let mesh = node.mesh.unwrap();
+        let (pw, ph) = out.page_sizes[inst.page];
+        for (pi, _) in scene.meshes[mesh].primitives.iter().enumerate() {
+            let prim = &out.primitives[&(mesh, pi)];
+            let uv1 = prim.uv1.as_ref().unwrap();
+            for py in 0..ph {
+                for px in 0..pw {
+                    let page_uv = Vec2::new((px as f32 + 0.5) / pw as f32, (py as f32 + 0.5) / ph as f32);
+                    let so = inst.scale_offset;
+                    let uv = (page_uv - Vec2::new(so.z, so.w)) / Vec2::new(so.x, so.y);
+                    for t in prim.indices.chunks_exact(3) {
+                        let (a, b, c) = (uv1[t[0] as usize], uv1[t[1] as usize], uv1[t[2] as usize]);
+                        let d = (b - a).perp_dot(c - a);
+                        if d.abs() < 1e-12 {
+                            continue;
+                        }
+                        let l1 = (uv - a).perp_dot(c - a) / d;
+                        let l2 = (b - a).perp_dot(uv - a) / d;
+                        let l0 = 1.0 - l1 - l2;
+                        if l0 >= 0.0 && l1 >= 0.0 && l2 >= 0.0 {
+                            let p = prim.positions[t[0] as usize] * l0
+                                + prim.positions[t[1] as usize] * l1
+                                + prim.positions[t[2] as usize] * l2;
+                            let p = node.world.transform_point3(p);
+                            let face = (prim.positions[t[1] as usize] - prim.positions[t[0] as usize])
+                                .cross(prim.positions[t[2] as usize] - prim.positions[t[0] as usize]);
+                            if keep(inst.node, p, node.world.transform_vector3(face).normalize()) {
+                                result.push((inst.page, px, py, p, layer[inst.page][(py * pw + px) as usize][0]));
+                            }
+                            break;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    result
+}
+
+/// The light of 4x4-texel blocks of the page (the texels of the room in each).
+fn blocks(texels: &[(usize, u32, u32, Vec3, f32)]) -> Vec<f64> {
+    let mut sums: std::collections::BTreeMap<(usize, u32, u32), (f64, u32)> = Default::default();
+    for &(page, x, y, _, v) in texels {
+        let e = sums.entry((page, x / 4, y / 4)).or_default();
+        e.0 += v as f64;
+        e.1 += 1;
+    }
+    // Blocks at least half covered (a corner texel alone is a noisy block).
+    sums.into_values().filter(|&(_, n)| n >= 8).map(|(s, _)| s).collect()
+}
+
+/// Relative errors of `got` against `want`: the median and 90th percentile per texel, the
+/// same over 4x4 blocks, and the error of the total light.
+struct Errors {
+    texel: (f32, f32),
+    block: (f32, f32),
+    total: f32,
+}
+
+fn percentiles(mut e: Vec<f32>) -> (f32, f32) {
+    e.sort_by(f32::total_cmp);
+    (e[e.len() / 2], e[e.len() * 9 / 10])
+}
+
+fn errors(got: &[(usize, u32, u32, Vec3, f32)], want: &[(usize, u32, u32, Vec3, f32)]) -> Errors {
+    assert_eq!(got.len(), want.len());
+    let rel = |g: f64, w: f64| ((g - w) / w.max(1e-9)).abs() as f32;
+    let texel = percentiles(got.iter().zip(want).map(|(g, w)| rel(g.4 as f64, w.4 as f64)).collect());
+    let (g, w) = (blocks(got), blocks(want));
+    let block = percentiles(g.iter().zip(&w).map(|(g, w)| rel(*g, *w)).collect());
+    let total = |v: &[f64]| v.iter().sum::<f64>();
+    Errors { texel, block, total: rel(total(&g), total(&w)) }
+}
+
+impl std::fmt::Display for Errors {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        let pc = |x: f32| x * 100.0;
+        write!(
+            f,
+            "per texel median {:.2}% p90 {:.2}%; 4x4 blocks median {:.2}% p90 {:.2}%; total {:.2}%",
+            pc(self.texel.0),
+            pc(self.texel.1),
+            pc(self.block.0),
+            pc(self.block.1),
+            pc(self.total)
+        )
+    }
+}
+
+fn base() -> BakeOptions {
+    BakeOptions { texels_per_unit: Some(5.0), bounces: 2, world_map: None, ..Default::default() }
+}
+
+/// The converged reference: 2048 rays per texel and bounce, no denoiser.
+fn reference(scene: &Scene) -> Vec<(usize, u32, u32, Vec3, f32)> {
+    let o = BakeOptions { indirect_samples: 2048, max_indirect_samples: 2048, target_error: 0.0, indirect_filter: 0, ..base() };
+    room_texels(scene, &bake(scene, &o, &Silent).unwrap())
+}
+
+#[test]
+fn a_room_lit_through_its_window_converges_at_default_quality() {
+    let scene = window_room();
+    let want = reference(&scene);
+    assert!(want.len() > 1500, "{} texels in the room", want.len());
+    let mut rows = Vec::new();
+    for (what, o) in [
+        ("default", base()),
+        ("adaptive, no denoiser", BakeOptions { indirect_filter: 0, ..base() }),
+        ("fixed 32 rays, no denoiser", BakeOptions { target_error: 0.0, indirect_filter: 0, ..base() }),
+        ("fixed 32 rays, denoiser", BakeOptions { target_error: 0.0, ..base() }),
+    ] {
+        let t = std::time::Instant::now();
+        let baked = bake(&scene, &o, &Silent).unwrap();
+        let secs = t.elapsed().as_secs_f64();
+        if let Ok(dir) = std::env::var("KILN_TEST_PAGES") {
+            save_pages(&baked, &format!("{dir}/{}", what.replace([' ', ','], "_")));
+        }
+        let e = errors(&room_texels(&scene, &baked), &want);
+        let rays: Vec<String> = baked.stats.soft_samples.iter().map(|(n, r)| format!("{n} {r:.0}")).collect();
+        eprintln!("{what}: {e}; rays per texel: {}; {secs:.2} s", rays.join(", "));
+        rows.push(e);
+    }
+    let d = &rows[0];
+    // The reference has noise of its own (2048 rays: a few % per texel), so per texel the
+    // bound is loose; over blocks it is small.
+    assert!(d.block.0 < 0.03 && d.block.1 < 0.08 && d.total < 0.015, "default: {d}");
+    assert!(d.texel.0 < 0.06 && d.texel.1 < 0.15, "default: {d}");
+    // The denoiser takes away much of the noise that is left, per texel...
+    assert!(d.texel.1 < 0.7 * rows[1].texel.1, "the denoiser brings p90 per texel only from {} to {}", rows[1].texel.1, d.texel.1);
+    assert!(rows[3].texel.1 < 0.7 * rows[2].texel.1, "denoising 32 rays: p90 per texel {} from {}", rows[3].texel.1, rows[2].texel.1);
+    // ...without adding much error of its own over blocks.
+    assert!(d.block.1 < rows[1].block.1 + 0.01, "the denoiser adds error over blocks: {} against {}", d.block.1, rows[1].block.1);
+}
+
+/// A floor lit by a sun with a box's shadow: texels along z = 0 across the shadow's far
+/// edge, (x, E/pi).
+fn shadow_profile(o: &BakeOptions) -> Vec<(f32, f32)> {
+    let mut b = SceneBuilder::default();
+    let white = b.material("white", Vec4::new(0.8, 0.8, 0.8, 1.0));
+    let plane = b.mesh("plane", vec![kiln_scene::procedural::plane_primitive(4.0, 1, Some(white))]);
+    b.node("floor", Mat4::IDENTITY, Some(plane));
+    let cube = b.mesh("box", vec![box_primitive(Vec3::splat(0.5), Some(white))]);
+    b.node("box", Mat4::from_translation(Vec3::new(0.0, 0.5, 0.0)), Some(cube));
+    b.point_light("sun", Vec3::ZERO, Vec3::ONE, 3.0);
+    let mut scene = b.build();
+    scene.lights[0].kind = LightKind::Directional;
+    scene.lights[0].mode = LightMode::Baked;
+    let n = scene.nodes.iter().position(|n| n.light.is_some()).unwrap();
+    // Light travelling along (-0.55, -1, 0): the box's shadow ends at x = -1.05.
+    let q = glam::Quat::from_rotation_arc(Vec3::NEG_Z, Vec3::new(-0.55, -1.0, 0.0).normalize());
+    scene.nodes[n].local = Mat4::from_quat(q);
+    scene.nodes[n].trs.rotation = q;
+    scene.update_world_transforms();
+    let baked = bake(&scene, o, &Silent).unwrap();
+    let mut row: Vec<(f32, f32)> = node_texels(&scene, &baked, 0)
+        .into_iter()
+        .filter(|(p, _)| p.z.abs() < 0.07 && p.x > -1.8 && p.x < -0.6 && p.y.abs() < 1e-3)
+        .map(|(p, v)| (p.x, v))
+        .collect();
+    row.sort_by(|a, b| a.0.total_cmp(&b.0));
+    row
+}
+
+/// Texels whose value lies between 10% and 90% of the way from the shadow's level to the
+/// lit level.
+fn edge_width(row: &[(f32, f32)]) -> usize {
+    let mean = |v: &[(f32, f32)]| v.iter().map(|t| t.1).sum::<f32>() / v.len() as f32;
+    let (lit, dark) = (mean(&row[..3]), mean(&row[row.len() - 3..]));
+    row.iter().filter(|t| t.1 < dark + 0.9 * (lit - dark) && t.1 > dark + 0.1 * (lit - dark)).count()
+}
+
+#[test]
+fn a_punctual_shadow_edge_stays_as_sharp_as_direct_light_makes_it() {
+    let o = BakeOptions { texels_per_unit: Some(8.0), world_map: None, ..Default::default() };
+    let direct = shadow_profile(&BakeOptions { bounces: 0, ..o.clone() });
+    let full = shadow_profile(&o);
+    assert!(direct.len() >= 8, "{} texels across the edge", direct.len());
+    let (wd, wf) = (edge_width(&direct), edge_width(&full));
+    eprintln!("shadow edge: {wd} texel(s) wide with direct light alone, {wf} with denoised bounces");
+    assert!(wd <= 2 && wf <= wd, "the edge is {wf} texels wide after the bounces, {wd} before");
+    // The bounces did add light on both sides.
+    assert!(full[0].1 > direct[0].1 && full[full.len() - 1].1 > direct[direct.len() - 1].1);
+}
+
+/// Writes each page of the baked layer as a PNG (E/pi scaled so 1 is white, sRGB-ish gamma),
+/// for looking at.
+fn save_pages(baked: &Baked, stem: &str) {
+    let out = &baked.output;
+    let layer = &out.layers.iter().find(|(k, _)| *k == LayerKind::Baked).unwrap().1;
+    for (p, texels) in layer.iter().enumerate() {
+        let (w, h) = out.page_sizes[p];
+        let img = image::RgbImage::from_fn(w, h, |x, y| {
+            let v = texels[(y * w + x) as usize];
+            image::Rgb(v.map(|c| ((c * 4.0).clamp(0.0, 1.0).powf(1.0 / 2.2) * 255.0) as u8))
+        });
+        let img = image::imageops::resize(&img, w * 3, h * 3, image::imageops::FilterType::Nearest);
+        img.save(format!("{stem}-page{p}.png")).unwrap();
+    }
+}
+
