@@ -265,3 +265,21 @@ fn save_pages(baked: &Baked, stem: &str) {
     }
 }
 
+
+/// The figures of the README's table: each `--quality` on the window room against the
+/// converged bake (run with `--ignored --nocapture`, in release).
+#[test]
+#[ignore]
+fn quality_table() {
+    let scene = window_room();
+    let want = reference(&scene);
+    for q in [kiln_bake::Quality::Draft, kiln_bake::Quality::Default, kiln_bake::Quality::Final] {
+        let o = q.apply(base());
+        let t = std::time::Instant::now();
+        let baked = bake(&scene, &o, &Silent).unwrap();
+        let secs = t.elapsed().as_secs_f64();
+        let e = errors(&room_texels(&scene, &baked), &want);
+        let rays: Vec<String> = baked.stats.soft_samples.iter().map(|(n, r)| format!("{n} {r:.0}")).collect();
+        eprintln!("{q:?}: {e}; rays per texel: {}; {secs:.2} s, {} texels", rays.join(", "), baked.stats.texels);
+    }
+}
