@@ -295,6 +295,35 @@ fn the_same_seed_gives_the_same_bytes_whatever_the_thread_count() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The soft-light rays per texel of the summary's first bounce.
+fn bounce_rays(out: &Output) -> f64 {
+    let err = String::from_utf8_lossy(&out.stderr);
+    let line = err.lines().find(|l| l.contains("soft-light rays per texel:")).unwrap_or_else(|| panic!("no rays line:\n{err}"));
+    let n = line.split("bounce 1 ").nth(1).and_then(|r| r.split(|c: char| !c.is_ascii_digit()).next()).unwrap();
+    n.parse().unwrap()
+}
+
+#[test]
+fn quality_presets_and_target_error_set_the_rays_per_texel() {
+    let dir = scratch("bake-quality");
+    let input = room(&dir, "room", &[("lamp", 8.0, None, Vec3::new(1.5, 2.0, 1.0))]);
+    let run = |args: &[&str]| {
+        let mut a = vec!["--texels-per-unit", "4", "--bounces", "1", "--no-world-maps"];
+        a.extend_from_slice(args);
+        bounce_rays(&bake(&input, &dir.join("out.glb"), &a))
+    };
+    let (draft, default, fine) = (run(&["--quality", "draft"]), run(&[]), run(&["--quality", "final"]));
+    eprintln!("rays per texel in bounce 1: draft {draft}, default {default}, final {fine}");
+    assert!((16.0..=64.0).contains(&draft) && (32.0..=256.0).contains(&default) && (64.0..=1024.0).contains(&fine));
+    assert!(draft < default && default < fine, "draft {draft}, default {default}, final {fine}");
+    // No target: every texel takes --samples; a strict one takes up to --max-samples (rounded
+    // up to a whole number per surface point; texels that no ray brings light to stop early).
+    let fixed = run(&["--target-error", "0", "--samples", "24"]);
+    let strict = run(&["--target-error", "0.0001", "--samples", "8", "--max-samples", "40"]);
+    assert!((24.0..26.0).contains(&fixed) && (24.0..44.0).contains(&strict), "fixed {fixed}, strict {strict}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 // ---------------------------------------------------------------------------------------------
 // 2. Interruption
 
@@ -899,6 +928,7 @@ fn bad_inputs_are_refused_with_one_line() {
         ("--texels-per-unit NaN", vec![st(&good), "--texels-per-unit", "NaN"], out.clone(), "--texels-per-unit"),
         ("--max-page 8", vec![st(&good), "--max-page", "8"], out.clone(), "--max-page"),
         ("--supersample 0", vec![st(&good), "--supersample", "0"], out.clone(), "--supersample"),
+        ("--target-error -1", vec![st(&good), "--target-error=-1"], out.clone(), "--target-error"),
         ("no static geometry", vec![st(&empty)], out.clone(), "no static geometry"),
         ("unknown light mode", vec![st(&bogus)], out.clone(), "sometimes"),
     ];
