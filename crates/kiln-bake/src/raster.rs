@@ -203,9 +203,11 @@ mod tests {
                 let cell = samples.at(x, 0);
                 assert!(!cell.is_empty(), "texel ({x}, 0) missed at supersample {s}");
                 for sample in cell {
-                    // The sample lies in the texel (closest point inside it) and on the sliver.
+                    // The sample lies in the texel (closest point inside it, then a quarter
+                    // grid step off the edge) and on the sliver.
                     let uv = Vec2::new(sample.position.x, sample.position.z);
-                    assert!(uv.x >= x as f32 - 1e-4 && uv.x <= x as f32 + 1.0 + 1e-4, "{uv} outside texel {x}");
+                    let off = 0.25 / s as f32 + 1e-4;
+                    assert!(uv.x >= x as f32 - off && uv.x <= x as f32 + 1.0 + off, "{uv} outside texel {x}");
                     assert!((0.2 - 1e-4..=0.35 + 1e-4).contains(&uv.y), "{uv}");
                 }
             }
@@ -222,8 +224,14 @@ mod tests {
         for (x, y, want) in [(1, 1, Vec3::new(2.0, 1.0, 2.0)), (2, 1, Vec3::new(2.5, 1.0, 2.0)), (1, 2, Vec3::new(2.0, 1.0, 2.5))] {
             let cell = samples.at(x, y);
             assert_eq!(cell.len(), 1, "texel ({x}, {y})");
-            // The point of the triangle in the texel nearest its centre.
-            assert!((cell[0].position - want).length() < 1e-5, "{:?}", cell[0].position);
+            // The point of the triangle in the texel nearest its centre, moved up to a quarter
+            // grid step (0.125 texel) towards the centroid (3, 3): into the triangle, off its
+            // edge.
+            let p = cell[0].position;
+            let moved = p - want;
+            assert!(moved.length() > 0.05 && moved.length() <= 0.125 + 1e-5, "{p:?}");
+            assert!(moved.normalize().dot((Vec3::new(3.0, 1.0, 3.0) - want).normalize()) > 0.999, "{p:?}");
+            assert!(p.x > 2.0 && p.z > 2.0, "{p:?} on the triangle's edge");
         }
         assert!(samples.at(0, 0).is_empty() && samples.at(0, 1).is_empty());
         // An edge lying exactly on the texel line x = 5 touches column 5 too.

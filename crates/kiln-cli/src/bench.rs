@@ -387,6 +387,12 @@ pub fn calibration_scene(boxes: usize) -> kiln_scene::Scene {
     s
 }
 
+/// The soft-light rays per texel of a bake, averaged over its passes.
+fn mean_soft_rays(b: &kiln_bake::Baked) -> f64 {
+    let s = &b.stats.soft_samples;
+    s.iter().map(|(_, n)| n).sum::<f64>() / s.len().max(1) as f64
+}
+
 /// Bake speed and noise on the calibration scene, against a converged kiln bake, with
 /// Cycles' published figures for the same scene beside it; and how time grows with texels
 /// and with scene size.
@@ -402,8 +408,8 @@ fn bench_bake() -> anyhow::Result<serde_json::Value> {
     println!("\nbake: calibration scene (4x4 m floor at 64 texels/m = 256x256, 1 m box, point light), 3 bounces");
     let t = Instant::now();
     // The reference is unfiltered: the filter's own bias must show in the error.
-    let reference =
-        bake(&scene, &BakeOptions { indirect_samples: 1024, indirect_filter: 0, ..base.clone() }, &Silent).map_err(anyhow::Error::msg)?;
+    let reference = bake(&scene, &BakeOptions { indirect_samples: 1024, indirect_filter: 0, target_error: 0.0, ..base.clone() }, &Silent)
+        .map_err(anyhow::Error::msg)?;
     let ref_secs = t.elapsed().as_secs_f64();
     let ref_floor = floor_layer(&reference);
     // Lit texels: those the light reaches directly (as the Cycles figures count them).
@@ -411,8 +417,16 @@ fn bench_bake() -> anyhow::Result<serde_json::Value> {
     println!("converged reference: 1024 rays per texel per bounce, {ref_secs:.1} s");
     println!("{:<34} {:>8} {:>10} {:>12} {:>12} {:>10}", "kiln", "s", "RMS err", "M rays/s", "k texels/s", "vs Cycles");
     let mut rows = Vec::new();
-    for (samples, filter) in [(16u32, 2u32), (32, 2), (64, 2), (64, 0), (128, 0)] {
-        let o = BakeOptions { indirect_samples: samples, indirect_filter: filter, ..base.clone() };
+    // Fixed ray counts (no target error) with and without the denoiser, then the presets.
+    let presets = [kiln_bake::Quality::Draft, kiln_bake::Quality::Default, kiln_bake::Quality::Final];
+    let runs = [(16u32, 2u32, None), (32, 2, None), (64, 2, None), (64, 0, None), (128, 0, None)]
+        .into_iter()
+        .chain(presets.into_iter().map(|q| (q.min_samples(), BakeOptions::default().indirect_filter, Some(q))));
+    for (samples, filter, preset) in runs {
+        let o = match preset {
+            Some(q) => q.apply(base.clone()),
+            None => BakeOptions { indirect_samples: samples, indirect_filter: filter, target_error: 0.0, ..base.clone() },
+        };
         let t = Instant::now();
         let b = bake(&scene, &o, &Silent).map_err(anyhow::Error::msg)?;
         let secs = t.elapsed().as_secs_f64();
@@ -428,23 +442,27 @@ fn bench_bake() -> anyhow::Result<serde_json::Value> {
         let rms = (sum / n.max(1) as f64).sqrt();
         // Cycles, same scene, same machine class: 9.5 s for 0.79% RMS at 256 samples.
         let vs = 9.5 / secs;
+        let label = match preset {
+            Some(q) => format!("--quality {q:?} ({:.0} rays/texel/bounce)", mean_soft_rays(&b)).to_lowercase(),
+            None => format!("{samples} rays/texel/bounce, filter {filter}"),
+        };
         println!(
             "{:<34} {secs:>8.2} {:>9.2}% {:>12.1} {:>12.1} {:>9.1}x",
-            format!("{samples} rays/texel/bounce, filter {filter}"),
+            label,
             rms * 100.0,
             b.stats.rays as f64 / secs / 1e6,
             b.stats.texels as f64 / secs / 1e3,
             vs
         );
-        let default = samples == BakeOptions::default().indirect_samples && filter == BakeOptions::default().indirect_filter;
-        rows.push(serde_json::json!({"samples": samples, "filter_radius": filter, "default": default, "seconds": secs, "rms_error": rms, "rays": b.stats.rays, "texels": b.stats.texels, "speedup_vs_cycles_256spp": vs}));
+        let default = preset == Some(kiln_bake::Quality::Default);
+        rows.push(serde_json::json!({"samples": samples, "filter_levels": filter, "default": default, "quality": preset.map(|q| format!("{q:?}").to_lowercase()), "mean_rays_per_texel_bounce": mean_soft_rays(&b), "seconds": secs, "rms_error": rms, "rays": b.stats.rays, "texels": b.stats.texels, "speedup_vs_cycles_256spp": vs}));
     }
     println!("Cycles (tools/blender/bake_lightmap.py, 2 cores): 256 samples 8.9-10.2 s at 0.79% RMS; 64 samples 1.4-2.8 s at 1.8%");
     println!("\n{:<34} {:>8} {:>12} {:>10}", "scaling (64 rays/texel/bounce)", "s", "texels", "triangles");
     let mut scaling = Vec::new();
     for (tpu, boxes) in [(32.0, 0usize), (64.0, 0), (128.0, 0), (64.0, 50), (64.0, 400)] {
         let s = calibration_scene(boxes);
-        let o = BakeOptions { texels_per_unit: Some(tpu), indirect_samples: 64, ..base.clone() };
+        let o = BakeOptions { texels_per_unit: Some(tpu), indirect_samples: 64, target_error: 0.0, ..base.clone() };
         let t = Instant::now();
         let b = bake(&s, &o, &Silent).map_err(anyhow::Error::msg)?;
         let secs = t.elapsed().as_secs_f64();
