@@ -86,8 +86,9 @@ pub fn rasterize_texels(layout: &Layout, supersample: u32) -> TexelSamples {
                 // Touching but owning no grid point: one sample where it is nearest, moved a
                 // quarter of a grid step into the triangle. Such a point lies on the
                 // triangle's edge, often on an inner corner's line (a wall's foot on the
-                // floor): rays from there slip through the other surface and come back dark,
-                // and bilinear lookups would show the dark texel as a line along the corner.
+                // floor), where its rays would start on the other surface's plane and whether
+                // they hit it would be down to rounding: a dark or bright texel that bilinear
+                // lookups show as a line along the corner.
                 let q = tri.closest_in_texel(x, y);
                 let b = tri.barycentric(q);
                 let centroid = tri.centroid();

@@ -249,6 +249,151 @@ fn a_punctual_shadow_edge_stays_as_sharp_as_direct_light_makes_it() {
     assert!(full[0].1 > direct[0].1 && full[full.len() - 1].1 > direct[direct.len() - 1].1);
 }
 
+/// A wall 1 m high, 0.2 m thick and 8 m long standing on an 8x8 m floor under a uniform sky,
+/// direct light only: the floor's E/pi at `p` is the sky's radiance times the share of
+/// cosine-weighted directions the wall leaves open, found here with a slab test over a fine
+/// grid of directions (independent of the bake's rays).
+fn open_share_beside_the_wall(p: Vec3) -> f32 {
+    let (lo, hi) = (Vec3::new(0.0, 0.0, -4.0), Vec3::new(0.2, 1.0, 4.0));
+    let n = 160;
+    let mut open = 0;
+    for i in 0..n {
+        for j in 0..n {
+            let dir = kiln_bake::cosine_direction(Vec3::Y, (i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+            let inv = dir.recip();
+            let (t0, t1) = ((lo - p) * inv, (hi - p) * inv);
+            let blocked = t0.min(t1).max_element().max(0.0) <= t0.max(t1).min_element();
+            open += !blocked as u32;
+        }
+    }
+    open as f32 / (n * n) as f32
+}
+
+/// The same for a point `p` of the wall's face towards -x: the floor hides what lies below the
+/// horizon (within its 8 m).
+fn open_share_of_the_wall(p: Vec3) -> f32 {
+    let n = 160;
+    let mut open = 0;
+    for i in 0..n {
+        for j in 0..n {
+            let dir = kiln_bake::cosine_direction(Vec3::NEG_X, (i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+            let hits_floor = dir.y < 0.0 && {
+                let q = p + dir * (-p.y / dir.y);
+                q.x.abs() <= 4.0 && q.z.abs() <= 4.0
+            };
+            open += !hits_floor as u32;
+        }
+    }
+    open as f32 / (n * n) as f32
+}
+
+#[test]
+fn the_foot_of_a_wall_darkens_as_the_closed_form_says_without_a_line() {
+    let mut b = SceneBuilder::default();
+    let white = b.material("white", Vec4::new(0.8, 0.8, 0.8, 1.0));
+    let plane = b.mesh("plane", vec![kiln_scene::procedural::plane_primitive(8.0, 1, Some(white))]);
+    let floor = b.node("floor", Mat4::IDENTITY, Some(plane));
+    let wall = b.mesh("wall", vec![box_primitive(Vec3::new(0.1, 0.5, 4.0), Some(white))]);
+    let wall = b.node("wall", Mat4::from_translation(Vec3::new(0.1, 0.5, 0.0)), Some(wall));
+    let scene = b.build();
+    let tpu = 10.0;
+    let o = BakeOptions { texels_per_unit: Some(tpu), bounces: 0, world_map: None, sky: Some(kiln_scene::Sky::uniform(Vec3::ONE)), ..Default::default() };
+    let baked = bake(&scene, &o, &Silent).unwrap();
+    // Floor texels along the middle of the wall, wholly on the open side (x < 0), up to 1.5 m out.
+    let texel = 1.0 / tpu;
+    let mut rows: Vec<(f32, f32, f32)> = node_texels(&scene, &baked, floor)
+        .into_iter()
+        .filter(|(p, _)| p.z.abs() < 1.0 && p.x < -0.5 * texel && p.x > -1.5)
+        .map(|(p, v)| (-p.x, v, open_share_beside_the_wall(p)))
+        .collect();
+    rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+    assert!(rows.len() > 200, "{} texels", rows.len());
+    let rel = |r: &(f32, f32, f32)| (r.1 - r.2) / r.2;
+    let mut all: Vec<f32> = rows.iter().map(|r| rel(r).abs()).collect();
+    all.sort_by(f32::total_cmp);
+    // The two texel columns against the wall: where a dark or bright line would show.
+    let foot: Vec<&(f32, f32, f32)> = rows.iter().filter(|r| r.0 < 2.0 * texel).collect();
+    let foot_mean = foot.iter().map(|r| rel(r)).sum::<f32>() / foot.len() as f32;
+    let foot_worst = foot.iter().map(|r| rel(r).abs()).fold(0.0, f32::max);
+    eprintln!(
+        "floor beside the wall: median {:.2}%, p90 {:.2}%; the two columns at its foot: mean {:+.2}%, worst {:.2}% (closed form there {:.3})",
+        all[all.len() / 2] * 100.0,
+        all[all.len() * 9 / 10] * 100.0,
+        foot_mean * 100.0,
+        foot_worst * 100.0,
+        foot[0].2
+    );
+    assert!(all[all.len() / 2] < 0.02 && all[all.len() * 9 / 10] < 0.05, "the floor's light off the closed form");
+    assert!(foot_mean.abs() < 0.03 && foot_worst < 0.08, "a line along the wall's foot: mean {foot_mean}, worst {foot_worst}");
+    // The wall's face towards the open side, its lowest texels included (their points lie on
+    // the corner's line: rays from there must not slip under the floor).
+    let face: Vec<(f32, f32, f32)> = texels_where(&scene, &baked, &|node, p, n| node == wall && n.x < -0.99 && p.z.abs() < 1.0 && p.y < 0.5)
+        .into_iter()
+        .map(|t| (t.3.y, t.4, open_share_of_the_wall(t.3)))
+        .collect();
+    let low: Vec<&(f32, f32, f32)> = face.iter().filter(|r| r.0 < 1.5 * texel).collect();
+    let worst = |v: &[&(f32, f32, f32)]| v.iter().map(|r| rel(r).abs()).fold(0.0, f32::max);
+    let all_face: Vec<&(f32, f32, f32)> = face.iter().collect();
+    eprintln!(
+        "wall face: {} texels, worst {:.2}%; its lowest {} texels: worst {:.2}% (closed form {:.3})",
+        face.len(),
+        worst(&all_face) * 100.0,
+        low.len(),
+        worst(&low) * 100.0,
+        low[0].2
+    );
+    assert!(low.len() >= 20 && worst(&low) < 0.08, "a line along the wall's foot on the wall");
+    // As the renderer reads it: bilinear lookups just above the foot, where the texels along
+    // the edge (whose one point lies on the corner's line) take part.
+    let lookups: Vec<f32> = (0..40)
+        .map(|i| {
+            let p = Vec3::new(0.0, 0.2 * texel, -1.0 + i as f32 * 0.05);
+            let v = lookup(&scene, &baked, wall, p, Vec3::NEG_X);
+            (v - open_share_of_the_wall(p)) / open_share_of_the_wall(p)
+        })
+        .collect();
+    let mean = lookups.iter().sum::<f32>() / lookups.len() as f32;
+    let worst = lookups.iter().map(|e| e.abs()).fold(0.0, f32::max);
+    eprintln!("bilinear lookups a fifth of a texel above the foot: mean {:+.2}%, worst {:.2}%", mean * 100.0, worst * 100.0);
+    assert!(mean.abs() < 0.03 && worst < 0.08, "a line along the wall's foot as the renderer reads it: mean {mean}, worst {worst}");
+}
+
+/// The baked layer's bilinear lookup at world point `p` on the face of node `node` facing
+/// `facing`, as the renderer does it (TEXCOORD_1 through the instance's scale-offset).
+fn lookup(scene: &Scene, baked: &Baked, node: usize, p: Vec3, facing: Vec3) -> f32 {
+    let out = &baked.output;
+    let inst = out.instances.iter().find(|i| i.node == node).unwrap();
+    let n = &scene.nodes[node];
+    let local = n.world.inverse().transform_point3(p);
+    let mesh = n.mesh.unwrap();
+    let prim = &out.primitives[&(mesh, 0)];
+    let uv1 = prim.uv1.as_ref().unwrap();
+    for t in prim.indices.chunks_exact(3) {
+        let v = [0, 1, 2].map(|k| prim.positions[t[k] as usize]);
+        let face = (v[1] - v[0]).cross(v[2] - v[0]);
+        if face.normalize().dot(facing) < 0.99 {
+            continue;
+        }
+        // Barycentric by sub-areas.
+        let area = |a: Vec3, b: Vec3, c: Vec3| (b - a).cross(c - a).dot(face);
+        let total = area(v[0], v[1], v[2]);
+        let l = [area(local, v[1], v[2]) / total, area(v[0], local, v[2]) / total, area(v[0], v[1], local) / total];
+        if l.iter().all(|&x| x >= -1e-6) {
+            let uv = uv1[t[0] as usize] * l[0] + uv1[t[1] as usize] * l[1] + uv1[t[2] as usize] * l[2];
+            let so = inst.scale_offset;
+            let page_uv = uv * Vec2::new(so.x, so.y) + Vec2::new(so.z, so.w);
+            let (w, h) = out.page_sizes[inst.page];
+            let layer = &out.layers.iter().find(|(k, _)| *k == LayerKind::Baked).unwrap().1[inst.page];
+            let (fx, fy) = (page_uv.x * w as f32 - 0.5, page_uv.y * h as f32 - 0.5);
+            let (x0, y0) = (fx.floor().max(0.0) as u32, fy.floor().max(0.0) as u32);
+            let (tx, ty) = (fx - x0 as f32, fy - y0 as f32);
+            let at = |x: u32, y: u32| layer[(y.min(h - 1) * w + x.min(w - 1)) as usize][0];
+            return (at(x0, y0) * (1.0 - tx) + at(x0 + 1, y0) * tx) * (1.0 - ty) + (at(x0, y0 + 1) * (1.0 - tx) + at(x0 + 1, y0 + 1) * tx) * ty;
+        }
+    }
+    panic!("{p} is not on node {node}'s face towards {facing}");
+}
+
 /// Writes each page of the baked layer as a PNG (E/pi scaled so 1 is white, sRGB-ish gamma),
 /// for looking at.
 fn save_pages(baked: &Baked, stem: &str) {
