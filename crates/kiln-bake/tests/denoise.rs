@@ -297,7 +297,13 @@ fn the_foot_of_a_wall_darkens_as_the_closed_form_says_without_a_line() {
     let wall = b.node("wall", Mat4::from_translation(Vec3::new(0.1, 0.5, 0.0)), Some(wall));
     let scene = b.build();
     let tpu = 10.0;
-    let o = BakeOptions { texels_per_unit: Some(tpu), bounces: 0, world_map: None, sky: Some(kiln_scene::Sky::uniform(Vec3::ONE)), ..Default::default() };
+    let o = BakeOptions {
+        texels_per_unit: Some(tpu),
+        bounces: 0,
+        world_map: None,
+        sky: Some(kiln_scene::Sky::uniform(Vec3::ONE)),
+        ..Default::default()
+    };
     let baked = bake(&scene, &o, &Silent).unwrap();
     // Floor texels along the middle of the wall, wholly on the open side (x < 0), up to 1.5 m out.
     let texel = 1.0 / tpu;
@@ -327,10 +333,11 @@ fn the_foot_of_a_wall_darkens_as_the_closed_form_says_without_a_line() {
     assert!(foot_mean.abs() < 0.03 && foot_worst < 0.08, "a line along the wall's foot: mean {foot_mean}, worst {foot_worst}");
     // The wall's face towards the open side, its lowest texels included (their points lie on
     // the corner's line: rays from there must not slip under the floor).
-    let face: Vec<(f32, f32, f32)> = texels_where(&scene, &baked, &|node, p, n| node == wall && n.x < -0.99 && p.z.abs() < 1.0 && p.y < 0.5)
-        .into_iter()
-        .map(|t| (t.3.y, t.4, open_share_of_the_wall(t.3)))
-        .collect();
+    let face: Vec<(f32, f32, f32)> =
+        texels_where(&scene, &baked, &|node, p, n| node == wall && n.x < -0.99 && p.z.abs() < 1.0 && p.y < 0.5)
+            .into_iter()
+            .map(|t| (t.3.y, t.4, open_share_of_the_wall(t.3)))
+            .collect();
     let low: Vec<&(f32, f32, f32)> = face.iter().filter(|r| r.0 < 1.5 * texel).collect();
     let worst = |v: &[&(f32, f32, f32)]| v.iter().map(|r| rel(r).abs()).fold(0.0, f32::max);
     let all_face: Vec<&(f32, f32, f32)> = face.iter().collect();
@@ -388,7 +395,8 @@ fn lookup(scene: &Scene, baked: &Baked, node: usize, p: Vec3, facing: Vec3) -> f
             let (x0, y0) = (fx.floor().max(0.0) as u32, fy.floor().max(0.0) as u32);
             let (tx, ty) = (fx - x0 as f32, fy - y0 as f32);
             let at = |x: u32, y: u32| layer[(y.min(h - 1) * w + x.min(w - 1)) as usize][0];
-            return (at(x0, y0) * (1.0 - tx) + at(x0 + 1, y0) * tx) * (1.0 - ty) + (at(x0, y0 + 1) * (1.0 - tx) + at(x0 + 1, y0 + 1) * tx) * ty;
+            return (at(x0, y0) * (1.0 - tx) + at(x0 + 1, y0) * tx) * (1.0 - ty)
+                + (at(x0, y0 + 1) * (1.0 - tx) + at(x0 + 1, y0 + 1) * tx) * ty;
         }
     }
     panic!("{p} is not on node {node}'s face towards {facing}");
@@ -409,7 +417,6 @@ fn save_pages(baked: &Baked, stem: &str) {
         img.save(format!("{stem}-page{p}.png")).unwrap();
     }
 }
-
 
 /// The figures of the README's table: each `--quality` on the window room against the
 /// converged bake (run with `--ignored --nocapture`, in release).

@@ -137,7 +137,12 @@ impl Quality {
 
     /// `o` with this preset's sampling.
     pub fn apply(self, o: BakeOptions) -> BakeOptions {
-        BakeOptions { indirect_samples: self.min_samples(), max_indirect_samples: self.max_samples(), target_error: self.target_error(), ..o }
+        BakeOptions {
+            indirect_samples: self.min_samples(),
+            max_indirect_samples: self.max_samples(),
+            target_error: self.target_error(),
+            ..o
+        }
     }
 }
 
