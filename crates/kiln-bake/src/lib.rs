@@ -23,7 +23,8 @@ pub mod texel;
 pub mod uv;
 
 pub use bake::{
-    bake, dilate, BakeOptions, BakeStats, Baked, Progress, Quality, Silent, AUTO_TEXELS, BYTES_PER_TEXEL, DEFAULT_MAX_TEXELS, MAX_PAGES,
+    bake, dilate, BakeOptions, BakeStats, Baked, PageReport, Progress, Quality, Silent, AUTO_TEXELS, BYTES_PER_TEXEL, DEFAULT_MAX_TEXELS,
+    MAX_PAGES,
 };
 pub use error::BakeError;
 pub use light::{cosine_direction, BakeLight};

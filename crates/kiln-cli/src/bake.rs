@@ -85,6 +85,11 @@ pub struct BakeArgs {
     /// Also write every layer as linear float images (PFM) into this folder
     #[arg(long)]
     pub dump: Option<PathBuf>,
+    /// Also write pictures of the bake into this folder: each page with its charts outlined,
+    /// a texel-density map, the texels found inside geometry, and report.md (charts,
+    /// utilisation, texel-size spread, rays per texel, seconds per stage)
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
     /// Refuse, before baking, a bake that would light more lightmap texels than this (each
     /// takes about 1 KB of memory while baking: the default is about 1.5 GB)
     #[arg(long, default_value_t = kiln_bake::DEFAULT_MAX_TEXELS, value_parser = clap::value_parser!(u64).range(1..))]
@@ -257,6 +262,9 @@ pub fn run(a: BakeArgs) -> anyhow::Result<()> {
         .map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
     if let Some(dir) = &a.dump {
         dump_layers(dir, &baked.output)?;
+    }
+    if let Some(dir) = &a.report {
+        crate::bake_report::write_report(dir, &baked)?;
     }
     output::write_atomically(&a.output, &bytes)?;
     let s = &baked.stats;

@@ -4,6 +4,7 @@
 
 mod args;
 mod bake;
+mod bake_report;
 mod bench;
 mod demo;
 mod info;

@@ -324,6 +324,34 @@ fn quality_presets_and_target_error_set_the_rays_per_texel() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+#[test]
+fn report_writes_pictures_of_each_page_and_a_table() {
+    let dir = scratch("bake-report");
+    let input = room(&dir, "room", &[("lamp", 8.0, None, Vec3::new(1.5, 2.0, 1.0))]);
+    let report = dir.join("report");
+    let mut args = SMALL.to_vec();
+    args.extend(["--report", st(&report)]);
+    bake(&input, &dir.join("out.glb"), &args);
+    let pages = load(&dir.join("out.glb")).baked.unwrap().page_sizes;
+    for p in 0..pages.len() {
+        for kind in ["lightmap", "density", "inside"] {
+            let path = report.join(format!("page{p}-{kind}.png"));
+            let img = image::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert_eq!((img.width(), img.height()), pages[p], "{}", path.display());
+        }
+    }
+    let md = std::fs::read_to_string(report.join("report.md")).unwrap();
+    eprintln!("{md}");
+    for needle in ["| page | size | charts |", "utilisation", "inside geometry", "| bounce 1 |", "| bounces |"] {
+        assert!(md.contains(needle), "report.md lacks {needle:?}:\n{md}");
+    }
+    // The floor runs under the box: some of its texels lie inside it.
+    let row = md.lines().find(|l| l.starts_with("| 0 |")).unwrap();
+    let inside: u32 = row.split('|').nth(6).unwrap().trim().parse().unwrap();
+    assert!(inside > 0, "{row}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 // ---------------------------------------------------------------------------------------------
 // 2. Interruption
 

@@ -48,7 +48,7 @@ pub(super) fn assemble(ctx: &BakeCtx, jobs: &[TexelJob], lighting: Lighting, sta
     let light_modes = BakeLight::all(ctx.scene, o.light_mode).iter().map(|l| l.mode).collect();
     let output =
         BakeOutput { page_sizes: sizes.clone(), layers, instances: instances(ctx), primitives, world_maps, light_modes, sky: ctx.sky };
-    Baked { output, stats }
+    Baked { output, stats, pages: Vec::new() }
 }
 
 /// Each placed instance's page and the scale-offset from its TEXCOORD_1 to page UVs.

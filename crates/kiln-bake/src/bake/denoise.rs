@@ -118,6 +118,11 @@ impl Guides {
         g
     }
 
+    /// Per job, the world size of a texel's side there.
+    pub fn texel_sizes(&self) -> &[f32] {
+        &self.texel
+    }
+
     /// The job at `(dx, dy)` from job `i` on its page.
     fn neighbour(&self, i: usize, dx: i32, dy: i32) -> Option<usize> {
         let (page, jx, jy) = self.cell[i];

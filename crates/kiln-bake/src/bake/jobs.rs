@@ -15,6 +15,8 @@ pub(super) struct TexelJob {
     pub y: u32,
     /// (position, unit normal, weight); the weights sum to 1.
     pub points: Vec<(Vec3, Vec3, f32)>,
+    /// Whether some of its points lay inside geometry and were moved out.
+    pub pushed: bool,
 }
 
 /// The scene rays see: static geometry only, with the layouts' primitives (the same
@@ -49,7 +51,7 @@ pub(super) fn texel_jobs(ctx: &BakeCtx) -> Vec<TexelJob> {
                     .iter()
                     .map(|s| (p.world.transform_point3(s.position), (normal_matrix * s.normal).normalize_or_zero(), s.weight))
                     .collect();
-                jobs.push(TexelJob { page: p.page, x: p.x + tx, y: p.y + ty, points });
+                jobs.push(TexelJob { page: p.page, x: p.x + tx, y: p.y + ty, points, pushed: false });
             }
         }
     }
@@ -57,7 +59,9 @@ pub(super) fn texel_jobs(ctx: &BakeCtx) -> Vec<TexelJob> {
     jobs.par_iter_mut().for_each(|job| {
         let mut n = 0;
         for pt in &mut job.points {
-            pt.0 = push_out_of_geometry(ctx, pt.0, pt.1, texel_size, &mut n);
+            let q = push_out_of_geometry(ctx, pt.0, pt.1, texel_size, &mut n);
+            job.pushed |= q != pt.0;
+            pt.0 = q;
         }
         ctx.count_rays(n);
     });

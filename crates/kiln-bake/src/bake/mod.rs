@@ -216,6 +216,24 @@ pub struct Baked {
     pub output: BakeOutput,
     /// Counts and time.
     pub stats: BakeStats,
+    /// Per page, what `kiln bake --report` draws.
+    pub pages: Vec<PageReport>,
+}
+
+/// One page as the bake saw it, for pictures of the bake.
+#[derive(Clone, Debug, Default)]
+pub struct PageReport {
+    /// Texels across.
+    pub width: u32,
+    /// Texels down.
+    pub height: u32,
+    /// Texels some static surface covers (the rest is padding and free space).
+    pub covered: Vec<bool>,
+    /// Covered texels some of whose surface points lay inside geometry and were moved out.
+    pub inside: Vec<bool>,
+    /// The world size of a covered texel's side (0 elsewhere), from its neighbours on the
+    /// same surface.
+    pub texel_size: Vec<f32>,
 }
 
 /// Per page, linear RGB per texel (row-major, row 0 at the top).
@@ -369,6 +387,7 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
     let bounce_samples = bounce::bounces(&ctx, &jobs, guides.as_ref(), &mut lighting)?;
     lap("bounces");
     let mut baked = assemble::assemble(&ctx, &jobs, lighting, started);
+    baked.pages = page_reports(&ctx, &jobs, guides.as_ref());
     seams::stitch(&ctx, &mut baked.output.layers);
     lap("assemble");
     let mut soft = Vec::new();
@@ -380,4 +399,28 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
     baked.stats.stage_seconds = stage_seconds;
     baked.stats.seconds = started.elapsed().as_secs_f64();
     Ok(baked)
+}
+
+/// What `--report` draws of each page: coverage, texels found inside geometry, texel sizes.
+fn page_reports(ctx: &BakeCtx, jobs: &[jobs::TexelJob], guides: Option<&denoise::Guides>) -> Vec<PageReport> {
+    let mut pages: Vec<PageReport> = ctx
+        .page_sizes
+        .iter()
+        .map(|&(w, h)| {
+            let n = (w * h) as usize;
+            PageReport { width: w, height: h, covered: vec![false; n], inside: vec![false; n], texel_size: vec![0.0; n] }
+        })
+        .collect();
+    let sizes = match guides {
+        Some(g) => g.texel_sizes().to_vec(),
+        None => vec![1.0 / ctx.texels_per_unit; jobs.len()],
+    };
+    for (j, size) in jobs.iter().zip(sizes) {
+        let page = &mut pages[j.page];
+        let i = (j.y * page.width + j.x) as usize;
+        page.covered[i] = true;
+        page.inside[i] = j.pushed;
+        page.texel_size[i] = size;
+    }
+    pages
 }
