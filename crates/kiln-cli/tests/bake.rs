@@ -333,11 +333,11 @@ fn report_writes_pictures_of_each_page_and_a_table() {
     args.extend(["--report", st(&report)]);
     bake(&input, &dir.join("out.glb"), &args);
     let pages = load(&dir.join("out.glb")).baked.unwrap().page_sizes;
-    for p in 0..pages.len() {
+    for (p, &size) in pages.iter().enumerate() {
         for kind in ["lightmap", "density", "inside"] {
             let path = report.join(format!("page{p}-{kind}.png"));
             let img = image::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            assert_eq!((img.width(), img.height()), pages[p], "{}", path.display());
+            assert_eq!((img.width(), img.height()), size, "{}", path.display());
         }
     }
     let md = std::fs::read_to_string(report.join("report.md")).unwrap();
