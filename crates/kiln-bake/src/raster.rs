@@ -49,7 +49,8 @@ impl TexelSamples {
 /// the texel centre); grid points a triangle owns (inside, or on an edge it owns, so a point
 /// on a shared edge counts once) become samples. A triangle that touches the texel but owns
 /// none of its grid points contributes one sample instead: its point closest to the texel
-/// centre among those inside the texel. Each sample counts as one, and every texel's
+/// centre among those inside the texel, moved a quarter of a grid step towards the
+/// triangle's centroid (off its edge). Each sample counts as one, and every texel's
 /// weights are then normalised to sum to 1, so triangles share a texel by how much of it
 /// they cover.
 ///
@@ -82,9 +83,18 @@ pub fn rasterize_texels(layout: &Layout, supersample: u32) -> TexelSamples {
                 }
             }
             if cell.len() == before {
-                // Touching but owning no grid point: one sample where it is nearest.
+                // Touching but owning no grid point: one sample where it is nearest, moved a
+                // quarter of a grid step into the triangle. Such a point lies on the
+                // triangle's edge, often on an inner corner's line (a wall's foot on the
+                // floor), where its rays would start on the other surface's plane and whether
+                // they hit it would be down to rounding: a dark or bright texel that bilinear
+                // lookups show as a line along the corner.
                 let q = tri.closest_in_texel(x, y);
-                cell.push(surface.sample(t as u32, tri.barycentric(q)));
+                let b = tri.barycentric(q);
+                let centroid = tri.centroid();
+                let len = (centroid - q).length();
+                let d = if len > 0.0 { (0.25 * step / len).min(0.5) } else { 0.0 };
+                cell.push(surface.sample(t as u32, b.map(|b| b * (1.0 - d) + d / 3.0)));
             }
         }
     }
@@ -194,9 +204,11 @@ mod tests {
                 let cell = samples.at(x, 0);
                 assert!(!cell.is_empty(), "texel ({x}, 0) missed at supersample {s}");
                 for sample in cell {
-                    // The sample lies in the texel (closest point inside it) and on the sliver.
+                    // The sample lies in the texel (closest point inside it, then a quarter
+                    // grid step off the edge) and on the sliver.
                     let uv = Vec2::new(sample.position.x, sample.position.z);
-                    assert!(uv.x >= x as f32 - 1e-4 && uv.x <= x as f32 + 1.0 + 1e-4, "{uv} outside texel {x}");
+                    let off = 0.25 / s as f32 + 1e-4;
+                    assert!(uv.x >= x as f32 - off && uv.x <= x as f32 + 1.0 + off, "{uv} outside texel {x}");
                     assert!((0.2 - 1e-4..=0.35 + 1e-4).contains(&uv.y), "{uv}");
                 }
             }
@@ -213,8 +225,14 @@ mod tests {
         for (x, y, want) in [(1, 1, Vec3::new(2.0, 1.0, 2.0)), (2, 1, Vec3::new(2.5, 1.0, 2.0)), (1, 2, Vec3::new(2.0, 1.0, 2.5))] {
             let cell = samples.at(x, y);
             assert_eq!(cell.len(), 1, "texel ({x}, {y})");
-            // The point of the triangle in the texel nearest its centre.
-            assert!((cell[0].position - want).length() < 1e-5, "{:?}", cell[0].position);
+            // The point of the triangle in the texel nearest its centre, moved up to a quarter
+            // grid step (0.125 texel) towards the centroid (3, 3): into the triangle, off its
+            // edge.
+            let p = cell[0].position;
+            let moved = p - want;
+            assert!(moved.length() > 0.05 && moved.length() <= 0.125 + 1e-5, "{p:?}");
+            assert!(moved.normalize().dot((Vec3::new(3.0, 1.0, 3.0) - want).normalize()) > 0.999, "{p:?}");
+            assert!(p.x > 2.0 && p.z > 2.0, "{p:?} on the triangle's edge");
         }
         assert!(samples.at(0, 0).is_empty() && samples.at(0, 1).is_empty());
         // An edge lying exactly on the texel line x = 5 touches column 5 too.

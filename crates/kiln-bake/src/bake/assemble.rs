@@ -42,12 +42,13 @@ pub(super) fn assemble(ctx: &BakeCtx, jobs: &[TexelJob], lighting: Lighting, sta
         rays: ctx.rays.load(Ordering::Relaxed),
         pages: sizes.len(),
         seconds: started.elapsed().as_secs_f64(),
+        ..Default::default()
     };
     // Every light, dynamic ones too: the renderer must know what the bake did with each.
     let light_modes = BakeLight::all(ctx.scene, o.light_mode).iter().map(|l| l.mode).collect();
     let output =
         BakeOutput { page_sizes: sizes.clone(), layers, instances: instances(ctx), primitives, world_maps, light_modes, sky: ctx.sky };
-    Baked { output, stats }
+    Baked { output, stats, pages: Vec::new() }
 }
 
 /// Each placed instance's page and the scale-offset from its TEXCOORD_1 to page UVs.
