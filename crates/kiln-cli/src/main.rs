@@ -53,7 +53,9 @@ fn main() {
     };
     if let Err(e) = result {
         // One line with the cause first; any detail (shader logs) follows on later lines.
-        let mut chain = e.chain().map(|c| c.to_string()).collect::<Vec<_>>();
+        // A cause's own text may hold line breaks (the JPEG decoder's does): they would split
+        // the one line.
+        let mut chain = e.chain().map(|c| c.to_string().replace(['\n', '\r'], " ").trim().to_string()).collect::<Vec<_>>();
         chain.dedup();
         eprintln!("kiln: error: {}", chain.join(": "));
         if let Some(details) = e.downcast_ref::<kiln_render::RenderError>().and_then(|r| match r {

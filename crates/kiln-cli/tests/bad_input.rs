@@ -527,7 +527,7 @@ skin_refused! {
     joint_index_past_joint_count: |d, p| d.bin[p.joints + 8] = 5, ["--time", "0.5"], "names joint 5, past the 2 joints";
     fewer_inverse_bind_matrices_than_joints: |d, _| d.json["accessors"][5]["count"] = json!(1), ["--time", "0.5"], "only 1 inverse bind matrices";
     skin_without_joints: |d, _| d.json["skins"][0]["joints"] = json!([]), [], "joints";
-    keyframe_times_decrease: |d, p| put(&mut d.bin, p.times, &2f32.to_le_bytes()), ["--time", "0.5"], "keyframe times decrease";
+    keyframe_times_decrease: |d, p| put(&mut d.bin, p.times, &2f32.to_le_bytes()), ["--time", "0.5"], "keyframe times must be strictly increasing";
     nan_keyframe_time: |d, p| put(&mut d.bin, p.times + 4, &f32::NAN.to_le_bytes()), ["--time", "0.5"], "NaN";
     nan_rotation_value: |d, p| put(&mut d.bin, p.rotations + 20, &f32::NAN.to_le_bytes()), ["--time", "0.5"], "NaN";
     too_few_output_values: |d, _| d.json["accessors"][7]["count"] = json!(1), ["--time", "0.5"], "2 keyframes need 2 values";

@@ -166,12 +166,21 @@ pub(crate) fn read_floats(acc: &gltf::Accessor, buffers: &[Vec<u8>]) -> Result<(
         let vals = sparse.values();
         let vbytes = view_bytes(&vals.view(), buffers)?;
         check_span("sparse values", vals.offset(), elem, elem, k, vbytes.len())?;
+        let mut previous = None;
         for s in 0..k {
             let at = idx.offset() + s * isz;
             let target = decode_index(&ibytes[at..at + isz], its).unwrap() as usize;
             if target >= count {
                 return Err(format!("accessor {}: sparse index {target} is past its count {count}", acc.index()));
             }
+            if previous.is_some_and(|p| target <= p) {
+                return Err(format!(
+                    "accessor {}: sparse indices must be strictly increasing, but {target} follows {}",
+                    acc.index(),
+                    previous.unwrap_or(0)
+                ));
+            }
+            previous = Some(target);
             let e = &vbytes[vals.offset() + s * elem..];
             for c in 0..n {
                 out[target * n + c] = decode_component(&e[c * cs..], t, acc.normalized());

@@ -19,7 +19,7 @@ use glam::{Mat3, Mat4, Vec3, Vec4};
 use std::path::{Path, PathBuf};
 
 pub use validate::SUPPORTED_EXTENSIONS;
-use validate::{check_container, check_required_extensions, describe_parse_error, validate};
+use validate::{check_container, check_required_extensions, describe_parse_error, validate, validate_json};
 
 /// The largest coordinate magnitude kiln accepts, in positions and in the scene's world-space
 /// bounds. kiln computes lengths and squared distances in `f32`, which overflow to infinity
@@ -97,9 +97,10 @@ pub fn load_raw_with(path: impl AsRef<Path>, options: &ImportOptions) -> Result<
     let gltf = gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| err(describe_parse_error(e)))?;
     check_required_extensions(&gltf.document).map_err(err)?;
     validate(&gltf.document).map_err(err)?;
+    let json = raw_json(&bytes).map_err(err)?;
+    validate_json(&json).map_err(err)?;
     let importer = Importer::new(&folder_of(path), &ImportOptions { skip_images: true, allowed_dirs: options.allowed_dirs.clone() });
     let buffers = importer.load_buffers(&gltf.document, gltf.blob.as_deref()).map_err(err)?;
-    let json = raw_json(&bytes).map_err(err)?;
     let base = importer.access.base().to_path_buf();
     Ok(RawGltf { root: gltf.document.into_json(), json, buffers, base, access: importer.access })
 }
@@ -133,6 +134,7 @@ impl Importer {
     fn run(&self, bytes: &[u8]) -> Result<Scene, String> {
         check_container(bytes)?;
         let gltf = gltf::Gltf::from_slice_without_validation(bytes).map_err(describe_parse_error)?;
+        let json = raw_json(bytes)?;
         let doc = &gltf.document;
         let mut scene = Scene {
             extensions_used: doc.extensions_used().map(String::from).collect(),
@@ -146,6 +148,7 @@ impl Importer {
             scene.warnings.push(format!("ignoring the optional glTF extension {ext}"));
         }
         validate(doc)?;
+        validate_json(&json)?;
         let buffers = self.load_buffers(doc, gltf.blob.as_deref())?;
         scene.images = if self.skip_images {
             doc.images().map(|i| crate::Image::solid(&format!("image {}", i.index()), [255; 4])).collect()
@@ -182,7 +185,7 @@ impl Importer {
         scene.update_world_transforms();
         check_world(&scene)?;
         if scene.extensions_used.iter().any(|e| e == baked::EXTENSION) {
-            scene.baked = baked::read(&raw_json(bytes)?, &scene, !self.skip_images)?;
+            scene.baked = baked::read(&json, &scene, !self.skip_images)?;
         }
         Ok(scene)
     }
@@ -361,6 +364,14 @@ fn check_acyclic(nodes: &[Node]) -> Result<(), String> {
 fn check_world(scene: &Scene) -> Result<(), String> {
     if let Some(i) = scene.nodes.iter().position(|n| n.in_scene && !n.world.is_finite()) {
         return Err(format!("nodes[{i}]: its world transform is not finite (the transforms of it and its ancestors overflow)"));
+    }
+    if let Some((i, n)) =
+        scene.nodes.iter().enumerate().find(|(_, n)| n.in_scene && n.world.w_axis.truncate().abs().max_element() > MAX_COORDINATE)
+    {
+        return Err(format!(
+            "nodes[{i}]: its world position {} is beyond {MAX_COORDINATE:e}, the largest coordinate kiln accepts",
+            n.world.w_axis.truncate()
+        ));
     }
     let b = scene.bounds();
     if !b.is_empty() {

@@ -16,6 +16,9 @@ pub(super) fn skin(s: &gltf::Skin, buffers: &[Vec<u8>]) -> Result<Skin, String> 
     let inverse_bind = match s.inverse_bind_matrices() {
         None => vec![Mat4::IDENTITY; joints.len()],
         Some(acc) => {
+            if acc.data_type() != gltf::accessor::DataType::F32 {
+                return Err(format!("skin {}: inverseBindMatrices must be FLOAT MAT4, not {:?}", s.index(), acc.data_type()));
+            }
             let (m, n) = read_floats(&acc, buffers).map_err(|e| format!("skin {} inverseBindMatrices: {e}", s.index()))?;
             if n != 16 {
                 return Err(format!("skin {}: inverseBindMatrices must be MAT4", s.index()));
@@ -58,8 +61,11 @@ pub(super) fn animation(a: &gltf::Animation, buffers: &[Vec<u8>]) -> Result<Anim
         if let Some(bad) = times.iter().find(|t| !t.is_finite()) {
             return Err(err(ci, format!("keyframe time {bad} is not finite (NaN in animation data)")));
         }
-        if let Some(i) = (1..times.len()).find(|&i| times[i] < times[i - 1]) {
-            return Err(err(ci, format!("keyframe times decrease ({} after {})", times[i], times[i - 1])));
+        if times[0] < 0.0 {
+            return Err(err(ci, format!("keyframe time {} is negative (glTF requires times >= 0)", times[0])));
+        }
+        if let Some(i) = (1..times.len()).find(|&i| times[i] <= times[i - 1]) {
+            return Err(err(ci, format!("keyframe times must be strictly increasing, but {} follows {}", times[i], times[i - 1])));
         }
         let interpolation = match sampler.interpolation() {
             gltf::animation::Interpolation::Step => Interpolation::Step,
@@ -85,6 +91,17 @@ pub(super) fn animation(a: &gltf::Animation, buffers: &[Vec<u8>]) -> Result<Anim
         }
         if values.iter().any(|v| !v.is_finite()) {
             return Err(err(ci, "its values hold NaN or infinite numbers".into()));
+        }
+        if path == AnimatedPath::Rotation {
+            // Cubic spline tangents may be anything; keyframe values are unit quaternions, and
+            // a zero one normalises to NaN.
+            let value_at = if per_key == 3 { 1 } else { 0 };
+            for (k, key) in values.chunks_exact(4 * per_key).enumerate() {
+                let q = &key[4 * value_at..4 * value_at + 4];
+                if q.iter().map(|x| x * x).sum::<f32>() < 1e-12 {
+                    return Err(err(ci, format!("rotation keyframe {k} is a zero quaternion, not a rotation")));
+                }
+            }
         }
         start = start.min(times[0]);
         end = end.max(*times.last().unwrap());

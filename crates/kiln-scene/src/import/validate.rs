@@ -4,6 +4,7 @@
 
 use gltf::json::validation::Checked;
 use gltf::json::Root;
+use serde_json::Value;
 
 /// Extensions kiln implements. A file that requires any other is refused.
 pub const SUPPORTED_EXTENSIONS: &[&str] =
@@ -34,11 +35,42 @@ pub(super) fn check_container(bytes: &[u8]) -> Result<(), String> {
                 bytes.len()
             ));
         }
-        return Ok(());
+        return check_chunks(bytes);
     }
     let text = bytes.strip_prefix("\u{feff}".as_bytes()).unwrap_or(bytes);
     if text.iter().find(|b| !b.is_ascii_whitespace()) != Some(&b'{') {
         return Err("neither a GLB file (no \"glTF\" magic) nor glTF JSON (no '{'); the file may be corrupted".into());
+    }
+    Ok(())
+}
+
+/// Every GLB chunk, known or not, must fit in the file: the first is JSON, and a chunk whose
+/// length runs past the end means a corrupted or truncated file (the `gltf` crate reads only
+/// the first two and ignores the rest).
+fn check_chunks(bytes: &[u8]) -> Result<(), String> {
+    const JSON: u32 = 0x4E4F_534A;
+    let mut at = 12usize;
+    let mut index = 0;
+    while at < bytes.len() {
+        let word = |i: usize| bytes.get(i..i + 4).map(|w| u32::from_le_bytes([w[0], w[1], w[2], w[3]]));
+        let (Some(length), Some(kind)) = (word(at), word(at + 4)) else {
+            return Err(format!("not a valid GLB file: chunk {index} at byte {at} is cut off inside its 8-byte header"));
+        };
+        if index == 0 && kind != JSON {
+            return Err(format!("not a valid GLB file: the first chunk has type 0x{kind:08x}, not JSON"));
+        }
+        let end = at as u64 + 8 + length as u64;
+        if end > bytes.len() as u64 {
+            return Err(format!(
+                "not a valid GLB file: chunk {index} at byte {at} declares {length} bytes, past the end of the {}-byte file",
+                bytes.len()
+            ));
+        }
+        at = end as usize;
+        index += 1;
+    }
+    if index == 0 {
+        return Err("not a valid GLB file: it has no JSON chunk".into());
     }
     Ok(())
 }
@@ -72,6 +104,7 @@ pub(super) fn validate(doc: &gltf::Document) -> Result<(), String> {
     check_animations(root)?;
     check_images(root)?;
     check_cameras(root)?;
+    check_accessors(root)?;
     let mut root = root.clone();
     root.extensions_required.clear();
     let mut errors = Vec::new();
@@ -179,6 +212,247 @@ fn check_cameras(root: &Root) -> Result<(), String> {
         };
         if let Some(field) = missing {
             return Err(format!("cameras[{i}].{field}: missing (its type is {field})"));
+        }
+    }
+    Ok(())
+}
+
+/// Fields whose value is an index into a document array or a GL enum: `gltf-json` reads them
+/// as `u32` and wraps larger numbers silently (`"mesh": 4294967296` became mesh 0, `"mode":
+/// 4294967300` became TRIANGLES).
+const INDEX_KEYS: &[&str] = &[
+    "scene",
+    "mesh",
+    "skin",
+    "camera",
+    "material",
+    "indices",
+    "bufferView",
+    "buffer",
+    "sampler",
+    "source",
+    "index",
+    "input",
+    "output",
+    "light",
+    "skeleton",
+    "inverseBindMatrices",
+    "node",
+    "mode",
+    "componentType",
+    "texCoord",
+    "byteStride",
+    "target",
+    "magFilter",
+    "minFilter",
+    "wrapS",
+    "wrapT",
+];
+/// Arrays of indices, and objects whose values are indices.
+const INDEX_LIST_KEYS: &[&str] = &["children", "joints", "nodes", "attributes"];
+
+fn too_big(v: &Value) -> bool {
+    v.as_u64().is_some_and(|n| n > u32::MAX as u64)
+        || (v.is_number() && !v.is_u64() && !v.is_i64() && v.as_f64().is_some_and(|f| f.fract() == 0.0 && f.abs() > u32::MAX as f64))
+}
+
+/// Walks the document (not `extras`, nor the KILN_lightmaps extension, whose numbers are its
+/// own) for index fields past `u32`.
+fn check_index_sizes(v: &Value, path: &mut String) -> Result<(), String> {
+    match v {
+        Value::Object(map) => {
+            for (k, child) in map {
+                if k == "extras" || k == "KILN_lightmaps" {
+                    continue;
+                }
+                let len = path.len();
+                path.push_str(&format!(".{k}"));
+                if INDEX_KEYS.contains(&k.as_str()) && too_big(child) {
+                    return Err(format!("{}: {child} is far past any index or enum value glTF allows", &path[1..]));
+                }
+                if INDEX_LIST_KEYS.contains(&k.as_str()) {
+                    let items: Vec<&Value> = match child {
+                        Value::Array(a) => a.iter().collect(),
+                        Value::Object(o) => o.values().collect(),
+                        _ => Vec::new(),
+                    };
+                    if let Some(big) = items.into_iter().find(|i| too_big(i)) {
+                        return Err(format!("{}: {big} is far past any index glTF allows", &path[1..]));
+                    }
+                }
+                check_index_sizes(child, path)?;
+                path.truncate(len);
+            }
+        }
+        Value::Array(a) => {
+            for (i, child) in a.iter().enumerate() {
+                let len = path.len();
+                path.push_str(&format!("[{i}]"));
+                check_index_sizes(child, path)?;
+                path.truncate(len);
+            }
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
+/// A JSON number as the `f32` kiln computes with (1e39 is a valid JSON number but an infinite
+/// `f32`).
+fn number(v: &Value) -> Option<f32> {
+    v.as_f64().map(|x| x as f32)
+}
+
+/// A number at `at` must be finite and within `[lo, hi]`; a non-number is left to the schema
+/// check.
+fn in_range(v: &Value, at: &str, lo: f32, hi: f32) -> Result<(), String> {
+    match number(v) {
+        Some(x) if !x.is_finite() => Err(format!("{at}: {v} is not a finite 32-bit number")),
+        Some(x) if x < lo || x > hi => {
+            let range = if hi == f32::MAX { format!("at least {lo}") } else { format!("within [{lo}, {hi}]") };
+            Err(format!("{at}: {v}, but glTF requires a value {range}"))
+        }
+        _ => Ok(()),
+    }
+}
+
+fn each_in_range(v: &Value, at: &str, lo: f32, hi: f32) -> Result<(), String> {
+    match v.as_array() {
+        Some(a) => a.iter().enumerate().try_for_each(|(i, x)| in_range(x, &format!("{at}[{i}]"), lo, hi)),
+        None => Ok(()),
+    }
+}
+
+/// A textureInfo's KHR_texture_transform must be finite.
+fn check_texture_info(info: &Value, at: &str) -> Result<(), String> {
+    if let Some(t) = info.pointer("/extensions/KHR_texture_transform") {
+        let at = format!("{at}.extensions.KHR_texture_transform");
+        each_in_range(&t["offset"], &format!("{at}.offset"), f32::MIN, f32::MAX)?;
+        each_in_range(&t["scale"], &format!("{at}.scale"), f32::MIN, f32::MAX)?;
+        in_range(&t["rotation"], &format!("{at}.rotation"), f32::MIN, f32::MAX)?;
+    }
+    Ok(())
+}
+
+/// What the schema bounds and `gltf-json` does not check, on the document as JSON: index fields
+/// past `u32`, material factors, light colours and intensities, node transforms.
+pub(super) fn validate_json(v: &Value) -> Result<(), String> {
+    check_index_sizes(v, &mut String::new())?;
+    let list = |k: &str| v.get(k).and_then(Value::as_array).map(Vec::as_slice).unwrap_or(&[]);
+    for (i, m) in list("materials").iter().enumerate() {
+        let at = format!("materials[{i}]");
+        let pbr = &m["pbrMetallicRoughness"];
+        each_in_range(&pbr["baseColorFactor"], &format!("{at}.pbrMetallicRoughness.baseColorFactor"), 0.0, 1.0)?;
+        in_range(&pbr["metallicFactor"], &format!("{at}.pbrMetallicRoughness.metallicFactor"), 0.0, 1.0)?;
+        in_range(&pbr["roughnessFactor"], &format!("{at}.pbrMetallicRoughness.roughnessFactor"), 0.0, 1.0)?;
+        each_in_range(&m["emissiveFactor"], &format!("{at}.emissiveFactor"), 0.0, 1.0)?;
+        in_range(&m["alphaCutoff"], &format!("{at}.alphaCutoff"), 0.0, f32::MAX)?;
+        in_range(&m["occlusionTexture"]["strength"], &format!("{at}.occlusionTexture.strength"), 0.0, 1.0)?;
+        in_range(&m["normalTexture"]["scale"], &format!("{at}.normalTexture.scale"), f32::MIN, f32::MAX)?;
+        if let Some(s) = m.pointer("/extensions/KHR_materials_emissive_strength/emissiveStrength") {
+            in_range(s, &format!("{at}.extensions.KHR_materials_emissive_strength.emissiveStrength"), 0.0, f32::MAX)?;
+        }
+        for (field, info) in [
+            ("pbrMetallicRoughness.baseColorTexture", &pbr["baseColorTexture"]),
+            ("pbrMetallicRoughness.metallicRoughnessTexture", &pbr["metallicRoughnessTexture"]),
+            ("normalTexture", &m["normalTexture"]),
+            ("occlusionTexture", &m["occlusionTexture"]),
+            ("emissiveTexture", &m["emissiveTexture"]),
+        ] {
+            check_texture_info(info, &format!("{at}.{field}"))?;
+        }
+    }
+    let lights = v.pointer("/extensions/KHR_lights_punctual/lights").and_then(Value::as_array).map(Vec::as_slice).unwrap_or(&[]);
+    for (i, l) in lights.iter().enumerate() {
+        let at = format!("extensions.KHR_lights_punctual.lights[{i}]");
+        each_in_range(&l["color"], &format!("{at}.color"), 0.0, 1.0)?;
+        in_range(&l["intensity"], &format!("{at}.intensity"), 0.0, f32::MAX)?;
+    }
+    for (i, n) in list("nodes").iter().enumerate() {
+        let at = format!("nodes[{i}]");
+        if n.get("matrix").is_some() {
+            if let Some(k) = ["translation", "rotation", "scale"].into_iter().find(|k| n.get(*k).is_some()) {
+                return Err(format!("{at}: it has both a matrix and a {k} (glTF allows a matrix or TRS properties, not both)"));
+            }
+        }
+        for k in ["translation", "rotation", "scale", "matrix"] {
+            each_in_range(&n[k], &format!("{at}.{k}"), f32::MIN, f32::MAX)?;
+        }
+        if let Some(q) = n["rotation"].as_array().filter(|q| q.len() == 4) {
+            let len = q.iter().filter_map(number).map(|x| x * x).sum::<f32>().sqrt();
+            if (len - 1.0).abs() > 1e-2 {
+                return Err(format!("{at}.rotation: {}, a quaternion of length {len}; glTF requires a unit quaternion", n["rotation"]));
+            }
+        }
+    }
+    for (i, a) in list("animations").iter().enumerate() {
+        for k in ["channels", "samplers"] {
+            if a[k].as_array().is_some_and(Vec::is_empty) {
+                return Err(format!("animations[{i}].{k}: empty (glTF requires at least one)"));
+            }
+        }
+    }
+    let strings = |k: &str| list(k).iter().filter_map(Value::as_str).collect::<Vec<_>>();
+    let used = strings("extensionsUsed");
+    if let Some(r) = strings("extensionsRequired").into_iter().find(|r| !used.contains(r)) {
+        return Err(format!("extensionsRequired: {r} is not listed in extensionsUsed (glTF requires every required extension there too)"));
+    }
+    Ok(())
+}
+
+/// Accessors and views: counts of at least one, offsets aligned to the component size (glTF:
+/// `byteOffset` and `bufferView.byteOffset + byteOffset` are multiples of it), strides that are
+/// multiples of 4, and only buffer 0 in the GLB binary chunk.
+fn check_accessors(root: &Root) -> Result<(), String> {
+    for (i, b) in root.buffers.iter().enumerate() {
+        if i > 0 && b.uri.is_none() {
+            return Err(format!("buffers[{i}]: it has no uri; only buffers[0] may refer to the GLB binary chunk"));
+        }
+        if b.byte_length.0 == 0 {
+            return Err(format!("buffers[{i}].byteLength: 0 (glTF requires at least 1)"));
+        }
+    }
+    for (i, v) in root.buffer_views.iter().enumerate() {
+        if v.byte_length.0 == 0 {
+            return Err(format!("bufferViews[{i}].byteLength: 0 (glTF requires at least 1)"));
+        }
+        if let Some(s) = v.byte_stride {
+            if !s.0.is_multiple_of(4) {
+                return Err(format!("bufferViews[{i}].byteStride: {} is not a multiple of 4", s.0));
+            }
+        }
+    }
+    for (i, a) in root.accessors.iter().enumerate() {
+        if a.count.0 == 0 {
+            return Err(format!("accessors[{i}].count: 0 (glTF requires at least 1)"));
+        }
+        let size = match a.component_type {
+            Checked::Valid(t) => {
+                use gltf::json::accessor::ComponentType::*;
+                match t.0 {
+                    I8 | U8 => 1u64,
+                    I16 | U16 => 2,
+                    U32 | F32 => 4,
+                }
+            }
+            Checked::Invalid => continue,
+        };
+        let offset = a.byte_offset.map_or(0, |o| o.0);
+        if !offset.is_multiple_of(size) {
+            return Err(format!("accessors[{i}].byteOffset: {offset} is not a multiple of its component size ({size} bytes)"));
+        }
+        if let Some(view) = a.buffer_view.and_then(|v| root.buffer_views.get(v.value())) {
+            let total = view.byte_offset.map_or(0, |o| o.0).wrapping_add(offset);
+            if !total.is_multiple_of(size) {
+                return Err(format!(
+                    "accessors[{i}]: it starts {total} bytes into its buffer, not a multiple of its component size ({size} bytes)"
+                ));
+            }
+        }
+        if let Some(s) = &a.sparse {
+            if s.count.0 == 0 {
+                return Err(format!("accessors[{i}].sparse.count: 0 (glTF requires at least 1)"));
+            }
         }
     }
     Ok(())
