@@ -41,6 +41,7 @@ mod assets;
 mod camera;
 mod cast;
 mod compare;
+pub mod hostile;
 
 pub use assets::{asset, assets_dir};
 pub use camera::{look_at_basis, pixel_ndc, CameraRay, OracleCamera, OracleOrthoCamera};
