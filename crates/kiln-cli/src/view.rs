@@ -172,7 +172,13 @@ impl Viewer {
         }
         let gl = std::rc::Rc::new(gl);
         let caps = Capabilities::query(&gl, Capabilities::minimums_requested());
-        let renderer = Renderer::new(gl, caps);
+        let mut renderer = Renderer::new(gl, caps);
+        // SAFETY: the loader is the current context's display's own.
+        renderer.debug_output = unsafe {
+            kiln_gl::DebugOutput::load(&renderer.caps.extensions, |name| {
+                std::ffi::CString::new(name).map_or(std::ptr::null(), |c| display.get_proc_address(&c))
+            })
+        };
         let scene_gpu = renderer.upload(&self.scene)?;
         println!("kiln view: {} ({})", renderer.caps.renderer, renderer.caps.version);
         println!("{KEYS}");

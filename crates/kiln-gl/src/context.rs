@@ -50,6 +50,12 @@ impl HeadlessContext {
         Err(GlError::NoContext(format!("{}; {INSTALL_HINT}", reasons.join("; "))))
     }
 
+    /// The address of the GL or EGL entry point `name` (null when the driver lacks it), for
+    /// loaders beyond glow's (see [`crate::DebugOutput::enable`]).
+    pub fn proc_address(&self, name: &str) -> *const std::ffi::c_void {
+        self.egl.get_proc_address(name).map_or(std::ptr::null(), |f| f as *const _)
+    }
+
     /// The GL function table; resources clone it to keep the context alive.
     pub fn gl(&self) -> &Gl {
         &self.gl

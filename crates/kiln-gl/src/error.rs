@@ -36,15 +36,18 @@ pub enum GlError {
     /// A GL object (buffer, texture) could not be created, or its data did not fit it.
     #[error("could not create a GL object: {0}")]
     Object(String),
-    /// `glGetError` reported a fault after `during` (`--gl-debug` checks after every step).
-    #[error("GL error {code} ({name}) after {during}")]
+    /// `glGetError` (or the KHR_debug log) reported a fault after `during` (`--gl-debug`
+    /// checks after every step).
+    #[error("GL error {code:#06x} ({name}) after {during}{}", .message.as_deref().map(|m| format!(": {m}")).unwrap_or_default())]
     Fault {
         /// What kiln had just done.
         during: String,
-        /// The error code.
+        /// The error code (0 when only the KHR_debug log reported it).
         code: u32,
         /// Its GL name.
         name: &'static str,
+        /// The driver's own words, from the KHR_debug message log where the context has it.
+        message: Option<String>,
     },
 }
 
@@ -74,7 +77,7 @@ pub fn check_errors(gl: &glow::Context, during: impl FnOnce() -> String) -> Resu
                 glow::OUT_OF_MEMORY => "GL_OUT_OF_MEMORY",
                 _ => "unknown",
             };
-            Err(GlError::Fault { during: during(), code, name })
+            Err(GlError::Fault { during: during(), code, name, message: None })
         }
     }
 }

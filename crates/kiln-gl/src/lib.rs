@@ -14,6 +14,7 @@
 mod buffer;
 mod caps;
 mod context;
+mod debug;
 mod error;
 mod program;
 mod state;
@@ -23,6 +24,7 @@ mod texture;
 pub use buffer::Buffer;
 pub use caps::Capabilities;
 pub use context::HeadlessContext;
+pub use debug::{check_step, DebugMessage, DebugOutput};
 pub use error::{check_errors, GlError};
 pub use glow;
 pub use program::{compose_source, Program, ShaderStage};

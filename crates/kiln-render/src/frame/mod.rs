@@ -57,6 +57,9 @@ pub struct Renderer {
     pub warnings: Vec<String>,
     /// What the last frame did.
     pub stats: FrameStats,
+    /// The context's KHR_debug message log, where it has one: read after every step of a
+    /// frame with `gl_debug` (enabled on the first such frame).
+    pub debug_output: Option<kiln_gl::DebugOutput>,
 }
 
 impl Renderer {
@@ -76,6 +79,7 @@ impl Renderer {
             targets: Targets::default(),
             warnings: Vec::new(),
             stats: FrameStats::default(),
+            debug_output: None,
         }
     }
 
@@ -84,7 +88,9 @@ impl Renderer {
     pub fn headless() -> Result<(HeadlessContext, Self), RenderError> {
         let ctx = HeadlessContext::new()?;
         let caps = Capabilities::query(ctx.gl(), Capabilities::minimums_requested());
-        let r = Self::new(ctx.gl().clone(), caps);
+        let mut r = Self::new(ctx.gl().clone(), caps);
+        // SAFETY: the loader is this context's own eglGetProcAddress.
+        r.debug_output = unsafe { kiln_gl::DebugOutput::load(&r.caps.extensions, |name| ctx.proc_address(name)) };
         Ok((ctx, r))
     }
 
@@ -155,7 +161,10 @@ impl Renderer {
         // Others (a window's swap, an embedding engine) may have touched GL state.
         self.state.invalidate();
         if frame.gl_debug {
-            kiln_gl::check_errors(&self.gl, || "GL calls made before the frame".into())?;
+            if let Some(d) = self.debug_output.as_mut().filter(|d| !d.enabled()) {
+                d.enable(&self.gl);
+            }
+            self.check_step(|| "GL calls made before the frame".into())?;
         }
         for step in &steps {
             if self.profile {
@@ -173,11 +182,20 @@ impl Renderer {
                 }
             }
             if frame.gl_debug {
-                kiln_gl::check_errors(&self.gl, || format!("frame step {step:?}"))?;
+                self.check_step(|| format!("the {} pass", step.label()))?;
             }
         }
         self.stats.steps = steps.len();
         self.state.apply(&kiln_gl::RenderState::OPAQUE);
+        Ok(())
+    }
+
+    /// `glGetError` and the KHR_debug log after a step: an error fails the frame, naming the
+    /// step and quoting the driver; other driver messages become warnings, once each.
+    fn check_step(&mut self, during: impl Fn() -> String) -> Result<(), RenderError> {
+        for note in kiln_gl::check_step(&self.gl, self.debug_output.as_ref(), during)? {
+            crate::passes::warn_once(&mut self.warnings, note);
+        }
         Ok(())
     }
 
