@@ -1080,6 +1080,25 @@ fn indices_and_modes(c: &mut Corpus) {
     });
     c.tri("indices_normalized", "indices", MayAccept, |d| d.json["accessors"][2]["normalized"] = json!(true));
     c.tri("indices_sharing_the_position_view", "indices", MayAccept, |d| d.json["accessors"][2]["bufferView"] = json!(0));
+    // Tiny files that decode to millions of zero-area triangles (the baker once charted each).
+    c.tri("indices_500000_all_zero", "indices", MayAccept, |d| {
+        let v = append_view(d, &vec![0u8; 1_000_000]);
+        d.json["accessors"][2] = json!({"bufferView": v, "componentType": 5123, "count": 500_000, "type": "SCALAR"});
+    });
+    c.tri("positions_viewless_4194304_no_indices", "indices", MayAccept, |d| {
+        remove(&mut d.json, "/accessors/0/bufferView");
+        remove(&mut d.json, "/meshes/0/primitives/0/indices");
+        remove(&mut d.json, "/meshes/0/primitives/0/attributes/TEXCOORD_0");
+        d.json["accessors"][0]["count"] = json!(1 << 22);
+        d.json["accessors"][0]["sparse"] =
+            json!({"count": 1, "indices": {"bufferView": 2, "componentType": 5123}, "values": {"bufferView": 0}});
+    });
+    c.tri("positions_viewless_past_the_cap", "indices", Reject("implausibly large"), |d| {
+        remove(&mut d.json, "/accessors/0/bufferView");
+        d.json["accessors"][0]["count"] = json!((1 << 22) + 1);
+        d.json["accessors"][0]["sparse"] =
+            json!({"count": 1, "indices": {"bufferView": 2, "componentType": 5123}, "values": {"bufferView": 0}});
+    });
     c.tri("indices_many_degenerate", "indices", MayAccept, |d| {
         let v = append_view(d, &[0u16; 3000].iter().flat_map(|i| i.to_le_bytes()).collect::<Vec<_>>());
         d.json["accessors"][2] = json!({"bufferView": v, "componentType": 5123, "count": 3000, "type": "SCALAR"});

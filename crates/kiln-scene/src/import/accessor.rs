@@ -8,7 +8,7 @@ use gltf::accessor::{DataType, Dimensions};
 
 /// Accessors without a buffer view are all zeros (plus sparse values). Their count is not
 /// backed by any data, so it is capped to keep a hostile count from allocating gigabytes.
-const MAX_UNBACKED_ELEMENTS: usize = 1 << 24;
+const MAX_UNBACKED_ELEMENTS: usize = 1 << 22;
 
 pub(crate) fn components(d: Dimensions) -> Option<usize> {
     Some(match d {

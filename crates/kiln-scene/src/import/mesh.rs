@@ -55,7 +55,14 @@ pub(super) fn primitive(p: &gltf::Primitive, buffers: &[Vec<u8>], warnings: &mut
     if let Some(bad) = raw_indices.iter().find(|&&i| i as usize >= count) {
         return Err(format!("index {bad} is past the vertex count {count}"));
     }
-    let indices = triangulate(mode, &raw_indices, warnings);
+    let mut indices = triangulate(mode, &raw_indices, warnings);
+    let before = indices.len() / 3;
+    drop_degenerate(&positions, &mut indices);
+    if indices.len() / 3 < before {
+        // They cover no pixel and no texel; kept, a few hundred bytes of zeros could make the
+        // baker chart millions of them.
+        warnings.push(format!("dropped {} degenerate (zero-area) triangles of {before}", before - indices.len() / 3));
+    }
 
     let normals = attribute(p, Semantic::Normals, buffers, &[3], count)?.map(|(f, _)| vec3s(&f));
     let tangents = attribute(p, Semantic::Tangents, buffers, &[4], count)?
@@ -115,6 +122,20 @@ pub(crate) fn triangulate(mode: Mode, idx: &[u32], warnings: &mut Vec<String>) -
         }
     }
     out
+}
+
+/// Removes the triangles with no area: two corners the same vertex, or all three on a line.
+fn drop_degenerate(positions: &[Vec3], indices: &mut Vec<u32>) {
+    let mut kept = 0;
+    for t in 0..indices.len() / 3 {
+        let [a, b, c] = [indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]];
+        let [pa, pb, pc] = [positions[a as usize], positions[b as usize], positions[c as usize]];
+        if a != b && b != c && a != c && (pb - pa).cross(pc - pa) != Vec3::ZERO {
+            indices.copy_within(3 * t..3 * t + 3, 3 * kept);
+            kept += 1;
+        }
+    }
+    indices.truncate(3 * kept);
 }
 
 /// glTF: "When normals are not specified, client implementations MUST calculate flat normals."
