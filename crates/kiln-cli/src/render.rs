@@ -367,12 +367,16 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     output::write_png(&a.output, a.size.0, a.size.1, &pixels)
 }
 
-/// Refuses a `--size` past the GPU's largest render target before anything is drawn.
+/// Refuses a `--size` past the GPU's largest render target before anything is drawn: the
+/// texture and renderbuffer sides and the viewport (GL_MAX_VIEWPORT_DIMS), whichever is
+/// smallest.
 pub fn check_size((w, h): (u32, u32), caps: &kiln_gl::Capabilities) -> anyhow::Result<()> {
-    let max = caps.max_renderbuffer_size.min(caps.max_texture_size);
-    if w > max || h > max {
+    let (max_w, max_h) = caps.max_render_size();
+    if w > max_w || h > max_h {
+        let [vw, vh] = caps.max_viewport_dims;
         bail!(
-            "--size {w}x{h}: larger than this GPU renders, {max}x{max} at most (GL_MAX_RENDERBUFFER_SIZE {}, GL_MAX_TEXTURE_SIZE {}); lower --size",
+            "--size {w}x{h}: larger than this GPU renders, {max_w}x{max_h} at most (GL_MAX_VIEWPORT_DIMS {vw}x{vh}, \
+             GL_MAX_RENDERBUFFER_SIZE {}, GL_MAX_TEXTURE_SIZE {}); lower --size",
             caps.max_renderbuffer_size,
             caps.max_texture_size
         );
@@ -451,6 +455,42 @@ fn warn_if_out_of_scale(world: &Scene, character: &Scene, add: &AddedCharacter, 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn caps(side: u32, viewport: [u32; 2]) -> kiln_gl::Capabilities {
+        kiln_gl::Capabilities {
+            version: "OpenGL ES 2.0 test".into(),
+            renderer: "test".into(),
+            vendor: "test".into(),
+            shading_language: "OpenGL ES GLSL ES 1.00".into(),
+            extensions: Default::default(),
+            max_vertex_uniform_vectors: 128,
+            max_fragment_uniform_vectors: 16,
+            max_vertex_attribs: 8,
+            max_texture_image_units: 8,
+            max_varying_vectors: 8,
+            max_texture_size: side,
+            max_renderbuffer_size: side,
+            max_viewport_dims: viewport,
+            forced_minimums: false,
+        }
+    }
+
+    #[test]
+    fn sizes_past_the_viewport_limit_are_refused_naming_it() {
+        let c = caps(16384, [8192, 4096]);
+        assert!(check_size((8192, 4096), &c).is_ok());
+        let e = check_size((16384, 16384), &c).unwrap_err().to_string();
+        assert!(
+            e.starts_with("--size 16384x16384: larger than this GPU renders, 8192x4096 at most (GL_MAX_VIEWPORT_DIMS 8192x4096,")
+                && e.ends_with("lower --size")
+                && !e.contains('\n'),
+            "{e}"
+        );
+        assert!(check_size((100, 4097), &c).unwrap_err().to_string().contains("GL_MAX_VIEWPORT_DIMS 8192x4096"));
+        // The texture limit still counts, and a viewport limit of 0 is not believed.
+        let e = check_size((5000, 10), &caps(4096, [0, 0])).unwrap_err().to_string();
+        assert!(e.contains("4096x4096 at most") && e.contains("GL_MAX_TEXTURE_SIZE 4096"), "{e}");
+    }
 
     #[test]
     fn add_takes_an_optional_yaw_and_scale() {

@@ -55,6 +55,8 @@ pub struct Capabilities {
     pub max_texture_size: u32,
     /// `GL_MAX_RENDERBUFFER_SIZE`: the largest renderbuffer side.
     pub max_renderbuffer_size: u32,
+    /// `GL_MAX_VIEWPORT_DIMS`: the largest viewport, width and height.
+    pub max_viewport_dims: [u32; 2],
     /// True when the limits above were clamped to the GLES2 minimums.
     pub forced_minimums: bool,
 }
@@ -81,6 +83,11 @@ impl Capabilities {
                 max_varying_vectors: int(glow::MAX_VARYING_VECTORS),
                 max_texture_size: int(glow::MAX_TEXTURE_SIZE),
                 max_renderbuffer_size: int(glow::MAX_RENDERBUFFER_SIZE),
+                max_viewport_dims: {
+                    let mut dims = [0i32; 2];
+                    gl.get_parameter_i32_slice(glow::MAX_VIEWPORT_DIMS, &mut dims);
+                    dims.map(|d| d.max(0) as u32)
+                },
                 forced_minimums: false,
             };
             if force_minimums {
@@ -112,6 +119,16 @@ impl Capabilities {
             self.extensions.remove(*e);
         }
         self.forced_minimums = true;
+    }
+
+    /// The largest render target kiln can draw into, width and height: the smallest of the
+    /// texture, renderbuffer and viewport limits (a side past any of them makes an incomplete
+    /// framebuffer or a clipped picture).
+    pub fn max_render_size(&self) -> (u32, u32) {
+        let side = self.max_renderbuffer_size.min(self.max_texture_size);
+        // A driver that reports no viewport limit (0) is not believed to have none at all.
+        let [vw, vh] = self.max_viewport_dims.map(|d| if d == 0 { side } else { d });
+        (side.min(vw), side.min(vh))
     }
 
     /// Whether the extension `ext` (e.g. `"GL_OES_texture_npot"`) is advertised.
@@ -146,7 +163,7 @@ impl Capabilities {
             "GL_VERSION: {}\nGL_RENDERER: {}\nGL_VENDOR: {}\nGL_SHADING_LANGUAGE_VERSION: {}\n\
              MAX_VERTEX_UNIFORM_VECTORS: {}\nMAX_FRAGMENT_UNIFORM_VECTORS: {}\nMAX_VERTEX_ATTRIBS: {}\n\
              MAX_TEXTURE_IMAGE_UNITS: {}\nMAX_VARYING_VECTORS: {}\nMAX_TEXTURE_SIZE: {}\n\
-             GLES2 minimums forced: {}\nOES_element_index_uint: {}\nNPOT (full): {}\nOES_packed_depth_stencil: {}\n\
+             MAX_RENDERBUFFER_SIZE: {}\nMAX_VIEWPORT_DIMS: {}x{}\nGLES2 minimums forced: {}\nOES_element_index_uint: {}\nNPOT (full): {}\nOES_packed_depth_stencil: {}\n\
              half-float render targets: {}\nextensions ({}): {}",
             self.version,
             self.renderer,
@@ -158,6 +175,9 @@ impl Capabilities {
             self.max_texture_image_units,
             self.max_varying_vectors,
             self.max_texture_size,
+            self.max_renderbuffer_size,
+            self.max_viewport_dims[0],
+            self.max_viewport_dims[1],
             self.forced_minimums,
             self.element_index_uint(),
             self.full_npot(),

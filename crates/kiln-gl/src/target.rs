@@ -53,9 +53,9 @@ impl RenderTarget {
         format: ColorFormat,
         depth_stencil: bool,
     ) -> Result<Self, GlError> {
-        let max = caps.max_renderbuffer_size.min(caps.max_texture_size);
-        if width == 0 || height == 0 || width > max || height > max {
-            return Err(GlError::Unsupported(format!("a {width}x{height} render target exceeds this GPU's limit of {max}")));
+        let (max_w, max_h) = caps.max_render_size();
+        if width == 0 || height == 0 || width > max_w || height > max_h {
+            return Err(GlError::Unsupported(format!("a {width}x{height} render target exceeds this GPU's limit of {max_w}x{max_h}")));
         }
         let color = match format {
             ColorFormat::Rgba8 => Texture2D::new_rgba8(gl, width, height, None, SamplerState::CLAMPED_NEAREST, false),
@@ -93,6 +93,21 @@ impl RenderTarget {
                     gl.framebuffer_renderbuffer(glow::FRAMEBUFFER, glow::STENCIL_ATTACHMENT, glow::RENDERBUFFER, None);
                     target.has_stencil = false;
                 }
+            }
+            // Storage the driver could not allocate leaves an incomplete framebuffer behind;
+            // say why rather than only that.
+            let mut out_of_memory = false;
+            for _ in 0..16 {
+                match gl.get_error() {
+                    glow::NO_ERROR => break,
+                    glow::OUT_OF_MEMORY => out_of_memory = true,
+                    _ => {}
+                }
+            }
+            if out_of_memory {
+                return Err(GlError::Unsupported(format!(
+                    "cannot allocate a {width}x{height} render target: the GPU is out of memory (GL_OUT_OF_MEMORY)"
+                )));
             }
             let status = gl.check_framebuffer_status(glow::FRAMEBUFFER);
             if status != glow::FRAMEBUFFER_COMPLETE {
