@@ -997,6 +997,32 @@ fn accessors(c: &mut Corpus) {
         let v = append_view(d, &[0u8; 64 * 3]);
         d.json["accessors"][0] = json!({"bufferView": v, "componentType": 5126, "count": 3, "type": "MAT4"});
     });
+    // What nothing reads must still be valid.
+    c.tri("accessor_unused_past_its_view", "accessors", Reject("buffer view holds"), |d| {
+        d.json["accessors"].as_array_mut().unwrap().push(json!({"bufferView": 0, "componentType": 5126, "count": 100, "type": "VEC3"}));
+    });
+    c.tri("accessor_unused_sparse_past_its_view", "accessors", Reject("sparse"), |d| {
+        d.json["accessors"].as_array_mut().unwrap().push(json!({"componentType": 5126, "count": 100, "type": "VEC3",
+            "sparse": {"count": 50, "indices": {"bufferView": 2, "componentType": 5121}, "values": {"bufferView": 0}}}));
+    });
+    c.tri("view_unused_past_its_buffer", "accessors", Reject("past the end of buffer"), |d| {
+        d.json["bufferViews"].as_array_mut().unwrap().push(json!({"buffer": 0, "byteOffset": 60, "byteLength": 100}));
+    });
+    c.tri("attribute_counts_differ", "accessors", Reject("same count"), |d| {
+        d.json["accessors"][1]["count"] = json!(2);
+    });
+    c.tri("attribute_unknown_semantic_count_differs", "accessors", Reject("same count"), |d| {
+        d.json["accessors"].as_array_mut().unwrap().push(json!({"bufferView": 1, "componentType": 5126, "count": 2, "type": "VEC2"}));
+        d.json["meshes"][0]["primitives"][0]["attributes"]["_CUSTOM"] = json!(3);
+    });
+    c.tri("morph_target_count_differs", "accessors", Reject("targets[0]"), |d| {
+        d.json["accessors"].as_array_mut().unwrap().push(json!({"bufferView": 0, "componentType": 5126, "count": 2, "type": "VEC3"}));
+        d.json["meshes"][0]["primitives"][0]["targets"] = json!([{"POSITION": 3}]);
+    });
+    c.tri("morph_target_valid_ignored", "accessors", MayAccept, |d| {
+        d.json["meshes"][0]["primitives"][0]["targets"] = json!([{"POSITION": 0}]);
+        d.json["meshes"][0]["weights"] = json!([0.5]);
+    });
     c.tri("accessor_shared_by_everything", "accessors", MayAccept, |d| {
         d.json["meshes"][0]["primitives"][0]["attributes"]["NORMAL"] = json!(0);
         d.json["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"] = json!(0);
@@ -1095,6 +1121,7 @@ fn indices_and_modes(c: &mut Corpus) {
     });
     c.tri("positions_viewless_past_the_cap", "indices", Reject("implausibly large"), |d| {
         remove(&mut d.json, "/accessors/0/bufferView");
+        remove(&mut d.json, "/meshes/0/primitives/0/attributes/TEXCOORD_0");
         d.json["accessors"][0]["count"] = json!((1 << 22) + 1);
         d.json["accessors"][0]["sparse"] =
             json!({"count": 1, "indices": {"bufferView": 2, "componentType": 5123}, "values": {"bufferView": 0}});

@@ -104,13 +104,12 @@ pub(super) fn validate(doc: &gltf::Document) -> Result<(), String> {
     check_animations(root)?;
     check_images(root)?;
     check_cameras(root)?;
-    check_accessors(root)?;
     let mut root = root.clone();
     root.extensions_required.clear();
     let mut errors = Vec::new();
     root.validate(&root, gltf::json::Path::new, &mut |path, error| errors.push(format!("{}: {error}", path())));
     match errors.first() {
-        None => Ok(()),
+        None => check_accessors(doc.as_json()),
         Some(first) if errors.len() == 1 => Err(format!("invalid glTF: {first}")),
         Some(first) => Err(format!("invalid glTF: {first} (and {} more problems)", errors.len() - 1)),
     }
@@ -400,6 +399,13 @@ pub(super) fn validate_json(v: &Value) -> Result<(), String> {
     Ok(())
 }
 
+fn semantic_name(s: &Checked<gltf::json::mesh::Semantic>) -> String {
+    match s {
+        Checked::Valid(s) => s.to_string(),
+        Checked::Invalid => "an unknown attribute".into(),
+    }
+}
+
 /// Accessors and views: counts of at least one, offsets aligned to the component size (glTF:
 /// `byteOffset` and `bufferView.byteOffset + byteOffset` are multiples of it), strides that are
 /// multiples of 4, and only buffer 0 in the GLB binary chunk.
@@ -410,6 +416,18 @@ fn check_accessors(root: &Root) -> Result<(), String> {
         }
         if b.byte_length.0 == 0 {
             return Err(format!("buffers[{i}].byteLength: 0 (glTF requires at least 1)"));
+        }
+    }
+    for (i, v) in root.buffer_views.iter().enumerate() {
+        if let Some(b) = root.buffers.get(v.buffer.value()) {
+            let end = v.byte_offset.map_or(0, |o| o.0) as u128 + v.byte_length.0 as u128;
+            if end > b.byte_length.0 as u128 {
+                return Err(format!(
+                    "bufferViews[{i}]: it ends at byte {end}, past the end of buffer {} ({} bytes)",
+                    v.buffer.value(),
+                    b.byte_length.0
+                ));
+            }
         }
     }
     for (i, v) in root.buffer_views.iter().enumerate() {
@@ -449,9 +467,87 @@ fn check_accessors(root: &Root) -> Result<(), String> {
                 ));
             }
         }
+        let components = match a.type_ {
+            Checked::Valid(t) => {
+                use gltf::json::accessor::Type::*;
+                match t {
+                    Scalar => 1u64,
+                    Vec2 => 2,
+                    Vec3 => 3,
+                    Vec4 | Mat2 => 4,
+                    Mat3 => 9,
+                    Mat4 => 16,
+                }
+            }
+            Checked::Invalid => continue,
+        };
+        let element = components * size;
+        if let Some(view) = a.buffer_view.and_then(|v| root.buffer_views.get(v.value())) {
+            // Every accessor, used or not: its elements must lie inside its view.
+            let stride = view.byte_stride.map_or(element, |s| s.0 as u64);
+            let need = offset as u128 + stride as u128 * (a.count.0 as u128).saturating_sub(1) + element as u128;
+            if need > view.byte_length.0 as u128 {
+                return Err(format!(
+                    "accessors[{i}]: {} elements of {element} bytes (stride {stride}, offset {offset}) need {need} bytes, \
+                     but its buffer view holds {} (bufferViews[{}])",
+                    a.count.0,
+                    view.byte_length.0,
+                    a.buffer_view.map_or(0, |v| v.value())
+                ));
+            }
+        }
         if let Some(s) = &a.sparse {
             if s.count.0 == 0 {
                 return Err(format!("accessors[{i}].sparse.count: 0 (glTF requires at least 1)"));
+            }
+            let index_size = match s.indices.component_type {
+                Checked::Valid(t) => {
+                    use gltf::json::accessor::ComponentType::*;
+                    match t.0 {
+                        I8 | U8 => 1u64,
+                        I16 | U16 => 2,
+                        U32 | F32 => 4,
+                    }
+                }
+                Checked::Invalid => continue,
+            };
+            for (what, view, at, each) in [
+                ("indices", s.indices.buffer_view, s.indices.byte_offset.0, index_size),
+                ("values", s.values.buffer_view, s.values.byte_offset.0, element),
+            ] {
+                if let Some(v) = root.buffer_views.get(view.value()) {
+                    let need = at as u128 + s.count.0 as u128 * each as u128;
+                    if need > v.byte_length.0 as u128 {
+                        return Err(format!(
+                            "accessors[{i}].sparse.{what}: {} entries at offset {at} need {need} bytes, but bufferView {} holds {}",
+                            s.count.0,
+                            view.value(),
+                            v.byte_length.0
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    // glTF: every attribute of a primitive, and of each of its morph targets, has the same count.
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let count = |a: &gltf::json::Index<gltf::json::Accessor>| root.accessors.get(a.value()).map(|a| a.count.0);
+            let mut counts = prim.attributes.iter().filter_map(|(sem, a)| Some((semantic_name(sem), count(a)?)));
+            let Some((first, n)) = counts.next() else { continue };
+            if let Some((other, k)) = counts.find(|(_, k)| *k != n) {
+                return Err(format!(
+                    "meshes[{m}].primitives[{p}].attributes: {other} has {k} elements but {first} has {n} (glTF requires the same count)"
+                ));
+            }
+            for (t, target) in prim.targets.iter().flatten().enumerate() {
+                for (name, a) in [("POSITION", &target.positions), ("NORMAL", &target.normals), ("TANGENT", &target.tangents)] {
+                    if let Some(k) = a.as_ref().and_then(count).filter(|&k| k != n) {
+                        return Err(format!(
+                            "meshes[{m}].primitives[{p}].targets[{t}].{name}: {k} elements, but the primitive's attributes have {n}"
+                        ));
+                    }
+                }
             }
         }
     }
