@@ -1559,6 +1559,7 @@ fn images(c: &mut Corpus) {
         ("png_claims_65535_square", png_claiming(65535, 65535), Reject("")),
         ("png_claims_16385_wide", png_claiming(16385, 1), Reject("")),
         ("png_claims_16384_square", png_claiming(16384, 16384), Reject("")),
+        ("png_claims_9000_square", png_claiming(9000, 9000), Reject("at most 67108864 pixels")),
         ("png_claims_zero_size", png_claiming(0, 0), Reject("")),
         ("png_claims_u32_max", png_claiming(u32::MAX, u32::MAX), Reject("")),
         (

@@ -5,6 +5,10 @@ use crate::{Filter, Image, Sampler, Texture, Wrap};
 /// Images above this many pixels a side are refused: no GLES2 GPU samples them, and the
 /// decoder should not allocate for a forged header.
 const MAX_IMAGE_SIDE: u32 = 16384;
+/// ... and so are images of more pixels than an 8192 x 8192 one: a PNG of a few hundred
+/// kilobytes can inflate to 16384 x 16384 (1 GiB of RGBA), which kiln would then upload and a
+/// bake embed.
+pub const MAX_IMAGE_PIXELS: u64 = 8192 * 8192;
 
 pub(super) fn decode(img: &gltf::Image, buffers: &[Vec<u8>], access: &super::files::Access) -> Result<Image, String> {
     let name = img.name().map(String::from).unwrap_or_else(|| format!("image {}", img.index()));
@@ -21,7 +25,17 @@ pub(super) fn decode(img: &gltf::Image, buffers: &[Vec<u8>], access: &super::fil
             std::borrow::Cow::Owned(access.read_uri(uri).map_err(|e| format!("images[{}].uri {e}", img.index()))?)
         }
     };
-    let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes[..])).with_guessed_format().map_err(|e| format!("{name}: {e}"))?;
+    let reader = || image::ImageReader::new(std::io::Cursor::new(&bytes[..])).with_guessed_format().map_err(|e| format!("{name}: {e}"));
+    if reader()?.format().is_some() {
+        // The header's size, before anything is allocated for the pixels.
+        let (w, h) = reader()?.into_dimensions().map_err(|e| format!("{name}: cannot decode: {e}"))?;
+        if w == 0 || h == 0 || w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE || w as u64 * h as u64 > MAX_IMAGE_PIXELS {
+            return Err(format!(
+                "{name}: {w}x{h} pixels; kiln accepts images of 1 to {MAX_IMAGE_SIDE} pixels a side and at most {MAX_IMAGE_PIXELS} pixels (8192x8192)"
+            ));
+        }
+    }
+    let mut reader = reader()?;
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(MAX_IMAGE_SIDE);
     limits.max_image_height = Some(MAX_IMAGE_SIDE);
