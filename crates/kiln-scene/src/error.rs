@@ -11,8 +11,15 @@ pub struct ImportError {
 }
 
 impl ImportError {
-    /// An error about `file`.
+    /// An error about `file`. The cause is kept to one line: decoders' messages (the JPEG
+    /// decoder's) can end in or hold line breaks.
     pub fn new(file: impl Into<PathBuf>, cause: impl Into<String>) -> Self {
-        Self { file: file.into(), cause: cause.into() }
+        let cause: String = cause.into();
+        let cause = if cause.contains(['\n', '\r']) {
+            cause.split(['\n', '\r']).map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join(" ")
+        } else {
+            cause
+        };
+        Self { file: file.into(), cause }
     }
 }
