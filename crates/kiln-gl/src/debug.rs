@@ -97,7 +97,8 @@ impl DebugOutput {
         let get_log = load(["glGetDebugMessageLogKHR", "glGetDebugMessageLog"])?;
         // SAFETY: KHR_debug gives these entry points exactly these signatures, and the
         // pointers are non-null.
-        let (control, get_log): (Control, GetLog) = unsafe { (std::mem::transmute(control), std::mem::transmute(get_log)) };
+        let (control, get_log) =
+            unsafe { (std::mem::transmute::<*const c_void, Control>(control), std::mem::transmute::<*const c_void, GetLog>(get_log)) };
         Some(Self { control, get_log, max_length: 0 })
     }
 

@@ -54,7 +54,7 @@ fn messages_inserted_by_the_application_come_back_as_notes() {
     let p = ctx.proc_address("glDebugMessageInsertKHR");
     assert!(!p.is_null());
     // SAFETY: KHR_debug's signature for glDebugMessageInsertKHR.
-    let insert: Insert = unsafe { std::mem::transmute(p) };
+    let insert = unsafe { std::mem::transmute::<*const std::ffi::c_void, Insert>(p) };
     let text = b"kiln test: a slow path";
     // SAFETY: source APPLICATION, type PERFORMANCE, severity MEDIUM; the text and its length.
     unsafe { insert(0x824A, 0x8250, 7, 0x9147, text.len() as i32, text.as_ptr()) };

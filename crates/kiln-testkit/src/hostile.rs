@@ -564,12 +564,15 @@ fn truncation(c: &mut Corpus) {
     }
 }
 
+/// An edit of a GLB file's bytes.
+type ByteEdit = dyn Fn(&mut Vec<u8>);
+
 fn glb_headers(c: &mut Corpus) {
     let d = triangle();
     let good = glb(&d.json, &d.bin);
     let json_len = u32::from_le_bytes(good[12..16].try_into().unwrap()) as usize;
     let bin = 20 + json_len;
-    let edits: Vec<(&str, Expect, Box<dyn Fn(&mut Vec<u8>)>)> = vec![
+    let edits: Vec<(&str, Expect, Box<ByteEdit>)> = vec![
         ("magic_lowercase", Reject(""), Box::new(|b| b[..4].copy_from_slice(b"gltf"))),
         ("magic_glTX", Reject("GLB"), Box::new(|b| b[3] = b'X')),
         ("version_0", Reject("version"), Box::new(|b| b[4..8].copy_from_slice(&0u32.to_le_bytes()))),
@@ -1611,6 +1614,9 @@ fn images(c: &mut Corpus) {
     });
 }
 
+/// Symbolic links: (link, target).
+type Links<'a> = &'a [(&'a str, &'a str)];
+
 fn uris(c: &mut Corpus) {
     // URIs aimed at the secret files beside the corpus. Each case folder is
     // <root>/cases/<case>/, and the secrets are at <root>/cases/secret.* and <root>/secret.*.
@@ -1667,7 +1673,7 @@ fn uris(c: &mut Corpus) {
         }
     }
     // Symbolic links out of the folder: to the secret file, to the folder above, in a chain.
-    let links: &[(&str, &[(&str, &str)], &str)] = &[
+    let links: &[(&str, Links, &str)] = &[
         ("symlink_file", &[("link.EXT", "../secret.EXT")], "link.EXT"),
         ("symlink_folder", &[("up", "..")], "up/secret.EXT"),
         ("symlink_chain", &[("a.EXT", "b.EXT"), ("b.EXT", "../../secret.EXT")], "a.EXT"),
