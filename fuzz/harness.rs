@@ -179,3 +179,101 @@ pub fn bake(bytes: &[u8]) -> bool {
         }
     }
 }
+
+/// The `frame` target: an imported scene through the CPU side of drawing it, no GL needed:
+/// animation poses and CPU skinning, camera framing, light cut-off distances and scissors,
+/// shadow casters and their volumes, the u16 and joint-palette batching of every primitive,
+/// and the frame plan for every view and light. Scenes past 20,000 triangles are skipped
+/// (bounded work per input).
+pub fn frame(bytes: &[u8]) -> bool {
+    use kiln_render::frame::plan::{plan, LightFacts, PlanInput};
+    use kiln_render::{Casters, DynamicLighting, FrameOutput, View};
+    let Some(mut scene) = import(bytes) else { return false };
+    if scene.triangle_count() > 20_000 {
+        return false;
+    }
+    let (w, h) = (16u32, 12u32);
+    let aspect = w as f32 / h as f32;
+    for a in 0..scene.animations.len().min(4) {
+        let (s, e) = (scene.animations[a].start, scene.animations[a].end);
+        for t in [s, 0.5 * (s + e), e, e + 1.0] {
+            kiln_anim::apply_animation(&mut scene, a, t, kiln_anim::TimeMode::Loop);
+        }
+    }
+    let posed = kiln_anim::skinned_snapshot(&scene);
+    let _ = kiln_anim::skinned_bounds(&scene);
+    let bounds = posed.bounds();
+    let camera = match scene.camera_instances().first() {
+        Some(&(node, cam)) => kiln_scene::Camera::from_world_transform(scene.nodes[node].world, scene.cameras[cam].projection),
+        None => kiln_scene::Camera::frame_bounds(&bounds, 0.8, aspect, None),
+    };
+    let view = camera.view;
+    let view_proj = camera.projection.matrix(aspect) * view;
+    let lights = posed.light_instances();
+    let mut facts = Vec::new();
+    for l in &lights {
+        let def = &posed.lights[l.light];
+        let reach = kiln_shadow::light_cutoff_distance(def.intensity, def.range, def.attenuation, 1.0 / 256.0);
+        let rect = if reach.is_finite() && reach > 0.0 {
+            kiln_shadow::light_scissor(&view_proj, &view, l.position, reach, w, h)
+        } else {
+            None
+        };
+        if let Some(r) = rect {
+            assert!(r.width > 0 && r.height > 0 && r.x >= 0 && r.y >= 0, "a light scissor {r:?} is empty or off the frame");
+            assert!(r.x + r.width <= w as i32 && r.y + r.height <= h as i32, "a light scissor {r:?} runs past the {w}x{h} frame");
+        }
+        facts.push(LightFacts { mode: def.mode, on_screen: rect.is_some(), casters_all: true, casters_dynamic: false, layered: false });
+    }
+    for i in posed.mesh_instances() {
+        for p in &posed.meshes[i.mesh].primitives {
+            let triangles = p.indices.len() / 3;
+            for max_vertices in [65_536usize, 300] {
+                let joints_of = p.influences.as_ref().map(|inf| {
+                    move |v: u32| -> Vec<u16> {
+                        let at = v as usize * kiln_scene::MAX_INFLUENCES;
+                        (0..kiln_scene::MAX_INFLUENCES).filter(|k| inf.weights[at + k] > 0.0).map(|k| inf.joints[at + k]).collect()
+                    }
+                });
+                let joints_of = joints_of.as_ref().map(|f| f as &dyn Fn(u32) -> Vec<u16>);
+                let batches = kiln_render::plan_batches(&p.indices, p.positions.len(), max_vertices, joints_of, 24);
+                let planned: usize = batches.iter().map(|b| b.indices.len() / 3).sum();
+                assert_eq!(planned, triangles, "the batches hold {planned} of {triangles} triangles");
+                for b in &batches {
+                    assert!(b.vertices.len() <= max_vertices && b.indices.iter().all(|&v| (v as usize) < b.vertices.len()));
+                }
+            }
+            let caster = kiln_shadow::CasterMesh::new(&p.positions, &p.indices);
+            let mut out = Vec::new();
+            for l in lights.iter().take(2) {
+                let at = glam::Vec4::new(l.position.x, l.position.y, l.position.z, 1.0);
+                caster.volume_indices(at, false, kiln_shadow::VolumeParts { caps: true }, &mut out);
+                assert!(out.iter().all(|&v| (v as usize) < caster.vertex_count() * 2 + 2), "a volume index past its vertices");
+            }
+        }
+    }
+    for view in [View::Final, View::Albedo, View::Normals, View::Depth, View::ShadowMask, View::ShadowVolumes, View::Stencil, View::Light, View::Lightmap] {
+        for light in [None, Some(0)] {
+            // What FrameCtx::new refuses before planning: a per-light view without a light,
+            // the lightmap view of an unbaked file.
+            if light.is_some_and(|l| l >= facts.len()) || (view.needs_light() && light.is_none()) || (view == View::Lightmap && posed.baked.is_none()) {
+                continue;
+            }
+            let input = PlanInput {
+                view,
+                baked: posed.baked.is_some(),
+                shadows: true,
+                scissor: true,
+                light,
+                casters: Casters::All,
+                dynamic_lighting: DynamicLighting::World,
+                background: [0.0; 4],
+                output: FrameOutput::Picture,
+                any_dynamic: !posed.dynamic_nodes().is_empty(),
+                lights: facts.clone(),
+            };
+            let _ = plan(&input);
+        }
+    }
+    true
+}

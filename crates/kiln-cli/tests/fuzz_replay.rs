@@ -2,6 +2,7 @@
 //! (libFuzzer's crash, timeout and out-of-memory files, minimized) and under
 //! crates/kiln-cli/tests/fuzz_regressions/<target>/, plus the small seed corpora in
 //! fuzz/seeds/<target>/, through the very function the fuzz target runs (fuzz/harness.rs).
+//! The bake and frame targets replay the import target's seeds as well.
 //! Refusing a file is fine; panicking, or taking long, is not.
 
 include!("../../../fuzz/harness.rs");
@@ -78,4 +79,37 @@ fn bake_inputs_replay() {
     replay("bake", bake);
     let (_, baked) = replay("import", bake);
     assert!(baked > 0, "the bake target bakes none of the import target's seeds");
+}
+
+#[test]
+fn frame_inputs_replay() {
+    // The frame target shares the import target's seeds too.
+    replay("frame", frame);
+    let (n, framed) = replay("import", frame);
+    assert!(framed * 2 > n, "the frame target gets through only {framed} of the import target's {n} seeds");
+}
+
+/// The hostile corpus's self-contained files (GLB, or JSON with data: URIs) through the
+/// import and frame harnesses, in process: what the CLI test runs through the binary, here
+/// through the CPU side of a frame as well.
+#[test]
+fn hostile_corpus_through_the_frame_harness() {
+    let cases = kiln_testkit::hostile::corpus();
+    let (mut n, mut framed) = (0, 0);
+    for case in &cases {
+        let Some((_, bytes)) = case.files.iter().find(|(name, _)| *name == case.main) else { continue };
+        let start = Instant::now();
+        let caught = std::panic::catch_unwind(|| frame(bytes));
+        let Ok(ok) = caught else { panic!("{}: the frame harness panicked on it", case.name) };
+        assert!(start.elapsed() < PER_INPUT, "{}: the frame harness took {:?}", case.name, start.elapsed());
+        if ok && matches!(case.expect, kiln_testkit::hostile::Expect::Reject(_)) {
+            // Files that need their folder (external buffers) cannot load from bytes alone;
+            // a self-contained must-reject file must not get through.
+            panic!("{}: a must-reject file went through the import harness", case.name);
+        }
+        framed += usize::from(ok);
+        n += 1;
+    }
+    eprintln!("hostile corpus: {n} files through the frame harness, {framed} framed");
+    assert!(framed > 100, "only {framed} of {n} corpus files got through the frame harness");
 }
