@@ -26,7 +26,8 @@ const KILN: &str = env!("CARGO_BIN_EXE_kiln");
 /// No run of a tiny scene, accepted or refused, may take longer (debug build, 2 busy cores).
 const TIMEOUT: Duration = Duration::from_secs(40);
 /// Address-space cap (KiB) for every run: a hostile file must not make kiln allocate more.
-const MEMORY_CAP_KIB: u64 = 6 << 20;
+/// (llvmpipe's threads reserve address space per core: render runs with LP_NUM_THREADS=2.)
+const MEMORY_CAP_KIB: u64 = 8 << 20;
 
 #[derive(Clone, Copy, PartialEq, Debug)]
 enum Cmd {
@@ -187,7 +188,7 @@ fn run_case(case: &Case, dir: &Path, out_root: &Path, tallies: &Mutex<[Tally; 3]
                 let png = out_dir.join("out.png");
                 let args: Vec<&std::ffi::OsStr> =
                     vec!["render".as_ref(), input.as_os_str(), "-o".as_ref(), png.as_os_str(), "--size".as_ref(), "16x12".as_ref()];
-                (run(&args, &[("KILN_GL_DEBUG", "1")]), Some(png))
+                (run(&args, &[("KILN_GL_DEBUG", "1"), ("LP_NUM_THREADS", "2")]), Some(png))
             }
             Cmd::Bake => {
                 let glb = out_dir.join("out.glb");
