@@ -13,7 +13,7 @@ pub struct RenderArgs {
     /// The glTF 2.0 scene (.gltf or .glb)
     pub scene: PathBuf,
     /// Where to write the PNG, or with `.pfm` the final view's linear colour before exposure
-    /// and tone mapping (written to a temporary file, then renamed)
+    /// and tone mapping, or the lightmap view's E/pi (written to a temporary file, then renamed)
     #[arg(short, long)]
     pub output: PathBuf,
     /// Image size in pixels
@@ -343,8 +343,11 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         frame.exposure_ev = auto_exposure(&mut renderer, &scene, &gpu, &frame)?;
     }
     if output::is_pfm(&a.output) {
-        if frame.view != View::Final {
-            bail!("{}: .pfm output holds the final view's linear colour; drop --view or write a .png", a.output.display());
+        if !matches!(frame.view, View::Final | View::Lightmap) {
+            bail!(
+                "{}: .pfm output holds the final view's linear colour or the lightmap view's E/pi; drop --view or write a .png",
+                a.output.display()
+            );
         }
         let image = renderer.render_linear(&scene, &gpu, &frame).context("rendering failed")?;
         return output::write_pfm(&a.output, &image);

@@ -224,6 +224,17 @@ fn surfaces_only(input: &PlanInput) -> Vec<Step> {
         View::Lightmap => SurfaceView::Lightmap,
         _ => SurfaceView::Depth,
     };
+    // The lightmap view holds light: its linear output and its meter go through the
+    // accumulation target and the resolve, as the final view's do.
+    if view == SurfaceView::Lightmap && input.output != FrameOutput::Picture {
+        let shading = Shading { output_linear: true, ..Shading::new(view) };
+        return vec![
+            Step::Begin { target: Target::Accumulation, clear: TRANSPARENT },
+            surfaces(DrawSet::Opaque, shading.clone(), SurfaceMode::Write, Clip::None),
+            surfaces(DrawSet::Blended, shading, SurfaceMode::Blend { premultiplied: true }, Clip::None),
+            Step::Resolve,
+        ];
+    }
     vec![
         Step::Begin { target: Target::Output, clear: input.background },
         surfaces(DrawSet::Opaque, Shading::new(view), SurfaceMode::Write, Clip::None),

@@ -237,7 +237,7 @@ impl SurfacePass {
             },
             lights: source.light_model && !shading.lights.is_empty() && lit,
             light_pass: shading.light_pass,
-            output_linear: shading.output_linear && lit,
+            output_linear: shading.output_linear && (lit || shading.view == SurfaceView::Lightmap),
             lights_per_pixel: per_pixel && source.per_pixel,
             base_texture: material.base_color_texture.is_some(),
             base_uv1,

@@ -93,9 +93,15 @@ void main() {
 
 #if VIEW == VIEW_LIGHTMAP
 #if PREBAKED > 0
-    gl_FragColor = vec4(linear_to_srgb(prebaked_light() * u_exposure), 1.0);
+    vec3 prebaked = prebaked_light() * u_exposure;
 #else
-    gl_FragColor = vec4(0.0, 0.0, 0.0, 1.0);
+    vec3 prebaked = vec3(0.0);
+#endif
+#if OUTPUT_LINEAR
+    // Into the accumulation target, exposed, for the resolve's float output and meter.
+    gl_FragColor = vec4(prebaked, 1.0);
+#else
+    gl_FragColor = vec4(linear_to_srgb(prebaked), 1.0);
 #endif
 #elif VIEW == VIEW_FLAT
     // Coverage and depth only, in one colour (shadow masks, depth pre-passes).

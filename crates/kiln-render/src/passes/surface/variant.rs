@@ -127,8 +127,10 @@ impl SurfaceVariant {
             for alpha in [AlphaKind::Opaque, AlphaKind::Mask, AlphaKind::Blend] {
                 for fog in [FogMode::Off, FogMode::Linear, FogMode::Exponential] {
                     for (lights, light_pass, output_linear, lights_per_pixel) in lighting {
-                        // Lighting only changes the lit view.
-                        if view != SurfaceView::Final && (lights || output_linear) {
+                        // Lighting only changes the lit view; the lightmap view also
+                        // writes linear light (its float output and meter).
+                        let linear_lightmap = view == SurfaceView::Lightmap && output_linear && !lights;
+                        if view != SurfaceView::Final && (lights || output_linear) && !linear_lightmap {
                             continue;
                         }
                         // Texture variants: none, TEXCOORD_0, TEXCOORD_1, and each transformed.
