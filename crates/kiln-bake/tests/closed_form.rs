@@ -174,6 +174,7 @@ fn a_closed_emissive_box_converges_to_the_series() {
         let o = BakeOptions {
             texels_per_unit: Some(4.0),
             bounces,
+            bounce_tail: false,
             supersample: 2,
             area_samples: 256,
             indirect_samples: 256,
@@ -186,6 +187,20 @@ fn a_closed_emissive_box_converges_to_the_series() {
         let want: f32 = (0..=bounces).map(|k| emit * albedo.powi(k as i32)).sum();
         assert!(((mean - want) / want).abs() < 0.01, "{bounces} bounces: mean {mean}, expected {want}");
     }
+    // Two bounces gathered and the rest as their series: the whole sum, emit / (1 - albedo).
+    let o = BakeOptions {
+        texels_per_unit: Some(4.0),
+        bounces: 2,
+        area_samples: 256,
+        indirect_samples: 256,
+        world_map: None,
+        ..Default::default()
+    };
+    let baked = bake(&scene, &o, &Silent).unwrap();
+    let t = texels(&scene, &baked, node);
+    let mean: f32 = t.iter().map(|(_, v)| *v).sum::<f32>() / t.len() as f32;
+    let want = emit / (1.0 - albedo);
+    assert!(((mean - want) / want).abs() < 0.01, "2 bounces and the rest: mean {mean}, expected {want}");
 }
 
 #[test]

@@ -30,9 +30,13 @@ pub struct BakeArgs {
     /// Surface points per texel side (2: four points per texel)
     #[arg(long, default_value_t = 2)]
     pub supersample: u32,
-    /// Diffuse interreflection bounces
-    #[arg(long, default_value_t = 2)]
+    /// Diffuse interreflection bounces gathered (with two or more, the rest are added as a
+    /// geometric series of the last unless --no-bounce-tail)
+    #[arg(long, default_value_t = 3)]
     pub bounces: u32,
+    /// Stop at --bounces: do not add the bounces not gathered
+    #[arg(long)]
+    pub no_bounce_tail: bool,
     /// Cosine-weighted rays per texel and bounce
     #[arg(long, default_value_t = 64)]
     pub samples: u32,
@@ -99,6 +103,7 @@ impl BakeArgs {
             padding: self.padding.min(16),
             supersample: self.supersample,
             bounces: self.bounces.min(16),
+            bounce_tail: !self.no_bounce_tail,
             indirect_samples: self.samples.clamp(1, 65536),
             area_samples: self.area_samples.clamp(1, 65536),
             seed: self.seed,

@@ -6,7 +6,8 @@
 //! 3. [`direct`]: direct light from every punctual light, from emissive triangles
 //!    ([`emitters`]) and from the sky, with ray-cast occlusion ([`surface`]: alpha-masked
 //!    cut-outs let light through), into the fully baked layer and one layer per mixed light;
-//! 4. [`bounce`]: diffuse bounces gathered off the previous bounce's light;
+//! 4. [`bounce`]: diffuse bounces gathered off the previous bounce's light, then [`tail`]:
+//!    the bounces not gathered, as a geometric series of the last;
 //! 5. [`assemble`]: dilation, the world maps ([`world_map`]) and the [`BakeOutput`];
 //! 6. [`seams`]: the texels along smooth chart seams stitched, so both sides agree.
 //!
@@ -23,6 +24,7 @@ mod limits;
 mod pages;
 mod seams;
 mod surface;
+mod tail;
 mod world_map;
 
 pub use limits::{BYTES_PER_TEXEL, DEFAULT_MAX_TEXELS, MAX_PAGES};
@@ -52,6 +54,10 @@ pub struct BakeOptions {
     pub supersample: u32,
     /// Diffuse bounces of indirect light (0: direct light only).
     pub bounces: u32,
+    /// After two bounces or more, add the ones not gathered as a geometric series of the
+    /// last (its ratio measured from the bounces gathered), so that closed rooms of pale
+    /// walls are not darker than a path tracer finds them; no rays, no noise of its own.
+    pub bounce_tail: bool,
     /// Cosine-weighted rays per texel and bounce, shared among its surface points.
     pub indirect_samples: u32,
     /// Emitter samples per texel, shared among its surface points.
@@ -90,7 +96,8 @@ impl Default for BakeOptions {
             max_page: 1024,
             padding: 2,
             supersample: 2,
-            bounces: 2,
+            bounces: 3,
+            bounce_tail: true,
             indirect_samples: 64,
             area_samples: 32,
             seed: 1,
@@ -274,7 +281,9 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
     let ctx = BakeCtx::new(scene, o, progress, &dynamic, atlas);
     let jobs = jobs::texel_jobs(&ctx);
     let mut lighting = direct::direct_light(&ctx, &jobs)?;
+    let before_bounces = tail::total(&ctx, &jobs, &lighting.baked);
     bounce::bounces(&ctx, &jobs, &mut lighting)?;
+    tail::add_remaining_bounces(&ctx, &jobs, &mut lighting, before_bounces);
     let mut baked = assemble::assemble(&ctx, &jobs, lighting, started);
     seams::stitch(&ctx, &mut baked.output.layers);
     Ok(baked)
