@@ -195,7 +195,9 @@ pub struct Material {
     pub base_color: Vec4,
     /// The base colour texture (sRGB), multiplied by `base_color`.
     pub base_color_texture: Option<TextureRef>,
-    /// Linear RGB, already multiplied by `KHR_materials_emissive_strength`.
+    /// Linear RGB, already multiplied by `KHR_materials_emissive_strength` (and by 683 in files
+    /// from Blender's exporter in its physical lighting mode: see
+    /// [`crate::import::BLENDER_LUMENS_PER_WATT`]).
     pub emissive: Vec3,
     /// The emissive texture (sRGB), multiplied by `emissive`.
     pub emissive_texture: Option<TextureRef>,

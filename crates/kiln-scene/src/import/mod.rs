@@ -174,6 +174,7 @@ impl Importer {
             Some(lights) => lights.map(objects::light).collect::<Result<_, _>>()?,
             None => Vec::new(),
         };
+        blender_emission_units(doc, &mut scene);
         scene.skins = doc.skins().map(|s| skin::skin(&s, &buffers)).collect::<Result<_, _>>()?;
         scene.animations = doc.animations().map(|a| skin::animation(&a, &buffers)).collect::<Result<_, _>>()?;
         scene.nodes = nodes(doc)?;
@@ -223,6 +224,32 @@ fn texture_ref(info: Option<gltf::texture::Info>) -> Option<TextureRef> {
             transform: t.map(|t| texture_transform(t.offset(), t.rotation(), t.scale())),
         }
     })
+}
+
+/// Lumens per watt: Blender's glTF exporter, in its default (physical) lighting mode, writes
+/// lights as watts times this (over 4 pi for point and spot lights) and emission strength as
+/// it is, in Blender's watt-based units.
+pub const BLENDER_LUMENS_PER_WATT: f32 = 683.0;
+
+/// A light value above this in a file from Blender's exporter means its physical lighting
+/// mode (a 0.15 W/m^2 sun or a 1.8 W lamp; the other modes write watts without the 683).
+const BLENDER_PHOTOMETRIC_LIGHT: f32 = 100.0;
+
+/// Files from Blender's exporter in its physical lighting mode carry lights in lux and
+/// candela but emission in watt units: emission is brought to the lights' units (times 683),
+/// as Blender itself shows the scene, with a warning.
+fn blender_emission_units(doc: &gltf::Document, scene: &mut Scene) {
+    let from_blender = doc.as_json().asset.generator.as_deref().is_some_and(|g| g.starts_with("Khronos glTF Blender I/O"));
+    let photometric = scene.lights.iter().any(|l| l.intensity * l.color.max_element() > BLENDER_PHOTOMETRIC_LIGHT);
+    let emits = scene.materials.iter().any(|m| m.emissive.max_element() > 0.0);
+    if from_blender && photometric && emits {
+        for m in &mut scene.materials {
+            m.emissive *= BLENDER_LUMENS_PER_WATT;
+        }
+        scene.warnings.push(format!(
+            "emission times {BLENDER_LUMENS_PER_WATT}: Blender's exporter wrote the lights in lux and candela (watts times 683) but emission in watts"
+        ));
+    }
 }
 
 /// KHR_texture_transform: uv' = T(offset) * R(rotation) * S(scale) * uv, the spec's order.
