@@ -1,0 +1,347 @@
+//! The Blender-exported scenes (`assets/models/BlenderScenes/`) baked with default settings
+//! and seen through `kiln render --view lightmap`, against converged Cycles renders of the
+//! same scenes from the same cameras (`assets/references/`, made by
+//! `tools/blender/render_references.py`; Blender itself never runs here).
+//!
+//! Both images hold E/pi. Cycles' is radiometric (Blender's watts); kiln reads the exported
+//! photometric lights (683 lm/W) as they are, so kiln's is 683 times Cycles'. The images are
+//! compared over 4x4-pixel blocks of the luminance, on pixels that both images cover fully and
+//! that lie off silhouettes, creases and depth or normal discontinuities (an independent CPU
+//! ray cast of the scene finds those), emitters' own surfaces set aside (the reference marks
+//! them): the median and 90th percentile of the blocks' relative error and the ratio of the
+//! total light. Issue 13's targets are median <= 2%, p90 <= 5% and total within 3%; where
+//! kiln does not meet one yet the test holds today's level (printed, with the reason in
+//! README's "Checked against Cycles") so that it cannot get worse unnoticed.
+
+mod common;
+use common::{run_ok, scratch};
+use glam::Vec3;
+use kiln_testkit::{asset, cast_camera, dilate, OracleCamera, RayScene};
+use std::path::{Path, PathBuf};
+
+/// Kiln's E/pi over Cycles': the exported lights are in lm (683 lm/W), Blender's in W.
+const UNITS: f32 = 683.0;
+/// Block side in pixels.
+const BLOCK: usize = 4;
+/// A block is compared when at least this many of its pixels are.
+const MIN_PIXELS: usize = 8;
+/// Relative errors divide by at least this fraction of the mean compared pixel, so that the
+/// few almost black blocks (no direct light, little indirect) do not dominate.
+const DARK_FLOOR: f32 = 0.01;
+
+/// The issue's targets.
+const TARGET_MEDIAN: f32 = 0.02;
+const TARGET_P90: f32 = 0.05;
+const TARGET_TOTAL: f32 = 0.03;
+
+struct Reference {
+    scene: PathBuf,
+    eye: Vec3,
+    target: Vec3,
+    fov_y: f32,
+    size: (u32, u32),
+}
+
+fn references_dir() -> PathBuf {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/references");
+    assert!(dir.join("references.json").is_file(), "{}: the Cycles references are part of the repository", dir.display());
+    dir
+}
+
+fn reference(name: &str) -> Reference {
+    let dir = references_dir();
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("references.json")).unwrap()).unwrap();
+    let r = json["references"].as_array().unwrap().iter().find(|r| r["name"] == name).unwrap_or_else(|| panic!("no reference {name}"));
+    let v = |k: &str| {
+        let a = r[k].as_array().unwrap();
+        Vec3::new(a[0].as_f64().unwrap() as f32, a[1].as_f64().unwrap() as f32, a[2].as_f64().unwrap() as f32)
+    };
+    let size = r["size"].as_array().unwrap();
+    Reference {
+        scene: asset(Path::new(r["scene"].as_str().unwrap()).strip_prefix("../models").expect("a scene under assets/models")),
+        eye: v("eye"),
+        target: v("target"),
+        fov_y: r["fov_y"].as_f64().unwrap() as f32,
+        size: (size[0].as_u64().unwrap() as u32, size[1].as_u64().unwrap() as u32),
+    }
+}
+
+/// A colour PFM: width, height and pixels, top row first (the file stores the bottom row first).
+fn read_pfm(path: &Path) -> (u32, u32, Vec<[f32; 3]>) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let (header, at) = header_fields(&bytes, 3);
+    assert_eq!(header[0], "PF", "{}: colour PFM", path.display());
+    let (w, h) = dims(&header[1]);
+    assert!(header[2].parse::<f32>().unwrap() < 0.0, "{}: little-endian", path.display());
+    let data = &bytes[at..];
+    assert_eq!(data.len(), (w * h * 12) as usize, "{}: {w}x{h} RGB floats", path.display());
+    let f = |i: usize| f32::from_le_bytes(data[i * 4..i * 4 + 4].try_into().unwrap());
+    let mut px = vec![[0.0; 3]; (w * h) as usize];
+    for row in 0..h {
+        for x in 0..w {
+            let i = (row * w + x) as usize;
+            px[((h - 1 - row) * w + x) as usize] = [f(i * 3), f(i * 3 + 1), f(i * 3 + 2)];
+        }
+    }
+    (w, h, px)
+}
+
+/// A binary PGM (the reference's mask), top row first.
+fn read_pgm(path: &Path) -> (u32, u32, Vec<u8>) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let (header, at) = header_fields(&bytes, 3);
+    assert_eq!(header[0], "P5", "{}: binary PGM", path.display());
+    let (w, h) = dims(&header[1]);
+    assert_eq!(bytes.len() - at, (w * h) as usize, "{}: {w}x{h} bytes", path.display());
+    (w, h, bytes[at..].to_vec())
+}
+
+fn header_fields(bytes: &[u8], n: usize) -> (Vec<String>, usize) {
+    let mut fields = Vec::new();
+    let mut at = 0;
+    while fields.len() < n {
+        let end = at + bytes[at..].iter().position(|&b| b == b'\n').expect("a header line");
+        fields.push(std::str::from_utf8(&bytes[at..end]).unwrap().to_string());
+        at = end + 1;
+    }
+    (fields, at)
+}
+
+fn dims(s: &str) -> (u32, u32) {
+    s.split_once(' ').map(|(w, h)| (w.parse().unwrap(), h.parse().unwrap())).unwrap()
+}
+
+fn luminance(c: [f32; 3]) -> f32 {
+    0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+}
+
+/// What the block comparison measured.
+#[derive(Debug)]
+struct Figures {
+    blocks: usize,
+    median: f32,
+    p90: f32,
+    /// Kiln's total light over the reference's, over the compared pixels.
+    total: f32,
+    /// Per block: (x, y, signed relative error), for the difference image.
+    errors: Vec<(usize, usize, f32)>,
+}
+
+/// Block statistics of `ours` against `theirs` (same units) over the pixels `use_px` allows.
+fn compare_blocks(w: usize, h: usize, ours: &[f32], theirs: &[f32], use_px: &[bool]) -> Figures {
+    let (mut sum_o, mut sum_t, mut n) = (0f64, 0f64, 0usize);
+    for i in 0..w * h {
+        if use_px[i] {
+            sum_o += ours[i] as f64;
+            sum_t += theirs[i] as f64;
+            n += 1;
+        }
+    }
+    assert!(n > 0, "no pixel compared");
+    let floor = DARK_FLOOR * (sum_t / n as f64) as f32;
+    let mut errors = Vec::new();
+    for by in 0..h / BLOCK {
+        for bx in 0..w / BLOCK {
+            let (mut o, mut t, mut k) = (0f32, 0f32, 0usize);
+            for y in by * BLOCK..(by + 1) * BLOCK {
+                for x in bx * BLOCK..(bx + 1) * BLOCK {
+                    let i = y * w + x;
+                    if use_px[i] {
+                        o += ours[i];
+                        t += theirs[i];
+                        k += 1;
+                    }
+                }
+            }
+            if k >= MIN_PIXELS {
+                let (o, t) = (o / k as f32, t / k as f32);
+                errors.push((bx, by, (o - t) / t.max(floor)));
+            }
+        }
+    }
+    let mut abs: Vec<f32> = errors.iter().map(|e| e.2.abs()).collect();
+    abs.sort_by(f32::total_cmp);
+    let at = |q: f32| abs[((abs.len() - 1) as f32 * q).round() as usize];
+    Figures { blocks: abs.len(), median: at(0.5), p90: at(0.9), total: (sum_o / sum_t) as f32, errors }
+}
+
+fn encode_srgb(v: f32) -> u8 {
+    let v = v.clamp(0.0, 1.0);
+    let s = if v <= 0.0031308 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
+    (s * 255.0 + 0.5) as u8
+}
+
+/// Writes kiln's and Cycles' images side by side (same exposure) and the block errors below
+/// (red: kiln brighter, blue: kiln darker, full colour at 10%; grey: not compared).
+fn write_pictures(path: &Path, w: usize, h: usize, ours: &[[f32; 3]], theirs: &[[f32; 3]], figures: &Figures) {
+    let mut lum: Vec<f32> = theirs.iter().map(|c| luminance(*c)).filter(|l| *l > 0.0).collect();
+    lum.sort_by(f32::total_cmp);
+    let scale = 0.5 / lum.get(lum.len() * 95 / 100).copied().unwrap_or(1.0).max(1e-9);
+    let mut img = image::RgbImage::new((w * 2) as u32, (h * 2) as u32);
+    for y in 0..h {
+        for x in 0..w {
+            let (o, t) = (ours[y * w + x], theirs[y * w + x]);
+            img.put_pixel(x as u32, y as u32, image::Rgb(o.map(|c| encode_srgb(c * scale))));
+            img.put_pixel((x + w) as u32, y as u32, image::Rgb(t.map(|c| encode_srgb(c * scale))));
+            img.put_pixel(x as u32, (y + h) as u32, image::Rgb([40, 40, 40]));
+        }
+    }
+    for &(bx, by, e) in &figures.errors {
+        let a = (e.abs() / 0.1).min(1.0);
+        let c = if e > 0.0 {
+            [255, (255.0 * (1.0 - a)) as u8, (255.0 * (1.0 - a)) as u8]
+        } else {
+            [(255.0 * (1.0 - a)) as u8, (255.0 * (1.0 - a)) as u8, 255]
+        };
+        for y in by * BLOCK..(by + 1) * BLOCK {
+            for x in bx * BLOCK..(bx + 1) * BLOCK {
+                img.put_pixel(x as u32, (y + h) as u32, image::Rgb(c));
+            }
+        }
+    }
+    img.save(path).unwrap();
+}
+
+/// Where the bakes and pictures go: a fresh scratch folder, or for diagnosis the folder
+/// `KILN_CYCLES_DIR` names, kept between runs (bakes found there are not redone).
+fn work_dir(name: &str) -> PathBuf {
+    match std::env::var_os("KILN_CYCLES_DIR") {
+        Some(d) => {
+            let d = PathBuf::from(d);
+            std::fs::create_dir_all(&d).unwrap();
+            d
+        }
+        None => scratch(name),
+    }
+}
+
+/// Bakes the scene with default settings into `dir`, once; for diagnosis
+/// `KILN_CYCLES_BAKE_ARGS` adds flags (e.g. "--bounces 8"; the limits still apply).
+fn baked(scene: &Path, dir: &Path) -> PathBuf {
+    let out = dir.join(format!("{}.baked.glb", scene.file_stem().unwrap().to_str().unwrap()));
+    if !out.exists() {
+        let t = std::time::Instant::now();
+        let extra = std::env::var("KILN_CYCLES_BAKE_ARGS").unwrap_or_default();
+        let mut args = vec!["bake", scene.to_str().unwrap(), "-o", out.to_str().unwrap()];
+        args.extend(extra.split_whitespace());
+        run_ok(&args, &[]);
+        eprintln!("{}: baked in {:.1} s", scene.display(), t.elapsed().as_secs_f32());
+    }
+    out
+}
+
+fn v(s: Vec3) -> String {
+    format!("{},{},{}", s.x, s.y, s.z)
+}
+
+/// The issue's targets, all asserted.
+const TARGETS: (f32, f32, f32) = (TARGET_MEDIAN, TARGET_P90, TARGET_TOTAL);
+
+/// Measures one reference; `limits` are (median, p90, |total - 1|) that must hold: the
+/// targets, or where kiln misses one today the level it reaches (a regression guard).
+fn check(dir: &Path, name: &str, limits: (f32, f32, f32)) -> Figures {
+    let r = reference(name);
+    let refs = references_dir();
+    let (rw, rh, theirs) = read_pfm(&refs.join(format!("{name}.pfm")));
+    let (mw, mh, mask) = read_pgm(&refs.join(format!("{name}.mask.pgm")));
+    assert_eq!((rw, rh), r.size, "{name}: the reference's size");
+    assert_eq!((mw, mh), r.size, "{name}: the mask's size");
+    let (w, h) = (rw as usize, rh as usize);
+
+    let glb = baked(&r.scene, dir);
+    let out = dir.join(format!("{name}.pfm"));
+    let size = format!("{rw}x{rh}");
+    let (eye, target, fov) = (v(r.eye), v(r.target), r.fov_y.to_string());
+    let args = [
+        "render",
+        glb.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--view",
+        "lightmap",
+        "--size",
+        &size,
+        "--eye",
+        &eye,
+        "--target",
+        &target,
+        "--fov-y",
+        &fov,
+    ];
+    run_ok(&args, &[]);
+    let (kw, kh, ours) = read_pfm(&out);
+    assert_eq!((kw, kh), r.size);
+    let ours: Vec<[f32; 3]> = ours.iter().map(|c| c.map(|v| v / UNITS)).collect();
+
+    // Geometry from an independent ray cast: coverage, silhouettes, creases, depth and
+    // normal discontinuities, widened by a pixel.
+    let scene = kiln_scene::load(&r.scene, &Default::default()).unwrap();
+    let rays = RayScene::new(&scene);
+    let cam = OracleCamera { eye: r.eye, target: r.target, up: Vec3::Y, fov_y: r.fov_y.to_radians(), near: 0.01, width: rw, height: rh };
+    let oracle = cast_camera(&rays, &cam);
+    // (Not `edge_mask`: it marks every triangle border of a curved mesh, and the curved
+    // props are what this test is for.)
+    let edges = dilate(&oracle.normal_edge_mask(20f32.to_radians(), 0.02), rw, rh, 1);
+    let coverage = oracle.coverage();
+    let use_px: Vec<bool> = (0..w * h).map(|i| coverage[i] && !edges[i] && mask[i] == 255).collect();
+    let compared = use_px.iter().filter(|u| **u).count();
+    assert!(compared > w * h / 5, "{name}: only {compared} pixels compared");
+
+    let lo: Vec<f32> = ours.iter().map(|c| luminance(*c)).collect();
+    let lt: Vec<f32> = theirs.iter().map(|c| luminance(*c)).collect();
+    let f = compare_blocks(w, h, &lo, &lt, &use_px);
+    let picture = dir.join(format!("{name}-compare.png"));
+    write_pictures(&picture, w, h, &ours, &theirs, &f);
+    let meets = |got: f32, target: f32| if got <= target { "meets" } else { "MISSES" };
+    eprintln!(
+        "{name}: {} blocks ({compared} px): median {:.2}% ({} {:.0}%), p90 {:.2}% ({} {:.0}%), total ratio {:.4} ({} +-{:.0}%); pictures {}",
+        f.blocks,
+        f.median * 100.0,
+        meets(f.median, TARGET_MEDIAN),
+        TARGET_MEDIAN * 100.0,
+        f.p90 * 100.0,
+        meets(f.p90, TARGET_P90),
+        TARGET_P90 * 100.0,
+        f.total,
+        meets((f.total - 1.0).abs(), TARGET_TOTAL),
+        TARGET_TOTAL * 100.0,
+        picture.display()
+    );
+    assert!(f.median <= limits.0, "{name}: median block error {:.2}% over {:.2}%", f.median * 100.0, limits.0 * 100.0);
+    assert!(f.p90 <= limits.1, "{name}: p90 block error {:.2}% over {:.2}%", f.p90 * 100.0, limits.1 * 100.0);
+    assert!((f.total - 1.0).abs() <= limits.2, "{name}: total light ratio {:.4} off by more than {:.2}%", f.total, limits.2 * 100.0);
+    f
+}
+
+#[test]
+fn blender_emission_is_brought_to_the_lights_units() {
+    // Blender's exporter writes lights in lm (683 lm/W) and emission strength in watts.
+    let lamp = kiln_scene::load(asset("BlenderScenes/LampTable.glb"), &Default::default()).unwrap();
+    let bulb = lamp.materials.iter().find(|m| m.name.as_deref() == Some("BulbGlow")).unwrap();
+    let want = Vec3::new(1.0, 0.9, 0.7) * 10.0 * UNITS;
+    assert!((bulb.emissive - want).abs().max_element() < 1e-3 * want.x, "the bulb emits {}, expected {want}", bulb.emissive);
+    assert!(lamp.warnings.iter().any(|w| w.contains("emission times 683")), "a warning says so: {:?}", lamp.warnings);
+    let room = kiln_scene::load(asset("BlenderScenes/SunRoom.glb"), &Default::default()).unwrap();
+    assert!(!room.warnings.iter().any(|w| w.contains("emission")), "no emitters, no warning: {:?}", room.warnings);
+}
+
+#[test]
+fn lamp_table_against_cycles() {
+    let dir = work_dir("cycles-LampTable");
+    // p90 misses the target (24%, measured 2026-12-15). The lamp shade is an open cone,
+    // double-sided as Blender exports every material, and the bulb lights its inside to
+    // E/pi ~ 10 (the scene elsewhere ~ 0.2); kiln bakes one lightmap per surface, for its
+    // front (outer) side, so the inside reflects the outside's light and the table top near
+    // the lamp and the floor in the table's shadow miss that bounce. With the inside made
+    // black in Cycles (render_references.py --black-back Shade) kiln's p90 halves and its
+    // total light comes to 1.003; 16 times the emitter samples or 8 times the bounce rays
+    // change nothing. A guard at 30% until double-sided surfaces get both sides baked.
+    check(&dir, "LampTable-table", (TARGET_MEDIAN, 0.30, TARGET_TOTAL));
+}
+
+#[test]
+fn sun_room_against_cycles() {
+    let dir = work_dir("cycles-SunRoom");
+    check(&dir, "SunRoom-interior", TARGETS);
+    check(&dir, "SunRoom-exterior", TARGETS);
+}
