@@ -411,11 +411,13 @@ fn bench_bake() -> anyhow::Result<serde_json::Value> {
     println!("converged reference: 1024 rays per texel per bounce, {ref_secs:.1} s");
     println!("{:<34} {:>8} {:>10} {:>12} {:>12} {:>10}", "kiln", "s", "RMS err", "M rays/s", "k texels/s", "vs Cycles");
     let mut rows = Vec::new();
+    let mut kiln_runs = Vec::new();
     for (samples, filter) in [(16u32, 2u32), (32, 2), (64, 2), (64, 0), (128, 0)] {
         let o = BakeOptions { indirect_samples: samples, indirect_filter: filter, ..base.clone() };
         let t = Instant::now();
         let b = bake(&scene, &o, &Silent).map_err(anyhow::Error::msg)?;
         let secs = t.elapsed().as_secs_f64();
+        let label = format!("{samples} rays/texel/bounce, filter {filter}");
         let f = floor_layer(&b);
         // RMS relative difference over lit texels (as the Cycles figures are measured).
         let (mut sum, mut n) = (0.0f64, 0usize);
@@ -430,7 +432,7 @@ fn bench_bake() -> anyhow::Result<serde_json::Value> {
         let vs = 9.5 / secs;
         println!(
             "{:<34} {secs:>8.2} {:>9.2}% {:>12.1} {:>12.1} {:>9.1}x",
-            format!("{samples} rays/texel/bounce, filter {filter}"),
+            label,
             rms * 100.0,
             b.stats.rays as f64 / secs / 1e6,
             b.stats.texels as f64 / secs / 1e3,
@@ -438,8 +440,16 @@ fn bench_bake() -> anyhow::Result<serde_json::Value> {
         );
         let default = samples == BakeOptions::default().indirect_samples && filter == BakeOptions::default().indirect_filter;
         rows.push(serde_json::json!({"samples": samples, "filter_radius": filter, "default": default, "seconds": secs, "rms_error": rms, "rays": b.stats.rays, "texels": b.stats.texels, "speedup_vs_cycles_256spp": vs}));
+        kiln_runs.push((label, secs, b));
     }
-    println!("Cycles (tools/blender/bake_lightmap.py, 2 cores): 256 samples 8.9-10.2 s at 0.79% RMS; 64 samples 1.4-2.8 s at 1.8%");
+    println!("(\"vs Cycles\": against the published 9.5 s of Cycles' 256-sample bake, tools/blender/README.md)");
+    let cycles = match cycles_live(&kiln_runs, &direct) {
+        Ok(v) => v,
+        Err(why) => {
+            println!("Cycles live: skipped ({why})");
+            serde_json::json!({"skipped": why.to_string()})
+        }
+    };
     println!("\n{:<34} {:>8} {:>12} {:>10}", "scaling (64 rays/texel/bounce)", "s", "texels", "triangles");
     let mut scaling = Vec::new();
     for (tpu, boxes) in [(32.0, 0usize), (64.0, 0), (128.0, 0), (64.0, 50), (64.0, 400)] {
@@ -453,7 +463,238 @@ fn bench_bake() -> anyhow::Result<serde_json::Value> {
         println!("{:<34} {secs:>8.2} {:>12} {:>10}", format!("{tpu} texels/m, {boxes} extra boxes"), b.stats.texels, triangles);
         scaling.push(serde_json::json!({"texels_per_unit": tpu, "extra_boxes": boxes, "seconds": secs, "texels": b.stats.texels, "triangles": triangles}));
     }
-    Ok(serde_json::json!({"reference_seconds": ref_secs, "runs": rows, "scaling": scaling}))
+    Ok(serde_json::json!({"reference_seconds": ref_secs, "runs": rows, "cycles": cycles, "scaling": scaling}))
+}
+
+/// Cycles' samples per texel in the live comparison, and its reference's.
+const CYCLES_SAMPLES: [u32; 3] = [16, 64, 256];
+const CYCLES_REFERENCE_SAMPLES: u32 = 1024;
+
+/// Bakes the calibration scene with Cycles (`tools/blender/bake_lightmap.py`, when `blender`
+/// is on PATH) at several sample counts and once at 1024 samples, and measures Cycles' bakes
+/// and kiln's (`kiln_runs`: label, seconds, bake) against that reference: RMS relative
+/// difference over the floor texels the light reaches directly (`direct`, kiln's direct-only
+/// floor layer), away from the box. Prints, for each kiln setting, the time Cycles needs for
+/// the same error (interpolated in log-log between its sample counts, or extrapolated along
+/// error ~ 1 / sqrt(time)).
+fn cycles_live(kiln_runs: &[(String, f64, kiln_bake::Baked)], direct: &[f32]) -> anyhow::Result<serde_json::Value> {
+    use anyhow::{bail, Context};
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tools/blender/bake_lightmap.py");
+    if !script.is_file() {
+        bail!("{} is not there (kiln was built from another checkout)", script.display());
+    }
+    let found = std::process::Command::new("blender").arg("--version").output();
+    match found {
+        Ok(o) if o.status.success() => {}
+        _ => {
+            bail!("blender is not on PATH; install Blender (e.g. apt-get install blender python3-numpy) to bake the same scene with Cycles")
+        }
+    }
+    let dir = std::env::temp_dir().join(format!("kiln-bench-cycles-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let run = |samples: u32| -> anyhow::Result<(f64, Vec<[f32; 3]>, u32)> {
+        let name = format!("cycles{samples}");
+        let out = std::process::Command::new("blender")
+            .args(["-b", "--factory-startup", "--python-exit-code", "1", "--python"])
+            .arg(&script)
+            .args([
+                "--",
+                "--light",
+                "point",
+                "--passes",
+                "DIRECT,INDIRECT",
+                "--samples",
+                &samples.to_string(),
+                "--out",
+                &name,
+                "--pfm",
+                "--outdir",
+            ])
+            .arg(&dir)
+            .output()
+            .context("running blender")?;
+        if !out.status.success() {
+            bail!("blender failed: {}", String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or(""));
+        }
+        let info: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join(format!("{name}.json")))?)?;
+        let secs = info["bake_seconds"].as_f64().context("bake_seconds")?;
+        let (w, h, texels) = read_pfm_bottom_up(&dir.join(format!("{name}.pfm")))?;
+        if w != h {
+            bail!("a {w}x{h} Cycles bake");
+        }
+        Ok((secs, texels, w))
+    };
+    println!("\nCycles live (tools/blender/bake_lightmap.py: the same scene, DIRECT+INDIRECT, CPU), against Cycles at {CYCLES_REFERENCE_SAMPLES} samples:");
+    let (ref_secs, reference, res) = run(CYCLES_REFERENCE_SAMPLES)?;
+    println!("Cycles reference: {CYCLES_REFERENCE_SAMPLES} samples, {ref_secs:.1} s");
+    // Cycles' texel (i, j from the bottom) covers Blender (x, y) = ((i + 0.5) / res * 4 - 2,
+    // (j + 0.5) / res * 4 - 2): glTF (x, 0, -y).
+    let probe = FloorProbe::new(&kiln_runs[0].2).context("the floor's lightmap")?;
+    let mut lit = Vec::new();
+    for j in 0..res {
+        for i in 0..res {
+            let x = (i as f32 + 0.5) / res as f32 * 4.0 - 2.0;
+            let z = -((j as f32 + 0.5) / res as f32 * 4.0 - 2.0);
+            // Off the box (and a texel around it) and the floor's border.
+            let margin = 4.0 / res as f32;
+            if (x.abs() < 0.5 + margin && z.abs() < 0.5 + margin) || x.abs() > 2.0 - margin || z.abs() > 2.0 - margin {
+                continue;
+            }
+            // Lit directly, here and two texels around (shadow edges aside: a texel the
+            // edge crosses holds a fraction of the light that the two bakes sample apart).
+            let d = 2.0 * 4.0 / res as f32;
+            let lit_directly = [(0.0, 0.0), (d, d), (d, -d), (-d, d), (-d, -d)]
+                .iter()
+                .all(|(dx, dz)| probe.sample(direct, x + dx, z + dz).is_some_and(|v| v > 0.0));
+            let r = reference[(j * res + i) as usize][0];
+            if lit_directly && r > 0.0 {
+                lit.push(((j * res + i) as usize, x, z));
+            }
+        }
+    }
+    if lit.is_empty() {
+        bail!("no lit floor texel to compare");
+    }
+    let rms = |value: &dyn Fn(usize, f32, f32) -> Option<f32>| -> f64 {
+        let (mut sum, mut n) = (0.0f64, 0usize);
+        for &(k, x, z) in &lit {
+            if let Some(v) = value(k, x, z) {
+                let r = reference[k][0];
+                sum += (((v - r) / r) as f64).powi(2);
+                n += 1;
+            }
+        }
+        (sum / n.max(1) as f64).sqrt()
+    };
+    println!("{:<34} {:>8} {:>10}", "Cycles", "s", "RMS err");
+    let mut curve = Vec::new();
+    for samples in CYCLES_SAMPLES {
+        let (secs, texels, r) = run(samples)?;
+        if r != res {
+            bail!("Cycles bakes of different sizes");
+        }
+        let e = rms(&|k, _, _| Some(texels[k][0]));
+        println!("{:<34} {secs:>8.2} {:>9.2}%", format!("{samples} samples"), e * 100.0);
+        curve.push((secs, e, samples));
+    }
+    println!("{:<34} {:>8} {:>10} {:>16} {:>8}", "kiln (same reference)", "s", "RMS err", "Cycles s, same", "ratio");
+    let mut rows = Vec::new();
+    for (label, secs, baked) in kiln_runs {
+        let probe = FloorProbe::new(baked).context("the floor's lightmap")?;
+        let layer = &baked.output.layers[0].1[probe.page];
+        let flat: Vec<f32> = layer.iter().map(|t| t[0]).collect();
+        let e = rms(&|_, x, z| probe.sample(&flat, x, z));
+        let cycles_secs = time_for_error(&curve, e);
+        println!("{label:<34} {secs:>8.2} {:>9.2}% {cycles_secs:>16.2} {:>7.1}x", e * 100.0, cycles_secs / secs);
+        rows.push(
+            serde_json::json!({"kiln": label, "seconds": secs, "rms_error_vs_cycles": e, "cycles_seconds_for_same_error": cycles_secs}),
+        );
+    }
+    println!(
+        "(kiln's error against Cycles also holds what differs between the two, not only noise; Cycles' own 1024-sample noise is in both)"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    let cycles: Vec<_> = curve.iter().map(|(s, e, n)| serde_json::json!({"samples": n, "seconds": s, "rms_error": e})).collect();
+    Ok(serde_json::json!({"reference_samples": CYCLES_REFERENCE_SAMPLES, "reference_seconds": ref_secs, "cycles": cycles, "kiln": rows}))
+}
+
+/// The seconds Cycles needs for RMS error `e`, from its (seconds, error, samples) points:
+/// log-log interpolation between them, or error ~ 1 / sqrt(time) past either end.
+fn time_for_error(curve: &[(f64, f64, u32)], e: f64) -> f64 {
+    let mut pts: Vec<(f64, f64)> = curve.iter().map(|(t, e, _)| (*t, *e)).filter(|(t, e)| *t > 0.0 && *e > 0.0).collect();
+    pts.sort_by(|a, b| b.1.total_cmp(&a.1)); // falling error
+    if pts.is_empty() || e <= 0.0 {
+        return f64::NAN;
+    }
+    let along_sqrt = |(t, err): (f64, f64)| t * (err / e).powi(2);
+    if e >= pts[0].1 {
+        return along_sqrt(pts[0]);
+    }
+    for w in pts.windows(2) {
+        let ((t0, e0), (t1, e1)) = (w[0], w[1]);
+        if e <= e0 && e >= e1 {
+            let f = (e.ln() - e0.ln()) / (e1.ln() - e0.ln());
+            return (t0.ln() + f * (t1.ln() - t0.ln())).exp();
+        }
+    }
+    along_sqrt(*pts.last().unwrap())
+}
+
+/// A PFM's width, height and RGB texels in the file's order (bottom row first).
+fn read_pfm_bottom_up(path: &std::path::Path) -> anyhow::Result<(u32, u32, Vec<[f32; 3]>)> {
+    use anyhow::Context;
+    let bytes = std::fs::read(path).with_context(|| path.display().to_string())?;
+    let mut fields = Vec::new();
+    let mut at = 0;
+    while fields.len() < 3 {
+        let end = at + bytes[at..].iter().position(|&b| b == b'\n').context("a PFM header")?;
+        fields.push(String::from_utf8_lossy(&bytes[at..end]).to_string());
+        at = end + 1;
+    }
+    let (w, h) = fields[1].split_once(' ').context("PFM size")?;
+    let (w, h): (u32, u32) = (w.trim().parse()?, h.trim().parse()?);
+    anyhow::ensure!(fields[0] == "PF" && fields[2].trim().parse::<f32>()? < 0.0, "{}: not a little-endian colour PFM", path.display());
+    let data = &bytes[at..];
+    anyhow::ensure!(data.len() == (w * h * 12) as usize, "{}: short PFM", path.display());
+    let f = |i: usize| f32::from_le_bytes([data[i * 4], data[i * 4 + 1], data[i * 4 + 2], data[i * 4 + 3]]);
+    Ok((w, h, (0..(w * h) as usize).map(|i| [f(i * 3), f(i * 3 + 1), f(i * 3 + 2)]).collect()))
+}
+
+/// Looks up the calibration floor's (node 0) lightmap texels at a world (x, z): through its
+/// rewritten TEXCOORD_1 and placement, bilinear between texel centres.
+struct FloorProbe {
+    page: usize,
+    size: (u32, u32),
+    triangles: Vec<[(glam::Vec2, glam::Vec2); 3]>,
+}
+
+impl FloorProbe {
+    fn new(b: &kiln_bake::Baked) -> Option<Self> {
+        let inst = b.output.instances.iter().find(|i| i.node == 0)?;
+        let prim = b.output.primitives.get(&(0, 0))?;
+        let uv1 = prim.uv1.as_ref()?;
+        let so = inst.scale_offset;
+        let triangles = prim
+            .indices
+            .chunks_exact(3)
+            .map(|t| {
+                let v = |k: usize| {
+                    let i = t[k] as usize;
+                    let p = prim.positions[i];
+                    (glam::Vec2::new(p.x, p.z), uv1[i] * glam::Vec2::new(so.x, so.y) + glam::Vec2::new(so.z, so.w))
+                };
+                [v(0), v(1), v(2)]
+            })
+            .collect();
+        Some(Self { page: inst.page, size: b.output.page_sizes[inst.page], triangles })
+    }
+
+    /// `texels` (one value per texel of the floor's page) at world (x, z), if the floor is there.
+    fn sample(&self, texels: &[f32], x: f32, z: f32) -> Option<f32> {
+        let p = glam::Vec2::new(x, z);
+        for [(a, ua), (b, ub), (c, uc)] in &self.triangles {
+            let d = (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
+            if d.abs() < 1e-12 {
+                continue;
+            }
+            let l1 = ((p.x - a.x) * (c.y - a.y) - (c.x - a.x) * (p.y - a.y)) / d;
+            let l2 = ((b.x - a.x) * (p.y - a.y) - (p.x - a.x) * (b.y - a.y)) / d;
+            let l0 = 1.0 - l1 - l2;
+            if l0 < -1e-5 || l1 < -1e-5 || l2 < -1e-5 {
+                continue;
+            }
+            let uv = *ua * l0 + *ub * l1 + *uc * l2;
+            let (w, h) = self.size;
+            let (fx, fy) = (uv.x * w as f32 - 0.5, uv.y * h as f32 - 0.5);
+            let (x0, y0) = (fx.floor(), fy.floor());
+            let (tx, ty) = (fx - x0, fy - y0);
+            let at = |x: f32, y: f32| texels[(y.clamp(0.0, h as f32 - 1.0) as u32 * w + x.clamp(0.0, w as f32 - 1.0) as u32) as usize];
+            let top = at(x0, y0) * (1.0 - tx) + at(x0 + 1.0, y0) * tx;
+            let bottom = at(x0, y0 + 1.0) * (1.0 - tx) + at(x0 + 1.0, y0 + 1.0) * tx;
+            return Some(top * (1.0 - ty) + bottom * ty);
+        }
+        None
+    }
 }
 
 /// Frame time of the shadow room with its walkers, side by side: all lights dynamic with
@@ -521,4 +762,25 @@ fn picture_settings(width: u32, height: u32, camera: Camera) -> FrameSettings {
     let mut f = FrameSettings::new(width, height, camera);
     f.tone_map = kiln_render::ToneMap::Neutral;
     f
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_floor_probe_reads_the_light_under_the_lamp() {
+        let scene = calibration_scene(0);
+        let o = kiln_bake::BakeOptions { texels_per_unit: Some(16.0), bounces: 0, world_map: None, ..Default::default() };
+        let b = kiln_bake::bake(&scene, &o, &kiln_bake::Silent).unwrap();
+        let probe = FloorProbe::new(&b).unwrap();
+        let layer: Vec<f32> = b.output.layers[0].1[probe.page].iter().map(|t| t[0]).collect();
+        // 79.58 W/sr at 2 m straight up: E/pi = 79.58 / 4 / pi; the box's shadow at (-1.5, 0.3).
+        let want = 1000.0 / (4.0 * std::f32::consts::PI) / 4.0 / std::f32::consts::PI;
+        let got = probe.sample(&layer, 1.5, -0.5).unwrap();
+        assert!((got - want).abs() < 0.02 * want, "under the lamp: {got}, expected {want}");
+        assert!(probe.sample(&layer, -1.5, 0.3).unwrap() < 0.01 * want, "in the box's shadow");
+        assert_eq!(time_for_error(&[(1.0, 0.04, 16), (4.0, 0.02, 64)], 0.02), 4.0);
+        assert!((time_for_error(&[(1.0, 0.04, 16), (4.0, 0.02, 64)], 0.01) - 16.0).abs() < 1e-9);
+    }
 }
