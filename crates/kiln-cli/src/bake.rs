@@ -30,8 +30,9 @@ pub struct BakeArgs {
     /// Surface points per texel side (2: four points per texel)
     #[arg(long, default_value_t = 2)]
     pub supersample: u32,
-    /// Diffuse interreflection bounces
-    #[arg(long, default_value_t = 2)]
+    /// Diffuse interreflection bounces gathered (with two or more, the rest are added as a
+    /// geometric series of the last unless --no-bounce-tail)
+    #[arg(long, default_value_t = 3)]
     pub bounces: u32,
     /// Soft-light sampling preset: rays per texel and bounce (and for skylight) that every
     /// texel starts with, the most it may take, and the relative error at which it stops:
@@ -51,6 +52,9 @@ pub struct BakeArgs {
     /// the --quality preset's, and never fewer than --samples)
     #[arg(long)]
     pub max_samples: Option<u32>,
+    /// Stop at --bounces: do not add the bounces not gathered
+    #[arg(long)]
+    pub no_bounce_tail: bool,
     /// Emitter samples per texel (emissive materials are area lights)
     #[arg(long, default_value_t = 32)]
     pub area_samples: u32,
@@ -127,6 +131,7 @@ impl BakeArgs {
             padding: self.padding.min(16),
             supersample: self.supersample,
             bounces: self.bounces.min(16),
+            bounce_tail: !self.no_bounce_tail,
             indirect_samples: samples,
             max_indirect_samples: self.max_samples.unwrap_or(q.max_samples()).clamp(samples, 65536),
             target_error: self.target_error.unwrap_or(q.target_error()),

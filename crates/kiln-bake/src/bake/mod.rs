@@ -9,7 +9,8 @@
 //!    The sky's light, soft as indirect light is, is sampled adaptively ([`sampling`]) and
 //!    denoised ([`denoise`]);
 //! 4. [`bounce`]: diffuse bounces gathered off the previous bounce's light, sampled
-//!    adaptively and denoised the same way;
+//!    adaptively and denoised the same way; then [`tail`]: the bounces not gathered, as a
+//!    geometric series of the last;
 //! 5. [`assemble`]: dilation, the world maps ([`world_map`]) and the [`BakeOutput`];
 //! 6. [`seams`]: the texels along smooth chart seams stitched, so both sides agree.
 //!
@@ -28,6 +29,7 @@ mod pages;
 mod sampling;
 mod seams;
 mod surface;
+mod tail;
 mod world_map;
 
 pub use limits::{BYTES_PER_TEXEL, DEFAULT_MAX_TEXELS, MAX_PAGES};
@@ -57,6 +59,10 @@ pub struct BakeOptions {
     pub supersample: u32,
     /// Diffuse bounces of indirect light (0: direct light only).
     pub bounces: u32,
+    /// After two bounces or more, add the ones not gathered as a geometric series of the
+    /// last (its ratio measured from the bounces gathered), so that closed rooms of pale
+    /// walls are not darker than a path tracer finds them; no rays, no noise of its own.
+    pub bounce_tail: bool,
     /// Cosine-weighted rays per texel and bounce (and for the sky's direct light) that every
     /// texel starts with, shared among its surface points.
     pub indirect_samples: u32,
@@ -156,7 +162,8 @@ impl Default for BakeOptions {
             max_page: 1024,
             padding: 2,
             supersample: 2,
-            bounces: 2,
+            bounces: 3,
+            bounce_tail: true,
             indirect_samples: Quality::Default.min_samples(),
             max_indirect_samples: Quality::Default.max_samples(),
             target_error: Quality::Default.target_error(),
@@ -384,7 +391,9 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
     lap("denoiser guides");
     let (mut lighting, sky_samples) = direct::direct_light(&ctx, &jobs, guides.as_ref())?;
     lap("direct light");
+    let before_bounces = tail::total(&ctx, &jobs, &lighting.baked);
     let bounce_samples = bounce::bounces(&ctx, &jobs, guides.as_ref(), &mut lighting)?;
+    tail::add_remaining_bounces(&ctx, &jobs, &mut lighting, before_bounces);
     lap("bounces");
     let mut baked = assemble::assemble(&ctx, &jobs, lighting, started);
     baked.pages = page_reports(&ctx, &jobs, guides.as_ref());
