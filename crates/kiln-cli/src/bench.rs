@@ -435,7 +435,6 @@ fn bench_bake() -> anyhow::Result<serde_json::Value> {
         let t = Instant::now();
         let b = bake(&scene, &o, &Silent).map_err(anyhow::Error::msg)?;
         let secs = t.elapsed().as_secs_f64();
-        let label = format!("{samples} rays/texel/bounce, filter {filter}");
         let f = floor_layer(&b);
         // RMS relative difference over lit texels (as the Cycles figures are measured).
         let (mut sum, mut n) = (0.0f64, 0usize);
