@@ -1389,7 +1389,7 @@ fn skins(c: &mut Corpus) {
     });
     c.skin("skin_weights_sum_ten", "skins", MayAccept, |d| put(d, 4, 0, &10f32.to_le_bytes()));
     c.skin("skin_weights_huge", "skins", MayAccept, |d| put(d, 4, 0, &1e38f32.to_le_bytes()));
-    c.skin("skin_joints_float", "skins", MayAccept, |d| {
+    c.skin("skin_joints_float", "skins", Reject("does not allow"), |d| {
         let a = append_accessor(
             d,
             &f32s(&[0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
@@ -1397,7 +1397,7 @@ fn skins(c: &mut Corpus) {
         );
         d.json["meshes"][0]["primitives"][0]["attributes"]["JOINTS_0"] = json!(a);
     });
-    c.skin("skin_joints_float_huge", "skins", MayAccept, |d| {
+    c.skin("skin_joints_float_huge", "skins", Reject("does not allow"), |d| {
         let a = append_accessor(
             d,
             &f32s(&[1e30, 0.0, 0.0, 0.0, -5.0, 1.0, 0.0, 0.0, f32::NAN, 0.0, 0.0, 0.0]),
@@ -1407,6 +1407,11 @@ fn skins(c: &mut Corpus) {
     });
     c.skin("skin_joints_count_short", "skins", Reject(""), |d| d.json["accessors"][3]["count"] = json!(2));
     c.skin("skin_joints_vec2", "skins", Reject(""), |d| d.json["accessors"][3]["type"] = json!("VEC2"));
+    c.skin("skin_joints_normalized", "skins", Reject("does not allow"), |d| d.json["accessors"][3]["normalized"] = json!(true));
+    c.skin("skin_weights_as_unnormalized_bytes", "skins", Reject("does not allow"), |d| {
+        let a = append_accessor(d, &[255, 0, 0, 0, 255, 0, 0, 0, 255, 0, 0, 0], json!({"componentType": 5121, "count": 3, "type": "VEC4"}));
+        d.json["meshes"][0]["primitives"][0]["attributes"]["WEIGHTS_0"] = json!(a);
+    });
     c.skin("skin_second_influence_set", "skins", MayAccept, |d| {
         d.json["meshes"][0]["primitives"][0]["attributes"]["JOINTS_1"] = json!(3);
         d.json["meshes"][0]["primitives"][0]["attributes"]["WEIGHTS_1"] = json!(4);

@@ -146,6 +146,51 @@ fn check_version(root: &Root) -> Result<(), String> {
     Ok(())
 }
 
+/// The accessor types and component types the glTF 2.0 specification allows each attribute
+/// (its table of mesh attributes; KHR_mesh_quantization widens the geometric ones): an index
+/// read as a float, or a joint index stored as one, is not a glTF file.
+fn check_attribute_types(root: &Root, m: usize, p: usize, prim: &gltf::json::mesh::Primitive) -> Result<(), String> {
+    use gltf::json::accessor::{ComponentType as C, Type as T};
+    use gltf::json::mesh::Semantic as S;
+    let quantized = root.extensions_used.iter().any(|e| e == "KHR_mesh_quantization");
+    let accessor = |i: usize| {
+        root.accessors.get(i).and_then(|a| match (a.type_, a.component_type) {
+            (Checked::Valid(t), Checked::Valid(c)) => Some((t, c.0, a.normalized)),
+            _ => None,
+        })
+    };
+    let float_or_unorm = |c: C, normalized: bool| c == C::F32 || (normalized && matches!(c, C::U8 | C::U16));
+    for (checked, index) in &prim.attributes {
+        let Checked::Valid(semantic) = checked else { continue };
+        let Some((t, c, normalized)) = accessor(index.value()) else { continue };
+        let ok = match semantic {
+            S::Positions | S::Normals | S::Tangents | S::TexCoords(_) if quantized => true,
+            S::Positions | S::Normals => t == T::Vec3 && c == C::F32,
+            S::Tangents => t == T::Vec4 && c == C::F32,
+            S::TexCoords(_) => t == T::Vec2 && float_or_unorm(c, normalized),
+            S::Colors(_) => matches!(t, T::Vec3 | T::Vec4) && float_or_unorm(c, normalized),
+            S::Joints(_) => t == T::Vec4 && matches!(c, C::U8 | C::U16) && !normalized,
+            S::Weights(_) => t == T::Vec4 && float_or_unorm(c, normalized),
+            _ => true,
+        };
+        if !ok {
+            let (norm, name) = (if normalized { " normalized" } else { "" }, semantic_name(checked));
+            return Err(format!(
+                "meshes[{m}].primitives[{p}].attributes[\"{name}\"]: accessor {} is {t:?} of{norm} {c:?}, which glTF does not allow for {name}",
+                index.value()
+            ));
+        }
+    }
+    if let Some((t, c, _)) = prim.indices.and_then(|i| accessor(i.value())) {
+        if t != T::Scalar || !matches!(c, C::U8 | C::U16 | C::U32) {
+            return Err(format!(
+                "meshes[{m}].primitives[{p}].indices: {t:?} of {c:?}; glTF indices are unsigned byte, short or int scalars"
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn check_meshes(root: &Root) -> Result<(), String> {
     use gltf::json::mesh::Semantic;
     for (m, mesh) in root.meshes.iter().enumerate() {
@@ -161,6 +206,7 @@ fn check_meshes(root: &Root) -> Result<(), String> {
                     i.value()
                 ));
             }
+            check_attribute_types(root, m, p, prim)?;
         }
     }
     Ok(())
