@@ -19,9 +19,13 @@ pub struct BenchArgs {
     /// Also write the results as JSON
     #[arg(long)]
     pub json: Option<PathBuf>,
-    /// Run only these suites (repeatable): import, render, skinning, shadows, bake, prebaked, demo
-    #[arg(long = "suite", value_parser = ["import", "render", "skinning", "shadows", "bake", "prebaked", "demo"])]
+    /// Run only these suites (repeatable): import, render, skinning, shadows, bake, prebaked, demo,
+    /// and scale (not run by default: it bakes scenes of up to a million triangles, minutes)
+    #[arg(long = "suite", value_parser = ["import", "render", "skinning", "shadows", "bake", "prebaked", "demo", "scale"])]
     pub suites: Vec<String>,
+    /// The scale suite's scenes: how many props of 16,384 triangles stand on the floor
+    #[arg(long, value_delimiter = ',', default_value = "4,16,64")]
+    pub scale_props: Vec<usize>,
 }
 
 /// The test assets to import: under `$KILN_ASSETS/models` when set, else under the `assets/`
@@ -95,6 +99,9 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     }
     if wants("prebaked") {
         results.insert("prebaked".into(), bench_prebaked(&ctx, &renderer.caps, a.frames)?);
+    }
+    if a.suites.iter().any(|x| x == "scale") {
+        results.insert("scale".into(), bench_scale(&a.scale_props)?);
     }
     if wants("demo") {
         // `kiln demo` as a newcomer runs it, bake included (a fresh folder: no cached bake).
@@ -565,4 +572,114 @@ fn picture_settings(width: u32, height: u32, camera: Camera) -> FrameSettings {
     let mut f = FrameSettings::new(width, height, camera);
     f.tone_map = kiln_render::ToneMap::Neutral;
     f
+}
+
+/// `props` UV spheres of 16,384 triangles each on an 8-per-row grid over a floor, under one
+/// sun: the bake's scale test (64 props: a million triangles).
+pub fn scale_scene(props: usize) -> kiln_scene::Scene {
+    use glam::{Mat4, Vec3, Vec4};
+    use kiln_scene::procedural::{plane_primitive, uv_sphere, SceneBuilder};
+    let mut b = SceneBuilder::default();
+    let stone = b.material("stone", Vec4::new(0.7, 0.68, 0.64, 1.0));
+    let side = (props as f32).sqrt().ceil().max(1.0);
+    let floor = b.mesh("floor", vec![plane_primitive(side * 4.0 + 4.0, 16, Some(stone))]);
+    b.node("floor", Mat4::IDENTITY, Some(floor));
+    let prop = b.mesh("prop", vec![uv_sphere(0.8, 64, 128, Some(stone))]);
+    for i in 0..props {
+        let (x, z) = ((i % side as usize) as f32, (i / side as usize) as f32);
+        let at = Vec3::new((x - (side - 1.0) * 0.5) * 4.0, 0.8, (z - (side - 1.0) * 0.5) * 4.0);
+        b.node(&format!("prop.{i}"), Mat4::from_translation(at), Some(prop));
+    }
+    let mut scene = b.build();
+    let sun = scene.add_point_light("sun", Vec3::ZERO, Vec3::ONE, 3.0);
+    scene.lights[scene.nodes[sun].light.unwrap()].kind = kiln_scene::LightKind::Directional;
+    // Down and across: the node's -Z is the direction it shines.
+    let rotation = glam::Quat::from_rotation_arc(Vec3::NEG_Z, Vec3::new(-0.4, -1.0, -0.3).normalize());
+    scene.nodes[sun].trs = kiln_scene::Trs { rotation, ..Default::default() };
+    scene.nodes[sun].local = scene.nodes[sun].trs.matrix();
+    scene.update_world_transforms();
+    scene
+}
+
+/// The peak resident memory of this process since the last call (Linux: VmHWM, reset through
+/// /proc/self/clear_refs); `None` where the system does not say.
+fn peak_rss_since_reset() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let kb: u64 = status.lines().find(|l| l.starts_with("VmHWM:"))?.split_whitespace().nth(1)?.parse().ok()?;
+    // Writing 5 resets the high-water mark to the current RSS (Linux 4.0 and later).
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+    Some(kb * 1024)
+}
+
+/// CPU seconds this process has used, all threads (Linux: /proc/self/stat, in USER_HZ = 100
+/// ticks); `None` where the system does not say. Beside wall time it tells a busy machine
+/// from a slow bake.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the command name (which may hold spaces) in parentheses.
+    let fields: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
+    let ticks: u64 = fields.get(11)?.parse::<u64>().ok()? + fields.get(12)?.parse::<u64>().ok()?;
+    Some(ticks as f64 / 100.0)
+}
+
+/// Records when each bake stage began, for a per-stage breakdown.
+#[derive(Default)]
+struct StageClock(std::sync::Mutex<Vec<(String, Instant)>>);
+
+impl kiln_bake::Progress for StageClock {
+    fn stage(&self, name: &str, _: u64) {
+        self.0.lock().unwrap().push((name.to_string(), Instant::now()));
+    }
+    fn advance(&self, _: u64) {}
+}
+
+impl StageClock {
+    /// Seconds per stage, in order, the last ending at `end`.
+    fn seconds(&self, end: Instant) -> Vec<(String, f64)> {
+        let s = self.0.lock().unwrap();
+        s.iter().enumerate().map(|(i, (name, at))| (name.clone(), (s.get(i + 1).map_or(end, |n| n.1) - *at).as_secs_f64())).collect()
+    }
+}
+
+/// Bake time, ray rate and peak memory against triangles and texels, as scenes grow to a
+/// million triangles (`kiln bench --suite scale`), at default bake settings.
+fn bench_scale(props: &[usize]) -> anyhow::Result<serde_json::Value> {
+    println!(
+        "
+scale: props of 16,384 triangles on a floor, one sun, default bake settings"
+    );
+    println!(
+        "{:<8} {:>10} {:>10} {:>9} {:>9} {:>10} {:>15} {:>9}",
+        "props", "triangles", "texels", "seconds", "CPU s", "M rays/s", "per CPU-second", "peak MB"
+    );
+    let mut rows = Vec::new();
+    for &n in props {
+        let scene = scale_scene(n);
+        let triangles: usize =
+            scene.mesh_instances().iter().map(|i| scene.meshes[i.mesh].primitives.iter().map(|p| p.triangle_count()).sum::<usize>()).sum();
+        peak_rss_since_reset();
+        let (t, cpu) = (Instant::now(), cpu_seconds());
+        let clock = StageClock::default();
+        let b = kiln_bake::bake(&scene, &kiln_bake::BakeOptions::default(), &clock).map_err(anyhow::Error::msg)?;
+        let secs = t.elapsed().as_secs_f64();
+        let stages = clock.seconds(Instant::now());
+        let cpu = cpu.zip(cpu_seconds()).map(|(a, b)| b - a);
+        let peak = peak_rss_since_reset();
+        let mrays = b.stats.rays as f64 / secs / 1e6;
+        let per_cpu = cpu.map(|c| b.stats.rays as f64 / c.max(0.01) / 1e6);
+        let show = |v: Option<f64>, digits: usize| v.map_or("?".to_string(), |v| format!("{v:.digits$}"));
+        println!(
+            "{n:<8} {triangles:>10} {:>10} {secs:>9.1} {:>9} {mrays:>10.2} {:>15} {:>9}",
+            b.stats.texels,
+            show(cpu, 1),
+            show(per_cpu, 2),
+            show(peak.map(|p| p as f64 / 1048576.0), 0)
+        );
+        let line: Vec<String> = stages.iter().map(|(name, s)| format!("{name} {s:.1}")).collect();
+        println!("    stages, s: {}", line.join(", "));
+        let stages: Vec<_> = stages.iter().map(|(name, s)| serde_json::json!({"stage": name, "seconds": s})).collect();
+        rows.push(serde_json::json!({"props": n, "triangles": triangles, "texels": b.stats.texels, "pages": b.stats.pages, "rays": b.stats.rays, "seconds": secs, "cpu_seconds": cpu, "mrays_per_s": mrays, "peak_rss_bytes": peak, "stages": stages}));
+    }
+    println!("(targets on 2 cores: a million triangles at 5 M rays/s or more, under 1.5 GB)");
+    Ok(rows.into())
 }
