@@ -147,12 +147,7 @@ fn bench_render(
         let gpu = r.upload(&scene)?;
         let mut frame = picture_settings(640, 480, camera);
         frame.view = view;
-        r.render(&scene, &gpu, &frame)?; // warm-up: compiles programs
-        let t = Instant::now();
-        for _ in 0..frames_per_config {
-            r.render(&scene, &gpu, &frame)?;
-        }
-        let ms = t.elapsed().as_secs_f64() * 1e3 / frames_per_config as f64;
+        let ms = mean_frame_ms(&mut r, &scene, &gpu, &frame, frames_per_config)?;
         let base = *baseline.get_or_insert(ms);
         println!("{name:<44} {ms:>10.2} {:>10.1} {:>8.2}", 1e3 / ms, ms / base);
         let default = frames.is_empty(); // kiln lights per pixel wherever the budget allows
@@ -166,12 +161,7 @@ fn bench_render(
         let gpu = r.upload(scene)?;
         let camera = Camera::frame_bounds(&scene.bounds(), 50f32.to_radians(), 640.0 / 480.0, None);
         let frame = picture_settings(640, 480, camera);
-        r.render(scene, &gpu, &frame)?;
-        let t = Instant::now();
-        for _ in 0..frames_per_config {
-            r.render(scene, &gpu, &frame)?;
-        }
-        let ms = t.elapsed().as_secs_f64() * 1e3 / frames_per_config as f64;
+        let ms = mean_frame_ms(&mut r, scene, &gpu, &frame, frames_per_config)?;
         println!("{:<60} {ms:>10.2} {:>10.1}", f.display(), 1e3 / ms);
         frames.push(serde_json::json!({"config": format!("final view of {}", f.display()), "ms_per_frame": ms, "fps": 1e3 / ms}));
     }
@@ -212,12 +202,7 @@ fn bench_skinning(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
             let gpu = r.upload(&scene)?;
             let camera = Camera::frame_bounds(&kiln_anim::skinned_bounds(&scene), 50f32.to_radians(), 1.0, None);
             let frame = picture_settings(64, 64, camera);
-            r.render(&scene, &gpu, &frame)?;
-            let t = Instant::now();
-            for _ in 0..frames {
-                r.render(&scene, &gpu, &frame)?;
-            }
-            t.elapsed().as_secs_f64() * 1e3 / frames as f64
+            mean_frame_ms(&mut r, &scene, &gpu, &frame, frames)?
         };
         let base = *baseline.get_or_insert(ms);
         let mvps = vertices / (ms * 1e-3) / 1e6;
@@ -322,12 +307,7 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
             frame.casters = kiln_render::Casters::Dynamic;
         }
         frame.shadow_proxies = !name.contains("no shadow proxies");
-        r.render(&scene, &gpu, &frame)?;
-        let t = Instant::now();
-        for _ in 0..frames {
-            r.render(&scene, &gpu, &frame)?;
-        }
-        let ms = t.elapsed().as_secs_f64() * 1e3 / frames as f64;
+        let ms = mean_frame_ms(&mut r, &scene, &gpu, &frame, frames)?;
         let base = *baseline.get_or_insert(ms);
         let casters = format!("{} ({} z-fail)", r.stats.volume_casters, r.stats.zfail_casters);
         println!("{name:<52} {ms:>10.2} {:>8.2} {casters:>18}", ms / base);
@@ -773,12 +753,7 @@ fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
         let mut frame = picture_settings(640, 480, camera);
         frame.shadows = shadows;
         frame.shadow_proxies = !name.contains("no shadow proxies");
-        r.render(scene, &gpu, &frame)?;
-        let t = Instant::now();
-        for _ in 0..frames {
-            r.render(scene, &gpu, &frame)?;
-        }
-        let ms = t.elapsed().as_secs_f64() * 1e3 / frames as f64;
+        let ms = mean_frame_ms(&mut r, scene, &gpu, &frame, frames)?;
         let base = *baseline.get_or_insert(ms);
         println!("{name:<56} {ms:>10.2} {:>8.2}", ms / base);
         let passes = pass_breakdown(&mut r, scene, &gpu, &frame, frames)?;
@@ -795,18 +770,30 @@ fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
         let mut r = Renderer::new(ctx.gl().clone(), caps.clone());
         let gpu = r.upload(&scene)?;
         let frame = picture_settings(640, 480, camera);
-        r.render(&scene, &gpu, &frame)?;
-        let t = Instant::now();
-        for _ in 0..frames {
-            r.render(&scene, &gpu, &frame)?;
-        }
-        by_walkers.push((walkers, t.elapsed().as_secs_f64() * 1e3 / frames as f64));
+        by_walkers.push((walkers, mean_frame_ms(&mut r, &scene, &gpu, &frame, frames)?));
     }
     let per_walker = (by_walkers[3].1 - by_walkers[0].1) / 4.0;
     let line: Vec<String> = by_walkers.iter().map(|(n, ms)| format!("{n}: {ms:.1}")).collect();
     println!("mixed frame by walkers, ms: {} ({per_walker:.1} ms per walker)", line.join(", "));
     let by_walkers: Vec<_> = by_walkers.iter().map(|(n, ms)| serde_json::json!({"walkers": n, "ms_per_frame": ms})).collect();
     Ok(serde_json::json!({"frames": rows, "mixed_by_walkers": by_walkers, "mixed_ms_per_walker": per_walker}))
+}
+
+/// Mean milliseconds per frame over `frames` frames, after one warm-up frame (it compiles
+/// the programs and makes the targets); read back included.
+fn mean_frame_ms(
+    r: &mut Renderer,
+    scene: &kiln_scene::Scene,
+    gpu: &kiln_render::GpuScene,
+    frame: &FrameSettings,
+    frames: u32,
+) -> anyhow::Result<f64> {
+    r.render(scene, gpu, frame)?;
+    let t = Instant::now();
+    for _ in 0..frames {
+        r.render(scene, gpu, frame)?;
+    }
+    Ok(t.elapsed().as_secs_f64() * 1e3 / frames as f64)
 }
 
 /// Where a configuration's frame time goes: the median of each pass over `frames` frames
