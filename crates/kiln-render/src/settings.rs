@@ -221,6 +221,12 @@ pub struct FrameSettings {
 }
 
 impl FrameSettings {
+    /// Does a caster, dynamic or not, cast from its shadow proxy? (The rule `kiln render`
+    /// and `kiln web`'s page both follow.)
+    pub fn casts_from_proxy(&self, dynamic: bool) -> bool {
+        self.shadow_proxies && dynamic
+    }
+
     /// The defaults: the final view, no exposure, shadows and scissors on, a small ambient.
     pub fn new(width: u32, height: u32, camera: Camera) -> Self {
         Self {

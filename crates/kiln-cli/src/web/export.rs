@@ -492,7 +492,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         let base = m.base_color_texture.map(|t| textures.scene_texture(t.texture)).transpose()?;
         let emissive = emissive_map(&m, &mut warnings).map(|t| textures.scene_texture(t)).transpose()?;
         let caster = (volumes && (d.dynamic || static_casters)).then(|| {
-            casters.push(caster_json(p, d.skinned && p.influences.is_some(), frame.shadow_proxies && d.dynamic));
+            casters.push(caster_json(p, d.skinned && p.influences.is_some(), frame.casts_from_proxy(d.dynamic)));
             casters.len() - 1
         });
         draw_json.push(json!({

@@ -173,7 +173,7 @@ impl ShadowVolumePass {
         counting: Counting,
     ) -> Result<Option<usize>, GlError> {
         let mut casters = ctx.gpu.casters.borrow_mut();
-        let proxy = ctx.settings.shadow_proxies && d.dynamic;
+        let proxy = ctx.settings.casts_from_proxy(d.dynamic);
         let r = CasterRef { node: d.node, mesh: d.mesh, primitive: d.primitive, joints: &d.joints, proxy };
         let Some(caster) = ctx.gpu.caster(t.gl, t.caps, &mut casters, ctx.scene, r)? else { return Ok(None) };
         self.program.set_mat4("u_model", &d.world.to_cols_array());
