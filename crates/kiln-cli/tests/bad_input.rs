@@ -7,40 +7,15 @@
 
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 use std::time::{Duration, Instant};
 
-const KILN: &str = env!("CARGO_BIN_EXE_kiln");
-/// Every bad case must be refused in well under this.
-const FAIL_FAST: Duration = Duration::from_secs(10);
-/// Address-space cap (KiB) for runs on hostile inputs: refusing a file needs nowhere near this.
-const MEMORY_CAP_KIB: u64 = 1 << 20;
+mod common;
+
+use common::{kiln_capped, Scratch, FAIL_FAST};
 
 // ---------------------------------------------------------------------------------------------
-// Scratch folders and the base document
-
-/// A fresh folder per test, removed afterwards unless the test failed (then it is kept to look at).
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(test: &str) -> Scratch {
-        let dir = std::env::temp_dir().join(format!("kiln-bad-input-{}-{test}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(dir.join("out")).unwrap();
-        Scratch(dir)
-    }
-    fn out(&self) -> PathBuf {
-        self.0.join("out")
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        if !std::thread::panicking() {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-}
+// The base document
 
 #[derive(Clone, Copy, PartialEq)]
 enum Kind {
@@ -241,16 +216,8 @@ fn skinned(d: &mut Doc) -> SkinParts {
 // Running kiln and checking what it did
 
 fn run(args: &[&std::ffi::OsStr], cap_memory: bool) -> (Output, Duration) {
-    let mut cmd = if cap_memory && cfg!(unix) {
-        // Best effort: where `ulimit -v` works, a huge allocation aborts instead of swapping.
-        let mut c = Command::new("sh");
-        c.arg("-c").arg(format!("ulimit -v {MEMORY_CAP_KIB} 2>/dev/null; exec \"$0\" \"$@\"")).arg(KILN);
-        c
-    } else {
-        Command::new(KILN)
-    };
     let start = Instant::now();
-    let out = cmd.args(args).output().expect("cannot run kiln");
+    let out = kiln_capped(cap_memory).args(args).output().expect("cannot run kiln");
     (out, start.elapsed())
 }
 
@@ -298,7 +265,7 @@ fn expect_refused(test: &str, kind: Kind, mutate: impl FnOnce(&mut Doc), keyword
 
 /// [`expect_refused`] with extra `kiln render` arguments.
 fn expect_refused_with(test: &str, kind: Kind, mutate: impl FnOnce(&mut Doc), extra: &[&str], keyword: &str) -> String {
-    let s = Scratch::new(test);
+    let s = Scratch::new("bad-input", test);
     let mut doc = base(kind);
     mutate(&mut doc);
     let input = write(&s.0, kind, &doc);
@@ -313,7 +280,7 @@ fn expect_renders(test: &str, kind: Kind, mutate: impl FnOnce(&mut Doc)) -> Stri
 
 /// [`expect_renders`] with extra `kiln render` arguments; returns stderr and the PNG's bytes.
 fn expect_renders_with(test: &str, kind: Kind, mutate: impl FnOnce(&mut Doc), extra: &[&str]) -> (String, Vec<u8>) {
-    let s = Scratch::new(test);
+    let s = Scratch::new("bad-input", test);
     let mut doc = base(kind);
     mutate(&mut doc);
     let input = write(&s.0, kind, &doc);
@@ -354,7 +321,7 @@ fn unknown_optional_extension_is_ignored_with_a_warning() {
 
 #[test]
 fn truncated_glb() {
-    let s = Scratch::new("truncated_glb");
+    let s = Scratch::new("bad-input", "truncated_glb");
     let doc = base(Kind::Glb);
     let full = glb(&doc.json, &doc.bin);
     let json_len = u32::from_le_bytes(full[12..16].try_into().unwrap()) as usize;
@@ -567,7 +534,7 @@ fn repaired_weights_render_with_a_warning() {
 
 #[test]
 fn nonexistent_input_file() {
-    let s = Scratch::new("nonexistent_input");
+    let s = Scratch::new("bad-input", "nonexistent_input");
     let input = s.0.join("no-such-scene.glb");
     let (out, took) = render(&input, &s.out().join("out.png"), true);
     assert_refused("nonexistent input", &out, took, &input, "cannot read", &s.out());
@@ -575,7 +542,7 @@ fn nonexistent_input_file() {
 
 #[test]
 fn output_folder_that_does_not_exist() {
-    let s = Scratch::new("missing_output_folder");
+    let s = Scratch::new("bad-input", "missing_output_folder");
     let input = write(&s.0, Kind::Glb, &base(Kind::Glb));
     let folder = s.0.join("no-such-folder");
     let (out, took) = render(&input, &folder.join("out.png"), false);
@@ -585,7 +552,7 @@ fn output_folder_that_does_not_exist() {
 
 #[test]
 fn info_gives_the_same_error_line() {
-    let s = Scratch::new("info");
+    let s = Scratch::new("bad-input", "info");
     let cases: [DocCase; 3] = [
         ("info_accessor_past_view", |d| d.json["accessors"][0]["count"] = json!(3_000_000_000u64)),
         ("info_truncated", |d| d.edit = Box::new(|b| b.truncate(b.len() - 10))),
@@ -722,7 +689,7 @@ const DEEP_LIMIT: Duration = Duration::from_secs(3);
 
 #[test]
 fn hierarchy_100000_deep_renders_quickly() {
-    let s = Scratch::new("deep_hierarchy");
+    let s = Scratch::new("bad-input", "deep_hierarchy");
     let mut doc = base(Kind::Glb);
     deep_chain(&mut doc, DEEP, false);
     let input = write(&s.0, Kind::Glb, &doc);
@@ -743,7 +710,7 @@ fn hierarchy_100000_deep_renders_quickly() {
 
 #[test]
 fn cycle_100000_long_is_refused_quickly() {
-    let s = Scratch::new("deep_cycle");
+    let s = Scratch::new("bad-input", "deep_cycle");
     let mut doc = base(Kind::Glb);
     deep_chain(&mut doc, DEEP, true);
     let input = write(&s.0, Kind::Glb, &doc);
@@ -779,7 +746,7 @@ fn escape_layout(s: &Scratch, uri: &str, image: bool) -> PathBuf {
 /// Renders (and runs `kiln info` on) the layout with `uri`; expects a refusal naming the URI
 /// and `keyword`. Returns the error line.
 fn expect_escape_refused(test: &str, uri: &str, image: bool, keyword: &str) -> String {
-    let s = Scratch::new(test);
+    let s = Scratch::new("bad-input", test);
     let input = escape_layout(&s, uri, image);
     let (out, took) = render(&input, &s.out().join("out.png"), true);
     let line = assert_refused(test, &out, took, &input, keyword, &s.out());
@@ -821,7 +788,7 @@ fn image_uri_escapes_are_refused() {
 fn absolute_uri_to_a_real_file_is_refused() {
     // Even a real file, and even one inside the asset's own folder: a file naming absolute
     // paths is not portable, and the rule is simplest as "relative, and inside".
-    let s = Scratch::new("escape_absolute_real");
+    let s = Scratch::new("bad-input", "escape_absolute_real");
     let outside = s.0.join("outside.bin");
     let input = escape_layout(&s, outside.to_str().unwrap(), false);
     let (out, took) = render(&input, &s.out().join("out.png"), true);
@@ -832,7 +799,7 @@ fn absolute_uri_to_a_real_file_is_refused() {
 #[test]
 fn symlink_out_of_the_folder_is_refused() {
     for (test, image, target) in [("symlink_buffer", false, "outside.bin"), ("symlink_image", true, "outside.png")] {
-        let s = Scratch::new(test);
+        let s = Scratch::new("bad-input", test);
         let input = escape_layout(&s, "link", image);
         std::os::unix::fs::symlink(s.0.join(target), s.0.join("asset/link")).unwrap();
         let (out, took) = render(&input, &s.out().join("out.png"), true);
@@ -847,7 +814,7 @@ fn symlink_out_of_the_folder_is_refused() {
 
 #[test]
 fn bake_refuses_an_escape_and_writes_nothing() {
-    let s = Scratch::new("bake_escape");
+    let s = Scratch::new("bad-input", "bake_escape");
     let input = escape_layout(&s, "../outside.png", true);
     let output = s.out().join("baked.glb");
     let (out, took) = run(&["bake".as_ref(), input.as_os_str(), "-o".as_ref(), output.as_os_str()], true);
@@ -858,7 +825,7 @@ fn bake_refuses_an_escape_and_writes_nothing() {
 /// same rule, refusing without --allow-path and reading with it.
 #[test]
 fn bake_follows_allow_path() {
-    let s = Scratch::new("bake_allow_path");
+    let s = Scratch::new("bad-input", "bake_allow_path");
     let input = escape_layout(&s, "../allowed/outside.png", true);
     let output = s.out().join("baked.glb");
     let allowed = s.0.join("allowed");
@@ -877,7 +844,7 @@ fn bake_follows_allow_path() {
 
 #[test]
 fn allow_path_makes_an_outside_file_readable() {
-    let s = Scratch::new("allow_path");
+    let s = Scratch::new("bad-input", "allow_path");
     let allowed = s.0.join("allowed");
     for (uri, image) in [("../allowed/outside.bin", false), ("../allowed/outside.png", true)] {
         let input = escape_layout(&s, uri, image);
@@ -910,7 +877,7 @@ fn allow_path_makes_an_outside_file_readable() {
 
 #[test]
 fn allow_path_must_name_a_folder() {
-    let s = Scratch::new("allow_path_missing");
+    let s = Scratch::new("bad-input", "allow_path_missing");
     let input = write(&s.0, Kind::Glb, &base(Kind::Glb));
     let (out, _) = render_with(&input, &s.out().join("out.png"), &["--allow-path", "/no/such/folder"], false);
     let err = stderr(&out);
@@ -921,7 +888,7 @@ fn allow_path_must_name_a_folder() {
 #[cfg(unix)]
 #[test]
 fn device_behind_an_allowed_symlink_is_not_read() {
-    let s = Scratch::new("device_symlink");
+    let s = Scratch::new("bad-input", "device_symlink");
     let input = escape_layout(&s, "zero", false);
     std::os::unix::fs::symlink("/dev/zero", s.0.join("asset/zero")).unwrap();
     let (out, took) = render_with(&input, &s.out().join("out.png"), &["--allow-path", "/dev"], true);

@@ -5,36 +5,12 @@
 
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 use std::time::{Duration, Instant};
 
-const KILN: &str = env!("CARGO_BIN_EXE_kiln");
-/// Refusing must not start the work: well under this.
-const FAIL_FAST: Duration = Duration::from_secs(10);
-/// Address-space cap (KiB) for the refused runs: a refusal needs nowhere near this.
-const MEMORY_CAP_KIB: u64 = 1 << 20;
+mod common;
 
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(test: &str) -> Scratch {
-        let dir = std::env::temp_dir().join(format!("kiln-limits-{}-{test}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(dir.join("out")).unwrap();
-        Scratch(dir)
-    }
-    fn out(&self) -> PathBuf {
-        self.0.join("out")
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        if !std::thread::panicking() {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-}
+use common::{kiln_capped, Scratch, FAIL_FAST};
 
 /// One triangle (0,0,0) (1,0,0) (0,1,0) on each of `instances` nodes, as a .gltf with its
 /// buffer in a data: URI.
@@ -66,8 +42,8 @@ fn write(dir: &Path, doc: &Value) -> PathBuf {
 }
 
 fn run(args: &[&str], env: &[(&str, &str)]) -> (Output, Duration) {
-    let mut c = Command::new("sh");
-    c.arg("-c").arg(format!("ulimit -v {MEMORY_CAP_KIB} 2>/dev/null; exec \"$0\" \"$@\"")).arg(KILN).args(args);
+    let mut c = kiln_capped(true);
+    c.args(args);
     for (k, v) in env {
         c.env(k, v);
     }
@@ -104,7 +80,7 @@ fn bake(input: &Path, output: &Path, extra: &[&str]) -> (Output, Duration) {
 
 #[test]
 fn bake_past_max_texels_is_refused_before_it_starts() {
-    let s = Scratch::new("max_texels");
+    let s = Scratch::new("limits", "max_texels");
     let input = write(&s.0, &triangles(1));
     let output = s.out().join("baked.glb");
     // The estimate, before any layout: a density no machine holds.
@@ -138,7 +114,7 @@ fn bake_past_max_texels_is_refused_before_it_starts() {
 
 #[test]
 fn bake_with_too_many_pages_is_refused() {
-    let s = Scratch::new("max_pages");
+    let s = Scratch::new("limits", "max_pages");
     // 300 instances, each filling a 16x16 page of its own.
     let input = write(&s.0, &triangles(300));
     let output = s.out().join("baked.glb");
@@ -158,7 +134,7 @@ fn max_texels_must_be_positive() {
 
 #[test]
 fn render_larger_than_the_gpu_allows_is_refused() {
-    let s = Scratch::new("render_size");
+    let s = Scratch::new("limits", "render_size");
     let input = write(&s.0, &triangles(1));
     let png = s.out().join("out.png");
     // KILN_MAX_TEXTURE_SIZE lowers the GPU's texture limit (kiln-gl's Capabilities::query).

@@ -26,6 +26,50 @@ pub fn scratch(name: &str) -> PathBuf {
     dir
 }
 
+/// Refusing bad input must not start the work: well under this.
+pub const FAIL_FAST: std::time::Duration = std::time::Duration::from_secs(10);
+/// Address-space cap (KiB) for runs that must refuse their input: refusing needs nowhere near this.
+pub const MEMORY_CAP_KIB: u64 = 1 << 20;
+
+/// The `kiln` binary, under [`MEMORY_CAP_KIB`] where `ulimit -v` works (best effort: a huge
+/// allocation then aborts instead of swapping), else as it is.
+pub fn kiln_capped(cap_memory: bool) -> Command {
+    let kiln = env!("CARGO_BIN_EXE_kiln");
+    if cap_memory && cfg!(unix) {
+        let mut c = Command::new("sh");
+        c.arg("-c").arg(format!("ulimit -v {MEMORY_CAP_KIB} 2>/dev/null; exec \"$0\" \"$@\"")).arg(kiln);
+        c
+    } else {
+        Command::new(kiln)
+    }
+}
+
+/// A fresh folder per test with an empty `out/` in it, removed afterwards unless the test
+/// failed (then it is kept to look at).
+pub struct Scratch(pub PathBuf);
+
+impl Scratch {
+    /// `kind` names the test file, `test` the test.
+    pub fn new(kind: &str, test: &str) -> Scratch {
+        let dir = std::env::temp_dir().join(format!("kiln-{kind}-{}-{test}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("out")).unwrap();
+        Scratch(dir)
+    }
+    /// The output folder, which a refused run must leave empty.
+    pub fn out(&self) -> PathBuf {
+        self.0.join("out")
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
 /// Runs kiln with `args` and the extra environment; panics with stderr if it fails.
 pub fn run_ok(args: &[&str], env: &[(&str, &str)]) -> Output {
     let mut cmd = kiln();
