@@ -13,6 +13,8 @@ use std::time::{Duration, Instant};
 mod common;
 
 use common::{kiln_capped, Scratch, FAIL_FAST};
+// The GLB container, written the way the hostile corpus writes it.
+use kiln_testkit::hostile::glb;
 
 // ---------------------------------------------------------------------------------------------
 // The base document
@@ -75,33 +77,6 @@ fn base(kind: Kind) -> Doc {
         json["buffers"][0]["uri"] = json!("scene.bin");
     }
     Doc { json, bin, files: Vec::new(), edit: Box::new(|_| {}) }
-}
-
-fn pad(mut v: Vec<u8>, with: u8) -> Vec<u8> {
-    while !v.len().is_multiple_of(4) {
-        v.push(with);
-    }
-    v
-}
-
-/// A GLB container by hand: header, JSON chunk (space-padded), BIN chunk (zero-padded).
-fn glb(json: &Value, bin: &[u8]) -> Vec<u8> {
-    let json = pad(serde_json::to_vec(json).unwrap(), b' ');
-    let bin = pad(bin.to_vec(), 0);
-    let total = 12 + 8 + json.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
-    let mut out = Vec::with_capacity(total);
-    out.extend(b"glTF");
-    out.extend(2u32.to_le_bytes());
-    out.extend((total as u32).to_le_bytes());
-    out.extend((json.len() as u32).to_le_bytes());
-    out.extend(0x4E4F534Au32.to_le_bytes());
-    out.extend(json);
-    if !bin.is_empty() {
-        out.extend((bin.len() as u32).to_le_bytes());
-        out.extend(0x004E4942u32.to_le_bytes());
-        out.extend(bin);
-    }
-    out
 }
 
 /// Writes the document into `dir` and returns the scene file's path.
