@@ -1,6 +1,7 @@
 //! `kiln bench`: figures measured side by side in one run, on fixed scenes.
 
 use crate::output;
+use anyhow::Context;
 use clap::Args;
 use kiln_gl::Capabilities;
 use kiln_render::{FrameSettings, Renderer, View};
@@ -26,6 +27,13 @@ pub struct BenchArgs {
     /// The scale suite's scenes: how many props of 16,384 triangles stand on the floor
     #[arg(long, value_delimiter = ',', default_value = "4,16,64")]
     pub scale_props: Vec<usize>,
+    /// Also draw the results as PNG charts into this folder: the bake's error against time beside
+    /// Cycles', and each frame suite's time split by pass
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Measure nothing: draw the charts of `--plot` from a file an earlier `--json` wrote
+    #[arg(long, value_name = "FILE", requires = "plot")]
+    pub from_json: Option<PathBuf>,
 }
 
 /// The test assets to import: under `$KILN_ASSETS/models` when set, else under the `assets/`
@@ -51,6 +59,12 @@ fn default_files() -> anyhow::Result<Vec<PathBuf>> {
 }
 
 pub fn run(a: BenchArgs) -> anyhow::Result<()> {
+    if let (Some(dir), Some(file)) = (&a.plot, &a.from_json) {
+        let text = std::fs::read(file).with_context(|| format!("{}: cannot read the results", file.display()))?;
+        let results: serde_json::Map<String, serde_json::Value> =
+            serde_json::from_slice(&text).with_context(|| format!("{}: not the JSON that kiln bench --json writes", file.display()))?;
+        return plot_into(&results, dir);
+    }
     let mut results = serde_json::Map::new();
     let wants = |s: &str| a.suites.is_empty() || a.suites.iter().any(|x| x == s);
     let files = if !wants("import") && !wants("render") {
@@ -116,6 +130,20 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     results.insert("gl_renderer".into(), renderer.caps.renderer.clone().into());
     if let Some(path) = &a.json {
         output::write_atomically(path, serde_json::to_string_pretty(&results)?.as_bytes())?;
+        println!("wrote {}", path.display());
+    }
+    match &a.plot {
+        Some(dir) => plot_into(&results, dir),
+        None => Ok(()),
+    }
+}
+
+fn plot_into(results: &serde_json::Map<String, serde_json::Value>, dir: &std::path::Path) -> anyhow::Result<()> {
+    let written = crate::bench_plot::plot(results, dir)?;
+    if written.is_empty() {
+        anyhow::bail!("bench --plot: the results hold no suite with charts (bake, render, shadows, prebaked, scale)");
+    }
+    for path in written {
         println!("wrote {}", path.display());
     }
     Ok(())
@@ -384,9 +412,9 @@ fn mean_soft_rays(b: &kiln_bake::Baked) -> f64 {
     s.iter().map(|(_, n)| n).sum::<f64>() / s.len().max(1) as f64
 }
 
-/// Bake speed and noise on the calibration scene, against a converged kiln bake, with
-/// Cycles' published figures for the same scene beside it; and how time grows with texels
-/// and with scene size.
+/// Bake speed and noise on the calibration scene, against a converged kiln bake; with Blender
+/// on PATH, Cycles' bakes of the same scene measured there and then (`cycles_live`); and how
+/// time grows with texels and with scene size.
 fn bench_bake() -> anyhow::Result<serde_json::Value> {
     use kiln_bake::{bake, BakeOptions, Silent};
     let scene = calibration_scene(0);
@@ -406,7 +434,7 @@ fn bench_bake() -> anyhow::Result<serde_json::Value> {
     // Lit texels: those the light reaches directly (as the Cycles figures count them).
     let direct = floor_layer(&bake(&scene, &BakeOptions { bounces: 0, ..base.clone() }, &Silent).map_err(anyhow::Error::msg)?);
     println!("converged reference: 1024 rays per texel per bounce, {ref_secs:.1} s");
-    println!("{:<34} {:>8} {:>10} {:>12} {:>12} {:>10}", "kiln", "s", "RMS err", "M rays/s", "k texels/s", "vs Cycles");
+    println!("{:<34} {:>8} {:>10} {:>12} {:>12}", "kiln", "s", "RMS err", "M rays/s", "k texels/s");
     let mut rows = Vec::new();
     let mut kiln_runs = Vec::new();
     // Fixed ray counts (no target error) with and without the denoiser, then the presets.
@@ -432,25 +460,21 @@ fn bench_bake() -> anyhow::Result<serde_json::Value> {
             }
         }
         let rms = (sum / n.max(1) as f64).sqrt();
-        // Cycles, same scene, same machine class: 9.5 s for 0.79% RMS at 256 samples.
-        let vs = 9.5 / secs;
         let label = match preset {
             Some(q) => format!("--quality {q:?} ({:.0} rays/texel/bounce)", mean_soft_rays(&b)).to_lowercase(),
             None => format!("{samples} rays/texel/bounce, filter {filter}"),
         };
         println!(
-            "{:<34} {secs:>8.2} {:>9.2}% {:>12.1} {:>12.1} {:>9.1}x",
+            "{:<34} {secs:>8.2} {:>9.2}% {:>12.1} {:>12.1}",
             label,
             rms * 100.0,
             b.stats.rays as f64 / secs / 1e6,
-            b.stats.texels as f64 / secs / 1e3,
-            vs
+            b.stats.texels as f64 / secs / 1e3
         );
         let default = preset == Some(kiln_bake::Quality::Default);
-        rows.push(serde_json::json!({"samples": samples, "filter_levels": filter, "default": default, "quality": preset.map(|q| format!("{q:?}").to_lowercase()), "mean_rays_per_texel_bounce": mean_soft_rays(&b), "seconds": secs, "rms_error": rms, "rays": b.stats.rays, "texels": b.stats.texels, "speedup_vs_cycles_256spp": vs}));
+        rows.push(serde_json::json!({"samples": samples, "filter_levels": filter, "default": default, "quality": preset.map(|q| format!("{q:?}").to_lowercase()), "mean_rays_per_texel_bounce": mean_soft_rays(&b), "seconds": secs, "rms_error": rms, "rays": b.stats.rays, "texels": b.stats.texels}));
         kiln_runs.push((label, secs, b));
     }
-    println!("(\"vs Cycles\": against the published 9.5 s of Cycles' 256-sample bake, tools/blender/README.md)");
     let cycles = match cycles_live(&kiln_runs, &direct) {
         Ok(v) => v,
         Err(why) => {

@@ -6,6 +6,7 @@ mod args;
 mod bake;
 mod bake_report;
 mod bench;
+mod bench_plot;
 mod demo;
 mod info;
 mod output;

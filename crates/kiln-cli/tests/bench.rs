@@ -7,8 +7,25 @@ use common::{run_ok, scratch};
 
 #[test]
 fn the_shadow_suite_marks_its_default_and_breaks_each_frame_down_by_pass() {
-    let json = scratch("bench").join("bench.json");
-    run_ok(&["bench", "--suite", "shadows", "--frames", "1", "--json", json.to_str().unwrap()], &[]);
+    let dir = scratch("bench");
+    let (json, charts) = (dir.join("bench.json"), dir.join("charts"));
+    // The charts need a TrueType font: .ci/run installs DejaVu Sans; elsewhere without one,
+    // only the JSON is checked.
+    let font = std::path::Path::new("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf").exists() || std::env::var_os("CI").is_some();
+    let mut args = vec!["bench", "--suite", "shadows", "--frames", "1", "--json", json.to_str().unwrap()];
+    if font {
+        args.extend(["--plot", charts.to_str().unwrap()]);
+    }
+    run_ok(&args, &[]);
+    if font {
+        // The breakdown is drawn too, and again from the saved JSON alone.
+        let chart = charts.join("frame-shadows.png");
+        let drawn = image::open(&chart).unwrap_or_else(|e| panic!("{}: {e}", chart.display()));
+        assert_eq!((drawn.width(), drawn.height()), (960, 540));
+        std::fs::remove_file(&chart).unwrap();
+        run_ok(&["bench", "--plot", charts.to_str().unwrap(), "--from-json", json.to_str().unwrap()], &[]);
+        assert_eq!(image::open(&chart).unwrap().to_rgb8(), drawn.to_rgb8(), "the same chart from the saved results");
+    }
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
     let rows = v["shadows"]["frames"].as_array().expect("shadow rows");
     let defaults: Vec<&str> = rows.iter().filter(|r| r["default"] == true).map(|r| r["config"].as_str().unwrap()).collect();
