@@ -843,33 +843,6 @@ fn picture_settings(width: u32, height: u32, camera: Camera) -> FrameSettings {
     f
 }
 
-/// `props` UV spheres of 16,384 triangles each on an 8-per-row grid over a floor, under one
-/// sun: the bake's scale test (64 props: a million triangles).
-pub fn scale_scene(props: usize) -> kiln_scene::Scene {
-    use glam::{Mat4, Vec3, Vec4};
-    use kiln_scene::procedural::{plane_primitive, uv_sphere, SceneBuilder};
-    let mut b = SceneBuilder::default();
-    let stone = b.material("stone", Vec4::new(0.7, 0.68, 0.64, 1.0));
-    let side = (props as f32).sqrt().ceil().max(1.0);
-    let floor = b.mesh("floor", vec![plane_primitive(side * 4.0 + 4.0, 16, Some(stone))]);
-    b.node("floor", Mat4::IDENTITY, Some(floor));
-    let prop = b.mesh("prop", vec![uv_sphere(0.8, 64, 128, Some(stone))]);
-    for i in 0..props {
-        let (x, z) = ((i % side as usize) as f32, (i / side as usize) as f32);
-        let at = Vec3::new((x - (side - 1.0) * 0.5) * 4.0, 0.8, (z - (side - 1.0) * 0.5) * 4.0);
-        b.node(&format!("prop.{i}"), Mat4::from_translation(at), Some(prop));
-    }
-    let mut scene = b.build();
-    let sun = scene.add_point_light("sun", Vec3::ZERO, Vec3::ONE, 3.0);
-    scene.lights[scene.nodes[sun].light.unwrap()].kind = kiln_scene::LightKind::Directional;
-    // Down and across: the node's -Z is the direction it shines.
-    let rotation = glam::Quat::from_rotation_arc(Vec3::NEG_Z, Vec3::new(-0.4, -1.0, -0.3).normalize());
-    scene.nodes[sun].trs = kiln_scene::Trs { rotation, ..Default::default() };
-    scene.nodes[sun].local = scene.nodes[sun].trs.matrix();
-    scene.update_world_transforms();
-    scene
-}
-
 /// The peak resident memory of this process since the last call (Linux: VmHWM, reset through
 /// /proc/self/clear_refs); `None` where the system does not say.
 fn peak_rss_since_reset() -> Option<u64> {
@@ -923,7 +896,7 @@ scale: props of 16,384 triangles on a floor, one sun, default bake settings"
     );
     let mut rows = Vec::new();
     for &n in props {
-        let scene = scale_scene(n);
+        let scene = kiln_scene::procedural::props_on_floor(n);
         let triangles: usize =
             scene.mesh_instances().iter().map(|i| scene.meshes[i.mesh].primitives.iter().map(|p| p.triangle_count()).sum::<usize>()).sum();
         peak_rss_since_reset();

@@ -517,3 +517,28 @@ pub fn courtyard_path(t: f32) -> (Vec3, f32) {
     let v = Vec3::new(-rx * a.sin(), 0.0, rz * a.cos());
     (p, v.x.atan2(v.z))
 }
+
+/// `props` UV spheres of 16,384 triangles each on a square grid over a floor, under one sun:
+/// the bake's scale test (64 props: a million triangles) and the ray casters' curved scene.
+pub fn props_on_floor(props: usize) -> Scene {
+    let mut b = SceneBuilder::default();
+    let stone = b.material("stone", Vec4::new(0.7, 0.68, 0.64, 1.0));
+    let side = (props as f32).sqrt().ceil().max(1.0);
+    let floor = b.mesh("floor", vec![plane_primitive(side * 4.0 + 4.0, 16, Some(stone))]);
+    b.node("floor", Mat4::IDENTITY, Some(floor));
+    let prop = b.mesh("prop", vec![uv_sphere(0.8, 64, 128, Some(stone))]);
+    for i in 0..props {
+        let (x, z) = ((i % side as usize) as f32, (i / side as usize) as f32);
+        let at = Vec3::new((x - (side - 1.0) * 0.5) * 4.0, 0.8, (z - (side - 1.0) * 0.5) * 4.0);
+        b.node(&format!("prop.{i}"), Mat4::from_translation(at), Some(prop));
+    }
+    let mut scene = b.build();
+    let sun = scene.add_point_light("sun", Vec3::ZERO, Vec3::ONE, 3.0);
+    scene.lights[scene.nodes[sun].light.unwrap()].kind = crate::LightKind::Directional;
+    // Down and across: the node's -Z is the direction it shines.
+    let rotation = glam::Quat::from_rotation_arc(Vec3::NEG_Z, Vec3::new(-0.4, -1.0, -0.3).normalize());
+    scene.nodes[sun].trs = crate::Trs { rotation, ..Default::default() };
+    scene.nodes[sun].local = scene.nodes[sun].trs.matrix();
+    scene.update_world_transforms();
+    scene
+}
