@@ -84,8 +84,6 @@ struct BvhNode {
     offset: u32,
     /// Triangles in a leaf; 0 marks an inner node.
     count: u32,
-    /// Split axis of an inner node, to visit the nearer child first.
-    axis: u32,
 }
 
 /// Deepest the build may go before it falls back to median splits, which halve the count
@@ -260,20 +258,21 @@ impl RayScene {
 
     /// Walks the BVH front to back, calling `leaf_tri(slot, tri)` for each triangle of each
     /// leaf the ray enters before `t_far()`; stops when it returns true.
+    ///
+    /// Both children's boxes are tested before descending: the nearer by entry distance is
+    /// visited first and the farther waits on the stack with its entry distance, so once a hit
+    /// has shortened the ray, waiting subtrees behind it are dropped without another box test.
     fn traverse(&self, origin: Vec3, dir: Vec3, t_min: f32, t_far: impl Fn() -> f32, mut leaf_tri: impl FnMut(usize, &PackedTri) -> bool) {
-        if self.nodes.is_empty() {
+        let Some(root) = self.nodes.first() else { return };
+        let inv = safe_inverse(dir);
+        if ray_box(root.min, root.max, origin, inv, t_min, t_far()).is_none() {
             return;
         }
-        let inv = safe_inverse(dir);
-        let mut stack = [0u32; STACK_SIZE];
-        let mut sp = 1;
-        while sp > 0 {
-            sp -= 1;
-            let ni = stack[sp] as usize;
+        let mut stack = [(0u32, 0f32); STACK_SIZE];
+        let mut sp = 0;
+        let mut ni = 0usize;
+        loop {
             let node = &self.nodes[ni];
-            if !ray_box(node.min, node.max, origin, inv, t_min, t_far()) {
-                continue;
-            }
             if node.count > 0 {
                 let start = node.offset as usize;
                 for slot in start..start + node.count as usize {
@@ -282,11 +281,39 @@ impl RayScene {
                     }
                 }
             } else {
-                // Push the far child first so the near one is visited first and shrinks t_far.
-                let (near, far) = if dir[node.axis as usize] >= 0.0 { (ni as u32 + 1, node.offset) } else { (node.offset, ni as u32 + 1) };
-                stack[sp] = far;
-                stack[sp + 1] = near;
-                sp += 2;
+                let (a, b) = (ni + 1, node.offset as usize);
+                let (na, nb) = (&self.nodes[a], &self.nodes[b]);
+                let far = t_far();
+                match (ray_box(na.min, na.max, origin, inv, t_min, far), ray_box(nb.min, nb.max, origin, inv, t_min, far)) {
+                    (Some(ta), Some(tb)) => {
+                        let ((near, _), (later, t_later)) = if ta <= tb { ((a, ta), (b, tb)) } else { ((b, tb), (a, ta)) };
+                        stack[sp] = (later as u32, t_later);
+                        sp += 1;
+                        ni = near;
+                        continue;
+                    }
+                    (Some(_), None) => {
+                        ni = a;
+                        continue;
+                    }
+                    (None, Some(_)) => {
+                        ni = b;
+                        continue;
+                    }
+                    (None, None) => {}
+                }
+            }
+            // Next waiting subtree the ray still reaches.
+            loop {
+                if sp == 0 {
+                    return;
+                }
+                sp -= 1;
+                let (next, t_enter) = stack[sp];
+                if t_enter <= t_far() {
+                    ni = next as usize;
+                    break;
+                }
             }
         }
     }
@@ -366,10 +393,11 @@ fn safe_inverse(d: Vec3) -> Vec3 {
     Vec3::new(f(d.x), f(d.y), f(d.z))
 }
 
-/// Slab test of the ray against a box, over `[t_min, t_max]`. The far distances are widened
-/// by a few ulps (as pbrt does) so rounding can't reject a flat box a triangle lies in.
+/// Slab test of the ray against a box, over `[t_min, t_max]`: the entry distance (clamped to
+/// `t_min`) when the ray meets it. The far distances are widened by a few ulps (as pbrt does)
+/// so rounding can't reject a flat box a triangle lies in.
 #[inline]
-fn ray_box(min: Vec3, max: Vec3, o: Vec3, inv: Vec3, t_min: f32, t_max: f32) -> bool {
+fn ray_box(min: Vec3, max: Vec3, o: Vec3, inv: Vec3, t_min: f32, t_max: f32) -> Option<f32> {
     const WIDEN: f32 = 1.0 + 4.0 * f32::EPSILON;
     let a = (min - o) * inv;
     let b = (max - o) * inv;
@@ -378,7 +406,7 @@ fn ray_box(min: Vec3, max: Vec3, o: Vec3, inv: Vec3, t_min: f32, t_max: f32) -> 
     let t0 = near.x.max(near.y).max(near.z).max(t_min);
     let far = far.x.min(far.y).min(far.z);
     let t1 = (far + far.abs() * (WIDEN - 1.0)).min(t_max);
-    t0 <= t1
+    (t0 <= t1).then_some(t0)
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -407,7 +435,7 @@ fn build(prims: &mut [BuildPrim], start: usize, end: usize, depth: usize, nodes:
         cmax = cmax.max(p.centroid);
     }
     let index = nodes.len();
-    let leaf = BvhNode { min, max, offset: start as u32, count: (end - start) as u32, axis: 0 };
+    let leaf = BvhNode { min, max, offset: start as u32, count: (end - start) as u32 };
     nodes.push(leaf);
     let n = end - start;
     if n <= 2 {
@@ -492,7 +520,7 @@ fn build(prims: &mut [BuildPrim], start: usize, end: usize, depth: usize, nodes:
     let first = build(prims, start, mid, depth + 1, nodes);
     debug_assert_eq!(first as usize, index + 1);
     let second = build(prims, mid, end, depth + 1, nodes);
-    nodes[index] = BvhNode { min, max, offset: second, count: 0, axis: axis as u32 };
+    nodes[index] = BvhNode { min, max, offset: second, count: 0 };
     index as u32
 }
 
