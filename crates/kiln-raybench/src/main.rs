@@ -1,9 +1,10 @@
-//! `kiln-raybench`: kiln-rays against the candidate ray casters on the kinds of rays the bake
-//! casts, side by side in one run: closest hits for bounce rays (cosine-distributed from
+//! `kiln-raybench`: kiln's own BVH against the candidate ray casters on the kinds of rays the
+//! bake casts, side by side in one run: closest hits for bounce rays (cosine-distributed from
 //! points on the surfaces) and occlusion for shadow rays (from the same points to each light),
 //! single-threaded and on every core, with the hits compared so a faster caster is also a right
-//! one. Candidates: `obvhs` (pure Rust: PLOC build, compressed 8-wide BVH, SIMD traversal) and,
-//! built with `--features embree`, Intel Embree 3 (Debian's `libembree-dev`).
+//! one. Candidates: `obvhs` (pure Rust: PLOC build, compressed 8-wide BVH, SIMD traversal) and
+//! Intel Embree 3 as kiln-rays loads it when the system has it (`libembree3-3`), through the
+//! same `RayScene` queries the bake makes.
 //!
 //! The rays are made as the bake makes them, not recorded from it: points sampled over the
 //! surfaces by area, visited triangle by triangle as the bake visits a chart's texels (so
@@ -18,7 +19,7 @@ use rayon::prelude::*;
 use std::time::Instant;
 
 #[derive(Parser)]
-#[command(name = "kiln-raybench", about = "kiln-rays against obvhs (and Embree) on the bake's kinds of rays")]
+#[command(name = "kiln-raybench", about = "kiln's own BVH against obvhs and Embree on the bake's kinds of rays")]
 struct Args {
     /// Scenes: `courtyard` (the demo's) and `props:N` (N UV spheres of 16,384 triangles on a floor)
     #[arg(long = "scene", value_delimiter = ',', default_values_t = ["courtyard".to_string(), "props:16".to_string(), "props:64".to_string()])]
@@ -46,6 +47,7 @@ trait Caster: Sync {
     fn occluded(&self, r: &TestRay) -> bool;
 }
 
+/// A [`RayScene`]: kiln's own BVH ([`RayScene::native`]) or Embree inside kiln-rays.
 struct KilnRays(RayScene);
 
 impl Caster for KilnRays {
@@ -93,59 +95,6 @@ impl Caster for Obvhs {
     }
     fn occluded(&self, r: &TestRay) -> bool {
         !self.bvh.ray_traverse_miss(Self::ray(r), |ray, id| self.ordered[id].intersect(ray))
-    }
-}
-
-#[cfg(feature = "embree")]
-mod embree_caster {
-    use super::{Caster, TestRay};
-    use cgmath::{Vector3, Vector4};
-    use embree::{CommittedScene, Device, Geometry, IntersectContext, Ray, RayHit, Scene, TriangleMesh};
-
-    pub struct Embree<'a>(pub CommittedScene<'a>);
-
-    /// Builds Embree's scene over the triangles (unshared vertices, in global id order so its
-    /// primitive ids are the scene's) and hands the committed scene and its build time to `f`.
-    pub fn with_embree<R>(rs: &kiln_rays::RayScene, f: impl FnOnce(&Embree, f64) -> R) -> R {
-        let device = Device::new();
-        let t = std::time::Instant::now();
-        let tris = rs.triangles();
-        let mut mesh = TriangleMesh::unanimated(&device, tris.len(), tris.len() * 3);
-        {
-            let mut v = mesh.vertex_buffer.map();
-            let mut ix = mesh.index_buffer.map();
-            for (i, tri) in tris.iter().enumerate() {
-                for (k, p) in tri.positions.iter().enumerate() {
-                    v[i * 3 + k] = Vector4::new(p.x, p.y, p.z, 0.0);
-                }
-                let b = (i * 3) as u32;
-                ix[i] = Vector3::new(b, b + 1, b + 2);
-            }
-        }
-        let mut geometry = Geometry::Triangle(mesh);
-        geometry.commit();
-        let mut scene = Scene::new(&device);
-        scene.attach_geometry(geometry);
-        let committed = scene.commit();
-        let build = t.elapsed().as_secs_f64();
-        f(&Embree(committed), build)
-    }
-
-    fn v(p: glam::Vec3) -> Vector3<f32> {
-        Vector3::new(p.x, p.y, p.z)
-    }
-
-    impl Caster for Embree<'_> {
-        fn closest(&self, r: &TestRay) -> Option<(u32, f32)> {
-            let mut rh = RayHit::new(Ray::segment(v(r.origin), v(r.dir), 0.0, r.t_max));
-            self.0.intersect(&mut IntersectContext::coherent(), &mut rh);
-            rh.hit.hit().then_some((rh.hit.primID, rh.ray.tfar))
-        }
-        fn occluded(&self, r: &TestRay) -> bool {
-            let mut ray = Ray::segment(v(r.origin), v(r.dir), 0.0, r.t_max);
-            self.0.occluded(&mut IntersectContext::coherent(), &mut ray);
-            ray.tfar == f32::NEG_INFINITY
-        }
     }
 }
 
@@ -218,7 +167,26 @@ fn make_rays(scene: &kiln_scene::Scene, rs: &RayScene, n: usize) -> (Vec<TestRay
     (bounce, shadow)
 }
 
-/// Seconds to answer every ray with `threads` threads, and the answers in ray order.
+/// This thread's CPU seconds so far: single-threaded rates are measured in CPU time, which other
+/// work on a shared machine barely moves (wall time would count the time it was switched out).
+fn thread_cpu_seconds() -> f64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime writes one timespec through a valid pointer.
+    let ok = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) } == 0;
+    assert!(ok, "CLOCK_THREAD_CPUTIME_ID");
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
+/// CPU seconds to answer every ray on this thread alone.
+fn timed_one_thread<T>(rays: &[TestRay], f: impl Fn(&TestRay) -> T) -> f64 {
+    let t = thread_cpu_seconds();
+    let out: Vec<T> = rays.iter().map(f).collect();
+    let secs = thread_cpu_seconds() - t;
+    drop(out);
+    secs
+}
+
+/// Wall seconds to answer every ray with `threads` threads, and the answers in ray order.
 fn timed<T: Send>(threads: usize, rays: &[TestRay], f: impl Fn(&TestRay) -> T + Sync) -> (f64, Vec<T>) {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a thread pool");
     pool.install(|| {
@@ -232,7 +200,8 @@ fn timed<T: Send>(threads: usize, rays: &[TestRay], f: impl Fn(&TestRay) -> T + 
 struct Row {
     name: &'static str,
     build: f64,
-    /// M rays/s: bounce 1 thread, bounce all, shadow 1 thread, shadow all.
+    /// M rays/s: bounce 1 thread (per CPU second), bounce all (wall clock), shadow 1 thread,
+    /// shadow all.
     rates: [f64; 4],
     /// Share of bounce rays with the same hit (triangle, or distance within 1e-3 relative) and
     /// of shadow rays with the same answer as kiln-rays.
@@ -253,9 +222,9 @@ fn measure(
     reference: Option<&Answers>,
 ) -> (Row, Answers) {
     let rate = |secs: f64, n: usize| n as f64 / secs / 1e6;
-    let (b1, _) = timed(1, bounce, |r| caster.closest(r));
+    let b1 = timed_one_thread(bounce, |r| caster.closest(r));
     let (bn, hits) = timed(cores, bounce, |r| caster.closest(r));
-    let (s1, _) = timed(1, shadow, |r| caster.occluded(r));
+    let s1 = timed_one_thread(shadow, |r| caster.occluded(r));
     let (sn, blocked) = timed(cores, shadow, |r| caster.occluded(r));
     let agree = match reference {
         None => (1.0, 1.0),
@@ -297,44 +266,53 @@ fn main() -> anyhow::Result<()> {
     for name in &a.scenes {
         let scene = scene_named(name)?;
         let t = Instant::now();
-        let mut rs = RayScene::new(&scene);
+        let mut rs = RayScene::native(&scene);
         // The bake casts with no face culled (kiln-bake's RayContext), and so do the others.
         rs.cull_single_sided_back_faces = false;
         let kiln_build = t.elapsed().as_secs_f64();
         let (bounce, shadow) = make_rays(&scene, &rs, a.rays);
         println!(
-            "\n{name}: {} triangles; {} bounce rays (nearest hit), {} shadow rays (any hit); M rays/s, 1 thread and {cores}",
+            "\n{name}: {} triangles; {} bounce rays (nearest hit), {} shadow rays (any hit); M rays/s on 1 thread (per CPU second) and on {cores} (wall clock)",
             rs.triangle_count(),
             bounce.len(),
             shadow.len()
         );
         println!(
-            "{:<10} {:>8} {:>10} {:>10} {:>10} {:>10} {:>12} {:>9} {:>9}",
-            "caster", "build s", "bounce 1", "bounce N", "shadow 1", "shadow N", "x kiln (N)", "same hit", "same occl"
+            "{:<10} {:>8} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10} {:>9} {:>9}",
+            "caster", "build s", "bounce 1", "bounce N", "shadow 1", "shadow N", "x kiln 1", "x kiln N", "same hit", "same occl"
         );
         let kiln = KilnRays(rs);
-        let (kiln_row, reference) = measure("kiln-rays", kiln_build, &kiln, &bounce, &shadow, cores, None);
+        let (kiln_row, reference) = measure("kiln BVH", kiln_build, &kiln, &bounce, &shadow, cores, None);
         let mut rows = vec![kiln_row];
         let t = Instant::now();
         let o = Obvhs::new(&kiln.0);
         let build = t.elapsed().as_secs_f64();
         rows.push(measure("obvhs", build, &o, &bounce, &shadow, cores, Some(&reference)).0);
         drop(o);
-        #[cfg(feature = "embree")]
-        rows.push(embree_caster::with_embree(&kiln.0, |e, build| measure("embree", build, e, &bounce, &shadow, cores, Some(&reference)).0));
+        let t = Instant::now();
+        let mut embree = RayScene::new(&scene);
+        embree.cull_single_sided_back_faces = false;
+        let build = t.elapsed().as_secs_f64();
+        if embree.caster_name() == "embree" {
+            rows.push(measure("embree", build, &KilnRays(embree), &bounce, &shadow, cores, Some(&reference)).0);
+        } else {
+            println!("(Embree: not installed or KILN_RAYS=native; Debian: apt-get install libembree3-3)");
+        }
         let base = &rows[0].rates;
         for r in &rows {
-            // Speed-up on all cores: bounce and shadow rays together, by time.
-            let secs = |rates: &[f64; 4]| 1.0 / rates[1] + 1.0 / rates[3];
+            // Speed-ups against kiln's own BVH, bounce and shadow rays together by time: on one
+            // thread per CPU second, and on every core by the wall clock.
+            let secs = |rates: &[f64; 4], k: usize| 1.0 / rates[k] + 1.0 / rates[k + 2];
             println!(
-                "{:<10} {:>8.2} {:>10.2} {:>10.2} {:>10.2} {:>10.2} {:>11.2}x {:>8.2}% {:>8.2}%",
+                "{:<10} {:>8.2} {:>10.2} {:>10.2} {:>10.2} {:>10.2} {:>9.2}x {:>9.2}x {:>8.2}% {:>8.2}%",
                 r.name,
                 r.build,
                 r.rates[0],
                 r.rates[1],
                 r.rates[2],
                 r.rates[3],
-                secs(base) / secs(&r.rates),
+                secs(base, 0) / secs(&r.rates, 0),
+                secs(base, 1) / secs(&r.rates, 1),
                 r.agree.0 * 100.0,
                 r.agree.1 * 100.0
             );
@@ -343,8 +321,6 @@ fn main() -> anyhow::Result<()> {
                 "shadow_mrays_n": r.rates[3], "same_hit": r.agree.0, "same_occlusion": r.agree.1}));
         }
     }
-    #[cfg(not(feature = "embree"))]
-    println!("\n(Embree: build with `--features embree`, Debian's libembree-dev installed)");
     if let Some(path) = &a.json {
         std::fs::write(path, serde_json::to_string_pretty(&json)?).with_context(|| format!("{}: cannot write", path.display()))?;
     }
@@ -355,23 +331,29 @@ fn main() -> anyhow::Result<()> {
 mod tests {
     use super::*;
 
-    /// Two independent casters, one answer: obvhs's BVH and kiln-rays' agree on every bounce hit
-    /// and every shadow ray of the courtyard and of a curved scene.
+    /// Independent casters, one answer: obvhs's BVH, kiln's own and (where the system has it)
+    /// Embree agree on every bounce hit and every shadow ray of the courtyard and of a curved scene.
     #[test]
     fn obvhs_and_kiln_rays_agree_on_the_bakes_rays() {
         for scene in [kiln_scene::procedural::courtyard(), kiln_scene::procedural::props_on_floor(2)] {
-            let mut rs = RayScene::new(&scene);
+            let mut rs = RayScene::native(&scene);
             rs.cull_single_sided_back_faces = false;
             let (bounce, shadow) = make_rays(&scene, &rs, 20_000);
             let kiln = KilnRays(rs);
-            let (_, reference) = measure("kiln-rays", 0.0, &kiln, &bounce, &shadow, 1, None);
+            let (_, reference) = measure("kiln BVH", 0.0, &kiln, &bounce, &shadow, 1, None);
             let hits = reference.0.iter().filter(|h| h.is_some()).count();
             let blocked = reference.1.iter().filter(|b| **b).count();
             // The rays are not trivial: some hit, some escape; some shadows fall, some do not.
             assert!(hits > 1000 && hits < bounce.len(), "{hits} bounce hits");
             assert!(blocked > 100 && blocked < shadow.len(), "{blocked} shadow rays blocked");
             let (row, _) = measure("obvhs", 0.0, &Obvhs::new(&kiln.0), &bounce, &shadow, 1, Some(&reference));
-            assert!(row.agree.0 > 0.9995 && row.agree.1 > 0.9995, "agreement {:?}", row.agree);
+            assert!(row.agree.0 > 0.9995 && row.agree.1 > 0.9995, "obvhs: agreement {:?}", row.agree);
+            let mut embree = RayScene::new(&scene);
+            embree.cull_single_sided_back_faces = false;
+            if embree.caster_name() == "embree" {
+                let (row, _) = measure("embree", 0.0, &KilnRays(embree), &bounce, &shadow, 1, Some(&reference));
+                assert!(row.agree.0 > 0.9995 && row.agree.1 > 0.9995, "Embree: agreement {:?}", row.agree);
+            }
         }
     }
 }

@@ -6,6 +6,8 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]
 
+mod embree;
+
 use glam::{Mat3, Vec3};
 use kiln_scene::{AlphaMode, Material, Scene};
 use std::cell::Cell;
@@ -102,8 +104,19 @@ pub struct RayScene {
     /// back-face culling does. Default `true`.
     pub cull_single_sided_back_faces: bool,
     triangles: Vec<TriangleInfo>,
+    /// Embree's scene when Embree casts the rays (see `embree.rs`); kiln's own BVH otherwise.
+    embree: Option<embree::Scene>,
     packed: Vec<PackedTri>,
     nodes: Vec<BvhNode>,
+}
+
+/// Which ray caster a [`RayScene`] uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Caster {
+    /// Intel Embree 3 when the system has it and `KILN_RAYS` is not `native`, else kiln's BVH.
+    Auto,
+    /// kiln's own BVH, whatever the system has: the same bits on every machine.
+    Native,
 }
 
 impl RayScene {
@@ -115,6 +128,16 @@ impl RayScene {
     /// Like [`RayScene::new`], but rays only see primitives whose material passes `keep`
     /// (the triangles that fail keep their ids, so ids match [`RayScene::new`]'s).
     pub fn with_material_filter(scene: &Scene, keep: impl Fn(&Material) -> bool) -> Self {
+        Self::with_caster(scene, keep, Caster::Auto)
+    }
+
+    /// Like [`RayScene::new`], on kiln's own BVH whatever the system has.
+    pub fn native(scene: &Scene) -> Self {
+        Self::with_caster(scene, |_| true, Caster::Native)
+    }
+
+    /// Like [`RayScene::with_material_filter`], on the caster `caster` picks.
+    pub fn with_caster(scene: &Scene, keep: impl Fn(&Material) -> bool, caster: Caster) -> Self {
         let mut triangles = Vec::with_capacity(scene.triangle_count());
         for (instance, inst) in scene.mesh_instances().iter().enumerate() {
             let m3 = Mat3::from_mat4(inst.world);
@@ -151,10 +174,17 @@ impl RayScene {
                 }
             }
         }
-        Self::from_triangles(triangles)
+        Self::from_triangles(triangles, caster)
     }
 
-    fn from_triangles(triangles: Vec<TriangleInfo>) -> Self {
+    fn from_triangles(triangles: Vec<TriangleInfo>, caster: Caster) -> Self {
+        let embree = match caster {
+            Caster::Auto => embree::Scene::new(&triangles),
+            Caster::Native => None,
+        };
+        if embree.is_some() {
+            return Self { cull_single_sided_back_faces: true, triangles, embree, packed: Vec::new(), nodes: Vec::new() };
+        }
         let mut prims: Vec<BuildPrim> = triangles
             .iter()
             .enumerate()
@@ -182,7 +212,16 @@ impl RayScene {
                 PackedTri { v0: a, e1: b - a, e2: c - a, front_sign, single_sided: !t.double_sided, id: p.id }
             })
             .collect();
-        Self { cull_single_sided_back_faces: true, triangles, packed, nodes }
+        Self { cull_single_sided_back_faces: true, triangles, embree: None, packed, nodes }
+    }
+
+    /// The caster answering this scene's rays: `"embree"` or `"kiln"`.
+    pub fn caster_name(&self) -> &'static str {
+        if self.embree.is_some() {
+            "embree"
+        } else {
+            "kiln"
+        }
     }
 
     /// Number of triangles, included or not; ids run from 0 to this.
@@ -203,13 +242,44 @@ impl RayScene {
     /// The nearest hit with `t` in `[t_min, t_max]`, back faces of single-sided materials
     /// skipped when `cull_single_sided_back_faces` is set. `dir` need not be unit length.
     pub fn intersect(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<Hit> {
-        self.intersect_where(origin, dir, t_min, t_max, |_, _| true)
+        match &self.embree {
+            Some(e) if !self.cull_single_sided_back_faces => self.embree_hit(e, origin, dir, t_min, t_max, None),
+            _ => self.intersect_where(origin, dir, t_min, t_max, |_, _| true),
+        }
+    }
+
+    /// A nearest-hit query through Embree, with kiln's culling rule and `accept` run on each
+    /// candidate hit (none at all when neither applies).
+    fn embree_hit(
+        &self,
+        e: &embree::Scene,
+        origin: Vec3,
+        dir: Vec3,
+        t_min: f32,
+        t_max: f32,
+        accept: Option<&dyn Fn(u32, Vec3) -> bool>,
+    ) -> Option<Hit> {
+        if !(origin.is_finite() && dir.is_finite()) || dir == Vec3::ZERO {
+            return None;
+        }
+        let cull = self.cull_single_sided_back_faces;
+        let test = |id: u32, u: f32, v: f32| {
+            let tri = &self.triangles[id as usize];
+            !(cull && !tri.double_sided && dir.dot(tri.front_normal) > 0.0) && accept.is_none_or(|a| a(id, Vec3::new(1.0 - u - v, u, v)))
+        };
+        let filtered = cull || accept.is_some();
+        let (id, t, u, v) = e.intersect(origin, dir, t_min, t_max, filtered.then_some(&test as &dyn Fn(u32, f32, f32) -> bool))?;
+        let back_face = dir.dot(self.triangles[id as usize].front_normal) > 0.0;
+        Some(self.make_hit(id, origin, dir, TriHit { t, u, v, back_face }))
     }
 
     /// [`RayScene::intersect`] with an any-hit filter: a triangle hit that
     /// `accept(triangle id, barycentric weights)` refuses is passed through as if it were not
     /// there (an alpha-tested cut-out, say), and the ray goes on to what lies behind it.
     pub fn intersect_where(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32, accept: impl Fn(u32, Vec3) -> bool) -> Option<Hit> {
+        if let Some(e) = &self.embree {
+            return self.embree_hit(e, origin, dir, t_min, t_max, Some(&accept));
+        }
         let cull = self.cull_single_sided_back_faces;
         let mut best: Option<(usize, TriHit)> = None;
         // Shared by the box test and the triangle test: each hit shortens the ray.
@@ -235,12 +305,28 @@ impl RayScene {
     /// Whether anything lies on the ray with `t` in `(0, t_max)`; no face is culled, as a
     /// shadow needs no particular side. Offset `origin` off the surface it starts on.
     pub fn occluded(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
-        self.occluded_where(origin, dir, t_max, |_, _| true)
+        match &self.embree {
+            Some(e) => self.embree_occluded(e, origin, dir, t_max, None),
+            None => self.occluded_where(origin, dir, t_max, |_, _| true),
+        }
+    }
+
+    fn embree_occluded(&self, e: &embree::Scene, origin: Vec3, dir: Vec3, t_max: f32, accept: Option<&dyn Fn(u32, Vec3) -> bool>) -> bool {
+        if !(origin.is_finite() && dir.is_finite()) || dir == Vec3::ZERO || t_max.is_nan() || t_max <= 0.0 {
+            return false;
+        }
+        let test = |id: u32, u: f32, v: f32| accept.is_none_or(|a| a(id, Vec3::new(1.0 - u - v, u, v)));
+        // kiln's rule: hits strictly inside (0, t_max); Embree's segment is closed.
+        let t_max = t_max * (1.0 - f32::EPSILON);
+        e.occluded(origin, dir, f32::MIN_POSITIVE, t_max, accept.is_some().then_some(&test as &dyn Fn(u32, f32, f32) -> bool))
     }
 
     /// [`RayScene::occluded`] counting only the hits that `accept(triangle id, barycentric
     /// weights)` accepts (light passes through the others).
     pub fn occluded_where(&self, origin: Vec3, dir: Vec3, t_max: f32, accept: impl Fn(u32, Vec3) -> bool) -> bool {
+        if let Some(e) = &self.embree {
+            return self.embree_occluded(e, origin, dir, t_max, Some(&accept));
+        }
         let mut found = false;
         self.traverse(
             origin,
