@@ -59,9 +59,9 @@ Space pauses, . steps the paused animation, Esc quits";
 
 /// Eye adaptation: how fast the exposure follows the meter (time constant, seconds), the
 /// most it may move per second, and how often the meter is read.
-const ADAPTATION_SECONDS: f32 = 0.5;
-const MAX_EV_PER_SECOND: f32 = 3.0;
-const METER_INTERVAL_SECONDS: f32 = 0.25;
+pub(crate) const ADAPTATION_SECONDS: f32 = 0.5;
+pub(crate) const MAX_EV_PER_SECOND: f32 = 3.0;
+pub(crate) const METER_INTERVAL_SECONDS: f32 = 0.25;
 
 /// The viewer's exposure: metered and adapted over time unless locked.
 struct Exposure {

@@ -32,9 +32,8 @@ fn demo_writes_every_output_and_its_shadow_masks_match_the_ray_cast() {
     // The courtyard as a page (kiln web), which a browser can open.
     let page = dir.join("web").join("index.html");
     assert!(stdout.contains(&page.display().to_string()), "the demo does not say where its page went:\n{stdout}");
-    for f in ["kiln.js", "data.js"] {
-        assert!(dir.join("web").join(f).is_file(), "the demo's page lacks {f}");
-    }
+    assert!(dir.join("web/data.js").is_file(), "the demo's page lacks data.js");
+    assert!(std::fs::read_to_string(&page).unwrap().contains("<script type=\"module\">"), "the page's renderer is not inlined as a module");
     let data = std::fs::read_to_string(dir.join("web/data.js")).unwrap();
     assert!(data.contains("\"op\":\"volumes\"") && data.contains("\"animations\":[{"), "the page draws no volumes or plays no clip");
     if Command::new("sh").args(["-c", "command -v chromium"]).output().is_ok_and(|o| o.status.success()) {

@@ -125,11 +125,54 @@ fn picked_ev(stderr: &[u8]) -> String {
 /// Opens the page headless at `query` (with `extra` flags); returns (document.title, the
 /// screenshot's RGBA).
 fn screenshot(browser: &str, page: &Path, query: &str, shot: &Path, extra: &[&str]) -> (String, Vec<u8>) {
+    let (title, _, rgba) = screenshot_dom(browser, page, query, shot, extra);
+    (title, rgba)
+}
+
+/// As [`screenshot`], with the page's DOM after its last frame.
+fn screenshot_dom(browser: &str, page: &Path, query: &str, shot: &Path, extra: &[&str]) -> (String, String, Vec<u8>) {
     let url = format!("file://{}{query}", page.display());
-    let (title, _) = common::headless_page(browser, &url, (W, H), extra, Some(shot));
+    let (title, dom) = common::headless_page(browser, &url, (W, H), extra, Some(shot));
     let (w, h, rgba) = load_png_rgba(shot);
     assert_eq!((w, h), (W, H), "the screenshot is the window's size");
-    (title, rgba)
+    (title, dom, rgba)
+}
+
+/// A `data-NAME` attribute the page sets on `<body>` after each frame.
+fn body_data(dom: &str, name: &str) -> String {
+    let key = format!("data-{name}=\"");
+    let at = dom.find(&key).unwrap_or_else(|| panic!("the page set no data-{name}")) + key.len();
+    dom[at..].split('"').next().unwrap().to_string()
+}
+
+/// The camera after kiln view's keys, as the page's `key()` moves it: (eye, target).
+fn after_keys(eye: Vec3, target: Vec3, keys: &[&str]) -> (Vec3, Vec3) {
+    let o = eye - target;
+    let (mut target, mut dist) = (target, o.length());
+    let (mut yaw, mut pitch) = (o.x.atan2(o.z), (o.y / o.length()).asin());
+    for k in keys {
+        let fly = dist * 0.05;
+        let (sy, cy) = yaw.sin_cos();
+        match *k {
+            "ArrowLeft" => yaw -= 0.08,
+            "ArrowRight" => yaw += 0.08,
+            "ArrowUp" => pitch = (pitch + 0.08).min(1.5),
+            "ArrowDown" => pitch = (pitch - 0.08).max(-1.5),
+            "w" => dist = (dist * 0.92).max(1e-3),
+            "s" => dist *= 1.08,
+            "a" => target -= Vec3::new(cy, 0.0, -sy) * fly,
+            "d" => target += Vec3::new(cy, 0.0, -sy) * fly,
+            "q" => target.y -= fly,
+            "e" => target.y += fly,
+            other => panic!("not a camera key: {other}"),
+        }
+    }
+    let dir = Vec3::new(yaw.sin() * pitch.cos(), pitch.sin(), yaw.cos() * pitch.cos());
+    (target + dir * dist, target)
+}
+
+fn xyz(v: Vec3) -> String {
+    format!("{},{},{}", v.x, v.y, v.z)
 }
 
 /// Pixels next to a strong colour change in `rgba` (texture and shadow edges).
@@ -223,13 +266,48 @@ fn the_page_draws_kiln_renders_frame_in_headless_chromium() {
     let site = dir.join("site");
     let web = run_ok(&[&["web", file.to_str().unwrap(), "-o", site.to_str().unwrap(), "--size", &size][..], &CAMERA[..]].concat(), &[]);
     assert_eq!(picked_ev(&web.stderr), picked_ev(&rendered.stderr), "kiln web meters the exposure kiln render picks");
-    for f in ["index.html", "kiln.js", "data.js"] {
+    for f in ["index.html", "data.js"] {
         assert!(site.join(f).is_file(), "kiln web wrote {f}");
     }
-    let page = ready_page(browser, &site.join("index.html"), "?hud=0", &dir.join("page.png"));
+    // The renderer is an ES module inside the page, not a file a file:// page could not load.
+    let html = std::fs::read_to_string(site.join("index.html")).unwrap();
+    assert!(html.contains("<script type=\"module\">") && html.contains("function compose("), "kiln.js is not inlined as a module");
+    assert!(!site.join("kiln.js").exists(), "no separate kiln.js");
+    let index = site.join("index.html");
+    let ev: f32 = picked_ev(&web.stderr).parse().unwrap();
     let (_, _, want) = load_png_rgba(&reference);
     let scene = kiln_scene::load(&file, &Default::default()).unwrap();
-    assert_matches("lightmaps", &page, &want, &scene, &oracle_camera());
+
+    // The first frame (?frames=1) is kiln render's, at the EV kiln web embedded.
+    let first = ready_page(browser, &index, "?hud=0&frames=1", &dir.join("page-first.png"));
+    assert_matches("lightmaps, first frame", &first, &want, &scene, &oracle_camera());
+    // Two seconds on (?frames=120, each 1/60 s on the page's own clock) the page has metered
+    // eight times and adapted, metering as kiln render does: it stays at kiln render's EV.
+    let page = ready_page(browser, &index, "?hud=0&frames=120", &dir.join("page.png"));
+    assert_matches("lightmaps, adapted", &page, &want, &scene, &oracle_camera());
+
+    // Fly keys (kiln view's) move the camera: the first frame after them is kiln render's from
+    // there at the embedded EV; adaptation then moves to the EV kiln render meters there.
+    let keys = ["w", "w", "w", "w", "w", "w", "w", "w", "w", "w", "a", "q", "ArrowLeft", "ArrowUp", "ArrowUp", "d", "s"];
+    let (eye, target) = after_keys(Vec3::new(4.0, 3.5, 5.0), Vec3::new(0.0, 0.4, 0.0), &keys);
+    let moved = ["--eye", &xyz(eye), "--target", &xyz(target), "--fov-y", "50", "--near", "0.05", "--size", &size];
+    let render_at = |name: &str, extra: &[&str]| {
+        let out = dir.join(name);
+        let o = run_ok(&[&["render", file.to_str().unwrap(), "-o", out.to_str().unwrap()][..], &moved[..], extra].concat(), &[]);
+        (load_png_rgba(&out).2, o)
+    };
+    let (want_first, _) = render_at("render-moved-first.png", &["--exposure", &ev.to_string()]);
+    let (want_adapted, moved_render) = render_at("render-moved.png", &[]);
+    let moved_ev: f32 = picked_ev(&moved_render.stderr).parse().unwrap();
+    eprintln!("web, fly keys: kiln render meters EV {moved_ev} there, {ev} at the first camera");
+    let moved_camera = OracleCamera { eye, target, ..oracle_camera() };
+    let query = format!("?hud=0&keys={}", keys.join(","));
+    let page = ready_page(browser, &index, &format!("{query}&frames=1"), &dir.join("page-moved-first.png"));
+    let edges = assert_matches("fly keys, first frame", &page, &want_first, &scene, &moved_camera);
+    assert_feature("fly keys, first frame at the embedded EV", &page, &want_first, &want_adapted, &edges, 2000);
+    let page = ready_page(browser, &index, &format!("{query}&frames=180"), &dir.join("page-moved.png"));
+    let edges = assert_matches("fly keys, adapted for 3 s", &page, &want_adapted, &scene, &moved_camera);
+    assert_feature("fly keys, the adapted EV", &page, &want_adapted, &want_first, &edges, 2000);
 }
 
 /// A test asset under assets/models (the rest of `rel` may carry --add's placement).
@@ -276,7 +354,7 @@ fn a_running_character_and_a_moving_box_cast_volumes_over_mixed_and_dynamic_ligh
     let index = site.join("index.html");
 
     // The first frame, held: the character as --time poses it.
-    let page = ready_page(browser, &index, "?hud=0&paused=1", &dir.join("page.png"));
+    let page = ready_page(browser, &index, "?hud=0&paused=1&frames=1", &dir.join("page.png"));
     let edges = assert_matches("character, first frame", &page, &want, &posed_world(&file, 0.6), &oracle_camera());
     let (no_shadows, _) = render("no-shadows.png", &[&add[..], &["--time", "0.6", "--exposure", &ev, "--shadows", "off"][..]].concat());
     assert_feature("shadow volumes", &page, &want, &no_shadows, &edges, 200);
@@ -284,36 +362,56 @@ fn a_running_character_and_a_moving_box_cast_volumes_over_mixed_and_dynamic_ligh
     assert_feature("the character and its shadows", &page, &want, &no_man, &edges, 500);
 
     // 1.7 s later the page has played the clip on and wrapped past its end (2 s long) to 0.3.
-    let later = ready_page(browser, &index, "?hud=0&paused=1&seek=1.7", &dir.join("page-later.png"));
+    let later = ready_page(browser, &index, "?hud=0&paused=1&seek=1.7&frames=1", &dir.join("page-later.png"));
     let (want_later, _) = render("render-later.png", &[&add[..], &["--time", "2.3", "--exposure", &ev][..]].concat());
     let edges = assert_matches("character, 1.7 s on", &later, &want_later, &posed_world(&file, 2.3), &oracle_camera());
     assert_feature("the pose the page played to", &later, &want_later, &want, &edges, 200);
 }
 
 #[test]
-fn every_dynamic_lighting_mode_matches_kiln_render() {
+fn the_lighting_view_and_shadow_keys_switch_to_kiln_renders_frames() {
     let Some(browser) = chromium() else { return };
-    let dir = scratch("web-dynamic-lighting");
+    let dir = scratch("web-modes");
     let file = baked_scene(&dir, true);
     let f = file.to_str().unwrap();
     let size = format!("{W}x{H}");
     let man = asset(MAN);
-    // The single world map in the base pass, and the light model per vertex and per pixel in
-    // each light's pass (world-directional, the default, is the test above).
-    for mode in ["world", "vertex", "pixel"] {
-        let flags = [
-            &["--size", &size, "--time", "0.6", "--loop", "--exposure", "-0.4", "--dynamic-lighting", mode, "--add"][..],
-            &[man.to_str().unwrap()][..],
-            &CAMERA[..],
-        ]
-        .concat();
-        let want = dir.join(format!("render-{mode}.png"));
-        run_ok(&[&["render", f, "-o", want.to_str().unwrap()][..], &flags[..]].concat(), &[]);
-        let site = dir.join(format!("site-{mode}"));
-        run_ok(&[&["web", f, "-o", site.to_str().unwrap()][..], &flags[..]].concat(), &[]);
-        let page = ready_page(browser, &site.join("index.html"), "?hud=0&paused=1", &dir.join(format!("page-{mode}.png")));
-        assert_matches(&format!("--dynamic-lighting {mode}"), &page, &load_png_rgba(&want).2, &posed_world(&file, 0.6), &oracle_camera());
+    // One page (world-directional, shadows on); its keys pick the plans kiln web made for the
+    // other modes, through the same handler a key press runs (?keys=...). A fixed exposure
+    // does not adapt, so each frame is kiln render's with the same flags.
+    let common =
+        [&["--size", &size, "--time", "0.6", "--loop", "--exposure", "-0.4", "--add"][..], &[man.to_str().unwrap()][..], &CAMERA[..]]
+            .concat();
+    let site = dir.join("site");
+    run_ok(&[&["web", f, "-o", site.to_str().unwrap()][..], &common[..]].concat(), &[]);
+    let index = site.join("index.html");
+    let posed = posed_world(&file, 0.6);
+    // L cycles world-directional, vertex, pixel, world (kiln view's order); H turns shadows
+    // off; V cycles the views.
+    let cases: [(&str, &str, &[&str]); 6] = [
+        ("l", "--dynamic-lighting vertex", &["--dynamic-lighting", "vertex"]),
+        ("l,l,h", "--dynamic-lighting pixel --shadows off", &["--dynamic-lighting", "pixel", "--shadows", "off"]),
+        ("l,l,l", "--dynamic-lighting world", &["--dynamic-lighting", "world"]),
+        ("v", "--view albedo", &["--view", "albedo"]),
+        ("v,v", "--view normals", &["--view", "normals"]),
+        ("v,v,v", "--view shadow-mask --light 0", &["--view", "shadow-mask", "--light", "0"]),
+    ];
+    for (i, (keys, what, flags)) in cases.iter().enumerate() {
+        let want = dir.join(format!("render-{i}.png"));
+        run_ok(&[&["render", f, "-o", want.to_str().unwrap()][..], &common[..], flags].concat(), &[]);
+        let (title, dom, page) =
+            screenshot_dom(browser, &index, &format!("?hud=0&paused=1&keys={keys}"), &dir.join(format!("page-{i}.png")), &[]);
+        assert_eq!(title, "kiln: ready", "keys {keys}");
+        eprintln!("web, keys {keys}: mode {}", body_data(&dom, "mode"));
+        assert_matches(&format!("keys {keys} against {what}"), &page, &load_png_rgba(&want).2, &posed, &oracle_camera());
     }
+    // Without a stencil the page says so instead of drawing shadows wrong (?stencil=0 makes
+    // the accumulation target without one, so the page's own check meets it).
+    let (title, _) = screenshot(browser, &index, "?hud=0&paused=1&stencil=0", &dir.join("page-no-stencil.png"), &[]);
+    assert!(title.starts_with("kiln: error: no stencil: the accumulation target"), "title {title:?}");
+    // The same page with shadows off (H) needs none and draws.
+    let (title, _) = screenshot(browser, &index, "?hud=0&paused=1&stencil=0&keys=h", &dir.join("page-no-stencil-h.png"), &[]);
+    assert_eq!(title, "kiln: ready", "shadows off need no stencil");
 }
 
 #[test]

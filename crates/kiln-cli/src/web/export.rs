@@ -25,7 +25,7 @@ use kiln_render::limits::{palette_joints_for, BASE_LIGHTS_FRAGMENT_VECTORS};
 use kiln_render::passes::shadow_volume::{self, Counting, EXTRUSION_MARGIN};
 use kiln_render::passes::surface::{emissive_map, source_spec, BakedFacts, FogMode, Placement, PrebakedTexture, SourceBits, VariantChoice};
 use kiln_render::passes::{fullscreen, ProgramRecipe};
-use kiln_render::{AlphaKind, Casters, DrawSet, FrameOutput, FrameSettings, View};
+use kiln_render::{AlphaKind, Casters, DrawSet, DynamicLighting, FrameOutput, FrameSettings, View};
 use kiln_scene::{AlphaMode, AnimatedPath, Camera, Filter, Interpolation, LayerKind, Projection, Scene, Wrap, MAX_INFLUENCES};
 use serde_json::{json, Value};
 use std::collections::HashMap;
@@ -41,6 +41,9 @@ pub struct FirstFrame<'a> {
     pub playing: &'a [(usize, f32)],
     /// Times past a clip's end wrap to its start.
     pub looping: bool,
+    /// `--exposure auto`: the page adapts the exposure from the first frame's EV on (else the
+    /// EV stays as given until X unlocks it, as in kiln view).
+    pub auto_exposure: bool,
 }
 
 /// The GLES2 minimum of vertex uniform vectors, which WebGL1 guarantees too: the batches are
@@ -246,19 +249,20 @@ fn opaque_draws(scene: &Scene, camera: &Camera) -> Vec<WebDraw> {
     draws
 }
 
-/// The plan's facts for the page's whole life: every light on screen, and a light has
-/// casters when some draw could ever shadow within its reach (static ones where they stand,
-/// dynamic ones wherever they may go).
-fn plan_input(frame: &FrameSettings, draws: &[WebDraw], lights: &[kiln_render::FrameLight], facts: &BakedFacts) -> PlanInput {
+/// The plan's facts for the page's whole life, in one of its modes (view, dynamic lighting,
+/// shadows): every light on screen, and a light has casters when some draw could ever shadow
+/// within its reach (static ones where they stand, dynamic ones wherever they may go).
+fn plan_input(frame: &FrameSettings, mode: &Mode, draws: &[WebDraw], lights: &[kiln_render::FrameLight], facts: &BakedFacts) -> PlanInput {
     let could_cast = |l: &kiln_render::FrameLight, d: &WebDraw| d.dynamic || l.reaches(&d.sphere);
     PlanInput {
-        view: View::Final,
+        view: mode.view,
         baked: true,
-        shadows: frame.shadows,
+        shadows: mode.shadows,
         scissor: false,
-        light: None,
+        // Per-light views show light 0, as in kiln view.
+        light: mode.view.needs_light().then_some(0),
         casters: frame.casters,
-        dynamic_lighting: frame.dynamic_lighting,
+        dynamic_lighting: mode.lighting,
         background: frame.background,
         output: FrameOutput::Picture,
         any_dynamic: draws.iter().any(|d| d.dynamic),
@@ -274,6 +278,43 @@ fn plan_input(frame: &FrameSettings, draws: &[WebDraw], lights: &[kiln_render::F
             })
             .collect(),
     }
+}
+
+/// The dynamic lighting modes in the order kiln view's L key cycles them.
+pub const LIGHTING_CYCLE: [DynamicLighting; 4] =
+    [DynamicLighting::World, DynamicLighting::WorldDirectional, DynamicLighting::Vertex, DynamicLighting::Pixel];
+
+/// One of the page's modes: what kiln view's V, L and H keys choose.
+struct Mode {
+    view: View,
+    lighting: DynamicLighting,
+    shadows: bool,
+}
+
+/// A mode's name in data.js, as the page builds it: the view, and for the final view the
+/// dynamic lighting and shadows (the other views do not depend on them).
+fn mode_key(view: View, lighting: DynamicLighting, shadows: bool) -> String {
+    let view = value_name(view);
+    if view == "final" {
+        format!("{view} {} {}", value_name(lighting), if shadows { "on" } else { "off" })
+    } else {
+        view
+    }
+}
+
+/// An option value as the CLI spells it (`kiln render --view`, `--dynamic-lighting`).
+fn value_name(v: impl clap::ValueEnum) -> String {
+    v.to_possible_value().expect("no value is hidden").get_name().to_string()
+}
+
+/// The views the page offers, in kiln view's V order: those drawn from the surface
+/// programs, the shadow volume program and the resolve (per-light views need a light).
+fn offered_views(lights: usize) -> Vec<View> {
+    let mut views = vec![View::Final, View::Albedo, View::Normals];
+    if lights > 0 {
+        views.push(View::ShadowMask);
+    }
+    views
 }
 
 /// A render state as the page applies it: GL enums, `null` for what is off.
@@ -458,7 +499,22 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
     let facts = BakedFacts::of(baked);
     let lights = kiln_render::frame_lights(scene, frame);
     let draws = opaque_draws(scene, &frame.camera);
-    let steps = plan::plan(&plan_input(frame, &draws, &lights, &facts));
+    // Every mode's plan, made here by kiln-render's planner so the page's keys switch plans
+    // without planning anything itself.
+    let mut modes = Vec::new();
+    for view in offered_views(lights.len()) {
+        if view == View::Final {
+            for lighting in LIGHTING_CYCLE {
+                for shadows in [true, false] {
+                    modes.push(Mode { view, lighting, shadows });
+                }
+            }
+        } else {
+            modes.push(Mode { view, lighting: frame.dynamic_lighting, shadows: frame.shadows });
+        }
+    }
+    let plans: Vec<(&Mode, Vec<Step>)> = modes.iter().map(|m| (m, plan::plan(&plan_input(frame, m, &draws, &lights, &facts)))).collect();
+    let all_steps = || plans.iter().flat_map(|(_, steps)| steps);
     let palette_joints = palette_joints_for(MIN_VERTEX_VECTORS);
 
     let mut programs = Programs::default();
@@ -478,8 +534,8 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
     let mut primitive_slot: HashMap<(usize, usize), usize> = HashMap::new();
     // Casters the volume steps can count: dynamic draws, and static ones where some light
     // counts every caster's volume.
-    let volumes = steps.iter().any(|s| matches!(s, Step::Volumes { .. }));
-    let static_casters = steps.iter().any(|s| matches!(s, Step::Volumes { casters: Casters::All, .. }));
+    let volumes = all_steps().any(|s| matches!(s, Step::Volumes { .. }));
+    let static_casters = all_steps().any(|s| matches!(s, Step::Volumes { casters: Casters::All, .. }));
     let mut casters = Vec::new();
     let mut draw_json = Vec::new();
     for d in &draws {
@@ -512,63 +568,96 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
     }
 
     // The steps, each surface step with its draws' programs and prebaked light.
-    let mut step_json = Vec::new();
-    for step in &steps {
-        step_json.push(match step {
-            Step::Begin { clear, .. } => json!({"op": "begin", "clear": clear}),
-            Step::Surfaces { draws: set, shading, mode, .. } => {
-                let mut items = Vec::new();
-                for (i, d) in draws.iter().enumerate() {
-                    let wanted = match set {
-                        DrawSet::Opaque => true,
-                        DrawSet::OpaqueStatic => !d.dynamic,
-                        DrawSet::OpaqueDynamic => d.dynamic,
-                        DrawSet::Blended => false,
-                    };
-                    if !wanted {
-                        continue;
-                    }
-                    let Some(spec) = source_spec(Some(&facts), frame.dynamic_lighting, shading, d.node, d.skinned) else { continue };
-                    let p = &scene.meshes[d.mesh].primitives[d.primitive];
-                    let m = scene.material_of(p);
-                    let skin_influences = if d.skinned { p.influences.as_ref().map_or(0, |i| kiln_render::skin_shader_influences(i.max_used)) } else { 0 };
-                    // The page picks per pixel or per vertex for the eight-light base pass by
-                    // the fragment budget it queries: both programs where they differ.
-                    // (A program without lights is the same program either way.)
-                    let variant = |per_pixel: bool, warnings: &mut Vec<String>| {
-                        let choice = VariantChoice { fog: FogMode::Off, base_lights_per_pixel: per_pixel, skinning_textbook: false, palette_joints };
-                        choice.variant(shading, &SourceBits::of(&spec), d.alpha, skin_influences, &m, warnings)
-                    };
-                    let pixel = variant(true, &mut warnings);
-                    let vertex = if pixel.lights { variant(false, &mut warnings) } else { pixel };
-                    let (pixel, vertex) = (programs.add(&pixel.recipe()), programs.add(&vertex.recipe()));
-                    let texture = spec.texture.map(|t| textures.prebaked(t)).transpose()?;
-                    let extra = spec.extra.iter().map(|&t| textures.prebaked(t)).collect::<anyhow::Result<Vec<_>>>()?;
-                    let (scale_offset, projection) = match spec.placement {
-                        Placement::Lightmap(so) => (Some(so.to_array()), None),
-                        Placement::World(p) => (None, Some(p.to_cols_array())),
-                    };
-                    items.push(json!({
-                        "draw": i,
-                        "program": [pixel, vertex],
-                        "lightmap": texture,
-                        "layers": extra,
-                        "scaleOffset": scale_offset,
-                        "worldMapProjection": projection,
-                        "directionLight": spec.direction,
-                    }));
+    // Identical plans (modes that draw the same frame) are stored once.
+    let mut plan_json: Vec<Value> = Vec::new();
+    let mut plan_of_mode = serde_json::Map::new();
+    for (mode, steps) in &plans {
+        let mut step_json = Vec::new();
+        for step in steps {
+            step_json.push(match step {
+                Step::Begin { clear, target } => {
+                    let target = if *target == plan::Target::Output { "output" } else { "accumulation" };
+                    json!({"op": "begin", "clear": clear, "target": target})
                 }
-                json!({"op": "surfaces", "label": step.label(), "lights": shading.lights, "state": state_json(&mode.state(None)), "items": items})
+                Step::Surfaces { draws: set, shading, mode: surface_mode, .. } => {
+                    let mut items = Vec::new();
+                    for (i, d) in draws.iter().enumerate() {
+                        let wanted = match set {
+                            DrawSet::Opaque => true,
+                            DrawSet::OpaqueStatic => !d.dynamic,
+                            DrawSet::OpaqueDynamic => d.dynamic,
+                            DrawSet::Blended => false,
+                        };
+                        if !wanted {
+                            continue;
+                        }
+                        let Some(spec) = source_spec(Some(&facts), mode.lighting, shading, d.node, d.skinned) else { continue };
+                        let p = &scene.meshes[d.mesh].primitives[d.primitive];
+                        let m = scene.material_of(p);
+                        let skin_influences = if d.skinned {
+                            p.influences.as_ref().map_or(0, |i| kiln_render::skin_shader_influences(i.max_used))
+                        } else {
+                            0
+                        };
+                        // The page picks per pixel or per vertex for the eight-light base pass by
+                        // the fragment budget it queries: both programs where they differ.
+                        // (A program without lights is the same program either way.)
+                        let variant = |per_pixel: bool, warnings: &mut Vec<String>| {
+                            let choice = VariantChoice {
+                                fog: FogMode::Off,
+                                base_lights_per_pixel: per_pixel,
+                                skinning_textbook: false,
+                                palette_joints,
+                            };
+                            choice.variant(shading, &SourceBits::of(&spec), d.alpha, skin_influences, &m, warnings)
+                        };
+                        let pixel = variant(true, &mut warnings);
+                        let vertex = if pixel.lights { variant(false, &mut warnings) } else { pixel };
+                        let (pixel, vertex) = (programs.add(&pixel.recipe()), programs.add(&vertex.recipe()));
+                        let texture = spec.texture.map(|t| textures.prebaked(t)).transpose()?;
+                        let extra = spec.extra.iter().map(|&t| textures.prebaked(t)).collect::<anyhow::Result<Vec<_>>>()?;
+                        let (scale_offset, projection) = match spec.placement {
+                            Placement::Lightmap(so) => (Some(so.to_array()), None),
+                            Placement::World(p) => (None, Some(p.to_cols_array())),
+                        };
+                        items.push(json!({
+                            "draw": i,
+                            "program": [pixel, vertex],
+                            "lightmap": texture,
+                            "layers": extra,
+                            "scaleOffset": scale_offset,
+                            "worldMapProjection": projection,
+                            "directionLight": spec.direction,
+                        }));
+                    }
+                    json!({
+                        "op": "surfaces",
+                        "label": step.label(),
+                        "lights": shading.lights,
+                        "flatColor": shading.flat_color,
+                        "state": state_json(&surface_mode.state(None)),
+                        "items": items,
+                    })
+                }
+                Step::Volumes { light, casters, clear_stencil } => json!({
+                    "op": "volumes",
+                    "light": light,
+                    "dynamicOnly": *casters == Casters::Dynamic,
+                    "clear": clear_stencil,
+                }),
+                Step::Resolve => json!({"op": "resolve"}),
+                other => bail!("the page does not run the frame step {other:?}"),
+            });
+        }
+        let plan = Value::Array(step_json);
+        let index = match plan_json.iter().position(|p| *p == plan) {
+            Some(i) => i,
+            None => {
+                plan_json.push(plan);
+                plan_json.len() - 1
             }
-            Step::Volumes { light, casters, clear_stencil } => json!({
-                "op": "volumes",
-                "light": light,
-                "dynamicOnly": *casters == Casters::Dynamic,
-                "clear": clear_stencil,
-            }),
-            Step::Resolve => json!({"op": "resolve"}),
-            other => bail!("the page does not run the frame step {other:?}"),
-        });
+        };
+        plan_of_mode.insert(mode_key(mode.view, mode.lighting, mode.shadows), index.into());
     }
     for w in warnings {
         eprintln!("kiln: warning: {w}");
@@ -590,7 +679,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         })
         .collect();
     Ok(json!({
-        "format": 2,
+        "format": 3,
         "chunks": programs.chunks,
         "programs": programs.recipes,
         "textures": textures.list,
@@ -604,7 +693,13 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         "loop": first.looping,
         "draws": draw_json,
         "lights": light_json,
-        "steps": step_json,
+        "plans": plan_json,
+        "planOfMode": plan_of_mode,
+        "modes": {
+            "views": offered_views(lights.len()).into_iter().map(value_name).collect::<Vec<_>>(),
+            "lighting": LIGHTING_CYCLE.map(value_name),
+            "first": {"view": "final", "lighting": value_name(frame.dynamic_lighting), "shadows": frame.shadows},
+        },
         "volumes": {"zpass": cap_state(Counting::ZPass), "zfail": cap_state(Counting::ZFail), "extrusionMargin": EXTRUSION_MARGIN},
         "limits": {
             "vertexVectors": MIN_VERTEX_VECTORS,
@@ -614,6 +709,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         },
         "camera": camera,
         "frame": frame_json(frame, lights.is_empty()),
+        "exposure": exposure_json(first.auto_exposure),
         "forceZfail": frame.force_zfail,
     }))
 }
@@ -640,6 +736,27 @@ fn frame_json(f: &FrameSettings, headlight: bool) -> Value {
         "toneMap": f.tone_map as u8,
         "background": f.background,
         "headlight": if headlight { 1.0 } else { 0.0 },
+    })
+}
+
+/// Eye adaptation as kiln view does it (time constant, the most EV per second, how often
+/// the meter is read) and the meter's rule as kiln-render's auto exposure applies it.
+fn exposure_json(auto: bool) -> Value {
+    use kiln_render::frame::exposure as x;
+    json!({
+        "adapt": auto,
+        "adaptationSeconds": crate::view::ADAPTATION_SECONDS,
+        "maxEvPerSecond": crate::view::MAX_EV_PER_SECOND,
+        "meterIntervalSeconds": crate::view::METER_INTERVAL_SECONDS,
+        "meter": {
+            "width": x::METER_WIDTH,
+            "range": [x::METER_RANGE.0, x::METER_RANGE.1],
+            "midGreyLog2": x::MID_GREY_LOG2,
+            "unlitExposedLog2": x::UNLIT_EXPOSED_LOG2,
+            "highlight": [x::HIGHLIGHT.0, x::HIGHLIGHT.1],
+            "darkestMedian": x::DARKEST_MEDIAN,
+            "evLimits": [x::EV_LIMITS.0, x::EV_LIMITS.1],
+        },
     })
 }
 

@@ -1,11 +1,12 @@
 //! `kiln web`: a folder with a WebGL1 page that draws the baked world as `kiln render` does,
 //! from kiln-render's own GLSL ES 1.00 sources (GLES2 is WebGL1).
 //!
-//! The folder holds `index.html`, `kiln.js` (the small WebGL1 renderer: it composes the
-//! programs from the recipes with `kiln_gl::compose_source`'s rule, poses and skins the scene
-//! each frame and walks kiln render's frame plan: surface passes, shadow volumes, the
-//! resolve) and `data.js` (the scene, shader chunks, plan and first frame, assigned to
-//! `window.KILN`). It opens from `file://`: no server, no network, no build step.
+//! The folder holds `index.html`, with `page/kiln.js` inlined as its ES module (the small
+//! WebGL1 renderer: it composes the programs from the recipes with `kiln_gl::compose_source`'s
+//! rule, poses and skins the scene each frame and walks kiln render's frame plans: surface
+//! passes, shadow volumes, the resolve), and `data.js` (the scene, shader chunks, the plan of
+//! every mode the page's keys choose and the first frame, assigned to `window.KILN` by a
+//! classic script). It opens from `file://`: no server, no network, no build step.
 
 mod export;
 
@@ -29,14 +30,17 @@ surfaces, fog, lights on animated nodes and orthographic cameras are refused wit
 for now.
 
 Open DIR/index.html in a browser (file:// works) or publish DIR as it is on any static web \
-server. Drag to orbit, wheel to zoom, space plays and pauses, H hides the frame time. The \
+server. Keys as in kiln view: drag or arrows orbit, wheel or W/S move in and out, A/D/Q/E fly \
+sideways and up, L cycles the dynamic lighting, V the view (final, albedo, normals, shadow \
+mask), H toggles shadows, T the tone curve, X locks the exposure (it adapts otherwise), Space \
+plays and pauses, . steps, I hides the frame time. The \
 browser window's size is the canvas size; at --size it shows kiln render's frame. \
 document.title says `kiln: ready` once the first frame is drawn, `kiln: error: ...` with the \
 cause otherwise.")]
 pub struct WebArgs {
     /// The baked glTF 2.0 scene (.gltf or .glb, from `kiln bake`)
     pub scene: PathBuf,
-    /// The folder to write index.html, kiln.js and data.js into (made if missing)
+    /// The folder to write index.html and data.js into (made if missing)
     #[arg(short, long)]
     pub output: PathBuf,
     #[command(flatten)]
@@ -99,20 +103,33 @@ pub fn run(a: WebArgs) -> anyhow::Result<()> {
     if a.look.fixed_ev().is_none() {
         frame.exposure_ev = metered_exposure(&scene, &frame)?;
     }
-    let first = export::FirstFrame { frame: &frame, target, playing: &playing, looping: a.clock.looping };
+    let first = export::FirstFrame {
+        frame: &frame,
+        target,
+        playing: &playing,
+        looping: a.clock.looping,
+        auto_exposure: a.look.fixed_ev().is_none(),
+    };
     let data = export::page_data(&scene, &first)?;
     std::fs::create_dir_all(&a.output).with_context(|| format!("{}: cannot make the folder", a.output.display()))?;
     let data_js = format!("// kiln web: the scene, shader chunks and first frame of {}\nwindow.KILN = {};\n", file_name(&a.scene), data);
     crate::output::write_atomically(&a.output.join("data.js"), data_js.as_bytes())?;
-    crate::output::write_atomically(&a.output.join("kiln.js"), KILN_JS.as_bytes())?;
-    crate::output::write_atomically(&a.output.join("index.html"), INDEX_HTML.as_bytes())?;
+    let index = index_html();
+    crate::output::write_atomically(&a.output.join("index.html"), index.as_bytes())?;
     eprintln!(
-        "kiln: web: wrote {} (data.js {} KiB, kiln.js {} bytes); open it in a browser or publish the folder",
+        "kiln: web: wrote {} (the renderer, an inline ES module of {} bytes) and data.js ({} KiB); open it in a browser or publish the folder",
         a.output.join("index.html").display(),
-        data_js.len() / 1024,
-        KILN_JS.len()
+        KILN_JS.len(),
+        data_js.len() / 1024
     );
     Ok(())
+}
+
+/// index.html with kiln.js inlined as its module script.
+fn index_html() -> String {
+    // Nothing in the module may end its script element early.
+    assert!(!KILN_JS.to_ascii_lowercase().contains("</script"), "kiln.js must not contain a closing script tag");
+    INDEX_HTML.replacen("/*KILN_JS*/", KILN_JS.trim_end(), 1)
 }
 
 /// `--exposure auto`: the EV kiln render picks for the same frame, metered on a headless GL

@@ -11,28 +11,28 @@ use kiln_gl::ColorFormat;
 use kiln_scene::{LightKind, Scene};
 
 /// log2 of the luminance auto exposure maps the frame's median to (18% grey).
-const MID_GREY_LOG2: f32 = -2.473_931_2;
+pub const MID_GREY_LOG2: f32 = -2.473_931_2;
 
 /// The meter floors exposed luminance at 1e-6 (log2 -19.9, inside mediump's range): pixels
 /// at the floor are unlit, black in any exposure that shows the lit ones.
-const UNLIT_EXPOSED_LOG2: f32 = -19.0;
+pub const UNLIT_EXPOSED_LOG2: f32 = -19.0;
 
 /// The meter's range in EV, as the resolve encodes it.
-const METER_RANGE: (f32, f32) = (-24.0, 24.0);
+pub const METER_RANGE: (f32, f32) = (-24.0, 24.0);
 
 /// The widest frame the meter renders.
-const METER_WIDTH: u32 = 256;
+pub const METER_WIDTH: u32 = 256;
 
 /// The exposures auto exposure may pick.
-const EV_LIMITS: (f32, f32) = (-20.0, 20.0);
+pub const EV_LIMITS: (f32, f32) = (-20.0, 20.0);
 
 /// The brightest pixels auto exposure keeps below white: the 97th percentile is exposed to
 /// at most this (the neutral curve reaches 250/255 at about 1.8).
-const HIGHLIGHT: (f32, f32) = (0.97, 1.5);
+pub const HIGHLIGHT: (f32, f32) = (0.97, 1.5);
 
 /// The darkest the median may be exposed to when highlights pull the exposure down
 /// (sRGB 0.15): past that, highlights blow rather than the picture going black.
-const DARKEST_MEDIAN: f32 = 0.02;
+pub const DARKEST_MEDIAN: f32 = 0.02;
 
 /// Above this light level (see [`light_level`]) a scene's lights look photometric: candela
 /// and lux as Blender and other DCC tools export them, hundreds of times unit examples.

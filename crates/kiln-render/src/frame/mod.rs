@@ -3,7 +3,9 @@
 //! the GL state cache live as long as it does.
 
 mod execute;
-mod exposure;
+/// Automatic exposure: the meter and its rule (public so other renderers, such as kiln web's
+/// page, meter by the same constants).
+pub mod exposure;
 pub mod plan;
 
 pub use exposure::{decode_rgbe, default_ambient, light_level, luminance, LinearImage, PHOTOMETRIC_LEVEL};
