@@ -32,8 +32,8 @@ pub use draws::{AlphaKind, Draw, DrawLists};
 pub use error::RenderError;
 pub use frame::{decode_rgbe, default_ambient, light_level, luminance, LinearImage, Renderer, PHOTOMETRIC_LEVEL};
 pub use gpu_scene::{
-    lightmap_range, plan_batches, primitive_batches, skin_shader_influences, BatchData, BatchPlan, GpuLightmaps, GpuPrimitive, GpuScene,
-    CAP_OFFSET,
+    lightmap_range, lightmap_totals, plan_batches, primitive_batches, skin_shader_influences, BatchData, BatchPlan, GpuLightmaps,
+    GpuPrimitive, GpuScene, CAP_OFFSET,
 };
 pub use lights::{frame_lights, FrameLight};
 pub use settings::{gl_debug_requested, Casters, DynamicLighting, Fog, FrameOutput, FrameSettings, ToneMap, View, SHADOW_PROXY_ERROR};

@@ -163,7 +163,7 @@ fn prebaked_json(scene: &Scene, t: PrebakedTexture, range: f32) -> anyhow::Resul
             let m = b.world_maps.iter().find(|m| m.light == Some(light)).context("a light's world map is missing")?;
             (m.image, m.range)
         }
-        PrebakedTexture::Total(_) => bail!("the lightmap view is not drawn by the page"),
+        PrebakedTexture::Total(_) => unreachable!("Textures::prebaked encodes the summed pages"),
     };
     let img = &scene.images[image];
     let bytes: Vec<u8> = if own == range {
@@ -308,9 +308,10 @@ fn value_name(v: impl clap::ValueEnum) -> String {
 }
 
 /// The views the page offers, in kiln view's V order: those drawn from the surface
-/// programs, the shadow volume program and the resolve (per-light views need a light).
+/// programs, the shadow volume program and the resolve (per-light views need a light; the
+/// stencil, shadow-volumes and light views need steps the page does not run yet).
 fn offered_views(lights: usize) -> Vec<View> {
-    let mut views = vec![View::Final, View::Albedo, View::Normals];
+    let mut views = vec![View::Final, View::Albedo, View::Normals, View::Lightmap];
     if lights > 0 {
         views.push(View::ShadowMask);
     }
@@ -365,12 +366,27 @@ impl Programs {
 struct Textures<'s> {
     scene: &'s Scene,
     range: f32,
+    /// The lightmap view's summed pages and their range, made when first asked for.
+    totals: Option<(Vec<Vec<Vec3>>, f32)>,
     list: Vec<Value>,
     scene_slot: HashMap<usize, usize>,
     prebaked_slot: HashMap<PrebakedTexture, usize>,
 }
 
 impl Textures<'_> {
+    fn totals(&mut self) -> anyhow::Result<&(Vec<Vec<Vec3>>, f32)> {
+        if self.totals.is_none() {
+            let b = self.scene.baked.as_ref().expect("checked");
+            self.totals = Some(kiln_render::lightmap_totals(self.scene, b).map_err(anyhow::Error::msg)?);
+        }
+        Ok(self.totals.as_ref().expect("just made"))
+    }
+
+    /// The RGBM range the shaders decode texture `t` with.
+    fn range_of(&mut self, t: PrebakedTexture) -> anyhow::Result<f32> {
+        Ok(if let PrebakedTexture::Total(_) = t { self.totals()?.1 } else { self.range })
+    }
+
     fn scene_texture(&mut self, i: usize) -> anyhow::Result<usize> {
         if let Some(&s) = self.scene_slot.get(&i) {
             return Ok(s);
@@ -384,7 +400,20 @@ impl Textures<'_> {
         if let Some(&s) = self.prebaked_slot.get(&t) {
             return Ok(s);
         }
-        self.list.push(prebaked_json(self.scene, t, self.range)?);
+        let texture = match t {
+            // The lightmap view's page: every layer summed, as kiln-render uploads it.
+            PrebakedTexture::Total(page) => {
+                let scene = self.scene;
+                let b = scene.baked.as_ref().expect("checked");
+                let (sums, range) = self.totals()?;
+                let (w, h) = b.page_sizes[page];
+                let bytes: Vec<u8> = sums[page].iter().flat_map(|v| kiln_scene::rgbm::encode(v.to_array(), *range)).collect();
+                let clamped = json!({"min": 0x2601, "mag": 0x2601, "wrapS": 0x812F, "wrapT": 0x812F, "mipmaps": false});
+                json!({"png": png(w, h, &bytes)?, "width": w, "height": h, "sampler": clamped})
+            }
+            _ => prebaked_json(self.scene, t, self.range)?,
+        };
+        self.list.push(texture);
         self.prebaked_slot.insert(t, self.list.len() - 1);
         Ok(self.list.len() - 1)
     }
@@ -523,6 +552,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
     let mut textures = Textures {
         scene,
         range: kiln_render::lightmap_range(baked),
+        totals: None,
         list: Vec::new(),
         scene_slot: HashMap::new(),
         prebaked_slot: HashMap::new(),
@@ -624,6 +654,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                             "draw": i,
                             "program": [pixel, vertex],
                             "lightmap": texture,
+                            "lightmapRange": spec.texture.map(|t| textures.range_of(t)).transpose()?,
                             "layers": extra,
                             "scaleOffset": scale_offset,
                             "worldMapProjection": projection,

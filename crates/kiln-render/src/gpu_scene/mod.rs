@@ -127,9 +127,9 @@ pub fn lightmap_range(b: &kiln_scene::BakedLighting) -> f32 {
     b.layers.iter().map(|l| l.range).chain(b.world_maps.iter().map(|m| m.range)).fold(b.rgbm_range, f32::max)
 }
 
-fn upload_lightmaps(gl: &Gl, caps: &Capabilities, scene: &Scene, warnings: &mut Vec<String>) -> Result<Option<GpuLightmaps>, String> {
-    let Some(b) = &scene.baked else { return Ok(None) };
-    let mut total = Vec::new();
+/// The lightmap view's pages: every layer of each page summed (linear E/pi per texel), and
+/// the RGBM range they are encoded in (a power of two that holds the brightest).
+pub fn lightmap_totals(scene: &Scene, b: &kiln_scene::BakedLighting) -> Result<(Vec<Vec<glam::Vec3>>, f32), String> {
     let mut total_range = 1.0f32;
     let mut sums = Vec::new();
     for (p, &(w, h)) in b.page_sizes.iter().enumerate() {
@@ -147,6 +147,13 @@ fn upload_lightmaps(gl: &Gl, caps: &Capabilities, scene: &Scene, warnings: &mut 
         total_range = total_range.max(max.max(1.0).log2().ceil().exp2());
         sums.push(sum);
     }
+    Ok((sums, total_range))
+}
+
+fn upload_lightmaps(gl: &Gl, caps: &Capabilities, scene: &Scene, warnings: &mut Vec<String>) -> Result<Option<GpuLightmaps>, String> {
+    let Some(b) = &scene.baked else { return Ok(None) };
+    let mut total = Vec::new();
+    let (sums, total_range) = lightmap_totals(scene, b)?;
     for (p, sum) in sums.into_iter().enumerate() {
         let what = format!("lightmap page {p}");
         total.push(rgbm_texture(gl, caps, &what, sum, b.page_sizes[p], total_range, warnings)?);

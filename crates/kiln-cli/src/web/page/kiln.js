@@ -407,7 +407,7 @@ function drawSurfaces(gl, s, f, step) {
     if (d.emissiveTexture !== null) bind(1, s.textures[d.emissiveTexture], 'u_emissiveTexture');
     if (it.lightmap !== null) {
       bind(2, s.textures[it.lightmap], 'u_lightmap');
-      gl.uniform1f(u('u_lightmapRange'), D.lightmapRange);
+      gl.uniform1f(u('u_lightmapRange'), it.lightmapRange);
       if (it.scaleOffset) gl.uniform4fv(u('u_lightmapScaleOffset'), it.scaleOffset);
       if (it.worldMapProjection) gl.uniformMatrix4fv(u('u_worldMapProjection'), false, it.worldMapProjection);
     }
