@@ -6,8 +6,9 @@
 //! camera and exposure. Everything goes into one JSON object that `data.js` assigns, since a
 //! page opened from `file://` may run scripts but not fetch files.
 //!
-//! The decisions are kiln-render's, taken here once: the steps come from
-//! `kiln_render::frame::plan::plan`, each draw's light source from
+//! The decisions are kiln-render's, taken here once for every mode the page's keys choose
+//! (each dynamic-lighting mode with shadows on and off, and the albedo, normals, lightmap and
+//! shadow-mask views): the steps come from `kiln_render::frame::plan::plan`, each draw's light source from
 //! `kiln_render::passes::surface::source_spec`, its program from `VariantChoice::variant`,
 //! the GL state of each step from `SurfaceMode::state` and `Counting::state`. The plan is
 //! made for the page's whole life, not one frame: no light scissors (kiln render's only skip
