@@ -7,8 +7,8 @@
 //! page opened from `file://` may run scripts but not fetch files.
 //!
 //! The decisions are kiln-render's, taken here once for every mode the page's keys choose
-//! (each dynamic-lighting mode with shadows on and off, and the albedo, normals, lightmap and
-//! shadow-mask views): the steps come from `kiln_render::frame::plan::plan`, each draw's light source from
+//! (each dynamic-lighting mode with shadows on and off, and the albedo, normals, lightmap
+//! and shadow-mask views): the steps come from `kiln_render::frame::plan::plan`, each draw's light source from
 //! `kiln_render::passes::surface::source_spec`, its program from `VariantChoice::variant`,
 //! the GL state of each step from `SurfaceMode::state` and `Counting::state`. The plan is
 //! made for the page's whole life, not one frame: no light scissors (kiln render's only skip
@@ -309,8 +309,9 @@ fn value_name(v: impl clap::ValueEnum) -> String {
 }
 
 /// The views the page offers, in kiln view's V order: those drawn from the surface
-/// programs, the shadow volume program and the resolve (per-light views need a light; the
-/// stencil, shadow-volumes and light views need steps the page does not run yet).
+/// programs, the shadow volume program and the resolve (per-light views need a light). Not
+/// yet: the stencil view (its counts over the background differ from kiln render's), and the
+/// shadow-volumes and light views, which draw a baked file as an unbaked frame.
 fn offered_views(lights: usize) -> Vec<View> {
     let mut views = vec![View::Final, View::Albedo, View::Normals, View::Lightmap];
     if lights > 0 {

@@ -446,7 +446,15 @@ function drawVolumes(gl, s, f, step) {
   gl.uniformMatrix4fv(u('u_viewProjection'), false, f.viewProj);
   gl.uniform4fv(u('u_light'), light.world);
   gl.uniform4fv(u('u_color'), [0, 0, 0, 0]);
-  gl.uniform1f(u('u_reach'), light.reach > 0 ? light.reach * D.volumes.extrusionMargin : 0);
+  // FrameCtx::volume_extent: volumes end past the light's reach or the farthest surface (or
+  // the eye), whichever is nearer; a directional light's go to infinity (0).
+  let extent = Infinity;
+  if (light.world[3] !== 0) {
+    const far = f.draws.reduce((m, at) => Math.max(m, len(sub(at.sphere.center, light.world)) + at.sphere.radius),
+      len(sub(f.eyeSphere.center, light.world)) + f.eyeSphere.radius);
+    extent = light.reach < 0 ? far : Math.min(far, light.reach);
+  }
+  gl.uniform1f(u('u_reach'), Number.isFinite(extent) ? extent * D.volumes.extrusionMargin : 0);
   for (let i = 1; i < 8; i++) gl.disableVertexAttribArray(i);
   D.draws.forEach((d, i) => {
     const at = f.draws[i], k = s.casters[d.caster];
