@@ -31,8 +31,8 @@ for now.
 
 Open DIR/index.html in a browser (file:// works) or publish DIR as it is on any static web \
 server. Keys as in kiln view: drag or arrows orbit, wheel or W/S move in and out, A/D/Q/E fly \
-sideways and up, L cycles the dynamic lighting, V the view (final, albedo, normals, shadow \
-mask), H toggles shadows, T the tone curve, X locks the exposure (it adapts otherwise), Space \
+sideways and up, L cycles the dynamic lighting, V the view (final, albedo, normals, lightmap, \
+shadow mask of light 0), H toggles shadows, T the tone curve, X locks the exposure (it adapts otherwise), Space \
 plays and pauses, . steps, I hides the frame time. The \
 browser window's size is the canvas size; at --size it shows kiln render's frame. \
 document.title says `kiln: ready` once the first frame is drawn, `kiln: error: ...` with the \
