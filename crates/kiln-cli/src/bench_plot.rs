@@ -194,10 +194,10 @@ fn bake_chart(bake: &Value) -> anyhow::Result<Vec<u8>> {
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], CYCLES_COLOUR.stroke_width(2)));
             drawn(chart.draw_series(line.iter().map(|&p| Circle::new(p, 4, CYCLES_COLOUR.filled()))))?;
         }
+        // Cycles owns red in this chart; kiln's settings take the other colours in turn.
+        let kiln_colours: Vec<RGBColor> = PALETTE.iter().copied().filter(|c| *c != CYCLES_COLOUR).collect();
         for (i, (label, s, e)) in kiln.iter().enumerate() {
-            let colour = PALETTE[i % PALETTE.len()];
-            // Cycles owns red in this chart.
-            let colour = if colour == CYCLES_COLOUR { PALETTE[(i + 1) % PALETTE.len()] } else { colour };
+            let colour = kiln_colours[i % kiln_colours.len()];
             drawn(chart.draw_series(std::iter::once(TriangleMarker::new((*s, e * 100.0), 7, colour.filled()))))?
                 .label(format!("kiln, {label}"))
                 .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 6, colour.filled()));
