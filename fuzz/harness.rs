@@ -247,7 +247,7 @@ pub fn frame(bytes: &[u8]) -> bool {
             let mut out = Vec::new();
             for l in lights.iter().take(2) {
                 let at = glam::Vec4::new(l.position.x, l.position.y, l.position.z, 1.0);
-                caster.volume_indices(at, false, kiln_shadow::VolumeParts { caps: true }, &mut out);
+                caster.volume_indices(at, false, kiln_shadow::VolumeParts { caps: true, finite: false }, &mut out);
                 assert!(out.iter().all(|&v| (v as usize) < caster.vertex_count() * 2 + 2), "a volume index past its vertices");
             }
         }

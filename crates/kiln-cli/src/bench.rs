@@ -287,10 +287,11 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
     let mut r = Renderer::new(ctx.gl().clone(), caps.clone());
     let gpu = r.upload(&scene)?;
     println!("\n{:<52} {:>10} {:>8} {:>18}", "shadows: room, 3 point lights, 4 walkers, 640x480", "ms/frame", "ratio", "volume casters");
-    let configs: [(&str, bool, bool, bool); 7] = [
+    let configs: [(&str, bool, bool, bool); 8] = [
         ("shadows off", false, false, true),
         ("volumes from the walkers only (dynamic casters)", true, false, true),
         ("volumes, z-pass where safe, scissored", true, false, true),
+        ("the same, one volume extent per light", true, false, true),
         ("the same, walkers' full meshes (no shadow proxies)", true, false, true),
         ("volumes, z-pass where safe, no scissor", true, false, false),
         ("volumes, z-fail everywhere, scissored", true, true, true),
@@ -307,13 +308,14 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
             frame.casters = kiln_render::Casters::Dynamic;
         }
         frame.shadow_proxies = !name.contains("no shadow proxies");
+        frame.caster_extents = !name.contains("one volume extent");
         let ms = mean_frame_ms(&mut r, &scene, &gpu, &frame, frames)?;
         let base = *baseline.get_or_insert(ms);
         let casters = format!("{} ({} z-fail)", r.stats.volume_casters, r.stats.zfail_casters);
         println!("{name:<52} {ms:>10.2} {:>8.2} {casters:>18}", ms / base);
         let passes = pass_breakdown(&mut r, &scene, &gpu, &frame, frames)?;
         // What kiln does with no flags: volumes, z-pass where the eye cannot be inside, scissored.
-        let default = shadows && !zfail && scissor && frame.shadow_proxies && !name.contains("walkers only");
+        let default = shadows && !zfail && scissor && frame.shadow_proxies && frame.caster_extents && !name.contains("walkers only");
         rows.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "ratio_to_unshadowed": ms / base, "volume_casters": r.stats.volume_casters, "zfail_casters": r.stats.zfail_casters, "silhouette_quads": r.stats.silhouette_quads, "passes_ms": passes}));
     }
     // Silhouette extraction alone: a closed sphere of 131,072 triangles, a moving light.
@@ -344,7 +346,7 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
         mesh.volume_indices(
             glam::Vec4::new(3.0 * a.cos(), 2.0, 3.0 * a.sin(), 1.0),
             false,
-            kiln_shadow::VolumeParts { caps: false },
+            kiln_shadow::VolumeParts { caps: false, finite: false },
             &mut out,
         );
     }
@@ -737,10 +739,12 @@ fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
     )
     .map_err(anyhow::Error::msg)?;
     println!("\n{:<56} {:>10} {:>8}", "prebaked: room, 3 lights, 4 walkers, 640x480", "ms/frame", "ratio");
-    let configs: [(&str, &kiln_scene::Scene, bool, bool); 5] = [
+    let configs: [(&str, &kiln_scene::Scene, bool, bool); 7] = [
         ("all lights dynamic, volumes from every caster (Doom 3)", &dynamic_scene, true, false),
         ("mixed lights over the bake, volumes from walkers (talk)", &baked_scenes[0], true, false),
         ("the same, walkers' full meshes (no shadow proxies)", &baked_scenes[0], true, false),
+        ("all dynamic, one volume extent per light", &dynamic_scene, true, false),
+        ("mixed, one volume extent per light", &baked_scenes[0], true, false),
         ("all lights baked", &baked_scenes[1], true, false),
         ("vertex-lit, no shadows, no bake", &dynamic_scene, false, true),
     ];
@@ -753,12 +757,13 @@ fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
         let mut frame = picture_settings(640, 480, camera);
         frame.shadows = shadows;
         frame.shadow_proxies = !name.contains("no shadow proxies");
+        frame.caster_extents = !name.contains("one volume extent");
         let ms = mean_frame_ms(&mut r, scene, &gpu, &frame, frames)?;
         let base = *baseline.get_or_insert(ms);
         println!("{name:<56} {ms:>10.2} {:>8.2}", ms / base);
         let passes = pass_breakdown(&mut r, scene, &gpu, &frame, frames)?;
         // A baked file with mixed lights draws as the talk's frame by default.
-        let default = name.starts_with("mixed");
+        let default = name.starts_with("mixed lights");
         rows.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "ratio_to_all_dynamic": ms / base, "passes_ms": passes}));
     }
     // What each walker adds to the mixed frame: its volumes for each mixed light it can

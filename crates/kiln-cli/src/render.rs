@@ -58,6 +58,10 @@ pub struct RenderArgs {
     /// shadow proxies kiln makes of them (for comparison)
     #[arg(long)]
     pub full_shadow_meshes: bool,
+    /// End every volume of a light at one extent past the farthest surface, not each
+    /// caster's where its own shadow leaves the surfaces drawn (for comparison)
+    #[arg(long)]
+    pub global_volume_extent: bool,
     /// How a baked file lights dynamic geometry
     #[arg(long, value_enum, default_value_t = kiln_render::DynamicLighting::WorldDirectional)]
     pub dynamic_lighting: kiln_render::DynamicLighting,
@@ -290,6 +294,7 @@ pub fn frame_settings(a: &RenderArgs, scene: &Scene, camera: Camera) -> FrameSet
     f.light = a.light;
     f.force_zfail = a.zfail;
     f.shadow_proxies = !a.full_shadow_meshes;
+    f.caster_extents = !a.global_volume_extent;
     f.scissor = !a.no_scissor;
     f.dynamic_lighting = a.dynamic_lighting;
     f.use_bake = !a.no_bake;

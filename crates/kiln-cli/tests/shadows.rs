@@ -372,3 +372,51 @@ fn walking_characters_cast_from_their_shadow_proxies() {
     let (proxy, full) = (with(None), with(Some("--full-shadow-meshes")));
     assert!(proxy * 10 < full * 7, "proxies cast {proxy} silhouette quads, the full meshes {full}: {stats}");
 }
+
+#[test]
+fn a_sun_shadows_with_volumes_ended_inside_the_scene_as_at_infinity() {
+    // A directional light (KHR_lights_punctual), whose volumes now end where each caster's
+    // shadow leaves the surfaces drawn instead of at infinity. The oracle stands in a point
+    // light 10 km away along the sun's direction (under a millimetre of parallax here).
+    let dir = scratch("sun-src");
+    let file = write(&dir, "sun", |g| {
+        let m = grey(g, false);
+        floor(g, 10.0, m);
+        add_box(g, Vec3::new(0.0, 0.6, 0.0), Vec3::new(0.4, 0.6, 0.3), &[], m);
+        add_box(g, Vec3::new(1.6, 0.3, -1.0), Vec3::splat(0.3), &[], m);
+        g.json["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+        g.json["extensions"] = json!({"KHR_lights_punctual": {"lights": [{"type": "directional", "intensity": 3.0}]}});
+        // -Z turned 55 degrees down about X, then 150 degrees about Y (the shadows fall towards the eye).
+        let q = glam::Quat::from_rotation_y(150f32.to_radians()) * glam::Quat::from_rotation_x(-55f32.to_radians());
+        g.push("nodes", json!({"rotation": q.to_array(), "extensions": {"KHR_lights_punctual": {"light": 0}}}));
+    });
+    let scene = kiln_scene::load(&file, &Default::default()).unwrap();
+    let towards = -(glam::Quat::from_rotation_y(150f32.to_radians()) * glam::Quat::from_rotation_x(-55f32.to_radians()) * Vec3::NEG_Z);
+    let rays = RayScene::new(&scene);
+    let (eye, target) = (Vec3::new(2.5, 3.5, 4.5), Vec3::new(0.0, 0.0, -0.5));
+    let cam = OracleCamera { eye, target, up: Vec3::Y, fov_y: 50f32.to_radians(), near: 0.05, width: W, height: H };
+    let image = cast_camera(&rays, &cam);
+    let oracle = ShadowOracle::new(&rays, &image, &cam, towards * 1e4, scene.bounds().radius());
+    let dark = oracle.lit.iter().filter(|l| **l == Some(false)).count();
+    assert!(dark > 300, "too little shadow to test ({dark} pixels)");
+    for (config, env) in GL_CONFIGS {
+        for flag in [None, Some("--global-volume-extent"), Some("--zfail")] {
+            let out = dir.join(format!("{config}-{}.png", flag.unwrap_or("default").trim_start_matches('-')));
+            let size = format!("{W}x{H}");
+            let (e, t) = (v(eye), v(target));
+            let mut args = vec!["render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", &size];
+            args.extend(["--eye", &e, "--target", &t, "--near", "0.05", "--view", "shadow-mask", "--light", "0"]);
+            args.extend(flag);
+            run_ok(&args, env);
+            let (_, _, rgba) = load_png_rgba(&out);
+            let (compared, agreeing, _) = oracle.agreement(&rgba);
+            let frac = agreeing as f64 / compared.max(1) as f64;
+            eprintln!("sun [{config}] {flag:?}: mask agrees on {:.2}% of {compared} pixels", frac * 100.0);
+            assert!(
+                compared > (W * H / 4) as usize && frac >= 0.99,
+                "sun [{config}] {flag:?}: {agreeing}/{compared} (see {})",
+                out.display()
+            );
+        }
+    }
+}

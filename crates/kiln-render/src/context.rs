@@ -4,11 +4,12 @@
 use crate::draws::{scene_depth_range, Draw, DrawLists};
 use crate::gpu_scene::GpuScene;
 use crate::lights::{frame_lights, to_rect, to_scissor, FrameLight};
+use crate::passes::shadow_volume::EXTRUSION_MARGIN;
 use crate::settings::{Casters, DynamicLighting, Fog, FrameSettings, ToneMap, View};
 use crate::RenderError;
 use glam::{Mat4, Vec3};
 use kiln_gl::Rect;
-use kiln_scene::{Projection, Scene};
+use kiln_scene::{Aabb, Projection, Scene};
 use kiln_shadow::Sphere;
 
 /// Per-frame constants every surface pass sets.
@@ -65,6 +66,8 @@ pub struct FrameCtx<'a> {
     pub lights: Vec<FrameLight>,
     /// The final view of a baked file, lit from its lightmaps.
     pub baked: bool,
+    /// The bounds of the opaque surfaces drawn (posed): every surface a shadow can fall on.
+    pub surfaces: Aabb,
 }
 
 impl<'a> FrameCtx<'a> {
@@ -103,7 +106,8 @@ impl<'a> FrameCtx<'a> {
             dynamic_lighting: settings.dynamic_lighting,
         };
         let draws = DrawLists::collect(scene, gpu, settings.view, eye, axis);
-        Ok(Self { scene, gpu, settings, constants, draws, lights, baked })
+        let surfaces = draws.opaque.iter().fold(Aabb::EMPTY, |b, d| b.union(&d.bounds));
+        Ok(Self { scene, gpu, settings, constants, draws, lights, baked, surfaces })
     }
 
     /// The draws of one set.
@@ -132,28 +136,50 @@ impl<'a> FrameCtx<'a> {
     /// The screen rectangle where light `light`'s volumes from `casters` can shadow the
     /// scene, inside the light's own rectangle; `None` where they shadow nothing on screen.
     pub fn volume_rect(&self, light: usize, casters: Casters) -> Option<Rect> {
-        let spheres: Vec<(Vec3, f32)> =
-            self.draws.opaque.iter().filter(|d| self.casts(casters, light, d)).map(|d| (d.sphere.center, d.sphere.radius)).collect();
+        let spheres: Vec<(Vec3, f32, f32)> = self
+            .draws
+            .opaque
+            .iter()
+            .filter(|d| self.casts(casters, light, d))
+            .map(|d| (d.sphere.center, d.sphere.radius, self.caster_extent(light, d)))
+            .collect();
         self.shadow_rect(light, &spheres)
     }
 
     /// The screen rectangle where one caster's shadow from light `light` can fall, inside the
     /// light's own rectangle; `None` where it falls nowhere on screen.
     pub fn caster_rect(&self, light: usize, d: &Draw) -> Option<Rect> {
-        self.shadow_rect(light, &[(d.sphere.center, d.sphere.radius)])
+        self.shadow_rect(light, &[(d.sphere.center, d.sphere.radius, self.caster_extent(light, d))])
     }
 
-    fn shadow_rect(&self, light: usize, spheres: &[(Vec3, f32)]) -> Option<Rect> {
+    /// Where one caster's volume from light `light` ends, margin included: from the light for
+    /// a point or spot light, from each caster vertex for a directional one; infinite for a
+    /// volume to infinity. The nearer of [`FrameCtx::volume_extent`] and the distance at which
+    /// the caster's last shadow ray leaves the box of the light's receivers
+    /// ([`kiln_shadow::caster_extent`]): under a ceiling light a walker's volume ends just
+    /// under the floor instead of past the room's far corner.
+    pub fn caster_extent(&self, light: usize, d: &Draw) -> f32 {
+        let l = &self.lights[light];
+        let (lo, hi) = self.receivers(light);
+        let own = match self.settings.caster_extents {
+            true => kiln_shadow::caster_extent(l.world, d.sphere.center, d.sphere.radius, lo, hi),
+            false => None,
+        };
+        let own = own.unwrap_or(f32::INFINITY);
+        own.min(self.volume_extent(light)) * EXTRUSION_MARGIN
+    }
+
+    fn shadow_rect(&self, light: usize, spheres: &[(Vec3, f32, f32)]) -> Option<Rect> {
         let l = &self.lights[light];
         let (w, h) = (self.settings.width, self.settings.height);
         let tight = kiln_shadow::shadow_scissor(&self.constants.view_proj, l.world, spheres, self.receivers(light), w, h)?;
         kiln_shadow::intersect(tight, to_scissor(l.scissor?)).map(to_rect)
     }
 
-    /// The box that can receive light `light`'s shadows: the scene's bounds, cut to the box
-    /// around the light's reach (nothing past it is lit by the light).
-    fn receivers(&self, light: usize) -> (Vec3, Vec3) {
-        let b = self.scene.bounds();
+    /// The box that can receive light `light`'s shadows: the opaque surfaces drawn, cut to
+    /// the box around the light's reach (nothing past it is lit by the light).
+    pub fn receivers(&self, light: usize) -> (Vec3, Vec3) {
+        let b = self.surfaces;
         let l = &self.lights[light];
         if l.world.w == 0.0 || !l.reach.is_finite() {
             return (b.min, b.max);

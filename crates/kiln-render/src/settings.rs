@@ -207,6 +207,10 @@ pub struct FrameSettings {
     /// (see `kiln_shadow::CasterMesh::proxy`): fewer silhouette edges, shadows within
     /// [`SHADOW_PROXY_ERROR`] of the full mesh's. Static casters always use the full mesh.
     pub shadow_proxies: bool,
+    /// End each caster's volume where its own shadow rays leave the box of the surfaces
+    /// drawn (`FrameCtx::caster_extent`), else every volume of a light at one extent, past
+    /// the farthest surface (for comparison).
+    pub caster_extents: bool,
     /// The light a per-light view shows, numbered as `kiln info` lists them.
     pub light: Option<usize>,
     /// Which instances cast shadow volumes (for lights that are not mixed; a baked file's
@@ -245,6 +249,7 @@ impl FrameSettings {
             scissor: true,
             force_zfail: false,
             shadow_proxies: true,
+            caster_extents: true,
             light: None,
             casters: Casters::All,
             dynamic_lighting: DynamicLighting::default(),

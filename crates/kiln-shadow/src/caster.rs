@@ -38,6 +38,9 @@ fn weld(positions: &[Vec3]) -> (Vec<Vec3>, Vec<u32>) {
 pub struct VolumeParts {
     /// Front and back caps, needed for z-fail counting.
     pub caps: bool,
+    /// The extruded vertices end at a finite distance (the vertex shader's extent), so a
+    /// directional light's back cap no longer collapses to a point and must be drawn.
+    pub finite: bool,
 }
 
 /// A shadow caster: welded positions, triangles, adjacency and triangle planes.
@@ -197,7 +200,7 @@ impl CasterMesh {
         let sign = if mirrored { -1.0 } else { 1.0 };
         // A plane faces the light when the light is on its positive side.
         let facing = |t: u32| sign * self.planes[t as usize].dot(light) > 0.0;
-        let directional = light.w == 0.0;
+        let far_cap = light.w != 0.0 || parts.finite;
         let mut quads = 0;
         let mut side = |a: u32, b: u32, out: &mut Vec<u32>| {
             // Edge a -> b of a light-facing triangle: (a, a', b') and (a, b', b), outward.
@@ -207,8 +210,8 @@ impl CasterMesh {
         let cap = |t: [u32; 3], turned: bool, out: &mut Vec<u32>| {
             let [a, b, c] = if turned { [t[0], t[2], t[1]] } else { t };
             out.extend_from_slice(&[a, b, c]);
-            if !directional {
-                // The back cap at infinity; for directional lights it collapses to a point.
+            if far_cap {
+                // The back cap; at infinity a directional light's collapses to a point.
                 out.extend_from_slice(&[a + n, c + n, b + n]);
             }
         };
@@ -324,14 +327,14 @@ mod tests {
         assert_eq!(m.vertex_count(), 8);
         let mut out = Vec::new();
         // Light straight above: the top face (two triangles) faces it; four side edges.
-        let quads = m.volume_indices(Vec4::new(0.0, 5.0, 0.0, 1.0), false, VolumeParts { caps: true }, &mut out);
+        let quads = m.volume_indices(Vec4::new(0.0, 5.0, 0.0, 1.0), false, VolumeParts { caps: true, finite: false }, &mut out);
         assert_eq!(quads, 4);
         assert!(is_closed(&out));
         let vol = signed_volume(&finite(&m, Vec4::new(0.0, 5.0, 0.0, 1.0), &out));
         assert!(vol > 0.0, "volume faces point inwards ({vol})");
         // From a corner direction three faces face the light: a six-edge silhouette.
         out.clear();
-        let quads = m.volume_indices(Vec4::new(4.0, 5.0, 6.0, 1.0), false, VolumeParts { caps: true }, &mut out);
+        let quads = m.volume_indices(Vec4::new(4.0, 5.0, 6.0, 1.0), false, VolumeParts { caps: true, finite: false }, &mut out);
         assert_eq!(quads, 6);
         assert!(is_closed(&out) && signed_volume(&finite(&m, Vec4::new(4.0, 5.0, 6.0, 1.0), &out)) > 0.0);
     }
@@ -344,7 +347,7 @@ mod tests {
         let m = CasterMesh::new(&mirrored, &i);
         let light = Vec4::new(1.0, 5.0, 2.0, 1.0);
         let mut out = Vec::new();
-        m.volume_indices(light, true, VolumeParts { caps: true }, &mut out);
+        m.volume_indices(light, true, VolumeParts { caps: true, finite: false }, &mut out);
         assert!(is_closed(&out));
         assert!(signed_volume(&finite(&m, light, &out)) > 0.0);
     }
@@ -358,9 +361,29 @@ mod tests {
         assert!(!m.closed);
         for light in [Vec4::new(0.0, 5.0, 0.0, 1.0), Vec4::new(3.0, -4.0, 1.0, 1.0), Vec4::new(0.3, 1.0, 0.2, 0.0)] {
             let mut out = Vec::new();
-            m.volume_indices(light, false, VolumeParts { caps: true }, &mut out);
+            m.volume_indices(light, false, VolumeParts { caps: true, finite: false }, &mut out);
             assert!(is_closed(&merged(&m, light, &out)), "open box volume not closed for light {light}");
             assert!(signed_volume(&finite(&m, light, &out)) > 0.0);
+        }
+    }
+
+    /// A directional light's volume ended at a finite distance (every vertex moved the same
+    /// way) gets its back cap and is a closed solid, for a closed and an open mesh.
+    #[test]
+    fn a_finite_directional_volume_is_closed_by_its_back_cap() {
+        let (p, i) = cube();
+        let open: Vec<u32> = i.chunks_exact(6).enumerate().filter(|(f, _)| *f != 2).flat_map(|(_, q)| q.to_vec()).collect();
+        let light = Vec4::new(0.3, 1.0, 0.2, 0.0);
+        let away = -light.truncate().normalize() * 7.0;
+        for idx in [i.clone(), open] {
+            let m = CasterMesh::new(&p, &idx);
+            let mut out = Vec::new();
+            m.volume_indices(light, false, VolumeParts { caps: true, finite: true }, &mut out);
+            assert!(is_closed(&out), "closed mesh {}: not closed", m.closed);
+            let n = m.positions.len() as u32;
+            let at = |k: u32| if k < n { m.positions[k as usize] } else { m.positions[(k - n) as usize] + away };
+            let tris: Vec<[Vec3; 3]> = out.chunks_exact(3).map(|t| [at(t[0]), at(t[1]), at(t[2])]).collect();
+            assert!(signed_volume(&tris) > 0.0);
         }
     }
 
@@ -372,7 +395,7 @@ mod tests {
         let m = CasterMesh::new(&p, &idx);
         for light in [Vec4::new(0.0, 3.0, 0.0, 1.0), Vec4::new(0.0, -3.0, 0.0, 1.0)] {
             let mut out = Vec::new();
-            let quads = m.volume_indices(light, false, VolumeParts { caps: true }, &mut out);
+            let quads = m.volume_indices(light, false, VolumeParts { caps: true, finite: false }, &mut out);
             assert_eq!(quads, 4, "the quad's outline");
             assert!(is_closed(&out));
             assert!(signed_volume(&finite(&m, light, &out)) > 0.0);
@@ -384,7 +407,7 @@ mod tests {
         let (p, i) = cube();
         let m = CasterMesh::new(&p, &i);
         let mut out = Vec::new();
-        m.volume_indices(Vec4::new(0.0, 5.0, 0.0, 1.0), false, VolumeParts { caps: false }, &mut out);
+        m.volume_indices(Vec4::new(0.0, 5.0, 0.0, 1.0), false, VolumeParts { caps: false, finite: false }, &mut out);
         assert_eq!(out.len(), 4 * 6);
     }
 
@@ -396,7 +419,7 @@ mod tests {
         let moved: Vec<Vec3> = p.iter().map(|v| Vec3::new(v.x, -v.y, -v.z)).collect();
         m.set_positions(&moved);
         let mut out = Vec::new();
-        m.volume_indices(Vec4::new(0.0, 5.0, 0.0, 1.0), false, VolumeParts { caps: true }, &mut out);
+        m.volume_indices(Vec4::new(0.0, 5.0, 0.0, 1.0), false, VolumeParts { caps: true, finite: false }, &mut out);
         assert!(is_closed(&out));
         assert!(signed_volume(&finite(&m, Vec4::new(0.0, 5.0, 0.0, 1.0), &out)) > 0.0);
     }
@@ -444,8 +467,8 @@ mod tests {
         // Its volume is a closed solid with fewer side quads.
         let light = Vec4::new(3.0, 2.0, 1.0, 1.0);
         let (mut a, mut b) = (Vec::new(), Vec::new());
-        let full_quads = full.volume_indices(light, false, VolumeParts { caps: true }, &mut a);
-        let proxy_quads = proxy.volume_indices(light, false, VolumeParts { caps: true }, &mut b);
+        let full_quads = full.volume_indices(light, false, VolumeParts { caps: true, finite: false }, &mut a);
+        let proxy_quads = proxy.volume_indices(light, false, VolumeParts { caps: true, finite: false }, &mut b);
         assert!(is_closed(&b) && signed_volume(&finite(&proxy, light, &b)) > 0.0);
         assert!(proxy_quads * 3 < full_quads * 2, "{proxy_quads} side quads against {full_quads}");
     }

@@ -111,7 +111,7 @@ mod tests {
         let receivers = (Vec3::new(-5.0, 0.0, -5.0), Vec3::new(5.0, 1.4, 5.0));
         let (c, r) = (Vec3::new(1.2, 0.7, 0.0), 0.9);
         for light in [Vec4::new(0.0, 1.2, 0.1, 1.0), Vec4::new(-2.5, 3.0, 2.0, 1.0), Vec3::new(-1.0, 2.0, 0.5).normalize().extend(0.0)] {
-            let rect = shadow_scissor(&vp, light, &[(c, r)], receivers, 160, 120).expect("the shadow is on screen");
+            let rect = shadow_scissor(&vp, light, &[(c, r, f32::INFINITY)], receivers, 160, 120).expect("the shadow is on screen");
             let mut checked = 0;
             for i in 0..=100 {
                 for k in 0..=100 {
@@ -159,17 +159,19 @@ mod tests {
     }
 }
 
-/// The screen rectangle where the shadows of `casters` (bounding spheres) can fall on
-/// receivers inside `receivers` (a box: the scene's bounds, or less). Conservative: each
-/// caster's shadow lies inside the cone (a cylinder for a directional light) that its sphere
-/// casts from the light, between the sphere and the box's farthest corner, and inside the
-/// box; the rectangle bounds both projections. Much tighter than the light's own reach when
+/// The screen rectangle where the shadows of `casters` (bounding spheres: centre, radius,
+/// and the distance its volume ends at, infinite for none; see [`crate::caster_extent`]) can
+/// fall on receivers inside `receivers` (a box: the surfaces drawn, or less). Conservative:
+/// each caster's shadow lies inside the cone (a cylinder for a directional light) that its
+/// sphere casts from the light, between the sphere and the box's farthest corner or the
+/// volume's end, whichever is nearer, and inside the box; the rectangle bounds both
+/// projections. Much tighter than the light's own reach when
 /// only a few small dynamic casters cast. `None`: nothing on screen; full screen when
 /// something lies behind the eye.
 pub fn shadow_scissor(
     view_proj: &Mat4,
     light: Vec4,
-    casters: &[(Vec3, f32)],
+    casters: &[(Vec3, f32, f32)],
     receivers: (Vec3, Vec3),
     width: u32,
     height: u32,
@@ -182,8 +184,8 @@ pub fn shadow_scissor(
         })
         .collect();
     let mut points = Vec::with_capacity(casters.len() * 2 * CONE_SIDES);
-    for &(c, r) in casters {
-        if !shadow_hull(light, c, r, &corners, &mut points) {
+    for &(c, r, extent) in casters {
+        if !shadow_hull(light, c, r, extent, &corners, &mut points) {
             return Some(full);
         }
     }
@@ -197,9 +199,11 @@ pub fn shadow_scissor(
 const CONE_SIDES: usize = 8;
 
 /// Pushes the corners of a convex hull of one caster's shadow: its cone or cylinder from the
-/// sphere (`c`, `r`) out to the farthest of `corners`, with a polygonal cross-section drawn
-/// around the circle. False when the light lies inside the sphere (the shadow may go anywhere).
-fn shadow_hull(light: Vec4, c: Vec3, r: f32, corners: &[Vec3], out: &mut Vec<Vec3>) -> bool {
+/// sphere (`c`, `r`) out to the farthest of `corners` or to where its volume ends (`extent`
+/// from the light, or from each caster vertex for a directional light), with a polygonal
+/// cross-section drawn around the circle. False when the light lies inside the sphere (the
+/// shadow may go anywhere).
+fn shadow_hull(light: Vec4, c: Vec3, r: f32, extent: f32, corners: &[Vec3], out: &mut Vec<Vec3>) -> bool {
     // A regular polygon around a circle of radius 1 has its corners at 1 / cos(pi / n).
     let widen = 1.0 / (std::f32::consts::PI / CONE_SIDES as f32).cos();
     let ring = |centre: Vec3, axis: Vec3, radius: f32, out: &mut Vec<Vec3>| {
@@ -216,7 +220,7 @@ fn shadow_hull(light: Vec4, c: Vec3, r: f32, corners: &[Vec3], out: &mut Vec<Vec
         if away == Vec3::ZERO {
             return false;
         }
-        let far = corners.iter().map(|p| (*p - c).dot(away)).fold(r, f32::max);
+        let far = corners.iter().map(|p| (*p - c).dot(away)).fold(r, f32::max).min(r + extent);
         ring(c - away * r, away, r, out);
         ring(c + away * far, away, r, out);
         return true;
@@ -230,7 +234,7 @@ fn shadow_hull(light: Vec4, c: Vec3, r: f32, corners: &[Vec3], out: &mut Vec<Vec
     let axis = to_c / d;
     let tan = r / (d * d - r * r).sqrt();
     let near = d - r;
-    let far = corners.iter().map(|p| (*p - l).dot(axis)).fold(d + r, f32::max);
+    let far = corners.iter().map(|p| (*p - l).dot(axis)).fold(d + r, f32::max).min(extent.max(d + r));
     ring(l + axis * near, axis, near * tan, out);
     ring(l + axis * far, axis, far * tan, out);
     true
@@ -271,7 +275,8 @@ mod shadow_scissor_tests {
         let view = Mat4::look_at_rh(Vec3::new(0.0, 8.0, 8.0), Vec3::ZERO, Vec3::Y);
         let vp = Mat4::perspective_rh_gl(1.0, 1.0, 0.1, 100.0) * view;
         let room = (Vec3::new(-5.0, 0.0, -5.0), Vec3::new(5.0, 3.0, 5.0));
-        let r = shadow_scissor(&vp, Vec4::new(0.0, 2.9, 0.0, 1.0), &[(Vec3::new(0.5, 0.9, 0.0), 0.3)], room, 200, 200).unwrap();
+        let r =
+            shadow_scissor(&vp, Vec4::new(0.0, 2.9, 0.0, 1.0), &[(Vec3::new(0.5, 0.9, 0.0), 0.3, f32::INFINITY)], room, 200, 200).unwrap();
         assert!(r.width < 120 && r.height < 120, "{r:?}");
         // It holds the caster itself and the floor point straight below it.
         for p in [Vec3::new(0.5, 0.9, 0.0), Vec3::new(0.55, 0.0, 0.0)] {

@@ -40,8 +40,9 @@ impl GpuCaster {
     }
 
     /// Builds and draws the volume for a light in mesh space: sides under `sides_state`,
-    /// and with `caps` the caps under the same state pushed back by a small offset. Returns
-    /// the side quad count.
+    /// and with `parts.caps` the caps under the same state pushed back by a small offset
+    /// (`parts.finite`: the volume ends at a finite distance, so a directional light's back
+    /// cap is drawn too). Returns the side quad count.
     pub fn draw(
         &mut self,
         gl: &Gl,
@@ -49,11 +50,11 @@ impl GpuCaster {
         sides_state: &RenderState,
         light_mesh_space: glam::Vec4,
         mirrored: bool,
-        caps: bool,
+        parts: VolumeParts,
     ) -> usize {
         use glow::HasContext;
         self.scratch.clear();
-        let quads = self.mesh.volume_indices(light_mesh_space, mirrored, VolumeParts { caps }, &mut self.scratch);
+        let quads = self.mesh.volume_indices(light_mesh_space, mirrored, parts, &mut self.scratch);
         if self.scratch.is_empty() {
             return 0;
         }

@@ -14,14 +14,14 @@ use kiln_gl::{
     BlendState, Capabilities, Compare, Cull, DepthState, Factor, Gl, GlError, Program, Rect, RenderState, StateCache, StencilOp,
     StencilOps, StencilState,
 };
-use kiln_shadow::{eye_may_be_in_box_shadow, eye_may_be_in_shadow};
+use kiln_shadow::{eye_may_be_in_box_shadow, eye_may_be_in_shadow, VolumeParts};
 
 const VERTEX: Chunk = Chunk { name: "volume.vert", source: include_str!("volume.vert") };
 const FRAGMENT: Chunk = Chunk { name: "volume.frag", source: include_str!("volume.frag") };
 const ATTRIBUTES: &[(u32, &str)] = &[(0, "a_position")];
 
-/// Finite volumes end this much past their extent (`FrameCtx::volume_extent`), so that
-/// rounding never opens a gap inside it.
+/// Finite volumes end this much past their extent (`FrameCtx::caster_extent`), so that
+/// rounding, and the far cap's chords between extruded vertices, never open a gap inside it.
 pub const EXTRUSION_MARGIN: f32 = 1.05;
 
 /// The overlap of two rectangles.
@@ -102,9 +102,6 @@ impl ShadowVolumePass {
         self.program.set_mat4("u_viewProjection", &ctx.constants.view_proj.to_cols_array());
         self.program.set_vec4("u_light", l.world.to_array());
         self.program.set_vec4("u_color", color);
-        // Volumes end past the light's reach or the farthest surface, whichever is nearer.
-        let extent = ctx.volume_extent(light);
-        self.program.set_f32("u_reach", if extent.is_finite() { extent * EXTRUSION_MARGIN } else { 0.0 });
     }
 
     /// Counts light `light`'s volumes from `casters` into the stencil, rasterised only
@@ -177,7 +174,12 @@ impl ShadowVolumePass {
         let r = CasterRef { node: d.node, mesh: d.mesh, primitive: d.primitive, joints: &d.joints, proxy };
         let Some(caster) = ctx.gpu.caster(t.gl, t.caps, &mut casters, ctx.scene, r)? else { return Ok(None) };
         self.program.set_mat4("u_model", &d.world.to_cols_array());
+        // Each volume ends where its last shadow ray leaves the receivers' box (or past the
+        // light's reach or the farthest surface, whichever is nearer).
+        let extent = ctx.caster_extent(light, d);
+        self.program.set_f32("u_reach", if extent.is_finite() { extent } else { 0.0 });
         let light_mesh = d.world.inverse() * ctx.lights[light].world;
-        Ok(Some(caster.draw(t.gl, t.state, sides, light_mesh, d.world.determinant() < 0.0, counting == Counting::ZFail)))
+        let parts = VolumeParts { caps: counting == Counting::ZFail, finite: extent.is_finite() };
+        Ok(Some(caster.draw(t.gl, t.state, sides, light_mesh, d.world.determinant() < 0.0, parts)))
     }
 }
