@@ -318,6 +318,21 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
         let default = shadows && !zfail && scissor && frame.shadow_proxies && frame.caster_extents && !name.contains("walkers only");
         rows.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "ratio_to_unshadowed": ms / base, "volume_casters": r.stats.volume_casters, "zfail_casters": r.stats.zfail_casters, "silhouette_quads": r.stats.silhouette_quads, "passes_ms": passes}));
     }
+    // The default against shadows off and against one volume extent per light, frames
+    // interleaved (the ratios hold on a machine whose load changes during the run).
+    let off = FrameSettings { shadows: false, ..picture_settings(640, 480, camera) };
+    let on = picture_settings(640, 480, camera);
+    let one = FrameSettings { caster_extents: false, ..on.clone() };
+    let ms = interleaved_frame_ms(&mut r, &scene, &gpu, &[off, on, one], frames * 2)?;
+    println!(
+        "interleaved medians, ms: shadows off {:.1}, default {:.1} ({:.2}x), one volume extent per light {:.1} ({:.2}x)",
+        ms[0],
+        ms[1],
+        ms[1] / ms[0],
+        ms[2],
+        ms[2] / ms[0]
+    );
+    let interleaved = serde_json::json!({"off_ms": ms[0], "default_ms": ms[1], "one_extent_ms": ms[2]});
     // Silhouette extraction alone: a closed sphere of 131,072 triangles, a moving light.
     let (mut positions, mut indices) = (Vec::new(), Vec::new());
     let (rings, sides) = (257u32, 256u32);
@@ -353,7 +368,7 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
     let secs = t.elapsed().as_secs_f64();
     let mtps = (tris * reps) as f64 / secs / 1e6;
     println!("silhouette extraction (closed mesh, {tris} triangles, one core): {mtps:.1} M triangles/s (target >= 50)");
-    Ok(serde_json::json!({"frames": rows, "silhouette_mtriangles_per_s": mtps, "closed": mesh.closed}))
+    Ok(serde_json::json!({"frames": rows, "interleaved": interleaved, "silhouette_mtriangles_per_s": mtps, "closed": mesh.closed}))
 }
 
 /// The Cycles calibration scene of `tools/blender/bake_lightmap.py`: a 4x4 m floor, a 1 m box at
@@ -766,6 +781,24 @@ fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
         let default = name.starts_with("mixed lights");
         rows.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "ratio_to_all_dynamic": ms / base, "passes_ms": passes}));
     }
+    // The volume extents, old and new, with their frames interleaved (the ratios hold on a
+    // machine whose load changes during the run).
+    let mut interleaved = Vec::new();
+    for (name, scene) in [("all dynamic", &dynamic_scene), ("mixed", &baked_scenes[0])] {
+        let mut r = Renderer::new(ctx.gl().clone(), caps.clone());
+        let gpu = r.upload(scene)?;
+        let per_caster = picture_settings(640, 480, camera);
+        let one = FrameSettings { caster_extents: false, ..per_caster.clone() };
+        let ms = interleaved_frame_ms(&mut r, scene, &gpu, &[per_caster, one], frames * 2)?;
+        interleaved.push((name, ms[0], ms[1]));
+    }
+    let [(_, dyn_new, dyn_old), (_, mix_new, mix_old)] = [interleaved[0], interleaved[1]];
+    println!(
+        "interleaved medians, ms: all dynamic {dyn_new:.1} (one extent per light {dyn_old:.1}), mixed {mix_new:.1} ({mix_old:.1}); mixed / all dynamic {:.2} ({:.2})",
+        mix_new / dyn_new,
+        mix_old / dyn_old
+    );
+    let interleaved = serde_json::json!({"all_dynamic_ms": dyn_new, "all_dynamic_one_extent_ms": dyn_old, "mixed_ms": mix_new, "mixed_one_extent_ms": mix_old, "mixed_over_all_dynamic": mix_new / dyn_new, "mixed_over_all_dynamic_one_extent": mix_old / dyn_old});
     // What each walker adds to the mixed frame: its volumes for each mixed light it can
     // shadow on screen, and the take-out passes over where its shadows fall.
     let mut by_walkers = Vec::new();
@@ -781,7 +814,7 @@ fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
     let line: Vec<String> = by_walkers.iter().map(|(n, ms)| format!("{n}: {ms:.1}")).collect();
     println!("mixed frame by walkers, ms: {} ({per_walker:.1} ms per walker)", line.join(", "));
     let by_walkers: Vec<_> = by_walkers.iter().map(|(n, ms)| serde_json::json!({"walkers": n, "ms_per_frame": ms})).collect();
-    Ok(serde_json::json!({"frames": rows, "mixed_by_walkers": by_walkers, "mixed_ms_per_walker": per_walker}))
+    Ok(serde_json::json!({"frames": rows, "interleaved": interleaved, "mixed_by_walkers": by_walkers, "mixed_ms_per_walker": per_walker}))
 }
 
 /// Mean milliseconds per frame over `frames` frames, after one warm-up frame (it compiles
@@ -799,6 +832,37 @@ fn mean_frame_ms(
         r.render(scene, gpu, frame)?;
     }
     Ok(t.elapsed().as_secs_f64() * 1e3 / frames as f64)
+}
+
+/// Median milliseconds per frame of several configurations of one scene, their frames
+/// interleaved (A, B, A, B, ...) after a warm-up frame of each, so that a machine whose load
+/// changes during the run slows each configuration alike: the ratios between them hold
+/// where back-to-back blocks of frames would not.
+fn interleaved_frame_ms(
+    r: &mut Renderer,
+    scene: &kiln_scene::Scene,
+    gpu: &kiln_render::GpuScene,
+    frames_of: &[FrameSettings],
+    frames: u32,
+) -> anyhow::Result<Vec<f64>> {
+    for f in frames_of {
+        r.render(scene, gpu, f)?;
+    }
+    let mut times = vec![Vec::new(); frames_of.len()];
+    for _ in 0..frames.max(1) {
+        for (f, t) in frames_of.iter().zip(&mut times) {
+            let start = Instant::now();
+            r.render(scene, gpu, f)?;
+            t.push(start.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    Ok(times
+        .into_iter()
+        .map(|mut t| {
+            t.sort_by(f64::total_cmp);
+            t[t.len() / 2]
+        })
+        .collect())
 }
 
 /// Where a configuration's frame time goes: the median of each pass over `frames` frames

@@ -156,17 +156,35 @@ impl<'a> FrameCtx<'a> {
     /// a point or spot light, from each caster vertex for a directional one; infinite for a
     /// volume to infinity. The nearer of [`FrameCtx::volume_extent`] and the distance at which
     /// the caster's last shadow ray leaves the box of the light's receivers
-    /// ([`kiln_shadow::caster_extent`]): under a ceiling light a walker's volume ends just
-    /// under the floor instead of past the room's far corner.
+    /// ([`kiln_shadow::caster_extent`], the box [`FrameCtx::volume_box`]). The volume shader
+    /// ends each vertex nearer still where [`FrameCtx::volume_box_on`].
     pub fn caster_extent(&self, light: usize, d: &Draw) -> f32 {
         let l = &self.lights[light];
-        let (lo, hi) = self.receivers(light);
+        let (lo, hi) = self.volume_box();
         let own = match self.settings.caster_extents {
             true => kiln_shadow::caster_extent(l.world, d.sphere.center, d.sphere.radius, lo, hi),
             false => None,
         };
         let own = own.unwrap_or(f32::INFINITY);
         own.min(self.volume_extent(light)) * EXTRUSION_MARGIN
+    }
+
+    /// The box every volume's counts must be exact in: the opaque surfaces drawn and the eye
+    /// (its near-plane sphere). Z-pass leaves out the volume's caps, right while the segment
+    /// from the eye to every surface stays inside the box, which the caps lie outside.
+    pub fn volume_box(&self) -> (Vec3, Vec3) {
+        let eye = self.eye_sphere();
+        (self.surfaces.min.min(eye.center - eye.radius), self.surfaces.max.max(eye.center + eye.radius))
+    }
+
+    /// Does light `light`'s volumes end vertex by vertex inside [`FrameCtx::volume_box`]
+    /// (the volume shader's `u_boxOn`)? For per-caster extents, a directional light, or a
+    /// point or spot light inside the box.
+    pub fn volume_box_on(&self, light: usize) -> bool {
+        let l = self.lights[light].world;
+        let (lo, hi) = self.volume_box();
+        let at = l.truncate();
+        self.settings.caster_extents && (l.w == 0.0 || (at.cmpge(lo).all() && at.cmple(hi).all()))
     }
 
     fn shadow_rect(&self, light: usize, spheres: &[(Vec3, f32, f32)]) -> Option<Rect> {

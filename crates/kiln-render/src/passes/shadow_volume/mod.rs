@@ -102,6 +102,11 @@ impl ShadowVolumePass {
         self.program.set_mat4("u_viewProjection", &ctx.constants.view_proj.to_cols_array());
         self.program.set_vec4("u_light", l.world.to_array());
         self.program.set_vec4("u_color", color);
+        let (lo, hi) = ctx.volume_box();
+        self.program.set_f32("u_boxOn", ctx.volume_box_on(light) as u8 as f32);
+        self.program.set_vec3("u_boxMin", lo.to_array());
+        self.program.set_vec3("u_boxMax", hi.to_array());
+        self.program.set_f32("u_margin", EXTRUSION_MARGIN);
     }
 
     /// Counts light `light`'s volumes from `casters` into the stencil, rasterised only
@@ -174,12 +179,20 @@ impl ShadowVolumePass {
         let r = CasterRef { node: d.node, mesh: d.mesh, primitive: d.primitive, joints: &d.joints, proxy };
         let Some(caster) = ctx.gpu.caster(t.gl, t.caps, &mut casters, ctx.scene, r)? else { return Ok(None) };
         self.program.set_mat4("u_model", &d.world.to_cols_array());
-        // Each volume ends where its last shadow ray leaves the receivers' box (or past the
-        // light's reach or the farthest surface, whichever is nearer).
+        // Each volume ends where its last shadow ray leaves the box of the surfaces and the
+        // eye (or past the light's reach or the farthest surface, whichever is nearer), and
+        // each vertex where the rays near its own leave it (u_boxOn).
         let extent = ctx.caster_extent(light, d);
         self.program.set_f32("u_reach", if extent.is_finite() { extent } else { 0.0 });
+        // The longest edge in world space (the matrix's Frobenius norm bounds its stretch).
+        let stretch = (d.world.x_axis.truncate().length_squared()
+            + d.world.y_axis.truncate().length_squared()
+            + d.world.z_axis.truncate().length_squared())
+        .sqrt();
+        self.program.set_f32("u_spread", caster.mesh.longest_edge() * stretch);
         let light_mesh = d.world.inverse() * ctx.lights[light].world;
-        let parts = VolumeParts { caps: counting == Counting::ZFail, finite: extent.is_finite() };
+        let finite = extent.is_finite() || ctx.volume_box_on(light);
+        let parts = VolumeParts { caps: counting == Counting::ZFail, finite };
         Ok(Some(caster.draw(t.gl, t.state, sides, light_mesh, d.world.determinant() < 0.0, parts)))
     }
 }
