@@ -323,7 +323,11 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
     let off = FrameSettings { shadows: false, ..picture_settings(640, 480, camera) };
     let on = picture_settings(640, 480, camera);
     let one = FrameSettings { caster_extents: false, ..on.clone() };
-    let ms = interleaved_frame_ms(&mut r, &scene, &gpu, &[off, on, one], frames * 2)?;
+    let ms = {
+        let r = std::cell::RefCell::new(&mut r);
+        let frame = |f: &FrameSettings| r.borrow_mut().render(&scene, &gpu, f).map(drop).map_err(anyhow::Error::from);
+        interleaved_frame_ms(&mut [&mut || frame(&off), &mut || frame(&on), &mut || frame(&one)], frames * 2)?
+    };
     println!(
         "interleaved medians, ms: shadows off {:.1}, default {:.1} ({:.2}x), one volume extent per light {:.1} ({:.2}x)",
         ms[0],
@@ -781,20 +785,31 @@ fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
         let default = name.starts_with("mixed lights");
         rows.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "ratio_to_all_dynamic": ms / base, "passes_ms": passes}));
     }
-    // The volume extents, old and new, with their frames interleaved (the ratios hold on a
-    // machine whose load changes during the run).
-    let mut interleaved = Vec::new();
-    for (name, scene) in [("all dynamic", &dynamic_scene), ("mixed", &baked_scenes[0])] {
-        let mut r = Renderer::new(ctx.gl().clone(), caps.clone());
-        let gpu = r.upload(scene)?;
-        let per_caster = picture_settings(640, 480, camera);
-        let one = FrameSettings { caster_extents: false, ..per_caster.clone() };
-        let ms = interleaved_frame_ms(&mut r, scene, &gpu, &[per_caster, one], frames * 2)?;
-        interleaved.push((name, ms[0], ms[1]));
-    }
-    let [(_, dyn_new, dyn_old), (_, mix_new, mix_old)] = [interleaved[0], interleaved[1]];
+    // The frames that make the ratio, and the same with one volume extent per light,
+    // all four interleaved (the ratios hold on a machine whose load changes during the run).
+    let per_caster = picture_settings(640, 480, camera);
+    let one = FrameSettings { caster_extents: false, ..per_caster.clone() };
+    let (dynamic_room, mixed) = (&dynamic_scene, &baked_scenes[0]);
+    let (mut rd, mut rm) = (Renderer::new(ctx.gl().clone(), caps.clone()), Renderer::new(ctx.gl().clone(), caps.clone()));
+    let (gd, gm) = (rd.upload(dynamic_room)?, rm.upload(mixed)?);
+    let ms = {
+        let (rd, rm) = (std::cell::RefCell::new(&mut rd), std::cell::RefCell::new(&mut rm));
+        let frame = |r: &std::cell::RefCell<&mut Renderer>, s: &kiln_scene::Scene, g: &kiln_render::GpuScene, f: &FrameSettings| {
+            r.borrow_mut().render(s, g, f).map(drop).map_err(anyhow::Error::from)
+        };
+        interleaved_frame_ms(
+            &mut [
+                &mut || frame(&rd, dynamic_room, &gd, &per_caster),
+                &mut || frame(&rm, mixed, &gm, &per_caster),
+                &mut || frame(&rd, dynamic_room, &gd, &one),
+                &mut || frame(&rm, mixed, &gm, &one),
+            ],
+            frames * 2,
+        )?
+    };
+    let [dyn_new, mix_new, dyn_old, mix_old] = [ms[0], ms[1], ms[2], ms[3]];
     println!(
-        "interleaved medians, ms: all dynamic {dyn_new:.1} (one extent per light {dyn_old:.1}), mixed {mix_new:.1} ({mix_old:.1}); mixed / all dynamic {:.2} ({:.2})",
+        "interleaved medians, ms: all dynamic {dyn_new:.1}, mixed {mix_new:.1}: mixed / all dynamic {:.2}; with one volume extent per light {dyn_old:.1}, {mix_old:.1}: {:.2}",
         mix_new / dyn_new,
         mix_old / dyn_old
     );
@@ -834,25 +849,19 @@ fn mean_frame_ms(
     Ok(t.elapsed().as_secs_f64() * 1e3 / frames as f64)
 }
 
-/// Median milliseconds per frame of several configurations of one scene, their frames
-/// interleaved (A, B, A, B, ...) after a warm-up frame of each, so that a machine whose load
-/// changes during the run slows each configuration alike: the ratios between them hold
-/// where back-to-back blocks of frames would not.
-fn interleaved_frame_ms(
-    r: &mut Renderer,
-    scene: &kiln_scene::Scene,
-    gpu: &kiln_render::GpuScene,
-    frames_of: &[FrameSettings],
-    frames: u32,
-) -> anyhow::Result<Vec<f64>> {
-    for f in frames_of {
-        r.render(scene, gpu, f)?;
+/// Median milliseconds per frame of several configurations (each a closure that renders one
+/// frame), their frames interleaved (A, B, A, B, ...) after a warm-up frame of each, so that
+/// a machine whose load changes during the run slows each configuration alike: the ratios
+/// between them hold where back-to-back blocks of frames would not.
+fn interleaved_frame_ms(configs: &mut [&mut dyn FnMut() -> anyhow::Result<()>], frames: u32) -> anyhow::Result<Vec<f64>> {
+    for c in configs.iter_mut() {
+        c()?;
     }
-    let mut times = vec![Vec::new(); frames_of.len()];
+    let mut times = vec![Vec::new(); configs.len()];
     for _ in 0..frames.max(1) {
-        for (f, t) in frames_of.iter().zip(&mut times) {
+        for (c, t) in configs.iter_mut().zip(&mut times) {
             let start = Instant::now();
-            r.render(scene, gpu, f)?;
+            c()?;
             t.push(start.elapsed().as_secs_f64() * 1e3);
         }
     }
