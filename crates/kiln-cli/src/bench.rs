@@ -315,10 +315,11 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
     let mut r = Renderer::new(ctx.gl().clone(), caps.clone());
     let gpu = r.upload(&scene)?;
     println!("\n{:<52} {:>10} {:>8} {:>18}", "shadows: room, 3 point lights, 4 walkers, 640x480", "ms/frame", "ratio", "volume casters");
-    let configs: [(&str, bool, bool, bool); 7] = [
+    let configs: [(&str, bool, bool, bool); 8] = [
         ("shadows off", false, false, true),
         ("volumes from the walkers only (dynamic casters)", true, false, true),
         ("volumes, z-pass where safe, scissored", true, false, true),
+        ("the same, one volume extent per light", true, false, true),
         ("the same, walkers' full meshes (no shadow proxies)", true, false, true),
         ("volumes, z-pass where safe, no scissor", true, false, false),
         ("volumes, z-fail everywhere, scissored", true, true, true),
@@ -335,15 +336,35 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
             frame.casters = kiln_render::Casters::Dynamic;
         }
         frame.shadow_proxies = !name.contains("no shadow proxies");
+        frame.caster_extents = !name.contains("one volume extent");
         let ms = mean_frame_ms(&mut r, &scene, &gpu, &frame, frames)?;
         let base = *baseline.get_or_insert(ms);
         let casters = format!("{} ({} z-fail)", r.stats.volume_casters, r.stats.zfail_casters);
         println!("{name:<52} {ms:>10.2} {:>8.2} {casters:>18}", ms / base);
         let passes = pass_breakdown(&mut r, &scene, &gpu, &frame, frames)?;
         // What kiln does with no flags: volumes, z-pass where the eye cannot be inside, scissored.
-        let default = shadows && !zfail && scissor && frame.shadow_proxies && !name.contains("walkers only");
+        let default = shadows && !zfail && scissor && frame.shadow_proxies && frame.caster_extents && !name.contains("walkers only");
         rows.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "ratio_to_unshadowed": ms / base, "volume_casters": r.stats.volume_casters, "zfail_casters": r.stats.zfail_casters, "silhouette_quads": r.stats.silhouette_quads, "passes_ms": passes}));
     }
+    // The default against shadows off and against one volume extent per light, frames
+    // interleaved (the ratios hold on a machine whose load changes during the run).
+    let off = FrameSettings { shadows: false, ..picture_settings(640, 480, camera) };
+    let on = picture_settings(640, 480, camera);
+    let one = FrameSettings { caster_extents: false, ..on.clone() };
+    let ms = {
+        let r = std::cell::RefCell::new(&mut r);
+        let frame = |f: &FrameSettings| r.borrow_mut().render(&scene, &gpu, f).map(drop).map_err(anyhow::Error::from);
+        interleaved_frame_ms(&mut [&mut || frame(&off), &mut || frame(&on), &mut || frame(&one)], frames * 2)?
+    };
+    println!(
+        "interleaved medians, ms: shadows off {:.1}, default {:.1} ({:.2}x), one volume extent per light {:.1} ({:.2}x)",
+        ms[0],
+        ms[1],
+        ms[1] / ms[0],
+        ms[2],
+        ms[2] / ms[0]
+    );
+    let interleaved = serde_json::json!({"off_ms": ms[0], "default_ms": ms[1], "one_extent_ms": ms[2]});
     // Silhouette extraction alone: a closed sphere of 131,072 triangles, a moving light.
     let (mut positions, mut indices) = (Vec::new(), Vec::new());
     let (rings, sides) = (257u32, 256u32);
@@ -372,14 +393,14 @@ fn bench_shadows(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u3
         mesh.volume_indices(
             glam::Vec4::new(3.0 * a.cos(), 2.0, 3.0 * a.sin(), 1.0),
             false,
-            kiln_shadow::VolumeParts { caps: false },
+            kiln_shadow::VolumeParts { caps: false, finite: false },
             &mut out,
         );
     }
     let secs = t.elapsed().as_secs_f64();
     let mtps = (tris * reps) as f64 / secs / 1e6;
     println!("silhouette extraction (closed mesh, {tris} triangles, one core): {mtps:.1} M triangles/s (target >= 50)");
-    Ok(serde_json::json!({"frames": rows, "silhouette_mtriangles_per_s": mtps, "closed": mesh.closed}))
+    Ok(serde_json::json!({"frames": rows, "interleaved": interleaved, "silhouette_mtriangles_per_s": mtps, "closed": mesh.closed}))
 }
 
 /// The Cycles calibration scene of `tools/blender/bake_lightmap.py`: a 4x4 m floor, a 1 m box at
@@ -761,10 +782,12 @@ fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
     )
     .map_err(anyhow::Error::msg)?;
     println!("\n{:<56} {:>10} {:>8}", "prebaked: room, 3 lights, 4 walkers, 640x480", "ms/frame", "ratio");
-    let configs: [(&str, &kiln_scene::Scene, bool, bool); 5] = [
+    let configs: [(&str, &kiln_scene::Scene, bool, bool); 7] = [
         ("all lights dynamic, volumes from every caster (Doom 3)", &dynamic_scene, true, false),
         ("mixed lights over the bake, volumes from walkers (talk)", &baked_scenes[0], true, false),
         ("the same, walkers' full meshes (no shadow proxies)", &baked_scenes[0], true, false),
+        ("all dynamic, one volume extent per light", &dynamic_scene, true, false),
+        ("mixed, one volume extent per light", &baked_scenes[0], true, false),
         ("all lights baked", &baked_scenes[1], true, false),
         ("vertex-lit, no shadows, no bake", &dynamic_scene, false, true),
     ];
@@ -777,14 +800,44 @@ fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
         let mut frame = picture_settings(640, 480, camera);
         frame.shadows = shadows;
         frame.shadow_proxies = !name.contains("no shadow proxies");
+        frame.caster_extents = !name.contains("one volume extent");
         let ms = mean_frame_ms(&mut r, scene, &gpu, &frame, frames)?;
         let base = *baseline.get_or_insert(ms);
         println!("{name:<56} {ms:>10.2} {:>8.2}", ms / base);
         let passes = pass_breakdown(&mut r, scene, &gpu, &frame, frames)?;
         // A baked file with mixed lights draws as the talk's frame by default.
-        let default = name.starts_with("mixed");
+        let default = name.starts_with("mixed lights");
         rows.push(serde_json::json!({"config": name, "default": default, "ms_per_frame": ms, "ratio_to_all_dynamic": ms / base, "passes_ms": passes}));
     }
+    // The frames that make the ratio, and the same with one volume extent per light,
+    // all four interleaved (the ratios hold on a machine whose load changes during the run).
+    let per_caster = picture_settings(640, 480, camera);
+    let one = FrameSettings { caster_extents: false, ..per_caster.clone() };
+    let (dynamic_room, mixed) = (&dynamic_scene, &baked_scenes[0]);
+    let (mut rd, mut rm) = (Renderer::new(ctx.gl().clone(), caps.clone()), Renderer::new(ctx.gl().clone(), caps.clone()));
+    let (gd, gm) = (rd.upload(dynamic_room)?, rm.upload(mixed)?);
+    let ms = {
+        let (rd, rm) = (std::cell::RefCell::new(&mut rd), std::cell::RefCell::new(&mut rm));
+        let frame = |r: &std::cell::RefCell<&mut Renderer>, s: &kiln_scene::Scene, g: &kiln_render::GpuScene, f: &FrameSettings| {
+            r.borrow_mut().render(s, g, f).map(drop).map_err(anyhow::Error::from)
+        };
+        interleaved_frame_ms(
+            &mut [
+                &mut || frame(&rd, dynamic_room, &gd, &per_caster),
+                &mut || frame(&rm, mixed, &gm, &per_caster),
+                &mut || frame(&rd, dynamic_room, &gd, &one),
+                &mut || frame(&rm, mixed, &gm, &one),
+            ],
+            frames * 2,
+        )?
+    };
+    let [dyn_new, mix_new, dyn_old, mix_old] = [ms[0], ms[1], ms[2], ms[3]];
+    println!(
+        "interleaved medians, ms: all dynamic {dyn_new:.1}, mixed {mix_new:.1}: mixed / all dynamic {:.2}; with one volume extent per light {dyn_old:.1}, {mix_old:.1}: {:.2}",
+        mix_new / dyn_new,
+        mix_old / dyn_old
+    );
+    let interleaved = serde_json::json!({"all_dynamic_ms": dyn_new, "all_dynamic_one_extent_ms": dyn_old, "mixed_ms": mix_new, "mixed_one_extent_ms": mix_old, "mixed_over_all_dynamic": mix_new / dyn_new, "mixed_over_all_dynamic_one_extent": mix_old / dyn_old});
     // What each walker adds to the mixed frame: its volumes for each mixed light it can
     // shadow on screen, and the take-out passes over where its shadows fall.
     let mut by_walkers = Vec::new();
@@ -800,7 +853,7 @@ fn bench_prebaked(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, frames: u
     let line: Vec<String> = by_walkers.iter().map(|(n, ms)| format!("{n}: {ms:.1}")).collect();
     println!("mixed frame by walkers, ms: {} ({per_walker:.1} ms per walker)", line.join(", "));
     let by_walkers: Vec<_> = by_walkers.iter().map(|(n, ms)| serde_json::json!({"walkers": n, "ms_per_frame": ms})).collect();
-    Ok(serde_json::json!({"frames": rows, "mixed_by_walkers": by_walkers, "mixed_ms_per_walker": per_walker}))
+    Ok(serde_json::json!({"frames": rows, "interleaved": interleaved, "mixed_by_walkers": by_walkers, "mixed_ms_per_walker": per_walker}))
 }
 
 /// Mean milliseconds per frame over `frames` frames, after one warm-up frame (it compiles
@@ -818,6 +871,31 @@ fn mean_frame_ms(
         r.render(scene, gpu, frame)?;
     }
     Ok(t.elapsed().as_secs_f64() * 1e3 / frames as f64)
+}
+
+/// Median milliseconds per frame of several configurations (each a closure that renders one
+/// frame), their frames interleaved (A, B, A, B, ...) after a warm-up frame of each, so that
+/// a machine whose load changes during the run slows each configuration alike: the ratios
+/// between them hold where back-to-back blocks of frames would not.
+fn interleaved_frame_ms(configs: &mut [&mut dyn FnMut() -> anyhow::Result<()>], frames: u32) -> anyhow::Result<Vec<f64>> {
+    for c in configs.iter_mut() {
+        c()?;
+    }
+    let mut times = vec![Vec::new(); configs.len()];
+    for _ in 0..frames.max(1) {
+        for (c, t) in configs.iter_mut().zip(&mut times) {
+            let start = Instant::now();
+            c()?;
+            t.push(start.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    Ok(times
+        .into_iter()
+        .map(|mut t| {
+            t.sort_by(f64::total_cmp);
+            t[t.len() / 2]
+        })
+        .collect())
 }
 
 /// Where a configuration's frame time goes: the median of each pass over `frames` frames
