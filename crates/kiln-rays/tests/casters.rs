@@ -66,7 +66,7 @@ fn embree_and_kilns_bvh_agree_on_every_query() {
                 }
             }
             // A filter that lets light through every third triangle and the left half of each.
-            let accept = |id: u32, w: Vec3| id % 3 != 0 && w.y < 0.5;
+            let accept = |id: u32, w: Vec3| !id.is_multiple_of(3) && w.y < 0.5;
             let (a, b) = (auto.intersect_where(o, d, 0.0, f32::MAX, accept), native.intersect_where(o, d, 0.0, f32::MAX, accept));
             assert_eq!(a.map(|h| (h.t * 1e3).round()), b.map(|h| (h.t * 1e3).round()), "filtered hit from {o} along {d}");
             for reach in [0.5f32, 3.0, f32::MAX] {
