@@ -5,7 +5,7 @@
 //! light E = I cos(theta); emissive triangles are area lights of radiance L.
 
 use glam::Vec3;
-use kiln_scene::{LightKind, LightMode, Scene};
+use kiln_scene::{LightKind, LightMode, Scene, SpotFalloff};
 
 /// A light of the scene in world space, ready for sampling.
 #[derive(Clone, Debug)]
@@ -27,6 +27,8 @@ pub struct BakeLight {
     pub attenuation: Option<[f32; 3]>,
     /// How the bake treats it.
     pub mode: LightMode,
+    /// How a spot's cone falls off.
+    pub spot_falloff: SpotFalloff,
 }
 
 impl BakeLight {
@@ -47,6 +49,7 @@ impl BakeLight {
                     range: l.range,
                     attenuation: l.attenuation,
                     mode: mode_override.unwrap_or(l.mode),
+                    spot_falloff: l.spot_falloff,
                 }
             })
             .collect()
@@ -79,14 +82,31 @@ impl BakeLight {
             },
         };
         let cone = match self.kind {
-            LightKind::Spot { inner_cone, outer_cone } => {
-                let (e0, e1) = (outer_cone.cos(), inner_cone.cos());
-                let t = (((-l).dot(self.direction) - e0) / (e1 - e0).max(1e-6)).clamp(0.0, 1.0);
-                t * t * (3.0 - 2.0 * t)
-            }
+            LightKind::Spot { inner_cone, outer_cone } => spot_cone(self.spot_falloff, inner_cone, outer_cone, (-l).dot(self.direction)),
             _ => 1.0,
         };
         self.radiant * (cos_theta.max(0.0) * falloff * cone)
+    }
+}
+
+/// The fraction of a spot light's intensity that leaves at cosine `cos_axis` to its axis.
+pub fn spot_cone(falloff: SpotFalloff, inner_cone: f32, outer_cone: f32, cos_axis: f32) -> f32 {
+    let smooth = |t: f32| {
+        let t = t.clamp(0.0, 1.0);
+        t * t * (3.0 - 2.0 * t)
+    };
+    let e0 = outer_cone.cos();
+    match falloff {
+        SpotFalloff::Gltf => smooth((cos_axis - e0) / (inner_cone.cos() - e0).max(1e-6)),
+        SpotFalloff::Blender => {
+            if cos_axis <= e0 {
+                return 0.0;
+            }
+            let blend = if outer_cone > 0.0 { (1.0 - inner_cone / outer_cone).clamp(0.0, 1.0) } else { 0.0 };
+            let spread = blend * (1.0 - e0);
+            let step = if spread > 0.0 { smooth((cos_axis - e0) / spread) } else { 1.0 };
+            cos_axis * step
+        }
     }
 }
 
@@ -190,7 +210,37 @@ mod tests {
             range: None,
             attenuation: None,
             mode: LightMode::Baked,
+            spot_falloff: SpotFalloff::Gltf,
         }
+    }
+
+    /// Blender's spot cone against Cycles' own: E under a spot over a floor divided by a
+    /// point light's of the same power, by angle from the axis, as
+    /// `tools/blender/spot_falloff.py` measured it (`assets/references/spot-falloff.json`).
+    #[test]
+    fn blender_spots_fall_off_as_cycles_measures() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/references/spot-falloff.json");
+        let json: serde_json::Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
+        let mut checked = 0;
+        for m in json["measurements"].as_array().unwrap() {
+            let (size, blend) = (m["size_deg"].as_f64().unwrap() as f32, m["blend"].as_f64().unwrap() as f32);
+            // What Blender's exporter writes.
+            let outer = (size / 2.0).to_radians();
+            let inner = outer - outer * blend;
+            for r in m["ratio_by_angle"].as_array().unwrap() {
+                let (deg, want) = (r[0].as_f64().unwrap() as f32, r[1].as_f64().unwrap() as f32);
+                let got = spot_cone(SpotFalloff::Blender, inner, outer, deg.to_radians().cos());
+                // The floor pixels are 1 cm wide: near the cone's edge the ratio changes fast.
+                let slope = (spot_cone(SpotFalloff::Blender, inner, outer, (deg - 0.3).to_radians().cos())
+                    - spot_cone(SpotFalloff::Blender, inner, outer, (deg + 0.3).to_radians().cos()))
+                .abs();
+                assert!((got - want).abs() <= 0.01 + slope, "{size} deg, blend {blend}, at {deg} deg: {got}, Cycles {want}");
+                checked += 1;
+            }
+        }
+        assert!(checked > 100, "{checked} angles");
+        // glTF's cone has no cosine: 1 inside the inner cone.
+        assert_eq!(spot_cone(SpotFalloff::Gltf, 0.3, 0.5, 0.2f32.cos()), 1.0);
     }
 
     #[test]

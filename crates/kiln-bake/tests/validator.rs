@@ -164,6 +164,7 @@ fn bake_output(scene: &Scene) -> BakeOutput {
             LightmappedInstance { node: 1, page: 0, scale_offset: Vec4::new(0.5, 0.25, 0.5, 0.125) },
         ],
         primitives: [((1, 0), cube)].into_iter().collect(),
+        sides_baked_apart: Default::default(),
         world_maps: vec![WorldMapData {
             light: None,
             width: MAP.0,

@@ -347,6 +347,23 @@ pub struct LightDef {
     pub attenuation: Option<[f32; 3]>,
     /// Whether it is baked, mixed or dynamic.
     pub mode: LightMode,
+    /// How a spot light's cone falls off (ignored for other kinds).
+    pub spot_falloff: SpotFalloff,
+}
+
+/// How a spot light's light falls off across its cone.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum SpotFalloff {
+    /// glTF's: a smooth step of the cosine to the axis from the outer cone (0) to the inner
+    /// cone (1).
+    #[default]
+    Gltf,
+    /// Blender's, for files from Blender's exporter (which writes `outer = size / 2` and
+    /// `inner = outer (1 - blend)`): Cycles multiplies the light by the cosine to the axis and
+    /// by a smooth step from the outer cone over the last `blend (1 - cos outer)` of the
+    /// cosine, with `blend = 1 - inner / outer`. Measured with Blender 3.4's Cycles
+    /// (`tools/blender/spot_falloff.py`).
+    Blender,
 }
 
 /// A glTF skin.
@@ -467,6 +484,7 @@ impl Scene {
             range: None,
             attenuation: None,
             mode: LightMode::Dynamic,
+            spot_falloff: SpotFalloff::Gltf,
         });
         let local = Mat4::from_translation(position);
         self.nodes.push(Node {

@@ -46,8 +46,21 @@ pub(super) fn assemble(ctx: &BakeCtx, jobs: &[TexelJob], lighting: Lighting, sta
     };
     // Every light, dynamic ones too: the renderer must know what the bake did with each.
     let light_modes = BakeLight::all(ctx.scene, o.light_mode).iter().map(|l| l.mode).collect();
-    let output =
-        BakeOutput { page_sizes: sizes.clone(), layers, instances: instances(ctx), primitives, world_maps, light_modes, sky: ctx.sky };
+    let sides_baked_apart = ctx
+        .layouts
+        .iter()
+        .flat_map(|(&mesh, l)| (0..l.primitives.len()).filter(|&pi| l.sides.has_twins(pi)).map(move |pi| (mesh, pi)))
+        .collect();
+    let output = BakeOutput {
+        page_sizes: sizes.clone(),
+        layers,
+        instances: instances(ctx),
+        primitives,
+        sides_baked_apart,
+        world_maps,
+        light_modes,
+        sky: ctx.sky,
+    };
     Baked { output, stats, pages: Vec::new() }
 }
 

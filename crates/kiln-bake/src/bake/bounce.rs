@@ -61,16 +61,20 @@ impl<'a> Lookup<'a> {
 
     fn reflected(&self, hit: &kiln_rays::Hit, dir: Vec3, source: &Pages) -> Vec3 {
         let tri = self.ctx.rs.triangle(hit.triangle);
-        // The back of a surface is not what its lightmap describes.
-        if tri.front_normal.dot(dir) > 0.0 && !tri.double_sided {
+        // The back of a surface is not what its lightmap describes...
+        let behind = tri.front_normal.dot(dir) > 0.0;
+        if behind && !tri.double_sided {
             return Vec3::ZERO;
         }
         let Some(place) = self.placement_of.get(&tri.node) else { return Vec3::ZERO };
         let layout = &self.ctx.layouts[&place.mesh];
         let prim = &layout.primitives[tri.primitive];
         let Some(uv1) = &prim.uv1 else { return Vec3::ZERO };
-        let idx = &prim.indices[tri.index * 3..tri.index * 3 + 3];
-        let b = hit.barycentric;
+        // ... unless it is double-sided: its back twin's texels where it has one, else its own.
+        let index = if behind { layout.sides.back_twin(tri.primitive, tri.index).unwrap_or(tri.index) } else { tri.index };
+        let idx = &prim.indices[index * 3..index * 3 + 3];
+        // The twin's corners are the original's in reversed order (0, 2, 1).
+        let b = if index != tri.index { Vec3::new(hit.barycentric.x, hit.barycentric.z, hit.barycentric.y) } else { hit.barycentric };
         let uv = uv1[idx[0] as usize] * b.x + uv1[idx[1] as usize] * b.y + uv1[idx[2] as usize] * b.z;
         let (pw, ph) = self.ctx.page_sizes[place.page];
         // Layout texels to page texels (continuous coordinates, texel centres at +0.5).

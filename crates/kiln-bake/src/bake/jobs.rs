@@ -20,7 +20,8 @@ pub(super) struct TexelJob {
 }
 
 /// The scene rays see: static geometry only, with the layouts' primitives (the same
-/// triangles as the scene's, so the hits name layout primitives).
+/// triangles as the scene's, so the hits name layout primitives), back twins left out: rays
+/// meet the double-sided original from either side.
 pub(super) fn ray_scene(scene: &Scene, dynamic: &[bool], layouts: &BTreeMap<usize, MeshLayout>) -> Scene {
     let mut ray_scene = scene.clone();
     for (n, node) in ray_scene.nodes.iter_mut().enumerate() {
@@ -29,7 +30,16 @@ pub(super) fn ray_scene(scene: &Scene, dynamic: &[bool], layouts: &BTreeMap<usiz
         }
     }
     for (&mesh, l) in layouts {
-        ray_scene.meshes[mesh].primitives = l.primitives.clone();
+        ray_scene.meshes[mesh].primitives = l
+            .primitives
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let mut p = p.clone();
+                p.indices.truncate(3 * l.sides.front_triangles(i, p.triangle_count()));
+                p
+            })
+            .collect();
     }
     ray_scene
 }

@@ -1,6 +1,7 @@
 //! Stage 1: lightmap layouts per mesh, dense enough for its largest instance, and the
 //! instances packed into power-of-two pages.
 
+use super::sides::{self, Sides};
 use super::{BakeOptions, Progress, AUTO_TEXELS};
 use crate::error::BakeError;
 use crate::raster::{rasterize_texels, TexelSamples};
@@ -12,7 +13,11 @@ use std::collections::BTreeMap;
 
 /// A mesh's lightmap layout: its primitives with TEXCOORD_1 in one shared rectangle.
 pub(super) struct MeshLayout {
+    /// The mesh's primitives with TEXCOORD_1; a double-sided one with open pieces has their
+    /// back twins after its own triangles ([`super::sides`]).
     pub primitives: Vec<Primitive>,
+    /// Which primitives have back twins.
+    pub sides: Sides,
     pub width: u32,
     pub height: u32,
     pub texels: TexelSamples,
@@ -55,7 +60,7 @@ pub(super) fn lay_out(scene: &Scene, statics: &[MeshInstance], o: &BakeOptions, 
     super::limits::check_estimate(scene, statics, &meshes, tpu, max_page, o)?;
     let layouts: BTreeMap<usize, MeshLayout> = meshes
         .par_iter()
-        .map(|(&mesh, &scale)| Ok((mesh, mesh_layout(&scene.meshes[mesh].primitives, tpu * scale, o, max_page)?)))
+        .map(|(&mesh, &scale)| Ok((mesh, mesh_layout(&scene.meshes[mesh].primitives, &scene.materials, tpu * scale, o, max_page)?)))
         .collect::<Result<_, BakeError>>()?;
     progress.advance(statics.len() as u64);
 
@@ -91,13 +96,45 @@ fn auto_density(scene: &Scene, statics: &[MeshInstance]) -> f32 {
     (AUTO_TEXELS / area.max(1e-12)).sqrt()
 }
 
-/// Lays out every primitive of a mesh and packs them into one rectangle, so that one
-/// scale-offset per instance addresses all of them. The density drops (by 0.7 at a time)
-/// until they fit one page.
-fn mesh_layout(primitives: &[Primitive], texels_per_unit: f32, o: &BakeOptions, max_page: u32) -> Result<MeshLayout, BakeError> {
+/// Lays out every primitive of a mesh (and the back twins of double-sided open pieces, in
+/// charts of their own) and packs them into one rectangle, so that one scale-offset per
+/// instance addresses all of them. The density drops (by 0.7 at a time) until they fit one
+/// page.
+fn mesh_layout(
+    primitives: &[Primitive],
+    materials: &[kiln_scene::Material],
+    texels_per_unit: f32,
+    o: &BakeOptions,
+    max_page: u32,
+) -> Result<MeshLayout, BakeError> {
+    // A primitive that already has usable lightmap UVs keeps them, and its one side.
+    let backs: Vec<Option<(Primitive, Vec<u32>)>> =
+        primitives.iter().map(|p| if p.uv1.is_some() { None } else { sides::back_faces(p, materials) }).collect();
+    // What gets laid out: the primitives, then the back twins; `owner[k]` is the primitive
+    // entry `k` belongs to.
+    let mut parts: Vec<&Primitive> = primitives.iter().collect();
+    let mut owner: Vec<usize> = (0..primitives.len()).collect();
+    for (i, b) in backs.iter().enumerate() {
+        if let Some((back, _)) = b {
+            parts.push(back);
+            owner.push(i);
+        }
+    }
+    let sides = Sides {
+        per_primitive: primitives
+            .iter()
+            .zip(&backs)
+            .map(|(p, b)| match b {
+                Some((_, twins)) => {
+                    (p.triangle_count(), twins.iter().map(|&t| if t == u32::MAX { t } else { t + p.triangle_count() as u32 }).collect())
+                }
+                None => (p.triangle_count(), Vec::new()),
+            })
+            .collect(),
+    };
     let mut density = texels_per_unit;
     for _ in 0..12 {
-        let layouts: Vec<Layout> = primitives.iter().map(|p| lightmap_layout(p, density, o.padding, max_page)).collect();
+        let layouts: Vec<Layout> = parts.iter().map(|p| lightmap_layout(p, density, o.padding, max_page)).collect();
         let rects: Vec<kiln_atlas::PackRequest> =
             layouts.iter().map(|l| kiln_atlas::PackRequest { width: l.width, height: l.height }).collect();
         let packed = match kiln_atlas::pack(&rects, 0, max_page) {
@@ -113,8 +150,8 @@ fn mesh_layout(primitives: &[Primitive], texels_per_unit: f32, o: &BakeOptions, 
             layouts.iter().zip(&packed.placements).map(|(l, at)| f(l, at)).max().unwrap_or(1).max(1)
         };
         let (w, h) = (extent(&|l, at| at.x + l.width), extent(&|l, at| at.y + l.height));
-        let mut composed = Vec::with_capacity(layouts.len());
-        for (l, at) in layouts.iter().zip(&packed.placements) {
+        let mut composed: Vec<Primitive> = Vec::with_capacity(primitives.len());
+        for ((l, at), &i) in layouts.iter().zip(&packed.placements).zip(&owner) {
             let mut p = l.primitive.clone();
             if let Some(uv) = &mut p.uv1 {
                 for t in uv.iter_mut() {
@@ -122,10 +159,14 @@ fn mesh_layout(primitives: &[Primitive], texels_per_unit: f32, o: &BakeOptions, 
                         / Vec2::new(w as f32, h as f32);
                 }
             }
-            composed.push(p);
+            if i < composed.len() {
+                composed[i] = sides::append(&composed[i], &p);
+            } else {
+                composed.push(p);
+            }
         }
         let texels = rasterize_composed(&composed, w, h, o.supersample.max(1));
-        return Ok(MeshLayout { primitives: composed, width: w, height: h, texels });
+        return Ok(MeshLayout { primitives: composed, sides, width: w, height: h, texels });
     }
     Err(BakeError::MeshTooLarge { max_page })
 }

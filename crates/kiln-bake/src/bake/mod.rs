@@ -28,6 +28,7 @@ mod limits;
 mod pages;
 mod sampling;
 mod seams;
+mod sides;
 mod surface;
 mod tail;
 mod world_map;

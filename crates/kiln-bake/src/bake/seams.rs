@@ -123,13 +123,23 @@ fn smooth_seams(p: &Primitive) -> Vec<[Vec2; 4]> {
             }
         }
     }
+    let smooth = |s: [u32; 2], o: [u32; 2]| (0..2).all(|k| p.normals[s[k] as usize].dot(p.normals[o[k] as usize]) > SAME_NORMAL);
     let mut seams: Vec<(usize, [Vec2; 4])> = edges
         .into_values()
-        .filter_map(|(first, sides)| {
-            let [s, o] = sides[..] else { return None };
-            let smooth = (0..2).all(|k| p.normals[s[k] as usize].dot(p.normals[o[k] as usize]) > SAME_NORMAL);
-            let cut = (0..2).any(|k| uv[s[k] as usize] != uv[o[k] as usize]);
-            (smooth && cut).then(|| (first, [uv[s[0] as usize], uv[s[1] as usize], uv[o[0] as usize], uv[o[1] as usize]]))
+        .flat_map(|(first, sides)| {
+            // Two sides; or four where a double-sided surface's back twins run along the
+            // front's edge (the pairs that face the same way are the two seams).
+            let pairs: Vec<([u32; 2], [u32; 2])> = match sides[..] {
+                [s, o] => vec![(s, o)],
+                [a, b, c, d] if smooth(a, b) && smooth(c, d) => vec![(a, b), (c, d)],
+                [a, b, c, d] if smooth(a, c) && smooth(b, d) => vec![(a, c), (b, d)],
+                [a, b, c, d] if smooth(a, d) && smooth(b, c) => vec![(a, d), (b, c)],
+                _ => Vec::new(),
+            };
+            pairs.into_iter().filter_map(move |(s, o)| {
+                let cut = (0..2).any(|k| uv[s[k] as usize] != uv[o[k] as usize]);
+                (smooth(s, o) && cut).then(|| (first, [uv[s[0] as usize], uv[s[1] as usize], uv[o[0] as usize], uv[o[1] as usize]]))
+            })
         })
         .collect();
     seams.sort_by_key(|s| s.0);

@@ -35,7 +35,7 @@ use glam::Mat4;
 use json::{drop_empty_arrays, obj};
 use kiln_scene::{LayerKind, LightmappedInstance, Primitive};
 use serde_json::{json, Value};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 use writer::Writer;
 
@@ -70,6 +70,11 @@ pub struct BakeOutput {
     /// TEXCOORD_1, COLOR_0 and JOINTS/WEIGHTS as present; indices u16 below 65536 vertices,
     /// else u32. Morph targets are kept only when the vertex count is unchanged.
     pub primitives: BTreeMap<(usize, usize), Primitive>,
+    /// The rewritten primitives (same keys) whose double-sided surfaces got back twins:
+    /// triangles of their own for the back side, with their own lightmap texels. Each is
+    /// written with a single-sided copy of its material (`doubleSided` false, the name with
+    /// " (sides baked apart)" added), so that each side shows its own light.
+    pub sides_baked_apart: BTreeSet<(usize, usize)>,
     /// World-space maps for dynamic geometry: all lights together first, then one per light.
     pub world_maps: Vec<WorldMapData>,
     /// How each light was baked (numbered as `--light N` counts them): `--light-mode`
@@ -132,6 +137,7 @@ pub fn write_baked_glb_with(input: &Path, out: &BakeOutput, options: &kiln_scene
     // New data goes into BIN first; the original views are copied after it, all but those
     // the rewritten primitives left unused.
     let replaced = w.rewrite_primitives(&out.primitives)?;
+    w.single_sided_copies(&out.sides_baked_apart)?;
     w.retire_accessors(replaced);
     w.copy_buffer_views(&raw.buffers)?;
     w.embed_uri_images(&raw)?;

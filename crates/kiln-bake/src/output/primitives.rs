@@ -49,6 +49,41 @@ impl Writer {
         Ok(replaced)
     }
 
+    /// Gives each primitive in `keys` a single-sided copy of its material (one copy per
+    /// material): their back faces are triangles of their own now.
+    pub fn single_sided_copies(&mut self, keys: &BTreeSet<(usize, usize)>) -> Result<(), BakeError> {
+        let mut copies: BTreeMap<Option<usize>, usize> = BTreeMap::new();
+        for &(m, p) in keys {
+            let problem = |cause: String| BakeError::RewrittenPrimitive { mesh: m, primitive: p, cause };
+            let file_p = self.file_primitive(m, p).ok_or_else(|| problem("the input has no such primitive".into()))?;
+            let material = index_of(self.doc["meshes"][m]["primitives"][file_p].get("material"));
+            let copy = match copies.get(&material) {
+                Some(&c) => c,
+                None => {
+                    let mut copy = match material {
+                        Some(i) => self
+                            .doc
+                            .get("materials")
+                            .and_then(|a| a.get(i))
+                            .cloned()
+                            .ok_or_else(|| problem(format!("material {i} does not exist")))?,
+                        None => json!({}),
+                    };
+                    let name = copy.get("name").and_then(Value::as_str).unwrap_or("default").to_string();
+                    copy["name"] = format!("{name} (sides baked apart)").into();
+                    copy["doubleSided"] = false.into();
+                    let all = obj(&mut self.doc).entry("materials").or_insert_with(|| json!([]));
+                    let all = all.as_array_mut().ok_or_else(|| problem("materials is not an array".into()))?;
+                    all.push(copy);
+                    copies.insert(material, all.len() - 1);
+                    all.len() - 1
+                }
+            };
+            obj(&mut self.doc["meshes"][m]["primitives"][file_p]).insert("material".into(), copy.into());
+        }
+        Ok(())
+    }
+
     /// The file's index of `Scene::meshes[m].primitives[p]`: the importer skips point and line
     /// primitives.
     fn file_primitive(&self, m: usize, p: usize) -> Option<usize> {

@@ -241,8 +241,15 @@ const BLENDER_PHOTOMETRIC_LIGHT: f32 = 100.0;
 /// Files from Blender's exporter in its physical lighting mode carry lights in lux and
 /// candela but emission in watt units: emission is brought to the lights' units (times 683),
 /// as Blender itself shows the scene, with a warning.
+/// Their spot lights get Blender's cone ([`crate::SpotFalloff::Blender`]) too, as Blender
+/// shows them.
 fn blender_emission_units(doc: &gltf::Document, scene: &mut Scene) {
     let from_blender = doc.as_json().asset.generator.as_deref().is_some_and(|g| g.starts_with("Khronos glTF Blender I/O"));
+    if from_blender {
+        for l in &mut scene.lights {
+            l.spot_falloff = crate::SpotFalloff::Blender;
+        }
+    }
     let photometric = scene.lights.iter().any(|l| l.intensity * l.color.max_element() > BLENDER_PHOTOMETRIC_LIGHT);
     let emits = scene.materials.iter().any(|m| m.emissive.max_element() > 0.0);
     if from_blender && photometric && emits {

@@ -99,7 +99,7 @@ pub(super) fn light(l: gltf::khr_lights_punctual::Light) -> Result<LightDef, Str
     }
     let intensity = finite(l.intensity(), &at("intensity"))?;
     let range = l.range().map(|r| positive(r, &at("range"))).transpose()?;
-    Ok(LightDef { name: l.name().map(String::from), kind, color, intensity, range, attenuation, mode })
+    Ok(LightDef { name: l.name().map(String::from), kind, color, intensity, range, attenuation, mode, spot_falloff: Default::default() })
 }
 
 impl std::str::FromStr for LightMode {
