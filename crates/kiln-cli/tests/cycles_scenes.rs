@@ -345,3 +345,12 @@ fn sun_room_against_cycles() {
     check(&dir, "SunRoom-interior", TARGETS);
     check(&dir, "SunRoom-exterior", TARGETS);
 }
+
+#[test]
+fn gallery_against_cycles() {
+    // A scene the bake was not tuned on (tools/blender/make_gallery_scene.py): a closed room
+    // lit by the sun through a window, a spot light on a ball, a point light and an emissive
+    // orb, with a torus and an open, curved screen seen from its back.
+    let dir = work_dir("cycles-Gallery");
+    check(&dir, "Gallery-room", TARGETS);
+}

@@ -20,9 +20,10 @@
 //! error (from the texels' sample variances, pooled over their neighbours, propagated from
 //! level to level): differences that noise cannot explain (the darkening into a corner, a
 //! penumbra of skylight, the light a sunlit patch throws on the wall beside it) survive, those
-//! it can are smoothed. Like every bilateral filter on noisy values it darkens a little where
-//! the noise is skewed (a few rays that found a bright patch): about 1% of the total light in
-//! the window room at default quality. The hard tests are cast once, before the bounces, as one bit per
+//! it can are smoothed. The weights are symmetric and what a texel refuses of a neighbour it
+//! keeps, so light is only moved between texels, never lost: a normalised bilateral filter
+//! darkens where the noise is skewed (a few rays that found a bright patch; 2.7% of the
+//! window room's light at draft quality), this one keeps the total. The hard tests are cast once, before the bounces, as one bit per
 //! texel, level and neighbour.
 //!
 //! [`BakeOptions::indirect_filter`]: super::BakeOptions::indirect_filter
@@ -207,25 +208,39 @@ impl Guides {
                     s / w
                 })
                 .collect();
+            // Each texel exchanges light with its neighbours, v_i += sum_k a_ik (v_k - v_i),
+            // with weights symmetric in i and k (a tap counts only where it is open both
+            // ways): what one texel gives the other receives, so the total is kept exactly,
+            // however skewed the noise. The weight a neighbour's light is refused stays
+            // with the texel itself (a normalised bilateral filter would hand it to the other
+            // neighbours, which darkens: most texels of skewed noise lie below the mean and
+            // refuse the few bright ones). With every weight 1 this is the B-spline
+            // filter itself.
             let (next_v, next_var): (Vec<Vec3>, Vec<f32>) = (0..v.len())
                 .into_par_iter()
                 .map(|i| {
                     let (p, n) = (self.pos[i], self.normal[i]);
                     let li = luminance(v[i]);
-                    let centre = weight_of(0, 0);
-                    let (mut sum, mut wsum, mut vsum) = (v[i] * centre, centre, var[i] * centre * centre);
+                    let (mut sum, mut wsum, mut vsum) = (Vec3::ZERO, 0.0f32, 0.0f32);
                     for (t, &(dx, dy)) in TAPS.iter().enumerate() {
                         if open[i] & (1 << t) == 0 {
                             continue;
                         }
                         let k = self.at_offset(i, dx * step, dy * step);
+                        // TAPS[7 - t] is the way back from k to i.
+                        if open[k] & (1 << (7 - t)) == 0 {
+                            continue;
+                        }
                         let lk = luminance(v[k]);
                         // The difference in units of its own standard error (that of two
                         // independent estimates), with a floor of 0.1% of their light.
                         let sd = (smooth_var[i] + smooth_var[k]).sqrt() + 1e-3 * (li + lk) + 1e-20;
                         let wl = (-(li - lk).abs() / (SIGMA_LUMINANCE * sd)).exp();
-                        let wn = self.normal[k].dot(n).max(0.0).powi(NORMAL_POWER);
-                        let wp = (-n.dot(self.pos[k] - p).abs() / (0.5 * self.texel[i])).exp();
+                        let m = self.normal[k];
+                        let wn = m.dot(n).max(0.0).powi(NORMAL_POWER);
+                        let d = self.pos[k] - p;
+                        let off_plane = 0.5 * (n.dot(d).abs() + m.dot(d).abs());
+                        let wp = (-off_plane / (0.25 * (self.texel[i] + self.texel[k]))).exp();
                         let w = weight_of(dx, dy) * wl * wn * wp;
                         if w > 0.0 {
                             sum += v[k] * w;
@@ -233,7 +248,8 @@ impl Guides {
                             vsum += var[k] * w * w;
                         }
                     }
-                    (sum / wsum, vsum / (wsum * wsum))
+                    let keep = 1.0 - wsum;
+                    (v[i] * keep + sum, var[i] * keep * keep + vsum)
                 })
                 .unzip();
             v = next_v;

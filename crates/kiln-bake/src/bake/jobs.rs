@@ -89,8 +89,14 @@ fn push_out_of_geometry(ctx: &BakeCtx, p: Vec3, n: Vec3, reach: f32, rays: &mut 
     for dir in [t, -t, b, -b] {
         *rays += 1;
         if let Some(hit) = ctx.rs.intersect(origin, dir, 0.0, reach) {
-            // A back face seen from the point within a texel: the point is behind it.
-            if hit.geometric_normal.dot(dir) > 0.0 && best.is_none_or(|(d, _)| hit.t < d) {
+            // A back face seen from the point within a texel: the point is behind it. Not
+            // where the back is a surface of its own (a double-sided open piece, as inside
+            // a lamp shade, where a ray along a concave side meets the side itself).
+            let twin = {
+                let tri = ctx.rs.triangle(hit.triangle);
+                ctx.layouts.get(&tri.mesh).and_then(|l| l.sides.back_twin(tri.primitive, tri.index)).is_some()
+            };
+            if !twin && hit.geometric_normal.dot(dir) > 0.0 && best.is_none_or(|(d, _)| hit.t < d) {
                 best = Some((hit.t, hit.position + dir * (2.0 * eps)));
             }
         }
