@@ -328,15 +328,13 @@ fn blender_emission_is_brought_to_the_lights_units() {
 #[test]
 fn lamp_table_against_cycles() {
     let dir = work_dir("cycles-LampTable");
-    // p90 misses the target (24%, measured 2026-12-15). The lamp shade is an open cone,
-    // double-sided as Blender exports every material, and the bulb lights its inside to
-    // E/pi ~ 10 (the scene elsewhere ~ 0.2); kiln bakes one lightmap per surface, for its
-    // front (outer) side, so the inside reflects the outside's light and the table top near
-    // the lamp and the floor in the table's shadow miss that bounce. With the inside made
-    // black in Cycles (render_references.py --black-back Shade) kiln's p90 halves and its
-    // total light comes to 1.003; 16 times the emitter samples or 8 times the bounce rays
-    // change nothing. A guard at 30% until double-sided surfaces get both sides baked.
-    check(&dir, "LampTable-table", (TARGET_MEDIAN, 0.30, TARGET_TOTAL));
+    // p90 misses the target: 7.0% (measured 2026-12-15; 24% before double-sided surfaces
+    // had both sides baked). The rest is noise, not bias: the floor in the table's shadow is
+    // lit mostly by the inside of the lamp shade, a small bright secondary source that
+    // default quality's bounce rays find by chance (`--quality final --area-samples 128`
+    // gave 5.7% before bounces read the albedo texture at the hit), and kiln's direct light there agrees with a direct-only Cycles render to
+    // 1%. A guard at 8%.
+    check(&dir, "LampTable-table", (TARGET_MEDIAN, 0.08, TARGET_TOTAL));
 }
 
 #[test]

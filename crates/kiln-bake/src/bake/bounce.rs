@@ -7,6 +7,7 @@ use super::jobs::TexelJob;
 use super::layout::Placed;
 use super::pages::{bilinear, blank, dilate};
 use super::sampling::{sample_hemispheres, Budget};
+use super::surface::{at_barycentric, corner_uvs, sample, srgb_texel};
 use super::{BakeCtx, BakeError, Lighting, Pages};
 use glam::Vec3;
 use kiln_scene::Scene;
@@ -81,8 +82,28 @@ impl<'a> Lookup<'a> {
         let x = place.x as f32 + uv.x * layout.width as f32;
         let y = place.y as f32 + uv.y * layout.height as f32;
         let value = bilinear(&source[place.page], pw, ph, x, y);
-        let albedo = tri.material.map_or(Vec3::ONE, |m| self.albedo[m]);
-        albedo * value
+        value * self.albedo_at(tri.material, prim, tri.index, hit.barycentric)
+    }
+
+    /// The albedo where a ray hit triangle `index` of `prim` (barycentric `b`): the base
+    /// colour factor times COLOR_0 times the base colour texture there (decoded from sRGB),
+    /// as a path tracer reflects it; the texture's average where the primitive lacks its UVs.
+    fn albedo_at(&self, material: Option<usize>, prim: &kiln_scene::Primitive, index: usize, b: Vec3) -> Vec3 {
+        let Some(m) = material else { return Vec3::ONE };
+        let mat = &self.ctx.scene.materials[m];
+        let corners = [0, 1, 2].map(|k| prim.indices[index * 3 + k]);
+        let vertex = prim.colors.as_ref().map_or(Vec3::ONE, |c| {
+            let at = |i: u32| c.get(i as usize).map_or(Vec3::ONE, |v| v.truncate());
+            at_barycentric(corners.map(at), b)
+        });
+        let Some(tex) = mat.base_color_texture else { return self.albedo[m] * vertex };
+        match corner_uvs(prim, corners, &tex) {
+            Some(uvs) => {
+                let t = sample(self.ctx.scene, tex.texture, at_barycentric(uvs, b), srgb_texel);
+                mat.base_color.truncate() * vertex * Vec3::new(t[0], t[1], t[2])
+            }
+            None => self.albedo[m] * vertex,
+        }
     }
 }
 
