@@ -7,6 +7,7 @@ use super::jobs::TexelJob;
 use super::layout::Placed;
 use super::pages::{bilinear, blank, dilate};
 use super::sampling::{sample_hemispheres, Budget};
+use super::surface::{at_barycentric, corner_uvs, sample, srgb_texel};
 use super::{BakeCtx, BakeError, Lighting, Pages};
 use glam::Vec3;
 use kiln_scene::Scene;
@@ -61,24 +62,48 @@ impl<'a> Lookup<'a> {
 
     fn reflected(&self, hit: &kiln_rays::Hit, dir: Vec3, source: &Pages) -> Vec3 {
         let tri = self.ctx.rs.triangle(hit.triangle);
-        // The back of a surface is not what its lightmap describes.
-        if tri.front_normal.dot(dir) > 0.0 && !tri.double_sided {
+        // The back of a surface is not what its lightmap describes...
+        let behind = tri.front_normal.dot(dir) > 0.0;
+        if behind && !tri.double_sided {
             return Vec3::ZERO;
         }
         let Some(place) = self.placement_of.get(&tri.node) else { return Vec3::ZERO };
         let layout = &self.ctx.layouts[&place.mesh];
         let prim = &layout.primitives[tri.primitive];
         let Some(uv1) = &prim.uv1 else { return Vec3::ZERO };
-        let idx = &prim.indices[tri.index * 3..tri.index * 3 + 3];
-        let b = hit.barycentric;
+        // ... unless it is double-sided: its back twin's texels where it has one, else its own.
+        let index = if behind { layout.sides.back_twin(tri.primitive, tri.index).unwrap_or(tri.index) } else { tri.index };
+        let idx = &prim.indices[index * 3..index * 3 + 3];
+        // The twin's corners are the original's in reversed order (0, 2, 1).
+        let b = if index != tri.index { Vec3::new(hit.barycentric.x, hit.barycentric.z, hit.barycentric.y) } else { hit.barycentric };
         let uv = uv1[idx[0] as usize] * b.x + uv1[idx[1] as usize] * b.y + uv1[idx[2] as usize] * b.z;
         let (pw, ph) = self.ctx.page_sizes[place.page];
         // Layout texels to page texels (continuous coordinates, texel centres at +0.5).
         let x = place.x as f32 + uv.x * layout.width as f32;
         let y = place.y as f32 + uv.y * layout.height as f32;
         let value = bilinear(&source[place.page], pw, ph, x, y);
-        let albedo = tri.material.map_or(Vec3::ONE, |m| self.albedo[m]);
-        albedo * value
+        value * self.albedo_at(tri.material, prim, tri.index, hit.barycentric)
+    }
+
+    /// The albedo where a ray hit triangle `index` of `prim` (barycentric `b`): the base
+    /// colour factor times COLOR_0 times the base colour texture there (decoded from sRGB),
+    /// as a path tracer reflects it; the texture's average where the primitive lacks its UVs.
+    fn albedo_at(&self, material: Option<usize>, prim: &kiln_scene::Primitive, index: usize, b: Vec3) -> Vec3 {
+        let Some(m) = material else { return Vec3::ONE };
+        let mat = &self.ctx.scene.materials[m];
+        let corners = [0, 1, 2].map(|k| prim.indices[index * 3 + k]);
+        let vertex = prim.colors.as_ref().map_or(Vec3::ONE, |c| {
+            let at = |i: u32| c.get(i as usize).map_or(Vec3::ONE, |v| v.truncate());
+            at_barycentric(corners.map(at), b)
+        });
+        let Some(tex) = mat.base_color_texture else { return self.albedo[m] * vertex };
+        match corner_uvs(prim, corners, &tex) {
+            Some(uvs) => {
+                let t = sample(self.ctx.scene, tex.texture, at_barycentric(uvs, b), srgb_texel);
+                mat.base_color.truncate() * vertex * Vec3::new(t[0], t[1], t[2])
+            }
+            None => self.albedo[m] * vertex,
+        }
     }
 }
 
