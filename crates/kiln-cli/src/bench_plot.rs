@@ -119,6 +119,22 @@ fn log_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     10f64.powf(lo.log10().floor()) * 0.99..hi * 1.5
 }
 
+/// The labelled series' legend in a framed box, the same in every chart.
+fn series_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> anyhow::Result<()> {
+    drawn(
+        chart
+            .configure_series_labels()
+            .position(position)
+            .label_font((FONT, 13))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw(),
+    )
+}
+
 /// A tick label without trailing zeros: 0.5, 2, 10.
 fn tidy(v: f64) -> String {
     let s = format!("{v:.2}");
@@ -202,15 +218,7 @@ fn bake_chart(bake: &Value) -> anyhow::Result<Vec<u8>> {
                 .label(format!("kiln, {label}"))
                 .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 6, colour.filled()));
         }
-        drawn(
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .label_font((FONT, 13))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw(),
-        )?;
+        series_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         drawn(root.present())?;
     }
     Ok(buf)
@@ -344,15 +352,7 @@ fn scale_chart(rows: &[Value]) -> anyhow::Result<Vec<u8>> {
             .label("peak memory, MB")
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], orange.stroke_width(2)));
         drawn(chart.draw_secondary_series(mem.iter().map(|&p| Circle::new(p, 4, orange.filled()))))?;
-        drawn(
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .label_font((FONT, 13))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw(),
-        )?;
+        series_legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         drawn(root.present())?;
     }
     Ok(buf)
