@@ -274,13 +274,14 @@ pub fn run(a: BakeArgs) -> anyhow::Result<()> {
     output::write_atomically(&a.output, &bytes)?;
     let s = &baked.stats;
     eprintln!(
-        "kiln: baked {} texels ({} surface points) on {} page(s), {} rays in {:.2} s ({:.1} M rays/s); wrote {}",
+        "kiln: baked {} texels ({} surface points) on {} page(s), {} rays in {:.2} s ({:.1} M rays/s, {}); wrote {}",
         s.texels,
         s.surface_points,
         s.pages,
         s.rays,
         s.seconds,
         s.rays as f64 / s.seconds.max(1e-9) / 1e6,
+        if s.caster == "embree" { "Embree" } else { "kiln's BVH; libembree3-3 would be faster" },
         a.output.display()
     );
     if !s.soft_samples.is_empty() {

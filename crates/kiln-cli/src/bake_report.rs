@@ -77,7 +77,11 @@ pub fn write_report(dir: &Path, baked: &Baked) -> anyhow::Result<()> {
         save(&inside_img, &dir.join(format!("page{pi}-inside.png")))?;
     }
     let s = &baked.stats;
-    let _ = writeln!(md, "\n{} texels lit, {} surface points, {} rays, {:.2} s in all.\n", s.texels, s.surface_points, s.rays, s.seconds);
+    let _ = writeln!(
+        md,
+        "\n{} texels lit, {} surface points, {} rays (cast by {}), {:.2} s in all.\n",
+        s.texels, s.surface_points, s.rays, s.caster, s.seconds
+    );
     if !s.soft_samples.is_empty() {
         md += "| soft-light pass | rays per texel |\n|---|---|\n";
         for (name, n) in &s.soft_samples {

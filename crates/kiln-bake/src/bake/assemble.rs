@@ -42,6 +42,7 @@ pub(super) fn assemble(ctx: &BakeCtx, jobs: &[TexelJob], lighting: Lighting, sta
         rays: ctx.rays.load(Ordering::Relaxed),
         pages: sizes.len(),
         seconds: started.elapsed().as_secs_f64(),
+        caster: ctx.rs.caster_name(),
         ..Default::default()
     };
     // Every light, dynamic ones too: the renderer must know what the bake did with each.

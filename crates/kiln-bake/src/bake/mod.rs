@@ -216,6 +216,8 @@ pub struct BakeStats {
     pub soft_samples: Vec<(String, f64)>,
     /// Wall-clock seconds of each stage, in order.
     pub stage_seconds: Vec<(String, f64)>,
+    /// The ray caster that cast them: `"embree"` or `"kiln"` (see `kiln_rays::Caster`).
+    pub caster: &'static str,
 }
 
 /// A finished bake: what to write ([`crate::output::write_baked_glb`]) and how it went.
