@@ -281,10 +281,10 @@ pub fn run(a: BakeArgs) -> anyhow::Result<()> {
         s.rays,
         s.seconds,
         s.rays as f64 / s.seconds.max(1e-9) / 1e6,
-        if s.caster == "embree" { "Embree" } else { "kiln's BVH; libembree3-3 would be faster" },
+        if s.caster == "embree" { "Embree" } else { "kiln's BVH" },
         a.output.display()
     );
-    if !s.soft_samples.is_empty() {
+    if !s.soft_samples.is_empty() && s.texels > 0 {
         let passes: Vec<String> = s.soft_samples.iter().map(|(name, n)| format!("{name} {n:.0}")).collect();
         eprintln!("kiln: soft-light rays per texel: {}", passes.join(", "));
     }
