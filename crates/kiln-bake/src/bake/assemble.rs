@@ -34,15 +34,8 @@ pub(super) fn assemble(ctx: &BakeCtx, jobs: &[TexelJob], lighting: Lighting, sta
             layers.push((LayerKind::Light { light: light.number }, to_arrays(layer)));
         }
     }
-    // A primitive left with no triangles (the importer drops zero-area ones) has nothing to
-    // light and nothing to draw: the file keeps it as it was, since glTF has no empty accessor.
-    let primitives = ctx
-        .layouts
-        .iter()
-        .flat_map(|(&mesh, l)| l.primitives.iter().enumerate().map(move |(pi, p)| ((mesh, pi), p)))
-        .filter(|(_, p)| p.triangle_count() > 0)
-        .map(|(k, p)| (k, p.clone()))
-        .collect();
+    let primitives =
+        ctx.layouts.iter().flat_map(|(&mesh, l)| l.primitives.iter().enumerate().map(move |(pi, p)| ((mesh, pi), p.clone()))).collect();
     let stats = BakeStats {
         texels: jobs.len() as u64,
         surface_points: jobs.iter().map(|j| j.points.len() as u64).sum(),

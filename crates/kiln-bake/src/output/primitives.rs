@@ -165,6 +165,11 @@ impl Writer {
     }
 
     fn write_indices(&mut self, indices: &[u32], vertices: usize) -> usize {
+        // A primitive the importer left without triangles (every one zero-area) still has its
+        // vertices and its lightmap UVs, as every primitive of a lightmapped mesh must; glTF has
+        // no empty accessor, so it gets one degenerate triangle, which draws nothing and which
+        // the importer drops again.
+        let indices = if indices.is_empty() { &[0, 0, 0][..] } else { indices };
         let (bytes, ty): (Vec<u8>, u32) = if vertices < 65536 {
             (indices.iter().flat_map(|&i| (i as u16).to_le_bytes()).collect(), UNSIGNED_SHORT)
         } else {
