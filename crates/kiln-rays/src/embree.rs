@@ -232,6 +232,9 @@ impl Scene {
     /// then serves).
     pub(crate) fn new(triangles: &[TriangleInfo]) -> Option<Scene> {
         let api = api()?;
+        if triangles.is_empty() || triangles.len() >= (u32::MAX / 3) as usize {
+            return None;
+        }
         // Excluded or non-finite triangles collapse to a point: never hit, ids kept.
         let vertices: Vec<[f32; 4]> = triangles
             .iter()
@@ -241,9 +244,6 @@ impl Scene {
             })
             .collect();
         let indices: Vec<[u32; 3]> = (0..triangles.len() as u32).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
-        if triangles.is_empty() || vertices.len() >= u32::MAX as usize {
-            return None;
-        }
         // SAFETY: the buffers outlive the scene (it owns them) and are laid out as declared:
         // FLOAT3 at a 16-byte stride (Embree reads 16 bytes per vertex), UINT3 at 12.
         unsafe {

@@ -491,14 +491,7 @@ fn check_accessors(root: &Root) -> Result<(), String> {
             return Err(format!("accessors[{i}].count: 0 (glTF requires at least 1)"));
         }
         let size = match a.component_type {
-            Checked::Valid(t) => {
-                use gltf::json::accessor::ComponentType::*;
-                match t.0 {
-                    I8 | U8 => 1u64,
-                    I16 | U16 => 2,
-                    U32 | F32 => 4,
-                }
-            }
+            Checked::Valid(t) => component_size(t.0),
             Checked::Invalid => continue,
         };
         let offset = a.byte_offset.map_or(0, |o| o.0);
@@ -547,14 +540,7 @@ fn check_accessors(root: &Root) -> Result<(), String> {
                 return Err(format!("accessors[{i}].sparse.count: 0 (glTF requires at least 1)"));
             }
             let index_size = match s.indices.component_type {
-                Checked::Valid(t) => {
-                    use gltf::json::accessor::ComponentType::*;
-                    match t.0 {
-                        I8 | U8 => 1u64,
-                        I16 | U16 => 2,
-                        U32 | F32 => 4,
-                    }
-                }
+                Checked::Valid(t) => component_size(t.0),
                 Checked::Invalid => continue,
             };
             for (what, view, at, each) in [
@@ -598,6 +584,16 @@ fn check_accessors(root: &Root) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// Bytes per component of an accessor's (or a sparse index list's) component type.
+fn component_size(t: gltf::json::accessor::ComponentType) -> u64 {
+    use gltf::json::accessor::ComponentType::*;
+    match t {
+        I8 | U8 => 1,
+        I16 | U16 => 2,
+        U32 | F32 => 4,
+    }
 }
 
 #[cfg(test)]
