@@ -259,7 +259,8 @@ fn scene_named(name: &str) -> anyhow::Result<kiln_scene::Scene> {
     Ok(kiln_scene::procedural::props_on_floor(props))
 }
 
-fn main() -> anyhow::Result<()> {
+/// The benchmark: parses its arguments from the command line, prints the tables.
+pub fn main() -> anyhow::Result<()> {
     let a = Args::parse();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut json = Vec::new();
