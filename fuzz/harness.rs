@@ -1,5 +1,5 @@
 // What each fuzz target does with one input, shared (by `include!`) between the libFuzzer
-// targets in fuzz/fuzz_targets/ and the stable replay test crates/kiln-cli/tests/fuzz_replay.rs,
+// targets in fuzz/fuzz_targets/ and the stable replay test crates/kiln-cli/tests/cli/fuzz_replay.rs,
 // so a crash file replays exactly what found it. Every function may return early on input it
 // refuses (an `Err` is fine); it panics only where kiln broke a promise.
 

@@ -3,8 +3,7 @@
 //! expected picture is worked out on the CPU (the clip posed with kiln_anim, the placement
 //! applied by hand, the contract camera's projection and ray cast from kiln_testkit).
 
-mod common;
-use common::{kiln, run_ok, scratch, GltfBuilder, GL_CONFIGS};
+use crate::common::{kiln, run_ok, scratch, GltfBuilder, GL_CONFIGS};
 use glam::{Mat4, Vec2, Vec3};
 use kiln_scene::Scene;
 use kiln_testkit::{asset, cast_camera, compare_masks, dilate, load_png_rgba, OracleCamera, RayScene};

@@ -2,8 +2,7 @@
 //! with its textures packed into atlas pages matches the same scene drawn with separate
 //! textures, within a small tolerance.
 
-mod common;
-use common::{run_ok, scratch, GltfBuilder, GL_CONFIGS};
+use crate::common::{run_ok, scratch, GltfBuilder, GL_CONFIGS};
 use kiln_testkit::{asset, load_png_rgba};
 
 fn compare_with_and_without_atlas(name: &str, file: &str, eye: &str, target: &str, expect_atlased: usize) {

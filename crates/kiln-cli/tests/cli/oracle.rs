@@ -2,8 +2,7 @@
 //! normals view and the depth view must agree on at least 99% of pixels (edge pixels aside),
 //! for the static test assets, under each GL configuration.
 
-mod common;
-use common::{run_ok, scratch, GL_CONFIGS};
+use crate::common::{run_ok, scratch, GL_CONFIGS};
 use glam::Vec3;
 use kiln_testkit::{
     asset, assets_dir, cast_camera, compare_masks, decode_normals_view, dilate, load_png_rgba, write_diff_png, OracleCamera, RayScene,

@@ -2,8 +2,7 @@
 //! shadow-mask panels agree with a ray-cast oracle as in the shadow tests; its page of the
 //! courtyard draws in a browser.
 
-mod common;
-use common::{run_ok, scratch, ShadowOracle};
+use crate::common::{run_ok, scratch, ShadowOracle};
 use glam::{Mat4, Vec3, Vec4};
 use kiln_testkit::{cast_camera, load_png_rgba, OracleCamera, RayScene};
 use std::process::Command;
@@ -38,7 +37,7 @@ fn demo_writes_every_output_and_its_shadow_masks_match_the_ray_cast() {
     assert!(data.contains("\"op\":\"volumes\"") && data.contains("\"animations\":[{"), "the page draws no volumes or plays no clip");
     if Command::new("sh").args(["-c", "command -v chromium"]).output().is_ok_and(|o| o.status.success()) {
         let url = format!("file://{}?paused=1", page.display());
-        let (_, dom) = common::headless_page("chromium", &url, (480, 270), &[], None);
+        let (_, dom) = crate::common::headless_page("chromium", &url, (480, 270), &[], None);
         assert!(dom.contains("<title>kiln: ready</title>"), "the demo's page did not draw:\n{dom}");
     }
     // The walk moves: consecutive frames differ.

@@ -10,9 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 use std::time::{Duration, Instant};
 
-mod common;
-
-use common::{kiln_capped, Scratch, FAIL_FAST};
+use crate::common::{kiln_capped, Scratch, FAIL_FAST};
 // The GLB container, written the way the hostile corpus writes it.
 use kiln_testkit::hostile::glb;
 

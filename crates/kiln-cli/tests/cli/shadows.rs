@@ -2,8 +2,7 @@
 //! pixel's first hit, is the segment to the light blocked? The shadow-mask view must agree on
 //! at least 99% of pixels, edge pixels aside, under each GL configuration.
 
-mod common;
-use common::{run_ok, scratch, GltfBuilder, ShadowOracle, GL_CONFIGS};
+use crate::common::{run_ok, scratch, GltfBuilder, ShadowOracle, GL_CONFIGS};
 use glam::Vec3;
 use kiln_testkit::{asset, cast_camera, load_png_rgba, OracleCamera, RayScene};
 use serde_json::json;

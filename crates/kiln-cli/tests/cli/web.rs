@@ -2,8 +2,7 @@
 //! file://, says `kiln: ready`, and its first frame matches `kiln render` of the same baked
 //! file, camera, size and exposure away from geometric and colour edges.
 
-mod common;
-use common::{run_ok, scratch, GltfBuilder};
+use crate::common::{run_ok, scratch, GltfBuilder};
 use glam::Vec3;
 use kiln_testkit::{cast_camera, dilate, load_png_rgba, OracleCamera, RayScene};
 use serde_json::json;
@@ -132,7 +131,7 @@ fn screenshot(browser: &str, page: &Path, query: &str, shot: &Path, extra: &[&st
 /// As [`screenshot`], with the page's DOM after its last frame.
 fn screenshot_dom(browser: &str, page: &Path, query: &str, shot: &Path, extra: &[&str]) -> (String, String, Vec<u8>) {
     let url = format!("file://{}{query}", page.display());
-    let (title, dom) = common::headless_page(browser, &url, (W, H), extra, Some(shot));
+    let (title, dom) = crate::common::headless_page(browser, &url, (W, H), extra, Some(shot));
     let (w, h, rgba) = load_png_rgba(shot);
     assert_eq!((w, h), (W, H), "the screenshot is the window's size");
     (title, dom, rgba)
@@ -422,13 +421,13 @@ fn the_page_says_why_it_cannot_draw() {
     let site = dir.join("site");
     // An unbaked file is refused with its reason, before anything is written.
     let baked = baked_scene(&dir, false);
-    let out = common::kiln().args(["web", dir.join("scene.gltf").to_str().unwrap(), "-o", site.to_str().unwrap()]).output().unwrap();
+    let out = crate::common::kiln().args(["web", dir.join("scene.gltf").to_str().unwrap(), "-o", site.to_str().unwrap()]).output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && stderr.contains("bake the file first"), "{stderr}");
     assert!(!site.exists(), "nothing written for a refused file");
     // So is a character that is not there, or a clip the file lacks: one line, nothing written.
     for (flag, value) in [("--add", "missing.glb@0,0,0"), ("--animation", "walk")] {
-        let out = common::kiln().args(["web", baked.to_str().unwrap(), "-o", site.to_str().unwrap(), flag, value]).output().unwrap();
+        let out = crate::common::kiln().args(["web", baked.to_str().unwrap(), "-o", site.to_str().unwrap(), flag, value]).output().unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success() && stderr.trim().lines().count() == 1 && stderr.starts_with("kiln: error:"), "{flag}: {stderr}");
         assert!(!site.exists(), "nothing written for {flag} {value}");

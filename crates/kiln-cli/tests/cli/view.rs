@@ -1,8 +1,7 @@
 //! `kiln view` in a real window under Xvfb: a screenshot after a few frames matches the
 //! headless render of the same camera.
 
-mod common;
-use common::{run_ok, scratch};
+use crate::common::{run_ok, scratch};
 use kiln_testkit::{asset, load_png_rgba};
 use std::process::Command;
 

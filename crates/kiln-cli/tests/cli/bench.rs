@@ -1,9 +1,7 @@
 //! `kiln bench --json`: the shadow suite's rows side by side, the one default configuration
 //! marked, and each row's per-pass breakdown (where the frame's time goes).
 
-mod common;
-
-use common::{run_ok, scratch};
+use crate::common::{run_ok, scratch};
 
 #[test]
 fn the_shadow_suite_marks_its_default_and_breaks_each_frame_down_by_pass() {

@@ -2,9 +2,7 @@
 //! curves match their published formulas, `.pfm` output holds linear radiance, and the
 //! linear contracts (`--tonemap none --exposure EV`) are what they were.
 
-mod common;
-
-use common::{kiln, run_ok, scratch, srgb, GltfBuilder};
+use crate::common::{kiln, run_ok, scratch, srgb, GltfBuilder};
 use kiln_testkit::asset;
 use std::path::Path;
 

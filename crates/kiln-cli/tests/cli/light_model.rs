@@ -3,8 +3,7 @@
 //! (inverse square with the range window, and OpenGL kc/kl/kq from extras), spot lights and
 //! directional lights, with and without shadow volumes (single pass and light passes).
 
-mod common;
-use common::{run_ok, scratch, srgb, GltfBuilder, GL_CONFIGS};
+use crate::common::{run_ok, scratch, srgb, GltfBuilder, GL_CONFIGS};
 use glam::{Quat, Vec3};
 use kiln_testkit::{cast_camera, load_png_rgba, OracleCamera, RayScene};
 use serde_json::json;
@@ -113,10 +112,10 @@ fn check(name: &str, light: Light) {
             run_ok(
                 &[
                     "render",
-                    common::LINEAR_FINAL[0],
-                    common::LINEAR_FINAL[1],
-                    common::LINEAR_FINAL[2],
-                    common::LINEAR_FINAL[3],
+                    crate::common::LINEAR_FINAL[0],
+                    crate::common::LINEAR_FINAL[1],
+                    crate::common::LINEAR_FINAL[2],
+                    crate::common::LINEAR_FINAL[3],
                     file.to_str().unwrap(),
                     "-o",
                     out.to_str().unwrap(),

@@ -8,9 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 use std::time::{Duration, Instant};
 
-mod common;
-
-use common::{kiln_capped, Scratch, FAIL_FAST};
+use crate::common::{kiln_capped, Scratch, FAIL_FAST};
 
 /// One triangle (0,0,0) (1,0,0) (0,1,0) on each of `instances` nodes, as a .gltf with its
 /// buffer in a data: URI.

@@ -2,9 +2,7 @@
 //! scaled to fit with a warning (uploaded as they are they would come out black), and the
 //! picture stays close to the full-size one.
 
-mod common;
-
-use common::{run_ok, scratch};
+use crate::common::{run_ok, scratch};
 use kiln_testkit::{asset, load_png_rgba};
 
 #[test]

@@ -9,8 +9,7 @@
 //! (r, g, b) / 255 * a / 255 * range, and mapped back to the world through TEXCOORD_1 and the
 //! node's `scaleOffset`.
 
-mod common;
-use common::{kiln, run_ok, scratch, GltfBuilder};
+use crate::common::{kiln, run_ok, scratch, GltfBuilder};
 use glam::{Mat3, Vec2, Vec3};
 use kiln_scene::{LayerKind, Scene};
 use kiln_testkit::asset;

@@ -3,8 +3,7 @@
 //! from the bake and are never drawn twice); a dynamic caster removes only its own light's
 //! contribution, keeping the other light and the indirect light exactly.
 
-mod common;
-use common::{run_ok, scratch, srgb, GltfBuilder, GL_CONFIGS};
+use crate::common::{run_ok, scratch, srgb, GltfBuilder, GL_CONFIGS};
 use glam::{Vec2, Vec3};
 use kiln_testkit::{asset, cast_camera, dilate, load_png_rgba, OracleCamera, RayScene};
 use serde_json::json;

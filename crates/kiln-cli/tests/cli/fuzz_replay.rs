@@ -5,7 +5,7 @@
 //! The bake and frame targets replay the import target's seeds as well.
 //! Refusing a file is fine; panicking, or taking long, is not.
 
-include!("../../../fuzz/harness.rs");
+include!("../../../../fuzz/harness.rs");
 
 use std::time::{Duration, Instant};
 

@@ -13,8 +13,7 @@
 //! kiln does not meet one yet the test holds today's level (printed, with the reason in
 //! README's "Checked against Cycles") so that it cannot get worse unnoticed.
 
-mod common;
-use common::{run_ok, scratch};
+use crate::common::{run_ok, scratch};
 use glam::Vec3;
 use kiln_testkit::{asset, cast_camera, dilate, OracleCamera, RayScene};
 use std::path::{Path, PathBuf};

@@ -1,8 +1,7 @@
 //! `kiln render CHARACTER --time T --animation A` under each GL configuration (an honest ES 2.0
 //! context included) against the CPU-skinned ray cast.
 
-mod common;
-use common::{run_ok, scratch, GL_CONFIGS};
+use crate::common::{run_ok, scratch, GL_CONFIGS};
 use glam::Vec3;
 use kiln_testkit::{asset, cast_camera, iou, load_png_rgba, OracleCamera, RayScene};
 
