@@ -118,6 +118,26 @@ pub struct TimeArgs {
     pub looping: bool,
 }
 
+/// What moves and casts in the frame: the characters placed into the scene, their shadows and
+/// how dynamic geometry takes the baked light; the flags `kiln render` and `kiln web` share.
+#[derive(clap::Args, Clone, Debug)]
+pub struct DynamicArgs {
+    /// Place a character into the scene: PATH@X,Y,Z[,YAW_DEGREES[,SCALE]][:ANIMATION[:TIME_OFFSET]].
+    /// Repeatable. It plays ANIMATION (name or index; default its first clip) at --time plus
+    /// TIME_OFFSET (default 0), e.g. --add fox.glb@1,0,2,90:Walk:0.5
+    #[arg(long = "add", value_name = "CHARACTER")]
+    pub add: Vec<String>,
+    /// Shadows: stencil shadow volumes for every light, or none
+    #[arg(long, default_value = "volumes", value_parser = ["volumes", "off"])]
+    pub shadows: String,
+    /// Count every shadow volume with z-fail (default: z-pass where the eye cannot be inside)
+    #[arg(long)]
+    pub zfail: bool,
+    /// How a baked file lights dynamic geometry
+    #[arg(long, value_enum, default_value_t = kiln_render::DynamicLighting::WorldDirectional)]
+    pub dynamic_lighting: kiln_render::DynamicLighting,
+}
+
 /// How the final view is exposed and tone mapped: the flags `kiln render` and `kiln web` share.
 #[derive(clap::Args, Clone, Copy, Debug)]
 pub struct ExposureArgs {

@@ -34,23 +34,14 @@ pub struct RenderArgs {
     pub atlas: bool,
     #[command(flatten)]
     pub clock: args::TimeArgs,
-    /// Place a character into the scene: PATH@X,Y,Z[,YAW_DEGREES[,SCALE]][:ANIMATION[:TIME_OFFSET]].
-    /// Repeatable. It plays ANIMATION (name or index; default its first clip) at --time plus
-    /// TIME_OFFSET (default 0), e.g. --add fox.glb@1,0,2,90:Walk:0.5
-    #[arg(long = "add", value_name = "CHARACTER")]
-    pub add: Vec<String>,
-    /// Shadows: stencil shadow volumes for every light, or none
-    #[arg(long, default_value = "volumes", value_parser = ["volumes", "off"])]
-    pub shadows: String,
+    #[command(flatten)]
+    pub dynamic: args::DynamicArgs,
     /// Add a light: point:X,Y,Z:R,G,B:INTENSITY (repeatable; numbered after the scene's own)
     #[arg(long = "light-add", value_name = "LIGHT", allow_hyphen_values = true)]
     pub light_add: Vec<String>,
     /// The light a per-light view shows (shadow-mask, light), counting from 0 as `kiln info` lists them
     #[arg(long)]
     pub light: Option<usize>,
-    /// Count every shadow volume with z-fail (default: z-pass where the eye cannot be inside)
-    #[arg(long)]
-    pub zfail: bool,
     /// Do not scissor lights to their screen bounds (for comparison)
     #[arg(long)]
     pub no_scissor: bool,
@@ -62,9 +53,6 @@ pub struct RenderArgs {
     /// caster's where its own shadow leaves the surfaces drawn (for comparison)
     #[arg(long)]
     pub global_volume_extent: bool,
-    /// How a baked file lights dynamic geometry
-    #[arg(long, value_enum, default_value_t = kiln_render::DynamicLighting::WorldDirectional)]
-    pub dynamic_lighting: kiln_render::DynamicLighting,
     /// Ignore a baked file's lightmaps and light everything dynamically
     #[arg(long)]
     pub no_bake: bool,
@@ -99,7 +87,7 @@ impl RenderArgs {
         }
         let mut w = Wrapper::parse_from(["kiln", scene.to_str().unwrap_or(""), "-o", "unused.png"]);
         w.args.scene = scene;
-        w.args.add = add;
+        w.args.dynamic.add = add;
         w.args.clock.time = time;
         w.args.files = files;
         w.args
@@ -161,7 +149,7 @@ pub fn build_posed_scene(a: &RenderArgs) -> anyhow::Result<(Scene, Vec<(usize, f
     // (animation index, time) for each clip that plays.
     let mut playing: Vec<(usize, f32)> = Vec::new();
     // --time alone may drive only the added characters; the world's clips play when it has any.
-    if a.clock.animation.is_some() || (a.clock.time.is_some() && (a.add.is_empty() || !scene.animations.is_empty())) {
+    if a.clock.animation.is_some() || (a.clock.time.is_some() && (a.dynamic.add.is_empty() || !scene.animations.is_empty())) {
         if scene.animations.is_empty() {
             bail!("{}: --time/--animation given, but the file has no animations", a.scene.display());
         }
@@ -171,7 +159,7 @@ pub fn build_posed_scene(a: &RenderArgs) -> anyhow::Result<(Scene, Vec<(usize, f
         };
         playing.push((anim, a.clock.time.unwrap_or(scene.animations[anim].start)));
     }
-    for spec in &a.add {
+    for spec in &a.dynamic.add {
         let add = parse_add(spec)?;
         let character = load_scene(&add.path, &options)?;
         let anim = match &add.animation {
@@ -290,13 +278,13 @@ pub fn frame_settings(a: &RenderArgs, scene: &Scene, camera: Camera) -> FrameSet
     f.ambient = kiln_render::default_ambient(scene);
     f.fog = a.fog;
     f.depth_range = a.depth_range;
-    f.shadows = a.shadows == "volumes";
+    f.shadows = a.dynamic.shadows == "volumes";
     f.light = a.light;
-    f.force_zfail = a.zfail;
+    f.force_zfail = a.dynamic.zfail;
     f.shadow_proxies = !a.full_shadow_meshes;
     f.caster_extents = !a.global_volume_extent;
     f.scissor = !a.no_scissor;
-    f.dynamic_lighting = a.dynamic_lighting;
+    f.dynamic_lighting = a.dynamic.dynamic_lighting;
     f.use_bake = !a.no_bake;
     f.gl_debug |= a.gl_debug;
     f

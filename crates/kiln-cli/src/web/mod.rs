@@ -50,18 +50,8 @@ pub struct WebArgs {
     pub look: args::ExposureArgs,
     #[command(flatten)]
     pub clock: args::TimeArgs,
-    /// Place a character, as for kiln render: PATH@X,Y,Z[,YAW_DEGREES[,SCALE]][:ANIMATION[:TIME_OFFSET]]
-    #[arg(long = "add", value_name = "CHARACTER")]
-    pub add: Vec<String>,
-    /// Shadows: stencil shadow volumes, or none
-    #[arg(long, default_value = "volumes", value_parser = ["volumes", "off"])]
-    pub shadows: String,
-    /// Count every shadow volume with z-fail (default: z-pass where the eye cannot be inside)
-    #[arg(long)]
-    pub zfail: bool,
-    /// How dynamic geometry takes the baked light
-    #[arg(long, value_enum, default_value_t = kiln_render::DynamicLighting::WorldDirectional)]
-    pub dynamic_lighting: kiln_render::DynamicLighting,
+    #[command(flatten)]
+    pub dynamic: args::DynamicArgs,
     #[command(flatten)]
     pub files: args::FileAccess,
 }
@@ -81,13 +71,11 @@ impl WebArgs {
     /// The same request as `kiln render` flags, so the scene, camera and frame are chosen by
     /// the very code that chooses them for `kiln render`.
     fn render_args(&self) -> RenderArgs {
-        let mut r = RenderArgs::for_view(self.scene.clone(), self.add.clone(), self.clock.time, self.files.clone());
+        let mut r = RenderArgs::for_view(self.scene.clone(), self.dynamic.add.clone(), self.clock.time, self.files.clone());
         r.cam = self.cam.clone();
         r.look = self.look;
         r.clock = self.clock.clone();
-        r.shadows = self.shadows.clone();
-        r.zfail = self.zfail;
-        r.dynamic_lighting = self.dynamic_lighting;
+        r.dynamic = self.dynamic.clone();
         r
     }
 }
