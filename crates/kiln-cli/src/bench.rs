@@ -524,12 +524,19 @@ const CYCLES_SAMPLES: [u32; 3] = [16, 64, 256];
 const CYCLES_REFERENCE_SAMPLES: u32 = 1024;
 
 /// Bakes the calibration scene with Cycles (`tools/blender/bake_lightmap.py`, when `blender`
-/// is on PATH) at several sample counts and once at 1024 samples, and measures Cycles' bakes
-/// and kiln's (`kiln_runs`: label, seconds, bake) against that reference: RMS relative
-/// difference over the floor texels the light reaches directly (`direct`, kiln's direct-only
-/// floor layer), away from the box. Prints, for each kiln setting, the time Cycles needs for
-/// the same error (interpolated in log-log between its sample counts, or extrapolated along
-/// error ~ 1 / sqrt(time)).
+/// is on PATH) at several sample counts (seed 0) and twice at 1024 samples (seeds 1 and 2:
+/// the reference is their mean), and measures Cycles' bakes and kiln's (`kiln_runs`: label,
+/// seconds, bake) against that reference: RMS relative difference over the floor texels the
+/// light reaches directly (`direct`, kiln's direct-only floor layer), away from the box.
+///
+/// Every such error holds the reference's own noise too, in quadrature; the two reference
+/// bakes measure it (a quarter of their mean squared difference), and it is taken out of every
+/// error before errors are compared, so that neither side's figure is mostly the reference's
+/// noise. (With one seed for every bake, as before, a Cycles bake was the first samples of the
+/// reference itself, its error understated against kiln's.) Prints, for each kiln setting, the
+/// time Cycles needs for the same error (interpolated in log-log between its sample counts, or
+/// extrapolated along error ~ 1 / sqrt(time)); an error under half the reference's noise is
+/// beyond what the reference resolves, and is compared as that half, a lower bound on the ratio.
 fn cycles_live(kiln_runs: &[(String, f64, kiln_bake::Baked)], direct: &[f32]) -> anyhow::Result<serde_json::Value> {
     use anyhow::{bail, Context};
     let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tools/blender/bake_lightmap.py");
@@ -545,8 +552,8 @@ fn cycles_live(kiln_runs: &[(String, f64, kiln_bake::Baked)], direct: &[f32]) ->
     }
     let dir = std::env::temp_dir().join(format!("kiln-bench-cycles-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
-    let run = |samples: u32| -> anyhow::Result<(f64, Vec<[f32; 3]>, u32)> {
-        let name = format!("cycles{samples}");
+    let run = |samples: u32, seed: u32| -> anyhow::Result<(f64, Vec<[f32; 3]>, u32)> {
+        let name = format!("cycles{samples}-seed{seed}");
         let out = std::process::Command::new("blender")
             .args(["-b", "--factory-startup", "--python-exit-code", "1", "--python"])
             .arg(&script)
@@ -558,6 +565,8 @@ fn cycles_live(kiln_runs: &[(String, f64, kiln_bake::Baked)], direct: &[f32]) ->
                 "DIRECT,INDIRECT",
                 "--samples",
                 &samples.to_string(),
+                "--seed",
+                &seed.to_string(),
                 "--out",
                 &name,
                 "--pfm",
@@ -577,9 +586,16 @@ fn cycles_live(kiln_runs: &[(String, f64, kiln_bake::Baked)], direct: &[f32]) ->
         }
         Ok((secs, texels, w))
     };
-    println!("\nCycles live (tools/blender/bake_lightmap.py: the same scene, DIRECT+INDIRECT, CPU), against Cycles at {CYCLES_REFERENCE_SAMPLES} samples:");
-    let (ref_secs, reference, res) = run(CYCLES_REFERENCE_SAMPLES)?;
-    println!("Cycles reference: {CYCLES_REFERENCE_SAMPLES} samples, {ref_secs:.1} s");
+    println!(
+        "\nCycles live (tools/blender/bake_lightmap.py: the same scene, DIRECT+INDIRECT, CPU), against the mean of two Cycles bakes at {CYCLES_REFERENCE_SAMPLES} samples:"
+    );
+    let (secs_a, ref_a, res) = run(CYCLES_REFERENCE_SAMPLES, 1)?;
+    let (secs_b, ref_b, res_b) = run(CYCLES_REFERENCE_SAMPLES, 2)?;
+    if res_b != res {
+        bail!("Cycles bakes of different sizes");
+    }
+    let ref_secs = secs_a + secs_b;
+    let reference: Vec<[f32; 3]> = ref_a.iter().zip(&ref_b).map(|(a, b)| std::array::from_fn(|c| 0.5 * (a[c] + b[c]))).collect();
     // Cycles' texel (i, j from the bottom) covers Blender (x, y) = ((i + 0.5) / res * 4 - 2,
     // (j + 0.5) / res * 4 - 2): glTF (x, 0, -y).
     let probe = FloorProbe::new(&kiln_runs[0].2).context("the floor's lightmap")?;
@@ -619,36 +635,59 @@ fn cycles_live(kiln_runs: &[(String, f64, kiln_bake::Baked)], direct: &[f32]) ->
         }
         (sum / n.max(1) as f64).sqrt()
     };
-    println!("{:<34} {:>8} {:>10}", "Cycles", "s", "RMS err");
+    // The reference's noise: each half's differs from the mean by half their difference.
+    let ref_noise = rms(&|k, _, _| Some(ref_a[k][0] - ref_b[k][0] + reference[k][0])) / 2.0;
+    println!("Cycles reference: 2 x {CYCLES_REFERENCE_SAMPLES} samples, {ref_secs:.1} s; its own noise {:.2}% RMS", ref_noise * 100.0);
+    // Error against the truth: the measured one less the reference's noise, in quadrature.
+    let beyond_reference = |e: f64| (e * e - ref_noise * ref_noise).max(0.0).sqrt();
+    println!("{:<34} {:>8} {:>10} {:>12}", "Cycles", "s", "RMS err", "less ref.");
     let mut curve = Vec::new();
+    let mut raw_curve = Vec::new();
     for samples in CYCLES_SAMPLES {
-        let (secs, texels, r) = run(samples)?;
+        let (secs, texels, r) = run(samples, 0)?;
         if r != res {
             bail!("Cycles bakes of different sizes");
         }
         let e = rms(&|k, _, _| Some(texels[k][0]));
-        println!("{:<34} {secs:>8.2} {:>9.2}%", format!("{samples} samples"), e * 100.0);
-        curve.push((secs, e, samples));
+        println!("{:<34} {secs:>8.2} {:>9.2}% {:>11.2}%", format!("{samples} samples"), e * 100.0, beyond_reference(e) * 100.0);
+        curve.push((secs, beyond_reference(e), samples));
+        raw_curve.push(e);
     }
-    println!("{:<34} {:>8} {:>10} {:>16} {:>8}", "kiln (same reference)", "s", "RMS err", "Cycles s, same", "ratio");
+    println!("{:<34} {:>8} {:>10} {:>12} {:>16} {:>8}", "kiln (same reference)", "s", "RMS err", "less ref.", "Cycles s, same", "ratio");
     let mut rows = Vec::new();
     for (label, secs, baked) in kiln_runs {
         let probe = FloorProbe::new(baked).context("the floor's lightmap")?;
         let layer = &baked.output.layers[0].1[probe.page];
         let flat: Vec<f32> = layer.iter().map(|t| t[0]).collect();
-        let e = rms(&|_, x, z| probe.sample(&flat, x, z));
-        let cycles_secs = time_for_error(&curve, e);
-        println!("{label:<34} {secs:>8.2} {:>9.2}% {cycles_secs:>16.2} {:>7.1}x", e * 100.0, cycles_secs / secs);
-        rows.push(
-            serde_json::json!({"kiln": label, "seconds": secs, "rms_error_vs_cycles": e, "cycles_seconds_for_same_error": cycles_secs}),
+        let raw = rms(&|_, x, z| probe.sample(&flat, x, z));
+        let e = beyond_reference(raw);
+        let unresolved = e < 0.5 * ref_noise;
+        let cycles_secs = time_for_error(&curve, e.max(0.5 * ref_noise));
+        let bound = if unresolved { ">=" } else { "" };
+        println!(
+            "{label:<34} {secs:>8.2} {:>9.2}% {:>11.2}% {cycles_secs:>16.2} {bound:>2}{:>5.1}x",
+            raw * 100.0,
+            e * 100.0,
+            cycles_secs / secs
         );
+        rows.push(serde_json::json!({
+            "kiln": label, "seconds": secs, "rms_error_vs_cycles": e.max(0.5 * ref_noise), "rms_error_vs_cycles_raw": raw,
+            "below_reference_noise": unresolved, "cycles_seconds_for_same_error": cycles_secs
+        }));
     }
     println!(
-        "(kiln's error against Cycles also holds what differs between the two, not only noise; Cycles' own 1024-sample noise is in both)"
+        "(errors less the reference's noise; kiln's against Cycles also hold what differs between the two renderers, not only noise; >=: under half the reference's noise, compared as that half)"
     );
     let _ = std::fs::remove_dir_all(&dir);
-    let cycles: Vec<_> = curve.iter().map(|(s, e, n)| serde_json::json!({"samples": n, "seconds": s, "rms_error": e})).collect();
-    Ok(serde_json::json!({"reference_samples": CYCLES_REFERENCE_SAMPLES, "reference_seconds": ref_secs, "cycles": cycles, "kiln": rows}))
+    let cycles: Vec<_> = curve
+        .iter()
+        .zip(&raw_curve)
+        .map(|((s, e, n), raw)| serde_json::json!({"samples": n, "seconds": s, "rms_error": e, "rms_error_raw": raw}))
+        .collect();
+    Ok(serde_json::json!({
+        "reference_samples": CYCLES_REFERENCE_SAMPLES, "reference_bakes": 2, "reference_seconds": ref_secs,
+        "reference_noise": ref_noise, "cycles": cycles, "kiln": rows
+    }))
 }
 
 /// The seconds Cycles needs for RMS error `e`, from its (seconds, error, samples) points:

@@ -154,11 +154,20 @@ fn bake_chart(bake: &Value) -> anyhow::Result<Vec<u8>> {
                 .flatten()
                 .filter_map(|r| Some((r["kiln"].as_str()?.to_string(), f(r, "seconds")?, f(r, "rms_error_vs_cycles")?)))
                 .collect(),
-            format!(
-                "bake error against Cycles at {} samples ({:.0} s), calibration scene",
-                c["reference_samples"],
-                f(c, "reference_seconds").unwrap_or(0.0)
-            ),
+            match f(c, "reference_noise") {
+                Some(noise) => format!(
+                    "bake error against Cycles at {} x {} samples ({:.0} s), less its noise ({:.2}%)",
+                    c["reference_bakes"],
+                    c["reference_samples"],
+                    f(c, "reference_seconds").unwrap_or(0.0),
+                    noise * 100.0
+                ),
+                None => format!(
+                    "bake error against Cycles at {} samples ({:.0} s), calibration scene",
+                    c["reference_samples"],
+                    f(c, "reference_seconds").unwrap_or(0.0)
+                ),
+            },
         ),
         None => (
             Vec::new(),
