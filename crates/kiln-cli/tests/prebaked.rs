@@ -84,12 +84,25 @@ fn sample_rgbm(img: &kiln_scene::Image, range: f32, uv: Vec2) -> Vec3 {
     t.truncate() * t.w * range
 }
 
-/// The CPU's answer per pixel: the static surface's lightmapped light for the given layers.
+/// The CPU's answer per pixel: the static surface's lightmapped light for the given layers
+/// (all of them: the summed page).
 fn expected(scene: &kiln_scene::Scene, cam: &OracleCamera, layers: &[bool]) -> (Vec<Option<f32>>, Vec<bool>) {
     let baked = scene.baked.as_ref().expect("a baked file");
     let rays = RayScene::new(scene);
     let image = cast_camera(&rays, cam);
     let edges = dilate(&image.edge_mask(), W, H, 2);
+    // A frame that wants every layer reads them summed into one page, RGBM at the totals'
+    // range, as kiln-render uploads it (one fetch instead of one per layer).
+    let totals = layers.iter().all(|on| *on).then(|| {
+        let (sums, range) = kiln_render::lightmap_totals(scene, baked).unwrap();
+        let page = |(sum, &(width, height)): (&Vec<Vec3>, &(u32, u32))| kiln_scene::Image {
+            name: "total".into(),
+            width,
+            height,
+            rgba8: sum.iter().flat_map(|v| kiln_scene::rgbm::encode(v.to_array(), range)).collect(),
+        };
+        (sums.iter().zip(&baked.page_sizes).map(page).collect::<Vec<_>>(), range)
+    });
     let values = image
         .hits
         .iter()
@@ -105,9 +118,14 @@ fn expected(scene: &kiln_scene::Scene, cam: &OracleCamera, layers: &[bool]) -> (
             let so = inst.scale_offset;
             let page_uv = uv * Vec2::new(so.x, so.y) + Vec2::new(so.z, so.w);
             let mut e = Vec3::ZERO;
-            for (layer, on) in baked.layers.iter().zip(layers) {
-                if *on {
-                    e += sample_rgbm(&scene.images[layer.pages[inst.page]], layer.range, page_uv);
+            match &totals {
+                Some((pages, range)) => e = sample_rgbm(&pages[inst.page], *range, page_uv),
+                None => {
+                    for (layer, on) in baked.layers.iter().zip(layers) {
+                        if *on {
+                            e += sample_rgbm(&scene.images[layer.pages[inst.page]], layer.range, page_uv);
+                        }
+                    }
                 }
             }
             Some(srgb(ALBEDO * e.x) * 255.0)

@@ -55,7 +55,8 @@ pub struct GpuScene {
 
 /// Prebaked light on the GPU (docs/FORMAT.md).
 pub struct GpuLightmaps {
-    /// Every layer of a page summed (the lightmap view), RGBM with `total_range`.
+    /// Every layer of a page summed (the lightmap view, the base pass of a frame that wants
+    /// every layer), RGBM with `total_range`.
     pub total: Vec<Texture2D>,
     /// The RGBM range of `total`.
     pub total_range: f32,

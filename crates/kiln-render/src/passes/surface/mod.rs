@@ -63,7 +63,8 @@ impl Shading {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum BakedSource {
     /// The base pass: the baked layer plus the layers of the mixed lights `mixed` on static
-    /// surfaces; on dynamic ones the combined world-space map (single-map mode) or nothing.
+    /// surfaces (the page with every layer summed when `mixed` holds every light with a
+    /// layer); on dynamic ones the combined world-space map (single-map mode) or nothing.
     Base {
         /// Mixed lights whose layers are summed in.
         mixed: Vec<usize>,

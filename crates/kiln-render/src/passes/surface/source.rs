@@ -52,7 +52,8 @@ impl BakedFacts {
 /// A prebaked texture, named without GL.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum PrebakedTexture {
-    /// Page `p` with every layer summed (the lightmap view; RGBM at the total range).
+    /// Page `p` with every layer summed (the lightmap view, and the base pass when every
+    /// layer is wanted; RGBM at the total range).
     Total(usize),
     /// Page `p` of the baked layer.
     Baked(usize),
@@ -158,6 +159,9 @@ pub fn source_spec(
             Some(lightmap(layer(f, *light, page)?, so))
         }
         BakedSource::Base { mixed } => match lightmapped {
+            // Every layer of the page is wanted: the summed page is one fetch where the
+            // layers would be one each (a pass over every static pixel of the frame).
+            Some((page, so)) if f.layered.iter().all(|l| mixed.contains(l)) => Some(lightmap(PrebakedTexture::Total(page), so)),
             Some((page, so)) => {
                 let extra = mixed.iter().filter_map(|&n| layer(f, n, page)).collect();
                 Some(SourceSpec { extra, ..lightmap(PrebakedTexture::Baked(page), so) })
@@ -227,4 +231,23 @@ pub(super) fn surface_source<'g>(ctx: &FrameCtx<'g>, shading: &Shading, d: &Draw
         light_model: spec.light_model,
         per_pixel: spec.per_pixel,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn base(mixed: Vec<usize>) -> Shading {
+        Shading { baked: Some(BakedSource::Base { mixed }), ..Shading::linear() }
+    }
+
+    #[test]
+    fn the_base_pass_reads_the_summed_page_when_it_wants_every_layer() {
+        let facts = BakedFacts { instances: HashMap::from([(3, (1, Vec4::ONE))]), layered: vec![0, 2], ..Default::default() };
+        let spec = |mixed| source_spec(Some(&facts), DynamicLighting::default(), &base(mixed), 3, false).unwrap();
+        let all = spec(vec![0, 2]);
+        assert_eq!((all.texture, all.extra), (Some(PrebakedTexture::Total(1)), vec![]), "one fetch for every layer");
+        let some = spec(vec![2]);
+        assert_eq!((some.texture, some.extra), (Some(PrebakedTexture::Baked(1)), vec![PrebakedTexture::Layer { light: 2, page: 1 }]));
+    }
 }
