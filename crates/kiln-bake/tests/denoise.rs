@@ -8,6 +8,7 @@ use glam::{Mat4, Vec2, Vec3, Vec4};
 use kiln_bake::{bake, BakeOptions, Baked, Silent};
 use kiln_scene::procedural::{box_primitive, SceneBuilder};
 use kiln_scene::{LayerKind, LightKind, LightMode, Scene};
+use kiln_testkit::texel_centres;
 
 /// A 4 x 3 x 4 m room of boxes (walls 0.2 m thick standing on a floor slab that runs under
 /// them), a 1.5 x 1 m window in its +z wall, a pillar, and a sun shining in through the window.
@@ -69,34 +70,10 @@ fn texels_where(scene: &Scene, baked: &Baked, keep: &dyn Fn(usize, Vec3, Vec3) -
         let (pw, ph) = out.page_sizes[inst.page];
         for (pi, _) in scene.meshes[mesh].primitives.iter().enumerate() {
             let prim = &out.primitives[&(mesh, pi)];
-            let uv1 = prim.uv1.as_ref().unwrap();
-            for py in 0..ph {
-                for px in 0..pw {
-                    let page_uv = Vec2::new((px as f32 + 0.5) / pw as f32, (py as f32 + 0.5) / ph as f32);
-                    let so = inst.scale_offset;
-                    let uv = (page_uv - Vec2::new(so.z, so.w)) / Vec2::new(so.x, so.y);
-                    for t in prim.indices.chunks_exact(3) {
-                        let (a, b, c) = (uv1[t[0] as usize], uv1[t[1] as usize], uv1[t[2] as usize]);
-                        let d = (b - a).perp_dot(c - a);
-                        if d.abs() < 1e-12 {
-                            continue;
-                        }
-                        let l1 = (uv - a).perp_dot(c - a) / d;
-                        let l2 = (b - a).perp_dot(uv - a) / d;
-                        let l0 = 1.0 - l1 - l2;
-                        if l0 >= 0.0 && l1 >= 0.0 && l2 >= 0.0 {
-                            let p = prim.positions[t[0] as usize] * l0
-                                + prim.positions[t[1] as usize] * l1
-                                + prim.positions[t[2] as usize] * l2;
-                            let p = node.world.transform_point3(p);
-                            let face = (prim.positions[t[1] as usize] - prim.positions[t[0] as usize])
-                                .cross(prim.positions[t[2] as usize] - prim.positions[t[0] as usize]);
-                            if keep(inst.node, p, node.world.transform_vector3(face).normalize()) {
-                                result.push((inst.page, px, py, p, layer[inst.page][(py * pw + px) as usize][0]));
-                            }
-                            break;
-                        }
-                    }
+            for t in texel_centres(prim.uv1.as_ref().unwrap(), &prim.indices, (pw, ph), inst.scale_offset) {
+                let p = node.world.transform_point3(t.at(&prim.positions));
+                if keep(inst.node, p, node.world.transform_vector3(t.face(&prim.positions)).normalize()) {
+                    result.push((inst.page, t.x, t.y, p, layer[inst.page][(t.y * pw + t.x) as usize][0]));
                 }
             }
         }

@@ -42,6 +42,7 @@ mod camera;
 mod cast;
 mod compare;
 pub mod hostile;
+mod texels;
 
 pub use assets::{asset, assets_dir};
 pub use camera::{look_at_basis, pixel_ndc, CameraRay, OracleCamera, OracleOrthoCamera};
@@ -51,6 +52,7 @@ pub use compare::{
     DIFF_GPU_ONLY, DIFF_NEITHER, DIFF_ORACLE_ONLY,
 };
 pub use kiln_rays::{Hit, RayScene, TriangleInfo};
+pub use texels::{texel_centres, TexelOnSurface};
 
 #[cfg(test)]
 mod tests;

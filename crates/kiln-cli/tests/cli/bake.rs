@@ -203,38 +203,16 @@ fn texels(scene: &Scene, node: usize) -> Vec<Texel> {
     let so = inst.scale_offset;
     let world = scene.nodes[node].world;
     let normal_matrix = Mat3::from_mat4(world).inverse().transpose();
-    // The rectangle the instance covers, in texels.
-    let (x0, x1) = ((so.z * pw as f32).floor() as u32, (((so.z + so.x) * pw as f32).ceil() as u32).min(pw));
-    let (y0, y1) = ((so.w * ph as f32).floor() as u32, (((so.w + so.y) * ph as f32).ceil() as u32).min(ph));
     let mut out = Vec::new();
     for prim in &scene.meshes[scene.nodes[node].mesh.unwrap()].primitives {
-        let uv1 = prim.uv1.as_ref().expect("TEXCOORD_1");
-        for y in y0..y1 {
-            for x in x0..x1 {
-                let page_uv = Vec2::new((x as f32 + 0.5) / pw as f32, (y as f32 + 0.5) / ph as f32);
-                let uv = (page_uv - Vec2::new(so.z, so.w)) / Vec2::new(so.x, so.y);
-                for t in prim.indices.chunks_exact(3) {
-                    let [a, b, c] = [0, 1, 2].map(|k| uv1[t[k] as usize]);
-                    let d = (b - a).perp_dot(c - a);
-                    if d.abs() < 1e-12 {
-                        continue;
-                    }
-                    let l1 = (uv - a).perp_dot(c - a) / d;
-                    let l2 = (b - a).perp_dot(uv - a) / d;
-                    let l0 = 1.0 - l1 - l2;
-                    if l0 >= 0.0 && l1 >= 0.0 && l2 >= 0.0 {
-                        let at = |v: &[Vec3]| v[t[0] as usize] * l0 + v[t[1] as usize] * l1 + v[t[2] as usize] * l2;
-                        out.push(Texel {
-                            page: inst.page,
-                            x,
-                            y,
-                            position: world.transform_point3(at(&prim.positions)),
-                            normal: (normal_matrix * at(&prim.normals)).normalize(),
-                        });
-                        break;
-                    }
-                }
-            }
+        for t in kiln_testkit::texel_centres(prim.uv1.as_ref().expect("TEXCOORD_1"), &prim.indices, (pw, ph), so) {
+            out.push(Texel {
+                page: inst.page,
+                x: t.x,
+                y: t.y,
+                position: world.transform_point3(t.at(&prim.positions)),
+                normal: (normal_matrix * t.at(&prim.normals)).normalize(),
+            });
         }
     }
     assert!(!out.is_empty(), "node {node} has no texel centre on its surface");
