@@ -181,6 +181,20 @@ impl Guides {
             .collect()
     }
 
+    /// Job `i`'s neighbours among those [`Guides::pool`] averages over whose normals are
+    /// within about 8 degrees of its own (so that directions about either normal are measured
+    /// from nearly the same frame), in tap order.
+    pub fn near_neighbours(&self, i: usize) -> impl Iterator<Item = usize> + '_ {
+        self.open.iter().take(2).enumerate().flat_map(move |(level, open)| {
+            let step = 1i32 << level;
+            TAPS.iter()
+                .enumerate()
+                .filter(move |&(t, _)| open[i] & (1 << t) != 0)
+                .map(move |(_, &(dx, dy))| self.at_offset(i, dx * step, dy * step))
+                .filter(move |&k| self.normal[k].dot(self.normal[i]) > 0.99)
+        })
+    }
+
     /// Filters `values` (one per job) whose luminance has variance `var` (of each estimate),
     /// over `levels` levels (no more than the guides were made for).
     pub fn denoise(&self, values: &[Vec3], var: &[f32], levels: u32) -> Vec<Vec3> {

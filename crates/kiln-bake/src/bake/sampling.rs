@@ -11,6 +11,14 @@
 //! first pass over all texels, summed in texel order. So the result does not depend on the
 //! thread count.
 //!
+//! Passes after the first are guided ([`Guide`]): the first pass notes which bins of the
+//! square the directions are drawn from brought each texel's light, averaged over its near
+//! neighbours, and later rays are drawn mostly in proportion to that (each divided by the
+//! density it was drawn from, so the estimates stay unbiased). A small bright secondary
+//! source that a texel's own rays rarely hit (the inside of a lamp shade, lit by its bulb and
+//! seen through the opening) is found by some of its neighbours' rays, and then sampled
+//! where it lies instead of by chance.
+//!
 //! [`BakeOptions::indirect_samples`]: super::BakeOptions::indirect_samples
 //! [`BakeOptions::target_error`]: super::BakeOptions::target_error
 //! [`BakeOptions::max_indirect_samples`]: super::BakeOptions::max_indirect_samples
@@ -97,6 +105,8 @@ const DARK_FLOOR: f32 = 0.2;
 /// texel whose few rays all missed a small bright patch (a sunlit spot seen from afar) has
 /// no variance of its own, and would otherwise stop too early, too dark. Progress advances
 /// by one per job and pass ([`Budget::passes`]). Each estimate's `var` is the pooled one.
+/// The variance a texel stops by is never below what its learnt bins' spread implies, and
+/// its later passes are guided by those bins ([`learn`], [`Guide`]).
 pub(super) fn sample_hemispheres<F>(
     ctx: &BakeCtx,
     jobs: &[TexelJob],
@@ -108,20 +118,24 @@ pub(super) fn sample_hemispheres<F>(
 where
     F: Fn(Vec3, Vec3, Vec3) -> Vec3 + Sync,
 {
-    let mut sums: Vec<Sums> = jobs
+    // The first pass also notes, per texel, which bins of directions brought its light.
+    let (mut sums, light): (Vec<Sums>, Vec<Bins>) = jobs
         .par_iter()
         .enumerate()
         .map(|(ji, job)| {
             let mut s = Sums::default();
+            let mut bins = ([0.0; BINS], [0u32; BINS]);
             if ctx.stopping() {
-                return s;
+                return (s, Bins::new(&[f32::NAN; BINS]));
             }
             let per_point = budget.min.div_ceil(job.points.len() as u32).max(1);
-            take(ctx, job, ji, stream, &mut s, per_point, &f);
+            take(ctx, job, ji, stream, &mut s, per_point, None, Some(&mut bins), &f);
             ctx.progress.advance(1);
-            s
+            let (light, rays) = bins;
+            let means: [f32; BINS] = std::array::from_fn(|b| if rays[b] > 0 { light[b] / rays[b] as f32 } else { f32::NAN });
+            (s, Bins::new(&means))
         })
-        .collect();
+        .unzip();
     ctx.check_cancelled()?;
     let estimates = |sums: &[Sums]| -> Vec<Estimate> {
         let e: Vec<Estimate> = sums.iter().zip(jobs).map(|(s, j)| s.estimate(j.points.len())).collect();
@@ -140,6 +154,15 @@ where
     let first = estimates(&sums);
     let total: f64 = first.iter().map(|e| luminance(e.mean) as f64).sum();
     let floor = (DARK_FLOOR as f64 * total / jobs.len().max(1) as f64) as f32;
+    let learnt = learn(light, pool);
+    // Per job, the variance of one cosine-weighted ray's light that the learnt bins imply
+    // (that of the bins' means: a floor under the true one). The neighbourhood's rays found
+    // the rare bright bins the texel's own few may have missed, so it does not stop before
+    // it has looked there too (and does, guided, far more cheaply than by chance).
+    // Judged against the neighbourhood's mean, not the texel's own: a texel held by a floor
+    // under its variance and judged by its own mean would stop when its rays happened to
+    // bring much and go on when little, which biases it high.
+    let spread: Vec<(f32, f32)> = learnt.iter().map(Bins::spread).collect();
     let mut current = first;
     let mut done = vec![false; jobs.len()];
     loop {
@@ -147,7 +170,10 @@ where
         for (ji, (e, job)) in current.iter().zip(jobs).enumerate() {
             let max_per_point = budget.max.div_ceil(job.points.len() as u32).max(1);
             let scale = luminance(e.mean).max(floor);
-            if !done[ji] && (scale <= 0.0 || e.var.sqrt() <= budget.target * scale || sums[ji].per_point >= max_per_point) {
+            let (spread_var, spread_mean) = spread[ji];
+            let within = |var: f32, scale: f32| scale <= 0.0 || var.sqrt() <= budget.target * scale;
+            let settled = within(e.var, scale) && within(spread_var / e.samples.max(1) as f32, spread_mean.max(floor));
+            if !done[ji] && (settled || sums[ji].per_point >= max_per_point) {
                 done[ji] = true;
                 ctx.progress.advance(1);
             }
@@ -162,7 +188,8 @@ where
             }
             let max_per_point = budget.max.div_ceil(job.points.len() as u32).max(1);
             let more = s.per_point.min(max_per_point - s.per_point);
-            take(ctx, job, ji, stream, s, more, &f);
+            let guide = learnt[ji].filled().and_then(|m| Guide::new(&m));
+            take(ctx, job, ji, stream, s, more, guide.as_ref(), None, &f);
         });
         ctx.check_cancelled()?;
         current = estimates(&sums);
@@ -170,9 +197,104 @@ where
     Ok(current)
 }
 
-/// Samples `more` further directions at each of the job's points.
-fn take<F>(ctx: &BakeCtx, job: &TexelJob, ji: usize, stream: u64, s: &mut Sums, more: u32, f: &F)
-where
+/// How many times the first pass's light per bin is averaged with the near neighbours'
+/// (each time reaching two texels further: 9 by 9 texels in all): a source a texel's own rays
+/// rarely find (a lamp shade's inside, seen through its opening from across the room) is
+/// found by some of the rays of the texels around it, which see it in nearly the same
+/// direction. (Measured on Blender's LampTable: 2 to 5 gave the same figures.)
+const GUIDE_REACH: u32 = 2;
+
+/// A texel's mean light per ray in each bin, quantised (a guide needs no more, and a bake
+/// holds two per texel while it learns): each bin's share of the largest, in 65534ths, and
+/// that largest; `u16::MAX` where no ray went. Means, not sums: with a few dozen rays over
+/// 64 bins most bins get none or one, and sums would make a uniform sky look uneven.
+#[derive(Clone, Copy)]
+struct Bins {
+    max: f32,
+    q: [u16; BINS],
+}
+
+impl Bins {
+    /// From the means per bin (NaN: no ray).
+    fn new(means: &[f32; BINS]) -> Bins {
+        let max = means.iter().copied().filter(|m| m.is_finite()).fold(0.0f32, f32::max);
+        let q = means.map(|m| {
+            if !m.is_finite() {
+                u16::MAX
+            } else if max > 0.0 {
+                (m.max(0.0) / max * 65534.0 + 0.5) as u16
+            } else {
+                0
+            }
+        });
+        Bins { max, q }
+    }
+
+    /// The means per bin (NaN: no ray).
+    fn means(&self) -> [f32; BINS] {
+        let unit = self.max / 65534.0;
+        self.q.map(|q| if q == u16::MAX { f32::NAN } else { q as f32 * unit })
+    }
+
+    /// The means with the bins no ray reached given the mean of the others (`None`: none
+    /// reached).
+    fn filled(&self) -> Option<[f32; BINS]> {
+        let m = self.means();
+        let (sum, n) = m.iter().filter(|v| v.is_finite()).fold((0.0f32, 0u32), |(s, n), v| (s + v, n + 1));
+        (n > 0).then(|| m.map(|v| if v.is_finite() { v } else { sum / n as f32 }))
+    }
+
+    /// The variance of one cosine-weighted ray's light among the bins' means (each bin an equal
+    /// share of such rays), and their mean.
+    fn spread(&self) -> (f32, f32) {
+        let Some(m) = self.filled() else { return (0.0, 0.0) };
+        let (sum, sum2) = m.iter().fold((0f64, 0f64), |(a, b), &v| (a + v as f64, b + v as f64 * v as f64));
+        let mean = sum / BINS as f64;
+        ((sum2 / BINS as f64 - mean * mean).max(0.0) as f32, mean as f32)
+    }
+}
+
+/// Per job, the mean light per bin of its first pass's rays, averaged over its near neighbours
+/// on the same surface [`GUIDE_REACH`] times (neighbours' bins are measured from nearly the
+/// same frame; a bin is averaged over those that have it); in job order, so the same whatever
+/// the thread count.
+fn learn(light: Vec<Bins>, pool: Option<&Guides>) -> Vec<Bins> {
+    let Some(g) = pool else { return light };
+    let mut current = light;
+    for _ in 0..GUIDE_REACH {
+        current = (0..current.len())
+            .into_par_iter()
+            .map(|i| {
+                let (mut sum, mut n) = ([0.0f32; BINS], [0u32; BINS]);
+                for k in std::iter::once(i).chain(g.near_neighbours(i)) {
+                    for (b, m) in current[k].means().iter().enumerate() {
+                        if m.is_finite() {
+                            sum[b] += m;
+                            n[b] += 1;
+                        }
+                    }
+                }
+                Bins::new(&std::array::from_fn(|b| if n[b] > 0 { sum[b] / n[b] as f32 } else { f32::NAN }))
+            })
+            .collect();
+    }
+    current
+}
+
+/// Samples `more` further directions at each of the job's points: cosine-weighted, or drawn
+/// from `guide` where it has one; each sample's light goes into its bin of `bins` when given.
+#[allow(clippy::too_many_arguments)]
+fn take<F>(
+    ctx: &BakeCtx,
+    job: &TexelJob,
+    ji: usize,
+    stream: u64,
+    s: &mut Sums,
+    more: u32,
+    guide: Option<&Guide>,
+    mut bins: Option<&mut ([f32; BINS], [u32; BINS])>,
+    f: &F,
+) where
     F: Fn(Vec3, Vec3, Vec3) -> Vec3,
 {
     let mut rng = Rng::new(ctx.o.seed, stream, ji as u64);
@@ -187,9 +309,20 @@ where
         for i in s.per_point..s.per_point + more {
             let u1 = ((i.reverse_bits() ^ a) >> 8) as f32 * (1.0 / (1u32 << 24) as f32);
             let u2 = ((sobol2(i) ^ b) >> 8) as f32 * (1.0 / (1u32 << 24) as f32);
+            // The cosine-weighted estimate, over the density of the square the direction
+            // comes from (1 when cosine-weighted).
+            let (u1, u2, density) = match guide {
+                Some(g) => g.warp(u1, u2),
+                None => (u1, u2, 1.0),
+            };
             let dir = cosine_direction(n, u1, u2);
-            let v = f(origin, n, dir) * (w * points);
+            let v = f(origin, n, dir) * (w * points / density);
             let l = luminance(v) as f64;
+            if let Some((light, rays)) = bins.as_deref_mut() {
+                let b = bin_of(u1, u2);
+                light[b] += l as f32;
+                rays[b] += 1;
+            }
             s.sum += v;
             s.lum += l;
             s.lum2 += l * l;
@@ -197,6 +330,83 @@ where
     }
     ctx.count_rays(more as u64 * job.points.len() as u64);
     s.per_point += more;
+}
+
+/// Rows of the guide's bins: the square's first coordinate (the squared sine of the angle
+/// off the normal, so each row is an equal share of cosine-weighted rays).
+const GUIDE_ROWS: usize = 8;
+/// Columns: the second (the azimuth).
+const GUIDE_COLUMNS: usize = 8;
+const BINS: usize = GUIDE_ROWS * GUIDE_COLUMNS;
+/// Of a guided pass's rays, the share drawn cosine-weighted as without a guide, so that no
+/// direction the first pass found dark is ever sampled less than this: a ray's weight is at
+/// most 1 / DEFENSIVE times what it would have been.
+const DEFENSIVE: f32 = 0.3;
+
+/// The bin of the square's point `(u1, u2)`.
+fn bin_of(u1: f32, u2: f32) -> usize {
+    let row = ((u1 * GUIDE_ROWS as f32) as usize).min(GUIDE_ROWS - 1);
+    let col = ((u2 * GUIDE_COLUMNS as f32) as usize).min(GUIDE_COLUMNS - 1);
+    row * GUIDE_COLUMNS + col
+}
+
+/// Where a texel's light comes from, learnt from the first pass's rays: a piecewise-constant
+/// density over the square cosine-weighted directions are drawn from, in proportion to the
+/// light each bin brought (the texel's and its near neighbours'), mixed with the uniform one.
+/// Drawing from it and dividing by it keeps every estimate unbiased.
+struct Guide {
+    /// Per bin, its probability.
+    p: [f32; BINS],
+    /// Per row, the cumulative probability of the rows up to it.
+    rows: [f32; GUIDE_ROWS],
+}
+
+impl Guide {
+    /// The guide for bins whose rays brought `light` (luminance, mean per ray or sum: only
+    /// the proportions count); `None` where none did.
+    fn new(light: &[f32; BINS]) -> Option<Guide> {
+        let total: f32 = light.iter().sum();
+        if !(total > 0.0 && total.is_finite()) {
+            return None;
+        }
+        let mut p = [0.0; BINS];
+        for (p, l) in p.iter_mut().zip(light) {
+            *p = DEFENSIVE / BINS as f32 + (1.0 - DEFENSIVE) * l.max(0.0) / total;
+        }
+        let mut rows = [0.0; GUIDE_ROWS];
+        let mut acc = 0.0;
+        for (r, row) in rows.iter_mut().enumerate() {
+            acc += p[r * GUIDE_COLUMNS..(r + 1) * GUIDE_COLUMNS].iter().sum::<f32>();
+            *row = acc;
+        }
+        Some(Guide { p, rows })
+    }
+
+    /// The point of the square `(u1, u2)` (uniform) maps to, and the guide's density there:
+    /// a row by the rows' probabilities, a bin in it by theirs, each coordinate's remainder
+    /// placing the point inside (so a stratified sequence stays stratified bin by bin).
+    fn warp(&self, u1: f32, u2: f32) -> (f32, f32, f32) {
+        let total = self.rows[GUIDE_ROWS - 1];
+        let t = u1 * total;
+        let row = self.rows.partition_point(|&c| c <= t).min(GUIDE_ROWS - 1);
+        let below = if row == 0 { 0.0 } else { self.rows[row - 1] };
+        let row_p = self.rows[row] - below;
+        let fr = ((t - below) / row_p).clamp(0.0, 1.0 - f32::EPSILON);
+        let bins = &self.p[row * GUIDE_COLUMNS..(row + 1) * GUIDE_COLUMNS];
+        let mut t2 = u2 * row_p;
+        let mut col = GUIDE_COLUMNS - 1;
+        for (c, &p) in bins.iter().enumerate() {
+            if t2 < p {
+                col = c;
+                break;
+            }
+            t2 -= p;
+        }
+        let fc = (t2 / bins[col]).clamp(0.0, 1.0 - f32::EPSILON);
+        let u1 = (row as f32 + fr) / GUIDE_ROWS as f32;
+        let u2 = (col as f32 + fc) / GUIDE_COLUMNS as f32;
+        (u1, u2, bins[col] / total * BINS as f32)
+    }
 }
 
 /// The second dimension of the Sobol sequence (with van der Corput's first, a (0,2)-sequence:
@@ -215,7 +425,33 @@ fn sobol2(mut i: u32) -> u32 {
 
 #[cfg(test)]
 mod tests {
-    use super::sobol2;
+    use super::{bin_of, sobol2, Guide, BINS, DEFENSIVE};
+
+    #[test]
+    fn a_guide_draws_in_proportion_to_its_bins_and_weights_each_draw_back() {
+        // One bright bin, a dim one, the rest dark.
+        let mut light = [0.0f32; BINS];
+        light[13] = 9.0;
+        light[50] = 1.0;
+        let g = Guide::new(&light).unwrap();
+        let n = 1u32 << 16;
+        let (mut inverse, mut in_bright) = (0f64, 0u32);
+        for i in 0..n {
+            let u1 = (i.reverse_bits() >> 8) as f32 / (1u32 << 24) as f32;
+            let u2 = (sobol2(i) >> 8) as f32 / (1u32 << 24) as f32;
+            let (v1, v2, density) = g.warp(u1, u2);
+            assert!((0.0..1.0).contains(&v1) && (0.0..1.0).contains(&v2), "({v1}, {v2})");
+            // The density is the guide's in the bin the point landed in.
+            assert!((density - g.p[bin_of(v1, v2)] * BINS as f32).abs() < 1e-4 * density);
+            inverse += 1.0 / density as f64;
+            in_bright += (bin_of(v1, v2) == 13) as u32;
+        }
+        // E[1 / p] over draws from p is the square's area: what keeps estimates unbiased.
+        assert!((inverse / n as f64 - 1.0).abs() < 1e-3, "mean weight {}", inverse / n as f64);
+        let want = DEFENSIVE / BINS as f32 + (1.0 - DEFENSIVE) * 0.9;
+        assert!((in_bright as f32 / n as f32 - want).abs() < 1e-3, "{in_bright} of {n} in the bright bin");
+        assert!(Guide::new(&[0.0; BINS]).is_none(), "no light, no guide");
+    }
 
     #[test]
     fn the_first_two_dimensions_stratify_every_power_of_two_prefix() {
