@@ -328,13 +328,11 @@ fn blender_emission_is_brought_to_the_lights_units() {
 #[test]
 fn lamp_table_against_cycles() {
     let dir = work_dir("cycles-LampTable");
-    // p90 misses the target: 7.0% (measured 2026-12-15; 24% before double-sided surfaces
-    // had both sides baked). The rest is noise, not bias: the floor in the table's shadow is
-    // lit mostly by the inside of the lamp shade, a small bright secondary source that
-    // default quality's bounce rays find by chance (`--quality final --area-samples 128`
-    // gave 5.7% before bounces read the albedo texture at the hit), and kiln's direct light there agrees with a direct-only Cycles render to
-    // 1%. A guard at 8%.
-    check(&dir, "LampTable-table", (TARGET_MEDIAN, 0.08, TARGET_TOTAL));
+    // The floor in the table's shadow is lit in part by the inside of the lamp shade, seen
+    // through its opening: a small bright secondary source that a texel's own cosine-weighted
+    // rays rarely find (p90 7.0% on 2026-12-15, noise skewed low, and 5.3% at final quality).
+    // Bounce rays are now guided by what the neighbouring texels' first rays found (4.92%).
+    check(&dir, "LampTable-table", TARGETS);
 }
 
 #[test]
