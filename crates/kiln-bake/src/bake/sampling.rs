@@ -188,7 +188,12 @@ where
             }
             let max_per_point = budget.max.div_ceil(job.points.len() as u32).max(1);
             let more = s.per_point.min(max_per_point - s.per_point);
-            let guide = learnt[ji].filled().and_then(|m| Guide::new(&m));
+            // Guided only where the light comes from a few bins: elsewhere cosine-weighted
+            // rays already sample it well, and guided ones cost more (they go where the
+            // geometry is) for no less noise.
+            let (var, mean) = spread[ji];
+            let concentrated = mean > 0.0 && var.sqrt() > CONCENTRATED * mean;
+            let guide = if concentrated { learnt[ji].filled().and_then(|m| Guide::new(&m)) } else { None };
             take(ctx, job, ji, stream, s, more, guide.as_ref(), None, &f);
         });
         ctx.check_cancelled()?;
@@ -331,6 +336,11 @@ fn take<F>(
     ctx.count_rays(more as u64 * job.points.len() as u64);
     s.per_point += more;
 }
+
+/// The spread of a texel's learnt bins, over their mean, above which its later rays are
+/// guided: about what light from a sixteenth of the bins gives (a lamp shade's opening seen
+/// from the floor); light from a lit wall or the sky spreads less.
+const CONCENTRATED: f32 = 2.0;
 
 /// Rows of the guide's bins: the square's first coordinate (the squared sine of the angle
 /// off the normal, so each row is an equal share of cosine-weighted rays).
