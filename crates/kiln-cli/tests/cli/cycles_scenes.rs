@@ -330,7 +330,8 @@ fn lamp_table_against_cycles() {
     // The floor in the table's shadow is lit in part by the inside of the lamp shade, seen
     // through its opening: a small bright secondary source that a texel's own cosine-weighted
     // rays rarely find (p90 7.0% on 2026-12-15, noise skewed low, and 5.3% at final quality).
-    // Bounce rays are now guided by what the neighbouring texels' first rays found (4.92%).
+    // Bounce rays are now guided by what the neighbouring texels' first rays found, where
+    // those found light concentrated in a few directions (4.98%; 4.92% guiding every texel).
     check(&dir, "LampTable-table", TARGETS);
 }
 
