@@ -76,6 +76,11 @@ pub struct BakeOptions {
     /// to the absolute error this allows at that fifth. 0: every texel takes
     /// [`BakeOptions::indirect_samples`].
     pub target_error: f32,
+    /// Guide the bounce rays of texels whose light comes from a few directions (a lamp
+    /// shade's inside seen through its opening) by what their neighbours' first rays found
+    /// (`bake/sampling.rs`). Less noise from small bright secondary sources, at a cost in
+    /// time that is not rays (learning the directions): on by `--quality final` only.
+    pub guided: bool,
     /// Emitter samples per texel, shared among its surface points.
     pub area_samples: u32,
     /// Seed of every random number the bake draws (the same seed gives the same bytes).
@@ -148,6 +153,7 @@ impl Quality {
             indirect_samples: self.min_samples(),
             max_indirect_samples: self.max_samples(),
             target_error: self.target_error(),
+            guided: self == Quality::Final,
             ..o
         }
     }
@@ -168,6 +174,7 @@ impl Default for BakeOptions {
             indirect_samples: Quality::Default.min_samples(),
             max_indirect_samples: Quality::Default.max_samples(),
             target_error: Quality::Default.target_error(),
+            guided: false,
             area_samples: 32,
             seed: 1,
             light_mode: None,

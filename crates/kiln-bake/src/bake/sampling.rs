@@ -118,7 +118,9 @@ pub(super) fn sample_hemispheres<F>(
 where
     F: Fn(Vec3, Vec3, Vec3) -> Vec3 + Sync,
 {
-    // The first pass also notes, per texel, which bins of directions brought its light.
+    // With guiding (BakeOptions::guided), the first pass also notes, per texel, which bins
+    // of directions brought its light.
+    let guided = ctx.o.guided;
     let (mut sums, light): (Vec<Sums>, Vec<Bins>) = jobs
         .par_iter()
         .enumerate()
@@ -129,8 +131,11 @@ where
                 return (s, Bins::new(&[f32::NAN; BINS]));
             }
             let per_point = budget.min.div_ceil(job.points.len() as u32).max(1);
-            take(ctx, job, ji, stream, &mut s, per_point, None, Some(&mut bins), &f);
+            take(ctx, job, ji, stream, &mut s, per_point, None, guided.then_some(&mut bins), &f);
             ctx.progress.advance(1);
+            if !guided {
+                return (s, Bins::new(&[f32::NAN; BINS]));
+            }
             let (light, rays) = bins;
             let means: [f32; BINS] = std::array::from_fn(|b| if rays[b] > 0 { light[b] / rays[b] as f32 } else { f32::NAN });
             (s, Bins::new(&means))
@@ -154,7 +159,7 @@ where
     let first = estimates(&sums);
     let total: f64 = first.iter().map(|e| luminance(e.mean) as f64).sum();
     let floor = (DARK_FLOOR as f64 * total / jobs.len().max(1) as f64) as f32;
-    let learnt = learn(light, pool);
+    let learnt = if guided { learn(light, pool) } else { Vec::new() };
     // Per job, the variance of one cosine-weighted ray's light that the learnt bins imply
     // (that of the bins' means: a floor under the true one). The neighbourhood's rays found
     // the rare bright bins the texel's own few may have missed, so it does not stop before
@@ -162,7 +167,7 @@ where
     // Judged against the neighbourhood's mean, not the texel's own: a texel held by a floor
     // under its variance and judged by its own mean would stop when its rays happened to
     // bring much and go on when little, which biases it high.
-    let spread: Vec<(f32, f32)> = learnt.iter().map(Bins::spread).collect();
+    let spread: Vec<(f32, f32)> = if guided { learnt.iter().map(Bins::spread).collect() } else { vec![(0.0, 0.0); jobs.len()] };
     let mut current = first;
     let mut done = vec![false; jobs.len()];
     loop {
@@ -192,7 +197,7 @@ where
             // rays already sample it well, and guided ones cost more (they go where the
             // geometry is) for no less noise.
             let (var, mean) = spread[ji];
-            let concentrated = mean > 0.0 && var.sqrt() > CONCENTRATED * mean;
+            let concentrated = guided && mean > 0.0 && var.sqrt() > CONCENTRATED * mean;
             let guide = if concentrated { learnt[ji].filled().and_then(|m| Guide::new(&m)) } else { None };
             take(ctx, job, ji, stream, s, more, guide.as_ref(), None, &f);
         });

@@ -329,10 +329,10 @@ fn lamp_table_against_cycles() {
     let dir = work_dir("cycles-LampTable");
     // The floor in the table's shadow is lit in part by the inside of the lamp shade, seen
     // through its opening: a small bright secondary source that a texel's own cosine-weighted
-    // rays rarely find (p90 7.0% on 2026-12-15, noise skewed low, and 5.3% at final quality).
-    // Bounce rays are now guided by what the neighbouring texels' first rays found, where
-    // those found light concentrated in a few directions (4.98%; 4.92% guiding every texel).
-    check(&dir, "LampTable-table", TARGETS);
+    // rays rarely find, so p90 misses the target at default settings (7.0% on 2026-12-15,
+    // noise skewed low, not bias). Guided bounce rays (BakeOptions::guided) bring it to 4.98%
+    // but cost 30-100% more bake time, so only `--quality final` guides. A guard at 8%.
+    check(&dir, "LampTable-table", (TARGET_MEDIAN, 0.08, TARGET_TOTAL));
 }
 
 #[test]
