@@ -135,7 +135,7 @@ impl BakeArgs {
             indirect_samples: samples,
             max_indirect_samples: self.max_samples.unwrap_or(q.max_samples()).clamp(samples, 65536),
             target_error: self.target_error.unwrap_or(q.target_error()),
-            guided: q == kiln_bake::Quality::Final,
+            guided: q.guided(),
             area_samples: self.area_samples.clamp(1, 65536),
             seed: self.seed,
             light_mode: self.light_mode,

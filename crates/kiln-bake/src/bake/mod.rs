@@ -147,13 +147,19 @@ impl Quality {
         }
     }
 
+    /// Whether bounce rays are guided ([`BakeOptions::guided`]): only the final preset pays
+    /// for learning where the light comes from.
+    pub fn guided(self) -> bool {
+        self == Quality::Final
+    }
+
     /// `o` with this preset's sampling.
     pub fn apply(self, o: BakeOptions) -> BakeOptions {
         BakeOptions {
             indirect_samples: self.min_samples(),
             max_indirect_samples: self.max_samples(),
             target_error: self.target_error(),
-            guided: self == Quality::Final,
+            guided: self.guided(),
             ..o
         }
     }

@@ -11,7 +11,8 @@
 //! first pass over all texels, summed in texel order. So the result does not depend on the
 //! thread count.
 //!
-//! Passes after the first are guided ([`Guide`]): the first pass notes which bins of the
+//! With [`BakeOptions::guided`] (`--quality final`), passes after the first are guided
+//! ([`Guide`]) where a texel's light is concentrated: the first pass notes which bins of the
 //! square the directions are drawn from brought each texel's light, averaged over its near
 //! neighbours, and later rays are drawn mostly in proportion to that (each divided by the
 //! density it was drawn from, so the estimates stay unbiased). A small bright secondary
@@ -19,6 +20,7 @@
 //! seen through the opening) is found by some of its neighbours' rays, and then sampled
 //! where it lies instead of by chance.
 //!
+//! [`BakeOptions::guided`]: super::BakeOptions::guided
 //! [`BakeOptions::indirect_samples`]: super::BakeOptions::indirect_samples
 //! [`BakeOptions::target_error`]: super::BakeOptions::target_error
 //! [`BakeOptions::max_indirect_samples`]: super::BakeOptions::max_indirect_samples
@@ -105,8 +107,8 @@ const DARK_FLOOR: f32 = 0.2;
 /// texel whose few rays all missed a small bright patch (a sunlit spot seen from afar) has
 /// no variance of its own, and would otherwise stop too early, too dark. Progress advances
 /// by one per job and pass ([`Budget::passes`]). Each estimate's `var` is the pooled one.
-/// The variance a texel stops by is never below what its learnt bins' spread implies, and
-/// its later passes are guided by those bins ([`learn`], [`Guide`]).
+/// With guiding, the variance a texel stops by is never below what its learnt bins' spread
+/// implies, and its later passes are guided by those bins ([`learn`], [`Guide`]).
 pub(super) fn sample_hemispheres<F>(
     ctx: &BakeCtx,
     jobs: &[TexelJob],
@@ -121,24 +123,23 @@ where
     // With guiding (BakeOptions::guided), the first pass also notes, per texel, which bins
     // of directions brought its light.
     let guided = ctx.o.guided;
-    let (mut sums, light): (Vec<Sums>, Vec<Bins>) = jobs
+    let (mut sums, light): (Vec<Sums>, Vec<Option<Bins>>) = jobs
         .par_iter()
         .enumerate()
         .map(|(ji, job)| {
             let mut s = Sums::default();
             let mut bins = ([0.0; BINS], [0u32; BINS]);
             if ctx.stopping() {
-                return (s, Bins::new(&[f32::NAN; BINS]));
+                return (s, guided.then(|| Bins::new(&[f32::NAN; BINS])));
             }
             let per_point = budget.min.div_ceil(job.points.len() as u32).max(1);
             take(ctx, job, ji, stream, &mut s, per_point, None, guided.then_some(&mut bins), &f);
             ctx.progress.advance(1);
-            if !guided {
-                return (s, Bins::new(&[f32::NAN; BINS]));
-            }
-            let (light, rays) = bins;
-            let means: [f32; BINS] = std::array::from_fn(|b| if rays[b] > 0 { light[b] / rays[b] as f32 } else { f32::NAN });
-            (s, Bins::new(&means))
+            let learnt = guided.then(|| {
+                let (light, rays) = bins;
+                Bins::new(&std::array::from_fn(|b| if rays[b] > 0 { light[b] / rays[b] as f32 } else { f32::NAN }))
+            });
+            (s, learnt)
         })
         .unzip();
     ctx.check_cancelled()?;
@@ -159,7 +160,8 @@ where
     let first = estimates(&sums);
     let total: f64 = first.iter().map(|e| luminance(e.mean) as f64).sum();
     let floor = (DARK_FLOOR as f64 * total / jobs.len().max(1) as f64) as f32;
-    let learnt = if guided { learn(light, pool) } else { Vec::new() };
+    // Every job has its bins when guided, none otherwise.
+    let learnt = guided.then(|| learn(light.into_iter().flatten().collect(), pool));
     // Per job, the variance of one cosine-weighted ray's light that the learnt bins imply
     // (that of the bins' means: a floor under the true one). The neighbourhood's rays found
     // the rare bright bins the texel's own few may have missed, so it does not stop before
@@ -167,7 +169,7 @@ where
     // Judged against the neighbourhood's mean, not the texel's own: a texel held by a floor
     // under its variance and judged by its own mean would stop when its rays happened to
     // bring much and go on when little, which biases it high.
-    let spread: Vec<(f32, f32)> = if guided { learnt.iter().map(Bins::spread).collect() } else { vec![(0.0, 0.0); jobs.len()] };
+    let spread: Option<Vec<(f32, f32)>> = learnt.as_ref().map(|l| l.iter().map(Bins::spread).collect());
     let mut current = first;
     let mut done = vec![false; jobs.len()];
     loop {
@@ -175,9 +177,9 @@ where
         for (ji, (e, job)) in current.iter().zip(jobs).enumerate() {
             let max_per_point = budget.max.div_ceil(job.points.len() as u32).max(1);
             let scale = luminance(e.mean).max(floor);
-            let (spread_var, spread_mean) = spread[ji];
             let within = |var: f32, scale: f32| scale <= 0.0 || var.sqrt() <= budget.target * scale;
-            let settled = within(e.var, scale) && within(spread_var / e.samples.max(1) as f32, spread_mean.max(floor));
+            let settled =
+                within(e.var, scale) && spread.as_ref().is_none_or(|sp| within(sp[ji].0 / e.samples.max(1) as f32, sp[ji].1.max(floor)));
             if !done[ji] && (settled || sums[ji].per_point >= max_per_point) {
                 done[ji] = true;
                 ctx.progress.advance(1);
@@ -196,9 +198,11 @@ where
             // Guided only where the light comes from a few bins: elsewhere cosine-weighted
             // rays already sample it well, and guided ones cost more (they go where the
             // geometry is) for no less noise.
-            let (var, mean) = spread[ji];
-            let concentrated = guided && mean > 0.0 && var.sqrt() > CONCENTRATED * mean;
-            let guide = if concentrated { learnt[ji].filled().and_then(|m| Guide::new(&m)) } else { None };
+            let guide = learnt.as_ref().zip(spread.as_ref()).and_then(|(learnt, spread)| {
+                let (var, mean) = spread[ji];
+                let concentrated = mean > 0.0 && var.sqrt() > CONCENTRATED * mean;
+                concentrated.then(|| learnt[ji].filled().and_then(|m| Guide::new(&m))).flatten()
+            });
             take(ctx, job, ji, stream, s, more, guide.as_ref(), None, &f);
         });
         ctx.check_cancelled()?;
