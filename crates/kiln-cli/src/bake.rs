@@ -36,7 +36,8 @@ pub struct BakeArgs {
     pub bounces: u32,
     /// Soft-light sampling preset: rays per texel and bounce (and for skylight) that every
     /// texel starts with, the most it may take, and the relative error at which it stops:
-    /// draft 16-64 rays at 10%, default 32-256 at 5%, final 64-1024 at 2%
+    /// draft 16-64 rays at 10%, default 32-256 at 5%, final 64-1024 at 2% (default and final
+    /// guide the rays of texels whose light comes from a few directions)
     #[arg(long, value_enum, default_value_t = QualityArg::Default)]
     pub quality: QualityArg,
     /// Relative standard error of each texel's soft light (before the denoiser) at which it

@@ -79,7 +79,8 @@ pub struct BakeOptions {
     /// Guide the bounce rays of texels whose light comes from a few directions (a lamp
     /// shade's inside seen through its opening) by what their neighbours' first rays found
     /// (`bake/sampling.rs`). Less noise from small bright secondary sources, at a cost in
-    /// time that is not rays (learning the directions): on by `--quality final` only.
+    /// time (learning the directions, and guided rays go where the geometry is, which costs
+    /// more than rays that leave an open scene): on at `--quality default` and `final`.
     pub guided: bool,
     /// Emitter samples per texel, shared among its surface points.
     pub area_samples: u32,
@@ -147,10 +148,10 @@ impl Quality {
         }
     }
 
-    /// Whether bounce rays are guided ([`BakeOptions::guided`]): only the final preset pays
-    /// for learning where the light comes from.
+    /// Whether bounce rays are guided ([`BakeOptions::guided`]): not for drafts, whose first
+    /// 16 rays learn too little to guide by and which are for quick looks.
     pub fn guided(self) -> bool {
-        self == Quality::Final
+        self != Quality::Draft
     }
 
     /// `o` with this preset's sampling.
@@ -180,7 +181,7 @@ impl Default for BakeOptions {
             indirect_samples: Quality::Default.min_samples(),
             max_indirect_samples: Quality::Default.max_samples(),
             target_error: Quality::Default.target_error(),
-            guided: false,
+            guided: Quality::Default.guided(),
             area_samples: 32,
             seed: 1,
             light_mode: None,

@@ -11,7 +11,7 @@
 //! first pass over all texels, summed in texel order. So the result does not depend on the
 //! thread count.
 //!
-//! With [`BakeOptions::guided`] (`--quality final`), passes after the first are guided
+//! With [`BakeOptions::guided`] (`--quality default` and `final`), passes after the first are guided
 //! ([`Guide`]) where a texel's light is concentrated: the first pass notes which bins of the
 //! square the directions are drawn from brought each texel's light, averaged over its near
 //! neighbours, and later rays are drawn mostly in proportion to that (each divided by the
@@ -121,8 +121,8 @@ where
     F: Fn(Vec3, Vec3, Vec3) -> Vec3 + Sync,
 {
     // With guiding (BakeOptions::guided), the first pass also notes, per texel, which bins
-    // of directions brought its light.
-    let guided = ctx.o.guided;
+    // of directions brought its light (only when there are later passes to guide).
+    let guided = ctx.o.guided && budget.adaptive();
     let (mut sums, light): (Vec<Sums>, Vec<Option<Bins>>) = jobs
         .par_iter()
         .enumerate()
@@ -218,36 +218,28 @@ where
 /// direction. (Measured on Blender's LampTable: 2 to 5 gave the same figures.)
 const GUIDE_REACH: u32 = 2;
 
-/// A texel's mean light per ray in each bin, quantised (a guide needs no more, and a bake
-/// holds two per texel while it learns): each bin's share of the largest, in 65534ths, and
-/// that largest; `u16::MAX` where no ray went. Means, not sums: with a few dozen rays over
-/// 64 bins most bins get none or one, and sums would make a uniform sky look uneven.
+/// A texel's mean light per ray in each bin, and which bins any ray reached. Means, not
+/// sums: with a few dozen rays over 64 bins most bins get none or one, and sums would make a
+/// uniform sky look uneven. (Plain floats, 0 where no ray went, so that averaging over
+/// neighbours is a run of adds: quantised to 16 bits, half the memory, decoding them made
+/// the learning cost as much as a bounce's first pass.)
 #[derive(Clone, Copy)]
 struct Bins {
-    max: f32,
-    q: [u16; BINS],
+    mean: [f32; BINS],
+    /// 1 where some ray went into the bin (bytes, not bits, so that the sums vectorise).
+    reached: [u8; BINS],
 }
 
 impl Bins {
     /// From the means per bin (NaN: no ray).
     fn new(means: &[f32; BINS]) -> Bins {
-        let max = means.iter().copied().filter(|m| m.is_finite()).fold(0.0f32, f32::max);
-        let q = means.map(|m| {
-            if !m.is_finite() {
-                u16::MAX
-            } else if max > 0.0 {
-                (m.max(0.0) / max * 65534.0 + 0.5) as u16
-            } else {
-                0
-            }
-        });
-        Bins { max, q }
+        let reached = means.map(|m| m.is_finite() as u8);
+        Bins { mean: means.map(|m| if m.is_finite() { m.max(0.0) } else { 0.0 }), reached }
     }
 
     /// The means per bin (NaN: no ray).
     fn means(&self) -> [f32; BINS] {
-        let unit = self.max / 65534.0;
-        self.q.map(|q| if q == u16::MAX { f32::NAN } else { q as f32 * unit })
+        std::array::from_fn(|b| if self.reached[b] != 0 { self.mean[b] } else { f32::NAN })
     }
 
     /// The means with the bins no ray reached given the mean of the others (`None`: none
@@ -281,11 +273,10 @@ fn learn(light: Vec<Bins>, pool: Option<&Guides>) -> Vec<Bins> {
             .map(|i| {
                 let (mut sum, mut n) = ([0.0f32; BINS], [0u32; BINS]);
                 for k in std::iter::once(i).chain(g.near_neighbours(i)) {
-                    for (b, m) in current[k].means().iter().enumerate() {
-                        if m.is_finite() {
-                            sum[b] += m;
-                            n[b] += 1;
-                        }
+                    let Bins { mean, reached } = &current[k];
+                    for b in 0..BINS {
+                        sum[b] += mean[b];
+                        n[b] += reached[b] as u32;
                     }
                 }
                 Bins::new(&std::array::from_fn(|b| if n[b] > 0 { sum[b] / n[b] as f32 } else { f32::NAN }))
@@ -347,9 +338,10 @@ fn take<F>(
 }
 
 /// The spread of a texel's learnt bins, over their mean, above which its later rays are
-/// guided: about what light from a sixteenth of the bins gives (a lamp shade's opening seen
-/// from the floor); light from a lit wall or the sky spreads less.
-const CONCENTRATED: f32 = 2.0;
+/// guided: about what light from a tenth of the bins gives (a lamp shade's opening seen from
+/// the floor); light from a lit wall or the sky spreads less. (On LampTable 1.5, 2 and 3 gave
+/// the same p90, 4.95-4.98%; 3 guides fewer texels, whose rays cost more in open scenes.)
+const CONCENTRATED: f32 = 3.0;
 
 /// Rows of the guide's bins: the square's first coordinate (the squared sine of the angle
 /// off the normal, so each row is an equal share of cosine-weighted rays).

@@ -329,10 +329,11 @@ fn lamp_table_against_cycles() {
     let dir = work_dir("cycles-LampTable");
     // The floor in the table's shadow is lit in part by the inside of the lamp shade, seen
     // through its opening: a small bright secondary source that a texel's own cosine-weighted
-    // rays rarely find, so p90 misses the target at default settings (7.0% on 2026-12-15,
-    // noise skewed low, not bias). Guided bounce rays (BakeOptions::guided) bring it to 4.98%
-    // but cost 30-100% more bake time, so only `--quality final` guides. A guard at 8%.
-    check(&dir, "LampTable-table", (TARGET_MEDIAN, 0.08, TARGET_TOTAL));
+    // rays rarely find. Unguided, p90 missed (7.0%, noise skewed low); guided bounce rays
+    // (BakeOptions::guided, on by default since 2026-12-15) give 4.95% with the default seed
+    // and 5.12% with seed 2. The blocks that still miss are bias, not noise (two seeds agree
+    // there within 2% of each other, both about 11% off Cycles): a guard at 5.5%.
+    check(&dir, "LampTable-table", (TARGET_MEDIAN, 0.055, TARGET_TOTAL));
 }
 
 #[test]
