@@ -3,7 +3,8 @@
 use glam::{Vec3, Vec4};
 use std::collections::HashMap;
 
-/// An edge used by exactly two triangles in opposite directions: `a -> b` in `t0`, `b -> a` in `t1`.
+/// A pair of opposite uses of an edge: `a -> b` in `t0`, `b -> a` in `t1` (an edge of a closed
+/// mesh has one such pair, or one per closed part meeting there).
 #[derive(Clone, Copy, Debug)]
 struct ManifoldEdge {
     a: u32,
@@ -111,7 +112,12 @@ impl CasterMesh {
                 uses.entry(key).or_default().push((ti as u32, dir));
             }
         }
-        let closed = uses.values().all(|u| u.len() == 2 && u[0].1 != u[1].1);
+        // Closed: every edge's uses pair up in opposite directions. Two closed parts that
+        // meet along an edge (limbs whose caps share welded points) stay closed, the edge
+        // taking one pair of uses per part: the closed construction emits, per edge, the
+        // net count of its light-facing uses whichever way the uses are paired, and so
+        // counts the facing surfaces a shadow ray crosses, the same as for separate parts.
+        let closed = uses.values().all(|u| u.iter().map(|x| x.1 as i32).sum::<i32>() == 0);
         let mut keys: Vec<(u32, u32)> = uses.keys().copied().collect();
         keys.sort_unstable(); // deterministic volume index order
         let mut mesh = Self {
@@ -127,8 +133,11 @@ impl CasterMesh {
         for (a, b) in keys {
             let u = &uses[&(a, b)];
             if closed {
-                let (fwd, back) = if u[0].1 == 1 { (u[0].0, u[1].0) } else { (u[1].0, u[0].0) };
-                mesh.edges.push(ManifoldEdge { a, b, t0: fwd, t1: back });
+                let fwd = u.iter().filter(|x| x.1 == 1).map(|x| x.0);
+                let back = u.iter().filter(|x| x.1 == -1).map(|x| x.0);
+                for (t0, t1) in fwd.zip(back) {
+                    mesh.edges.push(ManifoldEdge { a, b, t0, t1 });
+                }
             } else {
                 let start = mesh.open_uses.len() as u32;
                 mesh.open_uses.extend_from_slice(u);
@@ -489,5 +498,31 @@ mod tests {
         let (p, i) = cube();
         let proxy = CasterMesh::proxy(&p, &i, 0.01);
         assert_eq!(proxy.triangles, CasterMesh::new(&p, &i).triangles);
+    }
+
+    #[test]
+    fn two_closed_parts_meeting_along_an_edge_stay_closed() {
+        // Two cubes touching along one edge (welded, that edge has four uses), as the walker's
+        // shoulder and upper arm meet along two spokes of their end caps.
+        let (p, i) = cube();
+        let mut pos = p.clone();
+        pos.extend(p.iter().map(|v| *v + Vec3::new(1.0, 1.0, 0.0)));
+        let mut idx = i.clone();
+        idx.extend(i.iter().map(|k| k + p.len() as u32));
+        let both = CasterMesh::new(&pos, &idx);
+        assert!(both.closed, "every edge's uses pair up in opposite directions");
+        let one = CasterMesh::new(&p, &i);
+        for light in [Vec4::new(0.3, 5.0, 0.2, 1.0), Vec4::new(4.0, 2.0, 6.0, 1.0), Vec4::new(-1.0, 3.0, 0.5, 0.0)] {
+            let (mut out, mut single) = (Vec::new(), Vec::new());
+            let parts = VolumeParts { caps: true, finite: false };
+            let quads = both.volume_indices(light, false, parts, &mut out);
+            let own = one.volume_indices(light, false, parts, &mut single);
+            let moved = light - Vec4::new(1.0, 1.0, 0.0, 0.0) * light.w;
+            let other = one.volume_indices(moved, false, parts, &mut Vec::new());
+            // The closed construction: each part's silhouette, not both sides of every face.
+            assert_eq!(quads, own + other, "light {light}");
+            assert!(is_closed(&merged(&both, light, &out)), "light {light}");
+            assert!(signed_volume(&finite(&both, light, &out)) > 0.0, "light {light}");
+        }
     }
 }

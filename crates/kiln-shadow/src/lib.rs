@@ -8,8 +8,9 @@
 //! Only the index list changes per light and frame, so skinned casters re-upload positions
 //! and everything else re-uploads indices only.
 //!
-//! Closed meshes (every edge shared by exactly two triangles with opposite winding) use the
-//! classic construction: the light-facing triangles are the front cap, their copies at
+//! Closed meshes (every edge's uses pair up in opposite directions: two triangles with
+//! opposite winding, or a pair per closed part where parts meet along an edge, as limbs
+//! whose end caps share welded points do) use the classic construction: the light-facing triangles are the front cap, their copies at
 //! infinity the back cap, and a side quad stands on every edge between a facing and a
 //! non-facing triangle. Meshes that are not closed — holes, single planes, non-manifold
 //! edges — are handled as double-sided: every triangle casts, turned to face the light, and
