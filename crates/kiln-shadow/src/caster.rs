@@ -55,6 +55,9 @@ pub struct CasterMesh {
     pub triangles: Vec<[u32; 3]>,
     /// Triangle planes (unnormalised normal, offset): `dot(n, p) + d`.
     planes: Vec<Vec4>,
+    /// Per welded vertex, the longest edge of the triangles it is on (0 for a vertex on
+    /// none): every point of those triangles lies within it of the vertex.
+    spreads: Vec<f32>,
     edges: Vec<ManifoldEdge>,
     /// Edges of non-closed meshes: (a, b) with a < b, and the range of their uses.
     open_edges: Vec<(u32, u32, u32, u32)>,
@@ -125,6 +128,7 @@ impl CasterMesh {
             remap,
             triangles,
             planes: Vec::new(),
+            spreads: Vec::new(),
             edges: Vec::new(),
             open_edges: Vec::new(),
             open_uses: Vec::new(),
@@ -158,6 +162,19 @@ impl CasterMesh {
 
     fn update_planes(&mut self) {
         let p = &self.positions;
+        self.spreads.clear();
+        self.spreads.resize(p.len(), 0.0);
+        for t in &self.triangles {
+            let (a, b, c) = (p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]);
+            let longest = a.distance_squared(b).max(b.distance_squared(c)).max(c.distance_squared(a));
+            for &v in t {
+                let s = &mut self.spreads[v as usize];
+                *s = s.max(longest);
+            }
+        }
+        for s in &mut self.spreads {
+            *s = s.sqrt();
+        }
         self.planes = self
             .triangles
             .iter()
@@ -193,11 +210,19 @@ impl CasterMesh {
         self.positions.len()
     }
 
-    /// The volume vertex buffer: each welded position with w = 1, then again with w = 0.
+    /// The volume vertex buffer: each welded position with w = 1, then again to be extruded,
+    /// with w = minus its spread (w <= 0): the longest edge of the triangles it is on, so
+    /// that the volume shader can end each extruded vertex as soon as the rays through its
+    /// own triangles have left the scene, rather than by the mesh's longest edge.
     pub fn volume_vertices(&self) -> Vec<[f32; 4]> {
         let near = self.positions.iter().map(|p| [p.x, p.y, p.z, 1.0]);
-        let far = self.positions.iter().map(|p| [p.x, p.y, p.z, 0.0]);
+        let far = self.positions.iter().zip(&self.spreads).map(|(p, s)| [p.x, p.y, p.z, -s]);
         near.chain(far).collect()
+    }
+
+    /// Per welded vertex, the longest edge of the triangles it is on (mesh space).
+    pub fn spreads(&self) -> &[f32] {
+        &self.spreads
     }
 
     /// The longest edge of any triangle, in mesh space: every point of a triangle lies within
@@ -524,5 +549,19 @@ mod tests {
             assert!(is_closed(&merged(&both, light, &out)), "light {light}");
             assert!(signed_volume(&finite(&both, light, &out)) > 0.0, "light {light}");
         }
+    }
+
+    #[test]
+    fn extruded_vertices_carry_the_longest_edge_of_their_triangles() {
+        let (p, i) = cube();
+        let mut m = CasterMesh::new(&p, &i);
+        let n = m.vertex_count();
+        let v = m.volume_vertices();
+        // Every cube vertex is on a face diagonal.
+        assert!(v[..n].iter().all(|q| q[3] == 1.0));
+        assert!(v[n..].iter().all(|q| (q[3] + 2f32.sqrt()).abs() < 1e-6), "{:?}", &v[n..]);
+        // Posing updates them: stretched along x, the diagonals of the x faces stay, the others grow.
+        m.set_positions(&p.iter().map(|q| Vec3::new(q.x * 3.0, q.y, q.z)).collect::<Vec<_>>());
+        assert!(m.spreads().iter().all(|s| (s - 10f32.sqrt()).abs() < 1e-5), "{:?}", m.spreads());
     }
 }

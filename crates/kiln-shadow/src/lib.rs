@@ -4,7 +4,9 @@
 //! `shadow_volume` pass.
 //!
 //! A caster's volume vertex buffer holds every welded vertex twice: index `i` is the vertex
-//! itself (w = 1), index `n + i` the same vertex to be extruded away from the light (w = 0).
+//! itself (w = 1), index `n + i` the same vertex to be extruded away from the light (w <= 0:
+//! minus the longest edge of the triangles it is on, which bounds how wide the cone of shadow
+//! rays at that vertex is, so the shader can end it where those rays leave the scene).
 //! Only the index list changes per light and frame, so skinned casters re-upload positions
 //! and everything else re-uploads indices only.
 //!

@@ -1,4 +1,4 @@
-//! A shadow caster's volume data on the GPU: the doubled vertex buffer (w = 1 and w = 0
+//! A shadow caster's volume data on the GPU: the doubled vertex buffer (w = 1 and w <= 0
 //! copies) and an index buffer refilled per light with the silhouette sides and, for
 //! z-fail, the caps.
 

@@ -29,6 +29,16 @@ fn intersect(a: Rect, b: Rect) -> Option<Rect> {
     kiln_shadow::intersect(to_scissor(a), to_scissor(b)).map(to_rect)
 }
 
+/// At least the most `m`'s linear part lengthens a vector (its largest singular value), and
+/// exactly that for rotations and uniform scales: the square root of a Gershgorin bound on the
+/// largest eigenvalue of `M^T M` (its largest absolute row sum).
+pub fn max_stretch(m: &glam::Mat4) -> f32 {
+    let l = glam::Mat3::from_mat4(*m);
+    let g = l.transpose() * l;
+    let rows = [g.row(0), g.row(1), g.row(2)];
+    rows.iter().map(|r| r.abs().element_sum()).fold(0.0f32, f32::max).sqrt()
+}
+
 /// The pass's one program.
 pub fn recipes() -> Vec<ProgramRecipe> {
     vec![ProgramRecipe::plain("shadow-volume", &[VERTEX], &[FRAGMENT], ATTRIBUTES)]
@@ -184,15 +194,29 @@ impl ShadowVolumePass {
         // each vertex where the rays near its own leave it (u_boxOn).
         let extent = ctx.caster_extent(light, d);
         self.program.set_f32("u_reach", if extent.is_finite() { extent } else { 0.0 });
-        // The longest edge in world space (the matrix's Frobenius norm bounds its stretch).
-        let stretch = (d.world.x_axis.truncate().length_squared()
-            + d.world.y_axis.truncate().length_squared()
-            + d.world.z_axis.truncate().length_squared())
-        .sqrt();
-        self.program.set_f32("u_spread", caster.mesh.longest_edge() * stretch);
+        // Each vertex's spread (its triangles' longest edge, in the vertex buffer) in world
+        // space, by the most the transform stretches a length.
+        self.program.set_f32("u_stretch", max_stretch(&d.world));
         let light_mesh = d.world.inverse() * ctx.lights[light].world;
         let finite = extent.is_finite() || ctx.volume_box_on(light);
         let parts = VolumeParts { caps: counting == Counting::ZFail, finite };
         Ok(Some(caster.draw(t.gl, t.state, sides, light_mesh, d.world.determinant() < 0.0, parts)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::max_stretch;
+    use glam::{Mat4, Quat, Vec3};
+
+    #[test]
+    fn the_stretch_bound_is_exact_for_similarities_and_safe_for_the_rest() {
+        assert!((max_stretch(&Mat4::IDENTITY) - 1.0).abs() < 1e-6);
+        let turned =
+            Mat4::from_scale_rotation_translation(Vec3::splat(2.0), Quat::from_euler(glam::EulerRot::XYZ, 0.3, 1.1, -0.7), Vec3::ONE);
+        assert!((max_stretch(&turned) - 2.0).abs() < 1e-5);
+        let squashed = Mat4::from_rotation_y(0.8) * Mat4::from_scale(Vec3::new(1.0, 3.0, 2.0));
+        let s = max_stretch(&squashed);
+        assert!(s >= 3.0 - 1e-5 && s <= 14f32.sqrt(), "{s}");
     }
 }

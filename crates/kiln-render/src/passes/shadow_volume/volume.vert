@@ -1,17 +1,20 @@
-// Shadow volume vertices: w = 1 vertices stay where they are, w = 0 vertices go away from the
+// Shadow volume vertices: w = 1 vertices stay where they are, w <= 0 vertices go away from the
 // light (Doom 3's trick: the CPU only chooses indices): to infinity (u_reach = 0 and the box
 // off), or no farther than u_reach, past which the caster's shadow rays have all left the
 // receivers (FrameCtx::caster_extent): for a point or spot light that distance from the
 // light, for a directional light that distance from each vertex along the light's direction.
 // With u_boxOn each vertex goes only as far as the rays near its own leave the box
-// u_boxMin..u_boxMax that holds every receiver and the eye: the rays within asin(u_spread /
-// distance) of its own (u_spread: the caster's longest edge, so the cone holds the rays
-// through every triangle the vertex is on), or for a directional light the rays from within
-// u_spread of it; u_margin covers the chords between extruded vertices (triangles under 14.5
-// degrees as seen from the light; wider ones keep u_reach). Each extruded vertex stays on the
-// ray from the light through its caster vertex and beyond it, so the sides stay planar and
-// the volume closed. With a far plane at infinity nothing is clipped. u_light is the light in
-// world space: position with w = 1, or the direction towards a directional light with w = 0.
+// u_boxMin..u_boxMax that holds every receiver and the eye: the rays within asin(spread /
+// distance) of its own, where spread = -w * u_stretch is the longest edge of the triangles
+// the vertex is on (in world space: u_stretch is the most the model matrix lengthens a
+// vector), so the cone holds the rays through every side quad and cap triangle at the
+// vertex; or for a directional light the rays from within spread of it. The chords between
+// extruded vertices at angle a apart come no nearer the light than cos(a) times the nearer
+// end, so the end moves out by u_margin / cos(a) (cones up to 64 degrees wide; wider ones
+// keep u_reach). Each extruded vertex stays on the ray from the light through its caster
+// vertex and beyond it, so the sides stay planar and the volume closed. With a far plane at
+// infinity nothing is clipped. u_light is the light in world space: position with w = 1, or
+// the direction towards a directional light with w = 0.
 attribute vec4 a_position;
 
 uniform mat4 u_model;
@@ -21,7 +24,7 @@ uniform float u_reach;
 uniform float u_boxOn;
 uniform vec3 u_boxMin;
 uniform vec3 u_boxMax;
-uniform float u_spread;
+uniform float u_stretch;
 uniform float u_margin;
 
 invariant gl_Position;
@@ -50,15 +53,16 @@ void main() {
     } else if (u_light.w > 0.5 && (u_reach > 0.0 || u_boxOn > 0.5)) {
         vec3 d = world.xyz - u_light.xyz;
         float len = max(length(d), 1e-6);
-        float sin_a = u_spread / len;
-        if (u_boxOn > 0.5 && sin_a < 0.25) {
-            reach = min(reach, box_exit(u_light.xyz, d / len, sin_a, 0.0) * u_margin);
+        float sin_a = -a_position.w * u_stretch / len;
+        if (u_boxOn > 0.5 && sin_a < 0.9) {
+            float cos_a = sqrt(1.0 - sin_a * sin_a);
+            reach = min(reach, box_exit(u_light.xyz, d / len, sin_a, 0.0) * (u_margin / cos_a));
         }
         gl_Position = u_viewProjection * vec4(u_light.xyz + d * max(reach / len, 1.001), 1.0);
     } else if (u_reach > 0.0 || u_boxOn > 0.5) {
         vec3 away = -normalize(u_light.xyz);
         if (u_boxOn > 0.5) {
-            reach = min(reach, box_exit(world.xyz, away, 0.0, u_spread) * u_margin);
+            reach = min(reach, box_exit(world.xyz, away, 0.0, -a_position.w * u_stretch) * u_margin);
         }
         gl_Position = u_viewProjection * vec4(world.xyz + away * reach, 1.0);
     } else {
