@@ -3,7 +3,8 @@
 use glam::{Vec3, Vec4};
 use std::collections::HashMap;
 
-/// An edge used by exactly two triangles in opposite directions: `a -> b` in `t0`, `b -> a` in `t1`.
+/// A pair of opposite uses of an edge: `a -> b` in `t0`, `b -> a` in `t1` (an edge of a closed
+/// mesh has one such pair, or one per closed part meeting there).
 #[derive(Clone, Copy, Debug)]
 struct ManifoldEdge {
     a: u32,
@@ -54,6 +55,9 @@ pub struct CasterMesh {
     pub triangles: Vec<[u32; 3]>,
     /// Triangle planes (unnormalised normal, offset): `dot(n, p) + d`.
     planes: Vec<Vec4>,
+    /// Per welded vertex, the longest edge of the triangles it is on (0 for a vertex on
+    /// none): every point of those triangles lies within it of the vertex.
+    spreads: Vec<f32>,
     edges: Vec<ManifoldEdge>,
     /// Edges of non-closed meshes: (a, b) with a < b, and the range of their uses.
     open_edges: Vec<(u32, u32, u32, u32)>,
@@ -111,7 +115,12 @@ impl CasterMesh {
                 uses.entry(key).or_default().push((ti as u32, dir));
             }
         }
-        let closed = uses.values().all(|u| u.len() == 2 && u[0].1 != u[1].1);
+        // Closed: every edge's uses pair up in opposite directions. Two closed parts that
+        // meet along an edge (limbs whose caps share welded points) stay closed, the edge
+        // taking one pair of uses per part: the closed construction emits, per edge, the
+        // net count of its light-facing uses whichever way the uses are paired, and so
+        // counts the facing surfaces a shadow ray crosses, the same as for separate parts.
+        let closed = uses.values().all(|u| u.iter().map(|x| x.1 as i32).sum::<i32>() == 0);
         let mut keys: Vec<(u32, u32)> = uses.keys().copied().collect();
         keys.sort_unstable(); // deterministic volume index order
         let mut mesh = Self {
@@ -119,6 +128,7 @@ impl CasterMesh {
             remap,
             triangles,
             planes: Vec::new(),
+            spreads: Vec::new(),
             edges: Vec::new(),
             open_edges: Vec::new(),
             open_uses: Vec::new(),
@@ -127,8 +137,11 @@ impl CasterMesh {
         for (a, b) in keys {
             let u = &uses[&(a, b)];
             if closed {
-                let (fwd, back) = if u[0].1 == 1 { (u[0].0, u[1].0) } else { (u[1].0, u[0].0) };
-                mesh.edges.push(ManifoldEdge { a, b, t0: fwd, t1: back });
+                let fwd = u.iter().filter(|x| x.1 == 1).map(|x| x.0);
+                let back = u.iter().filter(|x| x.1 == -1).map(|x| x.0);
+                for (t0, t1) in fwd.zip(back) {
+                    mesh.edges.push(ManifoldEdge { a, b, t0, t1 });
+                }
             } else {
                 let start = mesh.open_uses.len() as u32;
                 mesh.open_uses.extend_from_slice(u);
@@ -149,6 +162,19 @@ impl CasterMesh {
 
     fn update_planes(&mut self) {
         let p = &self.positions;
+        self.spreads.clear();
+        self.spreads.resize(p.len(), 0.0);
+        for t in &self.triangles {
+            let (a, b, c) = (p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]);
+            let longest = a.distance_squared(b).max(b.distance_squared(c)).max(c.distance_squared(a));
+            for &v in t {
+                let s = &mut self.spreads[v as usize];
+                *s = s.max(longest);
+            }
+        }
+        for s in &mut self.spreads {
+            *s = s.sqrt();
+        }
         self.planes = self
             .triangles
             .iter()
@@ -184,11 +210,19 @@ impl CasterMesh {
         self.positions.len()
     }
 
-    /// The volume vertex buffer: each welded position with w = 1, then again with w = 0.
+    /// The volume vertex buffer: each welded position with w = 1, then again to be extruded,
+    /// with w = minus its spread (w <= 0): the longest edge of the triangles it is on, so
+    /// that the volume shader can end each extruded vertex as soon as the rays through its
+    /// own triangles have left the scene, rather than by the mesh's longest edge.
     pub fn volume_vertices(&self) -> Vec<[f32; 4]> {
         let near = self.positions.iter().map(|p| [p.x, p.y, p.z, 1.0]);
-        let far = self.positions.iter().map(|p| [p.x, p.y, p.z, 0.0]);
+        let far = self.positions.iter().zip(&self.spreads).map(|(p, s)| [p.x, p.y, p.z, -s]);
         near.chain(far).collect()
+    }
+
+    /// Per welded vertex, the longest edge of the triangles it is on (mesh space).
+    pub fn spreads(&self) -> &[f32] {
+        &self.spreads
     }
 
     /// The longest edge of any triangle, in mesh space: every point of a triangle lies within
@@ -489,5 +523,45 @@ mod tests {
         let (p, i) = cube();
         let proxy = CasterMesh::proxy(&p, &i, 0.01);
         assert_eq!(proxy.triangles, CasterMesh::new(&p, &i).triangles);
+    }
+
+    #[test]
+    fn two_closed_parts_meeting_along_an_edge_stay_closed() {
+        // Two cubes touching along one edge (welded, that edge has four uses), as the walker's
+        // shoulder and upper arm meet along two spokes of their end caps.
+        let (p, i) = cube();
+        let mut pos = p.clone();
+        pos.extend(p.iter().map(|v| *v + Vec3::new(1.0, 1.0, 0.0)));
+        let mut idx = i.clone();
+        idx.extend(i.iter().map(|k| k + p.len() as u32));
+        let both = CasterMesh::new(&pos, &idx);
+        assert!(both.closed, "every edge's uses pair up in opposite directions");
+        let one = CasterMesh::new(&p, &i);
+        for light in [Vec4::new(0.3, 5.0, 0.2, 1.0), Vec4::new(4.0, 2.0, 6.0, 1.0), Vec4::new(-1.0, 3.0, 0.5, 0.0)] {
+            let (mut out, mut single) = (Vec::new(), Vec::new());
+            let parts = VolumeParts { caps: true, finite: false };
+            let quads = both.volume_indices(light, false, parts, &mut out);
+            let own = one.volume_indices(light, false, parts, &mut single);
+            let moved = light - Vec4::new(1.0, 1.0, 0.0, 0.0) * light.w;
+            let other = one.volume_indices(moved, false, parts, &mut Vec::new());
+            // The closed construction: each part's silhouette, not both sides of every face.
+            assert_eq!(quads, own + other, "light {light}");
+            assert!(is_closed(&merged(&both, light, &out)), "light {light}");
+            assert!(signed_volume(&finite(&both, light, &out)) > 0.0, "light {light}");
+        }
+    }
+
+    #[test]
+    fn extruded_vertices_carry_the_longest_edge_of_their_triangles() {
+        let (p, i) = cube();
+        let mut m = CasterMesh::new(&p, &i);
+        let n = m.vertex_count();
+        let v = m.volume_vertices();
+        // Every cube vertex is on a face diagonal.
+        assert!(v[..n].iter().all(|q| q[3] == 1.0));
+        assert!(v[n..].iter().all(|q| (q[3] + 2f32.sqrt()).abs() < 1e-6), "{:?}", &v[n..]);
+        // Posing updates them: stretched along x, the diagonals of the x faces stay, the others grow.
+        m.set_positions(&p.iter().map(|q| Vec3::new(q.x * 3.0, q.y, q.z)).collect::<Vec<_>>());
+        assert!(m.spreads().iter().all(|s| (s - 10f32.sqrt()).abs() < 1e-5), "{:?}", m.spreads());
     }
 }
