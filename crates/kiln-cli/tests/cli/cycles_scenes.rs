@@ -331,8 +331,9 @@ fn lamp_table_against_cycles() {
     // through its opening: a small bright secondary source that a texel's own cosine-weighted
     // rays rarely find. Unguided, p90 missed (7.0%, noise skewed low); guided bounce rays
     // (BakeOptions::guided, on by default since 2026-12-15) give 4.95% with the default seed
-    // and 5.12% with seed 2. The blocks that still miss are bias, not noise (two seeds agree
-    // there within 2% of each other, both about 11% off Cycles): a guard at 5.5%.
+    // and 5.12% with seed 2. The blocks that still miss are not noise (two seeds agree there
+    // within 2% of each other, both about 11% off Cycles) but mostly the lightmap's
+    // resolution (200 texels/m gives 4.08%): a guard at 5.5%.
     check(&dir, "LampTable-table", (TARGET_MEDIAN, 0.055, TARGET_TOTAL));
 }
 
