@@ -167,32 +167,31 @@ impl Guides {
             .into_par_iter()
             .map(|i| {
                 let (mut s, mut n) = (values[i], 1.0f32);
-                for (level, open) in self.open.iter().take(2).enumerate() {
-                    let step = 1i32 << level;
-                    for (t, &(dx, dy)) in TAPS.iter().enumerate() {
-                        if open[i] & (1 << t) != 0 {
-                            s += values[self.at_offset(i, dx * step, dy * step)];
-                            n += 1.0;
-                        }
-                    }
+                for k in self.pooled_neighbours(i) {
+                    s += values[k];
+                    n += 1.0;
                 }
                 s / n
             })
             .collect()
     }
 
-    /// Job `i`'s neighbours among those [`Guides::pool`] averages over whose normals are
-    /// within about 8 degrees of its own (so that directions about either normal are measured
-    /// from nearly the same frame), in tap order.
-    pub fn near_neighbours(&self, i: usize) -> impl Iterator<Item = usize> + '_ {
+    /// Job `i`'s neighbours that [`Guides::pool`] averages over, in tap order.
+    fn pooled_neighbours(&self, i: usize) -> impl Iterator<Item = usize> + '_ {
         self.open.iter().take(2).enumerate().flat_map(move |(level, open)| {
             let step = 1i32 << level;
             TAPS.iter()
                 .enumerate()
                 .filter(move |&(t, _)| open[i] & (1 << t) != 0)
                 .map(move |(_, &(dx, dy))| self.at_offset(i, dx * step, dy * step))
-                .filter(move |&k| self.normal[k].dot(self.normal[i]) > 0.99)
         })
+    }
+
+    /// Job `i`'s neighbours among those [`Guides::pool`] averages over whose normals are
+    /// within about 8 degrees of its own (so that directions about either normal are measured
+    /// from nearly the same frame), in tap order.
+    pub fn near_neighbours(&self, i: usize) -> impl Iterator<Item = usize> + '_ {
+        self.pooled_neighbours(i).filter(move |&k| self.normal[k].dot(self.normal[i]) > 0.99)
     }
 
     /// Filters `values` (one per job) whose luminance has variance `var` (of each estimate),

@@ -160,16 +160,10 @@ where
     let first = estimates(&sums);
     let total: f64 = first.iter().map(|e| luminance(e.mean) as f64).sum();
     let floor = (DARK_FLOOR as f64 * total / jobs.len().max(1) as f64) as f32;
-    // Every job has its bins when guided, none otherwise.
-    let learnt = guided.then(|| learn(light.into_iter().flatten().collect(), pool));
-    // Per job, the variance of one cosine-weighted ray's light that the learnt bins imply
-    // (that of the bins' means: a floor under the true one). The neighbourhood's rays found
-    // the rare bright bins the texel's own few may have missed, so it does not stop before
-    // it has looked there too (and does, guided, far more cheaply than by chance).
-    // Judged against the neighbourhood's mean, not the texel's own: a texel held by a floor
-    // under its variance and judged by its own mean would stop when its rays happened to
-    // bring much and go on when little, which biases it high.
-    let spread: Option<Vec<(f32, f32)>> = learnt.as_ref().map(|l| l.iter().map(Bins::spread).collect());
+    // Every job has its bins when guided, none otherwise; what they teach is worked out
+    // once per job, and the bins dropped.
+    let learnt: Option<Vec<Learnt>> =
+        guided.then(|| learn(light.into_iter().flatten().collect(), pool).par_iter().map(Learnt::from).collect());
     let mut current = first;
     let mut done = vec![false; jobs.len()];
     loop {
@@ -178,8 +172,11 @@ where
             let max_per_point = budget.max.div_ceil(job.points.len() as u32).max(1);
             let scale = luminance(e.mean).max(floor);
             let within = |var: f32, scale: f32| scale <= 0.0 || var.sqrt() <= budget.target * scale;
-            let settled =
-                within(e.var, scale) && spread.as_ref().is_none_or(|sp| within(sp[ji].0 / e.samples.max(1) as f32, sp[ji].1.max(floor)));
+            let settled = within(e.var, scale)
+                && learnt.as_ref().is_none_or(|l| {
+                    let (var, mean) = l[ji].spread;
+                    within(var / e.samples.max(1) as f32, mean.max(floor))
+                });
             if !done[ji] && (settled || sums[ji].per_point >= max_per_point) {
                 done[ji] = true;
                 ctx.progress.advance(1);
@@ -195,15 +192,8 @@ where
             }
             let max_per_point = budget.max.div_ceil(job.points.len() as u32).max(1);
             let more = s.per_point.min(max_per_point - s.per_point);
-            // Guided only where the light comes from a few bins: elsewhere cosine-weighted
-            // rays already sample it well, and guided ones cost more (they go where the
-            // geometry is) for no less noise.
-            let guide = learnt.as_ref().zip(spread.as_ref()).and_then(|(learnt, spread)| {
-                let (var, mean) = spread[ji];
-                let concentrated = mean > 0.0 && var.sqrt() > CONCENTRATED * mean;
-                concentrated.then(|| learnt[ji].filled().and_then(|m| Guide::new(&m))).flatten()
-            });
-            take(ctx, job, ji, stream, s, more, guide.as_ref(), None, &f);
+            let guide = learnt.as_ref().and_then(|l| l[ji].guide.as_deref());
+            take(ctx, job, ji, stream, s, more, guide, None, &f);
         });
         ctx.check_cancelled()?;
         current = estimates(&sums);
@@ -284,6 +274,32 @@ fn learn(light: Vec<Bins>, pool: Option<&Guides>) -> Vec<Bins> {
             .collect();
     }
     current
+}
+
+/// What a job's learnt bins teach its later passes.
+struct Learnt {
+    /// The variance of one cosine-weighted ray's light that the bins imply (that of the bins'
+    /// means: a floor under the true one), and their mean. The neighbourhood's rays found the
+    /// rare bright bins the texel's own few may have missed, so it does not stop before it
+    /// has looked there too (and does, guided, far more cheaply than by chance). Judged
+    /// against the neighbourhood's mean, not the texel's own: a texel held by a floor under
+    /// its variance and judged by its own mean would stop when its rays happened to bring
+    /// much and go on when little, which biases it high.
+    spread: (f32, f32),
+    /// Only where the light comes from a few bins: elsewhere cosine-weighted rays already
+    /// sample it well, and guided ones cost more (they go where the geometry is) for no less
+    /// noise. (Boxed: most texels have none.)
+    guide: Option<Box<Guide>>,
+}
+
+impl Learnt {
+    fn from(bins: &Bins) -> Learnt {
+        let spread = bins.spread();
+        let (var, mean) = spread;
+        let concentrated = mean > 0.0 && var.sqrt() > CONCENTRATED * mean;
+        let guide = concentrated.then(|| bins.filled().and_then(|m| Guide::new(&m)).map(Box::new)).flatten();
+        Learnt { spread, guide }
+    }
 }
 
 /// Samples `more` further directions at each of the job's points: cosine-weighted, or drawn
