@@ -225,17 +225,6 @@ impl CasterMesh {
         &self.spreads
     }
 
-    /// The longest edge of any triangle, in mesh space: every point of a triangle lies within
-    /// it of each of the triangle's vertices (the volume shader's `u_spread`).
-    pub fn longest_edge(&self) -> f32 {
-        let p = |i: u32| self.positions[i as usize];
-        let longest = |t: &[u32; 3]| {
-            let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
-            a.distance_squared(b).max(b.distance_squared(c)).max(c.distance_squared(a))
-        };
-        self.triangles.iter().map(longest).fold(0.0f32, f32::max).sqrt()
-    }
-
     /// Appends the volume's triangles for `light` (mesh space: xyz position and w = 1, or
     /// the direction towards a directional light and w = 0) to `out`. `mirrored` is set when
     /// the mesh's transform flips orientation (negative determinant). Returns the number of
