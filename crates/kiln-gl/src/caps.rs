@@ -24,6 +24,7 @@ const OPTIONAL_WITH_FALLBACK: &[&str] = &[
     "GL_OES_texture_npot",
     "GL_ARB_texture_non_power_of_two",
     "GL_OES_texture_half_float",
+    "GL_OES_texture_half_float_linear",
     "GL_EXT_color_buffer_half_float",
 ];
 
@@ -157,6 +158,12 @@ impl Capabilities {
         self.has("GL_OES_texture_half_float") && self.has("GL_EXT_color_buffer_half_float")
     }
 
+    /// RGBA16F textures that filter linearly (OES_texture_half_float + its `_linear`): light
+    /// maps then filter in linear light, exactly, instead of as RGBM bytes.
+    pub fn half_float_linear_textures(&self) -> bool {
+        self.has("GL_OES_texture_half_float") && self.has("GL_OES_texture_half_float_linear")
+    }
+
     /// A human-readable report, one fact per line.
     pub fn report(&self) -> String {
         format!(
@@ -164,7 +171,7 @@ impl Capabilities {
              MAX_VERTEX_UNIFORM_VECTORS: {}\nMAX_FRAGMENT_UNIFORM_VECTORS: {}\nMAX_VERTEX_ATTRIBS: {}\n\
              MAX_TEXTURE_IMAGE_UNITS: {}\nMAX_VARYING_VECTORS: {}\nMAX_TEXTURE_SIZE: {}\n\
              MAX_RENDERBUFFER_SIZE: {}\nMAX_VIEWPORT_DIMS: {}x{}\nGLES2 minimums forced: {}\nOES_element_index_uint: {}\nNPOT (full): {}\nOES_packed_depth_stencil: {}\n\
-             half-float render targets: {}\nextensions ({}): {}",
+             half-float render targets: {}\nhalf-float filtered textures: {}\nextensions ({}): {}",
             self.version,
             self.renderer,
             self.vendor,
@@ -183,6 +190,7 @@ impl Capabilities {
             self.full_npot(),
             self.packed_depth_stencil(),
             self.half_float_target(),
+            self.half_float_linear_textures(),
             self.extensions.len(),
             self.extensions.iter().cloned().collect::<Vec<_>>().join(" ")
         )

@@ -8,7 +8,7 @@ use glow::HasContext;
 /// DEPTH24_STENCIL8_OES (OES_packed_depth_stencil); same value as ES3's DEPTH24_STENCIL8.
 const DEPTH24_STENCIL8_OES: u32 = 0x88F0;
 /// HALF_FLOAT_OES (OES_texture_half_float); ES3's HALF_FLOAT has another value.
-const HALF_FLOAT_OES: u32 = 0x8D61;
+pub(crate) const HALF_FLOAT_OES: u32 = 0x8D61;
 
 /// What a render target's colour buffer holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

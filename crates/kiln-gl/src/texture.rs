@@ -179,6 +179,45 @@ impl Texture2D {
         }
     }
 
+    /// Uploads RGBA half floats (`f16` bit patterns, four per texel, row 0 first as
+    /// [`Self::new_rgba8`]), type HALF_FLOAT_OES; the caller checked
+    /// [`crate::Capabilities::half_float_linear_textures`] before asking for linear filtering.
+    pub fn new_rgba16f(gl: &Gl, width: u32, height: u32, halves: &[u16], sampler: SamplerState) -> Result<Self, GlError> {
+        if halves.len() != (width * height * 4) as usize {
+            return Err(GlError::Object(format!("texture data is {} halves, expected {}", halves.len(), width * height * 4)));
+        }
+        let bytes: Vec<u8> = halves.iter().flat_map(|h| h.to_ne_bytes()).collect();
+        // SAFETY: the texture is created by this context and bound before it is filled;
+        // `bytes` holds exactly width * height * 8 bytes (checked above), which at
+        // UNPACK_ALIGNMENT 1 is what RGBA of 16-bit components reads, and GL copies it before
+        // returning.
+        unsafe {
+            let raw = gl.create_texture().map_err(GlError::Object)?;
+            gl.bind_texture(glow::TEXTURE_2D, Some(raw));
+            gl.pixel_store_i32(glow::UNPACK_ALIGNMENT, 1);
+            gl.tex_image_2d(
+                glow::TEXTURE_2D,
+                0,
+                glow::RGBA as i32,
+                width as i32,
+                height as i32,
+                0,
+                glow::RGBA,
+                crate::target::HALF_FLOAT_OES,
+                glow::PixelUnpackData::Slice(Some(&bytes)),
+            );
+            gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_MIN_FILTER, gl_min(strip_mipmaps(sampler.min)));
+            gl.tex_parameter_i32(
+                glow::TEXTURE_2D,
+                glow::TEXTURE_MAG_FILTER,
+                if sampler.mag_linear { glow::LINEAR } else { glow::NEAREST } as i32,
+            );
+            gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_WRAP_S, gl_wrap(sampler.wrap_s));
+            gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_WRAP_T, gl_wrap(sampler.wrap_t));
+            Ok(Self { gl: gl.clone(), raw, width, height })
+        }
+    }
+
     /// An RGBA texture of component type `ty` (e.g. HALF_FLOAT_OES) with no contents, for
     /// render targets.
     pub fn new_empty(gl: &Gl, width: u32, height: u32, ty: u32, sampler: SamplerState) -> Result<Self, GlError> {

@@ -143,8 +143,8 @@ fn texture_json(scene: &Scene, index: usize) -> anyhow::Result<Value> {
     Ok(json!({"png": png(w, h, &pixels)?, "width": w, "height": h, "sampler": sampler_json(plan.sampler, plan.mipmaps)}))
 }
 
-/// A prebaked texture of the file, re-encoded to the one RGBM range kiln-render uploads
-/// every layer and world map in.
+/// A prebaked texture of the file, re-encoded as kiln-render uploads every layer and world
+/// map: in the cubed RGBM form, at one range.
 fn prebaked_json(scene: &Scene, t: PrebakedTexture, range: f32) -> anyhow::Result<Value> {
     let b = scene.baked.as_ref().expect("checked");
     let (image, own) = match t {
@@ -167,12 +167,8 @@ fn prebaked_json(scene: &Scene, t: PrebakedTexture, range: f32) -> anyhow::Resul
         PrebakedTexture::Total(_) => unreachable!("Textures::prebaked encodes the summed pages"),
     };
     let img = &scene.images[image];
-    let bytes: Vec<u8> = if own == range {
-        img.rgba8.clone()
-    } else {
-        let decode = |px: &[u8]| kiln_scene::rgbm::decode([px[0], px[1], px[2], px[3]], own);
-        img.rgba8.chunks_exact(4).flat_map(|px| kiln_scene::rgbm::encode(decode(px), range)).collect()
-    };
+    // In the cubed form at the page's one range, as kiln-render uploads it.
+    let bytes = kiln_scene::rgbm::recode_cubed(&img.rgba8, own, range);
     let clamped = json!({"min": 0x2601, "mag": 0x2601, "wrapS": 0x812F, "wrapT": 0x812F, "mipmaps": false});
     Ok(json!({"png": png(img.width, img.height, &bytes)?, "width": img.width, "height": img.height, "sampler": clamped}))
 }
@@ -409,7 +405,7 @@ impl Textures<'_> {
                 let b = scene.baked.as_ref().expect("checked");
                 let (sums, range) = self.totals()?;
                 let (w, h) = b.page_sizes[page];
-                let bytes: Vec<u8> = sums[page].iter().flat_map(|v| kiln_scene::rgbm::encode(v.to_array(), *range)).collect();
+                let bytes: Vec<u8> = sums[page].iter().flat_map(|v| kiln_scene::rgbm::encode_cubed(v.to_array(), *range)).collect();
                 let clamped = json!({"min": 0x2601, "mag": 0x2601, "wrapS": 0x812F, "wrapT": 0x812F, "mipmaps": false});
                 json!({"png": png(w, h, &bytes)?, "width": w, "height": h, "sampler": clamped})
             }

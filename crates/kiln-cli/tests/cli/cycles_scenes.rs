@@ -330,11 +330,11 @@ fn lamp_table_against_cycles() {
     // The floor in the table's shadow is lit in part by the inside of the lamp shade, seen
     // through its opening: a small bright secondary source that a texel's own cosine-weighted
     // rays rarely find. Unguided, p90 missed (7.0%, noise skewed low); guided bounce rays
-    // (BakeOptions::guided, on by default since 2026-12-15) give 4.95% with the default seed
-    // and 5.12% with seed 2. The blocks that still miss are not noise (two seeds agree there
-    // within 2% of each other, both about 11% off Cycles) but mostly the lightmap's
-    // resolution (200 texels/m gives 4.08%): a guard at 5.5%.
-    check(&dir, "LampTable-table", (TARGET_MEDIAN, 0.055, TARGET_TOTAL));
+    // (BakeOptions::guided, on by default since 2026-12-15) gave 4.95%, and with the renderer
+    // filtering light maps in linear light (not RGBM bytes) 4.45% with the default seed and
+    // 4.57% with seed 2. What still misses is mostly the lightmap's resolution (200 texels/m
+    // gave 4.08% before the filtering fix).
+    check(&dir, "LampTable-table", TARGETS);
 }
 
 #[test]

@@ -68,41 +68,31 @@ fn baked_yard(dir: &Path) -> PathBuf {
     out
 }
 
-/// Bilinear filtering of RGBA8 as the GPU does it (on the stored bytes), then the RGBM decode.
-fn sample_rgbm(img: &kiln_scene::Image, range: f32, uv: Vec2) -> Vec3 {
-    let (w, h) = (img.width as f32, img.height as f32);
-    let (fx, fy) = ((uv.x * w - 0.5).clamp(0.0, w - 1.0), (uv.y * h - 0.5).clamp(0.0, h - 1.0));
+/// The exact lookup a filtered lightmap stands for: the bilinear interpolation of the four
+/// nearest texels' decoded E/pi (clamped at the page's edges).
+fn sample_decoded(texels: &[Vec3], (w, h): (u32, u32), uv: Vec2) -> Vec3 {
+    let (fw, fh) = (w as f32, h as f32);
+    let (fx, fy) = ((uv.x * fw - 0.5).clamp(0.0, fw - 1.0), (uv.y * fh - 0.5).clamp(0.0, fh - 1.0));
     let (x0, y0) = (fx.floor() as u32, fy.floor() as u32);
-    let (x1, y1) = ((x0 + 1).min(img.width - 1), (y0 + 1).min(img.height - 1));
+    let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
     let (tx, ty) = (fx - x0 as f32, fy - y0 as f32);
-    let px = |x, y| {
-        let p = img.pixel(x, y);
-        glam::Vec4::new(p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32) / 255.0
-    };
-    let t = (px(x0, y0) * (1.0 - tx) + px(x1, y0) * tx) * (1.0 - ty) + (px(x0, y1) * (1.0 - tx) + px(x1, y1) * tx) * ty;
-    t.truncate() * t.w * range
+    let at = |x: u32, y: u32| texels[(y * w + x) as usize];
+    (at(x0, y0) * (1.0 - tx) + at(x1, y0) * tx) * (1.0 - ty) + (at(x0, y1) * (1.0 - tx) + at(x1, y1) * tx) * ty
 }
 
-/// The CPU's answer per pixel: the static surface's lightmapped light for the given layers
-/// (all of them: the summed page).
-fn expected(scene: &kiln_scene::Scene, cam: &OracleCamera, layers: &[bool]) -> (Vec<Option<f32>>, Vec<bool>) {
+/// A layer's page decoded to E/pi.
+fn decoded_page(scene: &kiln_scene::Scene, image: usize, range: f32) -> Vec<Vec3> {
+    let img = &scene.images[image];
+    img.rgba8.chunks_exact(4).map(|px| Vec3::from(kiln_scene::rgbm::decode([px[0], px[1], px[2], px[3]], range))).collect()
+}
+
+/// Per pixel of the camera, the lightmapped static surface's page and lightmap UV there.
+fn page_uvs(scene: &kiln_scene::Scene, cam: &OracleCamera) -> (Vec<Option<(usize, Vec2)>>, Vec<bool>) {
     let baked = scene.baked.as_ref().expect("a baked file");
     let rays = RayScene::new(scene);
     let image = cast_camera(&rays, cam);
     let edges = dilate(&image.edge_mask(), W, H, 2);
-    // A frame that wants every layer reads them summed into one page, RGBM at the totals'
-    // range, as kiln-render uploads it (one fetch instead of one per layer).
-    let totals = layers.iter().all(|on| *on).then(|| {
-        let (sums, range) = kiln_render::lightmap_totals(scene, baked).unwrap();
-        let page = |(sum, &(width, height)): (&Vec<Vec3>, &(u32, u32))| kiln_scene::Image {
-            name: "total".into(),
-            width,
-            height,
-            rgba8: sum.iter().flat_map(|v| kiln_scene::rgbm::encode(v.to_array(), range)).collect(),
-        };
-        (sums.iter().zip(&baked.page_sizes).map(page).collect::<Vec<_>>(), range)
-    });
-    let values = image
+    let uvs = image
         .hits
         .iter()
         .map(|h| {
@@ -115,18 +105,35 @@ fn expected(scene: &kiln_scene::Scene, cam: &OracleCamera, layers: &[bool]) -> (
             let b = h.barycentric;
             let uv = uv1[idx[0] as usize] * b.x + uv1[idx[1] as usize] * b.y + uv1[idx[2] as usize] * b.z;
             let so = inst.scale_offset;
-            let page_uv = uv * Vec2::new(so.x, so.y) + Vec2::new(so.z, so.w);
-            let mut e = Vec3::ZERO;
-            match &totals {
-                Some((pages, range)) => e = sample_rgbm(&pages[inst.page], *range, page_uv),
-                None => {
-                    for (layer, on) in baked.layers.iter().zip(layers) {
-                        if *on {
-                            e += sample_rgbm(&scene.images[layer.pages[inst.page]], layer.range, page_uv);
-                        }
+            Some((inst.page, uv * Vec2::new(so.x, so.y) + Vec2::new(so.z, so.w)))
+        })
+        .collect();
+    (uvs, edges)
+}
+
+/// The CPU's answer per pixel: the static surface's lightmapped light for the given layers,
+/// looked up exactly (decoded, then interpolated).
+fn expected(scene: &kiln_scene::Scene, cam: &OracleCamera, layers: &[bool]) -> (Vec<Option<f32>>, Vec<bool>) {
+    let baked = scene.baked.as_ref().expect("a baked file");
+    let (uvs, edges) = page_uvs(scene, cam);
+    let pages: Vec<Vec<Vec3>> = (0..baked.page_sizes.len())
+        .map(|p| {
+            let mut sum = vec![Vec3::ZERO; (baked.page_sizes[p].0 * baked.page_sizes[p].1) as usize];
+            for (layer, on) in baked.layers.iter().zip(layers) {
+                if *on {
+                    for (s, v) in sum.iter_mut().zip(decoded_page(scene, layer.pages[p], layer.range)) {
+                        *s += v;
                     }
                 }
             }
+            sum
+        })
+        .collect();
+    let values = uvs
+        .iter()
+        .map(|at| {
+            let (page, uv) = (*at)?;
+            let e = sample_decoded(&pages[page], baked.page_sizes[page], uv);
             Some(srgb(ALBEDO * e.x) * 255.0)
         })
         .collect();
@@ -203,6 +210,80 @@ fn static_surfaces_show_albedo_times_the_decoded_lightmap() {
             eprintln!("[{config}, shadows {shadows}] {n} pixels, {:.2}% within {tolerance}/255, worst {worst:.2}/255", frac * 100.0);
             assert!(frac >= 0.99, "[{config}, shadows {shadows}] only {:.2}% of pixels within {tolerance}/255", frac * 100.0);
         }
+    }
+}
+
+/// Dim light far below its layer's range (a shadowed wall beside sunlight: 0.3% to 3% of
+/// it), a little noisy as a bake leaves it, seen through the lightmap view against the decoded
+/// texels interpolated. Filtering the file's RGBM bytes and decoding afterwards draws thin
+/// contour lines where neighbouring texels' multipliers differ (p99 2.8%, max 4.6% here on
+/// llvmpipe). kiln uploads half floats where they filter (p99 0.45%) and otherwise the cubed
+/// RGBM form (p99 1.9%, max 2.8%, with llvmpipe's 8-bit filtering); the second runs with the
+/// half-float filtering extension hidden (and half-float accumulation kept, so that the
+/// comparison sees the light map, not an RGBA8 target's steps).
+#[test]
+fn dim_light_far_below_the_range_filters_without_contour_lines() {
+    const RANGE: f32 = 2000.0;
+    let dir = scratch("prebaked-dim");
+    let mut scene = kiln_scene::load(&baked_yard(&dir), &Default::default()).unwrap();
+    let mut baked = scene.baked.take().unwrap();
+    baked.rgbm_range = RANGE;
+    let mut pages = Vec::new();
+    for (l, layer) in baked.layers.iter_mut().enumerate() {
+        layer.range = RANGE;
+        for (p, &image) in layer.pages.iter().enumerate() {
+            let (w, h) = baked.page_sizes[p];
+            // A gradient over a decade along x, with 1% of hashed noise (so multipliers of
+            // neighbours differ as in a bake) on the first layer; the others black.
+            let texels: Vec<Vec3> = (0..w * h)
+                .map(|i| {
+                    let (x, y) = (i % w, i / w);
+                    let noise = ((x.wrapping_mul(73_856_093) ^ y.wrapping_mul(19_349_663)) % 1000) as f32 / 1000.0 - 0.5;
+                    let f = 0.003 * 10f32.powf(x as f32 / w as f32) * (1.0 + 0.3 * y as f32 / h as f32) * (1.0 + 0.02 * noise);
+                    if l == 0 {
+                        Vec3::new(1.0, 0.85, 0.7) * f * RANGE
+                    } else {
+                        Vec3::ZERO
+                    }
+                })
+                .collect();
+            scene.images[image].rgba8 = texels.iter().flat_map(|v| kiln_scene::rgbm::encode(v.to_array(), RANGE)).collect();
+            if l == 0 {
+                pages.push(decoded_page(&scene, image, RANGE));
+            }
+        }
+    }
+    let sizes = baked.page_sizes.clone();
+    scene.baked = Some(baked);
+    let cam = camera();
+    let (uvs, edges) = page_uvs(&scene, &cam);
+    let ctx = kiln_gl::HeadlessContext::new().expect("a headless GLES2 context");
+    let camera = kiln_scene::Camera::look_at(cam.eye, cam.target, cam.up, kiln_scene::Projection::Perspective { fov_y: cam.fov_y, near: cam.near }).unwrap();
+    let queried = kiln_gl::Capabilities::query(ctx.gl(), false);
+    assert!(queried.half_float_linear_textures() && queried.half_float_target(), "llvmpipe filters and renders half floats");
+    let mut bytes_only = queried.clone();
+    bytes_only.extensions.remove("GL_OES_texture_half_float_linear");
+    for (what, caps, p99, max) in [("half floats", queried, 0.75, 1.0), ("cubed RGBM", bytes_only, 2.2, 3.5)] {
+        let mut renderer = kiln_render::Renderer::new(ctx.gl().clone(), caps);
+        let gpu = renderer.upload(&scene).unwrap();
+        let mut frame = kiln_render::FrameSettings::new(W, H, camera);
+        frame.view = kiln_render::View::Lightmap;
+        let image = renderer.render_linear(&scene, &gpu, &frame).unwrap();
+        let mut errors: Vec<f32> = uvs
+            .iter()
+            .zip(&edges)
+            .zip(&image.pixels)
+            .filter_map(|((at, edge), px)| {
+                let (page, uv) = (*at)?;
+                let want = sample_decoded(&pages[page], sizes[page], uv).x;
+                (!edge).then(|| (px[0] / want - 1.0).abs())
+            })
+            .collect();
+        assert!(errors.len() > 6000, "only {} pixels compared", errors.len());
+        errors.sort_by(f32::total_cmp);
+        let at = |q: f64| errors[((errors.len() - 1) as f64 * q) as usize] * 100.0;
+        eprintln!("[{what}] {} pixels: relative error median {:.3}%, p99 {:.3}%, max {:.3}%", errors.len(), at(0.5), at(0.99), at(1.0));
+        assert!(at(0.99) < p99 && at(1.0) < max, "[{what}] relative error p99 {:.3}%, max {:.3}%", at(0.99), at(1.0));
     }
 }
 

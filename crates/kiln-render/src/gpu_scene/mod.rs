@@ -75,8 +75,12 @@ pub struct GpuLightmaps {
     pub light_world_maps: HashMap<usize, Texture2D>,
 }
 
-/// An RGBM texture at `range` from E/π texels, halved (box filter, in linear light) until it
-/// fits the GPU's texture limit; a page too large for it would come out black.
+/// A texture of E/π texels at `range` that the GPU filters as linear light, halved (box
+/// filter, in linear light) until it fits the GPU's texture limit (a page too large for it
+/// would come out black). Where half floats filter (OES_texture_half_float_linear), RGBA16F
+/// of E/π / `range` with alpha 1; otherwise RGBA8 in the cubed RGBM form, whose bytes filter
+/// without the plain form's contour lines in dim light ([`kiln_scene::rgbm::encode_cubed`]).
+/// The shaders decode both alike: `rgb * a³ * range`.
 fn rgbm_texture(
     gl: &Gl,
     caps: &Capabilities,
@@ -95,7 +99,18 @@ fn rgbm_texture(
         let (sw, sh) = size;
         warnings.push(format!("{what} is {sw}x{sh} texels, more than this GPU's texture limit of {max}: scaled to {w}x{h} (bake with --max-page {max} to keep every texel)"));
     }
-    let bytes: Vec<u8> = texels.iter().flat_map(|v| kiln_scene::rgbm::encode(v.to_array(), range)).collect();
+    if caps.half_float_linear_textures() {
+        let one = half::f16::ONE.to_bits();
+        let halves: Vec<u16> = texels
+            .iter()
+            .flat_map(|v| {
+                let c = (*v / range).clamp(glam::Vec3::ZERO, glam::Vec3::ONE).to_array().map(|x| half::f16::from_f32(x).to_bits());
+                [c[0], c[1], c[2], one]
+            })
+            .collect();
+        return Texture2D::new_rgba16f(gl, w, h, &halves, SamplerState::CLAMPED_LINEAR).map_err(|e| e.to_string());
+    }
+    let bytes: Vec<u8> = texels.iter().flat_map(|v| kiln_scene::rgbm::encode_cubed(v.to_array(), range)).collect();
     Texture2D::new_rgba8(gl, w, h, Some(&bytes), SamplerState::CLAMPED_LINEAR, false).map_err(|e| e.to_string())
 }
 
@@ -160,16 +175,10 @@ fn upload_lightmaps(gl: &Gl, caps: &Capabilities, scene: &Scene, warnings: &mut 
         total.push(rgbm_texture(gl, caps, &what, sum, b.page_sizes[p], total_range, warnings)?);
     }
     // Layers and maps each have their own RGBM range (docs/FORMAT.md); the shaders take one,
-    // so those of another range are re-encoded to the largest.
+    // so every page is re-encoded at the largest (in the cubed form, as the totals).
     let range = lightmap_range(b);
-    let max = caps.max_texture_size;
     let mut texture = |image: usize, own_range: f32| {
         let img = &scene.images[image];
-        if own_range == range && img.width <= max && img.height <= max {
-            // As the file has it: no re-encoding, so no rounding.
-            return Texture2D::new_rgba8(gl, img.width, img.height, Some(&img.rgba8), SamplerState::CLAMPED_LINEAR, false)
-                .map_err(|e| e.to_string());
-        }
         rgbm_texture(gl, caps, &img.name, decode_page(img, own_range), (img.width, img.height), range, warnings)
     };
     let world_map = match b.world_maps.iter().find(|m| m.light.is_none()) {

@@ -1,7 +1,9 @@
 // Base pass fragment shader: texture load, alpha test (MASK), the chosen view, fog.
 uniform sampler2D u_baseColorTexture;
 #if PREBAKED > 0
-// RGBM: E/pi = rgb * a * range (docs/FORMAT.md).
+// Light maps as kiln uploads them (gpu_scene::rgbm_texture): RGBM in the cubed form, or half
+// floats with alpha 1; E/pi = rgb * a^3 * range either way, range first so that mediump
+// keeps dim texels.
 uniform sampler2D u_lightmap;
 uniform float u_lightmapRange;
 varying vec2 v_lightmapUV;
@@ -12,7 +14,7 @@ varying float v_directionFactor;
 
 vec3 rgbm(sampler2D map) {
     vec4 t = texture2D(map, v_lightmapUV);
-    return t.rgb * (t.a * u_lightmapRange);
+    return t.rgb * (t.a * u_lightmapRange * t.a * t.a);
 }
 
 // Mixed lights' layers added in the base pass (each light's pass then subtracts its layer
