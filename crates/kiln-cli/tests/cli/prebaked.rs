@@ -225,7 +225,7 @@ fn static_surfaces_show_albedo_times_the_decoded_lightmap() {
 fn dim_light_far_below_the_range_filters_without_contour_lines() {
     const RANGE: f32 = 2000.0;
     let dir = scratch("prebaked-dim");
-    let mut scene = kiln_scene::load(&baked_yard(&dir), &Default::default()).unwrap();
+    let mut scene = kiln_scene::load(baked_yard(&dir), &Default::default()).unwrap();
     let mut baked = scene.baked.take().unwrap();
     baked.rgbm_range = RANGE;
     let mut pages = Vec::new();
@@ -258,7 +258,9 @@ fn dim_light_far_below_the_range_filters_without_contour_lines() {
     let cam = camera();
     let (uvs, edges) = page_uvs(&scene, &cam);
     let ctx = kiln_gl::HeadlessContext::new().expect("a headless GLES2 context");
-    let camera = kiln_scene::Camera::look_at(cam.eye, cam.target, cam.up, kiln_scene::Projection::Perspective { fov_y: cam.fov_y, near: cam.near }).unwrap();
+    let camera =
+        kiln_scene::Camera::look_at(cam.eye, cam.target, cam.up, kiln_scene::Projection::Perspective { fov_y: cam.fov_y, near: cam.near })
+            .unwrap();
     let queried = kiln_gl::Capabilities::query(ctx.gl(), false);
     assert!(queried.half_float_linear_textures() && queried.half_float_target(), "llvmpipe filters and renders half floats");
     let mut bytes_only = queried.clone();
