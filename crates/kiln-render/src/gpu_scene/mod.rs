@@ -78,7 +78,8 @@ pub struct GpuLightmaps {
 /// A texture of E/π texels at `range` that the GPU filters as linear light, halved (box
 /// filter, in linear light) until it fits the GPU's texture limit (a page too large for it
 /// would come out black). Where half floats filter (OES_texture_half_float_linear), RGBA16F
-/// of E/π / `range` with alpha 1; otherwise RGBA8 in the cubed RGBM form, whose bytes filter
+/// of E/π / `range` with alpha 1 (11 bits down to 6e-5 of the range, below which the file's
+/// RGBM already errs by more than 4%); otherwise RGBA8 in the cubed RGBM form, whose bytes filter
 /// without the plain form's contour lines in dim light ([`kiln_scene::rgbm::encode_cubed`]).
 /// The shaders decode both alike: `rgb * a³ * range`.
 fn rgbm_texture(
