@@ -145,9 +145,34 @@ impl Texture2D {
                 return Err(GlError::Object(format!("texture data is {} bytes, expected {}", p.len(), width * height * 4)));
             }
         }
+        Self::upload(gl, width, height, glow::UNSIGNED_BYTE, pixels, sampler, mipmaps)
+    }
+
+    /// Uploads RGBA half floats (`f16` bit patterns, four per texel, row 0 first as
+    /// [`Self::new_rgba8`]), type HALF_FLOAT_OES; the caller checked
+    /// [`crate::Capabilities::half_float_linear_textures`] before asking for linear filtering.
+    pub fn new_rgba16f(gl: &Gl, width: u32, height: u32, halves: &[u16], sampler: SamplerState) -> Result<Self, GlError> {
+        if halves.len() != (width * height * 4) as usize {
+            return Err(GlError::Object(format!("texture data is {} halves, expected {}", halves.len(), width * height * 4)));
+        }
+        let bytes: Vec<u8> = halves.iter().flat_map(|h| h.to_ne_bytes()).collect();
+        Self::upload(gl, width, height, crate::target::HALF_FLOAT_OES, Some(&bytes), sampler, false)
+    }
+
+    /// An RGBA texture of component type `ty` from `data`, already checked to hold exactly
+    /// `width * height` texels of it (or none), with `sampler`'s state.
+    fn upload(
+        gl: &Gl,
+        width: u32,
+        height: u32,
+        ty: u32,
+        data: Option<&[u8]>,
+        sampler: SamplerState,
+        mipmaps: bool,
+    ) -> Result<Self, GlError> {
         // SAFETY: the texture is created by this context and bound before it is filled;
-        // `pixels`, when given, was checked above to hold exactly width * height * 4 bytes at
-        // UNPACK_ALIGNMENT 1, and outlives the call (GL copies it before returning).
+        // `data`, when given, holds exactly width * height texels of type `ty` (the callers
+        // check) at UNPACK_ALIGNMENT 1, and outlives the call (GL copies it before returning).
         unsafe {
             let raw = gl.create_texture().map_err(GlError::Object)?;
             gl.bind_texture(glow::TEXTURE_2D, Some(raw));
@@ -160,8 +185,8 @@ impl Texture2D {
                 height as i32,
                 0,
                 glow::RGBA,
-                glow::UNSIGNED_BYTE,
-                glow::PixelUnpackData::Slice(pixels),
+                ty,
+                glow::PixelUnpackData::Slice(data),
             );
             let min = if mipmaps { sampler.min } else { strip_mipmaps(sampler.min) };
             gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_MIN_FILTER, gl_min(min));
@@ -175,45 +200,6 @@ impl Texture2D {
             if mipmaps {
                 gl.generate_mipmap(glow::TEXTURE_2D);
             }
-            Ok(Self { gl: gl.clone(), raw, width, height })
-        }
-    }
-
-    /// Uploads RGBA half floats (`f16` bit patterns, four per texel, row 0 first as
-    /// [`Self::new_rgba8`]), type HALF_FLOAT_OES; the caller checked
-    /// [`crate::Capabilities::half_float_linear_textures`] before asking for linear filtering.
-    pub fn new_rgba16f(gl: &Gl, width: u32, height: u32, halves: &[u16], sampler: SamplerState) -> Result<Self, GlError> {
-        if halves.len() != (width * height * 4) as usize {
-            return Err(GlError::Object(format!("texture data is {} halves, expected {}", halves.len(), width * height * 4)));
-        }
-        let bytes: Vec<u8> = halves.iter().flat_map(|h| h.to_ne_bytes()).collect();
-        // SAFETY: the texture is created by this context and bound before it is filled;
-        // `bytes` holds exactly width * height * 8 bytes (checked above), which at
-        // UNPACK_ALIGNMENT 1 is what RGBA of 16-bit components reads, and GL copies it before
-        // returning.
-        unsafe {
-            let raw = gl.create_texture().map_err(GlError::Object)?;
-            gl.bind_texture(glow::TEXTURE_2D, Some(raw));
-            gl.pixel_store_i32(glow::UNPACK_ALIGNMENT, 1);
-            gl.tex_image_2d(
-                glow::TEXTURE_2D,
-                0,
-                glow::RGBA as i32,
-                width as i32,
-                height as i32,
-                0,
-                glow::RGBA,
-                crate::target::HALF_FLOAT_OES,
-                glow::PixelUnpackData::Slice(Some(&bytes)),
-            );
-            gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_MIN_FILTER, gl_min(strip_mipmaps(sampler.min)));
-            gl.tex_parameter_i32(
-                glow::TEXTURE_2D,
-                glow::TEXTURE_MAG_FILTER,
-                if sampler.mag_linear { glow::LINEAR } else { glow::NEAREST } as i32,
-            );
-            gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_WRAP_S, gl_wrap(sampler.wrap_s));
-            gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_WRAP_T, gl_wrap(sampler.wrap_t));
             Ok(Self { gl: gl.clone(), raw, width, height })
         }
     }
