@@ -207,29 +207,11 @@ impl Texture2D {
     /// An RGBA texture of component type `ty` (e.g. HALF_FLOAT_OES) with no contents, for
     /// render targets.
     pub fn new_empty(gl: &Gl, width: u32, height: u32, ty: u32, sampler: SamplerState) -> Result<Self, GlError> {
-        // SAFETY: the texture is created by this context and bound before its storage is
-        // allocated; no client memory is read (the data pointer is null).
-        unsafe {
-            let raw = gl.create_texture().map_err(GlError::Object)?;
-            gl.bind_texture(glow::TEXTURE_2D, Some(raw));
-            gl.tex_image_2d(
-                glow::TEXTURE_2D,
-                0,
-                glow::RGBA as i32,
-                width as i32,
-                height as i32,
-                0,
-                glow::RGBA,
-                ty,
-                glow::PixelUnpackData::Slice(None),
-            );
-            let filter = if sampler.mag_linear { glow::LINEAR } else { glow::NEAREST } as i32;
-            gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_MIN_FILTER, filter);
-            gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_MAG_FILTER, filter);
-            gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_WRAP_S, glow::CLAMP_TO_EDGE as i32);
-            gl.tex_parameter_i32(glow::TEXTURE_2D, glow::TEXTURE_WRAP_T, glow::CLAMP_TO_EDGE as i32);
-            Ok(Self { gl: gl.clone(), raw, width, height })
-        }
+        // Render targets are read texel for texel or filtered at one level, never repeated:
+        // the minification filter follows the magnification one, and both wraps clamp.
+        let min = if sampler.mag_linear { MinFilter::Linear } else { MinFilter::Nearest };
+        let target = SamplerState { min, wrap_s: WrapMode::ClampToEdge, wrap_t: WrapMode::ClampToEdge, ..sampler };
+        Self::upload(gl, width, height, ty, None, target, false)
     }
 
     /// Binds to texture unit `unit`.
