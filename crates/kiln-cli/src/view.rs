@@ -215,11 +215,12 @@ impl Viewer {
         if skip {
             frame.view = View::Final;
         }
-        if frame.view.shows_picture() {
+        if frame.view.shows_light() {
             let x = &mut self.exposure;
             let due = x.last_meter.is_none_or(|t| started.duration_since(t).as_secs_f32() >= METER_INTERVAL_SECONDS);
             if !x.locked && due {
-                x.target = gpu.renderer.auto_exposure(&self.scene, &gpu.scene_gpu, &frame)?.unwrap_or(x.target);
+                let metered = crate::render::metered_frame(&frame);
+                x.target = gpu.renderer.auto_exposure(&self.scene, &gpu.scene_gpu, &metered)?.unwrap_or(x.target);
                 x.last_meter = Some(started);
             }
             // The first frame starts where `kiln render` would; later ones adapt.
@@ -231,7 +232,9 @@ impl Viewer {
             };
             x.ev = Some(ev);
             frame.exposure_ev = ev;
-            frame.tone_map = x.tone_map;
+            if frame.view.shows_picture() {
+                frame.tone_map = x.tone_map;
+            }
         }
         self.last_frame = started;
         gpu.renderer.render_frame(&self.scene, &gpu.scene_gpu, &frame)?;

@@ -63,6 +63,12 @@ impl View {
         matches!(self, View::Final | View::ShadowVolumes)
     }
 
+    /// Views that show light, the picture's or linear: an automatic exposure applies to them
+    /// (the final view's, so a lightmap or one light's view compares with the picture).
+    pub fn shows_light(self) -> bool {
+        self.shows_picture() || matches!(self, View::Lightmap | View::Light)
+    }
+
     /// Views that read the stencil buffer whatever the shadow setting.
     pub fn needs_stencil(self) -> bool {
         matches!(self, View::ShadowMask | View::Stencil)
