@@ -342,6 +342,70 @@ fn the_foot_of_a_wall_darkens_as_the_closed_form_says_without_a_line() {
     assert!(mean.abs() < 0.03 && worst < 0.08, "a line along the wall's foot as the renderer reads it: mean {mean}, worst {worst}");
 }
 
+/// Two walls modelled as boxes, as Blender scenes have them: the end of wall B is pressed
+/// against wall A's face, so its texels see only the inside of A. Along the corner line the
+/// depth test cannot tell B's end from the faces that meet there, and a rasteriser shows it
+/// in dots: it must hold the corner's light, not black.
+#[test]
+fn a_wall_end_pressed_against_another_wall_holds_the_corner_light() {
+    let mut b = SceneBuilder::default();
+    let white = b.material("white", Vec4::new(0.8, 0.8, 0.8, 1.0));
+    let slab = |b: &mut SceneBuilder, name: &str, lo: Vec3, hi: Vec3| {
+        let m = b.mesh(name, vec![box_primitive((hi - lo) * 0.5, Some(white))]);
+        b.node(name, Mat4::from_translation((lo + hi) * 0.5), Some(m))
+    };
+    slab(&mut b, "floor", Vec3::new(-2.5, -0.2, -2.0), Vec3::new(1.0, 0.0, 2.0));
+    let a = slab(&mut b, "wall A", Vec3::new(-2.2, 0.0, -2.0), Vec3::new(-2.0, 2.0, 2.0));
+    let wall_b = slab(&mut b, "wall B", Vec3::new(-2.0, 0.0, -0.1), Vec3::new(0.0, 2.0, 0.1));
+    let scene = b.build();
+    let tpu = 20.0;
+    let texel = 1.0 / tpu;
+    let o = BakeOptions {
+        texels_per_unit: Some(tpu),
+        bounces: 0,
+        world_map: None,
+        sky: Some(kiln_scene::Sky::uniform(Vec3::ONE)),
+        ..Default::default()
+    };
+    let baked = bake(&scene, &o, &Silent).unwrap();
+    // B's end (facing -x into A), its texels nearest the corner on B's +z side.
+    let end =
+        texels_where(&scene, &baked, &|node, p, n| node == wall_b && n.x < -0.99 && p.z > 0.1 - 1.5 * texel && p.y > 0.3 && p.y < 1.7);
+    // The corner's own light: A's face and B's +z face within a texel and a half of the line.
+    let corner = texels_where(&scene, &baked, &|node, p, n| {
+        let on_a = node == a && n.x > 0.99 && p.z > 0.1 && p.z < 0.1 + 1.5 * texel;
+        let on_b = node == wall_b && n.z > 0.99 && p.x < -2.0 + 1.5 * texel;
+        (on_a || on_b) && p.y > 0.2 && p.y < 1.8
+    });
+    assert!(end.len() >= 20 && corner.len() >= 40, "{} end texels, {} corner texels", end.len(), corner.len());
+    let corner_at = |y: f32| {
+        let near: Vec<f32> = corner.iter().filter(|t| (t.3.y - y).abs() < texel).map(|t| t.4).collect();
+        near.iter().sum::<f32>() / near.len().max(1) as f32
+    };
+    // No texel of the end is black: each holds at least a third of the corner's light.
+    let darkest = end.iter().map(|t| t.4 / corner_at(t.3.y)).fold(f32::MAX, f32::min);
+    // As the renderer reads it on the corner's line, a fifth of a texel in from the edge, on
+    // B's end against the faces that meet there: A's and B's side.
+    let mut worst = 0f32;
+    for i in 0..13 {
+        let y = 0.3 + 0.1 * i as f32;
+        let on_end = lookup(&scene, &baked, wall_b, Vec3::new(-2.0, y, 0.1 - 0.2 * texel), Vec3::NEG_X);
+        let on_a = lookup(&scene, &baked, a, Vec3::new(-2.0, y, 0.1 + 0.2 * texel), Vec3::X);
+        let on_side = lookup(&scene, &baked, wall_b, Vec3::new(-2.0 + 0.2 * texel, y, 0.1), Vec3::Z);
+        let line = 0.5 * (on_a + on_side);
+        worst = worst.max((on_end - line).abs() / line);
+    }
+    eprintln!(
+        "B's end beside the corner: {} texels, the darkest {:.2} of the corner's light ({:.3}); on the corner's line, off the faces that meet there by {:.1}% at worst",
+        end.len(),
+        darkest,
+        corner_at(1.0),
+        worst * 100.0
+    );
+    assert!(darkest > 0.33, "B's end is dark by the corner: {darkest:.2} of the corner's light");
+    assert!(worst < 0.25, "a dot on the corner's line: B's end is off the faces that meet there by {:.0}%", worst * 100.0);
+}
+
 /// The baked layer's bilinear lookup at world point `p` on the face of node `node` facing
 /// `facing`, as the renderer does it (TEXCOORD_1 through the instance's scale-offset).
 fn lookup(scene: &Scene, baked: &Baked, node: usize, p: Vec3, facing: Vec3) -> f32 {

@@ -1,5 +1,6 @@
 //! Stage 5: padding, world maps and the [`BakeOutput`] the writer takes.
 
+use super::buried;
 use super::jobs::TexelJob;
 use super::pages::{dilate, to_arrays};
 use super::world_map::world_maps;
@@ -14,6 +15,12 @@ use std::sync::atomic::Ordering;
 pub(super) fn assemble(ctx: &BakeCtx, jobs: &[TexelJob], lighting: Lighting, started: std::time::Instant) -> Baked {
     let (o, sizes) = (ctx.o, &ctx.page_sizes);
     let Lighting { mut baked, lights: mut light_layers, covered, .. } = lighting;
+    // Buried faces take the light of the surfaces they meet, before padding spreads it.
+    let sources = buried::light_sources(ctx, jobs);
+    buried::fill(ctx, jobs, &sources, &mut baked);
+    for layer in &mut light_layers {
+        buried::fill(ctx, jobs, &sources, layer);
+    }
     // Padding: every empty texel near a chart takes its neighbours' light.
     dilate(&mut baked, &covered, sizes, o.padding + 1);
     for layer in &mut light_layers {

@@ -17,6 +17,9 @@ pub(super) struct TexelJob {
     pub points: Vec<(Vec3, Vec3, f32)>,
     /// Whether some of its points lay inside geometry and were moved out.
     pub pushed: bool,
+    /// Whether its surface lies inside a closed solid ([`super::buried`]): it takes its
+    /// light from the nearest texel that does not.
+    pub buried: bool,
 }
 
 /// The scene rays see: static geometry only, with the layouts' primitives (the same
@@ -45,7 +48,8 @@ pub(super) fn ray_scene(scene: &Scene, dynamic: &[bool], layouts: &BTreeMap<usiz
 }
 
 /// Texels to light, in a fixed order: instance, then row, then column. Points inside
-/// geometry (a floor texel under a wall) move out before anything is lit.
+/// geometry (a floor texel under a wall) move out before anything is lit, and texels with
+/// nowhere to move to are marked buried.
 pub(super) fn texel_jobs(ctx: &BakeCtx) -> Vec<TexelJob> {
     let mut jobs: Vec<TexelJob> = Vec::new();
     for p in &ctx.placed {
@@ -61,7 +65,7 @@ pub(super) fn texel_jobs(ctx: &BakeCtx) -> Vec<TexelJob> {
                     .iter()
                     .map(|s| (p.world.transform_point3(s.position), (normal_matrix * s.normal).normalize_or_zero(), s.weight))
                     .collect();
-                jobs.push(TexelJob { page: p.page, x: p.x + tx, y: p.y + ty, points, pushed: false });
+                jobs.push(TexelJob { page: p.page, x: p.x + tx, y: p.y + ty, points, pushed: false, buried: false });
             }
         }
     }
@@ -73,6 +77,7 @@ pub(super) fn texel_jobs(ctx: &BakeCtx) -> Vec<TexelJob> {
             job.pushed |= q != pt.0;
             pt.0 = q;
         }
+        job.buried = super::buried::is_buried(ctx, job, &mut n);
         ctx.count_rays(n);
     });
     jobs

@@ -19,6 +19,7 @@
 
 mod assemble;
 mod bounce;
+mod buried;
 mod denoise;
 mod direct;
 mod emitters;
@@ -253,7 +254,8 @@ pub struct PageReport {
     pub height: u32,
     /// Texels some static surface covers (the rest is padding and free space).
     pub covered: Vec<bool>,
-    /// Covered texels some of whose surface points lay inside geometry and were moved out.
+    /// Covered texels some of whose surface points lay inside geometry and were moved out,
+    /// or whose surface lies inside a closed solid.
     pub inside: Vec<bool>,
     /// The world size of a covered texel's side (0 elsewhere), from its neighbours on the
     /// same surface.
@@ -445,7 +447,7 @@ fn page_reports(ctx: &BakeCtx, jobs: &[jobs::TexelJob], guides: Option<&denoise:
         let page = &mut pages[j.page];
         let i = (j.y * page.width + j.x) as usize;
         page.covered[i] = true;
-        page.inside[i] = j.pushed;
+        page.inside[i] = j.pushed || j.buried;
         page.texel_size[i] = size;
     }
     pages
