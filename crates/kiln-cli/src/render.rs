@@ -360,22 +360,17 @@ pub fn check_size((w, h): (u32, u32), caps: &kiln_gl::Capabilities) -> anyhow::R
     Ok(())
 }
 
-/// The exposure `auto` picks for a frame: metered on the final view for the views that show
-/// light (the picture, and the linear lightmap and one-light views, which so compare with it
-/// and do not blow out in a file's physical units), 0 EV for the data views. Said on stderr,
-/// so a user knows what to pass to fix it.
+/// The exposure `auto` picks for a frame: metered for the views that show light (the
+/// picture, and the linear lightmap and one-light views, which would blow out in a file's
+/// physical units), 0 EV for the data views. Said on stderr, so a user knows what to pass to
+/// fix it.
 pub fn auto_exposure(renderer: &mut Renderer, scene: &Scene, gpu: &GpuScene, frame: &FrameSettings) -> anyhow::Result<f32> {
     if !frame.view.shows_light() {
         return Ok(0.0);
     }
-    let ev = renderer.auto_exposure(scene, gpu, &metered_frame(frame)).context("metering the exposure failed")?.unwrap_or(0.0);
+    let ev = renderer.auto_exposure(scene, gpu, frame).context("metering the exposure failed")?.unwrap_or(0.0);
     eprintln!("kiln: exposure: auto picked EV {ev:+.2} (pass --exposure {ev:.2} to keep it)");
     Ok(ev)
-}
-
-/// The frame an automatic exposure meters: the final view of `frame`.
-pub fn metered_frame(frame: &FrameSettings) -> FrameSettings {
-    FrameSettings { view: View::Final, light: None, ..frame.clone() }
 }
 
 /// Renders `frame` `n` times after a warm-up and returns the last image; with `stats`, says

@@ -219,8 +219,7 @@ impl Viewer {
             let x = &mut self.exposure;
             let due = x.last_meter.is_none_or(|t| started.duration_since(t).as_secs_f32() >= METER_INTERVAL_SECONDS);
             if !x.locked && due {
-                let metered = crate::render::metered_frame(&frame);
-                x.target = gpu.renderer.auto_exposure(&self.scene, &gpu.scene_gpu, &metered)?.unwrap_or(x.target);
+                x.target = gpu.renderer.auto_exposure(&self.scene, &gpu.scene_gpu, &frame)?.unwrap_or(x.target);
                 x.last_meter = Some(started);
             }
             // The first frame starts where `kiln render` would; later ones adapt.

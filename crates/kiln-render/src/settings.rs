@@ -63,8 +63,7 @@ impl View {
         matches!(self, View::Final | View::ShadowVolumes)
     }
 
-    /// Views that show light, the picture's or linear: an automatic exposure applies to them
-    /// (the final view's, so a lightmap or one light's view compares with the picture).
+    /// Views that show light, the picture's or linear: an automatic exposure applies to them.
     pub fn shows_light(self) -> bool {
         self.shows_picture() || matches!(self, View::Lightmap | View::Light)
     }

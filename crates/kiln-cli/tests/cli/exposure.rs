@@ -1,6 +1,7 @@
-//! Exposure and tone mapping: Blender-exported scenes look exposed with no flags, the tone
-//! curves match their published formulas, `.pfm` output holds linear radiance, and the
-//! linear contracts (`--tonemap none --exposure EV`) are what they were.
+//! Exposure and tone mapping: Blender-exported scenes look exposed with no flags (their
+//! lightmap view too), the tone curves match their published formulas, `.pfm` output holds
+//! linear radiance, and the linear contracts (`--tonemap none --exposure EV`) are what they
+//! were.
 
 use crate::common::{kiln, run_ok, scratch, srgb, GltfBuilder};
 use kiln_testkit::asset;
@@ -59,6 +60,10 @@ fn blender_scenes_look_exposed_after_a_bake_too() {
         let args = [&["render", baked.to_str().unwrap(), "-o", out.to_str().unwrap(), "--background", "transparent"][..], camera].concat();
         run_ok(&args, &[]);
         assert_exposed(&format!("{rel} baked"), &out);
+        // The lightmap view is linear but exposed as the picture is (in the file's physical
+        // units 0 EV is white everywhere).
+        run_ok(&[&args[..], &["--view", "lightmap"]].concat(), &[]);
+        assert_exposed(&format!("{rel} baked, --view lightmap"), &out);
     }
 }
 

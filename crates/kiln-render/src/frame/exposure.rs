@@ -30,6 +30,10 @@ pub const EV_LIMITS: (f32, f32) = (-20.0, 20.0);
 /// at most this (the neutral curve reaches 250/255 at about 1.8).
 pub const HIGHLIGHT: (f32, f32) = (0.97, 1.5);
 
+/// The linear views (lightmap, one light) have no curve: the 97th percentile is exposed to at
+/// most this, just under white.
+pub const LINEAR_HIGHLIGHT: f32 = 0.95;
+
 /// The darkest the median may be exposed to when highlights pull the exposure down
 /// (sRGB 0.15): past that, highlights blow rather than the picture going black.
 pub const DARKEST_MEDIAN: f32 = 0.02;
@@ -82,7 +86,8 @@ impl Renderer {
             let at = |q: f32| logs[((logs.len() - 1) as f32 * q).round() as usize];
             let median = at(0.5);
             let ev_grey = MID_GREY_LOG2 - median;
-            let ev_highlights = HIGHLIGHT.1.log2() - at(HIGHLIGHT.0);
+            let white = if frame.view.shows_picture() { HIGHLIGHT.1 } else { LINEAR_HIGHLIGHT };
+            let ev_highlights = white.log2() - at(HIGHLIGHT.0);
             let ev_floor = DARKEST_MEDIAN.log2() - median;
             let ev = ev_grey.min(ev_highlights).max(ev_floor).clamp(EV_LIMITS.0, EV_LIMITS.1);
             let settled = (ev - f.exposure_ev).abs() < if self.accumulation_format() == ColorFormat::Rgba16F { 4.0 } else { 0.5 };
