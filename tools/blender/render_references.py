@@ -117,6 +117,19 @@ def lambert(mat):
         nt.links.new(shader, back.inputs[1])
         nt.links.new(black.outputs["BSDF"], back.inputs[2])
         shader = back.outputs["Shader"]
+    # Alpha-clipped materials (glTF MASK) let light and camera rays through where they are cut.
+    alpha = pbr.inputs["Alpha"]
+    if alpha.is_linked and mat.blend_method == "CLIP":
+        kept = nt.nodes.new("ShaderNodeMath")
+        kept.operation = "GREATER_THAN"
+        nt.links.new(alpha.links[0].from_socket, kept.inputs[0])
+        kept.inputs[1].default_value = mat.alpha_threshold
+        clear = nt.nodes.new("ShaderNodeBsdfTransparent")
+        cut = nt.nodes.new("ShaderNodeMixShader")
+        nt.links.new(kept.outputs["Value"], cut.inputs["Fac"])
+        nt.links.new(clear.outputs["BSDF"], cut.inputs[1])
+        nt.links.new(shader, cut.inputs[2])
+        shader = cut.outputs["Shader"]
     em_col, em_str = pbr.inputs["Emission"], pbr.inputs["Emission Strength"]
     emits = em_col.is_linked or (max(em_col.default_value[:3]) > 0 and em_str.default_value > 0)
     if emits:
@@ -166,7 +179,8 @@ cy.max_bounces = 32
 cy.diffuse_bounces = 32
 cy.glossy_bounces = 32
 cy.transmission_bounces = 0
-cy.transparent_max_bounces = 0
+# Through alpha-clipped cut-outs (no material here is partly transparent otherwise).
+cy.transparent_max_bounces = 16
 cy.sample_clamp_direct = 0.0
 cy.sample_clamp_indirect = 0.0
 cy.pixel_filter_type = "BOX"

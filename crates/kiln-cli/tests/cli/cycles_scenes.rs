@@ -352,3 +352,13 @@ fn gallery_against_cycles() {
     let dir = work_dir("cycles-Gallery");
     check(&dir, "Gallery-room", TARGETS);
 }
+
+#[test]
+fn workshop_against_cycles() {
+    // A second scene the bake was not tuned on (tools/blender/make_workshop_scene.py), with
+    // what Blender files are full of: linked duplicates (three stools, one mesh), a mirrored
+    // and a stretched object, a parent's rotation, an alpha-clipped grille in a spot light, a
+    // textured emitter, a mesh of two materials and walls modelled as overlapping boxes.
+    let dir = work_dir("cycles-Workshop");
+    check(&dir, "Workshop-room", TARGETS);
+}
