@@ -117,16 +117,24 @@ def lambert(mat):
         nt.links.new(shader, back.inputs[1])
         nt.links.new(black.outputs["BSDF"], back.inputs[2])
         shader = back.outputs["Shader"]
-    # Alpha-clipped materials (glTF MASK) let light and camera rays through where they are cut.
+    # Alpha-clipped materials (glTF MASK) let light and camera rays through where they are
+    # cut, alpha-blended ones (BLEND) in proportion to 1 - alpha, as the Principled BSDF does.
     alpha = pbr.inputs["Alpha"]
-    if alpha.is_linked and mat.blend_method == "CLIP":
-        kept = nt.nodes.new("ShaderNodeMath")
-        kept.operation = "GREATER_THAN"
-        nt.links.new(alpha.links[0].from_socket, kept.inputs[0])
-        kept.inputs[1].default_value = mat.alpha_threshold
-        clear = nt.nodes.new("ShaderNodeBsdfTransparent")
+    if mat.blend_method in ("CLIP", "BLEND") and (alpha.is_linked or alpha.default_value < 1.0):
         cut = nt.nodes.new("ShaderNodeMixShader")
-        nt.links.new(kept.outputs["Value"], cut.inputs["Fac"])
+        if alpha.is_linked and mat.blend_method == "CLIP":
+            kept = nt.nodes.new("ShaderNodeMath")
+            kept.operation = "GREATER_THAN"
+            nt.links.new(alpha.links[0].from_socket, kept.inputs[0])
+            kept.inputs[1].default_value = mat.alpha_threshold
+            nt.links.new(kept.outputs["Value"], cut.inputs["Fac"])
+        elif alpha.is_linked:
+            nt.links.new(alpha.links[0].from_socket, cut.inputs["Fac"])
+        elif mat.blend_method == "CLIP":
+            cut.inputs["Fac"].default_value = float(alpha.default_value > mat.alpha_threshold)
+        else:
+            cut.inputs["Fac"].default_value = alpha.default_value
+        clear = nt.nodes.new("ShaderNodeBsdfTransparent")
         nt.links.new(clear.outputs["BSDF"], cut.inputs[1])
         nt.links.new(shader, cut.inputs[2])
         shader = cut.outputs["Shader"]
@@ -179,7 +187,7 @@ cy.max_bounces = 32
 cy.diffuse_bounces = 32
 cy.glossy_bounces = 32
 cy.transmission_bounces = 0
-# Through alpha-clipped cut-outs (no material here is partly transparent otherwise).
+# Through alpha-clipped cut-outs and alpha-blended surfaces.
 cy.transparent_max_bounces = 16
 cy.sample_clamp_direct = 0.0
 cy.sample_clamp_indirect = 0.0

@@ -263,26 +263,25 @@ fn a_6830_lux_sun_bakes_and_writes_without_clipping() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// A floor lit straight from above (E/pi = 2/pi) under a 1 m alpha-masked quad at 1 m whose
-/// base colour texture has alpha `alpha` everywhere; E/pi of the floor texels under the quad.
-fn under_a_masked_quad(alpha: u8) -> Vec<f32> {
+/// A floor lit straight from above (E/pi = 2/pi) under 1 m quads at `heights` whose material
+/// has alpha mode `mode` and a base colour texture of alpha `alpha` everywhere; E/pi of the
+/// floor texels under the quads.
+fn under_quads(mode: kiln_scene::AlphaMode, alpha: u8, heights: &[f32]) -> Vec<f32> {
     let (mut scene, floor) = plane_scene(LightKind::Directional, Vec3::NEG_Y, 2.0, false);
-    scene.images.push(kiln_scene::Image::solid("cut-out", [255, 255, 255, alpha]));
+    scene.images.push(kiln_scene::Image::solid("alpha", [255, 255, 255, alpha]));
     scene.textures.push(kiln_scene::Texture { image: scene.images.len() - 1, sampler: Default::default() });
     let texture = kiln_scene::TextureRef { texture: scene.textures.len() - 1, tex_coord: 0, transform: None };
-    scene.materials.push(kiln_scene::Material {
-        base_color_texture: Some(texture),
-        alpha_mode: kiln_scene::AlphaMode::Mask(0.5),
-        ..Default::default()
-    });
+    scene.materials.push(kiln_scene::Material { base_color_texture: Some(texture), alpha_mode: mode, ..Default::default() });
     let quad = plane_primitive(1.0, 1, Some(scene.materials.len() - 1));
-    scene.meshes.push(kiln_scene::Mesh { name: Some("leaves".into()), primitives: vec![quad] });
+    scene.meshes.push(kiln_scene::Mesh { name: Some("quad".into()), primitives: vec![quad] });
     let mesh = scene.meshes.len() - 1;
-    let (s, r, t) = (Vec3::ONE, glam::Quat::IDENTITY, Vec3::Y);
-    let local = Mat4::from_translation(t);
-    scene.nodes.push(kiln_scene::Node { name: Some("leaves".into()), local, world: local, mesh: Some(mesh), ..Default::default() });
-    scene.nodes.last_mut().unwrap().trs = kiln_scene::Trs { translation: t, rotation: r, scale: s };
-    scene.roots.push(scene.nodes.len() - 1);
+    for &h in heights {
+        let (s, r, t) = (Vec3::ONE, glam::Quat::IDENTITY, Vec3::Y * h);
+        let local = Mat4::from_translation(t);
+        scene.nodes.push(kiln_scene::Node { name: Some("quad".into()), local, world: local, mesh: Some(mesh), ..Default::default() });
+        scene.nodes.last_mut().unwrap().trs = kiln_scene::Trs { translation: t, rotation: r, scale: s };
+        scene.roots.push(scene.nodes.len() - 1);
+    }
     scene.update_world_transforms();
     let baked = bake(&scene, &direct_only(), &Silent).unwrap();
     texels(&scene, &baked, floor).into_iter().filter(|(p, _)| p.x.abs() < 0.35 && p.z.abs() < 0.35).map(|(_, v)| v).collect()
@@ -291,13 +290,34 @@ fn under_a_masked_quad(alpha: u8) -> Vec<f32> {
 #[test]
 fn light_passes_where_a_masked_surface_is_cut_out() {
     let open = 2.0 / std::f32::consts::PI;
-    let through = under_a_masked_quad(0);
+    let mask = kiln_scene::AlphaMode::Mask(0.5);
+    let through = under_quads(mask, 0, &[1.0]);
     assert!(through.len() > 16, "{} texels under the quad", through.len());
     for v in &through {
         assert!((v - open).abs() < 0.01 * open, "under a fully cut-out quad: {v}, expected {open}");
     }
-    for v in under_a_masked_quad(255) {
+    for v in under_quads(mask, 255, &[1.0]) {
         assert!(v < 1e-4, "under an opaque masked quad: {v}");
+    }
+}
+
+/// An alpha-blended pane (glass as game assets and Blender's Alpha Blend mode make it) passes
+/// 1 - alpha of the light, as Cycles' transparency does; two panes pass the product.
+#[test]
+fn blended_panes_pass_light_in_proportion_to_their_transparency() {
+    let open = 2.0 / std::f32::consts::PI;
+    let alpha = 77.0 / 255.0;
+    for (heights, want) in [(&[1.0][..], 1.0 - alpha), (&[1.0, 1.5][..], (1.0 - alpha) * (1.0 - alpha))] {
+        let under = under_quads(kiln_scene::AlphaMode::Blend, 77, heights);
+        assert!(under.len() > 16, "{} texels under the panes", under.len());
+        for v in &under {
+            assert!(
+                (v / open - want).abs() < 0.01,
+                "under {} blended panes: {:.4} of the light, expected {want:.4}",
+                heights.len(),
+                v / open
+            );
+        }
     }
 }
 

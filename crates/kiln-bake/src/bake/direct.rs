@@ -50,11 +50,7 @@ pub(super) fn direct_light(ctx: &BakeCtx, jobs: &[TexelJob], guides: Option<&Gui
             let budget = Budget::of(ctx.o);
             ctx.progress.stage("skylight", jobs.len() as u64 * budget.passes());
             let e = sample_hemispheres(ctx, jobs, budget, 2, guides, |origin, _, dir| {
-                if ctx.occluded(origin, dir, f32::MAX) {
-                    Vec3::ZERO
-                } else {
-                    sky.radiance(dir) * PI
-                }
+                sky.radiance(dir) * (PI * ctx.transmittance(origin, dir, f32::MAX))
             })?;
             let samples = e.iter().map(|e| e.samples as f64).sum::<f64>() / jobs.len().max(1) as f64;
             let mean: Vec<Vec3> = e.iter().map(|e| e.mean).collect();
@@ -109,10 +105,11 @@ fn direct_texel(ctx: &BakeCtx, emitters: &Emitters, ji: usize, job: &TexelJob) -
             }
             count += 1;
             let t_max = if dist.is_finite() { dist - 2.0 * eps } else { f32::MAX };
-            if !ctx.occluded(origin, dir, t_max) {
+            let through = ctx.transmittance(origin, dir, t_max);
+            if through > 0.0 {
                 match light.mode {
-                    LightMode::Mixed => mixed[li] += e * w,
-                    _ => baked += e * w,
+                    LightMode::Mixed => mixed[li] += e * (w * through),
+                    _ => baked += e * (w * through),
                 }
             }
         }

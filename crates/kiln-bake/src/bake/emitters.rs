@@ -93,13 +93,14 @@ impl<'a> Emitters<'a> {
                 cos_q = cos_q.abs();
             }
             // A point where the emitter itself is cut out sheds nothing.
-            if cos_p > 0.0 && cos_q > 0.0 && !ctx.cutouts.passes(&ctx.ray_scene, t.id, bary) {
+            if cos_p > 0.0 && cos_q > 0.0 && !ctx.see_through.passes(&ctx.ray_scene, t.id, bary) {
                 *rays += 1;
-                if !ctx.occluded(origin, dir, d - 2.0 * eps) {
+                let through = ctx.transmittance(origin, dir, d - 2.0 * eps);
+                if through > 0.0 {
                     let pdf_light = pdf_a * d2 / cos_q;
                     let pdf_cos = cos_p * (1.0 / PI);
                     let mis = pdf_light * pdf_light / (pdf_light * pdf_light + pdf_cos * pdf_cos);
-                    return self.radiance(ti, bary) * (cos_p / pdf_light * mis);
+                    return self.radiance(ti, bary) * (cos_p / pdf_light * mis * through);
                 }
             }
         }

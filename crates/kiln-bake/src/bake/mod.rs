@@ -293,11 +293,12 @@ struct BakeCtx<'a> {
     page_sizes: Vec<(u32, u32)>,
     /// The static geometry with the layouts' primitives (same triangles, same order).
     ray_scene: Scene,
-    /// `ray_scene` for ray casts; back faces are hit too. Cast through [`BakeCtx::occluded`]
-    /// and [`BakeCtx::intersect`], which let light through alpha-masked cut-outs.
+    /// `ray_scene` for ray casts; back faces are hit too. Cast through [`BakeCtx::occluded`],
+    /// [`BakeCtx::transmittance`] and [`BakeCtx::intersect`], which let light through
+    /// alpha-masked cut-outs and, the last two, through blended surfaces.
     rs: RayScene,
-    /// The alpha-masked triangles of `ray_scene`.
-    cutouts: surface::Cutouts,
+    /// The alpha-masked and blended triangles of `ray_scene`.
+    see_through: surface::SeeThrough,
     /// How far rays start off a surface: a fixed fraction of the scene's size.
     eps: f32,
     /// The baked and mixed lights.
@@ -314,7 +315,7 @@ impl<'a> BakeCtx<'a> {
         let mut rs = RayScene::new(&ray_scene);
         rs.cull_single_sided_back_faces = false;
         let eps = 1e-4 * ray_scene.bounds().radius().max(1e-3);
-        let cutouts = surface::Cutouts::new(&ray_scene);
+        let see_through = surface::SeeThrough::new(&ray_scene);
         let lights = BakeLight::all(scene, o.light_mode).into_iter().filter(|l| l.mode != LightMode::Dynamic).collect();
         let sky = o.sky.or_else(|| scene.baked.as_ref().and_then(|b| b.sky)).filter(|s| !s.is_black());
         Self {
@@ -327,7 +328,7 @@ impl<'a> BakeCtx<'a> {
             page_sizes: atlas.page_sizes,
             ray_scene,
             rs,
-            cutouts,
+            see_through,
             eps,
             lights,
             sky,
@@ -359,15 +360,64 @@ impl<'a> BakeCtx<'a> {
         self.rays.fetch_add(n, Ordering::Relaxed);
     }
 
-    /// Whether anything that stops light lies on the ray within `(0, t_max)` (alpha-masked
-    /// surfaces where they are cut out do not).
+    /// Whether any surface lies on the ray within `(0, t_max)` (alpha-masked ones where they
+    /// are cut out do not; blended ones do): what separates two texels.
     fn occluded(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
-        self.rs.occluded_where(origin, dir, t_max, |id, w| !self.cutouts.passes(&self.ray_scene, id, w))
+        self.rs.occluded_where(origin, dir, t_max, |id, w| !self.see_through.passes(&self.ray_scene, id, w))
     }
 
-    /// The nearest surface that stops light on the ray within `[t_min, t_max]`.
+    /// The share of light that gets through along the ray within `(0, t_max)`: 0 past
+    /// anything opaque, else the product of 1 - alpha of the blended surfaces it crosses, 1
+    /// through cut-outs. Each crossing counts once: a ray through the edge two triangles
+    /// share meets both, at one distance.
+    fn transmittance(&self, origin: Vec3, dir: Vec3, t_max: f32) -> f32 {
+        if !self.see_through.any_blended() {
+            return if self.occluded(origin, dir, t_max) { 0.0 } else { 1.0 };
+        }
+        let through = std::cell::Cell::new(1.0f32);
+        let crossed = std::cell::RefCell::new(([0f32; 16], 0usize));
+        let blocked = self.rs.occluded_where(origin, dir, t_max, |id, w| {
+            let t = self.see_through.transmits(&self.ray_scene, id, w);
+            if t <= 0.0 || t >= 1.0 {
+                return t <= 0.0;
+            }
+            let p = self.rs.triangle(id).positions;
+            let at = (p[0] * w.x + p[1] * w.y + p[2] * w.z - origin).dot(dir);
+            let (seen, n) = &mut *crossed.borrow_mut();
+            if seen[..*n].iter().any(|s| (s - at).abs() < 4.0 * self.eps) {
+                return false;
+            }
+            if *n < seen.len() {
+                seen[*n] = at;
+                *n += 1;
+            }
+            through.set(through.get() * t);
+            through.get() < 1e-4
+        });
+        if blocked {
+            0.0
+        } else {
+            through.get()
+        }
+    }
+
+    /// The nearest surface that stops the ray within `[t_min, t_max]`: alpha-masked ones
+    /// let it through where they are cut out, blended ones with a probability of their
+    /// transparency, 1 - alpha (decided by a hash of the ray and the triangle, so the bake
+    /// stays deterministic). Averaged over a texel's rays, a blended surface reflects the
+    /// share alpha of what reaches it and passes the rest.
     fn intersect(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<kiln_rays::Hit> {
-        self.rs.intersect_where(origin, dir, t_min, t_max, |id, w| !self.cutouts.passes(&self.ray_scene, id, w))
+        self.rs.intersect_where(origin, dir, t_min, t_max, |id, w| {
+            let t = self.see_through.transmits(&self.ray_scene, id, w);
+            if t <= 0.0 || t >= 1.0 {
+                return t <= 0.0;
+            }
+            let key = [origin.x, origin.y, origin.z, dir.x, dir.y, dir.z]
+                .iter()
+                .fold(id as u64, |h, c| crate::rng::mix64(h ^ c.to_bits() as u64));
+            let u = (key >> 40) as f32 * (1.0 / (1u64 << 24) as f32);
+            u >= t
+        })
     }
 
     /// The index of texel `(x, y)` in its page.

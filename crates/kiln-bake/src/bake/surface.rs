@@ -78,32 +78,38 @@ where
     v[0] * w.x + v[1] * w.y + v[2] * w.z
 }
 
-/// One alpha-masked triangle: what its alpha is made of.
+/// One alpha-masked or blended triangle: what its alpha is made of.
 #[derive(Clone, Copy, Debug)]
-struct MaskedTriangle {
-    cutoff: f32,
+struct AlphaTriangle {
+    /// `MASK`'s cutoff; `None` for `BLEND`.
+    cutoff: Option<f32>,
     /// Base colour factor alpha times COLOR_0 alpha, per corner.
     alpha: [f32; 3],
     /// The base colour texture and its coordinates per corner.
     texture: Option<(usize, [Vec2; 3])>,
 }
 
-/// The `MASK` triangles of the ray scene: rays pass through them where their base colour
-/// alpha (factor x COLOR_0 x texture alpha at the point) is below the cutoff, as the renderer
-/// discards the fragment there.
+/// The triangles of the ray scene that light passes through, as the renderer draws them:
+/// `MASK` triangles where their base colour alpha (factor x COLOR_0 x texture alpha at the
+/// point) is below the cutoff, where the renderer discards the fragment; `BLEND` triangles in
+/// proportion to their transparency, 1 - alpha. That is how a path tracer such as Cycles
+/// treats an alpha-blended pane: the share alpha of the light is stopped (and reflected),
+/// the rest goes on untinted.
 #[derive(Default)]
-pub(super) struct Cutouts {
-    /// Per ray-scene triangle id: its index in `masked`, or `u32::MAX`. Empty when nothing is
-    /// masked (every hit then blocks without a lookup).
+pub(super) struct SeeThrough {
+    /// Per ray-scene triangle id: its index in `triangles`, or `u32::MAX`. Empty when nothing
+    /// is masked or blended (every hit then blocks without a lookup).
     of_triangle: Vec<u32>,
-    masked: Vec<MaskedTriangle>,
+    triangles: Vec<AlphaTriangle>,
+    /// Some triangle is blended.
+    any_blended: bool,
 }
 
-impl Cutouts {
-    /// The masked triangles of `ray_scene`, numbered as [`kiln_rays::RayScene::new`] numbers
-    /// its triangles.
+impl SeeThrough {
+    /// The masked and blended triangles of `ray_scene`, numbered as
+    /// [`kiln_rays::RayScene::new`] numbers its triangles.
     pub fn new(ray_scene: &Scene) -> Self {
-        let any = ray_scene.materials.iter().any(|m| matches!(m.alpha_mode, AlphaMode::Mask(_)));
+        let any = ray_scene.materials.iter().any(|m| m.alpha_mode != AlphaMode::Opaque);
         if !any {
             return Self::default();
         }
@@ -111,8 +117,13 @@ impl Cutouts {
         for inst in ray_scene.mesh_instances() {
             for p in &ray_scene.meshes[inst.mesh].primitives {
                 let m = ray_scene.material_of(p);
+                let cutoff = match m.alpha_mode {
+                    AlphaMode::Opaque => None,
+                    AlphaMode::Mask(cutoff) => Some(Some(cutoff)),
+                    AlphaMode::Blend => Some(None),
+                };
                 for t in p.indices.chunks_exact(3) {
-                    let AlphaMode::Mask(cutoff) = m.alpha_mode else {
+                    let Some(cutoff) = cutoff else {
                         c.of_triangle.push(u32::MAX);
                         continue;
                     };
@@ -120,29 +131,42 @@ impl Cutouts {
                     let vertex_alpha = |i: u32| p.colors.as_ref().and_then(|c| c.get(i as usize)).map_or(1.0, |c| c.w);
                     let alpha = corners.map(|i| m.base_color.w * vertex_alpha(i));
                     let texture = m.base_color_texture.and_then(|tex| Some((tex.texture, corner_uvs(p, corners, &tex)?)));
-                    c.of_triangle.push(c.masked.len() as u32);
-                    c.masked.push(MaskedTriangle { cutoff, alpha, texture });
+                    c.of_triangle.push(c.triangles.len() as u32);
+                    c.triangles.push(AlphaTriangle { cutoff, alpha, texture });
+                    c.any_blended |= cutoff.is_none();
                 }
             }
         }
         c
     }
 
-    /// Whether light passes through ray-scene triangle `id` at barycentric weights `w`.
+    /// Whether some triangle is blended (light through it needs [`SeeThrough::transmits`]).
+    pub fn any_blended(&self) -> bool {
+        self.any_blended
+    }
+
+    /// Whether light passes through ray-scene triangle `id` at barycentric weights `w`
+    /// entirely: a masked triangle where it is cut out. A blended one is a surface here.
     pub fn passes(&self, scene: &Scene, id: u32, w: Vec3) -> bool {
-        if self.of_triangle.is_empty() {
-            return false;
-        }
-        let Some(&k) = self.of_triangle.get(id as usize) else { return false };
+        self.transmits(scene, id, w) >= 1.0
+    }
+
+    /// The share of light that passes through ray-scene triangle `id` at barycentric weights
+    /// `w`: 0 for an opaque one, 0 or 1 for a masked one, 1 - alpha for a blended one.
+    pub fn transmits(&self, scene: &Scene, id: u32, w: Vec3) -> f32 {
+        let Some(&k) = self.of_triangle.get(id as usize) else { return 0.0 };
         if k == u32::MAX {
-            return false;
+            return 0.0;
         }
-        let m = &self.masked[k as usize];
+        let m = &self.triangles[k as usize];
         let mut alpha = at_barycentric(m.alpha, w);
         if let Some((texture, uvs)) = m.texture {
             alpha *= sample(scene, texture, at_barycentric(uvs, w), |t| t)[3];
         }
-        alpha < m.cutoff
+        match m.cutoff {
+            Some(cutoff) => (alpha < cutoff) as u8 as f32,
+            None => (1.0 - alpha).clamp(0.0, 1.0),
+        }
     }
 }
 

@@ -91,8 +91,8 @@ fn sample_texel(ctx: &BakeCtx, grid: &Grid, i: u32, top: f32, height: f32) -> Op
                 let (dir, dist) = l.towards(p);
                 let e = l.unoccluded(p, 1.0);
                 let t_max = if dist.is_finite() { dist - ctx.eps } else { f32::MAX };
-                if e != Vec3::ZERO && !ctx.occluded(p, dir, t_max) {
-                    e / std::f32::consts::PI
+                if e != Vec3::ZERO {
+                    e * (ctx.transmittance(p, dir, t_max) / std::f32::consts::PI)
                 } else {
                     Vec3::ZERO
                 }
