@@ -14,6 +14,9 @@ import sys
 
 import bpy
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from scene_parts import box, export, material, smooth  # noqa: E402
+
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
 ap = argparse.ArgumentParser()
 ap.add_argument("--out", required=True)
@@ -21,36 +24,6 @@ args = ap.parse_args(argv)
 os.makedirs(args.out, exist_ok=True)
 
 bpy.ops.wm.read_factory_settings(use_empty=True)
-
-
-def material(name, rgb, emission=None, strength=1.0):
-    m = bpy.data.materials.new(name)
-    m.use_nodes = True
-    bsdf = m.node_tree.nodes["Principled BSDF"]
-    bsdf.inputs["Base Color"].default_value = (*rgb, 1.0)
-    bsdf.inputs["Roughness"].default_value = 0.9
-    bsdf.inputs["Specular"].default_value = 0.2
-    if emission:
-        bsdf.inputs["Emission"].default_value = (*emission, 1.0)
-        bsdf.inputs["Emission Strength"].default_value = strength
-    return m
-
-
-def box(name, centre, size, mat):
-    bpy.ops.mesh.primitive_cube_add(location=centre)
-    o = bpy.context.active_object
-    o.name = name
-    o.scale = (size[0] / 2, size[1] / 2, size[2] / 2)
-    bpy.ops.object.transform_apply(scale=True)
-    o.data.materials.append(mat)
-    return o
-
-
-def smooth(o, mat):
-    o.data.materials.append(mat)
-    for p in o.data.polygons:
-        p.use_smooth = True
-    return o
 
 
 # Blender axes: Z up. Inside: x in -2.5..2.5, y in -2..2, z in 0..2.8; walls 0.2 m thick.
@@ -106,6 +79,4 @@ sp.rotation_euler = (math.radians(15), math.radians(-8), 0)  # down, a little to
 pt = bpy.data.lights.new("Bulb", "POINT"); pt.energy = 120.0; pt.shadow_soft_size = 0.0
 po = bpy.data.objects.new("Bulb", pt); bpy.context.scene.collection.objects.link(po); po.location = (-1.0, 0.2, 2.4)
 
-path = os.path.join(args.out, "Gallery.glb")
-bpy.ops.export_scene.gltf(filepath=path, export_format="GLB", export_lights=True, export_apply=True)
-print("WROTE", path)
+export(args.out, "Gallery.glb")

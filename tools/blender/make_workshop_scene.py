@@ -21,6 +21,9 @@ import sys
 
 import bpy
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from scene_parts import box, export, material, smooth  # noqa: E402
+
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
 ap = argparse.ArgumentParser()
 ap.add_argument("--out", required=True)
@@ -28,16 +31,6 @@ args = ap.parse_args(argv)
 os.makedirs(args.out, exist_ok=True)
 
 bpy.ops.wm.read_factory_settings(use_empty=True)
-
-
-def material(name, rgb):
-    m = bpy.data.materials.new(name)
-    m.use_nodes = True
-    bsdf = m.node_tree.nodes["Principled BSDF"]
-    bsdf.inputs["Base Color"].default_value = (*rgb, 1.0)
-    bsdf.inputs["Roughness"].default_value = 0.9
-    bsdf.inputs["Specular"].default_value = 0.2
-    return m
 
 
 def image(name, size, pixel):
@@ -59,23 +52,6 @@ def textured(m, img, socket):
     tex.interpolation = "Closest"
     links.new(tex.outputs["Color"], nodes["Principled BSDF"].inputs[socket])
     return tex
-
-
-def box(name, centre, size, mat):
-    bpy.ops.mesh.primitive_cube_add(location=centre)
-    o = bpy.context.active_object
-    o.name = name
-    o.scale = (size[0] / 2, size[1] / 2, size[2] / 2)
-    bpy.ops.object.transform_apply(scale=True)
-    o.data.materials.append(mat)
-    return o
-
-
-def smooth(o, mat):
-    o.data.materials.append(mat)
-    for p in o.data.polygons:
-        p.use_smooth = True
-    return o
 
 
 # Blender axes: Z up. Inside: x in -3..3, y in -2.5..2.5, z in 0..3; walls 0.2 m thick, closed.
@@ -192,6 +168,4 @@ po = bpy.data.objects.new("Lamp", pt)
 bpy.context.scene.collection.objects.link(po)
 po.location = (1.6, -0.8, 2.3)
 
-path = os.path.join(args.out, "Workshop.glb")
-bpy.ops.export_scene.gltf(filepath=path, export_format="GLB", export_lights=True, export_apply=True)
-print("WROTE", path)
+export(args.out, "Workshop.glb")

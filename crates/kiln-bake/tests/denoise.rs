@@ -264,6 +264,18 @@ fn open_share_of_the_wall(p: Vec3) -> f32 {
     open as f32 / (n * n) as f32
 }
 
+/// A uniform white sky as the only light, no bounces: corners darken by the sky they hide,
+/// in closed form.
+fn sky_only(tpu: f32) -> BakeOptions {
+    BakeOptions {
+        texels_per_unit: Some(tpu),
+        bounces: 0,
+        world_map: None,
+        sky: Some(kiln_scene::Sky::uniform(Vec3::ONE)),
+        ..Default::default()
+    }
+}
+
 #[test]
 fn the_foot_of_a_wall_darkens_as_the_closed_form_says_without_a_line() {
     let mut b = SceneBuilder::default();
@@ -274,14 +286,7 @@ fn the_foot_of_a_wall_darkens_as_the_closed_form_says_without_a_line() {
     let wall = b.node("wall", Mat4::from_translation(Vec3::new(0.1, 0.5, 0.0)), Some(wall));
     let scene = b.build();
     let tpu = 10.0;
-    let o = BakeOptions {
-        texels_per_unit: Some(tpu),
-        bounces: 0,
-        world_map: None,
-        sky: Some(kiln_scene::Sky::uniform(Vec3::ONE)),
-        ..Default::default()
-    };
-    let baked = bake(&scene, &o, &Silent).unwrap();
+    let baked = bake(&scene, &sky_only(tpu), &Silent).unwrap();
     // Floor texels along the middle of the wall, wholly on the open side (x < 0), up to 1.5 m out.
     let texel = 1.0 / tpu;
     let mut rows: Vec<(f32, f32, f32)> = node_texels(&scene, &baked, floor)
@@ -360,14 +365,7 @@ fn a_wall_end_pressed_against_another_wall_holds_the_corner_light() {
     let scene = b.build();
     let tpu = 20.0;
     let texel = 1.0 / tpu;
-    let o = BakeOptions {
-        texels_per_unit: Some(tpu),
-        bounces: 0,
-        world_map: None,
-        sky: Some(kiln_scene::Sky::uniform(Vec3::ONE)),
-        ..Default::default()
-    };
-    let baked = bake(&scene, &o, &Silent).unwrap();
+    let baked = bake(&scene, &sky_only(tpu), &Silent).unwrap();
     // B's end (facing -x into A), its texels nearest the corner on B's +z side.
     let end =
         texels_where(&scene, &baked, &|node, p, n| node == wall_b && n.x < -0.99 && p.z > 0.1 - 1.5 * texel && p.y > 0.3 && p.y < 1.7);
