@@ -458,8 +458,25 @@ fn cornell_box_ceiling_light_lights_the_room() {
         .map(|t| (t, value(&scene, &LayerKind::Baked, &t)))
         .collect();
     assert!(floor.len() > 1000, "{} floor texels", floor.len());
-    let lit = floor.iter().filter(|(_, v)| v[0] > 0.0 && v[1] > 0.0 && v[2] > 0.0).count();
-    assert!(lit as f32 > 0.9 * floor.len() as f32, "{lit} of {} floor texels lit", floor.len());
+    // Outside the boxes' footprints (their world boxes, a little wider than the rotated boxes
+    // stand on): under them the floor touches their bottoms and holds no light, as in a path
+    // tracer (it once held light leaked from inside the boxes).
+    let footprints: Vec<(Vec3, Vec3)> = ["large.box", "small.box"]
+        .iter()
+        .map(|name| {
+            let node = &scene.nodes[node_named(&scene, name)];
+            let corners = scene.meshes[node.mesh.unwrap()]
+                .primitives
+                .iter()
+                .flat_map(|p| p.positions.iter())
+                .map(|&q| node.world.transform_point3(q));
+            corners.fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), q| (lo.min(q), hi.max(q)))
+        })
+        .collect();
+    let open = |q: Vec3| footprints.iter().all(|(lo, hi)| q.x < lo.x || q.x > hi.x || q.z < lo.z || q.z > hi.z);
+    let open_floor: Vec<&(Texel, [f32; 3])> = floor.iter().filter(|(t, _)| open(t.position)).collect();
+    let lit = open_floor.iter().filter(|(_, v)| v[0] > 0.0 && v[1] > 0.0 && v[2] > 0.0).count();
+    assert!(lit as f32 > 0.95 * open_floor.len() as f32, "{lit} of {} floor texels outside the boxes lit", open_floor.len());
     // Under the light (the ceiling's centre) the floor is brighter than in its corners.
     let light = scene.nodes[node_named(&scene, "Light")].world.transform_point3(Vec3::ZERO);
     let centre = bounds.center();
