@@ -26,7 +26,7 @@ use kiln_render::limits::{palette_joints_for, BASE_LIGHTS_FRAGMENT_VECTORS};
 use kiln_render::passes::shadow_volume::{self, Counting, EXTRUSION_MARGIN};
 use kiln_render::passes::surface::{emissive_map, source_spec, BakedFacts, FogMode, Placement, PrebakedTexture, SourceBits, VariantChoice};
 use kiln_render::passes::{fullscreen, ProgramRecipe};
-use kiln_render::{AlphaKind, Casters, DrawSet, DynamicLighting, FrameOutput, FrameSettings, View};
+use kiln_render::{AlphaKind, Casters, DrawSet, DynamicLighting, FrameOutput, FrameSettings, ToneMap, View};
 use kiln_scene::{AlphaMode, AnimatedPath, Camera, Filter, Interpolation, LayerKind, Projection, Scene, Wrap, MAX_INFLUENCES};
 use serde_json::{json, Value};
 use std::collections::HashMap;
@@ -545,8 +545,10 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
     let palette_joints = palette_joints_for(MIN_VERTEX_VECTORS);
 
     let mut programs = Programs::default();
-    programs.add(&fullscreen::recipes()[0]);
-    programs.add(&shadow_volume::recipes()[0]);
+    // The picture's resolve per tone curve (the page's T cycles them), the meter's, the volumes'.
+    let resolves: Vec<usize> = ToneMap::ALL.iter().map(|&c| programs.add(&fullscreen::resolve_recipe(Some(c)))).collect();
+    let meter = programs.add(&fullscreen::resolve_recipe(None));
+    let volume_program = programs.add(&shadow_volume::recipes()[0]);
     let mut textures = Textures {
         scene,
         range: kiln_render::lightmap_range(baked),
@@ -711,6 +713,8 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         "format": 3,
         "chunks": programs.chunks,
         "programs": programs.recipes,
+        "resolvePrograms": {"picture": resolves, "meter": meter},
+        "volumeProgram": volume_program,
         "textures": textures.list,
         "lightmapRange": textures.range,
         "primitives": primitives,

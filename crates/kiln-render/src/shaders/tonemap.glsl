@@ -1,7 +1,9 @@
 // Tone curves, applied to exposed linear colour just before sRGB encoding. u_toneMap picks one
-// (a uniform, not a #define: it doubles no program variants): 0 none (a clamp at 1), 1 Khronos
-// PBR Neutral, 2 ACES (Narkowicz's 2015 fit of the ACES RRT+ODT).
+// in the surface programs (a uniform, not a #define: it doubles no program variants): 0 none
+// (a clamp at 1), 1 Khronos PBR Neutral, 2 ACES (Narkowicz's 2015 fit of the ACES RRT+ODT).
+#ifndef TONE_MAP
 uniform float u_toneMap;
+#endif
 
 vec3 tone_map_neutral(vec3 c) {
     const float start_compression = 0.8 - 0.04;
@@ -22,9 +24,24 @@ vec3 tone_map_aces(vec3 x) {
     return clamp((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
 }
 
+// A program that draws with one curve only (the resolve) defines TONE_MAP to it: no branches
+// on a uniform, which GPUs such as llvmpipe run both sides of.
+#ifdef TONE_MAP
+vec3 tone_map(vec3 c) {
+    c = max(c, vec3(0.0));
+#if TONE_MAP == 2
+    return tone_map_aces(c);
+#elif TONE_MAP == 1
+    return tone_map_neutral(c);
+#else
+    return c;
+#endif
+}
+#else
 vec3 tone_map(vec3 c) {
     c = max(c, vec3(0.0));
     if (u_toneMap > 1.5) return tone_map_aces(c);
     if (u_toneMap > 0.5) return tone_map_neutral(c);
     return c;
 }
+#endif

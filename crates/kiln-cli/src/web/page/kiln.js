@@ -440,7 +440,7 @@ function drawSurfaces(gl, s, f, step) {
 
 // One light's volumes from its casters into the stencil (ShadowVolumePass::count).
 function drawVolumes(gl, s, f, step) {
-  const light = D.lights[step.light], { p, u } = s.programs[1];
+  const light = D.lights[step.light], { p, u } = s.programs[D.volumeProgram];
   if (step.clear) { gl.disable(gl.SCISSOR_TEST); gl.stencilMask(0xff); gl.clearStencil(0); gl.clear(gl.STENCIL_BUFFER_BIT); }
   gl.useProgram(p);
   gl.uniformMatrix4fv(u('u_viewProjection'), false, f.viewProj);
@@ -480,7 +480,9 @@ function drawVolumes(gl, s, f, step) {
 // its meter (output 1: log2 luminance before exposure in 16 bits) into a small target.
 function resolve(gl, s, w, h, output) {
   const f = D.frame;
-  const { p, u } = s.programs[0];
+  // One program per job (the picture per tone curve, the meter): no branches on uniforms.
+  const r = D.resolvePrograms;
+  const { p, u } = s.programs[output ? r.meter : r.picture[look.toneMap]];
   gl.viewport(0, 0, w, h);
   applyState(gl, FULLSCREEN, false, true);
   gl.useProgram(p);
@@ -490,8 +492,7 @@ function resolve(gl, s, w, h, output) {
   // The meter's pixels sample the accumulation at their own centres, one in every few.
   gl.uniform2f(u('u_size'), w, h);
   gl.uniform1f(u('u_exposureEv'), look.ev);
-  gl.uniform1f(u('u_toneMap'), look.toneMap);
-  gl.uniform1f(u('u_output'), output);
+  if (output) gl.uniform1f(u('u_output'), output);
   gl.uniform4fv(u('u_background'), f.background);
   for (let loc = 1; loc < 8; loc++) gl.disableVertexAttribArray(loc);
   gl.bindBuffer(gl.ARRAY_BUFFER, s.triangle);

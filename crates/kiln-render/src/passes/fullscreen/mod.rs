@@ -13,13 +13,28 @@ const FLAT: Chunk = Chunk { name: "flat.frag", source: include_str!("flat.frag")
 const COPY: Chunk = Chunk { name: "copy.frag", source: include_str!("copy.frag") };
 const ATTRIBUTES: &[(u32, &str)] = &[(0, "a_position")];
 
-/// The pass's programs: resolve, flat and copy, in that order.
+/// The resolve of the picture with tone curve `curve`, or with `None` the resolve of the
+/// meter and linear colour (`u_output` picks).
+pub fn resolve_recipe(curve: Option<ToneMap>) -> ProgramRecipe {
+    let (name, define) = match curve {
+        Some(c) => (format!("resolve-{}", c.name()), ("TONE_MAP".to_string(), (c as u8).to_string())),
+        None => ("resolve-linear".to_string(), ("LINEAR_OUTPUT".to_string(), "1".to_string())),
+    };
+    ProgramRecipe {
+        name,
+        defines: vec![define],
+        ..ProgramRecipe::plain("", &[VERTEX], &[shaders::COLOR, shaders::TONEMAP, RESOLVE], ATTRIBUTES)
+    }
+}
+
+/// The pass's programs: the picture's resolve per tone curve (in `ToneMap` order), the linear
+/// resolve, flat and copy, in that order.
 pub fn recipes() -> Vec<ProgramRecipe> {
-    vec![
-        ProgramRecipe::plain("resolve", &[VERTEX], &[shaders::COLOR, shaders::TONEMAP, RESOLVE], ATTRIBUTES),
-        ProgramRecipe::plain("flat", &[VERTEX], &[FLAT], ATTRIBUTES),
-        ProgramRecipe::plain("copy", &[VERTEX], &[COPY], ATTRIBUTES),
-    ]
+    let mut r: Vec<ProgramRecipe> = ToneMap::ALL.iter().map(|&c| resolve_recipe(Some(c))).collect();
+    r.push(resolve_recipe(None));
+    r.push(ProgramRecipe::plain("flat", &[VERTEX], &[FLAT], ATTRIBUTES));
+    r.push(ProgramRecipe::plain("copy", &[VERTEX], &[COPY], ATTRIBUTES));
+    r
 }
 
 /// What the resolve writes and how.
@@ -43,7 +58,10 @@ const COUNT_COLORS: [[f32; 3]; 7] =
 
 /// The full-screen programs and the one triangle that covers the viewport.
 pub struct FullscreenPass {
-    resolve: Program,
+    /// The picture's resolve, one per tone curve (in `ToneMap` order).
+    picture: Vec<Program>,
+    /// The resolve of the meter and linear colour.
+    linear: Program,
     flat: Program,
     copy: Program,
     triangle: Buffer,
@@ -52,29 +70,37 @@ pub struct FullscreenPass {
 impl FullscreenPass {
     /// Builds the programs and the triangle.
     pub fn new(gl: &Gl) -> Result<Self, GlError> {
-        let mut v = recipes().into_iter();
-        let mut build = || {
-            let s = v.next().expect("three recipes").compose();
+        let build = |r: ProgramRecipe| {
+            let s = r.compose();
             Program::new(gl, &s.name, &s.vertex, &s.fragment, s.attributes)
         };
-        let (resolve, flat, copy) = (build()?, build()?, build()?);
+        let mut programs = recipes().into_iter().map(build).collect::<Result<Vec<_>, _>>()?;
+        let curves = ToneMap::ALL.len();
+        let (copy, flat, linear) = (programs.pop().expect("copy"), programs.pop().expect("flat"), programs.pop().expect("linear"));
+        debug_assert_eq!(programs.len(), curves);
+        let picture = programs;
         let corners: [f32; 6] = [-1.0, -1.0, 3.0, -1.0, -1.0, 3.0];
         let bytes: Vec<u8> = corners.iter().flat_map(|f| f.to_le_bytes()).collect();
         let triangle = Buffer::new(gl, glow::ARRAY_BUFFER, &bytes, glow::STATIC_DRAW)?;
-        Ok(Self { resolve, flat, copy, triangle })
+        Ok(Self { picture, linear, flat, copy, triangle })
     }
 
     /// Resolves the exposed, premultiplied `scene` into the bound target as `p` says.
     pub fn resolve(&self, gl: &Gl, state: &mut StateCache, scene: &Texture2D, p: &ResolveParams) {
         state.apply(&RenderState::FULLSCREEN);
-        self.resolve.use_program();
+        let program = match p.output {
+            FrameOutput::Picture => &self.picture[p.tone_map as usize],
+            _ => &self.linear,
+        };
+        program.use_program();
         scene.bind(0);
-        self.resolve.set_i32("u_scene", 0);
-        self.resolve.set_vec2("u_size", p.size);
-        self.resolve.set_f32("u_exposureEv", p.exposure_ev);
-        self.resolve.set_f32("u_toneMap", p.tone_map as u8 as f32);
-        self.resolve.set_f32("u_output", p.output as u8 as f32);
-        self.resolve.set_vec4("u_background", p.background);
+        program.set_i32("u_scene", 0);
+        program.set_vec2("u_size", p.size);
+        program.set_f32("u_exposureEv", p.exposure_ev);
+        if p.output != FrameOutput::Picture {
+            program.set_f32("u_output", p.output as u8 as f32);
+        }
+        program.set_vec4("u_background", p.background);
         self.draw(gl);
     }
 

@@ -1,15 +1,21 @@
 // Resolve: the accumulated light (exposed, premultiplied by coverage) to the output image.
-// u_output 0: tone mapped and sRGB-encoded over the background (the picture).
+// Without LINEAR_OUTPUT: tone mapped (the curve TONE_MAP) and sRGB-encoded over the background
+// (the picture). With it, u_output picks:
 // u_output 1: the exposure meter: log2 of the luminance before exposure in 16 bits (r high,
 //             g low) over [-24, 24] EV; alpha 0 where nothing was drawn.
 // u_output 2: linear colour before exposure as RGBE (shared exponent in alpha, biased by 128;
 //             alpha 0 where nothing was drawn), for float output on GPUs that read back bytes.
+// One program per job, not one branching on uniforms: llvmpipe runs both sides of such
+// branches for every pixel, and the picture's resolve is in every frame.
 uniform sampler2D u_scene;
 uniform vec2 u_size;
 uniform float u_exposureEv;
+#ifdef LINEAR_OUTPUT
 uniform float u_output;
+#endif
 uniform vec4 u_background;
 
+#ifdef LINEAR_OUTPUT
 // Both work on the exposed colour and take the exposure out in the log domain, so no value
 // leaves mediump's range on the way.
 vec4 meter(vec3 exposed) {
@@ -27,14 +33,16 @@ vec4 rgbe(vec3 exposed) {
     vec3 mantissa = exposed / exp2(e + u_exposureEv);
     return vec4(clamp(mantissa, 0.0, 1.0), (e + 128.0) / 255.0);
 }
+#endif
 
 void main() {
     vec4 c = texture2D(u_scene, gl_FragCoord.xy / u_size);
-    if (u_output > 0.5) {
-        if (c.a <= 0.0) gl_FragColor = vec4(0.0);
-        else if (u_output > 1.5) gl_FragColor = rgbe(c.rgb / c.a);
-        else gl_FragColor = meter(c.rgb / c.a);
-    } else if (c.a <= 0.0) {
+#ifdef LINEAR_OUTPUT
+    if (c.a <= 0.0) gl_FragColor = vec4(0.0);
+    else if (u_output > 1.5) gl_FragColor = rgbe(c.rgb / c.a);
+    else gl_FragColor = meter(c.rgb / c.a);
+#else
+    if (c.a <= 0.0) {
         gl_FragColor = u_background;
     } else {
         vec3 rgb = linear_to_srgb(tone_map(c.rgb / c.a));
@@ -44,4 +52,5 @@ void main() {
             gl_FragColor = vec4(mix(u_background.rgb, rgb, c.a), mix(u_background.a, 1.0, c.a));
         }
     }
+#endif
 }
