@@ -128,15 +128,6 @@ impl ToneMap {
     /// Every curve, in the order of their numbers (the shaders' `u_toneMap` and `TONE_MAP`).
     pub const ALL: [ToneMap; 3] = [ToneMap::None, ToneMap::Neutral, ToneMap::Aces];
 
-    /// The curve's name, as `--tonemap` takes it.
-    pub fn name(self) -> &'static str {
-        match self {
-            ToneMap::None => "none",
-            ToneMap::Neutral => "neutral",
-            ToneMap::Aces => "aces",
-        }
-    }
-
     /// The curve on the CPU, exactly as the shader computes it (tests and tools).
     pub fn apply(self, c: Vec3) -> Vec3 {
         let c = c.max(Vec3::ZERO);

@@ -59,22 +59,22 @@ pub(super) fn light_sources(ctx: &BakeCtx, jobs: &[TexelJob]) -> Vec<(usize, usi
         return Vec::new();
     }
     let reach = REACH_TEXELS / ctx.texels_per_unit;
-    let centre = |j: &TexelJob| j.points.iter().map(|(p, _, w)| *p * *w).sum::<Vec3>();
+    let centres: Vec<Vec3> = jobs.iter().map(|j| j.points.iter().map(|(p, _, w)| *p * *w).sum()).collect();
     let cell = |p: Vec3| (p / reach).floor().as_ivec3();
     let mut grid: HashMap<glam::IVec3, Vec<usize>> = HashMap::new();
-    for (i, j) in jobs.iter().enumerate().filter(|(_, j)| !j.buried) {
-        grid.entry(cell(centre(j))).or_default().push(i);
+    for (i, _) in jobs.iter().enumerate().filter(|(_, j)| !j.buried) {
+        grid.entry(cell(centres[i])).or_default().push(i);
     }
     let mut found = Vec::new();
-    for (i, j) in jobs.iter().enumerate().filter(|(_, j)| j.buried) {
-        let c = centre(j);
+    for (i, _) in jobs.iter().enumerate().filter(|(_, j)| j.buried) {
+        let c = centres[i];
         let home = cell(c);
         let mut best: Option<(f32, usize)> = None;
         for dz in -1..=1 {
             for dy in -1..=1 {
                 for dx in -1..=1 {
                     for &k in grid.get(&(home + glam::IVec3::new(dx, dy, dz))).into_iter().flatten() {
-                        let d = centre(&jobs[k]).distance_squared(c);
+                        let d = centres[k].distance_squared(c);
                         if d <= reach * reach && best.is_none_or(|(bd, bk)| d < bd || (d == bd && k < bk)) {
                             best = Some((d, k));
                         }

@@ -146,7 +146,8 @@ impl SeeThrough {
     }
 
     /// Whether light passes through ray-scene triangle `id` at barycentric weights `w`
-    /// entirely: a masked triangle where it is cut out. A blended one is a surface here.
+    /// entirely: a masked triangle where it is cut out, a blended one only where its alpha
+    /// is 0.
     pub fn passes(&self, scene: &Scene, id: u32, w: Vec3) -> bool {
         self.transmits(scene, id, w) >= 1.0
     }

@@ -24,11 +24,11 @@ vec3 tone_map_aces(vec3 x) {
     return clamp((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
 }
 
-// A program that draws with one curve only (the resolve) defines TONE_MAP to it: no branches
-// on a uniform, which GPUs such as llvmpipe run both sides of.
-#ifdef TONE_MAP
 vec3 tone_map(vec3 c) {
     c = max(c, vec3(0.0));
+#ifdef TONE_MAP
+    // A program that draws with one curve only (the resolve) defines TONE_MAP to it: no
+    // branches on a uniform, which GPUs such as llvmpipe run both sides of.
 #if TONE_MAP == 2
     return tone_map_aces(c);
 #elif TONE_MAP == 1
@@ -36,12 +36,9 @@ vec3 tone_map(vec3 c) {
 #else
     return c;
 #endif
-}
 #else
-vec3 tone_map(vec3 c) {
-    c = max(c, vec3(0.0));
     if (u_toneMap > 1.5) return tone_map_aces(c);
     if (u_toneMap > 0.5) return tone_map_neutral(c);
     return c;
-}
 #endif
+}

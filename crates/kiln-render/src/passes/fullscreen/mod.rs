@@ -17,7 +17,7 @@ const ATTRIBUTES: &[(u32, &str)] = &[(0, "a_position")];
 /// meter and linear colour (`u_output` picks).
 pub fn resolve_recipe(curve: Option<ToneMap>) -> ProgramRecipe {
     let (name, define) = match curve {
-        Some(c) => (format!("resolve-{}", c.name()), ("TONE_MAP".to_string(), (c as u8).to_string())),
+        Some(c) => (format!("resolve-{c:?}"), ("TONE_MAP".to_string(), (c as u8).to_string())),
         None => ("resolve-linear".to_string(), ("LINEAR_OUTPUT".to_string(), "1".to_string())),
     };
     ProgramRecipe {
@@ -75,10 +75,10 @@ impl FullscreenPass {
             Program::new(gl, &s.name, &s.vertex, &s.fragment, s.attributes)
         };
         let mut programs = recipes().into_iter().map(build).collect::<Result<Vec<_>, _>>()?;
-        let curves = ToneMap::ALL.len();
+        // In `recipes` order: the curves' resolves, then the linear resolve, flat and copy.
         let (copy, flat, linear) = (programs.pop().expect("copy"), programs.pop().expect("flat"), programs.pop().expect("linear"));
-        debug_assert_eq!(programs.len(), curves);
         let picture = programs;
+        debug_assert_eq!(picture.len(), ToneMap::ALL.len());
         let corners: [f32; 6] = [-1.0, -1.0, 3.0, -1.0, -1.0, 3.0];
         let bytes: Vec<u8> = corners.iter().flat_map(|f| f.to_le_bytes()).collect();
         let triangle = Buffer::new(gl, glow::ARRAY_BUFFER, &bytes, glow::STATIC_DRAW)?;
