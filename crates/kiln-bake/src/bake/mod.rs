@@ -363,6 +363,9 @@ impl<'a> BakeCtx<'a> {
     /// Whether any surface lies on the ray within `(0, t_max)` (alpha-masked ones where they
     /// are cut out do not; blended ones do): what separates two texels.
     fn occluded(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
+        if !self.see_through.any() {
+            return self.rs.occluded(origin, dir, t_max);
+        }
         self.rs.occluded_where(origin, dir, t_max, |id, w| !self.see_through.passes(&self.ray_scene, id, w))
     }
 
@@ -407,6 +410,9 @@ impl<'a> BakeCtx<'a> {
     /// stays deterministic). Averaged over a texel's rays, a blended surface reflects the
     /// share alpha of what reaches it and passes the rest.
     fn intersect(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<kiln_rays::Hit> {
+        if !self.see_through.any() {
+            return self.rs.intersect(origin, dir, t_min, t_max);
+        }
         self.rs.intersect_where(origin, dir, t_min, t_max, |id, w| {
             let t = self.see_through.transmits(&self.ray_scene, id, w);
             if t <= 0.0 || t >= 1.0 {

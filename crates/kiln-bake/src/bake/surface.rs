@@ -140,6 +140,12 @@ impl SeeThrough {
         c
     }
 
+    /// Whether some triangle is masked or blended: without any, every hit blocks and ray
+    /// queries need no per-hit test (an Embree filter callback costs on every candidate).
+    pub fn any(&self) -> bool {
+        !self.of_triangle.is_empty()
+    }
+
     /// Whether some triangle is blended (light through it needs [`SeeThrough::transmits`]).
     pub fn any_blended(&self) -> bool {
         self.any_blended
