@@ -154,6 +154,18 @@ impl SceneBuilder {
         n
     }
 
+    /// Adds a mixed directional light shining along `direction` (its node's -Z), with
+    /// `intensity` in lux.
+    pub fn sun(&mut self, name: &str, direction: Vec3, color: Vec3, intensity: f32) -> usize {
+        let n = self.point_light(name, Vec3::ZERO, color, intensity);
+        let light = self.scene.nodes[n].light.unwrap();
+        self.scene.lights[light].kind = crate::LightKind::Directional;
+        let rotation = glam::Quat::from_rotation_arc(Vec3::NEG_Z, direction.normalize());
+        self.scene.nodes[n].trs = crate::Trs { rotation, ..Default::default() };
+        self.scene.nodes[n].local = self.scene.nodes[n].trs.matrix();
+        n
+    }
+
     /// The scene, its world transforms resolved.
     pub fn build(mut self) -> Scene {
         self.scene.update_world_transforms();
@@ -532,13 +544,6 @@ pub fn props_on_floor(props: usize) -> Scene {
         let at = Vec3::new((x - (side - 1.0) * 0.5) * 4.0, 0.8, (z - (side - 1.0) * 0.5) * 4.0);
         b.node(&format!("prop.{i}"), Mat4::from_translation(at), Some(prop));
     }
-    let mut scene = b.build();
-    let sun = scene.add_point_light("sun", Vec3::ZERO, Vec3::ONE, 3.0);
-    scene.lights[scene.nodes[sun].light.unwrap()].kind = crate::LightKind::Directional;
-    // Down and across: the node's -Z is the direction it shines.
-    let rotation = glam::Quat::from_rotation_arc(Vec3::NEG_Z, Vec3::new(-0.4, -1.0, -0.3).normalize());
-    scene.nodes[sun].trs = crate::Trs { rotation, ..Default::default() };
-    scene.nodes[sun].local = scene.nodes[sun].trs.matrix();
-    scene.update_world_transforms();
-    scene
+    b.sun("sun", Vec3::new(-0.4, -1.0, -0.3), Vec3::ONE, 3.0);
+    b.build()
 }
