@@ -48,9 +48,9 @@ const WALKER_SPOT: &str = "0.5,0,0.8,200:walk";
 
 /// Settings of the demo's bake (part of the cache key).
 fn bake_options() -> kiln_bake::BakeOptions {
-    // A dim overcast sky (E/pi about 0.1 on open ground, against the lamps' 0.5 near them), so
-    // the walls' outer faces and the shade are not black.
-    let sky = kiln_scene::Sky { horizon: Vec3::new(0.15, 0.16, 0.19), zenith: Vec3::new(0.07, 0.1, 0.17) };
+    // An afternoon sky, bluer overhead (E/pi about 0.15 on open ground, against the sun's 0.39
+    // and the lamps' 0.5 near them): the shade and the walls' outer faces are not black.
+    let sky = kiln_scene::Sky { horizon: Vec3::new(0.22, 0.24, 0.28), zenith: Vec3::new(0.09, 0.15, 0.3) };
     kiln_bake::BakeOptions { indirect_samples: 32, area_samples: 8, bounces: 2, sky: Some(sky), ..Default::default() }
 }
 

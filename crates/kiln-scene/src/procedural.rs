@@ -481,7 +481,7 @@ pub fn humanoid(color: Vec4) -> Scene {
 
 /// The demo's courtyard: a 12 x 12 m paved floor, walls with a doorway in each side and an
 /// arch over it, four pillars, a few crates and a low wall, lit by three coloured mixed
-/// lights (warm, cool, green) — everything static, ready to bake.
+/// lamps (warm, cool, green) and a mixed sun — everything static, ready to bake.
 pub fn courtyard() -> Scene {
     let mut b = SceneBuilder::default();
     let paving = b.material("paving", Vec4::new(0.62, 0.58, 0.52, 1.0));
@@ -515,6 +515,8 @@ pub fn courtyard() -> Scene {
     b.point_light("warm", Vec3::new(-2.5, 2.8, 1.5), Vec3::new(1.0, 0.75, 0.5), 14.0);
     b.point_light("cool", Vec3::new(2.8, 2.6, -2.0), Vec3::new(0.5, 0.7, 1.0), 12.0);
     b.point_light("green", Vec3::new(0.5, 3.0, 3.2), Vec3::new(0.55, 1.0, 0.55), 9.0);
+    // A low afternoon sun (38 degrees up): the walls' shadows cover about a third of the floor.
+    b.sun("sun", Vec3::new(0.55, -0.62, 0.55), Vec3::new(1.0, 0.92, 0.8), 2.0);
     b.build()
 }
 

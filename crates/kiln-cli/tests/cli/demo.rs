@@ -77,9 +77,14 @@ fn demo_writes_every_output_and_its_shadow_masks_match_the_ray_cast() {
     let rays = RayScene::new(&scene);
     let image = cast_camera(&rays, &cam);
     let lights = scene.light_instances();
-    assert_eq!(lights.len(), 3, "three coloured lights");
+    assert_eq!(lights.len(), 4, "three coloured lamps and the sun");
     for (l, light) in lights.iter().enumerate() {
-        let oracle = ShadowOracle::new(&rays, &image, &cam, light.position, scene.bounds().radius());
+        // The sun as a point far along the way to it, as the shadow tests place one.
+        let at = match scene.lights[light.light].kind {
+            kiln_scene::LightKind::Directional => -light.direction * 1e4,
+            _ => light.position,
+        };
+        let oracle = ShadowOracle::new(&rays, &image, &cam, at, scene.bounds().radius());
         let (_, _, rgba) = load_png_rgba(dir.join("panels").join(format!("shadow-mask-{l}.png")));
         let (compared, agreeing, wrong) = oracle.agreement(&rgba);
         let frac = agreeing as f64 / compared.max(1) as f64;
