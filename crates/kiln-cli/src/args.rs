@@ -97,9 +97,18 @@ pub struct CameraArgs {
     /// Use a camera from the file, by name or index (its aspect is replaced by W/H)
     #[arg(long, conflicts_with = "eye")]
     pub camera: Option<String>,
-    /// Colour where nothing is drawn: R,G,B[,A] in 0..1 (written as is), or "transparent"
-    #[arg(long, default_value = "0.05,0.05,0.06,1", value_parser = background)]
-    pub background: [f32; 4],
+    /// Colour where nothing is drawn: R,G,B[,A] in 0..1 (written as is), or "transparent".
+    /// Default: the final view of a file baked with a sky shows that sky; else 0.05,0.05,0.06
+    #[arg(long, value_parser = background)]
+    pub background: Option<[f32; 4]>,
+}
+
+/// Where nothing is drawn and no sky is shown: a near-black grey.
+pub const DEFAULT_BACKGROUND: [f32; 4] = [0.05, 0.05, 0.06, 1.0];
+
+/// The sky a baked file was lit by (none when it was black), for the final view's background.
+pub fn baked_sky(scene: &kiln_scene::Scene) -> Option<kiln_scene::Sky> {
+    scene.baked.as_ref().and_then(|b| b.sky).filter(|s| !s.is_black())
 }
 
 /// Which clips pose the scene, at what time: the flags `kiln render` and `kiln web` share.

@@ -156,12 +156,14 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     let (ctx, mut renderer) = Renderer::headless()?;
     let gpu = renderer.upload(&scene)?;
     let camera = demo_camera();
+    let sky = crate::args::baked_sky(&scene);
     let (w, h) = a.size;
     let settings = |view: View, light: Option<usize>, w: u32, h: u32, exposure_ev: f32| {
         let mut frame = FrameSettings::new(w, h, camera);
         frame.view = view;
         frame.light = light;
-        frame.background = if view == View::ShadowMask { [0.0; 4] } else { [0.05, 0.05, 0.06, 1.0] };
+        frame.background = if view == View::ShadowMask { [0.0; 4] } else { crate::args::DEFAULT_BACKGROUND };
+        frame.sky = sky;
         // The same exposure path as `kiln render`: metered once (so the walk does not pump),
         // tone mapped in the views that show the picture.
         if view.shows_picture() {

@@ -272,7 +272,7 @@ pub fn load_scene(path: &std::path::Path, options: &ImportOptions) -> anyhow::Re
 pub fn frame_settings(a: &RenderArgs, scene: &Scene, camera: Camera) -> FrameSettings {
     let mut f = FrameSettings::new(a.cam.size.0, a.cam.size.1, camera);
     f.view = a.view;
-    f.background = a.cam.background;
+    f.background = a.cam.background.unwrap_or(crate::args::DEFAULT_BACKGROUND);
     f.exposure_ev = a.look.fixed_ev().unwrap_or(0.0);
     f.tone_map = a.look.tonemap;
     f.ambient = kiln_render::default_ambient(scene);
@@ -286,6 +286,8 @@ pub fn frame_settings(a: &RenderArgs, scene: &Scene, camera: Camera) -> FrameSet
     f.scissor = !a.no_scissor;
     f.dynamic_lighting = a.dynamic.dynamic_lighting;
     f.use_bake = !a.no_bake;
+    // A background asked for wins over the sky; the sky belongs to the bake's light.
+    f.sky = crate::args::baked_sky(scene).filter(|_| a.cam.background.is_none() && f.use_bake);
     f.gl_debug |= a.gl_debug;
     f
 }

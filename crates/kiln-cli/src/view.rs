@@ -205,7 +205,8 @@ impl Viewer {
         let gpu = self.gpu.as_mut().unwrap();
         let mut frame = FrameSettings::new(w, h, camera);
         frame.view = view;
-        frame.background = [0.05, 0.05, 0.06, 1.0];
+        frame.background = crate::args::DEFAULT_BACKGROUND;
+        frame.sky = crate::args::baked_sky(&self.scene).filter(|_| self.bake);
         frame.shadows = self.shadows;
         frame.use_bake = self.bake;
         frame.dynamic_lighting = self.lighting;

@@ -192,6 +192,10 @@ pub struct FrameSettings {
     pub view: View,
     /// Written as is where nothing is drawn (already-encoded 0..1 values; alpha 0 = transparent).
     pub background: [f32; 4],
+    /// Drawn instead of `background` in the final view's picture: a sky's radiance (a baked
+    /// file's, so the background matches the light the bake took from it), exposed and tone
+    /// mapped with the surfaces.
+    pub sky: Option<kiln_scene::Sky>,
     /// Linear colour is multiplied by 2^exposure_ev before sRGB encoding.
     pub exposure_ev: f32,
     /// The tone curve of the final view (the linear debug views never tone map).
@@ -247,6 +251,7 @@ impl FrameSettings {
             camera,
             view: View::Final,
             background: [0.0, 0.0, 0.0, 0.0],
+            sky: None,
             exposure_ev: 0.0,
             tone_map: ToneMap::None,
             output: FrameOutput::Picture,

@@ -545,9 +545,14 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
     let palette_joints = palette_joints_for(MIN_VERTEX_VECTORS);
 
     let mut programs = Programs::default();
-    // The picture's resolve per tone curve (the page's T cycles them), the meter's, the volumes'.
-    let resolves: Vec<usize> = ToneMap::ALL.iter().map(|&c| programs.add(&fullscreen::resolve_recipe(Some(c)))).collect();
-    let meter = programs.add(&fullscreen::resolve_recipe(None));
+    // The picture's resolve per tone curve (the page's T cycles them), over the background and
+    // (with a sky) over the sky; the meter's; the volumes'.
+    let mut pictures = |sky: bool| -> Vec<usize> {
+        ToneMap::ALL.iter().map(|&curve| programs.add(&fullscreen::resolve_recipe(fullscreen::Resolve::Picture { curve, sky }))).collect()
+    };
+    let resolves = pictures(false);
+    let resolves_sky = frame.sky.is_some().then(|| pictures(true));
+    let meter = programs.add(&fullscreen::resolve_recipe(fullscreen::Resolve::Linear));
     let volume_program = programs.add(&shadow_volume::recipes()[0]);
     let mut textures = Textures {
         scene,
@@ -713,7 +718,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         "format": 3,
         "chunks": programs.chunks,
         "programs": programs.recipes,
-        "resolvePrograms": {"picture": resolves, "meter": meter},
+        "resolvePrograms": {"picture": resolves, "pictureSky": resolves_sky, "meter": meter},
         "volumeProgram": volume_program,
         "textures": textures.list,
         "lightmapRange": textures.range,
@@ -768,6 +773,7 @@ fn frame_json(f: &FrameSettings, headlight: bool) -> Value {
         "exposureEv": f.exposure_ev,
         "toneMap": f.tone_map as u8,
         "background": f.background,
+        "sky": f.sky.map(|s| json!({"horizon": s.horizon.to_array(), "zenith": s.zenith.to_array()})),
         "headlight": if headlight { 1.0 } else { 0.0 },
     })
 }

@@ -975,6 +975,46 @@ fn bad_inputs_are_refused_with_one_line() {
 // ---------------------------------------------------------------------------------------------
 // 8. Sky
 
+/// Seen looking up from above the floor, every pixel of `baked`'s final view is the sky's
+/// radiance in that pixel's direction (the ray through it unprojected on the CPU), exposed;
+/// an explicit `--background` replaces it.
+fn the_final_view_shows_the_baked_sky(baked: &Path, sky: kiln_scene::Sky, dir: &Path) {
+    let (w, h, ev) = (40u32, 30u32, -1.0f32);
+    let (eye, target) = (Vec3::new(0.0, 3.0, 0.0), Vec3::new(0.0, 10.0, 4.0));
+    let png = dir.join("sky.png");
+    let look = ["--eye", "0,3,0", "--target", "0,10,4", "--up", "0,0,1", "--fov-y", "60", "--size", "40x30", "--exposure", "-1"];
+    let mut args = vec!["render", st(baked), "-o", st(&png), "--tonemap", "none"];
+    args.extend_from_slice(&look);
+    run_ok(&args, &[]);
+    let (_, _, rgba) = kiln_testkit::load_png_rgba(&png);
+    let camera =
+        kiln_scene::Camera::look_at(eye, target, Vec3::Z, kiln_scene::Projection::Perspective { fov_y: 60f32.to_radians(), near: 0.05 })
+            .unwrap();
+    let unproject = camera.view.inverse() * camera.projection.matrix(w as f32 / h as f32).inverse();
+    let mut worst = 0.0f32;
+    for y in 0..h {
+        for x in 0..w {
+            // PNG rows run down, NDC y up.
+            let ndc = glam::Vec2::new((x as f32 + 0.5) / w as f32 * 2.0 - 1.0, 1.0 - (y as f32 + 0.5) / h as f32 * 2.0);
+            let near = unproject.project_point3(ndc.extend(-1.0));
+            let mid = unproject.project_point3(ndc.extend(0.0));
+            let want = sky.radiance((mid - near).normalize()) * ev.exp2();
+            let px = &rgba[((y * w + x) * 4) as usize..][..4];
+            assert_eq!(px[3], 255, "the sky is opaque");
+            for c in 0..3 {
+                worst = worst.max((px[c] as f32 / 255.0 - crate::common::srgb(want[c])).abs() * 255.0);
+            }
+        }
+    }
+    assert!(worst <= 2.0, "the sky's pixels differ from its radiance by up to {worst:.1}/255");
+    // A background asked for wins.
+    let mut args = vec!["render", st(baked), "-o", st(&png), "--background", "1,0,0"];
+    args.extend_from_slice(&look);
+    run_ok(&args, &[]);
+    let (_, _, rgba) = kiln_testkit::load_png_rgba(&png);
+    assert!(rgba.chunks_exact(4).all(|p| p == [255, 0, 0, 255]), "--background replaces the sky");
+}
+
 #[test]
 fn sky_flags_light_the_bake_and_the_file_records_the_sky() {
     let dir = scratch("bake-sky");
@@ -995,6 +1035,7 @@ fn sky_flags_light_the_bake_and_the_file_records_the_sky() {
     bake(&output, &again, &["--sky-gradient", "1,1,1:0,0,2", "--bounces", "0", "--texels-per-unit", "4", "--no-world-maps"]);
     let sky = load(&again).baked.unwrap().sky.unwrap();
     assert_eq!((sky.horizon, sky.zenith), (Vec3::ONE, Vec3::new(0.0, 0.0, 2.0)));
+    the_final_view_shows_the_baked_sky(&again, sky, &dir);
     // Malformed colours are refused.
     for bad in [&["--sky", "1,2"][..], &["--sky", "1,x,2"], &["--sky", "1,-1,0"], &["--sky-gradient", "1,1,1"]] {
         let mut args = vec!["bake", st(&input), "-o", st(&again)];

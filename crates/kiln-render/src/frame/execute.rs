@@ -4,10 +4,10 @@
 use super::plan::{Clip, Step, Target};
 use super::{FrameStats, Renderer, Targets};
 use crate::context::FrameCtx;
-use crate::passes::fullscreen::ResolveParams;
+use crate::passes::fullscreen::{ResolveParams, SkyView};
 use crate::passes::shadow_volume::{ShadowVolumePass, VolumeTarget};
 use crate::passes::surface::SurfaceJob;
-use crate::settings::Casters;
+use crate::settings::{Casters, View};
 use crate::RenderError;
 use kiln_gl::{Rect, RenderState, RenderTarget};
 
@@ -46,6 +46,10 @@ impl Renderer {
                     tone_map: ctx.constants.tone_map,
                     output: s.output,
                     background: s.background,
+                    sky: s
+                        .sky
+                        .filter(|_| s.view == View::Final)
+                        .map(|sky| SkyView::new(&sky, &s.camera, s.width as f32 / s.height.max(1) as f32, s.exposure_ev)),
                 };
                 passes.fullscreen.resolve(&self.gl, &mut self.state, accumulation, &params);
             }

@@ -477,12 +477,15 @@ function drawVolumes(gl, s, f, step) {
 }
 
 // The resolve: the accumulation target exposed and encoded into the canvas (output 0), or
-// its meter (output 1: log2 luminance before exposure in 16 bits) into a small target.
-function resolve(gl, s, w, h, output) {
+// its meter (output 1: log2 luminance before exposure in 16 bits) into a small target. The
+// final view's picture is drawn over the baked sky where the file has one (seen through
+// `viewMatrix`), else over the background.
+function resolve(gl, s, w, h, output, viewMatrix) {
   const f = D.frame;
-  // One program per job (the picture per tone curve, the meter): no branches on uniforms.
-  const r = D.resolvePrograms;
-  const { p, u } = s.programs[output ? r.meter : r.picture[look.toneMap]];
+  // One program per job (the picture per tone curve and background, the meter): no branches
+  // on uniforms.
+  const r = D.resolvePrograms, sky = !output && f.sky && mode.view === 'final';
+  const { p, u } = s.programs[output ? r.meter : (sky ? r.pictureSky : r.picture)[look.toneMap]];
   gl.viewport(0, 0, w, h);
   applyState(gl, FULLSCREEN, false, true);
   gl.useProgram(p);
@@ -494,6 +497,15 @@ function resolve(gl, s, w, h, output) {
   gl.uniform1f(u('u_exposureEv'), look.ev);
   if (output) gl.uniform1f(u('u_output'), output);
   gl.uniform4fv(u('u_background'), f.background);
+  if (sky) {
+    // kiln_render's SkyView: the view matrix's rows are the camera's axes.
+    const v = viewMatrix, t = Math.tan(cam.fovY / 2), e = Math.pow(2, look.ev);
+    gl.uniform3fv(u('u_forward'), [-v[2], -v[6], -v[10]]);
+    gl.uniform3fv(u('u_right'), [v[0], v[4], v[8]].map((x) => x * t * w / h));
+    gl.uniform3fv(u('u_up'), [v[1], v[5], v[9]].map((x) => x * t));
+    gl.uniform3fv(u('u_skyHorizon'), f.sky.horizon.map((x) => x * e));
+    gl.uniform3fv(u('u_skyZenith'), f.sky.zenith.map((x) => x * e));
+  }
   for (let loc = 1; loc < 8; loc++) gl.disableVertexAttribArray(loc);
   gl.bindBuffer(gl.ARRAY_BUFFER, s.triangle);
   gl.enableVertexAttribArray(0);
@@ -653,7 +665,7 @@ function frame(gl, s, steps) {
       gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT | gl.STENCIL_BUFFER_BIT);
     } else if (step.op === 'surfaces') drawSurfaces(gl, s, f, step);
     else if (step.op === 'volumes') drawVolumes(gl, s, f, step);
-    else if (step.op === 'resolve') { gl.bindFramebuffer(gl.FRAMEBUFFER, null); resolve(gl, s, w, h, 0); }
+    else if (step.op === 'resolve') { gl.bindFramebuffer(gl.FRAMEBUFFER, null); resolve(gl, s, w, h, 0, v.view); }
   }
 }
 

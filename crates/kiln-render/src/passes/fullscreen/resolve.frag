@@ -5,6 +5,8 @@
 //             g low) over [-24, 24] EV; alpha 0 where nothing was drawn.
 // u_output 2: linear colour before exposure as RGBE (shared exponent in alpha, biased by 128;
 //             alpha 0 where nothing was drawn), for float output on GPUs that read back bytes.
+// With SKY (the picture only): the sky instead of the background, exposed and tone mapped
+// with the surfaces (the baked sky's radiance, horizon to zenith by the pixel's direction).
 // One program per job, not one branching on uniforms: llvmpipe runs both sides of such
 // branches for every pixel, and the picture's resolve is in every frame.
 uniform sampler2D u_scene;
@@ -14,6 +16,21 @@ uniform float u_exposureEv;
 uniform float u_output;
 #endif
 uniform vec4 u_background;
+#ifdef SKY
+// The world direction through the pixel at NDC (x, y) is u_forward + x u_right + y u_up.
+uniform vec3 u_forward;
+uniform vec3 u_right;
+uniform vec3 u_up;
+// The sky's radiance at the horizon (and below) and straight up, already exposed.
+uniform vec3 u_skyHorizon;
+uniform vec3 u_skyZenith;
+
+vec3 sky() {
+    vec2 ndc = gl_FragCoord.xy / u_size * 2.0 - 1.0;
+    vec3 d = normalize(u_forward + ndc.x * u_right + ndc.y * u_up);
+    return mix(u_skyHorizon, u_skyZenith, clamp(d.y, 0.0, 1.0));
+}
+#endif
 
 #ifdef LINEAR_OUTPUT
 // Both work on the exposed colour and take the exposure out in the log domain, so no value
@@ -41,6 +58,9 @@ void main() {
     if (c.a <= 0.0) gl_FragColor = vec4(0.0);
     else if (u_output > 1.5) gl_FragColor = rgbe(c.rgb / c.a);
     else gl_FragColor = meter(c.rgb / c.a);
+#elif defined(SKY)
+    // Premultiplied: the surfaces over the sky, where they cover the pixel only in part too.
+    gl_FragColor = vec4(linear_to_srgb(tone_map(c.rgb + sky() * (1.0 - c.a))), 1.0);
 #else
     if (c.a <= 0.0) {
         gl_FragColor = u_background;
