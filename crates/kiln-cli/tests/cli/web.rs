@@ -34,8 +34,9 @@ fn write_texture(dir: &Path) {
 }
 
 /// A floor, a textured box, a baked light and a mixed one (two lightmap layers in the base
-/// pass), baked quickly; with `lit_for_characters` also a dynamic light, a small box of the
-/// world's own clip, and the world-space maps that light dynamic geometry.
+/// pass), baked quickly; without `lit_for_characters` under a sky as well, with it also a
+/// dynamic light, a small box of the world's own clip, and the world-space maps that light
+/// dynamic geometry.
 fn baked_scene(dir: &Path, lit_for_characters: bool) -> PathBuf {
     write_texture(dir);
     let mut g = GltfBuilder::default();
@@ -108,7 +109,8 @@ fn baked_scene(dir: &Path, lit_for_characters: bool) -> PathBuf {
     let out = dir.join("scene.baked.glb");
     let mut quick = vec!["--texels-per-unit", "8", "--samples", "16", "--area-samples", "8", "--bounces", "1"];
     if !lit_for_characters {
-        quick.push("--no-world-maps");
+        // A sky the frame shows beyond the floor's edge: the page draws it as kiln render does.
+        quick.extend(["--no-world-maps", "--sky-gradient", "0.06,0.07,0.08:0.02,0.04,0.1"]);
     }
     run_ok(&[&["bake", src.to_str().unwrap(), "-o", out.to_str().unwrap()][..], &quick[..]].concat(), &[]);
     out
