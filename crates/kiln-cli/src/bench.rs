@@ -1048,6 +1048,23 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_scale_scene_is_lit_by_its_sun() {
+        // Its sun was once a dynamic light, which the bake skips: the suite baked darkness.
+        let scene = kiln_scene::procedural::props_on_floor(1);
+        let o = kiln_bake::BakeOptions { texels_per_unit: Some(4.0), bounces: 0, world_map: None, ..Default::default() };
+        let b = kiln_bake::bake(&scene, &o, &kiln_bake::Silent).unwrap();
+        let probe = FloorProbe::new(&b).unwrap();
+        let (_, sun) = b.output.layers.iter().find(|(k, _)| matches!(k, kiln_scene::LayerKind::Light { .. })).expect("the sun's layer");
+        let layer: Vec<f32> = sun[probe.page].iter().map(|t| t[0]).collect();
+        // 3 lux along (-0.4, -1, -0.3): E/pi = 3 cos(theta) / pi on open floor, none in the
+        // sphere's shadow (its centre's shadow lands at (-0.32, -0.24)).
+        let want = 3.0 / 1.25f32.sqrt() / std::f32::consts::PI;
+        let got = probe.sample(&layer, 3.0, 3.0).unwrap();
+        assert!((got - want).abs() < 0.02 * want, "open floor: {got}, expected {want}");
+        assert!(probe.sample(&layer, -0.32, -0.24).unwrap() < 0.01 * want, "in the sphere's shadow");
+    }
+
+    #[test]
     fn the_floor_probe_reads_the_light_under_the_lamp() {
         let scene = calibration_scene(0);
         let o = kiln_bake::BakeOptions { texels_per_unit: Some(16.0), bounces: 0, world_map: None, ..Default::default() };
