@@ -7,7 +7,6 @@
 # shaded.
 #
 #   blender -b --python-exit-code 1 --python make_gallery_scene.py -- --out DIR
-import argparse
 import math
 import os
 import sys
@@ -15,15 +14,9 @@ import sys
 import bpy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from scene_parts import box, export, material, smooth  # noqa: E402
+from scene_parts import box, export, material, smooth, start  # noqa: E402
 
-argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
-ap = argparse.ArgumentParser()
-ap.add_argument("--out", required=True)
-args = ap.parse_args(argv)
-os.makedirs(args.out, exist_ok=True)
-
-bpy.ops.wm.read_factory_settings(use_empty=True)
+out = start()
 
 
 # Blender axes: Z up. Inside: x in -2.5..2.5, y in -2..2, z in 0..2.8; walls 0.2 m thick.
@@ -79,4 +72,4 @@ sp.rotation_euler = (math.radians(15), math.radians(-8), 0)  # down, a little to
 pt = bpy.data.lights.new("Bulb", "POINT"); pt.energy = 120.0; pt.shadow_soft_size = 0.0
 po = bpy.data.objects.new("Bulb", pt); bpy.context.scene.collection.objects.link(po); po.location = (-1.0, 0.2, 2.4)
 
-export(args.out, "Gallery.glb")
+export(out, "Gallery.glb")

@@ -14,7 +14,6 @@
 # - a spot light aimed off the room's axes and a point light, no sun: an interior at night.
 #
 #   blender -b --python-exit-code 1 --python make_workshop_scene.py -- --out DIR
-import argparse
 import math
 import os
 import sys
@@ -22,15 +21,9 @@ import sys
 import bpy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from scene_parts import box, export, material, smooth  # noqa: E402
+from scene_parts import box, export, material, smooth, start  # noqa: E402
 
-argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
-ap = argparse.ArgumentParser()
-ap.add_argument("--out", required=True)
-args = ap.parse_args(argv)
-os.makedirs(args.out, exist_ok=True)
-
-bpy.ops.wm.read_factory_settings(use_empty=True)
+out = start()
 
 
 def image(name, size, pixel):
@@ -168,4 +161,4 @@ po = bpy.data.objects.new("Lamp", pt)
 bpy.context.scene.collection.objects.link(po)
 po.location = (1.6, -0.8, 2.3)
 
-export(args.out, "Workshop.glb")
+export(out, "Workshop.glb")

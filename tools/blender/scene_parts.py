@@ -3,9 +3,23 @@
 # given size with their scale applied, smooth shading, and the exporter's call in its default
 # (physical) light units. Imported by scripts run as `blender -b --python SCRIPT`, which put
 # their own folder on the path first.
+import argparse
 import os
+import sys
 
 import bpy
+
+
+def start():
+    """The `--out DIR` after Blender's `--` (made if missing), with Blender reset to an empty
+    scene: how every scene script begins. Returns DIR."""
+    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--out", required=True)
+    out = ap.parse_args(argv).out
+    os.makedirs(out, exist_ok=True)
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    return out
 
 
 def material(name, rgb, emission=None, strength=1.0):
