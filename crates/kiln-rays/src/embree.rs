@@ -8,7 +8,7 @@
 //! `KILN_RAYS=native` forces kiln's own BVH (the one choice that gives the same bits on every
 //! machine); `KILN_RAYS=embree` makes a missing Embree an error message on stderr, once.
 
-use crate::TriangleInfo;
+use crate::{NearHit, TriangleInfo};
 use glam::Vec3;
 use std::ffi::{c_char, c_int, c_uint, c_void};
 use std::sync::OnceLock;
@@ -194,6 +194,11 @@ pub(crate) struct Scene {
     handle: SceneHandle,
     _vertices: Vec<[f32; 4]>,
     _indices: Vec<[u32; 3]>,
+    /// Per triangle, which side of Embree's geometric normal its back face is on: a hit is
+    /// on the back when `facing * dot(dir, Ng) > 0`; ±1 for single-sided triangles (culled
+    /// there), ±2 for double-sided ones. One byte a triangle, so the culling test and the
+    /// hit's side read a table that stays in cache instead of the triangle's `TriangleInfo`.
+    facing: Vec<i8>,
 }
 
 // SAFETY: see `Api`: a committed scene answers queries from any thread.
@@ -207,11 +212,17 @@ impl Drop for Scene {
     }
 }
 
-/// The query's per-hit test, reached from Embree's filter callback through the context.
+/// The query's per-hit tests, reached from Embree's filter callback through the context:
+/// back-face culling by the `facing` table (empty when off), then `accept`.
 #[repr(C)]
 struct Context<'a> {
     base: RtcIntersectContext,
-    accept: &'a dyn Fn(u32, f32, f32) -> bool,
+    facing: &'a [i8],
+    accept: Option<&'a dyn Fn(u32, f32, f32) -> bool>,
+}
+
+fn along(dir: &[f32; 3], ng: &[f32; 3]) -> f32 {
+    dir[0] * ng[0] + dir[1] * ng[1] + dir[2] * ng[2]
 }
 
 unsafe extern "C" fn filter(args: *const FilterArgs) {
@@ -219,9 +230,18 @@ unsafe extern "C" fn filter(args: *const FilterArgs) {
     // the context is the `Context` the query made.
     unsafe {
         let args = &*args;
+        if *args.valid == 0 {
+            return;
+        }
         let context = &*(args.context as *const Context);
-        let hit = &*args.hit;
-        if *args.valid != 0 && !(context.accept)(hit.prim_id, hit.u, hit.v) {
+        let (hit, ray) = (&*args.hit, &*args.ray);
+        if let Some(&side) = context.facing.get(hit.prim_id as usize) {
+            if side.abs() == 1 && side as f32 * along(&ray.dir, &hit.ng) > 0.0 {
+                *args.valid = 0;
+                return;
+            }
+        }
+        if context.accept.is_some_and(|accept| !accept(hit.prim_id, hit.u, hit.v)) {
             *args.valid = 0;
         }
     }
@@ -244,6 +264,20 @@ impl Scene {
             })
             .collect();
         let indices: Vec<[u32; 3]> = (0..triangles.len() as u32).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
+        // Embree's Ng is (v1 - v0) x (v2 - v0), unnormalised; the front normal is that or,
+        // for a mirrored instance, its reverse.
+        let facing = triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.positions;
+                let side = if (b - a).cross(c - a).dot(t.front_normal) < 0.0 { -1 } else { 1 };
+                if t.double_sided {
+                    2 * side
+                } else {
+                    side
+                }
+            })
+            .collect();
         // SAFETY: the buffers outlive the scene (it owns them) and are laid out as declared:
         // FLOAT3 at a 16-byte stride (Embree reads 16 bytes per vertex), UINT3 at 12.
         unsafe {
@@ -264,7 +298,7 @@ impl Scene {
             (api.attach_geometry)(handle, geometry);
             (api.release_geometry)(geometry);
             (api.commit_scene)(handle);
-            let scene = Scene { api, handle, _vertices: vertices, _indices: indices };
+            let scene = Scene { api, handle, _vertices: vertices, _indices: indices, facing };
             if (api.device_error)(api.device) != 0 {
                 return None;
             }
@@ -272,38 +306,47 @@ impl Scene {
         }
     }
 
-    /// A context that runs `accept` on each candidate hit, or none (no callback at all).
-    fn context<'a>(accept: Option<&'a dyn Fn(u32, f32, f32) -> bool>) -> Context<'a> {
-        const ALL: &dyn Fn(u32, f32, f32) -> bool = &|_, _, _| true;
-        let filter = accept.is_some().then_some(filter as unsafe extern "C" fn(*const FilterArgs));
-        Context { base: RtcIntersectContext { flags: CONTEXT_FLAG_COHERENT, filter, inst_id: [INVALID_ID] }, accept: accept.unwrap_or(ALL) }
+    /// A context that skips back faces of single-sided triangles when `cull` and runs
+    /// `accept` on each candidate hit left; with neither, no callback at all.
+    fn context<'a>(&'a self, cull: bool, accept: Option<&'a dyn Fn(u32, f32, f32) -> bool>) -> Context<'a> {
+        let facing: &[i8] = if cull { &self.facing } else { &[] };
+        let filter = (cull || accept.is_some()).then_some(filter as unsafe extern "C" fn(*const FilterArgs));
+        Context { base: RtcIntersectContext { flags: CONTEXT_FLAG_COHERENT, filter, inst_id: [INVALID_ID] }, facing, accept }
     }
 
     fn ray(origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> RtcRay {
         RtcRay { org: origin.to_array(), tnear: t_min, dir: dir.to_array(), time: 0.0, tfar: t_max, mask: u32::MAX, id: 0, flags: 0 }
     }
 
-    /// The nearest hit `accept(triangle, u, v)` (every hit when `None`) takes with `t` in `[t_min, t_max]`: its
-    /// triangle, `t` and barycentric `u, v` (weights of the second and third vertices).
+    /// The nearest hit with `t` in `[t_min, t_max]` that is not the back face of a
+    /// single-sided triangle (when `cull`) and that `accept(triangle, u, v)` takes (every hit
+    /// when `None`; `u, v` weigh the second and third vertices).
     pub(crate) fn intersect(
         &self,
         origin: Vec3,
         dir: Vec3,
-        t_min: f32,
-        t_max: f32,
+        (t_min, t_max): (f32, f32),
+        cull: bool,
         accept: Option<&dyn Fn(u32, f32, f32) -> bool>,
-    ) -> Option<(u32, f32, f32, f32)> {
-        let mut context = Self::context(accept);
+    ) -> Option<NearHit> {
+        let mut context = self.context(cull, accept);
         let empty = RtcHit { ng: [0.0; 3], u: 0.0, v: 0.0, prim_id: INVALID_ID, geom_id: INVALID_ID, inst_id: [INVALID_ID] };
         let mut rh = RtcRayHit { ray: Self::ray(origin, dir, t_min, t_max), hit: empty };
         // SAFETY: a committed scene, a context whose first field is Embree's, an aligned ray.
         unsafe { (self.api.intersect1)(self.handle, &mut context.base, &mut rh) };
-        (rh.hit.geom_id != INVALID_ID).then_some((rh.hit.prim_id, rh.ray.tfar, rh.hit.u, rh.hit.v))
+        let h = &rh.hit;
+        let side = *self.facing.get(h.prim_id as usize)?;
+        Some(NearHit {
+            triangle: h.prim_id,
+            t: rh.ray.tfar,
+            barycentric: Vec3::new(1.0 - h.u - h.v, h.u, h.v),
+            back_face: side as f32 * along(&rh.ray.dir, &h.ng) > 0.0,
+        })
     }
 
     /// Whether a hit `accept` takes lies on the ray with `t` in `[t_min, t_max]`.
     pub(crate) fn occluded(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32, accept: Option<&dyn Fn(u32, f32, f32) -> bool>) -> bool {
-        let mut context = Self::context(accept);
+        let mut context = self.context(false, accept);
         let mut ray = Self::ray(origin, dir, t_min, t_max);
         // SAFETY: as in `intersect`; Embree sets tfar to -inf when something is in the way.
         unsafe { (self.api.occluded1)(self.handle, &mut context.base, &mut ray) };

@@ -242,45 +242,41 @@ impl RayScene {
     /// The nearest hit with `t` in `[t_min, t_max]`, back faces of single-sided materials
     /// skipped when `cull_single_sided_back_faces` is set. `dir` need not be unit length.
     pub fn intersect(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<Hit> {
-        match &self.embree {
-            Some(e) if !self.cull_single_sided_back_faces => self.embree_hit(e, origin, dir, t_min, t_max, None),
-            _ => self.intersect_where(origin, dir, t_min, t_max, |_, _| true),
-        }
-    }
-
-    /// A nearest-hit query through Embree, with kiln's culling rule and `accept` run on each
-    /// candidate hit (none at all when neither applies).
-    fn embree_hit(
-        &self,
-        e: &embree::Scene,
-        origin: Vec3,
-        dir: Vec3,
-        t_min: f32,
-        t_max: f32,
-        accept: Option<&dyn Fn(u32, Vec3) -> bool>,
-    ) -> Option<Hit> {
-        if !(origin.is_finite() && dir.is_finite()) || dir == Vec3::ZERO {
-            return None;
-        }
-        let cull = self.cull_single_sided_back_faces;
-        let test = |id: u32, u: f32, v: f32| {
-            let tri = &self.triangles[id as usize];
-            !(cull && !tri.double_sided && dir.dot(tri.front_normal) > 0.0) && accept.is_none_or(|a| a(id, Vec3::new(1.0 - u - v, u, v)))
-        };
-        let filtered = cull || accept.is_some();
-        let (id, t, u, v) = e.intersect(origin, dir, t_min, t_max, filtered.then_some(&test as &dyn Fn(u32, f32, f32) -> bool))?;
-        let back_face = dir.dot(self.triangles[id as usize].front_normal) > 0.0;
-        Some(self.make_hit(id, origin, dir, TriHit { t, u, v, back_face }))
+        self.nearest_hit(origin, dir, t_min, t_max, None).map(|h| self.make_hit(origin, dir, h))
     }
 
     /// [`RayScene::intersect`] with an any-hit filter: a triangle hit that
     /// `accept(triangle id, barycentric weights)` refuses is passed through as if it were not
     /// there (an alpha-tested cut-out, say), and the ray goes on to what lies behind it.
     pub fn intersect_where(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32, accept: impl Fn(u32, Vec3) -> bool) -> Option<Hit> {
-        if let Some(e) = &self.embree {
-            return self.embree_hit(e, origin, dir, t_min, t_max, Some(&accept));
-        }
+        self.nearest_hit(origin, dir, t_min, t_max, Some(&accept)).map(|h| self.make_hit(origin, dir, h))
+    }
+
+    /// [`RayScene::intersect`] without the shading: the triangle, distance, weights and side
+    /// only, read without touching the triangle's [`TriangleInfo`]. For callers that keep
+    /// their own compact per-triangle data (the bake's bounces look up a lightmap where rays
+    /// land), whose rays are then one cache miss cheaper.
+    pub fn nearest(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<NearHit> {
+        self.nearest_hit(origin, dir, t_min, t_max, None)
+    }
+
+    /// [`RayScene::nearest`] with [`RayScene::intersect_where`]'s any-hit filter.
+    pub fn nearest_where(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32, accept: impl Fn(u32, Vec3) -> bool) -> Option<NearHit> {
+        self.nearest_hit(origin, dir, t_min, t_max, Some(&accept))
+    }
+
+    /// The nearest hit, with kiln's culling rule and `accept` (when given) run on each
+    /// candidate: through Embree when it casts the rays, else kiln's BVH.
+    fn nearest_hit(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32, accept: Option<&dyn Fn(u32, Vec3) -> bool>) -> Option<NearHit> {
         let cull = self.cull_single_sided_back_faces;
+        if let Some(e) = &self.embree {
+            if !(origin.is_finite() && dir.is_finite()) || dir == Vec3::ZERO {
+                return None;
+            }
+            let test = |id: u32, u: f32, v: f32| accept.is_none_or(|a| a(id, Vec3::new(1.0 - u - v, u, v)));
+            let test = accept.is_some().then_some(&test as &dyn Fn(u32, f32, f32) -> bool);
+            return e.intersect(origin, dir, (t_min, t_max), cull, test);
+        }
         let mut best: Option<(usize, TriHit)> = None;
         // Shared by the box test and the triangle test: each hit shortens the ray.
         let t_far = Cell::new(t_max);
@@ -291,7 +287,7 @@ impl RayScene {
             || t_far.get(),
             |slot, tri| {
                 if let Some(h) = intersect_triangle(tri, origin, dir, t_min, t_far.get(), cull) {
-                    if accept(tri.id, h.barycentric()) {
+                    if accept.is_none_or(|a| a(tri.id, h.barycentric())) {
                         t_far.set(h.t);
                         best = Some((slot, h));
                     }
@@ -299,7 +295,7 @@ impl RayScene {
                 false
             },
         );
-        best.map(|(slot, h)| self.make_hit(self.packed[slot].id, origin, dir, h))
+        best.map(|(slot, h)| NearHit { triangle: self.packed[slot].id, t: h.t, barycentric: h.barycentric(), back_face: h.back_face })
     }
 
     /// Whether anything lies on the ray with `t` in `(0, t_max)`; no face is culled, as a
@@ -404,9 +400,9 @@ impl RayScene {
         }
     }
 
-    fn make_hit(&self, id: u32, origin: Vec3, dir: Vec3, h: TriHit) -> Hit {
-        let tri = &self.triangles[id as usize];
-        let w = h.barycentric();
+    fn make_hit(&self, origin: Vec3, dir: Vec3, h: NearHit) -> Hit {
+        let tri = &self.triangles[h.triangle as usize];
+        let w = h.barycentric;
         let mut n = (tri.normals[0] * w.x + tri.normals[1] * w.y + tri.normals[2] * w.z).normalize_or_zero();
         if n == Vec3::ZERO {
             n = tri.front_normal; // no usable vertex normals: shade flat
@@ -416,7 +412,7 @@ impl RayScene {
         }
         Hit {
             t: h.t,
-            triangle: id,
+            triangle: h.triangle,
             position: origin + dir * h.t,
             geometric_normal: tri.front_normal,
             shading_normal: n,
@@ -425,6 +421,19 @@ impl RayScene {
             barycentric: w,
         }
     }
+}
+
+/// A nearest hit without shading ([`RayScene::nearest`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NearHit {
+    /// Global triangle id, see [`RayScene`].
+    pub triangle: u32,
+    /// Ray parameter: the point hit is `origin + t * dir`.
+    pub t: f32,
+    /// Weights of the triangle's three vertices at the point hit.
+    pub barycentric: Vec3,
+    /// The ray arrived from behind the triangle's front face.
+    pub back_face: bool,
 }
 
 #[derive(Clone, Copy, Debug)]

@@ -1,6 +1,7 @@
 //! Embree (when the system has it) and kiln's own BVH give the same answers through every
 //! `RayScene` query: nearest hits with their triangle, distance, side and weights, with back
-//! faces culled or not, with an any-hit filter, and occlusion.
+//! faces culled or not, with an any-hit filter, and occlusion; and the lean nearest-hit query
+//! gives the full one's triangle, distance and side.
 
 use glam::Vec3;
 use kiln_rays::{Caster, RayScene};
@@ -65,10 +66,17 @@ fn embree_and_kilns_bvh_agree_on_every_query() {
                     assert!((a.position - b.position).length() < 1e-3 * b.t.max(1.0));
                 }
             }
+            // The lean query is the same hit, without the shading.
+            for (scene, full) in [(&auto, a), (&native, b)] {
+                let lean = scene.nearest(o, d, 0.0, f32::MAX);
+                assert_eq!(lean.map(|h| (h.triangle, h.t, h.back_face)), full.map(|h| (h.triangle, h.t, h.back_face)));
+            }
             // A filter that lets light through every third triangle and the left half of each.
             let accept = |id: u32, w: Vec3| !id.is_multiple_of(3) && w.y < 0.5;
             let (a, b) = (auto.intersect_where(o, d, 0.0, f32::MAX, accept), native.intersect_where(o, d, 0.0, f32::MAX, accept));
             assert_eq!(a.map(|h| (h.t * 1e3).round()), b.map(|h| (h.t * 1e3).round()), "filtered hit from {o} along {d}");
+            let lean = auto.nearest_where(o, d, 0.0, f32::MAX, accept);
+            assert_eq!(lean.map(|h| (h.triangle, h.back_face)), a.map(|h| (h.triangle, h.back_face)));
             for reach in [0.5f32, 3.0, f32::MAX] {
                 assert_eq!(auto.occluded(o, d, reach), native.occluded(o, d, reach), "occlusion from {o} along {d} within {reach}");
                 assert_eq!(auto.occluded_where(o, d, reach, accept), native.occluded_where(o, d, reach, accept));
