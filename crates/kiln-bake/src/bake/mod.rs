@@ -413,17 +413,28 @@ impl<'a> BakeCtx<'a> {
         if !self.see_through.any() {
             return self.rs.intersect(origin, dir, t_min, t_max);
         }
-        self.rs.intersect_where(origin, dir, t_min, t_max, |id, w| {
-            let t = self.see_through.transmits(&self.ray_scene, id, w);
-            if t <= 0.0 || t >= 1.0 {
-                return t <= 0.0;
-            }
-            let key = [origin.x, origin.y, origin.z, dir.x, dir.y, dir.z]
-                .iter()
-                .fold(id as u64, |h, c| crate::rng::mix64(h ^ c.to_bits() as u64));
-            let u = (key >> 40) as f32 * (1.0 / (1u64 << 24) as f32);
-            u >= t
-        })
+        self.rs.intersect_where(origin, dir, t_min, t_max, |id, w| self.stops(origin, dir, id, w))
+    }
+
+    /// [`BakeCtx::intersect`] without the shading (`kiln_rays::RayScene::nearest`).
+    fn nearest(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<kiln_rays::NearHit> {
+        if !self.see_through.any() {
+            return self.rs.nearest(origin, dir, t_min, t_max);
+        }
+        self.rs.nearest_where(origin, dir, t_min, t_max, |id, w| self.stops(origin, dir, id, w))
+    }
+
+    /// Does triangle `id`, at weights `w`, stop the ray from `origin` along `dir`? The rule
+    /// [`BakeCtx::intersect`] states.
+    fn stops(&self, origin: Vec3, dir: Vec3, id: u32, w: Vec3) -> bool {
+        let t = self.see_through.transmits(&self.ray_scene, id, w);
+        if t <= 0.0 || t >= 1.0 {
+            return t <= 0.0;
+        }
+        let key =
+            [origin.x, origin.y, origin.z, dir.x, dir.y, dir.z].iter().fold(id as u64, |h, c| crate::rng::mix64(h ^ c.to_bits() as u64));
+        let u = (key >> 40) as f32 * (1.0 / (1u64 << 24) as f32);
+        u >= t
     }
 
     /// The index of texel `(x, y)` in its page.
