@@ -1,6 +1,7 @@
 //! Bakes against closed-form answers: a point light and a directional light over a plane
-//! (with a box's analytic shadow), a closed emissive box's interreflection series, and the
-//! world-space maps' values at their sample points.
+//! (with a box's analytic shadow), a closed emissive box's interreflection series, an
+//! emitter's light sampled to its target, and the world-space maps' values at their sample
+//! points.
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use kiln_bake::{bake, BakeOptions, Baked, Silent};
@@ -465,4 +466,37 @@ fn a_box_on_the_plane_shades_it_from_the_sky() {
     }
     assert!(near > 20, "{near} texels next to the box");
     assert!(err / (near as f32) < 0.02, "mean error {} next to the box", err / near as f32);
+}
+
+#[test]
+fn emitter_light_is_sampled_until_each_texel_is_within_the_target() {
+    // Under a small emitter every texel starts with 32 emitter samples; the adaptive default
+    // takes more where its light is still noisy (half of the points drawn on the panel are
+    // black, so each sample is a coin toss), up to 8x as many. Measured: p90 of the texels'
+    // relative error 14% against 39% for 32 fixed samples (7% with no cap on the doublings,
+    // 3% with 4,096 fixed samples).
+    let h = 0.5;
+    let (scene, floor) = half_lit_emitter(h);
+    let p90 = |o: &BakeOptions| {
+        let baked = bake(&scene, o, &Silent).unwrap();
+        let q = 1.0 / 8.0 / 4.0;
+        let offsets = [(-q, -q), (q, -q), (-q, q), (q, q)];
+        let pairs: Vec<(f32, f32)> = texels(&scene, &baked, floor)
+            .into_iter()
+            .map(|(p, v)| (v, offsets.iter().map(|&(dx, dz)| half_lit_integral(p + Vec3::new(dx, 0.0, dz), h)).sum::<f32>() / 4.0))
+            .collect();
+        // The texels the target holds to their own light: those brighter than a fifth of the
+        // mean (darker ones are held to that fifth's absolute error).
+        let mean = pairs.iter().map(|p| p.1).sum::<f32>() / pairs.len() as f32;
+        let mut errors: Vec<f32> = pairs.iter().filter(|p| p.1 > 0.2 * mean).map(|&(v, want)| (v - want).abs() / want).collect();
+        assert!(errors.len() > 100);
+        errors.sort_by(f32::total_cmp);
+        errors[errors.len() * 9 / 10]
+    };
+    let base = BakeOptions { supersample: 2, ..direct_only() };
+    let adaptive = p90(&base);
+    let fixed = p90(&BakeOptions { target_error: 0.0, ..base.clone() });
+    eprintln!("emitter light, p90 relative error per texel: adaptive {adaptive:.4}, 32 fixed samples {fixed:.4}");
+    assert!(adaptive < 0.2, "adaptive p90 {adaptive}");
+    assert!(adaptive < fixed * 0.5, "adaptive p90 {adaptive} against 32 fixed samples' {fixed}");
 }

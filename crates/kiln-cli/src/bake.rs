@@ -56,7 +56,9 @@ pub struct BakeArgs {
     /// Stop at --bounces: do not add the bounces not gathered
     #[arg(long)]
     pub no_bounce_tail: bool,
-    /// Emitter samples per texel (emissive materials are area lights)
+    /// Emitter samples per texel that every texel starts with (emissive materials are area
+    /// lights); texels not yet within --target-error double them, up to the multiple of this
+    /// that --max-samples is of --samples
     #[arg(long, default_value_t = 32)]
     pub area_samples: u32,
     /// Levels of the edge-aware denoiser of each bounce's light and of skylight (0: off; each

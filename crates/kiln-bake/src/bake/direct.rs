@@ -5,8 +5,9 @@ use super::denoise::Guides;
 use super::emitters::Emitters;
 use super::jobs::TexelJob;
 use super::pages::{blank, vec_pages};
-use super::sampling::{sample_hemispheres, Budget};
+use super::sampling::{sample_hemispheres, Budget, DARK_FLOOR};
 use super::{BakeCtx, BakeError, Lighting, Pages};
+use crate::light::luminance;
 use crate::rng::Rng;
 use glam::Vec3;
 use kiln_scene::LightMode;
@@ -16,7 +17,7 @@ use std::f32::consts::PI;
 /// Irradiance at one texel, from its lights.
 #[derive(Default)]
 struct TexelLight {
-    /// Fully baked lights and emitters.
+    /// Fully baked lights.
     baked: Vec3,
     /// Per light in [`BakeCtx::lights`] order: a mixed light's (zero for the others).
     mixed: Vec<Vec3>,
@@ -30,17 +31,17 @@ pub(super) fn direct_light(ctx: &BakeCtx, jobs: &[TexelJob], guides: Option<&Gui
     ctx.progress.stage("direct light", jobs.len() as u64);
     let direct: Vec<TexelLight> = jobs
         .par_iter()
-        .enumerate()
-        .map(|(ji, job)| {
+        .map(|job| {
             if ctx.stopping() {
                 return TexelLight::default();
             }
-            let lit = direct_texel(ctx, &emitters, ji, job);
+            let lit = direct_texel(ctx, job);
             ctx.progress.advance(1);
             lit
         })
         .collect();
     ctx.check_cancelled()?;
+    let emitted = emitter_light(ctx, &emitters, jobs)?;
     let sizes = &ctx.page_sizes;
     let (sky, sky_samples) = match &ctx.sky {
         Some(sky) => {
@@ -69,9 +70,9 @@ pub(super) fn direct_light(ctx: &BakeCtx, jobs: &[TexelJob], guides: Option<&Gui
         covered: vec_pages(sizes, false),
         bounce_source: blank(sizes),
     };
-    for ((job, t), sky) in jobs.iter().zip(&direct).zip(&sky) {
+    for (((job, t), sky), emitted) in jobs.iter().zip(&direct).zip(&sky).zip(&emitted) {
         let i = ctx.texel_index(job.page, job.x, job.y);
-        let mut all = t.baked + *sky;
+        let mut all = t.baked + *emitted + *sky;
         lighting.baked[job.page][i] = all * inv_pi;
         for (li, e) in t.mixed.iter().enumerate() {
             lighting.lights[li][job.page][i] = *e * inv_pi;
@@ -83,13 +84,11 @@ pub(super) fn direct_light(ctx: &BakeCtx, jobs: &[TexelJob], guides: Option<&Gui
     Ok((lighting, sky_samples))
 }
 
-/// Irradiance at one texel (job `ji`): from fully baked lights and emitters, and per light
-/// from each mixed one.
-fn direct_texel(ctx: &BakeCtx, emitters: &Emitters, ji: usize, job: &TexelJob) -> TexelLight {
+/// Irradiance at one texel from fully baked lights, and per light from each mixed one.
+fn direct_texel(ctx: &BakeCtx, job: &TexelJob) -> TexelLight {
     let eps = ctx.eps;
     let mut baked = Vec3::ZERO;
     let mut mixed = vec![Vec3::ZERO; ctx.lights.len()];
-    let mut rng = Rng::new(ctx.o.seed, 1, ji as u64);
     let mut count = 0u64;
     for &(p, n, w) in &job.points {
         let origin = p + n * eps;
@@ -113,11 +112,104 @@ fn direct_texel(ctx: &BakeCtx, emitters: &Emitters, ji: usize, job: &TexelJob) -
                 }
             }
         }
-        if !emitters.area.is_empty() {
-            let per_point = ctx.o.area_samples.div_ceil(job.points.len() as u32).max(1);
-            baked += emitters.irradiance(ctx, origin, n, per_point, &mut rng, &mut count) * w;
-        }
     }
     ctx.count_rays(count);
     TexelLight { baked, mixed }
+}
+
+/// A texel's emitter samples so far: the sum of their estimates, the sums of their
+/// luminances and its square, and how many per surface point.
+#[derive(Clone, Copy, Default)]
+struct EmitterSums {
+    sum: Vec3,
+    lum: f64,
+    lum2: f64,
+    per_point: u32,
+}
+
+impl EmitterSums {
+    fn count(&self, job: &TexelJob) -> f64 {
+        (self.per_point as usize * job.points.len()).max(1) as f64
+    }
+
+    fn mean(&self, job: &TexelJob) -> Vec3 {
+        self.sum / self.count(job) as f32
+    }
+
+    /// The standard error of the mean's luminance (infinite below two samples).
+    fn error(&self, job: &TexelJob) -> f64 {
+        let n = self.count(job);
+        if n < 2.0 {
+            return f64::INFINITY;
+        }
+        let m = self.lum / n;
+        ((self.lum2 / n - m * m).max(0.0) / (n - 1.0)).sqrt()
+    }
+
+    /// Takes `per_point` more samples at each of the job's points.
+    fn take(&mut self, ctx: &BakeCtx, emitters: &Emitters, job: &TexelJob, per_point: u32, rng: &mut Rng) {
+        let mut rays = 0;
+        let points = job.points.len() as f32;
+        for &(p, n, w) in &job.points {
+            // Each sample stands for the texel: its point's weight times the point count.
+            let weight = w * points;
+            emitters.irradiance_samples(ctx, (p + n * ctx.eps, n), per_point, rng, &mut rays, |e| {
+                let e = e * weight;
+                let l = luminance(e) as f64;
+                self.sum += e;
+                self.lum += l;
+                self.lum2 += l * l;
+            });
+        }
+        self.per_point += per_point;
+        ctx.count_rays(rays);
+    }
+}
+
+/// Irradiance from emissive surfaces at every texel, sampled as the soft light is
+/// ([`super::sampling`]): every texel starts with `--area-samples`, then, while the standard
+/// error of its estimate exceeds the target (relative to its own light, or to a fifth of the
+/// mean over the texels for darker ones), doubles them, up to the multiple of the start that
+/// the soft light may take. A few samples are plenty far from a small emitter and leave
+/// blotches beside it, where its light is bright and half the points drawn on it face away.
+fn emitter_light(ctx: &BakeCtx, emitters: &Emitters, jobs: &[TexelJob]) -> Result<Vec<Vec3>, BakeError> {
+    if emitters.area.is_empty() {
+        return Ok(vec![Vec3::ZERO; jobs.len()]);
+    }
+    let budget = Budget::of(ctx.o);
+    let start = |job: &TexelJob| ctx.o.area_samples.div_ceil(job.points.len() as u32).max(1);
+    ctx.progress.stage("emitters", jobs.len() as u64 * budget.passes());
+    let mut sums: Vec<EmitterSums> = jobs
+        .par_iter()
+        .enumerate()
+        .map(|(ji, job)| {
+            let mut s = EmitterSums::default();
+            if !ctx.stopping() {
+                s.take(ctx, emitters, job, start(job), &mut Rng::new(ctx.o.seed, 1, ji as u64));
+                ctx.progress.advance(1);
+            }
+            s
+        })
+        .collect();
+    ctx.check_cancelled()?;
+    if budget.adaptive() {
+        // Summed in texel order: the floor does not depend on the thread count.
+        let mean = sums.iter().zip(jobs).map(|(s, job)| luminance(s.mean(job)) as f64).sum::<f64>() / jobs.len().max(1) as f64;
+        let floor = DARK_FLOOR as f64 * mean;
+        let most = budget.max / budget.min;
+        sums.par_iter_mut().zip(jobs).enumerate().for_each(|(ji, (s, job))| {
+            let mut rng = Rng::new(ctx.o.seed, 3, ji as u64);
+            let first = s.per_point;
+            while !ctx.stopping() && s.per_point < first * most {
+                let allowed = budget.target as f64 * (luminance(s.mean(job)) as f64).max(floor);
+                if s.error(job) <= allowed {
+                    break;
+                }
+                s.take(ctx, emitters, job, s.per_point.min(first * most - s.per_point), &mut rng);
+            }
+            ctx.progress.advance(1);
+        });
+        ctx.check_cancelled()?;
+    }
+    Ok(sums.iter().zip(jobs).map(|(s, job)| s.mean(job)).collect())
 }

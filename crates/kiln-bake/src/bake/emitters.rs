@@ -63,18 +63,23 @@ impl<'a> Emitters<'a> {
         }
     }
 
-    /// Irradiance from emitters at `origin` (already offset) with normal `n`. Each sample
-    /// draws one point on an emitter and one cosine-weighted direction and weights both with
-    /// the power heuristic: light sampling is sharp for small emitters (the CornellBox
-    /// ceiling), direction sampling for large or near ones, where a light sample's 1/r^2
-    /// would make the estimate heavy-tailed.
-    pub fn irradiance(&self, ctx: &BakeCtx, origin: Vec3, n: Vec3, samples: u32, rng: &mut Rng, rays: &mut u64) -> Vec3 {
-        let mut e = Vec3::ZERO;
+    /// `samples` estimates of the irradiance from emitters at `origin` (already offset) with
+    /// normal `n`, each handed to `each`. Each draws one point on an emitter and one
+    /// cosine-weighted direction and weights both with the power heuristic: light sampling is
+    /// sharp for small emitters (the CornellBox ceiling), direction sampling for large or near
+    /// ones, where a light sample's 1/r^2 would make the estimate heavy-tailed.
+    pub fn irradiance_samples(
+        &self,
+        ctx: &BakeCtx,
+        (origin, n): (Vec3, Vec3),
+        samples: u32,
+        rng: &mut Rng,
+        rays: &mut u64,
+        mut each: impl FnMut(Vec3),
+    ) {
         for _ in 0..samples {
-            e += self.light_sample(ctx, origin, n, rng, rays);
-            e += self.direction_sample(ctx, origin, n, rng, rays);
+            each(self.light_sample(ctx, origin, n, rng, rays) + self.direction_sample(ctx, origin, n, rng, rays));
         }
-        e / samples as f32
     }
 
     /// One light sample's share of the estimate (comparisons written so that NaN gives 0).

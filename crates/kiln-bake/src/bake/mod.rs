@@ -83,7 +83,9 @@ pub struct BakeOptions {
     /// time (learning the directions, and guided rays go where the geometry is, which costs
     /// more than rays that leave an open scene): on at `--quality default` and `final`.
     pub guided: bool,
-    /// Emitter samples per texel, shared among its surface points.
+    /// Emitter samples per texel, shared among its surface points, that every texel starts
+    /// with; adaptive bakes double them where a texel's emitter light is not yet within
+    /// `target_error`, up to `max_indirect_samples / indirect_samples` times as many.
     pub area_samples: u32,
     /// Seed of every random number the bake draws (the same seed gives the same bytes).
     pub seed: u64,

@@ -95,7 +95,7 @@ impl Budget {
 
 /// Texels darker than this fraction of the mean luminance are judged by the absolute error
 /// this fraction of the mean allows.
-const DARK_FLOOR: f32 = 0.2;
+pub(super) const DARK_FLOOR: f32 = 0.2;
 
 /// Estimates, for every job, the mean over its surface points and cosine-weighted directions
 /// of `f(origin, normal, direction)` (origin already offset off the surface), sampling
