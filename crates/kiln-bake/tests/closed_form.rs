@@ -474,7 +474,7 @@ fn emitter_light_is_sampled_until_each_texel_is_within_the_target() {
     // takes more where its light is still noisy (half of the points drawn on the panel are
     // black, so each sample is a coin toss), up to 8x as many. Measured: p90 of the texels'
     // relative error 14% against 39% for 32 fixed samples (7% with no cap on the doublings,
-    // 3% with 4,096 fixed samples).
+    // 3% with 4,096 fixed samples); 13% once filtered as soft light is.
     let h = 0.5;
     let (scene, floor) = half_lit_emitter(h);
     let p90 = |o: &BakeOptions| {
@@ -493,10 +493,13 @@ fn emitter_light_is_sampled_until_each_texel_is_within_the_target() {
         errors.sort_by(f32::total_cmp);
         errors[errors.len() * 9 / 10]
     };
-    let base = BakeOptions { supersample: 2, ..direct_only() };
+    // The sampling alone first (no filter), then with the default filter on top.
+    let base = BakeOptions { supersample: 2, indirect_filter: 0, ..direct_only() };
     let adaptive = p90(&base);
     let fixed = p90(&BakeOptions { target_error: 0.0, ..base.clone() });
-    eprintln!("emitter light, p90 relative error per texel: adaptive {adaptive:.4}, 32 fixed samples {fixed:.4}");
+    let filtered = p90(&BakeOptions { indirect_filter: BakeOptions::default().indirect_filter, ..base.clone() });
+    eprintln!("emitter light, p90 relative error per texel: adaptive {adaptive:.4}, 32 fixed samples {fixed:.4}, adaptive and filtered {filtered:.4}");
     assert!(adaptive < 0.2, "adaptive p90 {adaptive}");
     assert!(adaptive < fixed * 0.5, "adaptive p90 {adaptive} against 32 fixed samples' {fixed}");
+    assert!(filtered <= adaptive * 1.02, "the filter added error: p90 {filtered} against {adaptive}");
 }

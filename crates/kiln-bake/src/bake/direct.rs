@@ -23,11 +23,16 @@ struct TexelLight {
     mixed: Vec<Vec3>,
 }
 
-/// Lights every texel directly; the layers hold E/pi. The sky's light, soft as indirect light
-/// is, is sampled adaptively and denoised as the bounces are before it joins the baked layer;
+/// Lights every texel directly; the layers hold E/pi. The sky's and the emitters' light, soft
+/// as indirect light is, are sampled adaptively and denoised as the bounces are before they join
+/// the baked layer;
 /// returns the rays per texel the sky took on average (0 without one).
-pub(super) fn direct_light(ctx: &BakeCtx, jobs: &[TexelJob], guides: Option<&Guides>) -> Result<(Lighting, f64), BakeError> {
-    let emitters = Emitters::new(&ctx.ray_scene);
+pub(super) fn direct_light(
+    ctx: &BakeCtx,
+    jobs: &[TexelJob],
+    emitters: &Emitters,
+    guides: Option<&Guides>,
+) -> Result<(Lighting, f64), BakeError> {
     ctx.progress.stage("direct light", jobs.len() as u64);
     let direct: Vec<TexelLight> = jobs
         .par_iter()
@@ -41,7 +46,15 @@ pub(super) fn direct_light(ctx: &BakeCtx, jobs: &[TexelJob], guides: Option<&Gui
         })
         .collect();
     ctx.check_cancelled()?;
-    let emitted = emitter_light(ctx, &emitters, jobs)?;
+    let emitted = emitter_light(ctx, emitters, jobs)?;
+    // Emitters are soft lights too: their light goes through the same edge-aware filter as
+    // the sky's and the bounces', guided by each texel's variance, so the differences noise
+    // cannot explain (their shadows) stay.
+    let (means, vars): (Vec<Vec3>, Vec<f32>) = emitted.into_iter().unzip();
+    let emitted = match guides {
+        Some(g) => g.denoise(&means, &vars, ctx.o.indirect_filter),
+        None => means,
+    };
     let sizes = &ctx.page_sizes;
     let (sky, sky_samples) = match &ctx.sky {
         Some(sky) => {
@@ -172,9 +185,10 @@ impl EmitterSums {
 /// mean over the texels for darker ones), doubles them, up to the multiple of the start that
 /// the soft light may take. A few samples are plenty far from a small emitter and leave
 /// blotches beside it, where its light is bright and half the points drawn on it face away.
-fn emitter_light(ctx: &BakeCtx, emitters: &Emitters, jobs: &[TexelJob]) -> Result<Vec<Vec3>, BakeError> {
+/// Each texel's mean with the variance of its luminance, for the filter.
+fn emitter_light(ctx: &BakeCtx, emitters: &Emitters, jobs: &[TexelJob]) -> Result<Vec<(Vec3, f32)>, BakeError> {
     if emitters.area.is_empty() {
-        return Ok(vec![Vec3::ZERO; jobs.len()]);
+        return Ok(vec![(Vec3::ZERO, 0.0); jobs.len()]);
     }
     let budget = Budget::of(ctx.o);
     let start = |job: &TexelJob| ctx.o.area_samples.div_ceil(job.points.len() as u32).max(1);
@@ -211,5 +225,5 @@ fn emitter_light(ctx: &BakeCtx, emitters: &Emitters, jobs: &[TexelJob]) -> Resul
         });
         ctx.check_cancelled()?;
     }
-    Ok(sums.iter().zip(jobs).map(|(s, job)| s.mean(job)).collect())
+    Ok(sums.iter().zip(jobs).map(|(s, job)| (s.mean(job), (s.error(job) * s.error(job)) as f32)).collect())
 }

@@ -468,7 +468,9 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
     let jobs = jobs::texel_jobs(&ctx);
     lap("texels");
     // The denoiser's guides; adaptive sampling pools variance over their first two levels.
-    let soft = o.bounces > 0 || ctx.sky.is_some();
+    // Soft light: the bounces, the sky and emissive surfaces.
+    let emitters = emitters::Emitters::new(&ctx.ray_scene);
+    let soft = o.bounces > 0 || ctx.sky.is_some() || !emitters.area.is_empty();
     let adaptive = sampling::Budget::of(o).adaptive();
     let guides = (soft && (o.indirect_filter > 0 || adaptive)).then(|| {
         progress.stage("denoiser guides", 1);
@@ -477,7 +479,7 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
         g
     });
     lap("denoiser guides");
-    let (mut lighting, sky_samples) = direct::direct_light(&ctx, &jobs, guides.as_ref())?;
+    let (mut lighting, sky_samples) = direct::direct_light(&ctx, &jobs, &emitters, guides.as_ref())?;
     lap("direct light");
     let before_bounces = tail::total(&ctx, &jobs, &lighting.baked);
     let bounce_samples = bounce::bounces(&ctx, &jobs, guides.as_ref(), &mut lighting)?;
