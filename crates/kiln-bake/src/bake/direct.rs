@@ -25,14 +25,14 @@ struct TexelLight {
 
 /// Lights every texel directly; the layers hold E/pi. The sky's and the emitters' light, soft
 /// as indirect light is, are sampled adaptively and denoised as the bounces are before they join
-/// the baked layer;
-/// returns the rays per texel the sky took on average (0 without one).
+/// the baked layer. Returns the rays per texel the sky took and the emitter samples per texel,
+/// on average (0 without a sky or emitters).
 pub(super) fn direct_light(
     ctx: &BakeCtx,
     jobs: &[TexelJob],
     emitters: &Emitters,
     guides: Option<&Guides>,
-) -> Result<(Lighting, f64), BakeError> {
+) -> Result<(Lighting, f64, f64), BakeError> {
     ctx.progress.stage("direct light", jobs.len() as u64);
     let direct: Vec<TexelLight> = jobs
         .par_iter()
@@ -47,10 +47,11 @@ pub(super) fn direct_light(
         .collect();
     ctx.check_cancelled()?;
     let emitted = emitter_light(ctx, emitters, jobs)?;
+    let emitter_samples = emitted.iter().map(|e| e.2 as f64).sum::<f64>() / jobs.len().max(1) as f64;
     // Emitters are soft lights too: their light goes through the same edge-aware filter as
     // the sky's and the bounces', guided by each texel's variance, so the differences noise
     // cannot explain (their shadows) stay.
-    let (means, vars): (Vec<Vec3>, Vec<f32>) = emitted.into_iter().unzip();
+    let (means, vars): (Vec<Vec3>, Vec<f32>) = emitted.into_iter().map(|(m, v, _)| (m, v)).unzip();
     let emitted = match guides {
         Some(g) => g.denoise(&means, &vars, ctx.o.indirect_filter),
         None => means,
@@ -94,7 +95,7 @@ pub(super) fn direct_light(
         lighting.bounce_source[job.page][i] = all * inv_pi;
         lighting.covered[job.page][i] = true;
     }
-    Ok((lighting, sky_samples))
+    Ok((lighting, sky_samples, emitter_samples))
 }
 
 /// Irradiance at one texel from fully baked lights, and per light from each mixed one.
@@ -185,10 +186,10 @@ impl EmitterSums {
 /// mean over the texels for darker ones), doubles them, up to the multiple of the start that
 /// the soft light may take. A few samples are plenty far from a small emitter and leave
 /// blotches beside it, where its light is bright and half the points drawn on it face away.
-/// Each texel's mean with the variance of its luminance, for the filter.
-fn emitter_light(ctx: &BakeCtx, emitters: &Emitters, jobs: &[TexelJob]) -> Result<Vec<(Vec3, f32)>, BakeError> {
+/// Each texel's mean, the variance of its luminance (for the filter) and its sample count.
+fn emitter_light(ctx: &BakeCtx, emitters: &Emitters, jobs: &[TexelJob]) -> Result<Vec<(Vec3, f32, u32)>, BakeError> {
     if emitters.area.is_empty() {
-        return Ok(vec![(Vec3::ZERO, 0.0); jobs.len()]);
+        return Ok(vec![(Vec3::ZERO, 0.0, 0); jobs.len()]);
     }
     let budget = Budget::of(ctx.o);
     let start = |job: &TexelJob| ctx.o.area_samples.div_ceil(job.points.len() as u32).max(1);
@@ -225,5 +226,5 @@ fn emitter_light(ctx: &BakeCtx, emitters: &Emitters, jobs: &[TexelJob]) -> Resul
         });
         ctx.check_cancelled()?;
     }
-    Ok(sums.iter().zip(jobs).map(|(s, job)| (s.mean(job), (s.error(job) * s.error(job)) as f32)).collect())
+    Ok(sums.iter().zip(jobs).map(|(s, job)| (s.mean(job), (s.error(job) * s.error(job)) as f32, s.count(job) as u32)).collect())
 }

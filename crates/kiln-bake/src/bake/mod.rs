@@ -229,7 +229,8 @@ pub struct BakeStats {
     /// Wall-clock time of the bake.
     pub seconds: f64,
     /// Soft-light rays per texel, on average, of each pass that samples adaptively: the
-    /// sky's direct light (when there is a sky), then each bounce.
+    /// emitters' samples (when there are emitters; two rays each, a light sample and a
+    /// direction), the sky's direct light (when there is a sky), then each bounce.
     pub soft_samples: Vec<(String, f64)>,
     /// Wall-clock seconds of each stage, in order.
     pub stage_seconds: Vec<(String, f64)>,
@@ -479,7 +480,7 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
         g
     });
     lap("denoiser guides");
-    let (mut lighting, sky_samples) = direct::direct_light(&ctx, &jobs, &emitters, guides.as_ref())?;
+    let (mut lighting, sky_samples, emitter_samples) = direct::direct_light(&ctx, &jobs, &emitters, guides.as_ref())?;
     lap("direct light");
     let before_bounces = tail::total(&ctx, &jobs, &lighting.baked);
     let bounce_samples = bounce::bounces(&ctx, &jobs, guides.as_ref(), &mut lighting)?;
@@ -490,6 +491,9 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
     seams::stitch(&ctx, &mut baked.output.layers);
     lap("assemble");
     let mut soft = Vec::new();
+    if !emitters.area.is_empty() {
+        soft.push(("emitter samples".to_string(), emitter_samples));
+    }
     if ctx.sky.is_some() {
         soft.push(("skylight".to_string(), sky_samples));
     }
