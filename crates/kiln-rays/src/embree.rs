@@ -335,7 +335,10 @@ impl Scene {
         // SAFETY: a committed scene, a context whose first field is Embree's, an aligned ray.
         unsafe { (self.api.intersect1)(self.handle, &mut context.base, &mut rh) };
         let h = &rh.hit;
-        let side = *self.facing.get(h.prim_id as usize)?;
+        if h.geom_id == INVALID_ID {
+            return None;
+        }
+        let side = self.facing[h.prim_id as usize];
         Some(NearHit {
             triangle: h.prim_id,
             t: rh.ray.tfar,
