@@ -4,9 +4,9 @@
 
 use super::denoise::Guides;
 use super::jobs::TexelJob;
-use super::layout::{MeshLayout, Placed};
+use super::layout::Placed;
 use super::pages::{bilinear, blank, dilate};
-use super::sampling::{sample_hemispheres, Budget};
+use super::sampling::{filtered, sample_hemispheres, Budget};
 use super::surface::{at_barycentric, corner_uvs, sample, srgb_texel};
 use super::{BakeCtx, BakeError, Lighting, Pages};
 use glam::{Vec2, Vec3};
@@ -28,12 +28,8 @@ pub(super) fn bounces(ctx: &BakeCtx, jobs: &[TexelJob], guides: Option<&Guides>,
         let estimates = sample_hemispheres(ctx, jobs, budget, 100 + bounce as u64, guides, |origin, _, dir| {
             ctx.nearest(origin, dir, 0.0, f32::MAX).map_or(Vec3::ZERO, |hit| lookup.reflected(&hit, source))
         })?;
-        per_texel.push(estimates.iter().map(|e| e.samples as f64).sum::<f64>() / jobs.len().max(1) as f64);
-        let gathered: Vec<Vec3> = estimates.iter().map(|e| e.mean).collect();
-        let gathered = match guides {
-            Some(g) => g.denoise(&gathered, &estimates.iter().map(|e| e.var).collect::<Vec<_>>(), o.indirect_filter),
-            None => gathered,
-        };
+        let (gathered, samples) = filtered(&estimates, guides, o.indirect_filter);
+        per_texel.push(samples);
         let mut next = blank(&ctx.page_sizes);
         for (job, g) in jobs.iter().zip(&gathered) {
             let i = ctx.texel_index(job.page, job.x, job.y);
@@ -80,61 +76,54 @@ impl<'a> Lookup<'a> {
         let placement_of: BTreeMap<usize, Placed> = ctx.placed.iter().map(|p| (p.node, *p)).collect();
         let albedo: Vec<Vec3> = ctx.scene.materials.iter().map(|m| material_albedo(ctx.scene, m)).collect();
         let mut lookup = Self { ctx, placement_of, albedo, landing: Vec::new() };
-        lookup.landing = ctx.rs.triangles().par_iter().map(|tri| lookup.landing_of(tri)).collect();
+        lookup.landing = ctx.rs.triangles().par_iter().map(|tri| lookup.landing_of(tri, false).0).collect();
         lookup
     }
 
-    fn landing_of(&self, tri: &kiln_rays::TriangleInfo) -> Landing {
+    /// Where a ray landing on `tri` reads: on its front, or (`behind`) on its back, where a
+    /// double-sided surface's back twin has texels of its own; and whether those are the
+    /// twin's (whose corners are the original's in reversed order: 0, 2, 1).
+    fn landing_of(&self, tri: &kiln_rays::TriangleInfo, behind: bool) -> (Landing, bool) {
         let nowhere = Landing { page: Landing::NOWHERE, corners: [Vec2::ZERO; 3], origin: Vec2::ZERO, size: Vec2::ZERO, albedo: None };
-        let Some(place) = self.placement_of.get(&tri.node) else { return nowhere };
+        let Some(place) = self.placement_of.get(&tri.node) else { return (nowhere, false) };
         let layout = &self.ctx.layouts[&place.mesh];
         let prim = &layout.primitives[tri.primitive];
-        let Some(uv1) = &prim.uv1 else { return nowhere };
-        let corners = [0, 1, 2].map(|k| uv1[prim.indices[tri.index * 3 + k] as usize]);
+        let Some(uv1) = &prim.uv1 else { return (nowhere, false) };
+        let index = if behind { layout.sides.back_twin(tri.primitive, tri.index).unwrap_or(tri.index) } else { tri.index };
+        let corners = [0, 1, 2].map(|k| uv1[prim.indices[index * 3 + k] as usize]);
         let (origin, size) = (Vec2::new(place.x as f32, place.y as f32), Vec2::new(layout.width as f32, layout.height as f32));
         let albedo = match tri.material {
             None => Some(Vec3::ONE),
             Some(m) if self.ctx.scene.materials[m].base_color_texture.is_none() && prim.colors.is_none() => Some(self.albedo[m]),
             Some(_) => None,
         };
-        Landing { page: place.page as u32, corners, origin, size, albedo }
+        (Landing { page: place.page as u32, corners, origin, size, albedo }, index != tri.index)
     }
 
     fn reflected(&self, hit: &kiln_rays::NearHit, source: &Pages) -> Vec3 {
-        let b = hit.barycentric;
-        let land = &self.landing[hit.triangle as usize];
-        if hit.back_face {
-            return self.reflected_behind(hit, source);
+        if !hit.back_face {
+            return self.read(&self.landing[hit.triangle as usize], hit.barycentric, hit, source);
         }
-        if land.page == Landing::NOWHERE {
-            return Vec3::ZERO;
-        }
-        let at = land.origin + (land.corners[0] * b.x + land.corners[1] * b.y + land.corners[2] * b.z) * land.size;
-        let (pw, ph) = self.ctx.page_sizes[land.page as usize];
-        let value = bilinear(&source[land.page as usize], pw, ph, at.x, at.y);
-        value * land.albedo.unwrap_or_else(|| self.albedo_of(hit))
-    }
-
-    /// A hit on a triangle's back. That is not what its lightmap describes, unless it is
-    /// double-sided: its back twin's texels where it has one, else its own.
-    fn reflected_behind(&self, hit: &kiln_rays::NearHit, source: &Pages) -> Vec3 {
+        // The back of a surface is not what its lightmap describes, unless it is double-sided.
         let tri = self.ctx.rs.triangle(hit.triangle);
         if !tri.double_sided {
             return Vec3::ZERO;
         }
-        let Some(place) = self.placement_of.get(&tri.node) else { return Vec3::ZERO };
-        let layout = &self.ctx.layouts[&place.mesh];
-        let prim = &layout.primitives[tri.primitive];
-        let Some(uv1) = &prim.uv1 else { return Vec3::ZERO };
-        let index = layout.sides.back_twin(tri.primitive, tri.index).unwrap_or(tri.index);
-        let idx = &prim.indices[index * 3..index * 3 + 3];
-        // The twin's corners are the original's in reversed order (0, 2, 1).
+        let (land, twin) = self.landing_of(tri, true);
         let b = hit.barycentric;
-        let b = if index != tri.index { Vec3::new(b.x, b.z, b.y) } else { b };
-        let uv = uv1[idx[0] as usize] * b.x + uv1[idx[1] as usize] * b.y + uv1[idx[2] as usize] * b.z;
-        let at = page_point(place, layout, uv);
-        let (pw, ph) = self.ctx.page_sizes[place.page];
-        bilinear(&source[place.page], pw, ph, at.x, at.y) * self.albedo_of(hit)
+        self.read(&land, if twin { Vec3::new(b.x, b.z, b.y) } else { b }, hit, source)
+    }
+
+    /// The previous bounce's light at weights `b` of `land`, times the albedo where `hit` landed.
+    fn read(&self, land: &Landing, b: Vec3, hit: &kiln_rays::NearHit, source: &Pages) -> Vec3 {
+        if land.page == Landing::NOWHERE {
+            return Vec3::ZERO;
+        }
+        // Layout texels to page texels (continuous coordinates, texel centres at +0.5).
+        let at = land.origin + (land.corners[0] * b.x + land.corners[1] * b.y + land.corners[2] * b.z) * land.size;
+        let (pw, ph) = self.ctx.page_sizes[land.page as usize];
+        let value = bilinear(&source[land.page as usize], pw, ph, at.x, at.y);
+        value * land.albedo.unwrap_or_else(|| self.albedo_of(hit))
     }
 
     /// The albedo where `hit` landed on a lightmapped triangle, read from its layout.
@@ -165,12 +154,6 @@ impl<'a> Lookup<'a> {
             None => self.albedo[m] * vertex,
         }
     }
-}
-
-/// A point of a layout's lightmap UVs in its page's texels (continuous coordinates, texel
-/// centres at +0.5).
-fn page_point(place: &Placed, layout: &MeshLayout, uv: Vec2) -> Vec2 {
-    Vec2::new(place.x as f32, place.y as f32) + uv * Vec2::new(layout.width as f32, layout.height as f32)
 }
 
 /// Albedo for bounces: base colour times the base texture's average (decoded from sRGB).

@@ -5,7 +5,7 @@ use super::denoise::Guides;
 use super::emitters::Emitters;
 use super::jobs::TexelJob;
 use super::pages::{blank, vec_pages};
-use super::sampling::{sample_hemispheres, Budget, DARK_FLOOR};
+use super::sampling::{filtered, sample_hemispheres, Budget, Estimate, Sums, DARK_FLOOR};
 use super::{BakeCtx, BakeError, Lighting, Pages};
 use crate::light::luminance;
 use crate::rng::Rng;
@@ -46,15 +46,12 @@ pub(super) fn direct_light(
         })
         .collect();
     ctx.check_cancelled()?;
-    let emitted = emitter_light(ctx, emitters, jobs)?;
-    let emitter_samples = emitted.iter().map(|e| e.2 as f64).sum::<f64>() / jobs.len().max(1) as f64;
     // Emitters are soft lights too: their light goes through the same edge-aware filter as
     // the sky's and the bounces', guided by each texel's variance, so the differences noise
     // cannot explain (their shadows) stay.
-    let (means, vars): (Vec<Vec3>, Vec<f32>) = emitted.into_iter().map(|(m, v, _)| (m, v)).unzip();
-    let emitted = match guides {
-        Some(g) => g.denoise(&means, &vars, ctx.o.indirect_filter),
-        None => means,
+    let (emitted, emitter_samples) = match emitters.area.is_empty() {
+        true => (vec![Vec3::ZERO; jobs.len()], 0.0),
+        false => filtered(&emitter_light(ctx, emitters, jobs)?, guides, ctx.o.indirect_filter),
     };
     let sizes = &ctx.page_sizes;
     let (sky, sky_samples) = match &ctx.sky {
@@ -67,13 +64,7 @@ pub(super) fn direct_light(
             let e = sample_hemispheres(ctx, jobs, budget, 2, guides, |origin, _, dir| {
                 sky.radiance(dir) * (PI * ctx.transmittance(origin, dir, f32::MAX))
             })?;
-            let samples = e.iter().map(|e| e.samples as f64).sum::<f64>() / jobs.len().max(1) as f64;
-            let mean: Vec<Vec3> = e.iter().map(|e| e.mean).collect();
-            let sky = match guides {
-                Some(g) => g.denoise(&mean, &e.iter().map(|e| e.var).collect::<Vec<_>>(), ctx.o.indirect_filter),
-                None => mean,
-            };
-            (sky, samples)
+            filtered(&e, guides, ctx.o.indirect_filter)
         }
         None => (vec![Vec3::ZERO; jobs.len()], 0.0),
     };
@@ -131,53 +122,19 @@ fn direct_texel(ctx: &BakeCtx, job: &TexelJob) -> TexelLight {
     TexelLight { baked, mixed }
 }
 
-/// A texel's emitter samples so far: the sum of their estimates, the sums of their
-/// luminances and its square, and how many per surface point.
-#[derive(Clone, Copy, Default)]
-struct EmitterSums {
-    sum: Vec3,
-    lum: f64,
-    lum2: f64,
-    per_point: u32,
-}
-
-impl EmitterSums {
-    fn count(&self, job: &TexelJob) -> f64 {
-        (self.per_point as usize * job.points.len()).max(1) as f64
+/// Takes `per_point` more emitter samples at each of job's points into `s`.
+fn take_emitters(ctx: &BakeCtx, emitters: &Emitters, job: &TexelJob, s: &mut Sums, per_point: u32, rng: &mut Rng) {
+    let mut rays = 0;
+    let points = job.points.len() as f32;
+    for &(p, n, w) in &job.points {
+        // Each sample stands for the texel: its point's weight times the point count.
+        let weight = w * points;
+        emitters.irradiance_samples(ctx, (p + n * ctx.eps, n), per_point, rng, &mut rays, |e| {
+            s.add(e * weight);
+        });
     }
-
-    fn mean(&self, job: &TexelJob) -> Vec3 {
-        self.sum / self.count(job) as f32
-    }
-
-    /// The standard error of the mean's luminance (infinite below two samples).
-    fn error(&self, job: &TexelJob) -> f64 {
-        let n = self.count(job);
-        if n < 2.0 {
-            return f64::INFINITY;
-        }
-        let m = self.lum / n;
-        ((self.lum2 / n - m * m).max(0.0) / (n - 1.0)).sqrt()
-    }
-
-    /// Takes `per_point` more samples at each of the job's points.
-    fn take(&mut self, ctx: &BakeCtx, emitters: &Emitters, job: &TexelJob, per_point: u32, rng: &mut Rng) {
-        let mut rays = 0;
-        let points = job.points.len() as f32;
-        for &(p, n, w) in &job.points {
-            // Each sample stands for the texel: its point's weight times the point count.
-            let weight = w * points;
-            emitters.irradiance_samples(ctx, (p + n * ctx.eps, n), per_point, rng, &mut rays, |e| {
-                let e = e * weight;
-                let l = luminance(e) as f64;
-                self.sum += e;
-                self.lum += l;
-                self.lum2 += l * l;
-            });
-        }
-        self.per_point += per_point;
-        ctx.count_rays(rays);
-    }
+    s.per_point += per_point;
+    ctx.count_rays(rays);
 }
 
 /// Irradiance from emissive surfaces at every texel, sampled as the soft light is
@@ -186,45 +143,42 @@ impl EmitterSums {
 /// mean over the texels for darker ones), doubles them, up to the multiple of the start that
 /// the soft light may take. A few samples are plenty far from a small emitter and leave
 /// blotches beside it, where its light is bright and half the points drawn on it face away.
-/// Each texel's mean, the variance of its luminance (for the filter) and its sample count.
-fn emitter_light(ctx: &BakeCtx, emitters: &Emitters, jobs: &[TexelJob]) -> Result<Vec<(Vec3, f32, u32)>, BakeError> {
-    if emitters.area.is_empty() {
-        return Ok(vec![(Vec3::ZERO, 0.0, 0); jobs.len()]);
-    }
+fn emitter_light(ctx: &BakeCtx, emitters: &Emitters, jobs: &[TexelJob]) -> Result<Vec<Estimate>, BakeError> {
     let budget = Budget::of(ctx.o);
     let start = |job: &TexelJob| ctx.o.area_samples.div_ceil(job.points.len() as u32).max(1);
     ctx.progress.stage("emitters", jobs.len() as u64 * budget.passes());
-    let mut sums: Vec<EmitterSums> = jobs
+    let mut sums: Vec<Sums> = jobs
         .par_iter()
         .enumerate()
         .map(|(ji, job)| {
-            let mut s = EmitterSums::default();
+            let mut s = Sums::default();
             if !ctx.stopping() {
-                s.take(ctx, emitters, job, start(job), &mut Rng::new(ctx.o.seed, 1, ji as u64));
+                take_emitters(ctx, emitters, job, &mut s, start(job), &mut Rng::new(ctx.o.seed, 1, ji as u64));
                 ctx.progress.advance(1);
             }
             s
         })
         .collect();
     ctx.check_cancelled()?;
+    let estimate = |s: &Sums, job: &TexelJob| s.estimate(job.points.len());
     if budget.adaptive() {
         // Summed in texel order: the floor does not depend on the thread count.
-        let mean = sums.iter().zip(jobs).map(|(s, job)| luminance(s.mean(job)) as f64).sum::<f64>() / jobs.len().max(1) as f64;
-        let floor = DARK_FLOOR as f64 * mean;
+        let mean = sums.iter().zip(jobs).map(|(s, job)| luminance(estimate(s, job).mean) as f64).sum::<f64>() / jobs.len().max(1) as f64;
+        let floor = (DARK_FLOOR as f64 * mean) as f32;
         let most = budget.max / budget.min;
         sums.par_iter_mut().zip(jobs).enumerate().for_each(|(ji, (s, job))| {
             let mut rng = Rng::new(ctx.o.seed, 3, ji as u64);
             let first = s.per_point;
             while !ctx.stopping() && s.per_point < first * most {
-                let allowed = budget.target as f64 * (luminance(s.mean(job)) as f64).max(floor);
-                if s.error(job) <= allowed {
+                let e = estimate(s, job);
+                if e.var.sqrt() <= budget.target * luminance(e.mean).max(floor) {
                     break;
                 }
-                s.take(ctx, emitters, job, s.per_point.min(first * most - s.per_point), &mut rng);
+                take_emitters(ctx, emitters, job, s, s.per_point.min(first * most - s.per_point), &mut rng);
             }
             ctx.progress.advance(1);
         });
         ctx.check_cancelled()?;
     }
-    Ok(sums.iter().zip(jobs).map(|(s, job)| (s.mean(job), (s.error(job) * s.error(job)) as f32, s.count(job) as u32)).collect())
+    Ok(sums.iter().zip(jobs).map(|(s, job)| estimate(s, job)).collect())
 }

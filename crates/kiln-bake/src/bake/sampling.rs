@@ -44,18 +44,28 @@ pub(super) struct Estimate {
     pub samples: u32,
 }
 
-/// A texel's running sums while it samples.
+/// A texel's running sums while it samples (the emitters' sampler keeps them too).
 #[derive(Clone, Copy, Default)]
-struct Sums {
+pub(super) struct Sums {
     sum: Vec3,
     lum: f64,
     lum2: f64,
     /// Samples taken per surface point.
-    per_point: u32,
+    pub per_point: u32,
 }
 
 impl Sums {
-    fn estimate(&self, points: usize) -> Estimate {
+    /// Adds one sample; returns its luminance.
+    pub fn add(&mut self, v: Vec3) -> f64 {
+        let l = luminance(v) as f64;
+        self.sum += v;
+        self.lum += l;
+        self.lum2 += l * l;
+        l
+    }
+
+    /// The estimate of a texel with `points` surface points.
+    pub fn estimate(&self, points: usize) -> Estimate {
         let n = (self.per_point as usize * points).max(1) as f64;
         let mean_l = self.lum / n;
         let var = if n > 1.0 { ((self.lum2 / n - mean_l * mean_l).max(0.0) / (n - 1.0)) as f32 } else { f32::INFINITY };
@@ -91,6 +101,18 @@ impl Budget {
         let min = o.indirect_samples.max(1);
         Budget { min, max: o.max_indirect_samples.max(min), target: o.target_error.max(0.0) }
     }
+}
+
+/// The estimates' means, through the edge-aware filter over `levels` levels when there are
+/// guides (each texel's variance guiding it), and the samples per texel on average.
+pub(super) fn filtered(estimates: &[Estimate], guides: Option<&Guides>, levels: u32) -> (Vec<Vec3>, f64) {
+    let samples = estimates.iter().map(|e| e.samples as f64).sum::<f64>() / estimates.len().max(1) as f64;
+    let means: Vec<Vec3> = estimates.iter().map(|e| e.mean).collect();
+    let means = match guides {
+        Some(g) => g.denoise(&means, &estimates.iter().map(|e| e.var).collect::<Vec<_>>(), levels),
+        None => means,
+    };
+    (means, samples)
 }
 
 /// Texels darker than this fraction of the mean luminance are judged by the absolute error
@@ -337,16 +359,12 @@ fn take<F>(
                 None => (u1, u2, 1.0),
             };
             let dir = cosine_direction(n, u1, u2);
-            let v = f(origin, n, dir) * (w * points / density);
-            let l = luminance(v) as f64;
+            let l = s.add(f(origin, n, dir) * (w * points / density));
             if let Some((light, rays)) = bins.as_deref_mut() {
                 let b = bin_of(u1, u2);
                 light[b] += l as f32;
                 rays[b] += 1;
             }
-            s.sum += v;
-            s.lum += l;
-            s.lum2 += l * l;
         }
     }
     ctx.count_rays(more as u64 * job.points.len() as u64);
