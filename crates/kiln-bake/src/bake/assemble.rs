@@ -1,40 +1,85 @@
-//! Stage 5: padding, world maps and the [`BakeOutput`] the writer takes.
+//! Stage 7, assemble: buried texels filled ([`super::buried`]), padding, and what the bake
+//! hands back: the [`BakeOutput`] the writer takes, the [`BakeStats`] and the
+//! [`PageReport`]s of `kiln bake --report`.
 
 use super::buried;
-use super::jobs::TexelJob;
-use super::pages::{dilate, to_arrays};
-use super::world_map::world_maps;
-use super::{BakeCtx, BakeStats, Baked, Lighting};
+use super::ctx::{BakeCtx, Lighting, TexelJob};
+use super::helpers::denoise::Guides;
+use super::helpers::pages::{dilate, to_arrays};
 use crate::light::BakeLight;
-use crate::output::BakeOutput;
+use crate::output::{BakeOutput, WorldMapData};
 use glam::Vec4;
 use kiln_scene::{LayerKind, LightMode, LightmappedInstance};
 use std::sync::atomic::Ordering;
 
-/// Finishes the layers and gathers everything into [`Baked`].
-pub(super) fn assemble(ctx: &BakeCtx, jobs: &[TexelJob], lighting: Lighting, started: std::time::Instant) -> Baked {
+/// What a bake did, for the summary line.
+#[derive(Clone, Debug, Default)]
+pub struct BakeStats {
+    /// Lightmap texels lit (those some static surface covers).
+    pub texels: u64,
+    /// Surface points those texels were sampled at.
+    pub surface_points: u64,
+    /// Rays cast, all stages together.
+    pub rays: u64,
+    /// Lightmap pages.
+    pub pages: usize,
+    /// Wall-clock time of the bake.
+    pub seconds: f64,
+    /// Soft-light rays per texel, on average, of each pass that samples adaptively: the
+    /// emitters' samples (when there are emitters; two rays each, a light sample and a
+    /// direction), the sky's direct light (when there is a sky), then each bounce.
+    pub soft_samples: Vec<(String, f64)>,
+    /// Wall-clock seconds of each stage, in order.
+    pub stage_seconds: Vec<(String, f64)>,
+    /// The ray caster that cast them: `"embree"` or `"kiln"` (see `kiln_rays::Caster`).
+    pub caster: &'static str,
+}
+
+/// A finished bake: what to write ([`crate::output::write_baked_glb`]) and how it went.
+pub struct Baked {
+    /// Layers, world maps, UVs and placements, ready for the writer.
+    pub output: BakeOutput,
+    /// Counts and time.
+    pub stats: BakeStats,
+    /// Per page, what `kiln bake --report` draws.
+    pub pages: Vec<PageReport>,
+}
+
+/// One page as the bake saw it, for pictures of the bake.
+#[derive(Clone, Debug, Default)]
+pub struct PageReport {
+    /// Texels across.
+    pub width: u32,
+    /// Texels down.
+    pub height: u32,
+    /// Texels some static surface covers (the rest is padding and free space).
+    pub covered: Vec<bool>,
+    /// Covered texels some of whose surface points lay inside geometry and were moved out,
+    /// or whose surface lies inside a closed solid.
+    pub inside: Vec<bool>,
+    /// The world size of a covered texel's side (0 elsewhere), from its neighbours on the
+    /// same surface.
+    pub texel_size: Vec<f32>,
+}
+
+/// Finishes the layers and gathers them, the world maps and the page reports into [`Baked`].
+pub(super) fn assemble(
+    ctx: &BakeCtx,
+    jobs: &[TexelJob],
+    lighting: Lighting,
+    world_maps: Vec<WorldMapData>,
+    guides: Option<&Guides>,
+    started: std::time::Instant,
+) -> Baked {
     let (o, sizes) = (ctx.o, &ctx.page_sizes);
     let Lighting { mut baked, lights: mut light_layers, covered, .. } = lighting;
     // Buried faces take the light of the surfaces they meet, before padding spreads it.
-    let sources = buried::light_sources(ctx, jobs);
-    buried::fill(ctx, jobs, &sources, &mut baked);
-    for layer in &mut light_layers {
-        buried::fill(ctx, jobs, &sources, layer);
-    }
+    buried::fill_layers(ctx, jobs, &mut baked, &mut light_layers);
     // Padding: every empty texel near a chart takes its neighbours' light.
     dilate(&mut baked, &covered, sizes, o.padding + 1);
     for layer in &mut light_layers {
         dilate(layer, &covered, sizes, o.padding + 1);
     }
-    let world_maps = match o.world_map {
-        Some((tpu, height)) => {
-            ctx.progress.stage("world-space maps", 1);
-            let maps = world_maps(ctx, tpu, height);
-            ctx.progress.advance(1);
-            maps
-        }
-        None => Vec::new(),
-    };
     let mut layers = vec![(LayerKind::Baked, to_arrays(baked))];
     for (light, layer) in ctx.lights.iter().zip(light_layers) {
         if light.mode == LightMode::Mixed {
@@ -69,7 +114,7 @@ pub(super) fn assemble(ctx: &BakeCtx, jobs: &[TexelJob], lighting: Lighting, sta
         light_modes,
         sky: ctx.sky,
     };
-    Baked { output, stats, pages: Vec::new() }
+    Baked { output, stats, pages: page_reports(ctx, jobs, guides) }
 }
 
 /// Each placed instance's page and the scale-offset from its TEXCOORD_1 to page UVs.
@@ -91,4 +136,28 @@ fn instances(ctx: &BakeCtx) -> Vec<LightmappedInstance> {
             }
         })
         .collect()
+}
+
+/// What `--report` draws of each page: coverage, texels found inside geometry, texel sizes.
+fn page_reports(ctx: &BakeCtx, jobs: &[TexelJob], guides: Option<&Guides>) -> Vec<PageReport> {
+    let mut pages: Vec<PageReport> = ctx
+        .page_sizes
+        .iter()
+        .map(|&(w, h)| {
+            let n = (w * h) as usize;
+            PageReport { width: w, height: h, covered: vec![false; n], inside: vec![false; n], texel_size: vec![0.0; n] }
+        })
+        .collect();
+    let sizes = match guides {
+        Some(g) => g.texel_sizes().to_vec(),
+        None => vec![1.0 / ctx.texels_per_unit; jobs.len()],
+    };
+    for (j, size) in jobs.iter().zip(sizes) {
+        let page = &mut pages[j.page];
+        let i = (j.y * page.width + j.x) as usize;
+        page.covered[i] = true;
+        page.inside[i] = j.pushed || j.buried;
+        page.texel_size[i] = size;
+    }
+    pages
 }

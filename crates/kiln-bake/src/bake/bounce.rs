@@ -2,13 +2,12 @@
 //! texels see (adaptively: [`super::sampling`]), denoises it ([`super::denoise`]), and adds it
 //! to the baked layer.
 
-use super::denoise::Guides;
-use super::jobs::TexelJob;
-use super::layout::Placed;
-use super::pages::{bilinear, blank, dilate};
-use super::sampling::{filtered, sample_hemispheres, Budget};
-use super::surface::{at_barycentric, corner_uvs, sample, srgb_texel};
-use super::{BakeCtx, BakeError, Lighting, Pages};
+use super::ctx::{BakeCtx, Lighting, Pages, Placed, TexelJob};
+use super::helpers::denoise::Guides;
+use super::helpers::pages::{bilinear, blank, dilate};
+use super::helpers::sampling::{filtered, sample_hemispheres, Budget};
+use super::helpers::surface::{at_barycentric, corner_uvs, sample, srgb_texel, srgb_to_linear};
+use crate::error::BakeError;
 use glam::{Vec2, Vec3};
 use kiln_scene::Scene;
 use rayon::prelude::*;
@@ -165,7 +164,7 @@ fn material_albedo(scene: &Scene, m: &kiln_scene::Material) -> Vec3 {
     if n == 0 {
         return base;
     }
-    let decode = |c: u8| super::surface::srgb_to_linear(c as f32 / 255.0);
+    let decode = |c: u8| srgb_to_linear(c as f32 / 255.0);
     let mut sum = Vec3::ZERO;
     for px in img.rgba8.chunks_exact(4) {
         sum += Vec3::new(decode(px[0]), decode(px[1]), decode(px[2]));

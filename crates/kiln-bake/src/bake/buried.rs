@@ -1,18 +1,22 @@
-//! Texels buried in other geometry: faces pressed against or sunk into a closed solid, such
-//! as the end of a wall that meets another wall's face, or the bottom of a box on a floor
-//! slab. Boxes modelled to overlap at corners are how Blender scenes arrive. Such a texel sees
+//! Stage 3, buried texels: the texels buried in other geometry, marked (and, in the assemble
+//! stage, filled). They lie on faces pressed against or sunk into a closed solid, such as the
+//! end of a wall that meets another wall's face, or the bottom of a box on a floor slab. Boxes modelled to overlap at corners are how Blender scenes arrive. Such a texel sees
 //! the inside of the solid, so its light is black; nobody sees it either, except where the
 //! depth test cannot tell two coincident faces apart: along the corner line, where a
 //! rasteriser then shows a dotted black line. Such texels take the light of the nearest
 //! texel that is not buried (within a few texels: the corner's own light) in every layer.
 //!
+//! [`mark`] runs as a stage of its own, after the texels stage and before any light (the test
+//! casts rays of its own, and the page report shows what it found); [`fill_layers`] runs in
+//! the assemble stage, once every layer has its light.
+//!
 //! This is not the one-texel push-out of [`super::jobs`]. That moves a surface point lying
 //! under a wall to the wall's side, and it keeps light from leaking under thin walls. A
 //! buried face has no side to move to.
 
-use super::jobs::TexelJob;
-use super::BakeCtx;
+use super::ctx::{BakeCtx, Pages, TexelJob};
 use glam::Vec3;
+use rayon::prelude::*;
 use std::collections::HashMap;
 
 /// Rays per texel for the test: two rings of four over the hemisphere.
@@ -22,10 +26,22 @@ const BURIED_AT: usize = 6;
 /// How far, in texels, a buried texel looks for the light it takes.
 const REACH_TEXELS: f32 = 4.0;
 
+/// Marks each job whose surface lies inside a closed solid ([`is_buried`]), in parallel (each
+/// job's answer depends on its own points only).
+pub(super) fn mark(ctx: &BakeCtx, jobs: &mut [TexelJob]) {
+    ctx.progress.stage("buried texels", jobs.len() as u64);
+    jobs.par_iter_mut().for_each(|job| {
+        let mut n = 0;
+        job.buried = is_buried(ctx, job, &mut n);
+        ctx.count_rays(n);
+        ctx.progress.advance(1);
+    });
+}
+
 /// Whether the texel's surface lies inside a closed solid: most of the rays from its points
 /// over its hemisphere meet the back of a closed piece (a triangle with no back twin: the
 /// open double-sided pieces have twins, and their backs are surfaces of their own).
-pub(super) fn is_buried(ctx: &BakeCtx, job: &TexelJob, rays: &mut u64) -> bool {
+fn is_buried(ctx: &BakeCtx, job: &TexelJob, rays: &mut u64) -> bool {
     let mut inside = 0;
     for k in 0..TEST_RAYS {
         let (p, n, _) = job.points[k % job.points.len()];
@@ -54,7 +70,7 @@ pub(super) fn is_buried(ctx: &BakeCtx, job: &TexelJob, rays: &mut u64) -> bool {
 /// For each buried job, the nearest job that is not buried within [`REACH_TEXELS`] texels
 /// (by the weighted centre of their points; ties go to the lower index, so the answer does
 /// not depend on threads).
-pub(super) fn light_sources(ctx: &BakeCtx, jobs: &[TexelJob]) -> Vec<(usize, usize)> {
+fn light_sources(ctx: &BakeCtx, jobs: &[TexelJob]) -> Vec<(usize, usize)> {
     if !jobs.iter().any(|j| j.buried) {
         return Vec::new();
     }
@@ -89,8 +105,18 @@ pub(super) fn light_sources(ctx: &BakeCtx, jobs: &[TexelJob]) -> Vec<(usize, usi
     found
 }
 
+/// Gives each buried texel the light of its source ([`light_sources`]) in the baked layer and
+/// in every light's layer.
+pub(super) fn fill_layers(ctx: &BakeCtx, jobs: &[TexelJob], baked: &mut Pages, lights: &mut [Pages]) {
+    let sources = light_sources(ctx, jobs);
+    fill(ctx, jobs, &sources, baked);
+    for layer in lights {
+        fill(ctx, jobs, &sources, layer);
+    }
+}
+
 /// Gives each buried texel of `pages` the light of its source (from [`light_sources`]).
-pub(super) fn fill(ctx: &BakeCtx, jobs: &[TexelJob], sources: &[(usize, usize)], pages: &mut [Vec<Vec3>]) {
+fn fill(ctx: &BakeCtx, jobs: &[TexelJob], sources: &[(usize, usize)], pages: &mut [Vec<Vec3>]) {
     for &(buried, source) in sources {
         let (b, s) = (&jobs[buried], &jobs[source]);
         let value = pages[s.page][ctx.texel_index(s.page, s.x, s.y)];

@@ -1,12 +1,12 @@
 //! Stage 3: direct light. Fully baked lights, emitters and the sky go into one layer, each
 //! mixed light into its own; all of it is what the first bounce reflects.
 
-use super::denoise::Guides;
-use super::emitters::Emitters;
-use super::jobs::TexelJob;
-use super::pages::{blank, vec_pages};
-use super::sampling::{filtered, sample_hemispheres, Budget, Estimate, Sums, DARK_FLOOR};
-use super::{BakeCtx, BakeError, Lighting, Pages};
+use super::ctx::{BakeCtx, Lighting, Pages, TexelJob};
+use super::helpers::denoise::Guides;
+use super::helpers::emitters::Emitters;
+use super::helpers::pages::{blank, vec_pages};
+use super::helpers::sampling::{filtered, sample_hemispheres, Budget, Estimate, Sums, DARK_FLOOR};
+use crate::error::BakeError;
 use crate::light::luminance;
 use crate::rng::Rng;
 use glam::Vec3;

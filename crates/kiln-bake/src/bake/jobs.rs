@@ -1,55 +1,13 @@
-//! Stage 2: the scene rays see, and the texels to light with their surface points in world
-//! space, moved out of any geometry they lie inside.
+//! Stage 2, texels: the texels to light ([`TexelJob`]s), with their surface points in world
+//! space, moved out of any geometry they lie inside. (Which of them are buried in a closed
+//! solid is the next stage's question: [`super::buried`].)
 
-use super::layout::MeshLayout;
-use super::BakeCtx;
+use super::ctx::{BakeCtx, TexelJob};
 use glam::{Mat3, Vec3};
-use kiln_scene::Scene;
 use rayon::prelude::*;
-use std::collections::BTreeMap;
-
-/// One texel to light: its atlas position and its surface points in world space.
-pub(super) struct TexelJob {
-    pub page: usize,
-    pub x: u32,
-    pub y: u32,
-    /// (position, unit normal, weight); the weights sum to 1.
-    pub points: Vec<(Vec3, Vec3, f32)>,
-    /// Whether some of its points lay inside geometry and were moved out.
-    pub pushed: bool,
-    /// Whether its surface lies inside a closed solid ([`super::buried`]): it takes its
-    /// light from the nearest texel that does not.
-    pub buried: bool,
-}
-
-/// The scene rays see: static geometry only, with the layouts' primitives (the same
-/// triangles as the scene's, so the hits name layout primitives), back twins left out: rays
-/// meet the double-sided original from either side.
-pub(super) fn ray_scene(scene: &Scene, dynamic: &[bool], layouts: &BTreeMap<usize, MeshLayout>) -> Scene {
-    let mut ray_scene = scene.clone();
-    for (n, node) in ray_scene.nodes.iter_mut().enumerate() {
-        if dynamic[n] {
-            node.mesh = None;
-        }
-    }
-    for (&mesh, l) in layouts {
-        ray_scene.meshes[mesh].primitives = l
-            .primitives
-            .iter()
-            .enumerate()
-            .map(|(i, p)| {
-                let mut p = p.clone();
-                p.indices.truncate(3 * l.sides.front_triangles(i, p.triangle_count()));
-                p
-            })
-            .collect();
-    }
-    ray_scene
-}
 
 /// Texels to light, in a fixed order: instance, then row, then column. Points inside
-/// geometry (a floor texel under a wall) move out before anything is lit, and texels with
-/// nowhere to move to are marked buried.
+/// geometry (a floor texel under a wall) move out before anything is lit.
 pub(super) fn texel_jobs(ctx: &BakeCtx) -> Vec<TexelJob> {
     let mut jobs: Vec<TexelJob> = Vec::new();
     for p in &ctx.placed {
@@ -77,7 +35,6 @@ pub(super) fn texel_jobs(ctx: &BakeCtx) -> Vec<TexelJob> {
             job.pushed |= q != pt.0;
             pt.0 = q;
         }
-        job.buried = super::buried::is_buried(ctx, job, &mut n);
         ctx.count_rays(n);
     });
     jobs

@@ -1,47 +1,17 @@
 //! Stage 1: lightmap layouts per mesh, dense enough for its largest instance, and the
 //! instances packed into power-of-two pages.
 
-use super::sides::{self, Sides};
-use super::{BakeOptions, Progress, AUTO_TEXELS};
+use super::ctx::{Atlas, MeshLayout, Placed};
+use super::helpers::limits;
+use super::helpers::sides::{self, Sides};
+use super::options::{BakeOptions, Progress, AUTO_TEXELS};
 use crate::error::BakeError;
 use crate::raster::{rasterize_texels, TexelSamples};
 use crate::uv::{lightmap_layout, Layout};
-use glam::{Mat3, Mat4, Vec2};
+use glam::{Mat3, Vec2};
 use kiln_scene::{MeshInstance, Primitive, Scene};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
-
-/// A mesh's lightmap layout: its primitives with TEXCOORD_1 in one shared rectangle.
-pub(super) struct MeshLayout {
-    /// The mesh's primitives with TEXCOORD_1; a double-sided one with open pieces has their
-    /// back twins after its own triangles ([`super::sides`]).
-    pub primitives: Vec<Primitive>,
-    /// Which primitives have back twins.
-    pub sides: Sides,
-    pub width: u32,
-    pub height: u32,
-    pub texels: TexelSamples,
-}
-
-/// A lightmapped instance placed in the atlas.
-#[derive(Clone, Copy)]
-pub(super) struct Placed {
-    pub node: usize,
-    pub mesh: usize,
-    pub world: Mat4,
-    pub page: usize,
-    /// Top-left texel of its layout on the page.
-    pub x: u32,
-    pub y: u32,
-}
-
-/// What the layout stage hands on.
-pub(super) struct Atlas {
-    pub texels_per_unit: f32,
-    pub layouts: BTreeMap<usize, MeshLayout>,
-    pub placed: Vec<Placed>,
-    pub page_sizes: Vec<(u32, u32)>,
-}
 
 /// Lays out every mesh the static instances use and packs the instances into pages.
 pub(super) fn lay_out(scene: &Scene, statics: &[MeshInstance], o: &BakeOptions, progress: &dyn Progress) -> Result<Atlas, BakeError> {
@@ -57,7 +27,7 @@ pub(super) fn lay_out(scene: &Scene, statics: &[MeshInstance], o: &BakeOptions, 
         let e = meshes.entry(inst.mesh).or_insert(0.0);
         *e = e.max(scale);
     }
-    super::limits::check_estimate(scene, statics, &meshes, tpu, max_page, o)?;
+    limits::check_estimate(scene, statics, &meshes, tpu, max_page, o)?;
     let layouts: BTreeMap<usize, MeshLayout> = meshes
         .par_iter()
         .map(|(&mesh, &scale)| Ok((mesh, mesh_layout(&scene.meshes[mesh].primitives, &scene.materials, tpu * scale, o, max_page)?)))
@@ -73,7 +43,7 @@ pub(super) fn lay_out(scene: &Scene, statics: &[MeshInstance], o: &BakeOptions, 
         .zip(&packed.placements)
         .map(|(i, p)| Placed { node: i.node, mesh: i.mesh, world: i.world, page: p.page, x: p.x, y: p.y })
         .collect();
-    super::limits::check_atlas(scene, &layouts, &placed, &packed.page_sizes, o)?;
+    limits::check_atlas(scene, &layouts, &placed, &packed.page_sizes, o)?;
     Ok(Atlas { texels_per_unit: tpu, layouts, placed, page_sizes: packed.page_sizes })
 }
 

@@ -8,7 +8,7 @@
 //! Only seams whose two sides have the same vertex normals are stitched: a crease (a box's
 //! edge) is meant to show, and faceted meshes keep their bytes.
 
-use super::BakeCtx;
+use super::ctx::BakeCtx;
 use glam::{Vec2, Vec3};
 use kiln_scene::Primitive;
 use std::collections::BTreeMap;

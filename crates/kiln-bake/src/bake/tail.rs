@@ -7,15 +7,14 @@
 //! bounce, is added where the last bounce lies. The last bounce is already smooth, as the
 //! ones after it are, so this costs no rays and adds no noise of its own.
 
-use super::jobs::TexelJob;
-use super::{BakeCtx, Lighting};
+use super::ctx::{BakeCtx, Lighting, Pages, TexelJob};
 use glam::Vec3;
 
 /// The largest fraction of a bounce's light the next may keep (a nearly closed white box).
 const MAX_RATIO: f32 = 0.95;
 
 /// Per channel, the light of the baked layer over the texels `jobs` light (f64 sums).
-pub(super) fn total(ctx: &BakeCtx, jobs: &[TexelJob], pages: &super::Pages) -> [f64; 3] {
+pub(super) fn total(ctx: &BakeCtx, jobs: &[TexelJob], pages: &Pages) -> [f64; 3] {
     let mut sum = [0f64; 3];
     for j in jobs {
         let v = pages[j.page][ctx.texel_index(j.page, j.x, j.y)];

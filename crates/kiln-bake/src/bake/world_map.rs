@@ -1,10 +1,10 @@
-//! World-space lightmaps for dynamic geometry: a top-down grid over the static geometry. Each
+//! Stage 6, world maps: world-space lightmaps for dynamic geometry, a top-down grid over the static geometry. Each
 //! texel looks straight down for the floor and measures, `height` above it, every light's
 //! E/pi with distance and occlusion but no direction: a dynamic object's normal is not known
 //! when the map is made, so its shader applies the cosine itself.
 
-use super::pages::dilate;
-use super::{BakeCtx, Pages};
+use super::ctx::{BakeCtx, Pages};
+use super::helpers::pages::dilate;
 use crate::output::WorldMapData;
 use glam::{Mat4, Vec3, Vec4};
 use rayon::prelude::*;
@@ -32,10 +32,19 @@ impl Grid {
     }
 }
 
+/// The world maps [`super::BakeOptions::world_map`] asks for (none when it is `None`).
+pub(super) fn stage(ctx: &BakeCtx) -> Vec<WorldMapData> {
+    let Some((tpu, height)) = ctx.o.world_map else { return Vec::new() };
+    ctx.progress.stage("world-space maps", 1);
+    let maps = world_maps(ctx, tpu, height);
+    ctx.progress.advance(1);
+    maps
+}
+
 /// One map of all lights together, then one per light (`tpu`: texels per unit, `None` for
 /// 64 along the longer side; `height`: above the floor, in scene units). Empty for an
 /// empty scene.
-pub(super) fn world_maps(ctx: &BakeCtx, tpu: Option<f32>, height: f32) -> Vec<WorldMapData> {
+fn world_maps(ctx: &BakeCtx, tpu: Option<f32>, height: f32) -> Vec<WorldMapData> {
     let b = ctx.ray_scene.bounds();
     if b.is_empty() {
         return Vec::new();

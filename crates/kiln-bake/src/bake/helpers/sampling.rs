@@ -20,14 +20,15 @@
 //! seen through the opening) is found by some of its neighbours' rays, and then sampled
 //! where it lies instead of by chance.
 //!
-//! [`BakeOptions::guided`]: super::BakeOptions::guided
-//! [`BakeOptions::indirect_samples`]: super::BakeOptions::indirect_samples
-//! [`BakeOptions::target_error`]: super::BakeOptions::target_error
-//! [`BakeOptions::max_indirect_samples`]: super::BakeOptions::max_indirect_samples
+//! [`BakeOptions::guided`]: crate::BakeOptions::guided
+//! [`BakeOptions::indirect_samples`]: crate::BakeOptions::indirect_samples
+//! [`BakeOptions::target_error`]: crate::BakeOptions::target_error
+//! [`BakeOptions::max_indirect_samples`]: crate::BakeOptions::max_indirect_samples
 
 use super::denoise::Guides;
-use super::jobs::TexelJob;
-use super::{BakeCtx, BakeError};
+use crate::bake::ctx::{BakeCtx, TexelJob};
+use crate::bake::options::BakeOptions;
+use crate::error::BakeError;
 use crate::light::{cosine_direction, luminance};
 use crate::rng::Rng;
 use glam::Vec3;
@@ -35,7 +36,7 @@ use rayon::prelude::*;
 
 /// A texel's estimate of the light its hemisphere brings.
 #[derive(Clone, Copy, Debug, Default)]
-pub(super) struct Estimate {
+pub(crate) struct Estimate {
     /// The mean (irradiance, or whatever the sampled function gives, averaged over the texel).
     pub mean: Vec3,
     /// The variance of the mean's luminance (the sample variance over the sample count).
@@ -46,7 +47,7 @@ pub(super) struct Estimate {
 
 /// A texel's running sums while it samples (the emitters' sampler keeps them too).
 #[derive(Clone, Copy, Default)]
-pub(super) struct Sums {
+pub(crate) struct Sums {
     sum: Vec3,
     lum: f64,
     lum2: f64,
@@ -75,7 +76,7 @@ impl Sums {
 
 /// How many rays each texel may take, and when it may stop.
 #[derive(Clone, Copy, Debug)]
-pub(super) struct Budget {
+pub(crate) struct Budget {
     pub min: u32,
     pub max: u32,
     /// Relative standard error at which a texel stops (0: every texel takes `min`).
@@ -97,7 +98,7 @@ impl Budget {
         }
     }
 
-    pub fn of(o: &super::BakeOptions) -> Self {
+    pub fn of(o: &BakeOptions) -> Self {
         let min = o.indirect_samples.max(1);
         Budget { min, max: o.max_indirect_samples.max(min), target: o.target_error.max(0.0) }
     }
@@ -105,7 +106,7 @@ impl Budget {
 
 /// The estimates' means, through the edge-aware filter over `levels` levels when there are
 /// guides (each texel's variance guiding it), and the samples per texel on average.
-pub(super) fn filtered(estimates: &[Estimate], guides: Option<&Guides>, levels: u32) -> (Vec<Vec3>, f64) {
+pub(crate) fn filtered(estimates: &[Estimate], guides: Option<&Guides>, levels: u32) -> (Vec<Vec3>, f64) {
     let samples = estimates.iter().map(|e| e.samples as f64).sum::<f64>() / estimates.len().max(1) as f64;
     let means: Vec<Vec3> = estimates.iter().map(|e| e.mean).collect();
     let means = match guides {
@@ -117,7 +118,7 @@ pub(super) fn filtered(estimates: &[Estimate], guides: Option<&Guides>, levels: 
 
 /// Texels darker than this fraction of the mean luminance are judged by the absolute error
 /// this fraction of the mean allows.
-pub(super) const DARK_FLOOR: f32 = 0.2;
+pub(crate) const DARK_FLOOR: f32 = 0.2;
 
 /// Estimates, for every job, the mean over its surface points and cosine-weighted directions
 /// of `f(origin, normal, direction)` (origin already offset off the surface), sampling
@@ -131,7 +132,7 @@ pub(super) const DARK_FLOOR: f32 = 0.2;
 /// by one per job and pass ([`Budget::passes`]). Each estimate's `var` is the pooled one.
 /// With guiding, the variance a texel stops by is never below what its learnt bins' spread
 /// implies, and its later passes are guided by those bins ([`learn`], [`Guide`]).
-pub(super) fn sample_hemispheres<F>(
+pub(crate) fn sample_hemispheres<F>(
     ctx: &BakeCtx,
     jobs: &[TexelJob],
     budget: Budget,

@@ -24,7 +24,7 @@ fn weld(p: &Primitive, i: u32) -> Welded {
 
 /// Per triangle of `p`: whether it belongs to an open piece (connected to a border edge
 /// through edges shared by exactly two triangles or more; positions welded).
-pub(super) fn open_triangles(p: &Primitive) -> Vec<bool> {
+pub(crate) fn open_triangles(p: &Primitive) -> Vec<bool> {
     let n = p.triangle_count();
     let mut parent: Vec<usize> = (0..n).collect();
     fn find(parent: &mut [usize], mut x: usize) -> usize {
@@ -62,7 +62,7 @@ pub(super) fn open_triangles(p: &Primitive) -> Vec<bool> {
 /// single-sided, skinned, or has no open piece; else the back primitive (the open triangles,
 /// reversed, normals negated, tangents' handedness flipped) and, per front triangle, its
 /// twin's index in the back primitive (`u32::MAX`: none).
-pub(super) fn back_faces(p: &Primitive, materials: &[Material]) -> Option<(Primitive, Vec<u32>)> {
+pub(crate) fn back_faces(p: &Primitive, materials: &[Material]) -> Option<(Primitive, Vec<u32>)> {
     let double_sided = p.material.and_then(|m| materials.get(m)).is_some_and(|m| m.double_sided);
     if !double_sided || p.influences.is_some() || p.indices.is_empty() {
         return None;
@@ -115,7 +115,7 @@ pub(super) fn back_faces(p: &Primitive, materials: &[Material]) -> Option<(Primi
 
 /// `front` followed by `back` in one primitive (`back`'s indices offset past `front`'s
 /// vertices); both must have TEXCOORD_1 or neither.
-pub(super) fn append(front: &Primitive, back: &Primitive) -> Primitive {
+pub(crate) fn append(front: &Primitive, back: &Primitive) -> Primitive {
     let mut p = front.clone();
     let offset = p.positions.len() as u32;
     p.positions.extend_from_slice(&back.positions);
@@ -136,7 +136,7 @@ pub(super) fn append(front: &Primitive, back: &Primitive) -> Primitive {
 
 /// Which primitives of a mesh layout have back twins, and where.
 #[derive(Clone, Debug, Default)]
-pub(super) struct Sides {
+pub(crate) struct Sides {
     /// Per layout primitive: how many of its triangles are the original ones (the rest are
     /// back twins), and per original triangle its twin's triangle index in the primitive
     /// (`u32::MAX`: none). Empty for a primitive without twins.

@@ -4,7 +4,7 @@
 //! decoded from sRGB). The factor already holds `KHR_materials_emissive_strength`.
 
 use super::surface::{at_barycentric, corner_uvs, sample, srgb_texel};
-use super::BakeCtx;
+use crate::bake::ctx::BakeCtx;
 use crate::light::{cosine_direction, luminance, AreaLights, AreaTriangle};
 use crate::rng::Rng;
 use glam::{Vec2, Vec3};
@@ -12,7 +12,7 @@ use kiln_scene::{AlphaMode, Scene};
 use std::f32::consts::PI;
 
 /// The emissive triangles of the static scene, as area lights.
-pub(super) struct Emitters<'a> {
+pub(crate) struct Emitters<'a> {
     pub area: AreaLights,
     /// For each ray-scene triangle, its index in `area` if it emits (triangles are numbered
     /// in the same order as [`kiln_rays::RayScene::new`] numbers them).

@@ -6,7 +6,7 @@ use glam::{Vec2, Vec3};
 use kiln_scene::{AlphaMode, Image, Primitive, Scene, TextureRef, Wrap};
 
 /// The sRGB transfer function undone: an 8-bit colour value (0..1) to linear.
-pub(super) fn srgb_to_linear(c: f32) -> f32 {
+pub(crate) fn srgb_to_linear(c: f32) -> f32 {
     if c <= 0.04045 {
         c / 12.92
     } else {
@@ -34,7 +34,7 @@ fn wrap_index(i: i64, n: u32, wrap: Wrap) -> u32 {
 /// Texture `texture` of `scene` at `uv`, bilinear between texel centres with its sampler's
 /// wrap modes. `decode` turns a texel's RGBA (0..1) into the values to interpolate (sRGB
 /// colour is decoded before filtering, as GL does for sRGB textures).
-pub(super) fn sample(scene: &Scene, texture: usize, uv: Vec2, decode: impl Fn([f32; 4]) -> [f32; 4]) -> [f32; 4] {
+pub(crate) fn sample(scene: &Scene, texture: usize, uv: Vec2, decode: impl Fn([f32; 4]) -> [f32; 4]) -> [f32; 4] {
     let t = &scene.textures[texture];
     let img: &Image = &scene.images[t.image];
     if img.width == 0 || img.height == 0 || !uv.is_finite() {
@@ -54,14 +54,14 @@ pub(super) fn sample(scene: &Scene, texture: usize, uv: Vec2, decode: impl Fn([f
 }
 
 /// Decodes the colour channels of an sRGB texel (alpha stays linear).
-pub(super) fn srgb_texel(t: [f32; 4]) -> [f32; 4] {
+pub(crate) fn srgb_texel(t: [f32; 4]) -> [f32; 4] {
     [srgb_to_linear(t[0]), srgb_to_linear(t[1]), srgb_to_linear(t[2]), t[3]]
 }
 
 /// The texture coordinates `tex` reads at each corner of triangle `corners` of `prim`, with
 /// `KHR_texture_transform` applied (interpolating them is exact: the transform is affine).
 /// `None` when the primitive lacks the UV set.
-pub(super) fn corner_uvs(prim: &Primitive, corners: [u32; 3], tex: &TextureRef) -> Option<[Vec2; 3]> {
+pub(crate) fn corner_uvs(prim: &Primitive, corners: [u32; 3], tex: &TextureRef) -> Option<[Vec2; 3]> {
     let uvs = prim.uv(tex.tex_coord)?;
     let uv = |i: u32| {
         let uv = uvs.get(i as usize).copied().unwrap_or(Vec2::ZERO);
@@ -71,7 +71,7 @@ pub(super) fn corner_uvs(prim: &Primitive, corners: [u32; 3], tex: &TextureRef) 
 }
 
 /// Interpolates per-corner values with barycentric weights `w`.
-pub(super) fn at_barycentric<T>(v: [T; 3], w: Vec3) -> T
+pub(crate) fn at_barycentric<T>(v: [T; 3], w: Vec3) -> T
 where
     T: std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T> + Copy,
 {
@@ -96,7 +96,7 @@ struct AlphaTriangle {
 /// treats an alpha-blended pane: the share alpha of the light is stopped (and reflected),
 /// the rest goes on untinted.
 #[derive(Default)]
-pub(super) struct SeeThrough {
+pub(crate) struct SeeThrough {
     /// Per ray-scene triangle id: its index in `triangles`, or `u32::MAX`. Empty when nothing
     /// is masked or blended (every hit then blocks without a lookup).
     of_triangle: Vec<u32>,

@@ -1,25 +1,25 @@
 //! Lightmap pages in memory: allocation, bilinear lookups and dilation.
 
-use super::Pages;
+use crate::bake::ctx::Pages;
 use glam::Vec3;
 
 /// Pages of black texels.
-pub(super) fn blank(sizes: &[(u32, u32)]) -> Pages {
+pub(crate) fn blank(sizes: &[(u32, u32)]) -> Pages {
     sizes.iter().map(|&(w, h)| vec![Vec3::ZERO; (w * h) as usize]).collect()
 }
 
 /// Pages with every texel `v`.
-pub(super) fn vec_pages<T: Clone>(sizes: &[(u32, u32)], v: T) -> Vec<Vec<T>> {
+pub(crate) fn vec_pages<T: Clone>(sizes: &[(u32, u32)], v: T) -> Vec<Vec<T>> {
     sizes.iter().map(|&(w, h)| vec![v.clone(); (w * h) as usize]).collect()
 }
 
 /// Pages as the output holds them.
-pub(super) fn to_arrays(pages: Pages) -> Vec<Vec<[f32; 3]>> {
+pub(crate) fn to_arrays(pages: Pages) -> Vec<Vec<[f32; 3]>> {
     pages.into_iter().map(|p| p.into_iter().map(|v| v.to_array()).collect()).collect()
 }
 
 /// Bilinear lookup in texel space (texel centres at +0.5), clamped to the page's edges.
-pub(super) fn bilinear(page: &[Vec3], w: u32, h: u32, x: f32, y: f32) -> Vec3 {
+pub(crate) fn bilinear(page: &[Vec3], w: u32, h: u32, x: f32, y: f32) -> Vec3 {
     let fx = (x - 0.5).clamp(0.0, w as f32 - 1.0);
     let fy = (y - 0.5).clamp(0.0, h as f32 - 1.0);
     let (x0, y0) = (fx.floor() as u32, fy.floor() as u32);

@@ -26,10 +26,9 @@
 //! window room's light at draft quality), this one keeps the total. The hard tests are cast once, before the bounces, as one bit per
 //! texel, level and neighbour.
 //!
-//! [`BakeOptions::indirect_filter`]: super::BakeOptions::indirect_filter
+//! [`BakeOptions::indirect_filter`]: crate::BakeOptions::indirect_filter
 
-use super::jobs::TexelJob;
-use super::BakeCtx;
+use crate::bake::ctx::{BakeCtx, TexelJob};
 use crate::light::luminance;
 use glam::Vec3;
 use rayon::prelude::*;
@@ -45,7 +44,7 @@ const SIGMA_LUMINANCE: f32 = 2.0;
 const NORMAL_POWER: i32 = 64;
 
 /// What the filter needs of the texels, fixed for the whole bake.
-pub(super) struct Guides {
+pub(crate) struct Guides {
     /// Per page, the job at each texel (`u32::MAX`: none).
     at: Vec<Vec<u32>>,
     sizes: Vec<(u32, u32)>,

@@ -6,7 +6,8 @@
 //! `kiln bake` of CornellBox.glb peaked at 3.1 GB for 3.3 M lit texels, 430 MB for 0.55 M). The
 //! pages' empty texels cost only their layers' arrays (12 bytes per texel per layer).
 
-use super::{BakeOptions, MeshLayout, Placed};
+use crate::bake::ctx::{MeshLayout, Placed};
+use crate::bake::options::BakeOptions;
 use crate::error::BakeError;
 use crate::light::BakeLight;
 use kiln_scene::{LightMode, MeshInstance, Primitive, Scene};
@@ -14,9 +15,6 @@ use std::collections::BTreeMap;
 
 /// Peak bytes of a bake per lit texel, rounded up from the measurements above.
 pub const BYTES_PER_TEXEL: u64 = 1000;
-
-/// The default [`BakeOptions::max_texels`]: about 1.5 GB of bake.
-pub const DEFAULT_MAX_TEXELS: u64 = 1_500_000;
 
 /// Lightmap pages a bake may make: each is a PNG per layer in the file and a texture per layer
 /// in the renderer.
@@ -54,7 +52,7 @@ fn local_area(p: &Primitive) -> f64 {
 /// Before any layout: the static instances light about their area times the density squared
 /// (`scales`: each mesh's largest instance scale, which its layout is made for), at most a
 /// page each (the layout lowers a mesh's density until it fits one).
-pub(super) fn check_estimate(
+pub(crate) fn check_estimate(
     scene: &Scene,
     statics: &[MeshInstance],
     scales: &BTreeMap<usize, f32>,
@@ -73,7 +71,7 @@ pub(super) fn check_estimate(
 }
 
 /// After the layout, before any light: the exact lit texels, the pages and their arrays.
-pub(super) fn check_atlas(
+pub(crate) fn check_atlas(
     scene: &Scene,
     layouts: &BTreeMap<usize, MeshLayout>,
     placed: &[Placed],

@@ -1,0 +1,20 @@
+//! What the stages use and no stage is: the bake's helpers. None of them imports a stage.
+//!
+//! - [`sampling`]: adaptive hemisphere sampling of the soft light (sky, bounces), guided by
+//!   what neighbours' first rays found, and the running sums the emitters' sampler shares;
+//! - [`denoise`]: the edge-aware à-trous filter of the soft light and its [`denoise::Guides`];
+//! - [`emitters`]: emissive triangles as area lights, sampled with multiple importance;
+//! - [`surface`]: what rays see of materials (texture lookups, alpha-masked and blended
+//!   surfaces light passes through);
+//! - [`pages`]: lightmap pages in memory (allocation, bilinear lookups, dilation);
+//! - [`sides`]: both sides of double-sided open surfaces, as back twins with texels of
+//!   their own;
+//! - [`limits`]: the memory a bake may take, checked before it is allocated.
+
+pub(super) mod denoise;
+pub(super) mod emitters;
+pub(super) mod limits;
+pub(super) mod pages;
+pub(super) mod sampling;
+pub(super) mod sides;
+pub(super) mod surface;
