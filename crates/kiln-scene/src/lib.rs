@@ -20,6 +20,7 @@ mod append;
 mod error;
 pub mod import;
 mod lightmaps;
+pub mod pfm;
 pub mod procedural;
 pub mod rgbm;
 mod scene;

@@ -123,3 +123,115 @@ pub struct WorldMap {
     /// The RGBM range of its image (the map's `range`, else the file's `encoding.range`).
     pub range: f32,
 }
+
+/// Reads a lightmapped surface's texels at a world point seen from above: through the
+/// primitive's lightmap UVs (TEXCOORD_1) and its instance's placement on the page, bilinear
+/// between texel centres. For floors and other surfaces that face up: a point (x, z) is looked
+/// up in the first triangle that covers it in plan.
+#[derive(Clone, Debug)]
+pub struct LightmapLookup {
+    page: usize,
+    size: (u32, u32),
+    /// Each triangle's corners: world (x, z) and lightmap UV on the page.
+    triangles: Vec<[(glam::Vec2, glam::Vec2); 3]>,
+}
+
+impl LightmapLookup {
+    /// The lookup of `primitive` drawn at `world` as lightmapped `instance`, on a page of
+    /// `page_size` texels; `None` when the primitive has no lightmap UVs.
+    pub fn new(instance: &LightmappedInstance, primitive: &crate::Primitive, world: Mat4, page_size: (u32, u32)) -> Option<Self> {
+        let uv1 = primitive.uv1.as_ref()?;
+        let so = instance.scale_offset;
+        let triangles = primitive
+            .indices
+            .chunks_exact(3)
+            .map(|t| {
+                let corner = |k: usize| {
+                    let i = t[k] as usize;
+                    let p = world.transform_point3(primitive.positions[i]);
+                    (glam::Vec2::new(p.x, p.z), uv1[i] * glam::Vec2::new(so.x, so.y) + glam::Vec2::new(so.z, so.w))
+                };
+                [corner(0), corner(1), corner(2)]
+            })
+            .collect();
+        Some(Self { page: instance.page, size: page_size, triangles })
+    }
+
+    /// The page the surface's texels are on.
+    pub fn page(&self) -> usize {
+        self.page
+    }
+
+    /// `texels` (one value per texel of the page, row 0 at the top) at world (x, z), if the
+    /// surface is there.
+    pub fn sample(&self, texels: &[f32], x: f32, z: f32) -> Option<f32> {
+        let p = glam::Vec2::new(x, z);
+        for [(a, ua), (b, ub), (c, uc)] in &self.triangles {
+            let d = (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
+            if d.abs() < 1e-12 {
+                continue;
+            }
+            let l1 = ((p.x - a.x) * (c.y - a.y) - (c.x - a.x) * (p.y - a.y)) / d;
+            let l2 = ((b.x - a.x) * (p.y - a.y) - (p.x - a.x) * (b.y - a.y)) / d;
+            let l0 = 1.0 - l1 - l2;
+            if l0 < -1e-5 || l1 < -1e-5 || l2 < -1e-5 {
+                continue;
+            }
+            let uv = *ua * l0 + *ub * l1 + *uc * l2;
+            let (w, h) = self.size;
+            let (fx, fy) = (uv.x * w as f32 - 0.5, uv.y * h as f32 - 0.5);
+            let (x0, y0) = (fx.floor(), fy.floor());
+            let (tx, ty) = (fx - x0, fy - y0);
+            let at = |x: f32, y: f32| texels[(y.clamp(0.0, h as f32 - 1.0) as u32 * w + x.clamp(0.0, w as f32 - 1.0) as u32) as usize];
+            let top = at(x0, y0) * (1.0 - tx) + at(x0 + 1.0, y0) * tx;
+            let bottom = at(x0, y0 + 1.0) * (1.0 - tx) + at(x0 + 1.0, y0 + 1.0) * tx;
+            return Some(top * (1.0 - ty) + bottom * ty);
+        }
+        None
+    }
+}
+
+impl BakedLighting {
+    /// The lookup of lightmapped `node`'s first primitive in `scene` (the scene this bake
+    /// belongs to), or `None` when the node is not lightmapped.
+    pub fn lookup(&self, scene: &crate::Scene, node: usize) -> Option<LightmapLookup> {
+        let instance = self.instances.iter().find(|i| i.node == node)?;
+        let primitive = scene.meshes[scene.nodes[node].mesh?].primitives.first()?;
+        LightmapLookup::new(instance, primitive, scene.nodes[node].world, *self.page_sizes.get(instance.page)?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_lookup_reads_texels_through_the_placement_bilinearly() {
+        // A 2x2 m floor whose TEXCOORD_1 spans the unit square, placed on the left half of a
+        // 4x2 page, its node moved 10 m along +x.
+        let mut floor = crate::procedural::plane_primitive(2.0, 1, None);
+        floor.uv1 = Some(floor.positions.iter().map(|p| glam::Vec2::new((p.x + 1.0) / 2.0, (p.z + 1.0) / 2.0)).collect());
+        let mut scene = crate::Scene::default();
+        scene.meshes.push(crate::Mesh { name: None, primitives: vec![floor] });
+        let world = Mat4::from_translation(Vec3::new(10.0, 0.0, 0.0));
+        scene.nodes.push(crate::Node { mesh: Some(0), local: world, world, ..Default::default() });
+        let baked = BakedLighting {
+            page_sizes: vec![(4, 2)],
+            instances: vec![LightmappedInstance { node: 0, page: 0, scale_offset: Vec4::new(0.5, 1.0, 0.0, 0.0) }],
+            ..Default::default()
+        };
+        let lookup = baked.lookup(&scene, 0).expect("a lightmapped floor");
+        assert_eq!(lookup.page(), 0);
+        let texels = [0.0, 1.0, 7.0, 7.0, 2.0, 3.0, 7.0, 7.0];
+        // Texel (0, 0)'s centre is at u = 0.125 of the page: a quarter of the floor across.
+        let near = |x: f32, z: f32, want: f32| {
+            let got = lookup.sample(&texels, x, z).expect("on the floor");
+            assert!((got - want).abs() < 1e-5, "({x}, {z}): {got}, expected {want}");
+        };
+        near(9.5, -0.5, 0.0);
+        near(10.5, 0.5, 3.0);
+        near(10.0, 0.0, 1.5);
+        assert_eq!(lookup.sample(&texels, 0.0, 0.0), None, "off the floor");
+        assert!(baked.lookup(&scene, 1).is_none());
+    }
+}

@@ -549,3 +549,69 @@ pub fn props_on_floor(props: usize) -> Scene {
     b.sun("sun", Vec3::new(-0.4, -1.0, -0.3), Vec3::ONE, 3.0);
     b.build()
 }
+
+/// The room of the shadow and prebaked benchmarks (`kiln bench`): a 12 x 12 m stone floor,
+/// four walls, four pillars and three mixed point lights (warm, cool, green); walkers go in
+/// with [`add_walkers`].
+pub fn shadow_room() -> Scene {
+    let mut b = SceneBuilder::default();
+    let stone = b.material("stone", Vec4::new(0.7, 0.68, 0.64, 1.0));
+    let floor = b.mesh("floor", vec![plane_primitive(12.0, 24, Some(stone))]);
+    b.node("floor", Mat4::IDENTITY, Some(floor));
+    let wall = b.mesh("wall", vec![box_primitive(Vec3::new(6.0, 1.5, 0.15), Some(stone))]);
+    for (i, (pos, yaw)) in [
+        (Vec3::new(0.0, 1.5, -6.0), 0.0f32),
+        (Vec3::new(0.0, 1.5, 6.0), 0.0),
+        (Vec3::new(-6.0, 1.5, 0.0), 90.0),
+        (Vec3::new(6.0, 1.5, 0.0), 90.0),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        b.node(&format!("wall.{i}"), Mat4::from_translation(pos) * Mat4::from_rotation_y(yaw.to_radians()), Some(wall));
+    }
+    let pillar = b.mesh("pillar", vec![box_primitive(Vec3::new(0.25, 1.5, 0.25), Some(stone))]);
+    for (i, (x, z)) in [(-3.0, -3.0), (3.0, -3.0), (-3.0, 3.0), (3.0, 3.0)].into_iter().enumerate() {
+        b.node(&format!("pillar.{i}"), Mat4::from_translation(Vec3::new(x, 1.5, z)), Some(pillar));
+    }
+    b.point_light("warm", Vec3::new(-2.0, 2.6, 1.0), Vec3::new(1.0, 0.8, 0.6), 10.0);
+    b.point_light("cool", Vec3::new(2.5, 2.4, -1.5), Vec3::new(0.6, 0.75, 1.0), 10.0);
+    b.point_light("green", Vec3::new(0.5, 2.8, 3.0), Vec3::new(0.6, 1.0, 0.6), 8.0);
+    b.build()
+}
+
+/// Places `count` (up to four) [`humanoid`] walkers around [`shadow_room`]'s floor, named
+/// `walker.N`. Returns the clip each is to be posed with, mid-walk: (animation, time), for
+/// `kiln_anim::apply_animation` with its clip looping.
+pub fn add_walkers(scene: &mut Scene, count: usize) -> Vec<(usize, f32)> {
+    let places = [(-1.5, 0.0, 30.0f32), (1.0, 1.5, -60.0), (0.5, -2.0, 150.0), (-2.0, 2.5, 90.0)];
+    let mut clips = Vec::new();
+    for (i, (x, z, yaw)) in places.into_iter().take(count).enumerate() {
+        let placement = Mat4::from_translation(Vec3::new(x, 0.0, z)) * Mat4::from_rotation_y(yaw.to_radians());
+        let offsets = scene.append(humanoid(Vec4::new(0.8, 0.5, 0.35, 1.0)), placement, &format!("walker.{i}"));
+        clips.push((offsets.animations, 0.2 + 0.23 * i as f32));
+    }
+    clips
+}
+
+/// The Cycles calibration scene of `tools/blender/bake_lightmap.py`: a 4x4 m floor, a 1 m box at
+/// its centre, albedo 0.8, one point light of 79.58 W/sr (Blender's 1000 W) at glTF
+/// (1.5, 2.0, -0.5), baked; `boxes` more boxes around it grow the scene.
+pub fn calibration_scene(boxes: usize) -> Scene {
+    let mut b = SceneBuilder::default();
+    let m = b.material("lambert", Vec4::new(0.8, 0.8, 0.8, 1.0));
+    let floor = b.mesh("floor", vec![plane_primitive(4.0, 1, Some(m))]);
+    b.node("floor", Mat4::IDENTITY, Some(floor));
+    let cube = b.mesh("box", vec![box_primitive(Vec3::splat(0.5), Some(m))]);
+    b.node("box", Mat4::from_translation(Vec3::new(0.0, 0.5, 0.0)), Some(cube));
+    let small = b.mesh("small", vec![box_primitive(Vec3::splat(0.05), Some(m))]);
+    for i in 0..boxes {
+        let a = i as f32 * 2.399; // golden angle: spread without overlap
+        let r = 0.9 + 0.9 * (i as f32 / boxes.max(1) as f32);
+        b.node(&format!("small.{i}"), Mat4::from_translation(Vec3::new(r * a.cos(), 0.05, r * a.sin())), Some(small));
+    }
+    b.point_light("lamp", Vec3::new(1.5, 2.0, -0.5), Vec3::ONE, 1000.0 / (4.0 * std::f32::consts::PI));
+    let mut s = b.build();
+    s.lights[0].mode = LightMode::Baked;
+    s
+}
