@@ -1,15 +1,18 @@
 //! Skeletal animation: sampling glTF keyframes (STEP, LINEAR with slerp for rotations,
 //! CUBICSPLINE), posing a scene's nodes, joint matrices per the glTF spec, and CPU linear-blend
 //! skinning — the reference the GPU skinning is tested against and the source of skinned
-//! shadow-caster silhouettes.
+//! shadow-caster silhouettes. And scene assembly ([`SceneAssembly`]): a world file, the
+//! characters placed into it and the clips that pose them, as every `kiln` command builds it.
 
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]
 
+mod assembly;
 mod pose;
 mod sample;
 mod skin;
 
+pub use assembly::{AssemblyError, AssemblyWarning, Character, Clip, Clock, PointLight, PosedScene, SceneAssembly, Source};
 pub use pose::{apply_animation, find_animation, joint_matrices, FindAnimationError, TimeMode};
 pub use sample::{sample_channel, Sampled};
 pub use skin::{skin_primitive, skinned_bounds, skinned_snapshot, BlendedMatrix};
