@@ -146,6 +146,7 @@ where
     // With guiding (BakeOptions::guided), the first pass also notes, per texel, which bins
     // of directions brought its light (only when there are later passes to guide).
     let guided = ctx.o.guided && budget.adaptive();
+    let run = Run { ctx, stream, f: &f };
     let (mut sums, light): (Vec<Sums>, Vec<Option<Bins>>) = jobs
         .par_iter()
         .enumerate()
@@ -156,7 +157,8 @@ where
                 return (s, guided.then(|| Bins::new(&[f32::NAN; BINS])));
             }
             let per_point = budget.min.div_ceil(job.points.len() as u32).max(1);
-            take(ctx, job, ji, stream, &mut s, per_point, None, guided.then_some(&mut bins), &f);
+            let directions = if guided { Directions::Learning(&mut bins) } else { Directions::Cosine };
+            run.take(job, ji, &mut s, per_point, directions);
             ctx.progress.advance(1);
             let learnt = guided.then(|| {
                 let (light, rays) = bins;
@@ -216,7 +218,7 @@ where
             let max_per_point = budget.max.div_ceil(job.points.len() as u32).max(1);
             let more = s.per_point.min(max_per_point - s.per_point);
             let guide = learnt.as_ref().and_then(|l| l[ji].guide.as_deref());
-            take(ctx, job, ji, stream, s, more, guide, None, &f);
+            run.take(job, ji, s, more, guide.map_or(Directions::Cosine, Directions::Guided));
         });
         ctx.check_cancelled()?;
         current = estimates(&sums);
@@ -325,51 +327,67 @@ impl Learnt {
     }
 }
 
-/// Samples `more` further directions at each of the job's points: cosine-weighted, or drawn
-/// from `guide` where it has one; each sample's light goes into its bin of `bins` when given.
-#[allow(clippy::too_many_arguments)]
-fn take<F>(
-    ctx: &BakeCtx,
-    job: &TexelJob,
-    ji: usize,
+/// One run of [`sample_hemispheres`]: what every texel and pass of it shares. The random
+/// numbers' stream and the light a ray brings are fixed for the whole run (a stage, or one
+/// bounce), so they travel together rather than as arguments of every [`Run::take`].
+struct Run<'r, F> {
+    ctx: &'r BakeCtx<'r>,
+    /// Keys the random numbers (one stream per stage and bounce).
     stream: u64,
-    s: &mut Sums,
-    more: u32,
-    guide: Option<&Guide>,
-    mut bins: Option<&mut ([f32; BINS], [u32; BINS])>,
-    f: &F,
-) where
+    /// The light a ray brings: `f(origin, normal, direction)`, origin already off the surface.
+    f: &'r F,
+}
+
+/// How a pass draws its directions. A guided run's first pass learns where the light comes
+/// from, and only its later passes draw from what was learnt, so a pass never does both.
+enum Directions<'b> {
+    /// Cosine-weighted.
+    Cosine,
+    /// Cosine-weighted, each sample's light (luminance) added to its bin, and the bin's ray
+    /// count raised (the first pass of a guided run).
+    Learning(&'b mut ([f32; BINS], [u32; BINS])),
+    /// From the texel's guide, each sample divided by the guide's density.
+    Guided(&'b Guide),
+}
+
+impl<F> Run<'_, F>
+where
     F: Fn(Vec3, Vec3, Vec3) -> Vec3,
 {
-    let mut rng = Rng::new(ctx.o.seed, stream, ji as u64);
-    let points = job.points.len() as f32;
-    for &(p, n, w) in &job.points {
-        // Each point's scrambles: the same for every pass, so passes continue one sequence.
-        let (a, b) = {
-            let r = rng.next_u64();
-            (r as u32, (r >> 32) as u32)
-        };
-        let origin = p + n * ctx.eps;
-        for i in s.per_point..s.per_point + more {
-            let u1 = ((i.reverse_bits() ^ a) >> 8) as f32 * (1.0 / (1u32 << 24) as f32);
-            let u2 = ((sobol2(i) ^ b) >> 8) as f32 * (1.0 / (1u32 << 24) as f32);
-            // The cosine-weighted estimate, over the density of the square the direction
-            // comes from (1 when cosine-weighted).
-            let (u1, u2, density) = match guide {
-                Some(g) => g.warp(u1, u2),
-                None => (u1, u2, 1.0),
+    /// Samples `more` further directions at each point of job `ji`, drawn as `directions`
+    /// says, into its sums `s`.
+    fn take(&self, job: &TexelJob, ji: usize, s: &mut Sums, more: u32, mut directions: Directions) {
+        let ctx = self.ctx;
+        let mut rng = Rng::new(ctx.o.seed, self.stream, ji as u64);
+        let points = job.points.len() as f32;
+        for &(p, n, w) in &job.points {
+            // Each point's scrambles: the same for every pass, so passes continue one sequence.
+            let (a, b) = {
+                let r = rng.next_u64();
+                (r as u32, (r >> 32) as u32)
             };
-            let dir = cosine_direction(n, u1, u2);
-            let l = s.add(f(origin, n, dir) * (w * points / density));
-            if let Some((light, rays)) = bins.as_deref_mut() {
-                let b = bin_of(u1, u2);
-                light[b] += l as f32;
-                rays[b] += 1;
+            let origin = p + n * ctx.eps;
+            for i in s.per_point..s.per_point + more {
+                let u1 = ((i.reverse_bits() ^ a) >> 8) as f32 * (1.0 / (1u32 << 24) as f32);
+                let u2 = ((sobol2(i) ^ b) >> 8) as f32 * (1.0 / (1u32 << 24) as f32);
+                // The cosine-weighted estimate, over the density of the square the direction
+                // comes from (1 when cosine-weighted).
+                let (u1, u2, density) = match &directions {
+                    Directions::Guided(g) => g.warp(u1, u2),
+                    _ => (u1, u2, 1.0),
+                };
+                let dir = cosine_direction(n, u1, u2);
+                let l = s.add((self.f)(origin, n, dir) * (w * points / density));
+                if let Directions::Learning((light, rays)) = &mut directions {
+                    let b = bin_of(u1, u2);
+                    light[b] += l as f32;
+                    rays[b] += 1;
+                }
             }
         }
+        ctx.count_rays(more as u64 * job.points.len() as u64);
+        s.per_point += more;
     }
-    ctx.count_rays(more as u64 * job.points.len() as u64);
-    s.per_point += more;
 }
 
 /// The spread of a texel's learnt bins, over their mean, above which its later rays are
