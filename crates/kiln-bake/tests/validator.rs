@@ -3,7 +3,7 @@
 //! A small .gltf (floor, box, light, camera, textures from a file and a data: URI, external
 //! .bin) is written, imported, given a hand-made bake (one 16x16 page, a baked and a light layer
 //! of gradients, the box rewritten with TEXCOORD_1, one world map) and written as a baked GLB.
-//! The validator (`tools/validate-gltf.mjs`, npm package gltf-validator, installed by .ci/run)
+//! The validator (`kiln_testkit::validate_gltf`: `tools/validate-gltf.mjs`, npm package gltf-validator)
 //! must report no errors; the re-imported `scene.baked` must hold what was written, texel for
 //! texel within RGBM precision.
 
@@ -13,9 +13,9 @@ use kiln_bake::output::{write_baked_glb, BakeOutput, WorldMapData};
 use kiln_scene::procedural::{box_primitive, plane_primitive};
 use kiln_scene::rgbm::{decode as rgbm_decode, encode as rgbm_encode};
 use kiln_scene::{LayerKind, LightMode, LightmappedInstance, Primitive, Scene};
+use kiln_testkit::{validate_gltf, validator_counts};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 const RANGE: f32 = 8.0;
 const PAGE: (u32, u32) = (16, 16);
@@ -26,10 +26,6 @@ fn temp_dir(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
-}
-
-fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 fn png(w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 4]) -> Vec<u8> {
@@ -178,42 +174,6 @@ fn bake_output(scene: &Scene) -> BakeOutput {
     }
 }
 
-/// Runs the validator script on `files`. `None` (after saying why) when node or the npm
-/// package is missing outside CI; in CI that is a failure.
-fn validate(files: &[&Path]) -> Option<String> {
-    let root = repo_root();
-    let script = root.join("tools/validate-gltf.mjs");
-    let package = root.join("tools/node_modules/gltf-validator");
-    let node = Command::new("node").arg("--version").output().is_ok_and(|o| o.status.success());
-    if !node || !package.is_dir() {
-        let why = if node {
-            format!("{} is missing (npm install --no-save --prefix tools gltf-validator)", package.display())
-        } else {
-            "node is not installed".to_string()
-        };
-        if std::env::var_os("CI").is_some() {
-            panic!("cannot run the glTF validator in CI: {why}");
-        }
-        eprintln!("skipping the glTF validator: {why}");
-        return None;
-    }
-    let out = Command::new("node").arg(&script).args(files).output().expect("run node");
-    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    eprintln!("{text}");
-    assert!(out.status.success(), "the glTF validator failed:\n{text}");
-    Some(text)
-}
-
-/// (numErrors, numWarnings) from the summary line of `file`.
-fn counts(report: &str, file: &Path) -> (u32, u32) {
-    let line = report.lines().find(|l| l.starts_with(&format!("{}:", file.display()))).expect("a summary line");
-    let get = |key: &str| -> u32 {
-        let at = line.find(key).unwrap_or_else(|| panic!("no {key} in {line}")) + key.len();
-        line[at..].split_whitespace().next().unwrap().parse().unwrap()
-    };
-    (get("numErrors="), get("numWarnings="))
-}
-
 /// The bound `rgbm_encode` promises for `value` at `range`: half a step of m * range / 255.
 fn bound(value: [f32; 3], range: f32) -> f32 {
     let max = value.iter().fold(0.0f32, |a, &v| a.max(v.clamp(0.0, range)));
@@ -254,9 +214,9 @@ fn baked_glb_passes_the_validator_and_round_trips() {
     let baked_path = dir.join("baked.glb");
     std::fs::write(&baked_path, &glb).unwrap();
 
-    if let Some(report) = validate(&[&input, &baked_path]) {
-        assert_eq!(counts(&report, &input).0, 0, "the input fixture itself is invalid");
-        let (errors, warnings) = counts(&report, &baked_path);
+    if let Some(report) = validate_gltf(&[&input, &baked_path]) {
+        assert_eq!(validator_counts(&report, &input).0, 0, "the input fixture itself is invalid");
+        let (errors, warnings) = validator_counts(&report, &baked_path);
         assert_eq!(errors, 0, "the baked file has validator errors:\n{report}");
         eprintln!("baked file: numErrors={errors} numWarnings={warnings}");
     }
@@ -327,8 +287,8 @@ fn baked_glb_passes_the_validator_and_round_trips() {
     let glb2 = write_baked_glb(&baked_path, &again).expect("re-bake");
     let rebaked_path = dir.join("rebaked.glb");
     std::fs::write(&rebaked_path, &glb2).unwrap();
-    if let Some(report) = validate(&[&rebaked_path]) {
-        assert_eq!(counts(&report, &rebaked_path).0, 0, "the re-baked file has validator errors:\n{report}");
+    if let Some(report) = validate_gltf(&[&rebaked_path]) {
+        assert_eq!(validator_counts(&report, &rebaked_path).0, 0, "the re-baked file has validator errors:\n{report}");
     }
     let back2 = kiln_scene::load(&rebaked_path, &Default::default()).expect("re-import the re-baked file");
     let baked2 = back2.baked.as_ref().unwrap();

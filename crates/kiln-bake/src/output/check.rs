@@ -1,7 +1,7 @@
 //! What the writer checks before it writes anything: the bake output must be consistent,
 //! every rewritten primitive a finite triangle list.
 
-use super::BakeOutput;
+use super::format::BakeOutput;
 use crate::error::BakeError;
 use glam::Vec4;
 use kiln_scene::Primitive;

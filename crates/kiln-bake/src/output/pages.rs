@@ -1,8 +1,8 @@
 //! The lightmap pages and world maps as RGBM PNG images, and the `KILN_lightmaps` object
 //! that names them.
 
+use super::format::{rgbm_range_of, BakeOutput, EXTENSION, FORMAT_VERSION};
 use super::writer::Writer;
-use super::{rgbm_range_of, BakeOutput, EXTENSION, FORMAT_VERSION};
 use crate::error::BakeError;
 use kiln_scene::LayerKind;
 use serde_json::{json, Value};

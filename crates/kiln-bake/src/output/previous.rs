@@ -1,7 +1,7 @@
 //! Re-baking a baked file: the previous `KILN_lightmaps` goes, with the images only it used.
 
+use super::format::EXTENSION;
 use super::json::{arr, buffer_view_refs, index_of, obj};
-use super::EXTENSION;
 use serde_json::Value;
 use std::collections::BTreeSet;
 

@@ -2,9 +2,9 @@
 //! input's, and morph targets dropped where the vertex count changed.
 
 use super::check::check_primitive;
+use super::format::{ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, FLOAT, UNSIGNED_INT, UNSIGNED_SHORT};
 use super::json::{accessor_refs, index_of, obj};
 use super::writer::Writer;
-use super::{ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, FLOAT, UNSIGNED_INT, UNSIGNED_SHORT};
 use crate::error::BakeError;
 use kiln_scene::Primitive;
 use serde_json::{json, Map, Value};

@@ -1,9 +1,9 @@
 //! The writer's state: the new BIN buffer and the document being rewritten, with the
 //! bufferViews and accessors it adds, reuses and retires.
 
+use super::format::{EXTENSION, FLOAT};
 use super::glb::sniff_mime;
 use super::json::{accessor_refs, arr, buffer_view_refs, index_of, obj, referenced};
-use super::{EXTENSION, FLOAT};
 use crate::error::BakeError;
 use kiln_scene::LightmappedInstance;
 use serde_json::{json, Value};

@@ -1,8 +1,8 @@
 //! Charts for curved meshes: which primitives need them, and the unwrap by `uvunwrap`
 //! (see the parent module's docs).
 
+use super::layout::{rebuild, Layout, CREASE_DEGREES, CURVED_CHART_DEGREES};
 use super::planar::{build_charts, face_normals, Adjacency};
-use super::{rebuild, Layout, CREASE_DEGREES, CURVED_CHART_DEGREES};
 use crate::texel::{centre_overlaps, texel_space, UvTriangle};
 use glam::{DVec2, DVec3, Vec2};
 use kiln_scene::Primitive;

@@ -1,7 +1,7 @@
 //! Planar charts: connected triangles on one plane, projected onto it without stretch and
 //! packed as rectangles (see the parent module's docs).
 
-use super::{corners, mesh_size, rebuild, Layout, CHART_NORMAL_DEGREES, COPLANAR_TOLERANCE, MIN_SIDE, SHRINK};
+use super::layout::{corners, mesh_size, rebuild, Layout, CHART_NORMAL_DEGREES, COPLANAR_TOLERANCE, MIN_SIDE, SHRINK};
 use crate::texel::centre_overlaps;
 use glam::{DVec2, DVec3, Vec2};
 use kiln_atlas::{nearest_pot, pack, PackRequest};

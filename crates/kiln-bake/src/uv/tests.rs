@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::texel::{texel_space, UvTriangle};
+use glam::Vec3;
 use kiln_scene::procedural::{box_primitive, plane_primitive, skinned_tube, torus, uv_sphere};
 use std::collections::HashMap;
 
