@@ -21,6 +21,22 @@ pub(super) fn is_retired(v: &Value) -> bool {
     v.get("name").and_then(Value::as_str) == Some(RETIRED)
 }
 
+/// Puts `value` into the root array `key` of `doc`: into the lowest retired slot of `free`
+/// when there is one (popped from the end), else at the end; returns its index.
+fn put(doc: &mut Value, key: &str, free: &mut Vec<usize>, value: Value) -> usize {
+    let all = arr(doc, key);
+    match free.pop() {
+        Some(i) => {
+            all[i] = value;
+            i
+        }
+        None => {
+            all.push(value);
+            all.len() - 1
+        }
+    }
+}
+
 /// A document being rewritten and the GLB BIN buffer it will point into.
 pub(super) struct Writer {
     /// The new BIN buffer.
@@ -73,34 +89,14 @@ impl Writer {
         if let Some(t) = target {
             view["target"] = t.into();
         }
-        let i = match self.free_views.pop() {
-            Some(i) => {
-                arr(&mut self.doc, "bufferViews")[i] = view;
-                i
-            }
-            None => {
-                let views = arr(&mut self.doc, "bufferViews");
-                views.push(view);
-                views.len() - 1
-            }
-        };
+        let i = put(&mut self.doc, "bufferViews", &mut self.free_views, view);
         self.new_views.insert(i);
         i
     }
 
     /// Adds an accessor, into a retired slot when there is one; returns its index.
     pub fn push_accessor(&mut self, accessor: Value) -> usize {
-        match self.free_accessors.pop() {
-            Some(i) => {
-                arr(&mut self.doc, "accessors")[i] = accessor;
-                i
-            }
-            None => {
-                let accessors = arr(&mut self.doc, "accessors");
-                accessors.push(accessor);
-                accessors.len() - 1
-            }
-        }
+        put(&mut self.doc, "accessors", &mut self.free_accessors, accessor)
     }
 
     /// Retires the accessors in `candidates` that nothing names any more, and the views that
