@@ -1,4 +1,4 @@
-//! Stage 7, assemble: buried texels filled ([`super::buried`]), padding, and what the bake
+//! Stage 8, assemble: buried texels filled ([`super::buried`]), padding, and what the bake
 //! hands back: the [`BakeOutput`] the writer takes, the [`BakeStats`] and the
 //! [`PageReport`]s of `kiln bake --report`.
 

@@ -1,6 +1,7 @@
-//! Stage 4: diffuse bounces. Each gathers the previous bounce's light off the surfaces its
-//! texels see (adaptively: [`super::sampling`]), denoises it ([`super::denoise`]), and adds it
-//! to the baked layer.
+//! Stage 6, bounces: diffuse bounces. Each gathers the previous bounce's light off the
+//! surfaces its texels see (adaptively: [`super::helpers::sampling`]), denoises it
+//! ([`super::helpers::denoise`]), and adds it to the baked layer. The bounces not gathered
+//! follow in [`super::tail`].
 
 use super::ctx::{BakeCtx, Lighting, Pages, Placed, TexelJob};
 use super::helpers::denoise::Guides;

@@ -1,5 +1,7 @@
-//! Stage 3: direct light. Fully baked lights, emitters and the sky go into one layer, each
-//! mixed light into its own; all of it is what the first bounce reflects.
+//! Stage 5, direct light. Fully baked lights, emitters ([`super::helpers::emitters`]) and the
+//! sky go into one layer, each mixed light into its own; all of it is what the first bounce
+//! reflects. The sky's and the emitters' light is sampled adaptively
+//! ([`super::helpers::sampling`]) and denoised ([`super::helpers::denoise`]).
 
 use super::ctx::{BakeCtx, Lighting, Pages, TexelJob};
 use super::helpers::denoise::Guides;
@@ -138,7 +140,7 @@ fn take_emitters(ctx: &BakeCtx, emitters: &Emitters, job: &TexelJob, s: &mut Sum
 }
 
 /// Irradiance from emissive surfaces at every texel, sampled as the soft light is
-/// ([`super::sampling`]): every texel starts with `--area-samples`, then, while the standard
+/// ([`super::helpers::sampling`]): every texel starts with `--area-samples`, then, while the standard
 /// error of its estimate exceeds the target (relative to its own light, or to a fifth of the
 /// mean over the texels for darker ones), doubles them, up to the multiple of the start that
 /// the soft light may take. A few samples are plenty far from a small emitter and leave

@@ -1,4 +1,4 @@
-//! Stage 1: lightmap layouts per mesh, dense enough for its largest instance, and the
+//! Stage 1, layout: lightmap layouts per mesh, dense enough for its largest instance, and the
 //! instances packed into power-of-two pages.
 
 use super::ctx::{Atlas, MeshLayout, Placed};

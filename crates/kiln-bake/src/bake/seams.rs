@@ -1,4 +1,4 @@
-//! Stage 6: seam stitching. Where a smooth surface is cut into two charts, the texels along
+//! Stage 9, seams: seam stitching. Where a smooth surface is cut into two charts, the texels along
 //! each side are lit on their own side only, and dilation extends each side outwards on its
 //! own, so a bilinear lookup at the same point of the surface gives two values: a visible line
 //! on curved meshes. After dilation, the texels that both sides' bilinear footprints read

@@ -1,4 +1,4 @@
-//! Stage 4b: the bounces after the last one gathered. In a closed room of pale walls the
+//! Stage 6b, the bounce tail: the bounces after the last one gathered. In a closed room of pale walls the
 //! light keeps bouncing: with albedo 0.8, two bounces leave out about a quarter of the
 //! light a path tracer finds (measured on Blender's SunRoom against Cycles). Each further
 //! bounce holds, in total, about the same fraction `r` of the one before; that fraction is

@@ -1,7 +1,8 @@
-//! Stage 6, world maps: world-space lightmaps for dynamic geometry, a top-down grid over the static geometry. Each
-//! texel looks straight down for the floor and measures, `height` above it, every light's
-//! E/pi with distance and occlusion but no direction: a dynamic object's normal is not known
-//! when the map is made, so its shader applies the cosine itself.
+//! Stage 7, world maps: world-space lightmaps for dynamic geometry, a top-down grid over the
+//! static geometry. Each texel looks straight down for the floor and measures, `height` above
+//! it, every light's E/pi with distance and occlusion but no direction: a dynamic object's
+//! normal is not known when the map is made, so its shader applies the cosine itself. Timed
+//! as a stage of its own ("world maps" in [`super::BakeStats::stage_seconds`]).
 
 use super::ctx::{BakeCtx, Pages};
 use super::helpers::pages::dilate;

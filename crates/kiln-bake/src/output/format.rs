@@ -19,7 +19,7 @@ pub(super) const UNSIGNED_SHORT: u32 = 5123;
 pub(super) const UNSIGNED_INT: u32 = 5125;
 pub(super) const FLOAT: u32 = 5126;
 
-/// Everything a bake produces, ready to be written with [`write_baked_glb`].
+/// Everything a bake produces, ready to be written with [`super::write_baked_glb`].
 #[derive(Clone, Debug, Default)]
 pub struct BakeOutput {
     /// Lightmap page sizes (width, height) in texels, shared by every layer.
