@@ -162,15 +162,9 @@ impl Viewer {
         // SAFETY: the context was just made current on this thread, and the loader returns
         // that display's own entry points.
         let gl = unsafe { glow::Context::from_loader_function_cstr(|s| display.get_proc_address(s)) };
-        // EXT_sRGB_write_control starts enabled on GLES: turn the framebuffer's own encoding off.
-        {
-            use glow::HasContext;
-            if gl.supported_extensions().contains("GL_EXT_sRGB_write_control") {
-                // SAFETY: a plain state call on the current context, the extension checked above.
-                unsafe { gl.disable(0x8DB9) } // FRAMEBUFFER_SRGB_EXT
-            }
-        }
         let gl = std::rc::Rc::new(gl);
+        // EXT_sRGB_write_control starts enabled on GLES: turn the framebuffer's own encoding off.
+        kiln_gl::disable_framebuffer_srgb(&gl);
         let caps = Capabilities::query(&gl, Capabilities::minimums_requested());
         let mut renderer = Renderer::new(gl, caps);
         // SAFETY: the loader is the current context's display's own.
@@ -257,23 +251,7 @@ impl Viewer {
         if let Some(path) = &self.args.screenshot {
             if self.frames >= self.args.frames {
                 // The window's own pixels, as a user sees them.
-                use glow::HasContext;
-                let gl = gpu.renderer.gl().clone();
-                let mut pixels = vec![0u8; (w * h * 4) as usize];
-                // SAFETY: `pixels` holds exactly w x h RGBA bytes, PACK_ALIGNMENT-proof at 4 per
-                // pixel, and outlives the call.
-                unsafe {
-                    gl.bind_framebuffer(glow::FRAMEBUFFER, None);
-                    gl.read_pixels(
-                        0,
-                        0,
-                        w as i32,
-                        h as i32,
-                        glow::RGBA,
-                        glow::UNSIGNED_BYTE,
-                        glow::PixelPackData::Slice(Some(&mut pixels)),
-                    );
-                }
+                let pixels = kiln_gl::read_default_framebuffer(gpu.renderer.gl(), w, h);
                 let row = (w * 4) as usize;
                 let flipped: Vec<u8> = (0..h as usize).rev().flat_map(|y| pixels[y * row..(y + 1) * row].to_vec()).collect();
                 crate::output::write_png(path, w, h, &flipped)?;

@@ -10,27 +10,30 @@
 
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]
+// The one crate that makes raw GL state calls (clippy.toml keeps them out of every other).
+#![allow(clippy::disallowed_methods)]
 
 mod buffer;
 mod caps;
 mod context;
 mod debug;
 mod error;
+mod gl;
 mod program;
 mod state;
 mod target;
 mod texture;
+mod window;
 
 pub use buffer::Buffer;
 pub use caps::Capabilities;
 pub use context::HeadlessContext;
 pub use debug::{check_step, DebugMessage, DebugOutput};
 pub use error::{check_errors, GlError};
+pub use gl::Gl;
 pub use glow;
 pub use program::{compose_source, Program, ShaderStage};
 pub use state::{BlendState, Compare, Cull, DepthState, Factor, Rect, RenderState, StateCache, StencilOp, StencilOps, StencilState};
 pub use target::{ColorFormat, RenderTarget};
 pub use texture::{upload_plan, MinFilter, SamplerState, Texture2D, UploadPlan, WrapMode};
-
-/// The shared GL function table.
-pub type Gl = std::rc::Rc<glow::Context>;
+pub use window::{bind_default_framebuffer, disable_framebuffer_srgb, read_default_framebuffer};

@@ -26,7 +26,10 @@ fn a_provoked_error_is_a_fault_quoting_the_driver() {
     assert!(check_step(gl, debug.as_ref(), || "a clean step".into()).is_ok());
     // An enum no GL call takes: GL_INVALID_ENUM, and a debug message saying so.
     // SAFETY: a deliberately invalid enum; GL reports it and does nothing else.
-    unsafe { gl.enable(0x1234_5678) };
+    #[allow(clippy::disallowed_methods)] // kiln-gl's own test, provoking an error on purpose
+    unsafe {
+        gl.enable(0x1234_5678)
+    };
     let err = check_step(gl, debug.as_ref(), || "the provoking pass".into()).expect_err("the error was not reported");
     let text = err.to_string();
     let GlError::Fault { during, code, message, .. } = err else { panic!("not a fault: {text}") };

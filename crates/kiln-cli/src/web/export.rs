@@ -21,12 +21,14 @@ use anyhow::{bail, Context};
 use base64::Engine;
 use glam::Vec3;
 use kiln_gl::{upload_plan, Capabilities, MinFilter, RenderState, SamplerState, WrapMode};
-use kiln_render::frame::plan::{self, LightFacts, PlanInput, Step};
-use kiln_render::limits::{palette_joints_for, BASE_LIGHTS_FRAGMENT_VECTORS};
-use kiln_render::passes::shadow_volume::{self, Counting, EXTRUSION_MARGIN};
-use kiln_render::passes::surface::{emissive_map, source_spec, BakedFacts, FogMode, Placement, PrebakedTexture, SourceBits, VariantChoice};
+use kiln_render::front::plan::{self, PlanInput, Step};
+use kiln_render::front::shadows::Counting;
+use kiln_render::front::{source_spec, BakedFacts, FogMode, FrameCtx, Placement, PrebakedTexture};
+use kiln_render::limits::{palette_joints_for, BASE_LIGHTS_FRAGMENT_VECTORS, EXTRUSION_MARGIN};
+use kiln_render::passes::shadow_volume;
+use kiln_render::passes::surface::{emissive_map, SourceBits, VariantChoice};
 use kiln_render::passes::{fullscreen, ProgramRecipe};
-use kiln_render::{AlphaKind, Casters, DrawSet, DynamicLighting, FrameOutput, FrameSettings, ToneMap, View};
+use kiln_render::{Casters, DynamicLighting, FrameSettings, ToneMap, View};
 use kiln_scene::{AlphaMode, AnimatedPath, Camera, Filter, Interpolation, LayerKind, Projection, Scene, Wrap, MAX_INFLUENCES};
 use serde_json::{json, Value};
 use std::collections::HashMap;
@@ -197,84 +199,11 @@ fn check_drawable(scene: &Scene, frame: &FrameSettings) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// One opaque primitive of one instance, as the frame's draw lists hold it.
-struct WebDraw {
-    node: usize,
-    mesh: usize,
-    primitive: usize,
-    skinned: bool,
-    dynamic: bool,
-    alpha: AlphaKind,
-    /// View-axis distance of its first frame's bounds (the front-to-back sort key).
-    depth: f32,
-    sphere: kiln_shadow::Sphere,
-}
-
-/// The opaque draws, front to back for the first frame's camera, as kiln-render sorts them.
-fn opaque_draws(scene: &Scene, camera: &Camera) -> Vec<WebDraw> {
-    let dynamic = scene.dynamic_nodes();
-    let (eye, axis) = (camera.eye(), camera.forward());
-    let mut draws = Vec::new();
-    for inst in scene.mesh_instances() {
-        let joints = if inst.skin.is_some() { kiln_anim::joint_matrices(scene, inst.node) } else { Vec::new() };
-        for (pi, p) in scene.meshes[inst.mesh].primitives.iter().enumerate() {
-            let alpha = match scene.material_of(p).alpha_mode {
-                AlphaMode::Mask(_) => AlphaKind::Mask,
-                _ => AlphaKind::Opaque,
-            };
-            let skinned = !joints.is_empty() && p.influences.is_some();
-            let bounds = if skinned {
-                let (posed, _) = kiln_anim::skin_primitive(p, &joints);
-                kiln_scene::Aabb::from_points(&posed).transformed(&inst.world)
-            } else {
-                p.bounds.transformed(&inst.world)
-            };
-            let center = bounds.center();
-            draws.push(WebDraw {
-                node: inst.node,
-                mesh: inst.mesh,
-                primitive: pi,
-                skinned: !joints.is_empty(),
-                dynamic: dynamic[inst.node],
-                alpha,
-                depth: (center - eye).dot(axis),
-                sphere: kiln_shadow::Sphere { center, radius: bounds.radius() },
-            });
-        }
-    }
-    draws.sort_by(|a, b| a.depth.total_cmp(&b.depth));
-    draws
-}
-
-/// The plan's facts for the page's whole life, in one of its modes (view, dynamic lighting,
-/// shadows): every light on screen, and a light has casters when some draw could ever shadow
-/// within its reach (static ones where they stand, dynamic ones wherever they may go).
-fn plan_input(frame: &FrameSettings, mode: &Mode, draws: &[WebDraw], lights: &[kiln_render::FrameLight], facts: &BakedFacts) -> PlanInput {
-    let could_cast = |l: &kiln_render::FrameLight, d: &WebDraw| d.dynamic || l.reaches(&d.sphere);
-    PlanInput {
-        view: mode.view,
-        baked: true,
-        shadows: mode.shadows,
-        scissor: false,
-        // Per-light views show light 0, as in kiln view.
-        light: mode.view.needs_light().then_some(0),
-        casters: frame.casters,
-        dynamic_lighting: mode.lighting,
-        background: frame.background,
-        output: FrameOutput::Picture,
-        any_dynamic: draws.iter().any(|d| d.dynamic),
-        lights: lights
-            .iter()
-            .enumerate()
-            .map(|(i, l)| LightFacts {
-                mode: l.mode,
-                on_screen: true,
-                casters_all: draws.iter().any(|d| could_cast(l, d)),
-                casters_dynamic: draws.iter().any(|d| d.dynamic),
-                layered: facts.layered.contains(&i),
-            })
-            .collect(),
-    }
+/// A mode's frame settings: the first frame's, with the mode's view, dynamic lighting and
+/// shadows (per-light views show light 0, as in kiln view).
+fn mode_settings(frame: &FrameSettings, mode: &Mode) -> FrameSettings {
+    let light = mode.view.needs_light().then_some(0);
+    FrameSettings { view: mode.view, dynamic_lighting: mode.lighting, shadows: mode.shadows, light, ..frame.clone() }
 }
 
 /// The dynamic lighting modes in the order kiln view's L key cycles them.
@@ -524,8 +453,10 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
     let camera = camera_json(&frame.camera, first.target)?;
     let baked = scene.baked.as_ref().expect("checked");
     let facts = BakedFacts::of(baked);
-    let lights = kiln_render::frame_lights(scene, frame);
-    let draws = opaque_draws(scene, &frame.camera);
+    // The draws and lights as kiln-render's front end gathers them for the first frame (the
+    // page re-poses what moves each frame; the front-to-back order stays the first frame's).
+    let first_ctx = FrameCtx::new(scene, Some(&facts), frame)?;
+    let (lights, draws) = (&first_ctx.lights, &first_ctx.draws.opaque);
     // Every mode's plan, made here by kiln-render's planner so the page's keys switch plans
     // without planning anything itself.
     let mut modes = Vec::new();
@@ -540,7 +471,12 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
             modes.push(Mode { view, lighting: frame.dynamic_lighting, shadows: frame.shadows });
         }
     }
-    let plans: Vec<(&Mode, Vec<Step>)> = modes.iter().map(|m| (m, plan::plan(&plan_input(frame, m, &draws, &lights, &facts)))).collect();
+    let mut plans: Vec<(&Mode, Vec<Step>)> = Vec::new();
+    for mode in &modes {
+        let settings = mode_settings(frame, mode);
+        let ctx = FrameCtx::new(scene, Some(&facts), &settings)?;
+        plans.push((mode, plan::plan(&PlanInput::lifelong(&ctx))));
+    }
     let all_steps = || plans.iter().flat_map(|(_, steps)| steps);
     let palette_joints = palette_joints_for(MIN_VERTEX_VECTORS);
 
@@ -573,7 +509,8 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
     let static_casters = all_steps().any(|s| matches!(s, Step::Volumes { casters: Casters::All, .. }));
     let mut casters = Vec::new();
     let mut draw_json = Vec::new();
-    for d in &draws {
+    for d in draws {
+        let skinned = !d.joints.is_empty();
         let p = &scene.meshes[d.mesh].primitives[d.primitive];
         let prim = *primitive_slot.entry((d.mesh, d.primitive)).or_insert_with(|| {
             primitives.push(primitive_json(p, palette_joints));
@@ -583,13 +520,13 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         let base = m.base_color_texture.map(|t| textures.scene_texture(t.texture)).transpose()?;
         let emissive = emissive_map(&m, &mut warnings).map(|t| textures.scene_texture(t)).transpose()?;
         let caster = (volumes && (d.dynamic || static_casters)).then(|| {
-            casters.push(caster_json(p, d.skinned && p.influences.is_some(), frame.casts_from_proxy(d.dynamic)));
+            casters.push(caster_json(p, skinned && p.influences.is_some(), frame.casts_from_proxy(d.dynamic)));
             casters.len() - 1
         });
         draw_json.push(json!({
             "node": d.node,
             "primitive": prim,
-            "skin": if d.skinned { scene.nodes[d.node].skin } else { None },
+            "skin": if skinned { scene.nodes[d.node].skin } else { None },
             "dynamic": d.dynamic,
             "caster": caster,
             "cull": !m.double_sided,
@@ -616,24 +553,14 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                 }
                 Step::Surfaces { draws: set, shading, mode: surface_mode, .. } => {
                     let mut items = Vec::new();
-                    for (i, d) in draws.iter().enumerate() {
-                        let wanted = match set {
-                            DrawSet::Opaque => true,
-                            DrawSet::OpaqueStatic => !d.dynamic,
-                            DrawSet::OpaqueDynamic => d.dynamic,
-                            DrawSet::Blended => false,
-                        };
-                        if !wanted {
-                            continue;
-                        }
-                        let Some(spec) = source_spec(Some(&facts), mode.lighting, shading, d.node, d.skinned) else { continue };
+                    // Blended draws were refused above: every set draws from the opaque list.
+                    for (i, d) in draws.iter().enumerate().filter(|(_, d)| set.contains(d)) {
+                        let skinned = !d.joints.is_empty();
+                        let Some(spec) = source_spec(Some(&facts), mode.lighting, shading, d.node, skinned) else { continue };
                         let p = &scene.meshes[d.mesh].primitives[d.primitive];
                         let m = scene.material_of(p);
-                        let skin_influences = if d.skinned {
-                            p.influences.as_ref().map_or(0, |i| kiln_render::skin_shader_influences(i.max_used))
-                        } else {
-                            0
-                        };
+                        let skin_influences =
+                            if skinned { p.influences.as_ref().map_or(0, |i| kiln_render::skin_shader_influences(i.max_used)) } else { 0 };
                         // The page picks per pixel or per vertex for the eight-light base pass by
                         // the fragment budget it queries: both programs where they differ.
                         // (A program without lights is the same program either way.)

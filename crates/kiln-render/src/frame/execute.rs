@@ -1,39 +1,59 @@
-//! Walks a frame's steps: binds targets, resolves each step's scissor and hands it to the
-//! pass that draws it. All decisions were made by the plan; this only issues GL.
+//! Walks a frame's planned steps: binds targets and hands each step, with the scissor and
+//! volumes the front end resolved for it, to the pass that draws it. All decisions were made
+//! by the front end; this only issues GL and counts what it drew.
 
-use super::plan::{Clip, Step, Target};
-use super::{FrameStats, Renderer, Targets};
-use crate::context::FrameCtx;
+use super::{Renderer, Targets};
+use crate::front::plan::{Step, Target};
+use crate::front::{FrameCtx, PlannedStep};
+use crate::gpu_scene::GpuScene;
 use crate::passes::fullscreen::{ResolveParams, SkyView};
-use crate::passes::shadow_volume::{ShadowVolumePass, VolumeTarget};
-use crate::passes::surface::SurfaceJob;
-use crate::settings::{Casters, View};
+use crate::passes::shadow_volume::{SceneCasters, VolumeTarget};
+use crate::passes::surface::{SurfaceJob, SurfaceTarget};
+use crate::settings::View;
 use crate::RenderError;
-use kiln_gl::{Rect, RenderState, RenderTarget};
+use kiln_gl::{RenderState, RenderTarget};
 
 impl Renderer {
     /// Runs one step.
-    pub(super) fn run(&mut self, ctx: &FrameCtx, step: &Step) -> Result<(), RenderError> {
+    pub(super) fn run(
+        &mut self,
+        gpu: &GpuScene,
+        ctx: &FrameCtx,
+        planned: &PlannedStep,
+        casters: &mut SceneCasters,
+    ) -> Result<(), RenderError> {
         let passes = self.passes.as_ref().expect("prepare built the passes");
-        match step {
+        let volumes = || planned.volumes.as_ref().expect("the front end gives each volume step its volumes");
+        match &planned.step {
             Step::Begin { target, clear } => {
                 self.targets.get(*target).bind();
                 // Clears obey masks and the scissor: state them (all on, no scissor) first.
                 self.state.clear(&RenderState::OPAQUE, Some(*clear), true, true);
             }
-            Step::Surfaces { draws, shading, mode, clip } => {
-                let scissor = clip_rect(ctx, *clip, &mut self.stats);
-                let job = SurfaceJob { shading, mode: *mode, scissor };
-                self.surface.draw(&self.gl, &mut self.state, ctx, job, &ctx.draws(*draws), &mut self.warnings)?;
+            Step::Surfaces { draws, shading, mode, .. } => {
+                self.stats.scissor_pixels += planned.scissor.map_or(0, |r| r.area());
+                let job = SurfaceJob { shading, mode: *mode, scissor: planned.scissor };
+                let t = SurfaceTarget { gl: &self.gl, state: &mut self.state, gpu, warnings: &mut self.warnings };
+                self.surface.draw(t, ctx, job, &ctx.draws(*draws))?;
             }
-            Step::Volumes { light, casters, clear_stencil } => {
+            Step::Volumes { clear_stencil, .. } => {
+                let set = volumes();
+                if !set.drawn {
+                    return Ok(());
+                }
+                if *clear_stencil {
+                    self.state.clear(&RenderState { scissor: set.light_rect, ..RenderState::OPAQUE }, None, false, true);
+                }
+                self.stats.shadowed_lights += 1;
+                self.stats.scissor_pixels += set.light_rect.map_or(0, |l| l.area());
+                self.stats.culled_casters += set.culled;
                 let t = VolumeTarget { gl: &self.gl, caps: &self.caps, state: &mut self.state, stats: &mut self.stats };
-                volumes(t, &passes.volumes, ctx, *light, *casters, *clear_stencil)?;
+                passes.volumes.count(t, ctx, set, casters)?;
             }
             Step::ClearStencil => self.state.clear(&RenderState::OPAQUE, None, false, true),
-            Step::ShowVolumes { light } => {
+            Step::ShowVolumes { .. } => {
                 let t = VolumeTarget { gl: &self.gl, caps: &self.caps, state: &mut self.state, stats: &mut self.stats };
-                passes.volumes.show(t, ctx, *light)?;
+                passes.volumes.show(t, ctx, volumes(), casters)?;
             }
             Step::StencilCounts => passes.fullscreen.stencil_counts(&self.gl, &mut self.state),
             Step::Resolve => {
@@ -66,47 +86,4 @@ impl Targets {
         };
         t.as_ref().expect("prepare made the frame's targets")
     }
-}
-
-/// The rectangle a clip stands for, counted into the stats.
-fn clip_rect(ctx: &FrameCtx, clip: Clip, stats: &mut FrameStats) -> Option<Rect> {
-    let rect = match clip {
-        Clip::None => None,
-        Clip::Light(light) => ctx.lights[light].scissor,
-        Clip::Volumes { light, casters } => ctx.volume_rect(light, casters).or(ctx.lights[light].scissor),
-    };
-    stats.scissor_pixels += rect.map_or(0, |r| r.area());
-    rect
-}
-
-/// Clears the stencil over the light's bounds (when asked) and counts the light's volumes
-/// into it, rasterised only where they can shadow something on screen. With the scissor on,
-/// a light entirely off screen, or whose volumes shadow nothing on screen, counts nothing.
-fn volumes(
-    t: VolumeTarget,
-    pass: &ShadowVolumePass,
-    ctx: &FrameCtx,
-    light: usize,
-    casters: Casters,
-    clear: bool,
-) -> Result<(), RenderError> {
-    let scissoring = ctx.settings.scissor;
-    let light_rect = ctx.lights[light].scissor;
-    if scissoring && light_rect.is_none() {
-        return Ok(());
-    }
-    let light_rect = if scissoring { light_rect } else { None };
-    if clear {
-        t.state.clear(&RenderState { scissor: light_rect, ..RenderState::OPAQUE }, None, false, true);
-    }
-    t.stats.shadowed_lights += 1;
-    t.stats.scissor_pixels += light_rect.map_or(0, |l| l.area());
-    let rect = match scissoring {
-        true => match ctx.volume_rect(light, casters) {
-            Some(rect) => Some(rect),
-            None => return Ok(()),
-        },
-        false => None,
-    };
-    Ok(pass.count(t, ctx, light, casters, rect)?)
 }

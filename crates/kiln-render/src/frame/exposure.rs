@@ -2,12 +2,7 @@
 //! on every GLES2 GPU: the resolve writes a 16-bit log-luminance meter or RGBE colour
 //! (`passes/fullscreen/resolve.frag`) and the CPU decodes it.
 
-use super::Renderer;
-use crate::gpu_scene::GpuScene;
-use crate::settings::{FrameOutput, FrameSettings};
-use crate::RenderError;
 use glam::Vec3;
-use kiln_gl::ColorFormat;
 use kiln_scene::{LightKind, Scene};
 
 /// log2 of the luminance auto exposure maps the frame's median to (18% grey).
@@ -53,72 +48,8 @@ pub struct LinearImage {
     pub pixels: Vec<[f32; 4]>,
 }
 
-impl Renderer {
-    /// The exposure (EV: light is multiplied by 2^EV) for the frame, or `None` when nothing is
-    /// drawn: the median luminance of the drawn pixels to 18% grey (the median, not the mean,
-    /// so small bright emitters and the background do not set it), lowered while more than
-    /// 3% of the pixels would blow to white, but never so far that the median falls below
-    /// sRGB 0.15. Metering starts from a guess made from the scene's lights and repeats while
-    /// the estimate moves, since an RGBA8 accumulation target clips what it meters.
-    pub fn auto_exposure(&mut self, scene: &Scene, gpu: &GpuScene, frame: &FrameSettings) -> Result<Option<f32>, RenderError> {
-        let mut f = frame.clone();
-        f.output = FrameOutput::Meter;
-        f.exposure_ev = exposure_guess(scene);
-        // The meter needs a histogram, not every pixel: a frame of at most METER_WIDTH pixels
-        // across, same aspect, keeps metering cheap enough to run while a viewer moves.
-        if f.width > METER_WIDTH {
-            f.height = ((f.height as u64 * METER_WIDTH as u64) / f.width as u64).max(1) as u32;
-            f.width = METER_WIDTH;
-        }
-        for _ in 0..6 {
-            let pixels = self.render(scene, gpu, &f)?;
-            // Unlit pixels say nothing about the exposure: only lit ones vote.
-            let mut logs: Vec<f32> = pixels
-                .chunks_exact(4)
-                .filter(|p| p[3] > 0)
-                .map(|p| decode_meter(p[0], p[1]))
-                .filter(|&l| l > UNLIT_EXPOSED_LOG2 - f.exposure_ev)
-                .collect();
-            if logs.is_empty() {
-                return Ok(None);
-            }
-            logs.sort_unstable_by(f32::total_cmp);
-            let at = |q: f32| logs[((logs.len() - 1) as f32 * q).round() as usize];
-            let median = at(0.5);
-            let ev_grey = MID_GREY_LOG2 - median;
-            let white = if frame.view.shows_picture() { HIGHLIGHT.1 } else { LINEAR_HIGHLIGHT };
-            let ev_highlights = white.log2() - at(HIGHLIGHT.0);
-            let ev_floor = DARKEST_MEDIAN.log2() - median;
-            let ev = ev_grey.min(ev_highlights).max(ev_floor).clamp(EV_LIMITS.0, EV_LIMITS.1);
-            let settled = (ev - f.exposure_ev).abs() < if self.accumulation_format() == ColorFormat::Rgba16F { 4.0 } else { 0.5 };
-            f.exposure_ev = ev;
-            if settled {
-                break;
-            }
-        }
-        Ok(Some(f.exposure_ev))
-    }
-
-    /// Renders the frame's linear colour before exposure and tone mapping (for `.pfm`
-    /// output and tests). 8-bit mantissas: each pixel is within 0.4% of its largest channel.
-    /// On a GPU without half-float targets the accumulation is 8-bit: light more than 8 times
-    /// the metered mid grey clips there.
-    pub fn render_linear(&mut self, scene: &Scene, gpu: &GpuScene, frame: &FrameSettings) -> Result<LinearImage, RenderError> {
-        let mut f = frame.clone();
-        // The light is exposed on the way through the accumulation target (half float, or
-        // RGBA8 on the GLES2 minimum): expose it so it fits there, whatever the caller's EV.
-        let metered = self.auto_exposure(scene, gpu, frame)?.unwrap_or_else(|| exposure_guess(scene));
-        let headroom = if self.accumulation_format() == ColorFormat::Rgba16F { 0.0 } else { 3.0 };
-        f.exposure_ev = metered - headroom;
-        f.output = FrameOutput::Linear;
-        let rgbe = self.render(scene, gpu, &f)?;
-        let pixels = rgbe.chunks_exact(4).map(|p| decode_rgbe([p[0], p[1], p[2], p[3]])).collect();
-        Ok(LinearImage { width: frame.width, height: frame.height, pixels })
-    }
-}
-
 /// One meter pixel's log2 luminance.
-fn decode_meter(hi: u8, lo: u8) -> f32 {
+pub(super) fn decode_meter(hi: u8, lo: u8) -> f32 {
     let t = (hi as f32 * 256.0 + lo as f32) / 65535.0;
     METER_RANGE.0 + t * (METER_RANGE.1 - METER_RANGE.0)
 }
@@ -134,7 +65,7 @@ pub fn decode_rgbe(p: [u8; 4]) -> [f32; 4] {
 
 /// Where metering starts: the exposure that brings a mid-albedo surface under the scene's
 /// light level to grey (the headlight's level without lights).
-fn exposure_guess(scene: &Scene) -> f32 {
+pub(super) fn exposure_guess(scene: &Scene) -> f32 {
     let e = light_level(scene);
     // Lambertian radiance of a mid-albedo surface: E / pi * 0.5; the headlight gives ~0.3.
     let l = if e > 0.0 { e / std::f32::consts::PI * 0.5 } else { 0.3 };

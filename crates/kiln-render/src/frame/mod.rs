@@ -1,27 +1,32 @@
-//! The renderer: it builds a [`FrameCtx`] for each frame, plans the frame's steps from it
-//! ([`plan`]) and walks them ([`execute`]). Its passes own their programs; its targets and
-//! the GL state cache live as long as it does.
+//! The renderer, the frame's back end: the front end plans each frame with no GL
+//! ([`FramePlan`]) and the renderer walks the planned steps (`execute`). Its passes own their
+//! programs; its targets, the GL state cache and each scene's shadow casters live as long as
+//! it does.
 
 mod execute;
 /// Automatic exposure: the meter and its rule (public so other renderers, such as kiln web's
 /// page, meter by the same constants).
 pub mod exposure;
-pub mod plan;
+mod metered;
 
 pub use exposure::{decode_rgbe, default_ambient, light_level, luminance, LinearImage, PHOTOMETRIC_LEVEL};
 
-use crate::context::FrameCtx;
+use crate::front::plan::{self, PlanInput, Step};
+use crate::front::{FrameCtx, FramePlan, PlannedStep};
 use crate::gpu_scene::GpuScene;
 use crate::limits::{base_lights_fit_per_pixel, palette_joints_for};
 use crate::passes::fullscreen::FullscreenPass;
-use crate::passes::shadow_volume::ShadowVolumePass;
+use crate::passes::shadow_volume::{SceneCasters, ShadowVolumePass};
 use crate::passes::surface::SurfacePass;
 use crate::settings::FrameSettings;
 use crate::stats::FrameStats;
 use crate::RenderError;
 use kiln_gl::{Capabilities, ColorFormat, Gl, HeadlessContext, RenderTarget, StateCache};
 use kiln_scene::Scene;
-use plan::{PlanInput, Step};
+
+/// Scenes whose shadow casters a renderer keeps (a bench alternates a few scenes; a viewer
+/// draws one).
+const SCENES_KEPT: usize = 4;
 
 /// Programs built on the first frame (they need the context the renderer was made on).
 struct Passes {
@@ -55,6 +60,8 @@ pub struct Renderer {
     passes: Option<Passes>,
     targets: Targets,
     state: StateCache,
+    /// The shadow casters of the scenes drawn last, most recent first, by `GpuScene::id`.
+    casters: Vec<(u64, SceneCasters)>,
     /// Warnings met while drawing (once each), for the CLI to print.
     pub warnings: Vec<String>,
     /// What the last frame did.
@@ -79,6 +86,7 @@ impl Renderer {
             surface: SurfacePass::new(palette_joints),
             passes: None,
             targets: Targets::default(),
+            casters: Vec::new(),
             warnings: Vec::new(),
             stats: FrameStats::default(),
             debug_output: None,
@@ -132,29 +140,44 @@ impl Renderer {
     /// `height` pixels.
     pub fn present(&mut self, width: u32, height: u32) {
         let (Some(output), Some(passes)) = (self.targets.output.as_ref(), self.passes.as_ref()) else { return };
-        use kiln_gl::glow::HasContext;
-        // SAFETY: binds the default framebuffer and sets the viewport; no client memory.
-        unsafe {
-            self.gl.bind_framebuffer(kiln_gl::glow::FRAMEBUFFER, None);
-            self.gl.viewport(0, 0, width as i32, height as i32);
-        }
+        kiln_gl::bind_default_framebuffer(&self.gl, width, height);
         passes.fullscreen.copy(&self.gl, &mut self.state, &output.color, [width as f32, height as f32]);
     }
 
     /// The steps the renderer would run for this frame, without drawing (for tests and
     /// `--stats`).
     pub fn plan(&self, scene: &Scene, gpu: &GpuScene, frame: &FrameSettings) -> Result<Vec<Step>, RenderError> {
-        let ctx = FrameCtx::new(scene, gpu, frame)?;
+        let ctx = FrameCtx::new(scene, gpu.baked_facts(), frame)?;
         Ok(plan::plan(&PlanInput::of(&ctx)))
+    }
+
+    /// The shadow casters kept for `gpu`, taken out of the cache (put back by
+    /// [`Renderer::keep_casters`]).
+    fn take_casters(&mut self, gpu: &GpuScene) -> SceneCasters {
+        match self.casters.iter().position(|(id, _)| *id == gpu.id) {
+            Some(i) => self.casters.remove(i).1,
+            None => SceneCasters::new(self.caps.element_index_uint()),
+        }
+    }
+
+    fn keep_casters(&mut self, gpu: &GpuScene, casters: SceneCasters) {
+        self.casters.insert(0, (gpu.id, casters));
+        self.casters.truncate(SCENES_KEPT);
     }
 
     /// Renders one frame into the offscreen output target, without reading it back.
     pub fn render_frame(&mut self, scene: &Scene, gpu: &GpuScene, frame: &FrameSettings) -> Result<(), RenderError> {
         self.stats = FrameStats::default();
-        gpu.frame.set(gpu.frame.get() + 1);
-        let ctx = FrameCtx::new(scene, gpu, frame)?;
-        let steps = plan::plan(&PlanInput::of(&ctx));
-        self.prepare(frame, &steps)?;
+        let mut casters = self.take_casters(gpu);
+        let result = self.draw_frame(scene, gpu, frame, &mut casters);
+        self.keep_casters(gpu, casters);
+        result
+    }
+
+    /// Plans the frame with the scene's casters, then walks its steps.
+    fn draw_frame(&mut self, scene: &Scene, gpu: &GpuScene, frame: &FrameSettings, casters: &mut SceneCasters) -> Result<(), RenderError> {
+        let plan = FramePlan::new(scene, gpu.baked_facts(), frame, &mut casters.meshes)?;
+        self.prepare(frame, &plan.steps)?;
         for w in &gpu.warnings {
             crate::passes::warn_once(&mut self.warnings, w.clone());
         }
@@ -168,12 +191,13 @@ impl Renderer {
             }
             self.check_step(|| "GL calls made before the frame".into())?;
         }
-        for step in &steps {
+        for planned in &plan.steps {
+            let step = &planned.step;
             if self.profile {
                 self.finish();
             }
             let started = std::time::Instant::now();
-            self.run(&ctx, step)?;
+            self.run(gpu, &plan.ctx, planned, casters)?;
             if self.profile {
                 self.finish();
                 let ms = started.elapsed().as_secs_f64() * 1e3;
@@ -187,7 +211,7 @@ impl Renderer {
                 self.check_step(|| format!("the {} pass", step.label()))?;
             }
         }
-        self.stats.steps = steps.len();
+        self.stats.steps = plan.steps.len();
         self.state.apply(&kiln_gl::RenderState::OPAQUE);
         Ok(())
     }
@@ -245,12 +269,13 @@ impl Renderer {
     }
 
     /// Makes the programs and targets the steps need, and refuses what this GPU cannot draw.
-    fn prepare(&mut self, frame: &FrameSettings, steps: &[Step]) -> Result<(), RenderError> {
+    fn prepare(&mut self, frame: &FrameSettings, planned: &[PlannedStep]) -> Result<(), RenderError> {
+        let steps = planned.iter().map(|p| &p.step);
         let (w, h) = (frame.width, frame.height);
         if self.targets.output.as_ref().is_none_or(|t| t.width != w || t.height != h) {
             self.targets.output = Some(RenderTarget::new(&self.gl, &self.caps, w, h)?);
         }
-        let accumulates = steps.iter().any(|s| matches!(s, Step::Begin { target: plan::Target::Accumulation, .. }));
+        let accumulates = steps.clone().any(|s| matches!(s, Step::Begin { target: plan::Target::Accumulation, .. }));
         if accumulates && self.targets.accumulation.as_ref().is_none_or(|t| t.width != w || t.height != h) {
             let format = self.accumulation_format();
             self.targets.accumulation = Some(RenderTarget::with_format(&self.gl, &self.caps, w, h, format, true)?);
@@ -258,7 +283,7 @@ impl Renderer {
         if self.passes.is_none() {
             self.passes = Some(Passes { volumes: ShadowVolumePass::new(&self.gl)?, fullscreen: FullscreenPass::new(&self.gl)? });
         }
-        if let Some(step) = steps.iter().find(|s| s.uses_stencil()) {
+        if let Some(step) = steps.clone().find(|s| s.uses_stencil()) {
             let target = if accumulates { &self.targets.accumulation } else { &self.targets.output };
             if !target.as_ref().is_some_and(|t| t.has_stencil) {
                 let what = if matches!(step, Step::StencilCounts | Step::ClearStencil) { "the stencil view" } else { "shadow volumes" };

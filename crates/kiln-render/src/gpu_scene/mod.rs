@@ -11,42 +11,23 @@ mod caster;
 pub use caster::{GpuCaster, CAP_OFFSET};
 
 use crate::attributes;
-use crate::passes::surface::BakedFacts;
+use crate::front::BakedFacts;
 use glam::Vec4;
-use kiln_gl::{glow, upload_plan, Buffer, Capabilities, Gl, GlError, MinFilter, SamplerState, Texture2D, WrapMode};
+use kiln_gl::{glow, upload_plan, Buffer, Capabilities, Gl, MinFilter, SamplerState, Texture2D, WrapMode};
 use kiln_scene::{Aabb, Filter, Primitive, Scene, Wrap, MAX_INFLUENCES};
-use std::cell::RefCell;
 use std::collections::HashMap;
 
-/// Which instance's primitive casts, and its pose.
-#[derive(Clone, Copy)]
-pub struct CasterRef<'j> {
-    /// The instance's node (skinned casters are per instance).
-    pub node: usize,
-    /// The mesh.
-    pub mesh: usize,
-    /// The primitive within it.
-    pub primitive: usize,
-    /// Mesh-space joint matrices (empty when not skinned).
-    pub joints: &'j [glam::Mat4],
-    /// Cast from the mesh's simplified proxy instead of the mesh itself.
-    pub proxy: bool,
-}
-
-/// A scene's GPU resources: vertex and index batches, textures, lightmaps and, built on
-/// first use, shadow casters.
+/// A scene's GPU resources: vertex and index batches, textures and lightmaps. (Shadow
+/// casters are the renderer's, built by the front end on first use.)
 pub struct GpuScene {
+    /// Unique among the process's uploads: the renderer keeps its caster buffers per scene.
+    pub id: u64,
     /// Per mesh, per primitive (same indices as the scene).
     pub meshes: Vec<Vec<GpuPrimitive>>,
     /// The scene's textures, resampled to powers of two where GLES2 needs it.
     pub textures: Vec<Texture2D>,
     /// 1x1 white, bound where a material has no texture so one shader serves both.
     pub white: Texture2D,
-    /// Shadow casters, built on first use: shared per (mesh, primitive) when static, one per
-    /// instance when skinned (each pose has its own silhouette). `None`: cannot cast here.
-    pub casters: RefCell<HashMap<CasterKey, Option<GpuCaster>>>,
-    /// Counts frames, so skinned casters re-skin once per frame however many lights use them.
-    pub frame: std::cell::Cell<u64>,
     /// The baked file's lightmaps, when it has them.
     pub lightmaps: Option<GpuLightmaps>,
     /// What the upload had to change (pages scaled to the GPU's texture limit), once each.
@@ -205,9 +186,6 @@ fn upload_lightmaps(gl: &Gl, caps: &Capabilities, scene: &Scene, warnings: &mut 
     }
     Ok(Some(GpuLightmaps { total, total_range, facts: BakedFacts::of(b), world_map, range, baked_pages, light_pages, light_world_maps }))
 }
-
-/// (instance node for skinned casters, mesh, primitive).
-pub type CasterKey = (Option<usize>, usize, usize, bool);
 
 /// One glTF primitive on the GPU, in as many batches as the GPU's limits need.
 pub struct GpuPrimitive {
@@ -388,42 +366,16 @@ impl GpuScene {
             .collect::<Result<Vec<_>, _>>()?;
         let mut warnings = Vec::new();
         let lightmaps = upload_lightmaps(gl, caps, scene, &mut warnings)?;
-        Ok(Self { meshes, textures, white, casters: RefCell::default(), frame: Default::default(), lightmaps, warnings })
+        static UPLOADS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+        let id = UPLOADS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Ok(Self { id, meshes, textures, white, lightmaps, warnings })
     }
+}
 
-    /// The caster of one instance's primitive, posed for this frame; `Ok(None)` where it
-    /// cannot be indexed on this GPU (u16 indices only and too many vertices).
-    pub fn caster<'c>(
-        &self,
-        gl: &Gl,
-        caps: &Capabilities,
-        casters: &'c mut HashMap<CasterKey, Option<GpuCaster>>,
-        scene: &Scene,
-        r: CasterRef,
-    ) -> Result<Option<&'c mut GpuCaster>, GlError> {
-        let p = &scene.meshes[r.mesh].primitives[r.primitive];
-        let skinned = !r.joints.is_empty() && p.influences.is_some();
-        let key = (skinned.then_some(r.node), r.mesh, r.primitive, r.proxy);
-        let entry = match casters.entry(key) {
-            std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
-            std::collections::hash_map::Entry::Vacant(e) => {
-                // A failed upload is an error, not a caster that silently casts nothing.
-                let m = if r.proxy {
-                    kiln_shadow::CasterMesh::proxy(&p.positions, &p.indices, crate::settings::SHADOW_PROXY_ERROR)
-                } else {
-                    kiln_shadow::CasterMesh::new(&p.positions, &p.indices)
-                };
-                e.insert(GpuCaster::new(gl, caps, m)?)
-            }
-        };
-        let Some(caster) = entry.as_mut() else { return Ok(None) };
-        if skinned && caster.posed_in_frame != self.frame.get() {
-            let (positions, _) = kiln_anim::skin_primitive(p, r.joints);
-            caster.mesh.set_positions(&positions);
-            caster.upload_positions();
-            caster.posed_in_frame = self.frame.get();
-        }
-        Ok(Some(caster))
+impl GpuScene {
+    /// What the front end needs of the uploaded lightmaps (`None`: an unbaked scene).
+    pub fn baked_facts(&self) -> Option<&BakedFacts> {
+        self.lightmaps.as_ref().map(|l| &l.facts)
     }
 }
 

@@ -5,137 +5,34 @@
 mod source;
 mod variant;
 
-pub use source::{source_spec, BakedFacts, Placement, PrebakedTexture, SourceSpec};
-pub use variant::{FogMode, Prebaked, SurfaceVariant, SurfaceView};
+pub use variant::SurfaceVariant;
 
 use crate::attributes;
-use crate::context::FrameCtx;
-use crate::draws::{AlphaKind, Draw};
+use crate::front::{AlphaKind, Draw, FogMode, FrameCtx, Placement, Prebaked, Shading, SourceSpec, SurfaceMode, SurfaceView};
+use crate::gpu_scene::{GpuPrimitive, GpuScene};
+use crate::limits::MAX_EXTRA_LAYERS;
 use crate::passes::warn_once;
 use crate::settings::Fog;
 use glam::{Mat3, Mat4};
-use kiln_gl::{glow, BlendState, Compare, Cull, DepthState, Factor, Gl, GlError, Program, Rect, RenderState, StateCache, StencilState};
+use kiln_gl::{glow, Cull, Gl, GlError, Program, Rect, RenderState, StateCache};
 use kiln_scene::{AlphaMode, Material};
 use source::surface_source;
 use std::collections::HashMap;
 
-/// How a surface step shades: the view, the lights it evaluates and where prebaked light
-/// comes from.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Shading {
-    /// What the pass writes.
-    pub view: SurfaceView,
-    /// The lights the OpenGL light model evaluates, by frame light number.
-    pub lights: Vec<usize>,
-    /// One light's additive share only (no ambient, no emission).
-    pub light_pass: bool,
-    /// Linear radiance for the accumulation target instead of exposed, encoded colour.
-    pub output_linear: bool,
-    /// The flat view's colour.
-    pub flat_color: [f32; 4],
-    /// In a baked file, where each surface's light comes from (`None`: unbaked lighting).
-    pub baked: Option<BakedSource>,
-}
+/// The sampler uniforms of the extra lightmap layers (texture units 3 and up).
+const LAYER_SAMPLERS: [&str; MAX_EXTRA_LAYERS] = ["u_layer1", "u_layer2", "u_layer3", "u_layer4"];
 
-impl Shading {
-    /// A view with no lights, encoded output.
-    pub fn new(view: SurfaceView) -> Self {
-        Self { view, lights: Vec::new(), light_pass: false, output_linear: false, flat_color: [0.0; 4], baked: None }
-    }
-
-    /// One colour everywhere (depth and coverage, shadow masks).
-    pub fn flat(color: [f32; 4]) -> Self {
-        Self { flat_color: color, ..Self::new(SurfaceView::Flat) }
-    }
-
-    /// The lit view into the accumulation target.
-    pub fn linear() -> Self {
-        Self { output_linear: true, ..Self::new(SurfaceView::Final) }
-    }
-
-    /// A light's additive pass into the accumulation target.
-    pub fn light_pass(lights: Vec<usize>, baked: Option<BakedSource>) -> Self {
-        Self { lights, light_pass: true, baked, ..Self::linear() }
-    }
-}
-
-/// The light a surface step takes from a baked file.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum BakedSource {
-    /// The base pass: the baked layer plus the layers of the mixed lights `mixed` on static
-    /// surfaces (the page with every layer summed when `mixed` holds every light with a
-    /// layer); on dynamic ones the combined world-space map (single-map mode) or nothing.
-    Base {
-        /// Mixed lights whose layers are summed in.
-        mixed: Vec<usize>,
-    },
-    /// A mixed light's layer on static surfaces, to subtract inside its dynamic shadows.
-    Subtract {
-        /// The light.
-        light: usize,
-    },
-    /// One light's pass: its lightmap layer on static surfaces (when `statics`; a fully baked
-    /// light has them in the baked layer), and on dynamic ones its world map (times the
-    /// direction factor) or the light model, by `DynamicLighting`.
-    Light {
-        /// The light.
-        light: usize,
-        /// Draw static surfaces from the light's layer.
-        statics: bool,
-    },
-}
-
-/// How a surface step uses depth, stencil and blending.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SurfaceMode {
-    /// Opaque: depth test and write, no blending.
-    Write,
-    /// A light pass: depth EQUAL, no depth writes, additive, stencil EQUAL 0 if `stencil`.
-    EqualAdditive {
-        /// Only where no shadow volume counts.
-        stencil: bool,
-    },
-    /// Depth EQUAL and stencil EQUAL 0, replacing colour (the shadow-mask view).
-    EqualUnshadowed,
-    /// Depth EQUAL, stencil NOT EQUAL 0, subtracting: a mixed light's layer leaves the
-    /// pixels in its dynamic shadows.
-    EqualSubtractShadowed,
-    /// Blended surfaces over what is there, depth tested, not written.
-    Blend {
-        /// Colour is premultiplied (the accumulation target), else straight alpha.
-        premultiplied: bool,
-    },
-}
-
-impl SurfaceMode {
-    /// Does this mode test the stencil?
-    pub fn tests_stencil(self) -> bool {
-        matches!(self, SurfaceMode::EqualAdditive { stencil: true } | SurfaceMode::EqualUnshadowed | SurfaceMode::EqualSubtractShadowed)
-    }
-
-    /// The whole state of a draw in this mode (culling and winding are set per draw).
-    pub fn state(self, scissor: Option<Rect>) -> RenderState {
-        let equal = DepthState { test: Some(Compare::Equal), write: false };
-        let unshadowed = Some(StencilState::test(Compare::Equal, 0));
-        let (depth, stencil, blend) = match self {
-            SurfaceMode::Write => (RenderState::OPAQUE.depth, None, None),
-            SurfaceMode::EqualAdditive { stencil } => (equal, if stencil { unshadowed } else { None }, Some(BlendState::ADDITIVE)),
-            SurfaceMode::EqualUnshadowed => (equal, unshadowed, None),
-            SurfaceMode::EqualSubtractShadowed => {
-                (equal, Some(StencilState::test(Compare::NotEqual, 0)), Some(BlendState { reverse_subtract: true, ..BlendState::ADDITIVE }))
-            }
-            SurfaceMode::Blend { premultiplied } => {
-                let src = if premultiplied { Factor::One } else { Factor::SrcAlpha };
-                let blend = BlendState {
-                    reverse_subtract: false,
-                    color: (src, Factor::OneMinusSrcAlpha),
-                    alpha: (Factor::One, Factor::OneMinusSrcAlpha),
-                };
-                (DepthState { test: Some(Compare::LessEqual), write: false }, None, Some(blend))
-            }
-        };
-        RenderState { depth, stencil, blend, scissor, ..RenderState::OPAQUE }
-    }
+/// What a surface step draws with: the context, its state cache, the scene's GPU resources
+/// and the frame's warnings.
+pub struct SurfaceTarget<'t> {
+    /// The context.
+    pub gl: &'t Gl,
+    /// The state cache.
+    pub state: &'t mut StateCache,
+    /// The scene's buffers, textures and lightmaps.
+    pub gpu: &'t GpuScene,
+    /// Warnings met while drawing (once each).
+    pub warnings: &'t mut Vec<String>,
 }
 
 /// One surface step, as the executor hands it to the pass.
@@ -176,51 +73,45 @@ impl SurfacePass {
     }
 
     /// Draws `draws` as `job` says. Draws whose light this step does not carry are skipped.
-    pub fn draw(
-        &mut self,
-        gl: &Gl,
-        state: &mut StateCache,
-        ctx: &FrameCtx,
-        job: SurfaceJob,
-        draws: &[&Draw],
-        warnings: &mut Vec<String>,
-    ) -> Result<(), GlError> {
+    pub fn draw(&mut self, t: SurfaceTarget, ctx: &FrameCtx, job: SurfaceJob, draws: &[&Draw]) -> Result<(), GlError> {
         let mode_state = job.mode.state(job.scissor);
         let packed: Vec<f32> = job.shading.lights.iter().flat_map(|&i| ctx.lights[i].packed).collect();
+        let choice = self.choice(ctx);
         for d in draws {
-            let Some(source) = surface_source(ctx, job.shading, d) else { continue };
-            let material = d.prim.material.map(|m| ctx.scene.materials[m].clone()).unwrap_or_default();
-            let variant = self.variant(ctx, job.shading, &source, d, &material, warnings);
-            let program = self.program(gl, variant)?;
+            let Some(source) = surface_source(t.gpu, ctx, job.shading, d) else { continue };
+            let prim = &t.gpu.meshes[d.mesh][d.primitive];
+            let material = ctx.scene.material_of(&ctx.scene.meshes[d.mesh].primitives[d.primitive]);
+            let skin_influences = if d.joints.is_empty() { 0 } else { prim.skin_influences };
+            let bits = SourceBits {
+                prebaked: source.prebaked,
+                direction: source.direction.is_some(),
+                extra_layers: source.extra.len() as u8,
+                light_model: source.light_model,
+                per_pixel: source.per_pixel,
+            };
+            let variant = choice.variant(job.shading, &bits, d.alpha, skin_influences, &material, t.warnings);
+            let program = self.program(t.gl, variant)?;
             program.use_program();
             set_uniforms(ctx, job.shading, program, d, &material);
             if variant.lights {
                 program.set_i32("u_lightCount", (packed.len() / 16) as i32);
                 program.set_vec4_array("u_lights", &packed);
             }
-            bind_textures(ctx, program, &material, variant.emissive_texture, &source);
-            state.apply(&RenderState {
+            bind_textures(t.gpu, program, &material, variant.emissive_texture, &source);
+            t.state.apply(&RenderState {
                 cull: if material.double_sided { Cull::Off } else { Cull::Back },
                 // A mirroring transform turns counter-clockwise faces clockwise (glTF 3.7.4).
                 front_ccw: d.world.determinant() >= 0.0,
                 ..mode_state
             });
-            draw_primitive(gl, d, program);
+            draw_primitive(t.gl, d, prim, program);
         }
         Ok(())
     }
 
-    /// The program a draw needs in this step.
-    fn variant(
-        &self,
-        ctx: &FrameCtx,
-        shading: &Shading,
-        source: &source::SurfaceSource,
-        d: &Draw,
-        material: &Material,
-        warnings: &mut Vec<String>,
-    ) -> SurfaceVariant {
-        let choice = VariantChoice {
+    /// The frame-wide choices that, with a draw and its light source, select its program.
+    fn choice(&self, ctx: &FrameCtx) -> VariantChoice {
+        VariantChoice {
             fog: match ctx.constants.fog {
                 None => FogMode::Off,
                 Some(Fog::Linear { .. }) => FogMode::Linear,
@@ -229,16 +120,7 @@ impl SurfacePass {
             base_lights_per_pixel: self.base_lights_per_pixel,
             skinning_textbook: self.skinning_textbook,
             palette_joints: self.palette_joints,
-        };
-        let skin_influences = if d.joints.is_empty() { 0 } else { d.prim.skin_influences };
-        let light = SourceBits {
-            prebaked: source.prebaked,
-            direction: source.direction.is_some(),
-            extra_layers: source.extra.len() as u8,
-            light_model: source.light_model,
-            per_pixel: source.per_pixel,
-        };
-        choice.variant(shading, &light, d.alpha, skin_influences, material, warnings)
+        }
     }
 }
 
@@ -358,8 +240,7 @@ fn set_uniforms(ctx: &FrameCtx, shading: &Shading, program: &Program, d: &Draw, 
 }
 
 /// Texture units: 0 base colour, 1 emission, 2 the prebaked light, 3.. its extra layers.
-fn bind_textures(ctx: &FrameCtx, program: &Program, material: &Material, emissive: bool, source: &source::SurfaceSource) {
-    let gpu = ctx.gpu;
+fn bind_textures(gpu: &GpuScene, program: &Program, material: &Material, emissive: bool, source: &source::SurfaceSource) {
     match material.base_color_texture {
         Some(t) => gpu.textures[t.texture].bind(0),
         None => gpu.white.bind(0),
@@ -383,7 +264,7 @@ fn bind_textures(ctx: &FrameCtx, program: &Program, material: &Material, emissiv
     }
     for (k, texture) in source.extra.iter().enumerate() {
         texture.bind(3 + k as u32);
-        program.set_i32(&format!("u_layer{}", k + 1), 3 + k as i32);
+        program.set_i32(LAYER_SAMPLERS[k], 3 + k as i32);
     }
 }
 
@@ -406,7 +287,7 @@ pub fn emissive_map(m: &Material, warnings: &mut Vec<String>) -> Option<usize> {
 
 /// Binds a primitive's attribute streams (constants for the ones it lacks), each batch's joint
 /// palette when skinned, and draws it.
-fn draw_primitive(gl: &Gl, d: &Draw, program: &Program) {
+fn draw_primitive(gl: &Gl, d: &Draw, prim: &GpuPrimitive, program: &Program) {
     // Values a missing attribute reads: white vertex colour, zero UVs and tangents.
     let defaults: [(u32, [f32; 4]); 4] = [
         (attributes::UV0, [0.0; 4]),
@@ -416,7 +297,7 @@ fn draw_primitive(gl: &Gl, d: &Draw, program: &Program) {
     ];
     let joints: &[Mat4] = &d.joints;
     let mut rows: Vec<f32> = Vec::new();
-    for batch in &d.prim.batches {
+    for batch in &prim.batches {
         if !joints.is_empty() && !batch.palette.is_empty() {
             // Three rows of each joint's affine matrix (the shader's u_joints layout).
             rows.clear();

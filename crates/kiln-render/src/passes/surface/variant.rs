@@ -1,69 +1,13 @@
 //! Surface programs: what selects one ([`SurfaceVariant`]), its `#define`s and its composed
 //! source, and the list of every variant the shader validation test compiles.
 
-use crate::draws::AlphaKind;
+use crate::front::{AlphaKind, FogMode, Prebaked, SurfaceView};
 use crate::limits::{palette_joints_for, MAX_BASE_LIGHTS, MAX_EXTRA_LAYERS};
 use crate::passes::{ProgramRecipe, VariantSource};
 use crate::shaders::{self, Chunk};
 
 const VERTEX: Chunk = Chunk { name: "surface.vert", source: include_str!("surface.vert") };
 const FRAGMENT: Chunk = Chunk { name: "surface.frag", source: include_str!("surface.frag") };
-
-/// The fog a program computes (its value is the shader's `FOG_MODE`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum FogMode {
-    /// No fog.
-    Off = 0,
-    /// Linear in distance.
-    Linear = 1,
-    /// Exponential in distance.
-    Exponential = 2,
-}
-
-/// What a surface program writes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum SurfaceView {
-    /// Lit colour.
-    Final,
-    /// Base colour times vertex colour and texture.
-    Albedo,
-    /// The shading normal as n * 0.5 + 0.5.
-    Normals,
-    /// View-axis depth over the depth range.
-    Depth,
-    /// One uniform colour: depth pre-passes and shadow masks.
-    Flat,
-    /// The decoded lightmap (or world-space map) alone, exposed and encoded.
-    Lightmap,
-}
-
-/// Where a surface's prebaked light comes from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Prebaked {
-    /// None: the light model or nothing.
-    None,
-    /// Its own lightmap: TEXCOORD_1 * scale-offset into an RGBM page.
-    Lightmap,
-    /// The world-space map: (projection * world position).xy into an RGBM map.
-    WorldMap,
-}
-
-impl SurfaceView {
-    /// Every view.
-    pub const ALL: [SurfaceView; 6] =
-        [SurfaceView::Final, SurfaceView::Albedo, SurfaceView::Normals, SurfaceView::Depth, SurfaceView::Flat, SurfaceView::Lightmap];
-
-    fn shader_value(self) -> &'static str {
-        match self {
-            SurfaceView::Final => "VIEW_FINAL",
-            SurfaceView::Albedo => "VIEW_ALBEDO",
-            SurfaceView::Normals => "VIEW_NORMALS",
-            SurfaceView::Depth => "VIEW_DEPTH",
-            SurfaceView::Flat => "VIEW_FLAT",
-            SurfaceView::Lightmap => "VIEW_LIGHTMAP",
-        }
-    }
-}
 
 /// What selects a base-pass program.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -262,7 +206,7 @@ impl SurfaceVariant {
             ("PREBAKED", prebaked.into()),
             ("PREBAKED_DIRECTION", flag(self.prebaked_direction).into()),
             ("EXTRA_LAYERS", self.extra_layers.to_string()),
-            ("VIEW", self.view.shader_value().into()),
+            ("VIEW", view_define(self.view).into()),
             ("ALPHA_MASK", flag(self.alpha == AlphaKind::Mask).into()),
             ("ALPHA_BLEND", flag(self.alpha == AlphaKind::Blend).into()),
             ("FOG_MODE", (self.fog as u8).to_string()),
@@ -305,5 +249,17 @@ impl SurfaceVariant {
     /// The composed `#version 100` source.
     pub fn source(&self) -> VariantSource {
         self.recipe().compose()
+    }
+}
+
+/// The shader's `VIEW` value for a view.
+fn view_define(view: SurfaceView) -> &'static str {
+    match view {
+        SurfaceView::Final => "VIEW_FINAL",
+        SurfaceView::Albedo => "VIEW_ALBEDO",
+        SurfaceView::Normals => "VIEW_NORMALS",
+        SurfaceView::Depth => "VIEW_DEPTH",
+        SurfaceView::Flat => "VIEW_FLAT",
+        SurfaceView::Lightmap => "VIEW_LIGHTMAP",
     }
 }

@@ -1,7 +1,6 @@
 //! The frame's draw lists: every primitive of every instance with what the passes ask of it
 //! (transform, pose, bounds, alpha kind, static or dynamic), sorted for drawing.
 
-use crate::gpu_scene::{GpuPrimitive, GpuScene};
 use crate::View;
 use glam::{Mat4, Vec3};
 use kiln_scene::{Aabb, AlphaMode, Primitive, Scene};
@@ -19,10 +18,9 @@ pub enum AlphaKind {
     Blend,
 }
 
-/// One primitive of one instance, ready to draw.
-pub struct Draw<'a> {
-    /// Its buffers.
-    pub prim: &'a GpuPrimitive,
+/// One primitive of one instance, ready to draw: named by index, so the back end finds its
+/// buffers (`GpuScene::meshes[mesh][primitive]`) and the plan needs none.
+pub struct Draw {
     /// Object to world.
     pub world: Mat4,
     /// Mesh-space joint matrices of the instance's skin (empty when not skinned).
@@ -46,23 +44,22 @@ pub struct Draw<'a> {
 }
 
 /// The frame's draws, split as the passes use them.
-pub struct DrawLists<'a> {
+pub struct DrawLists {
     /// Opaque and alpha-tested draws, front to back (early depth rejection).
-    pub opaque: Vec<Draw<'a>>,
+    pub opaque: Vec<Draw>,
     /// Blended draws, back to front (correct compositing).
-    pub blended: Vec<Draw<'a>>,
+    pub blended: Vec<Draw>,
 }
 
-impl<'a> DrawLists<'a> {
+impl DrawLists {
     /// Every primitive of every instance; sorts are stable so ties keep node order.
-    pub fn collect(scene: &Scene, gpu: &'a GpuScene, view: View, eye: Vec3, axis: Vec3) -> Self {
+    pub fn collect(scene: &Scene, view: View, eye: Vec3, axis: Vec3) -> Self {
         let mut opaque = Vec::new();
         let mut blended = Vec::new();
         let dynamic = scene.dynamic_nodes();
         for inst in scene.mesh_instances() {
             let joints = Rc::new(if inst.skin.is_some() { kiln_anim::joint_matrices(scene, inst.node) } else { Vec::new() });
-            for (pi, prim) in gpu.meshes[inst.mesh].iter().enumerate() {
-                let source = &scene.meshes[inst.mesh].primitives[pi];
+            for (pi, source) in scene.meshes[inst.mesh].primitives.iter().enumerate() {
                 let alpha = match scene.material_of(source).alpha_mode {
                     AlphaMode::Opaque => AlphaKind::Opaque,
                     AlphaMode::Mask(_) => AlphaKind::Mask,
@@ -71,13 +68,12 @@ impl<'a> DrawLists<'a> {
                 };
                 // Skinned bounds follow the pose (from the joints' reach of the bind bounds).
                 let bounds = if joints.is_empty() {
-                    prim.bounds.transformed(&inst.world)
+                    source.bounds.transformed(&inst.world)
                 } else {
                     skinned_world_bounds(source, &joints, &inst.world)
                 };
                 let center = bounds.center();
                 let draw = Draw {
-                    prim,
                     world: inst.world,
                     joints: joints.clone(),
                     depth: (center - eye).dot(axis),

@@ -2,9 +2,9 @@
 //! ([`PlanInput`]), so which passes run, in which order and with which state is testable
 //! without a GPU. The executor (`frame/execute.rs`) only walks the list.
 
-use crate::context::{DrawSet, FrameCtx};
+use super::ctx::{DrawSet, FrameCtx};
+use super::shading::{BakedSource, Shading, SurfaceMode, SurfaceView};
 use crate::limits::{MAX_BASE_LIGHTS, MAX_EXTRA_LAYERS};
-use crate::passes::surface::{BakedSource, Shading, SurfaceMode, SurfaceView};
 use crate::settings::{Casters, DynamicLighting, FrameOutput, View};
 use kiln_scene::LightMode;
 
@@ -163,7 +163,7 @@ impl PlanInput {
     /// The facts of a frame context.
     pub fn of(ctx: &FrameCtx) -> Self {
         let s = ctx.settings;
-        let layered = ctx.gpu.lightmaps.as_ref().map(|l| &l.facts.layered);
+        let layered = ctx.facts.map(|f| &f.layered);
         let lights = (0..ctx.lights.len())
             .map(|i| LightFacts {
                 mode: ctx.lights[i].mode,
@@ -186,6 +186,31 @@ impl PlanInput {
             any_dynamic: ctx.draws.opaque.iter().any(|d| d.dynamic),
             lights,
         }
+    }
+
+    /// The facts of a frame that stands for every frame of a page's life (`kiln web`, whose
+    /// page plans nothing itself): no light scissors (kiln render's only skip pixels a light
+    /// adds nothing to), every light on screen, and a light has casters when some draw could
+    /// ever shadow within its reach (static ones where they stand, dynamic ones wherever they
+    /// may go). Counting no volume leaves the stencil at zero, which draws what a pass without
+    /// stencil draws, so a stencil pass too many costs time, never pixels.
+    pub fn lifelong(ctx: &FrameCtx) -> Self {
+        let could_cast = |l: &crate::front::FrameLight, d: &crate::front::Draw| d.dynamic || l.reaches(&d.sphere);
+        let draws = &ctx.draws.opaque;
+        let layered = ctx.facts.map(|f| &f.layered);
+        let lights = ctx
+            .lights
+            .iter()
+            .enumerate()
+            .map(|(i, l)| LightFacts {
+                mode: l.mode,
+                on_screen: true,
+                casters_all: draws.iter().any(|d| could_cast(l, d)),
+                casters_dynamic: draws.iter().any(|d| d.dynamic),
+                layered: layered.is_some_and(|p| p.contains(&i)),
+            })
+            .collect();
+        Self { scissor: false, output: FrameOutput::Picture, lights, ..Self::of(ctx) }
     }
 
     /// The clip of a light's own pass.

@@ -1,0 +1,428 @@
+//! The frame's shadow volumes, decided before any GL call: once per light and frame, which
+//! opaque draws cast, each caster's screen rectangle, how far its volume reaches, z-pass or
+//! z-fail, and its silhouette (from the caster mesh, skinned on the CPU where the draw is
+//! skinned). The shadow-volume pass only uploads and draws what [`VolumeSet`] holds.
+//!
+//! The geometry is kiln-shadow's: light and shadow scissors, per-caster extents, the eye-in-
+//! shadow tests and the silhouette extraction. What this module adds is the frame's view of
+//! them: the box every count must be exact in (the surfaces drawn and the eye) and the rules
+//! that tie a light, its casters and the scissor together.
+
+use super::ctx::FrameCtx;
+use super::draws::Draw;
+use super::lights::{to_rect, to_scissor};
+use crate::limits::EXTRUSION_MARGIN;
+use crate::settings::{Casters, SHADOW_PROXY_ERROR};
+use glam::{Mat4, Vec3, Vec4};
+use kiln_gl::{Compare, Cull, DepthState, Rect, RenderState, StencilOp, StencilOps, StencilState};
+use kiln_scene::{Projection, Scene};
+use kiln_shadow::{eye_may_be_in_box_shadow, eye_may_be_in_shadow, CasterMesh, Sphere, VolumeParts};
+use std::collections::HashMap;
+
+/// How the stencil counts a volume.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Counting {
+    /// Front faces increment, back faces decrement where the depth test passes.
+    ZPass,
+    /// Back faces increment, front faces decrement where it fails (Carmack's reverse);
+    /// needs caps, right with the eye inside a volume.
+    ZFail,
+}
+
+impl Counting {
+    /// The counting state: colour and depth writes off, depth test LESS (the caps of a
+    /// caster coincide with its surface and must count as behind it), no culling, and the
+    /// two faces' operations set separately in one pass.
+    pub fn state(self, scissor: Option<Rect>) -> RenderState {
+        let (keep, incr, decr) = (StencilOp::Keep, StencilOp::IncrWrap, StencilOp::DecrWrap);
+        let (front, back) = match self {
+            Counting::ZPass => (
+                StencilOps { stencil_fail: keep, depth_fail: keep, pass: incr },
+                StencilOps { stencil_fail: keep, depth_fail: keep, pass: decr },
+            ),
+            Counting::ZFail => (
+                StencilOps { stencil_fail: keep, depth_fail: decr, pass: keep },
+                StencilOps { stencil_fail: keep, depth_fail: incr, pass: keep },
+            ),
+        };
+        RenderState {
+            depth: DepthState { test: Some(Compare::Less), write: false },
+            stencil: Some(StencilState { compare: Compare::Always, reference: 0, front, back }),
+            cull: Cull::Off,
+            color_write: false,
+            scissor,
+            ..RenderState::OPAQUE
+        }
+    }
+}
+
+/// Which caster mesh a volume comes from: (the instance's node for skinned casters, whose
+/// pose is their own; mesh; primitive; from the simplified proxy).
+pub type CasterKey = (Option<usize>, usize, usize, bool);
+
+/// The CPU side of the scene's shadow casters, kept across frames: each mesh's adjacency
+/// (built on first use; proxies are simplified once) and, for skinned casters, this frame's
+/// pose. A version counts each new pose, so the back end re-uploads positions only then.
+pub struct CasterMeshes {
+    /// 32-bit indices are available (else a caster needs fewer than 32,768 vertices).
+    wide_indices: bool,
+    meshes: HashMap<CasterKey, CasterEntry>,
+    frame: u64,
+}
+
+struct CasterEntry {
+    /// `None`: cannot be indexed on this GPU.
+    mesh: Option<CasterMesh>,
+    /// The frame whose pose a skinned caster holds.
+    posed_in_frame: u64,
+    version: u64,
+}
+
+impl CasterMeshes {
+    /// An empty cache for a GPU with (`wide_indices`) or without 32-bit element indices.
+    pub fn new(wide_indices: bool) -> Self {
+        Self { wide_indices, meshes: HashMap::new(), frame: 0 }
+    }
+
+    /// A caster's mesh, as posed in the frame last built, with its pose version.
+    pub fn get(&self, key: &CasterKey) -> Option<(&CasterMesh, u64)> {
+        let e = self.meshes.get(key)?;
+        Some((e.mesh.as_ref()?, e.version))
+    }
+
+    /// The caster of one draw's primitive, built on first use and posed for this frame;
+    /// `None` where it cannot be indexed here.
+    fn posed(&mut self, scene: &Scene, key: CasterKey, joints: &[Mat4]) -> Option<&CasterMesh> {
+        let (node, mesh, primitive, proxy) = key;
+        let p = &scene.meshes[mesh].primitives[primitive];
+        let wide = self.wide_indices;
+        let entry = self.meshes.entry(key).or_insert_with(|| {
+            let m = if proxy {
+                CasterMesh::proxy(&p.positions, &p.indices, SHADOW_PROXY_ERROR)
+            } else {
+                CasterMesh::new(&p.positions, &p.indices)
+            };
+            let indexable = wide || m.vertex_count() * 2 <= 1 << 16;
+            CasterEntry { mesh: indexable.then_some(m), posed_in_frame: 0, version: 0 }
+        });
+        let mesh = entry.mesh.as_mut()?;
+        if node.is_some() && entry.posed_in_frame != self.frame {
+            let (positions, _) = kiln_anim::skin_primitive(p, joints);
+            mesh.set_positions(&positions);
+            entry.posed_in_frame = self.frame;
+            entry.version += 1;
+        }
+        Some(mesh)
+    }
+}
+
+/// What a set of volumes is drawn for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VolumePurpose {
+    /// Counted into the stencil.
+    Count,
+    /// Drawn translucent in the light's colour (the shadow-volumes view).
+    Show,
+}
+
+/// One light's volumes from one set of casters, as one step draws them.
+pub struct VolumeSet {
+    /// The light.
+    pub light: usize,
+    /// Drawn at all: false while scissoring when the light is entirely off screen (nothing is
+    /// cleared or counted then).
+    pub drawn: bool,
+    /// The light's screen rectangle while scissoring (the stencil is cleared inside it).
+    pub light_rect: Option<Rect>,
+    /// The volume program's `u_light`.
+    pub light_world: Vec4,
+    /// Volumes end vertex by vertex inside `box_min..box_max` (the shader's `u_boxOn`).
+    pub box_on: bool,
+    /// The box every count must be exact in ([`FrameCtx::volume_box`]).
+    pub box_min: Vec3,
+    /// Its far corner.
+    pub box_max: Vec3,
+    /// The volumes, in draw order.
+    pub volumes: Vec<Volume>,
+    /// Casters within the light's reach whose shadow cannot reach the screen.
+    pub culled: usize,
+}
+
+/// One caster's volume for one light.
+pub struct Volume {
+    /// Its caster mesh.
+    pub caster: CasterKey,
+    /// Object to world.
+    pub world: Mat4,
+    /// Z-pass or z-fail.
+    pub counting: Counting,
+    /// Where it can shadow something on screen (while scissoring).
+    pub scissor: Option<Rect>,
+    /// Where it ends (the shader's `u_reach`; 0: at infinity).
+    pub reach: f32,
+    /// The most the transform stretches a length (the shader's `u_stretch`).
+    pub stretch: f32,
+    /// Silhouette sides, then caps: indices into the caster's doubled vertex buffer.
+    pub indices: Vec<u32>,
+    /// Side quads: the first `quads * 6` indices (at most all of them) are sides.
+    pub quads: usize,
+}
+
+impl Volume {
+    /// How many of the indices are sides (drawn where they are; caps are pushed back).
+    pub fn side_indices(&self) -> usize {
+        (self.quads * 6).min(self.indices.len())
+    }
+}
+
+/// At least the most `m`'s linear part lengthens a vector (its largest singular value), and
+/// exactly that for rotations and uniform scales: the square root of a Gershgorin bound on the
+/// largest eigenvalue of `M^T M` (its largest absolute row sum).
+pub fn max_stretch(m: &Mat4) -> f32 {
+    let l = glam::Mat3::from_mat4(*m);
+    let g = l.transpose() * l;
+    let rows = [g.row(0), g.row(1), g.row(2)];
+    rows.iter().map(|r| r.abs().element_sum()).fold(0.0f32, f32::max).sqrt()
+}
+
+/// Light `light`'s volumes from `casters`, for counting or showing, with their silhouettes
+/// from `meshes`. Counting while scissoring draws only casters whose shadow reaches the
+/// screen, each inside its own rectangle.
+pub fn volume_set(ctx: &FrameCtx, meshes: &mut CasterMeshes, light: usize, casters: Casters, purpose: VolumePurpose) -> VolumeSet {
+    let scissoring = ctx.settings.scissor && purpose == VolumePurpose::Count;
+    let light_rect = ctx.lights[light].scissor;
+    let (box_min, box_max) = ctx.volume_box();
+    let mut set = VolumeSet {
+        light,
+        drawn: !(scissoring && light_rect.is_none()),
+        light_rect: if scissoring { light_rect } else { None },
+        light_world: ctx.lights[light].world,
+        box_on: ctx.volume_box_on(light),
+        box_min,
+        box_max,
+        volumes: Vec::new(),
+        culled: 0,
+    };
+    let step_rect = match scissoring {
+        true if !set.drawn => return set,
+        true => match ctx.volume_rect(light, casters) {
+            Some(r) => Some(r),
+            None => return set,
+        },
+        false => None,
+    };
+    let eye = ctx.eye_sphere();
+    let world = set.light_world;
+    for d in ctx.draws.opaque.iter().filter(|d| ctx.casts(casters, light, d)) {
+        let scissor = match step_rect {
+            Some(step) => match ctx.caster_rect(light, d).and_then(|r| intersect(r, step)) {
+                Some(r) => Some(r),
+                None => {
+                    set.culled += 1;
+                    continue;
+                }
+            },
+            None => None,
+        };
+        let counting = match purpose {
+            VolumePurpose::Show => Counting::ZFail,
+            // Both tests are conservative, so z-pass is safe where either says so.
+            VolumePurpose::Count
+                if ctx.settings.force_zfail
+                    || (eye_may_be_in_shadow(world, d.sphere, eye) && eye_may_be_in_box_shadow(world, d.bounds.min, d.bounds.max, eye)) =>
+            {
+                Counting::ZFail
+            }
+            VolumePurpose::Count => Counting::ZPass,
+        };
+        if let Some(v) = volume(ctx, meshes, d, light, counting, scissor) {
+            set.volumes.push(v);
+        }
+    }
+    set
+}
+
+/// One caster's volume, `None` where it has no volume on this GPU.
+fn volume(ctx: &FrameCtx, meshes: &mut CasterMeshes, d: &Draw, light: usize, counting: Counting, scissor: Option<Rect>) -> Option<Volume> {
+    let p = &ctx.scene.meshes[d.mesh].primitives[d.primitive];
+    let skinned = !d.joints.is_empty() && p.influences.is_some();
+    let caster = (skinned.then_some(d.node), d.mesh, d.primitive, ctx.settings.casts_from_proxy(d.dynamic));
+    let mesh = meshes.posed(ctx.scene, caster, &d.joints)?;
+    // Each volume ends where its last shadow ray leaves the box of the surfaces and the eye
+    // (or past the light's reach or the farthest surface, whichever is nearer), and each
+    // vertex where the rays near its own leave it (u_boxOn).
+    let extent = ctx.caster_extent(light, d);
+    let light_mesh = d.world.inverse() * ctx.lights[light].world;
+    let finite = extent.is_finite() || ctx.volume_box_on(light);
+    let parts = VolumeParts { caps: counting == Counting::ZFail, finite };
+    let mut indices = Vec::new();
+    let quads = mesh.volume_indices(light_mesh, d.world.determinant() < 0.0, parts, &mut indices);
+    Some(Volume {
+        caster,
+        world: d.world,
+        counting,
+        scissor,
+        reach: if extent.is_finite() { extent } else { 0.0 },
+        // Each vertex's spread (its triangles' longest edge, in the vertex buffer) in world
+        // space, by the most the transform stretches a length.
+        stretch: max_stretch(&d.world),
+        indices,
+        quads,
+    })
+}
+
+/// Starts a frame's volumes: skinned casters take this frame's pose when first used in it.
+pub(crate) fn begin_frame(meshes: &mut CasterMeshes) {
+    meshes.frame += 1;
+}
+
+/// The overlap of two rectangles.
+fn intersect(a: Rect, b: Rect) -> Option<Rect> {
+    kiln_shadow::intersect(to_scissor(a), to_scissor(b)).map(to_rect)
+}
+
+impl FrameCtx<'_> {
+    /// Does this draw cast a volume for light `light` among `casters`?
+    pub fn casts(&self, casters: Casters, light: usize, d: &Draw) -> bool {
+        (casters == Casters::All || d.dynamic) && self.lights[light].reaches(&d.sphere)
+    }
+
+    /// Does any opaque draw cast a volume for light `light` among `casters` whose shadow can
+    /// reach the screen? (While scissoring; without, any caster in the light's reach counts.)
+    pub fn any_caster(&self, casters: Casters, light: usize) -> bool {
+        let seen = |d: &Draw| !self.settings.scissor || self.caster_rect(light, d).is_some();
+        self.draws.opaque.iter().any(|d| self.casts(casters, light, d) && seen(d))
+    }
+
+    /// The screen rectangle where light `light`'s volumes from `casters` can shadow the
+    /// scene, inside the light's own rectangle; `None` where they shadow nothing on screen.
+    pub fn volume_rect(&self, light: usize, casters: Casters) -> Option<Rect> {
+        let spheres: Vec<(Vec3, f32, f32)> = self
+            .draws
+            .opaque
+            .iter()
+            .filter(|d| self.casts(casters, light, d))
+            .map(|d| (d.sphere.center, d.sphere.radius, self.caster_extent(light, d)))
+            .collect();
+        self.shadow_rect(light, &spheres)
+    }
+
+    /// The screen rectangle where one caster's shadow from light `light` can fall, inside the
+    /// light's own rectangle; `None` where it falls nowhere on screen.
+    pub fn caster_rect(&self, light: usize, d: &Draw) -> Option<Rect> {
+        self.shadow_rect(light, &[(d.sphere.center, d.sphere.radius, self.caster_extent(light, d))])
+    }
+
+    /// Where one caster's volume from light `light` ends, margin included: from the light for
+    /// a point or spot light, from each caster vertex for a directional one; infinite for a
+    /// volume to infinity. The nearer of [`FrameCtx::volume_extent`] and the distance at which
+    /// the caster's last shadow ray leaves the box of the light's receivers
+    /// ([`kiln_shadow::caster_extent`], the box [`FrameCtx::volume_box`]). The volume shader
+    /// ends each vertex nearer still where [`FrameCtx::volume_box_on`].
+    pub fn caster_extent(&self, light: usize, d: &Draw) -> f32 {
+        let l = &self.lights[light];
+        let (lo, hi) = self.volume_box();
+        let own = match self.settings.caster_extents {
+            true => kiln_shadow::caster_extent(l.world, d.sphere.center, d.sphere.radius, lo, hi),
+            false => None,
+        };
+        let own = own.unwrap_or(f32::INFINITY);
+        own.min(self.volume_extent(light)) * EXTRUSION_MARGIN
+    }
+
+    /// The box every volume's counts must be exact in: the opaque surfaces drawn and the eye
+    /// (its near-plane sphere). Z-pass leaves out the volume's caps, right while the segment
+    /// from the eye to every surface stays inside the box, which the caps lie outside.
+    pub fn volume_box(&self) -> (Vec3, Vec3) {
+        let eye = self.eye_sphere();
+        (self.surfaces.min.min(eye.center - eye.radius), self.surfaces.max.max(eye.center + eye.radius))
+    }
+
+    /// Does light `light`'s volumes end vertex by vertex inside [`FrameCtx::volume_box`]
+    /// (the volume shader's `u_boxOn`)? For per-caster extents, a directional light, or a
+    /// point or spot light inside the box.
+    pub fn volume_box_on(&self, light: usize) -> bool {
+        let l = self.lights[light].world;
+        let (lo, hi) = self.volume_box();
+        let at = l.truncate();
+        self.settings.caster_extents && (l.w == 0.0 || (at.cmpge(lo).all() && at.cmple(hi).all()))
+    }
+
+    fn shadow_rect(&self, light: usize, spheres: &[(Vec3, f32, f32)]) -> Option<Rect> {
+        let l = &self.lights[light];
+        let (w, h) = (self.settings.width, self.settings.height);
+        let tight = kiln_shadow::shadow_scissor(&self.constants.view_proj, l.world, spheres, self.receivers(light), w, h)?;
+        kiln_shadow::intersect(tight, to_scissor(l.scissor?)).map(to_rect)
+    }
+
+    /// The box that can receive light `light`'s shadows: the opaque surfaces drawn, cut to
+    /// the box around the light's reach (nothing past it is lit by the light).
+    pub fn receivers(&self, light: usize) -> (Vec3, Vec3) {
+        let b = self.surfaces;
+        let l = &self.lights[light];
+        if l.world.w == 0.0 || !l.reach.is_finite() {
+            return (b.min, b.max);
+        }
+        let (c, r) = (l.world.truncate(), Vec3::splat(l.reach));
+        let (lo, hi) = (b.min.max(c - r), b.max.min(c + r));
+        // A light whose reach misses the scene's box still needs a valid (empty-ish) box.
+        (lo.min(hi), hi)
+    }
+
+    /// How far from point or spot light `light` its volumes must reach; infinite for a
+    /// directional light. No surface drawn lies farther from the light than the far side of
+    /// its bounding sphere, and the eye lies inside the same ball: a volume ending there
+    /// (closed there for z-fail) counts every visible surface as the infinite one would, since
+    /// the segment from the eye to any surface point stays in the ball. Nothing past the
+    /// light's reach is lit by it either. Shorter volumes cover fewer pixels and are clipped
+    /// less.
+    pub fn volume_extent(&self, light: usize) -> f32 {
+        let l = &self.lights[light];
+        if l.world.w == 0.0 {
+            return f32::INFINITY;
+        }
+        let at = l.world.truncate();
+        let eye = self.eye_sphere();
+        let farthest = self
+            .draws
+            .opaque
+            .iter()
+            .chain(&self.draws.blended)
+            .map(|d| d.sphere)
+            .chain(std::iter::once(eye))
+            .map(|s| (s.center - at).length() + s.radius)
+            .fold(0.0f32, f32::max);
+        farthest.min(l.reach)
+    }
+
+    /// The eye and the near-plane rectangle around it, for the z-fail test.
+    pub fn eye_sphere(&self) -> Sphere {
+        let s = self.settings;
+        let aspect = s.width as f32 / s.height as f32;
+        let radius = match s.camera.projection {
+            Projection::Perspective { fov_y, near } => {
+                let h = near * (fov_y * 0.5).tan();
+                (near * near + h * h * (1.0 + aspect * aspect)).sqrt()
+            }
+            Projection::Orthographic { ymag, near, .. } => (near * near + ymag * ymag * (1.0 + aspect * aspect)).sqrt(),
+        };
+        Sphere { center: s.camera.eye(), radius: radius * 1.01 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::max_stretch;
+    use glam::{Mat4, Quat, Vec3};
+
+    #[test]
+    fn the_stretch_bound_is_exact_for_similarities_and_safe_for_the_rest() {
+        assert!((max_stretch(&Mat4::IDENTITY) - 1.0).abs() < 1e-6);
+        let turned =
+            Mat4::from_scale_rotation_translation(Vec3::splat(2.0), Quat::from_euler(glam::EulerRot::XYZ, 0.3, 1.1, -0.7), Vec3::ONE);
+        assert!((max_stretch(&turned) - 2.0).abs() < 1e-5);
+        let squashed = Mat4::from_rotation_y(0.8) * Mat4::from_scale(Vec3::new(1.0, 3.0, 2.0));
+        let s = max_stretch(&squashed);
+        assert!(s >= 3.0 - 1e-5 && s <= 14f32.sqrt(), "{s}");
+    }
+}

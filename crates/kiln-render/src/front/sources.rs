@@ -1,0 +1,203 @@
+//! Where one draw's light comes from in one surface step: a lightmap page, a world-space
+//! map, the OpenGL light model, or nothing (its light is in another layer already).
+//!
+//! The choice is made without GL ([`source_spec`], from [`BakedFacts`] of the file), so that
+//! other renderers of kiln's frame (`kiln web`'s page) take the very same decisions; the
+//! surface pass then resolves the named textures to its own.
+
+use super::shading::{BakedSource, Prebaked, Shading, SurfaceView};
+use crate::settings::DynamicLighting;
+use glam::{Mat4, Vec4};
+use kiln_scene::{BakedLighting, LayerKind};
+use std::collections::HashMap;
+
+/// What the choice of a draw's light needs to know of a baked file: which nodes are
+/// lightmapped where, which lights have layers and world maps of their own, and the combined
+/// world map's projection.
+#[derive(Clone, Debug, Default)]
+pub struct BakedFacts {
+    /// Lightmapped nodes: (page, scale-offset).
+    pub instances: HashMap<usize, (usize, Vec4)>,
+    /// The combined world-space map's projection, when the file has that map.
+    pub world_map: Option<Mat4>,
+    /// Lights (numbered as `--light N`) with a lightmap layer of their own.
+    pub layered: Vec<usize>,
+    /// Lights with a world-space map of their own.
+    pub light_world_maps: Vec<usize>,
+}
+
+impl BakedFacts {
+    /// The facts of a file's baked lighting.
+    pub fn of(b: &BakedLighting) -> Self {
+        Self {
+            instances: b.instances.iter().map(|i| (i.node, (i.page, i.scale_offset))).collect(),
+            world_map: b.world_maps.iter().find(|m| m.light.is_none()).map(|m| m.projection),
+            layered: b
+                .layers
+                .iter()
+                .filter_map(|l| match l.kind {
+                    LayerKind::Light { light } => Some(light),
+                    LayerKind::Baked => None,
+                })
+                .collect(),
+            light_world_maps: b.world_maps.iter().filter_map(|m| m.light).collect(),
+        }
+    }
+}
+
+/// A prebaked texture, named without GL.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum PrebakedTexture {
+    /// Page `p` with every layer summed (the lightmap view, and the base pass when every
+    /// layer is wanted; RGBM at the total range).
+    Total(usize),
+    /// Page `p` of the baked layer.
+    Baked(usize),
+    /// Page `page` of light `light`'s layer.
+    Layer {
+        /// The light.
+        light: usize,
+        /// The page.
+        page: usize,
+    },
+    /// The combined world-space map.
+    WorldMap,
+    /// Light `l`'s world-space map.
+    LightWorldMap(usize),
+}
+
+/// Where a prebaked texture is looked up.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Placement {
+    /// TEXCOORD_1 times this scale-offset.
+    Lightmap(Vec4),
+    /// The world-space map's projection of the world position.
+    World(Mat4),
+}
+
+/// How one draw takes its light in one step, with textures named by [`PrebakedTexture`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct SourceSpec {
+    /// The prebaked light the program reads.
+    pub prebaked: Prebaked,
+    /// The RGBM texture (its range: the total range for [`PrebakedTexture::Total`], else the
+    /// layers' common range).
+    pub texture: Option<PrebakedTexture>,
+    /// Further layers with the same placement and range, summed with it.
+    pub extra: Vec<PrebakedTexture>,
+    /// Where the textures are looked up.
+    pub placement: Placement,
+    /// The light (by frame light number) whose direction factor multiplies the prebaked light.
+    pub direction: Option<usize>,
+    /// Evaluate the step's lights with the OpenGL light model.
+    pub light_model: bool,
+    /// The light model may run per pixel (else per vertex).
+    pub per_pixel: bool,
+}
+
+const PLAIN: SourceSpec = SourceSpec {
+    prebaked: Prebaked::None,
+    texture: None,
+    extra: Vec::new(),
+    placement: Placement::Lightmap(Vec4::ZERO),
+    direction: None,
+    light_model: true,
+    per_pixel: true,
+};
+
+/// A lightmap page lookup with no light model.
+fn lightmap(texture: PrebakedTexture, scale_offset: Vec4) -> SourceSpec {
+    SourceSpec {
+        prebaked: Prebaked::Lightmap,
+        texture: Some(texture),
+        placement: Placement::Lightmap(scale_offset),
+        light_model: false,
+        ..PLAIN
+    }
+}
+
+/// A world-space map lookup, if the file has a world map.
+fn world_map(f: &BakedFacts, texture: Option<PrebakedTexture>) -> Option<SourceSpec> {
+    let projection = f.world_map?;
+    Some(SourceSpec {
+        prebaked: Prebaked::WorldMap,
+        texture: Some(texture?),
+        placement: Placement::World(projection),
+        light_model: false,
+        ..PLAIN
+    })
+}
+
+/// A draw's light source in a step, or `None` to skip the draw. `baked` is the file's baked
+/// lighting (none: unbaked), `node` the draw's instance and `skinned` whether it is skinned
+/// (skinned instances never have lightmap UVs of their own).
+pub fn source_spec(
+    baked: Option<&BakedFacts>,
+    dynamic_lighting: DynamicLighting,
+    shading: &Shading,
+    node: usize,
+    skinned: bool,
+) -> Option<SourceSpec> {
+    let lightmapped = baked.and_then(|f| if skinned { None } else { f.instances.get(&node).copied() });
+    let layer = |f: &BakedFacts, light: usize, page: usize| f.layered.contains(&light).then_some(PrebakedTexture::Layer { light, page });
+    if shading.view == SurfaceView::Lightmap {
+        let f = baked?;
+        return Some(match lightmapped {
+            Some((page, so)) => SourceSpec { light_model: true, ..lightmap(PrebakedTexture::Total(page), so) },
+            None => world_map(f, Some(PrebakedTexture::WorldMap)).unwrap_or(SourceSpec { light_model: false, ..PLAIN }),
+        });
+    }
+    let Some(source) = &shading.baked else { return Some(PLAIN) };
+    let f = baked?;
+    match source {
+        BakedSource::Subtract { light } => {
+            let (page, so) = lightmapped?;
+            Some(lightmap(layer(f, *light, page)?, so))
+        }
+        BakedSource::Base { mixed } => match lightmapped {
+            // Every layer of the page is wanted: the summed page is one fetch where the
+            // layers would be one each (a pass over every static pixel of the frame).
+            Some((page, so)) if f.layered.iter().all(|l| mixed.contains(l)) => Some(lightmap(PrebakedTexture::Total(page), so)),
+            Some((page, so)) => {
+                let extra = mixed.iter().filter_map(|&n| layer(f, n, page)).collect();
+                Some(SourceSpec { extra, ..lightmap(PrebakedTexture::Baked(page), so) })
+            }
+            None if dynamic_lighting == DynamicLighting::World => world_map(f, Some(PrebakedTexture::WorldMap)),
+            // The other modes light dynamic surfaces light by light.
+            None => Some(SourceSpec { light_model: false, ..PLAIN }),
+        },
+        BakedSource::Light { light, statics } => match lightmapped {
+            Some((page, so)) if *statics => Some(lightmap(layer(f, *light, page)?, so)),
+            Some(_) => None,
+            None => match dynamic_lighting {
+                // The single map already holds every baked light.
+                DynamicLighting::World => None,
+                DynamicLighting::WorldDirectional => {
+                    let own = f.light_world_maps.contains(light).then_some(PrebakedTexture::LightWorldMap(*light));
+                    Some(SourceSpec { direction: Some(*light), ..world_map(f, own)? })
+                }
+                DynamicLighting::Vertex => Some(SourceSpec { per_pixel: false, ..PLAIN }),
+                DynamicLighting::Pixel => Some(PLAIN),
+            },
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn base(mixed: Vec<usize>) -> Shading {
+        Shading { baked: Some(BakedSource::Base { mixed }), ..Shading::linear() }
+    }
+
+    #[test]
+    fn the_base_pass_reads_the_summed_page_when_it_wants_every_layer() {
+        let facts = BakedFacts { instances: HashMap::from([(3, (1, Vec4::ONE))]), layered: vec![0, 2], ..Default::default() };
+        let spec = |mixed| source_spec(Some(&facts), DynamicLighting::default(), &base(mixed), 3, false).unwrap();
+        let all = spec(vec![0, 2]);
+        assert_eq!((all.texture, all.extra), (Some(PrebakedTexture::Total(1)), vec![]), "one fetch for every layer");
+        let some = spec(vec![2]);
+        assert_eq!((some.texture, some.extra), (Some(PrebakedTexture::Baked(1)), vec![PrebakedTexture::Layer { light: 2, page: 1 }]));
+    }
+}
