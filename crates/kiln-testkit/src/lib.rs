@@ -41,8 +41,10 @@ mod assets;
 mod camera;
 mod cast;
 mod compare;
+pub mod gltf;
 pub mod hostile;
 mod texels;
+mod validator;
 
 pub use assets::{asset, assets_dir};
 pub use camera::{look_at_basis, pixel_ndc, CameraRay, OracleCamera, OracleOrthoCamera};
@@ -51,8 +53,10 @@ pub use compare::{
     alpha_mask, compare_masks, compare_normals, decode_normals_view, iou, load_png_rgba, write_diff_png, Agreement, DIFF_BOTH,
     DIFF_GPU_ONLY, DIFF_NEITHER, DIFF_ORACLE_ONLY,
 };
+pub use gltf::GltfBuilder;
 pub use kiln_rays::{Hit, RayScene, TriangleInfo};
 pub use texels::{texel_centres, TexelOnSurface};
+pub use validator::{repo_root, validate_gltf, validator_counts};
 
 #[cfg(test)]
 mod tests;

@@ -11,8 +11,9 @@ use std::process::Output;
 use std::time::{Duration, Instant};
 
 use crate::common::{kiln_capped, Scratch, FAIL_FAST};
-// The GLB container, written the way the hostile corpus writes it.
-use kiln_testkit::hostile::glb;
+// The triangle and the GLB container, as the hostile corpus writes them.
+use kiln_testkit::gltf::{png, GltfWith, SkinParts, TRIANGLE_INDICES as INDICES, TRIANGLE_POSITIONS as POSITIONS};
+use kiln_testkit::GltfBuilder;
 
 // ---------------------------------------------------------------------------------------------
 // The base document
@@ -26,13 +27,9 @@ enum Kind {
 }
 
 /// The document before it is written: JSON, the buffer's bytes, extra files beside the scene,
-/// and an edit applied to the scene file's final bytes (to truncate or corrupt the container).
-struct Doc {
-    json: Value,
-    bin: Vec<u8>,
-    files: Vec<(&'static str, Vec<u8>)>,
-    edit: Box<ByteEdit>,
-}
+/// and (`extra`) an edit applied to the scene file's final bytes (to truncate or corrupt the
+/// container).
+type Doc = GltfWith<Box<ByteEdit>>;
 
 /// An edit of a written file's bytes.
 type ByteEdit = dyn Fn(&mut Vec<u8>);
@@ -40,53 +37,26 @@ type ByteEdit = dyn Fn(&mut Vec<u8>);
 /// A named change to the base document.
 type DocCase = (&'static str, fn(&mut Doc));
 
-// Byte offsets of the base buffer's parts: positions (3 x vec3 f32), uvs (3 x vec2 f32), u16 indices.
-const POSITIONS: usize = 0;
-const INDICES: usize = 60;
-
-fn f32s(v: &[f32]) -> Vec<u8> {
-    v.iter().flat_map(|x| x.to_le_bytes()).collect()
-}
-
+/// The textured triangle of [`GltfBuilder::triangle`], its buffer in `scene.bin` for a .gltf.
 fn base(kind: Kind) -> Doc {
-    let mut bin = f32s(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
-    bin.extend(f32s(&[0.0, 0.0, 1.0, 0.0, 0.0, 1.0]));
-    bin.extend([0u16, 1, 2].iter().flat_map(|i| i.to_le_bytes()));
-    assert_eq!(bin.len(), 66);
-    let mut json = json!({
-        "asset": {"version": "2.0", "generator": "kiln bad_input test"},
-        "scene": 0,
-        "scenes": [{"nodes": [0]}],
-        "nodes": [{"mesh": 0}],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 2}]}],
-        "accessors": [
-            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
-            {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"},
-            {"bufferView": 2, "componentType": 5123, "count": 3, "type": "SCALAR"}
-        ],
-        "bufferViews": [
-            {"buffer": 0, "byteOffset": 0, "byteLength": 36},
-            {"buffer": 0, "byteOffset": 36, "byteLength": 24},
-            {"buffer": 0, "byteOffset": INDICES, "byteLength": 6}
-        ],
-        "buffers": [{"byteLength": 66}]
-    });
+    let mut gltf = GltfBuilder::triangle();
+    assert_eq!(gltf.bin.len(), 66);
     if kind == Kind::Gltf {
-        json["buffers"][0]["uri"] = json!("scene.bin");
+        gltf.json["buffers"][0]["uri"] = json!("scene.bin");
     }
-    Doc { json, bin, files: Vec::new(), edit: Box::new(|_| {}) }
+    Doc { gltf, extra: Box::new(|_| {}) }
 }
 
 /// Writes the document into `dir` and returns the scene file's path.
 fn write(dir: &Path, kind: Kind, doc: &Doc) -> PathBuf {
     let (path, mut bytes) = match kind {
-        Kind::Glb => (dir.join("scene.glb"), glb(&doc.json, &doc.bin)),
+        Kind::Glb => (dir.join("scene.glb"), doc.glb()),
         Kind::Gltf => {
             std::fs::write(dir.join("scene.bin"), &doc.bin).unwrap();
             (dir.join("scene.gltf"), serde_json::to_vec_pretty(&doc.json).unwrap())
         }
     };
-    (doc.edit)(&mut bytes);
+    (doc.extra)(&mut bytes);
     std::fs::write(&path, bytes).unwrap();
     for (name, data) in &doc.files {
         std::fs::write(dir.join(name), data).unwrap();
@@ -100,89 +70,9 @@ fn put(bin: &mut [u8], at: usize, bytes: &[u8]) {
     bin[at..at + bytes.len()].copy_from_slice(bytes);
 }
 
-/// Appends bytes to the buffer (4-aligned) in a new bufferView; returns the view's index.
-fn append_view(d: &mut Doc, bytes: &[u8]) -> usize {
-    while !d.bin.len().is_multiple_of(4) {
-        d.bin.push(0);
-    }
-    let offset = d.bin.len();
-    d.bin.extend_from_slice(bytes);
-    d.json["buffers"][0]["byteLength"] = json!(d.bin.len());
-    let views = d.json["bufferViews"].as_array_mut().unwrap();
-    views.push(json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len()}));
-    views.len() - 1
-}
-
-/// Gives the triangle a material whose base colour texture is `image`.
-fn textured(d: &mut Doc, image: Value) {
-    d.json["images"] = json!([image]);
-    d.json["textures"] = json!([{"source": 0}]);
-    d.json["materials"] = json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
-    d.json["meshes"][0]["primitives"][0]["material"] = json!(0);
-}
-
 /// A real 2x2 PNG, to show that the texture path works when the image is good.
 fn tiny_png() -> Vec<u8> {
-    let mut bytes = Vec::new();
-    image::write_buffer_with_format(
-        &mut std::io::Cursor::new(&mut bytes),
-        &[255u8; 16],
-        2,
-        2,
-        image::ExtendedColorType::Rgba8,
-        image::ImageFormat::Png,
-    )
-    .unwrap();
-    bytes
-}
-
-/// Byte offsets in the buffer of the parts [`skinned`] adds.
-struct SkinParts {
-    /// JOINTS_0: u8 VEC4 per vertex.
-    joints: usize,
-    /// WEIGHTS_0: f32 VEC4 per vertex.
-    weights: usize,
-    /// The clip's keyframe times: f32 [0, 1].
-    times: usize,
-    /// The clip's rotations: two f32 quaternions (x, y, z, w).
-    rotations: usize,
-}
-
-/// Makes the triangle skinned: joint 0 (node 1) at the origin with joint 1 (node 2) one unit up
-/// as its child, vertex 0 on joint 0, vertex 1 half on each, vertex 2 on joint 1; inverse bind
-/// matrices for that pose; one clip "Bend" turning the root joint 90 degrees about Z (LINEAR).
-fn skinned(d: &mut Doc) -> SkinParts {
-    let add = |d: &mut Doc, bytes: &[u8], accessor: Value| {
-        let view = append_view(d, bytes);
-        let mut acc = accessor;
-        acc["bufferView"] = json!(view);
-        let accessors = d.json["accessors"].as_array_mut().unwrap();
-        accessors.push(acc);
-        (accessors.len() - 1, d.json["bufferViews"][view]["byteOffset"].as_u64().unwrap() as usize)
-    };
-    let (joints, joints_at) = add(d, &[0, 0, 0, 0, 0, 1, 0, 0, 1, 0, 0, 0], json!({"componentType": 5121, "count": 3, "type": "VEC4"}));
-    let weights_data = f32s(&[1.0, 0.0, 0.0, 0.0, 0.5, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
-    let (weights, weights_at) = add(d, &weights_data, json!({"componentType": 5126, "count": 3, "type": "VEC4"}));
-    let mut ibm = glam::Mat4::IDENTITY.to_cols_array().to_vec();
-    ibm.extend(glam::Mat4::from_translation(glam::Vec3::new(0.0, -1.0, 0.0)).to_cols_array());
-    let (ibm, _) = add(d, &f32s(&ibm), json!({"componentType": 5126, "count": 2, "type": "MAT4"}));
-    let (times, times_at) =
-        add(d, &f32s(&[0.0, 1.0]), json!({"componentType": 5126, "count": 2, "type": "SCALAR", "min": [0], "max": [1]}));
-    let h = std::f32::consts::FRAC_1_SQRT_2;
-    let (rotations, rotations_at) =
-        add(d, &f32s(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, h, h]), json!({"componentType": 5126, "count": 2, "type": "VEC4"}));
-    let prim = &mut d.json["meshes"][0]["primitives"][0]["attributes"];
-    prim["JOINTS_0"] = json!(joints);
-    prim["WEIGHTS_0"] = json!(weights);
-    d.json["nodes"] = json!([{"mesh": 0, "skin": 0}, {"children": [2]}, {"translation": [0, 1, 0]}]);
-    d.json["scenes"][0]["nodes"] = json!([0, 1]);
-    d.json["skins"] = json!([{"joints": [1, 2], "inverseBindMatrices": ibm, "skeleton": 1}]);
-    d.json["animations"] = json!([{
-        "name": "Bend",
-        "samplers": [{"input": times, "output": rotations, "interpolation": "LINEAR"}],
-        "channels": [{"sampler": 0, "target": {"node": 1, "path": "rotation"}}]
-    }]);
-    SkinParts { joints: joints_at, weights: weights_at, times: times_at, rotations: rotations_at }
+    png(2, 2, &[255u8; 16])
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -277,8 +167,8 @@ fn valid_base_renders_as_glb_and_gltf() {
         assert!(!err.contains("warning"), "the base document should not warn:\n{err}");
     }
     expect_renders("valid_textured", Kind::Gltf, |d| {
-        textured(d, json!({"uri": "tex.png"}));
-        d.files.push(("tex.png", tiny_png()));
+        d.textured(json!({"uri": "tex.png"}));
+        d.files.push(("tex.png".into(), tiny_png()));
     });
 }
 
@@ -296,7 +186,7 @@ fn unknown_optional_extension_is_ignored_with_a_warning() {
 fn truncated_glb() {
     let s = Scratch::new("bad-input", "truncated_glb");
     let doc = base(Kind::Glb);
-    let full = glb(&doc.json, &doc.bin);
+    let full = doc.glb();
     let json_len = u32::from_le_bytes(full[12..16].try_into().unwrap()) as usize;
     let bin_start = 20 + json_len;
     let cuts = [
@@ -330,7 +220,7 @@ macro_rules! refused {
 }
 
 fn edit(f: impl Fn(&mut Vec<u8>) + 'static) -> impl FnOnce(&mut Doc) {
-    move |d: &mut Doc| d.edit = Box::new(f)
+    move |d: &mut Doc| d.extra = Box::new(f)
 }
 
 refused! {
@@ -395,21 +285,21 @@ refused! {
     // Absolute: refused by the file-access rule before anything is opened (a device behind an
     // allowed path is tested below).
     buffer_uri_is_a_device: Kind::Gltf, |d| d.json["buffers"][0]["uri"] = json!("/dev/zero"), "absolute path";
-    image_uri_is_a_device: Kind::Gltf, |d| textured(d, json!({"uri": "/dev/zero"})), "absolute path";
+    image_uri_is_a_device: Kind::Gltf, |d| d.textured(json!({"uri": "/dev/zero"})), "absolute path";
     bad_data_uri: Kind::Gltf, |d| d.json["buffers"][0]["uri"] = json!("data:application/octet-stream;base64,@@@@"), "base64";
-    missing_image_file: Kind::Gltf, |d| textured(d, json!({"uri": "missing.png"})), "missing.png";
+    missing_image_file: Kind::Gltf, |d| d.textured(json!({"uri": "missing.png"})), "missing.png";
     corrupt_image_file: Kind::Gltf, |d| {
-        textured(d, json!({"uri": "tex.png"}));
-        d.files.push(("tex.png", b"this is not a PNG, nor a JPEG".to_vec()));
+        d.textured(json!({"uri": "tex.png"}));
+        d.files.push(("tex.png".into(), b"this is not a PNG, nor a JPEG".to_vec()));
     }, "not a PNG or JPEG";
     truncated_png_file: Kind::Gltf, |d| {
-        textured(d, json!({"uri": "tex.png"}));
+        d.textured(json!({"uri": "tex.png"}));
         let png = tiny_png();
-        d.files.push(("tex.png", png[..png.len() / 2].to_vec()));
+        d.files.push(("tex.png".into(), png[..png.len() / 2].to_vec()));
     }, "cannot decode";
     corrupt_image_in_glb: Kind::Glb, |d| {
-        let view = append_view(d, &[0x89, b'P', b'N', b'G', 1, 2, 3, 4, 5, 6, 7, 8]);
-        textured(d, json!({"bufferView": view, "mimeType": "image/png"}));
+        let view = d.view(&[0x89, b'P', b'N', b'G', 1, 2, 3, 4, 5, 6, 7, 8]);
+        d.textured(json!({"bufferView": view, "mimeType": "image/png"}));
     }, "image 0";
 
     // Extensions and hierarchy
@@ -438,7 +328,7 @@ fn valid_skinned_base_renders_and_animates() {
             "valid_skinned",
             kind,
             |d| {
-                skinned(d);
+                d.skinned();
             },
             &["--time", time],
         );
@@ -458,7 +348,7 @@ macro_rules! skin_refused {
         #[test]
         fn $name() {
             let mutate: SkinMutation = $mutate;
-            expect_refused_with(stringify!($name), Kind::Glb, |d| { let p = skinned(d); mutate(d, p) }, &$args, $keyword);
+            expect_refused_with(stringify!($name), Kind::Glb, |d| { let p = d.skinned(); mutate(d, p) }, &$args, $keyword);
         }
     )*};
 }
@@ -492,7 +382,7 @@ fn repaired_weights_render_with_a_warning() {
             case,
             Kind::Glb,
             |d| {
-                let p = skinned(d);
+                let p = d.skinned();
                 mutate(d, p)
             },
             &["--time", "0.5"],
@@ -528,7 +418,7 @@ fn info_gives_the_same_error_line() {
     let s = Scratch::new("bad-input", "info");
     let cases: [DocCase; 3] = [
         ("info_accessor_past_view", |d| d.json["accessors"][0]["count"] = json!(3_000_000_000u64)),
-        ("info_truncated", |d| d.edit = Box::new(|b| b.truncate(b.len() - 10))),
+        ("info_truncated", |d| d.extra = Box::new(|b| b.truncate(b.len() - 10))),
         ("info_cycle", |d| d.json["nodes"] = json!([{"mesh": 0, "children": [1]}, {"children": [0]}])),
     ];
     for (case, mutate) in cases {
@@ -581,11 +471,11 @@ refused! {
     asset_min_version_above_2_0: Kind::Glb, |d| d.json["asset"]["minVersion"] = json!("2.1"), "asset.minVersion \"2.1\"";
     mesh_without_primitives: Kind::Glb, |d| d.json["meshes"][0]["primitives"] = json!([]), "meshes[0].primitives";
 
-    image_without_uri_or_buffer_view: Kind::Gltf, |d| textured(d, json!({"name": "nothing"})), "images[0]: it has neither a uri nor a bufferView";
-    image_with_uri_and_buffer_view: Kind::Glb, |d| textured(d, json!({"uri": "tex.png", "bufferView": 0, "mimeType": "image/png"})), "both";
+    image_without_uri_or_buffer_view: Kind::Gltf, |d| d.textured(json!({"name": "nothing"})), "images[0]: it has neither a uri nor a bufferView";
+    image_with_uri_and_buffer_view: Kind::Glb, |d| d.textured(json!({"uri": "tex.png", "bufferView": 0, "mimeType": "image/png"})), "both";
     image_view_without_mime_type: Kind::Glb, |d| {
-        let view = append_view(d, &tiny_png());
-        textured(d, json!({"bufferView": view}));
+        let view = d.view(&tiny_png());
+        d.textured(json!({"bufferView": view}));
     }, "images[0].mimeType";
 
     // Enormous but finite coordinates: framing the scene would overflow to infinity.
@@ -707,9 +597,9 @@ fn escape_layout(s: &Scratch, uri: &str, image: bool) -> PathBuf {
         std::fs::write(dir.join("outside.bin"), &doc.bin).unwrap();
         std::fs::write(dir.join("outside.png"), tiny_png()).unwrap();
     }
-    doc.files.push(("tex.png", tiny_png()));
+    doc.files.push(("tex.png".into(), tiny_png()));
     if image {
-        textured(&mut doc, json!({"uri": uri}));
+        doc.textured(json!({"uri": uri}));
     } else {
         doc.json["buffers"][0]["uri"] = json!(uri);
     }

@@ -1,4 +1,4 @@
-//! Shared helpers for the CLI integration tests: run `kiln`, scratch folders, glTF builders.
+//! Shared helpers for the CLI integration tests: run `kiln`, scratch folders, the glTF builder.
 //! Test assets come from `kiln_testkit::asset`, which fails the test when one is missing.
 #![allow(dead_code)]
 
@@ -90,87 +90,9 @@ pub const GL_CONFIGS: &[(&str, &[(&str, &str)])] = &[
     ("minimums", &[("KILN_GLES2_MINIMUMS", "1"), ("MESA_GLES_VERSION_OVERRIDE", "2.0")]),
 ];
 
-/// Builds small glTF files for tests: typed accessors into one external buffer, and JSON
-/// arrays (`nodes`, `meshes`, ...) appended to by name.
-pub struct GltfBuilder {
-    pub json: serde_json::Value,
-    bin: Vec<u8>,
-}
-
-impl Default for GltfBuilder {
-    fn default() -> Self {
-        Self { json: serde_json::json!({"asset": {"version": "2.0", "generator": "kiln tests"}}), bin: Vec::new() }
-    }
-}
-
-impl GltfBuilder {
-    /// Appends `value` to the top-level array `key`; returns its index.
-    pub fn push(&mut self, key: &str, value: serde_json::Value) -> usize {
-        let arr = self.json.as_object_mut().unwrap().entry(key).or_insert_with(|| serde_json::json!([]));
-        let arr = arr.as_array_mut().unwrap();
-        arr.push(value);
-        arr.len() - 1
-    }
-
-    fn accessor(&mut self, bytes: Vec<u8>, component: u32, ty: &str, count: usize, minmax: Option<(Vec<f32>, Vec<f32>)>) -> usize {
-        while !self.bin.len().is_multiple_of(4) {
-            self.bin.push(0);
-        }
-        let view = self.push("bufferViews", serde_json::json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()}));
-        self.bin.extend(bytes);
-        let mut acc = serde_json::json!({"bufferView": view, "componentType": component, "count": count, "type": ty});
-        if let Some((min, max)) = minmax {
-            acc["min"] = min.into();
-            acc["max"] = max.into();
-        }
-        self.push("accessors", acc)
-    }
-
-    /// Float accessor of `n` components per element (POSITION gets min/max, as glTF requires).
-    pub fn floats(&mut self, data: &[f32], n: usize) -> usize {
-        let ty = ["SCALAR", "VEC2", "VEC3", "VEC4"][n - 1];
-        let minmax = (n == 3).then(|| {
-            let (mut lo, mut hi) = (vec![f32::INFINITY; 3], vec![f32::NEG_INFINITY; 3]);
-            for c in data.chunks_exact(3) {
-                for k in 0..3 {
-                    lo[k] = lo[k].min(c[k]);
-                    hi[k] = hi[k].max(c[k]);
-                }
-            }
-            (lo, hi)
-        });
-        self.accessor(data.iter().flat_map(|f| f.to_le_bytes()).collect(), 5126, ty, data.len() / n, minmax)
-    }
-
-    pub fn indices_u16(&mut self, data: &[u16]) -> usize {
-        self.accessor(data.iter().flat_map(|f| f.to_le_bytes()).collect(), 5123, "SCALAR", data.len(), None)
-    }
-
-    pub fn indices_u8(&mut self, data: &[u8]) -> usize {
-        self.accessor(data.to_vec(), 5121, "SCALAR", data.len(), None)
-    }
-
-    pub fn indices_u32(&mut self, data: &[u32]) -> usize {
-        self.accessor(data.iter().flat_map(|f| f.to_le_bytes()).collect(), 5125, "SCALAR", data.len(), None)
-    }
-
-    /// Writes `NAME.gltf` and `NAME.bin` into `dir`; the scene holds every node without a parent.
-    pub fn write(mut self, dir: &Path, name: &str) -> PathBuf {
-        std::fs::write(dir.join(format!("{name}.bin")), &self.bin).unwrap();
-        self.json["buffers"] = serde_json::json!([{"uri": format!("{name}.bin"), "byteLength": self.bin.len()}]);
-        if self.json.get("scenes").is_none() {
-            let nodes = self.json["nodes"].as_array().cloned().unwrap_or_default();
-            let children: Vec<u64> =
-                nodes.iter().flat_map(|n| n["children"].as_array().cloned().unwrap_or_default()).filter_map(|c| c.as_u64()).collect();
-            let roots: Vec<usize> = (0..nodes.len()).filter(|i| !children.contains(&(*i as u64))).collect();
-            self.json["scenes"] = serde_json::json!([{"nodes": roots}]);
-            self.json["scene"] = 0.into();
-        }
-        let path = dir.join(format!("{name}.gltf"));
-        std::fs::write(&path, serde_json::to_vec_pretty(&self.json).unwrap()).unwrap();
-        path
-    }
-}
+/// The tests' one glTF builder (typed accessors into one buffer, JSON arrays appended to by
+/// name), from kiln-testkit.
+pub use kiln_testkit::GltfBuilder;
 
 /// The shadow oracle: for each pixel's first hit seen from `cam`, is the segment to `light`
 /// blocked? (`None` where the camera sees nothing.) Pixels near silhouettes, creases and
