@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 use std::time::{Duration, Instant};
 
-use crate::common::{kiln_capped, Scratch, FAIL_FAST};
+use crate::common::{kiln_capped, KilnRun, Scratch, FAIL_FAST};
 // The triangle and the GLB container, as the hostile corpus writes them.
 use kiln_testkit::gltf::{png, GltfWith, SkinParts, TRIANGLE_INDICES as INDICES, TRIANGLE_POSITIONS as POSITIONS};
 use kiln_testkit::GltfBuilder;
@@ -90,10 +90,7 @@ fn render(input: &Path, output: &Path, cap_memory: bool) -> (Output, Duration) {
 
 /// `render` with extra arguments after the usual ones (`--time 0.5`, ...).
 fn render_with(input: &Path, output: &Path, extra: &[&str], cap_memory: bool) -> (Output, Duration) {
-    let mut args: Vec<&std::ffi::OsStr> =
-        vec!["render".as_ref(), input.as_os_str(), "-o".as_ref(), output.as_os_str(), "--size".as_ref(), "32x24".as_ref()];
-    args.extend(extra.iter().map(std::ffi::OsStr::new));
-    run(&args, cap_memory)
+    KilnRun::render(input, output).size(32, 24).args(extra).timed(cap_memory)
 }
 
 fn stderr(out: &Output) -> String {
@@ -680,7 +677,7 @@ fn bake_refuses_an_escape_and_writes_nothing() {
     let s = Scratch::new("bad-input", "bake_escape");
     let input = escape_layout(&s, "../outside.png", true);
     let output = s.out().join("baked.glb");
-    let (out, took) = run(&["bake".as_ref(), input.as_os_str(), "-o".as_ref(), output.as_os_str()], true);
+    let (out, took) = KilnRun::bake(&input, &output).timed(true);
     assert_refused("bake with an escaping image", &out, took, &input, OUTSIDE, &s.out());
 }
 
@@ -693,12 +690,10 @@ fn bake_follows_allow_path() {
     let output = s.out().join("baked.glb");
     let allowed = s.0.join("allowed");
     let quick = ["--texels-per-unit", "8", "--samples", "4", "--bounces", "0", "--area-samples", "1", "--no-world-maps"];
-    let mut args: Vec<&std::ffi::OsStr> = vec!["bake".as_ref(), input.as_os_str(), "-o".as_ref(), output.as_os_str()];
-    args.extend(quick.iter().map(std::ffi::OsStr::new));
-    let (out, took) = run(&args, true);
+    let (out, took) = KilnRun::bake(&input, &output).args(quick).timed(true);
     assert_refused("bake without --allow-path", &out, took, &input, OUTSIDE, &s.out());
-    args.extend(["--allow-path".as_ref(), allowed.as_os_str()]);
-    let (out, _) = run(&args, false);
+    let (out, _) =
+        KilnRun::bake(&input, &output).args(quick).args([std::ffi::OsStr::new("--allow-path"), allowed.as_os_str()]).timed(false);
     assert_eq!(out.status.code(), Some(0), "bake with --allow-path failed: {}", stderr(&out));
     let baked = std::fs::read(&output).unwrap();
     let png = tiny_png();

@@ -3,10 +3,10 @@
 //! expected picture is worked out on the CPU (the clip posed with kiln_anim, the placement
 //! applied by hand, the contract camera's projection and ray cast from kiln_testkit).
 
-use crate::common::{kiln, run_ok, scratch, GltfBuilder, GL_CONFIGS};
+use crate::common::{kiln, scratch, GltfBuilder, KilnRun, GL_CONFIGS};
 use glam::{Mat4, Vec2, Vec3};
 use kiln_scene::Scene;
-use kiln_testkit::{asset, cast_camera, compare_masks, dilate, load_png_rgba, OracleCamera, RayScene};
+use kiln_testkit::{asset, cast_camera, compare_masks, dilate, OracleCamera, RayScene};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -41,15 +41,13 @@ fn fox() -> PathBuf {
 /// Renders the world with the characters `adds` (the albedo view: no lighting, no shadows,
 /// so a character's pixels depend on nothing but its own pose) and returns RGBA.
 fn render(world: &Path, adds: &[String], out: &Path, env: &[(&str, &str)]) -> Vec<u8> {
-    let (eye, target) = (format!("{},{},{}", EYE.x, EYE.y, EYE.z), format!("{},{},{}", TARGET.x, TARGET.y, TARGET.z));
-    let (size, fov, time) = (format!("{W}x{H}"), FOV_Y.to_string(), TIME.to_string());
-    let mut args = vec!["render", world.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", &size, "--eye", &eye];
-    args.extend(["--target", &target, "--fov-y", &fov, "--time", &time, "--view", "albedo", "--background", "transparent"]);
-    for a in adds {
-        args.extend(["--add", a.as_str()]);
-    }
-    run_ok(&args, env);
-    let (w, h, rgba) = load_png_rgba(out);
+    let (w, h, rgba) = KilnRun::render(world, out)
+        .size(W, H)
+        .camera(EYE, TARGET, FOV_Y)
+        .args(["--time", &TIME.to_string(), "--view", "albedo", "--background", "transparent"])
+        .args(adds.iter().flat_map(|a| ["--add", a.as_str()]))
+        .env(env)
+        .image();
     assert_eq!((w, h), (W, H));
     rgba
 }

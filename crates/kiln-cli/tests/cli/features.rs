@@ -1,17 +1,14 @@
 //! Import and base-pass features end to end, each against a value worked out by hand:
 //! u16 batch splitting, alpha test, blending order, fog, glTF cameras, strips and fans.
 
-use crate::common::{run_ok, scratch, srgb, GltfBuilder, GL_CONFIGS};
-use kiln_testkit::{cast_camera, load_png_rgba, OracleCamera, RayScene};
+use crate::common::{scratch, srgb, GltfBuilder, KilnRun, GL_CONFIGS};
+use kiln_testkit::{cast_camera, OracleCamera, RayScene};
 use serde_json::json;
 use std::path::Path;
 
+/// `kiln render` with the final view linear; the PNG's pixels.
 fn render(file: &Path, out: &Path, extra: &[&str], env: &[(&str, &str)]) -> Vec<u8> {
-    let mut args = vec!["render", file.to_str().unwrap(), "-o", out.to_str().unwrap()];
-    args.extend_from_slice(&crate::common::LINEAR_FINAL);
-    args.extend_from_slice(extra);
-    run_ok(&args, env);
-    load_png_rgba(out).2
+    KilnRun::render(file, out).linear().args(extra).env(env).rgba()
 }
 
 fn px(rgba: &[u8], width: u32, x: u32, y: u32) -> [u8; 4] {

@@ -3,7 +3,7 @@
 //! from the bake and are never drawn twice); a dynamic caster removes only its own light's
 //! contribution, keeping the other light and the indirect light exactly.
 
-use crate::common::{run_ok, scratch, srgb, GltfBuilder, GL_CONFIGS};
+use crate::common::{run_ok, scratch, srgb, GltfBuilder, KilnRun, GL_CONFIGS};
 use glam::{Vec2, Vec3};
 use kiln_testkit::{asset, cast_camera, dilate, load_png_rgba, OracleCamera, RayScene};
 use serde_json::json;
@@ -47,24 +47,9 @@ fn baked_yard(dir: &Path) -> PathBuf {
     g.push("nodes", json!({"translation": [2.0, 2.0, -1.5], "extensions": {"KHR_lights_punctual": {"light": 1}}}));
     let src = g.write(dir, "yard");
     let out = dir.join("yard.baked.glb");
-    run_ok(
-        &[
-            "bake",
-            src.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-            "--texels-per-unit",
-            "8",
-            "--samples",
-            "16",
-            "--area-samples",
-            "4",
-            "--bounces",
-            "1",
-            "--no-world-maps",
-        ],
-        &[],
-    );
+    KilnRun::bake(&src, &out)
+        .args(["--texels-per-unit", "8", "--samples", "16", "--area-samples", "4", "--bounces", "1", "--no-world-maps"])
+        .run_ok();
     out
 }
 
@@ -140,30 +125,10 @@ fn expected(scene: &kiln_scene::Scene, cam: &OracleCamera, layers: &[bool]) -> (
     (values, edges)
 }
 
+/// `kiln render` from [`camera`]'s view with the final view linear; the PNG's pixels.
 fn render(file: &Path, out: &Path, extra: &[&str], env: &[(&str, &str)]) -> Vec<u8> {
-    let mut args = vec![
-        "render",
-        "--exposure",
-        "0",
-        "--tonemap",
-        "none",
-        file.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--size",
-        "192x144",
-        "--eye",
-        "4,3.5,5",
-        "--target",
-        "0,0.4,0",
-        "--fov-y",
-        "50",
-        "--near",
-        "0.05",
-    ];
-    args.extend_from_slice(extra);
-    run_ok(&args, env);
-    load_png_rgba(out).2
+    let c = camera();
+    KilnRun::render(file, out).linear().size(W, H).camera(c.eye, c.target, 50.0).args(["--near", "0.05"]).args(extra).env(env).rgba()
 }
 
 fn camera() -> OracleCamera {
@@ -439,23 +404,9 @@ fn dynamic_geometry_lit_by_world_maps_matches_its_own_bake() {
         g.push("nodes", json!({"translation": [2.5, 2.0, 1.5], "extensions": {"KHR_lights_punctual": {"light": 0}}}));
         let src = g.write(&dir, name);
         let out = dir.join(format!("{name}.glb"));
-        run_ok(
-            &[
-                "bake",
-                src.to_str().unwrap(),
-                "-o",
-                out.to_str().unwrap(),
-                "--texels-per-unit",
-                "32",
-                "--bounces",
-                "0",
-                "--world-map-texels-per-unit",
-                "16",
-                "--world-map-height",
-                "0.5",
-            ],
-            &[],
-        );
+        KilnRun::bake(&src, &out)
+            .args(["--texels-per-unit", "32", "--bounces", "0", "--world-map-texels-per-unit", "16", "--world-map-height", "0.5"])
+            .run_ok();
         out
     };
     let static_file = write("static-box", false);

@@ -72,14 +72,97 @@ impl Drop for Scratch {
 
 /// Runs kiln with `args` and the extra environment; panics with stderr if it fails.
 pub fn run_ok(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut cmd = kiln();
-    cmd.args(args);
-    for (k, v) in env {
-        cmd.env(k, v);
+    KilnRun { args: args.iter().map(Into::into).collect(), env: Vec::new(), out: PathBuf::new() }.env(env).run_ok()
+}
+
+/// A `kiln render` or `kiln bake` command line, built up and then run: the one place the tests
+/// spell out an input, an output and the common options.
+///
+/// ```ignore
+/// let rgba = KilnRun::render(&file, &png).linear().size(80, 60).args(["--view", "albedo"]).rgba();
+/// let out = KilnRun::bake(&file, &glb).args(["--samples", "1"]).run_ok();
+/// ```
+pub struct KilnRun {
+    args: Vec<std::ffi::OsString>,
+    env: Vec<(String, String)>,
+    out: PathBuf,
+}
+
+impl KilnRun {
+    fn command(verb: &str, input: &Path, out: &Path) -> Self {
+        let args = vec![verb.into(), input.into(), "-o".into(), out.into()];
+        KilnRun { args, env: Vec::new(), out: out.to_path_buf() }
     }
-    let out = cmd.output().expect("kiln runs");
-    assert!(out.status.success(), "kiln {} failed:\n{}", args.join(" "), String::from_utf8_lossy(&out.stderr));
-    out
+
+    /// `kiln render INPUT -o OUT`.
+    pub fn render(input: &Path, out: &Path) -> Self {
+        Self::command("render", input, out)
+    }
+
+    /// `kiln bake INPUT -o OUT`.
+    pub fn bake(input: &Path, out: &Path) -> Self {
+        Self::command("bake", input, out)
+    }
+
+    /// Appends arguments.
+    pub fn args<S: AsRef<std::ffi::OsStr>>(mut self, args: impl IntoIterator<Item = S>) -> Self {
+        self.args.extend(args.into_iter().map(|a| a.as_ref().to_os_string()));
+        self
+    }
+
+    /// Adds environment variables for the run.
+    pub fn env(mut self, env: &[(&str, &str)]) -> Self {
+        self.env.extend(env.iter().map(|(k, v)| (k.to_string(), v.to_string())));
+        self
+    }
+
+    /// The final view held to its linear contract ([`LINEAR_FINAL`]).
+    pub fn linear(self) -> Self {
+        self.args(LINEAR_FINAL)
+    }
+
+    /// `--size WxH`.
+    pub fn size(self, width: u32, height: u32) -> Self {
+        self.args(["--size".to_string(), format!("{width}x{height}")])
+    }
+
+    /// `--eye`, `--target` (as `x,y,z`) and `--fov-y` (degrees).
+    pub fn camera(self, eye: glam::Vec3, target: glam::Vec3, fov_y_degrees: f32) -> Self {
+        let xyz = |v: glam::Vec3| format!("{},{},{}", v.x, v.y, v.z);
+        self.args(["--eye".to_string(), xyz(eye), "--target".to_string(), xyz(target), "--fov-y".to_string(), fov_y_degrees.to_string()])
+    }
+
+    /// Runs it (with [`kiln`]'s GL checks); panics with stderr unless it succeeds.
+    pub fn run_ok(self) -> Output {
+        let mut cmd = kiln();
+        cmd.args(&self.args).envs(self.env.iter().map(|(k, v)| (k, v)));
+        let out = cmd.output().expect("kiln runs");
+        let line = self.args.iter().map(|a| a.to_string_lossy()).collect::<Vec<_>>().join(" ");
+        assert!(out.status.success(), "kiln {line} failed:\n{}", String::from_utf8_lossy(&out.stderr));
+        out
+    }
+
+    /// [`run_ok`](Self::run_ok), then the rendered PNG: (width, height, RGBA8).
+    pub fn image(self) -> (u32, u32, Vec<u8>) {
+        let out = self.out.clone();
+        self.run_ok();
+        kiln_testkit::load_png_rgba(&out)
+    }
+
+    /// [`image`](Self::image)'s pixels.
+    pub fn rgba(self) -> Vec<u8> {
+        self.image().2
+    }
+
+    /// Runs it as [`kiln_capped`] does (no GL checks, the address space capped if asked),
+    /// whatever its exit; returns what it did and how long it took.
+    pub fn timed(self, cap_memory: bool) -> (Output, std::time::Duration) {
+        let start = std::time::Instant::now();
+        let mut cmd = kiln_capped(cap_memory);
+        cmd.args(&self.args).envs(self.env.iter().map(|(k, v)| (k, v)));
+        let out = cmd.output().expect("cannot run kiln");
+        (out, start.elapsed())
+    }
 }
 
 /// The three GL configurations every GPU test runs under: as queried, an honest ES 2.0
