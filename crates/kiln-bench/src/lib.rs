@@ -161,8 +161,11 @@ pub fn run(o: &BenchOptions, demo: &mut dyn FnMut(&Path) -> anyhow::Result<()>) 
     Ok(results)
 }
 
+/// Files and the scenes imported from them.
+type Loaded = Vec<(PathBuf, kiln_scene::Scene)>;
+
 /// Import time of each file (best of five), printed; returns the rows and the scenes.
-fn bench_import(files: &[PathBuf]) -> anyhow::Result<(Vec<serde_json::Value>, Vec<(PathBuf, kiln_scene::Scene)>)> {
+fn bench_import(files: &[PathBuf]) -> anyhow::Result<(Vec<serde_json::Value>, Loaded)> {
     println!("{:<60} {:>12} {:>10}", "import", "ms (best/5)", "triangles");
     let mut imports = Vec::new();
     let mut loaded = Vec::new();

@@ -295,19 +295,6 @@ pub fn run(a: BakeArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// PFM: the Portable Float Map, linear 32-bit float RGB, bottom row first.
-fn write_pfm(path: &Path, width: u32, height: u32, texels: &[[f32; 3]]) -> anyhow::Result<()> {
-    let mut bytes = format!("PF\n{width} {height}\n-1.0\n").into_bytes();
-    for y in (0..height).rev() {
-        for x in 0..width {
-            for c in texels[(y * width + x) as usize] {
-                bytes.extend_from_slice(&c.to_le_bytes());
-            }
-        }
-    }
-    output::write_atomically(path, &bytes)
-}
-
 fn dump_layers(dir: &Path, out: &kiln_bake::output::BakeOutput) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the folder", dir.display()))?;
     for (kind, pages) in &out.layers {
@@ -317,12 +304,12 @@ fn dump_layers(dir: &Path, out: &kiln_bake::output::BakeOutput) -> anyhow::Resul
         };
         for (p, texels) in pages.iter().enumerate() {
             let (w, h) = out.page_sizes[p];
-            write_pfm(&dir.join(format!("{name}-page{p}.pfm")), w, h, texels)?;
+            output::write_atomically(&dir.join(format!("{name}-page{p}.pfm")), &kiln_scene::pfm::encode(w, h, texels))?;
         }
     }
     for m in &out.world_maps {
         let name = m.light.map_or("world-all".to_string(), |l| format!("world-light{l}"));
-        write_pfm(&dir.join(format!("{name}.pfm")), m.width, m.height, &m.texels)?;
+        output::write_atomically(&dir.join(format!("{name}.pfm")), &kiln_scene::pfm::encode(m.width, m.height, &m.texels))?;
     }
     eprintln!("kiln: wrote the layers as linear float PFM images into {}", dir.display());
     Ok(())

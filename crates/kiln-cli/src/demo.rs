@@ -8,6 +8,7 @@ use crate::output;
 use anyhow::Context;
 use clap::Args;
 use glam::{Mat4, Vec3, Vec4};
+use kiln_anim::{Character, Clip, Clock, SceneAssembly};
 use kiln_render::{FrameSettings, Renderer, ToneMap, View};
 use kiln_scene::{Camera, ImportOptions, Projection, Scene};
 use std::path::{Path, PathBuf};
@@ -142,7 +143,49 @@ fn world_map_panel(scene: &Scene, w: u32, h: u32) -> Option<Vec<u8>> {
     Some(out)
 }
 
+/// What `kiln demo` makes: the folder, the stills' size, the walk's frames, and whether to
+/// bake again though a cached bake matches.
+pub struct Demo {
+    pub out: PathBuf,
+    pub size: (u32, u32),
+    pub frames: u32,
+    pub rebake: bool,
+}
+
+/// The files of a demo that `kiln view` opens: the baked courtyard and the walker.
+pub struct Written {
+    pub baked: PathBuf,
+    pub walker: PathBuf,
+}
+
+/// The walker of the page and the window, as `--add` places it: walking in place.
+fn page_walker(path: &Path) -> Character {
+    Character { yaw_degrees: 200.0, clip: Clip::Named("walk".into()), ..Character::file(path, Vec3::new(0.5, 0.0, 0.8)) }
+}
+
 pub fn run(a: DemoArgs) -> anyhow::Result<()> {
+    let written = write(&Demo { out: a.out, size: a.size, frames: a.frames, rebake: a.rebake })?;
+    if a.window {
+        let (eye, target) = (Vec3::new(5.0, 4.2, 5.4), Vec3::new(0.0, 0.6, 0.0));
+        // The window gets a context of its own; the headless one is released by now.
+        crate::view::run(crate::view::ViewArgs {
+            scene: written.baked,
+            add: vec![format!("{}@{WALKER_SPOT}", written.walker.display())],
+            size: a.size,
+            screenshot: None,
+            frames: 0,
+            time: None,
+            eye: Some(eye),
+            target: Some(target),
+            files: Default::default(),
+        })?;
+    }
+    Ok(())
+}
+
+/// Everything `kiln demo` writes into `d.out`, the bake included unless cached: stills, the
+/// contact sheet, the walk, demo.json and the page.
+pub fn write(a: &Demo) -> anyhow::Result<Written> {
     let started = Instant::now();
     std::fs::create_dir_all(a.out.join("panels")).with_context(|| format!("{}: cannot create the folder", a.out.display()))?;
     std::fs::create_dir_all(a.out.join("walk")).with_context(|| format!("{}: cannot create the folder", a.out.display()))?;
@@ -150,10 +193,12 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     if cached {
         println!("reused the cached bake {}", baked_path.display());
     }
-    let mut scene = kiln_scene::load(&baked_path, &ImportOptions::default())?;
+    // The walker is posed frame by frame below, along its path.
     let walker = kiln_scene::procedural::humanoid(Vec4::new(0.85, 0.55, 0.35, 1.0));
-    let offsets = scene.append(walker, Mat4::IDENTITY, "walker");
-    let (ctx, mut renderer) = Renderer::headless()?;
+    let still = Character { clip: Clip::Still, ..Character::scene(walker, "walker", Vec3::ZERO) };
+    let posed = SceneAssembly::new(&baked_path).character(still).build(&mut |_| {})?;
+    let (mut scene, offsets) = (posed.scene, posed.characters[0]);
+    let (_ctx, mut renderer) = Renderer::headless()?;
     let gpu = renderer.upload(&scene)?;
     let camera = demo_camera();
     let sky = crate::args::baked_sky(&scene);
@@ -251,52 +296,37 @@ pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     let walker_path = a.out.join("walker.glb");
     output::write_atomically(&walker_path, &kiln_scene::to_glb(&kiln_scene::procedural::humanoid(Vec4::new(0.85, 0.55, 0.35, 1.0))))?;
     let site = a.out.join("web");
-    crate::web::run(crate::web::WebArgs::parse_from_flags(&[
-        baked_path.to_str().context("the output folder's path is not UTF-8")?,
-        "-o",
-        site.to_str().context("the output folder's path is not UTF-8")?,
-        "--size",
-        &format!("{w}x{h}"),
-        "--eye",
-        "5,4.2,5.4",
-        "--target",
-        "0,0.6,0",
-        "--fov-y",
-        "55",
-        "--near",
-        "0.05",
-        "--exposure",
-        &exposure_ev.to_string(),
-        "--tonemap",
-        "neutral",
-        "--add",
-        &format!("{}@{WALKER_SPOT}", walker_path.display()),
-        "--time",
-        "0.6",
-        "--loop",
-    ])?)?;
+    let spec = format!("{}@{WALKER_SPOT}", walker_path.display());
+    let clock = Clock { animation: None, time: Some(0.6), looping: true };
+    let page = crate::render::build(&SceneAssembly::new(&baked_path).clock(clock).character(page_walker(&walker_path)), &[spec])?;
+    let frame = FrameSettings { ambient: kiln_render::default_ambient(&page.scene), ..settings(View::Final, None, w, h, exposure_ev) };
+    crate::web::write_site(&crate::web::Site {
+        posed: &page,
+        looping: true,
+        frame,
+        looked_at: Some(Vec3::new(0.0, 0.6, 0.0)),
+        meter: false,
+        source: &baked_path,
+        output: &site,
+    })?;
     written.push(format!("{} (the courtyard as a WebGL1 page: open it in a browser)", site.join("index.html").display()));
     for line in &written {
         println!("wrote {line}");
     }
     println!("GL: {} ({}); {:.1} s in all", renderer.caps.renderer, renderer.caps.version, started.elapsed().as_secs_f64());
-    if a.window {
-        let (eye, target) = (Vec3::new(5.0, 4.2, 5.4), Vec3::new(0.0, 0.6, 0.0));
-        // The window gets a context of its own; release the headless one first.
-        drop(gpu);
-        drop(renderer);
-        drop(ctx);
-        crate::view::run(crate::view::ViewArgs {
-            scene: baked_path,
-            add: vec![format!("{}@{WALKER_SPOT}", walker_path.display())],
-            size: a.size,
-            screenshot: None,
-            frames: 0,
-            time: None,
-            eye: Some(eye),
-            target: Some(target),
-            files: Default::default(),
-        })?;
+    Ok(Written { baked: baked_path, walker: walker_path })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_page_places_the_walker_where_the_window_does() {
+        let path = Path::new("out/walker.glb");
+        let (page, window) = (page_walker(path), crate::render::parse_add(&format!("{}@{WALKER_SPOT}", path.display())).unwrap());
+        assert_eq!(page.placement(), window.placement());
+        assert_eq!((&page.clip, page.time_offset), (&window.clip, window.time_offset));
+        assert!(matches!((&page.source, &window.source), (kiln_anim::Source::File(a), kiln_anim::Source::File(b)) if a == b));
     }
-    Ok(())
 }

@@ -6,7 +6,6 @@ mod args;
 mod bake;
 mod bake_report;
 mod bench;
-mod bench_plot;
 mod demo;
 mod info;
 mod output;

@@ -44,18 +44,8 @@ pub fn is_pfm(path: &Path) -> bool {
     path.extension().is_some_and(|e| e.eq_ignore_ascii_case("pfm"))
 }
 
-/// Writes linear RGB as a Portable Float Map (little-endian, rows bottom to top, as the
-/// format has them) atomically.
+/// Writes linear RGB as a Portable Float Map ([`kiln_scene::pfm`]: little-endian, rows
+/// bottom to top, as the format has them) atomically.
 pub fn write_pfm(path: &Path, image: &kiln_render::LinearImage) -> anyhow::Result<()> {
-    let (w, h) = (image.width as usize, image.height as usize);
-    let mut bytes = format!("PF\n{w} {h}\n-1.0\n").into_bytes();
-    bytes.reserve(w * h * 12);
-    for row in image.pixels.chunks_exact(w).rev() {
-        for p in row {
-            for c in &p[..3] {
-                bytes.extend_from_slice(&c.to_le_bytes());
-            }
-        }
-    }
-    write_atomically(path, &bytes)
+    write_atomically(path, &kiln_scene::pfm::encode(image.width, image.height, &image.pixels))
 }

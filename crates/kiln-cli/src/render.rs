@@ -4,6 +4,7 @@ use crate::{args, output};
 use anyhow::{bail, Context};
 use clap::Args;
 use glam::Vec3;
+use kiln_anim::{AssemblyError, AssemblyWarning, Character, Clip, Clock, PointLight, PosedScene, SceneAssembly};
 use kiln_render::{Fog, FrameSettings, GpuScene, Renderer, View};
 use kiln_scene::{Camera, ImportOptions, Projection, Scene};
 use std::path::PathBuf;
@@ -94,20 +95,8 @@ impl RenderArgs {
     }
 }
 
-/// One `--add` request, parsed.
-#[derive(Debug, PartialEq)]
-pub struct AddedCharacter {
-    pub path: PathBuf,
-    pub position: Vec3,
-    pub yaw_degrees: f32,
-    /// Uniform scale of the character (1: as authored).
-    pub scale: f32,
-    pub animation: Option<String>,
-    pub time_offset: f32,
-}
-
 /// Parses `PATH@X,Y,Z[,YAW[,SCALE]][:ANIMATION[:TIME_OFFSET]]`; the last `@` separates the path.
-pub fn parse_add(s: &str) -> anyhow::Result<AddedCharacter> {
+pub fn parse_add(s: &str) -> anyhow::Result<Character> {
     let usage = "expected PATH@X,Y,Z[,YAW_DEGREES[,SCALE]][:ANIMATION[:TIME_OFFSET]]";
     let (path, rest) = s.rsplit_once('@').ok_or_else(|| anyhow::anyhow!("--add {s:?}: {usage}"))?;
     let mut parts = rest.splitn(3, ':');
@@ -116,7 +105,7 @@ pub fn parse_add(s: &str) -> anyhow::Result<AddedCharacter> {
     if scale <= 0.0 {
         bail!("--add {s:?}: the scale must be positive");
     }
-    let animation = parts.next().filter(|a| !a.is_empty()).map(String::from);
+    let clip = parts.next().filter(|a| !a.is_empty()).map_or(Clip::First, |a| Clip::Named(a.to_string()));
     let time_offset = match parts.next() {
         None => 0.0,
         Some(t) => t
@@ -125,66 +114,70 @@ pub fn parse_add(s: &str) -> anyhow::Result<AddedCharacter> {
             .filter(|t| t.is_finite())
             .ok_or_else(|| anyhow::anyhow!("--add {s:?}: time offset {t:?} is not a number"))?,
     };
-    Ok(AddedCharacter {
-        path: PathBuf::from(path),
-        position: Vec3::new(coords[0], coords[1], coords[2]),
+    Ok(Character {
         yaw_degrees: coords.get(3).copied().unwrap_or(0.0),
         scale,
-        animation,
+        clip,
         time_offset,
+        ..Character::file(path, Vec3::new(coords[0], coords[1], coords[2]))
     })
+}
+
+/// The scene the flags ask for: the world, the characters of `--add`, the clips of
+/// `--time`/`--animation`/`--loop` and the lights of `--light-add`.
+pub fn assembly(a: &RenderArgs) -> anyhow::Result<SceneAssembly> {
+    let clock = Clock { animation: a.clock.animation.clone(), time: a.clock.time, looping: a.clock.looping };
+    let mut assembly = SceneAssembly::new(&a.scene).import_options(a.files.import_options()).clock(clock);
+    for spec in &a.dynamic.add {
+        assembly = assembly.character(parse_add(spec)?);
+    }
+    for spec in &a.light_add {
+        let (position, color, intensity) = parse_light_add(spec)?;
+        assembly = assembly.point_light(PointLight { name: format!("--light-add {spec}"), position, color, intensity });
+    }
+    Ok(assembly)
 }
 
 /// Loads the scene with its characters and poses every clip that plays. Returns the scene.
 pub fn build_scene(a: &RenderArgs) -> anyhow::Result<Scene> {
-    Ok(build_posed_scene(a)?.0)
+    Ok(posed_scene(a)?.scene)
 }
 
-/// The scene as [`build_scene`] poses it, with the clips that pose it: (animation, time) in
-/// the order they were applied (`kiln web`'s page plays them on from there).
-pub fn build_posed_scene(a: &RenderArgs) -> anyhow::Result<(Scene, Vec<(usize, f32)>)> {
-    let options = a.files.import_options();
-    let mut scene = load_scene(&a.scene, &options)?;
-    let mode = if a.clock.looping { kiln_anim::TimeMode::Loop } else { kiln_anim::TimeMode::Clamp };
-    // (animation index, time) for each clip that plays.
-    let mut playing: Vec<(usize, f32)> = Vec::new();
-    // --time alone may drive only the added characters; the world's clips play when it has any.
-    if a.clock.animation.is_some() || (a.clock.time.is_some() && (a.dynamic.add.is_empty() || !scene.animations.is_empty())) {
-        if scene.animations.is_empty() {
-            bail!("{}: --time/--animation given, but the file has no animations", a.scene.display());
+/// The scene as [`build_scene`] poses it, with the clips that pose it (`kiln web`'s page
+/// plays them on from there).
+pub fn posed_scene(a: &RenderArgs) -> anyhow::Result<PosedScene> {
+    build(&assembly(a)?, &a.dynamic.add)
+}
+
+/// Builds `assembly`, saying its warnings on stderr as they arise; `adds` are the `--add`
+/// specs its characters came from (the warnings name them).
+pub fn build(assembly: &SceneAssembly, adds: &[String]) -> anyhow::Result<PosedScene> {
+    assembly.build(&mut |w| warn(&w, adds)).map_err(|e| match e {
+        AssemblyError::Import(e) => e.into(),
+        AssemblyError::NoAnimations { path } => {
+            anyhow::anyhow!("{}: --time/--animation given, but the file has no animations", path.display())
         }
-        let anim = match &a.clock.animation {
-            Some(sel) => kiln_anim::find_animation(&scene, sel).map_err(|e| anyhow::anyhow!("{}: {e}", a.scene.display()))?,
-            None => 0,
-        };
-        playing.push((anim, a.clock.time.unwrap_or(scene.animations[anim].start)));
-    }
-    for spec in &a.dynamic.add {
-        let add = parse_add(spec)?;
-        let character = load_scene(&add.path, &options)?;
-        let anim = match &add.animation {
-            Some(sel) => Some(kiln_anim::find_animation(&character, sel).map_err(|e| anyhow::anyhow!("{}: {e}", add.path.display()))?),
-            None if !character.animations.is_empty() => Some(0),
-            None => None,
-        };
-        warn_if_out_of_scale(&scene, &character, &add, spec);
-        let placement = glam::Mat4::from_translation(add.position)
-            * glam::Mat4::from_rotation_y(add.yaw_degrees.to_radians())
-            * glam::Mat4::from_scale(Vec3::splat(add.scale));
-        let start = anim.map(|i| character.animations[i].start).unwrap_or(0.0);
-        let offsets = scene.append(character, placement, &add.path.display().to_string());
-        if let Some(i) = anim {
-            playing.push((offsets.animations + i, a.clock.time.unwrap_or(start) + add.time_offset));
+        e => e.into(),
+    })
+}
+
+/// An assembly's warning, as the commands say it.
+fn warn(w: &AssemblyWarning, adds: &[String]) {
+    match w {
+        AssemblyWarning::Import { path, message } => eprintln!("kiln: warning: {}: {message}", path.display()),
+        AssemblyWarning::OutOfScale { character, height, world_size } => {
+            let (spec, ratio) = (adds.get(*character).map_or("", String::as_str), height / world_size);
+            eprintln!(
+                "kiln: warning: --add {spec}: the character is {height:.3} units tall in a world {world_size:.3} units across \
+                 ({ratio:.3} of it); if its units differ (centimetres in a world of metres), give a scale: PATH@X,Y,Z,YAW,SCALE"
+            );
         }
     }
-    for &(anim, t) in &playing {
-        kiln_anim::apply_animation(&mut scene, anim, t, mode);
-    }
-    for spec in &a.light_add {
-        let (position, color, intensity) = parse_light_add(spec)?;
-        scene.add_point_light(&format!("--light-add {spec}"), position, color, intensity);
-    }
-    Ok((scene, playing))
+}
+
+/// The scene in `path` alone, its import warnings on stderr (`kiln bake`'s input).
+pub fn load_scene(path: &std::path::Path, options: &ImportOptions) -> anyhow::Result<Scene> {
+    Ok(build(&SceneAssembly::new(path).import_options(options.clone()), &[])?.scene)
 }
 
 /// Parses `point:X,Y,Z:R,G,B:INTENSITY`.
@@ -257,14 +250,6 @@ pub fn choose_camera(a: &RenderArgs, scene: &Scene) -> anyhow::Result<Camera> {
             Camera::look_at(eye, target, a.cam.up, Projection::Perspective { fov_y, near }).map_err(anyhow::Error::msg)
         }
     }
-}
-
-pub fn load_scene(path: &std::path::Path, options: &ImportOptions) -> anyhow::Result<Scene> {
-    let scene = kiln_scene::load(path, options)?;
-    for w in &scene.warnings {
-        eprintln!("kiln: warning: {}: {w}", path.display());
-    }
-    Ok(scene)
 }
 
 /// The frame the flags ask for. A metered exposure starts at 0 EV: callers that draw the
@@ -401,28 +386,10 @@ fn median(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
-/// Warns when an added character is far from the world's scale: a model in centimetres in a
-/// world in metres is 100 times too tall (a person is 0.3 to 3 m in a world of metres; the
-/// test is relative to the world's size, so it holds for any unit).
-fn warn_if_out_of_scale(world: &Scene, character: &Scene, add: &AddedCharacter, spec: &str) {
-    let (w, c) = (world.bounds(), kiln_anim::skinned_bounds(character));
-    if w.is_empty() || c.is_empty() {
-        return;
-    }
-    let height = (c.max.y - c.min.y) * add.scale;
-    let world_size = (w.max - w.min).max_element();
-    let ratio = height / world_size;
-    if !(0.002..=2.0).contains(&ratio) {
-        eprintln!(
-            "kiln: warning: --add {spec}: the character is {height:.3} units tall in a world {world_size:.3} units across \
-             ({ratio:.3} of it); if its units differ (centimetres in a world of metres), give a scale: PATH@X,Y,Z,YAW,SCALE"
-        );
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use kiln_anim::Source;
 
     fn caps(side: u32, viewport: [u32; 2]) -> kiln_gl::Capabilities {
         kiln_gl::Capabilities {
@@ -463,10 +430,10 @@ mod tests {
     #[test]
     fn add_takes_an_optional_yaw_and_scale() {
         let a = parse_add("fox.glb@1,0,2").unwrap();
-        assert_eq!((a.position, a.yaw_degrees, a.scale), (Vec3::new(1.0, 0.0, 2.0), 0.0, 1.0));
+        assert_eq!((a.position, a.yaw_degrees, a.scale, &a.clip), (Vec3::new(1.0, 0.0, 2.0), 0.0, 1.0, &Clip::First));
         let a = parse_add("dir@x/fox.glb@1,0,2,90,0.01:Walk:0.5").unwrap();
-        assert_eq!(a.path, PathBuf::from("dir@x/fox.glb"));
-        assert_eq!((a.yaw_degrees, a.scale, a.animation.as_deref(), a.time_offset), (90.0, 0.01, Some("Walk"), 0.5));
+        assert!(matches!(&a.source, Source::File(p) if p == &PathBuf::from("dir@x/fox.glb")));
+        assert_eq!((a.yaw_degrees, a.scale, &a.clip, a.time_offset), (90.0, 0.01, &Clip::Named("Walk".into()), 0.5));
         assert!(parse_add("fox.glb@1,0,2,90,0").is_err(), "a zero scale is refused");
         assert!(parse_add("fox.glb@1,0,2,90,1,7").is_err());
     }

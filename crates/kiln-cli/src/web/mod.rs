@@ -14,7 +14,9 @@ use crate::args;
 use crate::render::{self, RenderArgs};
 use anyhow::Context;
 use clap::Args;
-use kiln_render::Renderer;
+use glam::Vec3;
+use kiln_anim::PosedScene;
+use kiln_render::{FrameSettings, Renderer};
 use std::path::{Path, PathBuf};
 
 const INDEX_HTML: &str = include_str!("page/index.html");
@@ -57,17 +59,6 @@ pub struct WebArgs {
 }
 
 impl WebArgs {
-    /// The arguments of `kiln web ARGS...` (for commands that write a page themselves).
-    pub fn parse_from_flags(flags: &[&str]) -> anyhow::Result<Self> {
-        use clap::Parser;
-        #[derive(Parser)]
-        struct Wrapper {
-            #[command(flatten)]
-            args: WebArgs,
-        }
-        Ok(Wrapper::try_parse_from(std::iter::once("kiln").chain(flags.iter().copied()))?.args)
-    }
-
     /// The same request as `kiln render` flags, so the scene, camera and frame are chosen by
     /// the very code that chooses them for `kiln render`.
     fn render_args(&self) -> RenderArgs {
@@ -80,33 +71,63 @@ impl WebArgs {
     }
 }
 
+/// A page to write: the posed scene, its first frame, and where the folder goes.
+pub struct Site<'a> {
+    /// The scene, posed, with the clips that posed it (the page plays them on).
+    pub posed: &'a PosedScene,
+    /// Whether the clips wrap past their end (`--loop`).
+    pub looping: bool,
+    /// The first frame: size, camera, exposure and everything `kiln render` would draw it with.
+    pub frame: FrameSettings,
+    /// The point the camera was aimed at, where it was placed by hand (the orbit controls
+    /// turn about it); `None` for a file's camera or the framed default.
+    pub looked_at: Option<Vec3>,
+    /// Meter the exposure (`--exposure auto`) instead of using the frame's.
+    pub meter: bool,
+    /// The baked file the scene came from (named in data.js).
+    pub source: &'a Path,
+    /// The folder to write index.html and data.js into (made if missing).
+    pub output: &'a Path,
+}
+
 pub fn run(a: WebArgs) -> anyhow::Result<()> {
     let r = a.render_args();
-    let (scene, playing) = render::build_posed_scene(&r)?;
-    let camera = render::choose_camera(&r, &scene)?;
-    let mut frame = render::frame_settings(&r, &scene, camera);
+    let posed = render::posed_scene(&r)?;
+    let camera = render::choose_camera(&r, &posed.scene)?;
+    let frame = render::frame_settings(&r, &posed.scene, camera);
     // With --eye the camera looks at --target or, as kiln render's does, the bounds' centre.
-    let looked_at = a.cam.eye.map(|_| a.cam.target.unwrap_or_else(|| export::scene_centre(&scene)));
-    let target = export::orbit_target(&camera, looked_at, &scene);
-    if a.look.fixed_ev().is_none() {
-        frame.exposure_ev = metered_exposure(&scene, &frame)?;
-    }
-    let first = export::FirstFrame {
-        frame: &frame,
-        target,
-        playing: &playing,
+    let looked_at = a.cam.eye.map(|_| a.cam.target.unwrap_or_else(|| export::scene_centre(&posed.scene)));
+    write_site(&Site {
+        posed: &posed,
         looping: a.clock.looping,
-        auto_exposure: a.look.fixed_ev().is_none(),
-    };
-    let data = export::page_data(&scene, &first)?;
-    std::fs::create_dir_all(&a.output).with_context(|| format!("{}: cannot make the folder", a.output.display()))?;
-    let data_js = format!("// kiln web: the scene, shader chunks and first frame of {}\nwindow.KILN = {};\n", file_name(&a.scene), data);
-    crate::output::write_atomically(&a.output.join("data.js"), data_js.as_bytes())?;
+        frame,
+        looked_at,
+        meter: a.look.fixed_ev().is_none(),
+        source: &a.scene,
+        output: &a.output,
+    })
+}
+
+/// Writes the page of `site`: index.html (the renderer inlined) and data.js.
+pub fn write_site(site: &Site) -> anyhow::Result<()> {
+    let scene = &site.posed.scene;
+    let mut frame = site.frame.clone();
+    let target = export::orbit_target(&frame.camera, site.looked_at, scene);
+    if site.meter {
+        frame.exposure_ev = metered_exposure(scene, &frame)?;
+    }
+    let first =
+        export::FirstFrame { frame: &frame, target, playing: &site.posed.playing, looping: site.looping, auto_exposure: site.meter };
+    let data = export::page_data(scene, &first)?;
+    let output = site.output;
+    std::fs::create_dir_all(output).with_context(|| format!("{}: cannot make the folder", output.display()))?;
+    let data_js = format!("// kiln web: the scene, shader chunks and first frame of {}\nwindow.KILN = {};\n", file_name(site.source), data);
+    crate::output::write_atomically(&output.join("data.js"), data_js.as_bytes())?;
     let index = index_html();
-    crate::output::write_atomically(&a.output.join("index.html"), index.as_bytes())?;
+    crate::output::write_atomically(&output.join("index.html"), index.as_bytes())?;
     eprintln!(
         "kiln: web: wrote {} (the renderer, an inline ES module of {} bytes) and data.js ({} KiB); open it in a browser or publish the folder",
-        a.output.join("index.html").display(),
+        output.join("index.html").display(),
         KILN_JS.len(),
         data_js.len() / 1024
     );
