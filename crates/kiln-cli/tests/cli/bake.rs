@@ -11,6 +11,7 @@
 
 use crate::common::{kiln, run_ok, scratch, GltfBuilder};
 use glam::{Mat3, Vec2, Vec3};
+use kiln_scene::pfm::{self, Pfm};
 use kiln_scene::{LayerKind, Scene};
 use kiln_testkit::asset;
 use serde_json::{json, Value};
@@ -681,32 +682,6 @@ fn no_light_leaks_under_a_wall_one_texel_thick() {
 // ---------------------------------------------------------------------------------------------
 // 6. --dump
 
-/// A PFM file: width, height and texels top row first (the file stores the bottom row first).
-fn read_pfm(path: &Path) -> (u32, u32, Vec<[f32; 3]>) {
-    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut fields = Vec::new();
-    let mut at = 0;
-    while fields.len() < 3 {
-        let end = at + bytes[at..].iter().position(|&b| b == b'\n').expect("a PFM header line");
-        fields.push(std::str::from_utf8(&bytes[at..end]).unwrap().to_string());
-        at = end + 1;
-    }
-    assert_eq!(fields[0], "PF", "{}: colour PFM", path.display());
-    let (w, h) = fields[1].split_once(' ').map(|(w, h)| (w.parse::<u32>().unwrap(), h.parse::<u32>().unwrap())).unwrap();
-    assert!(fields[2].parse::<f32>().unwrap() < 0.0, "{}: little-endian", path.display());
-    let data = &bytes[at..];
-    assert_eq!(data.len(), (w * h * 12) as usize, "{}: {w}x{h} RGB floats", path.display());
-    let f = |i: usize| f32::from_le_bytes(data[i * 4..i * 4 + 4].try_into().unwrap());
-    let mut texels = vec![[0.0; 3]; (w * h) as usize];
-    for row in 0..h {
-        for x in 0..w {
-            let i = (row * w + x) as usize;
-            texels[((h - 1 - row) * w + x) as usize] = [f(i * 3), f(i * 3 + 1), f(i * 3 + 2)];
-        }
-    }
-    (w, h, texels)
-}
-
 /// Every texel of `img` decodes to the float value within RGBM precision (half a step of
 /// a/255 * range / 255).
 fn assert_matches(img: &kiln_scene::Image, (w, h): (u32, u32), floats: &[[f32; 3]], range: f32, what: &str) -> usize {
@@ -754,7 +729,7 @@ fn dump_writes_every_layer_and_world_map_as_pfm_matching_the_glb() {
         };
         for (p, &image) in layer.pages.iter().enumerate() {
             let file = format!("{name}-page{p}.pfm");
-            let (w, h, floats) = read_pfm(&dump.join(&file));
+            let Pfm { width: w, height: h, pixels: floats } = pfm::read(&dump.join(&file)).unwrap();
             assert_eq!((w, h), baked.page_sizes[p], "{file}: the page's size");
             let lit = assert_matches(&scene.images[image], (w, h), &floats, range, &file);
             assert!(lit > 100, "{file}: {lit} lit texels");
@@ -767,7 +742,7 @@ fn dump_writes_every_layer_and_world_map_as_pfm_matching_the_glb() {
     }
     for m in &baked.world_maps {
         let file = m.light.map_or("world-all.pfm".to_string(), |l| format!("world-light{l}.pfm"));
-        let (w, h, floats) = read_pfm(&dump.join(&file));
+        let Pfm { width: w, height: h, pixels: floats } = pfm::read(&dump.join(&file)).unwrap();
         let img = &scene.images[m.image];
         assert_matches(img, (img.width, img.height), &floats, m.range, &file);
         assert!(w > 4 && h > 4, "{file}: {w}x{h}");

@@ -15,6 +15,7 @@
 
 use crate::common::{run_ok, scratch};
 use glam::Vec3;
+use kiln_scene::pfm::{self, Pfm};
 use kiln_testkit::{asset, cast_camera, dilate, OracleCamera, RayScene};
 use std::path::{Path, PathBuf};
 
@@ -63,26 +64,6 @@ fn reference(name: &str) -> Reference {
         fov_y: r["fov_y"].as_f64().unwrap() as f32,
         size: (size[0].as_u64().unwrap() as u32, size[1].as_u64().unwrap() as u32),
     }
-}
-
-/// A colour PFM: width, height and pixels, top row first (the file stores the bottom row first).
-fn read_pfm(path: &Path) -> (u32, u32, Vec<[f32; 3]>) {
-    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let (header, at) = header_fields(&bytes, 3);
-    assert_eq!(header[0], "PF", "{}: colour PFM", path.display());
-    let (w, h) = dims(&header[1]);
-    assert!(header[2].parse::<f32>().unwrap() < 0.0, "{}: little-endian", path.display());
-    let data = &bytes[at..];
-    assert_eq!(data.len(), (w * h * 12) as usize, "{}: {w}x{h} RGB floats", path.display());
-    let f = |i: usize| f32::from_le_bytes(data[i * 4..i * 4 + 4].try_into().unwrap());
-    let mut px = vec![[0.0; 3]; (w * h) as usize];
-    for row in 0..h {
-        for x in 0..w {
-            let i = (row * w + x) as usize;
-            px[((h - 1 - row) * w + x) as usize] = [f(i * 3), f(i * 3 + 1), f(i * 3 + 2)];
-        }
-    }
-    (w, h, px)
 }
 
 /// A binary PGM (the reference's mask), top row first.
@@ -241,7 +222,7 @@ const TARGETS: (f32, f32, f32) = (TARGET_MEDIAN, TARGET_P90, TARGET_TOTAL);
 fn check(dir: &Path, name: &str, limits: (f32, f32, f32)) -> Figures {
     let r = reference(name);
     let refs = references_dir();
-    let (rw, rh, theirs) = read_pfm(&refs.join(format!("{name}.pfm")));
+    let Pfm { width: rw, height: rh, pixels: theirs } = pfm::read(&refs.join(format!("{name}.pfm"))).unwrap();
     let (mw, mh, mask) = read_pgm(&refs.join(format!("{name}.mask.pgm")));
     assert_eq!((rw, rh), r.size, "{name}: the reference's size");
     assert_eq!((mw, mh), r.size, "{name}: the mask's size");
@@ -268,7 +249,7 @@ fn check(dir: &Path, name: &str, limits: (f32, f32, f32)) -> Figures {
         &fov,
     ];
     run_ok(&args, &[]);
-    let (kw, kh, ours) = read_pfm(&out);
+    let Pfm { width: kw, height: kh, pixels: ours } = pfm::read(&out).unwrap();
     assert_eq!((kw, kh), r.size);
     let ours: Vec<[f32; 3]> = ours.iter().map(|c| c.map(|v| v / UNITS)).collect();
 

@@ -192,13 +192,14 @@ fn pfm_output_holds_linear_radiance_before_exposure() {
     let bytes = std::fs::read(&out).unwrap();
     let header = format!("PF\n{} 64\n-1.0\n", 64 * count);
     assert!(bytes.starts_with(header.as_bytes()), "a little-endian colour PFM header");
-    let floats: Vec<f32> = bytes[header.len()..].chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
-    assert_eq!(floats.len(), 64 * count * 64 * 3);
+    let image = kiln_scene::pfm::decode(&bytes).unwrap();
+    assert_eq!((image.width, image.height), (64 * count as u32, 64));
     for (i, r) in RADIANCES.iter().enumerate() {
         let x = (i as f32 + 0.5) / count as f32 * (64 * count) as f32;
-        let at = (32 * 64 * count + x as usize) * 3;
+        // Row 32 of the file, which holds the rows bottom to top.
+        let px = image.pixel(x as u32, 31);
         for c in 0..3 {
-            let got = floats[at + c];
+            let got = px[c];
             assert!((got - r[c]).abs() <= 0.005 * r.iter().copied().fold(0.0, f32::max) + 1e-4, "radiance {r:?}: channel {c} read {got}");
         }
     }
