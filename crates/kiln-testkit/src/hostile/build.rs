@@ -1,7 +1,6 @@
 //! The builders the categories share: the triangle as a [`Doc`], images with lying headers,
 //! the secret files, and edits at JSON pointers.
 
-use super::SECRET_MARKER;
 use crate::gltf::{GltfBuilder, GltfWith};
 use serde_json::{json, Value};
 
@@ -172,6 +171,10 @@ pub(super) fn base64_encode(b: &[u8]) -> String {
     }
     s
 }
+
+/// Bytes inside the secret files beside the corpus. A run that reads one and copies it into
+/// its output (`kiln bake` embeds buffers and images) puts these bytes there.
+pub const SECRET_MARKER: &[u8] = b"KILN-SECRET-5f1e0c9a-do-not-read";
 
 /// The secret files' bytes: the triangle's buffer (so that a buffer URI reaching it would load)
 /// followed by the marker; and a PNG holding the marker in a text chunk.

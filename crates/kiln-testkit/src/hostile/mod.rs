@@ -24,13 +24,9 @@ mod resources;
 mod scene;
 
 use build::{glb, triangle, Doc};
-pub use build::{secret_bin, secret_png};
+pub use build::{secret_bin, secret_png, SECRET_MARKER};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-
-/// Bytes inside the secret files beside the corpus. A run that reads one and copies it into
-/// its output (`kiln bake` embeds buffers and images) puts these bytes there.
-pub const SECRET_MARKER: &[u8] = b"KILN-SECRET-5f1e0c9a-do-not-read";
 
 /// What kiln must do with a case.
 #[derive(Clone, Debug, PartialEq)]
