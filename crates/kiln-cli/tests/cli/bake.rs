@@ -13,7 +13,7 @@ use crate::common::{kiln, run_ok, scratch, GltfBuilder};
 use glam::{Mat3, Vec2, Vec3};
 use kiln_scene::pfm::{self, Pfm};
 use kiln_scene::{LayerKind, Scene};
-use kiln_testkit::asset;
+use kiln_testkit::{asset, validate_gltf, validator_counts};
 use serde_json::{json, Value};
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
@@ -512,42 +512,6 @@ fn cornell_box_ceiling_light_lights_the_room() {
 // ---------------------------------------------------------------------------------------------
 // 4. The Khronos validator on real bakes
 
-fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// Runs `tools/validate-gltf.mjs` on `files`. `None` (after saying why) when node or the npm
-/// package is missing outside CI; in CI that is a failure.
-fn validate(files: &[&Path]) -> Option<String> {
-    let root = repo_root();
-    let package = root.join("tools/node_modules/gltf-validator");
-    let node = Command::new("node").arg("--version").output().is_ok_and(|o| o.status.success());
-    if !node || !package.is_dir() {
-        let why = if node {
-            format!("{} is missing (npm install --no-save --prefix tools gltf-validator)", package.display())
-        } else {
-            "node is not installed".to_string()
-        };
-        if std::env::var_os("CI").is_some() {
-            panic!("cannot run the glTF validator in CI: {why}");
-        }
-        eprintln!("skipping the glTF validator: {why}");
-        return None;
-    }
-    let out = Command::new("node").arg(root.join("tools/validate-gltf.mjs")).args(files).output().expect("run node");
-    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    eprintln!("{text}");
-    assert!(out.status.success(), "the glTF validator failed:\n{text}");
-    Some(text)
-}
-
-/// numErrors from the summary line of `file`.
-fn errors(report: &str, file: &Path) -> u32 {
-    let line = report.lines().find(|l| l.starts_with(&format!("{}:", file.display()))).expect("a summary line");
-    let at = line.find("numErrors=").expect("numErrors") + "numErrors=".len();
-    line[at..].split_whitespace().next().unwrap().parse().unwrap()
-}
-
 #[test]
 fn real_bakes_pass_the_khronos_validator() {
     let dir = scratch("bake-validator");
@@ -591,10 +555,10 @@ fn real_bakes_pass_the_khronos_validator() {
     assert_eq!(scene.baked.as_ref().unwrap().layers.len(), 2, "the sun is mixed: a baked and a light layer");
     files.push(mixed);
     let refs: Vec<&Path> = files.iter().map(|p| p.as_path()).collect();
-    if let Some(report) = validate(&refs) {
-        assert_eq!(errors(&report, &input), 0, "the generated input itself is invalid:\n{report}");
+    if let Some(report) = validate_gltf(&refs) {
+        assert_eq!(validator_counts(&report, &input).0, 0, "the generated input itself is invalid:\n{report}");
         for f in &files[1..] {
-            assert_eq!(errors(&report, f), 0, "{} has validator errors:\n{report}", f.display());
+            assert_eq!(validator_counts(&report, f).0, 0, "{} has validator errors:\n{report}", f.display());
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -867,21 +831,7 @@ fn glb(gltf: &Path) -> Vec<u8> {
     let mut json: Value = serde_json::from_slice(&std::fs::read(gltf).unwrap()).unwrap();
     let bin = std::fs::read(gltf.with_extension("bin")).unwrap();
     json["buffers"] = json!([{"byteLength": bin.len()}]);
-    let mut text = serde_json::to_vec(&json).unwrap();
-    text.resize(text.len().div_ceil(4) * 4, b' ');
-    let mut padded = bin.clone();
-    padded.resize(bin.len().div_ceil(4) * 4, 0);
-    let mut out = Vec::new();
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&((12 + 8 + text.len() + 8 + padded.len()) as u32).to_le_bytes());
-    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&text);
-    out.extend_from_slice(&(padded.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&padded);
-    out
+    kiln_testkit::gltf::glb(&json, &bin)
 }
 
 #[test]
