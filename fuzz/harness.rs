@@ -186,7 +186,7 @@ pub fn bake(bytes: &[u8]) -> bool {
 /// and the frame plan for every view and light. Scenes past 20,000 triangles are skipped
 /// (bounded work per input).
 pub fn frame(bytes: &[u8]) -> bool {
-    use kiln_render::frame::plan::{plan, LightFacts, PlanInput};
+    use kiln_render::front::plan::{plan, LightFacts, PlanInput};
     use kiln_render::{Casters, DynamicLighting, FrameOutput, View};
     let Some(mut scene) = import(bytes) else { return false };
     if scene.triangle_count() > 20_000 {

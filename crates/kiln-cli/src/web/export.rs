@@ -8,7 +8,7 @@
 //!
 //! The decisions are kiln-render's, taken here once for every mode the page's keys choose
 //! (each dynamic-lighting mode with shadows on and off, and the albedo, normals, lightmap
-//! and shadow-mask views): the steps come from `kiln_render::frame::plan::plan`, each draw's light source from
+//! and shadow-mask views): the steps come from `kiln_render::front::plan::plan`, each draw's light source from
 //! `kiln_render::passes::surface::source_spec`, its program from `VariantChoice::variant`,
 //! the GL state of each step from `SurfaceMode::state` and `Counting::state`. The plan is
 //! made for the page's whole life, not one frame: no light scissors (kiln render's only skip
@@ -28,7 +28,7 @@ use kiln_render::limits::{palette_joints_for, BASE_LIGHTS_FRAGMENT_VECTORS, EXTR
 use kiln_render::passes::shadow_volume;
 use kiln_render::passes::surface::{emissive_map, SourceBits, VariantChoice};
 use kiln_render::passes::{fullscreen, ProgramRecipe};
-use kiln_render::{Casters, DynamicLighting, FrameSettings, ToneMap, View};
+use kiln_render::{Casters, DrawSet, DynamicLighting, FrameSettings, ToneMap, View};
 use kiln_scene::{AlphaMode, AnimatedPath, Camera, Filter, Interpolation, LayerKind, Projection, Scene, Wrap, MAX_INFLUENCES};
 use serde_json::{json, Value};
 use std::collections::HashMap;
@@ -553,8 +553,10 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                 }
                 Step::Surfaces { draws: set, shading, mode: surface_mode, .. } => {
                     let mut items = Vec::new();
-                    // Blended draws were refused above: every set draws from the opaque list.
-                    for (i, d) in draws.iter().enumerate().filter(|(_, d)| set.contains(d)) {
+                    // Blended draws were refused above: the blended set is empty, every other
+                    // set draws from the opaque list.
+                    let from_opaque = *set != DrawSet::Blended;
+                    for (i, d) in draws.iter().enumerate().filter(|(_, d)| from_opaque && set.contains(d)) {
                         let skinned = !d.joints.is_empty();
                         let Some(spec) = source_spec(Some(&facts), mode.lighting, shading, d.node, skinned) else { continue };
                         let p = &scene.meshes[d.mesh].primitives[d.primitive];
