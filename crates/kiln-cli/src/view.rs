@@ -12,6 +12,7 @@ use glutin::display::{GetGlDisplay, GlDisplay};
 use glutin::surface::{GlSurface, Surface, WindowSurface};
 use glutin_winit::{DisplayBuilder, GlWindow};
 use kiln_gl::{glow, Capabilities};
+use kiln_render::frame::exposure::{adapt, METER_INTERVAL_SECONDS};
 use kiln_render::{DynamicLighting, FrameSettings, GpuScene, Renderer, ToneMap, View};
 use kiln_scene::{Camera, Projection, Scene};
 use raw_window_handle::HasWindowHandle;
@@ -57,12 +58,6 @@ L cycles dynamic lighting (world, world-directional, vertex, pixel), V cycles th
 H toggles shadows, B toggles the bake, T cycles the tone curve (neutral, ACES, none), X locks the exposure, \
 Space pauses, . steps the paused animation, Esc quits";
 
-/// Eye adaptation: how fast the exposure follows the meter (time constant, seconds), the
-/// most it may move per second, and how often the meter is read.
-pub(crate) const ADAPTATION_SECONDS: f32 = 0.5;
-pub(crate) const MAX_EV_PER_SECOND: f32 = 3.0;
-pub(crate) const METER_INTERVAL_SECONDS: f32 = 0.25;
-
 /// The viewer's exposure: metered and adapted over time unless locked.
 struct Exposure {
     /// The EV in use (`None` before the first frame).
@@ -72,16 +67,6 @@ struct Exposure {
     locked: bool,
     tone_map: ToneMap,
     last_meter: Option<Instant>,
-}
-
-impl Exposure {
-    /// Moves `ev` towards `target` by `dt` seconds of adaptation: exponential, and never
-    /// faster than `MAX_EV_PER_SECOND`, so camera moves cannot make the picture flicker.
-    fn adapt(ev: f32, target: f32, dt: f32) -> f32 {
-        let step = (target - ev) * (1.0 - (-dt / ADAPTATION_SECONDS).exp());
-        let limit = MAX_EV_PER_SECOND * dt;
-        ev + step.clamp(-limit, limit)
-    }
 }
 
 const VIEWS: [View; 8] =
@@ -221,7 +206,7 @@ impl Viewer {
             let dt = started.duration_since(self.last_frame).as_secs_f32();
             let ev = match x.ev {
                 None => x.target,
-                Some(ev) if !x.locked => Exposure::adapt(ev, x.target, dt),
+                Some(ev) if !x.locked => adapt(ev, x.target, dt),
                 Some(ev) => ev,
             };
             x.ev = Some(ev);
@@ -417,26 +402,5 @@ pub fn run(a: ViewArgs) -> anyhow::Result<()> {
     match viewer.error {
         Some(e) => Err(e),
         None => Ok(()),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn adaptation_is_bounded_per_second_and_converges() {
-        // A 10-stop jump in the meter moves at most 3 EV in a second of 60 Hz frames.
-        let mut ev = 0.0;
-        for _ in 0..60 {
-            ev = Exposure::adapt(ev, 10.0, 1.0 / 60.0);
-        }
-        assert!(ev > 2.5 && ev <= 3.0 + 1e-4, "{ev}");
-        // A small change settles within a few time constants.
-        let mut ev = 0.0;
-        for _ in 0..180 {
-            ev = Exposure::adapt(ev, 0.5, 1.0 / 60.0);
-        }
-        assert!((ev - 0.5).abs() < 0.01, "{ev}");
     }
 }

@@ -1,14 +1,5 @@
-//! `kiln web`: a folder with a WebGL1 page that draws the baked world as `kiln render` does,
-//! from kiln-render's own GLSL ES 1.00 sources (GLES2 is WebGL1).
-//!
-//! The folder holds `index.html`, with `page/kiln.js` inlined as its ES module (the small
-//! WebGL1 renderer: it composes the programs from the recipes with `kiln_gl::compose_source`'s
-//! rule, poses and skins the scene each frame and walks kiln render's frame plans: surface
-//! passes, shadow volumes, the resolve), and `data.js` (the scene, shader chunks, the plan of
-//! every mode the page's keys choose and the first frame, assigned to `window.KILN` by a
-//! classic script). It opens from `file://`: no server, no network, no build step.
-
-mod export;
+//! `kiln web`: the flags, the scene and first frame they choose (as for `kiln render`), and
+//! the folder written. The page itself is the kiln-web library's.
 
 use crate::args;
 use crate::render::{self, RenderArgs};
@@ -18,9 +9,6 @@ use glam::Vec3;
 use kiln_anim::PosedScene;
 use kiln_render::{FrameSettings, Renderer};
 use std::path::{Path, PathBuf};
-
-const INDEX_HTML: &str = include_str!("page/index.html");
-const KILN_JS: &str = include_str!("page/kiln.js");
 
 #[derive(Args)]
 #[command(after_help = "\
@@ -96,7 +84,7 @@ pub fn run(a: WebArgs) -> anyhow::Result<()> {
     let camera = render::choose_camera(&r, &posed.scene)?;
     let frame = render::frame_settings(&r, &posed.scene, camera);
     // With --eye the camera looks at --target or, as kiln render's does, the bounds' centre.
-    let looked_at = a.cam.eye.map(|_| a.cam.target.unwrap_or_else(|| export::scene_centre(&posed.scene)));
+    let looked_at = a.cam.eye.map(|_| a.cam.target.unwrap_or_else(|| kiln_web::scene_centre(&posed.scene)));
     write_site(&Site {
         posed: &posed,
         looping: a.clock.looping,
@@ -112,33 +100,26 @@ pub fn run(a: WebArgs) -> anyhow::Result<()> {
 pub fn write_site(site: &Site) -> anyhow::Result<()> {
     let scene = &site.posed.scene;
     let mut frame = site.frame.clone();
-    let target = export::orbit_target(&frame.camera, site.looked_at, scene);
+    let target = kiln_web::orbit_target(&frame.camera, site.looked_at, scene);
     if site.meter {
         frame.exposure_ev = metered_exposure(scene, &frame)?;
     }
     let first =
-        export::FirstFrame { frame: &frame, target, playing: &site.posed.playing, looping: site.looping, auto_exposure: site.meter };
-    let data = export::page_data(scene, &first)?;
+        kiln_web::FirstFrame { frame: &frame, target, playing: &site.posed.playing, looping: site.looping, auto_exposure: site.meter };
+    let data = kiln_web::page_data(scene, &first)?;
     let output = site.output;
     std::fs::create_dir_all(output).with_context(|| format!("{}: cannot make the folder", output.display()))?;
-    let data_js = format!("// kiln web: the scene, shader chunks and first frame of {}\nwindow.KILN = {};\n", file_name(site.source), data);
+    let data_js = kiln_web::data_js(&file_name(site.source), &data);
     crate::output::write_atomically(&output.join("data.js"), data_js.as_bytes())?;
-    let index = index_html();
+    let index = kiln_web::index_html();
     crate::output::write_atomically(&output.join("index.html"), index.as_bytes())?;
     eprintln!(
         "kiln: web: wrote {} (the renderer, an inline ES module of {} bytes) and data.js ({} KiB); open it in a browser or publish the folder",
         output.join("index.html").display(),
-        KILN_JS.len(),
+        kiln_web::renderer_module().len(),
         data_js.len() / 1024
     );
     Ok(())
-}
-
-/// index.html with kiln.js inlined as its module script.
-fn index_html() -> String {
-    // Nothing in the module may end its script element early.
-    assert!(!KILN_JS.to_ascii_lowercase().contains("</script"), "kiln.js must not contain a closing script tag");
-    INDEX_HTML.replacen("/*KILN_JS*/", KILN_JS.trim_end(), 1)
 }
 
 /// `--exposure auto`: the EV kiln render picks for the same frame, metered on a headless GL

@@ -48,6 +48,23 @@ pub struct LinearImage {
     pub pixels: Vec<[f32; 4]>,
 }
 
+/// Eye adaptation (kiln view, kiln web's page): the time constant with which the exposure
+/// follows the meter, in seconds.
+pub const ADAPTATION_SECONDS: f32 = 0.5;
+/// The most the adapting exposure may move per second, in EV.
+pub const MAX_EV_PER_SECOND: f32 = 3.0;
+/// How often an adapting viewer reads the meter, in seconds.
+pub const METER_INTERVAL_SECONDS: f32 = 0.25;
+
+/// Moves `ev` towards `target` by `dt` seconds of adaptation: exponential with
+/// [`ADAPTATION_SECONDS`], and never faster than [`MAX_EV_PER_SECOND`], so camera moves cannot
+/// make the picture flicker. kiln web's page evaluates the same rule from these constants.
+pub fn adapt(ev: f32, target: f32, dt: f32) -> f32 {
+    let step = (target - ev) * (1.0 - (-dt / ADAPTATION_SECONDS).exp());
+    let limit = MAX_EV_PER_SECOND * dt;
+    ev + step.clamp(-limit, limit)
+}
+
 /// One meter pixel's log2 luminance.
 pub(super) fn decode_meter(hi: u8, lo: u8) -> f32 {
     let t = (hi as f32 * 256.0 + lo as f32) / 65535.0;
@@ -99,4 +116,25 @@ pub fn light_level(scene: &Scene) -> f32 {
 /// Luminance of linear Rec. 709 / sRGB primaries.
 pub fn luminance(c: Vec3) -> f32 {
     c.dot(Vec3::new(0.2126, 0.7152, 0.0722))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn adaptation_is_bounded_per_second_and_converges() {
+        // A 10-stop jump in the meter moves at most 3 EV in a second of 60 Hz frames.
+        let mut ev = 0.0;
+        for _ in 0..60 {
+            ev = adapt(ev, 10.0, 1.0 / 60.0);
+        }
+        assert!(ev > 2.5 && ev <= 3.0 + 1e-4, "{ev}");
+        // A small change settles within a few time constants.
+        let mut ev = 0.0;
+        for _ in 0..180 {
+            ev = adapt(ev, 0.5, 1.0 / 60.0);
+        }
+        assert!((ev - 0.5).abs() < 0.01, "{ev}");
+    }
 }

@@ -307,7 +307,41 @@ fn f32_bytes(v: &[f32]) -> &[u8] {
     unsafe { std::slice::from_raw_parts(v.as_ptr().cast(), std::mem::size_of_val(v)) }
 }
 
-fn sampler_state(s: &kiln_scene::Sampler) -> SamplerState {
+/// A scene texture as a GPU with these limits takes it: its pixels (resampled to powers of two
+/// where the GLES2 NPOT rules need it), its sampler and whether it mipmaps. What
+/// [`GpuScene::upload`] uploads, and what other renderers of kiln's frame (`kiln web`'s page,
+/// at WebGL1's minimums) upload for the same limits.
+pub struct PlannedTexture<'s> {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// RGBA8, row 0 first.
+    pub rgba8: std::borrow::Cow<'s, [u8]>,
+    /// How it is sampled.
+    pub sampler: SamplerState,
+    /// Whether mipmaps are generated.
+    pub mipmaps: bool,
+}
+
+/// Scene texture `index` planned for a GPU with `caps` (see [`PlannedTexture`]).
+pub fn planned_texture<'s>(scene: &'s Scene, index: usize, caps: &Capabilities) -> Result<PlannedTexture<'s>, String> {
+    let t = &scene.textures[index];
+    let img = &scene.images[t.image];
+    let plan = upload_plan(img.width, img.height, sampler_state(&t.sampler), caps);
+    let (width, height, rgba8) = match plan.resize_to {
+        None => (img.width, img.height, std::borrow::Cow::Borrowed(img.rgba8.as_slice())),
+        Some((w, h)) => {
+            let src = image::RgbaImage::from_raw(img.width, img.height, img.rgba8.clone())
+                .ok_or_else(|| format!("{}: pixel data does not match its size", img.name))?;
+            (w, h, std::borrow::Cow::Owned(image::imageops::resize(&src, w, h, image::imageops::FilterType::Triangle).into_raw()))
+        }
+    };
+    Ok(PlannedTexture { width, height, rgba8, sampler: plan.sampler, mipmaps: plan.mipmaps })
+}
+
+/// A glTF sampler as kiln-gl states it.
+pub fn sampler_state(s: &kiln_scene::Sampler) -> SamplerState {
     let wrap = |w| match w {
         Wrap::Repeat => WrapMode::Repeat,
         Wrap::MirroredRepeat => WrapMode::MirroredRepeat,
@@ -340,22 +374,10 @@ pub fn skin_shader_influences(max_used: usize) -> u8 {
 impl GpuScene {
     /// `palette_joints` bounds the joints one batch may name (see `limits::palette_joints_for`).
     pub fn upload(gl: &Gl, caps: &Capabilities, scene: &Scene, palette_joints: u16) -> Result<Self, String> {
-        let textures = scene
-            .textures
-            .iter()
-            .map(|t| {
-                let img = &scene.images[t.image];
-                let plan = upload_plan(img.width, img.height, sampler_state(&t.sampler), caps);
-                match plan.resize_to {
-                    None => Texture2D::new_rgba8(gl, img.width, img.height, Some(&img.rgba8), plan.sampler, plan.mipmaps)
-                        .map_err(|e| e.to_string()),
-                    Some((w, h)) => {
-                        let src = image::RgbaImage::from_raw(img.width, img.height, img.rgba8.clone())
-                            .ok_or_else(|| format!("{}: pixel data does not match its size", img.name))?;
-                        let resized = image::imageops::resize(&src, w, h, image::imageops::FilterType::Triangle);
-                        Texture2D::new_rgba8(gl, w, h, Some(resized.as_raw()), plan.sampler, plan.mipmaps).map_err(|e| e.to_string())
-                    }
-                }
+        let textures = (0..scene.textures.len())
+            .map(|i| {
+                let t = planned_texture(scene, i, caps)?;
+                Texture2D::new_rgba8(gl, t.width, t.height, Some(&t.rgba8), t.sampler, t.mipmaps).map_err(|e| e.to_string())
             })
             .collect::<Result<Vec<_>, _>>()?;
         let white = Texture2D::new_rgba8(gl, 1, 1, Some(&[255; 4]), SamplerState::CLAMPED_LINEAR, false).map_err(|e| e.to_string())?;

@@ -17,19 +17,21 @@
 //! without stencil draws). What moves (nodes, joints, silhouettes, bounds) the page
 //! computes each frame. Anything the frame would draw that the page does not is refused here.
 
-use anyhow::{bail, Context};
-use base64::Engine;
+use crate::encode::{f32s, state_json, Programs};
+use crate::geometry::{animations_json, caster_json, nodes_json, primitive_json};
+use crate::textures::{Textures, MIN_VERTEX_VECTORS};
+use anyhow::bail;
 use glam::Vec3;
-use kiln_gl::{upload_plan, Capabilities, MinFilter, RenderState, SamplerState, WrapMode};
+use kiln_gl::RenderState;
 use kiln_render::front::plan::{self, PlanInput, Step};
 use kiln_render::front::shadows::Counting;
-use kiln_render::front::{source_spec, BakedFacts, FogMode, FrameCtx, Placement, PrebakedTexture};
+use kiln_render::front::{source_spec, BakedFacts, FogMode, FrameCtx, Placement};
 use kiln_render::limits::{palette_joints_for, BASE_LIGHTS_FRAGMENT_VECTORS, EXTRUSION_MARGIN};
+use kiln_render::passes::fullscreen;
 use kiln_render::passes::shadow_volume;
 use kiln_render::passes::surface::{emissive_map, SourceBits, VariantChoice};
-use kiln_render::passes::{fullscreen, ProgramRecipe};
 use kiln_render::{Casters, DrawSet, DynamicLighting, FrameSettings, ToneMap, View};
-use kiln_scene::{AlphaMode, AnimatedPath, Camera, Filter, Interpolation, LayerKind, Projection, Scene, Wrap, MAX_INFLUENCES};
+use kiln_scene::{AlphaMode, Camera, Projection, Scene};
 use serde_json::{json, Value};
 use std::collections::HashMap;
 
@@ -47,132 +49,6 @@ pub struct FirstFrame<'a> {
     /// `--exposure auto`: the page adapts the exposure from the first frame's EV on (else the
     /// EV stays as given until X unlocks it, as in kiln view).
     pub auto_exposure: bool,
-}
-
-/// The GLES2 minimum of vertex uniform vectors, which WebGL1 guarantees too: the batches are
-/// cut for its palette, as kiln-render cuts them on such a GPU.
-const MIN_VERTEX_VECTORS: u32 = 128;
-/// WebGL1 guarantees no 32-bit indices: batches of at most 65,536 vertices.
-const MAX_BATCH_VERTICES: usize = 1 << 16;
-
-/// WebGL1 at its guaranteed minimum: no NPOT extension, so textures that repeat or mipmap are
-/// resampled to powers of two here, as kiln-gl's upload plan does for such GPUs.
-fn webgl1_minimums() -> Capabilities {
-    Capabilities {
-        version: "WebGL 1.0".into(),
-        renderer: String::new(),
-        vendor: String::new(),
-        shading_language: "WebGL GLSL ES 1.0".into(),
-        extensions: Default::default(),
-        max_vertex_uniform_vectors: MIN_VERTEX_VECTORS,
-        max_fragment_uniform_vectors: 16,
-        max_vertex_attribs: 8,
-        max_texture_image_units: 8,
-        max_varying_vectors: 8,
-        // The page checks the real limit; this only keeps upload_plan from shrinking.
-        max_texture_size: 1 << 14,
-        max_renderbuffer_size: 1 << 14,
-        max_viewport_dims: [1 << 14; 2],
-        forced_minimums: true,
-    }
-}
-
-fn b64(bytes: &[u8]) -> String {
-    base64::engine::general_purpose::STANDARD.encode(bytes)
-}
-
-fn f32s(v: impl IntoIterator<Item = f32>) -> String {
-    b64(&v.into_iter().flat_map(f32::to_le_bytes).collect::<Vec<u8>>())
-}
-
-fn u32s(v: impl IntoIterator<Item = u32>) -> String {
-    b64(&v.into_iter().flat_map(u32::to_le_bytes).collect::<Vec<u8>>())
-}
-
-fn png(width: u32, height: u32, rgba8: &[u8]) -> anyhow::Result<String> {
-    let mut bytes = Vec::new();
-    let encoder = image::codecs::png::PngEncoder::new(&mut bytes);
-    image::ImageEncoder::write_image(encoder, rgba8, width, height, image::ExtendedColorType::Rgba8)?;
-    Ok(b64(&bytes))
-}
-
-/// The GL enums of a sampler, as the page passes them to `texParameteri`.
-fn sampler_json(s: SamplerState, mipmaps: bool) -> Value {
-    let wrap = |w| match w {
-        WrapMode::Repeat => 0x2901,
-        WrapMode::MirroredRepeat => 0x8370,
-        WrapMode::ClampToEdge => 0x812F,
-    };
-    let min = match s.min {
-        MinFilter::Nearest => 0x2600,
-        MinFilter::Linear => 0x2601,
-        MinFilter::Mipmap { linear: false, between_levels_linear: false } => 0x2700,
-        MinFilter::Mipmap { linear: true, between_levels_linear: false } => 0x2701,
-        MinFilter::Mipmap { linear: false, between_levels_linear: true } => 0x2702,
-        MinFilter::Mipmap { linear: true, between_levels_linear: true } => 0x2703,
-    };
-    json!({"min": min, "mag": if s.mag_linear { 0x2601 } else { 0x2600 }, "wrapS": wrap(s.wrap_s), "wrapT": wrap(s.wrap_t), "mipmaps": mipmaps})
-}
-
-/// The glTF sampler as kiln-gl states it (the same mapping as kiln-render's GPU scene).
-fn sampler_state(s: &kiln_scene::Sampler) -> SamplerState {
-    let wrap = |w| match w {
-        Wrap::Repeat => WrapMode::Repeat,
-        Wrap::MirroredRepeat => WrapMode::MirroredRepeat,
-        Wrap::ClampToEdge => WrapMode::ClampToEdge,
-    };
-    let min = match s.mipmap {
-        None if s.min == Filter::Linear => MinFilter::Linear,
-        None => MinFilter::Nearest,
-        Some(between) => MinFilter::Mipmap { linear: s.min == Filter::Linear, between_levels_linear: between == Filter::Linear },
-    };
-    SamplerState { mag_linear: s.mag == Filter::Linear, min, wrap_s: wrap(s.wrap_s), wrap_t: wrap(s.wrap_t) }
-}
-
-/// A scene texture, resampled as a WebGL1 GPU without NPOT support needs.
-fn texture_json(scene: &Scene, index: usize) -> anyhow::Result<Value> {
-    let t = &scene.textures[index];
-    let img = &scene.images[t.image];
-    let plan = upload_plan(img.width, img.height, sampler_state(&t.sampler), &webgl1_minimums());
-    let (w, h, pixels) = match plan.resize_to {
-        None => (img.width, img.height, img.rgba8.clone()),
-        Some((w, h)) => {
-            let src = image::RgbaImage::from_raw(img.width, img.height, img.rgba8.clone())
-                .with_context(|| format!("{}: pixel data does not match its size", img.name))?;
-            (w, h, image::imageops::resize(&src, w, h, image::imageops::FilterType::Triangle).into_raw())
-        }
-    };
-    Ok(json!({"png": png(w, h, &pixels)?, "width": w, "height": h, "sampler": sampler_json(plan.sampler, plan.mipmaps)}))
-}
-
-/// A prebaked texture of the file, re-encoded as kiln-render uploads every layer and world
-/// map: in the cubed RGBM form, at one range.
-fn prebaked_json(scene: &Scene, t: PrebakedTexture, range: f32) -> anyhow::Result<Value> {
-    let b = scene.baked.as_ref().expect("checked");
-    let (image, own) = match t {
-        PrebakedTexture::Baked(page) => {
-            let l = b.layers.iter().find(|l| l.kind == LayerKind::Baked).context("the baked file has no baked layer")?;
-            (l.pages[page], l.range)
-        }
-        PrebakedTexture::Layer { light, page } => {
-            let l = b.layers.iter().find(|l| l.kind == LayerKind::Light { light }).context("a light's layer is missing")?;
-            (l.pages[page], l.range)
-        }
-        PrebakedTexture::WorldMap => {
-            let m = b.world_maps.iter().find(|m| m.light.is_none()).context("the world map is missing")?;
-            (m.image, m.range)
-        }
-        PrebakedTexture::LightWorldMap(light) => {
-            let m = b.world_maps.iter().find(|m| m.light == Some(light)).context("a light's world map is missing")?;
-            (m.image, m.range)
-        }
-        PrebakedTexture::Total(_) => unreachable!("Textures::prebaked encodes the summed pages"),
-    };
-    let img = &scene.images[image];
-    // In the cubed form at the page's one range, as kiln-render uploads it.
-    let bytes = kiln_scene::rgbm::recode_cubed(&img.rgba8, own, range);
-    let clamped = json!({"min": 0x2601, "mag": 0x2601, "wrapS": 0x812F, "wrapT": 0x812F, "mipmaps": false});
-    Ok(json!({"png": png(img.width, img.height, &bytes)?, "width": img.width, "height": img.height, "sampler": clamped}))
 }
 
 /// Refuses what the page does not draw as `kiln render` would.
@@ -245,207 +121,6 @@ fn offered_views(lights: usize) -> Vec<View> {
     views
 }
 
-/// A render state as the page applies it: GL enums, `null` for what is off.
-fn state_json(s: &RenderState) -> Value {
-    let ops = |o: kiln_gl::StencilOps| json!([o.stencil_fail.gl(), o.depth_fail.gl(), o.pass.gl()]);
-    json!({
-        "depthFunc": s.depth.test.map(|c| c.gl()),
-        "depthWrite": s.depth.write,
-        "stencil": s.stencil.map(|st| json!({"func": st.compare.gl(), "ref": st.reference, "front": ops(st.front), "back": ops(st.back)})),
-        "blend": s.blend.map(|b| json!({
-            "equation": if b.reverse_subtract { 0x800B } else { 0x8006 },
-            "factors": [b.color.0.gl(), b.color.1.gl(), b.alpha.0.gl(), b.alpha.1.gl()],
-        })),
-        "colorWrite": s.color_write,
-        "cull": s.cull == kiln_gl::Cull::Back,
-        "polygonOffset": s.polygon_offset.map(|(f, u)| [f, u]),
-    })
-}
-
-fn recipe_json(r: &ProgramRecipe) -> Value {
-    let names = |chunks: &[kiln_render::shaders::Chunk]| chunks.iter().map(|c| c.name).collect::<Vec<_>>();
-    json!({"name": r.name, "defines": r.defines, "vertex": names(&r.vertex), "fragment": names(&r.fragment), "attributes": r.attributes})
-}
-
-/// Programs and the chunks they use, each stored once.
-#[derive(Default)]
-struct Programs {
-    names: HashMap<String, usize>,
-    recipes: Vec<Value>,
-    chunks: serde_json::Map<String, Value>,
-}
-
-impl Programs {
-    fn add(&mut self, r: &ProgramRecipe) -> usize {
-        if let Some(&i) = self.names.get(&r.name) {
-            return i;
-        }
-        for c in r.vertex.iter().chain(&r.fragment) {
-            self.chunks.insert(c.name.into(), c.source.into());
-        }
-        self.recipes.push(recipe_json(r));
-        self.names.insert(r.name.clone(), self.recipes.len() - 1);
-        self.recipes.len() - 1
-    }
-}
-
-/// Texture slots: scene textures and prebaked ones, each encoded once.
-struct Textures<'s> {
-    scene: &'s Scene,
-    range: f32,
-    /// The lightmap view's summed pages and their range, made when first asked for.
-    totals: Option<(Vec<Vec<Vec3>>, f32)>,
-    list: Vec<Value>,
-    scene_slot: HashMap<usize, usize>,
-    prebaked_slot: HashMap<PrebakedTexture, usize>,
-}
-
-impl Textures<'_> {
-    fn totals(&mut self) -> anyhow::Result<&(Vec<Vec<Vec3>>, f32)> {
-        if self.totals.is_none() {
-            let b = self.scene.baked.as_ref().expect("checked");
-            self.totals = Some(kiln_render::lightmap_totals(self.scene, b).map_err(anyhow::Error::msg)?);
-        }
-        Ok(self.totals.as_ref().expect("just made"))
-    }
-
-    /// The RGBM range the shaders decode texture `t` with.
-    fn range_of(&mut self, t: PrebakedTexture) -> anyhow::Result<f32> {
-        Ok(if let PrebakedTexture::Total(_) = t { self.totals()?.1 } else { self.range })
-    }
-
-    fn scene_texture(&mut self, i: usize) -> anyhow::Result<usize> {
-        if let Some(&s) = self.scene_slot.get(&i) {
-            return Ok(s);
-        }
-        self.list.push(texture_json(self.scene, i)?);
-        self.scene_slot.insert(i, self.list.len() - 1);
-        Ok(self.list.len() - 1)
-    }
-
-    fn prebaked(&mut self, t: PrebakedTexture) -> anyhow::Result<usize> {
-        if let Some(&s) = self.prebaked_slot.get(&t) {
-            return Ok(s);
-        }
-        let texture = match t {
-            // The lightmap view's page: every layer summed, as kiln-render uploads it.
-            PrebakedTexture::Total(page) => {
-                let scene = self.scene;
-                let b = scene.baked.as_ref().expect("checked");
-                let (sums, range) = self.totals()?;
-                let (w, h) = b.page_sizes[page];
-                let bytes: Vec<u8> = sums[page].iter().flat_map(|v| kiln_scene::rgbm::encode_cubed(v.to_array(), *range)).collect();
-                let clamped = json!({"min": 0x2601, "mag": 0x2601, "wrapS": 0x812F, "wrapT": 0x812F, "mipmaps": false});
-                json!({"png": png(w, h, &bytes)?, "width": w, "height": h, "sampler": clamped})
-            }
-            _ => prebaked_json(self.scene, t, self.range)?,
-        };
-        self.list.push(texture);
-        self.prebaked_slot.insert(t, self.list.len() - 1);
-        Ok(self.list.len() - 1)
-    }
-}
-
-/// A primitive's batches as kiln-render cuts them for the GLES2 minimums (u16 indices, the
-/// palette of 128 vertex uniform vectors), with each batch's palette.
-fn primitive_json(p: &kiln_scene::Primitive, palette_joints: u16) -> Value {
-    let batches: Vec<Value> = kiln_render::primitive_batches(p, MAX_BATCH_VERTICES, palette_joints)
-        .iter()
-        .map(|b| {
-            let attributes: Vec<Value> = b.streams.iter().map(|(loc, data, n)| json!([loc, n, f32s(data.iter().copied())])).collect();
-            let indices: Vec<u8> = b.indices.iter().flat_map(|&i| (i as u16).to_le_bytes()).collect();
-            json!({"attributes": attributes, "indices": b64(&indices), "count": b.indices.len(), "palette": b.palette})
-        })
-        .collect();
-    // Joints some vertex uses: a skinned draw's bounds are its bind box through each of them.
-    let used: Vec<u16> = match &p.influences {
-        Some(inf) => {
-            let mut used: Vec<u16> = (0..p.positions.len()).flat_map(|v| inf.vertex(v).map(|(j, _)| j)).collect();
-            used.sort_unstable();
-            used.dedup();
-            used
-        }
-        None => Vec::new(),
-    };
-    json!({"batches": batches, "bounds": [p.bounds.min.to_array(), p.bounds.max.to_array()], "usedJoints": used})
-}
-
-/// A shadow caster: kiln-shadow's welded mesh and adjacency (the page picks the silhouette
-/// per light with the same walk as `CasterMesh::volume_indices`) and, when skinned, the
-/// influences of the original vertices (the page skins positions on the CPU each frame, as
-/// kiln-render does for its casters). Dynamic casters cast from the same shadow proxy as
-/// in kiln render (`proxy`).
-fn caster_json(p: &kiln_scene::Primitive, skinned: bool, proxy: bool) -> Value {
-    let m = if proxy {
-        kiln_shadow::CasterMesh::proxy(&p.positions, &p.indices, kiln_render::SHADOW_PROXY_ERROR)
-    } else {
-        kiln_shadow::CasterMesh::new(&p.positions, &p.indices)
-    };
-    let influences = p.influences.as_ref().filter(|_| skinned).map(|inf| {
-        json!({
-            "joints": u32s(inf.joints.iter().map(|&j| j as u32)),
-            "weights": f32s(inf.weights.iter().copied()),
-            "perVertex": MAX_INFLUENCES,
-        })
-    });
-    json!({
-        "positions": f32s(m.positions.iter().flat_map(|p| p.to_array())),
-        "remap": u32s(m.remap.iter().copied()),
-        "triangles": u32s(m.triangles.iter().flatten().copied()),
-        "closed": m.closed,
-        "edges": u32s(m.closed_edges().into_iter().flatten()),
-        "openEdges": u32s(m.open_edges().iter().flat_map(|&(a, b, s, e)| [a, b, s, e])),
-        "openUses": u32s(m.open_uses().iter().flat_map(|&(t, d)| [t, (d > 0) as u32])),
-        "influences": influences,
-    })
-}
-
-/// The scene's nodes: parent, local matrix and TRS (animated nodes rebuild the matrix from it).
-fn nodes_json(scene: &Scene) -> Value {
-    let nodes: Vec<Value> = scene
-        .nodes
-        .iter()
-        .map(|n| {
-            let t = &n.trs;
-            json!({
-                "parent": n.parent,
-                "local": n.local.to_cols_array(),
-                "trs": [t.translation.to_array(), t.rotation.to_array(), t.scale.to_array()],
-            })
-        })
-        .collect();
-    Value::Array(nodes)
-}
-
-/// The clips that play, each from its first frame's time.
-fn animations_json(scene: &Scene, playing: &[(usize, f32)]) -> Value {
-    let clips: Vec<Value> = playing
-        .iter()
-        .map(|&(anim, time)| {
-            let a = &scene.animations[anim];
-            let channels: Vec<Value> = a
-                .channels
-                .iter()
-                .map(|c| {
-                    json!({
-                        "node": c.node,
-                        "path": match c.path { AnimatedPath::Translation => "t", AnimatedPath::Rotation => "r", AnimatedPath::Scale => "s" },
-                        "interpolation": match c.interpolation {
-                            Interpolation::Step => "STEP",
-                            Interpolation::Linear => "LINEAR",
-                            Interpolation::CubicSpline => "CUBICSPLINE",
-                        },
-                        "times": f32s(c.times.iter().copied()),
-                        "values": f32s(c.values.iter().copied()),
-                    })
-                })
-                .collect();
-            json!({"name": a.name, "start": a.start, "end": a.end, "time": time, "channels": channels})
-        })
-        .collect();
-    Value::Array(clips)
-}
-
 /// The page's data object for `scene` and its first frame.
 pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
     let frame = first.frame;
@@ -490,14 +165,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
     let resolves_sky = frame.sky.is_some().then(|| pictures(true));
     let meter = programs.add(&fullscreen::resolve_recipe(fullscreen::Resolve::Linear));
     let volume_program = programs.add(&shadow_volume::recipes()[0]);
-    let mut textures = Textures {
-        scene,
-        range: kiln_render::lightmap_range(baked),
-        totals: None,
-        list: Vec::new(),
-        scene_slot: HashMap::new(),
-        prebaked_slot: HashMap::new(),
-    };
+    let mut textures = Textures::new(scene);
     let mut warnings = Vec::new();
 
     // Per draw: what stays the same all the page's life (material, geometry, caster).
@@ -713,9 +381,9 @@ fn exposure_json(auto: bool) -> Value {
     use kiln_render::frame::exposure as x;
     json!({
         "adapt": auto,
-        "adaptationSeconds": crate::view::ADAPTATION_SECONDS,
-        "maxEvPerSecond": crate::view::MAX_EV_PER_SECOND,
-        "meterIntervalSeconds": crate::view::METER_INTERVAL_SECONDS,
+        "adaptationSeconds": x::ADAPTATION_SECONDS,
+        "maxEvPerSecond": x::MAX_EV_PER_SECOND,
+        "meterIntervalSeconds": x::METER_INTERVAL_SECONDS,
         "meter": {
             "width": x::METER_WIDTH,
             "range": [x::METER_RANGE.0, x::METER_RANGE.1],
