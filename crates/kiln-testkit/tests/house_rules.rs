@@ -369,44 +369,43 @@ fn the_circle_finder_sees_a_circle_through_a_re_export() {
     assert_eq!(found[0].len(), 2);
 }
 
-#[test]
-fn no_source_file_outgrew_itself() {
-    let mut long = Vec::new();
-    for (_, src) in crates() {
-        let mut stack = vec![src];
-        while let Some(dir) = stack.pop() {
-            for e in std::fs::read_dir(&dir).unwrap().flatten() {
-                let p = e.path();
-                if p.is_dir() {
-                    stack.push(p);
-                } else if p.extension().is_some_and(|x| x == "rs") && p.file_name().is_some_and(|n| n != "tests.rs") {
-                    let code = product_part(&std::fs::read_to_string(&p).unwrap()).lines().filter(|l| !l.trim().is_empty()).count();
-                    if code > MAX_CODE_LINES {
-                        long.push(format!("{}: {code} lines of code", p.display()));
-                    }
-                }
+/// Every product and test source file of the workspace's crates (their `src/` trees).
+fn rust_files() -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack: Vec<PathBuf> = crates().into_iter().map(|(_, src)| src).collect();
+    while let Some(dir) = stack.pop() {
+        for e in std::fs::read_dir(&dir).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
             }
         }
     }
+    out.sort();
+    out
+}
+
+#[test]
+fn no_source_file_outgrew_itself() {
+    let long: Vec<String> = rust_files()
+        .into_iter()
+        .filter(|p| p.file_name().is_some_and(|n| n != "tests.rs"))
+        .filter_map(|p| {
+            let code = product_part(&std::fs::read_to_string(&p).unwrap()).lines().filter(|l| !l.trim().is_empty()).count();
+            (code > MAX_CODE_LINES).then(|| format!("{}: {code} lines of code", p.display()))
+        })
+        .collect();
     assert!(long.is_empty(), "over {MAX_CODE_LINES} lines of code:\n{}", long.join("\n"));
 }
 
 #[test]
 fn no_function_is_allowed_too_many_arguments() {
-    let mut allowed = Vec::new();
-    for (_, src) in crates() {
-        let mut stack = vec![src];
-        while let Some(dir) = stack.pop() {
-            for e in std::fs::read_dir(&dir).unwrap().flatten() {
-                let p = e.path();
-                if p.is_dir() {
-                    stack.push(p);
-                } else if p.extension().is_some_and(|x| x == "rs") && std::fs::read_to_string(&p).unwrap().contains("too_many_arguments)]")
-                {
-                    allowed.push(p.display().to_string());
-                }
-            }
-        }
-    }
+    let allowed: Vec<String> = rust_files()
+        .into_iter()
+        .filter(|p| std::fs::read_to_string(p).unwrap().contains("too_many_arguments)]"))
+        .map(|p| p.display().to_string())
+        .collect();
     assert!(allowed.is_empty(), "too_many_arguments allowed in: {allowed:?}");
 }
