@@ -9,7 +9,7 @@ use std::path::PathBuf;
 pub struct FileAccess {
     /// Also let the glTF file's buffer and image URIs name files inside DIR (repeatable).
     /// Without it kiln reads only files inside the glTF file's own folder
-    #[arg(long = "allow-path", value_name = "DIR", value_parser = folder)]
+    #[arg(long = "allow-path", value_name = "DIR", value_parser = folder, help_heading = "Input")]
     pub allow_path: Vec<PathBuf>,
 }
 
@@ -18,6 +18,14 @@ impl FileAccess {
     pub fn import_options(&self) -> kiln_scene::ImportOptions {
         kiln_scene::ImportOptions { allowed_dirs: self.allow_path.clone(), ..Default::default() }
     }
+}
+
+/// The help heading of the flags kept for comparison and profiling, not for pictures.
+pub const DIAGNOSTICS: &str = "Diagnostics (comparison and profiling)";
+
+/// A value as the command line spells it (`shadow-mask`, `world-directional`).
+pub fn value_name(v: impl clap::ValueEnum) -> String {
+    v.to_possible_value().map_or_else(String::new, |p| p.get_name().to_string())
 }
 
 /// An existing folder.
@@ -74,32 +82,34 @@ pub enum Exposure {
 /// The camera, frame size and background: the flags `kiln render` and `kiln web` share.
 #[derive(clap::Args, Clone, Debug)]
 pub struct CameraArgs {
-    /// Image size in pixels (kiln web: the frame kiln render would draw, and the size its
-    /// exposure is metered at; the page itself fills the browser window)
-    #[arg(long, default_value = "640x480", value_parser = size)]
+    /// Image size in pixels, width x height
+    #[arg(long, value_name = "WxH", default_value = "640x480", value_parser = size, help_heading = "Camera")]
     pub size: (u32, u32),
-    /// Camera position X,Y,Z (world units). Without it the camera frames the scene's bounds
-    #[arg(long, value_parser = vec3, allow_hyphen_values = true)]
+    /// Camera position in world units. Without it (and without --camera) the file's first
+    /// camera is used; a file with none is framed whole, from in front, right and above
+    #[arg(long, value_name = "X,Y,Z", value_parser = vec3, allow_hyphen_values = true, help_heading = "Camera")]
     pub eye: Option<Vec3>,
-    /// Point the camera looks at, X,Y,Z (default: the centre of the scene's bounds); kiln
-    /// web's orbit controls turn about it
-    #[arg(long, value_parser = vec3, allow_hyphen_values = true)]
+    /// Point the camera looks at, with --eye (default: the centre of the scene's bounds)
+    #[arg(long, value_name = "X,Y,Z", value_parser = vec3, allow_hyphen_values = true, help_heading = "Camera")]
     pub target: Option<Vec3>,
-    /// Up direction X,Y,Z
-    #[arg(long, default_value = "0,1,0", value_parser = vec3, allow_hyphen_values = true)]
+    /// Up direction of an --eye camera
+    #[arg(long, value_name = "X,Y,Z", default_value = "0,1,0", value_parser = vec3, allow_hyphen_values = true, help_heading = "Camera")]
     pub up: Vec3,
-    /// Vertical field of view in degrees (the horizontal one follows the aspect W/H)
-    #[arg(long, default_value_t = 50.0)]
+    /// Vertical field of view in degrees (the horizontal one follows the aspect W/H); a
+    /// file's camera keeps its own
+    #[arg(long, value_name = "DEGREES", default_value_t = 50.0, help_heading = "Camera")]
     pub fov_y: f32,
-    /// Near plane distance (default: 1/1000 of the scene's bounding radius); the far plane is at infinity
-    #[arg(long)]
+    /// Near plane distance (default: 1/1000 of the scene's bounding radius, or a file
+    /// camera's own); the far plane is at infinity
+    #[arg(long, value_name = "DISTANCE", help_heading = "Camera")]
     pub near: Option<f32>,
-    /// Use a camera from the file, by name or index (its aspect is replaced by W/H)
-    #[arg(long, conflicts_with = "eye")]
+    /// Use a camera from the file, by name or index (see `kiln info`); its aspect is
+    /// replaced by W/H
+    #[arg(long, value_name = "NAME|INDEX", conflicts_with = "eye", help_heading = "Camera")]
     pub camera: Option<String>,
-    /// Colour where nothing is drawn: R,G,B[,A] in 0..1 (written as is), or "transparent".
-    /// Default: the final view of a file baked with a sky shows that sky; else 0.05,0.05,0.06
-    #[arg(long, value_parser = background)]
+    /// Colour where nothing is drawn, in 0..1 (written as is), or "transparent". Default:
+    /// the final view of a file baked with a sky shows that sky; else 0.05,0.05,0.06
+    #[arg(long, value_name = "R,G,B[,A]", value_parser = background, help_heading = "Camera")]
     pub background: Option<[f32; 4]>,
 }
 
@@ -116,14 +126,15 @@ pub fn baked_sky(scene: &kiln_scene::Scene) -> Option<kiln_scene::Sky> {
 pub struct TimeArgs {
     /// Animation time in the file's own time units (the samplers' input values): a clip whose
     /// first keyframe is at 0.0417 shows it at --time 0.0417. Poses the scene's first clip
-    /// unless --animation names another. kiln web's page plays on from it
-    #[arg(long, allow_hyphen_values = true)]
+    /// unless --animation names another
+    #[arg(long, value_name = "TIME", allow_hyphen_values = true, help_heading = "Animation")]
     pub time: Option<f32>,
-    /// The clip to play, by name or index (see `kiln info`); implies --time's default, the clip's start
-    #[arg(long)]
+    /// The clip to play, by name or index (see `kiln info`); without --time, at the clip's
+    /// start
+    #[arg(long, value_name = "NAME|INDEX", help_heading = "Animation")]
     pub animation: Option<String>,
     /// Wrap times past a clip's end back to its start (default: hold the first/last pose)
-    #[arg(long = "loop")]
+    #[arg(long = "loop", help_heading = "Animation")]
     pub looping: bool,
 }
 
@@ -131,35 +142,39 @@ pub struct TimeArgs {
 /// how dynamic geometry takes the baked light; the flags `kiln render` and `kiln web` share.
 #[derive(clap::Args, Clone, Debug)]
 pub struct DynamicArgs {
-    /// Place a character into the scene: PATH@X,Y,Z[,YAW_DEGREES[,SCALE]][:ANIMATION[:TIME_OFFSET]].
-    /// Repeatable. It plays ANIMATION (name or index; default its first clip) at --time plus
-    /// TIME_OFFSET (default 0), e.g. --add fox.glb@1,0,2,90:Walk:0.5
-    #[arg(long = "add", value_name = "CHARACTER")]
+    /// Place a character (a .gltf or .glb) into the scene, repeatable. It plays ANIMATION
+    /// (name or index; default its first clip) at --time plus TIME_OFFSET (default 0), e.g.
+    /// --add fox.glb@1,0,2,90:Walk:0.5
+    #[arg(long = "add", value_name = "PATH@X,Y,Z[,YAW[,SCALE]][:ANIMATION[:TIME_OFFSET]]", help_heading = "Animation")]
     pub add: Vec<String>,
-    /// Shadows: stencil shadow volumes for every light, or none
-    #[arg(long, default_value = "volumes", value_parser = ["volumes", "off"])]
+    /// Shadows of dynamic lights and dynamic casters: `volumes` (stencil shadow volumes) or
+    /// `off`
+    #[arg(long, default_value = "volumes", value_parser = ["volumes", "off"], help_heading = "Lighting and shadows")]
     pub shadows: String,
-    /// Count every shadow volume with z-fail (default: z-pass where the eye cannot be inside)
-    #[arg(long)]
+    /// Count every shadow volume with z-fail (default: z-pass where the eye cannot be
+    /// inside; for comparison)
+    #[arg(long, help_heading = DIAGNOSTICS)]
     pub zfail: bool,
-    /// How a baked file lights dynamic geometry
-    #[arg(long, value_enum, default_value_t = kiln_render::DynamicLighting::WorldDirectional)]
+    /// How a baked file lights dynamic geometry (characters, animated nodes)
+    #[arg(long, value_enum, default_value_t = kiln_render::DynamicLighting::WorldDirectional, help_heading = "Lighting and shadows")]
     pub dynamic_lighting: kiln_render::DynamicLighting,
 }
 
 /// How the final view is exposed and tone mapped: the flags `kiln render` and `kiln web` share.
 #[derive(clap::Args, Clone, Copy, Debug)]
 pub struct ExposureArgs {
-    /// Exposure: `auto` (the final view's median luminance to 18% grey; other views 0) or
-    /// stops EV, linear colour times 2^EV before tone mapping and sRGB encoding
-    #[arg(long, default_value = "auto", value_parser = exposure, allow_hyphen_values = true)]
+    /// Exposure: `auto` meters the frame, its median luminance to 18% grey (the final,
+    /// shadow-volumes, lightmap and light views; the data views take 0), or a number of
+    /// stops EV: linear colour times 2^EV before the tone curve and sRGB encoding
+    #[arg(long, value_name = "auto|EV", default_value = "auto", value_parser = exposure, allow_hyphen_values = true, help_heading = "Exposure")]
     pub exposure: Exposure,
-    /// Physical camera exposure instead: EV100, light times 1 / (1.2 * 2^EV100) (for scenes
+    /// Physical camera exposure instead: light times 1 / (1.2 * 2^EV100) (for scenes
     /// authored in real units: about 15 for sunlight, 7 indoors)
-    #[arg(long, conflicts_with = "exposure", allow_hyphen_values = true)]
+    #[arg(long, value_name = "EV100", conflicts_with = "exposure", allow_hyphen_values = true, help_heading = "Exposure")]
     pub ev100: Option<f32>,
-    /// The tone curve of the final view (the linear debug views never tone map)
-    #[arg(long, value_enum, default_value_t = kiln_render::ToneMap::Neutral)]
+    /// The tone curve of the picture (the final and shadow-volumes views; the other views
+    /// are never tone mapped)
+    #[arg(long, value_enum, default_value_t = kiln_render::ToneMap::Neutral, help_heading = "Exposure")]
     pub tonemap: kiln_render::ToneMap,
 }
 

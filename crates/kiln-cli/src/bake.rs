@@ -11,101 +11,109 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 
 #[derive(Args)]
+#[command(after_help = EXAMPLES)]
 pub struct BakeArgs {
     /// The glTF 2.0 scene to bake (.gltf or .glb)
     pub input: PathBuf,
     /// The baked .glb to write (written to a temporary file, then renamed)
-    #[arg(short, long)]
+    #[arg(short, long, value_name = "FILE", help_heading = "Output")]
     pub output: PathBuf,
+    #[command(flatten)]
+    pub files: crate::args::FileAccess,
     /// Lightmap texels per world unit (default: a density that gives the static surfaces
     /// about 512x512 texels in all, whatever the scene's units)
-    #[arg(long)]
+    #[arg(long, value_name = "TEXELS", help_heading = LAYOUT)]
     pub texels_per_unit: Option<f32>,
-    /// Largest lightmap page side, in texels (rounded up to a power of two)
-    #[arg(long, default_value_t = 1024)]
+    /// Largest lightmap page side, in texels, 16 to 16384 (rounded up to a power of two)
+    #[arg(long, visible_alias = "max-lightmap-size", value_name = "TEXELS", default_value_t = 1024, help_heading = LAYOUT)]
     pub max_page: u32,
-    /// Empty texels around each chart, filled by dilation
-    #[arg(long, default_value_t = 2)]
+    /// Empty texels around each chart (the margin), filled by dilation: 0 to 16
+    #[arg(long, visible_alias = "margin", value_name = "TEXELS", default_value_t = 2,
+          value_parser = clap::value_parser!(u32).range(0..=16), help_heading = LAYOUT)]
     pub padding: u32,
-    /// Surface points per texel side (2: four points per texel)
-    #[arg(long, default_value_t = 2)]
+    /// Surface points per texel side, 1 to 8 (2: four points per texel)
+    #[arg(long, value_name = "N", default_value_t = 2, help_heading = LAYOUT)]
     pub supersample: u32,
-    /// Diffuse interreflection bounces gathered (with two or more, the rest are added as a
-    /// geometric series of the last unless --no-bounce-tail)
-    #[arg(long, default_value_t = 3)]
+    /// Diffuse interreflection bounces gathered, 0 to 16 (with two or more, the rest are
+    /// added as a geometric series of the last unless --no-bounce-tail)
+    #[arg(long, value_name = "N", default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=16), help_heading = SAMPLING)]
     pub bounces: u32,
-    /// Soft-light sampling preset: rays per texel and bounce (and for skylight) that every
-    /// texel starts with, the most it may take, and the relative error at which it stops:
-    /// draft 16-64 rays at 10%, default 32-256 at 5%, final 64-1024 at 2% (default and final
-    /// guide the rays of texels whose light comes from a few directions)
-    #[arg(long, value_enum, default_value_t = QualityArg::Default)]
+    /// Soft-light sampling preset: the rays per texel and bounce (and for the sky) that every
+    /// texel starts with, the most it may take, and the relative error at which it stops
+    /// (guided: the rays of texels whose light comes from a few directions are aimed)
+    #[arg(long, value_enum, default_value_t = QualityArg::Default, help_heading = SAMPLING)]
     pub quality: QualityArg,
     /// Relative standard error of each texel's soft light (before the denoiser) at which it
     /// stops sampling; darker texels than a fifth of the mean are held to that fifth's
     /// absolute error (default: the --quality preset's; 0: every texel takes --samples)
-    #[arg(long, value_name = "E")]
+    #[arg(long, value_name = "E", help_heading = SAMPLING)]
     pub target_error: Option<f32>,
-    /// Cosine-weighted rays per texel and bounce that every texel starts with (default: the
-    /// --quality preset's)
-    #[arg(long)]
+    /// Cosine-weighted rays per texel and bounce that every texel starts with, 1 to 65536
+    /// (the fewest it takes; default: the --quality preset's)
+    #[arg(long, visible_alias = "min-samples", value_name = "RAYS",
+          value_parser = clap::value_parser!(u32).range(1..=65536), help_heading = SAMPLING)]
     pub samples: Option<u32>,
-    /// The most rays per texel and bounce a texel may take to reach --target-error (default:
-    /// the --quality preset's, and never fewer than --samples)
-    #[arg(long)]
+    /// The most rays per texel and bounce a texel may take to reach --target-error, up to
+    /// 65536 (default: the --quality preset's, and never fewer than --samples)
+    #[arg(long, value_name = "RAYS", value_parser = clap::value_parser!(u32).range(1..=65536), help_heading = SAMPLING)]
     pub max_samples: Option<u32>,
     /// Stop at --bounces: do not add the bounces not gathered
-    #[arg(long)]
+    #[arg(long, help_heading = SAMPLING)]
     pub no_bounce_tail: bool,
-    /// Emitter samples per texel that every texel starts with (emissive materials are area
-    /// lights); texels not yet within --target-error double them, up to the multiple of this
-    /// that --max-samples is of --samples
-    #[arg(long, default_value_t = 32)]
+    /// Emitter samples per texel that every texel starts with, 1 to 65536 (emissive
+    /// materials are area lights); texels not yet within --target-error double them, up to
+    /// the multiple of this that --max-samples is of --samples
+    #[arg(long, value_name = "N", default_value_t = 32, value_parser = clap::value_parser!(u32).range(1..=65536), help_heading = SAMPLING)]
     pub area_samples: u32,
-    /// Levels of the edge-aware denoiser of each bounce's light and of skylight (0: off; each
-    /// level doubles its reach: 2 reach 3 texels each way, 5 reach 15; other direct light is
-    /// never filtered)
-    #[arg(long, default_value_t = 2)]
+    /// Levels of the edge-aware denoiser, 0 to 8, of the soft light: each bounce's, the
+    /// sky's and the emissive surfaces' (0: off; each level doubles its reach: 2 reach 3
+    /// texels each way, 5 reach 15). The direct light of punctual lights is never filtered
+    #[arg(long, visible_alias = "denoise", value_name = "LEVELS", default_value_t = 2,
+          value_parser = clap::value_parser!(u32).range(0..=8), help_heading = SAMPLING)]
     pub indirect_filter: u32,
     /// Seed of the random numbers; the same input and seed give the same bytes
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, help_heading = SAMPLING)]
     pub seed: u64,
-    /// Bake every light in this mode, overriding the lights' extras (baked, mixed, dynamic)
-    #[arg(long)]
+    /// Bake every light in this mode: baked (all in the lightmap), mixed (its direct light
+    /// in a layer of its own, shadowed live by characters) or dynamic (lit every frame, not
+    /// baked). Default:
+    /// each light's `light_mode` extra, else mixed
+    #[arg(long, value_name = "baked|mixed|dynamic", help_heading = "Light")]
     pub light_mode: Option<LightMode>,
-    /// World-space map texels per world unit (default: 64 texels along the longer side)
-    #[arg(long)]
-    pub world_map_texels_per_unit: Option<f32>,
-    /// Height above the floor, in scene units, at which the world-space maps measure light
-    #[arg(long, default_value_t = 1.0)]
-    pub world_map_height: f32,
-    /// Skip the world-space maps
-    #[arg(long)]
-    pub no_world_maps: bool,
-    /// Light the scene with a uniform sky of this linear radiance, R,G,B (an open white
-    /// floor under it holds E/pi = R,G,B); default: the sky a baked input recorded, else none
-    #[arg(long, value_name = "R,G,B", value_parser = parse_rgb, conflicts_with = "sky_gradient")]
+    /// Light the scene with a uniform sky of this linear radiance (an open white floor
+    /// under it holds E/pi = R,G,B); default: the sky a baked input recorded, else none
+    #[arg(long, value_name = "R,G,B", value_parser = parse_rgb, conflicts_with = "sky_gradient", help_heading = "Light")]
     pub sky: Option<[f32; 3]>,
     /// Light the scene with a sky whose linear radiance goes from the horizon's (and below)
     /// to the zenith's with the sine of the elevation
-    #[arg(long, value_name = "HORIZON_R,G,B:ZENITH_R,G,B", value_parser = parse_sky_gradient)]
+    #[arg(long, value_name = "HORIZON_R,G,B:ZENITH_R,G,B", value_parser = parse_sky_gradient, help_heading = "Light")]
     pub sky_gradient: Option<([f32; 3], [f32; 3])>,
+    /// World-space map texels per world unit (default: 64 texels along the longer side)
+    #[arg(long, value_name = "TEXELS", help_heading = WORLD_MAPS)]
+    pub world_map_texels_per_unit: Option<f32>,
+    /// Height above the floor, in scene units, at which the world-space maps measure light
+    #[arg(long, value_name = "HEIGHT", default_value_t = 1.0, help_heading = WORLD_MAPS)]
+    pub world_map_height: f32,
+    /// Skip the world-space maps (the light of characters and other dynamic geometry)
+    #[arg(long, help_heading = WORLD_MAPS)]
+    pub no_world_maps: bool,
     /// Also write every layer as linear float images (PFM) into this folder
-    #[arg(long)]
+    #[arg(long, value_name = "DIR", help_heading = "Output")]
     pub dump: Option<PathBuf>,
     /// Also write pictures of the bake into this folder: each page with its charts outlined,
     /// a texel-density map, the texels found inside geometry, and report.md (charts,
     /// utilisation, texel-size spread, rays per texel, seconds per stage)
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", help_heading = "Output")]
     pub report: Option<PathBuf>,
     /// Refuse, before baking, a bake that would light more lightmap texels than this (each
     /// takes about 1 KB of memory while baking: the default is about 1.5 GB)
-    #[arg(long, default_value_t = kiln_bake::DEFAULT_MAX_TEXELS, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, value_name = "TEXELS", default_value_t = kiln_bake::DEFAULT_MAX_TEXELS,
+          value_parser = clap::value_parser!(u64).range(1..), help_heading = "Resources")]
     pub max_texels: u64,
     /// Worker threads (default: every core)
-    #[arg(long)]
+    #[arg(short = 'j', long, value_name = "N", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..),
+          help_heading = "Resources")]
     pub threads: Option<usize>,
-    #[command(flatten)]
-    pub files: crate::args::FileAccess,
 }
 
 impl BakeArgs {
@@ -127,22 +135,23 @@ impl BakeArgs {
             }
         }
         let q = self.quality.preset();
-        let samples = self.samples.unwrap_or(q.min_samples()).clamp(1, 65536);
+        // clap holds --samples and --max-samples to 1..=65536.
+        let samples = self.samples.unwrap_or(q.min_samples());
         Ok(BakeOptions {
             texels_per_unit: self.texels_per_unit,
             max_page: self.max_page,
-            padding: self.padding.min(16),
+            padding: self.padding,
             supersample: self.supersample,
-            bounces: self.bounces.min(16),
+            bounces: self.bounces,
             bounce_tail: !self.no_bounce_tail,
             indirect_samples: samples,
             max_indirect_samples: self.max_samples.unwrap_or(q.max_samples()).clamp(samples, 65536),
             target_error: self.target_error.unwrap_or(q.target_error()),
             guided: q.guided(),
-            area_samples: self.area_samples.clamp(1, 65536),
+            area_samples: self.area_samples,
             seed: self.seed,
             light_mode: self.light_mode,
-            indirect_filter: self.indirect_filter.min(8),
+            indirect_filter: self.indirect_filter,
             world_map: (!self.no_world_maps).then_some((self.world_map_texels_per_unit.map(|t| t.max(1e-6)), self.world_map_height)),
             sky: match (self.sky, self.sky_gradient) {
                 (Some(c), _) => Some(kiln_scene::Sky::uniform(c.into())),
@@ -154,11 +163,26 @@ impl BakeArgs {
     }
 }
 
+/// `kiln bake --help`'s headings and examples.
+const LAYOUT: &str = "Lightmap layout";
+const SAMPLING: &str = "Sampling";
+const WORLD_MAPS: &str = "World-space maps (for dynamic geometry)";
+const EXAMPLES: &str = "\
+Examples:
+  kiln bake scene.glb -o baked.glb
+  kiln bake scene.glb -o baked.glb --quality draft          (a quick look)
+  kiln bake scene.glb -o baked.glb --sky 0.4,0.45,0.5       (add a uniform sky)
+  kiln bake scene.glb -o baked.glb --quality final --report report/
+Then: kiln view baked.glb, kiln render baked.glb -o out.png, kiln web baked.glb -o site";
+
 /// `--quality`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum QualityArg {
+    /// 16 to 64 rays at 10%, unguided: a quick look
     Draft,
+    /// 32 to 256 rays at 5%, guided
     Default,
+    /// 64 to 1024 rays at 2%, guided
     Final,
 }
 
@@ -239,11 +263,12 @@ pub fn run(a: BakeArgs) -> anyhow::Result<()> {
     let options = a.options()?;
     output::check_output_folder(&a.output)?;
     if let Some(threads) = a.threads {
-        rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build_global().ok();
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build_global().ok();
     }
     // Ctrl-C or SIGTERM stops the bake between texels; nothing is written.
     let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::Relaxed));
     let scene = crate::render::load_scene(&a.input, &a.files.import_options())?;
+    warn_if_unlit(&scene, &options, &a.input);
     let bar = std::io::stderr().is_terminal().then(|| {
         let bar = indicatif::ProgressBar::new(0);
         bar.set_style(
@@ -292,7 +317,34 @@ pub fn run(a: BakeArgs) -> anyhow::Result<()> {
         let passes: Vec<String> = s.soft_samples.iter().map(|(name, n)| format!("{name} {n:.0}")).collect();
         eprintln!("kiln: soft-light rays per texel: {}", passes.join(", "));
     }
+    let out = shell_word(&a.output.display().to_string());
+    eprintln!("kiln: next: kiln view {out} (a window), kiln render {out} -o out.png, or kiln web {out} -o site");
     Ok(())
+}
+
+/// Says, before the work, that a bake has nothing to bake: no punctual light, no emissive
+/// material and no sky (its lightmaps would come out black), and how to add one.
+fn warn_if_unlit(scene: &kiln_scene::Scene, options: &BakeOptions, input: &Path) {
+    let lights = !scene.light_instances().is_empty();
+    let emitters = scene.materials.iter().any(|m| m.emissive.max_element() > 0.0);
+    let sky = options.sky.is_some_and(|s| !s.is_black()) || crate::args::baked_sky(scene).is_some();
+    if !(lights || emitters || sky) {
+        eprintln!(
+            "kiln: warning: {}: no light, emissive material or sky to bake, so the lightmaps will be black; \
+             add a light to the file (from Blender: tick Include > Punctual Lights in the glTF exporter) \
+             or give the bake a sky (--sky 0.5,0.5,0.5)",
+            input.display()
+        );
+    }
+}
+
+/// `s` as one word for a shell: as it is when it holds nothing a shell reads, else quoted.
+fn shell_word(s: &str) -> String {
+    if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "._/-+=:,@".contains(c)) {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
 }
 
 fn dump_layers(dir: &Path, out: &kiln_bake::output::BakeOutput) -> anyhow::Result<()> {

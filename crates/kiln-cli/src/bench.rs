@@ -11,17 +11,17 @@ pub struct BenchArgs {
     /// $KILN_ASSETS when set, else the assets/ folder of the checkout kiln was built from)
     pub files: Vec<PathBuf>,
     /// Frames rendered per configuration
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, value_name = "N", default_value_t = 30)]
     pub frames: u32,
     /// Also write the results as JSON
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
     /// Run only these suites (repeatable): import, render, skinning, shadows, bake, prebaked, demo,
     /// and scale (not run by default: it bakes scenes of up to a million triangles, minutes)
-    #[arg(long = "suite", value_parser = ["import", "render", "skinning", "shadows", "bake", "prebaked", "demo", "scale"])]
+    #[arg(long = "suite", value_name = "SUITE", value_parser = ["import", "render", "skinning", "shadows", "bake", "prebaked", "demo", "scale"])]
     pub suites: Vec<String>,
     /// The scale suite's scenes: how many props of 16,384 triangles stand on the floor
-    #[arg(long, value_delimiter = ',', default_value = "4,16,64")]
+    #[arg(long, value_name = "N,N,...", value_delimiter = ',', default_value = "4,16,64")]
     pub scale_props: Vec<usize>,
     /// Also draw the results as PNG charts into this folder: the bake's error against time beside
     /// Cycles', and each frame suite's time split by pass

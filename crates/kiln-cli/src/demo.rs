@@ -1,4 +1,4 @@
-//! `kiln demo`: the whole talk in one run, with no input files. A procedural courtyard is
+//! `kiln demo`: every technique kiln has in one run, with no input files. A procedural courtyard is
 //! written as glTF, baked at world export (cached beside the images and reused while the
 //! scene and settings are unchanged), and rendered with a procedural walker: stills, a
 //! contact sheet of the debug views, an animated sequence, and the courtyard as a WebGL1 page
@@ -17,13 +17,13 @@ use std::time::Instant;
 #[derive(Args)]
 pub struct DemoArgs {
     /// Folder for the images and the baked courtyard (created if missing)
-    #[arg(long, default_value = "kiln-out")]
+    #[arg(short, long = "output", alias = "out", value_name = "DIR", default_value = "kiln-out")]
     pub out: PathBuf,
     /// Size of the stills in pixels (panels and frames are smaller)
-    #[arg(long, default_value = "960x540", value_parser = crate::args::size)]
+    #[arg(long, value_name = "WxH", default_value = "960x540", value_parser = crate::args::size)]
     pub size: (u32, u32),
     /// Frames of the animated sequence (12 per second)
-    #[arg(long, default_value_t = 24)]
+    #[arg(long, value_name = "N", default_value_t = 24)]
     pub frames: u32,
     /// Bake again even if a cached bake matches
     #[arg(long)]

@@ -132,8 +132,9 @@ fn print_scene(file: &std::path::Path, options: &ImportOptions) -> anyhow::Resul
         "extensions required: {}",
         if scene.extensions_required.is_empty() { "none".into() } else { scene.extensions_required.join(", ") }
     );
+    // Warnings go to stderr in the form every command uses.
     for w in &scene.warnings {
-        println!("warning: {w}");
+        eprintln!("kiln: warning: {}: {w}", file.display());
     }
     Ok(())
 }

@@ -17,6 +17,13 @@ use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
 #[command(name = "kiln", version, about = "Bake and render glTF worlds for OpenGL ES 2.0-class GPUs", long_about = None)]
+// Help wraps to the terminal, and never wider than 100 columns (subcommands inherit it).
+#[command(max_term_width = 100)]
+#[command(after_help = "\
+Start with `kiln demo` (no input needed). On your own file:
+  kiln bake scene.glb -o baked.glb
+  kiln view baked.glb
+  kiln web baked.glb -o site")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -24,20 +31,25 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Bake lightmaps and world-space maps into a glTF (the world export)
-    Bake(bake::BakeArgs),
-    /// Render a glTF scene to a PNG, headless (EGL, no window needed)
-    Render(Box<render::RenderArgs>),
-    /// List what a glTF file holds: meshes, materials, textures, lights, cameras, skins, animations
-    Info(info::InfoArgs),
-    /// Bake and render a procedural courtyard with a walking character: every technique, no input needed
+    /// Bake and render a procedural courtyard with a walking character: every technique, no
+    /// input needed
     Demo(demo::DemoArgs),
+    /// Bake a glTF scene's light into lightmaps (and world-space maps for characters), written
+    /// as a .glb
+    Bake(bake::BakeArgs),
     /// Look around a scene in a window (orbit, fly, lighting modes, debug views, animation)
     View(view::ViewArgs),
-    /// The standard benchmarks (import, render modes, skinning, shadows, bake, prebaked, demo), side by side
-    Bench(bench::BenchArgs),
-    /// Write a folder with a WebGL1 page that draws the baked world as kiln render does (opens from file://)
+    /// Render a glTF scene to a PNG, headless (EGL, no window needed)
+    Render(Box<render::RenderArgs>),
+    /// Write a folder with a WebGL1 page that draws the baked world as kiln render does
+    /// (opens from file://)
     Web(web::WebArgs),
+    /// List what a glTF file holds: meshes, materials, textures, lights, cameras, skins,
+    /// animations
+    Info(info::InfoArgs),
+    /// The standard benchmarks (import, render modes, skinning, shadows, bake, prebaked, demo,
+    /// scale), side by side
+    Bench(bench::BenchArgs),
 }
 
 fn main() {
@@ -56,7 +68,7 @@ fn main() {
         // One line with the cause first; any detail (shader logs) follows on later lines.
         // A cause's own text may hold line breaks (the JPEG decoder's does): they would split
         // the one line.
-        let mut chain = e.chain().map(|c| c.to_string().replace(['\n', '\r'], " ").trim().to_string()).collect::<Vec<_>>();
+        let mut chain = e.chain().map(|c| cli_spelling(c).replace(['\n', '\r'], " ").trim().to_string()).collect::<Vec<_>>();
         chain.dedup();
         eprintln!("kiln: error: {}", chain.join(": "));
         if let Some(details) = e.downcast_ref::<kiln_render::RenderError>().and_then(|r| match r {
@@ -66,6 +78,17 @@ fn main() {
             eprintln!("{details}");
         }
         std::process::exit(1);
+    }
+}
+
+/// An error's text with the values it names as the command line spells them (`--view
+/// shadow-mask`, not the library's `ShadowMask`).
+fn cli_spelling(e: &(dyn std::error::Error + 'static)) -> String {
+    match e.downcast_ref::<kiln_render::RenderError>() {
+        Some(kiln_render::RenderError::ViewNeedsLight(view)) => {
+            format!("--view {} needs --light N (`kiln info` lists the lights)", args::value_name(*view))
+        }
+        _ => e.to_string(),
     }
 }
 

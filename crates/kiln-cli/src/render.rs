@@ -1,6 +1,7 @@
 //! `kiln render`: one scene, one camera, one PNG.
 
-use crate::{args, output};
+use crate::args::{self, DIAGNOSTICS};
+use crate::output;
 use anyhow::{bail, Context};
 use clap::Args;
 use glam::Vec3;
@@ -10,71 +11,92 @@ use kiln_scene::{Camera, ImportOptions, Projection, Scene};
 use std::path::PathBuf;
 
 #[derive(Args)]
+#[command(after_help = EXAMPLES)]
 pub struct RenderArgs {
-    /// The glTF 2.0 scene (.gltf or .glb)
+    /// The glTF 2.0 scene (.gltf or .glb), baked or not
     pub scene: PathBuf,
-    /// Where to write the PNG, or with `.pfm` the final view's linear colour before exposure
-    /// and tone mapping, or the lightmap view's E/pi (written to a temporary file, then renamed)
-    #[arg(short, long)]
+    /// The PNG to write; a .pfm name gets the final view's linear colour before exposure and
+    /// tone curve, or the lightmap view's E/pi (written to a temporary file, then renamed)
+    #[arg(short, long, value_name = "FILE", help_heading = "Output")]
     pub output: PathBuf,
+    #[command(flatten)]
+    pub files: args::FileAccess,
     #[command(flatten)]
     pub cam: args::CameraArgs,
     #[command(flatten)]
     pub look: args::ExposureArgs,
-    /// What to draw
-    #[arg(long, value_enum, default_value_t = View::Final)]
+    /// What to draw: the picture or one of the debug views
+    #[arg(long, value_enum, default_value_t = View::Final, help_heading = "Output")]
     pub view: View,
-    /// Depth view range NEAR,FAR along the view axis (default: the scene's bounds as seen from the camera)
-    #[arg(long, value_parser = args::range)]
+    /// The depth view's range along the view axis (default: the scene's bounds as seen from
+    /// the camera)
+    #[arg(long, value_name = "NEAR,FAR", value_parser = args::range, help_heading = "Output")]
     pub depth_range: Option<(f32, f32)>,
-    /// Fog: linear:START:END[:R,G,B] or exp:DENSITY[:R,G,B] (distances from the eye, colour linear)
-    #[arg(long, value_parser = args::fog)]
+    /// Fog: linear:START:END[:R,G,B] or exp:DENSITY[:R,G,B] (distances from the eye, colour
+    /// linear, default 0.6,0.65,0.7)
+    #[arg(long, value_name = "FOG", value_parser = args::fog, help_heading = "Lighting and shadows")]
     pub fog: Option<Fog>,
-    /// Pack the base-colour textures into a texture atlas first (the talk's atlas)
-    #[arg(long)]
-    pub atlas: bool,
     #[command(flatten)]
     pub clock: args::TimeArgs,
     #[command(flatten)]
     pub dynamic: args::DynamicArgs,
-    /// Add a light: point:X,Y,Z:R,G,B:INTENSITY (repeatable; numbered after the scene's own)
-    #[arg(long = "light-add", value_name = "LIGHT", allow_hyphen_values = true)]
+    /// Add a point light (repeatable; numbered after the scene's own)
+    #[arg(
+        long = "light-add",
+        value_name = "point:X,Y,Z:R,G,B:INTENSITY",
+        allow_hyphen_values = true,
+        help_heading = "Lighting and shadows"
+    )]
     pub light_add: Vec<String>,
-    /// The light a per-light view shows (shadow-mask, light), counting from 0 as `kiln info` lists them
-    #[arg(long)]
+    /// The light a per-light view shows (shadow-mask, light), counting from 0 as `kiln info`
+    /// lists them
+    #[arg(long, value_name = "N", help_heading = "Output")]
     pub light: Option<usize>,
     /// Do not scissor lights to their screen bounds (for comparison)
-    #[arg(long)]
+    #[arg(long, help_heading = DIAGNOSTICS)]
     pub no_scissor: bool,
     /// Cast the volumes of dynamic casters from their full meshes, not from the simplified
     /// shadow proxies kiln makes of them (for comparison)
-    #[arg(long)]
+    #[arg(long, help_heading = DIAGNOSTICS)]
     pub full_shadow_meshes: bool,
     /// End every volume of a light at one extent past the farthest surface, not each
     /// caster's where its own shadow leaves the surfaces drawn (for comparison)
-    #[arg(long)]
+    #[arg(long, help_heading = DIAGNOSTICS)]
     pub global_volume_extent: bool,
     /// Ignore a baked file's lightmaps and light everything dynamically
-    #[arg(long)]
+    #[arg(long, help_heading = "Lighting and shadows")]
     pub no_bake: bool,
-    /// Print what the frame drew (shadowed lights, volume casters, z-fail casters, silhouette quads)
-    #[arg(long)]
+    /// Pack the base-colour textures into atlas pages first, so that draws which differed
+    /// only in their texture can share one (says what it packed and what it kept out)
+    #[arg(long, help_heading = DIAGNOSTICS)]
+    pub atlas: bool,
+    /// Print what the frame drew (shadowed lights, volume casters, z-fail casters,
+    /// silhouette quads, scissor pixels)
+    #[arg(long, help_heading = DIAGNOSTICS)]
     pub stats: bool,
     /// Render the frame N times after one warm-up; with --stats, print the median ms/frame
     /// (read back included) and where the time went per pass
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100_000), help_heading = DIAGNOSTICS)]
     pub repeat: u32,
     /// Check glGetError after every step of the frame and stop at the first GL fault
     /// (also KILN_GL_DEBUG=1)
-    #[arg(long)]
+    #[arg(long, help_heading = DIAGNOSTICS)]
     pub gl_debug: bool,
-    /// Skinning shaders: unrolled (1, 2, 4 or 8 influences, chosen per primitive) or the
-    /// talk's textbook loop, kept for comparison
-    #[arg(long, default_value = "unrolled", value_parser = ["unrolled", "textbook"])]
+    /// Skinning shaders: unrolled (1, 2, 4 or 8 influences, chosen per primitive) or
+    /// textbook, a loop that transforms the vertex by each influence's joint in turn with a
+    /// branch per weight (kept for comparison)
+    #[arg(long, default_value = "unrolled", value_parser = ["unrolled", "textbook"], help_heading = DIAGNOSTICS)]
     pub skinning: String,
-    #[command(flatten)]
-    pub files: args::FileAccess,
 }
+
+/// `kiln render --help`'s examples.
+const EXAMPLES: &str = "\
+Examples:
+  kiln render baked.glb -o out.png
+  kiln render baked.glb -o out.png --size 1280x720 --eye 4,2,6 --target 0,1,0
+  kiln render baked.glb -o mask.png --view shadow-mask --light 0
+  kiln render world.glb -o walk.png --add fox.glb@1,0,2,90:Walk --time 0.5
+  kiln render baked.glb -o linear.pfm    (linear colour, before exposure)";
 
 impl RenderArgs {
     /// The render options `kiln view` shares: the scene, its characters, the start time and

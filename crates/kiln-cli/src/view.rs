@@ -25,38 +25,56 @@ use winit::keyboard::{Key, NamedKey};
 use winit::window::{Window, WindowId};
 
 #[derive(Args)]
+#[command(after_help = KEYS_HELP)]
 pub struct ViewArgs {
     /// The glTF 2.0 scene (.gltf or .glb), baked or not
     pub scene: PathBuf,
-    /// Place a character, as `kiln render --add` does (repeatable)
-    #[arg(long = "add", value_name = "CHARACTER")]
-    pub add: Vec<String>,
-    /// Window size in pixels
-    #[arg(long, default_value = "960x540", value_parser = crate::args::size)]
-    pub size: (u32, u32),
-    /// Write the window's pixels to this PNG after --frames frames and quit (for tests)
-    #[arg(long)]
-    pub screenshot: Option<PathBuf>,
-    /// Frames to draw before the screenshot
-    #[arg(long, default_value_t = 5)]
-    pub frames: u32,
-    /// Start with the animation paused at this time
-    #[arg(long, allow_hyphen_values = true)]
-    pub time: Option<f32>,
-    /// Start with this camera position X,Y,Z (orbit about --target)
-    #[arg(long, value_parser = crate::args::vec3, allow_hyphen_values = true)]
-    pub eye: Option<Vec3>,
-    /// The point the camera orbits and looks at
-    #[arg(long, value_parser = crate::args::vec3, allow_hyphen_values = true)]
-    pub target: Option<Vec3>,
     #[command(flatten)]
     pub files: crate::args::FileAccess,
+    /// Place a character, as `kiln render --add` does (repeatable)
+    #[arg(long = "add", value_name = "PATH@X,Y,Z[,YAW[,SCALE]][:ANIMATION[:TIME_OFFSET]]")]
+    pub add: Vec<String>,
+    /// Window size in pixels
+    #[arg(long, value_name = "WxH", default_value = "960x540", value_parser = crate::args::size)]
+    pub size: (u32, u32),
+    /// Write the window's pixels to this PNG after --frames frames and quit (for tests)
+    #[arg(long, value_name = "FILE", help_heading = crate::args::DIAGNOSTICS)]
+    pub screenshot: Option<PathBuf>,
+    /// Frames to draw before the screenshot
+    #[arg(long, value_name = "N", default_value_t = 5, help_heading = crate::args::DIAGNOSTICS)]
+    pub frames: u32,
+    /// Start with the animation paused at this time, in the file's own time units (Space
+    /// plays it)
+    #[arg(long, value_name = "TIME", allow_hyphen_values = true)]
+    pub time: Option<f32>,
+    /// Start with this camera position (it orbits about --target)
+    #[arg(long, value_name = "X,Y,Z", value_parser = crate::args::vec3, allow_hyphen_values = true)]
+    pub eye: Option<Vec3>,
+    /// The point the camera orbits and looks at (default: the centre of the scene's bounds)
+    #[arg(long, value_name = "X,Y,Z", value_parser = crate::args::vec3, allow_hyphen_values = true)]
+    pub target: Option<Vec3>,
 }
 
 const KEYS: &str = "keys: mouse drag or arrows orbit, W/S move in and out, A/D/Q/E fly sideways and up, \
 L cycles dynamic lighting (world, world-directional, vertex, pixel), V cycles the view, \
 H toggles shadows, B toggles the bake, T cycles the tone curve (neutral, ACES, none), X locks the exposure, \
 Space pauses, . steps the paused animation, Esc quits";
+
+/// `kiln view --help`'s list of keys.
+const KEYS_HELP: &str = "\
+Keys:
+  mouse drag, arrows   orbit
+  W / S                move in and out
+  A / D, Q / E         fly sideways, down and up
+  L                    cycle the dynamic lighting (world, world-directional, vertex, pixel)
+  V                    cycle the view (final, albedo, normals, lightmap, stencil, shadow-volumes,
+                       shadow-mask and light of light 0)
+  H                    toggle shadows
+  B                    toggle the bake
+  T                    cycle the tone curve (neutral, aces, none)
+  X                    lock the exposure (it adapts otherwise)
+  Space                pause; . steps the paused animation
+  Esc                  quit";
 
 /// The viewer's exposure: metered and adapted over time unless locked.
 struct Exposure {
@@ -222,14 +240,14 @@ impl Viewer {
         self.frames += 1;
         let ms = started.elapsed().as_secs_f64() * 1e3;
         gpu.window.set_title(&format!(
-            "kiln view: {:?} view, {:?}, shadows {}, bake {}, EV {:+.1}{} {:?}, t = {:.2}{} — {ms:.1} ms/frame",
-            frame.view,
-            self.lighting,
+            "kiln view: {} view, {}, shadows {}, bake {}, EV {:+.1}{} {}, t = {:.2}{} — {ms:.1} ms/frame",
+            crate::args::value_name(frame.view),
+            crate::args::value_name(self.lighting),
             if self.shadows { "on" } else { "off" },
             if self.bake { "on" } else { "off" },
             frame.exposure_ev,
             if self.exposure.locked { " (locked)" } else { "" },
-            frame.tone_map,
+            crate::args::value_name(frame.tone_map),
             self.time,
             if self.paused { " (paused)" } else { "" }
         ));

@@ -11,7 +11,48 @@ use kiln_render::{FrameSettings, Renderer};
 use std::path::{Path, PathBuf};
 
 #[derive(Args)]
-#[command(after_help = "\
+#[command(after_help = EXAMPLES, after_long_help = ABOUT_THE_PAGE)]
+#[command(mut_arg("size", |a| {
+    a.help("The frame kiln render would draw, and the size the exposure is metered at (the page fills \
+            the browser window; a window of this size shows kiln render's frame)")
+}))]
+#[command(mut_arg("target", |a| {
+    a.help("Point the camera looks at, with --eye (default: the centre of the scene's bounds); the page's \
+            orbit controls turn about it")
+}))]
+#[command(mut_arg("time", |a| {
+    a.help("Animation time of the first frame, in the file's own time units, as for kiln render; the \
+            page plays on from it")
+}))]
+pub struct WebArgs {
+    /// The baked glTF 2.0 scene (.gltf or .glb, from `kiln bake`)
+    pub scene: PathBuf,
+    /// The folder to write index.html and data.js into (made if missing)
+    #[arg(short, long, value_name = "DIR", help_heading = "Output")]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub files: args::FileAccess,
+    #[command(flatten)]
+    pub cam: args::CameraArgs,
+    // Exposure and tone curve, as for kiln render (`auto` is metered on a headless GL context).
+    #[command(flatten)]
+    pub look: args::ExposureArgs,
+    #[command(flatten)]
+    pub clock: args::TimeArgs,
+    #[command(flatten)]
+    pub dynamic: args::DynamicArgs,
+}
+
+/// `kiln web -h`'s examples.
+const EXAMPLES: &str = "\
+Examples:
+  kiln bake scene.glb -o baked.glb && kiln web baked.glb -o site
+  kiln web baked.glb -o site --eye 4,2,6 --target 0,1,0
+  kiln web baked.glb -o site --add fox.glb@1,0,2,90:Walk --loop
+Then open site/index.html in a browser (file:// works), or publish the folder as it is.";
+
+/// `kiln web --help`: what the page draws, its keys, and the examples.
+const ABOUT_THE_PAGE: &str = "\
 The page draws what `kiln render` draws for a baked world: lightmaps on static surfaces, \
 world-space maps on dynamic ones, skinned and animated characters (--add) playing their clips, \
 dynamic and mixed lights with the OpenGL light model, stencil shadow volumes from dynamic \
@@ -22,29 +63,16 @@ for now.
 Open DIR/index.html in a browser (file:// works) or publish DIR as it is on any static web \
 server. Keys as in kiln view: drag or arrows orbit, wheel or W/S move in and out, A/D/Q/E fly \
 sideways and up, L cycles the dynamic lighting, V the view (final, albedo, normals, lightmap, \
-shadow mask of light 0), H toggles shadows, T the tone curve, X locks the exposure (it adapts otherwise), Space \
-plays and pauses, . steps, I hides the frame time. The \
-browser window's size is the canvas size; at --size it shows kiln render's frame. \
-document.title says `kiln: ready` once the first frame is drawn, `kiln: error: ...` with the \
-cause otherwise.")]
-pub struct WebArgs {
-    /// The baked glTF 2.0 scene (.gltf or .glb, from `kiln bake`)
-    pub scene: PathBuf,
-    /// The folder to write index.html and data.js into (made if missing)
-    #[arg(short, long)]
-    pub output: PathBuf,
-    #[command(flatten)]
-    pub cam: args::CameraArgs,
-    /// Exposure and tone curve, as for kiln render (`auto` is metered on a headless GL context)
-    #[command(flatten)]
-    pub look: args::ExposureArgs,
-    #[command(flatten)]
-    pub clock: args::TimeArgs,
-    #[command(flatten)]
-    pub dynamic: args::DynamicArgs,
-    #[command(flatten)]
-    pub files: args::FileAccess,
-}
+shadow mask of light 0), H toggles shadows, T the tone curve, X locks the exposure (it adapts \
+otherwise), Space plays and pauses, . steps, I hides the frame time. The browser window's size \
+is the canvas size. document.title says `kiln: ready` once the first frame is drawn, \
+`kiln: error: ...` with the cause otherwise.
+
+Examples:
+  kiln bake scene.glb -o baked.glb && kiln web baked.glb -o site
+  kiln web baked.glb -o site --eye 4,2,6 --target 0,1,0
+  kiln web baked.glb -o site --add fox.glb@1,0,2,90:Walk --loop
+Then open site/index.html in a browser (file:// works), or publish the folder as it is.";
 
 impl WebArgs {
     /// The same request as `kiln render` flags, so the scene, camera and frame are chosen by

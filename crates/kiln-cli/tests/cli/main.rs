@@ -14,6 +14,7 @@ mod exposure;
 mod features;
 mod fuzz_replay;
 mod gl_limits;
+mod help;
 mod hostile_corpus;
 mod light_model;
 mod oracle;
