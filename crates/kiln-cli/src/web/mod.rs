@@ -43,16 +43,22 @@ pub struct WebArgs {
     pub dynamic: args::DynamicArgs,
 }
 
-/// `kiln web -h`'s examples.
-const EXAMPLES: &str = "\
+/// `kiln web`'s examples, in `-h` and, after what the page draws, in `--help`.
+macro_rules! examples {
+    () => {
+        "\
 Examples:
   kiln bake scene.glb -o baked.glb && kiln web baked.glb -o site
   kiln web baked.glb -o site --eye 4,2,6 --target 0,1,0
   kiln web baked.glb -o site --add fox.glb@1,0,2,90:Walk --loop
-Then open site/index.html in a browser (file:// works), or publish the folder as it is.";
+Then open site/index.html in a browser (file:// works), or publish the folder as it is."
+    };
+}
+const EXAMPLES: &str = examples!();
 
 /// `kiln web --help`: what the page draws, its keys, and the examples.
-const ABOUT_THE_PAGE: &str = "\
+const ABOUT_THE_PAGE: &str = concat!(
+    "\
 The page draws what `kiln render` draws for a baked world: lightmaps on static surfaces, \
 world-space maps on dynamic ones, skinned and animated characters (--add) playing their clips, \
 dynamic and mixed lights with the OpenGL light model, stencil shadow volumes from dynamic \
@@ -68,11 +74,9 @@ otherwise), Space plays and pauses, . steps, I hides the frame time. The browser
 is the canvas size. document.title says `kiln: ready` once the first frame is drawn, \
 `kiln: error: ...` with the cause otherwise.
 
-Examples:
-  kiln bake scene.glb -o baked.glb && kiln web baked.glb -o site
-  kiln web baked.glb -o site --eye 4,2,6 --target 0,1,0
-  kiln web baked.glb -o site --add fox.glb@1,0,2,90:Walk --loop
-Then open site/index.html in a browser (file:// works), or publish the folder as it is.";
+",
+    examples!()
+);
 
 impl WebArgs {
     /// The same request as `kiln render` flags, so the scene, camera and frame are chosen by
