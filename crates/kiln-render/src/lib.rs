@@ -34,8 +34,8 @@ pub use frame::{decode_rgbe, default_ambient, light_level, luminance, LinearImag
 pub use front::frame_lights;
 pub use front::{AlphaKind, BakedFacts, Draw, DrawLists, DrawSet, FrameCtx, FrameLight, FramePlan, PassConstants};
 pub use gpu_scene::{
-    lightmap_range, lightmap_totals, plan_batches, planned_texture, primitive_batches, sampler_state, skin_shader_influences, BatchData,
-    BatchPlan, GpuLightmaps, GpuPrimitive, GpuScene, PlannedTexture, CAP_OFFSET,
+    lightmap_range, lightmap_totals, plan_batches, planned_texture, primitive_batches, sampler_state, skin_shader_influences,
+    tangent_stream, BatchData, BatchPlan, GpuLightmaps, GpuPrimitive, GpuScene, PlannedTexture, CAP_OFFSET,
 };
 pub use settings::{gl_debug_requested, Casters, DynamicLighting, Fog, FrameOutput, FrameSettings, ToneMap, View, SHADOW_PROXY_ERROR};
 pub use stats::FrameStats;

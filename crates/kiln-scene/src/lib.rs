@@ -24,6 +24,7 @@ pub mod pfm;
 pub mod procedural;
 pub mod rgbm;
 mod scene;
+pub mod tangents;
 
 pub use append::AppendOffsets;
 pub use bounds::Aabb;

@@ -123,6 +123,33 @@ pub struct Primitive {
 }
 
 impl Primitive {
+    /// Rebuilds every vertex attribute from `source`: new vertex `k` is old vertex
+    /// `source[k]`. Indices are left to the caller.
+    pub fn gather_vertices(&mut self, source: &[u32]) {
+        fn gather<T: Copy>(v: &[T], source: &[u32]) -> Vec<T> {
+            source.iter().map(|&i| v[i as usize]).collect()
+        }
+        // Normals may be missing yet (flat normals are made after gathering).
+        if self.normals.len() == self.positions.len() {
+            self.normals = gather(&self.normals, source);
+        }
+        self.positions = gather(&self.positions, source);
+        self.tangents = self.tangents.as_ref().map(|v| gather(v, source));
+        self.uv0 = self.uv0.as_ref().map(|v| gather(v, source));
+        self.uv1 = self.uv1.as_ref().map(|v| gather(v, source));
+        self.colors = self.colors.as_ref().map(|v| gather(v, source));
+        self.influences = self.influences.as_ref().map(|inf| {
+            let m = crate::MAX_INFLUENCES;
+            let mut out = crate::Influences { max_used: inf.max_used, max_in_file: inf.max_in_file, ..Default::default() };
+            for &i in source {
+                let r = i as usize * m..(i as usize + 1) * m;
+                out.joints.extend_from_slice(&inf.joints[r.clone()]);
+                out.weights.extend_from_slice(&inf.weights[r]);
+            }
+            out
+        });
+    }
+
     /// How many triangles `indices` holds.
     pub fn triangle_count(&self) -> usize {
         self.indices.len() / 3
@@ -201,8 +228,10 @@ pub struct Material {
     pub emissive: Vec3,
     /// The emissive texture (sRGB), multiplied by `emissive`.
     pub emissive_texture: Option<TextureRef>,
-    /// The tangent-space normal map.
+    /// The tangent-space normal map (linear; xy scaled by `normal_scale`).
     pub normal_texture: Option<TextureRef>,
+    /// `normalTexture.scale`: how strongly the map tilts the normal.
+    pub normal_scale: f32,
     /// How alpha is used.
     pub alpha_mode: AlphaMode,
     /// Whether back faces are drawn (and lit from their side).
@@ -219,6 +248,7 @@ impl Default for Material {
             emissive: Vec3::ZERO,
             emissive_texture: None,
             normal_texture: None,
+            normal_scale: 1.0,
             alpha_mode: AlphaMode::Opaque,
             double_sided: false,
         }

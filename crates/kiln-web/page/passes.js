@@ -154,6 +154,11 @@ function drawSurfaces(gl, s, f, step) {
       if (it.worldMapProjection) gl.uniformMatrix4fv(u('u_worldMapProjection'), false, it.worldMapProjection);
     }
     it.layers.forEach((t, k) => bind(3 + k, s.textures[t], 'u_layer' + (k + 1)));
+    // The normal map, on the unit after the layers, where the program reads one.
+    if (d.normalTexture !== null && D.programs[it.program[s.perPixel ? 0 : 1]].defines.some(([k, v]) => k === 'NORMAL_MAP' && v === '1')) {
+      bind(D.limits.textureUnits - 1, s.textures[d.normalTexture], 'u_normalTexture');
+      gl.uniform1f(u('u_normalScale'), d.normalScale);
+    }
     if (it.directionLight !== null) gl.uniform4fv(u('u_directionLight'), D.lights[it.directionLight].world);
     applyState(gl, step.state, d.cull, at.frontCCW);
     for (const b of s.primitives[d.primitive]) {

@@ -29,7 +29,7 @@ use kiln_render::front::{source_spec, BakedFacts, FogMode, FrameCtx, Placement};
 use kiln_render::limits::{palette_joints_for, BASE_LIGHTS_FRAGMENT_VECTORS, EXTRUSION_MARGIN};
 use kiln_render::passes::fullscreen;
 use kiln_render::passes::shadow_volume;
-use kiln_render::passes::surface::{emissive_map, SourceBits, VariantChoice};
+use kiln_render::passes::surface::{emissive_map, DrawTraits, SourceBits, VariantChoice};
 use kiln_render::{Casters, DrawSet, DynamicLighting, FrameSettings, ToneMap, View};
 use kiln_scene::{AlphaMode, Camera, Projection, Scene};
 use serde_json::{json, Value};
@@ -187,6 +187,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         let m = scene.material_of(p);
         let base = m.base_color_texture.map(|t| textures.scene_texture(t.texture)).transpose()?;
         let emissive = emissive_map(&m, &mut warnings).map(|t| textures.scene_texture(t)).transpose()?;
+        let normal = m.normal_texture.map(|t| textures.scene_texture(t.texture)).transpose()?;
         let caster = (volumes && (d.dynamic || static_casters)).then(|| {
             casters.push(caster_json(p, skinned && p.influences.is_some(), frame.casts_from_proxy(d.dynamic)));
             casters.len() - 1
@@ -203,6 +204,8 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
             "alphaCutoff": if let AlphaMode::Mask(c) = m.alpha_mode { c } else { 0.5 },
             "baseTexture": base,
             "emissiveTexture": emissive,
+            "normalTexture": normal,
+            "normalScale": m.normal_scale,
             "uvTransform": m.base_color_texture.and_then(|t| t.transform).map(|t| t.to_cols_array()),
         }));
     }
@@ -241,7 +244,8 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                                 skinning_textbook: false,
                                 palette_joints,
                             };
-                            choice.variant(shading, &SourceBits::of(&spec), d.alpha, skin_influences, &m, warnings)
+                            let traits = DrawTraits { alpha: d.alpha, skin_influences, tangents: kiln_render::tangent_stream(p) };
+                            choice.variant(shading, &SourceBits::of(&spec), traits, &m, warnings)
                         };
                         let pixel = variant(true, &mut warnings);
                         let vertex = if pixel.lights { variant(false, &mut warnings) } else { pixel };
@@ -340,7 +344,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
             "vertexVectors": MIN_VERTEX_VECTORS,
             "paletteJoints": palette_joints,
             "baseLightsFragmentVectors": BASE_LIGHTS_FRAGMENT_VECTORS,
-            "textureUnits": 3 + kiln_render::limits::MAX_EXTRA_LAYERS,
+            "textureUnits": kiln_render::passes::surface::NORMAL_TEXTURE_UNIT + 1,
         },
         "camera": camera,
         "frame": frame_json(frame, lights.is_empty()),

@@ -197,3 +197,112 @@ fn spot_light_cone() {
 fn directional_light() {
     check("sun", Light::Directional(Vec3::new(0.3, -1.0, 0.4), 1.2));
 }
+
+/// The normal map of the normal-mapped floor: texel (i, j) (column, row) tilts the normal by
+/// ((i - 3.5) / 5, (j - 3.5) / 5) in the tangent frame, encoded as glTF says (xyz * 0.5 + 0.5).
+fn bumps() -> Vec<u8> {
+    (0..8)
+        .flat_map(|j| (0..8).map(move |i| Vec3::new((i as f32 - 3.5) / 5.0, (j as f32 - 3.5) / 5.0, 1.0).normalize()))
+        .flat_map(|m| {
+            let b = (m * 0.5 + Vec3::splat(0.5)) * 255.0;
+            [b.x.round() as u8, b.y.round() as u8, b.z.round() as u8, 255]
+        })
+        .collect()
+}
+
+/// A normal-mapped floor without TANGENT (so kiln makes MikkTSpace tangents) under a point
+/// light, against the normal map's definition evaluated on the CPU: the texel nearest the
+/// pixel's UV (the map samples NEAREST; samples near texel edges are left out), its xy scaled
+/// by normalTexture.scale, in the frame glTF defines for these UVs (tangent along +u, the
+/// map's green up the image, towards -v), then the light model at the tilted normal.
+#[test]
+fn normal_maps_tilt_the_per_pixel_light_model() {
+    let name = "normal-map";
+    let dir = scratch(name);
+    let scale = 0.8;
+    let mut g = GltfBuilder::default();
+    let png = kiln_testkit::gltf::png(8, 8, &bumps());
+    let uri = format!("data:image/png;base64,{}", base64::Engine::encode(&base64::engine::general_purpose::STANDARD, &png));
+    g.push("images", json!({"uri": uri}));
+    g.push("samplers", json!({"magFilter": 9728, "minFilter": 9728}));
+    g.push("textures", json!({"source": 0, "sampler": 0}));
+    let m = g.push(
+        "materials",
+        json!({"pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0]}, "normalTexture": {"index": 0, "scale": scale}}),
+    );
+    let corners = [(-4.0f32, -4.0f32), (-4.0, 4.0), (4.0, 4.0), (4.0, -4.0)];
+    let p = g.floats(&corners.iter().flat_map(|&(x, z)| [x, 0.0, z]).collect::<Vec<_>>(), 3);
+    let n = g.floats(&[0.0, 1.0, 0.0].repeat(4), 3);
+    // u along +x, v along +z.
+    let uv = g.floats(&corners.iter().flat_map(|&(x, z)| [(x + 4.0) / 8.0, (z + 4.0) / 8.0]).collect::<Vec<_>>(), 2);
+    let i = g.indices_u16(&[0, 1, 2, 0, 2, 3]);
+    let mesh = g.push(
+        "meshes",
+        json!({"primitives": [{"attributes": {"POSITION": p, "NORMAL": n, "TEXCOORD_0": uv}, "indices": i, "material": m}]}),
+    );
+    g.push("nodes", json!({"mesh": mesh}));
+    let light = Light::Point(Vec3::new(0.5, 1.2, -0.5), 3.0, None, None);
+    gltf_light(&mut g, light);
+    let file = g.write(&dir, name);
+    let cam = OracleCamera {
+        eye: Vec3::new(0.0, 5.0, 4.0),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        fov_y: 50f32.to_radians(),
+        near: 0.1,
+        width: W,
+        height: H,
+    };
+    let scene = kiln_scene::load(&file, &Default::default()).unwrap();
+    let hits = cast_camera(&RayScene::new(&scene), &cam);
+    let map = bumps();
+    // The single pass lights per vertex under the GLES2 minimums (no normal map there, as
+    // documented); its light passes are per pixel.
+    let runs = [("default", "off"), ("default", "volumes"), ("es2.0", "off"), ("minimums", "volumes")];
+    for (config, shadows) in runs {
+        let env = GL_CONFIGS.iter().find(|(c, _)| *c == config).unwrap().1;
+        let out = dir.join(format!("{config}-{shadows}.png"));
+        let size = format!("{W}x{H}");
+        let mut args = vec!["render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", &size];
+        args.extend(crate::common::LINEAR_FINAL);
+        args.extend(["--eye", "0,5,4", "--target", "0,0,0", "--near", "0.1", "--shadows", shadows]);
+        run_ok(&args, env);
+        let (_, _, rgba) = load_png_rgba(&out);
+        let tolerance = if config == "minimums" { 3.0 } else { 2.0 };
+        let (mut checked, mut tilted, mut worst) = (0, 0, 0.0f32);
+        for y in (2..H - 2).step_by(3) {
+            for x in (2..W - 2).step_by(3) {
+                let Some(hit) = hits.hit(x, y) else { continue };
+                let (u, v) = ((hit.position.x + 4.0) / 8.0 * 8.0, (hit.position.z + 4.0) / 8.0 * 8.0);
+                if (u - u.round()).abs() < 0.15 || (v - v.round()).abs() < 0.15 {
+                    continue;
+                }
+                let k = ((v.floor() as usize).min(7) * 8 + (u.floor() as usize).min(7)) * 4;
+                let texel = Vec3::new(map[k] as f32, map[k + 1] as f32, map[k + 2] as f32) / 255.0 * 2.0 - Vec3::ONE;
+                let (t, b, normal) = (Vec3::X, Vec3::NEG_Z, Vec3::Y);
+                let tilted_normal = (t * texel.x * scale + b * texel.y * scale + normal * texel.z).normalize();
+                let e = irradiance(light, hit.position, tilted_normal);
+                let flat = irradiance(light, hit.position, Vec3::Y);
+                let linear = ALBEDO * (e / std::f32::consts::PI + AMBIENT);
+                let want = srgb(linear) * 255.0;
+                if (srgb(ALBEDO * (flat / std::f32::consts::PI + AMBIENT)) * 255.0 - want).abs() > 6.0 {
+                    tilted += 1;
+                }
+                // RGBA8 accumulation under the minimums: as in check(), only above 0.05.
+                if config == "minimums" && linear < 0.05 {
+                    continue;
+                }
+                let got = rgba[((y * W + x) * 4) as usize] as f32;
+                worst = worst.max((got - want).abs());
+                assert!(
+                    (got - want).abs() <= tolerance,
+                    "[{config}, shadows {shadows}] pixel ({x},{y}) at {:?}: {got} vs {want:.2}",
+                    hit.position
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 80 && tilted > 20, "[{config}]: only {checked} samples, {tilted} of them visibly tilted");
+        eprintln!("normal map [{config}, shadows {shadows}]: {checked} samples ({tilted} tilted), worst {worst:.2}/255");
+    }
+}

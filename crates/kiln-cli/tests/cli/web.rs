@@ -31,6 +31,13 @@ fn write_texture(dir: &Path) {
         image::Rgba([(230.0 * t) as u8, (200.0 - y as f32) as u8, (120.0 + 100.0 * (1.0 - t)) as u8, 255])
     });
     img.save(dir.join("stripes.png")).unwrap();
+    // Soft bumps for the normal map (linear data, xyz * 0.5 + 0.5).
+    let bumps = image::RgbaImage::from_fn(64, 64, |x, y| {
+        let (a, b) = (x as f32 / 64.0 * std::f32::consts::TAU * 2.0, y as f32 / 64.0 * std::f32::consts::TAU);
+        let n = Vec3::new(0.35 * a.cos(), 0.35 * b.sin(), 1.0).normalize() * 0.5 + Vec3::splat(0.5);
+        image::Rgba([(n.x * 255.0) as u8, (n.y * 255.0) as u8, (n.z * 255.0) as u8, 255])
+    });
+    bumps.save(dir.join("bumps.png")).unwrap();
 }
 
 /// A floor, a textured box, a baked light and a mixed one (two lightmap layers in the base
@@ -44,7 +51,15 @@ fn baked_scene(dir: &Path, lit_for_characters: bool) -> PathBuf {
     g.push("samplers", json!({"magFilter": 9729, "minFilter": 9987, "wrapS": 10497, "wrapT": 10497}));
     g.push("textures", json!({"source": 0, "sampler": 0}));
     let grey = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.8, 0.8, 1.0]}}));
-    let textured = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}));
+    // With characters, the textured material is normal-mapped too: the moving box shows it
+    // under the light model per pixel (baked surfaces take their maps' light, as kiln does).
+    let textured = if lit_for_characters {
+        g.push("images", json!({"uri": "bumps.png"}));
+        g.push("textures", json!({"source": 1, "sampler": 0}));
+        g.push("materials", json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}, "normalTexture": {"index": 1}}))
+    } else {
+        g.push("materials", json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}))
+    };
     let quad = |g: &mut GltfBuilder, p: &[f32], n: [f32; 3], m: usize| {
         let pos = g.floats(p, 3);
         let nrm = g.floats(&n.repeat(4), 3);

@@ -197,6 +197,8 @@ pub struct GpuPrimitive {
     pub bounds: Aabb,
     /// Influences per vertex the skinning shader needs (0, 1, 2, 4 or 8).
     pub skin_influences: u8,
+    /// Its batches carry a TANGENT stream (normal maps).
+    pub tangents: bool,
 }
 
 /// A drawable part of a primitive: vertex streams, indices and, for skins, its palette.
@@ -360,6 +362,12 @@ pub fn sampler_state(s: &kiln_scene::Sampler) -> SamplerState {
     SamplerState { mag_linear: s.mag == Filter::Linear, min, wrap_s: wrap(s.wrap_s), wrap_t: wrap(s.wrap_t) }
 }
 
+/// Whether a primitive's batches carry its tangents: where it has them and eight influences
+/// do not take the TANGENT slot (see `attributes`).
+pub fn tangent_stream(p: &Primitive) -> bool {
+    p.tangents.is_some() && p.influences.as_ref().map_or(0, |i| skin_shader_influences(i.max_used)) <= 4
+}
+
 /// The skinning shader for a primitive that uses up to `max_used` influences per vertex.
 pub fn skin_shader_influences(max_used: usize) -> u8 {
     match max_used {
@@ -449,6 +457,9 @@ pub fn primitive_batches(p: &Primitive, max_vertices: usize, palette_joints: u16
         if let Some(c) = &p.colors {
             streams.push((attributes::COLOR, gather(&flat4(c), 4), 4));
         }
+        if let (Some(t), true) = (&p.tangents, tangent_stream(p)) {
+            streams.push((attributes::TANGENT, gather(&flat4(t), 4), 4));
+        }
         if let Some(inf) = &p.influences {
             // Joint attributes hold palette slots, not skin joint indices.
             let slot: std::collections::HashMap<u16, f32> = plan.palette.iter().enumerate().map(|(i, &j)| (j, i as f32)).collect();
@@ -495,7 +506,7 @@ fn upload_primitive(gl: &Gl, caps: &Capabilities, p: &Primitive, palette_joints:
         let indices = Buffer::new(gl, glow::ELEMENT_ARRAY_BUFFER, &index_bytes, glow::STATIC_DRAW).map_err(|e| e.to_string())?;
         batches.push(Batch { attributes, indices, index_type, index_count: batch.indices.len() as i32, palette: batch.palette });
     }
-    Ok(GpuPrimitive { batches, material: p.material, bounds: p.bounds, skin_influences })
+    Ok(GpuPrimitive { batches, material: p.material, bounds: p.bounds, skin_influences, tangents: tangent_stream(p) })
 }
 
 #[cfg(test)]

@@ -142,22 +142,7 @@ fn drop_degenerate(positions: &[Vec3], indices: &mut Vec<u32>) {
 /// Every triangle gets its own three vertices so that its normal is its face's.
 fn make_flat(p: &mut Primitive) {
     let old = std::mem::take(&mut p.indices);
-    let remap_vec2 = |v: &Option<Vec<Vec2>>| v.as_ref().map(|v| old.iter().map(|&i| v[i as usize]).collect());
-    p.uv0 = remap_vec2(&p.uv0);
-    p.uv1 = remap_vec2(&p.uv1);
-    p.colors = p.colors.as_ref().map(|v| old.iter().map(|&i| v[i as usize]).collect());
-    p.tangents = p.tangents.as_ref().map(|v| old.iter().map(|&i| v[i as usize]).collect());
-    p.influences = p.influences.as_ref().map(|inf| {
-        let m = crate::MAX_INFLUENCES;
-        let mut out = crate::Influences { max_used: inf.max_used, max_in_file: inf.max_in_file, ..Default::default() };
-        for &i in &old {
-            let r = i as usize * m..(i as usize + 1) * m;
-            out.joints.extend_from_slice(&inf.joints[r.clone()]);
-            out.weights.extend_from_slice(&inf.weights[r]);
-        }
-        out
-    });
-    p.positions = old.iter().map(|&i| p.positions[i as usize]).collect();
+    p.gather_vertices(&old);
     p.normals = p
         .positions
         .chunks_exact(3)

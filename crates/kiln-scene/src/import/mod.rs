@@ -172,6 +172,7 @@ impl Importer {
             })
             .collect::<Result<_, String>>()?;
         check_texture_coordinates(&scene)?;
+        normal_map_tangents(&mut scene)?;
         scene.cameras = doc.cameras().map(objects::camera).collect::<Result<_, _>>()?;
         scene.lights = match doc.lights() {
             Some(lights) => lights.map(objects::light).collect::<Result<_, _>>()?,
@@ -280,6 +281,7 @@ fn material(m: gltf::Material) -> Material {
         emissive: Vec3::from_array(m.emissive_factor()) * strength,
         emissive_texture: texture_ref(m.emissive_texture()),
         normal_texture: m.normal_texture().map(|n| TextureRef { texture: n.texture().index(), tex_coord: n.tex_coord(), transform: None }),
+        normal_scale: m.normal_texture().map_or(1.0, |n| n.scale()),
         alpha_mode: match m.alpha_mode() {
             gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
             gltf::material::AlphaMode::Mask => AlphaMode::Mask(m.alpha_cutoff().unwrap_or(0.5)),
@@ -287,6 +289,31 @@ fn material(m: gltf::Material) -> Material {
         },
         double_sided: m.double_sided(),
     }
+}
+
+/// Normal-mapped primitives need tangents: a file's TANGENT must have w = ±1 (the
+/// bitangent's sign); without one they get MikkTSpace tangents for the normal texture's UVs,
+/// as glTF says. A primitive MikkTSpace finds no tangent space for is drawn without its normal
+/// map, with a warning.
+fn normal_map_tangents(scene: &mut Scene) -> Result<(), String> {
+    let materials = &scene.materials;
+    for (mi, mesh) in scene.meshes.iter_mut().enumerate() {
+        for (pi, p) in mesh.primitives.iter_mut().enumerate() {
+            if let Some(t) = &p.tangents {
+                if let Some(k) = t.iter().position(|t| t.w != 1.0 && t.w != -1.0) {
+                    return Err(format!("mesh {mi} primitive {pi}: TANGENT {k} has w = {}, not 1 or -1 (glTF 3.7.2.1)", t[k].w));
+                }
+                continue;
+            }
+            let Some(normal) = p.material.and_then(|m| materials.get(m)).and_then(|m| m.normal_texture) else { continue };
+            if !crate::tangents::generate_tangents(p, normal.tex_coord) {
+                scene.warnings.push(format!(
+                    "mesh {mi} primitive {pi}: its UVs give its normal map no tangent space (MikkTSpace found none); drawn without the normal map"
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A material's texture that reads a TEXCOORD set the primitive lacks would sample garbage.

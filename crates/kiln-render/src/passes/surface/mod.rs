@@ -82,6 +82,7 @@ impl SurfacePass {
             let prim = &t.gpu.meshes[d.mesh][d.primitive];
             let material = ctx.scene.material_of(&ctx.scene.meshes[d.mesh].primitives[d.primitive]);
             let skin_influences = if d.joints.is_empty() { 0 } else { prim.skin_influences };
+            let traits = DrawTraits { alpha: d.alpha, skin_influences, tangents: prim.tangents };
             let bits = SourceBits {
                 prebaked: source.prebaked,
                 direction: source.direction.is_some(),
@@ -89,7 +90,7 @@ impl SurfacePass {
                 light_model: source.light_model,
                 per_pixel: source.per_pixel,
             };
-            let variant = choice.variant(job.shading, &bits, d.alpha, skin_influences, &material, t.warnings);
+            let variant = choice.variant(job.shading, &bits, traits, &material, t.warnings);
             let program = self.program(t.gl, variant)?;
             program.use_program();
             set_uniforms(ctx, job.shading, program, d, &material);
@@ -97,7 +98,7 @@ impl SurfacePass {
                 program.set_i32("u_lightCount", (packed.len() / 16) as i32);
                 program.set_vec4_array("u_lights", &packed);
             }
-            bind_textures(t.gpu, program, &material, variant.emissive_texture, &source);
+            bind_textures(t.gpu, program, &material, variant, &source);
             t.state.apply(&RenderState {
                 cull: if material.double_sided { Cull::Off } else { Cull::Back },
                 // A mirroring transform turns counter-clockwise faces clockwise (glTF 3.7.4).
@@ -166,17 +167,16 @@ pub struct VariantChoice {
 }
 
 impl VariantChoice {
-    /// The program one draw needs in a step shaded by `shading`. `skin_influences` is 0 for
-    /// a draw drawn unskinned.
+    /// The program one draw needs in a step shaded by `shading`.
     pub fn variant(
         &self,
         shading: &Shading,
         source: &SourceBits,
-        alpha: AlphaKind,
-        skin_influences: u8,
+        draw: DrawTraits,
         material: &Material,
         warnings: &mut Vec<String>,
     ) -> SurfaceVariant {
+        let skin_influences = draw.skin_influences;
         let mut base_uv1 = material.base_color_texture.is_some_and(|t| t.tex_coord == 1);
         if base_uv1 && skin_influences > 4 {
             // Eight influences use the second UV set's attribute slot.
@@ -185,18 +185,33 @@ impl VariantChoice {
         }
         let per_pixel = shading.light_pass || self.base_lights_per_pixel;
         let lit = shading.view == SurfaceView::Final;
+        let lights = source.light_model && !shading.lights.is_empty() && lit;
+        let lights_per_pixel = per_pixel && source.per_pixel;
+        // The normal map matters where a pixel's own normal is used: the normals view, the
+        // per-pixel light model and the headlight (not prebaked light or per-vertex lights).
+        let pixel_normal = match shading.view {
+            SurfaceView::Normals => true,
+            SurfaceView::Final => source.prebaked == Prebaked::None && (lights_per_pixel || !lights),
+            _ => false,
+        };
+        let normal_map = pixel_normal && normal_map(material, draw, warnings);
+        if normal_map && material.base_color_texture.is_none() {
+            // Without a base colour texture the base UVs are the normal map's.
+            base_uv1 = material.normal_texture.is_some_and(|t| t.tex_coord == 1);
+        }
         SurfaceVariant {
             view: shading.view,
-            alpha,
+            alpha: draw.alpha,
             fog: self.fog,
-            lights: source.light_model && !shading.lights.is_empty() && lit,
+            lights,
             light_pass: shading.light_pass,
             output_linear: shading.output_linear && (lit || shading.view == SurfaceView::Lightmap),
-            lights_per_pixel: per_pixel && source.per_pixel,
+            lights_per_pixel,
             base_texture: material.base_color_texture.is_some(),
             base_uv1,
             base_uv_transform: material.base_color_texture.is_some_and(|t| t.transform.is_some()),
             emissive_texture: emissive_map(material, warnings).is_some() && lit,
+            normal_map,
             skin_influences,
             skin_textbook: skin_influences > 1 && self.skinning_textbook,
             palette_joints: if skin_influences > 0 { self.palette_joints } else { 0 },
@@ -205,6 +220,36 @@ impl VariantChoice {
             extra_layers: source.extra_layers,
         }
     }
+}
+
+/// What of a draw, besides its material and light, selects its program.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DrawTraits {
+    /// Alpha test or blend.
+    pub alpha: AlphaKind,
+    /// Skinning influences it is drawn with (0: unskinned).
+    pub skin_influences: u8,
+    /// Its vertex streams carry tangents.
+    pub tangents: bool,
+}
+
+/// Whether a draw can show its material's normal map, warning once where it has one it
+/// cannot show: it reads the base colour's UVs (one varying between them keeps the GLES2
+/// budget), needs tangents, and is not drawn on skinned meshes yet.
+fn normal_map(m: &Material, draw: DrawTraits, warnings: &mut Vec<String>) -> bool {
+    let Some(n) = m.normal_texture else { return false };
+    let name = m.name.as_deref().unwrap_or("(unnamed)");
+    let why = if draw.skin_influences > 0 {
+        "normal maps on skinned meshes are not drawn yet"
+    } else if !draw.tangents {
+        "the primitive has no tangents"
+    } else if m.base_color_texture.is_some_and(|b| b.tex_coord != n.tex_coord || b.transform.is_some()) {
+        "its normal map uses other UVs than its base colour"
+    } else {
+        return true;
+    };
+    warn_once(warnings, format!("material {name:?}: {why}; drawing it without the normal map"));
+    false
 }
 
 /// The per-draw and per-frame uniforms every surface program takes.
@@ -239,8 +284,13 @@ fn set_uniforms(ctx: &FrameCtx, shading: &Shading, program: &Program, d: &Draw, 
     }
 }
 
-/// Texture units: 0 base colour, 1 emission, 2 the prebaked light, 3.. its extra layers.
-fn bind_textures(gpu: &GpuScene, program: &Program, material: &Material, emissive: bool, source: &source::SurfaceSource) {
+/// The normal map's texture unit: the last of the eight GLES2 guarantees.
+pub const NORMAL_TEXTURE_UNIT: u32 = 3 + MAX_EXTRA_LAYERS as u32;
+
+/// Texture units: 0 base colour, 1 emission, 2 the prebaked light, 3.. its extra layers, then
+/// the normal map.
+fn bind_textures(gpu: &GpuScene, program: &Program, material: &Material, variant: SurfaceVariant, source: &source::SurfaceSource) {
+    let emissive = variant.emissive_texture;
     match material.base_color_texture {
         Some(t) => gpu.textures[t.texture].bind(0),
         None => gpu.white.bind(0),
@@ -261,6 +311,11 @@ fn bind_textures(gpu: &GpuScene, program: &Program, material: &Material, emissiv
     }
     if let Some(light) = source.direction {
         program.set_vec4("u_directionLight", light.to_array());
+    }
+    if let (Some(t), true) = (material.normal_texture, variant.normal_map) {
+        gpu.textures[t.texture].bind(NORMAL_TEXTURE_UNIT);
+        program.set_i32("u_normalTexture", NORMAL_TEXTURE_UNIT as i32);
+        program.set_f32("u_normalScale", material.normal_scale);
     }
     for (k, texture) in source.extra.iter().enumerate() {
         texture.bind(3 + k as u32);

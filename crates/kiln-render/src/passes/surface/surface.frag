@@ -72,6 +72,21 @@ varying vec3 v_toEye;
 #if MAX_LIGHTS > 0 && !LIGHTS_PER_PIXEL
 varying vec3 v_irradiance;
 #endif
+#if NORMAL_MAP
+uniform sampler2D u_normalTexture;
+uniform float u_normalScale;
+varying vec4 v_tangent;
+
+// glTF's normal map: the texel as a unit vector in the tangent frame (T, B, N), its xy scaled
+// by normalTexture.scale, with T made perpendicular to the interpolated normal first.
+vec3 mapped_normal(vec3 n) {
+    vec3 t = normalize(v_tangent.xyz - n * dot(n, v_tangent.xyz));
+    vec3 b = cross(n, t) * v_tangent.w;
+    vec3 m = texture2D(u_normalTexture, v_baseUV).xyz * 2.0 - 1.0;
+    m.xy *= u_normalScale;
+    return normalize(t * m.x + b * m.y + n * m.z);
+}
+#endif
 
 void main() {
 #if BASE_TEXTURE
@@ -90,6 +105,9 @@ void main() {
     albedo.a = 1.0;
 #endif
     vec3 n = normalize(v_normal);
+#if NORMAL_MAP
+    n = mapped_normal(n);
+#endif
     // Double-sided surfaces shade their back with the reversed normal (glTF 2.0, 3.9.5).
     if (!gl_FrontFacing) n = -n;
 

@@ -40,6 +40,12 @@ varying float v_directionFactor;
 // The talk's per-vertex lighting: irradiance interpolated across the triangle.
 varying vec3 v_irradiance;
 #endif
+#if NORMAL_MAP
+// Tangent-space normal mapping: the tangent in world space, and in w the bitangent's sign
+// (glTF: bitangent = cross(normal, tangent.xyz) * w), flipped by a mirroring transform.
+attribute vec4 a_tangent;
+varying vec4 v_tangent;
+#endif
 
 // Every pass computes positions with the same expression, so the light passes' depth EQUAL
 // test and the shadow volumes' caps meet the base pass's depth exactly.
@@ -63,6 +69,12 @@ void main() {
     v_color = a_color;
     v_viewDepth = dot(world.xyz - u_eye, u_viewAxis);
     v_toEye = u_eye - world.xyz;
+#if NORMAL_MAP
+    // Tangents turn with the surface (the model matrix, not the normal matrix). A mirroring
+    // model matrix (negative determinant) turns cross(normal, tangent) the other way.
+    float mirror = sign(dot(cross(u_model[0].xyz, u_model[1].xyz), u_model[2].xyz));
+    v_tangent = vec4((u_model * vec4(a_tangent.xyz, 0.0)).xyz, a_tangent.w * mirror);
+#endif
 #if PREBAKED_DIRECTION
     v_directionFactor = max(0.0, dot(normalize(v_normal), normalize(u_directionLight.xyz - world.xyz * u_directionLight.w)));
 #endif

@@ -35,6 +35,9 @@ pub struct SurfaceVariant {
     /// The material has an emissive texture (read with the base colour's UVs when they share
     /// a TEXCOORD set and transform; otherwise kiln warns and uses the emissive factor alone).
     pub emissive_texture: bool,
+    /// The material's tangent-space normal map tilts the shading normal per pixel (read with
+    /// the base colour's UVs; needs TANGENT or MikkTSpace tangents).
+    pub normal_map: bool,
     /// Skinning: 0 (none), 1, 2, 4 or 8 influences per vertex.
     pub skin_influences: u8,
     /// The talk's textbook loop instead of the unrolled blend.
@@ -94,6 +97,7 @@ impl SurfaceVariant {
                                     base_uv1,
                                     base_uv_transform,
                                     emissive_texture,
+                                    normal_map: false,
                                     skin_influences: 0,
                                     skin_textbook: false,
                                     palette_joints: 0,
@@ -126,6 +130,21 @@ impl SurfaceVariant {
             out.push(SurfaceVariant { prebaked: Prebaked::WorldMap, ..v });
             out.push(SurfaceVariant { prebaked: Prebaked::WorldMap, prebaked_direction: true, ..v });
         }
+        // Normal maps, where a pixel's normal is used: the normals view, and the lit view's
+        // per-pixel light model and headlight (prebaked light and per-vertex lights ignore it).
+        let mapped: Vec<SurfaceVariant> = out
+            .iter()
+            .filter(|v| {
+                let pixel_normal = match v.view {
+                    SurfaceView::Normals => true,
+                    SurfaceView::Final => v.prebaked == Prebaked::None && (v.lights_per_pixel || !v.lights),
+                    _ => false,
+                };
+                pixel_normal && v.fog == FogMode::Off && !v.emissive_texture && v.alpha != AlphaKind::Blend
+            })
+            .copied()
+            .collect();
+        out.extend(mapped.into_iter().map(|v| SurfaceVariant { normal_map: true, ..v }));
         out.sort_by_key(|v| v.name());
         out.dedup_by_key(|v| v.name());
         // Skinning touches only the vertex stage's position and normal, so each skinning mode
@@ -140,6 +159,7 @@ impl SurfaceVariant {
                 || v.base_uv1
                 || !v.base_texture
                 || v.prebaked == Prebaked::Lightmap
+                || v.normal_map
             {
                 continue;
             }
@@ -155,7 +175,7 @@ impl SurfaceVariant {
     /// A readable name for errors and tests.
     pub fn name(&self) -> String {
         format!(
-            "surface[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}{}]",
+            "surface[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}{}{}]",
             self.view,
             self.alpha,
             self.fog,
@@ -167,6 +187,7 @@ impl SurfaceVariant {
             self.base_uv1 as u8,
             if self.base_uv_transform { "+transform" } else { "" },
             if self.emissive_texture { ",emissive-map" } else { "" },
+            if self.normal_map { ",normal-map" } else { "" },
             match (self.skin_influences, self.skin_textbook) {
                 (0, _) => String::new(),
                 (n, false) => format!(",skin{n}/{}", self.palette_joints),
@@ -196,7 +217,7 @@ impl SurfaceVariant {
             Prebaked::Lightmap => "1",
             Prebaked::WorldMap => "2",
         };
-        let defines: [(&str, String); 24] = [
+        let defines: [(&str, String); 25] = [
             ("VIEW_FINAL", "0".into()),
             ("VIEW_ALBEDO", "1".into()),
             ("VIEW_NORMALS", "2".into()),
@@ -221,6 +242,7 @@ impl SurfaceVariant {
             ("SKIN_INFLUENCES", self.skin_influences.to_string()),
             ("SKIN_TEXTBOOK", flag(self.skin_textbook).into()),
             ("PALETTE_JOINTS", self.palette_joints.max(1).to_string()),
+            ("NORMAL_MAP", flag(self.normal_map).into()),
         ];
         defines.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
     }
