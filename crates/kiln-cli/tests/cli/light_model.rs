@@ -210,17 +210,9 @@ fn bumps() -> Vec<u8> {
         .collect()
 }
 
-/// A normal-mapped floor without TANGENT (so kiln makes MikkTSpace tangents) under a point
-/// light, against the normal map's definition evaluated on the CPU: the texel nearest the
-/// pixel's UV (the map samples NEAREST; samples near texel edges are left out), its xy scaled
-/// by normalTexture.scale, in the frame glTF defines for these UVs (tangent along +u, the
-/// map's green up the image, towards -v), then the light model at the tilted normal.
-#[test]
-fn normal_maps_tilt_the_per_pixel_light_model() {
-    let name = "normal-map";
-    let dir = scratch(name);
-    let scale = 0.8;
-    let mut g = GltfBuilder::default();
+/// The normal-mapped floor (8 x 8 m, u along +x, v along +z, no TANGENT) and its node;
+/// with `skin_turn`, skinned to one joint turned by that rotation instead of placed rigidly.
+fn normal_mapped_floor(g: &mut GltfBuilder, scale: f32, skin_turn: Option<Quat>) {
     let png = kiln_testkit::gltf::png(8, 8, &bumps());
     let uri = format!("data:image/png;base64,{}", base64::Engine::encode(&base64::engine::general_purpose::STANDARD, &png));
     g.push("images", json!({"uri": uri}));
@@ -236,11 +228,39 @@ fn normal_maps_tilt_the_per_pixel_light_model() {
     // u along +x, v along +z.
     let uv = g.floats(&corners.iter().flat_map(|&(x, z)| [(x + 4.0) / 8.0, (z + 4.0) / 8.0]).collect::<Vec<_>>(), 2);
     let i = g.indices_u16(&[0, 1, 2, 0, 2, 3]);
-    let mesh = g.push(
-        "meshes",
-        json!({"primitives": [{"attributes": {"POSITION": p, "NORMAL": n, "TEXCOORD_0": uv}, "indices": i, "material": m}]}),
-    );
-    g.push("nodes", json!({"mesh": mesh}));
+    let mut attributes = json!({"POSITION": p, "NORMAL": n, "TEXCOORD_0": uv});
+    if let Some(turn) = skin_turn {
+        // Every vertex on joint 0, whose inverse bind is the identity: the joint's turn is
+        // the floor's.
+        let joints = g.accessor(&[0u8; 16], json!({"componentType": 5121, "count": 4, "type": "VEC4"}));
+        attributes["JOINTS_0"] = joints.into();
+        attributes["WEIGHTS_0"] = g.floats(&[1.0, 0.0, 0.0, 0.0].repeat(4), 4).into();
+        let ibm = g.accessor(
+            &kiln_testkit::gltf::f32s(&glam::Mat4::IDENTITY.to_cols_array()),
+            json!({"componentType": 5126, "count": 1, "type": "MAT4"}),
+        );
+        let mesh = g.push("meshes", json!({"primitives": [{"attributes": attributes, "indices": i, "material": m}]}));
+        let joint = g.push("nodes", json!({"rotation": turn.to_array()}));
+        g.push("skins", json!({"joints": [joint], "inverseBindMatrices": ibm}));
+        g.push("nodes", json!({"mesh": mesh, "skin": 0}));
+    } else {
+        let mesh = g.push("meshes", json!({"primitives": [{"attributes": attributes, "indices": i, "material": m}]}));
+        g.push("nodes", json!({"mesh": mesh}));
+    }
+}
+
+/// A normal-mapped floor without TANGENT (so kiln makes MikkTSpace tangents) under a point
+/// light, against the normal map's definition evaluated on the CPU: the texel nearest the
+/// pixel's UV (the map samples NEAREST; samples near texel edges are left out), its xy scaled
+/// by normalTexture.scale, in the frame glTF defines for these UVs (tangent along +u, the
+/// map's green up the image, towards -v), then the light model at the tilted normal.
+#[test]
+fn normal_maps_tilt_the_per_pixel_light_model() {
+    let name = "normal-map";
+    let dir = scratch(name);
+    let scale = 0.8;
+    let mut g = GltfBuilder::default();
+    normal_mapped_floor(&mut g, scale, None);
     let light = Light::Point(Vec3::new(0.5, 1.2, -0.5), 3.0, None, None);
     gltf_light(&mut g, light);
     let file = g.write(&dir, name);
@@ -305,4 +325,36 @@ fn normal_maps_tilt_the_per_pixel_light_model() {
         assert!(checked > 80 && tilted > 20, "[{config}]: only {checked} samples, {tilted} of them visibly tilted");
         eprintln!("normal map [{config}, shadows {shadows}]: {checked} samples ({tilted} tilted), worst {worst:.2}/255");
     }
+}
+
+/// A skinned normal-mapped floor turned by its joint draws as the same floor turned rigidly:
+/// the tangents go through the skin as positions do (the rigid path is held to the CPU
+/// definition above). The turn moves the map under an off-centre light, so a tangent left
+/// unskinned shows.
+#[test]
+fn skinned_normal_maps_turn_with_their_joints() {
+    let dir = scratch("normal-map-skinned");
+    let turn = Quat::from_rotation_y(0.7) * Quat::from_rotation_x(0.25);
+    let render = |name: &str, skinned: bool| {
+        let mut g = GltfBuilder::default();
+        normal_mapped_floor(&mut g, 1.0, skinned.then_some(turn));
+        if !skinned {
+            let node = g.json["nodes"].as_array().unwrap().len() - 1;
+            g.json["nodes"][node]["rotation"] = json!(turn.to_array());
+        }
+        gltf_light(&mut g, Light::Point(Vec3::new(1.0, 1.5, -0.5), 4.0, None, None));
+        let file = g.write(&dir, name);
+        let out = dir.join(format!("{name}.png"));
+        let size = format!("{W}x{H}");
+        let mut args = vec!["render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", &size];
+        args.extend(crate::common::LINEAR_FINAL);
+        args.extend(["--eye", "0,5,4", "--target", "0,0,0", "--near", "0.1"]);
+        run_ok(&args, &[]);
+        load_png_rgba(&out).2
+    };
+    let (rigid, skinned) = (render("rigid", false), render("skinned", true));
+    let worst = rigid.iter().zip(&skinned).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+    assert!(worst <= 2, "skinned and rigid normal-mapped floors differ by {worst}/255");
+    let lit = rigid.chunks_exact(4).filter(|p| p[0] > 40).count();
+    assert!(lit > 1000, "only {lit} lit pixels: the floor is not in view");
 }

@@ -52,6 +52,25 @@ void skin(inout vec3 position, inout vec3 normal) {
     position = sp;
     normal = sn;
 }
+
+#if NORMAL_MAP
+// A normal map's tangent turns with each joint's 3x3 part, as positions do.
+void influence_tangent(float j, float w, vec3 t, inout vec3 st) {
+    if (w > 0.0) {
+        int i = int(j) * 3;
+        st += w * vec3(dot(u_joints[i].xyz, t), dot(u_joints[i + 1].xyz, t), dot(u_joints[i + 2].xyz, t));
+    }
+}
+
+void skin_tangent(inout vec3 tangent) {
+    vec3 st = vec3(0.0);
+    for (int k = 0; k < 4; k++) {
+        if (k >= SKIN_INFLUENCES) break;
+        influence_tangent(a_joints0[k], a_weights0[k], tangent, st);
+    }
+    tangent = st;
+}
+#endif
 #else
 void blend(float j, float w, inout vec4 r0, inout vec4 r1, inout vec4 r2) {
     int i = int(j) * 3;
@@ -60,10 +79,8 @@ void blend(float j, float w, inout vec4 r0, inout vec4 r1, inout vec4 r2) {
     r2 += w * u_joints[i + 2];
 }
 
-void skin(inout vec3 position, inout vec3 normal) {
-    vec4 r0 = vec4(0.0);
-    vec4 r1 = vec4(0.0);
-    vec4 r2 = vec4(0.0);
+// The weighted sum of the vertex's joint matrices (three rows).
+void blended_rows(inout vec4 r0, inout vec4 r1, inout vec4 r2) {
     blend(a_joints0.x, a_weights0.x, r0, r1, r2);
 #if SKIN_INFLUENCES >= 2
     blend(a_joints0.y, a_weights0.y, r0, r1, r2);
@@ -78,9 +95,27 @@ void skin(inout vec3 position, inout vec3 normal) {
     blend(a_joints1.z, a_weights1.z, r0, r1, r2);
     blend(a_joints1.w, a_weights1.w, r0, r1, r2);
 #endif
+}
+
+void skin(inout vec3 position, inout vec3 normal) {
+    vec4 r0 = vec4(0.0);
+    vec4 r1 = vec4(0.0);
+    vec4 r2 = vec4(0.0);
+    blended_rows(r0, r1, r2);
     vec4 p = vec4(position, 1.0);
     position = vec3(dot(r0, p), dot(r1, p), dot(r2, p));
     normal = cofactor_normal(r0, r1, r2, normal);
 }
+
+#if NORMAL_MAP
+// A normal map's tangent turns with the blended matrix's 3x3 part, as positions do.
+void skin_tangent(inout vec3 tangent) {
+    vec4 r0 = vec4(0.0);
+    vec4 r1 = vec4(0.0);
+    vec4 r2 = vec4(0.0);
+    blended_rows(r0, r1, r2);
+    tangent = vec3(dot(r0.xyz, tangent), dot(r1.xyz, tangent), dot(r2.xyz, tangent));
+}
+#endif
 #endif
 #endif

@@ -235,12 +235,12 @@ pub struct DrawTraits {
 
 /// Whether a draw can show its material's normal map, warning once where it has one it
 /// cannot show: it reads the base colour's UVs (one varying between them keeps the GLES2
-/// budget), needs tangents, and is not drawn on skinned meshes yet.
+/// budget) and needs tangents, whose attribute eight skinning influences take.
 fn normal_map(m: &Material, draw: DrawTraits, warnings: &mut Vec<String>) -> bool {
     let Some(n) = m.normal_texture else { return false };
     let name = m.name.as_deref().unwrap_or("(unnamed)");
-    let why = if draw.skin_influences > 0 {
-        "normal maps on skinned meshes are not drawn yet"
+    let why = if draw.skin_influences > 4 {
+        "its eight skinning influences take the tangents' attribute"
     } else if !draw.tangents {
         "the primitive has no tangents"
     } else if m.base_color_texture.is_some_and(|b| b.tex_coord != n.tex_coord || b.transform.is_some()) {

@@ -73,7 +73,11 @@ void main() {
     // Tangents turn with the surface (the model matrix, not the normal matrix). A mirroring
     // model matrix (negative determinant) turns cross(normal, tangent) the other way.
     float mirror = sign(dot(cross(u_model[0].xyz, u_model[1].xyz), u_model[2].xyz));
-    v_tangent = vec4((u_model * vec4(a_tangent.xyz, 0.0)).xyz, a_tangent.w * mirror);
+    vec3 tangent = a_tangent.xyz;
+#if SKIN_INFLUENCES > 0
+    skin_tangent(tangent);
+#endif
+    v_tangent = vec4((u_model * vec4(tangent, 0.0)).xyz, a_tangent.w * mirror);
 #endif
 #if PREBAKED_DIRECTION
     v_directionFactor = max(0.0, dot(normalize(v_normal), normalize(u_directionLight.xyz - world.xyz * u_directionLight.w)));

@@ -159,11 +159,14 @@ impl SurfaceVariant {
                 || v.base_uv1
                 || !v.base_texture
                 || v.prebaked == Prebaked::Lightmap
-                || v.normal_map
             {
                 continue;
             }
             for (skin_influences, skin_textbook) in SKIN_MODES {
+                // Eight influences take the tangents' attribute slot.
+                if v.normal_map && skin_influences > 4 {
+                    continue;
+                }
                 for palette_joints in [palette_joints_for(128), 64] {
                     out.push(SurfaceVariant { skin_influences, skin_textbook, palette_joints, ..v });
                 }
