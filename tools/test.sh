@@ -40,5 +40,6 @@ started=$(date +%s)
 cargo fmt --all --check
 cargo clippy --workspace --all-targets -- -D warnings
 
-cargo test --workspace "$@"
+# --no-fail-fast: one failing test binary must not hide the others' results.
+cargo test --workspace --no-fail-fast "$@"
 echo "test suite: $(($(date +%s) - started)) s (build included)"

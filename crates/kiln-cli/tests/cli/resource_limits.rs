@@ -71,7 +71,9 @@ fn assert_refused(case: &str, (out, took): (Output, Duration), words: &[&str], o
 }
 
 fn bake(input: &Path, output: &Path, extra: &[&str]) -> (Output, Duration) {
-    let mut args = vec!["bake", input.to_str().unwrap(), "-o", output.to_str().unwrap(), "--samples", "1", "--bounces", "0"];
+    // A sky, so the scene has light to bake and the refusal is the only line besides progress.
+    let mut args =
+        vec!["bake", input.to_str().unwrap(), "-o", output.to_str().unwrap(), "--samples", "1", "--bounces", "0", "--sky", "0.5,0.5,0.5"];
     args.extend(extra);
     run(&args, &[])
 }
