@@ -34,6 +34,14 @@ pub enum BakeError {
     /// [`crate::Progress::cancelled`] asked the bake to stop.
     #[error("interrupted")]
     Cancelled,
+    /// A sharded bake's shards or ledger do not fit it (the message says how).
+    #[error("{0}")]
+    Shard(String),
+    /// A round of a sharded bake has ended (its shard gathered, or the merge reached a loop
+    /// the ledger does not hold): `kiln_bake::bake_share` turns it into its result, and
+    /// `kiln_bake::bake` never returns it.
+    #[error("this round of the sharded bake has ended")]
+    RoundDone,
     /// The input scene file cannot be read again for writing (the message names the file).
     #[error("{0}")]
     Input(ImportError),

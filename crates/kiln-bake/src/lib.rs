@@ -26,11 +26,12 @@ mod light;
 pub mod output;
 pub mod raster;
 mod rng;
+pub mod shard;
 pub mod texel;
 pub mod uv;
 
 pub use bake::{
-    bake, dilate, BakeOptions, BakeStats, Baked, PageReport, Progress, Quality, Silent, AUTO_TEXELS, BYTES_PER_TEXEL, DEFAULT_MAX_TEXELS,
+    bake, bake_share, dilate, Role, Share, BakeOptions, BakeStats, Baked, PageReport, Progress, Quality, Silent, AUTO_TEXELS, BYTES_PER_TEXEL, DEFAULT_MAX_TEXELS,
     MAX_PAGES,
 };
 pub use error::BakeError;

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 
-#[derive(Args)]
+#[derive(Args, Clone, Debug)]
 #[command(after_help = EXAMPLES)]
 pub struct BakeArgs {
     /// The glTF 2.0 scene to bake (.gltf or .glb)
@@ -34,10 +34,10 @@ pub struct BakeArgs {
     /// Surface points per texel side, 1 to 8 (2: four points per texel)
     #[arg(long, value_name = "N", default_value_t = 2, help_heading = LAYOUT)]
     pub supersample: u32,
-    /// Diffuse interreflection bounces gathered, 0 to 16 (with two or more, the rest are
-    /// added as a geometric series of the last unless --no-bounce-tail)
-    #[arg(long, value_name = "N", default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=16), help_heading = SAMPLING)]
-    pub bounces: u32,
+    /// Diffuse interreflection bounces: auto gathers 3 and adds the rest as a geometric series
+    /// of the last (an estimate, no rays); N, 0 to 16, gathers exactly N and adds nothing
+    #[arg(long, value_name = "auto|N", default_value = "auto", value_parser = parse_bounces, help_heading = SAMPLING)]
+    pub bounces: Bounces,
     /// Soft-light sampling preset: the rays per texel and bounce (and for the sky) that every
     /// texel starts with, the most it may take, and the relative error at which it stops
     /// (guided: the rays of texels whose light comes from a few directions are aimed)
@@ -57,7 +57,8 @@ pub struct BakeArgs {
     /// 65536 (default: the --quality preset's, and never fewer than --samples)
     #[arg(long, value_name = "RAYS", value_parser = clap::value_parser!(u32).range(1..=65536), help_heading = SAMPLING)]
     pub max_samples: Option<u32>,
-    /// Stop at --bounces: do not add the bounces not gathered
+    /// With --bounces auto: stop at the 3 gathered, without the estimated tail (the same as
+    /// --bounces 3)
     #[arg(long, help_heading = SAMPLING)]
     pub no_bounce_tail: bool,
     /// Emitter samples per texel that every texel starts with, 1 to 65536 (emissive
@@ -114,6 +115,36 @@ pub struct BakeArgs {
     #[arg(short = 'j', long, value_name = "N", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..),
           help_heading = "Resources")]
     pub threads: Option<usize>,
+    /// Bake shard I of N (I from 1) of one round of a bake split over processes or machines,
+    /// and write -o as a shard file; `kiln merge` joins a round's shards (docs/distributed.md)
+    #[arg(long, value_name = "I/N", value_parser = crate::shard::parse_shard, help_heading = DISTRIBUTED)]
+    pub shard: Option<(u32, u32)>,
+    /// With --shard: the ledger of the rounds merged so far, which `kiln merge --ledger`
+    /// writes (none: the first round)
+    #[arg(long, value_name = "FILE", requires = "shard", help_heading = DISTRIBUTED)]
+    pub ledger: Option<PathBuf>,
+}
+
+/// `--bounces`: `auto`, or exactly N.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Bounces {
+    /// 3 gathered, then the estimated tail.
+    Auto,
+    /// Exactly this many, no tail.
+    Exactly(u32),
+}
+
+/// The bounces `--bounces auto` gathers before it adds the tail.
+const AUTO_BOUNCES: u32 = 3;
+
+fn parse_bounces(s: &str) -> Result<Bounces, String> {
+    match s.trim() {
+        "auto" => Ok(Bounces::Auto),
+        n => match n.parse::<u32>() {
+            Ok(n) if n <= 16 => Ok(Bounces::Exactly(n)),
+            _ => Err(format!("{s:?}: expected auto or a whole number in 0..=16")),
+        },
+    }
 }
 
 impl BakeArgs {
@@ -142,8 +173,11 @@ impl BakeArgs {
             max_page: self.max_page,
             padding: self.padding,
             supersample: self.supersample,
-            bounces: self.bounces,
-            bounce_tail: !self.no_bounce_tail,
+            bounces: match self.bounces {
+                Bounces::Auto => AUTO_BOUNCES,
+                Bounces::Exactly(n) => n,
+            },
+            bounce_tail: self.bounces == Bounces::Auto && !self.no_bounce_tail,
             indirect_samples: samples,
             max_indirect_samples: self.max_samples.unwrap_or(q.max_samples()).clamp(samples, 65536),
             target_error: self.target_error.unwrap_or(q.target_error()),
@@ -167,6 +201,7 @@ impl BakeArgs {
 const LAYOUT: &str = "Lightmap layout";
 const SAMPLING: &str = "Sampling";
 const WORLD_MAPS: &str = "World-space maps (for dynamic geometry)";
+const DISTRIBUTED: &str = "Distributed (shards)";
 const EXAMPLES: &str = "\
 Examples:
   kiln bake scene.glb -o baked.glb
@@ -213,13 +248,27 @@ fn parse_sky_gradient(s: &str) -> Result<([f32; 3], [f32; 3]), String> {
 }
 
 /// A progress bar on a terminal, a line per stage and quarter otherwise; Ctrl-C cancels.
-struct Reporter {
+pub struct Reporter {
     bar: Option<indicatif::ProgressBar>,
     total: AtomicU64,
     done: AtomicU64,
     stage: Mutex<String>,
     last_quarter: AtomicU64,
     interrupted: &'static AtomicBool,
+}
+
+impl Reporter {
+    /// Takes the progress bar off the terminal.
+    pub fn clear(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+
+    /// Whether Ctrl-C or SIGTERM stopped the bake.
+    pub fn interrupted(&self) -> bool {
+        self.interrupted.load(Ordering::Relaxed)
+    }
 }
 
 impl Progress for Reporter {
@@ -262,13 +311,28 @@ static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 pub fn run(a: BakeArgs) -> anyhow::Result<()> {
     let options = a.options()?;
     output::check_output_folder(&a.output)?;
+    start(&a);
+    let scene = crate::render::load_scene(&a.input, &a.files.import_options())?;
+    warn_if_unlit(&scene, &options, &a.input);
+    if let Some(shard) = a.shard {
+        return crate::shard::bake_shard(&a, shard, &scene, &options, &reporter());
+    }
+    let reporter = reporter();
+    let baked = kiln_bake::bake(&scene, &options, &reporter).map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
+    finish(&a, &baked, &reporter)
+}
+
+/// Before a bake: the thread count, and Ctrl-C or SIGTERM to stop it between texels (nothing
+/// is written then).
+pub fn start(a: &BakeArgs) {
     if let Some(threads) = a.threads {
         rayon::ThreadPoolBuilder::new().num_threads(threads).build_global().ok();
     }
-    // Ctrl-C or SIGTERM stops the bake between texels; nothing is written.
     let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::Relaxed));
-    let scene = crate::render::load_scene(&a.input, &a.files.import_options())?;
-    warn_if_unlit(&scene, &options, &a.input);
+}
+
+/// Where a bake reports: a progress bar on a terminal, lines otherwise.
+pub fn reporter() -> Reporter {
     let bar = std::io::stderr().is_terminal().then(|| {
         let bar = indicatif::ProgressBar::new(0);
         bar.set_style(
@@ -277,18 +341,20 @@ pub fn run(a: BakeArgs) -> anyhow::Result<()> {
         );
         bar
     });
-    let reporter = Reporter {
+    Reporter {
         bar,
         total: AtomicU64::new(0),
         done: AtomicU64::new(0),
         stage: Mutex::new(String::new()),
         last_quarter: AtomicU64::new(0),
         interrupted: &INTERRUPTED,
-    };
-    let baked = kiln_bake::bake(&scene, &options, &reporter).map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
-    if let Some(bar) = &reporter.bar {
-        bar.finish_and_clear();
     }
+}
+
+/// After a bake (whole, or merged from shards): the baked file, the dump and report asked
+/// for, and the summary.
+pub fn finish(a: &BakeArgs, baked: &kiln_bake::Baked, reporter: &Reporter) -> anyhow::Result<()> {
+    reporter.clear();
     if INTERRUPTED.load(Ordering::Relaxed) {
         bail!("{}: interrupted; no output written", a.input.display());
     }
@@ -298,7 +364,7 @@ pub fn run(a: BakeArgs) -> anyhow::Result<()> {
         dump_layers(dir, &baked.output)?;
     }
     if let Some(dir) = &a.report {
-        crate::bake_report::write_report(dir, &baked)?;
+        crate::bake_report::write_report(dir, baked)?;
     }
     output::write_atomically(&a.output, &bytes)?;
     let s = &baked.stats;
@@ -317,9 +383,23 @@ pub fn run(a: BakeArgs) -> anyhow::Result<()> {
         let passes: Vec<String> = s.soft_samples.iter().map(|(name, n)| format!("{name} {n:.0}")).collect();
         eprintln!("kiln: soft-light rays per texel: {}", passes.join(", "));
     }
+    eprintln!("kiln: bounces: {}", bounces_done(a, s.bounce_tail));
     let out = shell_word(&a.output.display().to_string());
     eprintln!("kiln: next: kiln view {out} (a window), kiln render {out} -o out.png, or kiln web {out} -o site");
     Ok(())
+}
+
+/// What the bake did about bounces, for the summary: how many it gathered and whether it
+/// added the estimated tail (`tail`: its share of the baked light).
+fn bounces_done(a: &BakeArgs, tail: Option<f64>) -> String {
+    match (a.bounces, tail) {
+        (Bounces::Exactly(n), _) => format!("exactly {n} gathered, no tail"),
+        (Bounces::Auto, Some(t)) => {
+            format!("auto: {AUTO_BOUNCES} gathered, plus the rest estimated as a series ({:.1}% of the baked light)", 100.0 * t)
+        }
+        (Bounces::Auto, None) if a.no_bounce_tail => format!("auto: {AUTO_BOUNCES} gathered, no tail (--no-bounce-tail)"),
+        (Bounces::Auto, None) => format!("auto: {AUTO_BOUNCES} gathered, no tail (no light came back to estimate one from)"),
+    }
 }
 
 /// Says, before the work, that a bake has nothing to bake: no punctual light, no emissive

@@ -10,6 +10,7 @@ mod demo;
 mod info;
 mod output;
 mod render;
+mod shard;
 mod view;
 mod web;
 
@@ -37,6 +38,9 @@ enum Command {
     /// Bake a glTF scene's light into lightmaps (and world-space maps for characters), written
     /// as a .glb
     Bake(bake::BakeArgs),
+    /// Join the shard files of a bake split with `kiln bake --shard I/N` (a round at a time):
+    /// the same bytes as the whole bake
+    Merge(shard::MergeArgs),
     /// Look around a scene in a window (orbit, fly, lighting modes, debug views, animation)
     View(view::ViewArgs),
     /// Render a glTF scene to a PNG, headless (EGL, no window needed)
@@ -57,6 +61,7 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bake(a) => bake::run(a),
+        Command::Merge(a) => shard::run(a),
         Command::Render(a) => render::run(*a),
         Command::Info(a) => info::run(a),
         Command::Demo(a) => demo::run(a),

@@ -31,6 +31,10 @@ pub struct BakeStats {
     pub soft_samples: Vec<(String, f64)>,
     /// Wall-clock seconds of each stage, in order.
     pub stage_seconds: Vec<(String, f64)>,
+    /// With `--bounces auto`: the estimated tail of the bounces not gathered, as a share of
+    /// the baked layer's light (all channels summed) after it was added; `None` when no tail
+    /// was added (an explicit bounce count, fewer than two bounces, or no light to bounce).
+    pub bounce_tail: Option<f64>,
     /// The ray caster that cast them: `"embree"` or `"kiln"` (see `kiln_rays::Caster`).
     pub caster: &'static str,
 }

@@ -7,6 +7,7 @@
 
 use super::helpers::sides::Sides;
 use super::helpers::surface::SeeThrough;
+use super::helpers::work::Work;
 use super::options::{BakeOptions, Progress};
 use crate::error::BakeError;
 use crate::light::BakeLight;
@@ -62,6 +63,9 @@ pub(super) struct TexelJob {
     /// it takes its light from the nearest texel that does not.
     pub buried: bool,
 }
+
+/// The plain bake's [`Work`]: every loop over every texel, here.
+static WHOLE: Work<'static> = Work::whole();
 
 /// The scene rays see: static geometry only, with the layouts' primitives (the same
 /// triangles as the scene's, so the hits name layout primitives), back twins left out: rays
@@ -132,6 +136,8 @@ pub(super) struct BakeCtx<'a> {
     /// The sky, if one lights the scene (never black).
     pub sky: Option<Sky>,
     pub rays: AtomicU64,
+    /// How the per-texel loops run: every texel here, or one round of a sharded bake.
+    pub work: &'a Work<'a>,
     cancelled: AtomicBool,
 }
 
@@ -159,6 +165,7 @@ impl<'a> BakeCtx<'a> {
             lights,
             sky,
             rays: AtomicU64::new(0),
+            work: &WHOLE,
             cancelled: AtomicBool::new(false),
         }
     }

@@ -8,12 +8,12 @@ use super::helpers::denoise::Guides;
 use super::helpers::emitters::Emitters;
 use super::helpers::pages::{blank, vec_pages};
 use super::helpers::sampling::{filtered, sample_hemispheres, Budget, Estimate, Sums, DARK_FLOOR};
+use super::helpers::work::Record;
 use crate::error::BakeError;
 use crate::light::luminance;
 use crate::rng::Rng;
 use glam::Vec3;
 use kiln_scene::LightMode;
-use rayon::prelude::*;
 use std::f32::consts::PI;
 
 /// Irradiance at one texel, from its lights.
@@ -36,17 +36,14 @@ pub(super) fn direct_light(
     guides: Option<&Guides>,
 ) -> Result<(Lighting, f64, f64), BakeError> {
     ctx.progress.stage("direct light", jobs.len() as u64);
-    let direct: Vec<TexelLight> = jobs
-        .par_iter()
-        .map(|job| {
-            if ctx.stopping() {
-                return TexelLight::default();
-            }
-            let lit = direct_texel(ctx, job);
-            ctx.progress.advance(1);
-            lit
-        })
-        .collect();
+    let direct: Vec<TexelLight> = ctx.work.map("direct light", jobs.len(), |ji| points(&jobs[ji]), |ji| {
+        if ctx.stopping() {
+            return TexelLight::default();
+        }
+        let lit = direct_texel(ctx, &jobs[ji]);
+        ctx.progress.advance(1);
+        lit
+    })?;
     ctx.check_cancelled()?;
     // Emitters are soft lights too: their light goes through the same edge-aware filter as
     // the sky's and the bounces', guided by each texel's variance, so the differences noise
@@ -89,6 +86,21 @@ pub(super) fn direct_light(
         lighting.covered[job.page][i] = true;
     }
     Ok((lighting, sky_samples, emitter_samples))
+}
+
+impl Record for TexelLight {
+    fn put(&self, out: &mut Vec<u8>) {
+        self.baked.put(out);
+        self.mixed.put(out);
+    }
+    fn get(bytes: &mut &[u8]) -> Option<Self> {
+        <(Vec3, Vec<Vec3>)>::get(bytes).map(|(baked, mixed)| TexelLight { baked, mixed })
+    }
+}
+
+/// A job's estimated cost, by which shards divide a loop: its surface points.
+fn points(job: &TexelJob) -> u64 {
+    job.points.len() as u64
 }
 
 /// Irradiance at one texel from fully baked lights, and per light from each mixed one.
@@ -149,18 +161,14 @@ fn emitter_light(ctx: &BakeCtx, emitters: &Emitters, jobs: &[TexelJob]) -> Resul
     let budget = Budget::of(ctx.o);
     let start = |job: &TexelJob| ctx.o.area_samples.div_ceil(job.points.len() as u32).max(1);
     ctx.progress.stage("emitters", jobs.len() as u64 * budget.passes());
-    let mut sums: Vec<Sums> = jobs
-        .par_iter()
-        .enumerate()
-        .map(|(ji, job)| {
-            let mut s = Sums::default();
-            if !ctx.stopping() {
-                take_emitters(ctx, emitters, job, &mut s, start(job), &mut Rng::new(ctx.o.seed, 1, ji as u64));
-                ctx.progress.advance(1);
-            }
-            s
-        })
-        .collect();
+    let mut sums: Vec<Sums> = ctx.work.map("emitters", jobs.len(), |ji| points(&jobs[ji]), |ji| {
+        let (job, mut s) = (&jobs[ji], Sums::default());
+        if !ctx.stopping() {
+            take_emitters(ctx, emitters, job, &mut s, start(job), &mut Rng::new(ctx.o.seed, 1, ji as u64));
+            ctx.progress.advance(1);
+        }
+        s
+    })?;
     ctx.check_cancelled()?;
     let estimate = |s: &Sums, job: &TexelJob| s.estimate(job.points.len());
     if budget.adaptive() {
@@ -168,18 +176,21 @@ fn emitter_light(ctx: &BakeCtx, emitters: &Emitters, jobs: &[TexelJob]) -> Resul
         let mean = sums.iter().zip(jobs).map(|(s, job)| luminance(estimate(s, job).mean) as f64).sum::<f64>() / jobs.len().max(1) as f64;
         let floor = (DARK_FLOOR as f64 * mean) as f32;
         let most = budget.max / budget.min;
-        sums.par_iter_mut().zip(jobs).enumerate().for_each(|(ji, (s, job))| {
+        sums = ctx.work.map("emitters, adaptive", jobs.len(), |ji| points(&jobs[ji]), |ji| {
+            let (job, mut s) = (&jobs[ji], sums[ji]);
             let mut rng = Rng::new(ctx.o.seed, 3, ji as u64);
             let first = s.per_point;
             while !ctx.stopping() && s.per_point < first * most {
-                let e = estimate(s, job);
+                let e = estimate(&s, job);
                 if e.var.sqrt() <= budget.target * luminance(e.mean).max(floor) {
                     break;
                 }
-                take_emitters(ctx, emitters, job, s, s.per_point.min(first * most - s.per_point), &mut rng);
+                let more = s.per_point.min(first * most - s.per_point);
+                take_emitters(ctx, emitters, job, &mut s, more, &mut rng);
             }
             ctx.progress.advance(1);
-        });
+            s
+        })?;
         ctx.check_cancelled()?;
     }
     Ok(sums.iter().zip(jobs).map(|(s, job)| estimate(s, job)).collect())

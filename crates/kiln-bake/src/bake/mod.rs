@@ -45,11 +45,14 @@ mod world_map;
 pub use assemble::{BakeStats, Baked, PageReport};
 pub use helpers::limits::{BYTES_PER_TEXEL, MAX_PAGES};
 pub use helpers::pages::dilate;
+pub use helpers::work::Role;
 pub use options::{BakeOptions, Progress, Quality, Silent, AUTO_TEXELS, DEFAULT_MAX_TEXELS};
 
 use crate::error::BakeError;
 use ctx::BakeCtx;
+use crate::shard::{Ledger, ShardPart};
 use helpers::emitters::Emitters;
+use helpers::work::Work;
 use kiln_scene::Scene;
 use std::time::Instant;
 
@@ -58,6 +61,44 @@ use std::time::Instant;
 /// Fails when nothing is static, when a mesh or the atlas does not fit the pages, or when
 /// `progress` cancels.
 pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<Baked, BakeError> {
+    run(scene, o, progress, &Work::whole())
+}
+
+/// What one run of a sharded bake gives ([`bake_share`]).
+pub enum Share {
+    /// A shard's results of the next round, for its file.
+    Part(ShardPart),
+    /// The merge of the last round: the bake, the same bits as [`bake`]'s.
+    Done(Box<Baked>),
+    /// The merge of a round after which the bake needs another: the shards of round `round`
+    /// (from 0) are baked next.
+    NeedsRound {
+        /// The round the shards bake next (the ledger's round count).
+        round: usize,
+    },
+}
+
+/// One run of a sharded bake (`crate::shard`): as [`Role`] says, a shard's share of the round
+/// after `ledger`'s, or the merge of `ledger` (which already holds the round just gathered).
+/// Fails as [`bake`] does, and with [`BakeError::Shard`] when the ledger does not fit the bake.
+pub fn bake_share(scene: &Scene, o: &BakeOptions, progress: &dyn Progress, ledger: &Ledger, role: Role) -> Result<Share, BakeError> {
+    let work = Work::sharded(ledger, role);
+    match (run(scene, o, progress, &work), role) {
+        (Err(BakeError::RoundDone), Role::Shard { .. }) => work.take_part().map(Share::Part).ok_or(BakeError::RoundDone),
+        (Err(BakeError::RoundDone), Role::Merge) => Ok(Share::NeedsRound { round: ledger.rounds.len() }),
+        (Ok(_), Role::Shard { .. }) => {
+            Err(BakeError::Shard("the ledger already holds every round of this bake: merge it (kiln merge)".to_string()))
+        }
+        (Ok(baked), Role::Merge) if work.loops() == ledger.rounds.len() => Ok(Share::Done(Box::new(baked))),
+        (Ok(_), Role::Merge) => {
+            Err(BakeError::Shard(format!("the ledger holds {} rounds, but the bake has {}", ledger.rounds.len(), work.loops())))
+        }
+        (Err(e), _) => Err(e),
+    }
+}
+
+/// [`bake`], its per-texel loops run as `work` says.
+fn run(scene: &Scene, o: &BakeOptions, progress: &dyn Progress, work: &Work) -> Result<Baked, BakeError> {
     let started = Instant::now();
     let dynamic = scene.dynamic_nodes();
     let statics: Vec<_> = scene.mesh_instances().into_iter().filter(|i| !dynamic[i.node]).collect();
@@ -67,7 +108,8 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
     let mut laps = Laps::new();
     let atlas = layout::lay_out(scene, &statics, o, progress)?;
     laps.lap("layout");
-    let ctx = BakeCtx::new(scene, o, progress, &dynamic, atlas);
+    let mut ctx = BakeCtx::new(scene, o, progress, &dynamic, atlas);
+    ctx.work = work;
     let mut jobs = jobs::texel_jobs(&ctx);
     laps.lap("texels");
     buried::mark(&ctx, &mut jobs);
@@ -79,7 +121,7 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
     laps.lap("direct light");
     let before_bounces = tail::total(&ctx, &jobs, &lighting.baked);
     let bounce_samples = bounce::bounces(&ctx, &jobs, guides.as_ref(), &mut lighting)?;
-    tail::add_remaining_bounces(&ctx, &jobs, &mut lighting, before_bounces);
+    let tail = tail::add_remaining_bounces(&ctx, &jobs, &mut lighting, before_bounces);
     laps.lap("bounces");
     let world_maps = world_map::stage(&ctx);
     laps.lap("world maps");
@@ -96,6 +138,7 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
     }
     soft.extend(bounce_samples.into_iter().enumerate().map(|(i, s)| (format!("bounce {}", i + 1), s)));
     baked.stats.soft_samples = soft;
+    baked.stats.bounce_tail = tail;
     baked.stats.stage_seconds = laps.seconds;
     baked.stats.seconds = started.elapsed().as_secs_f64();
     Ok(baked)

@@ -26,11 +26,12 @@ pub(super) fn total(ctx: &BakeCtx, jobs: &[TexelJob], pages: &Pages) -> [f64; 3]
 }
 
 /// Adds the remaining bounces' light to `lighting.baked`, given the baked layer's total
-/// before the bounces (`before`). Needs two bounces or more (one gives no ratio).
-pub(super) fn add_remaining_bounces(ctx: &BakeCtx, jobs: &[TexelJob], lighting: &mut Lighting, before: [f64; 3]) {
+/// before the bounces (`before`). Needs two bounces or more (one gives no ratio). Returns the
+/// tail's share of the baked layer's light after it (all channels summed), if it added one.
+pub(super) fn add_remaining_bounces(ctx: &BakeCtx, jobs: &[TexelJob], lighting: &mut Lighting, before: [f64; 3]) -> Option<f64> {
     let n = ctx.o.bounces;
     if n < 2 || !ctx.o.bounce_tail {
-        return;
+        return None;
     }
     let after = total(ctx, jobs, &lighting.baked);
     let last = total(ctx, jobs, &lighting.bounce_source);
@@ -43,12 +44,15 @@ pub(super) fn add_remaining_bounces(ctx: &BakeCtx, jobs: &[TexelJob], lighting: 
         };
     }
     if factor == Vec3::ZERO {
-        return;
+        return None;
     }
     for j in jobs {
         let i = ctx.texel_index(j.page, j.x, j.y);
         lighting.baked[j.page][i] += lighting.bounce_source[j.page][i] * factor;
     }
+    let tail: f64 = (0..3).map(|c| last[c] * factor[c] as f64).sum();
+    let whole: f64 = total(ctx, jobs, &lighting.baked).iter().sum();
+    (whole > 0.0).then(|| tail / whole)
 }
 
 /// The ratio `r` of a geometric series `a, a r, ..., a r^(n-1)` whose last term is `last` and

@@ -9,7 +9,8 @@
 //! - [`pages`]: lightmap pages in memory (allocation, bilinear lookups, dilation);
 //! - [`sides`]: both sides of double-sided open surfaces, as back twins with texels of
 //!   their own;
-//! - [`limits`]: the memory a bake may take, checked before it is allocated.
+//! - [`limits`]: the memory a bake may take, checked before it is allocated;
+//! - [`work`]: how the per-texel loops run: all here, or one round of a sharded bake.
 
 pub(super) mod denoise;
 pub(super) mod emitters;
@@ -18,3 +19,4 @@ pub(super) mod pages;
 pub(super) mod sampling;
 pub(super) mod sides;
 pub(super) mod surface;
+pub(super) mod work;

@@ -26,6 +26,7 @@
 //! [`BakeOptions::max_indirect_samples`]: crate::BakeOptions::max_indirect_samples
 
 use super::denoise::Guides;
+use super::work::Record;
 use crate::bake::ctx::{BakeCtx, TexelJob};
 use crate::bake::options::BakeOptions;
 use crate::error::BakeError;
@@ -71,6 +72,18 @@ impl Sums {
         let mean_l = self.lum / n;
         let var = if n > 1.0 { ((self.lum2 / n - mean_l * mean_l).max(0.0) / (n - 1.0)) as f32 } else { f32::INFINITY };
         Estimate { mean: self.sum / n as f32, var, samples: n as u32 }
+    }
+}
+
+impl Record for Sums {
+    fn put(&self, out: &mut Vec<u8>) {
+        self.sum.put(out);
+        self.lum.put(out);
+        self.lum2.put(out);
+        self.per_point.put(out);
+    }
+    fn get(bytes: &mut &[u8]) -> Option<Self> {
+        Some(Sums { sum: Vec3::get(bytes)?, lum: f64::get(bytes)?, lum2: f64::get(bytes)?, per_point: u32::get(bytes)? })
     }
 }
 
@@ -147,26 +160,24 @@ where
     // of directions brought its light (only when there are later passes to guide).
     let guided = ctx.o.guided && budget.adaptive();
     let run = Run { ctx, stream, f: &f };
-    let (mut sums, light): (Vec<Sums>, Vec<Option<Bins>>) = jobs
-        .par_iter()
-        .enumerate()
-        .map(|(ji, job)| {
-            let mut s = Sums::default();
-            let mut bins = ([0.0; BINS], [0u32; BINS]);
-            if ctx.stopping() {
-                return (s, guided.then(|| Bins::new(&[f32::NAN; BINS])));
-            }
-            let per_point = budget.min.div_ceil(job.points.len() as u32).max(1);
-            let directions = if guided { Directions::Learning(&mut bins) } else { Directions::Cosine };
-            run.take(job, ji, &mut s, per_point, directions);
-            ctx.progress.advance(1);
-            let learnt = guided.then(|| {
-                let (light, rays) = bins;
-                Bins::new(&std::array::from_fn(|b| if rays[b] > 0 { light[b] / rays[b] as f32 } else { f32::NAN }))
-            });
-            (s, learnt)
-        })
-        .unzip();
+    let points = |ji: usize| jobs[ji].points.len() as u64;
+    let first_pass = ctx.work.map(&format!("stream {stream}, pass 1"), jobs.len(), points, |ji| {
+        let (job, mut s) = (&jobs[ji], Sums::default());
+        let mut bins = ([0.0; BINS], [0u32; BINS]);
+        if ctx.stopping() {
+            return (s, guided.then(|| Bins::new(&[f32::NAN; BINS])));
+        }
+        let per_point = budget.min.div_ceil(job.points.len() as u32).max(1);
+        let directions = if guided { Directions::Learning(&mut bins) } else { Directions::Cosine };
+        run.take(job, ji, &mut s, per_point, directions);
+        ctx.progress.advance(1);
+        let learnt = guided.then(|| {
+            let (light, rays) = bins;
+            Bins::new(&std::array::from_fn(|b| if rays[b] > 0 { light[b] / rays[b] as f32 } else { f32::NAN }))
+        });
+        (s, learnt)
+    })?;
+    let (mut sums, light): (Vec<Sums>, Vec<Option<Bins>>) = first_pass.into_iter().unzip();
     ctx.check_cancelled()?;
     let estimates = |sums: &[Sums]| -> Vec<Estimate> {
         let e: Vec<Estimate> = sums.iter().zip(jobs).map(|(s, j)| s.estimate(j.points.len())).collect();
@@ -191,7 +202,7 @@ where
         guided.then(|| learn(light.into_iter().flatten().collect(), pool).par_iter().map(Learnt::from).collect());
     let mut current = first;
     let mut done = vec![false; jobs.len()];
-    loop {
+    for pass in 2.. {
         let mut any = false;
         for (ji, (e, job)) in current.iter().zip(jobs).enumerate() {
             let max_per_point = budget.max.div_ceil(job.points.len() as u32).max(1);
@@ -211,15 +222,19 @@ where
         if !any {
             break;
         }
-        sums.par_iter_mut().zip(jobs.par_iter().enumerate()).zip(done.par_iter()).for_each(|((s, (ji, job)), &done)| {
-            if done || ctx.stopping() {
-                return;
+        // Texels that are done cost nothing: shards divide the others.
+        let cost = |ji: usize| if done[ji] { 0 } else { points(ji) };
+        sums = ctx.work.map(&format!("stream {stream}, pass {pass}"), jobs.len(), cost, |ji| {
+            let (job, mut s) = (&jobs[ji], sums[ji]);
+            if done[ji] || ctx.stopping() {
+                return s;
             }
             let max_per_point = budget.max.div_ceil(job.points.len() as u32).max(1);
             let more = s.per_point.min(max_per_point - s.per_point);
             let guide = learnt.as_ref().and_then(|l| l[ji].guide.as_deref());
-            run.take(job, ji, s, more, guide.map_or(Directions::Cosine, Directions::Guided));
-        });
+            run.take(job, ji, &mut s, more, guide.map_or(Directions::Cosine, Directions::Guided));
+            s
+        })?;
         ctx.check_cancelled()?;
         current = estimates(&sums);
     }
@@ -299,6 +314,16 @@ fn learn(light: Vec<Bins>, pool: Option<&Guides>) -> Vec<Bins> {
             .collect();
     }
     current
+}
+
+impl Record for Bins {
+    fn put(&self, out: &mut Vec<u8>) {
+        self.mean.put(out);
+        self.reached.put(out);
+    }
+    fn get(bytes: &mut &[u8]) -> Option<Self> {
+        Some(Bins { mean: <[f32; BINS]>::get(bytes)?, reached: <[u8; BINS]>::get(bytes)? })
+    }
 }
 
 /// What a job's learnt bins teach its later passes.
