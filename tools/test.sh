@@ -11,9 +11,10 @@ cd "$(dirname "$0")/.."
 # the window test of `kiln view`, Chromium (headless, SwiftShader's WebGL1) for the page of
 # `kiln web`, DejaVu Sans for the text of `kiln bench --plot`'s charts, Embree 3 (the bake's
 # ray caster where installed; the tests compare it with kiln's own BVH), a C++ compiler for
-# the meshopt crate.
+# the meshopt crate, Python's venv for Ray (tools/ray: the sharded bake's test on a local cluster).
 packages=(libegl1 libgles2 libegl-mesa0 libgl1-mesa-dri glslang-tools xvfb xauth chromium fonts-dejavu-core libembree3-3 g++)
 missing=()
+command -v python3 >/dev/null && python3 -c "import venv, ensurepip" 2>/dev/null || missing+=(python3 python3-venv)
 # Node for the Khronos glTF validator the baked-file tests run (tools/validate-gltf.mjs).
 command -v node >/dev/null && command -v npm >/dev/null || missing+=(nodejs npm)
 for p in "${packages[@]}"; do
@@ -32,6 +33,9 @@ if [ ! -f tools/node_modules/gltf-validator/package.json ]; then
     echo "installing: gltf-validator (npm)"
     npm install --no-save --no-audit --no-fund --prefix tools gltf-validator@2.0.0-dev.3.10
 fi
+
+# Ray (PyPI, pinned in tools/ray/requirements.txt) into tools/ray/.venv, once.
+tools/ray/setup.sh
 
 # House rules: formatting and lints are part of the build (rustfmt.toml, clippy with warnings
 # as errors, clippy.toml's disallowed methods).

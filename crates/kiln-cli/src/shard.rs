@@ -171,6 +171,10 @@ pub fn run(m: MergeArgs) -> anyhow::Result<()> {
     match bake_share(&scene, &options, &progress, &merged, Role::Merge).map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))? {
         Share::Done(baked) => {
             finish(&a, &baked, &progress)?;
+            // The ledger holds every round now: no shard of this bake is left to bake.
+            if let Some(path) = &m.ledger {
+                output::write_atomically(path, &merged.encode())?;
+            }
             eprintln!("kiln: merged {} shards over {round} round(s)", merged.count);
             println!("done {}", m.output.display());
         }

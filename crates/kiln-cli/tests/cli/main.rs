@@ -21,6 +21,7 @@ mod oracle;
 mod prebaked;
 mod resource_limits;
 mod shadows;
+mod shards;
 mod skinning_cli;
 mod view;
 mod web;
