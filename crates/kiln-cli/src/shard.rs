@@ -208,7 +208,8 @@ pub fn run(m: MergeArgs) -> anyhow::Result<()> {
 fn stored_args(meta: &[u8]) -> anyhow::Result<BakeArgs> {
     let v: serde_json::Value = serde_json::from_slice(meta).context("the shards' command line cannot be read")?;
     let cwd = PathBuf::from(v["cwd"].as_str().unwrap_or("."));
-    let args: Vec<String> = v["args"].as_array().map(|a| a.iter().filter_map(|s| s.as_str().map(String::from)).collect()).unwrap_or_default();
+    let args: Vec<String> =
+        v["args"].as_array().map(|a| a.iter().filter_map(|s| s.as_str().map(String::from)).collect()).unwrap_or_default();
     let stored = Stored::try_parse_from(std::iter::once("kiln bake".to_string()).chain(args))
         .map_err(|e| anyhow::anyhow!("the shards' command line does not parse: {}", e.to_string().lines().next().unwrap_or("")))?;
     let mut a = stored.bake;

@@ -36,14 +36,19 @@ pub(super) fn direct_light(
     guides: Option<&Guides>,
 ) -> Result<(Lighting, f64, f64), BakeError> {
     ctx.progress.stage("direct light", jobs.len() as u64);
-    let direct: Vec<TexelLight> = ctx.work.map("direct light", jobs.len(), |ji| points(&jobs[ji]), |ji| {
-        if ctx.stopping() {
-            return TexelLight::default();
-        }
-        let lit = direct_texel(ctx, &jobs[ji]);
-        ctx.progress.advance(1);
-        lit
-    })?;
+    let direct: Vec<TexelLight> = ctx.work.map(
+        "direct light",
+        jobs.len(),
+        |ji| points(&jobs[ji]),
+        |ji| {
+            if ctx.stopping() {
+                return TexelLight::default();
+            }
+            let lit = direct_texel(ctx, &jobs[ji]);
+            ctx.progress.advance(1);
+            lit
+        },
+    )?;
     ctx.check_cancelled()?;
     // Emitters are soft lights too: their light goes through the same edge-aware filter as
     // the sky's and the bounces', guided by each texel's variance, so the differences noise
@@ -161,14 +166,19 @@ fn emitter_light(ctx: &BakeCtx, emitters: &Emitters, jobs: &[TexelJob]) -> Resul
     let budget = Budget::of(ctx.o);
     let start = |job: &TexelJob| ctx.o.area_samples.div_ceil(job.points.len() as u32).max(1);
     ctx.progress.stage("emitters", jobs.len() as u64 * budget.passes());
-    let mut sums: Vec<Sums> = ctx.work.map("emitters", jobs.len(), |ji| points(&jobs[ji]), |ji| {
-        let (job, mut s) = (&jobs[ji], Sums::default());
-        if !ctx.stopping() {
-            take_emitters(ctx, emitters, job, &mut s, start(job), &mut Rng::new(ctx.o.seed, 1, ji as u64));
-            ctx.progress.advance(1);
-        }
-        s
-    })?;
+    let mut sums: Vec<Sums> = ctx.work.map(
+        "emitters",
+        jobs.len(),
+        |ji| points(&jobs[ji]),
+        |ji| {
+            let (job, mut s) = (&jobs[ji], Sums::default());
+            if !ctx.stopping() {
+                take_emitters(ctx, emitters, job, &mut s, start(job), &mut Rng::new(ctx.o.seed, 1, ji as u64));
+                ctx.progress.advance(1);
+            }
+            s
+        },
+    )?;
     ctx.check_cancelled()?;
     let estimate = |s: &Sums, job: &TexelJob| s.estimate(job.points.len());
     if budget.adaptive() {
@@ -176,21 +186,26 @@ fn emitter_light(ctx: &BakeCtx, emitters: &Emitters, jobs: &[TexelJob]) -> Resul
         let mean = sums.iter().zip(jobs).map(|(s, job)| luminance(estimate(s, job).mean) as f64).sum::<f64>() / jobs.len().max(1) as f64;
         let floor = (DARK_FLOOR as f64 * mean) as f32;
         let most = budget.max / budget.min;
-        sums = ctx.work.map("emitters, adaptive", jobs.len(), |ji| points(&jobs[ji]), |ji| {
-            let (job, mut s) = (&jobs[ji], sums[ji]);
-            let mut rng = Rng::new(ctx.o.seed, 3, ji as u64);
-            let first = s.per_point;
-            while !ctx.stopping() && s.per_point < first * most {
-                let e = estimate(&s, job);
-                if e.var.sqrt() <= budget.target * luminance(e.mean).max(floor) {
-                    break;
+        sums = ctx.work.map(
+            "emitters, adaptive",
+            jobs.len(),
+            |ji| points(&jobs[ji]),
+            |ji| {
+                let (job, mut s) = (&jobs[ji], sums[ji]);
+                let mut rng = Rng::new(ctx.o.seed, 3, ji as u64);
+                let first = s.per_point;
+                while !ctx.stopping() && s.per_point < first * most {
+                    let e = estimate(&s, job);
+                    if e.var.sqrt() <= budget.target * luminance(e.mean).max(floor) {
+                        break;
+                    }
+                    let more = s.per_point.min(first * most - s.per_point);
+                    take_emitters(ctx, emitters, job, &mut s, more, &mut rng);
                 }
-                let more = s.per_point.min(first * most - s.per_point);
-                take_emitters(ctx, emitters, job, &mut s, more, &mut rng);
-            }
-            ctx.progress.advance(1);
-            s
-        })?;
+                ctx.progress.advance(1);
+                s
+            },
+        )?;
         ctx.check_cancelled()?;
     }
     Ok(sums.iter().zip(jobs).map(|(s, job)| estimate(s, job)).collect())

@@ -49,8 +49,8 @@ pub use helpers::work::Role;
 pub use options::{BakeOptions, Progress, Quality, Silent, AUTO_TEXELS, DEFAULT_MAX_TEXELS};
 
 use crate::error::BakeError;
-use ctx::BakeCtx;
 use crate::shard::{Ledger, ShardPart};
+use ctx::BakeCtx;
 use helpers::emitters::Emitters;
 use helpers::work::Work;
 use kiln_scene::Scene;

@@ -16,7 +16,8 @@ fn closed_room(dir: &Path, name: &str, albedo: f32, emitter: bool) -> PathBuf {
     let mut b = GltfBuilder::default();
     let wall = b.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [albedo, albedo, albedo * 0.9, 1.0]}}));
     let red = b.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [0.7, 0.2, 0.1, 1.0]}}));
-    let glow = b.push("materials", json!({"emissiveFactor": [1.0, 0.9, 0.8], "pbrMetallicRoughness": {"baseColorFactor": [0.1, 0.1, 0.1, 1.0]}}));
+    let glow =
+        b.push("materials", json!({"emissiveFactor": [1.0, 0.9, 0.8], "pbrMetallicRoughness": {"baseColorFactor": [0.1, 0.1, 0.1, 1.0]}}));
     let mesh = |b: &mut GltfBuilder, name: &str, faces: &[([f32; 3], [f32; 3], [f32; 3])], material: usize| {
         let (mut pos, mut nrm, mut idx) = (Vec::new(), Vec::new(), Vec::new());
         for &(c, u, v) in faces {
@@ -171,7 +172,11 @@ fn refused(s: &Scratch, args: &[&str], want: &str) {
     let err = String::from_utf8_lossy(&out.stderr);
     let lines: Vec<&str> = err.lines().filter(|l| !l.starts_with("kiln: bake:") && !l.starts_with("kiln: warning")).collect();
     assert!(!out.status.success(), "kiln {} succeeded", args.join(" "));
-    assert!(lines.len() == 1 && lines[0].starts_with("kiln: error: ") && lines[0].contains(want), "kiln {}:\n{err}\nwanted {want:?}", args.join(" "));
+    assert!(
+        lines.len() == 1 && lines[0].starts_with("kiln: error: ") && lines[0].contains(want),
+        "kiln {}:\n{err}\nwanted {want:?}",
+        args.join(" ")
+    );
     let left: Vec<_> = std::fs::read_dir(s.out()).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert!(left.is_empty(), "kiln {} left {left:?}", args.join(" "));
 }
@@ -204,7 +209,11 @@ fn missing_duplicated_foreign_stale_and_damaged_shards_are_refused() {
     refused(&s, &["merge", p1, st(&reseeded), p3, "--ledger", l, "-o", o], &format!("{}: a shard of another bake", st(&reseeded)));
     let halves = s.0.join("half.part");
     ok(&[&["bake", st(&room), "-o", st(&halves), "--shard", "2/2"], &args[..]].concat());
-    refused(&s, &["merge", p1, st(&halves), p3, "--ledger", l, "-o", o], &format!("{}: shard 2/2 of a bake in 2 shards, but this bake has 3", st(&halves)));
+    refused(
+        &s,
+        &["merge", p1, st(&halves), p3, "--ledger", l, "-o", o],
+        &format!("{}: shard 2/2 of a bake in 2 shards, but this bake has 3", st(&halves)),
+    );
     assert!(!ledger.exists(), "a refused merge wrote the ledger");
 
     // Damaged files: cut short, a byte changed, not a shard at all, empty.
@@ -229,8 +238,16 @@ fn missing_duplicated_foreign_stale_and_damaged_shards_are_refused() {
     assert!(std::fs::read(&ledger).unwrap() == ledger_bytes, "a refused merge changed the ledger");
     // The ledger of this bake is refused by a shard of another, or of another shard count.
     let o2 = st(&s.out().join("x.part")).to_string();
-    refused(&s, &[&["bake", st(&other), "-o", &o2, "--shard", "1/3", "--ledger", l], &args[..]].concat(), &format!("{l}: the ledger of another bake"));
-    refused(&s, &[&["bake", st(&room), "-o", &o2, "--shard", "1/2", "--ledger", l], &args[..]].concat(), &format!("{l}: the ledger of a bake in 3 shards, not 2"));
+    refused(
+        &s,
+        &[&["bake", st(&other), "-o", &o2, "--shard", "1/3", "--ledger", l], &args[..]].concat(),
+        &format!("{l}: the ledger of another bake"),
+    );
+    refused(
+        &s,
+        &[&["bake", st(&room), "-o", &o2, "--shard", "1/2", "--ledger", l], &args[..]].concat(),
+        &format!("{l}: the ledger of a bake in 3 shards, not 2"),
+    );
     std::fs::write(&bad, &ledger_bytes[..40]).unwrap();
     refused(&s, &[&["bake", st(&room), "-o", &o2, "--shard", "1/3", "--ledger", st(&bad)], &args[..]].concat(), "not a kiln ledger file");
     // Merging with another input than the shards baked.
@@ -297,7 +314,8 @@ fn bounces_n_gathers_exactly_n_and_auto_adds_the_estimated_tail() {
     assert_eq!(three_says, "kiln: bounces: exactly 3 gathered, no tail");
     assert_eq!(auto_says, default_says);
     // auto: "3 gathered, plus the rest estimated as a series (X% of the baked light)".
-    let share: f64 = auto_says.split('(').nth(1).and_then(|t| t.split('%').next()).and_then(|t| t.parse::<f64>().ok()).expect(&auto_says) / 100.0;
+    let share: f64 =
+        auto_says.split('(').nth(1).and_then(|t| t.split('%').next()).and_then(|t| t.parse::<f64>().ok()).expect(&auto_says) / 100.0;
     // The same seed gathers the same first three bounces: auto lacks nothing but the tail.
     let tail = (auto_total - three_total) / auto_total;
     eprintln!("tail: {tail:.4} of the light by the dumps, {share:.4} by the summary; 3 bounces {three_total:.1}, auto {auto_total:.1}, 12 {many_total:.1}");
@@ -334,7 +352,11 @@ fn ray_runs_the_shards_on_a_local_cluster_to_the_same_bytes() {
         .unwrap();
     let err = String::from_utf8_lossy(&run.stderr);
     assert!(run.status.success(), "kiln_ray.py failed:\n{err}");
-    eprintln!("kiln_ray.py took {:.1} s:\n{}", started.elapsed().as_secs_f64(), err.lines().filter(|l| l.starts_with("kiln_ray")).collect::<Vec<_>>().join("\n"));
+    eprintln!(
+        "kiln_ray.py took {:.1} s:\n{}",
+        started.elapsed().as_secs_f64(),
+        err.lines().filter(|l| l.starts_with("kiln_ray")).collect::<Vec<_>>().join("\n")
+    );
     assert!(marker.exists(), "the failing task did not run");
     assert!(std::fs::read(&out).unwrap() == std::fs::read(&whole).unwrap(), "Ray's bake differs from the whole bake");
 }
