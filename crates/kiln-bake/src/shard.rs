@@ -384,7 +384,7 @@ mod tests {
         let l = Ledger::new(bake_key(b"in", "settings", 2), 2, Vec::new());
         let (a, b) = (("a.part".to_string(), part(0, 2, (0, 4))), ("b.part".to_string(), part(1, 2, (4, 10))));
         assert!(l.append(&[b.clone(), a.clone()]).is_ok(), "any order");
-        assert!(l.append(&[a.clone()]).unwrap_err().contains("shard 2/2 of round 1 is missing"));
+        assert!(l.append(std::slice::from_ref(&a)).unwrap_err().contains("shard 2/2 of round 1 is missing"));
         assert!(l.append(&[a.clone(), a.clone(), b.clone()]).unwrap_err().contains("a.part and a.part are both shard 1/2"));
         let mut foreign = b.clone();
         foreign.1.key = bake_key(b"other", "settings", 2);
