@@ -20,6 +20,9 @@ pub const PART_MAGIC: &[u8; 8] = b"KILNSHRD";
 pub const LEDGER_MAGIC: &[u8; 8] = b"KILNLDGR";
 /// The format version both files carry.
 pub const SHARD_FORMAT: u32 = 1;
+/// The most shards a bake may be split into (a file claiming more is refused before anything
+/// is allocated for them).
+pub const MAX_SHARDS: u32 = 4096;
 
 /// The key of a sharded bake: SHA-256 over the input's bytes, the settings (a canonical text
 /// of whatever changes the output) and the shard count, each length-prefixed.
@@ -194,8 +197,8 @@ impl Ledger {
         }
         let meta = r.blob()?;
         r.end()?;
-        if count == 0 {
-            return Err("a ledger of 0 shards".into());
+        if count == 0 || count > MAX_SHARDS {
+            return Err(format!("a ledger of {count} shards (1 to {MAX_SHARDS})"));
         }
         Ok(Ledger { key, count, rounds, meta })
     }
@@ -228,7 +231,7 @@ impl ShardPart {
         let (jobs, start, end) = (r.u32()?, r.u32()?, r.u32()?);
         let (records, meta) = (r.blob()?, r.blob()?);
         r.end()?;
-        if count == 0 || index >= count {
+        if count == 0 || count > MAX_SHARDS || index >= count {
             return Err(format!("shard {} of {count}: not a shard of its bake (a damaged file)", index + 1));
         }
         Ok(ShardPart { key, ledger, count, index, round, name, jobs, start, end, records, meta })

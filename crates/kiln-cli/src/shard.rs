@@ -8,7 +8,7 @@ use crate::bake::{finish, reporter, start, BakeArgs};
 use crate::output;
 use anyhow::{bail, Context};
 use clap::{Args, Parser};
-use kiln_bake::shard::{bake_key, scene_digest, Ledger, ShardPart};
+use kiln_bake::shard::{bake_key, scene_digest, Ledger, ShardPart, MAX_SHARDS};
 use kiln_bake::{bake_share, BakeOptions, Role, Share};
 use std::path::{Path, PathBuf};
 
@@ -41,12 +41,12 @@ Examples (a bake of one round, direct light only, in 2 shards):
 Bakes with soft light take rounds: bake every shard with --ledger L, merge them with
 --ledger L, and repeat until the merge writes the .glb (tools/ray/kiln_ray.py does this)";
 
-/// `I/N`, 1 <= I <= N <= 4096.
+/// `I/N`, 1 <= I <= N <= [`MAX_SHARDS`].
 pub fn parse_shard(s: &str) -> Result<(u32, u32), String> {
-    let bad = || format!("{s:?}: expected I/N, shard I of N, 1 <= I <= N <= 4096 (e.g. 2/3)");
+    let bad = || format!("{s:?}: expected I/N, shard I of N, 1 <= I <= N <= {MAX_SHARDS} (e.g. 2/3)");
     let (i, n) = s.split_once('/').ok_or_else(bad)?;
     match (i.trim().parse::<u32>(), n.trim().parse::<u32>()) {
-        (Ok(i), Ok(n)) if (1..=n).contains(&i) && n <= 4096 => Ok((i, n)),
+        (Ok(i), Ok(n)) if (1..=n).contains(&i) && n <= MAX_SHARDS => Ok((i, n)),
         _ => Err(bad()),
     }
 }
