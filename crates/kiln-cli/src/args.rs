@@ -79,7 +79,21 @@ pub enum Exposure {
     Ev(f32),
 }
 
-/// The camera, frame size and background: the flags `kiln render` and `kiln web` share.
+/// What a frame shows and how: the camera, the exposure, the clock and what moves; the flags
+/// `kiln render`, `kiln view` and `kiln web` share, with one name, default and meaning.
+#[derive(clap::Args, Clone, Debug)]
+pub struct FrameArgs {
+    #[command(flatten)]
+    pub cam: CameraArgs,
+    #[command(flatten)]
+    pub look: ExposureArgs,
+    #[command(flatten)]
+    pub clock: TimeArgs,
+    #[command(flatten)]
+    pub dynamic: DynamicArgs,
+}
+
+/// The camera, frame size and background (part of [`FrameArgs`]).
 #[derive(clap::Args, Clone, Debug)]
 pub struct CameraArgs {
     /// Image size in pixels, width x height
@@ -121,7 +135,7 @@ pub fn baked_sky(scene: &kiln_scene::Scene) -> Option<kiln_scene::Sky> {
     scene.baked.as_ref().and_then(|b| b.sky).filter(|s| !s.is_black())
 }
 
-/// Which clips pose the scene, at what time: the flags `kiln render` and `kiln web` share.
+/// Which clips pose the scene, at what time (part of [`FrameArgs`]).
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct TimeArgs {
     /// Animation time in the file's own time units (the samplers' input values): a clip whose
@@ -139,7 +153,7 @@ pub struct TimeArgs {
 }
 
 /// What moves and casts in the frame: the characters placed into the scene, their shadows and
-/// how dynamic geometry takes the baked light; the flags `kiln render` and `kiln web` share.
+/// how dynamic geometry takes the baked light (part of [`FrameArgs`]).
 #[derive(clap::Args, Clone, Debug)]
 pub struct DynamicArgs {
     /// Place a character (a .gltf or .glb) into the scene, repeatable. It plays ANIMATION
@@ -160,7 +174,7 @@ pub struct DynamicArgs {
     pub dynamic_lighting: kiln_render::DynamicLighting,
 }
 
-/// How the final view is exposed and tone mapped: the flags `kiln render` and `kiln web` share.
+/// How the final view is exposed and tone mapped (part of [`FrameArgs`]).
 #[derive(clap::Args, Clone, Copy, Debug)]
 pub struct ExposureArgs {
     /// Exposure: `auto` meters the frame, its median luminance to 18% grey (the final,

@@ -1,6 +1,6 @@
 //! `kiln bake`: the world export.
 
-use crate::output;
+use crate::{output, say};
 use anyhow::{bail, Context};
 use clap::Args;
 use kiln_bake::{BakeOptions, Progress};
@@ -15,8 +15,9 @@ use std::sync::Mutex;
 pub struct BakeArgs {
     /// The glTF 2.0 scene to bake (.gltf or .glb)
     pub input: PathBuf,
-    /// The baked .glb to write (written to a temporary file, then renamed)
-    #[arg(short, long, value_name = "FILE", help_heading = "Output")]
+    /// The baked file to write: a .glb, or a .gltf with its buffer in a .bin beside it
+    /// (written to temporary files, then renamed)
+    #[arg(short, long, value_name = "FILE", value_parser = output::gltf_path, help_heading = "Output")]
     pub output: PathBuf,
     #[command(flatten)]
     pub files: crate::args::FileAccess,
@@ -41,7 +42,7 @@ pub struct BakeArgs {
     /// Soft-light sampling preset: the rays per texel and bounce (and for the sky) that every
     /// texel starts with, the most it may take, and the relative error at which it stops
     /// (guided: the rays of texels whose light comes from a few directions are aimed)
-    #[arg(long, value_enum, default_value_t = QualityArg::Default, help_heading = SAMPLING)]
+    #[arg(long, value_enum, default_value_t = QualityArg::Standard, help_heading = SAMPLING)]
     pub quality: QualityArg,
     /// Relative standard error of each texel's soft light (before the denoiser) at which it
     /// stops sampling; darker texels than a fifth of the mean are held to that fifth's
@@ -180,8 +181,9 @@ Then: kiln view baked.glb, kiln render baked.glb -o out.png, kiln web baked.glb 
 pub enum QualityArg {
     /// 16 to 64 rays at 10%, unguided: a quick look
     Draft,
-    /// 32 to 256 rays at 5%, guided
-    Default,
+    /// 32 to 256 rays at 5%, guided (also spelt `default`)
+    #[value(alias = "default")]
+    Standard,
     /// 64 to 1024 rays at 2%, guided
     Final,
 }
@@ -190,7 +192,7 @@ impl QualityArg {
     fn preset(self) -> kiln_bake::Quality {
         match self {
             QualityArg::Draft => kiln_bake::Quality::Draft,
-            QualityArg::Default => kiln_bake::Quality::Default,
+            QualityArg::Standard => kiln_bake::Quality::Default,
             QualityArg::Final => kiln_bake::Quality::Final,
         }
     }
@@ -234,7 +236,7 @@ impl Progress for Reporter {
                 bar.set_position(0);
                 bar.set_message(name.to_string());
             }
-            None => eprintln!("kiln: bake: {name} ({total} items)"),
+            None => crate::say::info!("kiln: bake: {name} ({total} items)"),
         }
     }
 
@@ -246,7 +248,7 @@ impl Progress for Reporter {
                 let total = self.total.load(Ordering::Relaxed).max(1);
                 let quarter = done * 4 / total;
                 if quarter > self.last_quarter.fetch_max(quarter, Ordering::Relaxed) && quarter < 4 {
-                    eprintln!("kiln: bake: {} {}%", self.stage.lock().unwrap(), quarter * 25);
+                    crate::say::info!("kiln: bake: {} {}%", self.stage.lock().unwrap(), quarter * 25);
                 }
             }
         }
@@ -267,9 +269,9 @@ pub fn run(a: BakeArgs) -> anyhow::Result<()> {
     }
     // Ctrl-C or SIGTERM stops the bake between texels; nothing is written.
     let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::Relaxed));
-    let scene = crate::render::load_scene(&a.input, &a.files.import_options())?;
+    let scene = say::timed("import", || crate::render::load_scene(&a.input, &a.files.import_options()))?;
     warn_if_unlit(&scene, &options, &a.input);
-    let bar = std::io::stderr().is_terminal().then(|| {
+    let bar = (std::io::stderr().is_terminal() && !crate::say::quiet()).then(|| {
         let bar = indicatif::ProgressBar::new(0);
         bar.set_style(
             indicatif::ProgressStyle::with_template("{msg:>16} [{bar:40}] {pos}/{len} {elapsed}/{duration}")
@@ -285,7 +287,8 @@ pub fn run(a: BakeArgs) -> anyhow::Result<()> {
         last_quarter: AtomicU64::new(0),
         interrupted: &INTERRUPTED,
     };
-    let baked = kiln_bake::bake(&scene, &options, &reporter).map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
+    let baked =
+        say::timed("bake", || kiln_bake::bake(&scene, &options, &reporter)).map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
     if let Some(bar) = &reporter.bar {
         bar.finish_and_clear();
     }
@@ -300,9 +303,9 @@ pub fn run(a: BakeArgs) -> anyhow::Result<()> {
     if let Some(dir) = &a.report {
         crate::bake_report::write_report(dir, &baked)?;
     }
-    output::write_atomically(&a.output, &bytes)?;
+    say::timed("write", || output::write_gltf(&a.output, &bytes))?;
     let s = &baked.stats;
-    eprintln!(
+    crate::say::info!(
         "kiln: baked {} texels ({} surface points) on {} page(s), {} rays in {:.2} s ({:.1} M rays/s, {}); wrote {}",
         s.texels,
         s.surface_points,
@@ -315,10 +318,13 @@ pub fn run(a: BakeArgs) -> anyhow::Result<()> {
     );
     if !s.soft_samples.is_empty() && s.texels > 0 {
         let passes: Vec<String> = s.soft_samples.iter().map(|(name, n)| format!("{name} {n:.0}")).collect();
-        eprintln!("kiln: soft-light rays per texel: {}", passes.join(", "));
+        crate::say::info!("kiln: soft-light rays per texel: {}", passes.join(", "));
+    }
+    for (stage, secs) in &s.stage_seconds {
+        say::detail_line(format_args!("kiln: time: bake stage {stage} {secs:.3} s"));
     }
     let out = shell_word(&a.output.display().to_string());
-    eprintln!("kiln: next: kiln view {out} (a window), kiln render {out} -o out.png, or kiln web {out} -o site");
+    crate::say::info!("kiln: next: kiln view {out} (a window), kiln render {out} -o out.png, or kiln web {out} -o site");
     Ok(())
 }
 
@@ -363,6 +369,6 @@ fn dump_layers(dir: &Path, out: &kiln_bake::output::BakeOutput) -> anyhow::Resul
         let name = m.light.map_or("world-all".to_string(), |l| format!("world-light{l}"));
         output::write_atomically(&dir.join(format!("{name}.pfm")), &kiln_scene::pfm::encode(m.width, m.height, &m.texels))?;
     }
-    eprintln!("kiln: wrote the layers as linear float PFM images into {}", dir.display());
+    crate::say::info!("kiln: wrote the layers as linear float PFM images into {}", dir.display());
     Ok(())
 }

@@ -94,7 +94,7 @@ pub fn write_report(dir: &Path, baked: &Baked) -> anyhow::Result<()> {
         let _ = writeln!(md, "| {name} | {secs:.3} |");
     }
     crate::output::write_atomically(&dir.join("report.md"), md.as_bytes())?;
-    eprintln!(
+    crate::say::info!(
         "kiln: wrote the bake report (pages with chart outlines, texel density, texels inside geometry, report.md) into {}",
         dir.display()
     );

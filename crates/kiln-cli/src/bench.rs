@@ -53,7 +53,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     let results = kiln_bench::run(&options, &mut demo)?;
     if let Some(path) = &a.json {
         output::write_atomically(path, serde_json::to_string_pretty(&results)?.as_bytes())?;
-        println!("wrote {}", path.display());
+        crate::say::info!("kiln: wrote {}", path.display());
     }
     match &a.plot {
         Some(dir) => plot_into(&results, dir),
@@ -75,7 +75,7 @@ fn plot_into(results: &kiln_bench::Results, dir: &std::path::Path) -> anyhow::Re
         anyhow::bail!("bench --plot: the results hold no suite with charts (bake, render, shadows, prebaked, scale)");
     }
     for path in written {
-        println!("wrote {}", path.display());
+        crate::say::info!("kiln: wrote {}", path.display());
     }
     Ok(())
 }

@@ -19,10 +19,11 @@ pub struct DemoArgs {
     /// Folder for the images and the baked courtyard (created if missing)
     #[arg(short, long = "output", alias = "out", value_name = "DIR", default_value = "kiln-out")]
     pub out: PathBuf,
-    /// Size of the stills in pixels (panels and frames are smaller)
+    /// Size of the stills in pixels: 16:9 pictures for a screen (kiln render's and kiln view's
+    /// default is 640x480); the panels and the walk's frames are smaller
     #[arg(long, value_name = "WxH", default_value = "960x540", value_parser = crate::args::size)]
     pub size: (u32, u32),
-    /// Frames of the animated sequence (12 per second)
+    /// Frames of the walk, the animated sequence (12 per second)
     #[arg(long, value_name = "N", default_value_t = 24)]
     pub frames: u32,
     /// Bake again even if a cached bake matches
@@ -77,8 +78,8 @@ fn baked_courtyard(dir: &Path, rebake: bool) -> anyhow::Result<(PathBuf, bool)> 
         let glb = kiln_bake::output::write_baked_glb(&source, &result.output).map_err(|e| anyhow::anyhow!("writing the bake: {e}"))?;
         output::write_atomically(&baked, &glb)?;
         output::write_atomically(&key_file, key.as_bytes())?;
-        println!(
-            "baked the courtyard: {} texels, {} rays in {:.1} s -> {}",
+        crate::say::info!(
+            "kiln: baked the courtyard: {} texels, {} rays in {:.1} s -> {}",
             result.stats.texels,
             result.stats.rays,
             result.stats.seconds,
@@ -166,19 +167,20 @@ fn page_walker(path: &Path) -> Character {
 pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     let written = write(&Demo { out: a.out, size: a.size, frames: a.frames, rebake: a.rebake })?;
     if a.window {
-        let (eye, target) = (Vec3::new(5.0, 4.2, 5.4), Vec3::new(0.0, 0.6, 0.0));
-        // The window gets a context of its own; the headless one is released by now.
-        crate::view::run(crate::view::ViewArgs {
-            scene: written.baked,
-            add: vec![format!("{}@{WALKER_SPOT}", written.walker.display())],
-            size: a.size,
-            screenshot: None,
-            frames: 0,
-            time: None,
-            eye: Some(eye),
-            target: Some(target),
-            files: Default::default(),
-        })?;
+        // The window is `kiln view` with these flags (its own context: the headless one is
+        // released by now).
+        use clap::Parser;
+        #[derive(Parser)]
+        struct Wrapper {
+            #[command(flatten)]
+            view: crate::view::ViewArgs,
+        }
+        let (w, h) = a.size;
+        let (baked, add) = (written.baked.display().to_string(), format!("{}@{WALKER_SPOT}", written.walker.display()));
+        let size = format!("{w}x{h}");
+        let flags = ["kiln", &baked, "--add", &add, "--size", &size, "--eye", "5,4.2,5.4", "--target", "0,0.6,0"];
+        let window = Wrapper::try_parse_from(flags.iter().chain(&["--fov-y", "55", "--near", "0.05", "--loop"]))?;
+        crate::view::run(window.view)?;
     }
     Ok(())
 }
@@ -191,7 +193,7 @@ pub fn write(a: &Demo) -> anyhow::Result<Written> {
     std::fs::create_dir_all(a.out.join("walk")).with_context(|| format!("{}: cannot create the folder", a.out.display()))?;
     let (baked_path, cached) = baked_courtyard(&a.out, a.rebake)?;
     if cached {
-        println!("reused the cached bake {}", baked_path.display());
+        crate::say::info!("kiln: reused the cached bake {}", baked_path.display());
     }
     // The walker is posed frame by frame below, along its path.
     let walker = kiln_scene::procedural::humanoid(Vec4::new(0.85, 0.55, 0.35, 1.0));
@@ -311,9 +313,9 @@ pub fn write(a: &Demo) -> anyhow::Result<Written> {
     })?;
     written.push(format!("{} (the courtyard as a WebGL1 page: open it in a browser)", site.join("index.html").display()));
     for line in &written {
-        println!("wrote {line}");
+        crate::say::info!("kiln: wrote {line}");
     }
-    println!("GL: {} ({}); {:.1} s in all", renderer.caps.renderer, renderer.caps.version, started.elapsed().as_secs_f64());
+    crate::say::info!("kiln: GL: {} ({}); {:.1} s in all", renderer.caps.renderer, renderer.caps.version, started.elapsed().as_secs_f64());
     Ok(Written { baked: baked_path, walker: walker_path })
 }
 

@@ -183,8 +183,8 @@ fn print_auto_exposure(
     file: &std::path::Path,
     files: &crate::args::FileAccess,
 ) -> anyhow::Result<()> {
-    let mut args = crate::render::RenderArgs::for_view(file.to_path_buf(), Vec::new(), None, files.clone());
-    args.cam.size = (320, 240);
+    let mut args = crate::render::RenderArgs::of_file(file, files);
+    args.frame.cam.size = (320, 240);
     let scene = crate::render::build_scene(&args)?;
     let camera = crate::render::choose_camera(&args, &scene)?;
     let frame = crate::render::frame_settings(&args, &scene, camera);

@@ -10,6 +10,7 @@ mod demo;
 mod info;
 mod output;
 mod render;
+mod say;
 mod view;
 mod web;
 
@@ -27,6 +28,13 @@ Start with `kiln demo` (no input needed). On your own file:
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Say only warnings and errors: no progress, no lines saying what was chosen, written or
+    /// comes next
+    #[arg(short, long, global = true, conflicts_with = "verbose", help_heading = "Global")]
+    quiet: bool,
+    /// Say more: how long each step took (import, bake, upload, render, write)
+    #[arg(short, long, global = true, action = clap::ArgAction::Count, help_heading = "Global")]
+    verbose: u8,
 }
 
 #[derive(Subcommand)]
@@ -55,6 +63,7 @@ enum Command {
 fn main() {
     restore_default_sigpipe();
     let cli = Cli::parse();
+    say::set(cli.quiet, cli.verbose);
     let result = match cli.command {
         Command::Bake(a) => bake::run(a),
         Command::Render(a) => render::run(*a),

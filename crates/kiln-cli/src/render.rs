@@ -1,7 +1,7 @@
 //! `kiln render`: one scene, one camera, one PNG.
 
 use crate::args::{self, DIAGNOSTICS};
-use crate::output;
+use crate::{output, say};
 use anyhow::{bail, Context};
 use clap::Args;
 use glam::Vec3;
@@ -15,16 +15,15 @@ use std::path::PathBuf;
 pub struct RenderArgs {
     /// The glTF 2.0 scene (.gltf or .glb), baked or not
     pub scene: PathBuf,
-    /// The PNG to write; a .pfm name gets the final view's linear colour before exposure and
-    /// tone curve, or the lightmap view's E/pi (written to a temporary file, then renamed)
-    #[arg(short, long, value_name = "FILE", help_heading = "Output")]
+    /// The image to write: a .png, or a .pfm for the final view's linear colour before
+    /// exposure and tone curve or the lightmap view's E/pi (written to a temporary file, then
+    /// renamed; other extensions are refused)
+    #[arg(short, long, value_name = "FILE", value_parser = output::image_path, help_heading = "Output")]
     pub output: PathBuf,
     #[command(flatten)]
     pub files: args::FileAccess,
     #[command(flatten)]
-    pub cam: args::CameraArgs,
-    #[command(flatten)]
-    pub look: args::ExposureArgs,
+    pub frame: args::FrameArgs,
     /// What to draw: the picture or one of the debug views
     #[arg(long, value_enum, default_value_t = View::Final, help_heading = "Output")]
     pub view: View,
@@ -36,10 +35,6 @@ pub struct RenderArgs {
     /// linear, default 0.6,0.65,0.7)
     #[arg(long, value_name = "FOG", value_parser = args::fog, help_heading = "Lighting and shadows")]
     pub fog: Option<Fog>,
-    #[command(flatten)]
-    pub clock: args::TimeArgs,
-    #[command(flatten)]
-    pub dynamic: args::DynamicArgs,
     /// Add a point light (repeatable; numbered after the scene's own)
     #[arg(
         long = "light-add",
@@ -99,21 +94,23 @@ Examples:
   kiln render baked.glb -o linear.pfm    (linear colour, before exposure)";
 
 impl RenderArgs {
-    /// The render options `kiln view` shares: the scene, its characters, the start time and
-    /// the file-access rule.
-    pub fn for_view(scene: PathBuf, add: Vec<String>, time: Option<f32>, files: args::FileAccess) -> Self {
+    /// The render options of a scene, its file access and the shared frame flags (those of
+    /// `kiln view` and `kiln web`), with render's defaults for the rest: the very code that
+    /// chooses render's scene, camera and frame chooses theirs.
+    pub fn for_frame(scene: &std::path::Path, files: &args::FileAccess, frame: &args::FrameArgs) -> Self {
+        Self { frame: frame.clone(), ..Self::of_file(scene, files) }
+    }
+
+    /// `kiln render SCENE` with render's defaults and the file-access rule `files`.
+    pub fn of_file(scene: &std::path::Path, files: &args::FileAccess) -> Self {
         use clap::Parser;
         #[derive(Parser)]
         struct Wrapper {
             #[command(flatten)]
             args: RenderArgs,
         }
-        let mut w = Wrapper::parse_from(["kiln", scene.to_str().unwrap_or(""), "-o", "unused.png"]);
-        w.args.scene = scene;
-        w.args.dynamic.add = add;
-        w.args.clock.time = time;
-        w.args.files = files;
-        w.args
+        let w = Wrapper::parse_from(["kiln", "scene.glb", "-o", "unused.png"]);
+        Self { scene: scene.to_path_buf(), files: files.clone(), ..w.args }
     }
 }
 
@@ -148,9 +145,9 @@ pub fn parse_add(s: &str) -> anyhow::Result<Character> {
 /// The scene the flags ask for: the world, the characters of `--add`, the clips of
 /// `--time`/`--animation`/`--loop` and the lights of `--light-add`.
 pub fn assembly(a: &RenderArgs) -> anyhow::Result<SceneAssembly> {
-    let clock = Clock { animation: a.clock.animation.clone(), time: a.clock.time, looping: a.clock.looping };
+    let clock = Clock { animation: a.frame.clock.animation.clone(), time: a.frame.clock.time, looping: a.frame.clock.looping };
     let mut assembly = SceneAssembly::new(&a.scene).import_options(a.files.import_options()).clock(clock);
-    for spec in &a.dynamic.add {
+    for spec in &a.frame.dynamic.add {
         assembly = assembly.character(parse_add(spec)?);
     }
     for spec in &a.light_add {
@@ -168,7 +165,7 @@ pub fn build_scene(a: &RenderArgs) -> anyhow::Result<Scene> {
 /// The scene as [`build_scene`] poses it, with the clips that pose it (`kiln web`'s page
 /// plays them on from there).
 pub fn posed_scene(a: &RenderArgs) -> anyhow::Result<PosedScene> {
-    build(&assembly(a)?, &a.dynamic.add)
+    build(&assembly(a)?, &a.frame.dynamic.add)
 }
 
 /// Builds `assembly`, saying its warnings on stderr as they arise; `adds` are the `--add`
@@ -224,29 +221,29 @@ pub fn parse_light_add(s: &str) -> anyhow::Result<(Vec3, Vec3, f32)> {
 
 /// The camera the contract describes (README, "Camera contract").
 pub fn choose_camera(a: &RenderArgs, scene: &Scene) -> anyhow::Result<Camera> {
-    let (w, h) = a.cam.size;
+    let (w, h) = a.frame.cam.size;
     let aspect = w as f32 / h as f32;
-    if !(a.cam.fov_y > 0.0 && a.cam.fov_y < 180.0) {
+    if !(a.frame.cam.fov_y > 0.0 && a.frame.cam.fov_y < 180.0) {
         bail!("--fov-y must lie between 0 and 180 degrees");
     }
-    if let Some(n) = a.cam.near {
+    if let Some(n) = a.frame.cam.near {
         if !(n > 0.0 && n.is_finite()) {
             bail!("--near must be a positive number");
         }
     }
-    let fov_y = a.cam.fov_y.to_radians();
+    let fov_y = a.frame.cam.fov_y.to_radians();
     let instances = scene.camera_instances();
     // A file's own camera is what its author framed: the default unless flags place one.
-    let file_camera = match &a.cam.camera {
+    let file_camera = match &a.frame.cam.camera {
         Some(_) => None,
-        None if a.cam.eye.is_some() => None,
+        None if a.frame.cam.eye.is_some() => None,
         None => instances.first().copied(),
     };
     if let Some((_, cam)) = file_camera {
         let name = scene.cameras[cam].name.as_deref().unwrap_or("(unnamed)");
-        eprintln!("kiln: camera: the file's camera {cam} {name:?} (--eye or --camera choose another)");
+        crate::say::info!("kiln: camera: the file's camera {cam} {name:?} (--eye or --camera choose another)");
     }
-    if let Some(sel) = a.cam.camera.as_deref().or(file_camera.map(|_| "")) {
+    if let Some(sel) = a.frame.cam.camera.as_deref().or(file_camera.map(|_| "")) {
         let found = match (file_camera, sel.parse::<usize>()) {
             (Some(first), _) => Some(first),
             (None, Ok(i)) => instances.iter().find(|(_, c)| *c == i).copied(),
@@ -256,20 +253,20 @@ pub fn choose_camera(a: &RenderArgs, scene: &Scene) -> anyhow::Result<Camera> {
             bail!("{}: no camera {sel:?} in the scene (it has {})", a.scene.display(), scene.cameras.len());
         };
         let mut projection = scene.cameras[cam].projection;
-        if let (Some(n), Projection::Perspective { near, .. }) = (a.cam.near, &mut projection) {
+        if let (Some(n), Projection::Perspective { near, .. }) = (a.frame.cam.near, &mut projection) {
             *near = n;
         }
         return Ok(Camera::from_world_transform(scene.nodes[node].world, projection));
     }
     // Skinned meshes frame where their pose put them, not where their bind pose was.
     let bounds = kiln_anim::skinned_bounds(scene);
-    match a.cam.eye {
-        None if a.cam.target.is_some() => bail!("--target needs --eye (without --eye the camera frames the whole scene)"),
-        None => Ok(Camera::frame_bounds(&bounds, fov_y, aspect, a.cam.near)),
+    match a.frame.cam.eye {
+        None if a.frame.cam.target.is_some() => bail!("--target needs --eye (without --eye the camera frames the whole scene)"),
+        None => Ok(Camera::frame_bounds(&bounds, fov_y, aspect, a.frame.cam.near)),
         Some(eye) => {
-            let target = a.cam.target.unwrap_or(if bounds.is_empty() { Vec3::ZERO } else { bounds.center() });
-            let near = a.cam.near.unwrap_or_else(|| kiln_scene::camera::default_near(&bounds));
-            Camera::look_at(eye, target, a.cam.up, Projection::Perspective { fov_y, near }).map_err(anyhow::Error::msg)
+            let target = a.frame.cam.target.unwrap_or(if bounds.is_empty() { Vec3::ZERO } else { bounds.center() });
+            let near = a.frame.cam.near.unwrap_or_else(|| kiln_scene::camera::default_near(&bounds));
+            Camera::look_at(eye, target, a.frame.cam.up, Projection::Perspective { fov_y, near }).map_err(anyhow::Error::msg)
         }
     }
 }
@@ -277,51 +274,51 @@ pub fn choose_camera(a: &RenderArgs, scene: &Scene) -> anyhow::Result<Camera> {
 /// The frame the flags ask for. A metered exposure starts at 0 EV: callers that draw the
 /// picture meter it with [`auto_exposure`].
 pub fn frame_settings(a: &RenderArgs, scene: &Scene, camera: Camera) -> FrameSettings {
-    let mut f = FrameSettings::new(a.cam.size.0, a.cam.size.1, camera);
+    let mut f = FrameSettings::new(a.frame.cam.size.0, a.frame.cam.size.1, camera);
     f.view = a.view;
-    f.background = a.cam.background.unwrap_or(crate::args::DEFAULT_BACKGROUND);
-    f.exposure_ev = a.look.fixed_ev().unwrap_or(0.0);
-    f.tone_map = a.look.tonemap;
+    f.background = a.frame.cam.background.unwrap_or(crate::args::DEFAULT_BACKGROUND);
+    f.exposure_ev = a.frame.look.fixed_ev().unwrap_or(0.0);
+    f.tone_map = a.frame.look.tonemap;
     f.ambient = kiln_render::default_ambient(scene);
     f.fog = a.fog;
     f.depth_range = a.depth_range;
-    f.shadows = a.dynamic.shadows == "volumes";
+    f.shadows = a.frame.dynamic.shadows == "volumes";
     f.light = a.light;
-    f.force_zfail = a.dynamic.zfail;
+    f.force_zfail = a.frame.dynamic.zfail;
     f.shadow_proxies = !a.full_shadow_meshes;
     f.caster_extents = !a.global_volume_extent;
     f.scissor = !a.no_scissor;
-    f.dynamic_lighting = a.dynamic.dynamic_lighting;
+    f.dynamic_lighting = a.frame.dynamic.dynamic_lighting;
     f.use_bake = !a.no_bake;
     // A background asked for wins over the sky; the sky belongs to the bake's light.
-    f.sky = crate::args::baked_sky(scene).filter(|_| a.cam.background.is_none() && f.use_bake);
+    f.sky = crate::args::baked_sky(scene).filter(|_| a.frame.cam.background.is_none() && f.use_bake);
     f.gl_debug |= a.gl_debug;
     f
 }
 
 pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     output::check_output_folder(&a.output)?;
-    let mut scene = build_scene(&a)?;
+    let mut scene = say::timed("import", || build_scene(&a))?;
     if a.atlas {
         let (atlased, report) = kiln_atlas::build_texture_atlas(&scene, &kiln_atlas::AtlasOptions::default());
-        eprintln!(
+        crate::say::info!(
             "kiln: atlas: {} texture(s) in {} page(s), {} kept out",
             report.atlased_textures.len(),
             report.pages,
             report.kept_out.len()
         );
         for (t, why) in &report.kept_out {
-            eprintln!("kiln: atlas: texture {t} kept out: {why}");
+            crate::say::info!("kiln: atlas: texture {t} kept out: {why}");
         }
         scene = atlased;
     }
     let camera = choose_camera(&a, &scene)?;
-    let (_ctx, mut renderer) = Renderer::headless()?;
-    check_size(a.cam.size, &renderer.caps)?;
+    let (_ctx, mut renderer) = say::timed("GL context", Renderer::headless)?;
+    check_size(a.frame.cam.size, &renderer.caps)?;
     renderer.skinning_textbook = a.skinning == "textbook";
-    let gpu = renderer.upload(&scene)?;
+    let gpu = say::timed("upload", || renderer.upload(&scene))?;
     let mut frame = frame_settings(&a, &scene, camera);
-    if a.look.fixed_ev().is_none() {
+    if a.frame.look.fixed_ev().is_none() {
         frame.exposure_ev = auto_exposure(&mut renderer, &scene, &gpu, &frame)?;
     }
     if output::is_pfm(&a.output) {
@@ -337,7 +334,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     let pixels = if a.repeat > 1 {
         time_frames(&mut renderer, &scene, &gpu, &frame, a.repeat, a.stats).context("rendering failed")?
     } else {
-        renderer.render(&scene, &gpu, &frame).context("rendering failed")?
+        say::timed("render", || renderer.render(&scene, &gpu, &frame)).context("rendering failed")?
     };
     if a.stats {
         let s = &renderer.stats;
@@ -349,7 +346,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     for w in &renderer.warnings {
         eprintln!("kiln: warning: {w}");
     }
-    output::write_png(&a.output, a.cam.size.0, a.cam.size.1, &pixels)
+    say::timed("write", || output::write_png(&a.output, a.frame.cam.size.0, a.frame.cam.size.1, &pixels))
 }
 
 /// Refuses a `--size` past the GPU's largest render target before anything is drawn: the
@@ -378,7 +375,7 @@ pub fn auto_exposure(renderer: &mut Renderer, scene: &Scene, gpu: &GpuScene, fra
         return Ok(0.0);
     }
     let ev = renderer.auto_exposure(scene, gpu, frame).context("metering the exposure failed")?.unwrap_or(0.0);
-    eprintln!("kiln: exposure: auto picked EV {ev:+.2} (pass --exposure {ev:.2} to keep it)");
+    crate::say::info!("kiln: exposure: auto picked EV {ev:+.2} (pass --exposure {ev:.2} to keep it)");
     Ok(ev)
 }
 

@@ -2,10 +2,10 @@
 //! renderer as `kiln render`. Orbit and fly camera, keys for the lighting mode, the debug
 //! view, shadows and the animation; the frame time is in the title.
 
-use crate::render::{build_scene, RenderArgs};
+use crate::render::RenderArgs;
 use anyhow::Context;
 use clap::Args;
-use glam::Vec3;
+use glam::{Quat, Vec3};
 use glutin::config::{Api, ConfigTemplateBuilder, GlConfig};
 use glutin::context::{ContextApi, ContextAttributesBuilder, NotCurrentGlContext, PossiblyCurrentContext, Version};
 use glutin::display::{GetGlDisplay, GlDisplay};
@@ -26,39 +26,37 @@ use winit::window::{Window, WindowId};
 
 #[derive(Args)]
 #[command(after_help = KEYS_HELP)]
+#[command(mut_arg("size", |a| a.help("Window size in pixels")))]
+#[command(mut_arg("time", |a| {
+    a.help("Animation time of the first frame, in the file's own time units, as for kiln render; the \
+            clips play on from it (Space pauses)")
+}))]
+#[command(mut_arg("exposure", |a| {
+    a.help("Exposure: `auto` meters the frame as kiln render does and then adapts as the eye does \
+            (X locks it), or a number of stops EV, locked (X unlocks it)")
+}))]
 pub struct ViewArgs {
     /// The glTF 2.0 scene (.gltf or .glb), baked or not
     pub scene: PathBuf,
     #[command(flatten)]
     pub files: crate::args::FileAccess,
-    /// Place a character, as `kiln render --add` does (repeatable)
-    #[arg(long = "add", value_name = "PATH@X,Y,Z[,YAW[,SCALE]][:ANIMATION[:TIME_OFFSET]]")]
-    pub add: Vec<String>,
-    /// Window size in pixels
-    #[arg(long, value_name = "WxH", default_value = "960x540", value_parser = crate::args::size)]
-    pub size: (u32, u32),
-    /// Write the window's pixels to this PNG after --frames frames and quit (for tests)
-    #[arg(long, value_name = "FILE", help_heading = crate::args::DIAGNOSTICS)]
+    // The camera, exposure, animation and dynamic flags of kiln render and kiln web: the
+    // window's first frame is the frame kiln render draws with the same flags.
+    #[command(flatten)]
+    pub frame: crate::args::FrameArgs,
+    /// Write the window's pixels to this PNG after --screenshot-after frames and quit, the
+    /// animation held at --time (for tests)
+    #[arg(long, value_name = "FILE.png", value_parser = crate::output::png_path, help_heading = crate::args::DIAGNOSTICS)]
     pub screenshot: Option<PathBuf>,
     /// Frames to draw before the screenshot
-    #[arg(long, value_name = "N", default_value_t = 5, help_heading = crate::args::DIAGNOSTICS)]
-    pub frames: u32,
-    /// Start with the animation paused at this time, in the file's own time units (Space
-    /// plays it)
-    #[arg(long, value_name = "TIME", allow_hyphen_values = true)]
-    pub time: Option<f32>,
-    /// Start with this camera position (it orbits about --target)
-    #[arg(long, value_name = "X,Y,Z", value_parser = crate::args::vec3, allow_hyphen_values = true)]
-    pub eye: Option<Vec3>,
-    /// The point the camera orbits and looks at (default: the centre of the scene's bounds)
-    #[arg(long, value_name = "X,Y,Z", value_parser = crate::args::vec3, allow_hyphen_values = true)]
-    pub target: Option<Vec3>,
+    #[arg(long, alias = "frames", value_name = "N", default_value_t = 5, help_heading = crate::args::DIAGNOSTICS)]
+    pub screenshot_after: u32,
 }
 
 const KEYS: &str = "keys: mouse drag or arrows orbit, W/S move in and out, A/D/Q/E fly sideways and up, \
 L cycles dynamic lighting (world, world-directional, vertex, pixel), V cycles the view, \
 H toggles shadows, B toggles the bake, T cycles the tone curve (neutral, ACES, none), X locks the exposure, \
-Space pauses, . steps the paused animation, Esc quits";
+Space pauses, . steps the paused animation, R restarts it, Esc quits";
 
 /// `kiln view --help`'s list of keys.
 const KEYS_HELP: &str = "\
@@ -73,8 +71,13 @@ Keys:
   B                    toggle the bake
   T                    cycle the tone curve (neutral, aces, none)
   X                    lock the exposure (it adapts otherwise)
-  Space                pause; . steps the paused animation
-  Esc                  quit";
+  Space                pause; . steps the paused animation; R restarts it
+  Esc                  quit
+
+The window starts on the frame kiln render draws with the same flags (camera, exposure, tone
+curve, shadows, dynamic lighting, animation time) and orbits about --target, else about the
+point ahead of the camera nearest the scene's centre. Without --loop, clips hold their last
+pose at their end, as in kiln render; a file's own first clip plays even without --time.";
 
 /// The viewer's exposure: metered and adapted over time unless locked.
 struct Exposure {
@@ -101,13 +104,24 @@ struct Gpu {
 struct Viewer {
     args: ViewArgs,
     scene: Scene,
-    /// (animation index, time offset) of each clip that plays.
-    clips: Vec<(usize, f32)>,
+    /// (animation index, start time) of each clip that plays: the clips kiln render poses
+    /// for the same flags, and the world's first clip.
+    playing: Vec<(usize, f32)>,
+    /// Whether clips wrap past their end (`--loop`) or hold their last pose.
+    time_mode: kiln_anim::TimeMode,
+    /// The frame kiln render would draw for the same flags; each frame changes what the keys
+    /// and the orbit changed.
+    base: FrameSettings,
     gpu: Option<Gpu>,
     target: Vec3,
+    /// The orbit's up axis (`--up`); yaw turns about it.
+    up: Vec3,
+    /// The first camera's projection (its field of view and near plane).
+    projection: Projection,
     distance: f32,
     yaw: f32,
     pitch: f32,
+    /// Seconds played since the first frame (each clip is at its start time plus this).
     time: f32,
     paused: bool,
     view: usize,
@@ -125,17 +139,19 @@ struct Viewer {
 }
 
 impl Viewer {
-    fn camera(&self, aspect: f32) -> Camera {
+    /// The rotation from the orbit's own frame (up +Y) to the world's (up `--up`).
+    fn turn(&self) -> Quat {
+        Quat::from_rotation_arc(Vec3::Y, self.up)
+    }
+
+    fn camera(&self) -> Camera {
         let dir = Vec3::new(self.yaw.sin() * self.pitch.cos(), self.pitch.sin(), self.yaw.cos() * self.pitch.cos());
-        let eye = self.target + dir * self.distance;
-        let near = (self.distance * 1e-3).max(1e-4);
-        let _ = aspect;
-        Camera::look_at(eye, self.target, Vec3::Y, Projection::Perspective { fov_y: 50f32.to_radians(), near })
-            .expect("the orbit keeps the eye off the up axis")
+        let eye = self.target + self.turn() * dir * self.distance;
+        Camera::look_at(eye, self.target, self.up, self.projection).expect("the orbit keeps the eye off the up axis")
     }
 
     fn init(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<()> {
-        let (w, h) = self.args.size;
+        let (w, h) = self.args.frame.cam.size;
         let attributes =
             Window::default_attributes().with_title("kiln view").with_inner_size(winit::dpi::PhysicalSize::new(w, h)).with_resizable(false);
         let template = ConfigTemplateBuilder::new().with_api(Api::GLES2).with_depth_size(24).with_stencil_size(8);
@@ -176,9 +192,10 @@ impl Viewer {
                 std::ffi::CString::new(name).map_or(std::ptr::null(), |c| display.get_proc_address(&c))
             })
         };
+        crate::render::check_size(self.args.frame.cam.size, &renderer.caps)?;
         let scene_gpu = renderer.upload(&self.scene)?;
-        println!("kiln view: {} ({})", renderer.caps.renderer, renderer.caps.version);
-        println!("{KEYS}");
+        crate::say::info!("kiln view: {} ({})", renderer.caps.renderer, renderer.caps.version);
+        crate::say::info!("kiln view: {KEYS}");
         self.gpu = Some(Gpu { window, surface, context, renderer, scene_gpu });
         Ok(())
     }
@@ -192,23 +209,21 @@ impl Viewer {
             self.time += started.duration_since(self.last).as_secs_f32();
         }
         self.last = started;
-        for &(anim, offset) in &self.clips {
-            kiln_anim::apply_animation(&mut self.scene, anim, self.time + offset, kiln_anim::TimeMode::Loop);
+        for &(anim, start) in &self.playing {
+            kiln_anim::apply_animation(&mut self.scene, anim, start + self.time, self.time_mode);
         }
-        let (w, h) = self.args.size;
-        let camera = self.camera(w as f32 / h as f32);
+        let (w, h) = self.args.frame.cam.size;
         let view = VIEWS[self.view];
         let lights = self.scene.light_instances().len();
-        let gpu = self.gpu.as_mut().unwrap();
-        let mut frame = FrameSettings::new(w, h, camera);
+        let mut frame = self.base.clone();
+        frame.camera = self.camera();
         frame.view = view;
-        frame.background = crate::args::DEFAULT_BACKGROUND;
-        frame.sky = crate::args::baked_sky(&self.scene).filter(|_| self.bake);
+        frame.sky = self.base.sky.filter(|_| self.bake);
         frame.shadows = self.shadows;
         frame.use_bake = self.bake;
         frame.dynamic_lighting = self.lighting;
         frame.light = if view.needs_light() { Some(0) } else { None };
-        frame.ambient = kiln_render::default_ambient(&self.scene);
+        let gpu = self.gpu.as_mut().unwrap();
         let skip = (view.needs_light() && lights == 0) || (view == View::Lightmap && gpu.scene_gpu.lightmaps.is_none());
         if skip {
             frame.view = View::Final;
@@ -229,10 +244,8 @@ impl Viewer {
             };
             x.ev = Some(ev);
             frame.exposure_ev = ev;
-            if frame.view.shows_picture() {
-                frame.tone_map = x.tone_map;
-            }
         }
+        frame.tone_map = self.exposure.tone_map;
         self.last_frame = started;
         gpu.renderer.render_frame(&self.scene, &gpu.scene_gpu, &frame)?;
         gpu.renderer.present(w, h);
@@ -248,17 +261,17 @@ impl Viewer {
             frame.exposure_ev,
             if self.exposure.locked { " (locked)" } else { "" },
             crate::args::value_name(frame.tone_map),
-            self.time,
+            self.playing.first().map_or(self.time, |&(_, start)| start + self.time),
             if self.paused { " (paused)" } else { "" }
         ));
         if let Some(path) = &self.args.screenshot {
-            if self.frames >= self.args.frames {
+            if self.frames >= self.args.screenshot_after {
                 // The window's own pixels, as a user sees them.
                 let pixels = kiln_gl::read_default_framebuffer(gpu.renderer.gl(), w, h);
                 let row = (w * 4) as usize;
                 let flipped: Vec<u8> = (0..h as usize).rev().flat_map(|y| pixels[y * row..(y + 1) * row].to_vec()).collect();
                 crate::output::write_png(path, w, h, &flipped)?;
-                println!("wrote {}", path.display());
+                crate::say::info!("kiln: wrote {}", path.display());
                 event_loop.exit();
                 return Ok(());
             }
@@ -271,6 +284,7 @@ impl Viewer {
         let step = 0.08;
         let fly = self.distance * 0.05;
         let (sy, cy) = self.yaw.sin_cos();
+        let right = self.turn() * Vec3::new(cy, 0.0, -sy);
         match key {
             Key::Named(NamedKey::Escape) => self.error = Some(anyhow::anyhow!("quit")),
             Key::Named(NamedKey::ArrowLeft) => self.yaw -= step,
@@ -281,10 +295,11 @@ impl Viewer {
             Key::Character(c) => match c.as_str() {
                 "w" => self.distance = (self.distance * 0.92).max(1e-3),
                 "s" => self.distance *= 1.08,
-                "a" => self.target -= Vec3::new(cy, 0.0, -sy) * fly,
-                "d" => self.target += Vec3::new(cy, 0.0, -sy) * fly,
-                "q" => self.target.y -= fly,
-                "e" => self.target.y += fly,
+                "a" => self.target -= right * fly,
+                "d" => self.target += right * fly,
+                "q" => self.target -= self.up * fly,
+                "e" => self.target += self.up * fly,
+                "r" => self.time = 0.0,
                 "l" => {
                     self.lighting = match self.lighting {
                         DynamicLighting::World => DynamicLighting::WorldDirectional,
@@ -360,58 +375,62 @@ impl ApplicationHandler for Viewer {
 }
 
 pub fn run(a: ViewArgs) -> anyhow::Result<()> {
-    let render_args = RenderArgs::for_view(a.scene.clone(), a.add.clone(), a.time, a.files.clone());
-    let scene = build_scene(&render_args)?;
-    // The clips build_scene posed: replay them every frame from the same offsets.
-    let mut clips = Vec::new();
-    if !scene.animations.is_empty() {
-        for i in 0..scene.animations.len() {
-            // One clip per animated root: the first of each added character and the world's first.
-            if scene.animations[i].channels.iter().any(|c| scene.nodes[c.node].in_scene)
-                && clips.iter().all(|&(j, _): &(usize, f32)| {
-                    let a = &scene.animations[j];
-                    let b = &scene.animations[i];
-                    a.channels.first().map(|c| c.node) != b.channels.first().map(|c| c.node)
-                })
-            {
-                clips.push((i, 0.0));
-            }
-        }
+    let render_args = RenderArgs::for_frame(&a.scene, &a.files, &a.frame);
+    let posed = crate::render::posed_scene(&render_args)?;
+    let mut scene = posed.scene;
+    let time_mode = if a.frame.clock.looping { kiln_anim::TimeMode::Loop } else { kiln_anim::TimeMode::Clamp };
+    // The clips kiln render poses; and a window plays the world's own first clip even
+    // without --time or --animation (from its start), where kiln render would draw the file's
+    // rest pose.
+    let mut playing = posed.playing;
+    let world_clips = posed.characters.first().map_or(scene.animations.len(), |c| c.animations);
+    if world_clips > 0 && !playing.iter().any(|&(i, _)| i < world_clips) {
+        let start = scene.animations[0].start;
+        kiln_anim::apply_animation(&mut scene, 0, start, time_mode);
+        playing.insert(0, (0, start));
     }
-    let bounds = kiln_anim::skinned_bounds(&scene);
-    let (center, radius) = if bounds.is_empty() { (Vec3::ZERO, 1.0) } else { (bounds.center(), bounds.radius().max(1e-3)) };
-    let target = a.target.unwrap_or(center);
-    let (distance, yaw, pitch) = match a.eye {
-        Some(eye) => {
-            let d = eye - target;
-            let len = d.length().max(1e-3);
-            (len, d.x.atan2(d.z), (d.y / len).clamp(-1.0, 1.0).asin())
-        }
-        None => {
-            let d = kiln_scene::camera::FRAMING_DIRECTION.normalize();
-            (radius * 2.6, d.x.atan2(d.z), d.y.asin())
-        }
-    };
+    let first = crate::render::choose_camera(&render_args, &scene)?;
+    let base = crate::render::frame_settings(&render_args, &scene, first);
+    // The orbit turns about the point kiln web's page turns about: the look-at target, else
+    // the point ahead of the camera nearest the centre of the scene's bounds.
+    let looked_at = a.frame.cam.eye.map(|_| a.frame.cam.target.unwrap_or_else(|| kiln_web::scene_centre(&scene)));
+    let target = kiln_web::orbit_target(&first, looked_at, &scene);
+    let eye = first.eye();
+    let up = a.frame.cam.up.try_normalize().unwrap_or(Vec3::Y);
+    let local = Quat::from_rotation_arc(Vec3::Y, up).inverse() * (eye - target);
+    let distance = local.length().max(1e-3);
+    let (yaw, pitch) = (local.x.atan2(local.z), (local.y / distance).clamp(-1.0, 1.0).asin().clamp(-1.5, 1.5));
     let event_loop = EventLoop::new().map_err(|e| anyhow::anyhow!("no window system ({e}); kiln render works without one"))?;
+    let exposure = Exposure {
+        ev: a.frame.look.fixed_ev(),
+        target: a.frame.look.fixed_ev().unwrap_or(0.0),
+        locked: a.frame.look.fixed_ev().is_some(),
+        tone_map: a.frame.look.tonemap,
+        last_meter: None,
+    };
     let mut viewer = Viewer {
-        paused: a.time.is_some() || a.screenshot.is_some(),
-        time: a.time.unwrap_or(0.0),
+        paused: a.screenshot.is_some(),
+        time: 0.0,
+        playing,
+        time_mode,
+        shadows: base.shadows,
+        lighting: base.dynamic_lighting,
+        base,
         args: a,
         scene,
-        clips,
         gpu: None,
         target,
+        up,
+        projection: first.projection,
         distance,
         yaw,
         pitch,
         view: 0,
-        lighting: DynamicLighting::default(),
-        shadows: true,
         bake: true,
         dragging: None,
         cursor: (0.0, 0.0),
         frames: 0,
-        exposure: Exposure { ev: None, target: 0.0, locked: false, tone_map: ToneMap::Neutral, last_meter: None },
+        exposure,
         last_frame: Instant::now(),
         last: Instant::now(),
         error: None,

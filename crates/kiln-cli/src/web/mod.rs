@@ -32,15 +32,10 @@ pub struct WebArgs {
     pub output: PathBuf,
     #[command(flatten)]
     pub files: args::FileAccess,
+    // Camera, exposure and tone curve (`auto` is metered on a headless GL context), clock and
+    // what moves, as for kiln render.
     #[command(flatten)]
-    pub cam: args::CameraArgs,
-    // Exposure and tone curve, as for kiln render (`auto` is metered on a headless GL context).
-    #[command(flatten)]
-    pub look: args::ExposureArgs,
-    #[command(flatten)]
-    pub clock: args::TimeArgs,
-    #[command(flatten)]
-    pub dynamic: args::DynamicArgs,
+    pub frame: args::FrameArgs,
 }
 
 /// `kiln web`'s examples, in `-h` and, after what the page draws, in `--help`.
@@ -82,12 +77,7 @@ impl WebArgs {
     /// The same request as `kiln render` flags, so the scene, camera and frame are chosen by
     /// the very code that chooses them for `kiln render`.
     fn render_args(&self) -> RenderArgs {
-        let mut r = RenderArgs::for_view(self.scene.clone(), self.dynamic.add.clone(), self.clock.time, self.files.clone());
-        r.cam = self.cam.clone();
-        r.look = self.look;
-        r.clock = self.clock.clone();
-        r.dynamic = self.dynamic.clone();
-        r
+        RenderArgs::for_frame(&self.scene, &self.files, &self.frame)
     }
 }
 
@@ -112,17 +102,17 @@ pub struct Site<'a> {
 
 pub fn run(a: WebArgs) -> anyhow::Result<()> {
     let r = a.render_args();
-    let posed = render::posed_scene(&r)?;
+    let posed = crate::say::timed("import", || render::posed_scene(&r))?;
     let camera = render::choose_camera(&r, &posed.scene)?;
     let frame = render::frame_settings(&r, &posed.scene, camera);
     // With --eye the camera looks at --target or, as kiln render's does, the bounds' centre.
-    let looked_at = a.cam.eye.map(|_| a.cam.target.unwrap_or_else(|| kiln_web::scene_centre(&posed.scene)));
+    let looked_at = a.frame.cam.eye.map(|_| a.frame.cam.target.unwrap_or_else(|| kiln_web::scene_centre(&posed.scene)));
     write_site(&Site {
         posed: &posed,
-        looping: a.clock.looping,
+        looping: a.frame.clock.looping,
         frame,
         looked_at,
-        meter: a.look.fixed_ev().is_none(),
+        meter: a.frame.look.fixed_ev().is_none(),
         source: &a.scene,
         output: &a.output,
     })
@@ -145,7 +135,7 @@ pub fn write_site(site: &Site) -> anyhow::Result<()> {
     crate::output::write_atomically(&output.join("data.js"), data_js.as_bytes())?;
     let index = kiln_web::index_html();
     crate::output::write_atomically(&output.join("index.html"), index.as_bytes())?;
-    eprintln!(
+    crate::say::info!(
         "kiln: web: wrote {} (the renderer, an inline ES module of {} bytes) and data.js ({} KiB); open it in a browser or publish the folder",
         output.join("index.html").display(),
         kiln_web::renderer_module().len(),

@@ -18,7 +18,8 @@ fn distinct_colours(rgba: &[u8]) -> usize {
 fn demo_writes_every_output_and_its_shadow_masks_match_the_ray_cast() {
     let dir = scratch("demo");
     let out = run_ok(&["demo", "--out", dir.to_str().unwrap(), "--size", "480x270", "--frames", "4"], &[]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    // What was written is said on stderr, as by every command (stdout holds only results).
+    let stdout = String::from_utf8_lossy(&out.stderr);
     for name in ["demo-1.png", "demo-2.png", "demo-3.png", "contact-sheet.png"] {
         let path = dir.join(name);
         assert!(stdout.contains(&path.display().to_string()), "the demo does not say where {name} went:\n{stdout}");
@@ -52,7 +53,10 @@ fn demo_writes_every_output_and_its_shadow_masks_match_the_ray_cast() {
     }
     // The baked file is cached: a second run reuses it.
     let again = run_ok(&["demo", "--out", dir.to_str().unwrap(), "--size", "480x270", "--frames", "1"], &[]);
-    assert!(String::from_utf8_lossy(&again.stdout).contains("reused the cached bake"));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("reused the cached bake"));
+    // --quiet silences it.
+    let quiet = run_ok(&["demo", "-o", dir.to_str().unwrap(), "--size", "48x27", "--frames", "1", "--quiet"], &[]);
+    assert!(quiet.stderr.is_empty() && quiet.stdout.is_empty(), "kiln demo --quiet said:\n{}", String::from_utf8_lossy(&quiet.stderr));
 
     // The shadow-mask panels against the ray cast: the baked courtyard plus the walker posed
     // as the demo poses it at the panels' time.

@@ -17,11 +17,25 @@ fn xvfb_run() -> Option<&'static str> {
 
 #[test]
 fn a_window_screenshot_matches_the_headless_render() {
-    let Some(xvfb) = xvfb_run() else { return };
     let file = asset("BoxTextured/glTF-Binary/BoxTextured.glb");
-    let dir = scratch("view");
+    screenshot_matches_render("view", &file, &["--eye", "1.5,1.2,2", "--target", "0,0,0"]);
+}
+
+/// `kiln view` takes kiln render's camera, exposure, tone curve, animation and shadow flags
+/// with their meaning: a window held at --time 0.5 with them is kiln render's frame.
+#[test]
+fn view_takes_the_render_flags_with_their_meaning() {
+    let file = asset("CesiumMan/CesiumMan.glb");
+    let flags = ["--eye", "0.4,1.6,2.2", "--fov-y", "35", "--time", "0.5", "--exposure", "0.7", "--tonemap", "aces", "--shadows", "off"];
+    screenshot_matches_render("view-flags", &file, &flags);
+}
+
+/// Runs `kiln view FILE FLAGS --screenshot` under Xvfb and `kiln render FILE FLAGS`, and
+/// asks that the two pictures agree.
+fn screenshot_matches_render(name: &str, file: &std::path::Path, flags: &[&str]) {
+    let Some(xvfb) = xvfb_run() else { return };
+    let dir = scratch(name);
     let shot = dir.join("window.png");
-    let camera = ["--eye", "1.5,1.2,2", "--target", "0,0,0"];
     let out = Command::new(xvfb)
         .args([
             "-a",
@@ -32,31 +46,26 @@ fn a_window_screenshot_matches_the_headless_render() {
             file.to_str().unwrap(),
             "--size",
             "200x150",
-            "--frames",
+            "--screenshot-after",
             "3",
             "--screenshot",
             shot.to_str().unwrap(),
         ])
-        .args(camera)
+        .args(flags)
         .output()
         .expect("xvfb-run runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "kiln view failed:\n{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
-    assert!(stdout.contains("keys:"), "kiln view prints its keys at start:\n{stdout}");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "kiln view failed:\n{stderr}");
+    assert!(stderr.contains("keys:"), "kiln view says its keys at start:\n{stderr}");
     let headless = dir.join("headless.png");
-    // The viewer's near plane is 1/1000 of the orbit distance.
-    let near = (1.5f32 * 1.5 + 1.2 * 1.2 + 2.0 * 2.0).sqrt() * 1e-3;
-    run_ok(
-        &[
-            &["render", file.to_str().unwrap(), "-o", headless.to_str().unwrap(), "--size", "200x150", "--near", &near.to_string()][..],
-            &camera[..],
-        ]
-        .concat(),
-        &[],
-    );
+    // The window's first frame is kiln render's for the same flags (its near plane included).
+    run_ok(&[&["render", file.to_str().unwrap(), "-o", headless.to_str().unwrap(), "--size", "200x150"][..], flags].concat(), &[]);
     let (w, h, a) = load_png_rgba(&shot);
     let (_, _, b) = load_png_rgba(&headless);
     assert_eq!((w, h), (200, 150));
+    // The scene fills part of the frame: a blank pair of pictures would prove nothing.
+    let drawn = b.chunks_exact(4).filter(|p| p[..3] != b[..3]).count();
+    assert!(drawn * 20 > (w * h) as usize, "{name}: only {drawn} pixels show the scene");
     let (mut close, mut total_diff) = (0, 0u64);
     for (p, q) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
         let d = (0..3).map(|c| (p[c] as i32 - q[c] as i32).unsigned_abs()).max().unwrap();
