@@ -4,7 +4,7 @@
 # - Include > Punctual Lights (export_lights): a sun and a lamp, without which kiln's bake has
 #   nothing to bake;
 # - Include > Custom Properties (export_extras): the lamp's Light data carries
-#   `light_mode = "baked"` and the ball's object `dynamic = 1`, which kiln reads from the
+#   `light_mode = "baked"` and the ball's object `dynamic = True`, which kiln reads from the
 #   glTF extras (docs/FORMAT.md, "Extras kiln reads");
 # - Data > Mesh > Apply Modifiers (export_apply): the table top is bevelled and the ball
 #   subdivided by modifiers, which reach the file only when applied.
@@ -50,7 +50,7 @@ bpy.ops.mesh.primitive_uv_sphere_add(radius=0.3, location=(1.3, -0.9, 0.3), segm
 ball = smooth(bpy.context.active_object, red)
 ball.name = "Ball"
 ball.modifiers.new("Subdivision", "SUBSURF").levels = 2
-ball["dynamic"] = 1
+ball["dynamic"] = True  # Blender 3 keeps it as the integer 1, which kiln reads as true
 
 sun = bpy.data.lights.new("Sun", "SUN")
 sun.energy = 3.0  # W/m^2

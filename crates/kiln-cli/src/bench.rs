@@ -10,8 +10,8 @@ pub struct BenchArgs {
     /// glTF files whose import time to measure (default: three of the repository's test assets, from
     /// $KILN_ASSETS when set, else the assets/ folder of the checkout kiln was built from)
     pub files: Vec<PathBuf>,
-    /// Frames rendered per configuration
-    #[arg(long, value_name = "N", default_value_t = 30)]
+    /// Frames rendered per configuration (as kiln render --repeat; also spelt --frames)
+    #[arg(long = "repeat", alias = "frames", value_name = "N", default_value_t = 30)]
     pub frames: u32,
     /// Also write the results as JSON
     #[arg(long, value_name = "FILE")]

@@ -369,7 +369,7 @@ fn nodes(doc: &gltf::Document) -> Result<Vec<Node>, String> {
                     .extras()
                     .as_ref()
                     .and_then(|raw| serde_json::from_str::<serde_json::Value>(raw.get()).ok())
-                    .and_then(|v| v.get("dynamic").and_then(|d| d.as_bool()))
+                    .and_then(|v| v.get("dynamic").and_then(flag))
                     .unwrap_or(false),
             })
         })
@@ -384,6 +384,16 @@ fn nodes(doc: &gltf::Document) -> Result<Vec<Node>, String> {
     }
     check_acyclic(&nodes)?;
     Ok(nodes)
+}
+
+/// A yes/no extra: `true`/`false`, or 1/0 as Blender 3's exporter writes a boolean custom
+/// property (Blender keeps them as integers).
+fn flag(v: &serde_json::Value) -> Option<bool> {
+    v.as_bool().or_else(|| match v.as_i64() {
+        Some(0) => Some(false),
+        Some(1) => Some(true),
+        _ => None,
+    })
 }
 
 /// With one parent per node, a cycle is a walk upwards that never reaches a root. Each walk
