@@ -167,22 +167,24 @@ fn page_walker(path: &Path) -> Character {
 pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     let written = write(&Demo { out: a.out, size: a.size, frames: a.frames, rebake: a.rebake })?;
     if a.window {
-        // The window is `kiln view` with these flags (its own context: the headless one is
-        // released by now).
-        use clap::Parser;
-        #[derive(Parser)]
-        struct Wrapper {
-            #[command(flatten)]
-            view: crate::view::ViewArgs,
-        }
-        let (w, h) = a.size;
-        let (baked, add) = (written.baked.display().to_string(), format!("{}@{WALKER_SPOT}", written.walker.display()));
-        let size = format!("{w}x{h}");
-        let flags = ["kiln", &baked, "--add", &add, "--size", &size, "--eye", "5,4.2,5.4", "--target", "0,0.6,0"];
-        let window = Wrapper::try_parse_from(flags.iter().chain(&["--fov-y", "55", "--near", "0.05", "--loop"]))?;
-        crate::view::run(window.view)?;
+        // The window gets a context of its own: the headless one is released by now.
+        crate::view::run(window_args(&written, a.size)?)?;
     }
     Ok(())
+}
+
+/// The window of `--window`: `kiln view` on the baked courtyard with the walker, the stills'
+/// camera and the walk looping, as these flags ask it.
+fn window_args(written: &Written, (w, h): (u32, u32)) -> anyhow::Result<crate::view::ViewArgs> {
+    use clap::Parser;
+    #[derive(Parser)]
+    struct Wrapper {
+        #[command(flatten)]
+        view: crate::view::ViewArgs,
+    }
+    let (baked, add, size) = (written.baked.display().to_string(), format!("{}@{WALKER_SPOT}", written.walker.display()), format!("{w}x{h}"));
+    let flags = ["kiln", &baked, "--add", &add, "--size", &size, "--eye", "5,4.2,5.4", "--target", "0,0.6,0", "--fov-y", "55"];
+    Ok(Wrapper::try_parse_from(flags.iter().chain(&["--near", "0.05", "--loop"]))?.view)
 }
 
 /// Everything `kiln demo` writes into `d.out`, the bake included unless cached: stills, the
@@ -322,6 +324,17 @@ pub fn write(a: &Demo) -> anyhow::Result<Written> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_window_is_kiln_view_with_the_stills_camera() {
+        let written = Written { baked: PathBuf::from("out/courtyard.baked.glb"), walker: PathBuf::from("out/walker.glb") };
+        let v = window_args(&written, (960, 540)).unwrap();
+        let c = demo_camera();
+        assert_eq!((v.frame.cam.size, v.frame.cam.near, v.frame.clock.looping), ((960, 540), Some(0.05), true));
+        assert!((v.frame.cam.eye.unwrap() - c.eye()).length() < 1e-4, "the window's eye is the stills'");
+        assert!((v.frame.cam.fov_y.to_radians() - 55f32.to_radians()).abs() < 1e-6);
+        assert_eq!(v.frame.dynamic.add, vec![format!("out/walker.glb@{WALKER_SPOT}")]);
+    }
 
     #[test]
     fn the_page_places_the_walker_where_the_window_does() {

@@ -54,9 +54,6 @@ fn demo_writes_every_output_and_its_shadow_masks_match_the_ray_cast() {
     // The baked file is cached: a second run reuses it.
     let again = run_ok(&["demo", "--out", dir.to_str().unwrap(), "--size", "480x270", "--frames", "1"], &[]);
     assert!(String::from_utf8_lossy(&again.stderr).contains("reused the cached bake"));
-    // --quiet silences it.
-    let quiet = run_ok(&["demo", "-o", dir.to_str().unwrap(), "--size", "48x27", "--frames", "1", "--quiet"], &[]);
-    assert!(quiet.stderr.is_empty() && quiet.stdout.is_empty(), "kiln demo --quiet said:\n{}", String::from_utf8_lossy(&quiet.stderr));
 
     // The shadow-mask panels against the ray cast: the baked courtyard plus the walker posed
     // as the demo poses it at the panels' time.
@@ -101,4 +98,7 @@ fn demo_writes_every_output_and_its_shadow_masks_match_the_ray_cast() {
         assert!(compared > (pw * ph / 3) as usize, "light {l}: only {compared} pixels compared");
         assert!(frac >= 0.99, "light {l}: the shadow-mask panel agrees with the ray cast on {agreeing}/{compared}");
     }
+    // --quiet silences what the demo says (last: it overwrites the panels, smaller).
+    let quiet = run_ok(&["demo", "-o", dir.to_str().unwrap(), "--size", "48x27", "--frames", "1", "--quiet"], &[]);
+    assert!(quiet.stderr.is_empty() && quiet.stdout.is_empty(), "kiln demo --quiet said:\n{}", String::from_utf8_lossy(&quiet.stderr));
 }

@@ -167,7 +167,9 @@ fn append_with_many_roots_is_linear() {
 
 #[test]
 fn a_node_is_marked_dynamic_by_true_or_by_1_as_blender_writes_it() {
-    for (value, dynamic) in [(json!(true), true), (json!(1), true), (json!(false), false), (json!(0), false), (json!("yes"), false), (json!(2), false)] {
+    for (value, dynamic) in
+        [(json!(true), true), (json!(1), true), (json!(false), false), (json!(0), false), (json!("yes"), false), (json!(2), false)]
+    {
         let mut d = triangle();
         d["nodes"][0]["extras"] = json!({ "dynamic": value.clone() });
         assert_eq!(import(&d).unwrap().nodes[0].marked_dynamic, dynamic, "extras.dynamic = {value}");
