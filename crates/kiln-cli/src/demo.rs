@@ -182,7 +182,8 @@ fn window_args(written: &Written, (w, h): (u32, u32)) -> anyhow::Result<crate::v
         #[command(flatten)]
         view: crate::view::ViewArgs,
     }
-    let (baked, add, size) = (written.baked.display().to_string(), format!("{}@{WALKER_SPOT}", written.walker.display()), format!("{w}x{h}"));
+    let (baked, add, size) =
+        (written.baked.display().to_string(), format!("{}@{WALKER_SPOT}", written.walker.display()), format!("{w}x{h}"));
     let flags = ["kiln", &baked, "--add", &add, "--size", &size, "--eye", "5,4.2,5.4", "--target", "0,0.6,0", "--fov-y", "55"];
     Ok(Wrapper::try_parse_from(flags.iter().chain(&["--near", "0.05", "--loop"]))?.view)
 }
