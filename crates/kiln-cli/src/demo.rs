@@ -19,10 +19,11 @@ pub struct DemoArgs {
     /// Folder for the images and the baked courtyard (created if missing)
     #[arg(short, long = "output", alias = "out", value_name = "DIR", default_value = "kiln-out")]
     pub out: PathBuf,
-    /// Size of the stills in pixels (panels and frames are smaller)
+    /// Size of the stills in pixels: 16:9 pictures for a screen (kiln render's and kiln view's
+    /// default is 640x480); the panels and the walk's frames are smaller
     #[arg(long, value_name = "WxH", default_value = "960x540", value_parser = crate::args::size)]
     pub size: (u32, u32),
-    /// Frames of the animated sequence (12 per second)
+    /// Frames of the walk, the animated sequence (12 per second)
     #[arg(long, value_name = "N", default_value_t = 24)]
     pub frames: u32,
     /// Bake again even if a cached bake matches
@@ -77,8 +78,8 @@ fn baked_courtyard(dir: &Path, rebake: bool) -> anyhow::Result<(PathBuf, bool)> 
         let glb = kiln_bake::output::write_baked_glb(&source, &result.output).map_err(|e| anyhow::anyhow!("writing the bake: {e}"))?;
         output::write_atomically(&baked, &glb)?;
         output::write_atomically(&key_file, key.as_bytes())?;
-        println!(
-            "baked the courtyard: {} texels, {} rays in {:.1} s -> {}",
+        crate::say::info!(
+            "kiln: baked the courtyard: {} texels, {} rays in {:.1} s -> {}",
             result.stats.texels,
             result.stats.rays,
             result.stats.seconds,
@@ -166,21 +167,25 @@ fn page_walker(path: &Path) -> Character {
 pub fn run(a: DemoArgs) -> anyhow::Result<()> {
     let written = write(&Demo { out: a.out, size: a.size, frames: a.frames, rebake: a.rebake })?;
     if a.window {
-        let (eye, target) = (Vec3::new(5.0, 4.2, 5.4), Vec3::new(0.0, 0.6, 0.0));
-        // The window gets a context of its own; the headless one is released by now.
-        crate::view::run(crate::view::ViewArgs {
-            scene: written.baked,
-            add: vec![format!("{}@{WALKER_SPOT}", written.walker.display())],
-            size: a.size,
-            screenshot: None,
-            frames: 0,
-            time: None,
-            eye: Some(eye),
-            target: Some(target),
-            files: Default::default(),
-        })?;
+        // The window gets a context of its own: the headless one is released by now.
+        crate::view::run(window_args(&written, a.size)?)?;
     }
     Ok(())
+}
+
+/// The window of `--window`: `kiln view` on the baked courtyard with the walker, the stills'
+/// camera and the walk looping, as these flags ask it.
+fn window_args(written: &Written, (w, h): (u32, u32)) -> anyhow::Result<crate::view::ViewArgs> {
+    use clap::Parser;
+    #[derive(Parser)]
+    struct Wrapper {
+        #[command(flatten)]
+        view: crate::view::ViewArgs,
+    }
+    let (baked, add, size) =
+        (written.baked.display().to_string(), format!("{}@{WALKER_SPOT}", written.walker.display()), format!("{w}x{h}"));
+    let flags = ["kiln", &baked, "--add", &add, "--size", &size, "--eye", "5,4.2,5.4", "--target", "0,0.6,0", "--fov-y", "55"];
+    Ok(Wrapper::try_parse_from(flags.iter().chain(&["--near", "0.05", "--loop"]))?.view)
 }
 
 /// Everything `kiln demo` writes into `d.out`, the bake included unless cached: stills, the
@@ -191,7 +196,7 @@ pub fn write(a: &Demo) -> anyhow::Result<Written> {
     std::fs::create_dir_all(a.out.join("walk")).with_context(|| format!("{}: cannot create the folder", a.out.display()))?;
     let (baked_path, cached) = baked_courtyard(&a.out, a.rebake)?;
     if cached {
-        println!("reused the cached bake {}", baked_path.display());
+        crate::say::info!("kiln: reused the cached bake {}", baked_path.display());
     }
     // The walker is posed frame by frame below, along its path.
     let walker = kiln_scene::procedural::humanoid(Vec4::new(0.85, 0.55, 0.35, 1.0));
@@ -311,15 +316,26 @@ pub fn write(a: &Demo) -> anyhow::Result<Written> {
     })?;
     written.push(format!("{} (the courtyard as a WebGL1 page: open it in a browser)", site.join("index.html").display()));
     for line in &written {
-        println!("wrote {line}");
+        crate::say::info!("kiln: wrote {line}");
     }
-    println!("GL: {} ({}); {:.1} s in all", renderer.caps.renderer, renderer.caps.version, started.elapsed().as_secs_f64());
+    crate::say::info!("kiln: GL: {} ({}); {:.1} s in all", renderer.caps.renderer, renderer.caps.version, started.elapsed().as_secs_f64());
     Ok(Written { baked: baked_path, walker: walker_path })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_window_is_kiln_view_with_the_stills_camera() {
+        let written = Written { baked: PathBuf::from("out/courtyard.baked.glb"), walker: PathBuf::from("out/walker.glb") };
+        let v = window_args(&written, (960, 540)).unwrap();
+        let c = demo_camera();
+        assert_eq!((v.frame.cam.size, v.frame.cam.near, v.frame.clock.looping), ((960, 540), Some(0.05), true));
+        assert!((v.frame.cam.eye.unwrap() - c.eye()).length() < 1e-4, "the window's eye is the stills'");
+        assert!((v.frame.cam.fov_y.to_radians() - 55f32.to_radians()).abs() < 1e-6);
+        assert_eq!(v.frame.dynamic.add, vec![format!("out/walker.glb@{WALKER_SPOT}")]);
+    }
 
     #[test]
     fn the_page_places_the_walker_where_the_window_does() {

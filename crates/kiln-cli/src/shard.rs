@@ -115,7 +115,7 @@ pub fn bake_shard(
         bail!("{}: interrupted; no output written", a.input.display());
     }
     output::write_atomically(&a.output, &part.encode())?;
-    eprintln!(
+    crate::say::info!(
         "kiln: shard {i}/{n}, round {}: {}, texels {}..{} of {}; wrote {}",
         part.round + 1,
         part.name,
@@ -175,7 +175,7 @@ pub fn run(m: MergeArgs) -> anyhow::Result<()> {
             if let Some(path) = &m.ledger {
                 output::write_atomically(path, &merged.encode())?;
             }
-            eprintln!("kiln: merged {} shards over {round} round(s)", merged.count);
+            crate::say::info!("kiln: merged {} shards over {round} round(s)", merged.count);
             println!("done {}", m.output.display());
         }
         Share::NeedsRound { round } => {
@@ -188,7 +188,7 @@ pub fn run(m: MergeArgs) -> anyhow::Result<()> {
                 );
             };
             output::write_atomically(path, &merged.encode())?;
-            eprintln!(
+            crate::say::info!(
                 "kiln: merged round {round} of {} shards; wrote the ledger {}; next: bake round {} (--shard I/{} --ledger {})",
                 merged.count,
                 path.display(),
