@@ -36,6 +36,9 @@ fi
 # House rules: formatting and lints are part of the build (rustfmt.toml, clippy with warnings
 # as errors, clippy.toml's disallowed methods).
 command -v rustup >/dev/null && rustup component add rustfmt clippy >/dev/null 2>&1 || true
+# The page's volume module (crates/kiln-web-wasm) is built for wasm32 by tools/build-wasm.sh;
+# a test checks that the committed .wasm is what the source builds.
+command -v rustup >/dev/null && rustup target add wasm32-unknown-unknown >/dev/null 2>&1 || true
 started=$(date +%s)
 cargo fmt --all --check
 cargo clippy --workspace --all-targets -- -D warnings

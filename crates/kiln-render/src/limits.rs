@@ -5,8 +5,8 @@ use kiln_gl::Capabilities;
 
 /// Finite shadow volumes end this much past their extent (`FrameCtx::caster_extent`), so
 /// that rounding, and the far cap's chords between extruded vertices, never open a gap inside
-/// it.
-pub const EXTRUSION_MARGIN: f32 = 1.05;
+/// it: kiln-shadow's volume rules, which the page shares.
+pub use kiln_shadow::frame::EXTRUSION_MARGIN;
 
 /// Lights the base pass evaluates in one go (four vec4 uniforms each).
 pub const MAX_BASE_LIGHTS: usize = 8;

@@ -14,6 +14,7 @@ struct ManifoldEdge {
 }
 
 /// Meshes under this many triangles are their own proxy: there is little to gain.
+#[cfg(feature = "proxy")]
 const MIN_PROXY_TRIANGLES: usize = 64;
 
 /// Welds positions equal to the bit (+0.0 and -0.0 alike): the distinct positions, and for
@@ -74,7 +75,7 @@ impl CasterMesh {
     pub fn new(positions: &[Vec3], indices: &[u32]) -> Self {
         let (welded, remap) = weld(positions);
         let triangles = indices.chunks_exact(3).map(|t| [remap[t[0] as usize], remap[t[1] as usize], remap[t[2] as usize]]).collect();
-        Self::from_welded(welded, remap, triangles)
+        Self::from_parts(welded, remap, triangles)
     }
 
     /// A coarser stand-in for the mesh's volumes (a shadow proxy): the welded mesh simplified
@@ -84,6 +85,7 @@ impl CasterMesh {
     /// triangles mean fewer silhouette edges: fewer, wider side quads to rasterise. Returns
     /// the full mesh where simplifying gains under a fifth of the triangles, or would open a
     /// closed mesh (the open construction costs more than it saves).
+    #[cfg(feature = "proxy")]
     pub fn proxy(positions: &[Vec3], indices: &[u32], max_error: f32) -> Self {
         let full = Self::new(positions, indices);
         if full.triangles.len() < MIN_PROXY_TRIANGLES {
@@ -97,14 +99,17 @@ impl CasterMesh {
         if triangles.len() * 5 > full.triangles.len() * 4 {
             return full;
         }
-        let proxy = Self::from_welded(full.positions.clone(), full.remap.clone(), triangles);
+        let proxy = Self::from_parts(full.positions.clone(), full.remap.clone(), triangles);
         if full.closed && !proxy.closed {
             return full;
         }
         proxy
     }
 
-    fn from_welded(welded: Vec<Vec3>, remap: Vec<u32>, triangles: Vec<[u32; 3]>) -> Self {
+    /// A caster from its welded parts, as [`CasterMesh::positions`], [`CasterMesh::remap`]
+    /// and [`CasterMesh::triangles`] hold them (degenerate triangles dropped): the same mesh
+    /// again, as `kiln web`'s page rebuilds the casters kiln web wrote.
+    pub fn from_parts(welded: Vec<Vec3>, remap: Vec<u32>, triangles: Vec<[u32; 3]>) -> Self {
         let triangles: Vec<[u32; 3]> = triangles.into_iter().filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2]).collect();
         // Directed uses per undirected edge.
         let mut uses: HashMap<(u32, u32), Vec<(u32, i8)>> = HashMap::with_capacity(triangles.len() * 2);
@@ -183,25 +188,6 @@ impl CasterMesh {
                 n.extend(-n.dot(p[t[0] as usize]))
             })
             .collect();
-    }
-
-    /// The closed-mesh adjacency [`CasterMesh::volume_indices`] walks: per manifold edge
-    /// `[a, b, t0, t1]` (`a -> b` in triangle `t0`, `b -> a` in `t1`); empty when not closed.
-    /// For renderers that pick volume indices elsewhere (`kiln web`'s page does it in
-    /// JavaScript from these very lists).
-    pub fn closed_edges(&self) -> Vec<[u32; 4]> {
-        self.edges.iter().map(|e| [e.a, e.b, e.t0, e.t1]).collect()
-    }
-
-    /// The open-mesh adjacency: per edge `(a, b, start, end)` with `a < b`, its uses
-    /// `open_uses()[start..end]`; empty when closed.
-    pub fn open_edges(&self) -> &[(u32, u32, u32, u32)] {
-        &self.open_edges
-    }
-
-    /// Per open edge use: (triangle, +1 if it runs a -> b, -1 if b -> a).
-    pub fn open_uses(&self) -> &[(u32, i8)] {
-        &self.open_uses
     }
 
     /// Welded vertices: half the length of [`CasterMesh::volume_vertices`], and the offset of

@@ -32,6 +32,7 @@
 
 mod caster;
 mod extent;
+pub mod frame;
 mod scissor;
 mod zfail;
 

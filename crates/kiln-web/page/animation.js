@@ -52,7 +52,8 @@ function pose(elapsed) {
 }
 
 // Per draw and frame: transforms, joint matrices (kiln_anim::joint_matrices) and the world
-// bounding sphere (the bind box through every joint the primitive uses, as kiln-render's).
+// bounds (the bind box through every joint the primitive uses, as kiln-render's), which the
+// volume module makes each caster's sphere of.
 const skins = D.skins.map((s) => ({ joints: s.joints, inverseBind: floats(s.inverseBind) }));
 function boxOf(min, max, m, box) {
   for (let i = 0; i < 8; i++) {
@@ -72,7 +73,6 @@ function placeDraw(d) {
   }
   if (joints && prim.usedJoints.length) for (const j of prim.usedJoints) boxOf(min, max, mul(model, joints[j]), box);
   else boxOf(min, max, model, box);
-  const center = [0, 1, 2].map((k) => (box[0][k] + box[1][k]) / 2);
-  return { model, normal: matrix, frontCCW: det >= 0, joints, sphere: { center, radius: len(sub(box[1], box[0])) / 2 } };
+  return { model, normal: matrix, frontCCW: det >= 0, joints, box };
 }
 

@@ -3,11 +3,8 @@
 // fixed --exposure), it adapts towards what the meter says as kiln view's does.
 const X = D.exposure, M = X.meter;
 Object.assign(state, { look: { ev: D.frame.exposureEv, target: D.frame.exposureEv, locked: !X.adapt, toneMap: D.frame.toneMap, lastMeter: -Infinity, meters: 0 } });
-// kiln view's Exposure::adapt: exponential with its time constant, at most so many EV a second.
-function adapt(ev, target, dt) {
-  const step = (target - ev) * (1 - Math.exp(-dt / X.adaptationSeconds)), limit = X.maxEvPerSecond * dt;
-  return ev + Math.max(-limit, Math.min(limit, step));
-}
+// Eye adaptation by kiln-exposure's rule (adapt, in the volume module), as kiln view's.
+const adapt = (ev, target, dt) => volumeModule.adapt_ev(ev, target, dt);
 // Orbit and fly controls about the target, as kiln view's; until the first move the file's
 // exact view is used.
 const cam = D.camera;
@@ -100,12 +97,11 @@ function frame(gl, s, steps) {
   }
   pose(state.clock.elapsed);
   const v = view(), aspect = w / h;
-  // The eye with its near-plane rectangle (FrameCtx::eye_sphere), for the z-fail test.
-  const hn = cam.near * Math.tan(cam.fovY / 2);
+  // The camera's near plane goes to the volume module, which makes the eye sphere of it.
   const f = {
     number: ++state.frameNumber, viewProj: mul(perspective(cam.fovY, aspect, cam.near), v.view), eye: v.eye,
     axis: [-v.view[2], -v.view[6], -v.view[10]], draws: D.draws.map(placeDraw),
-    eyeSphere: { center: v.eye, radius: Math.sqrt(cam.near * cam.near + hn * hn * (1 + aspect * aspect)) * 1.01 },
+    near: cam.near, halfHeight: cam.near * Math.tan(cam.fovY / 2), aspect,
   };
   for (const step of steps) {
     if (step.op === 'begin') {
@@ -133,6 +129,7 @@ async function start() {
   // Casters of more than 32,768 welded vertices need 32-bit indices, as in kiln-render.
   const wideIndices = !!gl.getExtension('OES_element_index_uint');
   const images = await Promise.all(D.textures.map(loadImage));
+  await loadVolumeModule();
   const s = {
     programs: D.programs.map((r) => program(gl, r)),
     textures: D.textures.map((t, i) => texture(gl, t, images[i])),

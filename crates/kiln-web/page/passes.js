@@ -241,17 +241,10 @@ function meter(gl, s) {
   resolve(gl, s, mw, mh, 1);
   gl.readPixels(0, 0, mw, mh, gl.RGBA, gl.UNSIGNED_BYTE, s.meter.pixels);
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-  const px = s.meter.pixels, logs = [];
-  for (let i = 0; i < px.length; i += 4) {
-    if (px[i + 3] === 0) continue;
-    const l = M.range[0] + ((px[i] * 256 + px[i + 1]) / 65535) * (M.range[1] - M.range[0]);
-    if (l > M.unlitExposedLog2 - state.look.ev) logs.push(l);
-  }
-  if (!logs.length) return null;
-  logs.sort((a, b) => a - b);
-  const at = (q) => logs[Math.round((logs.length - 1) * q)];
-  const median = at(0.5);
-  const ev = Math.max(Math.min(M.midGreyLog2 - median, Math.log2(M.highlight[1]) - at(M.highlight[0])), Math.log2(M.darkestMedian) - median);
-  return Math.max(M.evLimits[0], Math.min(M.evLimits[1], ev));
+  // The EV by kiln-exposure's rule (ev_from_meter, in the volume module): every view the
+  // page meters shows the picture.
+  const px = s.meter.pixels;
+  const ev = withArrays([px], (p) => volumeModule.meter_ev(p, px.length, state.look.ev, 1));
+  return Number.isNaN(ev) ? null : ev;
 }
 

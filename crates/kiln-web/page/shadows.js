@@ -1,134 +1,103 @@
-// Shadow volumes: casters with kiln-shadow's adjacency, skinned on the CPU, their
-// silhouettes per light and frame, counted into the stencil.
-// Shadow casters: kiln-shadow's welded positions and adjacency; skinned ones re-skinned on
-// the CPU each frame (kiln_anim::skin_primitive, then CasterMesh::set_positions).
+// Shadow volumes: every decision and silhouette comes from kiln-shadow's own Rust, compiled to
+// WebAssembly (crates/kiln-web-wasm, inlined below as WASM_BASE64): which casters a light
+// reaches, z-pass or z-fail, where each volume ends, the box its counts are exact in, the
+// planes, spreads, silhouette sides and caps. This file only skins casters on the CPU,
+// uploads what the module answers and draws it.
+let volumeModule = null;
+async function loadVolumeModule() {
+  const { instance } = await WebAssembly.instantiate(bytes(WASM_BASE64), {});
+  volumeModule = instance.exports;
+}
+// Copies a typed array into the module's memory; the caller frees it.
+function toModule(array) {
+  const w = volumeModule, ptr = w.kiln_alloc(array.byteLength);
+  new Uint8Array(w.memory.buffer, ptr, array.byteLength).set(new Uint8Array(array.buffer, array.byteOffset, array.byteLength));
+  return ptr;
+}
+function withArrays(arrays, f) {
+  const ptrs = arrays.map(toModule);
+  try { return f(...ptrs); } finally { ptrs.forEach((p, i) => volumeModule.kiln_free(p, arrays[i].byteLength)); }
+}
+
+// Shadow casters: kiln-shadow's welded positions, remap and triangles, rebuilt into its
+// CasterMesh by the module; skinned ones re-skinned on the CPU each frame
+// (kiln_anim::skin_primitive) and posed in the module (CasterMesh::set_positions).
 function caster(gl, c) {
-  const bind = floats(c.positions), count = bind.length / 3;
+  const positions = floats(c.positions), remap = uints(c.remap), triangles = uints(c.triangles);
+  const id = withArrays([positions, remap, triangles], (p, r, t) => volumeModule.caster_new(p, positions.length, r, remap.length, t, triangles.length));
+  if (id === 0xffffffff) throw new Error('a shadow caster in data.js does not fit together');
   const k = {
-    count, bind, positions: new Float32Array(bind), remap: uints(c.remap), triangles: uints(c.triangles),
-    closed: c.closed, edges: uints(c.edges), openEdges: uints(c.openEdges), openUses: uints(c.openUses),
+    id, count: positions.length / 3, welded: positions, remap,
     influences: c.influences && { joints: uints(c.influences.joints), weights: floats(c.influences.weights), n: c.influences.perVertex },
-    planes: null, vertices: gl.createBuffer(), indices: gl.createBuffer(),
+    vertices: gl.createBuffer(), indices: gl.createBuffer(),
   };
   upload(gl, k);
   return k;
 }
+// The module's volume vertex buffer (CasterMesh::volume_vertices) into the caster's buffer.
 function upload(gl, k) {
-  const v = new Float32Array(k.count * 8);
-  for (let i = 0; i < k.count; i++) {
-    for (let c = 0; c < 3; c++) { v[i * 4 + c] = k.positions[i * 3 + c]; v[(k.count + i) * 4 + c] = k.positions[i * 3 + c]; }
-    v[i * 4 + 3] = 1;
-  }
+  const w = volumeModule, n = w.caster_vertex_floats(k.id);
   gl.bindBuffer(gl.ARRAY_BUFFER, k.vertices);
-  gl.bufferData(gl.ARRAY_BUFFER, v, gl.DYNAMIC_DRAW);
-  const p = k.positions, t = k.triangles;
-  k.planes = new Float32Array(t.length / 3 * 4);
-  for (let i = 0; i < t.length / 3; i++) {
-    const a = [p[t[i * 3] * 3], p[t[i * 3] * 3 + 1], p[t[i * 3] * 3 + 2]];
-    const b = [p[t[i * 3 + 1] * 3], p[t[i * 3 + 1] * 3 + 1], p[t[i * 3 + 1] * 3 + 2]];
-    const c = [p[t[i * 3 + 2] * 3], p[t[i * 3 + 2] * 3 + 1], p[t[i * 3 + 2] * 3 + 2]];
-    const n = cross(sub(b, a), sub(c, a));
-    k.planes.set([n[0], n[1], n[2], -dot(n, a)], i * 4);
-  }
+  gl.bufferData(gl.ARRAY_BUFFER, new Float32Array(w.memory.buffer, w.caster_vertices(k.id), n), gl.DYNAMIC_DRAW);
 }
 function skinCaster(gl, k, joints) {
-  const { joints: js, weights: ws, n } = k.influences;
+  const { joints: js, weights: ws, n } = k.influences, posed = new Float32Array(k.remap.length * 3);
   for (let v = 0; v < k.remap.length; v++) {
-    const w = k.remap[v], p = [k.bind[w * 3], k.bind[w * 3 + 1], k.bind[w * 3 + 2], 1], out = [0, 0, 0];
+    const w = k.remap[v], p = [k.welded[w * 3], k.welded[w * 3 + 1], k.welded[w * 3 + 2], 1];
     for (let i = v * n; i < v * n + n; i++) {
-      if (ws[i] > 0) { const q = apply4(joints[js[i]], p); for (let c = 0; c < 3; c++) out[c] += ws[i] * q[c]; }
+      if (ws[i] > 0) { const q = apply4(joints[js[i]], p); for (let c = 0; c < 3; c++) posed[v * 3 + c] += ws[i] * q[c]; }
     }
-    k.positions.set(out, w * 3);
   }
+  withArrays([posed], (p) => volumeModule.caster_pose(k.id, p, posed.length));
   upload(gl, k);
 }
-// CasterMesh::volume_indices: silhouette sides and, for z-fail, the caps, for a light in
-// mesh space (xyz and w = 1, or the direction towards it and w = 0).
-function volumeIndices(k, light, mirrored, caps) {
-  const n = k.count, out = [], P = k.planes, T = k.triangles, sign = mirrored ? -1 : 1, directional = light[3] === 0;
-  const facing = (t) => sign * (P[t * 4] * light[0] + P[t * 4 + 1] * light[1] + P[t * 4 + 2] * light[2] + P[t * 4 + 3] * light[3]) > 0;
-  let quads = 0;
-  const side = (a, b) => { out.push(a, a + n, b + n, a, b + n, b); quads++; };
-  const cap = (t, turned) => {
-    const a = T[t * 3], b = turned ? T[t * 3 + 2] : T[t * 3 + 1], c = turned ? T[t * 3 + 1] : T[t * 3 + 2];
-    out.push(a, b, c);
-    if (!directional) out.push(a + n, c + n, b + n);
-  };
-  if (k.closed) {
-    for (let e = 0; e < k.edges.length; e += 4) {
-      const [a, b, t0, t1] = k.edges.subarray(e, e + 4), f0 = facing(t0);
-      if (f0 === facing(t1)) continue;
-      if (f0 !== mirrored) side(a, b); else side(b, a);
-    }
-    if (caps) for (let t = 0; t < T.length / 3; t++) if (facing(t)) cap(t, mirrored);
-  } else {
-    for (let e = 0; e < k.openEdges.length; e += 4) {
-      const [a, b, start, end] = k.openEdges.subarray(e, e + 4);
-      let net = 0;
-      for (let u = start; u < end; u++) {
-        const dir = k.openUses[u * 2 + 1] ? 1 : -1;
-        net += facing(k.openUses[u * 2]) ? dir : -dir;
-      }
-      const forward = (net > 0) !== mirrored;
-      for (let i = 0; i < Math.abs(net); i++) if (forward) side(a, b); else side(b, a);
-    }
-    if (caps) for (let t = 0; t < T.length / 3; t++) cap(t, facing(t) === mirrored);
-  }
-  return { indices: out, sides: quads * 6 };
-}
-// kiln_shadow::eye_may_be_in_shadow: could the eye sphere lie in the caster sphere's shadow?
-function eyeMayBeInShadow(light, caster, eye) {
-  const r = caster.radius + eye.radius;
-  if (light[3] === 0) {
-    const away = unit(light.slice(0, 3)).map((x) => -x), rel = sub(eye.center, caster.center), along = dot(rel, away);
-    return along > -r && len(sub(rel, away.map((x) => x * along))) <= r;
-  }
-  const l = light.slice(0, 3), toCaster = sub(caster.center, l), dist = len(toCaster);
-  if (dist <= r) return true;
-  const toEye = sub(eye.center, l), eyeDist = len(toEye);
-  if (eyeDist + eye.radius < dist - caster.radius) return false;
-  const cone = Math.asin(Math.max(-1, Math.min(1, caster.radius / dist)));
-  const widen = eyeDist > eye.radius ? Math.asin(Math.max(-1, Math.min(1, eye.radius / eyeDist))) : Math.PI;
-  const cos = dot(unit(toCaster), toEye.map((x) => x / Math.max(eyeDist, 1e-12)));
-  return Math.acos(Math.max(-1, Math.min(1, cos))) <= cone + widen;
-}
-const reaches = (light, s) => light.world[3] === 0 || light.reach < 0 || len(sub(s.center, light.world)) <= light.reach + s.radius;
 
-// One light's volumes from its casters into the stencil (ShadowVolumePass::count).
+// One light's volumes from its casters into the stencil (ShadowVolumePass::count), as the
+// module's Page::light_volumes decides them for this frame.
 function drawVolumes(gl, s, f, step) {
   const light = D.lights[step.light], { p, u } = s.programs[D.volumeProgram];
   if (step.clear) { gl.disable(gl.SCISSOR_TEST); gl.stencilMask(0xff); gl.clearStencil(0); gl.clear(gl.STENCIL_BUFFER_BIT); }
+  D.draws.forEach((d, i) => {
+    const at = f.draws[i], k = s.casters[d.caster];
+    if (k && k.influences && at.joints && k.posed !== f.number) { skinCaster(gl, k, at.joints); k.posed = f.number; }
+  });
+  // The frame and the draws as the module reads them (kiln_web_wasm::FRAME_FLOATS, DRAW_FLOATS).
+  const frame = new Float32Array([...light.world, light.reach < 0 ? Infinity : light.reach, ...f.eye, f.near, f.halfHeight, f.aspect,
+    D.volumes.forceZfail ? 1 : 0, D.volumes.casterExtents ? 1 : 0, step.dynamicOnly ? 1 : 0]);
+  const draws = new Float32Array(D.draws.length * 23), casters = new Uint32Array(D.draws.length);
+  D.draws.forEach((d, i) => {
+    const at = f.draws[i], k = d.caster === null ? null : s.casters[d.caster];
+    draws.set(at.model, i * 23);
+    draws.set([...at.box[0], ...at.box[1], d.dynamic ? 1 : 0], i * 23 + 16);
+    casters[i] = k ? k.id : 0xffffffff;
+  });
+  const w = volumeModule;
+  const count = withArrays([frame, draws, casters], (fp, dp, cp) => w.light_volumes(fp, dp, cp, D.draws.length));
+  const answer = new Float32Array(w.memory.buffer, w.answer(), 8 + count * 7);
   gl.useProgram(p);
   gl.uniformMatrix4fv(u('u_viewProjection'), false, f.viewProj);
   gl.uniform4fv(u('u_light'), light.world);
   gl.uniform4fv(u('u_color'), [0, 0, 0, 0]);
-  // FrameCtx::volume_extent: volumes end past the light's reach or the farthest surface (or
-  // the eye), whichever is nearer; a directional light's go to infinity (0).
-  let extent = Infinity;
-  if (light.world[3] !== 0) {
-    const far = f.draws.reduce((m, at) => Math.max(m, len(sub(at.sphere.center, light.world)) + at.sphere.radius),
-      len(sub(f.eyeSphere.center, light.world)) + f.eyeSphere.radius);
-    extent = light.reach < 0 ? far : Math.min(far, light.reach);
-  }
-  gl.uniform1f(u('u_reach'), Number.isFinite(extent) ? extent * D.volumes.extrusionMargin : 0);
+  gl.uniform1f(u('u_boxOn'), answer[0]);
+  gl.uniform3fv(u('u_boxMin'), answer.subarray(1, 4));
+  gl.uniform3fv(u('u_boxMax'), answer.subarray(4, 7));
+  gl.uniform1f(u('u_margin'), D.volumes.extrusionMargin);
   for (let i = 1; i < 8; i++) gl.disableVertexAttribArray(i);
-  D.draws.forEach((d, i) => {
-    const at = f.draws[i], k = s.casters[d.caster];
-    if (!k || (step.dynamicOnly && !d.dynamic) || !reaches(light, at.sphere)) return;
-    if (k.influences && at.joints && k.posed !== f.number) { skinCaster(gl, k, at.joints); k.posed = f.number; }
-    const zfail = D.forceZfail || eyeMayBeInShadow(light.world, at.sphere, f.eyeSphere);
-    const { indices, sides } = volumeIndices(k, apply4(invert(at.model), light.world), !at.frontCCW, zfail);
-    if (!indices.length) return;
+  for (let v = 0; v < count; v++) {
+    const [draw, zfail, reach, stretch, first, sides, total] = answer.subarray(8 + v * 7, 15 + v * 7);
+    const at = f.draws[draw], k = s.casters[D.draws[draw].caster];
     const wide = k.count * 2 > 65536;
+    const indices = new Uint32Array(w.memory.buffer, w.answer_indices() + first * 4, total);
     gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, k.indices);
     gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, wide ? new Uint32Array(indices) : new Uint16Array(indices), gl.STREAM_DRAW);
     gl.uniformMatrix4fv(u('u_model'), false, at.model);
+    gl.uniform1f(u('u_reach'), reach);
+    gl.uniform1f(u('u_stretch'), stretch);
     gl.bindBuffer(gl.ARRAY_BUFFER, k.vertices);
     gl.enableVertexAttribArray(0);
     gl.vertexAttribPointer(0, 4, gl.FLOAT, false, 0, 0);
     const counting = zfail ? D.volumes.zfail : D.volumes.zpass, type = wide ? gl.UNSIGNED_INT : gl.UNSIGNED_SHORT;
     if (sides > 0) { applyState(gl, counting.sides, false, true); gl.drawElements(gl.TRIANGLES, sides, type, 0); }
-    if (indices.length > sides) { applyState(gl, counting.caps, false, true); gl.drawElements(gl.TRIANGLES, indices.length - sides, type, sides * (wide ? 4 : 2)); }
-  });
+    if (total > sides) { applyState(gl, counting.caps, false, true); gl.drawElements(gl.TRIANGLES, total - sides, type, sides * (wide ? 4 : 2)); }
+  }
 }
-

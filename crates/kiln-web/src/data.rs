@@ -339,7 +339,12 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
             "lighting": LIGHTING_CYCLE.map(value_name),
             "first": {"view": "final", "lighting": value_name(frame.dynamic_lighting), "shadows": frame.shadows},
         },
-        "volumes": {"zpass": cap_state(Counting::ZPass), "zfail": cap_state(Counting::ZFail), "extrusionMargin": EXTRUSION_MARGIN},
+        "volumes": {
+            "zpass": cap_state(Counting::ZPass),
+            "zfail": cap_state(Counting::ZFail),
+            "extrusionMargin": EXTRUSION_MARGIN,
+                "casterExtents": frame.caster_extents,
+        },
         "limits": {
             "vertexVectors": MIN_VERTEX_VECTORS,
             "paletteJoints": palette_joints,
@@ -349,7 +354,6 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         "camera": camera,
         "frame": frame_json(frame, lights.is_empty()),
         "exposure": exposure_json(first.auto_exposure),
-        "forceZfail": frame.force_zfail,
     }))
 }
 
@@ -379,24 +383,14 @@ fn frame_json(f: &FrameSettings, headlight: bool) -> Value {
     })
 }
 
-/// Eye adaptation as kiln view does it (time constant, the most EV per second, how often
-/// the meter is read) and the meter's rule as kiln-render's auto exposure applies it.
+/// When the page reads the meter and how large it renders it; the rules that turn the meter
+/// into an EV and adapt towards it are kiln-exposure's, run in the page's WebAssembly.
 fn exposure_json(auto: bool) -> Value {
     use kiln_render::frame::exposure as x;
     json!({
         "adapt": auto,
-        "adaptationSeconds": x::ADAPTATION_SECONDS,
-        "maxEvPerSecond": x::MAX_EV_PER_SECOND,
         "meterIntervalSeconds": x::METER_INTERVAL_SECONDS,
-        "meter": {
-            "width": x::METER_WIDTH,
-            "range": [x::METER_RANGE.0, x::METER_RANGE.1],
-            "midGreyLog2": x::MID_GREY_LOG2,
-            "unlitExposedLog2": x::UNLIT_EXPOSED_LOG2,
-            "highlight": [x::HIGHLIGHT.0, x::HIGHLIGHT.1],
-            "darkestMedian": x::DARKEST_MEDIAN,
-            "evLimits": [x::EV_LIMITS.0, x::EV_LIMITS.1],
-        },
+        "meter": {"width": x::METER_WIDTH},
     })
 }
 

@@ -32,11 +32,12 @@ pub(crate) fn primitive_json(p: &kiln_scene::Primitive, palette_joints: u16) -> 
     json!({"batches": batches, "bounds": [p.bounds.min.to_array(), p.bounds.max.to_array()], "usedJoints": used})
 }
 
-/// A shadow caster: kiln-shadow's welded mesh and adjacency (the page picks the silhouette
-/// per light with the same walk as `CasterMesh::volume_indices`) and, when skinned, the
-/// influences of the original vertices (the page skins positions on the CPU each frame, as
-/// kiln-render does for its casters). Dynamic casters cast from the same shadow proxy as
-/// in kiln render (`proxy`).
+/// A shadow caster: kiln-shadow's welded mesh (positions, remap, triangles), which the page's
+/// WebAssembly rebuilds into the same `CasterMesh` to extract its volumes each frame, and,
+/// when skinned, the influences of the original vertices (the page skins positions on the
+/// CPU each frame, as kiln-render does for its casters). Dynamic casters cast from the same
+/// shadow proxy as in kiln render (`proxy`), simplified here: meshoptimizer has no
+/// WebAssembly build in the page.
 pub(crate) fn caster_json(p: &kiln_scene::Primitive, skinned: bool, proxy: bool) -> Value {
     let m = if proxy {
         kiln_shadow::CasterMesh::proxy(&p.positions, &p.indices, kiln_render::SHADOW_PROXY_ERROR)
@@ -54,10 +55,6 @@ pub(crate) fn caster_json(p: &kiln_scene::Primitive, skinned: bool, proxy: bool)
         "positions": f32s(m.positions.iter().flat_map(|p| p.to_array())),
         "remap": u32s(m.remap.iter().copied()),
         "triangles": u32s(m.triangles.iter().flatten().copied()),
-        "closed": m.closed,
-        "edges": u32s(m.closed_edges().into_iter().flatten()),
-        "openEdges": u32s(m.open_edges().iter().flat_map(|&(a, b, s, e)| [a, b, s, e])),
-        "openUses": u32s(m.open_uses().iter().flat_map(|&(t, d)| [t, (d > 0) as u32])),
         "influences": influences,
     })
 }

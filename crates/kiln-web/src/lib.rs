@@ -9,7 +9,8 @@
 //! The renderer is a few files under `page/`, stitched in order into the one module (module
 //! files load from `file://` only through a server): `state.js` (data.js's decoders and the
 //! page's one state object), `math.js`, `animation.js` (clips, poses, placements),
-//! `shadows.js` (casters, silhouettes, volumes), `passes.js` (programs, textures, targets,
+//! `shadows.js` (casters and volumes, decided and extracted by kiln-shadow's own code as
+//! WebAssembly: [`VOLUME_WASM`]), `passes.js` (programs, textures, targets,
 //! render states, surface steps, the resolve, the meter) and `main.js` (exposure, controls,
 //! the frame loop).
 //!
@@ -37,9 +38,17 @@ const PAGE_MODULES: [(&str, &str); 6] = [
     ("main.js", include_str!("../page/main.js")),
 ];
 
-/// The page's renderer: its files stitched in order into one module's source.
+/// The page's share of the frame front end as WebAssembly (crates/kiln-web-wasm, built by
+/// tools/build-wasm.sh): kiln-shadow's volume rules and silhouettes.
+pub const VOLUME_WASM: &[u8] = include_bytes!("../page/kiln_web.wasm");
+
+/// The page's renderer: the volume module as base64, then its files stitched in order into
+/// one module's source.
 pub fn renderer_module() -> String {
+    use base64::Engine;
     let mut out = String::new();
+    out.push_str("// ---- crates/kiln-web-wasm, built by tools/build-wasm.sh\n");
+    out.push_str(&format!("const WASM_BASE64 = '{}';\n", base64::engine::general_purpose::STANDARD.encode(VOLUME_WASM)));
     for (name, source) in PAGE_MODULES {
         out.push_str(&format!("// ---- page/{name}\n"));
         out.push_str(source.trim_end());

@@ -5,33 +5,12 @@
 use glam::Vec3;
 use kiln_scene::{LightKind, Scene};
 
-/// log2 of the luminance auto exposure maps the frame's median to (18% grey).
-pub const MID_GREY_LOG2: f32 = -2.473_931_2;
-
-/// The meter floors exposed luminance at 1e-6 (log2 -19.9, inside mediump's range): pixels
-/// at the floor are unlit, black in any exposure that shows the lit ones.
-pub const UNLIT_EXPOSED_LOG2: f32 = -19.0;
-
-/// The meter's range in EV, as the resolve encodes it.
-pub const METER_RANGE: (f32, f32) = (-24.0, 24.0);
-
-/// The widest frame the meter renders.
-pub const METER_WIDTH: u32 = 256;
-
-/// The exposures auto exposure may pick.
-pub const EV_LIMITS: (f32, f32) = (-20.0, 20.0);
-
-/// The brightest pixels auto exposure keeps below white: the 97th percentile is exposed to
-/// at most this (the neutral curve reaches 250/255 at about 1.8).
-pub const HIGHLIGHT: (f32, f32) = (0.97, 1.5);
-
-/// The linear views (lightmap, one light) have no curve: the 97th percentile is exposed to at
-/// most this, just under white.
-pub const LINEAR_HIGHLIGHT: f32 = 0.95;
-
-/// The darkest the median may be exposed to when highlights pull the exposure down
-/// (sRGB 0.15): past that, highlights blow rather than the picture going black.
-pub const DARKEST_MEDIAN: f32 = 0.02;
+// The rules (meter encoding, the EV choice, eye adaptation) are kiln-exposure's, GL-free, so
+// that the web page's WebAssembly rules by the same code.
+pub use kiln_exposure::{
+    adapt, decode_meter, ev_from_meter, ADAPTATION_SECONDS, DARKEST_MEDIAN, EV_LIMITS, HIGHLIGHT, LINEAR_HIGHLIGHT, MAX_EV_PER_SECOND,
+    METER_INTERVAL_SECONDS, METER_RANGE, METER_WIDTH, MID_GREY_LOG2, UNLIT_EXPOSED_LOG2,
+};
 
 /// Above this light level (see [`light_level`]) a scene's lights look photometric: candela
 /// and lux as Blender and other DCC tools export them, hundreds of times unit examples.
@@ -46,29 +25,6 @@ pub struct LinearImage {
     pub height: u32,
     /// Per pixel linear RGB and coverage (0 where nothing was drawn).
     pub pixels: Vec<[f32; 4]>,
-}
-
-/// Eye adaptation (kiln view, kiln web's page): the time constant with which the exposure
-/// follows the meter, in seconds.
-pub const ADAPTATION_SECONDS: f32 = 0.5;
-/// The most the adapting exposure may move per second, in EV.
-pub const MAX_EV_PER_SECOND: f32 = 3.0;
-/// How often an adapting viewer reads the meter, in seconds.
-pub const METER_INTERVAL_SECONDS: f32 = 0.25;
-
-/// Moves `ev` towards `target` by `dt` seconds of adaptation: exponential with
-/// [`ADAPTATION_SECONDS`], and never faster than [`MAX_EV_PER_SECOND`], so camera moves cannot
-/// make the picture flicker. kiln web's page evaluates the same rule from these constants.
-pub fn adapt(ev: f32, target: f32, dt: f32) -> f32 {
-    let step = (target - ev) * (1.0 - (-dt / ADAPTATION_SECONDS).exp());
-    let limit = MAX_EV_PER_SECOND * dt;
-    ev + step.clamp(-limit, limit)
-}
-
-/// One meter pixel's log2 luminance.
-pub(super) fn decode_meter(hi: u8, lo: u8) -> f32 {
-    let t = (hi as f32 * 256.0 + lo as f32) / 65535.0;
-    METER_RANGE.0 + t * (METER_RANGE.1 - METER_RANGE.0)
 }
 
 /// One RGBE pixel as linear RGB and coverage.
@@ -116,25 +72,4 @@ pub fn light_level(scene: &Scene) -> f32 {
 /// Luminance of linear Rec. 709 / sRGB primaries.
 pub fn luminance(c: Vec3) -> f32 {
     c.dot(Vec3::new(0.2126, 0.7152, 0.0722))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn adaptation_is_bounded_per_second_and_converges() {
-        // A 10-stop jump in the meter moves at most 3 EV in a second of 60 Hz frames.
-        let mut ev = 0.0;
-        for _ in 0..60 {
-            ev = adapt(ev, 10.0, 1.0 / 60.0);
-        }
-        assert!(ev > 2.5 && ev <= 3.0 + 1e-4, "{ev}");
-        // A small change settles within a few time constants.
-        let mut ev = 0.0;
-        for _ in 0..180 {
-            ev = adapt(ev, 0.5, 1.0 / 60.0);
-        }
-        assert!((ev - 0.5).abs() < 0.01, "{ev}");
-    }
 }

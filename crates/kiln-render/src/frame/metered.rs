@@ -1,8 +1,7 @@
 //! The renderer's metered frames: automatic exposure (a meter frame read back and ruled on
 //! by [`super::exposure`]) and linear output decoded from RGBE.
 
-use super::exposure::{decode_meter, decode_rgbe, exposure_guess, LinearImage};
-use super::exposure::{DARKEST_MEDIAN, EV_LIMITS, HIGHLIGHT, LINEAR_HIGHLIGHT, METER_WIDTH, MID_GREY_LOG2, UNLIT_EXPOSED_LOG2};
+use super::exposure::{decode_rgbe, ev_from_meter, exposure_guess, LinearImage, METER_WIDTH};
 use super::Renderer;
 use crate::gpu_scene::GpuScene;
 use crate::settings::{FrameOutput, FrameSettings};
@@ -12,10 +11,7 @@ use kiln_scene::Scene;
 
 impl Renderer {
     /// The exposure (EV: light is multiplied by 2^EV) for the frame, or `None` when nothing is
-    /// drawn: the median luminance of the drawn pixels to 18% grey (the median, not the mean,
-    /// so small bright emitters and the background do not set it), lowered while more than
-    /// 3% of the pixels would blow to white, but never so far that the median falls below
-    /// sRGB 0.15. Metering starts from a guess made from the scene's lights and repeats while
+    /// drawn, by [`ev_from_meter`]'s rule. Metering starts from a guess made from the scene's lights and repeats while
     /// the estimate moves, since an RGBA8 accumulation target clips what it meters.
     pub fn auto_exposure(&mut self, scene: &Scene, gpu: &GpuScene, frame: &FrameSettings) -> Result<Option<f32>, RenderError> {
         let mut f = frame.clone();
@@ -29,24 +25,7 @@ impl Renderer {
         }
         for _ in 0..6 {
             let pixels = self.render(scene, gpu, &f)?;
-            // Unlit pixels say nothing about the exposure: only lit ones vote.
-            let mut logs: Vec<f32> = pixels
-                .chunks_exact(4)
-                .filter(|p| p[3] > 0)
-                .map(|p| decode_meter(p[0], p[1]))
-                .filter(|&l| l > UNLIT_EXPOSED_LOG2 - f.exposure_ev)
-                .collect();
-            if logs.is_empty() {
-                return Ok(None);
-            }
-            logs.sort_unstable_by(f32::total_cmp);
-            let at = |q: f32| logs[((logs.len() - 1) as f32 * q).round() as usize];
-            let median = at(0.5);
-            let ev_grey = MID_GREY_LOG2 - median;
-            let white = if frame.view.shows_picture() { HIGHLIGHT.1 } else { LINEAR_HIGHLIGHT };
-            let ev_highlights = white.log2() - at(HIGHLIGHT.0);
-            let ev_floor = DARKEST_MEDIAN.log2() - median;
-            let ev = ev_grey.min(ev_highlights).max(ev_floor).clamp(EV_LIMITS.0, EV_LIMITS.1);
+            let Some(ev) = ev_from_meter(&pixels, f.exposure_ev, frame.view.shows_picture()) else { return Ok(None) };
             let settled = (ev - f.exposure_ev).abs() < if self.accumulation_format() == ColorFormat::Rgba16F { 4.0 } else { 0.5 };
             f.exposure_ev = ev;
             if settled {

@@ -27,7 +27,7 @@ pub struct FrameLight {
 impl FrameLight {
     /// Can a caster with these bounds shadow anything this light reaches?
     pub fn reaches(&self, caster: &Sphere) -> bool {
-        self.world.w == 0.0 || (caster.center - self.world.truncate()).length() <= self.reach + caster.radius
+        kiln_shadow::frame::VolumeLight { world: self.world, reach: self.reach }.reaches(caster)
     }
 }
 

@@ -11,12 +11,12 @@
 use super::ctx::FrameCtx;
 use super::draws::Draw;
 use super::lights::{to_rect, to_scissor};
-use crate::limits::EXTRUSION_MARGIN;
 use crate::settings::{Casters, SHADOW_PROXY_ERROR};
 use glam::{Mat4, Vec3, Vec4};
 use kiln_gl::{Compare, Cull, DepthState, Rect, RenderState, StencilOp, StencilOps, StencilState};
 use kiln_scene::{Projection, Scene};
-use kiln_shadow::{eye_may_be_in_box_shadow, eye_may_be_in_shadow, CasterMesh, Sphere, VolumeParts};
+use kiln_shadow::frame::{eye_sphere, VolumeFrame, VolumeLight, VolumeRules};
+use kiln_shadow::{CasterMesh, Sphere};
 use std::collections::HashMap;
 
 /// How the stencil counts a volume.
@@ -175,15 +175,7 @@ impl Volume {
     }
 }
 
-/// At least the most `m`'s linear part lengthens a vector (its largest singular value), and
-/// exactly that for rotations and uniform scales: the square root of a Gershgorin bound on the
-/// largest eigenvalue of `M^T M` (its largest absolute row sum).
-pub fn max_stretch(m: &Mat4) -> f32 {
-    let l = glam::Mat3::from_mat4(*m);
-    let g = l.transpose() * l;
-    let rows = [g.row(0), g.row(1), g.row(2)];
-    rows.iter().map(|r| r.abs().element_sum()).fold(0.0f32, f32::max).sqrt()
-}
+pub use kiln_shadow::frame::max_stretch;
 
 /// Light `light`'s volumes from `casters`, for counting or showing, with their silhouettes
 /// from `meshes`. Counting while scissoring draws only casters whose shadow reaches the
@@ -211,8 +203,7 @@ pub fn volume_set(ctx: &FrameCtx, meshes: &mut CasterMeshes, light: usize, caste
         },
         false => None,
     };
-    let eye = ctx.eye_sphere();
-    let world = set.light_world;
+    let (frame, vlight) = (ctx.volume_frame(), ctx.volume_light(light));
     for d in ctx.draws.opaque.iter().filter(|d| ctx.casts(casters, light, d)) {
         let scissor = match step_rect {
             Some(step) => match ctx.caster_rect(light, d).and_then(|r| intersect(r, step)) {
@@ -226,13 +217,7 @@ pub fn volume_set(ctx: &FrameCtx, meshes: &mut CasterMeshes, light: usize, caste
         };
         let counting = match purpose {
             VolumePurpose::Show => Counting::ZFail,
-            // Both tests are conservative, so z-pass is safe where either says so.
-            VolumePurpose::Count
-                if ctx.settings.force_zfail
-                    || (eye_may_be_in_shadow(world, d.sphere, eye) && eye_may_be_in_box_shadow(world, d.bounds.min, d.bounds.max, eye)) =>
-            {
-                Counting::ZFail
-            }
+            VolumePurpose::Count if frame.needs_zfail(&vlight, &d.sphere, (d.bounds.min, d.bounds.max)) => Counting::ZFail,
             VolumePurpose::Count => Counting::ZPass,
         };
         if let Some(v) = volume(ctx, meshes, d, light, counting, scissor) {
@@ -251,21 +236,18 @@ fn volume(ctx: &FrameCtx, meshes: &mut CasterMeshes, d: &Draw, light: usize, cou
     // Each volume ends where its last shadow ray leaves the box of the surfaces and the eye
     // (or past the light's reach or the farthest surface, whichever is nearer), and each
     // vertex where the rays near its own leave it (u_boxOn).
-    let extent = ctx.caster_extent(light, d);
-    let light_mesh = d.world.inverse() * ctx.lights[light].world;
-    let finite = extent.is_finite() || ctx.volume_box_on(light);
-    let parts = VolumeParts { caps: counting == Counting::ZFail, finite };
+    let decided = ctx.volume_frame().decide(&ctx.volume_light(light), &d.world, &d.sphere, counting == Counting::ZFail, ctx.volume_extent(light));
     let mut indices = Vec::new();
-    let quads = mesh.volume_indices(light_mesh, d.world.determinant() < 0.0, parts, &mut indices);
+    let quads = mesh.volume_indices(decided.light_mesh, decided.mirrored, decided.parts, &mut indices);
     Some(Volume {
         caster,
         world: d.world,
         counting,
         scissor,
-        reach: if extent.is_finite() { extent } else { 0.0 },
+        reach: decided.reach,
         // Each vertex's spread (its triangles' longest edge, in the vertex buffer) in world
         // space, by the most the transform stretches a length.
-        stretch: max_stretch(&d.world),
+        stretch: decided.stretch,
         indices,
         quads,
     })
@@ -320,32 +302,34 @@ impl FrameCtx<'_> {
     /// ([`kiln_shadow::caster_extent`], the box [`FrameCtx::volume_box`]). The volume shader
     /// ends each vertex nearer still where [`FrameCtx::volume_box_on`].
     pub fn caster_extent(&self, light: usize, d: &Draw) -> f32 {
+        self.volume_frame().caster_reach(&self.volume_light(light), &d.sphere, self.volume_extent(light))
+    }
+
+    /// Light `light` as its volumes see it.
+    pub fn volume_light(&self, light: usize) -> VolumeLight {
         let l = &self.lights[light];
-        let (lo, hi) = self.volume_box();
-        let own = match self.settings.caster_extents {
-            true => kiln_shadow::caster_extent(l.world, d.sphere.center, d.sphere.radius, lo, hi),
-            false => None,
-        };
-        let own = own.unwrap_or(f32::INFINITY);
-        own.min(self.volume_extent(light)) * EXTRUSION_MARGIN
+        VolumeLight { world: l.world, reach: l.reach }
+    }
+
+    /// What the volume rules need of this frame: the eye, the opaque surfaces' box, the
+    /// settings.
+    pub fn volume_frame(&self) -> VolumeFrame {
+        let rules = VolumeRules { force_zfail: self.settings.force_zfail, caster_extents: self.settings.caster_extents };
+        VolumeFrame { eye: self.eye_sphere(), surfaces_min: self.surfaces.min, surfaces_max: self.surfaces.max, rules }
     }
 
     /// The box every volume's counts must be exact in: the opaque surfaces drawn and the eye
     /// (its near-plane sphere). Z-pass leaves out the volume's caps, right while the segment
     /// from the eye to every surface stays inside the box, which the caps lie outside.
     pub fn volume_box(&self) -> (Vec3, Vec3) {
-        let eye = self.eye_sphere();
-        (self.surfaces.min.min(eye.center - eye.radius), self.surfaces.max.max(eye.center + eye.radius))
+        self.volume_frame().volume_box()
     }
 
     /// Does light `light`'s volumes end vertex by vertex inside [`FrameCtx::volume_box`]
     /// (the volume shader's `u_boxOn`)? For per-caster extents, a directional light, or a
     /// point or spot light inside the box.
     pub fn volume_box_on(&self, light: usize) -> bool {
-        let l = self.lights[light].world;
-        let (lo, hi) = self.volume_box();
-        let at = l.truncate();
-        self.settings.caster_extents && (l.w == 0.0 || (at.cmpge(lo).all() && at.cmple(hi).all()))
+        self.volume_frame().box_on(&self.volume_light(light))
     }
 
     fn shadow_rect(&self, light: usize, spheres: &[(Vec3, f32, f32)]) -> Option<Rect> {
@@ -377,52 +361,18 @@ impl FrameCtx<'_> {
     /// light's reach is lit by it either. Shorter volumes cover fewer pixels and are clipped
     /// less.
     pub fn volume_extent(&self, light: usize) -> f32 {
-        let l = &self.lights[light];
-        if l.world.w == 0.0 {
-            return f32::INFINITY;
-        }
-        let at = l.world.truncate();
-        let eye = self.eye_sphere();
-        let farthest = self
-            .draws
-            .opaque
-            .iter()
-            .chain(&self.draws.blended)
-            .map(|d| d.sphere)
-            .chain(std::iter::once(eye))
-            .map(|s| (s.center - at).length() + s.radius)
-            .fold(0.0f32, f32::max);
-        farthest.min(l.reach)
+        let spheres = self.draws.opaque.iter().chain(&self.draws.blended).map(|d| d.sphere);
+        kiln_shadow::frame::volume_extent(&self.volume_light(light), spheres, self.eye_sphere())
     }
 
     /// The eye and the near-plane rectangle around it, for the z-fail test.
     pub fn eye_sphere(&self) -> Sphere {
         let s = self.settings;
         let aspect = s.width as f32 / s.height as f32;
-        let radius = match s.camera.projection {
-            Projection::Perspective { fov_y, near } => {
-                let h = near * (fov_y * 0.5).tan();
-                (near * near + h * h * (1.0 + aspect * aspect)).sqrt()
-            }
-            Projection::Orthographic { ymag, near, .. } => (near * near + ymag * ymag * (1.0 + aspect * aspect)).sqrt(),
+        let (near, half_height) = match s.camera.projection {
+            Projection::Perspective { fov_y, near } => (near, near * (fov_y * 0.5).tan()),
+            Projection::Orthographic { ymag, near, .. } => (near, ymag),
         };
-        Sphere { center: s.camera.eye(), radius: radius * 1.01 }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::max_stretch;
-    use glam::{Mat4, Quat, Vec3};
-
-    #[test]
-    fn the_stretch_bound_is_exact_for_similarities_and_safe_for_the_rest() {
-        assert!((max_stretch(&Mat4::IDENTITY) - 1.0).abs() < 1e-6);
-        let turned =
-            Mat4::from_scale_rotation_translation(Vec3::splat(2.0), Quat::from_euler(glam::EulerRot::XYZ, 0.3, 1.1, -0.7), Vec3::ONE);
-        assert!((max_stretch(&turned) - 2.0).abs() < 1e-5);
-        let squashed = Mat4::from_rotation_y(0.8) * Mat4::from_scale(Vec3::new(1.0, 3.0, 2.0));
-        let s = max_stretch(&squashed);
-        assert!(s >= 3.0 - 1e-5 && s <= 14f32.sqrt(), "{s}");
+        eye_sphere(s.camera.eye(), near, half_height, aspect)
     }
 }
