@@ -260,17 +260,25 @@ pub fn srgb(c: f32) -> f32 {
     }
 }
 
+/// How long one headless Chromium run may take in wall time before it counts as hung (the
+/// pages' heaviest run takes about 35 s on a loaded 2-core machine).
+pub const BROWSER_HANG: std::time::Duration = std::time::Duration::from_secs(240);
+
 /// Opens `url` in headless Chromium (SwiftShader's WebGL1) at `window` (W, H) with `extra`
 /// flags, writing a screenshot to `shot` if given; returns (document.title, the DOM).
 ///
 /// Chromium's virtual time may advance while the page waits on work that is no network fetch
 /// (its images decoding), so on a loaded machine the budget can run out before the first
 /// frame: a page still titled `kiln: loading` is opened again (twice at most, with a larger
-/// budget). Any other title, an error included, is returned as it is.
+/// budget). Any other title, an error included, is returned as it is. Headless Chromium
+/// now and then hangs at start on a loaded machine, idle: a run past [`BROWSER_HANG`] of
+/// wall time is killed and tried again (twice at most).
 pub fn headless_page(browser: &str, url: &str, window: (u32, u32), extra: &[&str], shot: Option<&Path>) -> (String, String) {
     let mut last = (String::new(), String::new());
+    let mut hangs = 0;
     for budget in [10_000, 30_000, 60_000] {
-        let mut c = Command::new(browser);
+        let mut c = Command::new("timeout");
+        c.args(["--kill-after=10", &BROWSER_HANG.as_secs().to_string(), browser]);
         c.args(["--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-gpu-sandbox"])
             .args(extra)
             .args(["--hide-scrollbars", "--force-device-scale-factor=1"])
@@ -280,6 +288,11 @@ pub fn headless_page(browser: &str, url: &str, window: (u32, u32), extra: &[&str
             c.arg(format!("--screenshot={}", shot.display()));
         }
         let out = c.args(["--dump-dom", url]).output().expect("chromium runs");
+        if matches!(out.status.code(), Some(124 | 137)) && hangs < 2 {
+            hangs += 1;
+            eprintln!("{url}: chromium ran past {BROWSER_HANG:?} (hung); opening it again");
+            continue;
+        }
         let dom = String::from_utf8_lossy(&out.stdout).into_owned();
         assert!(out.status.success(), "chromium failed:\n{dom}\n{}", String::from_utf8_lossy(&out.stderr));
         let title = dom.split("<title>").nth(1).and_then(|t| t.split("</title>").next()).unwrap_or("(no title)").to_string();
