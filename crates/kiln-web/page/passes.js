@@ -1,20 +1,11 @@
 // GL resources and the passes: programs composed from kiln-render's recipes, textures,
 // targets, render states, surface steps, the resolve and the exposure meter.
-// kiln_gl::compose_source: version, precision, defines, then the chunks, each ending a line.
-function compose(stage, defines, chunks) {
-  let s = '#version 100\n';
-  s += stage === 'vertex' ? 'precision highp float;\n'
-    : '#ifdef GL_FRAGMENT_PRECISION_HIGH\nprecision highp float;\n#else\nprecision mediump float;\n#endif\n';
-  for (const [name, value] of defines) s += '#define ' + name + ' ' + value + '\n';
-  for (const c of chunks) s += D.chunks[c].endsWith('\n') ? D.chunks[c] : D.chunks[c] + '\n';
-  return s;
-}
-
 function program(gl, recipe) {
   const p = gl.createProgram();
   for (const [stage, type] of [['vertex', gl.VERTEX_SHADER], ['fragment', gl.FRAGMENT_SHADER]]) {
     const s = gl.createShader(type);
-    gl.shaderSource(s, compose(stage, recipe.defines, recipe[stage]));
+    // kiln_gl::compose_source's output: its header, then the chunks (each ends a line).
+    gl.shaderSource(s, recipe.header[stage] + recipe[stage].map((c) => D.chunks[c]).join(''));
     gl.compileShader(s);
     if (!gl.getShaderParameter(s, gl.COMPILE_STATUS)) {
       throw new Error(recipe.name + ' ' + stage + ' shader: ' + gl.getShaderInfoLog(s));

@@ -6,12 +6,11 @@
 // each draw's program and prebaked light, the batches and palettes, for every mode the keys
 // choose (view, dynamic lighting, shadows). The page walks the current mode's steps.
 // What moves it computes each frame: the clips that play (step, linear, slerp, cubic spline),
-// the nodes' transforms, joint matrices, bounds, and each caster's skinned positions and
-// silhouette (the walk of kiln-shadow's CasterMesh::volume_indices over its adjacency).
-// The programs are kiln-render's GLSL ES 1.00 chunks, composed from its recipes by
-// compose() in passes.js, which is kiln_gl::compose_source's rule.
-// Eye adaptation meters the accumulation target with the resolve's meter output and picks the
-// EV by kiln-render's auto-exposure rule (its constants are in data.js).
+// the nodes' transforms, joint matrices, bounds and each skinned caster's positions. Shadow
+// volumes (which casters, z-pass or z-fail, reaches, silhouettes) and the exposure (the EV a
+// meter frame asks for, adaptation) come from kiln's own Rust as WebAssembly (shadows.js).
+// The programs are kiln-render's GLSL ES 1.00 chunks after the headers
+// kiln_gl::compose_source wrote (program() in passes.js appends them).
 const D = window.KILN;
 const canvas = document.getElementById('view');
 const hud = document.getElementById('hud');

@@ -1,6 +1,6 @@
 //! How the page's data is written: bytes as base64, images as PNG, kiln-gl's sampler and
-//! render states as the GL enums the page passes to WebGL, programs as recipes over shader
-//! chunks stored once each.
+//! render states as the GL enums the page passes to WebGL, programs as composed headers over
+//! shader chunks stored once each.
 
 use base64::Engine;
 use kiln_gl::{MinFilter, RenderState, SamplerState, WrapMode};
@@ -62,9 +62,20 @@ pub(crate) fn state_json(s: &RenderState) -> Value {
     })
 }
 
+/// A program as the page builds it: per stage, kiln_gl::compose_source's header (version,
+/// precision, defines) and the names of its chunks, which the page appends as they are (each
+/// stored ending a line, as compose_source ends them): the page composes nothing itself.
 pub(crate) fn recipe_json(r: &ProgramRecipe) -> Value {
     let names = |chunks: &[kiln_render::shaders::Chunk]| chunks.iter().map(|c| c.name).collect::<Vec<_>>();
-    json!({"name": r.name, "defines": r.defines, "vertex": names(&r.vertex), "fragment": names(&r.fragment), "attributes": r.attributes})
+    let defines: Vec<(&str, &str)> = r.defines.iter().map(|(k, v)| (k.as_ref(), v.as_ref())).collect();
+    let header = |stage| kiln_gl::compose_source(stage, &defines, &[]);
+    json!({
+        "name": r.name,
+        "header": {"vertex": header(kiln_gl::ShaderStage::Vertex), "fragment": header(kiln_gl::ShaderStage::Fragment)},
+        "vertex": names(&r.vertex),
+        "fragment": names(&r.fragment),
+        "attributes": r.attributes,
+    })
 }
 
 /// Programs and the chunks they use, each stored once.
@@ -81,7 +92,8 @@ impl Programs {
             return i;
         }
         for c in r.vertex.iter().chain(&r.fragment) {
-            self.chunks.insert(c.name.into(), c.source.into());
+            let line_ended = if c.source.ends_with('\n') { c.source.to_string() } else { format!("{}\n", c.source) };
+            self.chunks.insert(c.name.into(), line_ended.into());
         }
         self.recipes.push(recipe_json(r));
         self.names.insert(r.name.clone(), self.recipes.len() - 1);

@@ -80,7 +80,7 @@ mod tests {
         let html = index_html();
         let at: Vec<usize> = PAGE_MODULES.iter().map(|(name, _)| html.find(&format!("// ---- page/{name}\n")).expect(name)).collect();
         assert!(at.windows(2).all(|w| w[0] < w[1]), "modules out of order: {at:?}");
-        assert!(html.contains("<script type=\"module\">") && html.contains("function compose("));
+        assert!(html.contains("<script type=\"module\">") && html.contains("function program("));
         // The one state object is declared once, before any module reads it.
         assert_eq!(html.matches("const state = ").count(), 1);
         assert!(html.find("const state = ").unwrap() < at[1]);
