@@ -390,3 +390,117 @@ fn inconsistent_bake_outputs_are_refused() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+fn glb_json(glb: &[u8]) -> Value {
+    let len = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
+    serde_json::from_slice(&glb[20..20 + len]).unwrap()
+}
+
+/// The materials the primitives of `node`'s mesh draw with.
+fn node_materials(json: &Value, node: usize) -> Vec<usize> {
+    let mesh = json["nodes"][node]["mesh"].as_u64().unwrap() as usize;
+    json["meshes"][mesh]["primitives"].as_array().unwrap().iter().map(|p| p["material"].as_u64().unwrap() as usize).collect()
+}
+
+/// `--lightmap-format`: `rgbm` is the file kiln always wrote, byte for byte; `both` adds the
+/// draft EXT_lightmap (validator-clean) whose bytes times `intensity` are π times every layer
+/// summed, within half an 8-bit step of the page's scale (plus the layers' RGBM precision: the
+/// sum is of what was written, not decoded); every lightmapped node gets materials of its own
+/// with its atlas placement as KHR_texture_transform (a mesh two nodes share is copied for the
+/// second), and a dynamic node that shares the box's mesh and material stays unlightmapped;
+/// `ext` writes no KILN_lightmaps at all.
+#[test]
+fn ext_lightmap_holds_every_layer_summed_on_per_node_materials() {
+    use kiln_bake::output::{write_baked_glb_as, LightmapFormat};
+    let dir = temp_dir("ext-lightmap");
+    let input = write_input(&dir);
+    // Node 4: a second floor drawing mesh 0 (lightmapped); node 5: a dynamic box drawing mesh 1.
+    let mut doc: Value = serde_json::from_slice(&std::fs::read(&input).unwrap()).unwrap();
+    doc["nodes"].as_array_mut().unwrap().extend([
+        json!({"name": "floor2", "mesh": 0, "translation": [5.0, 0.0, 0.0]}),
+        json!({"name": "moving box", "mesh": 1, "translation": [0.0, 0.5, 3.0], "extras": {"dynamic": true}}),
+    ]);
+    doc["scenes"][0]["nodes"] = json!([0, 1, 2, 3, 4, 5]);
+    std::fs::write(&input, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let scene = kiln_scene::load(&input, &Default::default()).unwrap();
+    let mut out = bake_output(&scene);
+    out.instances.push(LightmappedInstance { node: 4, page: 0, scale_offset: Vec4::new(0.5, 0.5, 0.0, 0.5) });
+    let options = kiln_scene::ImportOptions::default();
+
+    let rgbm = write_baked_glb_as(&input, &out, &options, LightmapFormat::Rgbm).unwrap();
+    assert_eq!(rgbm, write_baked_glb(&input, &out).unwrap(), "rgbm alone is the file kiln wrote before");
+    assert!(!String::from_utf8_lossy(&rgbm).contains("EXT_lightmap"));
+
+    let both = write_baked_glb_as(&input, &out, &options, LightmapFormat::Both).unwrap();
+    let path = dir.join("both.glb");
+    std::fs::write(&path, &both).unwrap();
+    if let Some(report) = validate_gltf(&[&path]) {
+        assert_eq!(validator_counts(&report, &path).0, 0, "EXT_lightmap file has validator errors:\n{report}");
+    }
+    let json = glb_json(&both);
+    let used: Vec<&str> = json["extensionsUsed"].as_array().unwrap().iter().filter_map(Value::as_str).collect();
+    assert!(used.contains(&"EXT_lightmap") && used.contains(&"KHR_texture_transform") && used.contains(&"KILN_lightmaps"), "{used:?}");
+    assert!(json.get("extensionsRequired").is_none());
+    // kiln's own reading of the file is what it was.
+    let back = kiln_scene::load(&path, &Default::default()).unwrap();
+    assert_eq!(back.baked.as_ref().unwrap().instances, out.instances);
+
+    let mut seen = std::collections::BTreeSet::new();
+    let mut texture = None;
+    for inst in &out.instances {
+        for m in node_materials(&json, inst.node) {
+            assert!(seen.insert(m), "material {m} carries two nodes' lightmaps");
+            let e = &json["materials"][m]["extensions"]["EXT_lightmap"];
+            assert_eq!(e["texCoord"], 1, "node {}: {e}", inst.node);
+            let so = inst.scale_offset;
+            assert_eq!(e["extensions"]["KHR_texture_transform"], json!({"offset": [so.z, so.w], "scale": [so.x, so.y]}));
+            texture = Some((e["index"].as_u64().unwrap() as usize, e["intensity"].as_f64().unwrap()));
+        }
+    }
+    assert_ne!(json["nodes"][0]["mesh"], json["nodes"][4]["mesh"], "the shared floor mesh was copied");
+    assert_eq!(json["nodes"][5]["mesh"], 1, "the dynamic box keeps the original mesh");
+    assert_ne!(json["nodes"][1]["mesh"], 1);
+    for m in node_materials(&json, 5) {
+        assert!(json["materials"][m].pointer("/extensions/EXT_lightmap").is_none(), "the dynamic box got a lightmap");
+    }
+    assert_eq!(json["materials"][1]["name"], "box", "the box's own material is the dynamic box's, untouched");
+
+    // The texels: one page, normalised by the brightest summed channel.
+    let (texture, intensity) = texture.unwrap();
+    let image = json["textures"][texture]["source"].as_u64().unwrap() as usize;
+    let (w, h) = PAGE;
+    let sum: Vec<[f32; 3]> =
+        out.layers[0].1[0].iter().zip(&out.layers[1].1[0]).map(|(a, b)| [a[0] + b[0], a[1] + b[1], a[2] + b[2]]).collect();
+    let scale = kiln_bake::output::rgbm_range_of(&sum);
+    assert!((intensity - std::f64::consts::PI * scale as f64).abs() < 1e-4, "intensity {intensity}, scale {scale}");
+    let img = &back.images[image];
+    assert_eq!((img.width, img.height), (w, h));
+    let mut worst = 0.0f32;
+    for y in 0..h {
+        for x in 0..w {
+            let px = img.pixel(x, y);
+            let want = sum[(y * w + x) as usize];
+            for c in 0..3 {
+                let got = px[c] as f32 / 255.0 * intensity as f32 / std::f32::consts::PI;
+                worst = worst.max((got - want[c]).abs() / (0.5 * scale / 255.0));
+            }
+            assert_eq!(px[3], 255, "EXT_lightmap data is opaque RGB");
+        }
+    }
+    assert!(worst <= 1.0001, "worst error {worst} half-steps");
+    assert!(worst > 0.5, "the bound is near tight ({worst})");
+
+    // ext alone: no KILN_lightmaps, no RGBM images; kiln reads the file as unbaked.
+    let ext = write_baked_glb_as(&input, &out, &options, LightmapFormat::Ext).unwrap();
+    let path = dir.join("ext.glb");
+    std::fs::write(&path, &ext).unwrap();
+    if let Some(report) = validate_gltf(&[&path]) {
+        assert_eq!(validator_counts(&report, &path).0, 0, "ext-only file has validator errors:\n{report}");
+    }
+    let json = glb_json(&ext);
+    assert!(json["extensions"].get("KILN_lightmaps").is_none() && !json["extensionsUsed"].to_string().contains("KILN"), "{json}");
+    assert!(json["nodes"].as_array().unwrap().iter().all(|n| n.pointer("/extensions/KILN_lightmaps").is_none()));
+    assert_eq!(json["images"].as_array().unwrap().len(), 3, "the input's two images and one EXT_lightmap page");
+    assert!(kiln_scene::load(&path, &Default::default()).unwrap().baked.is_none());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -18,6 +18,11 @@ pub struct BakeArgs {
     /// The baked .glb to write (written to a temporary file, then renamed)
     #[arg(short, long, value_name = "FILE", help_heading = "Output")]
     pub output: PathBuf,
+    /// Lightmap encodings to write: rgbm (kiln's KILN_lightmaps, every layer and world map),
+    /// ext (the draft EXT_lightmap for web engines: one 8-bit map per page; kiln draws such
+    /// a file unbaked) or both (docs/FORMAT.md, docs/engines.md)
+    #[arg(long, value_enum, value_name = "rgbm|ext|both", default_value_t = LightmapFormatArg::Both, help_heading = "Output")]
+    pub lightmap_format: LightmapFormatArg,
     #[command(flatten)]
     pub files: crate::args::FileAccess,
     /// Lightmap texels per world unit (default: a density that gives the static surfaces
@@ -186,6 +191,23 @@ pub enum QualityArg {
     Final,
 }
 
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum LightmapFormatArg {
+    Rgbm,
+    Ext,
+    Both,
+}
+
+impl LightmapFormatArg {
+    fn format(self) -> kiln_bake::output::LightmapFormat {
+        match self {
+            LightmapFormatArg::Rgbm => kiln_bake::output::LightmapFormat::Rgbm,
+            LightmapFormatArg::Ext => kiln_bake::output::LightmapFormat::Ext,
+            LightmapFormatArg::Both => kiln_bake::output::LightmapFormat::Both,
+        }
+    }
+}
+
 impl QualityArg {
     fn preset(self) -> kiln_bake::Quality {
         match self {
@@ -292,7 +314,8 @@ pub fn run(a: BakeArgs) -> anyhow::Result<()> {
     if INTERRUPTED.load(Ordering::Relaxed) {
         bail!("{}: interrupted; no output written", a.input.display());
     }
-    let bytes = kiln_bake::output::write_baked_glb_with(&a.input, &baked.output, &a.files.import_options())
+    let format = a.lightmap_format.format();
+    let bytes = kiln_bake::output::write_baked_glb_as(&a.input, &baked.output, &a.files.import_options(), format)
         .map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
     if let Some(dir) = &a.dump {
         dump_layers(dir, &baked.output)?;

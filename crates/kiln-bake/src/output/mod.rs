@@ -24,6 +24,7 @@
 //! `glb` (the container).
 
 mod check;
+mod ext_lightmap;
 mod format;
 mod glb;
 mod json;
@@ -32,6 +33,7 @@ mod previous;
 mod primitives;
 mod writer;
 
+pub use ext_lightmap::{composite_pages, normalise, LightmapFormat, EXT_LIGHTMAP};
 pub use format::{rgbm_range_of, BakeOutput, WorldMapData, EXTENSION, FORMAT_VERSION};
 
 use crate::error::BakeError;
@@ -51,6 +53,17 @@ pub fn write_baked_glb(input: &Path, out: &BakeOutput) -> Result<Vec<u8>, BakeEr
 /// file-access rule (`allowed_dirs`: the folders `kiln bake --allow-path` admits), so that
 /// the writer reads what the import read.
 pub fn write_baked_glb_with(input: &Path, out: &BakeOutput, options: &kiln_scene::ImportOptions) -> Result<Vec<u8>, BakeError> {
+    write_baked_glb_as(input, out, options, LightmapFormat::Rgbm)
+}
+
+/// [`write_baked_glb_with`] in the lightmap encodings `format` names: kiln's RGBM
+/// `KILN_lightmaps`, the draft `EXT_lightmap`, or both (`kiln bake --lightmap-format`).
+pub fn write_baked_glb_as(
+    input: &Path,
+    out: &BakeOutput,
+    options: &kiln_scene::ImportOptions,
+    format: LightmapFormat,
+) -> Result<Vec<u8>, BakeError> {
     check::check_output(out)?;
     let raw = kiln_scene::import::load_raw_with(input, options).map_err(BakeError::Input)?;
     let mut doc = raw.json.clone();
@@ -67,10 +80,15 @@ pub fn write_baked_glb_with(input: &Path, out: &BakeOutput, options: &kiln_scene
     w.retire_accessors(replaced);
     w.copy_buffer_views(&raw.buffers)?;
     w.embed_uri_images(&raw)?;
-    let ext = pages::lightmap_extension(&mut w, out)?;
-    w.place_instances(&out.instances)?;
+    let ext = if format.rgbm() { Some(pages::lightmap_extension(&mut w, out)?) } else { None };
+    w.place_instances(&out.instances, format.rgbm())?;
+    if format.ext() {
+        ext_lightmap::write(&mut w, out)?;
+    }
     w.finish_retired();
-    register_extension(&mut w.doc, ext);
+    if let Some(ext) = ext {
+        register_extension(&mut w.doc, ext);
+    }
 
     let Writer { bin, mut doc, .. } = w;
     if bin.is_empty() {

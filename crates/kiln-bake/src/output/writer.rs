@@ -208,8 +208,8 @@ impl Writer {
         Ok(())
     }
 
-    /// Adds each lightmapped node's `KILN_lightmaps` object.
-    pub fn place_instances(&mut self, instances: &[LightmappedInstance]) -> Result<(), BakeError> {
+    /// Checks each lightmapped node and, when `write`, adds its `KILN_lightmaps` object.
+    pub fn place_instances(&mut self, instances: &[LightmappedInstance], write: bool) -> Result<(), BakeError> {
         let mut seen = BTreeSet::new();
         for inst in instances {
             let node = self
@@ -228,6 +228,9 @@ impl Writer {
                     "lightmapped node {}: mesh {mesh} primitive {p} has no TEXCOORD_1 (rewrite it with lightmap UVs)",
                     inst.node
                 )));
+            }
+            if !write {
+                continue;
             }
             let so = inst.scale_offset.to_array().map(|f| f as f64);
             let node = &mut self.doc["nodes"][inst.node];
