@@ -444,6 +444,7 @@ fn ext_lightmap_holds_every_layer_summed_on_per_node_materials() {
     // kiln's own reading of the file is what it was.
     let back = kiln_scene::load(&path, &Default::default()).unwrap();
     assert_eq!(back.baked.as_ref().unwrap().instances, out.instances);
+    assert!(!back.warnings.iter().any(|w| w.contains("EXT_lightmap")), "kiln's own second encoding is no news: {:?}", back.warnings);
 
     let mut seen = std::collections::BTreeSet::new();
     let mut texture = None;
@@ -501,6 +502,8 @@ fn ext_lightmap_holds_every_layer_summed_on_per_node_materials() {
     assert!(json["extensions"].get("KILN_lightmaps").is_none() && !json["extensionsUsed"].to_string().contains("KILN"), "{json}");
     assert!(json["nodes"].as_array().unwrap().iter().all(|n| n.pointer("/extensions/KILN_lightmaps").is_none()));
     assert_eq!(json["images"].as_array().unwrap().len(), 3, "the input's two images and one EXT_lightmap page");
-    assert!(kiln_scene::load(&path, &Default::default()).unwrap().baked.is_none());
+    let unbaked = kiln_scene::load(&path, &Default::default()).unwrap();
+    assert!(unbaked.baked.is_none());
+    assert!(unbaked.warnings.iter().any(|w| w.contains("ignoring the optional glTF extension EXT_lightmap")), "{:?}", unbaked.warnings);
     let _ = std::fs::remove_dir_all(&dir);
 }

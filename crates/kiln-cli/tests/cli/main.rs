@@ -10,6 +10,7 @@ mod characters;
 mod common;
 mod cycles_scenes;
 mod demo;
+mod engines;
 mod exposure;
 mod features;
 mod fuzz_replay;

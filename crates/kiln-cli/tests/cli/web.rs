@@ -13,7 +13,7 @@ const W: u32 = 320;
 const H: u32 = 240;
 const CAMERA: [&str; 8] = ["--eye", "4,3.5,5", "--target", "0,0.4,0", "--fov-y", "50", "--near", "0.05"];
 
-fn chromium() -> Option<&'static str> {
+pub(crate) fn chromium() -> Option<&'static str> {
     for name in ["chromium", "chromium-browser"] {
         if Command::new("sh").args(["-c", &format!("command -v {name}")]).output().is_ok_and(|o| o.status.success()) {
             return Some(name);

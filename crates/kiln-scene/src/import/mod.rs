@@ -142,7 +142,11 @@ impl Importer {
             ..Default::default()
         };
         check_required_extensions(doc)?;
-        for ext in scene.extensions_used.iter().filter(|e| !SUPPORTED_EXTENSIONS.contains(&e.as_str())) {
+        // `kiln bake --lightmap-format both` writes the draft EXT_lightmap beside KILN_lightmaps:
+        // a second encoding of the light kiln reads from its own extension, so no news.
+        let kiln_baked = scene.extensions_used.iter().any(|e| e == baked::EXTENSION);
+        let own = |e: &str| kiln_baked && e == "EXT_lightmap";
+        for ext in scene.extensions_used.iter().filter(|e| !SUPPORTED_EXTENSIONS.contains(&e.as_str()) && !own(e)) {
             // Optional extensions only add to what core glTF already describes; drawing the
             // core is correct, if less rich.
             scene.warnings.push(format!("ignoring the optional glTF extension {ext}"));

@@ -1,0 +1,216 @@
+//! kiln's bakes in other engines: headless Chromium opens a page served from 127.0.0.1 (ES
+//! modules do not load from file://) that draws a baked Blender scene with three.js or Babylon.js
+//! from npm and kiln's loader plugin (js/kiln-three, js/kiln-babylon), a camera by kiln's
+//! camera contract and the Khronos PBR Neutral curve at 2^EV, and nothing else; the screenshot
+//! is compared with `kiln render` of the same file, camera, exposure and curve.
+//!
+//! The scene is Workshop.glb (Blender's exporter: photometric lights, an emissive striped panel,
+//! an alpha-clipped grille, linked duplicates, a mirrored object), baked with every light
+//! `baked`, so the final view is the lightmaps times albedo plus emission: what both engines
+//! can draw. The npm packages come from tools/test.sh (`npm ci` in js/kiln-three and
+//! js/kiln-babylon).
+
+use crate::common::{headless_page, run_ok, scratch};
+use kiln_testkit::{asset, load_png_rgba, repo_root};
+use std::io::{BufRead, BufReader, Write};
+use std::net::{TcpListener, TcpStream};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Condvar, Mutex, OnceLock};
+
+const W: u32 = 320;
+const H: u32 = 240;
+const EYE: &str = "2.7,2.4,2.2";
+const TARGET: &str = "-1,0.6,-0.8";
+const FOV: &str = "65";
+const NEAR: &str = "0.05";
+/// What `--exposure auto` picks for this view of the bake (kiln prints it); fixed, so that
+/// both sides are exposed alike.
+const EV: &str = "-11.1";
+
+/// A static file server on 127.0.0.1 for the pages: `/js/...` from the repository, `/scene/NAME`
+/// from `dir`. `/wait` (an image the page loads) is answered only once the page fetched
+/// `/done`, so the page's load event, and Chromium's virtual time, wait for its frame.
+struct Server {
+    port: u16,
+}
+
+impl Server {
+    fn start(dir: PathBuf) -> Server {
+        let listener = TcpListener::bind("127.0.0.1:0").expect("bind 127.0.0.1");
+        let port = listener.local_addr().unwrap().port();
+        let done = Arc::new((Mutex::new(false), Condvar::new()));
+        std::thread::spawn(move || {
+            for stream in listener.incoming().flatten() {
+                let (dir, done) = (dir.clone(), done.clone());
+                std::thread::spawn(move || serve(stream, &dir, &done));
+            }
+        });
+        Server { port }
+    }
+
+    fn url(&self, page: &str, query: &str) -> String {
+        format!("http://127.0.0.1:{}/js/test/{page}?{query}", self.port)
+    }
+}
+
+fn serve(mut stream: TcpStream, dir: &Path, done: &(Mutex<bool>, Condvar)) {
+    let mut line = String::new();
+    let mut reader = BufReader::new(stream.try_clone().unwrap());
+    if reader.read_line(&mut line).is_err() {
+        return;
+    }
+    loop {
+        let mut header = String::new();
+        if reader.read_line(&mut header).map_or(true, |n| n == 0) || header == "\r\n" {
+            break;
+        }
+    }
+    let path = line.split_whitespace().nth(1).unwrap_or("/").split('?').next().unwrap().to_string();
+    let (status, kind, body) = match path.as_str() {
+        "/done" => {
+            *done.0.lock().unwrap() = true;
+            done.1.notify_all();
+            ("200 OK", "text/plain", b"ok".to_vec())
+        }
+        "/wait" => {
+            let guard = done.0.lock().unwrap();
+            let (mut guard, _) = done.1.wait_timeout_while(guard, std::time::Duration::from_secs(120), |d| !*d).unwrap();
+            *guard = false;
+            ("204 No Content", "text/plain", Vec::new())
+        }
+        p if p.split('/').any(|s| s == "..") => ("403 Forbidden", "text/plain", Vec::new()),
+        p => {
+            let file = match p.strip_prefix("/scene/") {
+                Some(name) => dir.join(name),
+                None if p.starts_with("/js/") => repo_root().join(&p[1..]),
+                None => PathBuf::new(),
+            };
+            let kind = match file.extension().and_then(|e| e.to_str()) {
+                Some("js") => "text/javascript",
+                Some("html") => "text/html",
+                Some("glb") => "model/gltf-binary",
+                _ => "application/octet-stream",
+            };
+            match std::fs::read(&file) {
+                Ok(bytes) => ("200 OK", kind, bytes),
+                Err(_) => ("404 Not Found", "text/plain", Vec::new()),
+            }
+        }
+    };
+    let head = format!("HTTP/1.1 {status}\r\nContent-Type: {kind}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n", body.len());
+    let _ = stream.write_all(head.as_bytes()).and_then(|_| stream.write_all(&body));
+}
+
+/// The baked Workshop and `kiln render`'s final view of it (PNG RGBA), made once per run.
+fn bake_and_render() -> &'static (PathBuf, Vec<u8>) {
+    static BAKED: OnceLock<(PathBuf, Vec<u8>)> = OnceLock::new();
+    BAKED.get_or_init(|| {
+        let dir = scratch("engines");
+        let glb = dir.join("workshop.glb");
+        let src = asset("BlenderScenes/Workshop.glb");
+        let quick = ["--quality", "draft", "--light-mode", "baked", "--no-world-maps", "--texels-per-unit", "12", "--bounces", "2"];
+        run_ok(&[&["bake", src.to_str().unwrap(), "-o", glb.to_str().unwrap()][..], &quick[..]].concat(), &[]);
+        let png = dir.join("kiln.png");
+        let size = format!("{W}x{H}");
+        run_ok(
+            &[
+                "render",
+                glb.to_str().unwrap(),
+                "-o",
+                png.to_str().unwrap(),
+                "--size",
+                &size,
+                "--eye",
+                EYE,
+                "--target",
+                TARGET,
+                "--fov-y",
+                FOV,
+                "--near",
+                NEAR,
+                "--tonemap",
+                "neutral",
+                "--exposure",
+                EV,
+                "--background",
+                "0,0,0",
+            ],
+            &[],
+        );
+        let (w, h, rgba) = load_png_rgba(&png);
+        assert_eq!((w, h), (W, H));
+        (dir, rgba)
+    })
+}
+
+/// Whether the npm packages tools/test.sh installs are there (in CI they must be).
+fn npm_packages(package: &str, dependency: &str) -> bool {
+    let have = repo_root().join("js").join(package).join("node_modules").join(dependency).join("package.json").is_file();
+    if !have {
+        assert!(std::env::var_os("CI").is_none(), "js/{package}/node_modules/{dependency} is missing in CI (tools/test.sh runs npm ci)");
+        eprintln!("skipping: js/{package}/node_modules is missing (cd js/{package} && npm ci)");
+    }
+    have
+}
+
+/// Per-pixel difference, the largest of R, G, B, in 8-bit steps: sorted.
+fn differences(a: &[u8], b: &[u8]) -> Vec<u8> {
+    let mut d: Vec<u8> = a.chunks(4).zip(b.chunks(4)).map(|(p, q)| (0..3).map(|c| p[c].abs_diff(q[c])).max().unwrap()).collect();
+    d.sort_unstable();
+    d
+}
+
+fn percentile(sorted: &[u8], p: f64) -> u8 {
+    sorted[((sorted.len() - 1) as f64 * p / 100.0).round() as usize]
+}
+
+/// Opens `page` with the scene and camera and `extra` query; returns the title and the
+/// percentiles (50, 90, 97, 99, max) and the share within 8/255 of the screenshot against
+/// kiln's render.
+fn compare(browser: &str, page: &str, extra: &str, shot: &str) -> (String, [u8; 5], f64) {
+    let (dir, kiln) = bake_and_render();
+    let server = Server::start(dir.clone());
+    let query = format!("glb=/scene/workshop.glb&size={W}x{H}&eye={EYE}&target={TARGET}&fov={FOV}&near={NEAR}&ev={EV}{extra}");
+    let shot = dir.join(shot);
+    let (title, _) = headless_page(browser, &server.url(page, &query), (W, H), &[], Some(&shot));
+    let (w, h, rgba) = load_png_rgba(&shot);
+    assert_eq!((w, h), (W, H), "the screenshot is the window's size");
+    let d = differences(&rgba, kiln);
+    let within = d.iter().filter(|&&v| v <= 8).count() as f64 / d.len() as f64;
+    let p = [50.0, 90.0, 97.0, 99.0, 100.0].map(|q| percentile(&d, q));
+    eprintln!(
+        "{page}{extra}: {title}; differences p50 {} p90 {} p97 {} p99 {} max {} (/255), {:.2}% within 8",
+        p[0],
+        p[1],
+        p[2],
+        p[3],
+        p[4],
+        within * 100.0
+    );
+    (title, p, within)
+}
+
+/// three.js 0.187 with js/kiln-three draws the bake as `kiln render` does: from the RGBM
+/// lightmaps (decoded to half floats) and from the 8-bit EXT_lightmap; without the plugin the
+/// same page is far off.
+#[test]
+fn three_js_with_kiln_three_draws_the_bake_as_kiln_render_does() {
+    let Some(browser) = crate::web::chromium() else { return };
+    if !npm_packages("kiln-three", "three") {
+        return;
+    }
+    let (title, p, within) = compare(browser, "three.html", "", "three-rgbm.png");
+    assert!(title.starts_with("kiln-three: ok lightmapped=16 errors=0"), "{title}");
+    // Measured: p50 0, p90 1, p97 1, p99 1, 99.95% within 8 (the rest are triangle edges
+    // that rasterise differently).
+    assert!(within >= 0.995 && p[2] <= 2, "RGBM: {p:?}, {:.2}% within 8/255", within * 100.0);
+
+    let (title, p, within) = compare(browser, "three.html", "&prefer=ext", "three-ext.png");
+    assert!(title.starts_with("kiln-three: ok lightmapped=16 errors=0"), "{title}");
+    // 8-bit linear data: measured p97 2, 99.95% within 8.
+    assert!(within >= 0.995 && p[2] <= 3, "EXT_lightmap: {p:?}, {:.2}% within 8/255", within * 100.0);
+
+    let (title, _, within) = compare(browser, "three.html", "&plugin=0", "three-plain.png");
+    assert!(title.starts_with("kiln-three: ok"), "{title}");
+    assert!(within < 0.5, "three.js alone draws the bake unlit, yet {:.2}% of pixels agree", within * 100.0);
+}
