@@ -1,13 +1,16 @@
-// ?glb=URL&size=WxH&eye=X,Y,Z&target=X,Y,Z&up=X,Y,Z&fov=DEG&near=N&ev=EV[&prefer=ext][&plugin=0]
-// The title says how it went: "kiln-three: ok lightmapped=N" or "kiln-three: error ...".
+// ?glb=URL&size=WxH&eye=X,Y,Z&target=X,Y,Z&up=X,Y,Z&fov=DEG&near=N&ev=EV&variants=rgbm,ext,none
+// Draws the file once per variant, one under the other, each W x H: through the plugin from
+// KILN_lightmaps (rgbm) or EXT_lightmap (ext), or without it (none: the test's proof that it
+// can fail). The title says how it went: "kiln-three: ok rgbm:16:0 ..." (variant:lightmapped
+// primitives:errors) or "kiln-three: error ...".
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { KilnLightmapsPlugin } from 'kiln-three';
 
 const q = new URLSearchParams(location.search);
 const vec = (name, fallback) => (q.get(name) ?? fallback).split(',').map(Number);
-try {
-  const [w, h] = q.get('size').split('x').map(Number);
+
+async function draw(variant, w, h) {
   const renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true });
   let shaderError = null;
   renderer.debug.onShaderError = (gl, program, vs, fs) => { shaderError = gl.getShaderInfoLog(fs) || gl.getShaderInfoLog(vs) || gl.getProgramInfoLog(program); };
@@ -19,8 +22,7 @@ try {
   document.body.appendChild(renderer.domElement);
 
   const loader = new GLTFLoader();
-  // ?plugin=0 draws the file as three.js alone does (the test's proof that it can fail).
-  if (q.get('plugin') !== '0') loader.register((parser) => new KilnLightmapsPlugin(parser, { prefer: q.get('prefer') ?? 'rgbm' }));
+  if (variant !== 'none') loader.register((parser) => new KilnLightmapsPlugin(parser, { prefer: variant }));
   const gltf = await loader.loadAsync(q.get('glb'));
 
   // kiln's camera contract: a look-at from eye to target with up, vertical fov, near plane.
@@ -29,10 +31,17 @@ try {
   camera.up.fromArray(vec('up', '0,1,0'));
   camera.lookAt(new THREE.Vector3().fromArray(vec('target')));
   renderer.render(gltf.scene, camera);
-  const kiln = gltf.userData.kiln ?? {};
-  document.title = shaderError ? `kiln-three: error ${shaderError}`
-    : `kiln-three: ok lightmapped=${kiln.lightmapped} errors=${(kiln.errors ?? []).length}`;
+  if (shaderError) throw new Error(shaderError);
+  const kiln = gltf.userData.kiln ?? { lightmapped: 0, errors: [] };
+  return `${variant}:${kiln.lightmapped}:${kiln.errors.length}`;
+}
+
+try {
+  const [w, h] = q.get('size').split('x').map(Number);
+  const done = [];
+  for (const variant of (q.get('variants') ?? 'rgbm').split(',')) done.push(await draw(variant, w, h));
+  document.title = `kiln-three: ok ${done.join(' ')}`;
 } catch (e) {
-  document.title = `kiln-three: error ${e.message}`;
+  document.title = `kiln-three: error ${e?.message ?? e}`;
 }
 fetch('/done').catch(() => {});

@@ -164,33 +164,67 @@ fn percentile(sorted: &[u8], p: f64) -> u8 {
     sorted[((sorted.len() - 1) as f64 * p / 100.0).round() as usize]
 }
 
-/// Opens `page` with the scene and camera and `extra` query; returns the title and the
-/// percentiles (50, 90, 97, 99, max) and the share within 8/255 of the screenshot against
-/// kiln's render.
-fn compare(browser: &str, page: &str, extra: &str, shot: &str) -> (String, [u8; 5], f64) {
-    let (dir, kiln) = bake_and_render();
-    let server = Server::start(dir.clone());
-    let query = format!("glb=/scene/workshop.glb&size={W}x{H}&eye={EYE}&target={TARGET}&fov={FOV}&near={NEAR}&ev={EV}{extra}");
-    let shot = dir.join(shot);
-    let (title, _) = headless_page(browser, &server.url(page, &query), (W, H), &[], Some(&shot));
-    let (w, h, rgba) = load_png_rgba(&shot);
-    assert_eq!((w, h), (W, H), "the screenshot is the window's size");
-    let d = differences(&rgba, kiln);
-    let within = d.iter().filter(|&&v| v <= 8).count() as f64 / d.len() as f64;
-    let p = [50.0, 90.0, 97.0, 99.0, 100.0].map(|q| percentile(&d, q));
-    eprintln!(
-        "{page}{extra}: {title}; differences p50 {} p90 {} p97 {} p99 {} max {} (/255), {:.2}% within 8",
-        p[0],
-        p[1],
-        p[2],
-        p[3],
-        p[4],
-        within * 100.0
-    );
-    (title, p, within)
+/// What a page drew of one variant, against kiln's render: percentiles (50, 90, 97, 99, max)
+/// of the per-pixel differences and the share within 8/255.
+struct Agreement {
+    p: [u8; 5],
+    within: f64,
 }
 
-/// three.js 0.187 with js/kiln-three draws the bake as `kiln render` does: from the RGBM
+/// The variants the pages draw one under the other: through the plugin from KILN_lightmaps, from
+/// EXT_lightmap, and without the plugin.
+const VARIANTS: [&str; 3] = ["rgbm", "ext", "none"];
+
+/// Opens `page` with the scene and camera, drawing every variant one under the other; returns the
+/// title and each variant's agreement with kiln's render.
+fn compare(browser: &str, page: &str) -> (String, Vec<Agreement>) {
+    let (dir, kiln) = bake_and_render();
+    let server = Server::start(dir.clone());
+    let n = VARIANTS.len() as u32;
+    let query = format!(
+        "glb=/scene/workshop.glb&size={W}x{H}&eye={EYE}&target={TARGET}&fov={FOV}&near={NEAR}&ev={EV}&variants={}",
+        VARIANTS.join(",")
+    );
+    let shot = dir.join(page.replace(".html", ".png"));
+    let (title, _) = headless_page(browser, &server.url(page, &query), (W, H * n), &[], Some(&shot));
+    let (w, h, rgba) = load_png_rgba(&shot);
+    assert_eq!((w, h), (W, H * n), "the screenshot is the window's size");
+    let frame = (W * H * 4) as usize;
+    let agreements = (0..n as usize)
+        .map(|v| {
+            let part = &rgba[v * frame..(v + 1) * frame];
+            let d = differences(part, kiln);
+            let within = d.iter().filter(|&&x| x <= 8).count() as f64 / d.len() as f64;
+            let p = [50.0, 90.0, 97.0, 99.0, 100.0].map(|q| percentile(&d, q));
+            eprintln!(
+                "{page} {}: differences p50 {} p90 {} p97 {} p99 {} max {} (/255), {:.2}% within 8",
+                VARIANTS[v],
+                p[0],
+                p[1],
+                p[2],
+                p[3],
+                p[4],
+                within * 100.0
+            );
+            Agreement { p, within }
+        })
+        .collect();
+    eprintln!("{page}: {title}");
+    (title, agreements)
+}
+
+/// The bounds both engines meet, from their measurements (the rest of the pixels are triangle
+/// edges that rasterise differently): from RGBM, measured p50 0, p90 1, p97 1, p99 1-2, max 97,
+/// 99.93-99.95% within 8/255; from the 8-bit EXT_lightmap, p50 1, p97 2, p99 2, 99.92-99.95%;
+/// without the plugin 0.28% within 8.
+fn assert_agreement(engine: &str, title: &str, a: &[Agreement]) {
+    assert_eq!(title, format!("{engine}: ok rgbm:16:0 ext:16:0 none:0:0"), "16 lightmapped primitives each way");
+    assert!(a[0].within >= 0.995 && a[0].p[2] <= 2, "{engine} from RGBM: {:?}, {:.2}% within 8/255", a[0].p, a[0].within * 100.0);
+    assert!(a[1].within >= 0.995 && a[1].p[2] <= 3, "{engine} from EXT_lightmap: {:?}, {:.2}% within 8/255", a[1].p, a[1].within * 100.0);
+    assert!(a[2].within < 0.05, "{engine} alone draws the bake unlit, yet {:.2}% of pixels agree", a[2].within * 100.0);
+}
+
+/// three.js 0.187 with js/kiln-three draws the bake as `kiln render` does, from the RGBM
 /// lightmaps (decoded to half floats) and from the 8-bit EXT_lightmap; without the plugin the
 /// same page is far off.
 #[test]
@@ -199,18 +233,17 @@ fn three_js_with_kiln_three_draws_the_bake_as_kiln_render_does() {
     if !npm_packages("kiln-three", "three") {
         return;
     }
-    let (title, p, within) = compare(browser, "three.html", "", "three-rgbm.png");
-    assert!(title.starts_with("kiln-three: ok lightmapped=16 errors=0"), "{title}");
-    // Measured: p50 0, p90 1, p97 1, p99 1, 99.95% within 8 (the rest are triangle edges
-    // that rasterise differently).
-    assert!(within >= 0.995 && p[2] <= 2, "RGBM: {p:?}, {:.2}% within 8/255", within * 100.0);
+    let (title, agreements) = compare(browser, "three.html");
+    assert_agreement("kiln-three", &title, &agreements);
+}
 
-    let (title, p, within) = compare(browser, "three.html", "&prefer=ext", "three-ext.png");
-    assert!(title.starts_with("kiln-three: ok lightmapped=16 errors=0"), "{title}");
-    // 8-bit linear data: measured p97 2, 99.95% within 8.
-    assert!(within >= 0.995 && p[2] <= 3, "EXT_lightmap: {p:?}, {:.2}% within 8/255", within * 100.0);
-
-    let (title, _, within) = compare(browser, "three.html", "&plugin=0", "three-plain.png");
-    assert!(title.starts_with("kiln-three: ok"), "{title}");
-    assert!(within < 0.5, "three.js alone draws the bake unlit, yet {:.2}% of pixels agree", within * 100.0);
+/// Babylon.js 9 with js/kiln-babylon likewise.
+#[test]
+fn babylon_js_with_kiln_babylon_draws_the_bake_as_kiln_render_does() {
+    let Some(browser) = crate::web::chromium() else { return };
+    if !npm_packages("kiln-babylon", "@babylonjs/core") {
+        return;
+    }
+    let (title, agreements) = compare(browser, "babylon.html");
+    assert_agreement("kiln-babylon", &title, &agreements);
 }
