@@ -33,6 +33,17 @@ if [ ! -f tools/node_modules/gltf-validator/package.json ]; then
     npm install --no-save --no-audit --no-fund --prefix tools gltf-validator@2.0.0-dev.3.10
 fi
 
+# The engine plugins' pinned npm packages (three.js, Babylon.js) for the pages the engines
+# test opens (crates/kiln-cli/tests/cli/engines.rs), from their lock files, once; then the
+# plugins' own unit tests (node --test).
+for pkg in js/kiln-three js/kiln-babylon; do
+    if [ ! -d "$pkg/node_modules" ] || [ "$pkg/package-lock.json" -nt "$pkg/node_modules/.package-lock.json" ]; then
+        echo "installing: $pkg (npm ci)"
+        (cd "$pkg" && npm ci --no-audit --no-fund)
+    fi
+done
+node --test js/
+
 # House rules: formatting and lints are part of the build (rustfmt.toml, clippy with warnings
 # as errors, clippy.toml's disallowed methods).
 command -v rustup >/dev/null && rustup component add rustfmt clippy >/dev/null 2>&1 || true

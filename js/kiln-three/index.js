@@ -38,7 +38,7 @@ const LIGHT_TYPES = [['isDirectionalLight', 'NUM_DIR_LIGHTS', 'kilnDirMask', 'di
   ['isPointLight', 'NUM_POINT_LIGHTS', 'kilnPointMask', 'pointLight = pointLights[ i ];', 'pointLight.color'],
   ['isSpotLight', 'NUM_SPOT_LIGHTS', 'kilnSpotMask', 'spotLight = spotLights[ i ];', 'spotLight.color']];
 
-function lightMasks(scene, camera) {
+export function lightMasks(scene, camera) {
   const lights = [];
   (function walk(o) {
     if (!o.visible) return;
@@ -50,7 +50,7 @@ function lightMasks(scene, camera) {
 }
 
 /** Lambertian lightmap, mixed lights masked: the shader of a lightmapped static material. */
-function patchShader(shader, masks) {
+export function patchShader(shader, masks) {
   for (const [, num, name] of LIGHT_TYPES) shader.uniforms[name] = masks[name];
   let frag = shader.fragmentShader;
   const maps = ShaderChunk.lights_fragment_maps.replace('irradiance += lightMapIrradiance;', 'kilnLightMap = lightMapIrradiance;');
