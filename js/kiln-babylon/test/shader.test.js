@@ -14,6 +14,6 @@ test('the base albedo is known before the lightmap and added as radiance after t
   const composition = pbr.indexOf('#define CUSTOM_FRAGMENT_BEFORE_FINALCOLORCOMPOSITION');
   assert.ok(albedo > 0 && albedo < before && before < reflectivity && reflectivity < composition, 'injection points in order');
   const final = read('ShadersInclude/pbrBlockFinalColorComposition.js');
-  assert.match(final, /#ifndef USELIGHTMAPASSHADOWMAP[\s\S]*#else\nfinalColor\.rgb\+=lightmapColor\.rgb;/);
+  assert.match(final, /#ifdef USELIGHTMAPASSHADOWMAP[\s\S]*#else\nfinalColor\.rgb\+=lightmapColor\.rgb;/);
   assert.match(read('ShadersInclude/pbrBlockLightmapInit.js'), /lightmapColor\.rgb\*=vLightmapInfos\.y;/);
 });
