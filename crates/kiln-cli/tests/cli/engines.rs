@@ -49,7 +49,7 @@ impl Server {
     }
 
     fn url(&self, page: &str, query: &str) -> String {
-        format!("http://127.0.0.1:{}/js/test/{page}?{query}", self.port)
+        format!("http://127.0.0.1:{}/js/pages/{page}?{query}", self.port)
     }
 }
 
