@@ -101,16 +101,26 @@ fn serve(mut stream: TcpStream, dir: &Path, done: &(Mutex<bool>, Condvar)) {
     let _ = stream.write_all(head.as_bytes()).and_then(|_| stream.write_all(&body));
 }
 
-/// The baked Workshop and `kiln render`'s final view of it (PNG RGBA), made once per run.
-fn bake_and_render() -> &'static (PathBuf, Vec<u8>) {
-    static BAKED: OnceLock<(PathBuf, Vec<u8>)> = OnceLock::new();
-    BAKED.get_or_init(|| {
-        let dir = scratch("engines");
-        let glb = dir.join("workshop.glb");
+/// The light modes the tests bake Workshop's lights in.
+const MODES: [&str; 2] = ["baked", "mixed"];
+
+/// The scratch folder, made once per run.
+fn scratch_dir() -> &'static PathBuf {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| scratch("engines"))
+}
+
+/// Workshop baked with every light in `MODES[mode]` (workshop-MODE.glb in the scratch folder)
+/// and `kiln render`'s final view of it (PNG RGBA), made once per run.
+fn bake_and_render(mode: usize) -> &'static Vec<u8> {
+    static BAKED: [OnceLock<Vec<u8>>; 2] = [OnceLock::new(), OnceLock::new()];
+    BAKED[mode].get_or_init(|| {
+        let dir = scratch_dir();
+        let glb = dir.join(format!("workshop-{}.glb", MODES[mode]));
         let src = asset("BlenderScenes/Workshop.glb");
-        let quick = ["--quality", "draft", "--light-mode", "baked", "--no-world-maps", "--texels-per-unit", "12", "--bounces", "2"];
+        let quick = ["--quality", "draft", "--light-mode", MODES[mode], "--no-world-maps", "--texels-per-unit", "12", "--bounces", "2"];
         run_ok(&[&["bake", src.to_str().unwrap(), "-o", glb.to_str().unwrap()][..], &quick[..]].concat(), &[]);
-        let png = dir.join("kiln.png");
+        let png = dir.join(format!("kiln-{}.png", MODES[mode]));
         let size = format!("{W}x{H}");
         run_ok(
             &[
@@ -139,7 +149,7 @@ fn bake_and_render() -> &'static (PathBuf, Vec<u8>) {
         );
         let (w, h, rgba) = load_png_rgba(&png);
         assert_eq!((w, h), (W, H));
-        (dir, rgba)
+        rgba
     })
 }
 
@@ -175,17 +185,20 @@ struct Agreement {
 /// EXT_lightmap, and without the plugin.
 const VARIANTS: [&str; 3] = ["rgbm", "ext", "none"];
 
-/// Opens `page` with the scene and camera, drawing every variant one under the other; returns the
-/// title and each variant's agreement with kiln's render.
-fn compare(browser: &str, page: &str) -> (String, Vec<Agreement>) {
-    let (dir, kiln) = bake_and_render();
+/// Opens `page` with the scene baked in `MODES[mode]` and the camera, drawing each of
+/// `variants` one under the other; returns the title and each variant's agreement with kiln's
+/// render.
+fn compare(browser: &str, page: &str, mode: usize, variants: &[&str]) -> (String, Vec<Agreement>) {
+    let kiln = bake_and_render(mode);
+    let dir = scratch_dir();
     let server = Server::start(dir.clone());
-    let n = VARIANTS.len() as u32;
+    let n = variants.len() as u32;
     let query = format!(
-        "glb=/scene/workshop.glb&size={W}x{H}&eye={EYE}&target={TARGET}&fov={FOV}&near={NEAR}&ev={EV}&variants={}",
-        VARIANTS.join(",")
+        "glb=/scene/workshop-{}.glb&size={W}x{H}&eye={EYE}&target={TARGET}&fov={FOV}&near={NEAR}&ev={EV}&variants={}",
+        MODES[mode],
+        variants.join(",")
     );
-    let shot = dir.join(page.replace(".html", ".png"));
+    let shot = dir.join(page.replace(".html", &format!("-{}.png", MODES[mode])));
     let (title, _) = headless_page(browser, &server.url(page, &query), (W, H * n), &[], Some(&shot));
     let (w, h, rgba) = load_png_rgba(&shot);
     assert_eq!((w, h), (W, H * n), "the screenshot is the window's size");
@@ -197,8 +210,9 @@ fn compare(browser: &str, page: &str) -> (String, Vec<Agreement>) {
             let within = d.iter().filter(|&&x| x <= 8).count() as f64 / d.len() as f64;
             let p = [50.0, 90.0, 97.0, 99.0, 100.0].map(|q| percentile(&d, q));
             eprintln!(
-                "{page} {}: differences p50 {} p90 {} p97 {} p99 {} max {} (/255), {:.2}% within 8",
-                VARIANTS[v],
+                "{page} {} {}: differences p50 {} p90 {} p97 {} p99 {} max {} (/255), {:.2}% within 8",
+                MODES[mode],
+                variants[v],
                 p[0],
                 p[1],
                 p[2],
@@ -233,8 +247,18 @@ fn three_js_with_kiln_three_draws_the_bake_as_kiln_render_does() {
     if !npm_packages("kiln-three", "three") {
         return;
     }
-    let (title, agreements) = compare(browser, "three.html");
+    let (title, agreements) = compare(browser, "three.html", 0, &VARIANTS);
     assert_agreement("kiln-three", &title, &agreements);
+    mixed_lights_stay_off_the_statics(browser, "three.html", "kiln-three");
+}
+
+/// With Workshop's lights mixed, their direct light on the static surfaces is in the lightmaps
+/// and the lights stay in the scene, for dynamic objects only: the statics must not take them
+/// twice (`kiln render` draws the light layers through its light passes).
+fn mixed_lights_stay_off_the_statics(browser: &str, page: &str, engine: &str) {
+    let (title, a) = compare(browser, page, 1, &["rgbm"]);
+    assert_eq!(title, format!("{engine}: ok rgbm:16:0"));
+    assert!(a[0].within >= 0.995 && a[0].p[2] <= 2, "{engine}, mixed lights: {:?}, {:.2}% within 8/255", a[0].p, a[0].within * 100.0);
 }
 
 /// Babylon.js 9 with js/kiln-babylon likewise.
@@ -244,6 +268,7 @@ fn babylon_js_with_kiln_babylon_draws_the_bake_as_kiln_render_does() {
     if !npm_packages("kiln-babylon", "@babylonjs/core") {
         return;
     }
-    let (title, agreements) = compare(browser, "babylon.html");
+    let (title, agreements) = compare(browser, "babylon.html", 0, &VARIANTS);
     assert_agreement("kiln-babylon", &title, &agreements);
+    mixed_lights_stay_off_the_statics(browser, "babylon.html", "kiln-babylon");
 }
