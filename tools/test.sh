@@ -37,6 +37,17 @@ fi
 # Ray (PyPI, pinned in tools/ray/requirements.txt) into tools/ray/.venv, once.
 tools/ray/setup.sh
 
+# The engine plugins' pinned npm packages (three.js, Babylon.js) for the pages the engines
+# test opens (crates/kiln-cli/tests/cli/engines.rs), from their lock files, once; then the
+# plugins' own unit tests (node --test).
+for pkg in js/kiln-three js/kiln-babylon; do
+    if [ ! -d "$pkg/node_modules" ] || [ "$pkg/package-lock.json" -nt "$pkg/node_modules/.package-lock.json" ]; then
+        echo "installing: $pkg (npm ci)"
+        (cd "$pkg" && npm ci --no-audit --no-fund)
+    fi
+done
+node --test js/
+
 # House rules: formatting and lints are part of the build (rustfmt.toml, clippy with warnings
 # as errors, clippy.toml's disallowed methods).
 command -v rustup >/dev/null && rustup component add rustfmt clippy >/dev/null 2>&1 || true

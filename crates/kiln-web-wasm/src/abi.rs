@@ -45,7 +45,14 @@ unsafe fn slice<'a, T>(ptr: *const T, len: usize) -> &'a [T] {
 /// # Safety
 /// Each pointer points at its count of values.
 #[no_mangle]
-pub unsafe extern "C" fn caster_new(positions: *const f32, floats: usize, remap: *const u32, originals: usize, triangles: *const u32, indices: usize) -> u32 {
+pub unsafe extern "C" fn caster_new(
+    positions: *const f32,
+    floats: usize,
+    remap: *const u32,
+    originals: usize,
+    triangles: *const u32,
+    indices: usize,
+) -> u32 {
     // SAFETY: as the caller promises.
     let (p, r, t) = unsafe { (slice(positions, floats), slice(remap, originals), slice(triangles, indices)) };
     page().add_caster(p, r, t).unwrap_or(u32::MAX)

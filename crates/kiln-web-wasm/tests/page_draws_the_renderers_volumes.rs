@@ -25,7 +25,12 @@ fn courtyard_with_walker(turn_degrees: f32, seconds: f32) -> Scene {
 fn baked_facts(scene: &Scene) -> BakedFacts {
     let dynamic = scene.dynamic_nodes();
     BakedFacts {
-        instances: scene.mesh_instances().iter().filter(|i| !dynamic[i.node]).map(|i| (i.node, (0, Vec4::new(0.5, 0.5, 0.0, 0.0)))).collect(),
+        instances: scene
+            .mesh_instances()
+            .iter()
+            .filter(|i| !dynamic[i.node])
+            .map(|i| (i.node, (0, Vec4::new(0.5, 0.5, 0.0, 0.0))))
+            .collect(),
         world_map: Some(Mat4::orthographic_rh_gl(-6.0, 6.0, -6.0, 6.0, -10.0, 10.0)),
         layered: (0..scene.light_instances().len()).collect(),
         light_world_maps: (0..scene.light_instances().len()).collect(),

@@ -11,6 +11,7 @@ mod common;
 mod cycles_scenes;
 mod demo;
 mod doc_blocks;
+mod engines;
 mod exposure;
 mod features;
 mod fuzz_replay;

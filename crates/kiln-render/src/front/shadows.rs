@@ -236,7 +236,8 @@ fn volume(ctx: &FrameCtx, meshes: &mut CasterMeshes, d: &Draw, light: usize, cou
     // Each volume ends where its last shadow ray leaves the box of the surfaces and the eye
     // (or past the light's reach or the farthest surface, whichever is nearer), and each
     // vertex where the rays near its own leave it (u_boxOn).
-    let decided = ctx.volume_frame().decide(&ctx.volume_light(light), &d.world, &d.sphere, counting == Counting::ZFail, ctx.volume_extent(light));
+    let decided =
+        ctx.volume_frame().decide(&ctx.volume_light(light), &d.world, &d.sphere, counting == Counting::ZFail, ctx.volume_extent(light));
     let mut indices = Vec::new();
     let quads = mesh.volume_indices(decided.light_mesh, decided.mirrored, decided.parts, &mut indices);
     Some(Volume {
