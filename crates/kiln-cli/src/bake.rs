@@ -97,6 +97,10 @@ pub struct BakeArgs {
     /// Skip the world-space maps (the light of characters and other dynamic geometry)
     #[arg(long, help_heading = WORLD_MAPS)]
     pub no_world_maps: bool,
+    /// Bake light probes for dynamic geometry on a grid this many metres apart ("auto": the
+    /// longest side of the static bounds over 8), plus nodes whose extras say kiln_probe
+    #[arg(long, value_name = "METRES|auto", value_parser = parse_probe_spacing, help_heading = WORLD_MAPS)]
+    pub probe_spacing: Option<Option<f32>>,
     /// Also write every layer as linear float images (PFM) into this folder
     #[arg(long, value_name = "DIR", help_heading = "Output")]
     pub dump: Option<PathBuf>,
@@ -153,6 +157,7 @@ impl BakeArgs {
             light_mode: self.light_mode,
             indirect_filter: self.indirect_filter,
             world_map: (!self.no_world_maps).then_some((self.world_map_texels_per_unit.map(|t| t.max(1e-6)), self.world_map_height)),
+            probes: self.probe_spacing,
             sky: match (self.sky, self.sky_gradient) {
                 (Some(c), _) => Some(kiln_scene::Sky::uniform(c.into())),
                 (None, Some((h, z))) => Some(kiln_scene::Sky { horizon: h.into(), zenith: z.into() }),
@@ -160,6 +165,17 @@ impl BakeArgs {
             },
             max_texels: self.max_texels,
         })
+    }
+}
+
+/// `--probe-spacing`: "auto" or a positive number of metres.
+fn parse_probe_spacing(s: &str) -> Result<Option<f32>, String> {
+    if s == "auto" {
+        return Ok(None);
+    }
+    match s.parse::<f32>() {
+        Ok(m) if m > 0.0 && m.is_finite() => Ok(Some(m)),
+        _ => Err(format!("{s:?} is not a spacing: give a positive number of metres, or auto")),
     }
 }
 
@@ -313,6 +329,12 @@ pub fn run(a: BakeArgs) -> anyhow::Result<()> {
         if s.caster == "embree" { "Embree" } else { "kiln's BVH" },
         a.output.display()
     );
+    if let Some(p) = &s.probes {
+        eprintln!(
+            "kiln: light probes: {} ({} dropped inside solids), {} tetrahedra ({} cut by walls), {:.2} s, {} bytes",
+            p.probes, p.dropped, p.tetrahedra, p.cut, p.seconds, p.bytes
+        );
+    }
     if !s.soft_samples.is_empty() && s.texels > 0 {
         let passes: Vec<String> = s.soft_samples.iter().map(|(name, n)| format!("{name} {n:.0}")).collect();
         eprintln!("kiln: soft-light rays per texel: {}", passes.join(", "));

@@ -89,6 +89,13 @@ pub fn write_report(dir: &Path, baked: &Baked) -> anyhow::Result<()> {
         }
         md += "\n";
     }
+    if let Some(p) = &s.probes {
+        let _ = writeln!(
+            md,
+            "Light probes: {} ({} dropped inside solids), {} tetrahedra ({} cut by walls), {:.3} s, {} bytes.\n",
+            p.probes, p.dropped, p.tetrahedra, p.cut, p.seconds, p.bytes
+        );
+    }
     md += "| stage | seconds |\n|---|---|\n";
     for (name, secs) in &s.stage_seconds {
         let _ = writeln!(md, "| {name} | {secs:.3} |");

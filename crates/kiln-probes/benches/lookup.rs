@@ -6,7 +6,7 @@ use glam::Vec3;
 use kiln_probes::{mesh, place, Cursor, ProbeField, Sh9};
 
 fn lookup(c: &mut Criterion) {
-    let pts = place::grid(Vec3::ZERO, Vec3::new(16.0, 4.0, 12.0), 1.0);
+    let pts = place::grid(Vec3::ZERO, Vec3::new(16.0, 4.0, 12.0), 0.5);
     let sh = pts.iter().map(|p| Sh9([*p; 9])).collect();
     let (tets, neighbors, cuts) = mesh(&pts, |_, _| None);
     let field = ProbeField::new(pts, sh, tets, neighbors, cuts).unwrap();

@@ -34,7 +34,7 @@ pub const HULL: i32 = -1;
 pub type FieldError = String;
 
 /// A hull face: an outer cell.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct HullFace {
     /// Its probes, counter-clockwise seen from outside.
     v: [u32; 3],
@@ -45,7 +45,7 @@ struct HullFace {
 }
 
 /// A probe field ready for lookups.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct ProbeField {
     pub positions: Vec<Vec3>,
     /// Per probe: E/pi as L2 SH.
@@ -89,7 +89,13 @@ impl ProbeField {
     /// Checks a field whole and prepares it for lookups: every index in range, every
     /// tetrahedron of positive volume, every coefficient finite, adjacency that agrees with
     /// itself (a neighbour names the tetrahedron back, across the same three corners).
-    pub fn new(positions: Vec<Vec3>, sh: Vec<Sh9>, tets: Vec<[u32; 4]>, neighbors: Vec<[i32; 4]>, cuts: Vec<Option<Vec4>>) -> Result<Self, FieldError> {
+    pub fn new(
+        positions: Vec<Vec3>,
+        sh: Vec<Sh9>,
+        tets: Vec<[u32; 4]>,
+        neighbors: Vec<[i32; 4]>,
+        cuts: Vec<Option<Vec4>>,
+    ) -> Result<Self, FieldError> {
         if sh.len() != positions.len() {
             return Err(format!("{} probes but {} SH sets", positions.len(), sh.len()));
         }
@@ -133,7 +139,11 @@ impl ProbeField {
                 let back = neighbors[o as usize].iter().position(|&x| x == t as i32);
                 match back {
                     Some(b) if face(&tets[t], f) == face(&tets[o as usize], b) => {}
-                    _ => return Err(format!("adjacency disagrees: tetrahedron {t} names {o} across face {f}, which does not name it back across that face")),
+                    _ => {
+                        return Err(format!(
+                            "adjacency disagrees: tetrahedron {t} names {o} across face {f}, which does not name it back across that face"
+                        ))
+                    }
                 }
             }
         }
@@ -279,10 +289,7 @@ impl ProbeField {
 
     /// The hull face nearest `q`, by brute force (the walk's last resort).
     fn hull_of_nearest(&self, q: Vec3) -> u32 {
-        (0..self.hull.len() as u32)
-            .map(|h| (h, self.nearest_on_face(h, q).1))
-            .fold((0, f32::MAX), |a, b| if b.1 < a.1 { b } else { a })
-            .0
+        (0..self.hull.len() as u32).map(|h| (h, self.nearest_on_face(h, q).1)).fold((0, f32::MAX), |a, b| if b.1 < a.1 { b } else { a }).0
     }
 
     /// Barycentric weights of the point of hull face `h` nearest `q`, and its distance².
@@ -333,7 +340,8 @@ impl ProbeField {
 
     fn nearest_probe(&self, q: Vec3) -> Weights {
         let mut out = Weights::default();
-        if let Some((i, _)) = self.positions.iter().enumerate().map(|(i, p)| (i, p.distance_squared(q))).min_by(|a, b| a.1.total_cmp(&b.1)) {
+        if let Some((i, _)) = self.positions.iter().enumerate().map(|(i, p)| (i, p.distance_squared(q))).min_by(|a, b| a.1.total_cmp(&b.1))
+        {
             out.probes[0] = (i as u32, 1.0);
             out.count = 1;
         }

@@ -3,6 +3,20 @@
 use super::*;
 use glam::Vec3;
 
+/// Probes at every whole multiple of `step` from `lo` to `hi` (the corners included).
+fn lattice(lo: Vec3, hi: Vec3, step: f32) -> Vec<Vec3> {
+    let n = ((hi - lo) / step).round().as_uvec3() + 1;
+    let mut out = Vec::new();
+    for z in 0..n.z {
+        for y in 0..n.y {
+            for x in 0..n.x {
+                out.push(lo + Vec3::new(x as f32, y as f32, z as f32) * step);
+            }
+        }
+    }
+    out
+}
+
 fn rng(seed: u64) -> impl FnMut() -> f32 {
     let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
     move || {
@@ -57,11 +71,16 @@ fn the_walk_finds_the_containing_tetrahedron_and_weights_sum_to_one() {
 
 #[test]
 fn outside_the_hull_the_light_is_the_nearest_hull_points() {
-    let pts = place::grid(Vec3::ZERO, Vec3::new(4.0, 2.0, 3.0), 1.0);
+    let pts = lattice(Vec3::ZERO, Vec3::new(4.0, 2.0, 3.0), 1.0);
     let f = field(pts, |p| Vec3::splat(1.0 + p.x), |_, _| None);
     let mut cursor = Cursor::default();
     // Straight out past the +x face: the light of the face there, never black.
-    for (q, want) in [(Vec3::new(9.0, 1.0, 1.5), 5.0), (Vec3::new(-3.0, 1.0, 1.5), 1.0), (Vec3::new(2.0, 7.0, 1.5), 3.0), (Vec3::new(8.0, 9.0, -4.0), 5.0)] {
+    for (q, want) in [
+        (Vec3::new(9.0, 1.0, 1.5), 5.0),
+        (Vec3::new(-3.0, 1.0, 1.5), 1.0),
+        (Vec3::new(2.0, 7.0, 1.5), 3.0),
+        (Vec3::new(8.0, 9.0, -4.0), 5.0),
+    ] {
         let got = f.sh_at(q, &mut cursor).eval(Vec3::Y).x;
         assert!(cursor.outside.is_some(), "{q} is outside");
         assert!((got - want).abs() < 1e-4, "{q}: {got}, expected {want}");
@@ -76,14 +95,19 @@ fn outside_the_hull_the_light_is_the_nearest_hull_points() {
 fn a_wall_between_probes_keeps_each_side_to_its_own() {
     // Probes on both sides of a wall at x = 2.5 (the lit side, light 1; the dark side light
     // 0); every edge through the wall is cut.
-    let pts = place::grid(Vec3::ZERO, Vec3::new(4.0, 2.0, 2.0), 1.0);
+    let pts = lattice(Vec3::ZERO, Vec3::new(4.0, 2.0, 2.0), 1.0);
     let wall = 2.5;
-    let f = field(pts, |p| Vec3::splat(if p.x < wall { 1.0 } else { 0.0 }), |a, b| {
-        ((a.x - wall) * (b.x - wall) < 0.0).then(|| (a.lerp(b, (wall - a.x) / (b.x - a.x)), if a.x < wall { Vec3::NEG_X } else { Vec3::X }))
-    });
+    let f = field(
+        pts,
+        |p| Vec3::splat(if p.x < wall { 1.0 } else { 0.0 }),
+        |a, b| {
+            ((a.x - wall) * (b.x - wall) < 0.0)
+                .then(|| (a.lerp(b, (wall - a.x) / (b.x - a.x)), if a.x < wall { Vec3::NEG_X } else { Vec3::X }))
+        },
+    );
     let mut cursor = Cursor::default();
     let mut uncut = Cursor::default();
-    let g = field(place::grid(Vec3::ZERO, Vec3::new(4.0, 2.0, 2.0), 1.0), |p| Vec3::splat(if p.x < wall { 1.0 } else { 0.0 }), |_, _| None);
+    let g = field(lattice(Vec3::ZERO, Vec3::new(4.0, 2.0, 2.0), 1.0), |p| Vec3::splat(if p.x < wall { 1.0 } else { 0.0 }), |_, _| None);
     for x in [2.6f32, 3.0, 3.5, 4.0] {
         let q = Vec3::new(x, 0.7, 1.3);
         let dark = f.sh_at(q, &mut cursor).eval(Vec3::Y).x;
@@ -98,11 +122,13 @@ fn a_wall_between_probes_keeps_each_side_to_its_own() {
 
 #[test]
 fn bad_fields_are_refused_with_the_cause() {
-    let pts = place::grid(Vec3::ZERO, Vec3::ONE, 1.0);
+    let pts = lattice(Vec3::ZERO, Vec3::ONE, 1.0);
     let (tets, nb, walls) = mesh(&pts, |_, _| None);
     let walls: Vec<Option<glam::Vec4>> = walls;
     let sh = vec![Sh9::default(); pts.len()];
-    let make = |p: Vec<Vec3>, s: Vec<Sh9>, t: Vec<[u32; 4]>, n: Vec<[i32; 4]>, w: Vec<Option<glam::Vec4>>| ProbeField::new(p, s, t, n, w).err().unwrap_or_default();
+    let make = |p: Vec<Vec3>, s: Vec<Sh9>, t: Vec<[u32; 4]>, n: Vec<[i32; 4]>, w: Vec<Option<glam::Vec4>>| {
+        ProbeField::new(p, s, t, n, w).err().unwrap_or_default()
+    };
     assert_eq!(make(pts.clone(), sh.clone(), tets.clone(), nb.clone(), walls.clone()), "");
     let mut t = tets.clone();
     t[0][2] = 99;

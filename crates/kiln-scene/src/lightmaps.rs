@@ -36,6 +36,8 @@ pub struct BakedLighting {
     /// The sky the bake lit the scene with (`KILN_lightmaps.sky`), so that a renderer can
     /// match its background; `None`: no sky (nothing but the scene's lights and emitters).
     pub sky: Option<Sky>,
+    /// Light probes for dynamic geometry (`KILN_light_probes`), checked whole on load.
+    pub probes: Option<std::sync::Arc<kiln_probes::ProbeField>>,
 }
 
 /// Light from infinity around the scene, in linear radiance (the units of `emissiveFactor`:

@@ -62,6 +62,9 @@ pub struct Node {
     pub in_scene: bool,
     /// Marked dynamic in its extras (`{"dynamic": true}`), even if nothing animates it.
     pub marked_dynamic: bool,
+    /// Marked as a light probe's place in its extras (`{"kiln_probe": true}`): `kiln bake
+    /// --probe-spacing` adds a probe at its world position.
+    pub marked_probe: bool,
 }
 
 /// Translation, rotation, scale: a node's local transform as glTF animates it.

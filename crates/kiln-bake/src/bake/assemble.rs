@@ -33,6 +33,24 @@ pub struct BakeStats {
     pub stage_seconds: Vec<(String, f64)>,
     /// The ray caster that cast them: `"embree"` or `"kiln"` (see `kiln_rays::Caster`).
     pub caster: &'static str,
+    /// The light probes, when the bake placed them.
+    pub probes: Option<ProbeStats>,
+}
+
+/// What the probes stage made, for the report.
+#[derive(Clone, Debug, Default)]
+pub struct ProbeStats {
+    /// Probes kept (after those inside solids were moved or dropped).
+    pub probes: usize,
+    /// Probes dropped inside solids.
+    pub dropped: usize,
+    /// Tetrahedra over them, and those cut by walls.
+    pub tetrahedra: usize,
+    pub cut: usize,
+    /// The stage's wall-clock seconds.
+    pub seconds: f64,
+    /// Bytes of the `KILN_light_probes` extension in the file.
+    pub bytes: usize,
 }
 
 /// A finished bake: what to write ([`crate::output::write_baked_glb`]) and how it went.
@@ -113,6 +131,7 @@ pub(super) fn assemble(
         world_maps,
         light_modes,
         sky: ctx.sky,
+        probes: None,
     };
     Baked { output, stats, pages: page_reports(ctx, jobs, guides) }
 }

@@ -41,8 +41,9 @@ pub(super) fn bounces(ctx: &BakeCtx, jobs: &[TexelJob], guides: Option<&Guides>,
     Ok(per_texel)
 }
 
-/// Looks up the previous bounce's light where a ray hit, times the surface's albedo.
-struct Lookup<'a> {
+/// Looks up the previous bounce's light where a ray hit, times the surface's albedo (the
+/// probes stage reads the finished layers through it).
+pub(super) struct Lookup<'a> {
     ctx: &'a BakeCtx<'a>,
     /// Where each lightmapped node is in the atlas.
     placement_of: BTreeMap<usize, Placed>,
@@ -72,7 +73,7 @@ impl Landing {
 }
 
 impl<'a> Lookup<'a> {
-    fn new(ctx: &'a BakeCtx<'a>) -> Self {
+    pub(super) fn new(ctx: &'a BakeCtx<'a>) -> Self {
         let placement_of: BTreeMap<usize, Placed> = ctx.placed.iter().map(|p| (p.node, *p)).collect();
         let albedo: Vec<Vec3> = ctx.scene.materials.iter().map(|m| material_albedo(ctx.scene, m)).collect();
         let mut lookup = Self { ctx, placement_of, albedo, landing: Vec::new() };
@@ -100,7 +101,7 @@ impl<'a> Lookup<'a> {
         (Landing { page: place.page as u32, corners, origin, size, albedo }, index != tri.index)
     }
 
-    fn reflected(&self, hit: &kiln_rays::NearHit, source: &Pages) -> Vec3 {
+    pub(super) fn reflected(&self, hit: &kiln_rays::NearHit, source: &Pages) -> Vec3 {
         if !hit.back_face {
             return self.read(&self.landing[hit.triangle as usize], hit.barycentric, hit, source);
         }

@@ -13,7 +13,8 @@
 //! 6. bounces ([`bounce`]): diffuse bounces gathered off the previous bounce's light, sampled
 //!    adaptively and denoised the same way; then ([`tail`]) the bounces not gathered, as a
 //!    geometric series of the last;
-//! 7. world maps ([`world_map`]): the world-space maps for dynamic geometry;
+//! 7. world maps ([`world_map`]): the world-space maps for dynamic geometry; then, when
+//!    asked, probes ([`probes`]): light probes on a tetrahedral mesh, for the same;
 //! 8. assemble ([`assemble`]): buried texels filled, dilation, and the [`Baked`] result: the
 //!    [`crate::output::BakeOutput`], [`BakeStats`] and page reports;
 //! 9. seams ([`seams`]): the texels along smooth chart seams stitched, so both sides agree.
@@ -38,11 +39,12 @@ mod helpers;
 mod jobs;
 mod layout;
 mod options;
+mod probes;
 mod seams;
 mod tail;
 mod world_map;
 
-pub use assemble::{BakeStats, Baked, PageReport};
+pub use assemble::{BakeStats, Baked, PageReport, ProbeStats};
 pub use helpers::limits::{BYTES_PER_TEXEL, MAX_PAGES};
 pub use helpers::pages::dilate;
 pub use options::{BakeOptions, Progress, Quality, Silent, AUTO_TEXELS, DEFAULT_MAX_TEXELS};
@@ -83,8 +85,24 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
     laps.lap("bounces");
     let world_maps = world_map::stage(&ctx);
     laps.lap("world maps");
+    let probes = o.probes.map(|_| {
+        let wanted = probes::stage(&ctx, &lighting, &emitters);
+        laps.lap("probes");
+        wanted
+    });
     let mut baked = assemble::assemble(&ctx, &jobs, lighting, world_maps, guides.as_ref(), started);
     laps.lap("assemble");
+    if let Some((field, placed)) = probes.flatten() {
+        baked.stats.probes = Some(ProbeStats {
+            probes: field.positions.len(),
+            dropped: placed - field.positions.len(),
+            tetrahedra: field.tet_count(),
+            cut: field.cuts.iter().filter(|c| c.is_some()).count(),
+            seconds: laps.seconds.iter().rev().find(|(n, _)| n == "probes").map_or(0.0, |s| s.1),
+            bytes: crate::output::probe_extension(&field).to_string().len(),
+        });
+        baked.output.probes = Some(field);
+    }
     seams::stitch(&ctx, &mut baked.output.layers);
     laps.lap("seams");
     let mut soft = Vec::new();

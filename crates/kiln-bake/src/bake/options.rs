@@ -56,6 +56,10 @@ pub struct BakeOptions {
     /// World-space maps: texels per unit (`None`: 64 texels along the longer side) and height
     /// above the floor, in scene units; `None` skips them.
     pub world_map: Option<(Option<f32>, f32)>,
+    /// Light probes for dynamic geometry (stage "probes", `bake/probes.rs`): `None` bakes
+    /// none; `Some(None)` a grid at [`kiln_probes::place::auto_spacing`]; `Some(Some(s))` a
+    /// grid `s` metres apart. Nodes marked `"kiln_probe": true` add one each.
+    pub probes: Option<Option<f32>>,
     /// Light from infinity around the scene (linear radiance by direction): its direct light
     /// (cosine-weighted rays that escape the scene, [`BakeOptions::indirect_samples`] per
     /// texel) goes into the baked layer, and bounces reflect it. `None`: the sky recorded in
@@ -155,6 +159,7 @@ impl Default for BakeOptions {
             light_mode: None,
             indirect_filter: 2,
             world_map: Some((None, 1.0)),
+            probes: None,
             sky: None,
             max_texels: DEFAULT_MAX_TEXELS,
         }

@@ -49,6 +49,8 @@ pub struct BakeOutput {
     pub light_modes: Vec<kiln_scene::LightMode>,
     /// The sky the bake lit the scene with, recorded for renderers; `None`: no sky.
     pub sky: Option<kiln_scene::Sky>,
+    /// Light probes for dynamic geometry (`KILN_light_probes`), when the bake placed them.
+    pub probes: Option<kiln_probes::ProbeField>,
 }
 
 /// The RGBM range kiln writes for a layer or world map holding `texels`: its largest finite

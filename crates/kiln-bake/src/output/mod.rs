@@ -30,9 +30,11 @@ mod json;
 mod pages;
 mod previous;
 mod primitives;
+mod probes;
 mod writer;
 
 pub use format::{rgbm_range_of, BakeOutput, WorldMapData, EXTENSION, FORMAT_VERSION};
+pub use probes::{probe_extension, PROBE_EXTENSION};
 
 use crate::error::BakeError;
 use json::{drop_empty_arrays, obj};
@@ -71,6 +73,7 @@ pub fn write_baked_glb_with(input: &Path, out: &BakeOutput, options: &kiln_scene
     w.place_instances(&out.instances)?;
     w.finish_retired();
     register_extension(&mut w.doc, ext);
+    probes::register(&mut w.doc, out.probes.as_ref());
 
     let Writer { bin, mut doc, .. } = w;
     if bin.is_empty() {

@@ -146,7 +146,7 @@ pub(super) fn read(json: &Value, scene: &Scene, images_decoded: bool) -> Result<
         }
     }
     let sky = root.get("sky").map(read_sky).transpose()?;
-    Ok(Some(BakedLighting { rgbm_range, layers, page_sizes, instances, world_maps, light_modes, sky }))
+    Ok(Some(BakedLighting { rgbm_range, layers, page_sizes, instances, world_maps, light_modes, sky, probes: None }))
 }
 
 /// `KILN_lightmaps.sky`: `horizon` and `zenith`, three finite non-negative numbers each.

@@ -11,6 +11,7 @@ mod files;
 mod images;
 mod mesh;
 mod objects;
+mod probes;
 mod skin;
 mod validate;
 
@@ -189,6 +190,13 @@ impl Importer {
         if scene.extensions_used.iter().any(|e| e == baked::EXTENSION) {
             scene.baked = baked::read(&json, &scene, !self.skip_images)?;
         }
+        if let Some(field) = probes::read(&json)? {
+            let baked = scene
+                .baked
+                .as_mut()
+                .ok_or_else(|| format!("{} needs the file's {} (bake it with kiln bake)", probes::EXTENSION, baked::EXTENSION))?;
+            baked.probes = Some(std::sync::Arc::new(field));
+        }
         Ok(scene)
     }
 
@@ -365,12 +373,8 @@ fn nodes(doc: &gltf::Document) -> Result<Vec<Node>, String> {
                 camera: n.camera().map(|c| c.index()),
                 light: n.light().map(|l| l.index()),
                 in_scene: false,
-                marked_dynamic: n
-                    .extras()
-                    .as_ref()
-                    .and_then(|raw| serde_json::from_str::<serde_json::Value>(raw.get()).ok())
-                    .and_then(|v| v.get("dynamic").and_then(|d| d.as_bool()))
-                    .unwrap_or(false),
+                marked_dynamic: extra_flag(&n, "dynamic"),
+                marked_probe: extra_flag(&n, "kiln_probe"),
             })
         })
         .collect::<Result<_, _>>()?;
@@ -468,3 +472,12 @@ fn roots(doc: &gltf::Document, nodes: &[Node]) -> Result<Vec<usize>, String> {
 
 #[cfg(test)]
 mod tests;
+
+/// Whether a node's extras hold `key: true`.
+fn extra_flag(n: &gltf::Node, key: &str) -> bool {
+    n.extras()
+        .as_ref()
+        .and_then(|raw| serde_json::from_str::<serde_json::Value>(raw.get()).ok())
+        .and_then(|v| v.get(key).and_then(|d| d.as_bool()))
+        .unwrap_or(false)
+}

@@ -7,8 +7,14 @@ use gltf::json::Root;
 use serde_json::Value;
 
 /// Extensions kiln implements. A file that requires any other is refused.
-pub const SUPPORTED_EXTENSIONS: &[&str] =
-    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_mesh_quantization", "KHR_texture_transform", "KILN_lightmaps"];
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_lights_punctual",
+    "KHR_materials_emissive_strength",
+    "KHR_mesh_quantization",
+    "KHR_texture_transform",
+    "KILN_lightmaps",
+    "KILN_light_probes",
+];
 
 /// What the `gltf` crate does not check about the container: an empty file, one that is neither
 /// GLB nor JSON, and the GLB header (it panics on a declared length under 12 bytes and ignores

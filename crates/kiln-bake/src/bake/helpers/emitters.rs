@@ -63,6 +63,18 @@ impl<'a> Emitters<'a> {
         }
     }
 
+    /// The radiance a ray along `dir` sees where it hit triangle `triangle` at weights `w`:
+    /// the emitter's, when that triangle emits towards the ray (probes gather it so).
+    pub fn seen(&self, triangle: u32, w: Vec3, dir: Vec3) -> Vec3 {
+        let Some(ei) = self.emitter_of.get(triangle as usize).copied().flatten() else { return Vec3::ZERO };
+        let t = &self.area.triangles[ei as usize];
+        if t.double_sided || t.normal.dot(dir) < 0.0 {
+            self.radiance(ei as usize, w)
+        } else {
+            Vec3::ZERO
+        }
+    }
+
     /// `samples` estimates of the irradiance from emitters at `origin` (already offset) with
     /// normal `n`, each handed to `each`. Each draws one point on an emitter and one
     /// cosine-weighted direction and weights both with the power heuristic: light sampling is
