@@ -171,6 +171,7 @@ fn bake_output(scene: &Scene) -> BakeOutput {
         }],
         light_modes: Vec::new(),
         sky: Some(kiln_scene::Sky { horizon: Vec3::new(0.5, 0.6, 0.8), zenith: Vec3::new(0.2, 0.3, 1.2) }),
+        probes: None,
     }
 }
 

@@ -119,7 +119,7 @@ impl ProbeField {
             let [a, b, c, d] = tet.map(|v| positions[v as usize]);
             let volume = (b - a).dot((c - a).cross(d - a));
             let scale = (b - a).length().max((c - a).length()).max((d - a).length());
-            if !(volume > 1e-9 * scale * scale * scale) {
+            if volume.is_nan() || volume <= 1e-9 * scale * scale * scale {
                 return Err(format!("tetrahedron {t} is degenerate or inverted (signed volume {:e})", volume / 6.0));
             }
         }

@@ -17,13 +17,13 @@ pub use sh::{Radiance, Sh9};
 
 use glam::{DVec3, Vec3, Vec4};
 
+/// A mesh in the file's form: tetrahedra, their neighbours, their cuts.
+pub type Mesh = (Vec<[u32; 4]>, Vec<[i32; 4]>, Vec<Option<Vec4>>);
+
 /// The Delaunay tetrahedra over `positions` with adjacency in the file's form ([`HULL`] on
 /// the hull), and each one's cut ([`ProbeField::cuts`]) from `crossing(a, b)`: where the
 /// segment between two probes first meets geometry and that surface's normal, if it does.
-pub fn mesh(
-    positions: &[Vec3],
-    crossing: impl Fn(Vec3, Vec3) -> Option<(Vec3, Vec3)>,
-) -> (Vec<[u32; 4]>, Vec<[i32; 4]>, Vec<Option<Vec4>>) {
+pub fn mesh(positions: &[Vec3], crossing: impl Fn(Vec3, Vec3) -> Option<(Vec3, Vec3)>) -> Mesh {
     let pts: Vec<DVec3> = positions.iter().map(|p| p.as_dvec3()).collect();
     let t = delaunay::tetrahedralize(&pts);
     let neighbors = t.neighbors.iter().map(|n| n.map(|x| if x == delaunay::NONE { HULL } else { x as i32 })).collect();

@@ -27,7 +27,7 @@ fn counts(extent: Vec3, spacing: f32) -> UVec3 {
 /// The grid over the box `lo`..`hi` at `spacing` (module docs), in x-fastest order.
 pub fn grid(lo: Vec3, hi: Vec3, spacing: f32) -> Vec<Vec3> {
     let extent = (hi - lo).max(Vec3::ZERO);
-    if !extent.is_finite() || !(spacing > 0.0) {
+    if !extent.is_finite() || spacing.is_nan() || spacing <= 0.0 {
         return Vec::new();
     }
     let mut s = spacing;
@@ -55,7 +55,7 @@ mod tests {
     #[test]
     fn the_grid_spans_the_bounds_at_the_spacing_or_finer() {
         let g = grid(Vec3::ZERO, Vec3::new(4.0, 2.5, 1.0), 1.0);
-        assert_eq!(g.len(), 4 * 3 * 1);
+        assert_eq!(g.len(), 4 * 3);
         assert_eq!(g[0], Vec3::new(0.5, 2.5 / 6.0, 0.5));
         assert_eq!(*g.last().unwrap(), Vec3::new(3.5, 2.5 * 5.0 / 6.0, 0.5));
         assert!(grid(Vec3::ZERO, Vec3::splat(1000.0), 0.01).len() <= MAX_GRID_PROBES);

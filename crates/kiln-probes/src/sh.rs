@@ -104,12 +104,7 @@ impl Sh9 {
 
     /// E/pi towards `n` without the clamp.
     pub fn eval_raw(&self, n: Vec3) -> Vec3 {
-        let b = basis(n);
-        let mut e = Vec3::ZERO;
-        for i in 0..9 {
-            e += self.0[i] * b[i];
-        }
-        e
+        self.0.iter().zip(basis(n)).map(|(c, y)| *c * y).sum()
     }
 
     /// The probe's coefficients from projected radiance, windowed just enough that no
