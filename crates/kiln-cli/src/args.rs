@@ -155,9 +155,10 @@ pub struct DynamicArgs {
     /// inside; for comparison)
     #[arg(long, help_heading = DIAGNOSTICS)]
     pub zfail: bool,
-    /// How a baked file lights dynamic geometry (characters, animated nodes)
-    #[arg(long, value_enum, default_value_t = kiln_render::DynamicLighting::WorldDirectional, help_heading = "Lighting and shadows")]
-    pub dynamic_lighting: kiln_render::DynamicLighting,
+    /// How a baked file lights dynamic geometry (characters, animated nodes); default: probes
+    /// where the file has them, else world-directional
+    #[arg(long, value_enum, help_heading = "Lighting and shadows")]
+    pub dynamic_lighting: Option<kiln_render::DynamicLighting>,
 }
 
 /// How the final view is exposed and tone mapped: the flags `kiln render` and `kiln web` share.

@@ -100,7 +100,7 @@ pub struct BakeArgs {
     /// Bake light probes for dynamic geometry on a grid this many metres apart ("auto": the
     /// longest side of the static bounds over 8), plus nodes whose extras say kiln_probe
     #[arg(long, value_name = "METRES|auto", value_parser = parse_probe_spacing, help_heading = WORLD_MAPS)]
-    pub probe_spacing: Option<Option<f32>>,
+    pub probe_spacing: Option<ProbeSpacing>,
     /// Also write every layer as linear float images (PFM) into this folder
     #[arg(long, value_name = "DIR", help_heading = "Output")]
     pub dump: Option<PathBuf>,
@@ -157,7 +157,7 @@ impl BakeArgs {
             light_mode: self.light_mode,
             indirect_filter: self.indirect_filter,
             world_map: (!self.no_world_maps).then_some((self.world_map_texels_per_unit.map(|t| t.max(1e-6)), self.world_map_height)),
-            probes: self.probe_spacing,
+            probes: self.probe_spacing.map(|s| s.0),
             sky: match (self.sky, self.sky_gradient) {
                 (Some(c), _) => Some(kiln_scene::Sky::uniform(c.into())),
                 (None, Some((h, z))) => Some(kiln_scene::Sky { horizon: h.into(), zenith: z.into() }),
@@ -168,13 +168,17 @@ impl BakeArgs {
     }
 }
 
+/// `--probe-spacing`: metres, or `None` for "auto".
+#[derive(Clone, Copy, Debug)]
+pub struct ProbeSpacing(Option<f32>);
+
 /// `--probe-spacing`: "auto" or a positive number of metres.
-fn parse_probe_spacing(s: &str) -> Result<Option<f32>, String> {
+fn parse_probe_spacing(s: &str) -> Result<ProbeSpacing, String> {
     if s == "auto" {
-        return Ok(None);
+        return Ok(ProbeSpacing(None));
     }
     match s.parse::<f32>() {
-        Ok(m) if m > 0.0 && m.is_finite() => Ok(Some(m)),
+        Ok(m) if m > 0.0 && m.is_finite() => Ok(ProbeSpacing(Some(m))),
         _ => Err(format!("{s:?} is not a spacing: give a positive number of metres, or auto")),
     }
 }

@@ -291,7 +291,7 @@ pub fn frame_settings(a: &RenderArgs, scene: &Scene, camera: Camera) -> FrameSet
     f.shadow_proxies = !a.full_shadow_meshes;
     f.caster_extents = !a.global_volume_extent;
     f.scissor = !a.no_scissor;
-    f.dynamic_lighting = a.dynamic.dynamic_lighting;
+    f.dynamic_lighting = a.dynamic.dynamic_lighting.unwrap_or_else(|| kiln_render::default_dynamic_lighting(scene));
     f.use_bake = !a.no_bake;
     // A background asked for wins over the sky; the sky belongs to the bake's light.
     f.sky = crate::args::baked_sky(scene).filter(|_| a.cam.background.is_none() && f.use_bake);

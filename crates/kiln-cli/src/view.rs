@@ -290,7 +290,8 @@ impl Viewer {
                         DynamicLighting::World => DynamicLighting::WorldDirectional,
                         DynamicLighting::WorldDirectional => DynamicLighting::Vertex,
                         DynamicLighting::Vertex => DynamicLighting::Pixel,
-                        DynamicLighting::Pixel => DynamicLighting::World,
+                        DynamicLighting::Pixel if has_probes(&self.scene) => DynamicLighting::Probes,
+                        DynamicLighting::Pixel | DynamicLighting::Probes => DynamicLighting::World,
                     }
                 }
                 "v" => self.view = (self.view + 1) % VIEWS.len(),
@@ -378,6 +379,7 @@ pub fn run(a: ViewArgs) -> anyhow::Result<()> {
             }
         }
     }
+    let lighting = kiln_render::default_dynamic_lighting(&scene);
     let bounds = kiln_anim::skinned_bounds(&scene);
     let (center, radius) = if bounds.is_empty() { (Vec3::ZERO, 1.0) } else { (bounds.center(), bounds.radius().max(1e-3)) };
     let target = a.target.unwrap_or(center);
@@ -405,7 +407,7 @@ pub fn run(a: ViewArgs) -> anyhow::Result<()> {
         yaw,
         pitch,
         view: 0,
-        lighting: DynamicLighting::default(),
+        lighting,
         shadows: true,
         bake: true,
         dragging: None,
@@ -421,4 +423,9 @@ pub fn run(a: ViewArgs) -> anyhow::Result<()> {
         Some(e) => Err(e),
         None => Ok(()),
     }
+}
+
+/// Whether a baked scene has light probes (the L key then offers them).
+fn has_probes(scene: &Scene) -> bool {
+    scene.baked.as_ref().is_some_and(|b| b.probes.is_some())
 }

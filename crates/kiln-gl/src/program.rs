@@ -157,6 +157,12 @@ impl Program {
         // so GL never reads past it); the location came from this program.
         unsafe { self.gl.uniform_4_f32_slice(self.uniform(name).as_ref(), v) }
     }
+    /// Sets a `vec3` array uniform from consecutive floats (three per element).
+    pub fn set_vec3_array(&self, name: &str, v: &[f32]) {
+        // SAFETY: the slice outlives the call, which copies it (glow passes len / 3 elements,
+        // so GL never reads past it); the location came from this program.
+        unsafe { self.gl.uniform_3_f32_slice(self.uniform(name).as_ref(), v) }
+    }
     /// Sets a `vec3` uniform.
     pub fn set_vec3(&self, name: &str, v: [f32; 3]) {
         // SAFETY: plain call on the current context with values by copy, no client memory;

@@ -23,6 +23,9 @@ pub enum RenderError {
     /// The lightmap view of a file without a bake.
     #[error("the lightmap view needs a baked file (kiln bake IN -o OUT.glb)")]
     ViewNeedsBake,
+    /// Probe lighting asked of a file baked without probes.
+    #[error("--dynamic-lighting probes needs a file baked with light probes (kiln bake --probe-spacing auto)")]
+    NoProbes,
     /// Shadows or a stencil view on a target without a stencil buffer.
     #[error("this GPU gave no stencil buffer, which {0} needs; render with --shadows off, or use a GPU with OES_packed_depth_stencil")]
     NoStencil(&'static str),

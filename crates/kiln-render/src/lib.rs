@@ -37,5 +37,8 @@ pub use gpu_scene::{
     lightmap_range, lightmap_totals, plan_batches, planned_texture, primitive_batches, sampler_state, skin_shader_influences,
     tangent_stream, BatchData, BatchPlan, GpuLightmaps, GpuPrimitive, GpuScene, PlannedTexture, CAP_OFFSET,
 };
-pub use settings::{gl_debug_requested, Casters, DynamicLighting, Fog, FrameOutput, FrameSettings, ToneMap, View, SHADOW_PROXY_ERROR};
+pub use settings::{
+    default_dynamic_lighting, gl_debug_requested, Casters, DynamicLighting, Fog, FrameOutput, FrameSettings, ToneMap, View,
+    SHADOW_PROXY_ERROR,
+};
 pub use stats::FrameStats;

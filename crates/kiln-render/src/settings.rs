@@ -108,6 +108,17 @@ pub enum DynamicLighting {
     Vertex,
     /// The OpenGL light model per pixel
     Pixel,
+    /// The baked light probes (L2 SH on a tetrahedral mesh), looked up per object
+    Probes,
+}
+
+/// The dynamic lighting a scene gets unless asked otherwise: its light probes where its bake
+/// has them, else the world maps with the direction factor.
+pub fn default_dynamic_lighting(scene: &kiln_scene::Scene) -> DynamicLighting {
+    match scene.baked.as_ref().and_then(|b| b.probes.as_ref()) {
+        Some(_) => DynamicLighting::Probes,
+        None => DynamicLighting::WorldDirectional,
+    }
 }
 
 /// The tone curve that brings exposed linear light to the screen (values are the shader's

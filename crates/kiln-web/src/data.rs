@@ -255,6 +255,8 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                         let (scale_offset, projection) = match spec.placement {
                             Placement::Lightmap(so) => (Some(so.to_array()), None),
                             Placement::World(p) => (None, Some(p.to_cols_array())),
+                            // The page's modes (MODES above) do not include probes yet.
+                            Placement::Probes => anyhow::bail!("the web page does not draw light probes yet"),
                         };
                         items.push(json!({
                             "draw": i,

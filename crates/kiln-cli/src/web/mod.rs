@@ -114,7 +114,14 @@ pub fn run(a: WebArgs) -> anyhow::Result<()> {
     let r = a.render_args();
     let posed = render::posed_scene(&r)?;
     let camera = render::choose_camera(&r, &posed.scene)?;
-    let frame = render::frame_settings(&r, &posed.scene, camera);
+    let mut frame = render::frame_settings(&r, &posed.scene, camera);
+    if frame.dynamic_lighting == kiln_render::DynamicLighting::Probes {
+        // The page does not draw probe light yet: by default it keeps the world maps.
+        if r.dynamic.dynamic_lighting.is_some() {
+            anyhow::bail!("kiln web does not draw light probes yet; give --dynamic-lighting world-directional (or leave it out)");
+        }
+        frame.dynamic_lighting = kiln_render::DynamicLighting::WorldDirectional;
+    }
     // With --eye the camera looks at --target or, as kiln render's does, the bounds' centre.
     let looked_at = a.cam.eye.map(|_| a.cam.target.unwrap_or_else(|| kiln_web::scene_centre(&posed.scene)));
     write_site(&Site {

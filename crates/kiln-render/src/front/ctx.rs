@@ -7,7 +7,9 @@ use super::sources::BakedFacts;
 use crate::settings::{DynamicLighting, Fog, FrameSettings, ToneMap, View};
 use crate::RenderError;
 use glam::{Mat4, Vec3};
+use kiln_probes::{Cursor, ProbeField, Sh9};
 use kiln_scene::{Aabb, Scene};
+use std::collections::HashMap;
 
 /// Per-frame constants every surface pass sets.
 #[derive(Clone, Copy, Debug)]
@@ -76,6 +78,23 @@ pub struct FrameCtx<'a> {
     pub baked: bool,
     /// The bounds of the opaque surfaces drawn (posed): every surface a shadow can fall on.
     pub surfaces: Aabb,
+    /// Per dynamic node, its light from the probes (`--dynamic-lighting probes`): the SH
+    /// blended at the centre of the node's posed bounds ([`probe_light`]).
+    pub probe_light: HashMap<usize, Sh9>,
+}
+
+/// Each dynamic node's light from `field`: one sample at the centre of the posed bounds of
+/// all its draws (an object smaller than the probe spacing sees no more than that), looked
+/// up in node order, each walk starting where the last one ended (nodes of one object are
+/// neighbours, so most walks take a step or two).
+pub fn probe_light(field: &ProbeField, draws: &DrawLists) -> HashMap<usize, Sh9> {
+    let mut bounds: std::collections::BTreeMap<usize, Aabb> = std::collections::BTreeMap::new();
+    for d in draws.opaque.iter().chain(&draws.blended).filter(|d| d.dynamic) {
+        let b = bounds.entry(d.node).or_insert(Aabb::EMPTY);
+        *b = b.union(&d.bounds);
+    }
+    let mut cursor = Cursor::default();
+    bounds.into_iter().map(|(node, b)| (node, field.sh_at(b.center(), &mut cursor))).collect()
 }
 
 impl<'a> FrameCtx<'a> {
@@ -116,7 +135,13 @@ impl<'a> FrameCtx<'a> {
         };
         let draws = DrawLists::collect(scene, settings.view, eye, axis);
         let surfaces = draws.opaque.iter().fold(Aabb::EMPTY, |b, d| b.union(&d.bounds));
-        Ok(Self { scene, facts, settings, constants, draws, lights, baked, surfaces })
+        let probes = settings.dynamic_lighting == DynamicLighting::Probes && (baked || settings.view == View::Lightmap);
+        let probe_light = match facts.map(|f| f.probes.as_deref()) {
+            Some(Some(field)) if probes => probe_light(field, &draws),
+            Some(None) if probes => return Err(RenderError::NoProbes),
+            _ => HashMap::new(),
+        };
+        Ok(Self { scene, facts, settings, constants, draws, lights, baked, surfaces, probe_light })
     }
 
     /// The draws of one set.

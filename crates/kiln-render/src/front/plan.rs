@@ -366,7 +366,8 @@ fn baked_frame(input: &PlanInput) -> Vec<Step> {
         };
         match light.mode {
             LightMode::Baked => {
-                if input.dynamic_lighting != DynamicLighting::World && input.any_dynamic {
+                // The single map and the probes hold fully baked lights already.
+                if !matches!(input.dynamic_lighting, DynamicLighting::World | DynamicLighting::Probes) && input.any_dynamic {
                     steps.push(dynamic_pass(false));
                 }
             }

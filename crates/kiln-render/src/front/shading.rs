@@ -41,6 +41,9 @@ pub enum Prebaked {
     Lightmap,
     /// The world-space map: (projection * world position).xy into an RGBM map.
     WorldMap,
+    /// Light probes: the object's blended L2 SH (`FrameCtx::probe_light`), evaluated per
+    /// vertex for the vertex's normal.
+    Probes,
 }
 
 impl SurfaceView {

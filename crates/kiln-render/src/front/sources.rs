@@ -24,6 +24,8 @@ pub struct BakedFacts {
     pub layered: Vec<usize>,
     /// Lights with a world-space map of their own.
     pub light_world_maps: Vec<usize>,
+    /// The file's light probes, if it has them.
+    pub probes: Option<std::sync::Arc<kiln_probes::ProbeField>>,
 }
 
 impl BakedFacts {
@@ -41,6 +43,7 @@ impl BakedFacts {
                 })
                 .collect(),
             light_world_maps: b.world_maps.iter().filter_map(|m| m.light).collect(),
+            probes: b.probes.clone(),
         }
     }
 }
@@ -73,6 +76,8 @@ pub enum Placement {
     Lightmap(Vec4),
     /// The world-space map's projection of the world position.
     World(Mat4),
+    /// The object's light probe SH (no texture).
+    Probes,
 }
 
 /// How one draw takes its light in one step, with textures named by [`PrebakedTexture`].
@@ -128,6 +133,16 @@ fn world_map(f: &BakedFacts, texture: Option<PrebakedTexture>) -> Option<SourceS
     })
 }
 
+/// The probes' light, when the mode asks for it and the file has probes.
+fn probes(f: &BakedFacts, dynamic_lighting: DynamicLighting) -> Option<SourceSpec> {
+    (dynamic_lighting == DynamicLighting::Probes && f.probes.is_some()).then_some(SourceSpec {
+        prebaked: Prebaked::Probes,
+        placement: Placement::Probes,
+        light_model: false,
+        ..PLAIN
+    })
+}
+
 /// A draw's light source in a step, or `None` to skip the draw. `baked` is the file's baked
 /// lighting (none: unbaked), `node` the draw's instance and `skinned` whether it is skinned
 /// (skinned instances never have lightmap UVs of their own).
@@ -144,7 +159,9 @@ pub fn source_spec(
         let f = baked?;
         return Some(match lightmapped {
             Some((page, so)) => SourceSpec { light_model: true, ..lightmap(PrebakedTexture::Total(page), so) },
-            None => world_map(f, Some(PrebakedTexture::WorldMap)).unwrap_or(SourceSpec { light_model: false, ..PLAIN }),
+            None => probes(f, dynamic_lighting)
+                .or_else(|| world_map(f, Some(PrebakedTexture::WorldMap)))
+                .unwrap_or(SourceSpec { light_model: false, ..PLAIN }),
         });
     }
     let Some(source) = &shading.baked else { return Some(PLAIN) };
@@ -163,6 +180,7 @@ pub fn source_spec(
                 Some(SourceSpec { extra, ..lightmap(PrebakedTexture::Baked(page), so) })
             }
             None if dynamic_lighting == DynamicLighting::World => world_map(f, Some(PrebakedTexture::WorldMap)),
+            None if dynamic_lighting == DynamicLighting::Probes => probes(f, dynamic_lighting),
             // The other modes light dynamic surfaces light by light.
             None => Some(SourceSpec { light_model: false, ..PLAIN }),
         },
@@ -178,6 +196,9 @@ pub fn source_spec(
                 }
                 DynamicLighting::Vertex => Some(SourceSpec { per_pixel: false, ..PLAIN }),
                 DynamicLighting::Pixel => Some(PLAIN),
+                // Fully baked lights are in the probes; mixed ones light dynamic surfaces
+                // with the light model (their shadows from the stencil), as in the talk.
+                DynamicLighting::Probes => f.layered.contains(light).then_some(PLAIN),
             },
         },
     }

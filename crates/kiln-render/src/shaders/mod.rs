@@ -23,5 +23,7 @@ pub const TONEMAP: Chunk = Chunk { name: "tonemap.glsl", source: include_str!("t
 pub const FOG: Chunk = Chunk { name: "fog.glsl", source: include_str!("fog.glsl") };
 /// The OpenGL light model's diffuse term for a few lights in one pass.
 pub const LIGHTS: Chunk = Chunk { name: "lights.glsl", source: include_str!("lights.glsl") };
+/// Light probes: the L2 SH of an object's light, evaluated for a normal.
+pub const PROBES: Chunk = Chunk { name: "probes.glsl", source: include_str!("probes.glsl") };
 /// Linear-blend skinning with a uniform joint palette.
 pub const SKINNING: Chunk = Chunk { name: "skinning.glsl", source: include_str!("skinning.glsl") };

@@ -99,6 +99,11 @@ impl SurfacePass {
                 program.set_vec4_array("u_lights", &packed);
             }
             bind_textures(t.gpu, program, &material, variant, &source);
+            if variant.prebaked == Prebaked::Probes {
+                let sh = ctx.probe_light.get(&d.node).copied().unwrap_or_default();
+                let flat: Vec<f32> = sh.0.iter().flat_map(|c| c.to_array()).collect();
+                program.set_vec3_array("u_sh", &flat);
+            }
             t.state.apply(&RenderState {
                 cull: if material.double_sided { Cull::Off } else { Cull::Back },
                 // A mirroring transform turns counter-clockwise faces clockwise (glTF 3.7.4).
@@ -307,6 +312,7 @@ fn bind_textures(gpu: &GpuScene, program: &Program, material: &Material, variant
         match source.placement {
             Placement::Lightmap(so) => program.set_vec4("u_lightmapScaleOffset", so.to_array()),
             Placement::World(projection) => program.set_mat4("u_worldMapProjection", &projection.to_cols_array()),
+            Placement::Probes => {}
         }
     }
     if let Some(light) = source.direction {

@@ -1,6 +1,13 @@
 // Base pass fragment shader: texture load, alpha test (MASK), the chosen view, fog.
 uniform sampler2D u_baseColorTexture;
-#if PREBAKED > 0
+#if PREBAKED == 3
+// Light probes: E/pi from the object's SH, evaluated per vertex (surface.vert).
+varying vec3 v_probeLight;
+
+vec3 prebaked_light() {
+    return v_probeLight;
+}
+#elif PREBAKED > 0
 // Light maps as kiln uploads them (gpu_scene::rgbm_texture): RGBM in the cubed form, or half
 // floats with alpha 1; E/pi = rgb * a^3 * range either way, range first so that mediump
 // keeps dim texels.

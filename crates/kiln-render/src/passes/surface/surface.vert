@@ -28,6 +28,11 @@ varying vec2 v_lightmapUV;
 // The talk's world-space lightmap: world position flattened to the map.
 uniform mat4 u_worldMapProjection;
 varying vec2 v_lightmapUV;
+#elif PREBAKED == 3
+// Light probes: the object's SH (probes.glsl) per vertex. Irradiance SH is smooth (a
+// quadratic in the normal), and the nine vectors fit the vertex stage's 128 at the GLES2
+// minimum where the fragment stage's 16 would not.
+varying vec3 v_probeLight;
 #endif
 #if PREBAKED_DIRECTION
 // The direction-aware variant: the OpenGL light model's direction factor per vertex, from
@@ -86,6 +91,8 @@ void main() {
     v_lightmapUV = a_uv1 * u_lightmapScaleOffset.xy + u_lightmapScaleOffset.zw;
 #elif PREBAKED == 2
     v_lightmapUV = (u_worldMapProjection * world).xy;
+#elif PREBAKED == 3
+    v_probeLight = probe_light(normalize(v_normal));
 #endif
 #if MAX_LIGHTS > 0 && !LIGHTS_PER_PIXEL
     v_irradiance = irradiance(world.xyz, normalize(v_normal));

@@ -113,7 +113,8 @@ impl SurfaceVariant {
         }
         // The lightmap view of dynamic geometry reads the world-space map.
         let lightmapped: Vec<SurfaceVariant> = out.iter().filter(|v| v.view == SurfaceView::Lightmap).copied().collect();
-        out.extend(lightmapped.into_iter().map(|v| SurfaceVariant { prebaked: Prebaked::WorldMap, ..v }));
+        out.extend(lightmapped.iter().map(|&v| SurfaceVariant { prebaked: Prebaked::WorldMap, ..v }));
+        out.extend(lightmapped.into_iter().map(|v| SurfaceVariant { prebaked: Prebaked::Probes, ..v }));
         // Baked scenes: lit passes (base and light passes into the accumulation target) read
         // lightmaps on static surfaces and world-space maps, with or without direction, on
         // dynamic ones.
@@ -129,6 +130,7 @@ impl SurfaceVariant {
             }
             out.push(SurfaceVariant { prebaked: Prebaked::WorldMap, ..v });
             out.push(SurfaceVariant { prebaked: Prebaked::WorldMap, prebaked_direction: true, ..v });
+            out.push(SurfaceVariant { prebaked: Prebaked::Probes, ..v });
         }
         // Normal maps, where a pixel's normal is used: the normals view, and the lit view's
         // per-pixel light model and headlight (prebaked light and per-vertex lights ignore it).
@@ -202,6 +204,7 @@ impl SurfaceVariant {
                 (Prebaked::Lightmap, _) => ",lightmap",
                 (Prebaked::WorldMap, false) => ",world-map",
                 (Prebaked::WorldMap, true) => ",world-map-directional",
+                (Prebaked::Probes, _) => ",probes",
             },
             if self.extra_layers > 0 { format!("{}", self.extra_layers) } else { String::new() }
         )
@@ -219,6 +222,7 @@ impl SurfaceVariant {
             Prebaked::None => "0",
             Prebaked::Lightmap => "1",
             Prebaked::WorldMap => "2",
+            Prebaked::Probes => "3",
         };
         let defines: [(&str, String); 25] = [
             ("VIEW_FINAL", "0".into()),
@@ -259,6 +263,9 @@ impl SurfaceVariant {
             (true, true) => fragment.push(shaders::LIGHTS),
             (true, false) => vertex.push(shaders::LIGHTS),
             (false, _) => {}
+        }
+        if self.prebaked == Prebaked::Probes {
+            vertex.push(shaders::PROBES);
         }
         vertex.extend([shaders::SKINNING, VERTEX]);
         fragment.push(FRAGMENT);
