@@ -128,6 +128,9 @@ impl ProbeField {
                 if o == HULL {
                     continue;
                 }
+                if o == t as i32 {
+                    return Err(format!("tetrahedron {t} names itself as its neighbour across face {f}"));
+                }
                 if o < 0 || o as usize >= tets.len() {
                     return Err(format!("tetrahedron {t}'s neighbour {o} does not exist ({} tetrahedra)", tets.len()));
                 }

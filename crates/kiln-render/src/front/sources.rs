@@ -180,7 +180,7 @@ pub fn source_spec(
                 Some(SourceSpec { extra, ..lightmap(PrebakedTexture::Baked(page), so) })
             }
             None if dynamic_lighting == DynamicLighting::World => world_map(f, Some(PrebakedTexture::WorldMap)),
-            None if dynamic_lighting == DynamicLighting::Probes => probes(f, dynamic_lighting),
+            None if dynamic_lighting == DynamicLighting::Probes && f.probes.is_some() => probes(f, dynamic_lighting),
             // The other modes light dynamic surfaces light by light.
             None => Some(SourceSpec { light_model: false, ..PLAIN }),
         },
@@ -220,5 +220,21 @@ mod tests {
         assert_eq!((all.texture, all.extra), (Some(PrebakedTexture::Total(1)), vec![]), "one fetch for every layer");
         let some = spec(vec![2]);
         assert_eq!((some.texture, some.extra), (Some(PrebakedTexture::Baked(1)), vec![PrebakedTexture::Layer { light: 2, page: 1 }]));
+    }
+
+    #[test]
+    fn probes_light_dynamic_surfaces_and_leave_mixed_lights_to_the_light_model() {
+        let field = kiln_probes::ProbeField::new(vec![glam::Vec3::ZERO], vec![Default::default()], vec![], vec![], vec![]).unwrap();
+        let facts = BakedFacts { layered: vec![1], probes: Some(std::sync::Arc::new(field)), ..Default::default() };
+        let dl = DynamicLighting::Probes;
+        let dynamic = |shading: &Shading| source_spec(Some(&facts), dl, shading, 5, true);
+        assert_eq!(dynamic(&base(vec![1])).map(|s| s.prebaked), Some(Prebaked::Probes), "the base pass reads the probes");
+        let light = |light| Shading { baked: Some(BakedSource::Light { light, statics: false }), ..Shading::linear() };
+        assert_eq!(dynamic(&light(0)), None, "a fully baked light is in the probes already");
+        let mixed = dynamic(&light(1)).expect("a mixed light's pass draws dynamic surfaces");
+        assert!(mixed.light_model && mixed.prebaked == Prebaked::None);
+        // A file without probes falls back to nothing in the base pass, as the other modes.
+        let none = BakedFacts { probes: None, ..facts.clone() };
+        assert_eq!(source_spec(Some(&none), dl, &base(vec![]), 5, true).map(|s| s.prebaked), Some(Prebaked::None));
     }
 }

@@ -19,6 +19,7 @@
 mod build;
 mod container;
 mod data;
+mod probes;
 mod real;
 mod resources;
 mod scene;
@@ -182,6 +183,7 @@ pub fn corpus() -> Vec<Case> {
     resources::extensions(&mut c);
     scene::lights(&mut c);
     scene::cameras(&mut c);
+    probes::probes(&mut c);
     data::buffers(&mut c);
     container::empty_scenes(&mut c);
     container::versions(&mut c);
