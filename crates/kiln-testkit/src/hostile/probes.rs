@@ -26,8 +26,11 @@ fn with_probes(d: &mut Doc, f: impl FnOnce(&mut Value)) {
     d.json["extensionsUsed"] = json!(["KILN_light_probes"]);
 }
 
+/// A case: its name, the cause its error must name, and how it breaks the field.
+type Case = (&'static str, &'static str, fn(&mut Value));
+
 pub(super) fn probes(c: &mut Corpus) {
-    let cases: [(&str, &'static str, fn(&mut Value)); 12] = [
+    let cases: [Case; 12] = [
         ("probes_without_lightmaps", "needs the file's KILN_lightmaps", |_| {}),
         ("probe_index_out_of_range", "names probe 9", |p| p["tetrahedra"][3] = json!(9)),
         ("probe_tetrahedron_inverted", "degenerate or inverted", |p| p["tetrahedra"] = json!([1, 0, 2, 3, 1, 2, 3, 4])),
