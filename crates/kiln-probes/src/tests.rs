@@ -153,3 +153,48 @@ fn bad_fields_are_refused_with_the_cause() {
     n[0][0] = 1000;
     assert!(make(pts.clone(), sh.clone(), tets.clone(), n, walls.clone()).contains("does not exist"));
 }
+
+#[test]
+fn light_is_continuous_across_tetrahedron_faces_and_the_hull() {
+    // Random light on random probes; a path through many cells and out past the hull.
+    let mut r = rng(11);
+    let pts: Vec<Vec3> = (0..300).map(|_| Vec3::new(r(), r(), r()) * 4.0).collect();
+    let light: Vec<f32> = (0..pts.len()).map(|_| 0.5 + r()).collect();
+    let f = {
+        let sh = light
+            .iter()
+            .map(|&l| {
+                Sh9([
+                    Vec3::splat(l / 0.282_094_8),
+                    Vec3::ZERO,
+                    Vec3::ZERO,
+                    Vec3::ZERO,
+                    Vec3::ZERO,
+                    Vec3::ZERO,
+                    Vec3::ZERO,
+                    Vec3::ZERO,
+                    Vec3::ZERO,
+                ])
+            })
+            .collect();
+        let (tets, neighbors, cuts) = mesh(&pts, |_, _| None);
+        ProbeField::new(pts, sh, tets, neighbors, cuts).unwrap()
+    };
+    let mut cursor = Cursor::default();
+    let (a, b) = (Vec3::new(-1.0, 0.3, 0.7), Vec3::new(5.0, 3.6, 3.1));
+    let steps = 6000;
+    let mut last = f.sh_at(a, &mut cursor).eval(Vec3::Y).x;
+    let (mut tets_seen, mut prev_tet) = (0, u32::MAX);
+    for k in 1..=steps {
+        let q = a.lerp(b, k as f32 / steps as f32);
+        let now = f.sh_at(q, &mut cursor).eval(Vec3::Y).x;
+        // A step of 1.3 mm through cells some 0.3 m across: a jump would be a face's seam.
+        assert!((now - last).abs() <= 0.02 * last, "step {k} at {q}: {last} -> {now}");
+        if cursor.tet != prev_tet {
+            tets_seen += 1;
+            prev_tet = cursor.tet;
+        }
+        last = now;
+    }
+    assert!(tets_seen > 20, "the path crossed {tets_seen} cells");
+}
