@@ -169,6 +169,14 @@ fn print_lightmaps(scene: &kiln_scene::Scene) {
             [so.z, so.w]
         );
     }
+    if let Some(p) = &b.probes {
+        println!(
+            "  light probes: {} probes, {} tetrahedra ({} cut by walls)",
+            p.positions.len(),
+            p.tet_count(),
+            p.cuts.iter().flatten().count()
+        );
+    }
     println!("  world maps: {}", b.world_maps.len());
     for m in &b.world_maps {
         let img = &scene.images[m.image];

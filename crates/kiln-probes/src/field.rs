@@ -116,10 +116,12 @@ impl ProbeField {
             if let Some(&v) = tet.iter().find(|&&v| v >= n) {
                 return Err(format!("tetrahedron {t} names probe {v}, but there are {n} probes"));
             }
-            let [a, b, c, d] = tet.map(|v| positions[v as usize]);
+            // In f64, where the products of f32 coordinates are exact: the bake's exact
+            // predicates made every tetrahedron positive, however thin.
+            let [a, b, c, d] = tet.map(|v| positions[v as usize].as_dvec3());
             let volume = (b - a).dot((c - a).cross(d - a));
             let scale = (b - a).length().max((c - a).length()).max((d - a).length());
-            if volume.is_nan() || volume <= 1e-9 * scale * scale * scale {
+            if volume.is_nan() || volume <= 1e-12 * scale * scale * scale {
                 return Err(format!("tetrahedron {t} is degenerate or inverted (signed volume {:e})", volume / 6.0));
             }
         }

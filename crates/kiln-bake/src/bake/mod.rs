@@ -85,14 +85,17 @@ pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<B
     laps.lap("bounces");
     let world_maps = world_map::stage(&ctx);
     laps.lap("world maps");
-    let probes = o.probes.map(|_| {
-        let wanted = probes::stage(&ctx, &lighting, &emitters);
-        laps.lap("probes");
-        wanted
-    });
+    let probes = match o.probes {
+        Some(_) => {
+            let made = probes::stage(&ctx, &lighting, &emitters)?;
+            laps.lap("probes");
+            made
+        }
+        None => None,
+    };
     let mut baked = assemble::assemble(&ctx, &jobs, lighting, world_maps, guides.as_ref(), started);
     laps.lap("assemble");
-    if let Some((field, placed)) = probes.flatten() {
+    if let Some((field, placed)) = probes {
         baked.stats.probes = Some(ProbeStats {
             probes: field.positions.len(),
             dropped: placed - field.positions.len(),

@@ -26,6 +26,7 @@ use super::bounce::Lookup;
 use super::ctx::{BakeCtx, Lighting, Pages};
 use super::helpers::emitters::Emitters;
 use super::helpers::pages::dilate;
+use crate::error::BakeError;
 use crate::rng::Rng;
 use glam::{Mat3, Quat, Vec3};
 use kiln_probes::{place, sh, ProbeField, Radiance, Sh9};
@@ -41,11 +42,11 @@ const CHECK_DIRECTIONS: usize = 512;
 
 /// The probes [`super::BakeOptions::probes`] asks for, lit, and how many were placed before
 /// those inside solids went (none when it is `None`, or when no probe is left).
-pub(super) fn stage(ctx: &BakeCtx, lighting: &Lighting, emitters: &Emitters) -> Option<(ProbeField, usize)> {
-    let spacing = ctx.o.probes?;
+pub(super) fn stage(ctx: &BakeCtx, lighting: &Lighting, emitters: &Emitters) -> Result<Option<(ProbeField, usize)>, BakeError> {
+    let Some(spacing) = ctx.o.probes else { return Ok(None) };
     let b = ctx.ray_scene.bounds();
     if b.is_empty() {
-        return None;
+        return Ok(None);
     }
     let spacing = spacing.filter(|s| *s > 0.0).unwrap_or_else(|| place::auto_spacing(b.extent()));
     let mut wanted = place::grid(b.min, b.max, spacing);
@@ -60,7 +61,7 @@ pub(super) fn stage(ctx: &BakeCtx, lighting: &Lighting, emitters: &Emitters) -> 
         })
         .collect();
     if positions.is_empty() {
-        return None;
+        return Ok(None);
     }
     // Every layer's light, spread past chart edges as the bounces read it.
     let mut source: Pages = lighting.baked.clone();
@@ -85,7 +86,10 @@ pub(super) fn stage(ctx: &BakeCtx, lighting: &Lighting, emitters: &Emitters) -> 
         })
         .collect();
     let (tets, neighbors, cuts) = kiln_probes::mesh(&positions, |a, b| crossing(ctx, a, b));
-    Some((ProbeField::new(positions, shs, tets, neighbors, cuts).ok()?, wanted.len()))
+    // Never hand the writer a field the reader would refuse.
+    let field =
+        ProbeField::new(positions, shs, tets, neighbors, cuts).map_err(|e| BakeError::Inconsistent(format!("the light probes: {e}")))?;
+    Ok(Some((field, wanted.len())))
 }
 
 /// Where probe `p` may stay: itself, moved out of a solid, or `None` (dropped).
