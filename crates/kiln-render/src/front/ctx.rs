@@ -84,17 +84,25 @@ pub struct FrameCtx<'a> {
 }
 
 /// Each dynamic node's light from `field`: one sample at the centre of the posed bounds of
-/// all its draws (an object smaller than the probe spacing sees no more than that), looked
-/// up in node order, each walk starting where the last one ended (nodes of one object are
-/// neighbours, so most walks take a step or two).
-pub fn probe_light(field: &ProbeField, draws: &DrawLists) -> HashMap<usize, Sh9> {
+/// all its draws (an object smaller than the probe spacing sees no more than that), each
+/// walk starting from the tetrahedron the node was in last frame (`cursors`), a node new to
+/// them from where the previous node's ended.
+pub fn probe_light(field: &ProbeField, draws: &DrawLists, cursors: &mut HashMap<usize, Cursor>) -> HashMap<usize, Sh9> {
     let mut bounds: std::collections::BTreeMap<usize, Aabb> = std::collections::BTreeMap::new();
     for d in draws.opaque.iter().chain(&draws.blended).filter(|d| d.dynamic) {
         let b = bounds.entry(d.node).or_insert(Aabb::EMPTY);
         *b = b.union(&d.bounds);
     }
-    let mut cursor = Cursor::default();
-    bounds.into_iter().map(|(node, b)| (node, field.sh_at(b.center(), &mut cursor))).collect()
+    let mut last = Cursor::default();
+    bounds
+        .into_iter()
+        .map(|(node, b)| {
+            let cursor = cursors.entry(node).or_insert(last);
+            let sh = field.sh_at(b.center(), cursor);
+            last = *cursor;
+            (node, sh)
+        })
+        .collect()
 }
 
 impl<'a> FrameCtx<'a> {
@@ -136,9 +144,12 @@ impl<'a> FrameCtx<'a> {
         let draws = DrawLists::collect(scene, settings.view, eye, axis);
         let surfaces = draws.opaque.iter().fold(Aabb::EMPTY, |b, d| b.union(&d.bounds));
         let probes = settings.dynamic_lighting == DynamicLighting::Probes && (baked || settings.view == View::Lightmap);
-        let probe_light = match facts.map(|f| f.probes.as_deref()) {
-            Some(Some(field)) if probes => probe_light(field, &draws),
-            Some(None) if probes => return Err(RenderError::NoProbes),
+        let probe_light = match facts {
+            Some(f) if probes => {
+                let field = f.probes.as_deref().ok_or(RenderError::NoProbes)?;
+                let mut cursors = f.probe_cursors.lock().unwrap_or_else(|e| e.into_inner());
+                probe_light(field, &draws, &mut cursors)
+            }
             _ => HashMap::new(),
         };
         Ok(Self { scene, facts, settings, constants, draws, lights, baked, surfaces, probe_light })

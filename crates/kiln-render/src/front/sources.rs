@@ -26,6 +26,9 @@ pub struct BakedFacts {
     pub light_world_maps: Vec<usize>,
     /// The file's light probes, if it has them.
     pub probes: Option<std::sync::Arc<kiln_probes::ProbeField>>,
+    /// Where each dynamic node's probe lookup ended last frame (`FrameCtx::probe_light`
+    /// starts its walk there): the facts live as long as the uploaded scene.
+    pub probe_cursors: std::sync::Arc<std::sync::Mutex<HashMap<usize, kiln_probes::Cursor>>>,
 }
 
 impl BakedFacts {
@@ -44,6 +47,7 @@ impl BakedFacts {
                 .collect(),
             light_world_maps: b.world_maps.iter().filter_map(|m| m.light).collect(),
             probes: b.probes.clone(),
+            probe_cursors: Default::default(),
         }
     }
 }

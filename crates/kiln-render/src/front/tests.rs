@@ -35,7 +35,7 @@ fn demo_facts(scene: &Scene) -> BakedFacts {
         world_map: Some(Mat4::orthographic_rh_gl(-6.0, 6.0, -6.0, 6.0, -10.0, 10.0)),
         layered: (0..lights).collect(),
         light_world_maps: (0..lights).collect(),
-        probes: None,
+        ..Default::default()
     }
 }
 
