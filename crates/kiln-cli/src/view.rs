@@ -305,7 +305,8 @@ impl Viewer {
                         DynamicLighting::World => DynamicLighting::WorldDirectional,
                         DynamicLighting::WorldDirectional => DynamicLighting::Vertex,
                         DynamicLighting::Vertex => DynamicLighting::Pixel,
-                        DynamicLighting::Pixel => DynamicLighting::World,
+                        DynamicLighting::Pixel if has_probes(&self.scene) => DynamicLighting::Probes,
+                        DynamicLighting::Pixel | DynamicLighting::Probes => DynamicLighting::World,
                     }
                 }
                 "v" => self.view = (self.view + 1) % VIEWS.len(),
@@ -440,4 +441,9 @@ pub fn run(a: ViewArgs) -> anyhow::Result<()> {
         Some(e) => Err(e),
         None => Ok(()),
     }
+}
+
+/// Whether a baked scene has light probes (the L key then offers them).
+fn has_probes(scene: &Scene) -> bool {
+    scene.baked.as_ref().is_some_and(|b| b.probes.is_some())
 }

@@ -31,10 +31,12 @@ mod json;
 mod pages;
 mod previous;
 mod primitives;
+mod probes;
 mod writer;
 
 pub use ext_lightmap::{composite_pages, normalise, LightmapFormat, EXT_LIGHTMAP};
 pub use format::{rgbm_range_of, BakeOutput, WorldMapData, EXTENSION, FORMAT_VERSION};
+pub use probes::{probe_extension, PROBE_EXTENSION};
 
 use crate::error::BakeError;
 use json::{drop_empty_arrays, obj};
@@ -89,6 +91,7 @@ pub fn write_baked_glb_as(
     if let Some(ext) = ext {
         register_extension(&mut w.doc, ext);
     }
+    probes::register(&mut w.doc, out.probes.as_ref());
 
     let Writer { bin, mut doc, .. } = w;
     if bin.is_empty() {

@@ -22,6 +22,7 @@ mod light_model;
 mod oracle;
 mod outputs;
 mod prebaked;
+mod probes;
 mod resource_limits;
 mod shadows;
 mod shards;

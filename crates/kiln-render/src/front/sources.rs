@@ -24,6 +24,11 @@ pub struct BakedFacts {
     pub layered: Vec<usize>,
     /// Lights with a world-space map of their own.
     pub light_world_maps: Vec<usize>,
+    /// The file's light probes, if it has them.
+    pub probes: Option<std::sync::Arc<kiln_probes::ProbeField>>,
+    /// Where each dynamic node's probe lookup ended last frame (`FrameCtx::probe_light`
+    /// starts its walk there): the facts live as long as the uploaded scene.
+    pub probe_cursors: std::sync::Arc<std::sync::Mutex<HashMap<usize, kiln_probes::Cursor>>>,
 }
 
 impl BakedFacts {
@@ -41,6 +46,8 @@ impl BakedFacts {
                 })
                 .collect(),
             light_world_maps: b.world_maps.iter().filter_map(|m| m.light).collect(),
+            probes: b.probes.clone(),
+            probe_cursors: Default::default(),
         }
     }
 }
@@ -73,6 +80,8 @@ pub enum Placement {
     Lightmap(Vec4),
     /// The world-space map's projection of the world position.
     World(Mat4),
+    /// The object's light probe SH (no texture).
+    Probes,
 }
 
 /// How one draw takes its light in one step, with textures named by [`PrebakedTexture`].
@@ -128,6 +137,16 @@ fn world_map(f: &BakedFacts, texture: Option<PrebakedTexture>) -> Option<SourceS
     })
 }
 
+/// The probes' light, when the mode asks for it and the file has probes.
+fn probes(f: &BakedFacts, dynamic_lighting: DynamicLighting) -> Option<SourceSpec> {
+    (dynamic_lighting == DynamicLighting::Probes && f.probes.is_some()).then_some(SourceSpec {
+        prebaked: Prebaked::Probes,
+        placement: Placement::Probes,
+        light_model: false,
+        ..PLAIN
+    })
+}
+
 /// A draw's light source in a step, or `None` to skip the draw. `baked` is the file's baked
 /// lighting (none: unbaked), `node` the draw's instance and `skinned` whether it is skinned
 /// (skinned instances never have lightmap UVs of their own).
@@ -144,7 +163,9 @@ pub fn source_spec(
         let f = baked?;
         return Some(match lightmapped {
             Some((page, so)) => SourceSpec { light_model: true, ..lightmap(PrebakedTexture::Total(page), so) },
-            None => world_map(f, Some(PrebakedTexture::WorldMap)).unwrap_or(SourceSpec { light_model: false, ..PLAIN }),
+            None => probes(f, dynamic_lighting)
+                .or_else(|| world_map(f, Some(PrebakedTexture::WorldMap)))
+                .unwrap_or(SourceSpec { light_model: false, ..PLAIN }),
         });
     }
     let Some(source) = &shading.baked else { return Some(PLAIN) };
@@ -163,6 +184,7 @@ pub fn source_spec(
                 Some(SourceSpec { extra, ..lightmap(PrebakedTexture::Baked(page), so) })
             }
             None if dynamic_lighting == DynamicLighting::World => world_map(f, Some(PrebakedTexture::WorldMap)),
+            None if dynamic_lighting == DynamicLighting::Probes && f.probes.is_some() => probes(f, dynamic_lighting),
             // The other modes light dynamic surfaces light by light.
             None => Some(SourceSpec { light_model: false, ..PLAIN }),
         },
@@ -178,6 +200,9 @@ pub fn source_spec(
                 }
                 DynamicLighting::Vertex => Some(SourceSpec { per_pixel: false, ..PLAIN }),
                 DynamicLighting::Pixel => Some(PLAIN),
+                // Fully baked lights are in the probes; mixed ones light dynamic surfaces
+                // with the light model (their shadows from the stencil), as in the talk.
+                DynamicLighting::Probes => f.layered.contains(light).then_some(PLAIN),
             },
         },
     }
@@ -199,5 +224,21 @@ mod tests {
         assert_eq!((all.texture, all.extra), (Some(PrebakedTexture::Total(1)), vec![]), "one fetch for every layer");
         let some = spec(vec![2]);
         assert_eq!((some.texture, some.extra), (Some(PrebakedTexture::Baked(1)), vec![PrebakedTexture::Layer { light: 2, page: 1 }]));
+    }
+
+    #[test]
+    fn probes_light_dynamic_surfaces_and_leave_mixed_lights_to_the_light_model() {
+        let field = kiln_probes::ProbeField::new(vec![glam::Vec3::ZERO], vec![Default::default()], vec![], vec![], vec![]).unwrap();
+        let facts = BakedFacts { layered: vec![1], probes: Some(std::sync::Arc::new(field)), ..Default::default() };
+        let dl = DynamicLighting::Probes;
+        let dynamic = |shading: &Shading| source_spec(Some(&facts), dl, shading, 5, true);
+        assert_eq!(dynamic(&base(vec![1])).map(|s| s.prebaked), Some(Prebaked::Probes), "the base pass reads the probes");
+        let light = |light| Shading { baked: Some(BakedSource::Light { light, statics: false }), ..Shading::linear() };
+        assert_eq!(dynamic(&light(0)), None, "a fully baked light is in the probes already");
+        let mixed = dynamic(&light(1)).expect("a mixed light's pass draws dynamic surfaces");
+        assert!(mixed.light_model && mixed.prebaked == Prebaked::None);
+        // A file without probes falls back to nothing in the base pass, as the other modes.
+        let none = BakedFacts { probes: None, ..facts.clone() };
+        assert_eq!(source_spec(Some(&none), dl, &base(vec![]), 5, true).map(|s| s.prebaked), Some(Prebaked::None));
     }
 }
