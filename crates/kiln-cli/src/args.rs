@@ -3,7 +3,8 @@
 use glam::Vec3;
 use std::path::PathBuf;
 
-/// Which files an imported glTF file may make kiln read (`--allow-path`), shared by every
+/// How an imported glTF file is read: which files it may make kiln read (`--allow-path`) and
+/// whose light units it follows (`--units`), shared by every
 /// subcommand that imports a file the user names.
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct FileAccess {
@@ -11,12 +12,24 @@ pub struct FileAccess {
     /// Without it kiln reads only files inside the glTF file's own folder
     #[arg(long = "allow-path", value_name = "DIR", value_parser = folder, help_heading = "Input")]
     pub allow_path: Vec<PathBuf>,
+    /// Whose light units the file follows: blender (emission in watts, times 683 to meet the
+    /// lights; Blender's spot cone) or gltf (as written). Default: what the file shows
+    #[arg(long, value_name = "blender|gltf", value_parser = units, help_heading = "Input")]
+    pub units: Option<kiln_scene::import::Units>,
 }
 
 impl FileAccess {
     /// The importer's options for this access rule.
     pub fn import_options(&self) -> kiln_scene::ImportOptions {
-        kiln_scene::ImportOptions { allowed_dirs: self.allow_path.clone(), ..Default::default() }
+        kiln_scene::ImportOptions { allowed_dirs: self.allow_path.clone(), units: self.units.unwrap_or_default(), ..Default::default() }
+    }
+}
+
+fn units(s: &str) -> Result<kiln_scene::import::Units, String> {
+    match s {
+        "blender" => Ok(kiln_scene::import::Units::Blender),
+        "gltf" => Ok(kiln_scene::import::Units::Gltf),
+        _ => Err(format!("{s:?}: expected blender or gltf")),
     }
 }
 

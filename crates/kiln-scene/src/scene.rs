@@ -33,6 +33,9 @@ pub struct Scene {
     pub extensions_required: Vec<String>,
     /// Things the importer repaired or ignored, one line each.
     pub warnings: Vec<String>,
+    /// What the file asks for and kiln does not draw, one line per feature naming who uses it
+    /// (also among `warnings`; `kiln info` lists them).
+    pub not_drawn: Vec<String>,
 }
 
 /// One node of the hierarchy. `world` is filled in by [`Scene::update_world_transforms`].
@@ -236,6 +239,8 @@ pub struct Material {
     pub alpha_mode: AlphaMode,
     /// Whether back faces are drawn (and lit from their side).
     pub double_sided: bool,
+    /// KHR_materials_unlit: drawn as its base colour alone, no light on it (nor baked for it).
+    pub unlit: bool,
 }
 
 impl Default for Material {
@@ -251,6 +256,7 @@ impl Default for Material {
             normal_scale: 1.0,
             alpha_mode: AlphaMode::Opaque,
             double_sided: false,
+            unlit: false,
         }
     }
 }

@@ -288,7 +288,7 @@ refused! {
     corrupt_image_file: Kind::Gltf, |d| {
         d.textured(json!({"uri": "tex.png"}));
         d.files.push(("tex.png".into(), b"this is not a PNG, nor a JPEG".to_vec()));
-    }, "not a PNG or JPEG";
+    }, "not a PNG, JPEG or WebP";
     truncated_png_file: Kind::Gltf, |d| {
         d.textured(json!({"uri": "tex.png"}));
         let png = tiny_png();

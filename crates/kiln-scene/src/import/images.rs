@@ -1,4 +1,4 @@
-//! Image decoding (PNG, JPEG; buffer views, data: URIs and files) and sampler translation.
+//! Image decoding (PNG, JPEG, WebP; buffer views, data: URIs and files) and sampler translation.
 
 use crate::{Filter, Image, Sampler, Texture, Wrap};
 
@@ -42,7 +42,7 @@ pub(super) fn decode(img: &gltf::Image, buffers: &[Vec<u8>], access: &super::fil
     limits.max_alloc = Some(1 << 30);
     reader.limits(limits);
     if reader.format().is_none() {
-        return Err(format!("{name}: not a PNG or JPEG image"));
+        return Err(format!("{name}: not a PNG, JPEG or WebP image"));
     }
     let decoded = reader.decode().map_err(|e| format!("{name}: cannot decode: {e}"))?;
     let rgba = decoded.into_rgba8();

@@ -7,17 +7,22 @@
 
 mod accessor;
 mod baked;
+mod blender;
+mod compat;
 mod files;
 mod images;
 mod mesh;
+mod meshopt;
 mod objects;
 mod skin;
+mod unsupported;
 mod validate;
 
 use crate::{AlphaMode, ImportError, Material, Mesh, Node, Scene, TextureRef, Trs};
 use glam::{Mat3, Mat4, Vec3, Vec4};
 use std::path::{Path, PathBuf};
 
+pub use blender::BLENDER_LUMENS_PER_WATT;
 pub use validate::SUPPORTED_EXTENSIONS;
 use validate::{check_container, check_required_extensions, describe_parse_error, validate, validate_json};
 
@@ -36,6 +41,24 @@ pub struct ImportOptions {
     /// reads only files inside the glTF file's folder: a relative URI that climbs out of it
     /// (`../`, `%2e%2e/`, `sub/../../`, a symlink) and every absolute path is refused.
     pub allowed_dirs: Vec<PathBuf>,
+    /// Whose light units the file follows (the CLI's `--units`): Blender's exporter's, glTF's,
+    /// or, by default, whichever the file shows ([`Units::Auto`]).
+    pub units: Units,
+}
+
+/// Whose conventions a file's light values follow.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Units {
+    /// Blender's where the file shows them: its exporter's generator string, or, where a tool
+    /// such as gltfpack replaced that, Blender's fingerprints in the content (see
+    /// docs/DESIGN.md, "Units and conventions").
+    #[default]
+    Auto,
+    /// Blender's exporter's: emission in watt units (times 683 to meet the lights' lux and
+    /// candela) and Blender's spot cone.
+    Blender,
+    /// glTF's as written: emission as it is, the glTF spot falloff.
+    Gltf,
 }
 
 /// Imports a .gltf or .glb file.
@@ -93,16 +116,54 @@ pub fn load_raw_with(path: impl AsRef<Path>, options: &ImportOptions) -> Result<
     let path = path.as_ref();
     let err = |cause: String| ImportError::new(path, cause);
     let bytes = read_file(path).map_err(err)?;
-    check_container(&bytes).map_err(err)?;
-    let gltf = gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| err(describe_parse_error(e)))?;
-    check_required_extensions(&gltf.document).map_err(err)?;
-    validate(&gltf.document).map_err(err)?;
-    let json = raw_json(&bytes).map_err(err)?;
+    let Parsed { document, mut json, blob } = parse(&bytes).map_err(err)?;
+    check_required_extensions(&document).map_err(err)?;
+    validate(&document).map_err(err)?;
     validate_json(&json).map_err(err)?;
-    let importer = Importer::new(&folder_of(path), &ImportOptions { skip_images: true, allowed_dirs: options.allowed_dirs.clone() });
-    let buffers = importer.load_buffers(&gltf.document, gltf.blob.as_deref()).map_err(err)?;
+    let importer = Importer::new(&folder_of(path), &ImportOptions { skip_images: true, allowed_dirs: options.allowed_dirs.clone(), units: options.units });
+    let buffers = importer.load_buffers(&document, &mut json, blob.as_deref()).map_err(err)?;
     let base = importer.access.base().to_path_buf();
-    Ok(RawGltf { root: gltf.document.into_json(), json, buffers, base, access: importer.access })
+    let mut root = document.into_json();
+    // The views are decoded: what the document says of them now is what they hold.
+    let plain = |list: &mut Vec<String>| list.retain(|e| !meshopt::EXTENSIONS.contains(&e.as_str()));
+    plain(&mut root.extensions_used);
+    plain(&mut root.extensions_required);
+    Ok(RawGltf { root, json, buffers, base, access: importer.access })
+}
+
+/// A document as the `gltf` crate holds it, the same as generic JSON, and the GLB binary chunk.
+struct Parsed {
+    document: gltf::Document,
+    json: serde_json::Value,
+    blob: Option<Vec<u8>>,
+}
+
+/// Parses a .gltf or .glb file's bytes: the container checked, glTF 1.0 named, and what
+/// gltf-json cannot hold rewritten first (see `compat`).
+fn parse(bytes: &[u8]) -> Result<Parsed, String> {
+    check_container(bytes)?;
+    let parsed = gltf::Gltf::from_slice_without_validation(bytes);
+    let mut json = match raw_json(bytes) {
+        Ok(json) => json,
+        Err(e) => return Err(parsed.err().map(describe_parse_error).unwrap_or(e)),
+    };
+    compat::check_generation(&json)?;
+    let changed = compat::normalize(&mut json)?;
+    let gltf = match parsed {
+        Ok(gltf) if !changed => gltf,
+        Err(e) if !changed => return Err(describe_parse_error(e)),
+        _ => {
+            let text = serde_json::to_vec(&json).map_err(|e| format!("invalid glTF JSON: {e}"))?;
+            let root = gltf::json::deserialize::from_slice(&text).map_err(|e| describe_parse_error(gltf::Error::Deserialize(e)))?;
+            let blob = if bytes.starts_with(b"glTF") {
+                gltf::binary::Glb::from_slice(bytes).map_err(describe_parse_error)?.bin.map(|b| b.into_owned())
+            } else {
+                None
+            };
+            gltf::Gltf { document: gltf::Document::from_json_without_validation(root), blob }
+        }
+    };
+    Ok(Parsed { document: gltf.document, json, blob: gltf.blob })
 }
 
 /// The file's JSON as generic JSON (the GLB JSON chunk, or the whole .gltf).
@@ -124,32 +185,34 @@ pub fn load_from_bytes(bytes: &[u8], base: &Path, name: &Path, options: &ImportO
 struct Importer {
     access: files::Access,
     skip_images: bool,
+    units: Units,
 }
 
 impl Importer {
     fn new(base: &Path, options: &ImportOptions) -> Self {
-        Importer { access: files::Access::new(base, &options.allowed_dirs), skip_images: options.skip_images }
+        Importer { access: files::Access::new(base, &options.allowed_dirs), skip_images: options.skip_images, units: options.units }
     }
 
     fn run(&self, bytes: &[u8]) -> Result<Scene, String> {
-        check_container(bytes)?;
-        let gltf = gltf::Gltf::from_slice_without_validation(bytes).map_err(describe_parse_error)?;
-        let json = raw_json(bytes)?;
-        let doc = &gltf.document;
+        let Parsed { document, mut json, blob } = parse(bytes)?;
+        let doc = &document;
         let mut scene = Scene {
             extensions_used: doc.extensions_used().map(String::from).collect(),
             extensions_required: doc.extensions_required().map(String::from).collect(),
             ..Default::default()
         };
         check_required_extensions(doc)?;
-        for ext in scene.extensions_used.iter().filter(|e| !SUPPORTED_EXTENSIONS.contains(&e.as_str())) {
+        let (not_drawn, covered) = unsupported::not_drawn(&json);
+        for ext in scene.extensions_used.iter().filter(|e| !SUPPORTED_EXTENSIONS.contains(&e.as_str()) && !covered.contains(e)) {
             // Optional extensions only add to what core glTF already describes; drawing the
             // core is correct, if less rich.
             scene.warnings.push(format!("ignoring the optional glTF extension {ext}"));
         }
+        scene.warnings.extend(not_drawn.iter().cloned());
+        scene.not_drawn = not_drawn;
         validate(doc)?;
         validate_json(&json)?;
-        let buffers = self.load_buffers(doc, gltf.blob.as_deref())?;
+        let buffers = self.load_buffers(doc, &mut json, blob.as_deref())?;
         scene.images = if self.skip_images {
             doc.images().map(|i| crate::Image::solid(&format!("image {}", i.index()), [255; 4])).collect()
         } else {
@@ -178,7 +241,7 @@ impl Importer {
             Some(lights) => lights.map(objects::light).collect::<Result<_, _>>()?,
             None => Vec::new(),
         };
-        blender_emission_units(doc, &mut scene);
+        blender::units(&json, self.units, &mut scene);
         scene.skins = doc.skins().map(|s| skin::skin(&s, &buffers)).collect::<Result<_, _>>()?;
         scene.animations = doc.animations().map(|a| skin::animation(&a, &buffers)).collect::<Result<_, _>>()?;
         scene.nodes = nodes(doc)?;
@@ -192,9 +255,16 @@ impl Importer {
         Ok(scene)
     }
 
-    fn load_buffers(&self, doc: &gltf::Document, blob: Option<&[u8]>) -> Result<Vec<Vec<u8>>, String> {
-        doc.buffers()
+    /// Every buffer's bytes, compressed views decoded (EXT_meshopt_compression, removed from
+    /// `json` then).
+    fn load_buffers(&self, doc: &gltf::Document, json: &mut serde_json::Value, blob: Option<&[u8]>) -> Result<Vec<Vec<u8>>, String> {
+        let mut buffers = doc
+            .buffers()
             .map(|b| {
+                if meshopt::is_fallback(json, b.index()) && matches!(b.source(), gltf::buffer::Source::Bin) {
+                    // No bytes of its own: the decoded views are written into it.
+                    return Ok(Vec::new());
+                }
                 let mut data = match b.source() {
                     gltf::buffer::Source::Bin => {
                         blob.ok_or_else(|| format!("buffer {} refers to the GLB binary chunk, which is missing", b.index()))?.to_vec()
@@ -214,10 +284,16 @@ impl Importer {
                 data.truncate(b.length());
                 Ok(data)
             })
-            .collect()
+            .collect::<Result<Vec<_>, String>>()?;
+        if meshopt::used(json) {
+            meshopt::decode(json, &mut buffers)?;
+        }
+        Ok(buffers)
     }
 }
 
+/// A material's texture, or `None` where it reads TEXCOORD_2 or up, which kiln's primitives
+/// do not carry (`unsupported` says so once per file).
 fn texture_ref(info: Option<gltf::texture::Info>) -> Option<TextureRef> {
     info.map(|i| {
         let t = i.texture_transform();
@@ -228,39 +304,7 @@ fn texture_ref(info: Option<gltf::texture::Info>) -> Option<TextureRef> {
             transform: t.map(|t| texture_transform(t.offset(), t.rotation(), t.scale())),
         }
     })
-}
-
-/// Lumens per watt: Blender's glTF exporter, in its default (physical) lighting mode, writes
-/// lights as watts times this (over 4 pi for point and spot lights) and emission strength as
-/// it is, in Blender's watt-based units.
-pub const BLENDER_LUMENS_PER_WATT: f32 = 683.0;
-
-/// A light value above this in a file from Blender's exporter means its physical lighting
-/// mode (a 0.15 W/m^2 sun or a 1.8 W lamp; the other modes write watts without the 683).
-const BLENDER_PHOTOMETRIC_LIGHT: f32 = 100.0;
-
-/// Files from Blender's exporter in its physical lighting mode carry lights in lux and
-/// candela but emission in watt units: emission is brought to the lights' units (times 683),
-/// as Blender itself shows the scene, with a warning.
-/// Their spot lights get Blender's cone ([`crate::SpotFalloff::Blender`]) too, as Blender
-/// shows them.
-fn blender_emission_units(doc: &gltf::Document, scene: &mut Scene) {
-    let from_blender = doc.as_json().asset.generator.as_deref().is_some_and(|g| g.starts_with("Khronos glTF Blender I/O"));
-    if from_blender {
-        for l in &mut scene.lights {
-            l.spot_falloff = crate::SpotFalloff::Blender;
-        }
-    }
-    let photometric = scene.lights.iter().any(|l| l.intensity * l.color.max_element() > BLENDER_PHOTOMETRIC_LIGHT);
-    let emits = scene.materials.iter().any(|m| m.emissive.max_element() > 0.0);
-    if from_blender && photometric && emits {
-        for m in &mut scene.materials {
-            m.emissive *= BLENDER_LUMENS_PER_WATT;
-        }
-        scene.warnings.push(format!(
-            "emission times {BLENDER_LUMENS_PER_WATT}: Blender's exporter wrote the lights in lux and candela (watts times 683) but emission in watts"
-        ));
-    }
+    .filter(|t| t.tex_coord < 2)
 }
 
 /// KHR_texture_transform: uv' = T(offset) * R(rotation) * S(scale) * uv, the spec's order.
@@ -280,7 +324,10 @@ fn material(m: gltf::Material) -> Material {
         base_color_texture: texture_ref(pbr.base_color_texture()),
         emissive: Vec3::from_array(m.emissive_factor()) * strength,
         emissive_texture: texture_ref(m.emissive_texture()),
-        normal_texture: m.normal_texture().map(|n| TextureRef { texture: n.texture().index(), tex_coord: n.tex_coord(), transform: None }),
+        normal_texture: m
+            .normal_texture()
+            .map(|n| TextureRef { texture: n.texture().index(), tex_coord: n.tex_coord(), transform: None })
+            .filter(|t| t.tex_coord < 2),
         normal_scale: m.normal_texture().map_or(1.0, |n| n.scale()),
         alpha_mode: match m.alpha_mode() {
             gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
@@ -288,6 +335,7 @@ fn material(m: gltf::Material) -> Material {
             gltf::material::AlphaMode::Blend => AlphaMode::Blend,
         },
         double_sided: m.double_sided(),
+        unlit: m.unlit(),
     }
 }
 

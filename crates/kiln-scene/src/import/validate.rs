@@ -7,8 +7,17 @@ use gltf::json::Root;
 use serde_json::Value;
 
 /// Extensions kiln implements. A file that requires any other is refused.
-pub const SUPPORTED_EXTENSIONS: &[&str] =
-    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_mesh_quantization", "KHR_texture_transform", "KILN_lightmaps"];
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "EXT_meshopt_compression",
+    "EXT_texture_webp",
+    "KHR_lights_punctual",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_unlit",
+    "KHR_mesh_quantization",
+    "KHR_meshopt_compression",
+    "KHR_texture_transform",
+    "KILN_lightmaps",
+];
 
 /// What the `gltf` crate does not check about the container: an empty file, one that is neither
 /// GLB nor JSON, and the GLB header (it panics on a declared length under 12 bytes and ignores
@@ -85,6 +94,14 @@ pub(super) fn describe_parse_error(e: gltf::Error) -> String {
 
 pub(super) fn check_required_extensions(doc: &gltf::Document) -> Result<(), String> {
     if let Some(ext) = doc.extensions_required().find(|e| !SUPPORTED_EXTENSIONS.contains(e)) {
+        if ext == "KHR_draco_mesh_compression" {
+            // draco-oxide's decoder is an alpha and draco_decoder builds Google's C++ with
+            // cmake: no maintained Rust decoder to pick yet (see docs/FORMAT.md).
+            return Err("the file's meshes are Draco-compressed (KHR_draco_mesh_compression), which kiln cannot decode; \
+                        recompress them with meshopt (`gltfpack -i in.glb -o out.glb -c`) or decompress them \
+                        (`gltf-transform copy in.glb out.glb`)"
+                .into());
+        }
         return Err(format!(
             "the file requires the glTF extension {ext}, which kiln does not support (kiln supports {})",
             SUPPORTED_EXTENSIONS.join(", ")
@@ -437,6 +454,12 @@ pub(super) fn validate_json(v: &Value) -> Result<(), String> {
             }
         }
     }
+    for (i, b) in list("buffers").iter().enumerate() {
+        // A meshopt fallback buffer has no bytes at all: its views decode into it.
+        if i > 0 && b.get("uri").is_none() && !super::meshopt::is_fallback(v, i) {
+            return Err(format!("buffers[{i}]: it has no uri; only buffers[0] may refer to the GLB binary chunk"));
+        }
+    }
     let strings = |k: &str| list(k).iter().filter_map(Value::as_str).collect::<Vec<_>>();
     let used = strings("extensionsUsed");
     if let Some(r) = strings("extensionsRequired").into_iter().find(|r| !used.contains(r)) {
@@ -457,9 +480,6 @@ fn semantic_name(s: &Checked<gltf::json::mesh::Semantic>) -> String {
 /// multiples of 4, and only buffer 0 in the GLB binary chunk.
 fn check_accessors(root: &Root) -> Result<(), String> {
     for (i, b) in root.buffers.iter().enumerate() {
-        if i > 0 && b.uri.is_none() {
-            return Err(format!("buffers[{i}]: it has no uri; only buffers[0] may refer to the GLB binary chunk"));
-        }
         if b.byte_length.0 == 0 {
             return Err(format!("buffers[{i}].byteLength: 0 (glTF requires at least 1)"));
         }
