@@ -132,6 +132,10 @@ fn print_scene(file: &std::path::Path, options: &ImportOptions) -> anyhow::Resul
         "extensions required: {}",
         if scene.extensions_required.is_empty() { "none".into() } else { scene.extensions_required.join(", ") }
     );
+    println!("not drawn: {}", if scene.not_drawn.is_empty() { "nothing".to_string() } else { scene.not_drawn.len().to_string() });
+    for line in &scene.not_drawn {
+        println!("  {}", line.strip_prefix("not drawn: ").unwrap_or(line));
+    }
     // Warnings go to stderr in the form every command uses.
     for w in &scene.warnings {
         eprintln!("kiln: warning: {}: {w}", file.display());

@@ -29,7 +29,7 @@ use kiln_render::front::{source_spec, BakedFacts, FogMode, FrameCtx, Placement};
 use kiln_render::limits::{palette_joints_for, BASE_LIGHTS_FRAGMENT_VECTORS, EXTRUSION_MARGIN};
 use kiln_render::passes::fullscreen;
 use kiln_render::passes::shadow_volume;
-use kiln_render::passes::surface::{emissive_map, DrawTraits, SourceBits, VariantChoice};
+use kiln_render::passes::surface::{emissive_map, takes_light_pass, DrawTraits, SourceBits, VariantChoice};
 use kiln_render::{Casters, DrawSet, DynamicLighting, FrameSettings, ToneMap, View};
 use kiln_scene::{AlphaMode, Camera, Projection, Scene};
 use serde_json::{json, Value};
@@ -232,6 +232,9 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                         let Some(spec) = source_spec(Some(&facts), mode.lighting, shading, d.node, skinned) else { continue };
                         let p = &scene.meshes[d.mesh].primitives[d.primitive];
                         let m = scene.material_of(p);
+                        if !takes_light_pass(shading, &m) {
+                            continue;
+                        }
                         let skin_influences =
                             if skinned { p.influences.as_ref().map_or(0, |i| kiln_render::skin_shader_influences(i.max_used)) } else { 0 };
                         // The page picks per pixel or per vertex for the eight-light base pass by

@@ -59,6 +59,8 @@ use std::time::Instant;
 /// `progress` cancels.
 pub fn bake(scene: &Scene, o: &BakeOptions, progress: &dyn Progress) -> Result<Baked, BakeError> {
     let started = Instant::now();
+    let unlit = helpers::unlit::as_emitters(scene);
+    let scene = unlit.as_ref().unwrap_or(scene);
     let dynamic = scene.dynamic_nodes();
     let statics: Vec<_> = scene.mesh_instances().into_iter().filter(|i| !dynamic[i.node]).collect();
     if statics.is_empty() {

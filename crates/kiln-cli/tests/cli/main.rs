@@ -19,6 +19,7 @@ mod hostile_corpus;
 mod light_model;
 mod oracle;
 mod prebaked;
+mod real_files;
 mod resource_limits;
 mod shadows;
 mod skinning_cli;

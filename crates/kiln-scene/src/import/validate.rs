@@ -35,7 +35,12 @@ pub(super) fn check_container(bytes: &[u8]) -> Result<(), String> {
             ));
         };
         if version != 2 {
-            return Err(format!("GLB version {version}: kiln reads glTF 2.0 (GLB version 2) only"));
+            let way_out = if version == 1 {
+                " (this is binary glTF 1.0: convert it first, e.g. `npx gltf-pipeline -i in.glb -o out.glb`)"
+            } else {
+                ""
+            };
+            return Err(format!("GLB version {version}: kiln reads glTF 2.0 (GLB version 2) only{way_out}"));
         }
         if length as usize != bytes.len() {
             return Err(format!(
@@ -98,8 +103,8 @@ pub(super) fn check_required_extensions(doc: &gltf::Document) -> Result<(), Stri
             // draco-oxide's decoder is an alpha and draco_decoder builds Google's C++ with
             // cmake: no maintained Rust decoder to pick yet (see docs/FORMAT.md).
             return Err("the file's meshes are Draco-compressed (KHR_draco_mesh_compression), which kiln cannot decode; \
-                        recompress them with meshopt (`gltfpack -i in.glb -o out.glb -c`) or decompress them \
-                        (`gltf-transform copy in.glb out.glb`)"
+                        decompress them (`npx @gltf-transform/cli copy in.glb out.glb`) or recompress them with \
+                        meshopt, which kiln reads (`npx @gltf-transform/cli meshopt in.glb out.glb`)"
                 .into());
         }
         return Err(format!(

@@ -9,7 +9,9 @@
 //! - [`pages`]: lightmap pages in memory (allocation, bilinear lookups, dilation);
 //! - [`sides`]: both sides of double-sided open surfaces, as back twins with texels of
 //!   their own;
-//! - [`limits`]: the memory a bake may take, checked before it is allocated.
+//! - [`limits`]: the memory a bake may take, checked before it is allocated;
+//! - [`unlit`]: KHR_materials_unlit surfaces as the bake sees them (emitters that reflect
+//!   nothing).
 
 pub(super) mod denoise;
 pub(super) mod emitters;
@@ -18,3 +20,4 @@ pub(super) mod pages;
 pub(super) mod sampling;
 pub(super) mod sides;
 pub(super) mod surface;
+pub(super) mod unlit;

@@ -81,6 +81,9 @@ impl SurfacePass {
             let Some(source) = surface_source(t.gpu, ctx, job.shading, d) else { continue };
             let prim = &t.gpu.meshes[d.mesh][d.primitive];
             let material = ctx.scene.material_of(&ctx.scene.meshes[d.mesh].primitives[d.primitive]);
+            if !takes_light_pass(job.shading, &material) {
+                continue;
+            }
             let skin_influences = if d.joints.is_empty() { 0 } else { prim.skin_influences };
             let traits = DrawTraits { alpha: d.alpha, skin_influences, tangents: prim.tangents };
             let bits = SourceBits {
@@ -123,6 +126,12 @@ impl SurfacePass {
             palette_joints: self.palette_joints,
         }
     }
+}
+
+/// Whether a step draws a material: a light pass adds one light's share, and an unlit
+/// material (KHR_materials_unlit) takes none.
+pub fn takes_light_pass(shading: &Shading, material: &Material) -> bool {
+    !(material.unlit && shading.light_pass && shading.view == SurfaceView::Final)
 }
 
 /// What of a draw's light source selects its program.
@@ -184,14 +193,18 @@ impl VariantChoice {
             base_uv1 = false;
         }
         let per_pixel = shading.light_pass || self.base_lights_per_pixel;
-        let lit = shading.view == SurfaceView::Final;
+        // KHR_materials_unlit: the lit view draws the base colour alone (light passes skip
+        // the draw: `takes_light_pass`).
+        let unlit = material.unlit && shading.view == SurfaceView::Final;
+        let lit = shading.view == SurfaceView::Final && !unlit;
+        let source = &if unlit { SourceBits { prebaked: Prebaked::None, direction: false, extra_layers: 0, ..*source } } else { *source };
         let lights = source.light_model && !shading.lights.is_empty() && lit;
-        let lights_per_pixel = per_pixel && source.per_pixel;
+        let lights_per_pixel = per_pixel && source.per_pixel && !unlit;
         // The normal map matters where a pixel's own normal is used: the normals view, the
         // per-pixel light model and the headlight (not prebaked light or per-vertex lights).
         let pixel_normal = match shading.view {
             SurfaceView::Normals => true,
-            SurfaceView::Final => source.prebaked == Prebaked::None && (lights_per_pixel || !lights),
+            SurfaceView::Final => !unlit && source.prebaked == Prebaked::None && (lights_per_pixel || !lights),
             _ => false,
         };
         let normal_map = pixel_normal && normal_map(material, draw, warnings);
@@ -205,7 +218,7 @@ impl VariantChoice {
             fog: self.fog,
             lights,
             light_pass: shading.light_pass,
-            output_linear: shading.output_linear && (lit || shading.view == SurfaceView::Lightmap),
+            output_linear: shading.output_linear && matches!(shading.view, SurfaceView::Final | SurfaceView::Lightmap),
             lights_per_pixel,
             base_texture: material.base_color_texture.is_some(),
             base_uv1,
@@ -218,6 +231,7 @@ impl VariantChoice {
             prebaked: source.prebaked,
             prebaked_direction: source.direction,
             extra_layers: source.extra_layers,
+            unlit,
         }
     }
 }

@@ -164,6 +164,10 @@ void main() {
     emissive *= srgb_to_linear(texture2D(u_emissiveTexture, v_baseUV).rgb);
 #endif
     vec3 radiance = albedo.rgb * (light_over_pi + u_ambient) + emissive;
+#if UNLIT
+    // KHR_materials_unlit: the base colour is the outgoing radiance, whatever lights it.
+    radiance = albedo.rgb;
+#endif
 #if FOG_MODE > 0
     radiance = apply_fog(radiance, length(v_toEye));
 #endif

@@ -50,6 +50,9 @@ pub struct SurfaceVariant {
     pub prebaked_direction: bool,
     /// Lightmap layers summed on top of the first (mixed lights in the base pass), 0..=4.
     pub extra_layers: u8,
+    /// KHR_materials_unlit in the lit view: the base colour is the radiance (no light, no
+    /// prebaked light, no emission); fog still applies.
+    pub unlit: bool,
 }
 
 /// Skinning choices of a variant: (influences, textbook).
@@ -104,6 +107,7 @@ impl SurfaceVariant {
                                     prebaked: if view == SurfaceView::Lightmap { Prebaked::Lightmap } else { Prebaked::None },
                                     prebaked_direction: false,
                                     extra_layers: 0,
+                                    unlit: false,
                                 });
                             }
                         }
@@ -145,6 +149,20 @@ impl SurfaceVariant {
             .copied()
             .collect();
         out.extend(mapped.into_iter().map(|v| SurfaceVariant { normal_map: true, ..v }));
+        // Unlit materials: the lit view's base pass with nothing lighting it.
+        let unlit: Vec<SurfaceVariant> = out
+            .iter()
+            .filter(|v| {
+                v.view == SurfaceView::Final
+                    && !v.lights
+                    && !v.light_pass
+                    && v.prebaked == Prebaked::None
+                    && !v.normal_map
+                    && !v.emissive_texture
+            })
+            .copied()
+            .collect();
+        out.extend(unlit.into_iter().map(|v| SurfaceVariant { unlit: true, ..v }));
         out.sort_by_key(|v| v.name());
         out.dedup_by_key(|v| v.name());
         // Skinning touches only the vertex stage's position and normal, so each skinning mode
@@ -178,7 +196,7 @@ impl SurfaceVariant {
     /// A readable name for errors and tests.
     pub fn name(&self) -> String {
         format!(
-            "surface[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}{}{}]",
+            "surface[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}{}{}{}]",
             self.view,
             self.alpha,
             self.fog,
@@ -203,7 +221,8 @@ impl SurfaceVariant {
                 (Prebaked::WorldMap, false) => ",world-map",
                 (Prebaked::WorldMap, true) => ",world-map-directional",
             },
-            if self.extra_layers > 0 { format!("{}", self.extra_layers) } else { String::new() }
+            if self.extra_layers > 0 { format!("{}", self.extra_layers) } else { String::new() },
+            if self.unlit { ",unlit" } else { "" }
         )
     }
 
@@ -220,7 +239,7 @@ impl SurfaceVariant {
             Prebaked::Lightmap => "1",
             Prebaked::WorldMap => "2",
         };
-        let defines: [(&str, String); 25] = [
+        let defines: [(&str, String); 26] = [
             ("VIEW_FINAL", "0".into()),
             ("VIEW_ALBEDO", "1".into()),
             ("VIEW_NORMALS", "2".into()),
@@ -246,6 +265,7 @@ impl SurfaceVariant {
             ("SKIN_TEXTBOOK", flag(self.skin_textbook).into()),
             ("PALETTE_JOINTS", self.palette_joints.max(1).to_string()),
             ("NORMAL_MAP", flag(self.normal_map).into()),
+            ("UNLIT", flag(self.unlit).into()),
         ];
         defines.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
     }
