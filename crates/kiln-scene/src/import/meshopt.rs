@@ -82,17 +82,22 @@ fn stream(view: usize, ext: &Value) -> Result<Stream, String> {
     })
 }
 
-/// meshoptimizer's decoders return 0, or a negative code for a malformed stream.
+/// meshoptimizer's decoders return 0, or a negative code for a malformed stream: -1 a header
+/// or format version it does not know, -2 data that ends early, -3 bytes left over.
 fn native(code: i32, at: &str) -> Result<(), String> {
-    match code {
-        0 => Ok(()),
-        -2 => Err(format!("{at}: the compressed stream is not in a format version this decoder reads (meshoptimizer error -2)")),
-        c => Err(format!("{at}: the compressed stream is corrupt or truncated (meshoptimizer error {c}); re-export the file")),
-    }
+    let why = match code {
+        0 => return Ok(()),
+        -1 => "its header is not meshoptimizer's, or names a format version this decoder does not read",
+        -2 => "it is cut short or corrupt",
+        -3 => "it holds more bytes than its data (corrupt, or the wrong byteLength)",
+        _ => "it is corrupt",
+    };
+    Err(format!("{at}: the compressed stream cannot be decoded: {why} (meshoptimizer error {code}); re-export the file"))
 }
 
-/// Decodes one stream into `count * stride` bytes.
-fn decode_stream(s: &Stream, src: &[u8], at: &str) -> Result<Vec<u8>, String> {
+/// What the decoders trust: a known mode and filter, the strides they take, whole triangles,
+/// and a size kiln allocates.
+fn check_stream(s: &Stream, at: &str) -> Result<(), String> {
     let stride_ok = match s.mode.as_str() {
         "ATTRIBUTES" => s.stride > 0 && s.stride.is_multiple_of(4) && s.stride <= 256,
         "TRIANGLES" | "INDICES" => s.stride == 2 || s.stride == 4,
@@ -108,7 +113,23 @@ fn decode_stream(s: &Stream, src: &[u8], at: &str) -> Result<Vec<u8>, String> {
     if size > MAX_DECODED_BYTES {
         return Err(format!("{at}: {} elements of {} bytes would decode to {size} bytes, more than kiln accepts ({MAX_DECODED_BYTES})", s.count, s.stride));
     }
-    let mut out = vec![0u8; size as usize];
+    let filter_ok = match s.filter.as_str() {
+        "NONE" => true,
+        _ if s.mode != "ATTRIBUTES" => return Err(format!("{at}.filter: {} is only allowed with mode ATTRIBUTES", s.filter)),
+        "OCTAHEDRAL" | "COLOR" => s.stride == 4 || s.stride == 8,
+        "QUATERNION" => s.stride == 8,
+        "EXPONENTIAL" => s.stride.is_multiple_of(4),
+        other => return Err(format!("{at}.filter: {other:?}, not NONE, OCTAHEDRAL, QUATERNION, EXPONENTIAL or COLOR")),
+    };
+    if !filter_ok {
+        return Err(format!("{at}.byteStride: {} is not allowed with filter {}", s.stride, s.filter));
+    }
+    Ok(())
+}
+
+/// Decodes one checked stream into `count * stride` bytes.
+fn decode_stream(s: &Stream, src: &[u8], at: &str) -> Result<Vec<u8>, String> {
+    let mut out = vec![0u8; s.count * s.stride];
     // SAFETY: `out` holds exactly `count * stride` bytes, which is what each decoder writes for
     // `count` elements of `stride` bytes; `src` is read only within its length, which the
     // decoders are given (meshoptimizer checks every read against it).
@@ -121,25 +142,17 @@ fn decode_stream(s: &Stream, src: &[u8], at: &str) -> Result<Vec<u8>, String> {
         }
     };
     native(code, at)?;
-    filter(s, &mut out, at)?;
+    filter(s, &mut out);
     Ok(out)
 }
 
-/// Applies the view's filter to the decoded bytes in place.
-fn filter(s: &Stream, out: &mut [u8], at: &str) -> Result<(), String> {
-    let allowed = match s.filter.as_str() {
-        "NONE" => return Ok(()),
-        _ if s.mode != "ATTRIBUTES" => return Err(format!("{at}.filter: {} is only allowed with mode ATTRIBUTES", s.filter)),
-        "OCTAHEDRAL" | "COLOR" => s.stride == 4 || s.stride == 8,
-        "QUATERNION" => s.stride == 8,
-        "EXPONENTIAL" => s.stride.is_multiple_of(4),
-        other => return Err(format!("{at}.filter: {other:?}, not NONE, OCTAHEDRAL, QUATERNION, EXPONENTIAL or COLOR")),
-    };
-    if !allowed {
-        return Err(format!("{at}.byteStride: {} is not allowed with filter {}", s.stride, s.filter));
+/// Applies the view's (checked) filter to the decoded bytes in place.
+fn filter(s: &Stream, out: &mut [u8]) {
+    if s.filter == "NONE" {
+        return;
     }
     // SAFETY: `out` holds `count` elements of `stride` bytes, the stride each filter accepts
-    // (checked above); the filters work in place within those bytes.
+    // (`check_stream`); the filters work in place within those bytes.
     unsafe {
         let (p, n) = (out.as_mut_ptr().cast(), s.count);
         match s.filter.as_str() {
@@ -149,7 +162,6 @@ fn filter(s: &Stream, out: &mut [u8], at: &str) -> Result<(), String> {
             _ => ::meshopt::ffi::meshopt_decodeFilterColor(p, n, s.stride),
         }
     }
-    Ok(())
 }
 
 /// Decodes every compressed view of `json` into `buffers` (a fallback buffer grows to hold
@@ -161,6 +173,7 @@ pub(super) fn decode(json: &mut Value, buffers: &mut [Vec<u8>]) -> Result<(), St
         let Some(ext) = extension(view) else { continue };
         let at = format!("bufferViews[{i}].extensions.EXT_meshopt_compression");
         let s = stream(i, ext)?;
+        check_stream(&s, &at)?;
         let src = buffers
             .get(s.buffer)
             .filter(|_| !is_fallback(json, s.buffer))
@@ -170,18 +183,16 @@ pub(super) fn decode(json: &mut Value, buffers: &mut [Vec<u8>]) -> Result<(), St
             .checked_add(s.length)
             .and_then(|end| src.get(s.offset..end))
             .ok_or_else(|| format!("{at}: bytes {}..+{} run past the end of buffer {} ({} bytes)", s.offset, s.length, s.buffer, src.len()))?;
-        let decoded = decode_stream(&s, src, &at)?;
         let target = view.get("buffer").and_then(Value::as_u64).unwrap_or(u64::MAX) as usize;
         let offset = view.get("byteOffset").and_then(Value::as_u64).unwrap_or(0) as usize;
         let length = view.get("byteLength").and_then(Value::as_u64).unwrap_or(0) as usize;
-        if decoded.len() > length {
+        if s.count as u64 * s.stride as u64 > length as u64 {
             return Err(format!(
-                "bufferViews[{i}]: its {} elements of {} bytes decode to {} bytes, more than its byteLength {length}",
-                s.count,
-                s.stride,
-                decoded.len()
+                "bufferViews[{i}]: its {} elements of {} bytes (EXT_meshopt_compression) do not fit its byteLength {length}",
+                s.count, s.stride
             ));
         }
+        let decoded = decode_stream(&s, src, &at)?;
         let declared = json.pointer(&format!("/buffers/{target}/byteLength")).and_then(Value::as_u64).unwrap_or(0) as usize;
         let buffer = buffers.get_mut(target).ok_or_else(|| format!("bufferViews[{i}].buffer: buffer {target} does not exist"))?;
         let end = offset + length;

@@ -212,6 +212,7 @@ impl Importer {
         scene.not_drawn = not_drawn;
         validate(doc)?;
         validate_json(&json)?;
+        unsupported::check_high_tex_coords(&json)?;
         let buffers = self.load_buffers(doc, &mut json, blob.as_deref())?;
         scene.images = if self.skip_images {
             doc.images().map(|i| crate::Image::solid(&format!("image {}", i.index()), [255; 4])).collect()

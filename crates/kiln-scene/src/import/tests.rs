@@ -164,3 +164,82 @@ fn append_with_many_roots_is_linear() {
     assert!(start.elapsed() < Duration::from_secs(2), "{:?}", start.elapsed());
     assert_eq!(s.nodes[at.nodes].parent, Some(at.root));
 }
+
+/// The triangle's positions and indices as EXT_meshopt_compression streams (meshoptimizer's
+/// encoder, which gltfpack uses), decoded into a fallback buffer with no bytes of its own.
+fn meshopt_triangle() -> Value {
+    let positions: [[f32; 3]; 3] = [[0., 0., 0.], [1., 0., 0.], [0., 1., 0.]];
+    let vertices = ::meshopt::encoding::encode_vertex_buffer(&positions).unwrap();
+    let indices = ::meshopt::encoding::encode_index_buffer(&[0, 1, 2], 3).unwrap();
+    let mut bin = vertices.clone();
+    let index_at = bin.len();
+    bin.extend(&indices);
+    let uri = format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bin));
+    let mut d = triangle();
+    d["extensionsUsed"] = json!(["EXT_meshopt_compression"]);
+    d["extensionsRequired"] = json!(["EXT_meshopt_compression"]);
+    d["buffers"] = json!([
+        {"byteLength": bin.len(), "uri": uri},
+        {"byteLength": 44, "extensions": {"EXT_meshopt_compression": {"fallback": true}}}
+    ]);
+    let ext = |offset: usize, length: usize, stride: usize, count: usize, mode: &str| {
+        json!({"EXT_meshopt_compression": {"buffer": 0, "byteOffset": offset, "byteLength": length, "byteStride": stride, "count": count, "mode": mode}})
+    };
+    d["bufferViews"] = json!([
+        {"buffer": 1, "byteOffset": 0, "byteLength": 36, "byteStride": 12, "extensions": ext(0, vertices.len(), 12, 3, "ATTRIBUTES")},
+        {"buffer": 1, "byteOffset": 36, "byteLength": 8, "extensions": ext(index_at, indices.len(), 2, 3, "TRIANGLES")}
+    ]);
+    // Index stride 2: the index accessor is u16.
+    d
+}
+
+#[test]
+fn meshopt_streams_decode_to_the_data_they_encode() {
+    let s = import(&meshopt_triangle()).unwrap();
+    let p = &s.meshes[0].primitives[0];
+    assert_eq!(p.positions, [Vec3::ZERO, Vec3::X, Vec3::Y]);
+    assert_eq!(p.indices, [0, 1, 2]);
+    assert_eq!(s.extensions_required, ["EXT_meshopt_compression"]);
+    // The raw file as the baker's writer reads it: views decoded, the extension gone.
+    let dir = std::env::temp_dir().join(format!("kiln-meshopt-raw-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("t.gltf");
+    std::fs::write(&file, serde_json::to_vec(&meshopt_triangle()).unwrap()).unwrap();
+    let raw = load_raw(&file).unwrap();
+    assert!(raw.json["bufferViews"][0].get("extensions").is_none() && raw.json["buffers"][1].get("extensions").is_none());
+    assert!(raw.json["extensionsRequired"].as_array().unwrap().is_empty());
+    assert_eq!(&raw.buffers[1][36..42], [0, 0, 1, 0, 2, 0]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn corrupt_or_misdescribed_meshopt_streams_are_refused_by_name() {
+    let at = "/bufferViews/0/extensions/EXT_meshopt_compression";
+    let cases: [(&str, Value, &str); 4] = [
+        ("byteStride", json!(6), "byteStride: 6 is not allowed for mode ATTRIBUTES"),
+        ("mode", json!("POINTS"), "not ATTRIBUTES, TRIANGLES or INDICES"),
+        ("filter", json!("QUATERNION"), "not allowed with filter QUATERNION"),
+        ("byteLength", json!(2), "meshoptimizer error -2"),
+    ];
+    for (field, value, needle) in cases {
+        let mut d = meshopt_triangle();
+        d.pointer_mut(at).unwrap()[field] = value;
+        refused(&d, needle);
+    }
+}
+
+#[test]
+fn scenes_without_nodes_and_unlit_materials_import() {
+    // assimp's TestNoRootNode/SceneWithoutNodes.gltf, whole.
+    let s = import(&json!({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{}]})).unwrap();
+    assert!(s.roots.is_empty());
+    let mut d = triangle();
+    d["scenes"] = json!([{}]);
+    assert_eq!(import(&d).unwrap().roots, Vec::<usize>::new(), "a scene without nodes shows nothing");
+    d = triangle();
+    d["materials"] = json!([{"extensions": {"KHR_materials_unlit": {}}}]);
+    d["meshes"][0]["primitives"][0]["material"] = json!(0);
+    d["extensionsUsed"] = json!(["KHR_materials_unlit"]);
+    let s = import(&d).unwrap();
+    assert!(s.materials[0].unlit && s.not_drawn.is_empty(), "{:?}", s.warnings);
+}

@@ -154,6 +154,24 @@ pub(super) fn not_drawn(json: &Value) -> (Vec<String>, Vec<String>) {
     (lines, covered)
 }
 
+/// A texture on TEXCOORD_2 or up is left out (see [`not_drawn`]) where the primitives that use
+/// its material have that set; a primitive without it makes the file wrong, as with any set.
+pub(super) fn check_high_tex_coords(json: &Value) -> Result<(), String> {
+    let materials = json.get("materials").and_then(Value::as_array).map(Vec::as_slice).unwrap_or(&[]);
+    for (mi, mesh) in json.get("meshes").and_then(Value::as_array).into_iter().flatten().enumerate() {
+        for (pi, p) in mesh["primitives"].as_array().into_iter().flatten().enumerate() {
+            let Some(m) = p.get("material").and_then(Value::as_u64).and_then(|m| materials.get(m as usize)) else { continue };
+            for (_, pointer) in TEXTURE_SLOTS {
+                let Some(set) = m.pointer(pointer).map(tex_coord).filter(|&n| n >= 2) else { continue };
+                if p.pointer(&format!("/attributes/TEXCOORD_{set}")).is_none() {
+                    return Err(format!("mesh {mi} primitive {pi}: its material samples TEXCOORD_{set} which the primitive lacks"));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -333,7 +333,8 @@ pub(super) fn empty_scenes(c: &mut Corpus) {
         remove(&mut d.json, "/scene");
         d.json["scenes"] = json!([]);
     });
-    c.tri("scene_without_nodes", "empty", MayAccept, |d| d.json["scenes"] = json!([{}]));
+    // glTF 2.0 allows a scene without `nodes` (gltf-json requires the field; kiln adds it).
+    c.tri("scene_without_nodes", "empty", Accept, |d| d.json["scenes"] = json!([{}]));
     c.tri("scene_nodes_empty", "empty", MayAccept, |d| d.json["scenes"] = json!([{"nodes": []}]));
     c.tri("second_scene_default", "empty", MayAccept, |d| {
         d.json["scenes"] = json!([{"nodes": [0]}, {"nodes": []}]);

@@ -17,6 +17,7 @@
 //! and is not refused would load; they hold [`SECRET_MARKER`], which no output may contain.
 
 mod build;
+mod compressed;
 mod container;
 mod data;
 mod real;
@@ -186,6 +187,8 @@ pub fn corpus() -> Vec<Case> {
     container::empty_scenes(&mut c);
     container::versions(&mut c);
     real::real_assets(&mut c);
+    compressed::meshopt(&mut c);
+    compressed::newer(&mut c);
     c.cases
 }
 

@@ -8,7 +8,7 @@ use crate::GltfBuilder;
 use serde_json::{json, Value};
 
 /// A real asset as a document: its JSON, its binary buffer, and the files beside it.
-fn real(rel: &str, texels_per_unit: f32) -> Doc {
+pub(super) fn real(rel: &str, texels_per_unit: f32) -> Doc {
     let path = crate::asset(rel);
     let bytes = std::fs::read(&path).unwrap();
     let (json, bin, files) = if bytes.starts_with(b"glTF") {
@@ -39,7 +39,7 @@ fn percent_decoded(s: &str) -> String {
     s.replace("%20", " ")
 }
 
-fn write_real(c: &mut Corpus, name: String, category: &'static str, expect: Expect, d: &Doc, glb_form: bool) {
+pub(super) fn write_real(c: &mut Corpus, name: String, category: &'static str, expect: Expect, d: &Doc, glb_form: bool) {
     if glb_form {
         let bytes = glb(&d.json, &d.bin);
         c.push(name, category, expect, "scene.glb", vec![("scene.glb".into(), bytes)], d);

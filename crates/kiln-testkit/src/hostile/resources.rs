@@ -2,7 +2,7 @@
 //! materials, extensions.
 
 use super::build::*;
-use super::Expect::{MayAccept, Reject};
+use super::Expect::{Accept, MayAccept, Reject};
 use super::{Corpus, Expect, Form};
 use serde_json::{json, Value};
 
@@ -272,13 +272,21 @@ pub(super) fn textures_and_materials(c: &mut Corpus) {
 }
 
 pub(super) fn extensions(c: &mut Corpus) {
-    for ext in ["EXT_kiln_made_up", "KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_texture_basisu", "KHR_materials_variants"]
-    {
+    for ext in ["EXT_kiln_made_up", "KHR_texture_basisu", "KHR_materials_variants"] {
         c.tri(&format!("ext_required_{ext}"), "extensions", Reject("requires the glTF extension"), |d| {
             d.json["extensionsUsed"] = json!([ext]);
             d.json["extensionsRequired"] = json!([ext]);
         });
     }
+    c.tri("ext_required_draco", "extensions", Reject("KHR_draco_mesh_compression"), |d| {
+        d.json["extensionsUsed"] = json!(["KHR_draco_mesh_compression"]);
+        d.json["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
+    });
+    // Required but unused: nothing to decode.
+    c.tri("ext_required_meshopt_unused", "extensions", Accept, |d| {
+        d.json["extensionsUsed"] = json!(["EXT_meshopt_compression"]);
+        d.json["extensionsRequired"] = json!(["EXT_meshopt_compression"]);
+    });
     c.tri("ext_required_not_used", "extensions", Reject("extensionsUsed"), |d| {
         d.json["extensionsRequired"] = json!(["KHR_texture_transform"])
     });
