@@ -152,3 +152,25 @@ fn unlit_materials_draw_their_base_colour_under_any_light() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn info_lists_what_is_not_drawn_once_each_and_units_can_be_forced() {
+    let file = asset("Compressed/LampTable.meshopt.glb");
+    let info = |extra: &[&str]| {
+        let out = crate::common::run_ok(&[&["info", file.to_str().unwrap()][..], extra].concat(), &[]);
+        (String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let (stdout, stderr) = info(&[]);
+    // Blender's Principled defaults, on all four materials: one line each, not four.
+    let specular =
+        "KHR_materials_specular (material 0 \"CheckerFloor\", material 1 \"Wood\", material 2 \"Shade\", material 3 \"BulbGlow\")";
+    assert!(stdout.contains("not drawn: 3\n") && stdout.contains(&format!("\n  {specular}; ")), "{stdout}");
+    assert_eq!(stderr.matches("not drawn: KHR_materials_specular").count(), 1, "{stderr}");
+    assert!(!stderr.contains("ignoring the optional glTF extension KHR_materials_specular"), "said twice: {stderr}");
+    // The bulb's strength-10 emission in Blender's units (times 683), unless told otherwise.
+    assert!(stdout.contains("emissive [6830.0, 6147.0, 4781.0]"), "{stdout}");
+    let (gltf, _) = info(&["--units", "gltf"]);
+    assert!(gltf.contains("emissive [10.0, 9.0, 7.0]"), "{gltf}");
+    let (blender, _) = info(&["--units", "blender"]);
+    assert!(blender.contains("emissive [6830.0, 6147.0, 4781.0]"), "{blender}");
+}

@@ -91,8 +91,8 @@ pub(super) fn units(json: &Value, units: Units, scene: &mut Scene) {
     for l in &mut scene.lights {
         l.spot_falloff = crate::SpotFalloff::Blender;
     }
-    let photometric = units == Units::Blender
-        || scene.lights.iter().any(|l| l.intensity * l.color.max_element() > BLENDER_PHOTOMETRIC_LIGHT);
+    let photometric =
+        units == Units::Blender || scene.lights.iter().any(|l| l.intensity * l.color.max_element() > BLENDER_PHOTOMETRIC_LIGHT);
     let emits = scene.materials.iter().any(|m| m.emissive.max_element() > 0.0);
     if photometric && emits {
         for m in &mut scene.materials {

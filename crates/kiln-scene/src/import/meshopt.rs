@@ -111,7 +111,10 @@ fn check_stream(s: &Stream, at: &str) -> Result<(), String> {
     }
     let size = s.count as u64 * s.stride as u64;
     if size > MAX_DECODED_BYTES {
-        return Err(format!("{at}: {} elements of {} bytes would decode to {size} bytes, more than kiln accepts ({MAX_DECODED_BYTES})", s.count, s.stride));
+        return Err(format!(
+            "{at}: {} elements of {} bytes would decode to {size} bytes, more than kiln accepts ({MAX_DECODED_BYTES})",
+            s.count, s.stride
+        ));
     }
     let filter_ok = match s.filter.as_str() {
         "NONE" => true,
@@ -178,11 +181,9 @@ pub(super) fn decode(json: &mut Value, buffers: &mut [Vec<u8>]) -> Result<(), St
             .get(s.buffer)
             .filter(|_| !is_fallback(json, s.buffer))
             .ok_or_else(|| format!("{at}.buffer: buffer {} does not exist or holds no data", s.buffer))?;
-        let src = s
-            .offset
-            .checked_add(s.length)
-            .and_then(|end| src.get(s.offset..end))
-            .ok_or_else(|| format!("{at}: bytes {}..+{} run past the end of buffer {} ({} bytes)", s.offset, s.length, s.buffer, src.len()))?;
+        let src = s.offset.checked_add(s.length).and_then(|end| src.get(s.offset..end)).ok_or_else(|| {
+            format!("{at}: bytes {}..+{} run past the end of buffer {} ({} bytes)", s.offset, s.length, s.buffer, src.len())
+        })?;
         let target = view.get("buffer").and_then(Value::as_u64).unwrap_or(u64::MAX) as usize;
         let offset = view.get("byteOffset").and_then(Value::as_u64).unwrap_or(0) as usize;
         let length = view.get("byteLength").and_then(Value::as_u64).unwrap_or(0) as usize;

@@ -120,7 +120,10 @@ pub fn load_raw_with(path: impl AsRef<Path>, options: &ImportOptions) -> Result<
     check_required_extensions(&document).map_err(err)?;
     validate(&document).map_err(err)?;
     validate_json(&json).map_err(err)?;
-    let importer = Importer::new(&folder_of(path), &ImportOptions { skip_images: true, allowed_dirs: options.allowed_dirs.clone(), units: options.units });
+    let importer = Importer::new(
+        &folder_of(path),
+        &ImportOptions { skip_images: true, allowed_dirs: options.allowed_dirs.clone(), units: options.units },
+    );
     let buffers = importer.load_buffers(&document, &mut json, blob.as_deref()).map_err(err)?;
     let base = importer.access.base().to_path_buf();
     let mut root = document.into_json();

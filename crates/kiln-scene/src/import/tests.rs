@@ -182,9 +182,7 @@ fn meshopt_triangle() -> Value {
         {"byteLength": bin.len(), "uri": uri},
         {"byteLength": 44, "extensions": {"EXT_meshopt_compression": {"fallback": true}}}
     ]);
-    let ext = |offset: usize, length: usize, stride: usize, count: usize, mode: &str| {
-        json!({"EXT_meshopt_compression": {"buffer": 0, "byteOffset": offset, "byteLength": length, "byteStride": stride, "count": count, "mode": mode}})
-    };
+    let ext = |offset: usize, length: usize, stride: usize, count: usize, mode: &str| json!({"EXT_meshopt_compression": {"buffer": 0, "byteOffset": offset, "byteLength": length, "byteStride": stride, "count": count, "mode": mode}});
     d["bufferViews"] = json!([
         {"buffer": 1, "byteOffset": 0, "byteLength": 36, "byteStride": 12, "extensions": ext(0, vertices.len(), 12, 3, "ATTRIBUTES")},
         {"buffer": 1, "byteOffset": 36, "byteLength": 8, "extensions": ext(index_at, indices.len(), 2, 3, "TRIANGLES")}

@@ -38,7 +38,12 @@ fn has(v: &Value, pointer: &str) -> bool {
 
 /// The table.
 const FEATURES: &[Feature] = &[
-    Feature { owner: Owner::Material, name: "occlusionTexture", instead: "ambient light is not darkened by it", present: |m| has(m, "/occlusionTexture") },
+    Feature {
+        owner: Owner::Material,
+        name: "occlusionTexture",
+        instead: "ambient light is not darkened by it",
+        present: |m| has(m, "/occlusionTexture"),
+    },
     Feature {
         owner: Owner::Material,
         name: "metallicRoughnessTexture",
@@ -80,10 +85,7 @@ pub(super) const TEXTURE_SLOTS: &[(&str, &str)] = &[
 
 /// The TEXCOORD set a textureInfo reads (KHR_texture_transform may override it).
 pub(super) fn tex_coord(info: &Value) -> u64 {
-    info.pointer("/extensions/KHR_texture_transform/texCoord")
-        .or_else(|| info.get("texCoord"))
-        .and_then(Value::as_u64)
-        .unwrap_or(0)
+    info.pointer("/extensions/KHR_texture_transform/texCoord").or_else(|| info.get("texCoord")).and_then(Value::as_u64).unwrap_or(0)
 }
 
 /// "material 3 "Glass"", as warnings name things.
@@ -148,7 +150,11 @@ pub(super) fn not_drawn(json: &Value) -> (Vec<String>, Vec<String>) {
             .map(|(i, m)| label(Owner::Material, i, m))
             .collect();
         if !users.is_empty() {
-            lines.push(line(&format!("a {slot} on TEXCOORD_2 or up"), &users, "kiln reads TEXCOORD_0 and _1 only; the texture is left out"));
+            lines.push(line(
+                &format!("a {slot} on TEXCOORD_2 or up"),
+                &users,
+                "kiln reads TEXCOORD_0 and _1 only; the texture is left out",
+            ));
         }
     }
     (lines, covered)
