@@ -71,6 +71,14 @@ fn a_webp_only_texture_draws_as_its_png_does() {
     let webp = render(&asset("Compressed/BoxTextured-WebP/BoxTextured.gltf"), &dir.join("webp.png"), &[]);
     // Lossless WebP: the same texels, the same picture.
     assert_eq!(differing(&png, &webp, 0), (0.0, 0));
+    // Baked, the texture stays WebP-only as the file had it, and the file valid.
+    let baked = dir.join("baked.glb");
+    KilnRun::bake(&asset("Compressed/BoxTextured-WebP/BoxTextured.gltf"), &baked)
+        .args(["--texels-per-unit", "8", "--samples", "8", "--bounces", "1", "--no-world-maps"])
+        .run_ok();
+    if let Some(report) = validate_gltf(&[&baked]) {
+        assert_eq!(validator_counts(&report, &baked).0, 0, "{report}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -9,9 +9,23 @@
 //! `KHR_materials_ior` 1.45 beside `KHR_materials_specular`. Either fingerprint, in a file
 //! whose generator is such a tool or absent, counts as Blender (docs/DESIGN.md says why these).
 
-use super::Units;
 use crate::{LightKind, Scene};
 use serde_json::Value;
+
+/// Whose conventions a file's light values follow.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Units {
+    /// Blender's where the file shows them: its exporter's generator string, or, where a tool
+    /// such as gltfpack replaced that, Blender's fingerprints in the content (see
+    /// docs/DESIGN.md, "Units and conventions").
+    #[default]
+    Auto,
+    /// Blender's exporter's: emission in watt units (times 683 to meet the lights' lux and
+    /// candela) and Blender's spot cone.
+    Blender,
+    /// glTF's as written: emission as it is, the glTF spot falloff.
+    Gltf,
+}
 
 /// Lumens per watt: Blender's glTF exporter, in its default (physical) lighting mode, writes
 /// lights as watts times this (over 4 pi for point and spot lights) and emission strength as

@@ -22,7 +22,7 @@ use crate::{AlphaMode, ImportError, Material, Mesh, Node, Scene, TextureRef, Trs
 use glam::{Mat3, Mat4, Vec3, Vec4};
 use std::path::{Path, PathBuf};
 
-pub use blender::BLENDER_LUMENS_PER_WATT;
+pub use blender::{Units, BLENDER_LUMENS_PER_WATT};
 pub use validate::SUPPORTED_EXTENSIONS;
 use validate::{check_container, check_required_extensions, describe_parse_error, validate, validate_json};
 
@@ -44,21 +44,6 @@ pub struct ImportOptions {
     /// Whose light units the file follows (the CLI's `--units`): Blender's exporter's, glTF's,
     /// or, by default, whichever the file shows ([`Units::Auto`]).
     pub units: Units,
-}
-
-/// Whose conventions a file's light values follow.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Units {
-    /// Blender's where the file shows them: its exporter's generator string, or, where a tool
-    /// such as gltfpack replaced that, Blender's fingerprints in the content (see
-    /// docs/DESIGN.md, "Units and conventions").
-    #[default]
-    Auto,
-    /// Blender's exporter's: emission in watt units (times 683 to meet the lights' lux and
-    /// candela) and Blender's spot cone.
-    Blender,
-    /// glTF's as written: emission as it is, the glTF spot falloff.
-    Gltf,
 }
 
 /// Imports a .gltf or .glb file.
@@ -86,7 +71,8 @@ pub struct RawGltf {
     /// not in it: use `json` to keep them.
     pub root: gltf::json::Root,
     /// The same document as generic JSON, exactly as the file has it (every extension and
-    /// extra).
+    /// extra), but for EXT_meshopt_compression: its views are decoded into `buffers` and the
+    /// extension removed.
     pub json: serde_json::Value,
     /// Every buffer's bytes, `byteLength` long (the GLB chunk's padding removed).
     pub buffers: Vec<Vec<u8>>,
@@ -116,7 +102,10 @@ pub fn load_raw_with(path: impl AsRef<Path>, options: &ImportOptions) -> Result<
     let path = path.as_ref();
     let err = |cause: String| ImportError::new(path, cause);
     let bytes = read_file(path).map_err(err)?;
-    let Parsed { document, mut json, blob } = parse(&bytes).map_err(err)?;
+    let Parsed { document, blob, .. } = parse(&bytes).map_err(err)?;
+    // The writer keeps the file as it is: its JSON before `compat` rewrote it for gltf-json
+    // (a WebP texture keeps its fallback `source`), only the compressed views decoded.
+    let mut json = raw_json(&bytes).map_err(err)?;
     check_required_extensions(&document).map_err(err)?;
     validate(&document).map_err(err)?;
     validate_json(&json).map_err(err)?;
