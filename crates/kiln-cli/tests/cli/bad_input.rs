@@ -462,7 +462,7 @@ fn perspective(yfov: f32, znear: f32) -> Value {
 }
 
 refused! {
-    asset_version_1: Kind::Glb, |d| d.json["asset"]["version"] = json!("1.0"), "asset.version \"1.0\": kiln reads glTF 2.x only";
+    asset_version_1: Kind::Glb, |d| d.json["asset"]["version"] = json!("1.0"), "asset.version \"1.0\": a glTF 1.0 file; kiln reads glTF 2.0 only: convert it first";
     asset_version_3: Kind::Gltf, |d| d.json["asset"]["version"] = json!("3.0"), "asset.version \"3.0\"";
     asset_version_not_a_version: Kind::Glb, |d| d.json["asset"]["version"] = json!("two"), "asset.version";
     asset_min_version_above_2_0: Kind::Glb, |d| d.json["asset"]["minVersion"] = json!("2.1"), "asset.minVersion \"2.1\"";

@@ -3,7 +3,7 @@
 //! Each compressed file is held to its original's image (assets/models/Compressed/SOURCE.md
 //! says how each was made).
 
-use crate::common::{scratch, srgb, GltfBuilder, KilnRun};
+use crate::common::{scratch, srgb, GltfBuilder, KilnRun, GL_CONFIGS};
 use kiln_testkit::{asset, validate_gltf, validator_counts};
 use serde_json::json;
 use std::path::Path;
@@ -147,8 +147,10 @@ fn unlit_materials_draw_their_base_colour_under_any_light() {
     let baked = dir.join("baked.glb");
     let small = ["--texels-per-unit", "8", "--samples", "16", "--area-samples", "8", "--bounces", "1", "--no-world-maps"];
     KilnRun::bake(&file, &baked).args(small).run_ok();
-    for (what, input, extra) in [("dynamic lights", &file, &["--no-bake"][..]), ("baked", &baked, &[][..])] {
-        let rgba = KilnRun::render(input, &dir.join("out.png")).linear().args(view).args(extra).rgba();
+    let runs = [("dynamic lights", &file, &["--no-bake"][..]), ("baked", &baked, &[][..])];
+    for ((what, input, extra), (config, env)) in runs.into_iter().flat_map(|r| GL_CONFIGS.iter().map(move |c| (r, *c))) {
+        let what = format!("{what} [{config}]");
+        let rgba = KilnRun::render(input, &dir.join("out.png")).linear().args(view).args(extra).env(env).rgba();
         // The centre is the unlit quad: its base colour, exactly, however it is lit.
         let got = px(&rgba, 32, 32);
         for c in 0..3 {
