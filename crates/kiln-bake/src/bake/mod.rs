@@ -102,6 +102,8 @@ pub fn bake_share(scene: &Scene, o: &BakeOptions, progress: &dyn Progress, ledge
 /// [`bake`], its per-texel loops run as `work` says.
 fn run(scene: &Scene, o: &BakeOptions, progress: &dyn Progress, work: &Work) -> Result<Baked, BakeError> {
     let started = Instant::now();
+    let unlit = helpers::unlit::as_emitters(scene);
+    let scene = unlit.as_ref().unwrap_or(scene);
     let dynamic = scene.dynamic_nodes();
     let statics: Vec<_> = scene.mesh_instances().into_iter().filter(|i| !dynamic[i.node]).collect();
     if statics.is_empty() {

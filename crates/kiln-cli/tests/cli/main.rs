@@ -23,6 +23,7 @@ mod oracle;
 mod outputs;
 mod prebaked;
 mod probes;
+mod real_files;
 mod resource_limits;
 mod shadows;
 mod shards;

@@ -8,9 +8,13 @@ use serde_json::Value;
 
 /// Extensions kiln implements. A file that requires any other is refused.
 pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "EXT_meshopt_compression",
+    "EXT_texture_webp",
     "KHR_lights_punctual",
     "KHR_materials_emissive_strength",
+    "KHR_materials_unlit",
     "KHR_mesh_quantization",
+    "KHR_meshopt_compression",
     "KHR_texture_transform",
     "KILN_lightmaps",
     "KILN_light_probes",
@@ -32,7 +36,12 @@ pub(super) fn check_container(bytes: &[u8]) -> Result<(), String> {
             ));
         };
         if version != 2 {
-            return Err(format!("GLB version {version}: kiln reads glTF 2.0 (GLB version 2) only"));
+            let way_out = if version == 1 {
+                " (this is binary glTF 1.0: convert it first, e.g. `npx gltf-pipeline -i in.glb -o out.glb`)"
+            } else {
+                ""
+            };
+            return Err(format!("GLB version {version}: kiln reads glTF 2.0 (GLB version 2) only{way_out}"));
         }
         if length as usize != bytes.len() {
             return Err(format!(
@@ -91,6 +100,14 @@ pub(super) fn describe_parse_error(e: gltf::Error) -> String {
 
 pub(super) fn check_required_extensions(doc: &gltf::Document) -> Result<(), String> {
     if let Some(ext) = doc.extensions_required().find(|e| !SUPPORTED_EXTENSIONS.contains(e)) {
+        if ext == "KHR_draco_mesh_compression" {
+            // draco-oxide's decoder is an alpha and draco_decoder builds Google's C++ with
+            // cmake: no maintained Rust decoder to pick yet (see docs/FORMAT.md).
+            return Err("the file's meshes are Draco-compressed (KHR_draco_mesh_compression), which kiln cannot decode; \
+                        decompress them (`npx @gltf-transform/cli copy in.glb out.glb`) or recompress them with \
+                        meshopt, which kiln reads (`npx @gltf-transform/cli meshopt in.glb out.glb`)"
+                .into());
+        }
         return Err(format!(
             "the file requires the glTF extension {ext}, which kiln does not support (kiln supports {})",
             SUPPORTED_EXTENSIONS.join(", ")
@@ -443,6 +460,12 @@ pub(super) fn validate_json(v: &Value) -> Result<(), String> {
             }
         }
     }
+    for (i, b) in list("buffers").iter().enumerate() {
+        // A meshopt fallback buffer has no bytes at all: its views decode into it.
+        if i > 0 && b.get("uri").is_none() && !super::meshopt::is_fallback(v, i) {
+            return Err(format!("buffers[{i}]: it has no uri; only buffers[0] may refer to the GLB binary chunk"));
+        }
+    }
     let strings = |k: &str| list(k).iter().filter_map(Value::as_str).collect::<Vec<_>>();
     let used = strings("extensionsUsed");
     if let Some(r) = strings("extensionsRequired").into_iter().find(|r| !used.contains(r)) {
@@ -463,9 +486,6 @@ fn semantic_name(s: &Checked<gltf::json::mesh::Semantic>) -> String {
 /// multiples of 4, and only buffer 0 in the GLB binary chunk.
 fn check_accessors(root: &Root) -> Result<(), String> {
     for (i, b) in root.buffers.iter().enumerate() {
-        if i > 0 && b.uri.is_none() {
-            return Err(format!("buffers[{i}]: it has no uri; only buffers[0] may refer to the GLB binary chunk"));
-        }
         if b.byte_length.0 == 0 {
             return Err(format!("buffers[{i}].byteLength: 0 (glTF requires at least 1)"));
         }

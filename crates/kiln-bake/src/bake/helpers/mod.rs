@@ -10,6 +10,8 @@
 //! - [`sides`]: both sides of double-sided open surfaces, as back twins with texels of
 //!   their own;
 //! - [`limits`]: the memory a bake may take, checked before it is allocated;
+//! - [`unlit`]: KHR_materials_unlit surfaces as the bake sees them (emitters that reflect
+//!   nothing).
 //! - [`work`]: how the per-texel loops run: all here, or one round of a sharded bake.
 
 pub(super) mod denoise;
@@ -19,4 +21,5 @@ pub(super) mod pages;
 pub(super) mod sampling;
 pub(super) mod sides;
 pub(super) mod surface;
+pub(super) mod unlit;
 pub(super) mod work;
