@@ -5,12 +5,12 @@
 //! GLES2 can mipmap. Only what an atlas can reproduce goes in; everything else is left as it
 //! was and listed, with the reason, in [`AtlasReport::kept_out`]:
 //!
-//! * textures used as anything but base colour (emissive, normal): only base colour is
-//!   atlased, and sharing one image between an atlased and an unatlased slot would need two
-//!   UV mappings for one image;
+//! * textures used as anything but base colour (emissive, normal, metallic-roughness,
+//!   occlusion): only base colour is atlased, and sharing one image between an atlased and an
+//!   unatlased slot would need two UV mappings for one image;
 //! * textures a primitive samples with UVs outside `[0, 1]` (beyond [`UV_EPSILON`]): those
 //!   repeat, and a sub-rectangle of a page cannot wrap;
-//! * textures whose material reads the same `TEXCOORD_n` for its emissive or normal texture:
+//! * textures whose material reads the same `TEXCOORD_n` for another of its textures:
 //!   remapping that set for the base colour would break the other texture;
 //! * textures a primitive samples without having the UV set they read;
 //! * textures with nearest filtering: atlas pages filter linearly, which would change the look;
@@ -191,7 +191,12 @@ fn select_textures(scene: &Scene, opts: &AtlasOptions) -> Vec<Option<String>> {
     // Material slots.
     let mut used_as_base = vec![false; n];
     for (mi, m) in scene.materials.iter().enumerate() {
-        let others = [("emissive", m.emissive_texture), ("normal", m.normal_texture)];
+        let others = [
+            ("emissive", m.emissive_texture),
+            ("normal", m.normal_texture),
+            ("metallic-roughness", m.metallic_roughness_texture),
+            ("occlusion", m.occlusion_texture),
+        ];
         for (slot, r) in others {
             if let Some(r) = r {
                 keep_out(r.texture, format!("used for {slot} by material {mi}; only base colour is atlased"));

@@ -65,6 +65,16 @@ fn print_scene(file: &std::path::Path, options: &ImportOptions) -> anyhow::Resul
             m.emissive.to_array(),
             if m.double_sided { ", double-sided" } else { "" }
         );
+        let texture = |t: Option<kiln_scene::TextureRef>| t.map(|t| format!(" x texture {}", t.texture)).unwrap_or_default();
+        println!(
+            "    metallic {}, roughness {}{}{}",
+            m.metallic,
+            m.roughness,
+            texture(m.metallic_roughness_texture),
+            m.occlusion_texture
+                .map(|t| format!(", occlusion texture {} (strength {})", t.texture, m.occlusion_strength))
+                .unwrap_or_default()
+        );
     }
     println!("textures: {} ({} images)", scene.textures.len(), scene.images.len());
     for (i, t) in scene.textures.iter().enumerate() {

@@ -134,7 +134,10 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
         .materials
         .iter()
         .map(|m| {
-            let mut v = json!({"pbrMetallicRoughness": {"baseColorFactor": m.base_color.to_array(), "metallicFactor": 0.0}});
+            let mut v = json!({"pbrMetallicRoughness": {"baseColorFactor": m.base_color.to_array(), "metallicFactor": m.metallic}});
+            if m.roughness != 1.0 {
+                v["pbrMetallicRoughness"]["roughnessFactor"] = m.roughness.into();
+            }
             if let Some(n) = &m.name {
                 v["name"] = n.clone().into();
             }

@@ -124,9 +124,10 @@ pub struct SceneBuilder {
 }
 
 impl SceneBuilder {
-    /// Adds a material of one base colour; returns its index.
+    /// Adds a matte dielectric material of one base colour (metallic 0, roughness 1, as kiln's
+    /// scenes have always been drawn; glTF's default would be a metal); returns its index.
     pub fn material(&mut self, name: &str, base_color: Vec4) -> usize {
-        self.scene.materials.push(Material { name: Some(name.into()), base_color, ..Default::default() });
+        self.scene.materials.push(Material { name: Some(name.into()), base_color, metallic: 0.0, ..Default::default() });
         self.scene.materials.len() - 1
     }
 

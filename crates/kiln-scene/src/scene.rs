@@ -232,6 +232,16 @@ pub struct Material {
     pub normal_texture: Option<TextureRef>,
     /// `normalTexture.scale`: how strongly the map tilts the normal.
     pub normal_scale: f32,
+    /// `metallicFactor`: 0 dielectric, 1 metal (glTF's default is 1).
+    pub metallic: f32,
+    /// `roughnessFactor`: 0 mirror-smooth, 1 fully rough (glTF's default is 1).
+    pub roughness: f32,
+    /// `metallicRoughnessTexture` (linear): B multiplies `metallic`, G `roughness`.
+    pub metallic_roughness_texture: Option<TextureRef>,
+    /// `occlusionTexture` (linear): R is the light that reaches the point from around it.
+    pub occlusion_texture: Option<TextureRef>,
+    /// `occlusionTexture.strength`: occlusion = 1 + strength * (R - 1).
+    pub occlusion_strength: f32,
     /// How alpha is used.
     pub alpha_mode: AlphaMode,
     /// Whether back faces are drawn (and lit from their side).
@@ -249,6 +259,11 @@ impl Default for Material {
             emissive_texture: None,
             normal_texture: None,
             normal_scale: 1.0,
+            metallic: 1.0,
+            roughness: 1.0,
+            metallic_roughness_texture: None,
+            occlusion_texture: None,
+            occlusion_strength: 1.0,
             alpha_mode: AlphaMode::Opaque,
             double_sided: false,
         }

@@ -154,11 +154,13 @@ function drawSurfaces(gl, s, f, step) {
       if (it.worldMapProjection) gl.uniformMatrix4fv(u('u_worldMapProjection'), false, it.worldMapProjection);
     }
     it.layers.forEach((t, k) => bind(3 + k, s.textures[t], 'u_layer' + (k + 1)));
-    // The normal map, on the unit after the layers, where the program reads one.
-    if (d.normalTexture !== null && D.programs[it.program[s.perPixel ? 0 : 1]].defines.some(([k, v]) => k === 'NORMAL_MAP' && v === '1')) {
-      bind(D.limits.textureUnits - 1, s.textures[d.normalTexture], 'u_normalTexture');
-      gl.uniform1f(u('u_normalScale'), d.normalScale);
-    }
+    // The material's normal, metal-roughness and occlusion textures, on the units kiln-render
+    // gives this program (its texture_units).
+    for (const [sampler, unit, field] of D.programs[it.program[s.perPixel ? 0 : 1]].units) bind(unit, s.textures[d[field]], sampler);
+    gl.uniform1f(u('u_normalScale'), d.normalScale);
+    gl.uniform1f(u('u_metallic'), d.metallic);
+    gl.uniform1f(u('u_roughness'), d.roughness);
+    gl.uniform1f(u('u_occlusionStrength'), d.occlusionStrength);
     if (it.directionLight !== null) gl.uniform4fv(u('u_directionLight'), D.lights[it.directionLight].world);
     applyState(gl, step.state, d.cull, at.frontCCW);
     for (const b of s.primitives[d.primitive]) {

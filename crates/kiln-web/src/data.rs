@@ -29,7 +29,9 @@ use kiln_render::front::{source_spec, BakedFacts, FogMode, FrameCtx, Placement};
 use kiln_render::limits::{palette_joints_for, BASE_LIGHTS_FRAGMENT_VECTORS, EXTRUSION_MARGIN};
 use kiln_render::passes::fullscreen;
 use kiln_render::passes::shadow_volume;
-use kiln_render::passes::surface::{emissive_map, DrawTraits, SourceBits, VariantChoice};
+use kiln_render::passes::surface::{
+    emissive_map, surface_uvs, texture_units, DrawTraits, SourceBits, SurfaceTexture, SurfaceVariant, VariantChoice,
+};
 use kiln_render::{Casters, DrawSet, DynamicLighting, FrameSettings, ToneMap, View};
 use kiln_scene::{AlphaMode, Camera, Projection, Scene};
 use serde_json::{json, Value};
@@ -188,6 +190,8 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         let base = m.base_color_texture.map(|t| textures.scene_texture(t.texture)).transpose()?;
         let emissive = emissive_map(&m, &mut warnings).map(|t| textures.scene_texture(t)).transpose()?;
         let normal = m.normal_texture.map(|t| textures.scene_texture(t.texture)).transpose()?;
+        let metal_rough = m.metallic_roughness_texture.map(|t| textures.scene_texture(t.texture)).transpose()?;
+        let occlusion = m.occlusion_texture.map(|t| textures.scene_texture(t.texture)).transpose()?;
         let caster = (volumes && (d.dynamic || static_casters)).then(|| {
             casters.push(caster_json(p, skinned && p.influences.is_some(), frame.casts_from_proxy(d.dynamic)));
             casters.len() - 1
@@ -206,7 +210,12 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
             "emissiveTexture": emissive,
             "normalTexture": normal,
             "normalScale": m.normal_scale,
-            "uvTransform": m.base_color_texture.and_then(|t| t.transform).map(|t| t.to_cols_array()),
+            "metallic": m.metallic,
+            "roughness": m.roughness,
+            "metallicRoughnessTexture": metal_rough,
+            "occlusionTexture": occlusion,
+            "occlusionStrength": m.occlusion_strength,
+            "uvTransform": surface_uvs(&m).and_then(|(_, t)| t).map(|t| t.to_cols_array()),
         }));
     }
 
@@ -249,7 +258,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                         };
                         let pixel = variant(true, &mut warnings);
                         let vertex = if pixel.lights { variant(false, &mut warnings) } else { pixel };
-                        let (pixel, vertex) = (programs.add(&pixel.recipe()), programs.add(&vertex.recipe()));
+                        let (pixel, vertex) = (add_surface_program(&mut programs, &pixel), add_surface_program(&mut programs, &vertex));
                         let texture = spec.texture.map(|t| textures.prebaked(t)).transpose()?;
                         let extra = spec.extra.iter().map(|&t| textures.prebaked(t)).collect::<anyhow::Result<Vec<_>>>()?;
                         let (scale_offset, projection) = match spec.placement {
@@ -366,6 +375,27 @@ fn camera_json(camera: &Camera, target: Vec3) -> anyhow::Result<Value> {
         "fovY": fov_y,
         "near": near,
     }))
+}
+
+/// Adds a surface program with the units its material textures are read from (kiln-render's
+/// `texture_units`): `[sampler, unit, the draw's field]` each. The page binds the base colour,
+/// emission and prebaked light on their fixed units itself.
+fn add_surface_program(programs: &mut Programs, v: &SurfaceVariant) -> usize {
+    let i = programs.add(&v.recipe());
+    let units: Vec<Value> = texture_units(v)
+        .into_iter()
+        .filter_map(|(t, unit)| {
+            let field = match t {
+                SurfaceTexture::Normal => "normalTexture",
+                SurfaceTexture::MetalRoughness => "metallicRoughnessTexture",
+                SurfaceTexture::Occlusion => "occlusionTexture",
+                _ => return None,
+            };
+            Some(json!([t.sampler(), unit, field]))
+        })
+        .collect();
+    programs.recipes[i]["units"] = units.into();
+    i
 }
 
 fn frame_json(f: &FrameSettings, headlight: bool) -> Value {

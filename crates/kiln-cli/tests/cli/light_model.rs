@@ -1,7 +1,9 @@
 //! The OpenGL light model in kiln's units against a CPU evaluation of the same formula:
 //! rendered pixels within 2/255 of the encoded CPU value at sample points, for point lights
 //! (inverse square with the range window, and OpenGL kc/kl/kq from extras), spot lights and
-//! directional lights, with and without shadow volumes (single pass and light passes).
+//! directional lights, with and without shadow volumes (single pass and light passes); its
+//! specular half (normalised Blinn-Phong from glTF's metal and roughness, docs/DESIGN.md's
+//! Surfaces) with the metallicRoughnessTexture, normal maps and the occlusion texture.
 
 use crate::common::{run_ok, scratch, srgb, GltfBuilder, GL_CONFIGS};
 use glam::{Quat, Vec3};
@@ -12,6 +14,74 @@ const W: u32 = 96;
 const H: u32 = 72;
 const ALBEDO: f32 = 0.6;
 const AMBIENT: f32 = 0.03;
+/// The roughness of the light tests' dielectric floor: a broad highlight in every light's test.
+const ROUGHNESS: f32 = 0.6;
+const PI: f32 = std::f32::consts::PI;
+/// Every test's camera.
+const EYE: Vec3 = Vec3::new(0.0, 5.0, 4.0);
+
+/// What the light model needs of a surface point, as glTF defines it.
+#[derive(Clone, Copy)]
+struct Surface {
+    base: Vec3,
+    metallic: f32,
+    roughness: f32,
+    /// The occlusion texture's R with its strength applied (1: none).
+    occlusion: f32,
+}
+
+impl Surface {
+    fn dielectric(roughness: f32) -> Self {
+        Self { base: Vec3::splat(ALBEDO), metallic: 0.0, roughness, occlusion: 1.0 }
+    }
+
+    /// F0 = mix(0.04, base, metallic).
+    fn f0(&self) -> Vec3 {
+        Vec3::splat(0.04).lerp(self.base, self.metallic)
+    }
+
+    /// The diffuse albedo: base * (1 - metallic).
+    fn diffuse(&self) -> Vec3 {
+        self.base * (1.0 - self.metallic)
+    }
+}
+
+/// The normalised Blinn-Phong lobe as docs/DESIGN.md (Surfaces) writes it: alpha =
+/// max(roughness, 1/8)^2, exponent e = 2 / alpha^2 - 2, (e + 8) / (8 pi) (n.h)^e.
+fn lobe(n: Vec3, to_light: Vec3, to_eye: Vec3, roughness: f32) -> f32 {
+    let a = roughness.max(0.125).powi(2);
+    let e = 2.0 / (a * a) - 2.0;
+    let h = (to_light + to_eye).normalize();
+    n.dot(h).max(1e-4).powf(e) * (e + 8.0) / (8.0 * PI)
+}
+
+/// The unit direction from p towards the light.
+fn to_light(l: Light, p: Vec3) -> Vec3 {
+    match l {
+        Light::Point(pos, ..) | Light::Spot(pos, ..) => (pos - p).normalize(),
+        Light::Directional(dir, _) => -dir.normalize(),
+    }
+}
+
+/// Outgoing linear radiance at p (normal n) seen from the eye: diffuse * (E / pi + ambient *
+/// occlusion) + F0 * lobe * E. Occlusion touches the ambient term only.
+fn radiance(l: Light, s: Surface, p: Vec3, n: Vec3) -> Vec3 {
+    let e = irradiance(l, p, n);
+    s.diffuse() * (e / PI + AMBIENT * s.occlusion) + s.f0() * lobe(n, to_light(l, p), (EYE - p).normalize(), s.roughness) * e
+}
+
+/// The per-vertex light model (Gouraud, as fixed-function OpenGL): irradiance and the
+/// specular lobe (with the roughness factor) at the triangle's corners, interpolated, times
+/// the pixel's diffuse albedo and F0.
+fn radiance_per_vertex(l: Light, s: Surface, corners: [Vec3; 3], barycentric: Vec3, n: Vec3) -> Vec3 {
+    let (mut e, mut spec) = (0.0, 0.0);
+    for (k, &c) in corners.iter().enumerate() {
+        let ek = irradiance(l, c, n);
+        e += barycentric[k] * ek;
+        spec += barycentric[k] * ek * lobe(n, to_light(l, c), (EYE - c).normalize(), s.roughness);
+    }
+    s.diffuse() * (e / PI + AMBIENT * s.occlusion) + s.f0() * spec
+}
 
 #[derive(Clone, Copy)]
 enum Light {
@@ -86,7 +156,10 @@ fn gltf_light(g: &mut GltfBuilder, l: Light) {
 fn check(name: &str, light: Light) {
     let dir = scratch(name);
     let mut g = GltfBuilder::default();
-    let m = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0]}}));
+    let m = g.push(
+        "materials",
+        json!({"pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0], "metallicFactor": 0.0, "roughnessFactor": ROUGHNESS}}),
+    );
     let p = g.floats(&[-4.0, 0.0, -4.0, -4.0, 0.0, 4.0, 4.0, 0.0, 4.0, 4.0, 0.0, -4.0], 3);
     let n = g.floats(&[0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0], 3);
     let i = g.indices_u16(&[0, 1, 2, 0, 2, 3]);
@@ -144,13 +217,13 @@ fn check(name: &str, light: Light) {
             for y in (4..H - 4).step_by(5) {
                 for x in (4..W - 4).step_by(5) {
                     let Some(hit) = hits.hit(x, y) else { continue };
-                    let e = if per_vertex {
+                    let surface = Surface::dielectric(ROUGHNESS);
+                    let linear = if per_vertex {
                         let corners = rays.triangle(hit.triangle).positions;
-                        (0..3).map(|k| hit.barycentric[k] * irradiance(light, corners[k], Vec3::Y)).sum()
+                        radiance_per_vertex(light, surface, corners, hit.barycentric, Vec3::Y).x
                     } else {
-                        irradiance(light, hit.position, Vec3::Y)
+                        radiance(light, surface, hit.position, Vec3::Y).x
                     };
-                    let linear = ALBEDO * (e / std::f32::consts::PI + AMBIENT);
                     if *config == "minimums" && shadows == "volumes" && linear < 0.05 {
                         continue;
                     }
@@ -220,7 +293,10 @@ fn normal_mapped_floor(g: &mut GltfBuilder, scale: f32, skin_turn: Option<Quat>)
     g.push("textures", json!({"source": 0, "sampler": 0}));
     let m = g.push(
         "materials",
-        json!({"pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0]}, "normalTexture": {"index": 0, "scale": scale}}),
+        json!({
+            "pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0], "metallicFactor": 0.0},
+            "normalTexture": {"index": 0, "scale": scale}
+        }),
     );
     let corners = [(-4.0f32, -4.0f32), (-4.0, 4.0), (4.0, 4.0), (4.0, -4.0)];
     let p = g.floats(&corners.iter().flat_map(|&(x, z)| [x, 0.0, z]).collect::<Vec<_>>(), 3);
@@ -301,11 +377,11 @@ fn normal_maps_tilt_the_per_pixel_light_model() {
                 let texel = Vec3::new(map[k] as f32, map[k + 1] as f32, map[k + 2] as f32) / 255.0 * 2.0 - Vec3::ONE;
                 let (t, b, normal) = (Vec3::X, Vec3::NEG_Z, Vec3::Y);
                 let tilted_normal = (t * texel.x * scale + b * texel.y * scale + normal * texel.z).normalize();
-                let e = irradiance(light, hit.position, tilted_normal);
-                let flat = irradiance(light, hit.position, Vec3::Y);
-                let linear = ALBEDO * (e / std::f32::consts::PI + AMBIENT);
+                // glTF's default roughness (1): the lobe is flat, 0.04 E / pi.
+                let surface = Surface::dielectric(1.0);
+                let linear = radiance(light, surface, hit.position, tilted_normal).x;
                 let want = srgb(linear) * 255.0;
-                if (srgb(ALBEDO * (flat / std::f32::consts::PI + AMBIENT)) * 255.0 - want).abs() > 6.0 {
+                if (srgb(radiance(light, surface, hit.position, Vec3::Y).x) * 255.0 - want).abs() > 6.0 {
                     tilted += 1;
                 }
                 // RGBA8 accumulation under the minimums: as in check(), only above 0.05.
@@ -357,4 +433,226 @@ fn skinned_normal_maps_turn_with_their_joints() {
     assert!(worst <= 2, "skinned and rigid normal-mapped floors differ by {worst}/255");
     let lit = rigid.chunks_exact(4).filter(|p| p[0] > 40).count();
     assert!(lit > 1000, "only {lit} lit pixels: the floor is not in view");
+}
+
+/// The oracles' camera over the 8 x 8 m floor.
+fn floor_camera() -> OracleCamera {
+    OracleCamera { eye: EYE, target: Vec3::ZERO, up: Vec3::Y, fov_y: 50f32.to_radians(), near: 0.1, width: W, height: H }
+}
+
+/// Renders `file` in each (GL configuration, shadows) run and holds every pixel to
+/// `want(hit, per_vertex)` (linear RGB; `None` leaves the pixel out), all three channels,
+/// within 2/255 (3 under the minimums, whose light passes accumulate in RGBA8, and only above
+/// 0.05 there). The minimums' single pass lights per vertex. Returns each run's pixels.
+fn hold_to_oracle(
+    name: &str,
+    file: &std::path::Path,
+    runs: &[(&str, &str)],
+    want: impl Fn(&kiln_testkit::Hit, bool) -> Option<Vec3>,
+) -> Vec<Vec<u8>> {
+    let dir = file.parent().unwrap();
+    let scene = kiln_scene::load(file, &Default::default()).unwrap();
+    let hits = cast_camera(&RayScene::new(&scene), &floor_camera());
+    let mut images = Vec::new();
+    for &(config, shadows) in runs {
+        let env = GL_CONFIGS.iter().find(|(c, _)| *c == config).unwrap().1;
+        let out = dir.join(format!("{name}-{config}-{shadows}.png"));
+        let size = format!("{W}x{H}");
+        let mut args = vec!["render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", &size];
+        args.extend(crate::common::LINEAR_FINAL);
+        args.extend(["--eye", "0,5,4", "--target", "0,0,0", "--near", "0.1", "--shadows", shadows]);
+        run_ok(&args, env);
+        let (_, _, rgba) = load_png_rgba(&out);
+        let minimums = config == "minimums";
+        let tolerance = if minimums { 3.0 } else { 2.0 };
+        let (mut checked, mut worst) = (0, 0.0f32);
+        for y in 2..H - 2 {
+            for x in 2..W - 2 {
+                let Some(hit) = hits.hit(x, y) else { continue };
+                let Some(linear) = want(hit, minimums && shadows == "off") else { continue };
+                for c in 0..3 {
+                    if minimums && shadows == "volumes" && linear[c] < 0.05 {
+                        continue;
+                    }
+                    let (got, want) = (rgba[((y * W + x) * 4) as usize + c] as f32, srgb(linear[c]) * 255.0);
+                    worst = worst.max((got - want).abs());
+                    assert!(
+                        (got - want).abs() <= tolerance,
+                        "{name} [{config}, shadows {shadows}] pixel ({x},{y}) channel {c} at {:?}: {got} vs {want:.2}",
+                        hit.position
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 100, "{name} [{config}, shadows {shadows}]: only {checked} samples");
+        eprintln!("{name} [{config}, shadows {shadows}]: {checked} samples, worst {worst:.2}/255");
+        images.push(rgba);
+    }
+    images
+}
+
+/// A flat 8 x 8 m floor (u along +x, v along +z) of `material` with `images` as its textures
+/// (NEAREST, in order), lit by `light`.
+fn textured_floor(dir: &std::path::Path, name: &str, material: serde_json::Value, images: &[Vec<u8>], light: Light) -> std::path::PathBuf {
+    let mut g = GltfBuilder::default();
+    g.push("samplers", json!({"magFilter": 9728, "minFilter": 9728}));
+    for (i, rgba) in images.iter().enumerate() {
+        let png = kiln_testkit::gltf::png(8, 8, rgba);
+        let uri = format!("data:image/png;base64,{}", base64::Engine::encode(&base64::engine::general_purpose::STANDARD, &png));
+        g.push("images", json!({"uri": uri}));
+        g.push("textures", json!({"source": i, "sampler": 0}));
+    }
+    let m = g.push("materials", material);
+    let corners = [(-4.0f32, -4.0f32), (-4.0, 4.0), (4.0, 4.0), (4.0, -4.0)];
+    let p = g.floats(&corners.iter().flat_map(|&(x, z)| [x, 0.0, z]).collect::<Vec<_>>(), 3);
+    let n = g.floats(&[0.0, 1.0, 0.0].repeat(4), 3);
+    let uv = g.floats(&corners.iter().flat_map(|&(x, z)| [(x + 4.0) / 8.0, (z + 4.0) / 8.0]).collect::<Vec<_>>(), 2);
+    let i = g.indices_u16(&[0, 1, 2, 0, 2, 3]);
+    let attributes = json!({"POSITION": p, "NORMAL": n, "TEXCOORD_0": uv});
+    let mesh = g.push("meshes", json!({"primitives": [{"attributes": attributes, "indices": i, "material": m}]}));
+    g.push("nodes", json!({"mesh": mesh}));
+    gltf_light(&mut g, light);
+    g.write(dir, name)
+}
+
+/// The texel (column, row) of an 8 x 8 map the floor point p reads, or `None` within 0.15
+/// texel of a texel edge (the maps sample NEAREST).
+fn floor_texel(p: Vec3) -> Option<usize> {
+    let (u, v) = ((p.x + 4.0) / 8.0 * 8.0, (p.z + 4.0) / 8.0 * 8.0);
+    if (u - u.round()).abs() < 0.15 || (v - v.round()).abs() < 0.15 {
+        return None;
+    }
+    Some((v.floor() as usize).min(7) * 8 + (u.floor() as usize).min(7))
+}
+
+/// A polished copper floor (metallic 1, roughness 0.35, no textures) under a point light:
+/// kiln's pixels agree with a CPU Blinn-Phong of the same equations within 2/255 per pixel,
+/// and per vertex (the GLES2 minimums' single pass) with the same equations at the corners;
+/// the brightest pixel is where the CPU puts the highlight; without the specular half the
+/// floor would be black (a metal has no diffuse albedo), so specular that is off fails.
+#[test]
+fn specular_highlights_sit_where_a_cpu_blinn_phong_puts_them() {
+    let name = "specular";
+    let dir = scratch(name);
+    let copper = Surface { base: Vec3::new(0.95, 0.64, 0.54), metallic: 1.0, roughness: 0.35, occlusion: 1.0 };
+    let light = Light::Point(Vec3::new(1.0, 2.0, -1.5), 0.65, None, None);
+    let material = json!({"pbrMetallicRoughness": {
+        "baseColorFactor": [copper.base.x, copper.base.y, copper.base.z, 1.0], "metallicFactor": 1.0, "roughnessFactor": copper.roughness
+    }});
+    let file = textured_floor(&dir, name, material, &[], light);
+    let scene = kiln_scene::load(&file, &Default::default()).unwrap();
+    let rays = RayScene::new(&scene);
+    let runs = [("default", "off"), ("default", "volumes"), ("es2.0", "off"), ("minimums", "volumes"), ("minimums", "off")];
+    let images = hold_to_oracle(name, &file, &runs, |hit, per_vertex| {
+        Some(if per_vertex {
+            radiance_per_vertex(light, copper, rays.triangle(hit.triangle).positions, hit.barycentric, Vec3::Y)
+        } else {
+            radiance(light, copper, hit.position, Vec3::Y)
+        })
+    });
+    // The highlight: the CPU's brightest pixel against each per-pixel run's.
+    let hits = cast_camera(&rays, &floor_camera());
+    let pixels = || (0..H).flat_map(|y| (0..W).map(move |x| (x, y))).filter_map(|(x, y)| hits.hit(x, y).map(|h| ((x, y), h.position)));
+    let brightest = |f: &dyn Fn((u32, u32), Vec3) -> f32| pixels().max_by(|a, b| f(a.0, a.1).total_cmp(&f(b.0, b.1))).unwrap().0;
+    let peak_at = brightest(&|_, p| radiance(light, copper, p, Vec3::Y).x);
+    let peak = radiance(light, copper, hits.hit(peak_at.0, peak_at.1).unwrap().position, Vec3::Y).x;
+    eprintln!("specular: the CPU highlight peaks at {peak} in pixel {peak_at:?}");
+    assert!(peak > 0.2 && peak < 0.9, "the CPU highlight peaks at {peak}: not a measurable highlight");
+    // It is not where a diffuse peak would be (below the light): the position tests specular.
+    let below = brightest(&|_, p| -(p - Vec3::new(1.0, 0.0, -1.5)).length());
+    let apart = |a: (u32, u32), b: (u32, u32)| ((a.0 as f32 - b.0 as f32).powi(2) + (a.1 as f32 - b.1 as f32).powi(2)).sqrt();
+    assert!(apart(peak_at, below) > 8.0, "highlight {peak_at:?} and the point below the light {below:?} are too close to tell apart");
+    for (run, rgba) in runs.iter().zip(&images).filter(|(run, _)| **run != ("minimums", "off")) {
+        let got = brightest(&|(x, y), _| rgba[((y * W + x) * 4) as usize] as f32);
+        assert!(apart(got, peak_at) <= 1.5, "{run:?}: the highlight peaks at pixel {got:?}, the CPU's at {peak_at:?}");
+    }
+    // A metal has no diffuse albedo: without the specular half the floor would be black.
+    let lit = images[0].chunks_exact(4).filter(|p| p[0] > 60).count();
+    assert!(lit > 100, "only {lit} pixels show the highlight");
+}
+
+/// The metal-roughness test's maps, texel (i, j) (column, row): B (metal) rises along
+/// columns, G (roughness, 0.39 to 0.94) along rows, R (occlusion) scattered.
+fn metal_rough_occlusion() -> Vec<u8> {
+    (0..8)
+        .flat_map(|j: u32| (0..8).map(move |i: u32| [((i * 3 + j * 5) % 8 * 32 + 16) as u8, (100 + j * 20) as u8, (i * 36) as u8, 255]))
+        .flatten()
+        .collect()
+}
+
+/// A normal-mapped floor whose metallicRoughnessTexture varies metal (B) and roughness (G) per
+/// texel, with an occlusion texture (its own, or the same texture's R: glTF's packed ORM),
+/// under a point light whose range leaves part of the floor to the ambient light alone.
+/// Against the CPU light model at each texel's values: within 2/255, the GLES2 minimums
+/// included (the single pass per vertex there: factor roughness, flat normal, as documented).
+/// The oracle tells apart what a renderer could get wrong: the texture's channels, and
+/// occlusion on the direct light (it darkens the ambient term only).
+fn metal_roughness_texture_case(packed: bool) {
+    let name = if packed { "metal-rough-orm" } else { "metal-rough" };
+    let dir = scratch(name);
+    let (scale, strength, base) = (0.6, 0.8, Vec3::new(0.8, 0.7, 0.5));
+    let orm = metal_rough_occlusion();
+    let occlusion_map: Vec<u8> = orm.chunks_exact(4).flat_map(|t| [t[0], t[0], t[0], 255]).collect();
+    let mut images = vec![bumps(), orm.clone()];
+    if !packed {
+        images.push(occlusion_map);
+    }
+    let material = json!({
+        "pbrMetallicRoughness": {
+            "baseColorFactor": [base.x, base.y, base.z, 1.0], "metallicFactor": 1.0, "roughnessFactor": 1.0,
+            "metallicRoughnessTexture": {"index": 1}
+        },
+        "normalTexture": {"index": 0, "scale": scale},
+        "occlusionTexture": {"index": if packed { 1 } else { 2 }, "strength": strength}
+    });
+    let light = Light::Point(Vec3::new(0.3, 1.0, -0.3), 1.0, Some(3.5), None);
+    let file = textured_floor(&dir, name, material, &images, light);
+    let scene = kiln_scene::load(&file, &Default::default()).unwrap();
+    let rays = RayScene::new(&scene);
+    let map = bumps();
+    let surface_at = |k: usize| Surface {
+        base,
+        metallic: orm[k + 2] as f32 / 255.0,
+        roughness: orm[k + 1] as f32 / 255.0,
+        occlusion: 1.0 + strength * (orm[k] as f32 / 255.0 - 1.0),
+    };
+    let tilted = |k: usize| {
+        let m = Vec3::new(map[k] as f32, map[k + 1] as f32, map[k + 2] as f32) / 255.0 * 2.0 - Vec3::ONE;
+        (Vec3::X * m.x * scale + Vec3::NEG_Z * m.y * scale + Vec3::Y * m.z).normalize()
+    };
+    // What the wrong models would draw, counted where they differ visibly from the right one.
+    let differs = |a: Vec3, b: Vec3| (0..3).any(|c| (srgb(a[c]) - srgb(b[c])).abs() * 255.0 > 6.0);
+    let (mut by_factor, mut occluding_direct, mut ignoring_occlusion) = (0, 0, 0);
+    let hits = cast_camera(&rays, &floor_camera());
+    for h in hits.hits.iter().flatten() {
+        let Some(k) = floor_texel(h.position).map(|t| t * 4) else { continue };
+        let (s, n, p) = (surface_at(k), tilted(k), h.position);
+        let right = radiance(light, s, p, n);
+        by_factor += differs(right, radiance(light, Surface { metallic: 1.0, roughness: 1.0, ..s }, p, n)) as u32;
+        occluding_direct += differs(right, radiance(light, Surface { occlusion: 1.0, ..s }, p, n) * s.occlusion) as u32;
+        ignoring_occlusion += differs(right, radiance(light, Surface { occlusion: 1.0, ..s }, p, n)) as u32;
+    }
+    eprintln!("{name}: the factors alone differ on {by_factor} pixels, occluded direct light on {occluding_direct}, no occlusion on {ignoring_occlusion}");
+    assert!(by_factor > 500 && occluding_direct > 300 && ignoring_occlusion > 300);
+    let runs = [("default", "off"), ("default", "volumes"), ("es2.0", "off"), ("minimums", "volumes"), ("minimums", "off")];
+    hold_to_oracle(name, &file, &runs, |hit, per_vertex| {
+        let k = floor_texel(hit.position)? * 4;
+        Some(if per_vertex {
+            let s = Surface { roughness: 1.0, ..surface_at(k) };
+            radiance_per_vertex(light, s, rays.triangle(hit.triangle).positions, hit.barycentric, Vec3::Y)
+        } else {
+            radiance(light, surface_at(k), hit.position, tilted(k))
+        })
+    });
+}
+
+#[test]
+fn metal_roughness_textures_and_occlusion_in_the_light_model() {
+    metal_roughness_texture_case(false);
+}
+
+#[test]
+fn packed_occlusion_metal_roughness_textures_in_the_light_model() {
+    metal_roughness_texture_case(true);
 }

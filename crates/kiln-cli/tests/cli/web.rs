@@ -50,15 +50,25 @@ fn baked_scene(dir: &Path, lit_for_characters: bool) -> PathBuf {
     g.push("images", json!({"uri": "stripes.png"}));
     g.push("samplers", json!({"magFilter": 9729, "minFilter": 9987, "wrapS": 10497, "wrapT": 10497}));
     g.push("textures", json!({"source": 0, "sampler": 0}));
-    let grey = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.8, 0.8, 1.0]}}));
-    // With characters, the textured material is normal-mapped too: the moving box shows it
-    // under the light model per pixel (baked surfaces take their maps' light, as kiln does).
+    let grey = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.8, 0.8, 1.0], "metallicFactor": 0.0}}));
+    // With characters, the textured material is normal-mapped and part metal too (the stripes'
+    // B and G as metal and roughness): the moving box shows both under the light model per
+    // pixel (baked surfaces take their maps' light, diffuse only, as kiln does).
     let textured = if lit_for_characters {
         g.push("images", json!({"uri": "bumps.png"}));
         g.push("textures", json!({"source": 1, "sampler": 0}));
-        g.push("materials", json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}, "normalTexture": {"index": 1}}))
+        g.push(
+            "materials",
+            json!({
+                "pbrMetallicRoughness": {
+                    "baseColorTexture": {"index": 0}, "metallicFactor": 0.8, "roughnessFactor": 0.7,
+                    "metallicRoughnessTexture": {"index": 0}
+                },
+                "normalTexture": {"index": 1}
+            }),
+        )
     } else {
-        g.push("materials", json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}))
+        g.push("materials", json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0.0}}))
     };
     let quad = |g: &mut GltfBuilder, p: &[f32], n: [f32; 3], m: usize| {
         let pos = g.floats(p, 3);

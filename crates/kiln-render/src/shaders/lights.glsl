@@ -1,5 +1,5 @@
-// The OpenGL light model's diffuse term for up to MAX_LIGHTS lights in one pass, with kiln's
-// units (design guide): irradiance E = I cos(theta) / d^2 inside the range window, or
+// The OpenGL light model for up to MAX_LIGHTS lights in one pass (after specular.glsl), in
+// kiln's units (design guide): irradiance E = I cos(theta) / d^2 inside the range window, or
 // I cos(theta) / (kc + kl d + kq d^2) when OpenGL factors are given; directional E = I cos(theta).
 //
 // Four vec4 per light keep the budget predictable (the renderer checks it against the
@@ -24,9 +24,12 @@ float light_attenuation(vec4 att, float range, float d) {
     return window / max(d * d, 1e-8);
 }
 
-// Irradiance at world point p with unit normal n.
-vec3 irradiance(vec3 p, vec3 n) {
+// Irradiance at world point p with unit normal n, and in `lobe` the same sum with each light's
+// share times its normalised Blinn-Phong lobe for the unit direction v to the eye (what F0
+// multiplies: the specular radiance).
+vec3 light_model(vec3 p, vec3 n, vec3 v, float exponent, out vec3 lobe) {
     vec3 e = vec3(0.0);
+    lobe = vec3(0.0);
     for (int i = 0; i < MAX_LIGHTS; i++) {
         if (i >= u_lightCount) break;
         vec4 pos = u_lights[4 * i];
@@ -38,7 +41,9 @@ vec3 irradiance(vec3 p, vec3 n) {
         l /= max(d, 1e-8);
         float a = pos.w > 0.5 ? light_attenuation(att, col.w, d) : 1.0;
         float s = spot.w < -1.5 ? 1.0 : smoothstep(spot.w, max(att.w, spot.w + 1e-4), dot(l, spot.xyz));
-        e += col.rgb * (max(0.0, dot(n, l)) * a * s);
+        vec3 share = col.rgb * (max(0.0, dot(n, l)) * a * s);
+        e += share;
+        lobe += share * blinn_phong(n, l, v, exponent);
     }
     return e;
 }

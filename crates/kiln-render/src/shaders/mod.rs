@@ -21,7 +21,9 @@ pub const COLOR: Chunk = Chunk { name: "color.glsl", source: include_str!("color
 pub const TONEMAP: Chunk = Chunk { name: "tonemap.glsl", source: include_str!("tonemap.glsl") };
 /// Linear and exponential fog.
 pub const FOG: Chunk = Chunk { name: "fog.glsl", source: include_str!("fog.glsl") };
-/// The OpenGL light model's diffuse term for a few lights in one pass.
+/// The normalised Blinn-Phong lobe and its roughness-to-exponent mapping (before LIGHTS).
+pub const SPECULAR: Chunk = Chunk { name: "specular.glsl", source: include_str!("specular.glsl") };
+/// The OpenGL light model (diffuse and specular sums) for a few lights in one pass.
 pub const LIGHTS: Chunk = Chunk { name: "lights.glsl", source: include_str!("lights.glsl") };
 /// Linear-blend skinning with a uniform joint palette.
 pub const SKINNING: Chunk = Chunk { name: "skinning.glsl", source: include_str!("skinning.glsl") };

@@ -230,6 +230,12 @@ fn texture_ref(info: Option<gltf::texture::Info>) -> Option<TextureRef> {
     })
 }
 
+/// The occlusion texture's reference (the gltf crate reads no KHR_texture_transform on it,
+/// as on the normal texture).
+fn occlusion_ref(o: &gltf::material::OcclusionTexture) -> TextureRef {
+    TextureRef { texture: o.texture().index(), tex_coord: o.tex_coord(), transform: None }
+}
+
 /// Lumens per watt: Blender's glTF exporter, in its default (physical) lighting mode, writes
 /// lights as watts times this (over 4 pi for point and spot lights) and emission strength as
 /// it is, in Blender's watt-based units.
@@ -282,6 +288,11 @@ fn material(m: gltf::Material) -> Material {
         emissive_texture: texture_ref(m.emissive_texture()),
         normal_texture: m.normal_texture().map(|n| TextureRef { texture: n.texture().index(), tex_coord: n.tex_coord(), transform: None }),
         normal_scale: m.normal_texture().map_or(1.0, |n| n.scale()),
+        metallic: pbr.metallic_factor(),
+        roughness: pbr.roughness_factor(),
+        metallic_roughness_texture: texture_ref(pbr.metallic_roughness_texture()),
+        occlusion_texture: m.occlusion_texture().map(|o| occlusion_ref(&o)),
+        occlusion_strength: m.occlusion_texture().map_or(1.0, |o| o.strength()),
         alpha_mode: match m.alpha_mode() {
             gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
             gltf::material::AlphaMode::Mask => AlphaMode::Mask(m.alpha_cutoff().unwrap_or(0.5)),
@@ -321,7 +332,10 @@ fn check_texture_coordinates(scene: &Scene) -> Result<(), String> {
     for (mi, mesh) in scene.meshes.iter().enumerate() {
         for (pi, p) in mesh.primitives.iter().enumerate() {
             let m = scene.material_of(p);
-            for t in [m.base_color_texture, m.emissive_texture, m.normal_texture].into_iter().flatten() {
+            for t in [m.base_color_texture, m.emissive_texture, m.normal_texture, m.metallic_roughness_texture, m.occlusion_texture]
+                .into_iter()
+                .flatten()
+            {
                 if p.uv(t.tex_coord).is_none() {
                     return Err(format!(
                         "mesh {mi} primitive {pi}: its material samples TEXCOORD_{} which the primitive lacks",

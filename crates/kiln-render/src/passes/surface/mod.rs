@@ -3,24 +3,22 @@
 //! debug pass of the frame is this pass with other settings; it owns its programs.
 
 mod source;
+mod units;
 mod variant;
 
-pub use variant::SurfaceVariant;
+pub use units::{texture_units, SurfaceTexture, GLES2_FRAGMENT_UNITS, NORMAL_TEXTURE_UNIT};
+pub use variant::{OcclusionMap, SurfaceVariant};
 
 use crate::attributes;
 use crate::front::{AlphaKind, Draw, FogMode, FrameCtx, Placement, Prebaked, Shading, SourceSpec, SurfaceMode, SurfaceView};
 use crate::gpu_scene::{GpuPrimitive, GpuScene};
-use crate::limits::MAX_EXTRA_LAYERS;
 use crate::passes::warn_once;
 use crate::settings::Fog;
 use glam::{Mat3, Mat4};
 use kiln_gl::{glow, Cull, Gl, GlError, Program, Rect, RenderState, StateCache};
-use kiln_scene::{AlphaMode, Material};
+use kiln_scene::{AlphaMode, Material, TextureRef};
 use source::surface_source;
 use std::collections::HashMap;
-
-/// The sampler uniforms of the extra lightmap layers (texture units 3 and up).
-const LAYER_SAMPLERS: [&str; MAX_EXTRA_LAYERS] = ["u_layer1", "u_layer2", "u_layer3", "u_layer4"];
 
 /// What a surface step draws with: the context, its state cache, the scene's GPU resources
 /// and the frame's warnings.
@@ -178,11 +176,6 @@ impl VariantChoice {
     ) -> SurfaceVariant {
         let skin_influences = draw.skin_influences;
         let mut base_uv1 = material.base_color_texture.is_some_and(|t| t.tex_coord == 1);
-        if base_uv1 && skin_influences > 4 {
-            // Eight influences use the second UV set's attribute slot.
-            warn_once(warnings, "a skinned primitive with eight influences cannot read TEXCOORD_1; it reads TEXCOORD_0".into());
-            base_uv1 = false;
-        }
         let per_pixel = shading.light_pass || self.base_lights_per_pixel;
         let lit = shading.view == SurfaceView::Final;
         let lights = source.light_model && !shading.lights.is_empty() && lit;
@@ -195,9 +188,30 @@ impl VariantChoice {
             _ => false,
         };
         let normal_map = pixel_normal && normal_map(material, draw, warnings);
-        if normal_map && material.base_color_texture.is_none() {
-            // Without a base colour texture the base UVs are the normal map's.
-            base_uv1 = material.normal_texture.is_some_and(|t| t.tex_coord == 1);
+        // Metal and roughness matter wherever the lit view draws; occlusion only where there
+        // is ambient light to darken (unbaked frames' base pass).
+        let metal_roughness_texture =
+            lit && shares_surface_uvs(material, material.metallic_roughness_texture, "metallic-roughness", warnings);
+        let ambient = lit && !shading.light_pass && source.prebaked == Prebaked::None;
+        let occlusion = match material.occlusion_texture {
+            Some(o) if ambient && shares_surface_uvs(material, Some(o), "occlusion", warnings) => {
+                let packed = material.metallic_roughness_texture.is_some_and(|m| m.texture == o.texture);
+                if packed && metal_roughness_texture {
+                    OcclusionMap::InMetalRoughness
+                } else {
+                    OcclusionMap::Texture
+                }
+            }
+            _ => OcclusionMap::Off,
+        };
+        if material.base_color_texture.is_none() && (normal_map || metal_roughness_texture || occlusion != OcclusionMap::Off) {
+            // Without a base colour texture the base UVs are the other textures'.
+            base_uv1 = surface_uvs(material).is_some_and(|(set, _)| set == 1);
+        }
+        if base_uv1 && skin_influences > 4 {
+            // Eight influences use the second UV set's attribute slot.
+            warn_once(warnings, "a skinned primitive with eight influences cannot read TEXCOORD_1; it reads TEXCOORD_0".into());
+            base_uv1 = false;
         }
         SurfaceVariant {
             view: shading.view,
@@ -209,9 +223,11 @@ impl VariantChoice {
             lights_per_pixel,
             base_texture: material.base_color_texture.is_some(),
             base_uv1,
-            base_uv_transform: material.base_color_texture.is_some_and(|t| t.transform.is_some()),
+            base_uv_transform: surface_uvs(material).is_some_and(|(_, transform)| transform.is_some()),
             emissive_texture: emissive_map(material, warnings).is_some() && lit,
             normal_map,
+            metal_roughness_texture,
+            occlusion,
             skin_influences,
             skin_textbook: skin_influences > 1 && self.skinning_textbook,
             palette_joints: if skin_influences > 0 { self.palette_joints } else { 0 },
@@ -233,9 +249,32 @@ pub struct DrawTraits {
     pub tangents: bool,
 }
 
+/// The UVs a material's textures read (one varying between them keeps the GLES2 budget):
+/// its base colour texture's TEXCOORD set and transform, else its normal map's, its
+/// metallic-roughness texture's or its occlusion texture's, in that order.
+pub fn surface_uvs(m: &Material) -> Option<(u32, Option<Mat3>)> {
+    let first = m.base_color_texture.or(m.normal_texture).or(m.metallic_roughness_texture).or(m.occlusion_texture)?;
+    Some((first.tex_coord, first.transform))
+}
+
+/// Whether `texture` (the material's `slot` texture) reads the surface UVs, warning once where
+/// it does not (it is then left out).
+fn shares_surface_uvs(m: &Material, texture: Option<TextureRef>, slot: &str, warnings: &mut Vec<String>) -> bool {
+    let Some(t) = texture else { return false };
+    if surface_uvs(m) == Some((t.tex_coord, t.transform)) {
+        return true;
+    }
+    let name = m.name.as_deref().unwrap_or("(unnamed)");
+    warn_once(
+        warnings,
+        format!("material {name:?}: its {slot} texture uses other UVs than its base colour; drawing it without that texture"),
+    );
+    false
+}
+
 /// Whether a draw can show its material's normal map, warning once where it has one it
-/// cannot show: it reads the base colour's UVs (one varying between them keeps the GLES2
-/// budget) and needs tangents, whose attribute eight skinning influences take.
+/// cannot show: it reads the surface UVs ([`surface_uvs`]) and needs tangents, whose
+/// attribute eight skinning influences take.
 fn normal_map(m: &Material, draw: DrawTraits, warnings: &mut Vec<String>) -> bool {
     let Some(n) = m.normal_texture else { return false };
     let name = m.name.as_deref().unwrap_or("(unnamed)");
@@ -243,7 +282,7 @@ fn normal_map(m: &Material, draw: DrawTraits, warnings: &mut Vec<String>) -> boo
         "its eight skinning influences take the tangents' attribute"
     } else if !draw.tangents {
         "the primitive has no tangents"
-    } else if m.base_color_texture.is_some_and(|b| b.tex_coord != n.tex_coord || b.transform.is_some()) {
+    } else if surface_uvs(m) != Some((n.tex_coord, n.transform)) {
         "its normal map uses other UVs than its base colour"
     } else {
         return true;
@@ -279,30 +318,33 @@ fn set_uniforms(ctx: &FrameCtx, shading: &Shading, program: &Program, d: &Draw, 
         program.set_vec3("u_fogParams", params);
         program.set_vec3("u_fogColor", color.to_array());
     }
-    if let Some(m) = material.base_color_texture.and_then(|t| t.transform) {
+    if let Some((_, Some(m))) = surface_uvs(material) {
         program.set_mat3("u_baseUVTransform", &m.to_cols_array());
     }
+    program.set_f32("u_metallic", material.metallic);
+    program.set_f32("u_roughness", material.roughness);
+    program.set_f32("u_occlusionStrength", material.occlusion_strength);
 }
 
-/// The normal map's texture unit: the last of the eight GLES2 guarantees.
-pub const NORMAL_TEXTURE_UNIT: u32 = 3 + MAX_EXTRA_LAYERS as u32;
-
-/// Texture units: 0 base colour, 1 emission, 2 the prebaked light, 3.. its extra layers, then
-/// the normal map.
+/// Binds every texture the variant samples on its unit ([`texture_units`]).
 fn bind_textures(gpu: &GpuScene, program: &Program, material: &Material, variant: SurfaceVariant, source: &source::SurfaceSource) {
-    let emissive = variant.emissive_texture;
-    match material.base_color_texture {
-        Some(t) => gpu.textures[t.texture].bind(0),
-        None => gpu.white.bind(0),
+    for (texture, unit) in texture_units(&variant) {
+        let scene_texture = |t: Option<TextureRef>| t.and_then(|t| gpu.textures.get(t.texture));
+        let bound = match texture {
+            SurfaceTexture::BaseColor => Some(scene_texture(material.base_color_texture).unwrap_or(&gpu.white)),
+            SurfaceTexture::Emissive => scene_texture(material.emissive_texture),
+            SurfaceTexture::Prebaked => source.texture.map(|(t, _)| t),
+            SurfaceTexture::Layer(k) => source.extra.get(k as usize).copied(),
+            SurfaceTexture::Normal => scene_texture(material.normal_texture),
+            SurfaceTexture::MetalRoughness => scene_texture(material.metallic_roughness_texture),
+            SurfaceTexture::Occlusion => scene_texture(material.occlusion_texture),
+        };
+        if let Some(t) = bound {
+            t.bind(unit);
+            program.set_i32(texture.sampler(), unit as i32);
+        }
     }
-    program.set_i32("u_baseColorTexture", 0);
-    if let (Some(t), true) = (material.emissive_texture, emissive) {
-        gpu.textures[t.texture].bind(1);
-        program.set_i32("u_emissiveTexture", 1);
-    }
-    if let Some((texture, range)) = source.texture {
-        texture.bind(2);
-        program.set_i32("u_lightmap", 2);
+    if let Some((_, range)) = source.texture {
         program.set_f32("u_lightmapRange", range);
         match source.placement {
             Placement::Lightmap(so) => program.set_vec4("u_lightmapScaleOffset", so.to_array()),
@@ -312,14 +354,8 @@ fn bind_textures(gpu: &GpuScene, program: &Program, material: &Material, variant
     if let Some(light) = source.direction {
         program.set_vec4("u_directionLight", light.to_array());
     }
-    if let (Some(t), true) = (material.normal_texture, variant.normal_map) {
-        gpu.textures[t.texture].bind(NORMAL_TEXTURE_UNIT);
-        program.set_i32("u_normalTexture", NORMAL_TEXTURE_UNIT as i32);
+    if variant.normal_map {
         program.set_f32("u_normalScale", material.normal_scale);
-    }
-    for (k, texture) in source.extra.iter().enumerate() {
-        texture.bind(3 + k as u32);
-        program.set_i32(LAYER_SAMPLERS[k], 3 + k as i32);
     }
 }
 

@@ -71,6 +71,27 @@ varying float v_viewDepth;
 varying vec3 v_toEye;
 #if MAX_LIGHTS > 0 && !LIGHTS_PER_PIXEL
 varying vec3 v_irradiance;
+varying vec3 v_specular;
+#endif
+// The programs that evaluate the specular lobe per pixel: per-pixel lights and the headlight
+// (per-vertex lights bring theirs in v_specular; prebaked light has none).
+#define PIXEL_SPECULAR (PREBAKED == 0 && ((MAX_LIGHTS > 0 && LIGHTS_PER_PIXEL) || (MAX_LIGHTS == 0 && !LIGHT_PASS)))
+#if PIXEL_SPECULAR
+uniform float u_roughness;
+#endif
+// glTF's metal and roughness (docs/DESIGN.md, Surfaces): F0 = mix(0.04, base, metallic), the
+// diffuse albedo base * (1 - metallic); the texture's B multiplies metallic, G roughness.
+uniform float u_metallic;
+#if METAL_ROUGHNESS_TEXTURE
+uniform sampler2D u_metallicRoughnessTexture;
+#endif
+// glTF's occlusion (R, with strength) darkens only the ambient term: kiln's lightmaps and
+// world maps hold direct and indirect light summed, so no baked light is multiplied.
+#if OCCLUSION_TEXTURE == 1
+uniform sampler2D u_occlusionTexture;
+#endif
+#if OCCLUSION_TEXTURE > 0
+uniform float u_occlusionStrength;
 #endif
 #if NORMAL_MAP
 uniform sampler2D u_normalTexture;
@@ -134,7 +155,25 @@ void main() {
 #elif VIEW == VIEW_ALBEDO
     gl_FragColor = vec4(linear_to_srgb(albedo.rgb), albedo.a);
 #else
-    // Outgoing radiance of a Lambertian surface: albedo * E / pi (design guide, light units).
+    // Outgoing radiance: the diffuse albedo * E / pi (design guide, light units) plus F0 times
+    // the specular lobes, which only the light model and the headlight have (baked light is
+    // diffuse only for now).
+    float metallic = u_metallic;
+#if METAL_ROUGHNESS_TEXTURE
+    vec4 metal_rough = texture2D(u_metallicRoughnessTexture, v_baseUV);
+    metallic *= metal_rough.b;
+#endif
+    vec3 diffuse = albedo.rgb * (1.0 - metallic);
+    vec3 f0 = mix(vec3(0.04), albedo.rgb, metallic);
+#if PIXEL_SPECULAR
+    float roughness = u_roughness;
+#if METAL_ROUGHNESS_TEXTURE
+    roughness *= metal_rough.g;
+#endif
+    float exponent = specular_exponent(roughness);
+#endif
+    vec3 view = normalize(v_toEye);
+    vec3 specular = vec3(0.0);
 #if PREBAKED > 0
     // Prebaked E/pi: a lightmap layer or a world-space map (times the direction factor in
     // the talk's direction-aware variant).
@@ -143,18 +182,23 @@ void main() {
     light_over_pi *= v_directionFactor;
 #endif
 #elif MAX_LIGHTS > 0 && LIGHTS_PER_PIXEL
-    vec3 light_over_pi = irradiance(v_worldPosition, n) / 3.14159265;
+    vec3 light_over_pi = light_model(v_worldPosition, n, view, exponent, specular) / 3.14159265;
 #elif MAX_LIGHTS > 0
     vec3 light_over_pi = v_irradiance / 3.14159265;
+    specular = v_specular;
 #elif LIGHT_PASS
     vec3 light_over_pi = vec3(0.0);
 #else
-    // Headlight for scenes without lights: unit irradiance from the eye.
-    vec3 light_over_pi = vec3(max(0.0, dot(n, normalize(v_toEye))) * u_headlight);
+    // Headlight for scenes without lights: E / pi = n.v from the eye, whose lobe peaks where
+    // the surface faces the eye.
+    float headlight = max(0.0, dot(n, view)) * u_headlight;
+    vec3 light_over_pi = vec3(headlight);
+    specular = vec3(headlight * 3.14159265 * blinn_phong(n, view, view, exponent));
 #endif
+    specular *= f0;
 #if LIGHT_PASS
     // One light's share, added onto the base pass: no ambient or emission, fog scales it.
-    vec3 radiance = albedo.rgb * light_over_pi;
+    vec3 radiance = diffuse * light_over_pi + specular;
 #if FOG_MODE > 0
     radiance *= fog_factor(length(v_toEye));
 #endif
@@ -163,7 +207,17 @@ void main() {
 #if EMISSIVE_TEXTURE
     emissive *= srgb_to_linear(texture2D(u_emissiveTexture, v_baseUV).rgb);
 #endif
-    vec3 radiance = albedo.rgb * (light_over_pi + u_ambient) + emissive;
+#if OCCLUSION_TEXTURE == 1
+    float occlusion = texture2D(u_occlusionTexture, v_baseUV).r;
+#elif OCCLUSION_TEXTURE == 2
+    float occlusion = metal_rough.r;
+#endif
+#if OCCLUSION_TEXTURE > 0
+    vec3 ambient = u_ambient * (1.0 + u_occlusionStrength * (occlusion - 1.0));
+#else
+    vec3 ambient = u_ambient;
+#endif
+    vec3 radiance = diffuse * (light_over_pi + ambient) + specular + emissive;
 #if FOG_MODE > 0
     radiance = apply_fog(radiance, length(v_toEye));
 #endif

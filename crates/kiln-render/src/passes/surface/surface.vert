@@ -37,8 +37,12 @@ uniform vec4 u_directionLight;
 varying float v_directionFactor;
 #endif
 #if MAX_LIGHTS > 0 && !LIGHTS_PER_PIXEL
-// The talk's per-vertex lighting: irradiance interpolated across the triangle.
+// The talk's per-vertex lighting: irradiance interpolated across the triangle, and, as the
+// fixed-function light model does, the specular lobe at the vertices (with the roughness
+// factor; the fragment shader multiplies it by F0).
+uniform float u_roughness;
 varying vec3 v_irradiance;
+varying vec3 v_specular;
 #endif
 #if NORMAL_MAP
 // Tangent-space normal mapping: the tangent in world space, and in w the bitangent's sign
@@ -88,7 +92,9 @@ void main() {
     v_lightmapUV = (u_worldMapProjection * world).xy;
 #endif
 #if MAX_LIGHTS > 0 && !LIGHTS_PER_PIXEL
-    v_irradiance = irradiance(world.xyz, normalize(v_normal));
+    vec3 lobe;
+    v_irradiance = light_model(world.xyz, normalize(v_normal), normalize(v_toEye), specular_exponent(u_roughness), lobe);
+    v_specular = lobe;
 #endif
     gl_Position = u_viewProjection * world;
 }

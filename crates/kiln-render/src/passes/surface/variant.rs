@@ -38,6 +38,11 @@ pub struct SurfaceVariant {
     /// The material's tangent-space normal map tilts the shading normal per pixel (read with
     /// the base colour's UVs; needs TANGENT or MikkTSpace tangents).
     pub normal_map: bool,
+    /// The material's metallicRoughnessTexture multiplies its factors (B metal, G roughness;
+    /// read with the base colour's UVs).
+    pub metal_roughness_texture: bool,
+    /// Where the occlusion texture that darkens the ambient term is read from.
+    pub occlusion: OcclusionMap,
     /// Skinning: 0 (none), 1, 2, 4 or 8 influences per vertex.
     pub skin_influences: u8,
     /// The talk's textbook loop instead of the unrolled blend.
@@ -50,6 +55,18 @@ pub struct SurfaceVariant {
     pub prebaked_direction: bool,
     /// Lightmap layers summed on top of the first (mixed lights in the base pass), 0..=4.
     pub extra_layers: u8,
+}
+
+/// Where a program reads glTF's occlusion (R, with strength), which darkens the ambient term:
+/// only unbaked frames' base pass has one (see `units`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum OcclusionMap {
+    /// No occlusion texture.
+    Off,
+    /// Its own texture.
+    Texture,
+    /// The metallicRoughnessTexture's R: the same texture and UVs (glTF's packed ORM).
+    InMetalRoughness,
 }
 
 /// Skinning choices of a variant: (influences, textbook).
@@ -98,6 +115,8 @@ impl SurfaceVariant {
                                     base_uv_transform,
                                     emissive_texture,
                                     normal_map: false,
+                                    metal_roughness_texture: false,
+                                    occlusion: OcclusionMap::Off,
                                     skin_influences: 0,
                                     skin_textbook: false,
                                     palette_joints: 0,
@@ -145,6 +164,22 @@ impl SurfaceVariant {
             .copied()
             .collect();
         out.extend(mapped.into_iter().map(|v| SurfaceVariant { normal_map: true, ..v }));
+        // Metal and roughness textures wherever the lit view draws (with every prebaked source,
+        // the eight-unit worst case of four layers and an emissive map among them), and
+        // occlusion where the ambient term is: unbaked frames' base pass.
+        let textured: Vec<SurfaceVariant> = out
+            .iter()
+            .filter(|v| v.view == SurfaceView::Final && v.fog == FogMode::Off && v.base_texture && !v.base_uv1 && !v.base_uv_transform)
+            .copied()
+            .collect();
+        for v in textured {
+            out.push(SurfaceVariant { metal_roughness_texture: true, ..v });
+            if v.prebaked == Prebaked::None && !v.light_pass {
+                out.push(SurfaceVariant { occlusion: OcclusionMap::Texture, ..v });
+                out.push(SurfaceVariant { metal_roughness_texture: true, occlusion: OcclusionMap::Texture, ..v });
+                out.push(SurfaceVariant { metal_roughness_texture: true, occlusion: OcclusionMap::InMetalRoughness, ..v });
+            }
+        }
         out.sort_by_key(|v| v.name());
         out.dedup_by_key(|v| v.name());
         // Skinning touches only the vertex stage's position and normal, so each skinning mode
@@ -156,6 +191,8 @@ impl SurfaceVariant {
             if v.fog != FogMode::Off
                 || v.base_uv_transform
                 || v.emissive_texture
+                || v.metal_roughness_texture
+                || v.occlusion != OcclusionMap::Off
                 || v.base_uv1
                 || !v.base_texture
                 || v.prebaked == Prebaked::Lightmap
@@ -178,7 +215,7 @@ impl SurfaceVariant {
     /// A readable name for errors and tests.
     pub fn name(&self) -> String {
         format!(
-            "surface[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}{}{}]",
+            "surface[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}{}{}{}{}]",
             self.view,
             self.alpha,
             self.fog,
@@ -191,6 +228,12 @@ impl SurfaceVariant {
             if self.base_uv_transform { "+transform" } else { "" },
             if self.emissive_texture { ",emissive-map" } else { "" },
             if self.normal_map { ",normal-map" } else { "" },
+            if self.metal_roughness_texture { ",metal-rough" } else { "" },
+            match self.occlusion {
+                OcclusionMap::Off => "",
+                OcclusionMap::Texture => ",occlusion",
+                OcclusionMap::InMetalRoughness => ",occlusion-in-metal-rough",
+            },
             match (self.skin_influences, self.skin_textbook) {
                 (0, _) => String::new(),
                 (n, false) => format!(",skin{n}/{}", self.palette_joints),
@@ -220,7 +263,7 @@ impl SurfaceVariant {
             Prebaked::Lightmap => "1",
             Prebaked::WorldMap => "2",
         };
-        let defines: [(&str, String); 25] = [
+        let defines: [(&str, String); 27] = [
             ("VIEW_FINAL", "0".into()),
             ("VIEW_ALBEDO", "1".into()),
             ("VIEW_NORMALS", "2".into()),
@@ -246,6 +289,8 @@ impl SurfaceVariant {
             ("SKIN_TEXTBOOK", flag(self.skin_textbook).into()),
             ("PALETTE_JOINTS", self.palette_joints.max(1).to_string()),
             ("NORMAL_MAP", flag(self.normal_map).into()),
+            ("METAL_ROUGHNESS_TEXTURE", flag(self.metal_roughness_texture).into()),
+            ("OCCLUSION_TEXTURE", (self.occlusion as u8).to_string()),
         ];
         defines.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
     }
@@ -254,10 +299,10 @@ impl SurfaceVariant {
     pub fn recipe(&self) -> ProgramRecipe {
         // The light chunk goes only into the stage that evaluates it: a uniform declared in
         // both stages must match in precision, and fragment shaders may lack highp.
-        let (mut vertex, mut fragment) = (Vec::new(), vec![shaders::COLOR, shaders::TONEMAP, shaders::FOG]);
+        let (mut vertex, mut fragment) = (Vec::new(), vec![shaders::COLOR, shaders::TONEMAP, shaders::FOG, shaders::SPECULAR]);
         match (self.lights, self.lights_per_pixel) {
             (true, true) => fragment.push(shaders::LIGHTS),
-            (true, false) => vertex.push(shaders::LIGHTS),
+            (true, false) => vertex.extend([shaders::SPECULAR, shaders::LIGHTS]),
             (false, _) => {}
         }
         vertex.extend([shaders::SKINNING, VERTEX]);

@@ -1,0 +1,113 @@
+//! Which texture unit each sampler of a surface program reads: one assignment, used by the
+//! pass that binds them and by the WebGL page (through its data), and checked for every
+//! variant against the eight fragment units GLES2 guarantees.
+//!
+//! | unit | sampler | read by |
+//! |---|---|---|
+//! | 0 | base colour | every program |
+//! | 1 | emission | lit programs of materials with an emissive map |
+//! | 2 | prebaked light (lightmap or world map) | baked frames |
+//! | 3..=6 | the base pass's extra lightmap layers | baked frames' base pass |
+//! | 7 | normal map | programs without prebaked light |
+//! | 2, else 7 | metallicRoughnessTexture | lit programs: on 2 without prebaked light, on 7 with it |
+//! | 3 | occlusionTexture | unbaked frames' base pass (no layers there) |
+//!
+//! The normal map and prebaked light never meet (prebaked light holds no direction yet), so
+//! the metal texture takes whichever of their units is free, and the worst case (base colour,
+//! emission, a lightmap, four layers and the metal texture) is exactly eight.
+
+use super::variant::{OcclusionMap, SurfaceVariant};
+use crate::front::Prebaked;
+use crate::limits::MAX_EXTRA_LAYERS;
+
+/// The texture units GLES2 guarantees a fragment shader.
+pub const GLES2_FRAGMENT_UNITS: u32 = 8;
+
+/// The normal map's texture unit: the last of the eight GLES2 guarantees.
+pub const NORMAL_TEXTURE_UNIT: u32 = 3 + MAX_EXTRA_LAYERS as u32;
+
+/// A texture a surface program samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SurfaceTexture {
+    /// The base colour texture (white where the material has none).
+    BaseColor,
+    /// The emissive texture.
+    Emissive,
+    /// The prebaked light: a lightmap page or a world-space map.
+    Prebaked,
+    /// Extra lightmap layer `k` (0-based) summed on the first.
+    Layer(u8),
+    /// The tangent-space normal map.
+    Normal,
+    /// glTF's metallicRoughnessTexture.
+    MetalRoughness,
+    /// glTF's occlusionTexture.
+    Occlusion,
+}
+
+/// The sampler uniforms of the extra lightmap layers.
+const LAYER_SAMPLERS: [&str; MAX_EXTRA_LAYERS] = ["u_layer1", "u_layer2", "u_layer3", "u_layer4"];
+
+impl SurfaceTexture {
+    /// The sampler uniform it is read through.
+    pub fn sampler(self) -> &'static str {
+        match self {
+            SurfaceTexture::BaseColor => "u_baseColorTexture",
+            SurfaceTexture::Emissive => "u_emissiveTexture",
+            SurfaceTexture::Prebaked => "u_lightmap",
+            SurfaceTexture::Layer(k) => LAYER_SAMPLERS[k as usize],
+            SurfaceTexture::Normal => "u_normalTexture",
+            SurfaceTexture::MetalRoughness => "u_metallicRoughnessTexture",
+            SurfaceTexture::Occlusion => "u_occlusionTexture",
+        }
+    }
+}
+
+/// Every texture `v` samples, with its unit (see the module's table).
+pub fn texture_units(v: &SurfaceVariant) -> Vec<(SurfaceTexture, u32)> {
+    let prebaked = v.prebaked != Prebaked::None;
+    let mut units = vec![(SurfaceTexture::BaseColor, 0)];
+    if v.emissive_texture {
+        units.push((SurfaceTexture::Emissive, 1));
+    }
+    if prebaked {
+        units.push((SurfaceTexture::Prebaked, 2));
+    }
+    units.extend((0..v.extra_layers).map(|k| (SurfaceTexture::Layer(k), 3 + u32::from(k))));
+    if v.normal_map {
+        units.push((SurfaceTexture::Normal, NORMAL_TEXTURE_UNIT));
+    }
+    if v.metal_roughness_texture {
+        units.push((SurfaceTexture::MetalRoughness, if prebaked { NORMAL_TEXTURE_UNIT } else { 2 }));
+    }
+    if v.occlusion == OcclusionMap::Texture {
+        units.push((SurfaceTexture::Occlusion, 3));
+    }
+    units
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// No variant reads more than GLES2's eight fragment units or two samplers from one unit,
+    /// and the worst case is there to be checked.
+    #[test]
+    fn every_variant_fits_the_gles2_texture_units() {
+        let mut most = 0;
+        for v in SurfaceVariant::all() {
+            let units = texture_units(&v);
+            let mut seen: Vec<u32> = units.iter().map(|&(_, u)| u).collect();
+            seen.sort_unstable();
+            seen.dedup();
+            assert_eq!(seen.len(), units.len(), "{}: two samplers on one unit: {units:?}", v.name());
+            assert!(seen.iter().all(|&u| u < GLES2_FRAGMENT_UNITS), "{}: {units:?}", v.name());
+            // The occlusion texture only where nothing else uses unit 3.
+            if v.occlusion != OcclusionMap::Off {
+                assert!(v.prebaked == Prebaked::None && !v.light_pass, "{}", v.name());
+            }
+            most = most.max(units.len());
+        }
+        assert_eq!(most, GLES2_FRAGMENT_UNITS as usize, "the eight-unit case is not among the variants");
+    }
+}
