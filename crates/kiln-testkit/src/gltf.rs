@@ -168,7 +168,7 @@ impl GltfBuilder {
     pub fn textured(&mut self, image: Value) {
         self.json["images"] = json!([image]);
         self.json["textures"] = json!([{"source": 0}]);
-        self.json["materials"] = json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
+        self.json["materials"] = json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0.0}}]);
         self.json["meshes"][0]["primitives"][0]["material"] = json!(0);
     }
 

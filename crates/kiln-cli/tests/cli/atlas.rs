@@ -65,7 +65,10 @@ fn write_four_textured_quads(dir: &std::path::Path) -> std::path::PathBuf {
         let idx = g.indices_u16(&[0, 1, 2, 0, 2, 3]);
         let image = g.push("images", serde_json::json!({"uri": format!("tex{i}.png")}));
         let texture = g.push("textures", serde_json::json!({"source": image, "sampler": if i == 2 { 1 } else { 0 }}));
-        let material = g.push("materials", serde_json::json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": texture}}}));
+        let material = g.push(
+            "materials",
+            serde_json::json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": texture}, "metallicFactor": 0.0}}),
+        );
         let mesh = g.push(
             "meshes",
             serde_json::json!({"primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": uv}, "indices": idx, "material": material}]}),

@@ -80,7 +80,10 @@ impl Input {
     }
 
     fn material(&mut self, name: &str, rgb: [f32; 3]) -> usize {
-        self.b.push("materials", json!({"name": name, "pbrMetallicRoughness": {"baseColorFactor": [rgb[0], rgb[1], rgb[2], 1.0]}}))
+        self.b.push(
+            "materials",
+            json!({"name": name, "pbrMetallicRoughness": {"baseColorFactor": [rgb[0], rgb[1], rgb[2], 1.0], "metallicFactor": 0.0}}),
+        )
     }
 
     /// A node with a mesh of `g`; returns the node index.

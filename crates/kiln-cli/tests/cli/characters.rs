@@ -28,7 +28,8 @@ fn world(dir: &Path) -> PathBuf {
     let s = 500.0;
     let pos = g.floats(&[-s, 0.0, -s, s, 0.0, -s, s, 0.0, s, -s, 0.0, s], 3);
     let idx = g.indices_u16(&[0, 2, 1, 0, 3, 2]);
-    let m = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 1, 1]}, "doubleSided": true}));
+    let m =
+        g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 1, 1], "metallicFactor": 0}, "doubleSided": true}));
     let mesh = g.push("meshes", json!({"primitives": [{"attributes": {"POSITION": pos}, "indices": idx, "material": m}]}));
     g.push("nodes", json!({"mesh": mesh}));
     g.write(dir, "world")

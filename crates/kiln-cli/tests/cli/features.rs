@@ -108,8 +108,10 @@ fn alpha_mask_discards_below_the_cutoff() {
     g.push("images", json!({"uri": "alpha.png"}));
     g.push("samplers", json!({"magFilter": 9728, "minFilter": 9728, "wrapS": 33071, "wrapT": 33071}));
     g.push("textures", json!({"source": 0, "sampler": 0}));
-    let m =
-        g.push("materials", json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}, "alphaMode": "MASK", "alphaCutoff": 0.5}));
+    let m = g.push(
+        "materials",
+        json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0.0}, "alphaMode": "MASK", "alphaCutoff": 0.5}),
+    );
     quad(&mut g, (-1.0, -1.0, 1.0, 1.0), 0.0, m);
     let file = g.write(&dir, "mask");
     for (name, env) in GL_CONFIGS {
@@ -249,7 +251,7 @@ fn data_uri_images_and_emissive_textures_are_sampled() {
     g.push("images", json!({"uri": uri}));
     g.push("samplers", json!({"magFilter": 9728, "minFilter": 9728, "wrapS": 33071, "wrapT": 33071}));
     g.push("textures", json!({"source": 0, "sampler": 0}));
-    let albedo = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}));
+    let albedo = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0.0}}));
     let glowing = g.push(
         "materials",
         json!({"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1]}, "emissiveFactor": [1, 1, 1], "emissiveTexture": {"index": 0}}),

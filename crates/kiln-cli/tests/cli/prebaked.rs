@@ -16,7 +16,7 @@ const ALBEDO: f32 = 0.8;
 /// A floor and a box, a mixed light and a baked one; baked small and quick.
 fn baked_yard(dir: &Path) -> PathBuf {
     let mut g = GltfBuilder::default();
-    let m = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0]}}));
+    let m = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0], "metallicFactor": 0.0}}));
     let quad = |g: &mut GltfBuilder, p: &[f32], n: [f32; 3]| {
         let pos = g.floats(p, 3);
         let nrm = g.floats(&n.repeat(4), 3);
@@ -371,7 +371,8 @@ fn dynamic_geometry_lit_by_world_maps_matches_its_own_bake() {
     let dir = scratch("prebaked-world-maps");
     let write = |name: &str, dynamic: bool| {
         let mut g = GltfBuilder::default();
-        let m = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0]}}));
+        let m =
+            g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0], "metallicFactor": 0.0}}));
         let quad = |g: &mut GltfBuilder, p: [f32; 12], n: [f32; 3]| {
             let pos = g.floats(&p, 3);
             let nrm = g.floats(&n.repeat(4), 3);

@@ -56,7 +56,10 @@ fn floor(g: &mut GltfBuilder, size: f32, material: usize) {
 }
 
 fn grey(g: &mut GltfBuilder, double_sided: bool) -> usize {
-    g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [0.7, 0.7, 0.7, 1.0]}, "doubleSided": double_sided}))
+    g.push(
+        "materials",
+        json!({"pbrMetallicRoughness": {"baseColorFactor": [0.7, 0.7, 0.7, 1.0], "metallicFactor": 0.0}, "doubleSided": double_sided}),
+    )
 }
 
 struct Case<'a> {
