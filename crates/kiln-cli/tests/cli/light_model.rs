@@ -155,93 +155,21 @@ fn gltf_light(g: &mut GltfBuilder, l: Light) {
 
 fn check(name: &str, light: Light) {
     let dir = scratch(name);
-    let mut g = GltfBuilder::default();
-    let m = g.push(
-        "materials",
-        json!({"pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0], "metallicFactor": 0.0, "roughnessFactor": ROUGHNESS}}),
-    );
-    let p = g.floats(&[-4.0, 0.0, -4.0, -4.0, 0.0, 4.0, 4.0, 0.0, 4.0, 4.0, 0.0, -4.0], 3);
-    let n = g.floats(&[0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0], 3);
-    let i = g.indices_u16(&[0, 1, 2, 0, 2, 3]);
-    let mesh = g.push("meshes", json!({"primitives": [{"attributes": {"POSITION": p, "NORMAL": n}, "indices": i, "material": m}]}));
-    g.push("nodes", json!({"mesh": mesh}));
-    gltf_light(&mut g, light);
-    let file = g.write(&dir, name);
-    let cam = OracleCamera {
-        eye: Vec3::new(0.0, 5.0, 4.0),
-        target: Vec3::ZERO,
-        up: Vec3::Y,
-        fov_y: 50f32.to_radians(),
-        near: 0.1,
-        width: W,
-        height: H,
-    };
+    let material = json!({"pbrMetallicRoughness": {
+        "baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0], "metallicFactor": 0.0, "roughnessFactor": ROUGHNESS
+    }});
+    let file = textured_floor(&dir, name, material, &[], light);
     let scene = kiln_scene::load(&file, &Default::default()).unwrap();
     let rays = RayScene::new(&scene);
-    let hits = cast_camera(&rays, &cam);
-    for (config, env) in GL_CONFIGS {
-        for shadows in ["off", "volumes"] {
-            let out = dir.join(format!("{config}-{shadows}.png"));
-            run_ok(
-                &[
-                    "render",
-                    crate::common::LINEAR_FINAL[0],
-                    crate::common::LINEAR_FINAL[1],
-                    crate::common::LINEAR_FINAL[2],
-                    crate::common::LINEAR_FINAL[3],
-                    file.to_str().unwrap(),
-                    "-o",
-                    out.to_str().unwrap(),
-                    "--size",
-                    &format!("{W}x{H}"),
-                    "--eye",
-                    "0,5,4",
-                    "--target",
-                    "0,0,0",
-                    "--near",
-                    "0.1",
-                    "--shadows",
-                    shadows,
-                ],
-                env,
-            );
-            let (_, _, rgba) = load_png_rgba(&out);
-            // With the GLES2 minimums kiln lights the single pass per vertex (16 fragment
-            // vectors cannot hold 8 lights): the reference is then the formula at the
-            // triangle's corners, interpolated (Gouraud) at the pixel.
-            let per_vertex = *config == "minimums" && shadows == "off";
-            // Under the minimums light passes accumulate in RGBA8 (no half float): one
-            // linear 8-bit step, which encodes to at most about 2/255 above 0.05.
-            let tolerance = if *config == "minimums" && shadows == "volumes" { 3.0 } else { 2.0 };
-            let (mut checked, mut worst) = (0, 0.0f32);
-            for y in (4..H - 4).step_by(5) {
-                for x in (4..W - 4).step_by(5) {
-                    let Some(hit) = hits.hit(x, y) else { continue };
-                    let surface = Surface::dielectric(ROUGHNESS);
-                    let linear = if per_vertex {
-                        let corners = rays.triangle(hit.triangle).positions;
-                        radiance_per_vertex(light, surface, corners, hit.barycentric, Vec3::Y).x
-                    } else {
-                        radiance(light, surface, hit.position, Vec3::Y).x
-                    };
-                    if *config == "minimums" && shadows == "volumes" && linear < 0.05 {
-                        continue;
-                    }
-                    let want = srgb(linear) * 255.0;
-                    let got = rgba[((y * W + x) * 4) as usize] as f32;
-                    worst = worst.max((got - want).abs());
-                    assert!(
-                        (got - want).abs() <= tolerance,
-                        "{name} [{config}, shadows {shadows}] pixel ({x},{y}) at {:?}: {got} vs {want:.2}",
-                        hit.position
-                    );
-                    checked += 1;
-                }
-            }
-            assert!(checked > 40, "{name} [{config}]: only {checked} samples");
-            eprintln!("{name} [{config}, shadows {shadows}]: {checked} samples, worst {worst:.2}/255");
-        }
-    }
+    let runs: Vec<(&str, &str)> = GL_CONFIGS.iter().flat_map(|(config, _)| [(*config, "off"), (*config, "volumes")]).collect();
+    let surface = Surface::dielectric(ROUGHNESS);
+    hold_to_oracle(name, &file, &runs, |hit, per_vertex| {
+        Some(if per_vertex {
+            radiance_per_vertex(light, surface, rays.triangle(hit.triangle).positions, hit.barycentric, Vec3::Y)
+        } else {
+            radiance(light, surface, hit.position, Vec3::Y)
+        })
+    });
 }
 
 #[test]
@@ -340,15 +268,7 @@ fn normal_maps_tilt_the_per_pixel_light_model() {
     let light = Light::Point(Vec3::new(0.5, 1.2, -0.5), 3.0, None, None);
     gltf_light(&mut g, light);
     let file = g.write(&dir, name);
-    let cam = OracleCamera {
-        eye: Vec3::new(0.0, 5.0, 4.0),
-        target: Vec3::ZERO,
-        up: Vec3::Y,
-        fov_y: 50f32.to_radians(),
-        near: 0.1,
-        width: W,
-        height: H,
-    };
+    let cam = floor_camera();
     let scene = kiln_scene::load(&file, &Default::default()).unwrap();
     let hits = cast_camera(&RayScene::new(&scene), &cam);
     let map = bumps();
@@ -442,7 +362,7 @@ fn floor_camera() -> OracleCamera {
 
 /// Renders `file` in each (GL configuration, shadows) run and holds every pixel to
 /// `want(hit, per_vertex)` (linear RGB; `None` leaves the pixel out), all three channels,
-/// within 2/255 (3 under the minimums, whose light passes accumulate in RGBA8, and only above
+/// within 2/255 (3 in the minimums' light passes, which accumulate in RGBA8, and only above
 /// 0.05 there). The minimums' single pass lights per vertex. Returns each run's pixels.
 fn hold_to_oracle(
     name: &str,
@@ -463,8 +383,11 @@ fn hold_to_oracle(
         args.extend(["--eye", "0,5,4", "--target", "0,0,0", "--near", "0.1", "--shadows", shadows]);
         run_ok(&args, env);
         let (_, _, rgba) = load_png_rgba(&out);
+        // With the GLES2 minimums kiln lights the single pass per vertex (16 fragment vectors
+        // cannot hold 8 lights), and light passes accumulate in RGBA8 (no half float): one
+        // linear 8-bit step, which encodes to at most about 2/255 above 0.05.
         let minimums = config == "minimums";
-        let tolerance = if minimums { 3.0 } else { 2.0 };
+        let tolerance = if minimums && shadows == "volumes" { 3.0 } else { 2.0 };
         let (mut checked, mut worst) = (0, 0.0f32);
         for y in 2..H - 2 {
             for x in 2..W - 2 {

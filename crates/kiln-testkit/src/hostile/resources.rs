@@ -220,6 +220,14 @@ pub(super) fn textures_and_materials(c: &mut Corpus) {
         textured_view(d, &good, "image/png");
         d.json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["texCoord"] = json!(1);
     });
+    c.tri("metal_rough_texcoord_1_missing", "textures", Reject("TEXCOORD_1"), |d| {
+        textured_view(d, &good, "image/png");
+        d.json["materials"][0]["pbrMetallicRoughness"]["metallicRoughnessTexture"] = json!({"index": 0, "texCoord": 1});
+    });
+    c.tri("occlusion_texcoord_1_missing", "textures", Reject("TEXCOORD_1"), |d| {
+        textured_view(d, &good, "image/png");
+        d.json["materials"][0]["occlusionTexture"] = json!({"index": 0, "texCoord": 1, "strength": 0.5});
+    });
     c.tri("texture_texcoord_huge", "textures", Reject(""), |d| {
         textured_view(d, &good, "image/png");
         d.json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["texCoord"] = json!(4_000_000_000u64);
