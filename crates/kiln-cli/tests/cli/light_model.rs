@@ -276,14 +276,7 @@ fn normal_maps_tilt_the_per_pixel_light_model() {
     // documented); its light passes are per pixel.
     let runs = [("default", "off"), ("default", "volumes"), ("es2.0", "off"), ("minimums", "volumes")];
     for (config, shadows) in runs {
-        let env = GL_CONFIGS.iter().find(|(c, _)| *c == config).unwrap().1;
-        let out = dir.join(format!("{config}-{shadows}.png"));
-        let size = format!("{W}x{H}");
-        let mut args = vec!["render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", &size];
-        args.extend(crate::common::LINEAR_FINAL);
-        args.extend(["--eye", "0,5,4", "--target", "0,0,0", "--near", "0.1", "--shadows", shadows]);
-        run_ok(&args, env);
-        let (_, _, rgba) = load_png_rgba(&out);
+        let rgba = render_floor(&file, &dir.join(format!("{config}-{shadows}.png")), config, shadows);
         let tolerance = if config == "minimums" { 3.0 } else { 2.0 };
         let (mut checked, mut tilted, mut worst) = (0, 0, 0.0f32);
         for y in (2..H - 2).step_by(3) {
@@ -360,6 +353,18 @@ fn floor_camera() -> OracleCamera {
     OracleCamera { eye: EYE, target: Vec3::ZERO, up: Vec3::Y, fov_y: 50f32.to_radians(), near: 0.1, width: W, height: H }
 }
 
+/// `kiln render` of `file` from the floor camera, linear, into `out`, in one GL configuration
+/// with or without shadow volumes; its pixels.
+fn render_floor(file: &std::path::Path, out: &std::path::Path, config: &str, shadows: &str) -> Vec<u8> {
+    let env = GL_CONFIGS.iter().find(|(c, _)| *c == config).unwrap().1;
+    let size = format!("{W}x{H}");
+    let mut args = vec!["render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", &size];
+    args.extend(crate::common::LINEAR_FINAL);
+    args.extend(["--eye", "0,5,4", "--target", "0,0,0", "--near", "0.1", "--shadows", shadows]);
+    run_ok(&args, env);
+    load_png_rgba(out).2
+}
+
 /// Renders `file` in each (GL configuration, shadows) run and holds every pixel to
 /// `want(hit, per_vertex)` (linear RGB; `None` leaves the pixel out), all three channels,
 /// within 2/255 (3 in the minimums' light passes, which accumulate in RGBA8, and only above
@@ -375,14 +380,7 @@ fn hold_to_oracle(
     let hits = cast_camera(&RayScene::new(&scene), &floor_camera());
     let mut images = Vec::new();
     for &(config, shadows) in runs {
-        let env = GL_CONFIGS.iter().find(|(c, _)| *c == config).unwrap().1;
-        let out = dir.join(format!("{name}-{config}-{shadows}.png"));
-        let size = format!("{W}x{H}");
-        let mut args = vec!["render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", &size];
-        args.extend(crate::common::LINEAR_FINAL);
-        args.extend(["--eye", "0,5,4", "--target", "0,0,0", "--near", "0.1", "--shadows", shadows]);
-        run_ok(&args, env);
-        let (_, _, rgba) = load_png_rgba(&out);
+        let rgba = render_floor(file, &dir.join(format!("{name}-{config}-{shadows}.png")), config, shadows);
         // With the GLES2 minimums kiln lights the single pass per vertex (16 fragment vectors
         // cannot hold 8 lights), and light passes accumulate in RGBA8 (no half float): one
         // linear 8-bit step, which encodes to at most about 2/255 above 0.05.
