@@ -174,7 +174,8 @@ fn info_lists_what_is_not_drawn_once_each_and_units_can_be_forced() {
     // Blender's Principled defaults, on all four materials: one line each, not four.
     let specular =
         "KHR_materials_specular (material 0 \"CheckerFloor\", material 1 \"Wood\", material 2 \"Shade\", material 3 \"BulbGlow\")";
-    assert!(stdout.contains("not drawn: 3\n") && stdout.contains(&format!("\n  {specular}; ")), "{stdout}");
+    // KHR_materials_specular and KHR_materials_ior (metal and roughness are drawn).
+    assert!(stdout.contains("not drawn: 2\n") && stdout.contains(&format!("\n  {specular}; ")), "{stdout}");
     assert_eq!(stderr.matches("not drawn: KHR_materials_specular").count(), 1, "{stderr}");
     assert!(!stderr.contains("ignoring the optional glTF extension KHR_materials_specular"), "said twice: {stderr}");
     // The bulb's strength-10 emission in Blender's units (times 683), unless told otherwise.

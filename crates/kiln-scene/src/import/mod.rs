@@ -312,6 +312,12 @@ fn texture_ref(info: Option<gltf::texture::Info>) -> Option<TextureRef> {
     .filter(|t| t.tex_coord < 2)
 }
 
+/// The occlusion texture's reference (the gltf crate reads no KHR_texture_transform on it,
+/// as on the normal texture).
+fn occlusion_ref(o: &gltf::material::OcclusionTexture) -> TextureRef {
+    TextureRef { texture: o.texture().index(), tex_coord: o.tex_coord(), transform: None }
+}
+
 /// KHR_texture_transform: uv' = T(offset) * R(rotation) * S(scale) * uv, the spec's order.
 pub fn texture_transform(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> Mat3 {
     let (s, c) = rotation.sin_cos();
@@ -334,6 +340,11 @@ fn material(m: gltf::Material) -> Material {
             .map(|n| TextureRef { texture: n.texture().index(), tex_coord: n.tex_coord(), transform: None })
             .filter(|t| t.tex_coord < 2),
         normal_scale: m.normal_texture().map_or(1.0, |n| n.scale()),
+        metallic: pbr.metallic_factor(),
+        roughness: pbr.roughness_factor(),
+        metallic_roughness_texture: texture_ref(pbr.metallic_roughness_texture()),
+        occlusion_texture: m.occlusion_texture().map(|o| occlusion_ref(&o)),
+        occlusion_strength: m.occlusion_texture().map_or(1.0, |o| o.strength()),
         alpha_mode: match m.alpha_mode() {
             gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
             gltf::material::AlphaMode::Mask => AlphaMode::Mask(m.alpha_cutoff().unwrap_or(0.5)),
@@ -374,7 +385,10 @@ fn check_texture_coordinates(scene: &Scene) -> Result<(), String> {
     for (mi, mesh) in scene.meshes.iter().enumerate() {
         for (pi, p) in mesh.primitives.iter().enumerate() {
             let m = scene.material_of(p);
-            for t in [m.base_color_texture, m.emissive_texture, m.normal_texture].into_iter().flatten() {
+            for t in [m.base_color_texture, m.emissive_texture, m.normal_texture, m.metallic_roughness_texture, m.occlusion_texture]
+                .into_iter()
+                .flatten()
+            {
                 if p.uv(t.tex_coord).is_none() {
                     return Err(format!(
                         "mesh {mi} primitive {pi}: its material samples TEXCOORD_{} which the primitive lacks",

@@ -39,24 +39,6 @@ fn has(v: &Value, pointer: &str) -> bool {
 /// The table.
 const FEATURES: &[Feature] = &[
     Feature {
-        owner: Owner::Material,
-        name: "occlusionTexture",
-        instead: "ambient light is not darkened by it",
-        present: |m| has(m, "/occlusionTexture"),
-    },
-    Feature {
-        owner: Owner::Material,
-        name: "metallicRoughnessTexture",
-        instead: "drawn matte (no specular)",
-        present: |m| has(m, "/pbrMetallicRoughness/metallicRoughnessTexture"),
-    },
-    Feature {
-        owner: Owner::Material,
-        name: "specular (roughnessFactor below 1)",
-        instead: "drawn matte",
-        present: |m| m.pointer("/pbrMetallicRoughness/roughnessFactor").and_then(Value::as_f64).is_some_and(|r| r < 1.0),
-    },
-    Feature {
         owner: Owner::Mesh,
         name: "morph targets",
         instead: "drawn in the base shape",
@@ -194,12 +176,11 @@ mod tests {
             "meshes": [{"primitives": [{"attributes": {}}]}, {"name": "Face", "primitives": [{"attributes": {}, "targets": [{}]}]}]
         });
         let (lines, covered) = not_drawn(&d);
-        assert_eq!(lines.len(), 5, "{lines:#?}");
-        assert_eq!(lines[0], "not drawn: occlusionTexture (material 0 \"Rock\", material 1); ambient light is not darkened by it");
-        assert!(lines[1].starts_with("not drawn: specular (roughnessFactor below 1) (material 1)"), "{}", lines[1]);
-        assert!(lines[2].starts_with("not drawn: morph targets (mesh 1 \"Face\")"), "{}", lines[2]);
-        assert!(lines[3].starts_with("not drawn: KHR_materials_clearcoat (material 0 \"Rock\")"), "{}", lines[3]);
-        assert!(lines[4].starts_with("not drawn: a baseColorTexture on TEXCOORD_2 or up (material 1)"), "{}", lines[4]);
+        // Occlusion, metal and roughness are drawn (the light model's specular and ambient).
+        assert_eq!(lines.len(), 3, "{lines:#?}");
+        assert!(lines[0].starts_with("not drawn: morph targets (mesh 1 \"Face\")"), "{}", lines[0]);
+        assert!(lines[1].starts_with("not drawn: KHR_materials_clearcoat (material 0 \"Rock\")"), "{}", lines[1]);
+        assert!(lines[2].starts_with("not drawn: a baseColorTexture on TEXCOORD_2 or up (material 1)"), "{}", lines[2]);
         assert_eq!(covered, ["KHR_materials_clearcoat"]);
         assert!(not_drawn(&json!({"materials": [{}], "meshes": []})).0.is_empty(), "a plain file warns of nothing");
     }
