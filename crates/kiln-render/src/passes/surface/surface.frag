@@ -203,6 +203,12 @@ void main() {
     specular = vec3(headlight * 3.14159265 * blinn_phong(n, view, view, exponent));
 #endif
     specular *= f0;
+#if PREBAKED > 0
+    // Baked light is irradiance without direction: until it holds direction, a metal reflects
+    // it as a rough metal reflects an even surround, F0 times E/pi (the split sum's rough
+    // limit), so baked metals are not black and dielectrics' baked frames do not change.
+    specular += metallic * f0 * light_over_pi;
+#endif
 #if LIGHT_PASS
     // One light's share, added onto the base pass: no ambient or emission, fog scales it.
     vec3 radiance = diffuse * light_over_pi + specular;
