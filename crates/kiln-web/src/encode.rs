@@ -71,6 +71,7 @@ pub(crate) fn recipe_json(r: &ProgramRecipe) -> Value {
     let header = |stage| kiln_gl::compose_source(stage, &defines, &[]);
     json!({
         "name": r.name,
+        "defines": r.defines,
         "header": {"vertex": header(kiln_gl::ShaderStage::Vertex), "fragment": header(kiln_gl::ShaderStage::Fragment)},
         "vertex": names(&r.vertex),
         "fragment": names(&r.fragment),

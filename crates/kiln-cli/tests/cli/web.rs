@@ -297,7 +297,7 @@ fn the_page_draws_kiln_renders_frame_in_headless_chromium() {
     }
     // The renderer is an ES module inside the page, not a file a file:// page could not load.
     let html = std::fs::read_to_string(site.join("index.html")).unwrap();
-    assert!(html.contains("<script type=\"module\">") && html.contains("function compose("), "kiln.js is not inlined as a module");
+    assert!(html.contains("<script type=\"module\">") && html.contains("function program("), "kiln.js is not inlined as a module");
     assert!(!site.join("kiln.js").exists(), "no separate kiln.js");
     let index = site.join("index.html");
     let ev: f32 = picked_ev(&web.stderr).parse().unwrap();
