@@ -73,7 +73,7 @@ impl Page {
     pub fn add_caster(&mut self, positions: &[f32], remap: &[u32], triangles: &[u32]) -> Option<u32> {
         let welded: Vec<Vec3> = positions.chunks_exact(3).map(Vec3::from_slice).collect();
         let n = welded.len() as u32;
-        if positions.len() % 3 != 0 || triangles.len() % 3 != 0 || remap.iter().chain(triangles).any(|&i| i >= n) {
+        if !positions.len().is_multiple_of(3) || !triangles.len().is_multiple_of(3) || remap.iter().chain(triangles).any(|&i| i >= n) {
             return None;
         }
         let triangles = triangles.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
