@@ -103,12 +103,15 @@ pub(super) fn not_drawn(json: &Value) -> (Vec<String>, Vec<String>) {
             }
         }
     }
-    // Material extensions, in the order the file first uses them.
+    // Material extensions, in the order the file first uses them. A kiln bake's EXT_lightmap
+    // is its second encoding of the light kiln reads from KILN_lightmaps: no news.
     let materials = list("materials");
+    let kiln_baked = list("extensionsUsed").iter().any(|e| e.as_str() == Some(super::baked::EXTENSION));
     let mut extensions: Vec<String> = Vec::new();
     for m in materials {
         for e in m.get("extensions").and_then(Value::as_object).into_iter().flat_map(|o| o.keys()) {
-            if !MATERIAL_EXTENSIONS_DRAWN.contains(&e.as_str()) && !extensions.contains(e) {
+            let own = kiln_baked && e == "EXT_lightmap";
+            if !MATERIAL_EXTENSIONS_DRAWN.contains(&e.as_str()) && !own && !extensions.contains(e) {
                 extensions.push(e.clone());
             }
         }
