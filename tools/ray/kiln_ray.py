@@ -53,7 +53,7 @@ def bake_shard(kiln, input_name, input_bytes, ledger_bytes, index, count, bake_a
             source.write_bytes(input_bytes)
         else:
             source = Path(input_name)
-        cmd = [kiln, "bake", str(source), "-o", str(d / "part"), "--shard", f"{index}/{count}", "-j", str(threads)]
+        cmd = [kiln, "bake", str(source), "-o", str(d / "shard.part"), "--shard", f"{index}/{count}", "-j", str(threads)]
         if ledger_bytes is not None:
             (d / "ledger").write_bytes(ledger_bytes)
             cmd += ["--ledger", str(d / "ledger")]
@@ -66,7 +66,7 @@ def bake_shard(kiln, input_name, input_bytes, ledger_bytes, index, count, bake_a
         p = subprocess.run(cmd, capture_output=True)
         if p.returncode != 0:
             raise RuntimeError(f"shard {index}/{count}: kiln bake failed: {last_line(p.stderr)}")
-        return (d / "part").read_bytes()
+        return (d / "shard.part").read_bytes()
 
 
 def main():

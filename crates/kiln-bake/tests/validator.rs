@@ -505,6 +505,7 @@ fn ext_lightmap_holds_every_layer_summed_on_per_node_materials() {
     assert_eq!(json["images"].as_array().unwrap().len(), 3, "the input's two images and one EXT_lightmap page");
     let unbaked = kiln_scene::load(&path, &Default::default()).unwrap();
     assert!(unbaked.baked.is_none());
-    assert!(unbaked.warnings.iter().any(|w| w.contains("ignoring the optional glTF extension EXT_lightmap")), "{:?}", unbaked.warnings);
+    // Without kiln's own extension the draft is news: one line names it and its materials.
+    assert!(unbaked.warnings.iter().any(|w| w.starts_with("not drawn: EXT_lightmap (material")), "{:?}", unbaked.warnings);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -355,6 +355,11 @@ static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 pub fn run(a: BakeArgs) -> anyhow::Result<()> {
     let options = a.options()?;
     output::check_output_folder(&a.output)?;
+    match (a.shard.is_some(), output::is_part(&a.output)) {
+        (true, false) => bail!("{}: a shard's output is a shard file: name it FILE.part", a.output.display()),
+        (false, true) => bail!("{}: a .part file is what a shard writes: give --shard I/N, or name it FILE.glb", a.output.display()),
+        _ => {}
+    }
     start(&a);
     let scene = say::timed("import", || crate::render::load_scene(&a.input, &a.files.import_options()))?;
     warn_if_unlit(&scene, &options, &a.input);

@@ -75,16 +75,22 @@ pub fn image_path(s: &str) -> Result<PathBuf, String> {
     }
 }
 
-/// `kiln bake -o`: a .glb, or a .gltf (written with its buffer beside it), else an error
-/// naming both (clap's value parser).
+/// `kiln bake -o`: a .glb, or a .gltf (written with its buffer beside it), or with `--shard`
+/// a .part (the shard file), else an error naming them (clap's value parser; `kiln bake`
+/// checks that a .part goes with `--shard` and the others without).
 pub fn gltf_path(s: &str) -> Result<PathBuf, String> {
     let p = PathBuf::from(s);
     match extension(&p).as_str() {
-        "glb" | "gltf" => Ok(p),
-        _ => Err("kiln bake writes .glb (one file) or .gltf (JSON with its buffer in a .bin beside it); \
-                  name the file FILE.glb or FILE.gltf"
+        "glb" | "gltf" | "part" => Ok(p),
+        _ => Err("kiln bake writes .glb (one file) or .gltf (JSON with its buffer in a .bin beside it), \
+                  or with --shard a .part; name the file FILE.glb, FILE.gltf or FILE.part"
             .into()),
     }
+}
+
+/// Is this a shard file's name (`kiln bake --shard I/N -o FILE.part`)?
+pub fn is_part(p: &Path) -> bool {
+    extension(p) == "part"
 }
 
 /// Writes a binary glTF (`glb`, as the baker makes it) to `path`: as it is for a .glb, or

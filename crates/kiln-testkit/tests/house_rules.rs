@@ -346,7 +346,8 @@ fn no_module_imports_one_that_imports_it() {
     let mut found = Vec::new();
     for (krate, src) in crates() {
         let modules = crate_modules(&src);
-        assert!(modules.len() > 1 || krate == "kiln-raybench", "{krate}: no modules found under {}", src.display());
+        // A crate of one file (kiln-exposure, kiln-raybench) has no modules to tie in a circle.
+        assert!(!modules.is_empty(), "{krate}: no modules found under {}", src.display());
         for c in cycles(&import_graph(&modules)) {
             found.push(format!("{krate}: {}", c.iter().map(|m| name(m)).collect::<Vec<_>>().join(" <-> ")));
         }
