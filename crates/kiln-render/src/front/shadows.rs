@@ -183,13 +183,15 @@ pub use kiln_shadow::frame::max_stretch;
 pub fn volume_set(ctx: &FrameCtx, meshes: &mut CasterMeshes, light: usize, casters: Casters, purpose: VolumePurpose) -> VolumeSet {
     let scissoring = ctx.settings.scissor && purpose == VolumePurpose::Count;
     let light_rect = ctx.lights[light].scissor;
-    let (box_min, box_max) = ctx.volume_box();
+    // The rules' view of this frame and light, made once for all of the light's casters.
+    let rules = LightRules { frame: ctx.volume_frame(), light: ctx.volume_light(light), extent: ctx.volume_extent(light) };
+    let (box_min, box_max) = rules.frame.volume_box();
     let mut set = VolumeSet {
         light,
         drawn: !(scissoring && light_rect.is_none()),
         light_rect: if scissoring { light_rect } else { None },
         light_world: ctx.lights[light].world,
-        box_on: ctx.volume_box_on(light),
+        box_on: rules.frame.box_on(&rules.light),
         box_min,
         box_max,
         volumes: Vec::new(),
@@ -203,7 +205,6 @@ pub fn volume_set(ctx: &FrameCtx, meshes: &mut CasterMeshes, light: usize, caste
         },
         false => None,
     };
-    let (frame, vlight) = (ctx.volume_frame(), ctx.volume_light(light));
     for d in ctx.draws.opaque.iter().filter(|d| ctx.casts(casters, light, d)) {
         let scissor = match step_rect {
             Some(step) => match ctx.caster_rect(light, d).and_then(|r| intersect(r, step)) {
@@ -217,18 +218,33 @@ pub fn volume_set(ctx: &FrameCtx, meshes: &mut CasterMeshes, light: usize, caste
         };
         let counting = match purpose {
             VolumePurpose::Show => Counting::ZFail,
-            VolumePurpose::Count if frame.needs_zfail(&vlight, &d.sphere, (d.bounds.min, d.bounds.max)) => Counting::ZFail,
+            VolumePurpose::Count if rules.frame.needs_zfail(&rules.light, &d.sphere, (d.bounds.min, d.bounds.max)) => Counting::ZFail,
             VolumePurpose::Count => Counting::ZPass,
         };
-        if let Some(v) = volume(ctx, meshes, d, light, counting, scissor) {
+        if let Some(v) = volume(ctx, meshes, d, &rules, counting, scissor) {
             set.volumes.push(v);
         }
     }
     set
 }
 
+/// What one light's volumes are decided by this frame: the frame's view for the rules, the
+/// light, and how far its volumes must reach ([`FrameCtx::volume_extent`]).
+struct LightRules {
+    frame: VolumeFrame,
+    light: VolumeLight,
+    extent: f32,
+}
+
 /// One caster's volume, `None` where it has no volume on this GPU.
-fn volume(ctx: &FrameCtx, meshes: &mut CasterMeshes, d: &Draw, light: usize, counting: Counting, scissor: Option<Rect>) -> Option<Volume> {
+fn volume(
+    ctx: &FrameCtx,
+    meshes: &mut CasterMeshes,
+    d: &Draw,
+    rules: &LightRules,
+    counting: Counting,
+    scissor: Option<Rect>,
+) -> Option<Volume> {
     let p = &ctx.scene.meshes[d.mesh].primitives[d.primitive];
     let skinned = !d.joints.is_empty() && p.influences.is_some();
     let caster = (skinned.then_some(d.node), d.mesh, d.primitive, ctx.settings.casts_from_proxy(d.dynamic));
@@ -236,8 +252,7 @@ fn volume(ctx: &FrameCtx, meshes: &mut CasterMeshes, d: &Draw, light: usize, cou
     // Each volume ends where its last shadow ray leaves the box of the surfaces and the eye
     // (or past the light's reach or the farthest surface, whichever is nearer), and each
     // vertex where the rays near its own leave it (u_boxOn).
-    let decided =
-        ctx.volume_frame().decide(&ctx.volume_light(light), &d.world, &d.sphere, counting == Counting::ZFail, ctx.volume_extent(light));
+    let decided = rules.frame.decide(&rules.light, &d.world, &d.sphere, counting == Counting::ZFail, rules.extent);
     let mut indices = Vec::new();
     let quads = mesh.volume_indices(decided.light_mesh, decided.mirrored, decided.parts, &mut indices);
     Some(Volume {
