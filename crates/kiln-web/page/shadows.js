@@ -52,25 +52,29 @@ function skinCaster(gl, k, joints) {
   upload(gl, k);
 }
 
+// Once per frame, for every light's volumes: the skinned casters posed, and the draws as the
+// module reads them (kiln_web_wasm::DRAW_FLOATS each, and each draw's caster id).
+function volumeDraws(gl, s, f) {
+  const draws = new Float32Array(D.draws.length * 23), casters = new Uint32Array(D.draws.length);
+  D.draws.forEach((d, i) => {
+    const at = f.draws[i], k = d.caster === null ? null : s.casters[d.caster];
+    if (k && k.influences && at.joints) skinCaster(gl, k, at.joints);
+    draws.set(at.model, i * 23);
+    draws.set([...at.box[0], ...at.box[1], d.dynamic ? 1 : 0], i * 23 + 16);
+    casters[i] = k ? k.id : 0xffffffff;
+  });
+  return { draws, casters };
+}
+
 // One light's volumes from its casters into the stencil (ShadowVolumePass::count), as the
 // module's Page::light_volumes decides them for this frame.
 function drawVolumes(gl, s, f, step) {
   const light = D.lights[step.light], { p, u } = s.programs[D.volumeProgram];
   if (step.clear) { gl.disable(gl.SCISSOR_TEST); gl.stencilMask(0xff); gl.clearStencil(0); gl.clear(gl.STENCIL_BUFFER_BIT); }
-  D.draws.forEach((d, i) => {
-    const at = f.draws[i], k = s.casters[d.caster];
-    if (k && k.influences && at.joints && k.posed !== f.number) { skinCaster(gl, k, at.joints); k.posed = f.number; }
-  });
-  // The frame and the draws as the module reads them (kiln_web_wasm::FRAME_FLOATS, DRAW_FLOATS).
+  const { draws, casters } = f.volumeDraws || (f.volumeDraws = volumeDraws(gl, s, f));
+  // The frame as the module reads it (kiln_web_wasm::FRAME_FLOATS).
   const frame = new Float32Array([...light.world, light.reach < 0 ? Infinity : light.reach, ...f.eye, f.near, f.halfHeight, f.aspect,
     D.volumes.forceZfail ? 1 : 0, D.volumes.casterExtents ? 1 : 0, step.dynamicOnly ? 1 : 0]);
-  const draws = new Float32Array(D.draws.length * 23), casters = new Uint32Array(D.draws.length);
-  D.draws.forEach((d, i) => {
-    const at = f.draws[i], k = d.caster === null ? null : s.casters[d.caster];
-    draws.set(at.model, i * 23);
-    draws.set([...at.box[0], ...at.box[1], d.dynamic ? 1 : 0], i * 23 + 16);
-    casters[i] = k ? k.id : 0xffffffff;
-  });
   const w = volumeModule;
   const count = withArrays([frame, draws, casters], (fp, dp, cp) => w.light_volumes(fp, dp, cp, D.draws.length));
   const answer = new Float32Array(w.memory.buffer, w.answer(), 8 + count * 7);
