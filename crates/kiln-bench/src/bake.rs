@@ -110,7 +110,7 @@ fn peak_rss_since_reset() -> Option<u64> {
 /// CPU seconds this process has used, all threads (Linux: /proc/self/stat, in USER_HZ = 100
 /// ticks); `None` where the system does not say. Beside wall time it tells a busy machine
 /// from a slow bake.
-fn cpu_seconds() -> Option<f64> {
+pub(crate) fn cpu_seconds() -> Option<f64> {
     let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
     // Fields after the command name (which may hold spaces) in parentheses.
     let fields: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
@@ -120,7 +120,7 @@ fn cpu_seconds() -> Option<f64> {
 
 /// Records when each bake stage began, for a per-stage breakdown.
 #[derive(Default)]
-struct StageClock(std::sync::Mutex<Vec<(String, Instant)>>);
+pub(crate) struct StageClock(std::sync::Mutex<Vec<(String, Instant)>>);
 
 impl kiln_bake::Progress for StageClock {
     fn stage(&self, name: &str, _: u64) {
@@ -131,7 +131,7 @@ impl kiln_bake::Progress for StageClock {
 
 impl StageClock {
     /// Seconds per stage, in order, the last ending at `end`.
-    fn seconds(&self, end: Instant) -> Vec<(String, f64)> {
+    pub(crate) fn seconds(&self, end: Instant) -> Vec<(String, f64)> {
         let s = self.0.lock().unwrap();
         s.iter().enumerate().map(|(i, (name, at))| (name.clone(), (s.get(i + 1).map_or(end, |n| n.1) - *at).as_secs_f64())).collect()
     }

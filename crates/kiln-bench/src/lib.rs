@@ -14,6 +14,7 @@ mod bake;
 mod cycles;
 mod frames;
 pub mod plot;
+pub mod preview;
 mod timing;
 
 pub use frames::shadow_scene;
@@ -88,11 +89,7 @@ impl BenchOptions {
 /// The test assets to import: under `$KILN_ASSETS/models` when set, else under the `assets/`
 /// folder of the workspace this library was compiled in, so any working directory will do.
 pub fn default_files() -> anyhow::Result<Vec<PathBuf>> {
-    let root = std::env::var_os("KILN_ASSETS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets")))
-        .join("models");
-    let root = root.canonicalize().unwrap_or(root);
+    let root = assets_root().join("models");
     let files: Vec<PathBuf> =
         ["BoxTextured/glTF-Binary/BoxTextured.glb", "CornellBox/CornellBox.glb", "MixedLightingExample/MixedLightingExample.gltf"]
             .iter()
@@ -105,6 +102,15 @@ pub fn default_files() -> anyhow::Result<Vec<PathBuf>> {
         );
     }
     Ok(files)
+}
+
+/// The test assets' folder: `$KILN_ASSETS` when set, else the `assets/` folder of the
+/// workspace this library was compiled in.
+fn assets_root() -> PathBuf {
+    let root = std::env::var_os("KILN_ASSETS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets")));
+    root.canonicalize().unwrap_or(root)
 }
 
 /// Runs the suites `o` asks for, printing each one's table, and returns the results.
@@ -140,6 +146,7 @@ pub fn run(o: &BenchOptions, demo: &mut dyn FnMut(&Path) -> anyhow::Result<()>) 
     }
     if o.wants(Suite::Bake) {
         results.insert("bake".into(), bake::bench_bake()?);
+        results.insert("preview".into(), preview::bench_preview(&ctx, &renderer.caps)?);
     }
     if o.wants(Suite::Prebaked) {
         results.insert("prebaked".into(), frames::bench_prebaked(&ctx, &renderer.caps, o.frames)?);

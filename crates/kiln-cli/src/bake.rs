@@ -27,7 +27,7 @@ pub struct BakeArgs {
     #[command(flatten)]
     pub files: crate::args::FileAccess,
     /// Lightmap texels per world unit (default: a density that gives the static surfaces
-    /// about 512x512 texels in all, whatever the scene's units)
+    /// about 512x512 texels in all, whatever the scene's units; 256x256 at --quality draft)
     #[arg(long, value_name = "TEXELS", help_heading = LAYOUT)]
     pub texels_per_unit: Option<f32>,
     /// Largest lightmap page side, in texels, 16 to 16384 (rounded up to a power of two)
@@ -37,18 +37,20 @@ pub struct BakeArgs {
     #[arg(long, visible_alias = "margin", value_name = "TEXELS", default_value_t = 2,
           value_parser = clap::value_parser!(u32).range(0..=16), help_heading = LAYOUT)]
     pub padding: u32,
-    /// Surface points per texel side, 1 to 8 (2: four points per texel)
-    #[arg(long, value_name = "N", default_value_t = 2, help_heading = LAYOUT)]
-    pub supersample: u32,
+    /// Surface points per texel side, 1 to 8 (default 2, four points per texel; 1 at
+    /// --quality draft)
+    #[arg(long, value_name = "N", help_heading = LAYOUT)]
+    pub supersample: Option<u32>,
     /// Diffuse interreflection bounces: auto gathers 3 and adds the rest as a geometric series
     /// of the last (an estimate, no rays); N, 0 to 16, gathers exactly N and adds nothing
     #[arg(long, value_name = "auto|N", default_value = "auto", value_parser = parse_bounces, help_heading = SAMPLING)]
     pub bounces: Bounces,
     /// Soft-light sampling preset: the rays per texel and bounce (and for the sky) that every
     /// texel starts with, the most it may take, and the relative error at which it stops
-    /// (guided: the rays of texels whose light comes from a few directions are aimed)
-    #[arg(long, value_enum, default_value_t = QualityArg::Standard, help_heading = SAMPLING)]
-    pub quality: QualityArg,
+    /// (guided: the rays of texels whose light comes from a few directions are aimed);
+    /// default: standard, and draft with --watch
+    #[arg(long, value_enum, help_heading = SAMPLING)]
+    pub quality: Option<QualityArg>,
     /// Relative standard error of each texel's soft light (before the denoiser) at which it
     /// stops sampling; darker texels than a fifth of the mean are held to that fifth's
     /// absolute error (default: the --quality preset's; 0: every texel takes --samples)
@@ -68,10 +70,10 @@ pub struct BakeArgs {
     #[arg(long, help_heading = SAMPLING)]
     pub no_bounce_tail: bool,
     /// Emitter samples per texel that every texel starts with, 1 to 65536 (emissive
-    /// materials are area lights); texels not yet within --target-error double them, up to
-    /// the multiple of this that --max-samples is of --samples
-    #[arg(long, value_name = "N", default_value_t = 32, value_parser = clap::value_parser!(u32).range(1..=65536), help_heading = SAMPLING)]
-    pub area_samples: u32,
+    /// materials are area lights; default 32, 8 at --quality draft); texels not yet within
+    /// --target-error double them, up to the multiple of this that --max-samples is of --samples
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=65536), help_heading = SAMPLING)]
+    pub area_samples: Option<u32>,
     /// Levels of the edge-aware denoiser, 0 to 8, of the soft light: each bounce's, the
     /// sky's and the emissive surfaces' (0: off; each level doubles its reach: 2 reach 3
     /// texels each way, 5 reach 15). The direct light of punctual lights is never filtered
@@ -129,6 +131,11 @@ pub struct BakeArgs {
     /// and write -o as a shard file; `kiln merge` joins a round's shards (docs/distributed.md)
     #[arg(long, value_name = "I/N", value_parser = crate::shard::parse_shard, help_heading = DISTRIBUTED)]
     pub shard: Option<(u32, u32)>,
+    /// Bake, then bake again each time the input file changes (at --quality draft unless
+    /// --quality is given), until Ctrl-C: each result written whole and summed up in a line;
+    /// an input that fails gets its error line and the watch goes on
+    #[arg(long, conflicts_with_all = ["shard", "ledger", "dump", "report"], help_heading = "Output")]
+    pub watch: bool,
     /// With --shard: the ledger of the rounds merged so far, which `kiln merge --ledger`
     /// writes (none: the first round)
     #[arg(long, value_name = "FILE", requires = "shard", help_heading = DISTRIBUTED)]
@@ -158,6 +165,20 @@ fn parse_bounces(s: &str) -> Result<Bounces, String> {
 }
 
 impl BakeArgs {
+    /// The --quality asked for, else the default: standard, and draft for a watch.
+    pub fn quality(&self) -> QualityArg {
+        self.quality.unwrap_or(if self.watch { QualityArg::Draft } else { QualityArg::Standard })
+    }
+
+    /// The quality's name as --quality spells it.
+    pub fn quality_name(&self) -> &'static str {
+        match self.quality() {
+            QualityArg::Draft => "draft",
+            QualityArg::Standard => "standard",
+            QualityArg::Final => "final",
+        }
+    }
+
     pub fn options(&self) -> anyhow::Result<BakeOptions> {
         if let Some(t) = self.texels_per_unit {
             if !(t > 0.0 && t.is_finite()) {
@@ -167,7 +188,9 @@ impl BakeArgs {
         if self.max_page < 16 || self.max_page > 16384 {
             bail!("--max-page must lie between 16 and 16384");
         }
-        if self.supersample == 0 || self.supersample > 8 {
+        let q = self.quality().preset();
+        let supersample = self.supersample.unwrap_or(q.supersample());
+        if supersample == 0 || supersample > 8 {
             bail!("--supersample must lie between 1 and 8");
         }
         if let Some(e) = self.target_error {
@@ -175,14 +198,13 @@ impl BakeArgs {
                 bail!("--target-error must be a non-negative number (0.05: 5%)");
             }
         }
-        let q = self.quality.preset();
         // clap holds --samples and --max-samples to 1..=65536.
         let samples = self.samples.unwrap_or(q.min_samples());
         Ok(BakeOptions {
             texels_per_unit: self.texels_per_unit,
             max_page: self.max_page,
             padding: self.padding,
-            supersample: self.supersample,
+            supersample,
             bounces: match self.bounces {
                 Bounces::Auto => AUTO_BOUNCES,
                 Bounces::Exactly(n) => n,
@@ -192,7 +214,7 @@ impl BakeArgs {
             max_indirect_samples: self.max_samples.unwrap_or(q.max_samples()).clamp(samples, 65536),
             target_error: self.target_error.unwrap_or(q.target_error()),
             guided: q.guided(),
-            area_samples: self.area_samples,
+            area_samples: self.area_samples.unwrap_or(q.area_samples()),
             seed: self.seed,
             light_mode: self.light_mode,
             indirect_filter: self.indirect_filter,
@@ -204,6 +226,7 @@ impl BakeArgs {
                 (None, None) => None,
             },
             max_texels: self.max_texels,
+            auto_texels: q.auto_texels(),
         })
     }
 }
@@ -239,7 +262,7 @@ Then: kiln view baked.glb, kiln render baked.glb -o out.png, kiln web baked.glb 
 /// `--quality`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum QualityArg {
-    /// 16 to 64 rays at 10%, unguided: a quick look
+    /// 16 to 64 rays at 10%, unguided, a quarter of the texels: a quick look
     Draft,
     /// 32 to 256 rays at 5%, guided (also spelt `default`)
     #[value(alias = "default")]
@@ -256,7 +279,7 @@ pub enum LightmapFormatArg {
 }
 
 impl LightmapFormatArg {
-    fn format(self) -> kiln_bake::output::LightmapFormat {
+    pub fn format(self) -> kiln_bake::output::LightmapFormat {
         match self {
             LightmapFormatArg::Rgbm => kiln_bake::output::LightmapFormat::Rgbm,
             LightmapFormatArg::Ext => kiln_bake::output::LightmapFormat::Ext,
@@ -352,7 +375,15 @@ impl Progress for Reporter {
 
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
+/// Whether Ctrl-C or SIGTERM came (after [`start`]).
+pub fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::Relaxed)
+}
+
 pub fn run(a: BakeArgs) -> anyhow::Result<()> {
+    if a.watch {
+        return crate::watch::run(&a);
+    }
     let options = a.options()?;
     output::check_output_folder(&a.output)?;
     match (a.shard.is_some(), output::is_part(&a.output)) {

@@ -13,6 +13,7 @@ mod render;
 mod say;
 mod shard;
 mod view;
+mod watch;
 mod web;
 
 use clap::{Parser, Subcommand};

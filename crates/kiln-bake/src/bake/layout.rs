@@ -4,7 +4,7 @@
 use super::ctx::{Atlas, MeshLayout, Placed};
 use super::helpers::limits;
 use super::helpers::sides::{self, Sides};
-use super::options::{BakeOptions, Progress, AUTO_TEXELS};
+use super::options::{BakeOptions, Progress};
 use crate::error::BakeError;
 use crate::raster::{rasterize_texels, TexelSamples};
 use crate::uv::{lightmap_layout, Layout};
@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 /// Lays out every mesh the static instances use and packs the instances into pages.
 pub(super) fn lay_out(scene: &Scene, statics: &[MeshInstance], o: &BakeOptions, progress: &dyn Progress) -> Result<Atlas, BakeError> {
     let max_page = o.max_page.max(16).next_power_of_two();
-    let tpu = o.texels_per_unit.unwrap_or_else(|| auto_density(scene, statics));
+    let tpu = o.texels_per_unit.unwrap_or_else(|| auto_density(scene, statics, o.auto_texels));
 
     // Layouts per mesh, dense enough for its largest instance.
     progress.stage("lightmap UVs", statics.len() as u64);
@@ -47,8 +47,9 @@ pub(super) fn lay_out(scene: &Scene, statics: &[MeshInstance], o: &BakeOptions, 
     Ok(Atlas { texels_per_unit: tpu, layouts, placed, page_sizes: packed.page_sizes })
 }
 
-/// The density that gives the static surfaces about [`AUTO_TEXELS`] texels in all.
-fn auto_density(scene: &Scene, statics: &[MeshInstance]) -> f32 {
+/// The density that gives the static surfaces about `texels` texels in all
+/// ([`BakeOptions::auto_texels`]).
+fn auto_density(scene: &Scene, statics: &[MeshInstance], texels: f32) -> f32 {
     // World-space area of every static triangle.
     let area: f32 = statics
         .iter()
@@ -63,7 +64,7 @@ fn auto_density(scene: &Scene, statics: &[MeshInstance]) -> f32 {
                 .sum::<f32>()
         })
         .sum();
-    (AUTO_TEXELS / area.max(1e-12)).sqrt()
+    (texels / area.max(1e-12)).sqrt()
 }
 
 /// Lays out every primitive of a mesh (and the back twins of double-sided open pieces, in

@@ -74,13 +74,18 @@ pub struct BakeOptions {
     /// [`MAX_PAGES`]: super::helpers::limits::MAX_PAGES
     /// [`BakeError::ExceedsLimit`]: crate::BakeError::ExceedsLimit
     pub max_texels: u64,
+    /// Texels the automatic density ([`BakeOptions::texels_per_unit`] `None`) aims for over
+    /// all static surfaces: [`AUTO_TEXELS`], a quarter of it at `--quality draft`.
+    pub auto_texels: f32,
 }
 
 /// Presets of the soft light's sampling (`kiln bake --quality`): rays each texel starts with,
-/// the most it may take, and the relative error at which it stops.
+/// the most it may take, and the relative error at which it stops; a draft also bakes fewer
+/// texels with fewer surface points and emitter samples each (a preview in seconds).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Quality {
-    /// Quick looks: 16 to 64 rays, 10%.
+    /// Quick looks: 16 to 64 rays, 10%, at half the automatic density (a quarter of the
+    /// texels), one surface point per texel and 8 emitter samples.
     Draft,
     /// 32 to 256 rays, 5%.
     Default,
@@ -122,13 +127,43 @@ impl Quality {
         self != Quality::Draft
     }
 
-    /// `o` with this preset's sampling.
+    /// Texels the automatic density aims for ([`BakeOptions::auto_texels`]): a draft bakes a
+    /// quarter of them (half the density each way), which is most of its speed; the renderer's
+    /// bilinear filter spreads them over the surfaces as it spreads any lightmap.
+    pub fn auto_texels(self) -> f32 {
+        match self {
+            Quality::Draft => AUTO_TEXELS / 4.0,
+            _ => AUTO_TEXELS,
+        }
+    }
+
+    /// Surface points per texel side ([`BakeOptions::supersample`]): one per texel at draft,
+    /// whose texels are previews of light, not of where a triangle's edge cuts them.
+    pub fn supersample(self) -> u32 {
+        match self {
+            Quality::Draft => 1,
+            _ => 2,
+        }
+    }
+
+    /// Emitter samples every texel starts with ([`BakeOptions::area_samples`]).
+    pub fn area_samples(self) -> u32 {
+        match self {
+            Quality::Draft => 8,
+            _ => 32,
+        }
+    }
+
+    /// `o` with this preset's sampling, density and surface points.
     pub fn apply(self, o: BakeOptions) -> BakeOptions {
         BakeOptions {
             indirect_samples: self.min_samples(),
             max_indirect_samples: self.max_samples(),
             target_error: self.target_error(),
             guided: self.guided(),
+            auto_texels: self.auto_texels(),
+            supersample: self.supersample(),
+            area_samples: self.area_samples(),
             ..o
         }
     }
@@ -147,14 +182,14 @@ impl Default for BakeOptions {
             texels_per_unit: None,
             max_page: 1024,
             padding: 2,
-            supersample: 2,
+            supersample: Quality::Default.supersample(),
             bounces: 3,
             bounce_tail: true,
             indirect_samples: Quality::Default.min_samples(),
             max_indirect_samples: Quality::Default.max_samples(),
             target_error: Quality::Default.target_error(),
             guided: Quality::Default.guided(),
-            area_samples: 32,
+            area_samples: Quality::Default.area_samples(),
             seed: 1,
             light_mode: None,
             indirect_filter: 2,
@@ -162,6 +197,7 @@ impl Default for BakeOptions {
             probes: None,
             sky: None,
             max_texels: DEFAULT_MAX_TEXELS,
+            auto_texels: Quality::Default.auto_texels(),
         }
     }
 }

@@ -29,4 +29,5 @@ mod shadows;
 mod shards;
 mod skinning_cli;
 mod view;
+mod watch;
 mod web;
