@@ -40,6 +40,8 @@ pub enum Suite {
     Shadows,
     /// Bake speed and noise (and Cycles', with Blender on PATH).
     Bake,
+    /// The preview loop: a Blender room's draft bake against its default bake, time and error.
+    Preview,
     /// Frames over a bake against all lights dynamic.
     Prebaked,
     /// `kiln demo` from nothing, bake included.
@@ -50,12 +52,13 @@ pub enum Suite {
 
 impl Suite {
     /// Every suite and its name, as `kiln bench --suite` takes them.
-    pub const NAMES: [(&'static str, Suite); 8] = [
+    pub const NAMES: [(&'static str, Suite); 9] = [
         ("import", Suite::Import),
         ("render", Suite::Render),
         ("skinning", Suite::Skinning),
         ("shadows", Suite::Shadows),
         ("bake", Suite::Bake),
+        ("preview", Suite::Preview),
         ("prebaked", Suite::Prebaked),
         ("demo", Suite::Demo),
         ("scale", Suite::Scale),
@@ -146,6 +149,8 @@ pub fn run(o: &BenchOptions, demo: &mut dyn FnMut(&Path) -> anyhow::Result<()>) 
     }
     if o.wants(Suite::Bake) {
         results.insert("bake".into(), bake::bench_bake()?);
+    }
+    if o.wants(Suite::Preview) {
         results.insert("preview".into(), preview::bench_preview(&ctx, &renderer.caps)?);
     }
     if o.wants(Suite::Prebaked) {
@@ -204,6 +209,7 @@ mod tests {
     #[test]
     fn suites_go_by_their_names_and_scale_only_when_asked_for() {
         assert_eq!(Suite::from_name("prebaked"), Some(Suite::Prebaked));
+        assert_eq!(Suite::from_name("preview"), Some(Suite::Preview));
         assert_eq!(Suite::from_name("nothing"), None);
         let o = BenchOptions { files: Vec::new(), frames: 1, suites: Vec::new(), scale_props: Vec::new() };
         assert!(o.wants(Suite::Bake) && !o.wants(Suite::Scale));

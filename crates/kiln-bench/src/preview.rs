@@ -1,4 +1,4 @@
-//! The preview loop's figures (`kiln bench --suite bake`): `--quality draft` and the default
+//! The preview loop's figures (`kiln bench --suite preview`): `--quality draft` and the default
 //! bake of a Blender room (`BlenderScenes/Porch.glb`, 2,316 triangles, a sun, a lamp and a
 //! glowing globe) side by side in one run, wall and CPU seconds of each, and how far the
 //! draft's light is from the default's where cameras see it: both baked files drawn in the

@@ -180,16 +180,20 @@ pub fn build(assembly: &SceneAssembly, adds: &[String]) -> anyhow::Result<PosedS
     })
 }
 
-/// An assembly's warning, as the commands say it.
 fn warn(w: &AssemblyWarning, adds: &[String]) {
+    eprintln!("{}", warning_line(w, adds));
+}
+
+/// An assembly's warning, as the commands say it.
+pub fn warning_line(w: &AssemblyWarning, adds: &[String]) -> String {
     match w {
-        AssemblyWarning::Import { path, message } => eprintln!("kiln: warning: {}: {message}", path.display()),
+        AssemblyWarning::Import { path, message } => format!("kiln: warning: {}: {message}", path.display()),
         AssemblyWarning::OutOfScale { character, height, world_size } => {
             let (spec, ratio) = (adds.get(*character).map_or("", String::as_str), height / world_size);
-            eprintln!(
+            format!(
                 "kiln: warning: --add {spec}: the character is {height:.3} units tall in a world {world_size:.3} units across \
                  ({ratio:.3} of it); if its units differ (centimetres in a world of metres), give a scale: PATH@X,Y,Z,YAW,SCALE"
-            );
+            )
         }
     }
 }

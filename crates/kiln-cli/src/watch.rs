@@ -12,7 +12,9 @@
 
 use crate::bake::{interrupted, BakeArgs};
 use crate::{output, say};
+use kiln_anim::{AssemblyError, AssemblyWarning, SceneAssembly};
 use kiln_bake::Progress;
+use std::collections::HashSet;
 use std::path::Path;
 use std::time::{Duration, Instant, SystemTime};
 
@@ -65,7 +67,8 @@ pub fn run(a: &BakeArgs) -> anyhow::Result<()> {
         a.quality_name()
     );
     let mut seen = Stamp::of(&a.input);
-    bake_once(a, &options);
+    let mut said = HashSet::new();
+    bake_once(a, &options, &mut said);
     loop {
         // A change counts once the file has held still for a poll, so a bake does not read a
         // file its writer is still writing (a half-written one would only cost an error line
@@ -79,7 +82,7 @@ pub fn run(a: &BakeArgs) -> anyhow::Result<()> {
                 continue;
             }
             seen = now;
-            bake_once(a, &options);
+            bake_once(a, &options, &mut said);
         }
         if interrupted() || !sleep(POLL) {
             break;
@@ -102,9 +105,9 @@ fn sleep(d: Duration) -> bool {
 }
 
 /// One bake of the watch, summed up in one line: what it wrote, or why it could not.
-fn bake_once(a: &BakeArgs, options: &kiln_bake::BakeOptions) {
+fn bake_once(a: &BakeArgs, options: &kiln_bake::BakeOptions, said: &mut HashSet<String>) {
     let started = Instant::now();
-    match bake_to_file(a, options) {
+    match bake_to_file(a, options, said) {
         Ok(stats) => say::info!(
             "kiln: watch: baked {} texels on {} page(s) in {:.2} s; wrote {}",
             stats.texels,
@@ -121,8 +124,20 @@ fn bake_once(a: &BakeArgs, options: &kiln_bake::BakeOptions) {
     }
 }
 
-fn bake_to_file(a: &BakeArgs, options: &kiln_bake::BakeOptions) -> anyhow::Result<kiln_bake::BakeStats> {
-    let scene = crate::render::load_scene(&a.input, &a.files.import_options())?;
+/// Reads the input (saying each import warning once per watch, not once per bake), bakes it
+/// and writes the result.
+fn bake_to_file(a: &BakeArgs, options: &kiln_bake::BakeOptions, said: &mut HashSet<String>) -> anyhow::Result<kiln_bake::BakeStats> {
+    let mut warn = |w: AssemblyWarning| {
+        let line = crate::render::warning_line(&w, &[]);
+        if said.insert(line.clone()) {
+            eprintln!("{line}");
+        }
+    };
+    let scene = match SceneAssembly::new(&a.input).import_options(a.files.import_options()).build(&mut warn) {
+        Ok(posed) => posed.scene,
+        Err(AssemblyError::Import(e)) => return Err(e.into()),
+        Err(e) => return Err(e.into()),
+    };
     let baked = kiln_bake::bake(&scene, options, &Quiet).map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
     let bytes = kiln_bake::output::write_baked_glb_as(&a.input, &baked.output, &a.files.import_options(), a.lightmap_format.format())
         .map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;

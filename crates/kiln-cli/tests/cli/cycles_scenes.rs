@@ -195,14 +195,16 @@ fn work_dir(name: &str) -> PathBuf {
     }
 }
 
-/// Bakes the scene with default settings into `dir`, once; for diagnosis
-/// `KILN_CYCLES_BAKE_ARGS` adds flags (e.g. "--bounces 8"; the limits still apply).
-fn baked(scene: &Path, dir: &Path) -> PathBuf {
-    let out = dir.join(format!("{}.baked.glb", scene.file_stem().unwrap().to_str().unwrap()));
+/// Bakes the scene with default settings and then `settings` into `dir` as `STEM.TAG.glb`,
+/// once; for diagnosis `KILN_CYCLES_BAKE_ARGS` adds flags (e.g. "--bounces 8"; the limits
+/// still apply).
+fn baked(scene: &Path, dir: &Path, tag: &str, settings: &[&str]) -> PathBuf {
+    let out = dir.join(format!("{}.{tag}.glb", scene.file_stem().unwrap().to_str().unwrap()));
     if !out.exists() {
         let t = std::time::Instant::now();
         let extra = std::env::var("KILN_CYCLES_BAKE_ARGS").unwrap_or_default();
         let mut args = vec!["bake", scene.to_str().unwrap(), "-o", out.to_str().unwrap()];
+        args.extend(settings);
         args.extend(extra.split_whitespace());
         run_ok(&args, &[]);
         eprintln!("{}: baked in {:.1} s", scene.display(), t.elapsed().as_secs_f32());
@@ -217,9 +219,57 @@ fn v(s: Vec3) -> String {
 /// The issue's targets, all asserted.
 const TARGETS: (f32, f32, f32) = (TARGET_MEDIAN, TARGET_P90, TARGET_TOTAL);
 
+/// A bake seen from a reference's camera in the lightmap view, beside the reference.
+struct Look {
+    w: usize,
+    h: usize,
+    /// Kiln's E/pi in Cycles' units, and Cycles'.
+    ours: Vec<[f32; 3]>,
+    theirs: Vec<[f32; 3]>,
+    /// The pixels compared.
+    use_px: Vec<bool>,
+}
+
+impl Look {
+    fn compare(&self, ours: &[[f32; 3]], theirs: &[[f32; 3]]) -> Figures {
+        let lo: Vec<f32> = ours.iter().map(|c| luminance(*c)).collect();
+        let lt: Vec<f32> = theirs.iter().map(|c| luminance(*c)).collect();
+        compare_blocks(self.w, self.h, &lo, &lt, &self.use_px)
+    }
+}
+
 /// Measures one reference; `limits` are (median, p90, |total - 1|) that must hold: the
 /// targets, or where kiln misses one today the level it reaches (a regression guard).
 fn check(dir: &Path, name: &str, limits: (f32, f32, f32)) -> Figures {
+    let look = look(dir, name, "baked", &[]);
+    let f = look.compare(&look.ours, &look.theirs);
+    let picture = dir.join(format!("{name}-compare.png"));
+    write_pictures(&picture, look.w, look.h, &look.ours, &look.theirs, &f);
+    let compared = look.use_px.iter().filter(|u| **u).count();
+    let meets = |got: f32, target: f32| if got <= target { "meets" } else { "MISSES" };
+    eprintln!(
+        "{name}: {} blocks ({compared} px): median {:.2}% ({} {:.0}%), p90 {:.2}% ({} {:.0}%), total ratio {:.4} ({} +-{:.0}%); pictures {}",
+        f.blocks,
+        f.median * 100.0,
+        meets(f.median, TARGET_MEDIAN),
+        TARGET_MEDIAN * 100.0,
+        f.p90 * 100.0,
+        meets(f.p90, TARGET_P90),
+        TARGET_P90 * 100.0,
+        f.total,
+        meets((f.total - 1.0).abs(), TARGET_TOTAL),
+        TARGET_TOTAL * 100.0,
+        picture.display()
+    );
+    assert!(f.median <= limits.0, "{name}: median block error {:.2}% over {:.2}%", f.median * 100.0, limits.0 * 100.0);
+    assert!(f.p90 <= limits.1, "{name}: p90 block error {:.2}% over {:.2}%", f.p90 * 100.0, limits.1 * 100.0);
+    assert!((f.total - 1.0).abs() <= limits.2, "{name}: total light ratio {:.4} off by more than {:.2}%", f.total, limits.2 * 100.0);
+    f
+}
+
+/// The scene of reference `name` baked with `settings` (as `STEM.TAG.glb`), drawn from the
+/// reference's camera, and the pixels to compare.
+fn look(dir: &Path, name: &str, tag: &str, settings: &[&str]) -> Look {
     let r = reference(name);
     let refs = references_dir();
     let Pfm { width: rw, height: rh, pixels: theirs } = pfm::read(&refs.join(format!("{name}.pfm"))).unwrap();
@@ -228,8 +278,8 @@ fn check(dir: &Path, name: &str, limits: (f32, f32, f32)) -> Figures {
     assert_eq!((mw, mh), r.size, "{name}: the mask's size");
     let (w, h) = (rw as usize, rh as usize);
 
-    let glb = baked(&r.scene, dir);
-    let out = dir.join(format!("{name}.pfm"));
+    let glb = baked(&r.scene, dir, tag, settings);
+    let out = dir.join(format!("{name}.{tag}.pfm"));
     let size = format!("{rw}x{rh}");
     let (eye, target, fov) = (v(r.eye), v(r.target), r.fov_y.to_string());
     let args = [
@@ -267,30 +317,7 @@ fn check(dir: &Path, name: &str, limits: (f32, f32, f32)) -> Figures {
     let compared = use_px.iter().filter(|u| **u).count();
     assert!(compared > w * h / 5, "{name}: only {compared} pixels compared");
 
-    let lo: Vec<f32> = ours.iter().map(|c| luminance(*c)).collect();
-    let lt: Vec<f32> = theirs.iter().map(|c| luminance(*c)).collect();
-    let f = compare_blocks(w, h, &lo, &lt, &use_px);
-    let picture = dir.join(format!("{name}-compare.png"));
-    write_pictures(&picture, w, h, &ours, &theirs, &f);
-    let meets = |got: f32, target: f32| if got <= target { "meets" } else { "MISSES" };
-    eprintln!(
-        "{name}: {} blocks ({compared} px): median {:.2}% ({} {:.0}%), p90 {:.2}% ({} {:.0}%), total ratio {:.4} ({} +-{:.0}%); pictures {}",
-        f.blocks,
-        f.median * 100.0,
-        meets(f.median, TARGET_MEDIAN),
-        TARGET_MEDIAN * 100.0,
-        f.p90 * 100.0,
-        meets(f.p90, TARGET_P90),
-        TARGET_P90 * 100.0,
-        f.total,
-        meets((f.total - 1.0).abs(), TARGET_TOTAL),
-        TARGET_TOTAL * 100.0,
-        picture.display()
-    );
-    assert!(f.median <= limits.0, "{name}: median block error {:.2}% over {:.2}%", f.median * 100.0, limits.0 * 100.0);
-    assert!(f.p90 <= limits.1, "{name}: p90 block error {:.2}% over {:.2}%", f.p90 * 100.0, limits.1 * 100.0);
-    assert!((f.total - 1.0).abs() <= limits.2, "{name}: total light ratio {:.4} off by more than {:.2}%", f.total, limits.2 * 100.0);
-    f
+    Look { w, h, ours, theirs, use_px }
 }
 
 #[test]
@@ -332,6 +359,17 @@ fn gallery_against_cycles() {
     // orb, with a torus and an open, curved screen seen from its back.
     let dir = work_dir("cycles-Gallery");
     check(&dir, "Gallery-room", TARGETS);
+    // The preview loop (issue 30): a draft of the room (a quarter of the texels, one point
+    // each, fewer rays) is within 5% p90 of the default bake, seen from the same camera, and
+    // stays near Cycles itself.
+    let (default, draft) = (look(&dir, "Gallery-room", "baked", &[]), look(&dir, "Gallery-room", "draft", &["--quality", "draft"]));
+    let against_default = draft.compare(&draft.ours, &default.ours);
+    let against_cycles = draft.compare(&draft.ours, &draft.theirs);
+    let say = |f: &Figures| format!("median {:.2}%, p90 {:.2}%, total {:.4}", f.median * 100.0, f.p90 * 100.0, f.total);
+    eprintln!("Gallery-room, --quality draft: against the default bake {}; against Cycles {}", say(&against_default), say(&against_cycles));
+    assert!(against_default.p90 <= TARGET_P90, "the draft's p90 against the default bake: {:.2}%", against_default.p90 * 100.0);
+    assert!((against_default.total - 1.0).abs() <= 0.01, "the draft's total light against the default's: {:.4}", against_default.total);
+    assert!(against_cycles.p90 <= 0.06, "the draft's p90 against Cycles: {:.2}%", against_cycles.p90 * 100.0);
 }
 
 #[test]

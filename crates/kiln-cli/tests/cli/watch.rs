@@ -80,8 +80,8 @@ fn a_watch_rebakes_on_change_survives_a_broken_file_and_stops_at_ctrl_c() {
     wait_for(&mut child, &lines, "kiln: watch: baked ", "error");
     let workshop_baked = std::fs::read(&output).unwrap();
     assert_ne!(workshop_baked, lamp_baked, "the output is the new scene's bake");
-    let scene = kiln_scene::load(&output, &Default::default()).unwrap();
-    assert_eq!(scene.meshes.len(), 13, "Workshop's 13 meshes, baked");
+    let (baked, source) = (kiln_scene::load(&output, &Default::default()).unwrap(), kiln_scene::load(&input, &Default::default()).unwrap());
+    assert!(baked.baked.is_some() && (baked.bounds().max - source.bounds().max).abs().max_element() < 1e-4, "Workshop, baked");
 
     // A half-written file: one error line naming it, the last good output left alone, and the
     // watch goes on.
