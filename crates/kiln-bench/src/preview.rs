@@ -165,7 +165,7 @@ mod tests {
         // A black block is judged against a hundredth of the mean, not against zero.
         let mut dark = theirs.clone();
         (0..32).filter(|i| i % 8 < 4).for_each(|i| dark[i] = 0.0);
-        let e = block_errors(8, 4, &vec![0.005; 32], &dark, &[true; 32]).unwrap();
+        let e = block_errors(8, 4, &[0.005; 32], &dark, &[true; 32]).unwrap();
         assert!((e.max - 1.0).abs() < 1e-4, "{e:?}");
         assert!(block_errors(8, 4, &ours, &theirs, &[false; 32]).is_none());
     }

@@ -369,7 +369,7 @@ fn gallery_against_cycles() {
     eprintln!("Gallery-room, --quality draft: against the default bake {}; against Cycles {}", say(&against_default), say(&against_cycles));
     assert!(against_default.p90 <= TARGET_P90, "the draft's p90 against the default bake: {:.2}%", against_default.p90 * 100.0);
     assert!((against_default.total - 1.0).abs() <= 0.01, "the draft's total light against the default's: {:.4}", against_default.total);
-    assert!(against_cycles.p90 <= 0.06, "the draft's p90 against Cycles: {:.2}%", against_cycles.p90 * 100.0);
+    assert!(against_cycles.p90 <= TARGET_P90, "the draft's p90 against Cycles: {:.2}%", against_cycles.p90 * 100.0);
 }
 
 #[test]
