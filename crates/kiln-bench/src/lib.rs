@@ -14,6 +14,7 @@ mod bake;
 mod cycles;
 mod frames;
 pub mod plot;
+pub mod preview;
 mod timing;
 
 pub use frames::shadow_scene;
@@ -39,6 +40,8 @@ pub enum Suite {
     Shadows,
     /// Bake speed and noise (and Cycles', with Blender on PATH).
     Bake,
+    /// The preview loop: a Blender room's draft bake against its default bake, time and error.
+    Preview,
     /// Frames over a bake against all lights dynamic.
     Prebaked,
     /// `kiln demo` from nothing, bake included.
@@ -49,12 +52,13 @@ pub enum Suite {
 
 impl Suite {
     /// Every suite and its name, as `kiln bench --suite` takes them.
-    pub const NAMES: [(&'static str, Suite); 8] = [
+    pub const NAMES: [(&'static str, Suite); 9] = [
         ("import", Suite::Import),
         ("render", Suite::Render),
         ("skinning", Suite::Skinning),
         ("shadows", Suite::Shadows),
         ("bake", Suite::Bake),
+        ("preview", Suite::Preview),
         ("prebaked", Suite::Prebaked),
         ("demo", Suite::Demo),
         ("scale", Suite::Scale),
@@ -88,11 +92,7 @@ impl BenchOptions {
 /// The test assets to import: under `$KILN_ASSETS/models` when set, else under the `assets/`
 /// folder of the workspace this library was compiled in, so any working directory will do.
 pub fn default_files() -> anyhow::Result<Vec<PathBuf>> {
-    let root = std::env::var_os("KILN_ASSETS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets")))
-        .join("models");
-    let root = root.canonicalize().unwrap_or(root);
+    let root = assets_root().join("models");
     let files: Vec<PathBuf> =
         ["BoxTextured/glTF-Binary/BoxTextured.glb", "CornellBox/CornellBox.glb", "MixedLightingExample/MixedLightingExample.gltf"]
             .iter()
@@ -105,6 +105,15 @@ pub fn default_files() -> anyhow::Result<Vec<PathBuf>> {
         );
     }
     Ok(files)
+}
+
+/// The test assets' folder: `$KILN_ASSETS` when set, else the `assets/` folder of the
+/// workspace this library was compiled in.
+fn assets_root() -> PathBuf {
+    let root = std::env::var_os("KILN_ASSETS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets")));
+    root.canonicalize().unwrap_or(root)
 }
 
 /// Runs the suites `o` asks for, printing each one's table, and returns the results.
@@ -140,6 +149,9 @@ pub fn run(o: &BenchOptions, demo: &mut dyn FnMut(&Path) -> anyhow::Result<()>) 
     }
     if o.wants(Suite::Bake) {
         results.insert("bake".into(), bake::bench_bake()?);
+    }
+    if o.wants(Suite::Preview) {
+        results.insert("preview".into(), preview::bench_preview(&ctx, &renderer.caps)?);
     }
     if o.wants(Suite::Prebaked) {
         results.insert("prebaked".into(), frames::bench_prebaked(&ctx, &renderer.caps, o.frames)?);
@@ -197,6 +209,7 @@ mod tests {
     #[test]
     fn suites_go_by_their_names_and_scale_only_when_asked_for() {
         assert_eq!(Suite::from_name("prebaked"), Some(Suite::Prebaked));
+        assert_eq!(Suite::from_name("preview"), Some(Suite::Preview));
         assert_eq!(Suite::from_name("nothing"), None);
         let o = BenchOptions { files: Vec::new(), frames: 1, suites: Vec::new(), scale_props: Vec::new() };
         assert!(o.wants(Suite::Bake) && !o.wants(Suite::Scale));
