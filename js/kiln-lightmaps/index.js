@@ -157,9 +157,11 @@ export function lightInstances(json) {
  * `{ pages, placements, errors }`: `pages[p]` is `{ width, height, scale, rgba }` (Float32
  * RGBA, alpha 1, texel = E/π / scale, row 0 = v 0) or `null` when its images would not
  * decode (`errors` says why: that page's materials get no lightmap); `placements` maps a node
- * index to `{ page, scaleOffset }`.
+ * index to `{ page, scaleOffset }`. `layers: 'baked'` sums the baked layer alone, leaving out
+ * the mixed lights' direct light (for an engine that draws the mixed lights on static surfaces
+ * itself, with its own shadows).
  */
-export async function readKilnBake(json, imageBytes, log = console) {
+export async function readKilnBake(json, imageBytes, log = console, { layers: which = 'all' } = {}) {
   const ext = json.extensions?.[KILN];
   if (!ext) return null;
   if (ext.version !== KILN_VERSION) {
@@ -171,6 +173,7 @@ export async function readKilnBake(json, imageBytes, log = console) {
     try {
       const sum = new Float32Array(width * height * 3);
       for (const layer of ext.layers ?? []) {
+        if (which === 'baked' && layer.kind !== 'baked') continue;
         const png = await decodePng(await imageBytes(layer.images[p]));
         if (png.width !== width || png.height !== height || png.channels !== 4) {
           throw new Error(`image ${layer.images[p]} is ${png.width}x${png.height}x${png.channels}, not the page's ${width}x${height} RGBA`);

@@ -112,13 +112,19 @@ function nodeOf(parser, object) {
 export class KilnLightmapsPlugin {
   /**
    * `prefer`: "rgbm" (the default) reads KILN_lightmaps where the file has it, else
-   * EXT_lightmap; "ext" reads EXT_lightmap only. `log` receives the console errors.
+   * EXT_lightmap; "ext" reads EXT_lightmap only. `mixed`: "lightmap" (the default) puts the
+   * mixed lights' direct light on static surfaces from the lightmaps, as kiln does, and the
+   * lights light dynamic objects only; "live" gives the static surfaces the baked layer alone
+   * and lets the mixed lights light them too, so that three's shadow maps can darken them (it
+   * needs KILN_lightmaps' layers: with EXT_lightmap alone it falls back to "lightmap", with a
+   * console error). `log` receives the console errors.
    */
-  constructor(parser, { log = console, prefer = 'rgbm' } = {}) {
+  constructor(parser, { log = console, prefer = 'rgbm', mixed = 'lightmap' } = {}) {
     this.parser = parser;
     this.name = KILN;
     this.log = log;
     this.prefer = prefer;
+    this.mixed = mixed;
   }
 
   async afterRoot(result) {
@@ -129,7 +135,13 @@ export class KilnLightmapsPlugin {
       if (image?.bufferView === undefined) throw new Error(`image ${i} is not in the file's buffer`);
       return new Uint8Array(await parser.getDependency('bufferView', image.bufferView));
     };
-    const bake = this.prefer === 'ext' ? null : await readKilnBake(json, imageBytes, this.log);
+    let live = this.mixed === 'live';
+    const layers = live ? 'baked' : 'all';
+    const bake = this.prefer === 'ext' ? null : await readKilnBake(json, imageBytes, this.log, { layers });
+    if (live && !bake) {
+      this.log.error("kiln: mixed: 'live' needs KILN_lightmaps' layers (EXT_lightmap holds the mixed lights' light too); the mixed lights' light comes from the lightmaps");
+      live = false;
+    }
     const pages = (bake?.pages ?? []).map((p) => (p ? pageTexture(p) : null));
     const extTextures = new Map();
     const extTexture = (i) => {
@@ -179,7 +191,7 @@ export class KilnLightmapsPlugin {
         if (!o.isLight) return;
         const mode = modes.get(nodeOf(parser, o));
         if (mode === 'baked') o.visible = false;
-        if (mode === 'baked' || mode === 'mixed') o.userData.kilnBakedOnStatics = true;
+        if (mode === 'baked' || (mode === 'mixed' && !live)) o.userData.kilnBakedOnStatics = true;
       });
     }
     // Emission as kiln reads it (Blender's watts brought to its lights' units).
@@ -193,6 +205,6 @@ export class KilnLightmapsPlugin {
         }
       });
     }
-    result.userData.kiln = { lightmapped: lit, emissionScale: emission, errors: bake?.errors ?? [] };
+    result.userData.kiln = { lightmapped: lit, emissionScale: emission, mixed: live ? 'live' : 'lightmap', errors: bake?.errors ?? [] };
   }
 }

@@ -5,7 +5,8 @@
 //! stdout as it goes, and returns the results as the JSON that `kiln bench --json` writes;
 //! [`plot::charts`] draws them. Inside: `frames` (the render, skinning, shadow and prebaked
 //! suites), `bake` (the bake and scale suites), `cycles` (Blender's Cycles baking the same
-//! scene, when it is on PATH) and `timing` (frame timing shared by the frame suites).
+//! scene, when it is on PATH), `timing` (frame timing shared by the frame suites), `web`
+//! (kiln's page against three.js's in headless Chromium) and `serve` (its HTTP server).
 
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]
@@ -14,9 +15,12 @@ mod bake;
 mod cycles;
 mod frames;
 pub mod plot;
+mod serve;
 mod timing;
+mod web;
 
 pub use frames::shadow_scene;
+pub use web::WritePage;
 
 use kiln_render::Renderer;
 use kiln_scene::ImportOptions;
@@ -45,11 +49,14 @@ pub enum Suite {
     Demo,
     /// Bakes of up to a million triangles (only when asked for: minutes).
     Scale,
+    /// kiln's web page against a three.js page of the same world in headless Chromium (only
+    /// when asked for: it needs Chromium and three.js from npm).
+    Web,
 }
 
 impl Suite {
     /// Every suite and its name, as `kiln bench --suite` takes them.
-    pub const NAMES: [(&'static str, Suite); 8] = [
+    pub const NAMES: [(&'static str, Suite); 9] = [
         ("import", Suite::Import),
         ("render", Suite::Render),
         ("skinning", Suite::Skinning),
@@ -58,6 +65,7 @@ impl Suite {
         ("prebaked", Suite::Prebaked),
         ("demo", Suite::Demo),
         ("scale", Suite::Scale),
+        ("web", Suite::Web),
     ];
 
     /// The suite of this name.
@@ -73,15 +81,18 @@ pub struct BenchOptions {
     pub files: Vec<PathBuf>,
     /// Frames rendered per configuration.
     pub frames: u32,
-    /// The suites to run (empty: every one but [`Suite::Scale`]).
+    /// The suites to run (empty: every one but [`Suite::Scale`] and [`Suite::Web`]).
     pub suites: Vec<Suite>,
     /// The scale suite's scenes: how many props of 16,384 triangles stand on the floor.
     pub scale_props: Vec<usize>,
+    /// Where the web suite writes each page's last timed frame (`web-kiln.png`,
+    /// `web-three.png`); `None`: nowhere.
+    pub frames_dir: Option<PathBuf>,
 }
 
 impl BenchOptions {
     fn wants(&self, suite: Suite) -> bool {
-        self.suites.contains(&suite) || (self.suites.is_empty() && suite != Suite::Scale)
+        self.suites.contains(&suite) || (self.suites.is_empty() && !matches!(suite, Suite::Scale | Suite::Web))
     }
 }
 
@@ -109,8 +120,9 @@ pub fn default_files() -> anyhow::Result<Vec<PathBuf>> {
 
 /// Runs the suites `o` asks for, printing each one's table, and returns the results.
 /// `demo` writes everything `kiln demo` writes, bake included, into the folder it is given
-/// (the demo suite times it; the folder is removed afterwards).
-pub fn run(o: &BenchOptions, demo: &mut dyn FnMut(&Path) -> anyhow::Result<()>) -> anyhow::Result<Results> {
+/// (the demo suite times it; the folder is removed afterwards); `web_page` writes `kiln web`'s
+/// folder for the flags it is given (the web suite's kiln page).
+pub fn run(o: &BenchOptions, demo: &mut dyn FnMut(&Path) -> anyhow::Result<()>, web_page: &mut WritePage) -> anyhow::Result<Results> {
     let mut results = Results::new();
     let files = if !o.wants(Suite::Import) && !o.wants(Suite::Render) {
         Vec::new()
@@ -146,6 +158,9 @@ pub fn run(o: &BenchOptions, demo: &mut dyn FnMut(&Path) -> anyhow::Result<()>) 
     }
     if o.suites.contains(&Suite::Scale) {
         results.insert("scale".into(), bake::bench_scale(&o.scale_props)?);
+    }
+    if o.suites.contains(&Suite::Web) {
+        results.insert("web".into(), web::bench_web(o.frames, web_page, o.frames_dir.as_deref())?);
     }
     if o.wants(Suite::Demo) {
         // `kiln demo` as a newcomer runs it, bake included (a fresh folder: no cached bake).
@@ -198,8 +213,8 @@ mod tests {
     fn suites_go_by_their_names_and_scale_only_when_asked_for() {
         assert_eq!(Suite::from_name("prebaked"), Some(Suite::Prebaked));
         assert_eq!(Suite::from_name("nothing"), None);
-        let o = BenchOptions { files: Vec::new(), frames: 1, suites: Vec::new(), scale_props: Vec::new() };
-        assert!(o.wants(Suite::Bake) && !o.wants(Suite::Scale));
+        let o = BenchOptions { files: Vec::new(), frames: 1, suites: Vec::new(), scale_props: Vec::new(), frames_dir: None };
+        assert!(o.wants(Suite::Bake) && !o.wants(Suite::Scale) && !o.wants(Suite::Web));
         let o = BenchOptions { suites: vec![Suite::Scale], ..o };
         assert!(o.wants(Suite::Scale) && !o.wants(Suite::Bake));
     }

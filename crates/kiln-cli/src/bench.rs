@@ -16,15 +16,18 @@ pub struct BenchArgs {
     /// Also write the results as JSON
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-    /// Run only these suites (repeatable): import, render, skinning, shadows, bake, prebaked, demo,
-    /// and scale (not run by default: it bakes scenes of up to a million triangles, minutes)
-    #[arg(long = "suite", value_name = "SUITE", value_parser = ["import", "render", "skinning", "shadows", "bake", "prebaked", "demo", "scale"])]
+    /// Run only these suites (repeatable): import, render, skinning, shadows, bake, prebaked, demo;
+    /// scale and web are run only when named: scale bakes scenes of up to a million triangles
+    /// (minutes), web times kiln's web page against a three.js page of the same world in headless
+    /// Chromium (it needs chromium and js/kiln-three's npm packages)
+    #[arg(long = "suite", value_name = "SUITE", value_parser = ["import", "render", "skinning", "shadows", "bake", "prebaked", "demo", "scale", "web"])]
     pub suites: Vec<String>,
     /// The scale suite's scenes: how many props of 16,384 triangles stand on the floor
     #[arg(long, value_name = "N,N,...", value_delimiter = ',', default_value = "4,16,64")]
     pub scale_props: Vec<usize>,
     /// Also draw the results as PNG charts into this folder: the bake's error against time beside
-    /// Cycles', and each frame suite's time split by pass
+    /// Cycles', each frame suite's time split by pass, the web suite's two pages (and their last
+    /// frames, web-kiln.png and web-three.png)
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
     /// Measure nothing: draw the charts of `--plot` from a file an earlier `--json` wrote
@@ -45,12 +48,23 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         // clap admits only the suites' names.
         suites: a.suites.iter().filter_map(|s| kiln_bench::Suite::from_name(s)).collect(),
         scale_props: a.scale_props.clone(),
+        frames_dir: a.plot.clone(),
     };
     // The demo suite times `kiln demo` as a newcomer runs it: a fresh folder, bake included.
     let mut demo = |dir: &std::path::Path| {
         crate::demo::write(&crate::demo::Demo { out: dir.to_path_buf(), size: (960, 540), frames: 24, rebake: true }).map(drop)
     };
-    let results = kiln_bench::run(&options, &mut demo)?;
+    // The web suite's kiln page is `kiln web`'s, written from the flags it gives.
+    let mut web_page = |flags: &[String]| {
+        use clap::Parser;
+        #[derive(Parser)]
+        struct Wrapper {
+            #[command(flatten)]
+            web: crate::web::WebArgs,
+        }
+        crate::web::run(Wrapper::try_parse_from(std::iter::once("kiln").chain(flags.iter().map(String::as_str)))?.web)
+    };
+    let results = kiln_bench::run(&options, &mut demo, &mut web_page)?;
     if let Some(path) = &a.json {
         output::write_atomically(path, serde_json::to_string_pretty(&results)?.as_bytes())?;
         crate::say::info!("kiln: wrote {}", path.display());
@@ -72,7 +86,7 @@ fn plot_into(results: &kiln_bench::Results, dir: &std::path::Path) -> anyhow::Re
         written.push(path);
     }
     if written.is_empty() {
-        anyhow::bail!("bench --plot: the results hold no suite with charts (bake, render, shadows, prebaked, scale)");
+        anyhow::bail!("bench --plot: the results hold no suite with charts (bake, render, shadows, prebaked, scale, web)");
     }
     for path in written {
         crate::say::info!("kiln: wrote {}", path.display());

@@ -585,15 +585,38 @@ pub fn shadow_room() -> Scene {
 /// `walker.N`. Returns the clip each is to be posed with, mid-walk: (animation, time), for
 /// `kiln_anim::apply_animation` with its clip looping.
 pub fn add_walkers(scene: &mut Scene, count: usize) -> Vec<(usize, f32)> {
-    let places = [(-1.5, 0.0, 30.0f32), (1.0, 1.5, -60.0), (0.5, -2.0, 150.0), (-2.0, 2.5, 90.0)];
     let mut clips = Vec::new();
-    for (i, (x, z, yaw)) in places.into_iter().take(count).enumerate() {
-        let placement = Mat4::from_translation(Vec3::new(x, 0.0, z)) * Mat4::from_rotation_y(yaw.to_radians());
-        let offsets = scene.append(humanoid(Vec4::new(0.8, 0.5, 0.35, 1.0)), placement, &format!("walker.{i}"));
-        clips.push((offsets.animations, 0.2 + 0.23 * i as f32));
+    for (i, w) in ROOM_WALKERS.into_iter().take(count).enumerate() {
+        let placement = Mat4::from_translation(Vec3::new(w.x, 0.0, w.z)) * Mat4::from_rotation_y(w.yaw_degrees.to_radians());
+        let offsets = scene.append(humanoid(WALKER_COLOR), placement, &format!("walker.{i}"));
+        clips.push((offsets.animations, w.time));
     }
     clips
 }
+
+/// Where [`add_walkers`] puts a walker on [`shadow_room`]'s floor, and when in its clip.
+#[derive(Clone, Copy, Debug)]
+pub struct WalkerSpot {
+    /// Position on the floor (y = 0).
+    pub x: f32,
+    /// Position on the floor (y = 0).
+    pub z: f32,
+    /// Turned about +Y, in degrees (0 faces +Z).
+    pub yaw_degrees: f32,
+    /// Seconds into its "walk" clip (looped).
+    pub time: f32,
+}
+
+/// The four walkers of [`add_walkers`], as other engines place them (`kiln bench --suite web`).
+pub const ROOM_WALKERS: [WalkerSpot; 4] = [
+    WalkerSpot { x: -1.5, z: 0.0, yaw_degrees: 30.0, time: 0.2 },
+    WalkerSpot { x: 1.0, z: 1.5, yaw_degrees: -60.0, time: 0.2 + 0.23 * 1.0 },
+    WalkerSpot { x: 0.5, z: -2.0, yaw_degrees: 150.0, time: 0.2 + 0.23 * 2.0 },
+    WalkerSpot { x: -2.0, z: 2.5, yaw_degrees: 90.0, time: 0.2 + 0.23 * 3.0 },
+];
+
+/// The walkers' material colour in [`add_walkers`].
+pub const WALKER_COLOR: Vec4 = Vec4::new(0.8, 0.5, 0.35, 1.0);
 
 /// The Cycles calibration scene of `tools/blender/bake_lightmap.py`: a 4x4 m floor, a 1 m box at
 /// its centre, albedo 0.8, one point light of 79.58 W/sr (Blender's 1000 W) at glTF

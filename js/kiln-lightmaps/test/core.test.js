@@ -137,6 +137,19 @@ test('another KILN_lightmaps version and a corrupt page are refused with a conso
   assert.deepEqual(bake.placements.get(0), { page: 1, scaleOffset: [1, 1, 0, 0] });
 });
 
+test("layers: 'baked' sums the baked layer alone, leaving the mixed lights' direct light out", async () => {
+  const json = {
+    extensions: { KILN_lightmaps: { version: 1, encoding: { type: 'RGBM', range: 4 }, pages: [{ width: 1, height: 1 }],
+      layers: [{ kind: 'baked', images: [0], range: 4 }, { kind: 'light', light: 0, images: [1], range: 4 }] } },
+  };
+  const images = [png(1, 1, 4, new Uint8Array([255, 0, 0, 255])), png(1, 1, 4, new Uint8Array([0, 255, 0, 255]))];
+  const all = await readKilnBake(json, async (i) => images[i]);
+  const baked = await readKilnBake(json, async (i) => images[i], console, { layers: 'baked' });
+  // Every layer: red 4 plus green 4; the baked layer alone: red 4.
+  assert.deepEqual([all.pages[0].scale, ...all.pages[0].rgba], [4, 1, 1, 0, 1]);
+  assert.deepEqual([baked.pages[0].scale, ...baked.pages[0].rgba], [4, 1, 0, 0, 1]);
+});
+
 test("Blender's emission is brought to its lights' units as kiln's importer does", () => {
   const blender = { asset: { generator: 'Khronos glTF Blender I/O v3.4.50' }, materials: [{ emissiveFactor: [1, 0, 0] }],
     extensions: { KHR_lights_punctual: { lights: [{ intensity: 2732 }] } } };
