@@ -43,3 +43,46 @@ fn the_shadow_suite_marks_its_default_and_breaks_each_frame_down_by_pass() {
     assert_eq!(full["volume_casters"], proxy["volume_casters"]);
     assert!(proxy["silhouette_quads"].as_u64().unwrap() * 10 < full["silhouette_quads"].as_u64().unwrap() * 7, "{proxy} against {full}");
 }
+
+/// `kiln bench --suite web` on a tiny setting: both pages report finite medians and a ratio,
+/// and both really drew the room with its walkers: each last frame is lit where the room is
+/// (65% of the pixels at this camera, measured; black is 0%, a page that draws the wrong view or
+/// no world gets far from it) and the two engines' frames agree with each other (98.6% of
+/// pixels within 24/255, measured: the same world, camera and exposure; a black or missing
+/// frame against a drawn one agrees on about a third).
+#[test]
+fn the_web_suite_times_kiln_s_page_and_three_js_s_and_both_draw_the_room() {
+    let Some(_) = crate::web::chromium() else { return };
+    if !crate::engines::npm_packages("kiln-three", "three") {
+        return;
+    }
+    // --plot writes the frames judged below, and the chart needs a TrueType font (.ci/run
+    // installs DejaVu Sans).
+    if !std::path::Path::new("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf").exists() && std::env::var_os("CI").is_none() {
+        eprintln!("skipping: no DejaVu Sans for --plot's chart (apt-get install fonts-dejavu-core)");
+        return;
+    }
+    let dir = scratch("bench-web");
+    let (json, charts) = (dir.join("bench.json"), dir.join("charts"));
+    run_ok(&["bench", "--suite", "web", "--repeat", "2", "--json", json.to_str().unwrap(), "--plot", charts.to_str().unwrap()], &[]);
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let web = &v["web"];
+    for key in ["kiln_ms", "three_ms", "ratio"] {
+        assert!(web[key].as_f64().is_some_and(|x| x.is_finite() && x > 0.0), "{key}: {web}");
+    }
+    let runs = web["runs"].as_array().unwrap();
+    let pages: Vec<&str> = runs.iter().map(|r| r["page"].as_str().unwrap()).collect();
+    assert_eq!(pages, ["kiln", "three", "three", "kiln"], "interleaved A, B, B, A");
+    assert!(runs.iter().all(|r| r["frames"].as_array().unwrap().len() == 2), "two timed frames a run: {web}");
+    let share = |k: &str| web[k].as_f64().unwrap();
+    assert!((0.5..0.85).contains(&share("kiln_lit_share")) && (0.5..0.85).contains(&share("three_lit_share")), "{web}");
+    assert!(share("agreement_within_24") >= 0.95, "the two pages drew different pictures: {web}");
+    // The frames written are the ones judged, and the chart is drawn.
+    for page in ["kiln", "three"] {
+        let frame = image::open(charts.join(format!("web-{page}.png"))).unwrap().to_rgba8();
+        assert_eq!(frame.dimensions(), (640, 480));
+        let lit = frame.pixels().filter(|p| p.0[..3].iter().any(|&c| c > 10)).count() as f64 / (640.0 * 480.0);
+        assert!((lit - share(&format!("{page}_lit_share"))).abs() < 1e-9, "{page}: {lit}");
+    }
+    assert!(charts.join("frame-web.png").is_file());
+}

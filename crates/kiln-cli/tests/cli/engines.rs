@@ -154,7 +154,7 @@ fn bake_and_render(mode: usize) -> &'static Vec<u8> {
 }
 
 /// Whether the npm packages tools/test.sh installs are there (in CI they must be).
-fn npm_packages(package: &str, dependency: &str) -> bool {
+pub(crate) fn npm_packages(package: &str, dependency: &str) -> bool {
     let have = repo_root().join("js").join(package).join("node_modules").join(dependency).join("package.json").is_file();
     if !have {
         assert!(std::env::var_os("CI").is_none(), "js/{package}/node_modules/{dependency} is missing in CI (tools/test.sh runs npm ci)");
@@ -271,4 +271,84 @@ fn babylon_js_with_kiln_babylon_draws_the_bake_as_kiln_render_does() {
     let (title, agreements) = compare(browser, "babylon.html", 0, &VARIANTS);
     assert_agreement("kiln-babylon", &title, &agreements);
     mixed_lights_stay_off_the_statics(browser, "babylon.html", "kiln-babylon");
+}
+
+/// The line that marks the ```js block after it as the README's three.js example, which
+/// [`the_readme_s_three_js_example_runs_as_written`] runs as it stands.
+const THREE_PAGE_MARKER: &str = "<!-- kiln-test: three-page -->";
+
+/// The ```js block right after `marker` in `text`; `None` when there is none or it is unclosed.
+fn js_block(text: &str, marker: &str) -> Option<String> {
+    let lines: Vec<&str> = text.lines().collect();
+    let at = lines.iter().position(|l| l.trim() == marker)?;
+    if lines.get(at + 1)?.trim() != "```js" {
+        return None;
+    }
+    let body: Vec<&str> = lines[at + 2..].iter().take_while(|l| l.trim() != "```").copied().collect();
+    (at + 2 + body.len() < lines.len()).then(|| body.join("\n"))
+}
+
+#[test]
+fn a_three_page_marker_must_open_a_closed_js_block() {
+    let m = THREE_PAGE_MARKER;
+    assert_eq!(js_block(&format!("a\n{m}\n```js\nx();\n```\n"), m).as_deref(), Some("x();"));
+    assert_eq!(js_block(&format!("{m}\n```sh\nx\n```\n"), m), None);
+    assert_eq!(js_block(&format!("{m}\n```js\nx();\n"), m), None);
+}
+
+/// README.md's three.js example, exactly as written, as the module of a page served from
+/// 127.0.0.1 with an import map for three.js (npm) and kiln-three, next to the porch the
+/// README's runnable block bakes (the same command): the page's title reports that the module
+/// ran to its end, and its picture is `kiln render`'s with the README's camera and exposure.
+#[test]
+fn the_readme_s_three_js_example_runs_as_written() {
+    let Some(browser) = crate::web::chromium() else { return };
+    if !npm_packages("kiln-three", "three") {
+        return;
+    }
+    let readme = std::fs::read_to_string(repo_root().join("README.md")).unwrap();
+    let example = js_block(&readme, THREE_PAGE_MARKER).expect("README.md has the three.js example after its marker");
+    let dir = scratch("readme-three");
+    let glb = dir.join("porch.glb");
+    let src = asset("BlenderScenes/Porch.glb");
+    // The README's runnable block bakes it so.
+    run_ok(&["bake", src.to_str().unwrap(), "-o", glb.to_str().unwrap(), "--quality", "draft", "--texels-per-unit", "10"], &[]);
+    std::fs::write(dir.join("readme.js"), &example).unwrap();
+    let page = r#"<!doctype html><html><head><meta charset="utf-8"><title>kiln: loading</title>
+<style>html, body { margin: 0; background: #000; overflow: hidden } canvas { display: block }</style>
+<script type="importmap">
+{ "imports": {
+  "three": "/js/kiln-three/node_modules/three/build/three.module.js",
+  "three/addons/": "/js/kiln-three/node_modules/three/examples/jsm/",
+  "kiln-lightmaps": "/js/kiln-lightmaps/index.js",
+  "kiln-three": "/js/kiln-three/index.js"
+} }
+</script></head>
+<body><img src="/wait" alt="" style="display: none"><script type="module">
+try { await import('/scene/readme.js'); document.title = 'readme: ok'; } catch (e) { document.title = `readme: error ${e?.message ?? e}`; }
+fetch('/done').catch(() => {});
+</script></body></html>
+"#;
+    std::fs::write(dir.join("readme.html"), page).unwrap();
+    let server = Server::start(dir.clone());
+    let shot = dir.join("readme-page.png");
+    let url = format!("http://127.0.0.1:{}/scene/readme.html", server.port);
+    let (title, _) = headless_page(browser, &url, (640, 480), &[], Some(&shot));
+    assert_eq!(title, "readme: ok");
+    let kiln_png = dir.join("kiln.png");
+    let view = ["--size", "640x480", "--eye", "3.2,2.4,4", "--target", "0,0.7,-0.2", "--fov-y", "50", "--near", "0.01"];
+    let look = ["--exposure", "-10.8", "--tonemap", "neutral", "--background", "0,0,0"];
+    run_ok(&[&["render", glb.to_str().unwrap(), "-o", kiln_png.to_str().unwrap()][..], &view, &look].concat(), &[]);
+    let ((w, h, page_rgba), (_, _, kiln_rgba)) = (load_png_rgba(&shot), load_png_rgba(&kiln_png));
+    assert_eq!((w, h), (640, 480));
+    let d = differences(&page_rgba, &kiln_rgba);
+    let within = d.iter().filter(|&&x| x <= 8).count() as f64 / d.len() as f64;
+    eprintln!(
+        "README example: p50 {} p97 {} p99 {}, {:.2}% within 8/255",
+        percentile(&d, 50.0),
+        percentile(&d, 97.0),
+        percentile(&d, 99.0),
+        within * 100.0
+    );
+    assert!(within >= 0.97, "the README's page against kiln render: {:.2}% within 8/255", within * 100.0);
 }
