@@ -2,7 +2,7 @@
 // Draws the file once per variant, one under the other, each W x H: through the extension from
 // KILN_lightmaps (rgbm) or EXT_lightmap (ext), or without it (none: the test's proof that it
 // can fail). The title says how it went: "kiln-babylon: ok rgbm:16:0 ..." (variant:lightmapped
-// primitives:errors) or "kiln-babylon: error ...".
+// primitives:console errors the plugin logged) or "kiln-babylon: error ...".
 import { Engine } from '@babylonjs/core/Engines/engine.js';
 import { Scene } from '@babylonjs/core/scene.js';
 import { UniversalCamera } from '@babylonjs/core/Cameras/universalCamera.js';
@@ -15,9 +15,19 @@ import '@babylonjs/loaders/glTF/2.0/index.js';
 import { registerKilnLightmaps, KILN } from 'kiln-babylon';
 
 const q = new URLSearchParams(location.search);
+// The plugin's console errors (they start "kiln:"), counted per variant in the title and all
+// of them on <body data-errors> (a bad file's test reads them).
+const logged = [];
+const consoleError = console.error.bind(console);
+console.error = (...args) => {
+  const message = args.map(String).join(' ');
+  if (message.startsWith('kiln:')) logged.push(message);
+  consoleError(...args);
+};
 const vec = (name, fallback) => Vector3.FromArray((q.get(name) ?? fallback).split(',').map(Number));
 
 async function draw(variant, w, h) {
+  const before = logged.length;
   const canvas = document.createElement('canvas');
   canvas.style.width = `${w}px`;
   canvas.style.height = `${h}px`;
@@ -46,8 +56,8 @@ async function draw(variant, w, h) {
   scene.activeCamera = camera;
   await scene.whenReadyAsync();
   scene.render();
-  const kiln = scene.metadata?.kiln ?? { lightmapped: 0, errors: [] };
-  return `${variant}:${kiln.lightmapped}:${kiln.errors.length}`;
+  const kiln = scene.metadata?.kiln ?? { lightmapped: 0 };
+  return `${variant}:${kiln.lightmapped}:${logged.length - before}`;
 }
 
 try {
@@ -55,6 +65,7 @@ try {
   const [w, h] = q.get('size').split('x').map(Number);
   const done = [];
   for (const variant of (q.get('variants') ?? 'rgbm').split(',')) done.push(await draw(variant, w, h));
+  document.body.dataset.errors = logged.join(' | ');
   document.title = `kiln-babylon: ok ${done.join(' ')}`;
 } catch (e) {
   document.title = `kiln-babylon: error ${e?.message ?? e}`;

@@ -2,15 +2,25 @@
 // Draws the file once per variant, one under the other, each W x H: through the plugin from
 // KILN_lightmaps (rgbm) or EXT_lightmap (ext), or without it (none: the test's proof that it
 // can fail). The title says how it went: "kiln-three: ok rgbm:16:0 ..." (variant:lightmapped
-// primitives:errors) or "kiln-three: error ...".
+// primitives:console errors the plugin logged) or "kiln-three: error ...".
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { KilnLightmapsPlugin } from 'kiln-three';
 
 const q = new URLSearchParams(location.search);
+// The plugin's console errors (they start "kiln:"), counted per variant in the title and all
+// of them on <body data-errors> (a bad file's test reads them).
+const logged = [];
+const consoleError = console.error.bind(console);
+console.error = (...args) => {
+  const message = args.map(String).join(' ');
+  if (message.startsWith('kiln:')) logged.push(message);
+  consoleError(...args);
+};
 const vec = (name, fallback) => (q.get(name) ?? fallback).split(',').map(Number);
 
 async function draw(variant, w, h) {
+  const before = logged.length;
   const renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true });
   let shaderError = null;
   renderer.debug.onShaderError = (gl, program, vs, fs) => { shaderError = gl.getShaderInfoLog(fs) || gl.getShaderInfoLog(vs) || gl.getProgramInfoLog(program); };
@@ -32,14 +42,15 @@ async function draw(variant, w, h) {
   camera.lookAt(new THREE.Vector3().fromArray(vec('target')));
   renderer.render(gltf.scene, camera);
   if (shaderError) throw new Error(shaderError);
-  const kiln = gltf.userData.kiln ?? { lightmapped: 0, errors: [] };
-  return `${variant}:${kiln.lightmapped}:${kiln.errors.length}`;
+  const kiln = gltf.userData.kiln ?? { lightmapped: 0 };
+  return `${variant}:${kiln.lightmapped}:${logged.length - before}`;
 }
 
 try {
   const [w, h] = q.get('size').split('x').map(Number);
   const done = [];
   for (const variant of (q.get('variants') ?? 'rgbm').split(',')) done.push(await draw(variant, w, h));
+  document.body.dataset.errors = logged.join(' | ');
   document.title = `kiln-three: ok ${done.join(' ')}`;
 } catch (e) {
   document.title = `kiln-three: error ${e?.message ?? e}`;

@@ -352,3 +352,73 @@ fetch('/done').catch(() => {});
     );
     assert!(within >= 0.97, "the README's page against kiln render: {:.2}% within 8/255", within * 100.0);
 }
+
+/// Workshop's bake (every light baked) with `edit` applied to its JSON and binary chunks,
+/// written as `NAME.glb` in the scratch folder (the pages open `/scene/NAME.glb`).
+fn edited_workshop(name: &str, edit: impl FnOnce(&mut serde_json::Value, &mut Vec<u8>)) {
+    bake_and_render(0);
+    let dir = scratch_dir();
+    let (mut json, mut bin) = kiln_testkit::gltf::split_glb(&std::fs::read(dir.join("workshop-baked.glb")).unwrap());
+    edit(&mut json, &mut bin);
+    std::fs::write(dir.join(format!("{name}.glb")), kiln_testkit::gltf::glb(&json, &bin)).unwrap();
+}
+
+/// Opens `page` on the scratch folder's `NAME.glb` through the plugin from KILN_lightmaps:
+/// (title, the console errors the plugin logged, the frame's agreement with kiln's render, the
+/// share of its pixels that are not black).
+fn open_edited(browser: &str, page: &str, name: &str) -> (String, String, Agreement, f64) {
+    let server = Server::start(scratch_dir().clone());
+    let query = format!("glb=/scene/{name}.glb&size={W}x{H}&eye={EYE}&target={TARGET}&fov={FOV}&near={NEAR}&ev={EV}&variants=rgbm");
+    let shot = scratch_dir().join(page.replace(".html", &format!("-{name}.png")));
+    let (title, dom) = headless_page(browser, &server.url(page, &query), (W, H), &[], Some(&shot));
+    let errors = dom.split("data-errors=\"").nth(1).and_then(|e| e.split('"').next()).unwrap_or("").to_string();
+    let rgba = load_png_rgba(&shot).2;
+    let lit = rgba.chunks(4).filter(|p| p[..3].iter().any(|&c| c > 10)).count() as f64 / (W * H) as f64;
+    let d = differences(&rgba, bake_and_render(0));
+    let within = d.iter().filter(|&&x| x <= 8).count() as f64 / d.len() as f64;
+    (title, errors, Agreement { p: [50.0, 90.0, 97.0, 99.0, 100.0].map(|q| percentile(&d, q)), within }, lit)
+}
+
+/// The plugins' bad input: a `KILN_lightmaps` of another version is refused with a console
+/// error that names it, and the file draws from its `EXT_lightmap` as before (every
+/// lightmapped primitive, the same picture); a lightmap page whose PNG is corrupt leaves the
+/// materials on it without a lightmap, with a console error naming the page, and the page
+/// still draws the rest.
+#[test]
+fn the_plugins_refuse_another_version_and_a_corrupt_page_and_draw_the_rest() {
+    let Some(browser) = crate::web::chromium() else { return };
+    edited_workshop("version-2", |json, _| json["extensions"]["KILN_lightmaps"]["version"] = 2.into());
+    edited_workshop("corrupt-page", |json, bin| {
+        let image = json["extensions"]["KILN_lightmaps"]["layers"][0]["images"][0].as_u64().unwrap() as usize;
+        let view = &json["bufferViews"][json["images"][image]["bufferView"].as_u64().unwrap() as usize];
+        let (at, len) = (view["byteOffset"].as_u64().unwrap_or(0) as usize, view["byteLength"].as_u64().unwrap() as usize);
+        // Past the signature and IHDR, the PNG's chunks are garbage.
+        bin[at + 33..at + len].fill(0xab);
+    });
+    for (page, engine, dependency) in [("three.html", "kiln-three", "three"), ("babylon.html", "kiln-babylon", "@babylonjs/core")] {
+        if !npm_packages(engine, dependency) {
+            continue;
+        }
+        let (title, errors, a, _) = open_edited(browser, page, "version-2");
+        assert_eq!(title, format!("{engine}: ok rgbm:16:1"), "{errors}");
+        assert!(errors.contains("KILN_lightmaps version 2 is not one this plugin reads"), "{errors}");
+        assert!(a.within >= 0.995, "{engine}, version 2, drawn from EXT_lightmap: {:?}, {:.2}% within 8/255", a.p, a.within * 100.0);
+        let (title, errors, a, lit_pixels) = open_edited(browser, page, "corrupt-page");
+        let lit: usize = title
+            .strip_prefix(&format!("{engine}: ok rgbm:"))
+            .and_then(|t| t.strip_suffix(":1"))
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("{title}: {errors}"));
+        assert!(lit < 16, "{title}: the corrupt page's surfaces still have a lightmap");
+        assert!(errors.contains("lightmap page 0 does not decode"), "{errors}");
+        // The surfaces of page 0 (Workshop has one) go without baked light, yet the page
+        // draws: the emissive panel and the rest glow on a black frame.
+        assert!(a.within < 0.97, "{engine}: the corrupt page changed nothing: {:.2}% within 8/255", a.within * 100.0);
+        assert!(lit_pixels > 0.005, "{engine}: the page with a corrupt lightmap drew nothing ({:.2}% of pixels lit)", lit_pixels * 100.0);
+        eprintln!(
+            "{engine}: corrupt page 0: {lit} of 16 primitives lightmapped, {:.2}% of pixels lit, {:.2}% within 8/255 of kiln render",
+            lit_pixels * 100.0,
+            a.within * 100.0
+        );
+    }
+}
