@@ -3,6 +3,7 @@
 // KILN_lightmaps (rgbm) or EXT_lightmap (ext), or without it (none: the test's proof that it
 // can fail). The title says how it went: "kiln-babylon: ok rgbm:16:0 ..." (variant:lightmapped
 // primitives:console errors the plugin logged) or "kiln-babylon: error ...".
+import { logged } from './logged.js';
 import { Engine } from '@babylonjs/core/Engines/engine.js';
 import { Scene } from '@babylonjs/core/scene.js';
 import { UniversalCamera } from '@babylonjs/core/Cameras/universalCamera.js';
@@ -15,15 +16,6 @@ import '@babylonjs/loaders/glTF/2.0/index.js';
 import { registerKilnLightmaps, KILN } from 'kiln-babylon';
 
 const q = new URLSearchParams(location.search);
-// The plugin's console errors (they start "kiln:"), counted per variant in the title and all
-// of them on <body data-errors> (a bad file's test reads them).
-const logged = [];
-const consoleError = console.error.bind(console);
-console.error = (...args) => {
-  const message = args.map(String).join(' ');
-  if (message.startsWith('kiln:')) logged.push(message);
-  consoleError(...args);
-};
 const vec = (name, fallback) => Vector3.FromArray((q.get(name) ?? fallback).split(',').map(Number));
 
 async function draw(variant, w, h) {

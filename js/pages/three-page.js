@@ -3,20 +3,12 @@
 // KILN_lightmaps (rgbm) or EXT_lightmap (ext), or without it (none: the test's proof that it
 // can fail). The title says how it went: "kiln-three: ok rgbm:16:0 ..." (variant:lightmapped
 // primitives:console errors the plugin logged) or "kiln-three: error ...".
+import { logged } from './logged.js';
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { KilnLightmapsPlugin } from 'kiln-three';
 
 const q = new URLSearchParams(location.search);
-// The plugin's console errors (they start "kiln:"), counted per variant in the title and all
-// of them on <body data-errors> (a bad file's test reads them).
-const logged = [];
-const consoleError = console.error.bind(console);
-console.error = (...args) => {
-  const message = args.map(String).join(' ');
-  if (message.startsWith('kiln:')) logged.push(message);
-  consoleError(...args);
-};
 const vec = (name, fallback) => (q.get(name) ?? fallback).split(',').map(Number);
 
 async function draw(variant, w, h) {

@@ -379,6 +379,60 @@ fn scale_chart(rows: &[Value]) -> anyhow::Result<Vec<u8>> {
     Ok(buf)
 }
 
+/// The web suite: kiln's page and three.js's, the median of every timed frame as a bar, each
+/// run's median as a black mark on it.
+fn web_chart(web: &Value) -> anyhow::Result<Vec<u8>> {
+    let pages = [("kiln", "kiln web (WebGL1): lightmaps, stencil volumes"), ("three", "three.js 0.187 + kiln-three: PCF shadow maps")];
+    let median = |p: &str| f(web, &format!("{p}_ms")).unwrap_or(0.0);
+    let runs = |p: &str| -> Vec<f64> {
+        web["runs"].as_array().into_iter().flatten().filter(|r| r["page"] == p).filter_map(|r| f(r, "median_ms")).collect()
+    };
+    let max_ms = pages.iter().flat_map(|(p, _)| runs(p).into_iter().chain([median(p)])).fold(1.0, f64::max) * 1.1;
+    let mut buf = vec![0u8; (WIDTH * HEIGHT * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (WIDTH, HEIGHT)).into_drawing_area();
+        drawn(root.fill(&WHITE))?;
+        let caption = format!(
+            "web, 640x480, headless Chromium: ms per frame (gl.finish + one-pixel read brackets); kiln / three.js = {:.2}",
+            f(web, "ratio").unwrap_or(f64::NAN)
+        );
+        let mut chart = drawn(
+            ChartBuilder::on(&root)
+                .caption(caption, (FONT, 18))
+                .margin(16)
+                .x_label_area_size(40)
+                .y_label_area_size(330)
+                .build_cartesian_2d(0.0..max_ms, 0.0..2.0),
+        )?;
+        let label = |y: &f64| -> String {
+            let i = 1usize.saturating_sub(y.floor() as usize);
+            if (y.fract() - 0.5).abs() < 0.01 {
+                pages.get(i).map_or(String::new(), |p| p.1.to_string())
+            } else {
+                String::new()
+            }
+        };
+        drawn(
+            chart
+                .configure_mesh()
+                .disable_y_mesh()
+                .y_labels(5)
+                .y_label_formatter(&label)
+                .x_desc("ms per frame, median")
+                .label_style((FONT, 13))
+                .draw(),
+        )?;
+        for (row, (page, _)) in pages.iter().enumerate() {
+            let (y0, y1) = ((1 - row) as f64 + 0.2, (1 - row) as f64 + 0.8);
+            drawn(chart.draw_series(std::iter::once(Rectangle::new([(0.0, y0), (median(page), y1)], PALETTE[row].filled()))))?;
+            let marks = runs(page).into_iter().map(|ms| PathElement::new(vec![(ms, y0 - 0.05), (ms, y1 + 0.05)], BLACK.stroke_width(2)));
+            drawn(chart.draw_series(marks))?;
+        }
+        drawn(root.present())?;
+    }
+    Ok(buf)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -435,58 +489,4 @@ mod tests {
         let ratio = volumes as f64 / base as f64;
         assert!((1.3..1.7).contains(&ratio), "volumes {volumes} px against base {base} px");
     }
-}
-
-/// The web suite: kiln's page and three.js's, the median of every timed frame as a bar, each
-/// run's median as a black mark on it.
-fn web_chart(web: &Value) -> anyhow::Result<Vec<u8>> {
-    let pages = [("kiln", "kiln web (WebGL1): lightmaps, stencil volumes"), ("three", "three.js 0.187 + kiln-three: PCF shadow maps")];
-    let median = |p: &str| f(web, &format!("{p}_ms")).unwrap_or(0.0);
-    let runs = |p: &str| -> Vec<f64> {
-        web["runs"].as_array().into_iter().flatten().filter(|r| r["page"] == p).filter_map(|r| f(r, "median_ms")).collect()
-    };
-    let max_ms = pages.iter().flat_map(|(p, _)| runs(p).into_iter().chain([median(p)])).fold(1.0, f64::max) * 1.1;
-    let mut buf = vec![0u8; (WIDTH * HEIGHT * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (WIDTH, HEIGHT)).into_drawing_area();
-        drawn(root.fill(&WHITE))?;
-        let caption = format!(
-            "web, 640x480, headless Chromium: ms per frame (gl.finish + one-pixel read brackets); kiln / three.js = {:.2}",
-            f(web, "ratio").unwrap_or(f64::NAN)
-        );
-        let mut chart = drawn(
-            ChartBuilder::on(&root)
-                .caption(caption, (FONT, 18))
-                .margin(16)
-                .x_label_area_size(40)
-                .y_label_area_size(330)
-                .build_cartesian_2d(0.0..max_ms, 0.0..2.0),
-        )?;
-        let label = |y: &f64| -> String {
-            let i = 1usize.saturating_sub(y.floor() as usize);
-            if (y.fract() - 0.5).abs() < 0.01 {
-                pages.get(i).map_or(String::new(), |p| p.1.to_string())
-            } else {
-                String::new()
-            }
-        };
-        drawn(
-            chart
-                .configure_mesh()
-                .disable_y_mesh()
-                .y_labels(5)
-                .y_label_formatter(&label)
-                .x_desc("ms per frame, median")
-                .label_style((FONT, 13))
-                .draw(),
-        )?;
-        for (row, (page, _)) in pages.iter().enumerate() {
-            let (y0, y1) = ((1 - row) as f64 + 0.2, (1 - row) as f64 + 0.8);
-            drawn(chart.draw_series(std::iter::once(Rectangle::new([(0.0, y0), (median(page), y1)], PALETTE[row].filled()))))?;
-            let marks = runs(page).into_iter().map(|ms| PathElement::new(vec![(ms, y0 - 0.05), (ms, y1 + 0.05)], BLACK.stroke_width(2)));
-            drawn(chart.draw_series(marks))?;
-        }
-        drawn(root.present())?;
-    }
-    Ok(buf)
 }

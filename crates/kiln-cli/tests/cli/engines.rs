@@ -316,14 +316,7 @@ fn the_readme_s_three_js_example_runs_as_written() {
     std::fs::write(dir.join("readme.js"), &example).unwrap();
     let page = r#"<!doctype html><html><head><meta charset="utf-8"><title>kiln: loading</title>
 <style>html, body { margin: 0; background: #000; overflow: hidden } canvas { display: block }</style>
-<script type="importmap">
-{ "imports": {
-  "three": "/js/kiln-three/node_modules/three/build/three.module.js",
-  "three/addons/": "/js/kiln-three/node_modules/three/examples/jsm/",
-  "kiln-lightmaps": "/js/kiln-lightmaps/index.js",
-  "kiln-three": "/js/kiln-three/index.js"
-} }
-</script></head>
+<script src="/js/pages/three-importmap.js"></script></head>
 <body><img src="/wait" alt="" style="display: none"><script type="module">
 try { await import('/scene/readme.js'); document.title = 'readme: ok'; } catch (e) { document.title = `readme: error ${e?.message ?? e}`; }
 fetch('/done').catch(() => {});
