@@ -154,7 +154,7 @@ fn bake_and_render(mode: usize) -> &'static Vec<u8> {
 }
 
 /// Whether the npm packages tools/test.sh installs are there (in CI they must be).
-fn npm_packages(package: &str, dependency: &str) -> bool {
+pub(crate) fn npm_packages(package: &str, dependency: &str) -> bool {
     let have = repo_root().join("js").join(package).join("node_modules").join(dependency).join("package.json").is_file();
     if !have {
         assert!(std::env::var_os("CI").is_none(), "js/{package}/node_modules/{dependency} is missing in CI (tools/test.sh runs npm ci)");
@@ -271,4 +271,147 @@ fn babylon_js_with_kiln_babylon_draws_the_bake_as_kiln_render_does() {
     let (title, agreements) = compare(browser, "babylon.html", 0, &VARIANTS);
     assert_agreement("kiln-babylon", &title, &agreements);
     mixed_lights_stay_off_the_statics(browser, "babylon.html", "kiln-babylon");
+}
+
+/// The line that marks the ```js block after it as the README's three.js example, which
+/// [`the_readme_s_three_js_example_runs_as_written`] runs as it stands.
+const THREE_PAGE_MARKER: &str = "<!-- kiln-test: three-page -->";
+
+/// The ```js block right after `marker` in `text`; `None` when there is none or it is unclosed.
+fn js_block(text: &str, marker: &str) -> Option<String> {
+    let lines: Vec<&str> = text.lines().collect();
+    let at = lines.iter().position(|l| l.trim() == marker)?;
+    if lines.get(at + 1)?.trim() != "```js" {
+        return None;
+    }
+    let body: Vec<&str> = lines[at + 2..].iter().take_while(|l| l.trim() != "```").copied().collect();
+    (at + 2 + body.len() < lines.len()).then(|| body.join("\n"))
+}
+
+#[test]
+fn a_three_page_marker_must_open_a_closed_js_block() {
+    let m = THREE_PAGE_MARKER;
+    assert_eq!(js_block(&format!("a\n{m}\n```js\nx();\n```\n"), m).as_deref(), Some("x();"));
+    assert_eq!(js_block(&format!("{m}\n```sh\nx\n```\n"), m), None);
+    assert_eq!(js_block(&format!("{m}\n```js\nx();\n"), m), None);
+}
+
+/// README.md's three.js example, exactly as written, as the module of a page served from
+/// 127.0.0.1 with an import map for three.js (npm) and kiln-three, next to the porch the
+/// README's runnable block bakes (the same command): the page's title reports that the module
+/// ran to its end, and its picture is `kiln render`'s with the README's camera and exposure.
+#[test]
+fn the_readme_s_three_js_example_runs_as_written() {
+    let Some(browser) = crate::web::chromium() else { return };
+    if !npm_packages("kiln-three", "three") {
+        return;
+    }
+    let readme = std::fs::read_to_string(repo_root().join("README.md")).unwrap();
+    let example = js_block(&readme, THREE_PAGE_MARKER).expect("README.md has the three.js example after its marker");
+    let dir = scratch("readme-three");
+    let glb = dir.join("porch.glb");
+    let src = asset("BlenderScenes/Porch.glb");
+    // The README's runnable block bakes it so.
+    run_ok(&["bake", src.to_str().unwrap(), "-o", glb.to_str().unwrap(), "--quality", "draft", "--texels-per-unit", "10"], &[]);
+    std::fs::write(dir.join("readme.js"), &example).unwrap();
+    let page = r#"<!doctype html><html><head><meta charset="utf-8"><title>kiln: loading</title>
+<style>html, body { margin: 0; background: #000; overflow: hidden } canvas { display: block }</style>
+<script src="/js/pages/three-importmap.js"></script></head>
+<body><img src="/wait" alt="" style="display: none"><script type="module">
+try { await import('/scene/readme.js'); document.title = 'readme: ok'; } catch (e) { document.title = `readme: error ${e?.message ?? e}`; }
+fetch('/done').catch(() => {});
+</script></body></html>
+"#;
+    std::fs::write(dir.join("readme.html"), page).unwrap();
+    let server = Server::start(dir.clone());
+    let shot = dir.join("readme-page.png");
+    let url = format!("http://127.0.0.1:{}/scene/readme.html", server.port);
+    let (title, _) = headless_page(browser, &url, (640, 480), &[], Some(&shot));
+    assert_eq!(title, "readme: ok");
+    let kiln_png = dir.join("kiln.png");
+    let view = ["--size", "640x480", "--eye", "3.2,2.4,4", "--target", "0,0.7,-0.2", "--fov-y", "50", "--near", "0.01"];
+    let look = ["--exposure", "-10.8", "--tonemap", "neutral", "--background", "0,0,0"];
+    run_ok(&[&["render", glb.to_str().unwrap(), "-o", kiln_png.to_str().unwrap()][..], &view, &look].concat(), &[]);
+    let ((w, h, page_rgba), (_, _, kiln_rgba)) = (load_png_rgba(&shot), load_png_rgba(&kiln_png));
+    assert_eq!((w, h), (640, 480));
+    let d = differences(&page_rgba, &kiln_rgba);
+    let within = d.iter().filter(|&&x| x <= 8).count() as f64 / d.len() as f64;
+    eprintln!(
+        "README example: p50 {} p97 {} p99 {}, {:.2}% within 8/255",
+        percentile(&d, 50.0),
+        percentile(&d, 97.0),
+        percentile(&d, 99.0),
+        within * 100.0
+    );
+    assert!(within >= 0.97, "the README's page against kiln render: {:.2}% within 8/255", within * 100.0);
+}
+
+/// Workshop's bake (every light baked) with `edit` applied to its JSON and binary chunks,
+/// written as `NAME.glb` in the scratch folder (the pages open `/scene/NAME.glb`).
+fn edited_workshop(name: &str, edit: impl FnOnce(&mut serde_json::Value, &mut Vec<u8>)) {
+    bake_and_render(0);
+    let dir = scratch_dir();
+    let (mut json, mut bin) = kiln_testkit::gltf::split_glb(&std::fs::read(dir.join("workshop-baked.glb")).unwrap());
+    edit(&mut json, &mut bin);
+    std::fs::write(dir.join(format!("{name}.glb")), kiln_testkit::gltf::glb(&json, &bin)).unwrap();
+}
+
+/// Opens `page` on the scratch folder's `NAME.glb` through the plugin from KILN_lightmaps:
+/// (title, the console errors the plugin logged, the frame's agreement with kiln's render, the
+/// share of its pixels that are not black).
+fn open_edited(browser: &str, page: &str, name: &str) -> (String, String, Agreement, f64) {
+    let server = Server::start(scratch_dir().clone());
+    let query = format!("glb=/scene/{name}.glb&size={W}x{H}&eye={EYE}&target={TARGET}&fov={FOV}&near={NEAR}&ev={EV}&variants=rgbm");
+    let shot = scratch_dir().join(page.replace(".html", &format!("-{name}.png")));
+    let (title, dom) = headless_page(browser, &server.url(page, &query), (W, H), &[], Some(&shot));
+    let errors = dom.split("data-errors=\"").nth(1).and_then(|e| e.split('"').next()).unwrap_or("").to_string();
+    let rgba = load_png_rgba(&shot).2;
+    let lit = rgba.chunks(4).filter(|p| p[..3].iter().any(|&c| c > 10)).count() as f64 / (W * H) as f64;
+    let d = differences(&rgba, bake_and_render(0));
+    let within = d.iter().filter(|&&x| x <= 8).count() as f64 / d.len() as f64;
+    (title, errors, Agreement { p: [50.0, 90.0, 97.0, 99.0, 100.0].map(|q| percentile(&d, q)), within }, lit)
+}
+
+/// The plugins' bad input: a `KILN_lightmaps` of another version is refused with a console
+/// error that names it, and the file draws from its `EXT_lightmap` as before (every
+/// lightmapped primitive, the same picture); a lightmap page whose PNG is corrupt leaves the
+/// materials on it without a lightmap, with a console error naming the page, and the page
+/// still draws the rest.
+#[test]
+fn the_plugins_refuse_another_version_and_a_corrupt_page_and_draw_the_rest() {
+    let Some(browser) = crate::web::chromium() else { return };
+    edited_workshop("version-2", |json, _| json["extensions"]["KILN_lightmaps"]["version"] = 2.into());
+    edited_workshop("corrupt-page", |json, bin| {
+        let image = json["extensions"]["KILN_lightmaps"]["layers"][0]["images"][0].as_u64().unwrap() as usize;
+        let view = &json["bufferViews"][json["images"][image]["bufferView"].as_u64().unwrap() as usize];
+        let (at, len) = (view["byteOffset"].as_u64().unwrap_or(0) as usize, view["byteLength"].as_u64().unwrap() as usize);
+        // Past the signature and IHDR, the PNG's chunks are garbage.
+        bin[at + 33..at + len].fill(0xab);
+    });
+    for (page, engine, dependency) in [("three.html", "kiln-three", "three"), ("babylon.html", "kiln-babylon", "@babylonjs/core")] {
+        if !npm_packages(engine, dependency) {
+            continue;
+        }
+        let (title, errors, a, _) = open_edited(browser, page, "version-2");
+        assert_eq!(title, format!("{engine}: ok rgbm:16:1"), "{errors}");
+        assert!(errors.contains("KILN_lightmaps version 2 is not one this plugin reads"), "{errors}");
+        assert!(a.within >= 0.995, "{engine}, version 2, drawn from EXT_lightmap: {:?}, {:.2}% within 8/255", a.p, a.within * 100.0);
+        let (title, errors, a, lit_pixels) = open_edited(browser, page, "corrupt-page");
+        let lit: usize = title
+            .strip_prefix(&format!("{engine}: ok rgbm:"))
+            .and_then(|t| t.strip_suffix(":1"))
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("{title}: {errors}"));
+        assert!(lit < 16, "{title}: the corrupt page's surfaces still have a lightmap");
+        assert!(errors.contains("lightmap page 0 does not decode"), "{errors}");
+        // The surfaces of page 0 (Workshop has one) go without baked light, yet the page
+        // draws: the emissive panel and the rest glow on a black frame.
+        assert!(a.within < 0.97, "{engine}: the corrupt page changed nothing: {:.2}% within 8/255", a.within * 100.0);
+        assert!(lit_pixels > 0.005, "{engine}: the page with a corrupt lightmap drew nothing ({:.2}% of pixels lit)", lit_pixels * 100.0);
+        eprintln!(
+            "{engine}: corrupt page 0: {lit} of 16 primitives lightmapped, {:.2}% of pixels lit, {:.2}% within 8/255 of kiln render",
+            lit_pixels * 100.0,
+            a.within * 100.0
+        );
+    }
 }
