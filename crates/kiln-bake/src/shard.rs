@@ -4,6 +4,10 @@
 //! texels). Both are little-endian binary with a magic, a version, the bake's key (SHA-256 of
 //! the input's bytes, the settings and the shard count: [`bake_key`]) and a SHA-256 trailer
 //! over everything before it, so that a truncated or altered file is refused, never merged.
+//! Both also carry the digest of the texels the machine that wrote them laid out
+//! ([`texels_digest`]): the lightmap UV unwrap uses a solver whose SIMD kernels are chosen for
+//! the CPU at run time, so machines of different kinds may chart a mesh differently, and
+//! their shards must not be summed.
 //!
 //! Why rounds: the bake's cross-texel steps (the adaptive sampler's pooled variance and dark
 //! floor, guiding learnt from neighbours, the denoiser, and every bounce reading the whole
@@ -19,7 +23,7 @@ pub const PART_MAGIC: &[u8; 8] = b"KILNSHRD";
 /// The first bytes of a ledger.
 pub const LEDGER_MAGIC: &[u8; 8] = b"KILNLDGR";
 /// The format version both files carry.
-pub const SHARD_FORMAT: u32 = 1;
+pub const SHARD_FORMAT: u32 = 2;
 /// The most shards a bake may be split into (a file claiming more is refused before anything
 /// is allocated for them).
 pub const MAX_SHARDS: u32 = 4096;
@@ -53,11 +57,31 @@ pub fn scene_digest(scene: &kiln_scene::Scene) -> [u8; 32] {
     h.0.finalize().into()
 }
 
+/// SHA-256 over what a bake's texel jobs are (each job's page, texel and surface points, bit
+/// for bit): two machines that agree on it give every texel the same work.
+pub fn texels_digest<'a>(jobs: impl Iterator<Item = (u32, u32, u32, &'a [(glam::Vec3, glam::Vec3, f32)])>) -> [u8; 32] {
+    let mut h = Sha256::new();
+    h.update(b"kiln texels 1");
+    for (page, x, y, points) in jobs {
+        for v in [page, x, y, points.len() as u32] {
+            h.update(v.to_le_bytes());
+        }
+        for (p, n, w) in points {
+            for c in p.to_array().into_iter().chain(n.to_array()).chain([*w]) {
+                h.update(c.to_bits().to_le_bytes());
+            }
+        }
+    }
+    h.finalize().into()
+}
+
 /// One shard's results of one round: records for texel jobs `start..end` of `jobs`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ShardPart {
     /// The bake's key ([`bake_key`]).
     pub key: [u8; 32],
+    /// The texels its machine laid out ([`texels_digest`]).
+    pub texels: [u8; 32],
     /// The id of the ledger this round continued ([`Ledger::id`]; zeros for the first round).
     pub ledger: [u8; 32],
     /// Shards in all (N).
@@ -97,6 +121,9 @@ pub struct Round {
 pub struct Ledger {
     /// The bake's key.
     pub key: [u8; 32],
+    /// The texels the shards of its rounds laid out ([`texels_digest`]; zeros before the
+    /// first round).
+    pub texels: [u8; 32],
     /// Shards in all.
     pub count: u32,
     /// The finished rounds, in order.
@@ -108,7 +135,7 @@ pub struct Ledger {
 impl Ledger {
     /// A ledger with no rounds yet.
     pub fn new(key: [u8; 32], count: u32, meta: Vec<u8>) -> Ledger {
-        Ledger { key, count, rounds: Vec::new(), meta }
+        Ledger { key, texels: [0; 32], count, rounds: Vec::new(), meta }
     }
 
     /// What shards of the next round name it by: zeros with no rounds, else the SHA-256 of
@@ -141,6 +168,13 @@ impl Ledger {
                     round + 1
                 ));
             }
+            let texels = if self.rounds.is_empty() { parts[0].1.texels } else { self.texels };
+            if p.texels != texels {
+                return Err(format!(
+                    "{label}: its machine laid the lightmap texels out differently from {} ({MACHINES})",
+                    if self.rounds.is_empty() { format!("{}'s", parts[0].0) } else { "the ledger's shards'".to_string() }
+                ));
+            }
             let slot = &mut by_index[p.index as usize];
             if let Some((other, _)) = slot {
                 return Err(format!("{other} and {label} are both shard {}/{n}", p.index + 1));
@@ -166,6 +200,7 @@ impl Ledger {
             return Err(format!("the shards of round {} end at texel {next} of {} (a damaged shard)", round + 1, first.jobs));
         }
         let mut ledger = self.clone();
+        ledger.texels = first.texels;
         ledger.rounds.push(Round { name: first.name.clone(), jobs: first.jobs, records });
         Ok(ledger)
     }
@@ -174,6 +209,7 @@ impl Ledger {
     pub fn encode(&self) -> Vec<u8> {
         let mut w = Writer::new(LEDGER_MAGIC);
         w.bytes(&self.key);
+        w.bytes(&self.texels);
         w.u32(self.count);
         w.u32(self.rounds.len() as u32);
         for r in &self.rounds {
@@ -188,7 +224,7 @@ impl Ledger {
     /// Reads a ledger's file; the error says what is wrong with it.
     pub fn decode(bytes: &[u8]) -> Result<Ledger, String> {
         let mut r = Reader::open(bytes, LEDGER_MAGIC, "ledger")?;
-        let key = r.array()?;
+        let (key, texels) = (r.array()?, r.array()?);
         let count = r.u32()?;
         let n = r.u32()?;
         let mut rounds = Vec::new();
@@ -200,7 +236,7 @@ impl Ledger {
         if count == 0 || count > MAX_SHARDS {
             return Err(format!("a ledger of {count} shards (1 to {MAX_SHARDS})"));
         }
-        Ok(Ledger { key, count, rounds, meta })
+        Ok(Ledger { key, texels, count, rounds, meta })
     }
 }
 
@@ -209,6 +245,7 @@ impl ShardPart {
     pub fn encode(&self) -> Vec<u8> {
         let mut w = Writer::new(PART_MAGIC);
         w.bytes(&self.key);
+        w.bytes(&self.texels);
         w.bytes(&self.ledger);
         for v in [self.count, self.index, self.round] {
             w.u32(v);
@@ -225,7 +262,7 @@ impl ShardPart {
     /// Reads a shard's file; the error says what is wrong with it.
     pub fn decode(bytes: &[u8]) -> Result<ShardPart, String> {
         let mut r = Reader::open(bytes, PART_MAGIC, "shard")?;
-        let (key, ledger) = (r.array()?, r.array()?);
+        let (key, texels, ledger) = (r.array()?, r.array()?, r.array()?);
         let (count, index, round) = (r.u32()?, r.u32()?, r.u32()?);
         let name = r.text()?;
         let (jobs, start, end) = (r.u32()?, r.u32()?, r.u32()?);
@@ -234,7 +271,7 @@ impl ShardPart {
         if count == 0 || count > MAX_SHARDS || index >= count {
             return Err(format!("shard {} of {count}: not a shard of its bake (a damaged file)", index + 1));
         }
-        Ok(ShardPart { key, ledger, count, index, round, name, jobs, start, end, records, meta })
+        Ok(ShardPart { key, texels, ledger, count, index, round, name, jobs, start, end, records, meta })
     }
 }
 
@@ -265,6 +302,10 @@ pub fn share(cost: &[u64], count: u32, index: u32) -> (usize, usize) {
     };
     (boundary(index), boundary(index + 1))
 }
+
+/// Why two machines' texels may differ, and what to do, for messages.
+pub const MACHINES: &str =
+    "the lightmap UV unwrap's solver picks SIMD kernels for the CPU: bake every shard and the merge on machines of one CPU kind";
 
 /// Little-endian fields with a magic and version at the front and a SHA-256 at the end.
 struct Writer(Vec<u8>);
@@ -351,6 +392,7 @@ mod tests {
     fn part(index: u32, count: u32, range: (u32, u32)) -> ShardPart {
         ShardPart {
             key: bake_key(b"in", "settings", count),
+            texels: [7; 32],
             ledger: [0; 32],
             count,
             index,
@@ -396,7 +438,22 @@ mod tests {
         assert!(l.append(&[a.clone(), three]).unwrap_err().contains("c.part: shard 2/3 of a bake in 3 shards"));
         let mut late = b.clone();
         late.1.round = 1;
-        assert!(l.append(&[a, late]).unwrap_err().contains("round 2 but the ledger is at round 1"));
+        assert!(l.append(&[a.clone(), late]).unwrap_err().contains("round 2 but the ledger is at round 1"));
+        let mut elsewhere = b.clone();
+        elsewhere.1.texels[0] ^= 1;
+        let refused = l.append(&[a.clone(), elsewhere.clone()]).unwrap_err();
+        assert!(refused.starts_with("b.part: its machine laid the lightmap texels out differently from a.part's"), "{refused}");
+        // A later round's shards must agree with the ledger's too.
+        let l = l.append(&[a.clone(), b.clone()]).unwrap();
+        assert_eq!(l.texels, [7; 32]);
+        let next = |mut p: (String, ShardPart)| {
+            p.1.round = 1;
+            p.1.ledger = l.id();
+            p
+        };
+        let (mut a2, b2) = (next(a), next(elsewhere));
+        a2.1.texels = b2.1.texels;
+        assert!(l.append(&[a2, b2]).unwrap_err().contains("differently from the ledger's shards'"));
     }
 
     #[test]

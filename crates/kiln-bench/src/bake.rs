@@ -142,7 +142,7 @@ impl StageClock {
 pub(crate) fn bench_scale(props: &[usize]) -> anyhow::Result<serde_json::Value> {
     println!(
         "
-scale: props of 16,384 triangles on a floor, one sun, default bake settings"
+scale: props of 16,384 triangles on a floor (each a mesh of its own), one sun, default bake settings"
     );
     println!(
         "{:<8} {:>10} {:>10} {:>9} {:>9} {:>10} {:>15} {:>9}",
@@ -150,7 +150,7 @@ scale: props of 16,384 triangles on a floor, one sun, default bake settings"
     );
     let mut rows = Vec::new();
     for &n in props {
-        let scene = kiln_scene::procedural::props_on_floor(n);
+        let scene = kiln_scene::procedural::distinct_props_on_floor(n);
         let triangles = crate::triangles(&scene);
         peak_rss_since_reset();
         let (t, cpu) = (Instant::now(), cpu_seconds());
@@ -175,7 +175,23 @@ scale: props of 16,384 triangles on a floor, one sun, default bake settings"
         let stages: Vec<_> = stages.iter().map(|(name, s)| serde_json::json!({"stage": name, "seconds": s})).collect();
         rows.push(serde_json::json!({"props": n, "triangles": triangles, "texels": b.stats.texels, "pages": b.stats.pages, "rays": b.stats.rays, "seconds": secs, "cpu_seconds": cpu, "mrays_per_s": mrays, "peak_rss_bytes": peak, "stages": stages}));
     }
-    println!("(targets on 2 cores: a million triangles at 5 M rays/s or more, under 1.5 GB)");
+    // Side by side in this run: the layout (charts, packing, texel raster: the "lightmap UVs"
+    // stage) of the largest scene, and its ray rate against the smallest's.
+    let rate = |r: &serde_json::Value| r["mrays_per_s"].as_f64().unwrap_or(0.0);
+    if let (Some(small), Some(large)) = (rows.first(), rows.last()) {
+        let layout = large["stages"]
+            .as_array()
+            .and_then(|s| s.iter().find(|s| s["stage"] == "lightmap UVs"))
+            .and_then(|s| s["seconds"].as_f64())
+            .unwrap_or(f64::NAN);
+        println!(
+            "layout of {} triangles: {layout:.1} s (target 10 s); ray rate against {} triangles: {:.2}x (target 0.5)",
+            large["triangles"],
+            small["triangles"],
+            rate(large) / rate(small).max(1e-9)
+        );
+    }
+    println!("(targets on 2 cores: a million triangles under 1.5 GB)");
     Ok(rows.into())
 }
 

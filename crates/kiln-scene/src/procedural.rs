@@ -534,17 +534,31 @@ pub fn courtyard_path(t: f32) -> (Vec3, f32) {
 }
 
 /// `props` UV spheres of 16,384 triangles each on a square grid over a floor, under one sun:
-/// the bake's scale test (64 props: a million triangles) and the ray casters' curved scene.
+/// the ray casters' curved scene; one mesh drawn `props` times.
 pub fn props_on_floor(props: usize) -> Scene {
+    props_grid(props, false)
+}
+
+/// [`props_on_floor`] with every prop a mesh of its own (radii 0.7 to 0.9 m), as a real
+/// world's million triangles are: each mesh is charted and unwrapped by itself, so this is
+/// the bake's scale scene (64 props: a million triangles), the one that measures the layout.
+pub fn distinct_props_on_floor(props: usize) -> Scene {
+    props_grid(props, true)
+}
+
+fn props_grid(props: usize, distinct: bool) -> Scene {
     let mut b = SceneBuilder::default();
     let stone = b.material("stone", Vec4::new(0.7, 0.68, 0.64, 1.0));
     let side = (props as f32).sqrt().ceil().max(1.0);
     let floor = b.mesh("floor", vec![plane_primitive(side * 4.0 + 4.0, 16, Some(stone))]);
     b.node("floor", Mat4::IDENTITY, Some(floor));
-    let prop = b.mesh("prop", vec![uv_sphere(0.8, 64, 128, Some(stone))]);
+    let shared = (!distinct).then(|| b.mesh("prop", vec![uv_sphere(0.8, 64, 128, Some(stone))]));
     for i in 0..props {
+        // The golden ratio's fraction spreads the radii evenly without repeating.
+        let radius = if distinct { 0.7 + 0.2 * (i as f32 * 0.618_034).fract() } else { 0.8 };
+        let prop = shared.unwrap_or_else(|| b.mesh(&format!("prop.{i}"), vec![uv_sphere(radius, 64, 128, Some(stone))]));
         let (x, z) = ((i % side as usize) as f32, (i / side as usize) as f32);
-        let at = Vec3::new((x - (side - 1.0) * 0.5) * 4.0, 0.8, (z - (side - 1.0) * 0.5) * 4.0);
+        let at = Vec3::new((x - (side - 1.0) * 0.5) * 4.0, radius, (z - (side - 1.0) * 0.5) * 4.0);
         b.node(&format!("prop.{i}"), Mat4::from_translation(at), Some(prop));
     }
     b.sun("sun", Vec3::new(-0.4, -1.0, -0.3), Vec3::ONE, 3.0);

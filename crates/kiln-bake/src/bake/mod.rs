@@ -115,6 +115,7 @@ fn run(scene: &Scene, o: &BakeOptions, progress: &dyn Progress, work: &Work) -> 
     let mut ctx = BakeCtx::new(scene, o, progress, &dynamic, atlas);
     ctx.work = work;
     let mut jobs = jobs::texel_jobs(&ctx);
+    work.check_texels(|| crate::shard::texels_digest(jobs.iter().map(|j| (j.page as u32, j.x, j.y, j.points.as_slice()))))?;
     laps.lap("texels");
     buried::mark(&ctx, &mut jobs);
     laps.lap("buried texels");

@@ -31,8 +31,9 @@
 //! `texels_per_unit` (lower while it does not fit `max_size`). Texels touched by two charts
 //! are at least `2 * padding - 1` apart (uvunwrap's rule counts a chart edge on a texel
 //! boundary as touching only one side) and `padding` from the layout's edges; when the unwrap
-//! fails or breaks that, the planar charts are used. The unwrap is deterministic and, built
-//! without uvunwrap's SIMD direct solver, the same bits on every platform.
+//! fails or breaks that, the planar charts are used. The unwrap is deterministic on one
+//! machine; uvunwrap's direct solver (2.7x less CPU than its iterative one) picks SIMD kernels
+//! for the CPU, so machines of different kinds may differ (sharded bakes check: `crate::shard`).
 //!
 //! The layout rectangle of a generated layout is tight around its charts and their padding
 //! (not a power-of-two page): lightmaps of many primitives are packed again into pages later,

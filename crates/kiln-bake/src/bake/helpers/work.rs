@@ -14,7 +14,7 @@ use crate::shard::{share, Ledger, ShardPart};
 use glam::Vec3;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::{Mutex, OnceLock};
 
 /// What a sharded run is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -35,17 +35,33 @@ pub(crate) struct Work<'a> {
     loops: AtomicUsize,
     /// A shard's results, once it has gathered them.
     part: Mutex<Option<ShardPart>>,
+    /// The digest of the texels this machine laid out ([`Work::check_texels`]).
+    texels: OnceLock<[u8; 32]>,
 }
 
 impl<'a> Work<'a> {
     /// Every loop over every texel, here.
     pub const fn whole() -> Self {
-        Work { plan: None, loops: AtomicUsize::new(0), part: Mutex::new(None) }
+        Work { plan: None, loops: AtomicUsize::new(0), part: Mutex::new(None), texels: OnceLock::new() }
     }
 
     /// A round of a sharded bake that continues `ledger`.
     pub fn sharded(ledger: &'a Ledger, role: Role) -> Self {
-        Work { plan: Some((ledger, role)), loops: AtomicUsize::new(0), part: Mutex::new(None) }
+        Work { plan: Some((ledger, role)), loops: AtomicUsize::new(0), part: Mutex::new(None), texels: OnceLock::new() }
+    }
+
+    /// Before the first loop of a sharded run: the digest of the texels laid out here
+    /// (`digest` is only called then), which must be the ledger's when it has rounds.
+    pub fn check_texels(&self, digest: impl FnOnce() -> [u8; 32]) -> Result<(), BakeError> {
+        let Some((ledger, _)) = self.plan else { return Ok(()) };
+        let here = *self.texels.get_or_init(digest);
+        if !ledger.rounds.is_empty() && ledger.texels != here {
+            return Err(BakeError::Shard(format!(
+                "this machine laid the lightmap texels out differently from the machines that baked the ledger's shards ({})",
+                crate::shard::MACHINES
+            )));
+        }
+        Ok(())
     }
 
     /// The loops begun.
@@ -85,6 +101,7 @@ impl<'a> Work<'a> {
         }
         let part = ShardPart {
             key: ledger.key,
+            texels: self.texels.get().copied().unwrap_or_default(),
             ledger: ledger.id(),
             count: ledger.count,
             index,
