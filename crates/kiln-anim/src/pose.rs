@@ -2,7 +2,7 @@
 
 use crate::sample::{sample_channel, Sampled};
 use glam::Mat4;
-use kiln_scene::Scene;
+use kiln_scene::{AnimatedPath, Scene};
 
 /// What happens past a clip's last keyframe.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -59,7 +59,8 @@ pub fn find_animation(scene: &Scene, selector: &str) -> Result<usize, FindAnimat
 }
 
 /// Writes animation `anim` at time `t` (the samplers' own time units) into the local
-/// transforms of the nodes it targets, then recomputes every world transform.
+/// transforms (and morph weights) of the nodes it targets, then recomputes every world
+/// transform.
 pub fn apply_animation(scene: &mut Scene, anim: usize, t: f32, mode: TimeMode) {
     let a = &scene.animations[anim];
     let t = match mode {
@@ -67,14 +68,16 @@ pub fn apply_animation(scene: &mut Scene, anim: usize, t: f32, mode: TimeMode) {
         _ => t,
     };
     for ch in &a.channels {
-        let trs = &mut scene.nodes[ch.node].trs;
+        let node = &mut scene.nodes[ch.node];
         match sample_channel(ch, t) {
-            Sampled::Translation(v) => trs.translation = v,
-            Sampled::Rotation(q) => trs.rotation = q,
-            Sampled::Scale(v) => trs.scale = v,
+            Sampled::Translation(v) => node.trs.translation = v,
+            Sampled::Rotation(q) => node.trs.rotation = q,
+            Sampled::Scale(v) => node.trs.scale = v,
+            Sampled::Weights(w) => node.weights = Some(w),
         }
     }
-    for ch in &scene.animations[anim].channels {
+    // Weights leave the transform alone (a matrix node may animate its weights alone).
+    for ch in scene.animations[anim].channels.iter().filter(|c| c.path != AnimatedPath::Weights) {
         let n = &mut scene.nodes[ch.node];
         n.local = n.trs.matrix();
     }
@@ -94,7 +97,7 @@ pub fn joint_matrices(scene: &Scene, node: usize) -> Vec<Mat4> {
 mod tests {
     use super::*;
     use glam::{Quat, Vec3};
-    use kiln_scene::{AnimatedPath, Animation, Channel, Interpolation, Node, Skin, Trs};
+    use kiln_scene::{Animation, Channel, Interpolation, Node, Skin, Trs};
 
     /// Root joint at the origin, child joint one unit up the Y axis, a mesh node with a skin.
     fn rig() -> Scene {
@@ -126,7 +129,6 @@ mod tests {
                 times: vec![1.0, 2.0],
                 values: [Quat::IDENTITY.to_array(), q.to_array()].concat(),
             }],
-            ignored_channels: 0,
             start: 1.0,
             end: 2.0,
         }];

@@ -4,7 +4,7 @@ use glam::{Quat, Vec3, Vec4};
 use kiln_scene::{AnimatedPath, Channel, Interpolation};
 
 /// A sampled value for one animated path.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Sampled {
     /// A node translation.
     Translation(Vec3),
@@ -12,37 +12,45 @@ pub enum Sampled {
     Rotation(Quat),
     /// A node scale.
     Scale(Vec3),
+    /// A node's morph-target weights, one per target.
+    Weights(Vec<f32>),
 }
 
-fn value(ch: &Channel, key: usize, part: usize) -> Vec4 {
-    // Cubic splines store (in-tangent, value, out-tangent) per key; `part` picks one.
-    let n = if ch.path == AnimatedPath::Rotation { 4 } else { 3 };
+/// The floats of one stored value: key `key`'s `part` (cubic splines store (in-tangent, value,
+/// out-tangent) per key).
+fn value(ch: &Channel, key: usize, part: usize) -> &[f32] {
+    let n = ch.components();
     let per_key = if ch.interpolation == Interpolation::CubicSpline { 3 } else { 1 };
     let at = (key * per_key + part) * n;
-    let v = &ch.values[at..at + n];
-    Vec4::new(v[0], v[1], v[2], if n == 4 { v[3] } else { 0.0 })
+    &ch.values[at..at + n]
 }
 
-fn wrap(ch: &Channel, v: Vec4) -> Sampled {
+fn vec4(v: &[f32]) -> Vec4 {
+    Vec4::new(v[0], v[1], v[2], v.get(3).copied().unwrap_or(0.0))
+}
+
+fn wrap(ch: &Channel, v: Vec<f32>) -> Sampled {
     match ch.path {
-        AnimatedPath::Translation => Sampled::Translation(v.truncate()),
-        AnimatedPath::Scale => Sampled::Scale(v.truncate()),
-        AnimatedPath::Rotation => Sampled::Rotation(Quat::from_vec4(v).normalize()),
+        AnimatedPath::Translation => Sampled::Translation(vec4(&v).truncate()),
+        AnimatedPath::Scale => Sampled::Scale(vec4(&v).truncate()),
+        AnimatedPath::Rotation => Sampled::Rotation(Quat::from_vec4(vec4(&v)).normalize()),
+        AnimatedPath::Weights => Sampled::Weights(v),
     }
 }
 
 /// The channel's value at time `t` (in the file's own time units). Before the first keyframe
-/// it holds the first value, after the last the last (glTF 2.0, 3.11.2).
+/// it holds the first value, after the last the last (glTF 2.0, 3.11.2). Every component
+/// interpolates alike (a weights channel's one per target), except LINEAR rotations (slerp).
 pub fn sample_channel(ch: &Channel, t: f32) -> Sampled {
     let times = &ch.times;
     let cubic = ch.interpolation == Interpolation::CubicSpline;
     let mid = if cubic { 1 } else { 0 };
     let last = times.len() - 1;
     if t <= times[0] || last == 0 {
-        return wrap(ch, value(ch, 0, mid));
+        return wrap(ch, value(ch, 0, mid).to_vec());
     }
     if t >= times[last] {
-        return wrap(ch, value(ch, last, mid));
+        return wrap(ch, value(ch, last, mid).to_vec());
     }
     // The key k with times[k] <= t < times[k + 1].
     let k = times.partition_point(|&x| x <= t) - 1;
@@ -50,25 +58,23 @@ pub fn sample_channel(ch: &Channel, t: f32) -> Sampled {
     // Equal keyframe times (a step in the data) take the later value.
     let s = if dt > 0.0 { (t - times[k]) / dt } else { 1.0 };
     match ch.interpolation {
-        Interpolation::Step => wrap(ch, value(ch, k, 0)),
+        Interpolation::Step => wrap(ch, value(ch, k, 0).to_vec()),
         Interpolation::Linear => {
             let (a, b) = (value(ch, k, 0), value(ch, k + 1, 0));
             if ch.path == AnimatedPath::Rotation {
                 // Spherical linear interpolation along the shorter arc, then normalised.
-                let (qa, qb) = (Quat::from_vec4(a).normalize(), Quat::from_vec4(b).normalize());
+                let (qa, qb) = (Quat::from_vec4(vec4(a)).normalize(), Quat::from_vec4(vec4(b)).normalize());
                 Sampled::Rotation(qa.slerp(qb, s).normalize())
             } else {
-                wrap(ch, a.lerp(b, s))
+                wrap(ch, a.iter().zip(b).map(|(a, b)| a + (b - a) * s).collect())
             }
         }
         Interpolation::CubicSpline => {
             // Hermite spline with tangents scaled by the key interval (glTF 2.0, Appendix C).
             let (s2, s3) = (s * s, s * s * s);
-            let v0 = value(ch, k, 1);
-            let b0 = value(ch, k, 2) * dt;
-            let v1 = value(ch, k + 1, 1);
-            let a1 = value(ch, k + 1, 0) * dt;
-            let p = v0 * (2.0 * s3 - 3.0 * s2 + 1.0) + b0 * (s3 - 2.0 * s2 + s) + v1 * (-2.0 * s3 + 3.0 * s2) + a1 * (s3 - s2);
+            let (h00, h10, h01, h11) = (2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2);
+            let (v0, b0, v1, a1) = (value(ch, k, 1), value(ch, k, 2), value(ch, k + 1, 1), value(ch, k + 1, 0));
+            let p = (0..v0.len()).map(|i| v0[i] * h00 + b0[i] * dt * h10 + v1[i] * h01 + a1[i] * dt * h11).collect();
             wrap(ch, p)
         }
     }

@@ -40,8 +40,9 @@ impl BlendedMatrix {
     }
 }
 
-/// Skinned mesh-space positions and normals of `p` under `joints` (from
-/// [`crate::joint_matrices`]). An unskinned primitive comes back unchanged.
+/// Skinned mesh-space positions and normals of `p`'s base shape under `joints` (from
+/// [`crate::joint_matrices`]; [`pose_primitive`] morphs first). An unskinned primitive comes
+/// back unchanged.
 pub fn skin_primitive(p: &Primitive, joints: &[Mat4]) -> (Vec<Vec3>, Vec<Vec3>) {
     let Some(inf) = &p.influences else { return (p.positions.clone(), p.normals.clone()) };
     (0..p.positions.len())
@@ -52,35 +53,68 @@ pub fn skin_primitive(p: &Primitive, joints: &[Mat4]) -> (Vec<Vec3>, Vec<Vec3>) 
         .unzip()
 }
 
-/// A static copy of the scene in its current pose: every skinned mesh instance gets its own
-/// mesh holding the CPU-skinned vertices, and no node is skinned any more.
+/// Posed mesh-space positions and normals of `p`: morphed by `weights` first, then skinned by
+/// `joints` (glTF 3.7.3: morph targets apply before skinning). Either may be empty.
+pub fn pose_primitive(p: &Primitive, weights: &[f32], joints: &[Mat4]) -> (Vec<Vec3>, Vec<Vec3>) {
+    if p.targets.is_empty() || weights.iter().all(|&w| w == 0.0) {
+        return skin_primitive(p, joints);
+    }
+    let m = p.morphed(weights);
+    let morphed = Primitive { positions: m.positions, normals: m.normals, ..Primitive::default() };
+    let Some(inf) = &p.influences else { return (morphed.positions, morphed.normals) };
+    (0..morphed.positions.len())
+        .map(|v| {
+            let b = BlendedMatrix::new(joints, inf.vertex(v));
+            (b.position(morphed.positions[v]), b.normal(morphed.normals[v]))
+        })
+        .unzip()
+}
+
+/// Whether node `node`'s mesh is drawn morphed: it has targets and a weight that is not 0.
+pub fn is_morphed(scene: &Scene, node: usize) -> bool {
+    let Some(m) = scene.nodes[node].mesh.map(|m| &scene.meshes[m]) else { return false };
+    !m.weights.is_empty() && kiln_scene::node_weights(&scene.nodes[node], m).iter().any(|&w| w != 0.0)
+}
+
+/// A static copy of the scene in its current pose: every skinned or morphed mesh instance gets
+/// its own mesh holding the CPU-posed vertices (morphed, then skinned), and no node is skinned
+/// or morphed any more.
 pub fn skinned_snapshot(scene: &Scene) -> Scene {
     let mut out = scene.clone();
     for inst in scene.mesh_instances() {
-        if inst.skin.is_none() {
+        let morphed = is_morphed(scene, inst.node);
+        if inst.skin.is_none() && !morphed {
             continue;
         }
-        let joints = crate::joint_matrices(scene, inst.node);
+        let joints = if inst.skin.is_some() { crate::joint_matrices(scene, inst.node) } else { Vec::new() };
+        let weights = kiln_scene::node_weights(&scene.nodes[inst.node], &scene.meshes[inst.mesh]).to_vec();
         let mut mesh = scene.meshes[inst.mesh].clone();
         for p in &mut mesh.primitives {
-            if p.influences.is_some() {
-                let (pos, nrm) = skin_primitive(p, &joints);
+            if p.influences.is_some() || morphed {
+                let (pos, nrm) = pose_primitive(p, &weights, if p.influences.is_some() { &joints } else { &[] });
+                if morphed {
+                    p.tangents = p.morphed(&weights).tangents;
+                }
                 p.bounds = Aabb::from_points(&pos);
                 p.positions = pos;
                 p.normals = nrm;
                 p.influences = None;
+                p.targets.clear();
             }
         }
+        mesh.weights.clear();
         out.meshes.push(mesh);
         out.nodes[inst.node].mesh = Some(out.meshes.len() - 1);
         out.nodes[inst.node].skin = None;
+        out.nodes[inst.node].weights = None;
     }
     out
 }
 
-/// World bounds of the scene in its current pose (skinned meshes where the pose put them).
+/// World bounds of the scene in its current pose (skinned and morphed meshes where the pose
+/// put them).
 pub fn skinned_bounds(scene: &Scene) -> Aabb {
-    if scene.nodes.iter().all(|n| n.skin.is_none()) {
+    if scene.nodes.iter().enumerate().all(|(i, n)| n.skin.is_none() && !is_morphed(scene, i)) {
         scene.bounds()
     } else {
         skinned_snapshot(scene).bounds()

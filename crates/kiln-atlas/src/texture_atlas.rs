@@ -563,8 +563,8 @@ mod tests {
             base_color_texture: Some(TextureRef { texture: 2, tex_coord: 0, transform: None }),
             ..Default::default()
         });
-        scene.meshes.push(kiln_scene::Mesh { name: None, primitives: vec![plane_primitive(2.0, 1, Some(2))] });
-        scene.meshes.push(kiln_scene::Mesh { name: None, primitives: vec![plane_primitive(3.0, 1, Some(0))] });
+        scene.meshes.push(kiln_scene::Mesh { name: None, primitives: vec![plane_primitive(2.0, 1, Some(2))], weights: Vec::new() });
+        scene.meshes.push(kiln_scene::Mesh { name: None, primitives: vec![plane_primitive(3.0, 1, Some(0))], weights: Vec::new() });
 
         let (out, report) = build_texture_atlas(&scene, &AtlasOptions::default());
         assert_eq!(report.atlased_textures, vec![0, 1, 2]);

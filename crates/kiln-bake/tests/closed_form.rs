@@ -274,7 +274,7 @@ fn under_quads(mode: kiln_scene::AlphaMode, alpha: u8, heights: &[f32]) -> Vec<f
     let texture = kiln_scene::TextureRef { texture: scene.textures.len() - 1, tex_coord: 0, transform: None };
     scene.materials.push(kiln_scene::Material { base_color_texture: Some(texture), alpha_mode: mode, ..Default::default() });
     let quad = plane_primitive(1.0, 1, Some(scene.materials.len() - 1));
-    scene.meshes.push(kiln_scene::Mesh { name: Some("quad".into()), primitives: vec![quad] });
+    scene.meshes.push(kiln_scene::Mesh { name: Some("quad".into()), primitives: vec![quad], weights: Vec::new() });
     let mesh = scene.meshes.len() - 1;
     for &h in heights {
         let (s, r, t) = (Vec3::ONE, glam::Quat::IDENTITY, Vec3::Y * h);
@@ -343,7 +343,7 @@ fn half_lit_emitter(h: f32) -> (Scene, usize) {
         bounds: kiln_scene::Aabb { min: corners[0], max: corners[2] },
         ..Default::default()
     };
-    scene.meshes.push(kiln_scene::Mesh { name: Some("panel".into()), primitives: vec![quad] });
+    scene.meshes.push(kiln_scene::Mesh { name: Some("panel".into()), primitives: vec![quad], weights: Vec::new() });
     let mesh = scene.meshes.len() - 1;
     scene.nodes.push(kiln_scene::Node { name: Some("panel".into()), mesh: Some(mesh), ..Default::default() });
     scene.roots.push(scene.nodes.len() - 1);

@@ -132,9 +132,9 @@ fn print_scene(file: &std::path::Path, options: &ImportOptions) -> anyhow::Resul
     }
     println!("animations: {} (time in the file's own units)", scene.animations.len());
     for (i, a) in scene.animations.iter().enumerate() {
-        let ignored =
-            if a.ignored_channels > 0 { format!(" ({} morph-weight channels ignored)", a.ignored_channels) } else { String::new() };
-        println!("  animation {i} {:?}: {} channels{ignored}, time {} .. {}", name(&a.name), a.channels.len(), a.start, a.end);
+        let weights = a.channels.iter().filter(|c| c.path == kiln_scene::AnimatedPath::Weights).count();
+        let weights = if weights > 0 { format!(" ({weights} of morph weights)") } else { String::new() };
+        println!("  animation {i} {:?}: {} channels{weights}, time {} .. {}", name(&a.name), a.channels.len(), a.start, a.end);
     }
     print_lightmaps(&scene);
     println!("extensions used: {}", if scene.extensions_used.is_empty() { "none".into() } else { scene.extensions_used.join(", ") });

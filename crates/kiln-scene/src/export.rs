@@ -120,10 +120,16 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
                     if let Some(m) = p.material {
                         prim["material"] = m.into();
                     }
+                    if !p.targets.is_empty() {
+                        prim["targets"] = p.targets.iter().map(|t| morph_target(&mut bin, t)).collect::<Vec<_>>().into();
+                    }
                     prim
                 })
                 .collect();
             let mut mesh = json!({"primitives": prims});
+            if !m.weights.is_empty() {
+                mesh["weights"] = m.weights.clone().into();
+            }
             if let Some(n) = &m.name {
                 mesh["name"] = n.clone().into();
             }
@@ -185,6 +191,9 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
             if let Some(s) = n.skin {
                 v["skin"] = s.into();
             }
+            if let Some(w) = &n.weights {
+                v["weights"] = w.clone().into();
+            }
             if let Some(l) = n.light {
                 v["extensions"] = json!({"KHR_lights_punctual": {"light": l}});
             }
@@ -214,7 +223,8 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
             let (mut samplers, mut channels) = (Vec::new(), Vec::new());
             for c in &a.channels {
                 let input = bin.floats(&c.times, 1, true, None);
-                let n = if c.path == AnimatedPath::Rotation { 4 } else { 3 };
+                // Weights are scalars, one per target per keyframe (glTF 3.11.2).
+                let n = if c.path == AnimatedPath::Weights { 1 } else { c.components() };
                 let output = bin.floats(&c.values, n, false, None);
                 let interpolation = match c.interpolation {
                     Interpolation::Step => "STEP",
@@ -226,6 +236,7 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
                     AnimatedPath::Translation => "translation",
                     AnimatedPath::Rotation => "rotation",
                     AnimatedPath::Scale => "scale",
+                    AnimatedPath::Weights => "weights",
                 };
                 channels.push(json!({"sampler": samplers.len() - 1, "target": {"node": c.node, "path": path}}));
             }
@@ -354,4 +365,17 @@ mod tests {
             assert!((m.base_color - n.base_color).length() < 1e-6 && (m.emissive - n.emissive).length() < 1e-4);
         }
     }
+}
+
+/// A morph target's attributes (glTF requires POSITION's min and max).
+fn morph_target(bin: &mut Bin, t: &crate::MorphTarget) -> Value {
+    let flat = |v: &[glam::Vec3]| v.iter().flat_map(|x| x.to_array()).collect::<Vec<f32>>();
+    let mut out = json!({"POSITION": bin.floats(&flat(&t.positions), 3, true, Some(34962))});
+    if let Some(n) = &t.normals {
+        out["NORMAL"] = bin.floats(&flat(n), 3, false, Some(34962)).into();
+    }
+    if let Some(x) = &t.tangents {
+        out["TANGENT"] = bin.floats(&flat(x), 3, false, Some(34962)).into();
+    }
+    out
 }

@@ -214,7 +214,7 @@ mod tests {
         let mut floor = crate::procedural::plane_primitive(2.0, 1, None);
         floor.uv1 = Some(floor.positions.iter().map(|p| glam::Vec2::new((p.x + 1.0) / 2.0, (p.z + 1.0) / 2.0)).collect());
         let mut scene = crate::Scene::default();
-        scene.meshes.push(crate::Mesh { name: None, primitives: vec![floor] });
+        scene.meshes.push(crate::Mesh { name: None, primitives: vec![floor], weights: Vec::new() });
         let world = Mat4::from_translation(Vec3::new(10.0, 0.0, 0.0));
         scene.nodes.push(crate::Node { mesh: Some(0), local: world, world, ..Default::default() });
         let baked = BakedLighting {

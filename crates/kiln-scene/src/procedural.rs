@@ -133,7 +133,7 @@ impl SceneBuilder {
 
     /// Adds a mesh; returns its index.
     pub fn mesh(&mut self, name: &str, primitives: Vec<Primitive>) -> usize {
-        self.scene.meshes.push(Mesh { name: Some(name.into()), primitives });
+        self.scene.meshes.push(Mesh { name: Some(name.into()), primitives, weights: Vec::new() });
         self.scene.meshes.len() - 1
     }
 
@@ -282,7 +282,6 @@ pub fn skinned_tube(joints: usize, rings: usize, sides: usize, influences: usize
                 values: [bend(0.0), bend(0.5 / joints as f32 * 3.0), bend(0.0)].concat(),
             })
             .collect(),
-        ignored_channels: 0,
         start: 0.0,
         end: 2.0,
     });
@@ -475,7 +474,7 @@ pub fn humanoid(color: Vec4) -> Scene {
             values: times.iter().flat_map(|&t| [0.0, 0.95 + 0.03 * (2.0 * t * std::f32::consts::TAU).cos(), 0.0]).collect(),
         },
     ];
-    scene.animations.push(Animation { name: Some("walk".into()), channels, ignored_channels: 0, start: 0.0, end: 1.0 });
+    scene.animations.push(Animation { name: Some("walk".into()), channels, start: 0.0, end: 1.0 });
     scene.update_world_transforms();
     scene
 }

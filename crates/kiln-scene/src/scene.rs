@@ -68,6 +68,9 @@ pub struct Node {
     /// Marked as a light probe's place in its extras (`{"kiln_probe": true}`): `kiln bake
     /// --probe-spacing` adds a probe at its world position.
     pub marked_probe: bool,
+    /// Its mesh's morph-target weights where the node gives its own (glTF `node.weights`, or
+    /// a weights channel's pose); `None` takes `Mesh::weights`.
+    pub weights: Option<Vec<f32>>,
 }
 
 /// Translation, rotation, scale: a node's local transform as glTF animates it.
@@ -101,6 +104,9 @@ pub struct Mesh {
     pub name: Option<String>,
     /// Its triangle lists (points and lines are dropped on import).
     pub primitives: Vec<Primitive>,
+    /// The default weight of each morph target (glTF `mesh.weights`, zeros where the file
+    /// gives none); every primitive has this many targets.
+    pub weights: Vec<f32>,
 }
 
 /// A triangle list. Every attribute array has one entry per vertex.
@@ -120,6 +126,8 @@ pub struct Primitive {
     pub colors: Option<Vec<Vec4>>,
     /// Skinning influences, if the primitive is skinned.
     pub influences: Option<Influences>,
+    /// Morph targets (glTF `targets`), one per entry of `Mesh::weights`.
+    pub targets: Vec<crate::MorphTarget>,
     /// Three per triangle, counter-clockwise front faces.
     pub indices: Vec<u32>,
     /// Index into `Scene::materials`; `None` uses the glTF default material.
@@ -144,6 +152,11 @@ impl Primitive {
         self.uv0 = self.uv0.as_ref().map(|v| gather(v, source));
         self.uv1 = self.uv1.as_ref().map(|v| gather(v, source));
         self.colors = self.colors.as_ref().map(|v| gather(v, source));
+        for t in &mut self.targets {
+            t.positions = gather(&t.positions, source);
+            t.normals = t.normals.as_ref().map(|v| gather(v, source));
+            t.tangents = t.tangents.as_ref().map(|v| gather(v, source));
+        }
         self.influences = self.influences.as_ref().map(|inf| {
             let m = crate::MAX_INFLUENCES;
             let mut out = crate::Influences { max_used: inf.max_used, max_in_file: inf.max_in_file, ..Default::default() };
@@ -453,10 +466,12 @@ pub enum AnimatedPath {
     Rotation,
     /// `Trs::scale`.
     Scale,
+    /// `Node::weights`: one float per morph target of the node's mesh.
+    Weights,
 }
 
-/// One keyframe track. `values` holds `components` floats per value (three values per
-/// keyframe for cubic splines); `times` strictly increase.
+/// One keyframe track. `values` holds [`Channel::components`] floats per value (three values
+/// per keyframe for cubic splines); `times` strictly increase.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Channel {
     /// The node it animates.
@@ -467,8 +482,24 @@ pub struct Channel {
     pub interpolation: Interpolation,
     /// Keyframe times, in the file's own time units.
     pub times: Vec<f32>,
-    /// Keyframe values (3 or 4 floats each, three values per keyframe for cubic splines).
+    /// Keyframe values (3 or 4 floats each, or one per morph target for weights; three values
+    /// per keyframe for cubic splines).
     pub values: Vec<f32>,
+}
+
+impl Channel {
+    /// Floats per value: 4 for rotations, 3 for translations and scales, the mesh's morph
+    /// target count for weights.
+    pub fn components(&self) -> usize {
+        match self.path {
+            AnimatedPath::Rotation => 4,
+            AnimatedPath::Translation | AnimatedPath::Scale => 3,
+            AnimatedPath::Weights => {
+                let per_key = if self.interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+                self.values.len() / (self.times.len() * per_key).max(1)
+            }
+        }
+    }
 }
 
 /// A glTF animation clip.
@@ -476,10 +507,8 @@ pub struct Channel {
 pub struct Animation {
     /// The clip's name in the file, if any.
     pub name: Option<String>,
-    /// Its translation, rotation and scale tracks.
+    /// Its translation, rotation, scale and morph-weight tracks.
     pub channels: Vec<Channel>,
-    /// Morph-target weight channels, which kiln does not animate, counted for `kiln info`.
-    pub ignored_channels: usize,
     /// First and last keyframe time over all channels, in the file's own time units.
     pub start: f32,
     /// See `start`.

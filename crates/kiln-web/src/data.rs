@@ -256,7 +256,13 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                                 skinning_textbook: false,
                                 palette_joints,
                             };
-                            let traits = DrawTraits { alpha: d.alpha, skin_influences, tangents: kiln_render::tangent_stream(p) };
+                            // The page draws morphed meshes in their base shape (`morph_note`).
+                            let traits = DrawTraits {
+                                alpha: d.alpha,
+                                skin_influences,
+                                tangents: kiln_render::tangent_stream(p),
+                                morph: Default::default(),
+                            };
                             choice.variant(shading, &SourceBits::of(&spec), traits, &m, warnings)
                         };
                         let pixel = variant(true, &mut warnings);
@@ -310,7 +316,8 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         };
         plan_of_mode.insert(mode_key(mode.view, mode.lighting, mode.shadows), index.into());
     }
-    for w in warnings {
+    let not_drawn: Vec<String> = morph_note(scene).into_iter().collect();
+    for w in warnings.iter().chain(&not_drawn) {
         eprintln!("kiln: warning: {w}");
     }
     let cap_state = |c: Counting| {
@@ -343,6 +350,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         "roots": scene.roots,
         "skins": skins,
         "animations": animations_json(scene, first.playing),
+        "notDrawn": not_drawn,
         "loop": first.looping,
         "draws": draw_json,
         "lights": light_json,
@@ -449,4 +457,22 @@ pub fn scene_centre(scene: &Scene) -> Vec3 {
     } else {
         bounds.center()
     }
+}
+
+/// The page does not morph yet (kiln render does: docs/DESIGN.md, "Morph targets"): where the
+/// scene has morphed meshes, one line naming them, which the page also logs.
+fn morph_note(scene: &Scene) -> Option<String> {
+    let meshes: Vec<String> = scene
+        .meshes
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| !m.weights.is_empty())
+        .map(|(i, m)| match &m.name {
+            Some(n) => format!("mesh {i} {n:?}"),
+            None => format!("mesh {i}"),
+        })
+        .collect();
+    (!meshes.is_empty()).then(|| {
+        format!("the web page does not draw morph targets yet ({}): drawn in the base shape", meshes.join(", "))
+    })
 }

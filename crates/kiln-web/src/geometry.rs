@@ -82,13 +82,15 @@ pub(crate) fn animations_json(scene: &Scene, playing: &[(usize, f32)]) -> Value 
         .iter()
         .map(|&(anim, time)| {
             let a = &scene.animations[anim];
+            // Morph weights are not drawn by the page (`data::morph_note`).
             let channels: Vec<Value> = a
                 .channels
                 .iter()
+                .filter(|c| c.path != AnimatedPath::Weights)
                 .map(|c| {
                     json!({
                         "node": c.node,
-                        "path": match c.path { AnimatedPath::Translation => "t", AnimatedPath::Rotation => "r", AnimatedPath::Scale => "s" },
+                        "path": match c.path { AnimatedPath::Translation => "t", AnimatedPath::Rotation => "r", AnimatedPath::Scale | AnimatedPath::Weights => "s" },
                         "interpolation": match c.interpolation {
                             Interpolation::Step => "STEP",
                             Interpolation::Linear => "LINEAR",

@@ -105,6 +105,10 @@ fn run(scene: &Scene, o: &BakeOptions, progress: &dyn Progress, work: &Work) -> 
     let unlit = helpers::unlit::as_emitters(scene);
     let scene = unlit.as_ref().unwrap_or(scene);
     let dynamic = scene.dynamic_nodes();
+    // Static geometry never moves: it is baked at its default morph weights (node weights,
+    // else the mesh's), as the renderer draws it.
+    let morphed = kiln_scene::morph_static_meshes(scene, &dynamic);
+    let scene = morphed.as_ref().unwrap_or(scene);
     let statics: Vec<_> = scene.mesh_instances().into_iter().filter(|i| !dynamic[i.node]).collect();
     if statics.is_empty() {
         return Err(BakeError::NoStaticGeometry);

@@ -35,7 +35,8 @@ pub struct BakeOutput {
     /// line primitives; the writer maps back to the file's numbering). Their attributes replace
     /// the original ones in the output: POSITION (with min/max), NORMAL, TANGENT, TEXCOORD_0,
     /// TEXCOORD_1, COLOR_0 and JOINTS/WEIGHTS as present; indices u16 below 65536 vertices,
-    /// else u32. Morph targets are kept only when the vertex count is unchanged.
+    /// else u32. Morph targets are kept only when the vertex count is unchanged and the mesh
+    /// was not baked in a morphed shape (static meshes at weights not all 0, written in it).
     pub primitives: BTreeMap<(usize, usize), Primitive>,
     /// The rewritten primitives (same keys) whose double-sided surfaces got back twins:
     /// triangles of their own for the back side, with their own lightmap texels. Each is

@@ -1,5 +1,6 @@
 //! Rewritten primitives: their attributes and indices as new accessors in BIN, replacing the
-//! input's, and morph targets dropped where the vertex count changed.
+//! input's, and morph targets dropped where the vertex count changed or the bake flattened
+//! the mesh at its default weights.
 
 use super::check::check_primitive;
 use super::format::{ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, FLOAT, UNSIGNED_INT, UNSIGNED_SHORT};
@@ -27,7 +28,9 @@ impl Writer {
                 .and_then(|a| self.doc["accessors"].get(a))
                 .and_then(|a| index_of(a.get("count")));
             let has_targets = self.doc["meshes"][m]["primitives"][file_p].get("targets").is_some();
-            if has_targets && old_count != Some(n) {
+            // A static mesh baked at morph weights that are not all 0 comes without its
+            // targets (`kiln_scene::morph_static_meshes`): it is written in that shape.
+            if has_targets && (old_count != Some(n) || prim.targets.is_empty()) {
                 drop_morphs.insert(m);
             }
             let mut old = json!({"meshes": [{"primitives": [self.doc["meshes"][m]["primitives"][file_p].clone()]}]});

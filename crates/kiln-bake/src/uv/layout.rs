@@ -72,6 +72,17 @@ pub(super) fn rebuild(p: &Primitive, source: &[u32], uv1: Vec<Vec2>, indices: Ve
             .as_ref()
             .filter(|inf| inf.joints.len() == n * MAX_INFLUENCES && inf.weights.len() == n * MAX_INFLUENCES)
             .map(|inf| remap_influences(inf, source)),
+        targets: p
+            .targets
+            .iter()
+            .filter(|t| t.positions.len() == n)
+            .map(|t| kiln_scene::MorphTarget {
+                positions: pick(&t.positions, source),
+                normals: t.normals.as_deref().filter(|v| v.len() == n).map(|v| pick(v, source)),
+                tangents: t.tangents.as_deref().filter(|v| v.len() == n).map(|v| pick(v, source)),
+                bounds: t.bounds,
+            })
+            .collect(),
         indices,
         material: p.material,
         bounds: p.bounds,

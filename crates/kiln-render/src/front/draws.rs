@@ -25,6 +25,9 @@ pub struct Draw {
     pub world: Mat4,
     /// Mesh-space joint matrices of the instance's skin (empty when not skinned).
     pub joints: Rc<Vec<Mat4>>,
+    /// The instance's morph weights, one per target (empty when it is not morphed: no
+    /// targets, or every weight 0).
+    pub weights: Rc<Vec<f32>>,
     /// View-axis distance of its bounds' centre (the sort key).
     pub depth: f32,
     /// How it is composited.
@@ -35,7 +38,7 @@ pub struct Draw {
     pub mesh: usize,
     /// The primitive within the mesh.
     pub primitive: usize,
-    /// World bounding sphere (posed for skinned instances).
+    /// World bounding sphere (posed for skinned and morphed instances).
     pub sphere: Sphere,
     /// World bounding box (posed for skinned instances).
     pub bounds: Aabb,
@@ -59,6 +62,11 @@ impl DrawLists {
         let dynamic = scene.dynamic_nodes();
         for inst in scene.mesh_instances() {
             let joints = Rc::new(if inst.skin.is_some() { kiln_anim::joint_matrices(scene, inst.node) } else { Vec::new() });
+            let weights = Rc::new(if kiln_anim::is_morphed(scene, inst.node) {
+                kiln_scene::node_weights(&scene.nodes[inst.node], &scene.meshes[inst.mesh]).to_vec()
+            } else {
+                Vec::new()
+            });
             for (pi, source) in scene.meshes[inst.mesh].primitives.iter().enumerate() {
                 let alpha = match scene.material_of(source).alpha_mode {
                     AlphaMode::Opaque => AlphaKind::Opaque,
@@ -66,16 +74,16 @@ impl DrawLists {
                     AlphaMode::Blend if view.is_data() => AlphaKind::Opaque,
                     AlphaMode::Blend => AlphaKind::Blend,
                 };
-                // Skinned bounds follow the pose (from the joints' reach of the bind bounds).
-                let bounds = if joints.is_empty() {
-                    source.bounds.transformed(&inst.world)
-                } else {
-                    skinned_world_bounds(source, &joints, &inst.world)
-                };
+                // Morphed bounds hold every weighted displacement; skinned bounds follow the
+                // pose (from the joints' reach of the bind bounds).
+                let local = if weights.is_empty() { source.bounds } else { source.morphed_bounds(&weights) };
+                let bounds =
+                    if joints.is_empty() { local.transformed(&inst.world) } else { skinned_world_bounds(source, local, &joints, &inst.world) };
                 let center = bounds.center();
                 let draw = Draw {
                     world: inst.world,
                     joints: joints.clone(),
+                    weights: weights.clone(),
                     depth: (center - eye).dot(axis),
                     alpha,
                     node: inst.node,
@@ -98,10 +106,10 @@ impl DrawLists {
     }
 }
 
-/// World bounds of a skinned primitive in its pose: the bind box through every joint matrix
-/// its vertices use (conservative, and cheap next to skinning every vertex).
-fn skinned_world_bounds(p: &Primitive, joints: &[Mat4], world: &Mat4) -> Aabb {
-    let Some(inf) = &p.influences else { return p.bounds.transformed(world) };
+/// World bounds of a skinned primitive in its pose: its (morphed) bind box `local` through
+/// every joint matrix its vertices use (conservative, and cheap next to skinning every vertex).
+fn skinned_world_bounds(p: &Primitive, local: Aabb, joints: &[Mat4], world: &Mat4) -> Aabb {
+    let Some(inf) = &p.influences else { return local.transformed(world) };
     let mut used = vec![false; joints.len()];
     for (j, w) in inf.joints.iter().zip(&inf.weights) {
         if *w > 0.0 && (*j as usize) < used.len() {
@@ -111,7 +119,7 @@ fn skinned_world_bounds(p: &Primitive, joints: &[Mat4], world: &Mat4) -> Aabb {
     let mut b = Aabb::EMPTY;
     for (j, m) in joints.iter().enumerate() {
         if used[j] {
-            b = b.union(&p.bounds.transformed(&(*world * *m)));
+            b = b.union(&local.transformed(&(*world * *m)));
         }
     }
     b

@@ -12,6 +12,7 @@ mod ctx;
 mod draws;
 mod frame_plan;
 mod lights;
+mod morph;
 pub mod plan;
 mod shading;
 pub mod shadows;
@@ -21,6 +22,7 @@ pub use ctx::{DrawSet, FrameCtx, PassConstants};
 pub use draws::{scene_depth_range, AlphaKind, Draw, DrawLists};
 pub use frame_plan::{FramePlan, PlannedStep};
 pub use lights::{frame_lights, to_rect, to_scissor, FrameLight};
+pub use morph::MorphSplit;
 pub use shading::{BakedSource, FogMode, Prebaked, Shading, SurfaceMode, SurfaceView};
 pub use sources::{source_spec, BakedFacts, Placement, PrebakedTexture, SourceSpec};
 

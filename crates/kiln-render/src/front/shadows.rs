@@ -1,7 +1,7 @@
 //! The frame's shadow volumes, decided before any GL call: once per light and frame, which
 //! opaque draws cast, each caster's screen rectangle, how far its volume reaches, z-pass or
-//! z-fail, and its silhouette (from the caster mesh, skinned on the CPU where the draw is
-//! skinned). The shadow-volume pass only uploads and draws what [`VolumeSet`] holds.
+//! z-fail, and its silhouette (from the caster mesh, morphed and skinned on the CPU where the
+//! draw is). The shadow-volume pass only uploads and draws what [`VolumeSet`] holds.
 //!
 //! The geometry is kiln-shadow's: light and shadow scissors, per-caster extents, the eye-in-
 //! shadow tests and the silhouette extraction. What this module adds is the frame's view of
@@ -56,13 +56,13 @@ impl Counting {
     }
 }
 
-/// Which caster mesh a volume comes from: (the instance's node for skinned casters, whose
-/// pose is their own; mesh; primitive; from the simplified proxy).
+/// Which caster mesh a volume comes from: (the instance's node for skinned and morphed
+/// casters, whose pose is their own; mesh; primitive; from the simplified proxy).
 pub type CasterKey = (Option<usize>, usize, usize, bool);
 
 /// The CPU side of the scene's shadow casters, kept across frames: each mesh's adjacency
-/// (built on first use; proxies are simplified once) and, for skinned casters, this frame's
-/// pose. A version counts each new pose, so the back end re-uploads positions only then.
+/// (built on first use; proxies are simplified once) and, for skinned and morphed casters,
+/// this frame's pose (morph deltas, then joints). A version counts each new pose, so the back end re-uploads positions only then.
 pub struct CasterMeshes {
     /// 32-bit indices are available (else a caster needs fewer than 32,768 vertices).
     wide_indices: bool,
@@ -92,7 +92,7 @@ impl CasterMeshes {
 
     /// The caster of one draw's primitive, built on first use and posed for this frame;
     /// `None` where it cannot be indexed here.
-    fn posed(&mut self, scene: &Scene, key: CasterKey, joints: &[Mat4]) -> Option<&CasterMesh> {
+    fn posed(&mut self, scene: &Scene, key: CasterKey, joints: &[Mat4], weights: &[f32]) -> Option<&CasterMesh> {
         let (node, mesh, primitive, proxy) = key;
         let p = &scene.meshes[mesh].primitives[primitive];
         let wide = self.wide_indices;
@@ -107,7 +107,8 @@ impl CasterMeshes {
         });
         let mesh = entry.mesh.as_mut()?;
         if node.is_some() && entry.posed_in_frame != self.frame {
-            let (positions, _) = kiln_anim::skin_primitive(p, joints);
+            // Morphed, then skinned (glTF 3.7.3), as the surfaces are drawn.
+            let (positions, _) = kiln_anim::pose_primitive(p, weights, joints);
             mesh.set_positions(&positions);
             entry.posed_in_frame = self.frame;
             entry.version += 1;
@@ -247,8 +248,10 @@ fn volume(
 ) -> Option<Volume> {
     let p = &ctx.scene.meshes[d.mesh].primitives[d.primitive];
     let skinned = !d.joints.is_empty() && p.influences.is_some();
-    let caster = (skinned.then_some(d.node), d.mesh, d.primitive, ctx.settings.casts_from_proxy(d.dynamic));
-    let mesh = meshes.posed(ctx.scene, caster, &d.joints)?;
+    let posed = skinned || !d.weights.is_empty();
+    let caster = (posed.then_some(d.node), d.mesh, d.primitive, ctx.settings.casts_from_proxy(d.dynamic));
+    let joints: &[Mat4] = if skinned { &d.joints } else { &[] };
+    let mesh = meshes.posed(ctx.scene, caster, joints, &d.weights)?;
     // Each volume ends where its last shadow ray leaves the box of the surfaces and the eye
     // (or past the light's reach or the farthest surface, whichever is nearer), and each
     // vertex where the rays near its own leave it (u_boxOn).

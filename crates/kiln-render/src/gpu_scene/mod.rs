@@ -199,6 +199,21 @@ pub struct GpuPrimitive {
     pub skin_influences: u8,
     /// Its batches carry a TANGENT stream (normal maps).
     pub tangents: bool,
+    /// Its morph targets (0: not morphed).
+    pub morph_targets: usize,
+    /// How many of them the GPU applies per draw, and which displacements it reads
+    /// ([`attributes::morph_gpu_targets`]).
+    pub morph: attributes::MorphLayout,
+}
+
+/// One morph target's displacements for one batch.
+pub struct TargetBuffers {
+    /// Position displacements (vec3).
+    pub position: Buffer,
+    /// Normal displacements, where the target has them and the layout reads them.
+    pub normal: Option<Buffer>,
+    /// Tangent displacements, likewise.
+    pub tangent: Option<Buffer>,
 }
 
 /// A drawable part of a primitive: vertex streams, indices and, for skins, its palette.
@@ -213,6 +228,11 @@ pub struct Batch {
     pub index_count: i32,
     /// Skin joint indices this batch's joint attributes refer to, in palette order.
     pub palette: Vec<u16>,
+    /// The primitive's vertices it holds, in batch order (kept for morphed primitives, whose
+    /// base streams the CPU rebuilds).
+    pub vertices: Vec<u32>,
+    /// Per morph target, its displacements (empty when not morphed).
+    pub targets: Vec<TargetBuffers>,
 }
 
 /// One batch before upload: which original vertices it holds, its triangles in local
@@ -420,6 +440,8 @@ pub struct BatchData {
     pub indices: Vec<u32>,
     /// Skin joint indices, in palette order.
     pub palette: Vec<u16>,
+    /// The primitive's vertices it holds, in batch order.
+    pub vertices: Vec<u32>,
 }
 
 /// A primitive cut into batches of at most `max_vertices` vertices and `palette_joints`
@@ -480,14 +502,42 @@ pub fn primitive_batches(p: &Primitive, max_vertices: usize, palette_joints: u16
                 streams.push((wl, ws, 4));
             }
         }
-        batches.push(BatchData { streams, indices: plan.indices, palette: plan.palette });
+        batches.push(BatchData { streams, indices: plan.indices, palette: plan.palette, vertices: plan.vertices });
     }
     batches
+}
+
+/// The morph layout a primitive is drawn with on a GPU with `max_attributes` attributes:
+/// normal displacements where a target has them, tangent ones where one has them and the
+/// primitive's tangents are drawn.
+pub fn morph_layout(p: &Primitive, max_attributes: u32) -> attributes::MorphLayout {
+    let normals = p.targets.iter().any(|t| t.normals.is_some());
+    let tangents = tangent_stream(p) && p.targets.iter().any(|t| t.tangents.is_some());
+    attributes::morph_gpu_targets(p.targets.len(), normals, tangents, max_attributes)
+}
+
+/// Each target's displacements gathered for a batch's `vertices`.
+fn target_buffers(gl: &Gl, p: &Primitive, layout: attributes::MorphLayout, vertices: &[u32]) -> Result<Vec<TargetBuffers>, String> {
+    let upload = |v: &[glam::Vec3]| {
+        let flat: Vec<f32> = vertices.iter().flat_map(|&i| v[i as usize].to_array()).collect();
+        Buffer::new(gl, glow::ARRAY_BUFFER, f32_bytes(&flat), glow::STATIC_DRAW).map_err(|e| e.to_string())
+    };
+    p.targets
+        .iter()
+        .map(|t| {
+            Ok(TargetBuffers {
+                position: upload(&t.positions)?,
+                normal: t.normals.as_deref().filter(|_| layout.normals).map(upload).transpose()?,
+                tangent: t.tangents.as_deref().filter(|_| layout.tangents).map(upload).transpose()?,
+            })
+        })
+        .collect()
 }
 
 fn upload_primitive(gl: &Gl, caps: &Capabilities, p: &Primitive, palette_joints: u16) -> Result<GpuPrimitive, String> {
     let max_vertices = if caps.element_index_uint() { usize::MAX } else { 1 << 16 };
     let skin_influences = p.influences.as_ref().map_or(0, |i| skin_shader_influences(i.max_used));
+    let morph = morph_layout(p, caps.max_vertex_attribs);
     let mut batches = Vec::new();
     for batch in primitive_batches(p, max_vertices, palette_joints) {
         let vertex_count = batch.streams[0].1.len() / 3;
@@ -504,9 +554,15 @@ fn upload_primitive(gl: &Gl, caps: &Capabilities, p: &Primitive, palette_joints:
             (batch.indices.iter().flat_map(|i| i.to_le_bytes()).collect(), glow::UNSIGNED_INT)
         };
         let indices = Buffer::new(gl, glow::ELEMENT_ARRAY_BUFFER, &index_bytes, glow::STATIC_DRAW).map_err(|e| e.to_string())?;
-        batches.push(Batch { attributes, indices, index_type, index_count: batch.indices.len() as i32, palette: batch.palette });
+        let (targets, vertices) = match p.targets.is_empty() {
+            true => (Vec::new(), Vec::new()),
+            false => (target_buffers(gl, p, morph, &batch.vertices)?, batch.vertices),
+        };
+        let index_count = batch.indices.len() as i32;
+        batches.push(Batch { attributes, indices, index_type, index_count, palette: batch.palette, vertices, targets });
     }
-    Ok(GpuPrimitive { batches, material: p.material, bounds: p.bounds, skin_influences, tangents: tangent_stream(p) })
+    let tangents = tangent_stream(p);
+    Ok(GpuPrimitive { batches, material: p.material, bounds: p.bounds, skin_influences, tangents, morph_targets: p.targets.len(), morph })
 }
 
 #[cfg(test)]

@@ -29,3 +29,5 @@ pub const LIGHTS: Chunk = Chunk { name: "lights.glsl", source: include_str!("lig
 pub const PROBES: Chunk = Chunk { name: "probes.glsl", source: include_str!("probes.glsl") };
 /// Linear-blend skinning with a uniform joint palette.
 pub const SKINNING: Chunk = Chunk { name: "skinning.glsl", source: include_str!("skinning.glsl") };
+/// Morph targets: the largest weights' displacements as attributes (morph variants only).
+pub const MORPH: Chunk = Chunk { name: "morph.glsl", source: include_str!("morph.glsl") };

@@ -76,6 +76,7 @@ pub(super) fn primitive(p: &gltf::Primitive, buffers: &[Vec<u8>], warnings: &mut
     let influences = super::skin::influences(p, buffers, count, warnings)?;
     let mut prim = Primitive {
         influences,
+        targets: super::morph::targets(p, buffers, count)?,
         bounds: Aabb::from_points(&positions),
         positions,
         normals: Vec::new(),

@@ -13,6 +13,7 @@ mod files;
 mod images;
 mod mesh;
 mod meshopt;
+mod morph;
 mod objects;
 mod probes;
 mod skin;
@@ -229,7 +230,8 @@ impl Importer {
                         primitives.push(prim);
                     }
                 }
-                Ok(Mesh { name: m.name().map(String::from), primitives })
+                let weights = morph::mesh_weights(&m)?;
+                Ok(Mesh { name: m.name().map(String::from), primitives, weights })
             })
             .collect::<Result<_, String>>()?;
         check_texture_coordinates(&scene)?;
@@ -247,6 +249,8 @@ impl Importer {
         scene.roots = roots(doc, &scene.nodes)?;
         scene.update_world_transforms();
         check_world(&scene)?;
+        let conflicts = crate::static_morph_conflicts(&scene);
+        scene.warnings.extend(conflicts);
         if scene.extensions_used.iter().any(|e| e == baked::EXTENSION) {
             scene.baked = baked::read(&json, &scene, !self.skip_images)?;
         }
@@ -434,6 +438,7 @@ fn nodes(doc: &gltf::Document) -> Result<Vec<Node>, String> {
                 in_scene: false,
                 marked_dynamic: extra_flag(&n, "dynamic"),
                 marked_probe: extra_flag(&n, "kiln_probe"),
+                weights: morph::node_weights(&n)?,
             })
         })
         .collect::<Result<_, _>>()?;

@@ -1,4 +1,5 @@
-//! Skins, animation clips and per-vertex influences, validated as hostile input: joint
+//! Skins, animation clips (morph weights among them, checked in `morph`) and per-vertex
+//! influences, validated as hostile input: joint
 //! indices past the joint count, too few inverse bind matrices, keyframe times that go
 //! backwards and NaN in animation data are errors; weights that do not sum to 1 and more
 //! influences than fit are repaired, with a warning.
@@ -38,17 +39,13 @@ pub(super) fn skin(s: &gltf::Skin, buffers: &[Vec<u8>]) -> Result<Skin, String> 
 pub(super) fn animation(a: &gltf::Animation, buffers: &[Vec<u8>]) -> Result<Animation, String> {
     let err = |c: usize, e: String| format!("animation {} channel {c}: {e}", a.index());
     let mut channels = Vec::new();
-    let mut ignored = 0;
     let (mut start, mut end) = (f32::INFINITY, f32::NEG_INFINITY);
     for (ci, ch) in a.channels().enumerate() {
         let path = match ch.target().property() {
             Property::Translation => AnimatedPath::Translation,
             Property::Rotation => AnimatedPath::Rotation,
             Property::Scale => AnimatedPath::Scale,
-            Property::MorphTargetWeights => {
-                ignored += 1;
-                continue;
-            }
+            Property::MorphTargetWeights => AnimatedPath::Weights,
         };
         let sampler = ch.sampler();
         let (times, n) = read_floats(&sampler.input(), buffers).map_err(|e| err(ci, e))?;
@@ -73,12 +70,24 @@ pub(super) fn animation(a: &gltf::Animation, buffers: &[Vec<u8>]) -> Result<Anim
             gltf::animation::Interpolation::CubicSpline => Interpolation::CubicSpline,
         };
         let (values, comps) = read_floats(&sampler.output(), buffers).map_err(|e| err(ci, e))?;
-        let want = if path == AnimatedPath::Rotation { 4 } else { 3 };
+        let per_key = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+        if path == AnimatedPath::Weights {
+            // One scalar per morph target per keyframe (glTF 3.11.2).
+            let targets = super::morph::channel_targets(&ch.target().node()).map_err(|e| err(ci, e))?;
+            if comps != 1 {
+                return Err(err(ci, format!("weights values are scalars, not {comps}-component vectors")));
+            }
+            super::morph::check_channel_output(values.len(), times.len(), per_key, targets).map_err(|e| err(ci, e))?;
+        }
+        let want = match path {
+            AnimatedPath::Rotation => 4,
+            AnimatedPath::Weights => 1,
+            _ => 3,
+        };
         if comps != want {
             return Err(err(ci, format!("{path:?} values need {want} components, not {comps}")));
         }
-        let per_key = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
-        if values.len() != times.len() * per_key * comps {
+        if path != AnimatedPath::Weights && values.len() != times.len() * per_key * comps {
             return Err(err(
                 ci,
                 format!(
@@ -110,7 +119,7 @@ pub(super) fn animation(a: &gltf::Animation, buffers: &[Vec<u8>]) -> Result<Anim
     if start > end {
         (start, end) = (0.0, 0.0);
     }
-    Ok(Animation { name: a.name().map(String::from), channels, ignored_channels: ignored, start, end })
+    Ok(Animation { name: a.name().map(String::from), channels, start, end })
 }
 
 /// Reads JOINTS_n/WEIGHTS_n into [`Influences`]: every set, the largest [`MAX_INFLUENCES`]

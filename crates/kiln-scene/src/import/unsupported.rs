@@ -39,12 +39,6 @@ fn has(v: &Value, pointer: &str) -> bool {
 /// The table.
 const FEATURES: &[Feature] = &[
     Feature {
-        owner: Owner::Mesh,
-        name: "morph targets",
-        instead: "drawn in the base shape",
-        present: |m| m["primitives"].as_array().is_some_and(|ps| ps.iter().any(|p| p.get("targets").is_some())),
-    },
-    Feature {
         owner: Owner::Node,
         name: "EXT_mesh_gpu_instancing",
         instead: "the mesh is drawn once, at the node",
@@ -179,11 +173,11 @@ mod tests {
             "meshes": [{"primitives": [{"attributes": {}}]}, {"name": "Face", "primitives": [{"attributes": {}, "targets": [{}]}]}]
         });
         let (lines, covered) = not_drawn(&d);
-        // Occlusion, metal and roughness are drawn (the light model's specular and ambient).
-        assert_eq!(lines.len(), 3, "{lines:#?}");
-        assert!(lines[0].starts_with("not drawn: morph targets (mesh 1 \"Face\")"), "{}", lines[0]);
-        assert!(lines[1].starts_with("not drawn: KHR_materials_clearcoat (material 0 \"Rock\")"), "{}", lines[1]);
-        assert!(lines[2].starts_with("not drawn: a baseColorTexture on TEXCOORD_2 or up (material 1)"), "{}", lines[2]);
+        // Occlusion, metal and roughness are drawn (the light model's specular and ambient),
+        // and so are morph targets.
+        assert_eq!(lines.len(), 2, "{lines:#?}");
+        assert!(lines[0].starts_with("not drawn: KHR_materials_clearcoat (material 0 \"Rock\")"), "{}", lines[0]);
+        assert!(lines[1].starts_with("not drawn: a baseColorTexture on TEXCOORD_2 or up (material 1)"), "{}", lines[1]);
         assert_eq!(covered, ["KHR_materials_clearcoat"]);
         assert!(not_drawn(&json!({"materials": [{}], "meshes": []})).0.is_empty(), "a plain file warns of nothing");
     }

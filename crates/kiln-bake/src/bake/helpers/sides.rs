@@ -79,6 +79,7 @@ pub(crate) fn back_faces(p: &Primitive, materials: &[Material]) -> Option<(Primi
         uv1: None,
         colors: p.colors.as_ref().map(|_| Vec::new()),
         influences: None,
+        targets: Vec::new(),
         indices: Vec::new(),
         material: p.material,
         bounds: p.bounds,
@@ -180,6 +181,7 @@ mod tests {
             uv1: None,
             colors: None,
             influences: None,
+            targets: Vec::new(),
         }
     }
 

@@ -2,6 +2,7 @@
 //! and one state (how depth, stencil and blending are used). Every lit, baked, light and
 //! debug pass of the frame is this pass with other settings; it owns its programs.
 
+mod morph;
 mod source;
 mod units;
 mod variant;
@@ -9,7 +10,7 @@ mod variant;
 pub use units::{texture_units, SurfaceTexture, GLES2_FRAGMENT_UNITS, NORMAL_TEXTURE_UNIT};
 pub use variant::{OcclusionMap, SurfaceVariant};
 
-use crate::attributes;
+use crate::attributes::{self, MorphLayout};
 use crate::front::{AlphaKind, Draw, FogMode, FrameCtx, Placement, Prebaked, Shading, SourceSpec, SurfaceMode, SurfaceView};
 use crate::gpu_scene::{GpuPrimitive, GpuScene};
 use crate::passes::warn_once;
@@ -46,6 +47,8 @@ pub struct SurfaceJob<'j> {
 /// The surface pass's programs (built on first use) and the choices that select them.
 pub struct SurfacePass {
     programs: HashMap<SurfaceVariant, Program>,
+    /// Morphed instances' CPU-rebuilt base streams.
+    morph: morph::MorphStreams,
     /// Joints per palette batch, from the queried vertex uniform budget.
     pub palette_joints: u16,
     /// Skin with the talk's textbook loop instead of the unrolled shaders (for comparison).
@@ -57,11 +60,17 @@ pub struct SurfacePass {
 impl SurfacePass {
     /// A pass with no programs built yet.
     pub fn new(palette_joints: u16) -> Self {
-        Self { programs: HashMap::new(), palette_joints, skinning_textbook: false, base_lights_per_pixel: true }
+        Self {
+            programs: HashMap::new(),
+            morph: Default::default(),
+            palette_joints,
+            skinning_textbook: false,
+            base_lights_per_pixel: true,
+        }
     }
 
-    fn program(&mut self, gl: &Gl, variant: SurfaceVariant) -> Result<&Program, GlError> {
-        Ok(match self.programs.entry(variant) {
+    fn program<'p>(programs: &'p mut HashMap<SurfaceVariant, Program>, gl: &Gl, variant: SurfaceVariant) -> Result<&'p Program, GlError> {
+        Ok(match programs.entry(variant) {
             std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
             std::collections::hash_map::Entry::Vacant(e) => {
                 let src = variant.source();
@@ -83,7 +92,9 @@ impl SurfacePass {
                 continue;
             }
             let skin_influences = if d.joints.is_empty() { 0 } else { prim.skin_influences };
-            let traits = DrawTraits { alpha: d.alpha, skin_influences, tangents: prim.tangents };
+            let morphed = self.morph.prepare(t.gl, t.gpu, ctx.scene, d);
+            let morph = morphed.as_ref().map_or(MorphLayout::default(), |m| m.layout);
+            let traits = DrawTraits { alpha: d.alpha, skin_influences, tangents: prim.tangents, morph };
             let bits = SourceBits {
                 prebaked: source.prebaked,
                 direction: source.direction.is_some(),
@@ -92,9 +103,12 @@ impl SurfacePass {
                 per_pixel: source.per_pixel,
             };
             let variant = choice.variant(job.shading, &bits, traits, &material, t.warnings);
-            let program = self.program(t.gl, variant)?;
+            let program = Self::program(&mut self.programs, t.gl, variant)?;
             program.use_program();
             set_uniforms(ctx, job.shading, program, d, &material);
+            if let Some(m) = morphed.as_ref().filter(|m| m.layout.targets > 0) {
+                program.set_vec4("u_morphWeights", m.split.uniform());
+            }
             if variant.lights {
                 program.set_i32("u_lightCount", (packed.len() / 16) as i32);
                 program.set_vec4_array("u_lights", &packed);
@@ -111,7 +125,7 @@ impl SurfacePass {
                 front_ccw: d.world.determinant() >= 0.0,
                 ..mode_state
             });
-            draw_primitive(t.gl, d, prim, program);
+            draw_primitive(t.gl, d, prim, program, morphed.as_ref());
         }
         Ok(())
     }
@@ -253,6 +267,7 @@ impl VariantChoice {
             prebaked_direction: source.direction,
             extra_layers: source.extra_layers,
             unlit,
+            morph: draw.morph,
         }
     }
 }
@@ -266,6 +281,8 @@ pub struct DrawTraits {
     pub skin_influences: u8,
     /// Its vertex streams carry tangents.
     pub tangents: bool,
+    /// The morph targets its program applies on the GPU (none where it is not morphed).
+    pub morph: MorphLayout,
 }
 
 /// The UVs a material's textures read (one varying between them keeps the GLES2 budget):
@@ -396,9 +413,10 @@ pub fn emissive_map(m: &Material, warnings: &mut Vec<String>) -> Option<usize> {
     }
 }
 
-/// Binds a primitive's attribute streams (constants for the ones it lacks), each batch's joint
-/// palette when skinned, and draws it.
-fn draw_primitive(gl: &Gl, d: &Draw, prim: &GpuPrimitive, program: &Program) {
+/// Binds a primitive's attribute streams (constants for the ones it lacks; a morphed draw's
+/// CPU-rebuilt base streams over its own, and its GPU targets' displacements), each batch's
+/// joint palette when skinned, and draws it.
+fn draw_primitive(gl: &Gl, d: &Draw, prim: &GpuPrimitive, program: &Program, morphed: Option<&morph::MorphDraw>) {
     // Values a missing attribute reads: white vertex colour, zero UVs and tangents.
     let defaults: [(u32, [f32; 4]); 4] = [
         (attributes::UV0, [0.0; 4]),
@@ -408,7 +426,7 @@ fn draw_primitive(gl: &Gl, d: &Draw, prim: &GpuPrimitive, program: &Program) {
     ];
     let joints: &[Mat4] = &d.joints;
     let mut rows: Vec<f32> = Vec::new();
-    for batch in &prim.batches {
+    for (b, batch) in prim.batches.iter().enumerate() {
         if !joints.is_empty() && !batch.palette.is_empty() {
             // Three rows of each joint's affine matrix (the shader's u_joints layout).
             rows.clear();
@@ -429,13 +447,18 @@ fn draw_primitive(gl: &Gl, d: &Draw, prim: &GpuPrimitive, program: &Program) {
                 gl.disable_vertex_attrib_array(loc);
                 gl.vertex_attrib_4_f32(loc, value[0], value[1], value[2], value[3]);
             }
-            for (loc, buffer, n) in &batch.attributes {
+            let rebuilt = morphed.and_then(|m| m.streams).map_or(&[][..], |s| s[b].as_slice());
+            for (loc, buffer, n) in batch.attributes.iter().filter(|a| !rebuilt.iter().any(|r| r.0 == a.0)).chain(rebuilt) {
                 buffer.bind();
                 gl.enable_vertex_attrib_array(*loc);
                 gl.vertex_attrib_pointer_f32(*loc, *n, glow::FLOAT, false, 0, 0);
             }
+            let enabled = morphed.map(|m| morph::bind_targets(gl, batch, m)).unwrap_or_default();
             batch.indices.bind();
             gl.draw_elements(glow::TRIANGLES, batch.index_count, batch.index_type, 0);
+            for loc in enabled {
+                gl.disable_vertex_attrib_array(loc);
+            }
         }
     }
 }

@@ -63,6 +63,9 @@ invariant gl_Position;
 void main() {
     vec3 position = a_position;
     vec3 normal = a_normal;
+#ifdef MORPH_TARGETS
+    morph(position, normal);
+#endif
 #if SKIN_INFLUENCES > 0
     skin(position, normal);
 #endif
@@ -83,6 +86,9 @@ void main() {
     // model matrix (negative determinant) turns cross(normal, tangent) the other way.
     float mirror = sign(dot(cross(u_model[0].xyz, u_model[1].xyz), u_model[2].xyz));
     vec3 tangent = a_tangent.xyz;
+#ifdef MORPH_TARGETS
+    morph_tangent(tangent);
+#endif
 #if SKIN_INFLUENCES > 0
     skin_tangent(tangent);
 #endif

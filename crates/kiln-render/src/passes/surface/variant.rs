@@ -1,6 +1,7 @@
 //! Surface programs: what selects one ([`SurfaceVariant`]), its `#define`s and its composed
 //! source, and the list of every variant the shader validation test compiles.
 
+use crate::attributes::MorphLayout;
 use crate::front::{AlphaKind, FogMode, Prebaked, SurfaceView};
 use crate::limits::{palette_joints_for, MAX_BASE_LIGHTS, MAX_EXTRA_LAYERS};
 use crate::passes::{ProgramRecipe, VariantSource};
@@ -58,6 +59,8 @@ pub struct SurfaceVariant {
     /// KHR_materials_unlit in the lit view: the base colour is the radiance (no light, no
     /// prebaked light, no emission); fog still applies.
     pub unlit: bool,
+    /// Morph targets applied on the GPU (none: the base streams, CPU-morphed where moved).
+    pub morph: MorphLayout,
 }
 
 /// Where a program reads glTF's occlusion (R, with strength), which darkens the ambient term:
@@ -127,6 +130,7 @@ impl SurfaceVariant {
                                     prebaked_direction: false,
                                     extra_layers: 0,
                                     unlit: false,
+                                    morph: MorphLayout::default(),
                                 });
                             }
                         }
@@ -232,6 +236,25 @@ impl SurfaceVariant {
                 }
             }
         }
+        // Morph targets touch only the vertex stage too: every GPU layout (1 to 4 targets,
+        // with and without normal and tangent displacements) over the same vertex-stage
+        // variety, unskinned and with four influences.
+        for i in 0..unskinned {
+            let v = out[i];
+            if v.fog != FogMode::Off || v.base_uv_transform || v.emissive_texture || v.metal_roughness_texture || !v.base_texture {
+                continue;
+            }
+            if v.occlusion != OcclusionMap::Off || v.base_uv1 || v.prebaked == Prebaked::Lightmap {
+                continue;
+            }
+            for targets in 1..=crate::attributes::MAX_GPU_MORPH_TARGETS as u8 {
+                for (normals, tangents) in [(false, false), (true, false), (true, true)] {
+                    let morph = MorphLayout { targets, normals, tangents };
+                    out.push(SurfaceVariant { morph, ..v });
+                    out.push(SurfaceVariant { morph, skin_influences: 4, palette_joints: 64, ..v });
+                }
+            }
+        }
         out
     }
 
@@ -272,7 +295,10 @@ impl SurfaceVariant {
             },
             if self.extra_layers > 0 { format!("{}", self.extra_layers) } else { String::new() },
             if self.unlit { ",unlit" } else { "" }
-        )
+        ) + &match self.morph {
+            m if m.targets == 0 => String::new(),
+            m => format!(",morph{}{}{}", m.targets, if m.normals { "n" } else { "" }, if m.tangents { "t" } else { "" }),
+        }
     }
 
     /// The `#define`s that select this variant, in the order the sources are composed with.
@@ -319,7 +345,15 @@ impl SurfaceVariant {
             ("OCCLUSION_TEXTURE", (self.occlusion as u8).to_string()),
             ("UNLIT", flag(self.unlit).into()),
         ];
-        defines.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
+        let mut out: Vec<(String, String)> = defines.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
+        // Only morphed programs define these (surface.vert tests `#ifdef MORPH_TARGETS`), so
+        // every other program's source stays as it was.
+        if self.morph.targets > 0 {
+            out.push(("MORPH_TARGETS".into(), self.morph.targets.to_string()));
+            out.push(("MORPH_NORMALS".into(), flag(self.morph.normals).into()));
+            out.push(("MORPH_TANGENTS".into(), flag(self.morph.tangents).into()));
+        }
+        out
     }
 
     /// The program as a recipe: [`Self::defines`] and each stage's chunks.
@@ -335,6 +369,9 @@ impl SurfaceVariant {
         if self.prebaked == Prebaked::Probes {
             vertex.push(shaders::PROBES);
         }
+        if self.morph.targets > 0 {
+            vertex.push(shaders::MORPH);
+        }
         vertex.extend([shaders::SKINNING, VERTEX]);
         fragment.push(FRAGMENT);
         ProgramRecipe {
@@ -342,7 +379,7 @@ impl SurfaceVariant {
             defines: self.defines(),
             vertex,
             fragment,
-            attributes: crate::attributes::bindings(self.skin_influences),
+            attributes: crate::attributes::bindings_with_morph(self.skin_influences, self.morph),
         }
     }
 
