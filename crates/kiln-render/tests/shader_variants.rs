@@ -52,7 +52,10 @@ fn variants_link_on_the_driver_with_gles2_minimums() {
     let ctx = HeadlessContext::new().expect("a headless GLES2 context");
     let caps = Capabilities::query(ctx.gl(), true);
     let variants = all_variants();
-    let sample = variants.iter().enumerate().filter(|(i, v)| i % 5 == 0 || !v.name.starts_with("surface["));
+    // Morphed programs read attributes past the eight the minimums guarantee: there every
+    // weight is applied on the CPU and they are never built (linked below as queried).
+    let fits = |v: &&kiln_render::passes::VariantSource| v.attributes.iter().all(|(l, _)| *l < caps.max_vertex_attribs);
+    let sample = variants.iter().filter(fits).enumerate().filter(|(i, v)| i % 5 == 0 || !v.name.starts_with("surface["));
     for (_, v) in sample {
         let p = Program::new(ctx.gl(), &v.name, &v.vertex, &v.fragment, v.attributes);
         if let Err(e) = p {
@@ -60,6 +63,22 @@ fn variants_link_on_the_driver_with_gles2_minimums() {
         }
     }
     assert!(caps.max_vertex_attribs <= 8 && caps.max_vertex_uniform_vectors <= 128);
+}
+
+#[test]
+fn morphed_variants_link_on_the_driver_as_queried() {
+    let ctx = HeadlessContext::new().expect("a headless GLES2 context");
+    let caps = Capabilities::query(ctx.gl(), false);
+    let morphed: Vec<_> = all_variants().into_iter().filter(|v| v.name.contains(",morph")).collect();
+    assert!(morphed.len() > 50, "{} morphed variants", morphed.len());
+    let mut linked = 0;
+    for v in morphed.iter().step_by(3).filter(|v| v.attributes.iter().all(|(l, _)| *l < caps.max_vertex_attribs)) {
+        if let Err(e) = Program::new(ctx.gl(), &v.name, &v.vertex, &v.fragment, v.attributes) {
+            panic!("{e}\n{}", e.details().unwrap_or(""));
+        }
+        linked += 1;
+    }
+    assert!(linked > 10, "only {linked} morphed variants fit {} attributes", caps.max_vertex_attribs);
 }
 
 #[test]
