@@ -189,7 +189,7 @@ pub(super) fn accessors(c: &mut Corpus) {
         d.json["accessors"].as_array_mut().unwrap().push(json!({"bufferView": 0, "componentType": 5126, "count": 2, "type": "VEC3"}));
         d.json["meshes"][0]["primitives"][0]["targets"] = json!([{"POSITION": 3}]);
     });
-    c.tri("morph_target_valid_ignored", "accessors", MayAccept, |d| {
+    c.tri("morph_target_valid", "accessors", MayAccept, |d| {
         d.json["meshes"][0]["primitives"][0]["targets"] = json!([{"POSITION": 0}]);
         d.json["meshes"][0]["weights"] = json!([0.5]);
     });

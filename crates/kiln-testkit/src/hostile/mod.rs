@@ -20,6 +20,7 @@ mod build;
 mod compressed;
 mod container;
 mod data;
+mod morph;
 mod probes;
 mod real;
 mod resources;
@@ -178,6 +179,7 @@ pub fn corpus() -> Vec<Case> {
     scene::hierarchy(&mut c);
     scene::skins(&mut c);
     scene::animations(&mut c);
+    morph::morph_targets(&mut c);
     resources::images(&mut c);
     resources::uris(&mut c);
     resources::textures_and_materials(&mut c);
