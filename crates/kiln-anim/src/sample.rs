@@ -166,6 +166,32 @@ mod tests {
     }
 
     #[test]
+    fn weights_interpolate_every_target_alike() {
+        // Two targets, three keys: step, linear and cubic spline (in-tangent, value,
+        // out-tangent per key, each a pair of weights).
+        let w = |s: Sampled| match s {
+            Sampled::Weights(w) => w,
+            _ => panic!("not weights"),
+        };
+        let c = ch(AnimatedPath::Weights, Interpolation::Linear, &[0.0, 1.0, 3.0], &[0.0, 1.0, 1.0, 0.0, 0.5, 0.5]);
+        assert_eq!(c.components(), 2);
+        assert_eq!(w(sample_channel(&c, 0.25)), vec![0.25, 0.75]);
+        assert_eq!(w(sample_channel(&c, 2.0)), vec![0.75, 0.25]);
+        assert_eq!(w(sample_channel(&c, 9.0)), vec![0.5, 0.5]);
+        let c = ch(AnimatedPath::Weights, Interpolation::Step, &[0.0, 1.0], &[0.2, 0.4, 0.6, 0.8]);
+        assert_eq!(w(sample_channel(&c, 0.99)), vec![0.2, 0.4]);
+        assert_eq!(w(sample_channel(&c, 1.0)), vec![0.6, 0.8]);
+        // Cubic: keys at 0 and 2, values (0, 1) and (1, 0), out-tangent of the first (1, 0)
+        // and in-tangent of the second (-0.5, 0): the first weight is the Hermite case of the
+        // translation test above, the second a plain smooth step from 1 to 0.
+        let vals = [9., 9., 0., 1., 1., 0., -0.5, 0., 1., 0., 7., 7.];
+        let c = ch(AnimatedPath::Weights, Interpolation::CubicSpline, &[0.0, 2.0], &vals);
+        assert_eq!(c.components(), 2);
+        let got = w(sample_channel(&c, 1.0));
+        assert!((got[0] - 0.875).abs() < 1e-6 && (got[1] - 0.5).abs() < 1e-6, "{got:?}");
+    }
+
+    #[test]
     fn a_single_key_is_constant() {
         let c = ch(AnimatedPath::Translation, Interpolation::Linear, &[0.3], &[1., 2., 3.]);
         assert_eq!(t3(sample_channel(&c, 0.0)), Vec3::new(1., 2., 3.));

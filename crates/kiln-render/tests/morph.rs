@@ -242,3 +242,38 @@ fn morphed_normals_are_the_renormalised_sum() {
     }
     assert!(checked > 500, "only {checked} pixels drawn");
 }
+
+#[test]
+fn a_morphed_caster_casts_its_volume_from_the_morphed_shape() {
+    // A box on a floor under a point light, its top pushed up by a target at weight 0.8: the
+    // caster mesh the volumes are drawn from holds the morphed vertices (and no base top).
+    let mut b = kiln_scene::procedural::SceneBuilder::default();
+    let floor = b.mesh("floor", vec![kiln_scene::procedural::plane_primitive(8.0, 1, None)]);
+    b.node("floor", Mat4::IDENTITY, Some(floor));
+    let mut boxed = kiln_scene::procedural::box_primitive(Vec3::splat(0.5), None);
+    let up: Vec<Vec3> = boxed.positions.iter().map(|p| if p.y > 0.0 { Vec3::Y * 1.5 } else { Vec3::ZERO }).collect();
+    boxed.targets = vec![MorphTarget { bounds: kiln_scene::Aabb::from_points(&up), positions: up, normals: None, tangents: None }];
+    let mesh = b.mesh("box", vec![boxed]);
+    let node = b.node("box", Mat4::from_translation(Vec3::Y * 0.5), Some(mesh));
+    b.point_light("lamp", Vec3::new(1.0, 5.0, 1.0), Vec3::ONE, 20.0);
+    let mut scene = b.build();
+    scene.meshes[mesh].weights = vec![0.8];
+    let tris = reference_triangles(&scene, &|n| if n == node { vec![0.8] } else { Vec::new() });
+    let (_, camera) = camera_for(&tris);
+    let mut settings = FrameSettings::new(SIZE, SIZE, camera);
+    settings.shadows = true;
+    let mut casters = kiln_render::front::shadows::CasterMeshes::new(true);
+    let plan = kiln_render::FramePlan::new(&scene, None, &settings, &mut casters).unwrap();
+    let volumes: Vec<_> = plan.steps.iter().filter_map(|p| p.volumes.as_ref()).flat_map(|s| &s.volumes).collect();
+    let v = volumes.iter().find(|v| v.caster.0 == Some(node)).expect("the morphed box casts a volume of its own pose");
+    let (caster, _) = casters.get(&v.caster).unwrap();
+    let held: Vec<Vec3> = caster.volume_vertices().iter().map(|p| Vec3::new(p[0], p[1], p[2])).collect();
+    let p = &scene.meshes[mesh].primitives[0];
+    for (i, base) in p.positions.iter().enumerate() {
+        let want = *base + p.targets[0].positions[i] * 0.8;
+        assert!(held.iter().any(|h| (*h - want).length() < 1e-5), "the caster lacks the morphed vertex {want}");
+        if p.targets[0].positions[i] != Vec3::ZERO {
+            assert!(!held.iter().any(|h| (*h - *base).length() < 1e-3), "the caster still holds the base vertex {base}");
+        }
+    }
+}

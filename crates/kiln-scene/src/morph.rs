@@ -208,4 +208,25 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn static_meshes_are_flattened_at_their_nodes_weights_and_dynamic_ones_kept() {
+        let mut scene = crate::Scene::default();
+        scene.meshes = vec![Mesh { name: None, primitives: vec![prim()], weights: vec![0.5, 0.0] }];
+        scene.nodes = vec![Node { mesh: Some(0), in_scene: true, ..Default::default() }];
+        scene.roots = vec![0];
+        let flat = morph_static_meshes(&scene, &[false]).expect("a mesh at weights that are not 0 changes");
+        let p = &flat.meshes[0].primitives[0];
+        assert_eq!(p.positions, prim().morphed(&[0.5, 0.0]).positions);
+        assert!(p.targets.is_empty() && flat.meshes[0].weights.is_empty(), "flattened, without its targets");
+        assert!(morph_static_meshes(&scene, &[true]).is_none(), "a dynamic node's mesh is left to the renderer");
+        // A node's own weights win; two static nodes that disagree are named.
+        scene.nodes[0].weights = Some(vec![0.0, 0.0]);
+        assert!(morph_static_meshes(&scene, &[false]).is_none(), "all zero: nothing to flatten");
+        scene.nodes.push(Node { mesh: Some(0), in_scene: true, ..Default::default() });
+        scene.roots.push(1);
+        let conflicts = static_morph_conflicts(&scene);
+        assert_eq!(conflicts.len(), 1, "{conflicts:?}");
+        assert!(conflicts[0].starts_with("mesh 0: static nodes draw it with different morph weights"), "{}", conflicts[0]);
+    }
 }
