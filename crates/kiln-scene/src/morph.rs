@@ -182,7 +182,10 @@ mod tests {
             bounds: Aabb::from_points(&positions),
             positions,
             normals: vec![Vec3::Z; 3],
-            targets: vec![up.clone(), MorphTarget { positions: vec![Vec3::X; 3], normals: None, bounds: Aabb { min: Vec3::X, max: Vec3::X }, ..up }],
+            targets: vec![
+                up.clone(),
+                MorphTarget { positions: vec![Vec3::X; 3], normals: None, bounds: Aabb { min: Vec3::X, max: Vec3::X }, ..up },
+            ],
             indices: vec![0, 1, 2],
             ..Default::default()
         }

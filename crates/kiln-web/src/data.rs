@@ -472,7 +472,5 @@ fn morph_note(scene: &Scene) -> Option<String> {
             None => format!("mesh {i}"),
         })
         .collect();
-    (!meshes.is_empty()).then(|| {
-        format!("the web page does not draw morph targets yet ({}): drawn in the base shape", meshes.join(", "))
-    })
+    (!meshes.is_empty()).then(|| format!("the web page does not draw morph targets yet ({}): drawn in the base shape", meshes.join(", ")))
 }

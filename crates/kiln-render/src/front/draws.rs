@@ -77,8 +77,11 @@ impl DrawLists {
                 // Morphed bounds hold every weighted displacement; skinned bounds follow the
                 // pose (from the joints' reach of the bind bounds).
                 let local = if weights.is_empty() { source.bounds } else { source.morphed_bounds(&weights) };
-                let bounds =
-                    if joints.is_empty() { local.transformed(&inst.world) } else { skinned_world_bounds(source, local, &joints, &inst.world) };
+                let bounds = if joints.is_empty() {
+                    local.transformed(&inst.world)
+                } else {
+                    skinned_world_bounds(source, local, &joints, &inst.world)
+                };
                 let center = bounds.center();
                 let draw = Draw {
                     world: inst.world,

@@ -37,14 +37,12 @@ fn has(v: &Value, pointer: &str) -> bool {
 }
 
 /// The table.
-const FEATURES: &[Feature] = &[
-    Feature {
-        owner: Owner::Node,
-        name: "EXT_mesh_gpu_instancing",
-        instead: "the mesh is drawn once, at the node",
-        present: |n| has(n, "/extensions/EXT_mesh_gpu_instancing"),
-    },
-];
+const FEATURES: &[Feature] = &[Feature {
+    owner: Owner::Node,
+    name: "EXT_mesh_gpu_instancing",
+    instead: "the mesh is drawn once, at the node",
+    present: |n| has(n, "/extensions/EXT_mesh_gpu_instancing"),
+}];
 
 /// Material extensions kiln draws; every other `KHR_materials_*`-style extension on a
 /// material is listed as not drawn.

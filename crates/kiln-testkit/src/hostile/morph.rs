@@ -12,8 +12,14 @@ use serde_json::json;
 /// along X), mesh weights [0.5, 0.25], and optionally a weights channel of `keys` keyframes
 /// whose output holds `outputs` scalars.
 fn morphed(d: &mut Doc, channel: Option<(usize, usize, &str)>) {
-    let lift = d.accessor(&f32s(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5]), json!({"componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [0, 0, 0.5]}));
-    let slide = d.accessor(&f32s(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.3, 0.0, 0.0]), json!({"componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [0.3, 0, 0]}));
+    let lift = d.accessor(
+        &f32s(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5]),
+        json!({"componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [0, 0, 0.5]}),
+    );
+    let slide = d.accessor(
+        &f32s(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.3, 0.0, 0.0]),
+        json!({"componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [0.3, 0, 0]}),
+    );
     d.json["meshes"][0]["primitives"][0]["targets"] = json!([{"POSITION": lift}, {"POSITION": slide}]);
     d.json["meshes"][0]["weights"] = json!([0.5, 0.25]);
     if let Some((keys, outputs, interpolation)) = channel {
@@ -61,7 +67,10 @@ pub(super) fn morph_targets(c: &mut Corpus) {
     });
     c.tri("morph_target_not_finite", "morph", Reject("NaN or infinite"), |d| {
         morphed(d, None);
-        let bad = d.accessor(&f32s(&[0.0, 0.0, 0.0, f32::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]), json!({"componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [0, 0, 0]}));
+        let bad = d.accessor(
+            &f32s(&[0.0, 0.0, 0.0, f32::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            json!({"componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [0, 0, 0]}),
+        );
         d.json["meshes"][0]["primitives"][0]["targets"][1]["NORMAL"] = json!(bad);
     });
     c.tri("morph_weights_channel_not_a_multiple", "morph", Reject("not a multiple of the mesh's 2 morph targets"), |d| {

@@ -60,13 +60,7 @@ pub struct SurfacePass {
 impl SurfacePass {
     /// A pass with no programs built yet.
     pub fn new(palette_joints: u16) -> Self {
-        Self {
-            programs: HashMap::new(),
-            morph: Default::default(),
-            palette_joints,
-            skinning_textbook: false,
-            base_lights_per_pixel: true,
-        }
+        Self { programs: HashMap::new(), morph: Default::default(), palette_joints, skinning_textbook: false, base_lights_per_pixel: true }
     }
 
     fn program<'p>(programs: &'p mut HashMap<SurfaceVariant, Program>, gl: &Gl, variant: SurfaceVariant) -> Result<&'p Program, GlError> {
