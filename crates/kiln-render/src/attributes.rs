@@ -120,7 +120,7 @@ pub fn bindings_with_morph(influences: u8, morph: MorphLayout) -> &'static [(u32
     static MADE: std::sync::Mutex<Option<Table>> = std::sync::Mutex::new(None);
     let mut made = MADE.lock().unwrap_or_else(|e| e.into_inner());
     let key = (influences > 4, morph);
-    *made.get_or_insert_with(Default::default).entry(key).or_insert_with(|| {
+    made.get_or_insert_with(Default::default).entry(key).or_insert_with(|| {
         let mut v = bindings(influences).to_vec();
         for k in 0..morph.targets as u32 {
             let (p, n, t) = morph.locations(k);

@@ -77,7 +77,9 @@ fn reference_image(tris: &[[Vec3; 3]], cam: &OracleCamera) -> (Vec<bool>, Vec<(V
         }
     }
     let key = |p: Vec3| (p * 1e4).round().as_ivec3().to_array();
-    let mut facing: HashMap<([i32; 3], [i32; 3]), (usize, (Vec2, Vec2))> = HashMap::new();
+    // Per welded edge: how many camera-facing triangles use it, and its screen segment.
+    type Edge = ([i32; 3], [i32; 3]);
+    let mut facing: HashMap<Edge, (usize, (Vec2, Vec2))> = HashMap::new();
     for (t, s) in tris.iter().zip(&projected) {
         // Pixel rows go down, so counter-clockwise in the world is negative area here.
         if cross(s[1] - s[0], s[2] - s[0]) >= 0.0 {

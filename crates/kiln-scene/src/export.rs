@@ -343,6 +343,19 @@ fn glb(json: &[u8], bin: &[u8]) -> Vec<u8> {
     out
 }
 
+/// A morph target's attributes (glTF requires POSITION's min and max).
+fn morph_target(bin: &mut Bin, t: &crate::MorphTarget) -> Value {
+    let flat = |v: &[glam::Vec3]| v.iter().flat_map(|x| x.to_array()).collect::<Vec<f32>>();
+    let mut out = json!({"POSITION": bin.floats(&flat(&t.positions), 3, true, Some(34962))});
+    if let Some(n) = &t.normals {
+        out["NORMAL"] = bin.floats(&flat(n), 3, false, Some(34962)).into();
+    }
+    if let Some(x) = &t.tangents {
+        out["TANGENT"] = bin.floats(&flat(x), 3, false, Some(34962)).into();
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -365,17 +378,4 @@ mod tests {
             assert!((m.base_color - n.base_color).length() < 1e-6 && (m.emissive - n.emissive).length() < 1e-4);
         }
     }
-}
-
-/// A morph target's attributes (glTF requires POSITION's min and max).
-fn morph_target(bin: &mut Bin, t: &crate::MorphTarget) -> Value {
-    let flat = |v: &[glam::Vec3]| v.iter().flat_map(|x| x.to_array()).collect::<Vec<f32>>();
-    let mut out = json!({"POSITION": bin.floats(&flat(&t.positions), 3, true, Some(34962))});
-    if let Some(n) = &t.normals {
-        out["NORMAL"] = bin.floats(&flat(n), 3, false, Some(34962)).into();
-    }
-    if let Some(x) = &t.tangents {
-        out["TANGENT"] = bin.floats(&flat(x), 3, false, Some(34962)).into();
-    }
-    out
 }

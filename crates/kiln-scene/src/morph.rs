@@ -214,10 +214,12 @@ mod tests {
 
     #[test]
     fn static_meshes_are_flattened_at_their_nodes_weights_and_dynamic_ones_kept() {
-        let mut scene = crate::Scene::default();
-        scene.meshes = vec![Mesh { name: None, primitives: vec![prim()], weights: vec![0.5, 0.0] }];
-        scene.nodes = vec![Node { mesh: Some(0), in_scene: true, ..Default::default() }];
-        scene.roots = vec![0];
+        let mut scene = crate::Scene {
+            meshes: vec![Mesh { name: None, primitives: vec![prim()], weights: vec![0.5, 0.0] }],
+            nodes: vec![Node { mesh: Some(0), in_scene: true, ..Default::default() }],
+            roots: vec![0],
+            ..Default::default()
+        };
         let flat = morph_static_meshes(&scene, &[false]).expect("a mesh at weights that are not 0 changes");
         let p = &flat.meshes[0].primitives[0];
         assert_eq!(p.positions, prim().morphed(&[0.5, 0.0]).positions);

@@ -9,10 +9,13 @@ use kiln_gl::{glow, Buffer, Gl};
 use kiln_scene::Scene;
 use std::collections::HashMap;
 
-/// One instance's rebuilt base streams: per batch, (location, buffer, components).
+/// A batch's rebuilt base streams: (location, buffer, components).
+pub type Streams = Vec<(u32, Buffer, i32)>;
+
+/// One instance's rebuilt base streams, per batch, and the CPU weights they hold.
 struct Rebuilt {
     cpu: Vec<f32>,
-    batches: Vec<Vec<(u32, Buffer, i32)>>,
+    batches: Vec<Streams>,
 }
 
 /// The rebuilt base streams of the scene last drawn, per (node, mesh, primitive).
@@ -29,7 +32,7 @@ pub struct MorphDraw<'m> {
     /// The layout its program reads.
     pub layout: MorphLayout,
     /// Base streams to bind over the batch's own, per batch (where the CPU moved any).
-    pub streams: Option<&'m [Vec<(u32, Buffer, i32)>]>,
+    pub streams: Option<&'m [Streams]>,
 }
 
 impl MorphStreams {
@@ -65,7 +68,7 @@ impl MorphStreams {
 }
 
 /// A batch's position, normal and (where drawn) tangent streams from morphed vertices.
-fn rebuilt_streams(gl: &Gl, prim: &GpuPrimitive, b: &Batch, moved: &kiln_scene::Morphed) -> Vec<(u32, Buffer, i32)> {
+fn rebuilt_streams(gl: &Gl, prim: &GpuPrimitive, b: &Batch, moved: &kiln_scene::Morphed) -> Streams {
     let stream = |loc: u32, flat: Vec<f32>, n: i32| {
         // SAFETY: f32 has no padding or invalid bit patterns; alignment only decreases.
         let bytes = unsafe { std::slice::from_raw_parts(flat.as_ptr().cast::<u8>(), std::mem::size_of_val(flat.as_slice())) };
