@@ -126,6 +126,17 @@ fn render(renderer: &mut Renderer, scene: &Scene, camera: Camera) -> Vec<u8> {
     renderer.render(scene, &gpu, &frame).unwrap()
 }
 
+/// [`worst_miss`], said on stderr, and the render written to `$KILN_MORPH_PNG/NAME.png` when
+/// that is set (to look at).
+fn measured(name: &str, rgba: &[u8], tris: &[[Vec3; 3]], cam: &OracleCamera) -> (f32, usize) {
+    let (worst, covered) = worst_miss(rgba, tris, cam);
+    eprintln!("{name}: worst {worst:.3} px over {covered} pixels");
+    if let Ok(dir) = std::env::var("KILN_MORPH_PNG") {
+        image::save_buffer(format!("{dir}/{name}.png"), rgba, SIZE, SIZE, image::ColorType::Rgba8).unwrap();
+    }
+    (worst, covered)
+}
+
 #[test]
 fn animated_morph_cube_matches_the_spec_within_half_a_pixel() {
     let base = kiln_scene::load(asset("AnimatedMorphCube/AnimatedMorphCube.gltf"), &Default::default()).unwrap();
@@ -142,11 +153,7 @@ fn animated_morph_cube_matches_the_spec_within_half_a_pixel() {
             let tris = reference_triangles(&scene, &|_| want.clone());
             let (cam, camera) = camera_for(&reference_triangles(&base, &|_| vec![0.0; 2]));
             let rgba = render(&mut renderer, &scene, camera);
-            let (worst, covered) = worst_miss(&rgba, &tris, &cam);
-            eprintln!("cube t = {t} minimums {minimums}: worst {worst:.3} px over {covered} pixels");
-            if let Ok(dir) = std::env::var("KILN_MORPH_PNG") {
-                image::save_buffer(format!("{dir}/cube_{t}_{minimums}.png"), &rgba, SIZE, SIZE, image::ColorType::Rgba8).unwrap();
-            }
+            let (worst, covered) = measured(&format!("cube_{t}_{minimums}"), &rgba, &tris, &cam);
             assert!(covered > 500, "t = {t}: the cube covers only {covered} pixels");
             assert!(worst <= 0.5, "t = {t} (minimums {minimums}, weights {want:?}): a pixel {worst:.2} px from the silhouette differs");
             // The oracle can fail: the unmorphed cube's silhouette is pixels away.
@@ -193,11 +200,7 @@ fn six_targets_four_on_the_gpu_and_two_on_the_cpu_match_the_spec() {
         let gpu_targets = gpu.meshes[0][0].morph.targets;
         assert_eq!(gpu_targets, if minimums { 0 } else { 4 }, "max attributes {}", caps.max_vertex_attribs);
         let rgba = render(&mut renderer, &scene, camera);
-        let (worst, covered) = worst_miss(&rgba, &tris, &cam);
-        eprintln!("sphere minimums {minimums}: worst {worst:.3} px over {covered} pixels");
-        if let Ok(dir) = std::env::var("KILN_MORPH_PNG") {
-            image::save_buffer(format!("{dir}/sphere_{minimums}.png"), &rgba, SIZE, SIZE, image::ColorType::Rgba8).unwrap();
-        }
+        let (worst, covered) = measured(&format!("sphere_{minimums}"), &rgba, &tris, &cam);
         assert!(covered > 1000, "the sphere covers only {covered} pixels");
         assert!(worst <= 0.5, "minimums {minimums}: a pixel {worst:.2} px from the silhouette differs");
         // Dropping the two CPU weights moves the silhouette visibly: they are really applied.
