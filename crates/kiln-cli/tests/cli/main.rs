@@ -19,6 +19,7 @@ mod gl_limits;
 mod help;
 mod hostile_corpus;
 mod light_model;
+mod morph;
 mod oracle;
 mod outputs;
 mod prebaked;
