@@ -139,8 +139,8 @@ mod tests {
 
     #[test]
     fn morph_targets_fit_past_the_fixed_eight_or_go_to_the_cpu() {
-        // The GLES2 minimum leaves none; 16 attributes hold four with normals, two with
-        // tangents too; llvmpipe's 32 hold four of each.
+        // The GLES2 minimum leaves none; 16 attributes (llvmpipe's) hold four with normals,
+        // two with tangents too; 32 hold four of each.
         assert_eq!(morph_gpu_targets(8, true, false, 8).targets, 0);
         assert_eq!(morph_gpu_targets(8, true, false, 16).targets, 4);
         assert_eq!(morph_gpu_targets(8, true, true, 16).targets, 2);
