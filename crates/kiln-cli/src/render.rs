@@ -322,9 +322,10 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         frame.exposure_ev = auto_exposure(&mut renderer, &scene, &gpu, &frame)?;
     }
     if output::is_pfm(&a.output) {
-        if !matches!(frame.view, View::Final | View::Lightmap) {
+        if !matches!(frame.view, View::Final | View::Lightmap | View::DiffuseLight) {
             bail!(
-                "{}: .pfm output holds the final view's linear colour or the lightmap view's E/pi; drop --view or write a .png",
+                "{}: .pfm output holds the final view's linear colour or the lightmap or diffuse-light view's E/pi; \
+                 drop --view or write a .png",
                 a.output.display()
             );
         }

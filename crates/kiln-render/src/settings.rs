@@ -31,11 +31,13 @@ pub enum View {
     Light,
     /// The decoded lightmaps of a baked file (all layers summed; world-space map on dynamic geometry), E/pi then exposure and sRGB
     Lightmap,
+    /// E/pi at each pixel's shading normal from every light the final view uses, without albedo, emission or specular, then exposure and sRGB
+    DiffuseLight,
 }
 
 impl View {
     /// Every view, in the order the CLI lists them.
-    pub const ALL: [View; 9] = [
+    pub const ALL: [View; 10] = [
         View::Final,
         View::Albedo,
         View::Normals,
@@ -45,6 +47,7 @@ impl View {
         View::Stencil,
         View::Light,
         View::Lightmap,
+        View::DiffuseLight,
     ];
 
     /// Views that carry data rather than colour: no blending, no sRGB.
@@ -65,7 +68,13 @@ impl View {
 
     /// Views that show light, the picture's or linear: an automatic exposure applies to them.
     pub fn shows_light(self) -> bool {
-        self.shows_picture() || matches!(self, View::Lightmap | View::Light)
+        self.shows_picture() || matches!(self, View::Lightmap | View::Light | View::DiffuseLight)
+    }
+
+    /// Views drawn from the scene's light as the final view gathers it: the picture and the
+    /// diffuse light it is made of (which reads a baked file's light as the picture does).
+    pub fn reads_final_light(self) -> bool {
+        matches!(self, View::Final | View::DiffuseLight)
     }
 
     /// Views that read the stencil buffer whatever the shadow setting.

@@ -120,7 +120,7 @@ impl<'a> FrameCtx<'a> {
         if settings.view == View::Lightmap && facts.is_none() {
             return Err(RenderError::ViewNeedsBake);
         }
-        let baked = settings.view == View::Final && facts.is_some() && settings.use_bake;
+        let baked = settings.view.reads_final_light() && facts.is_some() && settings.use_bake;
         let camera = &settings.camera;
         let (eye, axis) = (camera.eye(), camera.forward());
         let depth_range = match (settings.view, settings.depth_range) {

@@ -238,7 +238,21 @@ pub fn plan(input: &PlanInput) -> Vec<Step> {
         View::Stencil => stencil_counts(input),
         View::Final if input.baked => baked_frame(input),
         View::Final | View::ShadowVolumes | View::Light => lit_frame(input),
+        View::DiffuseLight if input.baked => diffuse_light(baked_frame(input)),
+        View::DiffuseLight => diffuse_light(lit_frame(input)),
     }
+}
+
+/// The diffuse-light view: the final view's steps (its base pass, light passes, shadows and
+/// take-outs, through the accumulation target and the resolve) with every lit surface step
+/// drawing the light alone, so it reads every source the picture does by the same programs.
+fn diffuse_light(mut steps: Vec<Step>) -> Vec<Step> {
+    for step in &mut steps {
+        if let Step::Surfaces { shading, .. } = step {
+            shading.diffuse_light = shading.view == SurfaceView::Final;
+        }
+    }
+    steps
 }
 
 /// Every surface once in a view that needs no lights.

@@ -68,12 +68,15 @@ pub struct Shading {
     pub flat_color: [f32; 4],
     /// In a baked file, where each surface's light comes from (`None`: unbaked lighting).
     pub baked: Option<BakedSource>,
+    /// The lit view's light without the surface: E/pi at the shading normal from the same
+    /// sources, with no albedo, emission, specular or fog (`--view diffuse-light`).
+    pub diffuse_light: bool,
 }
 
 impl Shading {
     /// A view with no lights, encoded output.
     pub fn new(view: SurfaceView) -> Self {
-        Self { view, lights: Vec::new(), light_pass: false, output_linear: false, flat_color: [0.0; 4], baked: None }
+        Self { view, lights: Vec::new(), light_pass: false, output_linear: false, flat_color: [0.0; 4], baked: None, diffuse_light: false }
     }
 
     /// One colour everywhere (depth and coverage, shadow masks).

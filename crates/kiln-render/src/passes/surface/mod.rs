@@ -195,6 +195,9 @@ impl VariantChoice {
         // the draw: `takes_light_pass`).
         let unlit = material.unlit && shading.view == SurfaceView::Final;
         let lit = shading.view == SurfaceView::Final && !unlit;
+        // The diffuse-light view reads no emission or metal (its light is the surface's E/pi
+        // alone) and no fog.
+        let diffuse_light = shading.diffuse_light && shading.view == SurfaceView::Final;
         let source = &if unlit { SourceBits { prebaked: Prebaked::None, direction: false, extra_layers: 0, ..*source } } else { *source };
         let lights = source.light_model && !shading.lights.is_empty() && lit;
         let lights_per_pixel = per_pixel && source.per_pixel && !unlit;
@@ -209,7 +212,7 @@ impl VariantChoice {
         // Metal and roughness matter wherever the lit view draws; occlusion only where there
         // is ambient light to darken (unbaked frames' base pass).
         let metal_roughness_texture =
-            lit && shares_surface_uvs(material, material.metallic_roughness_texture, "metallic-roughness", warnings);
+            lit && !diffuse_light && shares_surface_uvs(material, material.metallic_roughness_texture, "metallic-roughness", warnings);
         let ambient = lit && !shading.light_pass && source.prebaked == Prebaked::None;
         let occlusion = match material.occlusion_texture {
             Some(o) if ambient && shares_surface_uvs(material, Some(o), "occlusion", warnings) => {
@@ -234,7 +237,7 @@ impl VariantChoice {
         SurfaceVariant {
             view: shading.view,
             alpha: draw.alpha,
-            fog: self.fog,
+            fog: if diffuse_light { FogMode::Off } else { self.fog },
             lights,
             light_pass: shading.light_pass,
             output_linear: shading.output_linear && matches!(shading.view, SurfaceView::Final | SurfaceView::Lightmap),
@@ -242,7 +245,7 @@ impl VariantChoice {
             base_texture: material.base_color_texture.is_some(),
             base_uv1,
             base_uv_transform: surface_uvs(material).is_some_and(|(_, transform)| transform.is_some()),
-            emissive_texture: emissive_map(material, warnings).is_some() && lit,
+            emissive_texture: emissive_map(material, warnings).is_some() && lit && !diffuse_light,
             normal_map,
             metal_roughness_texture,
             occlusion,
@@ -253,6 +256,7 @@ impl VariantChoice {
             prebaked_direction: source.direction,
             extra_layers: source.extra_layers,
             unlit,
+            diffuse_light,
         }
     }
 }

@@ -212,6 +212,9 @@ void main() {
 #if LIGHT_PASS
     // One light's share, added onto the base pass: no ambient or emission, fog scales it.
     vec3 radiance = diffuse * light_over_pi + specular;
+#ifdef DIFFUSE_LIGHT
+    radiance = light_over_pi;
+#endif
 #if FOG_MODE > 0
     radiance *= fog_factor(length(v_toEye));
 #endif
@@ -234,6 +237,16 @@ void main() {
 #if UNLIT
     // KHR_materials_unlit: the base colour is the outgoing radiance, whatever lights it.
     radiance = albedo.rgb;
+#endif
+#ifdef DIFFUSE_LIGHT
+    // --view diffuse-light (Blender's Diffuse Light pass): the E/pi the diffuse albedo
+    // multiplies, from the same sources as above, without the albedo, specular or emission.
+    // An unlit surface reflects no light.
+#if UNLIT
+    radiance = vec3(0.0);
+#else
+    radiance = light_over_pi + ambient;
+#endif
 #endif
 #if FOG_MODE > 0
     radiance = apply_fog(radiance, length(v_toEye));

@@ -58,6 +58,9 @@ pub struct SurfaceVariant {
     /// KHR_materials_unlit in the lit view: the base colour is the radiance (no light, no
     /// prebaked light, no emission); fog still applies.
     pub unlit: bool,
+    /// The lit view's E/pi alone (`--view diffuse-light`): no albedo, emission or specular
+    /// (and, in the frame, no fog); an unlit material reflects none.
+    pub diffuse_light: bool,
 }
 
 /// Where a program reads glTF's occlusion (R, with strength), which darkens the ambient term:
@@ -127,6 +130,7 @@ impl SurfaceVariant {
                                     prebaked_direction: false,
                                     extra_layers: 0,
                                     unlit: false,
+                                    diffuse_light: false,
                                 });
                             }
                         }
@@ -184,6 +188,14 @@ impl SurfaceVariant {
             .copied()
             .collect();
         out.extend(unlit.into_iter().map(|v| SurfaceVariant { unlit: true, ..v }));
+        // The diffuse-light view: every lit variant without fog, emissive or metal texture
+        // (which it does not read), drawing the light alone.
+        let diffuse: Vec<SurfaceVariant> = out
+            .iter()
+            .filter(|v| v.view == SurfaceView::Final && v.output_linear && v.fog == FogMode::Off && !v.emissive_texture)
+            .copied()
+            .collect();
+        out.extend(diffuse.into_iter().map(|v| SurfaceVariant { diffuse_light: true, ..v }));
 
         // Metal and roughness textures wherever the lit view draws (with every prebaked source,
         // the eight-unit worst case of four layers and an emissive map among them), and
@@ -238,7 +250,7 @@ impl SurfaceVariant {
     /// A readable name for errors and tests.
     pub fn name(&self) -> String {
         format!(
-            "surface[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}{}{}{}{}{}]",
+            "surface[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}{}{}{}{}{}{}]",
             self.view,
             self.alpha,
             self.fog,
@@ -271,7 +283,8 @@ impl SurfaceVariant {
                 (Prebaked::Probes, _) => ",probes",
             },
             if self.extra_layers > 0 { format!("{}", self.extra_layers) } else { String::new() },
-            if self.unlit { ",unlit" } else { "" }
+            if self.unlit { ",unlit" } else { "" },
+            if self.diffuse_light { ",diffuse-light" } else { "" }
         )
     }
 
@@ -319,7 +332,13 @@ impl SurfaceVariant {
             ("OCCLUSION_TEXTURE", (self.occlusion as u8).to_string()),
             ("UNLIT", flag(self.unlit).into()),
         ];
-        defines.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
+        let mut defines: Vec<(String, String)> = defines.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
+        // Defined only where on (the shader tests it with #ifdef), so the other programs'
+        // sources stay as they were.
+        if self.diffuse_light {
+            defines.push(("DIFFUSE_LIGHT".to_string(), "1".to_string()));
+        }
+        defines
     }
 
     /// The program as a recipe: [`Self::defines`] and each stage's chunks.
