@@ -20,7 +20,7 @@ use kiln_testkit::{asset, cast_camera, dilate, OracleCamera, RayScene};
 use std::path::{Path, PathBuf};
 
 /// Kiln's E/pi over Cycles': the exported lights are in lm (683 lm/W), Blender's in W.
-const UNITS: f32 = 683.0;
+pub(crate) const UNITS: f32 = 683.0;
 /// Block side in pixels.
 const BLOCK: usize = 4;
 /// A block is compared when at least this many of its pixels are.
@@ -34,21 +34,21 @@ const TARGET_MEDIAN: f32 = 0.02;
 const TARGET_P90: f32 = 0.05;
 const TARGET_TOTAL: f32 = 0.03;
 
-struct Reference {
-    scene: PathBuf,
-    eye: Vec3,
-    target: Vec3,
-    fov_y: f32,
-    size: (u32, u32),
+pub(crate) struct Reference {
+    pub(crate) scene: PathBuf,
+    pub(crate) eye: Vec3,
+    pub(crate) target: Vec3,
+    pub(crate) fov_y: f32,
+    pub(crate) size: (u32, u32),
 }
 
-fn references_dir() -> PathBuf {
+pub(crate) fn references_dir() -> PathBuf {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/references");
     assert!(dir.join("references.json").is_file(), "{}: the Cycles references are part of the repository", dir.display());
     dir
 }
 
-fn reference(name: &str) -> Reference {
+pub(crate) fn reference(name: &str) -> Reference {
     let dir = references_dir();
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("references.json")).unwrap()).unwrap();
     let r = json["references"].as_array().unwrap().iter().find(|r| r["name"] == name).unwrap_or_else(|| panic!("no reference {name}"));
@@ -67,7 +67,7 @@ fn reference(name: &str) -> Reference {
 }
 
 /// A binary PGM (the reference's mask), top row first.
-fn read_pgm(path: &Path) -> (u32, u32, Vec<u8>) {
+pub(crate) fn read_pgm(path: &Path) -> (u32, u32, Vec<u8>) {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let (header, at) = header_fields(&bytes, 3);
     assert_eq!(header[0], "P5", "{}: binary PGM", path.display());
@@ -91,24 +91,24 @@ fn dims(s: &str) -> (u32, u32) {
     s.split_once(' ').map(|(w, h)| (w.parse().unwrap(), h.parse().unwrap())).unwrap()
 }
 
-fn luminance(c: [f32; 3]) -> f32 {
+pub(crate) fn luminance(c: [f32; 3]) -> f32 {
     0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
 }
 
 /// What the block comparison measured.
 #[derive(Debug)]
-struct Figures {
-    blocks: usize,
-    median: f32,
-    p90: f32,
+pub(crate) struct Figures {
+    pub(crate) blocks: usize,
+    pub(crate) median: f32,
+    pub(crate) p90: f32,
     /// Kiln's total light over the reference's, over the compared pixels.
-    total: f32,
+    pub(crate) total: f32,
     /// Per block: (x, y, signed relative error), for the difference image.
     errors: Vec<(usize, usize, f32)>,
 }
 
 /// Block statistics of `ours` against `theirs` (same units) over the pixels `use_px` allows.
-fn compare_blocks(w: usize, h: usize, ours: &[f32], theirs: &[f32], use_px: &[bool]) -> Figures {
+pub(crate) fn compare_blocks(w: usize, h: usize, ours: &[f32], theirs: &[f32], use_px: &[bool]) -> Figures {
     let (mut sum_o, mut sum_t, mut n) = (0f64, 0f64, 0usize);
     for i in 0..w * h {
         if use_px[i] {
@@ -153,7 +153,7 @@ fn encode_srgb(v: f32) -> u8 {
 
 /// Writes kiln's and Cycles' images side by side (same exposure) and the block errors below
 /// (red: kiln brighter, blue: kiln darker, full colour at 10%; grey: not compared).
-fn write_pictures(path: &Path, w: usize, h: usize, ours: &[[f32; 3]], theirs: &[[f32; 3]], figures: &Figures) {
+pub(crate) fn write_pictures(path: &Path, w: usize, h: usize, ours: &[[f32; 3]], theirs: &[[f32; 3]], figures: &Figures) {
     let mut lum: Vec<f32> = theirs.iter().map(|c| luminance(*c)).filter(|l| *l > 0.0).collect();
     lum.sort_by(f32::total_cmp);
     let scale = 0.5 / lum.get(lum.len() * 95 / 100).copied().unwrap_or(1.0).max(1e-9);
@@ -184,7 +184,7 @@ fn write_pictures(path: &Path, w: usize, h: usize, ours: &[[f32; 3]], theirs: &[
 
 /// Where the bakes and pictures go: a fresh scratch folder, or for diagnosis the folder
 /// `KILN_CYCLES_DIR` names, kept between runs (bakes found there are not redone).
-fn work_dir(name: &str) -> PathBuf {
+pub(crate) fn work_dir(name: &str) -> PathBuf {
     match std::env::var_os("KILN_CYCLES_DIR") {
         Some(d) => {
             let d = PathBuf::from(d);
@@ -197,7 +197,7 @@ fn work_dir(name: &str) -> PathBuf {
 
 /// Bakes the scene with default settings into `dir`, once; for diagnosis
 /// `KILN_CYCLES_BAKE_ARGS` adds flags (e.g. "--bounces 8"; the limits still apply).
-fn baked(scene: &Path, dir: &Path) -> PathBuf {
+pub(crate) fn baked(scene: &Path, dir: &Path) -> PathBuf {
     let out = dir.join(format!("{}.baked.glb", scene.file_stem().unwrap().to_str().unwrap()));
     if !out.exists() {
         let t = std::time::Instant::now();
@@ -210,7 +210,7 @@ fn baked(scene: &Path, dir: &Path) -> PathBuf {
     out
 }
 
-fn v(s: Vec3) -> String {
+pub(crate) fn v(s: Vec3) -> String {
     format!("{},{},{}", s.x, s.y, s.z)
 }
 
@@ -221,15 +221,29 @@ const TARGETS: (f32, f32, f32) = (TARGET_MEDIAN, TARGET_P90, TARGET_TOTAL);
 /// targets, or where kiln misses one today the level it reaches (a regression guard).
 fn check(dir: &Path, name: &str, limits: (f32, f32, f32)) -> Figures {
     let r = reference(name);
+    let glb = baked(&r.scene, dir);
+    let f = measure(dir, name, &glb, &["--view", "lightmap"], "", 0.0);
+    assert!(f.median <= limits.0, "{name}: median block error {:.2}% over {:.2}%", f.median * 100.0, limits.0 * 100.0);
+    assert!(f.p90 <= limits.1, "{name}: p90 block error {:.2}% over {:.2}%", f.p90 * 100.0, limits.1 * 100.0);
+    assert!((f.total - 1.0).abs() <= limits.2, "{name}: total light ratio {:.4} off by more than {:.2}%", f.total, limits.2 * 100.0);
+    f
+}
+
+/// Renders `glb` (with `view` flags) from reference `name`'s camera into `dir` and compares it
+/// with the reference's `NAME{suffix}.pfm` (`.direct` for its direct light alone) over
+/// blocks, off silhouettes, creases and emitters, after taking `ambient` (kiln's E/pi, as an
+/// unbaked frame adds it) off kiln's; prints the figures and writes the pictures.
+pub(crate) fn measure(dir: &Path, name: &str, glb: &Path, view: &[&str], suffix: &str, ambient: f32) -> Figures {
+    let r = reference(name);
     let refs = references_dir();
-    let Pfm { width: rw, height: rh, pixels: theirs } = pfm::read(&refs.join(format!("{name}.pfm"))).unwrap();
+    let Pfm { width: rw, height: rh, pixels: theirs } = pfm::read(&refs.join(format!("{name}{suffix}.pfm"))).unwrap();
     let (mw, mh, mask) = read_pgm(&refs.join(format!("{name}.mask.pgm")));
     assert_eq!((rw, rh), r.size, "{name}: the reference's size");
     assert_eq!((mw, mh), r.size, "{name}: the mask's size");
     let (w, h) = (rw as usize, rh as usize);
 
-    let glb = baked(&r.scene, dir);
-    let out = dir.join(format!("{name}.pfm"));
+    let tag = view.join("").replace(['-', '.', '/', ',', '@'], "");
+    let out = dir.join(format!("{name}{suffix}-{tag}.pfm"));
     let size = format!("{rw}x{rh}");
     let (eye, target, fov) = (v(r.eye), v(r.target), r.fov_y.to_string());
     let args = [
@@ -237,8 +251,6 @@ fn check(dir: &Path, name: &str, limits: (f32, f32, f32)) -> Figures {
         glb.to_str().unwrap(),
         "-o",
         out.to_str().unwrap(),
-        "--view",
-        "lightmap",
         "--size",
         &size,
         "--eye",
@@ -248,10 +260,10 @@ fn check(dir: &Path, name: &str, limits: (f32, f32, f32)) -> Figures {
         "--fov-y",
         &fov,
     ];
-    run_ok(&args, &[]);
+    run_ok(&[&args[..], view].concat(), &[]);
     let Pfm { width: kw, height: kh, pixels: ours } = pfm::read(&out).unwrap();
     assert_eq!((kw, kh), r.size);
-    let ours: Vec<[f32; 3]> = ours.iter().map(|c| c.map(|v| v / UNITS)).collect();
+    let ours: Vec<[f32; 3]> = ours.iter().map(|c| c.map(|v| (v - ambient) / UNITS)).collect();
 
     // Geometry from an independent ray cast: coverage, silhouettes, creases, depth and
     // normal discontinuities, widened by a pixel.
@@ -270,11 +282,11 @@ fn check(dir: &Path, name: &str, limits: (f32, f32, f32)) -> Figures {
     let lo: Vec<f32> = ours.iter().map(|c| luminance(*c)).collect();
     let lt: Vec<f32> = theirs.iter().map(|c| luminance(*c)).collect();
     let f = compare_blocks(w, h, &lo, &lt, &use_px);
-    let picture = dir.join(format!("{name}-compare.png"));
+    let picture = dir.join(format!("{name}{suffix}-{tag}-compare.png"));
     write_pictures(&picture, w, h, &ours, &theirs, &f);
     let meets = |got: f32, target: f32| if got <= target { "meets" } else { "MISSES" };
     eprintln!(
-        "{name}: {} blocks ({compared} px): median {:.2}% ({} {:.0}%), p90 {:.2}% ({} {:.0}%), total ratio {:.4} ({} +-{:.0}%); pictures {}",
+        "{name}{suffix} {tag}: {} blocks ({compared} px): median {:.2}% ({} {:.0}%), p90 {:.2}% ({} {:.0}%), total ratio {:.4} ({} +-{:.0}%); pictures {}",
         f.blocks,
         f.median * 100.0,
         meets(f.median, TARGET_MEDIAN),
@@ -287,9 +299,6 @@ fn check(dir: &Path, name: &str, limits: (f32, f32, f32)) -> Figures {
         TARGET_TOTAL * 100.0,
         picture.display()
     );
-    assert!(f.median <= limits.0, "{name}: median block error {:.2}% over {:.2}%", f.median * 100.0, limits.0 * 100.0);
-    assert!(f.p90 <= limits.1, "{name}: p90 block error {:.2}% over {:.2}%", f.p90 * 100.0, limits.1 * 100.0);
-    assert!((f.total - 1.0).abs() <= limits.2, "{name}: total light ratio {:.4} off by more than {:.2}%", f.total, limits.2 * 100.0);
     f
 }
 

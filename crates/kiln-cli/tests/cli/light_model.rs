@@ -10,10 +10,10 @@ use glam::{Quat, Vec3};
 use kiln_testkit::{cast_camera, load_png_rgba, OracleCamera, RayScene};
 use serde_json::json;
 
-const W: u32 = 96;
-const H: u32 = 72;
+pub(crate) const W: u32 = 96;
+pub(crate) const H: u32 = 72;
 const ALBEDO: f32 = 0.6;
-const AMBIENT: f32 = 0.03;
+pub(crate) const AMBIENT: f32 = 0.03;
 /// The roughness of the light tests' dielectric floor: a broad highlight in every light's test.
 const ROUGHNESS: f32 = 0.6;
 const PI: f32 = std::f32::consts::PI;
@@ -84,7 +84,7 @@ fn radiance_per_vertex(l: Light, s: Surface, corners: [Vec3; 3], barycentric: Ve
 }
 
 #[derive(Clone, Copy)]
-enum Light {
+pub(crate) enum Light {
     /// position, intensity, range, OpenGL attenuation
     Point(Vec3, f32, Option<f32>, Option<[f32; 3]>),
     /// position, direction it points, intensity, inner, outer cone
@@ -94,7 +94,7 @@ enum Light {
 }
 
 /// Irradiance at p with normal n, written from the definitions in docs/DESIGN.md (light units).
-fn irradiance(l: Light, p: Vec3, n: Vec3) -> f32 {
+pub(crate) fn irradiance(l: Light, p: Vec3, n: Vec3) -> f32 {
     match l {
         Light::Point(pos, i, range, att) => {
             let d = (pos - p).length();
@@ -122,7 +122,7 @@ fn irradiance(l: Light, p: Vec3, n: Vec3) -> f32 {
     }
 }
 
-fn gltf_light(g: &mut GltfBuilder, l: Light) {
+pub(crate) fn gltf_light(g: &mut GltfBuilder, l: Light) {
     let (def, node) = match l {
         Light::Point(pos, i, range, att) => {
             let mut def = json!({"type": "point", "intensity": i, "color": [1.0, 1.0, 1.0]});
@@ -201,7 +201,7 @@ fn directional_light() {
 
 /// The normal map of the normal-mapped floor: texel (i, j) (column, row) tilts the normal by
 /// ((i - 3.5) / 5, (j - 3.5) / 5) in the tangent frame, encoded as glTF says (xyz * 0.5 + 0.5).
-fn bumps() -> Vec<u8> {
+pub(crate) fn bumps() -> Vec<u8> {
     (0..8)
         .flat_map(|j| (0..8).map(move |i| Vec3::new((i as f32 - 3.5) / 5.0, (j as f32 - 3.5) / 5.0, 1.0).normalize()))
         .flat_map(|m| {
@@ -213,7 +213,7 @@ fn bumps() -> Vec<u8> {
 
 /// The normal-mapped floor (8 x 8 m, u along +x, v along +z, no TANGENT) and its node;
 /// with `skin_turn`, skinned to one joint turned by that rotation instead of placed rigidly.
-fn normal_mapped_floor(g: &mut GltfBuilder, scale: f32, skin_turn: Option<Quat>) {
+pub(crate) fn normal_mapped_floor(g: &mut GltfBuilder, scale: f32, skin_turn: Option<Quat>) {
     let png = kiln_testkit::gltf::png(8, 8, &bumps());
     let uri = format!("data:image/png;base64,{}", base64::Engine::encode(&base64::engine::general_purpose::STANDARD, &png));
     g.push("images", json!({"uri": uri}));
@@ -349,7 +349,7 @@ fn skinned_normal_maps_turn_with_their_joints() {
 }
 
 /// The oracles' camera over the 8 x 8 m floor.
-fn floor_camera() -> OracleCamera {
+pub(crate) fn floor_camera() -> OracleCamera {
     OracleCamera { eye: EYE, target: Vec3::ZERO, up: Vec3::Y, fov_y: 50f32.to_radians(), near: 0.1, width: W, height: H }
 }
 

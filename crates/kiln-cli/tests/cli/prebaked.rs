@@ -97,8 +97,13 @@ fn page_uvs(scene: &kiln_scene::Scene, cam: &OracleCamera) -> (Vec<Option<(usize
 }
 
 /// The CPU's answer per pixel: the static surface's lightmapped light for the given layers,
-/// looked up exactly (decoded, then interpolated).
+/// looked up exactly (decoded, then interpolated), times the surface's albedo.
 fn expected(scene: &kiln_scene::Scene, cam: &OracleCamera, layers: &[bool]) -> (Vec<Option<f32>>, Vec<bool>) {
+    expected_times(scene, cam, layers, ALBEDO)
+}
+
+/// [`expected`] with the light times `albedo` (1: the light alone, the diffuse-light view).
+fn expected_times(scene: &kiln_scene::Scene, cam: &OracleCamera, layers: &[bool], albedo: f32) -> (Vec<Option<f32>>, Vec<bool>) {
     let baked = scene.baked.as_ref().expect("a baked file");
     let (uvs, edges) = page_uvs(scene, cam);
     let pages: Vec<Vec<Vec3>> = (0..baked.page_sizes.len())
@@ -119,7 +124,7 @@ fn expected(scene: &kiln_scene::Scene, cam: &OracleCamera, layers: &[bool]) -> (
         .map(|at| {
             let (page, uv) = (*at)?;
             let e = sample_decoded(&pages[page], baked.page_sizes[page], uv);
-            Some(srgb(ALBEDO * e.x) * 255.0)
+            Some(srgb(albedo * e.x) * 255.0)
         })
         .collect();
     (values, edges)
@@ -145,15 +150,31 @@ fn camera() -> OracleCamera {
 
 #[test]
 fn static_surfaces_show_albedo_times_the_decoded_lightmap() {
-    let dir = scratch("prebaked-static");
+    hold_statics_to_the_decoded_lightmap("prebaked-static", &[], ALBEDO);
+}
+
+/// `--view diffuse-light` of a baked file: on static surfaces, the decoded lightmap (every
+/// layer, as the final view's base pass sums them) without the albedo, in every GL
+/// configuration, with and without shadow volumes.
+#[test]
+fn the_diffuse_light_view_shows_the_decoded_lightmap_without_albedo() {
+    hold_statics_to_the_decoded_lightmap("prebaked-diffuse-light", &["--view", "diffuse-light"], 1.0);
+}
+
+/// Renders the yard (with `view` flags) in every GL configuration, with and without shadow
+/// volumes, and holds its static surfaces to `albedo` times the decoded lightmap: 99% of
+/// pixels within 2/255 (3 under the minimums), none beyond twice that.
+fn hold_statics_to_the_decoded_lightmap(name: &str, view: &[&str], albedo: f32) {
+    let dir = scratch(name);
     let file = baked_yard(&dir);
     let scene = kiln_scene::load(&file, &Default::default()).unwrap();
     let layers = scene.baked.as_ref().unwrap().layers.len();
     assert_eq!(layers, 3, "a baked layer and one per mixed light");
-    let (want, edges) = expected(&scene, &camera(), &vec![true; layers]);
+    let (want, edges) = expected_times(&scene, &camera(), &vec![true; layers], albedo);
     for (config, env) in GL_CONFIGS {
         for shadows in ["volumes", "off"] {
-            let rgba = render(&file, &dir.join(format!("{config}-{shadows}.png")), &["--shadows", shadows], env);
+            let extra = [&["--shadows", shadows][..], view].concat();
+            let rgba = render(&file, &dir.join(format!("{config}-{shadows}.png")), &extra, env);
             let (mut n, mut within, mut worst) = (0, 0, 0.0f32);
             // RGBA8 accumulation under the minimums: one linear step, as in the light-model test.
             let tolerance = if *config == "minimums" { 3.0 } else { 2.0 };
