@@ -5,7 +5,8 @@
 #       [--samples N] [--seed S] [--out FILE.pfm] [--materials lambert|principled]
 #
 # For one entry of references.json (scene .glb, camera eye/target/fov in glTF coordinates,
-# image size, samples) this imports the scene's .glb with Blender's glTF importer, makes it
+# image size, samples, and optionally objects to add: [{"scene": .glb, "at": [x, y, z]}],
+# as kiln render --add FILE@X,Y,Z places them) this imports the scene's .glb with Blender's glTF importer, makes it
 # what kiln bakes, and renders with Cycles on the CPU:
 #   - every material becomes a Lambert Diffuse BSDF (roughness 0) with the glTF base colour
 #     (factor or texture), plus its emission; camera rays see it white (the Diffuse passes
@@ -22,6 +23,7 @@
 # Lambert surface, in Blender's radiometric units (kiln reads the exported photometric lights,
 # so its E/pi is 683 times these). Writes
 #   OUT.pfm       E/pi, RGB float32, little-endian, rows bottom to top
+#   OUT.direct.pfm  the same of the direct light alone (Diffuse Direct)
 #   OUT.mask.pgm  0 background, 255 surface, 128 emitter (Emit pass > 0), 64 partly covered
 #   OUT.json      settings, render time, Blender version
 import argparse
@@ -65,6 +67,14 @@ bpy.ops.wm.read_factory_settings(use_empty=True)
 t0 = time.time()
 bpy.ops.import_scene.gltf(filepath=glb)
 scene = bpy.context.scene
+# Objects the entry adds (as kiln render --add does): another .glb, its roots moved by `at`.
+for extra in ref.get("add", []):
+    before = set(bpy.data.objects)
+    bpy.ops.import_scene.gltf(filepath=os.path.normpath(os.path.join(root, extra["scene"])))
+    x, y, z = extra["at"]
+    for o in set(bpy.data.objects) - before:
+        if o.parent is None:
+            o.location = o.location + Vector((x, -z, y))
 
 world = bpy.data.worlds.new("Black")
 world.use_nodes = True
@@ -107,6 +117,12 @@ def lambert(mat):
     nt.links.new(path.outputs["Is Camera Ray"], mix.inputs["Fac"])
     nt.links.new(dif.outputs["BSDF"], mix.inputs[1])
     nt.links.new(white.outputs["BSDF"], mix.inputs[2])
+    # A normal map (the importer's Normal Map node, tangent space, MikkTSpace tangents)
+    # shades both as it shades the Principled BSDF.
+    normal = pbr.inputs["Normal"]
+    if normal.is_linked:
+        for d in (dif, white):
+            nt.links.new(normal.links[0].from_socket, d.inputs["Normal"])
     shader = mix.outputs["Shader"]
     if mat.name in args.black_back:
         geo = nt.nodes.new("ShaderNodeNewGeometry")
@@ -243,7 +259,8 @@ def read(name):
     return px
 
 
-diff = read("DiffDir")[:, :, :3] + read("DiffInd")[:, :, :3]
+direct = read("DiffDir")[:, :, :3]
+diff = direct + read("DiffInd")[:, :, :3]
 emit = read("Emit")[:, :, :3].max(axis=2)
 alpha = read("Alpha")[:, :, 0]
 os.rmdir(tmp)
@@ -252,6 +269,10 @@ os.rmdir(tmp)
 with open(out + ".pfm", "wb") as f:
     f.write(f"PF\n{width} {height}\n-1.0\n".encode())
     f.write(diff.astype("<f4").tobytes())
+# The direct light alone (Diffuse Direct), for kiln's unbaked frames, whose light is direct.
+with open(out + ".direct.pfm", "wb") as f:
+    f.write(f"PF\n{width} {height}\n-1.0\n".encode())
+    f.write(direct.astype("<f4").tobytes())
 mask = numpy.full((height, width), 64, dtype=numpy.uint8)
 mask[alpha > 0.999] = 255
 mask[alpha < 0.001] = 0
