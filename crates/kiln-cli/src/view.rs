@@ -90,8 +90,17 @@ struct Exposure {
     last_meter: Option<Instant>,
 }
 
-const VIEWS: [View; 9] =
-    [View::Final, View::Albedo, View::Normals, View::Lightmap, View::DiffuseLight, View::Stencil, View::ShadowVolumes, View::ShadowMask, View::Light];
+const VIEWS: [View; 9] = [
+    View::Final,
+    View::Albedo,
+    View::Normals,
+    View::Lightmap,
+    View::DiffuseLight,
+    View::Stencil,
+    View::ShadowVolumes,
+    View::ShadowMask,
+    View::Light,
+];
 
 struct Gpu {
     window: Window,

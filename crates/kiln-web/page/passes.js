@@ -187,7 +187,9 @@ function resolve(gl, s, w, h, output, viewMatrix) {
   // One program per job (the picture per tone curve and background, the meter): no branches
   // on uniforms.
   const r = D.resolvePrograms, sky = !output && f.sky && state.mode.view === 'final';
-  const { p, u } = s.programs[output ? r.meter : (sky ? r.pictureSky : r.picture)[state.look.toneMap]];
+  // Only the picture has a tone curve; the diffuse-light view is linear light (curve 0: none).
+  const curve = state.mode.view === 'final' ? state.look.toneMap : 0;
+  const { p, u } = s.programs[output ? r.meter : (sky ? r.pictureSky : r.picture)[curve]];
   gl.viewport(0, 0, w, h);
   applyState(gl, FULLSCREEN, false, true);
   gl.useProgram(p);
@@ -234,10 +236,10 @@ function meter(gl, s) {
   resolve(gl, s, mw, mh, 1);
   gl.readPixels(0, 0, mw, mh, gl.RGBA, gl.UNSIGNED_BYTE, s.meter.pixels);
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-  // The EV by kiln-exposure's rule (ev_from_meter, in the volume module): every view the
-  // page meters shows the picture.
-  const px = s.meter.pixels;
-  const ev = withArrays([px], (p) => volumeModule.meter_ev(p, px.length, state.look.ev, 1));
+  // The EV by kiln-exposure's rule (ev_from_meter, in the volume module): the picture's, or
+  // the linear views' (the diffuse-light view) without a curve.
+  const px = s.meter.pixels, picture = state.mode.view === 'final' ? 1 : 0;
+  const ev = withArrays([px], (p) => volumeModule.meter_ev(p, px.length, state.look.ev, picture));
   return Number.isNaN(ev) ? null : ev;
 }
 

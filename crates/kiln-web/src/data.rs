@@ -116,7 +116,7 @@ fn value_name(v: impl clap::ValueEnum) -> String {
 /// yet: the stencil view (its counts over the background differ from kiln render's), and the
 /// shadow-volumes and light views, which draw a baked file as an unbaked frame.
 fn offered_views(lights: usize) -> Vec<View> {
-    let mut views = vec![View::Final, View::Albedo, View::Normals, View::Lightmap];
+    let mut views = vec![View::Final, View::Albedo, View::Normals, View::Lightmap, View::DiffuseLight];
     if lights > 0 {
         views.push(View::ShadowMask);
     }

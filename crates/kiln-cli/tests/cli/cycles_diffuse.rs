@@ -148,8 +148,24 @@ fn render_sphere_from(glb: &Path, out: &Path, camera: (Vec3, Vec3, f32, (u32, u3
     let add = format!("{}@{}", asset("BlenderScenes/WhiteSphere.glb").display(), v(at));
     let (eye, target, fov) = (v(eye), v(target), fov.to_string());
     let args = [
-        "render", glb.to_str().unwrap(), "-o", out.to_str().unwrap(), "--view", "diffuse-light", "--size", &size, "--eye", &eye,
-        "--target", &target, "--fov-y", &fov, "--add", &add, "--dynamic-lighting", "probes",
+        "render",
+        glb.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--view",
+        "diffuse-light",
+        "--size",
+        &size,
+        "--eye",
+        &eye,
+        "--target",
+        &target,
+        "--fov-y",
+        &fov,
+        "--add",
+        &add,
+        "--dynamic-lighting",
+        "probes",
     ];
     run_ok(&args, &[]);
     pfm::read(out).unwrap().pixels.iter().map(|c| c.map(|x| x / UNITS)).collect()

@@ -178,7 +178,10 @@ fn check(mapped: bool) {
                 errors.len() / 3
             );
             assert!(errors.len() > 3 * 1500, "{name} [{config}, shadows {shadows}]: only {} samples", errors.len() / 3);
-            assert!(shadows == "off" || *config == "minimums" || shadowed > 50, "{name} [{config}]: only {shadowed} samples in the sphere's shadow");
+            assert!(
+                shadows == "off" || *config == "minimums" || shadowed > 50,
+                "{name} [{config}]: only {shadowed} samples in the sphere's shadow"
+            );
             assert!(p50 <= 1.0 && p99 <= tolerance, "{name} [{config}, shadows {shadows}]: p50 {p50:.2}, p99 {p99:.2} /255");
             assert!(worst <= 2.0 * tolerance, "{name} [{config}, shadows {shadows}]: worst {worst:.2}/255");
         }
@@ -187,13 +190,17 @@ fn check(mapped: bool) {
     let want = oracle(&file, mapped, false, true);
     // The map must show: samples whose light it moves by more than 6/255.
     let flat = oracle(&file, false, false, true);
-    let tilted = want.iter().zip(&flat).filter(|(a, b)| matches!((a, b), (Some(a), Some(b)) if (srgb(*a) - srgb(*b)).abs() * 255.0 > 6.0)).count();
+    let tilted =
+        want.iter().zip(&flat).filter(|(a, b)| matches!((a, b), (Some(a), Some(b)) if (srgb(*a) - srgb(*b)).abs() * 255.0 > 6.0)).count();
     eprintln!("{name}: {tilted} samples tilted by the normal map");
     assert_eq!(tilted > 500, mapped, "{name}: {tilted} samples tilted by the normal map");
     let out = dir.join("linear.pfm");
     let size = format!("{W}x{H}");
-    let args = [&["render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", &size][..],
-        &["--view", "diffuse-light", "--eye", "0,5,4", "--target", "0,0,0", "--near", "0.1"]].concat();
+    let args = [
+        &["render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", &size][..],
+        &["--view", "diffuse-light", "--eye", "0,5,4", "--target", "0,0,0", "--near", "0.1"],
+    ]
+    .concat();
     run_ok(&args, &[]);
     let image = pfm::read(&out).unwrap();
     let mut rel: Vec<f32> = Vec::new();

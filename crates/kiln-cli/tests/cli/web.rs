@@ -414,14 +414,15 @@ fn the_lighting_view_and_shadow_keys_switch_to_kiln_renders_frames() {
     let posed = posed_world(&file, 0.6);
     // L cycles world-directional, vertex, pixel, world (kiln view's order); H turns shadows
     // off; V cycles the views.
-    let cases: [(&str, &str, &[&str]); 7] = [
+    let cases: [(&str, &str, &[&str]); 8] = [
         ("l", "--dynamic-lighting vertex", &["--dynamic-lighting", "vertex"]),
         ("l,l,h", "--dynamic-lighting pixel --shadows off", &["--dynamic-lighting", "pixel", "--shadows", "off"]),
         ("l,l,l", "--dynamic-lighting world", &["--dynamic-lighting", "world"]),
         ("v", "--view albedo", &["--view", "albedo"]),
         ("v,v", "--view normals", &["--view", "normals"]),
         ("v,v,v", "--view lightmap", &["--view", "lightmap"]),
-        ("v,v,v,v", "--view shadow-mask --light 0", &["--view", "shadow-mask", "--light", "0"]),
+        ("v,v,v,v", "--view diffuse-light", &["--view", "diffuse-light"]),
+        ("v,v,v,v,v", "--view shadow-mask --light 0", &["--view", "shadow-mask", "--light", "0"]),
     ];
     for (i, (keys, what, flags)) in cases.iter().enumerate() {
         let want = dir.join(format!("render-{i}.png"));
