@@ -23,6 +23,7 @@ use glam::Vec3;
 use kiln_scene::pfm::{self, Pfm};
 use kiln_testkit::{asset, OracleCamera};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 /// Issue 27's and 28's targets: block median, p90 and total light.
 const TARGETS: (f32, f32, f32) = (0.03, 0.08, 0.03);
@@ -43,9 +44,17 @@ fn assert_within(what: &str, f: &Figures, limits: (f32, f32, f32)) {
     assert!((f.total - 1.0).abs() <= limits.2, "{what}: total light {:.4} off by more than {:.2}%", f.total, limits.2 * 100.0);
 }
 
-/// `scene` baked into `dir` once, with `flags`, under `name`.
-fn baked_with(scene: &Path, dir: &Path, name: &str, flags: &[&str]) -> PathBuf {
-    let out = dir.join(name);
+/// `scene` baked with `flags` under `name`, once per test run (in a folder of its own, or the
+/// one `KILN_CYCLES_DIR` names, where a bake found is not redone): the tests that read the
+/// same bake wait for one.
+fn baked_with(scene: &Path, name: &str, flags: &[&str]) -> PathBuf {
+    static BAKES: Mutex<Vec<(String, PathBuf)>> = Mutex::new(Vec::new());
+    let mut bakes = BAKES.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, out)) = bakes.iter().find(|(n, _)| n == name) {
+        return out.clone();
+    }
+    let out = work_dir(&format!("cycles-bake-{name}")).join(name);
+    bakes.push((name.to_string(), out.clone()));
     if !out.exists() {
         let t = std::time::Instant::now();
         run_ok(&[&["bake", scene.to_str().unwrap(), "-o", out.to_str().unwrap()][..], flags].concat(), &[]);
@@ -66,7 +75,7 @@ fn normal_wall_unbaked() -> Figures {
 
 fn normal_wall_baked() -> Figures {
     let dir = work_dir("cycles-NormalWall-baked");
-    let glb = baked_with(&asset("BlenderScenes/NormalWall.glb"), &dir, "NormalWall.baked.glb", &[]);
+    let glb = baked_with(&asset("BlenderScenes/NormalWall.glb"), "NormalWall.baked.glb", &[]);
     measure(&dir, "NormalWall-wall", &glb, &["--view", "diffuse-light"], "", 0.0)
 }
 
@@ -199,13 +208,13 @@ const SPHERES: [(&str, Vec3); 3] = [
     ("TwoRooms-sphere-corner", Vec3::new(-2.5, 0.3, -0.4)),
 ];
 
-fn two_rooms(dir: &Path) -> PathBuf {
-    baked_with(&asset("BlenderScenes/TwoRooms.glb"), dir, "TwoRooms.baked.glb", &["--probe-spacing", "auto"])
+fn two_rooms() -> PathBuf {
+    baked_with(&asset("BlenderScenes/TwoRooms.glb"), "TwoRooms.baked.glb", &["--probe-spacing", "auto"])
 }
 
 fn spheres_against_cycles() -> Vec<(&'static str, Figures)> {
     let dir = work_dir("cycles-TwoRooms");
-    let glb = two_rooms(&dir);
+    let glb = two_rooms();
     SPHERES.iter().map(|&(name, at)| (name, sphere_against_cycles(&glb, &dir, name, at))).collect()
 }
 
@@ -249,7 +258,7 @@ fn a_probe_lit_sphere_against_cycles_meets_the_target() {
 #[test]
 fn a_sphere_in_the_dark_room_stays_dark() {
     let dir = work_dir("cycles-TwoRooms-dark");
-    let glb = two_rooms(&dir);
+    let glb = two_rooms();
     let (lit_name, lit_at) = SPHERES[1];
     let r = reference(lit_name);
     let mirrored = |p: Vec3| Vec3::new(-p.x, p.y, p.z);
