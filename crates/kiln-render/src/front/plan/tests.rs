@@ -232,3 +232,36 @@ fn the_meter_and_linear_output_always_go_through_the_resolve() {
         assert_eq!((o[0].as_str(), o.last().unwrap().as_str()), ("begin-accum", "resolve"));
     }
 }
+
+#[test]
+fn the_diffuse_light_view_is_the_final_frame_with_its_lit_steps_drawing_light_alone() {
+    let lights = vec![light(LightMode::Dynamic), light(LightMode::Mixed), light(LightMode::Baked)];
+    for base in [input(View::Final, lights.clone()), baked(lights.clone())] {
+        let picture = plan(&base);
+        let diffuse = plan(&PlanInput { view: View::DiffuseLight, ..base.clone() });
+        // The picture of this frame accumulates too (shadowed lights), so the steps are the
+        // same but for the flag, which every lit surface step carries.
+        assert!(matches!(picture[0], Step::Begin { target: Target::Accumulation, .. }));
+        assert_eq!(outline(&picture), outline(&diffuse), "baked {}", base.baked);
+        let mut lit = 0;
+        for (p, d) in picture.iter().zip(&diffuse) {
+            match (p, d) {
+                (Step::Surfaces { shading: ps, .. }, Step::Surfaces { shading: ds, .. }) => {
+                    assert!(!ps.diffuse_light);
+                    assert_eq!(ds.diffuse_light, ds.view == SurfaceView::Final);
+                    assert_eq!(&Shading { diffuse_light: false, ..ds.clone() }, ps);
+                    lit += ds.diffuse_light as usize;
+                }
+                _ => assert_eq!(p, d),
+            }
+        }
+        assert!(lit >= 3, "baked {}: {lit} lit steps", base.baked);
+    }
+    // Unshadowed, the picture may go straight to the output; the diffuse light still goes
+    // through the accumulation target and the resolve (its float output and meter).
+    let mut unshadowed = input(View::DiffuseLight, vec![light(LightMode::Dynamic)]);
+    unshadowed.shadows = false;
+    let o = outline(&plan(&unshadowed));
+    assert_eq!(o.first().map(String::as_str), Some("begin-accum"));
+    assert_eq!(o.last().map(String::as_str), Some("resolve"));
+}
