@@ -61,6 +61,9 @@ pub struct SurfaceVariant {
     pub unlit: bool,
     /// Morph targets applied on the GPU (none: the base streams, CPU-morphed where moved).
     pub morph: MorphLayout,
+    /// The lit view's E/pi alone (`--view diffuse-light`): no albedo, emission or specular
+    /// (and, in the frame, no fog); an unlit material reflects none.
+    pub diffuse_light: bool,
 }
 
 /// Where a program reads glTF's occlusion (R, with strength), which darkens the ambient term:
@@ -131,6 +134,7 @@ impl SurfaceVariant {
                                     extra_layers: 0,
                                     unlit: false,
                                     morph: MorphLayout::default(),
+                                    diffuse_light: false,
                                 });
                             }
                         }
@@ -188,6 +192,14 @@ impl SurfaceVariant {
             .copied()
             .collect();
         out.extend(unlit.into_iter().map(|v| SurfaceVariant { unlit: true, ..v }));
+        // The diffuse-light view: every lit variant without fog, emissive or metal texture
+        // (which it does not read), drawing the light alone.
+        let diffuse: Vec<SurfaceVariant> = out
+            .iter()
+            .filter(|v| v.view == SurfaceView::Final && v.output_linear && v.fog == FogMode::Off && !v.emissive_texture)
+            .copied()
+            .collect();
+        out.extend(diffuse.into_iter().map(|v| SurfaceVariant { diffuse_light: true, ..v }));
 
         // Metal and roughness textures wherever the lit view draws (with every prebaked source,
         // the eight-unit worst case of four layers and an emissive map among them), and
@@ -261,7 +273,7 @@ impl SurfaceVariant {
     /// A readable name for errors and tests.
     pub fn name(&self) -> String {
         format!(
-            "surface[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}{}{}{}{}{}]",
+            "surface[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}{}{}{}{}{}{}]",
             self.view,
             self.alpha,
             self.fog,
@@ -294,7 +306,8 @@ impl SurfaceVariant {
                 (Prebaked::Probes, _) => ",probes",
             },
             if self.extra_layers > 0 { format!("{}", self.extra_layers) } else { String::new() },
-            if self.unlit { ",unlit" } else { "" }
+            if self.unlit { ",unlit" } else { "" },
+            if self.diffuse_light { ",diffuse-light" } else { "" }
         ) + &match self.morph {
             m if m.targets == 0 => String::new(),
             m => format!(",morph{}{}{}", m.targets, if m.normals { "n" } else { "" }, if m.tangents { "t" } else { "" }),
@@ -346,12 +359,16 @@ impl SurfaceVariant {
             ("UNLIT", flag(self.unlit).into()),
         ];
         let mut out: Vec<(String, String)> = defines.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
-        // Only morphed programs define these (surface.vert tests `#ifdef MORPH_TARGETS`), so
-        // every other program's source stays as it was.
+        // Only morphed programs define these (surface.vert tests `#ifdef MORPH_TARGETS`), and
+        // only the diffuse-light view DIFFUSE_LIGHT (surface.frag tests `#ifdef`), so every
+        // other program's source stays as it was.
         if self.morph.targets > 0 {
             out.push(("MORPH_TARGETS".into(), self.morph.targets.to_string()));
             out.push(("MORPH_NORMALS".into(), flag(self.morph.normals).into()));
             out.push(("MORPH_TANGENTS".into(), flag(self.morph.tangents).into()));
+        }
+        if self.diffuse_light {
+            out.push(("DIFFUSE_LIGHT".into(), "1".into()));
         }
         out
     }
