@@ -87,8 +87,9 @@ fn radiance_per_vertex(l: Light, s: Surface, corners: [Vec3; 3], barycentric: Ve
 pub(crate) enum Light {
     /// position, intensity, range, OpenGL attenuation
     Point(Vec3, f32, Option<f32>, Option<[f32; 3]>),
-    /// position, direction it points, intensity, inner, outer cone
-    Spot(Vec3, Vec3, f32, f32, f32),
+    /// position, direction it points, intensity, inner, outer cone, and whether the file is
+    /// Blender's (its cone then means Blender's)
+    Spot(Vec3, Vec3, f32, f32, f32, bool),
     /// direction it points, intensity
     Directional(Vec3, f32),
 }
@@ -108,15 +109,25 @@ pub(crate) fn irradiance(l: Light, p: Vec3, n: Vec3) -> f32 {
             };
             i * cos * falloff
         }
-        Light::Spot(pos, dir, i, inner, outer) => {
+        Light::Spot(pos, dir, i, inner, outer, blender) => {
             let d = (pos - p).length();
             let to_light = (pos - p) / d;
             let cos = n.dot(to_light).max(0.0);
-            // Smooth cone edge, as kiln documents: smoothstep from cos(outer) to cos(inner).
             let c = (-to_light).dot(dir.normalize());
-            let (e0, e1) = (outer.cos(), inner.cos());
-            let t = ((c - e0) / (e1 - e0)).clamp(0.0, 1.0);
-            i * cos / (d * d) * t * t * (3.0 - 2.0 * t)
+            let e0 = outer.cos();
+            let cone = if blender {
+                // Blender's spot (its exporter writes inner = outer * (1 - blend)): a smooth
+                // step over the blend's share of (cos(outer), 1], times the cosine to the axis
+                // (tools/blender/spot_falloff.py measured it in Cycles).
+                let spread = (1.0 - inner / outer) * (1.0 - e0);
+                let t = ((c - e0) / spread).clamp(0.0, 1.0);
+                c * t * t * (3.0 - 2.0 * t)
+            } else {
+                // glTF's, as kiln documents: smoothstep from cos(outer) to cos(inner).
+                let t = ((c - e0) / (inner.cos() - e0)).clamp(0.0, 1.0);
+                t * t * (3.0 - 2.0 * t)
+            };
+            i * cos / (d * d) * cone
         }
         Light::Directional(dir, i) => i * n.dot(-dir.normalize()).max(0.0),
     }
@@ -134,7 +145,11 @@ pub(crate) fn gltf_light(g: &mut GltfBuilder, l: Light) {
             }
             (def, json!({"translation": pos.to_array()}))
         }
-        Light::Spot(pos, dir, i, inner, outer) => {
+        Light::Spot(pos, dir, i, inner, outer, blender) => {
+            if blender {
+                // What kiln reads Blender's conventions from (import/blender.rs).
+                g.json["asset"]["generator"] = json!("Khronos glTF Blender I/O v4.2.0");
+            }
             let q = Quat::from_rotation_arc(Vec3::NEG_Z, dir.normalize());
             (
                 json!({"type": "spot", "intensity": i, "spot": {"innerConeAngle": inner, "outerConeAngle": outer}}),
@@ -191,7 +206,14 @@ fn point_light_with_opengl_attenuation_factors() {
 
 #[test]
 fn spot_light_cone() {
-    check("spot", Light::Spot(Vec3::new(0.0, 3.0, 0.0), Vec3::new(0.2, -1.0, 0.1), 20.0, 0.3, 0.6));
+    check("spot", Light::Spot(Vec3::new(0.0, 3.0, 0.0), Vec3::new(0.2, -1.0, 0.1), 20.0, 0.3, 0.6, false));
+}
+
+#[test]
+fn spot_light_cone_of_a_blender_file_is_blender_s() {
+    // The same spot in a file from Blender: its cone is Blender's, as the bake bakes it, so a
+    // dynamic or mixed spot lights the floor as its baked light does.
+    check("spot-blender", Light::Spot(Vec3::new(0.0, 3.0, 0.0), Vec3::new(0.2, -1.0, 0.1), 20.0, 0.3, 0.6, true));
 }
 
 #[test]

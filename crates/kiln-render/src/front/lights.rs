@@ -4,7 +4,7 @@
 use crate::settings::FrameSettings;
 use glam::{Vec3, Vec4};
 use kiln_gl::Rect;
-use kiln_scene::{LightKind, LightMode, Scene};
+use kiln_scene::{LightKind, LightMode, Scene, SpotFalloff};
 use kiln_shadow::{light_cutoff_distance, light_scissor, Sphere};
 
 /// A light of the frame, in world space.
@@ -55,7 +55,7 @@ pub fn frame_lights(scene: &Scene, frame: &FrameSettings) -> Vec<FrameLight> {
                 _ => (li.position.extend(1.0), light_cutoff_distance(c.max_element(), l.range, l.attenuation, threshold)),
             };
             let (cos_outer, cos_inner) = match l.kind {
-                LightKind::Spot { inner_cone, outer_cone } => (outer_cone.cos(), inner_cone.cos()),
+                LightKind::Spot { inner_cone, outer_cone } => spot_edges(l.spot_falloff, inner_cone, outer_cone),
                 _ => (-2.0, 1.0),
             };
             let [kc, kl, kq] = l.attenuation.unwrap_or([0.0; 3]);
@@ -77,6 +77,25 @@ pub fn frame_lights(scene: &Scene, frame: &FrameSettings) -> Vec<FrameLight> {
         })
         .collect()
 }
+
+/// A spot's two edges as lights.glsl reads them: cos(outer cone), and the inner edge of the
+/// smooth step. glTF's cone steps up to cos(inner cone). Blender's (what its files mean, and
+/// what kiln-bake's `spot_cone` bakes) steps over its blend (1 - inner / outer) of the way
+/// from cos(outer) to 1 and is also times the cosine to the axis; that is said by the inner
+/// edge plus 4 (edges lie in [-1, 1], so the shader tells the two apart by att.w > 2).
+fn spot_edges(falloff: SpotFalloff, inner_cone: f32, outer_cone: f32) -> (f32, f32) {
+    let e0 = outer_cone.cos();
+    match falloff {
+        SpotFalloff::Gltf => (e0, inner_cone.cos()),
+        SpotFalloff::Blender => {
+            let blend = if outer_cone > 0.0 { (1.0 - inner_cone / outer_cone).clamp(0.0, 1.0) } else { 0.0 };
+            (e0, e0 + blend * (1.0 - e0) + BLENDER_SPOT)
+        }
+    }
+}
+
+/// What [`spot_edges`] adds to a Blender spot's inner edge (lights.glsl takes it off).
+const BLENDER_SPOT: f32 = 4.0;
 
 /// kiln-shadow's rectangle as a GL state rectangle.
 pub fn to_rect(r: kiln_shadow::ScissorRect) -> Rect {

@@ -7,7 +7,9 @@
 //   [4i+0] = position xyz, w = 1 (point/spot) or direction towards the light, w = 0
 //   [4i+1] = colour * intensity, range (<= 0: unlimited)
 //   [4i+2] = spot axis (towards the light) xyz, cos(outer cone) (-2: not a spot)
-//   [4i+3] = kc, kl, kq (all 0: inverse square), cos(inner cone)
+//   [4i+3] = kc, kl, kq (all 0: inverse square), the spot's inner edge: cos(inner cone) for
+//            glTF's cone; for Blender's, the end of its blend plus 4, and the cone is then
+//            also times the cosine to the axis (front/lights.rs, `spot_edges`)
 #if MAX_LIGHTS > 0
 uniform int u_lightCount;
 uniform vec4 u_lights[MAX_LIGHTS * 4];
@@ -40,7 +42,10 @@ vec3 light_model(vec3 p, vec3 n, vec3 v, float exponent, out vec3 lobe) {
         float d = length(l);
         l /= max(d, 1e-8);
         float a = pos.w > 0.5 ? light_attenuation(att, col.w, d) : 1.0;
-        float s = spot.w < -1.5 ? 1.0 : smoothstep(spot.w, max(att.w, spot.w + 1e-4), dot(l, spot.xyz));
+        float c = dot(l, spot.xyz);
+        float blender = step(2.0, att.w);
+        float inner = att.w - 4.0 * blender;
+        float s = spot.w < -1.5 ? 1.0 : smoothstep(spot.w, max(inner, spot.w + 1e-4), c) * mix(1.0, c, blender);
         vec3 share = col.rgb * (max(0.0, dot(n, l)) * a * s);
         e += share;
         lobe += share * blinn_phong(n, l, v, exponent);
