@@ -16,6 +16,29 @@ pub use field::{Cursor, ProbeField, Weights, EDGES, HULL};
 pub use sh::{Radiance, Sh9};
 
 use glam::{DVec3, Vec3, Vec4};
+use std::collections::HashMap;
+
+/// Each object's light this frame, one per object in the order given (`objects`: an id and
+/// its world bounds' corners): the SH blended at the centre of its bounds, each walk starting
+/// from the tetrahedron that object was in last frame (`cursors`, kept by the caller), an
+/// object new to them from where the previous object's walk ended. `kiln render` and the web
+/// page's module both light their dynamic objects with this.
+pub fn light_objects<S: std::hash::BuildHasher>(
+    field: &ProbeField,
+    objects: impl IntoIterator<Item = (usize, Vec3, Vec3)>,
+    cursors: &mut HashMap<usize, Cursor, S>,
+) -> Vec<(usize, Sh9)> {
+    let mut last = Cursor::default();
+    objects
+        .into_iter()
+        .map(|(id, lo, hi)| {
+            let cursor = cursors.entry(id).or_insert(last);
+            let sh = field.sh_at((lo + hi) * 0.5, cursor);
+            last = *cursor;
+            (id, sh)
+        })
+        .collect()
+}
 
 /// A mesh in the file's form: tetrahedra, their neighbours, their cuts.
 pub type Mesh = (Vec<[u32; 4]>, Vec<[i32; 4]>, Vec<Option<Vec4>>);

@@ -26,6 +26,9 @@ pub enum RenderError {
     /// Probe lighting asked of a file baked without probes.
     #[error("--dynamic-lighting probes needs a file baked with light probes (kiln bake --probe-spacing auto)")]
     NoProbes,
+    /// The probes view asked of a file without probes.
+    #[error("--view probes needs a file baked with light probes (kiln bake --probe-spacing auto)")]
+    ViewNeedsProbes,
     /// Shadows or a stencil view on a target without a stencil buffer.
     #[error("this GPU gave no stencil buffer, which {0} needs; render with --shadows off, or use a GPU with OES_packed_depth_stencil")]
     NoStencil(&'static str),

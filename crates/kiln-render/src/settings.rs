@@ -31,11 +31,13 @@ pub enum View {
     Light,
     /// The decoded lightmaps of a baked file (all layers summed; world-space map on dynamic geometry), E/pi then exposure and sRGB
     Lightmap,
+    /// The final image of a file baked with light probes, each probe drawn over it as a small sphere shaded by its SH, the tetrahedra as lines
+    Probes,
 }
 
 impl View {
     /// Every view, in the order the CLI lists them.
-    pub const ALL: [View; 9] = [
+    pub const ALL: [View; 10] = [
         View::Final,
         View::Albedo,
         View::Normals,
@@ -45,6 +47,7 @@ impl View {
         View::Stencil,
         View::Light,
         View::Lightmap,
+        View::Probes,
     ];
 
     /// Views that carry data rather than colour: no blending, no sRGB.
@@ -60,7 +63,7 @@ impl View {
     /// Views that show the lit picture: exposure is metered and the tone curve applies
     /// (the others hold linear light or data).
     pub fn shows_picture(self) -> bool {
-        matches!(self, View::Final | View::ShadowVolumes)
+        matches!(self, View::Final | View::ShadowVolumes | View::Probes)
     }
 
     /// Views that show light, the picture's or linear: an automatic exposure applies to them.

@@ -121,3 +121,41 @@ pub unsafe extern "C" fn meter_ev(pixels: *const u8, len: usize, metered_ev: f32
 pub extern "C" fn adapt_ev(ev: f32, target: f32, dt: f32) -> f32 {
     kiln_exposure::adapt(ev, target, dt)
 }
+
+/// [`crate::Probes::load`]: 1 where kiln-probes took the field, 0 where it refused it.
+///
+/// # Safety
+/// Each pointer points at its count of values.
+#[no_mangle]
+pub unsafe extern "C" fn probes_load(
+    positions: *const f32,
+    floats: usize,
+    sh: *const f32,
+    sh_floats: usize,
+    tets: *const u32,
+    corners: usize,
+    neighbors: *const i32,
+    cuts: *const f32,
+) -> u32 {
+    // SAFETY: as the caller promises; neighbours and cuts hold one value per corner.
+    let (p, s, t, n, c) =
+        unsafe { (slice(positions, floats), slice(sh, sh_floats), slice(tets, corners), slice(neighbors, corners), slice(cuts, corners)) };
+    page().probes.load(p, s, t, n, c).is_ok() as u32
+}
+
+/// [`crate::Probes::light`] over `count` draws.
+///
+/// # Safety
+/// `bounds` points at `count * 7` values, `nodes` at `count`.
+#[no_mangle]
+pub unsafe extern "C" fn probe_light(bounds: *const f32, nodes: *const u32, count: usize) -> usize {
+    // SAFETY: as the caller promises.
+    let (b, n) = unsafe { (slice(bounds, count * 7), slice(nodes, count)) };
+    page().probes.light(b, n)
+}
+
+/// Where [`crate::Probes::answer`] lies (valid until the next call).
+#[no_mangle]
+pub extern "C" fn probe_answer() -> *const f32 {
+    page().probes.answer().as_ptr()
+}

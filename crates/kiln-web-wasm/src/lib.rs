@@ -1,5 +1,6 @@
 //! The `kiln web` page's share of kiln's frame front end, compiled to WebAssembly: the
-//! exposure rules (kiln-exposure: the EV a meter frame asks for, eye adaptation) and each
+//! exposure rules (kiln-exposure: the EV a meter frame asks for, eye adaptation), the light
+//! probe lookup per dynamic object (kiln-probes: [`Probes`]) and each
 //! frame's shadow volumes, decided by kiln-shadow's volume rules (which casters a light
 //! reaches, z-pass or z-fail, where each volume ends, the box its counts are exact in) and
 //! extracted by kiln-shadow's `CasterMesh` (planes, spreads, silhouettes and caps) — the
@@ -16,6 +17,9 @@
 #![warn(missing_docs)]
 
 mod abi;
+mod probes;
+
+pub use probes::{Probes, OBJECT_FLOATS};
 
 use glam::{Mat4, Vec3, Vec4};
 use kiln_shadow::frame::{eye_sphere, volume_extent, VolumeFrame, VolumeLight, VolumeRules};
@@ -43,6 +47,8 @@ pub struct Page {
     answer: Vec<f32>,
     /// Every volume's indices, one after the other.
     indices: Vec<u32>,
+    /// The file's light probes and each frame's lookups.
+    pub probes: Probes,
 }
 
 struct Caster {
@@ -64,7 +70,7 @@ fn flat_vertices(mesh: &CasterMesh) -> Vec<f32> {
 impl Page {
     /// An empty page.
     pub const fn new() -> Self {
-        Self { casters: Vec::new(), answer: Vec::new(), indices: Vec::new() }
+        Self { casters: Vec::new(), answer: Vec::new(), indices: Vec::new(), probes: Probes::new() }
     }
 
     /// Adds a caster from its welded parts (xyz per welded vertex, its welded index per

@@ -130,6 +130,7 @@ async function start() {
   const wideIndices = !!gl.getExtension('OES_element_index_uint');
   const images = await Promise.all(D.textures.map(loadImage));
   await loadVolumeModule();
+  loadProbes();
   const s = {
     programs: D.programs.map((r) => program(gl, r)),
     textures: D.textures.map((t, i) => texture(gl, t, images[i])),

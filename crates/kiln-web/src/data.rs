@@ -17,7 +17,7 @@
 //! without stencil draws). What moves (nodes, joints, silhouettes, bounds) the page
 //! computes each frame. Anything the frame would draw that the page does not is refused here.
 
-use crate::encode::{f32s, state_json, Programs};
+use crate::encode::{f32s, state_json, u32s, Programs};
 use crate::geometry::{animations_json, caster_json, nodes_json, primitive_json};
 use crate::textures::{Textures, MIN_VERTEX_VECTORS};
 use anyhow::bail;
@@ -84,9 +84,34 @@ fn mode_settings(frame: &FrameSettings, mode: &Mode) -> FrameSettings {
     FrameSettings { view: mode.view, dynamic_lighting: mode.lighting, shadows: mode.shadows, light, ..frame.clone() }
 }
 
-/// The dynamic lighting modes in the order kiln view's L key cycles them.
+/// The dynamic lighting modes in the order kiln view's L key cycles them (then the light
+/// probes, where the file has them: [`lighting_cycle`]).
 pub const LIGHTING_CYCLE: [DynamicLighting; 4] =
     [DynamicLighting::World, DynamicLighting::WorldDirectional, DynamicLighting::Vertex, DynamicLighting::Pixel];
+
+/// The modes the page's L key cycles for `scene`: [`LIGHTING_CYCLE`], and the probes after
+/// per-pixel light where its bake has them, as in kiln view.
+fn lighting_cycle(scene: &Scene) -> Vec<DynamicLighting> {
+    let mut cycle = LIGHTING_CYCLE.to_vec();
+    if scene.baked.as_ref().is_some_and(|b| b.probes.is_some()) {
+        cycle.push(DynamicLighting::Probes);
+    }
+    cycle
+}
+
+/// The file's light probes as the page's module loads them (`probes_load`): flat arrays, a
+/// cut as four zeros where a tetrahedron has none; `null` without probes.
+fn probes_json(scene: &Scene) -> Value {
+    let Some(f) = scene.baked.as_ref().and_then(|b| b.probes.as_deref()) else { return Value::Null };
+    json!({
+        "positions": f32s(f.positions.iter().flat_map(|p| p.to_array())),
+        "sh": f32s(f.sh.iter().flat_map(|s| s.0.iter().flat_map(|c| c.to_array()))),
+        "tetrahedra": u32s(f.tets.iter().flatten().copied()),
+        // As u32 bits: the page reads them back as i32 (-1 on the hull).
+        "neighbors": u32s(f.neighbors.iter().flatten().map(|&n| n as u32)),
+        "cuts": f32s(f.cuts.iter().flat_map(|c| c.unwrap_or(glam::Vec4::ZERO).to_array())),
+    })
+}
 
 /// One of the page's modes: what kiln view's V, L and H keys choose.
 struct Mode {
@@ -139,7 +164,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
     let mut modes = Vec::new();
     for view in offered_views(lights.len()) {
         if view == View::Final {
-            for lighting in LIGHTING_CYCLE {
+            for lighting in lighting_cycle(scene) {
                 for shadows in [true, false] {
                     modes.push(Mode { view, lighting, shadows });
                 }
@@ -267,8 +292,8 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                         let (scale_offset, projection) = match spec.placement {
                             Placement::Lightmap(so) => (Some(so.to_array()), None),
                             Placement::World(p) => (None, Some(p.to_cols_array())),
-                            // The page's modes (MODES above) do not include probes yet.
-                            Placement::Probes => anyhow::bail!("the web page does not draw light probes yet"),
+                            // The SH the page's module looks up for the draw's node each frame.
+                            Placement::Probes => (None, None),
                         };
                         items.push(json!({
                             "draw": i,
@@ -279,6 +304,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                             "scaleOffset": scale_offset,
                             "worldMapProjection": projection,
                             "directionLight": spec.direction,
+                            "probes": spec.placement == Placement::Probes,
                         }));
                     }
                     json!({
@@ -346,11 +372,12 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         "loop": first.looping,
         "draws": draw_json,
         "lights": light_json,
+        "probes": probes_json(scene),
         "plans": plan_json,
         "planOfMode": plan_of_mode,
         "modes": {
             "views": offered_views(lights.len()).into_iter().map(value_name).collect::<Vec<_>>(),
-            "lighting": LIGHTING_CYCLE.map(value_name),
+            "lighting": lighting_cycle(scene).into_iter().map(value_name).collect::<Vec<_>>(),
             "first": {"view": "final", "lighting": value_name(frame.dynamic_lighting), "shadows": frame.shadows},
         },
         "volumes": {

@@ -10,7 +10,8 @@
 //! files load from `file://` only through a server): `state.js` (data.js's decoders and the
 //! page's one state object), `math.js`, `animation.js` (clips, poses, placements),
 //! `shadows.js` (casters and volumes, decided and extracted by kiln-shadow's own code as
-//! WebAssembly: [`VOLUME_WASM`]), `passes.js` (programs, textures, targets,
+//! WebAssembly: [`VOLUME_WASM`]), `probes.js` (each dynamic node's light probe SH, looked up
+//! by kiln-probes in the same module), `passes.js` (programs, textures, targets,
 //! render states, surface steps, the resolve, the meter) and `main.js` (exposure, controls,
 //! the frame loop).
 //!
@@ -29,17 +30,19 @@ pub use data::{orbit_target, page_data, scene_centre, FirstFrame, LIGHTING_CYCLE
 const INDEX_HTML: &str = include_str!("../page/index.html");
 
 /// The renderer's files, in the order they are stitched into the page's module.
-const PAGE_MODULES: [(&str, &str); 6] = [
+const PAGE_MODULES: [(&str, &str); 7] = [
     ("state.js", include_str!("../page/state.js")),
     ("math.js", include_str!("../page/math.js")),
     ("animation.js", include_str!("../page/animation.js")),
     ("shadows.js", include_str!("../page/shadows.js")),
+    ("probes.js", include_str!("../page/probes.js")),
     ("passes.js", include_str!("../page/passes.js")),
     ("main.js", include_str!("../page/main.js")),
 ];
 
 /// The page's share of the frame front end as WebAssembly (crates/kiln-web-wasm, built by
-/// tools/build-wasm.sh): kiln-shadow's volume rules and silhouettes.
+/// tools/build-wasm.sh): kiln-shadow's volume rules and silhouettes, kiln-exposure's rules
+/// and kiln-probes' lookup.
 pub const VOLUME_WASM: &[u8] = include_bytes!("../page/kiln_web.wasm");
 
 /// The page's renderer: the volume module as base64, then its files stitched in order into

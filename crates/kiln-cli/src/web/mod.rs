@@ -104,14 +104,7 @@ pub fn run(a: WebArgs) -> anyhow::Result<()> {
     let r = a.render_args();
     let posed = crate::say::timed("import", || render::posed_scene(&r))?;
     let camera = render::choose_camera(&r, &posed.scene)?;
-    let mut frame = render::frame_settings(&r, &posed.scene, camera);
-    if frame.dynamic_lighting == kiln_render::DynamicLighting::Probes {
-        // The page does not draw probe light yet: by default it keeps the world maps.
-        if r.frame.dynamic.dynamic_lighting.is_some() {
-            anyhow::bail!("kiln web does not draw light probes yet; give --dynamic-lighting world-directional (or leave it out)");
-        }
-        frame.dynamic_lighting = kiln_render::DynamicLighting::WorldDirectional;
-    }
+    let frame = render::frame_settings(&r, &posed.scene, camera);
     // With --eye the camera looks at --target or, as kiln render's does, the bounds' centre.
     let looked_at = a.frame.cam.eye.map(|_| a.frame.cam.target.unwrap_or_else(|| kiln_web::scene_centre(&posed.scene)));
     write_site(&Site {

@@ -43,8 +43,8 @@ fn write_texture(dir: &Path) {
 /// A floor, a textured box, a baked light and a mixed one (two lightmap layers in the base
 /// pass), baked quickly; without `lit_for_characters` under a sky as well, with it also a
 /// dynamic light, a small box of the world's own clip, and the world-space maps that light
-/// dynamic geometry.
-fn baked_scene(dir: &Path, lit_for_characters: bool) -> PathBuf {
+/// dynamic geometry; with `probes` also light probes a metre apart.
+fn baked_scene(dir: &Path, lit_for_characters: bool, probes: bool) -> PathBuf {
     write_texture(dir);
     let mut g = GltfBuilder::default();
     g.push("images", json!({"uri": "stripes.png"}));
@@ -136,6 +136,9 @@ fn baked_scene(dir: &Path, lit_for_characters: bool) -> PathBuf {
     if !lit_for_characters {
         // A sky the frame shows beyond the floor's edge: the page draws it as kiln render does.
         quick.extend(["--no-world-maps", "--sky-gradient", "0.06,0.07,0.08:0.02,0.04,0.1"]);
+    }
+    if probes {
+        quick.extend(["--probe-spacing", "1"]);
     }
     run_ok(&[&["bake", src.to_str().unwrap(), "-o", out.to_str().unwrap()][..], &quick[..]].concat(), &[]);
     out
@@ -284,7 +287,7 @@ fn oracle_camera() -> OracleCamera {
 fn the_page_draws_kiln_renders_frame_in_headless_chromium() {
     let Some(browser) = chromium() else { return };
     let dir = scratch("web");
-    let file = baked_scene(&dir, false);
+    let file = baked_scene(&dir, false, false);
     let size = format!("{W}x{H}");
     let reference = dir.join("render.png");
     let rendered =
@@ -361,7 +364,7 @@ fn posed_world(file: &Path, time: f32) -> kiln_scene::Scene {
 fn a_running_character_and_a_moving_box_cast_volumes_over_mixed_and_dynamic_light_as_in_kiln_render() {
     let Some(browser) = chromium() else { return };
     let dir = scratch("web-character");
-    let file = baked_scene(&dir, true);
+    let file = baked_scene(&dir, true, false);
     let f = file.to_str().unwrap();
     let size = format!("{W}x{H}");
     let man = asset(MAN);
@@ -395,10 +398,44 @@ fn a_running_character_and_a_moving_box_cast_volumes_over_mixed_and_dynamic_ligh
 }
 
 #[test]
+fn the_page_lights_the_character_from_the_probes_as_kiln_render_does() {
+    let Some(browser) = chromium() else { return };
+    let dir = scratch("web-probes");
+    let file = baked_scene(&dir, true, true);
+    let f = file.to_str().unwrap();
+    let size = format!("{W}x{H}");
+    let man = asset(MAN);
+    // Probes are the default where the file has them, in kiln render and on the page alike.
+    let common =
+        [&["--size", &size, "--time", "0.6", "--loop", "--exposure", "-0.4", "--add"][..], &[man.to_str().unwrap()][..], &CAMERA[..]]
+            .concat();
+    let render = |name: &str, extra: &[&str]| {
+        let out = dir.join(name);
+        run_ok(&[&["render", f, "-o", out.to_str().unwrap()][..], &common[..], extra].concat(), &[]);
+        load_png_rgba(&out).2
+    };
+    let want = render("render.png", &[]);
+    let world = render("render-world.png", &["--dynamic-lighting", "world"]);
+    let site = dir.join("site");
+    run_ok(&[&["web", f, "-o", site.to_str().unwrap()][..], &common[..]].concat(), &[]);
+    let index = site.join("index.html");
+    let posed = posed_world(&file, 0.6);
+    let (title, dom, page) = screenshot_dom(browser, &index, "?hud=0&paused=1", &dir.join("page.png"), &[]);
+    assert_eq!(title, "kiln: ready");
+    assert_eq!(body_data(&dom, "mode"), "final probes on", "the page starts on the probes");
+    let edges = assert_matches("probes", &page, &want, &posed, &oracle_camera());
+    // Not vacuous: the probes light the character and the moving box unlike the world maps.
+    assert_feature("the probes' light", &page, &want, &world, &edges, 80);
+    // L goes on from the probes to the world maps, as kiln view's key does.
+    let (_, page) = screenshot(browser, &index, "?hud=0&paused=1&keys=l", &dir.join("page-l.png"), &[]);
+    assert_matches("probes, then L", &page, &world, &posed, &oracle_camera());
+}
+
+#[test]
 fn the_lighting_view_and_shadow_keys_switch_to_kiln_renders_frames() {
     let Some(browser) = chromium() else { return };
     let dir = scratch("web-modes");
-    let file = baked_scene(&dir, true);
+    let file = baked_scene(&dir, true, false);
     let f = file.to_str().unwrap();
     let size = format!("{W}x{H}");
     let man = asset(MAN);
@@ -447,7 +484,7 @@ fn the_page_says_why_it_cannot_draw() {
     let dir = scratch("web-error");
     let site = dir.join("site");
     // An unbaked file is refused with its reason, before anything is written.
-    let baked = baked_scene(&dir, false);
+    let baked = baked_scene(&dir, false, false);
     let out = crate::common::kiln().args(["web", dir.join("scene.gltf").to_str().unwrap(), "-o", site.to_str().unwrap()]).output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && stderr.contains("bake the file first"), "{stderr}");

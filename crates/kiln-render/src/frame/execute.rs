@@ -7,6 +7,7 @@ use crate::front::plan::{Step, Target};
 use crate::front::{FrameCtx, PlannedStep};
 use crate::gpu_scene::GpuScene;
 use crate::passes::fullscreen::{ResolveParams, SkyView};
+use crate::passes::probes::ProbesPass;
 use crate::passes::shadow_volume::{SceneCasters, VolumeTarget};
 use crate::passes::surface::{SurfaceJob, SurfaceTarget};
 use crate::settings::View;
@@ -56,6 +57,14 @@ impl Renderer {
                 passes.volumes.show(t, ctx, volumes(), casters)?;
             }
             Step::StencilCounts => passes.fullscreen.stencil_counts(&self.gl, &mut self.state),
+            Step::ShowProbes => {
+                let field = ctx.facts.and_then(|f| f.probes.as_deref()).ok_or(RenderError::ViewNeedsProbes)?;
+                if self.probes.is_none() {
+                    self.probes = Some(ProbesPass::new(&self.gl)?);
+                }
+                let pass = self.probes.as_mut().expect("made above");
+                pass.draw(&self.gl, &mut self.state, field, &ctx.constants.view_proj)?;
+            }
             Step::Resolve => {
                 self.targets.get(Target::Output).bind();
                 let accumulation = &self.targets.get(Target::Accumulation).color;
@@ -68,7 +77,7 @@ impl Renderer {
                     background: s.background,
                     sky: s
                         .sky
-                        .filter(|_| s.view == View::Final)
+                        .filter(|_| matches!(s.view, View::Final | View::Probes))
                         .map(|sky| SkyView::new(&sky, &s.camera, s.width as f32 / s.height.max(1) as f32, s.exposure_ev)),
                 };
                 passes.fullscreen.resolve(&self.gl, &mut self.state, accumulation, &params);

@@ -58,6 +58,8 @@ pub struct Renderer {
     pub profile: bool,
     surface: SurfacePass,
     passes: Option<Passes>,
+    /// The probes view's pass, made the first time that view is drawn.
+    probes: Option<crate::passes::probes::ProbesPass>,
     targets: Targets,
     state: StateCache,
     /// The shadow casters of the scenes drawn last, most recent first, by `GpuScene::id`.
@@ -85,6 +87,7 @@ impl Renderer {
             profile: false,
             surface: SurfacePass::new(palette_joints),
             passes: None,
+            probes: None,
             targets: Targets::default(),
             casters: Vec::new(),
             warnings: Vec::new(),

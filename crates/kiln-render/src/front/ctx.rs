@@ -93,16 +93,7 @@ pub fn probe_light(field: &ProbeField, draws: &DrawLists, cursors: &mut HashMap<
         let b = bounds.entry(d.node).or_insert(Aabb::EMPTY);
         *b = b.union(&d.bounds);
     }
-    let mut last = Cursor::default();
-    bounds
-        .into_iter()
-        .map(|(node, b)| {
-            let cursor = cursors.entry(node).or_insert(last);
-            let sh = field.sh_at(b.center(), cursor);
-            last = *cursor;
-            (node, sh)
-        })
-        .collect()
+    kiln_probes::light_objects(field, bounds.into_iter().map(|(node, b)| (node, b.min, b.max)), cursors).into_iter().collect()
 }
 
 impl<'a> FrameCtx<'a> {
@@ -120,7 +111,10 @@ impl<'a> FrameCtx<'a> {
         if settings.view == View::Lightmap && facts.is_none() {
             return Err(RenderError::ViewNeedsBake);
         }
-        let baked = settings.view == View::Final && facts.is_some() && settings.use_bake;
+        if settings.view == View::Probes && facts.is_none_or(|f| f.probes.is_none()) {
+            return Err(RenderError::ViewNeedsProbes);
+        }
+        let baked = matches!(settings.view, View::Final | View::Probes) && facts.is_some() && settings.use_bake;
         let camera = &settings.camera;
         let (eye, axis) = (camera.eye(), camera.forward());
         let depth_range = match (settings.view, settings.depth_range) {

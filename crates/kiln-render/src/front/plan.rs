@@ -74,6 +74,8 @@ pub enum Step {
     },
     /// Colour the stencil counts over what is drawn (the stencil view).
     StencilCounts,
+    /// Draw the light probes as spheres and their tetrahedra as lines (the probes view).
+    ShowProbes,
     /// Expose and encode the accumulation target into the output.
     Resolve,
 }
@@ -93,7 +95,7 @@ impl Step {
                 _ => "surfaces".into(),
             },
             Step::Volumes { light, .. } => format!("volumes {light}"),
-            Step::ShowVolumes { .. } | Step::StencilCounts => "debug overlay".into(),
+            Step::ShowVolumes { .. } | Step::StencilCounts | Step::ShowProbes => "debug overlay".into(),
             Step::Resolve => "resolve".into(),
         }
     }
@@ -237,6 +239,13 @@ pub fn plan(input: &PlanInput) -> Vec<Step> {
         View::ShadowMask => shadow_mask(input),
         View::Stencil => stencil_counts(input),
         View::Final if input.baked => baked_frame(input),
+        View::Probes => {
+            // The baked frame, then the probes over it before the resolve.
+            let mut steps = if input.baked { baked_frame(input) } else { lit_frame(input) };
+            let at = steps.iter().rposition(|s| *s == Step::Resolve).unwrap_or(steps.len());
+            steps.insert(at, Step::ShowProbes);
+            steps
+        }
         View::Final | View::ShadowVolumes | View::Light => lit_frame(input),
     }
 }

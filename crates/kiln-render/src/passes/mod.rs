@@ -7,6 +7,7 @@
 //! chunks with the same rule, so the sources are shared by construction, never copied.
 
 pub mod fullscreen;
+pub mod probes;
 pub mod shadow_volume;
 pub mod surface;
 
@@ -67,6 +68,7 @@ pub fn all_variants() -> Vec<VariantSource> {
     let mut v: Vec<VariantSource> = surface::SurfaceVariant::all().into_iter().map(|v| v.source()).collect();
     v.extend(shadow_volume::recipes().iter().map(ProgramRecipe::compose));
     v.extend(fullscreen::recipes().iter().map(ProgramRecipe::compose));
+    v.extend(probes::recipes().iter().map(ProgramRecipe::compose));
     v
 }
 
