@@ -14,6 +14,7 @@ mod bake;
 mod cycles;
 mod frames;
 pub mod plot;
+mod probes;
 mod timing;
 
 pub use frames::shadow_scene;
@@ -43,13 +44,15 @@ pub enum Suite {
     Prebaked,
     /// `kiln demo` from nothing, bake included.
     Demo,
+    /// The light probes' lookup per object and the frame against world maps.
+    Probes,
     /// Bakes of up to a million triangles (only when asked for: minutes).
     Scale,
 }
 
 impl Suite {
     /// Every suite and its name, as `kiln bench --suite` takes them.
-    pub const NAMES: [(&'static str, Suite); 8] = [
+    pub const NAMES: [(&'static str, Suite); 9] = [
         ("import", Suite::Import),
         ("render", Suite::Render),
         ("skinning", Suite::Skinning),
@@ -57,6 +60,7 @@ impl Suite {
         ("bake", Suite::Bake),
         ("prebaked", Suite::Prebaked),
         ("demo", Suite::Demo),
+        ("probes", Suite::Probes),
         ("scale", Suite::Scale),
     ];
 
@@ -143,6 +147,9 @@ pub fn run(o: &BenchOptions, demo: &mut dyn FnMut(&Path) -> anyhow::Result<()>) 
     }
     if o.wants(Suite::Prebaked) {
         results.insert("prebaked".into(), frames::bench_prebaked(&ctx, &renderer.caps, o.frames)?);
+    }
+    if o.wants(Suite::Probes) {
+        results.insert("probes".into(), probes::bench_probes(&ctx, &renderer.caps, o.frames)?);
     }
     if o.suites.contains(&Suite::Scale) {
         results.insert("scale".into(), bake::bench_scale(&o.scale_props)?);

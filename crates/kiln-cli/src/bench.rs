@@ -17,8 +17,8 @@ pub struct BenchArgs {
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
     /// Run only these suites (repeatable): import, render, skinning, shadows, bake, prebaked, demo,
-    /// and scale (not run by default: it bakes scenes of up to a million triangles, minutes)
-    #[arg(long = "suite", value_name = "SUITE", value_parser = ["import", "render", "skinning", "shadows", "bake", "prebaked", "demo", "scale"])]
+    /// probes, and scale (not run by default: it bakes scenes of up to a million triangles, minutes)
+    #[arg(long = "suite", value_name = "SUITE", value_parser = ["import", "render", "skinning", "shadows", "bake", "prebaked", "demo", "probes", "scale"])]
     pub suites: Vec<String>,
     /// The scale suite's scenes: how many props of 16,384 triangles stand on the floor
     #[arg(long, value_name = "N,N,...", value_delimiter = ',', default_value = "4,16,64")]

@@ -90,8 +90,17 @@ struct Exposure {
     last_meter: Option<Instant>,
 }
 
-const VIEWS: [View; 8] =
-    [View::Final, View::Albedo, View::Normals, View::Lightmap, View::Stencil, View::ShadowVolumes, View::ShadowMask, View::Light];
+const VIEWS: [View; 9] = [
+    View::Final,
+    View::Albedo,
+    View::Normals,
+    View::Lightmap,
+    View::Stencil,
+    View::ShadowVolumes,
+    View::ShadowMask,
+    View::Light,
+    View::Probes,
+];
 
 struct Gpu {
     window: Window,
@@ -224,7 +233,9 @@ impl Viewer {
         frame.dynamic_lighting = self.lighting;
         frame.light = if view.needs_light() { Some(0) } else { None };
         let gpu = self.gpu.as_mut().unwrap();
-        let skip = (view.needs_light() && lights == 0) || (view == View::Lightmap && gpu.scene_gpu.lightmaps.is_none());
+        let skip = (view.needs_light() && lights == 0)
+            || (view == View::Lightmap && gpu.scene_gpu.lightmaps.is_none())
+            || (view == View::Probes && !(self.bake && has_probes(&self.scene)));
         if skip {
             frame.view = View::Final;
         }

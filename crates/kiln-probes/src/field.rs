@@ -353,6 +353,25 @@ impl ProbeField {
         out
     }
 
+    /// The size of the cell `cursor` names: the longest edge of its tetrahedron, or of its
+    /// hull face while it is outside (infinite for a field without tetrahedra).
+    pub fn cell_size(&self, cursor: &Cursor) -> f32 {
+        let corners: &[u32] = match cursor.outside.and_then(|h| self.hull.get(h as usize)) {
+            Some(face) => &face.v,
+            None => match self.tets.get(cursor.tet as usize) {
+                Some(t) => t,
+                None => return f32::INFINITY,
+            },
+        };
+        let mut longest = 0.0f32;
+        for (i, &a) in corners.iter().enumerate() {
+            for &b in &corners[i + 1..] {
+                longest = longest.max(self.positions[a as usize].distance(self.positions[b as usize]));
+            }
+        }
+        longest
+    }
+
     /// The blended SH at `q` (walking from `cursor`).
     pub fn sh_at(&self, q: Vec3, cursor: &mut Cursor) -> Sh9 {
         let w = self.lookup(q, cursor);

@@ -18,24 +18,65 @@ pub use sh::{Radiance, Sh9};
 use glam::{DVec3, Vec3, Vec4};
 use std::collections::HashMap;
 
+/// An object's light from the probes: the SH at one sample point, or for a large object at
+/// two ([`light_objects`]'s rule), and where they sit. A vertex at `p` takes `a` blended
+/// towards `b` by `t = clamp((p - ends[0]) . d / d . d, 0, 1)`, `d = ends[1] - ends[0]`
+/// (kiln-render's `probe_ends.glsl`); a small object has `b = a` and both ends at its centre.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ObjectLight {
+    /// The SH at the first sample (the only one of a small object).
+    pub a: Sh9,
+    /// The SH at the second sample.
+    pub b: Sh9,
+    /// The two samples' positions.
+    pub ends: [Vec3; 2],
+}
+
+impl ObjectLight {
+    /// The SH a vertex at `p` blends (what the shader computes, on the CPU).
+    pub fn at(&self, p: Vec3) -> Sh9 {
+        let d = self.ends[1] - self.ends[0];
+        let t = ((p - self.ends[0]).dot(d) / d.dot(d).max(1e-12)).clamp(0.0, 1.0);
+        Sh9(std::array::from_fn(|k| self.a.0[k] * (1.0 - t) + self.b.0[k] * t))
+    }
+}
+
 /// Each object's light this frame, one per object in the order given (`objects`: an id and
-/// its world bounds' corners): the SH blended at the centre of its bounds, each walk starting
-/// from the tetrahedron that object was in last frame (`cursors`, kept by the caller), an
-/// object new to them from where the previous object's walk ended. `kiln render` and the web
-/// page's module both light their dynamic objects with this.
+/// its world bounds' corners), each walk starting from the tetrahedron that object was in
+/// last frame (`cursors`, kept by the caller), an object new to them from where the
+/// previous object's walk ended. `kiln render` and the web page's module both light their
+/// dynamic objects with this.
+///
+/// **Large objects.** An object samples the probes at the centre of its bounds; one whose
+/// bounding radius (half the box's diagonal) is larger than the cell its centre lies in
+/// (the longest edge of that tetrahedron, or of the hull face outside the mesh) samples at
+/// two points instead: on the box's longest axis through its centre, a quarter of the box's
+/// length from either end (the top and bottom of a standing character, the ends of a long
+/// boat), and its vertices blend the two by position ([`ObjectLight::at`]). A character
+/// smaller than the probe spacing keeps the single centre sample.
 pub fn light_objects<S: std::hash::BuildHasher>(
     field: &ProbeField,
     objects: impl IntoIterator<Item = (usize, Vec3, Vec3)>,
     cursors: &mut HashMap<usize, Cursor, S>,
-) -> Vec<(usize, Sh9)> {
+) -> Vec<(usize, ObjectLight)> {
     let mut last = Cursor::default();
     objects
         .into_iter()
         .map(|(id, lo, hi)| {
             let cursor = cursors.entry(id).or_insert(last);
-            let sh = field.sh_at((lo + hi) * 0.5, cursor);
+            let centre = (lo + hi) * 0.5;
+            let sh = field.sh_at(centre, cursor);
             last = *cursor;
-            (id, sh)
+            let half = (hi - lo) * 0.5;
+            let light = if half.length() > field.cell_size(cursor) {
+                let axis = Vec3::AXES[half.max_position()] * half.max_element() * 0.5;
+                let mut walk = *cursor;
+                let (a, b) = (centre - axis, centre + axis);
+                ObjectLight { a: field.sh_at(a, &mut walk), b: field.sh_at(b, &mut walk), ends: [a, b] }
+            } else {
+                ObjectLight { a: sh, b: sh, ends: [centre, centre] }
+            };
+            (id, light)
         })
         .collect()
 }

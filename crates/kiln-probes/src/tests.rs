@@ -198,3 +198,31 @@ fn light_is_continuous_across_tetrahedron_faces_and_the_hull() {
     }
     assert!(tets_seen > 20, "the path crossed {tets_seen} cells");
 }
+
+#[test]
+fn a_small_object_samples_its_centre_and_a_large_one_its_two_quarter_points() {
+    // Light linear in position: barycentric blending reproduces it exactly inside the mesh.
+    let light = |p: Vec3| Vec3::new(0.2 + 0.1 * p.x, 0.3 + 0.05 * p.y, 0.5 - 0.04 * p.z);
+    let f = field(lattice(Vec3::ZERO, Vec3::new(8.0, 4.0, 8.0), 1.0), light, |_, _| None);
+    let dc = |s: &Sh9| s.0[0] * 0.282_094_8;
+    let mut cursors = std::collections::HashMap::new();
+    // A 0.4 m ball: smaller than its cell (edges of 1 to 1.7 m), one sample at its centre,
+    // the very SH a single lookup there gives.
+    let (lo, hi) = (Vec3::new(2.9, 1.1, 3.3), Vec3::new(3.3, 1.5, 3.7));
+    let small = light_objects(&f, [(7, lo, hi)], &mut cursors)[0].1;
+    let single = f.sh_at((lo + hi) * 0.5, &mut Cursor::default());
+    assert_eq!((small.a, small.b, small.ends), (single, single, [(lo + hi) * 0.5; 2]));
+    assert_eq!(small.at(Vec3::new(9.0, -3.0, 0.0)), single, "every vertex reads the one sample");
+    // A 6 m beam along x: two samples a quarter from either end, blended along it.
+    let (lo, hi) = (Vec3::new(1.0, 1.8, 3.9), Vec3::new(7.0, 2.2, 4.3));
+    let beam = light_objects(&f, [(8, lo, hi)], &mut cursors)[0].1;
+    let want = [Vec3::new(2.5, 2.0, 4.1), Vec3::new(5.5, 2.0, 4.1)];
+    assert!(beam.ends[0].distance(want[0]) < 1e-5 && beam.ends[1].distance(want[1]) < 1e-5, "{:?}", beam.ends);
+    for x in [1.0f32, 2.5, 3.3, 4.0, 5.5, 7.0] {
+        let p = Vec3::new(x, 2.1, 4.0);
+        let want = light(Vec3::new(x.clamp(2.5, 5.5), 2.0, 4.1));
+        assert!((dc(&beam.at(p)) - want).abs().max_element() < 1e-4, "at x = {x}: {} against {want}", dc(&beam.at(p)));
+    }
+    // Its single centre sample would have lit both ends alike.
+    assert!((dc(&beam.a) - dc(&beam.b)).length() > 0.25);
+}

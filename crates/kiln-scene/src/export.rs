@@ -191,6 +191,9 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
             if n.marked_dynamic {
                 v["extras"] = json!({"dynamic": true});
             }
+            if n.marked_probe {
+                v["extras"]["kiln_probe"] = true.into();
+            }
             v
         })
         .collect();

@@ -13,9 +13,9 @@ const H: u32 = 96;
 const CENTRE: Vec3 = Vec3::new(0.0, 0.8, 0.0);
 const RADIUS: f32 = 0.4;
 
-#[test]
-fn a_dynamic_sphere_shows_the_probes_sh() {
-    let dir = scratch("probes-sphere");
+/// The sphere scene (a grey floor, a red wall, a dynamic white ball) baked with probes 0.8 m
+/// apart under a blue sky.
+fn baked_sphere_scene(dir: &std::path::Path) -> std::path::PathBuf {
     let mut b = SceneBuilder::default();
     let grey = b.material("grey", Vec4::new(0.5, 0.5, 0.5, 1.0));
     let red = b.material("red", Vec4::new(0.8, 0.1, 0.1, 1.0));
@@ -51,6 +51,43 @@ fn a_dynamic_sphere_shows_the_probes_sh() {
     let out = run_ok(&bake, &[]);
     let said = String::from_utf8_lossy(&out.stderr);
     assert!(said.contains("light probes:") && said.contains("tetrahedra"), "{said}");
+    baked
+}
+
+/// Pixel errors (largest channel, of 255) of `rgba` against `sh` evaluated on the CPU at the
+/// normal of the analytic sphere (`centre`, `radius`) each pixel of `cam` sees, off its
+/// silhouette; sorted.
+fn sphere_errors(rgba: &[u8], cam: &kiln_testkit::OracleCamera, centre: Vec3, radius: f32, sh: &kiln_probes::Sh9) -> Vec<f32> {
+    let mut errors = Vec::new();
+    for y in 0..cam.height {
+        for x in 0..cam.width {
+            let ray = cam.ray(x, y);
+            // The analytic sphere; pixels near its silhouette (where the mesh's facets and
+            // the sphere part) are left out.
+            let oc = ray.origin - centre;
+            let bq = oc.dot(ray.dir);
+            let disc = bq * bq - (oc.length_squared() - radius * radius);
+            if disc <= 0.0 {
+                continue;
+            }
+            let t = -bq - disc.sqrt();
+            let n = (ray.origin + ray.dir * t - centre) / radius;
+            if n.dot(-ray.dir) < 0.35 {
+                continue;
+            }
+            let want = sh.eval(n).to_array().map(|c| srgb(c) * 255.0);
+            let at = ((y * cam.width + x) * 4) as usize;
+            errors.push((0..3).map(|c| (rgba[at + c] as f32 - want[c]).abs()).fold(0.0, f32::max));
+        }
+    }
+    errors.sort_by(f32::total_cmp);
+    errors
+}
+
+#[test]
+fn a_dynamic_sphere_shows_the_probes_sh() {
+    let dir = scratch("probes-sphere");
+    let baked = baked_sphere_scene(&dir);
 
     let file = kiln_scene::load(&baked, &Default::default()).unwrap();
     let field = file.baked.as_ref().unwrap().probes.as_ref().expect("the file has probes");
@@ -69,34 +106,95 @@ fn a_dynamic_sphere_shows_the_probes_sh() {
             .args(["--near", "0.05", "--background", "0,0,0"])
             .env(env)
             .rgba();
-        let mut errors = Vec::new();
-        for y in 0..H {
-            for x in 0..W {
-                let ray = cam.ray(x, y);
-                // The analytic sphere; pixels near its silhouette (where the mesh's facets
-                // and the sphere part) are left out.
-                let oc = ray.origin - CENTRE;
-                let bq = oc.dot(ray.dir);
-                let disc = bq * bq - (oc.length_squared() - RADIUS * RADIUS);
-                if disc <= 0.0 {
-                    continue;
-                }
-                let t = -bq - disc.sqrt();
-                let n = (ray.origin + ray.dir * t - CENTRE) / RADIUS;
-                if n.dot(-ray.dir) < 0.35 {
-                    continue;
-                }
-                let want = sh.eval(n).to_array().map(|c| srgb(c) * 255.0);
-                let at = ((y * W + x) * 4) as usize;
-                let e = (0..3).map(|c| (rgba[at + c] as f32 - want[c]).abs()).fold(0.0, f32::max);
-                errors.push(e);
-            }
-        }
-        errors.sort_by(f32::total_cmp);
+        let errors = sphere_errors(&rgba, &cam, CENTRE, RADIUS, &sh);
         assert!(errors.len() > 1500, "[{config}] {} sphere pixels", errors.len());
         let p95 = errors[errors.len() * 95 / 100];
         let worst = *errors.last().unwrap();
         eprintln!("[{config}] {} sphere pixels: p95 {p95:.2}/255, worst {worst:.2}/255", errors.len());
         assert!(p95 <= 2.0 && worst <= 5.0, "[{config}] the sphere is off its SH: p95 {p95}/255, worst {worst}/255");
     }
+}
+
+#[test]
+fn the_probes_view_shades_each_probe_by_its_sh() {
+    let dir = scratch("probes-view");
+    let baked = baked_sphere_scene(&dir);
+    let file = kiln_scene::load(&baked, &Default::default()).unwrap();
+    let field = file.baked.as_ref().unwrap().probes.as_ref().expect("the file has probes");
+    // A probe on the grid's front face, clear of the ball, seen from in front at arm's
+    // length (no other probe between).
+    let front = field.positions.iter().map(|p| p.z).fold(f32::MIN, f32::max);
+    let near = |p: &Vec3| p.distance(Vec3::new(1.2, 1.0, front));
+    let (i, &probe) = field.positions.iter().enumerate().min_by(|a, b| near(a.1).total_cmp(&near(b.1))).unwrap();
+    let radius = kiln_render::passes::probes::sphere_radius(field);
+    let eye = probe + Vec3::new(0.1, 0.15, 6.0 * radius);
+    let cam = kiln_testkit::OracleCamera { eye, target: probe, up: Vec3::Y, fov_y: 40f32.to_radians(), near: 0.01, width: W, height: H };
+    for (config, env) in GL_CONFIGS {
+        let run = |view: &str| {
+            KilnRun::render(&baked, &dir.join(format!("{view}-{config}.png")))
+                .linear()
+                .size(W, H)
+                .camera(eye, probe, 40.0)
+                .args(["--near", "0.01", "--background", "0,0,0", "--view", view])
+                .env(env)
+                .rgba()
+        };
+        let rgba = run("probes");
+        let errors = sphere_errors(&rgba, &cam, probe, radius, &field.sh[i]);
+        assert!(errors.len() > 1000, "[{config}] {} pixels of probe {i}'s sphere", errors.len());
+        // Lines of the mesh pass in front of the sphere here and there.
+        let (p90, p50) = (errors[errors.len() * 90 / 100], errors[errors.len() / 2]);
+        eprintln!("[{config}] probe {i}'s sphere, {} pixels: p50 {p50:.2}/255, p90 {p90:.2}/255", errors.len());
+        assert!(p50 <= 1.5 && p90 <= 2.5, "[{config}] probe {i}'s sphere is off its SH: p50 {p50}/255, p90 {p90}/255");
+        // Not vacuous: the final view has no sphere there, and the edges are drawn.
+        let plain = run("final");
+        let off = sphere_errors(&plain, &cam, probe, radius, &field.sh[i]);
+        assert!(off[off.len() / 2] > 4.0, "[{config}] the final view shows the probe's colour without the probes view");
+    }
+    // A file without probes says what the view needs.
+    let (out, _) = KilnRun::render(&dir.join("in.glb"), &dir.join("no-probes.png")).args(["--view", "probes"]).timed(false);
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && said.contains("--view probes needs a file baked with light probes"), "{said}");
+}
+
+#[test]
+fn a_node_marked_kiln_probe_adds_a_probe_at_its_world_position() {
+    let dir = scratch("probes-marked");
+    let mut b = SceneBuilder::default();
+    let grey = b.material("grey", Vec4::new(0.5, 0.5, 0.5, 1.0));
+    let floor = b.mesh("floor", vec![plane_primitive(4.0, 1, Some(grey))]);
+    b.node("floor", Mat4::IDENTITY, Some(floor));
+    let wall = b.mesh("wall", vec![box_primitive(Vec3::new(0.1, 1.0, 2.0), Some(grey))]);
+    b.node("wall", Mat4::from_translation(Vec3::new(-1.0, 1.0, 0.0)), Some(wall));
+    // A doorway's probe under a turned, moved parent: the world position counts.
+    let parent = b.node("hall", Mat4::from_translation(Vec3::new(0.5, 0.2, -0.3)) * Mat4::from_rotation_y(0.6), None);
+    let marked = b.node("doorway", Mat4::from_translation(Vec3::new(0.37, 0.91, 0.13)), None);
+    let mut scene = b.build();
+    scene.nodes[parent].children.push(marked);
+    scene.nodes[marked].parent = Some(parent);
+    scene.roots.retain(|&r| r != marked);
+    scene.nodes[marked].marked_probe = true;
+    let input = dir.join("in.glb");
+    std::fs::write(&input, kiln_scene::to_glb(&scene)).unwrap();
+    // The file says so in the node's extras, as FORMAT.md documents.
+    let text = String::from_utf8_lossy(&std::fs::read(&input).unwrap()).into_owned();
+    assert!(text.contains("\"kiln_probe\":true"), "the marked node's extras");
+    let want = Mat4::from_translation(Vec3::new(0.5, 0.2, -0.3)) * Mat4::from_rotation_y(0.6) * Vec4::new(0.37, 0.91, 0.13, 1.0);
+    let baked = dir.join("baked.glb");
+    let bake = |spacing: &str, out: &std::path::Path| {
+        let args = ["--probe-spacing", spacing, "--texels-per-unit", "4", "--samples", "8", "--bounces", "1", "--no-world-maps"];
+        KilnRun::bake(&input, out).args(args).run_ok();
+        let file = kiln_scene::load(out, &Default::default()).unwrap();
+        let field = file.baked.as_ref().unwrap().probes.clone().expect("the file has probes");
+        field
+    };
+    let field = bake("1.5", &baked);
+    let at = field.positions.iter().filter(|p| p.distance(want.truncate()) < 1e-4).count();
+    assert_eq!(at, 1, "one probe at the marked node's world position {want}");
+    // The same bake without the mark: the grid alone, one probe fewer.
+    scene.nodes[marked].marked_probe = false;
+    std::fs::write(&input, kiln_scene::to_glb(&scene)).unwrap();
+    let grid = bake("1.5", &dir.join("grid.glb"));
+    assert_eq!(field.positions.len(), grid.positions.len() + 1);
+    assert!(grid.positions.iter().all(|p| p.distance(want.truncate()) > 0.05), "no grid probe sits there by chance");
 }
