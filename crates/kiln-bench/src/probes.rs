@@ -60,7 +60,7 @@ pub(crate) fn bench_probes(ctx: &kiln_gl::HeadlessContext, caps: &Capabilities, 
             (i, p - Vec3::splat(0.3), p + Vec3::splat(0.3))
         });
         for (_, sh) in kiln_probes::light_objects(&field, objects, &mut cursors) {
-            sink += sh.0[0].x;
+            sink += sh.a.0[0].x + sh.b.0[0].x;
         }
     }
     let us = t.elapsed().as_secs_f64() * 1e6 / (LOOKUP_FRAMES * OBJECTS) as f64;

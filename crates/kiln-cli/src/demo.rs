@@ -53,7 +53,9 @@ fn bake_options() -> kiln_bake::BakeOptions {
     // An afternoon sky, bluer overhead (E/pi about 0.15 on open ground, against the sun's 0.39
     // and the lamps' 0.5 near them): the shade and the walls' outer faces are not black.
     let sky = kiln_scene::Sky { horizon: Vec3::new(0.22, 0.24, 0.28), zenith: Vec3::new(0.09, 0.15, 0.3) };
-    kiln_bake::BakeOptions { indirect_samples: 32, area_samples: 8, bounces: 2, sky: Some(sky), ..Default::default() }
+    // Light probes at the automatic spacing light the walker (its shade and the red wall's
+    // bounce).
+    kiln_bake::BakeOptions { indirect_samples: 32, area_samples: 8, bounces: 2, sky: Some(sky), probes: Some(None), ..Default::default() }
 }
 
 /// Bakes `courtyard.glb` into `courtyard.baked.glb` unless a bake of the same bytes with the
@@ -78,8 +80,9 @@ fn baked_courtyard(dir: &Path, rebake: bool) -> anyhow::Result<(PathBuf, bool)> 
         let glb = kiln_bake::output::write_baked_glb(&source, &result.output).map_err(|e| anyhow::anyhow!("writing the bake: {e}"))?;
         output::write_atomically(&baked, &glb)?;
         output::write_atomically(&key_file, key.as_bytes())?;
+        let probes = result.stats.probes.as_ref().map_or(String::new(), |p| format!(" ({} light probes in {:.1} s)", p.probes, p.seconds));
         crate::say::info!(
-            "kiln: baked the courtyard: {} texels, {} rays in {:.1} s -> {}",
+            "kiln: baked the courtyard: {} texels, {} rays in {:.1} s{probes} -> {}",
             result.stats.texels,
             result.stats.rays,
             result.stats.seconds,
@@ -208,8 +211,11 @@ pub fn write(a: &Demo) -> anyhow::Result<Written> {
     let camera = demo_camera();
     let sky = crate::args::baked_sky(&scene);
     let (w, h) = a.size;
+    // The walker takes the probes' light, as kiln render's default does for this file.
+    let lighting = kiln_render::default_dynamic_lighting(&scene);
     let settings = |view: View, light: Option<usize>, w: u32, h: u32, exposure_ev: f32| {
         let mut frame = FrameSettings::new(w, h, camera);
+        frame.dynamic_lighting = lighting;
         frame.view = view;
         frame.light = light;
         frame.background = if view == View::ShadowMask { [0.0; 4] } else { crate::args::DEFAULT_BACKGROUND };

@@ -1,15 +1,16 @@
 //! The page's light probes: the file's field (`KILN_light_probes`, as kiln web wrote it into
 //! data.js) checked by kiln-probes, and each frame's per-object lookup by kiln-probes'
-//! `light_objects`, the rule kiln render's front end runs (one sample at the centre of the
-//! union of a dynamic node's draws' bounds, nodes in order, walks from last frame's cells).
+//! `light_objects`, the rule kiln render's front end runs (samples in the union of a dynamic
+//! node's draws' bounds, nodes in order, walks from last frame's cells).
 
 use glam::{Vec3, Vec4};
 use kiln_probes::{Cursor, ProbeField, Sh9};
 use std::collections::{BTreeMap, HashMap};
 use std::hash::{BuildHasherDefault, DefaultHasher};
 
-/// Floats per object in [`Probes::light`]'s answer: the node, then its 27 SH floats.
-pub const OBJECT_FLOATS: usize = 28;
+/// Floats per object in [`Probes::light`]'s answer: the node, the 27 SH floats of its first
+/// sample, the 27 of its second and the two samples' positions (`kiln_probes::ObjectLight`).
+pub const OBJECT_FLOATS: usize = 61;
 
 /// The field, the cursors the walks keep and the last answer.
 #[derive(Default)]
@@ -65,9 +66,12 @@ impl Probes {
             *o = (o.0.min(Vec3::from_slice(&b[0..3])), o.1.max(Vec3::from_slice(&b[3..6])));
         }
         let lit = kiln_probes::light_objects(field, objects.into_iter().map(|(n, (lo, hi))| (n, lo, hi)), &mut self.cursors);
-        for (node, sh) in &lit {
+        for (node, light) in &lit {
             self.answer.push(*node as f32);
-            self.answer.extend(sh.0.iter().flat_map(|c| c.to_array()));
+            for sh in [&light.a, &light.b] {
+                self.answer.extend(sh.0.iter().flat_map(|c| c.to_array()));
+            }
+            self.answer.extend(light.ends.iter().flat_map(|p| p.to_array()));
         }
         lit.len()
     }

@@ -67,7 +67,9 @@ fn the_page_lights_each_dynamic_node_with_the_renderers_probe_sh() {
         assert_eq!(count, ctx.probe_light.len(), "frame {frame}: one answer per dynamic node");
         for o in page.probes.answer().chunks_exact(OBJECT_FLOATS) {
             let node = o[0] as usize;
-            let want: Vec<f32> = ctx.probe_light[&node].0.iter().flat_map(|c| c.to_array()).collect();
+            let l = &ctx.probe_light[&node];
+            let sh = |s: &Sh9| s.0.iter().flat_map(|c| c.to_array()).collect::<Vec<f32>>();
+            let want: Vec<f32> = [sh(&l.a), sh(&l.b), l.ends.iter().flat_map(|p| p.to_array()).collect()].concat();
             assert_eq!(
                 o[1..].iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
                 want.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),

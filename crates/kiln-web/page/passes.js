@@ -154,7 +154,13 @@ function drawSurfaces(gl, s, f, step) {
     gl.uniform1f(u('u_occlusionStrength'), d.occlusionStrength);
     if (it.directionLight !== null) gl.uniform4fv(u('u_directionLight'), D.lights[it.directionLight].world);
     // The node's light from the probes (FrameCtx::probe_light), once per frame for all steps.
-    if (it.probes) gl.uniform3fv(u('u_sh[0]'), (f.probes || (f.probes = probeLight(f))).get(d.node) || new Float32Array(27));
+    if (it.probes) {
+      const l = (f.probes || (f.probes = probeLight(f))).get(d.node) || NO_PROBE_LIGHT;
+      gl.uniform3fv(u('u_sh[0]'), l.a);
+      gl.uniform3fv(u('u_sh2[0]'), l.b);
+      gl.uniform3fv(u('u_probeA'), l.ends[0]);
+      gl.uniform3fv(u('u_probeB'), l.ends[1]);
+    }
     applyState(gl, step.state, d.cull, at.frontCCW);
     for (const b of s.primitives[d.primitive]) {
       if (at.joints && b.palette.length) {

@@ -198,3 +198,63 @@ fn a_node_marked_kiln_probe_adds_a_probe_at_its_world_position() {
     assert_eq!(field.positions.len(), grid.positions.len() + 1);
     assert!(grid.positions.iter().all(|p| p.distance(want.truncate()) > 0.05), "no grid probe sits there by chance");
 }
+
+#[test]
+fn a_long_beam_blends_two_samples_along_its_length() {
+    let dir = scratch("probes-beam");
+    let baked = baked_sphere_scene(&dir);
+    let file = kiln_scene::load(&baked, &Default::default()).unwrap();
+    let field = file.baked.as_ref().unwrap().probes.as_ref().expect("the file has probes");
+    // A white beam 3.6 m long, marked dynamic, from beside the red wall to the
+    // floor's far side: longer than the cells around it, so it takes two samples.
+    let (centre, half) = (Vec3::new(0.8, 1.6, 0.8), Vec3::new(1.8, 0.05, 0.05));
+    let mut b = SceneBuilder::default();
+    let white = b.material("white", Vec4::ONE);
+    let beam = b.mesh("beam", vec![box_primitive(half, Some(white))]);
+    let node = b.node("beam", Mat4::IDENTITY, Some(beam));
+    let mut beam = b.build();
+    beam.nodes[node].marked_dynamic = true;
+    let beam_file = dir.join("beam.glb");
+    std::fs::write(&beam_file, kiln_scene::to_glb(&beam)).unwrap();
+    let (lo, hi) = (centre - half, centre + half);
+    let light = kiln_probes::light_objects(field, [(0, lo, hi)], &mut std::collections::HashMap::new())[0].1;
+    assert!(light.ends[0].distance(light.ends[1]) > 1.0, "the beam is large: {:?}", light.ends);
+    // The top face's light per vertex (its corners at either end), interpolated along it.
+    let end = |x: f32| light.at(Vec3::new(x, hi.y, centre.z)).eval(Vec3::Y).max(Vec3::ZERO);
+    let (west, east) = (end(lo.x), end(hi.x));
+    assert!((west - east).abs().max_element() > 0.02, "not vacuous: the ends differ, {west} against {east}");
+    let (w, h) = (160u32, 96u32);
+    let eye = Vec3::new(0.8, 3.4, 2.6);
+    let cam = kiln_testkit::OracleCamera { eye, target: centre, up: Vec3::Y, fov_y: 70f32.to_radians(), near: 0.05, width: w, height: h };
+    let add = format!("{}@{},{},{}", beam_file.display(), centre.x, centre.y, centre.z);
+    for (config, env) in GL_CONFIGS {
+        let rgba = KilnRun::render(&baked, &dir.join(format!("{config}.png")))
+            .linear()
+            .size(w, h)
+            .camera(eye, centre, 70.0)
+            .args(["--near", "0.05", "--background", "0,0,0", "--add", &add])
+            .env(env)
+            .rgba();
+        let mut errors = Vec::new();
+        for y in 0..h {
+            for x in 0..w {
+                let ray = cam.ray(x, y);
+                // The top face, away from its edges.
+                let t = (hi.y - ray.origin.y) / ray.dir.y;
+                let p = ray.origin + ray.dir * t;
+                if t <= 0.0 || (p.x - centre.x).abs() > half.x - 0.05 || (p.z - centre.z).abs() > half.z - 0.012 {
+                    continue;
+                }
+                let s = (p.x - lo.x) / (hi.x - lo.x);
+                let want = (west * (1.0 - s) + east * s).to_array().map(|c| srgb(c) * 255.0);
+                let at = ((y * w + x) * 4) as usize;
+                errors.push((0..3).map(|c| (rgba[at + c] as f32 - want[c]).abs()).fold(0.0, f32::max));
+            }
+        }
+        errors.sort_by(f32::total_cmp);
+        assert!(errors.len() > 100, "[{config}] {} pixels of the beam's top", errors.len());
+        let (p50, p95) = (errors[errors.len() / 2], errors[errors.len() * 95 / 100]);
+        eprintln!("[{config}] the beam's top, {} pixels: p50 {p50:.2}/255, p95 {p95:.2}/255", errors.len());
+        assert!(p50 <= 1.5 && p95 <= 3.0, "[{config}] the beam is off its two samples' blend: p50 {p50}, p95 {p95}");
+    }
+}

@@ -7,7 +7,7 @@ use super::sources::BakedFacts;
 use crate::settings::{DynamicLighting, Fog, FrameSettings, ToneMap, View};
 use crate::RenderError;
 use glam::{Mat4, Vec3};
-use kiln_probes::{Cursor, ProbeField, Sh9};
+use kiln_probes::{Cursor, ObjectLight, ProbeField};
 use kiln_scene::{Aabb, Scene};
 use std::collections::HashMap;
 
@@ -79,15 +79,16 @@ pub struct FrameCtx<'a> {
     /// The bounds of the opaque surfaces drawn (posed): every surface a shadow can fall on.
     pub surfaces: Aabb,
     /// Per dynamic node, its light from the probes (`--dynamic-lighting probes`): the SH
-    /// blended at the centre of the node's posed bounds ([`probe_light`]).
-    pub probe_light: HashMap<usize, Sh9>,
+    /// blended at the centre of the node's posed bounds, or at two points of a large node
+    /// ([`probe_light`]).
+    pub probe_light: HashMap<usize, ObjectLight>,
 }
 
 /// Each dynamic node's light from `field`: one sample at the centre of the posed bounds of
 /// all its draws (an object smaller than the probe spacing sees no more than that), each
 /// walk starting from the tetrahedron the node was in last frame (`cursors`), a node new to
 /// them from where the previous node's ended.
-pub fn probe_light(field: &ProbeField, draws: &DrawLists, cursors: &mut HashMap<usize, Cursor>) -> HashMap<usize, Sh9> {
+pub fn probe_light(field: &ProbeField, draws: &DrawLists, cursors: &mut HashMap<usize, Cursor>) -> HashMap<usize, ObjectLight> {
     let mut bounds: std::collections::BTreeMap<usize, Aabb> = std::collections::BTreeMap::new();
     for d in draws.opaque.iter().chain(&draws.blended).filter(|d| d.dynamic) {
         let b = bounds.entry(d.node).or_insert(Aabb::EMPTY);

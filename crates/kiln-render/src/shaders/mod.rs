@@ -27,5 +27,8 @@ pub const SPECULAR: Chunk = Chunk { name: "specular.glsl", source: include_str!(
 pub const LIGHTS: Chunk = Chunk { name: "lights.glsl", source: include_str!("lights.glsl") };
 /// Light probes: the L2 SH of an object's light, evaluated for a normal.
 pub const PROBES: Chunk = Chunk { name: "probes.glsl", source: include_str!("probes.glsl") };
+/// Light probes for large objects: a second sample's SH, blended per vertex by position
+/// (after PROBES).
+pub const PROBE_ENDS: Chunk = Chunk { name: "probe_ends.glsl", source: include_str!("probe_ends.glsl") };
 /// Linear-blend skinning with a uniform joint palette.
 pub const SKINNING: Chunk = Chunk { name: "skinning.glsl", source: include_str!("skinning.glsl") };

@@ -3,11 +3,14 @@
 // coefficients are deringed at bake time, so the clamp only guards rounding.
 uniform vec3 u_sh[9];
 
+vec3 sh_eval(vec3 c[9], vec3 n) {
+    return c[0] * 0.2820948
+        + (c[1] * n.y + c[2] * n.z + c[3] * n.x) * 0.4886025
+        + (c[4] * (n.x * n.y) + c[5] * (n.y * n.z) + c[7] * (n.x * n.z)) * 1.0925484
+        + c[6] * (0.3153916 * (3.0 * n.z * n.z - 1.0))
+        + c[8] * (0.5462742 * (n.x * n.x - n.y * n.y));
+}
+
 vec3 probe_light(vec3 n) {
-    vec3 e = u_sh[0] * 0.2820948
-        + (u_sh[1] * n.y + u_sh[2] * n.z + u_sh[3] * n.x) * 0.4886025
-        + (u_sh[4] * (n.x * n.y) + u_sh[5] * (n.y * n.z) + u_sh[7] * (n.x * n.z)) * 1.0925484
-        + u_sh[6] * (0.3153916 * (3.0 * n.z * n.z - 1.0))
-        + u_sh[8] * (0.5462742 * (n.x * n.x - n.y * n.y));
-    return max(e, vec3(0.0));
+    return max(sh_eval(u_sh, n), vec3(0.0));
 }

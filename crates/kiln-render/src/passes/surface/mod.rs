@@ -101,9 +101,12 @@ impl SurfacePass {
             }
             bind_textures(t.gpu, program, &material, variant, &source);
             if variant.prebaked == Prebaked::Probes {
-                let sh = ctx.probe_light.get(&d.node).copied().unwrap_or_default();
-                let flat: Vec<f32> = sh.0.iter().flat_map(|c| c.to_array()).collect();
-                program.set_vec3_array("u_sh", &flat);
+                let light = ctx.probe_light.get(&d.node).copied().unwrap_or_default();
+                let flat = |sh: &kiln_probes::Sh9| sh.0.iter().flat_map(|c| c.to_array()).collect::<Vec<f32>>();
+                program.set_vec3_array("u_sh", &flat(&light.a));
+                program.set_vec3_array("u_sh2", &flat(&light.b));
+                program.set_vec3("u_probeA", light.ends[0].to_array());
+                program.set_vec3("u_probeB", light.ends[1].to_array());
             }
             t.state.apply(&RenderState {
                 cull: if material.double_sided { Cull::Off } else { Cull::Back },

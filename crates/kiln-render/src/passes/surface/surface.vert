@@ -96,7 +96,7 @@ void main() {
 #elif PREBAKED == 2
     v_lightmapUV = (u_worldMapProjection * world).xy;
 #elif PREBAKED == 3
-    v_probeLight = probe_light(normalize(v_normal));
+    v_probeLight = probe_light_at(normalize(v_normal), world.xyz);
 #endif
 #if MAX_LIGHTS > 0 && !LIGHTS_PER_PIXEL
     vec3 lobe;

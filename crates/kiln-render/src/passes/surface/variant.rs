@@ -333,7 +333,7 @@ impl SurfaceVariant {
             (false, _) => {}
         }
         if self.prebaked == Prebaked::Probes {
-            vertex.push(shaders::PROBES);
+            vertex.extend([shaders::PROBES, shaders::PROBE_ENDS]);
         }
         vertex.extend([shaders::SKINNING, VERTEX]);
         fragment.push(FRAGMENT);
