@@ -207,7 +207,7 @@ fn a_long_beam_blends_two_samples_along_its_length() {
     let field = file.baked.as_ref().unwrap().probes.as_ref().expect("the file has probes");
     // A white beam 3.6 m long, marked dynamic, from beside the red wall to the
     // floor's far side: longer than the cells around it, so it takes two samples.
-    let (centre, half) = (Vec3::new(0.8, 1.6, 0.8), Vec3::new(1.8, 0.05, 0.05));
+    let (centre, half) = (Vec3::new(0.8, 0.5, 0.8), Vec3::new(1.8, 0.05, 0.05));
     let mut b = SceneBuilder::default();
     let white = b.material("white", Vec4::ONE);
     let beam = b.mesh("beam", vec![box_primitive(half, Some(white))]);
@@ -224,7 +224,7 @@ fn a_long_beam_blends_two_samples_along_its_length() {
     let (west, east) = (end(lo.x), end(hi.x));
     assert!((west - east).abs().max_element() > 0.02, "not vacuous: the ends differ, {west} against {east}");
     let (w, h) = (160u32, 96u32);
-    let eye = Vec3::new(0.8, 3.4, 2.6);
+    let eye = Vec3::new(0.8, 2.3, 2.6);
     let cam = kiln_testkit::OracleCamera { eye, target: centre, up: Vec3::Y, fov_y: 70f32.to_radians(), near: 0.05, width: w, height: h };
     let add = format!("{}@{},{},{}", beam_file.display(), centre.x, centre.y, centre.z);
     for (config, env) in GL_CONFIGS {

@@ -30,7 +30,7 @@ fn with_probes(d: &mut Doc, f: impl FnOnce(&mut Value)) {
 type Case = (&'static str, &'static str, fn(&mut Value));
 
 pub(super) fn probes(c: &mut Corpus) {
-    let cases: [Case; 12] = [
+    let cases: [Case; 16] = [
         ("probes_without_lightmaps", "needs the file's KILN_lightmaps", |_| {}),
         ("probe_index_out_of_range", "names probe 9", |p| p["tetrahedra"][3] = json!(9)),
         ("probe_tetrahedron_inverted", "degenerate or inverted", |p| p["tetrahedra"] = json!([1, 0, 2, 3, 1, 2, 3, 4])),
@@ -43,6 +43,10 @@ pub(super) fn probes(c: &mut Corpus) {
         ("probe_neighbor_out_of_range", "does not exist", |p| p["neighbors"][0] = json!(7)),
         ("probe_neighbor_itself", "names itself", |p| p["neighbors"] = json!([0, -1, -1, -1, -1, -1, -1, -1])),
         ("probe_cut_not_a_plane", "cut plane", |p| p["cuts"] = json!([[0, 0, 0, 0, 1]])),
+        ("probe_position_infinite", "probe 0's position is not finite", |p| p["positions"][0] = json!(1e300)),
+        ("probe_tetrahedra_truncated", "not a multiple of 4", |p| p["tetrahedra"] = json!([0, 1, 2, 3, 1, 2, 3])),
+        ("probe_index_negative", "not an integer of at least 0", |p| p["tetrahedra"][0] = json!(-1)),
+        ("probe_adjacency_count", "2 tetrahedra but 1 adjacency rows", |p| p["neighbors"] = json!([1, -1, -1, -1])),
     ];
     for (name, cause, f) in cases {
         c.tri(name, "probes", Reject(cause), |d| with_probes(d, f));
