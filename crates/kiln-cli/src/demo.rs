@@ -23,8 +23,9 @@ pub struct DemoArgs {
     /// default is 640x480); the panels and the walk's frames are smaller
     #[arg(long, value_name = "WxH", default_value = "960x540", value_parser = crate::args::size)]
     pub size: (u32, u32),
-    /// Frames of the walk, the animated sequence (12 per second)
-    #[arg(long, value_name = "N", default_value_t = 24)]
+    /// Frames of the walk, the animated sequence (12 per second: the default 5 s takes the
+    /// walker from the sun past the red wall)
+    #[arg(long, value_name = "N", default_value_t = 60)]
     pub frames: u32,
     /// Bake again even if a cached bake matches
     #[arg(long)]

@@ -31,7 +31,7 @@ pub enum View {
     Light,
     /// The decoded lightmaps of a baked file (all layers summed; world-space map on dynamic geometry), E/pi then exposure and sRGB
     Lightmap,
-    /// The final image of a file baked with light probes, each probe drawn over it as a small sphere shaded by its SH, the tetrahedra as lines
+    /// The final image with the light probes as SH-shaded spheres and their tetrahedra as lines
     Probes,
 }
 

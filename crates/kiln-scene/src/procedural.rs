@@ -513,11 +513,11 @@ pub fn courtyard() -> Scene {
     }
     let low = b.mesh("low-wall", vec![box_primitive(Vec3::new(1.2, 0.35, 0.15), Some(stone))]);
     b.node("low-wall", Mat4::from_translation(Vec3::new(1.5, 0.35, -1.5)) * Mat4::from_rotation_y(0.4), Some(low));
-    // A red-painted wall beside the walker's loop, its face to the sun: the light it bounces
-    // tints what passes it (the light probes carry that to the walker).
+    // A red-painted wall beside the walker's loop, facing the camera and the warm lamp: the
+    // light it bounces tints what passes it (the light probes carry that to the walker).
     let red = b.material("red paint", Vec4::new(0.8, 0.12, 0.08, 1.0));
     let painted = b.mesh("painted-wall", vec![box_primitive(Vec3::new(0.1, 1.1, 0.9), Some(red))]);
-    b.node("painted-wall", Mat4::from_translation(Vec3::new(2.9, 1.1, 0.2)), Some(painted));
+    b.node("painted-wall", Mat4::from_translation(Vec3::new(-2.9, 1.1, 0.4)), Some(painted));
     b.point_light("warm", Vec3::new(-2.5, 2.8, 1.5), Vec3::new(1.0, 0.75, 0.5), 14.0);
     b.point_light("cool", Vec3::new(2.8, 2.6, -2.0), Vec3::new(0.5, 0.7, 1.0), 12.0);
     b.point_light("green", Vec3::new(0.5, 3.0, 3.2), Vec3::new(0.55, 1.0, 0.55), 9.0);

@@ -55,6 +55,7 @@ fn outline(steps: &[Step]) -> Vec<String> {
             Step::ClearStencil => "clear-stencil".into(),
             Step::ShowVolumes { light } => format!("show-volumes{light}"),
             Step::StencilCounts => "stencil-counts".into(),
+            Step::ShowProbes => "show-probes".into(),
             Step::Resolve => "resolve".into(),
         })
         .collect()
@@ -164,6 +165,16 @@ fn a_baked_frame_draws_baked_lights_only_on_dynamic_surfaces() {
     let mut single_map = baked(vec![light(LightMode::Baked)]);
     single_map.dynamic_lighting = DynamicLighting::World;
     assert!(!outline(&plan(&single_map)).iter().any(|s| s.contains("baked-light")), "the single map holds every baked light");
+}
+
+#[test]
+fn the_probes_view_is_the_baked_frame_with_the_probes_over_it_before_the_resolve() {
+    let lights = vec![light(LightMode::Baked)];
+    let frame = outline(&plan(&baked(lights.clone())));
+    let probes = outline(&plan(&PlanInput { view: View::Probes, ..baked(lights) }));
+    let at = frame.len() - 1;
+    assert_eq!(probes[..at], frame[..at]);
+    assert_eq!(probes[at..], ["show-probes", "resolve"]);
 }
 
 #[test]
