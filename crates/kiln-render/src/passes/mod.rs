@@ -88,12 +88,13 @@ mod tests {
         let mut recipes: Vec<ProgramRecipe> = surface::SurfaceVariant::all().iter().map(|v| v.recipe()).collect();
         recipes.extend(shadow_volume::recipes());
         recipes.extend(fullscreen::recipes());
+        recipes.extend(probes::recipes());
         // A client stores each chunk once, by name: one name, one text.
         let mut by_name = std::collections::HashMap::new();
         for chunk in recipes.iter().flat_map(|r| r.vertex.iter().chain(&r.fragment)) {
             assert_eq!(*by_name.entry(chunk.name).or_insert(chunk.source), chunk.source, "two sources named {}", chunk.name);
         }
-        assert_eq!(by_name.len(), 15, "{:?}", by_name.keys());
+        assert_eq!(by_name.len(), 20, "{:?}", by_name.keys());
         let v = surface::SurfaceVariant::all()[0];
         let composed = v.recipe().compose();
         assert_eq!(composed.vertex, v.source().vertex);
