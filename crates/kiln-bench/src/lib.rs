@@ -16,6 +16,7 @@ mod cycles;
 mod frames;
 pub mod plot;
 pub mod preview;
+mod probes;
 mod serve;
 mod timing;
 mod web;
@@ -50,6 +51,8 @@ pub enum Suite {
     Prebaked,
     /// `kiln demo` from nothing, bake included.
     Demo,
+    /// The light probes' lookup per object and the frame against world maps.
+    Probes,
     /// Bakes of up to a million triangles (only when asked for: minutes).
     Scale,
     /// kiln's web page against a three.js page of the same world in headless Chromium (only
@@ -68,6 +71,7 @@ impl Suite {
         ("preview", Suite::Preview),
         ("prebaked", Suite::Prebaked),
         ("demo", Suite::Demo),
+        ("probes", Suite::Probes),
         ("scale", Suite::Scale),
         ("web", Suite::Web),
     ];
@@ -167,6 +171,9 @@ pub fn run(o: &BenchOptions, demo: &mut dyn FnMut(&Path) -> anyhow::Result<()>, 
     }
     if o.wants(Suite::Prebaked) {
         results.insert("prebaked".into(), frames::bench_prebaked(&ctx, &renderer.caps, o.frames)?);
+    }
+    if o.wants(Suite::Probes) {
+        results.insert("probes".into(), probes::bench_probes(&ctx, &renderer.caps, o.frames)?);
     }
     if o.suites.contains(&Suite::Scale) {
         results.insert("scale".into(), bake::bench_scale(&o.scale_props)?);

@@ -90,7 +90,7 @@ struct Exposure {
     last_meter: Option<Instant>,
 }
 
-const VIEWS: [View; 9] = [
+const VIEWS: [View; 10] = [
     View::Final,
     View::Albedo,
     View::Normals,
@@ -100,6 +100,7 @@ const VIEWS: [View; 9] = [
     View::ShadowVolumes,
     View::ShadowMask,
     View::Light,
+    View::Probes,
 ];
 
 struct Gpu {
@@ -233,7 +234,9 @@ impl Viewer {
         frame.dynamic_lighting = self.lighting;
         frame.light = if view.needs_light() { Some(0) } else { None };
         let gpu = self.gpu.as_mut().unwrap();
-        let skip = (view.needs_light() && lights == 0) || (view == View::Lightmap && gpu.scene_gpu.lightmaps.is_none());
+        let skip = (view.needs_light() && lights == 0)
+            || (view == View::Lightmap && gpu.scene_gpu.lightmaps.is_none())
+            || (view == View::Probes && !(self.bake && has_probes(&self.scene)));
         if skip {
             frame.view = View::Final;
         }

@@ -33,11 +33,13 @@ pub enum View {
     Lightmap,
     /// E/pi at each pixel's shading normal from every light the final view uses, without albedo, emission or specular, then exposure and sRGB
     DiffuseLight,
+    /// The final image with the light probes as SH-shaded spheres and their tetrahedra as lines
+    Probes,
 }
 
 impl View {
     /// Every view, in the order the CLI lists them.
-    pub const ALL: [View; 10] = [
+    pub const ALL: [View; 11] = [
         View::Final,
         View::Albedo,
         View::Normals,
@@ -48,6 +50,7 @@ impl View {
         View::Light,
         View::Lightmap,
         View::DiffuseLight,
+        View::Probes,
     ];
 
     /// Views that carry data rather than colour: no blending, no sRGB.
@@ -63,7 +66,7 @@ impl View {
     /// Views that show the lit picture: exposure is metered and the tone curve applies
     /// (the others hold linear light or data).
     pub fn shows_picture(self) -> bool {
-        matches!(self, View::Final | View::ShadowVolumes)
+        matches!(self, View::Final | View::ShadowVolumes | View::Probes)
     }
 
     /// Views that show light, the picture's or linear: an automatic exposure applies to them.

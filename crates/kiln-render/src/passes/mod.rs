@@ -7,6 +7,7 @@
 //! chunks with the same rule, so the sources are shared by construction, never copied.
 
 pub mod fullscreen;
+pub mod probes;
 pub mod shadow_volume;
 pub mod surface;
 
@@ -67,6 +68,7 @@ pub fn all_variants() -> Vec<VariantSource> {
     let mut v: Vec<VariantSource> = surface::SurfaceVariant::all().into_iter().map(|v| v.source()).collect();
     v.extend(shadow_volume::recipes().iter().map(ProgramRecipe::compose));
     v.extend(fullscreen::recipes().iter().map(ProgramRecipe::compose));
+    v.extend(probes::recipes().iter().map(ProgramRecipe::compose));
     v
 }
 
@@ -86,12 +88,13 @@ mod tests {
         let mut recipes: Vec<ProgramRecipe> = surface::SurfaceVariant::all().iter().map(|v| v.recipe()).collect();
         recipes.extend(shadow_volume::recipes());
         recipes.extend(fullscreen::recipes());
+        recipes.extend(probes::recipes());
         // A client stores each chunk once, by name: one name, one text.
         let mut by_name = std::collections::HashMap::new();
         for chunk in recipes.iter().flat_map(|r| r.vertex.iter().chain(&r.fragment)) {
             assert_eq!(*by_name.entry(chunk.name).or_insert(chunk.source), chunk.source, "two sources named {}", chunk.name);
         }
-        assert_eq!(by_name.len(), 16, "{:?}", by_name.keys());
+        assert_eq!(by_name.len(), 21, "{:?}", by_name.keys());
         let v = surface::SurfaceVariant::all()[0];
         let composed = v.recipe().compose();
         assert_eq!(composed.vertex, v.source().vertex);

@@ -384,7 +384,7 @@ impl SurfaceVariant {
             (false, _) => {}
         }
         if self.prebaked == Prebaked::Probes {
-            vertex.push(shaders::PROBES);
+            vertex.extend([shaders::PROBES, shaders::PROBE_ENDS]);
         }
         if self.morph.targets > 0 {
             vertex.push(shaders::MORPH);
