@@ -62,7 +62,7 @@ pub enum Suite {
 
 impl Suite {
     /// Every suite and its name, as `kiln bench --suite` takes them.
-    pub const NAMES: [(&'static str, Suite); 9] = [
+    pub const NAMES: [(&'static str, Suite); 11] = [
         ("import", Suite::Import),
         ("render", Suite::Render),
         ("skinning", Suite::Skinning),
