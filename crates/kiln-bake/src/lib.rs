@@ -31,7 +31,7 @@ pub mod texel;
 pub mod uv;
 
 pub use bake::{
-    bake, bake_share, dilate, BakeOptions, BakeStats, Baked, PageReport, Progress, Quality, Role, Share, Silent, AUTO_TEXELS,
+    bake, bake_share, dilate, BakeOptions, BakeStats, Baked, Directional, PageReport, Progress, Quality, Role, Share, Silent, AUTO_TEXELS,
     BYTES_PER_TEXEL, DEFAULT_MAX_TEXELS, MAX_PAGES,
 };
 pub use error::BakeError;

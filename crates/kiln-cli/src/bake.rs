@@ -24,6 +24,10 @@ pub struct BakeArgs {
     /// a file unbaked) or both (docs/FORMAT.md, docs/engines.md)
     #[arg(long, value_enum, value_name = "rgbm|ext|both", default_value_t = LightmapFormatArg::Both, help_heading = "Output")]
     pub lightmap_format: LightmapFormatArg,
+    /// Direction pages beside the baked layer, so that normal maps show under baked light
+    /// (4 bytes a texel; docs/FORMAT.md): auto where a static surface has a normal map
+    #[arg(long, value_enum, value_name = "auto|on|off", default_value_t = DirectionalArg::Auto, help_heading = "Output")]
+    pub directional: DirectionalArg,
     #[command(flatten)]
     pub files: crate::args::FileAccess,
     /// Lightmap texels per world unit (default: a density that gives the static surfaces
@@ -204,6 +208,11 @@ impl BakeArgs {
                 (None, None) => None,
             },
             max_texels: self.max_texels,
+            directional: match self.directional {
+                DirectionalArg::Auto => kiln_bake::Directional::Auto,
+                DirectionalArg::On => kiln_bake::Directional::On,
+                DirectionalArg::Off => kiln_bake::Directional::Off,
+            },
         })
     }
 }
@@ -246,6 +255,14 @@ pub enum QualityArg {
     Standard,
     /// 64 to 1024 rays at 2%, guided
     Final,
+}
+
+/// `--directional`.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum DirectionalArg {
+    Auto,
+    On,
+    Off,
 }
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -435,6 +452,9 @@ pub fn finish(a: &BakeArgs, baked: &kiln_bake::Baked, reporter: &Reporter) -> an
             "kiln: light probes: {} ({} dropped inside solids), {} tetrahedra ({} cut by walls), {:.2} s, {} bytes",
             p.probes, p.dropped, p.tetrahedra, p.cut, p.seconds, p.bytes
         );
+    }
+    if baked.output.direction.is_some() {
+        crate::say::info!("kiln: direction pages for normal maps; bytes per texel {}", crate::bake_report::texel_bytes(&baked.output));
     }
     if !s.soft_samples.is_empty() && s.texels > 0 {
         let passes: Vec<String> = s.soft_samples.iter().map(|(name, n)| format!("{name} {n:.0}")).collect();

@@ -96,6 +96,7 @@ pub fn write_report(dir: &Path, baked: &Baked) -> anyhow::Result<()> {
             p.probes, p.dropped, p.tetrahedra, p.cut, p.seconds, p.bytes
         );
     }
+    let _ = writeln!(md, "Bytes per lightmap texel in the file: {}.\n", texel_bytes(&baked.output));
     md += "| stage | seconds |\n|---|---|\n";
     for (name, secs) in &s.stage_seconds {
         let _ = writeln!(md, "| {name} | {secs:.3} |");
@@ -195,5 +196,15 @@ mod tests {
         assert!(is_outline(&ids, w, h, 0, 0) && !is_outline(&ids, w, h, 1, 1) && is_outline(&ids, w, h, 2, 1));
         assert!(!is_outline(&ids, w, h, 3, 1), "padding is no outline");
         assert_eq!(median_size(&page), 0.1);
+    }
+}
+
+/// What one lightmap texel costs in the file's `KILN_lightmaps` (before PNG compression): 4
+/// bytes of RGBM per layer, and 4 of direction where the bake made direction pages.
+pub fn texel_bytes(out: &kiln_bake::output::BakeOutput) -> String {
+    let layers = out.layers.len() * 4;
+    match out.direction {
+        Some(_) => format!("{} ({layers} RGBM in {} layer(s), 4 direction)", layers + 4, out.layers.len()),
+        None => format!("{layers} (RGBM in {} layer(s), no direction pages)", out.layers.len()),
     }
 }

@@ -17,6 +17,7 @@ pub mod camera;
 mod export;
 pub use export::to_glb;
 mod append;
+pub mod directional;
 mod error;
 pub mod import;
 mod lightmaps;

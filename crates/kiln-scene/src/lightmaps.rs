@@ -38,6 +38,10 @@ pub struct BakedLighting {
     pub sky: Option<Sky>,
     /// Light probes for dynamic geometry (`KILN_light_probes`), checked whole on load.
     pub probes: Option<std::sync::Arc<kiln_probes::ProbeField>>,
+    /// Direction pages (`KILN_lightmaps.directional`, [`crate::directional`]): one RGBA8 image
+    /// (index into `Scene::images`) per page, for the baked layer; empty when the bake made
+    /// none (no normal-mapped static surface, or `kiln bake --directional off`).
+    pub directional: Vec<usize>,
 }
 
 /// Light from infinity around the scene, in linear radiance (the units of `emissiveFactor`:

@@ -145,9 +145,11 @@ function drawSurfaces(gl, s, f, step) {
       if (it.worldMapProjection) gl.uniformMatrix4fv(u('u_worldMapProjection'), false, it.worldMapProjection);
     }
     it.layers.forEach((t, k) => bind(3 + k, s.textures[t], 'u_layer' + (k + 1)));
-    // The material's normal, metal-roughness and occlusion textures, on the units kiln-render
-    // gives this program (its texture_units).
-    for (const [sampler, unit, field] of D.programs[it.program[s.perPixel ? 0 : 1]].units) bind(unit, s.textures[d[field]], sampler);
+    // The material's normal, metal-roughness and occlusion textures and the lightmap's
+    // direction page (the item's), on the units kiln-render gives this program (texture_units).
+    for (const [sampler, unit, field] of D.programs[it.program[s.perPixel ? 0 : 1]].units) {
+      bind(unit, s.textures[field === 'directionMap' ? it.directionMap : d[field]], sampler);
+    }
     gl.uniform1f(u('u_normalScale'), d.normalScale);
     gl.uniform1f(u('u_metallic'), d.metallic);
     gl.uniform1f(u('u_roughness'), d.roughness);

@@ -261,9 +261,14 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                         };
                         let pixel = variant(true, &mut warnings);
                         let vertex = if pixel.lights { variant(false, &mut warnings) } else { pixel };
+                        let directional = pixel.directional || vertex.directional;
                         let (pixel, vertex) = (add_surface_program(&mut programs, &pixel), add_surface_program(&mut programs, &vertex));
                         let texture = spec.texture.map(|t| textures.prebaked(t)).transpose()?;
                         let extra = spec.extra.iter().map(|&t| textures.prebaked(t)).collect::<anyhow::Result<Vec<_>>>()?;
+                        let direction_map = match spec.direction_map {
+                            Some(t) if directional => Some(textures.prebaked(t)?),
+                            _ => None,
+                        };
                         let (scale_offset, projection) = match spec.placement {
                             Placement::Lightmap(so) => (Some(so.to_array()), None),
                             Placement::World(p) => (None, Some(p.to_cols_array())),
@@ -276,6 +281,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                             "lightmap": texture,
                             "lightmapRange": spec.texture.map(|t| textures.range_of(t)).transpose()?,
                             "layers": extra,
+                            "directionMap": direction_map,
                             "scaleOffset": scale_offset,
                             "worldMapProjection": projection,
                             "directionLight": spec.direction,
@@ -398,6 +404,8 @@ fn add_surface_program(programs: &mut Programs, v: &SurfaceVariant) -> usize {
                 SurfaceTexture::Normal => "normalTexture",
                 SurfaceTexture::MetalRoughness => "metallicRoughnessTexture",
                 SurfaceTexture::Occlusion => "occlusionTexture",
+                // The draw item's, not the material's.
+                SurfaceTexture::Direction => "directionMap",
                 _ => return None,
             };
             Some(json!([t.sampler(), unit, field]))

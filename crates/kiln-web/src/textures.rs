@@ -65,12 +65,23 @@ fn prebaked_json(scene: &Scene, t: PrebakedTexture, range: f32) -> anyhow::Resul
             (m.image, m.range)
         }
         PrebakedTexture::Total(_) => unreachable!("Textures::prebaked encodes the summed pages"),
+        PrebakedTexture::Direction(page) => {
+            // Data as the file holds it, as kiln-render uploads it: no RGBM to recode.
+            let img = &scene.images[*b.directional.get(page).context("a direction page is missing")?];
+            return Ok(
+                json!({"png": png(img.width, img.height, &img.rgba8)?, "width": img.width, "height": img.height, "sampler": clamped()}),
+            );
+        }
     };
     let img = &scene.images[image];
     // In the cubed form at the page's one range, as kiln-render uploads it.
     let bytes = kiln_scene::rgbm::recode_cubed(&img.rgba8, own, range);
-    let clamped = json!({"min": 0x2601, "mag": 0x2601, "wrapS": 0x812F, "wrapT": 0x812F, "mipmaps": false});
-    Ok(json!({"png": png(img.width, img.height, &bytes)?, "width": img.width, "height": img.height, "sampler": clamped}))
+    Ok(json!({"png": png(img.width, img.height, &bytes)?, "width": img.width, "height": img.height, "sampler": clamped()}))
+}
+
+/// The sampler of prebaked textures: linear, no mipmaps, clamped.
+fn clamped() -> Value {
+    json!({"min": 0x2601, "mag": 0x2601, "wrapS": 0x812F, "wrapT": 0x812F, "mipmaps": false})
 }
 
 /// Texture slots: scene textures and prebaked ones, each encoded once.
@@ -128,8 +139,7 @@ impl<'s> Textures<'s> {
                 let (sums, range) = self.totals()?;
                 let (w, h) = b.page_sizes[page];
                 let bytes: Vec<u8> = sums[page].iter().flat_map(|v| kiln_scene::rgbm::encode_cubed(v.to_array(), *range)).collect();
-                let clamped = json!({"min": 0x2601, "mag": 0x2601, "wrapS": 0x812F, "wrapT": 0x812F, "mipmaps": false});
-                json!({"png": png(w, h, &bytes)?, "width": w, "height": h, "sampler": clamped})
+                json!({"png": png(w, h, &bytes)?, "width": w, "height": h, "sampler": clamped()})
             }
             _ => prebaked_json(self.scene, t, self.range)?,
         };

@@ -94,7 +94,11 @@ pub(super) fn assemble(
     started: std::time::Instant,
 ) -> Baked {
     let (o, sizes) = (ctx.o, &ctx.page_sizes);
-    let Lighting { mut baked, lights: mut light_layers, covered, .. } = lighting;
+    let Lighting { mut baked, lights: mut light_layers, covered, direction, .. } = lighting;
+    // The direction pages go where the layers go: buried texels and padding take their
+    // sources' vectors as they take their light.
+    let directional = direction.is_some();
+    light_layers.extend(direction);
     // Buried faces take the light of the surfaces they meet, before padding spreads it.
     buried::fill_layers(ctx, jobs, &mut baked, &mut light_layers);
     // Padding: every empty texel near a chart takes its neighbours' light.
@@ -102,6 +106,7 @@ pub(super) fn assemble(
     for layer in &mut light_layers {
         dilate(layer, &covered, sizes, o.padding + 1);
     }
+    let direction = if directional { light_layers.pop().map(to_arrays) } else { None };
     let mut layers = vec![(LayerKind::Baked, to_arrays(baked))];
     for (light, layer) in ctx.lights.iter().zip(light_layers) {
         if light.mode == LightMode::Mixed {
@@ -136,6 +141,7 @@ pub(super) fn assemble(
         light_modes,
         sky: ctx.sky,
         probes: None,
+        direction,
     };
     Baked { output, stats, pages: page_reports(ctx, jobs, guides) }
 }

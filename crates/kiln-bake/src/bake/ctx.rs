@@ -99,6 +99,9 @@ pub(super) type Pages = Vec<Vec<Vec3>>;
 pub(super) struct Lighting {
     /// Fully baked lights, emitters and every bounce.
     pub baked: Pages,
+    /// With direction pages: the baked punctual lights' irradiance vector per texel (E/pi
+    /// on a plane facing each light, by luminance, times its direction, summed).
+    pub direction: Option<Pages>,
     /// One per light in [`BakeCtx::lights`] order: its direct light (zero unless mixed).
     pub lights: Vec<Pages>,
     /// Texels some surface covers (the rest are filled by dilation).
@@ -138,6 +141,8 @@ pub(super) struct BakeCtx<'a> {
     pub rays: AtomicU64,
     /// How the per-texel loops run: every texel here, or one round of a sharded bake.
     pub work: &'a Work<'a>,
+    /// Whether the bake makes direction pages ([`BakeOptions::directional`], resolved).
+    pub directional: bool,
     cancelled: AtomicBool,
 }
 
@@ -166,6 +171,7 @@ impl<'a> BakeCtx<'a> {
             sky,
             rays: AtomicU64::new(0),
             work: &WHOLE,
+            directional: false,
             cancelled: AtomicBool::new(false),
         }
     }

@@ -36,19 +36,23 @@ pub(super) fn direct_light(
     guides: Option<&Guides>,
 ) -> Result<(Lighting, f64, f64), BakeError> {
     ctx.progress.stage("direct light", jobs.len() as u64);
-    let direct: Vec<TexelLight> = ctx.work.map(
-        "direct light",
-        jobs.len(),
-        |ji| points(&jobs[ji]),
-        |ji| {
-            if ctx.stopping() {
-                return TexelLight::default();
-            }
-            let lit = direct_texel(ctx, &jobs[ji]);
-            ctx.progress.advance(1);
-            lit
-        },
-    )?;
+    let texel = |ji: usize| {
+        if ctx.stopping() {
+            return (TexelLight::default(), Vec3::ZERO);
+        }
+        let lit = direct_texel(ctx, &jobs[ji]);
+        ctx.progress.advance(1);
+        lit
+    };
+    // Directional bakes' records hold the vector too, under a name of their own (so that a
+    // ledger of the other kind is refused, not misread); the others' are as they were.
+    let direct: Vec<(TexelLight, Option<Vec3>)> = if ctx.directional {
+        let lit = ctx.work.map("direct light, directional", jobs.len(), |ji| points(&jobs[ji]), texel)?;
+        lit.into_iter().map(|(t, v)| (t, Some(v))).collect()
+    } else {
+        let lit = ctx.work.map("direct light", jobs.len(), |ji| points(&jobs[ji]), |ji| texel(ji).0)?;
+        lit.into_iter().map(|t| (t, None)).collect()
+    };
     ctx.check_cancelled()?;
     // Emitters are soft lights too: their light goes through the same edge-aware filter as
     // the sky's and the bounces', guided by each texel's variance, so the differences noise
@@ -75,14 +79,18 @@ pub(super) fn direct_light(
     let inv_pi = 1.0 / PI;
     let mut lighting = Lighting {
         baked: blank(sizes),
+        direction: ctx.directional.then(|| blank(sizes)),
         lights: ctx.lights.iter().map(|_| blank(sizes)).collect::<Vec<Pages>>(),
         covered: vec_pages(sizes, false),
         bounce_source: blank(sizes),
     };
-    for (((job, t), sky), emitted) in jobs.iter().zip(&direct).zip(&sky).zip(&emitted) {
+    for (((job, (t, vector)), sky), emitted) in jobs.iter().zip(&direct).zip(&sky).zip(&emitted) {
         let i = ctx.texel_index(job.page, job.x, job.y);
         let mut all = t.baked + *emitted + *sky;
         lighting.baked[job.page][i] = all * inv_pi;
+        if let (Some(pages), Some(v)) = (&mut lighting.direction, vector) {
+            pages[job.page][i] = *v * inv_pi;
+        }
         for (li, e) in t.mixed.iter().enumerate() {
             lighting.lights[li][job.page][i] = *e * inv_pi;
             all += *e;
@@ -108,11 +116,14 @@ fn points(job: &TexelJob) -> u64 {
     job.points.len() as u64
 }
 
-/// Irradiance at one texel from fully baked lights, and per light from each mixed one.
-fn direct_texel(ctx: &BakeCtx, job: &TexelJob) -> TexelLight {
+/// Irradiance at one texel from fully baked lights, and per light from each mixed one; and
+/// the fully baked lights' irradiance vector: the luminance of each one's irradiance on a
+/// plane facing it, times its direction, summed (what direction pages hold).
+fn direct_texel(ctx: &BakeCtx, job: &TexelJob) -> (TexelLight, Vec3) {
     let eps = ctx.eps;
     let mut baked = Vec3::ZERO;
     let mut mixed = vec![Vec3::ZERO; ctx.lights.len()];
+    let mut vector = Vec3::ZERO;
     let mut count = 0u64;
     for &(p, n, w) in &job.points {
         let origin = p + n * eps;
@@ -132,13 +143,16 @@ fn direct_texel(ctx: &BakeCtx, job: &TexelJob) -> TexelLight {
             if through > 0.0 {
                 match light.mode {
                     LightMode::Mixed => mixed[li] += e * (w * through),
-                    _ => baked += e * (w * through),
+                    _ => {
+                        baked += e * (w * through);
+                        vector += dir * (luminance(e) / cos * w * through);
+                    }
                 }
             }
         }
     }
     ctx.count_rays(count);
-    TexelLight { baked, mixed }
+    (TexelLight { baked, mixed }, vector)
 }
 
 /// Takes `per_point` more emitter samples at each of job's points into `s`.

@@ -48,7 +48,7 @@ pub use assemble::{BakeStats, Baked, PageReport, ProbeStats};
 pub use helpers::limits::{BYTES_PER_TEXEL, MAX_PAGES};
 pub use helpers::pages::dilate;
 pub use helpers::work::Role;
-pub use options::{BakeOptions, Progress, Quality, Silent, AUTO_TEXELS, DEFAULT_MAX_TEXELS};
+pub use options::{BakeOptions, Directional, Progress, Quality, Silent, AUTO_TEXELS, DEFAULT_MAX_TEXELS};
 
 use crate::error::BakeError;
 use crate::shard::{Ledger, ShardPart};
@@ -114,6 +114,14 @@ fn run(scene: &Scene, o: &BakeOptions, progress: &dyn Progress, work: &Work) -> 
     laps.lap("layout");
     let mut ctx = BakeCtx::new(scene, o, progress, &dynamic, atlas);
     ctx.work = work;
+    ctx.directional = match o.directional {
+        Directional::On => true,
+        Directional::Off => false,
+        Directional::Auto => statics.iter().any(|i| {
+            let material = |p: &kiln_scene::Primitive| p.material.and_then(|m| scene.materials.get(m));
+            scene.meshes[i.mesh].primitives.iter().any(|p| material(p).is_some_and(|m| m.normal_texture.is_some()))
+        }),
+    };
     let mut jobs = jobs::texel_jobs(&ctx);
     laps.lap("texels");
     buried::mark(&ctx, &mut jobs);

@@ -74,6 +74,22 @@ pub struct BakeOptions {
     /// [`MAX_PAGES`]: super::helpers::limits::MAX_PAGES
     /// [`BakeError::ExceedsLimit`]: crate::BakeError::ExceedsLimit
     pub max_texels: u64,
+    /// Direction pages beside the baked layer (docs/FORMAT.md), so that normal maps show
+    /// under baked light: by default where a static surface's material has a normal map.
+    pub directional: Directional,
+}
+
+/// Whether a bake writes direction pages (`kiln bake --directional`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Directional {
+    /// Where some static surface's material has a normal map (a file without one bakes the
+    /// same bytes as without directions).
+    #[default]
+    Auto,
+    /// Always.
+    On,
+    /// Never.
+    Off,
 }
 
 /// Presets of the soft light's sampling (`kiln bake --quality`): rays each texel starts with,
@@ -162,6 +178,7 @@ impl Default for BakeOptions {
             probes: None,
             sky: None,
             max_texels: DEFAULT_MAX_TEXELS,
+            directional: Directional::Auto,
         }
     }
 }

@@ -51,6 +51,10 @@ pub struct BakeOutput {
     pub sky: Option<kiln_scene::Sky>,
     /// Light probes for dynamic geometry (`KILN_light_probes`), when the bake placed them.
     pub probes: Option<kiln_probes::ProbeField>,
+    /// With direction pages: per page, each texel's irradiance vector of the fully baked
+    /// punctual lights (E/pi, luminance; [`kiln_scene::directional`]), written against the
+    /// baked layer's texels as RGBA8 direction pages.
+    pub direction: Option<Vec<Vec<[f32; 3]>>>,
 }
 
 /// The RGBM range kiln writes for a layer or world map holding `texels`: its largest finite

@@ -18,7 +18,24 @@ fn rgbm_png(texels: &[[f32; 3]], width: u32, height: u32, range: f32) -> Result<
     Ok(png)
 }
 
-/// Appends every layer's pages, then every world map, as images; returns the root
+/// The direction pages ([`kiln_scene::directional`]) of `vectors` against the baked layer
+/// `baked`, as RGBA8 PNGs (linear data).
+fn direction_pngs(vectors: &[Vec<[f32; 3]>], baked: &[Vec<[f32; 3]>], sizes: &[(u32, u32)]) -> Result<Vec<Vec<u8>>, BakeError> {
+    use image::ImageEncoder;
+    let mut out = Vec::new();
+    for ((v, e0), &(width, height)) in vectors.iter().zip(baked).zip(sizes) {
+        let rgba: Vec<u8> =
+            v.iter().zip(e0).flat_map(|(v, e)| kiln_scene::directional::encode(glam::Vec3::from(*v), glam::Vec3::from(*e))).collect();
+        let mut png = Vec::new();
+        image::codecs::png::PngEncoder::new(&mut png)
+            .write_image(&rgba, width, height, image::ExtendedColorType::Rgba8)
+            .map_err(BakeError::Png)?;
+        out.push(png);
+    }
+    Ok(out)
+}
+
+/// Appends every layer's pages, then every world map, then the direction pages, as images; returns the root
 /// `KILN_lightmaps` object that names them. Each layer and map has its own RGBM range
 /// ([`rgbm_range_of`]); `encoding.range` is the largest of them.
 pub(super) fn lightmap_extension(w: &mut Writer, out: &BakeOutput) -> Result<Value, BakeError> {
@@ -57,6 +74,15 @@ pub(super) fn lightmap_extension(w: &mut Writer, out: &BakeOutput) -> Result<Val
             "range": range as f64,
         }));
     }
+    let directional = match (&out.direction, out.layers.iter().find(|(k, _)| *k == LayerKind::Baked)) {
+        (Some(vectors), Some((_, baked))) => {
+            let pngs = direction_pngs(vectors, baked, &out.page_sizes)?;
+            let images: Vec<usize> =
+                pngs.into_iter().enumerate().map(|(p, png)| w.push_png(png, &format!("{EXTENSION} direction page {p}"))).collect();
+            Some(json!({"images": images}))
+        }
+        _ => None,
+    };
     let pages: Vec<Value> = out.page_sizes.iter().map(|&(w, h)| json!({"width": w, "height": h})).collect();
     if layers.is_empty() && world_maps.is_empty() {
         file_range = 1.0;
@@ -73,6 +99,9 @@ pub(super) fn lightmap_extension(w: &mut Writer, out: &BakeOutput) -> Result<Val
             kiln_scene::LightMode::Dynamic => "dynamic",
         }).collect::<Vec<_>>(),
     });
+    if let Some(d) = directional {
+        ext["directional"] = d;
+    }
     if let Some(sky) = out.sky.filter(|s| !s.is_black()) {
         let rgb = |c: glam::Vec3| c.to_array().map(|x| x as f64);
         ext["sky"] = json!({"horizon": rgb(sky.horizon), "zenith": rgb(sky.zenith)});

@@ -10,6 +10,7 @@ mod characters;
 mod common;
 mod cycles_scenes;
 mod demo;
+mod directional;
 mod doc_blocks;
 mod engines;
 mod exposure;

@@ -360,3 +360,23 @@ fn ray_runs_the_shards_on_a_local_cluster_to_the_same_bytes() {
     assert!(marker.exists(), "the failing task did not run");
     assert!(std::fs::read(&out).unwrap() == std::fs::read(&whole).unwrap(), "Ray's bake differs from the whole bake");
 }
+
+/// Direction pages (`--directional on`: the room has no normal map) come from the direct
+/// light's loop, whose records then hold each texel's irradiance vector: the sharded bake
+/// still merges to the whole bake's bytes, direction pages included.
+#[test]
+fn sharded_directional_bakes_merge_to_the_bytes_of_the_whole_bake() {
+    let s = Scratch::new("shards", "directional");
+    let room = closed_room(&s.0, "room", 0.7, true);
+    let args: Vec<&str> = [ROOM, &["--directional", "on"]].concat();
+    let whole = s.0.join("whole.glb");
+    KilnRun::bake(&room, &whole).args(&args).run_ok();
+    let want = std::fs::read(&whole).unwrap();
+    let scene = kiln_scene::load(&whole, &Default::default()).unwrap();
+    assert!(!scene.baked.as_ref().unwrap().directional.is_empty(), "the whole bake has no direction pages");
+    for n in [2, 3] {
+        let merged = s.out().join(format!("room-{n}.glb"));
+        let rounds = sharded(&room, &s.0, n, &merged, &args);
+        assert!(std::fs::read(&merged).unwrap() == want, "{n} shards ({rounds} rounds) differ from the whole bake");
+    }
+}

@@ -24,6 +24,8 @@ pub struct BakedFacts {
     pub layered: Vec<usize>,
     /// Lights with a world-space map of their own.
     pub light_world_maps: Vec<usize>,
+    /// The baked layer has direction pages (normal maps show under baked light).
+    pub directional: bool,
     /// The file's light probes, if it has them.
     pub probes: Option<std::sync::Arc<kiln_probes::ProbeField>>,
     /// Where each dynamic node's probe lookup ended last frame (`FrameCtx::probe_light`
@@ -46,6 +48,7 @@ impl BakedFacts {
                 })
                 .collect(),
             light_world_maps: b.world_maps.iter().filter_map(|m| m.light).collect(),
+            directional: !b.directional.is_empty(),
             probes: b.probes.clone(),
             probe_cursors: Default::default(),
         }
@@ -71,6 +74,8 @@ pub enum PrebakedTexture {
     WorldMap,
     /// Light `l`'s world-space map.
     LightWorldMap(usize),
+    /// Page `p`'s direction page (of the baked layer; RGBA8 data, not RGBM).
+    Direction(usize),
 }
 
 /// Where a prebaked texture is looked up.
@@ -94,6 +99,9 @@ pub struct SourceSpec {
     pub texture: Option<PrebakedTexture>,
     /// Further layers with the same placement and range, summed with it.
     pub extra: Vec<PrebakedTexture>,
+    /// The direction page of `texture` (a baked layer's page), which a program showing a
+    /// normal map reads to evaluate the baked light at the tilted normal.
+    pub direction_map: Option<PrebakedTexture>,
     /// Where the textures are looked up.
     pub placement: Placement,
     /// The light (by frame light number) whose direction factor multiplies the prebaked light.
@@ -108,6 +116,7 @@ const PLAIN: SourceSpec = SourceSpec {
     prebaked: Prebaked::None,
     texture: None,
     extra: Vec::new(),
+    direction_map: None,
     placement: Placement::Lightmap(Vec4::ZERO),
     direction: None,
     light_model: true,
@@ -177,11 +186,17 @@ pub fn source_spec(
         }
         BakedSource::Base { mixed } => match lightmapped {
             // Every layer of the page is wanted: the summed page is one fetch where the
-            // layers would be one each (a pass over every static pixel of the frame).
-            Some((page, so)) if f.layered.iter().all(|l| mixed.contains(l)) => Some(lightmap(PrebakedTexture::Total(page), so)),
+            // layers would be one each (a pass over every static pixel of the frame). With
+            // direction pages the baked layer stays apart (its direction is its own) unless
+            // it is the page's only layer.
+            Some((page, so)) if f.layered.iter().all(|l| mixed.contains(l)) && !(f.directional && !f.layered.is_empty()) => {
+                let direction_map = f.directional.then_some(PrebakedTexture::Direction(page));
+                Some(SourceSpec { direction_map, ..lightmap(PrebakedTexture::Total(page), so) })
+            }
             Some((page, so)) => {
                 let extra = mixed.iter().filter_map(|&n| layer(f, n, page)).collect();
-                Some(SourceSpec { extra, ..lightmap(PrebakedTexture::Baked(page), so) })
+                let direction_map = f.directional.then_some(PrebakedTexture::Direction(page));
+                Some(SourceSpec { extra, direction_map, ..lightmap(PrebakedTexture::Baked(page), so) })
             }
             None if dynamic_lighting == DynamicLighting::World => world_map(f, Some(PrebakedTexture::WorldMap)),
             None if dynamic_lighting == DynamicLighting::Probes && f.probes.is_some() => probes(f, dynamic_lighting),
@@ -224,6 +239,21 @@ mod tests {
         assert_eq!((all.texture, all.extra), (Some(PrebakedTexture::Total(1)), vec![]), "one fetch for every layer");
         let some = spec(vec![2]);
         assert_eq!((some.texture, some.extra), (Some(PrebakedTexture::Baked(1)), vec![PrebakedTexture::Layer { light: 2, page: 1 }]));
+        assert_eq!(all.direction_map, None, "no direction pages, none read");
+    }
+
+    #[test]
+    fn direction_pages_keep_the_baked_layer_apart_from_the_mixed_lights() {
+        let facts =
+            BakedFacts { instances: HashMap::from([(3, (1, Vec4::ONE))]), layered: vec![0], directional: true, ..Default::default() };
+        let spec = |mixed| source_spec(Some(&facts), DynamicLighting::default(), &base(mixed), 3, false).unwrap();
+        let all = spec(vec![0]);
+        assert_eq!((all.texture, all.extra.len()), (Some(PrebakedTexture::Baked(1)), 1), "the direction is the baked layer's");
+        assert_eq!(all.direction_map, Some(PrebakedTexture::Direction(1)));
+        // A file of baked lights alone reads its one layer as the summed page, with direction.
+        let alone = BakedFacts { layered: vec![], ..facts.clone() };
+        let spec = source_spec(Some(&alone), DynamicLighting::default(), &base(vec![]), 3, false).unwrap();
+        assert_eq!((spec.texture, spec.direction_map), (Some(PrebakedTexture::Total(1)), Some(PrebakedTexture::Direction(1))));
     }
 
     #[test]

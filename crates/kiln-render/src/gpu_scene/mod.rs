@@ -54,6 +54,8 @@ pub struct GpuLightmaps {
     pub light_pages: HashMap<usize, Vec<Texture2D>>,
     /// Per light: its world-space map (same projection as the combined one).
     pub light_world_maps: HashMap<usize, Texture2D>,
+    /// The baked layer's direction pages (RGBA8 as the file holds them), where it has them.
+    pub directions: Vec<Texture2D>,
 }
 
 /// A texture of E/π texels at `range` that the GPU filters as linear light, halved (box
@@ -184,7 +186,26 @@ fn upload_lightmaps(gl: &Gl, caps: &Capabilities, scene: &Scene, warnings: &mut 
             light_world_maps.insert(l, texture(m.image, m.range)?);
         }
     }
-    Ok(Some(GpuLightmaps { total, total_range, facts: BakedFacts::of(b), world_map, range, baked_pages, light_pages, light_world_maps }))
+    // Direction pages are data, uploaded as the file's bytes (they filter as linear values).
+    // One past the GPU's texture limit is left out, so normal maps stay flat under baked light.
+    let max = caps.max_texture_size.max(1);
+    let mut directions = Vec::new();
+    for &i in &b.directional {
+        let img = &scene.images[i];
+        if img.width > max || img.height > max {
+            warnings
+                .push(format!("{} is larger than this GPU's texture limit of {max}: normal maps stay flat under baked light", img.name));
+            directions.clear();
+            break;
+        }
+        directions.push(
+            Texture2D::new_rgba8(gl, img.width, img.height, Some(&img.rgba8), SamplerState::CLAMPED_LINEAR, false)
+                .map_err(|e| e.to_string())?,
+        );
+    }
+    let mut facts = BakedFacts::of(b);
+    facts.directional &= !directions.is_empty();
+    Ok(Some(GpuLightmaps { total, total_range, facts, world_map, range, baked_pages, light_pages, light_world_maps, directions }))
 }
 
 /// One glTF primitive on the GPU, in as many batches as the GPU's limits need.

@@ -25,6 +25,9 @@ pub const FOG: Chunk = Chunk { name: "fog.glsl", source: include_str!("fog.glsl"
 pub const SPECULAR: Chunk = Chunk { name: "specular.glsl", source: include_str!("specular.glsl") };
 /// The OpenGL light model (diffuse and specular sums) for a few lights in one pass.
 pub const LIGHTS: Chunk = Chunk { name: "lights.glsl", source: include_str!("lights.glsl") };
+/// Prebaked light (lightmap layers, world maps, probes) at a pixel's shading normal: the one
+/// place surface programs read baked light, direction pages included.
+pub const PREBAKED: Chunk = Chunk { name: "prebaked.glsl", source: include_str!("prebaked.glsl") };
 /// Light probes: the L2 SH of an object's light, evaluated for a normal.
 pub const PROBES: Chunk = Chunk { name: "probes.glsl", source: include_str!("probes.glsl") };
 /// Linear-blend skinning with a uniform joint palette.

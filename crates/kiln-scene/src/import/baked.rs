@@ -146,7 +146,18 @@ pub(super) fn read(json: &Value, scene: &Scene, images_decoded: bool) -> Result<
         }
     }
     let sky = root.get("sky").map(read_sky).transpose()?;
-    Ok(Some(BakedLighting { rgbm_range, layers, page_sizes, instances, world_maps, light_modes, sky, probes: None }))
+    let mut directional = Vec::new();
+    if let Some(d) = root.get("directional") {
+        let what = format!("{EXTENSION}.directional");
+        let images = array(field(object(d, &what)?, "images", &what)?, &format!("{what}.images"))?;
+        if images.len() != page_sizes.len() {
+            return Err(format!("{what} has {} page images but the file has {} pages", images.len(), page_sizes.len()));
+        }
+        for (p, (img, &size)) in images.iter().zip(&page_sizes).enumerate() {
+            directional.push(ctx.image(Some(img), size, &format!("{what}.images[{p}]"))?);
+        }
+    }
+    Ok(Some(BakedLighting { rgbm_range, layers, page_sizes, instances, world_maps, light_modes, sky, probes: None, directional }))
 }
 
 /// `KILN_lightmaps.sky`: `horizon` and `zenith`, three finite non-negative numbers each.

@@ -88,6 +88,7 @@ impl SurfacePass {
                 prebaked: source.prebaked,
                 direction: source.direction.is_some(),
                 extra_layers: source.extra.len() as u8,
+                direction_map: source.direction_map.is_some(),
                 light_model: source.light_model,
                 per_pixel: source.per_pixel,
             };
@@ -146,6 +147,8 @@ pub struct SourceBits {
     pub direction: bool,
     /// Layers summed on top of the first.
     pub extra_layers: u8,
+    /// The lightmap has a direction page (normal maps may show under it).
+    pub direction_map: bool,
     /// The light model evaluates the step's lights.
     pub light_model: bool,
     /// The light model may run per pixel.
@@ -159,6 +162,7 @@ impl SourceBits {
             prebaked: spec.prebaked,
             direction: spec.direction.is_some(),
             extra_layers: spec.extra.len() as u8,
+            direction_map: spec.direction_map.is_some(),
             light_model: spec.light_model,
             per_pixel: spec.per_pixel,
         }
@@ -195,21 +199,30 @@ impl VariantChoice {
         // the draw: `takes_light_pass`).
         let unlit = material.unlit && shading.view == SurfaceView::Final;
         let lit = shading.view == SurfaceView::Final && !unlit;
-        let source = &if unlit { SourceBits { prebaked: Prebaked::None, direction: false, extra_layers: 0, ..*source } } else { *source };
+        let source = &if unlit {
+            SourceBits { prebaked: Prebaked::None, direction: false, extra_layers: 0, direction_map: false, ..*source }
+        } else {
+            *source
+        };
         let lights = source.light_model && !shading.lights.is_empty() && lit;
         let lights_per_pixel = per_pixel && source.per_pixel && !unlit;
-        // The normal map matters where a pixel's own normal is used: the normals view, the
-        // per-pixel light model and the headlight (not prebaked light or per-vertex lights).
-        let pixel_normal = match shading.view {
-            SurfaceView::Normals => true,
-            SurfaceView::Final => !unlit && source.prebaked == Prebaked::None && (lights_per_pixel || !lights),
-            _ => false,
-        };
-        let normal_map = pixel_normal && normal_map(material, draw, warnings);
         // Metal and roughness matter wherever the lit view draws; occlusion only where there
         // is ambient light to darken (unbaked frames' base pass).
         let metal_roughness_texture =
             lit && shares_surface_uvs(material, material.metallic_roughness_texture, "metallic-roughness", warnings);
+        // The normal map matters where a pixel's own normal is used: the normals view, the
+        // per-pixel light model, the headlight, and a lightmap with direction pages whose
+        // textures fit the eight units (`units::directional_fits`); not per-vertex lights.
+        let directional = lit
+            && source.prebaked == Prebaked::Lightmap
+            && source.direction_map
+            && units::directional_fits(source.extra_layers, metal_roughness_texture);
+        let pixel_normal = match shading.view {
+            SurfaceView::Normals => true,
+            SurfaceView::Final => !unlit && ((source.prebaked == Prebaked::None && (lights_per_pixel || !lights)) || directional),
+            _ => false,
+        };
+        let normal_map = pixel_normal && normal_map(material, draw, warnings);
         let ambient = lit && !shading.light_pass && source.prebaked == Prebaked::None;
         let occlusion = match material.occlusion_texture {
             Some(o) if ambient && shares_surface_uvs(material, Some(o), "occlusion", warnings) => {
@@ -252,6 +265,7 @@ impl VariantChoice {
             prebaked: source.prebaked,
             prebaked_direction: source.direction,
             extra_layers: source.extra_layers,
+            directional: directional && normal_map,
             unlit,
         }
     }
@@ -354,6 +368,7 @@ fn bind_textures(gpu: &GpuScene, program: &Program, material: &Material, variant
             SurfaceTexture::Emissive => scene_texture(material.emissive_texture),
             SurfaceTexture::Prebaked => source.texture.map(|(t, _)| t),
             SurfaceTexture::Layer(k) => source.extra.get(k as usize).copied(),
+            SurfaceTexture::Direction => source.direction_map,
             SurfaceTexture::Normal => scene_texture(material.normal_texture),
             SurfaceTexture::MetalRoughness => scene_texture(material.metallic_roughness_texture),
             SurfaceTexture::Occlusion => scene_texture(material.occlusion_texture),

@@ -16,6 +16,8 @@ pub(super) struct SurfaceSource<'g> {
     pub placement: Placement,
     /// The light whose direction factor multiplies the prebaked light.
     pub direction: Option<Vec4>,
+    /// The direction page of `texture` (RGBA8 data), where the file has one.
+    pub direction_map: Option<&'g Texture2D>,
     /// Evaluate the step's lights with the OpenGL light model.
     pub light_model: bool,
     pub per_pixel: bool,
@@ -29,6 +31,8 @@ fn resolve(l: &GpuLightmaps, t: PrebakedTexture) -> Option<(&Texture2D, f32)> {
         PrebakedTexture::Layer { light, page } => (l.light_pages.get(&light)?.get(page)?, l.range),
         PrebakedTexture::WorldMap => (&l.world_map.as_ref()?.0, l.range),
         PrebakedTexture::LightWorldMap(light) => (l.light_world_maps.get(&light)?, l.range),
+        // Data, not RGBM: the range is not read.
+        PrebakedTexture::Direction(p) => (l.directions.get(p)?, 1.0),
     })
 }
 
@@ -47,6 +51,7 @@ pub(super) fn surface_source<'g>(gpu: &'g GpuScene, ctx: &FrameCtx, shading: &Sh
         extra,
         placement: spec.placement,
         direction: spec.direction.map(|light| ctx.lights[light].world),
+        direction_map: spec.direction_map.and_then(|t| Some(resolve(lm?, t)?.0)),
         light_model: spec.light_model,
         per_pixel: spec.per_pixel,
     })

@@ -1,61 +1,5 @@
 // Base pass fragment shader: texture load, alpha test (MASK), the chosen view, fog.
 uniform sampler2D u_baseColorTexture;
-#if PREBAKED == 3
-// Light probes: E/pi from the object's SH, evaluated per vertex (surface.vert).
-varying vec3 v_probeLight;
-
-vec3 prebaked_light() {
-    return v_probeLight;
-}
-#elif PREBAKED > 0
-// Light maps as kiln uploads them (gpu_scene::rgbm_texture): RGBM in the cubed form, or half
-// floats with alpha 1; E/pi = rgb * a^3 * range either way, range first so that mediump
-// keeps dim texels.
-uniform sampler2D u_lightmap;
-uniform float u_lightmapRange;
-varying vec2 v_lightmapUV;
-
-#if PREBAKED_DIRECTION
-varying float v_directionFactor;
-#endif
-
-vec3 rgbm(sampler2D map) {
-    vec4 t = texture2D(map, v_lightmapUV);
-    return t.rgb * (t.a * u_lightmapRange * t.a * t.a);
-}
-
-// Mixed lights' layers added in the base pass (each light's pass then subtracts its layer
-// only inside its dynamic shadows).
-#if EXTRA_LAYERS > 0
-uniform sampler2D u_layer1;
-#endif
-#if EXTRA_LAYERS > 1
-uniform sampler2D u_layer2;
-#endif
-#if EXTRA_LAYERS > 2
-uniform sampler2D u_layer3;
-#endif
-#if EXTRA_LAYERS > 3
-uniform sampler2D u_layer4;
-#endif
-
-vec3 prebaked_light() {
-    vec3 e = rgbm(u_lightmap);
-#if EXTRA_LAYERS > 0
-    e += rgbm(u_layer1);
-#endif
-#if EXTRA_LAYERS > 1
-    e += rgbm(u_layer2);
-#endif
-#if EXTRA_LAYERS > 2
-    e += rgbm(u_layer3);
-#endif
-#if EXTRA_LAYERS > 3
-    e += rgbm(u_layer4);
-#endif
-    return e;
-}
-#endif
 #if EMISSIVE_TEXTURE
 uniform sampler2D u_emissiveTexture;
 #endif
@@ -82,7 +26,8 @@ varying vec3 v_specular;
 #endif
 // The programs that evaluate the specular lobe per pixel: per-pixel lights and the headlight
 // (per-vertex lights bring theirs in v_specular; prebaked light has none).
-#define PIXEL_SPECULAR (PREBAKED == 0 && ((MAX_LIGHTS > 0 && LIGHTS_PER_PIXEL) || (MAX_LIGHTS == 0 && !LIGHT_PASS)))
+// Baked light with a direction page has a lobe of its own too (its punctual lights').
+#define PIXEL_SPECULAR ((PREBAKED == 0 && ((MAX_LIGHTS > 0 && LIGHTS_PER_PIXEL) || (MAX_LIGHTS == 0 && !LIGHT_PASS))) || DIRECTIONAL_LIGHTMAP)
 #if PIXEL_SPECULAR
 uniform float u_roughness;
 #endif
@@ -133,11 +78,16 @@ void main() {
     albedo.a = 1.0;
 #endif
     vec3 n = normalize(v_normal);
+    // The interpolated normal, before the normal map: what the lightmap's texels were baked at.
+    vec3 surface_normal = n;
 #if NORMAL_MAP
     n = mapped_normal(n);
 #endif
     // Double-sided surfaces shade their back with the reversed normal (glTF 2.0, 3.9.5).
-    if (!gl_FrontFacing) n = -n;
+    if (!gl_FrontFacing) {
+        n = -n;
+        surface_normal = -surface_normal;
+    }
 
 #if VIEW == VIEW_LIGHTMAP
 #if PREBAKED > 0
@@ -182,12 +132,8 @@ void main() {
     vec3 view = normalize(v_toEye);
     vec3 specular = vec3(0.0);
 #if PREBAKED > 0
-    // Prebaked E/pi: a lightmap layer or a world-space map (times the direction factor in
-    // the talk's direction-aware variant).
-    vec3 light_over_pi = prebaked_light();
-#if PREBAKED_DIRECTION
-    light_over_pi *= v_directionFactor;
-#endif
+    // Prebaked E/pi at the shading normal (shaders/prebaked.glsl).
+    vec3 light_over_pi = prebaked_light_at(n, surface_normal);
 #elif MAX_LIGHTS > 0 && LIGHTS_PER_PIXEL
     vec3 light_over_pi = light_model(v_worldPosition, n, view, exponent, specular) / 3.14159265;
 #elif MAX_LIGHTS > 0
@@ -202,12 +148,21 @@ void main() {
     vec3 light_over_pi = vec3(headlight);
     specular = vec3(headlight * 3.14159265 * blinn_phong(n, view, view, exponent));
 #endif
+#if DIRECTIONAL_LIGHTMAP
+    // The baked punctual lights have a direction: their lobe, as the light model's.
+    specular = prebaked_punctual * 3.14159265 * blinn_phong(n, prebaked_dominant, view, exponent);
+#endif
     specular *= f0;
 #if PREBAKED > 0
-    // Baked light is irradiance without direction: until it holds direction, a metal reflects
-    // it as a rough metal reflects an even surround, F0 times E/pi (the split sum's rough
-    // limit), so baked metals are not black and dielectrics' baked frames do not change.
+    // Baked light without direction: a metal reflects it as a rough metal reflects an even
+    // surround, F0 times E/pi (the split sum's rough limit), so baked metals are not black
+    // and dielectrics' baked frames do not change. With a direction page, the punctual share
+    // has its lobe above and only the soft rest is the even surround.
+#if DIRECTIONAL_LIGHTMAP
+    specular += metallic * f0 * (light_over_pi - prebaked_punctual);
+#else
     specular += metallic * f0 * light_over_pi;
+#endif
 #endif
 #if LIGHT_PASS
     // One light's share, added onto the base pass: no ambient or emission, fog scales it.

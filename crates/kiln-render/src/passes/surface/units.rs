@@ -8,13 +8,17 @@
 //! | 1 | emission | lit programs of materials with an emissive map |
 //! | 2 | prebaked light (lightmap or world map) | baked frames |
 //! | 3..=6 | the base pass's extra lightmap layers | baked frames' base pass |
-//! | 7 | normal map | programs without prebaked light |
-//! | 2, else 7 | metallicRoughnessTexture | lit programs: on 2 without prebaked light, on 7 with it |
+//! | 7 | normal map | programs that show it |
+//! | 3 + layers | direction page | baked frames' base pass of normal-mapped statics |
+//! | 2, 7 or 4 + layers | metallicRoughnessTexture | lit programs: on 2 without prebaked light, on 7 with it and no normal map, after the direction page with both |
 //! | 3 | occlusionTexture | unbaked frames' base pass (no layers there) |
 //!
-//! The normal map and prebaked light never meet (prebaked light holds no direction yet), so
-//! the metal texture takes whichever of their units is free, and the worst case (base colour,
-//! emission, a lightmap, four layers and the metal texture) is exactly eight.
+//! The normal map meets prebaked light only with a direction page. Without one, the metal
+//! texture takes whichever of their units is free, and the worst case (base colour, emission,
+//! a lightmap, four layers and the metal texture) is exactly eight; with one, the direction
+//! page and the metal texture follow the layers, so a draw shows its normal map under baked
+//! light only where they fit below unit 7 ([`directional_fits`]: at most three layers, two
+//! with a metal texture), and is drawn with flat baked light otherwise.
 
 use super::variant::{OcclusionMap, SurfaceVariant};
 use crate::front::Prebaked;
@@ -37,6 +41,8 @@ pub enum SurfaceTexture {
     Prebaked,
     /// Extra lightmap layer `k` (0-based) summed on the first.
     Layer(u8),
+    /// The lightmap's direction page.
+    Direction,
     /// The tangent-space normal map.
     Normal,
     /// glTF's metallicRoughnessTexture.
@@ -56,6 +62,7 @@ impl SurfaceTexture {
             SurfaceTexture::Emissive => "u_emissiveTexture",
             SurfaceTexture::Prebaked => "u_lightmap",
             SurfaceTexture::Layer(k) => LAYER_SAMPLERS[k as usize],
+            SurfaceTexture::Direction => "u_lightDirection",
             SurfaceTexture::Normal => "u_normalTexture",
             SurfaceTexture::MetalRoughness => "u_metallicRoughnessTexture",
             SurfaceTexture::Occlusion => "u_occlusionTexture",
@@ -74,16 +81,32 @@ pub fn texture_units(v: &SurfaceVariant) -> Vec<(SurfaceTexture, u32)> {
         units.push((SurfaceTexture::Prebaked, 2));
     }
     units.extend((0..v.extra_layers).map(|k| (SurfaceTexture::Layer(k), 3 + u32::from(k))));
+    let after_layers = 3 + u32::from(v.extra_layers);
+    if v.directional {
+        units.push((SurfaceTexture::Direction, after_layers));
+    }
     if v.normal_map {
         units.push((SurfaceTexture::Normal, NORMAL_TEXTURE_UNIT));
     }
     if v.metal_roughness_texture {
-        units.push((SurfaceTexture::MetalRoughness, if prebaked { NORMAL_TEXTURE_UNIT } else { 2 }));
+        let unit = match (prebaked, v.normal_map) {
+            (false, _) => 2,
+            (true, false) => NORMAL_TEXTURE_UNIT,
+            (true, true) => after_layers + 1,
+        };
+        units.push((SurfaceTexture::MetalRoughness, unit));
     }
     if v.occlusion == OcclusionMap::Texture {
         units.push((SurfaceTexture::Occlusion, 3));
     }
     units
+}
+
+/// Whether a base pass with `extra_layers` layers (and a metal texture or not) has the units
+/// for a direction page and a normal map beside its lightmap: they and the metal texture
+/// must fall below the normal map's unit.
+pub fn directional_fits(extra_layers: u8, metal_roughness_texture: bool) -> bool {
+    3 + u32::from(extra_layers) + u32::from(metal_roughness_texture) < NORMAL_TEXTURE_UNIT
 }
 
 #[cfg(test)]

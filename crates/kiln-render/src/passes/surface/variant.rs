@@ -55,6 +55,9 @@ pub struct SurfaceVariant {
     pub prebaked_direction: bool,
     /// Lightmap layers summed on top of the first (mixed lights in the base pass), 0..=4.
     pub extra_layers: u8,
+    /// The lightmap's direction page turns its light to the normal-mapped normal (only with
+    /// `normal_map`; `shaders/prebaked.glsl`).
+    pub directional: bool,
     /// KHR_materials_unlit in the lit view: the base colour is the radiance (no light, no
     /// prebaked light, no emission); fog still applies.
     pub unlit: bool,
@@ -126,6 +129,7 @@ impl SurfaceVariant {
                                     prebaked: if view == SurfaceView::Lightmap { Prebaked::Lightmap } else { Prebaked::None },
                                     prebaked_direction: false,
                                     extra_layers: 0,
+                                    directional: false,
                                     unlit: false,
                                 });
                             }
@@ -170,6 +174,21 @@ impl SurfaceVariant {
             .copied()
             .collect();
         out.extend(mapped.into_iter().map(|v| SurfaceVariant { normal_map: true, ..v }));
+        // Normal maps under baked light: the base pass of lightmapped statics with direction
+        // pages, with as many layers as leave the direction page its unit.
+        let directional: Vec<SurfaceVariant> = out
+            .iter()
+            .filter(|v| {
+                v.view == SurfaceView::Final
+                    && v.prebaked == Prebaked::Lightmap
+                    && !v.light_pass
+                    && !v.normal_map
+                    && super::units::directional_fits(v.extra_layers, false)
+                    && v.alpha != AlphaKind::Blend
+            })
+            .copied()
+            .collect();
+        out.extend(directional.into_iter().map(|v| SurfaceVariant { normal_map: true, directional: true, ..v }));
         // Unlit materials: the lit view's base pass with nothing lighting it.
         let unlit: Vec<SurfaceVariant> = out
             .iter()
@@ -196,7 +215,9 @@ impl SurfaceVariant {
             .copied()
             .collect();
         for v in textured {
-            out.push(SurfaceVariant { metal_roughness_texture: true, ..v });
+            if !v.directional || super::units::directional_fits(v.extra_layers, true) {
+                out.push(SurfaceVariant { metal_roughness_texture: true, ..v });
+            }
             if v.prebaked == Prebaked::None && !v.light_pass {
                 out.push(SurfaceVariant { occlusion: OcclusionMap::Texture, ..v });
                 out.push(SurfaceVariant { metal_roughness_texture: true, occlusion: OcclusionMap::Texture, ..v });
@@ -238,7 +259,7 @@ impl SurfaceVariant {
     /// A readable name for errors and tests.
     pub fn name(&self) -> String {
         format!(
-            "surface[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}{}{}{}{}{}]",
+            "surface[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}{}{}{}{}{}{}]",
             self.view,
             self.alpha,
             self.fog,
@@ -271,6 +292,7 @@ impl SurfaceVariant {
                 (Prebaked::Probes, _) => ",probes",
             },
             if self.extra_layers > 0 { format!("{}", self.extra_layers) } else { String::new() },
+            if self.directional { ",directional" } else { "" },
             if self.unlit { ",unlit" } else { "" }
         )
     }
@@ -289,7 +311,7 @@ impl SurfaceVariant {
             Prebaked::WorldMap => "2",
             Prebaked::Probes => "3",
         };
-        let defines: [(&str, String); 28] = [
+        let defines: [(&str, String); 29] = [
             ("VIEW_FINAL", "0".into()),
             ("VIEW_ALBEDO", "1".into()),
             ("VIEW_NORMALS", "2".into()),
@@ -299,6 +321,7 @@ impl SurfaceVariant {
             ("PREBAKED", prebaked.into()),
             ("PREBAKED_DIRECTION", flag(self.prebaked_direction).into()),
             ("EXTRA_LAYERS", self.extra_layers.to_string()),
+            ("DIRECTIONAL_LIGHTMAP", flag(self.directional).into()),
             ("VIEW", view_define(self.view).into()),
             ("ALPHA_MASK", flag(self.alpha == AlphaKind::Mask).into()),
             ("ALPHA_BLEND", flag(self.alpha == AlphaKind::Blend).into()),
@@ -336,7 +359,7 @@ impl SurfaceVariant {
             vertex.push(shaders::PROBES);
         }
         vertex.extend([shaders::SKINNING, VERTEX]);
-        fragment.push(FRAGMENT);
+        fragment.extend([shaders::PREBAKED, FRAGMENT]);
         ProgramRecipe {
             name: self.name(),
             defines: self.defines(),

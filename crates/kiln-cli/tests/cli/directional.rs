@@ -1,0 +1,189 @@
+//! Direction pages (docs/FORMAT.md): a normal-mapped wall baked under a raking light
+//! (`--light-mode baked`), rendered, against a CPU reference of the irradiance at each pixel's
+//! tilted normal: the light's definition (docs/DESIGN.md, light units) at the normal the map
+//! defines, and a uniform sky's closed form for a tilted normal on a wall, πL(1 + cos θ)/2.
+//! The same wall baked without direction pages must fail the bounds the directional one holds.
+
+use crate::common::{scratch, GltfBuilder, KilnRun, GL_CONFIGS};
+use glam::{Quat, Vec3};
+use kiln_testkit::{cast_camera, OracleCamera, RayScene};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+const W: u32 = 96;
+const H: u32 = 72;
+const ALBEDO: f32 = 0.6;
+const PI: f32 = std::f32::consts::PI;
+const EYE: Vec3 = Vec3::new(0.0, 2.0, 4.5);
+/// The spot light: at the wall's left, close to it, pointing along it.
+const SPOT_AT: Vec3 = Vec3::new(-2.6, 2.0, 0.7);
+const SPOT_DIR: Vec3 = Vec3::new(1.0, 0.0, -0.25);
+const SPOT_I: f32 = 30.0;
+const SPOT_CONE: (f32, f32) = (0.5, 1.2);
+
+/// The normal map: texel (i, j) tilts the normal by ((i - 3.5) / 5, (j - 3.5) / 5) in the
+/// tangent frame (up to 35 degrees), encoded as glTF says.
+fn bumps() -> Vec<u8> {
+    (0..8)
+        .flat_map(|j| (0..8).map(move |i| Vec3::new((i as f32 - 3.5) / 5.0, (j as f32 - 3.5) / 5.0, 1.0).normalize()))
+        .flat_map(|m| {
+            let b = (m * 0.5 + Vec3::splat(0.5)) * 255.0;
+            [b.x.round() as u8, b.y.round() as u8, b.z.round() as u8, 255]
+        })
+        .collect()
+}
+
+/// A 4 x 4 m wall in the plane z = 0 facing +z (x in [-2, 2], y in [0, 4]), u along +x and
+/// v down it (so the map's green, up the image, is +y), no TANGENT; the spot beside it.
+fn wall(dir: &Path) -> PathBuf {
+    let mut g = GltfBuilder::default();
+    let png = kiln_testkit::gltf::png(8, 8, &bumps());
+    let uri = format!("data:image/png;base64,{}", base64::Engine::encode(&base64::engine::general_purpose::STANDARD, &png));
+    g.push("images", json!({"uri": uri}));
+    g.push("samplers", json!({"magFilter": 9728, "minFilter": 9728}));
+    g.push("textures", json!({"source": 0, "sampler": 0}));
+    let m = g.push(
+        "materials",
+        json!({
+            "pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0], "metallicFactor": 0.0},
+            "normalTexture": {"index": 0}
+        }),
+    );
+    let corners = [(-2.0f32, 0.0f32), (2.0, 0.0), (2.0, 4.0), (-2.0, 4.0)];
+    let p = g.floats(&corners.iter().flat_map(|&(x, y)| [x, y, 0.0]).collect::<Vec<_>>(), 3);
+    let n = g.floats(&[0.0, 0.0, 1.0].repeat(4), 3);
+    let uv = g.floats(&corners.iter().flat_map(|&(x, y)| [(x + 2.0) / 4.0, (4.0 - y) / 4.0]).collect::<Vec<_>>(), 2);
+    let i = g.indices_u16(&[0, 1, 2, 0, 2, 3]);
+    let mesh = g.push(
+        "meshes",
+        json!({"primitives": [{"attributes": {"POSITION": p, "NORMAL": n, "TEXCOORD_0": uv}, "indices": i, "material": m}]}),
+    );
+    g.push("nodes", json!({"mesh": mesh}));
+    let q = Quat::from_rotation_arc(Vec3::NEG_Z, SPOT_DIR.normalize());
+    g.json["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+    g.json["extensions"] = json!({"KHR_lights_punctual": {"lights": [
+        {"type": "spot", "intensity": SPOT_I, "spot": {"innerConeAngle": SPOT_CONE.0, "outerConeAngle": SPOT_CONE.1}}
+    ]}});
+    g.push(
+        "nodes",
+        json!({"translation": SPOT_AT.to_array(), "rotation": q.to_array(), "extensions": {"KHR_lights_punctual": {"light": 0}}}),
+    );
+    g.write(dir, "wall")
+}
+
+/// The spot's irradiance at p for normal n (docs/DESIGN.md: I cos θ / d², the cone's
+/// smoothstep from cos outer to cos inner); nothing shadows the wall.
+fn spot(p: Vec3, n: Vec3) -> f32 {
+    let d = (SPOT_AT - p).length();
+    let to_light = (SPOT_AT - p) / d;
+    let c = (-to_light).dot(SPOT_DIR.normalize());
+    let (e0, e1) = (SPOT_CONE.1.cos(), SPOT_CONE.0.cos());
+    let t = ((c - e0) / (e1 - e0)).clamp(0.0, 1.0);
+    SPOT_I * n.dot(to_light).max(0.0) / (d * d) * t * t * (3.0 - 2.0 * t)
+}
+
+/// The tilted normal at wall point p, from the map's definition (NEAREST texel), or `None`
+/// near a texel's edge (where the rasteriser may pick either).
+fn tilted(map: &[u8], p: Vec3) -> Option<Vec3> {
+    let (u, v) = ((p.x + 2.0) / 4.0 * 8.0, (4.0 - p.y) / 4.0 * 8.0);
+    if (u - u.round()).abs() < 0.15 || (v - v.round()).abs() < 0.15 || !(0.0..8.0).contains(&u) || !(0.0..8.0).contains(&v) {
+        return None;
+    }
+    let k = ((v.floor() as usize) * 8 + u.floor() as usize) * 4;
+    let m = Vec3::new(map[k] as f32, map[k + 1] as f32, map[k + 2] as f32) / 255.0 * 2.0 - Vec3::ONE;
+    Some((Vec3::X * m.x + Vec3::Y * m.y + Vec3::Z * m.z).normalize())
+}
+
+/// The p50 and p90 of the relative error of `rgba` (linear final view, sRGB bytes) against
+/// albedo x E/pi at each pixel's tilted normal (plus the dielectric's F0 lobe of the spot), over pixels the reference holds brighter than
+/// 2% of the frame's brightest; and how many pixels the normal map tilts visibly (10% or more).
+fn errors(rgba: &[u8], cam: &OracleCamera, rays: &RayScene, sky: f32) -> (f32, f32, usize) {
+    let map = bumps();
+    let hits = cast_camera(rays, cam);
+    let mut samples = Vec::new();
+    for y in 1..H - 1 {
+        for x in 1..W - 1 {
+            let Some(hit) = hits.hit(x, y) else { continue };
+            let Some(n) = tilted(&map, hit.position) else { continue };
+            let e_over_pi = |n: Vec3| spot(hit.position, n) / PI + sky * (1.0 + n.dot(Vec3::Z)) * 0.5;
+            // glTF's default roughness (1) makes the punctual light's lobe flat: F0 E / pi.
+            let radiance = |n: Vec3| ALBEDO * e_over_pi(n) + 0.04 * spot(hit.position, n) / PI;
+            samples.push((radiance(n), radiance(Vec3::Z), rgba[((y * W + x) * 4) as usize]));
+        }
+    }
+    // What the 8-bit output holds: below 1 (the brightest, nearest the spot, clip).
+    samples.retain(|s| s.0 < 0.98);
+    let brightest = samples.iter().map(|s| s.0).fold(0.0f32, f32::max);
+    let linear = |b: u8| {
+        let c = b as f32 / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let mut rel: Vec<f32> = Vec::new();
+    let mut tilted_visibly = 0;
+    for &(want, flat, got) in &samples {
+        // Below 2% of the brightest the sRGB bytes' steps are too coarse to judge by.
+        if want < 0.02 * brightest {
+            continue;
+        }
+        rel.push((linear(got) - want).abs() / want);
+
+        tilted_visibly += usize::from((flat - want).abs() > 0.1 * want);
+    }
+    assert!(rel.len() > 500, "only {} pixels to judge", rel.len());
+    rel.sort_by(f32::total_cmp);
+    let q = |f: f32| rel[((rel.len() as f32 * f) as usize).min(rel.len() - 1)];
+    (q(0.5), q(0.9), tilted_visibly)
+}
+
+/// Bakes the wall (`args` added) and renders it linear in each GL configuration; the
+/// (config, p50, p90, visibly tilted) of each.
+fn bake_and_judge(name: &str, bake_args: &[&str], sky: f32) -> Vec<(&'static str, f32, f32, usize)> {
+    let dir = scratch(name);
+    let input = wall(&dir);
+    let baked = dir.join("baked.glb");
+    let base = ["--light-mode", "baked", "--bounces", "0", "--texels-per-unit", "16", "--no-world-maps"];
+    KilnRun::bake(&input, &baked).args(base).args(bake_args).run_ok();
+    let scene = kiln_scene::load(&baked, &Default::default()).unwrap();
+    let rays = RayScene::new(&scene);
+    let cam =
+        OracleCamera { eye: EYE, target: Vec3::new(0.0, 2.0, 0.0), up: Vec3::Y, fov_y: 50f32.to_radians(), near: 0.1, width: W, height: H };
+    GL_CONFIGS
+        .iter()
+        .map(|&(config, env)| {
+            let out = dir.join(format!("{config}.png"));
+            let rgba = KilnRun::render(&baked, &out).linear().size(W, H).camera(EYE, cam.target, 50.0).env(env).rgba();
+            let (p50, p90, visible) = errors(&rgba, &cam, &rays, sky);
+            eprintln!("{name} [{config}]: p50 {:.2}%, p90 {:.2}% ({visible} pixels visibly tilted)", p50 * 100.0, p90 * 100.0);
+            (config, p50, p90, visible)
+        })
+        .collect()
+}
+
+/// A raking spot alone: the punctual light's direction makes the baked light exact at any
+/// normal (to the lightmap's bilinear interpolation), in every GL configuration, the GLES2
+/// minimums included; without direction pages the same wall is off by far more.
+#[test]
+fn direction_pages_light_normal_maps_under_a_baked_spot_as_the_cpu_does() {
+    for (config, p50, p90, visible) in bake_and_judge("directional-spot", &[], 0.0) {
+        assert!(visible > 300, "[{config}] the map tilts only {visible} pixels visibly");
+        assert!(p50 <= 0.02 && p90 <= 0.05, "[{config}] p50 {p50}, p90 {p90}");
+    }
+    for (config, p50, p90, _) in bake_and_judge("flat-spot", &["--directional", "off"], 0.0) {
+        assert!(p90 > 0.15 && p50 > 0.05, "[{config}] a flat bake scores p50 {p50}, p90 {p90}: the test cannot tell");
+    }
+}
+
+/// A uniform sky beside the spot: the soft light at a tilted normal is the closed form for a
+/// wall's hemisphere, L (1 + cos θ) / 2 as E/pi, within the sampler's noise.
+#[test]
+fn direction_pages_turn_a_skys_light_by_the_hemisphere_a_tilted_normal_sees() {
+    let sky = 0.4;
+    let args = ["--sky", "0.4,0.4,0.4", "--quality", "draft"];
+    for (config, p50, p90, _) in bake_and_judge("directional-sky", &args, sky) {
+        assert!(p50 <= 0.03 && p90 <= 0.07, "[{config}] p50 {p50}, p90 {p90}");
+    }
+}
