@@ -172,6 +172,7 @@ fn bake_output(scene: &Scene) -> BakeOutput {
         light_modes: Vec::new(),
         sky: Some(kiln_scene::Sky { horizon: Vec3::new(0.5, 0.6, 0.8), zenith: Vec3::new(0.2, 0.3, 1.2) }),
         probes: None,
+        direction: None,
     }
 }
 
@@ -348,6 +349,16 @@ fn hostile_baked_files_are_refused_with_one_line() {
             "projection is missing",
         ),
         (|j| j["extensions"]["KILN_lightmaps"]["worldMaps"][0]["width"] = json!(9), "is 8x4 texels but its page or map is 9x4"),
+        (|j| j["extensions"]["KILN_lightmaps"]["directional"] = json!({"images": []}), "directional has 0 page images but the file has 1"),
+        (|j| j["extensions"]["KILN_lightmaps"]["directional"] = json!({"pages": [0]}), "directional.images is missing"),
+        (
+            // A direction page the size of the world map, not of its page.
+            |j| {
+                j["extensions"]["KILN_lightmaps"]["directional"] =
+                    json!({"images": [j["extensions"]["KILN_lightmaps"]["worldMaps"][0]["image"]]})
+            },
+            "directional.images[0]",
+        ),
     ];
     for (mutate, needle) in cases {
         let path = dir.join("hostile.glb");
@@ -368,6 +379,8 @@ fn inconsistent_bake_outputs_are_refused() {
         (|o| o.sky = Some(kiln_scene::Sky::uniform(Vec3::new(1.0, f32::NAN, 0.0))), "sky's radiance"),
         (|o| o.layers[1].1[0].pop().map(|_| ()).unwrap(), "holds 255 texels"),
         (|o| o.instances[0].page = 3, "page 3"),
+        (|o| o.direction = Some(vec![]), "the direction pages are 0, not one per page (1)"),
+        (|o| o.direction = Some(vec![vec![[0.0; 3]; 3]]), "direction page 0 holds 3 texels"),
         (
             |o| {
                 o.primitives.clear();
@@ -507,5 +520,56 @@ fn ext_lightmap_holds_every_layer_summed_on_per_node_materials() {
     assert!(unbaked.baked.is_none());
     // Without kiln's own extension the draft is news: one line names it and its materials.
     assert!(unbaked.warnings.iter().any(|w| w.starts_with("not drawn: EXT_lightmap (material")), "{:?}", unbaked.warnings);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Direction pages decode as FORMAT.md says, without kiln's decoder: d = normalize(2 rgb - 1)
+/// is the irradiance vector's direction within the bytes' step, and m = a / (1 - a) its length
+/// over the baked texel's luminance within the step of a; texels with no vector hold
+/// (128, 128, 128, 0).
+#[test]
+fn direction_pages_decode_as_the_format_says() {
+    let dir = temp_dir("direction-pages");
+    let input = write_input(&dir);
+    let scene = kiln_scene::load(&input, &Default::default()).unwrap();
+    let mut out = bake_output(&scene);
+    let (w, h) = PAGE;
+    let baked = out.layers[0].1[0].clone();
+    let vectors: Vec<[f32; 3]> = (0..w * h)
+        .map(|i| match i % 7 {
+            0 => [0.0; 3],
+            k => {
+                let t = i as f32 * 0.37;
+                (Vec3::new(t.sin(), t.cos() * 0.8, 0.3 * k as f32).normalize() * 0.2 * k as f32).to_array()
+            }
+        })
+        .collect();
+    out.direction = Some(vec![vectors.clone()]);
+    let path = dir.join("directional.glb");
+    std::fs::write(&path, write_baked_glb(&input, &out).unwrap()).unwrap();
+    let back = kiln_scene::load(&path, &Default::default()).unwrap();
+    let pages = &back.baked.as_ref().unwrap().directional;
+    assert_eq!(pages.len(), 1);
+    let img = &back.images[pages[0]];
+    assert_eq!((img.width, img.height), PAGE);
+    let mut checked = 0;
+    for (i, (v, e0)) in vectors.iter().zip(&baked).enumerate() {
+        let px = &img.rgba8[i * 4..i * 4 + 4];
+        let v = Vec3::from(*v);
+        let lum = 0.2126 * e0[0] + 0.7152 * e0[1] + 0.0722 * e0[2];
+        if v == Vec3::ZERO || lum <= 0.0 {
+            assert_eq!(px, [128, 128, 128, 0], "texel {i}");
+            continue;
+        }
+        let d = (Vec3::new(px[0] as f32, px[1] as f32, px[2] as f32) / 255.0 * 2.0 - Vec3::ONE).normalize();
+        assert!(d.dot(v.normalize()) > 0.9998, "texel {i}: direction {d} for {v}");
+        let a = px[3] as f32 / 255.0;
+        let want = (v.length() / lum).min(254.0);
+        let step = 0.5 / 255.0;
+        let (lo, hi) = ((a - step) / (1.0 - a + step), (a + step) / (1.0 - a - step));
+        assert!((lo..=hi).contains(&want), "texel {i}: m {} from a = {}, want {want}", a / (1.0 - a), px[3]);
+        checked += 1;
+    }
+    assert!(checked > 100, "{checked} texels checked");
     let _ = std::fs::remove_dir_all(&dir);
 }

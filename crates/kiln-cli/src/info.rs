@@ -171,6 +171,9 @@ fn print_lightmaps(scene: &kiln_scene::Scene) {
         })
         .collect();
     println!("  layers: {}", if layers.is_empty() { "none".to_string() } else { layers.join(", ") });
+    if !b.directional.is_empty() {
+        println!("  direction pages: {} (normal maps show under the baked layer)", b.directional.len());
+    }
     println!("  instances: {} lightmapped node(s)", b.instances.len());
     for i in &b.instances {
         let so = i.scale_offset;

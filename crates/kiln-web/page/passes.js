@@ -144,7 +144,7 @@ function drawSurfaces(gl, s, f, step) {
       if (it.scaleOffset) gl.uniform4fv(u('u_lightmapScaleOffset'), it.scaleOffset);
       if (it.worldMapProjection) gl.uniformMatrix4fv(u('u_worldMapProjection'), false, it.worldMapProjection);
     }
-    it.layers.forEach((t, k) => bind(3 + k, s.textures[t], 'u_layer' + (k + 1)));
+    it.layers.forEach((t, k) => bind(3 + k, s.textures[t], 'u_layers[' + k + ']'));
     // The material's normal, metal-roughness and occlusion textures and the lightmap's
     // direction page (the item's), on the units kiln-render gives this program (texture_units).
     for (const [sampler, unit, field] of D.programs[it.program[s.perPixel ? 0 : 1]].units) {
@@ -155,6 +155,9 @@ function drawSurfaces(gl, s, f, step) {
     gl.uniform1f(u('u_roughness'), d.roughness);
     gl.uniform1f(u('u_occlusionStrength'), d.occlusionStrength);
     if (it.directionLight !== null) gl.uniform4fv(u('u_directionLight'), D.lights[it.directionLight].world);
+    // Directional programs turn each light's layer by that light (kiln-render's layer_lights).
+    const layerLights = u('u_layerLights[0]');
+    if (layerLights) gl.uniform4fv(layerLights, it.layerLights.flatMap((n) => (n === null ? [0, 0, 0, 0] : D.lights[n].world)));
     applyState(gl, step.state, d.cull, at.frontCCW);
     for (const b of s.primitives[d.primitive]) {
       if (at.joints && b.palette.length) {

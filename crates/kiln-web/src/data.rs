@@ -25,7 +25,7 @@ use glam::Vec3;
 use kiln_gl::RenderState;
 use kiln_render::front::plan::{self, PlanInput, Step};
 use kiln_render::front::shadows::Counting;
-use kiln_render::front::{source_spec, BakedFacts, FogMode, FrameCtx, Placement};
+use kiln_render::front::{source_spec, BakedFacts, FogMode, FrameCtx, Placement, PrebakedTexture};
 use kiln_render::limits::{palette_joints_for, BASE_LIGHTS_FRAGMENT_VECTORS, EXTRUSION_MARGIN};
 use kiln_render::passes::fullscreen;
 use kiln_render::passes::shadow_volume;
@@ -282,6 +282,12 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                             "lightmapRange": spec.texture.map(|t| textures.range_of(t)).transpose()?,
                             "layers": extra,
                             "directionMap": direction_map,
+                            // The light of the main texture and each layer, where it is a light's
+                            // layer (the directional programs turn those by it).
+                            "layerLights": spec.texture.iter().chain(&spec.extra).map(|t| match t {
+                                PrebakedTexture::Layer { light, .. } => json!(light),
+                                _ => Value::Null,
+                            }).collect::<Vec<_>>(),
                             "scaleOffset": scale_offset,
                             "worldMapProjection": projection,
                             "directionLight": spec.direction,

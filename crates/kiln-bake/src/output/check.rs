@@ -42,6 +42,19 @@ fn inconsistency(out: &BakeOutput) -> Result<(), String> {
             }
         }
     }
+    if let Some(direction) = &out.direction {
+        if !kinds.contains(&&kiln_scene::LayerKind::Baked) {
+            return Err("direction pages need a baked layer to go with".to_string());
+        }
+        if direction.len() != out.page_sizes.len() {
+            return Err(format!("the direction pages are {}, not one per page ({})", direction.len(), out.page_sizes.len()));
+        }
+        for (p, (texels, &(w, h))) in direction.iter().zip(&out.page_sizes).enumerate() {
+            if texels.len() != (w * h) as usize {
+                return Err(format!("direction page {p} holds {} texels, not {w}x{h}", texels.len()));
+            }
+        }
+    }
     for inst in &out.instances {
         if inst.page >= out.page_sizes.len() {
             return Err(format!("lightmapped node {} is on page {}, which does not exist", inst.node, inst.page));

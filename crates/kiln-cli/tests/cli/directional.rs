@@ -145,8 +145,9 @@ fn bake_and_judge(name: &str, bake_args: &[&str], sky: f32) -> Vec<(&'static str
     let dir = scratch(name);
     let input = wall(&dir);
     let baked = dir.join("baked.glb");
-    let base = ["--light-mode", "baked", "--bounces", "0", "--texels-per-unit", "16", "--no-world-maps"];
-    KilnRun::bake(&input, &baked).args(base).args(bake_args).run_ok();
+    let base = ["--bounces", "0", "--texels-per-unit", "16", "--no-world-maps"];
+    let mode = if bake_args.contains(&"--light-mode") { [].as_slice() } else { ["--light-mode", "baked"].as_slice() };
+    KilnRun::bake(&input, &baked).args(base).args(mode).args(bake_args).run_ok();
     let scene = kiln_scene::load(&baked, &Default::default()).unwrap();
     let rays = RayScene::new(&scene);
     let cam =
@@ -185,5 +186,17 @@ fn direction_pages_turn_a_skys_light_by_the_hemisphere_a_tilted_normal_sees() {
     let args = ["--sky", "0.4,0.4,0.4", "--quality", "draft"];
     for (config, p50, p90, _) in bake_and_judge("directional-sky", &args, sky) {
         assert!(p50 <= 0.03 && p90 <= 0.07, "[{config}] p50 {p50}, p90 {p90}");
+    }
+}
+
+/// The spot as a mixed light (kiln's default mode): its direct light is a layer of its own,
+/// which the base pass adds turned by the spot's own direction (the layer is that light's
+/// E/pi at the surface's normal, shadows included), so the wall matches the CPU as the
+/// baked spot's does.
+#[test]
+fn a_mixed_lights_layer_turns_to_normal_maps_by_its_lights_direction() {
+    for (config, p50, p90, visible) in bake_and_judge("directional-mixed", &["--light-mode", "mixed", "--directional", "on"], 0.0) {
+        assert!(visible > 300, "[{config}] the map tilts only {visible} pixels visibly");
+        assert!(p50 <= 0.02 && p90 <= 0.05, "[{config}] p50 {p50}, p90 {p90}");
     }
 }

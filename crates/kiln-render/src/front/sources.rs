@@ -102,6 +102,10 @@ pub struct SourceSpec {
     /// The direction page of `texture` (a baked layer's page), which a program showing a
     /// normal map reads to evaluate the baked light at the tilted normal.
     pub direction_map: Option<PrebakedTexture>,
+    /// The file has direction pages: a normal-mapped surface turns this lightmap light to its
+    /// tilted normal (the baked layer by its direction page, a light's layer by that light's
+    /// own direction).
+    pub directional: bool,
     /// Where the textures are looked up.
     pub placement: Placement,
     /// The light (by frame light number) whose direction factor multiplies the prebaked light.
@@ -117,16 +121,19 @@ const PLAIN: SourceSpec = SourceSpec {
     texture: None,
     extra: Vec::new(),
     direction_map: None,
+    directional: false,
     placement: Placement::Lightmap(Vec4::ZERO),
     direction: None,
     light_model: true,
     per_pixel: true,
 };
 
-/// A lightmap page lookup with no light model.
-fn lightmap(texture: PrebakedTexture, scale_offset: Vec4) -> SourceSpec {
+/// A lightmap page lookup with no light model, turned to normal maps where `f` has direction
+/// pages.
+fn lightmap(f: &BakedFacts, texture: PrebakedTexture, scale_offset: Vec4) -> SourceSpec {
     SourceSpec {
         prebaked: Prebaked::Lightmap,
+        directional: f.directional,
         texture: Some(texture),
         placement: Placement::Lightmap(scale_offset),
         light_model: false,
@@ -171,7 +178,7 @@ pub fn source_spec(
     if shading.view == SurfaceView::Lightmap {
         let f = baked?;
         return Some(match lightmapped {
-            Some((page, so)) => SourceSpec { light_model: true, ..lightmap(PrebakedTexture::Total(page), so) },
+            Some((page, so)) => SourceSpec { light_model: true, directional: false, ..lightmap(f, PrebakedTexture::Total(page), so) },
             None => probes(f, dynamic_lighting)
                 .or_else(|| world_map(f, Some(PrebakedTexture::WorldMap)))
                 .unwrap_or(SourceSpec { light_model: false, ..PLAIN }),
@@ -182,7 +189,7 @@ pub fn source_spec(
     match source {
         BakedSource::Subtract { light } => {
             let (page, so) = lightmapped?;
-            Some(lightmap(layer(f, *light, page)?, so))
+            Some(lightmap(f, layer(f, *light, page)?, so))
         }
         BakedSource::Base { mixed } => match lightmapped {
             // Every layer of the page is wanted: the summed page is one fetch where the
@@ -191,12 +198,12 @@ pub fn source_spec(
             // it is the page's only layer.
             Some((page, so)) if f.layered.iter().all(|l| mixed.contains(l)) && !(f.directional && !f.layered.is_empty()) => {
                 let direction_map = f.directional.then_some(PrebakedTexture::Direction(page));
-                Some(SourceSpec { direction_map, ..lightmap(PrebakedTexture::Total(page), so) })
+                Some(SourceSpec { direction_map, ..lightmap(f, PrebakedTexture::Total(page), so) })
             }
             Some((page, so)) => {
                 let extra = mixed.iter().filter_map(|&n| layer(f, n, page)).collect();
                 let direction_map = f.directional.then_some(PrebakedTexture::Direction(page));
-                Some(SourceSpec { extra, direction_map, ..lightmap(PrebakedTexture::Baked(page), so) })
+                Some(SourceSpec { extra, direction_map, ..lightmap(f, PrebakedTexture::Baked(page), so) })
             }
             None if dynamic_lighting == DynamicLighting::World => world_map(f, Some(PrebakedTexture::WorldMap)),
             None if dynamic_lighting == DynamicLighting::Probes && f.probes.is_some() => probes(f, dynamic_lighting),
@@ -204,7 +211,7 @@ pub fn source_spec(
             None => Some(SourceSpec { light_model: false, ..PLAIN }),
         },
         BakedSource::Light { light, statics } => match lightmapped {
-            Some((page, so)) if *statics => Some(lightmap(layer(f, *light, page)?, so)),
+            Some((page, so)) if *statics => Some(lightmap(f, layer(f, *light, page)?, so)),
             Some(_) => None,
             None => match dynamic_lighting {
                 // The single map already holds every baked light.

@@ -89,6 +89,8 @@ impl SurfacePass {
                 direction: source.direction.is_some(),
                 extra_layers: source.extra.len() as u8,
                 direction_map: source.direction_map.is_some(),
+                directional: source.directional,
+                main_layer: source.main_layer,
                 light_model: source.light_model,
                 per_pixel: source.per_pixel,
             };
@@ -147,8 +149,12 @@ pub struct SourceBits {
     pub direction: bool,
     /// Layers summed on top of the first.
     pub extra_layers: u8,
-    /// The lightmap has a direction page (normal maps may show under it).
+    /// The lightmap has a direction page.
     pub direction_map: bool,
+    /// The lightmap light may turn to a normal map (the file has direction pages).
+    pub directional: bool,
+    /// The main texture is one light's layer, turned by that light's direction.
+    pub main_layer: bool,
     /// The light model evaluates the step's lights.
     pub light_model: bool,
     /// The light model may run per pixel.
@@ -163,6 +169,8 @@ impl SourceBits {
             direction: spec.direction.is_some(),
             extra_layers: spec.extra.len() as u8,
             direction_map: spec.direction_map.is_some(),
+            directional: spec.directional,
+            main_layer: matches!(spec.texture, Some(crate::front::PrebakedTexture::Layer { .. })),
             light_model: spec.light_model,
             per_pixel: spec.per_pixel,
         }
@@ -200,7 +208,15 @@ impl VariantChoice {
         let unlit = material.unlit && shading.view == SurfaceView::Final;
         let lit = shading.view == SurfaceView::Final && !unlit;
         let source = &if unlit {
-            SourceBits { prebaked: Prebaked::None, direction: false, extra_layers: 0, direction_map: false, ..*source }
+            SourceBits {
+                prebaked: Prebaked::None,
+                direction: false,
+                extra_layers: 0,
+                direction_map: false,
+                directional: false,
+                main_layer: false,
+                ..*source
+            }
         } else {
             *source
         };
@@ -211,11 +227,13 @@ impl VariantChoice {
         let metal_roughness_texture =
             lit && shares_surface_uvs(material, material.metallic_roughness_texture, "metallic-roughness", warnings);
         // The normal map matters where a pixel's own normal is used: the normals view, the
-        // per-pixel light model, the headlight, and a lightmap with direction pages whose
-        // textures fit the eight units (`units::directional_fits`); not per-vertex lights.
+        // per-pixel light model, the headlight, and the lightmaps of a file with direction
+        // pages (the baked layer's page, or the light of a light's layer) whose textures fit
+        // the eight units (`units::directional_fits`); not per-vertex lights.
         let directional = lit
             && source.prebaked == Prebaked::Lightmap
-            && source.direction_map
+            && source.directional
+            && (source.direction_map || source.main_layer)
             && units::directional_fits(source.extra_layers, metal_roughness_texture);
         let pixel_normal = match shading.view {
             SurfaceView::Normals => true,
@@ -266,6 +284,7 @@ impl VariantChoice {
             prebaked_direction: source.direction,
             extra_layers: source.extra_layers,
             directional: directional && normal_map,
+            direction_page: directional && normal_map && source.direction_map,
             unlit,
         }
     }
@@ -391,6 +410,10 @@ fn bind_textures(gpu: &GpuScene, program: &Program, material: &Material, variant
     }
     if variant.normal_map {
         program.set_f32("u_normalScale", material.normal_scale);
+    }
+    if variant.directional {
+        let lights: Vec<f32> = source.layer_lights.iter().flat_map(|l| l.to_array()).collect();
+        program.set_vec4_array("u_layerLights[0]", &lights);
     }
 }
 

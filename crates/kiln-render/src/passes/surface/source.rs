@@ -18,6 +18,13 @@ pub(super) struct SurfaceSource<'g> {
     pub direction: Option<Vec4>,
     /// The direction page of `texture` (RGBA8 data), where the file has one.
     pub direction_map: Option<&'g Texture2D>,
+    /// The file has direction pages: the lightmap light may turn to a normal map.
+    pub directional: bool,
+    /// The main texture is one light's layer (turned by that light's direction).
+    pub main_layer: bool,
+    /// The light of the main texture (when it is a light's layer, else zero) and of each extra
+    /// layer, as the light model's positions (w = 1) or directions towards it (w = 0).
+    pub layer_lights: Vec<Vec4>,
     /// Evaluate the step's lights with the OpenGL light model.
     pub light_model: bool,
     pub per_pixel: bool,
@@ -36,6 +43,14 @@ fn resolve(l: &GpuLightmaps, t: PrebakedTexture) -> Option<(&Texture2D, f32)> {
     })
 }
 
+/// The light of a light's layer, as the light model places it; zero for other textures.
+fn layer_light(ctx: &FrameCtx, t: PrebakedTexture) -> Vec4 {
+    match t {
+        PrebakedTexture::Layer { light, .. } => ctx.lights.get(light).map_or(Vec4::ZERO, |l| l.world),
+        _ => Vec4::ZERO,
+    }
+}
+
 /// The draw's light source in this step, or `None` to skip the draw.
 pub(super) fn surface_source<'g>(gpu: &'g GpuScene, ctx: &FrameCtx, shading: &Shading, d: &Draw) -> Option<SurfaceSource<'g>> {
     let lm = gpu.lightmaps.as_ref();
@@ -52,6 +67,9 @@ pub(super) fn surface_source<'g>(gpu: &'g GpuScene, ctx: &FrameCtx, shading: &Sh
         placement: spec.placement,
         direction: spec.direction.map(|light| ctx.lights[light].world),
         direction_map: spec.direction_map.and_then(|t| Some(resolve(lm?, t)?.0)),
+        directional: spec.directional,
+        main_layer: matches!(spec.texture, Some(PrebakedTexture::Layer { .. })),
+        layer_lights: spec.texture.iter().chain(&spec.extra).map(|t| layer_light(ctx, *t)).collect(),
         light_model: spec.light_model,
         per_pixel: spec.per_pixel,
     })

@@ -13,7 +13,7 @@ uniform vec4 u_flatColor;
 // 1 for scenes without lights (a headlight shows their shape), 0 once any light exists.
 uniform float u_headlight;
 
-varying vec3 v_worldPosition;
+// v_worldPosition: declared by shaders/prebaked.glsl.
 varying vec3 v_normal;
 varying vec2 v_baseUV;
 varying vec4 v_color;
@@ -150,7 +150,7 @@ void main() {
 #endif
 #if DIRECTIONAL_LIGHTMAP
     // The baked punctual lights have a direction: their lobe, as the light model's.
-    specular = prebaked_punctual * 3.14159265 * blinn_phong(n, prebaked_dominant, view, exponent);
+    specular = prebaked_lobes(n, view, exponent);
 #endif
     specular *= f0;
 #if PREBAKED > 0
@@ -159,7 +159,7 @@ void main() {
     // and dielectrics' baked frames do not change. With a direction page, the punctual share
     // has its lobe above and only the soft rest is the even surround.
 #if DIRECTIONAL_LIGHTMAP
-    specular += metallic * f0 * (light_over_pi - prebaked_punctual);
+    specular += metallic * f0 * (light_over_pi - prebaked_punctual_all);
 #else
     specular += metallic * f0 * light_over_pi;
 #endif

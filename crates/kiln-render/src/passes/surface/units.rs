@@ -52,7 +52,7 @@ pub enum SurfaceTexture {
 }
 
 /// The sampler uniforms of the extra lightmap layers.
-const LAYER_SAMPLERS: [&str; MAX_EXTRA_LAYERS] = ["u_layer1", "u_layer2", "u_layer3", "u_layer4"];
+const LAYER_SAMPLERS: [&str; MAX_EXTRA_LAYERS] = ["u_layers[0]", "u_layers[1]", "u_layers[2]", "u_layers[3]"];
 
 impl SurfaceTexture {
     /// The sampler uniform it is read through.
@@ -82,7 +82,7 @@ pub fn texture_units(v: &SurfaceVariant) -> Vec<(SurfaceTexture, u32)> {
     }
     units.extend((0..v.extra_layers).map(|k| (SurfaceTexture::Layer(k), 3 + u32::from(k))));
     let after_layers = 3 + u32::from(v.extra_layers);
-    if v.directional {
+    if v.direction_page {
         units.push((SurfaceTexture::Direction, after_layers));
     }
     if v.normal_map {
@@ -92,7 +92,7 @@ pub fn texture_units(v: &SurfaceVariant) -> Vec<(SurfaceTexture, u32)> {
         let unit = match (prebaked, v.normal_map) {
             (false, _) => 2,
             (true, false) => NORMAL_TEXTURE_UNIT,
-            (true, true) => after_layers + 1,
+            (true, true) => after_layers + u32::from(v.direction_page),
         };
         units.push((SurfaceTexture::MetalRoughness, unit));
     }

@@ -55,9 +55,13 @@ pub struct SurfaceVariant {
     pub prebaked_direction: bool,
     /// Lightmap layers summed on top of the first (mixed lights in the base pass), 0..=4.
     pub extra_layers: u8,
-    /// The lightmap's direction page turns its light to the normal-mapped normal (only with
-    /// `normal_map`; `shaders/prebaked.glsl`).
+    /// Lightmap light turned to the normal-mapped normal (only with `normal_map`;
+    /// `shaders/prebaked.glsl`): the baked layer by its direction page, lights' layers by
+    /// their lights' directions.
     pub directional: bool,
+    /// The main lightmap texture is the baked layer, with its direction page (else, in a
+    /// directional program, one light's layer).
+    pub direction_page: bool,
     /// KHR_materials_unlit in the lit view: the base colour is the radiance (no light, no
     /// prebaked light, no emission); fog still applies.
     pub unlit: bool,
@@ -130,6 +134,7 @@ impl SurfaceVariant {
                                     prebaked_direction: false,
                                     extra_layers: 0,
                                     directional: false,
+                                    direction_page: false,
                                     unlit: false,
                                 });
                             }
@@ -175,20 +180,25 @@ impl SurfaceVariant {
             .collect();
         out.extend(mapped.into_iter().map(|v| SurfaceVariant { normal_map: true, ..v }));
         // Normal maps under baked light: the base pass of lightmapped statics with direction
-        // pages, with as many layers as leave the direction page its unit.
+        // pages, with as many layers as leave the direction page its unit, and light passes
+        // of lights' layers.
         let directional: Vec<SurfaceVariant> = out
             .iter()
             .filter(|v| {
                 v.view == SurfaceView::Final
                     && v.prebaked == Prebaked::Lightmap
-                    && !v.light_pass
                     && !v.normal_map
                     && super::units::directional_fits(v.extra_layers, false)
                     && v.alpha != AlphaKind::Blend
             })
             .copied()
             .collect();
-        out.extend(directional.into_iter().map(|v| SurfaceVariant { normal_map: true, directional: true, ..v }));
+        out.extend(directional.into_iter().map(|v| SurfaceVariant {
+            normal_map: true,
+            directional: true,
+            direction_page: !v.light_pass,
+            ..v
+        }));
         // Unlit materials: the lit view's base pass with nothing lighting it.
         let unlit: Vec<SurfaceVariant> = out
             .iter()
@@ -292,7 +302,11 @@ impl SurfaceVariant {
                 (Prebaked::Probes, _) => ",probes",
             },
             if self.extra_layers > 0 { format!("{}", self.extra_layers) } else { String::new() },
-            if self.directional { ",directional" } else { "" },
+            match (self.directional, self.direction_page) {
+                (false, _) => "",
+                (true, true) => ",directional",
+                (true, false) => ",directional-layer",
+            },
             if self.unlit { ",unlit" } else { "" }
         )
     }
@@ -311,7 +325,7 @@ impl SurfaceVariant {
             Prebaked::WorldMap => "2",
             Prebaked::Probes => "3",
         };
-        let defines: [(&str, String); 29] = [
+        let defines: [(&str, String); 30] = [
             ("VIEW_FINAL", "0".into()),
             ("VIEW_ALBEDO", "1".into()),
             ("VIEW_NORMALS", "2".into()),
@@ -321,7 +335,6 @@ impl SurfaceVariant {
             ("PREBAKED", prebaked.into()),
             ("PREBAKED_DIRECTION", flag(self.prebaked_direction).into()),
             ("EXTRA_LAYERS", self.extra_layers.to_string()),
-            ("DIRECTIONAL_LIGHTMAP", flag(self.directional).into()),
             ("VIEW", view_define(self.view).into()),
             ("ALPHA_MASK", flag(self.alpha == AlphaKind::Mask).into()),
             ("ALPHA_BLEND", flag(self.alpha == AlphaKind::Blend).into()),
@@ -341,6 +354,8 @@ impl SurfaceVariant {
             ("METAL_ROUGHNESS_TEXTURE", flag(self.metal_roughness_texture).into()),
             ("OCCLUSION_TEXTURE", (self.occlusion as u8).to_string()),
             ("UNLIT", flag(self.unlit).into()),
+            ("DIRECTIONAL_LIGHTMAP", flag(self.directional).into()),
+            ("DIRECTION_PAGE", flag(self.direction_page).into()),
         ];
         defines.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
     }
