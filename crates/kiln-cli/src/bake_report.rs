@@ -176,6 +176,16 @@ fn is_outline(charts: &[Option<u32>], w: u32, h: u32, x: u32, y: u32) -> bool {
     })
 }
 
+/// What one lightmap texel costs in the file's `KILN_lightmaps` (before PNG compression): 4
+/// bytes of RGBM per layer, and 4 of direction where the bake made direction pages.
+pub fn texel_bytes(out: &kiln_bake::output::BakeOutput) -> String {
+    let layers = out.layers.len() * 4;
+    match out.direction {
+        Some(_) => format!("{} ({layers} RGBM in {} layer(s), 4 direction)", layers + 4, out.layers.len()),
+        None => format!("{layers} (RGBM in {} layer(s), no direction pages)", out.layers.len()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -196,15 +206,5 @@ mod tests {
         assert!(is_outline(&ids, w, h, 0, 0) && !is_outline(&ids, w, h, 1, 1) && is_outline(&ids, w, h, 2, 1));
         assert!(!is_outline(&ids, w, h, 3, 1), "padding is no outline");
         assert_eq!(median_size(&page), 0.1);
-    }
-}
-
-/// What one lightmap texel costs in the file's `KILN_lightmaps` (before PNG compression): 4
-/// bytes of RGBM per layer, and 4 of direction where the bake made direction pages.
-pub fn texel_bytes(out: &kiln_bake::output::BakeOutput) -> String {
-    let layers = out.layers.len() * 4;
-    match out.direction {
-        Some(_) => format!("{} ({layers} RGBM in {} layer(s), 4 direction)", layers + 4, out.layers.len()),
-        None => format!("{layers} (RGBM in {} layer(s), no direction pages)", out.layers.len()),
     }
 }

@@ -35,7 +35,9 @@ pub fn luminance(c: Vec3) -> f32 {
 pub fn encode(vector: Vec3, e0: Vec3) -> [u8; 4] {
     let len = vector.length();
     let lum = luminance(e0);
-    if !(len > 1e-12) || !len.is_finite() || !(lum > 0.0) {
+    // NaN lengths and luminances hold no direction either.
+    let usable = len.is_finite() && len > 1e-12 && lum.is_finite() && lum > 0.0;
+    if !usable {
         return [128, 128, 128, 0];
     }
     let d = vector / len;

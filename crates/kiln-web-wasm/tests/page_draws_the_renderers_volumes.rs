@@ -34,6 +34,7 @@ fn baked_facts(scene: &Scene) -> BakedFacts {
         world_map: Some(Mat4::orthographic_rh_gl(-6.0, 6.0, -6.0, 6.0, -10.0, 10.0)),
         layered: (0..scene.light_instances().len()).collect(),
         light_world_maps: (0..scene.light_instances().len()).collect(),
+        directional: false,
         probes: None,
         probe_cursors: Default::default(),
     }

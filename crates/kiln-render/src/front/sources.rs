@@ -196,7 +196,7 @@ pub fn source_spec(
             // layers would be one each (a pass over every static pixel of the frame). With
             // direction pages the baked layer stays apart (its direction is its own) unless
             // it is the page's only layer.
-            Some((page, so)) if f.layered.iter().all(|l| mixed.contains(l)) && !(f.directional && !f.layered.is_empty()) => {
+            Some((page, so)) if f.layered.iter().all(|l| mixed.contains(l)) && (!f.directional || f.layered.is_empty()) => {
                 let direction_map = f.directional.then_some(PrebakedTexture::Direction(page));
                 Some(SourceSpec { direction_map, ..lightmap(f, PrebakedTexture::Total(page), so) })
             }
