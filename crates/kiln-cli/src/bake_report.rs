@@ -96,6 +96,7 @@ pub fn write_report(dir: &Path, baked: &Baked) -> anyhow::Result<()> {
             p.probes, p.dropped, p.tetrahedra, p.cut, p.seconds, p.bytes
         );
     }
+    let _ = writeln!(md, "Bytes per lightmap texel in the file: {}.\n", texel_bytes(&baked.output));
     md += "| stage | seconds |\n|---|---|\n";
     for (name, secs) in &s.stage_seconds {
         let _ = writeln!(md, "| {name} | {secs:.3} |");
@@ -173,6 +174,16 @@ fn is_outline(charts: &[Option<u32>], w: u32, h: u32, x: u32, y: u32) -> bool {
         let (nx, ny) = (x as i64 + dx, y as i64 + dy);
         nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 || charts[(ny as u32 * w + nx as u32) as usize] != c
     })
+}
+
+/// What one lightmap texel costs in the file's `KILN_lightmaps` (before PNG compression): 4
+/// bytes of RGBM per layer, and 4 of direction where the bake made direction pages.
+pub fn texel_bytes(out: &kiln_bake::output::BakeOutput) -> String {
+    let layers = out.layers.len() * 4;
+    match out.direction {
+        Some(_) => format!("{} ({layers} RGBM in {} layer(s), 4 direction)", layers + 4, out.layers.len()),
+        None => format!("{layers} (RGBM in {} layer(s), no direction pages)", out.layers.len()),
+    }
 }
 
 #[cfg(test)]

@@ -144,10 +144,12 @@ function drawSurfaces(gl, s, f, step) {
       if (it.scaleOffset) gl.uniform4fv(u('u_lightmapScaleOffset'), it.scaleOffset);
       if (it.worldMapProjection) gl.uniformMatrix4fv(u('u_worldMapProjection'), false, it.worldMapProjection);
     }
-    it.layers.forEach((t, k) => bind(3 + k, s.textures[t], 'u_layer' + (k + 1)));
-    // The material's normal, metal-roughness and occlusion textures, on the units kiln-render
-    // gives this program (its texture_units).
-    for (const [sampler, unit, field] of D.programs[it.program[s.perPixel ? 0 : 1]].units) bind(unit, s.textures[d[field]], sampler);
+    it.layers.forEach((t, k) => bind(3 + k, s.textures[t], 'u_layers[' + k + ']'));
+    // The material's normal, metal-roughness and occlusion textures and the lightmap's
+    // direction page (the item's), on the units kiln-render gives this program (texture_units).
+    for (const [sampler, unit, field] of D.programs[it.program[s.perPixel ? 0 : 1]].units) {
+      bind(unit, s.textures[field === 'directionMap' ? it.directionMap : d[field]], sampler);
+    }
     gl.uniform1f(u('u_normalScale'), d.normalScale);
     gl.uniform1f(u('u_metallic'), d.metallic);
     gl.uniform1f(u('u_roughness'), d.roughness);
@@ -161,6 +163,9 @@ function drawSurfaces(gl, s, f, step) {
       gl.uniform3fv(u('u_probeA'), l.ends[0]);
       gl.uniform3fv(u('u_probeB'), l.ends[1]);
     }
+    // Directional programs turn each light's layer by that light (kiln-render's layer_lights).
+    const layerLights = u('u_layerLights[0]');
+    if (layerLights) gl.uniform4fv(layerLights, it.layerLights.flatMap((n) => (n === null ? [0, 0, 0, 0] : D.lights[n].world)));
     applyState(gl, step.state, d.cull, at.frontCCW);
     for (const b of s.primitives[d.primitive]) {
       if (at.joints && b.palette.length) {

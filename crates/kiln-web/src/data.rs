@@ -25,7 +25,7 @@ use glam::Vec3;
 use kiln_gl::RenderState;
 use kiln_render::front::plan::{self, PlanInput, Step};
 use kiln_render::front::shadows::Counting;
-use kiln_render::front::{source_spec, BakedFacts, FogMode, FrameCtx, Placement};
+use kiln_render::front::{source_spec, BakedFacts, FogMode, FrameCtx, Placement, PrebakedTexture};
 use kiln_render::limits::{palette_joints_for, BASE_LIGHTS_FRAGMENT_VECTORS, EXTRUSION_MARGIN};
 use kiln_render::passes::fullscreen;
 use kiln_render::passes::shadow_volume;
@@ -292,9 +292,14 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                         };
                         let pixel = variant(true, &mut warnings);
                         let vertex = if pixel.lights { variant(false, &mut warnings) } else { pixel };
+                        let directional = pixel.directional || vertex.directional;
                         let (pixel, vertex) = (add_surface_program(&mut programs, &pixel), add_surface_program(&mut programs, &vertex));
                         let texture = spec.texture.map(|t| textures.prebaked(t)).transpose()?;
                         let extra = spec.extra.iter().map(|&t| textures.prebaked(t)).collect::<anyhow::Result<Vec<_>>>()?;
+                        let direction_map = match spec.direction_map {
+                            Some(t) if directional => Some(textures.prebaked(t)?),
+                            _ => None,
+                        };
                         let (scale_offset, projection) = match spec.placement {
                             Placement::Lightmap(so) => (Some(so.to_array()), None),
                             Placement::World(p) => (None, Some(p.to_cols_array())),
@@ -307,6 +312,13 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                             "lightmap": texture,
                             "lightmapRange": spec.texture.map(|t| textures.range_of(t)).transpose()?,
                             "layers": extra,
+                            "directionMap": direction_map,
+                            // The light of the main texture and each layer, where it is a light's
+                            // layer (the directional programs turn those by it).
+                            "layerLights": spec.texture.iter().chain(&spec.extra).map(|t| match t {
+                                PrebakedTexture::Layer { light, .. } => json!(light),
+                                _ => Value::Null,
+                            }).collect::<Vec<_>>(),
                             "scaleOffset": scale_offset,
                             "worldMapProjection": projection,
                             "directionLight": spec.direction,
@@ -433,6 +445,8 @@ fn add_surface_program(programs: &mut Programs, v: &SurfaceVariant) -> usize {
                 SurfaceTexture::Normal => "normalTexture",
                 SurfaceTexture::MetalRoughness => "metallicRoughnessTexture",
                 SurfaceTexture::Occlusion => "occlusionTexture",
+                // The draw item's, not the material's.
+                SurfaceTexture::Direction => "directionMap",
                 _ => return None,
             };
             Some(json!([t.sampler(), unit, field]))

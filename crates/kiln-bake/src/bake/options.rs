@@ -77,6 +77,22 @@ pub struct BakeOptions {
     /// Texels the automatic density ([`BakeOptions::texels_per_unit`] `None`) aims for over
     /// all static surfaces: [`AUTO_TEXELS`], a quarter of it at `--quality draft`.
     pub auto_texels: f32,
+    /// Direction pages beside the baked layer (docs/FORMAT.md), so that normal maps show
+    /// under baked light: by default where a static surface's material has a normal map.
+    pub directional: Directional,
+}
+
+/// Whether a bake writes direction pages (`kiln bake --directional`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Directional {
+    /// Where some static surface's material has a normal map (a file without one bakes the
+    /// same bytes as without directions).
+    #[default]
+    Auto,
+    /// Always.
+    On,
+    /// Never.
+    Off,
 }
 
 /// Presets of the soft light's sampling (`kiln bake --quality`): rays each texel starts with,
@@ -198,6 +214,7 @@ impl Default for BakeOptions {
             sky: None,
             max_texels: DEFAULT_MAX_TEXELS,
             auto_texels: Quality::Default.auto_texels(),
+            directional: Directional::Auto,
         }
     }
 }

@@ -12,6 +12,7 @@ mod cycles_diffuse;
 mod cycles_scenes;
 mod demo;
 mod diffuse_light;
+mod directional;
 mod doc_blocks;
 mod engines;
 mod exposure;

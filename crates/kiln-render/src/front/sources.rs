@@ -24,6 +24,8 @@ pub struct BakedFacts {
     pub layered: Vec<usize>,
     /// Lights with a world-space map of their own.
     pub light_world_maps: Vec<usize>,
+    /// The baked layer has direction pages (normal maps show under baked light).
+    pub directional: bool,
     /// The file's light probes, if it has them.
     pub probes: Option<std::sync::Arc<kiln_probes::ProbeField>>,
     /// Where each dynamic node's probe lookup ended last frame (`FrameCtx::probe_light`
@@ -46,6 +48,7 @@ impl BakedFacts {
                 })
                 .collect(),
             light_world_maps: b.world_maps.iter().filter_map(|m| m.light).collect(),
+            directional: !b.directional.is_empty(),
             probes: b.probes.clone(),
             probe_cursors: Default::default(),
         }
@@ -71,6 +74,8 @@ pub enum PrebakedTexture {
     WorldMap,
     /// Light `l`'s world-space map.
     LightWorldMap(usize),
+    /// Page `p`'s direction page (of the baked layer; RGBA8 data, not RGBM).
+    Direction(usize),
 }
 
 /// Where a prebaked texture is looked up.
@@ -94,6 +99,13 @@ pub struct SourceSpec {
     pub texture: Option<PrebakedTexture>,
     /// Further layers with the same placement and range, summed with it.
     pub extra: Vec<PrebakedTexture>,
+    /// The direction page of `texture` (a baked layer's page), which a program showing a
+    /// normal map reads to evaluate the baked light at the tilted normal.
+    pub direction_map: Option<PrebakedTexture>,
+    /// The file has direction pages: a normal-mapped surface turns this lightmap light to its
+    /// tilted normal (the baked layer by its direction page, a light's layer by that light's
+    /// own direction).
+    pub directional: bool,
     /// Where the textures are looked up.
     pub placement: Placement,
     /// The light (by frame light number) whose direction factor multiplies the prebaked light.
@@ -108,16 +120,20 @@ const PLAIN: SourceSpec = SourceSpec {
     prebaked: Prebaked::None,
     texture: None,
     extra: Vec::new(),
+    direction_map: None,
+    directional: false,
     placement: Placement::Lightmap(Vec4::ZERO),
     direction: None,
     light_model: true,
     per_pixel: true,
 };
 
-/// A lightmap page lookup with no light model.
-fn lightmap(texture: PrebakedTexture, scale_offset: Vec4) -> SourceSpec {
+/// A lightmap page lookup with no light model, turned to normal maps where `f` has direction
+/// pages.
+fn lightmap(f: &BakedFacts, texture: PrebakedTexture, scale_offset: Vec4) -> SourceSpec {
     SourceSpec {
         prebaked: Prebaked::Lightmap,
+        directional: f.directional,
         texture: Some(texture),
         placement: Placement::Lightmap(scale_offset),
         light_model: false,
@@ -162,7 +178,7 @@ pub fn source_spec(
     if shading.view == SurfaceView::Lightmap {
         let f = baked?;
         return Some(match lightmapped {
-            Some((page, so)) => SourceSpec { light_model: true, ..lightmap(PrebakedTexture::Total(page), so) },
+            Some((page, so)) => SourceSpec { light_model: true, directional: false, ..lightmap(f, PrebakedTexture::Total(page), so) },
             None => probes(f, dynamic_lighting)
                 .or_else(|| world_map(f, Some(PrebakedTexture::WorldMap)))
                 .unwrap_or(SourceSpec { light_model: false, ..PLAIN }),
@@ -173,15 +189,21 @@ pub fn source_spec(
     match source {
         BakedSource::Subtract { light } => {
             let (page, so) = lightmapped?;
-            Some(lightmap(layer(f, *light, page)?, so))
+            Some(lightmap(f, layer(f, *light, page)?, so))
         }
         BakedSource::Base { mixed } => match lightmapped {
             // Every layer of the page is wanted: the summed page is one fetch where the
-            // layers would be one each (a pass over every static pixel of the frame).
-            Some((page, so)) if f.layered.iter().all(|l| mixed.contains(l)) => Some(lightmap(PrebakedTexture::Total(page), so)),
+            // layers would be one each (a pass over every static pixel of the frame). With
+            // direction pages the baked layer stays apart (its direction is its own) unless
+            // it is the page's only layer.
+            Some((page, so)) if f.layered.iter().all(|l| mixed.contains(l)) && (!f.directional || f.layered.is_empty()) => {
+                let direction_map = f.directional.then_some(PrebakedTexture::Direction(page));
+                Some(SourceSpec { direction_map, ..lightmap(f, PrebakedTexture::Total(page), so) })
+            }
             Some((page, so)) => {
                 let extra = mixed.iter().filter_map(|&n| layer(f, n, page)).collect();
-                Some(SourceSpec { extra, ..lightmap(PrebakedTexture::Baked(page), so) })
+                let direction_map = f.directional.then_some(PrebakedTexture::Direction(page));
+                Some(SourceSpec { extra, direction_map, ..lightmap(f, PrebakedTexture::Baked(page), so) })
             }
             None if dynamic_lighting == DynamicLighting::World => world_map(f, Some(PrebakedTexture::WorldMap)),
             None if dynamic_lighting == DynamicLighting::Probes && f.probes.is_some() => probes(f, dynamic_lighting),
@@ -189,7 +211,7 @@ pub fn source_spec(
             None => Some(SourceSpec { light_model: false, ..PLAIN }),
         },
         BakedSource::Light { light, statics } => match lightmapped {
-            Some((page, so)) if *statics => Some(lightmap(layer(f, *light, page)?, so)),
+            Some((page, so)) if *statics => Some(lightmap(f, layer(f, *light, page)?, so)),
             Some(_) => None,
             None => match dynamic_lighting {
                 // The single map already holds every baked light.
@@ -224,6 +246,21 @@ mod tests {
         assert_eq!((all.texture, all.extra), (Some(PrebakedTexture::Total(1)), vec![]), "one fetch for every layer");
         let some = spec(vec![2]);
         assert_eq!((some.texture, some.extra), (Some(PrebakedTexture::Baked(1)), vec![PrebakedTexture::Layer { light: 2, page: 1 }]));
+        assert_eq!(all.direction_map, None, "no direction pages, none read");
+    }
+
+    #[test]
+    fn direction_pages_keep_the_baked_layer_apart_from_the_mixed_lights() {
+        let facts =
+            BakedFacts { instances: HashMap::from([(3, (1, Vec4::ONE))]), layered: vec![0], directional: true, ..Default::default() };
+        let spec = |mixed| source_spec(Some(&facts), DynamicLighting::default(), &base(mixed), 3, false).unwrap();
+        let all = spec(vec![0]);
+        assert_eq!((all.texture, all.extra.len()), (Some(PrebakedTexture::Baked(1)), 1), "the direction is the baked layer's");
+        assert_eq!(all.direction_map, Some(PrebakedTexture::Direction(1)));
+        // A file of baked lights alone reads its one layer as the summed page, with direction.
+        let alone = BakedFacts { layered: vec![], ..facts.clone() };
+        let spec = source_spec(Some(&alone), DynamicLighting::default(), &base(vec![]), 3, false).unwrap();
+        assert_eq!((spec.texture, spec.direction_map), (Some(PrebakedTexture::Total(1)), Some(PrebakedTexture::Direction(1))));
     }
 
     #[test]

@@ -93,6 +93,9 @@ impl SurfacePass {
                 prebaked: source.prebaked,
                 direction: source.direction.is_some(),
                 extra_layers: source.extra.len() as u8,
+                direction_map: source.direction_map.is_some(),
+                directional: source.directional,
+                main_layer: source.main_layer,
                 light_model: source.light_model,
                 per_pixel: source.per_pixel,
             };
@@ -157,6 +160,12 @@ pub struct SourceBits {
     pub direction: bool,
     /// Layers summed on top of the first.
     pub extra_layers: u8,
+    /// The lightmap has a direction page.
+    pub direction_map: bool,
+    /// The lightmap light may turn to a normal map (the file has direction pages).
+    pub directional: bool,
+    /// The main texture is one light's layer, turned by that light's direction.
+    pub main_layer: bool,
     /// The light model evaluates the step's lights.
     pub light_model: bool,
     /// The light model may run per pixel.
@@ -170,6 +179,9 @@ impl SourceBits {
             prebaked: spec.prebaked,
             direction: spec.direction.is_some(),
             extra_layers: spec.extra.len() as u8,
+            direction_map: spec.direction_map.is_some(),
+            directional: spec.directional,
+            main_layer: matches!(spec.texture, Some(crate::front::PrebakedTexture::Layer { .. })),
             light_model: spec.light_model,
             per_pixel: spec.per_pixel,
         }
@@ -209,21 +221,40 @@ impl VariantChoice {
         // The diffuse-light view reads no emission or metal (its light is the surface's E/pi
         // alone) and no fog.
         let diffuse_light = shading.diffuse_light && shading.view == SurfaceView::Final;
-        let source = &if unlit { SourceBits { prebaked: Prebaked::None, direction: false, extra_layers: 0, ..*source } } else { *source };
+        let source = &if unlit {
+            SourceBits {
+                prebaked: Prebaked::None,
+                direction: false,
+                extra_layers: 0,
+                direction_map: false,
+                directional: false,
+                main_layer: false,
+                ..*source
+            }
+        } else {
+            *source
+        };
         let lights = source.light_model && !shading.lights.is_empty() && lit;
         let lights_per_pixel = per_pixel && source.per_pixel && !unlit;
-        // The normal map matters where a pixel's own normal is used: the normals view, the
-        // per-pixel light model and the headlight (not prebaked light or per-vertex lights).
-        let pixel_normal = match shading.view {
-            SurfaceView::Normals => true,
-            SurfaceView::Final => !unlit && source.prebaked == Prebaked::None && (lights_per_pixel || !lights),
-            _ => false,
-        };
-        let normal_map = pixel_normal && normal_map(material, draw, warnings);
         // Metal and roughness matter wherever the lit view draws; occlusion only where there
         // is ambient light to darken (unbaked frames' base pass).
         let metal_roughness_texture =
             lit && !diffuse_light && shares_surface_uvs(material, material.metallic_roughness_texture, "metallic-roughness", warnings);
+        // The normal map matters where a pixel's own normal is used: the normals view, the
+        // per-pixel light model, the headlight, and the lightmaps of a file with direction
+        // pages (the baked layer's page, or the light of a light's layer) whose textures fit
+        // the eight units (`units::directional_fits`); not per-vertex lights.
+        let directional = lit
+            && source.prebaked == Prebaked::Lightmap
+            && source.directional
+            && (source.direction_map || source.main_layer)
+            && units::directional_fits(source.extra_layers, metal_roughness_texture);
+        let pixel_normal = match shading.view {
+            SurfaceView::Normals => true,
+            SurfaceView::Final => !unlit && ((source.prebaked == Prebaked::None && (lights_per_pixel || !lights)) || directional),
+            _ => false,
+        };
+        let normal_map = pixel_normal && normal_map(material, draw, warnings);
         let ambient = lit && !shading.light_pass && source.prebaked == Prebaked::None;
         let occlusion = match material.occlusion_texture {
             Some(o) if ambient && shares_surface_uvs(material, Some(o), "occlusion", warnings) => {
@@ -266,6 +297,8 @@ impl VariantChoice {
             prebaked: source.prebaked,
             prebaked_direction: source.direction,
             extra_layers: source.extra_layers,
+            directional: directional && normal_map,
+            direction_page: directional && normal_map && source.direction_map,
             unlit,
             morph: draw.morph,
             diffuse_light,
@@ -372,6 +405,7 @@ fn bind_textures(gpu: &GpuScene, program: &Program, material: &Material, variant
             SurfaceTexture::Emissive => scene_texture(material.emissive_texture),
             SurfaceTexture::Prebaked => source.texture.map(|(t, _)| t),
             SurfaceTexture::Layer(k) => source.extra.get(k as usize).copied(),
+            SurfaceTexture::Direction => source.direction_map,
             SurfaceTexture::Normal => scene_texture(material.normal_texture),
             SurfaceTexture::MetalRoughness => scene_texture(material.metallic_roughness_texture),
             SurfaceTexture::Occlusion => scene_texture(material.occlusion_texture),
@@ -394,6 +428,10 @@ fn bind_textures(gpu: &GpuScene, program: &Program, material: &Material, variant
     }
     if variant.normal_map {
         program.set_f32("u_normalScale", material.normal_scale);
+    }
+    if variant.directional {
+        let lights: Vec<f32> = source.layer_lights.iter().flat_map(|l| l.to_array()).collect();
+        program.set_vec4_array("u_layerLights[0]", &lights);
     }
 }
 

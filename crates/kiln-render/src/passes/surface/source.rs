@@ -16,6 +16,15 @@ pub(super) struct SurfaceSource<'g> {
     pub placement: Placement,
     /// The light whose direction factor multiplies the prebaked light.
     pub direction: Option<Vec4>,
+    /// The direction page of `texture` (RGBA8 data), where the file has one.
+    pub direction_map: Option<&'g Texture2D>,
+    /// The file has direction pages: the lightmap light may turn to a normal map.
+    pub directional: bool,
+    /// The main texture is one light's layer (turned by that light's direction).
+    pub main_layer: bool,
+    /// The light of the main texture (when it is a light's layer, else zero) and of each extra
+    /// layer, as the light model's positions (w = 1) or directions towards it (w = 0).
+    pub layer_lights: Vec<Vec4>,
     /// Evaluate the step's lights with the OpenGL light model.
     pub light_model: bool,
     pub per_pixel: bool,
@@ -29,7 +38,17 @@ fn resolve(l: &GpuLightmaps, t: PrebakedTexture) -> Option<(&Texture2D, f32)> {
         PrebakedTexture::Layer { light, page } => (l.light_pages.get(&light)?.get(page)?, l.range),
         PrebakedTexture::WorldMap => (&l.world_map.as_ref()?.0, l.range),
         PrebakedTexture::LightWorldMap(light) => (l.light_world_maps.get(&light)?, l.range),
+        // Data, not RGBM: the range is not read.
+        PrebakedTexture::Direction(p) => (l.directions.get(p)?, 1.0),
     })
+}
+
+/// The light of a light's layer, as the light model places it; zero for other textures.
+fn layer_light(ctx: &FrameCtx, t: PrebakedTexture) -> Vec4 {
+    match t {
+        PrebakedTexture::Layer { light, .. } => ctx.lights.get(light).map_or(Vec4::ZERO, |l| l.world),
+        _ => Vec4::ZERO,
+    }
 }
 
 /// The draw's light source in this step, or `None` to skip the draw.
@@ -47,6 +66,10 @@ pub(super) fn surface_source<'g>(gpu: &'g GpuScene, ctx: &FrameCtx, shading: &Sh
         extra,
         placement: spec.placement,
         direction: spec.direction.map(|light| ctx.lights[light].world),
+        direction_map: spec.direction_map.and_then(|t| Some(resolve(lm?, t)?.0)),
+        directional: spec.directional,
+        main_layer: matches!(spec.texture, Some(PrebakedTexture::Layer { .. })),
+        layer_lights: spec.texture.iter().chain(&spec.extra).map(|t| layer_light(ctx, *t)).collect(),
         light_model: spec.light_model,
         per_pixel: spec.per_pixel,
     })

@@ -56,6 +56,13 @@ pub struct SurfaceVariant {
     pub prebaked_direction: bool,
     /// Lightmap layers summed on top of the first (mixed lights in the base pass), 0..=4.
     pub extra_layers: u8,
+    /// Lightmap light turned to the normal-mapped normal (only with `normal_map`;
+    /// `shaders/prebaked.glsl`): the baked layer by its direction page, lights' layers by
+    /// their lights' directions.
+    pub directional: bool,
+    /// The main lightmap texture is the baked layer, with its direction page (else, in a
+    /// directional program, one light's layer).
+    pub direction_page: bool,
     /// KHR_materials_unlit in the lit view: the base colour is the radiance (no light, no
     /// prebaked light, no emission); fog still applies.
     pub unlit: bool,
@@ -132,6 +139,8 @@ impl SurfaceVariant {
                                     prebaked: if view == SurfaceView::Lightmap { Prebaked::Lightmap } else { Prebaked::None },
                                     prebaked_direction: false,
                                     extra_layers: 0,
+                                    directional: false,
+                                    direction_page: false,
                                     unlit: false,
                                     morph: MorphLayout::default(),
                                     diffuse_light: false,
@@ -178,6 +187,26 @@ impl SurfaceVariant {
             .copied()
             .collect();
         out.extend(mapped.into_iter().map(|v| SurfaceVariant { normal_map: true, ..v }));
+        // Normal maps under baked light: the base pass of lightmapped statics with direction
+        // pages, with as many layers as leave the direction page its unit, and light passes
+        // of lights' layers.
+        let directional: Vec<SurfaceVariant> = out
+            .iter()
+            .filter(|v| {
+                v.view == SurfaceView::Final
+                    && v.prebaked == Prebaked::Lightmap
+                    && !v.normal_map
+                    && super::units::directional_fits(v.extra_layers, false)
+                    && v.alpha != AlphaKind::Blend
+            })
+            .copied()
+            .collect();
+        out.extend(directional.into_iter().map(|v| SurfaceVariant {
+            normal_map: true,
+            directional: true,
+            direction_page: !v.light_pass,
+            ..v
+        }));
         // Unlit materials: the lit view's base pass with nothing lighting it.
         let unlit: Vec<SurfaceVariant> = out
             .iter()
@@ -212,7 +241,9 @@ impl SurfaceVariant {
             .copied()
             .collect();
         for v in textured {
-            out.push(SurfaceVariant { metal_roughness_texture: true, ..v });
+            if !v.directional || super::units::directional_fits(v.extra_layers, true) {
+                out.push(SurfaceVariant { metal_roughness_texture: true, ..v });
+            }
             if v.prebaked == Prebaked::None && !v.light_pass {
                 out.push(SurfaceVariant { occlusion: OcclusionMap::Texture, ..v });
                 out.push(SurfaceVariant { metal_roughness_texture: true, occlusion: OcclusionMap::Texture, ..v });
@@ -306,6 +337,11 @@ impl SurfaceVariant {
                 (Prebaked::Probes, _) => ",probes",
             },
             if self.extra_layers > 0 { format!("{}", self.extra_layers) } else { String::new() },
+            match (self.directional, self.direction_page) {
+                (false, _) => "",
+                (true, true) => ",directional",
+                (true, false) => ",directional-layer",
+            },
             if self.unlit { ",unlit" } else { "" },
             if self.diffuse_light { ",diffuse-light" } else { "" }
         ) + &match self.morph {
@@ -328,7 +364,7 @@ impl SurfaceVariant {
             Prebaked::WorldMap => "2",
             Prebaked::Probes => "3",
         };
-        let defines: [(&str, String); 28] = [
+        let defines: [(&str, String); 30] = [
             ("VIEW_FINAL", "0".into()),
             ("VIEW_ALBEDO", "1".into()),
             ("VIEW_NORMALS", "2".into()),
@@ -357,6 +393,8 @@ impl SurfaceVariant {
             ("METAL_ROUGHNESS_TEXTURE", flag(self.metal_roughness_texture).into()),
             ("OCCLUSION_TEXTURE", (self.occlusion as u8).to_string()),
             ("UNLIT", flag(self.unlit).into()),
+            ("DIRECTIONAL_LIGHTMAP", flag(self.directional).into()),
+            ("DIRECTION_PAGE", flag(self.direction_page).into()),
         ];
         let mut out: Vec<(String, String)> = defines.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
         // Only morphed programs define these (surface.vert tests `#ifdef MORPH_TARGETS`), and
@@ -390,7 +428,7 @@ impl SurfaceVariant {
             vertex.push(shaders::MORPH);
         }
         vertex.extend([shaders::SKINNING, VERTEX]);
-        fragment.push(FRAGMENT);
+        fragment.extend([shaders::PREBAKED, FRAGMENT]);
         ProgramRecipe {
             name: self.name(),
             defines: self.defines(),
