@@ -83,10 +83,10 @@ fn normal_wall_baked() -> Figures {
 /// MikkTSpace tangents made at import, against Cycles' direct light with the normal map.
 /// Measured 2026-12-25: median 16.90%, p90 83.69%, total 1.2269, for two reasons found, neither
 /// the normal map's frame (flipping the map's red or green makes it worse: p50 35-47%):
-/// - kiln-render's light model draws a Blender spot with glTF's cone (a smooth step, no
+/// - kiln-render's light model drew a Blender spot with glTF's cone (a smooth step, no
 ///   cosine to the axis) where the bake uses Blender's (kiln-bake's `spot_cone`): the floor
-///   in the cone is 10-20% brighter than Cycles', 40% darker at its edge. With the spot made a
-///   point light, kiln's and Cycles' floor pixels agree to 1.00.
+///   in the cone was 10-20% brighter than Cycles', 40% darker at its edge. Fixed the same day
+///   (front/lights.rs `spot_edges`): median 7.42%, p90 74.98%, total 1.1538.
 /// - Cycles multiplies a normal-mapped diffuse surface's light by its bump shadowing term
 ///   (Conty Estevez et al. 2019; assets/references/README.md), which glTF's normal map has
 ///   not: under the raking spot it halves the bumps' lit slopes. Applied to kiln's frame on
@@ -96,31 +96,33 @@ fn normal_wall_baked() -> Figures {
 /// Held as a regression bound; the target in the `#[ignore]`d test below.
 #[test]
 fn normal_mapped_wall_under_a_dynamic_spot_holds_todays_level() {
-    assert_within("NormalWall unbaked, direct light (today's level)", &normal_wall_unbaked(), (0.18, 0.90, 0.24));
+    assert_within("NormalWall unbaked, direct light (today's level)", &normal_wall_unbaked(), (0.08, 0.78, 0.16));
 }
 
-/// Issue 27's target for dynamic light on normal maps against Cycles; fails until the light
-/// model draws Blender's spot cone and for Cycles' bump shadowing term (above).
+/// Issue 27's target for dynamic light on normal maps against Cycles; fails for Cycles' bump
+/// shadowing term (above), which glTF's normal map does not have.
 #[test]
-#[ignore = "issue 27's target: the light model's Blender spot cone, and Cycles' bump shadowing term"]
+#[ignore = "issue 27's target: Cycles' bump shadowing term is not glTF's"]
 fn normal_mapped_wall_under_a_dynamic_spot_meets_the_target() {
     assert_within("NormalWall unbaked, direct light", &normal_wall_unbaked(), TARGETS);
 }
 
 /// A default bake, seen through the diffuse-light view, against Cycles' direct and indirect
-/// light with the normal map. The lightmaps hold irradiance without direction, so the normal
-/// map does not show under baked light: measured 2026-12-25, median 17.87%, p90 183.98%,
-/// total 1.1597 (the bumps are Cycles' alone; its bump shadowing term above counts too).
-/// Held as a regression bound; the target waits for directional lightmaps (issue 27, item 2).
+/// light with the normal map. Without direction in the lightmaps (before 2026-12-25's
+/// direction pages) the normal map did not show under baked light: median 17.87%, p90
+/// 183.98%, total 1.1597. With them (on by default where a material has a normal map): median
+/// 14.73%, p90 73.84%, total 1.1553; what is left is mostly Cycles' bump shadowing term above
+/// (kiln's wall is brighter, most on the bumps' slopes away from the spot).
+/// Held as a regression bound.
 #[test]
 fn normal_mapped_wall_under_baked_light_holds_todays_level() {
-    assert_within("NormalWall baked (today's level)", &normal_wall_baked(), (0.19, 1.95, 0.17));
+    assert_within("NormalWall baked (today's level)", &normal_wall_baked(), (0.17, 0.82, 0.17));
 }
 
-/// Issue 27's target for normal maps under baked light; fails until the lightmaps hold
-/// direction (measured 2026-12-25 without: median 17.87%, p90 183.98%, total 1.1597).
+/// Issue 27's target for normal maps under baked light; fails for Cycles' bump shadowing term
+/// (measured 2026-12-25 with direction pages: median 14.73%, p90 73.84%, total 1.1553).
 #[test]
-#[ignore = "issue 27's target: needs directional lightmaps (item 2)"]
+#[ignore = "issue 27's target: Cycles' bump shadowing term is not glTF's"]
 fn normal_mapped_wall_under_baked_light_meets_the_target() {
     assert_within("NormalWall baked", &normal_wall_baked(), TARGETS);
 }
