@@ -182,10 +182,9 @@ impl AreaLights {
     }
 }
 
-/// Rec. 709 luminance of linear RGB.
-pub(crate) fn luminance(c: Vec3) -> f32 {
-    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
-}
+/// Rec. 709 luminance of linear RGB: the format's own (direction pages weigh by it), so the
+/// bake's sampling and its direction sums use the same.
+pub(crate) use kiln_scene::directional::luminance;
 
 /// Cosine-weighted direction about `n` for uniform numbers (u1, u2).
 pub fn cosine_direction(n: Vec3, u1: f32, u2: f32) -> Vec3 {
