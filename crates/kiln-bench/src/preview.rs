@@ -12,7 +12,7 @@ use std::path::Path;
 use std::time::Instant;
 
 /// Block side in pixels.
-const BLOCK: usize = 4;
+pub const BLOCK: usize = 4;
 /// A block is compared when at least this many of its pixels are covered in both images.
 const MIN_PIXELS: usize = 8;
 /// Relative errors divide by at least this fraction of the mean compared pixel, so that the
@@ -37,29 +37,40 @@ pub struct BlockErrors {
 /// `ours` against `theirs` (luminance, row-major, `w` x `h`) over 4x4-pixel blocks of the
 /// pixels `use_px` allows; `None` when no block can be compared.
 pub fn block_errors(w: usize, h: usize, ours: &[f32], theirs: &[f32], use_px: &[bool]) -> Option<BlockErrors> {
+    block_map(w, h, ours, theirs, use_px).map(|(e, _)| e)
+}
+
+/// Each compared block's column, row and signed relative error (ours over theirs, minus 1).
+pub type BlockMap = Vec<(usize, usize, f32)>;
+
+/// [`block_errors`], with the [`BlockMap`] they come from (for a picture of where the images
+/// differ).
+pub fn block_map(w: usize, h: usize, ours: &[f32], theirs: &[f32], use_px: &[bool]) -> Option<(BlockErrors, BlockMap)> {
     let compared: Vec<usize> = (0..w * h).filter(|&i| use_px[i]).collect();
     let sum_o: f64 = compared.iter().map(|&i| ours[i] as f64).sum();
     let sum_t: f64 = compared.iter().map(|&i| theirs[i] as f64).sum();
     let floor = DARK_FLOOR * (sum_t / compared.len().max(1) as f64) as f32;
-    let mut errors = Vec::new();
+    let mut map = Vec::new();
     for by in 0..h / BLOCK {
         for bx in 0..w / BLOCK {
             let px = (by * BLOCK..(by + 1) * BLOCK).flat_map(|y| (bx * BLOCK..(bx + 1) * BLOCK).map(move |x| y * w + x));
             let (o, t, k) = px.filter(|&i| use_px[i]).fold((0f32, 0f32, 0usize), |(o, t, k), i| (o + ours[i], t + theirs[i], k + 1));
             if k >= MIN_PIXELS {
-                errors.push(((o - t) / k as f32).abs() / (t / k as f32).max(floor));
+                map.push((bx, by, ((o - t) / k as f32) / (t / k as f32).max(floor)));
             }
         }
     }
+    let mut errors: Vec<f32> = map.iter().map(|b| b.2.abs()).collect();
     errors.sort_by(f32::total_cmp);
     let at = |q: f32| errors[((errors.len() - 1) as f32 * q).round() as usize];
-    (!errors.is_empty()).then(|| BlockErrors {
+    let figures = (!errors.is_empty()).then(|| BlockErrors {
         blocks: errors.len(),
         median: at(0.5),
         p90: at(0.9),
         max: at(1.0),
         total: (sum_o / sum_t.max(1e-30)) as f32,
-    })
+    });
+    figures.map(|f| (f, map))
 }
 
 /// The cameras the draft is judged from: inside the porch towards its back corner, and from

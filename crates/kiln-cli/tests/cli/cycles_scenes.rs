@@ -21,13 +21,9 @@ use std::path::{Path, PathBuf};
 
 /// Kiln's E/pi over Cycles': the exported lights are in lm (683 lm/W), Blender's in W.
 pub(crate) const UNITS: f32 = 683.0;
-/// Block side in pixels.
-const BLOCK: usize = 4;
-/// A block is compared when at least this many of its pixels are.
-const MIN_PIXELS: usize = 8;
-/// Relative errors divide by at least this fraction of the mean compared pixel, so that the
-/// few almost black blocks (no direct light, little indirect) do not dominate.
-const DARK_FLOOR: f32 = 0.01;
+/// Block side in pixels (kiln-bench's block comparison, which these checks share with its
+/// preview suite).
+const BLOCK: usize = kiln_bench::preview::BLOCK;
 
 /// The targets.
 const TARGET_MEDIAN: f32 = 0.02;
@@ -107,42 +103,13 @@ pub(crate) struct Figures {
     errors: Vec<(usize, usize, f32)>,
 }
 
-/// Block statistics of `ours` against `theirs` (same units) over the pixels `use_px` allows.
+/// Block statistics of `ours` against `theirs` (same units) over the pixels `use_px` allows:
+/// over 4x4 blocks with at least 8 pixels compared, relative to at least 1% of the mean
+/// compared pixel so that the few almost black blocks do not dominate
+/// (`kiln_bench::preview::block_map`).
 pub(crate) fn compare_blocks(w: usize, h: usize, ours: &[f32], theirs: &[f32], use_px: &[bool]) -> Figures {
-    let (mut sum_o, mut sum_t, mut n) = (0f64, 0f64, 0usize);
-    for i in 0..w * h {
-        if use_px[i] {
-            sum_o += ours[i] as f64;
-            sum_t += theirs[i] as f64;
-            n += 1;
-        }
-    }
-    assert!(n > 0, "no pixel compared");
-    let floor = DARK_FLOOR * (sum_t / n as f64) as f32;
-    let mut errors = Vec::new();
-    for by in 0..h / BLOCK {
-        for bx in 0..w / BLOCK {
-            let (mut o, mut t, mut k) = (0f32, 0f32, 0usize);
-            for y in by * BLOCK..(by + 1) * BLOCK {
-                for x in bx * BLOCK..(bx + 1) * BLOCK {
-                    let i = y * w + x;
-                    if use_px[i] {
-                        o += ours[i];
-                        t += theirs[i];
-                        k += 1;
-                    }
-                }
-            }
-            if k >= MIN_PIXELS {
-                let (o, t) = (o / k as f32, t / k as f32);
-                errors.push((bx, by, (o - t) / t.max(floor)));
-            }
-        }
-    }
-    let mut abs: Vec<f32> = errors.iter().map(|e| e.2.abs()).collect();
-    abs.sort_by(f32::total_cmp);
-    let at = |q: f32| abs[((abs.len() - 1) as f32 * q).round() as usize];
-    Figures { blocks: abs.len(), median: at(0.5), p90: at(0.9), total: (sum_o / sum_t) as f32, errors }
+    let (e, errors) = kiln_bench::preview::block_map(w, h, ours, theirs, use_px).expect("no block compared");
+    Figures { blocks: e.blocks, median: e.median, p90: e.p90, total: e.total, errors }
 }
 
 fn encode_srgb(v: f32) -> u8 {
@@ -280,6 +247,18 @@ pub(crate) fn measure(dir: &Path, name: &str, glb: &Path, view: &[&str], suffix:
     f
 }
 
+/// `kiln render` of `glb` into the `.pfm` `out` from camera (eye, target, vertical field of
+/// view in degrees, size) with `flags`: kiln's pixels, in its own units.
+pub(crate) fn render_from(glb: &Path, out: &Path, camera: (Vec3, Vec3, f32, (u32, u32)), flags: &[&str]) -> Vec<[f32; 3]> {
+    let (eye, target, fov, size) = camera;
+    let (wh, eye, target, fov) = (format!("{}x{}", size.0, size.1), v(eye), v(target), fov.to_string());
+    let args = ["render", glb.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", &wh, "--eye", &eye];
+    run_ok(&[&args[..], &["--target", &target, "--fov-y", &fov], flags].concat(), &[]);
+    let Pfm { width, height, pixels } = pfm::read(out).unwrap();
+    assert_eq!((width, height), size, "{}: the render's size", out.display());
+    pixels
+}
+
 /// `glb` drawn (with `view` flags) from reference `name`'s camera, beside the reference's
 /// `NAME{suffix}.pfm`, and the pixels to compare (see [`measure`]).
 fn look(dir: &Path, name: &str, glb: &Path, view: &[&str], suffix: &str, ambient: f32) -> Look {
@@ -294,25 +273,7 @@ fn look(dir: &Path, name: &str, glb: &Path, view: &[&str], suffix: &str, ambient
     let tag = view.join("").replace(['-', '.', '/', ',', '@'], "");
     let stem = glb.file_stem().unwrap().to_str().unwrap();
     let out = dir.join(format!("{name}{suffix}-{tag}-{stem}.pfm"));
-    let size = format!("{rw}x{rh}");
-    let (eye, target, fov) = (v(r.eye), v(r.target), r.fov_y.to_string());
-    let args = [
-        "render",
-        glb.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--size",
-        &size,
-        "--eye",
-        &eye,
-        "--target",
-        &target,
-        "--fov-y",
-        &fov,
-    ];
-    run_ok(&[&args[..], view].concat(), &[]);
-    let Pfm { width: kw, height: kh, pixels: ours } = pfm::read(&out).unwrap();
-    assert_eq!((kw, kh), r.size);
+    let ours = render_from(glb, &out, (r.eye, r.target, r.fov_y, r.size), view);
     let ours: Vec<[f32; 3]> = ours.iter().map(|c| c.map(|v| (v - ambient) / UNITS)).collect();
 
     // Geometry from an independent ray cast: coverage, silhouettes, creases, depth and
