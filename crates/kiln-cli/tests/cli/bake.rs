@@ -9,15 +9,14 @@
 //! (r, g, b) / 255 * a / 255 * range, and mapped back to the world through TEXCOORD_1 and the
 //! node's `scaleOffset`.
 
-use crate::common::{kiln, run_ok, scratch, GltfBuilder};
+use crate::common::{kiln, run_ok, scratch, spawn_streaming, GltfBuilder, Streaming};
 use glam::{Mat3, Vec2, Vec3};
 use kiln_scene::pfm::{self, Pfm};
 use kiln_scene::{LayerKind, Scene};
 use kiln_testkit::{asset, validate_gltf, validator_counts};
 use serde_json::{json, Value};
-use std::io::BufRead;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
 const PI: f32 = std::f32::consts::PI;
@@ -345,27 +344,16 @@ fn interrupt_with(signal: &str) {
     std::fs::create_dir_all(&out_dir).unwrap();
     let output = out_dir.join("room.glb");
     let dump = out_dir.join("dump");
-    let mut child = kiln()
-        .args(["bake", st(&input), "-o", st(&output), "--texels-per-unit", "32", "--samples", "65536", "--bounces", "4"])
-        .args(["--threads", "2", "--dump", st(&dump)])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start kiln");
-    // Read stderr on a thread; wait for the bake to start lighting texels (the signal
+    let mut command = kiln();
+    command.args(["bake", st(&input), "-o", st(&output), "--texels-per-unit", "32", "--samples", "65536", "--bounces", "4"]).args([
+        "--threads",
+        "2",
+        "--dump",
+        st(&dump),
+    ]);
+    // Read stderr as it comes; wait for the bake to start lighting texels (the signal
     // handler is installed by then).
-    let (tx, rx) = std::sync::mpsc::channel::<String>();
-    let stderr = child.stderr.take().unwrap();
-    let reader = std::thread::spawn(move || {
-        let mut all = String::new();
-        for line in std::io::BufReader::new(stderr).lines().map_while(Result::ok) {
-            let _ = tx.send(line.clone());
-            all.push_str(&line);
-            all.push('\n');
-        }
-        all
-    });
+    let Streaming { mut child, lines: rx, all: reader } = spawn_streaming(command);
     let started = Instant::now();
     loop {
         match rx.recv_timeout(Duration::from_secs(60)) {

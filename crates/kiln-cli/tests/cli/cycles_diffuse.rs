@@ -17,7 +17,7 @@
 
 use crate::common::run_ok;
 use crate::cycles_scenes::{
-    compare_blocks, luminance, measure, read_pgm, reference, references_dir, v, work_dir, write_pictures, Figures, UNITS,
+    compare_blocks, luminance, measure, read_pgm, reference, references_dir, render_from, v, work_dir, write_pictures, Figures, UNITS,
 };
 use glam::Vec3;
 use kiln_scene::pfm::{self, Pfm};
@@ -175,32 +175,9 @@ fn render_sphere(glb: &Path, out: &Path, name: &str, at: Vec3) -> Vec<[f32; 3]> 
 
 /// [`render_sphere`] from camera (eye, target, vertical field of view, size).
 fn render_sphere_from(glb: &Path, out: &Path, camera: (Vec3, Vec3, f32, (u32, u32)), at: Vec3) -> Vec<[f32; 3]> {
-    let (eye, target, fov, size) = camera;
-    let size = format!("{}x{}", size.0, size.1);
     let add = format!("{}@{}", asset("BlenderScenes/WhiteSphere.glb").display(), v(at));
-    let (eye, target, fov) = (v(eye), v(target), fov.to_string());
-    let args = [
-        "render",
-        glb.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--view",
-        "diffuse-light",
-        "--size",
-        &size,
-        "--eye",
-        &eye,
-        "--target",
-        &target,
-        "--fov-y",
-        &fov,
-        "--add",
-        &add,
-        "--dynamic-lighting",
-        "probes",
-    ];
-    run_ok(&args, &[]);
-    pfm::read(out).unwrap().pixels.iter().map(|c| c.map(|x| x / UNITS)).collect()
+    let flags = ["--view", "diffuse-light", "--add", &add, "--dynamic-lighting", "probes"];
+    render_from(glb, out, camera, &flags).iter().map(|c| c.map(|x| x / UNITS)).collect()
 }
 
 /// Where the references put the sphere (references.json's "add").

@@ -2,11 +2,10 @@
 //! again when the input changes (a new output appears, written whole), says a file that
 //! breaks mid-watch is broken in one line and goes on watching, and stops cleanly at Ctrl-C.
 
-use crate::common::{kiln, scratch};
+use crate::common::{kiln, scratch, spawn_streaming, Streaming};
 use kiln_testkit::asset;
-use std::io::BufRead;
 use std::path::Path;
-use std::process::{Child, Stdio};
+use std::process::Child;
 use std::sync::mpsc::Receiver;
 use std::time::{Duration, Instant};
 
@@ -49,25 +48,19 @@ fn a_watch_rebakes_on_change_survives_a_broken_file_and_stops_at_ctrl_c() {
     let lamp = std::fs::read(asset("BlenderScenes/LampTable.glb")).unwrap();
     let workshop = std::fs::read(asset("BlenderScenes/Workshop.glb")).unwrap();
     std::fs::write(&input, &lamp).unwrap();
-    let mut child = kiln()
-        .args(["bake", input.to_str().unwrap(), "-o", output.to_str().unwrap(), "--watch"])
-        .args(["--texels-per-unit", "4", "--samples", "8", "--area-samples", "4", "--no-world-maps", "--threads", "2"])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start kiln");
-    let (tx, lines) = std::sync::mpsc::channel::<String>();
-    let stderr = child.stderr.take().unwrap();
-    let reader = std::thread::spawn(move || {
-        let mut all = String::new();
-        for line in std::io::BufReader::new(stderr).lines().map_while(Result::ok) {
-            let _ = tx.send(line.clone());
-            all.push_str(&line);
-            all.push('\n');
-        }
-        all
-    });
+    let mut command = kiln();
+    command.args(["bake", input.to_str().unwrap(), "-o", output.to_str().unwrap(), "--watch"]).args([
+        "--texels-per-unit",
+        "4",
+        "--samples",
+        "8",
+        "--area-samples",
+        "4",
+        "--no-world-maps",
+        "--threads",
+        "2",
+    ]);
+    let Streaming { mut child, lines, all: reader } = spawn_streaming(command);
 
     // The first bake, at once, at draft quality (the watch's default).
     let first = wait_for(&mut child, &lines, "kiln: watch: baked ", "error");

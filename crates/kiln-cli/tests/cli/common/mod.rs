@@ -2,8 +2,11 @@
 //! Test assets come from `kiln_testkit::asset`, which fails the test when one is missing.
 #![allow(dead_code)]
 
+use std::io::BufRead;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::mpsc::Receiver;
+use std::thread::JoinHandle;
 
 /// The `kiln` binary, with `glGetError` checked after every frame step: a GL fault fails
 /// the test instead of passing silently.
@@ -11,6 +14,31 @@ pub fn kiln() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_kiln"));
     c.env("KILN_GL_DEBUG", "1");
     c
+}
+
+/// A running `kiln` whose standard error arrives line by line on `lines` as it is written;
+/// `all` gives the whole of it once the process has ended.
+pub struct Streaming {
+    pub child: Child,
+    pub lines: Receiver<String>,
+    pub all: JoinHandle<String>,
+}
+
+/// Starts `command` with no standard input or output, reading its standard error on a thread.
+pub fn spawn_streaming(mut command: Command) -> Streaming {
+    let mut child = command.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().expect("start kiln");
+    let (tx, lines) = std::sync::mpsc::channel::<String>();
+    let stderr = child.stderr.take().unwrap();
+    let all = std::thread::spawn(move || {
+        let mut all = String::new();
+        for line in std::io::BufReader::new(stderr).lines().map_while(Result::ok) {
+            let _ = tx.send(line.clone());
+            all.push_str(&line);
+            all.push('\n');
+        }
+        all
+    });
+    Streaming { child, lines, all }
 }
 
 /// Flags that hold `kiln render`'s final view to its linear contract: exposure 0 (not auto)
