@@ -24,6 +24,7 @@ mod lightmaps;
 mod morph;
 pub mod pfm;
 pub mod procedural;
+pub mod reflection;
 pub mod rgbm;
 mod scene;
 pub mod tangents;

@@ -42,6 +42,9 @@ pub struct BakedLighting {
     /// (index into `Scene::images`) per page, for the baked layer; empty when the bake made
     /// none (no normal-mapped static surface, or `kiln bake --directional off`).
     pub directional: Vec<usize>,
+    /// Reflection probes (`KILN_reflection_probes`, [`crate::reflection`]): cube maps of the
+    /// baked radiance for the specular half of baked light; empty when the bake made none.
+    pub reflection_probes: Vec<crate::reflection::ReflectionProbe>,
 }
 
 /// Light from infinity around the scene, in linear radiance (the units of `emissiveFactor`:

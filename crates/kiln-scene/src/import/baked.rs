@@ -157,7 +157,18 @@ pub(super) fn read(json: &Value, scene: &Scene, images_decoded: bool) -> Result<
             directional.push(ctx.image(Some(img), size, &format!("{what}.images[{p}]"))?);
         }
     }
-    Ok(Some(BakedLighting { rgbm_range, layers, page_sizes, instances, world_maps, light_modes, sky, probes: None, directional }))
+    Ok(Some(BakedLighting {
+        rgbm_range,
+        layers,
+        page_sizes,
+        instances,
+        world_maps,
+        light_modes,
+        sky,
+        probes: None,
+        directional,
+        reflection_probes: Vec::new(),
+    }))
 }
 
 /// `KILN_lightmaps.sky`: `horizon` and `zenith`, three finite non-negative numbers each.
