@@ -8,11 +8,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # EGL + Mesa's llvmpipe for headless GLES2, glslangValidator for the shader checks, Xvfb for
-# the window test of `kiln view`, Chromium (headless, SwiftShader's WebGL1) for the page of
+# the window test of `kiln view`, assimp-testmodels (real glTF 2.0 samples the importer
+# test reads), Chromium (headless, SwiftShader's WebGL1) for the page of
 # `kiln web`, DejaVu Sans for the text of `kiln bench --plot`'s charts, Embree 3 (the bake's
 # ray caster where installed; the tests compare it with kiln's own BVH), a C++ compiler for
 # the meshopt crate, Python's venv for Ray (tools/ray: the sharded bake's test on a local cluster).
-packages=(libegl1 libgles2 libegl-mesa0 libgl1-mesa-dri glslang-tools xvfb xauth chromium fonts-dejavu-core libembree3-3 g++)
+packages=(libegl1 libgles2 libegl-mesa0 libgl1-mesa-dri glslang-tools xvfb xauth chromium fonts-dejavu-core libembree3-3 g++ assimp-testmodels)
 missing=()
 command -v python3 >/dev/null && python3 -c "import venv, ensurepip" 2>/dev/null || missing+=(python3 python3-venv)
 # Node for the Khronos glTF validator the baked-file tests run (tools/validate-gltf.mjs).
