@@ -127,7 +127,7 @@ fn walk(scene: &mut kiln_scene::Scene, count: usize) {
 }
 
 /// The camera of the shadow and prebaked suites: over a corner of the room, at its middle.
-fn room_camera() -> anyhow::Result<Camera> {
+pub(crate) fn room_camera() -> anyhow::Result<Camera> {
     use glam::Vec3;
     let perspective = kiln_scene::Projection::Perspective { fov_y: 50f32.to_radians(), near: 0.05 };
     Camera::look_at(Vec3::new(4.5, 5.5, 8.0), Vec3::new(0.0, 0.5, 0.0), Vec3::Y, perspective).map_err(anyhow::Error::msg)

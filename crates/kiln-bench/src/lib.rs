@@ -18,6 +18,7 @@ pub mod plot;
 pub mod preview;
 mod probes;
 mod serve;
+mod surfaces;
 mod timing;
 mod web;
 
@@ -53,6 +54,8 @@ pub enum Suite {
     Demo,
     /// The light probes' lookup per object and the frame against world maps.
     Probes,
+    /// What normal maps and the metal-roughness-occlusion map add to a dynamically lit frame.
+    Surfaces,
     /// Bakes of up to a million triangles (only when asked for: minutes).
     Scale,
     /// kiln's web page against a three.js page of the same world in headless Chromium (only
@@ -62,7 +65,7 @@ pub enum Suite {
 
 impl Suite {
     /// Every suite and its name, as `kiln bench --suite` takes them.
-    pub const NAMES: [(&'static str, Suite); 11] = [
+    pub const NAMES: [(&'static str, Suite); 12] = [
         ("import", Suite::Import),
         ("render", Suite::Render),
         ("skinning", Suite::Skinning),
@@ -72,6 +75,7 @@ impl Suite {
         ("prebaked", Suite::Prebaked),
         ("demo", Suite::Demo),
         ("probes", Suite::Probes),
+        ("surfaces", Suite::Surfaces),
         ("scale", Suite::Scale),
         ("web", Suite::Web),
     ];
@@ -174,6 +178,9 @@ pub fn run(o: &BenchOptions, demo: &mut dyn FnMut(&Path) -> anyhow::Result<()>, 
     }
     if o.wants(Suite::Probes) {
         results.insert("probes".into(), probes::bench_probes(&ctx, &renderer.caps, o.frames)?);
+    }
+    if o.wants(Suite::Surfaces) {
+        results.insert("surfaces".into(), surfaces::bench_surfaces(&ctx, &renderer.caps, o.frames, o.frames_dir.as_deref())?);
     }
     if o.suites.contains(&Suite::Scale) {
         results.insert("scale".into(), bake::bench_scale(&o.scale_props)?);

@@ -43,7 +43,7 @@ pub fn charts(results: &serde_json::Map<String, Value>) -> anyhow::Result<Vec<Ch
     if let Some(bake) = results.get("bake") {
         emit("bake-error-vs-time.png", bake_chart(bake)?);
     }
-    for suite in ["frames", "shadows", "prebaked"] {
+    for suite in ["frames", "shadows", "prebaked", "surfaces"] {
         let rows = match suite {
             // The render suite's rows are the top-level array; the others nest them.
             "frames" => results.get(suite),

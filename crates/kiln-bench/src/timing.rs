@@ -68,3 +68,12 @@ pub(crate) fn picture_settings(width: u32, height: u32, camera: Camera) -> Frame
     f.tone_map = kiln_render::ToneMap::Neutral;
     f
 }
+
+/// Writes an RGBA8 frame of `size` as a PNG (through a temporary file, so a failed write
+/// leaves nothing behind): the frames `--plot` keeps for looking at.
+pub(crate) fn write_frame(path: &std::path::Path, rgba: &[u8], size: (u32, u32)) -> anyhow::Result<()> {
+    let tmp = path.with_extension("png.part");
+    image::save_buffer_with_format(&tmp, rgba, size.0, size.1, image::ExtendedColorType::Rgba8, image::ImageFormat::Png)
+        .map_err(|e| anyhow::anyhow!("{}: cannot write the frame ({e})", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| anyhow::anyhow!("{}: cannot write the frame ({e})", path.display()))
+}

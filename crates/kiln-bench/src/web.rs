@@ -13,6 +13,7 @@
 //! the statics, the three lights drawn live on everything, each with a PCF shadow map of
 //! 1024x1024 (a cube: point lights) that the walkers cast into.
 
+use crate::timing::write_frame;
 use crate::serve::{js_root, Roots, Server};
 use kiln_scene::procedural::{humanoid, shadow_room, ROOM_WALKERS, WALKER_COLOR};
 use serde_json::{json, Value};
@@ -131,7 +132,7 @@ fn measure(
         std::fs::create_dir_all(out).map_err(|e| anyhow::anyhow!("{}: cannot create the folder for the frames ({e})", out.display()))?;
         for (page, frame) in [(Page::Kiln, &kiln_frame), (Page::Three, &three_frame)] {
             let path = out.join(format!("web-{}.png", page.label()));
-            write_frame(&path, frame)?;
+            write_frame(&path, frame, SIZE)?;
             println!("kiln: wrote {} (the last timed frame of the {} page)", path.display(), page.label());
         }
     }
@@ -258,13 +259,6 @@ fn agreement(a: &[u8], b: &[u8]) -> f64 {
 }
 
 /// Writes an RGBA8 frame as PNG, through a temporary file (no half-written output).
-fn write_frame(path: &Path, rgba: &[u8]) -> anyhow::Result<()> {
-    let tmp = path.with_extension("png.part");
-    image::save_buffer_with_format(&tmp, rgba, SIZE.0, SIZE.1, image::ExtendedColorType::Rgba8, image::ImageFormat::Png)
-        .map_err(|e| anyhow::anyhow!("{}: cannot write the frame ({e})", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| anyhow::anyhow!("{}: cannot write the frame ({e})", path.display()))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

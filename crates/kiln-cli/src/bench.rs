@@ -17,10 +17,10 @@ pub struct BenchArgs {
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
     /// Run only these suites (repeatable): import, render, skinning, shadows, bake, preview,
-    /// prebaked, demo, probes; scale and web are run only when named: scale bakes scenes of up
+    /// prebaked, demo, probes, surfaces; scale and web are run only when named: scale bakes scenes of up
     /// to a million triangles (minutes), web times kiln's web page against a three.js page of
     /// the same world in headless Chromium (it needs chromium and js/kiln-three's npm packages)
-    #[arg(long = "suite", value_name = "SUITE", value_parser = ["import", "render", "skinning", "shadows", "bake", "preview", "prebaked", "demo", "probes", "scale", "web"])]
+    #[arg(long = "suite", value_name = "SUITE", value_parser = ["import", "render", "skinning", "shadows", "bake", "preview", "prebaked", "demo", "probes", "surfaces", "scale", "web"])]
     pub suites: Vec<String>,
     /// The scale suite's scenes: how many props of 16,384 triangles stand on the floor
     #[arg(long, value_name = "N,N,...", value_delimiter = ',', default_value = "4,16,64")]
@@ -86,7 +86,7 @@ fn plot_into(results: &kiln_bench::Results, dir: &std::path::Path) -> anyhow::Re
         written.push(path);
     }
     if written.is_empty() {
-        anyhow::bail!("bench --plot: the results hold no suite with charts (bake, render, shadows, prebaked, scale, web)");
+        anyhow::bail!("bench --plot: the results hold no suite with charts (bake, render, shadows, prebaked, surfaces, scale, web)");
     }
     for path in written {
         crate::say::info!("kiln: wrote {}", path.display());

@@ -4,6 +4,9 @@
 use crate::{Aabb, LightMode, Material, Mesh, Node, Primitive, Scene};
 use glam::{Mat4, Vec3, Vec4};
 
+mod surfaces;
+pub use surfaces::{tile_normal_map, tile_orm_map};
+
 /// An axis-aligned box with one flat quad per face (24 vertices, 12 triangles), outward normals.
 pub fn box_primitive(half: Vec3, material: Option<usize>) -> Primitive {
     let mut p = Primitive { material, ..Default::default() };
@@ -117,6 +120,19 @@ fn quad(p: &mut Primitive, center: Vec3, u: Vec3, v: Vec3, n: Vec3) {
     p.indices.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
 }
 
+/// Gives every normal-mapped primitive of a scene made in code that has no TANGENT its
+/// MikkTSpace tangents, as the importer does for a file's.
+pub fn add_normal_map_tangents(scene: &mut Scene) {
+    let materials = &scene.materials;
+    for p in scene.meshes.iter_mut().flat_map(|m| m.primitives.iter_mut()) {
+        if let Some(normal) = p.material.and_then(|m| materials[m].normal_texture) {
+            if p.tangents.is_none() {
+                assert!(crate::tangents::generate_tangents(p, normal.tex_coord), "a procedural mesh without UVs");
+            }
+        }
+    }
+}
+
 /// Builds scenes node by node.
 #[derive(Default)]
 pub struct SceneBuilder {
@@ -129,6 +145,21 @@ impl SceneBuilder {
     pub fn material(&mut self, name: &str, base_color: Vec4) -> usize {
         self.scene.materials.push(Material { name: Some(name.into()), base_color, metallic: 0.0, ..Default::default() });
         self.scene.materials.len() - 1
+    }
+
+    /// Adds a texture of `image` (trilinear, repeating), read through TEXCOORD_0 scaled by
+    /// `repeats` (KHR_texture_transform's scale, so a tile map repeats over a large plane).
+    pub fn texture(&mut self, image: crate::Image, repeats: f32) -> crate::TextureRef {
+        self.scene.images.push(image);
+        let image = self.scene.images.len() - 1;
+        self.scene.textures.push(crate::Texture { image, sampler: Default::default() });
+        let transform = (repeats != 1.0).then(|| glam::Mat3::from_scale(glam::Vec2::splat(repeats)));
+        crate::TextureRef { texture: self.scene.textures.len() - 1, tex_coord: 0, transform }
+    }
+
+    /// The material `m`, to give it what an authored one has (maps, metal, roughness).
+    pub fn material_mut(&mut self, m: usize) -> &mut Material {
+        &mut self.scene.materials[m]
     }
 
     /// Adds a mesh; returns its index.
@@ -167,8 +198,10 @@ impl SceneBuilder {
         n
     }
 
-    /// The scene, its world transforms resolved.
+    /// The scene, its world transforms resolved and its normal-mapped primitives given
+    /// MikkTSpace tangents, as the importer gives a file's.
     pub fn build(mut self) -> Scene {
+        add_normal_map_tangents(&mut self.scene);
         self.scene.update_world_transforms();
         self.scene
     }

@@ -86,3 +86,34 @@ fn the_web_suite_times_kiln_s_page_and_three_js_s_and_both_draw_the_room() {
     }
     assert!(charts.join("frame-web.png").is_file());
 }
+
+/// `kiln bench --suite surfaces`: four rows of the same room (matte, normal map, packed map,
+/// both), each with its passes, a chart, and frames that show what each row draws: the normal
+/// map's tiles change the walls and floor (measured: 7.2% of lit pixels move by more than
+/// 4/255, the tiles' bevels; their flat tops shade as the matte stone does) and the packed
+/// map's roughness (0.3 to 0.7 per tile, against the matte's 1) gives the tiles highlights.
+#[test]
+fn the_surfaces_suite_times_the_maps_and_its_frames_show_them() {
+    let dir = scratch("bench-surfaces");
+    let (json, frames) = (dir.join("bench.json"), dir.join("frames"));
+    run_ok(&["bench", "--suite", "surfaces", "--frames", "1", "--json", json.to_str().unwrap(), "--plot", frames.to_str().unwrap()], &[]);
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let rows = v["surfaces"]["frames"].as_array().expect("surface rows");
+    assert_eq!(rows.len(), 4);
+    for r in rows {
+        assert!(r["ms_per_frame"].as_f64().is_some_and(|ms| ms > 0.0), "{r}");
+        assert!(r["passes_ms"].as_array().is_some_and(|p| !p.is_empty()), "{r}");
+    }
+    let frame = |i: usize| image::open(frames.join(format!("surfaces-{i}.png"))).unwrap().to_rgb8();
+    let changed = |a: &image::RgbImage, b: &image::RgbImage| {
+        let lit = a.pixels().zip(b.pixels()).filter(|(p, _)| p.0.iter().any(|&c| c > 8));
+        let (n, moved) = lit.fold((0usize, 0usize), |(n, m), (p, q)| {
+            (n + 1, m + (p.0.iter().zip(q.0).any(|(x, y)| x.abs_diff(y) > 4)) as usize)
+        });
+        moved as f64 / n.max(1) as f64
+    };
+    let (matte, normal, both) = (frame(1), frame(2), frame(4));
+    assert!(changed(&matte, &normal) > 0.04, "the normal map moved {:.1}% of lit pixels", changed(&matte, &normal) * 100.0);
+    assert!(changed(&normal, &both) > 0.04, "the packed map moved {:.1}% of lit pixels", changed(&normal, &both) * 100.0);
+    assert!(frames.join("frame-surfaces.png").exists(), "the suite's chart");
+}
