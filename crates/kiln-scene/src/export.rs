@@ -1,10 +1,10 @@
 //! Writes a [`Scene`] as a self-contained .glb: what `kiln demo` builds in code becomes a file
 //! that `kiln bake` and any other glTF tool can read. Meshes, materials (base colour,
-//! emission, alpha mode, double-sidedness; textures are not written), nodes, skins,
-//! animations and `KHR_lights_punctual` lights (with kiln's extras) round-trip through the
-//! importer.
+//! emission, alpha mode, double-sidedness, metal and roughness, and their textures as PNG
+//! with `KHR_texture_transform`), nodes, skins, animations and `KHR_lights_punctual` lights
+//! (with kiln's extras) round-trip through the importer.
 
-use crate::{AlphaMode, AnimatedPath, Interpolation, LightKind, LightMode, Scene};
+use crate::{AlphaMode, AnimatedPath, Filter, Interpolation, LightKind, LightMode, Scene, TextureRef, Wrap};
 use serde_json::{json, Value};
 
 struct Bin {
@@ -167,9 +167,27 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
             if m.double_sided {
                 v["doubleSided"] = true.into();
             }
+            if let Some(t) = &m.base_color_texture {
+                v["pbrMetallicRoughness"]["baseColorTexture"] = texture_info(t);
+            }
+            if let Some(t) = &m.metallic_roughness_texture {
+                v["pbrMetallicRoughness"]["metallicRoughnessTexture"] = texture_info(t);
+            }
+            if let Some(t) = &m.normal_texture {
+                v["normalTexture"] = texture_info(t);
+                v["normalTexture"]["scale"] = m.normal_scale.into();
+            }
+            if let Some(t) = &m.occlusion_texture {
+                v["occlusionTexture"] = texture_info(t);
+                v["occlusionTexture"]["strength"] = m.occlusion_strength.into();
+            }
+            if let Some(t) = &m.emissive_texture {
+                v["emissiveTexture"] = texture_info(t);
+            }
             v
         })
         .collect();
+    let (images, samplers, textures) = texture_lists(scene, &mut bin);
     let nodes: Vec<Value> = scene
         .nodes
         .iter()
@@ -307,6 +325,17 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
     if scene.materials.iter().any(|m| m.emissive.max_element() > 1.0) {
         used.push("KHR_materials_emissive_strength");
     }
+    if !textures.is_empty() {
+        root["images"] = images.into();
+        root["samplers"] = samplers.into();
+        root["textures"] = textures.into();
+    }
+    let slots = |m: &crate::Material| {
+        [m.base_color_texture, m.metallic_roughness_texture, m.normal_texture, m.occlusion_texture, m.emissive_texture]
+    };
+    if scene.materials.iter().flat_map(slots).flatten().any(|t| t.transform.is_some()) {
+        used.push("KHR_texture_transform");
+    }
     if !used.is_empty() {
         root["extensionsUsed"] = used.into();
     }
@@ -320,6 +349,58 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
         root.as_object_mut().unwrap().remove("materials");
     }
     glb(&serde_json::to_vec(&root).expect("JSON serialises"), &bin.data)
+}
+
+/// A material's textureInfo, with `KHR_texture_transform` where the reference has one (the
+/// importer's T * R * S matrix taken apart: its columns are S-scaled rotations, then the offset).
+fn texture_info(t: &TextureRef) -> Value {
+    let mut v = json!({"index": t.texture});
+    if t.tex_coord != 0 {
+        v["texCoord"] = t.tex_coord.into();
+    }
+    if let Some(m) = t.transform {
+        let (sx, sy) = (m.x_axis.truncate().length(), m.y_axis.truncate().length());
+        let rotation = m.y_axis.x.atan2(m.y_axis.y);
+        v["extensions"] = json!({"KHR_texture_transform": {"offset": [m.z_axis.x, m.z_axis.y], "rotation": rotation, "scale": [sx, sy]}});
+    }
+    v
+}
+
+/// glTF's images (PNG in the binary chunk), samplers and textures, one sampler per texture.
+fn texture_lists(scene: &Scene, bin: &mut Bin) -> (Vec<Value>, Vec<Value>, Vec<Value>) {
+    let images = scene
+        .images
+        .iter()
+        .map(|img| {
+            use image::ImageEncoder;
+            let mut png = Vec::new();
+            image::codecs::png::PngEncoder::new(&mut png)
+                .write_image(&img.rgba8, img.width, img.height, image::ExtendedColorType::Rgba8)
+                .expect("an RGBA8 image of its own size encodes");
+            json!({"bufferView": bin.push(&png, None), "mimeType": "image/png", "name": img.name})
+        })
+        .collect();
+    let filter = |f: Filter| if f == Filter::Nearest { 9728 } else { 9729 };
+    let wrap = |w: Wrap| match w {
+        Wrap::Repeat => 10497,
+        Wrap::MirroredRepeat => 33648,
+        Wrap::ClampToEdge => 33071,
+    };
+    let samplers = scene
+        .textures
+        .iter()
+        .map(|t| {
+            let s = t.sampler;
+            // NEAREST/LINEAR_MIPMAP_NEAREST/LINEAR: 9984 + 1 (linear within) + 2 (linear between).
+            let min = match s.mipmap {
+                None => filter(s.min),
+                Some(between) => 9984 + (s.min == Filter::Linear) as u32 + 2 * (between == Filter::Linear) as u32,
+            };
+            json!({"magFilter": filter(s.mag), "minFilter": min, "wrapS": wrap(s.wrap_s), "wrapT": wrap(s.wrap_t)})
+        })
+        .collect();
+    let textures = scene.textures.iter().enumerate().map(|(i, t)| json!({"source": t.image, "sampler": i})).collect();
+    (images, samplers, textures)
 }
 
 fn materials_empty(root: &Value) -> bool {
@@ -380,5 +461,50 @@ mod tests {
         for (m, n) in scene.materials.iter().zip(&back.materials) {
             assert!((m.base_color - n.base_color).length() < 1e-6 && (m.emissive - n.emissive).length() < 1e-4);
         }
+    }
+
+    #[test]
+    fn authored_surfaces_round_trip_with_their_maps_and_transforms() {
+        let scene = crate::procedural::authored_courtyard();
+        let back =
+            crate::load_from_bytes(&to_glb(&scene), std::path::Path::new("."), std::path::Path::new("c.glb"), &Default::default()).unwrap();
+        assert_eq!(back.images, scene.images, "the maps' texels");
+        assert_eq!(back.textures, scene.textures);
+        for (m, n) in scene.materials.iter().zip(&back.materials) {
+            assert_eq!(
+                (m.metallic, m.roughness, m.normal_scale, m.occlusion_strength),
+                (n.metallic, n.roughness, n.normal_scale, n.occlusion_strength)
+            );
+            for (a, b) in [
+                (m.normal_texture, n.normal_texture),
+                (m.metallic_roughness_texture, n.metallic_roughness_texture),
+                (m.occlusion_texture, n.occlusion_texture),
+            ] {
+                assert_eq!(a.map(|t| (t.texture, t.tex_coord)), b.map(|t| (t.texture, t.tex_coord)), "{:?}", m.name);
+                let (ta, tb) = (a.and_then(|t| t.transform), b.and_then(|t| t.transform));
+                assert_eq!(ta.is_some(), tb.is_some(), "{:?}", m.name);
+                if let (Some(ta), Some(tb)) = (ta, tb) {
+                    assert!(ta.abs_diff_eq(tb, 1e-5), "{ta} against {tb}");
+                }
+            }
+        }
+        // MikkTSpace on the same positions, normals and UVs gives the same tangents.
+        let tangents = |s: &Scene| s.meshes.iter().flat_map(|m| &m.primitives).filter_map(|p| p.tangents.clone()).collect::<Vec<_>>();
+        assert!(!tangents(&scene).is_empty());
+        assert_eq!(tangents(&back), tangents(&scene));
+    }
+
+    #[test]
+    fn a_rotated_and_offset_texture_transform_round_trips() {
+        let m = crate::import::texture_transform([0.25, -0.5], 0.7, [3.0, 2.0]);
+        let t = TextureRef { texture: 0, tex_coord: 0, transform: Some(m) };
+        let e = &texture_info(&t)["extensions"]["KHR_texture_transform"];
+        let f = |k: &str, i: usize| e[k][i].as_f64().unwrap() as f32;
+        let back = crate::import::texture_transform(
+            [f("offset", 0), f("offset", 1)],
+            e["rotation"].as_f64().unwrap() as f32,
+            [f("scale", 0), f("scale", 1)],
+        );
+        assert!(back.abs_diff_eq(m, 1e-6), "{back} against {m}");
     }
 }

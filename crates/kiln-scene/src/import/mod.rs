@@ -218,7 +218,7 @@ impl Importer {
             doc.images().map(|i| images::decode(&i, &buffers, &self.access)).collect::<Result<_, _>>()?
         };
         scene.textures = doc.textures().map(images::texture).collect();
-        scene.materials = doc.materials().map(material).collect();
+        scene.materials = doc.materials().map(|m| material(m, &json)).collect::<Result<_, _>>()?;
         scene.meshes = doc
             .meshes()
             .map(|m| {
@@ -316,10 +316,37 @@ fn texture_ref(info: Option<gltf::texture::Info>) -> Option<TextureRef> {
     .filter(|t| t.tex_coord < 2)
 }
 
-/// The occlusion texture's reference (the gltf crate reads no KHR_texture_transform on it,
-/// as on the normal texture).
-fn occlusion_ref(o: &gltf::material::OcclusionTexture) -> TextureRef {
-    TextureRef { texture: o.texture().index(), tex_coord: o.tex_coord(), transform: None }
+/// The normal or occlusion texture's reference: the gltf crate reads no KHR_texture_transform
+/// on those two, so it is read from the extension's JSON (`at` names the slot in errors).
+fn raw_texture_ref(texture: usize, tex_coord: u32, info: &serde_json::Value, at: &str) -> Result<TextureRef, String> {
+    let Some(t) = info.pointer("/extensions/KHR_texture_transform") else { return Ok(TextureRef { texture, tex_coord, transform: None }) };
+    let at = format!("{at}.extensions.KHR_texture_transform");
+    let pair = |key: &str, default: [f32; 2]| -> Result<[f32; 2], String> {
+        match t.get(key) {
+            None => Ok(default),
+            Some(v) => match v.as_array().map(|a| a.iter().map(serde_json::Value::as_f64).collect::<Vec<_>>()).as_deref() {
+                Some([Some(x), Some(y)]) if x.is_finite() && y.is_finite() => Ok([*x as f32, *y as f32]),
+                _ => Err(format!("{at}.{key}: expected two finite numbers, found {v}")),
+            },
+        }
+    };
+    let rotation = match t.get("rotation") {
+        None => 0.0,
+        Some(v) => {
+            v.as_f64().filter(|r| r.is_finite()).ok_or_else(|| format!("{at}.rotation: expected a finite number, found {v}"))? as f32
+        }
+    };
+    let tex_coord = match t.get("texCoord") {
+        None => tex_coord,
+        Some(v) => {
+            v.as_u64().and_then(|c| u32::try_from(c).ok()).ok_or_else(|| format!("{at}.texCoord: expected a TEXCOORD set, found {v}"))?
+        }
+    };
+    Ok(TextureRef {
+        texture,
+        tex_coord,
+        transform: Some(texture_transform(pair("offset", [0.0, 0.0])?, rotation, pair("scale", [1.0, 1.0])?)),
+    })
 }
 
 /// KHR_texture_transform: uv' = T(offset) * R(rotation) * S(scale) * uv, the spec's order.
@@ -330,24 +357,32 @@ pub fn texture_transform(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> Ma
     t * r * Mat3::from_diagonal(Vec3::new(scale[0], scale[1], 1.0))
 }
 
-fn material(m: gltf::Material) -> Material {
+fn material(m: gltf::Material, json: &serde_json::Value) -> Result<Material, String> {
     let pbr = m.pbr_metallic_roughness();
     let strength = m.emissive_strength().unwrap_or(1.0);
-    Material {
+    let i = m.index().unwrap_or(0);
+    let slot = |name: &str| &json["materials"][i][name];
+    let at = |name: &str| format!("materials[{i}].{name}");
+    let normal_texture = m
+        .normal_texture()
+        .map(|n| raw_texture_ref(n.texture().index(), n.tex_coord(), slot("normalTexture"), &at("normalTexture")))
+        .transpose()?;
+    let occlusion_texture = m
+        .occlusion_texture()
+        .map(|o| raw_texture_ref(o.texture().index(), o.tex_coord(), slot("occlusionTexture"), &at("occlusionTexture")))
+        .transpose()?;
+    Ok(Material {
         name: m.name().map(String::from),
         base_color: Vec4::from_array(pbr.base_color_factor()),
         base_color_texture: texture_ref(pbr.base_color_texture()),
         emissive: Vec3::from_array(m.emissive_factor()) * strength,
         emissive_texture: texture_ref(m.emissive_texture()),
-        normal_texture: m
-            .normal_texture()
-            .map(|n| TextureRef { texture: n.texture().index(), tex_coord: n.tex_coord(), transform: None })
-            .filter(|t| t.tex_coord < 2),
+        normal_texture: normal_texture.filter(|t| t.tex_coord < 2),
         normal_scale: m.normal_texture().map_or(1.0, |n| n.scale()),
         metallic: pbr.metallic_factor(),
         roughness: pbr.roughness_factor(),
         metallic_roughness_texture: texture_ref(pbr.metallic_roughness_texture()),
-        occlusion_texture: m.occlusion_texture().map(|o| occlusion_ref(&o)),
+        occlusion_texture: occlusion_texture.filter(|t| t.tex_coord < 2),
         occlusion_strength: m.occlusion_texture().map_or(1.0, |o| o.strength()),
         alpha_mode: match m.alpha_mode() {
             gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
@@ -356,7 +391,7 @@ fn material(m: gltf::Material) -> Material {
         },
         double_sided: m.double_sided(),
         unlit: m.unlit(),
-    }
+    })
 }
 
 /// Normal-mapped primitives need tangents: a file's TANGENT must have w = ±1 (the
