@@ -62,7 +62,8 @@ pub(crate) fn bench_surfaces(
             .iter_mut()
             .map(|(r, scene, gpu)| {
                 let frame = &frame;
-                Box::new(move || r.render(scene, gpu, frame).map(drop).map_err(anyhow::Error::from)) as Box<dyn FnMut() -> anyhow::Result<()>>
+                Box::new(move || r.render(scene, gpu, frame).map(drop).map_err(anyhow::Error::from))
+                    as Box<dyn FnMut() -> anyhow::Result<()>>
             })
             .collect();
         let mut refs: Vec<&mut dyn FnMut() -> anyhow::Result<()>> = renders.iter_mut().map(|b| b.as_mut() as _).collect();

@@ -13,8 +13,8 @@
 //! the statics, the three lights drawn live on everything, each with a PCF shadow map of
 //! 1024x1024 (a cube: point lights) that the walkers cast into.
 
-use crate::timing::write_frame;
 use crate::serve::{js_root, Roots, Server};
+use crate::timing::write_frame;
 use kiln_scene::procedural::{humanoid, shadow_room, ROOM_WALKERS, WALKER_COLOR};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};

@@ -5,7 +5,7 @@ use crate::{Aabb, LightMode, Material, Mesh, Node, Primitive, Scene};
 use glam::{Mat4, Vec3, Vec4};
 
 mod surfaces;
-pub use surfaces::{tile_normal_map, tile_orm_map};
+pub use surfaces::{authored_courtyard, tile_normal_map, tile_orm_map};
 
 /// An axis-aligned box with one flat quad per face (24 vertices, 12 triangles), outward normals.
 pub fn box_primitive(half: Vec3, material: Option<usize>) -> Primitive {

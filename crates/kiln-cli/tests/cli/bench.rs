@@ -107,9 +107,8 @@ fn the_surfaces_suite_times_the_maps_and_its_frames_show_them() {
     let frame = |i: usize| image::open(frames.join(format!("surfaces-{i}.png"))).unwrap().to_rgb8();
     let changed = |a: &image::RgbImage, b: &image::RgbImage| {
         let lit = a.pixels().zip(b.pixels()).filter(|(p, _)| p.0.iter().any(|&c| c > 8));
-        let (n, moved) = lit.fold((0usize, 0usize), |(n, m), (p, q)| {
-            (n + 1, m + (p.0.iter().zip(q.0).any(|(x, y)| x.abs_diff(y) > 4)) as usize)
-        });
+        let (n, moved) =
+            lit.fold((0usize, 0usize), |(n, m), (p, q)| (n + 1, m + (p.0.iter().zip(q.0).any(|(x, y)| x.abs_diff(y) > 4)) as usize));
         moved as f64 / n.max(1) as f64
     };
     let (matte, normal, both) = (frame(1), frame(2), frame(4));
