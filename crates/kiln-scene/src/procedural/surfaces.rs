@@ -71,9 +71,9 @@ pub fn tile_orm_map(size: u32, tiles: u32, joint_occlusion: f32, roughness: (f32
 pub fn authored_courtyard() -> Scene {
     let mut b = SceneBuilder { scene: super::courtyard() };
     let find = |b: &SceneBuilder, name: &str| b.scene.materials.iter().position(|m| m.name.as_deref() == Some(name));
-    // 48 tiles of 25 cm across the 12 m floor, joints darkened, tops a little glossy.
-    let tiles_normal = b.texture(tile_normal_map(512, 8, 5.0), 6.0);
-    let tiles_orm = b.texture(tile_orm_map(512, 8, 0.6, (0.45, 0.75), 0.0), 6.0);
+    // 32 tiles of 37.5 cm across the 12 m floor, joints darkened, tops a little glossy.
+    let tiles_normal = b.texture(tile_normal_map(512, 8, 6.0), 4.0);
+    let tiles_orm = b.texture(tile_orm_map(512, 8, 0.6, (0.45, 0.75), 0.0), 4.0);
     if let Some(paving) = find(&b, "paving") {
         let m = b.material_mut(paving);
         m.normal_texture = Some(tiles_normal);
@@ -96,7 +96,7 @@ pub fn authored_courtyard() -> Scene {
     let sphere = b.mesh("metal-sphere", vec![uv_sphere(0.32, 32, 64, Some(chrome))]);
     b.node("metal-sphere", Mat4::from_translation(Vec3::new(2.6, 0.82, -0.6)), Some(sphere));
     let chest = b.mesh("metal-chest", vec![box_primitive(Vec3::new(0.45, 0.3, 0.3), Some(brushed))]);
-    b.node("metal-chest", Mat4::from_translation(Vec3::new(-1.9, 0.3, 2.5)) * Mat4::from_rotation_y(-0.5), Some(chest));
+    b.node("metal-chest", Mat4::from_translation(Vec3::new(0.9, 0.3, 2.7)) * Mat4::from_rotation_y(-0.5), Some(chest));
     b.build()
 }
 
