@@ -110,10 +110,11 @@ pub struct BakeArgs {
     /// Skip the world-space maps (the light of characters and other dynamic geometry)
     #[arg(long, help_heading = WORLD_MAPS)]
     pub no_world_maps: bool,
-    /// Bake light probes for dynamic geometry on a grid this many metres apart ("auto": the
-    /// longest side of the static bounds over 8), plus nodes whose extras say kiln_probe
-    #[arg(long, value_name = "METRES|auto", value_parser = parse_probe_spacing, help_heading = WORLD_MAPS)]
-    pub probe_spacing: Option<ProbeSpacing>,
+    /// Light probes for dynamic geometry on a grid this many metres apart ("auto": the
+    /// longest side of the static bounds over 8; "off": none), plus nodes whose extras say
+    /// kiln_probe
+    #[arg(long, value_name = "METRES|auto|off", default_value = "auto", value_parser = parse_probe_spacing, help_heading = WORLD_MAPS)]
+    pub probe_spacing: ProbeSpacing,
     /// Also write every layer as linear float images (PFM) into this folder
     #[arg(long, value_name = "DIR", help_heading = "Output")]
     pub dump: Option<PathBuf>,
@@ -223,7 +224,7 @@ impl BakeArgs {
             light_mode: self.light_mode,
             indirect_filter: self.indirect_filter,
             world_map: (!self.no_world_maps).then_some((self.world_map_texels_per_unit.map(|t| t.max(1e-6)), self.world_map_height)),
-            probes: self.probe_spacing.map(|s| s.0),
+            probes: self.probe_spacing.0,
             sky: match (self.sky, self.sky_gradient) {
                 (Some(c), _) => Some(kiln_scene::Sky::uniform(c.into())),
                 (None, Some((h, z))) => Some(kiln_scene::Sky { horizon: h.into(), zenith: z.into() }),
@@ -240,18 +241,21 @@ impl BakeArgs {
     }
 }
 
-/// `--probe-spacing`: metres, or `None` for "auto".
+/// `--probe-spacing` as [`kiln_bake::BakeOptions::probes`] takes it: `None` for "off",
+/// `Some(None)` for "auto", `Some(Some(metres))`.
 #[derive(Clone, Copy, Debug)]
-pub struct ProbeSpacing(Option<f32>);
+pub struct ProbeSpacing(Option<Option<f32>>);
 
-/// `--probe-spacing`: "auto" or a positive number of metres.
+/// `--probe-spacing`: "auto", "off" or a positive number of metres.
 fn parse_probe_spacing(s: &str) -> Result<ProbeSpacing, String> {
-    if s == "auto" {
-        return Ok(ProbeSpacing(None));
+    match s {
+        "auto" => return Ok(ProbeSpacing(Some(None))),
+        "off" => return Ok(ProbeSpacing(None)),
+        _ => {}
     }
     match s.parse::<f32>() {
-        Ok(m) if m > 0.0 && m.is_finite() => Ok(ProbeSpacing(Some(m))),
-        _ => Err(format!("{s:?} is not a spacing: give a positive number of metres, or auto")),
+        Ok(m) if m > 0.0 && m.is_finite() => Ok(ProbeSpacing(Some(Some(m)))),
+        _ => Err(format!("{s:?} is not a spacing: give a positive number of metres, auto or off")),
     }
 }
 
