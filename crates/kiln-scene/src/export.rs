@@ -203,6 +203,9 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
             if n.marked_probe {
                 v["extras"]["kiln_probe"] = true.into();
             }
+            if n.marked_reflection_probe {
+                v["extras"]["kiln_reflection_probe"] = true.into();
+            }
             v
         })
         .collect();

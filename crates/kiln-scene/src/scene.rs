@@ -68,6 +68,9 @@ pub struct Node {
     /// Marked as a light probe's place in its extras (`{"kiln_probe": true}`): `kiln bake
     /// --probe-spacing` adds a probe at its world position.
     pub marked_probe: bool,
+    /// Marked as a reflection probe's place in its extras (`{"kiln_reflection_probe": true}`):
+    /// `kiln bake` captures a reflection probe at its world position.
+    pub marked_reflection_probe: bool,
     /// Its mesh's morph-target weights where the node gives its own (glTF `node.weights`, or
     /// a weights channel's pose); `None` takes `Mesh::weights`.
     pub weights: Option<Vec<f32>>,

@@ -16,6 +16,8 @@ mod meshopt;
 mod morph;
 mod objects;
 mod probes;
+mod reflections;
+pub use reflections::MAX_SIZE as MAX_REFLECTION_SIZE;
 mod skin;
 mod unsupported;
 mod validate;
@@ -261,6 +263,13 @@ impl Importer {
                 .ok_or_else(|| format!("{} needs the file's {} (bake it with kiln bake)", probes::EXTENSION, baked::EXTENSION))?;
             baked.probes = Some(std::sync::Arc::new(field));
         }
+        let reflection_probes = reflections::read(&json, &scene, !self.skip_images)?;
+        if !reflection_probes.is_empty() {
+            let baked = scene.baked.as_mut().ok_or_else(|| {
+                format!("{} needs the file's {} (bake it with kiln bake)", reflections::EXTENSION, baked::EXTENSION)
+            })?;
+            baked.reflection_probes = reflection_probes;
+        }
         Ok(scene)
     }
 
@@ -438,6 +447,7 @@ fn nodes(doc: &gltf::Document) -> Result<Vec<Node>, String> {
                 in_scene: false,
                 marked_dynamic: extra_flag(&n, "dynamic"),
                 marked_probe: extra_flag(&n, "kiln_probe"),
+                marked_reflection_probe: extra_flag(&n, "kiln_reflection_probe"),
                 weights: morph::node_weights(&n)?,
             })
         })

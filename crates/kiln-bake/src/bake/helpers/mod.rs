@@ -7,6 +7,7 @@
 //! - [`surface`]: what rays see of materials (texture lookups, alpha-masked and blended
 //!   surfaces light passes through);
 //! - [`pages`]: lightmap pages in memory (allocation, bilinear lookups, dilation);
+//! - [`prefilter`]: reflection probes' mip chains, prefiltered by roughness;
 //! - [`sides`]: both sides of double-sided open surfaces, as back twins with texels of
 //!   their own;
 //! - [`limits`]: the memory a bake may take, checked before it is allocated;
@@ -18,6 +19,7 @@ pub(super) mod denoise;
 pub(super) mod emitters;
 pub(super) mod limits;
 pub(super) mod pages;
+pub(super) mod prefilter;
 pub(super) mod sampling;
 pub(super) mod sides;
 pub(super) mod surface;
