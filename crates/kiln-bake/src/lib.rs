@@ -31,8 +31,8 @@ pub mod texel;
 pub mod uv;
 
 pub use bake::{
-    bake, bake_share, dilate, BakeOptions, BakeStats, Baked, Directional, PageReport, Progress, Quality, Role, Share, Silent, AUTO_TEXELS,
-    BYTES_PER_TEXEL, DEFAULT_MAX_TEXELS, MAX_PAGES,
+    bake, bake_share, dilate, BakeOptions, BakeStats, Baked, Directional, PageReport, Progress, Quality, ReflectionStats, Reflections,
+    Role, Share, Silent, AUTO_TEXELS, BYTES_PER_TEXEL, DEFAULT_MAX_TEXELS, DEFAULT_REFLECTION_SIZE, MAX_PAGES,
 };
 pub use error::BakeError;
 pub use light::{cosine_direction, BakeLight};

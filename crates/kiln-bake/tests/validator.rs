@@ -173,6 +173,7 @@ fn bake_output(scene: &Scene) -> BakeOutput {
         sky: Some(kiln_scene::Sky { horizon: Vec3::new(0.5, 0.6, 0.8), zenith: Vec3::new(0.2, 0.3, 1.2) }),
         probes: None,
         direction: None,
+        reflections: Vec::new(),
     }
 }
 
@@ -572,4 +573,44 @@ fn direction_pages_decode_as_the_format_says() {
     }
     assert!(checked > 100, "{checked} texels checked");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn reflection_probes_pass_the_validator_and_go_on_a_re_bake() {
+    let dir = temp_dir("reflections");
+    let input = write_input(&dir);
+    let scene = kiln_scene::load(&input, &Default::default()).expect("import the input");
+    let mut out = bake_output(&scene);
+    let size = 4u32;
+    let levels: Vec<[Vec<[f32; 3]>; 6]> = (0..3)
+        .map(|k| std::array::from_fn(|f| vec![[0.1 * f as f32, 0.5, 1.0 + k as f32]; ((size >> k) * (size >> k)) as usize]))
+        .collect();
+    let range = kiln_bake::output::rgbm_range_of(levels[0].iter().flatten());
+    let pngs = levels
+        .iter()
+        .enumerate()
+        .map(|(k, faces)| faces.clone().map(|f| kiln_bake::output::rgbm_png(&f, size >> k, size >> k, range).unwrap()))
+        .collect();
+    let room = kiln_scene::Aabb { min: Vec3::new(-2.0, 0.0, -2.0), max: Vec3::new(2.0, 3.0, 2.0) };
+    out.reflections =
+        vec![kiln_bake::output::ReflectionCapture { position: Vec3::new(0.0, 1.0, 0.0), influence: room, parallax: Some(room), size, range, levels, pngs }];
+    let path = dir.join("baked.glb");
+    std::fs::write(&path, write_baked_glb(&input, &out).unwrap()).unwrap();
+    if let Some(report) = validate_gltf(&[&path]) {
+        assert_eq!(validator_counts(&report, &path).0, 0, "the baked file has validator errors:\n{report}");
+    }
+    let back = kiln_scene::load(&path, &Default::default()).unwrap();
+    let probes = &back.baked.as_ref().unwrap().reflection_probes;
+    assert_eq!(probes.len(), 1);
+    assert_eq!((probes[0].size, probes[0].levels.len(), probes[0].parallax), (4, 3, Some(room)));
+    let with = back.images.len();
+    out.reflections.clear();
+    let again = dir.join("again.glb");
+    std::fs::write(&again, write_baked_glb(&path, &out).unwrap()).unwrap();
+    let back2 = kiln_scene::load(&again, &Default::default()).unwrap();
+    assert!(back2.baked.as_ref().unwrap().reflection_probes.is_empty());
+    assert_eq!(back2.images.len(), with - 18, "the 18 faces of the first bake are gone");
+    if std::env::var_os("KILN_KEEP").is_none() {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

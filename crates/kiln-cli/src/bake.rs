@@ -28,6 +28,17 @@ pub struct BakeArgs {
     /// (4 bytes a texel; docs/FORMAT.md): auto where a static surface has a normal map
     #[arg(long, value_enum, value_name = "auto|on|off", default_value_t = DirectionalArg::Auto, help_heading = "Output")]
     pub directional: DirectionalArg,
+    /// Reflection probes (cube maps of the baked light, for glossy surfaces; docs/FORMAT.md):
+    /// auto where some material's roughness can fall below 0.5, on, off
+    #[arg(long, value_enum, value_name = "auto|on|off", default_value_t = DirectionalArg::Auto, help_heading = "Output")]
+    pub reflection_probes: DirectionalArg,
+    /// Capture a reflection probe here (repeatable; inside the static bounds); with these or
+    /// nodes whose extras say kiln_reflection_probe, no probes are placed automatically
+    #[arg(long, value_name = "X,Y,Z", value_parser = crate::args::vec3, allow_hyphen_values = true, help_heading = "Output")]
+    pub reflection_probe: Vec<glam::Vec3>,
+    /// Texels on a side of each reflection probe face (a power of two, 1 to 2048)
+    #[arg(long, value_name = "N", default_value_t = kiln_bake::DEFAULT_REFLECTION_SIZE, value_parser = parse_reflection_size, help_heading = "Output")]
+    pub reflection_size: u32,
     #[command(flatten)]
     pub files: crate::args::FileAccess,
     /// Lightmap texels per world unit (default: a density that gives the static surfaces
@@ -231,12 +242,22 @@ impl BakeArgs {
             },
             max_texels: self.max_texels,
             auto_texels: q.auto_texels(),
-            directional: match self.directional {
-                DirectionalArg::Auto => kiln_bake::Directional::Auto,
-                DirectionalArg::On => kiln_bake::Directional::On,
-                DirectionalArg::Off => kiln_bake::Directional::Off,
+            directional: self.directional.mode(),
+            reflections: kiln_bake::Reflections {
+                mode: if self.reflection_probe.is_empty() { self.reflection_probes.mode() } else { kiln_bake::Directional::On },
+                size: self.reflection_size,
+                points: self.reflection_probe.clone(),
             },
         })
+    }
+}
+
+/// `--reflection-size`: a power of two the importer reads back.
+fn parse_reflection_size(s: &str) -> Result<u32, String> {
+    let max = kiln_scene::import::MAX_REFLECTION_SIZE;
+    match s.parse::<u32>() {
+        Ok(n) if n.is_power_of_two() && n <= max => Ok(n),
+        _ => Err(format!("{s:?} is not a reflection probe size: give a power of two from 1 to {max}, e.g. 128")),
     }
 }
 
@@ -280,12 +301,22 @@ pub enum QualityArg {
     Final,
 }
 
-/// `--directional`.
+/// `--directional` and `--reflection-probes`.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
 pub enum DirectionalArg {
     Auto,
     On,
     Off,
+}
+
+impl DirectionalArg {
+    fn mode(self) -> kiln_bake::Directional {
+        match self {
+            DirectionalArg::Auto => kiln_bake::Directional::Auto,
+            DirectionalArg::On => kiln_bake::Directional::On,
+            DirectionalArg::Off => kiln_bake::Directional::Off,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -483,6 +514,9 @@ pub fn finish(a: &BakeArgs, baked: &kiln_bake::Baked, reporter: &Reporter) -> an
             "kiln: light probes: {} ({} dropped inside solids), {} tetrahedra ({} cut by walls), {:.2} s, {} bytes",
             p.probes, p.dropped, p.tetrahedra, p.cut, p.seconds, p.bytes
         );
+    }
+    if let Some(r) = &s.reflections {
+        crate::say::info!("kiln: reflection probes: {} of {r2}x{r2} texels a face, {} bytes, {:.2} s", r.probes, r.bytes, r.seconds, r2 = r.size);
     }
     if baked.output.direction.is_some() {
         crate::say::info!("kiln: direction pages for normal maps; bytes per texel {}", crate::bake_report::texel_bytes(&baked.output));

@@ -39,6 +39,21 @@ pub struct BakeStats {
     pub caster: &'static str,
     /// The light probes, when the bake placed them.
     pub probes: Option<ProbeStats>,
+    /// The reflection probes, when the bake captured them.
+    pub reflections: Option<ReflectionStats>,
+}
+
+/// What the reflections stage made, for the report.
+#[derive(Clone, Debug, Default)]
+pub struct ReflectionStats {
+    /// Probes captured.
+    pub probes: usize,
+    /// Texels on a side of level 0.
+    pub size: u32,
+    /// Bytes of their PNG faces in the file.
+    pub bytes: usize,
+    /// The stage's wall-clock seconds.
+    pub seconds: f64,
 }
 
 /// What the probes stage made, for the report.
@@ -142,6 +157,7 @@ pub(super) fn assemble(
         sky: ctx.sky,
         probes: None,
         direction,
+        reflections: Vec::new(),
     };
     Baked { output, stats, pages: page_reports(ctx, jobs, guides) }
 }

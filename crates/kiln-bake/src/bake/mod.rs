@@ -17,7 +17,9 @@
 //!    asked, probes ([`probes`]): light probes on a tetrahedral mesh, for the same;
 //! 8. assemble ([`assemble`]): buried texels filled, dilation, and the [`Baked`] result: the
 //!    [`crate::output::BakeOutput`], [`BakeStats`] and page reports;
-//! 9. seams ([`seams`]): the texels along smooth chart seams stitched, so both sides agree.
+//! 9. seams ([`seams`]): the texels along smooth chart seams stitched, so both sides agree;
+//! 10. reflections ([`reflections`]): when some material is glossy (or when asked), reflection
+//!     probes captured from the finished lightmaps as cube maps, prefiltered by roughness.
 //!
 //! Each stage is timed under its name ([`BakeStats::stage_seconds`]; the bounces' time holds
 //! the tail's). [`options`] holds what a bake is asked ([`BakeOptions`], [`Quality`]) and
@@ -40,15 +42,16 @@ mod jobs;
 mod layout;
 mod options;
 mod probes;
+mod reflections;
 mod seams;
 mod tail;
 mod world_map;
 
-pub use assemble::{BakeStats, Baked, PageReport, ProbeStats};
+pub use assemble::{BakeStats, Baked, PageReport, ProbeStats, ReflectionStats};
 pub use helpers::limits::{BYTES_PER_TEXEL, MAX_PAGES};
 pub use helpers::pages::dilate;
 pub use helpers::work::Role;
-pub use options::{BakeOptions, Directional, Progress, Quality, Silent, AUTO_TEXELS, DEFAULT_MAX_TEXELS};
+pub use options::{BakeOptions, Directional, Progress, Quality, Reflections, Silent, AUTO_TEXELS, DEFAULT_MAX_TEXELS, DEFAULT_REFLECTION_SIZE};
 
 use crate::error::BakeError;
 use crate::shard::{Ledger, ShardPart};
@@ -126,6 +129,7 @@ fn run(scene: &Scene, o: &BakeOptions, progress: &dyn Progress, work: &Work) -> 
             scene.meshes[i.mesh].primitives.iter().any(|p| material(p).is_some_and(|m| m.normal_texture.is_some()))
         }),
     };
+    reflections::check_points(&ctx)?;
     let mut jobs = jobs::texel_jobs(&ctx);
     work.check_texels(|| crate::shard::texels_digest(jobs.iter().map(|j| (j.page as u32, j.x, j.y, j.points.as_slice()))))?;
     laps.lap("texels");
@@ -165,6 +169,16 @@ fn run(scene: &Scene, o: &BakeOptions, progress: &dyn Progress, work: &Work) -> 
     }
     seams::stitch(&ctx, &mut baked.output.layers);
     laps.lap("seams");
+    if reflections::wanted(&ctx) {
+        baked.output.reflections = reflections::stage(&ctx, &baked.output.layers, &emitters)?;
+        laps.lap("reflections");
+        baked.stats.reflections = Some(ReflectionStats {
+            probes: baked.output.reflections.len(),
+            size: o.reflections.size,
+            bytes: baked.output.reflections.iter().flat_map(|r| r.pngs.iter().flatten()).map(Vec::len).sum(),
+            seconds: laps.seconds.last().map_or(0.0, |s| s.1),
+        });
+    }
     let mut soft = Vec::new();
     if !emitters.area.is_empty() {
         soft.push(("emitter samples".to_string(), emitter_samples));

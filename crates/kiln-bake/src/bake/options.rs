@@ -80,9 +80,37 @@ pub struct BakeOptions {
     /// Direction pages beside the baked layer (docs/FORMAT.md), so that normal maps show
     /// under baked light: by default where a static surface's material has a normal map.
     pub directional: Directional,
+    /// Reflection probes (stage "reflections", `bake/reflections.rs`): when to capture them,
+    /// their size and the points asked for (`kiln bake --reflection-probes`).
+    pub reflections: Reflections,
 }
 
-/// Whether a bake writes direction pages (`kiln bake --directional`).
+/// What reflection probes a bake captures.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reflections {
+    /// When.
+    pub mode: Directional,
+    /// Texels on a side of each face of level 0 (a power of two).
+    pub size: u32,
+    /// Points to capture at (`--reflection-probe X,Y,Z`); each must lie inside the static
+    /// bounds. With these or nodes marked `"kiln_reflection_probe": true`, those are the
+    /// probes; otherwise they are placed automatically.
+    pub points: Vec<glam::Vec3>,
+}
+
+/// The default face size: 128 texels, a texel 0.7 degrees wide (a 4 m wall seen from 2 m
+/// spans about 128 texels, so a mirror shows it about as sharp as a 256-pixel-tall view), and
+/// 1.7 MB of RGBM per probe with its mips before PNG.
+pub const DEFAULT_REFLECTION_SIZE: u32 = 128;
+
+impl Default for Reflections {
+    fn default() -> Self {
+        Self { mode: Directional::Auto, size: DEFAULT_REFLECTION_SIZE, points: Vec::new() }
+    }
+}
+
+/// Whether a bake writes direction pages (`kiln bake --directional`), or captures
+/// reflection probes (`--reflection-probes`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Directional {
     /// Where some static surface's material has a normal map (a file without one bakes the
@@ -215,6 +243,7 @@ impl Default for BakeOptions {
             max_texels: DEFAULT_MAX_TEXELS,
             auto_texels: Quality::Default.auto_texels(),
             directional: Directional::Auto,
+            reflections: Reflections::default(),
         }
     }
 }

@@ -93,7 +93,7 @@ pub(super) fn stage(ctx: &BakeCtx, lighting: &Lighting, emitters: &Emitters) -> 
 }
 
 /// Where probe `p` may stay: itself, moved out of a solid, or `None` (dropped).
-fn valid_place(ctx: &BakeCtx, p: Vec3, spacing: f32) -> Option<Vec3> {
+pub(super) fn valid_place(ctx: &BakeCtx, p: Vec3, spacing: f32) -> Option<Vec3> {
     let mut at = p;
     for _ in 0..2 {
         match inside_solid(ctx, at) {

@@ -56,6 +56,28 @@ pub struct BakeOutput {
     /// punctual lights (E/pi, luminance; [`kiln_scene::directional`]), written against the
     /// baked layer's texels as RGBA8 direction pages.
     pub direction: Option<Vec<Vec<[f32; 3]>>>,
+    /// Reflection probes (`KILN_reflection_probes`), when the bake captured them.
+    pub reflections: Vec<ReflectionCapture>,
+}
+
+/// One captured reflection probe ([`kiln_scene::reflection::ReflectionProbe`] once read).
+#[derive(Clone, Debug)]
+pub struct ReflectionCapture {
+    /// Where it was captured.
+    pub position: glam::Vec3,
+    /// The region whose surfaces read it.
+    pub influence: kiln_scene::Aabb,
+    /// The box its reflections are projected onto.
+    pub parallax: Option<kiln_scene::Aabb>,
+    /// Texels on a side of level 0.
+    pub size: u32,
+    /// The RGBM range of every face ([`rgbm_range_of`] over level 0).
+    pub range: f32,
+    /// Per level (a complete chain down to 1x1), the six faces' linear radiance, in
+    /// `kiln_scene::reflection::FACES` order, row 0 at the top.
+    pub levels: Vec<[Vec<[f32; 3]>; 6]>,
+    /// The same faces as RGBM PNGs, as the file holds them.
+    pub pngs: Vec<[Vec<u8>; 6]>,
 }
 
 /// The RGBM range kiln writes for a layer or world map holding `texels`: its largest finite

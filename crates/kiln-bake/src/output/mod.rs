@@ -32,10 +32,12 @@ mod pages;
 mod previous;
 mod primitives;
 mod probes;
+mod reflections;
 mod writer;
 
 pub use ext_lightmap::{composite_pages, normalise, LightmapFormat, EXT_LIGHTMAP};
-pub use format::{rgbm_range_of, BakeOutput, WorldMapData, EXTENSION, FORMAT_VERSION};
+pub use format::{rgbm_range_of, BakeOutput, ReflectionCapture, WorldMapData, EXTENSION, FORMAT_VERSION};
+pub use reflections::{rgbm_png, REFLECTION_EXTENSION};
 pub use probes::{probe_extension, PROBE_EXTENSION};
 
 use crate::error::BakeError;
@@ -92,6 +94,7 @@ pub fn write_baked_glb_as(
         register_extension(&mut w.doc, ext);
     }
     probes::register(&mut w.doc, out.probes.as_ref());
+    reflections::register(&mut w, &out.reflections);
 
     let Writer { bin, mut doc, .. } = w;
     if bin.is_empty() {

@@ -7,8 +7,8 @@ use crate::error::BakeError;
 use kiln_scene::LayerKind;
 use serde_json::{json, Value};
 
-/// Encodes a page or map as an RGBA8 RGBM PNG ([`kiln_scene::rgbm::encode`]).
-fn rgbm_png(texels: &[[f32; 3]], width: u32, height: u32, range: f32) -> Result<Vec<u8>, BakeError> {
+/// Encodes a page, map or cube face as an RGBA8 RGBM PNG ([`kiln_scene::rgbm::encode`]).
+pub fn rgbm_png(texels: &[[f32; 3]], width: u32, height: u32, range: f32) -> Result<Vec<u8>, BakeError> {
     use image::ImageEncoder;
     let rgba: Vec<u8> = texels.iter().flat_map(|&t| kiln_scene::rgbm::encode(t, range)).collect();
     let mut png = Vec::new();

@@ -1,6 +1,8 @@
-//! Re-baking a baked file: the previous `KILN_lightmaps` goes, with the images only it used.
+//! Re-baking a baked file: the previous `KILN_lightmaps` (and `KILN_reflection_probes`) goes,
+//! with the images only they used.
 
 use super::format::EXTENSION;
+use super::reflections::REFLECTION_EXTENSION;
 use super::json::{arr, buffer_view_refs, index_of, obj};
 use serde_json::Value;
 use std::collections::BTreeSet;
@@ -8,12 +10,18 @@ use std::collections::BTreeSet;
 /// Removes the `KILN_lightmaps` of a previous bake: the root and node objects, and the images
 /// they named that no texture uses (with the bufferViews only those images used).
 pub(super) fn remove_previous_bake(doc: &mut Value) {
+    let reflections = doc.get_mut("extensions").and_then(Value::as_object_mut).and_then(|e| e.remove(REFLECTION_EXTENSION));
     let Some(old) = doc.get_mut("extensions").and_then(Value::as_object_mut).and_then(|e| e.remove(EXTENSION)) else {
         strip_node_extensions(doc);
         return;
     };
     strip_node_extensions(doc);
-    let old_images = bake_images(&old);
+    let mut old_images = bake_images(&old);
+    // The reflection probes' faces: every level's six images.
+    for p in reflections.iter().flat_map(|r| r.get("probes").and_then(Value::as_array)).flatten() {
+        let levels = p.get("levels").and_then(Value::as_array).into_iter().flatten();
+        old_images.extend(levels.flat_map(|l| l.as_array().into_iter().flatten().filter_map(|v| index_of(Some(v)))));
+    }
     let mut used = BTreeSet::new();
     texture_sources(doc, &mut |s| used.extend(index_of(Some(&*s))));
     let image_count = doc.get("images").and_then(Value::as_array).map_or(0, Vec::len);

@@ -28,6 +28,7 @@ mod outputs;
 mod prebaked;
 mod probes;
 mod real_files;
+mod reflections;
 mod resource_limits;
 mod shadows;
 mod shards;

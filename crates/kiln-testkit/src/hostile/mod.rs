@@ -22,6 +22,7 @@ mod container;
 mod data;
 mod morph;
 mod probes;
+mod reflections;
 mod real;
 mod resources;
 mod scene;
@@ -187,6 +188,7 @@ pub fn corpus() -> Vec<Case> {
     scene::lights(&mut c);
     scene::cameras(&mut c);
     probes::probes(&mut c);
+    reflections::reflections(&mut c);
     data::buffers(&mut c);
     container::empty_scenes(&mut c);
     container::versions(&mut c);
