@@ -5,7 +5,7 @@
 
 use glam::{Mat4, Vec3, Vec4};
 use kiln_bake::{bake, BakeOptions, Directional, Reflections, Silent};
-use kiln_scene::procedural::{plane_primitive, SceneBuilder};
+use kiln_scene::procedural::{box_primitive, plane_primitive, SceneBuilder};
 use kiln_scene::reflection::FACES;
 use kiln_scene::Sky;
 
@@ -15,10 +15,21 @@ fn quick() -> BakeOptions {
 
 /// A 4 x 4 m floor of `base` colour and `metallic` at y = 0.
 fn floor_scene(base: Vec3, metallic: f32, roughness: f32) -> kiln_scene::Scene {
+    floor_and_post(base, metallic, roughness, false)
+}
+
+/// [`floor_scene`], with a 2 m post in a corner when `post` (so the static bounds, and the
+/// automatic probe's cell, have height).
+fn floor_and_post(base: Vec3, metallic: f32, roughness: f32, post: bool) -> kiln_scene::Scene {
     let mut b = SceneBuilder::default();
     let m = b.material("floor", base.extend(1.0));
     let plane = b.mesh("floor", vec![plane_primitive(4.0, 1, Some(m))]);
     b.node("floor", Mat4::IDENTITY, Some(plane));
+    if post {
+        let grey = b.material("post", Vec4::new(0.5, 0.5, 0.5, 1.0));
+        let post = b.mesh("post", vec![box_primitive(Vec3::new(0.1, 1.0, 0.1), Some(grey))]);
+        b.node("post", Mat4::from_translation(Vec3::new(1.8, 1.0, 1.8)), Some(post));
+    }
     let mut scene = b.build();
     scene.materials[m].metallic = metallic;
     scene.materials[m].roughness = roughness;
@@ -83,10 +94,10 @@ fn matte_scenes_capture_nothing_unless_asked_and_glossy_ones_do() {
     let o = BakeOptions { sky: Some(Sky::uniform(Vec3::ONE)), ..quick() };
     // glTF's default roughness (1) and Blender's (0.5): no probes, the bake as before.
     for roughness in [1.0, 0.5] {
-        let baked = bake(&floor_scene(Vec3::splat(0.5), 0.0, roughness), &o, &Silent).unwrap();
+        let baked = bake(&floor_and_post(Vec3::splat(0.5), 0.0, roughness, true), &o, &Silent).unwrap();
         assert!(baked.output.reflections.is_empty() && baked.stats.reflections.is_none(), "roughness {roughness}");
     }
-    let baked = bake(&floor_scene(Vec3::splat(0.5), 1.0, 0.2), &o, &Silent).unwrap();
+    let baked = bake(&floor_and_post(Vec3::splat(0.5), 1.0, 0.2, true), &o, &Silent).unwrap();
     assert_eq!(baked.output.reflections.len(), 1, "one room-sized cell: one probe");
     let r = &baked.output.reflections[0];
     assert_eq!(r.size, kiln_bake::DEFAULT_REFLECTION_SIZE);
@@ -97,7 +108,7 @@ fn matte_scenes_capture_nothing_unless_asked_and_glossy_ones_do() {
     assert_eq!(stats.probes, 1);
     assert_eq!(stats.bytes, r.pngs.iter().flatten().map(Vec::len).sum::<usize>());
     let off = BakeOptions { reflections: Reflections { mode: Directional::Off, ..Default::default() }, ..o };
-    assert!(bake(&floor_scene(Vec3::splat(0.5), 1.0, 0.2), &off, &Silent).unwrap().output.reflections.is_empty());
+    assert!(bake(&floor_and_post(Vec3::splat(0.5), 1.0, 0.2, true), &off, &Silent).unwrap().output.reflections.is_empty());
 }
 
 #[test]
@@ -105,7 +116,7 @@ fn the_baked_file_reads_back_every_level_of_every_probe() {
     let dir = std::env::temp_dir().join(format!("kiln-reflections-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let input = dir.join("in.glb");
-    std::fs::write(&input, kiln_scene::to_glb(&floor_scene(Vec3::splat(0.5), 1.0, 0.0))).unwrap();
+    std::fs::write(&input, kiln_scene::to_glb(&floor_and_post(Vec3::splat(0.5), 1.0, 0.0, true))).unwrap();
     let scene = kiln_scene::load(&input, &Default::default()).unwrap();
     let o = BakeOptions {
         sky: Some(Sky::uniform(Vec3::new(0.2, 0.3, 0.9))),

@@ -6,7 +6,7 @@ use crate::common::{run_ok, scratch};
 use crate::cycles_scenes::{compare_blocks, luminance, read_pgm, references_dir};
 use glam::Vec3;
 use kiln_scene::pfm::{self, Pfm};
-use kiln_scene::reflection::{box_projected, FACES};
+use kiln_scene::reflection::box_projected;
 
 /// MirrorRoom (tools/blender/make_mirror_scene.py): a closed room of coloured walls and a
 /// mirror sphere marked dynamic (so neither the bake nor the probe sees it), baked with one
@@ -46,7 +46,8 @@ fn a_mirror_sphere_reflects_the_room_as_cycles_renders_it() {
     let (_, _, mask) = read_pgm(&refs.join("MirrorRoom-sphere.mask.pgm"));
     let cam = kiln_testkit::OracleCamera { eye, target, up: Vec3::Y, fov_y, near: 0.01, width, height };
     let units = kiln_scene::import::BLENDER_LUMENS_PER_WATT;
-    let (mut ours, mut use_px) = (vec![0.0f32; (width * height) as usize], vec![false; (width * height) as usize]);
+    let n = (width * height) as usize;
+    let (mut ours, mut rgb, mut use_px) = (vec![0.0f32; n], vec![[0.0f32; 3]; n], vec![false; n]);
     for y in 0..height {
         for x in 0..width {
             let i = (y * width + x) as usize;
@@ -62,16 +63,18 @@ fn a_mirror_sphere_reflects_the_room_as_cycles_renders_it() {
             let n = (p - centre).normalize();
             let r = ray.dir - 2.0 * ray.dir.dot(n) * n;
             let d = box_projected(probe.position, &parallax, p, r);
-            ours[i] = luminance((probe.sample(&scene.images, d, 0.0) / units).to_array());
+            rgb[i] = (probe.sample(&scene.images, d, 0.0) / units).to_array();
+            ours[i] = luminance(rgb[i]);
             use_px[i] = true;
         }
     }
+    // What the probe shows, to look at beside the reference.
+    std::fs::write(dir.join("probe-view.pfm"), pfm::encode(width, height, &rgb)).unwrap();
     let theirs: Vec<f32> = theirs.iter().map(|c| luminance(*c)).collect();
     let f = compare_blocks(width as usize, height as usize, &ours, &theirs, &use_px);
     eprintln!("MirrorRoom reflection vs Cycles glossy: {} blocks, p50 {:.2}%, p90 {:.2}%, total {:.3}", f.blocks, 100.0 * f.median, 100.0 * f.p90, f.total);
     assert!(f.blocks >= 40, "{} blocks", f.blocks);
     assert!(f.median <= 0.05, "p50 {:.2}%", 100.0 * f.median);
-    let _ = FACES;
 }
 
 /// A point outside the static scene's bounds is one line of error, and nothing is written.

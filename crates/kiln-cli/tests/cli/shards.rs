@@ -380,3 +380,20 @@ fn sharded_directional_bakes_merge_to_the_bytes_of_the_whole_bake() {
         assert!(std::fs::read(&merged).unwrap() == want, "{n} shards ({rounds} rounds) differ from the whole bake");
     }
 }
+
+#[test]
+fn sharded_bakes_with_reflection_probes_merge_to_the_bytes_of_the_whole_bake() {
+    let s = Scratch::new("shards", "reflections");
+    let room = closed_room(&s.0, "room", 0.7, true);
+    let args: Vec<&str> = [ROOM, &["--reflection-probes", "on", "--reflection-size", "16"]].concat();
+    let whole = s.0.join("whole.glb");
+    KilnRun::bake(&room, &whole).args(&args).run_ok();
+    let want = std::fs::read(&whole).unwrap();
+    let scene = kiln_scene::load(&whole, &Default::default()).unwrap();
+    assert!(!scene.baked.as_ref().unwrap().reflection_probes.is_empty(), "the whole bake has no reflection probes");
+    for n in [2, 3] {
+        let merged = s.out().join(format!("room-{n}.glb"));
+        let rounds = sharded(&room, &s.0, n, &merged, &args);
+        assert!(std::fs::read(&merged).unwrap() == want, "{n} shards ({rounds} rounds) differ from the whole bake");
+    }
+}
