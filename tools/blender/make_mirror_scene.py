@@ -24,15 +24,13 @@ import json
 import math
 import os
 import sys
-import tempfile
-import time
 
 import bpy
 import numpy
 from mathutils import Vector
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from scene_parts import box, material, smooth  # noqa: E402
+from scene_parts import box, cycles, material, render_passes, smooth  # noqa: E402
 
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
 ap = argparse.ArgumentParser()
@@ -124,66 +122,16 @@ cam.location = b_eye
 cam.rotation_euler = (b_target - b_eye).to_track_quat("-Z", "Y").to_euler()
 scene.camera = cam
 
-scene.render.engine = "CYCLES"
-cy = scene.cycles
-cy.device = "CPU"
-cy.samples = args.samples
-cy.seed = 1
-cy.use_adaptive_sampling = False
-cy.use_denoising = False
-cy.max_bounces = 32
-cy.diffuse_bounces = 32
-cy.glossy_bounces = 32
-cy.transmission_bounces = 0
-cy.sample_clamp_direct = 0.0
-cy.sample_clamp_indirect = 0.0
-cy.blur_glossy = 0.0
-cy.pixel_filter_type = "BOX"
-cy.filter_width = 1.0
-scene.render.film_transparent = True
-scene.render.resolution_x = size
-scene.render.resolution_y = size
-scene.render.resolution_percentage = 100
-scene.view_settings.view_transform = "Standard"
+cycles(scene, args.samples, 1, size, size)
+scene.cycles.blur_glossy = 0.0
 vl = scene.view_layers[0]
 vl.use_pass_glossy_direct = True
 vl.use_pass_glossy_indirect = True
 vl.use_pass_object_index = True
 ball.pass_index = 1
-
-scene.use_nodes = True
-nt = scene.node_tree
-nt.nodes.clear()
-rl = nt.nodes.new("CompositorNodeRLayers")
-fo = nt.nodes.new("CompositorNodeOutputFile")
-tmp = tempfile.mkdtemp(prefix="kiln-cycles-")
-fo.base_path = tmp
-fo.format.file_format = "OPEN_EXR"
-fo.format.color_depth = "32"
-fo.file_slots.clear()
-for name in ["GlossDir", "GlossInd", "IndexOB"]:
-    fo.file_slots.new(name)
-    nt.links.new(rl.outputs[name], fo.inputs[name])
-nt.nodes.new("CompositorNodeComposite")
-scene.frame_set(1)
-t1 = time.time()
-bpy.ops.render.render(write_still=False)
-render_s = time.time() - t1
-
-
-def read(name):
-    path = os.path.join(tmp, f"{name}0001.exr")
-    img = bpy.data.images.load(path)
-    img.colorspace_settings.name = "Non-Color"
-    px = numpy.array(img.pixels[:], dtype=numpy.float32).reshape(size, size, 4)
-    bpy.data.images.remove(img)
-    os.remove(path)
-    return px
-
-
-gloss_px = read("GlossDir")[:, :, :3] + read("GlossInd")[:, :, :3]
-index = read("IndexOB")[:, :, 0]
-os.rmdir(tmp)
+passes, render_s = render_passes(scene, ["GlossDir", "GlossInd", "IndexOB"], size, size)
+gloss_px = passes["GlossDir"][:, :, :3] + passes["GlossInd"][:, :, :3]
+index = passes["IndexOB"][:, :, 0]
 out = os.path.join(refs, "MirrorRoom-sphere")
 with open(out + ".pfm", "wb") as f:
     f.write(f"PF\n{size} {size}\n-1.0\n".encode())

@@ -31,12 +31,14 @@ import json
 import math
 import os
 import sys
-import tempfile
 import time
 
 import bpy
 import numpy
 from mathutils import Vector
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from scene_parts import cycles, render_passes  # noqa: E402
 
 numpy.bool = bool  # Blender 3.4's glTF importer uses np.bool, which numpy 1.24 removed
 
@@ -192,78 +194,28 @@ cam.location = eye
 cam.rotation_euler = (target - eye).to_track_quat("-Z", "Y").to_euler()
 scene.camera = cam
 
-scene.render.engine = "CYCLES"
-cy = scene.cycles
-cy.device = "CPU"
-cy.samples = samples
-cy.use_adaptive_sampling = False
-cy.use_denoising = False
-cy.seed = args.seed
-cy.max_bounces = 32
-cy.diffuse_bounces = 32
-cy.glossy_bounces = 32
-cy.transmission_bounces = 0
-# Through alpha-clipped cut-outs and alpha-blended surfaces.
-cy.transparent_max_bounces = 16
-cy.sample_clamp_direct = 0.0
-cy.sample_clamp_indirect = 0.0
-cy.pixel_filter_type = "BOX"
-cy.filter_width = 1.0
-cy.caustics_reflective = True
-cy.caustics_refractive = True
-scene.render.film_transparent = True
-scene.render.resolution_x = width
-scene.render.resolution_y = height
-scene.render.resolution_percentage = 100
+cycles(scene, samples, args.seed, width, height)
 if args.threads:
     scene.render.threads_mode = "FIXED"
     scene.render.threads = args.threads
-scene.view_settings.view_transform = "Standard"
 
 vl = scene.view_layers[0]
 vl.use_pass_diffuse_direct = True
 vl.use_pass_diffuse_indirect = True
 vl.use_pass_emit = True
 
-# The compositor writes each pass as its own float EXR, which bpy can read back.
-scene.use_nodes = True
-nt = scene.node_tree
-nt.nodes.clear()
-rl = nt.nodes.new("CompositorNodeRLayers")
-fo = nt.nodes.new("CompositorNodeOutputFile")
-tmp = tempfile.mkdtemp(prefix="kiln-cycles-")
-fo.base_path = tmp
-fo.format.file_format = "OPEN_EXR"
-fo.format.color_depth = "32"
-fo.format.exr_codec = "ZIP"
-fo.file_slots.clear()
-for name in ["DiffDir", "DiffInd", "Emit", "Alpha"]:
-    fo.file_slots.new(name)
-    nt.links.new(rl.outputs[name], fo.inputs[name])
-nt.nodes.new("CompositorNodeComposite")
-scene.frame_set(1)
-
 setup_s = time.time() - t0
-t1 = time.time()
-bpy.ops.render.render(write_still=False)
-render_s = time.time() - t1
+passes, render_s = render_passes(scene, ["DiffDir", "DiffInd", "Emit", "Alpha"], width, height)
 
 
 def read(name):
-    path = os.path.join(tmp, f"{name}0001.exr")
-    img = bpy.data.images.load(path)
-    img.colorspace_settings.name = "Non-Color"
-    px = numpy.array(img.pixels[:], dtype=numpy.float32).reshape(height, width, 4)
-    bpy.data.images.remove(img)
-    os.remove(path)
-    return px
+    return passes[name]
 
 
 direct = read("DiffDir")[:, :, :3]
 diff = direct + read("DiffInd")[:, :, :3]
 emit = read("Emit")[:, :, :3].max(axis=2)
 alpha = read("Alpha")[:, :, 0]
-os.rmdir(tmp)
 
 # Rows as Blender holds them: bottom first, which is PFM's order.
 with open(out + ".pfm", "wb") as f:

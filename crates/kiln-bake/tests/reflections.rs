@@ -10,7 +10,14 @@ use kiln_scene::reflection::FACES;
 use kiln_scene::Sky;
 
 fn quick() -> BakeOptions {
-    BakeOptions { texels_per_unit: Some(4.0), bounces: 1, indirect_samples: 64, max_indirect_samples: 256, world_map: None, ..Default::default() }
+    BakeOptions {
+        texels_per_unit: Some(4.0),
+        bounces: 1,
+        indirect_samples: 64,
+        max_indirect_samples: 256,
+        world_map: None,
+        ..Default::default()
+    }
 }
 
 /// A 4 x 4 m floor of `base` colour and `metallic` at y = 0.
@@ -43,18 +50,20 @@ fn a_probe_over_an_open_floor_sees_the_sky_and_the_floor_s_diffuse_light() {
     let scene = floor_scene(base, metallic, 1.0);
     let at = Vec3::new(0.3, 1.0, -0.2);
     let size = 16;
-    let o = BakeOptions {
-        sky: Some(Sky::uniform(l)),
-        reflections: Reflections { mode: Directional::On, size, points: vec![at] },
-        ..quick()
-    };
+    let o =
+        BakeOptions { sky: Some(Sky::uniform(l)), reflections: Reflections { mode: Directional::On, size, points: vec![at] }, ..quick() };
     // The point lies above the floor, inside the static bounds only if they have height:
     // a flat floor's bounds are flat, so the point is refused.
     let err = bake(&scene, &o, &Silent).err().expect("a point off the flat floor's bounds is refused").to_string();
     assert!(err.contains("lies outside the static scene's bounds"), "{err}");
     // Marked nodes are not checked against the bounds (they are the file's own places).
     let mut scene = scene;
-    scene.nodes.push(kiln_scene::Node { world: Mat4::from_translation(at), in_scene: true, marked_reflection_probe: true, ..Default::default() });
+    scene.nodes.push(kiln_scene::Node {
+        world: Mat4::from_translation(at),
+        in_scene: true,
+        marked_reflection_probe: true,
+        ..Default::default()
+    });
     let o = BakeOptions { reflections: Reflections { points: Vec::new(), ..o.reflections.clone() }, ..o };
     let baked = bake(&scene, &o, &Silent).unwrap();
     assert_eq!(baked.output.reflections.len(), 1);

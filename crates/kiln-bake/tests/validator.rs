@@ -592,8 +592,15 @@ fn reflection_probes_pass_the_validator_and_go_on_a_re_bake() {
         .map(|(k, faces)| faces.clone().map(|f| kiln_bake::output::rgbm_png(&f, size >> k, size >> k, range).unwrap()))
         .collect();
     let room = kiln_scene::Aabb { min: Vec3::new(-2.0, 0.0, -2.0), max: Vec3::new(2.0, 3.0, 2.0) };
-    out.reflections =
-        vec![kiln_bake::output::ReflectionCapture { position: Vec3::new(0.0, 1.0, 0.0), influence: room, parallax: Some(room), size, range, levels, pngs }];
+    out.reflections = vec![kiln_bake::output::ReflectionCapture {
+        position: Vec3::new(0.0, 1.0, 0.0),
+        influence: room,
+        parallax: Some(room),
+        size,
+        range,
+        levels,
+        pngs,
+    }];
     let path = dir.join("baked.glb");
     std::fs::write(&path, write_baked_glb(&input, &out).unwrap()).unwrap();
     if let Some(report) = validate_gltf(&[&path]) {

@@ -516,7 +516,13 @@ pub fn finish(a: &BakeArgs, baked: &kiln_bake::Baked, reporter: &Reporter) -> an
         );
     }
     if let Some(r) = &s.reflections {
-        crate::say::info!("kiln: reflection probes: {} of {r2}x{r2} texels a face, {} bytes, {:.2} s", r.probes, r.bytes, r.seconds, r2 = r.size);
+        crate::say::info!(
+            "kiln: reflection probes: {} of {r2}x{r2} texels a face, {} bytes, {:.2} s",
+            r.probes,
+            r.bytes,
+            r.seconds,
+            r2 = r.size
+        );
     }
     if baked.output.direction.is_some() {
         crate::say::info!("kiln: direction pages for normal maps; bytes per texel {}", crate::bake_report::texel_bytes(&baked.output));

@@ -198,7 +198,14 @@ fn print_lightmaps(scene: &kiln_scene::Scene) {
         let bytes: usize = b.reflection_probes.iter().flat_map(|p| p.levels.iter().flatten()).map(|&i| scene.images[i].rgba8.len()).sum();
         println!("  reflection probes: {} ({} bytes of RGBA8 faces)", b.reflection_probes.len(), bytes);
         for p in &b.reflection_probes {
-            println!("    at {:?}: {}x{} texels a face, {} levels, range {}", p.position.to_array(), p.size, p.size, p.levels.len(), p.range);
+            println!(
+                "    at {:?}: {}x{} texels a face, {} levels, range {}",
+                p.position.to_array(),
+                p.size,
+                p.size,
+                p.levels.len(),
+                p.range
+            );
         }
     }
     println!("  world maps: {}", b.world_maps.len());

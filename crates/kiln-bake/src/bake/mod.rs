@@ -51,7 +51,9 @@ pub use assemble::{BakeStats, Baked, PageReport, ProbeStats, ReflectionStats};
 pub use helpers::limits::{BYTES_PER_TEXEL, MAX_PAGES};
 pub use helpers::pages::dilate;
 pub use helpers::work::Role;
-pub use options::{BakeOptions, Directional, Progress, Quality, Reflections, Silent, AUTO_TEXELS, DEFAULT_MAX_TEXELS, DEFAULT_REFLECTION_SIZE};
+pub use options::{
+    BakeOptions, Directional, Progress, Quality, Reflections, Silent, AUTO_TEXELS, DEFAULT_MAX_TEXELS, DEFAULT_REFLECTION_SIZE,
+};
 
 use crate::error::BakeError;
 use crate::shard::{Ledger, ShardPart};

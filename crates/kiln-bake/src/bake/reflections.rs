@@ -136,7 +136,11 @@ fn placement(ctx: &BakeCtx) -> Vec<(Vec3, Aabb)> {
 }
 
 /// The probes the options ask for, captured and prefiltered, from the output's `layers`.
-pub(super) fn stage(ctx: &BakeCtx, layers: &[(LayerKind, Vec<Vec<[f32; 3]>>)], emitters: &Emitters) -> Result<Vec<ReflectionCapture>, BakeError> {
+pub(super) fn stage(
+    ctx: &BakeCtx,
+    layers: &[(LayerKind, Vec<Vec<[f32; 3]>>)],
+    emitters: &Emitters,
+) -> Result<Vec<ReflectionCapture>, BakeError> {
     let placed = placement(ctx);
     let size = ctx.o.reflections.size;
     ctx.progress.stage("reflections", (placed.len() * 6 * size as usize) as u64);
@@ -154,8 +158,10 @@ pub(super) fn stage(ctx: &BakeCtx, layers: &[(LayerKind, Vec<Vec<[f32; 3]>>)], e
     for (position, region) in placed {
         ctx.check_cancelled()?;
         let level0 = capture(ctx, &lookup, &source, emitters, position, size);
-        let levels: Vec<[Vec<[f32; 3]>; 6]> =
-            prefilter::mip_chain(level0, size).into_iter().map(|faces| faces.map(|f| f.into_iter().map(|v| v.to_array()).collect())).collect();
+        let levels: Vec<[Vec<[f32; 3]>; 6]> = prefilter::mip_chain(level0, size)
+            .into_iter()
+            .map(|faces| faces.map(|f| f.into_iter().map(|v| v.to_array()).collect()))
+            .collect();
         let range = rgbm_range_of(levels[0].iter().flatten());
         let pngs = levels
             .iter()

@@ -37,8 +37,8 @@ mod writer;
 
 pub use ext_lightmap::{composite_pages, normalise, LightmapFormat, EXT_LIGHTMAP};
 pub use format::{rgbm_range_of, BakeOutput, ReflectionCapture, WorldMapData, EXTENSION, FORMAT_VERSION};
-pub use reflections::{rgbm_png, REFLECTION_EXTENSION};
 pub use probes::{probe_extension, PROBE_EXTENSION};
+pub use reflections::{rgbm_png, REFLECTION_EXTENSION};
 
 use crate::error::BakeError;
 use json::{drop_empty_arrays, obj};

@@ -2,8 +2,8 @@
 //! with the images only they used.
 
 use super::format::EXTENSION;
-use super::reflections::REFLECTION_EXTENSION;
 use super::json::{arr, buffer_view_refs, index_of, obj};
+use super::reflections::REFLECTION_EXTENSION;
 use serde_json::Value;
 use std::collections::BTreeSet;
 

@@ -36,8 +36,11 @@ pub(super) fn register(w: &mut Writer, probes: &[ReflectionCapture]) {
             .iter()
             .enumerate()
             .map(|(k, faces)| {
-                let ids: Vec<usize> =
-                    faces.iter().enumerate().map(|(f, png)| w.push_png(png.clone(), &format!("{REFLECTION_EXTENSION} {i} level {k} face {f}"))).collect();
+                let ids: Vec<usize> = faces
+                    .iter()
+                    .enumerate()
+                    .map(|(f, png)| w.push_png(png.clone(), &format!("{REFLECTION_EXTENSION} {i} level {k} face {f}")))
+                    .collect();
                 json!(ids)
             })
             .collect();

@@ -29,7 +29,17 @@ fn a_mirror_sphere_reflects_the_room_as_cycles_renders_it() {
     let input = refs.join("../models/BlenderScenes/MirrorRoom.glb");
     let at = format!("{},{},{}", centre.x, centre.y, centre.z);
     let out = run_ok(
-        &["bake", input.to_str().unwrap(), "-o", baked.to_str().unwrap(), "--reflection-probe", &at, "--no-world-maps", "--quality", "draft"],
+        &[
+            "bake",
+            input.to_str().unwrap(),
+            "-o",
+            baked.to_str().unwrap(),
+            "--reflection-probe",
+            &at,
+            "--no-world-maps",
+            "--quality",
+            "draft",
+        ],
         &[],
     );
     let said = String::from_utf8_lossy(&out.stderr);
@@ -72,9 +82,19 @@ fn a_mirror_sphere_reflects_the_room_as_cycles_renders_it() {
     std::fs::write(dir.join("probe-view.pfm"), pfm::encode(width, height, &rgb)).unwrap();
     let theirs: Vec<f32> = theirs.iter().map(|c| luminance(*c)).collect();
     let f = compare_blocks(width as usize, height as usize, &ours, &theirs, &use_px);
-    eprintln!("MirrorRoom reflection vs Cycles glossy: {} blocks, p50 {:.2}%, p90 {:.2}%, total {:.3}", f.blocks, 100.0 * f.median, 100.0 * f.p90, f.total);
+    eprintln!(
+        "MirrorRoom reflection vs Cycles glossy: {} blocks, p50 {:.2}%, p90 {:.2}%, total {:.3}",
+        f.blocks,
+        100.0 * f.median,
+        100.0 * f.p90,
+        f.total
+    );
     assert!(f.blocks >= 40, "{} blocks", f.blocks);
     assert!(f.median <= 0.05, "p50 {:.2}%", 100.0 * f.median);
+    // Beyond the done-when: without the box projection p90 is 14% (p50 4.3%), so this is
+    // what holds the parallax correction to the room's walls.
+    assert!(f.p90 <= 0.05, "p90 {:.2}%", 100.0 * f.p90);
+    assert!((f.total - 1.0).abs() <= 0.03, "total {:.3}", f.total);
 }
 
 /// A point outside the static scene's bounds is one line of error, and nothing is written.

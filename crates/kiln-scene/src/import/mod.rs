@@ -265,9 +265,10 @@ impl Importer {
         }
         let reflection_probes = reflections::read(&json, &scene, !self.skip_images)?;
         if !reflection_probes.is_empty() {
-            let baked = scene.baked.as_mut().ok_or_else(|| {
-                format!("{} needs the file's {} (bake it with kiln bake)", reflections::EXTENSION, baked::EXTENSION)
-            })?;
+            let baked = scene
+                .baked
+                .as_mut()
+                .ok_or_else(|| format!("{} needs the file's {} (bake it with kiln bake)", reflections::EXTENSION, baked::EXTENSION))?;
             baked.reflection_probes = reflection_probes;
         }
         Ok(scene)

@@ -63,7 +63,10 @@ fn probe(p: &Value, what: &str, scene: &Scene, images_decoded: bool) -> Result<R
                 return Err(format!("{lw}[{f}]: image {i} does not exist (the file has {} images)", scene.images.len()));
             };
             if images_decoded && (img.width, img.height) != (side, side) {
-                return Err(format!("{lw}[{f}]: image {i} is {}x{} texels but level {k} of a {size}-texel cube is {side}x{side}", img.width, img.height));
+                return Err(format!(
+                    "{lw}[{f}]: image {i} is {}x{} texels but level {k} of a {size}-texel cube is {side}x{side}",
+                    img.width, img.height
+                ));
             }
             ids[f] = i as usize;
         }

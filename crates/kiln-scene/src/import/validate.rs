@@ -18,6 +18,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_texture_transform",
     "KILN_lightmaps",
     "KILN_light_probes",
+    "KILN_reflection_probes",
 ];
 
 /// What the `gltf` crate does not check about the container: an empty file, one that is neither

@@ -22,8 +22,8 @@ mod container;
 mod data;
 mod morph;
 mod probes;
-mod reflections;
 mod real;
+mod reflections;
 mod resources;
 mod scene;
 

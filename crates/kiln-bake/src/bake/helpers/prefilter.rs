@@ -138,8 +138,8 @@ fn window(face: CubeFace, r: Vec3, c_min: f32, m: u32) -> Option<(u32, u32, u32,
         return whole;
     }
     // The face's s and t axes: direction(s, t) = axis + (2s - 1) u + (2t - 1) v.
-    let u = (face.direction(1.0, 0.5) - axis) * 1.0;
-    let v = (face.direction(0.5, 1.0) - axis) * 1.0;
+    let u = face.direction(1.0, 0.5) - axis;
+    let v = face.direction(0.5, 1.0) - axis;
     let (mut s0, mut s1, mut t0, mut t1) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
     for (d, a) in rim.iter().zip(&ahead) {
         let p = *d / *a;
