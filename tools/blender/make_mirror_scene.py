@@ -3,7 +3,7 @@
 # light, with a small mirror sphere (white metal, roughness 0) the camera looks at.
 #
 #   blender -b --python-exit-code 1 --python make_mirror_scene.py -- --out DIR [--refs DIR]
-#       [--samples N]
+#       [--samples N] [--seed S]
 #
 # The sphere is marked dynamic in its extras (a custom property), so kiln bakes the room
 # without it and its reflection probe (placed at the sphere's centre by the test) sees the
@@ -37,6 +37,7 @@ ap = argparse.ArgumentParser()
 ap.add_argument("--out", required=True)
 ap.add_argument("--refs")
 ap.add_argument("--samples", type=int, default=512)
+ap.add_argument("--seed", type=int, default=1)
 args = ap.parse_args(argv)
 os.makedirs(args.out, exist_ok=True)
 refs = args.refs or args.out
@@ -122,7 +123,7 @@ cam.location = b_eye
 cam.rotation_euler = (b_target - b_eye).to_track_quat("-Z", "Y").to_euler()
 scene.camera = cam
 
-cycles(scene, args.samples, 1, size, size)
+cycles(scene, args.samples, args.seed, size, size)
 scene.cycles.blur_glossy = 0.0
 vl = scene.view_layers[0]
 vl.use_pass_glossy_direct = True
@@ -157,6 +158,7 @@ info = {
     "sphere_centre": [centre[0], centre[2], -centre[1]],
     "sphere_radius": radius,
     "samples": args.samples,
+    "seed": args.seed,
     "passes": "GlossDir + GlossInd",
     "render_s": round(render_s, 1),
     "blender": bpy.app.version_string,

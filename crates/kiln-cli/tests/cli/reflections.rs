@@ -43,7 +43,9 @@ fn a_mirror_sphere_reflects_the_room_as_cycles_renders_it() {
         &[],
     );
     let said = String::from_utf8_lossy(&out.stderr);
-    assert!(said.contains("reflection probes: 1 of 128x128"), "{said}");
+    let line = said.lines().find(|l| l.contains("reflection probes:")).unwrap_or_else(|| panic!("no reflection probes said:\n{said}"));
+    assert!(line.contains("1 of 128x128"), "{line}");
+    eprintln!("{line}");
     let scene = kiln_scene::load(&baked, &Default::default()).unwrap();
     let lighting = scene.baked.as_ref().unwrap();
     assert_eq!(lighting.reflection_probes.len(), 1);
