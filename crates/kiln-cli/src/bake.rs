@@ -244,7 +244,7 @@ impl BakeArgs {
             auto_texels: q.auto_texels(),
             directional: self.directional.mode(),
             reflections: kiln_bake::Reflections {
-                mode: if self.reflection_probe.is_empty() { self.reflection_probes.mode() } else { kiln_bake::Directional::On },
+                mode: self.reflection_probes.mode(),
                 size: self.reflection_size,
                 points: self.reflection_probe.clone(),
             },
