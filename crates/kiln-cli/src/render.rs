@@ -326,10 +326,10 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         frame.exposure_ev = auto_exposure(&mut renderer, &scene, &gpu, &frame)?;
     }
     if output::is_pfm(&a.output) {
-        if !matches!(frame.view, View::Final | View::Lightmap | View::DiffuseLight) {
+        if !matches!(frame.view, View::Final | View::Lightmap | View::DiffuseLight | View::Reflections) {
             bail!(
-                "{}: .pfm output holds the final view's linear colour or the lightmap or diffuse-light view's E/pi; \
-                 drop --view or write a .png",
+                "{}: .pfm output holds the final view's linear colour, the lightmap or diffuse-light view's E/pi \
+                 or the reflections view's radiance; drop --view or write a .png",
                 a.output.display()
             );
         }
@@ -429,6 +429,7 @@ mod tests {
             max_varying_vectors: 8,
             max_texture_size: side,
             max_renderbuffer_size: side,
+            max_cube_map_texture_size: side,
             max_viewport_dims: viewport,
             forced_minimums: false,
         }

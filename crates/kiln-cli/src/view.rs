@@ -90,12 +90,13 @@ struct Exposure {
     last_meter: Option<Instant>,
 }
 
-const VIEWS: [View; 10] = [
+const VIEWS: [View; 11] = [
     View::Final,
     View::Albedo,
     View::Normals,
     View::Lightmap,
     View::DiffuseLight,
+    View::Reflections,
     View::Stencil,
     View::ShadowVolumes,
     View::ShadowMask,
@@ -236,7 +237,8 @@ impl Viewer {
         let gpu = self.gpu.as_mut().unwrap();
         let skip = (view.needs_light() && lights == 0)
             || (view == View::Lightmap && gpu.scene_gpu.lightmaps.is_none())
-            || (view == View::Probes && !(self.bake && has_probes(&self.scene)));
+            || (view == View::Probes && !(self.bake && has_probes(&self.scene)))
+            || (view == View::Reflections && !(self.bake && self.scene.baked.as_ref().is_some_and(|b| !b.reflection_probes.is_empty())));
         if skip {
             frame.view = View::Final;
         }

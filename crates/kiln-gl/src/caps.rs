@@ -13,6 +13,8 @@ pub mod minimums {
     pub const MAX_VERTEX_ATTRIBS: u32 = 8;
     /// `GL_MAX_TEXTURE_IMAGE_UNITS`: textures a fragment shader can sample.
     pub const MAX_TEXTURE_IMAGE_UNITS: u32 = 8;
+    /// `GL_MAX_CUBE_MAP_TEXTURE_SIZE`: the largest cube map face side.
+    pub const MAX_CUBE_MAP_TEXTURE_SIZE: u32 = 16;
     /// `GL_MAX_VARYING_VECTORS`: vec4 varyings between the stages.
     pub const MAX_VARYING_VECTORS: u32 = 8;
 }
@@ -26,6 +28,7 @@ const OPTIONAL_WITH_FALLBACK: &[&str] = &[
     "GL_OES_texture_half_float",
     "GL_OES_texture_half_float_linear",
     "GL_EXT_color_buffer_half_float",
+    "GL_EXT_shader_texture_lod",
 ];
 
 /// The context's identity strings, extensions and limits, queried once so that every size and
@@ -56,6 +59,9 @@ pub struct Capabilities {
     pub max_texture_size: u32,
     /// `GL_MAX_RENDERBUFFER_SIZE`: the largest renderbuffer side.
     pub max_renderbuffer_size: u32,
+    /// `GL_MAX_CUBE_MAP_TEXTURE_SIZE`: the largest cube map face side (reflection probes
+    /// larger than it leave out their sharpest levels).
+    pub max_cube_map_texture_size: u32,
     /// `GL_MAX_VIEWPORT_DIMS`: the largest viewport, width and height.
     pub max_viewport_dims: [u32; 2],
     /// True when the limits above were clamped to the GLES2 minimums.
@@ -84,6 +90,7 @@ impl Capabilities {
                 max_varying_vectors: int(glow::MAX_VARYING_VECTORS),
                 max_texture_size: int(glow::MAX_TEXTURE_SIZE),
                 max_renderbuffer_size: int(glow::MAX_RENDERBUFFER_SIZE),
+                max_cube_map_texture_size: int(glow::MAX_CUBE_MAP_TEXTURE_SIZE),
                 max_viewport_dims: {
                     let mut dims = [0i32; 2];
                     gl.get_parameter_i32_slice(glow::MAX_VIEWPORT_DIMS, &mut dims);
@@ -116,6 +123,7 @@ impl Capabilities {
         self.max_vertex_attribs = self.max_vertex_attribs.min(MAX_VERTEX_ATTRIBS);
         self.max_texture_image_units = self.max_texture_image_units.min(MAX_TEXTURE_IMAGE_UNITS);
         self.max_varying_vectors = self.max_varying_vectors.min(MAX_VARYING_VECTORS);
+        self.max_cube_map_texture_size = self.max_cube_map_texture_size.min(MAX_CUBE_MAP_TEXTURE_SIZE);
         for e in OPTIONAL_WITH_FALLBACK {
             self.extensions.remove(*e);
         }
@@ -162,6 +170,12 @@ impl Capabilities {
     /// maps then filter in linear light, exactly, instead of as RGBM bytes.
     pub fn half_float_linear_textures(&self) -> bool {
         self.has("GL_OES_texture_half_float") && self.has("GL_OES_texture_half_float_linear")
+    }
+
+    /// Explicit LOD in fragment shaders (EXT_shader_texture_lod: `textureCubeLodEXT`), so a
+    /// reflection probe's mip level follows roughness exactly; without it, a bias.
+    pub fn shader_texture_lod(&self) -> bool {
+        self.has("GL_EXT_shader_texture_lod")
     }
 
     /// A human-readable report, one fact per line.

@@ -40,7 +40,17 @@ impl ShaderStage {
 /// then the chunks in order. Fragment shaders get highp where the GPU has it in fragments
 /// (GL_FRAGMENT_PRECISION_HIGH), mediump otherwise, as GLES2 only guarantees mediump there.
 pub fn compose_source(stage: ShaderStage, defines: &[(&str, &str)], chunks: &[&str]) -> String {
+    compose_source_with_extensions(stage, &[], defines, chunks)
+}
+
+/// [`compose_source`] with `#extension NAME : require` for each of `extensions` right after
+/// the version, before any other token, as GLSL ES asks (the caller checked the context has
+/// them; a WebGL client must also enable them with `getExtension` before compiling).
+pub fn compose_source_with_extensions(stage: ShaderStage, extensions: &[&str], defines: &[(&str, &str)], chunks: &[&str]) -> String {
     let mut s = String::from("#version 100\n");
+    for e in extensions {
+        s.push_str(&format!("#extension {e} : require\n"));
+    }
     match stage {
         ShaderStage::Vertex => s.push_str("precision highp float;\n"),
         ShaderStage::Fragment => {

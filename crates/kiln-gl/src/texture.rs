@@ -259,6 +259,7 @@ mod tests {
             max_varying_vectors: 8,
             max_texture_size: 4096,
             max_renderbuffer_size: 4096,
+            max_cube_map_texture_size: 4096,
             max_viewport_dims: [4096; 2],
             forced_minimums: false,
         }

@@ -29,6 +29,9 @@ pub enum RenderError {
     /// The probes view asked of a file without probes.
     #[error("--view probes needs a file baked with light probes (kiln bake --probe-spacing auto)")]
     ViewNeedsProbes,
+    /// The reflections view asked of a file without reflection probes.
+    #[error("--view reflections needs a file baked with reflection probes (kiln bake --reflection-probe X,Y,Z)")]
+    ViewNeedsReflections,
     /// Shadows or a stencil view on a target without a stencil buffer.
     #[error("this GPU gave no stencil buffer, which {0} needs; render with --shadows off, or use a GPU with OES_packed_depth_stencil")]
     NoStencil(&'static str),

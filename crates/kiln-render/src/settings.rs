@@ -35,11 +35,13 @@ pub enum View {
     DiffuseLight,
     /// The final image with the light probes as SH-shaded spheres and their tetrahedra as lines
     Probes,
+    /// The reflection probes' environment specular alone (a baked file with probes), radiance then exposure and sRGB
+    Reflections,
 }
 
 impl View {
     /// Every view, in the order the CLI lists them.
-    pub const ALL: [View; 11] = [
+    pub const ALL: [View; 12] = [
         View::Final,
         View::Albedo,
         View::Normals,
@@ -51,6 +53,7 @@ impl View {
         View::Lightmap,
         View::DiffuseLight,
         View::Probes,
+        View::Reflections,
     ];
 
     /// Views that carry data rather than colour: no blending, no sRGB.
@@ -71,13 +74,13 @@ impl View {
 
     /// Views that show light, the picture's or linear: an automatic exposure applies to them.
     pub fn shows_light(self) -> bool {
-        self.shows_picture() || matches!(self, View::Lightmap | View::Light | View::DiffuseLight)
+        self.shows_picture() || matches!(self, View::Lightmap | View::Light | View::DiffuseLight | View::Reflections)
     }
 
     /// Views drawn from the scene's light as the final view gathers it: the picture and the
     /// diffuse light it is made of (which reads a baked file's light as the picture does).
     pub fn reads_final_light(self) -> bool {
-        matches!(self, View::Final | View::DiffuseLight)
+        matches!(self, View::Final | View::DiffuseLight | View::Reflections)
     }
 
     /// Views that read the stencil buffer whatever the shadow setting.

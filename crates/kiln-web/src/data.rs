@@ -280,6 +280,8 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                                 base_lights_per_pixel: per_pixel,
                                 skinning_textbook: false,
                                 palette_joints,
+                                texture_units: kiln_render::passes::surface::GLES2_FRAGMENT_UNITS,
+                                texture_lod: false,
                             };
                             // The page draws morphed meshes in their base shape (`morph_note`).
                             let traits = DrawTraits {

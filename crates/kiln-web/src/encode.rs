@@ -68,15 +68,24 @@ pub(crate) fn state_json(s: &RenderState) -> Value {
 pub(crate) fn recipe_json(r: &ProgramRecipe) -> Value {
     let names = |chunks: &[kiln_render::shaders::Chunk]| chunks.iter().map(|c| c.name).collect::<Vec<_>>();
     let defines: Vec<(&str, &str)> = r.defines.iter().map(|(k, v)| (k.as_ref(), v.as_ref())).collect();
-    let header = |stage| kiln_gl::compose_source(stage, &defines, &[]);
-    json!({
+    let header = |stage, extensions: &[&str]| kiln_gl::compose_source_with_extensions(stage, extensions, &defines, &[]);
+    let mut recipe = json!({
         "name": r.name,
         "defines": r.defines,
-        "header": {"vertex": header(kiln_gl::ShaderStage::Vertex), "fragment": header(kiln_gl::ShaderStage::Fragment)},
+        "header": {
+            "vertex": header(kiln_gl::ShaderStage::Vertex, &[]),
+            "fragment": header(kiln_gl::ShaderStage::Fragment, &r.extensions),
+        },
         "vertex": names(&r.vertex),
         "fragment": names(&r.fragment),
         "attributes": r.attributes,
-    })
+    });
+    // Only programs that require an extension name it (the page enables it before compiling),
+    // so other pages' data stays as it was.
+    if !r.extensions.is_empty() {
+        recipe["extensions"] = json!(r.extensions);
+    }
+    recipe
 }
 
 /// Programs and the chunks they use, each stored once.

@@ -30,6 +30,7 @@ fn webgl1_minimums() -> Capabilities {
         // The page checks the real limit; this only keeps upload_plan from shrinking.
         max_texture_size: 1 << 14,
         max_renderbuffer_size: 1 << 14,
+        max_cube_map_texture_size: 1 << 14,
         max_viewport_dims: [1 << 14; 2],
         forced_minimums: true,
     }

@@ -77,6 +77,9 @@ impl Renderer {
     /// A renderer for the context `gl` with its queried capabilities.
     pub fn new(gl: Gl, caps: Capabilities) -> Self {
         let palette_joints = palette_joints_for(caps.max_vertex_uniform_vectors);
+        let mut surface = SurfacePass::new(palette_joints);
+        surface.texture_units = caps.max_texture_image_units;
+        surface.texture_lod = caps.shader_texture_lod();
         Self {
             state: StateCache::new(&gl),
             gl,
@@ -85,7 +88,7 @@ impl Renderer {
             skinning_textbook: false,
             force_vertex_lighting: false,
             profile: false,
-            surface: SurfacePass::new(palette_joints),
+            surface,
             passes: None,
             probes: None,
             targets: Targets::default(),

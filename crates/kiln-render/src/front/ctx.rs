@@ -115,6 +115,9 @@ impl<'a> FrameCtx<'a> {
         if settings.view == View::Probes && facts.is_none_or(|f| f.probes.is_none()) {
             return Err(RenderError::ViewNeedsProbes);
         }
+        if settings.view == View::Reflections && (facts.is_none_or(|f| f.reflection_probes.is_empty()) || !settings.use_bake) {
+            return Err(RenderError::ViewNeedsReflections);
+        }
         let baked = (settings.view.reads_final_light() || settings.view == View::Probes) && facts.is_some() && settings.use_bake;
         let camera = &settings.camera;
         let (eye, axis) = (camera.eye(), camera.forward());

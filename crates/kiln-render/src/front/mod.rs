@@ -14,6 +14,7 @@ mod frame_plan;
 mod lights;
 mod morph;
 pub mod plan;
+mod reflections;
 mod shading;
 pub mod shadows;
 mod sources;
@@ -23,6 +24,7 @@ pub use draws::{scene_depth_range, AlphaKind, Draw, DrawLists};
 pub use frame_plan::{FramePlan, PlannedStep};
 pub use lights::{frame_lights, to_rect, to_scissor, FrameLight};
 pub use morph::MorphSplit;
+pub use reflections::reflection_probe;
 pub use shading::{BakedSource, FogMode, Prebaked, Shading, SurfaceMode, SurfaceView};
 pub use sources::{source_spec, BakedFacts, Placement, PrebakedTexture, SourceSpec};
 

@@ -249,7 +249,20 @@ pub fn plan(input: &PlanInput) -> Vec<Step> {
         View::Final | View::ShadowVolumes | View::Light => lit_frame(input),
         View::DiffuseLight if input.baked => diffuse_light(baked_frame(input)),
         View::DiffuseLight => diffuse_light(lit_frame(input)),
+        View::Reflections => reflections(baked_frame(input)),
     }
+}
+
+/// The reflections view: the baked frame's steps with every lit surface step marked, so its
+/// base pass writes the environment specular alone (by the same programs) and its light passes
+/// add nothing.
+fn reflections(mut steps: Vec<Step>) -> Vec<Step> {
+    for step in &mut steps {
+        if let Step::Surfaces { shading, .. } = step {
+            shading.reflections = shading.view == SurfaceView::Final;
+        }
+    }
+    steps
 }
 
 /// The diffuse-light view: the final view's steps (its base pass, light passes, shadows and

@@ -71,12 +71,24 @@ pub struct Shading {
     /// The lit view's light without the surface: E/pi at the shading normal from the same
     /// sources, with no albedo, emission, specular or fog (`--view diffuse-light`).
     pub diffuse_light: bool,
+    /// The environment specular alone (`--view reflections`): base passes write it, light
+    /// passes nothing.
+    pub reflections: bool,
 }
 
 impl Shading {
     /// A view with no lights, encoded output.
     pub fn new(view: SurfaceView) -> Self {
-        Self { view, lights: Vec::new(), light_pass: false, output_linear: false, flat_color: [0.0; 4], baked: None, diffuse_light: false }
+        Self {
+            view,
+            lights: Vec::new(),
+            light_pass: false,
+            output_linear: false,
+            flat_color: [0.0; 4],
+            baked: None,
+            diffuse_light: false,
+            reflections: false,
+        }
     }
 
     /// One colour everywhere (depth and coverage, shadow masks).

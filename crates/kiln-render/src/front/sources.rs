@@ -26,6 +26,9 @@ pub struct BakedFacts {
     pub light_world_maps: Vec<usize>,
     /// The baked layer has direction pages (normal maps show under baked light).
     pub directional: bool,
+    /// The file's reflection probes (`kiln_scene::reflection`): where each is and which
+    /// region reads it ([`super::reflection_probe`]); their faces stay in the scene's images.
+    pub reflection_probes: Vec<kiln_scene::reflection::ReflectionProbe>,
     /// The file's light probes, if it has them.
     pub probes: Option<std::sync::Arc<kiln_probes::ProbeField>>,
     /// Where each dynamic node's probe lookup ended last frame (`FrameCtx::probe_light`
@@ -49,6 +52,7 @@ impl BakedFacts {
                 .collect(),
             light_world_maps: b.world_maps.iter().filter_map(|m| m.light).collect(),
             directional: !b.directional.is_empty(),
+            reflection_probes: b.reflection_probes.clone(),
             probes: b.probes.clone(),
             probe_cursors: Default::default(),
         }

@@ -7,8 +7,10 @@
 //! `kiln_gl::upload_plan`).
 
 mod caster;
+mod reflections;
 
 pub use caster::{GpuCaster, CAP_OFFSET};
+pub use reflections::GpuReflectionProbe;
 
 use crate::attributes;
 use crate::front::BakedFacts;
@@ -56,6 +58,8 @@ pub struct GpuLightmaps {
     pub light_world_maps: HashMap<usize, Texture2D>,
     /// The baked layer's direction pages (RGBA8 as the file holds them), where it has them.
     pub directions: Vec<Texture2D>,
+    /// The file's reflection probes' cube maps, in the file's order.
+    pub reflections: Vec<GpuReflectionProbe>,
 }
 
 /// A texture of E/π texels at `range` that the GPU filters as linear light, halved (box
@@ -83,19 +87,37 @@ fn rgbm_texture(
         let (sw, sh) = size;
         warnings.push(format!("{what} is {sw}x{sh} texels, more than this GPU's texture limit of {max}: scaled to {w}x{h} (bake with --max-page {max} to keep every texel)"));
     }
+    match filtered_texels(caps, &texels, range) {
+        FilteredTexels::Halves(halves) => Texture2D::new_rgba16f(gl, w, h, &halves, SamplerState::CLAMPED_LINEAR),
+        FilteredTexels::Bytes(bytes) => Texture2D::new_rgba8(gl, w, h, Some(&bytes), SamplerState::CLAMPED_LINEAR, false),
+    }
+    .map_err(|e| e.to_string())
+}
+
+/// Linear light at `range` as texels the GPU filters as linear light (see [`rgbm_texture`]).
+pub(crate) enum FilteredTexels {
+    /// RGBA16F of value / range, alpha 1 (OES_texture_half_float_linear).
+    Halves(Vec<u16>),
+    /// RGBA8 in the cubed RGBM form.
+    Bytes(Vec<u8>),
+}
+
+/// `texels` encoded for this GPU as [`rgbm_texture`] says; the shaders decode both forms
+/// alike, `rgb * a³ * range`.
+pub(crate) fn filtered_texels(caps: &Capabilities, texels: &[glam::Vec3], range: f32) -> FilteredTexels {
     if caps.half_float_linear_textures() {
         let one = half::f16::ONE.to_bits();
-        let halves: Vec<u16> = texels
-            .iter()
-            .flat_map(|v| {
-                let c = (*v / range).clamp(glam::Vec3::ZERO, glam::Vec3::ONE).to_array().map(|x| half::f16::from_f32(x).to_bits());
-                [c[0], c[1], c[2], one]
-            })
-            .collect();
-        return Texture2D::new_rgba16f(gl, w, h, &halves, SamplerState::CLAMPED_LINEAR).map_err(|e| e.to_string());
+        return FilteredTexels::Halves(
+            texels
+                .iter()
+                .flat_map(|v| {
+                    let c = (*v / range).clamp(glam::Vec3::ZERO, glam::Vec3::ONE).to_array().map(|x| half::f16::from_f32(x).to_bits());
+                    [c[0], c[1], c[2], one]
+                })
+                .collect(),
+        );
     }
-    let bytes: Vec<u8> = texels.iter().flat_map(|v| kiln_scene::rgbm::encode_cubed(v.to_array(), range)).collect();
-    Texture2D::new_rgba8(gl, w, h, Some(&bytes), SamplerState::CLAMPED_LINEAR, false).map_err(|e| e.to_string())
+    FilteredTexels::Bytes(texels.iter().flat_map(|v| kiln_scene::rgbm::encode_cubed(v.to_array(), range)).collect())
 }
 
 /// Half the size in each dimension above 1, each texel the mean of the ones it covers.
@@ -205,7 +227,19 @@ fn upload_lightmaps(gl: &Gl, caps: &Capabilities, scene: &Scene, warnings: &mut 
     }
     let mut facts = BakedFacts::of(b);
     facts.directional &= !directions.is_empty();
-    Ok(Some(GpuLightmaps { total, total_range, facts, world_map, range, baked_pages, light_pages, light_world_maps, directions }))
+    let reflections = reflections::upload(gl, caps, scene, &b.reflection_probes, warnings)?;
+    Ok(Some(GpuLightmaps {
+        total,
+        total_range,
+        facts,
+        world_map,
+        range,
+        baked_pages,
+        light_pages,
+        light_world_maps,
+        directions,
+        reflections,
+    }))
 }
 
 /// One glTF primitive on the GPU, in as many batches as the GPU's limits need.

@@ -12,7 +12,7 @@ pub mod shadow_volume;
 pub mod surface;
 
 use crate::shaders::Chunk;
-use kiln_gl::{compose_source, ShaderStage};
+use kiln_gl::{compose_source_with_extensions, ShaderStage};
 
 /// One buildable program variant, fully composed.
 pub struct VariantSource {
@@ -33,6 +33,8 @@ pub struct ProgramRecipe {
     pub name: String,
     /// `#define NAME VALUE` lines, in order, shared by both stages.
     pub defines: Vec<(String, String)>,
+    /// GLSL extensions the fragment stage requires (`#extension NAME : require`, first).
+    pub extensions: Vec<&'static str>,
     /// The vertex stage's chunks, in order.
     pub vertex: Vec<Chunk>,
     /// The fragment stage's chunks, in order.
@@ -44,20 +46,27 @@ pub struct ProgramRecipe {
 impl ProgramRecipe {
     /// A recipe with no defines.
     pub fn plain(name: &str, vertex: &[Chunk], fragment: &[Chunk], attributes: &'static [(u32, &'static str)]) -> Self {
-        Self { name: name.into(), defines: Vec::new(), vertex: vertex.to_vec(), fragment: fragment.to_vec(), attributes }
+        Self {
+            name: name.into(),
+            defines: Vec::new(),
+            extensions: Vec::new(),
+            vertex: vertex.to_vec(),
+            fragment: fragment.to_vec(),
+            attributes,
+        }
     }
 
-    /// Both stages' full sources, composed by [`kiln_gl::compose_source`].
+    /// Both stages' full sources, composed by [`kiln_gl::compose_source_with_extensions`].
     pub fn compose(&self) -> VariantSource {
         let defines: Vec<(&str, &str)> = self.defines.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
-        let stage = |stage, chunks: &[Chunk]| {
+        let stage = |stage, extensions: &[&str], chunks: &[Chunk]| {
             let sources: Vec<&str> = chunks.iter().map(|c| c.source).collect();
-            compose_source(stage, &defines, &sources)
+            compose_source_with_extensions(stage, extensions, &defines, &sources)
         };
         VariantSource {
             name: self.name.clone(),
-            vertex: stage(ShaderStage::Vertex, &self.vertex),
-            fragment: stage(ShaderStage::Fragment, &self.fragment),
+            vertex: stage(ShaderStage::Vertex, &[], &self.vertex),
+            fragment: stage(ShaderStage::Fragment, &self.extensions, &self.fragment),
             attributes: self.attributes,
         }
     }
@@ -94,7 +103,7 @@ mod tests {
         for chunk in recipes.iter().flat_map(|r| r.vertex.iter().chain(&r.fragment)) {
             assert_eq!(*by_name.entry(chunk.name).or_insert(chunk.source), chunk.source, "two sources named {}", chunk.name);
         }
-        assert_eq!(by_name.len(), 22, "{:?}", by_name.keys());
+        assert_eq!(by_name.len(), 23, "{:?}", by_name.keys());
         let v = surface::SurfaceVariant::all()[0];
         let composed = v.recipe().compose();
         assert_eq!(composed.vertex, v.source().vertex);

@@ -28,6 +28,9 @@ pub const LIGHTS: Chunk = Chunk { name: "lights.glsl", source: include_str!("lig
 /// Prebaked light (lightmap layers, world maps, probes) at a pixel's shading normal: the one
 /// place surface programs read baked light, direction pages included.
 pub const PREBAKED: Chunk = Chunk { name: "prebaked.glsl", source: include_str!("prebaked.glsl") };
+/// Environment specular from a reflection probe's cube map: box projection, the LOD for
+/// roughness and the environment BRDF (after PREBAKED).
+pub const ENVIRONMENT: Chunk = Chunk { name: "environment.glsl", source: include_str!("environment.glsl") };
 /// Light probes: the L2 SH of an object's light, evaluated for a normal.
 pub const PROBES: Chunk = Chunk { name: "probes.glsl", source: include_str!("probes.glsl") };
 /// Light probes for large objects: a second sample's SH, blended per vertex by position

@@ -55,12 +55,24 @@ pub struct SurfacePass {
     pub skinning_textbook: bool,
     /// The eight-light base pass evaluates lights per pixel (else per vertex).
     pub base_lights_per_pixel: bool,
+    /// The context's fragment texture units.
+    pub texture_units: u32,
+    /// EXT_shader_texture_lod is there.
+    pub texture_lod: bool,
 }
 
 impl SurfacePass {
     /// A pass with no programs built yet.
     pub fn new(palette_joints: u16) -> Self {
-        Self { programs: HashMap::new(), morph: Default::default(), palette_joints, skinning_textbook: false, base_lights_per_pixel: true }
+        Self {
+            programs: HashMap::new(),
+            morph: Default::default(),
+            palette_joints,
+            skinning_textbook: false,
+            base_lights_per_pixel: true,
+            texture_units: units::GLES2_FRAGMENT_UNITS,
+            texture_lod: false,
+        }
     }
 
     fn program<'p>(programs: &'p mut HashMap<SurfaceVariant, Program>, gl: &Gl, variant: SurfaceVariant) -> Result<&'p Program, GlError> {
@@ -98,6 +110,7 @@ impl SurfacePass {
                 main_layer: source.main_layer,
                 light_model: source.light_model,
                 per_pixel: source.per_pixel,
+                environment: source.reflection.is_some(),
             };
             let variant = choice.variant(job.shading, &bits, traits, &material, t.warnings);
             let program = Self::program(&mut self.programs, t.gl, variant)?;
@@ -111,6 +124,11 @@ impl SurfacePass {
                 program.set_vec4_array("u_lights", &packed);
             }
             bind_textures(t.gpu, program, &material, variant, &source);
+            if variant.environment {
+                if let Some(r) = &source.reflection {
+                    set_environment(program, r);
+                }
+            }
             if variant.prebaked == Prebaked::Probes {
                 let light = ctx.probe_light.get(&d.node).copied().unwrap_or_default();
                 let flat = |sh: &kiln_probes::Sh9| sh.0.iter().flat_map(|c| c.to_array()).collect::<Vec<f32>>();
@@ -141,6 +159,8 @@ impl SurfacePass {
             base_lights_per_pixel: self.base_lights_per_pixel,
             skinning_textbook: self.skinning_textbook,
             palette_joints: self.palette_joints,
+            texture_units: self.texture_units,
+            texture_lod: self.texture_lod,
         }
     }
 }
@@ -170,6 +190,8 @@ pub struct SourceBits {
     pub light_model: bool,
     /// The light model may run per pixel.
     pub per_pixel: bool,
+    /// A reflection probe lights its specular (`front::reflection_probe`).
+    pub environment: bool,
 }
 
 impl SourceBits {
@@ -184,6 +206,7 @@ impl SourceBits {
             main_layer: matches!(spec.texture, Some(crate::front::PrebakedTexture::Layer { .. })),
             light_model: spec.light_model,
             per_pixel: spec.per_pixel,
+            environment: false,
         }
     }
 }
@@ -199,6 +222,11 @@ pub struct VariantChoice {
     pub skinning_textbook: bool,
     /// Joints per palette batch.
     pub palette_joints: u16,
+    /// The context's fragment texture units (`GL_MAX_TEXTURE_IMAGE_UNITS`): a reflection
+    /// probe's cube needs one left free (`units::environment_unit`).
+    pub texture_units: u32,
+    /// EXT_shader_texture_lod: the cube's LOD is set exactly, else biased.
+    pub texture_lod: bool,
 }
 
 impl VariantChoice {
@@ -229,6 +257,7 @@ impl VariantChoice {
                 direction_map: false,
                 directional: false,
                 main_layer: false,
+                environment: false,
                 ..*source
             }
         } else {
@@ -256,8 +285,10 @@ impl VariantChoice {
         };
         let normal_map = pixel_normal && normal_map(material, draw, warnings);
         let ambient = lit && !shading.light_pass && source.prebaked == Prebaked::None;
+        // Environment specular in the lit view and the reflections view, not the diffuse light.
+        let environment = source.environment && lit && !diffuse_light;
         let occlusion = match material.occlusion_texture {
-            Some(o) if ambient && shares_surface_uvs(material, Some(o), "occlusion", warnings) => {
+            Some(o) if (ambient || environment) && shares_surface_uvs(material, Some(o), "occlusion", warnings) => {
                 let packed = material.metallic_roughness_texture.is_some_and(|m| m.texture == o.texture);
                 if packed && metal_roughness_texture {
                     OcclusionMap::InMetalRoughness
@@ -276,10 +307,11 @@ impl VariantChoice {
             warn_once(warnings, "a skinned primitive with eight influences cannot read TEXCOORD_1; it reads TEXCOORD_0".into());
             base_uv1 = false;
         }
-        SurfaceVariant {
+        let reflections_view = shading.reflections && shading.view == SurfaceView::Final;
+        let v = SurfaceVariant {
             view: shading.view,
             alpha: draw.alpha,
-            fog: if diffuse_light { FogMode::Off } else { self.fog },
+            fog: if diffuse_light || reflections_view { FogMode::Off } else { self.fog },
             lights,
             light_pass: shading.light_pass,
             output_linear: shading.output_linear && matches!(shading.view, SurfaceView::Final | SurfaceView::Lightmap),
@@ -287,7 +319,7 @@ impl VariantChoice {
             base_texture: material.base_color_texture.is_some(),
             base_uv1,
             base_uv_transform: surface_uvs(material).is_some_and(|(_, transform)| transform.is_some()),
-            emissive_texture: emissive_map(material, warnings).is_some() && lit && !diffuse_light,
+            emissive_texture: emissive_map(material, warnings).is_some() && lit && !diffuse_light && !reflections_view,
             normal_map,
             metal_roughness_texture,
             occlusion,
@@ -302,7 +334,20 @@ impl VariantChoice {
             unlit,
             morph: draw.morph,
             diffuse_light,
+            environment,
+            environment_lod: environment && self.texture_lod,
+            reflections_view,
+        };
+        if !environment || units::environment_unit(&v, self.texture_units).is_some() {
+            return v;
         }
+        let name = material.name.as_deref().unwrap_or("(unnamed)");
+        warn_once(
+            warnings,
+            format!("material {name:?}: its textures and lightmaps use every texture unit; drawing it without reflections"),
+        );
+        let occlusion = if ambient { v.occlusion } else { OcclusionMap::Off };
+        SurfaceVariant { environment: false, environment_lod: false, occlusion, ..v }
     }
 }
 
@@ -409,6 +454,13 @@ fn bind_textures(gpu: &GpuScene, program: &Program, material: &Material, variant
             SurfaceTexture::Normal => scene_texture(material.normal_texture),
             SurfaceTexture::MetalRoughness => scene_texture(material.metallic_roughness_texture),
             SurfaceTexture::Occlusion => scene_texture(material.occlusion_texture),
+            SurfaceTexture::Environment => {
+                if let Some(r) = &source.reflection {
+                    r.gpu.cube.bind(unit);
+                    program.set_i32(texture.sampler(), unit as i32);
+                }
+                None
+            }
         };
         if let Some(t) = bound {
             t.bind(unit);
@@ -433,6 +485,19 @@ fn bind_textures(gpu: &GpuScene, program: &Program, material: &Material, variant
         let lights: Vec<f32> = source.layer_lights.iter().flat_map(|l| l.to_array()).collect();
         program.set_vec4_array("u_layerLights[0]", &lights);
     }
+}
+
+/// A reflection probe's uniforms (`shaders/environment.glsl`).
+fn set_environment(program: &Program, r: &source::SurfaceReflection) {
+    let p = r.probe;
+    program.set_vec4("u_probePosition", p.position.extend(r.gpu.range).to_array());
+    let (lo, hi, has_box) = match p.parallax {
+        Some(b) => (b.min, b.max, 1.0),
+        None => (glam::Vec3::ZERO, glam::Vec3::ZERO, 0.0),
+    };
+    program.set_vec4("u_probeBoxMin", lo.extend(has_box).to_array());
+    program.set_vec4("u_probeBoxMax", hi.extend(p.levels.len().saturating_sub(1) as f32).to_array());
+    program.set_f32("u_probeFirstLevel", r.gpu.first_level as f32);
 }
 
 /// The emissive texture to bind, if it can share the base colour's UVs (one varying

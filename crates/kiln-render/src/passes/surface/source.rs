@@ -1,10 +1,11 @@
 //! A draw's light source with its textures on this GPU: the GL-free choice
 //! ([`crate::front::source_spec`]) resolved to the GPU scene's lightmap textures.
 
-use crate::front::{source_spec, Draw, FrameCtx, Placement, Prebaked, PrebakedTexture, Shading};
-use crate::gpu_scene::{GpuLightmaps, GpuScene};
+use crate::front::{reflection_probe, source_spec, Draw, FrameCtx, Placement, Prebaked, PrebakedTexture, Shading};
+use crate::gpu_scene::{GpuLightmaps, GpuReflectionProbe, GpuScene};
 use glam::Vec4;
 use kiln_gl::Texture2D;
+use kiln_scene::reflection::ReflectionProbe;
 
 /// How one draw takes its light in one step, with its textures on this GPU.
 pub(super) struct SurfaceSource<'g> {
@@ -28,6 +29,14 @@ pub(super) struct SurfaceSource<'g> {
     /// Evaluate the step's lights with the OpenGL light model.
     pub light_model: bool,
     pub per_pixel: bool,
+    /// The reflection probe its specular reads, if any.
+    pub reflection: Option<SurfaceReflection<'g>>,
+}
+
+/// A reflection probe as the file describes it, with its cube on this GPU.
+pub(super) struct SurfaceReflection<'g> {
+    pub probe: &'g ReflectionProbe,
+    pub gpu: &'g GpuReflectionProbe,
 }
 
 /// A named texture of the GPU scene's lightmaps, with its RGBM range.
@@ -72,5 +81,9 @@ pub(super) fn surface_source<'g>(gpu: &'g GpuScene, ctx: &FrameCtx, shading: &Sh
         layer_lights: spec.texture.iter().chain(&spec.extra).map(|t| layer_light(ctx, *t)).collect(),
         light_model: spec.light_model,
         per_pixel: spec.per_pixel,
+        reflection: reflection_probe(ctx.facts, shading, d).and_then(|i| {
+            let l = lm?;
+            Some(SurfaceReflection { probe: l.facts.reflection_probes.get(i)?, gpu: l.reflections.get(i)? })
+        }),
     })
 }

@@ -28,7 +28,7 @@ varying vec3 v_specular;
 // (per-vertex lights bring theirs in v_specular; prebaked light has none).
 // Baked light with a direction page has a lobe of its own too (its punctual lights').
 #define PIXEL_SPECULAR ((PREBAKED == 0 && ((MAX_LIGHTS > 0 && LIGHTS_PER_PIXEL) || (MAX_LIGHTS == 0 && !LIGHT_PASS))) || DIRECTIONAL_LIGHTMAP)
-#if PIXEL_SPECULAR
+#if PIXEL_SPECULAR || defined(ENVIRONMENT)
 uniform float u_roughness;
 #endif
 // glTF's metal and roughness (docs/DESIGN.md, Surfaces): F0 = mix(0.04, base, metallic), the
@@ -122,11 +122,13 @@ void main() {
 #endif
     vec3 diffuse = albedo.rgb * (1.0 - metallic);
     vec3 f0 = mix(vec3(0.04), albedo.rgb, metallic);
-#if PIXEL_SPECULAR
+#if PIXEL_SPECULAR || defined(ENVIRONMENT)
     float roughness = u_roughness;
 #if METAL_ROUGHNESS_TEXTURE
     roughness *= metal_rough.g;
 #endif
+#endif
+#if PIXEL_SPECULAR
     float exponent = specular_exponent(roughness);
 #endif
     vec3 view = normalize(v_toEye);
@@ -153,7 +155,19 @@ void main() {
     specular = prebaked_lobes(n, view, exponent);
 #endif
     specular *= f0;
-#if PREBAKED > 0
+#ifdef ENVIRONMENT
+    // A reflection probe's environment specular (shaders/environment.glsl) at the shading
+    // normal, darkened by the occlusion texture (indirect light) and by nothing that darkens
+    // direct light. It replaces the even-surround term below, which stands in for it.
+    float environment_occlusion = 1.0;
+#if OCCLUSION_TEXTURE == 1
+    environment_occlusion = 1.0 + u_occlusionStrength * (texture2D(u_occlusionTexture, v_baseUV).r - 1.0);
+#elif OCCLUSION_TEXTURE == 2
+    environment_occlusion = 1.0 + u_occlusionStrength * (metal_rough.r - 1.0);
+#endif
+    vec3 environment = environment_specular(v_worldPosition, n, view, f0, roughness) * environment_occlusion;
+    specular += environment;
+#elif PREBAKED > 0
     // Baked light without direction: a metal reflects it as a rough metal reflects an even
     // surround, F0 times E/pi (the split sum's rough limit), so baked metals are not black
     // and dielectrics' baked frames do not change. With a direction page, the punctual share
@@ -169,6 +183,10 @@ void main() {
     vec3 radiance = diffuse * light_over_pi + specular;
 #ifdef DIFFUSE_LIGHT
     radiance = light_over_pi;
+#endif
+#ifdef REFLECTIONS_VIEW
+    // --view reflections: light passes add none of it.
+    radiance = vec3(0.0);
 #endif
 #if FOG_MODE > 0
     radiance *= fog_factor(length(v_toEye));
@@ -201,6 +219,14 @@ void main() {
     radiance = vec3(0.0);
 #else
     radiance = light_over_pi + ambient;
+#endif
+#endif
+#ifdef REFLECTIONS_VIEW
+    // --view reflections: the environment specular alone (none without a probe, or unlit).
+#if defined(ENVIRONMENT) && !UNLIT
+    radiance = environment;
+#else
+    radiance = vec3(0.0);
 #endif
 #endif
 #if FOG_MODE > 0

@@ -12,6 +12,8 @@
 //! | 3 + layers | direction page | baked frames' base pass of normal-mapped statics |
 //! | 2, 7 or 4 + layers | metallicRoughnessTexture | lit programs: on 2 without prebaked light, on 7 with it and no normal map, after the direction page with both |
 //! | 3 | occlusionTexture | unbaked frames' base pass (no layers there) |
+//! | first free | occlusionTexture | baked frames' base pass with environment specular |
+//! | first free after it | reflection probe's cube map | baked frames' base pass with a probe |
 //!
 //! The normal map meets prebaked light only with a direction page. Without one, the metal
 //! texture takes whichever of their units is free, and the worst case (base colour, emission,
@@ -19,6 +21,13 @@
 //! page and the metal texture follow the layers, so a draw shows its normal map under baked
 //! light only where they fit below unit 7 ([`directional_fits`]: at most three layers, two
 //! with a metal texture), and is drawn with flat baked light otherwise.
+//!
+//! A reflection probe's cube (and, in a baked frame, the occlusion texture that darkens it)
+//! come last: each takes the lowest unit the variant leaves free, below the context's
+//! `GL_MAX_TEXTURE_IMAGE_UNITS` ([`environment_unit`]). At GLES2's eight that leaves the
+//! cube out of the worst cases above (they use all eight), and those draws are drawn without
+//! environment specular (the even-surround term stands in; the surface pass warns once); a
+//! context with more units (llvmpipe has 32, most GPUs 16) gives them a ninth.
 
 use super::variant::{OcclusionMap, SurfaceVariant};
 use crate::front::Prebaked;
@@ -49,6 +58,8 @@ pub enum SurfaceTexture {
     MetalRoughness,
     /// glTF's occlusionTexture.
     Occlusion,
+    /// A reflection probe's cube map (`samplerCube`).
+    Environment,
 }
 
 /// The sampler uniforms of the extra lightmap layers.
@@ -66,6 +77,7 @@ impl SurfaceTexture {
             SurfaceTexture::Normal => "u_normalTexture",
             SurfaceTexture::MetalRoughness => "u_metallicRoughnessTexture",
             SurfaceTexture::Occlusion => "u_occlusionTexture",
+            SurfaceTexture::Environment => "u_environment",
         }
     }
 }
@@ -96,10 +108,27 @@ pub fn texture_units(v: &SurfaceVariant) -> Vec<(SurfaceTexture, u32)> {
         };
         units.push((SurfaceTexture::MetalRoughness, unit));
     }
-    if v.occlusion == OcclusionMap::Texture {
+    if v.occlusion == OcclusionMap::Texture && !(v.environment && prebaked) {
         units.push((SurfaceTexture::Occlusion, 3));
     }
+    if v.environment {
+        let free = |units: &[(SurfaceTexture, u32)]| (0..).find(|u| units.iter().all(|&(_, used)| used != *u)).expect("a free unit");
+        if v.occlusion == OcclusionMap::Texture && prebaked {
+            let unit = free(&units);
+            units.push((SurfaceTexture::Occlusion, unit));
+        }
+        let unit = free(&units);
+        units.push((SurfaceTexture::Environment, unit));
+    }
     units
+}
+
+/// The unit the environment cube of `v` (a variant with `environment` set) takes, if it is
+/// below `max_units` (the context's `GL_MAX_TEXTURE_IMAGE_UNITS`) with everything else `v`
+/// reads; `None`: the draw goes without environment specular.
+pub fn environment_unit(v: &SurfaceVariant, max_units: u32) -> Option<u32> {
+    let units = texture_units(v);
+    units.iter().all(|&(_, u)| u < max_units).then(|| units.iter().find(|(t, _)| *t == SurfaceTexture::Environment).map(|&(_, u)| u))?
 }
 
 /// Whether a base pass with `extra_layers` layers (and a metal texture or not) has the units
@@ -125,12 +154,38 @@ mod tests {
             seen.dedup();
             assert_eq!(seen.len(), units.len(), "{}: two samplers on one unit: {units:?}", v.name());
             assert!(seen.iter().all(|&u| u < GLES2_FRAGMENT_UNITS), "{}: {units:?}", v.name());
-            // The occlusion texture only where nothing else uses unit 3.
+            // The occlusion texture only where nothing else uses unit 3, or on a free unit
+            // beside an environment cube.
             if v.occlusion != OcclusionMap::Off {
-                assert!(v.prebaked == Prebaked::None && !v.light_pass, "{}", v.name());
+                assert!((v.prebaked == Prebaked::None || v.environment) && !v.light_pass, "{}", v.name());
             }
             most = most.max(units.len());
         }
         assert_eq!(most, GLES2_FRAGMENT_UNITS as usize, "the eight-unit case is not among the variants");
+    }
+
+    /// The cube takes a free unit where one is left below the context's limit, and none in
+    /// the eight-unit worst cases at GLES2's minimum, which a context with more units serves.
+    #[test]
+    fn the_environment_cube_takes_a_free_unit_or_none() {
+        let all = SurfaceVariant::all();
+        let plain =
+            all.iter().find(|v| v.environment && v.prebaked == Prebaked::Lightmap && v.extra_layers == 0 && !v.emissive_texture).unwrap();
+        let units = texture_units(plain);
+        let cube = environment_unit(plain, GLES2_FRAGMENT_UNITS).expect("a lightmapped base pass has room for the cube");
+        assert!(units.iter().filter(|(t, _)| *t != SurfaceTexture::Environment).all(|&(_, u)| u != cube), "{units:?}");
+        // The worst case without a cube (eight units) has none at the minimum, a ninth beyond.
+        let full = all
+            .iter()
+            .find(|v| !v.environment && v.view == crate::front::SurfaceView::Final && texture_units(v).len() == 8)
+            .expect("an eight-unit variant");
+        let with_cube = SurfaceVariant { environment: true, ..*full };
+        assert_eq!(environment_unit(&with_cube, GLES2_FRAGMENT_UNITS), None, "{}", full.name());
+        assert_eq!(environment_unit(&with_cube, 16), Some(8), "{}", full.name());
+        // A baked draw's own occlusion texture takes the first free unit, the cube the next.
+        let occluded = SurfaceVariant { occlusion: OcclusionMap::Texture, metal_roughness_texture: false, ..*plain };
+        let units = texture_units(&occluded);
+        let unit_of = |t| units.iter().find(|(s, _)| *s == t).map(|&(_, u)| u).unwrap();
+        assert!(unit_of(SurfaceTexture::Occlusion) < unit_of(SurfaceTexture::Environment), "{units:?}");
     }
 }

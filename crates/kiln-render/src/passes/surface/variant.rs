@@ -71,6 +71,14 @@ pub struct SurfaceVariant {
     /// The lit view's E/pi alone (`--view diffuse-light`): no albedo, emission or specular
     /// (and, in the frame, no fog); an unlit material reflects none.
     pub diffuse_light: bool,
+    /// Specular from a reflection probe's cube map (`shaders/environment.glsl`), in place of
+    /// baked light's even-surround term; on the unit `units::texture_units` gives it.
+    pub environment: bool,
+    /// The cube's LOD set exactly (EXT_shader_texture_lod), else as a bias.
+    pub environment_lod: bool,
+    /// `--view reflections`: the environment specular alone (zero without a probe, and in
+    /// light passes), linear, no fog.
+    pub reflections_view: bool,
 }
 
 /// Where a program reads glTF's occlusion (R, with strength), which darkens the ambient term:
@@ -144,6 +152,9 @@ impl SurfaceVariant {
                                     unlit: false,
                                     morph: MorphLayout::default(),
                                     diffuse_light: false,
+                                    environment: false,
+                                    environment_lod: false,
+                                    reflections_view: false,
                                 });
                             }
                         }
@@ -229,6 +240,32 @@ impl SurfaceVariant {
             .copied()
             .collect();
         out.extend(diffuse.into_iter().map(|v| SurfaceVariant { diffuse_light: true, ..v }));
+        // Environment specular: the base pass of every baked source (and of dynamic surfaces
+        // lit by the light model in a baked frame), with the LOD set or biased, and the
+        // reflections view over them (and over base passes without a probe).
+        let baked_base: Vec<SurfaceVariant> = out
+            .iter()
+            .filter(|v| {
+                v.view == SurfaceView::Final
+                    && v.output_linear
+                    && !v.light_pass
+                    && !v.unlit
+                    && !v.diffuse_light
+                    && v.fog == FogMode::Off
+                    && (v.prebaked != Prebaked::None || !v.lights)
+            })
+            .copied()
+            .collect();
+        for v in baked_base {
+            for environment_lod in [false, true] {
+                let e = SurfaceVariant { environment: true, environment_lod, ..v };
+                if super::units::environment_unit(&e, super::units::GLES2_FRAGMENT_UNITS).is_some() {
+                    out.push(e);
+                    out.push(SurfaceVariant { reflections_view: true, emissive_texture: false, ..e });
+                }
+            }
+            out.push(SurfaceVariant { reflections_view: true, emissive_texture: false, ..v });
+        }
 
         // Metal and roughness textures wherever the lit view draws (with every prebaked source,
         // the eight-unit worst case of four layers and an emissive map among them), and
@@ -240,14 +277,24 @@ impl SurfaceVariant {
             })
             .copied()
             .collect();
+        // An environment variant only where its cube still has a unit.
+        let fits = |v: &SurfaceVariant| !v.environment || super::units::environment_unit(v, super::units::GLES2_FRAGMENT_UNITS).is_some();
         for v in textured {
-            if !v.directional || super::units::directional_fits(v.extra_layers, true) {
-                out.push(SurfaceVariant { metal_roughness_texture: true, ..v });
+            let mut push = |v: SurfaceVariant| {
+                if fits(&v) {
+                    out.push(v);
+                }
+            };
+            let metal_fits = !v.directional || super::units::directional_fits(v.extra_layers, true);
+            if metal_fits {
+                push(SurfaceVariant { metal_roughness_texture: true, ..v });
             }
-            if v.prebaked == Prebaked::None && !v.light_pass {
-                out.push(SurfaceVariant { occlusion: OcclusionMap::Texture, ..v });
-                out.push(SurfaceVariant { metal_roughness_texture: true, occlusion: OcclusionMap::Texture, ..v });
-                out.push(SurfaceVariant { metal_roughness_texture: true, occlusion: OcclusionMap::InMetalRoughness, ..v });
+            if (v.prebaked == Prebaked::None || v.environment) && !v.light_pass {
+                push(SurfaceVariant { occlusion: OcclusionMap::Texture, ..v });
+                if metal_fits {
+                    push(SurfaceVariant { metal_roughness_texture: true, occlusion: OcclusionMap::Texture, ..v });
+                    push(SurfaceVariant { metal_roughness_texture: true, occlusion: OcclusionMap::InMetalRoughness, ..v });
+                }
             }
         }
         out.sort_by_key(|v| v.name());
@@ -347,7 +394,11 @@ impl SurfaceVariant {
         ) + &match self.morph {
             m if m.targets == 0 => String::new(),
             m => format!(",morph{}{}{}", m.targets, if m.normals { "n" } else { "" }, if m.tangents { "t" } else { "" }),
-        }
+        } + match (self.environment, self.environment_lod) {
+            (false, _) => "",
+            (true, false) => ",environment",
+            (true, true) => ",environment-lod",
+        } + if self.reflections_view { ",reflections-view" } else { "" }
     }
 
     /// The `#define`s that select this variant, in the order the sources are composed with.
@@ -408,6 +459,16 @@ impl SurfaceVariant {
         if self.diffuse_light {
             out.push(("DIFFUSE_LIGHT".into(), "1".into()));
         }
+        // Likewise the environment's and the reflections view's (`#ifdef`).
+        if self.environment {
+            out.push(("ENVIRONMENT".into(), "1".into()));
+        }
+        if self.environment && self.environment_lod {
+            out.push(("ENVIRONMENT_LOD".into(), "1".into()));
+        }
+        if self.reflections_view {
+            out.push(("REFLECTIONS_VIEW".into(), "1".into()));
+        }
         out
     }
 
@@ -428,10 +489,15 @@ impl SurfaceVariant {
             vertex.push(shaders::MORPH);
         }
         vertex.extend([shaders::SKINNING, VERTEX]);
-        fragment.extend([shaders::PREBAKED, FRAGMENT]);
+        fragment.push(shaders::PREBAKED);
+        if self.environment {
+            fragment.push(shaders::ENVIRONMENT);
+        }
+        fragment.push(FRAGMENT);
         ProgramRecipe {
             name: self.name(),
             defines: self.defines(),
+            extensions: if self.environment && self.environment_lod { vec!["GL_EXT_shader_texture_lod"] } else { Vec::new() },
             vertex,
             fragment,
             attributes: crate::attributes::bindings_with_morph(self.skin_influences, self.morph),
