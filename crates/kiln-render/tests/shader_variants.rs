@@ -45,6 +45,11 @@ fn every_variant_passes_glslang_as_essl_100() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Whether the context has every extension the program's fragment stage requires.
+fn driver_has_extensions(v: &kiln_render::passes::VariantSource, caps: &Capabilities) -> bool {
+    v.fragment.lines().filter_map(|l| l.strip_prefix("#extension ")?.split_whitespace().next()).all(|e| caps.has(e))
+}
+
 #[test]
 fn variants_link_on_the_driver_with_gles2_minimums() {
     // glslangValidator checks every variant above; the driver links a deterministic sample
@@ -54,7 +59,10 @@ fn variants_link_on_the_driver_with_gles2_minimums() {
     let variants = all_variants();
     // Morphed programs read attributes past the eight the minimums guarantee: there every
     // weight is applied on the CPU and they are never built (linked below as queried).
-    let fits = |v: &&kiln_render::passes::VariantSource| v.attributes.iter().all(|(l, _)| *l < caps.max_vertex_attribs);
+    // Programs that require EXT_shader_texture_lod are built only where the context has it.
+    let fits = |v: &&kiln_render::passes::VariantSource| {
+        v.attributes.iter().all(|(l, _)| *l < caps.max_vertex_attribs) && driver_has_extensions(v, &caps)
+    };
     let sample = variants.iter().filter(fits).enumerate().filter(|(i, v)| i % 5 == 0 || !v.name.starts_with("surface["));
     for (_, v) in sample {
         let p = Program::new(ctx.gl(), &v.name, &v.vertex, &v.fragment, v.attributes);
@@ -72,7 +80,11 @@ fn morphed_variants_link_on_the_driver_as_queried() {
     let morphed: Vec<_> = all_variants().into_iter().filter(|v| v.name.contains(",morph")).collect();
     assert!(morphed.len() > 50, "{} morphed variants", morphed.len());
     let mut linked = 0;
-    for v in morphed.iter().step_by(3).filter(|v| v.attributes.iter().all(|(l, _)| *l < caps.max_vertex_attribs)) {
+    for v in morphed
+        .iter()
+        .step_by(3)
+        .filter(|v| v.attributes.iter().all(|(l, _)| *l < caps.max_vertex_attribs) && driver_has_extensions(v, &caps))
+    {
         if let Err(e) = Program::new(ctx.gl(), &v.name, &v.vertex, &v.fragment, v.attributes) {
             panic!("{e}\n{}", e.details().unwrap_or(""));
         }
