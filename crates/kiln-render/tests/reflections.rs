@@ -5,7 +5,7 @@
 //! the faces' texels decoded, bilinear in a face, trilinear between levels), times Karis'
 //! analytic environment BRDF written out again here.
 //!
-//! The probe is built in memory: a 16-texel cube (GLES2's minimum cube size) with its own
+//! The probe is built in memory (kiln_testkit::reflections): a 16-texel cube (GLES2's minimum cube size) with its own
 //! colour and gradients on every face and a tint per mip level, so a wrong face, orientation,
 //! projection or level shows. Two metal spheres (white, roughness 0 and 0.55; metallic 1, so
 //! no diffuse light adds to them) sit inside the probe's box, lightmapped (a static baked
@@ -24,118 +24,19 @@
 //! texel of the sampled level(s) of a face's edge or on another face than its neighbours'
 //! (GLES2 cube filtering is not seamless and GPUs pick faces at edges their own way).
 
-use glam::{Mat4, Vec3, Vec4};
+use glam::Vec3;
 use kiln_gl::{Capabilities, HeadlessContext};
 use kiln_render::{FrameSettings, Renderer, View};
-use kiln_scene::reflection::{box_projected, face_coords, level_for_roughness, ReflectionProbe};
-use kiln_scene::{rgbm, Aabb, BakedLighting, Camera, Image, LayerKind, LightmapLayer, LightmappedInstance, Projection, Scene};
+use kiln_scene::reflection::{face_coords, level_for_roughness, ReflectionProbe};
+use kiln_scene::{Camera, Image, Projection, Scene};
+use kiln_testkit::reflections::{reflected as hit, reflection_spheres as scene, SIZE, SPHERES};
 use kiln_testkit::OracleCamera;
 
 const W: u32 = 256;
 const H: u32 = 128;
-const SIZE: u32 = 16;
-const RANGE: f32 = 4.0;
-const RADIUS: f32 = 1.0;
-/// (centre, roughness) of the two spheres.
-const SPHERES: [(Vec3, f32); 2] = [(Vec3::new(-1.15, 0.0, 0.0), 0.0), (Vec3::new(1.15, 0.0, 0.0), 0.55)];
-
-/// The probe's radiance at unit direction `d` on level `level`: a colour per face, a
-/// gradient across it (along both face axes), and a tint per level.
-fn radiance(face: usize, s: f32, t: f32, level: usize) -> Vec3 {
-    const COLOURS: [Vec3; 6] = [
-        Vec3::new(1.0, 0.25, 0.2),
-        Vec3::new(0.2, 0.9, 0.3),
-        Vec3::new(0.3, 0.35, 1.0),
-        Vec3::new(0.9, 0.85, 0.25),
-        Vec3::new(0.8, 0.3, 0.9),
-        Vec3::new(0.25, 0.85, 0.9),
-    ];
-    let tint = [Vec3::ONE, Vec3::new(0.8, 1.0, 1.2), Vec3::new(1.2, 0.8, 1.0), Vec3::new(0.7, 0.7, 0.7), Vec3::new(1.0, 1.0, 0.5)][level];
-    COLOURS[face] * (0.35 + 0.9 * s) * (0.6 + 0.5 * t) * tint
-}
-
-/// A complete chain of 16, 8, 4, 2 and 1 texels, pushed into `images`.
-fn probe(images: &mut Vec<Image>) -> ReflectionProbe {
-    let levels = (0..=SIZE.ilog2() as usize)
-        .map(|k| {
-            let side = SIZE >> k;
-            std::array::from_fn(|f| {
-                let mut rgba8 = Vec::new();
-                for y in 0..side {
-                    for x in 0..side {
-                        let (s, t) = ((x as f32 + 0.5) / side as f32, (y as f32 + 0.5) / side as f32);
-                        rgba8.extend(rgbm::encode(radiance(f, s, t, k).to_array(), RANGE));
-                    }
-                }
-                images.push(Image { name: format!("probe level {k} face {f}"), width: side, height: side, rgba8 });
-                images.len() - 1
-            })
-        })
-        .collect();
-    ReflectionProbe {
-        position: Vec3::new(0.4, 0.3, -0.6),
-        parallax: Some(Aabb { min: Vec3::new(-4.0, -2.5, -5.0), max: Vec3::new(4.5, 3.0, 7.0) }),
-        influence: Aabb { min: Vec3::splat(-10.0), max: Vec3::splat(10.0) },
-        size: SIZE,
-        range: RANGE,
-        levels,
-    }
-}
-
-/// Two white metal spheres in a baked frame with the probe: lightmapped on a one-texel page
-/// when `lightmapped`, else marked dynamic.
-fn scene(lightmapped: bool) -> Scene {
-    let mut b = kiln_scene::procedural::SceneBuilder::default();
-    let mut nodes = Vec::new();
-    for (i, (centre, _)) in SPHERES.iter().enumerate() {
-        let m = b.material(&format!("metal {i}"), Vec4::ONE);
-        let mut sphere = kiln_scene::procedural::uv_sphere(RADIUS, 96, 192, Some(m));
-        sphere.uv1 = sphere.uv0.clone();
-        let mesh = b.mesh(&format!("sphere {i}"), vec![sphere]);
-        nodes.push(b.node(&format!("sphere {i}"), Mat4::from_translation(*centre), Some(mesh)));
-    }
-    // A light, so that no headlight shines on the dynamic spheres; the bake has no layer of
-    // it and no world map, so its passes draw nothing on them.
-    b.point_light("lamp", Vec3::new(0.0, 20.0, 0.0), Vec3::ONE, 1.0);
-    let mut scene = b.build();
-    for (i, (_, roughness)) in SPHERES.iter().enumerate() {
-        scene.materials[i].metallic = 1.0;
-        scene.materials[i].roughness = *roughness;
-        scene.nodes[nodes[i]].marked_dynamic = !lightmapped;
-    }
-    let page = scene.images.len();
-    scene.images.push(Image { name: "page".into(), width: 4, height: 4, rgba8: rgbm::encode([0.5; 3], 1.0).repeat(16) });
-    let probe = probe(&mut scene.images);
-    let instances = if lightmapped {
-        nodes.iter().map(|&node| LightmappedInstance { node, page: 0, scale_offset: Vec4::new(1.0, 1.0, 0.0, 0.0) }).collect()
-    } else {
-        Vec::new()
-    };
-    scene.baked = Some(BakedLighting {
-        rgbm_range: 1.0,
-        layers: vec![LightmapLayer { kind: LayerKind::Baked, pages: vec![page], range: 1.0 }],
-        page_sizes: vec![(4, 4)],
-        instances,
-        world_maps: Vec::new(),
-        light_modes: Vec::new(),
-        sky: None,
-        probes: None,
-        directional: Vec::new(),
-        reflection_probes: vec![probe],
-    });
-    scene
-}
 
 fn camera() -> OracleCamera {
-    OracleCamera {
-        eye: Vec3::new(0.3, 0.9, 3.6),
-        target: Vec3::ZERO,
-        up: Vec3::Y,
-        fov_y: 40f32.to_radians(),
-        near: 0.1,
-        width: W,
-        height: H,
-    }
+    kiln_testkit::reflections::reflection_camera(W, H)
 }
 
 /// Karis' analytic environment BRDF for mobile (EnvBRDFApprox, 2014), F0 * A + B.
@@ -146,36 +47,6 @@ fn env_brdf(f0: Vec3, roughness: f32, n_dot_v: f32) -> Vec3 {
     let a004 = (r[0] * r[0]).min((-9.28 * n_dot_v).exp2()) * r[0] + r[1];
     let (a, b) = (-1.04 * a004 + r[2], 1.04 * a004 + r[3]);
     f0 * a + Vec3::splat(b)
-}
-
-/// What pixel (x, y) sees: its sphere, the point, the normal and the box-projected R.
-struct Hit {
-    sphere: usize,
-    point: Vec3,
-    normal: Vec3,
-    view: Vec3,
-    dir: Vec3,
-}
-
-fn hit(cam: &OracleCamera, probe: &ReflectionProbe, x: u32, y: u32) -> Option<Hit> {
-    let d = cam.ray_direction(x, y).normalize();
-    let mut best: Option<(f32, usize)> = None;
-    for (i, (c, _)) in SPHERES.iter().enumerate() {
-        let oc = cam.eye - *c;
-        let b = oc.dot(d);
-        let disc = b * b - (oc.length_squared() - RADIUS * RADIUS);
-        if disc > 0.0 {
-            let t = -b - disc.sqrt();
-            if t > 0.0 && best.is_none_or(|(bt, _)| t < bt) {
-                best = Some((t, i));
-            }
-        }
-    }
-    let (t, sphere) = best?;
-    let point = cam.eye + d * t;
-    let normal = (point - SPHERES[sphere].0).normalize();
-    let r = d - 2.0 * d.dot(normal) * normal;
-    Some(Hit { sphere, point, normal, view: -d, dir: box_projected(probe.position, probe.parallax.as_ref().unwrap(), point, r) })
 }
 
 /// Texels of level 0 per pixel along a step from `a` to `b` (directions on one face), as

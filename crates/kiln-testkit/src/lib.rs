@@ -43,6 +43,7 @@ mod cast;
 mod compare;
 pub mod gltf;
 pub mod hostile;
+pub mod reflections;
 mod texels;
 mod validator;
 

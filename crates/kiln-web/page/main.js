@@ -131,11 +131,14 @@ async function start() {
   // Casters of more than 32,768 welded vertices need 32-bit indices, as in kiln-render.
   const wideIndices = !!gl.getExtension('OES_element_index_uint');
   const images = await Promise.all(D.textures.map(loadImage));
+  const probes = D.reflectionProbes || [];
+  const cubeImages = await Promise.all(probes.map((p) => Promise.all(p.levels.map((faces) => Promise.all(faces.map((png) => loadImage({ png })))))));
   await loadVolumeModule();
   loadProbes();
   const s = {
     programs: D.programs.map((r) => program(gl, r)),
     textures: D.textures.map((t, i) => texture(gl, t, images[i])),
+    cubes: probes.map((p, i) => cubeTexture(gl, p, cubeImages[i])),
     white: texture(gl, { sampler: { min: gl.LINEAR, mag: gl.LINEAR, wrapS: gl.CLAMP_TO_EDGE, wrapT: gl.CLAMP_TO_EDGE } },
       new ImageData(new Uint8ClampedArray([255, 255, 255, 255]), 1, 1)),
     primitives: D.primitives.map((p) => primitive(gl, p)),

@@ -36,6 +36,33 @@ function texture(gl, t, img) {
   return tex;
 }
 
+// A reflection probe's cube map (kiln_gl::TextureCube): every level's six faces as kiln web
+// wrote them (cubed RGBM), from the first level that fits MAX_CUBE_MAP_TEXTURE_SIZE, clamped,
+// trilinear. `images[k][f]` is level k's face f in GL's order.
+function cubeTexture(gl, probe, images) {
+  const max = gl.getParameter(gl.MAX_CUBE_MAP_TEXTURE_SIZE);
+  const first = Math.max(0, Math.log2(probe.size) - Math.floor(Math.log2(max)));
+  const tex = gl.createTexture();
+  gl.bindTexture(gl.TEXTURE_CUBE_MAP, tex);
+  gl.pixelStorei(gl.UNPACK_COLORSPACE_CONVERSION_WEBGL, gl.NONE);
+  gl.pixelStorei(gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, false);
+  images.slice(first).forEach((faces, k) => faces.forEach((img, f) => {
+    gl.texImage2D(gl.TEXTURE_CUBE_MAP_POSITIVE_X + f, k, gl.RGBA, gl.RGBA, gl.UNSIGNED_BYTE, img);
+  }));
+  for (const [k, v] of [[gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR], [gl.TEXTURE_MAG_FILTER, gl.LINEAR],
+    [gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE], [gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE]]) gl.texParameteri(gl.TEXTURE_CUBE_MAP, k, v);
+  return { tex, first, probe };
+}
+
+// environment.glsl's uniforms for a probe (kiln-render's set_environment).
+function setEnvironment(gl, u, cube) {
+  const p = cube.probe, box = p.box;
+  gl.uniform4fv(u('u_probePosition'), [...p.position, p.range]);
+  gl.uniform4fv(u('u_probeBoxMin'), box ? [...box[0], 1] : [0, 0, 0, 0]);
+  gl.uniform4fv(u('u_probeBoxMax'), box ? [...box[1], p.levels.length - 1] : [0, 0, 0, p.levels.length - 1]);
+  gl.uniform1f(u('u_probeFirstLevel'), cube.first);
+}
+
 function loadImage(t) {
   return new Promise((resolve, reject) => {
     const img = new Image();
@@ -148,6 +175,15 @@ function drawSurfaces(gl, s, f, step) {
     // The material's normal, metal-roughness and occlusion textures and the lightmap's
     // direction page (the item's), on the units kiln-render gives this program (texture_units).
     for (const [sampler, unit, field] of D.programs[it.program[s.perPixel ? 0 : 1]].units) {
+      if (field === 'environment') {
+        // The item's reflection probe: its cube on the unit kiln-render gives it.
+        const cube = s.cubes[it.reflection];
+        gl.activeTexture(gl.TEXTURE0 + unit);
+        gl.bindTexture(gl.TEXTURE_CUBE_MAP, cube.tex);
+        gl.uniform1i(u(sampler), unit);
+        setEnvironment(gl, u, cube);
+        continue;
+      }
       bind(unit, s.textures[field === 'directionMap' ? it.directionMap : d[field]], sampler);
     }
     gl.uniform1f(u('u_normalScale'), d.normalScale);

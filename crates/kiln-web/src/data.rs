@@ -25,7 +25,7 @@ use glam::Vec3;
 use kiln_gl::RenderState;
 use kiln_render::front::plan::{self, PlanInput, Step};
 use kiln_render::front::shadows::Counting;
-use kiln_render::front::{source_spec, BakedFacts, FogMode, FrameCtx, Placement, PrebakedTexture};
+use kiln_render::front::{reflection_probe, source_spec, BakedFacts, FogMode, FrameCtx, Placement, PrebakedTexture};
 use kiln_render::limits::{palette_joints_for, BASE_LIGHTS_FRAGMENT_VECTORS, EXTRUSION_MARGIN};
 use kiln_render::passes::fullscreen;
 use kiln_render::passes::shadow_volume;
@@ -140,8 +140,11 @@ fn value_name(v: impl clap::ValueEnum) -> String {
 /// programs, the shadow volume program and the resolve (per-light views need a light). Not
 /// yet: the stencil view (its counts over the background differ from kiln render's), and the
 /// shadow-volumes and light views, which draw a baked file as an unbaked frame.
-fn offered_views(lights: usize) -> Vec<View> {
+fn offered_views(lights: usize, reflections: bool) -> Vec<View> {
     let mut views = vec![View::Final, View::Albedo, View::Normals, View::Lightmap, View::DiffuseLight];
+    if reflections {
+        views.push(View::Reflections);
+    }
     if lights > 0 {
         views.push(View::ShadowMask);
     }
@@ -162,7 +165,8 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
     // Every mode's plan, made here by kiln-render's planner so the page's keys switch plans
     // without planning anything itself.
     let mut modes = Vec::new();
-    for view in offered_views(lights.len()) {
+    let reflections = !facts.reflection_probes.is_empty();
+    for view in offered_views(lights.len(), reflections) {
         if view == View::Final {
             for lighting in lighting_cycle(scene) {
                 for shadows in [true, false] {
@@ -269,6 +273,9 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                         if !takes_light_pass(shading, &m) {
                             continue;
                         }
+                        // The probe chosen for the draw at the first frame's pose (static draws
+                        // keep it; the page does not choose again as dynamic ones move).
+                        let reflection = reflection_probe(Some(&facts), shading, d);
                         let skin_influences =
                             if skinned { p.influences.as_ref().map_or(0, |i| kiln_render::skin_shader_influences(i.max_used)) } else { 0 };
                         // The page picks per pixel or per vertex for the eight-light base pass by
@@ -280,6 +287,8 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                                 base_lights_per_pixel: per_pixel,
                                 skinning_textbook: false,
                                 palette_joints,
+                                // WebGL1's eight units, and the LOD as a bias: the page asks for
+                                // no extension (`environment.glsl`).
                                 texture_units: kiln_render::passes::surface::GLES2_FRAGMENT_UNITS,
                                 texture_lod: false,
                             };
@@ -290,11 +299,13 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                                 tangents: kiln_render::tangent_stream(p),
                                 morph: Default::default(),
                             };
-                            choice.variant(shading, &SourceBits::of(&spec), traits, &m, warnings)
+                            let bits = SourceBits { environment: reflection.is_some(), ..SourceBits::of(&spec) };
+                            choice.variant(shading, &bits, traits, &m, warnings)
                         };
                         let pixel = variant(true, &mut warnings);
                         let vertex = if pixel.lights { variant(false, &mut warnings) } else { pixel };
                         let directional = pixel.directional || vertex.directional;
+                        let (pixel_variant, vertex_variant) = (pixel, vertex);
                         let (pixel, vertex) = (add_surface_program(&mut programs, &pixel), add_surface_program(&mut programs, &vertex));
                         let texture = spec.texture.map(|t| textures.prebaked(t)).transpose()?;
                         let extra = spec.extra.iter().map(|&t| textures.prebaked(t)).collect::<anyhow::Result<Vec<_>>>()?;
@@ -308,7 +319,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                             // The SH the page's module looks up for the draw's node each frame.
                             Placement::Probes => (None, None),
                         };
-                        items.push(json!({
+                        let mut item = json!({
                             "draw": i,
                             "program": [pixel, vertex],
                             "lightmap": texture,
@@ -325,7 +336,12 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                             "worldMapProjection": projection,
                             "directionLight": spec.direction,
                             "probes": spec.placement == Placement::Probes,
-                        }));
+                        });
+                        // Only items that read a probe name it, so other pages' data stays as it was.
+                        if pixel_variant.environment || vertex_variant.environment {
+                            item["reflection"] = json!(reflection);
+                        }
+                        items.push(item);
                     }
                     json!({
                         "op": "surfaces",
@@ -376,7 +392,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
             json!({"packed": l.packed, "world": l.world.to_array(), "reach": reach})
         })
         .collect();
-    Ok(json!({
+    let mut data = json!({
         "format": 3,
         "chunks": programs.chunks,
         "programs": programs.recipes,
@@ -398,7 +414,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         "plans": plan_json,
         "planOfMode": plan_of_mode,
         "modes": {
-            "views": offered_views(lights.len()).into_iter().map(value_name).collect::<Vec<_>>(),
+            "views": offered_views(lights.len(), reflections).into_iter().map(value_name).collect::<Vec<_>>(),
             "lighting": lighting_cycle(scene).into_iter().map(value_name).collect::<Vec<_>>(),
             "first": {"view": "final", "lighting": value_name(frame.dynamic_lighting), "shadows": frame.shadows},
         },
@@ -417,7 +433,12 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         "camera": camera,
         "frame": frame_json(frame, lights.is_empty()),
         "exposure": exposure_json(first.auto_exposure),
-    }))
+    });
+    // The reflection probes' cube maps, where the file has them (other pages stay as they were).
+    if reflections {
+        data["reflectionProbes"] = crate::textures::reflection_probes_json(scene, &facts.reflection_probes)?.into();
+    }
+    Ok(data)
 }
 
 fn camera_json(camera: &Camera, target: Vec3) -> anyhow::Result<Value> {
@@ -449,6 +470,8 @@ fn add_surface_program(programs: &mut Programs, v: &SurfaceVariant) -> usize {
                 SurfaceTexture::Occlusion => "occlusionTexture",
                 // The draw item's, not the material's.
                 SurfaceTexture::Direction => "directionMap",
+                // The item's reflection probe's cube map.
+                SurfaceTexture::Environment => "environment",
                 _ => return None,
             };
             Some(json!([t.sampler(), unit, field]))

@@ -80,6 +80,37 @@ fn prebaked_json(scene: &Scene, t: PrebakedTexture, range: f32) -> anyhow::Resul
     Ok(json!({"png": png(img.width, img.height, &bytes)?, "width": img.width, "height": img.height, "sampler": clamped()}))
 }
 
+/// The file's reflection probes for the page: each one's position, parallax box, the uniforms'
+/// level count and RGBM range, and per level its six faces (GL's order) as PNGs in the cubed
+/// RGBM form at the probe's range, as kiln-render uploads them where half floats do not filter.
+pub(crate) fn reflection_probes_json(scene: &Scene, probes: &[kiln_scene::reflection::ReflectionProbe]) -> anyhow::Result<Vec<Value>> {
+    probes
+        .iter()
+        .map(|p| {
+            let levels = p
+                .levels
+                .iter()
+                .map(|faces| {
+                    faces
+                        .iter()
+                        .map(|&i| {
+                            let img = scene.images.get(i).context("a reflection probe names an image the file lacks")?;
+                            png(img.width, img.height, &kiln_scene::rgbm::recode_cubed(&img.rgba8, p.range, p.range))
+                        })
+                        .collect::<anyhow::Result<Vec<_>>>()
+                })
+                .collect::<anyhow::Result<Vec<_>>>()?;
+            Ok(json!({
+                "position": p.position.to_array(),
+                "box": p.parallax.map(|b| [b.min.to_array(), b.max.to_array()]),
+                "size": p.size,
+                "range": p.range,
+                "levels": levels,
+            }))
+        })
+        .collect()
+}
+
 /// The sampler of prebaked textures: linear, no mipmaps, clamped.
 fn clamped() -> Value {
     json!({"min": 0x2601, "mag": 0x2601, "wrapS": 0x812F, "wrapT": 0x812F, "mipmaps": false})

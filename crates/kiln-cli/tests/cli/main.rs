@@ -35,3 +35,4 @@ mod skinning_cli;
 mod view;
 mod watch;
 mod web;
+mod web_reflections;

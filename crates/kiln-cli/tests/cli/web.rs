@@ -9,8 +9,8 @@ use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const W: u32 = 320;
-const H: u32 = 240;
+pub(crate) const W: u32 = 320;
+pub(crate) const H: u32 = 240;
 const CAMERA: [&str; 8] = ["--eye", "4,3.5,5", "--target", "0,0.4,0", "--fov-y", "50", "--near", "0.05"];
 
 pub(crate) fn chromium() -> Option<&'static str> {
@@ -159,7 +159,7 @@ fn screenshot(browser: &str, page: &Path, query: &str, shot: &Path, extra: &[&st
 }
 
 /// As [`screenshot`], with the page's DOM after its last frame.
-fn screenshot_dom(browser: &str, page: &Path, query: &str, shot: &Path, extra: &[&str]) -> (String, String, Vec<u8>) {
+pub(crate) fn screenshot_dom(browser: &str, page: &Path, query: &str, shot: &Path, extra: &[&str]) -> (String, String, Vec<u8>) {
     let url = format!("file://{}{query}", page.display());
     let (title, dom) = crate::common::headless_page(browser, &url, (W, H), extra, Some(shot));
     let (w, h, rgba) = load_png_rgba(shot);
@@ -168,7 +168,7 @@ fn screenshot_dom(browser: &str, page: &Path, query: &str, shot: &Path, extra: &
 }
 
 /// A `data-NAME` attribute the page sets on `<body>` after each frame.
-fn body_data(dom: &str, name: &str) -> String {
+pub(crate) fn body_data(dom: &str, name: &str) -> String {
     let key = format!("data-{name}=\"");
     let at = dom.find(&key).unwrap_or_else(|| panic!("the page set no data-{name}")) + key.len();
     dom[at..].split('"').next().unwrap().to_string()
@@ -222,7 +222,7 @@ fn colour_edges(rgba: &[u8]) -> Vec<bool> {
 }
 
 /// Opens `page` headless and checks its title; returns its screenshot.
-fn ready_page(browser: &str, page: &Path, query: &str, shot: &Path) -> Vec<u8> {
+pub(crate) fn ready_page(browser: &str, page: &Path, query: &str, shot: &Path) -> Vec<u8> {
     let (title, rgba) = screenshot(browser, page, query, shot, &[]);
     assert_eq!(title, "kiln: ready", "the page's title after its first frame ({query})");
     rgba
@@ -263,7 +263,7 @@ fn assert_matches(what: &str, page: &[u8], want: &[u8], scene: &kiln_scene::Scen
 /// Where kiln render's `want` differs from `without` (what one feature adds to the frame),
 /// off `edges`, the page agrees with `want` on at least 95% of the pixels, and there are at
 /// least `min` such pixels.
-fn assert_feature(what: &str, page: &[u8], want: &[u8], without: &[u8], edges: &[bool], min: usize) {
+pub(crate) fn assert_feature(what: &str, page: &[u8], want: &[u8], without: &[u8], edges: &[bool], min: usize) {
     let pixels: Vec<usize> = (0..(W * H) as usize).filter(|&i| !edges[i] && diff(want, without, i) > 8).collect();
     let close = pixels.iter().filter(|&&i| diff(page, want, i) <= 8).count();
     eprintln!("web, {what}: {close}/{} of the pixels it changes within 8/255", pixels.len());
