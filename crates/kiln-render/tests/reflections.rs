@@ -207,3 +207,43 @@ fn without_a_probe_nothing_changes_and_the_view_says_what_it_needs() {
     let err = renderer.render(&scene, &gpu, &frame).unwrap_err().to_string();
     assert!(err.contains("reflection probes"), "{err}");
 }
+
+/// The occlusion texture (R 0.6, strength 0.5: occlusion 0.8) darkens the environment
+/// specular by exactly that factor, on its own unit beside the cube, and with the GLES2
+/// minimums too.
+#[test]
+fn occlusion_darkens_the_environment() {
+    let ctx = HeadlessContext::new().expect("a headless GLES2 context");
+    let linear = |c: u8| {
+        let c = c as f32 / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    for minimums in [false, true] {
+        let mut renderer = Renderer::new(ctx.gl().clone(), Capabilities::query(ctx.gl(), minimums));
+        let open = scene(true);
+        let mut occluded = open.clone();
+        let image = occluded.images.len();
+        occluded.images.push(Image { name: "occlusion".into(), width: 1, height: 1, rgba8: vec![153, 255, 255, 255] });
+        occluded.textures.push(kiln_scene::Texture { image, sampler: Default::default() });
+        for m in &mut occluded.materials {
+            m.occlusion_texture = Some(kiln_scene::TextureRef { texture: occluded.textures.len() - 1, tex_coord: 0, transform: None });
+            m.occlusion_strength = 0.5;
+        }
+        let (a, b) = (render(&mut renderer, &open, View::Final), render(&mut renderer, &occluded, View::Final));
+        // Every bright channel of the spheres (dim ones are steps of 8 bits).
+        let mut ratios: Vec<f32> = Vec::new();
+        for i in (0..(W * H) as usize).filter(|&i| a[i * 4 + 3] > 0) {
+            for c in (0..3).filter(|&c| a[i * 4 + c] > 100) {
+                ratios.push(linear(b[i * 4 + c]) / linear(a[i * 4 + c]));
+            }
+        }
+        ratios.sort_by(f32::total_cmp);
+        let (p1, p50, p99) = (ratios[ratios.len() / 100], ratios[ratios.len() / 2], ratios[ratios.len() * 99 / 100]);
+        eprintln!("[minimums {minimums}] occluded / open over {} channels: p1 {p1:.3} p50 {p50:.3} p99 {p99:.3}", ratios.len());
+        assert!(ratios.len() > 5000 && (p50 - 0.8).abs() < 0.01 && p1 > 0.76 && p99 < 0.84, "p1 {p1} p50 {p50} p99 {p99}");
+    }
+}

@@ -8,9 +8,11 @@
 
 mod caster;
 mod reflections;
+mod texels;
 
 pub use caster::{GpuCaster, CAP_OFFSET};
 pub use reflections::GpuReflectionProbe;
+use texels::{filtered_texels, FilteredTexels};
 
 use crate::attributes;
 use crate::front::BakedFacts;
@@ -92,32 +94,6 @@ fn rgbm_texture(
         FilteredTexels::Bytes(bytes) => Texture2D::new_rgba8(gl, w, h, Some(&bytes), SamplerState::CLAMPED_LINEAR, false),
     }
     .map_err(|e| e.to_string())
-}
-
-/// Linear light at `range` as texels the GPU filters as linear light (see [`rgbm_texture`]).
-pub(crate) enum FilteredTexels {
-    /// RGBA16F of value / range, alpha 1 (OES_texture_half_float_linear).
-    Halves(Vec<u16>),
-    /// RGBA8 in the cubed RGBM form.
-    Bytes(Vec<u8>),
-}
-
-/// `texels` encoded for this GPU as [`rgbm_texture`] says; the shaders decode both forms
-/// alike, `rgb * a³ * range`.
-pub(crate) fn filtered_texels(caps: &Capabilities, texels: &[glam::Vec3], range: f32) -> FilteredTexels {
-    if caps.half_float_linear_textures() {
-        let one = half::f16::ONE.to_bits();
-        return FilteredTexels::Halves(
-            texels
-                .iter()
-                .flat_map(|v| {
-                    let c = (*v / range).clamp(glam::Vec3::ZERO, glam::Vec3::ONE).to_array().map(|x| half::f16::from_f32(x).to_bits());
-                    [c[0], c[1], c[2], one]
-                })
-                .collect(),
-        );
-    }
-    FilteredTexels::Bytes(texels.iter().flat_map(|v| kiln_scene::rgbm::encode_cubed(v.to_array(), range)).collect())
 }
 
 /// Half the size in each dimension above 1, each texel the mean of the ones it covers.

@@ -1,5 +1,5 @@
 //! Reflection probes on the GPU: each probe's cube map (`kiln_scene::reflection`), decoded
-//! from the file's plain RGBM and re-encoded as the lightmaps are ([`super::filtered_texels`]):
+//! from the file's plain RGBM and re-encoded as the lightmaps are (`texels::filtered_texels`):
 //! half floats where they filter, else the cubed RGBM form.
 //!
 //! Why not the file's bytes: the GPU filters a cube's texels before the shader decodes them,
@@ -10,7 +10,7 @@
 //! (`ReflectionProbe::sample`) filters decoded radiance; so does the GPU, within 8-bit
 //! precision on the cubed form.
 
-use super::{filtered_texels, FilteredTexels};
+use super::texels::{filtered_texels, FilteredTexels};
 use glam::Vec3;
 use kiln_gl::{Capabilities, CubeTexels, Gl, TextureCube};
 use kiln_scene::reflection::ReflectionProbe;

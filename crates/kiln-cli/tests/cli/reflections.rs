@@ -1,10 +1,11 @@
-//! The page's reflection probes against kiln render's, in headless Chromium: two metal
+//! Reflection probes from the command line: `--view reflections` of a file without them
+//! says what it needs; and the page's probes against kiln render's, in headless Chromium: two metal
 //! spheres reflecting an in-memory probe (kiln_testkit::reflections), written as a page by
 //! kiln-web's library (the probe exists in memory only, so no .glb goes through `kiln web`),
 //! in the final view and the reflections view (the page's V key), off geometric and colour
 //! edges, and on the pixels the probe changes.
 
-use crate::common::scratch;
+use crate::common::{scratch, KilnRun};
 use crate::web::{assert_feature, body_data, chromium, ready_page, screenshot_dom, H, W};
 use glam::Vec3;
 use kiln_render::{FrameSettings, Renderer, View};
@@ -116,4 +117,16 @@ fn the_page_reflects_the_probe_as_kiln_render_does() {
     let (title, dom, page) = screenshot_dom(browser, &index, "?hud=0&frames=1&keys=v,v,v,v,v", &dir.join("page-reflections.png"), &[]);
     assert_eq!((title.as_str(), body_data(&dom, "mode").as_str()), ("kiln: ready", "reflections"), "the fifth V is the reflections view");
     assert_matches("reflection probe, reflections view", &page, &want_reflections, &scene);
+}
+
+#[test]
+fn the_reflections_view_of_a_file_without_probes_says_what_it_needs() {
+    let dir = scratch("reflections-view");
+    let out_png = dir.join("out.png");
+    let file = kiln_testkit::asset("BoxTextured/glTF-Binary/BoxTextured.glb");
+    let (out, _) = KilnRun::render(&file, &out_png).args(["--view", "reflections"]).timed(false);
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && said.contains("--view reflections needs a file baked with reflection probes"), "{said}");
+    assert_eq!(said.trim().lines().count(), 1, "one line: {said}");
+    assert!(!out_png.exists(), "nothing written");
 }
