@@ -251,8 +251,9 @@ impl SurfaceVariant {
                     && !v.light_pass
                     && !v.unlit
                     && !v.diffuse_light
-                    && v.fog == FogMode::Off
                     && (v.prebaked != Prebaked::None || !v.lights)
+                    // Fog is independent of the environment: with it, one lightmapped set.
+                    && (v.fog == FogMode::Off || (v.prebaked == Prebaked::Lightmap && v.extra_layers == 0 && !v.emissive_texture))
             })
             .copied()
             .collect();
@@ -261,10 +262,14 @@ impl SurfaceVariant {
                 let e = SurfaceVariant { environment: true, environment_lod, ..v };
                 if super::units::environment_unit(&e, super::units::GLES2_FRAGMENT_UNITS).is_some() {
                     out.push(e);
-                    out.push(SurfaceVariant { reflections_view: true, emissive_texture: false, ..e });
+                    if e.fog == FogMode::Off {
+                        out.push(SurfaceVariant { reflections_view: true, emissive_texture: false, ..e });
+                    }
                 }
             }
-            out.push(SurfaceVariant { reflections_view: true, emissive_texture: false, ..v });
+            if v.fog == FogMode::Off {
+                out.push(SurfaceVariant { reflections_view: true, emissive_texture: false, ..v });
+            }
         }
 
         // Metal and roughness textures wherever the lit view draws (with every prebaked source,
