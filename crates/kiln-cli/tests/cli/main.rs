@@ -29,6 +29,7 @@ mod prebaked;
 mod probes;
 mod real_files;
 mod reflections;
+mod reflections_page;
 mod resource_limits;
 mod shadows;
 mod shards;
