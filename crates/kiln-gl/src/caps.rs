@@ -29,6 +29,7 @@ const OPTIONAL_WITH_FALLBACK: &[&str] = &[
     "GL_OES_texture_half_float_linear",
     "GL_EXT_color_buffer_half_float",
     "GL_EXT_shader_texture_lod",
+    "GL_OES_standard_derivatives",
 ];
 
 /// The context's identity strings, extensions and limits, queried once so that every size and
@@ -176,6 +177,13 @@ impl Capabilities {
     /// reflection probe's mip level follows roughness exactly; without it, a bias.
     pub fn shader_texture_lod(&self) -> bool {
         self.has("GL_EXT_shader_texture_lod")
+    }
+
+    /// `dFdx`/`dFdy` in fragment shaders (OES_standard_derivatives): without an explicit LOD,
+    /// a reflection probe's bias can then cancel the level the GPU derives, so the level read
+    /// is still the one roughness asks for.
+    pub fn standard_derivatives(&self) -> bool {
+        self.has("GL_OES_standard_derivatives")
     }
 
     /// A human-readable report, one fact per line.

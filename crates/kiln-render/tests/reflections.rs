@@ -11,9 +11,10 @@
 //! no diffuse light adds to them) sit inside the probe's box, lightmapped (a static baked
 //! frame) and then unlightmapped and marked dynamic (the light model's path in a baked frame).
 //!
-//! llvmpipe has no EXT_shader_texture_lod, so every configuration draws the bias path: the
-//! GPU adds the level the renderer asks for to the level it derives from how fast R changes
-//! across the pixel (ES 2.0, 3.7.7). The reference derives that level as the specification
+//! llvmpipe has no EXT_shader_texture_lod: as queried it draws the derived path (the bias
+//! less the shader's estimate of the GPU's level, from OES_standard_derivatives: the level read
+//! is roughness's), and with the minimums the bias path: the GPU adds the level the renderer
+//! asks for to the level it derives from how fast R changes across the pixel (ES 2.0, 3.7.7). The reference derives that level as the specification
 //! says, from R at the neighbouring pixels' centres (the scale factor of the face
 //! coordinates, log2 of texels per pixel), and clamps the sum to the chain. llvmpipe derives
 //! it per 2x2 quad, which differs where the level changes fast: the rough sphere's bound is
@@ -58,7 +59,9 @@ fn texels_between(a: Vec3, b: Vec3) -> Option<f32> {
 }
 
 /// Per pixel: the reference radiance and its sphere, or `None` (background or left out).
-fn reference(images: &[Image], probe: &ReflectionProbe, cam: &OracleCamera) -> Vec<Option<(Vec3, usize)>> {
+/// `derived`: the renderer cancels the GPU's derived level (OES_standard_derivatives), so the
+/// level read is roughness's alone; else it is the bias on the derived level.
+fn reference(images: &[Image], probe: &ReflectionProbe, cam: &OracleCamera, derived: bool) -> Vec<Option<(Vec3, usize)>> {
     let last = (probe.levels.len() - 1) as f32;
     (0..W * H)
         .map(|i| {
@@ -83,9 +86,14 @@ fn reference(images: &[Image], probe: &ReflectionProbe, cam: &OracleCamera) -> V
             let (Some(rx), Some(ry)) = (texels_between(q0, qx), texels_between(q0, qy)) else { return None };
             let implicit = rx.max(ry).max(1e-6).log2();
             let roughness = SPHERES[h.sphere].1;
+            let implicit = if derived { 0.0 } else { implicit };
             let lod = (level_for_roughness(roughness, probe.levels.len()) + implicit).clamp(0.0, last);
-            // One texel of the coarser level sampled, in face coordinates, from every edge.
-            let margin = (1u32 << lod.ceil() as u32) as f32 / SIZE as f32;
+            // One texel of the coarser level sampled, in face coordinates, from every edge; on
+            // the derived path a quarter of the face at most (at the rough sphere's exact level,
+            // 2x2 texels a face, that would leave nothing; the level is the same across a
+            // quad there, and both samplers clamp within the face alike).
+            let coarse = 1u32 << lod.ceil() as u32;
+            let margin = if derived { coarse.min(SIZE / 4) } else { coarse } as f32 / SIZE as f32;
             let (_, s, t) = face_coords(h.dir);
             if s.min(t) < margin || s.max(t) > 1.0 - margin {
                 return None;
@@ -143,11 +151,15 @@ fn metal_spheres_reflect_the_probe_as_the_cpu_reference_does() {
             !caps.shader_texture_lod(),
             "llvmpipe has gained EXT_shader_texture_lod: test the LOD path against level_for_roughness alone"
         );
+        // Queried, llvmpipe has OES_standard_derivatives: the derived path; the minimums hide
+        // it: the bias path.
+        let derived = caps.standard_derivatives();
+        assert_eq!(derived, !minimums, "OES_standard_derivatives as queried, hidden at the minimums");
         let mut renderer = Renderer::new(ctx.gl().clone(), caps);
         for lightmapped in [true, false] {
             let scene = scene(lightmapped);
             let b = scene.baked.as_ref().unwrap();
-            let want = reference(&scene.images, &b.reflection_probes[0], &cam);
+            let want = reference(&scene.images, &b.reflection_probes[0], &cam, derived);
             for view in [View::Final, View::Reflections] {
                 let rgba = render(&mut renderer, &scene, view);
                 let [mirror, rough] = errors(&rgba, &want);
@@ -172,7 +184,7 @@ fn metal_spheres_reflect_the_probe_as_the_cpu_reference_does() {
                      rough p50 {:.1} p99 {:.1} max {:.1} over {} px",
                     mirror.0, mirror.1, mirror.2, mirror.3, rough.0, rough.1, rough.2, rough.3
                 );
-                assert!(mirror.3 > 3000 && rough.3 > 3000, "too few pixels compared: {} and {}", mirror.3, rough.3);
+                assert!(mirror.3 > 3000 && rough.3 > 2500, "too few pixels compared: {} and {}", mirror.3, rough.3);
                 assert!(mirror.0 <= 2.0 && mirror.1 <= 6.0, "mirror sphere: p50 {:.1}, p99 {:.1} /255", mirror.0, mirror.1);
                 assert!(rough.0 <= 3.0 && rough.1 <= 10.0, "rough sphere: p50 {:.1}, p99 {:.1} /255", rough.0, rough.1);
             }

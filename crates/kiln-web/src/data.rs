@@ -288,9 +288,11 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                                 skinning_textbook: false,
                                 palette_joints,
                                 // WebGL1's eight units, and the LOD as a bias: the page asks for
-                                // no extension (`environment.glsl`).
+                                // no extension (`environment.glsl`; SwiftShader's derived levels
+                                // do not follow the derivatives' estimate the way llvmpipe's do,
+                                // so the derived path stays kiln render's).
                                 texture_units: kiln_render::passes::surface::GLES2_FRAGMENT_UNITS,
-                                texture_lod: false,
+                                environment_lod: kiln_render::passes::surface::EnvironmentLod::Bias,
                             };
                             // The page draws morphed meshes in their base shape (`morph_note`).
                             let traits = DrawTraits {

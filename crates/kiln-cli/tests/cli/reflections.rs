@@ -97,6 +97,25 @@ fn a_mirror_sphere_reflects_the_room_as_cycles_renders_it() {
     // what holds the parallax correction to the room's walls.
     assert!(f.p90 <= 0.05, "p90 {:.2}%", 100.0 * f.p90);
     assert!((f.total - 1.0).abs() <= 0.03, "total {:.3}", f.total);
+
+    // The same sphere on the GPU: `kiln render --view reflections` of the baked file from the
+    // reference camera (the sphere is in the file, drawn as a dynamic object reading the
+    // probe), against the same reference: the done-when's check end to end, cube upload,
+    // box projection, LOD and the environment BRDF (F0 = 1: it is 1) included.
+    let camera = (eye, target, fov_y.to_degrees(), (width, height));
+    let gpu = crate::cycles_scenes::render_from(&baked, &dir.join("gpu.pfm"), camera, &["--view", "reflections", "--exposure", "0"]);
+    let gpu: Vec<f32> = gpu.iter().map(|c| luminance(c.map(|v| v / units))).collect();
+    let g = compare_blocks(width as usize, height as usize, &gpu, &theirs, &use_px);
+    eprintln!(
+        "MirrorRoom reflection on the GPU vs Cycles glossy: {} blocks, p50 {:.2}%, p90 {:.2}%, total {:.3}",
+        g.blocks,
+        100.0 * g.median,
+        100.0 * g.p90,
+        g.total
+    );
+    assert!(g.blocks >= 40, "{} blocks", g.blocks);
+    assert!(g.median <= 0.05, "GPU p50 {:.2}%", 100.0 * g.median);
+    assert!((g.total - 1.0).abs() <= 0.05, "GPU total {:.3}", g.total);
 }
 
 /// A point outside the static scene's bounds is one line of error, and nothing is written.

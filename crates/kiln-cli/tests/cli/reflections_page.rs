@@ -88,6 +88,9 @@ fn the_page_reflects_the_probe_as_kiln_render_does() {
     let dir = scratch("web-reflections");
     let scene = reflection_spheres(true);
     let (_ctx, mut renderer) = Renderer::headless().expect("a headless GLES2 context");
+    // The page reads the cube's levels through the bias path (WebGL1 core): kiln render's
+    // frames to match are drawn the same way.
+    renderer.set_environment_lod(kiln_render::passes::surface::EnvironmentLod::Bias);
     let want = render(&mut renderer, &scene, View::Final);
     let want_reflections = render(&mut renderer, &scene, View::Reflections);
     let mut without = scene.clone();

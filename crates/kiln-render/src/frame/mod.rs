@@ -74,12 +74,19 @@ pub struct Renderer {
 }
 
 impl Renderer {
+    /// How reflection probes' mip levels follow roughness: the best the context offers
+    /// ([`EnvironmentLod::of`](crate::passes::surface::EnvironmentLod::of)) unless set lower here, e.g. to `Bias`, the path kiln web's page
+    /// takes on WebGL1, to compare the two.
+    pub fn set_environment_lod(&mut self, lod: crate::passes::surface::EnvironmentLod) {
+        self.surface.environment_lod = lod.min(crate::passes::surface::EnvironmentLod::of(&self.caps));
+    }
+
     /// A renderer for the context `gl` with its queried capabilities.
     pub fn new(gl: Gl, caps: Capabilities) -> Self {
         let palette_joints = palette_joints_for(caps.max_vertex_uniform_vectors);
         let mut surface = SurfacePass::new(palette_joints);
         surface.texture_units = caps.max_texture_image_units;
-        surface.texture_lod = caps.shader_texture_lod();
+        surface.environment_lod = crate::passes::surface::EnvironmentLod::of(&caps);
         Self {
             state: StateCache::new(&gl),
             gl,

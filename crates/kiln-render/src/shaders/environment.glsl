@@ -37,11 +37,24 @@ vec3 box_projected(vec3 p, vec3 r) {
 // cube coarser than the screen's view of it, the usual case) that implicit LOD is negative, so
 // a rough surface reads a sharper level than its roughness asks, by log2 of the magnification;
 // where it is minified (grazing angles, small cubes) a blurrier one. A mirror (bias 0) reads
-// level 0 wherever level 0 is magnified, as the LOD path does.
+// level 0 wherever level 0 is magnified, as the LOD path does. With OES_standard_derivatives
+// (ENVIRONMENT_DERIVED) the bias also subtracts an estimate of the derived LOD, so a mirror
+// minified on screen (small in the frame, or seen at a distance) still reads level 0 instead of
+// a level prefiltered for a rougher surface.
 vec3 environment_radiance(vec3 d, float roughness) {
     float lod = clamp(roughness, 0.0, 1.0) * u_probeBoxMax.w - u_probeFirstLevel;
 #ifdef ENVIRONMENT_LOD
     vec4 t = textureCubeLodEXT(u_environment, d, max(lod, 0.0));
+#elif defined(ENVIRONMENT_DERIVED)
+    // ES 2.0 3.7.7: the derived LOD is log2 of the largest screen rate of the face's texel
+    // coordinates. d over its major component has the face coordinates (sc/|ma|, tc/|ma|) as
+    // its other two components (the major one stays at +-1), each spanning the face's size
+    // texels over 2; where a quad straddles two faces the estimate is large, as the GPU's is.
+    vec3 a = abs(d);
+    vec3 u = d / max(max(a.x, a.y), a.z);
+    float size = exp2(u_probeBoxMax.w - u_probeFirstLevel);
+    float rate = 0.5 * size * max(length(dFdx(u)), length(dFdy(u)));
+    vec4 t = textureCube(u_environment, d, max(lod, 0.0) - log2(max(rate, 1e-6)));
 #else
     vec4 t = textureCube(u_environment, d, max(lod, 0.0));
 #endif

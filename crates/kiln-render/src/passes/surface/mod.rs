@@ -8,7 +8,7 @@ mod units;
 mod variant;
 
 pub use units::{texture_units, SurfaceTexture, GLES2_FRAGMENT_UNITS, NORMAL_TEXTURE_UNIT};
-pub use variant::{OcclusionMap, SurfaceVariant};
+pub use variant::{EnvironmentLod, OcclusionMap, SurfaceVariant};
 
 use crate::attributes::{self, MorphLayout};
 use crate::front::{AlphaKind, Draw, FogMode, FrameCtx, Placement, Prebaked, Shading, SourceSpec, SurfaceMode, SurfaceView};
@@ -57,8 +57,8 @@ pub struct SurfacePass {
     pub base_lights_per_pixel: bool,
     /// The context's fragment texture units.
     pub texture_units: u32,
-    /// EXT_shader_texture_lod is there.
-    pub texture_lod: bool,
+    /// How the context lets a reflection probe's level follow roughness.
+    pub environment_lod: EnvironmentLod,
 }
 
 impl SurfacePass {
@@ -71,7 +71,7 @@ impl SurfacePass {
             skinning_textbook: false,
             base_lights_per_pixel: true,
             texture_units: units::GLES2_FRAGMENT_UNITS,
-            texture_lod: false,
+            environment_lod: EnvironmentLod::Bias,
         }
     }
 
@@ -160,7 +160,7 @@ impl SurfacePass {
             skinning_textbook: self.skinning_textbook,
             palette_joints: self.palette_joints,
             texture_units: self.texture_units,
-            texture_lod: self.texture_lod,
+            environment_lod: self.environment_lod,
         }
     }
 }
@@ -225,8 +225,8 @@ pub struct VariantChoice {
     /// The context's fragment texture units (`GL_MAX_TEXTURE_IMAGE_UNITS`): a reflection
     /// probe's cube needs one left free (`units::environment_unit`).
     pub texture_units: u32,
-    /// EXT_shader_texture_lod: the cube's LOD is set exactly, else biased.
-    pub texture_lod: bool,
+    /// How the cube's level follows roughness ([`EnvironmentLod::of`] the context).
+    pub environment_lod: EnvironmentLod,
 }
 
 impl VariantChoice {
@@ -335,7 +335,7 @@ impl VariantChoice {
             morph: draw.morph,
             diffuse_light,
             environment,
-            environment_lod: environment && self.texture_lod,
+            environment_lod: if environment { self.environment_lod } else { EnvironmentLod::Bias },
             reflections_view,
         };
         if !environment || units::environment_unit(&v, self.texture_units).is_some() {
@@ -347,7 +347,7 @@ impl VariantChoice {
             format!("material {name:?}: its textures and lightmaps use every texture unit; drawing it without reflections"),
         );
         let occlusion = if ambient { v.occlusion } else { OcclusionMap::Off };
-        SurfaceVariant { environment: false, environment_lod: false, occlusion, ..v }
+        SurfaceVariant { environment: false, environment_lod: EnvironmentLod::Bias, occlusion, ..v }
     }
 }
 

@@ -74,8 +74,8 @@ pub struct SurfaceVariant {
     /// Specular from a reflection probe's cube map (`shaders/environment.glsl`), in place of
     /// baked light's even-surround term; on the unit `units::texture_units` gives it.
     pub environment: bool,
-    /// The cube's LOD set exactly (EXT_shader_texture_lod), else as a bias.
-    pub environment_lod: bool,
+    /// How the cube's mip level is chosen (`shaders/environment.glsl`).
+    pub environment_lod: EnvironmentLod,
     /// `--view reflections`: the environment specular alone (zero without a probe, and in
     /// light passes), linear, no fog.
     pub reflections_view: bool,
@@ -91,6 +91,37 @@ pub enum OcclusionMap {
     Texture,
     /// The metallicRoughnessTexture's R: the same texture and UVs (glTF's packed ORM).
     InMetalRoughness,
+}
+
+/// How a reflection probe's mip level follows roughness (`shaders/environment.glsl`): what the
+/// context offers, best first.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum EnvironmentLod {
+    /// GLES2 core: the level as a bias on the one the GPU derives from the pixel's footprint
+    /// (a mirror minified on screen reads a rougher level than it is).
+    #[default]
+    Bias,
+    /// OES_standard_derivatives: the bias less an estimate of the derived level, from the
+    /// screen derivatives of the direction's face coordinates, so the level read is roughness's.
+    Derived,
+    /// EXT_shader_texture_lod: `textureCubeLodEXT` at roughness's level.
+    Exact,
+}
+
+impl EnvironmentLod {
+    /// Every way, in the order the variants list them.
+    pub const ALL: [EnvironmentLod; 3] = [EnvironmentLod::Bias, EnvironmentLod::Derived, EnvironmentLod::Exact];
+
+    /// The best a context with these capabilities offers.
+    pub fn of(caps: &kiln_gl::Capabilities) -> Self {
+        if caps.shader_texture_lod() {
+            EnvironmentLod::Exact
+        } else if caps.standard_derivatives() {
+            EnvironmentLod::Derived
+        } else {
+            EnvironmentLod::Bias
+        }
+    }
 }
 
 /// Skinning choices of a variant: (influences, textbook).
@@ -153,7 +184,7 @@ impl SurfaceVariant {
                                     morph: MorphLayout::default(),
                                     diffuse_light: false,
                                     environment: false,
-                                    environment_lod: false,
+                                    environment_lod: EnvironmentLod::Bias,
                                     reflections_view: false,
                                 });
                             }
@@ -258,7 +289,7 @@ impl SurfaceVariant {
             .copied()
             .collect();
         for v in baked_base {
-            for environment_lod in [false, true] {
+            for environment_lod in EnvironmentLod::ALL {
                 let e = SurfaceVariant { environment: true, environment_lod, ..v };
                 if super::units::environment_unit(&e, super::units::GLES2_FRAGMENT_UNITS).is_some() {
                     out.push(e);
@@ -401,8 +432,9 @@ impl SurfaceVariant {
             m => format!(",morph{}{}{}", m.targets, if m.normals { "n" } else { "" }, if m.tangents { "t" } else { "" }),
         } + match (self.environment, self.environment_lod) {
             (false, _) => "",
-            (true, false) => ",environment",
-            (true, true) => ",environment-lod",
+            (true, EnvironmentLod::Bias) => ",environment",
+            (true, EnvironmentLod::Derived) => ",environment-derived",
+            (true, EnvironmentLod::Exact) => ",environment-lod",
         } + if self.reflections_view { ",reflections-view" } else { "" }
     }
 
@@ -468,8 +500,10 @@ impl SurfaceVariant {
         if self.environment {
             out.push(("ENVIRONMENT".into(), "1".into()));
         }
-        if self.environment && self.environment_lod {
-            out.push(("ENVIRONMENT_LOD".into(), "1".into()));
+        match (self.environment, self.environment_lod) {
+            (true, EnvironmentLod::Exact) => out.push(("ENVIRONMENT_LOD".into(), "1".into())),
+            (true, EnvironmentLod::Derived) => out.push(("ENVIRONMENT_DERIVED".into(), "1".into())),
+            _ => {}
         }
         if self.reflections_view {
             out.push(("REFLECTIONS_VIEW".into(), "1".into()));
@@ -502,7 +536,11 @@ impl SurfaceVariant {
         ProgramRecipe {
             name: self.name(),
             defines: self.defines(),
-            extensions: if self.environment && self.environment_lod { vec!["GL_EXT_shader_texture_lod"] } else { Vec::new() },
+            extensions: match (self.environment, self.environment_lod) {
+                (true, EnvironmentLod::Exact) => vec!["GL_EXT_shader_texture_lod"],
+                (true, EnvironmentLod::Derived) => vec!["GL_OES_standard_derivatives"],
+                _ => Vec::new(),
+            },
             vertex,
             fragment,
             attributes: crate::attributes::bindings_with_morph(self.skin_influences, self.morph),
