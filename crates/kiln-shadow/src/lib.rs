@@ -32,11 +32,13 @@
 
 mod caster;
 mod extent;
+mod footprint;
 pub mod frame;
 mod scissor;
 mod zfail;
 
 pub use caster::{CasterMesh, VolumeParts};
 pub use extent::caster_extent;
+pub use footprint::{shadow_footprint, FootprintCaster};
 pub use scissor::{intersect, light_cutoff_distance, light_scissor, shadow_scissor, ScissorRect};
 pub use zfail::{eye_may_be_in_box_shadow, eye_may_be_in_shadow, Sphere};

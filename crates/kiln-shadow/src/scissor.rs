@@ -75,7 +75,7 @@ pub fn light_scissor(view_proj: &Mat4, view: &Mat4, center: Vec3, radius: f32, w
 }
 
 /// The pixels covering the NDC rectangle `lo..hi`, clamped to the image; `None` if empty.
-fn pixel_rect(lo: glam::Vec2, hi: glam::Vec2, width: u32, height: u32) -> Option<ScissorRect> {
+pub(crate) fn pixel_rect(lo: glam::Vec2, hi: glam::Vec2, width: u32, height: u32) -> Option<ScissorRect> {
     let to_px = |v: f32, size: u32| (v * 0.5 + 0.5) * size as f32;
     let x0 = to_px(lo.x, width).floor().max(0.0) as i32;
     let y0 = to_px(lo.y, height).floor().max(0.0) as i32;
@@ -196,14 +196,14 @@ pub fn shadow_scissor(
 }
 
 /// Sides of the polygon that stands for a shadow cone's circular cross-section.
-const CONE_SIDES: usize = 8;
+pub(crate) const CONE_SIDES: usize = 8;
 
 /// Pushes the corners of a convex hull of one caster's shadow: its cone or cylinder from the
 /// sphere (`c`, `r`) out to the farthest of `corners` or to where its volume ends (`extent`
 /// from the light, or from each caster vertex for a directional light), with a polygonal
 /// cross-section drawn around the circle. False when the light lies inside the sphere (the
 /// shadow may go anywhere).
-fn shadow_hull(light: Vec4, c: Vec3, r: f32, extent: f32, corners: &[Vec3], out: &mut Vec<Vec3>) -> bool {
+pub(crate) fn shadow_hull(light: Vec4, c: Vec3, r: f32, extent: f32, corners: &[Vec3], out: &mut Vec<Vec3>) -> bool {
     // A regular polygon around a circle of radius 1 has its corners at 1 / cos(pi / n).
     let widen = 1.0 / (std::f32::consts::PI / CONE_SIDES as f32).cos();
     let ring = |centre: Vec3, axis: Vec3, radius: f32, out: &mut Vec<Vec3>| {
@@ -242,7 +242,7 @@ fn shadow_hull(light: Vec4, c: Vec3, r: f32, extent: f32, corners: &[Vec3], out:
 
 /// The NDC bounds of projected points; `None` for no points, the whole screen (-1..1) when
 /// one lies behind the eye.
-fn screen_bounds(view_proj: &Mat4, points: &[Vec3]) -> Option<(glam::Vec2, glam::Vec2)> {
+pub(crate) fn screen_bounds(view_proj: &Mat4, points: &[Vec3]) -> Option<(glam::Vec2, glam::Vec2)> {
     if points.is_empty() {
         return None;
     }

@@ -65,6 +65,8 @@ fn clip_rect(ctx: &FrameCtx, clip: Clip) -> Option<Rect> {
     match clip {
         Clip::None => None,
         Clip::Light(light) => ctx.lights[light].scissor,
-        Clip::Volumes { light, casters } => ctx.volume_rect(light, casters).or(ctx.lights[light].scissor),
+        Clip::Volumes { light, casters } => {
+            ctx.take_out_rect(light, casters).or_else(|| ctx.volume_rect(light, casters)).or(ctx.lights[light].scissor)
+        }
     }
 }

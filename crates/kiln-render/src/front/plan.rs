@@ -24,8 +24,8 @@ pub enum Clip {
     None,
     /// The light's screen bounds.
     Light(usize),
-    /// Where the light's volumes from `casters` can shadow the scene (the light's bounds
-    /// where they shadow nothing on screen).
+    /// Where the light's volumes from `casters` can shadow the static surfaces, what a
+    /// take-out draws (the light's bounds where they shadow nothing on screen).
     Volumes {
         /// The light.
         light: usize,

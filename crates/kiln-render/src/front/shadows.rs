@@ -298,20 +298,65 @@ impl FrameCtx<'_> {
     /// The screen rectangle where light `light`'s volumes from `casters` can shadow the
     /// scene, inside the light's own rectangle; `None` where they shadow nothing on screen.
     pub fn volume_rect(&self, light: usize, casters: Casters) -> Option<Rect> {
-        let spheres: Vec<(Vec3, f32, f32)> = self
+        self.shadow_rect(light, &self.caster_spheres(light, casters))
+    }
+
+    /// The screen rectangle where light `light`'s volumes from `casters` can shadow a static
+    /// surface, inside the light's own rectangle: their cones cut to each static draw's own
+    /// box ([`kiln_shadow::shadow_footprint`]), tighter than [`FrameCtx::volume_rect`], whose
+    /// one box of every surface also holds the air between a walker and its shadow. What a
+    /// take-out pass, which draws static surfaces only, needs; `None` where they shadow none.
+    pub fn take_out_rect(&self, light: usize, casters: Casters) -> Option<Rect> {
+        let shadows: Vec<_> =
+            self.draws.opaque.iter().filter(|d| self.casts(casters, light, d)).map(|d| self.footprint_caster(light, d)).collect();
+        self.footprint(light, &shadows, |d| !d.dynamic)
+    }
+
+    /// Where `shadows` from light `light` can fall on the opaque draws that `receives`, each
+    /// cut to its own box, inside the light's rectangle.
+    fn footprint(&self, light: usize, shadows: &[kiln_shadow::FootprintCaster], receives: impl Fn(&Draw) -> bool) -> Option<Rect> {
+        let l = &self.lights[light];
+        let (lo, hi) = self.receivers(light);
+        let boxes: Vec<(Vec3, Vec3)> = self
             .draws
+            .opaque
+            .iter()
+            .filter(|d| receives(d))
+            .map(|d| (d.bounds.min.max(lo), d.bounds.max.min(hi)))
+            .filter(|(a, b)| a.cmple(*b).all())
+            .collect();
+        let (w, h) = (self.settings.width, self.settings.height);
+        let tight = kiln_shadow::shadow_footprint(&self.constants.view_proj, l.world, shadows, (lo, hi), &boxes, w, h)?;
+        kiln_shadow::intersect(tight, to_scissor(l.scissor?)).map(to_rect)
+    }
+
+    /// One caster as [`kiln_shadow::shadow_footprint`] takes it: its sphere, box and reach.
+    fn footprint_caster(&self, light: usize, d: &Draw) -> kiln_shadow::FootprintCaster {
+        kiln_shadow::FootprintCaster {
+            centre: d.sphere.center,
+            radius: d.sphere.radius,
+            min: d.bounds.min,
+            max: d.bounds.max,
+            extent: self.caster_extent(light, d),
+        }
+    }
+
+    /// The bounding spheres of light `light`'s casters among `casters`, with where each one's
+    /// volume ends.
+    fn caster_spheres(&self, light: usize, casters: Casters) -> Vec<(Vec3, f32, f32)> {
+        self.draws
             .opaque
             .iter()
             .filter(|d| self.casts(casters, light, d))
             .map(|d| (d.sphere.center, d.sphere.radius, self.caster_extent(light, d)))
-            .collect();
-        self.shadow_rect(light, &spheres)
+            .collect()
     }
 
     /// The screen rectangle where one caster's shadow from light `light` can fall, inside the
-    /// light's own rectangle; `None` where it falls nowhere on screen.
+    /// light's own rectangle: its cones cut to each opaque draw's own box (itself included, for
+    /// its own shadows); `None` where it falls on nothing on screen.
     pub fn caster_rect(&self, light: usize, d: &Draw) -> Option<Rect> {
-        self.shadow_rect(light, &[(d.sphere.center, d.sphere.radius, self.caster_extent(light, d))])
+        self.footprint(light, &[self.footprint_caster(light, d)], |_| true)
     }
 
     /// Where one caster's volume from light `light` ends, margin included: from the light for

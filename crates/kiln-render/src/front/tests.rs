@@ -90,19 +90,20 @@ fn the_demo_frame_is_planned_without_gl() {
         .expect("the sun's layer is taken out of the walker's shadow");
 
     // The sun's volumes: one per walker primitive, from his posed mesh, counted z-pass (the
-    // eye is nowhere near his shadow), each inside the step's rectangle.
+    // eye is nowhere near his shadow), each inside the step's rectangle (where his shadow can
+    // fall on anything; the take-out's holds only where it falls on static surfaces).
     let set = sun_volumes.volumes.as_ref().unwrap();
     assert!(set.drawn && set.culled == 0);
     assert_eq!(set.volumes.len(), walker_draws.len());
     let step_rect = take_out.scissor.expect("the take-out is scissored to the walker's shadow");
+    let volumes_rect = ctx.volume_rect(sun, Casters::Dynamic).expect("the walker's shadow is on screen");
     for v in &set.volumes {
         assert_eq!(v.counting, Counting::ZPass);
         assert!(v.caster.0.is_some(), "a skinned caster's volume is its instance's own");
         let (mesh, _) = casters.get(&v.caster).unwrap();
         assert!(v.quads > 0 && v.indices.iter().all(|&i| (i as usize) < 2 * mesh.vertex_count()));
-        let r = v.scissor.unwrap();
-        assert!(r.x >= step_rect.x && r.y >= step_rect.y && r.x + r.width <= step_rect.x + step_rect.width);
-        assert!(r.y + r.height <= step_rect.y + step_rect.height);
+        let (r, s) = (v.scissor.unwrap(), volumes_rect);
+        assert!(r.x >= s.x && r.y >= s.y && r.x + r.width <= s.x + s.width && r.y + r.height <= s.y + s.height);
     }
 
     // Oracle for the rectangles: the walker's posed vertices, cast along the sun onto the
