@@ -225,7 +225,8 @@ fn clip_segment(a: Vec3, b: Vec3, planes: &[(Vec3, f32)], out: &mut Vec<Vec3>) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::shadow_scissor;
+    use crate::scissor::within_a_pixel;
+    use crate::{shadow_scissor, Sphere};
 
     fn pixel(vp: &Mat4, p: Vec3, (w, h): (f32, f32)) -> Option<(f32, f32)> {
         let c = *vp * p.extend(1.0);
@@ -234,23 +235,6 @@ mod tests {
 
     fn area(r: Option<ScissorRect>) -> i32 {
         r.map_or(0, |r| r.width * r.height)
-    }
-
-    /// Does the segment from `p` along `dir` (unit) for `len` cross the box `lo..hi`?
-    fn crosses_box(p: Vec3, dir: Vec3, len: f32, lo: Vec3, hi: Vec3) -> bool {
-        let (mut t0, mut t1) = (0.0f32, len);
-        for k in 0..3 {
-            if dir[k].abs() < 1e-9 {
-                if p[k] < lo[k] || p[k] > hi[k] {
-                    return false;
-                }
-                continue;
-            }
-            let (a, b) = ((lo[k] - p[k]) / dir[k], (hi[k] - p[k]) / dir[k]);
-            t0 = t0.max(a.min(b));
-            t1 = t1.min(a.max(b));
-        }
-        t0 <= t1
     }
 
     /// A ball and a walker-sized box, each under two point lights and a sun, shadowing a
@@ -291,7 +275,8 @@ mod tests {
                     // segment to the light through both.
                     let t = (caster.centre - p).dot(dir).clamp(0.0, len);
                     let by_sphere = (p + dir * t - caster.centre).length() <= caster.radius;
-                    if !by_sphere || !crosses_box(p, dir, len, caster.min, caster.max) {
+                    let by_box = crate::eye_may_be_in_box_shadow(light, caster.min, caster.max, Sphere { center: p, radius: 0.0 });
+                    if !by_sphere || !by_box {
                         continue;
                     }
                     let Some(px) = pixel(&vp, p, size) else { continue };
@@ -299,11 +284,7 @@ mod tests {
                         continue;
                     }
                     checked += 1;
-                    let inside = px.0 >= rect.x as f32 - 1.0
-                        && px.0 <= (rect.x + rect.width) as f32 + 1.0
-                        && px.1 >= rect.y as f32 - 1.0
-                        && px.1 <= (rect.y + rect.height) as f32 + 1.0;
-                    assert!(inside, "light {light}: shadowed point {p} at pixel {px:?} is outside {rect:?}");
+                    assert!(within_a_pixel(px, rect), "light {light}: shadowed point {p} at pixel {px:?} is outside {rect:?}");
                 }
                 assert!(checked > 20, "light {light}: too few shadowed points ({checked})");
             }

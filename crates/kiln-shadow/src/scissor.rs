@@ -87,6 +87,15 @@ pub(crate) fn pixel_rect(lo: glam::Vec2, hi: glam::Vec2, width: u32, height: u32
     Some(ScissorRect { x: x0, y: y0, width: x1 - x0, height: y1 - y0 })
 }
 
+/// Is pixel position `px` inside `rect`, or within a pixel of it (the rectangle's rounding)?
+#[cfg(test)]
+pub(crate) fn within_a_pixel(px: (f32, f32), rect: ScissorRect) -> bool {
+    px.0 >= rect.x as f32 - 1.0
+        && px.0 <= (rect.x + rect.width) as f32 + 1.0
+        && px.1 >= rect.y as f32 - 1.0
+        && px.1 <= (rect.y + rect.height) as f32 + 1.0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -132,11 +141,7 @@ mod tests {
                         continue;
                     }
                     checked += 1;
-                    let inside = px.0 >= rect.x as f32 - 1.0
-                        && px.0 <= (rect.x + rect.width) as f32 + 1.0
-                        && px.1 >= rect.y as f32 - 1.0
-                        && px.1 <= (rect.y + rect.height) as f32 + 1.0;
-                    assert!(inside, "light {light}: shadowed floor point {p} at pixel {px:?} is outside {rect:?}");
+                    assert!(within_a_pixel(px, rect), "light {light}: shadowed floor point {p} at pixel {px:?} is outside {rect:?}");
                 }
             }
             assert!(checked > 50, "light {light}: too few shadowed points to test ({checked})");
