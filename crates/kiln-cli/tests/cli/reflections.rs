@@ -83,20 +83,22 @@ fn a_mirror_sphere_reflects_the_room_as_cycles_renders_it() {
     // What the probe shows, to look at beside the reference.
     std::fs::write(dir.join("probe-view.pfm"), pfm::encode(width, height, &rgb)).unwrap();
     let theirs: Vec<f32> = theirs.iter().map(|c| luminance(*c)).collect();
-    let f = compare_blocks(width as usize, height as usize, &ours, &theirs, &use_px);
-    eprintln!(
-        "MirrorRoom reflection vs Cycles glossy: {} blocks, p50 {:.2}%, p90 {:.2}%, total {:.3}",
-        f.blocks,
-        100.0 * f.median,
-        100.0 * f.p90,
-        f.total
-    );
-    assert!(f.blocks >= 40, "{} blocks", f.blocks);
-    assert!(f.median <= 0.05, "p50 {:.2}%", 100.0 * f.median);
-    // Beyond the done-when: without the box projection p90 is 14% (p50 4.3%), so this is
-    // what holds the parallax correction to the room's walls.
-    assert!(f.p90 <= 0.05, "p90 {:.2}%", 100.0 * f.p90);
-    assert!((f.total - 1.0).abs() <= 0.03, "total {:.3}", f.total);
+    // Both within 5% at p50 and p90 (beyond the done-when's p50: without the box projection
+    // p90 is 14%, p50 4.3%, so p90 is what holds the parallax correction to the room's walls).
+    let held = |what: &str, ours: &[f32]| {
+        let f = compare_blocks(width as usize, height as usize, ours, &theirs, &use_px);
+        eprintln!(
+            "MirrorRoom reflection, {what}, vs Cycles glossy: {} blocks, p50 {:.2}%, p90 {:.2}%, total {:.3}",
+            f.blocks,
+            100.0 * f.median,
+            100.0 * f.p90,
+            f.total
+        );
+        assert!(f.blocks >= 40, "{what}: {} blocks", f.blocks);
+        assert!(f.median <= 0.05 && f.p90 <= 0.05, "{what}: p50 {:.2}%, p90 {:.2}%", 100.0 * f.median, 100.0 * f.p90);
+        assert!((f.total - 1.0).abs() <= 0.03, "{what}: total {:.3}", f.total);
+    };
+    held("the probe on the CPU", &ours);
 
     // The same sphere on the GPU: `kiln render --view reflections` of the baked file from the
     // reference camera (the sphere is in the file, drawn as a dynamic object reading the
@@ -105,17 +107,7 @@ fn a_mirror_sphere_reflects_the_room_as_cycles_renders_it() {
     let camera = (eye, target, fov_y.to_degrees(), (width, height));
     let gpu = crate::cycles_scenes::render_from(&baked, &dir.join("gpu.pfm"), camera, &["--view", "reflections", "--exposure", "0"]);
     let gpu: Vec<f32> = gpu.iter().map(|c| luminance(c.map(|v| v / units))).collect();
-    let g = compare_blocks(width as usize, height as usize, &gpu, &theirs, &use_px);
-    eprintln!(
-        "MirrorRoom reflection on the GPU vs Cycles glossy: {} blocks, p50 {:.2}%, p90 {:.2}%, total {:.3}",
-        g.blocks,
-        100.0 * g.median,
-        100.0 * g.p90,
-        g.total
-    );
-    assert!(g.blocks >= 40, "{} blocks", g.blocks);
-    assert!(g.median <= 0.05, "GPU p50 {:.2}%", 100.0 * g.median);
-    assert!((g.total - 1.0).abs() <= 0.05, "GPU total {:.3}", g.total);
+    held("kiln render on the GPU", &gpu);
 }
 
 /// A point outside the static scene's bounds is one line of error, and nothing is written.
