@@ -251,6 +251,9 @@ pub struct Material {
     pub normal_texture: Option<TextureRef>,
     /// `normalTexture.scale`: how strongly the map tilts the normal.
     pub normal_scale: f32,
+    /// Cycles' bump shadowing term on the normal-mapped diffuse light (files that follow
+    /// Blender's conventions: [`crate::import::Units`]; docs/DESIGN.md, Surfaces).
+    pub bump_shadowing: bool,
     /// `metallicFactor`: 0 dielectric, 1 metal (glTF's default is 1).
     pub metallic: f32,
     /// `roughnessFactor`: 0 mirror-smooth, 1 fully rough (glTF's default is 1).
@@ -280,6 +283,7 @@ impl Default for Material {
             emissive_texture: None,
             normal_texture: None,
             normal_scale: 1.0,
+            bump_shadowing: false,
             metallic: 1.0,
             roughness: 1.0,
             metallic_roughness_texture: None,

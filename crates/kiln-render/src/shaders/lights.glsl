@@ -28,8 +28,10 @@ float light_attenuation(vec4 att, float range, float d) {
 
 // Irradiance at world point p with unit normal n, and in `lobe` the same sum with each light's
 // share times its normalised Blinn-Phong lobe for the unit direction v to the eye (what F0
-// multiplies: the specular radiance).
-vec3 light_model(vec3 p, vec3 n, vec3 v, float exponent, out vec3 lobe) {
+// multiplies: the specular radiance). n0 is the surface's normal before a normal map: under
+// BUMP_SHADOWING (bump.glsl) the diffuse irradiance, not the lobe, is times the bump
+// shadowing term, as Cycles' diffuse closure is.
+vec3 light_model(vec3 p, vec3 n, vec3 n0, vec3 v, float exponent, out vec3 lobe) {
     vec3 e = vec3(0.0);
     lobe = vec3(0.0);
     for (int i = 0; i < MAX_LIGHTS; i++) {
@@ -47,7 +49,11 @@ vec3 light_model(vec3 p, vec3 n, vec3 v, float exponent, out vec3 lobe) {
         float inner = att.w - 4.0 * blender;
         float s = spot.w < -1.5 ? 1.0 : smoothstep(spot.w, max(inner, spot.w + 1e-4), c) * mix(1.0, c, blender);
         vec3 share = col.rgb * (max(0.0, dot(n, l)) * a * s);
+#ifdef BUMP_SHADOWING
+        e += share * bump_shadowing(n, n0, l);
+#else
         e += share;
+#endif
         lobe += share * blinn_phong(n, l, v, exponent);
     }
     return e;

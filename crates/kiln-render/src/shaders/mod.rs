@@ -23,6 +23,9 @@ pub const TONEMAP: Chunk = Chunk { name: "tonemap.glsl", source: include_str!("t
 pub const FOG: Chunk = Chunk { name: "fog.glsl", source: include_str!("fog.glsl") };
 /// The normalised Blinn-Phong lobe and its roughness-to-exponent mapping (before LIGHTS).
 pub const SPECULAR: Chunk = Chunk { name: "specular.glsl", source: include_str!("specular.glsl") };
+/// Cycles' bump shadowing term on normal-mapped diffuse light (BUMP_SHADOWING programs only,
+/// before LIGHTS and PREBAKED).
+pub const BUMP: Chunk = Chunk { name: "bump.glsl", source: include_str!("bump.glsl") };
 /// The OpenGL light model (diffuse and specular sums) for a few lights in one pass.
 pub const LIGHTS: Chunk = Chunk { name: "lights.glsl", source: include_str!("lights.glsl") };
 /// Prebaked light (lightmap layers, world maps, probes) at a pixel's shading normal: the one

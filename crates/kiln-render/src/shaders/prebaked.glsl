@@ -46,7 +46,8 @@ uniform sampler2D u_layers[EXTRA_LAYERS];
 vec3 prebaked_dominant = vec3(0.0, 0.0, 1.0);
 vec3 prebaked_punctual = vec3(0.0);
 // Each extra layer at n, and every punctual light's E/pi at n (the main texture's share and
-// the layers), set by prebaked_light_at.
+// the layers, as the diffuse light has them: with BUMP_SHADOWING, times its term), set by
+// prebaked_light_at.
 vec3 prebaked_turned[4];
 vec3 prebaked_punctual_all = vec3(0.0);
 // The light of each light's layer: [0] the main texture's (when it is one), then each extra
@@ -59,6 +60,17 @@ vec3 turned_layer(vec3 e, vec4 light, vec3 n, vec3 n0) {
     vec3 l = normalize(light.xyz - v_worldPosition * light.w);
     return e * (max(dot(n, l), 0.0) / max(dot(n0, l), 0.05));
 }
+
+#ifdef BUMP_SHADOWING
+// The bump shadowing term (bump.glsl) of the punctual light the main texture turned (set by
+// prebaked_main_at): the diffuse light has it, the specular lobes do not.
+float prebaked_shadowing = 1.0;
+
+// The bump shadowing term of one light's layer (by its light's direction at the pixel).
+float layer_shadowing(vec4 light, vec3 n, vec3 n0) {
+    return bump_shadowing(n, n0, normalize(light.xyz - v_worldPosition * light.w));
+}
+#endif
 
 #if DIRECTION_PAGE
 // The baked layer's direction page (docs/FORMAT.md, kiln_scene::directional): rgb the unit
@@ -79,7 +91,12 @@ vec3 directional(vec3 e0, vec3 n, vec3 n0) {
     float p0 = min(m * max(dot(n0, d), 0.0), 1.0);
     prebaked_dominant = d;
     prebaked_punctual = e0 * (m * max(dot(n, d), 0.0));
+#ifdef BUMP_SHADOWING
+    prebaked_shadowing = bump_shadowing(n, n0, d);
+    return e0 * (1.0 - p0) * (1.0 + dot(n, n0)) * 0.5 + prebaked_punctual * prebaked_shadowing;
+#else
     return e0 * (1.0 - p0) * (1.0 + dot(n, n0)) * 0.5 + prebaked_punctual;
+#endif
 }
 #endif
 
@@ -91,7 +108,12 @@ vec3 prebaked_main_at(vec3 n, vec3 n0) {
     vec4 light = u_layerLights[0];
     prebaked_dominant = normalize(light.xyz - v_worldPosition * light.w);
     prebaked_punctual = turned_layer(rgbm(u_lightmap), light, n, n0);
+#ifdef BUMP_SHADOWING
+    prebaked_shadowing = bump_shadowing(n, n0, prebaked_dominant);
+    return prebaked_punctual * prebaked_shadowing;
+#else
     return prebaked_punctual;
+#endif
 #endif
 }
 #endif
@@ -99,7 +121,9 @@ vec3 prebaked_main_at(vec3 n, vec3 n0) {
 #if PREBAKED > 0 && PREBAKED < 3
 // The mixed lights' layers summed, each turned to n by its light where the program turns
 // lightmaps to normal maps.
-#if DIRECTIONAL_LIGHTMAP
+#if DIRECTIONAL_LIGHTMAP && defined(BUMP_SHADOWING)
+#define LAYER_AT(k) ((prebaked_turned[k] = turned_layer(rgbm(u_layers[k]), u_layerLights[k + 1], n, n0)) * layer_shadowing(u_layerLights[k + 1], n, n0))
+#elif DIRECTIONAL_LIGHTMAP
 #define LAYER_AT(k) (prebaked_turned[k] = turned_layer(rgbm(u_layers[k]), u_layerLights[k + 1], n, n0))
 #else
 #define LAYER_AT(k) rgbm(u_layers[k])
@@ -132,7 +156,11 @@ vec3 prebaked_light_at(vec3 n, vec3 n0) {
 #if DIRECTIONAL_LIGHTMAP
     vec3 own = prebaked_main_at(n, n0);
     vec3 layers = prebaked_layers(n, n0);
+#ifdef BUMP_SHADOWING
+    prebaked_punctual_all = prebaked_punctual * prebaked_shadowing + layers;
+#else
     prebaked_punctual_all = prebaked_punctual + layers;
+#endif
     vec3 e = own + layers;
 #else
     vec3 e = prebaked_light();

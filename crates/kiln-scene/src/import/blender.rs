@@ -21,7 +21,7 @@ pub enum Units {
     #[default]
     Auto,
     /// Blender's exporter's: emission in watt units (times 683 to meet the lights' lux and
-    /// candela) and Blender's spot cone.
+    /// candela), Blender's spot cone and Cycles' bump shadowing on normal maps.
     Blender,
     /// glTF's as written: emission as it is, the glTF spot falloff.
     Gltf,
@@ -97,13 +97,17 @@ fn detect(json: &Value, units: Units, scene: &Scene) -> Option<&'static str> {
 }
 
 /// Files that follow Blender's conventions get Blender's spot cone
-/// ([`crate::SpotFalloff::Blender`]), as Blender shows them; where their lights are in lux and
+/// ([`crate::SpotFalloff::Blender`]) and, on normal-mapped materials, Cycles' bump shadowing
+/// term ([`crate::Material::bump_shadowing`]), as Blender shows them; where their lights are in lux and
 /// candela (the physical lighting mode) and something emits, emission is brought to the
 /// lights' units (times 683), as Blender itself shows the scene, with a warning.
 pub(super) fn units(json: &Value, units: Units, scene: &mut Scene) {
     let Some(why) = detect(json, units, scene) else { return };
     for l in &mut scene.lights {
         l.spot_falloff = crate::SpotFalloff::Blender;
+    }
+    for m in &mut scene.materials {
+        m.bump_shadowing = m.normal_texture.is_some();
     }
     let photometric =
         units == Units::Blender || scene.lights.iter().any(|l| l.intensity * l.color.max_element() > BLENDER_PHOTOMETRIC_LIGHT);

@@ -344,6 +344,7 @@ fn material(m: gltf::Material) -> Material {
             .map(|n| TextureRef { texture: n.texture().index(), tex_coord: n.tex_coord(), transform: None })
             .filter(|t| t.tex_coord < 2),
         normal_scale: m.normal_texture().map_or(1.0, |n| n.scale()),
+        bump_shadowing: false,
         metallic: pbr.metallic_factor(),
         roughness: pbr.roughness_factor(),
         metallic_roughness_texture: texture_ref(pbr.metallic_roughness_texture()),

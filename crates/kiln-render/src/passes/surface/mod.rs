@@ -276,7 +276,7 @@ impl VariantChoice {
             warn_once(warnings, "a skinned primitive with eight influences cannot read TEXCOORD_1; it reads TEXCOORD_0".into());
             base_uv1 = false;
         }
-        SurfaceVariant {
+        let mut variant = SurfaceVariant {
             view: shading.view,
             alpha: draw.alpha,
             fog: if diffuse_light { FogMode::Off } else { self.fog },
@@ -299,10 +299,15 @@ impl VariantChoice {
             extra_layers: source.extra_layers,
             directional: directional && normal_map,
             direction_page: directional && normal_map && source.direction_map,
+            bump_shadowing: false,
             unlit,
             morph: draw.morph,
             diffuse_light,
-        }
+        };
+        // Blender files' normal maps have Cycles' bump shadowing term (docs/DESIGN.md,
+        // Surfaces).
+        variant.bump_shadowing = material.bump_shadowing && variant.takes_bump_shadowing();
+        variant
     }
 }
 

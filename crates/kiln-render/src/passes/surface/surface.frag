@@ -135,7 +135,7 @@ void main() {
     // Prebaked E/pi at the shading normal (shaders/prebaked.glsl).
     vec3 light_over_pi = prebaked_light_at(n, surface_normal);
 #elif MAX_LIGHTS > 0 && LIGHTS_PER_PIXEL
-    vec3 light_over_pi = light_model(v_worldPosition, n, view, exponent, specular) / 3.14159265;
+    vec3 light_over_pi = light_model(v_worldPosition, n, surface_normal, view, exponent, specular) / 3.14159265;
 #elif MAX_LIGHTS > 0
     vec3 light_over_pi = v_irradiance / 3.14159265;
     specular = v_specular;

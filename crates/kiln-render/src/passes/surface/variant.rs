@@ -63,6 +63,10 @@ pub struct SurfaceVariant {
     /// The main lightmap texture is the baked layer, with its direction page (else, in a
     /// directional program, one light's layer).
     pub direction_page: bool,
+    /// Cycles' bump shadowing term on the normal-mapped diffuse light of the per-pixel light
+    /// model and of directional lightmaps (`shaders/bump.glsl`; a material of a file that
+    /// follows Blender's conventions).
+    pub bump_shadowing: bool,
     /// KHR_materials_unlit in the lit view: the base colour is the radiance (no light, no
     /// prebaked light, no emission); fog still applies.
     pub unlit: bool,
@@ -141,6 +145,7 @@ impl SurfaceVariant {
                                     extra_layers: 0,
                                     directional: false,
                                     direction_page: false,
+                                    bump_shadowing: false,
                                     unlit: false,
                                     morph: MorphLayout::default(),
                                     diffuse_light: false,
@@ -207,6 +212,10 @@ impl SurfaceVariant {
             direction_page: !v.light_pass,
             ..v
         }));
+        // Blender files' normal maps: the bump shadowing term wherever light meets a mapped
+        // normal (the per-pixel light model and directional lightmaps).
+        let shadowed: Vec<SurfaceVariant> = out.iter().filter(|v| v.takes_bump_shadowing()).copied().collect();
+        out.extend(shadowed.into_iter().map(|v| SurfaceVariant { bump_shadowing: true, ..v }));
         // Unlit materials: the lit view's base pass with nothing lighting it.
         let unlit: Vec<SurfaceVariant> = out
             .iter()
@@ -304,7 +313,7 @@ impl SurfaceVariant {
     /// A readable name for errors and tests.
     pub fn name(&self) -> String {
         format!(
-            "surface[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}{}{}{}{}{}{}{}]",
+            "surface[{:?},{:?},fog={:?},lights={}{}{},{},{}uv{}{}{}{}{}{}{}{}{}{}{}{}{}]",
             self.view,
             self.alpha,
             self.fog,
@@ -317,6 +326,7 @@ impl SurfaceVariant {
             if self.base_uv_transform { "+transform" } else { "" },
             if self.emissive_texture { ",emissive-map" } else { "" },
             if self.normal_map { ",normal-map" } else { "" },
+            if self.bump_shadowing { ",bump-shadowing" } else { "" },
             if self.metal_roughness_texture { ",metal-rough" } else { "" },
             match self.occlusion {
                 OcclusionMap::Off => "",
@@ -408,7 +418,17 @@ impl SurfaceVariant {
         if self.diffuse_light {
             out.push(("DIFFUSE_LIGHT".into(), "1".into()));
         }
+        // Likewise BUMP_SHADOWING (tested with `#ifdef` in lights.glsl and prebaked.glsl).
+        if self.bump_shadowing {
+            out.push(("BUMP_SHADOWING".into(), "1".into()));
+        }
         out
+    }
+
+    /// Whether light meets this program's mapped normal where the bump shadowing term can
+    /// apply: the lit view's per-pixel light model, or lightmaps turned by direction.
+    pub fn takes_bump_shadowing(&self) -> bool {
+        self.normal_map && self.view == SurfaceView::Final && !self.unlit && ((self.lights && self.lights_per_pixel) || self.directional)
     }
 
     /// The program as a recipe: [`Self::defines`] and each stage's chunks.
@@ -416,6 +436,9 @@ impl SurfaceVariant {
         // The light chunk goes only into the stage that evaluates it: a uniform declared in
         // both stages must match in precision, and fragment shaders may lack highp.
         let (mut vertex, mut fragment) = (Vec::new(), vec![shaders::COLOR, shaders::TONEMAP, shaders::FOG, shaders::SPECULAR]);
+        if self.bump_shadowing {
+            fragment.push(shaders::BUMP);
+        }
         match (self.lights, self.lights_per_pixel) {
             (true, true) => fragment.push(shaders::LIGHTS),
             (true, false) => vertex.extend([shaders::SPECULAR, shaders::LIGHTS]),
