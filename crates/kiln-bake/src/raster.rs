@@ -18,6 +18,9 @@ pub struct SurfaceSample {
     pub normal: Vec3,
     /// Index of the triangle in the primitive (`indices[3 * triangle..][..3]`).
     pub triangle: u32,
+    /// Which primitive of a mesh's composed raster the triangle is in (0 for one primitive's
+    /// raster).
+    pub primitive: u32,
     /// Weights of the triangle's three corners, in index order; they sum to 1.
     pub barycentric: Vec3,
     /// This sample's share of its texel; a texel's weights sum to 1.
@@ -128,7 +131,7 @@ impl Surface {
         let b = Vec3::new(b[0] as f32, b[1] as f32, b[2] as f32);
         let position = self.positions[0] * b.x + self.positions[1] * b.y + self.positions[2] * b.z;
         let normal = (self.normals[0] * b.x + self.normals[1] * b.y + self.normals[2] * b.z).normalize_or(self.face);
-        SurfaceSample { position, normal, triangle, barycentric: b, weight: 1.0 }
+        SurfaceSample { position, normal, triangle, primitive: 0, barycentric: b, weight: 1.0 }
     }
 }
 

@@ -60,6 +60,21 @@ pub fn at_normal(e0: Vec3, d: Vec3, m: f32, n: Vec3, n0: Vec3) -> Vec3 {
     e0 * ((1.0 - p0) * (1.0 + n.dot(n0)) * 0.5 + m * n.dot(d).max(0.0))
 }
 
+/// Cycles' bump shadowing term (Conty Estevez, Lecocq and Stein, "A Microfacet-Based
+/// Shadowing Function to Solve the Bump Terminator Problem", Ray Tracing Gems, 2019), which
+/// Cycles multiplies onto a diffuse surface's light where a normal map changes its normal `n`
+/// from the surface's `n0`, for unit direction `l` to the light: g = n0.l / (n.l n0.n), 1 for
+/// g >= 1, 0 below 0, else -g^3 + g^2 + g. The GLSL twin is `kiln-render/src/shaders/bump.glsl`.
+pub fn bump_shadowing(n: Vec3, n0: Vec3, l: Vec3) -> f32 {
+    let below = n.dot(l) * n0.dot(n);
+    let g = if below > 0.0 { n0.dot(l) / below } else { 0.0 };
+    if g >= 1.0 {
+        return 1.0;
+    }
+    let g = g.max(0.0);
+    g * (1.0 + g - g * g)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

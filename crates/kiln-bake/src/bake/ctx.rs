@@ -57,6 +57,9 @@ pub(super) struct TexelJob {
     pub y: u32,
     /// (position, unit normal, weight); the weights sum to 1.
     pub points: Vec<(Vec3, Vec3, f32)>,
+    /// In a directional bake, where a point's material has a normal map, each point's mapped
+    /// normal ([`super::helpers::bumps`]); `None` where none has one.
+    pub bumps: Option<Vec<super::helpers::bumps::Bump>>,
     /// Whether some of its points lay inside geometry and were moved out.
     pub pushed: bool,
     /// Whether its surface lies inside a closed solid (marked by the stage [`super::buried`]):

@@ -4,6 +4,7 @@
 //! ([`super::helpers::sampling`]) and denoised ([`super::helpers::denoise`]).
 
 use super::ctx::{BakeCtx, Lighting, Pages, TexelJob};
+use super::helpers::bumps::{soft_share, turned};
 use super::helpers::denoise::Guides;
 use super::helpers::emitters::Emitters;
 use super::helpers::pages::{blank, vec_pages};
@@ -38,16 +39,17 @@ pub(super) fn direct_light(
     ctx.progress.stage("direct light", jobs.len() as u64);
     let texel = |ji: usize| {
         if ctx.stopping() {
-            return (TexelLight::default(), Vec3::ZERO);
+            return (TexelLight::default(), (Vec3::ZERO, Vec3::ZERO));
         }
         let lit = direct_texel(ctx, &jobs[ji]);
         ctx.progress.advance(1);
         lit
     };
-    // Directional bakes' records hold the vector too, under a name of their own (so that a
-    // ledger of the other kind is refused, not misread); the others' are as they were.
-    let direct: Vec<(TexelLight, Option<Vec3>)> = if ctx.directional {
-        let lit = ctx.work.map("direct light, directional", jobs.len(), |ji| points(&jobs[ji]), texel)?;
+    // Directional bakes' records hold the vector and the light at the mapped normals too,
+    // under a name of their own (so that a ledger of another kind is refused, not misread);
+    // the others' are as they were.
+    let direct: Vec<(TexelLight, Option<(Vec3, Vec3)>)> = if ctx.directional {
+        let lit = ctx.work.map("direct light, directional, mapped", jobs.len(), |ji| points(&jobs[ji]), texel)?;
         lit.into_iter().map(|(t, v)| (t, Some(v))).collect()
     } else {
         let lit = ctx.work.map("direct light", jobs.len(), |ji| points(&jobs[ji]), |ji| texel(ji).0)?;
@@ -84,16 +86,21 @@ pub(super) fn direct_light(
         covered: vec_pages(sizes, false),
         bounce_source: blank(sizes),
     };
-    for (((job, (t, vector)), sky), emitted) in jobs.iter().zip(&direct).zip(&sky).zip(&emitted) {
+    for (((job, (t, vectors)), sky), emitted) in jobs.iter().zip(&direct).zip(&sky).zip(&emitted) {
         let i = ctx.texel_index(job.page, job.x, job.y);
         let mut all = t.baked + *emitted + *sky;
         lighting.baked[job.page][i] = all * inv_pi;
-        if let (Some(pages), Some(v)) = (&mut lighting.direction, vector) {
+        if let (Some(pages), Some((v, _))) = (&mut lighting.direction, vectors) {
             pages[job.page][i] = *v * inv_pi;
         }
         for (li, e) in t.mixed.iter().enumerate() {
             lighting.lights[li][job.page][i] = *e * inv_pi;
             all += *e;
+        }
+        // A normal-mapped texel reflects the light its mapped normals receive (helpers::bumps):
+        // its lights' at each point, the soft light by the share of the hemisphere they see.
+        if let (Some(bumps), Some((_, mapped))) = (&job.bumps, vectors) {
+            all = *mapped + (*emitted + *sky) * soft_share(&job.points, bumps);
         }
         lighting.bounce_source[job.page][i] = all * inv_pi;
         lighting.covered[job.page][i] = true;
@@ -118,14 +125,18 @@ fn points(job: &TexelJob) -> u64 {
 
 /// Irradiance at one texel from fully baked lights, and per light from each mixed one; and
 /// the fully baked lights' irradiance vector: the luminance of each one's irradiance on a
-/// plane facing it, times its direction, summed (what direction pages hold).
-fn direct_texel(ctx: &BakeCtx, job: &TexelJob) -> (TexelLight, Vec3) {
+/// plane facing it, times its direction, summed (what direction pages hold); and, for a
+/// normal-mapped texel, every light's irradiance at its points' mapped normals (what it
+/// reflects: [`super::helpers::bumps`]; zero for the others).
+fn direct_texel(ctx: &BakeCtx, job: &TexelJob) -> (TexelLight, (Vec3, Vec3)) {
     let eps = ctx.eps;
     let mut baked = Vec3::ZERO;
     let mut mixed = vec![Vec3::ZERO; ctx.lights.len()];
     let mut vector = Vec3::ZERO;
+    let mut mapped = Vec3::ZERO;
     let mut count = 0u64;
-    for &(p, n, w) in &job.points {
+    for (k, &(p, n, w)) in job.points.iter().enumerate() {
+        let bump = job.bumps.as_ref().map(|b| b[k]);
         let origin = p + n * eps;
         for (li, light) in ctx.lights.iter().enumerate() {
             let (dir, dist) = light.towards(p);
@@ -141,6 +152,9 @@ fn direct_texel(ctx: &BakeCtx, job: &TexelJob) -> (TexelLight, Vec3) {
             let t_max = if dist.is_finite() { dist - 2.0 * eps } else { f32::MAX };
             let through = ctx.transmittance(origin, dir, t_max);
             if through > 0.0 {
+                if let Some(bump) = bump {
+                    mapped += turned(e * (w * through), bump, n, dir, cos);
+                }
                 match light.mode {
                     LightMode::Mixed => mixed[li] += e * (w * through),
                     _ => {
@@ -152,7 +166,7 @@ fn direct_texel(ctx: &BakeCtx, job: &TexelJob) -> (TexelLight, Vec3) {
         }
     }
     ctx.count_rays(count);
-    (TexelLight { baked, mixed }, vector)
+    (TexelLight { baked, mixed }, (vector, mapped))
 }
 
 /// Takes `per_point` more emitter samples at each of job's points into `s`.

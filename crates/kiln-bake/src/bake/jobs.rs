@@ -3,6 +3,7 @@
 //! solid is the next stage's question: [`super::buried`].)
 
 use super::ctx::{BakeCtx, TexelJob};
+use super::helpers::bumps::{mapped_normal, Bump};
 use glam::{Mat3, Vec3};
 use rayon::prelude::*;
 
@@ -19,11 +20,20 @@ pub(super) fn texel_jobs(ctx: &BakeCtx) -> Vec<TexelJob> {
                 if samples.is_empty() {
                     continue;
                 }
-                let points = samples
+                let points: Vec<(Vec3, Vec3, f32)> = samples
                     .iter()
                     .map(|s| (p.world.transform_point3(s.position), (normal_matrix * s.normal).normalize_or_zero(), s.weight))
                     .collect();
-                jobs.push(TexelJob { page: p.page, x: p.x + tx, y: p.y + ty, points, pushed: false, buried: false });
+                // Directional bakes reflect a normal-mapped texel's light at its mapped normals.
+                let bumps: Vec<Option<Bump>> = match ctx.directional {
+                    true => samples.iter().zip(&points).map(|(s, pt)| mapped_normal(ctx.scene, &l.primitives, &p.world, pt.1, s)).collect(),
+                    false => Vec::new(),
+                };
+                let bumps = bumps
+                    .iter()
+                    .any(Option::is_some)
+                    .then(|| bumps.iter().zip(&points).map(|(b, pt)| b.unwrap_or((pt.1, false))).collect());
+                jobs.push(TexelJob { page: p.page, x: p.x + tx, y: p.y + ty, points, bumps, pushed: false, buried: false });
             }
         }
     }

@@ -6,7 +6,7 @@ use super::helpers::limits;
 use super::helpers::sides::{self, Sides};
 use super::options::{BakeOptions, Progress};
 use crate::error::BakeError;
-use crate::raster::{rasterize_texels, TexelSamples};
+use crate::raster::{rasterize_texels, SurfaceSample, TexelSamples};
 use crate::uv::{lightmap_layout, Layout};
 use glam::{Mat3, Vec2};
 use kiln_scene::{MeshInstance, Primitive, Scene};
@@ -146,10 +146,10 @@ fn mesh_layout(
 /// touched by two primitives get their weights renormalised.
 fn rasterize_composed(composed: &[Primitive], w: u32, h: u32, supersample: u32) -> TexelSamples {
     let mut texels = TexelSamples { width: w, height: h, texels: vec![Vec::new(); (w * h) as usize] };
-    for p in composed {
+    for (pi, p) in composed.iter().enumerate() {
         let t = rasterize_texels(&Layout { primitive: p.clone(), width: w, height: h, generated: true }, supersample);
         for (dst, src) in texels.texels.iter_mut().zip(t.texels) {
-            dst.extend(src);
+            dst.extend(src.into_iter().map(|s| SurfaceSample { primitive: pi as u32, ..s }));
         }
     }
     for t in &mut texels.texels {

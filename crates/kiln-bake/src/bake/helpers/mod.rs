@@ -12,8 +12,10 @@
 //! - [`limits`]: the memory a bake may take, checked before it is allocated;
 //! - [`unlit`]: KHR_materials_unlit surfaces as the bake sees them (emitters that reflect
 //!   nothing).
+//! - [`bumps`]: normal maps as the bake sees them (the light normal-mapped texels reflect);
 //! - [`work`]: how the per-texel loops run: all here, or one round of a sharded bake.
 
+pub(super) mod bumps;
 pub(super) mod denoise;
 pub(super) mod emitters;
 pub(super) mod limits;
