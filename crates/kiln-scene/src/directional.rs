@@ -97,6 +97,26 @@ mod tests {
     }
 
     #[test]
+    fn bump_shadowing_is_the_papers_smoothed_step() {
+        let n0 = Vec3::Z;
+        // No normal map, or light on the side the mapped normal leans to: no shadowing.
+        assert_eq!(bump_shadowing(n0, n0, Vec3::new(0.6, 0.0, 0.8)), 1.0);
+        let n = Vec3::new(0.3, 0.0, 1.0).normalize();
+        assert_eq!(bump_shadowing(n, n0, Vec3::new(0.9, 0.0, 0.3).normalize()), 1.0);
+        // Light from the side it leans away from: g = n0.l / (n.l n0.n), -g^3 + g^2 + g.
+        let l = Vec3::new(-0.9, 0.0, 0.3).normalize();
+        let g = n0.dot(l) / (n.dot(l) * n0.dot(n));
+        assert!(g > 0.0 && g < 1.0, "g = {g}");
+        assert!((bump_shadowing(n, n0, l) - (-g * g * g + g * g + g)).abs() < 1e-6);
+        // Continuous at g = 1, and nothing from under the surface or behind the mapped normal.
+        let edge = |x: f32| bump_shadowing(n, n0, Vec3::new(x, 0.0, 0.5).normalize());
+        let x1 = (0..2000).map(|i| -2.0 + i as f32 * 0.002).find(|&x| edge(x) >= 1.0).unwrap();
+        assert!(edge(x1 - 0.002) > 0.999, "continuous where g reaches 1");
+        assert_eq!(bump_shadowing(n, n0, Vec3::new(0.9, 0.0, -0.1).normalize()), 0.0, "under the surface");
+        assert_eq!(bump_shadowing(n, n0, Vec3::new(-1.0, 0.0, 0.2).normalize()), 0.0, "behind the mapped normal");
+    }
+
+    #[test]
     fn texels_without_punctual_light_hold_no_direction() {
         assert_eq!(encode(Vec3::ZERO, Vec3::ONE), [128, 128, 128, 0]);
         assert_eq!(encode(Vec3::X, Vec3::ZERO)[3], 0);

@@ -282,7 +282,31 @@ pub(crate) fn normal_mapped_floor(g: &mut GltfBuilder, scale: f32, skin_turn: Op
 /// map's green up the image, towards -v), then the light model at the tilted normal.
 #[test]
 fn normal_maps_tilt_the_per_pixel_light_model() {
-    let name = "normal-map";
+    normal_map_case(false);
+}
+
+/// The same floor read with Blender's conventions (`--units blender`): the diffuse light at the
+/// tilted normal is times Cycles' bump shadowing term, written here from its paper (Conty
+/// Estevez, Lecocq and Stein, "A Microfacet-Based Shadowing Function to Solve the Bump
+/// Terminator Problem", Ray Tracing Gems, 2019: g = Ng.L / (N.L Ng.N), 1 from g = 1 up,
+/// -g^3 + g^2 + g below), the specular lobe not.
+#[test]
+fn normal_maps_of_a_blender_file_have_cycles_bump_shadowing() {
+    normal_map_case(true);
+}
+
+/// The paper's shadowing term for mapped normal `n` on a surface of normal `ng`, light `l`.
+fn bump_shadowing(n: Vec3, ng: Vec3, l: Vec3) -> f32 {
+    let g = if n.dot(l) * ng.dot(n) > 0.0 { ng.dot(l) / (n.dot(l) * ng.dot(n)) } else { 0.0 };
+    match g {
+        g if g >= 1.0 => 1.0,
+        g if g <= 0.0 => 0.0,
+        g => -g * g * g + g * g + g,
+    }
+}
+
+fn normal_map_case(blender: bool) {
+    let name = if blender { "normal-map-blender" } else { "normal-map" };
     let dir = scratch(name);
     let scale = 0.8;
     let mut g = GltfBuilder::default();
@@ -297,10 +321,11 @@ fn normal_maps_tilt_the_per_pixel_light_model() {
     // The single pass lights per vertex under the GLES2 minimums (no normal map there, as
     // documented); its light passes are per pixel.
     let runs = [("default", "off"), ("default", "volumes"), ("es2.0", "off"), ("minimums", "volumes")];
+    let units: &[&str] = if blender { &["--units", "blender"] } else { &[] };
     for (config, shadows) in runs {
-        let rgba = render_floor(&file, &dir.join(format!("{config}-{shadows}.png")), config, shadows);
+        let rgba = render_floor_with(&file, &dir.join(format!("{config}-{shadows}.png")), config, shadows, units);
         let tolerance = if config == "minimums" { 3.0 } else { 2.0 };
-        let (mut checked, mut tilted, mut worst) = (0, 0, 0.0f32);
+        let (mut checked, mut tilted, mut shadowed, mut worst) = (0, 0, 0, 0.0f32);
         for y in (2..H - 2).step_by(3) {
             for x in (2..W - 2).step_by(3) {
                 let Some(hit) = hits.hit(x, y) else { continue };
@@ -314,7 +339,15 @@ fn normal_maps_tilt_the_per_pixel_light_model() {
                 let tilted_normal = (t * texel.x * scale + b * texel.y * scale + normal * texel.z).normalize();
                 // glTF's default roughness (1): the lobe is flat, 0.04 E / pi.
                 let surface = Surface::dielectric(1.0);
-                let linear = radiance(light, surface, hit.position, tilted_normal).x;
+                let mut linear = radiance(light, surface, hit.position, tilted_normal).x;
+                let term = bump_shadowing(tilted_normal, normal, to_light(light, hit.position));
+                if blender {
+                    let e = irradiance(light, hit.position, tilted_normal);
+                    linear -= surface.diffuse().x * e / PI * (1.0 - term);
+                    if (srgb(linear) - srgb(radiance(light, surface, hit.position, tilted_normal).x)) * 255.0 < -6.0 {
+                        shadowed += 1;
+                    }
+                }
                 let want = srgb(linear) * 255.0;
                 if (srgb(radiance(light, surface, hit.position, Vec3::Y).x) * 255.0 - want).abs() > 6.0 {
                     tilted += 1;
@@ -334,7 +367,8 @@ fn normal_maps_tilt_the_per_pixel_light_model() {
             }
         }
         assert!(checked > 80 && tilted > 20, "[{config}]: only {checked} samples, {tilted} of them visibly tilted");
-        eprintln!("normal map [{config}, shadows {shadows}]: {checked} samples ({tilted} tilted), worst {worst:.2}/255");
+        assert!(!blender || shadowed > 10, "[{config}]: only {shadowed} samples visibly shadowed by the bumps");
+        eprintln!("normal map [{config}, shadows {shadows}]: {checked} samples ({tilted} tilted, {shadowed} shadowed), worst {worst:.2}/255");
     }
 }
 
@@ -378,11 +412,17 @@ pub(crate) fn floor_camera() -> OracleCamera {
 /// `kiln render` of `file` from the floor camera, linear, into `out`, in one GL configuration
 /// with or without shadow volumes; its pixels.
 fn render_floor(file: &std::path::Path, out: &std::path::Path, config: &str, shadows: &str) -> Vec<u8> {
+    render_floor_with(file, out, config, shadows, &[])
+}
+
+/// [`render_floor`] with `extra` flags.
+fn render_floor_with(file: &std::path::Path, out: &std::path::Path, config: &str, shadows: &str, extra: &[&str]) -> Vec<u8> {
     let env = GL_CONFIGS.iter().find(|(c, _)| *c == config).unwrap().1;
     let size = format!("{W}x{H}");
     let mut args = vec!["render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--size", &size];
     args.extend(crate::common::LINEAR_FINAL);
     args.extend(["--eye", "0,5,4", "--target", "0,0,0", "--near", "0.1", "--shadows", shadows]);
+    args.extend(extra);
     run_ok(&args, env);
     load_png_rgba(out).2
 }
