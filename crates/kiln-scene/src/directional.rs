@@ -75,6 +75,14 @@ pub fn bump_shadowing(n: Vec3, n0: Vec3, l: Vec3) -> f32 {
     g * (1.0 + g - g * g)
 }
 
+/// [`bump_shadowing`] over light even over the hemisphere, for a mapped normal at cosine `c`
+/// to the surface's: the cosine-weighted mean of the term, fitted by 1 − 0.3 √(1 − c), floored
+/// at 0.87 (within 0.01 of the integral up to 50 degrees of tilt). The GLSL twin is
+/// `bump_shadowing_even` in `kiln-render/src/shaders/bump.glsl`.
+pub fn bump_shadowing_even(c: f32) -> f32 {
+    (1.0 - 0.3 * (1.0 - c).max(0.0).sqrt()).max(0.87)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -114,6 +122,30 @@ mod tests {
         assert!(edge(x1 - 0.002) > 0.999, "continuous where g reaches 1");
         assert_eq!(bump_shadowing(n, n0, Vec3::new(0.9, 0.0, -0.1).normalize()), 0.0, "under the surface");
         assert_eq!(bump_shadowing(n, n0, Vec3::new(-1.0, 0.0, 0.2).normalize()), 0.0, "behind the mapped normal");
+    }
+
+    #[test]
+    fn the_even_lights_bump_shadowing_fits_its_integral() {
+        // Midpoint quadrature of the cosine-weighted term over the hemisphere about n0.
+        let n0 = Vec3::Z;
+        for degrees in [5.0f32, 10.0, 20.0, 30.0, 40.0, 50.0] {
+            let t = degrees.to_radians();
+            let n = Vec3::new(t.sin(), 0.0, t.cos());
+            let (mut shadowed, mut all) = (0.0f64, 0.0f64);
+            let (rings, steps) = (200, 400);
+            for i in 0..rings {
+                let theta = (i as f32 + 0.5) / rings as f32 * std::f32::consts::FRAC_PI_2;
+                for j in 0..steps {
+                    let phi = (j as f32 + 0.5) / steps as f32 * std::f32::consts::TAU;
+                    let l = Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
+                    let w = (n.dot(l).max(0.0) * theta.sin()) as f64;
+                    all += w;
+                    shadowed += w * bump_shadowing(n, n0, l) as f64;
+                }
+            }
+            let (want, got) = (shadowed / all, bump_shadowing_even(t.cos()) as f64);
+            assert!((got - want).abs() < 0.01, "{degrees} degrees: fit {got:.4}, integral {want:.4}");
+        }
     }
 
     #[test]

@@ -14,3 +14,12 @@ float bump_shadowing(vec3 n, vec3 n0, vec3 l) {
     g = max(g, 0.0);
     return g * (1.0 + g - g * g);
 }
+
+// The term over light even over the hemisphere (a direction page's soft rest), for a mapped
+// normal tilted from n0 by acos(c): the cosine-weighted mean of the term over the hemisphere,
+// integrated numerically and fitted by 1 - 0.3 sqrt(1 - c), floored at its minimum 0.87
+// (within 0.01 of the integral up to 50 degrees of tilt, 0.05 at 75;
+// kiln_scene::directional::bump_shadowing_even is the twin and its test the integral).
+float bump_shadowing_even(float c) {
+    return max(1.0 - 0.3 * sqrt(max(1.0 - c, 0.0)), 0.87);
+}

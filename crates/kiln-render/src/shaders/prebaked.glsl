@@ -93,7 +93,8 @@ vec3 directional(vec3 e0, vec3 n, vec3 n0) {
     prebaked_punctual = e0 * (m * max(dot(n, d), 0.0));
 #ifdef BUMP_SHADOWING
     prebaked_shadowing = bump_shadowing(n, n0, d);
-    return e0 * (1.0 - p0) * (1.0 + dot(n, n0)) * 0.5 + prebaked_punctual * prebaked_shadowing;
+    float turn = (1.0 + dot(n, n0)) * 0.5 * bump_shadowing_even(dot(n, n0));
+    return e0 * (1.0 - p0) * turn + prebaked_punctual * prebaked_shadowing;
 #else
     return e0 * (1.0 - p0) * (1.0 + dot(n, n0)) * 0.5 + prebaked_punctual;
 #endif

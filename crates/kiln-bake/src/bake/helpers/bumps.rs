@@ -8,7 +8,7 @@
 use super::surface::{at_barycentric, corner_uvs, sample};
 use crate::raster::SurfaceSample;
 use glam::{Mat3, Mat4, Vec3};
-use kiln_scene::directional::bump_shadowing;
+use kiln_scene::directional::{bump_shadowing, bump_shadowing_even};
 use kiln_scene::{Primitive, Scene};
 
 /// A surface point's mapped normal (world space, unit) and whether its material has the bump
@@ -56,8 +56,12 @@ pub(in crate::bake) fn turned(e: Vec3, bump: Bump, n: Vec3, l: Vec3, cos: f32) -
 }
 
 /// The share of soft light (even over the hemisphere) a texel's mapped normals see, by its
-/// points' weights: (1 + n_mapped.n) / 2 each, as the renderer turns the soft rest of a
-/// direction page.
+/// points' weights: (1 + n_mapped.n) / 2 each, times the even light's bump shadowing where the
+/// material has it, as the renderer turns the soft rest of a direction page.
 pub(in crate::bake) fn soft_share(points: &[(Vec3, Vec3, f32)], bumps: &[Bump]) -> f32 {
-    points.iter().zip(bumps).map(|(&(_, n, w), &(mapped, _))| w * (1.0 + mapped.dot(n)) * 0.5).sum()
+    let share = |n: Vec3, (mapped, shadowed): Bump| {
+        let c = mapped.dot(n);
+        (1.0 + c) * 0.5 * if shadowed { bump_shadowing_even(c) } else { 1.0 }
+    };
+    points.iter().zip(bumps).map(|(&(_, n, w), &bump)| w * share(n, bump)).sum()
 }
