@@ -5,8 +5,8 @@
 //!
 //! - NormalWall: a normal-mapped wall and sphere under a raking spot, exported without
 //!   TANGENT (issue 27's check of normal maps). Unbaked, the light model shades the mapped
-//!   normal per pixel, against Cycles' direct light; baked by default, against direct and
-//!   indirect, where the lightmaps hold no direction yet (issue 27's directional lightmaps).
+//!   normal per pixel, against Cycles' direct light; baked by default (with direction pages),
+//!   against direct and indirect.
 //! - TwoRooms: a white sphere added with `--add` at points of a lit room, read from the
 //!   bake's light probes, against Cycles' render of the same sphere in the same scene; and the
 //!   same sphere in the dark room beside it, which must stay dark (issue 28's checks).
@@ -89,40 +89,39 @@ fn normal_wall_baked() -> Figures {
 ///   (front/lights.rs `spot_edges`): median 7.42%, p90 74.98%, total 1.1538.
 /// - Cycles multiplies a normal-mapped diffuse surface's light by its bump shadowing term
 ///   (Conty Estevez et al. 2019; assets/references/README.md), which glTF's normal map has
-///   not: under the raking spot it halves the bumps' lit slopes. Applied to kiln's frame on
-///   the CPU (its normals view), the wall's pixels go from p50 23% and p90 142% to 5.5% and
-///   22%, the rest being the spot's cone.
-///
-/// Held as a regression bound; the target in the `#[ignore]`d test below.
+///   not: under the raking spot it halves the bumps' lit slopes. kiln draws it for files that
+///   follow Blender's conventions since 2026-12-25 (`shaders/bump.glsl`): median 0.76%, p90
+///   7.42%, total 0.9994, issue 27's target.
 #[test]
-fn normal_mapped_wall_under_a_dynamic_spot_holds_todays_level() {
-    assert_within("NormalWall unbaked, direct light (today's level)", &normal_wall_unbaked(), (0.08, 0.78, 0.16));
-}
-
-/// Issue 27's target for dynamic light on normal maps against Cycles; fails for Cycles' bump
-/// shadowing term (above), which glTF's normal map does not have.
-#[test]
-#[ignore = "issue 27's target: Cycles' bump shadowing term is not glTF's"]
 fn normal_mapped_wall_under_a_dynamic_spot_meets_the_target() {
     assert_within("NormalWall unbaked, direct light", &normal_wall_unbaked(), TARGETS);
 }
 
 /// A default bake, seen through the diffuse-light view, against Cycles' direct and indirect
-/// light with the normal map. Without direction in the lightmaps (before 2026-12-25's
-/// direction pages) the normal map did not show under baked light: median 17.87%, p90
-/// 183.98%, total 1.1597. With them (on by default where a material has a normal map): median
-/// 14.73%, p90 73.84%, total 1.1553; what is left is mostly Cycles' bump shadowing term above
-/// (kiln's wall is brighter, most on the bumps' slopes away from the spot).
-/// Held as a regression bound.
+/// light with the normal map, measured 2026-12-25:
+/// - without direction in the lightmaps the normal map did not show: median 17.87%, p90
+///   183.98%, total 1.1597;
+/// - with direction pages (on by default where a material has a normal map): 14.73%, 73.84%,
+///   1.1553, mostly Cycles' bump shadowing term above;
+/// - with the term on the pages' punctual and soft parts, and the bake bouncing a
+///   normal-mapped texel's light at its mapped normals (the bumpy wall had lit the floor a
+///   quarter too brightly): 2.40%, 13.37%, 1.0024.
+///
+/// What is left is the wall's soft light (the floor's bounce, from below), which a direction
+/// page turns as if even over the hemisphere: on the slopes the spot does not reach, kiln's
+/// light is 0.77 of Cycles' where the bumps face the floor and up to 1.9 times it where they
+/// face the black sky. The page's punctual part is exact (the baked wall with no bounces
+/// agrees with the unbaked light model within p90 0.7%), and the light model plus Cycles' own
+/// indirect light scores p90 3.8%. Held as a regression bound.
 #[test]
 fn normal_mapped_wall_under_baked_light_holds_todays_level() {
-    assert_within("NormalWall baked (today's level)", &normal_wall_baked(), (0.17, 0.82, 0.17));
+    assert_within("NormalWall baked (today's level)", &normal_wall_baked(), (0.028, 0.145, 0.015));
 }
 
-/// Issue 27's target for normal maps under baked light; fails for Cycles' bump shadowing term
-/// (measured 2026-12-25 with direction pages: median 14.73%, p90 73.84%, total 1.1553).
+/// Issue 27's target for normal maps under baked light; misses p90 for the soft light's
+/// direction, which direction pages do not hold (above).
 #[test]
-#[ignore = "issue 27's target: Cycles' bump shadowing term is not glTF's"]
+#[ignore = "issue 27's target: direction pages turn the soft light as if even"]
 fn normal_mapped_wall_under_baked_light_meets_the_target() {
     assert_within("NormalWall baked", &normal_wall_baked(), TARGETS);
 }
