@@ -368,7 +368,9 @@ fn normal_map_case(blender: bool) {
         }
         assert!(checked > 80 && tilted > 20, "[{config}]: only {checked} samples, {tilted} of them visibly tilted");
         assert!(!blender || shadowed > 10, "[{config}]: only {shadowed} samples visibly shadowed by the bumps");
-        eprintln!("normal map [{config}, shadows {shadows}]: {checked} samples ({tilted} tilted, {shadowed} shadowed), worst {worst:.2}/255");
+        eprintln!(
+            "normal map [{config}, shadows {shadows}]: {checked} samples ({tilted} tilted, {shadowed} shadowed), worst {worst:.2}/255"
+        );
     }
 }
 
