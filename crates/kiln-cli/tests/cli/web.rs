@@ -339,6 +339,35 @@ fn the_page_draws_kiln_renders_frame_in_headless_chromium() {
     assert_feature("fly keys, the adapted EV", &page, &want_adapted, &want_first, &edges, 2000);
 }
 
+/// A Blender file's normal maps under baked light (direction pages, with Cycles' bump
+/// shadowing term: NormalWall, baked without bounces to keep the bake short): the page draws
+/// kiln render's frame, term included (where the term changes kiln render's frame, against
+/// the same file read as plain glTF, the page agrees).
+#[test]
+fn the_page_draws_a_blender_files_bump_shadowed_normal_maps_as_kiln_render_does() {
+    let Some(browser) = chromium() else { return };
+    let dir = scratch("web-normal-wall");
+    let file = dir.join("NormalWall.baked.glb");
+    run_ok(&["bake", asset("BlenderScenes/NormalWall.glb").to_str().unwrap(), "-o", file.to_str().unwrap(), "--bounces", "0"], &[]);
+    let size = format!("{W}x{H}");
+    let camera = ["--eye", "0,1.3,3.2", "--target", "0,1,-0.5", "--fov-y", "50", "--near", "0.05", "--size", &size];
+    let render = |name: &str, extra: &[&str]| {
+        let out = dir.join(name);
+        let run = run_ok(&[&["render", file.to_str().unwrap(), "-o", out.to_str().unwrap()][..], &camera[..], extra].concat(), &[]);
+        (load_png_rgba(&out).2, run.stderr)
+    };
+    let (want, stderr) = render("render.png", &[]);
+    // The same file read as plain glTF (no term), at the same exposure.
+    let (without, _) = render("render-gltf.png", &["--units", "gltf", "--exposure", &picked_ev(&stderr)]);
+    let site = dir.join("site");
+    run_ok(&[&["web", file.to_str().unwrap(), "-o", site.to_str().unwrap()][..], &camera[..]].concat(), &[]);
+    let page = ready_page(browser, &site.join("index.html"), "?hud=0&frames=1", &dir.join("page.png"));
+    let scene = kiln_scene::load(&file, &Default::default()).unwrap();
+    let cam = OracleCamera { eye: Vec3::new(0.0, 1.3, 3.2), target: Vec3::new(0.0, 1.0, -0.5), ..oracle_camera() };
+    let edges = assert_matches("bump-shadowed normal maps", &page, &want, &scene, &cam);
+    assert_feature("the bump shadowing term", &page, &want, &without, &edges, 500);
+}
+
 /// A test asset under assets/models (the rest of `rel` may carry --add's placement).
 fn asset(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/models").join(rel)

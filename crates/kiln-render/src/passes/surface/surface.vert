@@ -107,8 +107,8 @@ void main() {
 #if MAX_LIGHTS > 0 && !LIGHTS_PER_PIXEL
     vec3 lobe;
     // Per-vertex light has no normal map: the shading normal is the surface's own.
-    vec3 normal = normalize(v_normal);
-    v_irradiance = light_model(world.xyz, normal, normal, normalize(v_toEye), specular_exponent(u_roughness), lobe);
+    vec3 unit_normal = normalize(v_normal);
+    v_irradiance = light_model(world.xyz, unit_normal, unit_normal, normalize(v_toEye), specular_exponent(u_roughness), lobe);
     v_specular = lobe;
 #endif
     gl_Position = u_viewProjection * world;
