@@ -107,19 +107,23 @@ mod tests {
     #[test]
     fn bump_shadowing_is_the_papers_smoothed_step() {
         let n0 = Vec3::Z;
-        // No normal map, or light on the side the mapped normal leans to: no shadowing.
+        // No normal map, or light from the side the mapped normal leans away from (where it
+        // sees less light than the surface): no shadowing.
         assert_eq!(bump_shadowing(n0, n0, Vec3::new(0.6, 0.0, 0.8)), 1.0);
         let n = Vec3::new(0.3, 0.0, 1.0).normalize();
-        assert_eq!(bump_shadowing(n, n0, Vec3::new(0.9, 0.0, 0.3).normalize()), 1.0);
-        // Light from the side it leans away from: g = n0.l / (n.l n0.n), -g^3 + g^2 + g.
-        let l = Vec3::new(-0.9, 0.0, 0.3).normalize();
+        assert_eq!(bump_shadowing(n, n0, Vec3::new(-0.9, 0.0, 0.3).normalize()), 1.0);
+        // A low light on the side it leans to, which the bump's slope would catch more of
+        // than the surface allows: g = n0.l / (n.l n0.n) < 1, -g^3 + g^2 + g.
+        let l = Vec3::new(0.9, 0.0, 0.3).normalize();
         let g = n0.dot(l) / (n.dot(l) * n0.dot(n));
         assert!(g > 0.0 && g < 1.0, "g = {g}");
         assert!((bump_shadowing(n, n0, l) - (-g * g * g + g * g + g)).abs() < 1e-6);
         // Continuous at g = 1, and nothing from under the surface or behind the mapped normal.
         let edge = |x: f32| bump_shadowing(n, n0, Vec3::new(x, 0.0, 0.5).normalize());
-        let x1 = (0..2000).map(|i| -2.0 + i as f32 * 0.002).find(|&x| edge(x) >= 1.0).unwrap();
-        assert!(edge(x1 - 0.002) > 0.999, "continuous where g reaches 1");
+        // From the shadowed side (the light low on +x) towards the unshadowed one.
+        let x1 = (0..1000).map(|i| 2.0 - i as f32 * 0.002).find(|&x| edge(x) >= 1.0).unwrap();
+        assert!(x1 > 0.0 && edge(x1 + 0.002) > 0.999, "continuous where g reaches 1 (x = {x1})");
+        assert!(edge(2.0) < 0.9, "a low light on the leaning side is shadowed");
         assert_eq!(bump_shadowing(n, n0, Vec3::new(0.9, 0.0, -0.1).normalize()), 0.0, "under the surface");
         assert_eq!(bump_shadowing(n, n0, Vec3::new(-1.0, 0.0, 0.2).normalize()), 0.0, "behind the mapped normal");
     }
