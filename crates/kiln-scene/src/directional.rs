@@ -60,6 +60,29 @@ pub fn at_normal(e0: Vec3, d: Vec3, m: f32, n: Vec3, n0: Vec3) -> Vec3 {
     e0 * ((1.0 - p0) * (1.0 + n.dot(n0)) * 0.5 + m * n.dot(d).max(0.0))
 }
 
+/// Cycles' bump shadowing term (Conty Estevez, Lecocq and Stein, "A Microfacet-Based
+/// Shadowing Function to Solve the Bump Terminator Problem", Ray Tracing Gems, 2019), which
+/// Cycles multiplies onto a diffuse surface's light where a normal map changes its normal `n`
+/// from the surface's `n0`, for unit direction `l` to the light: g = n0.l / (n.l n0.n), 1 for
+/// g >= 1, 0 below 0, else -g^3 + g^2 + g. The GLSL twin is `kiln-render/src/shaders/bump.glsl`.
+pub fn bump_shadowing(n: Vec3, n0: Vec3, l: Vec3) -> f32 {
+    let below = n.dot(l) * n0.dot(n);
+    let g = if below > 0.0 { n0.dot(l) / below } else { 0.0 };
+    if g >= 1.0 {
+        return 1.0;
+    }
+    let g = g.max(0.0);
+    g * (1.0 + g - g * g)
+}
+
+/// [`bump_shadowing`] over light even over the hemisphere, for a mapped normal at cosine `c`
+/// to the surface's: the cosine-weighted mean of the term, fitted by 1 − 0.3 √(1 − c), floored
+/// at 0.87 (within 0.01 of the integral up to 50 degrees of tilt). The GLSL twin is
+/// `bump_shadowing_even` in `kiln-render/src/shaders/bump.glsl`.
+pub fn bump_shadowing_even(c: f32) -> f32 {
+    (1.0 - 0.3 * (1.0 - c).max(0.0).sqrt()).max(0.87)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -79,6 +102,54 @@ mod tests {
             assert!((got - want).abs() < 0.01 * want, "tilt {tilt}: {got} vs {want}");
         }
         assert!((at_normal(e0, d, m, n0, n0).x - e0.x).abs() < 1e-3 * e0.x, "exact at the surface's own normal");
+    }
+
+    #[test]
+    fn bump_shadowing_is_the_papers_smoothed_step() {
+        let n0 = Vec3::Z;
+        // No normal map, or light from the side the mapped normal leans away from (where it
+        // sees less light than the surface): no shadowing.
+        assert_eq!(bump_shadowing(n0, n0, Vec3::new(0.6, 0.0, 0.8)), 1.0);
+        let n = Vec3::new(0.3, 0.0, 1.0).normalize();
+        assert_eq!(bump_shadowing(n, n0, Vec3::new(-0.9, 0.0, 0.3).normalize()), 1.0);
+        // A low light on the side it leans to, which the bump's slope would catch more of
+        // than the surface allows: g = n0.l / (n.l n0.n) < 1, -g^3 + g^2 + g.
+        let l = Vec3::new(0.9, 0.0, 0.3).normalize();
+        let g = n0.dot(l) / (n.dot(l) * n0.dot(n));
+        assert!(g > 0.0 && g < 1.0, "g = {g}");
+        assert!((bump_shadowing(n, n0, l) - (-g * g * g + g * g + g)).abs() < 1e-6);
+        // Continuous at g = 1, and nothing from under the surface or behind the mapped normal.
+        let edge = |x: f32| bump_shadowing(n, n0, Vec3::new(x, 0.0, 0.5).normalize());
+        // From the shadowed side (the light low on +x) towards the unshadowed one.
+        let x1 = (0..1000).map(|i| 2.0 - i as f32 * 0.002).find(|&x| edge(x) >= 1.0).unwrap();
+        assert!(x1 > 0.0 && edge(x1 + 0.002) > 0.999, "continuous where g reaches 1 (x = {x1})");
+        assert!(edge(2.0) < 0.9, "a low light on the leaning side is shadowed");
+        assert_eq!(bump_shadowing(n, n0, Vec3::new(0.9, 0.0, -0.1).normalize()), 0.0, "under the surface");
+        assert_eq!(bump_shadowing(n, n0, Vec3::new(-1.0, 0.0, 0.2).normalize()), 0.0, "behind the mapped normal");
+    }
+
+    #[test]
+    fn the_even_lights_bump_shadowing_fits_its_integral() {
+        // Midpoint quadrature of the cosine-weighted term over the hemisphere about n0.
+        let n0 = Vec3::Z;
+        for degrees in [5.0f32, 10.0, 20.0, 30.0, 40.0, 50.0] {
+            let t = degrees.to_radians();
+            let n = Vec3::new(t.sin(), 0.0, t.cos());
+            let (mut shadowed, mut all) = (0.0f64, 0.0f64);
+            let (rings, steps) = (200, 400);
+            for i in 0..rings {
+                let theta = (i as f32 + 0.5) / rings as f32 * std::f32::consts::FRAC_PI_2;
+                for j in 0..steps {
+                    let phi = (j as f32 + 0.5) / steps as f32 * std::f32::consts::TAU;
+                    let l = Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
+                    let w = (n.dot(l).max(0.0) * theta.sin()) as f64;
+                    all += w;
+                    shadowed += w * bump_shadowing(n, n0, l) as f64;
+                }
+            }
+            let (want, got) = (shadowed / all, bump_shadowing_even(t.cos()) as f64);
+            assert!((got - want).abs() < 0.01, "{degrees} degrees: fit {got:.4}, integral {want:.4}");
+        }
     }
 
     #[test]

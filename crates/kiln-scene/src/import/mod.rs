@@ -389,6 +389,7 @@ fn material(m: gltf::Material, json: &serde_json::Value) -> Result<Material, Str
         emissive_texture: texture_ref(m.emissive_texture()),
         normal_texture: normal_texture.filter(|t| t.tex_coord < 2),
         normal_scale: m.normal_texture().map_or(1.0, |n| n.scale()),
+        bump_shadowing: false,
         metallic: pbr.metallic_factor(),
         roughness: pbr.roughness_factor(),
         metallic_roughness_texture: texture_ref(pbr.metallic_roughness_texture()),

@@ -308,7 +308,7 @@ impl VariantChoice {
             base_uv1 = false;
         }
         let reflections_view = shading.reflections && shading.view == SurfaceView::Final;
-        let v = SurfaceVariant {
+        let mut v = SurfaceVariant {
             view: shading.view,
             alpha: draw.alpha,
             fog: if diffuse_light || reflections_view { FogMode::Off } else { self.fog },
@@ -331,6 +331,7 @@ impl VariantChoice {
             extra_layers: source.extra_layers,
             directional: directional && normal_map,
             direction_page: directional && normal_map && source.direction_map,
+            bump_shadowing: false,
             unlit,
             morph: draw.morph,
             diffuse_light,
@@ -338,6 +339,9 @@ impl VariantChoice {
             environment_lod: if environment { self.environment_lod } else { EnvironmentLod::Bias },
             reflections_view,
         };
+        // Blender files' normal maps have Cycles' bump shadowing term (docs/DESIGN.md,
+        // Surfaces).
+        v.bump_shadowing = material.bump_shadowing && v.takes_bump_shadowing();
         if !environment || units::environment_unit(&v, self.texture_units).is_some() {
             return v;
         }
