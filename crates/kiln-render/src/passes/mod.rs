@@ -103,7 +103,7 @@ mod tests {
         for chunk in recipes.iter().flat_map(|r| r.vertex.iter().chain(&r.fragment)) {
             assert_eq!(*by_name.entry(chunk.name).or_insert(chunk.source), chunk.source, "two sources named {}", chunk.name);
         }
-        assert_eq!(by_name.len(), 23, "{:?}", by_name.keys());
+        assert_eq!(by_name.len(), 24, "{:?}", by_name.keys());
         let v = surface::SurfaceVariant::all()[0];
         let composed = v.recipe().compose();
         assert_eq!(composed.vertex, v.source().vertex);
