@@ -12,13 +12,14 @@ use kiln_scene::procedural::{add_normal_map_tangents, shadow_room, tile_normal_m
 use kiln_scene::{Scene, Texture, TextureRef};
 
 /// The room's stone as authored: `normal` gives it a tiled normal map, `orm` a packed
-/// occlusion-roughness-metal map (both 512 texels, repeated 3 times over a material's UVs).
+/// occlusion-roughness-metal map (both 512 texels of 8 tiles, a quarter of them over each 0.5 m
+/// cell of the floor, whose UVs run 0..1 per cell: 25 cm tiles).
 fn authored_room(normal: bool, orm: bool) -> Scene {
     let mut scene = shadow_room();
     let texture = |scene: &mut Scene, image| {
         scene.images.push(image);
         scene.textures.push(Texture { image: scene.images.len() - 1, sampler: Default::default() });
-        let transform = Some(glam::Mat3::from_scale(glam::Vec2::splat(3.0)));
+        let transform = Some(glam::Mat3::from_scale(glam::Vec2::splat(0.25)));
         TextureRef { texture: scene.textures.len() - 1, tex_coord: 0, transform }
     };
     let normal_map = normal.then(|| texture(&mut scene, tile_normal_map(512, 8, 6.0)));

@@ -65,7 +65,7 @@ fn baked_courtyard(dir: &Path, rebake: bool) -> anyhow::Result<(PathBuf, bool)> 
     let source = dir.join("courtyard.glb");
     let baked = dir.join("courtyard.baked.glb");
     let key_file = dir.join("courtyard.bake-key");
-    let bytes = kiln_scene::to_glb(&kiln_scene::procedural::authored_courtyard());
+    let bytes = kiln_scene::to_glb(&kiln_scene::showcase::authored_courtyard());
     let options = bake_options();
     // FNV-1a over the scene and the settings: cheap, stable across runs and machines.
     let mut hash = 0xcbf2_9ce4_8422_2325u64;

@@ -468,7 +468,7 @@ mod tests {
 
     #[test]
     fn authored_surfaces_round_trip_with_their_maps_and_transforms() {
-        let scene = crate::procedural::authored_courtyard();
+        let scene = crate::showcase::authored_courtyard();
         let back =
             crate::load_from_bytes(&to_glb(&scene), std::path::Path::new("."), std::path::Path::new("c.glb"), &Default::default()).unwrap();
         assert_eq!(back.images, scene.images, "the maps' texels");

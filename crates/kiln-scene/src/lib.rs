@@ -27,6 +27,7 @@ pub mod procedural;
 pub mod reflection;
 pub mod rgbm;
 mod scene;
+pub mod showcase;
 pub mod tangents;
 
 pub use append::AppendOffsets;

@@ -5,7 +5,7 @@ use crate::{Aabb, LightMode, Material, Mesh, Node, Primitive, Scene};
 use glam::{Mat4, Vec3, Vec4};
 
 mod surfaces;
-pub use surfaces::{authored_courtyard, tile_normal_map, tile_orm_map};
+pub use surfaces::{tile_normal_map, tile_orm_map};
 
 /// An axis-aligned box with one flat quad per face (24 vertices, 12 triangles), outward normals.
 pub fn box_primitive(half: Vec3, material: Option<usize>) -> Primitive {
@@ -140,6 +140,11 @@ pub struct SceneBuilder {
 }
 
 impl SceneBuilder {
+    /// Goes on building `scene` (a scene made by another builder, to add to it).
+    pub fn from_scene(scene: Scene) -> Self {
+        Self { scene }
+    }
+
     /// Adds a matte dielectric material of one base colour (metallic 0, roughness 1, as kiln's
     /// scenes have always been drawn; glTF's default would be a metal); returns its index.
     pub fn material(&mut self, name: &str, base_color: Vec4) -> usize {

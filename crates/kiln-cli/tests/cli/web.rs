@@ -137,9 +137,11 @@ fn baked_scene(dir: &Path, lit_for_characters: bool, probes: bool) -> PathBuf {
         // A sky the frame shows beyond the floor's edge: the page draws it as kiln render does.
         quick.extend(["--no-world-maps", "--sky-gradient", "0.06,0.07,0.08:0.02,0.04,0.1"]);
     }
-    if probes {
-        quick.extend(["--probe-spacing", "1"]);
-    }
+    quick.extend(["--probe-spacing", if probes { "1" } else { "off" }]);
+    // The part-metal material's stripes reach roughness below 0.5, where a bake captures a
+    // reflection probe by default: these frames are about the other features (the page's
+    // reflections have their own test, reflections_page.rs).
+    quick.extend(["--reflection-probes", "off"]);
     run_ok(&[&["bake", src.to_str().unwrap(), "-o", out.to_str().unwrap()][..], &quick[..]].concat(), &[]);
     out
 }

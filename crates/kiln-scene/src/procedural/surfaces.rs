@@ -1,10 +1,9 @@
-//! Textures made in code for the procedural scenes' authored surfaces (issue 27): a tiled
-//! paving's tangent-space normal map and its packed occlusion-roughness-metal map, so the demo
+//! Textures made in code for the procedural scenes' authored surfaces (issue 27): bevelled
+//! tiles' tangent-space normal map and their packed occlusion-roughness-metal map, so the demo
 //! and the benchmarks show normal maps, specular and occlusion without an asset.
 
-use super::{box_primitive, uv_sphere, SceneBuilder};
-use crate::{Image, Scene};
-use glam::{Mat4, Vec3, Vec4};
+use crate::Image;
+use glam::Vec3;
 
 /// The height (0 groove .. 1 top) of a square tile pattern at texel-space point (x, y) of an
 /// image `size` texels wide holding `tiles` x `tiles` tiles: flat tops, bevels of `bevel`
@@ -61,43 +60,6 @@ pub fn tile_orm_map(size: u32, tiles: u32, joint_occlusion: f32, roughness: (f32
         }
     }
     Image { name: "procedural tile occlusion-roughness-metal".into(), width: size, height: size, rgba8 }
-}
-
-/// The demo's courtyard ([`super::courtyard`]) with surfaces as authored files have them
-/// (issue 27): tiled paving with a normal map and a packed occlusion-roughness map, stone
-/// pillars rough to the touch, a brushed-metal chest and a polished metal sphere on a plinth
-/// where the camera sees them, so the demo shows normal maps under baked light, specular and,
-/// where the bake captures a reflection probe, the courtyard mirrored.
-pub fn authored_courtyard() -> Scene {
-    let mut b = SceneBuilder { scene: super::courtyard() };
-    let find = |b: &SceneBuilder, name: &str| b.scene.materials.iter().position(|m| m.name.as_deref() == Some(name));
-    // 32 tiles of 37.5 cm across the 12 m floor, joints darkened, tops a little glossy.
-    let tiles_normal = b.texture(tile_normal_map(512, 8, 6.0), 4.0);
-    let tiles_orm = b.texture(tile_orm_map(512, 8, 0.6, (0.45, 0.75), 0.0), 4.0);
-    if let Some(paving) = find(&b, "paving") {
-        let m = b.material_mut(paving);
-        m.normal_texture = Some(tiles_normal);
-        m.metallic_roughness_texture = Some(tiles_orm);
-        m.occlusion_texture = Some(tiles_orm);
-    }
-    if let Some(stone) = find(&b, "stone") {
-        b.material_mut(stone).roughness = 0.7;
-    }
-    let plinth_stone = b.material("plinth", Vec4::new(0.5, 0.5, 0.52, 1.0));
-    b.material_mut(plinth_stone).roughness = 0.6;
-    let chrome = b.material("polished metal", Vec4::new(0.95, 0.93, 0.88, 1.0));
-    let m = b.material_mut(chrome);
-    (m.metallic, m.roughness) = (1.0, 0.08);
-    let brushed = b.material("brushed metal", Vec4::new(0.75, 0.6, 0.45, 1.0));
-    let m = b.material_mut(brushed);
-    (m.metallic, m.roughness) = (0.9, 0.4);
-    let plinth = b.mesh("plinth", vec![box_primitive(Vec3::new(0.35, 0.25, 0.35), Some(plinth_stone))]);
-    b.node("plinth", Mat4::from_translation(Vec3::new(2.6, 0.25, -0.6)), Some(plinth));
-    let sphere = b.mesh("metal-sphere", vec![uv_sphere(0.32, 32, 64, Some(chrome))]);
-    b.node("metal-sphere", Mat4::from_translation(Vec3::new(2.6, 0.82, -0.6)), Some(sphere));
-    let chest = b.mesh("metal-chest", vec![box_primitive(Vec3::new(0.45, 0.3, 0.3), Some(brushed))]);
-    b.node("metal-chest", Mat4::from_translation(Vec3::new(0.9, 0.3, 2.7)) * Mat4::from_rotation_y(-0.5), Some(chest));
-    b.build()
 }
 
 #[cfg(test)]
