@@ -226,14 +226,7 @@ fn without_a_probe_nothing_changes_and_the_view_says_what_it_needs() {
 #[test]
 fn occlusion_darkens_the_environment() {
     let ctx = HeadlessContext::new().expect("a headless GLES2 context");
-    let linear = |c: u8| {
-        let c = c as f32 / 255.0;
-        if c <= 0.04045 {
-            c / 12.92
-        } else {
-            ((c + 0.055) / 1.055).powf(2.4)
-        }
-    };
+    let linear = kiln_testkit::linear_from_srgb8;
     for minimums in [false, true] {
         let mut renderer = Renderer::new(ctx.gl().clone(), Capabilities::query(ctx.gl(), minimums));
         let open = scene(true);

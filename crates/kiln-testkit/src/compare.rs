@@ -10,6 +10,17 @@ pub fn load_png_rgba(path: impl AsRef<Path>) -> (u32, u32, Vec<u8>) {
     (img.width(), img.height(), img.into_raw())
 }
 
+/// The linear value of an 8-bit sRGB channel (IEC 61966-2-1), for judging rendered PNGs in
+/// linear light.
+pub fn linear_from_srgb8(c: u8) -> f32 {
+    let c = c as f32 / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
 /// Coverage of an RGBA8 image: true where alpha is not 0.
 pub fn alpha_mask(rgba: &[u8]) -> Vec<bool> {
     rgba.chunks_exact(4).map(|p| p[3] != 0).collect()

@@ -51,8 +51,8 @@ pub use assets::{asset, assets_dir};
 pub use camera::{look_at_basis, pixel_ndc, CameraRay, OracleCamera, OracleOrthoCamera};
 pub use cast::{cast_camera, cast_orthographic, dilate, OracleImage};
 pub use compare::{
-    alpha_mask, compare_masks, compare_normals, decode_normals_view, iou, load_png_rgba, write_diff_png, Agreement, DIFF_BOTH,
-    DIFF_GPU_ONLY, DIFF_NEITHER, DIFF_ORACLE_ONLY,
+    alpha_mask, compare_masks, compare_normals, decode_normals_view, iou, linear_from_srgb8, load_png_rgba, write_diff_png, Agreement,
+    DIFF_BOTH, DIFF_GPU_ONLY, DIFF_NEITHER, DIFF_ORACLE_ONLY,
 };
 pub use gltf::GltfBuilder;
 pub use kiln_rays::{Hit, RayScene, TriangleInfo};

@@ -114,14 +114,7 @@ fn errors(rgba: &[u8], cam: &OracleCamera, rays: &RayScene, sky: f32) -> (f32, f
     // What the 8-bit output holds: below 1 (the brightest, nearest the spot, clip).
     samples.retain(|s| s.0 < 0.98);
     let brightest = samples.iter().map(|s| s.0).fold(0.0f32, f32::max);
-    let linear = |b: u8| {
-        let c = b as f32 / 255.0;
-        if c <= 0.04045 {
-            c / 12.92
-        } else {
-            ((c + 0.055) / 1.055).powf(2.4)
-        }
-    };
+    let linear = kiln_testkit::linear_from_srgb8;
     let mut rel: Vec<f32> = Vec::new();
     let mut tilted_visibly = 0;
     for &(want, flat, got) in &samples {

@@ -463,14 +463,7 @@ fn dynamic_geometry_lit_by_world_maps_matches_its_own_bake() {
     let baked = view(&static_file, "static.png", &[]);
     let directional = view(&dynamic_file, "directional.png", &["--dynamic-lighting", "world-directional"]);
     // Box pixels: the centre of the image, where the box sits; compare mean linear light.
-    let linear = |c: u8| {
-        let c = c as f32 / 255.0;
-        if c <= 0.04045 {
-            c / 12.92
-        } else {
-            ((c + 0.055) / 1.055).powf(2.4)
-        }
-    };
+    let linear = kiln_testkit::linear_from_srgb8;
     let mean = |img: &[u8], x0: u32, x1: u32, y0: u32, y1: u32| {
         let (mut sum, mut n) = (0.0, 0);
         for y in y0..y1 {
