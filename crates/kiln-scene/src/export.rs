@@ -498,6 +498,25 @@ mod tests {
     }
 
     #[test]
+    fn normal_and_occlusion_maps_keep_their_texture_transform_through_the_importer() {
+        // The gltf crate reads no KHR_texture_transform on these two: the importer reads it
+        // from the JSON (`import::raw_texture_ref`), as the base colour's is read.
+        let mut scene = crate::showcase::authored_courtyard();
+        let turned = crate::import::texture_transform([0.25, -0.5], 0.7, [3.0, 2.0]);
+        let m = scene.materials.iter_mut().find(|m| m.normal_texture.is_some()).expect("a normal-mapped material");
+        for t in [&mut m.normal_texture, &mut m.occlusion_texture, &mut m.metallic_roughness_texture].into_iter().flatten() {
+            t.transform = Some(turned);
+        }
+        let back =
+            crate::load_from_bytes(&to_glb(&scene), std::path::Path::new("."), std::path::Path::new("c.glb"), &Default::default()).unwrap();
+        let n = back.materials.iter().find(|m| m.normal_texture.is_some()).unwrap();
+        for t in [n.normal_texture, n.occlusion_texture, n.metallic_roughness_texture] {
+            let got = t.and_then(|t| t.transform).expect("the transform read back");
+            assert!(got.abs_diff_eq(turned, 1e-5), "{got} against {turned}");
+        }
+    }
+
+    #[test]
     fn a_rotated_and_offset_texture_transform_round_trips() {
         let m = crate::import::texture_transform([0.25, -0.5], 0.7, [3.0, 2.0]);
         let t = TextureRef { texture: 0, tex_coord: 0, transform: Some(m) };

@@ -330,32 +330,13 @@ fn texture_ref(info: Option<gltf::texture::Info>) -> Option<TextureRef> {
 /// on those two, so it is read from the extension's JSON (`at` names the slot in errors).
 fn raw_texture_ref(texture: usize, tex_coord: u32, info: &serde_json::Value, at: &str) -> Result<TextureRef, String> {
     let Some(t) = info.pointer("/extensions/KHR_texture_transform") else { return Ok(TextureRef { texture, tex_coord, transform: None }) };
-    let at = format!("{at}.extensions.KHR_texture_transform");
-    let pair = |key: &str, default: [f32; 2]| -> Result<[f32; 2], String> {
-        match t.get(key) {
-            None => Ok(default),
-            Some(v) => match v.as_array().map(|a| a.iter().map(serde_json::Value::as_f64).collect::<Vec<_>>()).as_deref() {
-                Some([Some(x), Some(y)]) if x.is_finite() && y.is_finite() => Ok([*x as f32, *y as f32]),
-                _ => Err(format!("{at}.{key}: expected two finite numbers, found {v}")),
-            },
-        }
-    };
-    let rotation = match t.get("rotation") {
-        None => 0.0,
-        Some(v) => {
-            v.as_f64().filter(|r| r.is_finite()).ok_or_else(|| format!("{at}.rotation: expected a finite number, found {v}"))? as f32
-        }
-    };
-    let tex_coord = match t.get("texCoord") {
-        None => tex_coord,
-        Some(v) => {
-            v.as_u64().and_then(|c| u32::try_from(c).ok()).ok_or_else(|| format!("{at}.texCoord: expected a TEXCOORD set, found {v}"))?
-        }
-    };
+    // The same type (and defaults) the gltf crate reads the other textures' transforms into.
+    let t: gltf::json::extensions::texture::TextureTransform =
+        serde_json::from_value(t.clone()).map_err(|e| format!("{at}.extensions.KHR_texture_transform: {e}"))?;
     Ok(TextureRef {
         texture,
-        tex_coord,
-        transform: Some(texture_transform(pair("offset", [0.0, 0.0])?, rotation, pair("scale", [1.0, 1.0])?)),
+        tex_coord: t.tex_coord.unwrap_or(tex_coord),
+        transform: Some(texture_transform(t.offset.0, t.rotation.0, t.scale.0)),
     })
 }
 

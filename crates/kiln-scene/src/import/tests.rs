@@ -252,3 +252,19 @@ fn scenes_without_nodes_and_unlit_materials_import() {
     let s = import(&d).unwrap();
     assert!(s.materials[0].unlit && s.not_drawn.is_empty(), "{:?}", s.warnings);
 }
+
+#[test]
+fn a_malformed_transform_on_a_normal_map_is_refused_by_its_path() {
+    // The gltf crate does not read KHR_texture_transform on normalTexture; kiln does, and a
+    // malformed one is an error naming where it is, not a silently ignored map.
+    let mut d = triangle();
+    let mut png = Vec::new();
+    image::RgbaImage::new(1, 1).write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).unwrap();
+    let uri = format!("data:image/png;base64,{}", base64::engine::general_purpose::STANDARD.encode(&png));
+    d["images"] = json!([{ "uri": uri }]);
+    d["textures"] = json!([{"source": 0}]);
+    d["materials"] = json!([{"normalTexture": {"index": 0, "extensions": {"KHR_texture_transform": {"offset": "left"}}}}]);
+    d["meshes"][0]["primitives"][0]["material"] = json!(0);
+    d["extensionsUsed"] = json!(["KHR_texture_transform"]);
+    refused(&d, "materials[0].normalTexture.extensions.KHR_texture_transform");
+}
