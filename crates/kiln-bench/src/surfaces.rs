@@ -8,30 +8,27 @@ use crate::frames::room_camera;
 use crate::timing::{interleaved_frame_ms, pass_breakdown, picture_settings, write_frame};
 use kiln_gl::Capabilities;
 use kiln_render::{FrameSettings, Renderer};
-use kiln_scene::procedural::{add_normal_map_tangents, shadow_room, tile_normal_map, tile_orm_map};
-use kiln_scene::{Scene, Texture, TextureRef};
+use kiln_scene::procedural::{shadow_room, tile_normal_map, tile_orm_map, SceneBuilder};
+use kiln_scene::Scene;
 
 /// The room's stone as authored: `normal` gives it a tiled normal map, `orm` a packed
 /// occlusion-roughness-metal map (both 512 texels of 8 tiles, a quarter of them over each 0.5 m
 /// cell of the floor, whose UVs run 0..1 per cell: 25 cm tiles).
 fn authored_room(normal: bool, orm: bool) -> Scene {
-    let mut scene = shadow_room();
-    let texture = |scene: &mut Scene, image| {
-        scene.images.push(image);
-        scene.textures.push(Texture { image: scene.images.len() - 1, sampler: Default::default() });
-        let transform = Some(glam::Mat3::from_scale(glam::Vec2::splat(0.25)));
-        TextureRef { texture: scene.textures.len() - 1, tex_coord: 0, transform }
-    };
-    let normal_map = normal.then(|| texture(&mut scene, tile_normal_map(512, 8, 6.0)));
-    let orm_map = orm.then(|| texture(&mut scene, tile_orm_map(512, 8, 0.55, (0.3, 0.7), 0.0)));
-    for m in &mut scene.materials {
+    let room = shadow_room();
+    let materials = room.materials.len();
+    let mut b = SceneBuilder::from_scene(room);
+    let normal_map = normal.then(|| b.texture(tile_normal_map(512, 8, 6.0), 0.25));
+    let orm_map = orm.then(|| b.texture(tile_orm_map(512, 8, 0.55, (0.3, 0.7), 0.0), 0.25));
+    for i in 0..materials {
+        let m = b.material_mut(i);
         m.normal_texture = normal_map;
         m.metallic_roughness_texture = orm_map;
         m.occlusion_texture = orm_map;
         m.roughness = 1.0;
     }
-    add_normal_map_tangents(&mut scene);
-    scene
+    // The builder gives the normal-mapped stone its tangents, as the importer would.
+    b.build()
 }
 
 /// Frame time of the room (3 point lights per pixel, no shadows, 640x480) with its stone

@@ -122,7 +122,7 @@ fn quad(p: &mut Primitive, center: Vec3, u: Vec3, v: Vec3, n: Vec3) {
 
 /// Gives every normal-mapped primitive of a scene made in code that has no TANGENT its
 /// MikkTSpace tangents, as the importer does for a file's.
-pub fn add_normal_map_tangents(scene: &mut Scene) {
+fn add_normal_map_tangents(scene: &mut Scene) {
     let materials = &scene.materials;
     for p in scene.meshes.iter_mut().flat_map(|m| m.primitives.iter_mut()) {
         if let Some(normal) = p.material.and_then(|m| materials[m].normal_texture) {
