@@ -5,6 +5,7 @@
 //! The same wall baked without direction pages must fail the bounds the directional one holds.
 
 use crate::common::{scratch, GltfBuilder, KilnRun, GL_CONFIGS};
+use crate::light_model::ALBEDO;
 use glam::{Quat, Vec3};
 use kiln_testkit::{cast_camera, OracleCamera, RayScene};
 use serde_json::json;
@@ -12,7 +13,6 @@ use std::path::{Path, PathBuf};
 
 const W: u32 = 96;
 const H: u32 = 72;
-const ALBEDO: f32 = 0.6;
 const PI: f32 = std::f32::consts::PI;
 const EYE: Vec3 = Vec3::new(0.0, 2.0, 4.5);
 /// The spot light: at the wall's left, close to it, pointing along it.
@@ -21,34 +21,13 @@ const SPOT_DIR: Vec3 = Vec3::new(1.0, 0.0, -0.25);
 const SPOT_I: f32 = 30.0;
 const SPOT_CONE: (f32, f32) = (0.5, 1.2);
 
-/// The normal map: texel (i, j) tilts the normal by ((i - 3.5) / 5, (j - 3.5) / 5) in the
-/// tangent frame (up to 35 degrees), encoded as glTF says.
-fn bumps() -> Vec<u8> {
-    (0..8)
-        .flat_map(|j| (0..8).map(move |i| Vec3::new((i as f32 - 3.5) / 5.0, (j as f32 - 3.5) / 5.0, 1.0).normalize()))
-        .flat_map(|m| {
-            let b = (m * 0.5 + Vec3::splat(0.5)) * 255.0;
-            [b.x.round() as u8, b.y.round() as u8, b.z.round() as u8, 255]
-        })
-        .collect()
-}
-
 /// A 4 x 4 m wall in the plane z = 0 facing +z (x in [-2, 2], y in [0, 4]), u along +x and
 /// v down it (so the map's green, up the image, is +y), no TANGENT; the spot beside it.
 fn wall(dir: &Path) -> PathBuf {
     let mut g = GltfBuilder::default();
-    let png = kiln_testkit::gltf::png(8, 8, &bumps());
-    let uri = format!("data:image/png;base64,{}", base64::Engine::encode(&base64::engine::general_purpose::STANDARD, &png));
-    g.push("images", json!({"uri": uri}));
-    g.push("samplers", json!({"magFilter": 9728, "minFilter": 9728}));
-    g.push("textures", json!({"source": 0, "sampler": 0}));
-    let m = g.push(
-        "materials",
-        json!({
-            "pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0], "metallicFactor": 0.0},
-            "normalTexture": {"index": 0}
-        }),
-    );
+    // The light model tests' normal map (texel (i, j) tilts the normal by ((i - 3.5) / 5,
+    // (j - 3.5) / 5), up to 35 degrees), at glTF's default scale.
+    let m = crate::light_model::bumps_material(&mut g, 1.0);
     let corners = [(-2.0f32, 0.0f32), (2.0, 0.0), (2.0, 4.0), (-2.0, 4.0)];
     let p = g.floats(&corners.iter().flat_map(|&(x, y)| [x, y, 0.0]).collect::<Vec<_>>(), 3);
     let n = g.floats(&[0.0, 0.0, 1.0].repeat(4), 3);
@@ -98,7 +77,7 @@ fn tilted(map: &[u8], p: Vec3) -> Option<Vec3> {
 /// albedo x E/pi at each pixel's tilted normal (plus the dielectric's F0 lobe of the spot), over pixels the reference holds brighter than
 /// 2% of the frame's brightest; and how many pixels the normal map tilts visibly (10% or more).
 fn errors(rgba: &[u8], cam: &OracleCamera, rays: &RayScene, sky: f32) -> (f32, f32, usize) {
-    let map = bumps();
+    let map = crate::light_model::bumps();
     let hits = cast_camera(rays, cam);
     let mut samples = Vec::new();
     for y in 1..H - 1 {

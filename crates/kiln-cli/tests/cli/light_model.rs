@@ -12,7 +12,7 @@ use serde_json::json;
 
 pub(crate) const W: u32 = 96;
 pub(crate) const H: u32 = 72;
-const ALBEDO: f32 = 0.6;
+pub(crate) const ALBEDO: f32 = 0.6;
 pub(crate) const AMBIENT: f32 = 0.03;
 /// The roughness of the light tests' dielectric floor: a broad highlight in every light's test.
 const ROUGHNESS: f32 = 0.6;
@@ -233,21 +233,27 @@ pub(crate) fn bumps() -> Vec<u8> {
         .collect()
 }
 
-/// The normal-mapped floor (8 x 8 m, u along +x, v along +z, no TANGENT) and its node;
-/// with `skin_turn`, skinned to one joint turned by that rotation instead of placed rigidly.
-pub(crate) fn normal_mapped_floor(g: &mut GltfBuilder, scale: f32, skin_turn: Option<Quat>) {
+/// A grey (ALBEDO) dielectric whose normal map is [`bumps`] at `scale`, sampled nearest (the
+/// CPU references read its texels as they are); returns the material's index.
+pub(crate) fn bumps_material(g: &mut GltfBuilder, scale: f32) -> usize {
     let png = kiln_testkit::gltf::png(8, 8, &bumps());
     let uri = format!("data:image/png;base64,{}", base64::Engine::encode(&base64::engine::general_purpose::STANDARD, &png));
-    g.push("images", json!({"uri": uri}));
-    g.push("samplers", json!({"magFilter": 9728, "minFilter": 9728}));
-    g.push("textures", json!({"source": 0, "sampler": 0}));
-    let m = g.push(
+    let image = g.push("images", json!({"uri": uri}));
+    let sampler = g.push("samplers", json!({"magFilter": 9728, "minFilter": 9728}));
+    let texture = g.push("textures", json!({"source": image, "sampler": sampler}));
+    g.push(
         "materials",
         json!({
             "pbrMetallicRoughness": {"baseColorFactor": [ALBEDO, ALBEDO, ALBEDO, 1.0], "metallicFactor": 0.0},
-            "normalTexture": {"index": 0, "scale": scale}
+            "normalTexture": {"index": texture, "scale": scale}
         }),
-    );
+    )
+}
+
+/// The normal-mapped floor (8 x 8 m, u along +x, v along +z, no TANGENT) and its node;
+/// with `skin_turn`, skinned to one joint turned by that rotation instead of placed rigidly.
+pub(crate) fn normal_mapped_floor(g: &mut GltfBuilder, scale: f32, skin_turn: Option<Quat>) {
+    let m = bumps_material(g, scale);
     let corners = [(-4.0f32, -4.0f32), (-4.0, 4.0), (4.0, 4.0), (4.0, -4.0)];
     let p = g.floats(&corners.iter().flat_map(|&(x, z)| [x, 0.0, z]).collect::<Vec<_>>(), 3);
     let n = g.floats(&[0.0, 1.0, 0.0].repeat(4), 3);

@@ -378,6 +378,14 @@ fn asset(rel: &str) -> PathBuf {
 /// The character, placed and timed as `--add` and `--time` place it.
 const MAN: &str = "CesiumMan/CesiumMan.glb@1.2,0,1.0,30";
 
+/// What the page and kiln render draw the character frames with: the page's size, 0.6 s into
+/// the looping clips, a fixed exposure, CesiumMan at [`MAN`], from [`CAMERA`].
+fn character_flags() -> Vec<String> {
+    let (size, man) = (format!("{W}x{H}"), asset(MAN));
+    let flags = ["--size", &size, "--time", "0.6", "--loop", "--exposure", "-0.4", "--add", man.to_str().unwrap()];
+    flags.iter().chain(&CAMERA).map(|f| f.to_string()).collect()
+}
+
 /// The baked world with its clip and CesiumMan appended, posed at `time` (looping), skinned
 /// into plain meshes for the ray-cast edge oracle.
 fn posed_world(file: &Path, time: f32) -> kiln_scene::Scene {
@@ -434,12 +442,9 @@ fn the_page_lights_the_character_from_the_probes_as_kiln_render_does() {
     let dir = scratch("web-probes");
     let file = baked_scene(&dir, true, true);
     let f = file.to_str().unwrap();
-    let size = format!("{W}x{H}");
-    let man = asset(MAN);
     // Probes are the default where the file has them, in kiln render and on the page alike.
-    let common =
-        [&["--size", &size, "--time", "0.6", "--loop", "--exposure", "-0.4", "--add"][..], &[man.to_str().unwrap()][..], &CAMERA[..]]
-            .concat();
+    let flags = character_flags();
+    let common: Vec<&str> = flags.iter().map(String::as_str).collect();
     let render = |name: &str, extra: &[&str]| {
         let out = dir.join(name);
         run_ok(&[&["render", f, "-o", out.to_str().unwrap()][..], &common[..], extra].concat(), &[]);
@@ -468,14 +473,11 @@ fn the_lighting_view_and_shadow_keys_switch_to_kiln_renders_frames() {
     let dir = scratch("web-modes");
     let file = baked_scene(&dir, true, false);
     let f = file.to_str().unwrap();
-    let size = format!("{W}x{H}");
-    let man = asset(MAN);
     // One page (world-directional, shadows on); its keys pick the plans kiln web made for the
     // other modes, through the same handler a key press runs (?keys=...). A fixed exposure
     // does not adapt, so each frame is kiln render's with the same flags.
-    let common =
-        [&["--size", &size, "--time", "0.6", "--loop", "--exposure", "-0.4", "--add"][..], &[man.to_str().unwrap()][..], &CAMERA[..]]
-            .concat();
+    let flags = character_flags();
+    let common: Vec<&str> = flags.iter().map(String::as_str).collect();
     let site = dir.join("site");
     run_ok(&[&["web", f, "-o", site.to_str().unwrap()][..], &common[..]].concat(), &[]);
     let index = site.join("index.html");
