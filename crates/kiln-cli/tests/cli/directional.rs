@@ -24,6 +24,12 @@ const SPOT_CONE: (f32, f32) = (0.5, 1.2);
 /// A 4 x 4 m wall in the plane z = 0 facing +z (x in [-2, 2], y in [0, 4]), u along +x and
 /// v down it (so the map's green, up the image, is +y), no TANGENT; the spot beside it.
 fn wall(dir: &Path) -> PathBuf {
+    let g = wall_and_spot();
+    g.write(dir, "wall")
+}
+
+/// [`wall`]'s glTF, to add to.
+fn wall_and_spot() -> GltfBuilder {
     let mut g = GltfBuilder::default();
     // The light model tests' normal map (texel (i, j) tilts the normal by ((i - 3.5) / 5,
     // (j - 3.5) / 5), up to 35 degrees), at glTF's default scale.
@@ -47,7 +53,7 @@ fn wall(dir: &Path) -> PathBuf {
         "nodes",
         json!({"translation": SPOT_AT.to_array(), "rotation": q.to_array(), "extensions": {"KHR_lights_punctual": {"light": 0}}}),
     );
-    g.write(dir, "wall")
+    g
 }
 
 /// The spot's irradiance at p for normal n (docs/DESIGN.md: I cos θ / d², the cone's
@@ -170,5 +176,65 @@ fn a_mixed_lights_layer_turns_to_normal_maps_by_its_lights_direction() {
     for (config, p50, p90, visible) in bake_and_judge("directional-mixed", &["--light-mode", "mixed", "--directional", "on"], 0.0) {
         assert!(visible > 300, "[{config}] the map tilts only {visible} pixels visibly");
         assert!(p50 <= 0.02 && p90 <= 0.05, "[{config}] p50 {p50}, p90 {p90}");
+    }
+}
+
+/// Four mixed lights fill the base pass's units, so it draws their layers flat (no unit is
+/// left for the normal map); a dynamic box's shadow volume then takes the spot's layer out
+/// of the wall, and must take out exactly what the base pass drew: flat too. Inside the
+/// box's shadow (a ray-cast oracle) the spot leaves nothing. (Turned to the normal map, as
+/// the take-out once did on its own, it left the bumps' slopes away from the spot lit.)
+#[test]
+fn a_shadows_take_out_turns_as_its_base_pass_did() {
+    let dir = scratch("directional-take-out");
+    let mut g = wall_and_spot();
+    // Three more mixed lights behind the wall: layers of their own that light nothing seen.
+    let lights = g.json["extensions"]["KHR_lights_punctual"]["lights"].as_array_mut().unwrap();
+    lights.extend((0..3).map(|_| json!({"type": "point", "intensity": 5.0})));
+    for (k, at) in [[-1.0, 1.0, -2.0], [1.0, 3.0, -2.0], [0.0, 2.0, -3.0]].into_iter().enumerate() {
+        g.push("nodes", json!({"translation": at, "extensions": {"KHR_lights_punctual": {"light": k + 1}}}));
+    }
+    let grey = g.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, 1.0]}}));
+    // Between the spot and the wall: its shadow falls at about x = 0.4..1.8.
+    let box_at = Vec3::new(-1.3, 2.0, 0.45);
+    crate::shadows::add_box(&mut g, box_at, Vec3::splat(0.15), &[], grey);
+    let last = g.json["nodes"].as_array().unwrap().len() - 1;
+    g.json["nodes"][last]["extras"] = json!({"dynamic": true});
+    let input = g.write(&dir, "wall-box");
+    let baked = dir.join("baked.glb");
+    let args = ["--bounces", "0", "--texels-per-unit", "16", "--no-world-maps", "--light-mode", "mixed", "--directional", "on"];
+    KilnRun::bake(&input, &baked).args(args).run_ok();
+    let scene = kiln_scene::load(&baked, &Default::default()).unwrap();
+    let layers = scene.baked.as_ref().map_or(0, |b| b.layers.len());
+    assert_eq!(layers, 5, "the baked layer and one layer per mixed light");
+    let rays = RayScene::new(&scene);
+    let cam =
+        OracleCamera { eye: EYE, target: Vec3::new(0.0, 2.0, 0.0), up: Vec3::Y, fov_y: 50f32.to_radians(), near: 0.1, width: W, height: H };
+    let image = cast_camera(&rays, &cam);
+    let oracle = crate::common::ShadowOracle::new(&rays, &image, &cam, SPOT_AT, 4.0);
+    for &(config, env) in GL_CONFIGS {
+        let out = dir.join(format!("{config}.png"));
+        let rgba = KilnRun::render(&baked, &out).linear().size(W, H).camera(EYE, cam.target, 50.0).env(env).rgba();
+        let (mut shadowed, mut lit) = (Vec::new(), Vec::new());
+        for (i, hit) in image.hits.iter().enumerate() {
+            let (Some(hit), Some(sees)) = (hit, oracle.lit[i]) else { continue };
+            // The wall's own pixels, away from shadow edges and where the spot is not faint.
+            if hit.position.z.abs() > 1e-3 || oracle.excluded[i] || spot(hit.position, Vec3::Z) < 0.1 {
+                continue;
+            }
+            let got = kiln_testkit::linear_from_srgb8(rgba[i * 4]);
+            if sees {
+                lit.push(got)
+            } else {
+                shadowed.push(got)
+            }
+        }
+        assert!(shadowed.len() > 100 && lit.len() > 500, "[{config}] {} shadowed, {} lit pixels", shadowed.len(), lit.len());
+        lit.sort_by(f32::total_cmp);
+        shadowed.sort_by(f32::total_cmp);
+        let lit_p50 = lit[lit.len() / 2];
+        let worst = shadowed[shadowed.len() * 99 / 100];
+        eprintln!("[{config}] shadowed p99 {worst:.4} against the lit wall's median {lit_p50:.4} ({} pixels)", shadowed.len());
+        assert!(worst <= 0.02 * lit_p50, "[{config}] the take-out leaves {worst:.4} of the spot's light in its shadow (lit: {lit_p50:.4})");
     }
 }

@@ -17,7 +17,7 @@ fn v(p: Vec3) -> String {
 
 /// Appends a box (24 vertices, closed once welded) centred at `c` with half extents `h`,
 /// leaving out the faces in `skip` (0..6: +X, -X, +Y, -Y, +Z, -Z) to punch holes.
-fn add_box(g: &mut GltfBuilder, c: Vec3, h: Vec3, skip: &[usize], material: usize) {
+pub(crate) fn add_box(g: &mut GltfBuilder, c: Vec3, h: Vec3, skip: &[usize], material: usize) {
     let mut pos = Vec::new();
     let mut nrm = Vec::new();
     let mut idx: Vec<u16> = Vec::new();

@@ -88,7 +88,7 @@ impl Step {
             Step::Begin { .. } | Step::ClearStencil => "clear".into(),
             Step::Surfaces { draws: DrawSet::Blended, .. } => "blended".into(),
             Step::Surfaces { shading, mode, .. } => match (&shading.baked, mode) {
-                (Some(BakedSource::Subtract { light }), _) => format!("take-out {light}"),
+                (Some(BakedSource::Subtract { light, .. }), _) => format!("take-out {light}"),
                 (Some(BakedSource::Light { light, .. }), _) => format!("light {light}"),
                 (_, SurfaceMode::Write) => "base".into(),
                 _ if shading.light_pass && shading.lights.len() == 1 => format!("light {}", shading.lights[0]),
@@ -413,7 +413,7 @@ fn baked_frame(input: &PlanInput) -> Vec<Step> {
                 let stencil = input.shadows && light.casters_dynamic;
                 if stencil {
                     steps.push(Step::Volumes { light: i, casters: Casters::Dynamic, clear_stencil: true });
-                    let take_out = Shading::light_pass(vec![i], Some(BakedSource::Subtract { light: i }));
+                    let take_out = Shading::light_pass(vec![i], Some(BakedSource::Subtract { light: i, base_mixed: in_base.clone() }));
                     let clip = if input.scissor { Clip::Volumes { light: i, casters: Casters::Dynamic } } else { Clip::None };
                     steps.push(surfaces(DrawSet::OpaqueStatic, take_out, SurfaceMode::EqualSubtractShadowed, clip));
                 }

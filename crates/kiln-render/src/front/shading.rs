@@ -121,6 +121,10 @@ pub enum BakedSource {
     Subtract {
         /// The light.
         light: usize,
+        /// The base pass's `mixed`: the take-out turns the layer to a normal map only where
+        /// the base pass did (where its layers left the units for it), so that it takes out
+        /// exactly the light the base pass drew.
+        base_mixed: Vec<usize>,
     },
     /// One light's pass: its lightmap layer on static surfaces (when `statics`; a fully baked
     /// light has them in the baked layer), and on dynamic ones its world map (times the

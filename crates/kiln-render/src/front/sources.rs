@@ -110,6 +110,11 @@ pub struct SourceSpec {
     /// tilted normal (the baked layer by its direction page, a light's layer by that light's
     /// own direction).
     pub directional: bool,
+    /// The layers summed with the main texture in the pass that decides whether this
+    /// lightmap turns to a normal map: the texture units' fit (`units::directional_fits`) is
+    /// judged on them. A pass's own `extra`, but a take-out's base pass's, so that both turn
+    /// (or stay flat) together.
+    pub fit_layers: u8,
     /// Where the textures are looked up.
     pub placement: Placement,
     /// The light (by frame light number) whose direction factor multiplies the prebaked light.
@@ -126,6 +131,7 @@ const PLAIN: SourceSpec = SourceSpec {
     extra: Vec::new(),
     direction_map: None,
     directional: false,
+    fit_layers: 0,
     placement: Placement::Lightmap(Vec4::ZERO),
     direction: None,
     light_model: true,
@@ -191,9 +197,10 @@ pub fn source_spec(
     let Some(source) = &shading.baked else { return Some(PLAIN) };
     let f = baked?;
     match source {
-        BakedSource::Subtract { light } => {
+        BakedSource::Subtract { light, base_mixed } => {
             let (page, so) = lightmapped?;
-            Some(lightmap(f, layer(f, *light, page)?, so))
+            let fit_layers = base_mixed.iter().filter_map(|&n| layer(f, n, page)).count() as u8;
+            Some(SourceSpec { fit_layers, ..lightmap(f, layer(f, *light, page)?, so) })
         }
         BakedSource::Base { mixed } => match lightmapped {
             // Every layer of the page is wanted: the summed page is one fetch where the
@@ -205,9 +212,10 @@ pub fn source_spec(
                 Some(SourceSpec { direction_map, ..lightmap(f, PrebakedTexture::Total(page), so) })
             }
             Some((page, so)) => {
-                let extra = mixed.iter().filter_map(|&n| layer(f, n, page)).collect();
+                let extra: Vec<_> = mixed.iter().filter_map(|&n| layer(f, n, page)).collect();
                 let direction_map = f.directional.then_some(PrebakedTexture::Direction(page));
-                Some(SourceSpec { extra, direction_map, ..lightmap(f, PrebakedTexture::Baked(page), so) })
+                let fit_layers = extra.len() as u8;
+                Some(SourceSpec { extra, direction_map, fit_layers, ..lightmap(f, PrebakedTexture::Baked(page), so) })
             }
             None if dynamic_lighting == DynamicLighting::World => world_map(f, Some(PrebakedTexture::WorldMap)),
             None if dynamic_lighting == DynamicLighting::Probes && f.probes.is_some() => probes(f, dynamic_lighting),
@@ -265,6 +273,25 @@ mod tests {
         let alone = BakedFacts { layered: vec![], ..facts.clone() };
         let spec = source_spec(Some(&alone), DynamicLighting::default(), &base(vec![]), 3, false).unwrap();
         assert_eq!((spec.texture, spec.direction_map), (Some(PrebakedTexture::Total(1)), Some(PrebakedTexture::Direction(1))));
+    }
+
+    #[test]
+    fn a_take_out_judges_the_units_on_its_base_pass_s_layers() {
+        let facts = BakedFacts {
+            instances: HashMap::from([(3, (0, Vec4::ONE))]),
+            layered: vec![0, 1, 2, 3],
+            directional: true,
+            ..Default::default()
+        };
+        let spec = |shading: &Shading| source_spec(Some(&facts), DynamicLighting::default(), shading, 3, false).unwrap();
+        let mixed = vec![0, 1, 2, 3];
+        let base_pass = spec(&base(mixed.clone()));
+        assert_eq!(base_pass.fit_layers, 4, "the base pass sums four layers");
+        let take_out = spec(&Shading { baked: Some(BakedSource::Subtract { light: 2, base_mixed: mixed }), ..Shading::linear() });
+        assert_eq!((take_out.texture, take_out.extra.len()), (Some(PrebakedTexture::Layer { light: 2, page: 0 }), 0));
+        assert_eq!(take_out.fit_layers, base_pass.fit_layers, "it turns (or not) as its base pass did");
+        let own = spec(&Shading { baked: Some(BakedSource::Light { light: 2, statics: true }), ..Shading::linear() });
+        assert_eq!(own.fit_layers, 0, "a light's own pass judges its one layer");
     }
 
     #[test]

@@ -32,7 +32,7 @@ fn outline(steps: &[Step]) -> Vec<String> {
             Step::Surfaces { draws, shading, mode, .. } => {
                 let what = match (&shading.baked, shading.light_pass) {
                     (Some(BakedSource::Base { .. }), _) => "baked-base".to_string(),
-                    (Some(BakedSource::Subtract { light }), _) => format!("subtract{light}"),
+                    (Some(BakedSource::Subtract { light, .. }), _) => format!("subtract{light}"),
                     (Some(BakedSource::Light { light, statics }), _) => {
                         format!("baked-light{light}{}", if *statics { "+static" } else { "" })
                     }

@@ -105,6 +105,7 @@ impl SurfacePass {
                 prebaked: source.prebaked,
                 direction: source.direction.is_some(),
                 extra_layers: source.extra.len() as u8,
+                fit_layers: source.fit_layers,
                 direction_map: source.direction_map.is_some(),
                 directional: source.directional,
                 main_layer: source.main_layer,
@@ -180,6 +181,9 @@ pub struct SourceBits {
     pub direction: bool,
     /// Layers summed on top of the first.
     pub extra_layers: u8,
+    /// The layers on which the units' fit for a normal map is judged
+    /// (`front::SourceSpec::fit_layers`).
+    pub fit_layers: u8,
     /// The lightmap has a direction page.
     pub direction_map: bool,
     /// The lightmap light may turn to a normal map (the file has direction pages).
@@ -201,6 +205,7 @@ impl SourceBits {
             prebaked: spec.prebaked,
             direction: spec.direction.is_some(),
             extra_layers: spec.extra.len() as u8,
+            fit_layers: spec.fit_layers,
             direction_map: spec.direction_map.is_some(),
             directional: spec.directional,
             main_layer: matches!(spec.texture, Some(crate::front::PrebakedTexture::Layer { .. })),
@@ -254,6 +259,7 @@ impl VariantChoice {
                 prebaked: Prebaked::None,
                 direction: false,
                 extra_layers: 0,
+                fit_layers: 0,
                 direction_map: false,
                 directional: false,
                 main_layer: false,
@@ -277,7 +283,7 @@ impl VariantChoice {
             && source.prebaked == Prebaked::Lightmap
             && source.directional
             && (source.direction_map || source.main_layer)
-            && units::directional_fits(source.extra_layers, metal_roughness_texture);
+            && units::directional_fits(source.fit_layers, metal_roughness_texture);
         let pixel_normal = match shading.view {
             SurfaceView::Normals => true,
             SurfaceView::Final => !unlit && ((source.prebaked == Prebaked::None && (lights_per_pixel || !lights)) || directional),

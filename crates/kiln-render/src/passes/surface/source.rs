@@ -21,6 +21,8 @@ pub(super) struct SurfaceSource<'g> {
     pub direction_map: Option<&'g Texture2D>,
     /// The file has direction pages: the lightmap light may turn to a normal map.
     pub directional: bool,
+    /// The layers the units' fit for a normal map is judged on (`SourceSpec::fit_layers`).
+    pub fit_layers: u8,
     /// The main texture is one light's layer (turned by that light's direction).
     pub main_layer: bool,
     /// The light of the main texture (when it is a light's layer, else zero) and of each extra
@@ -77,6 +79,7 @@ pub(super) fn surface_source<'g>(gpu: &'g GpuScene, ctx: &FrameCtx, shading: &Sh
         direction: spec.direction.map(|light| ctx.lights[light].world),
         direction_map: spec.direction_map.and_then(|t| Some(resolve(lm?, t)?.0)),
         directional: spec.directional,
+        fit_layers: spec.fit_layers,
         main_layer: matches!(spec.texture, Some(PrebakedTexture::Layer { .. })),
         layer_lights: spec.texture.iter().chain(&spec.extra).map(|t| layer_light(ctx, *t)).collect(),
         light_model: spec.light_model,
