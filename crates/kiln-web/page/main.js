@@ -2,8 +2,6 @@
 // The exposure: the first frame's EV as kiln render picks it; then, unless locked (X, or a
 // fixed --exposure), it adapts towards what the meter says as kiln view's does.
 const X = D.exposure, M = X.meter;
-// What kiln render draws and this page does not yet (morph targets), said once.
-for (const line of D.notDrawn) console.warn('kiln: ' + line);
 Object.assign(state, { look: { ev: D.frame.exposureEv, target: D.frame.exposureEv, locked: !X.adapt, toneMap: D.frame.toneMap, lastMeter: -Infinity, meters: 0 } });
 // Eye adaptation by kiln-exposure's rule (adapt, in the volume module), as kiln view's.
 const adapt = (ev, target, dt) => volumeModule.adapt_ev(ev, target, dt);

@@ -1,7 +1,7 @@
 // Shadow volumes: every decision and silhouette comes from kiln-shadow's own Rust, compiled to
 // WebAssembly (crates/kiln-web-wasm, inlined below as WASM_BASE64): which casters a light
 // reaches, z-pass or z-fail, where each volume ends, the box its counts are exact in, the
-// planes, spreads, silhouette sides and caps. This file only skins casters on the CPU,
+// planes, spreads, silhouette sides and caps. This file only poses casters on the CPU,
 // uploads what the module answers and draws it.
 let volumeModule = null;
 async function loadVolumeModule() {
@@ -29,6 +29,7 @@ function caster(gl, c) {
   const k = {
     id, count: positions.length / 3, welded: positions, remap,
     influences: c.influences && { joints: uints(c.influences.joints), weights: floats(c.influences.weights), n: c.influences.perVertex },
+    morph: c.morph && { base: floats(c.morph.base), targets: c.morph.targets.map(floats) },
     vertices: gl.createBuffer(), indices: gl.createBuffer(),
   };
   upload(gl, k);
@@ -40,25 +41,37 @@ function upload(gl, k) {
   gl.bindBuffer(gl.ARRAY_BUFFER, k.vertices);
   gl.bufferData(gl.ARRAY_BUFFER, new Float32Array(w.memory.buffer, w.caster_vertices(k.id), n), gl.DYNAMIC_DRAW);
 }
-function skinCaster(gl, k, joints) {
-  const { joints: js, weights: ws, n } = k.influences, posed = new Float32Array(k.remap.length * 3);
-  for (let v = 0; v < k.remap.length; v++) {
-    const w = k.remap[v], p = [k.welded[w * 3], k.welded[w * 3 + 1], k.welded[w * 3 + 2], 1];
-    for (let i = v * n; i < v * n + n; i++) {
-      if (ws[i] > 0) { const q = apply4(joints[js[i]], p); for (let c = 0; c < 3; c++) posed[v * 3 + c] += ws[i] * q[c]; }
+// A posed caster: morphed (its original vertices plus the weighted displacements), then
+// skinned (glTF 3.7.3), as kiln_anim::pose_primitive poses kiln-render's.
+function poseCaster(gl, k, joints, weights) {
+  let shape = null;
+  if (k.morph) {
+    shape = k.morph.base.slice();
+    if (weights) k.morph.targets.forEach((d, t) => { const w = weights[t] || 0; if (w !== 0) for (let i = 0; i < shape.length; i++) shape[i] += w * d[i]; });
+  }
+  const at = (v) => (shape ? [shape[v * 3], shape[v * 3 + 1], shape[v * 3 + 2], 1] : [k.welded[k.remap[v] * 3], k.welded[k.remap[v] * 3 + 1], k.welded[k.remap[v] * 3 + 2], 1]);
+  let posed = shape;
+  if (k.influences && joints) {
+    const { joints: js, weights: ws, n } = k.influences;
+    posed = new Float32Array(k.remap.length * 3);
+    for (let v = 0; v < k.remap.length; v++) {
+      const p = at(v);
+      for (let i = v * n; i < v * n + n; i++) {
+        if (ws[i] > 0) { const q = apply4(joints[js[i]], p); for (let c = 0; c < 3; c++) posed[v * 3 + c] += ws[i] * q[c]; }
+      }
     }
   }
   withArrays([posed], (p) => volumeModule.caster_pose(k.id, p, posed.length));
   upload(gl, k);
 }
 
-// Once per frame, for every light's volumes: the skinned casters posed, and the draws as the
+// Once per frame, for every light's volumes: the skinned and morphed casters posed, and the draws as the
 // module reads them (kiln_web_wasm::DRAW_FLOATS each, and each draw's caster id).
 function volumeDraws(gl, s, f) {
   const draws = new Float32Array(D.draws.length * 23), casters = new Uint32Array(D.draws.length);
   D.draws.forEach((d, i) => {
     const at = f.draws[i], k = d.caster === null ? null : s.casters[d.caster];
-    if (k && k.influences && at.joints) skinCaster(gl, k, at.joints);
+    if (k && ((k.influences && at.joints) || k.morph)) poseCaster(gl, k, at.joints, at.weights);
     draws.set(at.model, i * 23);
     draws.set([...at.box[0], ...at.box[1], d.dynamic ? 1 : 0], i * 23 + 16);
     casters[i] = k ? k.id : 0xffffffff;

@@ -211,6 +211,8 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
     for d in draws {
         let skinned = !d.joints.is_empty();
         let p = &scene.meshes[d.mesh].primitives[d.primitive];
+        // Morphed wherever the mesh has targets: its weights may change while a clip plays.
+        let morphed = !p.targets.is_empty() && !scene.meshes[d.mesh].weights.is_empty();
         let prim = *primitive_slot.entry((d.mesh, d.primitive)).or_insert_with(|| {
             primitives.push(primitive_json(p, palette_joints));
             primitives.len() - 1
@@ -222,7 +224,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         let metal_rough = m.metallic_roughness_texture.map(|t| textures.scene_texture(t.texture)).transpose()?;
         let occlusion = m.occlusion_texture.map(|t| textures.scene_texture(t.texture)).transpose()?;
         let caster = (volumes && (d.dynamic || static_casters)).then(|| {
-            casters.push(caster_json(p, skinned && p.influences.is_some(), frame.casts_from_proxy(d.dynamic)));
+            casters.push(caster_json(p, skinned && p.influences.is_some(), morphed, frame.casts_from_proxy(d.dynamic)));
             casters.len() - 1
         });
         draw_json.push(json!({
@@ -245,6 +247,8 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
             "occlusionTexture": occlusion,
             "occlusionStrength": m.occlusion_strength,
             "uvTransform": surface_uvs(&m).and_then(|(_, t)| t).map(|t| t.to_cols_array()),
+            // The weights it is drawn with until a clip sets the node's (`kiln_scene::node_weights`).
+            "weights": morphed.then(|| kiln_scene::node_weights(&scene.nodes[d.node], &scene.meshes[d.mesh])),
         }));
     }
 
@@ -294,7 +298,8 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                                 texture_units: kiln_render::passes::surface::GLES2_FRAGMENT_UNITS,
                                 environment_lod: kiln_render::passes::surface::EnvironmentLod::Bias,
                             };
-                            // The page draws morphed meshes in their base shape (`morph_note`).
+                            // The page sums morph targets on the CPU (`geometry::batch_targets_json`):
+                            // no displacement attribute.
                             let traits = DrawTraits {
                                 alpha: d.alpha,
                                 skin_influences,
@@ -374,8 +379,7 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         };
         plan_of_mode.insert(mode_key(mode.view, mode.lighting, mode.shadows), index.into());
     }
-    let not_drawn: Vec<String> = morph_note(scene).into_iter().collect();
-    for w in warnings.iter().chain(&not_drawn) {
+    for w in &warnings {
         eprintln!("kiln: warning: {w}");
     }
     let cap_state = |c: Counting| {
@@ -408,7 +412,6 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
         "roots": scene.roots,
         "skins": skins,
         "animations": animations_json(scene, first.playing),
-        "notDrawn": not_drawn,
         "loop": first.looping,
         "draws": draw_json,
         "lights": light_json,
@@ -525,20 +528,4 @@ pub fn scene_centre(scene: &Scene) -> Vec3 {
     } else {
         bounds.center()
     }
-}
-
-/// The page does not morph yet (kiln render does: docs/DESIGN.md, "Morph targets"): where the
-/// scene has morphed meshes, one line naming them, which the page also logs.
-fn morph_note(scene: &Scene) -> Option<String> {
-    let meshes: Vec<String> = scene
-        .meshes
-        .iter()
-        .enumerate()
-        .filter(|(_, m)| !m.weights.is_empty())
-        .map(|(i, m)| match &m.name {
-            Some(n) => format!("mesh {i} {n:?}"),
-            None => format!("mesh {i}"),
-        })
-        .collect();
-    (!meshes.is_empty()).then(|| format!("the web page does not draw morph targets yet ({}): drawn in the base shape", meshes.join(", ")))
 }

@@ -16,7 +16,11 @@ pub(crate) fn primitive_json(p: &kiln_scene::Primitive, palette_joints: u16) -> 
         .map(|b| {
             let attributes: Vec<Value> = b.streams.iter().map(|(loc, data, n)| json!([loc, n, f32s(data.iter().copied())])).collect();
             let indices: Vec<u8> = b.indices.iter().flat_map(|&i| (i as u16).to_le_bytes()).collect();
-            json!({"attributes": attributes, "indices": b64(&indices), "count": b.indices.len(), "palette": b.palette})
+            let mut batch = json!({"attributes": attributes, "indices": b64(&indices), "count": b.indices.len(), "palette": b.palette});
+            if !p.targets.is_empty() {
+                batch["morph"] = batch_targets_json(p, &b.vertices);
+            }
+            batch
         })
         .collect();
     // Joints some vertex uses: a skinned draw's bounds are its bind box through each of them.
@@ -29,7 +33,29 @@ pub(crate) fn primitive_json(p: &kiln_scene::Primitive, palette_joints: u16) -> 
         }
         None => Vec::new(),
     };
-    json!({"batches": batches, "bounds": [p.bounds.min.to_array(), p.bounds.max.to_array()], "usedJoints": used})
+    let target_bounds: Vec<Value> = p.targets.iter().map(|t| json!([t.bounds.min.to_array(), t.bounds.max.to_array()])).collect();
+    json!({
+        "batches": batches,
+        "bounds": [p.bounds.min.to_array(), p.bounds.max.to_array()],
+        "targetBounds": target_bounds,
+        "usedJoints": used,
+    })
+}
+
+/// A batch's morph targets, for the page to sum on the CPU as kiln-render does at the GLES2
+/// minimums (no displacement attribute fits past the eight fixed ones there:
+/// `attributes::morph_gpu_targets`): per target its position, normal and (where the batch
+/// draws tangents) tangent displacements in the batch's vertex order, `null` where the target
+/// has none.
+fn batch_targets_json(p: &kiln_scene::Primitive, vertices: &[u32]) -> Value {
+    let gather = |v: &[glam::Vec3]| f32s(vertices.iter().flat_map(|&i| v[i as usize].to_array()));
+    let tangents = kiln_render::tangent_stream(p);
+    let targets: Vec<Value> = p
+        .targets
+        .iter()
+        .map(|t| json!([gather(&t.positions), t.normals.as_deref().map(gather), t.tangents.as_deref().filter(|_| tangents).map(gather),]))
+        .collect();
+    Value::Array(targets)
 }
 
 /// A shadow caster: kiln-shadow's welded mesh (positions, remap, triangles), which the page's
@@ -38,7 +64,10 @@ pub(crate) fn primitive_json(p: &kiln_scene::Primitive, palette_joints: u16) -> 
 /// CPU each frame, as kiln-render does for its casters). Dynamic casters cast from the same
 /// shadow proxy as in kiln render (`proxy`), simplified here: meshoptimizer has no
 /// WebAssembly build in the page.
-pub(crate) fn caster_json(p: &kiln_scene::Primitive, skinned: bool, proxy: bool) -> Value {
+/// A morphed caster also carries its original vertices' positions and each target's position
+/// displacements: the page morphs, then skins, each frame, as kiln-render poses its casters
+/// (`kiln_anim::pose_primitive`).
+pub(crate) fn caster_json(p: &kiln_scene::Primitive, skinned: bool, morphed: bool, proxy: bool) -> Value {
     let m = if proxy {
         kiln_shadow::CasterMesh::proxy(&p.positions, &p.indices, kiln_render::SHADOW_PROXY_ERROR)
     } else {
@@ -51,11 +80,15 @@ pub(crate) fn caster_json(p: &kiln_scene::Primitive, skinned: bool, proxy: bool)
             "perVertex": MAX_INFLUENCES,
         })
     });
+    let flat = |v: &[glam::Vec3]| f32s(v.iter().flat_map(|x| x.to_array()));
+    let morph =
+        morphed.then(|| json!({"base": flat(&p.positions), "targets": p.targets.iter().map(|t| flat(&t.positions)).collect::<Vec<_>>()}));
     json!({
         "positions": f32s(m.positions.iter().flat_map(|p| p.to_array())),
         "remap": u32s(m.remap.iter().copied()),
         "triangles": u32s(m.triangles.iter().flatten().copied()),
         "influences": influences,
+        "morph": morph,
     })
 }
 
@@ -82,15 +115,18 @@ pub(crate) fn animations_json(scene: &Scene, playing: &[(usize, f32)]) -> Value 
         .iter()
         .map(|&(anim, time)| {
             let a = &scene.animations[anim];
-            // Morph weights are not drawn by the page (`data::morph_note`).
             let channels: Vec<Value> = a
                 .channels
                 .iter()
-                .filter(|c| c.path != AnimatedPath::Weights)
                 .map(|c| {
+                    // A weight channel's values per key: one per target (three times that for
+                    // a cubic spline's tangents and value).
+                    let per_key = if c.interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+                    let width = c.values.len() / (c.times.len() * per_key).max(1);
                     json!({
                         "node": c.node,
-                        "path": match c.path { AnimatedPath::Translation => "t", AnimatedPath::Rotation => "r", AnimatedPath::Scale | AnimatedPath::Weights => "s" },
+                        "path": match c.path { AnimatedPath::Translation => "t", AnimatedPath::Rotation => "r", AnimatedPath::Scale => "s", AnimatedPath::Weights => "w" },
+                        "width": width,
                         "interpolation": match c.interpolation {
                             Interpolation::Step => "STEP",
                             Interpolation::Linear => "LINEAR",

@@ -1,6 +1,7 @@
 //! Morph targets through the CLI: a static mesh at weights that are not 0 is baked, and
 //! written, in its morphed shape (its targets and weights dropped), so the baked file draws
-//! the shape its light was baked on; `kiln info` counts weight channels.
+//! the shape its light was baked on; `kiln info` counts weight channels; `kiln web`'s page
+//! morphs (surfaces and shadow volumes) as kiln render does.
 
 use crate::common::*;
 use glam::{Mat4, Vec3};
@@ -49,4 +50,55 @@ fn a_static_morphed_mesh_is_baked_and_written_in_its_morphed_shape() {
     let (a, b) = (render(&input, "in.png"), render(&output, "baked.png"));
     let differ = a.chunks_exact(4).zip(b.chunks_exact(4)).filter(|(x, y)| (x[3] > 0) != (y[3] > 0)).count();
     assert!(differ <= 4, "{differ} pixels of coverage differ between the morphed input and its bake");
+}
+
+/// Khronos's AnimatedMorphCube added to the web tests' baked world as a dynamic object,
+/// placed as `--add` places it (0.4 of its size), its weight clip played to `time` (looping),
+/// morphed into a plain mesh for the ray-cast edge oracle.
+const CUBE_AT: &str = "@-0.9,0.45,0.9,20,0.4";
+fn cube_world(file: &std::path::Path, time: f32) -> kiln_scene::Scene {
+    let mut scene = kiln_scene::load(file, &Default::default()).unwrap();
+    kiln_anim::apply_animation(&mut scene, 0, time, kiln_anim::TimeMode::Loop);
+    let cube = kiln_scene::load(crate::web::asset("AnimatedMorphCube/AnimatedMorphCube.gltf"), &Default::default()).unwrap();
+    let placement =
+        Mat4::from_translation(Vec3::new(-0.9, 0.45, 0.9)) * Mat4::from_rotation_y(20f32.to_radians()) * Mat4::from_scale(Vec3::splat(0.4));
+    let offsets = scene.append(cube, placement, "cube");
+    kiln_anim::apply_animation(&mut scene, offsets.animations, time, kiln_anim::TimeMode::Loop);
+    kiln_anim::skinned_snapshot(&scene)
+}
+
+/// The page sums a morphed draw's targets on the CPU (the GLES2 minimums' path) and poses its
+/// shadow caster from the same sum; kiln render (on llvmpipe, targets on the GPU) draws the
+/// same frame: the first frame at `--time`, and after the page has played the weight clip on.
+#[test]
+fn the_page_morphs_surfaces_and_their_shadows_as_kiln_render_does() {
+    use crate::web::{assert_feature, assert_matches, oracle_camera, ready_page, CAMERA};
+    let Some(browser) = crate::web::chromium() else { return };
+    let dir = scratch("web-morph");
+    let file = crate::web::baked_scene(&dir, true, false);
+    let f = file.to_str().unwrap();
+    let size = format!("{}x{}", crate::web::W, crate::web::H);
+    let cube = format!("{}{CUBE_AT}", crate::web::asset("AnimatedMorphCube/AnimatedMorphCube.gltf").display());
+    let add = ["--add", cube.as_str(), "--loop"];
+    let render = |name: &str, extra: &[&str]| {
+        let out = dir.join(name);
+        let o = run_ok(&[&["render", f, "-o", out.to_str().unwrap(), "--size", &size][..], &CAMERA[..], &add[..], extra].concat(), &[]);
+        (kiln_testkit::load_png_rgba(&out).2, o)
+    };
+    let (want, rendered) = render("render.png", &["--time", "1.2"]);
+    let ev = crate::web::picked_ev(&rendered.stderr);
+    let site = dir.join("site");
+    run_ok(&[&["web", f, "-o", site.to_str().unwrap(), "--size", &size, "--time", "1.2"][..], &CAMERA[..], &add[..]].concat(), &[]);
+    let index = site.join("index.html");
+    let page = ready_page(browser, &index, "?hud=0&paused=1&frames=1", &dir.join("page.png"));
+    let edges = assert_matches("morphed cube", &page, &want, &cube_world(&file, 1.2), &oracle_camera());
+    // Not vacuous: the cube's shape and shadows at 1.2 s differ from its base shape's (the
+    // clip starts at weights 0).
+    let (base, _) = render("render-base.png", &["--time", "0", "--exposure", &ev]);
+    assert_feature("the morphed shape and its shadows", &page, &want, &base, &edges, 150);
+    // Played on by 1.5 s on the page's clock: the weights its own sampler gives.
+    let later = ready_page(browser, &index, "?hud=0&paused=1&seek=1.5&frames=1", &dir.join("page-later.png"));
+    let (want_later, _) = render("render-later.png", &["--time", "2.7", "--exposure", &ev]);
+    let edges = assert_matches("morphed cube, 1.5 s on", &later, &want_later, &cube_world(&file, 2.7), &oracle_camera());
+    assert_feature("the weights the page played to", &later, &want_later, &want, &edges, 100);
 }

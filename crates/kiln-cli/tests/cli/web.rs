@@ -11,7 +11,7 @@ use std::process::Command;
 
 pub(crate) const W: u32 = 320;
 pub(crate) const H: u32 = 240;
-const CAMERA: [&str; 8] = ["--eye", "4,3.5,5", "--target", "0,0.4,0", "--fov-y", "50", "--near", "0.05"];
+pub(crate) const CAMERA: [&str; 8] = ["--eye", "4,3.5,5", "--target", "0,0.4,0", "--fov-y", "50", "--near", "0.05"];
 
 pub(crate) fn chromium() -> Option<&'static str> {
     for name in ["chromium", "chromium-browser"] {
@@ -44,7 +44,7 @@ fn write_texture(dir: &Path) {
 /// pass), baked quickly; without `lit_for_characters` under a sky as well, with it also a
 /// dynamic light, a small box of the world's own clip, and the world-space maps that light
 /// dynamic geometry; with `probes` also light probes a metre apart.
-fn baked_scene(dir: &Path, lit_for_characters: bool, probes: bool) -> PathBuf {
+pub(crate) fn baked_scene(dir: &Path, lit_for_characters: bool, probes: bool) -> PathBuf {
     write_texture(dir);
     let mut g = GltfBuilder::default();
     g.push("images", json!({"uri": "stripes.png"}));
@@ -147,7 +147,7 @@ fn baked_scene(dir: &Path, lit_for_characters: bool, probes: bool) -> PathBuf {
 }
 
 /// The EV `kiln: exposure: auto picked EV ...` reports.
-fn picked_ev(stderr: &[u8]) -> String {
+pub(crate) fn picked_ev(stderr: &[u8]) -> String {
     let s = String::from_utf8_lossy(stderr);
     let line = s.lines().find(|l| l.contains("auto picked EV")).unwrap_or_else(|| panic!("no exposure line in:\n{s}"));
     line.split_whitespace().nth(5).unwrap().to_string()
@@ -237,7 +237,7 @@ fn diff(a: &[u8], b: &[u8], i: usize) -> i32 {
 
 /// Compares the page with kiln render's frame off geometric edges (of `scene` as posed) and
 /// colour edges (of `want`); asserts at least 98% within 8/255. Returns the edge mask.
-fn assert_matches(what: &str, page: &[u8], want: &[u8], scene: &kiln_scene::Scene, camera: &OracleCamera) -> Vec<bool> {
+pub(crate) fn assert_matches(what: &str, page: &[u8], want: &[u8], scene: &kiln_scene::Scene, camera: &OracleCamera) -> Vec<bool> {
     let oracle = cast_camera(&RayScene::new(scene), camera);
     let geometric = dilate(&oracle.edge_mask(), W, H, 1);
     let colour = dilate(&colour_edges(want), W, H, 1);
@@ -273,7 +273,7 @@ pub(crate) fn assert_feature(what: &str, page: &[u8], want: &[u8], without: &[u8
     assert!(close as f64 >= 0.95 * pixels.len() as f64, "{what}: the page agrees on only {close} of its {} pixels", pixels.len());
 }
 
-fn oracle_camera() -> OracleCamera {
+pub(crate) fn oracle_camera() -> OracleCamera {
     OracleCamera {
         eye: Vec3::new(4.0, 3.5, 5.0),
         target: Vec3::new(0.0, 0.4, 0.0),
@@ -371,7 +371,7 @@ fn the_page_draws_a_blender_files_bump_shadowed_normal_maps_as_kiln_render_does(
 }
 
 /// A test asset under assets/models (the rest of `rel` may carry --add's placement).
-fn asset(rel: &str) -> PathBuf {
+pub(crate) fn asset(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/models").join(rel)
 }
 
