@@ -173,6 +173,7 @@ fn bake_output(scene: &Scene) -> BakeOutput {
         sky: Some(kiln_scene::Sky { horizon: Vec3::new(0.5, 0.6, 0.8), zenith: Vec3::new(0.2, 0.3, 1.2) }),
         probes: None,
         direction: None,
+        soft_direction: None,
         reflections: Vec::new(),
     }
 }
@@ -360,6 +361,22 @@ fn hostile_baked_files_are_refused_with_one_line() {
             },
             "directional.images[0]",
         ),
+        (
+            |j| {
+                let page = j["extensions"]["KILN_lightmaps"]["layers"][0]["images"][0].clone();
+                j["extensions"]["KILN_lightmaps"]["directional"] = json!({"images": [page], "soft": [page, page]})
+            },
+            "directional.soft has 2 page images but the file has 1 pages",
+        ),
+        (
+            // A soft direction page the size of the world map.
+            |j| {
+                let page = j["extensions"]["KILN_lightmaps"]["layers"][0]["images"][0].clone();
+                let map = j["extensions"]["KILN_lightmaps"]["worldMaps"][0]["image"].clone();
+                j["extensions"]["KILN_lightmaps"]["directional"] = json!({"images": [page], "soft": [map]})
+            },
+            "directional.soft[0]",
+        ),
     ];
     for (mutate, needle) in cases {
         let path = dir.join("hostile.glb");
@@ -382,6 +399,14 @@ fn inconsistent_bake_outputs_are_refused() {
         (|o| o.instances[0].page = 3, "page 3"),
         (|o| o.direction = Some(vec![]), "the direction pages are 0, not one per page (1)"),
         (|o| o.direction = Some(vec![vec![[0.0; 3]; 3]]), "direction page 0 holds 3 texels"),
+        (|o| o.soft_direction = Some(vec![vec![[0.0; 3]; 256]]), "soft direction pages need direction pages"),
+        (
+            |o| {
+                o.direction = Some(vec![vec![[0.0; 3]; 256]]);
+                o.soft_direction = Some(vec![vec![[0.0; 3]; 5]]);
+            },
+            "soft direction page 0 holds 5 texels",
+        ),
         (
             |o| {
                 o.primitives.clear();
@@ -569,6 +594,54 @@ fn direction_pages_decode_as_the_format_says() {
         let step = 0.5 / 255.0;
         let (lo, hi) = ((a - step) / (1.0 - a + step), (a + step) / (1.0 - a - step));
         assert!((lo..=hi).contains(&want), "texel {i}: m {} from a = {}, want {want}", a / (1.0 - a), px[3]);
+        checked += 1;
+    }
+    assert!(checked > 100, "{checked} texels checked");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Soft direction pages decode as FORMAT.md says, without kiln's decoder: G' = g s with s =
+/// normalize(2 rgb - 1) and g = a / (1 - a), within the bytes' steps; G' = 0 is (128, 128,
+/// 128, 0); the importer names them beside the direction pages.
+#[test]
+fn soft_direction_pages_decode_as_the_format_says() {
+    let dir = temp_dir("soft-direction-pages");
+    let input = write_input(&dir);
+    let scene = kiln_scene::load(&input, &Default::default()).unwrap();
+    let mut out = bake_output(&scene);
+    let (w, h) = PAGE;
+    let deviations: Vec<[f32; 3]> = (0..w * h)
+        .map(|i| match i % 5 {
+            0 => [0.0; 3],
+            k => {
+                let t = i as f32 * 0.61;
+                (Vec3::new(t.cos(), t.sin(), 0.4 - 0.2 * k as f32).normalize() * 0.15 * k as f32).to_array()
+            }
+        })
+        .collect();
+    out.direction = Some(vec![vec![[0.0; 3]; (w * h) as usize]]);
+    out.soft_direction = Some(vec![deviations.clone()]);
+    let path = dir.join("soft.glb");
+    std::fs::write(&path, write_baked_glb(&input, &out).unwrap()).unwrap();
+    let back = kiln_scene::load(&path, &Default::default()).unwrap();
+    let b = back.baked.as_ref().unwrap();
+    assert_eq!((b.directional.len(), b.soft_directional.len()), (1, 1));
+    let img = &back.images[b.soft_directional[0]];
+    assert_eq!((img.width, img.height), PAGE);
+    let mut checked = 0;
+    for (i, v) in deviations.iter().enumerate() {
+        let px = &img.rgba8[i * 4..i * 4 + 4];
+        let v = Vec3::from(*v);
+        if v == Vec3::ZERO {
+            assert_eq!(px, [128, 128, 128, 0], "texel {i}");
+            continue;
+        }
+        let s = (Vec3::new(px[0] as f32, px[1] as f32, px[2] as f32) / 255.0 * 2.0 - Vec3::ONE).normalize();
+        assert!(s.dot(v.normalize()) > 0.9998, "texel {i}: direction {s} for {v}");
+        let a = px[3] as f32 / 255.0;
+        let step = 0.5 / 255.0;
+        let (lo, hi) = ((a - step) / (1.0 - a + step), (a + step) / (1.0 - a - step));
+        assert!((lo..=hi).contains(&v.length()), "texel {i}: g {} from a = {}, want {}", a / (1.0 - a), px[3], v.length());
         checked += 1;
     }
     assert!(checked > 100, "{checked} texels checked");

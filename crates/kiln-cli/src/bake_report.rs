@@ -177,12 +177,14 @@ fn is_outline(charts: &[Option<u32>], w: u32, h: u32, x: u32, y: u32) -> bool {
 }
 
 /// What one lightmap texel costs in the file's `KILN_lightmaps` (before PNG compression): 4
-/// bytes of RGBM per layer, and 4 of direction where the bake made direction pages.
+/// bytes of RGBM per layer, 4 of direction where the bake made direction pages and 4 of soft
+/// direction where it made soft direction pages.
 pub fn texel_bytes(out: &kiln_bake::output::BakeOutput) -> String {
     let layers = out.layers.len() * 4;
-    match out.direction {
-        Some(_) => format!("{} ({layers} RGBM in {} layer(s), 4 direction)", layers + 4, out.layers.len()),
-        None => format!("{layers} (RGBM in {} layer(s), no direction pages)", out.layers.len()),
+    match (&out.direction, &out.soft_direction) {
+        (Some(_), Some(_)) => format!("{} ({layers} RGBM in {} layer(s), 4 direction, 4 soft direction)", layers + 8, out.layers.len()),
+        (Some(_), None) => format!("{} ({layers} RGBM in {} layer(s), 4 direction)", layers + 4, out.layers.len()),
+        _ => format!("{layers} (RGBM in {} layer(s), no direction pages)", out.layers.len()),
     }
 }
 

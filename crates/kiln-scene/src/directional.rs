@@ -18,6 +18,17 @@
 //! several of one colour above both horizons), and the soft rest (sky, emitters, bounces) is
 //! taken as even over the surface's hemisphere, of which a tilted normal sees
 //! (1 + cos θ) / 2. The GLSL twin is `kiln-render/src/shaders/prebaked.glsl`.
+//!
+//! A *soft direction page* (FORMAT.md, "Soft direction pages") turns the soft rest by where
+//! it comes from: its texel holds the deviation `G'` of the soft light's L1 gradient from the
+//! even hemisphere's (rgb its direction `* 0.5 + 0.5`, a = |G'| / (1 + |G'|)), and the soft
+//! rest's share of E0 is then turned by
+//!
+//! ```text
+//! t(n) = max((1 + n·n0) / 2 + (n − n0)·G', 0)
+//! ```
+//!
+//! which is today's even rule where G' = 0 (texels, files and draws without the page).
 
 use glam::Vec3;
 
@@ -40,10 +51,7 @@ pub fn encode(vector: Vec3, e0: Vec3) -> [u8; 4] {
     if !usable {
         return [128, 128, 128, 0];
     }
-    let d = vector / len;
-    let m = (len / lum).min(MAX_RATIO);
-    let byte = |x: f32| (x * 255.0).round().clamp(0.0, 255.0) as u8;
-    [byte(d.x * 0.5 + 0.5), byte(d.y * 0.5 + 0.5), byte(d.z * 0.5 + 0.5), byte(m / (1.0 + m)).min(254)]
+    encode_unit_ratio(vector / len, len / lum)
 }
 
 /// A direction texel (or a bilinear mix of them, as four 0..1 values) as (unit direction, m).
@@ -58,6 +66,58 @@ pub fn decode(texel: [f32; 4]) -> (Vec3, f32) {
 pub fn at_normal(e0: Vec3, d: Vec3, m: f32, n: Vec3, n0: Vec3) -> Vec3 {
     let p0 = (m * n0.dot(d).max(0.0)).min(1.0);
     e0 * ((1.0 - p0) * (1.0 + n.dot(n0)) * 0.5 + m * n.dot(d).max(0.0))
+}
+
+/// E/pi at unit normal `n` as [`at_normal`], the soft rest turned by its gradient deviation
+/// `soft` ([`decode_soft`]; zero: even over the hemisphere, exactly [`at_normal`]).
+pub fn at_normal_soft(e0: Vec3, d: Vec3, m: f32, soft: Vec3, n: Vec3, n0: Vec3) -> Vec3 {
+    let p0 = (m * n0.dot(d).max(0.0)).min(1.0);
+    e0 * ((1.0 - p0) * soft_turn(soft, n, n0) + m * n.dot(d).max(0.0))
+}
+
+/// What a tilted normal `n` sees of soft light at a surface of normal `n0`, relative to E at
+/// n0, for gradient deviation `soft`: `max((1 + n·n0) / 2 + (n − n0)·soft, 0)` (module docs).
+pub fn soft_turn(soft: Vec3, n: Vec3, n0: Vec3) -> f32 {
+    ((1.0 + n.dot(n0)) * 0.5 + (n - n0).dot(soft)).max(0.0)
+}
+
+/// The deviation G' of the soft light's L1 gradient from the even hemisphere's at a texel of
+/// unit normal `n0`, from the soft light's moments (luminance, over the hemisphere): `e` = ∫ L
+/// cos, `vector` = ∫ L ω, `radiance` = ∫ L. The gradient is `δ V / E` with directionality
+/// `δ = |V| / ∫ L`: for light even over the hemisphere (δ = 1/2, V = E n0) it is n0 / 2, the
+/// (1 + cos θ) / 2 rule, so G' = 0; for light from one direction (δ = 1) it gives Lambert's
+/// cosine exactly. Zero (even) where there is no soft light.
+pub fn soft_deviation(e: f32, vector: Vec3, radiance: f32, n0: Vec3) -> Vec3 {
+    let len = vector.length();
+    let usable = e.is_finite() && e > 0.0 && radiance.is_finite() && radiance > 0.0 && len.is_finite();
+    match usable {
+        true => vector * (len / (radiance * e)) - n0 * 0.5,
+        false => Vec3::ZERO,
+    }
+}
+
+/// The soft direction texel of gradient deviation `deviation` ([`soft_deviation`]): its
+/// direction and its length (capped at [`MAX_RATIO`]); (128, 128, 128, 0), even, for none.
+pub fn encode_soft(deviation: Vec3) -> [u8; 4] {
+    let len = deviation.length();
+    match len.is_finite() && len > 1e-6 {
+        true => encode_unit_ratio(deviation / len, len),
+        false => [128, 128, 128, 0],
+    }
+}
+
+/// A soft direction texel (or a bilinear mix, as four 0..1 values): the gradient deviation G'.
+pub fn decode_soft(texel: [f32; 4]) -> Vec3 {
+    let (d, g) = decode(texel);
+    d * g
+}
+
+/// Unit direction `d` as `* 0.5 + 0.5` and ratio `g` as `g / (1 + g)`, capped at
+/// [`MAX_RATIO`]: a texel of either page.
+fn encode_unit_ratio(d: Vec3, g: f32) -> [u8; 4] {
+    let g = g.min(MAX_RATIO);
+    let byte = |x: f32| (x * 255.0).round().clamp(0.0, 255.0) as u8;
+    [byte(d.x * 0.5 + 0.5), byte(d.y * 0.5 + 0.5), byte(d.z * 0.5 + 0.5), byte(g / (1.0 + g)).min(254)]
 }
 
 /// Cycles' bump shadowing term (Conty Estevez, Lecocq and Stein, "A Microfacet-Based
@@ -149,6 +209,98 @@ mod tests {
             }
             let (want, got) = (shadowed / all, bump_shadowing_even(t.cos()) as f64);
             assert!((got - want).abs() < 0.01, "{degrees} degrees: fit {got:.4}, integral {want:.4}");
+        }
+    }
+
+    /// Numerical moments and irradiance of radiance `l` over the hemisphere about +Z: (∫ L cos,
+    /// ∫ L ω, ∫ L) and E at normal `n` (midpoint rule on a fine grid).
+    fn integrate(l: &dyn Fn(Vec3) -> f32, normals: &[Vec3]) -> (f32, Vec3, f32, Vec<f32>) {
+        let (rings, steps) = (300, 600);
+        let (mut e, mut v, mut r) = (0.0f64, [0.0f64; 3], 0.0f64);
+        let mut at = vec![0.0f64; normals.len()];
+        for i in 0..rings {
+            let theta = (i as f32 + 0.5) / rings as f32 * std::f32::consts::FRAC_PI_2;
+            for j in 0..steps {
+                let phi = (j as f32 + 0.5) / steps as f32 * std::f32::consts::TAU;
+                let w = Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
+                let dw = (theta.sin() * std::f32::consts::FRAC_PI_2 / rings as f32 * std::f32::consts::TAU / steps as f32) as f64;
+                let lw = l(w) as f64 * dw;
+                e += lw * w.z as f64;
+                r += lw;
+                for k in 0..3 {
+                    v[k] += lw * w[k] as f64;
+                }
+                for (a, n) in at.iter_mut().zip(normals) {
+                    *a += lw * n.dot(w).max(0.0) as f64;
+                }
+            }
+        }
+        (e as f32, Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32), r as f32, at.into_iter().map(|x| x as f32).collect())
+    }
+
+    fn tilted_normals() -> Vec<Vec3> {
+        let mut out = Vec::new();
+        for tilt in [10.0f32, 20.0, 27.0] {
+            for k in 0..12 {
+                let (t, a) = (tilt.to_radians(), (k as f32 * 30.0).to_radians());
+                out.push(Vec3::new(t.sin() * a.cos(), t.sin() * a.sin(), t.cos()));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn soft_light_from_one_side_turns_by_its_gradient() {
+        let n0 = Vec3::Z;
+        let normals = tilted_normals();
+        // A lit floor below a wall: radiance from the lower half of the wall's hemisphere,
+        // brighter towards the floor right below (as a spot-lit floor seen from a wall).
+        let floor = |w: Vec3| if w.y < 0.0 { 0.3 - w.y } else { 0.0 };
+        let (e, v, r, want) = integrate(&floor, &normals);
+        let soft = decode_soft(encode_soft(soft_deviation(e, v, r, n0)).map(|b| b as f32 / 255.0));
+        let (mut worst_l1, mut worst_even) = (0.0f32, 0.0f32);
+        for (n, want) in normals.iter().zip(&want) {
+            let got = e * soft_turn(soft, *n, n0);
+            let even = e * soft_turn(Vec3::ZERO, *n, n0);
+            worst_l1 = worst_l1.max((got / want - 1.0).abs());
+            worst_even = worst_even.max((even / want - 1.0).abs());
+        }
+        // The even rule is off by up to 64% here; the gradient's, by its linear form.
+        assert!(worst_l1 < 0.12, "turned by the gradient: worst {:.1}%", worst_l1 * 100.0);
+        assert!(worst_even > 0.5, "the even rule is what this is for: worst {:.1}%", worst_even * 100.0);
+        // Exact at the surface's own normal.
+        assert!((soft_turn(soft, n0, n0) - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn soft_light_even_over_the_hemisphere_turns_as_before_and_one_direction_by_lamberts_cosine() {
+        let n0 = Vec3::Z;
+        let normals = tilted_normals();
+        let (e, v, r, want) = integrate(&|_| 1.0, &normals);
+        let soft = decode_soft(encode_soft(soft_deviation(e, v, r, n0)).map(|b| b as f32 / 255.0));
+        assert!(soft.length() < 0.01, "even light: no deviation ({soft})");
+        for (n, want) in normals.iter().zip(&want) {
+            assert!((e * soft_turn(soft, *n, n0) / want - 1.0).abs() < 0.01, "{n}");
+        }
+        // A small bright patch (10 degrees across) 60 degrees off the normal: near Lambert's
+        // cosine about its centre.
+        let c = Vec3::new(0.0, -60f32.to_radians().sin(), 60f32.to_radians().cos());
+        let patch = |w: Vec3| if w.dot(c) > 5f32.to_radians().cos() { 1.0 } else { 0.0 };
+        let (e, v, r, want) = integrate(&patch, &normals);
+        let soft = decode_soft(encode_soft(soft_deviation(e, v, r, n0)).map(|b| b as f32 / 255.0));
+        for (n, want) in normals.iter().zip(&want) {
+            assert!((e * soft_turn(soft, *n, n0) / want - 1.0).abs() < 0.05, "{n}");
+        }
+        // No soft light: the even texel.
+        assert_eq!(encode_soft(soft_deviation(0.0, Vec3::ZERO, 0.0, n0)), [128, 128, 128, 0]);
+        assert_eq!(decode_soft([128.0 / 255.0, 128.0 / 255.0, 128.0 / 255.0, 0.0]), Vec3::ZERO);
+    }
+
+    #[test]
+    fn without_a_soft_page_the_turn_is_todays() {
+        let (n0, d) = (Vec3::Y, Vec3::new(0.6, 0.8, 0.0));
+        for n in [Vec3::Y, Vec3::new(0.3, 0.95, 0.0).normalize(), Vec3::new(0.0, 0.9, -0.43).normalize()] {
+            assert_eq!(at_normal_soft(Vec3::ONE, d, 0.5, Vec3::ZERO, n, n0), at_normal(Vec3::ONE, d, 0.5, n, n0));
         }
     }
 

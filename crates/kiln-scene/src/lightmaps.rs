@@ -42,6 +42,9 @@ pub struct BakedLighting {
     /// (index into `Scene::images`) per page, for the baked layer; empty when the bake made
     /// none (no normal-mapped static surface, or `kiln bake --directional off`).
     pub directional: Vec<usize>,
+    /// Soft direction pages (`KILN_lightmaps.directional.soft`, [`crate::directional`]): one
+    /// RGBA8 image per page, or none (the soft light taken as even over the hemisphere).
+    pub soft_directional: Vec<usize>,
     /// Reflection probes (`KILN_reflection_probes`, [`crate::reflection`]): cube maps of the
     /// baked radiance for the specular half of baked light; empty when the bake made none.
     pub reflection_probes: Vec<crate::reflection::ReflectionProbe>,

@@ -99,6 +99,7 @@ pub fn reflection_spheres(lightmapped: bool) -> Scene {
         sky: None,
         probes: None,
         directional: Vec::new(),
+        soft_directional: Vec::new(),
         reflection_probes: vec![probe],
     });
     scene

@@ -173,7 +173,7 @@ function drawSurfaces(gl, s, f, step) {
     }
     it.layers.forEach((t, k) => bind(3 + k, s.textures[t], 'u_layers[' + k + ']'));
     // The material's normal, metal-roughness and occlusion textures and the lightmap's
-    // direction page (the item's), on the units kiln-render gives this program (texture_units).
+    // direction and soft direction pages (the item's), on the units kiln-render gives this program (texture_units).
     for (const [sampler, unit, field] of D.programs[it.program[s.perPixel ? 0 : 1]].units) {
       if (field === 'environment') {
         // The item's reflection probe: its cube on the unit kiln-render gives it.
@@ -184,7 +184,8 @@ function drawSurfaces(gl, s, f, step) {
         setEnvironment(gl, u, cube);
         continue;
       }
-      bind(unit, s.textures[field === 'directionMap' ? it.directionMap : d[field]], sampler);
+      const itemOwn = field === 'directionMap' || field === 'softDirectionMap';
+      bind(unit, s.textures[itemOwn ? it[field] : d[field]], sampler);
     }
     gl.uniform1f(u('u_normalScale'), d.normalScale);
     gl.uniform1f(u('u_metallic'), d.metallic);

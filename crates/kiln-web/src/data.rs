@@ -315,6 +315,11 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                             Some(t) if directional => Some(textures.prebaked(t)?),
                             _ => None,
                         };
+                        let soft_page = pixel_variant.soft_page || vertex_variant.soft_page;
+                        let soft_map = match spec.soft_map {
+                            Some(t) if soft_page => Some(textures.prebaked(t)?),
+                            _ => None,
+                        };
                         let (scale_offset, projection) = match spec.placement {
                             Placement::Lightmap(so) => (Some(so.to_array()), None),
                             Placement::World(p) => (None, Some(p.to_cols_array())),
@@ -339,7 +344,11 @@ pub fn page_data(scene: &Scene, first: &FirstFrame) -> anyhow::Result<Value> {
                             "directionLight": spec.direction,
                             "probes": spec.placement == Placement::Probes,
                         });
-                        // Only items that read a probe name it, so other pages' data stays as it was.
+                        // Only items that read a soft direction page name it, and only items
+                        // that read a probe name theirs, so other pages' data stays as it was.
+                        if soft_page {
+                            item["softDirectionMap"] = json!(soft_map);
+                        }
                         if pixel_variant.environment || vertex_variant.environment {
                             item["reflection"] = json!(reflection);
                         }
@@ -472,6 +481,7 @@ fn add_surface_program(programs: &mut Programs, v: &SurfaceVariant) -> usize {
                 SurfaceTexture::Occlusion => "occlusionTexture",
                 // The draw item's, not the material's.
                 SurfaceTexture::Direction => "directionMap",
+                SurfaceTexture::SoftDirection => "softDirectionMap",
                 // The item's reflection probe's cube map.
                 SurfaceTexture::Environment => "environment",
                 _ => return None,

@@ -66,9 +66,14 @@ fn prebaked_json(scene: &Scene, t: PrebakedTexture, range: f32) -> anyhow::Resul
             (m.image, m.range)
         }
         PrebakedTexture::Total(_) => unreachable!("Textures::prebaked encodes the summed pages"),
-        PrebakedTexture::Direction(page) => {
+        PrebakedTexture::Direction(_) | PrebakedTexture::SoftDirection(_) => {
             // Data as the file holds it, as kiln-render uploads it: no RGBM to recode.
-            let img = &scene.images[*b.directional.get(page).context("a direction page is missing")?];
+            let image = match t {
+                PrebakedTexture::Direction(page) => b.directional.get(page).context("a direction page is missing")?,
+                PrebakedTexture::SoftDirection(page) => b.soft_directional.get(page).context("a soft direction page is missing")?,
+                _ => unreachable!("matched above"),
+            };
+            let img = &scene.images[*image];
             return Ok(
                 json!({"png": png(img.width, img.height, &img.rgba8)?, "width": img.width, "height": img.height, "sampler": clamped()}),
             );

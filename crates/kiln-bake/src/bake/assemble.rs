@@ -109,11 +109,12 @@ pub(super) fn assemble(
     started: std::time::Instant,
 ) -> Baked {
     let (o, sizes) = (ctx.o, &ctx.page_sizes);
-    let Lighting { mut baked, lights: mut light_layers, covered, direction, .. } = lighting;
+    let Lighting { mut baked, lights: mut light_layers, covered, direction, soft_direction, .. } = lighting;
     // The direction pages go where the layers go: buried texels and padding take their
     // sources' vectors as they take their light.
-    let directional = direction.is_some();
+    let (directional, soft) = (direction.is_some(), soft_direction.is_some());
     light_layers.extend(direction);
+    light_layers.extend(soft_direction);
     // Buried faces take the light of the surfaces they meet, before padding spreads it.
     buried::fill_layers(ctx, jobs, &mut baked, &mut light_layers);
     // Padding: every empty texel near a chart takes its neighbours' light.
@@ -121,6 +122,7 @@ pub(super) fn assemble(
     for layer in &mut light_layers {
         dilate(layer, &covered, sizes, o.padding + 1);
     }
+    let soft_direction = if soft { light_layers.pop().map(to_arrays) } else { None };
     let direction = if directional { light_layers.pop().map(to_arrays) } else { None };
     let mut layers = vec![(LayerKind::Baked, to_arrays(baked))];
     for (light, layer) in ctx.lights.iter().zip(light_layers) {
@@ -157,6 +159,7 @@ pub(super) fn assemble(
         sky: ctx.sky,
         probes: None,
         direction,
+        soft_direction,
         reflections: Vec::new(),
     };
     Baked { output, stats, pages: page_reports(ctx, jobs, guides) }

@@ -105,6 +105,9 @@ pub(super) struct Lighting {
     /// With direction pages: the baked punctual lights' irradiance vector per texel (E/pi
     /// on a plane facing each light, by luminance, times its direction, summed).
     pub direction: Option<Pages>,
+    /// With direction pages: the soft light's gradient deviation per texel (zero where no
+    /// point has a normal map; `super::soft`), filled after the bounces.
+    pub soft_direction: Option<Pages>,
     /// One per light in [`BakeCtx::lights`] order: its direct light (zero unless mixed).
     pub lights: Vec<Pages>,
     /// Texels some surface covers (the rest are filled by dilation).

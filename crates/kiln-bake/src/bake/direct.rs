@@ -82,6 +82,7 @@ pub(super) fn direct_light(
     let mut lighting = Lighting {
         baked: blank(sizes),
         direction: ctx.directional.then(|| blank(sizes)),
+        soft_direction: None,
         lights: ctx.lights.iter().map(|_| blank(sizes)).collect::<Vec<Pages>>(),
         covered: vec_pages(sizes, false),
         bounce_source: blank(sizes),

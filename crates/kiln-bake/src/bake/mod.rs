@@ -44,6 +44,7 @@ mod options;
 mod probes;
 mod reflections;
 mod seams;
+mod soft;
 mod tail;
 mod world_map;
 
@@ -146,6 +147,10 @@ fn run(scene: &Scene, o: &BakeOptions, progress: &dyn Progress, work: &Work) -> 
     let bounce_samples = bounce::bounces(&ctx, &jobs, guides.as_ref(), &mut lighting)?;
     let tail = tail::add_remaining_bounces(&ctx, &jobs, &mut lighting, before_bounces);
     laps.lap("bounces");
+    if ctx.directional {
+        lighting.soft_direction = Some(soft::stage(&ctx, &jobs, &lighting, &emitters)?);
+        laps.lap("soft light's direction");
+    }
     let world_maps = world_map::stage(&ctx);
     laps.lap("world maps");
     let probes = match o.probes {

@@ -63,16 +63,7 @@ pub(super) fn stage(ctx: &BakeCtx, lighting: &Lighting, emitters: &Emitters) -> 
     if positions.is_empty() {
         return Ok(None);
     }
-    // Every layer's light, spread past chart edges as the bounces read it.
-    let mut source: Pages = lighting.baked.clone();
-    for layer in &lighting.lights {
-        for (page, texels) in layer.iter().enumerate() {
-            for (t, v) in texels.iter().enumerate() {
-                source[page][t] += *v;
-            }
-        }
-    }
-    dilate(&mut source, &lighting.covered, &ctx.page_sizes, ctx.o.padding + 1);
+    let source = every_layer(ctx, lighting);
     let lookup = Lookup::new(ctx);
     let directions = sh::sphere_directions(GATHER_RAYS);
     let check = sh::sphere_directions(CHECK_DIRECTIONS);
@@ -90,6 +81,21 @@ pub(super) fn stage(ctx: &BakeCtx, lighting: &Lighting, emitters: &Emitters) -> 
     let field =
         ProbeField::new(positions, shs, tets, neighbors, cuts).map_err(|e| BakeError::Inconsistent(format!("the light probes: {e}")))?;
     Ok(Some((field, wanted.len())))
+}
+
+/// Every layer's light summed, spread past chart edges as the bounces read it: what the
+/// finished bake's surfaces reflect, for a final gather ([`super::bounce::Lookup`]).
+pub(super) fn every_layer(ctx: &BakeCtx, lighting: &Lighting) -> Pages {
+    let mut source: Pages = lighting.baked.clone();
+    for layer in &lighting.lights {
+        for (page, texels) in layer.iter().enumerate() {
+            for (t, v) in texels.iter().enumerate() {
+                source[page][t] += *v;
+            }
+        }
+    }
+    dilate(&mut source, &lighting.covered, &ctx.page_sizes, ctx.o.padding + 1);
+    source
 }
 
 /// Where probe `p` may stay: itself, moved out of a solid, or `None` (dropped).

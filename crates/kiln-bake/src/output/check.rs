@@ -46,14 +46,13 @@ fn inconsistency(out: &BakeOutput) -> Result<(), String> {
         if !kinds.contains(&&kiln_scene::LayerKind::Baked) {
             return Err("direction pages need a baked layer to go with".to_string());
         }
-        if direction.len() != out.page_sizes.len() {
-            return Err(format!("the direction pages are {}, not one per page ({})", direction.len(), out.page_sizes.len()));
+        one_per_page(direction, &out.page_sizes, "direction")?;
+    }
+    if let Some(soft) = &out.soft_direction {
+        if out.direction.is_none() {
+            return Err("soft direction pages need direction pages to go with".to_string());
         }
-        for (p, (texels, &(w, h))) in direction.iter().zip(&out.page_sizes).enumerate() {
-            if texels.len() != (w * h) as usize {
-                return Err(format!("direction page {p} holds {} texels, not {w}x{h}", texels.len()));
-            }
-        }
+        one_per_page(soft, &out.page_sizes, "soft direction")?;
     }
     for inst in &out.instances {
         if inst.page >= out.page_sizes.len() {
@@ -114,6 +113,19 @@ pub(super) fn check_primitive(p: &Primitive) -> Result<(), String> {
     }
     if let Some(bad) = p.indices.iter().find(|&&i| i as usize >= n) {
         return Err(format!("index {bad} is past the vertex count {n}"));
+    }
+    Ok(())
+}
+
+/// `pages` ("direction" or "soft direction" pages): one per page, each its page's size.
+fn one_per_page(pages: &[Vec<[f32; 3]>], sizes: &[(u32, u32)], what: &str) -> Result<(), String> {
+    if pages.len() != sizes.len() {
+        return Err(format!("the {what} pages are {}, not one per page ({})", pages.len(), sizes.len()));
+    }
+    for (p, (texels, &(w, h))) in pages.iter().zip(sizes).enumerate() {
+        if texels.len() != (w * h) as usize {
+            return Err(format!("{what} page {p} holds {} texels, not {w}x{h}", texels.len()));
+        }
     }
     Ok(())
 }

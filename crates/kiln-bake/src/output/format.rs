@@ -56,6 +56,9 @@ pub struct BakeOutput {
     /// punctual lights (E/pi, luminance; [`kiln_scene::directional`]), written against the
     /// baked layer's texels as RGBA8 direction pages.
     pub direction: Option<Vec<Vec<[f32; 3]>>>,
+    /// With direction pages: per page, each texel's soft light gradient deviation
+    /// ([`kiln_scene::directional::soft_deviation`]), written as RGBA8 soft direction pages.
+    pub soft_direction: Option<Vec<Vec<[f32; 3]>>>,
     /// Reflection probes (`KILN_reflection_probes`), when the bake captured them.
     pub reflections: Vec<ReflectionCapture>,
 }

@@ -9,30 +9,35 @@ use serde_json::{json, Value};
 
 /// Encodes a page, map or cube face as an RGBA8 RGBM PNG ([`kiln_scene::rgbm::encode`]).
 pub fn rgbm_png(texels: &[[f32; 3]], width: u32, height: u32, range: f32) -> Result<Vec<u8>, BakeError> {
-    use image::ImageEncoder;
     let rgba: Vec<u8> = texels.iter().flat_map(|&t| kiln_scene::rgbm::encode(t, range)).collect();
-    let mut png = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(&rgba, width, height, image::ExtendedColorType::Rgba8)
-        .map_err(BakeError::Png)?;
-    Ok(png)
+    rgba8_png(&rgba, width, height)
 }
 
 /// The direction pages ([`kiln_scene::directional`]) of `vectors` against the baked layer
 /// `baked`, as RGBA8 PNGs (linear data).
 fn direction_pngs(vectors: &[Vec<[f32; 3]>], baked: &[Vec<[f32; 3]>], sizes: &[(u32, u32)]) -> Result<Vec<Vec<u8>>, BakeError> {
-    use image::ImageEncoder;
     let mut out = Vec::new();
     for ((v, e0), &(width, height)) in vectors.iter().zip(baked).zip(sizes) {
         let rgba: Vec<u8> =
             v.iter().zip(e0).flat_map(|(v, e)| kiln_scene::directional::encode(glam::Vec3::from(*v), glam::Vec3::from(*e))).collect();
-        let mut png = Vec::new();
-        image::codecs::png::PngEncoder::new(&mut png)
-            .write_image(&rgba, width, height, image::ExtendedColorType::Rgba8)
-            .map_err(BakeError::Png)?;
-        out.push(png);
+        out.push(rgba8_png(&rgba, width, height)?);
     }
     Ok(out)
+}
+
+/// The soft direction pages of the soft light's gradient deviations `deviations`
+/// ([`kiln_scene::directional::encode_soft`]), as RGBA8 PNGs (linear data).
+fn soft_direction_pngs(deviations: &[Vec<[f32; 3]>], sizes: &[(u32, u32)]) -> Result<Vec<Vec<u8>>, BakeError> {
+    let encode = |d: &[f32; 3]| kiln_scene::directional::encode_soft(glam::Vec3::from(*d));
+    deviations.iter().zip(sizes).map(|(d, &(width, height))| rgba8_png(&d.iter().flat_map(encode).collect::<Vec<u8>>(), width, height)).collect()
+}
+
+/// RGBA8 texels as a PNG.
+fn rgba8_png(rgba: &[u8], width: u32, height: u32) -> Result<Vec<u8>, BakeError> {
+    use image::ImageEncoder;
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png).write_image(rgba, width, height, image::ExtendedColorType::Rgba8).map_err(BakeError::Png)?;
+    Ok(png)
 }
 
 /// Appends every layer's pages, then every world map, then the direction pages, as images; returns the root
@@ -79,7 +84,14 @@ pub(super) fn lightmap_extension(w: &mut Writer, out: &BakeOutput) -> Result<Val
             let pngs = direction_pngs(vectors, baked, &out.page_sizes)?;
             let images: Vec<usize> =
                 pngs.into_iter().enumerate().map(|(p, png)| w.push_png(png, &format!("{EXTENSION} direction page {p}"))).collect();
-            Some(json!({"images": images}))
+            let mut d = json!({"images": images});
+            if let Some(deviations) = &out.soft_direction {
+                let pngs = soft_direction_pngs(deviations, &out.page_sizes)?;
+                let soft: Vec<usize> =
+                    pngs.into_iter().enumerate().map(|(p, png)| w.push_png(png, &format!("{EXTENSION} soft direction page {p}"))).collect();
+                d["soft"] = json!(soft);
+            }
+            Some(d)
         }
         _ => None,
     };

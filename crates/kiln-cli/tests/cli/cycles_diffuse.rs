@@ -5,8 +5,8 @@
 //!
 //! - NormalWall: a normal-mapped wall and sphere under a raking spot, exported without
 //!   TANGENT (issue 27's check of normal maps). Unbaked, the light model shades the mapped
-//!   normal per pixel, against Cycles' direct light; baked by default (with direction pages),
-//!   against direct and indirect.
+//!   normal per pixel, against Cycles' direct light; baked by default (with direction pages
+//!   and soft direction pages), against direct and indirect.
 //! - TwoRooms: a white sphere added with `--add` at points of a lit room, read from the
 //!   bake's light probes, against Cycles' render of the same sphere in the same scene; and the
 //!   same sphere in the dark room beside it, which must stay dark (issue 28's checks).
@@ -105,23 +105,13 @@ fn normal_mapped_wall_under_a_dynamic_spot_meets_the_target() {
 ///   1.1553, mostly Cycles' bump shadowing term above;
 /// - with the term on the pages' punctual and soft parts, and the bake bouncing a
 ///   normal-mapped texel's light at its mapped normals (the bumpy wall had lit the floor a
-///   quarter too brightly): 2.40%, 13.37%, 1.0024.
-///
-/// What is left is the wall's soft light (the floor's bounce, from below), which a direction
-/// page turns as if even over the hemisphere: on the slopes the spot does not reach, kiln's
-/// light is 0.77 of Cycles' where the bumps face the floor and up to 1.9 times it where they
-/// face the black sky. The page's punctual part is exact (the baked wall with no bounces
-/// agrees with the unbaked light model within p90 0.7%), and the light model plus Cycles' own
-/// indirect light scores p90 3.8%. Held as a regression bound.
+///   quarter too brightly): 2.40%, 13.37%, 1.0024. What was left was the wall's soft light
+///   (the floor's bounce, from below), which a direction page turns as if even over the
+///   hemisphere: 0.77 of Cycles' light where the bumps face the floor, up to 1.9 times it
+///   where they face the black sky;
+/// - with soft direction pages (the soft light's L1 gradient per texel, docs/FORMAT.md):
+///   0.97%, 5.37%, 1.0008, issue 27's target.
 #[test]
-fn normal_mapped_wall_under_baked_light_holds_todays_level() {
-    assert_within("NormalWall baked (today's level)", &normal_wall_baked(), (0.028, 0.145, 0.015));
-}
-
-/// Issue 27's target for normal maps under baked light; misses p90 for the soft light's
-/// direction, which direction pages do not hold (above).
-#[test]
-#[ignore = "issue 27's target: direction pages turn the soft light as if even"]
 fn normal_mapped_wall_under_baked_light_meets_the_target() {
     assert_within("NormalWall baked", &normal_wall_baked(), TARGETS);
 }

@@ -74,9 +74,11 @@ fn tilted(map: &[u8], p: Vec3) -> Option<Vec3> {
 }
 
 /// The p50 and p90 of the relative error of `rgba` (linear final view, sRGB bytes) against
-/// albedo x E/pi at each pixel's tilted normal (plus the dielectric's F0 lobe of the spot), over pixels the reference holds brighter than
-/// 2% of the frame's brightest; and how many pixels the normal map tilts visibly (10% or more).
-fn errors(rgba: &[u8], cam: &OracleCamera, rays: &RayScene, sky: f32) -> (f32, f32, usize) {
+/// albedo x E/pi at each pixel's tilted normal (the spot's, plus `soft`: the soft light's E/pi
+/// at a normal; plus the dielectric's F0 lobe of the spot), over pixels the reference holds
+/// brighter than 2% of the frame's brightest; and how many pixels the normal map tilts
+/// visibly (10% or more).
+fn errors(rgba: &[u8], cam: &OracleCamera, rays: &RayScene, soft: &dyn Fn(Vec3) -> f32) -> (f32, f32, usize) {
     let map = crate::light_model::bumps();
     let hits = cast_camera(rays, cam);
     let mut samples = Vec::new();
@@ -84,7 +86,7 @@ fn errors(rgba: &[u8], cam: &OracleCamera, rays: &RayScene, sky: f32) -> (f32, f
         for x in 1..W - 1 {
             let Some(hit) = hits.hit(x, y) else { continue };
             let Some(n) = tilted(&map, hit.position) else { continue };
-            let e_over_pi = |n: Vec3| spot(hit.position, n) / PI + sky * (1.0 + n.dot(Vec3::Z)) * 0.5;
+            let e_over_pi = |n: Vec3| spot(hit.position, n) / PI + soft(n);
             // glTF's default roughness (1) makes the punctual light's lobe flat: F0 E / pi.
             let radiance = |n: Vec3| ALBEDO * e_over_pi(n) + 0.04 * spot(hit.position, n) / PI;
             samples.push((radiance(n), radiance(Vec3::Z), rgba[((y * W + x) * 4) as usize]));
@@ -113,7 +115,7 @@ fn errors(rgba: &[u8], cam: &OracleCamera, rays: &RayScene, sky: f32) -> (f32, f
 
 /// Bakes the wall (`args` added) and renders it linear in each GL configuration; the
 /// (config, p50, p90, visibly tilted) of each.
-fn bake_and_judge(name: &str, bake_args: &[&str], sky: f32) -> Vec<(&'static str, f32, f32, usize)> {
+fn bake_and_judge(name: &str, bake_args: &[&str], soft: &dyn Fn(Vec3) -> f32) -> Vec<(&'static str, f32, f32, usize)> {
     let dir = scratch(name);
     let input = wall(&dir);
     let baked = dir.join("baked.glb");
@@ -129,7 +131,7 @@ fn bake_and_judge(name: &str, bake_args: &[&str], sky: f32) -> Vec<(&'static str
         .map(|&(config, env)| {
             let out = dir.join(format!("{config}.png"));
             let rgba = KilnRun::render(&baked, &out).linear().size(W, H).camera(EYE, cam.target, 50.0).env(env).rgba();
-            let (p50, p90, visible) = errors(&rgba, &cam, &rays, sky);
+            let (p50, p90, visible) = errors(&rgba, &cam, &rays, soft);
             eprintln!("{name} [{config}]: p50 {:.2}%, p90 {:.2}% ({visible} pixels visibly tilted)", p50 * 100.0, p90 * 100.0);
             (config, p50, p90, visible)
         })
@@ -141,11 +143,11 @@ fn bake_and_judge(name: &str, bake_args: &[&str], sky: f32) -> Vec<(&'static str
 /// minimums included; without direction pages the same wall is off by far more.
 #[test]
 fn direction_pages_light_normal_maps_under_a_baked_spot_as_the_cpu_does() {
-    for (config, p50, p90, visible) in bake_and_judge("directional-spot", &[], 0.0) {
+    for (config, p50, p90, visible) in bake_and_judge("directional-spot", &[], &|_| 0.0) {
         assert!(visible > 300, "[{config}] the map tilts only {visible} pixels visibly");
         assert!(p50 <= 0.02 && p90 <= 0.05, "[{config}] p50 {p50}, p90 {p90}");
     }
-    for (config, p50, p90, _) in bake_and_judge("flat-spot", &["--directional", "off"], 0.0) {
+    for (config, p50, p90, _) in bake_and_judge("flat-spot", &["--directional", "off"], &|_| 0.0) {
         assert!(p90 > 0.15 && p50 > 0.05, "[{config}] a flat bake scores p50 {p50}, p90 {p90}: the test cannot tell");
     }
 }
@@ -156,7 +158,8 @@ fn direction_pages_light_normal_maps_under_a_baked_spot_as_the_cpu_does() {
 fn direction_pages_turn_a_skys_light_by_the_hemisphere_a_tilted_normal_sees() {
     let sky = 0.4;
     let args = ["--sky", "0.4,0.4,0.4", "--quality", "draft"];
-    for (config, p50, p90, _) in bake_and_judge("directional-sky", &args, sky) {
+    let even = |n: Vec3| sky * (1.0 + n.dot(Vec3::Z)) * 0.5;
+    for (config, p50, p90, _) in bake_and_judge("directional-sky", &args, &even) {
         assert!(p50 <= 0.03 && p90 <= 0.07, "[{config}] p50 {p50}, p90 {p90}");
     }
 }
@@ -167,8 +170,57 @@ fn direction_pages_turn_a_skys_light_by_the_hemisphere_a_tilted_normal_sees() {
 /// baked spot's does.
 #[test]
 fn a_mixed_lights_layer_turns_to_normal_maps_by_its_lights_direction() {
-    for (config, p50, p90, visible) in bake_and_judge("directional-mixed", &["--light-mode", "mixed", "--directional", "on"], 0.0) {
+    for (config, p50, p90, visible) in bake_and_judge("directional-mixed", &["--light-mode", "mixed", "--directional", "on"], &|_| 0.0) {
         assert!(visible > 300, "[{config}] the map tilts only {visible} pixels visibly");
         assert!(p50 <= 0.02 && p90 <= 0.05, "[{config}] p50 {p50}, p90 {p90}");
     }
+}
+
+/// E/pi at normal `n` on the wall (facing +z, nothing else in view) under `--sky-gradient
+/// 0,0,0:Z,Z,Z` (radiance Z times the sine of the elevation, none below the horizon): the
+/// integral over the wall's own hemisphere of L max(n.w, 0), by the midpoint rule.
+fn sky_from_above(zenith: f32, n: Vec3) -> f32 {
+    let (rings, steps) = (90, 180);
+    let mut e = 0.0f64;
+    for i in 0..rings {
+        let theta = (i as f32 + 0.5) / rings as f32 * PI * 0.5;
+        for j in 0..steps {
+            let phi = (j as f32 + 0.5) / steps as f32 * PI * 2.0;
+            let w = Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
+            let dw = theta.sin() * (PI * 0.5 / rings as f32) * (PI * 2.0 / steps as f32);
+            e += (zenith * w.y.max(0.0) * n.dot(w).max(0.0) * dw) as f64;
+        }
+    }
+    e as f32 / PI
+}
+
+/// A sky bright at the zenith and black at the horizon beside the spot: the wall's soft light
+/// all comes from above, which the soft direction page turns by its L1 gradient (the Rust
+/// decoder, `kiln_scene::directional::soft_turn`, is the GLSL's twin): within bounds against
+/// the numerical integral at each tilted normal, in every GL configuration (the GLES2
+/// minimums too: the page takes unit 4 there), where the even hemisphere's rule misses them.
+#[test]
+fn soft_direction_pages_turn_a_sky_from_above_by_where_its_light_comes_from() {
+    let zenith = 0.8;
+    let args = ["--sky-gradient", "0,0,0:0.8,0.8,0.8", "--quality", "draft"];
+    let exact = |n: Vec3| sky_from_above(zenith, n);
+    let results = bake_and_judge("directional-sky-above", &args, &exact);
+    for &(config, p50, p90, _) in &results {
+        assert!(p50 <= 0.03 && p90 <= 0.07, "[{config}] p50 {p50}, p90 {p90}");
+    }
+    // The even rule over the same sky, on the CPU: E at n0 turned by (1 + cos) / 2 misses
+    // where the map tilts the normal up or down (the test can tell the two apart).
+    let at_n0 = exact(Vec3::Z);
+    let map = crate::light_model::bumps();
+    let mut off: Vec<f32> = (0..64)
+        .map(|k| {
+            let m = Vec3::new(map[k * 4] as f32, map[k * 4 + 1] as f32, map[k * 4 + 2] as f32) / 255.0 * 2.0 - Vec3::ONE;
+            let n = m.normalize();
+            let even = at_n0 * (1.0 + n.z) * 0.5;
+            (even - exact(n)).abs() / exact(n)
+        })
+        .collect();
+    off.sort_by(f32::total_cmp);
+    eprintln!("the even rule on this sky: texel p50 {:.1}%, p90 {:.1}%", off[32] * 100.0, off[57] * 100.0);
+    assert!(off[57] > 0.15, "the even rule's p90 is only {}: the test cannot tell", off[57]);
 }

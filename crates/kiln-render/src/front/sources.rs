@@ -26,6 +26,9 @@ pub struct BakedFacts {
     pub light_world_maps: Vec<usize>,
     /// The baked layer has direction pages (normal maps show under baked light).
     pub directional: bool,
+    /// The direction pages have soft direction pages beside them (the soft light turned by
+    /// where it comes from, not as even).
+    pub soft_directional: bool,
     /// The file's reflection probes (`kiln_scene::reflection`): where each is and which
     /// region reads it ([`super::reflection_probe`]); their faces stay in the scene's images.
     pub reflection_probes: Vec<kiln_scene::reflection::ReflectionProbe>,
@@ -52,6 +55,7 @@ impl BakedFacts {
                 .collect(),
             light_world_maps: b.world_maps.iter().filter_map(|m| m.light).collect(),
             directional: !b.directional.is_empty(),
+            soft_directional: !b.directional.is_empty() && !b.soft_directional.is_empty(),
             reflection_probes: b.reflection_probes.clone(),
             probes: b.probes.clone(),
             probe_cursors: Default::default(),
@@ -80,6 +84,8 @@ pub enum PrebakedTexture {
     LightWorldMap(usize),
     /// Page `p`'s direction page (of the baked layer; RGBA8 data, not RGBM).
     Direction(usize),
+    /// Page `p`'s soft direction page (RGBA8 data).
+    SoftDirection(usize),
 }
 
 /// Where a prebaked texture is looked up.
@@ -106,6 +112,8 @@ pub struct SourceSpec {
     /// The direction page of `texture` (a baked layer's page), which a program showing a
     /// normal map reads to evaluate the baked light at the tilted normal.
     pub direction_map: Option<PrebakedTexture>,
+    /// The soft direction page beside `direction_map`, where the file has them.
+    pub soft_map: Option<PrebakedTexture>,
     /// The file has direction pages: a normal-mapped surface turns this lightmap light to its
     /// tilted normal (the baked layer by its direction page, a light's layer by that light's
     /// own direction).
@@ -125,12 +133,22 @@ const PLAIN: SourceSpec = SourceSpec {
     texture: None,
     extra: Vec::new(),
     direction_map: None,
+    soft_map: None,
     directional: false,
     placement: Placement::Lightmap(Vec4::ZERO),
     direction: None,
     light_model: true,
     per_pixel: true,
 };
+
+/// `spec` with page `page`'s direction page and soft direction page, where `f` has them.
+fn with_direction(f: &BakedFacts, page: usize, spec: SourceSpec) -> SourceSpec {
+    SourceSpec {
+        direction_map: f.directional.then_some(PrebakedTexture::Direction(page)),
+        soft_map: (f.directional && f.soft_directional).then_some(PrebakedTexture::SoftDirection(page)),
+        ..spec
+    }
+}
 
 /// A lightmap page lookup with no light model, turned to normal maps where `f` has direction
 /// pages.
@@ -201,13 +219,11 @@ pub fn source_spec(
             // direction pages the baked layer stays apart (its direction is its own) unless
             // it is the page's only layer.
             Some((page, so)) if f.layered.iter().all(|l| mixed.contains(l)) && (!f.directional || f.layered.is_empty()) => {
-                let direction_map = f.directional.then_some(PrebakedTexture::Direction(page));
-                Some(SourceSpec { direction_map, ..lightmap(f, PrebakedTexture::Total(page), so) })
+                Some(SourceSpec { ..with_direction(f, page, lightmap(f, PrebakedTexture::Total(page), so)) })
             }
             Some((page, so)) => {
                 let extra = mixed.iter().filter_map(|&n| layer(f, n, page)).collect();
-                let direction_map = f.directional.then_some(PrebakedTexture::Direction(page));
-                Some(SourceSpec { extra, direction_map, ..lightmap(f, PrebakedTexture::Baked(page), so) })
+                Some(SourceSpec { extra, ..with_direction(f, page, lightmap(f, PrebakedTexture::Baked(page), so)) })
             }
             None if dynamic_lighting == DynamicLighting::World => world_map(f, Some(PrebakedTexture::WorldMap)),
             None if dynamic_lighting == DynamicLighting::Probes && f.probes.is_some() => probes(f, dynamic_lighting),

@@ -60,6 +60,8 @@ pub struct GpuLightmaps {
     pub light_world_maps: HashMap<usize, Texture2D>,
     /// The baked layer's direction pages (RGBA8 as the file holds them), where it has them.
     pub directions: Vec<Texture2D>,
+    /// Their soft direction pages (RGBA8 as the file holds them), where it has them.
+    pub soft_directions: Vec<Texture2D>,
     /// The file's reflection probes' cube maps, in the file's order.
     pub reflections: Vec<GpuReflectionProbe>,
 }
@@ -187,22 +189,14 @@ fn upload_lightmaps(gl: &Gl, caps: &Capabilities, scene: &Scene, warnings: &mut 
     // Direction pages are data, uploaded as the file's bytes (they filter as linear values).
     // One past the GPU's texture limit is left out, so normal maps stay flat under baked light.
     let max = caps.max_texture_size.max(1);
-    let mut directions = Vec::new();
-    for &i in &b.directional {
-        let img = &scene.images[i];
-        if img.width > max || img.height > max {
-            warnings
-                .push(format!("{} is larger than this GPU's texture limit of {max}: normal maps stay flat under baked light", img.name));
-            directions.clear();
-            break;
-        }
-        directions.push(
-            Texture2D::new_rgba8(gl, img.width, img.height, Some(&img.rgba8), SamplerState::CLAMPED_LINEAR, false)
-                .map_err(|e| e.to_string())?,
-        );
-    }
+    let directions = data_pages(gl, scene, &b.directional, max, warnings, "normal maps stay flat under baked light")?;
+    let soft_directions = match directions.is_empty() {
+        true => Vec::new(),
+        false => data_pages(gl, scene, &b.soft_directional, max, warnings, "soft light turns as if even under normal maps")?,
+    };
     let mut facts = BakedFacts::of(b);
     facts.directional &= !directions.is_empty();
+    facts.soft_directional &= facts.directional && !soft_directions.is_empty();
     let reflections = reflections::upload(gl, caps, scene, &b.reflection_probes, warnings)?;
     Ok(Some(GpuLightmaps {
         total,
@@ -214,8 +208,28 @@ fn upload_lightmaps(gl: &Gl, caps: &Capabilities, scene: &Scene, warnings: &mut 
         light_pages,
         light_world_maps,
         directions,
+        soft_directions,
         reflections,
     }))
+}
+
+/// Direction or soft direction pages (images `images`), uploaded as the file's bytes (data:
+/// they filter as linear values). One past the GPU's texture limit `max` leaves them all out
+/// (with a warning ending in `without`).
+fn data_pages(gl: &Gl, scene: &Scene, images: &[usize], max: u32, warnings: &mut Vec<String>, without: &str) -> Result<Vec<Texture2D>, String> {
+    let mut pages = Vec::new();
+    for &i in images {
+        let img = &scene.images[i];
+        if img.width > max || img.height > max {
+            warnings.push(format!("{} is larger than this GPU's texture limit of {max}: {without}", img.name));
+            return Ok(Vec::new());
+        }
+        pages.push(
+            Texture2D::new_rgba8(gl, img.width, img.height, Some(&img.rgba8), SamplerState::CLAMPED_LINEAR, false)
+                .map_err(|e| e.to_string())?,
+        );
+    }
+    Ok(pages)
 }
 
 /// One glTF primitive on the GPU, in as many batches as the GPU's limits need.

@@ -78,9 +78,32 @@ float layer_shadowing(vec4 light, vec3 n, vec3 n0) {
 // with m its length over the luminance of the texel's baked E/pi (E0). Then
 //   p0 = min(m max(n0.d, 0), 1)                        (the punctual share of E0)
 //   E(n) = E0 ((1 - p0) (1 + n.n0) / 2 + m max(n.d, 0))
-// exact at n0, Lambert's cosine for the punctual part, the rest taken as even over the
-// hemisphere (a tilted normal sees (1 + cos) / 2 of it).
+// exact at n0, Lambert's cosine for the punctual part, the rest turned by soft_turn: by the
+// soft direction page where the program reads one, else as even over the hemisphere (a
+// tilted normal sees (1 + cos) / 2 of it).
 uniform sampler2D u_lightDirection;
+
+#ifdef SOFT_DIRECTION_PAGE
+// The soft direction page (docs/FORMAT.md, kiln_scene::directional): the deviation G' of
+// the soft rest's L1 gradient from the even hemisphere's, rgb its direction (* 0.5 + 0.5),
+// a = |G'| / (1 + |G'|). A tilted normal sees
+//   t(n) = max((1 + n.n0) / 2 + (n - n0).G', 0)
+// of the soft rest (light from below a wall turns towards the floor, not as if even).
+uniform sampler2D u_softDirection;
+
+float soft_turn(vec3 n, vec3 n0) {
+    vec4 t = texture2D(u_softDirection, v_lightmapUV);
+    vec3 s = t.rgb * 2.0 - 1.0;
+    s *= inversesqrt(max(dot(s, s), 1e-4));
+    float a = min(t.a, 254.0 / 255.0);
+    return max((1.0 + dot(n, n0)) * 0.5 + dot(n - n0, s) * (a / (1.0 - a)), 0.0);
+}
+#else
+// Without the page (or its unit) the soft rest is taken as even over the hemisphere.
+float soft_turn(vec3 n, vec3 n0) {
+    return (1.0 + dot(n, n0)) * 0.5;
+}
+#endif
 
 vec3 directional(vec3 e0, vec3 n, vec3 n0) {
     vec4 t = texture2D(u_lightDirection, v_lightmapUV);
@@ -93,10 +116,10 @@ vec3 directional(vec3 e0, vec3 n, vec3 n0) {
     prebaked_punctual = e0 * (m * max(dot(n, d), 0.0));
 #ifdef BUMP_SHADOWING
     prebaked_shadowing = bump_shadowing(n, n0, d);
-    float turn = (1.0 + dot(n, n0)) * 0.5 * bump_shadowing_even(dot(n, n0));
+    float turn = soft_turn(n, n0) * bump_shadowing_even(dot(n, n0));
     return e0 * (1.0 - p0) * turn + prebaked_punctual * prebaked_shadowing;
 #else
-    return e0 * (1.0 - p0) * (1.0 + dot(n, n0)) * 0.5 + prebaked_punctual;
+    return e0 * (1.0 - p0) * soft_turn(n, n0) + prebaked_punctual;
 #endif
 }
 #endif

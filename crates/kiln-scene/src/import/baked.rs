@@ -146,7 +146,7 @@ pub(super) fn read(json: &Value, scene: &Scene, images_decoded: bool) -> Result<
         }
     }
     let sky = root.get("sky").map(read_sky).transpose()?;
-    let mut directional = Vec::new();
+    let (mut directional, mut soft_directional) = (Vec::new(), Vec::new());
     if let Some(d) = root.get("directional") {
         let what = format!("{EXTENSION}.directional");
         let images = array(field(object(d, &what)?, "images", &what)?, &format!("{what}.images"))?;
@@ -155,6 +155,15 @@ pub(super) fn read(json: &Value, scene: &Scene, images_decoded: bool) -> Result<
         }
         for (p, (img, &size)) in images.iter().zip(&page_sizes).enumerate() {
             directional.push(ctx.image(Some(img), size, &format!("{what}.images[{p}]"))?);
+        }
+        if let Some(soft) = object(d, &what)?.get("soft") {
+            let soft = array(soft, &format!("{what}.soft"))?;
+            if soft.len() != page_sizes.len() {
+                return Err(format!("{what}.soft has {} page images but the file has {} pages", soft.len(), page_sizes.len()));
+            }
+            for (p, (img, &size)) in soft.iter().zip(&page_sizes).enumerate() {
+                soft_directional.push(ctx.image(Some(img), size, &format!("{what}.soft[{p}]"))?);
+            }
         }
     }
     Ok(Some(BakedLighting {
@@ -167,6 +176,7 @@ pub(super) fn read(json: &Value, scene: &Scene, images_decoded: bool) -> Result<
         sky,
         probes: None,
         directional,
+        soft_directional,
         reflection_probes: Vec::new(),
     }))
 }

@@ -20,6 +20,7 @@ mod build;
 mod compressed;
 mod container;
 mod data;
+mod directional;
 mod morph;
 mod probes;
 mod real;
@@ -189,6 +190,7 @@ pub fn corpus() -> Vec<Case> {
     scene::cameras(&mut c);
     probes::probes(&mut c);
     reflections::reflections(&mut c);
+    directional::direction_pages(&mut c);
     data::buffers(&mut c);
     container::empty_scenes(&mut c);
     container::versions(&mut c);

@@ -106,6 +106,7 @@ impl SurfacePass {
                 direction: source.direction.is_some(),
                 extra_layers: source.extra.len() as u8,
                 direction_map: source.direction_map.is_some(),
+                soft_map: source.soft_map.is_some(),
                 directional: source.directional,
                 main_layer: source.main_layer,
                 light_model: source.light_model,
@@ -182,6 +183,8 @@ pub struct SourceBits {
     pub extra_layers: u8,
     /// The lightmap has a direction page.
     pub direction_map: bool,
+    /// The direction page has a soft direction page beside it.
+    pub soft_map: bool,
     /// The lightmap light may turn to a normal map (the file has direction pages).
     pub directional: bool,
     /// The main texture is one light's layer, turned by that light's direction.
@@ -202,6 +205,7 @@ impl SourceBits {
             direction: spec.direction.is_some(),
             extra_layers: spec.extra.len() as u8,
             direction_map: spec.direction_map.is_some(),
+            soft_map: spec.soft_map.is_some(),
             directional: spec.directional,
             main_layer: matches!(spec.texture, Some(crate::front::PrebakedTexture::Layer { .. })),
             light_model: spec.light_model,
@@ -255,6 +259,7 @@ impl VariantChoice {
                 direction: false,
                 extra_layers: 0,
                 direction_map: false,
+                soft_map: false,
                 directional: false,
                 main_layer: false,
                 environment: false,
@@ -331,6 +336,13 @@ impl VariantChoice {
             extra_layers: source.extra_layers,
             directional: directional && normal_map,
             direction_page: directional && normal_map && source.direction_map,
+            // The soft direction page where its unit fits too; else the soft light turns as
+            // if even (the direction page's own rule).
+            soft_page: directional
+                && normal_map
+                && source.direction_map
+                && source.soft_map
+                && units::soft_direction_fits(source.extra_layers, metal_roughness_texture),
             bump_shadowing: false,
             unlit,
             morph: draw.morph,
@@ -455,6 +467,7 @@ fn bind_textures(gpu: &GpuScene, program: &Program, material: &Material, variant
             SurfaceTexture::Prebaked => source.texture.map(|(t, _)| t),
             SurfaceTexture::Layer(k) => source.extra.get(k as usize).copied(),
             SurfaceTexture::Direction => source.direction_map,
+            SurfaceTexture::SoftDirection => source.soft_map,
             SurfaceTexture::Normal => scene_texture(material.normal_texture),
             SurfaceTexture::MetalRoughness => scene_texture(material.metallic_roughness_texture),
             SurfaceTexture::Occlusion => scene_texture(material.occlusion_texture),

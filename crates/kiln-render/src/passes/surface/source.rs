@@ -19,6 +19,8 @@ pub(super) struct SurfaceSource<'g> {
     pub direction: Option<Vec4>,
     /// The direction page of `texture` (RGBA8 data), where the file has one.
     pub direction_map: Option<&'g Texture2D>,
+    /// Its soft direction page, where the file has them.
+    pub soft_map: Option<&'g Texture2D>,
     /// The file has direction pages: the lightmap light may turn to a normal map.
     pub directional: bool,
     /// The main texture is one light's layer (turned by that light's direction).
@@ -49,6 +51,7 @@ fn resolve(l: &GpuLightmaps, t: PrebakedTexture) -> Option<(&Texture2D, f32)> {
         PrebakedTexture::LightWorldMap(light) => (l.light_world_maps.get(&light)?, l.range),
         // Data, not RGBM: the range is not read.
         PrebakedTexture::Direction(p) => (l.directions.get(p)?, 1.0),
+        PrebakedTexture::SoftDirection(p) => (l.soft_directions.get(p)?, 1.0),
     })
 }
 
@@ -76,6 +79,7 @@ pub(super) fn surface_source<'g>(gpu: &'g GpuScene, ctx: &FrameCtx, shading: &Sh
         placement: spec.placement,
         direction: spec.direction.map(|light| ctx.lights[light].world),
         direction_map: spec.direction_map.and_then(|t| Some(resolve(lm?, t)?.0)),
+        soft_map: spec.soft_map.and_then(|t| Some(resolve(lm?, t)?.0)),
         directional: spec.directional,
         main_layer: matches!(spec.texture, Some(PrebakedTexture::Layer { .. })),
         layer_lights: spec.texture.iter().chain(&spec.extra).map(|t| layer_light(ctx, *t)).collect(),

@@ -10,7 +10,8 @@
 //! | 3..=6 | the base pass's extra lightmap layers | baked frames' base pass |
 //! | 7 | normal map | programs that show it |
 //! | 3 + layers | direction page | baked frames' base pass of normal-mapped statics |
-//! | 2, 7 or 4 + layers | metallicRoughnessTexture | lit programs: on 2 without prebaked light, on 7 with it and no normal map, after the direction page with both |
+//! | 4 + layers | soft direction page | the same, where the file has them and the unit fits ([`soft_direction_fits`]) |
+//! | 2, 7 or 4 + layers | metallicRoughnessTexture | lit programs: on 2 without prebaked light, on 7 with it and no normal map, after the direction pages with both |
 //! | 3 | occlusionTexture | unbaked frames' base pass (no layers there) |
 //! | first free | occlusionTexture | baked frames' base pass with environment specular |
 //! | first free after it | reflection probe's cube map | baked frames' base pass with a probe |
@@ -52,6 +53,8 @@ pub enum SurfaceTexture {
     Layer(u8),
     /// The lightmap's direction page.
     Direction,
+    /// The direction page's soft direction page.
+    SoftDirection,
     /// The tangent-space normal map.
     Normal,
     /// glTF's metallicRoughnessTexture.
@@ -74,6 +77,7 @@ impl SurfaceTexture {
             SurfaceTexture::Prebaked => "u_lightmap",
             SurfaceTexture::Layer(k) => LAYER_SAMPLERS[k as usize],
             SurfaceTexture::Direction => "u_lightDirection",
+            SurfaceTexture::SoftDirection => "u_softDirection",
             SurfaceTexture::Normal => "u_normalTexture",
             SurfaceTexture::MetalRoughness => "u_metallicRoughnessTexture",
             SurfaceTexture::Occlusion => "u_occlusionTexture",
@@ -97,6 +101,9 @@ pub fn texture_units(v: &SurfaceVariant) -> Vec<(SurfaceTexture, u32)> {
     if v.direction_page {
         units.push((SurfaceTexture::Direction, after_layers));
     }
+    if v.soft_page {
+        units.push((SurfaceTexture::SoftDirection, after_layers + 1));
+    }
     if v.normal_map {
         units.push((SurfaceTexture::Normal, NORMAL_TEXTURE_UNIT));
     }
@@ -104,7 +111,7 @@ pub fn texture_units(v: &SurfaceVariant) -> Vec<(SurfaceTexture, u32)> {
         let unit = match (prebaked, v.normal_map) {
             (false, _) => 2,
             (true, false) => NORMAL_TEXTURE_UNIT,
-            (true, true) => after_layers + u32::from(v.direction_page),
+            (true, true) => after_layers + u32::from(v.direction_page) + u32::from(v.soft_page),
         };
         units.push((SurfaceTexture::MetalRoughness, unit));
     }
@@ -138,6 +145,12 @@ pub fn directional_fits(extra_layers: u8, metal_roughness_texture: bool) -> bool
     3 + u32::from(extra_layers) + u32::from(metal_roughness_texture) < NORMAL_TEXTURE_UNIT
 }
 
+/// Whether such a base pass also has the unit for the soft direction page, after the
+/// direction page (and before the metal texture): else its soft light turns as if even.
+pub fn soft_direction_fits(extra_layers: u8, metal_roughness_texture: bool) -> bool {
+    directional_fits(extra_layers + 1, metal_roughness_texture)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -162,6 +175,28 @@ mod tests {
             most = most.max(units.len());
         }
         assert_eq!(most, GLES2_FRAGMENT_UNITS as usize, "the eight-unit case is not among the variants");
+    }
+
+    /// The soft direction page takes the unit after the direction page where that is below
+    /// the normal map's (with the metal texture after it); where it is not, the draw keeps its
+    /// direction page and turns the soft light as if even.
+    #[test]
+    fn the_soft_direction_page_follows_the_direction_page_or_is_left_out() {
+        assert!(soft_direction_fits(0, false) && soft_direction_fits(2, false) && soft_direction_fits(1, true));
+        assert!(!soft_direction_fits(3, false) && !soft_direction_fits(2, true));
+        assert!(directional_fits(3, false) && directional_fits(2, true), "the direction page itself still fits there");
+        let all = SurfaceVariant::all();
+        let soft: Vec<&SurfaceVariant> = all.iter().filter(|v| v.soft_page).collect();
+        for layers in 0..=2u8 {
+            assert!(soft.iter().any(|v| v.extra_layers == layers), "no soft variant with {layers} layers");
+        }
+        for v in soft {
+            assert!(v.direction_page && soft_direction_fits(v.extra_layers, v.metal_roughness_texture), "{}", v.name());
+            let units = texture_units(v);
+            let unit_of = |t| units.iter().find(|(s, _)| *s == t).map(|&(_, u)| u);
+            assert_eq!(unit_of(SurfaceTexture::SoftDirection), unit_of(SurfaceTexture::Direction).map(|u| u + 1), "{}", v.name());
+            assert!(unit_of(SurfaceTexture::SoftDirection).unwrap() < NORMAL_TEXTURE_UNIT, "{}", v.name());
+        }
     }
 
     /// The cube takes a free unit where one is left below the context's limit, and none in

@@ -63,6 +63,9 @@ pub struct SurfaceVariant {
     /// The main lightmap texture is the baked layer, with its direction page (else, in a
     /// directional program, one light's layer).
     pub direction_page: bool,
+    /// With the direction page, the soft direction page: the soft light turned by its L1
+    /// gradient (`shaders/prebaked.glsl`), not as even over the hemisphere.
+    pub soft_page: bool,
     /// Cycles' bump shadowing term on the normal-mapped diffuse light of the per-pixel light
     /// model and of directional lightmaps (`shaders/bump.glsl`; a material of a file that
     /// follows Blender's conventions).
@@ -184,6 +187,7 @@ impl SurfaceVariant {
                                     extra_layers: 0,
                                     directional: false,
                                     direction_page: false,
+                                    soft_page: false,
                                     bump_shadowing: false,
                                     unlit: false,
                                     morph: MorphLayout::default(),
@@ -254,6 +258,10 @@ impl SurfaceVariant {
             direction_page: !v.light_pass,
             ..v
         }));
+        // Their soft direction pages, where the unit after the direction page is free too.
+        let soft: Vec<SurfaceVariant> =
+            out.iter().filter(|v| v.direction_page && super::units::soft_direction_fits(v.extra_layers, false)).copied().collect();
+        out.extend(soft.into_iter().map(|v| SurfaceVariant { soft_page: true, ..v }));
         // Blender files' normal maps: the bump shadowing term wherever light meets a mapped
         // normal (the per-pixel light model and directional lightmaps).
         let shadowed: Vec<SurfaceVariant> = out.iter().filter(|v| v.takes_bump_shadowing()).copied().collect();
@@ -330,7 +338,11 @@ impl SurfaceVariant {
                     out.push(v);
                 }
             };
-            let metal_fits = !v.directional || super::units::directional_fits(v.extra_layers, true);
+            let metal_fits = match (v.directional, v.soft_page) {
+                (false, _) => true,
+                (true, false) => super::units::directional_fits(v.extra_layers, true),
+                (true, true) => super::units::soft_direction_fits(v.extra_layers, true),
+            };
             if metal_fits {
                 push(SurfaceVariant { metal_roughness_texture: true, ..v });
             }
@@ -432,6 +444,7 @@ impl SurfaceVariant {
             if self.extra_layers > 0 { format!("{}", self.extra_layers) } else { String::new() },
             match (self.directional, self.direction_page) {
                 (false, _) => "",
+                (true, true) if self.soft_page => ",directional-soft",
                 (true, true) => ",directional",
                 (true, false) => ",directional-layer",
             },
@@ -517,6 +530,10 @@ impl SurfaceVariant {
         }
         if self.reflections_view {
             out.push(("REFLECTIONS_VIEW".into(), "1".into()));
+        }
+        // Likewise the soft direction page's (`#ifdef` in prebaked.glsl).
+        if self.soft_page {
+            out.push(("SOFT_DIRECTION_PAGE".into(), "1".into()));
         }
         // Likewise BUMP_SHADOWING (tested with `#ifdef` in lights.glsl and prebaked.glsl).
         if self.bump_shadowing {
