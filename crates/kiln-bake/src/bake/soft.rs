@@ -15,6 +15,7 @@ use super::bounce::Lookup;
 use super::ctx::{BakeCtx, Lighting, Pages, TexelJob};
 use super::helpers::emitters::Emitters;
 use super::helpers::pages::blank;
+use super::helpers::sampling::square_point;
 use super::probes::every_layer;
 use crate::light::{cosine_direction, luminance};
 use crate::rng::Rng;
@@ -22,11 +23,6 @@ use glam::Vec3;
 
 /// Rays per texel (spread over its surface points).
 pub(super) const RAYS: u32 = 256;
-
-/// Below this cosine to the normal a ray's weight in ∫ L and ∫ L ω (1 / cos, for cosine
-/// sampling) is held: the tail's variance is unbounded otherwise; the bias is under 1% of
-/// the rays (cos² < 0.01).
-const MIN_COSINE: f32 = 0.1;
 
 /// Per texel (zero where no point has a normal map): the soft light's gradient deviation
 /// (`kiln_scene::directional::soft_deviation`), for its soft direction page.
@@ -52,26 +48,33 @@ pub(super) fn stage(ctx: &BakeCtx, jobs: &[TexelJob], lighting: &Lighting, emitt
     Ok(pages)
 }
 
-/// One texel's gather: cosine-weighted rays from each point, whose luminance estimates ∫ L
-/// cos (π L), ∫ L ω (π L ω / cos) and ∫ L (π L / cos).
+/// One texel's gather: rays uniform over each point's hemisphere (a scrambled (0,2)-sequence
+/// per point, as the bounces' are), whose luminance estimates ∫ L cos θ, ∫ L ω and ∫ L (2π L
+/// cos θ, 2π L ω, 2π L): uniform, not cosine-weighted, so that no weight grows without bound
+/// at grazing rays (∫ L and ∫ L ω would weigh a cosine-weighted ray by 1 / cos θ).
 fn deviation(ctx: &BakeCtx, lookup: &Lookup, source: &Pages, emitters: &Emitters, job: &TexelJob, ji: usize) -> Vec3 {
     let mut rng = Rng::new(ctx.o.seed, 500, ji as u64);
     let per_point = RAYS.div_ceil(job.points.len() as u32).max(1);
     let (mut e, mut vector, mut radiance, mut n0) = (0.0f32, Vec3::ZERO, 0.0f32, Vec3::ZERO);
     for &(p, n, w) in &job.points {
         let origin = p + n * ctx.eps;
-        let weight = w * std::f32::consts::PI / per_point as f32;
-        for _ in 0..per_point {
-            let dir = cosine_direction(n, rng.next_f32(), rng.next_f32());
+        let weight = w * std::f32::consts::TAU / per_point as f32;
+        let (a, b) = {
+            let r = rng.next_u64();
+            (r as u32, (r >> 32) as u32)
+        };
+        for i in 0..per_point {
+            let (u1, u2) = square_point(i, a, b);
+            // cos θ = u1, uniform: the cosine-weighted map of 1 - u1².
+            let dir = cosine_direction(n, 1.0 - u1 * u1, u2);
             let l = match ctx.nearest(origin, dir, 0.0, f32::MAX) {
                 Some(hit) => lookup.reflected(&hit, source) + emitters.seen(hit.triangle, hit.barycentric, dir),
                 None => ctx.sky.map_or(Vec3::ZERO, |s| s.radiance(dir)),
             };
             let l = luminance(l) * weight;
-            let over = 1.0 / dir.dot(n).max(MIN_COSINE);
-            e += l;
-            vector += dir * (l * over);
-            radiance += l * over;
+            e += l * dir.dot(n).max(0.0);
+            vector += dir * l;
+            radiance += l;
         }
         n0 += n * w;
     }

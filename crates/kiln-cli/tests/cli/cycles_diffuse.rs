@@ -110,7 +110,9 @@ fn normal_mapped_wall_under_a_dynamic_spot_meets_the_target() {
 ///   hemisphere: 0.77 of Cycles' light where the bumps face the floor, up to 1.9 times it
 ///   where they face the black sky;
 /// - with soft direction pages (the soft light's L1 gradient per texel, docs/FORMAT.md):
-///   0.97%, 5.37%, 1.0008, issue 27's target.
+///   1.10%, 6.33%, 1.0010, issue 27's target (1024 rays per texel in place of 256: 6.23%,
+///   so not the gather's noise; what is left is L1's own error and the even bump shadowing
+///   mean on one-sided light).
 #[test]
 fn normal_mapped_wall_under_baked_light_meets_the_target() {
     assert_within("NormalWall baked", &normal_wall_baked(), TARGETS);

@@ -176,51 +176,64 @@ fn a_mixed_lights_layer_turns_to_normal_maps_by_its_lights_direction() {
     }
 }
 
-/// E/pi at normal `n` on the wall (facing +z, nothing else in view) under `--sky-gradient
-/// 0,0,0:Z,Z,Z` (radiance Z times the sine of the elevation, none below the horizon): the
-/// integral over the wall's own hemisphere of L max(n.w, 0), by the midpoint rule.
-fn sky_from_above(zenith: f32, n: Vec3) -> f32 {
+/// The moments over the wall's own hemisphere (facing +z) of `--sky-gradient 0,0,0:Z,Z,Z`
+/// (radiance Z times the sine of the elevation, none below the horizon), by the midpoint
+/// rule: ∫ L cos θ, ∫ L ω, ∫ L; and E/pi at normal `n`, the integral of L max(n.ω, 0) / pi.
+fn sky_from_above(zenith: f32, n: Vec3) -> (f32, Vec3, f32, f32) {
     let (rings, steps) = (90, 180);
-    let mut e = 0.0f64;
+    let (mut e, mut v, mut r, mut at) = (0.0f64, [0.0f64; 3], 0.0f64, 0.0f64);
     for i in 0..rings {
         let theta = (i as f32 + 0.5) / rings as f32 * PI * 0.5;
         for j in 0..steps {
             let phi = (j as f32 + 0.5) / steps as f32 * PI * 2.0;
             let w = Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
-            let dw = theta.sin() * (PI * 0.5 / rings as f32) * (PI * 2.0 / steps as f32);
-            e += (zenith * w.y.max(0.0) * n.dot(w).max(0.0) * dw) as f64;
+            let l = (zenith * w.y.max(0.0) * theta.sin() * (PI * 0.5 / rings as f32) * (PI * 2.0 / steps as f32)) as f64;
+            e += l * w.z as f64;
+            r += l;
+            for k in 0..3 {
+                v[k] += l * w[k] as f64;
+            }
+            at += l * n.dot(w).max(0.0) as f64;
         }
     }
-    e as f32 / PI
+    (e as f32, Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32), r as f32, at as f32 / PI)
 }
 
 /// A sky bright at the zenith and black at the horizon beside the spot: the wall's soft light
-/// all comes from above, which the soft direction page turns by its L1 gradient (the Rust
-/// decoder, `kiln_scene::directional::soft_turn`, is the GLSL's twin): within bounds against
-/// the numerical integral at each tilted normal, in every GL configuration (the GLES2
-/// minimums too: the page takes unit 4 there), where the even hemisphere's rule misses them.
+/// all comes from above, which the soft direction page turns by its L1 gradient. Against the
+/// Rust decoder (`kiln_scene::directional`, the GLSL's twin) fed the sky's exact moments,
+/// tightly: the page, the bake's gather and the shader are the format's equation. Against the
+/// numerical integral at each tilted normal (an independent reference), within what L1 can
+/// do for light this one-sided at the map's tilts (up to 45 degrees: it cannot follow E to
+/// zero where a normal turns from the sky), where the even hemisphere's rule misses by far
+/// more. In every GL configuration (the GLES2 minimums too: the page takes unit 4 there).
 #[test]
 fn soft_direction_pages_turn_a_sky_from_above_by_where_its_light_comes_from() {
     let zenith = 0.8;
     let args = ["--sky-gradient", "0,0,0:0.8,0.8,0.8", "--quality", "draft"];
-    let exact = |n: Vec3| sky_from_above(zenith, n);
-    let results = bake_and_judge("directional-sky-above", &args, &exact);
-    for &(config, p50, p90, _) in &results {
-        assert!(p50 <= 0.03 && p90 <= 0.07, "[{config}] p50 {p50}, p90 {p90}");
+    let (e, v, r, _) = sky_from_above(zenith, Vec3::Z);
+    let deviation = kiln_scene::directional::soft_deviation(e, v, r, Vec3::Z);
+    let decoded = |n: Vec3| e / PI * kiln_scene::directional::soft_turn(deviation, n, Vec3::Z);
+    for (config, p50, p90, _) in bake_and_judge("soft-sky-decoder", &args, &decoded) {
+        assert!(p50 <= 0.02 && p90 <= 0.05, "[{config}] against the decoder: p50 {p50}, p90 {p90}");
     }
-    // The even rule over the same sky, on the CPU: E at n0 turned by (1 + cos) / 2 misses
-    // where the map tilts the normal up or down (the test can tell the two apart).
-    let at_n0 = exact(Vec3::Z);
+    let exact = |n: Vec3| sky_from_above(zenith, n).3;
+    for (config, p50, p90, _) in bake_and_judge("soft-sky-exact", &args, &exact) {
+        assert!(p50 <= 0.05 && p90 <= 0.16, "[{config}] against the integral: p50 {p50}, p90 {p90}");
+    }
+    // The even rule over the same sky, at the map's 64 normals: E at n0 turned by
+    // (1 + cos) / 2 misses by far more than the page's turn does.
     let map = crate::light_model::bumps();
-    let mut off: Vec<f32> = (0..64)
+    let (mut even, mut turned): (Vec<f32>, Vec<f32>) = (0..64)
         .map(|k| {
-            let m = Vec3::new(map[k * 4] as f32, map[k * 4 + 1] as f32, map[k * 4 + 2] as f32) / 255.0 * 2.0 - Vec3::ONE;
-            let n = m.normalize();
-            let even = at_n0 * (1.0 + n.z) * 0.5;
-            (even - exact(n)).abs() / exact(n)
+            let n = (Vec3::new(map[k * 4] as f32, map[k * 4 + 1] as f32, map[k * 4 + 2] as f32) / 255.0 * 2.0 - Vec3::ONE).normalize();
+            let want = exact(n);
+            ((e / PI * (1.0 + n.z) * 0.5 - want).abs() / want, (decoded(n) - want).abs() / want)
         })
-        .collect();
-    off.sort_by(f32::total_cmp);
-    eprintln!("the even rule on this sky: texel p50 {:.1}%, p90 {:.1}%", off[32] * 100.0, off[57] * 100.0);
-    assert!(off[57] > 0.15, "the even rule's p90 is only {}: the test cannot tell", off[57]);
+        .unzip();
+    even.sort_by(f32::total_cmp);
+    turned.sort_by(f32::total_cmp);
+    eprintln!("at the map's normals: the even rule p50 {:.1}% p90 {:.1}%, the page's turn p50 {:.1}% p90 {:.1}%",
+        even[32] * 100.0, even[57] * 100.0, turned[32] * 100.0, turned[57] * 100.0);
+    assert!(even[57] > 3.0 * turned[57] && even[32] > 3.0 * turned[32], "the even rule is not far worse: the test cannot tell");
 }

@@ -393,8 +393,7 @@ where
             };
             let origin = p + n * ctx.eps;
             for i in s.per_point..s.per_point + more {
-                let u1 = ((i.reverse_bits() ^ a) >> 8) as f32 * (1.0 / (1u32 << 24) as f32);
-                let u2 = ((sobol2(i) ^ b) >> 8) as f32 * (1.0 / (1u32 << 24) as f32);
+                let (u1, u2) = square_point(i, a, b);
                 // The cosine-weighted estimate, over the density of the square the direction
                 // comes from (1 when cosine-weighted).
                 let (u1, u2, density) = match &directions {
@@ -496,6 +495,14 @@ impl Guide {
         let u2 = (col as f32 + fc) / GUIDE_COLUMNS as f32;
         (u1, u2, bins[col] / total * BINS as f32)
     }
+}
+
+/// Point `i` of a point's sequence over the unit square, scrambled by (`a`, `b`): van der
+/// Corput's and Sobol's second dimension XOR the scrambles, 24 bits each.
+pub(crate) fn square_point(i: u32, a: u32, b: u32) -> (f32, f32) {
+    let u1 = ((i.reverse_bits() ^ a) >> 8) as f32 * (1.0 / (1u32 << 24) as f32);
+    let u2 = ((sobol2(i) ^ b) >> 8) as f32 * (1.0 / (1u32 << 24) as f32);
+    (u1, u2)
 }
 
 /// The second dimension of the Sobol sequence (with van der Corput's first, a (0,2)-sequence:
