@@ -341,16 +341,24 @@ fn the_page_draws_kiln_renders_frame_in_headless_chromium() {
     assert_feature("fly keys, the adapted EV", &page, &want_adapted, &want_first, &edges, 2000);
 }
 
-/// A Blender file's normal maps under baked light (direction pages, with Cycles' bump
-/// shadowing term: NormalWall, baked without bounces to keep the bake short): the page draws
-/// kiln render's frame, term included (where the term changes kiln render's frame, against
-/// the same file read as plain glTF, the page agrees).
+/// A Blender file's normal maps under baked light (direction pages and soft direction pages,
+/// with Cycles' bump shadowing term: NormalWall, baked with one draft bounce to keep the bake
+/// short): the page draws kiln render's frame, term and soft pages included (where either
+/// changes kiln render's frame, against the same file read as plain glTF or without its soft
+/// direction pages, the page agrees).
 #[test]
 fn the_page_draws_a_blender_files_bump_shadowed_normal_maps_as_kiln_render_does() {
     let Some(browser) = chromium() else { return };
     let dir = scratch("web-normal-wall");
     let file = dir.join("NormalWall.baked.glb");
-    run_ok(&["bake", asset("BlenderScenes/NormalWall.glb").to_str().unwrap(), "-o", file.to_str().unwrap(), "--bounces", "0"], &[]);
+    let bake = ["--bounces", "1", "--quality", "draft"];
+    run_ok(&[&["bake", asset("BlenderScenes/NormalWall.glb").to_str().unwrap(), "-o", file.to_str().unwrap()][..], &bake].concat(), &[]);
+    // The same bake without its soft direction pages (the soft light turned as if even).
+    let (mut json, bin) = kiln_testkit::gltf::split_glb(&std::fs::read(&file).unwrap());
+    let soft = json["extensions"]["KILN_lightmaps"]["directional"].as_object_mut().unwrap().remove("soft");
+    assert!(soft.is_some(), "the bake wrote soft direction pages");
+    let even_file = dir.join("NormalWall.even.glb");
+    std::fs::write(&even_file, kiln_testkit::gltf::glb(&json, &bin)).unwrap();
     let size = format!("{W}x{H}");
     let camera = ["--eye", "0,1.3,3.2", "--target", "0,1,-0.5", "--fov-y", "50", "--near", "0.05", "--size", &size];
     let render = |name: &str, extra: &[&str]| {
@@ -361,6 +369,10 @@ fn the_page_draws_a_blender_files_bump_shadowed_normal_maps_as_kiln_render_does(
     let (want, stderr) = render("render.png", &[]);
     // The same file read as plain glTF (no term), at the same exposure.
     let (without, _) = render("render-gltf.png", &["--units", "gltf", "--exposure", &picked_ev(&stderr)]);
+    let even_out = dir.join("render-even.png");
+    let ev = picked_ev(&stderr);
+    run_ok(&[&["render", even_file.to_str().unwrap(), "-o", even_out.to_str().unwrap(), "--exposure", &ev][..], &camera[..]].concat(), &[]);
+    let even = load_png_rgba(&even_out).2;
     let site = dir.join("site");
     run_ok(&[&["web", file.to_str().unwrap(), "-o", site.to_str().unwrap()][..], &camera[..]].concat(), &[]);
     let page = ready_page(browser, &site.join("index.html"), "?hud=0&frames=1", &dir.join("page.png"));
@@ -368,6 +380,7 @@ fn the_page_draws_a_blender_files_bump_shadowed_normal_maps_as_kiln_render_does(
     let cam = OracleCamera { eye: Vec3::new(0.0, 1.3, 3.2), target: Vec3::new(0.0, 1.0, -0.5), ..oracle_camera() };
     let edges = assert_matches("bump-shadowed normal maps", &page, &want, &scene, &cam);
     assert_feature("the bump shadowing term", &page, &want, &without, &edges, 500);
+    assert_feature("the soft direction pages", &page, &want, &even, &edges, 300);
 }
 
 /// A test asset under assets/models (the rest of `rel` may carry --add's placement).
