@@ -35,6 +35,7 @@ fn baked_facts(scene: &Scene) -> BakedFacts {
         layered: (0..scene.light_instances().len()).collect(),
         light_world_maps: (0..scene.light_instances().len()).collect(),
         directional: false,
+        soft_directional: false,
         reflection_probes: Vec::new(),
         probes: None,
         probe_cursors: Default::default(),

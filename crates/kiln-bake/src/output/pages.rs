@@ -29,14 +29,20 @@ fn direction_pngs(vectors: &[Vec<[f32; 3]>], baked: &[Vec<[f32; 3]>], sizes: &[(
 /// ([`kiln_scene::directional::encode_soft`]), as RGBA8 PNGs (linear data).
 fn soft_direction_pngs(deviations: &[Vec<[f32; 3]>], sizes: &[(u32, u32)]) -> Result<Vec<Vec<u8>>, BakeError> {
     let encode = |d: &[f32; 3]| kiln_scene::directional::encode_soft(glam::Vec3::from(*d));
-    deviations.iter().zip(sizes).map(|(d, &(width, height))| rgba8_png(&d.iter().flat_map(encode).collect::<Vec<u8>>(), width, height)).collect()
+    deviations
+        .iter()
+        .zip(sizes)
+        .map(|(d, &(width, height))| rgba8_png(&d.iter().flat_map(encode).collect::<Vec<u8>>(), width, height))
+        .collect()
 }
 
 /// RGBA8 texels as a PNG.
 fn rgba8_png(rgba: &[u8], width: u32, height: u32) -> Result<Vec<u8>, BakeError> {
     use image::ImageEncoder;
     let mut png = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut png).write_image(rgba, width, height, image::ExtendedColorType::Rgba8).map_err(BakeError::Png)?;
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(rgba, width, height, image::ExtendedColorType::Rgba8)
+        .map_err(BakeError::Png)?;
     Ok(png)
 }
 

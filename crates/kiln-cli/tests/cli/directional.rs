@@ -233,7 +233,12 @@ fn soft_direction_pages_turn_a_sky_from_above_by_where_its_light_comes_from() {
         .unzip();
     even.sort_by(f32::total_cmp);
     turned.sort_by(f32::total_cmp);
-    eprintln!("at the map's normals: the even rule p50 {:.1}% p90 {:.1}%, the page's turn p50 {:.1}% p90 {:.1}%",
-        even[32] * 100.0, even[57] * 100.0, turned[32] * 100.0, turned[57] * 100.0);
+    eprintln!(
+        "at the map's normals: the even rule p50 {:.1}% p90 {:.1}%, the page's turn p50 {:.1}% p90 {:.1}%",
+        even[32] * 100.0,
+        even[57] * 100.0,
+        turned[32] * 100.0,
+        turned[57] * 100.0
+    );
     assert!(even[57] > 3.0 * turned[57] && even[32] > 3.0 * turned[32], "the even rule is not far worse: the test cannot tell");
 }

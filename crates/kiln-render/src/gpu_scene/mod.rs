@@ -216,7 +216,14 @@ fn upload_lightmaps(gl: &Gl, caps: &Capabilities, scene: &Scene, warnings: &mut 
 /// Direction or soft direction pages (images `images`), uploaded as the file's bytes (data:
 /// they filter as linear values). One past the GPU's texture limit `max` leaves them all out
 /// (with a warning ending in `without`).
-fn data_pages(gl: &Gl, scene: &Scene, images: &[usize], max: u32, warnings: &mut Vec<String>, without: &str) -> Result<Vec<Texture2D>, String> {
+fn data_pages(
+    gl: &Gl,
+    scene: &Scene,
+    images: &[usize],
+    max: u32,
+    warnings: &mut Vec<String>,
+    without: &str,
+) -> Result<Vec<Texture2D>, String> {
     let mut pages = Vec::new();
     for &i in images {
         let img = &scene.images[i];
