@@ -265,7 +265,8 @@ mod tests {
             worst_l1 = worst_l1.max((got / want - 1.0).abs());
             worst_even = worst_even.max((even / want - 1.0).abs());
         }
-        // The even rule is off by up to 64% here; the gradient's, by its linear form.
+        eprintln!("floor below: worst {:.1}% turned by the gradient, {:.1}% by the even rule", worst_l1 * 100.0, worst_even * 100.0);
+        // The even rule is off by far more here; the gradient's, by its linear form.
         assert!(worst_l1 < 0.12, "turned by the gradient: worst {:.1}%", worst_l1 * 100.0);
         assert!(worst_even > 0.5, "the even rule is what this is for: worst {:.1}%", worst_even * 100.0);
         // Exact at the surface's own normal.
