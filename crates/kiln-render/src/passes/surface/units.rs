@@ -199,6 +199,50 @@ mod tests {
         }
     }
 
+    /// A normal-mapped static's base pass in a file with soft direction pages reads them
+    /// while the unit fits, and with three mixed layers (no unit left) keeps its direction
+    /// page alone (the soft light turned as if even).
+    #[test]
+    fn a_base_pass_short_of_units_reads_the_direction_page_alone() {
+        use super::super::{DrawTraits, SourceBits, VariantChoice};
+        use crate::front::{AlphaKind, Shading, SurfaceView};
+        let choice = VariantChoice {
+            fog: crate::front::FogMode::Off,
+            base_lights_per_pixel: true,
+            skinning_textbook: false,
+            palette_joints: 0,
+            texture_units: GLES2_FRAGMENT_UNITS,
+            environment_lod: Default::default(),
+        };
+        let shading = Shading { output_linear: true, ..Shading::new(SurfaceView::Final) };
+        let material = kiln_scene::Material {
+            normal_texture: Some(kiln_scene::TextureRef { texture: 0, tex_coord: 0, transform: None }),
+            ..Default::default()
+        };
+        let draw = DrawTraits { alpha: AlphaKind::Opaque, skin_influences: 0, tangents: true, morph: Default::default() };
+        let pick = |extra_layers: u8| {
+            let bits = SourceBits {
+                prebaked: Prebaked::Lightmap,
+                direction: false,
+                extra_layers,
+                direction_map: true,
+                soft_map: true,
+                directional: true,
+                main_layer: false,
+                light_model: false,
+                per_pixel: false,
+                environment: false,
+            };
+            choice.variant(&shading, &bits, draw, &material, &mut Vec::new())
+        };
+        for layers in 0..=3u8 {
+            let v = pick(layers);
+            assert!(v.direction_page && v.normal_map, "{layers} layers: {}", v.name());
+            assert_eq!(v.soft_page, layers < 3, "{layers} layers: {}", v.name());
+            assert!(SurfaceVariant::all().contains(&v), "{} is not among the variants", v.name());
+        }
+    }
+
     /// The cube takes a free unit where one is left below the context's limit, and none in
     /// the eight-unit worst cases at GLES2's minimum, which a context with more units serves.
     #[test]
