@@ -240,6 +240,8 @@ fn a_shadows_take_out_turns_as_its_base_pass_did() {
         eprintln!("[{config}] shadowed p99 {worst:.4} against the lit wall's median {lit_p50:.4} ({} pixels)", shadowed.len());
         assert!(worst <= 0.02 * lit_p50, "[{config}] the take-out leaves {worst:.4} of the spot's light in its shadow (lit: {lit_p50:.4})");
     }
+}
+
 /// The moments over the wall's own hemisphere (facing +z) of `--sky-gradient 0,0,0:Z,Z,Z`
 /// (radiance Z times the sine of the elevation, none below the horizon), by the midpoint
 /// rule: ∫ L cos θ, ∫ L ω, ∫ L; and E/pi at normal `n`, the integral of L max(n.ω, 0) / pi.

@@ -225,6 +225,7 @@ mod tests {
                 prebaked: Prebaked::Lightmap,
                 direction: false,
                 extra_layers,
+                fit_layers: extra_layers,
                 direction_map: true,
                 soft_map: true,
                 directional: true,
