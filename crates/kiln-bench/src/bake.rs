@@ -3,6 +3,7 @@
 //! triangles.
 
 use crate::cycles::cycles_live;
+use crate::floor::{rms_over_lit, FloorBakes, FloorSplit, FloorTexels};
 use kiln_scene::procedural::calibration_scene;
 use std::time::Instant;
 
@@ -19,29 +20,31 @@ pub(crate) fn bench_bake() -> anyhow::Result<serde_json::Value> {
     use kiln_bake::{bake, BakeOptions, Silent};
     let scene = calibration_scene(0);
     let base = BakeOptions { texels_per_unit: Some(64.0), bounces: 3, world_map: None, ..Default::default() };
-    let floor_layer = |b: &kiln_bake::Baked| -> Vec<f32> {
-        // The floor is the first lightmapped instance; its page holds it.
-        let inst = b.output.instances.iter().find(|i| i.node == 0).unwrap();
-        b.output.layers[0].1[inst.page].iter().map(|t| t[0]).collect()
-    };
     println!("\nbake: calibration scene (4x4 m floor at 64 texels/m = 256x256, 1 m box, point light), 3 bounces");
     let t = Instant::now();
-    // The reference is unfiltered: the filter's own bias must show in the error.
-    let reference = bake(&scene, &BakeOptions { indirect_samples: 1024, indirect_filter: 0, target_error: 0.0, ..base.clone() }, &Silent)
-        .map_err(anyhow::Error::msg)?;
+    // The reference is unfiltered (the filter's own bias must show in the error), the mean of
+    // two seeds (their difference measures its noise).
+    let converged = BakeOptions { indirect_samples: 1024, indirect_filter: 0, target_error: 0.0, ..base.clone() };
+    let floor_of = |o: &BakeOptions| bake(&scene, o, &Silent).map(|b| FloorTexels::of(&b)).map_err(anyhow::Error::msg);
+    let converged_a = floor_of(&converged)?;
     let ref_secs = t.elapsed().as_secs_f64();
-    let ref_floor = floor_layer(&reference);
+    let converged_b = floor_of(&BakeOptions { seed: converged.seed + 1, ..converged.clone() })?;
+    let ref_floor: Vec<f32> = converged_a.float.iter().zip(&converged_b.float).map(|(a, b)| 0.5 * (a + b)).collect();
+    // The first converged bake through the default filter: the filter's bias alone.
+    let filter = BakeOptions::default().indirect_filter;
+    let filtered = floor_of(&BakeOptions { indirect_filter: filter, ..converged.clone() })?;
     // Lit texels: those the light reaches directly (as the Cycles figures count them).
-    let direct = floor_layer(&bake(&scene, &BakeOptions { bounces: 0, ..base.clone() }, &Silent).map_err(anyhow::Error::msg)?);
-    println!("converged reference: 1024 rays per texel per bounce, {ref_secs:.1} s");
-    println!("{:<34} {:>8} {:>10} {:>12} {:>12}", "kiln", "s", "RMS err", "M rays/s", "k texels/s");
+    let direct = floor_of(&BakeOptions { bounces: 0, ..base.clone() })?.float;
+    println!("converged reference: the mean of two bakes of 1024 rays per texel per bounce, seeds apart, {ref_secs:.1} s each");
+    println!("{:<34} {:>8} {:>10} {:>10} {:>12} {:>12}", "kiln", "s", "RMS err", "encoded", "M rays/s", "k texels/s");
     let mut rows = Vec::new();
     let mut kiln_runs = Vec::new();
+    let mut split = None;
     // Fixed ray counts (no target error) with and without the denoiser, then the presets.
     let presets = [kiln_bake::Quality::Draft, kiln_bake::Quality::Default, kiln_bake::Quality::Final];
     let runs = [(16u32, 2u32, None), (32, 2, None), (64, 2, None), (64, 0, None), (128, 0, None)]
         .into_iter()
-        .chain(presets.into_iter().map(|q| (q.min_samples(), BakeOptions::default().indirect_filter, Some(q))));
+        .chain(presets.into_iter().map(|q| (q.min_samples(), filter, Some(q))));
     for (samples, filter, preset) in runs {
         let o = match preset {
             Some(q) => q.apply(base.clone()),
@@ -50,31 +53,35 @@ pub(crate) fn bench_bake() -> anyhow::Result<serde_json::Value> {
         let t = Instant::now();
         let b = bake(&scene, &o, &Silent).map_err(anyhow::Error::msg)?;
         let secs = t.elapsed().as_secs_f64();
-        let f = floor_layer(&b);
-        // RMS relative difference over lit texels (as the Cycles figures are measured).
-        let (mut sum, mut n) = (0.0f64, 0usize);
-        for ((v, r), d) in f.iter().zip(&ref_floor).zip(&direct) {
-            if *d > 0.0 {
-                sum += (((v - r) / r) as f64).powi(2);
-                n += 1;
-            }
-        }
-        let rms = (sum / n.max(1) as f64).sqrt();
+        let f = FloorTexels::of(&b);
+        // RMS relative difference over lit texels (as the Cycles figures are measured), of
+        // the float texels and of what the file holds.
+        let rms = rms_over_lit(&f.float, &ref_floor, &direct);
+        let rms_encoded = rms_over_lit(&f.encoded, &ref_floor, &direct);
         let label = match preset {
             Some(q) => format!("--quality {q:?} ({:.0} rays/texel/bounce)", mean_soft_rays(&b)).to_lowercase(),
             None => format!("{samples} rays/texel/bounce, filter {filter}"),
         };
         println!(
-            "{:<34} {secs:>8.2} {:>9.2}% {:>12.1} {:>12.1}",
+            "{:<34} {secs:>8.2} {:>9.2}% {:>9.2}% {:>12.1} {:>12.1}",
             label,
             rms * 100.0,
+            rms_encoded * 100.0,
             b.stats.rays as f64 / secs / 1e6,
             b.stats.texels as f64 / secs / 1e3
         );
         let default = preset == Some(kiln_bake::Quality::Default);
-        rows.push(serde_json::json!({"samples": samples, "filter_levels": filter, "default": default, "quality": preset.map(|q| format!("{q:?}").to_lowercase()), "mean_rays_per_texel_bounce": mean_soft_rays(&b), "seconds": secs, "rms_error": rms, "rays": b.stats.rays, "texels": b.stats.texels}));
+        if default {
+            // The default again at the next seed: the two measure its own noise.
+            let other = floor_of(&BakeOptions { seed: o.seed + 1, ..o.clone() })?;
+            let bakes = FloorBakes { converged: [&converged_a, &converged_b], filtered: &filtered, default: [&f, &other], lit: &direct };
+            split = Some(FloorSplit::measure(&bakes));
+        }
+        rows.push(serde_json::json!({"samples": samples, "filter_levels": filter, "default": default, "quality": preset.map(|q| format!("{q:?}").to_lowercase()), "mean_rays_per_texel_bounce": mean_soft_rays(&b), "seconds": secs, "rms_error": rms, "rms_error_encoded": rms_encoded, "rays": b.stats.rays, "texels": b.stats.texels}));
         kiln_runs.push((label, secs, b));
     }
+    let split = split.expect("the presets include the default");
+    split.print();
     let cycles = match cycles_live(&kiln_runs, &direct) {
         Ok(v) => v,
         Err(why) => {
@@ -94,7 +101,7 @@ pub(crate) fn bench_bake() -> anyhow::Result<serde_json::Value> {
         println!("{:<34} {secs:>8.2} {:>12} {:>10}", format!("{tpu} texels/m, {boxes} extra boxes"), b.stats.texels, triangles);
         scaling.push(serde_json::json!({"texels_per_unit": tpu, "extra_boxes": boxes, "seconds": secs, "texels": b.stats.texels, "triangles": triangles}));
     }
-    Ok(serde_json::json!({"reference_seconds": ref_secs, "runs": rows, "cycles": cycles, "scaling": scaling}))
+    Ok(serde_json::json!({"reference_seconds": ref_secs, "runs": rows, "floor": split.json(), "cycles": cycles, "scaling": scaling}))
 }
 
 /// The peak resident memory of this process since the last call (Linux: VmHWM, reset through

@@ -11,7 +11,8 @@ const CYCLES_REFERENCE_SAMPLES: u32 = 1024;
 /// is on PATH) at several sample counts (seed 0) and twice at 1024 samples (seeds 1 and 2:
 /// the reference is their mean), and measures Cycles' bakes and kiln's (`kiln_runs`: label,
 /// seconds, bake) against that reference: RMS relative difference over the floor texels the
-/// light reaches directly (`direct`, kiln's direct-only floor layer), away from the box.
+/// light reaches directly (`direct`, kiln's direct-only floor layer), away from the box; kiln's
+/// texels as the file holds them (RGBM, decoded).
 ///
 /// Every such error holds the reference's own noise too, in quadrature; the two reference
 /// bakes measure it (a quarter of their mean squared difference), and it is taken out of every
@@ -144,9 +145,10 @@ pub(crate) fn cycles_live(kiln_runs: &[(String, f64, kiln_bake::Baked)], direct:
     let mut rows = Vec::new();
     for (label, secs, baked) in kiln_runs {
         let probe = floor_lookup(&baked.output).context("the floor's lightmap")?;
-        let layer = &baked.output.layers[0].1[probe.page()];
-        let flat: Vec<f32> = layer.iter().map(|t| t[0]).collect();
-        let raw = rms(&|_, x, z| probe.sample(&flat, x, z));
+        // What the file holds (RGBM decoded), and for comparison the float texels.
+        let floor = crate::floor::FloorTexels::of(baked);
+        let raw = rms(&|_, x, z| probe.sample(&floor.encoded, x, z));
+        let raw_float = rms(&|_, x, z| probe.sample(&floor.float, x, z));
         let e = beyond_reference(raw);
         let unresolved = e < 0.5 * ref_noise;
         let cycles_secs = time_for_error(&curve, e.max(0.5 * ref_noise));
@@ -158,7 +160,7 @@ pub(crate) fn cycles_live(kiln_runs: &[(String, f64, kiln_bake::Baked)], direct:
             cycles_secs / secs
         );
         rows.push(serde_json::json!({
-            "kiln": label, "seconds": secs, "rms_error_vs_cycles": e.max(0.5 * ref_noise), "rms_error_vs_cycles_raw": raw,
+            "kiln": label, "seconds": secs, "rms_error_vs_cycles": e.max(0.5 * ref_noise), "rms_error_vs_cycles_raw": raw, "rms_error_vs_cycles_raw_float": raw_float,
             "below_reference_noise": unresolved, "cycles_seconds_for_same_error": cycles_secs
         }));
     }

@@ -4,7 +4,8 @@
 //! [`run`] measures the suites a [`BenchOptions`] asks for, prints each suite's table on
 //! stdout as it goes, and returns the results as the JSON that `kiln bench --json` writes;
 //! [`plot::charts`] draws them. Inside: `frames` (the render, skinning, shadow and prebaked
-//! suites), `bake` (the bake and scale suites), `cycles` (Blender's Cycles baking the same
+//! suites), `bake` (the bake and scale suites), `floor` (the bake's error floor split into its
+//! parts: noise, bias, the filter's, the encoding's), `cycles` (Blender's Cycles baking the same
 //! scene, when it is on PATH), `timing` (frame timing shared by the frame suites), `web`
 //! (kiln's page against three.js's in headless Chromium) and `serve` (its HTTP server).
 
@@ -13,6 +14,7 @@
 
 mod bake;
 mod cycles;
+mod floor;
 mod frames;
 pub mod plot;
 pub mod preview;

@@ -10,14 +10,22 @@
 //!
 //! * Range: channels are clamped to `[0, range]`; `range` must be positive and finite.
 //! * NaN and negative channels encode as 0 (so `+inf` encodes as `range`).
-//! * The multiplier is the smallest that holds the largest channel,
-//!   `m = ceil(max / range * 255)`, at least 1 so that alpha is never 0 (some tools zero the
-//!   colour of fully transparent texels).
-//! * Each channel is rounded to the nearest step of `m / 255 * range / 255`.
+//! * The multiplier is searched from the smallest that holds the largest channel,
+//!   `m0 = ceil(max / range * 255)` (at least 1, so that alpha is never 0: some tools zero the
+//!   colour of fully transparent texels), up to `m0 + m0 / 4` ([`MULTIPLIER_SEARCH`]), and
+//!   each channel rounded to the nearest step of `m / 255 * range / 255`; of those texels the
+//!   one whose largest channel error is least is written (the smallest `m` of equals).
 //!
-//! The decoded value is therefore within `0.5 * (m / 255) * range / 255` of the clamped input
-//! in every channel; for the largest channel that is a relative error of at most
-//! `(0.5 / 255) * (1 + range / (255 * max))`: under 0.22% for `max >= 0.05 * range`.
+//! Every candidate holds the largest channel, and `m0`'s is among them, so the decoded value is
+//! within `0.5 * (m0 / 255) * range / 255` of the clamped input in every channel, as with `m0`
+//! alone; for the largest channel that is a relative error of at most
+//! `(0.5 / 255) * (1 + range / (255 * max))`: under 0.22% for `max >= 0.05 * range`. The
+//! search lowers the typical error, not that bound: `r * m` of two bytes lands nearer the
+//! value than the steps of one multiplier do (on grey light from 2% to 30% of the range, RMS
+//! 0.116% of the value with `m0` alone, 0.056% with the search; `encode`'s tests measure it).
+//! Why not every multiplier: neighbouring texels of the same light would then take multipliers
+//! far apart, and a reader that filters the bytes before decoding (which is inexact anyway,
+//! below) would be off by up to `(dm / m)² / 4` between them; within `m0 / 4` that is 1.6%.
 //!
 //! # The cubed form, for the GPU
 //!
@@ -38,11 +46,40 @@
 /// Encodes linear E/pi `value` (RGB) as an RGBM texel for `range` (> 0); see the module docs
 /// for clamping, rounding and NaN handling.
 pub fn encode(value: [f32; 3], range: f32) -> [u8; 4] {
+    encode_searching(value, range, MULTIPLIER_SEARCH)
+}
+
+/// [`encode`] with the multiplier searched from `m0` to `m0 + m0 / search` (0: `m0` alone, the
+/// encoder kiln wrote with until the search, which the benchmarks measure beside it).
+pub fn encode_searching(value: [f32; 3], range: f32, search: u32) -> [u8; 4] {
     let c = value.map(|v| if v.is_nan() { 0.0 } else { v.clamp(0.0, range) });
     let max = c[0].max(c[1]).max(c[2]);
-    let m = (max / range * 255.0).ceil().clamp(1.0, 255.0);
+    let m0 = (max / range * 255.0).ceil().clamp(1.0, 255.0) as u32;
+    let last = if search == 0 { m0 } else { (m0 + m0 / search).min(255) };
+    let mut best = ([0u8; 4], f64::INFINITY);
+    for m in m0..=last {
+        let texel = encode_at(c, range, m);
+        // The largest channel error of the texel as readers decode it (in f32, so that of
+        // two candidates whose exact errors differ by less than its rounding, the one read
+        // nearer is kept).
+        let d = decode(texel, range);
+        let err = (0..3).map(|i| (d[i] as f64 - c[i] as f64).abs()).fold(0.0, f64::max);
+        if err < best.1 {
+            best = (texel, err);
+        }
+    }
+    best.0
+}
+
+/// How far [`encode`] searches the multiplier: from the smallest that holds the texel, `m0`,
+/// to `m0 + m0 / MULTIPLIER_SEARCH` (see the module docs for why no farther).
+pub const MULTIPLIER_SEARCH: u32 = 4;
+
+/// `c` (clamped to `[0, range]`) at multiplier byte `m`: each channel rounded to the nearest
+/// step of `m / 255 * range / 255`.
+fn encode_at(c: [f32; 3], range: f32, m: u32) -> [u8; 4] {
     // v / (m/255 * range) * 255
-    let scale = 255.0 * 255.0 / (m * range);
+    let scale = 255.0 * 255.0 / (m as f32 * range);
     let q = |v: f32| (v * scale).round().clamp(0.0, 255.0) as u8;
     [q(c[0]), q(c[1]), q(c[2]), m as u8]
 }
@@ -124,6 +161,84 @@ mod tests {
         }
     }
 
+    /// A small deterministic generator for the tests (xorshift64*), so that they need no
+    /// crate and draw the same values every run.
+    fn next_unit(state: &mut u64) -> f32 {
+        *state ^= *state >> 12;
+        *state ^= *state << 25;
+        *state ^= *state >> 27;
+        (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 40) as f32 / (1u64 << 24) as f32
+    }
+
+    /// The least largest-channel error any texel with a multiplier in `ms` can have for `v`,
+    /// by brute force: every multiplier, every byte of every channel, through [`decode`].
+    fn brute_force_error(v: [f32; 3], range: f32, ms: std::ops::RangeInclusive<u32>) -> f64 {
+        let c = v.map(|x| x.clamp(0.0, range) as f64);
+        let mut best = f64::INFINITY;
+        for m in ms {
+            let mut worst = 0.0f64;
+            for (i, &ci) in c.iter().enumerate() {
+                let mut least = f64::INFINITY;
+                for byte in 0..=255u8 {
+                    let mut t = [0u8, 0, 0, m as u8];
+                    t[i] = byte;
+                    least = least.min((decode(t, range)[i] as f64 - ci).abs());
+                }
+                worst = worst.max(least);
+            }
+            best = best.min(worst);
+        }
+        best
+    }
+
+    /// The largest channel error of `v` encoded and decoded.
+    fn encoded_error(v: [f32; 3], range: f32) -> f64 {
+        let d = decode(encode(v, range), range);
+        (0..3).map(|i| (d[i] as f64 - v[i].clamp(0.0, range) as f64).abs()).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn the_multiplier_search_finds_the_brute_force_optimum() {
+        // HDR values over six decades of the range, grey and coloured, against every texel
+        // whose multiplier lies in the searched window (and, for comparison, every multiplier
+        // at all, which the window trades away for neighbours' multipliers that stay close).
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        for k in 0..400 {
+            let range = [1.0f32, 37.5, 2174.0][k % 3];
+            let top = range * 10f32.powf(-6.0 * next_unit(&mut state));
+            let v = if k % 2 == 0 { [top; 3] } else { [top, top * next_unit(&mut state), top * next_unit(&mut state)] };
+            let m0 = (v[0] / range * 255.0).ceil().clamp(1.0, 255.0) as u32;
+            let window = m0..=(m0 + m0 / MULTIPLIER_SEARCH).min(255);
+            let optimum = brute_force_error(v, range, window);
+            let got = encoded_error(v, range);
+            assert!(got <= optimum * (1.0 + 1e-5) + 1e-12 * range as f64, "{v:?} at {range}: {got} against the optimum {optimum}");
+            // The search never does worse than the smallest multiplier alone.
+            let at_m0 = brute_force_error(v, range, m0..=m0);
+            assert!(got <= at_m0 * (1.0 + 1e-5) + 1e-12 * range as f64, "{v:?}: {got} worse than m0's {at_m0}");
+            // And the multiplier stays in the window.
+            let m = encode(v, range)[3] as u32;
+            assert!(m >= m0 && m <= m0 + m0 / MULTIPLIER_SEARCH, "{v:?}: multiplier {m} from {m0}");
+        }
+    }
+
+    #[test]
+    fn the_multiplier_search_lowers_the_typical_error_of_grey_light() {
+        // Grey light from 2% to 30% of the range (a lit floor beside a brighter box top): RMS
+        // relative error with the smallest multiplier alone about 0.116%, searched 0.056%.
+        let range = 1.0f32;
+        let (mut searched, mut alone, n) = (0.0f64, 0.0f64, 20_000);
+        let mut state = 7u64;
+        for _ in 0..n {
+            let x = (0.02f32.ln() + (0.3f32 / 0.02).ln() * next_unit(&mut state)).exp();
+            let m0 = (x / range * 255.0).ceil() as u32;
+            searched += (encoded_error([x; 3], range) / x as f64).powi(2);
+            alone += (brute_force_error([x; 3], range, m0..=m0) / x as f64).powi(2);
+        }
+        let (searched, alone) = ((searched / n as f64).sqrt(), (alone / n as f64).sqrt());
+        assert!((0.0011..0.0012).contains(&alone), "smallest multiplier alone: RMS {alone}");
+        assert!(searched < 0.0006, "searched: RMS {searched} (alone {alone})");
+    }
+
     #[test]
     fn zero_and_exact_values() {
         assert_eq!(encode([0.0; 3], 8.0), [0, 0, 0, 1]);
@@ -150,21 +265,16 @@ mod tests {
 
     #[test]
     fn is_monotonic_up_to_its_precision() {
-        // Within one multiplier the decode never decreases; where the multiplier steps up, the
-        // coarser grid can put the decode below the last one by at most the encoding's bound.
+        // Each decode is within the bound of its value, whatever multiplier the search picks
+        // (it may pick a smaller one for a larger value), so a larger value never decodes
+        // below a smaller one by more than twice the bound.
         let range = 8.0;
-        let (mut last, mut last_texel) = (0.0f32, encode([0.0; 3], range));
+        let mut last = 0.0f32;
         for i in 0..=100_000 {
             let v = i as f32 / 100_000.0 * range;
-            let texel = encode([v; 3], range);
-            let d = decode(texel, range)[0];
-            if texel[3] == last_texel[3] {
-                assert!(d >= last, "value {v}: decoded {d} after {last} at the same multiplier");
-            } else {
-                assert!(texel[3] > last_texel[3]);
-                assert!(d >= last - bound([v; 3], range), "value {v}: decoded {d} after {last}");
-            }
-            (last, last_texel) = (d, texel);
+            let d = decode(encode([v; 3], range), range)[0];
+            assert!(d >= last - 2.0 * bound([v; 3], range), "value {v}: decoded {d} after {last}");
+            last = d;
         }
         // Values further apart than twice the bound always decode in order.
         for i in 1..1000 {
