@@ -56,33 +56,43 @@ pub fn encode_searching(value: [f32; 3], range: f32, search: u32) -> [u8; 4] {
     let max = c[0].max(c[1]).max(c[2]);
     let m0 = (max / range * 255.0).ceil().clamp(1.0, 255.0) as u32;
     let last = if search == 0 { m0 } else { (m0 + m0 / search).min(255) };
+    // The largest channel's error bounds the texel's from below: most candidates are
+    // refused on it alone, before their other channels are rounded.
+    let top = (0..3).fold(0, |a, i| if c[i] > c[a] { i } else { a });
     let mut best = ([0u8; 4], f64::INFINITY);
     for m in m0..=last {
-        let texel = encode_at(c, range, m);
-        // The largest channel error of the texel as readers decode it (in f32, so that of
-        // two candidates whose exact errors differ by less than its rounding, the one read
-        // nearer is kept).
-        let d = decode(texel, range);
-        let err = (0..3).map(|i| (d[i] as f64 - c[i] as f64).abs()).fold(0.0, f64::max);
+        let scale = scale_at(range, m);
+        let error = |i: usize| (decoded(quantise(c[i], scale), m, range) as f64 - c[i] as f64).abs();
+        if error(top) >= best.1 {
+            continue;
+        }
+        let err = error(0).max(error(1)).max(error(2));
         if err < best.1 {
-            best = (texel, err);
+            best = ([quantise(c[0], scale), quantise(c[1], scale), quantise(c[2], scale), m as u8], err);
         }
     }
     best.0
 }
 
+/// The factor that takes a channel to its byte at multiplier byte `m`: `255 / (m/255 * range)`.
+fn scale_at(range: f32, m: u32) -> f32 {
+    255.0 * 255.0 / (m as f32 * range)
+}
+
+/// A channel (in `[0, range]`) rounded to the nearest step of `scale`.
+fn quantise(v: f32, scale: f32) -> u8 {
+    (v * scale).round().clamp(0.0, 255.0) as u8
+}
+
+/// One channel byte at multiplier byte `m` as [`decode`] reads it (the same f32 arithmetic,
+/// so that the encoder measures the error readers see).
+fn decoded(byte: u8, m: u32, range: f32) -> f32 {
+    byte as f32 / 255.0 * (m as f32 / 255.0 * range)
+}
+
 /// How far [`encode`] searches the multiplier: from the smallest that holds the texel, `m0`,
 /// to `m0 + m0 / MULTIPLIER_SEARCH` (see the module docs for why no farther).
 pub const MULTIPLIER_SEARCH: u32 = 4;
-
-/// `c` (clamped to `[0, range]`) at multiplier byte `m`: each channel rounded to the nearest
-/// step of `m / 255 * range / 255`.
-fn encode_at(c: [f32; 3], range: f32, m: u32) -> [u8; 4] {
-    // v / (m/255 * range) * 255
-    let scale = 255.0 * 255.0 / (m as f32 * range);
-    let q = |v: f32| (v * scale).round().clamp(0.0, 255.0) as u8;
-    [q(c[0]), q(c[1]), q(c[2]), m as u8]
-}
 
 /// Decodes an RGBM texel to linear E/pi RGB: `(r, g, b) / 255 * (a / 255) * range`. Every
 /// byte pattern decodes (alpha 0 gives black).

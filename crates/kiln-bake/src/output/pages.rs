@@ -10,7 +10,9 @@ use serde_json::{json, Value};
 /// Encodes a page, map or cube face as an RGBA8 RGBM PNG ([`kiln_scene::rgbm::encode`]).
 pub fn rgbm_png(texels: &[[f32; 3]], width: u32, height: u32, range: f32) -> Result<Vec<u8>, BakeError> {
     use image::ImageEncoder;
-    let rgba: Vec<u8> = texels.iter().flat_map(|&t| kiln_scene::rgbm::encode(t, range)).collect();
+    use rayon::prelude::*;
+    // In parallel: the encoder searches the multiplier, about a microsecond a texel.
+    let rgba: Vec<u8> = texels.par_iter().map(|&t| kiln_scene::rgbm::encode(t, range)).collect::<Vec<_>>().concat();
     let mut png = Vec::new();
     image::codecs::png::PngEncoder::new(&mut png)
         .write_image(&rgba, width, height, image::ExtendedColorType::Rgba8)
