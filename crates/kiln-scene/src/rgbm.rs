@@ -55,7 +55,7 @@ pub fn encode_searching(value: [f32; 3], range: f32, search: u32) -> [u8; 4] {
     let c = value.map(|v| if v.is_nan() { 0.0 } else { v.clamp(0.0, range) });
     let max = c[0].max(c[1]).max(c[2]);
     let m0 = (max / range * 255.0).ceil().clamp(1.0, 255.0) as u32;
-    let last = if search == 0 { m0 } else { (m0 + m0 / search).min(255) };
+    let last = (m0 + m0.checked_div(search).unwrap_or(0)).min(255);
     // The largest channel's error bounds the texel's from below: most candidates are
     // refused on it alone, before their other channels are rounded.
     let top = (0..3).fold(0, |a, i| if c[i] > c[a] { i } else { a });
