@@ -204,3 +204,52 @@ fn the_baked_file_keeps_the_probes_validator_clean_and_refuses_hostile_ones() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The 12 triangles of the box `lo`..`hi`, written out from its corners (not from the scene).
+fn box_triangles(lo: Vec3, hi: Vec3) -> Vec<[Vec3; 3]> {
+    let corner = |i: usize| Vec3::new([lo.x, hi.x][i & 1], [lo.y, hi.y][(i >> 1) & 1], [lo.z, hi.z][(i >> 2) & 1]);
+    let faces = [[0, 1, 3, 2], [4, 5, 7, 6], [0, 1, 5, 4], [2, 3, 7, 6], [0, 2, 6, 4], [1, 3, 7, 5]];
+    faces.iter().flat_map(|f| [[corner(f[0]), corner(f[1]), corner(f[2])], [corner(f[0]), corner(f[2]), corner(f[3])]]).collect()
+}
+
+#[test]
+fn probes_crowd_near_geometry_stay_out_of_solids_and_on_their_side_of_a_wall() {
+    // A 4 x 2 x 4 m floor with a 1 x 2 x 1 block in its middle and a 0.1 m wall at x = 1.5,
+    // probes at 1 m: the refined grid ([`kiln_probes::place`]) put probes at a quarter of
+    // the spacing beside the block and the wall. Expected from the solids' corners: every
+    // refined place outside both solids is kept where it is (none moved across the wall),
+    // and none of the probes is inside a solid.
+    let mut b = SceneBuilder::default();
+    let grey = b.material("grey", Vec4::new(0.5, 0.5, 0.5, 1.0));
+    let floor = b.mesh("floor", vec![plane_primitive(4.0, 1, Some(grey))]);
+    b.node("floor", Mat4::IDENTITY, Some(floor));
+    let block = (Vec3::new(-0.5, 0.0, -0.5), Vec3::new(0.5, 2.0, 0.5));
+    let wall = (Vec3::new(1.45, 0.0, -2.0), Vec3::new(1.55, 2.0, 2.0));
+    for (name, (lo, hi)) in [("block", block), ("wall", wall)] {
+        let m = b.mesh(name, vec![box_primitive((hi - lo) * 0.5, Some(grey))]);
+        b.node(name, Mat4::from_translation((lo + hi) * 0.5), Some(m));
+    }
+    let scene = b.build();
+    let o = BakeOptions { probes: Some(Some(1.0)), sky: Some(Sky::uniform(Vec3::ONE)), ..quick() };
+    let baked = bake(&scene, &o, &Silent).unwrap();
+    let field = baked.output.probes.as_ref().expect("probes");
+
+    let d = Vec3::new(2.0, 0.0, 2.0);
+    let mut triangles = vec![[-d, Vec3::new(2.0, 0.0, -2.0), d], [-d, d, Vec3::new(-2.0, 0.0, 2.0)]];
+    triangles.extend(box_triangles(block.0, block.1));
+    triangles.extend(box_triangles(wall.0, wall.1));
+    let placed = kiln_probes::place::refined_grid(Vec3::new(-2.0, 0.0, -2.0), Vec3::new(2.0, 2.0, 2.0), 1.0, &triangles);
+    let inside = |p: Vec3, (lo, hi): (Vec3, Vec3)| p.cmpgt(lo).all() && p.cmplt(hi).all();
+    let solid = |p: Vec3| inside(p, block) || inside(p, wall);
+    let quarter = placed.iter().filter(|p| p.cell == 0.25).count();
+    assert!(quarter > placed.len() / 2, "{quarter} of {} probes at a quarter of the spacing", placed.len());
+    for p in &field.positions {
+        assert!(!solid(*p), "probe {p} inside a solid");
+    }
+    for p in placed.iter().filter(|p| !solid(p.at)) {
+        assert!(field.positions.contains(&p.at), "the probe placed at {} outside the solids was moved or dropped", p.at);
+    }
+    // Those placed inside a solid left it by at most half their cell, or went.
+    let moved = field.positions.len() - placed.iter().filter(|p| !solid(p.at)).count();
+    assert!(moved <= placed.iter().filter(|p| solid(p.at)).count());
+}

@@ -49,13 +49,16 @@ pub(super) fn stage(ctx: &BakeCtx, lighting: &Lighting, emitters: &Emitters) -> 
         return Ok(None);
     }
     let spacing = spacing.filter(|s| *s > 0.0).unwrap_or_else(|| place::auto_spacing(b.extent()));
-    let mut wanted = place::grid(b.min, b.max, spacing);
-    wanted.extend(ctx.scene.nodes.iter().filter(|n| n.marked_probe && n.in_scene).map(|n| n.world.w_axis.truncate()));
+    let triangles: Vec<[Vec3; 3]> = ctx.rs.triangles().iter().filter(|t| t.included).map(|t| t.positions).collect();
+    let mut wanted = place::refined_grid(b.min, b.max, spacing, &triangles);
+    wanted.extend(
+        ctx.scene.nodes.iter().filter(|n| n.marked_probe && n.in_scene).map(|n| place::Placed { at: n.world.w_axis.truncate(), cell: spacing }),
+    );
     ctx.progress.stage("probes", wanted.len() as u64 * 2);
     let positions: Vec<Vec3> = wanted
         .par_iter()
-        .filter_map(|&p| {
-            let kept = valid_place(ctx, p, spacing);
+        .filter_map(|p| {
+            let kept = valid_place(ctx, p.at, p.cell);
             ctx.progress.advance(1);
             kept
         })

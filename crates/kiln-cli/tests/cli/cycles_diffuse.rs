@@ -225,9 +225,9 @@ fn sphere_limits(name: &str) -> (f32, f32, f32) {
 #[test]
 #[ignore = "issue 28's target: the spheres by the wall and in the corner miss it today"]
 fn a_probe_lit_sphere_against_cycles_meets_the_target() {
-    for (name, f) in spheres_against_cycles() {
-        assert_within(name, &f, TARGETS);
-    }
+    let figures = spheres_against_cycles();
+    let missed: Vec<_> = figures.iter().filter(|(name, f)| std::panic::catch_unwind(|| assert_within(name, f, TARGETS)).is_err()).collect();
+    assert!(missed.is_empty(), "{} of the spheres miss issue 28's target", missed.len());
 }
 
 /// The dark room's sphere, right beside the shared wall (mirroring the lit room's wall
