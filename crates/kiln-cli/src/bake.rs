@@ -122,8 +122,8 @@ pub struct BakeArgs {
     #[arg(long, help_heading = WORLD_MAPS)]
     pub no_world_maps: bool,
     /// Light probes for dynamic geometry on a grid this many metres apart ("auto": the
-    /// longest side of the static bounds over 8; "off": none), plus nodes whose extras say
-    /// kiln_probe
+    /// longest side of the static bounds over 8; "off": none), down to a quarter of it near
+    /// surfaces, plus nodes whose extras say kiln_probe
     #[arg(long, value_name = "METRES|auto|off", default_value = "auto", value_parser = parse_probe_spacing, help_heading = WORLD_MAPS)]
     pub probe_spacing: ProbeSpacing,
     /// Also write every layer as linear float images (PFM) into this folder

@@ -3,13 +3,13 @@
 //! hands back a checked [`ProbeField`]; nothing else depends on it.
 //!
 //! 1. **Placement.** A grid over the static bounds ([`kiln_probes::place`]: `--probe-spacing`
-//!    metres apart, or the longest side over 8), plus one probe per node marked
-//!    `"kiln_probe": true`.
+//!    metres apart, or the longest side over 8), refined near the static triangles to half
+//!    and a quarter of that, plus one probe per node marked `"kiln_probe": true`.
 //! 2. **Validity.** The buried-texel test, for a point: [`TEST_RAYS`] rays over the sphere; a
 //!    probe whose rays meet the back of closed geometry (no back twin) at least half the
 //!    time is inside a solid. It moves just past the nearest such back face (out of the
 //!    solid, the way the ray left it) and is tested again; one still inside, or moved further
-//!    than half the spacing, is dropped.
+//!    than half its cell's side, is dropped.
 //! 3. **Light.** The lightmaps' own estimator, for every direction instead of a hemisphere:
 //!    [`GATHER_RAYS`] directions (a spherical Fibonacci set turned per probe) that see the sky
 //!    where they escape, emitters where they meet them, and elsewhere the finished light of
@@ -52,7 +52,11 @@ pub(super) fn stage(ctx: &BakeCtx, lighting: &Lighting, emitters: &Emitters) -> 
     let triangles: Vec<[Vec3; 3]> = ctx.rs.triangles().iter().filter(|t| t.included).map(|t| t.positions).collect();
     let mut wanted = place::refined_grid(b.min, b.max, spacing, &triangles);
     wanted.extend(
-        ctx.scene.nodes.iter().filter(|n| n.marked_probe && n.in_scene).map(|n| place::Placed { at: n.world.w_axis.truncate(), cell: spacing }),
+        ctx.scene
+            .nodes
+            .iter()
+            .filter(|n| n.marked_probe && n.in_scene)
+            .map(|n| place::Placed { at: n.world.w_axis.truncate(), cell: spacing }),
     );
     ctx.progress.stage("probes", wanted.len() as u64 * 2);
     let positions: Vec<Vec3> = wanted

@@ -208,22 +208,27 @@ fn a_probe_lit_sphere_against_cycles_holds_todays_level() {
     }
 }
 
-/// Today's levels (measured 2026-12-25 with `--probe-spacing auto`, a little above).
+/// Today's levels (measured 2026-12-25 with `--probe-spacing auto`, the grid refined near
+/// geometry; before it, the plain grid's in brackets).
 fn sphere_limits(name: &str) -> (f32, f32, f32) {
     match name {
-        // Measured: median 2.28%, p90 4.42%, total 1.0085.
+        // Measured: median 2.86%, p90 5.54%, total 1.0197 (2.28%, 4.42%, 1.0085).
         "TwoRooms-sphere-centre" => TARGETS,
-        // Measured: median 4.96%, p90 9.46%, total 1.0294 (0.45 m from the shared wall).
-        "TwoRooms-sphere-wall" => (0.055, 0.105, 0.035),
-        // Measured: median 5.54%, p90 6.95%, total 0.9500 (by the red wall and the block,
-        // whose shadow and bounce change over less than the probe spacing: too dark).
-        _ => (0.06, 0.08, 0.055),
+        // Measured: median 3.20%, p90 6.96%, total 1.0135 (4.96%, 9.46%, 1.0294), 0.45 m
+        // from the shared wall. What is left at any spacing is the sphere's own shadow on
+        // the floor and wall beside it, which Cycles renders and probes baked without the
+        // sphere cannot hold: its bottom and wall side too bright (docs/cycles.md).
+        "TwoRooms-sphere-wall" => (0.035, 0.075, 0.02),
+        // Measured: median 2.03%, p90 2.76%, total 0.9864 (5.54%, 6.95%, 0.9500), by the red
+        // wall and the block, 0.1 m above the floor: the light changes there over less than
+        // the plain grid's spacing; the refined one has probes at a quarter of it.
+        _ => TARGETS,
     }
 }
 
 /// Issue 28's target at every point.
 #[test]
-#[ignore = "issue 28's target: the spheres by the wall and in the corner miss it today"]
+#[ignore = "issue 28's target: the sphere by the wall misses the median (its own shadow)"]
 fn a_probe_lit_sphere_against_cycles_meets_the_target() {
     let figures = spheres_against_cycles();
     let missed: Vec<_> = figures.iter().filter(|(name, f)| std::panic::catch_unwind(|| assert_within(name, f, TARGETS)).is_err()).collect();

@@ -443,7 +443,11 @@ fn the_page_lights_the_character_from_the_probes_as_kiln_render_does() {
     let file = baked_scene(&dir, true, true);
     let f = file.to_str().unwrap();
     // Probes are the default where the file has them, in kiln render and on the page alike.
-    let flags = character_flags();
+    // A smooth white sphere beside the character shows the probes' light where no texture's
+    // colour edges hide it (the striped mover's light from the probes near the floor is
+    // close to the world maps').
+    let mut flags = character_flags();
+    flags.extend(["--add".to_string(), format!("{}@2.2,0.35,2.4", asset("BlenderScenes/WhiteSphere.glb").display())]);
     let common: Vec<&str> = flags.iter().map(String::as_str).collect();
     let render = |name: &str, extra: &[&str]| {
         let out = dir.join(name);
