@@ -75,15 +75,6 @@ pub fn normalise(texels: &[[f32; 3]]) -> (Vec<u8>, f32) {
     (texels.iter().flat_map(|t| t.map(byte)).collect(), scale)
 }
 
-fn rgb_png(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>, BakeError> {
-    use image::ImageEncoder;
-    let mut png = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(rgb, width, height, image::ExtendedColorType::Rgb8)
-        .map_err(BakeError::Png)?;
-    Ok(png)
-}
-
 /// Writes each page as an image and texture and puts `EXT_lightmap` on the materials of every
 /// lightmapped node (after `place_instances` checked them); lists the extensions as used.
 pub(super) fn write(w: &mut Writer, out: &BakeOutput) -> Result<(), BakeError> {
@@ -100,7 +91,7 @@ pub(super) fn write(w: &mut Writer, out: &BakeOutput) -> Result<(), BakeError> {
     for (p, texels) in composite_pages(out).iter().enumerate() {
         let (width, height) = out.page_sizes[p];
         let (rgb, scale) = normalise(texels);
-        let image = w.push_png(rgb_png(&rgb, width, height)?, &format!("EXT_lightmap page {p}"));
+        let image = w.push_png(super::pages::png(&rgb, width, height, image::ExtendedColorType::Rgb8)?, &format!("EXT_lightmap page {p}"));
         let textures = arr(&mut w.doc, "textures");
         textures.push(json!({"sampler": sampler, "source": image, "name": format!("EXT_lightmap page {p}")}));
         pages.push((textures.len() - 1, scale));

@@ -40,11 +40,14 @@ fn soft_direction_pngs(deviations: &[Vec<[f32; 3]>], sizes: &[(u32, u32)]) -> Re
 
 /// RGBA8 texels as a PNG.
 fn rgba8_png(rgba: &[u8], width: u32, height: u32) -> Result<Vec<u8>, BakeError> {
+    png(rgba, width, height, image::ExtendedColorType::Rgba8)
+}
+
+/// 8-bit texels of `color` as a PNG.
+pub(super) fn png(texels: &[u8], width: u32, height: u32, color: image::ExtendedColorType) -> Result<Vec<u8>, BakeError> {
     use image::ImageEncoder;
     let mut png = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(rgba, width, height, image::ExtendedColorType::Rgba8)
-        .map_err(BakeError::Png)?;
+    image::codecs::png::PngEncoder::new(&mut png).write_image(texels, width, height, color).map_err(BakeError::Png)?;
     Ok(png)
 }
 
