@@ -80,47 +80,44 @@ function buffer(gl, target, data, usage) {
 }
 
 // kiln-render's batches: streams, u16 indices and, for skins, the joints of the palette. A
-// morphed batch keeps its base position, normal and tangent streams and its targets'
-// displacements for the CPU's sum.
-const MORPHED = { 0: 0, 1: 1, 5: 2 }; // attribute location: the slot of a target's displacements
+// morphed batch keeps, per stream its targets displace (`geometry::batch_targets_json`), the
+// base data and the displacements for the CPU's sum.
 function primitive(gl, p) {
   return p.batches.map((b) => ({
     attributes: b.attributes.map(([loc, n, data]) => [loc, n, buffer(gl, gl.ARRAY_BUFFER, bytes(data))]),
     indices: buffer(gl, gl.ELEMENT_ARRAY_BUFFER, bytes(b.indices)),
     count: b.count,
     palette: b.palette,
-    morph: b.morph && {
-      // Only streams some target displaces (location 5 holds eight influences' second
-      // weights, not tangents, where the batch has no tangent displacements).
-      base: b.attributes.filter(([loc]) => loc in MORPHED && b.morph.some((t) => t[MORPHED[loc]])).map(([loc, n, data]) => [loc, n, floats(data)]),
-      targets: b.morph.map((t) => t.map((d) => d && floats(d))),
-    },
+    morph: b.morph && b.morph.map(([loc, renormalise, targets]) => {
+      const [, n, data] = b.attributes.find(([l]) => l === loc);
+      return { loc, n, renormalise, base: floats(data), targets: targets.map((d) => d && floats(d)) };
+    }),
   }));
 }
 
-// A morphed draw's batches with its position, normal and tangent streams summed on the CPU,
-// as kiln-render sums them where no displacement fits as an attribute (the GLES2 minimums:
-// kiln_scene's morphed_sum, normals and tangents renormalised, the tangent's w kept), rebuilt
-// when its weights change.
+// A morphed draw's batches with its displaced streams summed on the CPU, as kiln-render sums
+// them where no displacement fits as an attribute (the GLES2 minimums: kiln_scene's
+// morphed_sum, normals and tangents renormalised, the tangent's w kept), rebuilt when its
+// weights change.
 function morphedBatches(gl, s, index, batches, weights) {
   const cache = s.morphed || (s.morphed = new Map());
   let m = cache.get(index);
   if (!m) {
-    const own = (b, loc) => b.morph.base.some(([l]) => l === loc);
+    const own = (b, loc) => b.morph.some((stream) => stream.loc === loc);
     m = { weights: null, batches: batches.map((b) => ({ ...b, attributes: b.attributes.map(([loc, n, buf]) => [loc, n, own(b, loc) ? gl.createBuffer() : buf]) })) };
     cache.set(index, m);
   }
   if (m.weights && m.weights.length === weights.length && m.weights.every((w, i) => w === weights[i])) return m.batches;
   m.weights = weights.slice();
   batches.forEach((b, k) => {
-    for (const [loc, n, base] of b.morph.base) {
-      const sum = base.slice(), slot = MORPHED[loc], count = base.length / n;
-      b.morph.targets.forEach((t, i) => {
-        const w = weights[i] || 0, delta = t[slot];
+    for (const { loc, n, renormalise, base, targets } of b.morph) {
+      const sum = base.slice(), count = base.length / n;
+      targets.forEach((delta, i) => {
+        const w = weights[i] || 0;
         if (w === 0 || !delta) return;
         for (let v = 0; v < count; v++) for (let c = 0; c < 3; c++) sum[v * n + c] += w * delta[v * 3 + c];
       });
-      if (loc !== 0) {
+      if (renormalise) {
         for (let v = 0; v < count; v++) {
           const l = Math.hypot(sum[v * n], sum[v * n + 1], sum[v * n + 2]);
           for (let c = 0; c < 3; c++) sum[v * n + c] = l > 0 ? sum[v * n + c] / l : 0;

@@ -42,20 +42,26 @@ pub(crate) fn primitive_json(p: &kiln_scene::Primitive, palette_joints: u16) -> 
     })
 }
 
-/// A batch's morph targets, for the page to sum on the CPU as kiln-render does at the GLES2
+/// A batch's morphed streams, for the page to sum on the CPU as kiln-render does at the GLES2
 /// minimums (no displacement attribute fits past the eight fixed ones there:
-/// `attributes::morph_gpu_targets`): per target its position, normal and (where the batch
-/// draws tangents) tangent displacements in the batch's vertex order, `null` where the target
-/// has none.
+/// `attributes::morph_gpu_targets`): per stream some target displaces, its attribute
+/// location, whether the sum is renormalised (normals, tangents' xyz) and each target's
+/// displacements in the batch's vertex order (`null` where a target has none). Tangents only
+/// where the batch draws them.
 fn batch_targets_json(p: &kiln_scene::Primitive, vertices: &[u32]) -> Value {
+    use kiln_render::attributes::{NORMAL, POSITION, TANGENT};
     let gather = |v: &[glam::Vec3]| f32s(vertices.iter().flat_map(|&i| v[i as usize].to_array()));
-    let tangents = kiln_render::tangent_stream(p);
-    let targets: Vec<Value> = p
-        .targets
-        .iter()
-        .map(|t| json!([gather(&t.positions), t.normals.as_deref().map(gather), t.tangents.as_deref().filter(|_| tangents).map(gather),]))
-        .collect();
-    Value::Array(targets)
+    let displaced = |of: fn(&kiln_scene::MorphTarget) -> Option<&[glam::Vec3]>| -> Option<Vec<Value>> {
+        p.targets.iter().any(|t| of(t).is_some()).then(|| p.targets.iter().map(|t| json!(of(t).map(gather))).collect())
+    };
+    let mut streams = vec![json!([POSITION, false, displaced(|t| Some(&t.positions))])];
+    if let Some(normals) = displaced(|t| t.normals.as_deref()) {
+        streams.push(json!([NORMAL, true, normals]));
+    }
+    if let Some(tangents) = displaced(|t| t.tangents.as_deref()).filter(|_| kiln_render::tangent_stream(p)) {
+        streams.push(json!([TANGENT, true, tangents]));
+    }
+    Value::Array(streams)
 }
 
 /// A shadow caster: kiln-shadow's welded mesh (positions, remap, triangles), which the page's
