@@ -41,8 +41,24 @@ pub(super) fn bounces(ctx: &BakeCtx, jobs: &[TexelJob], guides: Option<&Guides>,
     Ok(per_texel)
 }
 
+/// Every layer's light summed, spread past chart edges as the bounces read it: what the
+/// finished bake's surfaces reflect, which the final gathers (the soft light's direction, the
+/// probes) read through a [`Lookup`].
+pub(super) fn finished_light(ctx: &BakeCtx, lighting: &Lighting) -> Pages {
+    let mut source: Pages = lighting.baked.clone();
+    for layer in &lighting.lights {
+        for (page, texels) in layer.iter().enumerate() {
+            for (t, v) in texels.iter().enumerate() {
+                source[page][t] += *v;
+            }
+        }
+    }
+    dilate(&mut source, &lighting.covered, &ctx.page_sizes, ctx.o.padding + 1);
+    source
+}
+
 /// Looks up the previous bounce's light where a ray hit, times the surface's albedo (the
-/// probes stage reads the finished layers through it).
+/// final gathers read the finished layers through it: [`finished_light`]).
 pub(super) struct Lookup<'a> {
     ctx: &'a BakeCtx<'a>,
     /// Where each lightmapped node is in the atlas.

@@ -147,20 +147,24 @@ fn run(scene: &Scene, o: &BakeOptions, progress: &dyn Progress, work: &Work) -> 
     let bounce_samples = bounce::bounces(&ctx, &jobs, guides.as_ref(), &mut lighting)?;
     let tail = tail::add_remaining_bounces(&ctx, &jobs, &mut lighting, before_bounces);
     laps.lap("bounces");
-    if ctx.directional {
-        lighting.soft_direction = Some(soft::stage(&ctx, &jobs, &lighting, &emitters)?);
+    // What the final gathers read, summed once for both.
+    let finished = (ctx.directional || o.probes.is_some()).then(|| bounce::finished_light(&ctx, &lighting));
+    if let Some(finished) = finished.as_ref().filter(|_| ctx.directional) {
+        lighting.soft_direction = Some(soft::stage(&ctx, &jobs, finished, &emitters)?);
         laps.lap("soft light's direction");
     }
     let world_maps = world_map::stage(&ctx);
     laps.lap("world maps");
-    let probes = match o.probes {
-        Some(_) => {
-            let made = probes::stage(&ctx, &lighting, &emitters)?;
+    let probes = match finished.as_ref().filter(|_| o.probes.is_some()) {
+        Some(finished) => {
+            let made = probes::stage(&ctx, finished, &emitters)?;
             laps.lap("probes");
             made
         }
         None => None,
     };
+    // Its pages go before the assembly makes the output's.
+    drop(finished);
     let mut baked = assemble::assemble(&ctx, &jobs, lighting, world_maps, guides.as_ref(), started);
     laps.lap("assemble");
     if let Some((field, placed)) = probes {

@@ -1,5 +1,5 @@
 //! Stage "probes": light probes for dynamic geometry (issue 28), after the bounces, from the
-//! finished layers. Self-contained: it reads the context, the lighting and the emitters, and
+//! finished layers. Self-contained: it reads the context, the finished light and the emitters, and
 //! hands back a checked [`ProbeField`]; nothing else depends on it.
 //!
 //! 1. **Placement.** A grid over the static bounds ([`kiln_probes::place`]: `--probe-spacing`
@@ -23,9 +23,8 @@
 //!    through walls: `kiln_probes::field`).
 
 use super::bounce::Lookup;
-use super::ctx::{BakeCtx, Lighting, Pages};
+use super::ctx::{BakeCtx, Pages};
 use super::helpers::emitters::Emitters;
-use super::helpers::pages::dilate;
 use crate::error::BakeError;
 use crate::rng::Rng;
 use glam::{Mat3, Quat, Vec3};
@@ -42,7 +41,7 @@ const CHECK_DIRECTIONS: usize = 512;
 
 /// The probes [`super::BakeOptions::probes`] asks for, lit, and how many were placed before
 /// those inside solids went (none when it is `None`, or when no probe is left).
-pub(super) fn stage(ctx: &BakeCtx, lighting: &Lighting, emitters: &Emitters) -> Result<Option<(ProbeField, usize)>, BakeError> {
+pub(super) fn stage(ctx: &BakeCtx, finished: &Pages, emitters: &Emitters) -> Result<Option<(ProbeField, usize)>, BakeError> {
     let Some(spacing) = ctx.o.probes else { return Ok(None) };
     let b = ctx.ray_scene.bounds();
     if b.is_empty() {
@@ -70,7 +69,6 @@ pub(super) fn stage(ctx: &BakeCtx, lighting: &Lighting, emitters: &Emitters) -> 
     if positions.is_empty() {
         return Ok(None);
     }
-    let source = every_layer(ctx, lighting);
     let lookup = Lookup::new(ctx);
     let directions = sh::sphere_directions(GATHER_RAYS);
     let check = sh::sphere_directions(CHECK_DIRECTIONS);
@@ -78,7 +76,7 @@ pub(super) fn stage(ctx: &BakeCtx, lighting: &Lighting, emitters: &Emitters) -> 
         .par_iter()
         .enumerate()
         .map(|(i, &p)| {
-            let r = gather(ctx, &lookup, &source, emitters, p, &directions, i as u64);
+            let r = gather(ctx, &lookup, finished, emitters, p, &directions, i as u64);
             ctx.progress.advance(1);
             Sh9::from_radiance(&r, &check)
         })
@@ -88,21 +86,6 @@ pub(super) fn stage(ctx: &BakeCtx, lighting: &Lighting, emitters: &Emitters) -> 
     let field =
         ProbeField::new(positions, shs, tets, neighbors, cuts).map_err(|e| BakeError::Inconsistent(format!("the light probes: {e}")))?;
     Ok(Some((field, wanted.len())))
-}
-
-/// Every layer's light summed, spread past chart edges as the bounces read it: what the
-/// finished bake's surfaces reflect, for a final gather ([`super::bounce::Lookup`]).
-pub(super) fn every_layer(ctx: &BakeCtx, lighting: &Lighting) -> Pages {
-    let mut source: Pages = lighting.baked.clone();
-    for layer in &lighting.lights {
-        for (page, texels) in layer.iter().enumerate() {
-            for (t, v) in texels.iter().enumerate() {
-                source[page][t] += *v;
-            }
-        }
-    }
-    dilate(&mut source, &lighting.covered, &ctx.page_sizes, ctx.o.padding + 1);
-    source
 }
 
 /// Where probe `p` may stay: itself, moved out of a solid, or `None` (dropped).

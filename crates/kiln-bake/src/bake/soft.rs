@@ -12,11 +12,10 @@
 //! same bits as a whole bake.
 
 use super::bounce::Lookup;
-use super::ctx::{BakeCtx, Lighting, Pages, TexelJob};
+use super::ctx::{BakeCtx, Pages, TexelJob};
 use super::helpers::emitters::Emitters;
 use super::helpers::pages::blank;
 use super::helpers::sampling::square_point;
-use super::probes::every_layer;
 use crate::light::{cosine_direction, luminance};
 use crate::rng::Rng;
 use glam::Vec3;
@@ -26,15 +25,14 @@ pub(super) const RAYS: u32 = 256;
 
 /// Per texel (zero where no point has a normal map): the soft light's gradient deviation
 /// (`kiln_scene::directional::soft_deviation`), for its soft direction page.
-pub(super) fn stage(ctx: &BakeCtx, jobs: &[TexelJob], lighting: &Lighting, emitters: &Emitters) -> Result<Pages, super::BakeError> {
+pub(super) fn stage(ctx: &BakeCtx, jobs: &[TexelJob], finished: &Pages, emitters: &Emitters) -> Result<Pages, super::BakeError> {
     ctx.progress.stage("soft light's direction", jobs.len() as u64);
-    let source = every_layer(ctx, lighting);
     let lookup = Lookup::new(ctx);
     let cost = |ji: usize| if jobs[ji].bumps.is_some() { jobs[ji].points.len() as u64 } else { 0 };
     let deviations = ctx.work.map("soft light's direction", jobs.len(), cost, |ji| {
         let job = &jobs[ji];
         let d = match job.bumps.is_some() && !ctx.stopping() {
-            true => deviation(ctx, &lookup, &source, emitters, job, ji),
+            true => deviation(ctx, &lookup, finished, emitters, job, ji),
             false => Vec3::ZERO,
         };
         ctx.progress.advance(1);
