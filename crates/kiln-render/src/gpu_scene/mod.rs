@@ -190,9 +190,10 @@ fn upload_lightmaps(gl: &Gl, caps: &Capabilities, scene: &Scene, warnings: &mut 
     // One past the GPU's texture limit is left out, so normal maps stay flat under baked light.
     let max = caps.max_texture_size.max(1);
     let directions = data_pages(gl, scene, &b.directional, max, warnings, "normal maps stay flat under baked light")?;
-    let soft_directions = match directions.is_empty() {
-        true => Vec::new(),
-        false => data_pages(gl, scene, &b.soft_directional, max, warnings, "soft light turns as if even under normal maps")?,
+    let soft_directions = if directions.is_empty() {
+        Vec::new()
+    } else {
+        data_pages(gl, scene, &b.soft_directional, max, warnings, "soft light turns as if even under normal maps")?
     };
     let mut facts = BakedFacts::of(b);
     facts.directional &= !directions.is_empty();
