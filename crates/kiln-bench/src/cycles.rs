@@ -127,7 +127,7 @@ pub(crate) fn cycles_live(kiln_runs: &[(String, f64, kiln_bake::Baked)], direct:
     let ref_noise = rms(&|k, _, _| Some(ref_a[k][0] - ref_b[k][0] + reference[k][0])) / 2.0;
     println!("Cycles reference: 2 x {CYCLES_REFERENCE_SAMPLES} samples, {ref_secs:.1} s; its own noise {:.2}% RMS", ref_noise * 100.0);
     // Error against the truth: the measured one less the reference's noise, in quadrature.
-    let beyond_reference = |e: f64| (e * e - ref_noise * ref_noise).max(0.0).sqrt();
+    let beyond_reference = |e: f64| crate::floor::less(e, ref_noise);
     println!("{:<34} {:>8} {:>10} {:>12}", "Cycles", "s", "RMS err", "less ref.");
     let mut curve = Vec::new();
     let mut raw_curve = Vec::new();

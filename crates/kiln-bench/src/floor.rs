@@ -76,7 +76,7 @@ pub(crate) struct FloorSplit {
 pub(crate) const FLOOR_TARGET: f64 = 0.0015;
 
 /// `e` with `noise` taken out in quadrature (0 where the noise explains all of it).
-fn less(e: f64, noise: f64) -> f64 {
+pub(crate) fn less(e: f64, noise: f64) -> f64 {
     (e * e - noise * noise).max(0.0).sqrt()
 }
 
