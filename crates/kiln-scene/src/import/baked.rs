@@ -146,24 +146,21 @@ pub(super) fn read(json: &Value, scene: &Scene, images_decoded: bool) -> Result<
         }
     }
     let sky = root.get("sky").map(read_sky).transpose()?;
+    // One image per page, each its page's size: the direction pages and their soft ones.
+    let page_images = |list: &[Value], owner: &str, entry: &str| -> Result<Vec<usize>, String> {
+        if list.len() != page_sizes.len() {
+            return Err(format!("{owner} has {} page images but the file has {} pages", list.len(), page_sizes.len()));
+        }
+        list.iter().zip(&page_sizes).enumerate().map(|(p, (img, &size))| ctx.image(Some(img), size, &format!("{entry}[{p}]"))).collect()
+    };
     let (mut directional, mut soft_directional) = (Vec::new(), Vec::new());
     if let Some(d) = root.get("directional") {
         let what = format!("{EXTENSION}.directional");
         let images = array(field(object(d, &what)?, "images", &what)?, &format!("{what}.images"))?;
-        if images.len() != page_sizes.len() {
-            return Err(format!("{what} has {} page images but the file has {} pages", images.len(), page_sizes.len()));
-        }
-        for (p, (img, &size)) in images.iter().zip(&page_sizes).enumerate() {
-            directional.push(ctx.image(Some(img), size, &format!("{what}.images[{p}]"))?);
-        }
+        directional = page_images(images, &what, &format!("{what}.images"))?;
         if let Some(soft) = object(d, &what)?.get("soft") {
-            let soft = array(soft, &format!("{what}.soft"))?;
-            if soft.len() != page_sizes.len() {
-                return Err(format!("{what}.soft has {} page images but the file has {} pages", soft.len(), page_sizes.len()));
-            }
-            for (p, (img, &size)) in soft.iter().zip(&page_sizes).enumerate() {
-                soft_directional.push(ctx.image(Some(img), size, &format!("{what}.soft[{p}]"))?);
-            }
+            let soft_what = format!("{what}.soft");
+            soft_directional = page_images(array(soft, &soft_what)?, &soft_what, &soft_what)?;
         }
     }
     Ok(Some(BakedLighting {
