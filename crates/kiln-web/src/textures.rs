@@ -66,23 +66,22 @@ fn prebaked_json(scene: &Scene, t: PrebakedTexture, range: f32) -> anyhow::Resul
             (m.image, m.range)
         }
         PrebakedTexture::Total(_) => unreachable!("Textures::prebaked encodes the summed pages"),
-        PrebakedTexture::Direction(_) | PrebakedTexture::SoftDirection(_) => {
-            // Data as the file holds it, as kiln-render uploads it: no RGBM to recode.
-            let image = match t {
-                PrebakedTexture::Direction(page) => b.directional.get(page).context("a direction page is missing")?,
-                PrebakedTexture::SoftDirection(page) => b.soft_directional.get(page).context("a soft direction page is missing")?,
-                _ => unreachable!("matched above"),
-            };
-            let img = &scene.images[*image];
-            return Ok(
-                json!({"png": png(img.width, img.height, &img.rgba8)?, "width": img.width, "height": img.height, "sampler": clamped()}),
-            );
+        PrebakedTexture::Direction(page) => return data_page(scene, *b.directional.get(page).context("a direction page is missing")?),
+        PrebakedTexture::SoftDirection(page) => {
+            return data_page(scene, *b.soft_directional.get(page).context("a soft direction page is missing")?)
         }
     };
     let img = &scene.images[image];
     // In the cubed form at the page's one range, as kiln-render uploads it.
     let bytes = kiln_scene::rgbm::recode_cubed(&img.rgba8, own, range);
     Ok(json!({"png": png(img.width, img.height, &bytes)?, "width": img.width, "height": img.height, "sampler": clamped()}))
+}
+
+/// A direction or soft direction page: data as the file holds it, as kiln-render uploads it
+/// (no RGBM to recode).
+fn data_page(scene: &Scene, image: usize) -> anyhow::Result<Value> {
+    let img = &scene.images[image];
+    Ok(json!({"png": png(img.width, img.height, &img.rgba8)?, "width": img.width, "height": img.height, "sampler": clamped()}))
 }
 
 /// The file's reflection probes for the page: each one's position, parallax box, the uniforms'
